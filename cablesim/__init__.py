@@ -1,0 +1,22 @@
+"""cablesim: dynamics, control and analysis of cable-driven parallel robots.
+
+The dynamics are derived symbolically (``derive/``) and emitted as NumPy code
+(``cablesim.generated``); nothing here imports SymPy.
+"""
+
+from cablesim.config import RobotFileError, load, load_robot, robot_names
+from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.tensions import TensionResult, distribute_tensions, distribute_tensions_batch
+
+__all__ = [
+    "CableRobot",
+    "RobotFileError",
+    "TensionResult",
+    "distribute_tensions",
+    "distribute_tensions_batch",
+    "inertia_matrix",
+    "load",
+    "load_robot",
+    "robot_names",
+]
+__version__ = "0.1.0"

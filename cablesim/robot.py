@@ -1,0 +1,308 @@
+"""The cable robot: geometry, platform parameters and its dynamics
+
+    M(q, ρ) q̈ + c(q, q̇, ρ) + g(ρ) = K(q) u
+
+in the generalised (Lagrange) form of ``shared/paper/ERRATA.md``. Gravity lives on the
+left as g = [0, 0, m·g, 0, 0, 0]; u ≥ 0 are the cable tensions, each pulling the
+platform from its anchor a_i towards the base anchor b_i.
+
+Every method takes one state (q of shape (6,)) or a batch (q of shape (N, 6)), and
+returns arrays with the batch axis first. The arithmetic is the generated code of
+``generated/`` (installed as ``cablesim.generated``); this module validates inputs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.generated import dynamics as _dyn
+from cablesim.generated import kinematics as _kin
+from cablesim.tensions import METHODS, distribute_tensions_batch
+
+STANDARD_GRAVITY = 9.81
+PARAM_NAMES = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+# Smallest singular value of K, relative to the largest, below which the robot
+# has lost control of some direction (a 6-cable robot can no longer solve for u).
+STRUCTURE_SINGULAR_RATIO = 1e-9
+
+
+def inertia_matrix(params: ArrayLike) -> np.ndarray:
+    """Ī (3, 3) from ρ; products of inertia are tensor entries, not their negatives."""
+    _, ixx, iyy, izz, ixy, ixz, iyz = np.asarray(params, dtype=float)
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def _pick(single: Callable[..., np.ndarray], batch: Callable[..., np.ndarray], q: np.ndarray):
+    return batch if q.ndim == 2 else single
+
+
+class CableRobot:
+    """A rigid platform hung from (or held by) n ≥ 6 cables.
+
+    Args:
+        platform_anchors: (n, 3) a_i in the body frame, relative to the centre of mass C (m).
+        base_anchors: (n, 3) b_i in the world frame (m).
+        params: ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], the true platform (kg, kg·m²);
+            the inertia about C in the body frame, products as tensor entries.
+        gravity: gravitational acceleration along −z (m/s²).
+        tension_min, tension_max: cable tension limits (N), scalars or (n,).
+        tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
+            "closed-form" or "qp" (see :func:`cablesim.distribute_tensions`);
+            None picks "exact" for n = 6 and "closed-form" otherwise.
+        name: a label for reports and figures.
+    """
+
+    def __init__(
+        self,
+        platform_anchors: ArrayLike,
+        base_anchors: ArrayLike,
+        params: ArrayLike,
+        gravity: float = STANDARD_GRAVITY,
+        *,
+        tension_min: ArrayLike = 0.0,
+        tension_max: ArrayLike = np.inf,
+        tension_method: str | None = None,
+        name: str = "custom",
+    ) -> None:
+        a = checks.anchors("platform_anchors", platform_anchors)
+        b = checks.anchors("base_anchors", base_anchors)
+        if a.shape != b.shape:
+            raise ValueError(
+                f"platform_anchors {a.shape} and base_anchors {b.shape} must have one row per "
+                "cable each, the same number of rows"
+            )
+        if a.shape[0] < 6:
+            raise ValueError(
+                f"a spatial cable robot needs at least 6 cables to control 6 degrees of freedom, "
+                f"got {a.shape[0]}"
+            )
+        _no_duplicate_cables(a, b)
+        rho = checks.params("params", params)
+        _physical_platform(rho)
+        self.platform_anchors = a
+        self.base_anchors = b
+        self.params = rho
+        self.gravity = float(checks.finite_array("gravity", gravity))
+        self.name = name
+        n = a.shape[0]
+        self.tension_min = _tension_bound("tension_min", tension_min, n)
+        self.tension_max = _tension_bound("tension_max", tension_max, n)
+        bad = np.flatnonzero(self.tension_min > self.tension_max)
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(
+                f"tension_min[{i}] = {self.tension_min[i]} exceeds tension_max[{i}] = "
+                f"{self.tension_max[i]}; the lower limit must not exceed the upper"
+            )
+        if np.any(self.tension_min < 0):
+            raise ValueError("tension_min must be ≥ 0: a cable cannot push")
+        method = tension_method or ("exact" if n == 6 else "closed-form")
+        if method == "exact" and n != 6:
+            raise ValueError(f'tension_method "exact" needs exactly 6 cables, this robot has {n}')
+        if method not in METHODS:
+            raise ValueError(f"tension_method must be one of {', '.join(METHODS)}, got {method!r}")
+        self.tension_method = method
+
+    def __repr__(self) -> str:
+        return f"CableRobot(name={self.name!r}, n_cables={self.n_cables}, params={self.params.tolist()})"
+
+    @property
+    def n_cables(self) -> int:
+        return int(self.platform_anchors.shape[0])
+
+    # ------------------------------------------------------------------ checks
+    def _params(self, params: ArrayLike | None) -> np.ndarray:
+        if params is None:
+            return self.params
+        return checks.vector_or_batch("params", params, 7, "[m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
+
+    @staticmethod
+    def _states(**named: ArrayLike) -> list[np.ndarray]:
+        arrays = [checks.vector_or_batch(name, v, 6, "one value per degree of freedom")
+                  for name, v in named.items()]
+        checks.same_batch(tuple(named), tuple(arrays))
+        return arrays
+
+    # ------------------------------------------------------------- kinematics
+    def rotation_matrix(self, q: ArrayLike) -> np.ndarray:
+        """R(Θ), body to world: (3, 3) or (N, 3, 3)."""
+        (q,) = self._states(q=q)
+        return _pick(_kin.rotation_matrix, _kin.rotation_matrix_batch, q)(q)
+
+    def cable_vectors(self, q: ArrayLike) -> np.ndarray:
+        """l_i = b_i − c − R a_i: (n, 3) or (N, n, 3)."""
+        (q,) = self._states(q=q)
+        fn = _pick(_kin.cable_vectors, _kin.cable_vectors_batch, q)
+        return fn(q, self.platform_anchors, self.base_anchors)
+
+    def cable_lengths(self, q: ArrayLike) -> np.ndarray:
+        """|l_i|: (n,) or (N, n)."""
+        return np.linalg.norm(self.cable_vectors(q), axis=-1)
+
+    # --------------------------------------------------------------- dynamics
+    def structure_matrix(self, q: ArrayLike) -> np.ndarray:
+        """K(q) of the generalised form: (6, n) or (N, 6, n); column i per unit tension."""
+        (q,) = self._states(q=q)
+        lengths = np.linalg.norm(
+            _pick(_kin.cable_vectors, _kin.cable_vectors_batch, q)(
+                q, self.platform_anchors, self.base_anchors
+            ),
+            axis=-1,
+        )
+        if np.any(lengths < 1e-12):
+            cable = int(np.argwhere(lengths < 1e-12)[0][-1])
+            raise ValueError(
+                f"cable {cable} has zero length at this pose: its platform anchor sits on its "
+                "base anchor and its direction is undefined"
+            )
+        fn = _pick(_dyn.structure_matrix, _dyn.structure_matrix_batch, q)
+        return fn(q, self.platform_anchors, self.base_anchors)
+
+    def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
+        """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""
+        (q,) = self._states(q=q)
+        return _pick(_dyn.mass_matrix, _dyn.mass_matrix_batch, q)(q, self._params(params))
+
+    def coriolis_vector(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
+        """c(q, q̇, ρ) = C(q, q̇) q̇: (6,) or (N, 6)."""
+        q, qd = self._states(q=q, qd=qd)
+        return _pick(_dyn.coriolis_vector, _dyn.coriolis_vector_batch, q)(q, qd, self._params(params))
+
+    def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
+        """C(q, q̇, ρ) with Ṁ − 2C skew-symmetric: (6, 6) or (N, 6, 6)."""
+        q, qd = self._states(q=q, qd=qd)
+        return _pick(_dyn.coriolis_matrix, _dyn.coriolis_matrix_batch, q)(q, qd, self._params(params))
+
+    def gravity_vector(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
+        """g(ρ) = [0, 0, m·g, 0, 0, 0]: (6,) or (N, 6)."""
+        (q,) = self._states(q=q)
+        fn = _pick(_dyn.gravity_vector, _dyn.gravity_vector_batch, q)
+        return fn(q, self._params(params), self.gravity)
+
+    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
+        """Y(q, q̇, q̈) with Y ρ = M q̈ + c + g: (6, 7) or (N, 6, 7)."""
+        q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
+        return _pick(_dyn.regressor, _dyn.regressor_batch, q)(q, qd, qdd, self.gravity)
+
+    def slotine_li_regressor(
+        self, q: ArrayLike, qd: ArrayLike, qd_ref: ArrayLike, qdd_ref: ArrayLike
+    ) -> np.ndarray:
+        """Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g: (6, 7) or (N, 6, 7)."""
+        q, qd, qd_ref, qdd_ref = self._states(q=q, qd=qd, qd_ref=qd_ref, qdd_ref=qdd_ref)
+        fn = _pick(_dyn.slotine_li_regressor, _dyn.slotine_li_regressor_batch, q)
+        return fn(q, qd, qd_ref, qdd_ref, self.gravity)
+
+    def mechanical_energy(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
+        """[kinetic, potential] energy of the platform (J): (2,) or (N, 2)."""
+        q, qd = self._states(q=q, qd=qd)
+        fn = _pick(_dyn.mechanical_energy, _dyn.mechanical_energy_batch, q)
+        return fn(q, qd, self._params(params), self.gravity)
+
+    def forward_dynamics(
+        self, q: ArrayLike, qd: ArrayLike, tensions: ArrayLike, params: ArrayLike | None = None
+    ) -> np.ndarray:
+        """q̈ = M⁻¹ (K u − c − g): (6,) or (N, 6). Tensions are taken as given (any sign)."""
+        q, qd = self._states(q=q, qd=qd)
+        u = checks.finite_array("tensions", tensions)
+        expected = (q.shape[0], self.n_cables) if q.ndim == 2 else (self.n_cables,)
+        if u.shape != expected:
+            raise ValueError(f"tensions must have shape {expected} (one per cable), got {u.shape}")
+        checks.away_from_euler_singularity(q)
+        rho = self._params(params)
+        wrench = np.einsum("...ij,...j->...i", self.structure_matrix(q), u)
+        rhs = wrench - self.coriolis_vector(q, qd, rho) - self.gravity_vector(q, rho)
+        return np.linalg.solve(self.mass_matrix(q, rho), rhs[..., None])[..., 0]
+
+    def inverse_dynamics(
+        self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, params: ArrayLike | None = None
+    ) -> np.ndarray:
+        """Tensions u with K u = M q̈ + c + g: (n,) or (N, n).
+
+        With 6 cables this is the exact solve, whatever the signs (check them: a
+        negative tension is a cable that would have to push). With more, the wrench is
+        distributed within the robot's tension limits by its ``tension_method``; a
+        wrench that no admissible tensions produce raises ValueError.
+        """
+        q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
+        checks.away_from_euler_singularity(q)
+        rho = self._params(params)
+        wrench = (
+            np.einsum("...ij,...j->...i", self.mass_matrix(q, rho), qdd)
+            + self.coriolis_vector(q, qd, rho)
+            + self.gravity_vector(q, rho)
+        )
+        structure = self.structure_matrix(q)
+        if self.n_cables == 6:
+            self._controllable(q, structure)
+            return np.linalg.solve(structure, wrench[..., None])[..., 0]
+        result = distribute_tensions_batch(
+            structure.reshape(-1, 6, self.n_cables), wrench.reshape(-1, 6),
+            self.tension_min, self.tension_max, method=self.tension_method,
+        )
+        if not np.all(result.feasible):
+            bad = int(np.flatnonzero(~result.feasible)[0])
+            raise ValueError(
+                f"no tensions within [{self.tension_min.min()}, {self.tension_max.max()}] N produce "
+                f"the wrench needed at state {bad} (q = {q.reshape(-1, 6)[bad].tolist()}); "
+                "the motion leaves the wrench-feasible workspace"
+            )
+        return result.tensions.reshape(wrench.shape[:-1] + (self.n_cables,))
+
+    def _controllable(self, q: np.ndarray, structure: np.ndarray) -> None:
+        singular = np.linalg.svd(structure, compute_uv=False)
+        ratio = singular[..., -1] / singular[..., 0]
+        if np.any(ratio < STRUCTURE_SINGULAR_RATIO):
+            index = int(np.argmin(ratio))
+            pose = q.reshape(-1, 6)[index].tolist()
+            raise ValueError(
+                f"the structure matrix is singular at q = {pose} (smallest/largest singular value "
+                f"{float(np.ravel(ratio)[index]):.3g}): the cables cannot produce every wrench there"
+            )
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "n_cables": self.n_cables,
+            "params": dict(zip(PARAM_NAMES, self.params.tolist(), strict=True)),
+            "gravity": self.gravity,
+            "tension_method": self.tension_method,
+        }
+
+
+def _tension_bound(name: str, value: ArrayLike, n: int) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if np.any(np.isnan(array)):
+        raise ValueError(f"{name} must not be NaN")
+    if array.ndim == 0:
+        return np.full(n, float(array))
+    if array.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have shape ({n},), one per cable; got {array.shape}")
+    return array
+
+
+def _no_duplicate_cables(a: np.ndarray, b: np.ndarray) -> None:
+    pairs = np.hstack([a, b])
+    for i in range(len(pairs)):
+        same = np.flatnonzero(np.all(np.abs(pairs[i + 1:] - pairs[i]) < 1e-12, axis=1))
+        if same.size:
+            j = i + 1 + int(same[0])
+            raise ValueError(
+                f"cables {i} and {j} have coincident anchors (platform {a[i].tolist()}, base "
+                f"{b[i].tolist()}): they are one cable twice, and K loses rank"
+            )
+
+
+def _physical_platform(rho: np.ndarray) -> None:
+    if rho[0] <= 0:
+        raise ValueError(f"params[0] (mass m) must be positive, got {rho[0]} kg")
+    eigenvalues = np.linalg.eigvalsh(inertia_matrix(rho))
+    if eigenvalues[0] <= 0:
+        raise ValueError(
+            f"params[1:7] (inertia Ixx, Iyy, Izz, Ixy, Ixz, Iyz) must form a positive definite "
+            f"tensor, its eigenvalues are {eigenvalues.round(6).tolist()}"
+        )

@@ -1,0 +1,145 @@
+"""The symbolic model of a cable robot's platform: kinematics, dynamics, regressors.
+
+Everything here follows ``shared/paper/ERRATA.md`` (the corrected reading of the
+seed paper), not the paper's equations as printed:
+
+* q = [x, y, z, θ1, θ2, θ3]: position of the centre of mass C in the world frame,
+  then the Euler angles of eq. 3, R = Rz(θ3)·Ry(θ2)·Rx(θ1).
+* ω = P(Θ) Θ̇ is the angular velocity in the *body* frame (Rᵀ Ṙ = [ω]×).
+* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], the inertia about C in the body frame with
+  the products entered as tensor entries.
+* Gravity lives on the left-hand side:  M q̈ + c + g = K u  (generalised form),
+  with the Newton-Euler form M_NE q̈ + c_NE + g = K_NE u related to it by
+  blkdiag(I3, Pᵀ).
+
+The expressions are built in compact closed form (no ``simplify``: it does not finish
+on the structure matrix); ``derive.checks`` holds the independent forms that the
+tests compare them with.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+q = sp.Matrix(sp.symbols("q0:6", real=True))
+qd = sp.Matrix(sp.symbols("qd0:6", real=True))
+qdd = sp.Matrix(sp.symbols("qdd0:6", real=True))
+# Reference velocity and acceleration of Slotine-Li control.
+qd_ref = sp.Matrix(sp.symbols("qdr0:6", real=True))
+qdd_ref = sp.Matrix(sp.symbols("qddr0:6", real=True))
+rho = sp.Matrix(sp.symbols("m Ixx Iyy Izz Ixy Ixz Iyz", real=True))
+gravity = sp.Symbol("gravity", real=True)
+# One cable: platform anchor a (body frame, relative to C) and base anchor b (world).
+anchor_platform = sp.Matrix(sp.symbols("a0:3", real=True))
+anchor_base = sp.Matrix(sp.symbols("b0:3", real=True))
+
+position = q[:3, 0]
+angles = q[3:, 0]
+angle_rates = qd[3:, 0]
+mass = rho[0]
+
+
+def skew(v: sp.Matrix) -> sp.Matrix:
+    """[v]×, the matrix with [v]× w = v × w."""
+    return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def time_derivative(expr: sp.Matrix) -> sp.Matrix:
+    """d/dt of an expression in q, along q̇ (chain rule; no explicit time)."""
+    return sum((expr.diff(qi) * qdi for qi, qdi in zip(q, qd, strict=True)), sp.zeros(*expr.shape))
+
+
+def _rotation_matrix() -> sp.Matrix:
+    t1, t2, t3 = angles
+    rx = sp.Matrix([[1, 0, 0], [0, sp.cos(t1), -sp.sin(t1)], [0, sp.sin(t1), sp.cos(t1)]])
+    ry = sp.Matrix([[sp.cos(t2), 0, sp.sin(t2)], [0, 1, 0], [-sp.sin(t2), 0, sp.cos(t2)]])
+    rz = sp.Matrix([[sp.cos(t3), -sp.sin(t3), 0], [sp.sin(t3), sp.cos(t3), 0], [0, 0, 1]])
+    return rz * ry * rx
+
+
+def _euler_rate_matrix() -> sp.Matrix:
+    t1, t2, _ = angles
+    s1, c1, s2, c2 = sp.sin(t1), sp.cos(t1), sp.sin(t2), sp.cos(t2)
+    return sp.Matrix([[1, 0, -s2], [0, c1, s1 * c2], [0, -s1, c1 * c2]])
+
+
+def inertia_tensor(params: sp.Matrix) -> sp.Matrix:
+    """Ī from ρ, products of inertia as tensor entries (ERRATA, Table 2 row)."""
+    _, ixx, iyy, izz, ixy, ixz, iyz = params
+    return sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+rotation = _rotation_matrix()  # eq. 3
+euler_rate = _euler_rate_matrix()  # eq. 5
+euler_rate_dot = time_derivative(euler_rate)
+omega = euler_rate * angle_rates  # eq. 4, body frame
+inertia = inertia_tensor(rho)
+
+# Eqs. 1-2: the cable vector from the platform anchor to the base anchor.
+cable_vector = anchor_base - position - rotation * anchor_platform
+cable_length = sp.sqrt(cable_vector.dot(cable_vector))
+cable_unit = cable_vector / cable_length
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """M q̈ + c + g = K u for one choice of rotational rows."""
+
+    mass_matrix: sp.Matrix
+    coriolis_vector: sp.Matrix
+    gravity_vector: sp.Matrix
+    structure_column: sp.Matrix
+
+
+def _block(top: sp.Matrix, bottom: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix.vstack(top, bottom)
+
+
+_gravity_vector = sp.Matrix([0, 0, mass * gravity, 0, 0, 0])
+
+# The paper's Newton-Euler form (eqs. 7-15) with the body-frame moment of ERRATA
+# row 1: a_i × Rᵀ e_i, not (R a_i) × e_i.
+_euler_rotational = inertia * euler_rate_dot * angle_rates + omega.cross(inertia * omega)
+newton_euler = Dynamics(
+    mass_matrix=sp.diag(mass * sp.eye(3), inertia * euler_rate),
+    coriolis_vector=_block(sp.zeros(3, 1), _euler_rotational),
+    gravity_vector=_gravity_vector,
+    structure_column=_block(cable_unit, anchor_platform.cross(rotation.T * cable_unit)),
+)
+
+# The generalised (Lagrange) form: rotational rows premultiplied by Pᵀ, which makes
+# M symmetric and gives the skew structure that adaptive control needs.
+generalised = Dynamics(
+    mass_matrix=sp.diag(mass * sp.eye(3), euler_rate.T * inertia * euler_rate),
+    coriolis_vector=_block(sp.zeros(3, 1), euler_rate.T * _euler_rotational),
+    gravity_vector=_gravity_vector,
+    structure_column=_block(cable_unit, euler_rate.T * anchor_platform.cross(rotation.T * cable_unit)),
+)
+
+# A Coriolis matrix with C q̇ = c and Ṁ - 2C skew-symmetric (ERRATA: C_rot). The
+# tempting split Pᵀ(Ī Ṗ + [ω]× Ī P) is not skew-consistent.
+coriolis_matrix = sp.diag(
+    sp.zeros(3, 3),
+    euler_rate.T * inertia * euler_rate_dot - euler_rate.T * skew(inertia * omega) * euler_rate,
+)
+
+
+def linear_in_params(expr: sp.Matrix) -> sp.Matrix:
+    """The regressor Y with Y ρ = expr, for an expression linear in ρ."""
+    return expr.jacobian(rho)
+
+
+_forces = generalised.mass_matrix * qdd + generalised.coriolis_vector + generalised.gravity_vector
+regressor = linear_in_params(_forces)
+_reference_forces = (
+    generalised.mass_matrix * qdd_ref + coriolis_matrix * qd_ref + generalised.gravity_vector
+)
+slotine_li_regressor = linear_in_params(_reference_forces)
+
+kinetic_energy = (
+    sp.Rational(1, 2) * mass * qd[:3, 0].dot(qd[:3, 0])
+    + sp.Rational(1, 2) * omega.dot(inertia * omega)
+)
+potential_energy = mass * gravity * q[2]
