@@ -1,0 +1,223 @@
+"""Trajectory-tracking controllers, written from ERRATA.md (not the equations as printed).
+
+Each controller is usable in any control loop: tell it the time and the measured state
+and it returns cable tensions; adaptive ones keep their own parameter estimate ρ̂ and
+update it from the measured acceleration::
+
+    command = controller.command(t, q, qd)        # tensions for the cables
+    ...apply command.tensions, measure qdd...
+    controller.update(t, q, qd, qdd, dt)          # ρ̂ += dt · ρ̂̇, then projection
+
+The laws (q̃ = q − q_d, all gain matrices diagonal):
+
+* inverse dynamics (eq. 19 corrected): K u = M̂ v + ĉ + ĝ = Y(q, q̇, v) ρ̂ with
+  v = q̈_d − K_D q̃̇ − K_P q̃; the error obeys q̃̈ + K_D q̃̇ + K_P q̃ = 0 when ρ̂ = ρ;
+* the paper's adaptive law (eqs. 23-30 corrected): the same control, and
+  ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P_L ξ with Φ = M̂⁻¹ Y(q, q̇, q̈) (measured q̈), ξ = [q̃; q̃̇] and
+  P_L the solution of Aᵀ P_L + P_L A = −Q;
+* Slotine-Li: q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s and
+  ρ̂̇ = −Γ⁻¹ Yᵀ s, which needs the skew-consistent Coriolis matrix.
+
+Adaptive estimates are kept in the set m̂ ≥ m_min, eig(Î) ≥ λ_min (parameter projection),
+so M̂ stays invertible. Tensions come from the robot's tension distribution (the exact
+solve for 6 cables); a negative tension is reported in the command, never dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.config import ControlGains
+from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.tensions import distribute_tensions
+from cablesim.trajectories import Trajectory
+
+CONTROLLERS = ("inverse-dynamics", "adaptive", "slotine-li")
+
+
+@dataclass(frozen=True)
+class Command:
+    """What a controller asks of the cables at one instant."""
+
+    tensions: np.ndarray  # (n,) N; for 6 cables the exact solve, negative if a cable would push
+    wrench: np.ndarray  # (6,) the generalised wrench K u the law asked for
+    feasible: bool  # every tension within the robot's limits and K u = wrench
+
+    @property
+    def negative_cables(self) -> np.ndarray:
+        """Indices of cables asked to push."""
+        return np.flatnonzero(self.tensions < 0)
+
+
+def error_dynamics_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
+    """A of ξ̇ = A ξ, ξ = [q̃; q̃̇], for q̃̈ + K_D q̃̇ + K_P q̃ = 0 (eq. 29)."""
+    n = len(kp)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(kp), -np.diag(kd)]])
+
+
+def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
+    """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
+    make the error dynamics stable (then no such P_L exists)."""
+    kp, kd, q_diag = (np.asarray(v, dtype=float) for v in (kp, kd, q_diagonal))
+    if q_diag.shape != (12,) or np.any(q_diag <= 0):
+        raise ValueError(f"lyapunov_q must be 12 positive numbers (Q = diag), got {q_diag.tolist()}")
+    a = error_dynamics_matrix(kp, kd)
+    eigenvalues = np.linalg.eigvals(a)
+    if np.any(eigenvalues.real >= 0):
+        worst = eigenvalues[np.argmax(eigenvalues.real)]
+        raise ValueError(
+            f"gains kp = {kp.tolist()}, kd = {kd.tolist()} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
+            f"stable (eigenvalue {worst:.3g}), so the Lyapunov equation has no positive definite "
+            "solution; use positive kp and kd"
+        )
+    p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+    return 0.5 * (p + p.T)
+
+
+def project_estimate(estimate: np.ndarray, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
+    """The nearest ρ̂ (Frobenius norm on Î) with m̂ ≥ min_mass and eig(Î) ≥ min_inertia_eigenvalue."""
+    projected = estimate.copy()
+    projected[0] = max(estimate[0], min_mass)
+    values, vectors = np.linalg.eigh(inertia_matrix(estimate))
+    if values[0] < min_inertia_eigenvalue:
+        inertia = (vectors * np.maximum(values, min_inertia_eigenvalue)) @ vectors.T
+        projected[1:4] = np.diag(inertia)
+        projected[4:7] = inertia[0, 1], inertia[0, 2], inertia[1, 2]
+    return projected
+
+
+class Controller:
+    """Common machinery: desired motion, estimate, tension distribution."""
+
+    name = "controller"
+    adaptive = False
+
+    def __init__(
+        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+    ) -> None:
+        self.robot = robot
+        self.trajectory = trajectory
+        self.gains = gains
+        self.estimate = checks.params("estimate", estimate).copy()
+        if self.adaptive:
+            self.estimate = project_estimate(self.estimate, gains.min_mass, gains.min_inertia_eigenvalue)
+
+    def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
+        return self.estimate if estimate is None else np.asarray(estimate, dtype=float)
+
+    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def estimate_rate(
+        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
+    ) -> np.ndarray:
+        """ρ̂̇ at this state; zero for a controller that does not adapt."""
+        return np.zeros(7)
+
+    def command(
+        self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None
+    ) -> Command:
+        """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
+        (default: the controller's own)."""
+        q = checks.vector_or_batch("q", q, 6, "the measured pose")
+        qd = checks.vector_or_batch("qd", qd, 6, "the measured velocity")
+        wrench = self.wrench(t, q, qd, self._estimate(estimate))
+        robot = self.robot
+        result = distribute_tensions(
+            robot.structure_matrix(q), wrench, robot.tension_min, robot.tension_max,
+            method=robot.tension_method,
+        )
+        return Command(result.tensions, wrench, bool(result.feasible))
+
+    def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
+        """Advance the own estimate by dt with the measured acceleration (explicit Euler),
+        then project it back into the admissible set."""
+        if not self.adaptive:
+            return
+        rate = self.estimate_rate(t, np.asarray(q, float), np.asarray(qd, float),
+                                  np.asarray(qdd, float), self.estimate)
+        self.estimate = self.project(self.estimate + dt * rate)
+
+    def project(self, estimate: np.ndarray) -> np.ndarray:
+        return project_estimate(estimate, self.gains.min_mass, self.gains.min_inertia_eigenvalue)
+
+    def _errors(self, t: float, q: np.ndarray, qd: np.ndarray):
+        q_d, qd_d, qdd_d = self.trajectory.evaluate(t)
+        return q - q_d, qd - qd_d, qdd_d
+
+
+class InverseDynamicsController(Controller):
+    """Computed torque with a fixed parameter estimate (eq. 19 corrected)."""
+
+    name = "inverse-dynamics"
+
+    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
+        error, error_rate, qdd_d = self._errors(t, q, qd)
+        v = qdd_d - self.gains.kd * error_rate - self.gains.kp * error
+        return self.robot.regressor(q, qd, v) @ estimate
+
+
+class AdaptiveController(InverseDynamicsController):
+    """The paper's adaptive law (eqs. 23-30 corrected) with parameter projection."""
+
+    name = "adaptive"
+    adaptive = True
+
+    def __init__(
+        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+    ) -> None:
+        super().__init__(robot, trajectory, estimate, gains)
+        lyapunov = lyapunov_matrix(gains.kp, gains.kd, gains.lyapunov_q)
+        self.lyapunov = lyapunov
+        self._bt_p = lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
+
+    def estimate_rate(
+        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
+    ) -> np.ndarray:
+        error, error_rate, _ = self._errors(t, q, qd)
+        phi = np.linalg.solve(self.robot.mass_matrix(q, estimate), self.robot.regressor(q, qd, qdd))
+        return -(self.gains.gamma_inv * (phi.T @ (self._bt_p @ np.concatenate([error, error_rate]))))
+
+
+class SlotineLiController(Controller):
+    """Slotine-Li adaptive control with the skew-consistent Coriolis matrix."""
+
+    name = "slotine-li"
+    adaptive = True
+
+    def _reference(self, t: float, q: np.ndarray, qd: np.ndarray):
+        q_d, qd_d, qdd_d = self.trajectory.evaluate(t)
+        lam = self.gains.slotine_lambda
+        error, error_rate = q - q_d, qd - qd_d
+        return qd_d - lam * error, qdd_d - lam * error_rate, error_rate + lam * error
+
+    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
+        qd_ref, qdd_ref, sliding = self._reference(t, q, qd)
+        y = self.robot.slotine_li_regressor(q, qd, qd_ref, qdd_ref)
+        return y @ estimate - self.gains.slotine_kd * sliding
+
+    def estimate_rate(
+        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
+    ) -> np.ndarray:
+        qd_ref, qdd_ref, sliding = self._reference(t, q, qd)
+        y = self.robot.slotine_li_regressor(q, qd, qd_ref, qdd_ref)
+        return -(self.gains.gamma_inv * (y.T @ sliding))
+
+
+_CLASSES: dict[str, type[Controller]] = {
+    c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController)
+}
+
+
+def make_controller(
+    name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+) -> Controller:
+    """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
+    if name not in _CLASSES:
+        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    return _CLASSES[name](robot, trajectory, estimate, gains)

@@ -1,0 +1,184 @@
+"""The fast engine of :func:`cablesim.simulator.simulate`: the closed loop compiled
+with numba over the generated single-state kernels.
+
+A NumPy loop spends its time in call overhead (a 6 × 6 solve costs microseconds before
+any arithmetic, and one RK stage needs a dozen such calls); compiled, one stage of the
+adaptive loop takes a few microseconds. The laws are the same as in
+:mod:`cablesim.controllers`, written out for the compiler; the reference engine is what
+the tests hold this one to. Compiled code is cached on disk (numba ``cache=True``), so
+only the first run on a machine pays the compile time.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from cablesim.controllers import (
+    AdaptiveController,
+    Controller,
+    InverseDynamicsController,
+    SlotineLiController,
+)
+from cablesim.generated import dynamics as _dyn
+from cablesim.simulator import DIVERGED_POSITION_ERROR_M, Progress, _allocate, diverged
+
+_jit = numba.njit(cache=True, nogil=True)
+_structure_matrix = _jit(_dyn.structure_matrix)
+_mass_matrix = _jit(_dyn.mass_matrix)
+_coriolis_vector = _jit(_dyn.coriolis_vector)
+_gravity_vector = _jit(_dyn.gravity_vector)
+_regressor = _jit(_dyn.regressor)
+_slotine_li_regressor = _jit(_dyn.slotine_li_regressor)
+
+INVERSE_DYNAMICS, ADAPTIVE, SLOTINE_LI = 0, 1, 2
+OK, NOT_FINITE, TOO_FAR = 0, 1, 2
+CHUNK_STEPS = 500  # steps between progress reports
+
+
+@_jit
+def _matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    out = np.zeros(a.shape[0])
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            out[i] += a[i, j] * x[j]
+    return out
+
+
+@_jit
+def _transpose_matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    out = np.zeros(a.shape[1])
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            out[j] += a[i, j] * x[i]
+    return out
+
+
+@_jit
+def _stage(kind, q, qd, est, q_d, qd_d, qdd_d, anchors_a, anchors_b, params, gravity,
+           kp, kd, bt_p, gamma_inv, lam, slotine_kd):
+    """One evaluation of the closed loop: control, plant, adaptation."""
+    structure = _structure_matrix(q, anchors_a, anchors_b)
+    error, error_rate = q - q_d, qd - qd_d
+    y_ref, sliding = np.zeros((6, 7)), np.zeros(6)
+    if kind == SLOTINE_LI:
+        qd_ref, qdd_ref = qd_d - lam * error, qdd_d - lam * error_rate
+        sliding = error_rate + lam * error
+        y_ref = _slotine_li_regressor(q, qd, qd_ref, qdd_ref, gravity)
+        wrench = _matvec(y_ref, est) - slotine_kd * sliding
+    else:
+        v = qdd_d - kd * error_rate - kp * error
+        wrench = _matvec(_regressor(q, qd, v, gravity), est)
+    tensions = np.linalg.solve(structure, wrench)
+    clamped = False
+    applied = tensions.copy()
+    for i in range(applied.size):
+        if applied[i] < 0.0:
+            applied[i] = 0.0
+            clamped = True
+    rhs = _matvec(structure, applied) - _coriolis_vector(q, qd, params) - _gravity_vector(q, params, gravity)
+    qdd = np.linalg.solve(_mass_matrix(q, params), rhs)
+    if kind == ADAPTIVE:
+        phi = np.linalg.solve(_mass_matrix(q, est), _regressor(q, qd, qdd, gravity))
+        xi = np.concatenate((error, error_rate))
+        rate = -gamma_inv * _transpose_matvec(phi, _matvec(bt_p, xi))
+    elif kind == SLOTINE_LI:
+        rate = -gamma_inv * _transpose_matvec(y_ref, sliding)
+    else:
+        rate = np.zeros(7)
+    return qdd, rate, tensions, clamped
+
+
+@_jit
+def _project(est, min_mass, min_eigenvalue):
+    est[0] = max(est[0], min_mass)
+    inertia = np.array([[est[1], est[4], est[5]], [est[4], est[2], est[6]], [est[5], est[6], est[3]]])
+    values, vectors = np.linalg.eigh(inertia)
+    if values[0] < min_eigenvalue:
+        clipped = np.maximum(values, min_eigenvalue)
+        inertia = (vectors * clipped) @ vectors.T
+        est[1], est[2], est[3] = inertia[0, 0], inertia[1, 1], inertia[2, 2]
+        est[4], est[5], est[6] = inertia[0, 1], inertia[0, 2], inertia[1, 2]
+
+
+@_jit
+def _run_steps(k_start, k_stop, kind, adaptive, dt, state, desired_q, desired_qd, desired_qdd,
+               anchors_a, anchors_b, params, gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd,
+               min_mass, min_eigenvalue, out_q, out_qd, out_tensions, out_clamped, out_estimate):
+    """Steps k_start..k_stop-1 (recording each start sample); desired_* hold the
+    trajectory at t_0, t_0 + dt/2, t_1, ... (row 2k is t_k). Returns (status, k)."""
+    q, qd, est = state[0:6].copy(), state[6:12].copy(), state[12:19].copy()
+    steps = out_q.shape[0] - 1
+    h = 0.5 * dt
+    for k in range(k_start, k_stop):
+        j = 2 * k
+        qdd1, r1, tensions, c1 = _stage(kind, q, qd, est, desired_q[j], desired_qd[j], desired_qdd[j],
+                                        anchors_a, anchors_b, params, gravity, kp, kd, bt_p,
+                                        gamma_inv, lam, slotine_kd)
+        out_q[k], out_qd[k], out_estimate[k], out_tensions[k] = q, qd, est, tensions
+        if k == steps:
+            out_clamped[k] = c1
+            break
+        v2 = qd + h * qdd1
+        qdd2, r2, _, c2 = _stage(kind, q + h * qd, v2, est + h * r1, desired_q[j + 1],
+                                 desired_qd[j + 1], desired_qdd[j + 1], anchors_a, anchors_b, params,
+                                 gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd)
+        v3 = qd + h * qdd2
+        qdd3, r3, _, c3 = _stage(kind, q + h * v2, v3, est + h * r2, desired_q[j + 1],
+                                 desired_qd[j + 1], desired_qdd[j + 1], anchors_a, anchors_b, params,
+                                 gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd)
+        v4 = qd + dt * qdd3
+        qdd4, r4, _, c4 = _stage(kind, q + dt * v3, v4, est + dt * r3, desired_q[j + 2],
+                                 desired_qd[j + 2], desired_qdd[j + 2], anchors_a, anchors_b, params,
+                                 gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd)
+        out_clamped[k] = c1 or c2 or c3 or c4
+        q = q + dt / 6 * (qd + 2 * v2 + 2 * v3 + v4)
+        qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
+        est = est + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
+        if adaptive:
+            _project(est, min_mass, min_eigenvalue)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(est))):
+            return NOT_FINITE, k + 1
+        if np.linalg.norm(q[:3] - desired_q[j + 2, :3]) > DIVERGED_POSITION_ERROR_M:
+            return TOO_FAR, k + 1
+    state[0:6] = q
+    state[6:12] = qd
+    state[12:19] = est
+    return OK, k_stop
+
+
+def _kind(controller: Controller) -> int:
+    if isinstance(controller, SlotineLiController):
+        return SLOTINE_LI
+    if isinstance(controller, AdaptiveController):
+        return ADAPTIVE
+    if isinstance(controller, InverseDynamicsController):
+        return INVERSE_DYNAMICS
+    raise ValueError(f"the fast engine does not know controller {controller.name!r}")
+
+
+def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress | None) -> dict:
+    """Simulate on the grid ``times`` and return the recorded arrays."""
+    robot, gains = controller.robot, controller.gains
+    kind = _kind(controller)
+    steps = len(times) - 1
+    stage_times = np.arange(2 * steps + 1) * (0.5 * dt)
+    desired_q, desired_qd, desired_qdd = controller.trajectory.evaluate(stage_times)
+    bt_p = controller.lyapunov[6:, :].copy() if kind == ADAPTIVE else np.zeros((6, 12))
+    state = np.concatenate([desired_q[0], desired_qd[0], controller.estimate])
+    out = _allocate(steps, robot.n_cables)
+    for k_start in range(0, steps + 1, CHUNK_STEPS):
+        status, k = _run_steps(
+            k_start, min(k_start + CHUNK_STEPS, steps + 1), kind, kind != INVERSE_DYNAMICS, dt,
+            state, desired_q, desired_qd, desired_qdd, robot.platform_anchors, robot.base_anchors,
+            robot.params, robot.gravity, gains.kp, gains.kd, bt_p, gains.gamma_inv,
+            gains.slotine_lambda, gains.slotine_kd, gains.min_mass, gains.min_inertia_eigenvalue,
+            out["q"], out["qd"], out["tensions"], out["clamped"], out["estimate"],
+        )
+        if status == NOT_FINITE:
+            raise diverged(times[k], "the state is no longer finite")
+        if status == TOO_FAR:
+            raise diverged(times[k], f"position error above {DIVERGED_POSITION_ERROR_M} m")
+        if progress is not None:
+            progress(min(1.0, k / steps))
+    return out

@@ -1,0 +1,219 @@
+"""Closed-loop simulation: a controller tracking its trajectory on the true robot.
+
+The plant always uses the robot's true parameters and cannot push on a cable: a
+commanded negative tension is clamped to zero in the plant, and every step in which
+that happened is counted. Integration is fixed-step RK4 (1 kHz by default) of the state
+[q, q̇, ρ̂]; the control is evaluated at every RK stage (not held over the step), and an
+adaptive estimate is projected back into its admissible set after each step.
+
+Two engines give the same answer (tests hold them to it):
+
+* ``"reference"``: the controller objects of :mod:`cablesim.controllers` and the
+  validated :class:`~cablesim.robot.CableRobot` methods, any number of cables;
+* ``"fast"``: :mod:`cablesim.fastsim`, the same laws compiled with numba over the
+  generated kernels, for 6 cables (about 50× faster).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cablesim.controllers import AdaptiveController, Controller, SlotineLiController
+from cablesim.robot import STRUCTURE_SINGULAR_RATIO, CableRobot
+
+# A tracking error this large is no longer tracking: stop and say so.
+DIVERGED_POSITION_ERROR_M = 10.0
+ENGINES = ("auto", "fast", "reference")
+Progress = Callable[[float], None]  # called with the fraction done, 0..1
+
+
+class SimulationDiverged(RuntimeError):
+    """The closed loop blew up; the message says when and why."""
+
+
+@dataclass
+class SimulationResult:
+    """Samples at every step k = 0..K (times t_k = k·dt)."""
+
+    robot: str
+    controller: str
+    times: np.ndarray  # (K+1,)
+    q: np.ndarray  # (K+1, 6)
+    qd: np.ndarray  # (K+1, 6)
+    q_desired: np.ndarray  # (K+1, 6)
+    qd_desired: np.ndarray  # (K+1, 6)
+    tensions: np.ndarray  # (K+1, n) commanded at t_k (before the plant's clamp at zero)
+    clamped: np.ndarray  # (K+1,) bool: the step from t_k clamped a cable in some RK stage
+    estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
+    wall_time_s: float = 0.0
+    engine: str = ""
+    labels: dict = field(default_factory=dict)
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """|c − c_d| (m) at every sample."""
+        return np.linalg.norm(self.q[:, :3] - self.q_desired[:, :3], axis=1)
+
+    @property
+    def orientation_error(self) -> np.ndarray:
+        """|Θ − Θ_d| (rad) at every sample."""
+        return np.linalg.norm(self.q[:, 3:] - self.q_desired[:, 3:], axis=1)
+
+    def summary(self) -> dict:
+        position, orientation = self.position_error, self.orientation_error
+        return {
+            "controller": self.controller,
+            "initial_estimate": self.labels.get("initial_estimate", "custom"),
+            "duration_s": float(self.times[-1]),
+            "rms_position_error_m": float(np.sqrt(np.mean(position**2))),
+            "max_position_error_m": float(position.max()),
+            "final_position_error_m": float(position[-1]),
+            "rms_orientation_error_rad": float(np.sqrt(np.mean(orientation**2))),
+            "min_tension_N": float(self.tensions.min()),
+            "max_tension_N": float(self.tensions.max()),
+            "clamped_steps": int(self.clamped.sum()),
+            "final_params": self.estimate[-1].tolist(),
+            "wall_time_s": self.wall_time_s,
+        }
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorded data, for np.savez."""
+        return {
+            "times": self.times, "q": self.q, "qd": self.qd, "q_desired": self.q_desired,
+            "qd_desired": self.qd_desired, "tensions": self.tensions, "clamped": self.clamped,
+            "estimate": self.estimate, "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+        }
+
+
+def check_trajectory(robot: CableRobot, controller: Controller, duration: float) -> None:
+    """Refuse a desired motion that crosses the Euler singularity or a pose where the
+    structure matrix loses rank: no controller can follow it there."""
+    times = np.linspace(0.0, duration, max(2, int(duration / 0.01) + 1))
+    q_d, _, _ = controller.trajectory.evaluate(times)
+    near_gimbal_lock = np.abs(np.cos(q_d[:, 4])) < 1e-3
+    if np.any(near_gimbal_lock):
+        t = times[np.argmax(near_gimbal_lock)]
+        raise ValueError(f"the trajectory reaches θ2 = ±π/2 at t = {t:.3f} s, where P(Θ) is singular")
+    singular = np.linalg.svd(robot.structure_matrix(q_d), compute_uv=False)
+    ratio = singular[:, -1] / singular[:, 0]
+    if np.any(ratio < 1e3 * STRUCTURE_SINGULAR_RATIO):
+        k = int(np.argmin(ratio))
+        raise ValueError(
+            f"the trajectory leaves the region where the structure matrix is invertible: at "
+            f"t = {times[k]:.3f} s (q = {np.round(q_d[k], 4).tolist()}) its singular values "
+            f"span a ratio of {ratio[k]:.2g}; move the path away from that pose"
+        )
+
+
+def simulate(
+    controller: Controller,
+    duration: float | None = None,
+    dt: float = 1e-3,
+    engine: str = "auto",
+    progress: Progress | None = None,
+) -> SimulationResult:
+    """Track ``controller.trajectory`` from rest on it, for ``duration`` s (default: the
+    trajectory's), with RK4 steps of ``dt``. ``engine`` is "fast", "reference" or
+    "auto" (fast where it applies: 6 cables)."""
+    robot = controller.robot
+    duration = controller.trajectory.duration if duration is None else float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be a positive number of seconds, got {duration}")
+    if not (math.isfinite(dt) and 0 < dt <= duration):
+        raise ValueError(f"dt must be positive and at most the duration, got {dt}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "auto":
+        engine = "fast" if robot.n_cables == 6 else "reference"
+    if engine == "fast" and robot.n_cables != 6:
+        raise ValueError(
+            f"the fast engine handles 6-cable robots (exact tension solve); this one has "
+            f"{robot.n_cables}: use engine='reference'"
+        )
+    check_trajectory(robot, controller, duration)
+    steps = int(round(duration / dt))
+    times = np.arange(steps + 1) * dt
+    start = time.perf_counter()
+    if engine == "fast":
+        from cablesim import fastsim
+
+        records = fastsim.run(controller, times, dt, progress)
+    else:
+        records = _run_reference(controller, times, dt, progress)
+    q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
+    return SimulationResult(
+        robot=robot.name, controller=controller.name, times=times, q_desired=q_desired,
+        qd_desired=qd_desired, wall_time_s=time.perf_counter() - start, engine=engine, **records,
+    )
+
+
+def _allocate(steps: int, n: int) -> dict[str, np.ndarray]:
+    return {
+        "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)),
+        "tensions": np.zeros((steps + 1, n)), "clamped": np.zeros(steps + 1, dtype=bool),
+        "estimate": np.zeros((steps + 1, 7)),
+    }
+
+
+def diverged(t: float, reason: str) -> SimulationDiverged:
+    return SimulationDiverged(f"the simulation diverged at t = {t:.3f} s: {reason}")
+
+
+def _run_reference(
+    controller: Controller, times: np.ndarray, dt: float, progress: Progress | None
+) -> dict[str, np.ndarray]:
+    robot = controller.robot
+    adaptive = isinstance(controller, AdaptiveController | SlotineLiController)
+    steps = len(times) - 1
+    out = _allocate(steps, robot.n_cables)
+    q, qd, _ = controller.trajectory.evaluate(0.0)
+    estimate = controller.estimate.copy()
+
+    def stage(t: float, q: np.ndarray, qd: np.ndarray, est: np.ndarray):
+        command = controller.command(t, q, qd, estimate=est)
+        applied = np.maximum(command.tensions, 0.0)
+        qdd = robot.forward_dynamics(q, qd, applied)
+        rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
+        return qdd, rate, command.tensions, bool(np.any(command.tensions < 0))
+
+    report_every = max(1, steps // 100)
+    for k in range(steps + 1):
+        t = times[k]
+        try:
+            qdd1, r1, tensions, c1 = stage(t, q, qd, estimate)
+        except ValueError as error:
+            raise diverged(t, str(error)) from error
+        out["q"][k], out["qd"][k], out["estimate"][k], out["tensions"][k] = q, qd, estimate, tensions
+        if k == steps:
+            out["clamped"][k] = c1
+            break
+        h = 0.5 * dt
+        try:
+            qdd2, r2, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
+            q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
+            qdd3, r3, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
+            q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
+            qdd4, r4, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
+        except ValueError as error:
+            raise diverged(t, str(error)) from error
+        out["clamped"][k] = c1 or c2 or c3 or c4
+        q = q + dt / 6 * (qd + 2 * (qd + h * qdd1) + 2 * qd3 + qd4)
+        qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
+        estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
+        if adaptive:
+            estimate = controller.project(estimate)
+        q_d, _, _ = controller.trajectory.evaluate(times[k + 1])
+        error = float(np.linalg.norm(q[:3] - q_d[:3]))
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))) or error > DIVERGED_POSITION_ERROR_M:
+            raise diverged(times[k + 1], f"position error {error:.3g} m (limit {DIVERGED_POSITION_ERROR_M} m)")
+        if progress is not None and k % report_every == 0:
+            progress(k / steps)
+    if progress is not None:
+        progress(1.0)
+    return out
