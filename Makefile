@@ -25,7 +25,7 @@ test-all: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 demo: $(STAMP)
-	$(BIN)/python -m cablesim demo
+	$(BIN)/cablesim reproduce --out results
 
 bench: $(STAMP)
 	$(BIN)/python -m bench

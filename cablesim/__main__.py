@@ -1,0 +1,7 @@
+"""`python -m cablesim`: the command line."""
+
+import sys
+
+from cablesim.cli import main
+
+sys.exit(main())

@@ -1,0 +1,118 @@
+"""Figures of simulation results (matplotlib, Agg backend: no screen needed)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from cablesim.robot import PARAM_NAMES
+from cablesim.simulator import SimulationResult
+
+AXES = ("x", "y", "z")
+ANGLES = ("θ1", "θ2", "θ3")
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+    return path
+
+
+def tracking(results: Sequence[SimulationResult], labels: Sequence[str], path: Path, title: str) -> Path:
+    """Desired and actual path seen from above, and x, y, z and the angles over time."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(11, 6.5))
+    top = fig.add_subplot(1, 2, 1)
+    reference = results[0]
+    top.plot(reference.q_desired[:, 0], reference.q_desired[:, 1], "k--", lw=2, label="desired")
+    for result, label in zip(results, labels, strict=True):
+        top.plot(result.q[:, 0], result.q[:, 1], lw=1.2, label=label)
+    top.set(xlabel="x (m)", ylabel="y (m)", title="path seen from above", aspect="equal")
+    top.legend(loc="best", fontsize=8)
+    for row, (index, name, unit, scale) in enumerate(
+        [(0, "x", "m", 1.0), (1, "y", "m", 1.0), (2, "z", "m", 1.0), (3, "θ1..θ3", "deg", 180 / np.pi)]
+    ):
+        ax = fig.add_subplot(4, 2, 2 * row + 2)
+        columns = [index] if index < 3 else [3, 4, 5]
+        for column in columns:
+            ax.plot(reference.times, scale * reference.q_desired[:, column], "k--", lw=1.5)
+            for result in results:
+                ax.plot(result.times, scale * result.q[:, column], lw=1)
+        ax.set_ylabel(f"{name} ({unit})")
+        if row == 3:
+            ax.set_xlabel("time (s)")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def errors(results: Sequence[SimulationResult], labels: Sequence[str], path: Path, title: str) -> Path:
+    """Position and orientation errors over time, per axis and in norm (log scale)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
+    for result, label in zip(results, labels, strict=True):
+        axes[0, 0].semilogy(result.times, np.maximum(result.position_error, 1e-12), label=label)
+        axes[1, 0].semilogy(result.times, np.maximum(result.orientation_error, 1e-12), label=label)
+    axes[0, 0].set(ylabel="|c − c_d| (m)", title="position error")
+    axes[1, 0].set(ylabel="|Θ − Θ_d| (rad)", xlabel="time (s)", title="orientation error")
+    last = results[-1]
+    for k, name in enumerate(AXES):
+        axes[0, 1].plot(last.times, 1e3 * (last.q[:, k] - last.q_desired[:, k]), label=name)
+    for k, name in enumerate(ANGLES):
+        axes[1, 1].plot(last.times, np.degrees(last.q[:, 3 + k] - last.q_desired[:, 3 + k]), label=name)
+    axes[0, 1].set(ylabel="error (mm)", title=f"components, {labels[-1]}")
+    axes[1, 1].set(ylabel="error (deg)", xlabel="time (s)")
+    for ax in axes.flat:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def tensions(result: SimulationResult, path: Path, title: str,
+             limits: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(10, 5))
+    for i in range(result.tensions.shape[1]):
+        ax.plot(result.times, result.tensions[:, i], lw=1, label=f"u{i + 1}")
+    ax.axhline(0.0, color="k", lw=0.8)
+    if limits is not None:
+        lower, upper = limits
+        ax.axhline(float(np.min(lower)), color="r", ls=":", lw=1, label="limits")
+        if np.all(np.isfinite(upper)) and np.max(upper) < 3 * result.tensions.max():
+            ax.axhline(float(np.max(upper)), color="r", ls=":", lw=1)
+    clamped = int(result.clamped.sum())
+    ax.set(xlabel="time (s)", ylabel="tension (N)",
+           title=f"{title}  (min {result.tensions.min():.2f} N, clamped steps {clamped})")
+    ax.grid(True, alpha=0.3)
+    ax.legend(ncol=4, fontsize=8)
+    return _save(fig, path)
+
+
+def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, title: str) -> Path:
+    """ρ̂ over time against the true ρ (dashed)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    axes[0].plot(result.times, result.estimate[:, 0], label="m̂")
+    axes[0].axhline(true_params[0], color="k", ls="--", label="true m")
+    axes[0].set(xlabel="time (s)", ylabel="mass (kg)", title="mass estimate")
+    for k in range(1, 7):
+        (line,) = axes[1].plot(result.times, result.estimate[:, k], label=PARAM_NAMES[k])
+        axes[1].axhline(true_params[k], color=line.get_color(), ls="--", lw=0.8)
+    axes[1].set(xlabel="time (s)", ylabel="inertia (kg·m²)", title="inertia estimates (dashed: true)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=2)
+    fig.suptitle(title)
+    return _save(fig, path)
