@@ -239,6 +239,14 @@ def _trajectory(read: _Reader, table: dict) -> Trajectory:
         read.problem("trajectory.kind", f"expected one of {sorted(KINDS)}, got {kind!r}")
         return PaperTrajectory()
     field = "trajectory"
+    allowed = {
+        "paper": {"duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"},
+        "min-jerk": {"start", "goal", "duration"},
+        "circle": {"center", "radius", "period", "duration", "orientation"},
+    }[kind]
+    unknown = sorted(set(table) - allowed - {"kind"})
+    if unknown:
+        read.problem(field, f"keys {unknown} do not belong to kind {kind!r}; expected {sorted(allowed)}")
     if kind == "paper":
         defaults = PaperTrajectory()
         return PaperTrajectory(

@@ -128,9 +128,15 @@ class Controller:
         qd = checks.vector_or_batch("qd", qd, 6, "the measured velocity")
         wrench = self.wrench(t, q, qd, self._estimate(estimate))
         robot = self.robot
+        structure = robot.structure_matrix(q)
+        if robot.tension_method == "exact":
+            # The solve as it is: a negative tension is a cable asked to push, for the
+            # plant (or the user) to see, not something to clip away here.
+            tensions = np.linalg.solve(structure, wrench)
+            within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
+            return Command(tensions, wrench, bool(within))
         result = distribute_tensions(
-            robot.structure_matrix(q), wrench, robot.tension_min, robot.tension_max,
-            method=robot.tension_method,
+            structure, wrench, robot.tension_min, robot.tension_max, method=robot.tension_method
         )
         return Command(result.tensions, wrench, bool(result.feasible))
 

@@ -1,0 +1,113 @@
+"""The command line end to end, in temporary folders."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cablesim.cli import SCENARIOS, main
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+SUMMARY_KEYS = {
+    "controller", "initial_estimate", "duration_s", "rms_position_error_m", "max_position_error_m",
+    "final_position_error_m", "rms_orientation_error_rad", "min_tension_N", "max_tension_N",
+    "clamped_steps", "final_params", "wall_time_s",
+}
+
+
+def assert_png(path):
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, path
+
+
+def assert_summary_matches_data(scenario, data):
+    error = np.linalg.norm(data["q"][:, :3] - data["q_desired"][:, :3], axis=1)
+    assert scenario["rms_position_error_m"] == pytest.approx(np.sqrt(np.mean(error**2)), rel=1e-12)
+    assert scenario["max_position_error_m"] == pytest.approx(error.max(), rel=1e-12)
+    assert scenario["final_position_error_m"] == pytest.approx(error[-1], rel=1e-12, abs=1e-15)
+    assert scenario["min_tension_N"] == pytest.approx(data["tensions"].min(), rel=1e-12)
+    assert scenario["max_tension_N"] == pytest.approx(data["tensions"].max(), rel=1e-12)
+    assert scenario["clamped_steps"] == int(data["clamped"].sum())
+    assert scenario["final_params"] == pytest.approx(data["estimate"][-1].tolist(), rel=1e-12)
+    assert scenario["duration_s"] == pytest.approx(data["times"][-1])
+
+
+def test_reproduce_writes_the_papers_figures_data_and_summary(tmp_path):
+    out = tmp_path / "results"
+    assert main(["reproduce", "--out", str(out)]) == 0
+    for k in range(4, 11):
+        assert_png(out / f"fig{k:02d}.png")
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["scenarios"]) == set(SCENARIOS)
+    for key, scenario in summary["scenarios"].items():
+        assert set(scenario) >= SUMMARY_KEYS
+        assert_summary_matches_data(scenario, np.load(out / f"{key}.npz"))
+    assert summary["scenarios"]["adaptive_uncertain"]["final_position_error_m"] < 1e-3
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_simulate_with_a_robot_file(tmp_path):
+    robot = tmp_path / "mine.toml"
+    from importlib import resources
+
+    robot.write_text((resources.files("cablesim") / "robots" / "default.toml").read_text()
+                     .replace("mass = 15.0", "mass = 12.0"))
+    out = tmp_path / "run"
+    code = main(["simulate", "--robot", str(robot), "--controller", "slotine-li",
+                 "--estimate", "table2", "--duration", "2", "--out", str(out)])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    (key, scenario), = summary["scenarios"].items()
+    assert key == "slotine_li_uncertain" and scenario["controller"] == "slotine-li"
+    assert_summary_matches_data(scenario, np.load(out / f"{key}.npz"))
+    assert abs(scenario["final_params"][0] - 12.0) < 1.0
+    for name in ("tracking", "errors", "tensions", "estimates"):
+        assert_png(out / f"{name}.png")
+
+
+def test_broken_robot_file_is_reported_with_every_problem(tmp_path, capsys):
+    robot = tmp_path / "broken.toml"
+    robot.write_text('[platform]\nmass = -1\ninertia = {xx = 1, yy = 1, zz = "big", xy = 0, xz = 0, yz = 0}\n'
+                     '[[cables]]\nplatform_anchor = [0, 0]\nbase_anchor = [1, 2, 3]\n')
+    code = main(["simulate", "--robot", str(robot), "--controller", "adaptive", "--out",
+                 str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    for expected in ("platform.mass", "platform.inertia.zz", "cables[0].platform_anchor", "at least 6"):
+        assert expected in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("good")
+    robot = tmp_path / "unstable.toml"
+    from importlib import resources
+
+    text = (resources.files("cablesim") / "robots" / "default.toml").read_text()
+    head, rest = text.split("[trajectory]")
+    robot.write_text(head + '[trajectory]\nkind = "min-jerk"\nstart = [0, 0, 1, 0, 0, 0]\n'
+                     'goal = [0, 0, 2.9, 0, 0, 0]\nduration = 2.0\n[wrench_box]' + rest.split("[wrench_box]")[1])
+    code = main(["simulate", "--robot", str(robot), "--controller", "adaptive", "--out", str(out)])
+    assert code == 2
+    assert "structure matrix is invertible" in capsys.readouterr().err
+    assert (out / "summary.json").read_text() == "good"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "unstable.toml"]
+
+
+def test_unknown_controller_and_help():
+    bad = subprocess.run([sys.executable, "-m", "cablesim", "simulate", "--controller", "pid", "--out", "x"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "invalid choice: 'pid'" in bad.stderr
+    helped = subprocess.run([sys.executable, "-m", "cablesim", "--help"], capture_output=True, text=True)
+    assert helped.returncode == 0
+    for command in ("reproduce", "simulate", "workspace", "robots"):
+        assert command in helped.stdout
+
+
+def test_robots_lists_the_built_in_robots(capsys):
+    assert main(["robots"]) == 0
+    assert "default" in capsys.readouterr().out

@@ -1,0 +1,112 @@
+"""Controllers: the Lyapunov matrix, projection, and use in a hand-written loop."""
+
+import numpy as np
+import pytest
+
+from cablesim import config
+from cablesim.controllers import (
+    AdaptiveController,
+    InverseDynamicsController,
+    SlotineLiController,
+    error_dynamics_matrix,
+    lyapunov_matrix,
+    make_controller,
+    project_estimate,
+)
+from cablesim.robot import inertia_matrix
+from cablesim.simulator import simulate
+from cablesim.trajectories import PaperTrajectory
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return config.load()
+
+
+def test_lyapunov_solution_satisfies_its_equation(cfg):
+    g = cfg.gains
+    p = lyapunov_matrix(g.kp, g.kd, g.lyapunov_q)
+    a = error_dynamics_matrix(g.kp, g.kd)
+    residual = a.T @ p + p @ a + np.diag(g.lyapunov_q)
+    assert np.abs(residual).max() < 1e-9 * np.abs(p).max()
+    assert np.linalg.eigvalsh(p).min() > 0
+
+
+@pytest.mark.parametrize("kp, kd", [(-100.0, 20.0), (100.0, 0.0), (100.0, -5.0)])
+def test_gains_without_a_lyapunov_solution_are_refused(cfg, kp, kd):
+    with pytest.raises(ValueError, match="stable"):
+        lyapunov_matrix(np.full(6, kp), np.full(6, kd), cfg.gains.lyapunov_q)
+
+
+def test_projection_keeps_the_estimated_mass_matrix_invertible_from_the_edge(cfg):
+    g = cfg.gains
+    # At the edge of the admissible set, then pushed out of it by an update.
+    edge = np.array([g.min_mass, g.min_inertia_eigenvalue, 1.0, 1.0, 0.0, 0.0, 0.0])
+    controller = AdaptiveController(cfg.robot, cfg.trajectory, edge, g)
+    controller.estimate = edge.copy()
+    outward = np.array([-5.0, -3.0, 0.0, 0.0, 2.0, 0.0, 0.0])
+    projected = controller.project(edge + outward)
+    assert projected[0] >= g.min_mass
+    assert np.linalg.eigvalsh(inertia_matrix(projected)).min() >= g.min_inertia_eigenvalue * (1 - 1e-9)
+    mass = cfg.robot.mass_matrix(np.array([0.1, 0.0, 1.0, 0.05, -0.05, 0.1]), projected)
+    assert np.isfinite(np.linalg.cond(mass)) and np.linalg.cond(mass) < 1e8
+    # Projection leaves admissible estimates alone.
+    inside = cfg.robot.params
+    assert np.array_equal(project_estimate(inside, g.min_mass, g.min_inertia_eigenvalue), inside)
+
+
+def test_table2_read_with_the_textbook_sign_is_singular_and_gets_projected(cfg):
+    textbook = np.array([1.0, 2.0, 2.0, 2.0, -1.0, -1.0, -1.0])  # −Ixy convention: eigenvalues 0, 3, 3
+    assert np.linalg.eigvalsh(inertia_matrix(textbook)).min() < 1e-12
+    controller = AdaptiveController(cfg.robot, cfg.trajectory, textbook, cfg.gains)
+    assert np.linalg.eigvalsh(inertia_matrix(controller.estimate)).min() >= 1e-3 * (1 - 1e-9)
+
+
+def test_controllers_in_a_hand_written_loop_give_the_simulators_tensions(cfg):
+    for name in ("inverse-dynamics", "adaptive", "slotine-li"):
+        law = make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+        result = simulate(law, duration=0.3)
+        for k in (0, 57, 300):
+            command = law.command(result.times[k], result.q[k], result.qd[k], estimate=result.estimate[k])
+            np.testing.assert_allclose(command.tensions, result.tensions[k], rtol=1e-9, atol=1e-9)
+
+
+def test_adaptive_controller_learns_in_a_users_own_loop(cfg):
+    """Explicit-Euler loop written by a user, measuring q̈ from the plant."""
+    robot = cfg.robot
+    law = AdaptiveController(robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    dt = 1e-3
+    q, qd, _ = cfg.trajectory.evaluate(0.0)
+    for k in range(3000):
+        t = k * dt
+        command = law.command(t, q, qd)
+        qdd = robot.forward_dynamics(q, qd, np.maximum(command.tensions, 0))
+        law.update(t, q, qd, qdd, dt)
+        q, qd = q + dt * qd, qd + dt * qdd
+    assert abs(law.estimate[0] - 15.0) < 0.5  # from 1 kg
+    q_d, _, _ = cfg.trajectory.evaluate(3000 * dt)
+    assert np.linalg.norm(q[:3] - q_d[:3]) < 5e-3
+
+
+def test_negative_tension_is_reported_not_dropped(cfg):
+    # Asking the suspended robot to fall faster than gravity needs cables that push.
+    falling = PaperTrajectory(center=(0.0, 0.0, 1.0), radius=0.0)
+    law = InverseDynamicsController(cfg.robot, falling, cfg.robot.params, cfg.gains)
+    q, qd, _ = falling.evaluate(0.0)
+    q = q + np.array([0.0, 0.0, 1.0, 0, 0, 0])  # 1 m above the path: v asks for -100 m/s² - ...
+    command = law.command(0.0, q, qd)
+    assert command.negative_cables.size > 0
+    assert not command.feasible
+    assert command.tensions.min() < 0
+
+
+def test_slotine_li_estimate_rate_is_zero_on_the_reference():
+    cfg = config.load()
+    law = SlotineLiController(cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    q, qd, qdd = cfg.trajectory.evaluate(2.0)
+    assert np.allclose(law.estimate_rate(2.0, q, qd, qdd, law.estimate), 0.0)
+
+
+def test_unknown_controller_is_refused(cfg):
+    with pytest.raises(ValueError, match="unknown controller 'pid'.*adaptive"):
+        make_controller("pid", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)

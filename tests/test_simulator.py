@@ -1,0 +1,95 @@
+"""Closed-loop simulation: the paper's results, measured, and both engines in agreement."""
+
+import numpy as np
+import pytest
+
+from cablesim import config
+from cablesim.controllers import make_controller
+from cablesim.simulator import SimulationDiverged, simulate
+from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return config.load()
+
+
+def run(cfg, name, estimate, **kwargs):
+    trajectory = kwargs.pop("trajectory", cfg.trajectory)
+    gains = kwargs.pop("gains", cfg.gains)
+    law = make_controller(name, cfg.robot, trajectory, estimate, gains)
+    return simulate(law, **kwargs)
+
+
+@pytest.mark.parametrize("name", ["inverse-dynamics", "adaptive", "slotine-li"])
+def test_fast_engine_agrees_with_reference_engine(cfg, name):
+    fast = run(cfg, name, cfg.estimate, duration=0.4, engine="fast")
+    reference = run(cfg, name, cfg.estimate, duration=0.4, engine="reference")
+    for field in ("q", "qd", "tensions", "estimate"):
+        np.testing.assert_allclose(getattr(fast, field), getattr(reference, field), rtol=1e-9, atol=1e-9)
+    assert np.array_equal(fast.clamped, reference.clamped)
+
+
+def test_inverse_dynamics_with_true_parameters_tracks_exactly(cfg):
+    result = run(cfg, "inverse-dynamics", cfg.robot.params)
+    assert result.position_error.max() < 1e-6
+    assert result.tensions.min() > 0
+
+
+def test_inverse_dynamics_with_table2_sags(cfg):
+    result = run(cfg, "inverse-dynamics", cfg.estimate)
+    sag = result.q_desired[-1, 2] - result.q[-1, 2]
+    assert sag > 1.0
+    # The static sag of the 1 kg estimate: (m - m̂) g / (m̂ K_P), an independent formula.
+    assert sag == pytest.approx((15.0 - 1.0) * 9.81 / (1.0 * 100.0), rel=0.01)
+
+
+@pytest.mark.parametrize("name", ["adaptive", "slotine-li"])
+def test_adaptive_laws_from_table2_converge(cfg, name):
+    result = run(cfg, name, cfg.estimate)
+    summary = result.summary()
+    assert summary["final_position_error_m"] < 1e-3
+    assert abs(summary["final_params"][0] - 15.0) < 0.15
+    assert summary["min_tension_N"] > 0 and summary["clamped_steps"] == 0
+
+
+def test_adaptive_error_shrinks_over_a_short_horizon(cfg):
+    result = run(cfg, "adaptive", cfg.estimate, duration=3.0)
+    early = result.position_error[result.times < 0.5].max()
+    late = result.position_error[result.times > 2.5].max()
+    assert late < 0.05 * early
+
+
+def test_plant_clamps_negative_tensions_and_counts_them(cfg):
+    # DEFAULT_ROBOT.md: at 20° amplitude a cable would have to push (-8 N).
+    steep = PaperTrajectory(amplitude_deg=20.0)
+    fast = run(cfg, "inverse-dynamics", cfg.robot.params, trajectory=steep, duration=4.0)
+    assert fast.tensions.min() < 0
+    assert fast.clamped.sum() > 0
+    assert fast.clamped.sum() >= np.sum(np.any(fast.tensions < 0, axis=1))
+
+
+def test_a_diverging_run_stops_and_says_when(cfg):
+    stiff = cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
+    with pytest.raises(SimulationDiverged, match=r"diverged at t = \d+\.\d+ s"):
+        run(cfg, "inverse-dynamics", cfg.robot.params, gains=stiff, dt=0.01, duration=2.0)
+
+
+def test_trajectory_through_a_singular_structure_matrix_is_refused(cfg):
+    # Platform anchors sit 0.1 m above C: at z = 2.9 every cable is horizontal.
+    up = MinimumJerkMove(start=(0, 0, 1.0, 0, 0, 0), goal=(0, 0, 2.9, 0, 0, 0), duration=2.0)
+    with pytest.raises(ValueError, match="structure matrix is invertible"):
+        run(cfg, "adaptive", cfg.estimate, trajectory=up)
+
+
+def test_trajectory_through_gimbal_lock_is_refused(cfg):
+    tilt = MinimumJerkMove(start=(0, 0, 1.0, 0, 0, 0), goal=(0, 0, 1.0, 0, np.pi / 2, 0), duration=2.0)
+    with pytest.raises(ValueError, match="θ2 = ±π/2"):
+        run(cfg, "inverse-dynamics", cfg.estimate, trajectory=tilt)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration"),
+                                           ({"engine": "gpu"}, "engine")])
+def test_bad_run_settings_are_refused(cfg, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        run(cfg, "adaptive", cfg.estimate, **kwargs)
