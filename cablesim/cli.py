@@ -107,7 +107,7 @@ def reproduce(args: argparse.Namespace) -> None:
                for key, (controller, estimate) in SCENARIOS.items()}
     with atomic_directory(Path(args.out)) as out:
         for key, result in results.items():
-            np.savez_compressed(out / f"{key}.npz", **result.arrays())
+            np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]
         inverse, adaptive = results["inverse_dynamics_uncertain"], results["adaptive_uncertain"]
         figures = [
@@ -139,7 +139,7 @@ def simulate_command(args: argparse.Namespace) -> None:
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = _run(cfg, args.controller, args.estimate, args.duration, args.dt, args.engine, key)
     with atomic_directory(Path(args.out)) as out:
-        np.savez_compressed(out / f"{key}.npz", **result.arrays())
+        np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
         figures = [
             plots.tracking([result], [args.controller], out / "tracking.png", title),

@@ -223,8 +223,8 @@ def _gains(read: _Reader, table: dict) -> ControlGains:
         for key, size in sizes.items()
     }
     scalars = {
-        key: read.number(table, key, f"control.{key}", default=DEFAULT_GAINS[key], minimum=0.0,
-                         exclusive=True)
+        key: read.number(table, key, f"control.{key}", default=float(DEFAULT_GAINS[key]),  # type: ignore[arg-type]
+                         minimum=0.0, exclusive=True)
         for key in ("min_mass", "min_inertia_eigenvalue")
     }
     unknown = sorted(set(table) - set(sizes) - set(scalars))

@@ -164,7 +164,10 @@ def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress
     steps = len(times) - 1
     stage_times = np.arange(2 * steps + 1) * (0.5 * dt)
     desired_q, desired_qd, desired_qdd = controller.trajectory.evaluate(stage_times)
-    bt_p = controller.lyapunov[6:, :].copy() if kind == ADAPTIVE else np.zeros((6, 12))
+    # Bᵀ P_L of the paper's law, B = [0; I]; unused by the other laws.
+    bt_p = np.zeros((6, 12))
+    if isinstance(controller, AdaptiveController):
+        bt_p = controller.lyapunov[6:, :].copy()
     state = np.concatenate([desired_q[0], desired_qd[0], controller.estimate])
     out = _allocate(steps, robot.n_cables)
     for k_start in range(0, steps + 1, CHUNK_STEPS):

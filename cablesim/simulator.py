@@ -209,9 +209,12 @@ def _run_reference(
         if adaptive:
             estimate = controller.project(estimate)
         q_d, _, _ = controller.trajectory.evaluate(times[k + 1])
-        error = float(np.linalg.norm(q[:3] - q_d[:3]))
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))) or error > DIVERGED_POSITION_ERROR_M:
-            raise diverged(times[k + 1], f"position error {error:.3g} m (limit {DIVERGED_POSITION_ERROR_M} m)")
+        distance = float(np.linalg.norm(q[:3] - q_d[:3]))
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            raise diverged(times[k + 1], "the state is no longer finite")
+        if distance > DIVERGED_POSITION_ERROR_M:
+            limit = DIVERGED_POSITION_ERROR_M
+            raise diverged(times[k + 1], f"position error {distance:.3g} m (limit {limit} m)")
         if progress is not None and k % report_every == 0:
             progress(k / steps)
     if progress is not None:

@@ -104,7 +104,9 @@ def render_all() -> dict[str, str]:
         name: render_module(functions, docstring=doc, script=SCRIPT)
         for name, (doc, functions) in MODULES.items()
     }
-    files["__init__.py"] = render_module([], docstring=PACKAGE_DOC, script=SCRIPT, template="package.py.jinja")
+    files["__init__.py"] = render_module(
+        [], docstring=PACKAGE_DOC, script=SCRIPT, template="package.py.jinja"
+    )
     return files
 
 

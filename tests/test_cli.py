@@ -89,8 +89,9 @@ def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
 
     text = (resources.files("cablesim") / "robots" / "default.toml").read_text()
     head, rest = text.split("[trajectory]")
+    tail = rest.split("[wrench_box]")[1]
     robot.write_text(head + '[trajectory]\nkind = "min-jerk"\nstart = [0, 0, 1, 0, 0, 0]\n'
-                     'goal = [0, 0, 2.9, 0, 0, 0]\nduration = 2.0\n[wrench_box]' + rest.split("[wrench_box]")[1])
+                     'goal = [0, 0, 2.9, 0, 0, 0]\nduration = 2.0\n[wrench_box]' + tail)
     code = main(["simulate", "--robot", str(robot), "--controller", "adaptive", "--out", str(out)])
     assert code == 2
     assert "structure matrix is invertible" in capsys.readouterr().err
