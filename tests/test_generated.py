@@ -1,0 +1,203 @@
+"""Tier 2: the generated code (cablesim.generated) equals the SymPy expressions of
+derive.model at seeded random states.
+
+The reference is the SymPy expression evaluated by mpmath at 30 significant digits from
+the same double-precision inputs; the generated code must agree to ~1e-12 relative. The
+table SPEC below says, independently of derive/build.py, which expression each generated
+function must compute, so a function wired to the wrong expression fails too.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cache
+from types import ModuleType
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+from cablesim.generated import dynamics, kinematics, newton_euler
+
+from derive import model
+
+DIGITS = 30
+RTOL = 1e-12
+
+# Argument name -> the symbols it binds, in order.
+SYMBOLS = {
+    "q": tuple(model.q),
+    "qd": tuple(model.qd),
+    "qdd": tuple(model.qdd),
+    "qd_ref": tuple(model.qd_ref),
+    "qdd_ref": tuple(model.qdd_ref),
+    "params": tuple(model.rho),
+    "gravity": (model.gravity,),
+    "platform_anchors": tuple(model.anchor_platform),
+    "base_anchors": tuple(model.anchor_base),
+}
+CABLES = ("platform_anchors", "base_anchors")
+GEOMETRY = ("q", *CABLES)
+
+
+@dataclass(frozen=True)
+class Spec:
+    module: ModuleType
+    name: str
+    expression: sp.Matrix
+    arguments: tuple[str, ...]
+    layout: str | None = None  # per cable: "columns" (6, n) or "rows" (n, 3)
+
+
+G, NE = model.generalised, model.newton_euler
+SPEC = [
+    Spec(kinematics, "rotation_matrix", model.rotation, ("q",)),
+    Spec(kinematics, "euler_rate_matrix", model.euler_rate, ("q",)),
+    Spec(kinematics, "euler_rate_matrix_dot", model.euler_rate_dot, ("q", "qd")),
+    Spec(kinematics, "angular_velocity", model.omega, ("q", "qd")),
+    Spec(kinematics, "cable_vectors", model.cable_vector, GEOMETRY, "rows"),
+    Spec(kinematics, "cable_unit_vectors", model.cable_unit, GEOMETRY, "rows"),
+    Spec(dynamics, "structure_matrix", G.structure_column, GEOMETRY, "columns"),
+    Spec(dynamics, "mass_matrix", G.mass_matrix, ("q", "params")),
+    Spec(dynamics, "coriolis_vector", G.coriolis_vector, ("q", "qd", "params")),
+    Spec(dynamics, "coriolis_matrix", model.coriolis_matrix, ("q", "qd", "params")),
+    Spec(dynamics, "gravity_vector", G.gravity_vector, ("q", "params", "gravity")),
+    Spec(dynamics, "regressor", model.regressor, ("q", "qd", "qdd", "gravity")),
+    Spec(dynamics, "slotine_li_regressor", model.slotine_li_regressor,
+         ("q", "qd", "qd_ref", "qdd_ref", "gravity")),
+    Spec(dynamics, "mechanical_energy", sp.Matrix([model.kinetic_energy, model.potential_energy]),
+         ("q", "qd", "params", "gravity")),
+    Spec(newton_euler, "structure_matrix", NE.structure_column, GEOMETRY, "columns"),
+    Spec(newton_euler, "mass_matrix", NE.mass_matrix, ("q", "params")),
+    Spec(newton_euler, "coriolis_vector", NE.coriolis_vector, ("q", "qd", "params")),
+]
+IDS = [f"{s.module.__name__.rsplit('.', 1)[-1]}.{s.name}" for s in SPEC]
+
+
+@cache
+def _reference_function(index: int) -> Callable[..., sp.Matrix]:
+    spec = SPEC[index]
+    symbols = [s for a in spec.arguments for s in SYMBOLS[a]]
+    return sp.lambdify(symbols, spec.expression, modules="mpmath", cse=True)
+
+
+def reference(index: int, values: dict[str, np.ndarray]) -> np.ndarray:
+    """The expression at one state, computed with 30 digits, rounded to double at the end."""
+    spec = SPEC[index]
+    fn = _reference_function(index)
+
+    def flat(names: tuple[str, ...], cable: int | None = None) -> list:
+        out: list[mpmath.mpf] = []
+        for name in names:
+            value = np.atleast_1d(values[name] if cable is None or name not in CABLES
+                                  else values[name][cable])
+            out.extend(mpmath.mpf(float(v)) for v in value)
+        return out
+
+    with mpmath.workdps(DIGITS):
+        if spec.layout is None:
+            return np.array(fn(*flat(spec.arguments)).tolist(), dtype=float).reshape(
+                spec.expression.shape if spec.expression.cols > 1 else (-1,))
+        n = values["platform_anchors"].shape[0]
+        cols = [np.array(fn(*flat(spec.arguments, i)).tolist(), dtype=float).ravel()
+                for i in range(n)]
+    stacked = np.array(cols)  # (n, rows)
+    return stacked.T if spec.layout == "columns" else stacked
+
+
+def assert_matches(actual: np.ndarray, expected: np.ndarray) -> None:
+    assert actual.shape == expected.shape
+    scale = max(1.0, float(np.max(np.abs(expected))))
+    np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=RTOL * scale)
+
+
+def random_values(sample, n: int, size: int | None = None) -> dict[str, np.ndarray]:
+    a, b = sample.geometry(n)
+    values = {
+        "q": sample.pose(size),
+        "qd": sample.velocity(size),
+        "qdd": sample.velocity(size, scale=3.0),
+        "qd_ref": sample.velocity(size),
+        "qdd_ref": sample.velocity(size, scale=3.0),
+        "params": (sample.params() if size is None
+                   else np.array([sample.params() for _ in range(size)])),
+        "gravity": np.array(sample.rng.uniform(1.0, 12.0)),
+        "platform_anchors": a,
+        "base_anchors": b,
+    }
+    return values
+
+
+def call(fn: Callable[..., np.ndarray], spec: Spec, values: dict[str, np.ndarray]) -> np.ndarray:
+    kwargs: dict[str, object] = {name: values[name] for name in spec.arguments}
+    if "gravity" in kwargs:
+        kwargs["gravity"] = float(values["gravity"])
+    return fn(**kwargs)
+
+
+def one_state(values: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:
+    out = dict(values)
+    for name in ("q", "qd", "qdd", "qd_ref", "qdd_ref"):
+        out[name] = values[name][k]
+    if values["params"].ndim == 2:
+        out["params"] = values["params"][k]
+    return out
+
+
+# ------------------------------------------------------------------------- tests
+def test_every_generated_function_is_specified():
+    for module in (kinematics, dynamics, newton_euler):
+        specified = {s.name for s in SPEC if s.module is module}
+        expected = {name for s in specified for name in (s, f"{s}_batch")}
+        assert set(module.__all__) == expected, module.__name__
+
+
+@pytest.mark.parametrize("index", range(len(SPEC)), ids=IDS)
+def test_signature_order(index):
+    spec = SPEC[index]
+    for suffix in ("", "_batch"):
+        fn = getattr(spec.module, spec.name + suffix)
+        assert tuple(inspect.signature(fn).parameters) == spec.arguments
+
+
+@pytest.mark.parametrize("n", [6, 8])
+@pytest.mark.parametrize("index", range(len(SPEC)), ids=IDS)
+def test_single_state_matches_sympy(index, n, sample):
+    spec = SPEC[index]
+    fn = getattr(spec.module, spec.name)
+    for _ in range(4):
+        values = random_values(sample, n)
+        assert_matches(call(fn, spec, values), reference(index, values))
+
+
+BATCH_CASES = [
+    pytest.param(index, shape, id=f"{IDS[index]}-params_{shape}")
+    for index, spec in enumerate(SPEC)
+    for shape in (("shared", "per_state") if "params" in spec.arguments else ("shared",))
+]
+
+
+@pytest.mark.parametrize("n", [6, 8])
+@pytest.mark.parametrize(("index", "params_shape"), BATCH_CASES)
+def test_batch_matches_sympy(index, params_shape, n, sample):
+    """params as (7,) shared by the batch, and (where a function takes them) as (N, 7)."""
+    spec = SPEC[index]
+    size = 5
+    values = random_values(sample, n, size)
+    if params_shape == "shared":
+        values["params"] = values["params"][0]  # (7,) shared by the batch
+    out = call(getattr(spec.module, spec.name + "_batch"), spec, values)
+    expected = np.array([reference(index, one_state(values, k)) for k in range(size)])
+    assert_matches(out, expected)
+
+
+@pytest.mark.parametrize("index", range(len(SPEC)), ids=IDS)
+def test_batch_of_one_and_extreme_angles(index, sample):
+    """A batch of one state, and angles near (not at) the Euler singularity and past ±π."""
+    spec = SPEC[index]
+    values = random_values(sample, 7, 1)
+    values["q"][0, 3:] = [3.0, 1.5, -4.0]
+    out = call(getattr(spec.module, spec.name + "_batch"), spec, values)
+    assert_matches(out[0], reference(index, one_state(values, 0)))
