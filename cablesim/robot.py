@@ -78,8 +78,8 @@ class CableRobot:
             )
         if a.shape[0] < 6:
             raise ValueError(
-                f"a spatial cable robot needs at least 6 cables to control 6 degrees of freedom, "
-                f"got {a.shape[0]}"
+                f"platform_anchors and base_anchors have {a.shape[0]} rows, but a spatial cable "
+                "robot needs at least 6 cables to control 6 degrees of freedom"
             )
         _no_duplicate_cables(a, b)
         rho = checks.params("params", params)
@@ -101,6 +101,11 @@ class CableRobot:
             )
         if np.any(self.tension_min < 0):
             raise ValueError("tension_min must be ≥ 0: a cable cannot push")
+        if n > 6 and not np.all(np.isfinite(self.tension_max)):
+            raise ValueError(
+                f"tension_max must be finite for a robot with {n} > 6 cables: the distribution "
+                "of a redundant robot aims at the middle of the tension limits"
+            )
         method = tension_method or ("exact" if n == 6 else "closed-form")
         if method == "exact" and n != 6:
             raise ValueError(f'tension_method "exact" needs exactly 6 cables, this robot has {n}')
@@ -116,10 +121,15 @@ class CableRobot:
         return int(self.platform_anchors.shape[0])
 
     # ------------------------------------------------------------------ checks
-    def _params(self, params: ArrayLike | None) -> np.ndarray:
+    def _params(self, params: ArrayLike | None, q: np.ndarray) -> np.ndarray:
+        """ρ for a call with poses q: (7,) for any q, or (N, 7) with a batch of N poses."""
         if params is None:
             return self.params
-        return checks.vector_or_batch("params", params, 7, "[m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
+        rho = checks.vector_or_batch("params", params, 7, "[m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
+        if rho.ndim == 2 and (q.ndim != 2 or rho.shape[0] != q.shape[0]):
+            expected = f"(7,) or ({q.shape[0]}, 7)" if q.ndim == 2 else "(7,) for a single pose"
+            raise ValueError(f"params must have shape {expected}, one set per pose; got {rho.shape}")
+        return rho
 
     @staticmethod
     def _states(**named: ArrayLike) -> list[np.ndarray]:
@@ -166,23 +176,23 @@ class CableRobot:
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""
         (q,) = self._states(q=q)
-        return _pick(_dyn.mass_matrix, _dyn.mass_matrix_batch, q)(q, self._params(params))
+        return _pick(_dyn.mass_matrix, _dyn.mass_matrix_batch, q)(q, self._params(params, q))
 
     def coriolis_vector(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """c(q, q̇, ρ) = C(q, q̇) q̇: (6,) or (N, 6)."""
         q, qd = self._states(q=q, qd=qd)
-        return _pick(_dyn.coriolis_vector, _dyn.coriolis_vector_batch, q)(q, qd, self._params(params))
+        return _pick(_dyn.coriolis_vector, _dyn.coriolis_vector_batch, q)(q, qd, self._params(params, q))
 
     def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """C(q, q̇, ρ) with Ṁ − 2C skew-symmetric: (6, 6) or (N, 6, 6)."""
         q, qd = self._states(q=q, qd=qd)
-        return _pick(_dyn.coriolis_matrix, _dyn.coriolis_matrix_batch, q)(q, qd, self._params(params))
+        return _pick(_dyn.coriolis_matrix, _dyn.coriolis_matrix_batch, q)(q, qd, self._params(params, q))
 
     def gravity_vector(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """g(ρ) = [0, 0, m·g, 0, 0, 0]: (6,) or (N, 6)."""
         (q,) = self._states(q=q)
         fn = _pick(_dyn.gravity_vector, _dyn.gravity_vector_batch, q)
-        return fn(q, self._params(params), self.gravity)
+        return fn(q, self._params(params, q), self.gravity)
 
     def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
         """Y(q, q̇, q̈) with Y ρ = M q̈ + c + g: (6, 7) or (N, 6, 7)."""
@@ -201,7 +211,7 @@ class CableRobot:
         """[kinetic, potential] energy of the platform (J): (2,) or (N, 2)."""
         q, qd = self._states(q=q, qd=qd)
         fn = _pick(_dyn.mechanical_energy, _dyn.mechanical_energy_batch, q)
-        return fn(q, qd, self._params(params), self.gravity)
+        return fn(q, qd, self._params(params, q), self.gravity)
 
     def forward_dynamics(
         self, q: ArrayLike, qd: ArrayLike, tensions: ArrayLike, params: ArrayLike | None = None
@@ -213,7 +223,7 @@ class CableRobot:
         if u.shape != expected:
             raise ValueError(f"tensions must have shape {expected} (one per cable), got {u.shape}")
         checks.away_from_euler_singularity(q)
-        rho = self._params(params)
+        rho = self._params(params, q)
         wrench = np.einsum("...ij,...j->...i", self.structure_matrix(q), u)
         rhs = wrench - self.coriolis_vector(q, qd, rho) - self.gravity_vector(q, rho)
         return np.linalg.solve(self.mass_matrix(q, rho), rhs[..., None])[..., 0]
@@ -230,7 +240,7 @@ class CableRobot:
         """
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
         checks.away_from_euler_singularity(q)
-        rho = self._params(params)
+        rho = self._params(params, q)
         wrench = (
             np.einsum("...ij,...j->...i", self.mass_matrix(q, rho), qdd)
             + self.coriolis_vector(q, qd, rho)

@@ -141,7 +141,9 @@ def _render_context(f: Function) -> dict:
                     index = f"[:, {k}, None]"  # (N, 1) broadcasts against (n,) cables
                 else:
                     index = f"[:, {k}]" if batched else f"[{k}]"
-                lines.append((a.kind == CABLES, f"{s} = {a.name}{index}"))
+                value = f"{a.name}{index}"
+                # Python floats: arithmetic on numpy.float64 scalars costs 2-3x more.
+                lines.append((a.kind == CABLES, f"{s} = {value}" if batched else f"{s} = float({value})"))
         return lines
 
     def target(index: tuple[int, ...], batched: bool) -> str:

@@ -13,8 +13,9 @@ seed paper), not the paper's equations as printed:
   blkdiag(I3, Pᵀ).
 
 The expressions are built in compact closed form (no ``simplify``: it does not finish
-on the structure matrix); ``derive.checks`` holds the independent forms that the
-tests compare them with.
+on the structure matrix); ``tests/test_symbolic.py`` proves them equal to the
+Lagrangian, Christoffel and virtual-work forms, and ``tests/test_independent.py`` to
+``sympy.physics.mechanics.KanesMethod``.
 """
 
 from __future__ import annotations

@@ -47,12 +47,12 @@ def structure_matrix(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((6, n))
-    q0 = q[0]
-    q1 = q[1]
-    q2 = q[2]
-    q3 = q[3]
-    q4 = q[4]
-    q5 = q[5]
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -69,12 +69,12 @@ def structure_matrix(
     _t16 = _t5*_t6 + _t8
     _t17 = -_t10 + _t4*_t6*_t7
     for i in range(n):
-        a0 = platform_anchors[i, 0]
-        a1 = platform_anchors[i, 1]
-        a2 = platform_anchors[i, 2]
-        b0 = base_anchors[i, 0]
-        b1 = base_anchors[i, 1]
-        b2 = base_anchors[i, 2]
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
         _t2 = _t1*a0
         _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0
         _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2
@@ -184,15 +184,15 @@ def mass_matrix(
     Total ops: 46
     """
     out = numpy.zeros((6, 6))
-    q3 = q[3]
-    q4 = q[4]
-    m = params[0]
-    Ixx = params[1]
-    Iyy = params[2]
-    Izz = params[3]
-    Ixy = params[4]
-    Ixz = params[5]
-    Iyz = params[6]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    m = float(params[0])
+    Ixx = float(params[1])
+    Iyy = float(params[2])
+    Izz = float(params[3])
+    Ixy = float(params[4])
+    Ixz = float(params[5])
+    Iyz = float(params[6])
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = Ixy*_t0 - Ixz*_t1
@@ -295,17 +295,17 @@ def coriolis_vector(
     Total ops: 97
     """
     out = numpy.zeros((6,))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
-    Ixx = params[1]
-    Iyy = params[2]
-    Izz = params[3]
-    Ixy = params[4]
-    Ixz = params[5]
-    Iyz = params[6]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    Ixx = float(params[1])
+    Iyy = float(params[2])
+    Izz = float(params[3])
+    Ixy = float(params[4])
+    Ixz = float(params[5])
+    Iyz = float(params[6])
     _t0 = math.sin(q3)
     _t1 = _t0*qd3
     _t2 = math.cos(q3)
@@ -406,17 +406,17 @@ def coriolis_matrix(
     Total ops: 139
     """
     out = numpy.zeros((6, 6))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
-    Ixx = params[1]
-    Iyy = params[2]
-    Izz = params[3]
-    Ixy = params[4]
-    Ixz = params[5]
-    Iyz = params[6]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    Ixx = float(params[1])
+    Iyy = float(params[2])
+    Izz = float(params[3])
+    Ixy = float(params[4])
+    Ixz = float(params[5])
+    Iyz = float(params[6])
     _t0 = math.sin(q3)
     _t1 = _t0*qd3
     _t2 = math.cos(q3)
@@ -551,7 +551,7 @@ def gravity_vector(
     Total ops: 1
     """
     out = numpy.zeros((6,))
-    m = params[0]
+    m = float(params[0])
     out[2] = gravity*m
     return out
 
@@ -600,17 +600,17 @@ def regressor(
     Total ops: 177
     """
     out = numpy.zeros((6, 7))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
-    qdd0 = qdd[0]
-    qdd1 = qdd[1]
-    qdd2 = qdd[2]
-    qdd3 = qdd[3]
-    qdd4 = qdd[4]
-    qdd5 = qdd[5]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    qdd0 = float(qdd[0])
+    qdd1 = float(qdd[1])
+    qdd2 = float(qdd[2])
+    qdd3 = float(qdd[3])
+    qdd4 = float(qdd[4])
+    qdd5 = float(qdd[5])
     _t0 = math.sin(q4)
     _t1 = _t0*qdd5
     _t2 = math.cos(q4)
@@ -833,20 +833,20 @@ def slotine_li_regressor(
     Total ops: 330
     """
     out = numpy.zeros((6, 7))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
-    qdr3 = qd_ref[3]
-    qdr4 = qd_ref[4]
-    qdr5 = qd_ref[5]
-    qddr0 = qdd_ref[0]
-    qddr1 = qdd_ref[1]
-    qddr2 = qdd_ref[2]
-    qddr3 = qdd_ref[3]
-    qddr4 = qdd_ref[4]
-    qddr5 = qdd_ref[5]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    qdr3 = float(qd_ref[3])
+    qdr4 = float(qd_ref[4])
+    qdr5 = float(qd_ref[5])
+    qddr0 = float(qdd_ref[0])
+    qddr1 = float(qdd_ref[1])
+    qddr2 = float(qdd_ref[2])
+    qddr3 = float(qdd_ref[3])
+    qddr4 = float(qdd_ref[4])
+    qddr5 = float(qdd_ref[5])
     _t0 = math.sin(q4)
     _t1 = _t0*qddr5
     _t2 = math.cos(q4)
@@ -1088,22 +1088,22 @@ def mechanical_energy(
     Total ops: 47
     """
     out = numpy.zeros((2,))
-    q2 = q[2]
-    q3 = q[3]
-    q4 = q[4]
-    qd0 = qd[0]
-    qd1 = qd[1]
-    qd2 = qd[2]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
-    m = params[0]
-    Ixx = params[1]
-    Iyy = params[2]
-    Izz = params[3]
-    Ixy = params[4]
-    Ixz = params[5]
-    Iyz = params[6]
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    m = float(params[0])
+    Ixx = float(params[1])
+    Iyy = float(params[2])
+    Izz = float(params[3])
+    Ixy = float(params[4])
+    Ixz = float(params[5])
+    Iyz = float(params[6])
     _t0 = qd3 - qd5*math.sin(q4)
     _t1 = math.cos(q3)
     _t2 = math.sin(q3)

@@ -38,9 +38,9 @@ def rotation_matrix(
     Total ops: 24
     """
     out = numpy.zeros((3, 3))
-    q3 = q[3]
-    q4 = q[4]
-    q5 = q[5]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
     _t0 = math.cos(q4)
     _t1 = math.cos(q5)
     _t2 = math.sin(q5)
@@ -115,8 +115,8 @@ def euler_rate_matrix(
     Total ops: 8
     """
     out = numpy.zeros((3, 3))
-    q3 = q[3]
-    q4 = q[4]
+    q3 = float(q[3])
+    q4 = float(q[4])
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.cos(q4)
@@ -174,10 +174,10 @@ def euler_rate_matrix_dot(
     Total ops: 18
     """
     out = numpy.zeros((3, 3))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
     _t0 = math.cos(q4)
     _t1 = math.sin(q3)
     _t2 = _t1*qd3
@@ -243,11 +243,11 @@ def angular_velocity(
     Total ops: 14
     """
     out = numpy.zeros((3,))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.cos(q4)
@@ -307,12 +307,12 @@ def cable_vectors(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 3))
-    q0 = q[0]
-    q1 = q[1]
-    q2 = q[2]
-    q3 = q[3]
-    q4 = q[4]
-    q5 = q[5]
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -323,12 +323,12 @@ def cable_vectors(
     _t8 = _t0*_t7
     _t9 = _t0*_t3
     for i in range(n):
-        a0 = platform_anchors[i, 0]
-        a1 = platform_anchors[i, 1]
-        a2 = platform_anchors[i, 2]
-        b0 = base_anchors[i, 0]
-        b1 = base_anchors[i, 1]
-        b2 = base_anchors[i, 2]
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
         _t2 = _t1*a0
         out[i, 0] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
         out[i, 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
@@ -403,12 +403,12 @@ def cable_unit_vectors(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 3))
-    q0 = q[0]
-    q1 = q[1]
-    q2 = q[2]
-    q3 = q[3]
-    q4 = q[4]
-    q5 = q[5]
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -419,12 +419,12 @@ def cable_unit_vectors(
     _t8 = _t0*_t7
     _t9 = _t0*_t3
     for i in range(n):
-        a0 = platform_anchors[i, 0]
-        a1 = platform_anchors[i, 1]
-        a2 = platform_anchors[i, 2]
-        b0 = base_anchors[i, 0]
-        b1 = base_anchors[i, 1]
-        b2 = base_anchors[i, 2]
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
         _t2 = _t1*a0
         _t10 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
         _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2

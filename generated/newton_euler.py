@@ -37,12 +37,12 @@ def structure_matrix(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((6, n))
-    q0 = q[0]
-    q1 = q[1]
-    q2 = q[2]
-    q3 = q[3]
-    q4 = q[4]
-    q5 = q[5]
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -59,12 +59,12 @@ def structure_matrix(
     _t16 = _t5*_t6 + _t8
     _t17 = -_t10 + _t4*_t6*_t7
     for i in range(n):
-        a0 = platform_anchors[i, 0]
-        a1 = platform_anchors[i, 1]
-        a2 = platform_anchors[i, 2]
-        b0 = base_anchors[i, 0]
-        b1 = base_anchors[i, 1]
-        b2 = base_anchors[i, 2]
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
         _t2 = _t1*a0
         _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0
         _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2
@@ -168,15 +168,15 @@ def mass_matrix(
     Total ops: 30
     """
     out = numpy.zeros((6, 6))
-    q3 = q[3]
-    q4 = q[4]
-    m = params[0]
-    Ixx = params[1]
-    Iyy = params[2]
-    Izz = params[3]
-    Ixy = params[4]
-    Ixz = params[5]
-    Iyz = params[6]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    m = float(params[0])
+    Ixx = float(params[1])
+    Iyy = float(params[2])
+    Izz = float(params[3])
+    Ixy = float(params[4])
+    Ixz = float(params[5])
+    Iyz = float(params[6])
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.sin(q4)
@@ -267,17 +267,17 @@ def coriolis_vector(
     Total ops: 87
     """
     out = numpy.zeros((6,))
-    q3 = q[3]
-    q4 = q[4]
-    qd3 = qd[3]
-    qd4 = qd[4]
-    qd5 = qd[5]
-    Ixx = params[1]
-    Iyy = params[2]
-    Izz = params[3]
-    Ixy = params[4]
-    Ixz = params[5]
-    Iyz = params[6]
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    Ixx = float(params[1])
+    Iyy = float(params[2])
+    Izz = float(params[3])
+    Ixy = float(params[4])
+    Ixz = float(params[5])
+    Iyz = float(params[6])
     _t0 = math.sin(q3)
     _t1 = _t0*qd3
     _t2 = math.cos(q3)

@@ -293,8 +293,6 @@ def test_bad_calls_raise_value_error_naming_the_argument(call, message):
         call(_default())
 
 
-@pytest.mark.xfail(strict=True, reason="robot.py does not check a params batch against q: the "
-                   "generated kernel fails with IndexError or a NumPy broadcast error")
 @pytest.mark.parametrize("call", [
     pytest.param(lambda r: r.mass_matrix(HOME, np.ones((2, 7))), id="single-q-batch-params"),
     pytest.param(lambda r: r.coriolis_vector(HOME, ZERO, np.ones((2, 7))), id="coriolis"),
@@ -353,8 +351,6 @@ def test_bad_robots_raise_value_error(make, message):
         make(*_anchors())
 
 
-@pytest.mark.xfail(strict=True, reason="the fewer-than-6-cables message does not name the "
-                   "argument (platform_anchors / base_anchors), unlike every other check")
 def test_fewer_than_six_cables_names_the_argument():
     a, b, p = _anchors()
     with pytest.raises(ValueError, match="anchors"):
