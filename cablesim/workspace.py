@@ -1,0 +1,667 @@
+"""Wrench-feasible workspace: where the cables can hold the platform, and with what margin.
+
+A pose q is *wrench-feasible* when every wrench of the required set
+
+    R(q) = { g(q) + w : wrench_min ≤ w ≤ wrench_max }
+
+lies in the available wrench set of the cables
+
+    Z(q) = { K(q) u : tension_min ≤ u ≤ tension_max },
+
+a zonotope (Minkowski sum of the segments [lower_j, upper_j]·k_j of the columns of K).
+g = [0, 0, m·g, 0, 0, 0] is the static wrench the cables must produce (K u = g in
+``M q̈ + c + g = K u``, :mod:`cablesim.robot`), and the box [wrench_min, wrench_max] of the
+robot file holds the extra wrenches the cables must *also* produce (an external wrench
+f_ext acting on the platform asks the cables for w = −f_ext).
+
+Coordinates and units of the margin
+-----------------------------------
+Wrenches are compared in Newton-Euler coordinates [f; m]: the force in the world frame
+(N) and the moment about the centre of mass in the body frame (N·m). The generalised
+structure matrix of :meth:`CableRobot.structure_matrix` has moment rows Pᵀ(a_i × Rᵀ e_i)
+(``shared/paper/ERRATA.md``); they are mapped back by P⁻ᵀ, so that the margin and the
+wrench box keep their physical meaning at any orientation (at Θ = 0, P = I and both forms
+agree). The *capacity margin* is the signed Euclidean distance, in this 6-vector, from the
+required set to the border of Z: positive inside (the largest r such that every wrench
+within r of R can still be produced), negative outside. The norm mixes N and N·m (1 N·m
+weighs like 1 N, a characteristic length of 1 m); for a pure force disturbance it reads
+in newtons, which is how the results are labelled (``margin_*_N``). Outside, the value is
+minus the largest violation of a facet inequality: its sign is exact, its magnitude a
+lower bound of the distance to Z.
+
+Method: hyperplane shifting
+---------------------------
+Gouttefarde & Gosselin (2006), Bouchard, Gosselin & Moore (2010), "On the ability of a
+cable-driven robot to generate a prescribed set of wrenches". Every facet of Z is parallel
+to 5 linearly independent columns of K. For each of the C(n, 5) combinations of 5 columns
+the normal c orthogonal to them is the generalised cross product (the cofactors of the
+6 × 5 matrix, built here as wedge products shared between combinations, vectorised over
+the batch). The two supporting hyperplanes of Z with normal c have offsets
+
+    h⁺(c) = Σ_j max(c·k_j lower_j, c·k_j upper_j),  h⁻(c) = Σ_j min(…)
+
+over the other columns, and the margin is the minimum over the combinations of
+h⁺(c) − max_{r∈R} c·r and min_{r∈R} c·r − h⁻(c) (with |c| = 1; the box enters through its
+support function, which is the worst of its 2⁶ vertices). Combinations whose columns are
+linearly dependent give no facet and are skipped; they are never needed, since every facet
+is spanned by some 5 independent columns. The result is exact up to rounding, needs no
+optimisation, and costs C(n, 5) small products per pose: 6 for 6 cables, 56 for 8.
+
+Grids
+-----
+:func:`wrench_feasible_workspace` evaluates a grid of positions at one orientation, with
+one batched structure matrix. Default bounds (:func:`default_bounds`): the bounding box of
+the base anchors in x and y; in z from the floor z = 0 (the world origin is on the floor,
+as for the built-in robots) or the lowest base anchor if that is lower, up to the highest
+base anchor. The grid points are the centres of R × R × R equal cells of that box, so the
+feasible volume (number of feasible points × cell volume) is the midpoint rule and
+converges as R grows. Arrays are indexed [ix, iy, iz].
+
+Figures use matplotlib's Agg canvas directly (no pyplot, no global backend switch), so
+they render headless and leave an interactive session alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+from itertools import combinations
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cablesim import checks
+from cablesim.generated import kinematics as _kin
+from cablesim.robot import CableRobot
+from cablesim.trajectories import Trajectory
+
+if TYPE_CHECKING:
+    from cablesim.config import RobotConfig
+
+__all__ = [
+    "DEFAULT_RESOLUTION",
+    "TrajectoryMargins",
+    "WorkspaceResult",
+    "capacity_margin",
+    "capacity_margin_batch",
+    "default_bounds",
+    "facet_normals",
+    "grid_axes",
+    "newton_euler_structure",
+    "plot_slice",
+    "trajectory_margins",
+    "wrench_feasible_workspace",
+    "write_workspace_report",
+    "zonotope_margin",
+]
+
+DEFAULT_RESOLUTION = 20
+"""Grid points per axis of the 3-D grid unless told otherwise."""
+SLICE_RESOLUTION = 101
+"""Points per axis of the 2-D slices drawn by :func:`write_workspace_report`."""
+PATH_STEP_S = 0.01
+"""Sampling step (s) of a trajectory checked by :func:`trajectory_margins`."""
+DEGENERATE_RTOL = 1e-10
+"""A combination of 5 columns spans no facet when |c| (the norm of their generalised
+cross product) is below this times the product of their norms (Hadamard's bound)."""
+_CHUNK = 1024  # poses per vectorised block: small enough to stay in cache
+
+
+# ------------------------------------------------------------------ facet normals
+@cache
+def _wedge_table(k: int) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+    """How a k-vector of R⁶ wedged with a vector gives a (k+1)-vector.
+
+    Components are indexed by sorted row subsets (itertools.combinations order):
+    (w ∧ v)[S] = Σ_{r ∈ S} (−1)^(rows of S after r) w[S \\ r] v[r], the expansion of the
+    minor det([A | v])[S] along its last column. Returns (index of S \\ r, r, sign), each of
+    shape (C(6, k+1), k+1).
+    """
+    position = {s: i for i, s in enumerate(combinations(range(6), k))}
+    larger = list(combinations(range(6), k + 1))
+    index = np.empty((len(larger), k + 1), dtype=np.intp)
+    rows = np.empty((len(larger), k + 1), dtype=np.intp)
+    signs = np.empty((len(larger), k + 1))
+    for a, subset in enumerate(larger):
+        for j, r in enumerate(subset):
+            index[a, j] = position[subset[:j] + subset[j + 1:]]
+            rows[a, j] = r
+            signs[a, j] = (-1.0) ** (k - j)
+    return index, rows, signs
+
+
+@cache
+def _column_plan(n: int) -> tuple[NDArray[np.intp], list[tuple[NDArray[np.intp], NDArray[np.intp]]],
+                                  NDArray[np.intp], NDArray[np.bool_]]:
+    """Which wedge products to build for all 5-column combinations of n columns.
+
+    Level k holds the k-column prefixes of the combinations; each is a prefix of level
+    k − 1 wedged with one more column, so shared prefixes are computed once. Returns
+    (columns of level 1, [(parent index, new column) for levels 2..5], the combinations
+    (C, 5), and their membership mask (C, n)).
+    """
+    combos = list(combinations(range(n), 5))
+    levels = [sorted({c[:k] for c in combos}) for k in range(1, 6)]
+    first = np.array([c[0] for c in levels[0]], dtype=np.intp)
+    steps = []
+    for k in range(1, 5):
+        position = {c: i for i, c in enumerate(levels[k - 1])}
+        parents = np.array([position[c[:-1]] for c in levels[k]], dtype=np.intp)
+        columns = np.array([c[-1] for c in levels[k]], dtype=np.intp)
+        steps.append((parents, columns))
+    combo_array = np.array(levels[4], dtype=np.intp)
+    members = np.zeros((len(combo_array), n), dtype=bool)
+    members[np.arange(len(combo_array))[:, None], combo_array] = True
+    return first, steps, combo_array, members
+
+
+def facet_normals(K: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.intp]]:
+    """Unit normals orthogonal to every combination of 5 columns of K.
+
+    Args:
+        K: (N, 6, n) structure matrices, n ≥ 6 (any wrench coordinates).
+
+    Returns:
+        normals (N, C, 6) with C = C(n, 5), unit length (zero where degenerate);
+        valid (N, C) bool, False where the 5 columns are linearly dependent
+        (see :data:`DEGENERATE_RTOL`); combinations (C, 5), the column indices.
+    """
+    K = np.asarray(K, dtype=float)
+    if K.ndim != 3 or K.shape[1] != 6 or K.shape[2] < 6:
+        raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K.shape}")
+    normals, valid = _normals(np.ascontiguousarray(K.transpose(2, 1, 0)))
+    return normals.transpose(2, 0, 1), valid.T, _column_plan(K.shape[2])[2]
+
+
+def _normals(columns: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`facet_normals` with the batch axis last: columns (n, 6, N) -> normals
+    (C, 6, N), valid (C, N). Batch-last keeps every gather a copy of contiguous rows."""
+    first, steps, combos, _ = _column_plan(columns.shape[0])
+    wedge = columns[first]  # 1-vectors: the columns themselves, (m, 6, N)
+    for k, (parents, new) in enumerate(steps, start=1):
+        index, rows, signs = _wedge_table(k)
+        previous, vector = wedge[parents], columns[new]
+        wedge = np.zeros((len(parents), index.shape[0], columns.shape[2]))
+        for j in range(k + 1):
+            wedge += signs[:, j, None] * previous[:, index[:, j]] * vector[:, rows[:, j]]
+    # The 5-vector's component over "all rows but i" is the minor M_i; c_i = (−1)^i M_i is
+    # the cofactor vector, c·x = det([A | x]). combinations(range(6), 5) omits rows 5..0.
+    normals = wedge[:, ::-1] * np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])[:, None]
+    length = np.sqrt(np.einsum("cib,cib->cb", normals, normals))
+    column_norms = np.sqrt(np.einsum("jib,jib->jb", columns, columns))
+    hadamard = np.prod(column_norms[combos], axis=1)
+    valid = length > DEGENERATE_RTOL * hadamard
+    normals /= np.where(valid, length, np.inf)[:, None, :]
+    return normals, valid
+
+
+# --------------------------------------------------------------------- the margin
+def _support(projection: NDArray[np.float64], lower: NDArray[np.float64],
+             upper: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """max and min over lower ≤ u ≤ upper of Σ_j p_j u_j for p = projection (C, n, N);
+    upper may be inf. Returns two (C, N) arrays."""
+    positive = np.maximum(projection, 0.0)
+    negative = np.maximum(-projection, 0.0)
+    infinite = np.isinf(upper)
+    finite_upper = np.where(infinite, 0.0, upper)
+    high = np.einsum("cjb,j->cb", positive, finite_upper) - np.einsum("cjb,j->cb", negative, lower)
+    low = np.einsum("cjb,j->cb", positive, lower) - np.einsum("cjb,j->cb", negative, finite_upper)
+    if infinite.any():
+        high[np.any(positive[:, infinite] > 0, axis=1)] = np.inf
+        low[np.any(negative[:, infinite] > 0, axis=1)] = -np.inf
+    return high, low
+
+
+def zonotope_margin(
+    K: ArrayLike,
+    wrench: ArrayLike,
+    lower: ArrayLike,
+    upper: ArrayLike,
+    box_min: ArrayLike | None = None,
+    box_max: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """Signed distance of the required set {wrench + w : box_min ≤ w ≤ box_max} from the
+    border of {K u : lower ≤ u ≤ upper}, by hyperplane shifting (module docstring).
+
+    Args:
+        K: (N, 6, n) or (6, n) structure matrices.
+        wrench: (N, 6) or (6,) wrenches the cables must produce.
+        lower, upper: (n,) or scalar tension bounds (N); upper may be inf.
+        box_min, box_max: (6,) extra wrenches (default none).
+
+    Returns:
+        (N,) margins (a 0-d array for a single K): > 0 inside, < 0 outside; +inf if Z is
+        all of R⁶ (unbounded tensions that span it); −inf if K has rank < 5 (Z is flat).
+    """
+    K_arr = checks.finite_array("K", K)
+    single = K_arr.ndim == 2
+    if single:
+        K_arr = K_arr[None]
+    if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
+        raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got {np.shape(K)}")
+    N, _, n = K_arr.shape
+    w = checks.finite_array("wrench", wrench)
+    w = np.broadcast_to(w, (N, 6)) if w.shape == (6,) else w
+    if w.shape != (N, 6):
+        raise ValueError(f"wrench must have shape ({N}, 6) or (6,), got {np.shape(wrench)}")
+    lo, up = _bounds(lower, upper, n)
+    bmin, bmax = _box(box_min, box_max)
+    _, _, _, members = _column_plan(n)
+    margin = np.empty(N)
+    for start in range(0, N, _CHUNK):
+        block = slice(start, start + _CHUNK)
+        columns = np.ascontiguousarray(K_arr[block].transpose(2, 1, 0))  # (n, 6, b)
+        normals, valid = _normals(columns)  # (C, 6, b), (C, b)
+        projection = np.einsum("cib,jib->cjb", normals, columns)
+        projection[members] = 0.0  # exactly in the facet: their segments lie along it
+        high, low = _support(projection, lo, up)
+        centre = np.einsum("cib,bi->cb", normals, w[block])
+        box_high = np.einsum("cib,i->cb", np.maximum(normals, 0.0), bmax) - np.einsum(
+            "cib,i->cb", np.maximum(-normals, 0.0), bmin)
+        box_low = np.einsum("cib,i->cb", np.maximum(normals, 0.0), bmin) - np.einsum(
+            "cib,i->cb", np.maximum(-normals, 0.0), bmax)
+        slack = np.minimum(high - centre - box_high, centre + box_low - low)
+        slack[~valid] = np.inf
+        block_margin = slack.min(axis=0)
+        block_margin[~valid.any(axis=0)] = -np.inf
+        margin[block] = block_margin
+    return margin[0] if single else margin
+
+
+def _bounds(lower: ArrayLike, upper: ArrayLike, n: int) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.broadcast_to(np.asarray(lower, dtype=float), (n,)).copy()
+    up = np.broadcast_to(np.asarray(upper, dtype=float), (n,)).copy()
+    if not np.all(np.isfinite(lo)) or np.any(np.isnan(up)):
+        raise ValueError("tension lower bounds must be finite and upper bounds not NaN")
+    if np.any(lo > up):
+        cable = int(np.argmax(lo > up))
+        raise ValueError(f"lower must not exceed upper: cable {cable} has {lo[cable]} > {up[cable]}")
+    return lo, up
+
+
+def _box(box_min: ArrayLike | None, box_max: ArrayLike | None) -> tuple[np.ndarray, np.ndarray]:
+    bmin = np.zeros(6) if box_min is None else checks.finite_array("wrench_min", box_min)
+    bmax = np.zeros(6) if box_max is None else checks.finite_array("wrench_max", box_max)
+    if bmin.shape != (6,) or bmax.shape != (6,):
+        raise ValueError(f"wrench_min and wrench_max must have shape (6,), got {bmin.shape}, {bmax.shape}")
+    if np.any(bmin > bmax):
+        raise ValueError(f"wrench_min {bmin.tolist()} must not exceed wrench_max {bmax.tolist()}")
+    return bmin, bmax
+
+
+def newton_euler_structure(robot: CableRobot, q: np.ndarray) -> np.ndarray:
+    """K in Newton-Euler coordinates [world force; body moment]: (N, 6, n) for q (N, 6).
+
+    The generalised K of the robot with its moment rows premultiplied by P⁻ᵀ."""
+    checks.away_from_euler_singularity(q)
+    K = robot.structure_matrix(q).copy()
+    P = _kin.euler_rate_matrix_batch(q)
+    K[:, 3:, :] = np.linalg.solve(P.transpose(0, 2, 1), K[:, 3:, :])
+    return K
+
+
+def capacity_margin_batch(
+    robot: CableRobot,
+    q: ArrayLike,
+    wrench_min: ArrayLike | None = None,
+    wrench_max: ArrayLike | None = None,
+    wrench: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """Capacity margins (N) at the poses q (N, 6): (N,).
+
+    ``wrench`` (N, 6) or (6,) is the wrench the cables must produce in Newton-Euler
+    coordinates, by default the static one, g(q) (the platform's weight). Poses where a
+    cable has zero length get −inf.
+    """
+    poses = checks.vector_or_batch("q", q, 6, "one pose per row")
+    poses = poses.reshape(-1, 6)
+    required = robot.gravity_vector(poses) if wrench is None else np.broadcast_to(
+        checks.finite_array("wrench", wrench), poses.shape)
+    margin = np.full(len(poses), -np.inf)
+    usable = np.all(robot.cable_lengths(poses) > 1e-9, axis=-1)
+    if usable.any():
+        K = newton_euler_structure(robot, poses[usable])
+        margin[usable] = zonotope_margin(K, required[usable], robot.tension_min, robot.tension_max,
+                                         wrench_min, wrench_max)
+    return margin
+
+
+def capacity_margin(
+    robot: CableRobot,
+    q: ArrayLike,
+    wrench_min: ArrayLike | None = None,
+    wrench_max: ArrayLike | None = None,
+) -> float:
+    """Capacity margin (N) of one pose q (6,) for the static wrench plus the box."""
+    pose = checks.vector_or_batch("q", q, 6, "one pose")
+    if pose.ndim != 1:
+        raise ValueError(f"q must be one pose of shape (6,), got {pose.shape}; "
+                         "use capacity_margin_batch for many")
+    return float(capacity_margin_batch(robot, pose[None], wrench_min, wrench_max)[0])
+
+
+# -------------------------------------------------------------------------- grids
+Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+
+
+def default_bounds(robot: CableRobot) -> Bounds:
+    """((x0, x1), (y0, y1), (z0, z1)): the base anchors' bounding box in x and y, and in z
+    from min(0, lowest base anchor) (the floor) to the highest base anchor."""
+    b = robot.base_anchors
+    low, high = b.min(axis=0), b.max(axis=0)
+    z_low = min(0.0, float(low[2]))
+    if z_low >= high[2]:  # every anchor on or below the floor: take as deep as wide
+        z_low = float(high[2]) - float(max(high[0] - low[0], high[1] - low[1]))
+    return ((float(low[0]), float(high[0])), (float(low[1]), float(high[1])),
+            (z_low, float(high[2])))
+
+
+def grid_axes(bounds: Bounds, resolution: int | Sequence[int] = DEFAULT_RESOLUTION
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell centres of ``resolution`` equal cells per axis of the box ``bounds``."""
+    counts = [resolution] * 3 if isinstance(resolution, int) else list(resolution)
+    if len(counts) != 3 or any(int(r) != r or r < 1 for r in counts):
+        raise ValueError(f"resolution must be a positive integer or three of them, got {resolution}")
+    axes = []
+    for (start, stop), count in zip(bounds, counts, strict=True):
+        if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
+            raise ValueError(f"bounds must be finite intervals (low < high), got {bounds}")
+        step = (stop - start) / count
+        axes.append(start + step * (np.arange(count) + 0.5))
+    return axes[0], axes[1], axes[2]
+
+
+def _cell_widths(axis: np.ndarray) -> np.ndarray:
+    """Width of the cell of each point: between the midpoints to its neighbours (the ends
+    mirror their neighbour); a single point has width 0 (a slice has no volume)."""
+    if axis.size < 2:
+        return np.zeros(axis.size)
+    edges = np.concatenate([[1.5 * axis[0] - 0.5 * axis[1]], 0.5 * (axis[1:] + axis[:-1]),
+                            [1.5 * axis[-1] - 0.5 * axis[-2]]])
+    return np.diff(edges)
+
+
+def _axis(name: str, value: ArrayLike) -> np.ndarray:
+    axis = np.atleast_1d(checks.finite_array(name, value))
+    if axis.ndim != 1 or axis.size == 0 or np.any(np.diff(axis) <= 0):
+        raise ValueError(f"{name} must be a non-empty increasing 1-D array of positions (m)")
+    return axis
+
+
+@dataclass(frozen=True, eq=False)
+class WorkspaceResult:
+    """The capacity margin on a grid of positions at one orientation; arrays [ix, iy, iz]."""
+
+    robot: str
+    x: np.ndarray  # (Nx,) m
+    y: np.ndarray  # (Ny,) m
+    z: np.ndarray  # (Nz,) m
+    orientation: np.ndarray  # (3,) θ1, θ2, θ3 (rad)
+    margin: np.ndarray  # (Nx, Ny, Nz) N; see the module docstring for its units
+    wrench_min: np.ndarray  # (6,)
+    wrench_max: np.ndarray  # (6,)
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """(Nx, Ny, Nz) bool: the required wrenches can all be produced (margin ≥ 0)."""
+        return self.margin >= 0.0
+
+    @property
+    def cell_volumes(self) -> np.ndarray:
+        """(Nx, Ny, Nz) m³: the volume each grid point stands for."""
+        wx, wy, wz = (_cell_widths(a) for a in (self.x, self.y, self.z))
+        return wx[:, None, None] * wy[None, :, None] * wz[None, None, :]
+
+    def positions(self) -> np.ndarray:
+        """(Nx, Ny, Nz, 3) the grid positions."""
+        return np.stack(np.meshgrid(self.x, self.y, self.z, indexing="ij"), axis=-1)
+
+    def summary(self) -> dict[str, Any]:
+        """grid_points, feasible_fraction, feasible_volume_m3 and the margin's min, median
+        and max over the feasible points (None when no point is feasible or the value is
+        infinite, so that the dict stays valid JSON)."""
+        feasible = self.feasible
+        inside = self.margin[feasible]
+        stats: dict[str, float | None] = {"margin_min_N": None, "margin_median_N": None,
+                                          "margin_max_N": None}
+        if inside.size:
+            for key, value in zip(stats, (inside.min(), np.median(inside), inside.max()),
+                                  strict=True):
+                stats[key] = float(value) if math.isfinite(value) else None
+        return {
+            "grid_points": int(self.margin.size),
+            "feasible_fraction": float(feasible.mean()),
+            "feasible_volume_m3": float(self.cell_volumes[feasible].sum()),
+            **stats,
+        }
+
+
+def wrench_feasible_workspace(
+    robot: CableRobot,
+    x: ArrayLike | None = None,
+    y: ArrayLike | None = None,
+    z: ArrayLike | None = None,
+    orientation: ArrayLike = (0.0, 0.0, 0.0),
+    wrench_min: ArrayLike | None = None,
+    wrench_max: ArrayLike | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
+    bounds: Bounds | None = None,
+) -> WorkspaceResult:
+    """Capacity margin on the grid x × y × z (m) at a fixed orientation [θ1, θ2, θ3] (rad).
+
+    An axis left None is ``resolution`` cell centres of ``bounds`` (default:
+    :func:`default_bounds`). The wrench box defaults to none (static gravity only); pass
+    ``config.wrench_min, config.wrench_max`` for the robot file's.
+    """
+    theta = checks.finite_array("orientation", orientation)
+    if theta.shape != (3,):
+        raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
+    default = grid_axes(bounds or default_bounds(robot), resolution)
+    axes = [default[i] if value is None else _axis(name, value)
+            for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
+    bmin, bmax = _box(wrench_min, wrench_max)
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+    margin = capacity_margin_batch(robot, poses, bmin, bmax)
+    shape = tuple(a.size for a in axes)
+    return WorkspaceResult(robot.name, axes[0], axes[1], axes[2], theta, margin.reshape(shape),
+                           bmin, bmax)
+
+
+# --------------------------------------------------------------------- trajectories
+@dataclass(frozen=True, eq=False)
+class TrajectoryMargins:
+    """The capacity margin at every sampled pose of a trajectory."""
+
+    times: np.ndarray  # (N,) s
+    q: np.ndarray  # (N, 6) desired poses
+    margin: np.ndarray  # (N,) N
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self.margin >= 0.0
+
+    @property
+    def inside(self) -> bool:
+        """Every sampled pose is wrench-feasible."""
+        return bool(np.all(self.feasible))
+
+    @property
+    def margin_min_N(self) -> float:
+        return float(self.margin.min())
+
+    @property
+    def worst_time(self) -> float:
+        """When the margin is smallest (s)."""
+        return float(self.times[int(np.argmin(self.margin))])
+
+
+def trajectory_margins(
+    robot: CableRobot,
+    trajectory: Trajectory,
+    times: ArrayLike | None = None,
+    wrench_min: ArrayLike | None = None,
+    wrench_max: ArrayLike | None = None,
+    dynamic: bool = False,
+) -> TrajectoryMargins:
+    """Check every pose of a trajectory, at its own orientation ("mark the path").
+
+    ``times`` default: every :data:`PATH_STEP_S` over the trajectory's duration. With
+    ``dynamic`` the cables must produce M q̈ + c + g of the true platform along the motion
+    instead of the static g (the box is added either way).
+    """
+    if times is None:
+        count = max(2, int(round(trajectory.duration / PATH_STEP_S)) + 1)
+        times = np.linspace(0.0, trajectory.duration, count)
+    t = np.atleast_1d(checks.finite_array("times", times))
+    q, qd, qdd = trajectory.evaluate(t)
+    wrench = None
+    if dynamic:
+        checks.away_from_euler_singularity(q)
+        generalised = (np.einsum("kij,kj->ki", robot.mass_matrix(q), qdd)
+                       + robot.coriolis_vector(q, qd) + robot.gravity_vector(q))
+        P = _kin.euler_rate_matrix_batch(q)
+        wrench = generalised.copy()
+        wrench[:, 3:] = np.linalg.solve(P.transpose(0, 2, 1), generalised[:, 3:, None])[..., 0]
+    margin = capacity_margin_batch(robot, q, wrench_min, wrench_max, wrench=wrench)
+    return TrajectoryMargins(t, q, margin)
+
+
+# -------------------------------------------------------------------------- figures
+def plot_slice(
+    result: WorkspaceResult,
+    path: str | Path,
+    base_anchors: np.ndarray | None = None,
+    trajectory_positions: np.ndarray | None = None,
+    title: str | None = None,
+) -> Path:
+    """Draw a 2-D slice (one axis of ``result`` of length 1) as a PNG: the margin as a colour
+    map, the feasible border (margin = 0) as a contour, the base anchors projected onto the
+    plane and, if given, a path (M, 3) projected onto it. Returns the file's path."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.figure import Figure
+
+    axes = (result.x, result.y, result.z)
+    flat = [i for i, a in enumerate(axes) if a.size == 1]
+    if len(flat) != 1:
+        raise ValueError("plot_slice needs a result with exactly one axis of a single point")
+    normal = flat[0]
+    first, second = (i for i in range(3) if i != normal)
+    names = "xyz"
+    margin = np.squeeze(result.margin, axis=normal)  # (len first, len second)
+    finite = margin[np.isfinite(margin)]
+    figure = Figure(figsize=(6.4, 5.2), dpi=110, layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.add_subplot()
+    if finite.size:
+        low, high = float(finite.min()), float(finite.max())
+        crosses = low < 0.0 < high
+        if crosses:  # red for infeasible, green for feasible, white at the border
+            low = max(low, -high)  # deep outside (large negative bounds) saturates
+        shown = np.clip(margin, low, high)
+        norm = TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high) if crosses else None
+        mesh = ax.pcolormesh(axes[first], axes[second], shown.T, cmap="RdYlGn", norm=norm,
+                             shading="nearest")
+        figure.colorbar(mesh, ax=ax, label="capacity margin (N; N·m counts as N)")
+        if crosses:
+            ax.contour(axes[first], axes[second], shown.T, levels=[0.0], colors="k",
+                       linewidths=1.5)
+    if base_anchors is not None:
+        ax.plot(base_anchors[:, first], base_anchors[:, second], "s", color="navy", ms=6,
+                label="base anchors (projected)")
+    if trajectory_positions is not None:
+        ax.plot(trajectory_positions[:, first], trajectory_positions[:, second], "-",
+                color="magenta", lw=2, label="trajectory (projected)")
+    # Leave room for anchors on the edge of the grid (the default bounds end at them).
+    for axis, setter in ((first, ax.set_xlim), (second, ax.set_ylim)):
+        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
+        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
+        pad = 0.04 * (high_end - low_end or 1.0)
+        setter(low_end - pad, high_end + pad)
+    ax.set_xlabel(f"{names[first]} (m)")
+    ax.set_ylabel(f"{names[second]} (m)")
+    ax.set_aspect("equal")
+    level = float(axes[normal][0])
+    degrees = np.degrees(result.orientation).round(1).tolist()
+    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.3g} m, Θ = {degrees}°; "
+                 "black: feasible border", fontsize=9)
+    if base_anchors is not None or trajectory_positions is not None:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8,
+                  frameon=False)
+    path = Path(path)
+    figure.savefig(path)
+    return path
+
+
+def write_workspace_report(
+    config: RobotConfig,
+    out_dir: str | Path,
+    orientation: ArrayLike = (0.0, 0.0, 0.0),
+    resolution: int = DEFAULT_RESOLUTION,
+    trajectory: bool = True,
+) -> dict[str, Any]:
+    """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
+    workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
+    centroid and the middle height), workspace.npz (the grid, its margin and the slices)
+    and summary.json. The file's wrench box applies. Returns the summary.
+
+    summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
+    resolution, bounds_m and, with ``trajectory``, trajectory_inside,
+    trajectory_margin_min_N and trajectory_worst_time_s (static wrench at the
+    trajectory's own orientation, sampled every :data:`PATH_STEP_S`).
+    """
+    robot = config.robot
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    theta = checks.finite_array("orientation", orientation)
+    bounds = default_bounds(robot)
+    box_min, box_max = config.wrench_min, config.wrench_max
+    result = wrench_feasible_workspace(robot, orientation=theta, wrench_min=box_min,
+                                       wrench_max=box_max, resolution=resolution, bounds=bounds)
+    summary: dict[str, Any] = {"robot": robot.name, "orientation_rad": theta.tolist(),
+                               "resolution": int(resolution), "bounds_m": [list(b) for b in bounds],
+                               **result.summary()}
+    data: dict[str, np.ndarray] = {
+        "x": result.x, "y": result.y, "z": result.z, "margin": result.margin,
+        "feasible": result.feasible, "orientation": theta, "base_anchors": robot.base_anchors,
+        "wrench_min": box_min, "wrench_max": box_max,
+    }
+    path_positions = None
+    if trajectory:
+        check = trajectory_margins(robot, config.trajectory, wrench_min=box_min, wrench_max=box_max)
+        path_positions = check.q[:, :3]
+        centre = 0.5 * (path_positions.min(axis=0) + path_positions.max(axis=0))
+        summary.update(trajectory_inside=check.inside,
+                       trajectory_margin_min_N=_json_number(check.margin_min_N),
+                       trajectory_worst_time_s=check.worst_time)
+        data.update(trajectory_times=check.times, trajectory_q=check.q,
+                    trajectory_margin=check.margin)
+    else:
+        centre = np.array([robot.base_anchors[:, 0].mean(), robot.base_anchors[:, 1].mean(),
+                           0.5 * (bounds[2][0] + bounds[2][1])])
+    fine = grid_axes(bounds, SLICE_RESOLUTION)
+    files = []
+    for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):
+        axes = list(fine)
+        axes[normal] = np.array([centre[normal]])
+        cut = wrench_feasible_workspace(robot, axes[0], axes[1], axes[2], orientation=theta,
+                                        wrench_min=box_min, wrench_max=box_max)
+        name = f"workspace_{plane}.png"
+        plot_slice(cut, out / name, robot.base_anchors, path_positions)
+        files.append(name)
+        data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
+        data[f"slice_{plane}_level"] = np.array(centre[normal])
+    summary["figures"] = files
+    np.savez_compressed(out / "workspace.npz", allow_pickle=False, **data)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    return summary
+
+
+def _json_number(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
