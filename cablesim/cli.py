@@ -186,13 +186,13 @@ def _angles(text: str) -> tuple[float, float, float]:
 
 def _table(results: dict[str, SimulationResult]) -> str:
     header = (f"{'scenario':<28} {'rms pos (m)':>12} {'final pos (m)':>13} {'min u (N)':>10} "
-              f"{'max u (N)':>10} {'clamped':>8} {'m̂ (kg)':>8}")
+              f"{'max u (N)':>10} {'clamped':>8} {'infeasible':>10} {'m̂ (kg)':>8}")
     rows = [header, "-" * len(header)]
     for key, r in results.items():
         s = r.summary()
         rows.append(f"{key:<28} {s['rms_position_error_m']:>12.3e} {s['final_position_error_m']:>13.3e} "
                     f"{s['min_tension_N']:>10.2f} {s['max_tension_N']:>10.2f} {s['clamped_steps']:>8d} "
-                    f"{s['final_params'][0]:>8.3f}")
+                    f"{s['infeasible_steps']:>10d} {s['final_params'][0]:>8.3f}")
     return "\n".join(rows)
 
 

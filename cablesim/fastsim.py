@@ -184,4 +184,7 @@ def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress
             raise diverged(times[k], f"position error above {DIVERGED_POSITION_ERROR_M} m")
         if progress is not None:
             progress(min(1.0, k / steps))
+    # The exact solve meets its wrench; it is feasible exactly when within the limits.
+    tensions = out["tensions"]
+    out["feasible"] = np.all((tensions >= robot.tension_min) & (tensions <= robot.tension_max), axis=1)
     return out

@@ -49,6 +49,7 @@ class SimulationResult:
     qd_desired: np.ndarray  # (K+1, 6)
     tensions: np.ndarray  # (K+1, n) commanded at t_k (before the plant's clamp at zero)
     clamped: np.ndarray  # (K+1,) bool: the step from t_k clamped a cable in some RK stage
+    feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
     estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
     wall_time_s: float = 0.0
     engine: str = ""
@@ -77,6 +78,7 @@ class SimulationResult:
             "min_tension_N": float(self.tensions.min()),
             "max_tension_N": float(self.tensions.max()),
             "clamped_steps": int(self.clamped.sum()),
+            "infeasible_steps": int(np.count_nonzero(~self.feasible)),
             "final_params": self.estimate[-1].tolist(),
             "wall_time_s": self.wall_time_s,
         }
@@ -86,6 +88,7 @@ class SimulationResult:
         return {
             "times": self.times, "q": self.q, "qd": self.qd, "q_desired": self.q_desired,
             "qd_desired": self.qd_desired, "tensions": self.tensions, "clamped": self.clamped,
+            "feasible": self.feasible,
             "estimate": self.estimate, "position_error": self.position_error,
             "orientation_error": self.orientation_error,
         }
@@ -157,6 +160,7 @@ def _allocate(steps: int, n: int) -> dict[str, np.ndarray]:
     return {
         "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)),
         "tensions": np.zeros((steps + 1, n)), "clamped": np.zeros(steps + 1, dtype=bool),
+        "feasible": np.ones(steps + 1, dtype=bool),
         "estimate": np.zeros((steps + 1, 7)),
     }
 
@@ -180,16 +184,17 @@ def _run_reference(
         applied = np.maximum(command.tensions, 0.0)
         qdd = robot.forward_dynamics(q, qd, applied)
         rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
-        return qdd, rate, command.tensions, bool(np.any(command.tensions < 0))
+        return qdd, rate, command, bool(np.any(command.tensions < 0))
 
     report_every = max(1, steps // 100)
     for k in range(steps + 1):
         t = times[k]
         try:
-            qdd1, r1, tensions, c1 = stage(t, q, qd, estimate)
+            qdd1, r1, command, c1 = stage(t, q, qd, estimate)
         except ValueError as error:
             raise diverged(t, str(error)) from error
-        out["q"][k], out["qd"][k], out["estimate"][k], out["tensions"][k] = q, qd, estimate, tensions
+        out["q"][k], out["qd"][k], out["estimate"][k] = q, qd, estimate
+        out["tensions"][k], out["feasible"][k] = command.tensions, command.feasible
         if k == steps:
             out["clamped"][k] = c1
             break

@@ -13,7 +13,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUMMARY_KEYS = {
     "controller", "initial_estimate", "duration_s", "rms_position_error_m", "max_position_error_m",
     "final_position_error_m", "rms_orientation_error_rad", "min_tension_N", "max_tension_N",
-    "clamped_steps", "final_params", "wall_time_s",
+    "clamped_steps", "infeasible_steps", "final_params", "wall_time_s",
 }
 
 
@@ -30,6 +30,7 @@ def assert_summary_matches_data(scenario, data):
     assert scenario["min_tension_N"] == pytest.approx(data["tensions"].min(), rel=1e-12)
     assert scenario["max_tension_N"] == pytest.approx(data["tensions"].max(), rel=1e-12)
     assert scenario["clamped_steps"] == int(data["clamped"].sum())
+    assert scenario["infeasible_steps"] == int((~data["feasible"]).sum())
     assert scenario["final_params"] == pytest.approx(data["estimate"][-1].tolist(), rel=1e-12)
     assert scenario["duration_s"] == pytest.approx(data["times"][-1])
 

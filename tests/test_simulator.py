@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from cablesim import config
+from cablesim.robot import CableRobot
 from cablesim.controllers import make_controller
 from cablesim.simulator import SimulationDiverged, simulate
 from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
@@ -93,3 +94,16 @@ def test_trajectory_through_gimbal_lock_is_refused(cfg):
 def test_bad_run_settings_are_refused(cfg, kwargs, match):
     with pytest.raises(ValueError, match=match):
         run(cfg, "adaptive", cfg.estimate, **kwargs)
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_commands_outside_the_tension_limits_are_counted(cfg, engine):
+    # From Table 2 (m̂ = 1 kg) the first commands ask each cable for about 2 N, below 30 N.
+    robot = cfg.robot
+    strict = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params, tension_min=30.0,
+                        tension_max=1000.0)
+    law = make_controller("adaptive", strict, cfg.trajectory, cfg.estimate, cfg.gains)
+    result = simulate(law, duration=0.2, engine=engine)
+    below = np.any(result.tensions < 30.0, axis=1)
+    assert below[0] and np.array_equal(~result.feasible, below)
+    assert result.summary()["infeasible_steps"] == int(below.sum())
