@@ -22,6 +22,7 @@ from cablesim.controllers import (
 )
 from cablesim.generated import dynamics as _dyn
 from cablesim.simulator import DIVERGED_POSITION_ERROR_M, Progress, _allocate, diverged
+from cablesim.tensions import BOUND_RTOL
 
 _jit = numba.njit(cache=True, nogil=True)
 _structure_matrix = _jit(_dyn.structure_matrix)
@@ -32,6 +33,8 @@ _regressor = _jit(_dyn.regressor)
 _slotine_li_regressor = _jit(_dyn.slotine_li_regressor)
 
 INVERSE_DYNAMICS, ADAPTIVE, SLOTINE_LI = 0, 1, 2
+EXACT, CLOSED_FORM = 0, 1  # tension distributions the engine compiles
+METHOD_CODES = {"exact": EXACT, "closed-form": CLOSED_FORM}
 OK, NOT_FINITE, TOO_FAR = 0, 1, 2
 CHUNK_STEPS = 500  # steps between progress reports
 
@@ -55,9 +58,45 @@ def _transpose_matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 @_jit
-def _stage(kind, q, qd, est, q_d, qd_d, qdd_d, anchors_a, anchors_b, params, gravity,
-           kp, kd, bt_p, gamma_inv, lam, slotine_kd):
-    """One evaluation of the closed loop: control, plant, adaptation."""
+def _closed_form(structure, wrench, lower, upper, bound_tol):
+    """Pott's improved closed form, as :func:`cablesim.tensions.distribute_tensions` with
+    method "closed-form" computes it: (tensions clipped into the limits, feasible)."""
+    n = structure.shape[1]
+    middle = 0.5 * (lower + upper)
+    base, free = middle.copy(), np.ones(n)
+    normal = np.zeros((6, 6))
+    for i in range(6):
+        for j in range(6):
+            for k in range(n):
+                normal[i, j] += structure[i, k] * structure[j, k]
+    rhs = wrench - _matvec(structure, middle)
+    u, feasible = base.copy(), False
+    for solves in range(1, n - 4):
+        try:
+            x = np.linalg.solve(normal, rhs)
+        except Exception:  # singular: the free cables cannot span every wrench
+            break
+        u = base + free * _transpose_matvec(structure, x)
+        violation = np.maximum(lower - u, u - upper)
+        worst = int(np.argmax(violation))
+        if violation[worst] <= bound_tol:
+            feasible = True
+            break
+        if solves == n - 5:  # only 6 cables were free: their tensions were unique
+            break
+        bound = lower[worst] if u[worst] < lower[worst] else upper[worst]
+        base[worst], free[worst] = bound, 0.0
+        for i in range(6):
+            rhs[i] -= structure[i, worst] * (bound - middle[worst])
+            for j in range(6):
+                normal[i, j] -= structure[i, worst] * structure[j, worst]
+    return np.minimum(np.maximum(u, lower), upper), feasible
+
+
+@_jit
+def _stage(kind, method, q, qd, est, q_d, qd_d, qdd_d, anchors_a, anchors_b, params, gravity,
+           lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam, slotine_kd):
+    """One evaluation of the closed loop: control, distribution, plant, adaptation."""
     structure = _structure_matrix(q, anchors_a, anchors_b)
     error, error_rate = q - q_d, qd - qd_d
     y_ref, sliding = np.zeros((6, 7)), np.zeros(6)
@@ -69,7 +108,11 @@ def _stage(kind, q, qd, est, q_d, qd_d, qdd_d, anchors_a, anchors_b, params, gra
     else:
         v = qdd_d - kd * error_rate - kp * error
         wrench = _matvec(_regressor(q, qd, v, gravity), est)
-    tensions = np.linalg.solve(structure, wrench)
+    if method == EXACT:
+        tensions = np.linalg.solve(structure, wrench)
+        feasible = np.all(tensions >= lower) and np.all(tensions <= upper)
+    else:
+        tensions, feasible = _closed_form(structure, wrench, lower, upper, bound_tol)
     clamped = False
     applied = tensions.copy()
     for i in range(applied.size):
@@ -86,7 +129,7 @@ def _stage(kind, q, qd, est, q_d, qd_d, qdd_d, anchors_a, anchors_b, params, gra
         rate = -gamma_inv * _transpose_matvec(y_ref, sliding)
     else:
         rate = np.zeros(7)
-    return qdd, rate, tensions, clamped
+    return qdd, rate, tensions, clamped, feasible
 
 
 @_jit
@@ -102,9 +145,10 @@ def _project(est, min_mass, min_eigenvalue):
 
 
 @_jit
-def _run_steps(k_start, k_stop, kind, adaptive, dt, state, desired_q, desired_qd, desired_qdd,
-               anchors_a, anchors_b, params, gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd,
-               min_mass, min_eigenvalue, out_q, out_qd, out_tensions, out_clamped, out_estimate):
+def _run_steps(k_start, k_stop, kind, method, adaptive, dt, state, desired_q, desired_qd, desired_qdd,
+               anchors_a, anchors_b, params, gravity, lower, upper, bound_tol, kp, kd, bt_p,
+               gamma_inv, lam, slotine_kd, min_mass, min_eigenvalue,
+               out_q, out_qd, out_tensions, out_clamped, out_feasible, out_estimate):
     """Steps k_start..k_stop-1 (recording each start sample); desired_* hold the
     trajectory at t_0, t_0 + dt/2, t_1, ... (row 2k is t_k). Returns (status, k)."""
     q, qd, est = state[0:6].copy(), state[6:12].copy(), state[12:19].copy()
@@ -112,25 +156,30 @@ def _run_steps(k_start, k_stop, kind, adaptive, dt, state, desired_q, desired_qd
     h = 0.5 * dt
     for k in range(k_start, k_stop):
         j = 2 * k
-        qdd1, r1, tensions, c1 = _stage(kind, q, qd, est, desired_q[j], desired_qd[j], desired_qdd[j],
-                                        anchors_a, anchors_b, params, gravity, kp, kd, bt_p,
-                                        gamma_inv, lam, slotine_kd)
+        qdd1, r1, tensions, c1, feasible = _stage(kind, method, q, qd, est, desired_q[j], desired_qd[j],
+                                            desired_qdd[j], anchors_a, anchors_b, params, gravity,
+                                            lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
+                                            slotine_kd)
         out_q[k], out_qd[k], out_estimate[k], out_tensions[k] = q, qd, est, tensions
+        out_feasible[k] = feasible
         if k == steps:
             out_clamped[k] = c1
             break
         v2 = qd + h * qdd1
-        qdd2, r2, _, c2 = _stage(kind, q + h * qd, v2, est + h * r1, desired_q[j + 1],
+        qdd2, r2, _, c2, _ = _stage(kind, method, q + h * qd, v2, est + h * r1, desired_q[j + 1],
                                  desired_qd[j + 1], desired_qdd[j + 1], anchors_a, anchors_b, params,
-                                 gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd)
+                                    gravity, lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
+                                    slotine_kd)
         v3 = qd + h * qdd2
-        qdd3, r3, _, c3 = _stage(kind, q + h * v2, v3, est + h * r2, desired_q[j + 1],
+        qdd3, r3, _, c3, _ = _stage(kind, method, q + h * v2, v3, est + h * r2, desired_q[j + 1],
                                  desired_qd[j + 1], desired_qdd[j + 1], anchors_a, anchors_b, params,
-                                 gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd)
+                                    gravity, lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
+                                    slotine_kd)
         v4 = qd + dt * qdd3
-        qdd4, r4, _, c4 = _stage(kind, q + dt * v3, v4, est + dt * r3, desired_q[j + 2],
+        qdd4, r4, _, c4, _ = _stage(kind, method, q + dt * v3, v4, est + dt * r3, desired_q[j + 2],
                                  desired_qd[j + 2], desired_qdd[j + 2], anchors_a, anchors_b, params,
-                                 gravity, kp, kd, bt_p, gamma_inv, lam, slotine_kd)
+                                    gravity, lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
+                                    slotine_kd)
         out_clamped[k] = c1 or c2 or c3 or c4
         q = q + dt / 6 * (qd + 2 * v2 + 2 * v3 + v4)
         qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
@@ -170,13 +219,16 @@ def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress
         bt_p = controller.lyapunov[6:, :].copy()
     state = np.concatenate([desired_q[0], desired_qd[0], controller.estimate])
     out = _allocate(steps, robot.n_cables)
+    lower, upper = robot.tension_min, robot.tension_max
+    bound_tol = BOUND_RTOL * max(float(upper.max()), -float(lower.min()))
     for k_start in range(0, steps + 1, CHUNK_STEPS):
         status, k = _run_steps(
-            k_start, min(k_start + CHUNK_STEPS, steps + 1), kind, kind != INVERSE_DYNAMICS, dt,
-            state, desired_q, desired_qd, desired_qdd, robot.platform_anchors, robot.base_anchors,
-            robot.params, robot.gravity, gains.kp, gains.kd, bt_p, gains.gamma_inv,
-            gains.slotine_lambda, gains.slotine_kd, gains.min_mass, gains.min_inertia_eigenvalue,
-            out["q"], out["qd"], out["tensions"], out["clamped"], out["estimate"],
+            k_start, min(k_start + CHUNK_STEPS, steps + 1), kind, METHOD_CODES[robot.tension_method],
+            kind != INVERSE_DYNAMICS, dt, state, desired_q, desired_qd, desired_qdd,
+            robot.platform_anchors, robot.base_anchors, robot.params, robot.gravity, lower, upper,
+            bound_tol, gains.kp, gains.kd, bt_p, gains.gamma_inv, gains.slotine_lambda,
+            gains.slotine_kd, gains.min_mass, gains.min_inertia_eigenvalue,
+            out["q"], out["qd"], out["tensions"], out["clamped"], out["feasible"], out["estimate"],
         )
         if status == NOT_FINITE:
             raise diverged(times[k], "the state is no longer finite")
@@ -184,7 +236,4 @@ def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress
             raise diverged(times[k], f"position error above {DIVERGED_POSITION_ERROR_M} m")
         if progress is not None:
             progress(min(1.0, k / steps))
-    # The exact solve meets its wrench; it is feasible exactly when within the limits.
-    tensions = out["tensions"]
-    out["feasible"] = np.all((tensions >= robot.tension_min) & (tensions <= robot.tension_max), axis=1)
     return out

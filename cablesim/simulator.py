@@ -11,7 +11,8 @@ Two engines give the same answer (tests hold them to it):
 * ``"reference"``: the controller objects of :mod:`cablesim.controllers` and the
   validated :class:`~cablesim.robot.CableRobot` methods, any number of cables;
 * ``"fast"``: :mod:`cablesim.fastsim`, the same laws compiled with numba over the
-  generated kernels, for 6 cables (about 50× faster).
+  generated kernels (about 100× faster), for robots whose tension method is "exact"
+  or "closed-form"; "auto" picks it wherever it applies.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from cablesim.robot import STRUCTURE_SINGULAR_RATIO, CableRobot
 # A tracking error this large is no longer tracking: stop and say so.
 DIVERGED_POSITION_ERROR_M = 10.0
 ENGINES = ("auto", "fast", "reference")
+FAST_TENSION_METHODS = ("exact", "closed-form")
 Progress = Callable[[float], None]  # called with the fraction done, 0..1
 
 
@@ -132,12 +134,13 @@ def simulate(
         raise ValueError(f"dt must be positive and at most the duration, got {dt}")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    compiled = robot.tension_method in FAST_TENSION_METHODS
     if engine == "auto":
-        engine = "fast" if robot.n_cables == 6 else "reference"
-    if engine == "fast" and robot.n_cables != 6:
+        engine = "fast" if compiled else "reference"
+    if engine == "fast" and not compiled:
         raise ValueError(
-            f"the fast engine handles 6-cable robots (exact tension solve); this one has "
-            f"{robot.n_cables}: use engine='reference'"
+            f"the fast engine compiles the tension methods {', '.join(FAST_TENSION_METHODS)}; this "
+            f"robot uses {robot.tension_method!r}: use engine='reference'"
         )
     check_trajectory(robot, controller, duration)
     steps = int(round(duration / dt))

@@ -1,6 +1,6 @@
 """The two built-in 8-cable robots: loading, geometry, and adaptive tracking with the
-tensions distributed within the cable limits (reference engine: the fast one is 6-cable
-only).
+tensions distributed within the cable limits (suspended8 distributes in closed form, which
+the fast engine compiles; constrained8 by QP, on the reference engine).
 
 When every command is feasible the cables produce exactly the wrench the control law asks
 for, so the closed loop is that of the platform alone: an 8-cable robot must then track
@@ -27,7 +27,7 @@ def run(robot_name: str, law: str, duration: float | None) -> tuple:
     config = cablesim.load(robot_name)
     controller = make_controller(law, config.robot, config.trajectory, config.estimate,
                                  config.gains)
-    return controller, simulate(controller, duration=duration, engine="reference")
+    return controller, simulate(controller, duration=duration, engine="auto")
 
 
 @pytest.fixture(scope="module")
@@ -110,8 +110,12 @@ def test_closed_loop_is_that_of_the_platform_alone(short_runs, case):
     np.testing.assert_allclose(result.estimate, reference.estimate, rtol=1e-7, atol=1e-8)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
+FULL_CASES = [pytest.param(case, id="-".join(case),
+                           marks=[pytest.mark.slow] if case[0] == "constrained8" else [])
+              for case in CASES]
+
+
+@pytest.mark.parametrize("case", FULL_CASES)
 def test_full_scenario(case):
     controller, result = run(*case, None)
     assert result.times[-1] == pytest.approx(controller.trajectory.duration)

@@ -22,13 +22,22 @@ def run(cfg, name, estimate, **kwargs):
     return simulate(law, **kwargs)
 
 
+@pytest.mark.parametrize("robot", ["default", "suspended8"])  # exact and closed-form tensions
 @pytest.mark.parametrize("name", ["inverse-dynamics", "adaptive", "slotine-li"])
-def test_fast_engine_agrees_with_reference_engine(cfg, name):
+def test_fast_engine_agrees_with_reference_engine(robot, name):
+    cfg = config.load(robot)
     fast = run(cfg, name, cfg.estimate, duration=0.4, engine="fast")
     reference = run(cfg, name, cfg.estimate, duration=0.4, engine="reference")
     for field in ("q", "qd", "tensions", "estimate"):
         np.testing.assert_allclose(getattr(fast, field), getattr(reference, field), rtol=1e-9, atol=1e-9)
     assert np.array_equal(fast.clamped, reference.clamped)
+    assert np.array_equal(fast.feasible, reference.feasible)
+
+
+def test_fast_engine_refuses_a_tension_method_it_does_not_compile():
+    cfg = config.load("constrained8")  # qp
+    with pytest.raises(ValueError, match="engine='reference'"):
+        run(cfg, "adaptive", cfg.estimate, duration=0.1, engine="fast")
 
 
 def test_inverse_dynamics_with_true_parameters_tracks_exactly(cfg):
