@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cablesim import config
-from cablesim.robot import CableRobot
 from cablesim.controllers import make_controller
+from cablesim.robot import CableRobot
 from cablesim.simulator import SimulationDiverged, simulate
 from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
 
