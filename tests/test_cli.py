@@ -113,3 +113,27 @@ def test_unknown_controller_and_help():
 def test_robots_lists_the_built_in_robots(capsys):
     assert main(["robots"]) == 0
     assert "default" in capsys.readouterr().out
+
+
+def test_workspace_command_marks_the_papers_path_inside(tmp_path):
+    out = tmp_path / "ws"
+    assert main(["workspace", "--resolution", "9", "--trajectory", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["trajectory_inside"] is True and summary["trajectory_margin_min_N"] > 0
+    assert summary["grid_points"] == 9**3 and 0 < summary["feasible_fraction"] < 1
+    for name in summary["figures"]:
+        assert_png(out / name)
+
+
+def test_workspace_command_refuses_a_bad_orientation(tmp_path, capsys):
+    assert main(["workspace", "--orientation", "0,1", "--out", str(tmp_path / "ws")]) == 2
+    assert "--orientation must be three angles" in capsys.readouterr().err
+    assert not (tmp_path / "ws").exists()
+
+
+def test_simulate_a_redundant_robot_by_name(tmp_path):
+    out = tmp_path / "s8"
+    assert main(["simulate", "--robot", "suspended8", "--controller", "adaptive", "--duration", "1",
+                 "--out", str(out)]) == 0
+    (scenario,) = json.loads((out / "summary.json").read_text())["scenarios"].values()
+    assert scenario["min_tension_N"] >= 2.0 - 1e-9 and scenario["infeasible_steps"] == 0
