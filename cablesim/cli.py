@@ -84,7 +84,7 @@ def _run(cfg: config.RobotConfig, controller: str, estimate: str, duration: floa
          dt: float, engine: str, label: str) -> SimulationResult:
     law = make_controller(controller, cfg.robot, cfg.trajectory, _estimate(cfg, estimate), cfg.gains)
     result = simulate(law, duration=duration, dt=dt, engine=engine, progress=ProgressBar(label))
-    result.labels["initial_estimate"] = estimate
+    result.initial_estimate = estimate
     return result
 
 

@@ -158,20 +158,19 @@ class CableRobot:
     def structure_matrix(self, q: ArrayLike) -> np.ndarray:
         """K(q) of the generalised form: (6, n) or (N, 6, n); column i per unit tension."""
         (q,) = self._states(q=q)
-        lengths = np.linalg.norm(
-            _pick(_kin.cable_vectors, _kin.cable_vectors_batch, q)(
-                q, self.platform_anchors, self.base_anchors
-            ),
-            axis=-1,
-        )
-        if np.any(lengths < 1e-12):
-            cable = int(np.argwhere(lengths < 1e-12)[0][-1])
+        fn = _pick(_dyn.structure_matrix, _dyn.structure_matrix_batch, q)
+        try:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                structure = fn(q, self.platform_anchors, self.base_anchors)
+        except ZeroDivisionError:  # the single-state kernel divides by a zero cable length
+            structure = np.full(1, np.nan)
+        if not np.all(np.isfinite(structure)):
+            cable = int(np.argmin(np.min(self.cable_lengths(q).reshape(-1, self.n_cables), axis=0)))
             raise ValueError(
                 f"cable {cable} has zero length at this pose: its platform anchor sits on its "
                 "base anchor and its direction is undefined"
             )
-        fn = _pick(_dyn.structure_matrix, _dyn.structure_matrix_batch, q)
-        return fn(q, self.platform_anchors, self.base_anchors)
+        return structure
 
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""

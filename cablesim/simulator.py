@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -55,7 +55,7 @@ class SimulationResult:
     estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
     wall_time_s: float = 0.0
     engine: str = ""
-    labels: dict = field(default_factory=dict)
+    initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
 
     @property
     def position_error(self) -> np.ndarray:
@@ -71,7 +71,7 @@ class SimulationResult:
         position, orientation = self.position_error, self.orientation_error
         return {
             "controller": self.controller,
-            "initial_estimate": self.labels.get("initial_estimate", "custom"),
+            "initial_estimate": self.initial_estimate,
             "duration_s": float(self.times[-1]),
             "rms_position_error_m": float(np.sqrt(np.mean(position**2))),
             "max_position_error_m": float(position.max()),
