@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 import sympy as sp
-from cablesim.generated import dynamics as gen
 
 from bench.timing import median_seconds, table
 from cablesim import load_robot
+from cablesim.generated import dynamics as gen
 from derive import model
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -9,7 +9,6 @@ import tempfile
 import time
 
 from bench.timing import median_seconds, table
-
 from cablesim import config
 from cablesim.controllers import make_controller
 from cablesim.simulator import simulate

@@ -19,8 +19,8 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
-from cablesim.generated import dynamics, kinematics, newton_euler
 
+from cablesim.generated import dynamics, kinematics, newton_euler
 from derive import model
 
 DIGITS = 30

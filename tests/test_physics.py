@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from cablesim.generated import newton_euler
 from scipy.integrate import solve_ivp
 
 from cablesim import CableRobot, load_robot
+from cablesim.generated import newton_euler
 
 TOL = 1e-12
 # A platform with non-diagonal inertia (positive definite: eigenvalues ~0.4, 1.0, 1.8).
