@@ -1,8 +1,7 @@
 """`python -m bench [SECTION ...]` (what `make bench` runs): print each benchmark section.
 
 Sections are the modules bench/bench_<name>.py, each with ``run() -> str`` (Markdown).
-``dynamics`` always runs; the others run when their module exists. A section that
-fails prints its traceback, the others still run, and the exit status is 1.
+A section that fails prints its traceback, the others still run, and the exit status is 1.
 """
 
 from __future__ import annotations
@@ -13,22 +12,7 @@ import sys
 import time
 import traceback
 
-REQUIRED = ("dynamics",)
-OPTIONAL = ("tensions", "sim", "workspace")
-SECTIONS = REQUIRED + OPTIONAL
-
-
-def _load(name: str):
-    """The section's module, or None when an optional section's own module is absent."""
-    module_name = f"bench.bench_{name}"
-    try:
-        return importlib.import_module(module_name)
-    except ModuleNotFoundError as error:
-        # Only the section module itself may be missing; a missing import inside it is a
-        # real error and propagates.
-        if name in OPTIONAL and error.name == module_name:
-            return None
-        raise
+SECTIONS = ("dynamics", "tensions", "sim", "workspace")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,11 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.sections or SECTIONS:
         start = time.perf_counter()
         try:
-            module = _load(name)
-            if module is None:
-                print(f"<!-- section {name}: bench/bench_{name}.py not present, skipped -->\n")
-                continue
-            print(module.run(), flush=True)
+            print(importlib.import_module(f"bench.bench_{name}").run(), flush=True)
         except Exception:  # noqa: BLE001 - report and go on with the other sections
             failed.append(name)
             print(f"## {name}: FAILED\n\n```\n{traceback.format_exc()}```\n", flush=True)

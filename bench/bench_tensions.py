@@ -3,18 +3,18 @@
 Random feasible problems with n = 8 cables (n = 6 for "exact"): the closed form against one
 ``scipy.optimize.linprog`` call that finds admissible tensions, the QP against
 ``scipy.optimize.minimize(method="SLSQP")`` on the same QP, the exact solve against
-``numpy.linalg.solve``. Each time is the median of 7 repeats of ``timeit``, each repeat
-sized to take about 0.1 s.
+``numpy.linalg.solve``. Each time is the median of 7 repeats (``bench.timing``), each
+repeat sized to take at least 0.1 s.
 """
 
 from __future__ import annotations
 
-import timeit
 from collections.abc import Callable
 
 import numpy as np
 from scipy.optimize import linprog, minimize
 
+from bench.timing import median_seconds, table
 from cablesim.tensions import distribute_tensions, distribute_tensions_batch
 
 N_CABLES = 8
@@ -54,10 +54,8 @@ def microseconds_per_call(solve: Callable[[Problem], object], problems: list[Pro
         for problem in problems:
             solve(problem)
 
-    once = timeit.timeit(run_all, number=1)
-    number = max(1, round(REPEAT_SECONDS / max(once, 1e-9)))
-    times = timeit.repeat(run_all, number=number, repeat=REPEATS)
-    return float(np.median(times)) / (number * len(problems)) * 1e6
+    seconds = median_seconds(run_all, repeat=REPEATS, min_time=REPEAT_SECONDS)
+    return seconds / len(problems) * 1e6
 
 
 def linprog_tensions(problem: Problem) -> np.ndarray:
@@ -142,29 +140,19 @@ def run() -> str:
     batch_K = rng.normal(size=(BATCH_POSES, 6, N_CABLES))
     batch_u = rng.uniform(20.0, 130.0, size=(BATCH_POSES, N_CABLES))
     batch_wrench = np.einsum("kij,kj->ki", batch_K, batch_u)
-    batch_seconds = float(
-        np.median(
-            timeit.repeat(
-                lambda: distribute_tensions_batch(batch_K, batch_wrench, 5.0, 200.0),
-                number=1,
-                repeat=REPEATS,
-            )
-        )
+    batch_seconds = median_seconds(
+        lambda: distribute_tensions_batch(batch_K, batch_wrench, 5.0, 200.0), repeat=REPEATS, min_time=0.0
     )
 
-    lines = [
-        "| method | µs/call | target µs | baseline | baseline µs/call | speed-up |",
-        "| --- | ---: | ---: | --- | ---: | ---: |",
+    body = [
+        [name, f"{ours:.1f}", f"{TARGET_US[key]:.0f}" if key else "", baseline_name, f"{baseline:.1f}",
+         f"{baseline / ours:.1f}×"]
+        for name, ours, baseline_name, baseline, key in rows
     ]
-    for name, ours, baseline_name, baseline, target_key in rows:
-        target = f"{TARGET_US[target_key]:.0f}" if target_key else ""
-        lines.append(
-            f"| {name} | {ours:.1f} | {target} | {baseline_name} | {baseline:.1f} | "
-            f"{baseline / ours:.1f}x |"
-        )
+    lines = ["## Tension distribution", "",
+             table(["method", "µs/call", "target µs", "baseline", "baseline µs/call", "speed-up"], body)]
     solves = np.bincount([r.iterations for r in closed_form], minlength=N_CABLES - 4)[1:]
     lines += [
-        "",
         f"Batched closed-form, {BATCH_POSES} poses: "
         f"{batch_seconds * 1e6 / BATCH_POSES:.2f} µs per pose.",
         f"Closed-form solves per problem (1..{N_CABLES - 5}): {solves.tolist()}; "
