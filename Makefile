@@ -17,9 +17,9 @@ $(STAMP): pyproject.toml
 derive: $(STAMP)
 	$(BIN)/python -m derive
 
-test: $(STAMP)
+# Lint first, so that pytest's summary is the run's closing line.
+test: $(STAMP) lint
 	$(BIN)/python -m pytest -q -m "not slow"
-	$(MAKE) --no-print-directory lint
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q

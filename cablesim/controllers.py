@@ -60,12 +60,9 @@ def error_dynamics_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
     return np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(kp), -np.diag(kd)]])
 
 
-def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
-    """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
-    make the error dynamics stable (then no such P_L exists)."""
-    kp, kd, q_diag = (np.asarray(v, dtype=float) for v in (kp, kd, q_diagonal))
-    if q_diag.shape != (12,) or np.any(q_diag <= 0):
-        raise ValueError(f"lyapunov_q must be 12 positive numbers (Q = diag), got {q_diag.tolist()}")
+def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
+    """A of the error dynamics, or ValueError if the gains do not make it stable."""
+    kp, kd = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float)
     a = error_dynamics_matrix(kp, kd)
     eigenvalues = np.linalg.eigvals(a)
     if np.any(eigenvalues.real >= 0):
@@ -75,6 +72,16 @@ def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.n
             f"stable (eigenvalue {worst:.3g}), so the Lyapunov equation has no positive definite "
             "solution; use positive kp and kd"
         )
+    return a
+
+
+def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
+    """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
+    make the error dynamics stable (then no such P_L exists)."""
+    q_diag = np.asarray(q_diagonal, dtype=float)
+    if q_diag.shape != (12,) or np.any(q_diag <= 0):
+        raise ValueError(f"lyapunov_q must be 12 positive numbers (Q = diag), got {q_diag.tolist()}")
+    a = check_error_dynamics(kp, kd)
     p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
     return 0.5 * (p + p.T)
 
@@ -162,6 +169,12 @@ class InverseDynamicsController(Controller):
 
     name = "inverse-dynamics"
 
+    def __init__(
+        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+    ) -> None:
+        super().__init__(robot, trajectory, estimate, gains)
+        check_error_dynamics(gains.kp, gains.kd)
+
     def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
         error, error_rate, qdd_d = self._errors(t, q, qd)
         v = qdd_d - self.gains.kd * error_rate - self.gains.kp * error
@@ -195,6 +208,18 @@ class SlotineLiController(Controller):
 
     name = "slotine-li"
     adaptive = True
+
+    def __init__(
+        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+    ) -> None:
+        super().__init__(robot, trajectory, estimate, gains)
+        for field in ("slotine_lambda", "slotine_kd"):
+            values = np.asarray(getattr(gains, field))
+            if values.shape != (6,) or np.any(values <= 0):
+                raise ValueError(
+                    f"{field} must be 6 positive numbers for the sliding surface to be stable, "
+                    f"got {values.tolist()}"
+                )
 
     def _reference(self, t: float, q: np.ndarray, qd: np.ndarray):
         q_d, qd_d, qdd_d = self.trajectory.evaluate(t)

@@ -110,3 +110,13 @@ def test_slotine_li_estimate_rate_is_zero_on_the_reference():
 def test_unknown_controller_is_refused(cfg):
     with pytest.raises(ValueError, match="unknown controller 'pid'.*adaptive"):
         make_controller("pid", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+
+
+@pytest.mark.parametrize("name, field, value", [
+    ("inverse-dynamics", "kp", -100.0), ("adaptive", "kd", 0.0), ("slotine-li", "slotine_lambda", -1.0),
+    ("slotine-li", "slotine_kd", 0.0),
+])
+def test_every_controller_refuses_unstable_gains(cfg, name, field, value):
+    gains = cfg.gains.__class__(**{**cfg.gains.__dict__, field: np.full(6, value)})
+    with pytest.raises(ValueError, match="stable"):
+        make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, gains)
