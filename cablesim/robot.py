@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
+from cablesim.generated import newton_euler as _ne
 from cablesim.tensions import METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
@@ -157,8 +158,16 @@ class CableRobot:
     # --------------------------------------------------------------- dynamics
     def structure_matrix(self, q: ArrayLike) -> np.ndarray:
         """K(q) of the generalised form: (6, n) or (N, 6, n); column i per unit tension."""
+        return self._structure(q, _dyn.structure_matrix, _dyn.structure_matrix_batch)
+
+    def newton_euler_structure_matrix(self, q: ArrayLike) -> np.ndarray:
+        """K_NE(q) = [e_i; a_i × Rᵀ e_i]: the wrench of a unit tension as world-frame force
+        and body-frame moment about C (the generalised K is blkdiag(I3, Pᵀ) K_NE)."""
+        return self._structure(q, _ne.structure_matrix, _ne.structure_matrix_batch)
+
+    def _structure(self, q: ArrayLike, single: Callable, batch: Callable) -> np.ndarray:
         (q,) = self._states(q=q)
-        fn = _pick(_dyn.structure_matrix, _dyn.structure_matrix_batch, q)
+        fn = _pick(single, batch, q)
         try:
             with np.errstate(divide="ignore", invalid="ignore"):
                 structure = fn(q, self.platform_anchors, self.base_anchors)

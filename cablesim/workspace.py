@@ -76,7 +76,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablesim import checks
-from cablesim.generated import kinematics as _kin
+from cablesim.generated import newton_euler as _ne
 from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
 
@@ -92,7 +92,6 @@ __all__ = [
     "default_bounds",
     "facet_normals",
     "grid_axes",
-    "newton_euler_structure",
     "plot_slice",
     "trajectory_margins",
     "wrench_feasible_workspace",
@@ -294,17 +293,6 @@ def _box(box_min: ArrayLike | None, box_max: ArrayLike | None) -> tuple[np.ndarr
     return bmin, bmax
 
 
-def newton_euler_structure(robot: CableRobot, q: np.ndarray) -> np.ndarray:
-    """K in Newton-Euler coordinates [world force; body moment]: (N, 6, n) for q (N, 6).
-
-    The generalised K of the robot with its moment rows premultiplied by P⁻ᵀ."""
-    checks.away_from_euler_singularity(q)
-    K = robot.structure_matrix(q).copy()
-    P = _kin.euler_rate_matrix_batch(q)
-    K[:, 3:, :] = np.linalg.solve(P.transpose(0, 2, 1), K[:, 3:, :])
-    return K
-
-
 def capacity_margin_batch(
     robot: CableRobot,
     q: ArrayLike,
@@ -325,7 +313,7 @@ def capacity_margin_batch(
     margin = np.full(len(poses), -np.inf)
     usable = np.all(robot.cable_lengths(poses) > 1e-9, axis=-1)
     if usable.any():
-        K = newton_euler_structure(robot, poses[usable])
+        K = robot.newton_euler_structure_matrix(poses[usable])
         margin[usable] = zonotope_margin(K, required[usable], robot.tension_min, robot.tension_max,
                                          wrench_min, wrench_max)
     return margin
@@ -521,13 +509,9 @@ def trajectory_margins(
     t = np.atleast_1d(checks.finite_array("times", times))
     q, qd, qdd = trajectory.evaluate(t)
     wrench = None
-    if dynamic:
-        checks.away_from_euler_singularity(q)
-        generalised = (np.einsum("kij,kj->ki", robot.mass_matrix(q), qdd)
-                       + robot.coriolis_vector(q, qd) + robot.gravity_vector(q))
-        P = _kin.euler_rate_matrix_batch(q)
-        wrench = generalised.copy()
-        wrench[:, 3:] = np.linalg.solve(P.transpose(0, 2, 1), generalised[:, 3:, None])[..., 0]
+    if dynamic:  # M_NE q̈ + c_NE + g: the wrench in the coordinates of K_NE
+        wrench = (np.einsum("kij,kj->ki", _ne.mass_matrix_batch(q, robot.params), qdd)
+                  + _ne.coriolis_vector_batch(q, qd, robot.params) + robot.gravity_vector(q))
     margin = capacity_margin_batch(robot, q, wrench_min, wrench_max, wrench=wrench)
     return TrajectoryMargins(t, q, margin)
 

@@ -374,3 +374,18 @@ def test_singular_structure_matrix_one_platform_point():
     robot = CableRobot(np.tile([0.0, 0.0, 0.1], (6, 1)), b, p)
     with pytest.raises(ValueError, match="singular"):
         robot.inverse_dynamics(HOME, ZERO, ZERO)
+
+
+def test_newton_euler_structure_matrix_maps_to_the_generalised_one():
+    """K = blkdiag(I3, Pᵀ) K_NE, single and batched."""
+    from cablesim.generated.kinematics import euler_rate_matrix
+
+    robot = _default()
+    rng = np.random.default_rng(7)
+    poses = HOME + 0.1 * rng.normal(size=(5, 6))
+    batch = robot.newton_euler_structure_matrix(poses)
+    for q, k_ne in zip(poses, batch, strict=True):
+        np.testing.assert_allclose(robot.newton_euler_structure_matrix(q), k_ne, rtol=1e-13)
+        k = robot.structure_matrix(q)
+        np.testing.assert_allclose(k[:3], k_ne[:3], rtol=1e-13)
+        np.testing.assert_allclose(k[3:], euler_rate_matrix(q).T @ k_ne[3:], rtol=1e-12, atol=1e-14)

@@ -162,7 +162,7 @@ def test_box_margin_is_the_worst_vertex(configs, rng, name):
     box_max = np.array([6.0, 3.0, 5.0, 0.5, 1.0, 2.0])
     poses = random_poses(rng, robot, 10)
     poses[:3, :3] = configs[name].trajectory.evaluate(0.0)[0][:3]
-    K = ws.newton_euler_structure(robot, poses)
+    K = robot.newton_euler_structure_matrix(poses)
     for q, K_q, margin in zip(poses, K, ws.capacity_margin_batch(robot, poses, box_min, box_max),
                               strict=True):
         vertices = robot.gravity_vector(q) + box_vertices(box_min, box_max)
@@ -239,10 +239,17 @@ def test_bad_arguments_are_refused(configs):
         ws.wrench_feasible_workspace(robot, orientation=(0.0, 0.0))
     with pytest.raises(ValueError, match="wrench_min"):
         ws.capacity_margin(robot, [0, 0, 1, 0, 0, 0], wrench_min=np.ones(6), wrench_max=np.zeros(6))
-    with pytest.raises(ValueError, match="singularity"):
-        ws.capacity_margin(robot, [0, 0, 1, 0, math.pi / 2, 0])
     with pytest.raises(ValueError, match="increasing"):
         ws.wrench_feasible_workspace(robot, x=[1.0, 0.0])
+
+
+def test_margin_is_defined_at_the_euler_singularity(configs):
+    """Newton-Euler coordinates need no P⁻¹, so θ2 = π/2 (gimbal lock of the angles, not of
+    the robot) has a margin, the limit of its neighbours'."""
+    robot = configs["default"].robot
+    at = ws.capacity_margin(robot, [0, 0, 1, 0, math.pi / 2, 0])
+    near = ws.capacity_margin(robot, [0, 0, 1, 0, math.pi / 2 - 1e-7, 0])
+    assert math.isfinite(at) and at == pytest.approx(near, abs=1e-5)
 
 
 # ------------------------------------------------------------------ grids
