@@ -58,13 +58,6 @@ def params(name: str, value: ArrayLike) -> np.ndarray:
     return array
 
 
-def positive_scalar(name: str, value: float) -> float:
-    number = float(finite_array(name, value))
-    if number <= 0:
-        raise ValueError(f"{name} must be positive, got {number}")
-    return number
-
-
 def away_from_euler_singularity(q: np.ndarray) -> None:
     """P(Θ) is singular where cos θ2 = 0; M and the generalised K lose rank there."""
     cos_theta2 = np.abs(np.cos(q[..., 4]))

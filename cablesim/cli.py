@@ -91,6 +91,7 @@ def _run(cfg: config.RobotConfig, controller: str, estimate: str, duration: floa
 def _write_summary(path: Path, cfg: config.RobotConfig, dt: float, scenarios: dict, **extra) -> None:
     summary = {
         "robot": cfg.robot.describe() | {"source": cfg.source},
+        "trajectory": cfg.trajectory.describe(),
         "dt_s": dt,
         "integrator": "RK4, control evaluated at every stage",
         "scenarios": scenarios,

@@ -6,6 +6,7 @@ Every trajectory maps a time t (s), a float or an array of shape (N,), to
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -38,7 +39,11 @@ class Trajectory:
         raise NotImplementedError
 
     def describe(self) -> dict:
-        raise NotImplementedError
+        """The trajectory as a robot file's [trajectory] table would give it."""
+        kind = next(name for name, cls in KINDS.items() if isinstance(self, cls))
+        fields = dataclasses.asdict(self)  # type: ignore[call-overload]
+        return {"kind": kind} | {k: [float(x) for x in v] if isinstance(v, tuple) else float(v)
+                                 for k, v in fields.items()}
 
 
 @dataclass(frozen=True)
@@ -81,10 +86,6 @@ class PaperTrajectory(Trajectory):
             qdd[:, 3 + k] = amplitude * (ddwave * h + 2 * dwave * dh + wave * ddh)
         return q, qd, qdd
 
-    def describe(self) -> dict:
-        return {"kind": "paper", "duration": self.duration, "center": list(self.center),
-                "radius": self.radius, "amplitude_deg": self.amplitude_deg,
-                "frequencies_hz": list(self.frequencies_hz), "fade_in": self.fade_in}
 
 
 @dataclass(frozen=True)
@@ -104,9 +105,6 @@ class MinimumJerkMove(Trajectory):
             (dds / self.duration**2)[:, None] * delta,
         )
 
-    def describe(self) -> dict:
-        return {"kind": "min-jerk", "start": list(self.start), "goal": list(self.goal),
-                "duration": self.duration}
 
 
 @dataclass(frozen=True)
@@ -132,10 +130,6 @@ class Circle(Trajectory):
         qdd[:, 0], qdd[:, 1] = -r * w**2 * cos, -r * w**2 * sin
         return q, qd, qdd
 
-    def describe(self) -> dict:
-        return {"kind": "circle", "center": list(self.center), "radius": self.radius,
-                "period": self.period, "duration": self.duration,
-                "orientation": list(self.orientation)}
 
 
 KINDS = {"paper": PaperTrajectory, "min-jerk": MinimumJerkMove, "circle": Circle}
