@@ -117,7 +117,6 @@ def structure_matrix_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
-    out = numpy.zeros((N, 6, n))
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -159,12 +158,16 @@ def structure_matrix_batch(
     _t26 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6
     _t27 = -_t23*a0 + _t26*a2
     _t28 = _t24*a0 - _t26*a1
+    _out4 = _t27*_t7 - _t28*_t3
+    _out5 = _t13*_t27 + _t14*_t28 - _t25*_t6
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t23, _t24, _t26, _t27, _t28
+    out = numpy.zeros((N, 6, n))
     out[:, 0, :] = _t20
     out[:, 1, :] = _t21
     out[:, 2, :] = _t22
     out[:, 3, :] = _t25
-    out[:, 4, :] = _t27*_t7 - _t28*_t3
-    out[:, 5, :] = _t13*_t27 + _t14*_t28 - _t25*_t6
+    out[:, 4, :] = _out4
+    out[:, 5, :] = _out5
     return out
 
 
@@ -238,7 +241,6 @@ def mass_matrix_batch(
     Total ops: 46
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6, 6))
     q3 = q[:, 3]
     q4 = q[:, 4]
     m = params[..., 0]
@@ -262,6 +264,12 @@ def mass_matrix_batch(
     _t11 = -Izz*_t1 + _t10
     _t12 = -Ixy*_t3 + Iyy*_t5 + _t10*_t4
     _t13 = -Ixz*_t3 + Izz*_t6 + _t4*_t8
+    _out7 = _t0*_t9 - _t1*_t11
+    _out8 = _t11*_t6 - _t2*_t3 + _t5*_t9
+    _out10 = _t0*_t12 - _t1*_t13
+    _out11 = _t12*_t5 + _t13*_t6 - _t3*_t7
+    del _t0, _t1, _t3, _t4, _t5, _t6, _t8, _t9, _t10, _t11, _t12, _t13
+    out = numpy.zeros((N, 6, 6))
     out[:, 0, 0] = m
     out[:, 1, 1] = m
     out[:, 2, 2] = m
@@ -269,11 +277,11 @@ def mass_matrix_batch(
     out[:, 3, 4] = _t2
     out[:, 3, 5] = _t7
     out[:, 4, 3] = _t2
-    out[:, 4, 4] = _t0*_t9 - _t1*_t11
-    out[:, 4, 5] = _t11*_t6 - _t2*_t3 + _t5*_t9
+    out[:, 4, 4] = _out7
+    out[:, 4, 5] = _out8
     out[:, 5, 3] = _t7
-    out[:, 5, 4] = _t0*_t12 - _t1*_t13
-    out[:, 5, 5] = _t12*_t5 + _t13*_t6 - _t3*_t7
+    out[:, 5, 4] = _out10
+    out[:, 5, 5] = _out11
     return out
 
 
@@ -350,7 +358,6 @@ def coriolis_vector_batch(
     Total ops: 97
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -382,9 +389,13 @@ def coriolis_vector_batch(
     _t17 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13
     _t18 = -_t12*_t14 + _t13*_t17 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
     _t19 = -_t11*_t17 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
+    _out1 = -_t0*_t19 + _t18*_t2
+    _out2 = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t17, _t18, _t19
+    out = numpy.zeros((N, 6))
     out[:, 3] = _t16
-    out[:, 4] = -_t0*_t19 + _t18*_t2
-    out[:, 5] = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4
+    out[:, 4] = _out1
+    out[:, 5] = _out2
     return out
 
 
@@ -478,7 +489,6 @@ def coriolis_matrix_batch(
     Total ops: 139
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6, 6))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -522,14 +532,23 @@ def coriolis_matrix_batch(
     _t29 = -Ixz*_t4 + Izz*_t17 + _t21*_t7
     _t30 = -_t13*_t4 + _t17*_t25
     _t31 = -_t11*_t4 + _t18*_t26
-    out[:, 3, 4] = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2
-    out[:, 3, 5] = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18
+    _out0 = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2
+    _out1 = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18
+    _out3 = _t0*_t2*_t25 + _t0*_t2*_t26 - _t1*_t22 - _t24*_t3
+    _out4 = _t0**2*_t25*_t7 - _t14*(Ixy*_t2 - Ixz*_t0) + _t15*_t22 + _t16*_t24 - _t2**2*_t26*_t7 - _t20*_t4
+    _out5 = -_t27
+    _out6 = _t0*_t31 - _t1*_t28 - _t2*_t30 - _t29*_t3
+    _out7 = -_t14*(-Ixx*_t4 + Ixy*_t18 + Ixz*_t17) + _t15*_t28 + _t16*_t29 - _t17*_t31 - _t18*_t30 + _t27*_t4
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31
+    out = numpy.zeros((N, 6, 6))
+    out[:, 3, 4] = _out0
+    out[:, 3, 5] = _out1
     out[:, 4, 3] = _t20
-    out[:, 4, 4] = _t0*_t2*_t25 + _t0*_t2*_t26 - _t1*_t22 - _t24*_t3
-    out[:, 4, 5] = _t0**2*_t25*_t7 - _t14*(Ixy*_t2 - Ixz*_t0) + _t15*_t22 + _t16*_t24 - _t2**2*_t26*_t7 - _t20*_t4
-    out[:, 5, 3] = -_t27
-    out[:, 5, 4] = _t0*_t31 - _t1*_t28 - _t2*_t30 - _t29*_t3
-    out[:, 5, 5] = -_t14*(-Ixx*_t4 + Ixy*_t18 + Ixz*_t17) + _t15*_t28 + _t16*_t29 - _t17*_t31 - _t18*_t30 + _t27*_t4
+    out[:, 4, 4] = _out3
+    out[:, 4, 5] = _out4
+    out[:, 5, 3] = _out5
+    out[:, 5, 4] = _out6
+    out[:, 5, 5] = _out7
     return out
 
 
@@ -574,9 +593,10 @@ def gravity_vector_batch(
     Total ops: 1
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6))
     m = params[..., 0]
-    out[:, 2] = gravity*m
+    _out0 = gravity*m
+    out = numpy.zeros((N, 6))
+    out[:, 2] = _out0
     return out
 
 
@@ -715,7 +735,6 @@ def regressor_batch(
     Total ops: 177
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6, 7))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -787,27 +806,45 @@ def regressor_batch(
     _t57 = _t56*qdd5
     _t58 = _t0*_t11 + _t13*_t52
     _t59 = 2*_t2
+    _out2 = gravity + qdd2
+    _out3 = -_t1 - _t4 + qdd3
+    _out6 = _t13 - _t16 + _t18 + _t22
+    _out7 = _t17*_t5 - _t23 + _t27
+    _out9 = _t31 + _t32
+    _out10 = -_t31 + _t33*qdd4 + _t34 + _t36*_t5
+    _out11 = -_t32 - _t34 + _t37*qdd4 - _t39*_t7
+    _out12 = _t40 - _t41 - _t43*_t7 + _t44*_t5
+    _out13 = _t0*_t7*qdd5 - _t45 + _t46*_t5 - _t47*_t7
+    _out14 = -_t13*_t48 + _t49*qdd5 + _t5*_t51 - _t50*_t7
+    _out15 = _t0**2*qdd5 - _t0*qdd3 + _t14*_t2*qd4 + _t53 - _t55
+    _out16 = _t36*_t52 + _t37*_t57 + _t55 + _t58
+    _out17 = _t2*_t39*_t5 + _t33*_t56*qdd5 - _t53 - _t58
+    _out18 = -_t0*_t13 - _t0*(-_t16 - _t35) - _t1*_t59*_t7 + _t2*_t45 + _t43*_t54 + _t44*_t52
+    _out19 = _t0*_t23 - _t0*_t27 + _t2*_t40 - _t41*_t59 + _t46*_t52 + _t47*_t54
+    _out20 = -_t0*_t30 + _t48*_t5*_t57 + _t49*qdd4 + _t50*_t54 + _t51*_t52
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54, _t55, _t56, _t57, _t58, _t59
+    out = numpy.zeros((N, 6, 7))
     out[:, 0, 0] = qdd0
     out[:, 1, 0] = qdd1
-    out[:, 2, 0] = gravity + qdd2
-    out[:, 3, 1] = -_t1 - _t4 + qdd3
+    out[:, 2, 0] = _out2
+    out[:, 3, 1] = _out3
     out[:, 3, 2] = _t12
     out[:, 3, 3] = _t11
-    out[:, 3, 4] = _t13 - _t16 + _t18 + _t22
-    out[:, 3, 5] = _t17*_t5 - _t23 + _t27
+    out[:, 3, 4] = _out6
+    out[:, 3, 5] = _out7
     out[:, 3, 6] = _t30
-    out[:, 4, 1] = _t31 + _t32
-    out[:, 4, 2] = -_t31 + _t33*qdd4 + _t34 + _t36*_t5
-    out[:, 4, 3] = -_t32 - _t34 + _t37*qdd4 - _t39*_t7
-    out[:, 4, 4] = _t40 - _t41 - _t43*_t7 + _t44*_t5
-    out[:, 4, 5] = _t0*_t7*qdd5 - _t45 + _t46*_t5 - _t47*_t7
-    out[:, 4, 6] = -_t13*_t48 + _t49*qdd5 + _t5*_t51 - _t50*_t7
-    out[:, 5, 1] = _t0**2*qdd5 - _t0*qdd3 + _t14*_t2*qd4 + _t53 - _t55
-    out[:, 5, 2] = _t36*_t52 + _t37*_t57 + _t55 + _t58
-    out[:, 5, 3] = _t2*_t39*_t5 + _t33*_t56*qdd5 - _t53 - _t58
-    out[:, 5, 4] = -_t0*_t13 - _t0*(-_t16 - _t35) - _t1*_t59*_t7 + _t2*_t45 + _t43*_t54 + _t44*_t52
-    out[:, 5, 5] = _t0*_t23 - _t0*_t27 + _t2*_t40 - _t41*_t59 + _t46*_t52 + _t47*_t54
-    out[:, 5, 6] = -_t0*_t30 + _t48*_t5*_t57 + _t49*qdd4 + _t50*_t54 + _t51*_t52
+    out[:, 4, 1] = _out9
+    out[:, 4, 2] = _out10
+    out[:, 4, 3] = _out11
+    out[:, 4, 4] = _out12
+    out[:, 4, 5] = _out13
+    out[:, 4, 6] = _out14
+    out[:, 5, 1] = _out15
+    out[:, 5, 2] = _out16
+    out[:, 5, 3] = _out17
+    out[:, 5, 4] = _out18
+    out[:, 5, 5] = _out19
+    out[:, 5, 6] = _out20
     return out
 
 
@@ -961,7 +998,6 @@ def slotine_li_regressor_batch(
     Total ops: 330
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6, 7))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -1044,27 +1080,48 @@ def slotine_li_regressor_batch(
     _t65 = _t32 - _t51
     _t66 = _t31 - _t48
     _t67 = _t13*_t2 + _t2*_t8
+    _out2 = gravity + qddr2
+    _out3 = -_t1 - _t2*qd4*qdr5 + qddr3
+    _out4 = -_t10*_t9 + _t8*qdr4
+    _out5 = -_t10*_t14 - _t13*qdr4
+    _out6 = _t15 + _t16*qddr5 + qdr4*(-_t17 + _t18*_t3) + qdr5*(-_t18*_t20 - _t19 + _t2*_t4*qd3)
+    _out7 = -_t21 + _t22 + qdr4*(-_t23 - _t25) + qdr5*(-_t16*_t24 - _t26)
+    _out8 = qdr4*(_t28 - _t30) + qdr5*(-_t31 - _t32)
+    _out9 = qdr4*(_t34 + _t35) + qdr5*(_t18*_t2*_t38 - _t24*_t37)
+    _out10 = _t36*qddr4 - _t39 + _t40 + _t41*qdr3 + qdr5*(-_t0*_t41 + _t4*_t42)
+    _out11 = _t38*qddr4 + _t39 - _t40 - _t43*qdr3 + qdr5*(_t0*_t43 - _t45)
+    _out12 = -_t1*_t4 + _t24*_t3*qdr3 + _t46 + qdr4*(_t3*_t30 + _t47) + qdr5*(_t2*_t38*_t7 - _t2*_t5 - _t29*_t37 - _t3*_t48)
+    _out13 = _t1*_t3 - _t18*_t4*qdr3 - _t49 + qdr4*(_t28*_t4 + _t50) + qdr5*(_t11*_t2 - _t12*_t37 + _t27*_t52 + _t4*_t51)
+    _out14 = -_t15*_t53 + _t54*qddr5 + _t55*qdr3 + qdr4*(-_t36*qd3 + _t38*qd3) + qdr5*(-_t0*_t55 + _t56 - _t57)
+    _out15 = _t0**2*qddr5 - _t0*qddr3 + qdr4*(-_t18*_t37 + _t24*_t52) + qdr5*(_t0*_t2*qd4 - _t34*_t58 - _t35*_t58)
+    _out16 = -_t30*_t61 + _t38*_t60 + _t59 + qdr4*(-_t0*_t8 - _t52*qd3) + qdr5*(_t0*_t2*_t30 + _t2*_t57 + _t62*_t9)
+    _out17 = -_t28*_t61 + _t36*_t60 - _t59 + qdr4*(_t0*_t12*_t4 - _t37*qd3) + qdr5*(_t14*_t62 + _t2*_t56 + _t2*_t63)
+    _out18 = -_t0*_t15 - _t16*_t64 + _t2*_t49 - _t25*_t61 + qdr4*(_t0*_t17 + _t3*_t65 - _t37*_t7) + qdr5*(_t0*_t2*_t24*_t4 - _t0*_t42 - _t11*_t58 - _t20*_t65 - _t47*_t58)
+    _out19 = _t0*_t21 + _t2*_t46 - _t20*_t64 - _t33*_t61 + qdr4*(_t0*_t23 + _t12*_t52 - _t4*_t66) + qdr5*(_t0*_t18*_t2*_t3 - _t0*_t44 - _t16*_t66 - _t5*_t58 - _t50*_t58)
+    _out20 = _t4*_t53*_t60 + _t54*qddr4 - _t67*qdr3 + qdr4*(_t0*_t29*_t4 - 2*_t17*_t20 - _t63) + qdr5*(_t0*_t31 + _t0*_t32 + _t0*_t67 + _t2*_t4*_t42 + _t2*_t45)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54, _t55, _t56, _t57, _t58, _t59, _t60, _t61, _t62, _t63, _t64, _t65, _t66, _t67
+    out = numpy.zeros((N, 6, 7))
     out[:, 0, 0] = qddr0
     out[:, 1, 0] = qddr1
-    out[:, 2, 0] = gravity + qddr2
-    out[:, 3, 1] = -_t1 - _t2*qd4*qdr5 + qddr3
-    out[:, 3, 2] = -_t10*_t9 + _t8*qdr4
-    out[:, 3, 3] = -_t10*_t14 - _t13*qdr4
-    out[:, 3, 4] = _t15 + _t16*qddr5 + qdr4*(-_t17 + _t18*_t3) + qdr5*(-_t18*_t20 - _t19 + _t2*_t4*qd3)
-    out[:, 3, 5] = -_t21 + _t22 + qdr4*(-_t23 - _t25) + qdr5*(-_t16*_t24 - _t26)
-    out[:, 3, 6] = qdr4*(_t28 - _t30) + qdr5*(-_t31 - _t32)
-    out[:, 4, 1] = qdr4*(_t34 + _t35) + qdr5*(_t18*_t2*_t38 - _t24*_t37)
-    out[:, 4, 2] = _t36*qddr4 - _t39 + _t40 + _t41*qdr3 + qdr5*(-_t0*_t41 + _t4*_t42)
-    out[:, 4, 3] = _t38*qddr4 + _t39 - _t40 - _t43*qdr3 + qdr5*(_t0*_t43 - _t45)
-    out[:, 4, 4] = -_t1*_t4 + _t24*_t3*qdr3 + _t46 + qdr4*(_t3*_t30 + _t47) + qdr5*(_t2*_t38*_t7 - _t2*_t5 - _t29*_t37 - _t3*_t48)
-    out[:, 4, 5] = _t1*_t3 - _t18*_t4*qdr3 - _t49 + qdr4*(_t28*_t4 + _t50) + qdr5*(_t11*_t2 - _t12*_t37 + _t27*_t52 + _t4*_t51)
-    out[:, 4, 6] = -_t15*_t53 + _t54*qddr5 + _t55*qdr3 + qdr4*(-_t36*qd3 + _t38*qd3) + qdr5*(-_t0*_t55 + _t56 - _t57)
-    out[:, 5, 1] = _t0**2*qddr5 - _t0*qddr3 + qdr4*(-_t18*_t37 + _t24*_t52) + qdr5*(_t0*_t2*qd4 - _t34*_t58 - _t35*_t58)
-    out[:, 5, 2] = -_t30*_t61 + _t38*_t60 + _t59 + qdr4*(-_t0*_t8 - _t52*qd3) + qdr5*(_t0*_t2*_t30 + _t2*_t57 + _t62*_t9)
-    out[:, 5, 3] = -_t28*_t61 + _t36*_t60 - _t59 + qdr4*(_t0*_t12*_t4 - _t37*qd3) + qdr5*(_t14*_t62 + _t2*_t56 + _t2*_t63)
-    out[:, 5, 4] = -_t0*_t15 - _t16*_t64 + _t2*_t49 - _t25*_t61 + qdr4*(_t0*_t17 + _t3*_t65 - _t37*_t7) + qdr5*(_t0*_t2*_t24*_t4 - _t0*_t42 - _t11*_t58 - _t20*_t65 - _t47*_t58)
-    out[:, 5, 5] = _t0*_t21 + _t2*_t46 - _t20*_t64 - _t33*_t61 + qdr4*(_t0*_t23 + _t12*_t52 - _t4*_t66) + qdr5*(_t0*_t18*_t2*_t3 - _t0*_t44 - _t16*_t66 - _t5*_t58 - _t50*_t58)
-    out[:, 5, 6] = _t4*_t53*_t60 + _t54*qddr4 - _t67*qdr3 + qdr4*(_t0*_t29*_t4 - 2*_t17*_t20 - _t63) + qdr5*(_t0*_t31 + _t0*_t32 + _t0*_t67 + _t2*_t4*_t42 + _t2*_t45)
+    out[:, 2, 0] = _out2
+    out[:, 3, 1] = _out3
+    out[:, 3, 2] = _out4
+    out[:, 3, 3] = _out5
+    out[:, 3, 4] = _out6
+    out[:, 3, 5] = _out7
+    out[:, 3, 6] = _out8
+    out[:, 4, 1] = _out9
+    out[:, 4, 2] = _out10
+    out[:, 4, 3] = _out11
+    out[:, 4, 4] = _out12
+    out[:, 4, 5] = _out13
+    out[:, 4, 6] = _out14
+    out[:, 5, 1] = _out15
+    out[:, 5, 2] = _out16
+    out[:, 5, 3] = _out17
+    out[:, 5, 4] = _out18
+    out[:, 5, 5] = _out19
+    out[:, 5, 6] = _out20
     return out
 
 
@@ -1135,7 +1192,6 @@ def mechanical_energy_batch(
     Total ops: 47
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 2))
     q2 = q[:, 2]
     q3 = q[:, 3]
     q4 = q[:, 4]
@@ -1158,6 +1214,10 @@ def mechanical_energy_batch(
     _t3 = numpy.cos(q4)
     _t4 = _t1*qd4 + _t2*_t3*qd5
     _t5 = _t1*_t3*qd5 - _t2*qd4
-    out[:, 0] = (1/2)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1/2)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1/2)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1/2)*m*(qd0**2 + qd1**2 + qd2**2)
-    out[:, 1] = gravity*m*q2
+    _out0 = (1/2)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1/2)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1/2)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1/2)*m*(qd0**2 + qd1**2 + qd2**2)
+    _out1 = gravity*m*q2
+    del _t0, _t1, _t2, _t3, _t4, _t5
+    out = numpy.zeros((N, 2))
+    out[:, 0] = _out0
+    out[:, 1] = _out1
     return out

@@ -76,7 +76,6 @@ def rotation_matrix_batch(
     Total ops: 24
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 3, 3))
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -89,15 +88,26 @@ def rotation_matrix_batch(
     _t6 = _t1*_t5
     _t7 = _t2*_t5
     _t8 = _t1*_t3
-    out[:, 0, 0] = _t0*_t1
-    out[:, 0, 1] = -_t2*_t3 + _t4*_t6
-    out[:, 0, 2] = _t4*_t8 + _t7
-    out[:, 1, 0] = _t0*_t2
-    out[:, 1, 1] = _t4*_t7 + _t8
-    out[:, 1, 2] = _t2*_t3*_t4 - _t6
-    out[:, 2, 0] = -_t4
-    out[:, 2, 1] = _t0*_t5
-    out[:, 2, 2] = _t0*_t3
+    _out0 = _t0*_t1
+    _out1 = -_t2*_t3 + _t4*_t6
+    _out2 = _t4*_t8 + _t7
+    _out3 = _t0*_t2
+    _out4 = _t4*_t7 + _t8
+    _out5 = _t2*_t3*_t4 - _t6
+    _out6 = -_t4
+    _out7 = _t0*_t5
+    _out8 = _t0*_t3
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8
+    out = numpy.zeros((N, 3, 3))
+    out[:, 0, 0] = _out0
+    out[:, 0, 1] = _out1
+    out[:, 0, 2] = _out2
+    out[:, 1, 0] = _out3
+    out[:, 1, 1] = _out4
+    out[:, 1, 2] = _out5
+    out[:, 2, 0] = _out6
+    out[:, 2, 1] = _out7
+    out[:, 2, 2] = _out8
     return out
 
 
@@ -143,18 +153,23 @@ def euler_rate_matrix_batch(
     Total ops: 8
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 3, 3))
     q3 = q[:, 3]
     q4 = q[:, 4]
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.cos(q4)
+    _out1 = -numpy.sin(q4)
+    _out3 = _t1*_t2
+    _out4 = -_t1
+    _out5 = _t0*_t2
+    del _t1, _t2
+    out = numpy.zeros((N, 3, 3))
     out[:, 0, 0] = 1
-    out[:, 0, 2] = -numpy.sin(q4)
+    out[:, 0, 2] = _out1
     out[:, 1, 1] = _t0
-    out[:, 1, 2] = _t1*_t2
-    out[:, 2, 1] = -_t1
-    out[:, 2, 2] = _t0*_t2
+    out[:, 1, 2] = _out3
+    out[:, 2, 1] = _out4
+    out[:, 2, 2] = _out5
     return out
 
 
@@ -208,7 +223,6 @@ def euler_rate_matrix_dot_batch(
     Total ops: 18
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 3, 3))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -219,11 +233,18 @@ def euler_rate_matrix_dot_batch(
     _t3 = numpy.cos(q3)
     _t4 = _t3*qd3
     _t5 = qd4*numpy.sin(q4)
-    out[:, 0, 2] = -_t0*qd4
-    out[:, 1, 1] = -_t2
-    out[:, 1, 2] = _t0*_t4 - _t1*_t5
-    out[:, 2, 1] = -_t4
-    out[:, 2, 2] = -_t0*_t2 - _t3*_t5
+    _out0 = -_t0*qd4
+    _out1 = -_t2
+    _out2 = _t0*_t4 - _t1*_t5
+    _out3 = -_t4
+    _out4 = -_t0*_t2 - _t3*_t5
+    del _t0, _t1, _t2, _t3, _t4, _t5
+    out = numpy.zeros((N, 3, 3))
+    out[:, 0, 2] = _out0
+    out[:, 1, 1] = _out1
+    out[:, 1, 2] = _out2
+    out[:, 2, 1] = _out3
+    out[:, 2, 2] = _out4
     return out
 
 
@@ -273,7 +294,6 @@ def angular_velocity_batch(
     Total ops: 14
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 3))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -282,9 +302,14 @@ def angular_velocity_batch(
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.cos(q4)
-    out[:, 0] = qd3 - qd5*numpy.sin(q4)
-    out[:, 1] = _t0*qd4 + _t1*_t2*qd5
-    out[:, 2] = _t0*_t2*qd5 - _t1*qd4
+    _out0 = qd3 - qd5*numpy.sin(q4)
+    _out1 = _t0*qd4 + _t1*_t2*qd5
+    _out2 = _t0*_t2*qd5 - _t1*qd4
+    del _t0, _t1, _t2
+    out = numpy.zeros((N, 3))
+    out[:, 0] = _out0
+    out[:, 1] = _out1
+    out[:, 2] = _out2
     return out
 
 
@@ -355,7 +380,6 @@ def cable_vectors_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
-    out = numpy.zeros((N, n, 3))
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -378,9 +402,14 @@ def cable_vectors_batch(
     _t7 = numpy.cos(q3)
     _t8 = _t0*_t7
     _t9 = _t0*_t3
-    out[:, :, 0] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
-    out[:, :, 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
-    out[:, :, 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
+    _out0 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
+    _out1 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
+    _out2 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9
+    out = numpy.zeros((N, n, 3))
+    out[:, :, 0] = _out0
+    out[:, :, 1] = _out1
+    out[:, :, 2] = _out2
     return out
 
 
@@ -455,7 +484,6 @@ def cable_unit_vectors_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
-    out = numpy.zeros((N, n, 3))
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -482,7 +510,12 @@ def cable_unit_vectors_batch(
     _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
     _t12 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
     _t13 = 1/numpy.sqrt(_t10**2 + _t11**2 + _t12**2)
-    out[:, :, 0] = _t10*_t13
-    out[:, :, 1] = _t12*_t13
-    out[:, :, 2] = _t11*_t13
+    _out0 = _t10*_t13
+    _out1 = _t12*_t13
+    _out2 = _t11*_t13
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13
+    out = numpy.zeros((N, n, 3))
+    out[:, :, 0] = _out0
+    out[:, :, 1] = _out1
+    out[:, :, 2] = _out2
     return out

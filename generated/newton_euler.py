@@ -104,7 +104,6 @@ def structure_matrix_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
-    out = numpy.zeros((N, 6, n))
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -143,12 +142,17 @@ def structure_matrix_batch(
     _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9
     _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21
     _t25 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6
+    _out3 = _t23*a1 - _t24*a2
+    _out4 = -_t23*a0 + _t25*a2
+    _out5 = _t24*a0 - _t25*a1
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t23, _t24, _t25
+    out = numpy.zeros((N, 6, n))
     out[:, 0, :] = _t20
     out[:, 1, :] = _t21
     out[:, 2, :] = _t22
-    out[:, 3, :] = _t23*a1 - _t24*a2
-    out[:, 4, :] = -_t23*a0 + _t25*a2
-    out[:, 5, :] = _t24*a0 - _t25*a1
+    out[:, 3, :] = _out3
+    out[:, 4, :] = _out4
+    out[:, 5, :] = _out5
     return out
 
 
@@ -216,7 +220,6 @@ def mass_matrix_batch(
     Total ops: 30
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6, 6))
     q3 = q[:, 3]
     q4 = q[:, 4]
     m = params[..., 0]
@@ -234,18 +237,26 @@ def mass_matrix_batch(
     _t5 = _t0*_t3
     _t6 = Iyz*_t1
     _t7 = Iyz*_t0
+    _out4 = Ixy*_t0 - Ixz*_t1
+    _out5 = -Ixx*_t2 + Ixy*_t4 + Ixz*_t5
+    _out7 = Iyy*_t0 - _t6
+    _out8 = -Ixy*_t2 + Iyy*_t4 + _t3*_t7
+    _out10 = -Izz*_t1 + _t7
+    _out11 = -Ixz*_t2 + Izz*_t5 + _t3*_t6
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7
+    out = numpy.zeros((N, 6, 6))
     out[:, 0, 0] = m
     out[:, 1, 1] = m
     out[:, 2, 2] = m
     out[:, 3, 3] = Ixx
-    out[:, 3, 4] = Ixy*_t0 - Ixz*_t1
-    out[:, 3, 5] = -Ixx*_t2 + Ixy*_t4 + Ixz*_t5
+    out[:, 3, 4] = _out4
+    out[:, 3, 5] = _out5
     out[:, 4, 3] = Ixy
-    out[:, 4, 4] = Iyy*_t0 - _t6
-    out[:, 4, 5] = -Ixy*_t2 + Iyy*_t4 + _t3*_t7
+    out[:, 4, 4] = _out7
+    out[:, 4, 5] = _out8
     out[:, 5, 3] = Ixz
-    out[:, 5, 4] = -Izz*_t1 + _t7
-    out[:, 5, 5] = -Ixz*_t2 + Izz*_t5 + _t3*_t6
+    out[:, 5, 4] = _out10
+    out[:, 5, 5] = _out11
     return out
 
 
@@ -319,7 +330,6 @@ def coriolis_vector_batch(
     Total ops: 87
     """
     N = q.shape[0]
-    out = numpy.zeros((N, 6))
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -348,7 +358,12 @@ def coriolis_vector_batch(
     _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13
     _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13
     _t16 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13
-    out[:, 3] = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10)
-    out[:, 4] = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
-    out[:, 5] = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
+    _out0 = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10)
+    _out1 = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
+    _out2 = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16
+    out = numpy.zeros((N, 6))
+    out[:, 3] = _out0
+    out[:, 4] = _out1
+    out[:, 5] = _out2
     return out
