@@ -162,7 +162,8 @@ def workspace_command(args: argparse.Namespace) -> None:
     orientation = _angles(args.orientation)
     with atomic_directory(Path(args.out)) as out:
         summary = workspace.write_workspace_report(
-            cfg, out, orientation=orientation, resolution=args.resolution, trajectory=args.trajectory
+            cfg, out, orientation=orientation, resolution=args.resolution, trajectory=args.trajectory,
+            progress=ProgressBar(f"workspace, {args.resolution}³ grid"),
         )
     print(json.dumps(summary, indent=2))
     print(f"Wrote {args.out}/")

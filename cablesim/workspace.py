@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cache
 from itertools import combinations
@@ -101,6 +101,8 @@ __all__ = [
 
 DEFAULT_RESOLUTION = 20
 """Grid points per axis of the 3-D grid unless told otherwise."""
+CHUNK_POSES = 20_000
+"""Poses evaluated at once: bounds the memory of the facet normals (~60 MB for 8 cables)."""
 SLICE_RESOLUTION = 101
 """Points per axis of the 2-D slices drawn by :func:`write_workspace_report`."""
 PATH_STEP_S = 0.01
@@ -439,12 +441,14 @@ def wrench_feasible_workspace(
     wrench_max: ArrayLike | None = None,
     resolution: int = DEFAULT_RESOLUTION,
     bounds: Bounds | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> WorkspaceResult:
     """Capacity margin on the grid x × y × z (m) at a fixed orientation [θ1, θ2, θ3] (rad).
 
     An axis left None is ``resolution`` cell centres of ``bounds`` (default:
     :func:`default_bounds`). The wrench box defaults to none (static gravity only); pass
-    ``config.wrench_min, config.wrench_max`` for the robot file's.
+    ``config.wrench_min, config.wrench_max`` for the robot file's. The grid is evaluated
+    in chunks of :data:`CHUNK_POSES` poses, each reported to ``progress`` (fraction done).
     """
     theta = checks.finite_array("orientation", orientation)
     if theta.shape != (3,):
@@ -455,7 +459,12 @@ def wrench_feasible_workspace(
     bmin, bmax = _box(wrench_min, wrench_max)
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
-    margin = capacity_margin_batch(robot, poses, bmin, bmax)
+    margin = np.empty(len(poses))
+    for start in range(0, len(poses), CHUNK_POSES):
+        stop = min(start + CHUNK_POSES, len(poses))
+        margin[start:stop] = capacity_margin_batch(robot, poses[start:stop], bmin, bmax)
+        if progress is not None:
+            progress(stop / len(poses))
     shape = tuple(a.size for a in axes)
     return WorkspaceResult(robot.name, axes[0], axes[1], axes[2], theta, margin.reshape(shape),
                            bmin, bmax)
@@ -589,6 +598,7 @@ def write_workspace_report(
     orientation: ArrayLike = (0.0, 0.0, 0.0),
     resolution: int = DEFAULT_RESOLUTION,
     trajectory: bool = True,
+    progress: Callable[[float], None] | None = None,
 ) -> dict[str, Any]:
     """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
     workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
@@ -607,7 +617,8 @@ def write_workspace_report(
     bounds = default_bounds(robot)
     box_min, box_max = config.wrench_min, config.wrench_max
     result = wrench_feasible_workspace(robot, orientation=theta, wrench_min=box_min,
-                                       wrench_max=box_max, resolution=resolution, bounds=bounds)
+                                       wrench_max=box_max, resolution=resolution, bounds=bounds,
+                                       progress=progress)
     summary: dict[str, Any] = {"robot": robot.name, "orientation_rad": theta.tolist(),
                                "resolution": int(resolution), "bounds_m": [list(b) for b in bounds],
                                **result.summary()}

@@ -353,3 +353,13 @@ def test_report_without_trajectory(configs, tmp_path):
                                         trajectory=False)
     assert "trajectory_inside" not in summary
     assert (tmp_path / "workspace_xz.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_grid_in_chunks_reports_progress_and_matches_one_batch(configs, monkeypatch):
+    robot = configs["default"].robot
+    whole = ws.wrench_feasible_workspace(robot, resolution=7)
+    monkeypatch.setattr(ws, "CHUNK_POSES", 50)
+    seen = []
+    chunked = ws.wrench_feasible_workspace(robot, resolution=7, progress=seen.append)
+    np.testing.assert_array_equal(chunked.margin, whole.margin)
+    assert len(seen) == -(-7**3 // 50) and seen == sorted(seen) and seen[-1] == 1.0
