@@ -113,6 +113,10 @@ class Controller:
         self.estimate = checks.params("estimate", estimate).copy()
         if self.adaptive:
             self.estimate = project_estimate(self.estimate, gains.min_mass, gains.min_inertia_eigenvalue)
+        self._prepare()
+
+    def _prepare(self) -> None:
+        """Check the gains for this law and precompute what it needs from them."""
 
     def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
         return self.estimate if estimate is None else np.asarray(estimate, dtype=float)
@@ -169,11 +173,8 @@ class InverseDynamicsController(Controller):
 
     name = "inverse-dynamics"
 
-    def __init__(
-        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
-    ) -> None:
-        super().__init__(robot, trajectory, estimate, gains)
-        check_error_dynamics(gains.kp, gains.kd)
+    def _prepare(self) -> None:
+        check_error_dynamics(self.gains.kp, self.gains.kd)
 
     def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
         error, error_rate, qdd_d = self._errors(t, q, qd)
@@ -187,13 +188,9 @@ class AdaptiveController(InverseDynamicsController):
     name = "adaptive"
     adaptive = True
 
-    def __init__(
-        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
-    ) -> None:
-        super().__init__(robot, trajectory, estimate, gains)
-        lyapunov = lyapunov_matrix(gains.kp, gains.kd, gains.lyapunov_q)
-        self.lyapunov = lyapunov
-        self._bt_p = lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
+    def _prepare(self) -> None:
+        self.lyapunov = lyapunov_matrix(self.gains.kp, self.gains.kd, self.gains.lyapunov_q)
+        self._bt_p = self.lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
 
     def estimate_rate(
         self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
@@ -209,12 +206,9 @@ class SlotineLiController(Controller):
     name = "slotine-li"
     adaptive = True
 
-    def __init__(
-        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
-    ) -> None:
-        super().__init__(robot, trajectory, estimate, gains)
+    def _prepare(self) -> None:
         for field in ("slotine_lambda", "slotine_kd"):
-            values = np.asarray(getattr(gains, field))
+            values = np.asarray(getattr(self.gains, field))
             if values.shape != (6,) or np.any(values <= 0):
                 raise ValueError(
                     f"{field} must be 6 positive numbers for the sliding surface to be stable, "

@@ -224,7 +224,7 @@ def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress
     for k_start in range(0, steps + 1, CHUNK_STEPS):
         status, k = _run_steps(
             k_start, min(k_start + CHUNK_STEPS, steps + 1), kind, METHOD_CODES[robot.tension_method],
-            kind != INVERSE_DYNAMICS, dt, state, desired_q, desired_qd, desired_qdd,
+            controller.adaptive, dt, state, desired_q, desired_qd, desired_qdd,
             robot.platform_anchors, robot.base_anchors, robot.params, robot.gravity, lower, upper,
             bound_tol, gains.kp, gains.kd, bt_p, gains.gamma_inv, gains.slotine_lambda,
             gains.slotine_kd, gains.min_mass, gains.min_inertia_eigenvalue,

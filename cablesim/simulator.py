@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cablesim.controllers import AdaptiveController, Controller, SlotineLiController
+from cablesim.controllers import Controller
 from cablesim.robot import STRUCTURE_SINGULAR_RATIO, CableRobot
 
 # A tracking error this large is no longer tracking: stop and say so.
@@ -176,7 +176,7 @@ def _run_reference(
     controller: Controller, times: np.ndarray, dt: float, progress: Progress | None
 ) -> dict[str, np.ndarray]:
     robot = controller.robot
-    adaptive = isinstance(controller, AdaptiveController | SlotineLiController)
+    adaptive = controller.adaptive
     steps = len(times) - 1
     out = _allocate(steps, robot.n_cables)
     q, qd, _ = controller.trajectory.evaluate(0.0)
