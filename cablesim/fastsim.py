@@ -206,8 +206,9 @@ def _kind(controller: Controller) -> int:
     raise ValueError(f"the fast engine does not know controller {controller.name!r}")
 
 
-def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress | None) -> dict:
-    """Simulate on the grid ``times`` and return the recorded arrays."""
+def run(controller: Controller, q0: np.ndarray, qd0: np.ndarray, times: np.ndarray, dt: float,
+        progress: Progress | None) -> dict:
+    """Simulate from (q0, q̇0) on the grid ``times`` and return the recorded arrays."""
     robot, gains = controller.robot, controller.gains
     kind = _kind(controller)
     steps = len(times) - 1
@@ -217,7 +218,7 @@ def run(controller: Controller, times: np.ndarray, dt: float, progress: Progress
     bt_p = np.zeros((6, 12))
     if isinstance(controller, AdaptiveController):
         bt_p = controller.lyapunov[6:, :].copy()
-    state = np.concatenate([desired_q[0], desired_qd[0], controller.estimate])
+    state = np.concatenate([q0, qd0, controller.estimate])
     out = _allocate(steps, robot.n_cables)
     lower, upper = robot.tension_min, robot.tension_max
     bound_tol = BOUND_RTOL * max(float(upper.max()), -float(lower.min()))

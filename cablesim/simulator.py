@@ -23,7 +23,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from cablesim import checks
 from cablesim.controllers import Controller
 from cablesim.robot import STRUCTURE_SINGULAR_RATIO, CableRobot
 
@@ -122,11 +124,19 @@ def simulate(
     dt: float = 1e-3,
     engine: str = "auto",
     progress: Progress | None = None,
+    initial_state: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> SimulationResult:
-    """Track ``controller.trajectory`` from rest on it, for ``duration`` s (default: the
-    trajectory's), with RK4 steps of ``dt``. ``engine`` is "fast", "reference" or
-    "auto" (fast where it applies: 6 cables)."""
+    """Track ``controller.trajectory`` for ``duration`` s (default: the trajectory's) with
+    RK4 steps of ``dt``, from ``initial_state`` = (q, q̇) (default: on the trajectory at
+    t = 0). ``engine`` is "fast", "reference" or "auto" (fast wherever it applies)."""
     robot = controller.robot
+    if initial_state is None:
+        q0, qd0, _ = controller.trajectory.evaluate(0.0)
+    else:
+        q0 = checks.vector_or_batch("initial q", initial_state[0], 6, "the pose at t = 0")
+        qd0 = checks.vector_or_batch("initial qd", initial_state[1], 6, "the velocity at t = 0")
+        if q0.ndim != 1 or qd0.ndim != 1:
+            raise ValueError("initial_state must be one pose (6,) and one velocity (6,)")
     duration = controller.trajectory.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration}")
@@ -149,9 +159,9 @@ def simulate(
     if engine == "fast":
         from cablesim import fastsim
 
-        records = fastsim.run(controller, times, dt, progress)
+        records = fastsim.run(controller, q0, qd0, times, dt, progress)
     else:
-        records = _run_reference(controller, times, dt, progress)
+        records = _run_reference(controller, q0, qd0, times, dt, progress)
     q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
     return SimulationResult(
         robot=robot.name, controller=controller.name, times=times, q_desired=q_desired,
@@ -173,13 +183,13 @@ def diverged(t: float, reason: str) -> SimulationDiverged:
 
 
 def _run_reference(
-    controller: Controller, times: np.ndarray, dt: float, progress: Progress | None
+    controller: Controller, q: np.ndarray, qd: np.ndarray, times: np.ndarray, dt: float,
+    progress: Progress | None,
 ) -> dict[str, np.ndarray]:
     robot = controller.robot
     adaptive = controller.adaptive
     steps = len(times) - 1
     out = _allocate(steps, robot.n_cables)
-    q, qd, _ = controller.trajectory.evaluate(0.0)
     estimate = controller.estimate.copy()
 
     def stage(t: float, q: np.ndarray, qd: np.ndarray, est: np.ndarray):

@@ -116,3 +116,22 @@ def test_commands_outside_the_tension_limits_are_counted(cfg, engine):
     below = np.any(result.tensions < 30.0, axis=1)
     assert below[0] and np.array_equal(~result.feasible, below)
     assert result.summary()["infeasible_steps"] == int(below.sum())
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_exact_inverse_dynamics_error_follows_the_linear_error_dynamics(cfg, engine):
+    """With ρ̂ = ρ the closed loop is q̃̈ + K_D q̃̇ + K_P q̃ = 0 exactly: from an offset e0 at
+    rest, with K_P = 100 and K_D = 20 (critically damped), q̃(t) = e0 (1 + 10 t) e^(−10 t)."""
+    q0, qd0, _ = cfg.trajectory.evaluate(0.0)
+    offset = np.array([0.02, -0.01, 0.03, 0.01, -0.02, 0.015])
+    law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
+    result = simulate(law, duration=1.0, engine=engine, initial_state=(q0 + offset, qd0))
+    t = result.times[:, None]
+    expected = offset * (1 + 10 * t) * np.exp(-10 * t)
+    np.testing.assert_allclose(result.q - result.q_desired, expected, atol=1e-9)
+
+
+def test_initial_state_is_checked(cfg):
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match="initial q"):
+        simulate(law, duration=0.1, initial_state=(np.zeros(5), np.zeros(6)))
