@@ -74,6 +74,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 from scipy.optimize import lsq_linear
 
+from cablesim import checks
+
 __all__ = [
     "BOUND_RTOL",
     "EXACT_CONDITION_LIMIT",
@@ -176,11 +178,11 @@ def distribute_tensions(
     ValueError
         On malformed input; the message names the argument.
     """
-    K_arr = _as_finite_array(K, "K")
+    K_arr = checks.finite_array("K", K)
     if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
         raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
     n = K_arr.shape[1]
-    w = _as_finite_array(wrench, "wrench")
+    w = checks.finite_array("wrench", wrench)
     if w.shape != (6,):
         raise ValueError(f"wrench must have shape (6,), got shape {w.shape}")
     lo, up, bound_tol = _validated_bounds(lower, upper, n)
@@ -235,11 +237,11 @@ def distribute_tensions_batch(
     ValueError
         On malformed input; the message names the argument.
     """
-    K_arr = _as_finite_array(K, "K")
+    K_arr = checks.finite_array("K", K)
     if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
         raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K_arr.shape}")
     N, _, n = K_arr.shape
-    w = _as_finite_array(wrench, "wrench")
+    w = checks.finite_array("wrench", wrench)
     if w.shape == (6,):
         w = np.broadcast_to(w, (N, 6))
     elif w.shape != (N, 6):
@@ -273,13 +275,6 @@ def distribute_tensions_batch(
 # --- validation ---------------------------------------------------------------------------
 
 
-def _as_finite_array(value: ArrayLike, name: str) -> NDArray[np.float64]:
-    array = np.asarray(value, dtype=np.float64)
-    if not np.isfinite(array).all():
-        raise ValueError(f"{name} must be finite, got NaN or inf")
-    return array
-
-
 def _validated_bounds(
     lower: ArrayLike, upper: ArrayLike, n: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
@@ -297,7 +292,7 @@ def _validated_bounds(
 
 
 def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
-    array = _as_finite_array(value, name)
+    array = checks.finite_array(name, value)
     if array.ndim == 0:
         return np.full(n, array)
     if array.shape != (n,):
