@@ -27,10 +27,13 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.controllers import Controller
-from cablesim.robot import STRUCTURE_SINGULAR_RATIO, CableRobot
 
 # A tracking error this large is no longer tracking: stop and say so.
 DIVERGED_POSITION_ERROR_M = 10.0
+# The desired path is checked every 10 ms; a structure matrix whose singular values span
+# less than this ratio is refused well before the solve itself breaks down.
+TRAJECTORY_CHECK_STEP_S = 0.01
+TRAJECTORY_SINGULAR_RATIO = 1e-6
 ENGINES = ("auto", "fast", "reference")
 FAST_TENSION_METHODS = ("exact", "closed-form")
 Progress = Callable[[float], None]  # called with the fraction done, 0..1
@@ -98,10 +101,11 @@ class SimulationResult:
         }
 
 
-def check_trajectory(robot: CableRobot, controller: Controller, duration: float) -> None:
+def check_trajectory(controller: Controller, duration: float) -> None:
     """Refuse a desired motion that crosses the Euler singularity or a pose where the
     structure matrix loses rank: no controller can follow it there."""
-    times = np.linspace(0.0, duration, max(2, int(duration / 0.01) + 1))
+    robot = controller.robot
+    times = np.linspace(0.0, duration, max(2, int(duration / TRAJECTORY_CHECK_STEP_S) + 1))
     q_d, _, _ = controller.trajectory.evaluate(times)
     near_gimbal_lock = np.abs(np.cos(q_d[:, 4])) < 1e-3
     if np.any(near_gimbal_lock):
@@ -109,7 +113,7 @@ def check_trajectory(robot: CableRobot, controller: Controller, duration: float)
         raise ValueError(f"the trajectory reaches θ2 = ±π/2 at t = {t:.3f} s, where P(Θ) is singular")
     singular = np.linalg.svd(robot.structure_matrix(q_d), compute_uv=False)
     ratio = singular[:, -1] / singular[:, 0]
-    if np.any(ratio < 1e3 * STRUCTURE_SINGULAR_RATIO):
+    if np.any(ratio < TRAJECTORY_SINGULAR_RATIO):
         k = int(np.argmin(ratio))
         raise ValueError(
             f"the trajectory leaves the region where the structure matrix is invertible: at "
@@ -152,12 +156,12 @@ def simulate(
             f"the fast engine compiles the tension methods {', '.join(FAST_TENSION_METHODS)}; this "
             f"robot uses {robot.tension_method!r}: use engine='reference'"
         )
-    check_trajectory(robot, controller, duration)
+    check_trajectory(controller, duration)
     steps = int(round(duration / dt))
     times = np.arange(steps + 1) * dt
     start = time.perf_counter()
     if engine == "fast":
-        from cablesim import fastsim
+        from cablesim import fastsim  # here, not at the top: fastsim imports this module
 
         records = fastsim.run(controller, q0, qd0, times, dt, progress)
     else:
