@@ -94,9 +94,12 @@ def _closed_form(structure, wrench, lower, upper, bound_tol):
 
 
 @_jit
-def _stage(kind, method, q, qd, est, q_d, qd_d, qdd_d, anchors_a, anchors_b, params, gravity,
-           lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam, slotine_kd):
-    """One evaluation of the closed loop: control, distribution, plant, adaptation."""
+def _stage(q, qd, est, row, desired, plant, law):
+    """One evaluation of the closed loop at the desired sample ``row``: control,
+    distribution, plant, adaptation. ``plant`` and ``law`` are the tuples of :func:`run`."""
+    anchors_a, anchors_b, params, gravity, lower, upper, bound_tol, method = plant
+    kind, kp, kd, bt_p, gamma_inv, lam, slotine_kd, _, _ = law
+    q_d, qd_d, qdd_d = desired[0][row], desired[1][row], desired[2][row]
     structure = _structure_matrix(q, anchors_a, anchors_b)
     error, error_rate = q - q_d, qd - qd_d
     y_ref, sliding = np.zeros((6, 7)), np.zeros(6)
@@ -145,41 +148,28 @@ def _project(est, min_mass, min_eigenvalue):
 
 
 @_jit
-def _run_steps(k_start, k_stop, kind, method, adaptive, dt, state, desired_q, desired_qd, desired_qdd,
-               anchors_a, anchors_b, params, gravity, lower, upper, bound_tol, kp, kd, bt_p,
-               gamma_inv, lam, slotine_kd, min_mass, min_eigenvalue,
+def _run_steps(k_start, k_stop, dt, state, desired, plant, law, adaptive,
                out_q, out_qd, out_tensions, out_clamped, out_feasible, out_estimate):
-    """Steps k_start..k_stop-1 (recording each start sample); desired_* hold the
-    trajectory at t_0, t_0 + dt/2, t_1, ... (row 2k is t_k). Returns (status, k)."""
+    """Steps k_start..k_stop-1 (recording each start sample); ``desired`` holds (q, q̇, q̈)
+    of the trajectory at t_0, t_0 + dt/2, t_1, ... (row 2k is t_k). Returns (status, k)."""
+    min_mass, min_eigenvalue = law[7], law[8]
     q, qd, est = state[0:6].copy(), state[6:12].copy(), state[12:19].copy()
     steps = out_q.shape[0] - 1
     h = 0.5 * dt
     for k in range(k_start, k_stop):
         j = 2 * k
-        qdd1, r1, tensions, c1, feasible = _stage(kind, method, q, qd, est, desired_q[j], desired_qd[j],
-                                            desired_qdd[j], anchors_a, anchors_b, params, gravity,
-                                            lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
-                                            slotine_kd)
+        qdd1, r1, tensions, c1, feasible = _stage(q, qd, est, j, desired, plant, law)
         out_q[k], out_qd[k], out_estimate[k], out_tensions[k] = q, qd, est, tensions
         out_feasible[k] = feasible
         if k == steps:
             out_clamped[k] = c1
             break
         v2 = qd + h * qdd1
-        qdd2, r2, _, c2, _ = _stage(kind, method, q + h * qd, v2, est + h * r1, desired_q[j + 1],
-                                 desired_qd[j + 1], desired_qdd[j + 1], anchors_a, anchors_b, params,
-                                    gravity, lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
-                                    slotine_kd)
+        qdd2, r2, _, c2, _ = _stage(q + h * qd, v2, est + h * r1, j + 1, desired, plant, law)
         v3 = qd + h * qdd2
-        qdd3, r3, _, c3, _ = _stage(kind, method, q + h * v2, v3, est + h * r2, desired_q[j + 1],
-                                 desired_qd[j + 1], desired_qdd[j + 1], anchors_a, anchors_b, params,
-                                    gravity, lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
-                                    slotine_kd)
+        qdd3, r3, _, c3, _ = _stage(q + h * v2, v3, est + h * r2, j + 1, desired, plant, law)
         v4 = qd + dt * qdd3
-        qdd4, r4, _, c4, _ = _stage(kind, method, q + dt * v3, v4, est + dt * r3, desired_q[j + 2],
-                                 desired_qd[j + 2], desired_qdd[j + 2], anchors_a, anchors_b, params,
-                                    gravity, lower, upper, bound_tol, kp, kd, bt_p, gamma_inv, lam,
-                                    slotine_kd)
+        qdd4, r4, _, c4, _ = _stage(q + dt * v3, v4, est + dt * r3, j + 2, desired, plant, law)
         out_clamped[k] = c1 or c2 or c3 or c4
         q = q + dt / 6 * (qd + 2 * v2 + 2 * v3 + v4)
         qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
@@ -188,7 +178,7 @@ def _run_steps(k_start, k_stop, kind, method, adaptive, dt, state, desired_q, de
             _project(est, min_mass, min_eigenvalue)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(est))):
             return NOT_FINITE, k + 1
-        if np.linalg.norm(q[:3] - desired_q[j + 2, :3]) > DIVERGED_POSITION_ERROR_M:
+        if np.linalg.norm(q[:3] - desired[0][j + 2, :3]) > DIVERGED_POSITION_ERROR_M:
             return TOO_FAR, k + 1
     state[0:6] = q
     state[6:12] = qd
@@ -213,7 +203,6 @@ def run(controller: Controller, q0: np.ndarray, qd0: np.ndarray, times: np.ndarr
     kind = _kind(controller)
     steps = len(times) - 1
     stage_times = np.arange(2 * steps + 1) * (0.5 * dt)
-    desired_q, desired_qd, desired_qdd = controller.trajectory.evaluate(stage_times)
     # Bᵀ P_L of the paper's law, B = [0; I]; unused by the other laws.
     bt_p = np.zeros((6, 12))
     if isinstance(controller, AdaptiveController):
@@ -222,14 +211,16 @@ def run(controller: Controller, q0: np.ndarray, qd0: np.ndarray, times: np.ndarr
     out = _allocate(steps, robot.n_cables)
     lower, upper = robot.tension_min, robot.tension_max
     bound_tol = BOUND_RTOL * max(float(upper.max()), -float(lower.min()))
+    plant = (robot.platform_anchors, robot.base_anchors, robot.params, robot.gravity, lower, upper,
+             bound_tol, METHOD_CODES[robot.tension_method])
+    law = (kind, gains.kp, gains.kd, bt_p, gains.gamma_inv, gains.slotine_lambda, gains.slotine_kd,
+           gains.min_mass, gains.min_inertia_eigenvalue)
+    desired = controller.trajectory.evaluate(stage_times)
     for k_start in range(0, steps + 1, CHUNK_STEPS):
         status, k = _run_steps(
-            k_start, min(k_start + CHUNK_STEPS, steps + 1), kind, METHOD_CODES[robot.tension_method],
-            controller.adaptive, dt, state, desired_q, desired_qd, desired_qdd,
-            robot.platform_anchors, robot.base_anchors, robot.params, robot.gravity, lower, upper,
-            bound_tol, gains.kp, gains.kd, bt_p, gains.gamma_inv, gains.slotine_lambda,
-            gains.slotine_kd, gains.min_mass, gains.min_inertia_eigenvalue,
-            out["q"], out["qd"], out["tensions"], out["clamped"], out["feasible"], out["estimate"],
+            k_start, min(k_start + CHUNK_STEPS, steps + 1), dt, state, desired, plant, law,
+            controller.adaptive, out["q"], out["qd"], out["tensions"], out["clamped"],
+            out["feasible"], out["estimate"],
         )
         if status == NOT_FINITE:
             raise diverged(times[k], "the state is no longer finite")
