@@ -201,6 +201,13 @@ def _table(results: dict[str, SimulationResult]) -> str:
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(
         prog="cablesim",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+        "  cablesim reproduce --out results\n"
+        "  cablesim simulate --controller adaptive --estimate table2 --out run1\n"
+        "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
+        "  cablesim workspace --trajectory --resolution 41 --out ws\n"
+        "  cablesim COMMAND --help     (the options of one command)",
         description="Simulate and analyse cable-driven parallel robots. Every command works on "
         "the built-in default robot (6 cables, the seed paper's platform) unless --robot names "
         "another built-in robot (see `cablesim robots`) or a TOML file "
@@ -217,7 +224,8 @@ def parser() -> argparse.ArgumentParser:
                        help="simulated seconds (default: the trajectory's duration)")
         p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="RK4 step (default 0.001)")
         p.add_argument("--engine", choices=ENGINES, default="auto",
-                       help="fast (numba, 6 cables), reference (NumPy) or auto (default)")
+                       help="fast (compiled; robots with exact or closed-form tensions), reference "
+                       "(NumPy, any robot) or auto (default: fast where it applies)")
 
     p = commands.add_parser("reproduce", help="the paper's section IV: figures 4-10, data, summary.json",
                             description="Run the five scenarios of the paper's section IV "
@@ -234,7 +242,9 @@ def parser() -> argparse.ArgumentParser:
                             "The plant always uses the true parameters (Table 1 / [platform]); "
                             "--estimate picks what the controller starts from.")
     robot_option(p)
-    p.add_argument("--controller", choices=CONTROLLERS, required=True)
+    p.add_argument("--controller", choices=CONTROLLERS, required=True,
+                   help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
+                   "law, corrected) or slotine-li")
     p.add_argument("--estimate", choices=ESTIMATES, default="table2",
                    help="table1: the true parameters; table2: the robot file's [estimate] "
                    "(the paper's Table 2 by default)")
