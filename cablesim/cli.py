@@ -208,10 +208,10 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
         "  cablesim COMMAND --help     (the options of one command)",
-        description="Simulate and analyse cable-driven parallel robots. Every command works on "
-        "the built-in default robot (6 cables, the seed paper's platform) unless --robot names "
-        "another built-in robot (see `cablesim robots`) or a TOML file "
-        "(format: cablesim/robots/default.toml).",
+        description="Simulate and analyse cable-driven parallel robots. Every command works on\n"
+        "the built-in default robot (6 cables, the seed paper's platform) unless --robot\n"
+        "names another built-in robot (see `cablesim robots`) or a TOML file (format:\n"
+        "cablesim/robots/default.toml).",
     )
     commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
