@@ -120,3 +120,36 @@ def test_every_controller_refuses_unstable_gains(cfg, name, field, value):
     gains = cfg.gains.__class__(**{**cfg.gains.__dict__, field: np.full(6, value)})
     with pytest.raises(ValueError, match="stable"):
         make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, gains)
+
+
+def _trapezoid(values, times):
+    return float(np.sum(0.5 * (values[1:] + values[:-1]) * np.diff(times)))
+
+
+def test_paper_law_decreases_its_lyapunov_function_as_the_proof_says(cfg):
+    """V = ξᵀ P_L ξ + ρ̃ᵀ Γ ρ̃ with V̇ = −ξᵀ Q ξ (eq. 30 corrected): along the simulated
+    loop V never rises and falls by the integral of ξᵀ Q ξ."""
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    result = simulate(law, duration=1.5)
+    xi = np.hstack([result.q - result.q_desired, result.qd - result.qd_desired])
+    rho_error = result.estimate - cfg.robot.params
+    gamma = 1.0 / cfg.gains.gamma_inv
+    v = np.einsum("ki,ij,kj->k", xi, law.lyapunov, xi) + np.einsum("ki,i,ki->k", rho_error, gamma, rho_error)
+    assert np.all(np.diff(v) <= 1e-9 * v[0])
+    dissipated = _trapezoid(np.einsum("ki,i,ki->k", xi, cfg.gains.lyapunov_q, xi), result.times)
+    assert v[0] - v[-1] == pytest.approx(dissipated, rel=1e-3)
+
+
+def test_slotine_li_decreases_its_lyapunov_function(cfg):
+    """V = ½ sᵀ M s + ½ ρ̃ᵀ Γ ρ̃ with V̇ = −sᵀ K_D s; needs Ṁ − 2C skew."""
+    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    result = simulate(law, duration=1.5)
+    s = (result.qd - result.qd_desired) + cfg.gains.slotine_lambda * (result.q - result.q_desired)
+    mass = cfg.robot.mass_matrix(result.q)
+    rho_error = result.estimate - cfg.robot.params
+    gamma = 1.0 / cfg.gains.gamma_inv
+    v = 0.5 * np.einsum("ki,kij,kj->k", s, mass, s) + 0.5 * np.einsum("ki,i,ki->k", rho_error, gamma,
+                                                                      rho_error)
+    assert np.all(np.diff(v) <= 1e-9 * v[0])
+    dissipated = _trapezoid(np.einsum("ki,i,ki->k", s, cfg.gains.slotine_kd, s), result.times)
+    assert v[0] - v[-1] == pytest.approx(dissipated, rel=1e-3)
