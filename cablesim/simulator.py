@@ -159,14 +159,14 @@ def simulate(
     check_trajectory(controller, duration)
     steps = int(round(duration / dt))
     times = np.arange(steps + 1) * dt
+    q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
     start = time.perf_counter()
     if engine == "fast":
         from cablesim import fastsim  # here, not at the top: fastsim imports this module
 
         records = fastsim.run(controller, q0, qd0, times, dt, progress)
     else:
-        records = _run_reference(controller, q0, qd0, times, dt, progress)
-    q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
+        records = _run_reference(controller, q0, qd0, times, q_desired, dt, progress)
     return SimulationResult(
         robot=robot.name, controller=controller.name, times=times, q_desired=q_desired,
         qd_desired=qd_desired, wall_time_s=time.perf_counter() - start, engine=engine, **records,
@@ -187,8 +187,8 @@ def diverged(t: float, reason: str) -> SimulationDiverged:
 
 
 def _run_reference(
-    controller: Controller, q: np.ndarray, qd: np.ndarray, times: np.ndarray, dt: float,
-    progress: Progress | None,
+    controller: Controller, q: np.ndarray, qd: np.ndarray, times: np.ndarray,
+    q_desired: np.ndarray, dt: float, progress: Progress | None,
 ) -> dict[str, np.ndarray]:
     robot = controller.robot
     adaptive = controller.adaptive
@@ -230,8 +230,7 @@ def _run_reference(
         estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
         if adaptive:
             estimate = controller.project(estimate)
-        q_d, _, _ = controller.trajectory.evaluate(times[k + 1])
-        distance = float(np.linalg.norm(q[:3] - q_d[:3]))
+        distance = float(np.linalg.norm(q[:3] - q_desired[k + 1, :3]))
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             raise diverged(times[k + 1], "the state is no longer finite")
         if distance > DIVERGED_POSITION_ERROR_M:
