@@ -44,6 +44,7 @@ import math
 import os
 import re
 import tempfile
+import textwrap
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -556,6 +557,12 @@ def _xml_numbers(values: ArrayLike) -> str:
     return " ".join(f"{float(v):.15g}" for v in np.asarray(values, dtype=float))
 
 
+def _comment(text: str, indent: str = "") -> list[str]:
+    """``text`` as comment lines of at most 90 characters."""
+    return [f"# {line}" for line in textwrap.wrap(text, 88, initial_indent=indent,
+                                                   subsequent_indent=indent + "  ")]
+
+
 def _line(code: str, comment: str) -> str:
     """A line of TOML with its comment from column 37 (or two spaces after the code)."""
     return f"{code:<35}  # {comment}"
@@ -573,9 +580,10 @@ class ProposedTrajectory:
         t = self.trajectory
         return [
             _line("[trajectory]", "cablesim's proposal, not CASPR's: the paper's scenario"),
-            f"# {self.centre_reason}; cablesim.workspace: along the path the",
-            f"# cables produce M q̈ + c + g of the true platform with a margin ≥ {self.margin_min_N:.4g} N",
-            f"# (static margin at the centre {self.centre_margin_N:.4g} N).",
+            *_comment(f"{self.centre_reason}. Checked with cablesim.workspace: along the path the cables "
+                      f"produce M q̈ + c + g of the true platform with a capacity margin ≥ "
+                      f"{self.margin_min_N:.4g} N (static margin at the centre "
+                      f"{self.centre_margin_N:.4g} N)."),
             f"kind = {_string('paper')}",
             _line(f"duration = {_number(t.duration)}", "s"),
             _line(f"center = {_vector(t.center)}", "m; starts at center + (radius, 0, 0)"),
@@ -635,7 +643,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
     ]
     if model.other_cable_sets:
         lines.append(f"#   other cable sets in the file, not imported: {', '.join(model.other_cable_sets)}")
-    lines += [f"# {note}" for note in notes]
+    lines += [line for note in notes for line in _comment(note)]
     lines += [
         "#",
         "# CASPR's SPATIAL_EULER_XYZ pose [x, y, z, α, β, γ] places the joint frame at",
@@ -649,7 +657,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
     ]
     if model.not_imported:
         lines.append("# In the files but not part of the model:")
-        lines += [f"#   {note}" for note in model.not_imported]
+        lines += [line for note in model.not_imported for line in _comment(note, "  ")]
     params = model.params
     inertia = ", ".join(f"{key} = {_number(v)}" for key, v in zip(("xx", "yy", "zz", "xy", "xz", "yz"),
                                                                    params[1:], strict=True))
@@ -681,7 +689,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         _line(f"min = {_number(lows[0]) if len(set(lows)) == 1 else _vector(lows)}", "N"),
         _line(f"max = {_number(highs[0]) if len(set(highs)) == 1 else _vector(highs)}", "N"),
         _line(f"method = {_string('exact' if len(model.cables) == 6 else 'closed-form')}",
-              "cablesim's choice: the exact solve for 6 cables, else Pott's closed form"),
+              "cablesim's choice (exact for 6 cables)"),
         "",
         *trajectory_lines,
     ]
@@ -714,7 +722,7 @@ def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: st
         trajectory = propose_trajectory(robot, model.pose(model.q_initial), _centre_bounds(model, robot))
         trajectory_lines = trajectory.toml_lines()
     except ValueError as error:
-        trajectory_lines = [f"# No [trajectory]: {error}."]
+        trajectory_lines = _comment(f"No [trajectory]: {error}.")
     return robot_toml(model, name, description, source, trajectory_lines, notes or [])
 
 

@@ -1,0 +1,45 @@
+"""The built-in robots at a glance: one row per robot, for ``cablesim robots``."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+
+from cablesim import config, workspace
+
+# The robots written for cablesim itself carry no `source` field.
+OWN_SOURCE = "cablesim"
+
+
+@dataclass(frozen=True)
+class RobotRow:
+    name: str
+    cables: int
+    mass_kg: float
+    size_m: tuple[float, float, float]  # x × y × z of the frame (workspace.default_bounds)
+    description: str
+    source: str
+
+    def line(self) -> str:
+        size = " × ".join(f"{s:.3g}" for s in self.size_m)
+        return (f"{self.name:<21} {self.cables:>2} cables  {self.mass_kg:>8g} kg  {size + ' m':<20} "
+                f"{self.description}\n{'':<23}source: {self.source}")
+
+
+def rows() -> list[RobotRow]:
+    """One row per built-in robot, in name order."""
+    found = []
+    for name in config.robot_names():
+        robot = config.load(name).robot
+        text = (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+        data = tomllib.loads(text)
+        size = tuple(high - low for low, high in workspace.default_bounds(robot))
+        found.append(RobotRow(name, robot.n_cables, float(robot.params[0]), size,  # type: ignore[arg-type]
+                              str(data.get("description", "")), str(data.get("source", OWN_SOURCE))))
+    return found
+
+
+def table() -> str:
+    """The rows as text, one robot per two lines."""
+    return "\n".join(row.line() for row in rows())
