@@ -31,7 +31,7 @@ bench: $(STAMP)
 	$(BIN)/python -m bench
 
 lint: $(STAMP)
-	$(BIN)/ruff check cablesim derive tests bench
+	$(BIN)/ruff check cablesim derive tests bench tools
 	$(BIN)/mypy
 
 clean:
