@@ -18,12 +18,11 @@ from typing import Any
 
 import numpy as np
 
+from cablesim import defaults
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import KINDS, Circle, MinimumJerkMove, PaperTrajectory, Trajectory
 
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
-# Table 2 of the paper: the estimate the adaptive controllers start from unless a file says.
-PAPER_ESTIMATE = (1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0)
 
 
 class RobotFileError(ValueError):
@@ -47,18 +46,6 @@ class ControlGains:
     slotine_kd: np.ndarray  # (6,) N·s/m, N·m·s/rad
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
     min_inertia_eigenvalue: float  # projection: eig(Î) ≥ this (kg·m²)
-
-
-DEFAULT_GAINS = {
-    "kp": [100.0] * 6,
-    "kd": [20.0] * 6,
-    "lyapunov_q": [1e3] * 6 + [1e2] * 6,
-    "gamma_inv": [200.0] + [100.0] * 6,
-    "slotine_lambda": [10.0] * 6,
-    "slotine_kd": [300.0] * 3 + [20.0] * 3,
-    "min_mass": 0.1,
-    "min_inertia_eigenvalue": 1e-3,
-}
 
 
 @dataclass(frozen=True)
@@ -171,7 +158,10 @@ def load(robot: str | Path | None = None) -> RobotConfig:
     gravity = read.number(data, "gravity", "gravity", default=STANDARD_GRAVITY, minimum=0.0)
     params = read.params(read.table(data, "platform", "platform"), "platform")
     estimate_table = read.table(data, "estimate", "estimate", required=False)
-    estimate = read.params(estimate_table, "estimate") if estimate_table else np.array(PAPER_ESTIMATE)
+    # Without [estimate] the estimate is relative to the platform (cablesim.defaults), as are
+    # the gains [control] does not set.
+    estimate = (read.params(estimate_table, "estimate") if estimate_table
+                else defaults.default_estimate(params))
 
     cables = data.get("cables")
     platform_anchors, base_anchors = [], []
@@ -191,7 +181,7 @@ def load(robot: str | Path | None = None) -> RobotConfig:
     tension_max = read.vector(tensions, "max", "tensions.max", n or 1, default=math.inf,
                               allow_infinite=True)
     method = tensions.get("method")
-    gains = _gains(read, read.table(data, "control", "control", required=False))
+    gains = _gains(read, read.table(data, "control", "control", required=False), params, gravity)
     trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", required=False))
     box = read.table(data, "wrench_box", "wrench_box", required=False)
     wrench_min = read.vector(box, "min", "wrench_box.min", 6, default=0.0)
@@ -216,21 +206,22 @@ def load_robot(robot: str | Path | None = None) -> CableRobot:
     return load(robot).robot
 
 
-def _gains(read: _Reader, table: dict) -> ControlGains:
+def _gains(read: _Reader, table: dict, params: np.ndarray, gravity: float) -> ControlGains:
     sizes = {"kp": 6, "kd": 6, "lyapunov_q": 12, "gamma_inv": 7, "slotine_lambda": 6, "slotine_kd": 6}
-    vectors = {
-        key: read.vector(table, key, f"control.{key}", size, default=DEFAULT_GAINS[key], positive=True)
-        for key, size in sizes.items()
+    scalars = ("min_mass", "min_inertia_eigenvalue")
+    given: dict[str, Any] = {
+        key: read.vector(table, key, f"control.{key}", size, positive=True)
+        for key, size in sizes.items() if key in table
     }
-    scalars = {
-        key: read.number(table, key, f"control.{key}", default=float(DEFAULT_GAINS[key]),  # type: ignore[arg-type]
-                         minimum=0.0, exclusive=True)
-        for key in ("min_mass", "min_inertia_eigenvalue")
-    }
+    given |= {key: read.number(table, key, f"control.{key}", minimum=0.0, exclusive=True)
+              for key in scalars if key in table}
     unknown = sorted(set(table) - set(sizes) - set(scalars))
     if unknown:
         read.problem("control", f"unknown keys {unknown}; expected {sorted([*sizes, *scalars])}")
-    return ControlGains(**vectors, **scalars)  # type: ignore[arg-type]
+    if not np.all(np.isfinite(params)) or read.problems:  # reported; the gains are not used
+        return ControlGains(**{key: np.full(size, math.nan) for key, size in sizes.items()},
+                            min_mass=math.nan, min_inertia_eigenvalue=math.nan)
+    return ControlGains(**defaults.derive_gains(params, gravity, given))
 
 
 def _trajectory(read: _Reader, table: dict) -> Trajectory:

@@ -1,0 +1,117 @@
+"""Gains and estimates derived from the platform, and the step-size check (cablesim.defaults).
+
+Checked by what the derivation claims: the paper's robot is untouched, force-unit gains
+scale with the platform so that the closed loop of a platform scaled by any factor is the
+same, and the mass estimate of both adaptive laws settles with the designed time constant.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from cablesim import config, defaults
+from cablesim.config import ControlGains
+from cablesim.controllers import make_controller
+from cablesim.robot import CableRobot
+from cablesim.simulator import simulate
+from cablesim.trajectories import MinimumJerkMove
+
+LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+
+
+def robot_text(name: str) -> str:
+    return (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+
+
+def test_paper_robot_keeps_its_gains_and_estimate():
+    cfg = config.load("default")
+    table = tomllib.loads(robot_text("default"))
+    for key, value in table["control"].items():
+        np.testing.assert_array_equal(getattr(cfg.gains, key), value, err_msg=key)
+    estimate = table["estimate"]
+    np.testing.assert_array_equal(cfg.estimate, [estimate["mass"], *estimate["inertia"].values()])
+
+
+def test_file_without_control_or_estimate_gets_them_from_its_platform():
+    cfg = config.load("cogiro")
+    rho = cfg.robot.params
+    assert "control" not in tomllib.loads(robot_text("cogiro"))
+    np.testing.assert_allclose(cfg.gains.kp, defaults.NATURAL_FREQUENCY**2)
+    np.testing.assert_allclose(cfg.gains.slotine_kd,
+                               2 * defaults.NATURAL_FREQUENCY * defaults.mass_diagonal(rho))
+    np.testing.assert_allclose(cfg.estimate[0], defaults.ESTIMATE_MASS_SHARE * rho[0])
+    np.testing.assert_allclose(cfg.estimate[1:], defaults.ESTIMATE_INERTIA_SHARE * rho[1:])
+    assert cfg.gains.min_mass == pytest.approx(defaults.MIN_MASS_SHARE * rho[0])
+    assert config.load("segesta").estimate[0] == pytest.approx(0.98 * 0.125)  # never 1 kg
+
+
+def test_gains_a_file_sets_are_kept_and_the_others_follow_them(tmp_path):
+    text = robot_text("cogiro").replace("[trajectory]",
+                                        "[control]\nkp = 900.0\nmin_mass = 5.0\n\n[trajectory]", 1)
+    path = tmp_path / "tuned.toml"
+    path.write_text(text)
+    gains = config.load(path).gains
+    np.testing.assert_array_equal(gains.kp, 900.0)
+    assert gains.min_mass == 5.0
+    np.testing.assert_allclose(gains.kd, 2 * 30.0)  # critically damped at ω = √900
+    np.testing.assert_allclose(gains.slotine_lambda, 30.0)
+
+
+def test_bad_platform_is_reported_not_crashed_on(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(robot_text("cogiro").replace("mass = 91.058", "mass = -1.0", 1))
+    with pytest.raises(config.RobotFileError, match="platform.mass: expected a number > 0.0"):
+        config.load(path)
+
+
+def test_force_unit_gains_scale_with_the_platform_and_the_others_do_not():
+    rho = config.load("cogiro").robot.params
+    base, scaled = defaults.derive_gains(rho, 9.81), defaults.derive_gains(1e3 * rho, 9.81)
+    for key in ("kp", "kd", "slotine_lambda"):
+        np.testing.assert_allclose(scaled[key], base[key], rtol=1e-14, err_msg=key)
+    for key in ("slotine_kd", "lyapunov_q", "gamma_inv", "min_mass", "min_inertia_eigenvalue"):
+        np.testing.assert_allclose(scaled[key], 1e3 * np.asarray(base[key]), rtol=1e-12, err_msg=key)
+
+
+def scaled_run(name: str, law: str, factor: float, duration: float):
+    """The robot with its platform and tension limits scaled by ``factor``, with the gains
+    and estimate derived for that platform."""
+    cfg = config.load(name)
+    robot = cfg.robot
+    rho = factor * robot.params
+    scaled = CableRobot(robot.platform_anchors, robot.base_anchors, rho, robot.gravity,
+                        tension_min=factor * robot.tension_min, tension_max=factor * robot.tension_max,
+                        tension_method=robot.tension_method, name=f"{name} ×{factor:g}")
+    gains = ControlGains(**defaults.derive_gains(rho, robot.gravity))
+    controller = make_controller(law, scaled, cfg.trajectory, defaults.default_estimate(rho), gains)
+    return simulate(controller, duration=duration)
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_closed_loop_is_the_same_for_a_platform_scaled_by_any_factor(law):
+    """M, c, g and every force-unit gain scale by the factor; the error dynamics must not."""
+    reference = scaled_run("cogiro", law, 1.0, 2.0)
+    for factor in (1e-3, 1e3):
+        result = scaled_run("cogiro", law, factor, 2.0)
+        np.testing.assert_allclose(result.q - result.q_desired, reference.q - reference.q_desired,
+                                   rtol=0, atol=1e-10)
+        np.testing.assert_allclose(result.estimate / factor, reference.estimate, rtol=1e-8, atol=1e-12)
+        assert result.feasible.all() and reference.feasible.all()
+
+
+@pytest.mark.parametrize("law", ["adaptive", "slotine-li"])
+def test_mass_estimate_settles_with_the_designed_time_constant(law):
+    """Hovering, the mass estimate error of both laws decays as exp(−t/τ_a) (the
+    quasi-static analysis of the module docstring; within 15 %)."""
+    cfg = config.load("cogiro")
+    home = tuple(float(v) for v in cfg.trajectory.evaluate(0.0)[0])
+    hold = MinimumJerkMove(start=home, goal=home, duration=3.0)
+    result = simulate(make_controller(law, cfg.robot, hold, cfg.estimate, cfg.gains))
+    error = np.abs(result.estimate[:, 0] / cfg.robot.params[0] - 1)
+    k1, k2 = np.searchsorted(result.times, [1.0, 3.0])
+    tau = (result.times[k2] - result.times[k1]) / np.log(error[k1] / error[k2])
+    assert tau == pytest.approx(defaults.ADAPTATION_PERIODS / defaults.NATURAL_FREQUENCY, rel=0.15)
