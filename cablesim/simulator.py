@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.controllers import Controller
+from cablesim.defaults import check_step_size
 
 # A tracking error this large is no longer tracking: stop and say so.
 DIVERGED_POSITION_ERROR_M = 10.0
@@ -157,6 +158,7 @@ def simulate(
             f"robot uses {robot.tension_method!r}: use engine='reference'"
         )
     check_trajectory(controller, duration)
+    check_step_size(controller, dt)
     steps = int(round(duration / dt))
     times = np.arange(steps + 1) * dt
     q_desired, qd_desired, _ = controller.trajectory.evaluate(times)

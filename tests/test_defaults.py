@@ -2,11 +2,13 @@
 
 Checked by what the derivation claims: the paper's robot is untouched, force-unit gains
 scale with the platform so that the closed loop of a platform scaled by any factor is the
-same, and the mass estimate of both adaptive laws settles with the designed time constant.
+same, the mass estimate of both adaptive laws settles with the designed time constant, and
+the step-size limit is where RK4 really goes unstable.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from importlib import resources
 
@@ -17,7 +19,7 @@ from cablesim import config, defaults
 from cablesim.config import ControlGains
 from cablesim.controllers import make_controller
 from cablesim.robot import CableRobot
-from cablesim.simulator import simulate
+from cablesim.simulator import SimulationDiverged, simulate
 from cablesim.trajectories import MinimumJerkMove
 
 LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
@@ -115,3 +117,42 @@ def test_mass_estimate_settles_with_the_designed_time_constant(law):
     k1, k2 = np.searchsorted(result.times, [1.0, 3.0])
     tau = (result.times[k2] - result.times[k1]) / np.log(error[k1] / error[k2])
     assert tau == pytest.approx(defaults.ADAPTATION_PERIODS / defaults.NATURAL_FREQUENCY, rel=0.15)
+
+
+# ------------------------------------------------------------------------ step size
+def test_paper_gains_on_the_125_g_platform_are_refused_before_the_run():
+    segesta, paper = config.load("segesta"), config.load("default").gains
+    for gains, refused in ((paper, True), (segesta.gains, False)):
+        controller = make_controller("slotine-li", segesta.robot, segesta.trajectory, segesta.estimate, gains)
+        if refused:
+            with pytest.raises(ValueError, match=r"dt = 0.001 s is too long for RK4.*slotine_kd.*"
+                                                 r"use dt ≤ 4.18e-05 s"):
+                simulate(controller)
+        else:
+            defaults.check_step_size(controller, 1e-3)
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_step_limit_is_where_rk4_goes_unstable(law, monkeypatch):
+    """Hovering with stiff gains, from 1 nm off: just below the limit the error decays;
+    just above, the fastest mode grows until the run fails."""
+    cfg = config.load("cogiro")
+    home = np.asarray(cfg.trajectory.evaluate(0.0)[0])
+    hold = MinimumJerkMove(start=tuple(home), goal=tuple(home), duration=1.0)
+    stiff = dataclasses.replace(cfg.gains, kp=cfg.gains.kp * 1e4, kd=cfg.gains.kd * 1e2,
+                                slotine_lambda=cfg.gains.slotine_lambda * 1e2,
+                                slotine_kd=cfg.gains.slotine_kd * 1e2)
+    controller = make_controller(law, cfg.robot, hold, cfg.robot.params, stiff)
+    limit = min(mode.longest_step() for mode in defaults.closed_loop_modes(controller))
+    with pytest.raises(ValueError, match="too long for RK4"):
+        defaults.check_step_size(controller, 1.05 * limit)
+    defaults.check_step_size(controller, 0.95 * limit)
+    monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
+    start = (home + 1e-9, np.zeros(6))  # small: the stiff feedback stays within the tensions
+    below = simulate(controller, duration=300 * limit, dt=0.95 * limit, initial_state=start)
+    assert below.position_error[-1] < 1e-10
+    try:
+        above = simulate(controller, duration=300 * limit, dt=1.05 * limit, initial_state=start)
+        assert above.position_error[-1] > 1e-3
+    except SimulationDiverged:
+        pass

@@ -79,8 +79,12 @@ def test_plant_clamps_negative_tensions_and_counts_them(cfg):
     assert fast.clamped.sum() >= np.sum(np.any(fast.tensions < 0, axis=1))
 
 
-def test_a_diverging_run_stops_and_says_when(cfg):
+def test_a_diverging_run_stops_and_says_when(cfg, monkeypatch):
     stiff = cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
+    with pytest.raises(ValueError, match="dt = 0.01 s is too long for RK4"):  # refused before the run
+        run(cfg, "inverse-dynamics", cfg.robot.params, gains=stiff, dt=0.01, duration=2.0)
+    # Past that check, the run itself must notice.
+    monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
     with pytest.raises(SimulationDiverged, match=r"diverged at t = \d+\.\d+ s"):
         run(cfg, "inverse-dynamics", cfg.robot.params, gains=stiff, dt=0.01, duration=2.0)
 
