@@ -145,14 +145,18 @@ def robot_names() -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in robot."""
+    return (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+
+
 def _locate(robot: str | Path | None) -> tuple[str, str]:
     """(source label, TOML text) of a robot name or file."""
     if robot is None:
         robot = "default"
     path = Path(robot)
     if isinstance(robot, str) and robot in robot_names():
-        text = (resources.files("cablesim") / "robots" / f"{robot}.toml").read_text(encoding="utf-8")
-        return f"built-in robot {robot!r}", text
+        return f"built-in robot {robot!r}", builtin_text(robot)
     if not path.is_file():
         raise RobotFileError(
             str(robot), [f"no such file, and not a built-in robot ({', '.join(robot_names())})"]

@@ -88,13 +88,15 @@ def tensions(result: SimulationResult, path: Path, title: str,
         ax.plot(result.times, result.tensions[:, i], lw=1, label=f"u{i + 1}")
     ax.axhline(0.0, color="k", lw=0.8)
     if limits is not None:
-        lower, upper = limits
-        ax.axhline(float(np.min(lower)), color="r", ls=":", lw=1, label="limits")
-        if np.all(np.isfinite(upper)) and np.max(upper) < 3 * result.tensions.max():
-            ax.axhline(float(np.max(upper)), color="r", ls=":", lw=1)
+        lower, upper = float(np.min(limits[0])), float(np.max(limits[1]))
+        ax.axhline(lower, color="r", ls=":", lw=1, label=f"lower limit {lower:g} N")
+        if upper < 3 * max(result.tensions.max(), 1e-300):
+            ax.axhline(upper, color="r", ls="--", lw=1, label=f"upper limit {upper:g} N")
+        else:  # drawing it would flatten the tensions into a line at the bottom
+            ax.plot([], [], color="r", ls="--", lw=1, label=f"upper limit {upper:g} N (off the chart)")
     clamped = int(result.clamped.sum())
     ax.set(xlabel="time (s)", ylabel="tension (N)",
-           title=f"{title}  (min {result.tensions.min():.2f} N, clamped steps {clamped})")
+           title=f"{title}  (min {result.tensions.min():.2f} N, saturated steps {clamped})")
     ax.grid(True, alpha=0.3)
     ax.legend(ncol=4, fontsize=8)
     return _save(fig, path)

@@ -1,8 +1,9 @@
 """Closed-loop simulation: a controller tracking its trajectory on the true robot.
 
-The plant always uses the robot's true parameters and cannot push on a cable: a
-commanded negative tension is clamped to zero in the plant, and every step in which
-that happened is counted. Integration is fixed-step RK4 (1 kHz by default) of the state
+The plant always uses the robot's true parameters and saturates every commanded
+tension into the robot's limits [tension_min, tension_max] (a cable cannot push, and a
+winch has a largest force); every step in which either bound clamped a cable is
+counted. Integration is fixed-step RK4 (1 kHz by default) of the state
 [q, q̇, ρ̂]; the control is evaluated at every RK stage (not held over the step), and an
 adaptive estimate is projected back into its admissible set after each step.
 
@@ -21,15 +22,23 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks
+from cablesim import checks, memory
 from cablesim.controllers import Controller
+from cablesim.failures import (
+    DIVERGED_POSITION_ERROR_M,
+    ESTIMATE_SINGULAR,
+    GIMBAL_LOCK,
+    NOT_FINITE,
+    STRUCTURE_SINGULAR,
+    TOO_FAR,
+    SimulationDiverged,
+)
 
-# A tracking error this large is no longer tracking: stop and say so.
-DIVERGED_POSITION_ERROR_M = 10.0
 # The desired path is checked every 10 ms; a structure matrix whose singular values span
 # less than this ratio is refused well before the solve itself breaks down.
 TRAJECTORY_CHECK_STEP_S = 0.01
@@ -37,10 +46,8 @@ TRAJECTORY_SINGULAR_RATIO = 1e-6
 ENGINES = ("auto", "fast", "reference")
 FAST_TENSION_METHODS = ("exact", "closed-form")
 Progress = Callable[[float], None]  # called with the fraction done, 0..1
-
-
-class SimulationDiverged(RuntimeError):
-    """The closed loop blew up; the message says when and why."""
+# Bytes recorded per step: q, q̇, their desired values, ρ̂, two flags (plus n tensions).
+RECORD_BYTES_PER_STEP = 8 * (4 * 6 + 7) + 2
 
 
 @dataclass
@@ -54,8 +61,8 @@ class SimulationResult:
     qd: np.ndarray  # (K+1, 6)
     q_desired: np.ndarray  # (K+1, 6)
     qd_desired: np.ndarray  # (K+1, 6)
-    tensions: np.ndarray  # (K+1, n) commanded at t_k (before the plant's clamp at zero)
-    clamped: np.ndarray  # (K+1,) bool: the step from t_k clamped a cable in some RK stage
+    tensions: np.ndarray  # (K+1, n) commanded at t_k (before the plant saturates them)
+    clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a cable at either limit in some RK stage
     feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
     estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
     wall_time_s: float = 0.0
@@ -82,6 +89,7 @@ class SimulationResult:
             "max_position_error_m": float(position.max()),
             "final_position_error_m": float(position[-1]),
             "rms_orientation_error_rad": float(np.sqrt(np.mean(orientation**2))),
+            "final_orientation_error_rad": float(orientation[-1]),
             "min_tension_N": float(self.tensions.min()),
             "max_tension_N": float(self.tensions.max()),
             "clamped_steps": int(self.clamped.sum()),
@@ -146,34 +154,52 @@ def simulate(
         raise ValueError(f"duration must be a positive number of seconds, got {duration}")
     if not (math.isfinite(dt) and 0 < dt <= duration):
         raise ValueError(f"dt must be positive and at most the duration, got {dt}")
+    steps = int(round(duration / dt))
+    if abs(steps * dt - duration) > 1e-9 * duration:
+        raise ValueError(
+            f"dt = {dt:g} s does not divide the duration {duration:g} s ({duration / dt:.6g} steps); "
+            f"use dt = {duration / max(steps, 1):.6g} s for {max(steps, 1)} steps"
+        )
+    memory.require((steps + 1) * (RECORD_BYTES_PER_STEP + 8 * robot.n_cables) + (2 * steps + 1) * 8 * 18,
+                   f"recording {steps + 1:,} steps (duration {duration:g} s at dt = {dt:g} s)",
+                   "shorten the duration or raise dt")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     compiled = robot.tension_method in FAST_TENSION_METHODS
+    known_law = False
+    if engine != "reference" and compiled:
+        from cablesim import fastsim  # numba: loaded only when the fast engine may run
+
+        known_law = type(controller) in fastsim.LAW_CODES
     if engine == "auto":
-        engine = "fast" if compiled else "reference"
+        engine = "fast" if compiled and known_law else "reference"
     if engine == "fast" and not compiled:
         raise ValueError(
             f"the fast engine compiles the tension methods {', '.join(FAST_TENSION_METHODS)}; this "
             f"robot uses {robot.tension_method!r}: use engine='reference'"
         )
+    if engine == "fast" and not known_law:
+        raise ValueError(
+            f"the fast engine runs only the laws it has compiled, not {type(controller).__name__}, "
+            "which may override them: use engine='reference'"
+        )
     check_trajectory(controller, duration)
-    steps = int(round(duration / dt))
     times = np.arange(steps + 1) * dt
     q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
     start = time.perf_counter()
+    out = _allocate(steps, robot.n_cables)
     if engine == "fast":
-        from cablesim import fastsim  # here, not at the top: fastsim imports this module
-
-        records = fastsim.run(controller, q0, qd0, times, dt, progress)
+        fastsim.run(controller, q0, qd0, times, dt, progress, out)
     else:
-        records = _run_reference(controller, q0, qd0, times, q_desired, dt, progress)
+        _run_reference(controller, q0, qd0, times, q_desired, dt, progress, out)
     return SimulationResult(
         robot=robot.name, controller=controller.name, times=times, q_desired=q_desired,
-        qd_desired=qd_desired, wall_time_s=time.perf_counter() - start, engine=engine, **records,
+        qd_desired=qd_desired, wall_time_s=time.perf_counter() - start, engine=engine, **out,
     )
 
 
-def _allocate(steps: int, n: int) -> dict[str, np.ndarray]:
+def _allocate(steps: int, n: int) -> dict[str, Any]:
+    """The recorded arrays of a run, filled in place by the engines."""
     return {
         "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)),
         "tensions": np.zeros((steps + 1, n)), "clamped": np.zeros(steps + 1, dtype=bool),
@@ -182,62 +208,68 @@ def _allocate(steps: int, n: int) -> dict[str, np.ndarray]:
     }
 
 
-def diverged(t: float, reason: str) -> SimulationDiverged:
-    return SimulationDiverged(f"the simulation diverged at t = {t:.3f} s: {reason}")
+class _Stop(Exception):
+    def __init__(self, cause: int) -> None:
+        self.cause = cause
 
 
 def _run_reference(
     controller: Controller, q: np.ndarray, qd: np.ndarray, times: np.ndarray,
-    q_desired: np.ndarray, dt: float, progress: Progress | None,
-) -> dict[str, np.ndarray]:
+    q_desired: np.ndarray, dt: float, progress: Progress | None, out: dict[str, Any],
+) -> None:
     robot = controller.robot
     adaptive = controller.adaptive
+    lower, upper = robot.tension_min, robot.tension_max
     steps = len(times) - 1
-    out = _allocate(steps, robot.n_cables)
     estimate = controller.estimate.copy()
 
     def stage(t: float, q: np.ndarray, qd: np.ndarray, est: np.ndarray):
-        command = controller.command(t, q, qd, estimate=est)
-        applied = np.maximum(command.tensions, 0.0)
+        # The same checks, in the same order, as the fast engine's stage.
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(est))):
+            raise _Stop(NOT_FINITE)
+        if abs(math.cos(q[4])) < checks.EULER_SINGULARITY_COS:
+            raise _Stop(GIMBAL_LOCK)
+        try:
+            command = controller.command(t, q, qd, estimate=est)
+        except np.linalg.LinAlgError:
+            raise _Stop(STRUCTURE_SINGULAR) from None
+        applied = np.clip(command.tensions, lower, upper)
         qdd = robot.forward_dynamics(q, qd, applied)
-        rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
-        return qdd, rate, command, bool(np.any(command.tensions < 0))
+        try:
+            rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
+        except np.linalg.LinAlgError:
+            raise _Stop(ESTIMATE_SINGULAR) from None
+        return qdd, rate, command, bool(np.any(applied != command.tensions))
 
     report_every = max(1, steps // 100)
+    h = 0.5 * dt
     for k in range(steps + 1):
         t = times[k]
         try:
             qdd1, r1, command, c1 = stage(t, q, qd, estimate)
-        except ValueError as error:
-            raise diverged(t, str(error)) from error
-        out["q"][k], out["qd"][k], out["estimate"][k] = q, qd, estimate
-        out["tensions"][k], out["feasible"][k] = command.tensions, command.feasible
-        if k == steps:
-            out["clamped"][k] = c1
-            break
-        h = 0.5 * dt
-        try:
+            out["q"][k], out["qd"][k], out["estimate"][k] = q, qd, estimate
+            out["tensions"][k], out["feasible"][k] = command.tensions, command.feasible
+            if k == steps:
+                out["clamped"][k] = c1
+                break
             qdd2, r2, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
             q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
             qdd3, r3, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
             q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
             qdd4, r4, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
-        except ValueError as error:
-            raise diverged(t, str(error)) from error
+        except _Stop as stop:
+            raise SimulationDiverged(t, stop.cause) from None
         out["clamped"][k] = c1 or c2 or c3 or c4
         q = q + dt / 6 * (qd + 2 * (qd + h * qdd1) + 2 * qd3 + qd4)
         qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
         estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(estimate))):
+            raise SimulationDiverged(times[k + 1], NOT_FINITE)
         if adaptive:
             estimate = controller.project(estimate)
-        distance = float(np.linalg.norm(q[:3] - q_desired[k + 1, :3]))
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            raise diverged(times[k + 1], "the state is no longer finite")
-        if distance > DIVERGED_POSITION_ERROR_M:
-            limit = DIVERGED_POSITION_ERROR_M
-            raise diverged(times[k + 1], f"position error {distance:.3g} m (limit {limit} m)")
+        if np.linalg.norm(q[:3] - q_desired[k + 1, :3]) > DIVERGED_POSITION_ERROR_M:
+            raise SimulationDiverged(times[k + 1], TOO_FAR)
         if progress is not None and k % report_every == 0:
             progress(k / steps)
     if progress is not None:
         progress(1.0)
-    return out

@@ -75,7 +75,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cablesim import checks
+from cablesim import checks, memory
 from cablesim.generated import newton_euler as _ne
 from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
@@ -103,6 +103,9 @@ DEFAULT_RESOLUTION = 20
 """Grid points per axis of the 3-D grid unless told otherwise."""
 CHUNK_POSES = 20_000
 """Poses evaluated at once: bounds the memory of the facet normals (~60 MB for 8 cables)."""
+# The grid, its poses and margins, and the meshgrid's temporaries; a chunk's facet normals.
+GRID_BYTES_PER_POINT = 14 * 8
+CHUNK_BYTES_PER_POSE = 3_000
 SLICE_RESOLUTION = 101
 """Points per axis of the 2-D slices drawn by :func:`write_workspace_report`."""
 PATH_STEP_S = 0.01
@@ -457,6 +460,10 @@ def wrench_feasible_workspace(
     axes = [default[i] if value is None else _axis(name, value)
             for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
     bmin, bmax = _box(wrench_min, wrench_max)
+    points = math.prod(a.size for a in axes)
+    memory.require(GRID_BYTES_PER_POINT * points + CHUNK_POSES * CHUNK_BYTES_PER_POSE,
+                   f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
+                   "use a coarser resolution")
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
     margin = np.empty(len(poses))

@@ -84,6 +84,7 @@ def test_broken_robot_file_is_reported_with_every_problem(tmp_path, capsys):
 def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
+    (out / "cablesim-run.json").write_text("{}")  # earlier results of cablesim's
     (out / "summary.json").write_text("good")
     robot = tmp_path / "unstable.toml"
     from importlib import resources
@@ -127,7 +128,7 @@ def test_workspace_command_marks_the_papers_path_inside(tmp_path):
 
 def test_workspace_command_refuses_a_bad_orientation(tmp_path, capsys):
     assert main(["workspace", "--orientation", "0,1", "--out", str(tmp_path / "ws")]) == 2
-    assert "--orientation must be three angles" in capsys.readouterr().err
+    assert "--orientation must be 3 comma-separated" in capsys.readouterr().err
     assert not (tmp_path / "ws").exists()
 
 

@@ -79,10 +79,32 @@ def test_plant_clamps_negative_tensions_and_counts_them(cfg):
     assert fast.clamped.sum() >= np.sum(np.any(fast.tensions < 0, axis=1))
 
 
-def test_a_diverging_run_stops_and_says_when(cfg):
-    stiff = cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
-    with pytest.raises(SimulationDiverged, match=r"diverged at t = \d+\.\d+ s"):
-        run(cfg, "inverse-dynamics", cfg.robot.params, gains=stiff, dt=0.01, duration=2.0)
+def _stiff(cfg):
+    return cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
+
+
+def test_a_diverging_run_stops_and_both_engines_say_when_and_why(cfg):
+    """Gains far beyond RK4's stability at dt = 10 ms, on winches without an upper limit."""
+    robot = cfg.robot
+    unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
+    verdicts = []
+    for engine in ("fast", "reference"):
+        law = make_controller("inverse-dynamics", unlimited, cfg.trajectory, robot.params, _stiff(cfg))
+        with pytest.raises(SimulationDiverged, match=r"diverged at t = \d+\.\d+ s: ") as caught:
+            simulate(law, duration=2.0, dt=0.01, engine=engine)
+        verdicts.append((caught.value.time, caught.value.cause, str(caught.value)))
+    assert verdicts[0] == verdicts[1]
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_the_plant_saturates_at_the_upper_tension_limit(cfg, engine):
+    """The same unstable gains on the default robot's 1000 N winches: every applied tension
+    stays within [0, 1000] N, so the loop stays bounded, and the saturated steps are counted."""
+    law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, _stiff(cfg))
+    result = simulate(law, duration=0.5, dt=0.01, engine=engine)
+    above = np.any(result.tensions > cfg.robot.tension_max, axis=1)
+    assert above.any() and result.clamped[above].all()
+    assert result.summary()["clamped_steps"] >= int(above.sum())
 
 
 def test_trajectory_through_a_singular_structure_matrix_is_refused(cfg):

@@ -1,0 +1,95 @@
+"""The `cablesim` command line (also `python -m cablesim`): one module per command, each
+with ``add_parser(commands)`` and ``run(args) -> int``.
+
+Exit status: 0 done, 1 the run failed (diverged), 2 bad input or a refused output
+folder, 130 interrupted by Ctrl-C, 143 by SIGTERM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+from collections.abc import Sequence
+
+from cablesim import __version__
+from cablesim.cli import check, common, reproduce, robots, simulate, workspace
+
+COMMANDS = (reproduce, simulate, workspace, check, robots)
+SCENARIOS = reproduce.SCENARIOS
+
+
+class Interrupted(BaseException):
+    """SIGTERM, raised like KeyboardInterrupt so that every cleanup runs."""
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(
+        prog="cablesim",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+        "  cablesim reproduce --out results\n"
+        "  cablesim simulate --controller adaptive --estimate table2 --out run1\n"
+        "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
+        "  cablesim workspace --trajectory --resolution 41 --out ws\n"
+        "  cablesim check my_robot.toml\n"
+        "  cablesim robots --show default > my_robot.toml\n"
+        "  cablesim COMMAND --help     (the options of one command)",
+        description="Simulate and analyse cable-driven parallel robots. Every command works on\n"
+        "the built-in default robot (6 cables, the seed paper's platform) unless --robot\n"
+        "names another built-in robot (see `cablesim robots`) or a TOML file (format:\n"
+        "`cablesim robots --show default`). Angles on the command line are in degrees.",
+    )
+    top.add_argument("--version", action="version", version=f"cablesim {__version__}")
+    commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for command in COMMANDS:
+        command.add_parser(commands)
+    return top
+
+
+def _glue_values(argv: Sequence[str]) -> list[str]:
+    """["--orientation", "-5,0,0"] -> ["--orientation=-5,0,0"]."""
+    out: list[str] = []
+    items = iter(argv)
+    for item in items:
+        if item in common.VALUE_OPTIONS:
+            value = next(items, None)
+            out.append(item if value is None else f"{item}={value}")
+        else:
+            out.append(item)
+    return out
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Interrupted(signum)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from cablesim.output import OutputRefused
+    from cablesim.simulator import SimulationDiverged
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parser().parse_args(_glue_values(argv))
+    args.argv = argv
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return int(args.run(args))
+    except SimulationDiverged as error:
+        print(f"cablesim: {error}", file=sys.stderr)
+        return 1
+    except OutputRefused as error:
+        print(f"cablesim: {error}", file=sys.stderr)
+        return 2
+    except ValueError as error:  # includes RobotFileError: bad input, said plainly
+        print(f"cablesim: error: {error}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, Interrupted) as stop:
+        print("\ncablesim: interrupted; previous results untouched", file=sys.stderr)
+        return 143 if isinstance(stop, Interrupted) else 130
+    except BrokenPipeError:  # `cablesim robots | head -1`: the reader has gone, not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)

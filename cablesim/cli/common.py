@@ -1,0 +1,134 @@
+"""What the commands share: robot and run options, progress, provenance, the results table."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from cablesim import __version__, config
+from cablesim.output import check_target
+from cablesim.simulator import ENGINES, SimulationResult
+
+# Options whose values may start with "-" (negative angles or positions): argparse would
+# take "-0.1,0,0" for an option, so main() glues such a value to its option.
+VALUE_OPTIONS = ("--orientation", "--pose")
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr; plain lines when stderr is not a terminal."""
+
+    def __init__(self, label: str, width: int = 30) -> None:
+        self.label, self.width = label, width
+        self.interactive = sys.stderr.isatty()
+        self.start = time.perf_counter()
+        self.finished = False
+
+    def __call__(self, fraction: float) -> None:
+        if self.finished:
+            return
+        self.finished = fraction >= 1.0
+        if self.interactive:
+            filled = int(self.width * fraction)
+            bar = "#" * filled + "-" * (self.width - filled)
+            sys.stderr.write(f"\r  {self.label:<28} [{bar}] {100 * fraction:5.1f}%")
+            if fraction >= 1.0:
+                sys.stderr.write(f"  {time.perf_counter() - self.start:.1f} s\n")
+            sys.stderr.flush()
+        elif fraction >= 1.0:
+            print(f"  {self.label:<28} done in {time.perf_counter() - self.start:.1f} s", file=sys.stderr)
+
+
+def add_robot_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default=None, metavar="NAME|FILE",
+                   help="built-in robot name (see `cablesim robots`) or robot TOML file "
+                   "(default: the default robot)")
+
+
+def add_out_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="output folder: created, or replaced atomically if cablesim wrote it")
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated seconds (default: the trajectory's duration); past the "
+                   "trajectory's end the desired pose holds its final value")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                   help="RK4 step, must divide the duration (default: %(default)s)")
+    p.add_argument("--engine", choices=ENGINES, default="auto",
+                   help="fast (compiled; robots with exact or closed-form tensions), reference "
+                   "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
+
+
+def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:
+    """The robot file of --robot and the input files of the run. A --out that may not be
+    written is refused here, before any work is done."""
+    cfg = config.load(args.robot)
+    inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
+    if getattr(args, "out", None) is not None:
+        check_target(args.out, inputs)
+    return cfg, inputs
+
+
+def provenance(args: argparse.Namespace, cfg: config.RobotConfig, **extra: Any) -> dict[str, Any]:
+    """What redoing the run needs: version, command line, robot, and whatever else the
+    command adds (engine, seed)."""
+    return {
+        "cablesim_version": __version__,
+        "command": shlex.join(["cablesim", *args.argv]),
+        "robot": cfg.source,
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        **extra,
+    }
+
+
+def write_json(path: Path, data: dict) -> None:
+    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+
+
+def angles_deg(option: str, text: str, count: int = 3) -> tuple[float, ...]:
+    """Comma-separated numbers of an option, e.g. θ1,θ2,θ3 in degrees."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{option} must be {count} comma-separated finite numbers, got {text!r}")
+    return values
+
+
+def results_table(results: dict[str, SimulationResult]) -> str:
+    header = (f"{'scenario':<28} {'rms pos (m)':>12} {'final pos (m)':>13} {'rms ori (°)':>11} "
+              f"{'final ori (°)':>13} {'min u (N)':>10} {'max u (N)':>10} {'clamped':>8} "
+              f"{'infeasible':>10} {'m̂ (kg)':>8}")
+    rows = [header, "-" * len(header)]
+    for key, r in results.items():
+        s = r.summary()
+        rows.append(
+            f"{key:<28} {s['rms_position_error_m']:>12.3e} {s['final_position_error_m']:>13.3e} "
+            f"{math.degrees(s['rms_orientation_error_rad']):>11.3e} "
+            f"{math.degrees(s['final_orientation_error_rad']):>13.3e} "
+            f"{s['min_tension_N']:>10.2f} {s['max_tension_N']:>10.2f} {s['clamped_steps']:>8d} "
+            f"{s['infeasible_steps']:>10d} {s['final_params'][0]:>8.3f}"
+        )
+    return "\n".join(rows)
+
+
+def write_run_summary(out: Path, provenance: dict[str, Any], cfg: config.RobotConfig, dt: float,
+                      scenarios: dict[str, dict], figures: list[Path]) -> None:
+    """summary.json of a folder of simulation runs."""
+    write_json(out / "summary.json", {
+        "provenance": provenance,
+        "robot": cfg.robot.describe() | {"source": cfg.source},
+        "trajectory": cfg.trajectory.describe(),
+        "dt_s": dt,
+        "integrator": "RK4, control evaluated at every stage",
+        "scenarios": scenarios,
+        "figures": [f.name for f in figures],
+    })

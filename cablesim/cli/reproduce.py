@@ -1,0 +1,72 @@
+"""`cablesim reproduce`: the paper's section IV, figures 4-10, data and summary.json."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cablesim import plots
+from cablesim.cli import common
+from cablesim.cli.simulate import run_one
+from cablesim.output import atomic_directory
+
+# The paper's section IV (DEFAULT_ROBOT.md): key -> (controller, initial estimate).
+SCENARIOS = {
+    "inverse_dynamics_exact": ("inverse-dynamics", "table1"),
+    "adaptive_exact": ("adaptive", "table1"),
+    "inverse_dynamics_uncertain": ("inverse-dynamics", "table2"),
+    "adaptive_uncertain": ("adaptive", "table2"),
+    "slotine_li_uncertain": ("slotine-li", "table2"),
+}
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("reproduce", help="the paper's section IV: figures 4-10, data, summary.json",
+                            description="Run the five scenarios of the paper's section IV "
+                            "(inverse dynamics and adaptive control with exact and uncertain "
+                            "parameters, plus Slotine-Li) and write fig04.png ... fig10.png, one "
+                            ".npz per scenario and summary.json into --out.")
+    common.add_out_option(p)
+    common.add_robot_option(p)
+    common.add_run_options(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg, inputs = common.load_robot(args)
+    start = time.perf_counter()
+    print(f"Reproducing the paper's section IV on robot {cfg.robot.name!r} -> {args.out}")
+    results = {key: run_one(cfg, controller, estimate, args, key)
+               for key, (controller, estimate) in SCENARIOS.items()}
+    engines = sorted({r.engine for r in results.values()})
+    provenance = common.provenance(args, cfg, engine=", ".join(engines), dt_s=args.dt, seed=None)
+    with atomic_directory(args.out, provenance, inputs) as out:
+        for key, result in results.items():
+            np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
+        exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]
+        inverse, adaptive = results["inverse_dynamics_uncertain"], results["adaptive_uncertain"]
+        figures = [
+            plots.tracking(exact, ["inverse dynamics", "adaptive"], out / "fig04.png",
+                           "Fig. 4: no uncertainty (Table 1), inverse dynamics and adaptive"),
+            plots.tracking([inverse], ["inverse dynamics"], out / "fig05.png",
+                           "Fig. 5: inverse dynamics with Table 2: tracking"),
+            plots.errors([inverse], ["inverse dynamics"], out / "fig06.png",
+                         "Fig. 6: inverse dynamics with Table 2: tracking error"),
+            plots.tracking([adaptive], ["adaptive"], out / "fig07.png",
+                           "Fig. 7: adaptive control from Table 2: tracking"),
+            plots.errors([adaptive, results["slotine_li_uncertain"]], ["adaptive", "Slotine-Li"],
+                         out / "fig08.png", "Fig. 8: adaptive control from Table 2: tracking error"),
+            plots.tensions(adaptive, out / "fig09.png", "Fig. 9: cable tensions, adaptive control",
+                           (cfg.robot.tension_min, cfg.robot.tension_max)),
+            plots.estimates(adaptive, cfg.robot.params, out / "fig10.png",
+                            "Fig. 10: parameter estimates, adaptive control from Table 2"),
+        ]
+        common.write_run_summary(out, provenance, cfg, args.dt,
+                                 {key: r.summary() for key, r in results.items()}, figures)
+    print(common.results_table(results))
+    print(f"Done in {time.perf_counter() - start:.1f} s. Figures: "
+          f"{Path(args.out) / 'fig04.png'} ... fig10.png; data and summary.json beside them.")
+    return 0

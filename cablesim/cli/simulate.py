@@ -1,0 +1,69 @@
+"""`cablesim simulate`: one closed-loop run with figures, data and summary.json."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from cablesim import plots
+from cablesim.cli import common
+from cablesim.controllers import CONTROLLERS, make_controller
+from cablesim.output import atomic_directory
+from cablesim.simulator import SimulationResult, simulate
+
+ESTIMATES = ("table1", "table2")
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("simulate", help="one closed-loop run with figures, data and summary.json",
+                            description="Simulate one controller tracking the robot's trajectory. "
+                            "The plant always uses the true parameters (Table 1 / [platform]); "
+                            "--estimate picks what the controller starts from.")
+    common.add_robot_option(p)
+    p.add_argument("--controller", choices=CONTROLLERS, required=True,
+                   help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
+                   "law, corrected) or slotine-li")
+    p.add_argument("--estimate", choices=ESTIMATES, default="table2",
+                   help="table1: the true parameters; table2: the robot file's [estimate] "
+                   "(the paper's Table 2 by default) (default: %(default)s)")
+    common.add_out_option(p)
+    common.add_run_options(p)
+    p.set_defaults(run=run)
+
+
+def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
+    """One run of the robot file's trajectory, from the true parameters (table1) or its
+    [estimate] (table2)."""
+    initial = cfg.robot.params if estimate == "table1" else cfg.estimate
+    law = make_controller(controller, cfg.robot, cfg.trajectory, initial, cfg.gains)
+    duration = cfg.trajectory.duration if args.duration is None else args.duration
+    if duration > cfg.trajectory.duration:
+        print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
+              f"holds its final value until --duration {duration:g} s", file=sys.stderr)
+    result = simulate(law, duration=duration, dt=args.dt, engine=args.engine,
+                      progress=common.ProgressBar(label))
+    result.initial_estimate = estimate
+    return result
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg, inputs = common.load_robot(args)
+    key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
+    result = run_one(cfg, args.controller, args.estimate, args, key)
+    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=None)
+    with atomic_directory(args.out, provenance, inputs) as out:
+        np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
+        title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
+        figures = [
+            plots.tracking([result], [args.controller], out / "tracking.png", title),
+            plots.errors([result], [args.controller], out / "errors.png", title),
+            plots.tensions(result, out / "tensions.png", title,
+                           (cfg.robot.tension_min, cfg.robot.tension_max)),
+            plots.estimates(result, cfg.robot.params, out / "estimates.png", title),
+        ]
+        common.write_run_summary(out, provenance, cfg, args.dt, {key: result.summary()}, figures)
+    print(common.results_table({key: result}))
+    print(f"Wrote {args.out}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
+    return 0

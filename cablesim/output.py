@@ -1,0 +1,171 @@
+"""Result folders that never destroy anything cablesim did not write.
+
+Every command writes its results into a staging folder beside the target and swaps it
+into place only when the whole run succeeded. The target is replaced only when it is
+missing, an empty folder, or a folder that cablesim itself wrote, recognised by the
+marker file :data:`MARKER` that every result folder carries; anything else is refused
+with one line that says why and what to do (:class:`OutputRefused`):
+
+* the working directory or one of its ancestors, the home folder, a filesystem root or
+  a mount point;
+* anything that is not a directory (a file, a device, a FIFO, a symbolic link);
+* a folder holding any of the run's inputs (the robot file it just read);
+* a non-empty folder without the marker.
+
+A run stopped by an exception, Ctrl-C or SIGTERM removes its staging folder; a staging
+folder left behind by a process that no longer exists (killed with SIGKILL) is removed
+by the next run that writes beside it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import signal
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+MARKER = "cablesim-run.json"
+FORMAT_VERSION = 1
+_STAGING = ".{name}.partial-{pid}-"
+_SWAP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+class OutputRefused(ValueError):
+    """The output folder is not one cablesim may replace; the message says why."""
+
+
+def _refuse(path: Path, why: str, what_to_do: str = "choose a new folder name for --out") -> OutputRefused:
+    return OutputRefused(f"refusing to write results to {str(path)!r}: {why}; {what_to_do}")
+
+
+def check_target(out: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str]] = ()) -> Path:
+    """The absolute path of the result folder ``out``, or :class:`OutputRefused` if
+    writing there could destroy something that cablesim did not write."""
+    text = os.fspath(out)
+    if not text.strip():
+        raise OutputRefused("the output folder is empty: give --out a folder name, e.g. --out results")
+    given = Path(text)
+    try:
+        return _checked(given, inputs)
+    except OSError as error:  # a name too long, a folder it may not look into, ...
+        raise _refuse(given, _reason(error)) from error
+
+
+def _checked(given: Path, inputs: Iterable[str | os.PathLike[str]]) -> Path:
+    target = Path(os.path.abspath(given))  # lexical: a symlink must not be followed yet
+    if target.is_symlink():
+        raise _refuse(given, "it is a symbolic link, and replacing it would replace the link's target "
+                      "for whoever uses it", "give the real folder or a new name")
+    target = target.resolve()
+    cwd, home = Path.cwd().resolve(), Path.home().resolve()
+    if target == cwd or target in cwd.parents:
+        raise _refuse(given, "it is the working directory or one of its ancestors",
+                      "write into a subfolder, e.g. --out results")
+    if target == home:
+        raise _refuse(given, "it is the home folder")
+    if target.parent == target or os.path.ismount(target):
+        raise _refuse(given, "it is a filesystem root or a mount point")
+    for item in inputs:
+        source = Path(os.path.abspath(os.fspath(item))).resolve()
+        if source == target or target in source.parents:
+            raise _refuse(given, f"it holds {str(item)!r}, an input of this run",
+                          "write the results somewhere else")
+    if not target.exists() and not target.is_symlink():
+        _creatable(given, target)
+        return target
+    if not target.is_dir():
+        raise _refuse(given, "it exists and is not a folder")
+    if (target / MARKER).is_file() or not any(target.iterdir()):
+        return target
+    raise _refuse(given, f"it is a folder that cablesim did not write (no {MARKER} in it)",
+                  "choose a new folder name, or empty or remove that folder yourself")
+
+
+def _creatable(given: Path, target: Path) -> None:
+    """Refuse a new folder whose path runs through something that is not a folder."""
+    existing = target.parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise _refuse(given, f"{str(existing)!r} in its path is not a folder")
+
+
+@contextlib.contextmanager
+def atomic_directory(
+    out: str | os.PathLike[str],
+    provenance: dict[str, Any],
+    inputs: Iterable[str | os.PathLike[str]] = (),
+) -> Iterator[Path]:
+    """A staging folder that becomes ``out`` when the block succeeds.
+
+    ``provenance`` (the command line, version, engine, seed, ...) is written into the
+    folder as :data:`MARKER`. On failure or interruption the staging folder is removed
+    and ``out`` is untouched. Raises :class:`OutputRefused` (before any work) where
+    ``out`` may not be replaced, and :class:`OutputRefused` naming the path and the
+    reason where the file system refuses (read-only, a path through a file, ...).
+    """
+    target = check_target(out, inputs)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale_staging(target)
+        staging = Path(tempfile.mkdtemp(prefix=_STAGING.format(name=target.name, pid=os.getpid()),
+                                        dir=target.parent))
+    except OSError as error:
+        raise OutputRefused(f"cannot write results to {os.fspath(out)!r}: {_reason(error)}") from error
+    try:
+        staging.chmod(0o755)  # mkdtemp makes it private; results are for sharing
+        (staging / MARKER).write_text(
+            json.dumps({"format_version": FORMAT_VERSION, **provenance}, indent=2) + "\n", encoding="utf-8"
+        )
+        yield staging
+        _swap(staging, target)
+    except BaseException as error:
+        shutil.rmtree(staging, ignore_errors=True)
+        if isinstance(error, OSError):
+            raise OutputRefused(f"cannot write results to {os.fspath(out)!r}: {_reason(error)}") from error
+        raise
+
+
+def _swap(staging: Path, target: Path) -> None:
+    """Put ``staging`` where ``target`` is, with Ctrl-C and SIGTERM held off so that an
+    interruption cannot fall between removing the old results and placing the new."""
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _SWAP_SIGNALS)
+    try:
+        previous = None
+        if target.exists():
+            check_target(target)  # it may have changed while the run was going
+            previous = target.with_name(f".{target.name}.previous-{staging.name.rsplit('-', 1)[-1]}")
+            target.rename(previous)
+        staging.rename(target)
+        if previous is not None:
+            shutil.rmtree(previous, ignore_errors=True)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+
+def _remove_stale_staging(target: Path) -> None:
+    """Staging folders of this target whose process is gone (a run killed with SIGKILL)."""
+    prefix = f".{target.name}.partial-"
+    for path in target.parent.glob(f"{prefix}*"):
+        pid_text = path.name[len(prefix):].split("-", 1)[0]
+        if pid_text.isdigit() and path.is_dir() and not path.is_symlink() and not _alive(int(pid_text)):
+            shutil.rmtree(path, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: alive
+        return True
+    return True
+
+
+def _reason(error: OSError) -> str:
+    return error.strerror or str(error)

@@ -1,0 +1,189 @@
+"""Output folders never destroy what cablesim did not write (cablesim.output and the
+command line). Every case runs inside a temporary folder, with stand-ins (a FIFO for a
+device, a symlink, the working directory itself) instead of real system paths, and
+checks that nothing outside the output folder changed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from cablesim.cli import main
+from cablesim.output import MARKER, OutputRefused, atomic_directory, check_target
+
+# A short run of each kind: every command writes through the same atomic folder.
+SIMULATE = ["simulate", "--controller", "inverse-dynamics", "--estimate", "table1", "--duration", "0.02"]
+
+
+def snapshot(root: Path) -> dict[str, bytes | str]:
+    """Every path below root with its contents (files), target (links) or kind."""
+    state: dict[str, bytes | str] = {}
+    for path in sorted(root.rglob("*")):
+        key = str(path.relative_to(root))
+        if path.is_symlink():
+            state[key] = f"link -> {os.readlink(path)}"
+        elif path.is_fifo():
+            state[key] = "fifo"
+        elif path.is_file():
+            state[key] = path.read_bytes()
+        else:
+            state[key] = "dir"
+    return state
+
+
+@pytest.fixture
+def work(tmp_path, monkeypatch):
+    """A working directory with a user's files in it, and HOME beside it (where caches
+    may be written, so it stays out of the snapshots)."""
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "notes.txt").write_text("a user's file\n")
+    (work / "data").mkdir()
+    (work / "data" / "measurements.csv").write_text("t,x\n0,1\n")
+    (tmp_path / "home").mkdir()
+    # Keep the compiled engine's cache where it is, or each run would compile anew.
+    monkeypatch.setenv("XDG_CACHE_HOME", os.environ.get("XDG_CACHE_HOME", str(Path.home() / ".cache")))
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.chdir(work)
+    return work
+
+
+def refused(args, capsys) -> str:
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("out, why", [
+    (".", "working directory"),
+    ("", "empty"),
+    ("data/..", "working directory"),
+    ("notes.txt", "not a folder"),
+    ("data", "did not write"),
+    ("../home", "home folder"),
+])
+def test_refuses_folders_it_did_not_write(work, capsys, out, why):
+    before = snapshot(work)
+    assert why in refused([*SIMULATE, "--out", out], capsys)
+    assert snapshot(work) == before
+
+
+def test_refuses_an_ancestor_of_the_working_directory(work, capsys, monkeypatch):
+    monkeypatch.chdir(work / "data")
+    before = snapshot(work)
+    assert "ancestors" in refused([*SIMULATE, "--out", ".."], capsys)
+    assert snapshot(work) == before
+
+
+def test_refuses_a_device_like_file_and_a_symlink(work, capsys):
+    os.mkfifo(work / "pipe")  # stands in for /dev/null: exists, is not a folder
+    (work / "link").symlink_to(work / "data", target_is_directory=True)
+    before = snapshot(work)
+    assert "not a folder" in refused([*SIMULATE, "--out", "pipe"], capsys)
+    assert "symbolic link" in refused([*SIMULATE, "--out", "link"], capsys)
+    assert snapshot(work) == before
+
+
+def test_refuses_the_folder_holding_the_robot_file(work, capsys):
+    main(["robots", "--show", "default"])
+    (work / "exp1").mkdir()
+    (work / "exp1" / "r.toml").write_text(capsys.readouterr().out)
+    before = snapshot(work)
+    err = refused([*SIMULATE, "--robot", "exp1/r.toml", "--out", "exp1"], capsys)
+    assert "exp1/r.toml" in err and "input" in err
+    assert snapshot(work) == before
+
+
+def test_replaces_only_its_own_folder_and_leaves_the_rest(work, capsys):
+    before = snapshot(work)
+    assert main([*SIMULATE, "--out", "run"]) == 0
+    assert (work / "run" / MARKER).is_file() and (work / "run" / "summary.json").is_file()
+    first = (work / "run" / MARKER).read_text()
+    assert main([*SIMULATE, "--out", "run"]) == 0  # its own folder: replaced
+    after = snapshot(work)
+    assert {k: v for k, v in after.items() if not k.startswith("run")} == before
+    assert not [p for p in work.iterdir() if p.name.startswith(".")]  # no staging left
+    assert '"cablesim_version"' in first and '"command"' in first
+
+
+def test_an_empty_folder_is_used(work):
+    (work / "empty").mkdir()
+    assert main([*SIMULATE, "--out", "empty"]) == 0
+    assert (work / "empty" / MARKER).is_file()
+
+
+@pytest.mark.parametrize("out, reason", [
+    ("notes.txt/run", "is not a folder"),
+    ("x" * 300, "too long"),
+])
+def test_file_system_errors_are_one_line(work, capsys, out, reason):
+    before = snapshot(work)
+    assert reason in refused([*SIMULATE, "--out", out], capsys)
+    assert snapshot(work) == before
+
+
+def test_a_failed_block_leaves_the_previous_results(work):
+    (work / "old").mkdir()
+    (work / "old" / MARKER).write_text("{}")
+    (work / "old" / "result.txt").write_text("previous")
+    before = snapshot(work)
+    with pytest.raises(RuntimeError), atomic_directory("old", {"command": "test"}) as staging:
+        (staging / "half.txt").write_text("half")
+        raise RuntimeError("the run failed")
+    assert snapshot(work) == before
+
+
+def test_stale_staging_of_dead_processes_is_removed_and_nothing_else(work):
+    dead = work / ".run.partial-999999999-abc"  # above any pid: that process is gone
+    alive = work / f".run.partial-{os.getpid()}-abc"
+    other = work / ".run.partial-notes"  # not a staging name of ours
+    for path in (dead, alive, other):
+        path.mkdir()
+    with atomic_directory("run", {"command": "test"}) as staging:
+        (staging / "x").write_text("x")
+    assert not dead.exists() and alive.exists() and other.exists()
+
+
+def test_check_target_accepts_a_new_name(work):
+    assert check_target("fresh") == work / "fresh"
+    with pytest.raises(OutputRefused):
+        check_target(".")
+
+
+def _wait_for_staging(folder: Path, proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not list(folder.glob(".out.partial-*")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the run never started writing"
+        time.sleep(0.02)
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_removes_its_staging_and_keeps_the_previous_results(work, signum, code):
+    (work / "out").mkdir()
+    (work / "out" / MARKER).write_text("{}")
+    (work / "out" / "result.txt").write_text("previous")
+    before = snapshot(work)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cablesim", *SIMULATE, "--out", "out"],
+        cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    _wait_for_staging(work, proc)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert "interrupted; previous results untouched" in err and "Traceback" not in err
+    assert snapshot(work) == before
+
+
+def test_a_closed_pipe_ends_quietly(tmp_path):
+    proc = subprocess.run(f"{sys.executable} -m cablesim robots | head -1", shell=True, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stderr == "" and proc.stdout.count("\n") == 1
