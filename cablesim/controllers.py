@@ -1,4 +1,4 @@
-"""Trajectory-tracking controllers, written from ERRATA.md (not the equations as printed).
+"""Trajectory-tracking controllers, written from docs/model.md (not the equations as printed).
 
 Each controller is usable in any control loop: tell it the time and the measured state
 and it returns cable tensions; adaptive ones keep their own parameter estimate ρ̂ and

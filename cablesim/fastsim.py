@@ -168,6 +168,8 @@ def _stage(q, qd, est, row, desired, plant, law):
     else:
         v = qdd_d - kd * error_rate - kp * error
         wrench = _matvec(_regressor(q, qd, v, gravity), est)
+    if not _all_finite(wrench):  # the solves below refuse non-finite input
+        return NOT_FINITE, zero6, zero7, zeron, False, False
     if method == EXACT:
         try:
             tensions = np.linalg.solve(structure, wrench)
@@ -180,6 +182,8 @@ def _stage(q, qd, est, row, desired, plant, law):
     saturated = not np.all(applied == tensions)
     rhs = _matvec(structure, applied) - _coriolis_vector(q, qd, params) - _gravity_vector(q, params, gravity)
     qdd = np.linalg.solve(_mass_matrix(q, params), rhs)
+    if not _all_finite(qdd):
+        return NOT_FINITE, zero6, zero7, zeron, False, False
     if kind == ADAPTIVE:
         try:
             phi = np.linalg.solve(_mass_matrix(q, est), _regressor(q, qd, qdd, gravity))

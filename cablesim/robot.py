@@ -2,7 +2,7 @@
 
     M(q, ρ) q̈ + c(q, q̇, ρ) + g(ρ) = K(q) u
 
-in the generalised (Lagrange) form of ``shared/paper/ERRATA.md``. Gravity lives on the
+in the generalised (Lagrange) form of ``docs/model.md``. Gravity lives on the
 left as g = [0, 0, m·g, 0, 0, 0]; u ≥ 0 are the cable tensions, each pulling the
 platform from its anchor a_i towards the base anchor b_i.
 

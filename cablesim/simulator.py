@@ -229,47 +229,59 @@ def _run_reference(
             raise _Stop(NOT_FINITE)
         if abs(math.cos(q[4])) < checks.EULER_SINGULARITY_COS:
             raise _Stop(GIMBAL_LOCK)
+        # Compiled code overflows to inf and goes on, where Python's float arithmetic
+        # raises: each OverflowError below becomes what the fast engine's checks make of inf.
         try:
-            command = controller.command(t, q, qd, estimate=est)
-        except np.linalg.LinAlgError:
-            raise _Stop(STRUCTURE_SINGULAR) from None
-        applied = np.clip(command.tensions, lower, upper)
-        qdd = robot.forward_dynamics(q, qd, applied)
+            try:
+                command = controller.command(t, q, qd, estimate=est)
+            except np.linalg.LinAlgError:
+                raise _Stop(STRUCTURE_SINGULAR) from None
+            if not np.all(np.isfinite(command.wrench)):
+                raise _Stop(NOT_FINITE)
+            applied = np.clip(command.tensions, lower, upper)
+            qdd = robot.forward_dynamics(q, qd, applied)
+        except OverflowError:
+            raise _Stop(NOT_FINITE) from None
+        if not np.all(np.isfinite(qdd)):
+            raise _Stop(NOT_FINITE)
         try:
             rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
         except np.linalg.LinAlgError:
             raise _Stop(ESTIMATE_SINGULAR) from None
+        except OverflowError:  # an infinite rate: the next check of the estimate stops the run
+            rate = np.full(7, math.inf)
         return qdd, rate, command, bool(np.any(applied != command.tensions))
 
     report_every = max(1, steps // 100)
     h = 0.5 * dt
-    for k in range(steps + 1):
-        t = times[k]
-        try:
-            qdd1, r1, command, c1 = stage(t, q, qd, estimate)
-            out["q"][k], out["qd"][k], out["estimate"][k] = q, qd, estimate
-            out["tensions"][k], out["feasible"][k] = command.tensions, command.feasible
-            if k == steps:
-                out["clamped"][k] = c1
-                break
-            qdd2, r2, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
-            q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
-            qdd3, r3, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
-            q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
-            qdd4, r4, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
-        except _Stop as stop:
-            raise SimulationDiverged(t, stop.cause) from None
-        out["clamped"][k] = c1 or c2 or c3 or c4
-        q = q + dt / 6 * (qd + 2 * (qd + h * qdd1) + 2 * qd3 + qd4)
-        qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
-        estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(estimate))):
-            raise SimulationDiverged(times[k + 1], NOT_FINITE)
-        if adaptive:
-            estimate = controller.project(estimate)
-        if np.linalg.norm(q[:3] - q_desired[k + 1, :3]) > DIVERGED_POSITION_ERROR_M:
-            raise SimulationDiverged(times[k + 1], TOO_FAR)
-        if progress is not None and k % report_every == 0:
-            progress(k / steps)
+    with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is caught by the checks
+        for k in range(steps + 1):
+            t = times[k]
+            try:
+                qdd1, r1, command, c1 = stage(t, q, qd, estimate)
+                out["q"][k], out["qd"][k], out["estimate"][k] = q, qd, estimate
+                out["tensions"][k], out["feasible"][k] = command.tensions, command.feasible
+                if k == steps:
+                    out["clamped"][k] = c1
+                    break
+                qdd2, r2, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
+                q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
+                qdd3, r3, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
+                q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
+                qdd4, r4, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
+            except _Stop as stop:
+                raise SimulationDiverged(t, stop.cause) from None
+            out["clamped"][k] = c1 or c2 or c3 or c4
+            q = q + dt / 6 * (qd + 2 * (qd + h * qdd1) + 2 * qd3 + qd4)
+            qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
+            estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(estimate))):
+                raise SimulationDiverged(times[k + 1], NOT_FINITE)
+            if adaptive:
+                estimate = controller.project(estimate)
+            if np.linalg.norm(q[:3] - q_desired[k + 1, :3]) > DIVERGED_POSITION_ERROR_M:
+                raise SimulationDiverged(times[k + 1], TOO_FAR)
+            if progress is not None and k % report_every == 0:
+                progress(k / steps)
     if progress is not None:
         progress(1.0)

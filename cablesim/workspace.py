@@ -19,7 +19,7 @@ Coordinates and units of the margin
 Wrenches are compared in Newton-Euler coordinates [f; m]: the force in the world frame
 (N) and the moment about the centre of mass in the body frame (N·m). The generalised
 structure matrix of :meth:`CableRobot.structure_matrix` has moment rows Pᵀ(a_i × Rᵀ e_i)
-(``shared/paper/ERRATA.md``); they are mapped back by P⁻ᵀ, so that the margin and the
+(``docs/model.md``); they are mapped back by P⁻ᵀ, so that the margin and the
 wrench box keep their physical meaning at any orientation (at Θ = 0, P = I and both forms
 agree). The *capacity margin* is the signed Euclidean distance, in this 6-vector, from the
 required set to the border of Z: positive inside (the largest r such that every wrench

@@ -1,5 +1,5 @@
 """Shared fixtures: seeded samplers of states, platforms and geometries, and a NumPy
-reference of the kinematics written from ``shared/paper/ERRATA.md`` (not from the code
+reference of the kinematics written from ``docs/model.md`` (not from the code
 under test).
 
 Every random draw goes through ``np.random.default_rng`` with a fixed seed, so a failure

@@ -138,3 +138,49 @@ def test_simulate_a_redundant_robot_by_name(tmp_path):
                  "--out", str(out)]) == 0
     (scenario,) = json.loads((out / "summary.json").read_text())["scenarios"].values()
     assert scenario["min_tension_N"] >= 2.0 - 1e-9 and scenario["infeasible_steps"] == 0
+
+
+def test_version_check_and_show(tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.startswith("cablesim ")
+    assert main(["robots", "--show", "suspended8"]) == 0
+    shown = capsys.readouterr().out
+    assert "[[cables]]" in shown
+    (tmp_path / "mine.toml").write_text(shown)
+    assert main(["check", str(tmp_path / "mine.toml")]) == 0
+    facts = capsys.readouterr().out
+    assert ": ok" in facts and "8" in facts and "held within the limits" in facts
+    (tmp_path / "bad.toml").write_text(shown.replace("mass = 15.0", "mass = -1.0", 1))
+    assert main(["check", str(tmp_path / "bad.toml")]) == 2
+    assert "platform.mass" in capsys.readouterr().err
+    assert main(["robots", "--show", "nonesuch"]) == 2
+
+
+def test_orientation_is_in_degrees_and_may_be_negative(tmp_path):
+    out = tmp_path / "ws"
+    assert main(["workspace", "--orientation", "-5,0,10", "--resolution", "3", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["orientation_rad"] == pytest.approx(np.radians([-5.0, 0.0, 10.0]).tolist())
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["simulate", "--controller", "adaptive", "--dt", "0.3", "--duration", "1"], "does not divide"),
+    (["simulate", "--controller", "adaptive", "--duration", "1e9"], "memory"),
+    (["workspace", "--resolution", "3000"], "memory"),
+])
+def test_runs_too_large_or_ill_posed_are_refused_before_they_start(tmp_path, capsys, args, expected):
+    assert main([*args, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_help_shows_its_defaults():
+    for command in ("simulate", "workspace", "reproduce"):
+        helped = subprocess.run([sys.executable, "-m", "cablesim", command, "--help"],
+                                capture_output=True, text=True)
+        assert helped.returncode == 0 and "default" in helped.stdout
+    workspace_help = subprocess.run([sys.executable, "-m", "cablesim", "workspace", "--help"],
+                                    capture_output=True, text=True).stdout
+    assert "degrees" in workspace_help

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cablesim import config
-from cablesim.controllers import make_controller
+from cablesim.controllers import AdaptiveController, make_controller
 from cablesim.robot import CableRobot
 from cablesim.simulator import SimulationDiverged, simulate
 from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
@@ -157,3 +157,49 @@ def test_initial_state_is_checked(cfg):
     law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
     with pytest.raises(ValueError, match="initial q"):
         simulate(law, duration=0.1, initial_state=(np.zeros(5), np.zeros(6)))
+
+
+@pytest.mark.parametrize("law", ["adaptive", "slotine-li", "inverse-dynamics"])
+@pytest.mark.parametrize("gains", [{"gamma_inv": [1e9] * 7}, {"gamma_inv": [1e200] * 7},
+                                   {"kp": [1e6] * 6, "kd": [2e3] * 6}])
+def test_both_engines_give_the_same_verdict(cfg, law, gains):
+    """Blow-ups of every kind (the estimate running away to inf, gains past RK4's
+    stability): the same time and cause from both engines, never a message from inside
+    NumPy or numba."""
+    robot = cfg.robot
+    unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
+    settings = cfg.gains.__class__(**{**cfg.gains.__dict__, **{k: np.array(v) for k, v in gains.items()}})
+    verdicts = []
+    for engine in ("fast", "reference"):
+        controller = make_controller(law, unlimited, cfg.trajectory, cfg.estimate, settings)
+        try:
+            result = simulate(controller, duration=0.5, dt=0.01, engine=engine)
+            verdicts.append(("ran", round(float(result.position_error[-1]), 9)))
+        except SimulationDiverged as error:
+            verdicts.append((error.time, error.cause, str(error)))
+    assert verdicts[0] == verdicts[1]
+
+
+def test_the_fast_engine_refuses_a_subclass_that_may_change_the_law(cfg):
+    class Tweaked(AdaptiveController):
+        def wrench(self, t, q, qd, estimate):
+            return 1.1 * super().wrench(t, q, qd, estimate)
+
+    law = Tweaked(cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match="Tweaked"):
+        simulate(law, duration=0.1, engine="fast")
+    tweaked = simulate(law, duration=0.1)  # auto: the reference engine runs the subclass's law
+    plain = simulate(make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains),
+                     duration=0.1)
+    assert tweaked.engine == "reference" and plain.engine == "fast"
+    assert not np.allclose(tweaked.tensions, plain.tensions)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"duration": 1.0, "dt": 0.3}, "does not divide"),
+    ({"duration": 1e9}, "memory"),
+])
+def test_unworkable_run_sizes_are_refused_up_front(cfg, kwargs, match):
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match=match):
+        simulate(law, **kwargs)
