@@ -149,10 +149,10 @@ def test_step_limit_is_where_rk4_goes_unstable(law, monkeypatch):
     defaults.check_step_size(controller, 0.95 * limit)
     monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
     start = (home + 1e-9, np.zeros(6))  # small: the stiff feedback stays within the tensions
-    below = simulate(controller, duration=300 * limit, dt=0.95 * limit, initial_state=start)
+    below = simulate(controller, duration=300 * 0.95 * limit, dt=0.95 * limit, initial_state=start)
     assert below.position_error[-1] < 1e-10
     try:
-        above = simulate(controller, duration=300 * limit, dt=1.05 * limit, initial_state=start)
+        above = simulate(controller, duration=300 * 1.05 * limit, dt=1.05 * limit, initial_state=start)
         assert above.position_error[-1] > 1e-3
     except SimulationDiverged:
         pass
