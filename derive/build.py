@@ -5,11 +5,11 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
-from derive import model
-from derive.codegen import CABLES, PARAMS, SCALAR, STATE, Argument, Function, render_module
+from derive import model, vectors
+from derive.codegen import c, python
+from derive.codegen.kernel import CABLES, PARAMS, SCALAR, STATE, Argument, Function, lower
 
 GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
-SCRIPT = "python -m derive"
 
 POSE = Argument("q", tuple(model.q), STATE, "pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)")
 VELOCITY = Argument("qd", tuple(model.qd), STATE, "velocity q̇ (m/s, rad/s)")
@@ -83,49 +83,56 @@ NEWTON_EULER = [
     *_dynamics_functions(model.newton_euler, "Newton-Euler (not symmetric)"),
 ]
 
+# Module name -> (docstring, functions): generated/<module>.py, and a section of the C library.
 MODULES = {
-    "kinematics.py": ("Platform and cable kinematics of a cable-driven parallel robot.", KINEMATICS),
-    "dynamics.py": (
+    "kinematics": ("Platform and cable kinematics of a cable-driven parallel robot.", KINEMATICS),
+    "dynamics": (
         "Dynamics in the generalised (Lagrange) form M q̈ + c + g = K u, and its regressors.",
         GENERALISED,
     ),
-    "newton_euler.py": (
+    "newton_euler": (
         "The paper's Newton-Euler form (eqs. 9-15, body-frame moments): "
         "blkdiag(I3, Pᵀ) times it gives the generalised form.",
         NEWTON_EULER,
     ),
 }
 PACKAGE_DOC = "Generated dynamics of cablesim (the `generated/` folder, installed as cablesim.generated)."
+C_LIBRARY_DOC = "Generated dynamics of cablesim: every quantity of the Python modules as a C99 function."
+C_DIR = "c"
 
 
 def render_all() -> dict[str, str]:
-    """File name -> text of every generated module."""
-    files = {
-        name: render_module(functions, docstring=doc, script=SCRIPT)
-        for name, (doc, functions) in MODULES.items()
-    }
-    files["__init__.py"] = render_module(
-        [], docstring=PACKAGE_DOC, script=SCRIPT, template="package.py.jinja"
-    )
+    """Path relative to generated/ -> text of every generated file."""
+    kernels = {module: (doc, [lower(f) for f in functions]) for module, (doc, functions) in MODULES.items()}
+    files = {f"{module}.py": python.render_module(ks, docstring=doc) for module, (doc, ks) in kernels.items()}
+    files["__init__.py"] = python.render_package(docstring=PACKAGE_DOC)
+    for name, text in c.render_library(kernels, docstring=C_LIBRARY_DOC).items():
+        files[f"{C_DIR}/{name}"] = text
+    files[vectors.FILE_NAME] = vectors.render({m: fs for m, (_, fs) in MODULES.items()})
     return files
 
 
 def write_all(out_dir: Path = GENERATED_DIR) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for name, text in render_all().items():
         path = out_dir / name
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")
         written.append(path)
     return written
 
 
+def _committed(out_dir: Path) -> set[str]:
+    return {str(p.relative_to(out_dir)) for p in out_dir.rglob("*")
+            if p.is_file() and "__pycache__" not in p.parts}
+
+
 def stale_files(out_dir: Path = GENERATED_DIR) -> dict[str, str]:
-    """File name -> unified diff for every generated file that differs from a fresh render."""
+    """Relative path -> unified diff for every generated file that differs from a fresh render
+    (missing and no longer derived files included)."""
     expected = render_all()
     diffs = {}
-    present = {p.name for p in out_dir.glob("*.py")}
-    for name in sorted(present | set(expected)):
+    for name in sorted(_committed(out_dir) | set(expected)):
         path = out_dir / name
         old = path.read_text(encoding="utf-8") if path.exists() else ""
         new = expected.get(name, "")

@@ -1,0 +1,196 @@
+"""The C backend: every kernel as a C99 function of one header and one source.
+
+Conventions of the emitted code (the header repeats them for its readers):
+
+* no heap allocation, no global state; inputs are ``const``, the caller provides ``out``
+  and every entry of it is written (zeros included);
+* arrays are row-major: a (6, n) structure matrix has entry (r, i) at ``out[n*r + i]``,
+  cable arrays (n, 3) have cable i's row at ``a[3*i + 0..2]``;
+* ``name_batch`` runs ``name`` over ``count`` states laid out one after another (states
+  (count, 6), output (count, ...)); a ``params_stride`` of 0 shares one ρ across the
+  batch, 7 reads one row per state.
+
+The C symbols are ``cablesim_<module>_<name>``, so the structure matrix of both forms
+can live in one library.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from math import prod
+
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from derive.codegen.kernel import CABLE, CABLE_COUNT, CABLES, PARAMS, SCALAR, STATE, Argument, Kernel
+from derive.codegen.templating import SCRIPT, render
+
+HEADER = "cablesim.h"
+SOURCE = "cablesim.c"
+DESCRIPTION = "kernels.json"
+HEADER_TEMPLATE = "c/header.h.jinja"
+SOURCE_TEMPLATE = "c/source.c.jinja"
+PREFIX = "cablesim"
+
+
+class _Printer(C99CodePrinter):
+    """C99 with squares as products and 1/sqrt as such (not pow(x, -1.0/2.0))."""
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        base = self.parenthesize(expr.base, sp.printing.precedence.PRECEDENCE["Mul"])
+        if expr.exp == 2:
+            return f"{base}*{base}"
+        if expr.exp == sp.Rational(-1, 2):
+            return f"1.0/sqrt({self._print(expr.base)})"
+        return str(super()._print_Pow(expr))
+
+
+def symbol(module: str, name: str) -> str:
+    return f"{PREFIX}_{module}_{name}"
+
+
+def _extent(dim: int | str) -> str:
+    return "n" if dim == CABLE_COUNT else str(dim)
+
+
+def _output_size(k: Kernel) -> str:
+    """Entries of one state's output, as a C expression."""
+    fixed = prod(d for d in k.shape if isinstance(d, int))
+    return f"{fixed}*n" if CABLE_COUNT in k.shape else str(fixed)
+
+
+def _flat(cell: tuple[int | str, ...], shape: tuple[int | str, ...]) -> str:
+    """Row-major offset of ``cell`` in an array of ``shape``, as a C expression."""
+    offset, terms = 0, []
+    for d, index in enumerate(cell):
+        fixed = prod(s for s in shape[d + 1:] if isinstance(s, int))
+        symbolic = CABLE_COUNT in shape[d + 1:]
+        if index == CABLE:
+            terms.append("*".join(([str(fixed)] if fixed != 1 else []) + ["i"]))
+        elif symbolic:
+            if index:
+                terms.append(f"{fixed * int(index)}*n" if fixed * int(index) != 1 else "n")
+        else:
+            offset += fixed * int(index)
+    return " + ".join(terms + ([str(offset)] if offset or not terms else []))
+
+
+def _layout(k: Kernel) -> str:
+    dims = ", ".join(_extent(d) for d in k.shape)
+    if len(k.shape) == 1:
+        return f"({dims},), entry r at out[r]"
+    rows, cols = k.shape
+    if cols == CABLE_COUNT:
+        return f"({dims}) row-major, entry (r, i) at out[n*r + i]: column i is cable i's"
+    if rows == CABLE_COUNT:
+        return f"({dims}) row-major, entry (i, c) at out[{cols}*i + c]: row i is cable i's"
+    return f"({dims}) row-major, entry (r, c) at out[{cols}*r + c]"
+
+
+def _parameters(k: Kernel, batched: bool) -> list[dict]:
+    """The C parameters in order, each with its declaration, name and documentation."""
+    params = []
+
+    def add(decl: str, doc: str) -> None:
+        params.append({"decl": decl, "name": decl.split(" ")[-1].lstrip("*").split("[")[0], "doc": doc})
+
+    if batched:
+        add("size_t count", "number of states in the batch")
+    for a in k.arguments:
+        if a is k.cables:
+            add("size_t n", "number of cables")
+        if a.kind == SCALAR:
+            add(f"double {a.name}", a.description)
+        elif a.kind == CABLES:
+            add(f"const double *{a.name}", f"(n, {a.size}) {a.description}")
+        elif not batched:
+            add(f"const double {a.name}[{a.size}]", f"({a.size},) {a.description}")
+        elif a.kind == STATE:
+            add(f"const double *{a.name}", f"(count, {a.size}) {a.description}")
+        else:
+            add(f"const double *{a.name}", f"({a.size},) or (count, {a.size}) {a.description}")
+            add(f"size_t {a.name}_stride", f"0: one {a.name} shared by every state; {a.size}: row k "
+                f"at {a.name} + {a.size}*k")
+    size = _output_size(k)
+    if batched:
+        add("double *out", f"(count, {size}): state k's output at out + {size}*k, {_layout(k)}")
+    else:
+        add(f"double out[{size}]" if CABLE_COUNT not in k.shape else "double *out", _layout(k))
+    return params
+
+
+def _body(k: Kernel, printer: _Printer) -> dict:
+    def bind(a: Argument, index: int) -> str:
+        return f"{a.name}[{a.size}*i + {index}]" if a.kind == CABLES else f"{a.name}[{index}]"
+
+    binds = [(i.argument.kind == CABLES, f"const double {i.symbol} = {bind(i.argument, i.index)};")
+             for i in k.inputs if i.argument.kind != SCALAR]
+    temps = [(t.per_cable, f"const double {t.symbol} = {printer.doprint(t.expression)};")
+             for t in k.temporaries]
+    outs = [f"out[{_flat(o.cell, k.shape)}] = {printer.doprint(o.expression)};" for o in k.outputs]
+    used = {i.argument.name for i in k.inputs} | {a.name for a in k.arguments if a.kind == SCALAR
+                                                  and a.symbols[0] in {i.symbol for i in k.inputs}}
+    unused = [f"(void){a.name};" for a in k.arguments if a.name not in used]
+    if k.per_cable:
+        return {"pre": unused + [line for c, line in binds if not c] + [line for c, line in temps if not c],
+                "loop": [line for c, line in binds if c] + [line for c, line in temps if c] + outs}
+    return {"pre": unused + [line for _, line in binds] + [line for _, line in temps] + outs, "loop": []}
+
+
+def _batch_call(k: Kernel, name: str) -> str:
+    args = []
+    for a in k.arguments:
+        if a.kind == CABLES and a is k.cables:
+            args.append("n")
+        if a.kind == STATE:
+            args.append(f"{a.name} + {a.size}*k")
+        elif a.kind == PARAMS:
+            args.append(f"{a.name} + {a.name}_stride*k")
+        else:
+            args.append(a.name)
+    return f"{name}({', '.join(args + [f'out + {_output_size(k)}*k'])});"
+
+
+def _context(module: str, k: Kernel) -> dict:
+    name = symbol(module, k.name)
+    return {
+        "name": name,
+        "summary": k.summary,
+        "ops": k.ops,
+        "single": _parameters(k, batched=False),
+        "batch": _parameters(k, batched=True),
+        "body": _body(k, _Printer()),
+        "batch_call": _batch_call(k, name),
+    }
+
+
+def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
+    """kernels.json: each C function's argument kinds and sizes and output shape, for a
+    foreign-function caller (cablesim.compiled) that cannot read the header."""
+    kernels = [
+        {
+            "module": module,
+            "name": k.name,
+            "symbol": symbol(module, k.name),
+            "arguments": [{"name": a.name, "kind": a.kind, "size": a.size} for a in k.arguments],
+            "shape": list(k.shape),
+            "ops": k.ops,
+        }
+        for module, (_, kernels) in modules.items()
+        for k in kernels
+    ]
+    head = json.dumps({"generated_by": SCRIPT, "sympy_version": sp.__version__})[:-1]
+    rows = ",\n  ".join(json.dumps(k, ensure_ascii=False) for k in kernels)
+    return f'{head},\n "kernels": [\n  {rows}\n ]\n}}\n'
+
+
+def render_library(modules: Mapping[str, tuple[str, Sequence[Kernel]]], *, docstring: str) -> dict[str, str]:
+    """File name -> text of the header, the source and the kernel description."""
+    sections = [{"module": m, "doc": doc, "functions": [_context(m, k) for k in kernels]}
+                for m, (doc, kernels) in modules.items()]
+    return {
+        HEADER: render(HEADER_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),
+        SOURCE: render(SOURCE_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),
+        DESCRIPTION: describe(modules),
+    }
