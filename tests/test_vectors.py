@@ -1,0 +1,78 @@
+"""generated/test_vectors.json (written by `make derive`: the SymPy value of every generated
+quantity at 30 digits) against the NumPy functions, one state and batched.
+
+The C functions are held to the same file in test_c_backend.py; a port of the kernels to
+another language can be checked the same way without SymPy.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import re
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from derive import build
+
+VECTORS = Path(__file__).resolve().parent.parent / "generated" / "test_vectors.json"
+RTOL = 1e-12
+
+
+@cache
+def document() -> dict:
+    return json.loads(VECTORS.read_text(encoding="utf-8"))
+
+
+def cases() -> list[tuple[str, str, int, dict]]:
+    """(module, function, case number, case) of every vector."""
+    return [(f["module"], f["name"], k, case) for f in document()["functions"]
+            for k, case in enumerate(f["cases"])]
+
+
+def expected(case: dict) -> np.ndarray:
+    return np.array([float(v) for v in case["output"]]).reshape(case["shape"])
+
+
+def inputs(case: dict) -> dict:
+    return {k: (np.array(v) if isinstance(v, list) else v) for k, v in case["inputs"].items()}
+
+
+def assert_close(actual: np.ndarray, wanted: np.ndarray) -> None:
+    assert actual.shape == wanted.shape
+    scale = max(1.0, float(np.max(np.abs(wanted))))
+    np.testing.assert_allclose(actual, wanted, rtol=RTOL, atol=RTOL * scale)
+
+
+IDS = [f"{m}.{n}-{k}" for m, n, k, _ in cases()]
+
+
+def test_every_generated_function_has_vectors():
+    covered = {(f["module"], f["name"]) for f in document()["functions"]}
+    declared = {(module, f.name) for module, (_, functions) in build.MODULES.items() for f in functions}
+    assert covered == declared
+    assert all(len(f["cases"]) >= 2 for f in document()["functions"])
+    # a cable function is exercised with more than one cable count
+    structure = next(f for f in document()["functions"] if f["name"] == "structure_matrix")
+    assert {case["shape"][1] for case in structure["cases"]} == {6, 8}
+
+
+def test_values_carry_30_digits():
+    digits = document()["digits"]
+    assert digits == 30
+    mantissas = [re.sub(r"[-.]|e.*$", "", v).lstrip("0") for _, _, _, c in cases() for v in c["output"]]
+    assert max(len(m) for m in mantissas) == digits
+    assert all(len(m) <= digits for m in mantissas)
+
+
+@pytest.mark.parametrize(("module", "name", "k", "case"), cases(), ids=IDS)
+def test_numpy_matches_vectors(module, name, k, case):
+    generated = importlib.import_module(f"cablesim.generated.{module}")
+    values = inputs(case)
+    assert_close(getattr(generated, name)(**values), expected(case))
+    batched = {key: (v[None] if key not in ("gravity", "platform_anchors", "base_anchors") else v)
+               for key, v in values.items()}
+    assert_close(getattr(generated, name + "_batch")(**batched)[0], expected(case))
