@@ -156,6 +156,8 @@ def test_wheel_installs_generated_as_subpackage(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "cablesim/generated/dynamics.py" in names
     assert "cablesim/generated/__init__.py" in names
+    for name in ("c/cablesim.h", "c/cablesim.c", "c/kernels.json", "test_vectors.json"):
+        assert f"cablesim/generated/{name}" in names, name  # cablesim.compiled builds from them
     assert "cablesim/robots/default.toml" in names
     top_level = {n.split("/")[0] for n in names}
     assert "generated" not in top_level
