@@ -27,6 +27,7 @@ import functools
 import hashlib
 import json
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -38,9 +39,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 HEADER, SOURCE, DESCRIPTION = "cablesim.h", "cablesim.c", "kernels.json"
-# ISO C99 (no contraction into fused multiply-adds, so results match NumPy's to the
-# last bits); -fno-math-errno lets sqrt be one instruction, which changes no value.
-FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fno-math-errno")
+# No contraction into fused multiply-adds, so results match NumPy's to the last bits;
+# -fno-math-errno lets sqrt be one instruction, which changes no value. -O3 and the
+# host's vector instructions vectorise the batches' sine and cosine (about 3x faster
+# than libm's); compilers that refuse -march=native build without it.
+FLAGS = ("-O3", "-std=c99", "-ffp-contract=off", "-fno-math-errno", "-fPIC", "-shared")
+NATIVE = "-march=native"
 COMPILERS = ("cc", "gcc", "clang")
 
 
@@ -66,11 +70,24 @@ def cache_dir() -> Path:
     return Path(base) / "cablesim"
 
 
+def _host() -> str:
+    """What -march=native depends on: the machine and, where Linux tells, its CPU features."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
+            features = next((line for line in cpuinfo if line.startswith(("flags", "Features"))), "")
+    except OSError:
+        features = platform.processor()
+    return platform.machine() + features
+
+
 def build(compiler: str, out_dir: Path) -> Path:
-    """Compile the generated library into ``out_dir`` (atomically) and return its path."""
+    """Compile the generated library into ``out_dir`` (atomically) and return its path.
+    The file name is a hash of the sources, the compiler, its flags and the host, so a
+    changed source or another machine sharing the folder never loads a stale library."""
     sources = source_dir()
     key = hashlib.sha256()
-    for part in (compiler, *FLAGS, *((sources / name).read_text("utf-8") for name in (HEADER, SOURCE))):
+    for part in (compiler, *FLAGS, NATIVE, _host(),
+                 *((sources / name).read_text("utf-8") for name in (HEADER, SOURCE))):
         key.update(part.encode() + b"\0")
     target = out_dir / f"libcablesim-{key.hexdigest()[:16]}.so"
     if target.exists():
@@ -78,9 +95,12 @@ def build(compiler: str, out_dir: Path) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         partial = Path(tmp) / target.name
-        command = [compiler, *FLAGS, "-I", str(sources), str(sources / SOURCE), "-o", str(partial), "-lm"]
-        result = subprocess.run(command, capture_output=True, text=True)
-        if result.returncode != 0:
+        for flags in ((*FLAGS, NATIVE), FLAGS):
+            command = [compiler, *flags, "-I", str(sources), str(sources / SOURCE), "-o", str(partial), "-lm"]
+            result = subprocess.run(command, capture_output=True, text=True)
+            if result.returncode == 0:
+                break
+        else:
             raise RuntimeError(f"compiling the generated C library failed ({' '.join(command)}):\n"
                                + result.stderr)
         os.replace(partial, target)  # another process may have won the race: same bytes

@@ -20,10 +20,11 @@ import json
 from collections.abc import Mapping, Sequence
 from math import prod
 
+import mpmath
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from derive.codegen.kernel import CABLE, CABLE_COUNT, CABLES, PARAMS, SCALAR, STATE, Argument, Kernel
+from derive.codegen.kernel import CABLE, CABLE_COUNT, CABLES, SCALAR, STATE, Argument, Kernel
 from derive.codegen.templating import SCRIPT, render
 
 HEADER = "cablesim.h"
@@ -44,6 +45,29 @@ class _Printer(C99CodePrinter):
         if expr.exp == sp.Rational(-1, 2):
             return f"1.0/sqrt({self._print(expr.base)})"
         return str(super()._print_Pow(expr))
+
+
+def _sincos_constants() -> dict:
+    """Constants of cablesim_sincos, computed here at 100 digits and rounded once to double:
+    π/2 in three pieces (Cody-Waite: the first two of 33 bits, so n·piece is exact for
+    |n| < 2^20) and the Taylor coefficients of sin and cos on [−π/4, π/4] up to degree 18,
+    whose truncation error (< 1e-19) is far below the rounding of the result."""
+    with mpmath.workdps(100):
+        half_pi, pieces = mpmath.pi / 2, []
+        rest = half_pi
+        for bits in (33, 33, 53):
+            exponent = int(mpmath.floor(mpmath.log(abs(rest), 2)))
+            scale = mpmath.mpf(2) ** (bits - 1 - exponent)
+            pieces.append(mpmath.nint(rest * scale) / scale)
+            rest -= pieces[-1]
+        return {
+            "pio2": [repr(float(p)) for p in pieces],
+            "two_over_pi": repr(float(2 / mpmath.pi)),
+            "sin": [repr(float((-1) ** j / mpmath.factorial(2 * j + 1))) for j in range(1, 9)],
+            "cos": [repr(float((-1) ** j / mpmath.factorial(2 * j))) for j in range(2, 10)],
+            # |x| below this (2^19 π/2) takes the polynomial; larger, inf and nan take libm
+            "limit": repr(float(2**19 * half_pi)),
+        }
 
 
 def symbol(module: str, name: str) -> str:
@@ -120,36 +144,65 @@ def _parameters(k: Kernel, batched: bool) -> list[dict]:
     return params
 
 
-def _body(k: Kernel, printer: _Printer) -> dict:
+def _trig_inputs(k: Kernel) -> list[sp.Symbol]:
+    """State inputs whose sine or cosine the kernel takes (in input order)."""
+    state = {i.symbol for i in k.inputs if i.argument.kind == STATE}
+    found = {f.args[0] for e in _expressions(k) for f in e.atoms(sp.sin, sp.cos) if f.args[0] in state}
+    return [i.symbol for i in k.inputs if i.symbol in found]
+
+
+def _expressions(k: Kernel) -> list[sp.Expr]:
+    return [t.expression for t in k.temporaries] + [o.expression for o in k.outputs]
+
+
+def _body(k: Kernel, batched: bool) -> dict:
+    """The lines of one state's evaluation: "pre" once per state (the pose terms of a cable
+    function), "loop" once per cable. The batch form reads state k of each array and takes
+    sin and cos of the angles from the blocks that cablesim_sincos filled."""
+    printer = _Printer()
+    trig = _trig_inputs(k) if batched else []
+    given = {f(s): sp.Symbol(f"{f.__name__}_{s}") for s in trig for f in (sp.sin, sp.cos)}
+    expressions = [e.xreplace(given) for e in _expressions(k)]
+    referenced = set().union(*(e.free_symbols for e in expressions))
+
     def bind(a: Argument, index: int) -> str:
-        return f"{a.name}[{a.size}*i + {index}]" if a.kind == CABLES else f"{a.name}[{index}]"
+        if a.kind == CABLES:
+            return f"{a.name}[{a.size}*i + {index}]"
+        if batched:
+            row = f"{a.size}*k" if a.kind == STATE else f"{a.name}_stride*k"
+            return f"{a.name}[{row} + {index}]"
+        return f"{a.name}[{index}]"
 
+    temps = [(t.per_cable, f"const double {t.symbol} = {printer.doprint(e)};")
+             for t, e in zip(k.temporaries, expressions[:len(k.temporaries)], strict=True)]
+    offset = f"{_output_size(k)}*k + " if batched else ""
+    outs = [f"out[{offset}{_flat(o.cell, k.shape)}] = {printer.doprint(e)};"
+            for o, e in zip(k.outputs, expressions[len(k.temporaries):], strict=True)]
     binds = [(i.argument.kind == CABLES, f"const double {i.symbol} = {bind(i.argument, i.index)};")
-             for i in k.inputs if i.argument.kind != SCALAR]
-    temps = [(t.per_cable, f"const double {t.symbol} = {printer.doprint(t.expression)};")
-             for t in k.temporaries]
-    outs = [f"out[{_flat(o.cell, k.shape)}] = {printer.doprint(o.expression)};" for o in k.outputs]
-    used = {i.argument.name for i in k.inputs} | {a.name for a in k.arguments if a.kind == SCALAR
-                                                  and a.symbols[0] in {i.symbol for i in k.inputs}}
-    unused = [f"(void){a.name};" for a in k.arguments if a.name not in used]
+             for i in k.inputs if i.argument.kind != SCALAR and i.symbol in referenced]
+    binds += [(False, f"const double {f}_{s} = {f}_{s}_block[j];") for s in trig for f in ("sin", "cos")]
     if k.per_cable:
-        return {"pre": unused + [line for c, line in binds if not c] + [line for c, line in temps if not c],
+        return {"pre": [line for c, line in binds if not c] + [line for c, line in temps if not c],
                 "loop": [line for c, line in binds if c] + [line for c, line in temps if c] + outs}
-    return {"pre": unused + [line for _, line in binds] + [line for _, line in temps] + outs, "loop": []}
+    return {"pre": [line for _, line in binds] + [line for _, line in temps] + outs, "loop": []}
 
 
-def _batch_call(k: Kernel, name: str) -> str:
-    args = []
-    for a in k.arguments:
-        if a.kind == CABLES and a is k.cables:
-            args.append("n")
-        if a.kind == STATE:
-            args.append(f"{a.name} + {a.size}*k")
-        elif a.kind == PARAMS:
-            args.append(f"{a.name} + {a.name}_stride*k")
-        else:
-            args.append(a.name)
-    return f"{name}({', '.join(args + [f'out + {_output_size(k)}*k'])});"
+def _unused(k: Kernel) -> list[str]:
+    """(void) casts for the arguments a kernel does not read (e.g. q of the gravity vector)."""
+    used = {i.argument.name for i in k.inputs}
+    return [f"(void){a.name};" for a in k.arguments if a.name not in used]
+
+
+def _blocks(k: Kernel) -> dict:
+    """The batch's sine and cosine blocks: their declarations and the calls that fill them."""
+    trig = _trig_inputs(k)
+    inputs = {i.symbol: i for i in k.inputs}
+    return {
+        "declare": [f"double sin_{s}_block[CABLESIM_BLOCK], cos_{s}_block[CABLESIM_BLOCK];" for s in trig],
+        "fill": [f"cablesim_sincos(m, {inputs[s].argument.name} + {inputs[s].argument.size}*k0 + "
+                 f"{inputs[s].index}, {inputs[s].argument.size}, sin_{s}_block, cos_{s}_block);"
+                 for s in trig],
+    }
 
 
 def _context(module: str, k: Kernel) -> dict:
@@ -160,8 +213,10 @@ def _context(module: str, k: Kernel) -> dict:
         "ops": k.ops,
         "single": _parameters(k, batched=False),
         "batch": _parameters(k, batched=True),
-        "body": _body(k, _Printer()),
-        "batch_call": _batch_call(k, name),
+        "unused": _unused(k),
+        "body": _body(k, batched=False),
+        "batch_body": _body(k, batched=True),
+        "blocks": _blocks(k),
     }
 
 
@@ -191,6 +246,7 @@ def render_library(modules: Mapping[str, tuple[str, Sequence[Kernel]]], *, docst
                 for m, (doc, kernels) in modules.items()]
     return {
         HEADER: render(HEADER_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),
-        SOURCE: render(SOURCE_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),
+        SOURCE: render(SOURCE_TEMPLATE, docstring=docstring, header=HEADER, sections=sections,
+                       sincos=_sincos_constants()),
         DESCRIPTION: describe(modules),
     }

@@ -6,6 +6,39 @@
 #include "cablesim.h"
 
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* States per block of sines and cosines in the batch functions (stack arrays). */
+#define CABLESIM_BLOCK 64
+
+void cablesim_sincos(size_t count, const double *x, size_t stride, double *sin_out, double *cos_out)
+{
+    for (size_t k = 0; k < count; ++k) {
+        /* n = x·2/π rounded to the nearest integer (adding 1.5·2^52 rounds away the
+           fraction); its low bits give the quadrant */
+        const double v = x[stride * k];
+        const double shifted = v * 0.6366197723675814 + 6755399441055744.0;
+        const double n = shifted - 6755399441055744.0;
+        uint64_t quadrant;
+        memcpy(&quadrant, &shifted, sizeof quadrant);
+        const double r = ((v - n * 1.5707963267341256) - n * 6.077100506303966e-11) - n * 2.0222662487959506e-21;
+        const double z = r * r;
+        const double sin_r = r + r * z * (-0.16666666666666666 + z*(0.008333333333333333 + z*(-0.0001984126984126984 + z*(2.7557319223985893e-06 + z*(-2.505210838544172e-08 + z*(1.6059043836821613e-10 + z*(-7.647163731819816e-13 + z*(2.8114572543455206e-15))))))));
+        const double half_z = 0.5 * z, w = 1.0 - half_z; /* and ((1 - w) - half_z) its rounding error */
+        const double cos_r = w + (((1.0 - w) - half_z) + z * z * (0.041666666666666664 + z*(-0.001388888888888889 + z*(2.48015873015873e-05 + z*(-2.755731922398589e-07 + z*(2.08767569878681e-09 + z*(-1.1470745597729725e-11 + z*(4.779477332387385e-14 + z*(-1.5619206968586225e-16)))))))));
+        const double sin_q = (quadrant & 1) ? cos_r : sin_r, cos_q = (quadrant & 1) ? sin_r : cos_r;
+        sin_out[k] = (quadrant & 2) ? -sin_q : sin_q;
+        cos_out[k] = ((quadrant + 1) & 2) ? -cos_q : cos_q;
+    }
+    for (size_t k = 0; k < count; ++k) { /* huge, infinite or nan: libm */
+        const double v = x[stride * k];
+        if (!(fabs(v) < 823549.6645826427)) {
+            sin_out[k] = sin(v);
+            cos_out[k] = cos(v);
+        }
+    }
+}
 
 /* ---- kinematics: Platform and cable kinematics of a cable-driven parallel robot. */
 
@@ -36,8 +69,41 @@ void cablesim_kinematics_rotation_matrix(const double q[6], double out[9])
 
 void cablesim_kinematics_rotation_matrix_batch(size_t count, const double *q, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_kinematics_rotation_matrix(q + 6*k, out + 9*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = cos_q4;
+            const double _t1 = cos_q5;
+            const double _t2 = sin_q5;
+            const double _t3 = cos_q3;
+            const double _t4 = sin_q4;
+            const double _t5 = sin_q3;
+            const double _t6 = _t1*_t5;
+            const double _t7 = _t2*_t5;
+            const double _t8 = _t1*_t3;
+            out[9*k + 0] = _t0*_t1;
+            out[9*k + 1] = -_t2*_t3 + _t4*_t6;
+            out[9*k + 2] = _t4*_t8 + _t7;
+            out[9*k + 3] = _t0*_t2;
+            out[9*k + 4] = _t4*_t7 + _t8;
+            out[9*k + 5] = _t2*_t3*_t4 - _t6;
+            out[9*k + 6] = -_t4;
+            out[9*k + 7] = _t0*_t5;
+            out[9*k + 8] = _t0*_t3;
+}
     }
 }
 
@@ -61,8 +127,31 @@ void cablesim_kinematics_euler_rate_matrix(const double q[6], double out[9])
 
 void cablesim_kinematics_euler_rate_matrix_batch(size_t count, const double *q, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_kinematics_euler_rate_matrix(q + 6*k, out + 9*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = cos_q3;
+            const double _t1 = sin_q3;
+            const double _t2 = cos_q4;
+            out[9*k + 0] = 1;
+            out[9*k + 1] = 0;
+            out[9*k + 2] = -sin_q4;
+            out[9*k + 3] = 0;
+            out[9*k + 4] = _t0;
+            out[9*k + 5] = _t1*_t2;
+            out[9*k + 6] = 0;
+            out[9*k + 7] = -_t1;
+            out[9*k + 8] = _t0*_t2;
+}
     }
 }
 
@@ -91,8 +180,36 @@ void cablesim_kinematics_euler_rate_matrix_dot(const double q[6], const double q
 
 void cablesim_kinematics_euler_rate_matrix_dot_batch(size_t count, const double *q, const double *qd, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_kinematics_euler_rate_matrix_dot(q + 6*k, qd + 6*k, out + 9*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = cos_q4;
+            const double _t1 = sin_q3;
+            const double _t2 = _t1*qd3;
+            const double _t3 = cos_q3;
+            const double _t4 = _t3*qd3;
+            const double _t5 = qd4*sin_q4;
+            out[9*k + 0] = 0;
+            out[9*k + 1] = 0;
+            out[9*k + 2] = -_t0*qd4;
+            out[9*k + 3] = 0;
+            out[9*k + 4] = -_t2;
+            out[9*k + 5] = _t0*_t4 - _t1*_t5;
+            out[9*k + 6] = 0;
+            out[9*k + 7] = -_t4;
+            out[9*k + 8] = -_t0*_t2 - _t3*_t5;
+}
     }
 }
 
@@ -113,8 +230,28 @@ void cablesim_kinematics_angular_velocity(const double q[6], const double qd[6],
 
 void cablesim_kinematics_angular_velocity_batch(size_t count, const double *q, const double *qd, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_kinematics_angular_velocity(q + 6*k, qd + 6*k, out + 3*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = cos_q3;
+            const double _t1 = sin_q3;
+            const double _t2 = cos_q4;
+            out[3*k + 0] = qd3 - qd5*sin_q4;
+            out[3*k + 1] = _t0*qd4 + _t1*_t2*qd5;
+            out[3*k + 2] = _t0*_t2*qd5 - _t1*qd4;
+}
     }
 }
 
@@ -151,8 +288,47 @@ void cablesim_kinematics_cable_vectors(const double q[6], size_t n, const double
 
 void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_kinematics_cable_vectors(q + 6*k, n, platform_anchors, base_anchors, out + 3*n*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = cos_q5;
+            const double _t1 = cos_q4;
+            const double _t3 = sin_q3;
+            const double _t4 = sin_q5;
+            const double _t5 = _t3*_t4;
+            const double _t6 = sin_q4;
+            const double _t7 = cos_q3;
+            const double _t8 = _t0*_t7;
+            const double _t9 = _t0*_t3;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double _t2 = _t1*a0;
+                out[3*n*k + 3*i] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
+                out[3*n*k + 3*i + 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
+                out[3*n*k + 3*i + 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
+            }
+}
     }
 }
 
@@ -193,8 +369,51 @@ void cablesim_kinematics_cable_unit_vectors(const double q[6], size_t n, const d
 
 void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_kinematics_cable_unit_vectors(q + 6*k, n, platform_anchors, base_anchors, out + 3*n*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = cos_q5;
+            const double _t1 = cos_q4;
+            const double _t3 = sin_q3;
+            const double _t4 = sin_q5;
+            const double _t5 = _t3*_t4;
+            const double _t6 = sin_q4;
+            const double _t7 = cos_q3;
+            const double _t8 = _t0*_t7;
+            const double _t9 = _t0*_t3;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double _t2 = _t1*a0;
+                const double _t10 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
+                const double _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
+                const double _t12 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
+                const double _t13 = 1.0/sqrt(_t10*_t10 + _t11*_t11 + _t12*_t12);
+                out[3*n*k + 3*i] = _t10*_t13;
+                out[3*n*k + 3*i + 1] = _t12*_t13;
+                out[3*n*k + 3*i + 2] = _t11*_t13;
+            }
+}
     }
 }
 
@@ -255,8 +474,69 @@ void cablesim_dynamics_structure_matrix(const double q[6], size_t n, const doubl
 
 void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_structure_matrix(q + 6*k, n, platform_anchors, base_anchors, out + 6*n*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = cos_q5;
+            const double _t1 = cos_q4;
+            const double _t3 = sin_q3;
+            const double _t4 = sin_q5;
+            const double _t5 = _t3*_t4;
+            const double _t6 = sin_q4;
+            const double _t7 = cos_q3;
+            const double _t8 = _t0*_t7;
+            const double _t9 = _t5 + _t6*_t8;
+            const double _t10 = _t0*_t3;
+            const double _t11 = _t10*_t6 - _t4*_t7;
+            const double _t13 = _t1*_t3;
+            const double _t14 = _t1*_t7;
+            const double _t16 = _t5*_t6 + _t8;
+            const double _t17 = -_t10 + _t4*_t6*_t7;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double _t2 = _t1*a0;
+                const double _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0;
+                const double _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2;
+                const double _t18 = -_t16*a1 - _t17*a2 - _t2*_t4 + b1 - q1;
+                const double _t19 = 1.0/sqrt(_t12*_t12 + _t15*_t15 + _t18*_t18);
+                const double _t20 = _t12*_t19;
+                const double _t21 = _t18*_t19;
+                const double _t22 = _t15*_t19;
+                const double _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9;
+                const double _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21;
+                const double _t25 = _t23*a1 - _t24*a2;
+                const double _t26 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6;
+                const double _t27 = -_t23*a0 + _t26*a2;
+                const double _t28 = _t24*a0 - _t26*a1;
+                out[6*n*k + i] = _t20;
+                out[6*n*k + n + i] = _t21;
+                out[6*n*k + 2*n + i] = _t22;
+                out[6*n*k + 3*n + i] = _t25;
+                out[6*n*k + 4*n + i] = _t27*_t7 - _t28*_t3;
+                out[6*n*k + 5*n + i] = _t13*_t27 + _t14*_t28 - _t25*_t6;
+            }
+}
     }
 }
 
@@ -325,8 +605,76 @@ void cablesim_dynamics_mass_matrix(const double q[6], const double params[7], do
 
 void cablesim_dynamics_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_mass_matrix(q + 6*k, params + params_stride*k, out + 36*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double m = params[params_stride*k + 0];
+            const double Ixx = params[params_stride*k + 1];
+            const double Iyy = params[params_stride*k + 2];
+            const double Izz = params[params_stride*k + 3];
+            const double Ixy = params[params_stride*k + 4];
+            const double Ixz = params[params_stride*k + 5];
+            const double Iyz = params[params_stride*k + 6];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = cos_q3;
+            const double _t1 = sin_q3;
+            const double _t2 = Ixy*_t0 - Ixz*_t1;
+            const double _t3 = sin_q4;
+            const double _t4 = cos_q4;
+            const double _t5 = _t1*_t4;
+            const double _t6 = _t0*_t4;
+            const double _t7 = -Ixx*_t3 + Ixy*_t5 + Ixz*_t6;
+            const double _t8 = Iyz*_t1;
+            const double _t9 = Iyy*_t0 - _t8;
+            const double _t10 = Iyz*_t0;
+            const double _t11 = -Izz*_t1 + _t10;
+            const double _t12 = -Ixy*_t3 + Iyy*_t5 + _t10*_t4;
+            const double _t13 = -Ixz*_t3 + Izz*_t6 + _t4*_t8;
+            out[36*k + 0] = m;
+            out[36*k + 1] = 0;
+            out[36*k + 2] = 0;
+            out[36*k + 3] = 0;
+            out[36*k + 4] = 0;
+            out[36*k + 5] = 0;
+            out[36*k + 6] = 0;
+            out[36*k + 7] = m;
+            out[36*k + 8] = 0;
+            out[36*k + 9] = 0;
+            out[36*k + 10] = 0;
+            out[36*k + 11] = 0;
+            out[36*k + 12] = 0;
+            out[36*k + 13] = 0;
+            out[36*k + 14] = m;
+            out[36*k + 15] = 0;
+            out[36*k + 16] = 0;
+            out[36*k + 17] = 0;
+            out[36*k + 18] = 0;
+            out[36*k + 19] = 0;
+            out[36*k + 20] = 0;
+            out[36*k + 21] = Ixx;
+            out[36*k + 22] = _t2;
+            out[36*k + 23] = _t7;
+            out[36*k + 24] = 0;
+            out[36*k + 25] = 0;
+            out[36*k + 26] = 0;
+            out[36*k + 27] = _t2;
+            out[36*k + 28] = _t0*_t9 - _t1*_t11;
+            out[36*k + 29] = _t11*_t6 - _t2*_t3 + _t5*_t9;
+            out[36*k + 30] = 0;
+            out[36*k + 31] = 0;
+            out[36*k + 32] = 0;
+            out[36*k + 33] = _t7;
+            out[36*k + 34] = _t0*_t12 - _t1*_t13;
+            out[36*k + 35] = _t12*_t5 + _t13*_t6 - _t3*_t7;
+}
     }
 }
 
@@ -373,8 +721,54 @@ void cablesim_dynamics_coriolis_vector(const double q[6], const double qd[6], co
 
 void cablesim_dynamics_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_coriolis_vector(q + 6*k, qd + 6*k, params + params_stride*k, out + 6*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double Ixx = params[params_stride*k + 1];
+            const double Iyy = params[params_stride*k + 2];
+            const double Izz = params[params_stride*k + 3];
+            const double Ixy = params[params_stride*k + 4];
+            const double Ixz = params[params_stride*k + 5];
+            const double Iyz = params[params_stride*k + 6];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = sin_q3;
+            const double _t1 = _t0*qd3;
+            const double _t2 = cos_q3;
+            const double _t3 = _t2*qd3;
+            const double _t4 = cos_q4;
+            const double _t5 = _t4*qd4;
+            const double _t6 = sin_q4;
+            const double _t7 = _t0*qd4;
+            const double _t8 = _t3*_t4 - _t6*_t7;
+            const double _t9 = _t2*qd4;
+            const double _t10 = -_t1*_t4 - _t6*_t9;
+            const double _t11 = _t0*_t4*qd5 + _t9;
+            const double _t12 = -_t6*qd5 + qd3;
+            const double _t13 = _t2*_t4*qd5 - _t7;
+            const double _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13;
+            const double _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13;
+            const double _t16 = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10);
+            const double _t17 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13;
+            const double _t18 = -_t12*_t14 + _t13*_t17 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10);
+            const double _t19 = -_t11*_t17 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10);
+            out[6*k + 0] = 0;
+            out[6*k + 1] = 0;
+            out[6*k + 2] = 0;
+            out[6*k + 3] = _t16;
+            out[6*k + 4] = -_t0*_t19 + _t18*_t2;
+            out[6*k + 5] = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4;
+}
     }
 }
 
@@ -463,8 +857,96 @@ void cablesim_dynamics_coriolis_matrix(const double q[6], const double qd[6], co
 
 void cablesim_dynamics_coriolis_matrix_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_coriolis_matrix(q + 6*k, qd + 6*k, params + params_stride*k, out + 36*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double Ixx = params[params_stride*k + 1];
+            const double Iyy = params[params_stride*k + 2];
+            const double Izz = params[params_stride*k + 3];
+            const double Ixy = params[params_stride*k + 4];
+            const double Ixz = params[params_stride*k + 5];
+            const double Iyz = params[params_stride*k + 6];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = sin_q3;
+            const double _t1 = _t0*qd3;
+            const double _t2 = cos_q3;
+            const double _t3 = _t2*qd3;
+            const double _t4 = sin_q4;
+            const double _t5 = -_t4*qd5 + qd3;
+            const double _t6 = _t2*qd4;
+            const double _t7 = cos_q4;
+            const double _t8 = _t0*_t7*qd5 + _t6;
+            const double _t9 = _t0*qd4;
+            const double _t10 = _t2*_t7*qd5 - _t9;
+            const double _t11 = Ixy*_t5 + Iyy*_t8 + Iyz*_t10;
+            const double _t12 = Ixz*_t5 + Iyz*_t8 + Izz*_t10;
+            const double _t13 = -_t12;
+            const double _t14 = _t7*qd4;
+            const double _t15 = _t3*_t7 - _t4*_t9;
+            const double _t16 = -_t1*_t7 - _t4*_t6;
+            const double _t17 = _t2*_t7;
+            const double _t18 = _t0*_t7;
+            const double _t19 = -_t11;
+            const double _t20 = _t0*_t19 - _t12*_t2;
+            const double _t21 = Iyz*_t0;
+            const double _t22 = Iyy*_t2 - _t21;
+            const double _t23 = Iyz*_t2;
+            const double _t24 = -Izz*_t0 + _t23;
+            const double _t25 = Ixx*_t5 + Ixy*_t8 + Ixz*_t10;
+            const double _t26 = -_t25;
+            const double _t27 = _t12*_t18 + _t17*_t19;
+            const double _t28 = -Ixy*_t4 + Iyy*_t18 + _t23*_t7;
+            const double _t29 = -Ixz*_t4 + Izz*_t17 + _t21*_t7;
+            const double _t30 = -_t13*_t4 + _t17*_t25;
+            const double _t31 = -_t11*_t4 + _t18*_t26;
+            out[36*k + 0] = 0;
+            out[36*k + 1] = 0;
+            out[36*k + 2] = 0;
+            out[36*k + 3] = 0;
+            out[36*k + 4] = 0;
+            out[36*k + 5] = 0;
+            out[36*k + 6] = 0;
+            out[36*k + 7] = 0;
+            out[36*k + 8] = 0;
+            out[36*k + 9] = 0;
+            out[36*k + 10] = 0;
+            out[36*k + 11] = 0;
+            out[36*k + 12] = 0;
+            out[36*k + 13] = 0;
+            out[36*k + 14] = 0;
+            out[36*k + 15] = 0;
+            out[36*k + 16] = 0;
+            out[36*k + 17] = 0;
+            out[36*k + 18] = 0;
+            out[36*k + 19] = 0;
+            out[36*k + 20] = 0;
+            out[36*k + 21] = 0;
+            out[36*k + 22] = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2;
+            out[36*k + 23] = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18;
+            out[36*k + 24] = 0;
+            out[36*k + 25] = 0;
+            out[36*k + 26] = 0;
+            out[36*k + 27] = _t20;
+            out[36*k + 28] = _t0*_t2*_t25 + _t0*_t2*_t26 - _t1*_t22 - _t24*_t3;
+            out[36*k + 29] = _t0*_t0*_t25*_t7 - _t14*(Ixy*_t2 - Ixz*_t0) + _t15*_t22 + _t16*_t24 - _t2*_t2*_t26*_t7 - _t20*_t4;
+            out[36*k + 30] = 0;
+            out[36*k + 31] = 0;
+            out[36*k + 32] = 0;
+            out[36*k + 33] = -_t27;
+            out[36*k + 34] = _t0*_t31 - _t1*_t28 - _t2*_t30 - _t29*_t3;
+            out[36*k + 35] = -_t14*(-Ixx*_t4 + Ixy*_t18 + Ixz*_t17) + _t15*_t28 + _t16*_t29 - _t17*_t31 - _t18*_t30 + _t27*_t4;
+}
     }
 }
 
@@ -482,8 +964,19 @@ void cablesim_dynamics_gravity_vector(const double q[6], const double params[7],
 
 void cablesim_dynamics_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_gravity_vector(q + 6*k, params + params_stride*k, gravity, out + 6*k);
+    (void)q;
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double m = params[params_stride*k + 0];
+            out[6*k + 0] = 0;
+            out[6*k + 1] = 0;
+            out[6*k + 2] = gravity*m;
+            out[6*k + 3] = 0;
+            out[6*k + 4] = 0;
+            out[6*k + 5] = 0;
+}
     }
 }
 
@@ -606,8 +1099,130 @@ void cablesim_dynamics_regressor(const double q[6], const double qd[6], const do
 
 void cablesim_dynamics_regressor_batch(size_t count, const double *q, const double *qd, const double *qdd, double gravity, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_regressor(q + 6*k, qd + 6*k, qdd + 6*k, gravity, out + 42*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double qdd0 = qdd[6*k + 0];
+            const double qdd1 = qdd[6*k + 1];
+            const double qdd2 = qdd[6*k + 2];
+            const double qdd3 = qdd[6*k + 3];
+            const double qdd4 = qdd[6*k + 4];
+            const double qdd5 = qdd[6*k + 5];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = sin_q4;
+            const double _t1 = _t0*qdd5;
+            const double _t2 = cos_q4;
+            const double _t3 = _t2*qd5;
+            const double _t4 = _t3*qd4;
+            const double _t5 = cos_q3;
+            const double _t6 = _t5*qd4;
+            const double _t7 = sin_q3;
+            const double _t8 = _t3*_t7 + _t6;
+            const double _t9 = _t7*qd4;
+            const double _t10 = _t2*_t5*qd5 - _t9;
+            const double _t11 = _t10*_t8;
+            const double _t12 = -_t11;
+            const double _t13 = _t5*qdd4;
+            const double _t14 = _t0*qd5;
+            const double _t15 = -_t14 + qd3;
+            const double _t16 = _t10*_t15;
+            const double _t17 = _t2*qdd5;
+            const double _t18 = _t17*_t7;
+            const double _t19 = _t2*qd3;
+            const double _t20 = -_t0*_t9 + _t19*_t5;
+            const double _t21 = _t9*qd3;
+            const double _t22 = _t20*qd5 - _t21;
+            const double _t23 = _t7*qdd4;
+            const double _t24 = _t6*qd3;
+            const double _t25 = -_t0*_t6 - _t19*_t7;
+            const double _t26 = _t15*_t8;
+            const double _t27 = -_t24 + _t25*qd5 + _t26;
+            const double _t28 = _t10*_t10;
+            const double _t29 = -_t8*_t8;
+            const double _t30 = -_t28 - _t29;
+            const double _t31 = _t26*_t7;
+            const double _t32 = _t16*_t5;
+            const double _t33 = _t5*_t5;
+            const double _t34 = _t18*_t5;
+            const double _t35 = -_t20*qd5 + _t21;
+            const double _t36 = -_t35;
+            const double _t37 = _t7*_t7;
+            const double _t38 = _t24 - _t25*qd5;
+            const double _t39 = -_t38;
+            const double _t40 = _t5*qdd3;
+            const double _t41 = _t1*_t5;
+            const double _t42 = _t15*_t15;
+            const double _t43 = _t29 + _t42;
+            const double _t44 = -_t12 - _t4;
+            const double _t45 = _t7*qdd3;
+            const double _t46 = _t28 - _t42;
+            const double _t47 = -_t11 - _t4;
+            const double _t48 = 2*_t7;
+            const double _t49 = _t2*_t33 - _t2*_t37;
+            const double _t50 = _t16 + _t22;
+            const double _t51 = -_t26 - _t38;
+            const double _t52 = _t2*_t7;
+            const double _t53 = _t16*_t52;
+            const double _t54 = _t2*_t5;
+            const double _t55 = _t26*_t54;
+            const double _t56 = _t2*_t2;
+            const double _t57 = _t56*qdd5;
+            const double _t58 = _t0*_t11 + _t13*_t52;
+            const double _t59 = 2*_t2;
+            out[42*k + 0] = qdd0;
+            out[42*k + 1] = 0;
+            out[42*k + 2] = 0;
+            out[42*k + 3] = 0;
+            out[42*k + 4] = 0;
+            out[42*k + 5] = 0;
+            out[42*k + 6] = 0;
+            out[42*k + 7] = qdd1;
+            out[42*k + 8] = 0;
+            out[42*k + 9] = 0;
+            out[42*k + 10] = 0;
+            out[42*k + 11] = 0;
+            out[42*k + 12] = 0;
+            out[42*k + 13] = 0;
+            out[42*k + 14] = gravity + qdd2;
+            out[42*k + 15] = 0;
+            out[42*k + 16] = 0;
+            out[42*k + 17] = 0;
+            out[42*k + 18] = 0;
+            out[42*k + 19] = 0;
+            out[42*k + 20] = 0;
+            out[42*k + 21] = 0;
+            out[42*k + 22] = -_t1 - _t4 + qdd3;
+            out[42*k + 23] = _t12;
+            out[42*k + 24] = _t11;
+            out[42*k + 25] = _t13 - _t16 + _t18 + _t22;
+            out[42*k + 26] = _t17*_t5 - _t23 + _t27;
+            out[42*k + 27] = _t30;
+            out[42*k + 28] = 0;
+            out[42*k + 29] = _t31 + _t32;
+            out[42*k + 30] = -_t31 + _t33*qdd4 + _t34 + _t36*_t5;
+            out[42*k + 31] = -_t32 - _t34 + _t37*qdd4 - _t39*_t7;
+            out[42*k + 32] = _t40 - _t41 - _t43*_t7 + _t44*_t5;
+            out[42*k + 33] = _t0*_t7*qdd5 - _t45 + _t46*_t5 - _t47*_t7;
+            out[42*k + 34] = -_t13*_t48 + _t49*qdd5 + _t5*_t51 - _t50*_t7;
+            out[42*k + 35] = 0;
+            out[42*k + 36] = _t0*_t0*qdd5 - _t0*qdd3 + _t14*_t2*qd4 + _t53 - _t55;
+            out[42*k + 37] = _t36*_t52 + _t37*_t57 + _t55 + _t58;
+            out[42*k + 38] = _t2*_t39*_t5 + _t33*_t56*qdd5 - _t53 - _t58;
+            out[42*k + 39] = -_t0*_t13 - _t0*(-_t16 - _t35) - _t1*_t59*_t7 + _t2*_t45 + _t43*_t54 + _t44*_t52;
+            out[42*k + 40] = _t0*_t23 - _t0*_t27 + _t2*_t40 - _t41*_t59 + _t46*_t52 + _t47*_t54;
+            out[42*k + 41] = -_t0*_t30 + _t48*_t5*_t57 + _t49*qdd4 + _t50*_t54 + _t51*_t52;
+}
     }
 }
 
@@ -741,8 +1356,141 @@ void cablesim_dynamics_slotine_li_regressor(const double q[6], const double qd[6
 
 void cablesim_dynamics_slotine_li_regressor_batch(size_t count, const double *q, const double *qd, const double *qd_ref, const double *qdd_ref, double gravity, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_slotine_li_regressor(q + 6*k, qd + 6*k, qd_ref + 6*k, qdd_ref + 6*k, gravity, out + 42*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double qdr3 = qd_ref[6*k + 3];
+            const double qdr4 = qd_ref[6*k + 4];
+            const double qdr5 = qd_ref[6*k + 5];
+            const double qddr0 = qdd_ref[6*k + 0];
+            const double qddr1 = qdd_ref[6*k + 1];
+            const double qddr2 = qdd_ref[6*k + 2];
+            const double qddr3 = qdd_ref[6*k + 3];
+            const double qddr4 = qdd_ref[6*k + 4];
+            const double qddr5 = qdd_ref[6*k + 5];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = sin_q4;
+            const double _t1 = _t0*qddr5;
+            const double _t2 = cos_q4;
+            const double _t3 = sin_q3;
+            const double _t4 = cos_q3;
+            const double _t5 = _t4*qd4;
+            const double _t6 = _t2*qd5;
+            const double _t7 = _t3*_t6 + _t5;
+            const double _t8 = _t3*_t7;
+            const double _t9 = _t4*_t7;
+            const double _t10 = _t2*qdr5;
+            const double _t11 = _t3*qd4;
+            const double _t12 = _t11 - _t4*_t6;
+            const double _t13 = _t12*_t4;
+            const double _t14 = _t12*_t3;
+            const double _t15 = _t4*qddr4;
+            const double _t16 = _t2*_t3;
+            const double _t17 = _t3*qd3;
+            const double _t18 = -_t0*qd5 + qd3;
+            const double _t19 = _t0*_t11;
+            const double _t20 = _t2*_t4;
+            const double _t21 = _t3*qddr4;
+            const double _t22 = _t20*qddr5;
+            const double _t23 = _t4*qd3;
+            const double _t24 = -_t18;
+            const double _t25 = _t24*_t4;
+            const double _t26 = _t0*_t5 + _t17*_t2;
+            const double _t27 = -_t12;
+            const double _t28 = _t27*_t3;
+            const double _t29 = -_t7;
+            const double _t30 = _t29*_t4;
+            const double _t31 = _t20*_t27;
+            const double _t32 = _t16*_t29;
+            const double _t33 = _t18*_t3;
+            const double _t34 = _t33*_t4;
+            const double _t35 = _t25*_t3;
+            const double _t36 = _t4*_t4;
+            const double _t37 = _t2*_t36;
+            const double _t38 = _t3*_t3;
+            const double _t39 = _t17*_t4*qdr4;
+            const double _t40 = _t22*_t3;
+            const double _t41 = _t29*_t3;
+            const double _t42 = -_t19 + _t2*_t23;
+            const double _t43 = _t27*_t4;
+            const double _t44 = -_t26;
+            const double _t45 = _t3*_t44;
+            const double _t46 = _t4*qddr3;
+            const double _t47 = _t3*_t9;
+            const double _t48 = _t0*_t24;
+            const double _t49 = _t3*qddr3;
+            const double _t50 = _t14*_t4;
+            const double _t51 = _t0*_t18;
+            const double _t52 = _t2*_t38;
+            const double _t53 = 2*_t3;
+            const double _t54 = _t2*_t36 - _t52;
+            const double _t55 = _t14 - _t9;
+            const double _t56 = _t4*_t44;
+            const double _t57 = _t3*_t42;
+            const double _t58 = _t2*_t2;
+            const double _t59 = _t15*_t16;
+            const double _t60 = _t58*qddr5;
+            const double _t61 = _t2*qdr3;
+            const double _t62 = _t0*_t2;
+            const double _t63 = _t0*_t28;
+            const double _t64 = 2*_t1;
+            const double _t65 = _t32 - _t51;
+            const double _t66 = _t31 - _t48;
+            const double _t67 = _t13*_t2 + _t2*_t8;
+            out[42*k + 0] = qddr0;
+            out[42*k + 1] = 0;
+            out[42*k + 2] = 0;
+            out[42*k + 3] = 0;
+            out[42*k + 4] = 0;
+            out[42*k + 5] = 0;
+            out[42*k + 6] = 0;
+            out[42*k + 7] = qddr1;
+            out[42*k + 8] = 0;
+            out[42*k + 9] = 0;
+            out[42*k + 10] = 0;
+            out[42*k + 11] = 0;
+            out[42*k + 12] = 0;
+            out[42*k + 13] = 0;
+            out[42*k + 14] = gravity + qddr2;
+            out[42*k + 15] = 0;
+            out[42*k + 16] = 0;
+            out[42*k + 17] = 0;
+            out[42*k + 18] = 0;
+            out[42*k + 19] = 0;
+            out[42*k + 20] = 0;
+            out[42*k + 21] = 0;
+            out[42*k + 22] = -_t1 - _t2*qd4*qdr5 + qddr3;
+            out[42*k + 23] = -_t10*_t9 + _t8*qdr4;
+            out[42*k + 24] = -_t10*_t14 - _t13*qdr4;
+            out[42*k + 25] = _t15 + _t16*qddr5 + qdr4*(-_t17 + _t18*_t3) + qdr5*(-_t18*_t20 - _t19 + _t2*_t4*qd3);
+            out[42*k + 26] = -_t21 + _t22 + qdr4*(-_t23 - _t25) + qdr5*(-_t16*_t24 - _t26);
+            out[42*k + 27] = qdr4*(_t28 - _t30) + qdr5*(-_t31 - _t32);
+            out[42*k + 28] = 0;
+            out[42*k + 29] = qdr4*(_t34 + _t35) + qdr5*(_t18*_t2*_t38 - _t24*_t37);
+            out[42*k + 30] = _t36*qddr4 - _t39 + _t40 + _t41*qdr3 + qdr5*(-_t0*_t41 + _t4*_t42);
+            out[42*k + 31] = _t38*qddr4 + _t39 - _t40 - _t43*qdr3 + qdr5*(_t0*_t43 - _t45);
+            out[42*k + 32] = -_t1*_t4 + _t24*_t3*qdr3 + _t46 + qdr4*(_t3*_t30 + _t47) + qdr5*(_t2*_t38*_t7 - _t2*_t5 - _t29*_t37 - _t3*_t48);
+            out[42*k + 33] = _t1*_t3 - _t18*_t4*qdr3 - _t49 + qdr4*(_t28*_t4 + _t50) + qdr5*(_t11*_t2 - _t12*_t37 + _t27*_t52 + _t4*_t51);
+            out[42*k + 34] = -_t15*_t53 + _t54*qddr5 + _t55*qdr3 + qdr4*(-_t36*qd3 + _t38*qd3) + qdr5*(-_t0*_t55 + _t56 - _t57);
+            out[42*k + 35] = 0;
+            out[42*k + 36] = _t0*_t0*qddr5 - _t0*qddr3 + qdr4*(-_t18*_t37 + _t24*_t52) + qdr5*(_t0*_t2*qd4 - _t34*_t58 - _t35*_t58);
+            out[42*k + 37] = -_t30*_t61 + _t38*_t60 + _t59 + qdr4*(-_t0*_t8 - _t52*qd3) + qdr5*(_t0*_t2*_t30 + _t2*_t57 + _t62*_t9);
+            out[42*k + 38] = -_t28*_t61 + _t36*_t60 - _t59 + qdr4*(_t0*_t12*_t4 - _t37*qd3) + qdr5*(_t14*_t62 + _t2*_t56 + _t2*_t63);
+            out[42*k + 39] = -_t0*_t15 - _t16*_t64 + _t2*_t49 - _t25*_t61 + qdr4*(_t0*_t17 + _t3*_t65 - _t37*_t7) + qdr5*(_t0*_t2*_t24*_t4 - _t0*_t42 - _t11*_t58 - _t20*_t65 - _t47*_t58);
+            out[42*k + 40] = _t0*_t21 + _t2*_t46 - _t20*_t64 - _t33*_t61 + qdr4*(_t0*_t23 + _t12*_t52 - _t4*_t66) + qdr5*(_t0*_t18*_t2*_t3 - _t0*_t44 - _t16*_t66 - _t5*_t58 - _t50*_t58);
+            out[42*k + 41] = _t4*_t53*_t60 + _t54*qddr4 - _t67*qdr3 + qdr4*(_t0*_t29*_t4 - 2*_t17*_t20 - _t63) + qdr5*(_t0*_t31 + _t0*_t32 + _t0*_t67 + _t2*_t4*_t42 + _t2*_t45);
+}
     }
 }
 
@@ -776,8 +1524,41 @@ void cablesim_dynamics_mechanical_energy(const double q[6], const double qd[6], 
 
 void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_dynamics_mechanical_energy(q + 6*k, qd + 6*k, params + params_stride*k, gravity, out + 2*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q2 = q[6*k + 2];
+            const double qd0 = qd[6*k + 0];
+            const double qd1 = qd[6*k + 1];
+            const double qd2 = qd[6*k + 2];
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double m = params[params_stride*k + 0];
+            const double Ixx = params[params_stride*k + 1];
+            const double Iyy = params[params_stride*k + 2];
+            const double Izz = params[params_stride*k + 3];
+            const double Ixy = params[params_stride*k + 4];
+            const double Ixz = params[params_stride*k + 5];
+            const double Iyz = params[params_stride*k + 6];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = qd3 - qd5*sin_q4;
+            const double _t1 = cos_q3;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t4 = _t1*qd4 + _t2*_t3*qd5;
+            const double _t5 = _t1*_t3*qd5 - _t2*qd4;
+            out[2*k + 0] = (1.0/2.0)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1.0/2.0)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1.0/2.0)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2);
+            out[2*k + 1] = gravity*m*q2;
+}
     }
 }
 
@@ -835,8 +1616,66 @@ void cablesim_newton_euler_structure_matrix(const double q[6], size_t n, const d
 
 void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_newton_euler_structure_matrix(q + 6*k, n, platform_anchors, base_anchors, out + 6*n*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = cos_q5;
+            const double _t1 = cos_q4;
+            const double _t3 = sin_q3;
+            const double _t4 = sin_q5;
+            const double _t5 = _t3*_t4;
+            const double _t6 = sin_q4;
+            const double _t7 = cos_q3;
+            const double _t8 = _t0*_t7;
+            const double _t9 = _t5 + _t6*_t8;
+            const double _t10 = _t0*_t3;
+            const double _t11 = _t10*_t6 - _t4*_t7;
+            const double _t13 = _t1*_t3;
+            const double _t14 = _t1*_t7;
+            const double _t16 = _t5*_t6 + _t8;
+            const double _t17 = -_t10 + _t4*_t6*_t7;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double _t2 = _t1*a0;
+                const double _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0;
+                const double _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2;
+                const double _t18 = -_t16*a1 - _t17*a2 - _t2*_t4 + b1 - q1;
+                const double _t19 = 1.0/sqrt(_t12*_t12 + _t15*_t15 + _t18*_t18);
+                const double _t20 = _t12*_t19;
+                const double _t21 = _t18*_t19;
+                const double _t22 = _t15*_t19;
+                const double _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9;
+                const double _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21;
+                const double _t25 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6;
+                out[6*n*k + i] = _t20;
+                out[6*n*k + n + i] = _t21;
+                out[6*n*k + 2*n + i] = _t22;
+                out[6*n*k + 3*n + i] = _t23*a1 - _t24*a2;
+                out[6*n*k + 4*n + i] = -_t23*a0 + _t25*a2;
+                out[6*n*k + 5*n + i] = _t24*a0 - _t25*a1;
+            }
+}
     }
 }
 
@@ -899,8 +1738,70 @@ void cablesim_newton_euler_mass_matrix(const double q[6], const double params[7]
 
 void cablesim_newton_euler_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_newton_euler_mass_matrix(q + 6*k, params + params_stride*k, out + 36*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double m = params[params_stride*k + 0];
+            const double Ixx = params[params_stride*k + 1];
+            const double Iyy = params[params_stride*k + 2];
+            const double Izz = params[params_stride*k + 3];
+            const double Ixy = params[params_stride*k + 4];
+            const double Ixz = params[params_stride*k + 5];
+            const double Iyz = params[params_stride*k + 6];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = cos_q3;
+            const double _t1 = sin_q3;
+            const double _t2 = sin_q4;
+            const double _t3 = cos_q4;
+            const double _t4 = _t1*_t3;
+            const double _t5 = _t0*_t3;
+            const double _t6 = Iyz*_t1;
+            const double _t7 = Iyz*_t0;
+            out[36*k + 0] = m;
+            out[36*k + 1] = 0;
+            out[36*k + 2] = 0;
+            out[36*k + 3] = 0;
+            out[36*k + 4] = 0;
+            out[36*k + 5] = 0;
+            out[36*k + 6] = 0;
+            out[36*k + 7] = m;
+            out[36*k + 8] = 0;
+            out[36*k + 9] = 0;
+            out[36*k + 10] = 0;
+            out[36*k + 11] = 0;
+            out[36*k + 12] = 0;
+            out[36*k + 13] = 0;
+            out[36*k + 14] = m;
+            out[36*k + 15] = 0;
+            out[36*k + 16] = 0;
+            out[36*k + 17] = 0;
+            out[36*k + 18] = 0;
+            out[36*k + 19] = 0;
+            out[36*k + 20] = 0;
+            out[36*k + 21] = Ixx;
+            out[36*k + 22] = Ixy*_t0 - Ixz*_t1;
+            out[36*k + 23] = -Ixx*_t2 + Ixy*_t4 + Ixz*_t5;
+            out[36*k + 24] = 0;
+            out[36*k + 25] = 0;
+            out[36*k + 26] = 0;
+            out[36*k + 27] = Ixy;
+            out[36*k + 28] = Iyy*_t0 - _t6;
+            out[36*k + 29] = -Ixy*_t2 + Iyy*_t4 + _t3*_t7;
+            out[36*k + 30] = 0;
+            out[36*k + 31] = 0;
+            out[36*k + 32] = 0;
+            out[36*k + 33] = Ixz;
+            out[36*k + 34] = -Izz*_t1 + _t7;
+            out[36*k + 35] = -Ixz*_t2 + Izz*_t5 + _t3*_t6;
+}
     }
 }
 
@@ -944,7 +1845,50 @@ void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6]
 
 void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out)
 {
-    for (size_t k = 0; k < count; ++k) {
-        cablesim_newton_euler_coriolis_vector(q + 6*k, qd + 6*k, params + params_stride*k, out + 6*k);
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double Ixx = params[params_stride*k + 1];
+            const double Iyy = params[params_stride*k + 2];
+            const double Izz = params[params_stride*k + 3];
+            const double Ixy = params[params_stride*k + 4];
+            const double Ixz = params[params_stride*k + 5];
+            const double Iyz = params[params_stride*k + 6];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = sin_q3;
+            const double _t1 = _t0*qd3;
+            const double _t2 = cos_q3;
+            const double _t3 = _t2*qd3;
+            const double _t4 = cos_q4;
+            const double _t5 = _t4*qd4;
+            const double _t6 = sin_q4;
+            const double _t7 = _t0*qd4;
+            const double _t8 = _t3*_t4 - _t6*_t7;
+            const double _t9 = _t2*qd4;
+            const double _t10 = -_t1*_t4 - _t6*_t9;
+            const double _t11 = _t0*_t4*qd5 + _t9;
+            const double _t12 = -_t6*qd5 + qd3;
+            const double _t13 = _t2*_t4*qd5 - _t7;
+            const double _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13;
+            const double _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13;
+            const double _t16 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13;
+            out[6*k + 0] = 0;
+            out[6*k + 1] = 0;
+            out[6*k + 2] = 0;
+            out[6*k + 3] = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10);
+            out[6*k + 4] = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10);
+            out[6*k + 5] = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10);
+}
     }
 }

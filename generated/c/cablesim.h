@@ -18,6 +18,11 @@
 extern "C" {
 #endif
 
+/* sin_out[k] = sin(x[stride*k]), cos_out[k] = cos(x[stride*k]) for k < count: what the batch
+ * functions use for the angles, within 1 ulp of libm (a polynomial that compilers can
+ * vectorise; |x| ≥ 2^19·π/2, inf and nan go to libm). The one-state functions call libm. */
+void cablesim_sincos(size_t count, const double *x, size_t stride, double *sin_out, double *cos_out);
+
 /* ---- kinematics: Platform and cable kinematics of a cable-driven parallel robot. */
 
 /* R(Θ) = Rz(θ3)·Ry(θ2)·Rx(θ1), body to world (eq. 3).
