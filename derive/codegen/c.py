@@ -6,9 +6,12 @@ Conventions of the emitted code (the header repeats them for its readers):
   and every entry of it is written (zeros included);
 * arrays are row-major: a (6, n) structure matrix has entry (r, i) at ``out[n*r + i]``,
   cable arrays (n, 3) have cable i's row at ``a[3*i + 0..2]``;
-* ``name_batch`` runs ``name`` over ``count`` states laid out one after another (states
-  (count, 6), output (count, ...)); a ``params_stride`` of 0 shares one ρ across the
-  batch, 7 reads one row per state.
+* ``name_batch`` evaluates the same terms at ``count`` states laid out one after another
+  (states (count, 6), output (count, ...)); a ``params_stride`` of 0 shares one ρ across
+  the batch, 7 reads one row per state. It takes the sines and cosines of the angles in
+  blocks from ``cablesim_sincos`` (a polynomial that compilers vectorise, within 1 ulp of
+  libm), which makes it 1.5-2x faster than calling libm per state; the one-state
+  functions call libm.
 
 The C symbols are ``cablesim_<module>_<name>``, so the structure matrix of both forms
 can live in one library.

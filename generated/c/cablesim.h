@@ -6,8 +6,9 @@
  * C99, no heap allocation, no global state. Inputs are const; the caller provides
  * `out`, and every entry of it is written. Arrays are row-major: a (6, n) matrix has
  * entry (r, i) at out[n*r + i], a cable array (n, 3) has cable i's row at a[3*i + 0..2].
- * Each `name_batch` runs `name` over `count` states stored one after another; its
- * `params_stride` is 0 to share one ρ across the batch, 7 to read one row per state.
+ * Each `name_batch` evaluates `name` at `count` states stored one after another, with
+ * the sines and cosines of the angles from cablesim_sincos; its `params_stride` is 0 to
+ * share one ρ across the batch, 7 to read one row per state.
  */
 #ifndef CABLESIM_GENERATED_H
 #define CABLESIM_GENERATED_H
