@@ -53,7 +53,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import workspace
+from cablesim import config, workspace
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import PaperTrajectory
 
@@ -740,9 +740,11 @@ def _centre_bounds(model: CasprModel, robot: CableRobot) -> workspace.Bounds:
 
 
 def write_robot_file(text: str, out: str | Path) -> Path:
-    """Write ``text`` to ``out`` atomically (a temporary file beside it, then a rename), so a
-    failure leaves no half-written file. An existing file is replaced only if this importer
-    wrote it (its first line is :data:`MARKER`); anything else is refused with ValueError."""
+    """Write the robot file ``text`` to ``out`` atomically: into a temporary file beside it,
+    read back as a robot file (:func:`cablesim.config.load`), then renamed, so that a
+    failure leaves neither a half-written nor an invalid file. An existing file is replaced
+    only if this importer wrote it (its first line is :data:`MARKER`); anything else is
+    refused with ValueError."""
     target = Path(out)
     if target.is_dir():
         raise ValueError(f"--out {target} is a folder; give the robot file's path, "
@@ -758,10 +760,12 @@ def write_robot_file(text: str, out: str | Path) -> Path:
             raise ValueError(f"--out {target} exists and was not written by `cablesim import caspr`; "
                              "refusing to overwrite it (remove it or choose another path)")
     target.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, staging = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent)
+    descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=".toml",
+                                           dir=target.parent)
     try:
         with os.fdopen(descriptor, "w", encoding="utf-8") as file:
             file.write(text)
+        config.load(staging)
         os.chmod(staging, 0o644)
         os.replace(staging, target)
     except BaseException:

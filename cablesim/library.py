@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 
 from cablesim import config, workspace
 
@@ -32,8 +31,7 @@ def rows() -> list[RobotRow]:
     found = []
     for name in config.robot_names():
         robot = config.load(name).robot
-        text = (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
-        data = tomllib.loads(text)
+        data = tomllib.loads(config.builtin_text(name))
         size = tuple(high - low for low, high in workspace.default_bounds(robot))
         found.append(RobotRow(name, robot.n_cables, float(robot.params[0]), size,  # type: ignore[arg-type]
                               str(data.get("description", "")), str(data.get("source", OWN_SOURCE))))

@@ -11,7 +11,6 @@ runs all of them.
 from __future__ import annotations
 
 import tomllib
-from importlib import resources
 
 import numpy as np
 import pytest
@@ -26,9 +25,8 @@ FINAL_ORIENTATION_DEG = 0.05
 
 def uncontrolled() -> list[str]:
     """Built-in robots whose file has no [control] table."""
-    folder = resources.files("cablesim") / "robots"
     return [name for name in config.robot_names()
-            if "control" not in tomllib.loads((folder / f"{name}.toml").read_text(encoding="utf-8"))]
+            if "control" not in tomllib.loads(config.builtin_text(name))]
 
 
 def check(name: str, law: str) -> None:

@@ -333,3 +333,26 @@ def test_write_replaces_its_own_file_atomically(files, tmp_path, monkeypatch):
 def test_write_refuses_a_folder(tmp_path):
     with pytest.raises(ValueError, match="is a folder"):
         caspr.write_robot_file(f"{caspr.MARKER}\n", tmp_path)
+
+
+# ------------------------------------------------------------------------ the command
+def test_import_command_writes_a_robot_file_and_refuses_what_it_did_not_write(files, tmp_path, capsys):
+    from cablesim.cli import main
+
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    out = tmp_path / "robots" / "mine.toml"
+    assert main(["import", "caspr", str(bodies), str(cables), "--name", "mine", "--out", str(out)]) == 0
+    assert "Wrote" in capsys.readouterr().out
+    cfg = config.load(out)
+    assert cfg.robot.name == "mine" and cfg.robot.n_cables == 8
+    assert main(["import", "caspr", str(bodies), str(cables), "--out", str(out)]) == 0  # its own file
+    assert config.load(out).robot.name == "Test"
+    assert main(["import", "caspr", str(bodies), str(cables), "--cable-set", "with_pulleys",
+                 "--out", str(out)]) == 2
+    assert "base_rotating_pulley" in capsys.readouterr().err
+    assert config.load(out).robot.name == "Test"  # a refused import leaves the file as it was
+    theirs = tmp_path / "theirs.toml"
+    theirs.write_text(config.builtin_text("default"))
+    assert main(["import", "caspr", str(bodies), str(cables), "--out", str(theirs)]) == 2
+    assert "was not written by `cablesim import caspr`" in capsys.readouterr().err
+    assert theirs.read_text() == config.builtin_text("default")

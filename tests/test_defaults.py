@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
-from importlib import resources
 
 import numpy as np
 import pytest
@@ -26,7 +25,7 @@ LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
 
 
 def robot_text(name: str) -> str:
-    return (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+    return config.builtin_text(name)
 
 
 def test_paper_robot_keeps_its_gains_and_estimate():

@@ -7,7 +7,6 @@ mass, one attachment each), independently of the importer that wrote the robot f
 from __future__ import annotations
 
 import tomllib
-from importlib import resources
 
 import numpy as np
 import pytest
@@ -33,7 +32,7 @@ CASPR = {
 
 
 def text(name: str) -> str:
-    return (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+    return config.builtin_text(name)
 
 
 @pytest.mark.parametrize("name", CASPR)

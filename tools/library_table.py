@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import sys
 import tomllib
-from importlib import resources
 
 import numpy as np
 
@@ -21,9 +20,8 @@ from cablesim.simulator import simulate
 
 
 def main() -> int:
-    folder = resources.files("cablesim") / "robots"
     names = [name for name in config.robot_names()
-             if "control" not in tomllib.loads((folder / f"{name}.toml").read_text(encoding="utf-8"))]
+             if "control" not in tomllib.loads(config.builtin_text(name))]
     laws = " | ".join(f"{law} rms" for law in CONTROLLERS)
     print(f"| robot | cables | mass (kg) | workspace | {laws} |")
     print("| --- | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS))

@@ -14,9 +14,9 @@ import sys
 from collections.abc import Sequence
 
 from cablesim import __version__
-from cablesim.cli import check, common, reproduce, robots, simulate, workspace
+from cablesim.cli import check, common, import_caspr, reproduce, robots, simulate, workspace
 
-COMMANDS = (reproduce, simulate, workspace, check, robots)
+COMMANDS = (reproduce, simulate, workspace, check, robots, import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -35,6 +35,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
+        "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"
         "  cablesim COMMAND --help     (the options of one command)",
         description="Simulate and analyse cable-driven parallel robots. Every command works on\n"
         "the built-in default robot (6 cables, the seed paper's platform) unless --robot\n"

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from cablesim import config
+from cablesim import config, library
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("robots", help="list the built-in robots, or print one's file",
-                            description="List the built-in robots. With --show NAME, print that "
+                            description="List the built-in robots: cables, platform mass, frame "
+                            "size (x × y × z), description and source. With --show NAME, print that "
                             "robot's TOML file: a starting point for a file of your own.")
     p.add_argument("--show", metavar="NAME", default=None, help="print the robot file of NAME")
     p.set_defaults(run=run)
@@ -22,9 +23,5 @@ def run(args: argparse.Namespace) -> int:
                              f"{', '.join(config.robot_names())}")
         print(config.builtin_text(args.show), end="")
         return 0
-    for name in config.robot_names():
-        robot = config.load(name).robot
-        print(f"{name:<14} {robot.n_cables} cables, m = {robot.params[0]:g} kg, "
-              f"tensions {robot.tension_min.min():g}..{robot.tension_max.max():g} N "
-              f"({robot.tension_method})")
+    print(library.table())
     return 0
