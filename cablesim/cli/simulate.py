@@ -26,8 +26,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
                    "law, corrected) or slotine-li")
     p.add_argument("--estimate", choices=ESTIMATES, default="table2",
-                   help="table1: the true parameters; table2: the robot file's [estimate] "
-                   "(the paper's Table 2 by default) (default: %(default)s)")
+                   help="table1: the true parameters; table2: the robot file's [estimate], or "
+                   "without one the platform with 2 %% less mass and 10 %% more inertia "
+                   "(default: %(default)s)")
     common.add_out_option(p)
     common.add_run_options(p)
     p.set_defaults(run=run)
