@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from cablesim import plots
+from cablesim import defaults, plots
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, make_controller
 from cablesim.output import atomic_directory
@@ -25,10 +25,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", choices=CONTROLLERS, required=True,
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
                    "law, corrected) or slotine-li")
+    mass = 100 * (1 - defaults.ESTIMATE_MASS_SHARE)
+    inertia = 100 * (defaults.ESTIMATE_INERTIA_SHARE - 1)
     p.add_argument("--estimate", choices=ESTIMATES, default="table2",
                    help="table1: the true parameters; table2: the robot file's [estimate], or "
-                   "without one the platform with 2 %% less mass and 10 %% more inertia "
-                   "(default: %(default)s)")
+                   f"without one the platform with {mass:.0f} %% less mass and {inertia:.0f} %% more "
+                   "inertia (default: %(default)s)")
     common.add_out_option(p)
     common.add_run_options(p)
     p.set_defaults(run=run)
