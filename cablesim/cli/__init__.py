@@ -14,9 +14,9 @@ import sys
 from collections.abc import Sequence
 
 from cablesim import __version__
-from cablesim.cli import check, common, import_caspr, reproduce, robots, simulate, workspace
+from cablesim.cli import check, common, import_caspr, reproduce, robots, simulate, sweep, workspace
 
-COMMANDS = (reproduce, simulate, workspace, check, robots, import_caspr)
+COMMANDS = (reproduce, simulate, workspace, check, robots, import_caspr, sweep)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -33,6 +33,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --controller adaptive --estimate table2 --out run1\n"
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
+        "  cablesim sweep study.toml --out study\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
         "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"

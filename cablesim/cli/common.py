@@ -121,8 +121,8 @@ def results_table(results: dict[str, SimulationResult]) -> str:
 
 
 def write_run_summary(out: Path, provenance: dict[str, Any], cfg: config.RobotConfig, dt: float,
-                      scenarios: dict[str, dict], figures: list[Path]) -> None:
-    """summary.json of a folder of simulation runs."""
+                      scenarios: dict[str, dict], figures: list[Path], extra: dict | None = None) -> None:
+    """summary.json of a folder of simulation runs (``extra``: what a command adds)."""
     write_json(out / "summary.json", {
         "provenance": provenance,
         "robot": cfg.robot.describe() | {"source": cfg.source},
@@ -131,4 +131,5 @@ def write_run_summary(out: Path, provenance: dict[str, Any], cfg: config.RobotCo
         "integrator": "RK4, control evaluated at every stage",
         "scenarios": scenarios,
         "figures": [f.name for f in figures],
+        **(extra or {}),
     })

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -57,16 +58,23 @@ def run(args: argparse.Namespace) -> int:
     result = run_one(cfg, args.controller, args.estimate, args, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=None)
     with atomic_directory(args.out, provenance, inputs) as out:
-        np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
-        title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
-        figures = [
-            plots.tracking([result], [args.controller], out / "tracking.png", title),
-            plots.errors([result], [args.controller], out / "errors.png", title),
-            plots.tensions(result, out / "tensions.png", title,
-                           (cfg.robot.tension_min, cfg.robot.tension_max)),
-            plots.estimates(result, cfg.robot.params, out / "estimates.png", title),
-        ]
-        common.write_run_summary(out, provenance, cfg, args.dt, {key: result.summary()}, figures)
+        names = write_run(out, cfg, result, args.estimate, args.dt, key, provenance)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
+    print(f"Wrote {args.out}/: {', '.join(names)}")
     return 0
+
+
+def write_run(out: Path, cfg, result: SimulationResult, estimate: str, dt: float, key: str,
+              provenance: dict, extra: dict | None = None) -> list[str]:
+    """The folder of one run: its data, figures and summary.json (with ``extra`` added);
+    the names of the files written."""
+    np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
+    title = f"{result.controller} on {cfg.robot.name}, from {estimate}"
+    figures = [
+        plots.tracking([result], [result.controller], out / "tracking.png", title),
+        plots.errors([result], [result.controller], out / "errors.png", title),
+        plots.tensions(result, out / "tensions.png", title, (cfg.robot.tension_min, cfg.robot.tension_max)),
+        plots.estimates(result, cfg.robot.params, out / "estimates.png", title),
+    ]
+    common.write_run_summary(out, provenance, cfg, dt, {key: result.summary()}, figures, extra)
+    return [f.name for f in figures] + [f"{key}.npz", "summary.json"]

@@ -1,0 +1,113 @@
+"""`cablesim sweep`: a Monte Carlo sweep on Dask (rows.parquet, summary.json, figures), or
+with --replay K one of its runs as a `cablesim simulate` folder."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cablesim import config
+from cablesim.cli import common, simulate
+from cablesim.experiments import figures
+from cablesim.experiments import sweep as experiment
+from cablesim.experiments.spec import SweepSpec, load_spec
+from cablesim.output import atomic_directory, check_target
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "sweep", help="Monte Carlo sweep of robot-file fields on a Dask cluster",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run every controller of SPEC on every draw of its varied robot-file fields, on a "
+        "local Dask cluster (one worker process per core) or on the cluster at --scheduler, and "
+        "write rows.parquet (one row per run), summary.json (quantiles per controller) and "
+        "figures. A sweep that was stopped resumes where it was when run again with the same "
+        "SPEC and --out. docs/sweeps.md describes SPEC.",
+        epilog="examples:\n"
+        "  cablesim sweep study.toml --out study\n"
+        "  cablesim sweep study.toml --out study --scheduler tcp://10.0.0.5:8786\n"
+        "  cablesim sweep study.toml --replay 17 --out replay-17   (run 17 as `cablesim simulate` would)")
+    p.add_argument("spec", metavar="SPEC", help="the sweep's TOML file")
+    common.add_out_option(p)
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--replay", type=int, default=None, metavar="K",
+                   help="rerun run K alone, here, into a `cablesim simulate` folder")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler is not None:
+        raise ValueError("--workers sizes the local cluster; a cluster at --scheduler has its own workers")
+    spec = load_spec(args.spec)
+    inputs = [args.spec] + ([spec.robot] if Path(spec.robot).is_file() else [])
+    target = check_target(args.out, inputs)  # refused before any run
+    if args.replay is not None:
+        return replay(args, spec, inputs)
+    progress = common.ProgressBar(f"sweep, {spec.total_runs:,} runs")
+    result = experiment.run_sweep(spec, target, scheduler=args.scheduler, workers=args.workers,
+                                  progress=progress)
+    provenance = common.provenance(args, base_config(spec), seed=spec.seed, spec_digest=spec.digest())
+    summary = experiment.summarise(result)
+    with atomic_directory(args.out, provenance, inputs) as out:
+        names = [path.name for path in figures.sweep_figures(result, out)]
+        names = experiment.write_results(out, result, summary, provenance, names) + names
+    experiment.Checkpoint(target, spec.digest()).remove()
+    print(table(summary))
+    if result.adopted:
+        print(f"{result.adopted:,} runs adopted from an earlier sweep of this spec, "
+              f"{result.computed:,} run now", file=sys.stderr)
+    print(f"Wrote {args.out}/: {', '.join(names)}")
+    return 0
+
+
+def base_config(spec: SweepSpec) -> config.RobotConfig:
+    return config.load(spec.robot)
+
+
+def table(summary: dict) -> str:
+    header = (f"{'controller':<18} {'runs':>6} {'failed':>7} {'median final (m)':>17} "
+              f"{'p95 final (m)':>14} {'median rms (m)':>15} {'median m̂ conv. (s)':>19} {'min u (N)':>10}")
+    rows = [header, "-" * len(header)]
+    for name, c in summary["controllers"].items():
+        q = c["quantiles"]
+
+        def cell(metric: str, quantile: str, fmt: str, q=q) -> str:
+            return format(q[metric][quantile], fmt) if metric in q else "-"
+
+        rows.append(f"{name:<18} {c['runs']:>6} {100 * c['failure_rate']:>6.1f}% "
+                    f"{cell('final_position_error_m', 'median', '17.3e')} "
+                    f"{cell('final_position_error_m', 'p95', '14.3e')} "
+                    f"{cell('rms_position_error_m', 'median', '15.3e')} "
+                    f"{cell('mass_convergence_time_s', 'median', '19.3f')} "
+                    f"{cell('min_tension_N', 'min', '10.2f')}")
+    return "\n".join(rows)
+
+
+def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
+    """Run K of the sweep as `cablesim simulate` runs it, with the draw's robot file."""
+    k = args.replay
+    if not 0 <= k < spec.total_runs:
+        raise ValueError(f"--replay: the sweep has runs 0 to {spec.total_runs - 1}, not {k}")
+    draw, controller = spec.run(k)
+    text = spec.robot_text(draw)
+    cfg = spec.config(draw)
+    key = f"run{k}_{controller.replace('-', '_')}"
+    options = argparse.Namespace(duration=spec.duration, dt=spec.dt, engine="auto")
+    result = simulate.run_one(cfg, controller, spec.estimate, options, key)
+    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=spec.dt, seed=spec.seed,
+                                   spec_digest=spec.digest())
+    added = experiment.run_metrics(result.times, result.estimate[:, 0], cfg.robot.params[0])
+    extra = {"sweep_run": {"spec": spec.source, "run": k, "draw": draw, "controller": controller,
+                           "values": spec.values(draw), **added, "robot_file": "robot.toml"}}
+    with atomic_directory(args.out, provenance, inputs) as out:
+        (out / "robot.toml").write_text(text, encoding="utf-8")
+        names = simulate.write_run(out, cfg, result, spec.estimate, spec.dt, key, provenance, extra)
+    print(common.results_table({key: result}))
+    print(f"Wrote {args.out}/: robot.toml, {', '.join(names)}")
+    return 0

@@ -1,0 +1,470 @@
+"""Sweep specifications: a robot, controllers, and the robot-file fields that vary.
+
+A spec is a TOML file (``docs/sweeps.md`` documents every key)::
+
+    robot = "default"                 # a built-in robot, or a robot file (relative to the spec)
+    controllers = ["adaptive", "slotine-li"]
+    estimate = "table2"
+    runs = 1000                       # draws; every controller runs every draw
+    seed = 1
+    duration = 10.0                   # s (default: the trajectory's)
+    [vary]                            # any numeric field of the robot file, by its dotted path
+    "platform.mass" = { normal = [15.0, 2.0] }
+    "cables.0.base_anchor.2" = { uniform = [2.995, 3.005] }
+    [fail_if_above]                   # a finished run beyond one of these counts as failed
+    final_position_error_m = 0.01
+
+Reading is strict and every problem is reported at once (:class:`SpecError`): unknown
+keys with the nearest known one, a field path that the robot file cannot hold, a
+distribution that makes no sense (negative standard deviation, uniform low > high), and
+any draw that makes an invalid robot file (a mass drawn below zero), each in the robot
+file reader's own words.
+
+Draw ``d`` is a robot file: the robot's TOML data with every varied field set to a value
+drawn by a generator seeded with ``SeedSequence(seed, spawn_key=(d, crc32(path)))``. A
+value therefore depends on the seed, the draw and the field alone: not on the worker
+that runs it, the order, the other fields varied or the number of runs. Every controller
+runs every draw (run ``k`` is draw ``k // len(controllers)`` of controller
+``controllers[k % len(controllers)]``), so the laws are compared on the same robots.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import json
+import math
+import os
+import re
+import tomllib
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablesim import __version__, config
+from cablesim.controllers import CONTROLLERS
+
+# The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
+ESTIMATES = ("table1", "table2")
+TOP_LEVEL_KEYS = ("robot", "controllers", "estimate", "runs", "seed", "duration", "dt", "vary",
+                  "fail_if_above")
+# Each distribution: its parameters, as a person writes them.
+DISTRIBUTIONS = {
+    "normal": "[mean, standard deviation]",
+    "uniform": "[low, high]",
+    "lognormal": "[μ, σ] of the value's natural logarithm",
+    "choice": "[value, value, ...], each equally likely",
+}
+# Metrics a run can be failed on ([fail_if_above]); the sweep's rows have each as a column.
+THRESHOLD_METRICS = ("rms_position_error_m", "max_position_error_m", "final_position_error_m",
+                     "rms_orientation_error_rad", "final_orientation_error_rad", "max_tension_N",
+                     "clamped_steps", "infeasible_steps", "mass_convergence_time_s")
+MAX_RUNS = 10_000_000
+MAX_SEED = 2**63 - 1
+MAX_DRAW_PROBLEMS = 3  # invalid draws listed in full; the rest are counted
+
+
+class SpecError(ValueError):
+    """A sweep specification with one or more problems; ``problems`` lists them."""
+
+    def __init__(self, source: str, problems: list[str]) -> None:
+        self.source, self.problems = source, problems
+        listing = "\n".join(f"  - {p}" for p in problems)
+        super().__init__(f"{source}: {len(problems)} problem(s) in the sweep spec:\n{listing}")
+
+
+@dataclass(frozen=True)
+class Variation:
+    """One varied robot-file field: its path and its distribution."""
+
+    path: str  # dotted, list entries by number: "cables.2.base_anchor.0"
+    distribution: str  # a key of DISTRIBUTIONS
+    parameters: tuple[float, ...]
+
+    @property
+    def keys(self) -> tuple[str | int, ...]:
+        return tuple(int(k) if k.isdigit() else k for k in self.path.split("."))
+
+    def draw(self, seed: int, draw: int) -> float:
+        """The value of draw ``draw``: depends on (seed, draw, path) only."""
+        sequence = np.random.SeedSequence(seed, spawn_key=(draw, zlib.crc32(self.path.encode())))
+        rng = np.random.default_rng(sequence)
+        p = self.parameters
+        if self.distribution == "normal":
+            return float(rng.normal(p[0], p[1]))
+        if self.distribution == "uniform":
+            return float(rng.uniform(p[0], p[1]))
+        if self.distribution == "lognormal":
+            return float(rng.lognormal(p[0], p[1]))
+        return p[int(rng.integers(len(p)))]
+
+
+@dataclass(frozen=True, eq=False)
+class SweepSpec:
+    """A validated sweep. Picklable: workers get everything they need from it, with no
+    file to read."""
+
+    source: str  # the spec file, for messages
+    robot: str  # as the spec names it: a built-in name or the robot file's absolute path
+    robot_data: dict[str, Any]  # the robot file's TOML data
+    controllers: tuple[str, ...]
+    estimate: str
+    runs: int  # draws
+    seed: int
+    duration: float
+    dt: float
+    vary: tuple[Variation, ...]
+    fail_if_above: tuple[tuple[str, float], ...]
+
+    @property
+    def total_runs(self) -> int:
+        return self.runs * len(self.controllers)
+
+    def run(self, k: int) -> tuple[int, str]:
+        """(draw, controller) of run ``k``."""
+        return k // len(self.controllers), self.controllers[k % len(self.controllers)]
+
+    def values(self, draw: int) -> dict[str, float]:
+        """The varied fields of a draw, by path."""
+        return {v.path: v.draw(self.seed, draw) for v in self.vary}
+
+    def robot_file(self, draw: int) -> dict[str, Any]:
+        """The robot file's TOML data of a draw."""
+        data = copy.deepcopy(self.robot_data)
+        values = self.values(draw)
+        for variation in self.vary:
+            problem = _set(data, variation.keys, values[variation.path])
+            assert problem is None, problem  # the spec was read only if every path could be set
+        return data
+
+    def robot_text(self, draw: int) -> str:
+        """The robot file of a draw, as TOML text."""
+        return toml_text(self.robot_file(draw))
+
+    def config(self, draw: int) -> config.RobotConfig:
+        """The validated robot of a draw; RobotFileError if the draw makes it invalid."""
+        return _loads(self.robot_text(draw), f"{self.source}, draw {draw}")
+
+    def digest(self) -> str:
+        """What the rows of this sweep depend on, hashed: everything but the number of
+        runs (so that raising it keeps the runs done), and cablesim's version."""
+        identity = {
+            "cablesim_version": __version__, "robot_data": self.robot_data,
+            "controllers": self.controllers, "estimate": self.estimate, "seed": self.seed,
+            "duration": self.duration, "dt": self.dt, "fail_if_above": self.fail_if_above,
+            "vary": [(v.path, v.distribution, v.parameters) for v in self.vary],
+        }
+        text = json.dumps(identity, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def describe(self) -> dict[str, Any]:
+        """The spec as summary.json records it."""
+        return {
+            "robot": self.robot, "controllers": list(self.controllers), "estimate": self.estimate,
+            "runs": self.runs, "seed": self.seed, "duration_s": self.duration, "dt_s": self.dt,
+            "vary": {v.path: {v.distribution: list(v.parameters)} for v in self.vary},
+            "fail_if_above": dict(self.fail_if_above), "digest": self.digest(),
+        }
+
+
+def robot_config(data: dict[str, Any], source: str) -> config.RobotConfig:
+    """A robot file's TOML data, read and validated as the robot file reader does."""
+    return _loads(toml_text(data), source)
+
+
+# TEMPORARY: until config.loads and config.toml_text (the strict reader) are on main.
+def toml_text(data: dict[str, Any]) -> str:
+    def value(v: Any) -> str:
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return json.dumps(v) if isinstance(v, str) else repr(v)
+
+    lines = [f"{k} = {value(v)}" for k, v in data.items() if not isinstance(v, dict | list)
+             or (isinstance(v, list) and not all(isinstance(x, dict) for x in v))]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines += [f"[{k}]"] + [f"{a} = {value(b)}" for a, b in v.items()]
+    for k, v in data.items():
+        if isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for t in v:
+                lines += [f"[[{k}]]"] + [f"{a} = {value(b)}" for a, b in t.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _loads(text: str, source: str) -> config.RobotConfig:
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as file:
+        file.write(text)
+    try:
+        return config.load(file.name)
+    finally:
+        os.unlink(file.name)
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep spec file, and every draw it makes."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = getattr(error, "strerror", None) or str(error)
+        raise SpecError(str(path), [f"cannot be read: {reason}"]) from error
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise SpecError(str(path), [f"not valid TOML: {error}"]) from error
+    return parse_spec(data, str(path), path.resolve().parent)
+
+
+def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
+    """A spec from its TOML data; ``folder`` is where a relative robot path starts."""
+    problems: list[str] = []
+    _unknown(problems, data, "", TOP_LEVEL_KEYS)
+    robot, robot_data = _robot(problems, data.get("robot", "default"), folder)
+    controllers = _controllers(problems, data.get("controllers", ["adaptive"]))
+    estimate = data.get("estimate", "table2")
+    if estimate not in ESTIMATES:
+        problems.append(f"estimate: expected one of {', '.join(ESTIMATES)}, got {estimate!r}")
+    runs = _integer(problems, data, "runs", 100, 1, MAX_RUNS)
+    seed = _integer(problems, data, "seed", 0, 0, MAX_SEED)
+    base = None
+    if robot_data is not None:
+        try:
+            base = robot_config(robot_data, f"robot {robot}")
+        except config.RobotFileError as error:
+            problems += [f"robot: {p}" for p in error.problems]
+    duration = _positive(problems, data, "duration", None if base is None else base.trajectory.duration)
+    dt = _positive(problems, data, "dt", 1e-3)
+    if duration is not None and dt is not None:
+        steps = round(duration / dt)
+        if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
+            problems.append(f"dt: {dt:g} s must divide the duration {duration:g} s into whole steps")
+    vary = _variations(problems, data.get("vary", {}), robot_data)
+    thresholds = _thresholds(problems, data.get("fail_if_above", {}))
+    if problems:
+        raise SpecError(source, problems)
+    assert robot_data is not None and runs is not None and seed is not None
+    assert duration is not None and dt is not None
+    spec = SweepSpec(source, robot, robot_data, controllers, estimate, runs, seed, duration, dt,
+                     vary, thresholds)
+    _check_draws(spec)
+    return spec
+
+
+def _unknown(problems: list[str], table: dict, where: str, known: tuple[str, ...]) -> None:
+    for key in table:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(known)}"
+            problems.append(f"{where}{key}: unknown key; {hint}")
+
+
+def _robot(problems: list[str], robot: object, folder: Path) -> tuple[str, dict | None]:
+    """(the robot as named, its TOML data) of a built-in name or a robot file."""
+    if not isinstance(robot, str) or not robot:
+        problems.append(f"robot: expected a built-in robot's name or a robot file, got {robot!r}")
+        return "", None
+    if robot in config.robot_names():
+        text = config.builtin_text(robot)
+    else:
+        path = folder / robot
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as error:
+            reason = getattr(error, "strerror", None) or str(error)
+            problems.append(f"robot: {str(path)!r}: {reason}; not a readable robot file, nor a "
+                            f"built-in robot ({', '.join(config.robot_names())})")
+            return robot, None
+        robot = str(path.resolve())
+    try:
+        return robot, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        problems.append(f"robot: {robot}: not valid TOML: {error}")
+        return robot, None
+
+
+def _controllers(problems: list[str], value: object) -> tuple[str, ...]:
+    if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
+        problems.append(f"controllers: expected a list of controller names ({', '.join(CONTROLLERS)}), "
+                        f"got {value!r}")
+        return ()
+    for name in value:
+        if name not in CONTROLLERS:
+            close = difflib.get_close_matches(name, CONTROLLERS, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(CONTROLLERS)}"
+            problems.append(f"controllers: unknown controller {name!r}; {hint}")
+    if len(set(value)) < len(value):
+        problems.append(f"controllers: each controller once, got {value!r}")
+    return tuple(value)
+
+
+def _integer(problems: list[str], data: dict, key: str, default: int, low: int, high: int) -> int | None:
+    value = data.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        problems.append(f"{key}: expected a whole number in [{low}, {high}], got {value!r}")
+        return None
+    return value
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _positive(problems: list[str], data: dict, key: str, default: float | None) -> float | None:
+    value = data.get(key, default)
+    if value is None:
+        return None  # the robot's problems are reported
+    if not _number(value) or value <= 0:
+        problems.append(f"{key}: expected a positive number of seconds, got {value!r}")
+        return None
+    return float(value)
+
+
+def _canonical_path(text: str) -> str:
+    """"cables[2].base_anchor[0]" (the robot reader's spelling) -> "cables.2.base_anchor.0"."""
+    return re.sub(r"\[(\d+)\]", r".\1", text)
+
+
+def _variations(problems: list[str], table: object, robot_data: dict | None) -> tuple[Variation, ...]:
+    if not isinstance(table, dict):
+        problems.append(f"vary: expected a table of field = {{ distribution = [...] }}, got {table!r}")
+        return ()
+    variations = []
+    for raw_path, entry in table.items():
+        path = _canonical_path(raw_path)
+        where = f"vary.{json.dumps(raw_path, ensure_ascii=False)}"
+        if not all(path.split(".")):
+            problems.append(f"{where}: a field path is names and list numbers joined by dots, "
+                            "e.g. platform.mass or cables.0.base_anchor.2")
+            continue
+        if any(v.path == path for v in variations):
+            problems.append(f"{where}: varied twice (as {path})")
+            continue
+        variation = _distribution(problems, where, path, entry)
+        if variation is None:
+            continue
+        if robot_data is not None:
+            problem = _set(copy.deepcopy(robot_data), variation.keys, variation.parameters[0])
+            if problem:
+                problems.append(f"{where}: {problem}")
+                continue
+        variations.append(variation)
+    return tuple(variations)
+
+
+def _distribution(problems: list[str], where: str, path: str, entry: object) -> Variation | None:
+    if not (isinstance(entry, dict) and len(entry) == 1):
+        problems.append(f"{where}: expected one distribution, e.g. {{ normal = [mean, std] }} or "
+                        f"{{ uniform = [low, high] }}; got {entry!r}")
+        return None
+    ((kind, parameters),) = entry.items()
+    if kind not in DISTRIBUTIONS:
+        close = difflib.get_close_matches(kind, DISTRIBUTIONS, n=1)
+        hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(DISTRIBUTIONS)}"
+        problems.append(f"{where}: unknown distribution {kind!r}; {hint}")
+        return None
+    expected = DISTRIBUTIONS[kind]
+    count_ok = len(parameters) >= 1 if kind == "choice" else len(parameters) == 2
+    if not (isinstance(parameters, list) and count_ok and all(map(_number, parameters))):
+        problems.append(f"{where}: {kind} takes {expected} (finite numbers), got {parameters!r}")
+        return None
+    if kind in ("normal", "lognormal") and parameters[1] < 0:
+        what = "standard deviation" if kind == "normal" else "σ"
+        problems.append(f"{where}: the {what} of a {kind} distribution must be ≥ 0, got {parameters[1]}")
+        return None
+    if kind == "uniform" and parameters[0] > parameters[1]:
+        problems.append(f"{where}: uniform [low, high] needs low ≤ high, got low = {parameters[0]} > "
+                        f"high = {parameters[1]}")
+        return None
+    values = tuple(parameters if kind == "choice" else (float(p) for p in parameters))
+    return Variation(path, kind, values)
+
+
+def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: float) -> str | None:
+    """Set the field at ``keys`` of a robot file's data to ``value``; a table the file
+    leaves out (a section with its defaults) is created. The problem, if it cannot be."""
+    node: Any = data
+    for depth, key in enumerate(keys):
+        here = ".".join(str(k) for k in keys[:depth]) or "the robot file"
+        last = depth == len(keys) - 1
+        if isinstance(node, dict):
+            if isinstance(key, int):
+                return f"{here} is a table, not a list: it has no entry {key}"
+            if last:
+                if key in node and not _number(node[key]):
+                    return _not_a_number(".".join(map(str, keys)), node[key])
+                node[key] = value
+                return None
+            node = node.setdefault(key, {})
+        elif isinstance(node, list):
+            if not isinstance(key, int):
+                return f"{here} is a list: name its entries by number, e.g. {here}.0"
+            if key >= len(node):
+                return f"{here} has {len(node)} entries (0 to {len(node) - 1}), not {key}"
+            if last:
+                if not _number(node[key]):
+                    return _not_a_number(".".join(map(str, keys)), node[key])
+                node[key] = value
+                return None
+            node = node[key]
+        else:
+            return f"{here} is {_kind(node)}, it has no field {key}"
+    return None
+
+
+def _not_a_number(path: str, value: object) -> str:
+    if isinstance(value, dict):
+        first = next(iter(value), "…")
+        return f"{path} is a table; vary one of its numbers, e.g. {path}.{first}"
+    if isinstance(value, list):
+        return f"{path} is a list of {len(value)}; vary one entry, e.g. {path}.0"
+    return f"{path} is {_kind(value)} ({value!r}), not a number"
+
+
+def _kind(value: object) -> str:
+    return {bool: "a boolean", str: "a string", dict: "a table", list: "a list"}.get(type(value), "a number")
+
+
+def _thresholds(problems: list[str], table: object) -> tuple[tuple[str, float], ...]:
+    if not isinstance(table, dict):
+        problems.append(f"fail_if_above: expected a table of metric = limit, got {table!r}")
+        return ()
+    _unknown(problems, table, "fail_if_above.", THRESHOLD_METRICS)
+    limits = []
+    for key, limit in table.items():
+        if key in THRESHOLD_METRICS:
+            if not _number(limit):
+                problems.append(f"fail_if_above.{key}: expected a finite number, got {limit!r}")
+            else:
+                limits.append((key, float(limit)))
+    return tuple(limits)
+
+
+def _check_draws(spec: SweepSpec) -> None:
+    """Every draw must make a valid robot file: a problem is reported before any run."""
+    invalid = []
+    for draw in range(spec.runs if spec.vary else 0):
+        try:
+            spec.config(draw)
+        except config.RobotFileError as error:
+            invalid.append((draw, error.problems))
+    if not invalid:
+        return
+    if len(invalid) == spec.runs:  # a field the robot file cannot have, most likely: say it once
+        raise SpecError(spec.source, [f"every draw makes an invalid robot; draw 0: {p}" for p in invalid[0][1]])
+    problems = []
+    for draw, found in invalid[:MAX_DRAW_PROBLEMS]:
+        values = ", ".join(f"{path} = {value:.6g}" for path, value in spec.values(draw).items())
+        problems.append(f"draw {draw} ({values}) makes an invalid robot: {'; '.join(found)}")
+    if len(invalid) > MAX_DRAW_PROBLEMS:
+        problems.append(f"... {len(invalid)} of {spec.runs} draws are invalid in all")
+    problems.append("narrow the distributions (a uniform one stays within its bounds) so that every "
+                    "draw is a valid robot file")
+    raise SpecError(spec.source, problems)

@@ -1,0 +1,429 @@
+"""Monte Carlo sweeps on Dask: one row per run, computed in batches on a cluster.
+
+A run is one closed loop: draw ``d`` of the spec made into a robot file, validated by
+the robot file reader, the controller made from it and simulated; its row holds the run
+index, the draw, the controller, the drawn values (one column per varied field, named by
+its path), ``status`` (ok, diverged, failed, error), ``cause`` and ``failure_time_s``,
+every metric of the run's summary and ``mass_convergence_time_s``. A run that diverges,
+fails a ``[fail_if_above]`` limit or is refused is a row like any other, never a crash
+of the sweep. Rows depend on the spec and the run index alone (:mod:`.spec`), so they
+are the same on any cluster, in any order, in any batch; only ``wall_time_s`` says where
+a run ran.
+
+Runs go to the cluster in batches (:func:`batch_size`), a few dozen per worker, so that
+Dask's scheduling costs a fraction of a percent of the runs. The rows of every finished
+batch are kept in a checkpoint folder beside the output folder (:class:`Checkpoint`,
+named by the spec's digest); a sweep run again with the same spec and output adopts
+them, and the rows of a finished output folder of the same digest, and runs only what
+is missing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import logging
+import math
+import os
+import shlex
+import shutil
+import socket
+import time
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+import numpy as np
+
+from cablesim import __version__
+from cablesim.controllers import make_controller
+from cablesim.experiments.spec import SweepSpec
+from cablesim.failures import FAILURES, SimulationDiverged
+
+STATUSES = ("ok", "diverged", "failed", "error")
+# m̂ has converged once it stays within this fraction of the plant's mass to the end.
+MASS_CONVERGENCE_TOLERANCE = 0.05
+QUANTILES = {"min": 0.0, "p05": 0.05, "p25": 0.25, "median": 0.5, "p75": 0.75, "p95": 0.95, "max": 1.0}
+BATCHES_PER_WORKER = 16  # enough that the last batches even out the workers' loads
+MAX_BATCH = 32  # runs per task; a batch of the paper's 10 s runs takes a few seconds
+SCHEDULER_TIMEOUT_S = 30.0
+ROWS_FILE = "rows.parquet"
+Progress = Callable[[float], None]
+
+
+# ------------------------------------------------------------------------------ a run
+def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dict[str, Any]:
+    """The row of run ``k``. ``cache`` keeps the validated robot of the last draw, which
+    the next controller of the same draw reuses."""
+    from cablesim.simulator import simulate  # on a worker: loads the compiled engine once
+
+    draw, controller = spec.run(k)
+    row: dict[str, Any] = {"run": k, "draw": draw, "controller": controller, **spec.values(draw),
+                           "status": "ok", "cause": "", "failure_time_s": None}
+    try:
+        cache = {} if cache is None else cache
+        if draw not in cache:
+            cache.clear()
+            cache[draw] = spec.config(draw)
+        cfg = cache[draw]
+        initial = cfg.robot.params if spec.estimate == "table1" else cfg.estimate
+        law = make_controller(controller, cfg.robot, cfg.trajectory, initial, cfg.gains)
+        result = simulate(law, duration=spec.duration, dt=spec.dt)
+    except SimulationDiverged as error:
+        return row | {"status": "diverged", "cause": FAILURES[error.cause], "failure_time_s": error.time}
+    except Exception as error:  # noqa: BLE001 - a refused run is a result, not the sweep's end
+        return row | {"status": "error", "cause": f"{type(error).__name__}: {error}"}
+    result.initial_estimate = spec.estimate
+    metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], cfg.robot.params[0])
+    row |= {key: value for key, value in metrics.items() if key != "controller"}
+    exceeded = [f"{key} = {row[key]:.4g} > {limit:g}" for key, limit in spec.fail_if_above
+                if row[key] is not None and row[key] > limit]
+    if exceeded:
+        row |= {"status": "failed", "cause": "; ".join(exceeded)}
+    return row
+
+
+def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: float) -> dict[str, float | None]:
+    """What a sweep adds to a run's summary: when m̂ converged (the time after which it
+    stays within MASS_CONVERGENCE_TOLERANCE of the mass; None if it ends outside)."""
+    outside = np.abs(mass_estimate - mass) > MASS_CONVERGENCE_TOLERANCE * mass
+    if outside[-1]:
+        return {"mass_convergence_time_s": None}
+    last = np.flatnonzero(outside)
+    return {"mass_convergence_time_s": float(times[last[-1] + 1]) if len(last) else 0.0}
+
+
+def run_batch(spec: SweepSpec, runs: Sequence[int]) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """The rows of ``runs`` and how long they took: one Dask task."""
+    start = time.perf_counter()
+    cache: dict[int, Any] = {}
+    rows = [run_row(spec, k, cache) for k in runs]
+    simulated = sum(row.get("wall_time_s") or 0.0 for row in rows)
+    return rows, {"batch_s": time.perf_counter() - start, "simulate_s": simulated}
+
+
+def replay_command(spec: SweepSpec, k: int) -> str:
+    return shlex.join(["cablesim", "sweep", spec.source, "--replay", str(k), "--out", f"replay-{k}"])
+
+
+# ------------------------------------------------------------------------ checkpoint
+class Checkpoint:
+    """The rows of finished batches of one sweep, beside its output folder.
+
+    ``.{out}.sweep-{digest}/`` holds one JSON file per batch, each written whole (to a
+    temporary name, then renamed), so a sweep killed at any instant leaves only whole
+    batches. A lock on the folder keeps two sweeps from writing it at once. It is
+    removed once the output folder is in place.
+    """
+
+    def __init__(self, target: Path, digest: str) -> None:
+        self.folder = target.parent / f".{target.name}.sweep-{digest}"
+        self.target = target
+        self._lock: int | None = None
+
+    def __enter__(self) -> Checkpoint:
+        self.folder.mkdir(exist_ok=True)
+        lock = os.open(self.folder / "lock", os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(lock)
+            raise ValueError(f"another sweep is writing {str(self.target)!r} with this spec "
+                             f"(its checkpoint {str(self.folder)!r} is locked); wait for it to end") from None
+        self._lock = lock
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
+
+    def rows(self) -> list[dict[str, Any]]:
+        rows = []
+        for path in sorted(self.folder.glob("batch-*.json")):
+            rows += json.loads(path.read_text(encoding="utf-8"))
+        return rows
+
+    def add(self, rows: list[dict[str, Any]]) -> None:
+        name = f"batch-{rows[0]['run']:09d}-{uuid.uuid4().hex[:8]}"
+        partial = self.folder / f".{name}.tmp"
+        partial.write_text(json.dumps(rows), encoding="utf-8")
+        os.replace(partial, self.folder / f"{name}.json")
+
+    def remove(self) -> None:
+        """This checkpoint, and those of other specs for the same folder that no sweep holds."""
+        for folder in self.target.parent.glob(f".{self.target.name}.sweep-*"):
+            if folder == self.folder or not _locked(folder):
+                shutil.rmtree(folder, ignore_errors=True)
+
+
+def _locked(folder: Path) -> bool:
+    try:
+        lock = os.open(folder / "lock", os.O_RDWR)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(lock)
+
+
+def finished_rows(target: Path, digest: str) -> list[dict[str, Any]]:
+    """The rows of a finished sweep in ``target`` if it ran the same spec (same digest)."""
+    try:
+        summary = json.loads((target / "summary.json").read_text(encoding="utf-8"))
+        if summary.get("spec", {}).get("digest") != digest:
+            return []
+        import pyarrow.parquet as pq
+
+        rows = pq.read_table(target / ROWS_FILE).to_pylist()
+    except (OSError, ValueError, AttributeError):  # no such folder, not a sweep's, unreadable
+        return []
+    return [{key: value for key, value in row.items() if key != "replay"} for row in rows]
+
+
+# ---------------------------------------------------------------------------- Dask
+def check_address(address: str) -> None:
+    """A clear error, at once, for a scheduler address that is malformed or where
+    nothing listens (Dask itself would retry until its timeout)."""
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme != "tcp":
+        return  # tls://, ucx://, ...: left to Dask
+    if not parts.hostname or port is None:
+        raise ValueError(f"--scheduler: expected tcp://HOST:PORT (as `dask scheduler` prints it), "
+                         f"got {address!r}")
+    try:
+        socket.create_connection((parts.hostname, port), timeout=SCHEDULER_TIMEOUT_S).close()
+    except OSError as error:
+        raise ValueError(f"--scheduler: cannot reach a Dask scheduler at {address}: "
+                         f"{error.strerror or error}") from error
+
+
+def available_cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
+    """A Dask client: of the scheduler at ``scheduler``, or of a local cluster of
+    ``workers`` processes (default: one per core) with one thread each. ValueError if
+    the scheduler cannot be reached, has no workers or runs another cablesim."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        check_address(scheduler)
+        try:
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except OSError as error:
+            raise ValueError(f"--scheduler: cannot connect to the Dask scheduler at {scheduler}: "
+                             f"{error}") from error
+        with client:
+            try:
+                client.wait_for_workers(1, timeout=SCHEDULER_TIMEOUT_S)
+            except TimeoutError:
+                raise ValueError(f"--scheduler: the Dask scheduler at {scheduler} has no workers "
+                                 f"(none joined within {SCHEDULER_TIMEOUT_S:g} s); start some with "
+                                 f"`dask worker {scheduler}`") from None
+            versions = set(client.run(_cablesim_version).values())
+            if versions != {__version__}:
+                raise ValueError(f"--scheduler: the workers run cablesim {', '.join(sorted(versions))}, "
+                                 f"this is cablesim {__version__}: install the same version on both")
+            yield client
+        return
+    n = available_cores() if workers is None else workers
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as local, Client(local) as client:
+        yield client
+
+
+def _cablesim_version() -> str:
+    import cablesim
+
+    return cablesim.__version__
+
+
+def worker_count(client: Any) -> int:
+    return len(client.scheduler_info(n_workers=-1)["workers"])
+
+
+def batch_size(runs: int, workers: int) -> int:
+    return max(1, min(MAX_BATCH, math.ceil(runs / (workers * BATCHES_PER_WORKER))))
+
+
+@dataclass
+class Timing:
+    """Where the time of a sweep went (s)."""
+
+    elapsed_s: float = 0.0  # wall time of the runs on the cluster, from the first submit
+    workers: int = 0
+    batches: int = 0
+    batch_runs: int = 0
+    worker_busy_s: float = 0.0  # the batches' own times on their workers, summed
+    simulate_s: float = 0.0  # of which simulate() itself
+    result_bytes: int = 0  # rows sent back, pickled
+
+    def describe(self) -> dict[str, Any]:
+        capacity = self.elapsed_s * self.workers
+        return {
+            "elapsed_s": self.elapsed_s, "workers": self.workers, "batches": self.batches,
+            "runs_per_batch": self.batch_runs, "worker_busy_s": self.worker_busy_s,
+            "simulate_s": self.simulate_s,
+            "run_setup_s": self.worker_busy_s - self.simulate_s,
+            "idle_and_overhead_s": capacity - self.worker_busy_s,
+            "worker_utilisation": self.worker_busy_s / capacity if capacity else None,
+            "result_bytes": self.result_bytes,
+        }
+
+
+def execute(spec: SweepSpec, client: Any, runs: Sequence[int],
+            on_batch: Callable[[list[dict[str, Any]]], None]) -> Timing:
+    """Run ``runs`` on the cluster in batches; ``on_batch`` gets each batch's rows as it
+    finishes (in any order)."""
+    import pickle
+
+    from distributed import as_completed
+
+    timing = Timing(workers=worker_count(client))
+    size = batch_size(len(runs), timing.workers)
+    batches = [list(runs[i:i + size]) for i in range(0, len(runs), size)]
+    timing.batches, timing.batch_runs = len(batches), size
+    start = time.perf_counter()
+    shared = client.scatter(spec, broadcast=True)
+    futures = [client.submit(run_batch, shared, batch, pure=False) for batch in batches]
+    for future in as_completed(futures):
+        rows, batch_timing = future.result()
+        timing.worker_busy_s += batch_timing["batch_s"]
+        timing.simulate_s += batch_timing["simulate_s"]
+        timing.result_bytes += len(pickle.dumps(rows))
+        on_batch(rows)
+    timing.elapsed_s = time.perf_counter() - start
+    return timing
+
+
+# ----------------------------------------------------------------------- the sweep
+@dataclass
+class SweepResult:
+    spec: SweepSpec
+    rows: list[dict[str, Any]]  # by run index
+    adopted: int  # rows taken from a checkpoint or a finished folder
+    timing: Timing = field(default_factory=Timing)
+
+    @property
+    def computed(self) -> int:
+        return len(self.rows) - self.adopted
+
+
+def run_sweep(spec: SweepSpec, target: Path, *, scheduler: str | None = None, workers: int | None = None,
+              progress: Progress | None = None) -> SweepResult:
+    """Every row of the sweep, adopting those that a killed or finished sweep of the same
+    spec left for ``target`` (a checked output folder) and computing the rest."""
+    digest = spec.digest()
+    with Checkpoint(target, digest) as checkpoint:
+        done = {row["run"]: row for row in finished_rows(target, digest) + checkpoint.rows()
+                if row["run"] < spec.total_runs}
+        adopted = len(done)
+        pending = [k for k in range(spec.total_runs) if k not in done]
+        timing = Timing()
+        if progress is not None:
+            progress(adopted / spec.total_runs)
+        if pending:
+            def finished(rows: list[dict[str, Any]]) -> None:
+                checkpoint.add(rows)
+                done.update((row["run"], row) for row in rows)
+                if progress is not None:
+                    progress(len(done) / spec.total_runs)
+
+            with cluster(scheduler, workers) as client:
+                timing = execute(spec, client, pending, finished)
+    return SweepResult(spec, [done[k] for k in range(spec.total_runs)], adopted, timing)
+
+
+def rows_table(result: SweepResult) -> Any:
+    """The rows as an Arrow table, with each run's replay command."""
+    import pyarrow as pa
+
+    rows = [row | {"replay": replay_command(result.spec, row["run"])} for row in result.rows]
+    columns: dict[str, None] = {}
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    return pa.table({name: pa.array([row.get(name) for row in rows]) for name in columns})
+
+
+def write_results(out: Path, result: SweepResult, summary: dict[str, Any], provenance: dict[str, Any],
+                  figures: list[str]) -> list[str]:
+    """rows.parquet and summary.json of a sweep into ``out``; the names written."""
+    import pyarrow.parquet as pq
+
+    pq.write_table(rows_table(result), out / ROWS_FILE)
+    document = {
+        "provenance": provenance,
+        "spec": result.spec.describe(),
+        "runs": {"total": len(result.rows), "adopted": result.adopted, "computed": result.computed},
+        "mass_convergence_tolerance": MASS_CONVERGENCE_TOLERANCE,
+        **summary,
+        "timing": result.timing.describe(),
+        "figures": figures,
+    }
+    (out / "summary.json").write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    return [ROWS_FILE, "summary.json"]
+
+
+def summarise(result: SweepResult) -> dict[str, Any]:
+    """Per controller: counts, failure rate and causes, quantiles of every metric over
+    the runs that finished (ok or failed a limit)."""
+    spec = result.spec
+    metrics = _metric_columns(spec, result.rows)
+    controllers = {}
+    for name in spec.controllers:
+        rows = [row for row in result.rows if row["controller"] == name]
+        failed = [row for row in rows if row["status"] != "ok"]
+        causes: dict[str, int] = {}
+        for row in failed:
+            causes[failure_kind(row)] = causes.get(failure_kind(row), 0) + 1
+        quantiles = {}
+        for metric in metrics:
+            values = np.array([row[metric] for row in rows if row.get(metric) is not None], dtype=float)
+            if len(values):
+                quantiles[metric] = {"mean": float(values.mean()),
+                                     **{k: float(np.quantile(values, q)) for k, q in QUANTILES.items()}}
+        controllers[name] = {
+            "runs": len(rows), "ok": len(rows) - len(failed), "failed": len(failed),
+            "failure_rate": len(failed) / len(rows), "failure_causes": causes,
+            "mass_not_converged": sum(1 for row in rows if row["status"] in ("ok", "failed")
+                                      and row.get("mass_convergence_time_s") is None),
+            "quantiles": quantiles,
+        }
+    failures = [{key: row[key] for key in ("run", "draw", "controller", "status", "cause")}
+                | {"replay": replay_command(spec, row["run"])}
+                for row in result.rows if row["status"] != "ok"]
+    return {"controllers": controllers, "failed_runs": failures}
+
+
+def failure_kind(row: dict[str, Any]) -> str:
+    """Why a run failed, without its numbers: runs that failed alike share it."""
+    if row["status"] == "failed":  # "metric = value > limit; ...": the metrics, not the values
+        return "above " + ", ".join(part.split(" = ")[0] for part in row["cause"].split("; "))
+    return f"{row['status']}: {row['cause']}"
+
+
+def _metric_columns(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[str]:
+    """The numeric columns that a run measured (not its identity or drawn values)."""
+    skip = {"run", "draw", "failure_time_s", "wall_time_s", *(v.path for v in spec.vary)}
+    columns: dict[str, None] = {}
+    for row in rows:
+        if row["status"] in ("ok", "failed"):
+            columns.update(dict.fromkeys(
+                key for key, value in row.items() if key not in skip
+                and isinstance(value, int | float) and not isinstance(value, bool)))
+    return list(columns)
