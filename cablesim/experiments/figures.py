@@ -35,7 +35,8 @@ def _values(rows: list[dict], column: str) -> np.ndarray:
 
 
 def _by_controller(result: Any) -> dict[str, list[dict]]:
-    return {name: [row for row in result.rows if row["controller"] == name] for name in result.spec.controllers}
+    return {name: [row for row in result.rows if row["controller"] == name]
+            for name in result.spec.controllers}
 
 
 def _title(result: Any) -> str:

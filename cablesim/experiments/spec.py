@@ -336,7 +336,7 @@ def _variations(problems: list[str], table: object, robot_data: dict | None) -> 
     if not isinstance(table, dict):
         problems.append(f"vary: expected a table of field = {{ distribution = [...] }}, got {table!r}")
         return ()
-    variations = []
+    variations: list[Variation] = []
     for raw_path, entry in table.items():
         path = _canonical_path(raw_path)
         where = f"vary.{json.dumps(raw_path, ensure_ascii=False)}"
@@ -458,7 +458,8 @@ def _check_draws(spec: SweepSpec) -> None:
     if not invalid:
         return
     if len(invalid) == spec.runs:  # a field the robot file cannot have, most likely: say it once
-        raise SpecError(spec.source, [f"every draw makes an invalid robot; draw 0: {p}" for p in invalid[0][1]])
+        raise SpecError(spec.source, [f"every draw makes an invalid robot; draw 0: {problem}"
+                                      for problem in invalid[0][1]])
     problems = []
     for draw, found in invalid[:MAX_DRAW_PROBLEMS]:
         values = ", ".join(f"{path} = {value:.6g}" for path, value in spec.values(draw).items())

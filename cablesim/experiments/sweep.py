@@ -143,6 +143,7 @@ class Checkpoint:
             self._lock = None
 
     def rows(self) -> list[dict[str, Any]]:
+        """The rows it holds (none if it does not exist)."""
         rows = []
         for path in sorted(self.folder.glob("batch-*.json")):
             rows += json.loads(path.read_text(encoding="utf-8"))
@@ -329,23 +330,33 @@ def run_sweep(spec: SweepSpec, target: Path, *, scheduler: str | None = None, wo
     """Every row of the sweep, adopting those that a killed or finished sweep of the same
     spec left for ``target`` (a checked output folder) and computing the rest."""
     digest = spec.digest()
-    with Checkpoint(target, digest) as checkpoint:
-        done = {row["run"]: row for row in finished_rows(target, digest) + checkpoint.rows()
+    checkpoint = Checkpoint(target, digest)
+
+    def earlier() -> dict[int, dict[str, Any]]:
+        return {row["run"]: row for row in finished_rows(target, digest) + checkpoint.rows()
                 if row["run"] < spec.total_runs}
-        adopted = len(done)
-        pending = [k for k in range(spec.total_runs) if k not in done]
-        timing = Timing()
-        if progress is not None:
-            progress(adopted / spec.total_runs)
-        if pending:
+
+    done = earlier()
+    timing = Timing()
+    if len(done) < spec.total_runs:
+        with cluster(scheduler, workers) as client, checkpoint:  # nothing is written before both
+            done = earlier()  # as they are now that this sweep holds the checkpoint
+            adopted = len(done)
+            pending = [k for k in range(spec.total_runs) if k not in done]
+            if progress is not None:
+                progress(adopted / spec.total_runs)
+
             def finished(rows: list[dict[str, Any]]) -> None:
                 checkpoint.add(rows)
                 done.update((row["run"], row) for row in rows)
                 if progress is not None:
                     progress(len(done) / spec.total_runs)
 
-            with cluster(scheduler, workers) as client:
-                timing = execute(spec, client, pending, finished)
+            timing = execute(spec, client, pending, finished)
+    else:
+        adopted = len(done)
+        if progress is not None:
+            progress(1.0)
     return SweepResult(spec, [done[k] for k in range(spec.total_runs)], adopted, timing)
 
 
