@@ -243,8 +243,11 @@ def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterato
             yield client
         return
     n = available_cores() if workers is None else workers
+    # Everything on 127.0.0.1; the scheduler's HTTP server (health, and the dashboard where
+    # bokeh is installed) on a free port, so that two sweeps at once do not collide.
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, silence_logs=logging.ERROR) as local, Client(local) as client:
+                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as local, \
+            Client(local) as client:
         yield client
 
 
