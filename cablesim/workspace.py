@@ -532,6 +532,37 @@ def trajectory_margins(
     return TrajectoryMargins(t, q, margin)
 
 
+def require_feasible_path(robot: CableRobot, trajectory: Trajectory, duration: float | None = None) -> None:
+    """ValueError unless the tensions for the desired motion itself (the true platform's
+    M q̈ + c + g along the path, accelerations included) stay within the tension limits,
+    sampled every :data:`PATH_STEP_S` up to ``duration``: no controller can follow a path
+    the cables cannot hold. The message names the first time and the cable that fails."""
+    end = trajectory.duration if duration is None else min(duration, trajectory.duration)
+    times = np.linspace(0.0, end, max(2, int(round(end / PATH_STEP_S)) + 1))
+    check = trajectory_margins(robot, trajectory, times=times, dynamic=True)
+    if check.inside:
+        return
+    k = int(np.argmax(~check.feasible))
+    q, qd, qdd = trajectory.evaluate(check.times[k])
+    wrench = (_ne.mass_matrix(q, robot.params) @ qdd + _ne.coriolis_vector(q, qd, robot.params)
+              + robot.gravity_vector(q))
+    from cablesim.tensions import distribute_tensions  # the nearest admissible tensions
+
+    nearest = distribute_tensions(robot.newton_euler_structure_matrix(q), wrench, robot.tension_min,
+                                  robot.tension_max, method="qp")
+    unconstrained = np.linalg.lstsq(robot.newton_euler_structure_matrix(q), wrench, rcond=None)[0]
+    violation = np.maximum(robot.tension_min - unconstrained, unconstrained - robot.tension_max)
+    cable = int(np.argmax(violation))
+    bound = "below its minimum" if unconstrained[cable] < robot.tension_min[cable] else "above its maximum"
+    raise ValueError(
+        f"the desired motion leaves the dynamic wrench-feasible workspace at t = {check.times[k]:.3f} s "
+        f"(q = {np.round(q, 4).tolist()}): cable {cable + 1} would need {unconstrained[cable]:.4g} N, "
+        f"{bound} ({robot.tension_min[cable]:g}..{robot.tension_max[cable]:g} N); the nearest "
+        f"admissible tensions miss the wrench by {nearest.wrench_residual:.3g}. Change the "
+        "path or the limits, or run it anyway with --force"
+    )
+
+
 # -------------------------------------------------------------------------- figures
 def plot_slice(
     result: WorkspaceResult,
@@ -614,8 +645,8 @@ def write_workspace_report(
 
     summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
     resolution, bounds_m and, with ``trajectory``, trajectory_inside,
-    trajectory_margin_min_N and trajectory_worst_time_s (static wrench at the
-    trajectory's own orientation, sampled every :data:`PATH_STEP_S`).
+    trajectory_margin_min_N and trajectory_worst_time_s (the dynamic wrench M q̈ + c + g
+    of the desired motion at the trajectory's own poses, sampled every :data:`PATH_STEP_S`).
     """
     robot = config.robot
     out = Path(out_dir)
@@ -636,10 +667,12 @@ def write_workspace_report(
     }
     path_positions = None
     if trajectory:
-        check = trajectory_margins(robot, config.trajectory, wrench_min=box_min, wrench_max=box_max)
+        check = trajectory_margins(robot, config.trajectory, wrench_min=box_min, wrench_max=box_max,
+                                   dynamic=True)
         path_positions = check.q[:, :3]
         centre = 0.5 * (path_positions.min(axis=0) + path_positions.max(axis=0))
         summary.update(trajectory_inside=check.inside,
+                       trajectory_check="dynamic wrench M q̈ + c + g of the desired motion",
                        trajectory_margin_min_N=_json_number(check.margin_min_N),
                        trajectory_worst_time_s=check.worst_time)
         data.update(trajectory_times=check.times, trajectory_q=check.q,

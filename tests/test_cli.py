@@ -96,7 +96,7 @@ def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
                      'goal = [0, 0, 2.9, 0, 0, 0]\nduration = 2.0\n[wrench_box]' + tail)
     code = main(["simulate", "--robot", str(robot), "--controller", "adaptive", "--out", str(out)])
     assert code == 2
-    assert "structure matrix is invertible" in capsys.readouterr().err
+    assert "leaves the dynamic wrench-feasible workspace" in capsys.readouterr().err
     assert (out / "summary.json").read_text() == "good"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "unstable.toml"]
 
@@ -184,3 +184,21 @@ def test_every_help_shows_its_defaults():
     workspace_help = subprocess.run([sys.executable, "-m", "cablesim", "workspace", "--help"],
                                     capture_output=True, text=True).stdout
     assert "degrees" in workspace_help
+
+
+def test_a_path_outside_the_dynamic_workspace_is_refused_unless_forced(tmp_path, capsys):
+    """At 20° amplitude the paper's path needs a cable to push (DEFAULT_ROBOT: −8 N):
+    refused before the run with the time and the cable; --force runs it and counts
+    the saturated steps."""
+    shown = tmp_path / "steep.toml"
+    main(["robots", "--show", "default"])
+    shown.write_text(capsys.readouterr().out.replace("amplitude_deg = 5.0", "amplitude_deg = 20.0"))
+    args = ["simulate", "--robot", str(shown), "--controller", "inverse-dynamics", "--estimate", "table1",
+            "--duration", "4"]
+    assert main([*args, "--out", str(tmp_path / "refused")]) == 2
+    err = capsys.readouterr().err
+    assert "dynamic wrench-feasible workspace at t = " in err and "below its minimum" in err
+    assert "--force" in err and not (tmp_path / "refused").exists()
+    assert main([*args, "--force", "--out", str(tmp_path / "forced")]) == 0
+    (scenario,) = json.loads((tmp_path / "forced" / "summary.json").read_text())["scenarios"].values()
+    assert scenario["clamped_steps"] > 0

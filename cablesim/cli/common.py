@@ -61,6 +61,9 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
                    "trajectory's end the desired pose holds its final value")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S",
                    help="RK4 step, must divide the duration (default: %(default)s)")
+    p.add_argument("--force", action="store_true",
+                   help="run even if the desired motion leaves the dynamic wrench-feasible workspace "
+                   "(the tensions it needs, accelerations included, outside the limits)")
     p.add_argument("--engine", choices=ENGINES, default="auto",
                    help="fast (compiled; robots with exact or closed-form tensions), reference "
                    "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
@@ -68,11 +71,16 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:
     """The robot file of --robot and the input files of the run. A --out that may not be
-    written is refused here, before any work is done."""
+    written, and (unless --force) a desired motion the cables cannot hold, are refused
+    here, before any work is done."""
     cfg = config.load(args.robot)
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
     if getattr(args, "out", None) is not None:
         check_target(args.out, inputs)
+    if hasattr(args, "force") and not args.force:
+        from cablesim.workspace import require_feasible_path
+
+        require_feasible_path(cfg.robot, cfg.trajectory, args.duration)
     return cfg, inputs
 
 
