@@ -64,15 +64,13 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Final
 
-import daqp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import lapack
-from scipy.optimize import lsq_linear
 
 from cablesim import checks
 
@@ -98,6 +96,15 @@ EXACT_CONDITION_LIMIT: Final = 1e10
 """Condition number of ``K`` above which method ``"exact"`` treats ``K`` as singular."""
 
 _DAQP_EQUALITY: Final = 5  # DAQP sense flag for an equality constraint
+
+
+@functools.cache
+def _lapack():
+    """scipy's LAPACK wrappers, loaded on first use: scipy.linalg adds a third of a
+    second to ``import cablesim``, and many programs never distribute a tension."""
+    from scipy.linalg import lapack
+
+    return lapack
 
 
 @dataclass(frozen=True, eq=False)
@@ -327,9 +334,9 @@ def _exact(
 
     Returns (tensions before clipping, whether K is regular and they are within bounds).
     """
-    _, singular_values, _, _ = lapack.dgesdd(K, compute_uv=0)
+    _, singular_values, _, _ = _lapack().dgesdd(K, compute_uv=0)
     if singular_values[-1] * EXACT_CONDITION_LIMIT > singular_values[0]:
-        _, _, u, info = lapack.dgesv(K, w)
+        _, _, u, info = _lapack().dgesv(K, w)
         if info == 0:
             violation = float(np.max(np.maximum(lower - u, u - upper)))
             return u, violation <= bound_tol
@@ -364,7 +371,7 @@ def _closed_form(
     solves = 0
     while True:
         solves += 1
-        _, _, x, info = lapack.dgesv(normal, rhs)
+        _, _, x, info = _lapack().dgesv(normal, rhs)
         if info != 0:  # singular: the free cables cannot span every wrench
             return base, False, solves
         u = KT @ x
@@ -396,6 +403,8 @@ def _qp(
 
     Returns (tensions, whether DAQP solved it, DAQP iterations).
     """
+    import daqp  # here: a compiled extension that only this method needs
+
     n = K.shape[1]
     # DAQP takes the n simple bounds first, then the rows of A; equal bounds with the
     # equality flag make K u = w. It needs C int flags and writable float64 buffers.
@@ -420,6 +429,8 @@ def _nearest_admissible(
     upper: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Tensions within the bounds with the wrench nearest to ``w`` (bounded least squares)."""
+    from scipy.optimize import lsq_linear  # slow to import, rarely needed
+
     # lsq_linear needs lower < upper strictly: cables with equal bounds are fixed.
     movable = lower < upper
     tensions = lower.copy()
@@ -505,7 +516,7 @@ def _solve_each(
     except np.linalg.LinAlgError:  # some system is singular: find which, one by one
         x = np.zeros_like(b)
         for k in range(len(A)):
-            _, _, x_k, info = lapack.dgesv(A[k], b[k])
+            _, _, x_k, info = _lapack().dgesv(A[k], b[k])
             singular[k] = info != 0
             if not singular[k]:
                 x[k] = x_k
