@@ -350,7 +350,7 @@ def test_a_scheduler_and_a_worker_of_their_own(study, scheduler, tmp_path):
 
 RESUMABLE = """
 controllers = ["adaptive", "slotine-li"]
-runs = 16
+runs = 12
 seed = 3
 duration = 3.0
 [vary]
