@@ -95,6 +95,9 @@ N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
     (V + "'platform.mass' = { normal = [15.0] }", "normal takes [mean, standard deviation]"),
     (V + "'platform.mass' = { normal = [15.0, 1.0], uniform = [1.0, 2.0] }", "one distribution"),
     (V + "'platform.mass' = { choice = [] }", "choice takes"),
+    (V + "'control.kp.0' = { normal = [100.0, 1.0], also = ['control.kp.9'] }", "control.kp has 6 entries"),
+    (V + "'control.kp.0' = { normal = [100.0, 1.0], also = 'control.kp.1' }", "also: expected a list"),
+    (V + "'control.kp.0' = { normal = [100.0, 1.0], also = ['control.kp[0]'] }", "control.kp.0 is varied twice"),
     (V + "'platform.mass' = { uniform = [-2.0, -1.0] }", "invalid robot; draw 0: platform.mass"),
     ("[fail_if_above]\nfinal_position_eror_m = 0.01", "did you mean 'final_position_error_m'?"),
 ])
@@ -133,6 +136,16 @@ def test_a_draw_depends_on_the_seed_the_draw_and_the_field_alone(tmp_path):
     assert len(set(masses)) == 50 and 14.0 <= min(masses) and max(masses) <= 16.0
     other_seed = spec_of("seed = 1\n[vary]\n'platform.mass' = { uniform = [14.0, 16.0] }", tmp_path)
     assert other_seed.values(0) != one.values(0)
+
+
+def test_also_sets_more_fields_to_the_same_value(tmp_path):
+    spec = spec_of("runs = 3\n[vary]\n'control.kp.0' = { uniform = [50.0, 150.0], "
+                   "also = ['control.kp.1', 'control.kp[5]'] }", tmp_path)
+    for draw in range(3):
+        kp = spec.robot_file(draw)["control"]["kp"]
+        value = spec.values(draw)["control.kp.0"]
+        assert kp == [value, value, 100.0, 100.0, 100.0, value] and 50.0 <= value <= 150.0
+        assert np.array_equal(spec.config(draw).gains.kp, kp)
 
 
 def test_distributions_draw_what_they_say():

@@ -11,6 +11,7 @@ A spec is a TOML file (``docs/sweeps.md`` documents every key)::
     [vary]                            # any numeric field of the robot file, by its dotted path
     "platform.mass" = { normal = [15.0, 2.0] }
     "cables.0.base_anchor.2" = { uniform = [2.995, 3.005] }
+    "control.kp.0" = { uniform = [50.0, 150.0], also = ["control.kp.1"] }  # one value, two fields
     [fail_if_above]                   # a finished run beyond one of these counts as failed
     final_position_error_m = 0.01
 
@@ -79,15 +80,17 @@ class SpecError(ValueError):
 
 @dataclass(frozen=True)
 class Variation:
-    """One varied robot-file field: its path and its distribution."""
+    """One varied robot-file field: its path and its distribution, and the fields that
+    take the same value (``also``: the x, y and z of one noise level)."""
 
     path: str  # dotted, list entries by number: "cables.2.base_anchor.0"
     distribution: str  # a key of DISTRIBUTIONS
     parameters: tuple[float, ...]
+    also: tuple[str, ...] = ()
 
     @property
-    def keys(self) -> tuple[str | int, ...]:
-        return tuple(int(k) if k.isdigit() else k for k in self.path.split("."))
+    def paths(self) -> tuple[str, ...]:
+        return (self.path, *self.also)
 
     def draw(self, seed: int, draw: int) -> float:
         """The value of draw ``draw``: depends on (seed, draw, path) only."""
@@ -137,8 +140,9 @@ class SweepSpec:
         data = copy.deepcopy(self.robot_data)
         values = self.values(draw)
         for variation in self.vary:
-            problem = _set(data, variation.keys, values[variation.path])
-            assert problem is None, problem  # the spec was read only if every path could be set
+            for path in variation.paths:
+                problem = _set(data, _keys(path), values[variation.path])
+                assert problem is None, problem  # the spec was read only if every path could be set
         return data
 
     def robot_text(self, draw: int) -> str:
@@ -156,7 +160,7 @@ class SweepSpec:
             "cablesim_version": __version__, "robot_data": self.robot_data,
             "controllers": self.controllers, "estimate": self.estimate, "seed": self.seed,
             "duration": self.duration, "dt": self.dt, "fail_if_above": self.fail_if_above,
-            "vary": [(v.path, v.distribution, v.parameters) for v in self.vary],
+            "vary": [(v.paths, v.distribution, v.parameters) for v in self.vary],
         }
         text = json.dumps(identity, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -166,7 +170,8 @@ class SweepSpec:
         return {
             "robot": self.robot, "controllers": list(self.controllers), "estimate": self.estimate,
             "runs": self.runs, "seed": self.seed, "duration_s": self.duration, "dt_s": self.dt,
-            "vary": {v.path: {v.distribution: list(v.parameters)} for v in self.vary},
+            "vary": {v.path: {v.distribution: list(v.parameters)} | ({"also": list(v.also)} if v.also else {})
+                     for v in self.vary},
             "fail_if_above": dict(self.fail_if_above), "digest": self.digest(),
         }
 
@@ -337,29 +342,46 @@ def _variations(problems: list[str], table: object, robot_data: dict | None) -> 
         problems.append(f"vary: expected a table of field = {{ distribution = [...] }}, got {table!r}")
         return ()
     variations: list[Variation] = []
+    taken: set[str] = set()
     for raw_path, entry in table.items():
-        path = _canonical_path(raw_path)
         where = f"vary.{json.dumps(raw_path, ensure_ascii=False)}"
-        if not all(path.split(".")):
-            problems.append(f"{where}: a field path is names and list numbers joined by dots, "
-                            "e.g. platform.mass or cables.0.base_anchor.2")
+        also: object = []
+        if isinstance(entry, dict) and "also" in entry:
+            entry = dict(entry)
+            also = entry.pop("also")
+        if not (isinstance(also, list) and all(isinstance(a, str) for a in also)):
+            problems.append(f"{where}.also: expected a list of field paths that take the same value, "
+                            f"got {also!r}")
             continue
-        if any(v.path == path for v in variations):
-            problems.append(f"{where}: varied twice (as {path})")
+        paths = [_canonical_path(p) for p in (raw_path, *also)]
+        malformed = [p for p in paths if not all(p.split("."))]
+        if malformed:
+            problems.append(f"{where}: {malformed[0]!r} is no field path; a path is names and list "
+                            "numbers joined by dots, e.g. platform.mass or cables.0.base_anchor.2")
             continue
-        variation = _distribution(problems, where, path, entry)
+        twice = [p for p in paths if p in taken or paths.count(p) > 1]
+        if twice:
+            problems.append(f"{where}: {twice[0]} is varied twice")
+            continue
+        taken.update(paths)
+        variation = _distribution(problems, where, paths, entry)
         if variation is None:
             continue
         if robot_data is not None:
-            problem = _set(copy.deepcopy(robot_data), variation.keys, variation.parameters[0])
-            if problem:
-                problems.append(f"{where}: {problem}")
+            found = [problem for path in paths
+                     if (problem := _set(copy.deepcopy(robot_data), _keys(path), variation.parameters[0]))]
+            if found:
+                problems += [f"{where}: {problem}" for problem in found]
                 continue
         variations.append(variation)
     return tuple(variations)
 
 
-def _distribution(problems: list[str], where: str, path: str, entry: object) -> Variation | None:
+def _keys(path: str) -> tuple[str | int, ...]:
+    return tuple(int(k) if k.isdigit() else k for k in path.split("."))
+
+
+def _distribution(problems: list[str], where: str, paths: list[str], entry: object) -> Variation | None:
     if not (isinstance(entry, dict) and len(entry) == 1):
         problems.append(f"{where}: expected one distribution, e.g. {{ normal = [mean, std] }} or "
                         f"{{ uniform = [low, high] }}; got {entry!r}")
@@ -384,7 +406,7 @@ def _distribution(problems: list[str], where: str, path: str, entry: object) -> 
                         f"high = {parameters[1]}")
         return None
     values = tuple(parameters if kind == "choice" else (float(p) for p in parameters))
-    return Variation(path, kind, values)
+    return Variation(paths[0], kind, values, tuple(paths[1:]))
 
 
 def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: float) -> str | None:
