@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("dynamics", "codegen", "tensions", "sim", "workspace")
+SECTIONS = ("dynamics", "codegen", "tensions", "sim", "workspace", "sweep")
 
 
 def main(argv: list[str] | None = None) -> int:

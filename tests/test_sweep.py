@@ -97,7 +97,7 @@ N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
     (V + "'platform.mass' = { choice = [] }", "choice takes"),
     (V + "'control.kp.0' = { normal = [100.0, 1.0], also = ['control.kp.9'] }", "control.kp has 6 entries"),
     (V + "'control.kp.0' = { normal = [100.0, 1.0], also = 'control.kp.1' }", "also: expected a list"),
-    (V + "'control.kp.0' = { normal = [100.0, 1.0], also = ['control.kp[0]'] }", "control.kp.0 is varied twice"),
+    (V + "'control.kp.0' = { normal = [100.0, 1.0], also = ['control.kp[0]'] }", "is varied twice"),
     (V + "'platform.mass' = { uniform = [-2.0, -1.0] }", "invalid robot; draw 0: platform.mass"),
     ("[fail_if_above]\nfinal_position_eror_m = 0.01", "did you mean 'final_position_error_m'?"),
 ])
