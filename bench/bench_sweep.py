@@ -101,7 +101,8 @@ def run() -> str:
         [f"of which scheduling: {1e3 * per_task:.2f} ms per task", f"{per_task * batches:.2f}",
          f"{100 * per_task * batches / capacity:.2f} %"],
         [f"of which serialisation: rows {1e3 * serialise:.2f} ms per batch, "
-         f"spec {1e3 * serialise_spec:.2f} ms (sent once)", f"{serialise * batches:.3f}", f"{100 * serialise * batches / capacity:.3f} %"],
+         f"spec {1e3 * serialise_spec:.2f} ms (sent once)",
+         f"{serialise * batches:.3f}", f"{100 * serialise * batches / capacity:.3f} %"],
         ["outside the cluster: start, spec, figures, Parquet (not in the %)", f"{outside:.1f}", ""],
     ]
     return ("## Sweeps on Dask\n\n" + table(["what", "wall (s)", "target", "met"], rows_out)
