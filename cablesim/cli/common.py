@@ -55,11 +55,22 @@ def add_out_option(p: argparse.ArgumentParser) -> None:
                    help="output folder: created, or replaced atomically if cablesim wrote it")
 
 
+def positive_seconds(text: str) -> float:
+    """An argparse type: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
 def add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--duration", type=float, default=None, metavar="S",
+    p.add_argument("--duration", type=positive_seconds, default=None, metavar="S",
                    help="simulated seconds (default: the trajectory's duration); past the "
                    "trajectory's end the desired pose holds its final value")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+    p.add_argument("--dt", type=positive_seconds, default=1e-3, metavar="S",
                    help="RK4 step, must divide the duration (default: %(default)s)")
     p.add_argument("--force", action="store_true",
                    help="run even if the desired motion leaves the dynamic wrench-feasible workspace "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -68,5 +69,5 @@ def run(args: argparse.Namespace) -> int:
         ]
         common.write_run_summary(out, provenance, cfg, args.dt, {key: result.summary()}, figures)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
+    print(f"Wrote {Path(args.out)}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
     return 0

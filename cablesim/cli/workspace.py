@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from pathlib import Path
 
 from cablesim.cli import common
 from cablesim.output import atomic_directory
@@ -41,5 +42,5 @@ def run(args: argparse.Namespace) -> int:
             progress=common.ProgressBar(f"workspace, {args.resolution}³ grid"),
         )
     print(json.dumps(summary, indent=2))
-    print(f"Wrote {args.out}/")
+    print(f"Wrote {Path(args.out)}/")
     return 0
