@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     with atomic_directory(args.out, provenance, inputs) as out:
         names = write_run(out, cfg, result, args.estimate, args.dt, key, provenance)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: {', '.join(names)}")
+    print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
 
 

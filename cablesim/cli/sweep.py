@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     if result.adopted:
         print(f"{result.adopted:,} runs adopted from an earlier sweep of this spec, "
               f"{result.computed:,} run now", file=sys.stderr)
-    print(f"Wrote {args.out}/: {', '.join(names)}")
+    print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
 
 
@@ -109,5 +109,5 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
         (out / "robot.toml").write_text(text, encoding="utf-8")
         names = simulate.write_run(out, cfg, result, spec.estimate, spec.dt, key, provenance, extra)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: robot.toml, {', '.join(names)}")
+    print(f"Wrote {Path(args.out)}/: robot.toml, {', '.join(names)}")
     return 0
