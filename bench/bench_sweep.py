@@ -5,6 +5,7 @@ scheduling and the serialisation of specs and rows."""
 
 from __future__ import annotations
 
+import copy
 import json
 import pickle
 import statistics
@@ -76,7 +77,7 @@ def run() -> str:
         one, two = _scaling(folder)
         spec = load_spec(folder / f"spec{TOTAL_RUNS // 2}.toml")
         rows, _ = sweep.run_batch(spec, [0, 1])
-        batch = rows * (sweep.MAX_BATCH // 2)
+        batch = [copy.deepcopy(row) for row in rows * (sweep.MAX_BATCH // 2)]  # distinct, as sent
     per_task = _scheduling_per_task()
     serialise = median_seconds(lambda: pickle.loads(pickle.dumps(batch)), repeat=7)
     serialise_spec = median_seconds(lambda: pickle.loads(pickle.dumps(spec)), repeat=7)
@@ -100,7 +101,8 @@ def run() -> str:
          f"{timing['idle_and_overhead_s']:.1f}", f"{100 * timing['idle_and_overhead_s'] / capacity:.1f} %"],
         [f"of which scheduling: {1e3 * per_task:.2f} ms per task", f"{per_task * batches:.2f}",
          f"{100 * per_task * batches / capacity:.2f} %"],
-        [f"of which serialisation: rows {1e3 * serialise:.2f} ms per batch, "
+        [f"of which serialisation: rows {1e3 * serialise:.2f} ms per batch "
+         f"({timing['result_bytes'] / batches / 1e3:.0f} kB), "
          f"spec {1e3 * serialise_spec:.2f} ms (sent once)",
          f"{serialise * batches:.3f}", f"{100 * serialise * batches / capacity:.3f} %"],
         ["outside the cluster: start, spec, figures, Parquet (not in the %)", f"{outside:.1f}", ""],
