@@ -50,8 +50,15 @@ def run(args: argparse.Namespace) -> int:
     if args.replay is not None:
         return replay(args, spec, inputs)
     progress = common.ProgressBar(f"sweep, {spec.total_runs:,} runs")
-    result = experiment.run_sweep(spec, target, scheduler=args.scheduler, workers=args.workers,
-                                  progress=progress)
+    try:
+        result = experiment.run_sweep(spec, target, scheduler=args.scheduler, workers=args.workers,
+                                      progress=progress)
+    except BaseException:  # Ctrl-C, SIGTERM, a lost cluster: say what is kept, then stop as usual
+        kept = len(experiment.Checkpoint(target, spec.digest()).rows())
+        if kept:
+            print(f"\ncablesim: {kept:,} of {spec.total_runs:,} runs are done and kept; the same command "
+                  "goes on from there", file=sys.stderr)
+        raise
     provenance = common.provenance(args, base_config(spec), seed=spec.seed, spec_digest=spec.digest())
     summary = experiment.summarise(result)
     with atomic_directory(args.out, provenance, inputs) as out:
@@ -60,8 +67,8 @@ def run(args: argparse.Namespace) -> int:
     experiment.Checkpoint(target, spec.digest()).remove()
     print(table(summary))
     if result.adopted:
-        print(f"{result.adopted:,} runs adopted from an earlier sweep of this spec, "
-              f"{result.computed:,} run now", file=sys.stderr)
+        print(f"{result.adopted:,} runs were done by an earlier sweep of this spec; ran the other "
+              f"{result.computed:,}", file=sys.stderr)
     print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
 
