@@ -89,7 +89,7 @@ def failures(result: Any, path: Path) -> Path:
     plt = _pyplot()
     groups = _by_controller(result)
     causes = sorted({_cause(row) for row in result.rows if row["status"] != "ok"})
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(8, 4.5 + 0.25 * len(causes)))
     names = list(groups)
     bottom = np.zeros(len(names))
     ax.bar(names, bottom)  # one place per controller, failed or not
@@ -102,11 +102,11 @@ def failures(result: Any, path: Path) -> Path:
         count = sum(1 for r in groups[name] if r["status"] != "ok")
         ax.text(i, bottom[i], f"{bottom[i]:.1f} % ({count} of {len(groups[name])})", ha="center",
                 va="bottom", fontsize=9)
-    ax.set_ylim(0, max(5.0, 1.2 * bottom.max()))
+    ax.set_ylim(0, max(5.0, 1.15 * bottom.max()))
     ax.set_ylabel("failed runs (%)")
     ax.set_title(_title(result), fontsize=10)
-    if causes:
-        ax.legend(fontsize=8, loc="upper left")
+    if causes:  # below the bars, which may reach the top
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
     else:
         ax.text(0.5, 0.6, "no run failed", ha="center", transform=ax.transAxes)
     ax.grid(alpha=0.3, axis="y")
