@@ -410,3 +410,5 @@ def test_two_sweeps_of_one_spec_do_not_write_one_checkpoint(study, tmp_path):
         held.add([{"run": 3}])
     with sweep.Checkpoint(tmp_path / "out", spec.digest()) as again:  # free once the first is done
         assert again.rows() == [{"run": 3}]
+        (again.folder / "batch-000000004-cut.json").write_text('[{"run": 4, "sta')  # a machine crash
+        assert again.rows() == [{"run": 3}]

@@ -146,13 +146,19 @@ class Checkpoint:
         """The rows it holds (none if it does not exist)."""
         rows = []
         for path in sorted(self.folder.glob("batch-*.json")):
-            rows += json.loads(path.read_text(encoding="utf-8"))
+            try:
+                rows += json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):  # cut short by a crash of the machine: run again
+                continue
         return rows
 
     def add(self, rows: list[dict[str, Any]]) -> None:
         name = f"batch-{rows[0]['run']:09d}-{uuid.uuid4().hex[:8]}"
         partial = self.folder / f".{name}.tmp"
-        partial.write_text(json.dumps(rows), encoding="utf-8")
+        with partial.open("w", encoding="utf-8") as file:
+            json.dump(rows, file)
+            file.flush()
+            os.fsync(file.fileno())  # on disk before its name says it is whole
         os.replace(partial, self.folder / f"{name}.json")
 
     def remove(self) -> None:
