@@ -242,7 +242,11 @@ def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterato
                 raise ValueError(f"--scheduler: the Dask scheduler at {scheduler} has no workers "
                                  f"(none joined within {SCHEDULER_TIMEOUT_S:g} s); start some with "
                                  f"`dask worker {scheduler}`") from None
-            versions = set(client.run(_cablesim_version).values())
+            try:
+                versions = set(client.run(_cablesim_version).values())
+            except Exception as error:  # noqa: BLE001 - whatever a worker without cablesim raises
+                raise ValueError(f"--scheduler: the workers at {scheduler} cannot run cablesim "
+                                 f"({type(error).__name__}: {error}); install it where they run") from None
             if versions != {__version__}:
                 raise ValueError(f"--scheduler: the workers run cablesim {', '.join(sorted(versions))}, "
                                  f"this is cablesim {__version__}: install the same version on both")
