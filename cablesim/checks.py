@@ -1,9 +1,15 @@
-"""Input checks shared by the runtime: every bad input becomes a ValueError that names
-the argument, what it was and what was expected, before NumPy sees it."""
+"""Input checks shared by the runtime: every bad input becomes a ValueError (a TypeError for
+a value of the wrong kind) that names the argument, what it was and what was expected,
+before NumPy sees it.
+
+The same checks serve the Python API and the robot files: each takes the name to report,
+so a file's problem reads ``platform.inertia`` where the API's reads ``params[1:7]``.
+"""
 
 from __future__ import annotations
 
 import math
+import reprlib
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -11,16 +17,77 @@ from numpy.typing import ArrayLike
 # |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
 EULER_SINGULARITY_COS = 1e-6
 
+# Array arguments of computations (poses, velocities, wrenches, structure matrices) beyond
+# this magnitude are refused: no SI quantity of a robot comes near it, and products of
+# several such values (ρ q̇², K u, K Kᵀ) stay far from overflow.
+MAGNITUDE_LIMIT = 1e50
 
-def finite_array(name: str, value: ArrayLike) -> np.ndarray:
+# What describes a robot (in its file or its constructor) must stay within these: beyond
+# them the numbers are typing errors, and their products overflow before a run starts.
+MAX_LENGTH_M = 1e6  # anchors, trajectory positions
+MAX_MASS_KG = 1e9
+MAX_INERTIA_KG_M2 = MAX_MASS_KG * MAX_LENGTH_M**2
+MAX_GRAVITY = 1e3  # m/s²
+MAX_FORCE_N = 1e15  # tension limits, wrench box (N and N·m)
+# Principal moments of a rigid body satisfy I1 + I2 ≥ I3 (and permutations); equality is a
+# flat plate. Violations within this fraction of the largest moment are rounding.
+TRIANGLE_RTOL = 1e-6
+
+_short = reprlib.Repr()
+_short.maxlist = _short.maxtuple = 8
+_short.maxstring = _short.maxother = 60
+
+
+def short(value: object) -> str:
+    """A repr that stays one line long, for error messages."""
+    return _short.repr(value)
+
+
+def finite_array(name: str, value: ArrayLike, limit: float = MAGNITUDE_LIMIT) -> np.ndarray:
+    """``value`` as a float array whose entries are finite and within ±``limit``."""
+    if isinstance(value, str | bytes):
+        raise TypeError(f"{name} must be a number or an array of numbers, got the text {short(value)}")
     try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be an array of numbers, got {value!r}") from error
-    if not np.all(np.isfinite(array)):
-        bad = np.argwhere(~np.isfinite(array))[0]
+        array = np.asarray(value)
+    except (TypeError, ValueError) as error:  # ragged nesting
+        raise ValueError(f"{name} must be an array of numbers, got {short(value)}") from error
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be a number or an array of numbers, got {short(value)}")
+    array = array.astype(float, copy=False)
+    if array.size and not np.max(np.abs(array)) <= limit:  # one pass; NaN fails the test too
+        magnitude = np.abs(array)
+        bad = np.argwhere(~(magnitude <= limit))[0]
         where = f" at index {tuple(int(i) for i in bad)}" if array.ndim else ""
-        raise ValueError(f"{name} must be finite, but has {array[tuple(bad)]}{where}")
+        found = array[tuple(bad)]
+        if not math.isfinite(found):
+            raise ValueError(f"{name} must be finite, but has {found}{where}")
+        raise ValueError(f"{name} must be within ±{limit:g}, but has {found:g}{where}")
+    return array
+
+
+def finite_scalar(name: str, value: object, limit: float = MAGNITUDE_LIMIT) -> float:
+    """One finite number within ±``limit``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        if not (isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iuf"):
+            raise TypeError(f"{name} must be a number, got {short(value)}")
+    return float(finite_array(name, value, limit))
+
+
+def in_range(name: str, value: ArrayLike, low: float, high: float, *, open_low: bool = False,
+             open_high: bool = False, unit: str = "") -> np.ndarray:
+    """``value`` (a number or an array) with every entry in [low, high]; ``open_low`` and
+    ``open_high`` exclude the ends. ``high`` may be inf."""
+    array = np.asarray(value, dtype=float)
+    below = array <= low if open_low else array < low
+    above = array >= high if open_high else array > high
+    outside = below | above
+    if np.any(outside):
+        bad = np.argwhere(outside)[0] if array.ndim else ()
+        where = f"[{', '.join(str(int(i)) for i in bad)}]" if array.ndim else ""
+        found = float(array[tuple(bad)])
+        interval = f"{'(' if open_low else '['}{low:g}, {high:g}{')' if open_high else ']'}"
+        unit = f" {unit}" if unit else ""
+        raise ValueError(f"{name}{where} must be in {interval}{unit}, got {found:g}{unit}")
     return array
 
 
@@ -34,6 +101,14 @@ def vector_or_batch(name: str, value: ArrayLike, size: int, what: str) -> np.nda
     return array
 
 
+def vector(name: str, value: ArrayLike, size: int, what: str) -> np.ndarray:
+    """A single (size,) vector."""
+    array = finite_array(name, value)
+    if array.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},) ({what}), got shape {array.shape}")
+    return array
+
+
 def same_batch(names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> None:
     shapes = [a.shape for a in arrays]
     if len({a.ndim for a in arrays}) > 1 or len({s[0] for s in shapes if len(s) == 2}) > 1:
@@ -42,20 +117,59 @@ def same_batch(names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> None:
 
 
 def anchors(name: str, value: ArrayLike) -> np.ndarray:
-    array = finite_array(name, value)
+    array = finite_array(name, value, MAX_LENGTH_M)
     if array.ndim != 2 or array.shape[1] != 3:
         raise ValueError(f"{name} must have shape (n, 3), one row per cable, got shape {array.shape}")
     return array
 
 
+def coincident_cables(a: np.ndarray, b: np.ndarray) -> tuple[int, int] | None:
+    """The first two cables with the same platform and base anchors (one cable twice), if any."""
+    pairs = np.hstack([a, b])
+    for i in range(len(pairs)):
+        same = np.flatnonzero(np.all(np.abs(pairs[i + 1:] - pairs[i]) < 1e-12, axis=1))
+        if same.size:
+            return i, i + 1 + int(same[0])
+    return None
+
+
 def params(name: str, value: ArrayLike) -> np.ndarray:
-    """ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (a single set; the mass must be positive)."""
+    """ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], a single set (any values)."""
     array = finite_array(name, value)
     if array.shape != (7,):
         raise ValueError(
             f"{name} must have shape (7,): [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], got shape {array.shape}"
         )
     return array
+
+
+def platform(name: str, value: ArrayLike, *, body: bool) -> np.ndarray:
+    """ρ of a platform the dynamics can use: positive mass, positive definite inertia, both
+    within the limits; with ``body`` also the triangle inequalities of a rigid body."""
+    rho = params(name, value)
+    in_range(f"{name}[0] (mass m)", rho[0], 0.0, MAX_MASS_KG, open_low=True, unit="kg")
+    problem = inertia_problem(rho, body=body)
+    if problem:
+        raise ValueError(f"{name}[1:7] (inertia Ixx, Iyy, Izz, Ixy, Ixz, Iyz) {problem}")
+    return rho
+
+
+def inertia_problem(rho: np.ndarray, *, body: bool) -> str | None:
+    """Why ρ[1:7] is no inertia tensor the dynamics can use (or, with ``body``, no rigid
+    body's), as the end of a sentence; None if it is fine."""
+    _, ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in rho)
+    if max(abs(v) for v in (ixx, iyy, izz, ixy, ixz, iyz)) > MAX_INERTIA_KG_M2:
+        return f"must stay within ±{MAX_INERTIA_KG_M2:g} kg·m², got {[ixx, iyy, izz, ixy, ixz, iyz]}"
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    moments = np.linalg.eigvalsh(tensor)
+    listing = ", ".join(f"{m:.6g}" for m in moments)
+    if moments[0] <= 0:
+        return (f"must form a positive definite tensor; its principal moments (eigenvalues) "
+                f"are {listing} kg·m²")
+    if body and moments[0] + moments[1] < moments[2] * (1 - TRIANGLE_RTOL):
+        return (f"is no rigid body's: its principal moments {listing} kg·m² break the triangle "
+                f"inequality I1 + I2 ≥ I3 ({moments[0] + moments[1]:.6g} < {moments[2]:.6g})")
+    return None
 
 
 def away_from_euler_singularity(q: np.ndarray) -> None:

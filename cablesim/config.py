@@ -1,15 +1,34 @@
 """Robots as TOML files: geometry, platform, tension limits, gains and a trajectory.
 
 A file names its fields as in ``cablesim/robots/default.toml``, which documents them.
-Every problem in a file is collected and reported at once, each with the file, the
-field and what was expected, as a :class:`RobotFileError` (a ValueError).
-Robots shipped with cablesim are addressable by name (``default``, ...), any other
-robot by the path of its file.
+Robots shipped with cablesim are addressable by name (``default``, ...), any other robot
+by the path of its file.
+
+Reading is strict, and every problem in a file is reported at once, each with its TOML
+path (``platform.inertia``, ``cables[2].base_anchor``; cables count from 0) and what was
+expected, as one :class:`RobotFileError` (a ValueError):
+
+* a key or table the format does not know is an error, with the nearest known key;
+* a vector is a list of exactly its size (only tension limits may be one number for
+  every cable); NaN is never a value, inf only an upper tension limit;
+* the platform must be a rigid body (positive mass, principal moments positive and
+  satisfying I1 + I2 ≥ I3); the estimate needs only what the controllers need (positive
+  mass, positive definite inertia: Table 2 of the paper is no body);
+* magnitudes stay within the limits of :mod:`cablesim.checks` (1e6 m, 1e9 kg, 1e15 N,
+  gains within [1e-6, 1e9]), so that no product overflows in a run;
+* angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
+  ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
+
+:func:`dump` writes a loaded robot back as TOML with every field resolved, such that
+``loads(dump(cfg)) == cfg``; :func:`check` gives the facts a person checks a file for.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -17,27 +36,98 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from cablesim.robot import STANDARD_GRAVITY, CableRobot
-from cablesim.trajectories import KINDS, Circle, MinimumJerkMove, PaperTrajectory, Trajectory
+from cablesim import checks
+from cablesim.robot import (
+    STANDARD_GRAVITY,
+    CableRobot,
+    default_tension_method,
+    tension_bound,
+    tension_limits_problem,
+)
+from cablesim.tensions import METHODS
+from cablesim.trajectories import KINDS, PaperTrajectory, Trajectory
 
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 # Table 2 of the paper: the estimate the adaptive controllers start from unless a file says.
 PAPER_ESTIMATE = (1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0)
+
+# The known keys of every table of the format.
+TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
+                  "tensions", "control", "trajectory", "wrench_box")
+PLATFORM_KEYS = ("mass", "inertia")
+CABLE_KEYS = ("platform_anchor", "base_anchor")
+TENSION_KEYS = ("min", "max", "method")
+WRENCH_BOX_KEYS = ("min", "max")
+TRAJECTORY_KEYS = {
+    "paper": ("kind", "duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"),
+    "min-jerk": ("kind", "start", "goal", "duration"),
+    "circle": ("kind", "center", "radius", "period", "duration", "orientation"),
+}
+# Entries of trajectory fields that are angles: degrees in a file, radians in the objects.
+ANGLE_FIELDS = {"min-jerk": {"start": 3, "goal": 3}, "circle": {"orientation": 0}}
+MAX_DURATION_S = 1e9
+MAX_ANGLE_DEG = 360.0
+MAX_FREQUENCY_HZ = 1e3
+MAX_FILE_BYTES = 10_000_000
+
+# Diagonals of the gain matrices (length, unit) and the projection's two bounds.
+GAIN_SIZES = {"kp": (6, "1/s²"), "kd": (6, "1/s"), "lyapunov_q": (12, ""), "gamma_inv": (7, ""),
+              "slotine_lambda": (6, "1/s"), "slotine_kd": (6, "")}
+_GAIN_REASONS = {
+    "kp": "positive K_P and K_D make q̃̈ + K_D q̃̇ + K_P q̃ = 0 stable",
+    "kd": "positive K_P and K_D make q̃̈ + K_D q̃̇ + K_P q̃ = 0 stable",
+    "lyapunov_q": "Q of Aᵀ P_L + P_L A = −Q must be positive definite",
+    "gamma_inv": "the adaptation rates Γ⁻¹ must be positive definite",
+    "slotine_lambda": "a positive Λ makes the sliding surface s = q̃̇ + Λ q̃ stable",
+    "slotine_kd": "a positive K_D makes s → 0 stable",
+}
+PROJECTION_LIMITS = {"min_mass": (checks.MAX_MASS_KG, "kg"),
+                     "min_inertia_eigenvalue": (checks.MAX_INERTIA_KG_M2, "kg·m²")}
+# Positive, and bounded both ways: the Lyapunov solution grows like q / (kp kd).
+MIN_GAIN, MAX_GAIN = 1e-6, 1e9
 
 
 class RobotFileError(ValueError):
     """A robot file with one or more problems; ``problems`` lists them."""
 
     def __init__(self, source: str, problems: list[str]) -> None:
+        self.source = source
         self.problems = problems
         listing = "\n".join(f"  - {p}" for p in problems)
         super().__init__(f"{source}: {len(problems)} problem(s) in the robot file:\n{listing}")
 
 
-@dataclass(frozen=True)
+def check_gain(name: str, value: ArrayLike) -> np.ndarray | float:
+    """A gain of :class:`ControlGains` (``name`` ends with its field), checked."""
+    field = name.rsplit(".", 1)[-1]
+    if field in PROJECTION_LIMITS:
+        high, unit = PROJECTION_LIMITS[field]
+        number = checks.finite_scalar(name, value, math.inf)  # the range below bounds it
+        return float(checks.in_range(name, number, 0.0, high, open_low=True, unit=unit))
+    size, unit = GAIN_SIZES[field]
+    array = checks.finite_array(name, value, math.inf)
+    if array.shape != (size,):
+        raise ValueError(f"{name} must be a list of {size} numbers, got shape {array.shape}")
+    try:
+        return checks.in_range(name, array, MIN_GAIN, MAX_GAIN, unit=unit)
+    except ValueError as error:
+        raise ValueError(f"{error} ({_GAIN_REASONS[field]})") from None
+
+
+def check_gains(name: str, gains: object) -> None:
+    """Every field of ``gains`` (a :class:`ControlGains` called ``name``) checked."""
+    if not isinstance(gains, ControlGains):
+        raise TypeError(f"{name} must be a ControlGains, got {checks.short(gains)}")
+    for field in dataclasses.fields(gains):
+        check_gain(f"{name}.{field.name}", getattr(gains, field.name))
+
+
+@dataclass(frozen=True, eq=False)
 class ControlGains:
-    """Gains of the three controllers (diagonal matrices as their diagonals)."""
+    """Gains of the three controllers (diagonal matrices as their diagonals); a controller
+    checks them (:func:`check_gains`) when it is made."""
 
     kp: np.ndarray  # (6,) 1/s²
     kd: np.ndarray  # (6,) 1/s
@@ -47,6 +137,12 @@ class ControlGains:
     slotine_kd: np.ndarray  # (6,) N·s/m, N·m·s/rad
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
     min_inertia_eigenvalue: float  # projection: eig(Î) ≥ this (kg·m²)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ControlGains):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
+                   for f in dataclasses.fields(self))
 
 
 DEFAULT_GAINS = {
@@ -61,9 +157,10 @@ DEFAULT_GAINS = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RobotConfig:
-    """Everything a robot file says."""
+    """Everything a robot file says. Two configs are equal when they describe the same
+    robot and scenario, wherever they were read from (``source`` is not compared)."""
 
     robot: CableRobot
     estimate: np.ndarray  # (7,) initial parameter estimate ("table2")
@@ -71,72 +168,341 @@ class RobotConfig:
     trajectory: Trajectory
     wrench_min: np.ndarray  # (6,) box of extra wrenches the workspace must also hold
     wrench_max: np.ndarray
-    source: str
+    source: str  # where it was read from: a file's path or "built-in robot 'NAME'"
+    description: str = ""
+    provenance: str = ""  # the file's `source`: where the robot's numbers come from
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RobotConfig):
+            return NotImplemented
+        a, b = self.robot, other.robot
+        return (
+            (a.name, a.gravity, a.tension_method) == (b.name, b.gravity, b.tension_method)
+            and all(np.array_equal(getattr(a, f), getattr(b, f)) for f in
+                    ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max"))
+            and all(np.array_equal(getattr(self, f), getattr(other, f)) for f in
+                    ("estimate", "wrench_min", "wrench_max"))
+            and self.gains == other.gains
+            and self.trajectory == other.trajectory
+            and (self.description, self.provenance) == (other.description, other.provenance)
+        )
+
+
+# ---------------------------------------------------------------------------- reading
+_REQUIRED = object()  # the default of a field that has none
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else _string(key)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{_key(key)}" if path else _key(key)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _kind(value: object) -> str:
+    names = {bool: "a boolean", str: "a string", dict: "a table", list: "a list", int: "an integer",
+             float: "a number"}
+    return next((text for kind, text in names.items() if isinstance(value, kind)),
+                type(value).__name__)
 
 
 class _Reader:
-    """Reads fields and collects every problem instead of stopping at the first."""
+    """Reads fields and collects every problem instead of stopping at the first. A field
+    with a problem reads as None, and what depends on it is not checked."""
 
     def __init__(self) -> None:
         self.problems: list[str] = []
 
-    def problem(self, field: str, message: str) -> None:
-        self.problems.append(f"{field}: {message}")
+    def problem(self, path: str, message: str) -> None:
+        self.problems.append(f"{path}: {message}")
 
-    def table(self, data: dict, key: str, field: str, required: bool = True) -> dict:
+    def guard(self, check: Any, *args: Any, **kwargs: Any) -> Any:
+        """``check(*args)``, its ValueError or TypeError (which names the field) recorded."""
+        try:
+            return check(*args, **kwargs)
+        except (ValueError, TypeError) as error:
+            self.problems.append(str(error))
+            return None
+
+    def unknown(self, table: dict, path: str, known: tuple[str, ...], other_kinds: dict | None = None
+                ) -> None:
+        for key, value in table.items():
+            if key in known:
+                continue
+            what = ("table" if isinstance(value, dict)
+                    else "array of tables" if isinstance(value, list) and value
+                    and all(isinstance(v, dict) for v in value) else "key")
+            where = f" in [{path}]" if path else " at the top level"
+            owners = [kind for kind, keys in (other_kinds or {}).items() if key in keys]
+            if owners:
+                message = f"unknown {what}{where} of kind {table.get('kind')!r}: it belongs to {owners[0]!r}"
+            else:
+                message = f"unknown {what}{where}"
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(known)}"
+            self.problem(_join(path, key), f"{message}; {hint}")
+
+    def table(self, data: dict, key: str, path: str, known: tuple[str, ...] | None,
+              required: bool = False) -> dict | None:
         value = data.get(key)
         if value is None:
             if required:
-                self.problem(field, "missing table")
-            return {}
+                self.problem(path, "missing table")
+            return None
         if not isinstance(value, dict):
-            self.problem(field, f"expected a table, got {type(value).__name__}")
-            return {}
+            self.problem(path, f"expected a table, got {_kind(value)} {checks.short(value)}")
+            return None
+        if known is not None:
+            self.unknown(value, path, known)
         return value
 
-    def number(self, data: dict, key: str, field: str, default: float | None = None,
-               minimum: float | None = None, exclusive: bool = False) -> float:
+    def text(self, data: dict, key: str, path: str, default: Any,
+             choices: tuple[str, ...] | None = None) -> str | None:
         value = data.get(key, default)
+        if value is _REQUIRED:
+            self.problem(path, "missing text")
+            return None
         if value is None:
-            self.problem(field, "missing number")
-            return math.nan
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            self.problem(field, f"expected a finite number, got {value!r}")
-            return math.nan
-        if minimum is not None and (value <= minimum if exclusive else value < minimum):
-            self.problem(field, f"expected a number {'>' if exclusive else '≥'} {minimum}, got {value}")
-        return float(value)
+            return None
+        if not isinstance(value, str):
+            self.problem(path, f"expected a string, got {_kind(value)} {checks.short(value)}")
+            return None
+        if choices is not None and value not in choices:
+            close = difflib.get_close_matches(value, choices, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            self.problem(path, f"expected one of {', '.join(choices)}, got {value!r}{hint}")
+            return None
+        return value
 
-    def vector(self, data: dict, key: str, field: str, size: int, default: Any = None,
-               positive: bool = False, allow_infinite: bool = False) -> np.ndarray:
+    def number(self, data: dict, key: str, path: str, default: Any, low: float, high: float, *,
+               open_low: bool = False, open_high: bool = False, unit: str = "") -> float | None:
         value = data.get(key, default)
-        if value is None:
-            self.problem(field, f"missing list of {size} numbers")
-            return np.full(size, math.nan)
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            value = [value] * size  # a scalar stands for the same value everywhere
-        ok = (
-            isinstance(value, list) and len(value) == size
-            and all(isinstance(v, int | float) and not isinstance(v, bool)
-                    and not math.isnan(v) and (allow_infinite or math.isfinite(v)) for v in value)
-        )
-        if not ok:
-            kind = "numbers" if allow_infinite else "finite numbers"
-            self.problem(field, f"expected a list of {size} {kind} (or one number), got {value!r}")
-            return np.full(size, math.nan)
-        array = np.array(value, dtype=float)
-        if positive and np.any(array <= 0):
-            self.problem(field, f"expected positive numbers, got {value}")
+        if value is _REQUIRED:
+            self.problem(path, f"missing number ({unit})" if unit else "missing number")
+            return None
+        if not _is_number(value):
+            self.problem(path, f"expected a number, got {_kind(value)} {checks.short(value)}")
+            return None
+        number = self.guard(checks.finite_scalar, path, value, math.inf)
+        if number is None or self.guard(checks.in_range, path, number, low, high, open_low=open_low,
+                                        open_high=open_high, unit=unit) is None:
+            return None
+        return float(number)
+
+    def numbers(self, data: dict, key: str, path: str, size: int, default: Any, low: float,
+                high: float, *, open_low: bool = False, unit: str = "") -> np.ndarray | None:
+        """A list of exactly ``size`` numbers, each in [low, high]."""
+        value = data.get(key, default)
+        if value is _REQUIRED:
+            self.problem(path, f"missing list of {size} numbers")
+            return None
+        if not (isinstance(value, list) and len(value) == size and all(map(_is_number, value))):
+            self.problem(path, f"expected a list of {size} numbers, got {_kind(value)} {checks.short(value)}")
+            return None
+        array = self.guard(checks.finite_array, path, value, math.inf)
+        if array is None or self.guard(checks.in_range, path, array, low, high, open_low=open_low,
+                                       unit=unit) is None:
+            return None
         return array
 
-    def params(self, data: dict, field: str) -> np.ndarray:
-        mass = self.number(data, "mass", f"{field}.mass", minimum=0.0, exclusive=True)
-        inertia = self.table(data, "inertia", f"{field}.inertia")
-        unknown = sorted(set(inertia) - set(INERTIA_KEYS))
-        if unknown:
-            self.problem(f"{field}.inertia", f"unknown keys {unknown}; expected {list(INERTIA_KEYS)}")
-        values = [self.number(inertia, k, f"{field}.inertia.{k}") for k in INERTIA_KEYS]
-        return np.array([mass, *values])
+    def platform(self, data: dict, key: str, *, body: bool, required: bool) -> np.ndarray | None:
+        table = self.table(data, key, key, PLATFORM_KEYS, required)
+        if table is None:
+            return None
+        mass = self.number(table, "mass", f"{key}.mass", _REQUIRED, 0.0, checks.MAX_MASS_KG,
+                           open_low=True, unit="kg")
+        inertia = self.table(table, "inertia", f"{key}.inertia", INERTIA_KEYS, required=True)
+        if inertia is None:
+            return None
+        limit = checks.MAX_INERTIA_KG_M2
+        values = [self.number(inertia, k, f"{key}.inertia.{k}", _REQUIRED, -limit, limit, unit="kg·m²")
+                  for k in INERTIA_KEYS]
+        if mass is None or None in values:
+            return None
+        rho = np.array([mass, *values])
+        problem = checks.inertia_problem(rho, body=body)
+        if problem:
+            self.problem(f"{key}.inertia", problem)
+            return None
+        return rho
+
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray] | None:
+        cables = data.get("cables")
+        if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
+            got = "nothing" if cables is None else f"{_kind(cables)} {checks.short(cables)}"
+            self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
+                                   f"and base_anchor; got {got}")
+            return None
+        rows = []
+        limit = checks.MAX_LENGTH_M
+        for i, cable in enumerate(cables):
+            path = f"cables[{i}]"
+            self.unknown(cable, path, CABLE_KEYS)
+            rows.append([self.numbers(cable, key, f"{path}.{key}", 3, _REQUIRED, -limit, limit, unit="m")
+                         for key in CABLE_KEYS])
+        if len(cables) < 6:
+            self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
+            return None
+        if any(v is None for row in rows for v in row):
+            return None
+        a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
+        twice = checks.coincident_cables(a, b)
+        if twice:
+            i, j = twice
+            self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
+                                                         "one cable twice, and K loses rank")
+            return None
+        return a, b
+
+    def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
+        path = f"tensions.{key}"
+        value = table.get(key, default)
+        if not (_is_number(value) or isinstance(value, list) and all(map(_is_number, value))):
+            self.problem(path, f"expected a number or a list of one per cable, got {_kind(value)} "
+                               f"{checks.short(value)}")
+            return None
+        if n is None:  # the cables have problems: check the values alone
+            n = len(value) if isinstance(value, list) else 1
+        return self.guard(tension_bound, path, value, n, allow_infinite=key == "max")
+
+    def pose(self, table: dict, key: str, path: str, default: Any) -> np.ndarray | None:
+        """[x, y, z (m), θ1, θ2, θ3 (degrees)], angles returned in radians."""
+        values = self.numbers(table, key, path, 6, default, -math.inf, math.inf)
+        if values is None:
+            return None
+        position = self.guard(checks.in_range, path, values[:3], -checks.MAX_LENGTH_M,
+                              checks.MAX_LENGTH_M, unit="m")
+        angles = self.angles(values[3:], path, first=3)
+        return None if position is None or angles is None else np.concatenate([position, angles])
+
+    def angles(self, degrees: np.ndarray, path: str, first: int) -> np.ndarray | None:
+        """Three Euler angles in degrees (entries first..first+2 of ``path``), in radians."""
+        ok = True
+        for k, value in enumerate(degrees):
+            limit = 90.0 if k == 1 else MAX_ANGLE_DEG  # θ2 = ±90° is the Euler singularity
+            name = f"{path}[{first + k}] (θ{k + 1})"
+            ok &= self.guard(checks.in_range, name, value, -limit, limit, open_low=k == 1,
+                             open_high=k == 1, unit="degrees") is not None
+        return np.array([math.radians(d) for d in degrees]) if ok else None
+
+
+def _read(data: dict, source: str, default_name: str) -> RobotConfig:
+    read = _Reader()
+    read.unknown(data, "", TOP_LEVEL_KEYS)
+    name = read.text(data, "name", "name", default_name)
+    description = read.text(data, "description", "description", "")
+    provenance = read.text(data, "source", "source", "")
+    gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY,
+                          unit="m/s²")
+    params = read.platform(data, "platform", body=True, required=True)
+    estimate = (read.platform(data, "estimate", body=False, required=False)
+                if "estimate" in data else np.array(PAPER_ESTIMATE))
+    anchors = read.cables(data)
+    n = None if anchors is None else len(anchors[0])
+
+    tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
+    method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
+    lower = read.tension_limit(tensions, "min", n, 0.0)
+    upper = read.tension_limit(tensions, "max", n, math.inf)
+    if n is not None:
+        method = method or (None if "method" in tensions else default_tension_method(n))
+        if lower is not None and upper is not None and method is not None:
+            problem = tension_limits_problem(lower, upper, method, n,
+                                             names=("tensions.min", "tensions.max", "tensions.method"))
+            if problem:
+                read.problems.append(problem)
+
+    gains = _gains(read, read.table(data, "control", "control", tuple(DEFAULT_GAINS)) or {})
+    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {})
+    box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
+    wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
+                           checks.MAX_FORCE_N, unit="N, N·m") for key in WRENCH_BOX_KEYS]
+    if wrench[0] is not None and wrench[1] is not None and np.any(wrench[0] > wrench[1]):
+        i = int(np.argmax(wrench[0] > wrench[1]))
+        read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
+                                             f"{wrench[1][i]:g}")
+    if read.problems:
+        raise RobotFileError(source, read.problems)
+    assert anchors is not None and params is not None and estimate is not None and gains is not None
+    assert trajectory is not None and wrench[0] is not None and wrench[1] is not None
+    try:  # everything it checks was checked above, in the file's names
+        robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
+                           tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
+                           tension_method=method, name=name)  # type: ignore[arg-type]
+    except ValueError as error:
+        raise RobotFileError(source, [str(error)]) from error
+    return RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source,
+                       description or "", provenance or "")
+
+
+def _gains(read: _Reader, table: dict) -> ControlGains | None:
+    values: dict[str, Any] = {}
+    for key, default in DEFAULT_GAINS.items():
+        path = f"control.{key}"
+        raw: np.ndarray | float | None
+        if key in GAIN_SIZES:
+            raw = read.numbers(table, key, path, GAIN_SIZES[key][0], default, -math.inf, math.inf)
+        else:
+            raw = read.number(table, key, path, default, -math.inf, math.inf)
+        values[key] = None if raw is None else read.guard(check_gain, path, raw)
+    if any(v is None for v in values.values()):
+        return None
+    return ControlGains(**values)
+
+
+def _trajectory(read: _Reader, table: dict) -> Trajectory | None:
+    kind = read.text(table, "kind", "trajectory.kind", "paper", choices=tuple(KINDS))
+    if kind is None:
+        return None
+    read.unknown(table, "trajectory", TRAJECTORY_KEYS[kind], TRAJECTORY_KEYS)
+    length, duration = checks.MAX_LENGTH_M, MAX_DURATION_S
+
+    def number(key: str, default: Any, low: float, high: float, unit: str, open_low: bool = False):
+        return read.number(table, key, f"trajectory.{key}", default, low, high, open_low=open_low,
+                           unit=unit)
+
+    def position(key: str, default: Any):
+        return read.numbers(table, key, f"trajectory.{key}", 3, default, -length, length, unit="m")
+
+    fields: dict[str, Any]
+    if kind == "paper":
+        paper = PaperTrajectory()
+        fields = {
+            "duration": number("duration", paper.duration, 0.0, duration, "s", open_low=True),
+            "center": position("center", list(paper.center)),
+            "radius": number("radius", paper.radius, 0.0, length, "m"),
+            "amplitude_deg": read.number(table, "amplitude_deg", "trajectory.amplitude_deg",
+                                         paper.amplitude_deg, 0.0, 90.0, open_high=True, unit="degrees"),
+            "frequencies_hz": read.numbers(table, "frequencies_hz", "trajectory.frequencies_hz", 3,
+                                           list(paper.frequencies_hz), 0.0, MAX_FREQUENCY_HZ, unit="Hz"),
+            "fade_in": number("fade_in", paper.fade_in, 0.0, duration, "s", open_low=True),
+        }
+    elif kind == "min-jerk":
+        fields = {
+            "start": read.pose(table, "start", "trajectory.start", _REQUIRED),
+            "goal": read.pose(table, "goal", "trajectory.goal", _REQUIRED),
+            "duration": number("duration", _REQUIRED, 0.0, duration, "s", open_low=True),
+        }
+    else:
+        orientation = read.numbers(table, "orientation", "trajectory.orientation", 3, [0.0] * 3,
+                                   -math.inf, math.inf)
+        fields = {
+            "center": position("center", _REQUIRED),
+            "radius": number("radius", _REQUIRED, 0.0, length, "m"),
+            "period": number("period", _REQUIRED, 0.0, duration, "s", open_low=True),
+            "duration": number("duration", _REQUIRED, 0.0, duration, "s", open_low=True),
+            "orientation": None if orientation is None
+            else read.angles(orientation, "trajectory.orientation", first=0),
+        }
+    if any(v is None for v in fields.values()):
+        return None
+    return KINDS[kind](**{k: tuple(v) if isinstance(v, np.ndarray) else v for k, v in fields.items()})
 
 
 def robot_names() -> list[str]:
@@ -145,70 +511,56 @@ def robot_names() -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
-def _locate(robot: str | Path | None) -> tuple[str, str]:
-    """(source label, TOML text) of a robot name or file."""
+def _locate(robot: str | Path | None) -> tuple[str, str, str]:
+    """(source label, TOML text, default name) of a robot name or file."""
     if robot is None:
         robot = "default"
-    path = Path(robot)
     if isinstance(robot, str) and robot in robot_names():
         text = (resources.files("cablesim") / "robots" / f"{robot}.toml").read_text(encoding="utf-8")
-        return f"built-in robot {robot!r}", text
-    if not path.is_file():
-        raise RobotFileError(
-            str(robot), [f"no such file, and not a built-in robot ({', '.join(robot_names())})"]
-        )
-    return str(path), path.read_text(encoding="utf-8")
+        return f"built-in robot {robot!r}", text, robot
+    if not isinstance(robot, str | Path):
+        raise TypeError(f"robot must be a built-in robot's name or a file's path, got {checks.short(robot)}")
+    path = Path(robot)
+    source = str(path)
+    if not path.exists():
+        raise RobotFileError(source, [f"no such file, and not a built-in robot ({', '.join(robot_names())})"])
+    if path.is_dir():
+        raise RobotFileError(source, ["is a folder, not a robot file"])
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            megabytes = MAX_FILE_BYTES // 1_000_000
+            raise RobotFileError(source, [f"is larger than {megabytes} MB: not a robot file"])
+        raw = path.read_bytes()
+    except OSError as error:
+        raise RobotFileError(source, [f"cannot be read: {error.strerror or error}"]) from error
+    if b"\0" in raw:
+        offset = raw.index(b"\0")
+        raise RobotFileError(source, [f"is a binary file (a NUL byte at offset {offset}), not a robot "
+                                      "file: robot files are TOML text"])
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise RobotFileError(source, [f"is not UTF-8 text (byte 0x{raw[error.start]:02x} at offset "
+                                      f"{error.start}): robot files are TOML, which is UTF-8"]) from error
+    return source, text, path.stem
 
 
-def load(robot: str | Path | None = None) -> RobotConfig:
-    """Read and validate a robot: a built-in name, a TOML file path, or None for the default."""
-    source, text = _locate(robot)
+def loads(text: str, source: str = "<robot text>", name: str = "custom") -> RobotConfig:
+    """Read and validate a robot from TOML text; ``source`` labels its problems and
+    ``name`` is the robot's name unless the text gives one."""
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a string of TOML, got {checks.short(text)}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise RobotFileError(source, [f"not valid TOML: {error}"]) from error
-    read = _Reader()
-    gravity = read.number(data, "gravity", "gravity", default=STANDARD_GRAVITY, minimum=0.0)
-    params = read.params(read.table(data, "platform", "platform"), "platform")
-    estimate_table = read.table(data, "estimate", "estimate", required=False)
-    estimate = read.params(estimate_table, "estimate") if estimate_table else np.array(PAPER_ESTIMATE)
+    return _read(data, source, name)
 
-    cables = data.get("cables")
-    platform_anchors, base_anchors = [], []
-    if not isinstance(cables, list) or not cables:
-        read.problem("cables", "expected an array of tables [[cables]] with platform_anchor and base_anchor")
-    else:
-        for i, cable in enumerate(cables):
-            cable = cable if isinstance(cable, dict) else {}
-            platform_anchors.append(read.vector(cable, "platform_anchor", f"cables[{i}].platform_anchor", 3))
-            base_anchors.append(read.vector(cable, "base_anchor", f"cables[{i}].base_anchor", 3))
-    n = len(platform_anchors)
-    if 0 < n < 6:
-        read.problem("cables", f"a spatial robot needs at least 6 cables, the file has {n}")
 
-    tensions = read.table(data, "tensions", "tensions", required=False)
-    tension_min = read.vector(tensions, "min", "tensions.min", n or 1, default=0.0)
-    tension_max = read.vector(tensions, "max", "tensions.max", n or 1, default=math.inf,
-                              allow_infinite=True)
-    method = tensions.get("method")
-    gains = _gains(read, read.table(data, "control", "control", required=False))
-    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", required=False))
-    box = read.table(data, "wrench_box", "wrench_box", required=False)
-    wrench_min = read.vector(box, "min", "wrench_box.min", 6, default=0.0)
-    wrench_max = read.vector(box, "max", "wrench_box.max", 6, default=0.0)
-    if np.any(wrench_min > wrench_max):
-        read.problem("wrench_box", "min must not exceed max in any component")
-    if read.problems:
-        raise RobotFileError(source, read.problems)
-    try:
-        robot_model = CableRobot(
-            np.array(platform_anchors), np.array(base_anchors), params, gravity,
-            tension_min=tension_min, tension_max=tension_max, tension_method=method,
-            name=str(data.get("name", Path(source).stem)),
-        )
-    except ValueError as error:
-        raise RobotFileError(source, [str(error)]) from error
-    return RobotConfig(robot_model, estimate, gains, trajectory, wrench_min, wrench_max, source)
+def load(robot: str | Path | None = None) -> RobotConfig:
+    """Read and validate a robot: a built-in name, a TOML file path, or None for the default."""
+    source, text, name = _locate(robot)
+    return loads(text, source, name)
 
 
 def load_robot(robot: str | Path | None = None) -> CableRobot:
@@ -216,59 +568,145 @@ def load_robot(robot: str | Path | None = None) -> CableRobot:
     return load(robot).robot
 
 
-def _gains(read: _Reader, table: dict) -> ControlGains:
-    sizes = {"kp": 6, "kd": 6, "lyapunov_q": 12, "gamma_inv": 7, "slotine_lambda": 6, "slotine_kd": 6}
-    vectors = {
-        key: read.vector(table, key, f"control.{key}", size, default=DEFAULT_GAINS[key], positive=True)
-        for key, size in sizes.items()
-    }
-    scalars = {
-        key: read.number(table, key, f"control.{key}", default=float(DEFAULT_GAINS[key]),  # type: ignore[arg-type]
-                         minimum=0.0, exclusive=True)
-        for key in ("min_mass", "min_inertia_eigenvalue")
-    }
-    unknown = sorted(set(table) - set(sizes) - set(scalars))
-    if unknown:
-        read.problem("control", f"unknown keys {unknown}; expected {sorted([*sizes, *scalars])}")
-    return ControlGains(**vectors, **scalars)  # type: ignore[arg-type]
+# ---------------------------------------------------------------------------- writing
+def dump(cfg: RobotConfig) -> str:
+    """The robot as a TOML robot file with every field resolved (defaults written out,
+    angles in degrees); ``loads(dump(cfg)) == cfg``."""
+    robot = cfg.robot
+    header = ("# A robot file written by cablesim: every field resolved, angles in degrees.\n"
+              "# cablesim/robots/default.toml documents the fields.\n")
+    return header + toml_text({
+        "name": robot.name,
+        "description": cfg.description,
+        "source": cfg.provenance,
+        "gravity": robot.gravity,
+        "platform": _platform_table(robot.params),
+        "estimate": _platform_table(cfg.estimate),
+        "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
+                     "method": robot.tension_method},
+        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)},
+        "trajectory": _trajectory_table(cfg.trajectory),
+        "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
+        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b)}
+                   for a, b in zip(robot.platform_anchors, robot.base_anchors, strict=True)],
+    })
 
 
-def _trajectory(read: _Reader, table: dict) -> Trajectory:
-    kind = table.get("kind", "paper")
-    if kind not in KINDS:
-        read.problem("trajectory.kind", f"expected one of {sorted(KINDS)}, got {kind!r}")
-        return PaperTrajectory()
-    field = "trajectory"
-    allowed = {
-        "paper": {"duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"},
-        "min-jerk": {"start", "goal", "duration"},
-        "circle": {"center", "radius", "period", "duration", "orientation"},
-    }[kind]
-    unknown = sorted(set(table) - allowed - {"kind"})
-    if unknown:
-        read.problem(field, f"keys {unknown} do not belong to kind {kind!r}; expected {sorted(allowed)}")
-    if kind == "paper":
-        defaults = PaperTrajectory()
-        return PaperTrajectory(
-            duration=read.number(table, "duration", f"{field}.duration", defaults.duration, 0.0, True),
-            center=tuple(read.vector(table, "center", f"{field}.center", 3, list(defaults.center))),
-            radius=read.number(table, "radius", f"{field}.radius", defaults.radius, 0.0),
-            amplitude_deg=read.number(table, "amplitude_deg", f"{field}.amplitude_deg",
-                                      defaults.amplitude_deg, 0.0),
-            frequencies_hz=tuple(read.vector(table, "frequencies_hz", f"{field}.frequencies_hz", 3,
-                                             list(defaults.frequencies_hz))),
-            fade_in=read.number(table, "fade_in", f"{field}.fade_in", defaults.fade_in, 0.0, True),
-        )
-    if kind == "min-jerk":
-        return MinimumJerkMove(
-            start=tuple(read.vector(table, "start", f"{field}.start", 6)),
-            goal=tuple(read.vector(table, "goal", f"{field}.goal", 6)),
-            duration=read.number(table, "duration", f"{field}.duration", None, 0.0, True),
-        )
-    return Circle(
-        center=tuple(read.vector(table, "center", f"{field}.center", 3)),
-        radius=read.number(table, "radius", f"{field}.radius", None, 0.0),
-        period=read.number(table, "period", f"{field}.period", None, 0.0, True),
-        duration=read.number(table, "duration", f"{field}.duration", None, 0.0, True),
-        orientation=tuple(read.vector(table, "orientation", f"{field}.orientation", 3, [0.0, 0.0, 0.0])),
-    )
+def _plain(value: Any) -> Any:
+    return [float(v) for v in value] if isinstance(value, np.ndarray | tuple | list) else float(value)
+
+
+def _platform_table(rho: np.ndarray) -> dict:
+    return {"mass": float(rho[0]), "inertia": dict(zip(INERTIA_KEYS, _plain(rho[1:]), strict=True))}
+
+
+def _limit(values: np.ndarray) -> float | list[float]:
+    """One number when every cable has the same limit, as a person writes it."""
+    return float(values[0]) if np.all(values == values[0]) else _plain(values)
+
+
+def _trajectory_table(trajectory: Trajectory) -> dict:
+    table = trajectory.describe()
+    for key, first in ANGLE_FIELDS.get(table["kind"], {}).items():
+        table[key][first:first + 3] = [_degrees(r) for r in table[key][first:first + 3]]
+    return table
+
+
+def _degrees(radians: float) -> float:
+    """Degrees that read back (``math.radians``) as exactly ``radians``, the shortest such
+    decimal near ``math.degrees(radians)`` (5.0, not 5.000000000000001)."""
+    guess = math.degrees(radians)
+    candidates, below, above = [guess], guess, guess
+    for _ in range(4):
+        below, above = math.nextafter(below, -math.inf), math.nextafter(above, math.inf)
+        candidates += [below, above]
+    exact = [c for c in candidates if math.radians(c) == radians]
+    return min(exact, key=lambda c: len(repr(c))) if exact else guess
+
+
+def toml_text(data: dict) -> str:
+    """TOML for a dict of what :func:`tomllib.loads` gives (strings, numbers, booleans,
+    lists, tables); ``tomllib.loads(toml_text(d)) == d``. Tables of the top level become
+    [sections], lists of tables [[sections]], deeper tables inline tables."""
+    lines = [f"{_key(k)} = {_value(v)}" for k, v in data.items() if not _section(v)]
+    for key, value in data.items():
+        if isinstance(value, dict):
+            lines += ["", f"[{_key(key)}]"] + [f"{_key(k)} = {_value(v)}" for k, v in value.items()]
+    for key, value in data.items():
+        if _section(value) and isinstance(value, list):
+            for table in value:
+                lines += ["", f"[[{_key(key)}]]"] + [f"{_key(k)} = {_value(v)}" for k, v in table.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _section(value: Any) -> bool:
+    """Whether a top-level value is written as [table] or [[array of tables]]."""
+    return isinstance(value, dict) or (isinstance(value, list) and bool(value)
+                                       and all(isinstance(v, dict) for v in value))
+
+
+def _value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)  # shortest round trip; inf, -inf and nan are TOML too
+    if isinstance(value, str):
+        return _string(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        pairs = ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items())
+        return "{ " + pairs + " }" if value else "{}"
+    raise TypeError(f"no TOML for {type(value).__name__} {checks.short(value)}")
+
+
+def _string(text: str) -> str:
+    """A TOML basic string; control characters escaped as TOML requires."""
+    escaped = []
+    for char in text:
+        if char in '"\\':
+            escaped.append("\\" + char)
+        elif ord(char) < 0x20 or ord(char) == 0x7F:
+            escaped.append(f"\\u{ord(char):04x}")
+        else:
+            escaped.append(char)
+    return '"' + "".join(escaped) + '"'
+
+
+# ---------------------------------------------------------------------------- checking
+def check(robot: str | Path | None = None) -> dict[str, Any]:
+    """What ``cablesim check`` reports of a robot: its numbers, and whether its home pose
+    (the trajectory's start) and its whole path are wrench-feasible, statically (gravity
+    plus the wrench box, tensions within their limits; :mod:`cablesim.workspace`).
+    Raises :class:`RobotFileError` with every problem of the file."""
+    from cablesim import workspace  # not at import time: most users of robot files need none of it
+
+    cfg = load(robot)
+    model = cfg.robot
+    home = cfg.trajectory.evaluate(0.0)[0]
+    margin = workspace.capacity_margin(model, home, cfg.wrench_min, cfg.wrench_max)
+    path = workspace.trajectory_margins(model, cfg.trajectory, wrench_min=cfg.wrench_min,
+                                        wrench_max=cfg.wrench_max)
+    try:
+        hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
+    except ValueError:  # a distribution that is not complete can miss a feasible pose
+        hover = None
+    return {
+        "name": model.name,
+        "source": cfg.source,
+        "cables": model.n_cables,
+        "tension_method": model.tension_method,
+        "mass_kg": float(model.params[0]),
+        "tension_limits_N": [float(model.tension_min.min()), float(model.tension_max.max())],
+        "trajectory": cfg.trajectory.describe()["kind"],
+        "duration_s": float(cfg.trajectory.duration),
+        "home_pose": [*home[:3].tolist(), *(_degrees(float(r)) for r in home[3:])],
+        "home_feasible": bool(margin >= 0),
+        "home_margin_N": float(margin),
+        "home_tensions_N": hover,
+        "path_feasible": path.inside,
+        "path_min_margin_N": path.margin_min_N,
+        "path_worst_time_s": path.worst_time,
+    }

@@ -32,7 +32,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.config import ControlGains
+from cablesim.config import ControlGains, check_gains
 from cablesim.robot import CableRobot, inertia_matrix
 from cablesim.tensions import distribute_tensions
 from cablesim.trajectories import Trajectory
@@ -62,7 +62,9 @@ def error_dynamics_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
 
 def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
     """A of the error dynamics, or ValueError if the gains do not make it stable."""
-    kp, kd = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float)
+    kp, kd = checks.finite_array("kp", kp), checks.finite_array("kd", kd)
+    if kp.ndim != 1 or kp.shape != kd.shape:
+        raise ValueError(f"kp and kd must be vectors of one length, got shapes {kp.shape} and {kd.shape}")
     a = error_dynamics_matrix(kp, kd)
     eigenvalues = np.linalg.eigvals(a)
     if np.any(eigenvalues.real >= 0):
@@ -78,10 +80,11 @@ def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
     """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
     make the error dynamics stable (then no such P_L exists)."""
-    q_diag = np.asarray(q_diagonal, dtype=float)
-    if q_diag.shape != (12,) or np.any(q_diag <= 0):
-        raise ValueError(f"lyapunov_q must be 12 positive numbers (Q = diag), got {q_diag.tolist()}")
     a = check_error_dynamics(kp, kd)
+    q_diag = checks.finite_array("lyapunov_q", q_diagonal)
+    if q_diag.shape != (len(a),) or np.any(q_diag <= 0):
+        raise ValueError(f"lyapunov_q must be {len(a)} positive numbers (Q = diag), "
+                         f"got {checks.short(q_diagonal)}")
     p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
     return 0.5 * (p + p.T)
 
@@ -107,19 +110,30 @@ class Controller:
     def __init__(
         self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
     ) -> None:
+        if not isinstance(robot, CableRobot):
+            raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
+        if not isinstance(trajectory, Trajectory):
+            raise TypeError(f"trajectory must be a Trajectory, got {checks.short(trajectory)}")
+        check_gains("gains", gains)
         self.robot = robot
         self.trajectory = trajectory
         self.gains = gains
-        self.estimate = checks.params("estimate", estimate).copy()
+        # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
+        # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
+        # (Table 2 is none).
+        rho = checks.params("estimate", estimate)
+        checks.in_range("estimate[0] (mass m̂)", rho[0], 0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
         if self.adaptive:
-            self.estimate = project_estimate(self.estimate, gains.min_mass, gains.min_inertia_eigenvalue)
+            self.estimate = project_estimate(rho, gains.min_mass, gains.min_inertia_eigenvalue)
+        else:
+            self.estimate = checks.platform("estimate", rho, body=False).copy()
         self._prepare()
 
     def _prepare(self) -> None:
         """Check the gains for this law and precompute what it needs from them."""
 
     def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
-        return self.estimate if estimate is None else np.asarray(estimate, dtype=float)
+        return self.estimate if estimate is None else checks.params("estimate", estimate)
 
     def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -135,8 +149,9 @@ class Controller:
     ) -> Command:
         """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
         (default: the controller's own)."""
-        q = checks.vector_or_batch("q", q, 6, "the measured pose")
-        qd = checks.vector_or_batch("qd", qd, 6, "the measured velocity")
+        t = checks.finite_scalar("t", t)
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
         wrench = self.wrench(t, q, qd, self._estimate(estimate))
         robot = self.robot
         structure = robot.structure_matrix(q)
@@ -154,10 +169,16 @@ class Controller:
     def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
         """Advance the own estimate by dt with the measured acceleration (explicit Euler),
         then project it back into the admissible set."""
+        t = checks.finite_scalar("t", t)
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
+        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration")
+        dt = checks.finite_scalar("dt", dt)
+        if dt <= 0:
+            raise ValueError(f"dt must be a positive time step (s), got {dt}")
         if not self.adaptive:
             return
-        rate = self.estimate_rate(t, np.asarray(q, float), np.asarray(qd, float),
-                                  np.asarray(qdd, float), self.estimate)
+        rate = self.estimate_rate(t, q, qd, qdd, self.estimate)
         self.estimate = self.project(self.estimate + dt * rate)
 
     def project(self, estimate: np.ndarray) -> np.ndarray:
@@ -243,6 +264,6 @@ def make_controller(
     name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
-    if name not in _CLASSES:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    if not isinstance(name, str) or name not in _CLASSES:
+        raise ValueError(f"unknown controller {checks.short(name)}; choose one of {', '.join(CONTROLLERS)}")
     return _CLASSES[name](robot, trajectory, estimate, gains)

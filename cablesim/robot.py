@@ -13,6 +13,7 @@ returns arrays with the batch axis first. The arithmetic is the generated code o
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -82,36 +83,34 @@ class CableRobot:
                 f"platform_anchors and base_anchors have {a.shape[0]} rows, but a spatial cable "
                 "robot needs at least 6 cables to control 6 degrees of freedom"
             )
-        _no_duplicate_cables(a, b)
-        rho = checks.params("params", params)
-        _physical_platform(rho)
+        twice = checks.coincident_cables(a, b)
+        if twice:
+            i, j = twice
+            raise ValueError(
+                f"cables {i} and {j} have coincident anchors (platform {a[i].tolist()}, base "
+                f"{b[i].tolist()}): they are one cable twice, and K loses rank"
+            )
+        # Any positive definite inertia: the dynamics need no more (a test platform may be
+        # no rigid body); robot files also demand the triangle inequalities of a body.
+        self.params = checks.platform("params", params, body=False)
         self.platform_anchors = a
         self.base_anchors = b
-        self.params = rho
-        self.gravity = float(checks.finite_array("gravity", gravity))
+        self.gravity = float(checks.in_range(
+            "gravity", checks.finite_scalar("gravity", gravity), 0.0, checks.MAX_GRAVITY, unit="m/s²"))
+        if not isinstance(name, str):
+            raise TypeError(f"name must be a string, got {checks.short(name)}")
         self.name = name
         n = a.shape[0]
-        self.tension_min = _tension_bound("tension_min", tension_min, n)
-        self.tension_max = _tension_bound("tension_max", tension_max, n)
-        bad = np.flatnonzero(self.tension_min > self.tension_max)
-        if bad.size:
-            i = int(bad[0])
-            raise ValueError(
-                f"tension_min[{i}] = {self.tension_min[i]} exceeds tension_max[{i}] = "
-                f"{self.tension_max[i]}; the lower limit must not exceed the upper"
-            )
-        if np.any(self.tension_min < 0):
-            raise ValueError("tension_min must be ≥ 0: a cable cannot push")
-        if n > 6 and not np.all(np.isfinite(self.tension_max)):
-            raise ValueError(
-                f"tension_max must be finite for a robot with {n} > 6 cables: the distribution "
-                "of a redundant robot aims at the middle of the tension limits"
-            )
-        method = tension_method or ("exact" if n == 6 else "closed-form")
-        if method == "exact" and n != 6:
-            raise ValueError(f'tension_method "exact" needs exactly 6 cables, this robot has {n}')
-        if method not in METHODS:
-            raise ValueError(f"tension_method must be one of {', '.join(METHODS)}, got {method!r}")
+        self.tension_min = tension_bound("tension_min", tension_min, n, allow_infinite=False)
+        self.tension_max = tension_bound("tension_max", tension_max, n, allow_infinite=True)
+        if tension_method is not None and (not isinstance(tension_method, str)
+                                           or tension_method not in METHODS):
+            raise ValueError(f"tension_method must be one of {', '.join(METHODS)} or None, "
+                             f"got {checks.short(tension_method)}")
+        method = tension_method or default_tension_method(n)
+        problem = tension_limits_problem(self.tension_min, self.tension_max, method, n)
+        if problem:
+            raise ValueError(problem)
         self.tension_method = method
 
     def __repr__(self) -> str:
@@ -234,7 +233,11 @@ class CableRobot:
         rho = self._params(params, q)
         wrench = np.einsum("...ij,...j->...i", self.structure_matrix(q), u)
         rhs = wrench - self.coriolis_vector(q, qd, rho) - self.gravity_vector(q, rho)
-        return np.linalg.solve(self.mass_matrix(q, rho), rhs[..., None])[..., 0]
+        try:
+            return np.linalg.solve(self.mass_matrix(q, rho), rhs[..., None])[..., 0]
+        except np.linalg.LinAlgError as error:  # only a given ρ can do this: the robot's is checked
+            raise ValueError("params give a singular mass matrix: its mass and inertia must be "
+                             "positive (definite)") from error
 
     def inverse_dynamics(
         self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, params: ArrayLike | None = None
@@ -292,35 +295,44 @@ class CableRobot:
         }
 
 
-def _tension_bound(name: str, value: ArrayLike, n: int) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if np.any(np.isnan(array)):
-        raise ValueError(f"{name} must not be NaN")
+def default_tension_method(n: int) -> str:
+    """What a robot of n cables distributes with unless told: the exact solve for 6."""
+    return "exact" if n == 6 else "closed-form"
+
+
+def tension_bound(name: str, value: ArrayLike, n: int, *, allow_infinite: bool) -> np.ndarray:
+    """A tension limit (N) for each of n cables, from a number or (n,) of them: each in
+    [0, MAX_FORCE_N], or inf (no limit) with ``allow_infinite``."""
+    array = checks.finite_array(name, value, math.inf)  # NaN refused here, inf below
     if array.ndim == 0:
-        return np.full(n, float(array))
-    if array.shape != (n,):
-        raise ValueError(f"{name} must be a scalar or have shape ({n},), one per cable; got {array.shape}")
+        array = np.full(n, float(array))
+    elif array.shape != (n,):
+        raise ValueError(f"{name} must be a number or have shape ({n},), one per cable; got shape "
+                         f"{array.shape}")
+    checks.in_range(name, array, 0.0, math.inf, unit="N")
+    too_large = (array > checks.MAX_FORCE_N) & (np.isfinite(array) | (not allow_infinite))
+    if too_large.any():
+        i = int(np.argmax(too_large))
+        allowed = " or inf for no limit" if allow_infinite else ""
+        raise ValueError(f"{name}[{i}] must be at most {checks.MAX_FORCE_N:g} N{allowed}, got {array[i]:g} N")
     return array
 
 
-def _no_duplicate_cables(a: np.ndarray, b: np.ndarray) -> None:
-    pairs = np.hstack([a, b])
-    for i in range(len(pairs)):
-        same = np.flatnonzero(np.all(np.abs(pairs[i + 1:] - pairs[i]) < 1e-12, axis=1))
-        if same.size:
-            j = i + 1 + int(same[0])
-            raise ValueError(
-                f"cables {i} and {j} have coincident anchors (platform {a[i].tolist()}, base "
-                f"{b[i].tolist()}): they are one cable twice, and K loses rank"
-            )
-
-
-def _physical_platform(rho: np.ndarray) -> None:
-    if rho[0] <= 0:
-        raise ValueError(f"params[0] (mass m) must be positive, got {rho[0]} kg")
-    eigenvalues = np.linalg.eigvalsh(inertia_matrix(rho))
-    if eigenvalues[0] <= 0:
-        raise ValueError(
-            f"params[1:7] (inertia Ixx, Iyy, Izz, Ixy, Ixz, Iyz) must form a positive definite "
-            f"tensor, its eigenvalues are {eigenvalues.round(6).tolist()}"
-        )
+def tension_limits_problem(
+    lower: np.ndarray, upper: np.ndarray, method: str, n: int,
+    names: tuple[str, str, str] = ("tension_min", "tension_max", "tension_method"),
+) -> str | None:
+    """What is wrong with tension limits and a distribution method taken together, in the
+    ``names`` of (lower, upper, method); None if nothing."""
+    low, up, how = names
+    bad = np.flatnonzero(lower > upper)
+    if bad.size:
+        i = int(bad[0])
+        return (f"{low}[{i}] = {lower[i]:g} N exceeds {up}[{i}] = {upper[i]:g} N; the lower limit "
+                "must not exceed the upper")
+    if method == "exact" and n != 6:
+        return f'{how} "exact" needs exactly 6 cables, this robot has {n}'
+    if method != "exact" and not np.all(np.isfinite(upper)):
+        return (f'{up} must be finite for {how} "{method}": the distribution aims at the middle '
+                "of the tension limits")
+    return None

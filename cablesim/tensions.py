@@ -304,9 +304,9 @@ def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
 
 
 def _check_method(method: str, n: int) -> None:
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         valid = ", ".join(repr(m) for m in METHODS)
-        raise ValueError(f"method must be one of {valid}, got {method!r}")
+        raise ValueError(f"method must be one of {valid}, got {checks.short(method)}")
     if method == "exact" and n != 6:
         raise ValueError(
             f"method 'exact' needs K with n = 6 cables, got n = {n}; use 'closed-form' or 'qp'"

@@ -1,19 +1,41 @@
-"""Robot files: loading by name or path, and every problem reported at once."""
+"""Robot files: loading by name or path, every problem reported at once in the file's own
+names, writing a robot back (dump), and the facts of `cablesim check`."""
 
+import dataclasses
 import math
+import tomllib
+from importlib import resources
 
 import numpy as np
 import pytest
 
 import cablesim
 from cablesim import config
+from cablesim.robot import CableRobot
 from cablesim.trajectories import Circle, MinimumJerkMove, PaperTrajectory
 
 
 def default_text():
-    from importlib import resources
-
     return (resources.files("cablesim") / "robots" / "default.toml").read_text()
+
+
+def problems_of(text: str) -> list[str]:
+    with pytest.raises(config.RobotFileError) as info:
+        config.loads(text, "test.toml")
+    assert str(info.value).startswith("test.toml: ")
+    return info.value.problems
+
+
+def only_problem(text: str) -> str:
+    problems = problems_of(text)
+    assert len(problems) == 1, problems
+    return problems[0]
+
+
+def replaced(old: str, new: str, text: str | None = None) -> str:
+    text = default_text() if text is None else text
+    assert old in text, old
+    return text.replace(old, new, 1)
 
 
 def test_default_robot_anchors_follow_the_formula_of_default_robot_md():
@@ -36,38 +58,174 @@ def test_default_robot_is_what_load_robot_gives_by_default_and_by_name(tmp_path)
         np.testing.assert_array_equal(robot.base_anchors, cablesim.load_robot().base_anchors)
 
 
-def test_every_problem_is_reported_with_its_field(tmp_path):
+def test_every_problem_is_reported_at_once_with_its_field(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(default_text()
                     .replace("mass = 15.0", "mass = 0.0")
                     .replace("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = [1, 2]")
                     .replace('kind = "paper"', 'kind = "spiral"')
-                    .replace("max = 1000.0", "max = -3.0"))
+                    .replace("max = 1000.0", "max = -3.0")
+                    .replace("gravity = 9.81 ", "gravty = 9.81 "))
     with pytest.raises(config.RobotFileError) as info:
         config.load(path)
     message = str(info.value)
-    assert str(path) in message
-    for field in ("platform.mass: expected a number > 0.0", "control.kp: expected a list of 6",
-                  "trajectory.kind: expected one of"):
-        assert field in message
-    assert len(info.value.problems) >= 3
+    assert message.startswith(f"{path}: 5 problem(s)")
+    expected = [
+        "platform.mass must be in (0, 1e+09] kg, got 0 kg",
+        "control.kp: expected a list of 6 numbers, got a list [1, 2]",
+        "trajectory.kind: expected one of paper, min-jerk, circle, got 'spiral'",
+        "tensions.max[0] must be in [0, inf] N, got -3 N",
+        "gravty: unknown key at the top level; did you mean 'gravity'?",
+    ]
+    assert sorted(info.value.problems) == sorted(expected)
 
 
-def test_limits_that_contradict_are_reported(tmp_path):
-    path = tmp_path / "limits.toml"
-    path.write_text(default_text().replace("min = 0.0  ", "min = 50.0 ", 1)
-                    .replace("max = 1000.0", "max = 10.0"))
-    with pytest.raises(ValueError, match="tension_min.* exceeds tension_max"):
-        config.load(path)
+def test_limits_that_contradict_are_reported_in_the_files_names():
+    text = replaced("min = 0.0  ", "min = 50.0 ", replaced("max = 1000.0", "max = 10.0"))
+    assert only_problem(text) == ("tensions.min[0] = 50 N exceeds tensions.max[0] = 10 N; the lower "
+                                  "limit must not exceed the upper")
 
 
-def test_missing_file_and_invalid_toml(tmp_path):
-    with pytest.raises(config.RobotFileError, match="no such file, and not a built-in robot"):
+@pytest.mark.parametrize(("old", "new", "path", "hint"), [
+    ("[tensions]", "[tension]", "tension", "unknown table at the top level; did you mean 'tensions'?"),
+    ("max = 1000.0", "maximum = 1000.0", "tensions.maximum", "did you mean 'max'?"),
+    ("gravity = 9.81 ", "gravity_ = 9.81 ", "gravity_", "did you mean 'gravity'?"),
+    ("mass = 15.0", "mass = 15.0\ncolour = 'red'", "platform.colour", "expected one of mass, inertia"),
+    ("xx = 1.25", "xx = 1.25, ixx = 0.0", "platform.inertia.ixx", "did you mean 'xx'?"),
+    ("xx = 1.25", "xx = 1.25, zx = 0.0", "platform.inertia.zx", "expected one of xx, yy, zz, xy, xz, yz"),
+    ("mass = 1.0", "masss = 1.0", "estimate.masss", "did you mean 'mass'?"),
+    ("kd = [", "kdd = [", "control.kdd", "did you mean 'kd'?"),
+    ("radius = 0.3", "raduis = 0.3", "trajectory.raduis", "did you mean 'radius'?"),
+    ("fade_in = 1.0", "period = 1.0", "trajectory.period", "of kind 'paper': it belongs to 'circle'"),
+    ("[wrench_box]", "[wrench_box]\nmins = [0, 0, 0, 0, 0, 0]", "wrench_box.mins", "did you mean 'min'?"),
+    ("base_anchor = [0.217889356869145,", "base_anchr = [0.217889356869145,", "cables[0].base_anchr",
+     "did you mean 'base_anchor'?"),
+    ('name = "default"', 'name = "default"\n"odd key" = 1', '"odd key"', "unknown key at the top level"),
+])
+def test_every_unknown_key_is_an_error_with_the_nearest_known_key(old, new, path, hint):
+    problems = problems_of(replaced(old, new))
+    mine = [p for p in problems if p.startswith(f"{path}: ")]
+    assert len(mine) == 1, problems
+    assert hint in mine[0]
+
+
+def test_sources_of_robot_numbers_are_a_known_key():
+    cfg = config.loads(replaced('name = "default"', 'name = "default"\nsource = "CASPR, model X"'))
+    assert cfg.provenance == "CASPR, model X"
+    assert 'source = "CASPR, model X"' in config.dump(cfg)
+
+
+@pytest.mark.parametrize(("old", "new", "expected"), [
+    ("platform_anchor = [0.409576022144496, 0.286788218175523, 0.1]", "platform_anchor = 0.4",
+     "cables[0].platform_anchor: expected a list of 3 numbers, got a number 0.4"),
+    ("center = [0.0, 0.0, 1.0]", "center = 1.0",
+     "trajectory.center: expected a list of 3 numbers, got a number 1.0"),
+    ("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = 100.0",
+     "control.kp: expected a list of 6 numbers, got a number 100.0"),
+    ("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = [100.0, 100.0, true, 100.0, 100.0, 100.0]",
+     "control.kp: expected a list of 6 numbers, got a list [100.0, 100.0, True, 100.0, 100.0, 100.0]"),
+    ("mass = 15.0", 'mass = "15"', "platform.mass: expected a number, got a string '15'"),
+    ('method = "exact"', 'method = "exactly"',
+     "tensions.method: expected one of exact, closed-form, qp, got 'exactly' (did you mean 'exact'?)"),
+    ('name = "default"', "name = 6", "name: expected a string, got an integer 6"),
+    ("[platform]", "[[platform]]", "platform: expected a table, got a list [{'inertia': {'xx': 1.25, "
+     "'xy': 0.0, 'xz': 0.0, 'yy': 0.75, ...}, 'mass': 15.0}]"),
+    ("[platform]", "[platform]\n[platform]", None),
+])
+def test_values_of_the_wrong_kind_are_refused(old, new, expected):
+    problems = problems_of(replaced(old, new))
+    if expected is None:  # a key given twice is no TOML at all
+        assert problems[0].startswith("not valid TOML")
+    else:
+        assert expected in problems
+
+
+def test_tension_limits_may_be_one_number_or_one_per_cable():
+    per_cable = replaced("max = 1000.0", "max = [100.0, 200.0, 300.0, 400.0, 500.0, 600.0]")
+    np.testing.assert_array_equal(config.loads(per_cable).robot.tension_max, [100, 200, 300, 400, 500, 600])
+    robot = config.loads(replaced("max = 1000.0", "max = 123.0")).robot
+    np.testing.assert_array_equal(robot.tension_max, np.full(6, 123.0))  # what the plant saturates at
+    assert "tensions.max must be a number or have shape (6,)" in only_problem(
+        replaced("max = 1000.0", "max = [1.0, 2.0]"))
+
+
+def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
+    assert "platform.mass must be finite" in only_problem(replaced("mass = 15.0", "mass = nan"))
+    assert "gravity must be in [0, 1000]" in only_problem(replaced("gravity = 9.81 ", "gravity = inf "))
+    assert "tensions.min[0] must be at most 1e+15 N" in only_problem(replaced("min = 0.0  ", "min = inf  "))
+    assert math.isinf(config.loads(replaced("max = 1000.0", "max = inf")).robot.tension_max[0])
+    eight = (resources.files("cablesim") / "robots" / "suspended8.toml").read_text()
+    assert only_problem(replaced("max = 500.0", "max = inf", eight)) == (
+        'tensions.max must be finite for tensions.method "closed-form": the distribution aims at the '
+        "middle of the tension limits")
+
+
+@pytest.mark.parametrize(("old", "new", "expected"), [
+    ("platform_anchor = [0.409576022144496,", "platform_anchor = [1e308,",
+     "cables[0].platform_anchor[0] must be in [-1e+06, 1e+06] m, got 1e+308 m"),
+    ("base_anchor = [0.217889356869145,", "base_anchor = [-2e6,",
+     "cables[0].base_anchor[0] must be in [-1e+06, 1e+06] m, got -2e+06 m"),
+    ("mass = 15.0", "mass = 1e300", "platform.mass must be in (0, 1e+09] kg, got 1e+300 kg"),
+    ("kp = [100.0,", "kp = [1e200,", "control.kp[0] must be in [1e-06, 1e+09] 1/s², got 1e+200 1/s²"),
+    ("kd = [20.0,", "kd = [1e-300,", "control.kd[0] must be in [1e-06, 1e+09] 1/s, got 1e-300 1/s"),
+    ("max = 1000.0", "max = 1e300", "tensions.max[0] must be at most 1e+15 N or inf for no limit"),
+    ("duration = 10.0", "duration = 1e300", "trajectory.duration must be in (0, 1e+09] s"),
+    ("min_mass = 0.1", "min_mass = 1e300", "control.min_mass must be in (0, 1e+09] kg"),
+])
+def test_values_that_would_overflow_are_refused_when_read(old, new, expected):
+    assert expected in only_problem(replaced(old, new))
+
+
+def test_impossible_platforms_are_refused_in_the_files_names():
+    rod_too_long = replaced("xx = 1.25, yy = 0.75, zz = 2.0", "xx = 1.0, yy = 1.0, zz = 3.0")
+    assert only_problem(rod_too_long).startswith(
+        "platform.inertia: is no rigid body's: its principal moments 1, 1, 3 kg·m² break the triangle "
+        "inequality I1 + I2 ≥ I3 (2 < 3)")
+    negative = replaced("xy = 0.0, xz = 0.0", "xy = 2.0, xz = 0.0")
+    assert only_problem(negative).startswith("platform.inertia: must form a positive definite tensor")
+    # The default platform is a flat plate, the triangle's edge (1.25 + 0.75 = 2); rounding
+    # within TRIANGLE_RTOL passes, more does not.
+    config.loads(replaced("zz = 2.0,", "zz = 2.0000015,"))
+    assert "triangle" in only_problem(replaced("zz = 2.0,", "zz = 2.0001,"))
+    estimate = replaced("xx = 2.0, yy = 2.0, zz = 2.0, xy = 1.0", "xx = 2.0, yy = 2.0, zz = 2.0, xy = 3.0")
+    assert only_problem(estimate).startswith("estimate.inertia: must form a positive definite tensor")
+    assert "estimate.mass must be in (0" in only_problem(replaced("mass = 1.0", "mass = -1.0"))
+
+
+def test_the_estimate_need_not_be_a_rigid_body():
+    """Table 2 (eigenvalues 1, 1, 4) is no body, which is fine for an initial guess (ERRATA.md)."""
+    np.testing.assert_array_equal(config.load().estimate, config.PAPER_ESTIMATE)
+
+
+def test_fewer_than_six_or_coincident_cables_are_named():
+    text = default_text()
+    first_cable = text.index("[[cables]]")
+    five = text[:first_cable] + "[[cables]]" + text[first_cable:].split("[[cables]]", 2)[2]
+    assert problems_of(five) == ["cables: a spatial robot needs at least 6 cables, the file has 5"]
+    last = text.rindex("[[cables]]")
+    twice = text[:last] + text[first_cable:text.index("[[cables]]", first_cable + 1)]
+    assert only_problem(twice).startswith("cables[0] and cables[5]: the same platform_anchor and base_anchor")
+
+
+def test_bad_files_name_the_file(tmp_path):
+    with pytest.raises(config.RobotFileError, match="(?s)nope.toml: .*no such file, and not a built-in"):
         config.load(tmp_path / "nope.toml")
+    with pytest.raises(config.RobotFileError, match="is a folder, not a robot file"):
+        config.load(tmp_path)
     broken = tmp_path / "broken.toml"
     broken.write_text("[platform\nmass = 1")
-    with pytest.raises(config.RobotFileError, match="not valid TOML"):
+    with pytest.raises(config.RobotFileError, match="(?s)broken.toml: .*not valid TOML"):
         config.load(broken)
+    binary = tmp_path / "robot.npz"
+    binary.write_bytes(b"PK\x03\x04\x00\x00binary")
+    with pytest.raises(config.RobotFileError, match=r"(?s)robot.npz: .*binary file \(a NUL byte at offset 4"):
+        config.load(binary)
+    latin1 = tmp_path / "latin1.toml"
+    latin1.write_bytes(b'name = "d\xe9faut"\n')
+    with pytest.raises(config.RobotFileError, match=r"(?s)latin1.toml: .*not UTF-8 text \(byte 0xe9 at"):
+        config.load(latin1)
+    with pytest.raises(TypeError, match="robot must be"):
+        config.load(3)  # type: ignore[arg-type]
 
 
 def with_trajectory(table: str) -> str:
@@ -75,17 +233,35 @@ def with_trajectory(table: str) -> str:
     return head + "[trajectory]\n" + table + "\n[wrench_box]" + rest.split("[wrench_box]")[1]
 
 
-def test_trajectory_kinds(tmp_path):
-    cases = {
-        'kind = "min-jerk"\nstart = [0, 0, 1, 0, 0, 0]\ngoal = [0.2, 0, 1.1, 0, 0, 0]\nduration = 2.0':
-            MinimumJerkMove,
-        'kind = "circle"\ncenter = [0, 0, 1]\nradius = 0.2\nperiod = 5.0\nduration = 5.0': Circle,
-    }
-    for table, kind in cases.items():
-        path = tmp_path / "t.toml"
-        path.write_text(with_trajectory(table))
-        assert isinstance(config.load(path).trajectory, kind)
+def test_trajectory_kinds_and_their_angles_in_degrees():
+    circle = config.loads(with_trajectory(
+        'kind = "circle"\ncenter = [0, 0, 1]\nradius = 0.2\nperiod = 5.0\nduration = 5.0\n'
+        "orientation = [10.0, -5.0, 30.0]")).trajectory
+    assert circle == Circle((0, 0, 1), 0.2, 5.0, 5.0, tuple(math.radians(d) for d in (10.0, -5.0, 30.0)))
+    move = config.loads(with_trajectory(
+        'kind = "min-jerk"\nstart = [0, 0, 1, 0, 0, 0]\ngoal = [0.2, 0, 1.1, 4.0, -2.0, 45.0]\n'
+        "duration = 2.0")).trajectory
+    assert isinstance(move, MinimumJerkMove)
+    np.testing.assert_allclose(move.evaluate(2.0)[0], [0.2, 0, 1.1, *np.radians([4.0, -2.0, 45.0])])
     assert isinstance(config.load().trajectory, PaperTrajectory)
+
+
+def test_theta2_of_a_trajectory_stays_clear_of_the_euler_singularity():
+    problem = only_problem(with_trajectory(
+        'kind = "circle"\ncenter = [0, 0, 1]\nradius = 0.2\nperiod = 5.0\nduration = 5.0\n'
+        "orientation = [0.0, 90.0, 0.0]"))
+    assert problem == "trajectory.orientation[1] (θ2) must be in (-90, 90) degrees, got 90 degrees"
+    problem = only_problem(with_trajectory(
+        'kind = "min-jerk"\nstart = [0, 0, 1, 0, 0, 0]\ngoal = [0, 0, 1, 0, -95, 0]\nduration = 2.0'))
+    assert problem == "trajectory.goal[4] (θ2) must be in (-90, 90) degrees, got -95 degrees"
+    assert "trajectory.amplitude_deg" in only_problem(replaced("amplitude_deg = 5.0", "amplitude_deg = 90.0"))
+
+
+def test_a_kind_without_its_fields_names_each_missing_one():
+    problems = problems_of(with_trajectory('kind = "circle"\nradius = 0.2'))
+    assert sorted(problems) == ["trajectory.center: missing list of 3 numbers",
+                                "trajectory.duration: missing number (s)",
+                                "trajectory.period: missing number (s)"]
 
 
 @pytest.mark.parametrize("trajectory", [
@@ -102,3 +278,135 @@ def test_trajectory_derivatives_are_consistent(trajectory):
     qm, qdm, _ = trajectory.evaluate(t - h)
     np.testing.assert_allclose((qp - qm) / (2 * h), qd, atol=1e-7)
     np.testing.assert_allclose((qdp - qdm) / (2 * h), qdd, atol=1e-6)
+
+
+# ------------------------------------------------------------------------------ dump
+def assert_same_robot_file(a: config.RobotConfig, b: config.RobotConfig) -> None:
+    """Field by field, independently of RobotConfig.__eq__."""
+    for field in ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max"):
+        np.testing.assert_array_equal(getattr(a.robot, field), getattr(b.robot, field), err_msg=field)
+    for field in ("name", "gravity", "tension_method"):
+        assert getattr(a.robot, field) == getattr(b.robot, field), field
+    for field in dataclasses.fields(a.gains):
+        np.testing.assert_array_equal(getattr(a.gains, field.name), getattr(b.gains, field.name))
+    np.testing.assert_array_equal(a.estimate, b.estimate)
+    np.testing.assert_array_equal(a.wrench_min, b.wrench_min)
+    np.testing.assert_array_equal(a.wrench_max, b.wrench_max)
+    assert type(a.trajectory) is type(b.trajectory)
+    assert dataclasses.astuple(a.trajectory) == dataclasses.astuple(b.trajectory)  # type: ignore[call-overload]
+    assert (a.description, a.provenance) == (b.description, b.provenance)
+
+
+VARIANTS = {
+    "circle": with_trajectory('kind = "circle"\ncenter = [0, 0.1, 1]\nradius = 0.2\nperiod = 5.0\n'
+                              "duration = 5.0\norientation = [10.0, -5.0, 33.3]"),
+    "min-jerk": with_trajectory('kind = "min-jerk"\nstart = [0, 0, 1, 0.1, 0.2, 0.3]\n'
+                                "goal = [0.2, 0, 1.1, 12.5, -7.0, 45.0]\nduration = 2.0"),
+    "per-cable": replaced("max = 1000.0", "max = [100.0, 200.0, 300.0, 400.0, 500.0, 600.0]"),
+    "no-max-no-method": replaced("max = 1000.0", "").replace('method = "exact"', ""),
+    "odd-text": replaced('description = "6-cable fully suspended robot of the seed paper\'s study"',
+                         'description = "quotes \\" and \\\\ and a tab\\t, a newline\\n, θ and \\u007f"'),
+    "no-optional-tables": default_text().split("[estimate]")[0] + "[[cables]]"
+    + default_text().split("[[cables]]", 1)[1],
+}
+
+
+@pytest.mark.parametrize("text", [*(config.load(n) for n in config.robot_names())] + list(VARIANTS.values()),
+                         ids=[*config.robot_names(), *VARIANTS])
+def test_dump_reads_back_as_the_same_robot(text):
+    cfg = text if isinstance(text, config.RobotConfig) else config.loads(text)
+    dumped = config.dump(cfg)
+    again = config.loads(dumped)
+    assert_same_robot_file(again, cfg)
+    assert again == cfg
+    assert config.dump(again) == dumped
+    data = tomllib.loads(dumped)
+    assert set(data) == set(config.TOP_LEVEL_KEYS)  # every field written out
+    assert set(data["trajectory"]) == set(config.TRAJECTORY_KEYS[data["trajectory"]["kind"]])
+
+
+def test_dump_writes_angles_in_degrees_as_typed():
+    dumped = config.dump(config.loads(VARIANTS["circle"]))
+    assert "orientation = [10.0, -5.0, 33.3]" in dumped
+    dumped = config.dump(config.loads(VARIANTS["min-jerk"]))
+    assert "goal = [0.2, 0.0, 1.1, 12.5, -7.0, 45.0]" in dumped
+
+
+def test_robot_configs_differ_when_any_field_does():
+    cfg = config.load()
+    robot = cfg.robot
+
+    def rebuilt(**change):
+        args = dict(platform_anchors=robot.platform_anchors, base_anchors=robot.base_anchors,
+                    params=robot.params, gravity=robot.gravity, tension_min=robot.tension_min,
+                    tension_max=robot.tension_max, tension_method=robot.tension_method, name=robot.name)
+        return dataclasses.replace(cfg, robot=CableRobot(**(args | change)))
+
+    assert rebuilt() == cfg
+    assert dataclasses.replace(cfg, source="elsewhere") == cfg  # where it was read is no part of it
+    moved = robot.base_anchors.copy()
+    moved[2, 1] += 1e-9
+    changed = [
+        rebuilt(base_anchors=moved), rebuilt(platform_anchors=robot.platform_anchors * 1.01),
+        rebuilt(params=robot.params * [2, 1, 1, 1, 1, 1, 1]), rebuilt(gravity=9.8),
+        rebuilt(tension_min=1.0), rebuilt(tension_max=999.0), rebuilt(tension_method="qp"),
+        rebuilt(name="other"),
+        dataclasses.replace(cfg, estimate=cfg.estimate * 2),
+        dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, min_mass=0.2)),
+        dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, kd=cfg.gains.kd + 1)),
+        dataclasses.replace(cfg, trajectory=PaperTrajectory(radius=0.31)),
+        dataclasses.replace(cfg, wrench_min=cfg.wrench_min - 1),
+        dataclasses.replace(cfg, wrench_max=cfg.wrench_max + 1),
+        dataclasses.replace(cfg, description="other"), dataclasses.replace(cfg, provenance="other"),
+    ]
+    for other in changed:
+        assert other != cfg
+        assert config.loads(config.dump(other)) == other
+
+
+def test_toml_text_reads_back_as_the_same_data():
+    data = {"a": 1, "b b": "x\"y\\z\n\x01\x7f", "t": True, "f": -0.0, "big": 1e300, "l": [1, [2.5, "s"], []],
+            "tab": {"inline": {"deep": {"x": 1}}, "list": [{"k": 1}, 2], "": 3},
+            "empty": {}, "rows": [{"a": [1, 2]}, {"b": {"c": 1}}], "nothing": []}
+    text = config.toml_text(data)
+    assert tomllib.loads(text) == data
+
+
+# ----------------------------------------------------------------------------- check
+def test_check_of_the_built_in_robots():
+    for name in config.robot_names():
+        facts = config.check(name)
+        cfg = config.load(name)
+        assert facts["cables"] == cfg.robot.n_cables
+        assert facts["tension_method"] == cfg.robot.tension_method
+        assert facts["mass_kg"] == 15.0
+        assert facts["home_feasible"] and facts["path_feasible"], facts
+        assert facts["home_margin_N"] >= facts["path_min_margin_N"] > 0
+
+
+def six_cable_home(text: str):
+    """The home pose, K and the weight of a 6-cable robot, for the exact solve as an oracle."""
+    cfg = config.loads(text)
+    home = cfg.trajectory.evaluate(0.0)[0]
+    return cfg, np.linalg.solve(cfg.robot.structure_matrix(home), cfg.robot.gravity_vector(home))
+
+
+@pytest.mark.parametrize("limit", [1000.0, 46.0, 45.0, 20.0])
+def test_check_home_feasibility_agrees_with_the_exact_solve_of_six_cables(tmp_path, limit):
+    """With 6 cables the hover tensions are unique: the home pose is feasible exactly when
+    they are within the limits."""
+    path = tmp_path / "robot.toml"
+    path.write_text(replaced("max = 1000.0", f"max = {limit}"))
+    _, tensions = six_cable_home(path.read_text())
+    facts = config.check(path)
+    assert facts["home_feasible"] == bool(np.all((tensions >= 0) & (tensions <= limit)))
+    assert facts["home_feasible"] == (limit > 46.05)  # the largest hover tension, 46.04 N
+    if facts["home_feasible"]:
+        np.testing.assert_allclose(facts["home_tensions_N"], tensions, rtol=1e-12)
+    else:
+        assert facts["home_tensions_N"] is None and facts["home_margin_N"] < 0
+
+
+def test_check_raises_the_files_problems():
+    with pytest.raises(config.RobotFileError, match="nope"):
+        config.check("nope")
