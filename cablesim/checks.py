@@ -21,6 +21,9 @@ EULER_SINGULARITY_COS = 1e-6
 # this magnitude are refused: no SI quantity of a robot comes near it, and products of
 # several such values (ρ q̇², K u, K Kᵀ) stay far from overflow.
 MAGNITUDE_LIMIT = 1e50
+# A measured pose (m, rad), velocity or acceleration beyond this is no robot's; a control
+# law multiplies it by gains up to 1e9 and must stay within MAGNITUDE_LIMIT.
+MAX_STATE = 1e6
 
 # What describes a robot (in its file or its constructor) must stay within these: beyond
 # them the numbers are typing errors, and their products overflow before a run starts.
@@ -101,9 +104,10 @@ def vector_or_batch(name: str, value: ArrayLike, size: int, what: str) -> np.nda
     return array
 
 
-def vector(name: str, value: ArrayLike, size: int, what: str) -> np.ndarray:
+def vector(name: str, value: ArrayLike, size: int, what: str, limit: float = MAGNITUDE_LIMIT
+           ) -> np.ndarray:
     """A single (size,) vector."""
-    array = finite_array(name, value)
+    array = finite_array(name, value, limit)
     if array.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},) ({what}), got shape {array.shape}")
     return array

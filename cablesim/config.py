@@ -15,7 +15,8 @@ expected, as one :class:`RobotFileError` (a ValueError):
   satisfying I1 + I2 ≥ I3); the estimate needs only what the controllers need (positive
   mass, positive definite inertia: Table 2 of the paper is no body);
 * magnitudes stay within the limits of :mod:`cablesim.checks` (1e6 m, 1e9 kg, 1e15 N,
-  gains within [1e-6, 1e9]), so that no product overflows in a run;
+  gains within [1e-6, 1e9], times of a trajectory within [1e-3, 1e9] s), so that no
+  product overflows in a run;
 * angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
   ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
 
@@ -67,10 +68,13 @@ TRAJECTORY_KEYS = {
 }
 # Entries of trajectory fields that are angles: degrees in a file, radians in the objects.
 ANGLE_FIELDS = {"min-jerk": {"start": 3, "goal": 3}, "circle": {"orientation": 0}}
-MAX_DURATION_S = 1e9
+# Times of a trajectory (durations, fade-in, period): below the minimum their squares,
+# which divide the accelerations, lose all precision.
+MIN_DURATION_S, MAX_DURATION_S = 1e-3, 1e9
 MAX_ANGLE_DEG = 360.0
 MAX_FREQUENCY_HZ = 1e3
 MAX_FILE_BYTES = 10_000_000
+CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
 # Diagonals of the gain matrices (length, unit) and the projection's two bounds.
 GAIN_SIZES = {"kp": (6, "1/s²"), "kd": (6, "1/s"), "lyapunov_q": (12, ""), "gamma_inv": (7, ""),
@@ -474,20 +478,20 @@ def _trajectory(read: _Reader, table: dict) -> Trajectory | None:
     if kind == "paper":
         paper = PaperTrajectory()
         fields = {
-            "duration": number("duration", paper.duration, 0.0, duration, "s", open_low=True),
+            "duration": number("duration", paper.duration, MIN_DURATION_S, duration, "s"),
             "center": position("center", list(paper.center)),
             "radius": number("radius", paper.radius, 0.0, length, "m"),
             "amplitude_deg": read.number(table, "amplitude_deg", "trajectory.amplitude_deg",
                                          paper.amplitude_deg, 0.0, 90.0, open_high=True, unit="degrees"),
             "frequencies_hz": read.numbers(table, "frequencies_hz", "trajectory.frequencies_hz", 3,
                                            list(paper.frequencies_hz), 0.0, MAX_FREQUENCY_HZ, unit="Hz"),
-            "fade_in": number("fade_in", paper.fade_in, 0.0, duration, "s", open_low=True),
+            "fade_in": number("fade_in", paper.fade_in, MIN_DURATION_S, duration, "s"),
         }
     elif kind == "min-jerk":
         fields = {
             "start": read.pose(table, "start", "trajectory.start", _REQUIRED),
             "goal": read.pose(table, "goal", "trajectory.goal", _REQUIRED),
-            "duration": number("duration", _REQUIRED, 0.0, duration, "s", open_low=True),
+            "duration": number("duration", _REQUIRED, MIN_DURATION_S, duration, "s"),
         }
     else:
         orientation = read.numbers(table, "orientation", "trajectory.orientation", 3, [0.0] * 3,
@@ -495,8 +499,8 @@ def _trajectory(read: _Reader, table: dict) -> Trajectory | None:
         fields = {
             "center": position("center", _REQUIRED),
             "radius": number("radius", _REQUIRED, 0.0, length, "m"),
-            "period": number("period", _REQUIRED, 0.0, duration, "s", open_low=True),
-            "duration": number("duration", _REQUIRED, 0.0, duration, "s", open_low=True),
+            "period": number("period", _REQUIRED, MIN_DURATION_S, duration, "s"),
+            "duration": number("duration", _REQUIRED, MIN_DURATION_S, duration, "s"),
             "orientation": None if orientation is None
             else read.angles(orientation, "trajectory.orientation", first=0),
         }
@@ -572,6 +576,8 @@ def load_robot(robot: str | Path | None = None) -> CableRobot:
 def dump(cfg: RobotConfig) -> str:
     """The robot as a TOML robot file with every field resolved (defaults written out,
     angles in degrees); ``loads(dump(cfg)) == cfg``."""
+    if not isinstance(cfg, RobotConfig):
+        raise TypeError(f"cfg must be a RobotConfig (what load gives), got {checks.short(cfg)}")
     robot = cfg.robot
     header = ("# A robot file written by cablesim: every field resolved, angles in degrees.\n"
               "# cablesim/robots/default.toml documents the fields.\n")
@@ -676,19 +682,22 @@ def _string(text: str) -> str:
 
 
 # ---------------------------------------------------------------------------- checking
-def check(robot: str | Path | None = None) -> dict[str, Any]:
-    """What ``cablesim check`` reports of a robot: its numbers, and whether its home pose
-    (the trajectory's start) and its whole path are wrench-feasible, statically (gravity
-    plus the wrench box, tensions within their limits; :mod:`cablesim.workspace`).
-    Raises :class:`RobotFileError` with every problem of the file."""
+def check(robot: str | Path | RobotConfig | None = None) -> dict[str, Any]:
+    """What ``cablesim check`` reports of a robot (a name, a file, or one loaded): its
+    numbers, and whether its home pose (the trajectory's start) and its whole path are
+    wrench-feasible, statically (gravity plus the wrench box, tensions within their
+    limits; :mod:`cablesim.workspace`). Raises :class:`RobotFileError` with every problem
+    of the file."""
     from cablesim import workspace  # not at import time: most users of robot files need none of it
 
-    cfg = load(robot)
+    cfg = robot if isinstance(robot, RobotConfig) else load(robot)
     model = cfg.robot
     home = cfg.trajectory.evaluate(0.0)[0]
     margin = workspace.capacity_margin(model, home, cfg.wrench_min, cfg.wrench_max)
-    path = workspace.trajectory_margins(model, cfg.trajectory, wrench_min=cfg.wrench_min,
-                                        wrench_max=cfg.wrench_max)
+    duration = cfg.trajectory.duration  # sampled as the workspace does, but never more than a limit
+    count = min(int(duration / workspace.PATH_STEP_S) + 1, CHECK_POSES)
+    path = workspace.trajectory_margins(model, cfg.trajectory, np.linspace(0.0, duration, max(count, 2)),
+                                        cfg.wrench_min, cfg.wrench_max)
     try:
         hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
     except ValueError:  # a distribution that is not complete can miss a feasible pose

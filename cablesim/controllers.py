@@ -65,16 +65,17 @@ def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
     kp, kd = checks.finite_array("kp", kp), checks.finite_array("kd", kd)
     if kp.ndim != 1 or kp.shape != kd.shape:
         raise ValueError(f"kp and kd must be vectors of one length, got shapes {kp.shape} and {kd.shape}")
-    a = error_dynamics_matrix(kp, kd)
-    eigenvalues = np.linalg.eigvals(a)
-    if np.any(eigenvalues.real >= 0):
-        worst = eigenvalues[np.argmax(eigenvalues.real)]
+    # Each axis is s² + kd s + kp: stable exactly when kp > 0 and kd > 0 (Routh-Hurwitz),
+    # a test that, unlike the eigenvalues of A, does not round stiff gains (kd² ≫ kp) to 0.
+    unstable = np.flatnonzero((kp <= 0) | (kd <= 0))
+    if unstable.size:
+        i = int(unstable[0])
         raise ValueError(
-            f"gains kp = {kp.tolist()}, kd = {kd.tolist()} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
-            f"stable (eigenvalue {worst:.3g}), so the Lyapunov equation has no positive definite "
-            "solution; use positive kp and kd"
+            f"gains kp[{i}] = {kp[i]:g}, kd[{i}] = {kd[i]:g} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
+            "stable, so the Lyapunov equation has no positive definite solution; use positive kp "
+            "and kd"
         )
-    return a
+    return error_dynamics_matrix(kp, kd)
 
 
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
@@ -150,8 +151,8 @@ class Controller:
         """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
         (default: the controller's own)."""
         t = checks.finite_scalar("t", t)
-        q = checks.vector("q", q, 6, "the measured pose")
-        qd = checks.vector("qd", qd, 6, "the measured velocity")
+        q = checks.vector("q", q, 6, "the measured pose", checks.MAX_STATE)
+        qd = checks.vector("qd", qd, 6, "the measured velocity", checks.MAX_STATE)
         wrench = self.wrench(t, q, qd, self._estimate(estimate))
         robot = self.robot
         structure = robot.structure_matrix(q)
@@ -170,9 +171,9 @@ class Controller:
         """Advance the own estimate by dt with the measured acceleration (explicit Euler),
         then project it back into the admissible set."""
         t = checks.finite_scalar("t", t)
-        q = checks.vector("q", q, 6, "the measured pose")
-        qd = checks.vector("qd", qd, 6, "the measured velocity")
-        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration")
+        q = checks.vector("q", q, 6, "the measured pose", checks.MAX_STATE)
+        qd = checks.vector("qd", qd, 6, "the measured velocity", checks.MAX_STATE)
+        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration", checks.MAX_STATE)
         dt = checks.finite_scalar("dt", dt)
         if dt <= 0:
             raise ValueError(f"dt must be a positive time step (s), got {dt}")
@@ -265,5 +266,6 @@ def make_controller(
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
     if not isinstance(name, str) or name not in _CLASSES:
-        raise ValueError(f"unknown controller {checks.short(name)}; choose one of {', '.join(CONTROLLERS)}")
+        raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
+                         f"{', '.join(CONTROLLERS)}")
     return _CLASSES[name](robot, trajectory, estimate, gains)

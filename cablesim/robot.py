@@ -268,9 +268,10 @@ class CableRobot:
         if not np.all(result.feasible):
             bad = int(np.flatnonzero(~result.feasible)[0])
             raise ValueError(
-                f"no tensions within [{self.tension_min.min()}, {self.tension_max.max()}] N produce "
-                f"the wrench needed at state {bad} (q = {q.reshape(-1, 6)[bad].tolist()}); "
-                "the motion leaves the wrench-feasible workspace"
+                f"no tensions within [{self.tension_min.min():g}, {self.tension_max.max():g}] N produce "
+                f"the wrench {np.round(wrench.reshape(-1, 6)[bad], 6).tolist()} that q, qd, qdd and "
+                f"params ask for at state {bad} (q = {q.reshape(-1, 6)[bad].tolist()}); the motion "
+                "leaves the wrench-feasible workspace"
             )
         return result.tensions.reshape(wrench.shape[:-1] + (self.n_cables,))
 

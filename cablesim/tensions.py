@@ -181,6 +181,7 @@ def distribute_tensions(
     K_arr = checks.finite_array("K", K)
     if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
         raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
+    _not_vanishing(K_arr[None])
     n = K_arr.shape[1]
     w = checks.finite_array("wrench", wrench)
     if w.shape != (6,):
@@ -241,11 +242,13 @@ def distribute_tensions_batch(
     if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
         raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K_arr.shape}")
     N, _, n = K_arr.shape
+    _not_vanishing(K_arr)
     w = checks.finite_array("wrench", wrench)
     if w.shape == (6,):
         w = np.broadcast_to(w, (N, 6))
     elif w.shape != (N, 6):
-        raise ValueError(f"wrench must have shape ({N}, 6) or (6,), got shape {w.shape}")
+        raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
+                         f"or one for all), got shape {w.shape}")
     lo, up, bound_tol = _validated_bounds(lower, upper, n)
     _check_method(method, n)
 
@@ -297,10 +300,21 @@ def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
         return np.full(n, array)
     if array.shape != (n,):
         raise ValueError(
-            f"{name} must be a scalar or have shape ({n},) for n = {n} cables, "
+            f"{name} must be a scalar or have shape ({n},) for the n = {n} cables of K, "
             f"got shape {array.shape}"
         )
     return array
+
+
+def _not_vanishing(K: NDArray[np.float64]) -> None:
+    """A structure matrix has unit force columns; one whose entries all vanish would need
+    tensions (and intermediates of the solves) beyond the floating-point range."""
+    peak = np.max(np.abs(K), axis=(1, 2)) if K.size else np.zeros(len(K))
+    tiny = peak < 1.0 / checks.MAGNITUDE_LIMIT
+    if np.any(tiny):
+        where = f" (pose {int(np.argmax(tiny))})" if len(K) > 1 else ""
+        raise ValueError(f"K{where} has no entry of magnitude {1.0 / checks.MAGNITUDE_LIMIT:g} or more: "
+                         "it is no structure matrix (its force rows hold the cables' unit directions)")
 
 
 def _check_method(method: str, n: int) -> None:

@@ -8,12 +8,14 @@ reproduces exactly.
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
 # derive/ is a build-time package at the top of the repository, not installed: make it
@@ -22,6 +24,13 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 SEED = 20240611
+
+# Property-based tests (tests/test_fuzz_*.py): derandomized, so a run is reproducible and a
+# failure shows again; no example database, no deadline (the machine is shared and noisy).
+# `make test` runs the default count, `make test-all` sets HYPOTHESIS_PROFILE=thorough.
+settings.register_profile("default", max_examples=300, derandomize=True, database=None, deadline=None)
+settings.register_profile("thorough", max_examples=3000, derandomize=True, database=None, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 # ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] of Table 1 (DEFAULT_ROBOT.md).
 TABLE1 = np.array([15.0, 1.25, 0.75, 2.0, 0.0, 0.0, 0.0])

@@ -169,7 +169,8 @@ def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
     ("kp = [100.0,", "kp = [1e200,", "control.kp[0] must be in [1e-06, 1e+09] 1/s², got 1e+200 1/s²"),
     ("kd = [20.0,", "kd = [1e-300,", "control.kd[0] must be in [1e-06, 1e+09] 1/s, got 1e-300 1/s"),
     ("max = 1000.0", "max = 1e300", "tensions.max[0] must be at most 1e+15 N or inf for no limit"),
-    ("duration = 10.0", "duration = 1e300", "trajectory.duration must be in (0, 1e+09] s"),
+    ("duration = 10.0", "duration = 1e300", "trajectory.duration must be in [0.001, 1e+09] s"),
+    ("fade_in = 1.0", "fade_in = 1e-300", "trajectory.fade_in must be in [0.001, 1e+09] s"),
     ("min_mass = 0.1", "min_mass = 1e300", "control.min_mass must be in (0, 1e+09] kg"),
 ])
 def test_values_that_would_overflow_are_refused_when_read(old, new, expected):
