@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import reprlib
+import sys
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -17,13 +18,10 @@ from numpy.typing import ArrayLike
 # |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
 EULER_SINGULARITY_COS = 1e-6
 
-# Array arguments of computations (poses, velocities, wrenches, structure matrices) beyond
-# this magnitude are refused: no SI quantity of a robot comes near it, and products of
-# several such values (ρ q̇², K u, K Kᵀ) stay far from overflow.
-MAGNITUDE_LIMIT = 1e50
-# A measured pose (m, rad), velocity or acceleration beyond this is no robot's; a control
-# law multiplies it by gains up to 1e9 and must stay within MAGNITUDE_LIMIT.
-MAX_STATE = 1e6
+# The largest finite float: the default limit of the checks, which then refuse only NaN
+# and inf. Computations (poses, velocities, wrenches) take any finite numbers and overflow
+# to inf as IEEE arithmetic does, which is how the simulation engines detect a blow-up.
+FINITE = sys.float_info.max
 
 # What describes a robot (in its file or its constructor) must stay within these: beyond
 # them the numbers are typing errors, and their products overflow before a run starts.
@@ -46,7 +44,7 @@ def short(value: object) -> str:
     return _short.repr(value)
 
 
-def finite_array(name: str, value: ArrayLike, limit: float = MAGNITUDE_LIMIT) -> np.ndarray:
+def finite_array(name: str, value: ArrayLike, limit: float = FINITE) -> np.ndarray:
     """``value`` as a float array whose entries are finite and within ±``limit``."""
     if isinstance(value, str | bytes):
         raise TypeError(f"{name} must be a number or an array of numbers, got the text {short(value)}")
@@ -68,7 +66,7 @@ def finite_array(name: str, value: ArrayLike, limit: float = MAGNITUDE_LIMIT) ->
     return array
 
 
-def finite_scalar(name: str, value: object, limit: float = MAGNITUDE_LIMIT) -> float:
+def finite_scalar(name: str, value: object, limit: float = FINITE) -> float:
     """One finite number within ±``limit``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         if not (isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iuf"):
@@ -104,7 +102,7 @@ def vector_or_batch(name: str, value: ArrayLike, size: int, what: str) -> np.nda
     return array
 
 
-def vector(name: str, value: ArrayLike, size: int, what: str, limit: float = MAGNITUDE_LIMIT
+def vector(name: str, value: ArrayLike, size: int, what: str, limit: float = FINITE
            ) -> np.ndarray:
     """A single (size,) vector."""
     array = finite_array(name, value, limit)

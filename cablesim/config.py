@@ -103,29 +103,35 @@ class RobotFileError(ValueError):
         super().__init__(f"{source}: {len(problems)} problem(s) in the robot file:\n{listing}")
 
 
-def check_gain(name: str, value: ArrayLike) -> np.ndarray | float:
-    """A gain of :class:`ControlGains` (``name`` ends with its field), checked."""
+def check_gain(name: str, value: ArrayLike, *, bounded: bool) -> np.ndarray | float:
+    """A gain of :class:`ControlGains` (``name`` ends with its field): positive and
+    finite, and with ``bounded`` (a robot file) within the limits of the format."""
     field = name.rsplit(".", 1)[-1]
     if field in PROJECTION_LIMITS:
         high, unit = PROJECTION_LIMITS[field]
-        number = checks.finite_scalar(name, value, math.inf)  # the range below bounds it
+        number = checks.finite_scalar(name, value)
+        high = high if bounded else math.inf
         return float(checks.in_range(name, number, 0.0, high, open_low=True, unit=unit))
     size, unit = GAIN_SIZES[field]
-    array = checks.finite_array(name, value, math.inf)
+    array = checks.finite_array(name, value)
     if array.shape != (size,):
         raise ValueError(f"{name} must be a list of {size} numbers, got shape {array.shape}")
     try:
-        return checks.in_range(name, array, MIN_GAIN, MAX_GAIN, unit=unit)
+        if bounded:
+            return checks.in_range(name, array, MIN_GAIN, MAX_GAIN, unit=unit)
+        return checks.in_range(name, array, 0.0, math.inf, open_low=True, unit=unit)
     except ValueError as error:
         raise ValueError(f"{error} ({_GAIN_REASONS[field]})") from None
 
 
 def check_gains(name: str, gains: object) -> None:
-    """Every field of ``gains`` (a :class:`ControlGains` called ``name``) checked."""
+    """Every field of ``gains`` (a :class:`ControlGains` called ``name``) positive and
+    finite. The Python API takes any such gains (a test may drive a loop to blow up on
+    purpose); robot files also bound them."""
     if not isinstance(gains, ControlGains):
         raise TypeError(f"{name} must be a ControlGains, got {checks.short(gains)}")
     for field in dataclasses.fields(gains):
-        check_gain(f"{name}.{field.name}", getattr(gains, field.name))
+        check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -454,8 +460,15 @@ def _gains(read: _Reader, table: dict) -> ControlGains | None:
             raw = read.numbers(table, key, path, GAIN_SIZES[key][0], default, -math.inf, math.inf)
         else:
             raw = read.number(table, key, path, default, -math.inf, math.inf)
-        values[key] = None if raw is None else read.guard(check_gain, path, raw)
+        values[key] = None if raw is None else read.guard(check_gain, path, raw, bounded=True)
     if any(v is None for v in values.values()):
+        return None
+    from cablesim.controllers import lyapunov_matrix  # here: controllers imports this module
+
+    # Gains within their ranges can still be decades apart, so that the adaptive law's
+    # Lyapunov equation has no usable solution: say so now rather than when a law is made.
+    if read.guard(lyapunov_matrix, values["kp"], values["kd"], values["lyapunov_q"]) is None:
+        read.problems[-1] = f"control: {read.problems[-1]}"
         return None
     return ControlGains(**values)
 
@@ -515,13 +528,17 @@ def robot_names() -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in robot."""
+    return (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+
+
 def _locate(robot: str | Path | None) -> tuple[str, str, str]:
     """(source label, TOML text, default name) of a robot name or file."""
     if robot is None:
         robot = "default"
     if isinstance(robot, str) and robot in robot_names():
-        text = (resources.files("cablesim") / "robots" / f"{robot}.toml").read_text(encoding="utf-8")
-        return f"built-in robot {robot!r}", text, robot
+        return f"built-in robot {robot!r}", builtin_text(robot), robot
     if not isinstance(robot, str | Path):
         raise TypeError(f"robot must be a built-in robot's name or a file's path, got {checks.short(robot)}")
     path = Path(robot)

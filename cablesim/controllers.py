@@ -1,4 +1,4 @@
-"""Trajectory-tracking controllers, written from ERRATA.md (not the equations as printed).
+"""Trajectory-tracking controllers, written from docs/model.md (not the equations as printed).
 
 Each controller is usable in any control loop: tell it the time and the measured state
 and it returns cable tensions; adaptive ones keep their own parameter estimate ρ̂ and
@@ -25,6 +25,7 @@ solve for 6 cables); a negative tension is reported in the command, never droppe
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,7 +87,15 @@ def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.n
     if q_diag.shape != (len(a),) or np.any(q_diag <= 0):
         raise ValueError(f"lyapunov_q must be {len(a)} positive numbers (Q = diag), "
                          f"got {checks.short(q_diagonal)}")
-    p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+    with warnings.catch_warnings():  # scipy warns, then perturbs, when A is nearly marginal
+        warnings.simplefilter("error", RuntimeWarning)
+        try:
+            with np.errstate(over="raise", invalid="raise"):
+                p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+        except (RuntimeWarning, FloatingPointError, np.linalg.LinAlgError) as error:
+            raise ValueError(f"gains kp, kd and lyapunov_q give no usable solution P_L of "
+                             f"Aᵀ P_L + P_L A = −Q ({error}); keep kd and kp within a few decades of "
+                             "each other") from None
     return 0.5 * (p + p.T)
 
 
@@ -151,15 +160,20 @@ class Controller:
         """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
         (default: the controller's own)."""
         t = checks.finite_scalar("t", t)
-        q = checks.vector("q", q, 6, "the measured pose", checks.MAX_STATE)
-        qd = checks.vector("qd", qd, 6, "the measured velocity", checks.MAX_STATE)
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
         wrench = self.wrench(t, q, qd, self._estimate(estimate))
         robot = self.robot
         structure = robot.structure_matrix(q)
         if robot.tension_method == "exact":
             # The solve as it is: a negative tension is a cable asked to push, for the
             # plant (or the user) to see, not something to clip away here.
-            tensions = np.linalg.solve(structure, wrench)
+            try:
+                tensions = np.linalg.solve(structure, wrench)
+            except np.linalg.LinAlgError:  # still a LinAlgError (the engines catch it), now in words
+                raise np.linalg.LinAlgError(
+                    f"the structure matrix is singular at q = {np.round(q, 6).tolist()}: the cables "
+                    "cannot produce every wrench there") from None
             within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
             return Command(tensions, wrench, bool(within))
         result = distribute_tensions(
@@ -171,16 +185,19 @@ class Controller:
         """Advance the own estimate by dt with the measured acceleration (explicit Euler),
         then project it back into the admissible set."""
         t = checks.finite_scalar("t", t)
-        q = checks.vector("q", q, 6, "the measured pose", checks.MAX_STATE)
-        qd = checks.vector("qd", qd, 6, "the measured velocity", checks.MAX_STATE)
-        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration", checks.MAX_STATE)
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
+        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration")
         dt = checks.finite_scalar("dt", dt)
         if dt <= 0:
             raise ValueError(f"dt must be a positive time step (s), got {dt}")
         if not self.adaptive:
             return
-        rate = self.estimate_rate(t, q, qd, qdd, self.estimate)
-        self.estimate = self.project(self.estimate + dt * rate)
+        advanced = self.estimate + dt * self.estimate_rate(t, q, qd, qdd, self.estimate)
+        if not np.all(np.isfinite(advanced)):
+            raise ValueError(f"q, qd, qdd and dt drive the estimate out of the finite range: "
+                             f"{advanced.tolist()}; the estimate is unchanged")
+        self.estimate = self.project(advanced)
 
     def project(self, estimate: np.ndarray) -> np.ndarray:
         return project_estimate(estimate, self.gains.min_mass, self.gains.min_inertia_eigenvalue)

@@ -2,7 +2,7 @@
 
     M(q, ρ) q̈ + c(q, q̇, ρ) + g(ρ) = K(q) u
 
-in the generalised (Lagrange) form of ``shared/paper/ERRATA.md``. Gravity lives on the
+in the generalised (Lagrange) form of ``docs/model.md``. Gravity lives on the
 left as g = [0, 0, m·g, 0, 0, 0]; u ≥ 0 are the cable tensions, each pulling the
 platform from its anchor a_i towards the base anchor b_i.
 
@@ -235,8 +235,8 @@ class CableRobot:
         rhs = wrench - self.coriolis_vector(q, qd, rho) - self.gravity_vector(q, rho)
         try:
             return np.linalg.solve(self.mass_matrix(q, rho), rhs[..., None])[..., 0]
-        except np.linalg.LinAlgError as error:  # only a given ρ can do this: the robot's is checked
-            raise ValueError("params give a singular mass matrix: its mass and inertia must be "
+        except np.linalg.LinAlgError as error:  # only a given ρ can: the robot's own is checked
+            raise ValueError("params give a singular mass matrix: their mass and inertia must be "
                              "positive (definite)") from error
 
     def inverse_dynamics(

@@ -97,6 +97,9 @@ BOUND_RTOL: Final = 1e-10
 EXACT_CONDITION_LIMIT: Final = 1e10
 """Condition number of ``K`` above which method ``"exact"`` treats ``K`` as singular."""
 
+VANISHING_STRUCTURE: Final = 1e-50
+"""A ``K`` with no entry this large is refused: its solves would overflow."""
+
 _DAQP_EQUALITY: Final = 5  # DAQP sense flag for an equality constraint
 
 
@@ -310,10 +313,10 @@ def _not_vanishing(K: NDArray[np.float64]) -> None:
     """A structure matrix has unit force columns; one whose entries all vanish would need
     tensions (and intermediates of the solves) beyond the floating-point range."""
     peak = np.max(np.abs(K), axis=(1, 2)) if K.size else np.zeros(len(K))
-    tiny = peak < 1.0 / checks.MAGNITUDE_LIMIT
+    tiny = peak < VANISHING_STRUCTURE
     if np.any(tiny):
         where = f" (pose {int(np.argmax(tiny))})" if len(K) > 1 else ""
-        raise ValueError(f"K{where} has no entry of magnitude {1.0 / checks.MAGNITUDE_LIMIT:g} or more: "
+        raise ValueError(f"K{where} has no entry of magnitude {VANISHING_STRUCTURE:g} or more: "
                          "it is no structure matrix (its force rows hold the cables' unit directions)")
 
 

@@ -411,3 +411,10 @@ def test_check_home_feasibility_agrees_with_the_exact_solve_of_six_cables(tmp_pa
 def test_check_raises_the_files_problems():
     with pytest.raises(config.RobotFileError, match="nope"):
         config.check("nope")
+
+
+def test_gains_whose_lyapunov_equation_has_no_usable_solution_are_refused_when_read():
+    stiff = replaced("kd = [20.0, 20.0, 20.0, 20.0, 20.0, 20.0]", "kd = [1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6]",
+                     replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]",
+                              "kp = [1e9, 1e9, 1e9, 1e9, 1e9, 1e9]"))
+    assert only_problem(stiff).startswith("control: gains kp, kd and lyapunov_q give no usable solution P_L")

@@ -9,6 +9,11 @@ names the argument; NaN, a value of the wrong type, a non-positive time step mus
 refused. Anything else fails: another exception, a warning (pytest turns them into
 errors), a NaN that is accepted.
 
+Computations take any finite numbers and overflow to inf as IEEE arithmetic does (or, in
+the single-state kernels' Python floats, raise OverflowError; that is how the simulation
+engines see a blow-up), so for magnitudes no robot has (beyond ABSURD, or below its
+inverse) floating-point overflow is not counted as a failure; within that range it is.
+
 Example counts come from the hypothesis profile of tests/conftest.py.
 """
 
@@ -124,6 +129,18 @@ TEXT_CHOICES = {"tension_method": ("exact", "closed-form", "qp"), "method": ("ex
                 "name": None}  # None: any text (a robot's name)
 
 FACTORS = [-1.0, 0.0, 1e-300, 1e-9, 0.5, 2.0, 1e6, 1e12, 1e49, 1e60, 1e300]
+ABSURD = 1e100
+
+
+def _absurd(value: Any) -> bool:
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        return False
+    if array.dtype.kind not in "iuf":
+        return False  # no numbers the call could compute with
+    magnitude = np.abs(array.astype(float))
+    return bool(np.any(magnitude > ABSURD) or np.any((magnitude > 0) & (magnitude < 1 / ABSURD)))
 
 
 def _set(base: np.ndarray, index: int, value: float) -> np.ndarray:
@@ -180,7 +197,9 @@ def mutations(name: str, base: Any, none_ok: bool) -> st.SearchStrategy[tuple[An
 
 
 def _names_argument(message: str, name: str) -> bool:
-    return re.search(r"(?<![\w.])" + re.escape(name) + r"(?![\w])", message) is not None
+    """The name as a whole word; a gain also by its field alone (kp for gains.kp)."""
+    names = [name, name.removeprefix("gains.")]
+    return any(re.search(r"(?<![\w])" + re.escape(n) + r"(?![\w])", message) for n in names)
 
 
 def _fuzz(data: Any, targets: dict[str, tuple[Callable[..., Any], dict[str, Any]]]) -> None:
@@ -190,9 +209,20 @@ def _fuzz(data: Any, targets: dict[str, tuple[Callable[..., Any], dict[str, Any]
     none_ok = _none_is_default(call, argument)
     value, must_fail = data.draw(mutations(argument, arguments[argument], none_ok), label="value")
     name = f"gains.{argument}" if target.startswith("gains.") else argument
+    overflow = "ignore" if _absurd(value) else "raise"
+    if overflow == "ignore":
+        event("absurd magnitude")
     try:
-        call(**(arguments | {argument: value}))
+        with np.errstate(over=overflow, invalid=overflow, divide=overflow):
+            call(**(arguments | {argument: value}))
+    except OverflowError:  # Python's float arithmetic (the single-state kernels) at IEEE overflow
+        assert overflow == "ignore", f"{target}: overflow from {name} = {value!r}"
+        event("overflowed")
+        return
     except (ValueError, TypeError) as error:
+        if overflow == "ignore" and "must be finite" in str(error):
+            event("overflowed")  # an intermediate of the law overflowed to inf and was caught
+            return
         event("refused")
         assert _names_argument(str(error), name), (target, name, str(error))
         return

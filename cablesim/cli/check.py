@@ -1,0 +1,42 @@
+"""`cablesim check FILE`: validate a robot file and print what follows from it."""
+
+from __future__ import annotations
+
+import argparse
+
+from cablesim import config
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("check", help="validate a robot file, print every problem or its facts",
+                            description="Read a robot file (or a built-in name) and print every "
+                            "problem in it, or `ok` and the facts that follow: cable count, tension "
+                            "method, mass, and whether the trajectory's first pose and its whole path "
+                            "can be held statically within the tension limits (with the wrench box).")
+    p.add_argument("robot", metavar="NAME|FILE", help="robot TOML file or built-in robot name")
+    p.set_defaults(run=run)
+
+
+def _held(feasible: bool) -> str:
+    return "held within the limits" if feasible else "NOT held within the limits"
+
+
+def run(args: argparse.Namespace) -> int:
+    facts = config.check(args.robot)
+    low, high = facts["tension_limits_N"]
+    x, y, z, *angles = facts["home_pose"]
+    print(f"{facts['source']}: ok")
+    print(f"  name              {facts['name']}")
+    print(f"  cables            {facts['cables']}")
+    print(f"  tension method    {facts['tension_method']}, limits {low:g}..{high:g} N")
+    print(f"  platform mass     {facts['mass_kg']:g} kg")
+    print(f"  trajectory        {facts['trajectory']}, {facts['duration_s']:g} s")
+    tensions = facts["home_tensions_N"]
+    spread = f"; tensions {min(tensions):.3g}..{max(tensions):.3g} N" if tensions else ""
+    print(f"  first pose        [{x:.4g}, {y:.4g}, {z:.4g}] m, [{', '.join(f'{a:.4g}' for a in angles)}]°: "
+          f"static load {_held(facts['home_feasible'])} (margin {facts['home_margin_N']:.3g} N{spread})")
+    path = ("held within the limits at every pose" if facts["path_feasible"]
+            else "NOT held within the limits at some poses")
+    print(f"  path              {path} (smallest margin {facts['path_min_margin_N']:.3g} N, "
+          f"at t = {facts['path_worst_time_s']:g} s)")
+    return 0
