@@ -15,8 +15,10 @@ expected, as one :class:`RobotFileError` (a ValueError):
   satisfying I1 + I2 ≥ I3); the estimate needs only what the controllers need (positive
   mass, positive definite inertia: Table 2 of the paper is no body);
 * magnitudes stay within the limits of :mod:`cablesim.checks` (1e6 m, 1e9 kg, 1e15 N,
-  gains within [1e-6, 1e9], times of a trajectory within [1e-3, 1e9] s), so that no
+  gains within [1e-100, 1e100], times of a trajectory within [1e-3, 1e9] s), so that no
   product overflows in a run;
+* gains that [control] does not set, and the estimate if there is no [estimate], are
+  derived from the platform (:mod:`cablesim.defaults`);
 * angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
   ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
 
@@ -39,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks
+from cablesim import checks, defaults
 from cablesim.robot import (
     STANDARD_GRAVITY,
     CableRobot,
@@ -51,8 +53,6 @@ from cablesim.tensions import METHODS
 from cablesim.trajectories import KINDS, PaperTrajectory, Trajectory
 
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
-# Table 2 of the paper: the estimate the adaptive controllers start from unless a file says.
-PAPER_ESTIMATE = (1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0)
 
 # The known keys of every table of the format.
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
@@ -89,8 +89,9 @@ _GAIN_REASONS = {
 }
 PROJECTION_LIMITS = {"min_mass": (checks.MAX_MASS_KG, "kg"),
                      "min_inertia_eigenvalue": (checks.MAX_INERTIA_KG_M2, "kg·m²")}
-# Positive, and bounded both ways: the Lyapunov solution grows like q / (kp kd).
-MIN_GAIN, MAX_GAIN = 1e-6, 1e9
+# Positive, and bounded both ways, given or derived from the platform (whose limits keep
+# the derived ones far inside): beyond these a gain is a typing error.
+MIN_GAIN, MAX_GAIN = 1e-100, 1e100
 
 
 class RobotFileError(ValueError):
@@ -153,18 +154,6 @@ class ControlGains:
             return NotImplemented
         return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
                    for f in dataclasses.fields(self))
-
-
-DEFAULT_GAINS = {
-    "kp": [100.0] * 6,
-    "kd": [20.0] * 6,
-    "lyapunov_q": [1e3] * 6 + [1e2] * 6,
-    "gamma_inv": [200.0] + [100.0] * 6,
-    "slotine_lambda": [10.0] * 6,
-    "slotine_kd": [300.0] * 3 + [20.0] * 3,
-    "min_mass": 0.1,
-    "min_inertia_eigenvalue": 1e-3,
-}
 
 
 @dataclass(frozen=True, eq=False)
@@ -411,8 +400,10 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
     gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY,
                           unit="m/s²")
     params = read.platform(data, "platform", body=True, required=True)
-    estimate = (read.platform(data, "estimate", body=False, required=False)
-                if "estimate" in data else np.array(PAPER_ESTIMATE))
+    # Without [estimate] the estimate is relative to the platform (cablesim.defaults), as are
+    # the gains [control] does not set.
+    estimate = (read.platform(data, "estimate", body=False, required=False) if "estimate" in data
+                else None if params is None else defaults.default_estimate(params))
     anchors = read.cables(data)
     n = None if anchors is None else len(anchors[0])
 
@@ -428,7 +419,7 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
             if problem:
                 read.problems.append(problem)
 
-    gains = _gains(read, read.table(data, "control", "control", tuple(DEFAULT_GAINS)) or {})
+    gains = _gains(read, read.table(data, "control", "control", defaults.GAIN_KEYS) or {}, params, gravity)
     trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {})
     box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
     wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
@@ -451,18 +442,40 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
                        description or "", provenance or "")
 
 
-def _gains(read: _Reader, table: dict) -> ControlGains | None:
-    values: dict[str, Any] = {}
-    for key, default in DEFAULT_GAINS.items():
+def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float | None
+           ) -> ControlGains | None:
+    """The gains [control] sets, and the others derived from the platform (cablesim.defaults);
+    every one within the format's range, given or derived, so that a dump reads back."""
+    given: dict[str, Any] = {}
+    for key in defaults.GAIN_KEYS:
+        if key not in table:
+            continue
         path = f"control.{key}"
         raw: np.ndarray | float | None
-        if key in GAIN_SIZES:
-            raw = read.numbers(table, key, path, GAIN_SIZES[key][0], default, -math.inf, math.inf)
+        if key in GAIN_SIZES:  # a diagonal: a list, or one number for every axis
+            size = GAIN_SIZES[key][0]
+            value = table[key]
+            raw = read.numbers({key: [value] * size if _is_number(value) else value}, key, path, size,
+                               _REQUIRED, -math.inf, math.inf)
         else:
-            raw = read.number(table, key, path, default, -math.inf, math.inf)
-        values[key] = None if raw is None else read.guard(check_gain, path, raw, bounded=True)
-    if any(v is None for v in values.values()):
+            raw = read.number(table, key, path, _REQUIRED, -math.inf, math.inf)
+        given[key] = None if raw is None else read.guard(check_gain, path, raw, bounded=True)
+    if params is None or gravity is None or any(v is None for v in given.values()):
         return None
+    sources = "platform.mass, platform.inertia and gravity (cablesim.defaults)"
+    try:
+        with np.errstate(all="ignore"):  # out-of-range results are refused just below
+            values = defaults.derive_gains(params, gravity, given)
+    except ArithmeticError:  # Python floats: a gravity so small that its square is 0
+        read.problem("control", f"the gains [control] does not set cannot be derived from {sources}")
+        return None
+    for key in sorted(set(values) - set(given)):
+        try:
+            check_gain(f"control.{key}", values[key], bounded=True)
+        except ValueError:
+            read.problem(f"control.{key}", f"derived from {sources} as {checks.short(values[key])}, "
+                         f"outside [{MIN_GAIN:g}, {MAX_GAIN:g}]; set it in [control]")
+            return None
     from cablesim.controllers import lyapunov_matrix  # here: controllers imports this module
 
     # Gains within their ranges can still be decades apart, so that the adaptive law's

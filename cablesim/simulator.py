@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks, memory
 from cablesim.controllers import Controller
+from cablesim.defaults import check_step_size
 from cablesim.failures import (
     DIVERGED_POSITION_ERROR_M,
     ESTIMATE_SINGULAR,
@@ -184,6 +185,7 @@ def simulate(
             "which may override them: use engine='reference'"
         )
     check_trajectory(controller, duration)
+    check_step_size(controller, dt)
     times = np.arange(steps + 1) * dt
     q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
     start = time.perf_counter()

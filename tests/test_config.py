@@ -120,8 +120,6 @@ def test_sources_of_robot_numbers_are_a_known_key():
      "cables[0].platform_anchor: expected a list of 3 numbers, got a number 0.4"),
     ("center = [0.0, 0.0, 1.0]", "center = 1.0",
      "trajectory.center: expected a list of 3 numbers, got a number 1.0"),
-    ("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = 100.0",
-     "control.kp: expected a list of 6 numbers, got a number 100.0"),
     ("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = [100.0, 100.0, true, 100.0, 100.0, 100.0]",
      "control.kp: expected a list of 6 numbers, got a list [100.0, 100.0, True, 100.0, 100.0, 100.0]"),
     ("mass = 15.0", 'mass = "15"', "platform.mass: expected a number, got a string '15'"),
@@ -166,8 +164,8 @@ def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
     ("base_anchor = [0.217889356869145,", "base_anchor = [-2e6,",
      "cables[0].base_anchor[0] must be in [-1e+06, 1e+06] m, got -2e+06 m"),
     ("mass = 15.0", "mass = 1e300", "platform.mass must be in (0, 1e+09] kg, got 1e+300 kg"),
-    ("kp = [100.0,", "kp = [1e200,", "control.kp[0] must be in [1e-06, 1e+09] 1/s², got 1e+200 1/s²"),
-    ("kd = [20.0,", "kd = [1e-300,", "control.kd[0] must be in [1e-06, 1e+09] 1/s, got 1e-300 1/s"),
+    ("kp = [100.0,", "kp = [1e200,", "control.kp[0] must be in [1e-100, 1e+100] 1/s², got 1e+200 1/s²"),
+    ("kd = [20.0,", "kd = [1e-300,", "control.kd[0] must be in [1e-100, 1e+100] 1/s, got 1e-300 1/s"),
     ("max = 1000.0", "max = 1e300", "tensions.max[0] must be at most 1e+15 N or inf for no limit"),
     ("duration = 10.0", "duration = 1e300", "trajectory.duration must be in [0.001, 1e+09] s"),
     ("fade_in = 1.0", "fade_in = 1e-300", "trajectory.fade_in must be in [0.001, 1e+09] s"),
@@ -195,7 +193,7 @@ def test_impossible_platforms_are_refused_in_the_files_names():
 
 def test_the_estimate_need_not_be_a_rigid_body():
     """Table 2 (eigenvalues 1, 1, 4) is no body, which is fine for an initial guess (ERRATA.md)."""
-    np.testing.assert_array_equal(config.load().estimate, config.PAPER_ESTIMATE)
+    np.testing.assert_array_equal(config.load().estimate, [1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0])
 
 
 def test_fewer_than_six_or_coincident_cables_are_named():
@@ -380,9 +378,12 @@ def test_check_of_the_built_in_robots():
         cfg = config.load(name)
         assert facts["cables"] == cfg.robot.n_cables
         assert facts["tension_method"] == cfg.robot.tension_method
-        assert facts["mass_kg"] == 15.0
-        assert facts["home_feasible"] and facts["path_feasible"], facts
-        assert facts["home_margin_N"] >= facts["path_min_margin_N"] > 0
+        assert facts["mass_kg"] == cfg.robot.params[0]
+        assert facts["home_feasible"] == (facts["home_margin_N"] >= 0)
+        assert facts["path_feasible"] == (facts["path_min_margin_N"] >= 0)
+        assert facts["home_margin_N"] >= facts["path_min_margin_N"]
+    for name in ("default", "suspended8", "constrained8"):  # built around the paper's scenario
+        assert config.check(name)["path_feasible"]
 
 
 def six_cable_home(text: str):
@@ -418,3 +419,9 @@ def test_gains_whose_lyapunov_equation_has_no_usable_solution_are_refused_when_r
                      replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]",
                               "kp = [1e9, 1e9, 1e9, 1e9, 1e9, 1e9]"))
     assert only_problem(stiff).startswith("control: gains kp, kd and lyapunov_q give no usable solution P_L")
+
+
+def test_a_gain_may_be_one_number_for_every_axis():
+    cfg = config.loads(replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = 100"))
+    np.testing.assert_array_equal(cfg.gains.kp, np.full(6, 100.0))
+    assert cfg == config.load()

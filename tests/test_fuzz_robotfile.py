@@ -26,7 +26,7 @@ import numpy as np
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
-from cablesim import config
+from cablesim import config, defaults
 
 Path = tuple[str | int, ...]
 
@@ -48,7 +48,7 @@ BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in config.ro
                                   "goal": [0.2, -0.1, 1.1, 5.0, -4.0, 20.0], "duration": 2.0}),
 }
 KNOWN_KEYS = {*config.TOP_LEVEL_KEYS, *config.PLATFORM_KEYS, *config.INERTIA_KEYS, *config.CABLE_KEYS,
-              *config.TENSION_KEYS, *config.WRENCH_BOX_KEYS, *config.DEFAULT_GAINS,
+              *config.TENSION_KEYS, *config.WRENCH_BOX_KEYS, *defaults.GAIN_KEYS,
               *(key for keys in config.TRAJECTORY_KEYS.values() for key in keys)}
 
 

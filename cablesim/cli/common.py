@@ -55,12 +55,26 @@ def add_out_option(p: argparse.ArgumentParser) -> None:
                    help="output folder: created, or replaced atomically if cablesim wrote it")
 
 
+def positive_seconds(text: str) -> float:
+    """An argparse type: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
 def add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--duration", type=float, default=None, metavar="S",
+    p.add_argument("--duration", type=positive_seconds, default=None, metavar="S",
                    help="simulated seconds (default: the trajectory's duration); past the "
                    "trajectory's end the desired pose holds its final value")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+    p.add_argument("--dt", type=positive_seconds, default=1e-3, metavar="S",
                    help="RK4 step, must divide the duration (default: %(default)s)")
+    p.add_argument("--force", action="store_true",
+                   help="run even if the desired motion leaves the dynamic wrench-feasible workspace "
+                   "(the tensions it needs, accelerations included, outside the limits)")
     p.add_argument("--engine", choices=ENGINES, default="auto",
                    help="fast (compiled; robots with exact or closed-form tensions), reference "
                    "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
@@ -68,11 +82,16 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:
     """The robot file of --robot and the input files of the run. A --out that may not be
-    written is refused here, before any work is done."""
+    written, and (unless --force) a desired motion the cables cannot hold, are refused
+    here, before any work is done."""
     cfg = config.load(args.robot)
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
     if getattr(args, "out", None) is not None:
         check_target(args.out, inputs)
+    if hasattr(args, "force") and not args.force:
+        from cablesim.workspace import require_feasible_path
+
+        require_feasible_path(cfg.robot, cfg.trajectory, args.duration)
     return cfg, inputs
 
 

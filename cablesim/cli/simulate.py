@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from cablesim import plots
+from cablesim import defaults, plots
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, make_controller
 from cablesim.output import atomic_directory
@@ -25,9 +26,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", choices=CONTROLLERS, required=True,
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
                    "law, corrected) or slotine-li")
+    mass = 100 * (1 - defaults.ESTIMATE_MASS_SHARE)
+    inertia = 100 * (defaults.ESTIMATE_INERTIA_SHARE - 1)
     p.add_argument("--estimate", choices=ESTIMATES, default="table2",
-                   help="table1: the true parameters; table2: the robot file's [estimate] "
-                   "(the paper's Table 2 by default) (default: %(default)s)")
+                   help="table1: the true parameters; table2: the robot file's [estimate], or "
+                   f"without one the platform with {mass:.0f} %% less mass and {inertia:.0f} %% more "
+                   "inertia (default: %(default)s)")
     common.add_out_option(p)
     common.add_run_options(p)
     p.set_defaults(run=run)
@@ -65,5 +69,5 @@ def run(args: argparse.Namespace) -> int:
         ]
         common.write_run_summary(out, provenance, cfg, args.dt, {key: result.summary()}, figures)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
+    print(f"Wrote {Path(args.out)}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
     return 0
