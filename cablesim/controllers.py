@@ -195,7 +195,7 @@ class Controller:
             return
         advanced = self.estimate + dt * self.estimate_rate(t, q, qd, qdd, self.estimate)
         if not np.all(np.isfinite(advanced)):
-            raise ValueError(f"q, qd, qdd and dt drive the estimate out of the finite range: "
+            raise ValueError(f"t, q, qd, qdd and dt drive the estimate out of the finite range: "
                              f"{advanced.tolist()}; the estimate is unchanged")
         self.estimate = self.project(advanced)
 
