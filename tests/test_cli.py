@@ -202,3 +202,22 @@ def test_a_path_outside_the_dynamic_workspace_is_refused_unless_forced(tmp_path,
     assert main([*args, "--force", "--out", str(tmp_path / "forced")]) == 0
     (scenario,) = json.loads((tmp_path / "forced" / "summary.json").read_text())["scenarios"].values()
     assert scenario["clamped_steps"] > 0
+
+
+def test_every_output_folder_holds_what_redoes_the_run(tmp_path):
+    """The marker names the version, command and engine; robot.toml is the robot as
+    resolved, and simulating from it gives the same numbers."""
+    args = ["simulate", "--robot", "suspended8", "--controller", "slotine-li", "--duration", "0.5"]
+    assert main([*args, "--out", str(tmp_path / "first")]) == 0
+    marker = json.loads((tmp_path / "first" / "cablesim-run.json").read_text())
+    assert marker["cablesim_version"] and marker["engine"] == "fast"
+    assert marker["command"].startswith("cablesim simulate --robot suspended8")
+    summary = json.loads((tmp_path / "first" / "summary.json").read_text())
+    assert {k: v for k, v in marker.items() if k != "format_version"} == summary["provenance"]
+    redo = ["simulate", "--robot", str(tmp_path / "first" / "robot.toml"), *args[3:]]
+    assert main([*redo, "--out", str(tmp_path / "again")]) == 0
+    first, again = (json.loads((tmp_path / d / "summary.json").read_text())["scenarios"]
+                    for d in ("first", "again"))
+    for key in first:
+        for metric in ("rms_position_error_m", "final_position_error_m", "min_tension_N", "final_params"):
+            assert first[key][metric] == again[key][metric]

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import shlex
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from cablesim import __version__, config
-from cablesim.output import check_target
+from cablesim.output import atomic_directory, check_target
 from cablesim.simulator import ENGINES, SimulationResult
 
 # Options whose values may start with "-" (negative angles or positions): argparse would
@@ -95,16 +97,31 @@ def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]
     return cfg, inputs
 
 
+ROBOT_FILE = "robot.toml"
+
+
 def provenance(args: argparse.Namespace, cfg: config.RobotConfig, **extra: Any) -> dict[str, Any]:
-    """What redoing the run needs: version, command line, robot, and whatever else the
-    command adds (engine, seed)."""
+    """What redoing the run needs: version, command line, robot (its resolved file is
+    :data:`ROBOT_FILE` in the folder), and whatever else the command adds (engine, seed)."""
     return {
         "cablesim_version": __version__,
         "command": shlex.join(["cablesim", *args.argv]),
         "robot": cfg.source,
+        "robot_file": ROBOT_FILE,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         **extra,
     }
+
+
+@contextlib.contextmanager
+def results_folder(args: argparse.Namespace, cfg: config.RobotConfig, inputs: list[str],
+                   provenance: dict[str, Any]) -> Iterator[Path]:
+    """The command's output folder (atomic, see :mod:`cablesim.output`), holding from the
+    start the provenance marker and the robot as resolved (every default filled in), so
+    that ``--robot OUT/robot.toml`` redoes the run."""
+    with atomic_directory(args.out, provenance, inputs) as out:
+        (out / ROBOT_FILE).write_text(config.dump(cfg), encoding="utf-8")
+        yield out
 
 
 def write_json(path: Path, data: dict) -> None:

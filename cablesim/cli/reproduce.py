@@ -11,7 +11,6 @@ import numpy as np
 from cablesim import plots
 from cablesim.cli import common
 from cablesim.cli.simulate import run_one
-from cablesim.output import atomic_directory
 
 # The paper's section IV (DEFAULT_ROBOT.md): key -> (controller, initial estimate).
 SCENARIOS = {
@@ -43,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
                for key, (controller, estimate) in SCENARIOS.items()}
     engines = sorted({r.engine for r in results.values()})
     provenance = common.provenance(args, cfg, engine=", ".join(engines), dt_s=args.dt, seed=None)
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, cfg, inputs, provenance) as out:
         for key, result in results.items():
             np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]

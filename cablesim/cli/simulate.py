@@ -11,7 +11,6 @@ import numpy as np
 from cablesim import defaults, plots
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, make_controller
-from cablesim.output import atomic_directory
 from cablesim.simulator import SimulationResult, simulate
 
 ESTIMATES = ("table1", "table2")
@@ -57,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = run_one(cfg, args.controller, args.estimate, args, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=None)
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, cfg, inputs, provenance) as out:
         np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
         figures = [

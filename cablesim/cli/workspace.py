@@ -8,7 +8,6 @@ import math
 from pathlib import Path
 
 from cablesim.cli import common
-from cablesim.output import atomic_directory
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -35,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     if args.resolution < 2:
         raise ValueError(f"--resolution must be at least 2 grid points per axis, got {args.resolution}")
     provenance = common.provenance(args, cfg, seed=None)
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, cfg, inputs, provenance) as out:
         summary = workspace.write_workspace_report(
             cfg, out, orientation=[math.radians(v) for v in orientation_deg],
             resolution=args.resolution, trajectory=args.trajectory,
