@@ -344,9 +344,13 @@ Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
 def default_bounds(robot: CableRobot) -> Bounds:
     """((x0, x1), (y0, y1), (z0, z1)): the base anchors' bounding box in x and y, and in z
-    from min(0, lowest base anchor) (the floor) to the highest base anchor."""
+    from min(0, lowest base anchor) (the floor) to the highest base anchor; never empty."""
     b = robot.base_anchors
     low, high = b.min(axis=0), b.max(axis=0)
+    # Anchors all in one vertical plane leave an axis without extent: give it the largest.
+    flat = high[:2] - low[:2] <= 0
+    half = 0.5 * max(float(np.max(high - low)), 1.0)
+    low[:2], high[:2] = np.where(flat, low[:2] - half, low[:2]), np.where(flat, high[:2] + half, high[:2])
     z_low = min(0.0, float(low[2]))
     if z_low >= high[2]:  # every anchor on or below the floor: take as deep as wide
         z_low = float(high[2]) - float(max(high[0] - low[0], high[1] - low[1]))

@@ -363,3 +363,15 @@ def test_grid_in_chunks_reports_progress_and_matches_one_batch(configs, monkeypa
     chunked = ws.wrench_feasible_workspace(robot, resolution=7, progress=seen.append)
     np.testing.assert_array_equal(chunked.margin, whole.margin)
     assert len(seen) == -(-7**3 // 50) and seen == sorted(seen) and seen[-1] == 1.0
+
+
+def test_default_bounds_are_never_empty():
+    """Base anchors all in the plane x = 0: the grid still has an extent in x, so the
+    command line never asks the user about bounds it cannot set."""
+    a = np.array([[0.1, 0.1, 0], [-0.1, 0.1, 0], [-0.1, -0.1, 0], [0.1, -0.1, 0],
+                  [0, 0.1, 0.1], [0, -0.1, 0.1]])
+    b = np.array([[0, 1, 3], [0, -1, 3], [0, 2, 2], [0, -2, 2], [0, 1.5, 3.5], [0, -1.5, 3.5]])
+    robot = CableRobot(a, b, [15.0, 1.25, 0.75, 2.0, 0.0, 0.0, 0.0])
+    (x0, x1), (y0, y1), (z0, z1) = ws.default_bounds(robot)
+    assert x0 < 0 < x1 and y0 < y1 and z0 < z1
+    assert all(axis.size == 3 for axis in ws.grid_axes(ws.default_bounds(robot), 3))
