@@ -65,7 +65,7 @@ def test_gains_a_file_sets_are_kept_and_the_others_follow_them(tmp_path):
 def test_bad_platform_is_reported_not_crashed_on(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(robot_text("cogiro").replace("mass = 91.058", "mass = -1.0", 1))
-    with pytest.raises(config.RobotFileError, match="platform.mass: expected a number > 0.0"):
+    with pytest.raises(config.RobotFileError, match=r"platform.mass must be in \(0, 1e\+09\] kg"):
         config.load(path)
 
 

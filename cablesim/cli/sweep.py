@@ -12,7 +12,7 @@ from cablesim.cli import common, simulate
 from cablesim.experiments import figures
 from cablesim.experiments import sweep as experiment
 from cablesim.experiments.spec import SweepSpec, load_spec
-from cablesim.output import atomic_directory, check_target
+from cablesim.output import check_target
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         raise
     provenance = common.provenance(args, base_config(spec), seed=spec.seed, spec_digest=spec.digest())
     summary = experiment.summarise(result)
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, base_config(spec), inputs, provenance) as out:
         names = [path.name for path in figures.sweep_figures(result, out)]
         names = experiment.write_results(out, result, summary, provenance, names) + names
     experiment.Checkpoint(target, spec.digest()).remove()
@@ -102,7 +102,6 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
     if not 0 <= k < spec.total_runs:
         raise ValueError(f"--replay: the sweep has runs 0 to {spec.total_runs - 1}, not {k}")
     draw, controller = spec.run(k)
-    text = spec.robot_text(draw)
     cfg = spec.config(draw)
     key = f"run{k}_{controller.replace('-', '_')}"
     options = argparse.Namespace(duration=spec.duration, dt=spec.dt, engine="auto")
@@ -111,10 +110,9 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
                                    spec_digest=spec.digest())
     added = experiment.run_metrics(result.times, result.estimate[:, 0], cfg.robot.params[0])
     extra = {"sweep_run": {"spec": spec.source, "run": k, "draw": draw, "controller": controller,
-                           "values": spec.values(draw), **added, "robot_file": "robot.toml"}}
-    with atomic_directory(args.out, provenance, inputs) as out:
-        (out / "robot.toml").write_text(text, encoding="utf-8")
+                           "values": spec.values(draw), **added}}
+    with common.results_folder(args, cfg, inputs, provenance) as out:  # robot.toml: the draw's robot
         names = simulate.write_run(out, cfg, result, spec.estimate, spec.dt, key, provenance, extra)
     print(common.results_table({key: result}))
-    print(f"Wrote {Path(args.out)}/: robot.toml, {', '.join(names)}")
+    print(f"Wrote {Path(args.out)}/: {common.ROBOT_FILE}, {', '.join(names)}")
     return 0

@@ -36,7 +36,6 @@ import difflib
 import hashlib
 import json
 import math
-import os
 import re
 import tomllib
 import zlib
@@ -145,13 +144,9 @@ class SweepSpec:
                 assert problem is None, problem  # the spec was read only if every path could be set
         return data
 
-    def robot_text(self, draw: int) -> str:
-        """The robot file of a draw, as TOML text."""
-        return toml_text(self.robot_file(draw))
-
     def config(self, draw: int) -> config.RobotConfig:
         """The validated robot of a draw; RobotFileError if the draw makes it invalid."""
-        return _loads(self.robot_text(draw), f"{self.source}, draw {draw}")
+        return robot_config(self.robot_file(draw), f"{self.source}, draw {draw}")
 
     def digest(self) -> str:
         """What the rows of this sweep depend on, hashed: everything but the number of
@@ -178,39 +173,7 @@ class SweepSpec:
 
 def robot_config(data: dict[str, Any], source: str) -> config.RobotConfig:
     """A robot file's TOML data, read and validated as the robot file reader does."""
-    return _loads(toml_text(data), source)
-
-
-# TEMPORARY: until config.loads and config.toml_text (the strict reader) are on main.
-def toml_text(data: dict[str, Any]) -> str:
-    def value(v: Any) -> str:
-        if isinstance(v, dict):
-            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
-        if isinstance(v, list):
-            return "[" + ", ".join(value(x) for x in v) + "]"
-        return json.dumps(v) if isinstance(v, str) else repr(v)
-
-    lines = [f"{k} = {value(v)}" for k, v in data.items() if not isinstance(v, dict | list)
-             or (isinstance(v, list) and not all(isinstance(x, dict) for x in v))]
-    for k, v in data.items():
-        if isinstance(v, dict):
-            lines += [f"[{k}]"] + [f"{a} = {value(b)}" for a, b in v.items()]
-    for k, v in data.items():
-        if isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
-            for t in v:
-                lines += [f"[[{k}]]"] + [f"{a} = {value(b)}" for a, b in t.items()]
-    return "\n".join(lines) + "\n"
-
-
-def _loads(text: str, source: str) -> config.RobotConfig:
-    import tempfile
-
-    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as file:
-        file.write(text)
-    try:
-        return config.load(file.name)
-    finally:
-        os.unlink(file.name)
+    return config.loads(config.toml_text(data), source, str(data.get("name", "custom")))
 
 
 def load_spec(path: str | Path) -> SweepSpec:
