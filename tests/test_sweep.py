@@ -101,6 +101,9 @@ N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
     (V + "'control.kp.0' = { normal = [100.0, 1.0], also = ['control.kp[0]'] }", "is varied twice"),
     (V + "'platform.mass' = { uniform = [-2.0, -1.0] }", "invalid robot; draw 0: platform.mass"),
     ("[fail_if_above]\nfinal_position_eror_m = 0.01", "did you mean 'final_position_error_m'?"),
+    ("[set]\n'platform.mass' = -1.0", "robot with [set]: platform.mass"),
+    ("[set]\n'cables.9.base_anchor' = [0.0, 0.0, 3.0]", "set.\"cables.9.base_anchor\": cables has 6 entries"),
+    ("[set]\n'platform.mass' = 20.0\n[vary]\n'platform.mass.x' " + N, "platform.mass is a number"),
 ])
 def test_every_spec_error_names_its_field(tmp_path, text, expected):
     header = "".join(line for key, line in [("runs", "runs = 5\n"), ("dt", "duration = 0.1\n")]
@@ -137,6 +140,20 @@ def test_a_draw_depends_on_the_seed_the_draw_and_the_field_alone(tmp_path):
     assert len(set(masses)) == 50 and 14.0 <= min(masses) and max(masses) <= 16.0
     other_seed = spec_of("seed = 1\n[vary]\n'platform.mass' = { uniform = [14.0, 16.0] }", tmp_path)
     assert other_seed.values(0) != one.values(0)
+
+
+def test_set_fixes_fields_of_every_draw(tmp_path):
+    spec = spec_of("runs = 2\n[set]\nname = 'heavier'\n'platform.mass' = 20.0\n'control.kp' = [50.0, 50.0, "
+                   "50.0, 60.0, 60.0, 60.0]\n[vary]\n'control.kp.2' = { uniform = [40.0, 45.0] }", tmp_path)
+    base = spec.base_config()
+    assert (base.robot.name, base.robot.params[0]) == ("heavier", 20.0)
+    for draw in range(2):
+        cfg = spec.config(draw)
+        assert cfg.robot.params[0] == 20.0
+        assert cfg.gains.kp.tolist() == [50.0, 50.0, spec.values(draw)["control.kp.2"], 60.0, 60.0, 60.0]
+    assert spec.describe()["set"]["platform.mass"] == 20.0
+    assert spec.digest() != spec_of("runs = 2\n[vary]\n'control.kp.2' = { uniform = [40.0, 45.0] }",
+                                    tmp_path).digest()
 
 
 def test_also_sets_more_fields_to_the_same_value(tmp_path):

@@ -7,7 +7,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from cablesim import config
 from cablesim.cli import common, simulate
 from cablesim.experiments import figures
 from cablesim.experiments import sweep as experiment
@@ -59,9 +58,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"\ncablesim: {kept:,} of {spec.total_runs:,} runs are done and kept; the same command "
                   "goes on from there", file=sys.stderr)
         raise
-    provenance = common.provenance(args, base_config(spec), seed=spec.seed, spec_digest=spec.digest())
+    provenance = common.provenance(args, spec.base_config(), seed=spec.seed, spec_digest=spec.digest())
     summary = experiment.summarise(result)
-    with common.results_folder(args, base_config(spec), inputs, provenance) as out:
+    with common.results_folder(args, spec.base_config(), inputs, provenance) as out:
         names = [path.name for path in figures.sweep_figures(result, out)]
         names = experiment.write_results(out, result, summary, provenance, names) + names
     experiment.Checkpoint(target, spec.digest()).remove()
@@ -71,10 +70,6 @@ def run(args: argparse.Namespace) -> int:
               f"{result.computed:,}", file=sys.stderr)
     print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
-
-
-def base_config(spec: SweepSpec) -> config.RobotConfig:
-    return config.load(spec.robot)
 
 
 def table(summary: dict) -> str:

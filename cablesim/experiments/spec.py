@@ -8,6 +8,8 @@ A spec is a TOML file (``docs/sweeps.md`` documents every key)::
     runs = 1000                       # draws; every controller runs every draw
     seed = 1
     duration = 10.0                   # s (default: the trajectory's)
+    [set]                             # fields every draw shares (any value): the scenario
+    "sensors.kind" = "pose"
     [vary]                            # any numeric field of the robot file, by its dotted path
     "platform.mass" = { normal = [15.0, 2.0] }
     "cables.0.base_anchor.2" = { uniform = [2.995, 3.005] }
@@ -21,8 +23,9 @@ distribution that makes no sense (negative standard deviation, uniform low > hig
 any draw that makes an invalid robot file (a mass drawn below zero), each in the robot
 file reader's own words.
 
-Draw ``d`` is a robot file: the robot's TOML data with every varied field set to a value
-drawn by a generator seeded with ``SeedSequence(seed, spawn_key=(d, crc32(path)))``. A
+Draw ``d`` is a robot file: the robot's TOML data with the fields of ``[set]`` replaced and
+every varied field set to a value drawn by a generator seeded with
+``SeedSequence(seed, spawn_key=(d, crc32(path)))``. A
 value therefore depends on the seed, the draw and the field alone: not on the worker
 that runs it, the order, the other fields varied or the number of runs. Every controller
 runs every draw (run ``k`` is draw ``k // len(controllers)`` of controller
@@ -50,7 +53,7 @@ from cablesim.controllers import CONTROLLERS
 
 # The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
 ESTIMATES = ("table1", "table2")
-TOP_LEVEL_KEYS = ("robot", "controllers", "estimate", "runs", "seed", "duration", "dt", "vary",
+TOP_LEVEL_KEYS = ("robot", "controllers", "estimate", "runs", "seed", "duration", "dt", "set", "vary",
                   "fail_if_above")
 # Each distribution: its parameters, as a person writes them.
 DISTRIBUTIONS = {
@@ -112,7 +115,7 @@ class SweepSpec:
 
     source: str  # the spec file, for messages
     robot: str  # as the spec names it: a built-in name or the robot file's absolute path
-    robot_data: dict[str, Any]  # the robot file's TOML data
+    robot_data: dict[str, Any]  # the robot file's TOML data, with [set] applied
     controllers: tuple[str, ...]
     estimate: str
     runs: int  # draws
@@ -121,6 +124,7 @@ class SweepSpec:
     dt: float
     vary: tuple[Variation, ...]
     fail_if_above: tuple[tuple[str, float], ...]
+    fixed: dict[str, Any]  # [set] as the spec gives it
 
     @property
     def total_runs(self) -> int:
@@ -144,6 +148,10 @@ class SweepSpec:
                 assert problem is None, problem  # the spec was read only if every path could be set
         return data
 
+    def base_config(self) -> config.RobotConfig:
+        """The robot every draw starts from: the robot file with [set] applied."""
+        return robot_config(self.robot_data, f"{self.source}, robot with [set]")
+
     def config(self, draw: int) -> config.RobotConfig:
         """The validated robot of a draw; RobotFileError if the draw makes it invalid."""
         return robot_config(self.robot_file(draw), f"{self.source}, draw {draw}")
@@ -165,6 +173,7 @@ class SweepSpec:
         return {
             "robot": self.robot, "controllers": list(self.controllers), "estimate": self.estimate,
             "runs": self.runs, "seed": self.seed, "duration_s": self.duration, "dt_s": self.dt,
+            "set": self.fixed,
             "vary": {v.path: {v.distribution: list(v.parameters)} | ({"also": list(v.also)} if v.also else {})
                      for v in self.vary},
             "fail_if_above": dict(self.fail_if_above), "digest": self.digest(),
@@ -196,6 +205,8 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
     problems: list[str] = []
     _unknown(problems, data, "", TOP_LEVEL_KEYS)
     robot, robot_data = _robot(problems, data.get("robot", "default"), folder)
+    if robot_data is not None:
+        robot_data = _fixed(problems, data.get("set", {}), robot_data)
     controllers = _controllers(problems, data.get("controllers", ["adaptive"]))
     estimate = data.get("estimate", "table2")
     if estimate not in ESTIMATES:
@@ -207,7 +218,8 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
         try:
             base = robot_config(robot_data, f"robot {robot}")
         except config.RobotFileError as error:
-            problems += [f"robot: {p}" for p in error.problems]
+            label = "robot with [set]" if data.get("set") else "robot"
+            problems += [f"{label}: {p}" for p in error.problems]
     duration = _positive(problems, data, "duration", None if base is None else base.trajectory.duration)
     dt = _positive(problems, data, "dt", 1e-3)
     if duration is not None and dt is not None:
@@ -221,7 +233,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
     assert robot_data is not None and runs is not None and seed is not None
     assert duration is not None and dt is not None
     spec = SweepSpec(source, robot, robot_data, controllers, estimate, runs, seed, duration, dt,
-                     vary, thresholds)
+                     vary, thresholds, data.get("set", {}))
     _check_draws(spec)
     return spec
 
@@ -372,9 +384,28 @@ def _distribution(problems: list[str], where: str, paths: list[str], entry: obje
     return Variation(paths[0], kind, values, tuple(paths[1:]))
 
 
-def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: float) -> str | None:
+def _fixed(problems: list[str], table: object, robot_data: dict[str, Any]) -> dict[str, Any] | None:
+    """The robot file's data with the fields of [set] replaced (any TOML value: the
+    scenario every draw shares), or None with the problems."""
+    if not isinstance(table, dict):
+        problems.append(f"set: expected a table of field = value, got {table!r}")
+        return None
+    data = copy.deepcopy(robot_data)
+    found = []
+    for raw_path, value in table.items():
+        path = _canonical_path(raw_path)
+        if not all(path.split(".")):
+            found.append(f"set.{json.dumps(raw_path, ensure_ascii=False)}: {raw_path!r} is no field path")
+        elif problem := _set(data, _keys(path), value, numeric=False):
+            found.append(f"set.{json.dumps(raw_path, ensure_ascii=False)}: {problem}")
+    problems += found
+    return None if found else data
+
+
+def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: Any, numeric: bool = True) -> str | None:
     """Set the field at ``keys`` of a robot file's data to ``value``; a table the file
-    leaves out (a section with its defaults) is created. The problem, if it cannot be."""
+    leaves out (a section with its defaults) is created. A ``numeric`` field must be a
+    number where the file has it. The problem, if it cannot be set."""
     node: Any = data
     for depth, key in enumerate(keys):
         here = ".".join(str(k) for k in keys[:depth]) or "the robot file"
@@ -383,7 +414,7 @@ def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: float) -> str
             if isinstance(key, int):
                 return f"{here} is a table, not a list: it has no entry {key}"
             if last:
-                if key in node and not _number(node[key]):
+                if numeric and key in node and not _number(node[key]):
                     return _not_a_number(".".join(map(str, keys)), node[key])
                 node[key] = value
                 return None
@@ -394,7 +425,7 @@ def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: float) -> str
             if key >= len(node):
                 return f"{here} has {len(node)} entries (0 to {len(node) - 1}), not {key}"
             if last:
-                if not _number(node[key]):
+                if numeric and not _number(node[key]):
                     return _not_a_number(".".join(map(str, keys)), node[key])
                 node[key] = value
                 return None
