@@ -152,8 +152,26 @@ class CableRobot:
         return fn(q, self.platform_anchors, self.base_anchors)
 
     def cable_lengths(self, q: ArrayLike) -> np.ndarray:
-        """|l_i|: (n,) or (N, n)."""
-        return np.linalg.norm(self.cable_vectors(q), axis=-1)
+        """|l_i| (m): (n,) or (N, n)."""
+        (q,) = self._states(q=q)
+        fn = _pick(_kin.cable_lengths, _kin.cable_lengths_batch, q)
+        return fn(q, self.platform_anchors, self.base_anchors)[..., 0]
+
+    def cable_velocities(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
+        """l̇_i (m/s), the rate at which each cable pays out: (n,) or (N, n).
+
+        Virtual work makes this −Kᵀ q̇ with the generalised structure matrix K.
+        """
+        q, qd = self._states(q=q, qd=qd)
+        fn = _pick(_kin.cable_length_rates, _kin.cable_length_rates_batch, q)
+        try:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rates = fn(q, qd, self.platform_anchors, self.base_anchors)[..., 0]
+        except ZeroDivisionError:  # the single-state kernel divides by a zero cable length
+            rates = np.full(1, np.nan)
+        if not np.all(np.isfinite(rates)):
+            self._zero_length(q)
+        return rates
 
     # --------------------------------------------------------------- dynamics
     def structure_matrix(self, q: ArrayLike) -> np.ndarray:
@@ -174,12 +192,15 @@ class CableRobot:
         except ZeroDivisionError:  # the single-state kernel divides by a zero cable length
             structure = np.full(1, np.nan)
         if not np.all(np.isfinite(structure)):
-            cable = int(np.argmin(np.min(self.cable_lengths(q).reshape(-1, self.n_cables), axis=0)))
-            raise ValueError(
-                f"cable {cable} has zero length at this pose: its platform anchor sits on its "
-                "base anchor and its direction is undefined"
-            )
+            self._zero_length(q)
         return structure
+
+    def _zero_length(self, q: np.ndarray) -> None:
+        cable = int(np.argmin(np.min(self.cable_lengths(q).reshape(-1, self.n_cables), axis=0)))
+        raise ValueError(
+            f"cable {cable} has zero length at this pose: its platform anchor sits on its "
+            "base anchor and its direction is undefined"
+        )
 
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
+import sympy as sp
+
 from derive import model
 from derive.codegen import CABLES, PARAMS, SCALAR, STATE, Argument, Function, render_module
 
@@ -57,6 +59,11 @@ KINEMATICS = [
              model.omega),
     Function("cable_vectors", "l_i = b_i − c − R a_i, from platform anchor to base anchor (eq. 1).",
              GEOMETRY, model.cable_vector, per_cable=True, cable_layout="rows"),
+    Function("cable_lengths", "|l_i|, the straight length of each cable (m).",
+             GEOMETRY, sp.Matrix([model.cable_length]), per_cable=True, cable_layout="rows"),
+    Function("cable_length_rates", "l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).",
+             (POSE, VELOCITY, PLATFORM_ANCHORS, BASE_ANCHORS), model.cable_length_rate,
+             per_cable=True, cable_layout="rows"),
     Function("cable_unit_vectors", "e_i = l_i / |l_i|, the direction a tension pulls (eq. 2).",
              GEOMETRY, model.cable_unit, per_cable=True, cable_layout="rows"),
 ]

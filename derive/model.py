@@ -82,6 +82,9 @@ inertia = inertia_tensor(rho)
 cable_vector = anchor_base - position - rotation * anchor_platform
 cable_length = sp.sqrt(cable_vector.dot(cable_vector))
 cable_unit = cable_vector / cable_length
+# l̇ by the chain rule along q̇; tests/test_kinematics.py checks it against −Kᵀ q̇ (virtual
+# work), which is derived independently through P(Θ).
+cable_length_rate = time_derivative(sp.Matrix([cable_length]))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,10 @@ __all__ = [
     "angular_velocity_batch",
     "cable_vectors",
     "cable_vectors_batch",
+    "cable_lengths",
+    "cable_lengths_batch",
+    "cable_length_rates",
+    "cable_length_rates_batch",
     "cable_unit_vectors",
     "cable_unit_vectors_batch",
 ]
@@ -410,6 +414,262 @@ def cable_vectors_batch(
     out[:, :, 0] = _out0
     out[:, :, 1] = _out1
     out[:, :, 2] = _out2
+    return out
+
+
+def cable_lengths(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """|l_i|, the straight length of each cable (m).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 50
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t1 = math.sin(q3)
+    _t2 = math.cos(q4)
+    _t3 = math.cos(q3)
+    _t4 = math.sin(q5)
+    _t6 = math.cos(q5)
+    _t7 = _t3*_t6
+    _t8 = _t1*_t4
+    _t9 = _t1*_t6
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        _t5 = _t2*a0
+        out[i, 0] = math.sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)**2 + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)**2 + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)**2)
+    return out
+
+
+def cable_lengths_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """|l_i|, the straight length of each cable (m).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 50
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    _t0 = numpy.sin(q4)
+    _t1 = numpy.sin(q3)
+    _t2 = numpy.cos(q4)
+    _t3 = numpy.cos(q3)
+    _t4 = numpy.sin(q5)
+    _t5 = _t2*a0
+    _t6 = numpy.cos(q5)
+    _t7 = _t3*_t6
+    _t8 = _t1*_t4
+    _t9 = _t1*_t6
+    _out0 = numpy.sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)**2 + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)**2 + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)**2)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
+def cable_length_rates(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 139
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    _t0 = math.sin(q4)
+    _t1 = math.sin(q3)
+    _t2 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t8 = math.sin(q5)
+    _t10 = math.cos(q5)
+    _t11 = _t10*_t4
+    _t12 = _t1*_t8
+    _t13 = _t0*_t12 + _t11
+    _t14 = _t1*_t10
+    _t15 = -_t0*_t4*_t8 + _t14
+    _t16 = -_t15
+    _t20 = _t0*_t11 + _t12
+    _t22 = _t4*_t8
+    _t23 = _t0*_t14 - _t22
+    _t30 = -_t13
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        _t3 = _t2*a1
+        _t5 = _t2*a2
+        _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2
+        _t7 = -_t6
+        _t9 = _t2*a0
+        _t17 = _t13*a1 + _t16*a2 + _t8*_t9 - b1 + q1
+        _t18 = -_t17
+        _t19 = _t10*_t9
+        _t21 = _t20*a2
+        _t24 = _t23*a1
+        _t25 = _t19 + _t21 + _t24 - b0 + q0
+        _t26 = -_t25
+        _t27 = 1/math.sqrt(_t18**2 + _t26**2 + _t7**2)
+        _t28 = (1/2)*_t18
+        _t29 = 2*a2
+        _t31 = 2*a1
+        _t32 = (1/2)*_t26
+        _t33 = (1/2)*_t7
+        _t34 = 2*_t3
+        _t35 = 2*_t5
+        out[i, 0] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31))
+    return out
+
+
+def cable_length_rates_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 139
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    qd0 = qd[:, 0, None]
+    qd1 = qd[:, 1, None]
+    qd2 = qd[:, 2, None]
+    qd3 = qd[:, 3, None]
+    qd4 = qd[:, 4, None]
+    qd5 = qd[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    _t0 = numpy.sin(q4)
+    _t1 = numpy.sin(q3)
+    _t2 = numpy.cos(q4)
+    _t3 = _t2*a1
+    _t4 = numpy.cos(q3)
+    _t5 = _t2*a2
+    _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2
+    _t7 = -_t6
+    _t8 = numpy.sin(q5)
+    _t9 = _t2*a0
+    _t10 = numpy.cos(q5)
+    _t11 = _t10*_t4
+    _t12 = _t1*_t8
+    _t13 = _t0*_t12 + _t11
+    _t14 = _t1*_t10
+    _t15 = -_t0*_t4*_t8 + _t14
+    _t16 = -_t15
+    _t17 = _t13*a1 + _t16*a2 + _t8*_t9 - b1 + q1
+    _t18 = -_t17
+    _t19 = _t10*_t9
+    _t20 = _t0*_t11 + _t12
+    _t21 = _t20*a2
+    _t22 = _t4*_t8
+    _t23 = _t0*_t14 - _t22
+    _t24 = _t23*a1
+    _t25 = _t19 + _t21 + _t24 - b0 + q0
+    _t26 = -_t25
+    _t27 = 1/numpy.sqrt(_t18**2 + _t26**2 + _t7**2)
+    _t28 = (1/2)*_t18
+    _t29 = 2*a2
+    _t30 = -_t13
+    _t31 = 2*a1
+    _t32 = (1/2)*_t26
+    _t33 = (1/2)*_t7
+    _t34 = 2*_t3
+    _t35 = 2*_t5
+    _out0 = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31))
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
     return out
 
 

@@ -58,6 +58,11 @@ SPEC = [
     Spec(kinematics, "euler_rate_matrix_dot", model.euler_rate_dot, ("q", "qd")),
     Spec(kinematics, "angular_velocity", model.omega, ("q", "qd")),
     Spec(kinematics, "cable_vectors", model.cable_vector, GEOMETRY, "rows"),
+    Spec(kinematics, "cable_lengths", sp.Matrix([model.cable_vector.norm()]), GEOMETRY, "rows"),
+    Spec(kinematics, "cable_length_rates",
+         sp.Matrix([model.cable_vector.dot(model.time_derivative(model.cable_vector))
+                    / model.cable_vector.norm()]),
+         ("q", "qd", *CABLES), "rows"),
     Spec(kinematics, "cable_unit_vectors", model.cable_unit, GEOMETRY, "rows"),
     Spec(dynamics, "structure_matrix", G.structure_column, GEOMETRY, "columns"),
     Spec(dynamics, "mass_matrix", G.mass_matrix, ("q", "params")),

@@ -47,6 +47,7 @@ def _calls(robot: CableRobot, q, qd, qdd, batched: bool):
         "rotation_matrix": (robot.rotation_matrix(q), (3, 3)),
         "cable_vectors": (robot.cable_vectors(q), (n, 3)),
         "cable_lengths": (robot.cable_lengths(q), (n,)),
+        "cable_velocities": (robot.cable_velocities(q, qd), (n,)),
         "structure_matrix": (robot.structure_matrix(q), (6, n)),
         "mass_matrix": (robot.mass_matrix(q), (6, 6)),
         "coriolis_vector": (robot.coriolis_vector(q, qd), (6,)),
