@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("dynamics", "tensions", "sim", "workspace")
+SECTIONS = ("dynamics", "tensions", "sim", "workspace", "kinematics")
 
 
 def main(argv: list[str] | None = None) -> int:

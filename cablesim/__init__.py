@@ -5,15 +5,18 @@ The dynamics are derived symbolically (``derive/``) and emitted as NumPy code
 """
 
 from cablesim.config import RobotFileError, load, load_robot, robot_names
+from cablesim.kinematics import KinematicsResult, forward_kinematics
 from cablesim.robot import CableRobot, inertia_matrix
 from cablesim.tensions import TensionResult, distribute_tensions, distribute_tensions_batch
 
 __all__ = [
     "CableRobot",
+    "KinematicsResult",
     "RobotFileError",
     "TensionResult",
     "distribute_tensions",
     "distribute_tensions_batch",
+    "forward_kinematics",
     "inertia_matrix",
     "load",
     "load_robot",

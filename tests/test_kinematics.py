@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cablesim import CableRobot
+from cablesim import CableRobot, forward_kinematics, load_robot, robot_names
+from cablesim.kinematics import canonical_angles
+from cablesim.workspace import capacity_margin_batch, default_bounds
 
 
 @pytest.fixture(params=[6, 8], ids=["n6", "n8"])
@@ -43,3 +45,131 @@ def test_zero_length_cable_has_no_rate(sample):
         robot.cable_velocities(q, np.ones(6))
     with pytest.raises(ValueError, match="cable 2 has zero length"):
         robot.cable_velocities(q[None], np.ones((1, 6)))
+
+
+# ------------------------------------------------------------ forward kinematics
+def feasible_poses(robot: CableRobot, rng, count: int, tilt: float = 0.35) -> np.ndarray:
+    """Random poses of the wrench-feasible workspace: positions in the workspace box,
+    each angle within ±tilt rad, kept where the cables can hold the platform's weight."""
+    box = np.array(default_bounds(robot))
+    candidates = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (40 * count, 3)),
+                                  rng.uniform(-tilt, tilt, (40 * count, 3))])
+    poses = candidates[capacity_margin_batch(robot, candidates) >= 0][:count]
+    assert len(poses) == count
+    return poses
+
+
+def rms(robot: CableRobot, q: np.ndarray, lengths: np.ndarray, ref) -> float:
+    """The length residual from the NumPy reference geometry, not the code under test."""
+    return float(np.sqrt(np.mean((ref.cable_lengths(q, robot.platform_anchors, robot.base_anchors)
+                                  - lengths) ** 2)))
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_exact_lengths_give_the_pose_over_the_wrench_feasible_workspace(name, rng, ref):
+    robot = load_robot(name)
+    poses = feasible_poses(robot, rng, 200)
+    lengths = np.array([ref.cable_lengths(q, robot.platform_anchors, robot.base_anchors) for q in poses])
+    result = forward_kinematics(robot, lengths, warm_start=False)  # every pose from cold
+    assert np.all(result.converged)
+    np.testing.assert_allclose(result.q[:, :3], poses[:, :3], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(result.q[:, 3:], poses[:, 3:], rtol=0, atol=1e-9)
+    assert np.all(result.residual < 1e-12)
+    single = forward_kinematics(robot, lengths[0])
+    assert single.converged is True and isinstance(single.iterations, int)
+    np.testing.assert_allclose(single.q, poses[0], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_a_trajectory_is_warm_started_from_the_previous_pose(name):
+    """A 1 cm-step circle low in the box; on the default robot 15 % of it is outside the
+    static workspace (which the tracking must survive: the robot may be moving there)."""
+    robot = load_robot(name)
+    box = np.array(default_bounds(robot))
+    centre = box.mean(axis=1) - [0.0, 0.0, 0.25 * (box[2, 1] - box[2, 0])]
+    t = np.linspace(0.0, 10.0, 1001)
+    path = np.column_stack([centre[0] + 0.3 * np.cos(t), centre[1] + 0.3 * np.sin(t),
+                            centre[2] + 0.1 * np.sin(2 * t), 0.1 * np.sin(3 * t),
+                            0.1 * np.sin(2 * t), 0.2 * np.sin(t)])
+    lengths = robot.cable_lengths(path)
+    warm = forward_kinematics(robot, lengths)
+    assert np.all(warm.converged)
+    np.testing.assert_allclose(warm.q, path, rtol=0, atol=1e-9)
+    cold = forward_kinematics(robot, lengths, warm_start=False)
+    assert np.mean(warm.iterations) < np.mean(cold.iterations) - 1
+
+
+def test_initial_guesses_single_and_per_pose(ref):
+    robot = load_robot("default")
+    poses = np.array([[0.1, 0.0, 1.0, 0.05, 0.0, 0.1], [0.2, -0.1, 1.2, 0.0, 0.1, -0.1]])
+    lengths = robot.cable_lengths(poses)
+    for guess in (poses[0] + 0.01, poses + 0.01):
+        result = forward_kinematics(robot, lengths, initial_guess=guess)
+        np.testing.assert_allclose(result.q, poses, rtol=0, atol=1e-9)
+    # A start in another assembly mode's basin falls back to the cold start.
+    far = forward_kinematics(robot, lengths[0], initial_guess=[2.0, 2.0, 2.9, 2.5, 1.0, 2.0])
+    np.testing.assert_allclose(far.q, poses[0], rtol=0, atol=1e-9)
+
+
+def test_inconsistent_lengths_of_a_redundant_robot_are_flagged_with_their_residual(rng, ref):
+    robot = load_robot("suspended8")
+    poses = feasible_poses(robot, rng, 20)
+    lengths = robot.cable_lengths(poses)
+    lengths[:, 3] += 0.01  # one encoder 1 cm off: no pose has these lengths
+    result = forward_kinematics(robot, lengths)
+    assert not np.any(result.converged)
+    for q, measured, residual in zip(result.q, lengths, result.residual, strict=True):
+        assert residual == pytest.approx(rms(robot, q, measured, ref), rel=1e-9)
+        # Least squares spreads the error: e √(1 − h) / √n with the cable's leverage h < 1.
+        assert 1e-4 < residual < 0.01 / np.sqrt(8)
+    # The same error accepted as noise: the least-squares pose, close to the true one.
+    tolerant = forward_kinematics(robot, lengths, max_residual=0.01)
+    assert np.all(tolerant.converged)
+    assert np.max(np.abs(tolerant.q[:, :3] - poses[:, :3])) < 0.02
+
+
+@pytest.mark.parametrize("name", robot_names())
+@pytest.mark.parametrize("case", ["too short", "one too long"])
+def test_lengths_no_pose_produces_are_not_converged(name, case, ref):
+    robot = load_robot(name)
+    home = np.array([0.1, 0.0, 1.2, 0.0, 0.0, 0.0])
+    lengths = robot.cable_lengths(home)
+    if case == "too short":
+        lengths *= 0.05
+    else:
+        # |l_0 − l_j| ≤ |b_0 − b_j| + |a_0 − a_j| for every j (triangle inequality): break it.
+        a, b = robot.platform_anchors, robot.base_anchors
+        reach = np.linalg.norm(b - b[0], axis=1) + np.linalg.norm(a - a[0], axis=1)
+        lengths[0] = np.max(lengths + reach) + 1.0
+    result = forward_kinematics(robot, lengths)
+    assert result.converged is False
+    assert result.residual == pytest.approx(rms(robot, result.q, lengths, ref), rel=1e-9)
+    assert result.residual > 0.01
+
+
+def test_angles_come_back_canonical_and_the_same_rotation(sample, ref):
+    q = sample.pose(200)
+    q[:, 3:] = sample.rng.uniform(-7.0, 7.0, (200, 3))
+    canonical = canonical_angles(q)
+    assert np.all(np.abs(canonical[:, 4]) <= np.pi / 2)
+    assert np.all((canonical[:, [3, 5]] > -np.pi) & (canonical[:, [3, 5]] <= np.pi))
+    for original, mapped in zip(q, canonical, strict=True):
+        np.testing.assert_allclose(ref.rotation(mapped), ref.rotation(original), atol=1e-12)
+        np.testing.assert_array_equal(mapped[:3], original[:3])
+
+
+def test_bad_input_is_named():
+    robot = load_robot("default")
+    lengths = robot.cable_lengths(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
+    with pytest.raises(ValueError, match=r"lengths must have shape \(6,\) or \(N, 6\)"):
+        forward_kinematics(robot, lengths[:5])
+    with pytest.raises(ValueError, match="lengths must be finite"):
+        forward_kinematics(robot, np.full(6, np.nan))
+    with pytest.raises(ValueError, match=r"lengths must be ≥ 0 \(m\), but lengths\[2\] = -1.0"):
+        forward_kinematics(robot, [1, 1, -1, 1, 1, 1])
+    with pytest.raises(ValueError, match="max_residual must be a positive number"):
+        forward_kinematics(robot, lengths, max_residual=0.0)
+    with pytest.raises(ValueError, match=r"initial_guess must have shape \(6,\) or \(3, 6\)"):
+        forward_kinematics(robot, np.tile(lengths, (3, 1)), initial_guess=np.zeros((2, 6)))
+    with pytest.raises(ValueError, match=r"initial_guess must have shape \(6,\) or \(N, 6\)"):
+        forward_kinematics(robot, lengths, initial_guess=np.zeros(5))
