@@ -4,6 +4,7 @@ The dynamics are derived symbolically (``derive/``) and emitted as NumPy code
 (``cablesim.generated``); nothing here imports SymPy.
 """
 
+from cablesim.calibration import CalibrationResult, calibrate
 from cablesim.config import RobotFileError, load, load_robot, robot_names
 from cablesim.kinematics import KinematicsResult, forward_kinematics
 from cablesim.robot import CableRobot, inertia_matrix
@@ -11,9 +12,11 @@ from cablesim.tensions import TensionResult, distribute_tensions, distribute_ten
 
 __all__ = [
     "CableRobot",
+    "CalibrationResult",
     "KinematicsResult",
     "RobotFileError",
     "TensionResult",
+    "calibrate",
     "distribute_tensions",
     "distribute_tensions_batch",
     "forward_kinematics",
