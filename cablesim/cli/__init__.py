@@ -14,9 +14,9 @@ import sys
 from collections.abc import Sequence
 
 from cablesim import __version__
-from cablesim.cli import check, common, reproduce, robots, simulate, workspace
+from cablesim.cli import check, common, reproduce, robots, show, simulate, workspace
 
-COMMANDS = (reproduce, simulate, workspace, check, robots)
+COMMANDS = (reproduce, simulate, workspace, show, check, robots)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -33,6 +33,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --controller adaptive --estimate table2 --out run1\n"
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
+        "  cablesim show --robot suspended8 --pose 0.2,0,1.5,0,0,10 --out view\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
         "  cablesim COMMAND --help     (the options of one command)",

@@ -1,0 +1,57 @@
+"""`cablesim show`: the robot at a pose as a 3-D figure, with its cable lengths."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from cablesim.cli import common
+from cablesim.output import atomic_directory
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser("show", help="draw the robot at a pose: frame, anchors, cables, platform",
+                            description="Draw the robot at one pose, from the side and from above, "
+                            "with its cable lengths; write the figure and summary.json.")
+    common.add_robot_option(p)
+    p.add_argument("--pose", default=None, metavar="x,y,z,θ1,θ2,θ3",
+                   help="platform pose: position in m, angles in degrees (default: the start of "
+                   "the robot file's trajectory)")
+    common.add_out_option(p)
+    p.set_defaults(run=run)
+
+
+def pose_option(text: str) -> np.ndarray:
+    """--pose x,y,z,θ1,θ2,θ3 (m, degrees) as q (m, rad)."""
+    values = common.angles_deg("--pose", text, count=6)
+    return np.array([*values[:3], *(math.radians(v) for v in values[3:])])
+
+
+def run(args: argparse.Namespace) -> int:
+    from cablesim.scene import draw_robot
+    from cablesim.workspace import capacity_margin
+
+    cfg, inputs = common.load_robot(args)
+    robot = cfg.robot
+    q = pose_option(args.pose) if args.pose is not None else cfg.trajectory.evaluate(0.0)[0]
+    lengths = robot.cable_lengths(q)
+    margin = capacity_margin(robot, q, cfg.wrench_min, cfg.wrench_max)
+    provenance = common.provenance(args, cfg, seed=None)
+    with atomic_directory(args.out, provenance, inputs) as out:
+        figure = draw_robot(robot, q, out / "robot.png")
+        common.write_json(out / "summary.json", {
+            "provenance": provenance,
+            "robot": robot.describe() | {"source": cfg.source},
+            "pose": {"position_m": q[:3].tolist(), "angles_deg": np.degrees(q[3:]).tolist()},
+            "cable_lengths_m": lengths.tolist(),
+            "capacity_margin_N": margin if math.isfinite(margin) else None,
+            "figures": [figure.name],
+        })
+    for i, length in enumerate(lengths):
+        print(f"l{i + 1} = {length:.6f} m")
+    state = "inside" if margin >= 0 else "outside"
+    print(f"capacity margin {margin:.4g} N: {state} the wrench-feasible workspace")
+    print(f"Wrote {args.out}/: robot.png, summary.json")
+    return 0

@@ -1,0 +1,126 @@
+"""3-D drawings of a robot at a pose: frame, anchors, cables with their lengths, platform.
+
+Figures use matplotlib's Agg canvas directly (no pyplot, no global backend switch), so
+they render headless and leave an interactive session alone.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.robot import CableRobot
+
+__all__ = ["draw_robot"]
+
+# (elevation, azimuth) of the two views (degrees): one from the side and above, one from
+# straight above.
+VIEWS = ((22.0, -58.0), (90.0, -90.0))
+CABLE_COLOUR = "tab:orange"
+BASE_COLOUR = "navy"
+PLATFORM_COLOUR = "tab:green"
+
+
+def _platform_faces(points: np.ndarray) -> list[np.ndarray]:
+    """Polygons of the convex hull of the platform anchors (one polygon when they are coplanar)."""
+    centre = points.mean(axis=0)
+    _, singular, basis = np.linalg.svd(points - centre)
+    if singular.size < 3 or singular[2] < 1e-9 * singular[0]:
+        flat = (points - centre) @ basis[:2].T
+        order = np.argsort(np.arctan2(flat[:, 1], flat[:, 0]))
+        return [points[order]]
+    from scipy.spatial import ConvexHull
+
+    return [points[simplex] for simplex in ConvexHull(points).simplices]
+
+
+def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
+    """The 12 edges of the box spanned by the base anchors and the floor z = 0."""
+    low = np.minimum(robot.base_anchors.min(axis=0), [np.inf, np.inf, 0.0])
+    high = robot.base_anchors.max(axis=0)
+    corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
+                        for z in (low[2], high[2])])
+    return [corners[[i, j]] for i in range(8) for j in range(i + 1, 8)
+            if np.count_nonzero(corners[i] != corners[j]) == 1]
+
+
+def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool) -> None:
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    rotation = robot.rotation_matrix(q)
+    platform = q[:3] + robot.platform_anchors @ rotation.T  # world positions of the a_i
+    base = robot.base_anchors
+    for k, edge in enumerate(_frame_edges(robot)):
+        ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+    ax.add_collection3d(Poly3DCollection(_platform_faces(platform), facecolor=PLATFORM_COLOUR,
+                                         edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    for i in range(robot.n_cables):
+        ax.plot(*np.stack([platform[i], base[i]]).T, color=CABLE_COLOUR, lw=1.4,
+                label="cables" if i == 0 else None)
+        if numbered:
+            # Numbers on the cables (two thirds of the way out, where they pile up less),
+            # the lengths in the figure's table.
+            where = platform[i] + 0.65 * (base[i] - platform[i])
+            ax.text(*where, f"{i + 1}", fontsize=7, color="saddlebrown")
+    # One label per place: anchors stacked above each other (seen from above) share it.
+    places: dict[tuple[float, float, float], list[int]] = {}
+    for i, point in enumerate(base):
+        key = tuple(np.round(point if numbered else [*point[:2], 0.0], 6))
+        places.setdefault(key, []).append(i + 1)
+    for numbers in places.values():
+        point = base[numbers[0] - 1]
+        ax.text(*point, " " + ", ".join(map(str, numbers)), fontsize=7, color=BASE_COLOUR)
+    ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
+    ax.scatter(*platform.T, marker="o", s=14, color="darkgreen", depthshade=False,
+               label="platform anchors a_i")
+    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+    for axis, colour in zip(rotation.T, ("red", "green", "blue"), strict=True):  # body frame at C
+        ax.quiver(*q[:3], *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
+    points = np.vstack([base, platform, [[0.0, 0.0, 0.0]]])
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (low + high), 0.5 * float(np.max(high - low)) * 1.05
+    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+           zlim=(centre[2] - half, centre[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+    ax.set_box_aspect((1, 1, 1))
+    ax.grid(False)
+    ax.tick_params(labelsize=7)
+
+
+def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | None = None) -> Path:
+    """A PNG of the robot at pose q (6,): two views (from the side and from above) of the
+    frame (the box of the base anchors down to the floor), base anchors, cables (numbered
+    in the side view; their lengths in a table beside), the platform (the hull of its
+    anchors) and its body axes at C (x red, y green, z blue). Returns the file's path."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    pose = checks.finite_array("q", q)
+    if pose.shape != (6,):
+        raise ValueError(f"q must be one pose [x, y, z, θ1, θ2, θ3] of shape (6,), got {pose.shape}")
+    figure = Figure(figsize=(14, 6.2), dpi=110, layout="constrained")
+    FigureCanvasAgg(figure)
+    for k, (elevation, azimuth) in enumerate(VIEWS):
+        ax = figure.add_subplot(1, 2, k + 1, projection="3d")
+        ax.set_proj_type("persp" if k == 0 else "ortho")
+        _draw(ax, robot, pose, numbered=k == 0)
+        ax.view_init(elev=elevation, azim=azimuth)
+        if k == 0:
+            ax.set_title("from the side, cables numbered", fontsize=10)
+            ax.legend(loc="upper left", fontsize=8, frameon=False)
+        else:
+            ax.set_title("from above", fontsize=10)
+            ax.set_zticks([])
+            ax.set_zlabel("")
+    lengths = robot.cable_lengths(pose)
+    table = "\n".join(f"l{i + 1} = {length:.4f} m" for i, length in enumerate(lengths))
+    figure.text(0.995, 0.5, "cable lengths\n" + table, ha="right", va="center", fontsize=9,
+                family="monospace", color="saddlebrown")
+    degrees = np.degrees(pose[3:]).round(2).tolist()
+    figure.suptitle(title or f"{robot.name} at c = {pose[:3].round(3).tolist()} m, "
+                    f"Θ = {degrees}°", fontsize=11)
+    path = Path(path)
+    figure.savefig(path)
+    return path
