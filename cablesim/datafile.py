@@ -248,22 +248,26 @@ def write_run(path: str | Path, run: Run, comments: Iterable[str] = ()) -> Path:
 
 
 def record(t: ArrayLike, poses: ArrayLike | None = None, tensions: ArrayLike | None = None,
-           lengths: ArrayLike | None = None, *, noise: dict[str, float] | None = None,
+           lengths: ArrayLike | None = None, *, noise: dict[str, ArrayLike] | None = None,
            seed: int | None = None) -> Run:
     """A run from arrays, optionally with additive Gaussian noise (what a simulated
     sensor would read): ``noise`` maps "poses", "tensions" or "lengths" to a standard
-    deviation (m and rad, N, m), drawn from ``numpy.random.default_rng(seed)``."""
+    deviation, one for the group or one per column (m and rad, N, m), drawn from
+    ``numpy.random.default_rng(seed)``."""
     given = {"poses": poses, "tensions": tensions, "lengths": lengths}
     groups = {name: None if v is None else checks.finite_array(name, v) for name, v in given.items()}
     rng = np.random.default_rng(seed)
     for name, sigma in (noise or {}).items():
         if name not in groups:
             raise ValueError(f"noise keys must be poses, tensions or lengths, got {name!r}")
-        if not (isinstance(sigma, int | float) and math.isfinite(sigma) and sigma >= 0):
-            raise ValueError(f"noise[{name!r}] must be a standard deviation ≥ 0, got {sigma!r}")
         clean = groups[name]
         if clean is None:
             raise ValueError(f"noise[{name!r}] is given, but there are no {name} to add it to")
-        groups[name] = clean + sigma * rng.standard_normal(clean.shape)
+        deviation = np.asarray(sigma, dtype=float)
+        if deviation.ndim > 1 or deviation.size not in (1, clean.shape[-1]) or not (
+                np.all(np.isfinite(deviation)) and np.all(deviation >= 0)):
+            raise ValueError(f"noise[{name!r}] must be one standard deviation ≥ 0 or one per column "
+                             f"({clean.shape[-1]}), got {sigma!r}")
+        groups[name] = clean + deviation * rng.standard_normal(clean.shape)
     return Run(t=np.asarray(t, dtype=float), poses=groups["poses"], tensions=groups["tensions"],
                lengths=groups["lengths"])

@@ -112,6 +112,11 @@ def test_record_adds_seeded_noise_of_the_given_size():
     np.testing.assert_array_equal(clean.poses, 0.0)
     with pytest.raises(ValueError, match="no tensions to add it to"):
         record(t[:2], poses=np.zeros((2, 6)), noise={"tensions": 1.0})
-    with pytest.raises(ValueError, match="standard deviation ≥ 0"):
+    with pytest.raises(ValueError, match="one standard deviation ≥ 0 or one per column"):
         record(t[:2], lengths=np.zeros((2, 1)), noise={"lengths": -1.0})
+    with pytest.raises(ValueError, match=r"one per column \(6\)"):
+        record(t[:2], poses=np.zeros((2, 6)), noise={"poses": [1.0, 2.0]})
+    per_column = record(t, poses=np.zeros((t.size, 6)), noise={"poses": [0.0] * 3 + [1e-2] * 3}, seed=1)
+    np.testing.assert_array_equal(per_column.poses[:, :3], 0.0)
+    assert abs(np.std(per_column.poses[:, 3:]) - 1e-2) < 2e-4
     assert format_run(clean).splitlines()[0] == "t,x,y,z,theta1,theta2,theta3"

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from cablesim import plots
+from cablesim import datafile, plots
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, make_controller
 from cablesim.output import atomic_directory
@@ -30,7 +32,55 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "(the paper's Table 2 by default) (default: %(default)s)")
     common.add_out_option(p)
     common.add_run_options(p)
+    record = p.add_argument_group(
+        "recording", "write the run as a data file (docs/data-files.md) for calibration and "
+        "identification, as sensors would read it: seeded additive Gaussian noise")
+    record.add_argument("--record", default=None, metavar="FILE.csv",
+                        help="data file to write in the output folder: t, pose, applied tensions "
+                        "and cable lengths at every step")
+    record.add_argument("--position-noise", type=float, default=0.0, metavar="M",
+                        help="standard deviation of the recorded positions (default: %(default)s)")
+    record.add_argument("--angle-noise", type=float, default=0.0, metavar="DEG",
+                        help="standard deviation of the recorded angles (default: %(default)s)")
+    record.add_argument("--length-noise", type=float, default=0.0, metavar="M",
+                        help="standard deviation of the recorded lengths (default: %(default)s)")
+    record.add_argument("--tension-noise", type=float, default=0.0, metavar="N",
+                        help="standard deviation of the recorded tensions (default: %(default)s)")
+    record.add_argument("--seed", type=int, default=0,
+                        help="seed of the noise (default: %(default)s)")
     p.set_defaults(run=run)
+
+
+def record_name(args: argparse.Namespace) -> str | None:
+    """The file name of --record, checked before the run; the noise options with it."""
+    noise = {"--position-noise": args.position_noise, "--angle-noise": args.angle_noise,
+             "--length-noise": args.length_noise, "--tension-noise": args.tension_noise}
+    for option, value in noise.items():
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{option} must be a standard deviation ≥ 0, got {value}")
+    if args.record is None:
+        given = [option for option, value in noise.items() if value]
+        if given:
+            raise ValueError(f"{', '.join(given)} only apply to a recording: add --record FILE.csv")
+        return None
+    name = Path(args.record).name
+    if name != args.record or not name.endswith(".csv") or name.startswith("."):
+        raise ValueError(f"--record must be a plain file name ending in .csv (it is written inside "
+                         f"the output folder, beside the run's other files), got {args.record!r}")
+    return name
+
+
+def recorded(cfg, result: SimulationResult, args: argparse.Namespace) -> datafile.Run:
+    """What the sensors read during the run: the pose, the tensions the plant applied
+    (the command clipped to the limits) and the cable lengths, with the noise asked for."""
+    robot = cfg.robot
+    applied = np.clip(result.tensions, robot.tension_min, robot.tension_max)
+    angle = math.radians(args.angle_noise)
+    return datafile.record(
+        result.times, poses=result.q, tensions=applied, lengths=robot.cable_lengths(result.q),
+        noise={"poses": [args.position_noise] * 3 + [angle] * 3, "lengths": args.length_noise,
+               "tensions": args.tension_noise},
+        seed=args.seed)
 
 
 def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
@@ -50,9 +100,11 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
 
 def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
+    record = record_name(args)
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = run_one(cfg, args.controller, args.estimate, args, key)
-    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=None)
+    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt,
+                                   seed=args.seed if record else None)
     with atomic_directory(args.out, provenance, inputs) as out:
         np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
@@ -64,6 +116,13 @@ def run(args: argparse.Namespace) -> int:
             plots.estimates(result, cfg.robot.params, out / "estimates.png", title),
         ]
         common.write_run_summary(out, provenance, cfg, args.dt, {key: result.summary()}, figures)
+        written = [f.name for f in figures] + [f"{key}.npz", "summary.json"]
+        if record:
+            datafile.write_run(out / record, recorded(cfg, result, args), comments=[
+                f"{provenance['command']}", f"robot: {cfg.source}",
+                f"noise (1σ): positions {args.position_noise} m, angles {args.angle_noise} deg, "
+                f"lengths {args.length_noise} m, tensions {args.tension_noise} N; seed {args.seed}"])
+            written.append(record)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: {', '.join(f.name for f in figures)}, {key}.npz, summary.json")
+    print(f"Wrote {args.out}/: {', '.join(written)}")
     return 0

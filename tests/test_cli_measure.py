@@ -1,0 +1,84 @@
+"""The commands of measured robots: show, simulate --record, calibrate."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from cablesim import forward_kinematics, load_robot
+from cablesim.cli import main
+from cablesim.datafile import read_run
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def assert_png(path):
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, path
+
+
+def test_show_draws_the_robot_and_lists_its_lengths(tmp_path, capsys, ref):
+    out = tmp_path / "view"
+    assert main(["show", "--robot", "suspended8", "--pose", "0.2,-0.1,1.5,-5,3,20", "--out", str(out)]) == 0
+    assert_png(out / "robot.png")
+    summary = json.loads((out / "summary.json").read_text())
+    robot = load_robot("suspended8")
+    q = np.array([0.2, -0.1, 1.5, *np.radians([-5.0, 3.0, 20.0])])
+    np.testing.assert_allclose(summary["cable_lengths_m"],
+                               ref.cable_lengths(q, robot.platform_anchors, robot.base_anchors), rtol=1e-13)
+    assert summary["pose"]["angles_deg"] == pytest.approx([-5.0, 3.0, 20.0])
+    assert summary["capacity_margin_N"] > 0
+    printed = capsys.readouterr().out
+    assert f"l8 = {summary['cable_lengths_m'][7]:.6f} m" in printed
+
+
+def test_show_refuses_a_bad_pose(tmp_path, capsys):
+    assert main(["show", "--pose", "1,2,3", "--out", str(tmp_path / "v")]) == 2
+    assert "--pose must be 6 comma-separated finite numbers" in capsys.readouterr().err
+    assert not (tmp_path / "v").exists()
+
+
+def test_simulate_records_what_the_sensors_read(tmp_path):
+    out = tmp_path / "run"
+    args = ["simulate", "--robot", "suspended8", "--controller", "slotine-li", "--duration", "0.5",
+            "--record", "run.csv", "--out", str(out)]
+    assert main(args) == 0
+    run = read_run(out / "run.csv", n_cables=8, require=["poses", "tensions", "lengths"])
+    data = np.load(out / "slotine_li_uncertain.npz")
+    robot = load_robot("suspended8")
+    np.testing.assert_array_equal(run.t, data["times"])
+    np.testing.assert_array_equal(run.poses, data["q"])
+    np.testing.assert_array_equal(run.lengths, robot.cable_lengths(data["q"]))
+    np.testing.assert_array_equal(run.tensions, np.clip(data["tensions"], 2.0, 500.0))
+    # The recorded lengths give the recorded poses back.
+    found = forward_kinematics(robot, run.lengths)
+    np.testing.assert_allclose(found.q, run.poses, rtol=0, atol=1e-9)
+
+    noisy = tmp_path / "noisy"
+    assert main([*args[:-1], str(noisy), "--length-noise", "1e-4", "--angle-noise", "0.1",
+                 "--seed", "7"]) == 0
+    again = tmp_path / "again"
+    assert main([*args[:-1], str(again), "--length-noise", "1e-4", "--angle-noise", "0.1",
+                 "--seed", "7"]) == 0
+    first, second = read_run(noisy / "run.csv"), read_run(again / "run.csv")
+    np.testing.assert_array_equal(first.lengths, second.lengths)
+    length_error = first.lengths - run.lengths
+    assert 0.8e-4 < np.std(length_error) < 1.2e-4
+    assert 0.8 < np.degrees(np.std(first.poses[:, 3:] - run.poses[:, 3:])) / 0.1 < 1.2
+    np.testing.assert_array_equal(first.poses[:, :3], run.poses[:, :3])
+    assert json.loads((noisy / "cablesim-run.json").read_text())["seed"] == 7
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--record", "sub/run.csv"], "--record must be a plain file name ending in .csv"),
+    (["--record", "run.txt"], "--record must be a plain file name ending in .csv"),
+    (["--length-noise", "1e-3"], "only apply to a recording"),
+    (["--record", "r.csv", "--tension-noise", "-1"], "--tension-noise must be a standard deviation ≥ 0"),
+])
+def test_simulate_refuses_bad_recording_options_before_running(tmp_path, capsys, extra, message):
+    out = tmp_path / "run"
+    code = main(["simulate", "--controller", "adaptive", "--duration", "0.1", *extra, "--out", str(out)])
+    assert code == 2 and message in capsys.readouterr().err
+    assert not out.exists()
