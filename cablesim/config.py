@@ -178,7 +178,7 @@ def load(robot: str | Path | None = None) -> RobotConfig:
     estimate = read.params(estimate_table, "estimate") if estimate_table else np.array(PAPER_ESTIMATE)
 
     cables = data.get("cables")
-    platform_anchors, base_anchors = [], []
+    platform_anchors, base_anchors, pulley_radii, pulley_axes = [], [], [], []
     if not isinstance(cables, list) or not cables:
         read.problem("cables", "expected an array of tables [[cables]] with platform_anchor and base_anchor")
     else:
@@ -186,6 +186,10 @@ def load(robot: str | Path | None = None) -> RobotConfig:
             cable = cable if isinstance(cable, dict) else {}
             platform_anchors.append(read.vector(cable, "platform_anchor", f"cables[{i}].platform_anchor", 3))
             base_anchors.append(read.vector(cable, "base_anchor", f"cables[{i}].base_anchor", 3))
+            radius = read.number(cable, "pulley_radius", f"cables[{i}].pulley_radius", 0.0, 0.0)
+            pulley_radii.append(radius)
+            pulley_axes.append(read.vector(cable, "pulley_axis", f"cables[{i}].pulley_axis", 3,
+                                           default=None if radius > 0 else [0.0, 0.0, 1.0]))
     n = len(platform_anchors)
     if 0 < n < 6:
         read.problem("cables", f"a spatial robot needs at least 6 cables, the file has {n}")
@@ -208,6 +212,7 @@ def load(robot: str | Path | None = None) -> RobotConfig:
         robot_model = CableRobot(
             np.array(platform_anchors), np.array(base_anchors), params, gravity,
             tension_min=tension_min, tension_max=tension_max, tension_method=method,
+            pulley_radii=pulley_radii, pulley_axes=np.array(pulley_axes),
             name=str(data.get("name", Path(source).stem)),
         )
     except ValueError as error:
