@@ -9,7 +9,9 @@ o_i (any subset) minimising Σ (model − L)², by Gauss-Newton with the analyti
 
     ∂L_ki/∂b_i = e_kiᵀ,   ∂L_ki/∂a_i = −e_kiᵀ R_k,   ∂L_ki/∂o_i = 1,   ∂L_ki/∂q_k = −K_k[:, i]ᵀ
 
-(e_ki the unit cable vector, K the generalised structure matrix: virtual work).
+(e_ki the unit cable vector, K the generalised structure matrix: virtual work). Over a
+swivel pulley e_ki is the segment's direction and the same derivatives hold, the pulley
+moving with its base anchor (its radius and axis are kept as the robot has them).
 
 *Self-calibration*: with ``poses=None`` no external measurement exists and the poses are
 estimated too, starting from forward kinematics with the nominal geometry. Lengths alone
@@ -73,10 +75,12 @@ _POSE_NAMES = ("x", "y", "z", "theta1", "theta2", "theta3")
 
 def with_geometry(robot: CableRobot, platform_anchors: ArrayLike, base_anchors: ArrayLike,
                   name: str | None = None) -> CableRobot:
-    """A copy of ``robot`` with other anchors (same platform, gravity, tension limits)."""
+    """A copy of ``robot`` with other anchors (same platform, gravity, tension limits and
+    pulleys: each pulley moves with its base anchor)."""
     return CableRobot(platform_anchors, base_anchors, robot.params, robot.gravity,
                       tension_min=robot.tension_min, tension_max=robot.tension_max,
-                      tension_method=robot.tension_method, name=name or robot.name)
+                      tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
+                      pulley_axes=robot.pulley_axes, name=name or robot.name)
 
 
 @dataclass(frozen=True, eq=False)

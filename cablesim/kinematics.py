@@ -5,7 +5,8 @@ Problem
 Given lengths L (n,) find q minimising |l(q) − L|², l_i(q) the generated cable lengths
 (:meth:`CableRobot.cable_lengths`). Its Jacobian is analytic: virtual work gives
 ∂l/∂q = −Kᵀ with the generalised structure matrix K (:meth:`CableRobot.structure_matrix`),
-so each iteration costs one evaluation of the lengths and one of K. With 6 cables the
+so each iteration costs one evaluation of the lengths and one of K (over swivel pulleys:
+the wrapped lengths and the segments' directions). With 6 cables the
 system is square; with more, every length is used and the least-squares residual says
 how consistent they are.
 
@@ -89,6 +90,8 @@ _ORIENTATIONS = np.array(
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _cable_lengths = _jit(_kin.cable_lengths)
 _structure_matrix = _jit(_dyn.structure_matrix)
+_pulley_cable_lengths = _jit(_kin.pulley_cable_lengths)
+_pulley_structure_matrix = _jit(_dyn.pulley_structure_matrix)
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,10 +111,49 @@ class KinematicsResult:
 
 
 # ------------------------------------------------------------------ compiled solver
+def _cables(robot: CableRobot) -> tuple:
+    """The robot's cables as the compiled solver takes them: (anchors a, b, point-anchor
+    cables: a, b, indices, pulley cables: a, b, [axis, radius], indices)."""
+    on = robot.pulley_radii > 0
+    a, b = robot.platform_anchors, robot.base_anchors
+    table = np.column_stack([robot.pulley_axes, robot.pulley_radii])[on]
+    return tuple(np.ascontiguousarray(x) for x in (
+        a, b, a[~on], b[~on], np.flatnonzero(~on), a[on], b[on], table, np.flatnonzero(on)))
+
+
 @_jit
-def _cost(q, measured, a, b):
+def _lengths(q, cables):
+    """Cable lengths at q: the point-anchor kernel and the pulley kernel, in cable order."""
+    _, _, a, b, point, a_pulley, b_pulley, table, pulley = cables
+    out = np.empty(point.size + pulley.size)
+    straight = _cable_lengths(q, a, b)
+    wrapped = _pulley_cable_lengths(q, a_pulley, b_pulley, table)
+    for k in range(point.size):
+        out[point[k]] = straight[k, 0]
+    for k in range(pulley.size):
+        out[pulley[k]] = wrapped[k, 0]
+    return out
+
+
+@_jit
+def _structure(q, cables):
+    """The generalised structure matrix K (6, n) at q, in cable order."""
+    _, _, a, b, point, a_pulley, b_pulley, table, pulley = cables
+    out = np.empty((6, point.size + pulley.size))
+    straight = _structure_matrix(q, a, b)
+    wrapped = _pulley_structure_matrix(q, a_pulley, b_pulley, table)
+    for i in range(6):
+        for k in range(point.size):
+            out[i, point[k]] = straight[i, k]
+        for k in range(pulley.size):
+            out[i, pulley[k]] = wrapped[i, k]
+    return out
+
+
+@_jit
+def _cost(q, measured, cables):
     """(residual vector, its squared norm); the norm is inf where a length is not finite."""
-    r = _cable_lengths(q, a, b)[:, 0] - measured
+    r = _lengths(q, cables) - measured
     total = 0.0
     for value in r:
         total += value * value
@@ -152,18 +194,18 @@ def _cholesky_solve(m, rhs):
 
 
 @_jit
-def _levenberg_marquardt(start, measured, a, b, step_tol, max_iterations):
+def _levenberg_marquardt(start, measured, cables, step_tol, max_iterations):
     """Minimise |l(q) − L|² from ``start``: (q, squared residual norm, iterations, stationary)."""
     n = measured.shape[0]
     q = start.copy()
-    r, cost = _cost(q, measured, a, b)
+    r, cost = _cost(q, measured, cables)
     if cost == math.inf:
         return q, cost, 0, False
     damping, growth = -1.0, 2.0
     normal = np.zeros((6, 6))
     gradient = np.zeros(6)  # K r = −Jᵀ r: the Gauss-Newton step solves KKᵀ dq = K r
     for iteration in range(1, max_iterations + 1):
-        structure = _structure_matrix(q, a, b)
+        structure = _structure(q, cables)
         for i in range(6):
             gradient[i] = 0.0
             for k in range(n):
@@ -199,7 +241,7 @@ def _levenberg_marquardt(start, measured, a, b, step_tol, max_iterations):
                 if abs(value) > step_tol * size:
                     small = False
             trial = q + step
-            r_trial, cost_trial = _cost(trial, measured, a, b)
+            r_trial, cost_trial = _cost(trial, measured, cables)
             if small:
                 if cost_trial <= cost:
                     return trial, cost_trial, iteration, True
@@ -280,9 +322,9 @@ def _near(q, start):
 
 
 @_jit
-def _holds_its_weight(q, a, b, weight, tension_min):
+def _holds_its_weight(q, cables, weight, tension_min):
     """A square robot (n = 6) at q: do the unique static tensions K⁻¹ g respect the lower limit?"""
-    structure = _structure_matrix(q, a, b)
+    structure = _structure(q, cables)
     normal = np.zeros((6, 6))
     rhs = np.zeros(6)
     for i in range(6):
@@ -300,7 +342,7 @@ def _holds_its_weight(q, a, b, weight, tension_min):
 
 
 @_jit
-def _cold(measured, a, b, box, weight, tension_min, step_tol, max_iterations, tolerance):
+def _cold(measured, cables, box, weight, tension_min, step_tol, max_iterations, tolerance):
     """The most plausible of the cold starts' solutions: (q, cost, iterations, converged).
 
     Converged solutions rank: inside the workspace box and (with 6 cables) holding the
@@ -308,7 +350,7 @@ def _cold(measured, a, b, box, weight, tension_min, step_tol, max_iterations, to
     The first of the first rank ends the search.
     """
     n = measured.shape[0]
-    positions = _trilateration(measured, a, b)
+    positions = _trilateration(measured, cables[0], cables[1])
     # Trilateration positions inside the box first, then those outside, then the centre.
     order = np.empty((positions.shape[0] + 1, 3))
     k = 0
@@ -326,14 +368,14 @@ def _cold(measured, a, b, box, weight, tension_min, step_tol, max_iterations, to
             start[:3] = position
             start[3:] = theta
             q, cost, iterations, stationary = _levenberg_marquardt(
-                start, measured, a, b, step_tol, max_iterations)
+                start, measured, cables, step_tol, max_iterations)
             total += iterations
             rank = 3
             if stationary and math.sqrt(cost / n) <= tolerance:
                 rank = 2
                 if _inside(q, box):
                     rank = 1
-                    if n != 6 or _holds_its_weight(q, a, b, weight, tension_min):
+                    if n != 6 or _holds_its_weight(q, cables, weight, tension_min):
                         return q, cost, total, True
             if rank < best_rank or (rank == best_rank and cost < best_cost):
                 best_q, best_cost, best_rank = q, cost, rank
@@ -341,7 +383,7 @@ def _cold(measured, a, b, box, weight, tension_min, step_tol, max_iterations, to
 
 
 @_jit
-def _solve_batch(measured, guesses, mode, warm, a, b, box, weight, tension_min, step_tol,
+def _solve_batch(measured, guesses, mode, warm, cables, box, weight, tension_min, step_tol,
                  max_iterations, tolerance):
     """Every pose of ``measured`` (N, n). mode 0: no guess; 1: guesses[0] starts the first
     pose; 2: guesses[k] starts pose k. ``warm``: a pose without a guess of its own starts
@@ -360,12 +402,12 @@ def _solve_batch(measured, guesses, mode, warm, a, b, box, weight, tension_min, 
         if have_start:
             start = guesses[k] if mode == 2 else (guesses[0] if k == 0 else poses[k - 1])
             q, cost, used, stationary = _levenberg_marquardt(
-                start, measured[k], a, b, step_tol, max_iterations)
+                start, measured[k], cables, step_tol, max_iterations)
             total += used
             good = (stationary and math.sqrt(cost / n) <= tolerance and _inside(q, box)
-                    and (_near(q, start) or n != 6 or _holds_its_weight(q, a, b, weight, tension_min)))
+                    and (_near(q, start) or n != 6 or _holds_its_weight(q, cables, weight, tension_min)))
         if not good:
-            q, cost, used, good = _cold(measured[k], a, b, box, weight, tension_min, step_tol,
+            q, cost, used, good = _cold(measured[k], cables, box, weight, tension_min, step_tol,
                                         max_iterations, tolerance)
             total += used
         poses[k], costs[k], iterations[k], converged[k] = q, cost, total, good
@@ -434,7 +476,7 @@ def forward_kinematics(
     box = np.array(default_bounds(robot), dtype=float)
     poses, costs, iterations, converged = _solve_batch(
         np.ascontiguousarray(batch), np.ascontiguousarray(guesses), mode, bool(warm_start),
-        robot.platform_anchors, robot.base_anchors, box, float(robot.params[0] * robot.gravity),
+        _cables(robot), box, float(robot.params[0] * robot.gravity),
         robot.tension_min, STEP_TOL, MAX_ITERATIONS, float(max_residual))
     poses = canonical_angles(poses)
     residual = np.sqrt(costs / n)

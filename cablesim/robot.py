@@ -55,6 +55,13 @@ class CableRobot:
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
             "closed-form" or "qp" (see :func:`cablesim.distribute_tensions`);
             None picks "exact" for n = 6 and "closed-form" otherwise.
+        pulley_radii: (n,) or a scalar, the radius (m) of a swivel pulley at each base
+            anchor; 0 (the default) is a point anchor. Over a pulley, b_i is where the cable
+            coming from the winch first touches the wheel, and the wheel turns about the
+            swivel axis to face the platform anchor (see ``derive/model.py``): the length is
+            the wrapped arc plus the segment, the tension pulls along the segment.
+        pulley_axes: (n, 3) the swivel axis through each b_i, pointing back towards the
+            winch (normalised here); needed for every radius > 0.
         name: a label for reports and figures.
     """
 
@@ -68,6 +75,8 @@ class CableRobot:
         tension_min: ArrayLike = 0.0,
         tension_max: ArrayLike = np.inf,
         tension_method: str | None = None,
+        pulley_radii: ArrayLike | None = None,
+        pulley_axes: ArrayLike | None = None,
         name: str = "custom",
     ) -> None:
         a = checks.anchors("platform_anchors", platform_anchors)
@@ -87,6 +96,10 @@ class CableRobot:
         _physical_platform(rho)
         self.platform_anchors = a
         self.base_anchors = b
+        self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
+        self._on_pulley = self.pulley_radii > 0
+        self._pulley_table = np.ascontiguousarray(np.column_stack(
+            [self.pulley_axes, self.pulley_radii])[self._on_pulley])
         self.params = rho
         self.gravity = float(checks.finite_array("gravity", gravity))
         self.name = name
@@ -121,6 +134,11 @@ class CableRobot:
     def n_cables(self) -> int:
         return int(self.platform_anchors.shape[0])
 
+    @property
+    def has_pulleys(self) -> bool:
+        """Whether some cable runs over a swivel pulley (radius > 0) at its base anchor."""
+        return bool(np.any(self._on_pulley))
+
     # ------------------------------------------------------------------ checks
     def _params(self, params: ArrayLike | None, q: np.ndarray) -> np.ndarray:
         """ρ for a call with poses q: (7,) for any q, or (N, 7) with a batch of N poses."""
@@ -146,16 +164,18 @@ class CableRobot:
         return _pick(_kin.rotation_matrix, _kin.rotation_matrix_batch, q)(q)
 
     def cable_vectors(self, q: ArrayLike) -> np.ndarray:
-        """l_i = b_i − c − R a_i: (n, 3) or (N, n, 3)."""
+        """l_i from the platform anchor to where the cable leaves the base: b_i − c − R a_i
+        for a point anchor, the segment to the leave point over a pulley: (n, 3) or (N, n, 3)."""
         (q,) = self._states(q=q)
-        fn = _pick(_kin.cable_vectors, _kin.cable_vectors_batch, q)
-        return fn(q, self.platform_anchors, self.base_anchors)
+        return self._per_cable((q,), (_kin.cable_vectors, _kin.cable_vectors_batch),
+                               (_kin.pulley_cable_vectors, _kin.pulley_cable_vectors_batch), rows=True)
 
     def cable_lengths(self, q: ArrayLike) -> np.ndarray:
-        """|l_i| (m): (n,) or (N, n)."""
+        """Cable lengths (m): |l_i|, plus the wrapped arc over a pulley: (n,) or (N, n)."""
         (q,) = self._states(q=q)
-        fn = _pick(_kin.cable_lengths, _kin.cable_lengths_batch, q)
-        return fn(q, self.platform_anchors, self.base_anchors)[..., 0]
+        return self._per_cable((q,), (_kin.cable_lengths, _kin.cable_lengths_batch),
+                               (_kin.pulley_cable_lengths, _kin.pulley_cable_lengths_batch),
+                               rows=True)[..., 0]
 
     def cable_velocities(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
         """l̇_i (m/s), the rate at which each cable pays out: (n,) or (N, n).
@@ -163,44 +183,87 @@ class CableRobot:
         Virtual work makes this −Kᵀ q̇ with the generalised structure matrix K.
         """
         q, qd = self._states(q=q, qd=qd)
-        fn = _pick(_kin.cable_length_rates, _kin.cable_length_rates_batch, q)
-        try:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                rates = fn(q, qd, self.platform_anchors, self.base_anchors)[..., 0]
-        except ZeroDivisionError:  # the single-state kernel divides by a zero cable length
-            rates = np.full(1, np.nan)
-        if not np.all(np.isfinite(rates)):
-            self._zero_length(q)
-        return rates
+        return self._per_cable((q, qd), (_kin.cable_length_rates, _kin.cable_length_rates_batch),
+                               (_kin.pulley_cable_length_rates, _kin.pulley_cable_length_rates_batch),
+                               rows=True)[..., 0]
+
+    def pulley_wrap_angles(self, q: ArrayLike) -> np.ndarray:
+        """β_i, the angle each cable wraps its pulley (rad; 0 for point anchors): (n,) or (N, n)."""
+        (q,) = self._states(q=q)
+        angles = np.zeros(q.shape[:-1] + (self.n_cables,))
+        if self.has_pulleys:
+            on = self._on_pulley
+            fn = _pick(_kin.pulley_wrap_angles, _kin.pulley_wrap_angles_batch, q)
+            with np.errstate(invalid="ignore"):
+                angles[..., on] = fn(q, self.platform_anchors[on], self.base_anchors[on],
+                                     self._pulley_table)[..., 0]
+        return angles
 
     # --------------------------------------------------------------- dynamics
     def structure_matrix(self, q: ArrayLike) -> np.ndarray:
         """K(q) of the generalised form: (6, n) or (N, 6, n); column i per unit tension."""
-        return self._structure(q, _dyn.structure_matrix, _dyn.structure_matrix_batch)
+        (q,) = self._states(q=q)
+        return self._per_cable((q,), (_dyn.structure_matrix, _dyn.structure_matrix_batch),
+                               (_dyn.pulley_structure_matrix, _dyn.pulley_structure_matrix_batch))
 
     def newton_euler_structure_matrix(self, q: ArrayLike) -> np.ndarray:
         """K_NE(q) = [e_i; a_i × Rᵀ e_i]: the wrench of a unit tension as world-frame force
         and body-frame moment about C (the generalised K is blkdiag(I3, Pᵀ) K_NE)."""
-        return self._structure(q, _ne.structure_matrix, _ne.structure_matrix_batch)
-
-    def _structure(self, q: ArrayLike, single: Callable, batch: Callable) -> np.ndarray:
         (q,) = self._states(q=q)
-        fn = _pick(single, batch, q)
+        return self._per_cable((q,), (_ne.structure_matrix, _ne.structure_matrix_batch),
+                               (_ne.pulley_structure_matrix, _ne.pulley_structure_matrix_batch))
+
+    def _per_cable(self, states: tuple[np.ndarray, ...], point: tuple[Callable, Callable],
+                   pulley: tuple[Callable, Callable], rows: bool = False) -> np.ndarray:
+        """A per-cable kernel at the states: the point kernel for point anchors, the pulley
+        kernel for cables over pulleys (radius 0 is a point anchor, bit for bit), merged in
+        cable order. ``rows``: the kernel's cables are rows (n, k), else columns (k, n)."""
+        batched = states[0].ndim == 2
+        a, b = self.platform_anchors, self.base_anchors
         try:
             with np.errstate(divide="ignore", invalid="ignore"):
-                structure = fn(q, self.platform_anchors, self.base_anchors)
-        except ZeroDivisionError:  # the single-state kernel divides by a zero cable length
-            structure = np.full(1, np.nan)
-        if not np.all(np.isfinite(structure)):
-            self._zero_length(q)
-        return structure
+                if not self.has_pulleys:
+                    out = point[batched](*states, a, b)
+                else:
+                    on = self._on_pulley
+                    point_part = point[batched](*states, a[~on], b[~on])
+                    pulley_part = pulley[batched](*states, a[on], b[on], self._pulley_table)
+                    axis = (0 if rows else 1) + batched
+                    shape = list(point_part.shape)
+                    shape[axis] = self.n_cables
+                    out = np.empty(shape)
+                    np.moveaxis(out, axis, 0)[~on] = np.moveaxis(point_part, axis, 0)
+                    np.moveaxis(out, axis, 0)[on] = np.moveaxis(pulley_part, axis, 0)
+        except (ZeroDivisionError, ValueError):  # single-state kernels: x/0, or sqrt/acos of < 0
+            out = np.full(1, np.nan)
+        if not np.all(np.isfinite(out)):
+            self._undefined_cable(states[0])
+        return out
 
-    def _zero_length(self, q: np.ndarray) -> None:
-        cable = int(np.argmin(np.min(self.cable_lengths(q).reshape(-1, self.n_cables), axis=0)))
-        raise ValueError(
-            f"cable {cable} has zero length at this pose: its platform anchor sits on its "
-            "base anchor and its direction is undefined"
-        )
+    def _undefined_cable(self, q: np.ndarray) -> None:
+        """Raise the reason a cable's geometry is undefined at some pose of q."""
+        poses = q.reshape(-1, 6)
+        anchors = poses[:, None, :3] + np.einsum("kij,nj->kni", self.rotation_matrix(poses),
+                                                  self.platform_anchors)  # A_i (N, n, 3)
+        reach = anchors - self.base_anchors
+        axial = np.einsum("kni,ni->kn", reach, self.pulley_axes)
+        radial = np.linalg.norm(reach - axial[..., None] * self.pulley_axes, axis=-1)
+        distance = np.hypot(radial - self.pulley_radii, axial)
+        on = self._on_pulley
+        problems = [
+            (~on & (np.linalg.norm(reach, axis=-1) < 1e-12),
+             "has zero length at this pose: its platform anchor sits on its base anchor and its "
+             "direction is undefined"),
+            (on & (radial < 1e-12),
+             "has its platform anchor on its pulley's swivel axis, where the pulley's turn is undefined"),
+            (on & (distance <= self.pulley_radii),
+             "has its platform anchor inside its pulley's wheel"),
+        ]
+        for where, reason in problems:
+            if np.any(where):
+                cable = int(np.argwhere(where)[0, 1])
+                raise ValueError(f"cable {cable} {reason}")
+        raise ValueError("a cable's geometry is undefined at this pose")
 
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""
@@ -304,9 +367,11 @@ class CableRobot:
             )
 
     def describe(self) -> dict[str, Any]:
+        pulleys = {"pulley_radii": self.pulley_radii.tolist()} if self.has_pulleys else {}
         return {
             "name": self.name,
             "n_cables": self.n_cables,
+            **pulleys,
             "params": dict(zip(PARAM_NAMES, self.params.tolist(), strict=True)),
             "gravity": self.gravity,
             "tension_method": self.tension_method,
@@ -322,6 +387,26 @@ def _tension_bound(name: str, value: ArrayLike, n: int) -> np.ndarray:
     if array.shape != (n,):
         raise ValueError(f"{name} must be a scalar or have shape ({n},), one per cable; got {array.shape}")
     return array
+
+
+def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(radii (n,), unit swivel axes (n, 3)); no pulleys: radii 0, axes +z (unused)."""
+    r = np.zeros(n) if radii is None else checks.finite_array("pulley_radii", radii)
+    if r.ndim == 0:
+        r = np.full(n, float(r))
+    if r.shape != (n,) or np.any(r < 0):
+        raise ValueError(f"pulley_radii must be {n} radii ≥ 0 (m), one per cable (0: a point "
+                         f"anchor), got {np.asarray(radii).tolist()}")
+    u = np.tile([0.0, 0.0, 1.0], (n, 1)) if axes is None else checks.anchors("pulley_axes", axes)
+    if u.shape != (n, 3):
+        raise ValueError(f"pulley_axes must have shape ({n}, 3), one swivel axis per cable, got {u.shape}")
+    norms = np.linalg.norm(u, axis=1)
+    bad = np.flatnonzero((r > 0) & (norms < 1e-9))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"pulley_axes[{i}] = {u[i].tolist()} must be a non-zero direction: the swivel "
+                         f"axis of cable {i}'s pulley (radius {r[i]} m)")
+    return r, np.where(norms[:, None] > 1e-9, u / np.where(norms > 1e-9, norms, 1.0)[:, None], u)
 
 
 def _no_duplicate_cables(a: np.ndarray, b: np.ndarray) -> None:

@@ -37,6 +37,22 @@ def _platform_faces(points: np.ndarray) -> list[np.ndarray]:
     return [points[simplex] for simplex in ConvexHull(points).simplices]
 
 
+def _pulley_curves(base: np.ndarray, axis: np.ndarray, radius: float, anchor: np.ndarray,
+                   wrap: float) -> tuple[np.ndarray, np.ndarray]:
+    """The wheel (a circle of 73 points) and the cable's arc on it, from the base anchor
+    through the wrap angle: the wheel lies in the plane of the swivel axis and the platform
+    anchor, its centre one radius from the axis towards the anchor."""
+    reach = anchor - base
+    radial = reach - (reach @ axis) * axis
+    towards = radial / np.linalg.norm(radial)
+    centre = base + radius * towards
+
+    def rim(angles: np.ndarray) -> np.ndarray:
+        return centre - radius * (np.cos(angles)[:, None] * towards + np.sin(angles)[:, None] * axis)
+
+    return rim(np.linspace(0.0, 2 * np.pi, 73)), rim(np.linspace(0.0, wrap, 25))
+
+
 def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
     """The 12 edges of the box spanned by the base anchors and the floor z = 0."""
     low = np.minimum(robot.base_anchors.min(axis=0), [np.inf, np.inf, 0.0])
@@ -57,13 +73,21 @@ def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool) -> None:
         ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
     ax.add_collection3d(Poly3DCollection(_platform_faces(platform), facecolor=PLATFORM_COLOUR,
                                          edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
+    wraps = robot.pulley_wrap_angles(q)
+    first_pulley = int(np.argmax(robot.pulley_radii > 0))
     for i in range(robot.n_cables):
-        ax.plot(*np.stack([platform[i], base[i]]).T, color=CABLE_COLOUR, lw=1.4,
+        ax.plot(*np.stack([platform[i], leave[i]]).T, color=CABLE_COLOUR, lw=1.4,
                 label="cables" if i == 0 else None)
+        if robot.pulley_radii[i] > 0:
+            wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
+                                        platform[i], wraps[i])
+            ax.plot(*wheel.T, color="0.35", lw=0.8, label="pulleys" if i == first_pulley else None)
+            ax.plot(*arc.T, color=CABLE_COLOUR, lw=1.8)
         if numbered:
             # Numbers on the cables (two thirds of the way out, where they pile up less),
             # the lengths in the figure's table.
-            where = platform[i] + 0.65 * (base[i] - platform[i])
+            where = platform[i] + 0.65 * (leave[i] - platform[i])
             ax.text(*where, f"{i + 1}", fontsize=7, color="saddlebrown")
     # One label per place: anchors stacked above each other (seen from above) share it.
     places: dict[tuple[float, float, float], list[int]] = {}

@@ -165,7 +165,7 @@ def simulate(
                    "shorten the duration or raise dt")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    compiled = robot.tension_method in FAST_TENSION_METHODS
+    compiled = robot.tension_method in FAST_TENSION_METHODS and not robot.has_pulleys
     known_law = False
     if engine != "reference" and compiled:
         from cablesim import fastsim  # numba: loaded only when the fast engine may run
@@ -173,6 +173,9 @@ def simulate(
         known_law = type(controller) in fastsim.LAW_CODES
     if engine == "auto":
         engine = "fast" if compiled and known_law else "reference"
+    if engine == "fast" and robot.has_pulleys:
+        raise ValueError("the fast engine compiles point-anchor cables only; this robot has "
+                         "pulleys: use engine='reference'")
     if engine == "fast" and not compiled:
         raise ValueError(
             f"the fast engine compiles the tension methods {', '.join(FAST_TENSION_METHODS)}; this "

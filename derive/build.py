@@ -26,7 +26,10 @@ PLATFORM_ANCHORS = Argument(
     "platform_anchors", tuple(model.anchor_platform), CABLES, "a_i, body frame, relative to C (m)"
 )
 BASE_ANCHORS = Argument("base_anchors", tuple(model.anchor_base), CABLES, "b_i, world frame (m)")
+PULLEYS = Argument("pulleys", (*model.pulley_axis, model.pulley_radius), CABLES,
+                   "[swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley")
 GEOMETRY = (POSE, PLATFORM_ANCHORS, BASE_ANCHORS)
+PULLEY_GEOMETRY = (POSE, PLATFORM_ANCHORS, BASE_ANCHORS, PULLEYS)
 
 
 def _structure(name: str, dynamics: model.Dynamics, rows: str) -> Function:
@@ -35,6 +38,17 @@ def _structure(name: str, dynamics: model.Dynamics, rows: str) -> Function:
         f"Structure matrix K: column i is the {rows} wrench of a unit tension in cable i.",
         GEOMETRY,
         dynamics.structure_column,
+        per_cable=True,
+    )
+
+
+def _pulley_structure(form: str, rows: str) -> Function:
+    return Function(
+        "pulley_structure_matrix",
+        f"Structure matrix K of cables over swivel pulleys: column i is the {rows} wrench of a "
+        "unit tension pulling along the segment from the platform anchor to the leave point.",
+        PULLEY_GEOMETRY,
+        model.structure_column(model.pulley_unit, form),
         per_cable=True,
     )
 
@@ -66,10 +80,21 @@ KINEMATICS = [
              per_cable=True, cable_layout="rows"),
     Function("cable_unit_vectors", "e_i = l_i / |l_i|, the direction a tension pulls (eq. 2).",
              GEOMETRY, model.cable_unit, per_cable=True, cable_layout="rows"),
+    Function("pulley_cable_vectors", "Over a swivel pulley: the segment from the platform anchor to "
+             "the point where the cable leaves the pulley.",
+             PULLEY_GEOMETRY, model.pulley_cable_vector, per_cable=True, cable_layout="rows"),
+    Function("pulley_cable_lengths", "Over a swivel pulley: the wrapped arc r β plus the segment (m).",
+             PULLEY_GEOMETRY, sp.Matrix([model.pulley_cable_length]), per_cable=True, cable_layout="rows"),
+    Function("pulley_cable_length_rates", "Over a swivel pulley: l̇_i along q̇ (m/s).",
+             (POSE, VELOCITY, PLATFORM_ANCHORS, BASE_ANCHORS, PULLEYS), model.pulley_cable_length_rate,
+             per_cable=True, cable_layout="rows"),
+    Function("pulley_wrap_angles", "Over a swivel pulley: β_i, the angle the cable wraps (rad).",
+             PULLEY_GEOMETRY, sp.Matrix([model.pulley_wrap_angle]), per_cable=True, cable_layout="rows"),
 ]
 
 GENERALISED = [
     _structure("structure_matrix", model.generalised, "generalised (virtual-work)"),
+    _pulley_structure("generalised", "generalised (virtual-work)"),
     *_dynamics_functions(model.generalised, "generalised (Lagrange)"),
     Function("coriolis_matrix", "Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.",
              (POSE, VELOCITY, PLATFORM_PARAMS), model.coriolis_matrix),
@@ -87,6 +112,7 @@ GENERALISED = [
 
 NEWTON_EULER = [
     _structure("structure_matrix", model.newton_euler, "Newton-Euler (body-frame moment)"),
+    _pulley_structure("newton_euler", "Newton-Euler (body-frame moment)"),
     *_dynamics_functions(model.newton_euler, "Newton-Euler (not symmetric)"),
 ]
 

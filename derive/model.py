@@ -86,6 +86,38 @@ cable_unit = cable_vector / cable_length
 # work), which is derived independently through P(Θ).
 cable_length_rate = time_derivative(sp.Matrix([cable_length]))
 
+# A swivel pulley at the base anchor (the model of CASPR's and cdpyr's pulley kinematics,
+# derived here). The cable comes from the winch along the swivel axis s (unit, pointing
+# back towards the winch) and first touches the wheel at b; the wheel (radius r) turns
+# about s so that its plane holds the platform anchor A = c + R a. With h = A − b split
+# into its axial part h·s and its radial part of length ρ_r along w, the wheel's centre
+# is m = b + r w; from m, A sits at d = (ρ_r − r) w + (h·s) s, |d| = ρ. The cable wraps
+# from b through the angle β and leaves at the tangent point t along the segment of
+# length λ = √(ρ² − r²):
+#     β = atan2(h·s, ρ_r − r) + π − acos(r/ρ),   l = r β + λ,
+# and pulls A towards t along e = −(λ d + r (ρ_r − r) s − r (h·s) w) / ρ² (in-plane,
+# perpendicular to t − m). Valid for ρ > r and β ≥ 0, i.e. with A out of the wheel and
+# not tucked under it; r = 0 is the point anchor (the runtime keeps point kernels for it).
+pulley_axis = sp.Matrix(sp.symbols("s0:3", real=True))
+pulley_radius = sp.Symbol("r", real=True)
+anchor_world = position + rotation * anchor_platform
+_reach = anchor_world - anchor_base
+_axial = _reach.dot(pulley_axis)
+_radial_vector = _reach - _axial * pulley_axis
+_radial = sp.sqrt(_radial_vector.dot(_radial_vector))
+_towards = _radial_vector / _radial
+_in_plane = _radial - pulley_radius  # d·w
+_distance2 = _in_plane**2 + _axial**2  # ρ²
+_segment = sp.sqrt(_distance2 - pulley_radius**2)  # λ
+pulley_wrap_angle = sp.atan2(_axial, _in_plane) + sp.pi - sp.acos(pulley_radius / sp.sqrt(_distance2))
+pulley_unit = -(
+    (_segment * _in_plane - pulley_radius * _axial) * _towards
+    + (_segment * _axial + pulley_radius * _in_plane) * pulley_axis
+) / _distance2
+pulley_cable_vector = _segment * pulley_unit  # from A to the leave point t
+pulley_cable_length = pulley_radius * pulley_wrap_angle + _segment
+pulley_cable_length_rate = time_derivative(sp.Matrix([pulley_cable_length]))
+
 
 @dataclass(frozen=True)
 class Dynamics:
@@ -101,16 +133,23 @@ def _block(top: sp.Matrix, bottom: sp.Matrix) -> sp.Matrix:
     return sp.Matrix.vstack(top, bottom)
 
 
+def structure_column(unit: sp.Matrix, form: str) -> sp.Matrix:
+    """The wrench of a unit tension pulling the platform anchor a along ``unit`` (world):
+    [e; a × Rᵀ e] in Newton-Euler coordinates (ERRATA row 1: the body-frame moment, not
+    (R a) × e), its rotational rows premultiplied by Pᵀ in the generalised form."""
+    moment = anchor_platform.cross(rotation.T * unit)
+    return _block(unit, euler_rate.T * moment if form == "generalised" else moment)
+
+
 _gravity_vector = sp.Matrix([0, 0, mass * gravity, 0, 0, 0])
 
-# The paper's Newton-Euler form (eqs. 7-15) with the body-frame moment of ERRATA
-# row 1: a_i × Rᵀ e_i, not (R a_i) × e_i.
+# The paper's Newton-Euler form (eqs. 7-15).
 _euler_rotational = inertia * euler_rate_dot * angle_rates + omega.cross(inertia * omega)
 newton_euler = Dynamics(
     mass_matrix=sp.diag(mass * sp.eye(3), inertia * euler_rate),
     coriolis_vector=_block(sp.zeros(3, 1), _euler_rotational),
     gravity_vector=_gravity_vector,
-    structure_column=_block(cable_unit, anchor_platform.cross(rotation.T * cable_unit)),
+    structure_column=structure_column(cable_unit, "newton_euler"),
 )
 
 # The generalised (Lagrange) form: rotational rows premultiplied by Pᵀ, which makes
@@ -119,7 +158,7 @@ generalised = Dynamics(
     mass_matrix=sp.diag(mass * sp.eye(3), euler_rate.T * inertia * euler_rate),
     coriolis_vector=_block(sp.zeros(3, 1), euler_rate.T * _euler_rotational),
     gravity_vector=_gravity_vector,
-    structure_column=_block(cable_unit, euler_rate.T * anchor_platform.cross(rotation.T * cable_unit)),
+    structure_column=structure_column(cable_unit, "generalised"),
 )
 
 # A Coriolis matrix with C q̇ = c and Ṁ - 2C skew-symmetric (ERRATA: C_rot). The

@@ -25,6 +25,14 @@ __all__ = [
     "cable_length_rates_batch",
     "cable_unit_vectors",
     "cable_unit_vectors_batch",
+    "pulley_cable_vectors",
+    "pulley_cable_vectors_batch",
+    "pulley_cable_lengths",
+    "pulley_cable_lengths_batch",
+    "pulley_cable_length_rates",
+    "pulley_cable_length_rates_batch",
+    "pulley_wrap_angles",
+    "pulley_wrap_angles_batch",
 ]
 
 
@@ -778,4 +786,652 @@ def cable_unit_vectors_batch(
     out[:, :, 0] = _out0
     out[:, :, 1] = _out1
     out[:, :, 2] = _out2
+    return out
+
+
+def pulley_cable_vectors(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 3) array.
+
+    Total ops: 100
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 3))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t5 = math.cos(q5)
+    _t7 = math.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t6 = _t3*a0
+        _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+        _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+        _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+        _t14 = -_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2
+        _t15 = _t12 - _t13*s1
+        _t16 = _t11 - _t13*s0
+        _t17 = math.sqrt(_t14**2 + _t15**2 + _t16**2)
+        _t18 = _t17 - r
+        _t19 = _t13**2 + _t18**2
+        _t20 = math.sqrt(_t19 - r**2)
+        _t21 = _t13*_t20 + _t18*r
+        _t22 = (-_t13*r + _t18*_t20)/_t17
+        _t23 = _t20/_t19
+        out[i, 0] = _t23*(-_t16*_t22 - _t21*s0)
+        out[i, 1] = _t23*(-_t15*_t22 - _t21*s1)
+        out[i, 2] = _t23*(-_t14*_t22 - _t21*s2)
+    return out
+
+
+def pulley_cable_vectors_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 3) array.
+
+    Total ops: 100
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = numpy.cos(q3)
+    _t5 = numpy.cos(q5)
+    _t6 = _t3*a0
+    _t7 = numpy.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+    _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+    _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+    _t14 = -_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2
+    _t15 = _t12 - _t13*s1
+    _t16 = _t11 - _t13*s0
+    _t17 = numpy.sqrt(_t14**2 + _t15**2 + _t16**2)
+    _t18 = _t17 - r
+    _t19 = _t13**2 + _t18**2
+    _t20 = numpy.sqrt(_t19 - r**2)
+    _t21 = _t13*_t20 + _t18*r
+    _t22 = (-_t13*r + _t18*_t20)/_t17
+    _t23 = _t20/_t19
+    _out0 = _t23*(-_t16*_t22 - _t21*s0)
+    _out1 = _t23*(-_t15*_t22 - _t21*s1)
+    _out2 = _t23*(-_t14*_t22 - _t21*s2)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23
+    out = numpy.zeros((N, n, 3))
+    out[:, :, 0] = _out0
+    out[:, :, 1] = _out1
+    out[:, :, 2] = _out2
+    return out
+
+
+def pulley_cable_lengths(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the wrapped arc r β plus the segment (m).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 86
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t5 = math.cos(q5)
+    _t7 = math.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t6 = _t3*a0
+        _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+        _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+        _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+        _t14 = -r + math.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+        _t15 = _t13**2 + _t14**2
+        out[i, 0] = r*(-math.acos(r/math.sqrt(_t15)) + math.atan2(_t13, _t14) + math.pi) + math.sqrt(_t15 - r**2)
+    return out
+
+
+def pulley_cable_lengths_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the wrapped arc r β plus the segment (m).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 86
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = numpy.cos(q3)
+    _t5 = numpy.cos(q5)
+    _t6 = _t3*a0
+    _t7 = numpy.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+    _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+    _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+    _t14 = -r + numpy.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+    _t15 = _t13**2 + _t14**2
+    _out0 = r*(-numpy.arccos(r/numpy.sqrt(_t15)) + numpy.arctan2(_t13, _t14) + numpy.pi) + numpy.sqrt(_t15 - r**2)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
+def pulley_cable_length_rates(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: l̇_i along q̇ (m/s).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 346
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    _t1 = math.sin(q4)
+    _t3 = math.sin(q3)
+    _t4 = math.cos(q4)
+    _t6 = math.cos(q3)
+    _t8 = math.cos(q5)
+    _t11 = math.sin(q5)
+    _t12 = _t11*_t3
+    _t13 = _t6*_t8
+    _t14 = _t1*_t13 + _t12
+    _t16 = _t11*_t6
+    _t17 = _t3*_t8
+    _t18 = _t1*_t17 - _t16
+    _t23 = _t1*_t12 + _t13
+    _t24 = -_t1*_t11*_t6 + _t17
+    _t25 = -_t24
+    _t68 = -_t23
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t0 = r**2
+        _t2 = _t1*a0
+        _t5 = _t4*a1
+        _t7 = _t4*a2
+        _t9 = _t4*a0
+        _t10 = _t8*_t9
+        _t15 = _t14*a2
+        _t19 = _t18*a1
+        _t20 = _t10 + _t15 + _t19
+        _t21 = _t20 - b0 + q0
+        _t22 = _t11*_t9
+        _t26 = _t22 + _t23*a1 + _t25*a2 - b1 + q1
+        _t27 = _t21*s0 + _t26*s1 + s2*(-_t2 + _t3*_t5 + _t6*_t7 - b2 + q2)
+        _t28 = _t27*s2
+        _t29 = -_t2 - _t28 + _t3*_t4*a1 + _t4*_t6*a2 - b2 + q2
+        _t30 = _t27*s1
+        _t31 = _t26 - _t30
+        _t32 = _t27*s0
+        _t33 = _t21 - _t32
+        _t34 = math.sqrt(_t29**2 + _t31**2 + _t33**2)
+        _t35 = _t34 - r
+        _t36 = _t27**2 + _t35**2
+        _t37 = 1/math.sqrt(-_t0 + _t36)
+        _t38 = _t29*s2
+        _t39 = s0*s1
+        _t40 = -_t31*_t39 + (1/2)*_t33*(2 - 2*s0**2) - _t38*s0
+        _t41 = 1/_t34
+        _t42 = _t35*_t41
+        _t43 = _t32 + _t40*_t42
+        _t44 = 1/_t36
+        _t45 = _t35*_t44
+        _t46 = -_t27*_t41*_t44
+        _t47 = r/(_t36**(3/2)*math.sqrt(-_t0*_t44 + 1))
+        _t48 = (1/2)*_t31*(2 - 2*s1**2) - _t33*_t39 - _t38*s1
+        _t49 = _t30 + _t42*_t48
+        _t50 = (1/2)*_t29*(2 - 2*s2**2) - _t31*s1*s2 - _t33*s0*s2
+        _t51 = _t28 + _t42*_t50
+        _t52 = _t1*_t3*a1
+        _t53 = _t1*_t6*a2
+        _t54 = s2*(-_t52 - _t53 - _t9)
+        _t55 = _t2*_t8
+        _t56 = s0*(_t13*_t7 + _t17*_t5 - _t55)
+        _t57 = _t11*_t2
+        _t58 = s1*(_t12*_t5 + _t16*_t7 - _t57)
+        _t59 = (1/2)*_t27
+        _t60 = _t54 + _t56 + _t58
+        _t61 = 2*_t60
+        _t62 = (1/2)*_t29
+        _t63 = (1/2)*_t31
+        _t64 = (1/2)*_t33
+        _t65 = _t62*(-2*_t52 - 2*_t53 - _t61*s2 - 2*_t9) + _t63*(2*_t11*_t3*_t4*a1 + 2*_t11*_t4*_t6*a2 - 2*_t57 - _t61*s1) + _t64*(2*_t3*_t4*_t8*a1 + 2*_t4*_t6*_t8*a2 - 2*_t55 - _t61*s0)
+        _t66 = _t42*_t65 + _t59*(2*_t54 + 2*_t56 + 2*_t58)
+        _t67 = _t20*s1
+        _t69 = s0*(-_t22 + _t24*a2 + _t68*a1)
+        _t70 = _t67 + _t69
+        _t71 = 2*_t70
+        _t72 = -_t38*_t70 + _t63*(2*_t10 + 2*_t15 + 2*_t19 - _t71*s1) + _t64*(-2*_t22 + 2*_t24*a2 + 2*_t68*a1 - _t71*s0)
+        _t73 = _t42*_t72 + _t59*(2*_t67 + 2*_t69)
+        _t74 = _t3*_t7
+        _t75 = s2*(_t5*_t6 - _t74)
+        _t76 = _t14*a1
+        _t77 = -_t18*a2
+        _t78 = s0*(_t76 + _t77)
+        _t79 = _t25*a1
+        _t80 = _t68*a2
+        _t81 = s1*(_t79 + _t80)
+        _t82 = _t75 + _t78 + _t81
+        _t83 = 2*_t82
+        _t84 = _t62*(2*_t4*_t6*a1 - 2*_t74 - _t83*s2) + _t63*(2*_t79 + 2*_t80 - _t83*s1) + _t64*(2*_t76 + 2*_t77 - _t83*s0)
+        _t85 = _t42*_t84 + _t59*(2*_t75 + 2*_t78 + 2*_t81)
+        out[i, 0] = qd0*(_t37*_t43 + r*(_t40*_t46 - _t43*_t47 + _t45*s0)) + qd1*(_t37*_t49 + r*(_t45*s1 + _t46*_t48 - _t47*_t49)) + qd2*(_t37*_t51 + r*(_t45*s2 + _t46*_t50 - _t47*_t51)) + qd3*(_t37*_t85 + r*(_t45*_t82 + _t46*_t84 - _t47*_t85)) + qd4*(_t37*_t66 + r*(_t45*_t60 + _t46*_t65 - _t47*_t66)) + qd5*(_t37*_t73 + r*(_t45*_t70 + _t46*_t72 - _t47*_t73))
+    return out
+
+
+def pulley_cable_length_rates_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: l̇_i along q̇ (m/s).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 346
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    qd0 = qd[:, 0, None]
+    qd1 = qd[:, 1, None]
+    qd2 = qd[:, 2, None]
+    qd3 = qd[:, 3, None]
+    qd4 = qd[:, 4, None]
+    qd5 = qd[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = r**2
+    _t1 = numpy.sin(q4)
+    _t2 = _t1*a0
+    _t3 = numpy.sin(q3)
+    _t4 = numpy.cos(q4)
+    _t5 = _t4*a1
+    _t6 = numpy.cos(q3)
+    _t7 = _t4*a2
+    _t8 = numpy.cos(q5)
+    _t9 = _t4*a0
+    _t10 = _t8*_t9
+    _t11 = numpy.sin(q5)
+    _t12 = _t11*_t3
+    _t13 = _t6*_t8
+    _t14 = _t1*_t13 + _t12
+    _t15 = _t14*a2
+    _t16 = _t11*_t6
+    _t17 = _t3*_t8
+    _t18 = _t1*_t17 - _t16
+    _t19 = _t18*a1
+    _t20 = _t10 + _t15 + _t19
+    _t21 = _t20 - b0 + q0
+    _t22 = _t11*_t9
+    _t23 = _t1*_t12 + _t13
+    _t24 = -_t1*_t11*_t6 + _t17
+    _t25 = -_t24
+    _t26 = _t22 + _t23*a1 + _t25*a2 - b1 + q1
+    _t27 = _t21*s0 + _t26*s1 + s2*(-_t2 + _t3*_t5 + _t6*_t7 - b2 + q2)
+    _t28 = _t27*s2
+    _t29 = -_t2 - _t28 + _t3*_t4*a1 + _t4*_t6*a2 - b2 + q2
+    _t30 = _t27*s1
+    _t31 = _t26 - _t30
+    _t32 = _t27*s0
+    _t33 = _t21 - _t32
+    _t34 = numpy.sqrt(_t29**2 + _t31**2 + _t33**2)
+    _t35 = _t34 - r
+    _t36 = _t27**2 + _t35**2
+    _t37 = 1/numpy.sqrt(-_t0 + _t36)
+    _t38 = _t29*s2
+    _t39 = s0*s1
+    _t40 = -_t31*_t39 + (1/2)*_t33*(2 - 2*s0**2) - _t38*s0
+    _t41 = _t34**(-1.0)
+    _t42 = _t35*_t41
+    _t43 = _t32 + _t40*_t42
+    _t44 = _t36**(-1.0)
+    _t45 = _t35*_t44
+    _t46 = -_t27*_t41*_t44
+    _t47 = r/(_t36**(3/2)*numpy.sqrt(-_t0*_t44 + 1))
+    _t48 = (1/2)*_t31*(2 - 2*s1**2) - _t33*_t39 - _t38*s1
+    _t49 = _t30 + _t42*_t48
+    _t50 = (1/2)*_t29*(2 - 2*s2**2) - _t31*s1*s2 - _t33*s0*s2
+    _t51 = _t28 + _t42*_t50
+    _t52 = _t1*_t3*a1
+    _t53 = _t1*_t6*a2
+    _t54 = s2*(-_t52 - _t53 - _t9)
+    _t55 = _t2*_t8
+    _t56 = s0*(_t13*_t7 + _t17*_t5 - _t55)
+    _t57 = _t11*_t2
+    _t58 = s1*(_t12*_t5 + _t16*_t7 - _t57)
+    _t59 = (1/2)*_t27
+    _t60 = _t54 + _t56 + _t58
+    _t61 = 2*_t60
+    _t62 = (1/2)*_t29
+    _t63 = (1/2)*_t31
+    _t64 = (1/2)*_t33
+    _t65 = _t62*(-2*_t52 - 2*_t53 - _t61*s2 - 2*_t9) + _t63*(2*_t11*_t3*_t4*a1 + 2*_t11*_t4*_t6*a2 - 2*_t57 - _t61*s1) + _t64*(2*_t3*_t4*_t8*a1 + 2*_t4*_t6*_t8*a2 - 2*_t55 - _t61*s0)
+    _t66 = _t42*_t65 + _t59*(2*_t54 + 2*_t56 + 2*_t58)
+    _t67 = _t20*s1
+    _t68 = -_t23
+    _t69 = s0*(-_t22 + _t24*a2 + _t68*a1)
+    _t70 = _t67 + _t69
+    _t71 = 2*_t70
+    _t72 = -_t38*_t70 + _t63*(2*_t10 + 2*_t15 + 2*_t19 - _t71*s1) + _t64*(-2*_t22 + 2*_t24*a2 + 2*_t68*a1 - _t71*s0)
+    _t73 = _t42*_t72 + _t59*(2*_t67 + 2*_t69)
+    _t74 = _t3*_t7
+    _t75 = s2*(_t5*_t6 - _t74)
+    _t76 = _t14*a1
+    _t77 = -_t18*a2
+    _t78 = s0*(_t76 + _t77)
+    _t79 = _t25*a1
+    _t80 = _t68*a2
+    _t81 = s1*(_t79 + _t80)
+    _t82 = _t75 + _t78 + _t81
+    _t83 = 2*_t82
+    _t84 = _t62*(2*_t4*_t6*a1 - 2*_t74 - _t83*s2) + _t63*(2*_t79 + 2*_t80 - _t83*s1) + _t64*(2*_t76 + 2*_t77 - _t83*s0)
+    _t85 = _t42*_t84 + _t59*(2*_t75 + 2*_t78 + 2*_t81)
+    _out0 = qd0*(_t37*_t43 + r*(_t40*_t46 - _t43*_t47 + _t45*s0)) + qd1*(_t37*_t49 + r*(_t45*s1 + _t46*_t48 - _t47*_t49)) + qd2*(_t37*_t51 + r*(_t45*s2 + _t46*_t50 - _t47*_t51)) + qd3*(_t37*_t85 + r*(_t45*_t82 + _t46*_t84 - _t47*_t85)) + qd4*(_t37*_t66 + r*(_t45*_t60 + _t46*_t65 - _t47*_t66)) + qd5*(_t37*_t73 + r*(_t45*_t70 + _t46*_t72 - _t47*_t73))
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54, _t55, _t56, _t57, _t58, _t59, _t60, _t61, _t62, _t63, _t64, _t65, _t66, _t67, _t68, _t69, _t70, _t71, _t72, _t73, _t74, _t75, _t76, _t77, _t78, _t79, _t80, _t81, _t82, _t83, _t84, _t85
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
+def pulley_wrap_angles(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: β_i, the angle the cable wraps (rad).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 80
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t5 = math.cos(q5)
+    _t7 = math.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t6 = _t3*a0
+        _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+        _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+        _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+        _t14 = -r + math.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+        out[i, 0] = -math.acos(r/math.sqrt(_t13**2 + _t14**2)) + math.atan2(_t13, _t14) + math.pi
+    return out
+
+
+def pulley_wrap_angles_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: β_i, the angle the cable wraps (rad).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 80
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = numpy.cos(q3)
+    _t5 = numpy.cos(q5)
+    _t6 = _t3*a0
+    _t7 = numpy.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+    _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+    _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+    _t14 = -r + numpy.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+    _out0 = -numpy.arccos(r/numpy.sqrt(_t13**2 + _t14**2)) + numpy.arctan2(_t13, _t14) + numpy.pi
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
     return out

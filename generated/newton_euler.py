@@ -11,6 +11,8 @@ import numpy
 __all__ = [
     "structure_matrix",
     "structure_matrix_batch",
+    "pulley_structure_matrix",
+    "pulley_structure_matrix_batch",
     "mass_matrix",
     "mass_matrix_batch",
     "coriolis_vector",
@@ -150,6 +152,176 @@ def structure_matrix_batch(
     out[:, 0, :] = _t20
     out[:, 1, :] = _t21
     out[:, 2, :] = _t22
+    out[:, 3, :] = _out3
+    out[:, 4, :] = _out4
+    out[:, 5, :] = _out5
+    return out
+
+
+def pulley_structure_matrix(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (6, n) array.
+
+    Total ops: 126
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((6, n))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = _t2*_t3
+    _t5 = math.cos(q3)
+    _t6 = _t3*_t5
+    _t7 = math.cos(q5)
+    _t9 = math.sin(q5)
+    _t10 = _t2*_t9
+    _t11 = _t5*_t7
+    _t12 = _t0*_t11 + _t10
+    _t13 = _t2*_t7
+    _t14 = _t0*_t13 - _t5*_t9
+    _t16 = _t0*_t10 + _t11
+    _t17 = _t0*_t5*_t9 - _t13
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t8 = _t3*a0
+        _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0
+        _t18 = _t16*a1 + _t17*a2 + _t8*_t9 - b1 + q1
+        _t19 = _t15*s0 + _t18*s1 + s2*(-_t1 + _t4*a1 + _t6*a2 - b2 + q2)
+        _t20 = -_t1 - _t19*s2 + _t2*_t3*a1 + _t3*_t5*a2 - b2 + q2
+        _t21 = _t18 - _t19*s1
+        _t22 = _t15 - _t19*s0
+        _t23 = math.sqrt(_t20**2 + _t21**2 + _t22**2)
+        _t24 = _t23 - r
+        _t25 = _t19**2 + _t24**2
+        _t26 = 1/_t25
+        _t27 = math.sqrt(_t25 - r**2)
+        _t28 = _t19*_t27 + _t24*r
+        _t29 = (-_t19*r + _t24*_t27)/_t23
+        _t30 = _t26*(-_t22*_t29 - _t28*s0)
+        _t31 = _t26*(-_t21*_t29 - _t28*s1)
+        _t32 = _t26*(-_t20*_t29 - _t28*s2)
+        _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6
+        _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4
+        _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9
+        out[0, i] = _t30
+        out[1, i] = _t31
+        out[2, i] = _t32
+        out[3, i] = _t33*a1 - _t34*a2
+        out[4, i] = -_t33*a0 + _t35*a2
+        out[5, i] = _t34*a0 - _t35*a1
+    return out
+
+
+def pulley_structure_matrix_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, 6, n) array.
+
+    Total ops: 126
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = _t2*_t3
+    _t5 = numpy.cos(q3)
+    _t6 = _t3*_t5
+    _t7 = numpy.cos(q5)
+    _t8 = _t3*a0
+    _t9 = numpy.sin(q5)
+    _t10 = _t2*_t9
+    _t11 = _t5*_t7
+    _t12 = _t0*_t11 + _t10
+    _t13 = _t2*_t7
+    _t14 = _t0*_t13 - _t5*_t9
+    _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0
+    _t16 = _t0*_t10 + _t11
+    _t17 = _t0*_t5*_t9 - _t13
+    _t18 = _t16*a1 + _t17*a2 + _t8*_t9 - b1 + q1
+    _t19 = _t15*s0 + _t18*s1 + s2*(-_t1 + _t4*a1 + _t6*a2 - b2 + q2)
+    _t20 = -_t1 - _t19*s2 + _t2*_t3*a1 + _t3*_t5*a2 - b2 + q2
+    _t21 = _t18 - _t19*s1
+    _t22 = _t15 - _t19*s0
+    _t23 = numpy.sqrt(_t20**2 + _t21**2 + _t22**2)
+    _t24 = _t23 - r
+    _t25 = _t19**2 + _t24**2
+    _t26 = _t25**(-1.0)
+    _t27 = numpy.sqrt(_t25 - r**2)
+    _t28 = _t19*_t27 + _t24*r
+    _t29 = (-_t19*r + _t24*_t27)/_t23
+    _t30 = _t26*(-_t22*_t29 - _t28*s0)
+    _t31 = _t26*(-_t21*_t29 - _t28*s1)
+    _t32 = _t26*(-_t20*_t29 - _t28*s2)
+    _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6
+    _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4
+    _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9
+    _out3 = _t33*a1 - _t34*a2
+    _out4 = -_t33*a0 + _t35*a2
+    _out5 = _t34*a0 - _t35*a1
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t33, _t34, _t35
+    out = numpy.zeros((N, 6, n))
+    out[:, 0, :] = _t30
+    out[:, 1, :] = _t31
+    out[:, 2, :] = _t32
     out[:, 3, :] = _out3
     out[:, 4, :] = _out4
     out[:, 5, :] = _out5

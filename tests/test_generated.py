@@ -37,9 +37,11 @@ SYMBOLS = {
     "gravity": (model.gravity,),
     "platform_anchors": tuple(model.anchor_platform),
     "base_anchors": tuple(model.anchor_base),
+    "pulleys": (*model.pulley_axis, model.pulley_radius),
 }
-CABLES = ("platform_anchors", "base_anchors")
-GEOMETRY = ("q", *CABLES)
+CABLES = ("platform_anchors", "base_anchors", "pulleys")
+GEOMETRY = ("q", "platform_anchors", "base_anchors")
+PULLEY_GEOMETRY = (*GEOMETRY, "pulleys")
 
 
 @dataclass(frozen=True)
@@ -62,8 +64,19 @@ SPEC = [
     Spec(kinematics, "cable_length_rates",
          sp.Matrix([model.cable_vector.dot(model.time_derivative(model.cable_vector))
                     / model.cable_vector.norm()]),
-         ("q", "qd", *CABLES), "rows"),
+         ("q", "qd", "platform_anchors", "base_anchors"), "rows"),
     Spec(kinematics, "cable_unit_vectors", model.cable_unit, GEOMETRY, "rows"),
+    Spec(kinematics, "pulley_cable_vectors", model.pulley_cable_vector, PULLEY_GEOMETRY, "rows"),
+    Spec(kinematics, "pulley_cable_lengths", sp.Matrix([model.pulley_cable_length]), PULLEY_GEOMETRY,
+         "rows"),
+    Spec(kinematics, "pulley_cable_length_rates",
+         sp.Matrix([model.time_derivative(sp.Matrix([model.pulley_cable_length]))[0]]),
+         ("q", "qd", "platform_anchors", "base_anchors", "pulleys"), "rows"),
+    Spec(kinematics, "pulley_wrap_angles", sp.Matrix([model.pulley_wrap_angle]), PULLEY_GEOMETRY, "rows"),
+    Spec(dynamics, "pulley_structure_matrix", model.structure_column(model.pulley_unit, "generalised"),
+         PULLEY_GEOMETRY, "columns"),
+    Spec(newton_euler, "pulley_structure_matrix",
+         model.structure_column(model.pulley_unit, "newton_euler"), PULLEY_GEOMETRY, "columns"),
     Spec(dynamics, "structure_matrix", G.structure_column, GEOMETRY, "columns"),
     Spec(dynamics, "mass_matrix", G.mass_matrix, ("q", "params")),
     Spec(dynamics, "coriolis_vector", G.coriolis_vector, ("q", "qd", "params")),
@@ -120,6 +133,7 @@ def assert_matches(actual: np.ndarray, expected: np.ndarray) -> None:
 
 def random_values(sample, n: int, size: int | None = None) -> dict[str, np.ndarray]:
     a, b = sample.geometry(n)
+    axes = sample.rng.normal(size=(n, 3))
     values = {
         "q": sample.pose(size),
         "qd": sample.velocity(size),
@@ -131,6 +145,8 @@ def random_values(sample, n: int, size: int | None = None) -> dict[str, np.ndarr
         "gravity": np.array(sample.rng.uniform(1.0, 12.0)),
         "platform_anchors": a,
         "base_anchors": b,
+        "pulleys": np.column_stack([axes / np.linalg.norm(axes, axis=1, keepdims=True),
+                                    sample.rng.uniform(0.02, 0.1, n)]),
     }
     return values
 
