@@ -207,3 +207,23 @@ def test_bad_pulleys_are_named(sample):
     with pytest.raises(ValueError, match="cable 2 has its platform anchor inside its pulley's wheel"):
         robot.cable_lengths(q[None])
     assert robot.has_pulleys
+
+
+def test_simulation_runs_pulleys_on_the_reference_engine():
+    from dataclasses import replace
+
+    from cablesim.controllers import make_controller
+    from cablesim.simulator import simulate
+
+    cfg = config.load("suspended8")
+    nominal = cfg.robot
+    robot = CableRobot(nominal.platform_anchors, nominal.base_anchors, nominal.params,
+                       tension_min=2.0, tension_max=500.0, tension_method="closed-form",
+                       pulley_radii=0.05, pulley_axes=np.tile([0.0, 0.0, 1.0], (8, 1)))
+    cfg = replace(cfg, robot=robot)
+    law = make_controller("slotine-li", robot, cfg.trajectory, robot.params, cfg.gains)
+    result = simulate(law, duration=0.2)
+    assert result.engine == "reference"
+    assert result.summary()["max_position_error_m"] < 1e-6
+    with pytest.raises(ValueError, match="the fast engine compiles point-anchor cables only"):
+        simulate(law, duration=0.2, engine="fast")
