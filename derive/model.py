@@ -109,7 +109,9 @@ _towards = _radial_vector / _radial
 _in_plane = _radial - pulley_radius  # d·w
 _distance2 = _in_plane**2 + _axial**2  # ρ²
 _segment = sp.sqrt(_distance2 - pulley_radius**2)  # λ
-pulley_wrap_angle = sp.atan2(_axial, _in_plane) + sp.pi - sp.acos(pulley_radius / sp.sqrt(_distance2))
+# π − acos(r/ρ) written as atan2(λ, −r): the same angle in (π/2, π], without π (which
+# strict C99 does not name).
+pulley_wrap_angle = sp.atan2(_axial, _in_plane) + sp.atan2(_segment, -pulley_radius)
 pulley_unit = -(
     (_segment * _in_plane - pulley_radius * _axial) * _towards
     + (_segment * _axial + pulley_radius * _in_plane) * pulley_axis

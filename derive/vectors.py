@@ -40,6 +40,10 @@ def _draw(a: Argument, rng: np.random.Generator, n: int) -> np.ndarray | float:
             phi = np.sort(rng.uniform(0.0, 2 * np.pi, size=n))
             radius = rng.uniform(2.0, 3.0, size=n)
             return np.column_stack([radius * np.cos(phi), radius * np.sin(phi), rng.uniform(2.5, 3.5, n)])
+        if a.name == "pulleys":  # [unit swivel axis, radius]
+            axes = rng.normal(size=(n, 3))
+            return np.column_stack([axes / np.linalg.norm(axes, axis=1, keepdims=True),
+                                    rng.uniform(0.02, 0.1, n)])
         return rng.uniform(-0.5, 0.5, size=(n, a.size))
     if a.name == "q":
         return rng.uniform([-0.5, -0.5, 0.5, -1.2, -1.2, -np.pi], [0.5, 0.5, 1.5, 1.2, 1.2, np.pi])

@@ -52,11 +52,14 @@ def numpy_function(module: str, name: str):
 
 def random_inputs(sample, names: tuple[str, ...], n: int, size: int | None) -> dict:
     a, b = sample.geometry(n)
+    axes = sample.rng.normal(size=(n, 3))
     pool = {
         "q": sample.pose(size), "qd": sample.velocity(size), "qdd": sample.velocity(size, 3.0),
         "qd_ref": sample.velocity(size), "qdd_ref": sample.velocity(size, 3.0),
         "params": sample.params(), "gravity": float(sample.rng.uniform(1.0, 12.0)),
         "platform_anchors": a, "base_anchors": b,
+        "pulleys": np.column_stack([axes / np.linalg.norm(axes, axis=1, keepdims=True),
+                                    sample.rng.uniform(0.02, 0.1, n)]),
     }
     return {k: pool[k] for k in names}
 

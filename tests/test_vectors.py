@@ -73,6 +73,6 @@ def test_numpy_matches_vectors(module, name, k, case):
     generated = importlib.import_module(f"cablesim.generated.{module}")
     values = inputs(case)
     assert_close(getattr(generated, name)(**values), expected(case))
-    batched = {key: (v[None] if key not in ("gravity", "platform_anchors", "base_anchors") else v)
+    batched = {key: (v[None] if key not in ("gravity", "platform_anchors", "base_anchors", "pulleys") else v)
                for key, v in values.items()}
     assert_close(getattr(generated, name + "_batch")(**batched)[0], expected(case))

@@ -244,7 +244,7 @@ void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
- * Total ops: 86
+ * Total ops: 83
  */
 void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
@@ -258,7 +258,7 @@ void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
- * Total ops: 86 per state
+ * Total ops: 83 per state
  */
 void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
@@ -272,7 +272,7 @@ void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
- * Total ops: 346
+ * Total ops: 339
  */
 void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
@@ -287,7 +287,7 @@ void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const doub
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
- * Total ops: 346 per state
+ * Total ops: 339 per state
  */
 void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const double *q, const double *qd, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
@@ -300,7 +300,7 @@ void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const dou
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
- * Total ops: 80
+ * Total ops: 81
  */
 void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
@@ -314,7 +314,7 @@ void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const d
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
- * Total ops: 80 per state
+ * Total ops: 81 per state
  */
 void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
