@@ -83,7 +83,20 @@ def _stiff(cfg):
     return cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
 
 
-def test_a_diverging_run_stops_and_both_engines_say_when_and_why(cfg):
+@pytest.fixture
+def past_the_step_check(monkeypatch):
+    """These runs go beyond RK4's stability on purpose, which simulate() refuses before the
+    run (test_stiff_gains_are_refused_before_the_run): let them reach the run itself."""
+    monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
+
+
+def test_stiff_gains_are_refused_before_the_run(cfg):
+    law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, _stiff(cfg))
+    with pytest.raises(ValueError, match="dt = 0.01 s is too long for RK4.*kp.* = 1e"):
+        simulate(law, duration=2.0, dt=0.01)
+
+
+def test_a_diverging_run_stops_and_both_engines_say_when_and_why(cfg, past_the_step_check):
     """Gains far beyond RK4's stability at dt = 10 ms, on winches without an upper limit."""
     robot = cfg.robot
     unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
@@ -97,7 +110,7 @@ def test_a_diverging_run_stops_and_both_engines_say_when_and_why(cfg):
 
 
 @pytest.mark.parametrize("engine", ["fast", "reference"])
-def test_the_plant_saturates_at_the_upper_tension_limit(cfg, engine):
+def test_the_plant_saturates_at_the_upper_tension_limit(cfg, engine, past_the_step_check):
     """The same unstable gains on the default robot's 1000 N winches: every applied tension
     stays within [0, 1000] N, so the loop stays bounded, and the saturated steps are counted."""
     law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, _stiff(cfg))
@@ -162,7 +175,7 @@ def test_initial_state_is_checked(cfg):
 @pytest.mark.parametrize("law", ["adaptive", "slotine-li", "inverse-dynamics"])
 @pytest.mark.parametrize("gains", [{"gamma_inv": [1e9] * 7}, {"gamma_inv": [1e200] * 7},
                                    {"kp": [1e6] * 6, "kd": [2e3] * 6}])
-def test_both_engines_give_the_same_verdict(cfg, law, gains):
+def test_both_engines_give_the_same_verdict(cfg, law, gains, past_the_step_check):
     """Blow-ups of every kind (the estimate running away to inf, gains past RK4's
     stability): the same time and cause from both engines, never a message from inside
     NumPy or numba."""

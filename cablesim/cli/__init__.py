@@ -14,9 +14,9 @@ import sys
 from collections.abc import Sequence
 
 from cablesim import __version__
-from cablesim.cli import check, common, reproduce, robots, show, simulate, workspace
+from cablesim.cli import check, common, import_caspr, reproduce, robots, show, simulate, workspace
 
-COMMANDS = (reproduce, simulate, workspace, show, check, robots)
+COMMANDS = (reproduce, simulate, workspace, show, check, robots, import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -36,6 +36,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim show --robot suspended8 --pose 0.2,0,1.5,0,0,10 --out view\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
+        "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"
         "  cablesim COMMAND --help     (the options of one command)",
         description="Simulate and analyse cable-driven parallel robots. Every command works on\n"
         "the built-in default robot (6 cables, the seed paper's platform) unless --robot\n"
