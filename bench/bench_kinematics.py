@@ -1,7 +1,7 @@
 """Forward kinematics against ``scipy.optimize.least_squares`` with the same analytic Jacobian.
 
-For each built-in robot: random poses of its wrench-feasible workspace (positions in the
-workspace box, angles within ±20°, capacity margin ≥ 0) and a 10 s trajectory sampled at
+For each built-in robot: random poses of its wrench-feasible workspace (angles within
+±20°, :func:`cablesim.workspace.feasible_poses`) and its own trajectory sampled at
 1 kHz. The baseline is ``least_squares(method="lm")`` on the same residual l(q) − L with
 the Jacobian −Kᵀ from the robot's generated kernels, tolerances at 1e-15 so that it reaches
 the same accuracy; warm-started along the trajectory from the previous pose, and cold from
@@ -19,33 +19,22 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from bench.timing import median_seconds, table
-from cablesim import forward_kinematics, load_robot, robot_names
+from cablesim import forward_kinematics, load, load_robot, robot_names
 from cablesim.robot import CableRobot
-from cablesim.workspace import capacity_margin_batch, default_bounds
+from cablesim.workspace import default_bounds, feasible_poses
 
 POSES = 200
 TILT_RAD = np.radians(20.0)
-TRAJECTORY_S, RATE_HZ = 10.0, 1000
+RATE_HZ = 1000
 BASELINE_POSES = 100  # least_squares is slow: a sub-sample of the trajectory
 TARGET_WARM_US, TARGET_COLD_US = 20.0, 200.0
 REPEATS = 5
 
 
-def feasible_poses(robot: CableRobot, rng: np.random.Generator, count: int) -> np.ndarray:
-    box = np.array(default_bounds(robot))
-    candidates = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (40 * count, 3)),
-                                  rng.uniform(-TILT_RAD, TILT_RAD, (40 * count, 3))])
-    return candidates[capacity_margin_batch(robot, candidates) >= 0][:count]
-
-
-def trajectory(robot: CableRobot) -> np.ndarray:
-    """A 0.3 m circle about the middle of the box's lower half, turning and tilting."""
-    box = np.array(default_bounds(robot))
-    centre = box.mean(axis=1) - [0.0, 0.0, 0.25 * (box[2, 1] - box[2, 0])]
-    t = np.arange(0.0, TRAJECTORY_S, 1.0 / RATE_HZ)
-    return np.column_stack([centre[0] + 0.3 * np.cos(t), centre[1] + 0.3 * np.sin(t),
-                            centre[2] + 0.1 * np.sin(2 * t), 0.1 * np.sin(3 * t),
-                            0.1 * np.sin(2 * t), 0.2 * np.sin(t)])
+def trajectory(name: str) -> np.ndarray:
+    """The robot file's own trajectory, sampled at RATE_HZ."""
+    cfg = load(name)
+    return cfg.trajectory.evaluate(np.arange(0.0, cfg.trajectory.duration, 1.0 / RATE_HZ))[0]
 
 
 def scipy_solve(robot: CableRobot, lengths: np.ndarray, start: np.ndarray) -> np.ndarray:
@@ -63,9 +52,9 @@ def per_call_us(solve: Callable[[int], object], count: int) -> float:
 
 def robot_row(name: str, rng: np.random.Generator) -> tuple[list[str], str]:
     robot = load_robot(name)
-    poses = feasible_poses(robot, rng, POSES)
+    poses = feasible_poses(robot, POSES, rng, tilt=TILT_RAD)
     lengths = robot.cable_lengths(poses)
-    path = trajectory(robot)
+    path = trajectory(name)
     path_lengths = robot.cable_lengths(path)
     forward_kinematics(robot, lengths[:2])  # load the compiled solver before timing
 

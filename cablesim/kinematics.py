@@ -70,8 +70,11 @@ __all__ = ["DEFAULT_MAX_RESIDUAL", "KinematicsResult", "forward_kinematics"]
 
 DEFAULT_MAX_RESIDUAL = 1e-6
 """RMS length residual (m) up to which lengths count as consistent with the pose found."""
-STEP_TOL = 1e-12
+STEP_TOL = 1e-10
 """A solve is stationary when its step is below this times (1 + max |q|)."""
+INITIAL_DAMPING = 1e-6
+"""Levenberg-Marquardt damping of the first step, relative to diag(KKᵀ): nearly Gauss-Newton,
+so that a good start converges quadratically; failed steps raise it."""
 MAX_ITERATIONS = 60
 """Jacobian evaluations per start; a solve that needs more is not converging."""
 WARM_STEP = 0.1
@@ -223,7 +226,7 @@ def _levenberg_marquardt(start, measured, cables, step_tol, max_iterations):
         for i in range(6):
             scale[i] = max(normal[i, i], 1e-12 * largest)
         if damping < 0.0:
-            damping = 1e-3
+            damping = INITIAL_DAMPING
         size = 1.0
         for value in q:
             size = max(size, abs(value))

@@ -90,6 +90,7 @@ __all__ = [
     "capacity_margin",
     "capacity_margin_batch",
     "default_bounds",
+    "feasible_poses",
     "facet_normals",
     "grid_axes",
     "plot_slice",
@@ -352,6 +353,36 @@ def default_bounds(robot: CableRobot) -> Bounds:
         z_low = float(high[2]) - float(max(high[0] - low[0], high[1] - low[1]))
     return ((float(low[0]), float(high[0])), (float(low[1]), float(high[1])),
             (z_low, float(high[2])))
+
+
+def feasible_poses(robot: CableRobot, count: int, rng: np.random.Generator, tilt: float = 0.35,
+                   max_candidates: int = 2_000_000) -> np.ndarray:
+    """``count`` random poses (count, 6) of the wrench-feasible workspace (capacity margin
+    ≥ 0 for the static wrench): positions uniform in the bounding box of the feasible
+    positions at Θ = 0 (found on ``default_bounds``), each angle uniform in ±tilt (rad),
+    kept where feasible. ValueError if ``max_candidates`` draws do not yield ``count``."""
+    box = np.array(default_bounds(robot))
+    level = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (5_000, 3)), np.zeros((5_000, 3))])
+    inside = level[capacity_margin_batch(robot, level) >= 0, :3]
+    if inside.size == 0:
+        raise ValueError(f"robot {robot.name!r} holds its platform at no position of its workspace box "
+                         "at Θ = 0")
+    low, high = inside.min(axis=0), inside.max(axis=0)
+    found: list[np.ndarray] = []
+    drawn, have = 0, 0
+    while have < count:
+        if drawn >= max_candidates:
+            raise ValueError(f"only {have} of {drawn} random poses of robot {robot.name!r} with angles "
+                             f"within ±{tilt} rad are wrench-feasible; {count} were asked for")
+        # Sized from the yield so far, so that a robot feasible almost everywhere pays little.
+        expected = (have + 1) / (drawn + 1) if drawn else 0.05
+        batch = int(min(max(1.5 * (count - have) / expected, 200), max_candidates - drawn))
+        candidates = np.column_stack([rng.uniform(low, high, (batch, 3)),
+                                      rng.uniform(-tilt, tilt, (batch, 3))])
+        keep = candidates[capacity_margin_batch(robot, candidates) >= 0]
+        found.append(keep)
+        drawn, have = drawn + batch, have + len(keep)
+    return np.concatenate(found)[:count]
 
 
 def grid_axes(bounds: Bounds, resolution: int | Sequence[int] = DEFAULT_RESOLUTION

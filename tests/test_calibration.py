@@ -10,7 +10,7 @@ import pytest
 
 from cablesim import calibrate, load_robot, robot_names
 from cablesim.calibration import with_geometry
-from cablesim.workspace import capacity_margin_batch, default_bounds
+from cablesim.workspace import feasible_poses
 
 PERTURBATION_M = 0.005
 OFFSET_M = 0.01
@@ -22,13 +22,6 @@ def perturbed(nominal, rng):
     true = with_geometry(nominal, nominal.platform_anchors + rng.normal(0, PERTURBATION_M, (n, 3)),
                          nominal.base_anchors + rng.normal(0, PERTURBATION_M, (n, 3)))
     return true, rng.normal(0, OFFSET_M, n)
-
-
-def feasible_poses(robot, rng, count, tilt=0.3):
-    box = np.array(default_bounds(robot))
-    candidates = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (40 * count, 3)),
-                                  rng.uniform(-tilt, tilt, (40 * count, 3))])
-    return candidates[capacity_margin_batch(robot, candidates) >= 0][:count]
 
 
 def measure(true, offsets, poses, ref):
@@ -46,7 +39,7 @@ def stacked(result, names=("base_anchors", "platform_anchors", "length_offsets")
 def test_noiseless_data_recover_the_anchors_and_offsets(name, rng, ref):
     nominal = load_robot(name)
     true, offsets = perturbed(nominal, rng)
-    poses = feasible_poses(nominal, rng, 40)
+    poses = feasible_poses(nominal, 40, rng, tilt=0.3)
     result = calibrate(nominal, poses, measure(true, offsets, poses, ref))
     np.testing.assert_allclose(result.estimates["base_anchors"], true.base_anchors, rtol=0, atol=1e-9)
     np.testing.assert_allclose(result.estimates["platform_anchors"], true.platform_anchors, rtol=0,
@@ -66,7 +59,7 @@ def test_standard_deviations_match_the_scatter_of_noisy_estimates(rng, ref):
     are standard normal (within 3σ but for the expected few per mille)."""
     nominal = load_robot("default")
     true, offsets = perturbed(nominal, rng)
-    poses = feasible_poses(nominal, rng, 40)
+    poses = feasible_poses(nominal, 40, rng, tilt=0.3)
     clean = measure(true, offsets, poses, ref)
     truth = np.concatenate([true.base_anchors.ravel(), true.platform_anchors.ravel(), offsets])
     z = []
@@ -84,7 +77,7 @@ def test_standard_deviations_match_the_scatter_of_noisy_estimates(rng, ref):
 def test_one_orientation_leaves_each_cables_anchors_free_to_move_together(rng, ref):
     nominal = load_robot("suspended8")
     true, offsets = perturbed(nominal, rng)
-    poses = feasible_poses(nominal, rng, 30)
+    poses = feasible_poses(nominal, 30, rng, tilt=0.3)
     poses[:, 3:] = [0.1, 0.0, -0.2]
     result = calibrate(nominal, poses, measure(true, offsets, poses, ref))
     n = nominal.n_cables
@@ -120,7 +113,7 @@ def test_a_cable_that_keeps_its_direction_cannot_tell_its_offset_from_its_anchor
 def test_self_calibration_identifies_all_but_the_world_and_body_frames(rng, ref):
     nominal = load_robot("suspended8")
     true, offsets = perturbed(nominal, rng)
-    poses = feasible_poses(nominal, rng, 40)
+    poses = feasible_poses(nominal, 40, rng, tilt=0.3)
     result = calibrate(nominal, None, measure(true, offsets, poses, ref))
     assert result.self_calibration and result.rank == result.n_parameters - 12
     assert len(result.unidentifiable) == 12
@@ -141,7 +134,7 @@ def test_self_calibration_identifies_all_but_the_world_and_body_frames(rng, ref)
 
 def test_self_calibration_of_a_six_cable_robot_identifies_nothing(rng, ref):
     nominal = load_robot("default")
-    poses = feasible_poses(nominal, rng, 20)
+    poses = feasible_poses(nominal, 20, rng, tilt=0.3)
     result = calibrate(nominal, None, measure(nominal, 0.01 * np.ones(6), poses, ref),
                        estimate=["length_offsets"])
     assert result.rank == 6 * len(poses)
@@ -151,7 +144,7 @@ def test_self_calibration_of_a_six_cable_robot_identifies_nothing(rng, ref):
 
 def test_bad_input_is_named(rng):
     robot = load_robot("default")
-    poses = feasible_poses(robot, rng, 10)
+    poses = feasible_poses(robot, 10, rng, tilt=0.3)
     lengths = robot.cable_lengths(poses)
     with pytest.raises(ValueError, match="estimate must name some of base_anchors"):
         calibrate(robot, poses, lengths, estimate=("anchors",))

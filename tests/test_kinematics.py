@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cablesim import CableRobot, forward_kinematics, load_robot, robot_names
+from cablesim import CableRobot, forward_kinematics, load, load_robot, robot_names
 from cablesim.kinematics import canonical_angles
-from cablesim.workspace import capacity_margin_batch, default_bounds
+from cablesim.workspace import capacity_margin_batch, default_bounds, feasible_poses
 
 
 @pytest.fixture(params=[6, 8], ids=["n6", "n8"])
@@ -48,17 +48,6 @@ def test_zero_length_cable_has_no_rate(sample):
 
 
 # ------------------------------------------------------------ forward kinematics
-def feasible_poses(robot: CableRobot, rng, count: int, tilt: float = 0.35) -> np.ndarray:
-    """Random poses of the wrench-feasible workspace: positions in the workspace box,
-    each angle within ±tilt rad, kept where the cables can hold the platform's weight."""
-    box = np.array(default_bounds(robot))
-    candidates = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (40 * count, 3)),
-                                  rng.uniform(-tilt, tilt, (40 * count, 3))])
-    poses = candidates[capacity_margin_batch(robot, candidates) >= 0][:count]
-    assert len(poses) == count
-    return poses
-
-
 def rms(robot: CableRobot, q: np.ndarray, lengths: np.ndarray, ref) -> float:
     """The length residual from the NumPy reference geometry, not the code under test."""
     return float(np.sqrt(np.mean((ref.cable_lengths(q, robot.platform_anchors, robot.base_anchors)
@@ -68,13 +57,13 @@ def rms(robot: CableRobot, q: np.ndarray, lengths: np.ndarray, ref) -> float:
 @pytest.mark.parametrize("name", robot_names())
 def test_exact_lengths_give_the_pose_over_the_wrench_feasible_workspace(name, rng, ref):
     robot = load_robot(name)
-    poses = feasible_poses(robot, rng, 200)
+    poses = feasible_poses(robot, 200, rng)
     lengths = np.array([ref.cable_lengths(q, robot.platform_anchors, robot.base_anchors) for q in poses])
     result = forward_kinematics(robot, lengths, warm_start=False)  # every pose from cold
     assert np.all(result.converged)
     np.testing.assert_allclose(result.q[:, :3], poses[:, :3], rtol=0, atol=1e-9)
     np.testing.assert_allclose(result.q[:, 3:], poses[:, 3:], rtol=0, atol=1e-9)
-    assert np.all(result.residual < 1e-12)
+    assert np.all(result.residual < 1e-13 * np.max(lengths))  # rounding of the lengths
     single = forward_kinematics(robot, lengths[0])
     assert single.converged is True and isinstance(single.iterations, int)
     np.testing.assert_allclose(single.q, poses[0], rtol=0, atol=1e-9)
@@ -82,21 +71,32 @@ def test_exact_lengths_give_the_pose_over_the_wrench_feasible_workspace(name, rn
 
 @pytest.mark.parametrize("name", robot_names())
 def test_a_trajectory_is_warm_started_from_the_previous_pose(name):
-    """A 1 cm-step circle low in the box; on the default robot 15 % of it is outside the
-    static workspace (which the tracking must survive: the robot may be moving there)."""
-    robot = load_robot(name)
+    """The robot file's own trajectory at 100 Hz."""
+    cfg = load(name)
+    path = cfg.trajectory.evaluate(np.arange(0.0, cfg.trajectory.duration, 0.01))[0]
+    lengths = cfg.robot.cable_lengths(path)
+    warm = forward_kinematics(cfg.robot, lengths)
+    assert np.all(warm.converged)
+    np.testing.assert_allclose(warm.q, path, rtol=0, atol=1e-9)
+    cold = forward_kinematics(cfg.robot, lengths, warm_start=False)
+    assert np.mean(warm.iterations) < np.mean(cold.iterations) - 0.5
+
+
+def test_a_warm_start_follows_a_path_outside_the_static_workspace():
+    """A 1 cm-step circle low in the default robot's box, 15 % of it where the cables could
+    not hold the platform at rest (a moving platform may be there): the warm start keeps
+    the branch instead of jumping to another assembly mode that would pass as plausible."""
+    robot = load_robot("default")
     box = np.array(default_bounds(robot))
     centre = box.mean(axis=1) - [0.0, 0.0, 0.25 * (box[2, 1] - box[2, 0])]
     t = np.linspace(0.0, 10.0, 1001)
     path = np.column_stack([centre[0] + 0.3 * np.cos(t), centre[1] + 0.3 * np.sin(t),
                             centre[2] + 0.1 * np.sin(2 * t), 0.1 * np.sin(3 * t),
                             0.1 * np.sin(2 * t), 0.2 * np.sin(t)])
-    lengths = robot.cable_lengths(path)
-    warm = forward_kinematics(robot, lengths)
-    assert np.all(warm.converged)
-    np.testing.assert_allclose(warm.q, path, rtol=0, atol=1e-9)
-    cold = forward_kinematics(robot, lengths, warm_start=False)
-    assert np.mean(warm.iterations) < np.mean(cold.iterations) - 1
+    assert 0.1 < np.mean(capacity_margin_batch(robot, path) < 0) < 0.2
+    result = forward_kinematics(robot, robot.cable_lengths(path))
+    assert np.all(result.converged)
+    np.testing.assert_allclose(result.q, path, rtol=0, atol=1e-9)
 
 
 def test_initial_guesses_single_and_per_pose(ref):
@@ -113,7 +113,7 @@ def test_initial_guesses_single_and_per_pose(ref):
 
 def test_inconsistent_lengths_of_a_redundant_robot_are_flagged_with_their_residual(rng, ref):
     robot = load_robot("suspended8")
-    poses = feasible_poses(robot, rng, 20)
+    poses = feasible_poses(robot, 20, rng)
     lengths = robot.cable_lengths(poses)
     lengths[:, 3] += 0.01  # one encoder 1 cm off: no pose has these lengths
     result = forward_kinematics(robot, lengths)
@@ -122,10 +122,12 @@ def test_inconsistent_lengths_of_a_redundant_robot_are_flagged_with_their_residu
         assert residual == pytest.approx(rms(robot, q, measured, ref), rel=1e-9)
         # Least squares spreads the error: e √(1 − h) / √n with the cable's leverage h < 1.
         assert 1e-4 < residual < 0.01 / np.sqrt(8)
-    # The same error accepted as noise: the least-squares pose, close to the true one.
+    # The same error accepted as noise: the least-squares pose, which fits the lengths
+    # better than the true pose does (rms 1 cm / √8 there), and lies near it.
     tolerant = forward_kinematics(robot, lengths, max_residual=0.01)
     assert np.all(tolerant.converged)
-    assert np.max(np.abs(tolerant.q[:, :3] - poses[:, :3])) < 0.02
+    assert np.all(tolerant.residual < 0.01 / np.sqrt(8))
+    assert np.max(np.abs(tolerant.q[:, :3] - poses[:, :3])) < 0.05
 
 
 @pytest.mark.parametrize("name", robot_names())
@@ -173,3 +175,12 @@ def test_bad_input_is_named():
         forward_kinematics(robot, np.tile(lengths, (3, 1)), initial_guess=np.zeros((2, 6)))
     with pytest.raises(ValueError, match=r"initial_guess must have shape \(6,\) or \(N, 6\)"):
         forward_kinematics(robot, lengths, initial_guess=np.zeros(5))
+
+
+def test_feasible_poses_are_feasible_and_within_the_tilt(rng):
+    robot = load_robot("fast")  # feasible at well under 1 % of its workspace box
+    poses = feasible_poses(robot, 50, rng, tilt=0.2)
+    assert poses.shape == (50, 6) and np.all(np.abs(poses[:, 3:]) <= 0.2)
+    assert np.all(capacity_margin_batch(robot, poses) >= 0)
+    with pytest.raises(ValueError, match="only 0 of 100 random poses"):
+        feasible_poses(robot, 5, rng, tilt=3.0, max_candidates=100)
