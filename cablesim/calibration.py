@@ -5,7 +5,7 @@ Model
 Encoder k of cable i reads L_ki = |b_i − c_k − R_k a_i| + o_i: the geometric length at pose
 q_k plus an unknown zero offset o_i. Given N poses (e.g. from a laser tracker) and their
 lengths, :func:`calibrate` finds the base anchors b_i, platform anchors a_i and offsets
-o_i (any subset) minimising Σ (model − L)², by Gauss-Newton with the analytic Jacobian
+o_i (any subset) minimising Σ (model − L)², by Levenberg-Marquardt with the analytic Jacobian
 
     ∂L_ki/∂b_i = e_kiᵀ,   ∂L_ki/∂a_i = −e_kiᵀ R_k,   ∂L_ki/∂o_i = 1,   ∂L_ki/∂q_k = −K_k[:, i]ᵀ
 
@@ -26,9 +26,9 @@ combinations from about 25 varied poses.
 
 Identifiability
 ---------------
-Each Gauss-Newton step solves the linearised problem by SVD of the column-scaled Jacobian
-with singular values below :data:`RANK_RTOL` × the largest treated as zero: the update
-then has no component along the unidentifiable combinations, which keep their nominal
+Each Levenberg-Marquardt step solves the linearised problem by SVD of the column-scaled
+Jacobian with singular values below :data:`RANK_RTOL` × the largest treated as zero: the
+update then has no component along the unidentifiable combinations, which keep their nominal
 values (a minimum-norm correction). At the solution the null space is reported, not
 hidden: every direction of it that is one of the known degeneracies is named (both
 anchors of a cable moved together when the poses share one orientation; an offset
@@ -37,7 +37,9 @@ frames of self-calibration), and any other direction is listed by its largest
 parameters.
 
 Uncertainty: the covariance σ² (JᵀJ)⁺ on the identifiable subspace, with σ the given
-length noise or else estimated from the final residuals, RSS / (N·n − rank). A parameter
+length noise or else estimated from the final residuals, RSS / (N·n − rank). It accounts
+for noise in the lengths only: poses measured with noise (errors in the variables) make
+the true scatter somewhat larger than reported. A parameter
 with a component along the null space is marked not identifiable; its standard deviation
 is that of the minimum-norm estimate.
 """
@@ -52,8 +54,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks
-from cablesim.kinematics import canonical_angles, forward_kinematics
+from cablesim import checks, memory
 from cablesim.robot import CableRobot
 
 __all__ = ["ESTIMABLE", "CalibrationResult", "calibrate", "with_geometry"]
@@ -65,7 +66,15 @@ NULL_TOL = 1e-6
 """A named combination is a degeneracy when its projection off the null space is below this
 (relative); a parameter is unidentifiable when its null-space component exceeds it."""
 MAX_ITERATIONS = 50
-STEP_TOL = 1e-13
+STEP_TOL = 1e-12
+"""Levenberg-Marquardt stops when its step is below this relative to the parameters..."""
+COST_RTOL = 1e-10
+"""... or when a step lowers the squared residual by less than this share of it."""
+INITIAL_DAMPING = 1e-4
+"""Levenberg-Marquardt's first μ, relative to the largest squared singular value."""
+SELF_CALIBRATION_MAX_POSES = 500
+"""Self-calibration estimates 6 numbers per pose besides the geometry and solves densely
+(SVD of an N·n × (6N + p) Jacobian): above this many poses it takes minutes; subsample."""
 START_RESIDUAL = 0.1
 """m: the largest RMS residual of the nominal geometry's forward kinematics accepted as a
 start for self-calibration."""
@@ -362,6 +371,16 @@ def calibrate(
     if noise is not None and not (isinstance(noise, int | float) and math.isfinite(noise) and noise > 0):
         raise ValueError(f"noise must be a positive standard deviation (m) or None, got {noise!r}")
     count = measured.shape[0]
+    if poses is None and count > SELF_CALIBRATION_MAX_POSES:
+        raise ValueError(
+            f"self-calibration from {count} poses: it estimates every pose as well and solves "
+            f"densely, which is practical up to {SELF_CALIBRATION_MAX_POSES} poses; pass a "
+            "subsample (e.g. every k-th row of lengths)")
+    unknowns = sum(3 * n for e in wanted if e != "length_offsets") + n + (6 * count if poses is None else 0)
+    memory.require(3 * 8.0 * count * n * unknowns, f"calibration from {count} poses",
+                   "pass fewer poses (e.g. every k-th)")
+    from cablesim.kinematics import canonical_angles, forward_kinematics  # numba: only when used
+
     if poses is None:
         start = forward_kinematics(robot, measured, warm_start=False, max_residual=START_RESIDUAL)
         if not np.all(start.converged):
@@ -386,7 +405,7 @@ def calibrate(
         initial["poses"] = start_poses
     x = np.concatenate([np.ravel(initial[name]) for name, _, _ in layout.blocks])
     before = problem.residual(x).reshape(count, n)
-    x, r, cost, iterations = _gauss_newton(problem, x)
+    x, r, cost, iterations = _levenberg_marquardt(problem, x)
 
     jac = problem.jacobian(x)
     scale = _column_scale(jac)
@@ -423,32 +442,46 @@ def calibrate(
     )
 
 
-def _gauss_newton(problem: _Problem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, int]:
-    """Minimise the squared residuals from x by truncated-SVD Gauss-Newton steps with
-    backtracking: (x, residual, cost, iterations)."""
+def _levenberg_marquardt(problem: _Problem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Minimise the squared residuals from x: (x, residual, cost, iterations).
+
+    Levenberg-Marquardt in the basis of the column-scaled Jacobian's SVD: the step
+    −V diag(s / (s² + μ)) Uᵀ r on the singular values above the rank threshold, so that
+    the unidentifiable combinations never move and weakly identified ones are damped
+    until the data pull them; one SVD per iteration serves every trial damping μ
+    (Nielsen's update). Near a solution μ vanishes and the steps are Gauss-Newton's."""
     r = problem.residual(x)
     cost = float(r @ r)
-    iterations = 0
+    damping, growth, iterations = -1.0, 2.0, 0
     while iterations < MAX_ITERATIONS:
         iterations += 1
         jac = problem.jacobian(x)
         scale = _column_scale(jac)
         u, s, vt = np.linalg.svd(jac / scale, full_matrices=False)
         rank = int(np.sum(s > RANK_RTOL * s[0]))
-        step = -(vt[:rank].T @ ((u[:, :rank].T @ r) / s[:rank])) / scale
-        t = 1.0
-        while True:
-            trial = x + t * step
+        s, projected, basis = s[:rank], u[:, :rank].T @ r, vt[:rank].T
+        if damping < 0:
+            damping = INITIAL_DAMPING * s[0] ** 2
+        for _ in range(40):
+            shrink = damping / (s**2 + damping)
+            step = -(basis @ (s / (s**2 + damping) * projected)) / scale
+            trial = x + step
             r_trial = problem.residual(trial)
             cost_trial = float(r_trial @ r_trial)
-            if cost_trial <= cost or t < 1e-4:
+            predicted = float(np.sum(projected**2 * (1.0 - shrink**2)))
+            ratio = (cost - cost_trial) / predicted if predicted > 0 else -1.0
+            if ratio > 0:
                 break
-            t *= 0.5
-        small = np.max(np.abs(t * step)) <= STEP_TOL * (1.0 + np.max(np.abs(x)))
-        if cost_trial > cost:
-            break  # no descent along the Gauss-Newton direction: a minimum at rounding level
+            damping *= growth
+            growth *= 2.0
+        else:
+            break  # no damping gives descent: a minimum at rounding level
+        small = np.max(np.abs(step)) <= STEP_TOL * (1.0 + np.max(np.abs(x)))
+        stalled = cost - cost_trial <= COST_RTOL * cost  # noisy data: the residual's floor
         x, r, cost = trial, r_trial, cost_trial
-        if small:
+        damping *= max(1.0 / 3.0, 1.0 - (2.0 * ratio - 1.0) ** 3)
+        growth = 2.0
+        if small or stalled:
             break
     return x, r, cost, iterations
 

@@ -82,3 +82,93 @@ def test_simulate_refuses_bad_recording_options_before_running(tmp_path, capsys,
     code = main(["simulate", "--controller", "adaptive", "--duration", "0.1", *extra, "--out", str(out)])
     assert code == 2 and message in capsys.readouterr().err
     assert not out.exists()
+
+
+def perturbed_robot_file(tmp_path, name="suspended8", seed=3):
+    """A copy of a built-in robot file with every anchor coordinate moved by N(0, 5 mm)."""
+    import re
+
+    from cablesim import config
+
+    rng = np.random.default_rng(seed)
+
+    def move(match):
+        vector = np.array([float(v) for v in match.group(3).split(",")]) + rng.normal(0, 0.005, 3)
+        return f"{match.group(1)}{match.group(2)}[{', '.join(repr(float(v)) for v in vector)}]"
+
+    text = re.sub(r"^(\s*)(platform_anchor = |base_anchor = )\[([^\]]*)\]", move,
+                  config.builtin_text(name), flags=re.M)
+    path = tmp_path / "true.toml"
+    path.write_text(text)
+    return path
+
+
+def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_accepts(tmp_path, rng, capsys):
+    from cablesim.datafile import Run, write_run
+    from cablesim.workspace import feasible_poses
+
+    true = load_robot(perturbed_robot_file(tmp_path))
+    poses = feasible_poses(load_robot("suspended8"), 40, rng, tilt=0.3)
+    offsets = np.linspace(-0.01, 0.01, 8)
+    data = write_run(tmp_path / "measured.csv", Run(t=np.arange(40.0), poses=poses,
+                                                    lengths=true.cable_lengths(poses) + offsets))
+    out = tmp_path / "cal"
+    assert main(["calibrate", "--robot", "suspended8", "--data", str(data), "--out", str(out)]) == 0
+    calibrated = load_robot(out / "robot.toml")
+    np.testing.assert_allclose(calibrated.base_anchors, true.base_anchors, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(calibrated.platform_anchors, true.platform_anchors, rtol=0, atol=1e-9)
+    summary = json.loads((out / "summary.json").read_text())
+    np.testing.assert_allclose(summary["estimates"]["length_offsets"]["value"], offsets, atol=1e-9)
+    assert summary["rms_before_m"] > 1e-3 and summary["rms_after_m"] < 1e-12
+    assert summary["unidentifiable"] == [] and summary["rank"] == 56
+    assert len(summary["estimates"]["base_anchors"]["std"]) == 8
+    assert_png(out / "residuals.png")
+    text = (out / "robot.toml").read_text()
+    assert text.startswith("# Calibrated by `cablesim calibrate`") and "# Encoder zero offsets" in text
+    assert "CoGiRo" in text  # the file's own comments are kept
+    assert main(["show", "--robot", str(out / "robot.toml"), "--out", str(tmp_path / "view")]) == 0
+    capsys.readouterr()
+
+    selfcal = tmp_path / "selfcal"
+    assert main(["calibrate", "--robot", "suspended8", "--data", str(data), "--self-calibrate",
+                 "--out", str(selfcal)]) == 0
+    printed = capsys.readouterr().out
+    assert printed.count("not identifiable: the world frame") == 6
+    assert printed.count("not identifiable: the body frame") == 6
+
+
+def test_calibrate_from_a_simulated_recording(tmp_path):
+    true = perturbed_robot_file(tmp_path)
+    sim = tmp_path / "sim"
+    assert main(["simulate", "--robot", str(true), "--controller", "slotine-li", "--duration", "2",
+                 "--record", "run.csv", "--length-noise", "1e-4", "--out", str(sim)]) == 0
+    out = tmp_path / "cal"
+    assert main(["calibrate", "--robot", "suspended8", "--data", str(sim / "run.csv"),
+                 "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["rms_after_m"] < 1.1e-4 < 1e-3 < summary["rms_before_m"]  # down to the noise
+
+
+@pytest.mark.parametrize(("case", "message"), [
+    ("no poses", "has no poses columns"),
+    ("cables", "has 2 cables in its tension or length columns, the robot has 8"),
+    ("estimate", "--estimate must list some of base_anchors"),
+    ("out holds the data", "an input of this run"),
+])
+def test_calibrate_refuses_bad_input(tmp_path, capsys, case, message):
+    from cablesim.datafile import Run, write_run
+
+    folder = tmp_path / "data"
+    if case == "out holds the data":  # a folder cablesim wrote, which it could replace
+        folder.mkdir()
+        (folder / "cablesim-run.json").write_text("{}")
+    lengths = np.ones((3, 2 if case == "cables" else 8))
+    poses = None if case == "no poses" else np.zeros((3, 6))
+    data = write_run(folder / "run.csv", Run(t=np.arange(3.0), poses=poses, lengths=lengths))
+    out = folder if case == "out holds the data" else tmp_path / "cal"
+    args = ["calibrate", "--robot", "suspended8", "--data", str(data), "--out", str(out)]
+    if case == "estimate":
+        args += ["--estimate", "anchors"]
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "cal").exists()
