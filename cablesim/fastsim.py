@@ -15,14 +15,9 @@ kernels after ``make derive``.
 
 from __future__ import annotations
 
-import hashlib
-import os
-from pathlib import Path
-
 import numba
 import numpy as np
 
-from cablesim import generated
 from cablesim.checks import EULER_SINGULARITY_COS
 from cablesim.controllers import (
     AdaptiveController,
@@ -41,24 +36,11 @@ from cablesim.failures import (
     SimulationDiverged,
 )
 from cablesim.generated import dynamics as _dyn
+from cablesim.jitcache import cache_folder
 from cablesim.tensions import BOUND_RTOL
 
-
-def _cache_folder() -> str | None:
-    """A cache folder named by the hash of the compiled sources, or None (numba's default)
-    when no writable cache location exists."""
-    sources = [Path(__file__), *sorted(Path(generated.__file__).parent.glob("*.py"))]
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
-    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cablesim" / "numba"
-    try:
-        (root / digest).mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    return str(root / digest)
-
-
 _previous_cache_dir = numba.config.CACHE_DIR  # type: ignore[attr-defined]
-_cache = _cache_folder()
+_cache = cache_folder(__file__)
 if _cache is not None:
     # numba picks the cache location when a function is decorated: set it for this
     # module's functions only, then restore the user's setting.

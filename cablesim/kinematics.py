@@ -63,6 +63,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
+from cablesim.jitcache import cache_folder
 from cablesim.robot import CableRobot
 from cablesim.workspace import default_bounds
 
@@ -88,8 +89,13 @@ _ORIENTATIONS = np.array(
     + [[0.3 * sx, 0.3 * sy, 0.3 * sz] for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)]
 )
 
-# error_model="numpy": a division by a zero cable length gives inf/NaN (a rejected step)
-# instead of raising inside the compiled loop.
+# Cached in a folder keyed by this file and the generated kernels (cablesim.jitcache), set
+# for this module's functions only. error_model="numpy": a division by a zero cable length
+# gives inf/NaN (a rejected step) instead of raising inside the compiled loop.
+_previous_cache_dir = numba.config.CACHE_DIR  # type: ignore[attr-defined]
+_cache = cache_folder(__file__)
+if _cache is not None:
+    numba.config.CACHE_DIR = _cache  # type: ignore[attr-defined]
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _cable_lengths = _jit(_kin.cable_lengths)
 _structure_matrix = _jit(_dyn.structure_matrix)
@@ -486,3 +492,6 @@ def forward_kinematics(
     if measured.ndim == 1:
         return KinematicsResult(poses[0], float(residual[0]), int(iterations[0]), bool(converged[0]))
     return KinematicsResult(poses, residual, iterations, converged)
+
+
+numba.config.CACHE_DIR = _previous_cache_dir  # type: ignore[attr-defined]

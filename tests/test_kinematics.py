@@ -184,3 +184,55 @@ def test_feasible_poses_are_feasible_and_within_the_tilt(rng):
     assert np.all(capacity_margin_batch(robot, poses) >= 0)
     with pytest.raises(ValueError, match="only 0 of 100 random poses"):
         feasible_poses(robot, 5, rng, tilt=3.0, max_candidates=100)
+
+
+FK_SCRIPT = """
+import numpy as np
+import cablesim
+robot = cablesim.load_robot("suspended8")
+q0 = np.array([0.2, -0.1, 1.5, 0.05, -0.03, 0.1])
+lengths = np.linalg.norm(robot.cable_vectors(q0), axis=1)  # not the cable_lengths kernel
+found = cablesim.forward_kinematics(robot, lengths, max_residual=1.0)
+print(repr(float(np.max(np.abs(found.q - q0)))))
+print(repr(found.residual))  # from the compiled kernels
+print(repr(float(np.sqrt(np.mean((robot.cable_lengths(found.q) - lengths) ** 2)))))  # NumPy's
+"""
+
+
+@pytest.mark.slow
+def test_editing_the_generated_lengths_reaches_the_compiled_solver(tmp_path):
+    """Like the fast engine's cache (tests/test_engine_cache.py): the compiled solver is
+    rebuilt when the generated kernels change."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import cablesim
+    from cablesim import generated
+
+    package = tmp_path / "pkg" / "cablesim"
+    shutil.copytree(Path(cablesim.__file__).parent, package,
+                    ignore=shutil.ignore_patterns("__pycache__", "generated"))
+    shutil.copytree(Path(generated.__file__).parent, package / "generated",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "pkg"), "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    env.pop("NUMBA_CACHE_DIR", None)
+
+    def run() -> list[float]:
+        done = subprocess.run([sys.executable, "-c", FK_SCRIPT], env=env, capture_output=True,
+                              text=True, timeout=600, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        return [float(line) for line in done.stdout.split()]
+
+    pose_error, _, _ = run()
+    assert pose_error < 1e-9
+    kernel = package / "generated" / "kinematics.py"
+    text = kernel.read_text()
+    single = text.index("def cable_lengths(")
+    line = text.index("        out[i, 0] = ", single)
+    kernel.write_text(text[:line] + "        out[i, 0] = 1.001*" + text[line + len("        out[i, 0] = "):])
+    pose_error, compiled, numpy_residual = run()
+    assert pose_error > 1e-4  # the solver now fits the edited lengths ...
+    assert compiled == pytest.approx(numpy_residual, rel=1e-9)  # ... those of the edited kernel
