@@ -64,15 +64,13 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Final
 
-import daqp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import lapack
-from scipy.optimize import lsq_linear
 
 from cablesim import checks
 
@@ -97,7 +95,19 @@ BOUND_RTOL: Final = 1e-10
 EXACT_CONDITION_LIMIT: Final = 1e10
 """Condition number of ``K`` above which method ``"exact"`` treats ``K`` as singular."""
 
+VANISHING_STRUCTURE: Final = 1e-50
+"""A ``K`` with no entry this large is refused: its solves would overflow."""
+
 _DAQP_EQUALITY: Final = 5  # DAQP sense flag for an equality constraint
+
+
+@functools.cache
+def _lapack():
+    """scipy's LAPACK wrappers, loaded on first use: scipy.linalg adds a third of a
+    second to ``import cablesim``, and many programs never distribute a tension."""
+    from scipy.linalg import lapack
+
+    return lapack
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,6 +191,7 @@ def distribute_tensions(
     K_arr = checks.finite_array("K", K)
     if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
         raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
+    _not_vanishing(K_arr[None])
     n = K_arr.shape[1]
     w = checks.finite_array("wrench", wrench)
     if w.shape != (6,):
@@ -241,11 +252,13 @@ def distribute_tensions_batch(
     if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
         raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K_arr.shape}")
     N, _, n = K_arr.shape
+    _not_vanishing(K_arr)
     w = checks.finite_array("wrench", wrench)
     if w.shape == (6,):
         w = np.broadcast_to(w, (N, 6))
     elif w.shape != (N, 6):
-        raise ValueError(f"wrench must have shape ({N}, 6) or (6,), got shape {w.shape}")
+        raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
+                         f"or one for all), got shape {w.shape}")
     lo, up, bound_tol = _validated_bounds(lower, upper, n)
     _check_method(method, n)
 
@@ -297,16 +310,27 @@ def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
         return np.full(n, array)
     if array.shape != (n,):
         raise ValueError(
-            f"{name} must be a scalar or have shape ({n},) for n = {n} cables, "
+            f"{name} must be a scalar or have shape ({n},) for the n = {n} cables of K, "
             f"got shape {array.shape}"
         )
     return array
 
 
+def _not_vanishing(K: NDArray[np.float64]) -> None:
+    """A structure matrix has unit force columns; one whose entries all vanish would need
+    tensions (and intermediates of the solves) beyond the floating-point range."""
+    peak = np.max(np.abs(K), axis=(1, 2)) if K.size else np.zeros(len(K))
+    tiny = peak < VANISHING_STRUCTURE
+    if np.any(tiny):
+        where = f" (pose {int(np.argmax(tiny))})" if len(K) > 1 else ""
+        raise ValueError(f"K{where} has no entry of magnitude {VANISHING_STRUCTURE:g} or more: "
+                         "it is no structure matrix (its force rows hold the cables' unit directions)")
+
+
 def _check_method(method: str, n: int) -> None:
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         valid = ", ".join(repr(m) for m in METHODS)
-        raise ValueError(f"method must be one of {valid}, got {method!r}")
+        raise ValueError(f"method must be one of {valid}, got {checks.short(method)}")
     if method == "exact" and n != 6:
         raise ValueError(
             f"method 'exact' needs K with n = 6 cables, got n = {n}; use 'closed-form' or 'qp'"
@@ -327,9 +351,9 @@ def _exact(
 
     Returns (tensions before clipping, whether K is regular and they are within bounds).
     """
-    _, singular_values, _, _ = lapack.dgesdd(K, compute_uv=0)
+    _, singular_values, _, _ = _lapack().dgesdd(K, compute_uv=0)
     if singular_values[-1] * EXACT_CONDITION_LIMIT > singular_values[0]:
-        _, _, u, info = lapack.dgesv(K, w)
+        _, _, u, info = _lapack().dgesv(K, w)
         if info == 0:
             violation = float(np.max(np.maximum(lower - u, u - upper)))
             return u, violation <= bound_tol
@@ -364,7 +388,7 @@ def _closed_form(
     solves = 0
     while True:
         solves += 1
-        _, _, x, info = lapack.dgesv(normal, rhs)
+        _, _, x, info = _lapack().dgesv(normal, rhs)
         if info != 0:  # singular: the free cables cannot span every wrench
             return base, False, solves
         u = KT @ x
@@ -396,6 +420,8 @@ def _qp(
 
     Returns (tensions, whether DAQP solved it, DAQP iterations).
     """
+    import daqp  # here: a compiled extension that only this method needs
+
     n = K.shape[1]
     # DAQP takes the n simple bounds first, then the rows of A; equal bounds with the
     # equality flag make K u = w. It needs C int flags and writable float64 buffers.
@@ -420,6 +446,8 @@ def _nearest_admissible(
     upper: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Tensions within the bounds with the wrench nearest to ``w`` (bounded least squares)."""
+    from scipy.optimize import lsq_linear  # slow to import, rarely needed
+
     # lsq_linear needs lower < upper strictly: cables with equal bounds are fixed.
     movable = lower < upper
     tensions = lower.copy()
@@ -505,7 +533,7 @@ def _solve_each(
     except np.linalg.LinAlgError:  # some system is singular: find which, one by one
         x = np.zeros_like(b)
         for k in range(len(A)):
-            _, _, x_k, info = lapack.dgesv(A[k], b[k])
+            _, _, x_k, info = _lapack().dgesv(A[k], b[k])
             singular[k] = info != 0
             if not singular[k]:
                 x[k] = x_k

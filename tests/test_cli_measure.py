@@ -114,7 +114,7 @@ def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_acce
                                                     lengths=true.cable_lengths(poses) + offsets))
     out = tmp_path / "cal"
     assert main(["calibrate", "--robot", "suspended8", "--data", str(data), "--out", str(out)]) == 0
-    calibrated = load_robot(out / "robot.toml")
+    calibrated = load_robot(out / "calibrated.toml")
     np.testing.assert_allclose(calibrated.base_anchors, true.base_anchors, rtol=0, atol=1e-9)
     np.testing.assert_allclose(calibrated.platform_anchors, true.platform_anchors, rtol=0, atol=1e-9)
     summary = json.loads((out / "summary.json").read_text())
@@ -123,10 +123,11 @@ def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_acce
     assert summary["unidentifiable"] == [] and summary["rank"] == 56
     assert len(summary["estimates"]["base_anchors"]["std"]) == 8
     assert_png(out / "residuals.png")
-    text = (out / "robot.toml").read_text()
+    text = (out / "calibrated.toml").read_text()
     assert text.startswith("# Calibrated by `cablesim calibrate`") and "# Encoder zero offsets" in text
-    assert "CoGiRo" in text  # the file's own comments are kept
-    assert main(["show", "--robot", str(out / "robot.toml"), "--out", str(tmp_path / "view")]) == 0
+    np.testing.assert_array_equal(load_robot(out / "robot.toml").base_anchors,
+                                  load_robot("suspended8").base_anchors)  # the robot as given
+    assert main(["show", "--robot", str(out / "calibrated.toml"), "--out", str(tmp_path / "view")]) == 0
     capsys.readouterr()
 
     selfcal = tmp_path / "selfcal"

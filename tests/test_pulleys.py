@@ -184,8 +184,16 @@ def test_robot_files_give_pulleys(tmp_path):
     with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_axis: missing list of 3"):
         config.load_robot(path)
     path.write_text(text.replace(first, first + "pulley_radius = -0.05\npulley_axis = [0, 0, 1]\n"))
-    with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_radius: expected a number ≥ 0"):
+    with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_radius must be in \[0, "):
         config.load_robot(path)
+    path.write_text(text.replace(first, first + "pulley_radius = 0.05\npulley_axis = [0, 0, 0]\n"))
+    with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_axis: expected a direction"):
+        config.load_robot(path)
+    # A robot file written back (every output folder's robot.toml) keeps the pulleys.
+    path.write_text(text.replace(first, first + "pulley_radius = 0.05\npulley_axis = [0, 1, 2]\n"))
+    cfg = config.load(path)
+    assert config.loads(config.dump(cfg)) == cfg
+    assert config.loads(config.dump(cfg)).robot.has_pulleys
 
 
 def test_bad_pulleys_are_named(sample):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import re
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -12,17 +12,17 @@ import numpy as np
 from cablesim import config
 from cablesim.calibration import ESTIMABLE, CalibrationResult
 from cablesim.cli import common
-from cablesim.output import atomic_directory, check_target
+from cablesim.output import check_target
 
 SELF_CALIBRATION_POSES = 200  # evenly spaced samples of a long run (each pose is estimated too)
-ANCHOR_LINE = re.compile(r"^(\s*)(platform_anchor|base_anchor)(\s*=\s*)\[[^\]]*\](.*)$")
+CALIBRATED_FILE = "calibrated.toml"
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser(
         "calibrate", help="estimate anchors and encoder offsets from measured poses and lengths",
         description="Fit the robot's geometry to a data file (docs/data-files.md) of measured poses "
-        "and cable lengths, and write the calibrated robot file, summary.json with the "
+        f"and cable lengths, and write the calibrated robot file {CALIBRATED_FILE}, summary.json with the "
         "estimates and their standard deviations, and a figure of the residuals. Without "
         "measured poses (--self-calibrate) the poses are estimated from the lengths too.")
     common.add_robot_option(p)
@@ -39,29 +39,15 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def calibrated_robot_file(text: str, result: CalibrationResult, data: str) -> str:
-    """The robot file ``text`` with the calibrated anchors written into its [[cables]]
-    tables, line by line, everything else (comments included) kept; the encoder offsets
-    as a comment (they belong to the encoders, not to the robot)."""
-    values = {"platform_anchor": result.robot.platform_anchors, "base_anchor": result.robot.base_anchors}
-    index, inside, lines = -1, False, []
-    for line in text.splitlines():
-        stripped = line.strip()
-        if stripped.startswith("[[cables]]"):
-            index, inside = index + 1, True
-        elif stripped.startswith("["):
-            inside = False
-        match = ANCHOR_LINE.match(line)
-        if inside and match:
-            indent, key, equals, rest = match.groups()
-            line = f"{indent}{key}{equals}[{', '.join(repr(float(v)) for v in values[key][index])}]{rest}"
-        lines.append(line)
+def calibrated_robot_file(cfg: config.RobotConfig, result: CalibrationResult, data: str) -> str:
+    """The robot file of the calibrated robot (the rest of ``cfg`` unchanged), the encoder
+    offsets as a comment: they belong to the encoders, not to the robot."""
     header = [f"# Calibrated by `cablesim calibrate` from {data}; estimated: "
-              f"{', '.join(k for k in result.estimates if k != 'poses')} (see its summary.json)."]
+              f"{', '.join(k for k in result.estimates if k != 'poses')} (see summary.json)."]
     if "length_offsets" in result.estimates:
         offsets = ", ".join(repr(float(v)) for v in result.estimates["length_offsets"])
         header.append(f"# Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
-    return "\n".join(header + lines) + "\n"
+    return "\n".join(header) + "\n" + config.dump(dataclasses.replace(cfg, robot=result.robot))
 
 
 def plot_residuals(result: CalibrationResult, path: Path, title: str) -> Path:
@@ -107,30 +93,23 @@ def run(args: argparse.Namespace) -> int:
               f"{run_data.n_samples} samples (it estimates every pose too)", file=sys.stderr)
     result = calibrate(cfg.robot, None if poses is None else poses[used], lengths[used], estimate,
                        noise=args.noise)
-    builtin = args.robot is None or args.robot in config.robot_names()
-    text = (config.builtin_text(args.robot or "default") if builtin
-            else Path(args.robot).read_text(encoding="utf-8"))
     provenance = common.provenance(args, cfg, data=str(args.data), seed=None)
-    with atomic_directory(args.out, provenance, inputs) as out:
-        robot_file = out / "robot.toml"
-        robot_file.write_text(calibrated_robot_file(text, result, str(args.data)), encoding="utf-8")
-        written = config.load(robot_file).robot  # every command must accept it, with these anchors
-        if not (np.array_equal(written.base_anchors, result.robot.base_anchors)
-                and np.array_equal(written.platform_anchors, result.robot.platform_anchors)):
-            raise ValueError(f"{cfg.source} keeps its anchors in a form `cablesim calibrate` cannot "
-                             "rewrite: write each as `platform_anchor = [x, y, z]` on one line")
+    with common.results_folder(args, cfg, inputs, provenance) as out:
+        robot_file = out / CALIBRATED_FILE
+        robot_file.write_text(calibrated_robot_file(cfg, result, str(args.data)), encoding="utf-8")
         title = (f"{cfg.robot.name}: {'self-' if result.self_calibration else ''}calibration from "
                  f"{used.size} poses")
         figure = plot_residuals(result, out / "residuals.png", title)
         common.write_json(out / "summary.json", {
             "provenance": provenance, **result.summary(), "samples_used": used.tolist()
             if used.size < run_data.n_samples else "all", "figures": [figure.name],
-            "robot_file": robot_file.name})
+            "calibrated_robot_file": robot_file.name})
     summary = result.summary()
     print(f"{'self-' if result.self_calibration else ''}calibration of {cfg.robot.name} from "
           f"{used.size} poses: rank {result.rank} of {result.n_parameters} parameters")
     print(f"RMS length residual {summary['rms_before_m']:.3e} m before, {summary['rms_after_m']:.3e} m after")
     for name in result.unidentifiable:
         print(f"  not identifiable: {name}")
-    print(f"Wrote {args.out}/: robot.toml, residuals.png, summary.json")
+    print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), residuals.png, summary.json, "
+          f"{common.ROBOT_FILE} (the robot as given)")
     return 0

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import shlex
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from cablesim import __version__, config
-from cablesim.output import check_target
+from cablesim.output import atomic_directory, check_target
 from cablesim.simulator import ENGINES, SimulationResult
 
 # Options whose values may start with "-" (negative angles or positions): argparse would
@@ -55,12 +57,26 @@ def add_out_option(p: argparse.ArgumentParser) -> None:
                    help="output folder: created, or replaced atomically if cablesim wrote it")
 
 
+def positive_seconds(text: str) -> float:
+    """An argparse type: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
 def add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--duration", type=float, default=None, metavar="S",
+    p.add_argument("--duration", type=positive_seconds, default=None, metavar="S",
                    help="simulated seconds (default: the trajectory's duration); past the "
                    "trajectory's end the desired pose holds its final value")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+    p.add_argument("--dt", type=positive_seconds, default=1e-3, metavar="S",
                    help="RK4 step, must divide the duration (default: %(default)s)")
+    p.add_argument("--force", action="store_true",
+                   help="run even if the desired motion leaves the dynamic wrench-feasible workspace "
+                   "(the tensions it needs, accelerations included, outside the limits)")
     p.add_argument("--engine", choices=ENGINES, default="auto",
                    help="fast (compiled; robots with exact or closed-form tensions), reference "
                    "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
@@ -68,24 +84,44 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:
     """The robot file of --robot and the input files of the run. A --out that may not be
-    written is refused here, before any work is done."""
+    written, and (unless --force) a desired motion the cables cannot hold, are refused
+    here, before any work is done."""
     cfg = config.load(args.robot)
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
     if getattr(args, "out", None) is not None:
         check_target(args.out, inputs)
+    if hasattr(args, "force") and not args.force:
+        from cablesim.workspace import require_feasible_path
+
+        require_feasible_path(cfg.robot, cfg.trajectory, args.duration)
     return cfg, inputs
 
 
+ROBOT_FILE = "robot.toml"
+
+
 def provenance(args: argparse.Namespace, cfg: config.RobotConfig, **extra: Any) -> dict[str, Any]:
-    """What redoing the run needs: version, command line, robot, and whatever else the
-    command adds (engine, seed)."""
+    """What redoing the run needs: version, command line, robot (its resolved file is
+    :data:`ROBOT_FILE` in the folder), and whatever else the command adds (engine, seed)."""
     return {
         "cablesim_version": __version__,
         "command": shlex.join(["cablesim", *args.argv]),
         "robot": cfg.source,
+        "robot_file": ROBOT_FILE,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         **extra,
     }
+
+
+@contextlib.contextmanager
+def results_folder(args: argparse.Namespace, cfg: config.RobotConfig, inputs: list[str],
+                   provenance: dict[str, Any]) -> Iterator[Path]:
+    """The command's output folder (atomic, see :mod:`cablesim.output`), holding from the
+    start the provenance marker and the robot as resolved (every default filled in), so
+    that ``--robot OUT/robot.toml`` redoes the run."""
+    with atomic_directory(args.out, provenance, inputs) as out:
+        (out / ROBOT_FILE).write_text(config.dump(cfg), encoding="utf-8")
+        yield out
 
 
 def write_json(path: Path, data: dict) -> None:

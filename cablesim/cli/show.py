@@ -8,7 +8,6 @@ import math
 import numpy as np
 
 from cablesim.cli import common
-from cablesim.output import atomic_directory
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -39,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     lengths = robot.cable_lengths(q)
     margin = capacity_margin(robot, q, cfg.wrench_min, cfg.wrench_max)
     provenance = common.provenance(args, cfg, seed=None)
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, cfg, inputs, provenance) as out:
         figure = draw_robot(robot, q, out / "robot.png")
         common.write_json(out / "summary.json", {
             "provenance": provenance,
@@ -53,5 +52,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"l{i + 1} = {length:.6f} m")
     state = "inside" if margin >= 0 else "outside"
     print(f"capacity margin {margin:.4g} N: {state} the wrench-feasible workspace")
-    print(f"Wrote {args.out}/: robot.png, summary.json")
+    print(f"Wrote {args.out}/: robot.png, summary.json, {common.ROBOT_FILE}")
     return 0
