@@ -6,6 +6,7 @@ they render headless and leave an interactive session alone.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.robot import CableRobot
 
-__all__ = ["draw_robot"]
+__all__ = ["animate_run", "draw_robot"]
 
 # (elevation, azimuth) of the two views (degrees): one from the side and above, one from
 # straight above.
@@ -63,7 +64,9 @@ def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
             if np.count_nonzero(corners[i] != corners[j]) == 1]
 
 
-def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool) -> None:
+def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = True) -> None:
+    """The robot at q on a 3-D axes; with ``moving`` False only what stays put (the frame,
+    the base anchors, the view), for an animation to draw the rest frame by frame."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     rotation = robot.rotation_matrix(q)
@@ -71,6 +74,22 @@ def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool) -> None:
     base = robot.base_anchors
     for k, edge in enumerate(_frame_edges(robot)):
         ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+    if moving:
+        _draw_moving(ax, robot, q, platform, rotation, numbered, Poly3DCollection)
+    ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
+    points = np.vstack([base, platform, [[0.0, 0.0, 0.0]]])
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (low + high), 0.5 * float(np.max(high - low)) * 1.05
+    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+           zlim=(centre[2] - half, centre[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+    ax.set_box_aspect((1, 1, 1))
+    ax.grid(False)
+    ax.tick_params(labelsize=7)
+
+
+def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
+                 numbered: bool, Poly3DCollection) -> None:
+    base = robot.base_anchors
     ax.add_collection3d(Poly3DCollection(_platform_faces(platform), facecolor=PLATFORM_COLOUR,
                                          edgecolor="darkgreen", alpha=0.35, lw=0.8))
     leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
@@ -97,20 +116,11 @@ def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool) -> None:
     for numbers in places.values():
         point = base[numbers[0] - 1]
         ax.text(*point, " " + ", ".join(map(str, numbers)), fontsize=7, color=BASE_COLOUR)
-    ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
     ax.scatter(*platform.T, marker="o", s=14, color="darkgreen", depthshade=False,
                label="platform anchors a_i")
     size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
     for axis, colour in zip(rotation.T, ("red", "green", "blue"), strict=True):  # body frame at C
         ax.quiver(*q[:3], *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
-    points = np.vstack([base, platform, [[0.0, 0.0, 0.0]]])
-    low, high = points.min(axis=0), points.max(axis=0)
-    centre, half = 0.5 * (low + high), 0.5 * float(np.max(high - low)) * 1.05
-    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
-           zlim=(centre[2] - half, centre[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
-    ax.set_box_aspect((1, 1, 1))
-    ax.grid(False)
-    ax.tick_params(labelsize=7)
 
 
 def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | None = None) -> Path:
@@ -147,4 +157,76 @@ def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | N
                     f"Θ = {degrees}°", fontsize=11)
     path = Path(path)
     figure.savefig(path)
+    return path
+
+
+# Frames of an animation at most: a 3-D frame costs tens of milliseconds to render.
+MAX_FRAMES = 100
+ANIMATION_FPS = 10
+
+
+def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: ArrayLike,
+                path: str | Path, title: str | None = None,
+                progress: Callable[[float], None] | None = None) -> Path:
+    """An animation of a run from the side: the platform moving, each cable coloured by
+    its tension (colour bar in N over the run's range), the path of C, and the time. A
+    GIF, or an MP4 when the path ends in .mp4 and ffmpeg is installed. At most
+    :data:`MAX_FRAMES` frames, evenly spaced in time; ``progress`` is told the fraction of
+    frames rendered. Returns the file's path."""
+    from matplotlib import animation, cm, colormaps, colors
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    t = checks.finite_array("times", times)
+    poses = checks.vector_or_batch("q", q, 6, "one pose per sample")
+    u = checks.finite_array("tensions", tensions)
+    if poses.ndim != 2 or t.shape != (len(poses),) or u.shape != (len(poses), robot.n_cables):
+        raise ValueError(f"times (K,), q (K, 6) and tensions (K, {robot.n_cables}) must describe the "
+                         f"same samples, got {t.shape}, {poses.shape}, {u.shape}")
+    path = Path(path)
+    writer: animation.AbstractMovieWriter
+    if path.suffix == ".mp4":
+        if not animation.FFMpegWriter.isAvailable():
+            raise ValueError(f"{path.name}: writing MP4 needs ffmpeg, which is not installed; use .gif")
+        writer = animation.FFMpegWriter(fps=ANIMATION_FPS)
+    elif path.suffix == ".gif":
+        writer = animation.PillowWriter(fps=ANIMATION_FPS)
+    else:
+        raise ValueError(f"an animation is a .gif or .mp4 file, got {path.name!r}")
+    frames = np.unique(np.linspace(0, len(t) - 1, min(MAX_FRAMES, len(t))).round().astype(int))
+
+    figure = Figure(figsize=(7.5, 6.5), dpi=80, layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.add_subplot(projection="3d")
+    _draw(ax, robot, poses[0], numbered=False, moving=False)
+    ax.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
+    ax.plot(*poses[:, :3].T, color="0.6", lw=0.8)
+    low, high = float(u.min()), float(u.max())
+    scale = colors.Normalize(vmin=low, vmax=high if high > low else low + 1.0)
+    colormap = colormaps["viridis"]
+    cables = [ax.plot([], [], [], lw=2.2)[0] for _ in range(robot.n_cables)]
+    faces = _platform_faces(robot.platform_anchors)  # in the body frame
+    platform = Poly3DCollection([], facecolor=PLATFORM_COLOUR, edgecolor="darkgreen", alpha=0.4, lw=0.8)
+    ax.add_collection3d(platform)
+    (centre,) = ax.plot([], [], [], "o", color="darkgreen", ms=4)
+    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
+    figure.colorbar(cm.ScalarMappable(norm=scale, cmap=colormap), ax=ax, shrink=0.6, label="tension (N)")
+    ax.set_title(title or f"{robot.name}: cables coloured by tension", fontsize=10)
+
+    def show(k: int) -> list:
+        rotation = robot.rotation_matrix(poses[k])
+        anchors = poses[k, :3] + robot.platform_anchors @ rotation.T
+        leave = anchors + robot.cable_vectors(poses[k])
+        for i, line in enumerate(cables):
+            line.set_data_3d(*np.stack([anchors[i], leave[i]]).T)
+            line.set_color(colormap(scale(u[k, i])))
+        platform.set_verts([poses[k, :3] + face @ rotation.T for face in faces])
+        centre.set_data_3d([poses[k, 0]], [poses[k, 1]], [poses[k, 2]])
+        clock.set_text(f"t = {t[k]:5.2f} s   tensions {u[k].min():.1f}..{u[k].max():.1f} N")
+        return [*cables, platform, centre, clock]
+
+    movie = animation.FuncAnimation(figure, show, frames=frames, blit=False)
+    movie.save(str(path), writer=writer, progress_callback=None if progress is None else
+               lambda i, n: progress((i + 1) / n))
     return path

@@ -173,3 +173,29 @@ def test_calibrate_refuses_bad_input(tmp_path, capsys, case, message):
     assert main(args) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "cal").exists()
+
+
+def test_simulate_animates_the_run_with_cables_coloured_by_tension(tmp_path, capsys):
+    from PIL import Image
+
+    out = tmp_path / "anim"
+    assert main(["simulate", "--controller", "adaptive", "--duration", "0.01", "--animate", "run.gif",
+                 "--out", str(out)]) == 0
+    with Image.open(out / "run.gif") as movie:
+        assert movie.n_frames == 11  # one frame per sample of this short run
+        first = np.asarray(movie.convert("RGB"))
+        movie.seek(movie.n_frames - 1)
+        assert first.shape[0] > 300 and first.std() > 10  # a picture, not a blank frame
+    for bad in ("../run.gif", "run.png"):
+        assert main(["simulate", "--controller", "adaptive", "--duration", "0.01", "--animate", bad,
+                     "--out", str(tmp_path / "bad")]) == 2
+        assert "--animate must be a plain file name" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+
+
+def test_an_animation_needs_matching_samples():
+    from cablesim.scene import animate_run
+
+    robot = load_robot()
+    with pytest.raises(ValueError, match="same samples"):
+        animate_run(robot, np.zeros(3), np.zeros((3, 6)), np.zeros((2, 6)), "x.gif")

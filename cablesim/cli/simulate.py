@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import datafile, defaults, plots
+from cablesim import datafile, defaults, plots, scene
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, make_controller
 from cablesim.simulator import SimulationResult, simulate
@@ -34,6 +34,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "inertia (default: %(default)s)")
     common.add_out_option(p)
     common.add_run_options(p)
+    p.add_argument("--animate", metavar="FILE", default=None,
+                   help="also write an animation of the run into --out, cables coloured by tension: "
+                   "a plain file name ending in .gif, or .mp4 where ffmpeg is installed")
     record = p.add_argument_group(
         "recording", "write the run as a data file (docs/data-files.md) for calibration and "
         "identification, as sensors would read it: seeded additive Gaussian noise")
@@ -85,6 +88,17 @@ def recorded(cfg, result: SimulationResult, args: argparse.Namespace) -> datafil
         seed=args.seed)
 
 
+def animation_name(args: argparse.Namespace) -> str | None:
+    """The file name of --animate, checked before the run."""
+    if args.animate is None:
+        return None
+    name = Path(args.animate).name
+    if name != args.animate or Path(name).suffix not in (".gif", ".mp4") or name.startswith("."):
+        raise ValueError(f"--animate must be a plain file name ending in .gif or .mp4 (it is written "
+                         f"inside the output folder), got {args.animate!r}")
+    return name
+
+
 def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
     """One run of the robot file's trajectory, from the true parameters (table1) or its
     [estimate] (table2)."""
@@ -103,6 +117,7 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
 def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     record = record_name(args)
+    animation = animation_name(args)
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = run_one(cfg, args.controller, args.estimate, args, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt,
@@ -125,6 +140,10 @@ def run(args: argparse.Namespace) -> int:
                 f"noise (1σ): positions {args.position_noise} m, angles {args.angle_noise} deg, "
                 f"lengths {args.length_noise} m, tensions {args.tension_noise} N; seed {args.seed}"])
             written.append(record)
+        if animation:
+            scene.animate_run(cfg.robot, result.times, result.q, result.tensions, out / animation,
+                              title, progress=common.ProgressBar(f"animation, {scene.MAX_FRAMES} frames"))
+            written.append(animation)
     print(common.results_table({key: result}))
     print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
     return 0
