@@ -35,7 +35,12 @@ def stacked(result, names=("base_anchors", "platform_anchors", "length_offsets")
         np.concatenate([result.std[k].ravel() for k in names])
 
 
-@pytest.mark.parametrize("name", robot_names())
+# Three robots of different sizes in make test (6, 8 and 10 cables); every robot in the slow set.
+FAST_TIER = ("default", "suspended8", "segesta")
+
+
+@pytest.mark.parametrize("name", [n if n in FAST_TIER else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in robot_names()])
 def test_noiseless_data_recover_the_anchors_and_offsets(name, rng, ref):
     nominal = load_robot(name)
     true, offsets = perturbed(nominal, rng)
@@ -54,6 +59,7 @@ def test_noiseless_data_recover_the_anchors_and_offsets(name, rng, ref):
     json.dumps(result.summary(), allow_nan=False)
 
 
+@pytest.mark.slow
 def test_standard_deviations_match_the_scatter_of_noisy_estimates(rng, ref):
     """0.1 mm length noise, 30 data sets: the errors, in reported standard deviations,
     are standard normal (within 3σ but for the expected few per mille)."""

@@ -138,6 +138,7 @@ def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_acce
     assert printed.count("not identifiable: the body frame") == 6
 
 
+@pytest.mark.slow
 def test_calibrate_from_a_simulated_recording(tmp_path):
     true = perturbed_robot_file(tmp_path)
     sim = tmp_path / "sim"

@@ -58,6 +58,7 @@ def test_generated_is_up_to_date(tmp_path):
                     + "\n".join(problems), pytrace=False)
 
 
+@pytest.mark.slow
 def test_rendering_is_deterministic(tmp_path):
     first, second = tmp_path / "first", tmp_path / "second"
     build.write_all(first)
