@@ -332,6 +332,216 @@ void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size
     }
 }
 
+void cablesim_kinematics_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double _t0 = sin(q4);
+    const double _t1 = sin(q3);
+    const double _t2 = cos(q4);
+    const double _t3 = cos(q3);
+    const double _t4 = sin(q5);
+    const double _t6 = cos(q5);
+    const double _t7 = _t3*_t6;
+    const double _t8 = _t1*_t4;
+    const double _t9 = _t1*_t6;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double _t5 = _t2*a0;
+        out[i] = sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)*(_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2) + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)*(-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1) + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)*(-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0));
+    }
+}
+
+void cablesim_kinematics_cable_lengths_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t1 = sin_q3;
+            const double _t2 = cos_q4;
+            const double _t3 = cos_q3;
+            const double _t4 = sin_q5;
+            const double _t6 = cos_q5;
+            const double _t7 = _t3*_t6;
+            const double _t8 = _t1*_t4;
+            const double _t9 = _t1*_t6;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double _t5 = _t2*a0;
+                out[1*n*k + i] = sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)*(_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2) + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)*(-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1) + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)*(-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0));
+            }
+}
+    }
+}
+
+void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double qd0 = qd[0];
+    const double qd1 = qd[1];
+    const double qd2 = qd[2];
+    const double qd3 = qd[3];
+    const double qd4 = qd[4];
+    const double qd5 = qd[5];
+    const double _t0 = sin(q4);
+    const double _t1 = sin(q3);
+    const double _t2 = cos(q4);
+    const double _t4 = cos(q3);
+    const double _t8 = sin(q5);
+    const double _t10 = cos(q5);
+    const double _t11 = _t10*_t4;
+    const double _t12 = _t1*_t8;
+    const double _t13 = _t0*_t12 + _t11;
+    const double _t14 = _t1*_t10;
+    const double _t15 = -_t0*_t4*_t8 + _t14;
+    const double _t16 = -_t15;
+    const double _t20 = _t0*_t11 + _t12;
+    const double _t22 = _t4*_t8;
+    const double _t23 = _t0*_t14 - _t22;
+    const double _t30 = -_t13;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double _t3 = _t2*a1;
+        const double _t5 = _t2*a2;
+        const double _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2;
+        const double _t7 = -_t6;
+        const double _t9 = _t2*a0;
+        const double _t17 = _t13*a1 + _t16*a2 + _t8*_t9 - b1 + q1;
+        const double _t18 = -_t17;
+        const double _t19 = _t10*_t9;
+        const double _t21 = _t20*a2;
+        const double _t24 = _t23*a1;
+        const double _t25 = _t19 + _t21 + _t24 - b0 + q0;
+        const double _t26 = -_t25;
+        const double _t27 = 1.0/sqrt(_t18*_t18 + _t26*_t26 + _t7*_t7);
+        const double _t28 = (1.0/2.0)*_t18;
+        const double _t29 = 2*a2;
+        const double _t31 = 2*a1;
+        const double _t32 = (1.0/2.0)*_t26;
+        const double _t33 = (1.0/2.0)*_t7;
+        const double _t34 = 2*_t3;
+        const double _t35 = 2*_t5;
+        out[i] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31));
+    }
+}
+
+void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q, const double *qd, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double qd0 = qd[6*k + 0];
+            const double qd1 = qd[6*k + 1];
+            const double qd2 = qd[6*k + 2];
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t1 = sin_q3;
+            const double _t2 = cos_q4;
+            const double _t4 = cos_q3;
+            const double _t8 = sin_q5;
+            const double _t10 = cos_q5;
+            const double _t11 = _t10*_t4;
+            const double _t12 = _t1*_t8;
+            const double _t13 = _t0*_t12 + _t11;
+            const double _t14 = _t1*_t10;
+            const double _t15 = -_t0*_t4*_t8 + _t14;
+            const double _t16 = -_t15;
+            const double _t20 = _t0*_t11 + _t12;
+            const double _t22 = _t4*_t8;
+            const double _t23 = _t0*_t14 - _t22;
+            const double _t30 = -_t13;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double _t3 = _t2*a1;
+                const double _t5 = _t2*a2;
+                const double _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2;
+                const double _t7 = -_t6;
+                const double _t9 = _t2*a0;
+                const double _t17 = _t13*a1 + _t16*a2 + _t8*_t9 - b1 + q1;
+                const double _t18 = -_t17;
+                const double _t19 = _t10*_t9;
+                const double _t21 = _t20*a2;
+                const double _t24 = _t23*a1;
+                const double _t25 = _t19 + _t21 + _t24 - b0 + q0;
+                const double _t26 = -_t25;
+                const double _t27 = 1.0/sqrt(_t18*_t18 + _t26*_t26 + _t7*_t7);
+                const double _t28 = (1.0/2.0)*_t18;
+                const double _t29 = 2*a2;
+                const double _t31 = 2*a1;
+                const double _t32 = (1.0/2.0)*_t26;
+                const double _t33 = (1.0/2.0)*_t7;
+                const double _t34 = 2*_t3;
+                const double _t35 = 2*_t5;
+                out[1*n*k + i] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31));
+            }
+}
+    }
+}
+
 void cablesim_kinematics_cable_unit_vectors(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
     const double q0 = q[0];
@@ -412,6 +622,546 @@ void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q,
                 out[3*n*k + 3*i] = _t10*_t13;
                 out[3*n*k + 3*i + 1] = _t12*_t13;
                 out[3*n*k + 3*i + 2] = _t11*_t13;
+            }
+}
+    }
+}
+
+void cablesim_kinematics_pulley_cable_vectors(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double _t0 = sin(q4);
+    const double _t2 = sin(q3);
+    const double _t3 = cos(q4);
+    const double _t4 = cos(q3);
+    const double _t5 = cos(q5);
+    const double _t7 = sin(q5);
+    const double _t8 = _t2*_t7;
+    const double _t9 = _t4*_t5;
+    const double _t10 = _t2*_t5;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double s0 = pulleys[4*i + 0];
+        const double s1 = pulleys[4*i + 1];
+        const double s2 = pulleys[4*i + 2];
+        const double r = pulleys[4*i + 3];
+        const double _t1 = _t0*a0;
+        const double _t6 = _t3*a0;
+        const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
+        const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
+        const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
+        const double _t14 = -_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2;
+        const double _t15 = _t12 - _t13*s1;
+        const double _t16 = _t11 - _t13*s0;
+        const double _t17 = sqrt(_t14*_t14 + _t15*_t15 + _t16*_t16);
+        const double _t18 = _t17 - r;
+        const double _t19 = _t13*_t13 + _t18*_t18;
+        const double _t20 = sqrt(_t19 - r*r);
+        const double _t21 = _t13*_t20 + _t18*r;
+        const double _t22 = (-_t13*r + _t18*_t20)/_t17;
+        const double _t23 = _t20/_t19;
+        out[3*i] = _t23*(-_t16*_t22 - _t21*s0);
+        out[3*i + 1] = _t23*(-_t15*_t22 - _t21*s1);
+        out[3*i + 2] = _t23*(-_t14*_t22 - _t21*s2);
+    }
+}
+
+void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t4 = cos_q3;
+            const double _t5 = cos_q5;
+            const double _t7 = sin_q5;
+            const double _t8 = _t2*_t7;
+            const double _t9 = _t4*_t5;
+            const double _t10 = _t2*_t5;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double s0 = pulleys[4*i + 0];
+                const double s1 = pulleys[4*i + 1];
+                const double s2 = pulleys[4*i + 2];
+                const double r = pulleys[4*i + 3];
+                const double _t1 = _t0*a0;
+                const double _t6 = _t3*a0;
+                const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
+                const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
+                const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
+                const double _t14 = -_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2;
+                const double _t15 = _t12 - _t13*s1;
+                const double _t16 = _t11 - _t13*s0;
+                const double _t17 = sqrt(_t14*_t14 + _t15*_t15 + _t16*_t16);
+                const double _t18 = _t17 - r;
+                const double _t19 = _t13*_t13 + _t18*_t18;
+                const double _t20 = sqrt(_t19 - r*r);
+                const double _t21 = _t13*_t20 + _t18*r;
+                const double _t22 = (-_t13*r + _t18*_t20)/_t17;
+                const double _t23 = _t20/_t19;
+                out[3*n*k + 3*i] = _t23*(-_t16*_t22 - _t21*s0);
+                out[3*n*k + 3*i + 1] = _t23*(-_t15*_t22 - _t21*s1);
+                out[3*n*k + 3*i + 2] = _t23*(-_t14*_t22 - _t21*s2);
+            }
+}
+    }
+}
+
+void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double _t0 = sin(q4);
+    const double _t2 = sin(q3);
+    const double _t3 = cos(q4);
+    const double _t4 = cos(q3);
+    const double _t5 = cos(q5);
+    const double _t7 = sin(q5);
+    const double _t8 = _t2*_t7;
+    const double _t9 = _t4*_t5;
+    const double _t10 = _t2*_t5;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double s0 = pulleys[4*i + 0];
+        const double s1 = pulleys[4*i + 1];
+        const double s2 = pulleys[4*i + 2];
+        const double r = pulleys[4*i + 3];
+        const double _t1 = _t0*a0;
+        const double _t6 = _t3*a0;
+        const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
+        const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
+        const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
+        const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
+        const double _t15 = sqrt(_t13*_t13 + _t14*_t14 - r*r);
+        out[i] = _t15 + r*(atan2(_t13, _t14) + atan2(_t15, -r));
+    }
+}
+
+void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t4 = cos_q3;
+            const double _t5 = cos_q5;
+            const double _t7 = sin_q5;
+            const double _t8 = _t2*_t7;
+            const double _t9 = _t4*_t5;
+            const double _t10 = _t2*_t5;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double s0 = pulleys[4*i + 0];
+                const double s1 = pulleys[4*i + 1];
+                const double s2 = pulleys[4*i + 2];
+                const double r = pulleys[4*i + 3];
+                const double _t1 = _t0*a0;
+                const double _t6 = _t3*a0;
+                const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
+                const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
+                const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
+                const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
+                const double _t15 = sqrt(_t13*_t13 + _t14*_t14 - r*r);
+                out[1*n*k + i] = _t15 + r*(atan2(_t13, _t14) + atan2(_t15, -r));
+            }
+}
+    }
+}
+
+void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double qd0 = qd[0];
+    const double qd1 = qd[1];
+    const double qd2 = qd[2];
+    const double qd3 = qd[3];
+    const double qd4 = qd[4];
+    const double qd5 = qd[5];
+    const double _t0 = sin(q4);
+    const double _t2 = sin(q3);
+    const double _t3 = cos(q4);
+    const double _t5 = cos(q3);
+    const double _t7 = cos(q5);
+    const double _t10 = sin(q5);
+    const double _t11 = _t10*_t2;
+    const double _t12 = _t5*_t7;
+    const double _t13 = _t0*_t12 + _t11;
+    const double _t15 = _t10*_t5;
+    const double _t16 = _t2*_t7;
+    const double _t17 = _t0*_t16 - _t15;
+    const double _t22 = _t0*_t11 + _t12;
+    const double _t23 = -_t0*_t10*_t5 + _t16;
+    const double _t24 = -_t23;
+    const double _t67 = -_t22;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double s0 = pulleys[4*i + 0];
+        const double s1 = pulleys[4*i + 1];
+        const double s2 = pulleys[4*i + 2];
+        const double r = pulleys[4*i + 3];
+        const double _t1 = _t0*a0;
+        const double _t4 = _t3*a1;
+        const double _t6 = _t3*a2;
+        const double _t8 = _t3*a0;
+        const double _t9 = _t7*_t8;
+        const double _t14 = _t13*a2;
+        const double _t18 = _t17*a1;
+        const double _t19 = _t14 + _t18 + _t9;
+        const double _t20 = _t19 - b0 + q0;
+        const double _t21 = _t10*_t8;
+        const double _t25 = _t21 + _t22*a1 + _t24*a2 - b1 + q1;
+        const double _t26 = _t20*s0 + _t25*s1 + s2*(-_t1 + _t2*_t4 + _t5*_t6 - b2 + q2);
+        const double _t27 = _t26*s2;
+        const double _t28 = -_t1 + _t2*_t3*a1 - _t27 + _t3*_t5*a2 - b2 + q2;
+        const double _t29 = _t26*s1;
+        const double _t30 = _t25 - _t29;
+        const double _t31 = _t26*s0;
+        const double _t32 = _t20 - _t31;
+        const double _t33 = sqrt(_t28*_t28 + _t30*_t30 + _t32*_t32);
+        const double _t34 = _t33 - r;
+        const double _t35 = _t26*_t26 + _t34*_t34;
+        const double _t36 = 1.0/sqrt(_t35 - r*r);
+        const double _t37 = _t28*s2;
+        const double _t38 = s0*s1;
+        const double _t39 = -_t30*_t38 + (1.0/2.0)*_t32*(2 - 2*s0*s0) - _t37*s0;
+        const double _t40 = 1.0/_t33;
+        const double _t41 = _t34*_t40;
+        const double _t42 = _t36*(_t31 + _t39*_t41);
+        const double _t43 = 1.0/_t35;
+        const double _t44 = _t34*_t43;
+        const double _t45 = -_t26*_t40*_t43;
+        const double _t46 = _t43*r;
+        const double _t47 = (1.0/2.0)*_t30*(2 - 2*s1*s1) - _t32*_t38 - _t37*s1;
+        const double _t48 = _t36*(_t29 + _t41*_t47);
+        const double _t49 = (1.0/2.0)*_t28*(2 - 2*s2*s2) - _t30*s1*s2 - _t32*s0*s2;
+        const double _t50 = _t36*(_t27 + _t41*_t49);
+        const double _t51 = _t0*_t2*a1;
+        const double _t52 = _t0*_t5*a2;
+        const double _t53 = s2*(-_t51 - _t52 - _t8);
+        const double _t54 = _t1*_t7;
+        const double _t55 = s0*(_t12*_t6 + _t16*_t4 - _t54);
+        const double _t56 = _t1*_t10;
+        const double _t57 = s1*(_t11*_t4 + _t15*_t6 - _t56);
+        const double _t58 = (1.0/2.0)*_t26;
+        const double _t59 = _t53 + _t55 + _t57;
+        const double _t60 = 2*_t59;
+        const double _t61 = (1.0/2.0)*_t28;
+        const double _t62 = (1.0/2.0)*_t30;
+        const double _t63 = (1.0/2.0)*_t32;
+        const double _t64 = _t61*(-2*_t51 - 2*_t52 - _t60*s2 - 2*_t8) + _t62*(2*_t10*_t2*_t3*a1 + 2*_t10*_t3*_t5*a2 - 2*_t56 - _t60*s1) + _t63*(2*_t2*_t3*_t7*a1 + 2*_t3*_t5*_t7*a2 - 2*_t54 - _t60*s0);
+        const double _t65 = _t36*(_t41*_t64 + _t58*(2*_t53 + 2*_t55 + 2*_t57));
+        const double _t66 = _t19*s1;
+        const double _t68 = s0*(-_t21 + _t23*a2 + _t67*a1);
+        const double _t69 = _t66 + _t68;
+        const double _t70 = 2*_t69;
+        const double _t71 = -_t37*_t69 + _t62*(2*_t14 + 2*_t18 - _t70*s1 + 2*_t9) + _t63*(-2*_t21 + 2*_t23*a2 + 2*_t67*a1 - _t70*s0);
+        const double _t72 = _t36*(_t41*_t71 + _t58*(2*_t66 + 2*_t68));
+        const double _t73 = _t2*_t6;
+        const double _t74 = s2*(_t4*_t5 - _t73);
+        const double _t75 = _t13*a1;
+        const double _t76 = -_t17*a2;
+        const double _t77 = s0*(_t75 + _t76);
+        const double _t78 = _t24*a1;
+        const double _t79 = _t67*a2;
+        const double _t80 = s1*(_t78 + _t79);
+        const double _t81 = _t74 + _t77 + _t80;
+        const double _t82 = 2*_t81;
+        const double _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0);
+        const double _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80));
+        out[i] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72));
+    }
+}
+
+void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const double *q, const double *qd, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double qd0 = qd[6*k + 0];
+            const double qd1 = qd[6*k + 1];
+            const double qd2 = qd[6*k + 2];
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t5 = cos_q3;
+            const double _t7 = cos_q5;
+            const double _t10 = sin_q5;
+            const double _t11 = _t10*_t2;
+            const double _t12 = _t5*_t7;
+            const double _t13 = _t0*_t12 + _t11;
+            const double _t15 = _t10*_t5;
+            const double _t16 = _t2*_t7;
+            const double _t17 = _t0*_t16 - _t15;
+            const double _t22 = _t0*_t11 + _t12;
+            const double _t23 = -_t0*_t10*_t5 + _t16;
+            const double _t24 = -_t23;
+            const double _t67 = -_t22;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double s0 = pulleys[4*i + 0];
+                const double s1 = pulleys[4*i + 1];
+                const double s2 = pulleys[4*i + 2];
+                const double r = pulleys[4*i + 3];
+                const double _t1 = _t0*a0;
+                const double _t4 = _t3*a1;
+                const double _t6 = _t3*a2;
+                const double _t8 = _t3*a0;
+                const double _t9 = _t7*_t8;
+                const double _t14 = _t13*a2;
+                const double _t18 = _t17*a1;
+                const double _t19 = _t14 + _t18 + _t9;
+                const double _t20 = _t19 - b0 + q0;
+                const double _t21 = _t10*_t8;
+                const double _t25 = _t21 + _t22*a1 + _t24*a2 - b1 + q1;
+                const double _t26 = _t20*s0 + _t25*s1 + s2*(-_t1 + _t2*_t4 + _t5*_t6 - b2 + q2);
+                const double _t27 = _t26*s2;
+                const double _t28 = -_t1 + _t2*_t3*a1 - _t27 + _t3*_t5*a2 - b2 + q2;
+                const double _t29 = _t26*s1;
+                const double _t30 = _t25 - _t29;
+                const double _t31 = _t26*s0;
+                const double _t32 = _t20 - _t31;
+                const double _t33 = sqrt(_t28*_t28 + _t30*_t30 + _t32*_t32);
+                const double _t34 = _t33 - r;
+                const double _t35 = _t26*_t26 + _t34*_t34;
+                const double _t36 = 1.0/sqrt(_t35 - r*r);
+                const double _t37 = _t28*s2;
+                const double _t38 = s0*s1;
+                const double _t39 = -_t30*_t38 + (1.0/2.0)*_t32*(2 - 2*s0*s0) - _t37*s0;
+                const double _t40 = 1.0/_t33;
+                const double _t41 = _t34*_t40;
+                const double _t42 = _t36*(_t31 + _t39*_t41);
+                const double _t43 = 1.0/_t35;
+                const double _t44 = _t34*_t43;
+                const double _t45 = -_t26*_t40*_t43;
+                const double _t46 = _t43*r;
+                const double _t47 = (1.0/2.0)*_t30*(2 - 2*s1*s1) - _t32*_t38 - _t37*s1;
+                const double _t48 = _t36*(_t29 + _t41*_t47);
+                const double _t49 = (1.0/2.0)*_t28*(2 - 2*s2*s2) - _t30*s1*s2 - _t32*s0*s2;
+                const double _t50 = _t36*(_t27 + _t41*_t49);
+                const double _t51 = _t0*_t2*a1;
+                const double _t52 = _t0*_t5*a2;
+                const double _t53 = s2*(-_t51 - _t52 - _t8);
+                const double _t54 = _t1*_t7;
+                const double _t55 = s0*(_t12*_t6 + _t16*_t4 - _t54);
+                const double _t56 = _t1*_t10;
+                const double _t57 = s1*(_t11*_t4 + _t15*_t6 - _t56);
+                const double _t58 = (1.0/2.0)*_t26;
+                const double _t59 = _t53 + _t55 + _t57;
+                const double _t60 = 2*_t59;
+                const double _t61 = (1.0/2.0)*_t28;
+                const double _t62 = (1.0/2.0)*_t30;
+                const double _t63 = (1.0/2.0)*_t32;
+                const double _t64 = _t61*(-2*_t51 - 2*_t52 - _t60*s2 - 2*_t8) + _t62*(2*_t10*_t2*_t3*a1 + 2*_t10*_t3*_t5*a2 - 2*_t56 - _t60*s1) + _t63*(2*_t2*_t3*_t7*a1 + 2*_t3*_t5*_t7*a2 - 2*_t54 - _t60*s0);
+                const double _t65 = _t36*(_t41*_t64 + _t58*(2*_t53 + 2*_t55 + 2*_t57));
+                const double _t66 = _t19*s1;
+                const double _t68 = s0*(-_t21 + _t23*a2 + _t67*a1);
+                const double _t69 = _t66 + _t68;
+                const double _t70 = 2*_t69;
+                const double _t71 = -_t37*_t69 + _t62*(2*_t14 + 2*_t18 - _t70*s1 + 2*_t9) + _t63*(-2*_t21 + 2*_t23*a2 + 2*_t67*a1 - _t70*s0);
+                const double _t72 = _t36*(_t41*_t71 + _t58*(2*_t66 + 2*_t68));
+                const double _t73 = _t2*_t6;
+                const double _t74 = s2*(_t4*_t5 - _t73);
+                const double _t75 = _t13*a1;
+                const double _t76 = -_t17*a2;
+                const double _t77 = s0*(_t75 + _t76);
+                const double _t78 = _t24*a1;
+                const double _t79 = _t67*a2;
+                const double _t80 = s1*(_t78 + _t79);
+                const double _t81 = _t74 + _t77 + _t80;
+                const double _t82 = 2*_t81;
+                const double _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0);
+                const double _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80));
+                out[1*n*k + i] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72));
+            }
+}
+    }
+}
+
+void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double _t0 = sin(q4);
+    const double _t2 = sin(q3);
+    const double _t3 = cos(q4);
+    const double _t4 = cos(q3);
+    const double _t5 = cos(q5);
+    const double _t7 = sin(q5);
+    const double _t8 = _t2*_t7;
+    const double _t9 = _t4*_t5;
+    const double _t10 = _t2*_t5;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double s0 = pulleys[4*i + 0];
+        const double s1 = pulleys[4*i + 1];
+        const double s2 = pulleys[4*i + 2];
+        const double r = pulleys[4*i + 3];
+        const double _t1 = _t0*a0;
+        const double _t6 = _t3*a0;
+        const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
+        const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
+        const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
+        const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
+        out[i] = atan2(_t13, _t14) + atan2(sqrt(_t13*_t13 + _t14*_t14 - r*r), -r);
+    }
+}
+
+void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t4 = cos_q3;
+            const double _t5 = cos_q5;
+            const double _t7 = sin_q5;
+            const double _t8 = _t2*_t7;
+            const double _t9 = _t4*_t5;
+            const double _t10 = _t2*_t5;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double s0 = pulleys[4*i + 0];
+                const double s1 = pulleys[4*i + 1];
+                const double s2 = pulleys[4*i + 2];
+                const double r = pulleys[4*i + 3];
+                const double _t1 = _t0*a0;
+                const double _t6 = _t3*a0;
+                const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
+                const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
+                const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
+                const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
+                out[1*n*k + i] = atan2(_t13, _t14) + atan2(sqrt(_t13*_t13 + _t14*_t14 - r*r), -r);
             }
 }
     }
@@ -535,6 +1285,155 @@ void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, siz
                 out[6*n*k + 3*n + i] = _t25;
                 out[6*n*k + 4*n + i] = _t27*_t7 - _t28*_t3;
                 out[6*n*k + 5*n + i] = _t13*_t27 + _t14*_t28 - _t25*_t6;
+            }
+}
+    }
+}
+
+void cablesim_dynamics_pulley_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double _t0 = sin(q4);
+    const double _t2 = sin(q3);
+    const double _t3 = cos(q4);
+    const double _t4 = _t2*_t3;
+    const double _t5 = cos(q3);
+    const double _t6 = _t3*_t5;
+    const double _t7 = cos(q5);
+    const double _t9 = sin(q5);
+    const double _t10 = _t2*_t9;
+    const double _t11 = _t5*_t7;
+    const double _t12 = _t0*_t11 + _t10;
+    const double _t13 = _t2*_t7;
+    const double _t14 = _t0*_t13 - _t5*_t9;
+    const double _t16 = _t0*_t10 + _t11;
+    const double _t17 = _t0*_t5*_t9 - _t13;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double s0 = pulleys[4*i + 0];
+        const double s1 = pulleys[4*i + 1];
+        const double s2 = pulleys[4*i + 2];
+        const double r = pulleys[4*i + 3];
+        const double _t1 = _t0*a0;
+        const double _t8 = _t3*a0;
+        const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
+        const double _t18 = _t16*a1 + _t17*a2 + _t8*_t9 - b1 + q1;
+        const double _t19 = _t15*s0 + _t18*s1 + s2*(-_t1 + _t4*a1 + _t6*a2 - b2 + q2);
+        const double _t20 = -_t1 - _t19*s2 + _t2*_t3*a1 + _t3*_t5*a2 - b2 + q2;
+        const double _t21 = _t18 - _t19*s1;
+        const double _t22 = _t15 - _t19*s0;
+        const double _t23 = sqrt(_t20*_t20 + _t21*_t21 + _t22*_t22);
+        const double _t24 = _t23 - r;
+        const double _t25 = _t19*_t19 + _t24*_t24;
+        const double _t26 = 1.0/_t25;
+        const double _t27 = sqrt(_t25 - r*r);
+        const double _t28 = _t19*_t27 + _t24*r;
+        const double _t29 = (-_t19*r + _t24*_t27)/_t23;
+        const double _t30 = _t26*(-_t22*_t29 - _t28*s0);
+        const double _t31 = _t26*(-_t21*_t29 - _t28*s1);
+        const double _t32 = _t26*(-_t20*_t29 - _t28*s2);
+        const double _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6;
+        const double _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4;
+        const double _t35 = _t33*a1 - _t34*a2;
+        const double _t36 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
+        const double _t37 = -_t33*a0 + _t36*a2;
+        const double _t38 = _t34*a0 - _t36*a1;
+        out[i] = _t30;
+        out[n + i] = _t31;
+        out[2*n + i] = _t32;
+        out[3*n + i] = _t35;
+        out[4*n + i] = -_t2*_t38 + _t37*_t5;
+        out[5*n + i] = -_t0*_t35 + _t37*_t4 + _t38*_t6;
+    }
+}
+
+void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t4 = _t2*_t3;
+            const double _t5 = cos_q3;
+            const double _t6 = _t3*_t5;
+            const double _t7 = cos_q5;
+            const double _t9 = sin_q5;
+            const double _t10 = _t2*_t9;
+            const double _t11 = _t5*_t7;
+            const double _t12 = _t0*_t11 + _t10;
+            const double _t13 = _t2*_t7;
+            const double _t14 = _t0*_t13 - _t5*_t9;
+            const double _t16 = _t0*_t10 + _t11;
+            const double _t17 = _t0*_t5*_t9 - _t13;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double s0 = pulleys[4*i + 0];
+                const double s1 = pulleys[4*i + 1];
+                const double s2 = pulleys[4*i + 2];
+                const double r = pulleys[4*i + 3];
+                const double _t1 = _t0*a0;
+                const double _t8 = _t3*a0;
+                const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
+                const double _t18 = _t16*a1 + _t17*a2 + _t8*_t9 - b1 + q1;
+                const double _t19 = _t15*s0 + _t18*s1 + s2*(-_t1 + _t4*a1 + _t6*a2 - b2 + q2);
+                const double _t20 = -_t1 - _t19*s2 + _t2*_t3*a1 + _t3*_t5*a2 - b2 + q2;
+                const double _t21 = _t18 - _t19*s1;
+                const double _t22 = _t15 - _t19*s0;
+                const double _t23 = sqrt(_t20*_t20 + _t21*_t21 + _t22*_t22);
+                const double _t24 = _t23 - r;
+                const double _t25 = _t19*_t19 + _t24*_t24;
+                const double _t26 = 1.0/_t25;
+                const double _t27 = sqrt(_t25 - r*r);
+                const double _t28 = _t19*_t27 + _t24*r;
+                const double _t29 = (-_t19*r + _t24*_t27)/_t23;
+                const double _t30 = _t26*(-_t22*_t29 - _t28*s0);
+                const double _t31 = _t26*(-_t21*_t29 - _t28*s1);
+                const double _t32 = _t26*(-_t20*_t29 - _t28*s2);
+                const double _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6;
+                const double _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4;
+                const double _t35 = _t33*a1 - _t34*a2;
+                const double _t36 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
+                const double _t37 = -_t33*a0 + _t36*a2;
+                const double _t38 = _t34*a0 - _t36*a1;
+                out[6*n*k + i] = _t30;
+                out[6*n*k + n + i] = _t31;
+                out[6*n*k + 2*n + i] = _t32;
+                out[6*n*k + 3*n + i] = _t35;
+                out[6*n*k + 4*n + i] = -_t2*_t38 + _t37*_t5;
+                out[6*n*k + 5*n + i] = -_t0*_t35 + _t37*_t4 + _t38*_t6;
             }
 }
     }
@@ -1674,6 +2573,149 @@ void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q,
                 out[6*n*k + 3*n + i] = _t23*a1 - _t24*a2;
                 out[6*n*k + 4*n + i] = -_t23*a0 + _t25*a2;
                 out[6*n*k + 5*n + i] = _t24*a0 - _t25*a1;
+            }
+}
+    }
+}
+
+void cablesim_newton_euler_pulley_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double _t0 = sin(q4);
+    const double _t2 = sin(q3);
+    const double _t3 = cos(q4);
+    const double _t4 = _t2*_t3;
+    const double _t5 = cos(q3);
+    const double _t6 = _t3*_t5;
+    const double _t7 = cos(q5);
+    const double _t9 = sin(q5);
+    const double _t10 = _t2*_t9;
+    const double _t11 = _t5*_t7;
+    const double _t12 = _t0*_t11 + _t10;
+    const double _t13 = _t2*_t7;
+    const double _t14 = _t0*_t13 - _t5*_t9;
+    const double _t16 = _t0*_t10 + _t11;
+    const double _t17 = _t0*_t5*_t9 - _t13;
+    for (size_t i = 0; i < n; ++i) {
+        const double a0 = platform_anchors[3*i + 0];
+        const double a1 = platform_anchors[3*i + 1];
+        const double a2 = platform_anchors[3*i + 2];
+        const double b0 = base_anchors[3*i + 0];
+        const double b1 = base_anchors[3*i + 1];
+        const double b2 = base_anchors[3*i + 2];
+        const double s0 = pulleys[4*i + 0];
+        const double s1 = pulleys[4*i + 1];
+        const double s2 = pulleys[4*i + 2];
+        const double r = pulleys[4*i + 3];
+        const double _t1 = _t0*a0;
+        const double _t8 = _t3*a0;
+        const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
+        const double _t18 = _t16*a1 + _t17*a2 + _t8*_t9 - b1 + q1;
+        const double _t19 = _t15*s0 + _t18*s1 + s2*(-_t1 + _t4*a1 + _t6*a2 - b2 + q2);
+        const double _t20 = -_t1 - _t19*s2 + _t2*_t3*a1 + _t3*_t5*a2 - b2 + q2;
+        const double _t21 = _t18 - _t19*s1;
+        const double _t22 = _t15 - _t19*s0;
+        const double _t23 = sqrt(_t20*_t20 + _t21*_t21 + _t22*_t22);
+        const double _t24 = _t23 - r;
+        const double _t25 = _t19*_t19 + _t24*_t24;
+        const double _t26 = 1.0/_t25;
+        const double _t27 = sqrt(_t25 - r*r);
+        const double _t28 = _t19*_t27 + _t24*r;
+        const double _t29 = (-_t19*r + _t24*_t27)/_t23;
+        const double _t30 = _t26*(-_t22*_t29 - _t28*s0);
+        const double _t31 = _t26*(-_t21*_t29 - _t28*s1);
+        const double _t32 = _t26*(-_t20*_t29 - _t28*s2);
+        const double _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6;
+        const double _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4;
+        const double _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
+        out[i] = _t30;
+        out[n + i] = _t31;
+        out[2*n + i] = _t32;
+        out[3*n + i] = _t33*a1 - _t34*a2;
+        out[4*n + i] = -_t33*a0 + _t35*a2;
+        out[5*n + i] = _t34*a0 - _t35*a1;
+    }
+}
+
+void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double q0 = q[6*k + 0];
+            const double q1 = q[6*k + 1];
+            const double q2 = q[6*k + 2];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q4;
+            const double _t2 = sin_q3;
+            const double _t3 = cos_q4;
+            const double _t4 = _t2*_t3;
+            const double _t5 = cos_q3;
+            const double _t6 = _t3*_t5;
+            const double _t7 = cos_q5;
+            const double _t9 = sin_q5;
+            const double _t10 = _t2*_t9;
+            const double _t11 = _t5*_t7;
+            const double _t12 = _t0*_t11 + _t10;
+            const double _t13 = _t2*_t7;
+            const double _t14 = _t0*_t13 - _t5*_t9;
+            const double _t16 = _t0*_t10 + _t11;
+            const double _t17 = _t0*_t5*_t9 - _t13;
+            for (size_t i = 0; i < n; ++i) {
+                const double a0 = platform_anchors[3*i + 0];
+                const double a1 = platform_anchors[3*i + 1];
+                const double a2 = platform_anchors[3*i + 2];
+                const double b0 = base_anchors[3*i + 0];
+                const double b1 = base_anchors[3*i + 1];
+                const double b2 = base_anchors[3*i + 2];
+                const double s0 = pulleys[4*i + 0];
+                const double s1 = pulleys[4*i + 1];
+                const double s2 = pulleys[4*i + 2];
+                const double r = pulleys[4*i + 3];
+                const double _t1 = _t0*a0;
+                const double _t8 = _t3*a0;
+                const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
+                const double _t18 = _t16*a1 + _t17*a2 + _t8*_t9 - b1 + q1;
+                const double _t19 = _t15*s0 + _t18*s1 + s2*(-_t1 + _t4*a1 + _t6*a2 - b2 + q2);
+                const double _t20 = -_t1 - _t19*s2 + _t2*_t3*a1 + _t3*_t5*a2 - b2 + q2;
+                const double _t21 = _t18 - _t19*s1;
+                const double _t22 = _t15 - _t19*s0;
+                const double _t23 = sqrt(_t20*_t20 + _t21*_t21 + _t22*_t22);
+                const double _t24 = _t23 - r;
+                const double _t25 = _t19*_t19 + _t24*_t24;
+                const double _t26 = 1.0/_t25;
+                const double _t27 = sqrt(_t25 - r*r);
+                const double _t28 = _t19*_t27 + _t24*r;
+                const double _t29 = (-_t19*r + _t24*_t27)/_t23;
+                const double _t30 = _t26*(-_t22*_t29 - _t28*s0);
+                const double _t31 = _t26*(-_t21*_t29 - _t28*s1);
+                const double _t32 = _t26*(-_t20*_t29 - _t28*s2);
+                const double _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6;
+                const double _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4;
+                const double _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
+                out[6*n*k + i] = _t30;
+                out[6*n*k + n + i] = _t31;
+                out[6*n*k + 2*n + i] = _t32;
+                out[6*n*k + 3*n + i] = _t33*a1 - _t34*a2;
+                out[6*n*k + 4*n + i] = -_t33*a0 + _t35*a2;
+                out[6*n*k + 5*n + i] = _t34*a0 - _t35*a1;
             }
 }
     }

@@ -1,0 +1,232 @@
+"""3-D drawings of a robot at a pose: frame, anchors, cables with their lengths, platform.
+
+Figures use matplotlib's Agg canvas directly (no pyplot, no global backend switch), so
+they render headless and leave an interactive session alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.robot import CableRobot
+
+__all__ = ["animate_run", "draw_robot"]
+
+# (elevation, azimuth) of the two views (degrees): one from the side and above, one from
+# straight above.
+VIEWS = ((22.0, -58.0), (90.0, -90.0))
+CABLE_COLOUR = "tab:orange"
+BASE_COLOUR = "navy"
+PLATFORM_COLOUR = "tab:green"
+
+
+def _platform_faces(points: np.ndarray) -> list[np.ndarray]:
+    """Polygons of the convex hull of the platform anchors (one polygon when they are coplanar)."""
+    centre = points.mean(axis=0)
+    _, singular, basis = np.linalg.svd(points - centre)
+    if singular.size < 3 or singular[2] < 1e-9 * singular[0]:
+        flat = (points - centre) @ basis[:2].T
+        order = np.argsort(np.arctan2(flat[:, 1], flat[:, 0]))
+        return [points[order]]
+    from scipy.spatial import ConvexHull
+
+    return [points[simplex] for simplex in ConvexHull(points).simplices]
+
+
+def _pulley_curves(base: np.ndarray, axis: np.ndarray, radius: float, anchor: np.ndarray,
+                   wrap: float) -> tuple[np.ndarray, np.ndarray]:
+    """The wheel (a circle of 73 points) and the cable's arc on it, from the base anchor
+    through the wrap angle: the wheel lies in the plane of the swivel axis and the platform
+    anchor, its centre one radius from the axis towards the anchor."""
+    reach = anchor - base
+    radial = reach - (reach @ axis) * axis
+    towards = radial / np.linalg.norm(radial)
+    centre = base + radius * towards
+
+    def rim(angles: np.ndarray) -> np.ndarray:
+        return centre - radius * (np.cos(angles)[:, None] * towards + np.sin(angles)[:, None] * axis)
+
+    return rim(np.linspace(0.0, 2 * np.pi, 73)), rim(np.linspace(0.0, wrap, 25))
+
+
+def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
+    """The 12 edges of the box spanned by the base anchors and the floor z = 0."""
+    low = np.minimum(robot.base_anchors.min(axis=0), [np.inf, np.inf, 0.0])
+    high = robot.base_anchors.max(axis=0)
+    corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
+                        for z in (low[2], high[2])])
+    return [corners[[i, j]] for i in range(8) for j in range(i + 1, 8)
+            if np.count_nonzero(corners[i] != corners[j]) == 1]
+
+
+def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = True) -> None:
+    """The robot at q on a 3-D axes; with ``moving`` False only what stays put (the frame,
+    the base anchors, the view), for an animation to draw the rest frame by frame."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    rotation = robot.rotation_matrix(q)
+    platform = q[:3] + robot.platform_anchors @ rotation.T  # world positions of the a_i
+    base = robot.base_anchors
+    for k, edge in enumerate(_frame_edges(robot)):
+        ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+    if moving:
+        _draw_moving(ax, robot, q, platform, rotation, numbered, Poly3DCollection)
+    ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
+    points = np.vstack([base, platform, [[0.0, 0.0, 0.0]]])
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (low + high), 0.5 * float(np.max(high - low)) * 1.05
+    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+           zlim=(centre[2] - half, centre[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+    ax.set_box_aspect((1, 1, 1))
+    ax.grid(False)
+    ax.tick_params(labelsize=7)
+
+
+def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
+                 numbered: bool, Poly3DCollection) -> None:
+    base = robot.base_anchors
+    ax.add_collection3d(Poly3DCollection(_platform_faces(platform), facecolor=PLATFORM_COLOUR,
+                                         edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
+    wraps = robot.pulley_wrap_angles(q)
+    first_pulley = int(np.argmax(robot.pulley_radii > 0))
+    for i in range(robot.n_cables):
+        ax.plot(*np.stack([platform[i], leave[i]]).T, color=CABLE_COLOUR, lw=1.4,
+                label="cables" if i == 0 else None)
+        if robot.pulley_radii[i] > 0:
+            wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
+                                        platform[i], wraps[i])
+            ax.plot(*wheel.T, color="0.35", lw=0.8, label="pulleys" if i == first_pulley else None)
+            ax.plot(*arc.T, color=CABLE_COLOUR, lw=1.8)
+        if numbered:
+            # Numbers on the cables (two thirds of the way out, where they pile up less),
+            # the lengths in the figure's table.
+            where = platform[i] + 0.65 * (leave[i] - platform[i])
+            ax.text(*where, f"{i + 1}", fontsize=7, color="saddlebrown")
+    # One label per place: anchors stacked above each other (seen from above) share it.
+    places: dict[tuple[float, float, float], list[int]] = {}
+    for i, point in enumerate(base):
+        key = tuple(np.round(point if numbered else [*point[:2], 0.0], 6))
+        places.setdefault(key, []).append(i + 1)
+    for numbers in places.values():
+        point = base[numbers[0] - 1]
+        ax.text(*point, " " + ", ".join(map(str, numbers)), fontsize=7, color=BASE_COLOUR)
+    ax.scatter(*platform.T, marker="o", s=14, color="darkgreen", depthshade=False,
+               label="platform anchors a_i")
+    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+    for axis, colour in zip(rotation.T, ("red", "green", "blue"), strict=True):  # body frame at C
+        ax.quiver(*q[:3], *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
+
+
+def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | None = None) -> Path:
+    """A PNG of the robot at pose q (6,): two views (from the side and from above) of the
+    frame (the box of the base anchors down to the floor), base anchors, cables (numbered
+    in the side view; their lengths in a table beside), the platform (the hull of its
+    anchors) and its body axes at C (x red, y green, z blue). Returns the file's path."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    pose = checks.finite_array("q", q)
+    if pose.shape != (6,):
+        raise ValueError(f"q must be one pose [x, y, z, θ1, θ2, θ3] of shape (6,), got {pose.shape}")
+    figure = Figure(figsize=(14, 6.2), dpi=110, layout="constrained")
+    FigureCanvasAgg(figure)
+    for k, (elevation, azimuth) in enumerate(VIEWS):
+        ax = figure.add_subplot(1, 2, k + 1, projection="3d")
+        ax.set_proj_type("persp" if k == 0 else "ortho")
+        _draw(ax, robot, pose, numbered=k == 0)
+        ax.view_init(elev=elevation, azim=azimuth)
+        if k == 0:
+            ax.set_title("from the side, cables numbered", fontsize=10)
+            ax.legend(loc="upper left", fontsize=8, frameon=False)
+        else:
+            ax.set_title("from above", fontsize=10)
+            ax.set_zticks([])
+            ax.set_zlabel("")
+    lengths = robot.cable_lengths(pose)
+    table = "\n".join(f"l{i + 1} = {length:.4f} m" for i, length in enumerate(lengths))
+    figure.text(0.995, 0.5, "cable lengths\n" + table, ha="right", va="center", fontsize=9,
+                family="monospace", color="saddlebrown")
+    degrees = np.degrees(pose[3:]).round(2).tolist()
+    figure.suptitle(title or f"{robot.name} at c = {pose[:3].round(3).tolist()} m, "
+                    f"Θ = {degrees}°", fontsize=11)
+    path = Path(path)
+    figure.savefig(path)
+    return path
+
+
+# Frames of an animation at most: a 3-D frame costs tens of milliseconds to render.
+MAX_FRAMES = 100
+ANIMATION_FPS = 10
+
+
+def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: ArrayLike,
+                path: str | Path, title: str | None = None,
+                progress: Callable[[float], None] | None = None) -> Path:
+    """An animation of a run from the side: the platform moving, each cable coloured by
+    its tension (colour bar in N over the run's range), the path of C, and the time. A
+    GIF, or an MP4 when the path ends in .mp4 and ffmpeg is installed. At most
+    :data:`MAX_FRAMES` frames, evenly spaced in time; ``progress`` is told the fraction of
+    frames rendered. Returns the file's path."""
+    from matplotlib import animation, cm, colormaps, colors
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    t = checks.finite_array("times", times)
+    poses = checks.vector_or_batch("q", q, 6, "one pose per sample")
+    u = checks.finite_array("tensions", tensions)
+    if poses.ndim != 2 or t.shape != (len(poses),) or u.shape != (len(poses), robot.n_cables):
+        raise ValueError(f"times (K,), q (K, 6) and tensions (K, {robot.n_cables}) must describe the "
+                         f"same samples, got {t.shape}, {poses.shape}, {u.shape}")
+    path = Path(path)
+    writer: animation.AbstractMovieWriter
+    if path.suffix == ".mp4":
+        if not animation.FFMpegWriter.isAvailable():
+            raise ValueError(f"{path.name}: writing MP4 needs ffmpeg, which is not installed; use .gif")
+        writer = animation.FFMpegWriter(fps=ANIMATION_FPS)
+    elif path.suffix == ".gif":
+        writer = animation.PillowWriter(fps=ANIMATION_FPS)
+    else:
+        raise ValueError(f"an animation is a .gif or .mp4 file, got {path.name!r}")
+    frames = np.unique(np.linspace(0, len(t) - 1, min(MAX_FRAMES, len(t))).round().astype(int))
+
+    figure = Figure(figsize=(7.5, 6.5), dpi=80, layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.add_subplot(projection="3d")
+    _draw(ax, robot, poses[0], numbered=False, moving=False)
+    ax.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
+    ax.plot(*poses[:, :3].T, color="0.6", lw=0.8)
+    low, high = float(u.min()), float(u.max())
+    scale = colors.Normalize(vmin=low, vmax=high if high > low else low + 1.0)
+    colormap = colormaps["viridis"]
+    cables = [ax.plot([], [], [], lw=2.2)[0] for _ in range(robot.n_cables)]
+    faces = _platform_faces(robot.platform_anchors)  # in the body frame
+    platform = Poly3DCollection([], facecolor=PLATFORM_COLOUR, edgecolor="darkgreen", alpha=0.4, lw=0.8)
+    ax.add_collection3d(platform)
+    (centre,) = ax.plot([], [], [], "o", color="darkgreen", ms=4)
+    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
+    figure.colorbar(cm.ScalarMappable(norm=scale, cmap=colormap), ax=ax, shrink=0.6, label="tension (N)")
+    ax.set_title(title or f"{robot.name}: cables coloured by tension", fontsize=10)
+
+    def show(k: int) -> list:
+        rotation = robot.rotation_matrix(poses[k])
+        anchors = poses[k, :3] + robot.platform_anchors @ rotation.T
+        leave = anchors + robot.cable_vectors(poses[k])
+        for i, line in enumerate(cables):
+            line.set_data_3d(*np.stack([anchors[i], leave[i]]).T)
+            line.set_color(colormap(scale(u[k, i])))
+        platform.set_verts([poses[k, :3] + face @ rotation.T for face in faces])
+        centre.set_data_3d([poses[k, 0]], [poses[k, 1]], [poses[k, 2]])
+        clock.set_text(f"t = {t[k]:5.2f} s   tensions {u[k].min():.1f}..{u[k].max():.1f} N")
+        return [*cables, platform, centre, clock]
+
+    movie = animation.FuncAnimation(figure, show, frames=frames, blit=False)
+    movie.save(str(path), writer=writer, progress_callback=None if progress is None else
+               lambda i, n: progress((i + 1) / n))
+    return path
