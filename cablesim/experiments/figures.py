@@ -74,8 +74,9 @@ def distributions(result: Any, path: Path) -> Path:
                 ax.plot([], [], label=f"{name}: none{note}")
                 continue
             values = np.maximum(values, LOG_FLOOR) if log else values
+            unit = label.rsplit("(", 1)[-1].rstrip(")")
             ax.hist(values, bins=bins, histtype="step", lw=1.6,
-                    label=f"{name}: median {np.median(values):.3g}{note}")
+                    label=f"{name}: median {np.median(values):.3g} {unit}{note}")
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
         ax.legend(fontsize=8)
