@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import copy
 import json
+import multiprocessing
+import os
 import pickle
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from bench.timing import median_seconds, table
@@ -40,19 +43,39 @@ def _spec(folder: Path, runs: int):
     return path
 
 
-def _scaling(folder: Path) -> tuple[float, float]:
-    """Median wall time of SCALING_RUNS runs on warm clusters of one and two workers."""
-    spec = load_spec(_spec(folder, SCALING_RUNS // 2))
+def _bare(pool: ProcessPoolExecutor, spec_path: Path, n: int, runs: int) -> float:
+    """Wall time of ``runs`` runs split over ``n`` processes of ``pool`` without Dask."""
+    start = time.perf_counter()
+    list(pool.map(_rows, [spec_path] * n, [list(range(k, runs, n)) for k in range(n)]))
+    return time.perf_counter() - start
+
+
+def _rows(spec_path: Path, runs: list[int]) -> None:
+    sweep.run_batch(load_spec(spec_path), runs)
+
+
+def _scaling(folder: Path) -> dict[str, float]:
+    """Median wall times of SCALING_RUNS runs on warm clusters of one and two workers, and
+    on one and two bare processes (what this machine allows two processes at the time)."""
+    path = _spec(folder, SCALING_RUNS // 2)
+    spec = load_spec(path)
     warm = load_spec(_spec(folder, 2))
-    times: dict[int, list[float]] = {1: [], 2: []}
-    with sweep.cluster(workers=1) as one, sweep.cluster(workers=2) as two:
+    times: dict[str, list[float]] = {"dask 1": [], "dask 2": [], "bare 1": [], "bare 2": []}
+    spawn = multiprocessing.get_context("spawn")
+    with sweep.cluster(workers=1) as one, sweep.cluster(workers=2) as two, \
+            ProcessPoolExecutor(1, mp_context=spawn) as bare_one, \
+            ProcessPoolExecutor(2, mp_context=spawn) as bare_two:
         for client in (one, two):  # each worker loads the compiled engine once
             sweep.execute(warm, client, range(warm.total_runs), lambda rows: None)
+        _bare(bare_one, path, 1, 2)
+        _bare(bare_two, path, 2, 4)
         for _ in range(REPEATS):
             for n, client in ((1, one), (2, two)):
                 timing = sweep.execute(spec, client, range(spec.total_runs), lambda rows: None)
-                times[n].append(timing.elapsed_s)
-    return statistics.median(times[1]), statistics.median(times[2])
+                times[f"dask {n}"].append(timing.elapsed_s)
+            times["bare 1"].append(_bare(bare_one, path, 1, spec.total_runs))
+            times["bare 2"].append(_bare(bare_two, path, 2, spec.total_runs))
+    return {key: statistics.median(value) for key, value in times.items()}
 
 
 def _scheduling_per_task() -> float:
@@ -74,13 +97,16 @@ def run() -> str:
                         "--out", str(folder / "out"), "--workers", "2"], check=True, capture_output=True)
         total = time.perf_counter() - start
         summary = json.loads((folder / "out" / "summary.json").read_text())
-        one, two = _scaling(folder)
+        scaling = _scaling(folder)
+        load = os.getloadavg()[0]
         spec = load_spec(folder / f"spec{TOTAL_RUNS // 2}.toml")
         rows, _ = sweep.run_batch(spec, [0, 1])
         batch = [copy.deepcopy(row) for row in rows * (sweep.MAX_BATCH // 2)]  # distinct, as sent
     per_task = _scheduling_per_task()
     serialise = median_seconds(lambda: pickle.loads(pickle.dumps(batch)), repeat=7)
     serialise_spec = median_seconds(lambda: pickle.loads(pickle.dumps(spec)), repeat=7)
+    speedup = scaling["dask 1"] / scaling["dask 2"]
+    bare = scaling["bare 1"] / scaling["bare 2"]
     timing = summary["timing"]
     runs, batches = summary["runs"]["total"], timing["batches"]
     outside = total - timing["elapsed_s"]
@@ -88,9 +114,13 @@ def run() -> str:
     rows_out = [
         [f"`cablesim sweep`, {runs:,} runs of 10 s, 2 workers (new process)", f"{total:.1f}",
          "< 150 s", "yes" if total < 150 else "NO"],
-        [f"{SCALING_RUNS} runs, 1 worker (median of {REPEATS})", f"{one:.1f}", "", ""],
-        [f"{SCALING_RUNS} runs, 2 workers (median of {REPEATS})", f"{two:.1f}", f"{one / two:.2f}× (≥ 1.7×)",
-         "yes" if one / two >= 1.7 else "NO"],
+        [f"{SCALING_RUNS} runs, 1 worker (median of {REPEATS})", f"{scaling['dask 1']:.1f}", "", ""],
+        [f"{SCALING_RUNS} runs, 2 workers (median of {REPEATS})", f"{scaling['dask 2']:.1f}",
+         f"{speedup:.2f}× (≥ 1.7×)", "yes" if speedup >= 1.7 else "NO"],
+        [f"the same runs, 1 bare process without Dask (median of {REPEATS})", f"{scaling['bare 1']:.1f}",
+         "", ""],
+        [f"the same runs, 2 bare processes without Dask (median of {REPEATS})", f"{scaling['bare 2']:.1f}",
+         f"{bare:.2f}×: what the machine gave two processes", ""],
     ]
     where = [
         ["the runs: simulate() on the workers", f"{timing['simulate_s']:.1f}",
@@ -108,6 +138,8 @@ def run() -> str:
         ["outside the cluster: start, spec, figures, Parquet (not in the %)", f"{outside:.1f}", ""],
     ]
     return ("## Sweeps on Dask\n\n" + table(["what", "wall (s)", "target", "met"], rows_out)
+            + f"\nLoad average (1 min) of the shared machine after the runs: {load:.1f} on "
+            f"{os.cpu_count()} cores.\n"
             + f"\nWhere the {runs:,}-run sweep's time goes (of {timing['workers']} workers × "
             f"{timing['elapsed_s']:.1f} s = {capacity:.1f} worker-seconds):\n\n"
             + table(["what", "s", "share"], where))
