@@ -19,8 +19,20 @@ __all__ = [
     "angular_velocity_batch",
     "cable_vectors",
     "cable_vectors_batch",
+    "cable_lengths",
+    "cable_lengths_batch",
+    "cable_length_rates",
+    "cable_length_rates_batch",
     "cable_unit_vectors",
     "cable_unit_vectors_batch",
+    "pulley_cable_vectors",
+    "pulley_cable_vectors_batch",
+    "pulley_cable_lengths",
+    "pulley_cable_lengths_batch",
+    "pulley_cable_length_rates",
+    "pulley_cable_length_rates_batch",
+    "pulley_wrap_angles",
+    "pulley_wrap_angles_batch",
 ]
 
 
@@ -413,6 +425,262 @@ def cable_vectors_batch(
     return out
 
 
+def cable_lengths(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """|l_i|, the straight length of each cable (m).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 50
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t1 = math.sin(q3)
+    _t2 = math.cos(q4)
+    _t3 = math.cos(q3)
+    _t4 = math.sin(q5)
+    _t6 = math.cos(q5)
+    _t7 = _t3*_t6
+    _t8 = _t1*_t4
+    _t9 = _t1*_t6
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        _t5 = _t2*a0
+        out[i, 0] = math.sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)**2 + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)**2 + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)**2)
+    return out
+
+
+def cable_lengths_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """|l_i|, the straight length of each cable (m).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 50
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    _t0 = numpy.sin(q4)
+    _t1 = numpy.sin(q3)
+    _t2 = numpy.cos(q4)
+    _t3 = numpy.cos(q3)
+    _t4 = numpy.sin(q5)
+    _t5 = _t2*a0
+    _t6 = numpy.cos(q5)
+    _t7 = _t3*_t6
+    _t8 = _t1*_t4
+    _t9 = _t1*_t6
+    _out0 = numpy.sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)**2 + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)**2 + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)**2)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
+def cable_length_rates(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 139
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    _t0 = math.sin(q4)
+    _t1 = math.sin(q3)
+    _t2 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t8 = math.sin(q5)
+    _t10 = math.cos(q5)
+    _t11 = _t10*_t4
+    _t12 = _t1*_t8
+    _t13 = _t0*_t12 + _t11
+    _t14 = _t1*_t10
+    _t15 = -_t0*_t4*_t8 + _t14
+    _t16 = -_t15
+    _t20 = _t0*_t11 + _t12
+    _t22 = _t4*_t8
+    _t23 = _t0*_t14 - _t22
+    _t30 = -_t13
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        _t3 = _t2*a1
+        _t5 = _t2*a2
+        _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2
+        _t7 = -_t6
+        _t9 = _t2*a0
+        _t17 = _t13*a1 + _t16*a2 + _t8*_t9 - b1 + q1
+        _t18 = -_t17
+        _t19 = _t10*_t9
+        _t21 = _t20*a2
+        _t24 = _t23*a1
+        _t25 = _t19 + _t21 + _t24 - b0 + q0
+        _t26 = -_t25
+        _t27 = 1/math.sqrt(_t18**2 + _t26**2 + _t7**2)
+        _t28 = (1/2)*_t18
+        _t29 = 2*a2
+        _t31 = 2*a1
+        _t32 = (1/2)*_t26
+        _t33 = (1/2)*_t7
+        _t34 = 2*_t3
+        _t35 = 2*_t5
+        out[i, 0] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31))
+    return out
+
+
+def cable_length_rates_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+) -> numpy.ndarray:
+    """l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 139
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    qd0 = qd[:, 0, None]
+    qd1 = qd[:, 1, None]
+    qd2 = qd[:, 2, None]
+    qd3 = qd[:, 3, None]
+    qd4 = qd[:, 4, None]
+    qd5 = qd[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    _t0 = numpy.sin(q4)
+    _t1 = numpy.sin(q3)
+    _t2 = numpy.cos(q4)
+    _t3 = _t2*a1
+    _t4 = numpy.cos(q3)
+    _t5 = _t2*a2
+    _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2
+    _t7 = -_t6
+    _t8 = numpy.sin(q5)
+    _t9 = _t2*a0
+    _t10 = numpy.cos(q5)
+    _t11 = _t10*_t4
+    _t12 = _t1*_t8
+    _t13 = _t0*_t12 + _t11
+    _t14 = _t1*_t10
+    _t15 = -_t0*_t4*_t8 + _t14
+    _t16 = -_t15
+    _t17 = _t13*a1 + _t16*a2 + _t8*_t9 - b1 + q1
+    _t18 = -_t17
+    _t19 = _t10*_t9
+    _t20 = _t0*_t11 + _t12
+    _t21 = _t20*a2
+    _t22 = _t4*_t8
+    _t23 = _t0*_t14 - _t22
+    _t24 = _t23*a1
+    _t25 = _t19 + _t21 + _t24 - b0 + q0
+    _t26 = -_t25
+    _t27 = 1/numpy.sqrt(_t18**2 + _t26**2 + _t7**2)
+    _t28 = (1/2)*_t18
+    _t29 = 2*a2
+    _t30 = -_t13
+    _t31 = 2*a1
+    _t32 = (1/2)*_t26
+    _t33 = (1/2)*_t7
+    _t34 = 2*_t3
+    _t35 = 2*_t5
+    _out0 = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31))
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
 def cable_unit_vectors(
     q: numpy.ndarray,
     platform_anchors: numpy.ndarray,
@@ -518,4 +786,650 @@ def cable_unit_vectors_batch(
     out[:, :, 0] = _out0
     out[:, :, 1] = _out1
     out[:, :, 2] = _out2
+    return out
+
+
+def pulley_cable_vectors(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 3) array.
+
+    Total ops: 100
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 3))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t5 = math.cos(q5)
+    _t7 = math.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t6 = _t3*a0
+        _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+        _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+        _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+        _t14 = -_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2
+        _t15 = _t12 - _t13*s1
+        _t16 = _t11 - _t13*s0
+        _t17 = math.sqrt(_t14**2 + _t15**2 + _t16**2)
+        _t18 = _t17 - r
+        _t19 = _t13**2 + _t18**2
+        _t20 = math.sqrt(_t19 - r**2)
+        _t21 = _t13*_t20 + _t18*r
+        _t22 = (-_t13*r + _t18*_t20)/_t17
+        _t23 = _t20/_t19
+        out[i, 0] = _t23*(-_t16*_t22 - _t21*s0)
+        out[i, 1] = _t23*(-_t15*_t22 - _t21*s1)
+        out[i, 2] = _t23*(-_t14*_t22 - _t21*s2)
+    return out
+
+
+def pulley_cable_vectors_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 3) array.
+
+    Total ops: 100
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = numpy.cos(q3)
+    _t5 = numpy.cos(q5)
+    _t6 = _t3*a0
+    _t7 = numpy.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+    _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+    _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+    _t14 = -_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2
+    _t15 = _t12 - _t13*s1
+    _t16 = _t11 - _t13*s0
+    _t17 = numpy.sqrt(_t14**2 + _t15**2 + _t16**2)
+    _t18 = _t17 - r
+    _t19 = _t13**2 + _t18**2
+    _t20 = numpy.sqrt(_t19 - r**2)
+    _t21 = _t13*_t20 + _t18*r
+    _t22 = (-_t13*r + _t18*_t20)/_t17
+    _t23 = _t20/_t19
+    _out0 = _t23*(-_t16*_t22 - _t21*s0)
+    _out1 = _t23*(-_t15*_t22 - _t21*s1)
+    _out2 = _t23*(-_t14*_t22 - _t21*s2)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23
+    out = numpy.zeros((N, n, 3))
+    out[:, :, 0] = _out0
+    out[:, :, 1] = _out1
+    out[:, :, 2] = _out2
+    return out
+
+
+def pulley_cable_lengths(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the wrapped arc r β plus the segment (m).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 83
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t5 = math.cos(q5)
+    _t7 = math.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t6 = _t3*a0
+        _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+        _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+        _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+        _t14 = -r + math.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+        _t15 = math.sqrt(_t13**2 + _t14**2 - r**2)
+        out[i, 0] = _t15 + r*(math.atan2(_t13, _t14) + math.atan2(_t15, -r))
+    return out
+
+
+def pulley_cable_lengths_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: the wrapped arc r β plus the segment (m).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 83
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = numpy.cos(q3)
+    _t5 = numpy.cos(q5)
+    _t6 = _t3*a0
+    _t7 = numpy.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+    _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+    _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+    _t14 = -r + numpy.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+    _t15 = numpy.sqrt(_t13**2 + _t14**2 - r**2)
+    _out0 = _t15 + r*(numpy.arctan2(_t13, _t14) + numpy.arctan2(_t15, -r))
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
+def pulley_cable_length_rates(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: l̇_i along q̇ (m/s).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 339
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t5 = math.cos(q3)
+    _t7 = math.cos(q5)
+    _t10 = math.sin(q5)
+    _t11 = _t10*_t2
+    _t12 = _t5*_t7
+    _t13 = _t0*_t12 + _t11
+    _t15 = _t10*_t5
+    _t16 = _t2*_t7
+    _t17 = _t0*_t16 - _t15
+    _t22 = _t0*_t11 + _t12
+    _t23 = -_t0*_t10*_t5 + _t16
+    _t24 = -_t23
+    _t67 = -_t22
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t4 = _t3*a1
+        _t6 = _t3*a2
+        _t8 = _t3*a0
+        _t9 = _t7*_t8
+        _t14 = _t13*a2
+        _t18 = _t17*a1
+        _t19 = _t14 + _t18 + _t9
+        _t20 = _t19 - b0 + q0
+        _t21 = _t10*_t8
+        _t25 = _t21 + _t22*a1 + _t24*a2 - b1 + q1
+        _t26 = _t20*s0 + _t25*s1 + s2*(-_t1 + _t2*_t4 + _t5*_t6 - b2 + q2)
+        _t27 = _t26*s2
+        _t28 = -_t1 + _t2*_t3*a1 - _t27 + _t3*_t5*a2 - b2 + q2
+        _t29 = _t26*s1
+        _t30 = _t25 - _t29
+        _t31 = _t26*s0
+        _t32 = _t20 - _t31
+        _t33 = math.sqrt(_t28**2 + _t30**2 + _t32**2)
+        _t34 = _t33 - r
+        _t35 = _t26**2 + _t34**2
+        _t36 = 1/math.sqrt(_t35 - r**2)
+        _t37 = _t28*s2
+        _t38 = s0*s1
+        _t39 = -_t30*_t38 + (1/2)*_t32*(2 - 2*s0**2) - _t37*s0
+        _t40 = 1/_t33
+        _t41 = _t34*_t40
+        _t42 = _t36*(_t31 + _t39*_t41)
+        _t43 = 1/_t35
+        _t44 = _t34*_t43
+        _t45 = -_t26*_t40*_t43
+        _t46 = _t43*r
+        _t47 = (1/2)*_t30*(2 - 2*s1**2) - _t32*_t38 - _t37*s1
+        _t48 = _t36*(_t29 + _t41*_t47)
+        _t49 = (1/2)*_t28*(2 - 2*s2**2) - _t30*s1*s2 - _t32*s0*s2
+        _t50 = _t36*(_t27 + _t41*_t49)
+        _t51 = _t0*_t2*a1
+        _t52 = _t0*_t5*a2
+        _t53 = s2*(-_t51 - _t52 - _t8)
+        _t54 = _t1*_t7
+        _t55 = s0*(_t12*_t6 + _t16*_t4 - _t54)
+        _t56 = _t1*_t10
+        _t57 = s1*(_t11*_t4 + _t15*_t6 - _t56)
+        _t58 = (1/2)*_t26
+        _t59 = _t53 + _t55 + _t57
+        _t60 = 2*_t59
+        _t61 = (1/2)*_t28
+        _t62 = (1/2)*_t30
+        _t63 = (1/2)*_t32
+        _t64 = _t61*(-2*_t51 - 2*_t52 - _t60*s2 - 2*_t8) + _t62*(2*_t10*_t2*_t3*a1 + 2*_t10*_t3*_t5*a2 - 2*_t56 - _t60*s1) + _t63*(2*_t2*_t3*_t7*a1 + 2*_t3*_t5*_t7*a2 - 2*_t54 - _t60*s0)
+        _t65 = _t36*(_t41*_t64 + _t58*(2*_t53 + 2*_t55 + 2*_t57))
+        _t66 = _t19*s1
+        _t68 = s0*(-_t21 + _t23*a2 + _t67*a1)
+        _t69 = _t66 + _t68
+        _t70 = 2*_t69
+        _t71 = -_t37*_t69 + _t62*(2*_t14 + 2*_t18 - _t70*s1 + 2*_t9) + _t63*(-2*_t21 + 2*_t23*a2 + 2*_t67*a1 - _t70*s0)
+        _t72 = _t36*(_t41*_t71 + _t58*(2*_t66 + 2*_t68))
+        _t73 = _t2*_t6
+        _t74 = s2*(_t4*_t5 - _t73)
+        _t75 = _t13*a1
+        _t76 = -_t17*a2
+        _t77 = s0*(_t75 + _t76)
+        _t78 = _t24*a1
+        _t79 = _t67*a2
+        _t80 = s1*(_t78 + _t79)
+        _t81 = _t74 + _t77 + _t80
+        _t82 = 2*_t81
+        _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0)
+        _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80))
+        out[i, 0] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72))
+    return out
+
+
+def pulley_cable_length_rates_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: l̇_i along q̇ (m/s).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 339
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    qd0 = qd[:, 0, None]
+    qd1 = qd[:, 1, None]
+    qd2 = qd[:, 2, None]
+    qd3 = qd[:, 3, None]
+    qd4 = qd[:, 4, None]
+    qd5 = qd[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = _t3*a1
+    _t5 = numpy.cos(q3)
+    _t6 = _t3*a2
+    _t7 = numpy.cos(q5)
+    _t8 = _t3*a0
+    _t9 = _t7*_t8
+    _t10 = numpy.sin(q5)
+    _t11 = _t10*_t2
+    _t12 = _t5*_t7
+    _t13 = _t0*_t12 + _t11
+    _t14 = _t13*a2
+    _t15 = _t10*_t5
+    _t16 = _t2*_t7
+    _t17 = _t0*_t16 - _t15
+    _t18 = _t17*a1
+    _t19 = _t14 + _t18 + _t9
+    _t20 = _t19 - b0 + q0
+    _t21 = _t10*_t8
+    _t22 = _t0*_t11 + _t12
+    _t23 = -_t0*_t10*_t5 + _t16
+    _t24 = -_t23
+    _t25 = _t21 + _t22*a1 + _t24*a2 - b1 + q1
+    _t26 = _t20*s0 + _t25*s1 + s2*(-_t1 + _t2*_t4 + _t5*_t6 - b2 + q2)
+    _t27 = _t26*s2
+    _t28 = -_t1 + _t2*_t3*a1 - _t27 + _t3*_t5*a2 - b2 + q2
+    _t29 = _t26*s1
+    _t30 = _t25 - _t29
+    _t31 = _t26*s0
+    _t32 = _t20 - _t31
+    _t33 = numpy.sqrt(_t28**2 + _t30**2 + _t32**2)
+    _t34 = _t33 - r
+    _t35 = _t26**2 + _t34**2
+    _t36 = 1/numpy.sqrt(_t35 - r**2)
+    _t37 = _t28*s2
+    _t38 = s0*s1
+    _t39 = -_t30*_t38 + (1/2)*_t32*(2 - 2*s0**2) - _t37*s0
+    _t40 = _t33**(-1.0)
+    _t41 = _t34*_t40
+    _t42 = _t36*(_t31 + _t39*_t41)
+    _t43 = _t35**(-1.0)
+    _t44 = _t34*_t43
+    _t45 = -_t26*_t40*_t43
+    _t46 = _t43*r
+    _t47 = (1/2)*_t30*(2 - 2*s1**2) - _t32*_t38 - _t37*s1
+    _t48 = _t36*(_t29 + _t41*_t47)
+    _t49 = (1/2)*_t28*(2 - 2*s2**2) - _t30*s1*s2 - _t32*s0*s2
+    _t50 = _t36*(_t27 + _t41*_t49)
+    _t51 = _t0*_t2*a1
+    _t52 = _t0*_t5*a2
+    _t53 = s2*(-_t51 - _t52 - _t8)
+    _t54 = _t1*_t7
+    _t55 = s0*(_t12*_t6 + _t16*_t4 - _t54)
+    _t56 = _t1*_t10
+    _t57 = s1*(_t11*_t4 + _t15*_t6 - _t56)
+    _t58 = (1/2)*_t26
+    _t59 = _t53 + _t55 + _t57
+    _t60 = 2*_t59
+    _t61 = (1/2)*_t28
+    _t62 = (1/2)*_t30
+    _t63 = (1/2)*_t32
+    _t64 = _t61*(-2*_t51 - 2*_t52 - _t60*s2 - 2*_t8) + _t62*(2*_t10*_t2*_t3*a1 + 2*_t10*_t3*_t5*a2 - 2*_t56 - _t60*s1) + _t63*(2*_t2*_t3*_t7*a1 + 2*_t3*_t5*_t7*a2 - 2*_t54 - _t60*s0)
+    _t65 = _t36*(_t41*_t64 + _t58*(2*_t53 + 2*_t55 + 2*_t57))
+    _t66 = _t19*s1
+    _t67 = -_t22
+    _t68 = s0*(-_t21 + _t23*a2 + _t67*a1)
+    _t69 = _t66 + _t68
+    _t70 = 2*_t69
+    _t71 = -_t37*_t69 + _t62*(2*_t14 + 2*_t18 - _t70*s1 + 2*_t9) + _t63*(-2*_t21 + 2*_t23*a2 + 2*_t67*a1 - _t70*s0)
+    _t72 = _t36*(_t41*_t71 + _t58*(2*_t66 + 2*_t68))
+    _t73 = _t2*_t6
+    _t74 = s2*(_t4*_t5 - _t73)
+    _t75 = _t13*a1
+    _t76 = -_t17*a2
+    _t77 = s0*(_t75 + _t76)
+    _t78 = _t24*a1
+    _t79 = _t67*a2
+    _t80 = s1*(_t78 + _t79)
+    _t81 = _t74 + _t77 + _t80
+    _t82 = 2*_t81
+    _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0)
+    _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80))
+    _out0 = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72))
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54, _t55, _t56, _t57, _t58, _t59, _t60, _t61, _t62, _t63, _t64, _t65, _t66, _t67, _t68, _t69, _t70, _t71, _t72, _t73, _t74, _t75, _t76, _t77, _t78, _t79, _t80, _t81, _t82, _t83, _t84
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
+    return out
+
+
+def pulley_wrap_angles(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: β_i, the angle the cable wraps (rad).
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (n, 1) array.
+
+    Total ops: 81
+    """
+    n = platform_anchors.shape[0]
+    out = numpy.zeros((n, 1))
+    q0 = float(q[0])
+    q1 = float(q[1])
+    q2 = float(q[2])
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    _t0 = math.sin(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = math.cos(q3)
+    _t5 = math.cos(q5)
+    _t7 = math.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    for i in range(n):
+        a0 = float(platform_anchors[i, 0])
+        a1 = float(platform_anchors[i, 1])
+        a2 = float(platform_anchors[i, 2])
+        b0 = float(base_anchors[i, 0])
+        b1 = float(base_anchors[i, 1])
+        b2 = float(base_anchors[i, 2])
+        s0 = float(pulleys[i, 0])
+        s1 = float(pulleys[i, 1])
+        s2 = float(pulleys[i, 2])
+        r = float(pulleys[i, 3])
+        _t1 = _t0*a0
+        _t6 = _t3*a0
+        _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+        _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+        _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+        _t14 = -r + math.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+        out[i, 0] = math.atan2(_t13, _t14) + math.atan2(math.sqrt(_t13**2 + _t14**2 - r**2), -r)
+    return out
+
+
+def pulley_wrap_angles_batch(
+    q: numpy.ndarray,
+    platform_anchors: numpy.ndarray,
+    base_anchors: numpy.ndarray,
+    pulleys: numpy.ndarray,
+) -> numpy.ndarray:
+    """Over a swivel pulley: β_i, the angle the cable wraps (rad).
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        base_anchors: (n, 3) b_i, world frame (m)
+        pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+
+    Returns:
+        (N, n, 1) array.
+
+    Total ops: 81
+    """
+    N = q.shape[0]
+    n = platform_anchors.shape[0]
+    q0 = q[:, 0, None]
+    q1 = q[:, 1, None]
+    q2 = q[:, 2, None]
+    q3 = q[:, 3, None]
+    q4 = q[:, 4, None]
+    q5 = q[:, 5, None]
+    a0 = platform_anchors[:, 0]
+    a1 = platform_anchors[:, 1]
+    a2 = platform_anchors[:, 2]
+    b0 = base_anchors[:, 0]
+    b1 = base_anchors[:, 1]
+    b2 = base_anchors[:, 2]
+    s0 = pulleys[:, 0]
+    s1 = pulleys[:, 1]
+    s2 = pulleys[:, 2]
+    r = pulleys[:, 3]
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*a0
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = numpy.cos(q3)
+    _t5 = numpy.cos(q5)
+    _t6 = _t3*a0
+    _t7 = numpy.sin(q5)
+    _t8 = _t2*_t7
+    _t9 = _t4*_t5
+    _t10 = _t2*_t5
+    _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
+    _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
+    _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
+    _t14 = -r + numpy.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+    _out0 = numpy.arctan2(_t13, _t14) + numpy.arctan2(numpy.sqrt(_t13**2 + _t14**2 - r**2), -r)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14
+    out = numpy.zeros((N, n, 1))
+    out[:, :, 0] = _out0
     return out

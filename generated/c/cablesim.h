@@ -131,6 +131,58 @@ void cablesim_kinematics_cable_vectors(const double q[6], size_t n, const double
  */
 void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
 
+/* |l_i|, the straight length of each cable (m).
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 50
+ */
+void cablesim_kinematics_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* |l_i|, the straight length of each cable (m). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 50 per state
+ */
+void cablesim_kinematics_cable_lengths_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 139
+ */
+void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 139 per state
+ */
+void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q, const double *qd, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
 /* e_i = l_i / |l_i|, the direction a tension pulls (eq. 2).
  *
  *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
@@ -155,6 +207,116 @@ void cablesim_kinematics_cable_unit_vectors(const double q[6], size_t n, const d
  * Total ops: 54 per state
  */
 void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
+ *
+ * Total ops: 100
+ */
+void cablesim_kinematics_pulley_cable_vectors(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (count, 3*n): state k's output at out + 3*n*k, (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
+ *
+ * Total ops: 100 per state
+ */
+void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: the wrapped arc r β plus the segment (m).
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 83
+ */
+void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: the wrapped arc r β plus the segment (m). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 83 per state
+ */
+void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: l̇_i along q̇ (m/s).
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 339
+ */
+void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: l̇_i along q̇ (m/s). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 339 per state
+ */
+void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const double *q, const double *qd, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: β_i, the angle the cable wraps (rad).
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 81
+ */
+void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Over a swivel pulley: β_i, the angle the cable wraps (rad). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
+ *
+ * Total ops: 81 per state
+ */
+void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
 /* ---- dynamics: Dynamics in the generalised (Lagrange) form M q̈ + c + g = K u, and its regressors. */
 
@@ -182,6 +344,33 @@ void cablesim_dynamics_structure_matrix(const double q[6], size_t n, const doubl
  * Total ops: 88 per state
  */
 void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* Structure matrix K of cables over swivel pulleys: column i is the generalised (virtual-work) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
+ *
+ * Total ops: 134
+ */
+void cablesim_dynamics_pulley_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Structure matrix K of cables over swivel pulleys: column i is the generalised (virtual-work) wrench of a unit tension pulling along the segment from the platform anchor to the leave point. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (count, 6*n): state k's output at out + 6*n*k, (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
+ *
+ * Total ops: 134 per state
+ */
+void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
 /* Mass matrix M(q, ρ) of the generalised (Lagrange) form.
  *
@@ -381,6 +570,33 @@ void cablesim_newton_euler_structure_matrix(const double q[6], size_t n, const d
  * Total ops: 80 per state
  */
 void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
+ *
+ * Total ops: 126
+ */
+void cablesim_newton_euler_pulley_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
+
+/* Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   base_anchors: (n, 3) b_i, world frame (m)
+ *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
+ *   out: (count, 6*n): state k's output at out + 6*n*k, (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
+ *
+ * Total ops: 126 per state
+ */
+void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out);
 
 /* Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form.
  *
