@@ -8,6 +8,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim.parameters import MODELS
+
 # |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
 EULER_SINGULARITY_COS = 1e-6
 
@@ -48,13 +50,14 @@ def anchors(name: str, value: ArrayLike) -> np.ndarray:
     return array
 
 
-def params(name: str, value: ArrayLike) -> np.ndarray:
-    """ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (a single set; the mass must be positive)."""
+def params(name: str, value: ArrayLike, size: int | None = None) -> np.ndarray:
+    """One ρ of the parameter model of ``size`` entries, or of either model (7 or 10) when
+    ``size`` is None."""
     array = finite_array(name, value)
-    if array.shape != (7,):
-        raise ValueError(
-            f"{name} must have shape (7,): [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], got shape {array.shape}"
-        )
+    allowed = [m for m in MODELS.values() if size is None or m.size == size]
+    if array.ndim != 1 or array.shape[0] not in [m.size for m in allowed]:
+        listing = " or ".join(f"({m.size},): [{', '.join(m.names)}]" for m in allowed)
+        raise ValueError(f"{name} must have shape {listing}, got shape {array.shape}")
     return array
 
 

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from cablesim import defaults
+from cablesim.parameters import about_reference_point
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import KINDS, Circle, MinimumJerkMove, PaperTrajectory, Trajectory
 
@@ -41,7 +42,7 @@ class ControlGains:
     kp: np.ndarray  # (6,) 1/s²
     kd: np.ndarray  # (6,) 1/s
     lyapunov_q: np.ndarray  # (12,) Q of Aᵀ P_L + P_L A = −Q
-    gamma_inv: np.ndarray  # (7,) adaptation rates Γ⁻¹
+    gamma_inv: np.ndarray  # (7,) or (10,) adaptation rates Γ⁻¹, one per parameter
     slotine_lambda: np.ndarray  # (6,) 1/s
     slotine_kd: np.ndarray  # (6,) N·s/m, N·m·s/rad
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
@@ -53,7 +54,7 @@ class RobotConfig:
     """Everything a robot file says."""
 
     robot: CableRobot
-    estimate: np.ndarray  # (7,) initial parameter estimate ("table2")
+    estimate: np.ndarray  # (7,) or (10,) initial parameter estimate ("table2"), the robot's model
     gains: ControlGains
     trajectory: Trajectory
     wrench_min: np.ndarray  # (6,) box of extra wrenches the workspace must also hold
@@ -117,13 +118,19 @@ class _Reader:
         return array
 
     def params(self, data: dict, field: str) -> np.ndarray:
+        """ρ₇ from mass and inertia (about the centre of mass), or ρ₁₀ about the reference
+        point when the table gives a non-zero center_of_mass (parallel-axis theorem)."""
         mass = self.number(data, "mass", f"{field}.mass", minimum=0.0, exclusive=True)
         inertia = self.table(data, "inertia", f"{field}.inertia")
         unknown = sorted(set(inertia) - set(INERTIA_KEYS))
         if unknown:
             self.problem(f"{field}.inertia", f"unknown keys {unknown}; expected {list(INERTIA_KEYS)}")
         values = [self.number(inertia, k, f"{field}.inertia.{k}") for k in INERTIA_KEYS]
-        return np.array([mass, *values])
+        rho = np.array([mass, *values])
+        center = self.vector(data, "center_of_mass", f"{field}.center_of_mass", 3, default=[0.0, 0.0, 0.0])
+        if np.all(np.isfinite(rho)) and np.all(np.isfinite(center)) and np.any(center != 0):
+            return about_reference_point(rho, center)
+        return rho
 
 
 def robot_names() -> list[str]:
@@ -166,6 +173,11 @@ def load(robot: str | Path | None = None) -> RobotConfig:
     # the gains [control] does not set.
     estimate = (read.params(estimate_table, "estimate") if estimate_table
                 else defaults.default_estimate(params))
+    if estimate.size < params.size:  # an estimate with its centre of mass at the reference point
+        estimate = about_reference_point(estimate, np.zeros(3))
+    elif estimate.size > params.size:
+        read.problem("estimate.center_of_mass", "the estimate has a centre of mass off the reference "
+                     "point, the platform has none: give [platform] its center_of_mass")
 
     cables = data.get("cables")
     platform_anchors, base_anchors, pulley_radii, pulley_axes = [], [], [], []
@@ -216,7 +228,8 @@ def load_robot(robot: str | Path | None = None) -> CableRobot:
 
 
 def _gains(read: _Reader, table: dict, params: np.ndarray, gravity: float) -> ControlGains:
-    sizes = {"kp": 6, "kd": 6, "lyapunov_q": 12, "gamma_inv": 7, "slotine_lambda": 6, "slotine_kd": 6}
+    sizes = {"kp": 6, "kd": 6, "lyapunov_q": 12, "gamma_inv": params.size, "slotine_lambda": 6,
+             "slotine_kd": 6}
     scalars = ("min_mass", "min_inertia_eigenvalue")
     given: dict[str, Any] = {
         key: read.vector(table, key, f"control.{key}", size, positive=True)

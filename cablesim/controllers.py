@@ -110,7 +110,12 @@ class Controller:
         self.robot = robot
         self.trajectory = trajectory
         self.gains = gains
-        self.estimate = checks.params("estimate", estimate).copy()
+        self.estimate = checks.params("estimate", estimate, robot.model.size).copy()
+        if self.adaptive and robot.model.first_moment_index is not None:
+            raise ValueError(
+                f"the {self.name} law adapts the 7 parameters of a platform posed at its centre of "
+                f"mass; {robot.name!r} has its centre of mass at {robot.center_of_mass.tolist()} m "
+                "from its reference point (10 parameters): use inverse-dynamics")
         if self.adaptive:
             self.estimate = project_estimate(self.estimate, gains.min_mass, gains.min_inertia_eigenvalue)
         self._prepare()
@@ -128,7 +133,7 @@ class Controller:
         self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
     ) -> np.ndarray:
         """ρ̂̇ at this state; zero for a controller that does not adapt."""
-        return np.zeros(7)
+        return np.zeros_like(estimate)
 
     def command(
         self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None

@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cablesim.robot import inertia_matrix
+from cablesim.parameters import about_center_of_mass, about_reference_point, inertia_matrix, model_of
 
 if TYPE_CHECKING:
     from cablesim.controllers import Controller
@@ -71,8 +71,10 @@ GAIN_KEYS = ("kp", "kd", "lyapunov_q", "gamma_inv", "slotine_lambda", "slotine_k
 
 
 def mass_diagonal(params: np.ndarray) -> np.ndarray:
-    """M_d = [m, m, m, Ixx, Iyy, Izz]: the diagonal of M at Θ = 0."""
-    return np.array([params[0]] * 3 + list(params[1:4]), dtype=float)
+    """M_d = [m, m, m, Ixx, Iyy, Izz]: the diagonal of M at Θ = 0 (the inertia about the
+    pose's reference point)."""
+    model = model_of(params)
+    return np.concatenate([[model.mass(params)] * 3, np.diag(model.inertia(params))])
 
 
 def derive_gains(params: np.ndarray, gravity: float, given: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -100,18 +102,36 @@ def derive_gains(params: np.ndarray, gravity: float, given: dict[str, Any] | Non
     tau = ADAPTATION_PERIODS / omega
     accel = gravity if gravity > 0 else ACCELERATION_WITHOUT_GRAVITY
     rotation_rate = float(np.mean(slotine_kd[3:] / tau[3:])) / ANGULAR_ACCELERATION**2
-    take("gamma_inv", lambda: np.array([float(slotine_kd[2] / tau[2]) / accel**2] + [rotation_rate] * 6))
-    take("min_mass", lambda: MIN_MASS_SHARE * float(rho[0]))
+    take("gamma_inv", lambda: _adaptation_rates(rho, float(slotine_kd[2] / tau[2]) / accel**2, rotation_rate,
+                                                float(np.mean(slotine_kd[3:] / tau[3:])) / accel**2))
+    central, _ = about_center_of_mass(rho)
+    take("min_mass", lambda: MIN_MASS_SHARE * float(rho[model_of(rho).mass_index]))
     take("min_inertia_eigenvalue",
-         lambda: MIN_INERTIA_SHARE * float(np.linalg.eigvalsh(inertia_matrix(rho))[0]))
+         lambda: MIN_INERTIA_SHARE * float(np.linalg.eigvalsh(inertia_matrix(central))[0]))
     return gains
+
+
+def _adaptation_rates(rho: np.ndarray, mass_rate: float, inertia_rate: float,
+                      first_moment_rate: float) -> np.ndarray:
+    """Γ⁻¹ in the layout of ρ's model. A first moment h is excited by gravity through the
+    moment g (h × Rᵀ e_z) of the weight about O, so its rate is the rotations' K_D/τ_a
+    over g², as the mass's is the vertical one's."""
+    model = model_of(rho)
+    rates = np.full(model.size, inertia_rate)
+    rates[model.mass_index] = mass_rate
+    if model.first_moment_index is not None:
+        rates[list(model.first_moment_index)] = first_moment_rate
+    return rates
 
 
 def default_estimate(params: np.ndarray) -> np.ndarray:
     """ρ̂ for a robot file without [estimate]: ESTIMATE_MASS_SHARE of the mass and
-    ESTIMATE_INERTIA_SHARE of the inertia tensor (every entry)."""
+    ESTIMATE_INERTIA_SHARE of the inertia tensor about the centre of mass (every entry), the
+    centre of mass where it is."""
     rho = np.asarray(params, dtype=float)
-    return np.concatenate([[ESTIMATE_MASS_SHARE * rho[0]], ESTIMATE_INERTIA_SHARE * rho[1:]])
+    central, center = about_center_of_mass(rho)
+    central = np.concatenate([[ESTIMATE_MASS_SHARE * central[0]], ESTIMATE_INERTIA_SHARE * central[1:]])
+    return central if model_of(rho).first_moment_index is None else about_reference_point(central, center)
 
 
 # ------------------------------------------------------------------------ step size

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim.robot import PARAM_NAMES
+from cablesim.parameters import model_of
 from cablesim.simulator import SimulationResult
 
 AXES = ("x", "y", "z")
@@ -106,13 +106,18 @@ def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, tit
     """ρ̂ over time against the true ρ (dashed)."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    axes[0].plot(result.times, result.estimate[:, 0], label="m̂")
-    axes[0].axhline(true_params[0], color="k", ls="--", label="true m")
+    model = model_of(true_params)
+    mass = model.mass_index
+    axes[0].plot(result.times, result.estimate[:, mass], label="m̂")
+    axes[0].axhline(true_params[mass], color="k", ls="--", label="true m")
     axes[0].set(xlabel="time (s)", ylabel="mass (kg)", title="mass estimate")
-    for k in range(1, 7):
-        (line,) = axes[1].plot(result.times, result.estimate[:, k], label=PARAM_NAMES[k])
+    others = [k for k in range(model.size) if k != mass]
+    for k in others:
+        (line,) = axes[1].plot(result.times, result.estimate[:, k], label=model.names[k])
         axes[1].axhline(true_params[k], color=line.get_color(), ls="--", lw=0.8)
-    axes[1].set(xlabel="time (s)", ylabel="inertia (kg·m²)", title="inertia estimates (dashed: true)")
+    units = " and ".join(dict.fromkeys(model.units[k] for k in others))
+    what = "first moment and inertia" if model.first_moment_index is not None else "inertia"
+    axes[1].set(xlabel="time (s)", ylabel=f"{what} ({units})", title=f"{what} estimates (dashed: true)")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, ncol=2)

@@ -1,10 +1,13 @@
 """The cable robot: geometry, platform parameters and its dynamics
 
-    M(q, ρ) q̈ + c(q, q̇, ρ) + g(ρ) = K(q) u
+    M(q, ρ) q̈ + c(q, q̇, ρ) + g(q, ρ) = K(q) u
 
 in the generalised (Lagrange) form of ``docs/model.md``. Gravity lives on the
-left as g = [0, 0, m·g, 0, 0, 0]; u ≥ 0 are the cable tensions, each pulling the
-platform from its anchor a_i towards the base anchor b_i.
+left (g = [0, 0, m·g, 0, 0, 0] when the pose is that of the centre of mass); u ≥ 0 are
+the cable tensions, each pulling the platform from its anchor a_i towards the base
+anchor b_i. The platform's ρ has 7 parameters (pose, anchors and inertia refer to the
+centre of mass) or 10 (they refer to a reference point O off the centre of mass): see
+:mod:`cablesim.parameters`.
 
 Every method takes one state (q of shape (6,)) or a batch (q of shape (N, 6)), and
 returns arrays with the batch axis first. The arithmetic is the generated code of
@@ -23,19 +26,14 @@ from cablesim import checks
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
 from cablesim.generated import newton_euler as _ne
+from cablesim.parameters import ParameterModel, about_center_of_mass, inertia_matrix, model_of
+from cablesim.parameters import model as parameter_model
 from cablesim.tensions import METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
-PARAM_NAMES = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 # Smallest singular value of K, relative to the largest, below which the robot
 # has lost control of some direction (a 6-cable robot can no longer solve for u).
 STRUCTURE_SINGULAR_RATIO = 1e-9
-
-
-def inertia_matrix(params: ArrayLike) -> np.ndarray:
-    """Ī (3, 3) from ρ; products of inertia are tensor entries, not their negatives."""
-    _, ixx, iyy, izz, ixy, ixz, iyz = np.asarray(params, dtype=float)
-    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
 def _pick(single: Callable[..., np.ndarray], batch: Callable[..., np.ndarray], q: np.ndarray):
@@ -46,10 +44,13 @@ class CableRobot:
     """A rigid platform hung from (or held by) n ≥ 6 cables.
 
     Args:
-        platform_anchors: (n, 3) a_i in the body frame, relative to the centre of mass C (m).
+        platform_anchors: (n, 3) a_i in the body frame, relative to the platform's reference
+            point: the centre of mass C for a 7-parameter ρ, the point O for a 10-parameter one (m).
         base_anchors: (n, 3) b_i in the world frame (m).
-        params: ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], the true platform (kg, kg·m²);
-            the inertia about C in the body frame, products as tensor entries.
+        params: the true platform: ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), the
+            inertia about C in the body frame, products as tensor entries; or ρ₁₀ = [m, m·cx,
+            m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about O (kg, kg·m, kg·m²), with the pose q
+            that of O (see :mod:`cablesim.parameters`).
         gravity: gravitational acceleration along −z (m/s²).
         tension_min, tension_max: cable tension limits (N), scalars or (n,).
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
@@ -101,6 +102,7 @@ class CableRobot:
         self._pulley_table = np.ascontiguousarray(np.column_stack(
             [self.pulley_axes, self.pulley_radii])[self._on_pulley])
         self.params = rho
+        self.model: ParameterModel = model_of(rho)
         self.gravity = float(checks.finite_array("gravity", gravity))
         self.name = name
         n = a.shape[0]
@@ -139,14 +141,22 @@ class CableRobot:
         """Whether some cable runs over a swivel pulley (radius > 0) at its base anchor."""
         return bool(np.any(self._on_pulley))
 
+    @property
+    def center_of_mass(self) -> np.ndarray:
+        """c (3,), the centre of mass relative to the pose's reference point (body frame, m);
+        zero for a 7-parameter platform."""
+        return self.model.center_of_mass(self.params)
+
     # ------------------------------------------------------------------ checks
     def _params(self, params: ArrayLike | None, q: np.ndarray) -> np.ndarray:
-        """ρ for a call with poses q: (7,) for any q, or (N, 7) with a batch of N poses."""
+        """ρ for a call with poses q: (k,) for any q, or (N, k) with a batch of N poses, k the
+        size of the robot's parameter model."""
         if params is None:
             return self.params
-        rho = checks.vector_or_batch("params", params, 7, "[m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
+        k = self.model.size
+        rho = checks.vector_or_batch("params", params, k, f"[{', '.join(self.model.names)}]")
         if rho.ndim == 2 and (q.ndim != 2 or rho.shape[0] != q.shape[0]):
-            expected = f"(7,) or ({q.shape[0]}, 7)" if q.ndim == 2 else "(7,) for a single pose"
+            expected = f"({k},) or ({q.shape[0]}, {k})" if q.ndim == 2 else f"({k},) for a single pose"
             raise ValueError(f"params must have shape {expected}, one set per pose; got {rho.shape}")
         return rho
 
@@ -265,45 +275,50 @@ class CableRobot:
                 raise ValueError(f"cable {cable} {reason}")
         raise ValueError("a cable's geometry is undefined at this pose")
 
+    def _kernel(self, name: str, q: np.ndarray, model: str | None = None) -> Callable[..., np.ndarray]:
+        """The generated kernel ``name`` of the robot's parameter model (or of ``model``)."""
+        kernels = (self.model if model is None else parameter_model(model)).kernels
+        return getattr(kernels, f"{name}_batch" if q.ndim == 2 else name)
+
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""
         (q,) = self._states(q=q)
-        return _pick(_dyn.mass_matrix, _dyn.mass_matrix_batch, q)(q, self._params(params, q))
+        return self._kernel("mass_matrix", q)(q, self._params(params, q))
 
     def coriolis_vector(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """c(q, q̇, ρ) = C(q, q̇) q̇: (6,) or (N, 6)."""
         q, qd = self._states(q=q, qd=qd)
-        return _pick(_dyn.coriolis_vector, _dyn.coriolis_vector_batch, q)(q, qd, self._params(params, q))
+        return self._kernel("coriolis_vector", q)(q, qd, self._params(params, q))
 
     def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """C(q, q̇, ρ) with Ṁ − 2C skew-symmetric: (6, 6) or (N, 6, 6)."""
         q, qd = self._states(q=q, qd=qd)
-        return _pick(_dyn.coriolis_matrix, _dyn.coriolis_matrix_batch, q)(q, qd, self._params(params, q))
+        return self._kernel("coriolis_matrix", q)(q, qd, self._params(params, q))
 
     def gravity_vector(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
-        """g(ρ) = [0, 0, m·g, 0, 0, 0]: (6,) or (N, 6)."""
+        """g(q, ρ): [0, 0, m·g, 0, 0, 0] about the centre of mass, plus the moment of the
+        weight about O in the 10-parameter model: (6,) or (N, 6)."""
         (q,) = self._states(q=q)
-        fn = _pick(_dyn.gravity_vector, _dyn.gravity_vector_batch, q)
-        return fn(q, self._params(params, q), self.gravity)
+        return self._kernel("gravity_vector", q)(q, self._params(params, q), self.gravity)
 
-    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> np.ndarray:
-        """Y(q, q̇, q̈) with Y ρ = M q̈ + c + g: (6, 7) or (N, 6, 7)."""
+    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, model: str | None = None) -> np.ndarray:
+        """Y(q, q̇, q̈) with Y ρ = M q̈ + c + g: (6, k) or (N, 6, k), k the size of ρ in the
+        robot's parameter model, or in ``model`` ("rho7", "rho10") if given."""
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
-        return _pick(_dyn.regressor, _dyn.regressor_batch, q)(q, qd, qdd, self.gravity)
+        return self._kernel("regressor", q, model)(q, qd, qdd, self.gravity)
 
     def slotine_li_regressor(
-        self, q: ArrayLike, qd: ArrayLike, qd_ref: ArrayLike, qdd_ref: ArrayLike
+        self, q: ArrayLike, qd: ArrayLike, qd_ref: ArrayLike, qdd_ref: ArrayLike, model: str | None = None
     ) -> np.ndarray:
-        """Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g: (6, 7) or (N, 6, 7)."""
+        """Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g: (6, k) or (N, 6, k), as
+        :meth:`regressor`."""
         q, qd, qd_ref, qdd_ref = self._states(q=q, qd=qd, qd_ref=qd_ref, qdd_ref=qdd_ref)
-        fn = _pick(_dyn.slotine_li_regressor, _dyn.slotine_li_regressor_batch, q)
-        return fn(q, qd, qd_ref, qdd_ref, self.gravity)
+        return self._kernel("slotine_li_regressor", q, model)(q, qd, qd_ref, qdd_ref, self.gravity)
 
     def mechanical_energy(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """[kinetic, potential] energy of the platform (J): (2,) or (N, 2)."""
         q, qd = self._states(q=q, qd=qd)
-        fn = _pick(_dyn.mechanical_energy, _dyn.mechanical_energy_batch, q)
-        return fn(q, qd, self._params(params, q), self.gravity)
+        return self._kernel("mechanical_energy", q)(q, qd, self._params(params, q), self.gravity)
 
     def forward_dynamics(
         self, q: ArrayLike, qd: ArrayLike, tensions: ArrayLike, params: ArrayLike | None = None
@@ -372,7 +387,7 @@ class CableRobot:
             "name": self.name,
             "n_cables": self.n_cables,
             **pulleys,
-            "params": dict(zip(PARAM_NAMES, self.params.tolist(), strict=True)),
+            "params": dict(zip(self.model.names, self.params.tolist(), strict=True)),
             "gravity": self.gravity,
             "tension_method": self.tension_method,
         }
@@ -422,11 +437,19 @@ def _no_duplicate_cables(a: np.ndarray, b: np.ndarray) -> None:
 
 
 def _physical_platform(rho: np.ndarray) -> None:
-    if rho[0] <= 0:
-        raise ValueError(f"params[0] (mass m) must be positive, got {rho[0]} kg")
-    eigenvalues = np.linalg.eigvalsh(inertia_matrix(rho))
+    """m > 0 and the inertia about the centre of mass positive definite (either model)."""
+    model = model_of(rho)
+    mass = model.mass_index
+    if rho[mass] <= 0:
+        raise ValueError(f"params[{mass}] (mass m) must be positive, got {rho[mass]} kg")
+    central, _ = about_center_of_mass(rho)
+    eigenvalues = np.linalg.eigvalsh(inertia_matrix(central))
     if eigenvalues[0] <= 0:
+        first = min(i for row in model.inertia_index for i in row)
+        names = ", ".join(model.names[first:first + 6])
+        about = "" if model.first_moment_index is None else (
+            ", less the parallel-axis term of the centre of mass params[1:4]/m,")
         raise ValueError(
-            f"params[1:7] (inertia Ixx, Iyy, Izz, Ixy, Ixz, Iyz) must form a positive definite "
-            f"tensor, its eigenvalues are {eigenvalues.round(6).tolist()}"
+            f"params[{first}:{first + 6}] (inertia {names}){about} must form a positive definite "
+            f"tensor about the centre of mass, its eigenvalues are {eigenvalues.round(6).tolist()}"
         )

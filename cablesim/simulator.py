@@ -65,7 +65,7 @@ class SimulationResult:
     tensions: np.ndarray  # (K+1, n) commanded at t_k (before the plant saturates them)
     clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a cable at either limit in some RK stage
     feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
-    estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
+    estimate: np.ndarray  # (K+1, k) ρ̂ at t_k, k the size of the robot's ρ
     wall_time_s: float = 0.0
     engine: str = ""
     initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
@@ -166,7 +166,8 @@ def simulate(
                    "shorten the duration or raise dt")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    compiled = robot.tension_method in FAST_TENSION_METHODS and not robot.has_pulleys
+    compiled = (robot.tension_method in FAST_TENSION_METHODS and not robot.has_pulleys
+                and robot.model.first_moment_index is None)
     known_law = False
     if engine != "reference" and compiled:
         from cablesim import fastsim  # numba: loaded only when the fast engine may run
@@ -177,6 +178,10 @@ def simulate(
     if engine == "fast" and robot.has_pulleys:
         raise ValueError("the fast engine compiles point-anchor cables only; this robot has "
                          "pulleys: use engine='reference'")
+    if engine == "fast" and robot.model.first_moment_index is not None:
+        raise ValueError("the fast engine compiles the 7-parameter model (pose at the centre of "
+                         "mass); this robot's centre of mass is off its reference point: use "
+                         "engine='reference'")
     if engine == "fast" and not compiled:
         raise ValueError(
             f"the fast engine compiles the tension methods {', '.join(FAST_TENSION_METHODS)}; this "
@@ -192,7 +197,7 @@ def simulate(
     times = np.arange(steps + 1) * dt
     q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
     start = time.perf_counter()
-    out = _allocate(steps, robot.n_cables)
+    out = _allocate(steps, robot.n_cables, robot.model.size)
     if engine == "fast":
         fastsim.run(controller, q0, qd0, times, dt, progress, out)
     else:
@@ -203,13 +208,13 @@ def simulate(
     )
 
 
-def _allocate(steps: int, n: int) -> dict[str, Any]:
+def _allocate(steps: int, n: int, n_params: int) -> dict[str, Any]:
     """The recorded arrays of a run, filled in place by the engines."""
     return {
         "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)),
         "tensions": np.zeros((steps + 1, n)), "clamped": np.zeros(steps + 1, dtype=bool),
         "feasible": np.ones(steps + 1, dtype=bool),
-        "estimate": np.zeros((steps + 1, 7)),
+        "estimate": np.zeros((steps + 1, n_params)),
     }
 
 
@@ -250,11 +255,11 @@ def _run_reference(
         if not np.all(np.isfinite(qdd)):
             raise _Stop(NOT_FINITE)
         try:
-            rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
+            rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros_like(est)
         except np.linalg.LinAlgError:
             raise _Stop(ESTIMATE_SINGULAR) from None
         except OverflowError:  # an infinite rate: the next check of the estimate stops the run
-            rate = np.full(7, math.inf)
+            rate = np.full_like(est, math.inf)
         return qdd, rate, command, bool(np.any(applied != command.tensions))
 
     report_every = max(1, steps // 100)

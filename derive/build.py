@@ -13,7 +13,8 @@ from derive.codegen.kernel import CABLES, PARAMS, SCALAR, STATE, Argument, Funct
 
 GENERATED_DIR = Path(__file__).resolve().parent.parent / "generated"
 
-POSE = Argument("q", tuple(model.q), STATE, "pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)")
+POSE = Argument("q", tuple(model.q), STATE,
+                "pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)")
 VELOCITY = Argument("qd", tuple(model.qd), STATE, "velocity q̇ (m/s, rad/s)")
 ACCELERATION = Argument("qdd", tuple(model.qdd), STATE, "acceleration q̈ (m/s², rad/s²)")
 REFERENCE_VELOCITY = Argument("qd_ref", tuple(model.qd_ref), STATE, "reference velocity q̇_r")
@@ -21,9 +22,14 @@ REFERENCE_ACCELERATION = Argument("qdd_ref", tuple(model.qdd_ref), STATE, "refer
 PLATFORM_PARAMS = Argument(
     "params", tuple(model.rho), PARAMS, "ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame"
 )
+PLATFORM_PARAMS_10 = Argument(
+    "params", tuple(model.rho10), PARAMS,
+    "ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O",
+)
 GRAVITY = Argument("gravity", (model.gravity,), SCALAR, "gravitational acceleration along −z (m/s²)")
 PLATFORM_ANCHORS = Argument(
-    "platform_anchors", tuple(model.anchor_platform), CABLES, "a_i, body frame, relative to C (m)"
+    "platform_anchors", tuple(model.anchor_platform), CABLES,
+    "a_i, body frame, relative to the platform's reference point (m)"
 )
 BASE_ANCHORS = Argument("base_anchors", tuple(model.anchor_base), CABLES, "b_i, world frame (m)")
 PULLEYS = Argument("pulleys", (*model.pulley_axis, model.pulley_radius), CABLES,
@@ -92,23 +98,39 @@ KINEMATICS = [
              PULLEY_GEOMETRY, sp.Matrix([model.pulley_wrap_angle]), per_cable=True, cable_layout="rows"),
 ]
 
+def _rigid_body_functions(body: model.RigidBody, params: Argument) -> list[Function]:
+    """M, c, C, g, both regressors and the energy of one parameter model."""
+    return [
+        Function("mass_matrix", "Mass matrix M(q, ρ) of the generalised (Lagrange) form.", (POSE, params),
+                 body.mass_matrix),
+        Function("coriolis_vector", "Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised "
+                 "(Lagrange) form.", (POSE, VELOCITY, params), body.coriolis_vector),
+        Function("coriolis_matrix", "Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.",
+                 (POSE, VELOCITY, params), body.coriolis_matrix),
+        Function("gravity_vector", GRAVITY_SUMMARY[body.parameters.name],
+                 (POSE, params, GRAVITY), body.gravity_vector),
+        Function("regressor", "Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.",
+                 (POSE, VELOCITY, ACCELERATION, GRAVITY), body.regressor),
+        Function("slotine_li_regressor", "Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.",
+                 (POSE, VELOCITY, REFERENCE_VELOCITY, REFERENCE_ACCELERATION, GRAVITY),
+                 body.slotine_li_regressor),
+        Function("mechanical_energy", "[kinetic, potential] energy (J); potential zero at z = 0.",
+                 (POSE, VELOCITY, params, GRAVITY),
+                 sp.Matrix([body.kinetic_energy, body.potential_energy])),
+    ]
+
+
+GRAVITY_SUMMARY = {
+    "rho7": "Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u.",
+    "rho10": "Gravity vector g(q, ρ) = [0, 0, m·g, g·Pᵀ (h × Rᵀ e_z)] on the left: M q̈ + c + g = K u.",
+}
 GENERALISED = [
     _structure("structure_matrix", model.generalised, "generalised (virtual-work)"),
     _pulley_structure("generalised", "generalised (virtual-work)"),
-    *_dynamics_functions(model.generalised, "generalised (Lagrange)"),
-    Function("coriolis_matrix", "Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.",
-             (POSE, VELOCITY, PLATFORM_PARAMS), model.coriolis_matrix),
-    Function("gravity_vector", "Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u.",
-             (POSE, PLATFORM_PARAMS, GRAVITY), model.generalised.gravity_vector),
-    Function("regressor", "Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.",
-             (POSE, VELOCITY, ACCELERATION, GRAVITY), model.regressor),
-    Function("slotine_li_regressor", "Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.",
-             (POSE, VELOCITY, REFERENCE_VELOCITY, REFERENCE_ACCELERATION, GRAVITY),
-             model.slotine_li_regressor),
-    Function("mechanical_energy", "[kinetic, potential] energy (J); potential zero at z = 0.",
-             (POSE, VELOCITY, PLATFORM_PARAMS, GRAVITY),
-             model.sp.Matrix([model.kinetic_energy, model.potential_energy])),
+    *_rigid_body_functions(model.RIGID_BODIES["rho7"], PLATFORM_PARAMS),
 ]
+# The 10-parameter model: K is the structure matrix of `dynamics` (anchors relative to O).
+RIGID_BODY_10 = _rigid_body_functions(model.RIGID_BODIES["rho10"], PLATFORM_PARAMS_10)
 
 NEWTON_EULER = [
     _structure("structure_matrix", model.newton_euler, "Newton-Euler (body-frame moment)"),
@@ -128,10 +150,34 @@ MODULES = {
         "blkdiag(I3, Pᵀ) times it gives the generalised form.",
         NEWTON_EULER,
     ),
+    "dynamics_rho10": (
+        "Dynamics of the 10-parameter model about a platform reference point O (q the pose of O, "
+        "anchors relative to O), M q̈ + c + g = K u with K of `dynamics`, and its regressors.",
+        RIGID_BODY_10,
+    ),
 }
+# Parameter model -> the module of its kernels; generated/parameters.py describes each.
+PARAMETER_MODULES = {"rho7": "dynamics", "rho10": "dynamics_rho10"}
+PARAMETERS_DOC = ("The platform parameter models of the generated dynamics: size, names, units and "
+                  "where mass, first moment and inertia sit in ρ.")
 PACKAGE_DOC = "Generated dynamics of cablesim (the `generated/` folder, installed as cablesim.generated)."
 C_LIBRARY_DOC = "Generated dynamics of cablesim: every quantity of the Python modules as a C99 function."
 C_DIR = "c"
+
+
+def parameter_layouts() -> list[dict]:
+    """What generated/parameters.py says of each model, read off the derivation's symbols."""
+    layouts = []
+    for name, module in PARAMETER_MODULES.items():
+        p = model.RIGID_BODIES[name].parameters
+        index = {s: k for k, s in enumerate(p.symbols)}
+        first = None if all(h == 0 for h in p.first_moment) else tuple(index[h] for h in p.first_moment)
+        layouts.append({
+            "name": name, "module": module, "names": p.names, "units": p.units, "reference": p.reference,
+            "mass": index[p.mass], "first_moment": first,
+            "inertia": tuple(tuple(index[p.inertia[r, c]] for c in range(3)) for r in range(3)),
+        })
+    return layouts
 
 
 def render_all() -> dict[str, str]:
@@ -139,7 +185,10 @@ def render_all() -> dict[str, str]:
     kernels = {module: (doc, [lower(f) for f in functions]) for module, (doc, functions) in MODULES.items()}
     files = {f"{module}.py": python.render_module(ks, docstring=doc) for module, (doc, ks) in kernels.items()}
     files["__init__.py"] = python.render_package(docstring=PACKAGE_DOC)
-    for name, text in c.render_library(kernels, docstring=C_LIBRARY_DOC).items():
+    layouts = parameter_layouts()
+    files["parameters.py"] = python.render_parameters(layouts, docstring=PARAMETERS_DOC)
+    parameters = {layout["module"]: layout["names"] for layout in layouts}
+    for name, text in c.render_library(kernels, docstring=C_LIBRARY_DOC, parameters=parameters).items():
         files[f"{C_DIR}/{name}"] = text
     files[vectors.FILE_NAME] = vectors.render({m: fs for m, (_, fs) in MODULES.items()})
     return files

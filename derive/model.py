@@ -7,7 +7,12 @@ seed paper), not the paper's equations as printed:
   then the Euler angles of eq. 3, R = Rz(θ3)·Ry(θ2)·Rx(θ1).
 * ω = P(Θ) Θ̇ is the angular velocity in the *body* frame (Rᵀ Ṙ = [ω]×).
 * ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], the inertia about C in the body frame with
-  the products entered as tensor entries.
+  the products entered as tensor entries (the 7-parameter model, "rho7").
+* The 10-parameter model "rho10" about a platform reference point O that need not be
+  the centre of mass: ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], the
+  first moments m·c (c from O to C, body frame) and the inertia about O; q is then the
+  pose of O, and the anchors a_i are relative to O. With c = 0 it is the 7-parameter
+  model, expression for expression (:func:`rigid_body` builds both from one derivation).
 * Gravity lives on the left-hand side:  M q̈ + c + g = K u  (generalised form),
   with the Newton-Euler form M_NE q̈ + c_NE + g = K_NE u related to it by
   blkdiag(I3, Pᵀ).
@@ -31,6 +36,7 @@ qdd = sp.Matrix(sp.symbols("qdd0:6", real=True))
 qd_ref = sp.Matrix(sp.symbols("qdr0:6", real=True))
 qdd_ref = sp.Matrix(sp.symbols("qddr0:6", real=True))
 rho = sp.Matrix(sp.symbols("m Ixx Iyy Izz Ixy Ixz Iyz", real=True))
+rho10 = sp.Matrix(sp.symbols("m mcx mcy mcz Ixx Iyy Izz Ixy Ixz Iyz", real=True))
 gravity = sp.Symbol("gravity", real=True)
 # One cable: platform anchor a (body frame, relative to C) and base anchor b (world).
 anchor_platform = sp.Matrix(sp.symbols("a0:3", real=True))
@@ -67,8 +73,9 @@ def _euler_rate_matrix() -> sp.Matrix:
 
 
 def inertia_tensor(params: sp.Matrix) -> sp.Matrix:
-    """Ī from ρ, products of inertia as tensor entries (ERRATA, Table 2 row)."""
-    _, ixx, iyy, izz, ixy, ixz, iyz = params
+    """Ī from the last six entries of ρ (either model), products of inertia as tensor
+    entries (ERRATA, Table 2 row)."""
+    ixx, iyy, izz, ixy, ixz, iyz = params[-6:]
     return sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
@@ -143,48 +150,126 @@ def structure_column(unit: sp.Matrix, form: str) -> sp.Matrix:
     return _block(unit, euler_rate.T * moment if form == "generalised" else moment)
 
 
-_gravity_vector = sp.Matrix([0, 0, mass * gravity, 0, 0, 0])
+@dataclass(frozen=True)
+class Parameters:
+    """A platform parameter vector ρ and what its entries are."""
 
-# The paper's Newton-Euler form (eqs. 7-15).
+    name: str  # "rho7" or "rho10"
+    symbols: sp.Matrix  # (k, 1), linear coordinates of the dynamics
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    reference: str  # the point the pose q and the inertia refer to
+    mass: sp.Symbol
+    first_moment: sp.Matrix  # m·c in the body frame (zeros: the reference point is C)
+    inertia: sp.Matrix  # (3, 3) about the reference point, body frame
+
+
+def _parameters(name: str) -> Parameters:
+    if name == "rho7":
+        return Parameters(name, rho, tuple(map(str, rho)), ("kg",) + ("kg·m²",) * 6,
+                          "the centre of mass C", rho[0], sp.zeros(3, 1), inertia_tensor(rho))
+    if name == "rho10":
+        return Parameters(name, rho10, tuple(map(str, rho10)), ("kg",) + ("kg·m",) * 3 + ("kg·m²",) * 6,
+                          "the platform reference point O", rho10[0], rho10[1:4, 0], inertia_tensor(rho10))
+    raise ValueError(f"unknown parameter model {name!r}; expected rho7 or rho10")
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """The generalised (Lagrange) form M q̈ + c + g = K u of the platform in one parameter
+    model, with its Coriolis matrix, regressors and energy."""
+
+    parameters: Parameters
+    mass_matrix: sp.Matrix
+    coriolis_vector: sp.Matrix
+    coriolis_matrix: sp.Matrix
+    gravity_vector: sp.Matrix
+    regressor: sp.Matrix  # Y(q, q̇, q̈) ρ = M q̈ + c + g
+    slotine_li_regressor: sp.Matrix  # Y(q, q̇, q̇_r, q̈_r) ρ = M q̈_r + C q̇_r + g
+    kinetic_energy: sp.Expr
+    potential_energy: sp.Expr
+
+
+def rigid_body(parameters: str) -> RigidBody:
+    """The platform's dynamics in the parameter model ``parameters`` ("rho7" or "rho10").
+
+    With h = m·c the first moment and Ī the inertia about the reference point O (pose
+    q = [p, Θ] of O), the centre of mass moves at ṗ + R (ω × c), so
+
+        T = ½ m ṗ·ṗ + ṗ·R (ω × h) + ½ ωᵀ Ī ω,    V = g (m z + e_zᵀ R h),
+        M = [[m I, −R [h]× P], [Pᵀ [h]× Rᵀ, Pᵀ Ī P]],
+        c = [R (ω × (ω × h) − [h]× Ṗ Θ̇);  Pᵀ (Ī Ṗ Θ̇ + ω × Ī ω)],
+        g = [0, 0, m g;  g Pᵀ (h × Rᵀ e_z)]
+
+    (the rotational rows are Euler's equation about the moving point O, which gains
+    h × Rᵀ p̈ but no velocity term). The Coriolis matrix keeps the translational rows'
+    velocity terms in the coupling block, C = [[0, Ṁ₁₂], [0, Pᵀ Ī Ṗ − Pᵀ [Ī ω]× P]],
+    which makes Ṁ − 2C skew-symmetric (its (1,2) block cancels the (2,1) block of Ṁ).
+    With h = 0 every h term is an exact zero, and the 7-parameter model comes out
+    expression for expression.
+    """
+    p = _parameters(parameters)
+    m, h, inertia_o = p.mass, p.first_moment, p.inertia
+    coupling = -rotation * skew(h) * euler_rate  # M₁₂
+    coupling_dot = -rotation * (skew(omega) * skew(h) * euler_rate + skew(h) * euler_rate_dot)
+    rotational = inertia_o * euler_rate_dot * angle_rates + omega.cross(inertia_o * omega)
+    mass_matrix = _block(sp.Matrix.hstack(m * sp.eye(3), coupling),
+                         sp.Matrix.hstack(coupling.T, euler_rate.T * inertia_o * euler_rate))
+    translational = rotation * (omega.cross(omega.cross(h)) - skew(h) * euler_rate_dot * angle_rates)
+    coriolis_vector = _block(translational, euler_rate.T * rotational)
+    # A Coriolis matrix with C q̇ = c and Ṁ − 2C skew-symmetric (ERRATA: C_rot). The
+    # tempting split Pᵀ(Ī Ṗ + [ω]× Ī P) is not skew-consistent.
+    coriolis_matrix = _block(
+        sp.Matrix.hstack(sp.zeros(3, 3), coupling_dot),
+        sp.Matrix.hstack(sp.zeros(3, 3), euler_rate.T * inertia_o * euler_rate_dot
+                         - euler_rate.T * skew(inertia_o * omega) * euler_rate),
+    )
+    up = sp.Matrix([0, 0, 1])
+    gravity_vector = _block(sp.Matrix([0, 0, m * gravity]),
+                            gravity * euler_rate.T * h.cross(rotation.T * up))
+    forces = mass_matrix * qdd + coriolis_vector + gravity_vector
+    reference_forces = mass_matrix * qdd_ref + coriolis_matrix * qd_ref + gravity_vector
+    linear_velocity = qd[:3, 0]
+    return RigidBody(
+        parameters=p,
+        mass_matrix=mass_matrix,
+        coriolis_vector=coriolis_vector,
+        coriolis_matrix=coriolis_matrix,
+        gravity_vector=gravity_vector,
+        regressor=forces.jacobian(p.symbols),
+        slotine_li_regressor=reference_forces.jacobian(p.symbols),
+        kinetic_energy=(sp.Rational(1, 2) * m * linear_velocity.dot(linear_velocity)
+                        + linear_velocity.dot(rotation * omega.cross(h))
+                        + sp.Rational(1, 2) * omega.dot(inertia_o * omega)),
+        potential_energy=gravity * (m * q[2] + (rotation * h)[2]),
+    )
+
+
+RIGID_BODIES = {name: rigid_body(name) for name in ("rho7", "rho10")}
+_rho7 = RIGID_BODIES["rho7"]
+
+# The paper's Newton-Euler form (eqs. 7-15), 7 parameters.
 _euler_rotational = inertia * euler_rate_dot * angle_rates + omega.cross(inertia * omega)
 newton_euler = Dynamics(
     mass_matrix=sp.diag(mass * sp.eye(3), inertia * euler_rate),
     coriolis_vector=_block(sp.zeros(3, 1), _euler_rotational),
-    gravity_vector=_gravity_vector,
+    gravity_vector=_rho7.gravity_vector,
     structure_column=structure_column(cable_unit, "newton_euler"),
 )
 
-# The generalised (Lagrange) form: rotational rows premultiplied by Pᵀ, which makes
-# M symmetric and gives the skew structure that adaptive control needs.
+# The generalised (Lagrange) form of the 7-parameter model: rotational rows premultiplied
+# by Pᵀ, which makes M symmetric and gives the skew structure that adaptive control needs.
+# Its structure column serves the 10-parameter model too: anchors are relative to the
+# pose's reference point in both.
 generalised = Dynamics(
-    mass_matrix=sp.diag(mass * sp.eye(3), euler_rate.T * inertia * euler_rate),
-    coriolis_vector=_block(sp.zeros(3, 1), euler_rate.T * _euler_rotational),
-    gravity_vector=_gravity_vector,
+    mass_matrix=_rho7.mass_matrix,
+    coriolis_vector=_rho7.coriolis_vector,
+    gravity_vector=_rho7.gravity_vector,
     structure_column=structure_column(cable_unit, "generalised"),
 )
+coriolis_matrix = _rho7.coriolis_matrix
+regressor = _rho7.regressor
+slotine_li_regressor = _rho7.slotine_li_regressor
+kinetic_energy = _rho7.kinetic_energy
+potential_energy = _rho7.potential_energy
 
-# A Coriolis matrix with C q̇ = c and Ṁ - 2C skew-symmetric (ERRATA: C_rot). The
-# tempting split Pᵀ(Ī Ṗ + [ω]× Ī P) is not skew-consistent.
-coriolis_matrix = sp.diag(
-    sp.zeros(3, 3),
-    euler_rate.T * inertia * euler_rate_dot - euler_rate.T * skew(inertia * omega) * euler_rate,
-)
-
-
-def linear_in_params(expr: sp.Matrix) -> sp.Matrix:
-    """The regressor Y with Y ρ = expr, for an expression linear in ρ."""
-    return expr.jacobian(rho)
-
-
-_forces = generalised.mass_matrix * qdd + generalised.coriolis_vector + generalised.gravity_vector
-regressor = linear_in_params(_forces)
-_reference_forces = (
-    generalised.mass_matrix * qdd_ref + coriolis_matrix * qd_ref + generalised.gravity_vector
-)
-slotine_li_regressor = linear_in_params(_reference_forces)
-
-kinetic_energy = (
-    sp.Rational(1, 2) * mass * qd[:3, 0].dot(qd[:3, 0])
-    + sp.Rational(1, 2) * omega.dot(inertia * omega)
-)
-potential_energy = mass * gravity * q[2]

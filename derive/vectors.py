@@ -34,6 +34,10 @@ def _draw(a: Argument, rng: np.random.Generator, n: int) -> np.ndarray | float:
         mass = rng.uniform(2.0, 20.0)
         m = rng.normal(size=(3, 3))
         tensor = m @ m.T + 0.3 * np.eye(3)
+        if a.size == 10:  # about a reference point O off the centre of mass: parallel axes
+            c = rng.uniform(-0.3, 0.3, size=3)
+            tensor = tensor + mass * (c @ c * np.eye(3) - np.outer(c, c))
+            return np.array([mass, *(mass * c), *np.diag(tensor), tensor[0, 1], tensor[0, 2], tensor[1, 2]])
         return np.array([mass, *np.diag(tensor), tensor[0, 1], tensor[0, 2], tensor[1, 2]])
     if a.kind == CABLES:
         if a.name == "base_anchors":

@@ -38,8 +38,8 @@ def structure_matrix(
     """Structure matrix K: column i is the generalised (virtual-work) wrench of a unit tension in cable i.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -108,8 +108,8 @@ def structure_matrix_batch(
     """Structure matrix K: column i is the generalised (virtual-work) wrench of a unit tension in cable i.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -182,8 +182,8 @@ def pulley_structure_matrix(
     """Structure matrix K of cables over swivel pulleys: column i is the generalised (virtual-work) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -268,8 +268,8 @@ def pulley_structure_matrix_batch(
     """Structure matrix K of cables over swivel pulleys: column i is the generalised (virtual-work) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -355,7 +355,7 @@ def mass_matrix(
     """Mass matrix M(q, ρ) of the generalised (Lagrange) form.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
     Returns:
@@ -409,7 +409,7 @@ def mass_matrix_batch(
     """Mass matrix M(q, ρ) of the generalised (Lagrange) form.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
     Returns:
@@ -470,7 +470,7 @@ def coriolis_vector(
     """Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised (Lagrange) form.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -525,7 +525,7 @@ def coriolis_vector_batch(
     """Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised (Lagrange) form.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -584,7 +584,7 @@ def coriolis_matrix(
     """Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -656,7 +656,7 @@ def coriolis_matrix_batch(
     """Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -737,7 +737,7 @@ def gravity_vector(
     """Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
         gravity: float gravitational acceleration along −z (m/s²)
 
@@ -760,7 +760,7 @@ def gravity_vector_batch(
     """Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
         gravity: float gravitational acceleration along −z (m/s²)
 
@@ -786,7 +786,7 @@ def regressor(
     """Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         qdd: (6,) acceleration q̈ (m/s², rad/s²)
         gravity: float gravitational acceleration along −z (m/s²)
@@ -901,7 +901,7 @@ def regressor_batch(
     """Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         qdd: (N, 6) acceleration q̈ (m/s², rad/s²)
         gravity: float gravitational acceleration along −z (m/s²)
@@ -1035,7 +1035,7 @@ def slotine_li_regressor(
     """Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         qd_ref: (6,) reference velocity q̇_r
         qdd_ref: (6,) reference acceleration q̈_r
@@ -1163,7 +1163,7 @@ def slotine_li_regressor_batch(
     """Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         qd_ref: (N, 6) reference velocity q̇_r
         qdd_ref: (N, 6) reference acceleration q̈_r
@@ -1311,7 +1311,7 @@ def mechanical_energy(
     """[kinetic, potential] energy (J); potential zero at z = 0.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
         gravity: float gravitational acceleration along −z (m/s²)
@@ -1358,7 +1358,7 @@ def mechanical_energy_batch(
     """[kinetic, potential] energy (J); potential zero at z = 0.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
         gravity: float gravitational acceleration along −z (m/s²)

@@ -42,7 +42,7 @@ def rotation_matrix(
     """R(Θ) = Rz(θ3)·Ry(θ2)·Rx(θ1), body to world (eq. 3).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
 
     Returns:
         (3, 3) array.
@@ -80,7 +80,7 @@ def rotation_matrix_batch(
     """R(Θ) = Rz(θ3)·Ry(θ2)·Rx(θ1), body to world (eq. 3).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
 
     Returns:
         (N, 3, 3) array.
@@ -129,7 +129,7 @@ def euler_rate_matrix(
     """P(Θ) of eq. 5: body angular velocity ω = P Θ̇.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
 
     Returns:
         (3, 3) array.
@@ -157,7 +157,7 @@ def euler_rate_matrix_batch(
     """P(Θ) of eq. 5: body angular velocity ω = P Θ̇.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
 
     Returns:
         (N, 3, 3) array.
@@ -192,7 +192,7 @@ def euler_rate_matrix_dot(
     """Ṗ(Θ, Θ̇), the time derivative of P.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
 
     Returns:
@@ -226,7 +226,7 @@ def euler_rate_matrix_dot_batch(
     """Ṗ(Θ, Θ̇), the time derivative of P.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
 
     Returns:
@@ -267,7 +267,7 @@ def angular_velocity(
     """ω = P Θ̇, the angular velocity in the body frame.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
 
     Returns:
@@ -297,7 +297,7 @@ def angular_velocity_batch(
     """ω = P Θ̇, the angular velocity in the body frame.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
 
     Returns:
@@ -333,8 +333,8 @@ def cable_vectors(
     """l_i = b_i − c − R a_i, from platform anchor to base anchor (eq. 1).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -381,8 +381,8 @@ def cable_vectors_batch(
     """l_i = b_i − c − R a_i, from platform anchor to base anchor (eq. 1).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -433,8 +433,8 @@ def cable_lengths(
     """|l_i|, the straight length of each cable (m).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -479,8 +479,8 @@ def cable_lengths_batch(
     """|l_i|, the straight length of each cable (m).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -528,9 +528,9 @@ def cable_length_rates(
     """l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -608,9 +608,9 @@ def cable_length_rates_batch(
     """l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -689,8 +689,8 @@ def cable_unit_vectors(
     """e_i = l_i / |l_i|, the direction a tension pulls (eq. 2).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -741,8 +741,8 @@ def cable_unit_vectors_batch(
     """e_i = l_i / |l_i|, the direction a tension pulls (eq. 2).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -798,8 +798,8 @@ def pulley_cable_vectors(
     """Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -866,8 +866,8 @@ def pulley_cable_vectors_batch(
     """Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -938,8 +938,8 @@ def pulley_cable_lengths(
     """Over a swivel pulley: the wrapped arc r β plus the segment (m).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -996,8 +996,8 @@ def pulley_cable_lengths_batch(
     """Over a swivel pulley: the wrapped arc r β plus the segment (m).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -1057,9 +1057,9 @@ def pulley_cable_length_rates(
     """Over a swivel pulley: l̇_i along q̇ (m/s).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -1192,9 +1192,9 @@ def pulley_cable_length_rates_batch(
     """Over a swivel pulley: l̇_i along q̇ (m/s).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -1328,8 +1328,8 @@ def pulley_wrap_angles(
     """Over a swivel pulley: β_i, the angle the cable wraps (rad).
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -1385,8 +1385,8 @@ def pulley_wrap_angles_batch(
     """Over a swivel pulley: β_i, the angle the cable wraps (rad).
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 

@@ -28,8 +28,8 @@ def structure_matrix(
     """Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -95,8 +95,8 @@ def structure_matrix_batch(
     """Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -167,8 +167,8 @@ def pulley_structure_matrix(
     """Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -250,8 +250,8 @@ def pulley_structure_matrix_batch(
     """Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -335,7 +335,7 @@ def mass_matrix(
     """Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
     Returns:
@@ -383,7 +383,7 @@ def mass_matrix_batch(
     """Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
     Returns:
@@ -440,7 +440,7 @@ def coriolis_vector(
     """Coriolis and centrifugal vector c(q, q̇, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -492,7 +492,7 @@ def coriolis_vector_batch(
     """Coriolis and centrifugal vector c(q, q̇, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 

@@ -108,6 +108,15 @@ class Sampler:
         products = [tensor[0, 1], tensor[0, 2], tensor[1, 2]]
         return np.array([mass, *diagonal, *products])
 
+    def params10(self) -> np.ndarray:
+        """A physical platform in the 10-parameter model: the centre of mass up to 0.3 m
+        off the reference point O, the inertia about O by the parallel-axis theorem."""
+        rho7 = self.params()
+        mass, c = rho7[0], self.rng.uniform(-0.3, 0.3, size=3)
+        about_o = inertia(rho7) + mass * (c @ c * np.eye(3) - np.outer(c, c))
+        return np.array([mass, *(mass * c), *np.diag(about_o), about_o[0, 1], about_o[0, 2],
+                         about_o[1, 2]])
+
     def geometry(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """(platform anchors (n, 3), base anchors (n, 3)): base above, spread around."""
         a = self.rng.uniform(-0.5, 0.5, size=(n, 3))

@@ -50,13 +50,18 @@ def numpy_function(module: str, name: str):
     return getattr(importlib.import_module(f"cablesim.generated.{module}"), name)
 
 
-def random_inputs(sample, names: tuple[str, ...], n: int, size: int | None) -> dict:
+def random_params(sample, module: str) -> np.ndarray:
+    """A platform in the parameter model whose kernels ``module`` holds."""
+    return sample.params10() if module == "dynamics_rho10" else sample.params()
+
+
+def random_inputs(sample, module: str, names: tuple[str, ...], n: int, size: int | None) -> dict:
     a, b = sample.geometry(n)
     axes = sample.rng.normal(size=(n, 3))
     pool = {
         "q": sample.pose(size), "qd": sample.velocity(size), "qdd": sample.velocity(size, 3.0),
         "qd_ref": sample.velocity(size), "qdd_ref": sample.velocity(size, 3.0),
-        "params": sample.params(), "gravity": float(sample.rng.uniform(1.0, 12.0)),
+        "params": random_params(sample, module), "gravity": float(sample.rng.uniform(1.0, 12.0)),
         "platform_anchors": a, "base_anchors": b,
         "pulleys": np.column_stack([axes / np.linalg.norm(axes, axis=1, keepdims=True),
                                     sample.rng.uniform(0.02, 0.1, n)]),
@@ -112,7 +117,7 @@ def test_header_documents_every_function():
 def test_single_state_matches_numpy(module, name, n, sample):
     names = arguments(module, name)
     for _ in range(3):
-        values = random_inputs(sample, names, n, None)
+        values = random_inputs(sample, module, names, n, None)
         c_out = compiled.single(module, name)(*values.values())
         assert_close(c_out, numpy_function(module, name)(**values))
 
@@ -123,12 +128,12 @@ BATCH_CASES = [pytest.param(m, n, shape, id=f"{m}.{n}-params_{shape}") for m, n 
 
 @pytest.mark.parametrize(("module", "name", "params_shape"), BATCH_CASES)
 def test_batch_matches_numpy(module, name, params_shape, sample):
-    """params as (7,) shared by the batch, and (where a function takes them) as (N, 7)."""
+    """params as (k,) shared by the batch, and (where a function takes them) as (N, k)."""
     names = arguments(module, name)
     size = 17
-    values = random_inputs(sample, names, 8, size)
+    values = random_inputs(sample, module, names, 8, size)
     if params_shape == "per_state":
-        values["params"] = np.array([sample.params() for _ in range(size)])
+        values["params"] = np.array([random_params(sample, module) for _ in range(size)])
     c_out = compiled.batch(module, name)(*values.values())
     assert_close(c_out, numpy_function(module, name + "_batch")(**values))
 
@@ -145,7 +150,7 @@ def test_batch_at_extreme_angles_matches_numpy(module, name, sample):
     """Angles past ±π, near the Euler singularity, and beyond 2^19·π/2 (where the batches'
     sine and cosine hand over to libm), in one batch longer than a block of 64 states."""
     names = arguments(module, name)
-    values = random_inputs(sample, names, 6, 150)
+    values = random_inputs(sample, module, names, 6, 150)
     values["q"][:50, 3:] = [3.0, 1.5, -4.0]
     values["q"][50:100, 3:] = [1e6 + 0.3, -2e6, 7.0]
     c_out = compiled.batch(module, name)(*values.values())

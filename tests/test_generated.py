@@ -9,6 +9,7 @@ function must compute, so a function wired to the wrong expression fails too.
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,7 +21,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from cablesim.generated import dynamics, kinematics, newton_euler
+from cablesim.generated import dynamics, dynamics_rho10, kinematics, newton_euler, parameters
 from derive import model
 
 DIGITS = 30
@@ -51,9 +52,15 @@ class Spec:
     expression: sp.Matrix
     arguments: tuple[str, ...]
     layout: str | None = None  # per cable: "columns" (6, n) or "rows" (n, 3)
+    parameters: str = "rho7"  # the parameter model of its "params"
+
+    def key(self, argument: str) -> str:
+        """Where random_values keeps the value of an argument ("params10" for ρ₁₀)."""
+        return "params10" if argument == "params" and self.parameters == "rho10" else argument
 
 
 G, NE = model.generalised, model.newton_euler
+TEN = model.RIGID_BODIES["rho10"]
 SPEC = [
     Spec(kinematics, "rotation_matrix", model.rotation, ("q",)),
     Spec(kinematics, "euler_rate_matrix", model.euler_rate, ("q",)),
@@ -90,6 +97,17 @@ SPEC = [
     Spec(newton_euler, "structure_matrix", NE.structure_column, GEOMETRY, "columns"),
     Spec(newton_euler, "mass_matrix", NE.mass_matrix, ("q", "params")),
     Spec(newton_euler, "coriolis_vector", NE.coriolis_vector, ("q", "qd", "params")),
+    *[Spec(dynamics_rho10, name, expression, arguments, parameters="rho10")
+      for name, expression, arguments in (
+        ("mass_matrix", TEN.mass_matrix, ("q", "params")),
+        ("coriolis_vector", TEN.coriolis_vector, ("q", "qd", "params")),
+        ("coriolis_matrix", TEN.coriolis_matrix, ("q", "qd", "params")),
+        ("gravity_vector", TEN.gravity_vector, ("q", "params", "gravity")),
+        ("regressor", TEN.regressor, ("q", "qd", "qdd", "gravity")),
+        ("slotine_li_regressor", TEN.slotine_li_regressor, ("q", "qd", "qd_ref", "qdd_ref", "gravity")),
+        ("mechanical_energy", sp.Matrix([TEN.kinetic_energy, TEN.potential_energy]),
+         ("q", "qd", "params", "gravity")),
+    )],
 ]
 IDS = [f"{s.module.__name__.rsplit('.', 1)[-1]}.{s.name}" for s in SPEC]
 
@@ -97,7 +115,9 @@ IDS = [f"{s.module.__name__.rsplit('.', 1)[-1]}.{s.name}" for s in SPEC]
 @cache
 def _reference_function(index: int) -> Callable[..., sp.Matrix]:
     spec = SPEC[index]
-    symbols = [s for a in spec.arguments for s in SYMBOLS[a]]
+    symbols = [s for a in spec.arguments
+               for s in (model.RIGID_BODIES[spec.parameters].parameters.symbols if a == "params"
+                         else SYMBOLS[a])]
     return sp.lambdify(symbols, spec.expression, modules="mpmath", cse=True)
 
 
@@ -109,7 +129,7 @@ def reference(index: int, values: dict[str, np.ndarray]) -> np.ndarray:
     def flat(names: tuple[str, ...], cable: int | None = None) -> list:
         out: list[mpmath.mpf] = []
         for name in names:
-            value = np.atleast_1d(values[name] if cable is None or name not in CABLES
+            value = np.atleast_1d(values[spec.key(name)] if cable is None or name not in CABLES
                                   else values[name][cable])
             out.extend(mpmath.mpf(float(v)) for v in value)
         return out
@@ -142,6 +162,8 @@ def random_values(sample, n: int, size: int | None = None) -> dict[str, np.ndarr
         "qdd_ref": sample.velocity(size, scale=3.0),
         "params": (sample.params() if size is None
                    else np.array([sample.params() for _ in range(size)])),
+        "params10": (sample.params10() if size is None
+                     else np.array([sample.params10() for _ in range(size)])),
         "gravity": np.array(sample.rng.uniform(1.0, 12.0)),
         "platform_anchors": a,
         "base_anchors": b,
@@ -152,7 +174,7 @@ def random_values(sample, n: int, size: int | None = None) -> dict[str, np.ndarr
 
 
 def call(fn: Callable[..., np.ndarray], spec: Spec, values: dict[str, np.ndarray]) -> np.ndarray:
-    kwargs: dict[str, object] = {name: values[name] for name in spec.arguments}
+    kwargs: dict[str, object] = {name: values[spec.key(name)] for name in spec.arguments}
     if "gravity" in kwargs:
         kwargs["gravity"] = float(values["gravity"])
     return fn(**kwargs)
@@ -162,14 +184,15 @@ def one_state(values: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:
     out = dict(values)
     for name in ("q", "qd", "qdd", "qd_ref", "qdd_ref"):
         out[name] = values[name][k]
-    if values["params"].ndim == 2:
-        out["params"] = values["params"][k]
+    for name in ("params", "params10"):
+        if values[name].ndim == 2:
+            out[name] = values[name][k]
     return out
 
 
 # ------------------------------------------------------------------------- tests
 def test_every_generated_function_is_specified():
-    for module in (kinematics, dynamics, newton_euler):
+    for module in (kinematics, dynamics, newton_euler, dynamics_rho10):
         specified = {s.name for s in SPEC if s.module is module}
         expected = {name for s in specified for name in (s, f"{s}_batch")}
         assert set(module.__all__) == expected, module.__name__
@@ -203,12 +226,13 @@ BATCH_CASES = [
 @pytest.mark.parametrize("n", [6, 8])
 @pytest.mark.parametrize(("index", "params_shape"), BATCH_CASES)
 def test_batch_matches_sympy(index, params_shape, n, sample):
-    """params as (7,) shared by the batch, and (where a function takes them) as (N, 7)."""
+    """params as (k,) shared by the batch, and (where a function takes them) as (N, k)."""
     spec = SPEC[index]
     size = 5
     values = random_values(sample, n, size)
     if params_shape == "shared":
-        values["params"] = values["params"][0]  # (7,) shared by the batch
+        for name in ("params", "params10"):
+            values[name] = values[name][0]  # (k,) shared by the batch
     out = call(getattr(spec.module, spec.name + "_batch"), spec, values)
     expected = np.array([reference(index, one_state(values, k)) for k in range(size)])
     assert_matches(out, expected)
@@ -222,3 +246,32 @@ def test_batch_of_one_and_extreme_angles(index, sample):
     values["q"][0, 3:] = [3.0, 1.5, -4.0]
     out = call(getattr(spec.module, spec.name + "_batch"), spec, values)
     assert_matches(out[0], reference(index, one_state(values, 0)))
+
+
+@pytest.mark.parametrize("name", parameters.MODELS)
+def test_parameter_layout_is_the_kernels_layout(name, sample):
+    """generated/parameters.py places m, m·c and Ī where the kernels read them: at Θ = 0
+    (P = R = I) the mass matrix is [[m I, −[h]×], [[h]×, Ī]] of the ρ built by the layout."""
+    module = importlib.import_module(f"cablesim.generated.{parameters.MODULES[name]}")
+    size = len(parameters.NAMES[name])
+    assert len(parameters.UNITS[name]) == size == len(set(parameters.NAMES[name]))
+    assert len(inspect.signature(module.mass_matrix).parameters) == 2
+    mass, first_moment, inertia = 3.0, np.array([0.2, -0.1, 0.4]), sample.params()
+    tensor = np.array([[inertia[1], inertia[4], inertia[5]], [inertia[4], inertia[2], inertia[6]],
+                       [inertia[5], inertia[6], inertia[3]]])
+    rho = np.full(size, np.nan)
+    rho[parameters.MASS[name]] = mass
+    moments = parameters.FIRST_MOMENT[name]
+    if moments is None:
+        first_moment = np.zeros(3)
+    else:
+        rho[list(moments)] = first_moment
+    for r in range(3):
+        for c in range(3):
+            rho[parameters.INERTIA[name][r][c]] = tensor[r, c]
+    assert np.all(np.isfinite(rho)), "every entry of ρ has a place"
+    h = first_moment
+    skew = np.array([[0, -h[2], h[1]], [h[2], 0, -h[0]], [-h[1], h[0], 0]])
+    expected = np.block([[mass * np.eye(3), -skew], [skew, tensor]])
+    np.testing.assert_allclose(module.mass_matrix(np.array([0.3, -0.2, 1.0, 0, 0, 0]), rho), expected,
+                               rtol=0, atol=1e-14)

@@ -8,6 +8,11 @@ C + R a_i towards the base anchors b_i (symbolic anchors and tensions). Kane's e
 M u̇ = forcing must agree with ours: the mass matrix with M of the generalised form, the
 forcing with K τ − c − g, at seeded random states; against the runtime in double
 precision and against derive.model at 30 digits.
+
+The 10-parameter model is checked the same way, on a body whose mass centre C sits at c
+(symbols, body frame) from the point O whose pose the coordinates are: O moves with u,
+C and the anchors (relative to O) by Kane's two-point theorem, the inertia dyadic is
+given about C and gravity acts at C. Ours takes ρ₁₀ = [m, m c, I_C + m(|c|² I − c cᵀ)].
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import sympy as sp
 import sympy.physics.mechanics as me
 
 from cablesim import CableRobot
+from cablesim.parameters import about_reference_point
 from derive import model
 
 N_CABLES = 6
@@ -34,11 +40,12 @@ class KaneModel:
     forcing: sp.Matrix
     rotation: sp.Matrix  # N.dcm(B): body components -> world components
     omega_body: sp.Matrix  # B's angular velocity in N, in B components
-    args: tuple[sp.Symbol, ...]  # q, u, m, g, Ixx, Iyy, Izz, Ixy, Ixz, Iyz, a, b, τ
+    args: tuple[sp.Symbol, ...]  # q, u, m, g, Ixx, Iyy, Izz, Ixy, Ixz, Iyz, [c], a, b, τ
 
 
-@pytest.fixture(scope="module")
-def kane() -> KaneModel:
+def _kane(offset: bool) -> KaneModel:
+    """Kane's equations of the platform; ``offset``: the coordinates are those of a point O
+    with the mass centre at symbolic c from it (body frame), else of the mass centre."""
     coords = me.dynamicsymbols("x y z theta1 theta2 theta3")
     x, y, z, t1, t2, t3 = coords
     speeds = me.dynamicsymbols("u0:6")
@@ -47,10 +54,17 @@ def kane() -> KaneModel:
     frame_n = me.ReferenceFrame("N")
     frame_b = me.ReferenceFrame("B")
     frame_b.orient_body_fixed(frame_n, (t3, t2, t1), "ZYX")
-    origin = me.Point("O")
+    origin = me.Point("N0")
     origin.set_vel(frame_n, 0)
-    centre = origin.locatenew("C", x * frame_n.x + y * frame_n.y + z * frame_n.z)
-    centre.set_vel(frame_n, speeds[0] * frame_n.x + speeds[1] * frame_n.y + speeds[2] * frame_n.z)
+    reference = origin.locatenew("O", x * frame_n.x + y * frame_n.y + z * frame_n.z)
+    reference.set_vel(frame_n, speeds[0] * frame_n.x + speeds[1] * frame_n.y + speeds[2] * frame_n.z)
+    offset_symbols = sp.symbols("c0:3", real=True) if offset else ()
+    if offset:
+        centre = reference.locatenew("C", sum((ci * axis for ci, axis in zip(
+            offset_symbols, (frame_b.x, frame_b.y, frame_b.z), strict=True)), sp.S.Zero * frame_b.x))
+        centre.v2pt_theory(reference, frame_n, frame_b)
+    else:
+        centre = reference
     # me.inertia(frame, ixx, iyy, izz, ixy, iyz, izx): dyadic components, i.e. tensor entries
     body = me.RigidBody("P", centre, frame_b, m,
                         (me.inertia(frame_b, ixx, iyy, izz, ixy, iyz, ixz), centre))
@@ -59,9 +73,9 @@ def kane() -> KaneModel:
     tensions = sp.symbols(f"tau0:{N_CABLES}", real=True)
     loads = [(centre, -m * g * frame_n.z)]
     for i in range(N_CABLES):
-        anchor = centre.locatenew(f"A{i}", a[i][0] * frame_b.x + a[i][1] * frame_b.y
-                                  + a[i][2] * frame_b.z)
-        anchor.v2pt_theory(centre, frame_n, frame_b)
+        anchor = reference.locatenew(f"A{i}", a[i][0] * frame_b.x + a[i][1] * frame_b.y
+                                     + a[i][2] * frame_b.z)
+        anchor.v2pt_theory(reference, frame_n, frame_b)
         base = origin.locatenew(f"B{i}", b[i][0] * frame_n.x + b[i][1] * frame_n.y
                                 + b[i][2] * frame_n.z)
         loads.append((anchor, tensions[i] * base.pos_from(anchor).normalize()))
@@ -80,15 +94,26 @@ def kane() -> KaneModel:
         forcing=me.msubs(method.forcing, plain),
         rotation=me.msubs(frame_n.dcm(frame_b), plain),
         omega_body=me.msubs(me.msubs(omega, rates), plain),
-        args=(*q_plain, *u_plain, m, g, ixx, iyy, izz, ixy, ixz, iyz,
+        args=(*q_plain, *u_plain, m, g, ixx, iyy, izz, ixy, ixz, iyz, *offset_symbols,
               *[s for v in a for s in v], *[s for v in b for s in v], *tensions),
     )
 
 
+@pytest.fixture(scope="module")
+def kane() -> KaneModel:
+    return _kane(offset=False)
+
+
+@pytest.fixture(scope="module")
+def kane_offset() -> KaneModel:
+    return _kane(offset=True)
+
+
 @cache
-def _ours_symbolic() -> tuple[sp.Matrix, sp.Matrix, tuple[sp.Symbol, ...]]:
-    """derive.model's M and K τ − c − g for six cables, with the same argument order."""
-    g = model.generalised
+def _ours_symbolic(parameters: str = "rho7") -> tuple[sp.Matrix, sp.Matrix, tuple[sp.Symbol, ...]]:
+    """derive.model's M and K τ − c − g for six cables, with the argument order of
+    KaneModel.args; for "rho10", ρ₁₀ written in m, the central inertia and c."""
+    body = model.RIGID_BODIES[parameters]
     a = [sp.symbols(f"oa{i}_0:3", real=True) for i in range(N_CABLES)]
     b = [sp.symbols(f"ob{i}_0:3", real=True) for i in range(N_CABLES)]
     tensions = sp.symbols(f"otau0:{N_CABLES}", real=True)
@@ -96,11 +121,25 @@ def _ours_symbolic() -> tuple[sp.Matrix, sp.Matrix, tuple[sp.Symbol, ...]]:
     for i in range(N_CABLES):
         subs = {**dict(zip(model.anchor_platform, a[i], strict=True)),
                 **dict(zip(model.anchor_base, b[i], strict=True))}
-        wrench += g.structure_column.xreplace(subs) * tensions[i]
-    forcing = wrench - g.coriolis_vector - g.gravity_vector
-    args = (*model.q, *model.qd, *model.rho[:1], model.gravity, *model.rho[1:],
+        wrench += model.generalised.structure_column.xreplace(subs) * tensions[i]
+    mass_matrix = body.mass_matrix
+    forcing = wrench - body.coriolis_vector - body.gravity_vector
+    central = sp.symbols("oIxx oIyy oIzz oIxy oIxz oIyz", real=True)
+    offset: tuple[sp.Symbol, ...] = ()
+    if parameters == "rho10":
+        p, m = body.parameters, model.mass
+        offset = sp.symbols("oc0:3", real=True)
+        c = sp.Matrix(offset)
+        about_o = model.inertia_tensor(sp.Matrix(central)) + m * (c.dot(c) * sp.eye(3) - c * c.T)
+        values = {**dict(zip(p.first_moment, m * c, strict=True)),
+                  **{p.inertia[r, k]: about_o[r, k] for r in range(3) for k in range(3)}}
+        mass_matrix, forcing = mass_matrix.xreplace(values), forcing.xreplace(values)
+    else:
+        values = dict(zip(model.rho[1:], central, strict=True))
+        mass_matrix, forcing = mass_matrix.xreplace(values), forcing.xreplace(values)
+    args = (*model.q, *model.qd, model.mass, model.gravity, *central, *offset,
             *[s for v in a for s in v], *[s for v in b for s in v], *tensions)
-    return g.mass_matrix, forcing, args
+    return mass_matrix, forcing, args
 
 
 @cache
@@ -116,17 +155,19 @@ def _evaluate(expr: sp.Matrix, args, values: np.ndarray) -> np.ndarray:
         return np.array([[mpmath.mpf(x) for x in row] for row in result.tolist()], dtype=object)
 
 
-def _states(sample, count: int):
-    """(values in KaneModel.args order, robot, q, qd, tensions) at random states."""
+def _states(sample, count: int, offset: bool = False):
+    """(values in KaneModel.args order, robot, q, qd, tensions) at random states; ``offset``:
+    the robot has the 10-parameter platform with its centre of mass at a random c."""
     a, b = sample.geometry(N_CABLES)
     params = sample.params()
+    center = sample.rng.uniform(-0.3, 0.3, 3) if offset else np.zeros(0)
     gravity = 9.81
-    robot = CableRobot(a, b, params, gravity=gravity)
+    robot = CableRobot(a, b, about_reference_point(params, center) if offset else params, gravity=gravity)
     out = []
     for _ in range(count):
         q, qd = sample.pose(), sample.velocity()
         tensions = sample.rng.uniform(0.0, 100.0, N_CABLES)
-        values = np.concatenate([q, qd, params[:1], [gravity], params[1:], a.ravel(), b.ravel(),
+        values = np.concatenate([q, qd, params[:1], [gravity], params[1:], center, a.ravel(), b.ravel(),
                                  tensions])
         out.append((values, robot, q, qd, tensions))
     return out
@@ -144,8 +185,11 @@ def test_frame_orientation_and_angular_velocity(kane, sample, ref):
         np.testing.assert_allclose(omega, ref.euler_rate(q) @ qd[3:], rtol=0, atol=1e-13)
 
 
-def test_kane_mass_matrix_and_forcing_match_runtime(kane, sample):
-    for values, robot, q, qd, tensions in _states(sample, 6):
+@pytest.mark.parametrize("offset", [False, True], ids=["rho7", "rho10"])
+def test_kane_mass_matrix_and_forcing_match_runtime(offset, kane, kane_offset, sample):
+    kane = kane_offset if offset else kane
+    for values, robot, q, qd, tensions in _states(sample, 6, offset):
+        assert robot.model.name == ("rho10" if offset else "rho7")
         mass = _as_float(_evaluate(kane.mass_matrix, kane.args, values))
         forcing = _as_float(_evaluate(kane.forcing, kane.args, values)).ravel()
         ours = robot.structure_matrix(q) @ tensions - robot.coriolis_vector(q, qd) \
@@ -158,9 +202,11 @@ def test_kane_mass_matrix_and_forcing_match_runtime(kane, sample):
                                    np.linalg.solve(mass, forcing), rtol=1e-9, atol=1e-9)
 
 
-def test_kane_matches_derive_model_at_high_precision(kane, sample):
-    mass_ours, forcing_ours, args_ours = _ours_symbolic()
-    for values, *_ in _states(sample, 3):
+@pytest.mark.parametrize("offset", [False, True], ids=["rho7", "rho10"])
+def test_kane_matches_derive_model_at_high_precision(offset, kane, kane_offset, sample):
+    kane = kane_offset if offset else kane
+    mass_ours, forcing_ours, args_ours = _ours_symbolic("rho10" if offset else "rho7")
+    for values, *_ in _states(sample, 3, offset):
         for theirs, ours in ((kane.mass_matrix, mass_ours), (kane.forcing, forcing_ours)):
             a = _evaluate(theirs, kane.args, values)
             b = _evaluate(ours, args_ours, values)

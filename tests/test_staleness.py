@@ -106,7 +106,7 @@ def test_imports_only_math_and_numpy(path):
 def test_functions_document_their_cost(path):
     tree = ast.parse(path.read_text(encoding="utf-8"))
     functions = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)]
-    if path.name == "__init__.py":
+    if path.name in ("__init__.py", "parameters.py"):  # the package marker, and data
         assert not functions
         return
     assert functions

@@ -122,14 +122,21 @@ def test_zero_tests_agree():
 
 
 # ---------------------------------------------------------------- identities
-def test_regressor_times_params_is_the_dynamics():
-    forces = M * model.qdd + G.coriolis_vector + G.gravity_vector
-    assert_zero(model.regressor * model.rho - forces)
-    assert not model.regressor.free_symbols & set(model.rho), "Y must not depend on ρ"
+BODIES = list(model.RIGID_BODIES.values())
+each_model = pytest.mark.parametrize("body", BODIES, ids=[b.parameters.name for b in BODIES])
 
 
-def test_mass_matrix_symmetric():
-    assert_zero(M - M.T)
+@each_model
+def test_regressor_times_params_is_the_dynamics(body):
+    forces = body.mass_matrix * model.qdd + body.coriolis_vector + body.gravity_vector
+    rho = body.parameters.symbols
+    assert_zero(body.regressor * rho - forces)
+    assert not body.regressor.free_symbols & set(rho), "Y must not depend on ρ"
+
+
+@each_model
+def test_mass_matrix_symmetric(body):
+    assert_zero(body.mass_matrix - body.mass_matrix.T)
 
 
 def test_newton_euler_mass_matrix_is_not_symmetric():
@@ -137,8 +144,9 @@ def test_newton_euler_mass_matrix_is_not_symmetric():
     assert nonzero_entries(NE.mass_matrix - NE.mass_matrix.T)
 
 
-def test_mdot_minus_2c_skew():
-    s = model.time_derivative(M) - 2 * model.coriolis_matrix
+@each_model
+def test_mdot_minus_2c_skew(body):
+    s = model.time_derivative(body.mass_matrix) - 2 * body.coriolis_matrix
     assert_zero(s + s.T)
 
 
@@ -152,8 +160,9 @@ def test_naive_coriolis_split_is_not_skew():
     assert nonzero_entries(s + s.T)
 
 
-def test_coriolis_matrix_times_qd_is_coriolis_vector():
-    assert_zero(model.coriolis_matrix * model.qd - G.coriolis_vector)
+@each_model
+def test_coriolis_matrix_times_qd_is_coriolis_vector(body):
+    assert_zero(body.coriolis_matrix * model.qd - body.coriolis_vector)
 
 
 def test_body_angular_velocity():
@@ -238,16 +247,18 @@ def test_cable_unit_vector_points_to_base_anchor():
                 * inv_length)
 
 
-def test_mass_matrix_is_kinetic_energy_hessian():
-    hessian = sp.hessian(model.kinetic_energy, model.qd)
-    assert_zero(hessian - M)
-    assert is_zero(model.kinetic_energy - (model.qd.T * M * model.qd)[0, 0] / 2)
+@each_model
+def test_mass_matrix_is_kinetic_energy_hessian(body):
+    hessian = sp.hessian(body.kinetic_energy, model.qd)
+    assert_zero(hessian - body.mass_matrix)
+    assert is_zero(body.kinetic_energy - (model.qd.T * body.mass_matrix * model.qd)[0, 0] / 2)
 
 
-def test_coriolis_vector_from_christoffel_symbols():
+@each_model
+def test_coriolis_vector_from_christoffel_symbols(body):
     """c_i = Σ_jk Γ_ijk q̇_j q̇_k, Γ_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)."""
-    q, qd = model.q, model.qd
-    dm = [M.diff(qk) for qk in q]  # dm[k][i, j] = ∂M_ij/∂q_k
+    q, qd, mass_matrix = model.q, model.qd, body.mass_matrix
+    dm = [mass_matrix.diff(qk) for qk in q]  # dm[k][i, j] = ∂M_ij/∂q_k
 
     def gamma(i: int, j: int, k: int) -> sp.Expr:
         return (dm[k][i, j] + dm[j][i, k] - dm[i][j, k]) / 2
@@ -256,40 +267,90 @@ def test_coriolis_vector_from_christoffel_symbols():
         sum(gamma(i, j, k) * qd[j] * qd[k] for j in range(6) for k in range(6))
         for i in range(6)
     ])
-    assert_zero(christoffel_c - G.coriolis_vector)
+    assert_zero(christoffel_c - body.coriolis_vector)
     # The Christoffel C matrix is also skew-consistent (ERRATA), and gives the same c.
     christoffel_cm = sp.Matrix(6, 6, lambda i, j: sum(gamma(i, j, k) * qd[k] for k in range(6)))
-    s = model.time_derivative(M) - 2 * christoffel_cm
+    s = model.time_derivative(mass_matrix) - 2 * christoffel_cm
     assert_zero(s + s.T)
 
 
-def test_lagrange_equations_give_m_qdd_plus_c_plus_g():
+@each_model
+def test_lagrange_equations_give_m_qdd_plus_c_plus_g(body):
     """d/dt ∂L/∂q̇ − ∂L/∂q with L = T − V, expanded along q̈, is M q̈ + c + g."""
     q, qd, qdd = model.q, model.qd, model.qdd
-    lagrangian = model.kinetic_energy - model.potential_energy
+    lagrangian = body.kinetic_energy - body.potential_energy
     momentum = sp.Matrix([lagrangian.diff(v) for v in qd])
     d_dt = model.time_derivative(momentum) + momentum.jacobian(qd) * qdd
     euler_lagrange = d_dt - sp.Matrix([lagrangian.diff(v) for v in q])
-    assert_zero(euler_lagrange - (M * qdd + G.coriolis_vector + G.gravity_vector))
+    assert_zero(euler_lagrange - (body.mass_matrix * qdd + body.coriolis_vector + body.gravity_vector))
 
 
-def test_gravity_vector_is_potential_gradient():
-    grad = sp.Matrix([model.potential_energy.diff(v) for v in model.q])
-    assert_zero(grad - G.gravity_vector)
+@each_model
+def test_gravity_vector_is_potential_gradient(body):
+    grad = sp.Matrix([body.potential_energy.diff(v) for v in model.q])
+    assert_zero(grad - body.gravity_vector)
+
+
+def test_gravity_of_the_centre_of_mass_model_is_its_weight_only():
     assert G.gravity_vector.free_symbols == {model.mass, model.gravity}
 
 
-def test_slotine_li_regressor_reduces_to_regressor():
-    reduced = model.slotine_li_regressor.xreplace(
+@each_model
+def test_slotine_li_regressor_reduces_to_regressor(body):
+    reduced = body.slotine_li_regressor.xreplace(
         {**dict(zip(model.qd_ref, model.qd, strict=True)),
          **dict(zip(model.qdd_ref, model.qdd, strict=True))}
     )
-    assert_zero(reduced - model.regressor)
+    assert_zero(reduced - body.regressor)
 
 
-def test_slotine_li_regressor_times_params():
-    forces = M * model.qdd_ref + model.coriolis_matrix * model.qd_ref + G.gravity_vector
-    assert_zero(model.slotine_li_regressor * model.rho - forces)
+@each_model
+def test_slotine_li_regressor_times_params(body):
+    forces = (body.mass_matrix * model.qdd_ref + body.coriolis_matrix * model.qd_ref
+              + body.gravity_vector)
+    assert_zero(body.slotine_li_regressor * body.parameters.symbols - forces)
+
+
+# ------------------------------------------- the 10-parameter model and the 7-parameter one
+_RHO7, _RHO10 = model.RIGID_BODIES["rho7"], model.RIGID_BODIES["rho10"]
+_AT_CENTRE = {h: 0 for h in _RHO10.parameters.first_moment}  # c = 0: O is the centre of mass
+_FIELDS = ("mass_matrix", "coriolis_vector", "coriolis_matrix", "gravity_vector", "kinetic_energy",
+           "potential_energy")
+
+
+@pytest.mark.parametrize("field", _FIELDS)
+def test_ten_parameters_at_the_centre_of_mass_are_the_seven_expression_for_expression(field):
+    """With m·c = 0 the 10-parameter expressions are the 7-parameter ones, symbol for
+    symbol (same m and inertia symbols), before any simplification."""
+    assert sp.sympify(getattr(_RHO10, field)).xreplace(_AT_CENTRE) == getattr(_RHO7, field)
+
+
+def test_ten_parameter_regressor_holds_the_seven_parameter_one():
+    """Y₁₀'s columns of m and Ī are Y₇ (the first moments add columns, change none)."""
+    names = _RHO10.parameters.names
+    columns = [names.index(n) for n in _RHO7.parameters.names]
+    for ten, seven in ((_RHO10.regressor, _RHO7.regressor),
+                       (_RHO10.slotine_li_regressor, _RHO7.slotine_li_regressor)):
+        assert_zero(ten[:, columns] - seven)
+        assert all(not is_zero(ten[r, c]) for r, c in ((0, 1), (1, 2), (2, 3), (3, 2)))
+
+
+def test_ten_parameter_coupling_is_the_offset_centre_of_mass():
+    """The kinetic energy is that of the centre of mass C = O + R c moving with the body:
+    ½ m |v_C|² + ½ ωᵀ I_C ω with I_C = I_O − m([c]×ᵀ[c]×) (parallel axes), for m, c, I_C
+    as symbols."""
+    m = model.mass
+    c = sp.Matrix(sp.symbols("c0:3", real=True))
+    inertia_c = model.inertia_tensor(sp.Matrix(sp.symbols("J0:6", real=True)))
+    inertia_o = inertia_c + m * model.skew(c).T * model.skew(c)
+    v_c = model.qd[:3, 0] + model.rotation * model.omega.cross(c)
+    expected = m * v_c.dot(v_c) / 2 + model.omega.dot(inertia_c * model.omega) / 2
+    p = _RHO10.parameters
+    values = {**dict(zip(p.first_moment, m * c, strict=True)),
+              **{p.inertia[r, k]: inertia_o[r, k] for r in range(3) for k in range(3)}}
+    assert is_zero(sp.expand(_RHO10.kinetic_energy.xreplace(values) - expected))
+    height = (model.position + model.rotation * c)[2]
+    assert is_zero(sp.expand(_RHO10.potential_energy.xreplace(values) - m * model.gravity * height))
 
 
 def test_time_derivative_is_the_chain_rule():

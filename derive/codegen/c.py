@@ -8,7 +8,7 @@ Conventions of the emitted code (the header repeats them for its readers):
   cable arrays (n, 3) have cable i's row at ``a[3*i + 0..2]``;
 * ``name_batch`` evaluates the same terms at ``count`` states laid out one after another
   (states (count, 6), output (count, ...)); a ``params_stride`` of 0 shares one ρ across
-  the batch, 7 reads one row per state. It takes the sines and cosines of the angles in
+  the batch, ρ's size (7 or 10) reads one row per state. It takes the sines and cosines of the angles in
   blocks from ``cablesim_sincos`` (a polynomial that compilers vectorise, within 1 ulp of
   libm), which makes it 1.5-2x faster than calling libm per state; the one-state
   functions call libm.
@@ -243,9 +243,13 @@ def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
     return f'{head},\n "kernels": [\n  {rows}\n ]\n}}\n'
 
 
-def render_library(modules: Mapping[str, tuple[str, Sequence[Kernel]]], *, docstring: str) -> dict[str, str]:
-    """File name -> text of the header, the source and the kernel description."""
-    sections = [{"module": m, "doc": doc, "functions": [_context(m, k) for k in kernels]}
+def render_library(modules: Mapping[str, tuple[str, Sequence[Kernel]]], *, docstring: str,
+                   parameters: Mapping[str, Sequence[str]]) -> dict[str, str]:
+    """File name -> text of the header, the source and the kernel description;
+    ``parameters`` names the entries of ρ that the kernels of a module take."""
+    sections = [{"module": m, "doc": doc, "functions": [_context(m, k) for k in kernels],
+                 "params": {"macro": f"{PREFIX}_{m}_PARAMS".upper(), "names": list(parameters[m])}
+                 if m in parameters else None}
                 for m, (doc, kernels) in modules.items()]
     return {
         HEADER: render(HEADER_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),

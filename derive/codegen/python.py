@@ -19,6 +19,7 @@ from derive.codegen.templating import render
 
 MODULE_TEMPLATE = "python/module.py.jinja"
 PACKAGE_TEMPLATE = "python/package.py.jinja"
+PARAMETERS_TEMPLATE = "python/parameters.py.jinja"
 
 
 class _MathPrinter(PythonCodePrinter):
@@ -135,3 +136,9 @@ def render_module(kernels: Sequence[Kernel], *, docstring: str) -> str:
 
 def render_package(*, docstring: str) -> str:
     return render(PACKAGE_TEMPLATE, docstring=docstring)
+
+
+def render_parameters(models: Sequence[dict], *, docstring: str) -> str:
+    """The parameter layouts: each model's ``name``, ``module``, ``names``, ``units``,
+    ``reference``, and the indices ``mass``, ``first_moment`` (or None), ``inertia``."""
+    return render(PARAMETERS_TEMPLATE, docstring=docstring, models=models)

@@ -8,7 +8,8 @@
  * entry (r, i) at out[n*r + i], a cable array (n, 3) has cable i's row at a[3*i + 0..2].
  * Each `name_batch` evaluates `name` at `count` states stored one after another, with
  * the sines and cosines of the angles from cablesim_sincos; its `params_stride` is 0 to
- * share one ρ across the batch, 7 to read one row per state.
+ * share one ρ across the batch, the size of ρ (CABLESIM_<MODULE>_PARAMS) to read one row
+ * per state.
  */
 #ifndef CABLESIM_GENERATED_H
 #define CABLESIM_GENERATED_H
@@ -28,7 +29,7 @@ void cablesim_sincos(size_t count, const double *x, size_t stride, double *sin_o
 
 /* R(Θ) = Rz(θ3)·Ry(θ2)·Rx(θ1), body to world (eq. 3).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   out: (3, 3) row-major, entry (r, c) at out[3*r + c]
  *
  * Total ops: 24
@@ -38,7 +39,7 @@ void cablesim_kinematics_rotation_matrix(const double q[6], double out[9]);
 /* R(Θ) = Rz(θ3)·Ry(θ2)·Rx(θ1), body to world (eq. 3). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   out: (count, 9): state k's output at out + 9*k, (3, 3) row-major, entry (r, c) at out[3*r + c]
  *
  * Total ops: 24 per state
@@ -47,7 +48,7 @@ void cablesim_kinematics_rotation_matrix_batch(size_t count, const double *q, do
 
 /* P(Θ) of eq. 5: body angular velocity ω = P Θ̇.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   out: (3, 3) row-major, entry (r, c) at out[3*r + c]
  *
  * Total ops: 8
@@ -57,7 +58,7 @@ void cablesim_kinematics_euler_rate_matrix(const double q[6], double out[9]);
 /* P(Θ) of eq. 5: body angular velocity ω = P Θ̇. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   out: (count, 9): state k's output at out + 9*k, (3, 3) row-major, entry (r, c) at out[3*r + c]
  *
  * Total ops: 8 per state
@@ -66,7 +67,7 @@ void cablesim_kinematics_euler_rate_matrix_batch(size_t count, const double *q, 
 
 /* Ṗ(Θ, Θ̇), the time derivative of P.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   out: (3, 3) row-major, entry (r, c) at out[3*r + c]
  *
@@ -77,7 +78,7 @@ void cablesim_kinematics_euler_rate_matrix_dot(const double q[6], const double q
 /* Ṗ(Θ, Θ̇), the time derivative of P. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   out: (count, 9): state k's output at out + 9*k, (3, 3) row-major, entry (r, c) at out[3*r + c]
  *
@@ -87,7 +88,7 @@ void cablesim_kinematics_euler_rate_matrix_dot_batch(size_t count, const double 
 
 /* ω = P Θ̇, the angular velocity in the body frame.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   out: (3,), entry r at out[r]
  *
@@ -98,7 +99,7 @@ void cablesim_kinematics_angular_velocity(const double q[6], const double qd[6],
 /* ω = P Θ̇, the angular velocity in the body frame. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   out: (count, 3): state k's output at out + 3*k, (3,), entry r at out[r]
  *
@@ -108,9 +109,9 @@ void cablesim_kinematics_angular_velocity_batch(size_t count, const double *q, c
 
 /* l_i = b_i − c − R a_i, from platform anchor to base anchor (eq. 1).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
  *
@@ -121,9 +122,9 @@ void cablesim_kinematics_cable_vectors(const double q[6], size_t n, const double
 /* l_i = b_i − c − R a_i, from platform anchor to base anchor (eq. 1). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (count, 3*n): state k's output at out + 3*n*k, (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
  *
@@ -133,9 +134,9 @@ void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size
 
 /* |l_i|, the straight length of each cable (m).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
@@ -146,9 +147,9 @@ void cablesim_kinematics_cable_lengths(const double q[6], size_t n, const double
 /* |l_i|, the straight length of each cable (m). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
@@ -158,10 +159,10 @@ void cablesim_kinematics_cable_lengths_batch(size_t count, const double *q, size
 
 /* l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
@@ -172,10 +173,10 @@ void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6
 /* l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
  *
@@ -185,9 +186,9 @@ void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q,
 
 /* e_i = l_i / |l_i|, the direction a tension pulls (eq. 2).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
  *
@@ -198,9 +199,9 @@ void cablesim_kinematics_cable_unit_vectors(const double q[6], size_t n, const d
 /* e_i = l_i / |l_i|, the direction a tension pulls (eq. 2). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (count, 3*n): state k's output at out + 3*n*k, (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
  *
@@ -210,9 +211,9 @@ void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q,
 
 /* Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
@@ -224,9 +225,9 @@ void cablesim_kinematics_pulley_cable_vectors(const double q[6], size_t n, const
 /* Over a swivel pulley: the segment from the platform anchor to the point where the cable leaves the pulley. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 3*n): state k's output at out + 3*n*k, (n, 3) row-major, entry (i, c) at out[3*i + c]: row i is cable i's
@@ -237,9 +238,9 @@ void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *
 
 /* Over a swivel pulley: the wrapped arc r β plus the segment (m).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
@@ -251,9 +252,9 @@ void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const
 /* Over a swivel pulley: the wrapped arc r β plus the segment (m). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
@@ -264,10 +265,10 @@ void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *
 
 /* Over a swivel pulley: l̇_i along q̇ (m/s).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
@@ -279,10 +280,10 @@ void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const doub
 /* Over a swivel pulley: l̇_i along q̇ (m/s). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
@@ -293,9 +294,9 @@ void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const dou
 
 /* Over a swivel pulley: β_i, the angle the cable wraps (rad).
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
@@ -307,9 +308,9 @@ void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const d
 /* Over a swivel pulley: β_i, the angle the cable wraps (rad). Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 1*n): state k's output at out + 1*n*k, (n, 1) row-major, entry (i, c) at out[1*i + c]: row i is cable i's
@@ -320,11 +321,14 @@ void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q,
 
 /* ---- dynamics: Dynamics in the generalised (Lagrange) form M q̈ + c + g = K u, and its regressors. */
 
+/* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+#define CABLESIM_DYNAMICS_PARAMS 7
+
 /* Structure matrix K: column i is the generalised (virtual-work) wrench of a unit tension in cable i.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
  *
@@ -335,9 +339,9 @@ void cablesim_dynamics_structure_matrix(const double q[6], size_t n, const doubl
 /* Structure matrix K: column i is the generalised (virtual-work) wrench of a unit tension in cable i. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (count, 6*n): state k's output at out + 6*n*k, (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
  *
@@ -347,9 +351,9 @@ void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, siz
 
 /* Structure matrix K of cables over swivel pulleys: column i is the generalised (virtual-work) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
@@ -361,9 +365,9 @@ void cablesim_dynamics_pulley_structure_matrix(const double q[6], size_t n, cons
 /* Structure matrix K of cables over swivel pulleys: column i is the generalised (virtual-work) wrench of a unit tension pulling along the segment from the platform anchor to the leave point. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 6*n): state k's output at out + 6*n*k, (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
@@ -374,7 +378,7 @@ void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double 
 
 /* Mass matrix M(q, ρ) of the generalised (Lagrange) form.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   out: (6, 6) row-major, entry (r, c) at out[6*r + c]
  *
@@ -385,7 +389,7 @@ void cablesim_dynamics_mass_matrix(const double q[6], const double params[7], do
 /* Mass matrix M(q, ρ) of the generalised (Lagrange) form. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
  *   out: (count, 36): state k's output at out + 36*k, (6, 6) row-major, entry (r, c) at out[6*r + c]
@@ -396,7 +400,7 @@ void cablesim_dynamics_mass_matrix_batch(size_t count, const double *q, const do
 
 /* Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised (Lagrange) form.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   out: (6,), entry r at out[r]
@@ -408,7 +412,7 @@ void cablesim_dynamics_coriolis_vector(const double q[6], const double qd[6], co
 /* Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised (Lagrange) form. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
@@ -420,7 +424,7 @@ void cablesim_dynamics_coriolis_vector_batch(size_t count, const double *q, cons
 
 /* Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   out: (6, 6) row-major, entry (r, c) at out[6*r + c]
@@ -432,7 +436,7 @@ void cablesim_dynamics_coriolis_matrix(const double q[6], const double qd[6], co
 /* Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
@@ -444,7 +448,7 @@ void cablesim_dynamics_coriolis_matrix_batch(size_t count, const double *q, cons
 
 /* Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   gravity: gravitational acceleration along −z (m/s²)
  *   out: (6,), entry r at out[r]
@@ -456,7 +460,7 @@ void cablesim_dynamics_gravity_vector(const double q[6], const double params[7],
 /* Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
  *   gravity: gravitational acceleration along −z (m/s²)
@@ -468,7 +472,7 @@ void cablesim_dynamics_gravity_vector_batch(size_t count, const double *q, const
 
 /* Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   qdd: (6,) acceleration q̈ (m/s², rad/s²)
  *   gravity: gravitational acceleration along −z (m/s²)
@@ -481,7 +485,7 @@ void cablesim_dynamics_regressor(const double q[6], const double qd[6], const do
 /* Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   qdd: (count, 6) acceleration q̈ (m/s², rad/s²)
  *   gravity: gravitational acceleration along −z (m/s²)
@@ -493,7 +497,7 @@ void cablesim_dynamics_regressor_batch(size_t count, const double *q, const doub
 
 /* Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   qd_ref: (6,) reference velocity q̇_r
  *   qdd_ref: (6,) reference acceleration q̈_r
@@ -507,7 +511,7 @@ void cablesim_dynamics_slotine_li_regressor(const double q[6], const double qd[6
 /* Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   qd_ref: (count, 6) reference velocity q̇_r
  *   qdd_ref: (count, 6) reference acceleration q̈_r
@@ -520,7 +524,7 @@ void cablesim_dynamics_slotine_li_regressor_batch(size_t count, const double *q,
 
 /* [kinetic, potential] energy (J); potential zero at z = 0.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   gravity: gravitational acceleration along −z (m/s²)
@@ -533,7 +537,7 @@ void cablesim_dynamics_mechanical_energy(const double q[6], const double qd[6], 
 /* [kinetic, potential] energy (J); potential zero at z = 0. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
@@ -548,9 +552,9 @@ void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, co
 
 /* Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
  *
@@ -561,9 +565,9 @@ void cablesim_newton_euler_structure_matrix(const double q[6], size_t n, const d
 /* Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   out: (count, 6*n): state k's output at out + 6*n*k, (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
  *
@@ -573,9 +577,9 @@ void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q,
 
 /* Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
@@ -587,9 +591,9 @@ void cablesim_newton_euler_pulley_structure_matrix(const double q[6], size_t n, 
 /* Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   n: number of cables
- *   platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+ *   platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
  *   base_anchors: (n, 3) b_i, world frame (m)
  *   pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
  *   out: (count, 6*n): state k's output at out + 6*n*k, (6, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
@@ -600,7 +604,7 @@ void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const dou
 
 /* Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   out: (6, 6) row-major, entry (r, c) at out[6*r + c]
  *
@@ -611,7 +615,7 @@ void cablesim_newton_euler_mass_matrix(const double q[6], const double params[7]
 /* Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
  *   out: (count, 36): state k's output at out + 36*k, (6, 6) row-major, entry (r, c) at out[6*r + c]
@@ -622,7 +626,7 @@ void cablesim_newton_euler_mass_matrix_batch(size_t count, const double *q, cons
 
 /* Coriolis and centrifugal vector c(q, q̇, ρ) of the Newton-Euler (not symmetric) form.
  *
- *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (6,) velocity q̇ (m/s, rad/s)
  *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   out: (6,), entry r at out[r]
@@ -634,7 +638,7 @@ void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6]
 /* Coriolis and centrifugal vector c(q, q̇, ρ) of the Newton-Euler (not symmetric) form. Batch of `count` states.
  *
  *   count: number of states in the batch
- *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
  *   qd: (count, 6) velocity q̇ (m/s, rad/s)
  *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
  *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
@@ -643,6 +647,183 @@ void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6]
  * Total ops: 87 per state
  */
 void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* ---- dynamics_rho10: Dynamics of the 10-parameter model about a platform reference point O (q the pose of O, anchors relative to O), M q̈ + c + g = K u with K of `dynamics`, and its regressors. */
+
+/* ρ = [m, mcx, mcy, mcz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+#define CABLESIM_DYNAMICS_RHO10_PARAMS 10
+
+/* Mass matrix M(q, ρ) of the generalised (Lagrange) form.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   out: (6, 6) row-major, entry (r, c) at out[6*r + c]
+ *
+ * Total ops: 119
+ */
+void cablesim_dynamics_rho10_mass_matrix(const double q[6], const double params[10], double out[36]);
+
+/* Mass matrix M(q, ρ) of the generalised (Lagrange) form. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   out: (count, 36): state k's output at out + 36*k, (6, 6) row-major, entry (r, c) at out[6*r + c]
+ *
+ * Total ops: 119 per state
+ */
+void cablesim_dynamics_rho10_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out);
+
+/* Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised (Lagrange) form.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   out: (6,), entry r at out[r]
+ *
+ * Total ops: 172
+ */
+void cablesim_dynamics_rho10_coriolis_vector(const double q[6], const double qd[6], const double params[10], double out[6]);
+
+/* Coriolis and centrifugal vector c(q, q̇, ρ) of the generalised (Lagrange) form. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   out: (count, 6): state k's output at out + 6*k, (6,), entry r at out[r]
+ *
+ * Total ops: 172 per state
+ */
+void cablesim_dynamics_rho10_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   out: (6, 6) row-major, entry (r, c) at out[6*r + c]
+ *
+ * Total ops: 269
+ */
+void cablesim_dynamics_rho10_coriolis_matrix(const double q[6], const double qd[6], const double params[10], double out[36]);
+
+/* Coriolis matrix C(q, q̇, ρ): C q̇ = c and Ṁ − 2C skew-symmetric. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   out: (count, 36): state k's output at out + 36*k, (6, 6) row-major, entry (r, c) at out[6*r + c]
+ *
+ * Total ops: 269 per state
+ */
+void cablesim_dynamics_rho10_coriolis_matrix_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* Gravity vector g(q, ρ) = [0, 0, m·g, g·Pᵀ (h × Rᵀ e_z)] on the left: M q̈ + c + g = K u.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6,), entry r at out[r]
+ *
+ * Total ops: 29
+ */
+void cablesim_dynamics_rho10_gravity_vector(const double q[6], const double params[10], double gravity, double out[6]);
+
+/* Gravity vector g(q, ρ) = [0, 0, m·g, g·Pᵀ (h × Rᵀ e_z)] on the left: M q̈ + c + g = K u. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 6): state k's output at out + 6*k, (6,), entry r at out[r]
+ *
+ * Total ops: 29 per state
+ */
+void cablesim_dynamics_rho10_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out);
+
+/* Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   qdd: (6,) acceleration q̈ (m/s², rad/s²)
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 383
+ */
+void cablesim_dynamics_rho10_regressor(const double q[6], const double qd[6], const double qdd[6], double gravity, double out[60]);
+
+/* Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   qdd: (count, 6) acceleration q̈ (m/s², rad/s²)
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 60): state k's output at out + 60*k, (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 383 per state
+ */
+void cablesim_dynamics_rho10_regressor_batch(size_t count, const double *q, const double *qd, const double *qdd, double gravity, double *out);
+
+/* Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   qd_ref: (6,) reference velocity q̇_r
+ *   qdd_ref: (6,) reference acceleration q̈_r
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 636
+ */
+void cablesim_dynamics_rho10_slotine_li_regressor(const double q[6], const double qd[6], const double qd_ref[6], const double qdd_ref[6], double gravity, double out[60]);
+
+/* Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   qd_ref: (count, 6) reference velocity q̇_r
+ *   qdd_ref: (count, 6) reference acceleration q̈_r
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 60): state k's output at out + 60*k, (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 636 per state
+ */
+void cablesim_dynamics_rho10_slotine_li_regressor_batch(size_t count, const double *q, const double *qd, const double *qd_ref, const double *qdd_ref, double gravity, double *out);
+
+/* [kinetic, potential] energy (J); potential zero at z = 0.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (2,), entry r at out[r]
+ *
+ * Total ops: 101
+ */
+void cablesim_dynamics_rho10_mechanical_energy(const double q[6], const double qd[6], const double params[10], double gravity, double out[2]);
+
+/* [kinetic, potential] energy (J); potential zero at z = 0. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 2): state k's output at out + 2*k, (2,), entry r at out[r]
+ *
+ * Total ops: 101 per state
+ */
+void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out);
 
 #ifdef __cplusplus
 }
