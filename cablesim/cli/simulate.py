@@ -127,5 +127,5 @@ def run(args: argparse.Namespace) -> int:
                 f"lengths {args.length_noise} m, tensions {args.tension_noise} N; seed {args.seed}"])
             written.append(record)
     print(common.results_table({key: result}))
-    print(f"Wrote {args.out}/: {', '.join(written)}")
+    print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
     return 0
