@@ -6,6 +6,7 @@ The dynamics are derived symbolically (``derive/``) and emitted as NumPy code
 
 from cablesim.calibration import CalibrationResult, calibrate
 from cablesim.config import RobotFileError, load, load_robot, robot_names
+from cablesim.identification.dynamics import IdentificationResult, identify
 from cablesim.kinematics import KinematicsResult, forward_kinematics
 from cablesim.robot import CableRobot, inertia_matrix
 from cablesim.tensions import TensionResult, distribute_tensions, distribute_tensions_batch
@@ -13,6 +14,7 @@ from cablesim.tensions import TensionResult, distribute_tensions, distribute_ten
 __all__ = [
     "CableRobot",
     "CalibrationResult",
+    "IdentificationResult",
     "KinematicsResult",
     "RobotFileError",
     "TensionResult",
@@ -20,6 +22,7 @@ __all__ = [
     "distribute_tensions",
     "distribute_tensions_batch",
     "forward_kinematics",
+    "identify",
     "inertia_matrix",
     "load",
     "load_robot",

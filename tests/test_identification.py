@@ -1,0 +1,187 @@
+"""Identification of the platform's dynamic parameters (cablesim.identify).
+
+Runs are made here: an analytic multi-sine motion of the default robot's geometry, the
+tensions that produce it from inverse dynamics (with 6 cables the tensions are unique),
+sampled at 500 Hz. Noiseless runs must give back the platform to the accuracy of the
+filtering; a run that does not rotate must say that it cannot tell the inertia, not print
+a number; the physically consistent method must return a consistent platform where WLS
+does not. Recovery from closed-loop simulations of the designed excitation, with noise,
+is in test_identify_recovery.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cablesim
+from cablesim import CableRobot, load_robot
+from cablesim.identification.dynamics import DEFAULT_CUTOFF_HZ, SAMPLES_PER_CUTOFF, prepare
+from cablesim.parameters import RHO7, RHO10, about_reference_point, is_physical
+
+RATE_HZ = 500.0
+DURATION_S = 20.0
+FREQUENCIES_HZ = np.array([0.1, 0.2, 0.3, 0.5])
+# A platform with products of inertia, its centre of mass off the anchors' reference point.
+PLATFORM7 = np.array([15.0, 1.3, 0.8, 1.9, 0.05, -0.04, 0.03])
+CENTER = np.array([0.03, -0.02, 0.06])
+
+
+def multisine(rng, amplitude=(0.05, 0.05, 0.05, 0.06, 0.06, 0.06), rotate=True):
+    """(t, q, q̇, q̈): sums of sines about the pose [0, 0, 1, 0, 0, 0]."""
+    t = np.arange(0.0, DURATION_S, 1.0 / RATE_HZ)
+    w = 2 * np.pi * FREQUENCIES_HZ
+    gains = rng.normal(size=(6, w.size)) * np.array(amplitude)[:, None] / 2
+    phases = rng.uniform(0, 2 * np.pi, (6, w.size))
+    if not rotate:
+        gains[3:] = 0.0
+    arg = w[None, None, :] * t[:, None, None] + phases[None]
+    q = np.sum(gains * np.sin(arg), axis=2) + np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    qd = np.sum(gains * w * np.cos(arg), axis=2)
+    qdd = -np.sum(gains * w**2 * np.sin(arg), axis=2)
+    return t, q, qd, qdd
+
+
+def assert_within(actual, desired, bound) -> None:
+    """|actual − desired| ≤ bound entry by entry (bound an array), with the offenders shown."""
+    error = np.abs(np.asarray(actual) - np.asarray(desired))
+    bad = ~(error <= bound)
+    limits = np.broadcast_to(bound, error.shape)
+    assert not np.any(bad), f"entries {np.flatnonzero(bad).tolist()}: errors {error[bad]} > {limits[bad]}"
+
+
+def offset_robot() -> CableRobot:
+    default = load_robot()
+    return CableRobot(default.platform_anchors + CENTER, default.base_anchors,
+                      about_reference_point(PLATFORM7, CENTER), tension_max=1000.0)
+
+
+@pytest.fixture(scope="module")
+def run():
+    robot = offset_robot()
+    t, q, qd, qdd = multisine(np.random.default_rng(3))
+    return robot, t, q, robot.inverse_dynamics(q, qd, qdd)
+
+
+@pytest.mark.parametrize("method", ["ols", "wls", "physical"])
+def test_noiseless_run_gives_back_the_platform(run, method):
+    robot, t, q, u = run
+    result = cablesim.identify(robot, t, q, u, model="rho10", method=method)
+    assert result.names == RHO10.names and result.model == "rho10" and result.method == method
+    assert result.rank == 10 and np.all(result.identifiable) and result.base_parameters == []
+    scales = np.array([15.0, 7.5, 7.5, 7.5] + [2.0] * 6)  # m, m·r, largest moment
+    assert_within(result.params, robot.params, 2e-6 * scales)
+    assert np.all(result.std < 1e-5 * scales)
+    assert np.all(result.residual_rms < 1e-5 * result.wrench_rms)
+    assert 1 < result.condition_number < 1e4
+
+
+def test_seven_parameters_are_the_centre_of_mass_view(run):
+    """rho7 on the same run fits a platform posed at its reference point: with the centre of
+    mass 7 cm off it, the residual is far above the 10-parameter fit's."""
+    robot, t, q, u = run
+    seven = cablesim.identify(robot, t, q, u, model="rho7", method="wls")
+    ten = cablesim.identify(robot, t, q, u, model="rho10", method="wls")
+    assert seven.names == RHO7.names and seven.params.shape == (7,)
+    assert np.all(seven.residual_rms[3:] > 100 * ten.residual_rms[3:])
+    # ... and on a platform whose centre of mass is its reference point, rho7 is exact
+    centred = CableRobot(robot.platform_anchors - CENTER, robot.base_anchors, PLATFORM7)
+    t, q, qd, qdd = multisine(np.random.default_rng(4))
+    result = cablesim.identify(centred, t, q, centred.inverse_dynamics(q, qd, qdd), model="rho7")
+    assert_within(result.params, PLATFORM7, 2e-6 * np.array([15.0] + [2.0] * 6))
+
+
+def test_motion_without_rotation_cannot_tell_the_inertia(run):
+    """Translations alone excite m and, through the moment of the weight and of the
+    platform's own acceleration about O, the first moments, but never the inertia: those
+    six are NaN, not noise, and the base parameters say what was identified."""
+    robot = run[0]
+    t, q, qd, qdd = multisine(np.random.default_rng(5), rotate=False)
+    result = cablesim.identify(robot, t, q, robot.inverse_dynamics(q, qd, qdd), model="rho10")
+    assert result.rank == 4
+    np.testing.assert_array_equal(result.identifiable, [True] * 4 + [False] * 6)
+    assert np.all(np.isnan(result.params[4:])) and np.all(np.isfinite(result.params[:4]))
+    assert_within(result.params[:4], robot.params[:4], 2e-6 * np.array([15.0, 7.5, 7.5, 7.5]))
+    assert [b["combination"] for b in result.base_parameters] == ["m", "mcx", "mcy", "mcz"]
+    summary = result.summary()
+    assert summary["params"][4:] == [None] * 6 and summary["rank"] == 4
+
+
+def test_physical_method_keeps_the_platform_consistent():
+    """The default robot's flat platform (Izz = Ixx + Iyy: on the boundary J ⪰ 0) from a
+    run with 2 N of tension noise: this WLS estimate breaks the triangle inequality, the
+    physical one does not, at a small cost in residual, and stays within the noise."""
+    robot = load_robot()
+    rng = np.random.default_rng(24)
+    t, q, qd, qdd = multisine(rng)
+    u = robot.inverse_dynamics(q, qd, qdd) + rng.normal(0, 2.0, (t.size, 6))
+    wls = cablesim.identify(robot, t, q, u, model="rho7", method="wls")
+    physical = cablesim.identify(robot, t, q, u, model="rho7", method="physical")
+    assert wls.rank == 7 and physical.rank == 7
+    assert not is_physical(wls.params)
+    assert is_physical(physical.params, tolerance=1e-9)
+    moments = np.linalg.eigvalsh(RHO7.inertia(physical.params))
+    assert moments[2] <= moments[0] + moments[1] + 1e-9
+    cost = [np.sum((r.residual_rms / wls.weights) ** 2) for r in (wls, physical)]
+    assert cost[0] <= cost[1] < 1.01 * cost[0]
+    assert_within(physical.params, robot.params, 4 * wls.std)
+
+
+def test_lengths_instead_of_poses(run):
+    """Encoder lengths through forward kinematics give the same platform."""
+    robot, t, q, u = run
+    result = cablesim.identify(robot, t, None, u, lengths=robot.cable_lengths(q))
+    np.testing.assert_allclose(result.params, robot.params, rtol=0, atol=1e-4)
+
+
+def test_prediction_and_cross_validation(run):
+    robot, t, q, u = run
+    result = cablesim.identify(robot, t, q, u)
+    t2, q2, qd2, qdd2 = multisine(np.random.default_rng(7))
+    u2 = robot.inverse_dynamics(q2, qd2, qdd2)
+    predicted = result.predict(t2, q2)
+    assert predicted.shape == (t2.size, 6)
+    middle = slice(int(RATE_HZ), -int(RATE_HZ))
+    measured = np.einsum("kij,kj->ki", robot.structure_matrix(q2), u2)
+    np.testing.assert_allclose(predicted[middle], measured[middle], rtol=0, atol=1e-4)
+    check = result.validate(t2, q2, u2)
+    assert np.all(np.array(check["relative_residual"]) < 1e-5)
+    # a validation run from another platform shows in the residual
+    other = CableRobot(robot.platform_anchors, robot.base_anchors, 1.2 * robot.params)
+    worse = result.validate(t2, q2, other.inverse_dynamics(q2, qd2, qdd2))
+    assert np.all(np.array(worse["relative_residual"])[:3] > 0.1)
+
+
+def test_preparation_filters_both_sides_alike():
+    """Poses and tensions through one filter: a tension made of the pose itself stays so."""
+    robot = load_robot()
+    t, q, _, _ = multisine(np.random.default_rng(8))
+    noise = np.random.default_rng(9).normal(0, 1e-3, q.shape)
+    samples = prepare(robot, t, q + noise, q + noise, cutoff_hz=DEFAULT_CUTOFF_HZ)
+    np.testing.assert_allclose(samples.tensions, samples.q, rtol=0, atol=1e-12)
+    kept = np.searchsorted(t, samples.t)
+    assert np.max(np.abs(samples.q - q[kept])) < 0.3 * np.max(np.abs(noise))
+    rate = 1.0 / np.median(np.diff(samples.t))
+    assert rate == pytest.approx(SAMPLES_PER_CUTOFF * DEFAULT_CUTOFF_HZ)
+    assert samples.t[0] >= t[0] + 1.0 - 1e-9 and samples.t[-1] <= t[-1] - 1.0 + 1e-9
+
+
+def test_bad_input_is_named(run):
+    robot, t, q, u = run
+    cases = [
+        (dict(model="rho9"), "model must be one of rho7, rho10"),
+        (dict(method="ml"), "method must be one of ols, wls, physical"),
+        (dict(cutoff_hz=300.0), r"cutoff_hz must be positive and below the Nyquist frequency 250 Hz"),
+        (dict(q=q[:, :5]), r"q must have shape \(10000, 6\)"),
+        (dict(tensions=u[:, :5]), r"tensions must have shape \(10000, 6\)"),
+        (dict(times=np.r_[t[:5000], t[5000:] + 0.01]), "times must be uniformly sampled"),
+        (dict(times=t[::-1]), "times must increase"),
+        (dict(q=None), "give the poses q or the cable lengths"),
+        (dict(lengths=robot.cable_lengths(q)), "give the poses q or the cable lengths"),
+    ]
+    for override, message in cases:
+        arguments = dict(robot=robot, times=t, q=q, tensions=u) | override
+        with pytest.raises(ValueError, match=message):
+            cablesim.identify(**arguments)
+    with pytest.raises(ValueError, match="too short for a filter"):
+        cablesim.identify(robot, t[:600], q[:600], u[:600])
