@@ -123,3 +123,54 @@ def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, tit
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle(title)
     return _save(fig, path)
+
+
+WRENCH_LABELS = ("f_x (N)", "f_y (N)", "f_z (N)", "τ_θ1 (N·m)", "τ_θ2 (N·m)", "τ_θ3 (N·m)")
+
+
+def measured_and_predicted_wrench(times: np.ndarray, measured: np.ndarray, predicted: np.ndarray,
+                                  path: Path, title: str) -> Path:
+    """Each generalised wrench component measured (K u) against the identified model's
+    prediction (Y ρ), with the residual below on the same scale."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(6, 1, figsize=(10, 11), sharex=True)
+    for k, ax in enumerate(axes):
+        ax.plot(times, measured[:, k], color="k", lw=1.6, label="measured K u")
+        ax.plot(times, predicted[:, k], color="tab:orange", lw=1.0, ls="--", label="predicted Y ρ")
+        residual = predicted[:, k] - measured[:, k]
+        ax.plot(times, residual + measured[:, k].min() - np.ptp(residual) - 0.05 * np.ptp(measured[:, k]),
+                color="tab:red", lw=0.8, label="residual (offset below)")
+        rms = float(np.sqrt(np.mean(residual**2)))
+        ax.set_ylabel(WRENCH_LABELS[k], fontsize=8)
+        ax.set_title(f"rms residual {rms:.3g} of rms {float(np.sqrt(np.mean(measured[:, k] ** 2))):.3g}",
+                     fontsize=8, loc="right")
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=8)
+    axes[0].legend(fontsize=8, ncol=3, loc="upper left")
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def identified_parameters(names: Sequence[str], params: np.ndarray, std: np.ndarray,
+                          nominal: np.ndarray, scales: np.ndarray, path: Path, title: str) -> Path:
+    """How far each identified parameter is from the robot file's, with its ±2σ bar, in
+    percent of the parameter's physical scale; parameters the data could not identify are
+    marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    x = np.arange(len(names))
+    known = np.isfinite(params)
+    ax.axhline(0.0, color="k", lw=1.5, label="robot file")
+    ax.errorbar(x[known], 100 * (params - nominal)[known] / scales[known],
+                yerr=200 * std[known] / scales[known], fmt="o", color="tab:blue", capsize=4,
+                label="identified ± 2σ")
+    for k in np.flatnonzero(~known):
+        ax.annotate("not identifiable", (x[k], 0.0), textcoords="offset points", xytext=(0, 8),
+                    ha="center", fontsize=8, color="tab:red", rotation=90)
+    ax.set_xticks(x, names)
+    ax.set(ylabel="identified − robot file (% of scale)",
+           title=f"{title}\nscales: the mass, mass × platform radius, largest principal moment")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)

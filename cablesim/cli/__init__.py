@@ -14,9 +14,19 @@ import sys
 from collections.abc import Sequence
 
 from cablesim import __version__
-from cablesim.cli import check, common, import_caspr, reproduce, robots, show, simulate, workspace
+from cablesim.cli import (
+    check,
+    common,
+    identify,
+    import_caspr,
+    reproduce,
+    robots,
+    show,
+    simulate,
+    workspace,
+)
 
-COMMANDS = (reproduce, simulate, workspace, show, check, robots, import_caspr)
+COMMANDS = (reproduce, simulate, workspace, show, identify, check, robots, import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -34,6 +44,8 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
         "  cablesim show --robot suspended8 --pose 0.2,0,1.5,0,0,10 --out view\n"
+        "  cablesim simulate --controller inverse-dynamics --record run.csv --out run3\n"
+        "  cablesim identify --data run3/run.csv --out ident\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
         "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"

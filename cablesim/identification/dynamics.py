@@ -150,18 +150,25 @@ class IdentificationResult:
         y = self.robot.regressor(smooth, qd, qdd, model=self.model)
         return y @ self.solution
 
+    def wrenches(self, times: ArrayLike, q: ArrayLike | None, tensions: ArrayLike, *,
+                 lengths: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, measured, predicted) of a run, after the filtering and decimation of
+        identification: the sample times (M,), the measured generalised wrench K(q) u
+        (M, 6) and the one the identified platform needs, Y(q, q̇, q̈) ρ (M, 6)."""
+        samples = prepare(self.robot, times, q, tensions, cutoff_hz=self.cutoff_hz, lengths=lengths)
+        y = self.robot.regressor(samples.q, samples.qd, samples.qdd, model=self.model)
+        return samples.t, samples.wrench, y @ self.solution
+
     def validate(self, times: ArrayLike, q: ArrayLike | None, tensions: ArrayLike, *,
                  lengths: ArrayLike | None = None) -> dict[str, Any]:
         """Cross-validation on another run: the RMS per degree of freedom of the predicted
-        against the measured wrench, after the same filtering and decimation."""
-        samples = prepare(self.robot, times, q, tensions, cutoff_hz=self.cutoff_hz, lengths=lengths)
-        predicted = self.robot.regressor(samples.q, samples.qd, samples.qdd, model=self.model) @ self.solution
-        residual = predicted - samples.wrench
-        rms = np.sqrt(np.mean(residual**2, axis=0))
-        measured = np.sqrt(np.mean(samples.wrench**2, axis=0))
-        return {"residual_rms": rms.tolist(), "wrench_rms": measured.tolist(),
-                "relative_residual": (rms / np.where(measured > 0, measured, 1.0)).tolist(),
-                "samples": int(samples.t.size)}
+        against the measured wrench (N, N·m), and relative to the measured wrench's RMS."""
+        t, measured, predicted = self.wrenches(times, q, tensions, lengths=lengths)
+        rms = np.sqrt(np.mean((predicted - measured) ** 2, axis=0))
+        scale = np.sqrt(np.mean(measured**2, axis=0))
+        return {"residual_rms": rms.tolist(), "wrench_rms": scale.tolist(),
+                "relative_residual": (rms / np.where(scale > 0, scale, 1.0)).tolist(),
+                "samples": int(t.size)}
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready (NaN as None)."""
@@ -301,7 +308,7 @@ def parameter_scales(robot: CableRobot, model: ParameterModel) -> np.ndarray:
     return scales
 
 
-def _nominal(robot: CableRobot, model: ParameterModel) -> np.ndarray:
+def nominal_params(robot: CableRobot, model: ParameterModel) -> np.ndarray:
     """The robot's own platform in ``model``: what a combination the data cannot identify
     keeps (a 7-parameter view of an offset platform drops its centre of mass)."""
     central, center = about_center_of_mass(robot.params)
@@ -454,7 +461,7 @@ def identify(
         raise ValueError(f"{regressor.shape[0]} samples give fewer equations than the {target.size} "
                          "parameters")
     scales = parameter_scales(robot, target)
-    prior = _nominal(robot, target)
+    prior = nominal_params(robot, target)
     w, y = regressor.reshape(-1, target.size), samples.wrench.reshape(-1)
     solve = _solve(w, y, scales, prior)
     weights = np.ones(6)

@@ -1,0 +1,185 @@
+"""`cablesim identify`: the platform's dynamic parameters from a recorded run (a data file)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablesim import datafile, plots
+from cablesim.cli import common
+from cablesim.identification.dynamics import (
+    DEFAULT_CUTOFF_HZ,
+    METHODS,
+    IdentificationResult,
+    identify,
+    nominal_params,
+    parameter_scales,
+)
+from cablesim.output import atomic_directory, check_target
+from cablesim.parameters import MODELS, about_center_of_mass
+
+DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "identify", help="the platform's mass, centre of mass and inertia from a recorded run",
+        description="Identify the platform's dynamic parameters from a data file of poses (or "
+        "cable lengths) and tensions (docs/data-files.md), e.g. one `simulate --record` wrote. "
+        "Writes summary.json, the identified robot as a robot file, and figures of the "
+        "measured against the predicted wrench.")
+    common.add_robot_option(p)
+    p.add_argument("--data", required=True, metavar="FILE.csv",
+                   help="the run to identify from: t, tensions u1 … un and the pose or lengths l1 … ln")
+    p.add_argument("--validate", default=None, metavar="FILE2.csv",
+                   help="a second run to cross-validate on: the wrench it predicts against the measured")
+    p.add_argument("--model", choices=list(MODELS), default="rho10",
+                   help="rho10: mass, first moments (the centre of mass) and inertia about the robot's "
+                   "reference point; rho7: mass and inertia, the pose at the centre of mass "
+                   "(default: %(default)s)")
+    p.add_argument("--method", choices=METHODS, default="wls",
+                   help="ols, wls (each degree of freedom weighted by its residual) or physical "
+                   "(wls over physically consistent platforms) (default: %(default)s)")
+    p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF_HZ, metavar="HZ",
+                   help="cut-off of the zero-phase low-pass filter on poses and tensions "
+                   "(default: %(default)s Hz)")
+    common.add_out_option(p)
+    p.set_defaults(run=run)
+
+
+def _read(path: str, n_cables: int) -> dict[str, Any]:
+    """A data file as identify's arguments times, tensions and q (the poses, if the file
+    has them) or lengths."""
+    data = datafile.read_run(path, n_cables=n_cables, require=("tensions",))
+    if data.poses is None and data.lengths is None:
+        raise datafile.DataFileError(path, "has neither poses (x … theta3) nor lengths (l1 … ln): "
+                                     "identification needs one of them")
+    motion = {"q": data.poses} if data.poses is not None else {"q": None, "lengths": data.lengths}
+    return {"times": data.t, "tensions": data.tensions, **motion}
+
+
+def _named(names: tuple[str, ...], values: np.ndarray) -> dict[str, float | None]:
+    return {n: (float(v) if math.isfinite(v) else None) for n, v in zip(names, values, strict=True)}
+
+
+def robot_file(cfg, result: IdentificationResult, source: str) -> str:
+    """The identified robot as a robot file: the identified platform (the robot file's value
+    where the data could not identify one), the rest of the robot as it was."""
+    robot = cfg.robot
+    params = result.identified_params(nominal_params(robot, result.parameter_model))
+    central, center = about_center_of_mass(params)
+    lines = [
+        f"# The robot {robot.name!r} with the platform identified from {source}",
+        f"# (cablesim identify, model {result.model}, method {result.method}).",
+        *[f"# {n} was not identifiable from the run: the robot file's value is kept."
+          for n, ok in zip(result.names, result.identifiable, strict=True) if not ok],
+        f"name = {_toml(robot.name + '-identified')}",
+        f"gravity = {_toml(robot.gravity)}",
+        "",
+        "[platform]                          # identified; inertia about the centre of mass",
+        f"mass = {_toml(central[0])}",
+        "inertia = { " + ", ".join(f"{k} = {_toml(v)}" for k, v in zip(
+            ("xx", "yy", "zz", "xy", "xz", "yz"), central[1:], strict=True)) + " }",
+    ]
+    if result.parameter_model.first_moment_index is not None:
+        lines.append(f"center_of_mass = {_toml(center)}")
+    lines += ["", "[tensions]", f"min = {_toml(robot.tension_min)}", f"max = {_toml(robot.tension_max)}",
+              f"method = {_toml(robot.tension_method)}", "", "[trajectory]"]
+    lines += [f"{k} = {_toml(v)}" for k, v in cfg.trajectory.describe().items()]
+    for i in range(robot.n_cables):
+        lines += ["", f"[[cables]]                          # {i + 1}",
+                  f"platform_anchor = {_toml(robot.platform_anchors[i])}",
+                  f"base_anchor = {_toml(robot.base_anchors[i])}"]
+        if robot.pulley_radii[i] > 0:
+            lines += [f"pulley_radius = {_toml(robot.pulley_radii[i])}",
+                      f"pulley_axis = {_toml(robot.pulley_axes[i])}"]
+    return "\n".join(lines) + "\n"
+
+
+def _toml(value: Any) -> str:
+    """A TOML value: strings, numbers (inf included), lists of numbers."""
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, np.ndarray | list | tuple):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    number = float(value)
+    return "inf" if number == math.inf else repr(number)
+
+
+def run(args: argparse.Namespace) -> int:
+    files = [args.data] + ([args.validate] if args.validate else [])
+    check_target(args.out, files)  # first: a --out that holds the data is refused as that
+    cfg, inputs = common.load_robot(args)
+    robot = cfg.robot
+    data = _read(args.data, robot.n_cables)
+    result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
+    validation = other = None
+    if args.validate:
+        other = _read(args.validate, robot.n_cables)
+        validation = result.validate(**other)
+    names = result.names
+    summary: dict[str, Any] = {
+        "model": result.model,
+        "method": result.method,
+        "params": _named(names, result.params),
+        "std": _named(names, result.std),
+        "relative_std": _named(names, result.relative_std),
+        "condition_number": result.condition_number if math.isfinite(result.condition_number) else None,
+        "residual_rms": _named(DEGREES_OF_FREEDOM, result.residual_rms),
+        "wrench_rms": _named(DEGREES_OF_FREEDOM, result.wrench_rms),
+        "identifiable": dict(zip(names, result.identifiable.tolist(), strict=True)),
+        "rank": result.rank,
+        "base_parameters": result.base_parameters,
+        "cutoff_hz": result.cutoff_hz,
+        "samples": result.samples,
+        "data": str(args.data),
+        "robot_params": _named(names, nominal_params(robot, result.parameter_model)),
+    }
+    if validation is not None:
+        summary["cross_validation"] = {
+            "data": str(args.validate),
+            "residual_rms": _named(DEGREES_OF_FREEDOM, np.array(validation["residual_rms"])),
+            "relative_residual": _named(DEGREES_OF_FREEDOM, np.array(validation["relative_residual"])),
+            "samples": validation["samples"],
+        }
+    provenance = common.provenance(args, cfg, data=str(args.data), validate=args.validate)
+    with atomic_directory(args.out, provenance, inputs + files) as out:
+        title = f"{robot.name}: {result.model}, {result.method}"
+        figures = [plots.measured_and_predicted_wrench(
+            *result.wrenches(**data), out / "wrench.png",
+            f"{title}, identification run {Path(args.data).name}")]
+        if other is not None:
+            figures.append(plots.measured_and_predicted_wrench(
+                *result.wrenches(**other), out / "validation.png",
+                f"{title}, validation run {Path(args.validate).name}"))
+        figures.append(plots.identified_parameters(
+            names, result.params, result.std, nominal_params(robot, result.parameter_model),
+            parameter_scales(robot, result.parameter_model), out / "parameters.png", title))
+        identified = out / f"{robot.name}-identified.toml"
+        identified.write_text(robot_file(cfg, result, Path(args.data).name), encoding="utf-8")
+        common.write_json(out / "summary.json", {"provenance": provenance} | summary
+                          | {"robot_file": identified.name, "figures": [f.name for f in figures]})
+    print(_table(result))
+    if validation is not None:
+        relative = ", ".join(f"{d} {100 * r:.2g} %" for d, r in zip(
+            DEGREES_OF_FREEDOM, validation["relative_residual"], strict=True))
+        print(f"cross-validation on {args.validate}: residual / rms wrench {relative}")
+    written = [identified.name, "summary.json"] + [f.name for f in figures]
+    print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
+    return 0
+
+
+def _table(result: IdentificationResult) -> str:
+    rows = [f"{'parameter':<10} {'value':>14} {'std':>12} {'rel. std':>9}", "-" * 48]
+    for name, value, std, relative in zip(result.names, result.params, result.std, result.relative_std,
+                                          strict=True):
+        shown = f"{value:>14.6g}" if math.isfinite(value) else f"{'not identified':>14}"
+        share = f"{100 * relative:>8.2g}%" if math.isfinite(relative) else f"{'-':>9}"
+        rows.append(f"{name:<10} {shown} {std:>12.3g} {share}")
+    rows.append(f"rank {result.rank} of {len(result.names)}, condition number {result.condition_number:.4g}, "
+                f"{result.samples} samples after decimation")
+    return "\n".join(rows)

@@ -1,0 +1,115 @@
+"""`cablesim identify`: data file in, summary, identified robot file and figures out."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from test_identification import CENTER, PLATFORM7, multisine
+
+from cablesim import config, datafile
+from cablesim.cli import main
+from cablesim.parameters import RHO10, about_reference_point
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def offset_robot_file(tmp_path):
+    """The default robot carrying PLATFORM7 with its centre of mass at CENTER (robot file)."""
+    text = config.builtin_text("default").replace("center_of_mass = [0.0, 0.0, 0.0]",
+                                                  f"center_of_mass = {CENTER.tolist()}")
+    text = "\n".join(line for line in text.splitlines() if not line.startswith("gamma_inv"))
+    for key, value in zip(("mass = 15.0", "xx = 1.25, yy = 0.75, zz = 2.0, xy = 0.0, xz = 0.0, yz = 0.0"),
+                          ("mass = 15.0", "xx = 1.3, yy = 0.8, zz = 1.9, xy = 0.05, xz = -0.04, yz = 0.03"),
+                          strict=True):
+        text = text.replace(key, value, 1)
+    path = tmp_path / "offset.toml"
+    path.write_text(text)
+    return path
+
+
+def recorded(tmp_path, robot, seed: int, name: str, lengths: bool = False):
+    t, q, qd, qdd = multisine(np.random.default_rng(seed))
+    u = robot.inverse_dynamics(q, qd, qdd)
+    run = datafile.record(t, poses=None if lengths else q, tensions=u,
+                          lengths=robot.cable_lengths(q) if lengths else None,
+                          noise={"tensions": 0.5}, seed=seed)
+    return datafile.write_run(tmp_path / name, run)
+
+
+@pytest.fixture(scope="module")
+def identified(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("identify")
+    robot_file = offset_robot_file(tmp_path)
+    robot = config.load(robot_file).robot
+    data = recorded(tmp_path, robot, 1, "run.csv")
+    check = recorded(tmp_path, robot, 2, "check.csv", lengths=True)
+    out = tmp_path / "ident"
+    code = main(["identify", "--robot", str(robot_file), "--data", str(data), "--validate", str(check),
+                 "--out", str(out)])
+    return code, robot, out
+
+
+def test_summary_holds_the_estimate_and_the_cross_validation(identified, capsys):
+    code, robot, out = identified
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("params", "std", "relative_std", "condition_number", "residual_rms", "method", "model",
+                "cross_validation", "rank", "base_parameters", "identifiable"):
+        assert key in summary, key
+    assert summary["model"] == "rho10" and summary["method"] == "wls"
+    assert list(summary["params"]) == list(RHO10.names)
+    error = np.array(list(summary["params"].values())) - robot.params
+    std = np.array(list(summary["std"].values()))
+    assert np.all(np.abs(error) < 5 * std)
+    assert summary["rank"] == 10 and summary["base_parameters"] == []
+    assert list(summary["cross_validation"]["relative_residual"]) == ["x", "y", "z", "theta1", "theta2",
+                                                                      "theta3"]
+    # a new run is predicted as well as the run identified from: to its noise
+    validation = np.array(list(summary["cross_validation"]["residual_rms"].values()))
+    assert np.all(validation < 1.5 * np.array(list(summary["residual_rms"].values())))
+    assert summary["cross_validation"]["relative_residual"]["z"] < 1e-3
+    for name in summary["figures"]:
+        assert (out / name).read_bytes()[:8] == PNG_SIGNATURE
+    assert set(summary["figures"]) == {"wrench.png", "validation.png", "parameters.png"}
+
+
+def test_identified_robot_file_loads_as_the_identified_platform(identified):
+    _, robot, out = identified
+    summary = json.loads((out / "summary.json").read_text())
+    cfg = config.load(out / summary["robot_file"])
+    assert cfg.robot.model is RHO10
+    np.testing.assert_allclose(cfg.robot.params, list(summary["params"].values()), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(cfg.robot.center_of_mass, CENTER, atol=2e-3)
+    np.testing.assert_array_equal(cfg.robot.base_anchors, robot.base_anchors)
+    assert cfg.trajectory == config.load(None).trajectory
+
+
+def test_unidentifiable_parameters_keep_the_robot_files_values(tmp_path, capsys):
+    """A run without rotation: the inertia stays the robot file's, and says so."""
+    robot_file = offset_robot_file(tmp_path)
+    robot = config.load(robot_file).robot
+    t, q, qd, qdd = multisine(np.random.default_rng(3), rotate=False)
+    run = datafile.record(t, q, robot.inverse_dynamics(q, qd, qdd))
+    data = datafile.write_run(tmp_path / "flat.csv", run)
+    out = tmp_path / "ident"
+    assert main(["identify", "--robot", str(robot_file), "--data", str(data), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert printed.count("not identified") == 6 and "rank 4 of 10" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["params"]["Ixx"] is None and summary["identifiable"]["Ixx"] is False
+    text = (out / summary["robot_file"]).read_text()
+    assert "# Ixx was not identifiable from the run: the robot file's value is kept." in text
+    np.testing.assert_allclose(config.load(out / summary["robot_file"]).robot.params,
+                               about_reference_point(PLATFORM7, CENTER), rtol=1e-6, atol=1e-6)
+
+
+def test_bad_data_and_outputs_are_refused(tmp_path, capsys):
+    data = tmp_path / "run.csv"
+    data.write_text("t,x,y,z,theta1,theta2,theta3\n0,0,0,1,0,0,0\n0.01,0,0,1,0,0,0\n")
+    assert main(["identify", "--data", str(data), "--out", str(tmp_path / "a")]) == 2
+    assert "has no tensions columns" in capsys.readouterr().err
+    assert main(["identify", "--data", str(data), "--out", str(tmp_path)]) == 2
+    assert "it holds" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists()
