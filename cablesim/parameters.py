@@ -31,10 +31,11 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim.generated import dynamics, dynamics_rho10
+from cablesim.generated import dynamics, dynamics_rho10, newton_euler, newton_euler_rho10
 from cablesim.generated import parameters as _layout
 
-_MODULES = {"dynamics": dynamics, "dynamics_rho10": dynamics_rho10}
+_MODULES = {"dynamics": dynamics, "dynamics_rho10": dynamics_rho10, "newton_euler": newton_euler,
+            "newton_euler_rho10": newton_euler_rho10}
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,8 @@ class ParameterModel:
     mass_index: int
     first_moment_index: tuple[int, int, int] | None
     inertia_index: tuple[tuple[int, ...], ...]
-    kernels: ModuleType
+    kernels: ModuleType  # of the generalised form
+    newton_euler_kernels: ModuleType  # of the Newton-Euler form
 
     @property
     def size(self) -> int:
@@ -122,6 +124,7 @@ MODELS = {
         first_moment_index=_layout.FIRST_MOMENT[name],
         inertia_index=_layout.INERTIA[name],
         kernels=_MODULES[_layout.MODULES[name]],
+        newton_euler_kernels=_MODULES[_layout.NEWTON_EULER_MODULES[name]],
     )
     for name in _layout.MODELS
 }

@@ -320,6 +320,25 @@ class CableRobot:
         q, qd = self._states(q=q, qd=qd)
         return self._kernel("mechanical_energy", q)(q, qd, self._params(params, q), self.gravity)
 
+    def newton_euler_wrench(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None
+                            ) -> np.ndarray:
+        """The wrench the cables must apply, in the coordinates of K_NE (world-frame force,
+        body-frame moment about the reference point): M_NE q̈ + c_NE + g_NE for a motion,
+        the weight g_NE alone without q̇ and q̈ (defined at every orientation): (6,) or (N, 6)."""
+        (q,) = self._states(q=q)
+        kernels = self.model.newton_euler_kernels
+        batched = q.ndim == 2
+        gravity = (kernels.gravity_vector_batch if batched else kernels.gravity_vector)(
+            q, self.params, self.gravity)
+        if qd is None or qdd is None:
+            if qd is not None or qdd is not None:
+                raise ValueError("newton_euler_wrench takes both qd and qdd (a motion) or neither (at rest)")
+            return gravity
+        q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
+        mass = (kernels.mass_matrix_batch if batched else kernels.mass_matrix)(q, self.params)
+        coriolis = (kernels.coriolis_vector_batch if batched else kernels.coriolis_vector)(q, qd, self.params)
+        return np.einsum("...ij,...j->...i", mass, qdd) + coriolis + gravity
+
     def forward_dynamics(
         self, q: ArrayLike, qd: ArrayLike, tensions: ArrayLike, params: ArrayLike | None = None
     ) -> np.ndarray:

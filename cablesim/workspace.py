@@ -76,7 +76,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablesim import checks, memory
-from cablesim.generated import newton_euler as _ne
 from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
 
@@ -313,7 +312,7 @@ def capacity_margin_batch(
     """
     poses = checks.vector_or_batch("q", q, 6, "one pose per row")
     poses = poses.reshape(-1, 6)
-    required = robot.gravity_vector(poses) if wrench is None else np.broadcast_to(
+    required = robot.newton_euler_wrench(poses) if wrench is None else np.broadcast_to(
         checks.finite_array("wrench", wrench), poses.shape)
     margin = np.full(len(poses), -np.inf)
     usable = np.all(robot.cable_lengths(poses) > 1e-9, axis=-1)
@@ -524,10 +523,7 @@ def trajectory_margins(
         times = np.linspace(0.0, trajectory.duration, count)
     t = np.atleast_1d(checks.finite_array("times", times))
     q, qd, qdd = trajectory.evaluate(t)
-    wrench = None
-    if dynamic:  # M_NE q̈ + c_NE + g: the wrench in the coordinates of K_NE
-        wrench = (np.einsum("kij,kj->ki", _ne.mass_matrix_batch(q, robot.params), qdd)
-                  + _ne.coriolis_vector_batch(q, qd, robot.params) + robot.gravity_vector(q))
+    wrench = robot.newton_euler_wrench(q, qd, qdd) if dynamic else None  # in K_NE's coordinates
     margin = capacity_margin_batch(robot, q, wrench_min, wrench_max, wrench=wrench)
     return TrajectoryMargins(t, q, margin)
 
@@ -544,8 +540,7 @@ def require_feasible_path(robot: CableRobot, trajectory: Trajectory, duration: f
         return
     k = int(np.argmax(~check.feasible))
     q, qd, qdd = trajectory.evaluate(check.times[k])
-    wrench = (_ne.mass_matrix(q, robot.params) @ qdd + _ne.coriolis_vector(q, qd, robot.params)
-              + robot.gravity_vector(q))
+    wrench = robot.newton_euler_wrench(q, qd, qdd)
     from cablesim.tensions import distribute_tensions  # the nearest admissible tensions
 
     nearest = distribute_tensions(robot.newton_euler_structure_matrix(q), wrench, robot.tension_min,

@@ -132,10 +132,25 @@ GENERALISED = [
 # The 10-parameter model: K is the structure matrix of `dynamics` (anchors relative to O).
 RIGID_BODY_10 = _rigid_body_functions(model.RIGID_BODIES["rho10"], PLATFORM_PARAMS_10)
 
+def _newton_euler_gravity(body: model.RigidBody, params: Argument) -> Function:
+    return Function("gravity_vector", "Gravity vector of the Newton-Euler form: the weight as world-frame "
+                    "force and its body-frame moment about the reference point, on the left.",
+                    (POSE, params, GRAVITY), body.newton_euler_gravity_vector)
+
+
 NEWTON_EULER = [
     _structure("structure_matrix", model.newton_euler, "Newton-Euler (body-frame moment)"),
     _pulley_structure("newton_euler", "Newton-Euler (body-frame moment)"),
     *_dynamics_functions(model.newton_euler, "Newton-Euler (not symmetric)"),
+    _newton_euler_gravity(model.RIGID_BODIES["rho7"], PLATFORM_PARAMS),
+]
+_TEN = model.RIGID_BODIES["rho10"]
+NEWTON_EULER_10 = [
+    Function("mass_matrix", "Mass matrix M_NE(q, ρ₁₀) of the Newton-Euler form (not symmetric).",
+             (POSE, PLATFORM_PARAMS_10), _TEN.newton_euler_mass_matrix),
+    Function("coriolis_vector", "Coriolis and centrifugal vector c_NE(q, q̇, ρ₁₀) of the Newton-Euler form.",
+             (POSE, VELOCITY, PLATFORM_PARAMS_10), _TEN.newton_euler_coriolis_vector),
+    _newton_euler_gravity(_TEN, PLATFORM_PARAMS_10),
 ]
 
 # Module name -> (docstring, functions): generated/<module>.py, and a section of the C library.
@@ -155,9 +170,15 @@ MODULES = {
         "anchors relative to O), M q̈ + c + g = K u with K of `dynamics`, and its regressors.",
         RIGID_BODY_10,
     ),
+    "newton_euler_rho10": (
+        "The Newton-Euler form of the 10-parameter model (world-frame force, body-frame moment about "
+        "O); blkdiag(I3, Pᵀ) times it gives `dynamics_rho10`. K_NE is that of `newton_euler`.",
+        NEWTON_EULER_10,
+    ),
 }
-# Parameter model -> the module of its kernels; generated/parameters.py describes each.
-PARAMETER_MODULES = {"rho7": "dynamics", "rho10": "dynamics_rho10"}
+# Parameter model -> the modules of its kernels (generalised, Newton-Euler form);
+# generated/parameters.py describes each.
+PARAMETER_MODULES = {"rho7": ("dynamics", "newton_euler"), "rho10": ("dynamics_rho10", "newton_euler_rho10")}
 PARAMETERS_DOC = ("The platform parameter models of the generated dynamics: size, names, units and "
                   "where mass, first moment and inertia sit in ρ.")
 PACKAGE_DOC = "Generated dynamics of cablesim (the `generated/` folder, installed as cablesim.generated)."
@@ -168,12 +189,13 @@ C_DIR = "c"
 def parameter_layouts() -> list[dict]:
     """What generated/parameters.py says of each model, read off the derivation's symbols."""
     layouts = []
-    for name, module in PARAMETER_MODULES.items():
+    for name, (module, newton_euler) in PARAMETER_MODULES.items():
         p = model.RIGID_BODIES[name].parameters
         index = {s: k for k, s in enumerate(p.symbols)}
         first = None if all(h == 0 for h in p.first_moment) else tuple(index[h] for h in p.first_moment)
         layouts.append({
-            "name": name, "module": module, "names": p.names, "units": p.units, "reference": p.reference,
+            "name": name, "module": module, "newton_euler_module": newton_euler, "names": p.names,
+            "units": p.units, "reference": p.reference,
             "mass": index[p.mass], "first_moment": first,
             "inertia": tuple(tuple(index[p.inertia[r, c]] for c in range(3)) for r in range(3)),
         })
@@ -187,7 +209,8 @@ def render_all() -> dict[str, str]:
     files["__init__.py"] = python.render_package(docstring=PACKAGE_DOC)
     layouts = parameter_layouts()
     files["parameters.py"] = python.render_parameters(layouts, docstring=PARAMETERS_DOC)
-    parameters = {layout["module"]: layout["names"] for layout in layouts}
+    parameters = {layout[key]: layout["names"] for layout in layouts
+                  for key in ("module", "newton_euler_module")}
     for name, text in c.render_library(kernels, docstring=C_LIBRARY_DOC, parameters=parameters).items():
         files[f"{C_DIR}/{name}"] = text
     files[vectors.FILE_NAME] = vectors.render({m: fs for m, (_, fs) in MODULES.items()})

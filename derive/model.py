@@ -188,6 +188,11 @@ class RigidBody:
     slotine_li_regressor: sp.Matrix  # Y(q, q̇, q̇_r, q̈_r) ρ = M q̈_r + C q̇_r + g
     kinetic_energy: sp.Expr
     potential_energy: sp.Expr
+    # The Newton-Euler form: world-frame force, body-frame moment about the reference point
+    # (blkdiag(I3, Pᵀ) times it is the generalised form).
+    newton_euler_mass_matrix: sp.Matrix
+    newton_euler_coriolis_vector: sp.Matrix
+    newton_euler_gravity_vector: sp.Matrix
 
 
 def rigid_body(parameters: str) -> RigidBody:
@@ -225,8 +230,8 @@ def rigid_body(parameters: str) -> RigidBody:
                          - euler_rate.T * skew(inertia_o * omega) * euler_rate),
     )
     up = sp.Matrix([0, 0, 1])
-    gravity_vector = _block(sp.Matrix([0, 0, m * gravity]),
-                            gravity * euler_rate.T * h.cross(rotation.T * up))
+    weight_moment = gravity * h.cross(rotation.T * up)  # of the weight about O, body frame
+    gravity_vector = _block(sp.Matrix([0, 0, m * gravity]), euler_rate.T * weight_moment)
     forces = mass_matrix * qdd + coriolis_vector + gravity_vector
     reference_forces = mass_matrix * qdd_ref + coriolis_matrix * qd_ref + gravity_vector
     linear_velocity = qd[:3, 0]
@@ -242,6 +247,10 @@ def rigid_body(parameters: str) -> RigidBody:
                         + linear_velocity.dot(rotation * omega.cross(h))
                         + sp.Rational(1, 2) * omega.dot(inertia_o * omega)),
         potential_energy=gravity * (m * q[2] + (rotation * h)[2]),
+        newton_euler_mass_matrix=_block(sp.Matrix.hstack(m * sp.eye(3), coupling),
+                                        sp.Matrix.hstack(skew(h) * rotation.T, inertia_o * euler_rate)),
+        newton_euler_coriolis_vector=_block(translational, rotational),
+        newton_euler_gravity_vector=_block(sp.Matrix([0, 0, m * gravity]), weight_moment),
     )
 
 

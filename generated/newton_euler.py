@@ -17,6 +17,8 @@ __all__ = [
     "mass_matrix_batch",
     "coriolis_vector",
     "coriolis_vector_batch",
+    "gravity_vector",
+    "gravity_vector_batch",
 ]
 
 
@@ -538,4 +540,52 @@ def coriolis_vector_batch(
     out[:, 3] = _out0
     out[:, 4] = _out1
     out[:, 5] = _out2
+    return out
+
+
+def gravity_vector(
+    q: numpy.ndarray,
+    params: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (6,) array.
+
+    Total ops: 1
+    """
+    out = numpy.zeros((6,))
+    m = float(params[0])
+    out[2] = gravity*m
+    return out
+
+
+def gravity_vector_batch(
+    q: numpy.ndarray,
+    params: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (N, 6) array.
+
+    Total ops: 1
+    """
+    N = q.shape[0]
+    m = params[..., 0]
+    _out0 = gravity*m
+    out = numpy.zeros((N, 6))
+    out[:, 2] = _out0
     return out

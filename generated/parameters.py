@@ -11,6 +11,11 @@ MODULES = {
     "rho7": "dynamics",
     "rho10": "dynamics_rho10",
 }
+# ... and the module of its Newton-Euler form (world-frame force, body-frame moment).
+NEWTON_EULER_MODULES = {
+    "rho7": "newton_euler",
+    "rho10": "newton_euler_rho10",
+}
 NAMES = {
     "rho7": ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"),
     "rho10": ("m", "mcx", "mcy", "mcz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"),

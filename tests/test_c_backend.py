@@ -52,7 +52,7 @@ def numpy_function(module: str, name: str):
 
 def random_params(sample, module: str) -> np.ndarray:
     """A platform in the parameter model whose kernels ``module`` holds."""
-    return sample.params10() if module == "dynamics_rho10" else sample.params()
+    return sample.params10() if module.endswith("_rho10") else sample.params()
 
 
 def random_inputs(sample, module: str, names: tuple[str, ...], n: int, size: int | None) -> dict:

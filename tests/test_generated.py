@@ -21,7 +21,14 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from cablesim.generated import dynamics, dynamics_rho10, kinematics, newton_euler, parameters
+from cablesim.generated import (
+    dynamics,
+    dynamics_rho10,
+    kinematics,
+    newton_euler,
+    newton_euler_rho10,
+    parameters,
+)
 from derive import model
 
 DIGITS = 30
@@ -97,6 +104,14 @@ SPEC = [
     Spec(newton_euler, "structure_matrix", NE.structure_column, GEOMETRY, "columns"),
     Spec(newton_euler, "mass_matrix", NE.mass_matrix, ("q", "params")),
     Spec(newton_euler, "coriolis_vector", NE.coriolis_vector, ("q", "qd", "params")),
+    Spec(newton_euler, "gravity_vector", sp.Matrix([0, 0, model.mass * model.gravity, 0, 0, 0]),
+         ("q", "params", "gravity")),
+    Spec(newton_euler_rho10, "mass_matrix", TEN.newton_euler_mass_matrix, ("q", "params"),
+         parameters="rho10"),
+    Spec(newton_euler_rho10, "coriolis_vector", TEN.newton_euler_coriolis_vector, ("q", "qd", "params"),
+         parameters="rho10"),
+    Spec(newton_euler_rho10, "gravity_vector", TEN.newton_euler_gravity_vector, ("q", "params", "gravity"),
+         parameters="rho10"),
     *[Spec(dynamics_rho10, name, expression, arguments, parameters="rho10")
       for name, expression, arguments in (
         ("mass_matrix", TEN.mass_matrix, ("q", "params")),
@@ -192,7 +207,7 @@ def one_state(values: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:
 
 # ------------------------------------------------------------------------- tests
 def test_every_generated_function_is_specified():
-    for module in (kinematics, dynamics, newton_euler, dynamics_rho10):
+    for module in (kinematics, dynamics, newton_euler, dynamics_rho10, newton_euler_rho10):
         specified = {s.name for s in SPEC if s.module is module}
         expected = {name for s in specified for name in (s, f"{s}_batch")}
         assert set(module.__all__) == expected, module.__name__

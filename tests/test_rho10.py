@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cablesim import CableRobot, config, load_robot, parameters
+from cablesim import CableRobot, config, load_robot, parameters, workspace
 from cablesim.controllers import make_controller
 from cablesim.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
 from cablesim.simulator import simulate
@@ -255,3 +255,46 @@ def test_ten_parameter_robot_runs_inverse_dynamics_and_says_what_adapts(tmp_path
         simulate(law, duration=0.2, engine="fast")
     with pytest.raises(ValueError, match="adapts the 7 parameters.*use inverse-dynamics"):
         make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+
+
+# ---------------------------------------------------------- Newton-Euler form, workspace
+def test_newton_euler_wrench_is_the_generalised_one_in_body_moments(sample, ref):
+    a, b = sample.geometry(6)
+    robot, _ = _pair(a, b)
+    q, qd, qdd = sample.pose(8), sample.velocity(8), sample.velocity(8, 3.0)
+    generalised = (np.einsum("kij,kj->ki", robot.mass_matrix(q), qdd) + robot.coriolis_vector(q, qd)
+                   + robot.gravity_vector(q))
+    wrench = robot.newton_euler_wrench(q, qd, qdd)
+    for k in range(8):
+        np.testing.assert_allclose(np.concatenate([wrench[k, :3], ref.euler_rate(q[k]).T @ wrench[k, 3:]]),
+                                   generalised[k], rtol=1e-12, atol=1e-11)
+        # the weight: m g up, and its moment about O, c × (m g Rᵀ e_z), in the body frame
+        weight = PARAMS7[0] * robot.gravity * ref.rotation(q[k]).T @ [0.0, 0.0, 1.0]
+        np.testing.assert_allclose(robot.newton_euler_wrench(q[k])[3:], np.cross(CENTER, weight),
+                                   rtol=1e-13, atol=1e-13)
+
+
+def test_offset_platform_has_the_workspace_of_its_centre_of_mass_description(ref):
+    """A pose is wrench-feasible for the platform about O iff it is for the same platform
+    about C (margins differ: moments about another point; their sign may not), at rest and
+    along a motion."""
+    default = load_robot()
+    about_o, about_c = _pair(default.platform_anchors, default.base_anchors)
+    rng = np.random.default_rng(11)
+    poses = np.column_stack([rng.uniform(-1.0, 1.0, (400, 2)), rng.uniform(0.3, 2.5, 400),
+                             rng.uniform(-0.3, 0.3, (400, 3))])
+    centres = np.array([_centre_state(about_o, ref, x, np.zeros(6))[0] for x in poses])
+    at_o = workspace.capacity_margin_batch(about_o, poses)
+    at_c = workspace.capacity_margin_batch(about_c, centres)
+    assert 50 < np.sum(at_o >= 0) < 350
+    np.testing.assert_array_equal(at_o >= 0, at_c >= 0)
+
+
+def test_command_line_simulates_an_offset_platform(tmp_path):
+    """The path check before the run (the dynamic workspace) and the run itself."""
+    from cablesim.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--robot", str(_offset_file(tmp_path)), "--controller", "inverse-dynamics",
+                 "--estimate", "table1", "--duration", "0.5", "--out", str(out)]) == 0
+    assert (out / "estimates.png").is_file()

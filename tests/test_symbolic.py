@@ -199,6 +199,19 @@ def test_euler_rate_matrix_is_p_of_eq5():
     assert_zero(model.euler_rate_dot - model.time_derivative(P))
 
 
+@each_model
+def test_newton_euler_form_of_each_model(body):
+    """blkdiag(I3, Pᵀ) times the Newton-Euler form (moments about the reference point, body
+    frame) is the generalised form; for 7 parameters it is the paper's form below."""
+    b = sp.diag(sp.eye(3), P.T)
+    assert_zero(b * body.newton_euler_mass_matrix - body.mass_matrix)
+    assert_zero(b * body.newton_euler_coriolis_vector - body.coriolis_vector)
+    assert_zero(b * body.newton_euler_gravity_vector - body.gravity_vector)
+    if body.parameters.name == "rho7":
+        assert_zero(body.newton_euler_mass_matrix - NE.mass_matrix)
+        assert_zero(body.newton_euler_coriolis_vector - NE.coriolis_vector)
+
+
 def test_newton_euler_and_generalised_related_by_blkdiag():
     b = sp.diag(sp.eye(3), P.T)
     assert_zero(b * NE.mass_matrix - G.mass_matrix)

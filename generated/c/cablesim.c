@@ -2935,6 +2935,36 @@ void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, 
     }
 }
 
+void cablesim_newton_euler_gravity_vector(const double q[6], const double params[7], double gravity, double out[6])
+{
+    (void)q;
+    const double m = params[0];
+    out[0] = 0;
+    out[1] = 0;
+    out[2] = gravity*m;
+    out[3] = 0;
+    out[4] = 0;
+    out[5] = 0;
+}
+
+void cablesim_newton_euler_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
+{
+    (void)q;
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double m = params[params_stride*k + 0];
+            out[6*k + 0] = 0;
+            out[6*k + 1] = 0;
+            out[6*k + 2] = gravity*m;
+            out[6*k + 3] = 0;
+            out[6*k + 4] = 0;
+            out[6*k + 5] = 0;
+}
+    }
+}
+
 /* ---- dynamics_rho10: Dynamics of the 10-parameter model about a platform reference point O (q the pose of O, anchors relative to O), M q̈ + c + g = K u with K of `dynamics`, and its regressors. */
 
 void cablesim_dynamics_rho10_mass_matrix(const double q[6], const double params[10], double out[36])
@@ -4489,6 +4519,378 @@ void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double 
             const double _t17 = _t12*_t3;
             out[2*k + 0] = (1.0/2.0)*_t1*(Ixx*_t1 + Ixy*_t5 + Ixz*_t6) + (1.0/2.0)*_t5*(Ixy*_t1 + Iyy*_t5 + Iyz*_t6) + (1.0/2.0)*_t6*(Ixz*_t1 + Iyz*_t5 + Izz*_t6) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2) + qd0*(_t12*_t13 + _t7*(_t0*_t16 + _t15) + _t9*(_t0*_t17 - _t14*_t2)) + qd1*(_t13*_t14 + _t7*(_t0*_t14*_t2 - _t17) + _t9*(_t0*_t15 + _t16)) + qd2*(-_t0*_t11 + _t10*_t9 + _t7*_t8);
             out[2*k + 1] = gravity*(-_t0*mcx + _t10*mcy + _t8*mcz + m*q2);
+}
+    }
+}
+
+/* ---- newton_euler_rho10: The Newton-Euler form of the 10-parameter model (world-frame force, body-frame moment about O); blkdiag(I3, Pᵀ) times it gives `dynamics_rho10`. K_NE is that of `newton_euler`. */
+
+void cablesim_newton_euler_rho10_mass_matrix(const double q[6], const double params[10], double out[36])
+{
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double m = params[0];
+    const double mcx = params[1];
+    const double mcy = params[2];
+    const double mcz = params[3];
+    const double Ixx = params[4];
+    const double Iyy = params[5];
+    const double Izz = params[6];
+    const double Ixy = params[7];
+    const double Ixz = params[8];
+    const double Iyz = params[9];
+    const double _t0 = sin(q3);
+    const double _t1 = sin(q5);
+    const double _t2 = _t0*_t1;
+    const double _t3 = sin(q4);
+    const double _t4 = cos(q3);
+    const double _t5 = cos(q5);
+    const double _t6 = _t4*_t5;
+    const double _t7 = _t2 + _t3*_t6;
+    const double _t8 = -_t7;
+    const double _t9 = _t0*_t5;
+    const double _t10 = -_t1*_t4 + _t3*_t9;
+    const double _t11 = -_t10;
+    const double _t12 = _t11*mcz - _t8*mcy;
+    const double _t13 = cos(q4);
+    const double _t14 = _t13*_t5;
+    const double _t15 = _t14*mcz + _t8*mcx;
+    const double _t16 = _t14*mcy;
+    const double _t17 = -_t11*mcx - _t16;
+    const double _t18 = _t0*_t13;
+    const double _t19 = _t13*_t4;
+    const double _t20 = -_t1*_t3*_t4 + _t9;
+    const double _t21 = _t2*_t3 + _t6;
+    const double _t22 = -_t21;
+    const double _t23 = -_t20*mcy + _t22*mcz;
+    const double _t24 = _t1*_t13;
+    const double _t25 = _t20*mcx + _t24*mcz;
+    const double _t26 = _t24*mcy;
+    const double _t27 = -_t22*mcx - _t26;
+    const double _t28 = -_t18*mcz + _t19*mcy;
+    const double _t29 = _t18*mcx + _t3*mcy;
+    const double _t30 = -_t19*mcx - _t3*mcz;
+    const double _t31 = -_t20;
+    const double _t32 = Iyz*_t0;
+    const double _t33 = Iyz*_t4;
+    out[0] = m;
+    out[1] = 0;
+    out[2] = 0;
+    out[3] = _t12;
+    out[4] = -_t0*_t17 + _t15*_t4;
+    out[5] = -_t12*_t3 + _t15*_t18 + _t17*_t19;
+    out[6] = 0;
+    out[7] = m;
+    out[8] = 0;
+    out[9] = _t23;
+    out[10] = -_t0*_t27 + _t25*_t4;
+    out[11] = _t18*_t25 + _t19*_t27 - _t23*_t3;
+    out[12] = 0;
+    out[13] = 0;
+    out[14] = m;
+    out[15] = _t28;
+    out[16] = -_t0*_t29 + _t30*_t4;
+    out[17] = _t18*_t30 + _t19*_t29 - _t28*_t3;
+    out[18] = -_t10*mcz + _t7*mcy;
+    out[19] = -_t21*mcz + _t31*mcy;
+    out[20] = _t28;
+    out[21] = Ixx;
+    out[22] = Ixy*_t4 - Ixz*_t0;
+    out[23] = -Ixx*_t3 + Ixy*_t18 + Ixz*_t19;
+    out[24] = _t13*_t5*mcz - _t7*mcx;
+    out[25] = _t1*_t13*mcz - _t31*mcx;
+    out[26] = _t30;
+    out[27] = Ixy;
+    out[28] = Iyy*_t4 - _t32;
+    out[29] = -Ixy*_t3 + Iyy*_t18 + _t13*_t33;
+    out[30] = _t10*mcx - _t16;
+    out[31] = _t21*mcx - _t26;
+    out[32] = _t29;
+    out[33] = Ixz;
+    out[34] = -Izz*_t0 + _t33;
+    out[35] = -Ixz*_t3 + Izz*_t19 + _t13*_t32;
+}
+
+void cablesim_newton_euler_rho10_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double m = params[params_stride*k + 0];
+            const double mcx = params[params_stride*k + 1];
+            const double mcy = params[params_stride*k + 2];
+            const double mcz = params[params_stride*k + 3];
+            const double Ixx = params[params_stride*k + 4];
+            const double Iyy = params[params_stride*k + 5];
+            const double Izz = params[params_stride*k + 6];
+            const double Ixy = params[params_stride*k + 7];
+            const double Ixz = params[params_stride*k + 8];
+            const double Iyz = params[params_stride*k + 9];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q3;
+            const double _t1 = sin_q5;
+            const double _t2 = _t0*_t1;
+            const double _t3 = sin_q4;
+            const double _t4 = cos_q3;
+            const double _t5 = cos_q5;
+            const double _t6 = _t4*_t5;
+            const double _t7 = _t2 + _t3*_t6;
+            const double _t8 = -_t7;
+            const double _t9 = _t0*_t5;
+            const double _t10 = -_t1*_t4 + _t3*_t9;
+            const double _t11 = -_t10;
+            const double _t12 = _t11*mcz - _t8*mcy;
+            const double _t13 = cos_q4;
+            const double _t14 = _t13*_t5;
+            const double _t15 = _t14*mcz + _t8*mcx;
+            const double _t16 = _t14*mcy;
+            const double _t17 = -_t11*mcx - _t16;
+            const double _t18 = _t0*_t13;
+            const double _t19 = _t13*_t4;
+            const double _t20 = -_t1*_t3*_t4 + _t9;
+            const double _t21 = _t2*_t3 + _t6;
+            const double _t22 = -_t21;
+            const double _t23 = -_t20*mcy + _t22*mcz;
+            const double _t24 = _t1*_t13;
+            const double _t25 = _t20*mcx + _t24*mcz;
+            const double _t26 = _t24*mcy;
+            const double _t27 = -_t22*mcx - _t26;
+            const double _t28 = -_t18*mcz + _t19*mcy;
+            const double _t29 = _t18*mcx + _t3*mcy;
+            const double _t30 = -_t19*mcx - _t3*mcz;
+            const double _t31 = -_t20;
+            const double _t32 = Iyz*_t0;
+            const double _t33 = Iyz*_t4;
+            out[36*k + 0] = m;
+            out[36*k + 1] = 0;
+            out[36*k + 2] = 0;
+            out[36*k + 3] = _t12;
+            out[36*k + 4] = -_t0*_t17 + _t15*_t4;
+            out[36*k + 5] = -_t12*_t3 + _t15*_t18 + _t17*_t19;
+            out[36*k + 6] = 0;
+            out[36*k + 7] = m;
+            out[36*k + 8] = 0;
+            out[36*k + 9] = _t23;
+            out[36*k + 10] = -_t0*_t27 + _t25*_t4;
+            out[36*k + 11] = _t18*_t25 + _t19*_t27 - _t23*_t3;
+            out[36*k + 12] = 0;
+            out[36*k + 13] = 0;
+            out[36*k + 14] = m;
+            out[36*k + 15] = _t28;
+            out[36*k + 16] = -_t0*_t29 + _t30*_t4;
+            out[36*k + 17] = _t18*_t30 + _t19*_t29 - _t28*_t3;
+            out[36*k + 18] = -_t10*mcz + _t7*mcy;
+            out[36*k + 19] = -_t21*mcz + _t31*mcy;
+            out[36*k + 20] = _t28;
+            out[36*k + 21] = Ixx;
+            out[36*k + 22] = Ixy*_t4 - Ixz*_t0;
+            out[36*k + 23] = -Ixx*_t3 + Ixy*_t18 + Ixz*_t19;
+            out[36*k + 24] = _t13*_t5*mcz - _t7*mcx;
+            out[36*k + 25] = _t1*_t13*mcz - _t31*mcx;
+            out[36*k + 26] = _t30;
+            out[36*k + 27] = Ixy;
+            out[36*k + 28] = Iyy*_t4 - _t32;
+            out[36*k + 29] = -Ixy*_t3 + Iyy*_t18 + _t13*_t33;
+            out[36*k + 30] = _t10*mcx - _t16;
+            out[36*k + 31] = _t21*mcx - _t26;
+            out[36*k + 32] = _t29;
+            out[36*k + 33] = Ixz;
+            out[36*k + 34] = -Izz*_t0 + _t33;
+            out[36*k + 35] = -Ixz*_t3 + Izz*_t19 + _t13*_t32;
+}
+    }
+}
+
+void cablesim_newton_euler_rho10_coriolis_vector(const double q[6], const double qd[6], const double params[10], double out[6])
+{
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double q5 = q[5];
+    const double qd3 = qd[3];
+    const double qd4 = qd[4];
+    const double qd5 = qd[5];
+    const double mcx = params[1];
+    const double mcy = params[2];
+    const double mcz = params[3];
+    const double Ixx = params[4];
+    const double Iyy = params[5];
+    const double Izz = params[6];
+    const double Ixy = params[7];
+    const double Ixz = params[8];
+    const double Iyz = params[9];
+    const double _t0 = sin(q3);
+    const double _t1 = sin(q5);
+    const double _t2 = _t0*_t1;
+    const double _t3 = sin(q4);
+    const double _t4 = cos(q3);
+    const double _t5 = cos(q5);
+    const double _t6 = _t4*_t5;
+    const double _t7 = _t0*qd4;
+    const double _t8 = mcx*qd3;
+    const double _t9 = cos(q4);
+    const double _t10 = _t9*qd4;
+    const double _t11 = _t4*_t9;
+    const double _t12 = _t11*qd3 - _t3*_t7;
+    const double _t13 = -_t3*qd5 + qd3;
+    const double _t14 = _t4*_t9*qd5 - _t7;
+    const double _t15 = -_t13*mcz + _t14*mcx;
+    const double _t16 = _t4*qd4;
+    const double _t17 = _t0*_t9;
+    const double _t18 = _t16 + _t17*qd5;
+    const double _t19 = -_t14*mcy + _t18*mcz;
+    const double _t20 = _t13*_t15 - _t18*_t19 + _t7*_t8 - qd5*(_t10*mcy + _t12*mcx);
+    const double _t21 = _t0*_t5;
+    const double _t22 = -_t16*_t3 - _t17*qd3;
+    const double _t23 = _t13*mcy - _t18*mcx;
+    const double _t24 = -_t13*_t23 + _t14*_t19 - _t16*_t8 - qd5*(-_t10*mcz - _t22*mcx);
+    const double _t25 = _t4*qd3;
+    const double _t26 = -_t14*_t15 + _t18*_t23 - qd4*(_t0*mcz*qd3 - _t25*mcy) - qd5*(-_t12*mcz + _t22*mcy);
+    const double _t27 = _t26*_t9;
+    const double _t28 = _t0*qd3;
+    const double _t29 = Ixz*_t13 + Iyz*_t18 + Izz*_t14;
+    const double _t30 = Ixy*_t13 + Iyy*_t18 + Iyz*_t14;
+    const double _t31 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14;
+    out[0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
+    out[1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
+    out[2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
+    out[3] = -_t14*_t30 + _t18*_t29 + qd4*(-Ixy*_t28 - Ixz*_t25) + qd5*(-Ixx*_t10 + Ixy*_t12 + Ixz*_t22);
+    out[4] = -_t13*_t29 + _t14*_t31 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22);
+    out[5] = _t13*_t30 - _t18*_t31 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22);
+}
+
+void cablesim_newton_euler_rho10_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double qd3 = qd[6*k + 3];
+            const double qd4 = qd[6*k + 4];
+            const double qd5 = qd[6*k + 5];
+            const double mcx = params[params_stride*k + 1];
+            const double mcy = params[params_stride*k + 2];
+            const double mcz = params[params_stride*k + 3];
+            const double Ixx = params[params_stride*k + 4];
+            const double Iyy = params[params_stride*k + 5];
+            const double Izz = params[params_stride*k + 6];
+            const double Ixy = params[params_stride*k + 7];
+            const double Ixz = params[params_stride*k + 8];
+            const double Iyz = params[params_stride*k + 9];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double sin_q5 = sin_q5_block[j];
+            const double cos_q5 = cos_q5_block[j];
+            const double _t0 = sin_q3;
+            const double _t1 = sin_q5;
+            const double _t2 = _t0*_t1;
+            const double _t3 = sin_q4;
+            const double _t4 = cos_q3;
+            const double _t5 = cos_q5;
+            const double _t6 = _t4*_t5;
+            const double _t7 = _t0*qd4;
+            const double _t8 = mcx*qd3;
+            const double _t9 = cos_q4;
+            const double _t10 = _t9*qd4;
+            const double _t11 = _t4*_t9;
+            const double _t12 = _t11*qd3 - _t3*_t7;
+            const double _t13 = -_t3*qd5 + qd3;
+            const double _t14 = _t4*_t9*qd5 - _t7;
+            const double _t15 = -_t13*mcz + _t14*mcx;
+            const double _t16 = _t4*qd4;
+            const double _t17 = _t0*_t9;
+            const double _t18 = _t16 + _t17*qd5;
+            const double _t19 = -_t14*mcy + _t18*mcz;
+            const double _t20 = _t13*_t15 - _t18*_t19 + _t7*_t8 - qd5*(_t10*mcy + _t12*mcx);
+            const double _t21 = _t0*_t5;
+            const double _t22 = -_t16*_t3 - _t17*qd3;
+            const double _t23 = _t13*mcy - _t18*mcx;
+            const double _t24 = -_t13*_t23 + _t14*_t19 - _t16*_t8 - qd5*(-_t10*mcz - _t22*mcx);
+            const double _t25 = _t4*qd3;
+            const double _t26 = -_t14*_t15 + _t18*_t23 - qd4*(_t0*mcz*qd3 - _t25*mcy) - qd5*(-_t12*mcz + _t22*mcy);
+            const double _t27 = _t26*_t9;
+            const double _t28 = _t0*qd3;
+            const double _t29 = Ixz*_t13 + Iyz*_t18 + Izz*_t14;
+            const double _t30 = Ixy*_t13 + Iyy*_t18 + Iyz*_t14;
+            const double _t31 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14;
+            out[6*k + 0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
+            out[6*k + 1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
+            out[6*k + 2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
+            out[6*k + 3] = -_t14*_t30 + _t18*_t29 + qd4*(-Ixy*_t28 - Ixz*_t25) + qd5*(-Ixx*_t10 + Ixy*_t12 + Ixz*_t22);
+            out[6*k + 4] = -_t13*_t29 + _t14*_t31 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22);
+            out[6*k + 5] = _t13*_t30 - _t18*_t31 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22);
+}
+    }
+}
+
+void cablesim_newton_euler_rho10_gravity_vector(const double q[6], const double params[10], double gravity, double out[6])
+{
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double m = params[0];
+    const double mcx = params[1];
+    const double mcy = params[2];
+    const double mcz = params[3];
+    const double _t0 = cos(q4);
+    const double _t1 = _t0*cos(q3);
+    const double _t2 = _t0*sin(q3);
+    const double _t3 = sin(q4);
+    out[0] = 0;
+    out[1] = 0;
+    out[2] = gravity*m;
+    out[3] = gravity*(_t1*mcy - _t2*mcz);
+    out[4] = gravity*(-_t1*mcx - _t3*mcz);
+    out[5] = gravity*(_t2*mcx + _t3*mcy);
+}
+
+void cablesim_newton_euler_rho10_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
+{
+    double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
+    double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
+    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
+        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
+        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t j = 0; j < m; ++j) {
+            const size_t k = k0 + j;
+            const double m = params[params_stride*k + 0];
+            const double mcx = params[params_stride*k + 1];
+            const double mcy = params[params_stride*k + 2];
+            const double mcz = params[params_stride*k + 3];
+            const double sin_q3 = sin_q3_block[j];
+            const double cos_q3 = cos_q3_block[j];
+            const double sin_q4 = sin_q4_block[j];
+            const double cos_q4 = cos_q4_block[j];
+            const double _t0 = cos_q4;
+            const double _t1 = _t0*cos_q3;
+            const double _t2 = _t0*sin_q3;
+            const double _t3 = sin_q4;
+            out[6*k + 0] = 0;
+            out[6*k + 1] = 0;
+            out[6*k + 2] = gravity*m;
+            out[6*k + 3] = gravity*(_t1*mcy - _t2*mcz);
+            out[6*k + 4] = gravity*(-_t1*mcx - _t3*mcz);
+            out[6*k + 5] = gravity*(_t2*mcx + _t3*mcy);
 }
     }
 }

@@ -550,6 +550,9 @@ void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, co
 
 /* ---- newton_euler: The paper's Newton-Euler form (eqs. 9-15, body-frame moments): blkdiag(I3, Pᵀ) times it gives the generalised form. */
 
+/* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+#define CABLESIM_NEWTON_EULER_PARAMS 7
+
 /* Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
  *
  *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
@@ -647,6 +650,30 @@ void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6]
  * Total ops: 87 per state
  */
 void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6,), entry r at out[r]
+ *
+ * Total ops: 1
+ */
+void cablesim_newton_euler_gravity_vector(const double q[6], const double params[7], double gravity, double out[6]);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (7,) or (count, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
+ *   params_stride: 0: one params shared by every state; 7: row k at params + 7*k
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 6): state k's output at out + 6*k, (6,), entry r at out[r]
+ *
+ * Total ops: 1 per state
+ */
+void cablesim_newton_euler_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out);
 
 /* ---- dynamics_rho10: Dynamics of the 10-parameter model about a platform reference point O (q the pose of O, anchors relative to O), M q̈ + c + g = K u with K of `dynamics`, and its regressors. */
 
@@ -824,6 +851,81 @@ void cablesim_dynamics_rho10_mechanical_energy(const double q[6], const double q
  * Total ops: 101 per state
  */
 void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out);
+
+/* ---- newton_euler_rho10: The Newton-Euler form of the 10-parameter model (world-frame force, body-frame moment about O); blkdiag(I3, Pᵀ) times it gives `dynamics_rho10`. K_NE is that of `newton_euler`. */
+
+/* ρ = [m, mcx, mcy, mcz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+#define CABLESIM_NEWTON_EULER_RHO10_PARAMS 10
+
+/* Mass matrix M_NE(q, ρ₁₀) of the Newton-Euler form (not symmetric).
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   out: (6, 6) row-major, entry (r, c) at out[6*r + c]
+ *
+ * Total ops: 123
+ */
+void cablesim_newton_euler_rho10_mass_matrix(const double q[6], const double params[10], double out[36]);
+
+/* Mass matrix M_NE(q, ρ₁₀) of the Newton-Euler form (not symmetric). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   out: (count, 36): state k's output at out + 36*k, (6, 6) row-major, entry (r, c) at out[6*r + c]
+ *
+ * Total ops: 123 per state
+ */
+void cablesim_newton_euler_rho10_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out);
+
+/* Coriolis and centrifugal vector c_NE(q, q̇, ρ₁₀) of the Newton-Euler form.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   out: (6,), entry r at out[r]
+ *
+ * Total ops: 164
+ */
+void cablesim_newton_euler_rho10_coriolis_vector(const double q[6], const double qd[6], const double params[10], double out[6]);
+
+/* Coriolis and centrifugal vector c_NE(q, q̇, ρ₁₀) of the Newton-Euler form. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   out: (count, 6): state k's output at out + 6*k, (6,), entry r at out[r]
+ *
+ * Total ops: 164 per state
+ */
+void cablesim_newton_euler_rho10_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6,), entry r at out[r]
+ *
+ * Total ops: 20
+ */
+void cablesim_newton_euler_rho10_gravity_vector(const double q[6], const double params[10], double gravity, double out[6]);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   params: (10,) or (count, 10) ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m, kg·m²), body frame, about O
+ *   params_stride: 0: one params shared by every state; 10: row k at params + 10*k
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 6): state k's output at out + 6*k, (6,), entry r at out[r]
+ *
+ * Total ops: 20 per state
+ */
+void cablesim_newton_euler_rho10_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out);
 
 #ifdef __cplusplus
 }
