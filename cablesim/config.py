@@ -21,7 +21,14 @@ import numpy as np
 from cablesim import defaults
 from cablesim.parameters import about_reference_point
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
-from cablesim.trajectories import KINDS, Circle, MinimumJerkMove, PaperTrajectory, Trajectory
+from cablesim.trajectories import (
+    KINDS,
+    Circle,
+    MinimumJerkMove,
+    PaperTrajectory,
+    Trajectory,
+    read_trajectory,
+)
 
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
@@ -202,7 +209,8 @@ def load(robot: str | Path | None = None) -> RobotConfig:
                               allow_infinite=True)
     method = tensions.get("method")
     gains = _gains(read, read.table(data, "control", "control", required=False), params, gravity)
-    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", required=False))
+    folder = Path(source).parent if Path(source).is_file() else Path.cwd()
+    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", required=False), folder)
     box = read.table(data, "wrench_box", "wrench_box", required=False)
     wrench_min = read.vector(box, "min", "wrench_box.min", 6, default=0.0)
     wrench_max = read.vector(box, "max", "wrench_box.max", 6, default=0.0)
@@ -246,7 +254,7 @@ def _gains(read: _Reader, table: dict, params: np.ndarray, gravity: float) -> Co
     return ControlGains(**defaults.derive_gains(params, gravity, given))
 
 
-def _trajectory(read: _Reader, table: dict) -> Trajectory:
+def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory:
     kind = table.get("kind", "paper")
     if kind not in KINDS:
         read.problem("trajectory.kind", f"expected one of {sorted(KINDS)}, got {kind!r}")
@@ -256,6 +264,7 @@ def _trajectory(read: _Reader, table: dict) -> Trajectory:
         "paper": {"duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"},
         "min-jerk": {"start", "goal", "duration"},
         "circle": {"center", "radius", "period", "duration", "orientation"},
+        "file": {"file"},
     }[kind]
     unknown = sorted(set(table) - allowed - {"kind"})
     if unknown:
@@ -272,6 +281,17 @@ def _trajectory(read: _Reader, table: dict) -> Trajectory:
                                              list(defaults.frequencies_hz))),
             fade_in=read.number(table, "fade_in", f"{field}.fade_in", defaults.fade_in, 0.0, True),
         )
+    if kind == "file":  # poses at times in the data-file layout, relative to the robot file
+        name = table.get("file")
+        if not isinstance(name, str) or not name:
+            read.problem(f"{field}.file",
+                         f"expected the path of a trajectory file (t, x … theta3), got {name!r}")
+            return PaperTrajectory()
+        try:
+            return read_trajectory(folder / name)
+        except ValueError as error:
+            read.problem(f"{field}.file", str(error))
+            return PaperTrajectory()
     if kind == "min-jerk":
         return MinimumJerkMove(
             start=tuple(read.vector(table, "start", f"{field}.start", 6)),

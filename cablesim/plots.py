@@ -174,3 +174,32 @@ def identified_parameters(names: Sequence[str], params: np.ndarray, std: np.ndar
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     return _save(fig, path)
+
+
+def excitation(times: np.ndarray, q: np.ndarray, tensions: np.ndarray, margin: np.ndarray,
+               limits: tuple[np.ndarray, np.ndarray], path: Path, title: str) -> Path:
+    """A designed excitation: positions, angles, the tensions it takes and its dynamic
+    capacity margin over time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    for k, name in enumerate(AXES):
+        axes[0].plot(times, q[:, k], label=name)
+    axes[0].set(ylabel="position (m)")
+    for k, name in enumerate(ANGLES):
+        axes[1].plot(times, np.degrees(q[:, 3 + k]), label=name)
+    axes[1].set(ylabel="angle (°)")
+    for i in range(tensions.shape[1]):
+        axes[2].plot(times, tensions[:, i], lw=0.9, label=f"u{i + 1}")
+    lower, upper = limits
+    axes[2].axhline(float(lower.min()), color="r", ls="--", lw=1, label="limits")
+    if np.isfinite(upper.max()) and upper.max() < 2 * tensions.max():
+        axes[2].axhline(float(upper.max()), color="r", ls="--", lw=1)
+    axes[2].set(ylabel="tension (N)")
+    axes[3].plot(times, margin, color="k", label="dynamic capacity margin")
+    axes[3].axhline(0.0, color="r", ls="--", lw=1)
+    axes[3].set(ylabel="capacity margin (N)", xlabel="time (s)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=6, loc="upper right")
+    fig.suptitle(title, fontsize=10)
+    return _save(fig, path)

@@ -2,13 +2,23 @@
 
 Every trajectory maps a time t (s), a float or an array of shape (N,), to
 (q, q̇, q̈), each (6,) or (N, 6), in the pose coordinates q = [x, y, z, θ1, θ2, θ3].
+
+Besides the analytic kinds, :class:`SampledTrajectory` follows poses given at times (a few
+waypoints with their timing, or a densely sampled table such as ``cablesim excite``
+writes) through a cubic spline per coordinate: positions, velocities and accelerations
+continuous, at rest at the first and last pose (zero velocity there). Such a trajectory
+is read from a file in the data-file layout (``docs/data-files.md``: columns t, x, y, z,
+theta1, theta2, theta3, angles in radians) by :func:`read_trajectory`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -132,4 +142,63 @@ class Circle(Trajectory):
 
 
 
-KINDS = {"paper": PaperTrajectory, "min-jerk": MinimumJerkMove, "circle": Circle}
+@dataclass(frozen=True, eq=False)
+class SampledTrajectory(Trajectory):
+    """Poses q_k at times t_k (k = 0..K, t_0 = 0, strictly increasing), joined by a cubic
+    spline per coordinate with zero velocity at both ends (clamped): C², so the
+    accelerations a controller feeds forward are continuous. Before t_0 and after t_K the
+    pose holds. Angles are unwrapped first, so a table crossing ±π is no jump.
+
+    ``source`` names the file it came from (what a robot file's ``file`` key gives)."""
+
+    times: np.ndarray
+    poses: np.ndarray
+    source: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=float)
+        q = np.array(self.poses, dtype=float)
+        if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
+            raise ValueError(f"times must be at least 2 finite sample times (s), got shape {t.shape}")
+        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ValueError("times must start at 0 and increase strictly")
+        if q.shape != (t.size, 6) or not np.all(np.isfinite(q)):
+            raise ValueError(f"poses must be ({t.size}, 6) finite numbers, one pose per time, got {q.shape}")
+        q[:, 3:] = np.unwrap(q[:, 3:], axis=0)
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "poses", q)
+
+    @property
+    def duration(self) -> float:  # type: ignore[override]
+        return float(self.times[-1])
+
+    @cached_property
+    def _spline(self) -> Any:
+        from scipy.interpolate import CubicSpline  # scipy loads where it is used
+
+        return CubicSpline(self.times, self.poses, axis=0, bc_type="clamped")
+
+    def _evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        inside = (t >= 0.0) & (t <= self.duration)
+        clipped = np.clip(t, 0.0, self.duration)
+        spline = self._spline
+        moving = inside[:, None]
+        return (spline(clipped), np.where(moving, spline(clipped, 1), 0.0),
+                np.where(moving, spline(clipped, 2), 0.0))
+
+    def describe(self) -> dict:
+        return {"kind": "file", "file": self.source, "duration": self.duration, "poses": int(self.times.size)}
+
+
+def read_trajectory(path: str | Path) -> SampledTrajectory:
+    """The trajectory of a file in the data-file layout (t and the six pose columns; other
+    columns are ignored). Times count from the first row."""
+    from cablesim.datafile import read_run
+
+    run = read_run(path, require=("poses",))
+    if run.poses is None or run.n_samples < 2:
+        raise ValueError(f"{path}: a trajectory needs at least 2 poses, the file has {run.n_samples}")
+    return SampledTrajectory(run.t - run.t[0], run.poses, source=str(path))
+
+
+KINDS = {"paper": PaperTrajectory, "min-jerk": MinimumJerkMove, "circle": Circle, "file": SampledTrajectory}

@@ -17,6 +17,7 @@ from cablesim import __version__
 from cablesim.cli import (
     check,
     common,
+    excite,
     identify,
     import_caspr,
     reproduce,
@@ -26,7 +27,7 @@ from cablesim.cli import (
     workspace,
 )
 
-COMMANDS = (reproduce, simulate, workspace, show, identify, check, robots, import_caspr)
+COMMANDS = (reproduce, simulate, workspace, show, excite, identify, check, robots, import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -44,7 +45,9 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
         "  cablesim show --robot suspended8 --pose 0.2,0,1.5,0,0,10 --out view\n"
-        "  cablesim simulate --controller inverse-dynamics --record run.csv --out run3\n"
+        "  cablesim excite --duration 20 --out exc\n"
+        "  cablesim simulate --controller inverse-dynamics --trajectory exc/excitation.csv \\\n"
+        "                    --record run.csv --tension-noise 0.5 --out run3\n"
         "  cablesim identify --data run3/run.csv --out ident\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"

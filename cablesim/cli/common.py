@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import shlex
@@ -14,6 +15,7 @@ from typing import Any
 from cablesim import __version__, config
 from cablesim.output import check_target
 from cablesim.simulator import ENGINES, SimulationResult
+from cablesim.trajectories import read_trajectory
 
 # Options whose values may start with "-" (negative angles or positions): argparse would
 # take "-0.1,0,0" for an option, so main() glues such a value to its option.
@@ -80,12 +82,24 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
                    "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
 
 
+def add_trajectory_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--trajectory", dest="trajectory_file", default=None, metavar="FILE.csv",
+                   help="follow the poses of this file (t, x … theta3 in the data-file layout: "
+                   "waypoints or a sampled table, e.g. from `cablesim excite`) instead of the robot "
+                   "file's trajectory")
+
+
 def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:
-    """The robot file of --robot and the input files of the run. A --out that may not be
-    written, and (unless --force) a desired motion the cables cannot hold, are refused
-    here, before any work is done."""
+    """The robot file of --robot (with the trajectory of --trajectory FILE, where the command
+    has it) and the input files of the run. A --out that may not be written, and (unless
+    --force) a desired motion the cables cannot hold, are refused here, before any work is
+    done."""
     cfg = config.load(args.robot)
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
+    trajectory_file = getattr(args, "trajectory_file", None)
+    if trajectory_file is not None:
+        cfg = dataclasses.replace(cfg, trajectory=read_trajectory(trajectory_file))
+        inputs.append(trajectory_file)
     if getattr(args, "out", None) is not None:
         check_target(args.out, inputs)
     if hasattr(args, "force") and not args.force:

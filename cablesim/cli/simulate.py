@@ -33,6 +33,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="table1: the true parameters; table2: the robot file's [estimate], or "
                    f"without one the platform with {mass:.0f} %% less mass and {inertia:.0f} %% more "
                    "inertia (default: %(default)s)")
+    common.add_trajectory_option(p)
     common.add_out_option(p)
     common.add_run_options(p)
     record = p.add_argument_group(
