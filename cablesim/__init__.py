@@ -8,7 +8,8 @@ from cablesim.calibration import CalibrationResult, calibrate
 from cablesim.config import RobotFileError, load, load_robot, robot_names
 from cablesim.identification.dynamics import IdentificationResult, identify
 from cablesim.kinematics import KinematicsResult, forward_kinematics
-from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.parameters import inertia_matrix
+from cablesim.robot import CableRobot
 from cablesim.tensions import TensionResult, distribute_tensions, distribute_tensions_batch
 
 __all__ = [

@@ -25,6 +25,7 @@ solve for 6 cables); a negative tension is reported in the command, never droppe
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,8 +33,9 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.config import ControlGains
-from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.config import ControlGains, check_gains
+from cablesim.parameters import inertia_matrix
+from cablesim.robot import CableRobot
 from cablesim.tensions import distribute_tensions
 from cablesim.trajectories import Trajectory
 
@@ -62,27 +64,39 @@ def error_dynamics_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
 
 def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
     """A of the error dynamics, or ValueError if the gains do not make it stable."""
-    kp, kd = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float)
-    a = error_dynamics_matrix(kp, kd)
-    eigenvalues = np.linalg.eigvals(a)
-    if np.any(eigenvalues.real >= 0):
-        worst = eigenvalues[np.argmax(eigenvalues.real)]
+    kp, kd = checks.finite_array("kp", kp), checks.finite_array("kd", kd)
+    if kp.ndim != 1 or kp.shape != kd.shape:
+        raise ValueError(f"kp and kd must be vectors of one length, got shapes {kp.shape} and {kd.shape}")
+    # Each axis is s² + kd s + kp: stable exactly when kp > 0 and kd > 0 (Routh-Hurwitz),
+    # a test that, unlike the eigenvalues of A, does not round stiff gains (kd² ≫ kp) to 0.
+    unstable = np.flatnonzero((kp <= 0) | (kd <= 0))
+    if unstable.size:
+        i = int(unstable[0])
         raise ValueError(
-            f"gains kp = {kp.tolist()}, kd = {kd.tolist()} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
-            f"stable (eigenvalue {worst:.3g}), so the Lyapunov equation has no positive definite "
-            "solution; use positive kp and kd"
+            f"gains kp[{i}] = {kp[i]:g}, kd[{i}] = {kd[i]:g} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
+            "stable, so the Lyapunov equation has no positive definite solution; use positive kp "
+            "and kd"
         )
-    return a
+    return error_dynamics_matrix(kp, kd)
 
 
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
     """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
     make the error dynamics stable (then no such P_L exists)."""
-    q_diag = np.asarray(q_diagonal, dtype=float)
-    if q_diag.shape != (12,) or np.any(q_diag <= 0):
-        raise ValueError(f"lyapunov_q must be 12 positive numbers (Q = diag), got {q_diag.tolist()}")
     a = check_error_dynamics(kp, kd)
-    p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+    q_diag = checks.finite_array("lyapunov_q", q_diagonal)
+    if q_diag.shape != (len(a),) or np.any(q_diag <= 0):
+        raise ValueError(f"lyapunov_q must be {len(a)} positive numbers (Q = diag), "
+                         f"got {checks.short(q_diagonal)}")
+    with warnings.catch_warnings():  # scipy warns, then perturbs, when A is nearly marginal
+        warnings.simplefilter("error", RuntimeWarning)
+        try:
+            with np.errstate(over="raise", invalid="raise"):
+                p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+        except (RuntimeWarning, FloatingPointError, np.linalg.LinAlgError) as error:
+            raise ValueError(f"gains kp, kd and lyapunov_q give no usable solution P_L of "
+                             f"Aᵀ P_L + P_L A = −Q ({error}); keep kd and kp within a few decades of "
+                             "each other") from None
     return 0.5 * (p + p.T)
 
 
@@ -107,24 +121,37 @@ class Controller:
     def __init__(
         self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
     ) -> None:
+        if not isinstance(robot, CableRobot):
+            raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
+        if not isinstance(trajectory, Trajectory):
+            raise TypeError(f"trajectory must be a Trajectory, got {checks.short(trajectory)}")
+        check_gains("gains", gains)
         self.robot = robot
         self.trajectory = trajectory
         self.gains = gains
-        self.estimate = checks.params("estimate", estimate, robot.model.size).copy()
+        # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
+        # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
+        # (Table 2 is none).
+        rho = checks.params("estimate", estimate, robot.model.size)
+        mass = robot.model.mass_index
+        checks.in_range(f"estimate[{mass}] (mass m̂)", rho[mass], 0.0, checks.MAX_MASS_KG, open_low=True,
+                        unit="kg")
         if self.adaptive and robot.model.first_moment_index is not None:
             raise ValueError(
                 f"the {self.name} law adapts the 7 parameters of a platform posed at its centre of "
                 f"mass; {robot.name!r} has its centre of mass at {robot.center_of_mass.tolist()} m "
                 "from its reference point (10 parameters): use inverse-dynamics")
         if self.adaptive:
-            self.estimate = project_estimate(self.estimate, gains.min_mass, gains.min_inertia_eigenvalue)
+            self.estimate = project_estimate(rho, gains.min_mass, gains.min_inertia_eigenvalue)
+        else:
+            self.estimate = checks.platform("estimate", rho, body=False).copy()
         self._prepare()
 
     def _prepare(self) -> None:
         """Check the gains for this law and precompute what it needs from them."""
 
     def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
-        return self.estimate if estimate is None else np.asarray(estimate, dtype=float)
+        return self.estimate if estimate is None else checks.params("estimate", estimate)
 
     def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -140,15 +167,21 @@ class Controller:
     ) -> Command:
         """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
         (default: the controller's own)."""
-        q = checks.vector_or_batch("q", q, 6, "the measured pose")
-        qd = checks.vector_or_batch("qd", qd, 6, "the measured velocity")
+        t = checks.finite_scalar("t", t)
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
         wrench = self.wrench(t, q, qd, self._estimate(estimate))
         robot = self.robot
         structure = robot.structure_matrix(q)
         if robot.tension_method == "exact":
             # The solve as it is: a negative tension is a cable asked to push, for the
             # plant (or the user) to see, not something to clip away here.
-            tensions = np.linalg.solve(structure, wrench)
+            try:
+                tensions = np.linalg.solve(structure, wrench)
+            except np.linalg.LinAlgError:  # still a LinAlgError (the engines catch it), now in words
+                raise np.linalg.LinAlgError(
+                    f"the structure matrix is singular at q = {np.round(q, 6).tolist()}: the cables "
+                    "cannot produce every wrench there") from None
             within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
             return Command(tensions, wrench, bool(within))
         result = distribute_tensions(
@@ -159,11 +192,20 @@ class Controller:
     def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
         """Advance the own estimate by dt with the measured acceleration (explicit Euler),
         then project it back into the admissible set."""
+        t = checks.finite_scalar("t", t)
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
+        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration")
+        dt = checks.finite_scalar("dt", dt)
+        if dt <= 0:
+            raise ValueError(f"dt must be a positive time step (s), got {dt}")
         if not self.adaptive:
             return
-        rate = self.estimate_rate(t, np.asarray(q, float), np.asarray(qd, float),
-                                  np.asarray(qdd, float), self.estimate)
-        self.estimate = self.project(self.estimate + dt * rate)
+        advanced = self.estimate + dt * self.estimate_rate(t, q, qd, qdd, self.estimate)
+        if not np.all(np.isfinite(advanced)):
+            raise ValueError(f"t, q, qd, qdd and dt drive the estimate out of the finite range: "
+                             f"{advanced.tolist()}; the estimate is unchanged")
+        self.estimate = self.project(advanced)
 
     def project(self, estimate: np.ndarray) -> np.ndarray:
         return project_estimate(estimate, self.gains.min_mass, self.gains.min_inertia_eigenvalue)
@@ -248,6 +290,7 @@ def make_controller(
     name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
-    if name not in _CLASSES:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    if not isinstance(name, str) or name not in _CLASSES:
+        raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
+                         f"{', '.join(CONTROLLERS)}")
     return _CLASSES[name](robot, trajectory, estimate, gains)

@@ -187,7 +187,15 @@ class SampledTrajectory(Trajectory):
                 np.where(moving, spline(clipped, 2), 0.0))
 
     def describe(self) -> dict:
-        return {"kind": "file", "file": self.source, "duration": self.duration, "poses": int(self.times.size)}
+        """A robot file's [trajectory] table for it: the file, by its absolute path."""
+        return {"kind": "file", "file": str(Path(self.source).resolve()) if self.source else ""}
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SampledTrajectory):
+            return NotImplemented
+        return bool(np.array_equal(self.times, other.times) and np.array_equal(self.poses, other.poses))
+
+    __hash__ = None  # type: ignore[assignment]  # mutable arrays: equal by value, not hashable
 
 
 def read_trajectory(path: str | Path) -> SampledTrajectory:

@@ -17,7 +17,7 @@ import pytest
 
 from cablesim import caspr, config
 from cablesim import workspace as ws
-from cablesim.robot import inertia_matrix
+from cablesim.parameters import inertia_matrix
 from tests.conftest import rot_x, rot_y, rot_z, rotation
 
 MASS = 20.0

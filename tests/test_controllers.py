@@ -13,7 +13,7 @@ from cablesim.controllers import (
     make_controller,
     project_estimate,
 )
-from cablesim.robot import inertia_matrix
+from cablesim.parameters import inertia_matrix
 from cablesim.simulator import simulate
 from cablesim.trajectories import PaperTrajectory
 

@@ -11,7 +11,6 @@ import numpy as np
 from cablesim import datafile, plots
 from cablesim.cli import common
 from cablesim.identification.excitation import BAND_HZ, design_excitation
-from cablesim.output import atomic_directory
 from cablesim.parameters import MODELS
 
 TRAJECTORY_FILE = "excitation.csv"
@@ -60,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     table = designed.sampled()
     provenance = common.provenance(args, cfg, seed=args.seed)
     summary = excitation.summary()
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, cfg, inputs, provenance) as out:
         datafile.write_run(out / TRAJECTORY_FILE, datafile.Run(t=table.times, poses=table.poses), comments=[
             provenance["command"], f"robot: {cfg.source}",
             f"excitation for {args.model}: {designed.harmonics} harmonics of {1 / designed.period:g} Hz, "

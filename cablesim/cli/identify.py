@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cablesim import datafile, plots
+from cablesim import config, datafile, defaults, plots
 from cablesim.cli import common
 from cablesim.identification.dynamics import (
     DEFAULT_CUTOFF_HZ,
@@ -19,8 +20,9 @@ from cablesim.identification.dynamics import (
     nominal_params,
     parameter_scales,
 )
-from cablesim.output import atomic_directory, check_target
-from cablesim.parameters import MODELS, about_center_of_mass
+from cablesim.output import check_target
+from cablesim.parameters import MODELS
+from cablesim.robot import CableRobot
 
 DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")
 
@@ -66,48 +68,28 @@ def _named(names: tuple[str, ...], values: np.ndarray) -> dict[str, float | None
     return {n: (float(v) if math.isfinite(v) else None) for n, v in zip(names, values, strict=True)}
 
 
-def robot_file(cfg, result: IdentificationResult, source: str) -> str:
+def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str) -> str:
     """The identified robot as a robot file: the identified platform (the robot file's value
-    where the data could not identify one), the rest of the robot as it was."""
+    where the data could not identify one), the rest of the robot as it was. Gains sized for
+    another parameter model (an identified centre of mass gives the adaptation rates ten
+    entries) are derived anew from the identified platform."""
     robot = cfg.robot
     params = result.identified_params(nominal_params(robot, result.parameter_model))
-    central, center = about_center_of_mass(params)
-    lines = [
-        f"# The robot {robot.name!r} with the platform identified from {source}",
-        f"# (cablesim identify, model {result.model}, method {result.method}).",
-        *[f"# {n} was not identifiable from the run: the robot file's value is kept."
-          for n, ok in zip(result.names, result.identifiable, strict=True) if not ok],
-        f"name = {_toml(robot.name + '-identified')}",
-        f"gravity = {_toml(robot.gravity)}",
-        "",
-        "[platform]                          # identified; inertia about the centre of mass",
-        f"mass = {_toml(central[0])}",
-        "inertia = { " + ", ".join(f"{k} = {_toml(v)}" for k, v in zip(
-            ("xx", "yy", "zz", "xy", "xz", "yz"), central[1:], strict=True)) + " }",
-    ]
-    if result.parameter_model.first_moment_index is not None:
-        lines.append(f"center_of_mass = {_toml(center)}")
-    lines += ["", "[tensions]", f"min = {_toml(robot.tension_min)}", f"max = {_toml(robot.tension_max)}",
-              f"method = {_toml(robot.tension_method)}", "", "[trajectory]"]
-    lines += [f"{k} = {_toml(v)}" for k, v in cfg.trajectory.describe().items()]
-    for i in range(robot.n_cables):
-        lines += ["", f"[[cables]]                          # {i + 1}",
-                  f"platform_anchor = {_toml(robot.platform_anchors[i])}",
-                  f"base_anchor = {_toml(robot.base_anchors[i])}"]
-        if robot.pulley_radii[i] > 0:
-            lines += [f"pulley_radius = {_toml(robot.pulley_radii[i])}",
-                      f"pulley_axis = {_toml(robot.pulley_axes[i])}"]
-    return "\n".join(lines) + "\n"
-
-
-def _toml(value: Any) -> str:
-    """A TOML value: strings, numbers (inf included), lists of numbers."""
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, np.ndarray | list | tuple):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    number = float(value)
-    return "inf" if number == math.inf else repr(number)
+    identified = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
+                            tension_min=robot.tension_min, tension_max=robot.tension_max,
+                            tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
+                            pulley_axes=robot.pulley_axes, name=f"{robot.name}-identified")
+    same_model = identified.model is robot.model
+    estimate = cfg.estimate if same_model else nominal_params(
+        CableRobot(robot.platform_anchors, robot.base_anchors, cfg.estimate), identified.model)
+    gains = cfg.gains if same_model else config.ControlGains(**defaults.derive_gains(params, robot.gravity))
+    notes = [f"# The robot {robot.name!r} with the platform identified from {source}",
+             f"# (cablesim identify, model {result.model}, method {result.method}).",
+             *[f"# {n} was not identifiable from the run: the robot file's value is kept."
+               for n, ok in zip(result.names, result.identifiable, strict=True) if not ok]]
+    return "\n".join(notes) + "\n" + config.dump(dataclasses.replace(
+        cfg, robot=identified, estimate=estimate, gains=gains,
+        provenance=f"identified from {source}; {cfg.provenance}".rstrip("; ")))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -147,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
             "samples": validation["samples"],
         }
     provenance = common.provenance(args, cfg, data=str(args.data), validate=args.validate)
-    with atomic_directory(args.out, provenance, inputs + files) as out:
+    with common.results_folder(args, cfg, inputs + files, provenance) as out:
         title = f"{robot.name}: {result.model}, {result.method}"
         figures = [plots.measured_and_predicted_wrench(
             *result.wrenches(**data), out / "wrench.png",

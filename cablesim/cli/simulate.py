@@ -12,7 +12,6 @@ import numpy as np
 from cablesim import datafile, defaults, plots
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, make_controller
-from cablesim.output import atomic_directory
 from cablesim.simulator import SimulationResult, simulate
 
 ESTIMATES = ("table1", "table2")
@@ -109,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     result = run_one(cfg, args.controller, args.estimate, args, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt,
                                    seed=args.seed if record else None)
-    with atomic_directory(args.out, provenance, inputs) as out:
+    with common.results_folder(args, cfg, inputs, provenance) as out:
         np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
         figures = [
