@@ -59,8 +59,8 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
                   "tensions", "control", "trajectory", "wrench_box")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
-CABLE_KEYS = ("platform_anchor", "base_anchor")
-PULLEY_KEYS = ("pulley_radius", "pulley_axis")
+ANCHOR_KEYS = ("platform_anchor", "base_anchor")
+CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
 TENSION_KEYS = ("min", "max", "method")
 WRENCH_BOX_KEYS = ("min", "max")
 TRAJECTORY_KEYS = {
@@ -347,24 +347,35 @@ class _Reader:
             return None
         return about_reference_point(rho, center) if np.any(center != 0) else rho
 
-    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
             got = "nothing" if cables is None else f"{_kind(cables)} {checks.short(cables)}"
             self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
                                    f"and base_anchor; got {got}")
             return None
-        rows = []
+        rows, radii, axes = [], [], []
         limit = checks.MAX_LENGTH_M
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
-            self.unknown(cable, path, CABLE_KEYS + PULLEY_KEYS)
+            self.unknown(cable, path, CABLE_KEYS)
             rows.append([self.numbers(cable, key, f"{path}.{key}", 3, _REQUIRED, -limit, limit, unit="m")
-                         for key in CABLE_KEYS])
+                         for key in ANCHOR_KEYS])
+            # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
+            radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0, limit, unit="m")
+            axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
+                                _REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
+            if radius and axis is not None and not np.any(axis):
+                self.problem(f"{path}.pulley_axis", "expected a direction (the swivel axis, towards "
+                                                    "the winch), got [0, 0, 0]")
+                axis = None
+            radii.append(radius)
+            axes.append(axis)
         if len(cables) < 6:
             self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
             return None
-        if any(v is None for row in rows for v in row):
+        if any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes):
             return None
         a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
         twice = checks.coincident_cables(a, b)
@@ -373,30 +384,7 @@ class _Reader:
             self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
                                                          "one cable twice, and K loses rank")
             return None
-        return a, b
-
-    def pulleys(self, data: dict) -> tuple[np.ndarray, np.ndarray] | None:
-        """(radii (n,), swivel axes (n, 3)) of the cables' pulleys: radius 0 (or none) is a
-        point anchor, whose axis is not used."""
-        radii, axes = [], []
-        for i, cable in enumerate(data.get("cables") or []):
-            if not isinstance(cable, dict):
-                return None
-            path = f"cables[{i}]"
-            radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0,
-                                 checks.MAX_LENGTH_M, unit="m")
-            axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
-                                _REQUIRED if radius else [0.0, 0.0, 1.0], -checks.MAX_LENGTH_M,
-                                checks.MAX_LENGTH_M)
-            if radius is None or axis is None:
-                return None
-            if radius > 0 and not np.any(axis != 0):
-                self.problem(f"{path}.pulley_axis", "must be a non-zero direction for a pulley of radius "
-                                                    f"{radius:g} m")
-                return None
-            radii.append(radius)
-            axes.append(axis)
-        return np.array(radii), np.array(axes)
+        return a, b, np.array(radii), np.array(axes)
 
     def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
         path = f"tensions.{key}"
@@ -451,7 +439,6 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
                          "point, the platform has none: give [platform] its center_of_mass")
             estimate = None
     anchors = read.cables(data)
-    pulleys = read.pulleys(data)
     n = None if anchors is None else len(anchors[0])
 
     tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
@@ -479,13 +466,12 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
     if read.problems:
         raise RobotFileError(source, read.problems)
     assert anchors is not None and params is not None and estimate is not None and gains is not None
-    assert pulleys is not None
     assert trajectory is not None and wrench[0] is not None and wrench[1] is not None
     try:  # everything it checks was checked above, in the file's names
         robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
-                           tension_method=method, name=name,  # type: ignore[arg-type]
-                           pulley_radii=pulleys[0], pulley_axes=pulleys[1])
+                           tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
+                           name=name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     return RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source,
@@ -681,9 +667,9 @@ def dump(cfg: RobotConfig) -> str:
         "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)},
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
-        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b)}
-                   | ({"pulley_radius": float(r), "pulley_axis": _plain(s)} if r > 0 else {})
-                   for a, b, r, s in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
+        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b),
+                    **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}
+                   for a, b, r, u in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
                                          robot.pulley_axes, strict=True)],
     })
 

@@ -105,15 +105,15 @@ class CableRobot:
         self.params = checks.platform("params", params, body=False)
         self.platform_anchors = a
         self.base_anchors = b
-        self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
-        self._on_pulley = self.pulley_radii > 0
-        self._pulley_table = np.ascontiguousarray(np.column_stack(
-            [self.pulley_axes, self.pulley_radii])[self._on_pulley])
         self.model: ParameterModel = model_of(self.params)
         self.gravity = float(checks.in_range(
             "gravity", checks.finite_scalar("gravity", gravity), 0.0, checks.MAX_GRAVITY, unit="m/s²"))
         if not isinstance(name, str):
             raise TypeError(f"name must be a string, got {checks.short(name)}")
+        self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
+        self._on_pulley = self.pulley_radii > 0
+        self._pulley_table = np.ascontiguousarray(np.column_stack(
+            [self.pulley_axes, self.pulley_radii])[self._on_pulley])
         self.name = name
         n = a.shape[0]
         self.tension_min = tension_bound("tension_min", tension_min, n, allow_infinite=False)
@@ -440,7 +440,7 @@ def tension_bound(name: str, value: ArrayLike, n: int, *, allow_infinite: bool) 
 
 
 def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(radii (n,), unit swivel axes (n, 3)); no pulleys: radii 0, axes +z (unused)."""
+    """(radii (n,), unit swivel axes (n, 3)); a point anchor (radius 0) gets the axis +z."""
     r = np.zeros(n) if radii is None else checks.finite_array("pulley_radii", radii)
     if r.ndim == 0:
         r = np.full(n, float(r))
@@ -456,7 +456,11 @@ def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[n
         i = int(bad[0])
         raise ValueError(f"pulley_axes[{i}] = {u[i].tolist()} must be a non-zero direction: the swivel "
                          f"axis of cable {i}'s pulley (radius {r[i]} m)")
-    return r, np.where(norms[:, None] > 1e-9, u / np.where(norms > 1e-9, norms, 1.0)[:, None], u)
+    # Axes already of unit length (to 1e-12) are kept as they are, so that normalising is
+    # idempotent and a robot written to a file reads back the same.
+    scale = np.where((norms > 1e-9) & (np.abs(norms - 1.0) > 1e-12), norms, 1.0)
+    unit = u / scale[:, None]
+    return r, np.where(r[:, None] > 0, unit, [0.0, 0.0, 1.0])  # a point anchor's axis is unused
 
 
 def tension_limits_problem(

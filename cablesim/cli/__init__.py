@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 from cablesim import __version__
 from cablesim.cli import (
+    calibrate,
     check,
     common,
     excite,
@@ -27,7 +28,8 @@ from cablesim.cli import (
     workspace,
 )
 
-COMMANDS = (reproduce, simulate, workspace, show, excite, identify, check, robots, import_caspr)
+COMMANDS = (reproduce, simulate, workspace, show, excite, identify, calibrate, check, robots,
+            import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -49,6 +51,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --controller inverse-dynamics --trajectory exc/excitation.csv \\\n"
         "                    --record run.csv --tension-noise 0.5 --out run3\n"
         "  cablesim identify --data run3/run.csv --out ident\n"
+        "  cablesim calibrate --robot suspended8 --data run1/run.csv --out cal1\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
         "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"

@@ -1,0 +1,115 @@
+"""`cablesim calibrate`: anchors and encoder offsets from a data file of poses and lengths."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from cablesim import config
+from cablesim.calibration import ESTIMABLE, CalibrationResult
+from cablesim.cli import common
+from cablesim.output import check_target
+
+SELF_CALIBRATION_POSES = 200  # evenly spaced samples of a long run (each pose is estimated too)
+CALIBRATED_FILE = "calibrated.toml"
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "calibrate", help="estimate anchors and encoder offsets from measured poses and lengths",
+        description="Fit the robot's geometry to a data file (docs/data-files.md) of measured poses "
+        f"and cable lengths, and write the calibrated robot file {CALIBRATED_FILE}, summary.json with the "
+        "estimates and their standard deviations, and a figure of the residuals. Without "
+        "measured poses (--self-calibrate) the poses are estimated from the lengths too.")
+    common.add_robot_option(p)
+    p.add_argument("--data", required=True, metavar="FILE.csv",
+                   help="data file with lengths l1..ln and (unless --self-calibrate) the pose")
+    p.add_argument("--estimate", default=",".join(ESTIMABLE), metavar="WHAT",
+                   help=f"comma-separated, of {', '.join(ESTIMABLE)} (default: all)")
+    p.add_argument("--self-calibrate", action="store_true",
+                   help="ignore any pose columns: estimate the poses from the lengths as well")
+    p.add_argument("--noise", type=float, default=None, metavar="M",
+                   help="standard deviation of the lengths (m) behind the reported standard "
+                   "deviations (default: estimated from the residuals)")
+    common.add_out_option(p)
+    p.set_defaults(run=run)
+
+
+def calibrated_robot_file(cfg: config.RobotConfig, result: CalibrationResult, data: str) -> str:
+    """The robot file of the calibrated robot (the rest of ``cfg`` unchanged), the encoder
+    offsets as a comment: they belong to the encoders, not to the robot."""
+    header = [f"# Calibrated by `cablesim calibrate` from {data}; estimated: "
+              f"{', '.join(k for k in result.estimates if k != 'poses')} (see summary.json)."]
+    if "length_offsets" in result.estimates:
+        offsets = ", ".join(repr(float(v)) for v in result.estimates["length_offsets"])
+        header.append(f"# Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
+    return "\n".join(header) + "\n" + config.dump(dataclasses.replace(cfg, robot=result.robot))
+
+
+def plot_residuals(result: CalibrationResult, path: Path, title: str) -> Path:
+    """Bars of the RMS length residual of each cable before and after, on a log scale."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    before, after = result.rms_per_cable(after=False), result.rms_per_cable()
+    cables = np.arange(1, before.size + 1)
+    figure = Figure(figsize=(7.5, 4.2), dpi=110, layout="constrained")
+    FigureCanvasAgg(figure)
+    ax = figure.add_subplot()
+    floor = 1e-16  # a residual at rounding level still gets a visible bar
+    ax.bar(cables - 0.2, np.maximum(before, floor), 0.4, label="nominal geometry", color="tab:red")
+    ax.bar(cables + 0.2, np.maximum(after, floor), 0.4, label="calibrated", color="tab:green")
+    ax.set(yscale="log", xlabel="cable", ylabel="RMS length residual over the poses (m)", xticks=cables)
+    ax.set_title(title, fontsize=9)
+    ax.grid(axis="y", which="major", alpha=0.3)
+    ax.legend(fontsize=8)
+    figure.savefig(path)
+    return path
+
+
+def run(args: argparse.Namespace) -> int:
+    from cablesim.calibration import calibrate
+    from cablesim.datafile import read_run
+
+    cfg, inputs = common.load_robot(args)
+    estimate = [e.strip() for e in args.estimate.split(",") if e.strip()]
+    unknown = [e for e in estimate if e not in ESTIMABLE]
+    if unknown or not estimate:
+        raise ValueError(f"--estimate must list some of {', '.join(ESTIMABLE)}, got {args.estimate!r}")
+    run_data = read_run(args.data, n_cables=cfg.robot.n_cables,
+                        require=["lengths"] if args.self_calibrate else ["lengths", "poses"])
+    inputs = [*inputs, args.data]
+    check_target(args.out, inputs)  # before the work: --out must not hold the data file
+    lengths, poses = run_data.lengths, None if args.self_calibrate else run_data.poses
+    assert lengths is not None
+    used = np.arange(run_data.n_samples)
+    if args.self_calibrate and run_data.n_samples > SELF_CALIBRATION_POSES:
+        used = np.linspace(0, run_data.n_samples - 1, SELF_CALIBRATION_POSES).round().astype(int)
+        print(f"note: self-calibration uses {SELF_CALIBRATION_POSES} evenly spaced of the "
+              f"{run_data.n_samples} samples (it estimates every pose too)", file=sys.stderr)
+    result = calibrate(cfg.robot, None if poses is None else poses[used], lengths[used], estimate,
+                       noise=args.noise)
+    provenance = common.provenance(args, cfg, data=str(args.data), seed=None)
+    with common.results_folder(args, cfg, inputs, provenance) as out:
+        robot_file = out / CALIBRATED_FILE
+        robot_file.write_text(calibrated_robot_file(cfg, result, str(args.data)), encoding="utf-8")
+        title = (f"{cfg.robot.name}: {'self-' if result.self_calibration else ''}calibration from "
+                 f"{used.size} poses")
+        figure = plot_residuals(result, out / "residuals.png", title)
+        common.write_json(out / "summary.json", {
+            "provenance": provenance, **result.summary(), "samples_used": used.tolist()
+            if used.size < run_data.n_samples else "all", "figures": [figure.name],
+            "calibrated_robot_file": robot_file.name})
+    summary = result.summary()
+    print(f"{'self-' if result.self_calibration else ''}calibration of {cfg.robot.name} from "
+          f"{used.size} poses: rank {result.rank} of {result.n_parameters} parameters")
+    print(f"RMS length residual {summary['rms_before_m']:.3e} m before, {summary['rms_after_m']:.3e} m after")
+    for name in result.unidentifiable:
+        print(f"  not identifiable: {name}")
+    print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), residuals.png, summary.json, "
+          f"{common.ROBOT_FILE} (the robot as given)")
+    return 0
