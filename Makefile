@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup derive test test-all demo bench lint clean
+.PHONY: setup derive test test-all demo identify-demo bench lint clean
 
 setup: $(STAMP)
 
@@ -26,6 +26,10 @@ test-all: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/cablesim reproduce --out results
+
+# Excite, simulate with sensor noise, identify by every method, compare with the truth.
+identify-demo: $(STAMP)
+	$(BIN)/python tools/identify_demo.py --out results/identify-demo
 
 bench: $(STAMP)
 	$(BIN)/python -m bench

@@ -534,7 +534,11 @@ def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory | None:
             if name == "":
                 read.problem("trajectory.file", "expected the path of a trajectory file (t, x … theta3)")
             return None
-        return read.guard(read_trajectory, folder / name)
+        try:
+            return read_trajectory(folder / name)
+        except ValueError as error:
+            read.problem("trajectory.file", str(error))
+            return None
     length, duration = checks.MAX_LENGTH_M, MAX_DURATION_S
 
     def number(key: str, default: Any, low: float, high: float, unit: str, open_low: bool = False):

@@ -17,8 +17,8 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 def offset_robot_file(tmp_path):
     """The default robot carrying PLATFORM7 with its centre of mass at CENTER (robot file)."""
-    text = config.builtin_text("default").replace("center_of_mass = [0.0, 0.0, 0.0]",
-                                                  f"center_of_mass = {CENTER.tolist()}")
+    text = config.builtin_text("default").replace(
+        "mass = 15.0 ", f"center_of_mass = {CENTER.tolist()}\nmass = 15.0 ", 1)
     text = "\n".join(line for line in text.splitlines() if not line.startswith("gamma_inv"))
     for key, value in zip(("mass = 15.0", "xx = 1.25, yy = 0.75, zz = 2.0, xy = 0.0, xz = 0.0, yz = 0.0"),
                           ("mass = 15.0", "xx = 1.3, yy = 0.8, zz = 1.9, xy = 0.05, xz = -0.04, yz = 0.03"),

@@ -73,7 +73,7 @@ def test_every_problem_is_reported_at_once_with_its_field(tmp_path):
     expected = [
         "platform.mass must be in (0, 1e+09] kg, got 0 kg",
         "control.kp: expected a list of 6 numbers, got a list [1, 2]",
-        "trajectory.kind: expected one of paper, min-jerk, circle, got 'spiral'",
+        "trajectory.kind: expected one of paper, min-jerk, circle, file, got 'spiral'",
         "tensions.max[0] must be in [0, inf] N, got -3 N",
         "gravty: unknown key at the top level; did you mean 'gravity'?",
     ]

@@ -213,7 +213,7 @@ def test_mass_matrix_positive_definite_and_skew_identity(sample):
 # -------------------------------------------------------------------- robot files
 def _offset_file(tmp_path, center="[0.02, -0.01, 0.05]", estimate_center=None):
     text = config.builtin_text("default").replace(
-        "center_of_mass = [0.0, 0.0, 0.0]", f"center_of_mass = {center}")
+        "mass = 15.0 ", f"center_of_mass = {center}\nmass = 15.0 ", 1)
     text = "\n".join(line for line in text.splitlines() if not line.startswith("gamma_inv"))
     if estimate_center is not None:
         text = text.replace("mass = 1.0\n", f"mass = 1.0\ncenter_of_mass = {estimate_center}\n")
