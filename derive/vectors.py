@@ -58,10 +58,15 @@ def _digits(value: object) -> str:
     return mpmath.nstr(mpmath.mpf(value), DIGITS, min_fixed=1, max_fixed=0)
 
 
-def _evaluate(f: Function, inputs: dict[str, np.ndarray | float]) -> tuple[list[int], list[str]]:
-    """(shape, row-major 30-digit values) of the expression at ``inputs``."""
+def _compiled(f: Function):
+    """The expression as an mpmath function of the arguments' symbols (once per function:
+    printing it costs far more than evaluating it)."""
     symbols = [s for a in f.arguments for s in a.symbols]
-    fn = sp.lambdify(symbols, f.expression, modules="mpmath", cse=True)
+    return sp.lambdify(symbols, f.expression, modules="mpmath", cse=True)
+
+
+def _evaluate(f: Function, fn, inputs: dict[str, np.ndarray | float]) -> tuple[list[int], list[str]]:
+    """(shape, row-major 30-digit values) of the expression ``fn`` of ``f`` at ``inputs``."""
 
     def row(cable: int | None) -> list:
         values: list = []
@@ -96,9 +101,10 @@ def render(modules: dict[str, Sequence[Function]]) -> str:
     for module, fs in modules.items():
         for f in fs:
             cases = []
+            fn = _compiled(f)
             for n in CABLE_COUNTS[:CASES]:
                 inputs = {a.name: _draw(a, rng, n) for a in f.arguments}
-                shape, output = _evaluate(f, inputs)
+                shape, output = _evaluate(f, fn, inputs)
                 cases.append({"inputs": {k: _as_json(v) for k, v in inputs.items()},
                               "shape": shape, "output": output})
             functions.append({"module": module, "name": f.name, "cases": cases})

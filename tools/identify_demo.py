@@ -84,10 +84,12 @@ def adaptive_figure(out: Path, identified: np.ndarray) -> Path:
         for label, estimate, style in (("Table 2", cfg.estimate, "--"), ("identified", identified, "-")):
             result = simulate(make_controller(law, cfg.robot, cfg.trajectory, estimate, cfg.gains))
             error = result.position_error
-            ax.semilogy(result.times, np.maximum(error, 1e-12), style, color=colour, label=f"{law}, from {label}")
+            ax.semilogy(result.times, np.maximum(error, 1e-12), style, color=colour,
+                        label=f"{law}, from {label}")
             rows.append((law, label, float(np.sqrt(np.mean(error**2))), float(error.max())))
     ax.set(xlabel="time (s)", ylabel="position error |c − c_d| (m)",
-           title="default robot, paper's scenario: adaptive control from Table 2 and from the identified platform")
+           title="default robot, paper's scenario: adaptive control from Table 2 and from the "
+                 "identified platform")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
