@@ -15,6 +15,7 @@ import sys
 import numpy as np
 from numpy.typing import ArrayLike
 
+_FLOAT = np.dtype(np.float64)
 # |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
 EULER_SINGULARITY_COS = 1e-6
 
@@ -94,6 +95,11 @@ def in_range(name: str, value: ArrayLike, low: float, high: float, *, open_low: 
 
 def vector_or_batch(name: str, value: ArrayLike, size: int, what: str) -> np.ndarray:
     """A (size,) vector or an (N, size) batch of them."""
+    # The common case in a control loop, in well under a microsecond: one float vector.
+    # A sum of finite numbers is finite unless it overflows, when the full check decides.
+    if (type(value) is np.ndarray and value.shape == (size,) and value.dtype == _FLOAT
+            and math.isfinite(sum(value.tolist()))):
+        return value
     array = finite_array(name, value)
     if array.ndim not in (1, 2) or array.shape[-1] != size:
         raise ValueError(
@@ -105,6 +111,9 @@ def vector_or_batch(name: str, value: ArrayLike, size: int, what: str) -> np.nda
 def vector(name: str, value: ArrayLike, size: int, what: str, limit: float = FINITE
            ) -> np.ndarray:
     """A single (size,) vector."""
+    if (limit == FINITE and type(value) is np.ndarray and value.shape == (size,)
+            and value.dtype == _FLOAT and math.isfinite(sum(value.tolist()))):
+        return value  # as in vector_or_batch: the common case in one pass
     array = finite_array(name, value, limit)
     if array.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},) ({what}), got shape {array.shape}")

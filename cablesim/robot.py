@@ -110,6 +110,7 @@ class CableRobot:
             raise TypeError(f"name must be a string, got {checks.short(name)}")
         self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
         self._on_pulley = self.pulley_radii > 0
+        self._any_pulley = bool(np.any(self._on_pulley))  # asked on every kernel call
         self._pulley_table = np.ascontiguousarray(np.column_stack(
             [self.pulley_axes, self.pulley_radii])[self._on_pulley])
         self.name = name
@@ -136,7 +137,7 @@ class CableRobot:
     @property
     def has_pulleys(self) -> bool:
         """Whether some cable runs over a swivel pulley (radius > 0) at its base anchor."""
-        return bool(np.any(self._on_pulley))
+        return self._any_pulley
 
     # ------------------------------------------------------------------ checks
     def _params(self, params: ArrayLike | None, q: np.ndarray) -> np.ndarray:
@@ -153,7 +154,8 @@ class CableRobot:
     def _states(**named: ArrayLike) -> list[np.ndarray]:
         arrays = [checks.vector_or_batch(name, v, 6, "one value per degree of freedom")
                   for name, v in named.items()]
-        checks.same_batch(tuple(named), tuple(arrays))
+        if len(arrays) > 1 and any(a.ndim == 2 for a in arrays):
+            checks.same_batch(tuple(named), tuple(arrays))
         return arrays
 
     # ------------------------------------------------------------- kinematics
@@ -219,8 +221,16 @@ class CableRobot:
         cable order. ``rows``: the kernel's cables are rows (n, k), else columns (k, n)."""
         batched = states[0].ndim == 2
         a, b = self.platform_anchors, self.base_anchors
+        if not (batched or self.has_pulleys):  # the control loop's case: no NumPy warnings to mute
+            try:
+                out = point[0](*states, a, b)
+            except (ZeroDivisionError, ValueError, OverflowError):  # x/0, sqrt of < 0, x**2 > max
+                self._undefined_cable(states[0])
+            if not math.isfinite(out.sum()):
+                self._undefined_cable(states[0])
+            return out
         try:
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 if not self.has_pulleys:
                     out = point[batched](*states, a, b)
                 else:
@@ -233,7 +243,7 @@ class CableRobot:
                     out = np.empty(shape)
                     np.moveaxis(out, axis, 0)[~on] = np.moveaxis(point_part, axis, 0)
                     np.moveaxis(out, axis, 0)[on] = np.moveaxis(pulley_part, axis, 0)
-        except (ZeroDivisionError, ValueError):  # single-state kernels: x/0, or sqrt/acos of < 0
+        except (ZeroDivisionError, ValueError, OverflowError):  # single-state kernels: x/0, sqrt of < 0
             out = np.full(1, np.nan)
         if not np.all(np.isfinite(out)):
             self._undefined_cable(states[0])

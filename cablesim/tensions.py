@@ -11,7 +11,8 @@ Methods
 -------
 ``"exact"`` (``n = 6`` only)
     ``u = K^-1 w``, the unique solution, then a bound check. ``K`` counts as singular when
-    its (2-norm) condition number exceeds :data:`EXACT_CONDITION_LIMIT`; the request is
+    its 1-norm condition number (LAPACK's estimate from the LU factors, within a small
+    factor of the true one) exceeds :data:`EXACT_CONDITION_LIMIT`; the request is
     then reported infeasible with the minimum-norm least-squares tensions (singular values
     below ``s_max / EXACT_CONDITION_LIMIT`` dropped) clipped to the bounds.
 ``"closed-form"``
@@ -87,6 +88,7 @@ __all__ = [
 
 METHODS: Final = ("exact", "closed-form", "qp")
 """The valid values of ``method``."""
+_METHOD_SET: Final = frozenset(METHODS)
 
 WRENCH_RTOL: Final = 1e-9
 """Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
@@ -188,16 +190,12 @@ def distribute_tensions(
     ValueError
         On malformed input; the message names the argument.
     """
-    K_arr = checks.finite_array("K", K)
-    if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
-        raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
-    _not_vanishing(K_arr[None])
+    K_arr, K_norm = _structure(K)
     n = K_arr.shape[1]
-    w = checks.finite_array("wrench", wrench)
-    if w.shape != (6,):
-        raise ValueError(f"wrench must have shape (6,), got shape {w.shape}")
+    w = checks.vector("wrench", wrench, 6, "force and moment")
     lo, up, bound_tol = _validated_bounds(lower, upper, n)
-    _check_method(method, n)
+    if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
+        _check_method(method, n)
 
     if method == "closed-form":
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
@@ -207,10 +205,8 @@ def distribute_tensions(
         u, in_bounds = _exact(K_arr, w, lo, up, bound_tol)
         iterations = 1
     tensions = np.minimum(np.maximum(u, lo), up)
-    residual = K_arr @ tensions - w
-    residual_norm = math.sqrt(residual @ residual)
-    K_flat = K_arr.ravel()
-    wrench_scale = math.sqrt(w @ w) + math.sqrt(K_flat @ K_flat) * math.sqrt(tensions @ tensions)
+    residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
+    wrench_scale = math.hypot(*w.tolist()) + K_norm * math.hypot(*tensions.tolist())
     feasible = in_bounds and residual_norm <= WRENCH_RTOL * wrench_scale
     if method == "qp" and not feasible:
         tensions = _nearest_admissible(K_arr, w, lo, up)
@@ -288,23 +284,42 @@ def distribute_tensions_batch(
 # --- validation ---------------------------------------------------------------------------
 
 
+def _structure(K: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """K as a finite (6, n) float array, n ≥ 6, with some entry not vanishing, and ‖K‖_F."""
+    if (type(K) is np.ndarray and K.dtype == np.float64 and K.ndim == 2 and K.shape[0] == 6
+            and K.shape[1] >= 6):
+        flat = K.ravel()
+        # ‖K‖_F ≥ max|K_ij| ≥ ‖K‖_F / √(6n): a large enough norm clears the vanishing test,
+        # and a finite one the finiteness test, in one product.
+        squared = float(flat @ flat)
+        if math.isfinite(squared) and squared >= VANISHING_STRUCTURE**2 * flat.size:
+            return K, math.sqrt(squared)
+    K_arr = checks.finite_array("K", K)
+    if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
+        raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
+    _not_vanishing(K_arr[None])
+    return K_arr, float(np.linalg.norm(K_arr))
+
+
 def _validated_bounds(
     lower: ArrayLike, upper: ArrayLike, n: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """Bounds as (n,) arrays, and the tolerance on bound violations."""
     lo = _bound_array(lower, "lower", n)
     up = _bound_array(upper, "upper", n)
-    exceeding = lo > up
-    if exceeding.any():
-        cable = int(np.argmax(exceeding))
+    lo_list, up_list = lo.tolist(), up.tolist()
+    if any(a > b for a, b in zip(lo_list, up_list, strict=True)):
+        cable = int(np.argmax(lo > up))
         raise ValueError(
             f"lower must not exceed upper: cable {cable} has lower={lo[cable]} > upper={up[cable]}"
         )
     # With lo <= up, max(|lo|, |up|) over all cables is max(up, -lo).
-    return lo, up, BOUND_RTOL * max(float(up.max()), -float(lo.min()))
+    return lo, up, BOUND_RTOL * max(max(up_list), -min(lo_list))
 
 
 def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
+    if type(value) is float and math.isfinite(value):  # the usual case: no array checks
+        return np.full(n, float(value))
     array = checks.finite_array(name, value)
     if array.ndim == 0:
         return np.full(n, array)
@@ -351,11 +366,14 @@ def _exact(
 
     Returns (tensions before clipping, whether K is regular and they are within bounds).
     """
-    _, singular_values, _, _ = _lapack().dgesdd(K, compute_uv=0)
-    if singular_values[-1] * EXACT_CONDITION_LIMIT > singular_values[0]:
-        _, _, u, info = _lapack().dgesv(K, w)
-        if info == 0:
-            violation = float(np.max(np.maximum(lower - u, u - upper)))
+    lapack = _lapack()
+    lu, _, u, info = lapack.dgesv(K, w)
+    if info == 0:
+        # LAPACK's estimate of the 1-norm condition number from the LU factors: a few
+        # microseconds, where an SVD costs several times the solve.
+        reciprocal, _ = lapack.dgecon(lu, float(np.abs(K).sum(axis=0).max()), norm="1")
+        if reciprocal * EXACT_CONDITION_LIMIT > 1.0:
+            violation = max(max((lower - u).tolist()), max((u - upper).tolist()))
             return u, violation <= bound_tol
     return _truncated_least_squares(K, w), False
 
