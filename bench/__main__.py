@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("dynamics", "codegen", "tensions", "sim", "workspace", "kinematics")
+SECTIONS = ("dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics")
 
 
 def main(argv: list[str] | None = None) -> int:

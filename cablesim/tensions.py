@@ -202,7 +202,7 @@ def distribute_tensions(
     elif method == "qp":
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol)
     else:
-        u, in_bounds = _exact(K_arr, w, lo, up, bound_tol)
+        u, in_bounds = _exact(K_arr, w, lo, up, bound_tol, K_norm)
         iterations = 1
     tensions = np.minimum(np.maximum(u, lo), up)
     residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
@@ -305,6 +305,8 @@ def _validated_bounds(
     lower: ArrayLike, upper: ArrayLike, n: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """Bounds as (n,) arrays, and the tolerance on bound violations."""
+    if type(lower) is float and type(upper) is float and -math.inf < lower <= upper < math.inf:
+        return _uniform_bounds(lower, upper, n)  # the usual call, in a fraction of a microsecond
     lo = _bound_array(lower, "lower", n)
     up = _bound_array(upper, "upper", n)
     lo_list, up_list = lo.tolist(), up.tolist()
@@ -315,6 +317,15 @@ def _validated_bounds(
         )
     # With lo <= up, max(|lo|, |up|) over all cables is max(up, -lo).
     return lo, up, BOUND_RTOL * max(max(up_list), -min(lo_list))
+
+
+@functools.lru_cache(maxsize=64)
+def _uniform_bounds(lower: float, upper: float, n: int
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """The same bounds for every cable, made once (read-only: callers share them)."""
+    lo, up = np.full(n, lower), np.full(n, upper)
+    lo.flags.writeable = up.flags.writeable = False
+    return lo, up, BOUND_RTOL * max(upper, -lower)
 
 
 def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
@@ -361,17 +372,20 @@ def _exact(
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
     bound_tol: float,
+    K_norm: float,
 ) -> tuple[NDArray[np.float64], bool]:
     """Solve the square system if it is well conditioned, else least squares.
 
-    Returns (tensions before clipping, whether K is regular and they are within bounds).
+    ``K_norm`` is ‖K‖_F. Returns (tensions before clipping, whether K is regular and they
+    are within bounds).
     """
     lapack = _lapack()
     lu, _, u, info = lapack.dgesv(K, w)
     if info == 0:
-        # LAPACK's estimate of the 1-norm condition number from the LU factors: a few
-        # microseconds, where an SVD costs several times the solve.
-        reciprocal, _ = lapack.dgecon(lu, float(np.abs(K).sum(axis=0).max()), norm="1")
+        # LAPACK's estimate of the 1-norm condition number from the LU factors, where an SVD
+        # costs several times the solve; ‖K‖₁ ≤ √6 ‖K‖_F stands in for ‖K‖₁ (at most √6
+        # too large, so the test errs towards calling K singular).
+        reciprocal, _ = lapack.dgecon(lu, math.sqrt(6.0) * K_norm, norm="1")
         if reciprocal * EXACT_CONDITION_LIMIT > 1.0:
             violation = max(max((lower - u).tolist()), max((u - upper).tolist()))
             return u, violation <= bound_tol
