@@ -104,7 +104,7 @@ def test_motion_without_rotation_cannot_tell_the_inertia(run):
     assert_within(result.params[:4], robot.params[:4], 2e-6 * np.array([15.0, 7.5, 7.5, 7.5]))
     assert [b["combination"] for b in result.base_parameters] == ["m", "mcx", "mcy", "mcz"]
     summary = result.summary()
-    assert summary["params"][4:] == [None] * 6 and summary["rank"] == 4
+    assert list(summary["params"].values())[4:] == [None] * 6 and summary["rank"] == 4
 
 
 def test_physical_method_keeps_the_platform_consistent():
@@ -145,11 +145,11 @@ def test_prediction_and_cross_validation(run):
     measured = np.einsum("kij,kj->ki", robot.structure_matrix(q2), u2)
     np.testing.assert_allclose(predicted[middle], measured[middle], rtol=0, atol=1e-4)
     check = result.validate(t2, q2, u2)
-    assert np.all(np.array(check["relative_residual"]) < 1e-5)
+    assert max(check["relative_residual"].values()) < 1e-5
     # a validation run from another platform shows in the residual
     other = CableRobot(robot.platform_anchors, robot.base_anchors, 1.2 * robot.params)
     worse = result.validate(t2, q2, other.inverse_dynamics(q2, qd2, qdd2))
-    assert np.all(np.array(worse["relative_residual"])[:3] > 0.1)
+    assert min(list(worse["relative_residual"].values())[:3]) > 0.1
 
 
 def test_preparation_filters_both_sides_alike():

@@ -8,8 +8,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from cablesim import config, datafile, defaults, plots
 from cablesim.cli import common
 from cablesim.identification.dynamics import (
@@ -23,8 +21,6 @@ from cablesim.identification.dynamics import (
 from cablesim.output import check_target
 from cablesim.parameters import MODELS
 from cablesim.robot import CableRobot
-
-DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -64,10 +60,6 @@ def _read(path: str, n_cables: int) -> dict[str, Any]:
     return {"times": data.t, "tensions": data.tensions, **motion}
 
 
-def _named(names: tuple[str, ...], values: np.ndarray) -> dict[str, float | None]:
-    return {n: (float(v) if math.isfinite(v) else None) for n, v in zip(names, values, strict=True)}
-
-
 def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str) -> str:
     """The identified robot as a robot file: the identified platform (the robot file's value
     where the data could not identify one), the rest of the robot as it was. Gains sized for
@@ -103,31 +95,11 @@ def run(args: argparse.Namespace) -> int:
     if args.validate:
         other = _read(args.validate, robot.n_cables)
         validation = result.validate(**other)
-    names = result.names
-    summary: dict[str, Any] = {
-        "model": result.model,
-        "method": result.method,
-        "params": _named(names, result.params),
-        "std": _named(names, result.std),
-        "relative_std": _named(names, result.relative_std),
-        "condition_number": result.condition_number if math.isfinite(result.condition_number) else None,
-        "residual_rms": _named(DEGREES_OF_FREEDOM, result.residual_rms),
-        "wrench_rms": _named(DEGREES_OF_FREEDOM, result.wrench_rms),
-        "identifiable": dict(zip(names, result.identifiable.tolist(), strict=True)),
-        "rank": result.rank,
-        "base_parameters": result.base_parameters,
-        "cutoff_hz": result.cutoff_hz,
-        "samples": result.samples,
-        "data": str(args.data),
-        "robot_params": _named(names, nominal_params(robot, result.parameter_model)),
-    }
+    summary = result.summary() | {
+        "data": str(args.data), "robot_params": dict(zip(result.names, nominal_params(
+            robot, result.parameter_model).tolist(), strict=True))}
     if validation is not None:
-        summary["cross_validation"] = {
-            "data": str(args.validate),
-            "residual_rms": _named(DEGREES_OF_FREEDOM, np.array(validation["residual_rms"])),
-            "relative_residual": _named(DEGREES_OF_FREEDOM, np.array(validation["relative_residual"])),
-            "samples": validation["samples"],
-        }
+        summary["cross_validation"] = {"data": str(args.validate)} | validation
     provenance = common.provenance(args, cfg, data=str(args.data), validate=args.validate)
     with common.results_folder(args, cfg, inputs + files, provenance) as out:
         title = f"{robot.name}: {result.model}, {result.method}"
@@ -139,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
                 *result.wrenches(**other), out / "validation.png",
                 f"{title}, validation run {Path(args.validate).name}"))
         figures.append(plots.identified_parameters(
-            names, result.params, result.std, nominal_params(robot, result.parameter_model),
+            result.names, result.params, result.std, nominal_params(robot, result.parameter_model),
             parameter_scales(robot, result.parameter_model), out / "parameters.png", title))
         identified = out / f"{robot.name}-identified.toml"
         identified.write_text(robot_file(cfg, result, Path(args.data).name), encoding="utf-8")
@@ -147,8 +119,7 @@ def run(args: argparse.Namespace) -> int:
                           | {"robot_file": identified.name, "figures": [f.name for f in figures]})
     print(_table(result))
     if validation is not None:
-        relative = ", ".join(f"{d} {100 * r:.2g} %" for d, r in zip(
-            DEGREES_OF_FREEDOM, validation["relative_residual"], strict=True))
+        relative = ", ".join(f"{d} {100 * r:.2g} %" for d, r in validation["relative_residual"].items())
         print(f"cross-validation on {args.validate}: residual / rms wrench {relative}")
     written = [identified.name, "summary.json"] + [f.name for f in figures]
     print(f"Wrote {Path(args.out)}/: {', '.join(written)}")

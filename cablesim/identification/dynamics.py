@@ -93,6 +93,7 @@ IDENTIFIED_SHARE = 0.1
 """A combination of parameters known to worse than this share of its physical scale is
 not identified."""
 RANK_RTOL = 1e-10  # singular values below this times the largest are zero whatever the noise
+DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")  # the wrench's components
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,26 +167,27 @@ class IdentificationResult:
         t, measured, predicted = self.wrenches(times, q, tensions, lengths=lengths)
         rms = np.sqrt(np.mean((predicted - measured) ** 2, axis=0))
         scale = np.sqrt(np.mean(measured**2, axis=0))
-        return {"residual_rms": rms.tolist(), "wrench_rms": scale.tolist(),
-                "relative_residual": (rms / np.where(scale > 0, scale, 1.0)).tolist(),
+        return {"residual_rms": _named(DEGREES_OF_FREEDOM, rms),
+                "wrench_rms": _named(DEGREES_OF_FREEDOM, scale),
+                "relative_residual": _named(DEGREES_OF_FREEDOM, rms / np.where(scale > 0, scale, 1.0)),
                 "samples": int(t.size)}
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready (NaN as None)."""
+        """JSON-ready, parameters by name and wrench components by degree of freedom (NaN
+        as None)."""
         return {
             "model": self.model,
             "method": self.method,
-            "names": list(self.names),
-            "params": _json(self.params),
-            "std": _json(self.std),
-            "relative_std": _json(self.relative_std),
-            "identifiable": self.identifiable.tolist(),
+            "params": _named(self.names, self.params),
+            "std": _named(self.names, self.std),
+            "relative_std": _named(self.names, self.relative_std),
+            "identifiable": dict(zip(self.names, self.identifiable.tolist(), strict=True)),
             "rank": self.rank,
             "condition_number": _json_number(self.condition_number),
             "base_parameters": self.base_parameters,
-            "residual_rms": _json(self.residual_rms),
-            "wrench_rms": _json(self.wrench_rms),
-            "weights": _json(self.weights),
+            "residual_rms": _named(DEGREES_OF_FREEDOM, self.residual_rms),
+            "wrench_rms": _named(DEGREES_OF_FREEDOM, self.wrench_rms),
+            "weights": _named(DEGREES_OF_FREEDOM, self.weights),
             "cutoff_hz": self.cutoff_hz,
             "samples": self.samples,
         }
@@ -489,8 +491,8 @@ def identify(
     )
 
 
-def _json(array: np.ndarray) -> list:
-    return [_json_number(float(v)) for v in np.asarray(array, dtype=float).ravel()]
+def _named(names: tuple[str, ...], values: ArrayLike) -> dict[str, float | None]:
+    return {n: _json_number(float(v)) for n, v in zip(names, np.asarray(values, dtype=float), strict=True)}
 
 
 def _json_number(value: float) -> float | None:
