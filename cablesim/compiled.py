@@ -16,8 +16,8 @@ The cache folder is ``$CABLESIM_CACHE_DIR``, else ``$XDG_CACHE_HOME/cablesim``, 
 :class:`CompilerNotFound`; nothing else in cablesim needs one.
 
 Every call checks its inputs' shapes (a wrong shape would make C read past an array):
-states ``(N, k)`` for a batch (``(k,)`` for one state), ρ ``(7,)`` shared or ``(N, 7)``,
-cable arrays ``(n, 3)``.
+states ``(N, k)`` for a batch (``(k,)`` for one state), ρ ``(p,)`` shared or ``(N, p)``
+(p = 7 or 10, the size of the kernel's parameter model), cable arrays ``(n, 3)``.
 """
 
 from __future__ import annotations
@@ -190,7 +190,8 @@ def _wrap(module: str, name: str, batched: bool) -> Callable[..., np.ndarray]:
                 array = _array(arg, value, (count, size), "a batch, one state per row")
             else:  # params: shared by the batch, or one row per state
                 shared = np.ndim(value) == 1
-                array = _array(arg, value, (size,) if shared else (count, size), "(7,) or one row per state")
+                array = _array(arg, value, (size,) if shared else (count, size),
+                               f"({size},) or one row per state")
             keep.append(array)
             args.append(_pointer(array))
             if batched and kind == "params":

@@ -47,8 +47,8 @@ TRAJECTORY_SINGULAR_RATIO = 1e-6
 ENGINES = ("auto", "fast", "reference")
 FAST_TENSION_METHODS = ("exact", "closed-form")
 Progress = Callable[[float], None]  # called with the fraction done, 0..1
-# Bytes recorded per step: q, q̇, their desired values, ρ̂, two flags (plus n tensions).
-RECORD_BYTES_PER_STEP = 8 * (4 * 6 + 7) + 2
+# Bytes recorded per step: q, q̇, their desired values, ρ̂ (at most 10), two flags (plus n tensions).
+RECORD_BYTES_PER_STEP = 8 * (4 * 6 + 10) + 2
 
 
 @dataclass
