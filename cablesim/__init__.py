@@ -9,12 +9,15 @@ from typing import Any
 
 from cablesim.calibration import CalibrationResult, calibrate
 from cablesim.config import RobotFileError, load, load_robot, robot_names
-from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.identification.dynamics import IdentificationResult, identify
+from cablesim.parameters import inertia_matrix
+from cablesim.robot import CableRobot
 from cablesim.tensions import TensionResult, distribute_tensions, distribute_tensions_batch
 
 __all__ = [
     "CableRobot",
     "CalibrationResult",
+    "IdentificationResult",
     "KinematicsResult",
     "RobotFileError",
     "TensionResult",
@@ -22,6 +25,7 @@ __all__ = [
     "distribute_tensions",
     "distribute_tensions_batch",
     "forward_kinematics",
+    "identify",
     "inertia_matrix",
     "load",
     "load_robot",

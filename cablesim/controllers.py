@@ -34,7 +34,8 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.config import ControlGains, check_gains
-from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.parameters import inertia_matrix
+from cablesim.robot import CableRobot
 from cablesim.tensions import distribute_tensions
 from cablesim.trajectories import Trajectory
 
@@ -131,8 +132,15 @@ class Controller:
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
-        rho = checks.params("estimate", estimate)
-        checks.in_range("estimate[0] (mass m̂)", rho[0], 0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+        rho = checks.params("estimate", estimate, robot.model.size)
+        mass = robot.model.mass_index
+        checks.in_range(f"estimate[{mass}] (mass m̂)", rho[mass], 0.0, checks.MAX_MASS_KG, open_low=True,
+                        unit="kg")
+        if self.adaptive and robot.model.first_moment_index is not None:
+            raise ValueError(
+                f"the {self.name} law adapts the 7 parameters of a platform posed at its centre of "
+                f"mass; {robot.name!r} has its centre of mass at {robot.center_of_mass.tolist()} m "
+                "from its reference point (10 parameters): use inverse-dynamics")
         if self.adaptive:
             self.estimate = project_estimate(rho, gains.min_mass, gains.min_inertia_eigenvalue)
         else:
@@ -152,7 +160,7 @@ class Controller:
         self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
     ) -> np.ndarray:
         """ρ̂̇ at this state; zero for a controller that does not adapt."""
-        return np.zeros(7)
+        return np.zeros_like(estimate)
 
     def command(
         self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None

@@ -34,6 +34,10 @@ def _draw(a: Argument, rng: np.random.Generator, n: int) -> np.ndarray | float:
         mass = rng.uniform(2.0, 20.0)
         m = rng.normal(size=(3, 3))
         tensor = m @ m.T + 0.3 * np.eye(3)
+        if a.size == 10:  # about a reference point O off the centre of mass: parallel axes
+            c = rng.uniform(-0.3, 0.3, size=3)
+            tensor = tensor + mass * (c @ c * np.eye(3) - np.outer(c, c))
+            return np.array([mass, *(mass * c), *np.diag(tensor), tensor[0, 1], tensor[0, 2], tensor[1, 2]])
         return np.array([mass, *np.diag(tensor), tensor[0, 1], tensor[0, 2], tensor[1, 2]])
     if a.kind == CABLES:
         if a.name == "base_anchors":
@@ -54,10 +58,15 @@ def _digits(value: object) -> str:
     return mpmath.nstr(mpmath.mpf(value), DIGITS, min_fixed=1, max_fixed=0)
 
 
-def _evaluate(f: Function, inputs: dict[str, np.ndarray | float]) -> tuple[list[int], list[str]]:
-    """(shape, row-major 30-digit values) of the expression at ``inputs``."""
+def _compiled(f: Function):
+    """The expression as an mpmath function of the arguments' symbols (once per function:
+    printing it costs far more than evaluating it)."""
     symbols = [s for a in f.arguments for s in a.symbols]
-    fn = sp.lambdify(symbols, f.expression, modules="mpmath", cse=True)
+    return sp.lambdify(symbols, f.expression, modules="mpmath", cse=True)
+
+
+def _evaluate(f: Function, fn, inputs: dict[str, np.ndarray | float]) -> tuple[list[int], list[str]]:
+    """(shape, row-major 30-digit values) of the expression ``fn`` of ``f`` at ``inputs``."""
 
     def row(cable: int | None) -> list:
         values: list = []
@@ -92,9 +101,10 @@ def render(modules: dict[str, Sequence[Function]]) -> str:
     for module, fs in modules.items():
         for f in fs:
             cases = []
+            fn = _compiled(f)
             for n in CABLE_COUNTS[:CASES]:
                 inputs = {a.name: _draw(a, rng, n) for a in f.arguments}
-                shape, output = _evaluate(f, inputs)
+                shape, output = _evaluate(f, fn, inputs)
                 cases.append({"inputs": {k: _as_json(v) for k, v in inputs.items()},
                               "shape": shape, "output": output})
             functions.append({"module": module, "name": f.name, "cases": cases})
