@@ -43,8 +43,8 @@ from cablesim import __version__
 from cablesim.controllers import make_controller
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
+from cablesim.simulator import simulate
 
-STATUSES = ("ok", "diverged", "failed", "error")
 # m̂ has converged once it stays within this fraction of the plant's mass to the end.
 MASS_CONVERGENCE_TOLERANCE = 0.05
 QUANTILES = {"min": 0.0, "p05": 0.05, "p25": 0.25, "median": 0.5, "p75": 0.75, "p95": 0.95, "max": 1.0}
@@ -59,8 +59,6 @@ Progress = Callable[[float], None]
 def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dict[str, Any]:
     """The row of run ``k``. ``cache`` keeps the validated robot of the last draw, which
     the next controller of the same draw reuses."""
-    from cablesim.simulator import simulate  # on a worker: loads the compiled engine once
-
     draw, controller = spec.run(k)
     row: dict[str, Any] = {"run": k, "draw": draw, "controller": controller, **spec.values(draw),
                            "status": "ok", "cause": "", "failure_time_s": None}
