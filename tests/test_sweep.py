@@ -301,6 +301,11 @@ def test_a_finished_sweep_is_not_run_again_and_more_runs_keep_the_done_ones(stud
     result = sweep.run_sweep(fewer, two_workers)
     assert (result.adopted, result.computed) == (8, 0)
     assert deterministic(result.rows) == deterministic(rows[:8])
+    more = parse_spec({**_toml(folder / "study.toml"), "runs": 7}, "more", folder)
+    result = sweep.run_sweep(more, two_workers, workers=1)
+    assert (result.adopted, result.computed) == (12, 2)
+    assert deterministic(result.rows[:12]) == deterministic(rows)
+    assert deterministic(result.rows[12:]) == deterministic([sweep.run_row(more, k) for k in (12, 13)])
 
 
 def _toml(path: Path) -> dict:
