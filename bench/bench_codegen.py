@@ -61,7 +61,8 @@ def _c_build_seconds() -> float:
 
 
 def _closed_loop() -> list[list[str]]:
-    """Rows of the closed-loop table: C (examples/c) and the fast engine, 10 s each."""
+    """Rows of the closed-loop table: examples/c and the simulator running the same sampled
+    loop (rate_hz = 1000), 10 s each."""
     with tempfile.TemporaryDirectory() as out:
         subprocess.run(["make", "-C", str(ROOT / "examples" / "c"), f"BUILD={out}"], check=True,
                        capture_output=True)
@@ -71,13 +72,14 @@ def _closed_loop() -> list[list[str]]:
                                  text=True)
             c_times.append(float(re.search(r"in ([\d.]+) ms", run.stderr).group(1)) / 1e3)  # type: ignore[union-attr]
     cfg = load()
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    simulate(law, duration=0.01, engine="fast")  # compile (or load the cache) first
-    fast = sorted(simulate(law, engine="fast").wall_time_s for _ in range(3))[1]
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=1000.0)
+    simulate(cfg.robot, law, duration=0.01)  # build (or load) the library first
+    fast = sorted(simulate(cfg.robot, law).wall_time_s for _ in range(3))[1]
     c = sorted(c_times)[len(c_times) // 2]
     steps = round(cfg.trajectory.duration / 1e-3)
     return [["C (examples/c)", f"{c * 1e3:.0f}", f"{c / steps * 1e6:.1f}", f"{c / fast:.2f}"],
-            ["fast engine (numba)", f"{fast * 1e3:.0f}", f"{fast / steps * 1e6:.1f}", "1.00"]]
+            ["cablesim.simulator (C, called from Python)", f"{fast * 1e3:.0f}", f"{fast / steps * 1e6:.1f}",
+             "1.00"]]
 
 
 def run() -> str:

@@ -1,8 +1,10 @@
-"""Closed-loop simulation speed: the fast (numba) engine against the NumPy reference loop,
-and the whole `cablesim reproduce` command."""
+"""Closed-loop simulation speed: the C loop on every built-in robot against the default
+robot, the NumPy oracle of the tests, cold starts in new processes, and the whole
+`cablesim reproduce` command."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import tempfile
@@ -13,21 +15,72 @@ from cablesim import config
 from cablesim.controllers import make_controller
 from cablesim.simulator import simulate
 
-REFERENCE_SECONDS = 1.0  # the NumPy loop runs 1 s of the 10 s scenario; scaled by 10 below
+ORACLE_SECONDS = 0.5  # the NumPy loop runs 0.5 s of the 10 s scenario; scaled by 20 below
+# A new process's first 10 s run, library load included (wall_time_s counts from the call).
+COLD = """
+import time
+start = time.perf_counter()
+import cablesim
+from cablesim.controllers import make_controller
+from cablesim.simulator import simulate
+imported = time.perf_counter()
+cfg = cablesim.load()
+law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+result = simulate(cfg.robot, law)
+print(imported - start, time.perf_counter() - imported)
+"""
 
 
-def _adaptive():
-    cfg = config.load()
-    return make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+def _adaptive(robot: str = "default"):
+    cfg = config.load(robot)
+    return cfg, make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+
+
+def _oracle_seconds() -> float:
+    from tests import oracle  # the tests' NumPy loop
+
+    cfg, law = _adaptive()
+    numpy_law = oracle.NumpyLaw("adaptive", cfg.robot, cfg.gains)
+    q0, qd0, _ = cfg.trajectory.evaluate(0.0)
+    steps = round(ORACLE_SECONDS / 1e-3)
+    return median_seconds(lambda: oracle.run(numpy_law, cfg.robot, cfg.trajectory, q0, qd0, law.estimate,
+                                             steps, 1e-3), repeat=3, min_time=0.0) * 10 / ORACLE_SECONDS
+
+
+def _cold(cache: str | None) -> tuple[float, float]:
+    """(import, load robot + first 10 s run) of a new process; cache None: the usual cache."""
+    env = dict(os.environ) if cache is None else {**os.environ, "CABLESIM_CACHE_DIR": cache}
+    done = subprocess.run([sys.executable, "-c", COLD], check=True, capture_output=True, text=True, env=env)
+    imported, run = (float(x) for x in done.stdout.split())
+    return imported, run
 
 
 def run() -> str:
-    law = _adaptive()
-    simulate(law, duration=0.01, engine="fast")  # compile, or load the numba cache
-    fast = median_seconds(lambda: simulate(law, engine="fast"), repeat=5, min_time=0.0)
-    reference = 10 * median_seconds(
-        lambda: simulate(law, duration=REFERENCE_SECONDS, engine="reference"), repeat=3, min_time=0.0
-    )
+    cfg, law = _adaptive()
+    simulate(cfg.robot, law, duration=0.01)  # build or load the library
+    default = median_seconds(lambda: simulate(cfg.robot, law), repeat=5, min_time=0.0)
+    rows = [["10 s adaptive run, 1 kHz RK4, default robot", f"{default:.3f}", "1.00", "< 0.5 s",
+             "yes" if default < 0.5 else "NO"]]
+    for name in config.robot_names():
+        if name == "default":
+            continue
+        robot_cfg, robot_law = _adaptive(name)
+        seconds = median_seconds(lambda c=robot_cfg, law=robot_law: simulate(c.robot, law), repeat=3,
+                                 min_time=0.0)
+        method = robot_cfg.robot.tension_method
+        rows.append([f"the same on {name} ({robot_cfg.robot.n_cables} cables, {method})", f"{seconds:.3f}",
+                     f"{seconds / default:.2f}", "≤ 2× default", "yes" if seconds <= 2 * default else "NO"])
+    oracle = _oracle_seconds()
+    rows.append(["the same run, the tests' NumPy oracle (0.5 s run × 20)", f"{oracle:.1f}",
+                 f"{oracle / default:.0f}", "", ""])
+    warm = sorted(_cold(None) for _ in range(3))[1]
+    rows.append(["new process: first 10 s run, library load included", f"{warm[1]:.3f}", "", "< 0.5 s",
+                 "yes" if warm[1] < 0.5 else "NO"])
+    rows.append(["new process: `import cablesim` and the simulator", f"{warm[0]:.3f}", "", "", ""])
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _cold(cache)
+    rows.append(["empty cache: first 10 s run, compiling the library", f"{cold[1]:.2f}", "", "< 5 s",
+                 "yes" if cold[1] < 5 else "NO"])
     reproduce = []
     for _ in range(3):
         with tempfile.TemporaryDirectory() as out:
@@ -36,13 +89,8 @@ def run() -> str:
                            check=True, capture_output=True)
             reproduce.append(time.perf_counter() - start)
     reproduce_median = sorted(reproduce)[1]
-    rows = [
-        ["10 s adaptive run, 1 kHz RK4, fast engine", f"{fast:.3f}", f"{reference / fast:.0f}× faster",
-         "< 0.5 s", "yes" if fast < 0.5 else "NO"],
-        ["same run, NumPy reference loop (1 s run × 10)", f"{reference:.2f}", "1×", "", ""],
-        ["`cablesim reproduce` (5 runs + 7 figures, new process)", f"{reproduce_median:.2f}", "", "< 20 s",
-         "yes" if reproduce_median < 20 else "NO"],
-    ]
+    rows.append(["`cablesim reproduce` (5 runs + 7 figures, new process)", f"{reproduce_median:.2f}", "",
+                 "< 20 s", "yes" if reproduce_median < 20 else "NO"])
     return "## Simulation\n\n" + table(["what", "median (s)", "ratio", "target", "met"], rows)
 
 

@@ -1,5 +1,9 @@
 """Compiled kernels: the generated C library (``generated/c``) called through ctypes.
 
+The library also holds the closed loop of ``cablesim/csrc`` (control laws, tension
+distribution, plant, sensors, actuators, events, RK4), which the controllers and the
+simulator call (:mod:`cablesim.loop.engine`).
+
 The NumPy functions of :mod:`cablesim.generated` are the pure path and the reference;
 this module is the fast path for batches (one C call runs a whole batch, with no
 intermediate arrays) and the way the tests reach the C code. The library is built
@@ -56,6 +60,17 @@ def source_dir() -> Path:
     return Path(str(resources.files("cablesim.generated") / "c"))
 
 
+def loop_source_dir() -> Path:
+    return Path(str(resources.files("cablesim") / "csrc"))
+
+
+def _sources() -> list[Path]:
+    """Every file the library is built from: the generated kernels, then the loop."""
+    loop = loop_source_dir()
+    return [source_dir() / HEADER, source_dir() / SOURCE, *sorted(loop.glob("*.h")),
+            *sorted(loop.glob("*.c"))]
+
+
 def find_compiler() -> str | None:
     """The C compiler to use: $CC if set, else the first of cc, gcc, clang on PATH."""
     if os.environ.get("CC"):
@@ -84,10 +99,9 @@ def build(compiler: str, out_dir: Path) -> Path:
     """Compile the generated library into ``out_dir`` (atomically) and return its path.
     The file name is a hash of the sources, the compiler, its flags and the host, so a
     changed source or another machine sharing the folder never loads a stale library."""
-    sources = source_dir()
+    files = _sources()
     key = hashlib.sha256()
-    for part in (compiler, *FLAGS, NATIVE, _host(),
-                 *((sources / name).read_text("utf-8") for name in (HEADER, SOURCE))):
+    for part in (compiler, *FLAGS, NATIVE, _host(), *(f.name + "\0" + f.read_text("utf-8") for f in files)):
         key.update(part.encode() + b"\0")
     target = out_dir / f"libcablesim-{key.hexdigest()[:16]}.so"
     if target.exists():
@@ -96,12 +110,13 @@ def build(compiler: str, out_dir: Path) -> Path:
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         partial = Path(tmp) / target.name
         for flags in ((*FLAGS, NATIVE), FLAGS):
-            command = [compiler, *flags, "-I", str(sources), str(sources / SOURCE), "-o", str(partial), "-lm"]
+            command = [compiler, *flags, "-I", str(source_dir()), "-I", str(loop_source_dir()),
+                       *(str(f) for f in files if f.suffix == ".c"), "-o", str(partial), "-lm"]
             result = subprocess.run(command, capture_output=True, text=True)
             if result.returncode == 0:
                 break
         else:
-            raise RuntimeError(f"compiling the generated C library failed ({' '.join(command)}):\n"
+            raise RuntimeError(f"compiling cablesim's C library failed ({' '.join(command)}):\n"
                                + result.stderr)
         os.replace(partial, target)  # another process may have won the race: same bytes
     return target
@@ -109,12 +124,14 @@ def build(compiler: str, out_dir: Path) -> Path:
 
 @functools.cache
 def library() -> ctypes.CDLL:
-    """The generated C library, built on first use."""
+    """The C library (generated kernels and the closed loop), built on first use."""
     compiler = find_compiler()
     if compiler is None:
         raise CompilerNotFound(
-            "no C compiler found (set $CC, or install cc, gcc or clang); the compiled kernels "
-            "need one, the NumPy functions of cablesim.generated do not"
+            "no C compiler found: cablesim's controllers and simulator run in C, built once on "
+            "first use. Install one (Debian/Ubuntu: sudo apt install gcc; Fedora: sudo dnf "
+            "install gcc; macOS: xcode-select --install) or point $CC at one. The NumPy "
+            "functions of cablesim.generated need none."
         )
     return ctypes.CDLL(str(build(compiler, cache_dir())))
 

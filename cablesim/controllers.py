@@ -6,7 +6,7 @@ update it from the measured acceleration::
 
     command = controller.command(t, q, qd)        # tensions for the cables
     ...apply command.tensions, measure qdd...
-    controller.update(t, q, qd, qdd, dt)          # ρ̂ += dt · ρ̂̇, then projection
+    controller.update(t, q, qd, qdd, dt)          # ρ̂ ← Π(ρ̂ + dt · ρ̂̇): one controller period
 
 The laws (q̃ = q − q_d, all gain matrices diagonal):
 
@@ -21,10 +21,19 @@ The laws (q̃ = q − q_d, all gain matrices diagonal):
 Adaptive estimates are kept in the set m̂ ≥ m_min, eig(Î) ≥ λ_min (parameter projection),
 so M̂ stays invertible. Tensions come from the robot's tension distribution (the exact
 solve for 6 cables); a negative tension is reported in the command, never dropped.
+
+The laws, the distribution and the projection are the C code of ``cablesim/csrc`` (built
+on first use, see :mod:`cablesim.compiled`): the same functions the simulator runs, so a
+controller gives the same tensions in a user's loop as in :func:`cablesim.simulator.simulate`.
+ρ̂ has one evolution, ρ̂̇ above: a controller that runs every dt (``rate_hz`` = 1/dt, or a
+user's loop calling :meth:`Controller.update`) advances it by ρ̂ ← Π(ρ̂ + dt ρ̂̇), the
+sampled law; the simulator's default controller, evaluated at every RK stage, integrates it
+with the state by RK4, the limit dt → 0 of the same law.
 """
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,11 +42,12 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.config import ControlGains
-from cablesim.robot import CableRobot, inertia_matrix
-from cablesim.tensions import distribute_tensions
+from cablesim.failures import FAILURES, OK
+from cablesim.loop import native
+from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
 
-CONTROLLERS = ("inverse-dynamics", "adaptive", "slotine-li")
+CONTROLLERS = tuple(native.LAWS)
 
 
 @dataclass(frozen=True)
@@ -86,86 +96,134 @@ def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.n
     return 0.5 * (p + p.T)
 
 
-def project_estimate(estimate: np.ndarray, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
+def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
     """The nearest ρ̂ (Frobenius norm on Î) with m̂ ≥ min_mass and eig(Î) ≥ min_inertia_eigenvalue."""
-    projected = estimate.copy()
-    projected[0] = max(estimate[0], min_mass)
-    values, vectors = np.linalg.eigh(inertia_matrix(estimate))
-    if values[0] < min_inertia_eigenvalue:
-        inertia = (vectors * np.maximum(values, min_inertia_eigenvalue)) @ vectors.T
-        projected[1:4] = np.diag(inertia)
-        projected[4:7] = inertia[0, 1], inertia[0, 2], inertia[1, 2]
+    law = native.Law()
+    law.min_mass, law.min_inertia_eigenvalue = float(min_mass), float(min_inertia_eigenvalue)
+    projected = checks.params("estimate", estimate).copy()
+    native.lib().cs_project(ctypes.byref(law), projected.ctypes.data)
     return projected
 
 
+def _acceleration(qdd: ArrayLike) -> np.ndarray:
+    acceleration = checks.vector_or_batch("qdd", qdd, 6, "the measured acceleration")
+    if acceleration.ndim != 1:
+        raise ValueError("qdd must be one acceleration (6,)")
+    return np.ascontiguousarray(acceleration)
+
+
+class ControllerError(ValueError):
+    """A law could not be evaluated at the state given (a singular matrix, a non-finite value)."""
+
+
 class Controller:
-    """Common machinery: desired motion, estimate, tension distribution."""
+    """Common machinery: desired motion, estimate, the law's C struct.
+
+    Args:
+        robot: the controller's own model of the robot (geometry, tension limits and
+            distribution); the plant it drives may differ (:class:`cablesim.loop.ModelError`).
+        trajectory: the desired motion.
+        estimate: ρ̂ at the start.
+        gains: the gains of the laws.
+        rate_hz: the rate the controller runs at in a simulation (zero-order hold between
+            its samples); None evaluates it at every RK stage, the paper's loop.
+    """
 
     name = "controller"
     adaptive = False
 
-    def __init__(
-        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
-    ) -> None:
+    def __init__(self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
+                 rate_hz: float | None = None) -> None:
+        if not isinstance(robot, CableRobot):
+            raise TypeError(f"robot must be a CableRobot, got {type(robot).__name__}")
+        if not isinstance(trajectory, Trajectory):
+            raise TypeError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+        if rate_hz is not None and not (isinstance(rate_hz, int | float) and 0 < rate_hz < np.inf):
+            raise ValueError(f"rate_hz must be a positive number of samples per second, or None; "
+                             f"got {rate_hz!r}")
         self.robot = robot
         self.trajectory = trajectory
         self.gains = gains
-        self.estimate = checks.params("estimate", estimate).copy()
-        if self.adaptive:
-            self.estimate = project_estimate(self.estimate, gains.min_mass, gains.min_inertia_eigenvalue)
-        self._prepare()
+        self.rate_hz = None if rate_hz is None else float(rate_hz)
+        self._law = native.law(self.name, gains, self._prepare())
+        self._model = native.robot(robot)
+        rho = checks.params("estimate", estimate).copy()
+        self.estimate = self.project(rho) if self.adaptive else rho
 
-    def _prepare(self) -> None:
-        """Check the gains for this law and precompute what it needs from them."""
+    def _prepare(self) -> np.ndarray | None:
+        """Check the gains for this law; Bᵀ P_L for the paper's law."""
+        return None
 
-    def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
-        return self.estimate if estimate is None else np.asarray(estimate, dtype=float)
-
-    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-    def estimate_rate(
-        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
-    ) -> np.ndarray:
-        """ρ̂̇ at this state; zero for a controller that does not adapt."""
-        return np.zeros(7)
-
-    def command(
-        self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None
-    ) -> Command:
-        """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
-        (default: the controller's own)."""
+    # ------------------------------------------------------------- the C calls
+    def _inputs(self, t: float, q: ArrayLike, qd: ArrayLike) -> tuple[np.ndarray, tuple]:
+        """[q, q̇, q_d, q̇_d, q̈_d] in one array, and the C arguments (law, model, then
+        pointers to q, q̇ and the desired motion) that refer to it."""
+        desired = np.concatenate(self.trajectory.evaluate(float(t)))
         q = checks.vector_or_batch("q", q, 6, "the measured pose")
         qd = checks.vector_or_batch("qd", qd, 6, "the measured velocity")
-        wrench = self.wrench(t, q, qd, self._estimate(estimate))
-        robot = self.robot
-        structure = robot.structure_matrix(q)
-        if robot.tension_method == "exact":
-            # The solve as it is: a negative tension is a cable asked to push, for the
-            # plant (or the user) to see, not something to clip away here.
-            tensions = np.linalg.solve(structure, wrench)
-            within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
-            return Command(tensions, wrench, bool(within))
-        result = distribute_tensions(
-            structure, wrench, robot.tension_min, robot.tension_max, method=robot.tension_method
-        )
-        return Command(result.tensions, wrench, bool(result.feasible))
+        if q.ndim != 1 or qd.ndim != 1:
+            raise ValueError("q and qd must be one pose (6,) and one velocity (6,)")
+        state = np.ascontiguousarray(np.concatenate([q, qd, desired]))
+        address = state.ctypes.data
+        return state, (ctypes.byref(self._law), ctypes.byref(self._model.struct), address, address + 48,
+                       address + 96)
+
+    def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
+        if estimate is None:
+            return np.ascontiguousarray(self.estimate, dtype=float)
+        return checks.params("estimate", estimate).copy()
+
+    def _status(self, status: int, t: float) -> None:
+        if status != OK:
+            raise ControllerError(f"the {self.name} law cannot be evaluated at t = {t:g} s: "
+                                  f"{FAILURES[status]}")
+
+    def wrench(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> np.ndarray:
+        """The generalised wrench K u the law asks for (6,)."""
+        _state, args = self._inputs(t, q, qd)
+        rho, wrench = self._estimate(estimate), np.zeros(6)
+        self._status(native.lib().cs_wrench(*args, rho.ctypes.data, wrench.ctypes.data), t)
+        return wrench
+
+    def command(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> Command:
+        """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
+        (default: the controller's own)."""
+        _state, args = self._inputs(t, q, qd)
+        rho = self._estimate(estimate)
+        tensions, wrench, feasible = np.zeros(self.robot.n_cables), np.zeros(6), ctypes.c_int64()
+        self._status(native.lib().cs_command(*args, rho.ctypes.data, None, tensions.ctypes.data,
+                                             wrench.ctypes.data, ctypes.addressof(feasible)), t)
+        return Command(tensions, wrench, bool(feasible.value))
+
+    def estimate_rate(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+                      estimate: ArrayLike | None = None) -> np.ndarray:
+        """ρ̂̇ at this state and measured acceleration; zero for a controller that does not adapt."""
+        _state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        acceleration = _acceleration(qdd)
+        rho, rate = self._estimate(estimate), np.zeros(7)
+        self._status(native.lib().cs_estimate_rate(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
+                                                   rho.ctypes.data, rate.ctypes.data), t)
+        return rate
 
     def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
-        """Advance the own estimate by dt with the measured acceleration (explicit Euler),
-        then project it back into the admissible set."""
+        """Advance the own estimate over one controller period dt with the measured
+        acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too."""
         if not self.adaptive:
             return
-        rate = self.estimate_rate(t, np.asarray(q, float), np.asarray(qd, float),
-                                  np.asarray(qdd, float), self.estimate)
-        self.estimate = self.project(self.estimate + dt * rate)
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt}")
+        _state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        acceleration = _acceleration(qdd)
+        rho = self._estimate(None)
+        self._status(native.lib().cs_update(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
+                                            rho.ctypes.data, float(dt)), t)
+        self.estimate = rho
 
-    def project(self, estimate: np.ndarray) -> np.ndarray:
-        return project_estimate(estimate, self.gains.min_mass, self.gains.min_inertia_eigenvalue)
-
-    def _errors(self, t: float, q: np.ndarray, qd: np.ndarray):
-        q_d, qd_d, qdd_d = self.trajectory.evaluate(t)
-        return q - q_d, qd - qd_d, qdd_d
+    def project(self, estimate: ArrayLike) -> np.ndarray:
+        """The nearest admissible ρ̂ (see :func:`project_estimate`)."""
+        projected = checks.params("estimate", estimate).copy()
+        native.lib().cs_project(ctypes.byref(self._law), projected.ctypes.data)
+        return projected
 
 
 class InverseDynamicsController(Controller):
@@ -173,31 +231,20 @@ class InverseDynamicsController(Controller):
 
     name = "inverse-dynamics"
 
-    def _prepare(self) -> None:
+    def _prepare(self) -> np.ndarray | None:
         check_error_dynamics(self.gains.kp, self.gains.kd)
-
-    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
-        error, error_rate, qdd_d = self._errors(t, q, qd)
-        v = qdd_d - self.gains.kd * error_rate - self.gains.kp * error
-        return self.robot.regressor(q, qd, v) @ estimate
+        return None
 
 
-class AdaptiveController(InverseDynamicsController):
+class AdaptiveController(Controller):
     """The paper's adaptive law (eqs. 23-30 corrected) with parameter projection."""
 
     name = "adaptive"
     adaptive = True
 
-    def _prepare(self) -> None:
+    def _prepare(self) -> np.ndarray | None:
         self.lyapunov = lyapunov_matrix(self.gains.kp, self.gains.kd, self.gains.lyapunov_q)
-        self._bt_p = self.lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
-
-    def estimate_rate(
-        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
-    ) -> np.ndarray:
-        error, error_rate, _ = self._errors(t, q, qd)
-        phi = np.linalg.solve(self.robot.mass_matrix(q, estimate), self.robot.regressor(q, qd, qdd))
-        return -(self.gains.gamma_inv * (phi.T @ (self._bt_p @ np.concatenate([error, error_rate]))))
+        return self.lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
 
 
 class SlotineLiController(Controller):
@@ -206,7 +253,7 @@ class SlotineLiController(Controller):
     name = "slotine-li"
     adaptive = True
 
-    def _prepare(self) -> None:
+    def _prepare(self) -> np.ndarray | None:
         for field in ("slotine_lambda", "slotine_kd"):
             values = np.asarray(getattr(self.gains, field))
             if values.shape != (6,) or np.any(values <= 0):
@@ -214,35 +261,19 @@ class SlotineLiController(Controller):
                     f"{field} must be 6 positive numbers for the sliding surface to be stable, "
                     f"got {values.tolist()}"
                 )
-
-    def _reference(self, t: float, q: np.ndarray, qd: np.ndarray):
-        q_d, qd_d, qdd_d = self.trajectory.evaluate(t)
-        lam = self.gains.slotine_lambda
-        error, error_rate = q - q_d, qd - qd_d
-        return qd_d - lam * error, qdd_d - lam * error_rate, error_rate + lam * error
-
-    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
-        qd_ref, qdd_ref, sliding = self._reference(t, q, qd)
-        y = self.robot.slotine_li_regressor(q, qd, qd_ref, qdd_ref)
-        return y @ estimate - self.gains.slotine_kd * sliding
-
-    def estimate_rate(
-        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
-    ) -> np.ndarray:
-        qd_ref, qdd_ref, sliding = self._reference(t, q, qd)
-        y = self.robot.slotine_li_regressor(q, qd, qd_ref, qdd_ref)
-        return -(self.gains.gamma_inv * (y.T @ sliding))
+        return None
 
 
-_CLASSES: dict[str, type[Controller]] = {
+LAW_CLASSES: dict[str, type[Controller]] = {
     c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController)
 }
 
 
 def make_controller(
-    name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+    name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
+    rate_hz: float | None = None,
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
-    if name not in _CLASSES:
+    if name not in LAW_CLASSES:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    return _CLASSES[name](robot, trajectory, estimate, gains)
+    return LAW_CLASSES[name](robot, trajectory, estimate, gains, rate_hz)

@@ -1,73 +1,88 @@
-"""Closed-loop simulation: a controller tracking its trajectory on the true robot.
+"""Closed-loop simulation: a controller tracking a trajectory on a plant.
 
-The plant always uses the robot's true parameters and saturates every commanded
-tension into the robot's limits [tension_min, tension_max] (a cable cannot push, and a
-winch has a largest force); every step in which either bound clamped a cable is
-counted. Integration is fixed-step RK4 (1 kHz by default) of the state
-[q, q̇, ρ̂]; the control is evaluated at every RK stage (not held over the step), and an
-adaptive estimate is projected back into its admissible set after each step.
+    result = simulate(plant, controller)              # plant: a Plant, or a CableRobot alone
 
-Two engines give the same answer (tests hold them to it):
+The plant is the true robot with its sensors, actuators and events
+(:class:`cablesim.loop.Plant`); the controller has its own robot model, which may differ
+(:class:`cablesim.loop.ModelError`). The trajectory is the controller's unless given.
 
-* ``"reference"``: the controller objects of :mod:`cablesim.controllers` and the
-  validated :class:`~cablesim.robot.CableRobot` methods, any number of cables;
-* ``"fast"``: :mod:`cablesim.fastsim`, the same laws compiled with numba over the
-  generated kernels (about 100× faster), for robots whose tension method is "exact"
-  or "closed-form"; "auto" picks it wherever it applies.
+Integration is fixed-step RK4 (1 kHz by default). By default the controller is evaluated
+at every RK stage with the true state (the paper's loop) and ρ̂ is integrated with the
+state; a controller with a rate runs every 1/rate s and holds its command in between
+(docs/loop.md). The winches saturate every command into their range (the robot's tension
+limits unless [actuators] says otherwise); every step in which a limit clamped a command is
+counted.
+
+The whole loop runs in C (``cablesim/csrc``, built on first use with the system's C
+compiler, see :mod:`cablesim.compiled`), one call per chunk of steps so that progress is
+reported and Ctrl-C stops a run within milliseconds. ``record="summary"`` keeps only the
+statistics of :meth:`RunSummary.summary`, for sweeps.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks, memory
-from cablesim.controllers import Controller
-from cablesim.failures import (
-    DIVERGED_POSITION_ERROR_M,
-    ESTIMATE_SINGULAR,
-    GIMBAL_LOCK,
-    NOT_FINITE,
-    STRUCTURE_SINGULAR,
-    TOO_FAR,
-    SimulationDiverged,
-)
+from cablesim.controllers import LAW_CLASSES, Controller
+from cablesim.failures import OK, SimulationDiverged
+from cablesim.loop import CableBreak, ExternalWrench, Payload, Plant, native
+from cablesim.robot import CableRobot
+from cablesim.trajectories import Trajectory
 
 # The desired path is checked every 10 ms; a structure matrix whose singular values span
 # less than this ratio is refused well before the solve itself breaks down.
 TRAJECTORY_CHECK_STEP_S = 0.01
 TRAJECTORY_SINGULAR_RATIO = 1e-6
-ENGINES = ("auto", "fast", "reference")
-FAST_TENSION_METHODS = ("exact", "closed-form")
+ENGINE = "c"
+CHUNK_STEPS = 500  # steps per call into C: progress and Ctrl-C between chunks
+RECORDS = ("full", "summary")
 Progress = Callable[[float], None]  # called with the fraction done, 0..1
-# Bytes recorded per step: q, q̇, their desired values, ρ̂, two flags (plus n tensions).
-RECORD_BYTES_PER_STEP = 8 * (4 * 6 + 7) + 2
 
 
-@dataclass
-class SimulationResult:
-    """Samples at every step k = 0..K (times t_k = k·dt)."""
+@dataclass(kw_only=True)
+class RunSummary:
+    """What every run keeps: its statistics over the samples k = 0..K."""
 
     robot: str
     controller: str
+    duration_s: float
+    dt: float
+    seed: int
+    stats: dict
+    wall_time_s: float = 0.0
+    engine: str = ENGINE
+    initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
+
+    def summary(self) -> dict:
+        return {"controller": self.controller, "initial_estimate": self.initial_estimate,
+                "duration_s": self.duration_s, **self.stats, "seed": self.seed,
+                "wall_time_s": self.wall_time_s}
+
+
+@dataclass(kw_only=True)
+class SimulationResult(RunSummary):
+    """Samples at every step k = 0..K (times t_k = k·dt)."""
+
     times: np.ndarray  # (K+1,)
-    q: np.ndarray  # (K+1, 6)
+    q: np.ndarray  # (K+1, 6) the true state
     qd: np.ndarray  # (K+1, 6)
     q_desired: np.ndarray  # (K+1, 6)
     qd_desired: np.ndarray  # (K+1, 6)
-    tensions: np.ndarray  # (K+1, n) commanded at t_k (before the plant saturates them)
-    clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a cable at either limit in some RK stage
+    q_measured: np.ndarray  # (K+1, 6) the pose the controller used at t_k
+    tensions: np.ndarray  # (K+1, n) commanded at t_k (before the winches saturate them)
+    applied: np.ndarray  # (K+1, n) the tensions the winches pulled with at t_k
+    clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a command at either limit in some RK stage
     feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
     estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
-    wall_time_s: float = 0.0
-    engine: str = ""
-    initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
 
     @property
     def position_error(self) -> np.ndarray:
@@ -79,42 +94,22 @@ class SimulationResult:
         """|Θ − Θ_d| (rad) at every sample."""
         return np.linalg.norm(self.q[:, 3:] - self.q_desired[:, 3:], axis=1)
 
-    def summary(self) -> dict:
-        position, orientation = self.position_error, self.orientation_error
-        return {
-            "controller": self.controller,
-            "initial_estimate": self.initial_estimate,
-            "duration_s": float(self.times[-1]),
-            "rms_position_error_m": float(np.sqrt(np.mean(position**2))),
-            "max_position_error_m": float(position.max()),
-            "final_position_error_m": float(position[-1]),
-            "rms_orientation_error_rad": float(np.sqrt(np.mean(orientation**2))),
-            "final_orientation_error_rad": float(orientation[-1]),
-            "min_tension_N": float(self.tensions.min()),
-            "max_tension_N": float(self.tensions.max()),
-            "clamped_steps": int(self.clamped.sum()),
-            "infeasible_steps": int(np.count_nonzero(~self.feasible)),
-            "final_params": self.estimate[-1].tolist(),
-            "wall_time_s": self.wall_time_s,
-        }
-
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded data, for np.savez."""
         return {
             "times": self.times, "q": self.q, "qd": self.qd, "q_desired": self.q_desired,
-            "qd_desired": self.qd_desired, "tensions": self.tensions, "clamped": self.clamped,
-            "feasible": self.feasible,
+            "qd_desired": self.qd_desired, "q_measured": self.q_measured, "tensions": self.tensions,
+            "applied": self.applied, "clamped": self.clamped, "feasible": self.feasible,
             "estimate": self.estimate, "position_error": self.position_error,
             "orientation_error": self.orientation_error,
         }
 
 
-def check_trajectory(controller: Controller, duration: float) -> None:
+def check_trajectory(robot: CableRobot, trajectory: Trajectory, duration: float) -> None:
     """Refuse a desired motion that crosses the Euler singularity or a pose where the
-    structure matrix loses rank: no controller can follow it there."""
-    robot = controller.robot
+    structure matrix of ``robot`` loses rank: no controller can follow it there."""
     times = np.linspace(0.0, duration, max(2, int(duration / TRAJECTORY_CHECK_STEP_S) + 1))
-    q_d, _, _ = controller.trajectory.evaluate(times)
+    q_d, _, _ = trajectory.evaluate(times)
     near_gimbal_lock = np.abs(np.cos(q_d[:, 4])) < 1e-3
     if np.any(near_gimbal_lock):
         t = times[np.argmax(near_gimbal_lock)]
@@ -130,26 +125,76 @@ def check_trajectory(controller: Controller, duration: float) -> None:
         )
 
 
+def _steps_of(name: str, seconds: float, dt: float, *, at_least_one: bool = False) -> int:
+    """A period or a latency in steps; ValueError if dt does not divide it."""
+    steps = round(seconds / dt)
+    if abs(steps * dt - seconds) > 1e-9 * max(seconds, dt) or (at_least_one and steps < 1):
+        raise ValueError(f"{name} = {seconds:g} s is not a whole number of steps of dt = {dt:g} s; "
+                         "choose a rate, latency or dt that fits")
+    return steps
+
+
+def _first_step(seconds: float, dt: float) -> int:
+    """The first step boundary at or after a time (a time within 1e-9 of one is on it)."""
+    return max(0, math.ceil(seconds / dt - 1e-9))
+
+
+@overload
+def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
+             duration: float | None = ..., dt: float = ..., seed: int = ...,
+             record: Literal["full"] = ..., progress: Progress | None = ...,
+             initial_state: tuple[ArrayLike, ArrayLike] | None = ...) -> SimulationResult: ...
+@overload
+def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
+             duration: float | None = ..., dt: float = ..., seed: int = ...,
+             record: Literal["summary"], progress: Progress | None = ...,
+             initial_state: tuple[ArrayLike, ArrayLike] | None = ...) -> RunSummary: ...
+
+
 def simulate(
+    plant: Plant | CableRobot,
     controller: Controller,
+    trajectory: Trajectory | None = None,
+    *,
     duration: float | None = None,
     dt: float = 1e-3,
-    engine: str = "auto",
+    seed: int = 0,
+    record: str = "full",
     progress: Progress | None = None,
     initial_state: tuple[ArrayLike, ArrayLike] | None = None,
-) -> SimulationResult:
-    """Track ``controller.trajectory`` for ``duration`` s (default: the trajectory's) with
-    RK4 steps of ``dt``, from ``initial_state`` = (q, q̇) (default: on the trajectory at
-    t = 0). ``engine`` is "fast", "reference" or "auto" (fast wherever it applies)."""
-    robot = controller.robot
+) -> SimulationResult | RunSummary:
+    """Track ``trajectory`` (default: the controller's) on ``plant`` for ``duration`` s
+    (default: the trajectory's) with RK4 steps of ``dt``, from ``initial_state`` = (q, q̇)
+    (default: on the trajectory at t = 0). ``seed`` seeds the sensor noise; ``record`` is
+    "full" (every sample, a :class:`SimulationResult`) or "summary" (a :class:`RunSummary`)."""
+    start = time.perf_counter()
+    if isinstance(plant, CableRobot):
+        plant = Plant(plant)
+    if not isinstance(plant, Plant):
+        raise TypeError(f"plant must be a Plant or a CableRobot, got {type(plant).__name__}")
+    if type(controller) not in LAW_CLASSES.values():
+        raise TypeError(
+            f"simulate runs the built-in laws ({', '.join(LAW_CLASSES)}) in C; a "
+            f"{type(controller).__name__} may change them: run it in your own loop with its "
+            "command() and update()")
+    trajectory = controller.trajectory if trajectory is None else trajectory
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+    if record not in RECORDS:
+        raise ValueError(f"record must be one of {', '.join(RECORDS)}, got {record!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+        raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
+    robot, model = plant.robot, controller.robot
+    if model.n_cables != robot.n_cables:
+        raise ValueError(f"the controller's robot has {model.n_cables} cables, the plant {robot.n_cables}")
     if initial_state is None:
-        q0, qd0, _ = controller.trajectory.evaluate(0.0)
+        q0, qd0, _ = trajectory.evaluate(0.0)
     else:
         q0 = checks.vector_or_batch("initial q", initial_state[0], 6, "the pose at t = 0")
         qd0 = checks.vector_or_batch("initial qd", initial_state[1], 6, "the velocity at t = 0")
         if q0.ndim != 1 or qd0.ndim != 1:
             raise ValueError("initial_state must be one pose (6,) and one velocity (6,)")
-    duration = controller.trajectory.duration if duration is None else float(duration)
+    duration = trajectory.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration}")
     if not (math.isfinite(dt) and 0 < dt <= duration):
@@ -160,128 +205,140 @@ def simulate(
             f"dt = {dt:g} s does not divide the duration {duration:g} s ({duration / dt:.6g} steps); "
             f"use dt = {duration / max(steps, 1):.6g} s for {max(steps, 1)} steps"
         )
-    memory.require((steps + 1) * (RECORD_BYTES_PER_STEP + 8 * robot.n_cables) + (2 * steps + 1) * 8 * 18,
-                   f"recording {steps + 1:,} steps (duration {duration:g} s at dt = {dt:g} s)",
-                   "shorten the duration or raise dt")
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    compiled = robot.tension_method in FAST_TENSION_METHODS
-    known_law = False
-    if engine != "reference" and compiled:
-        from cablesim import fastsim  # numba: loaded only when the fast engine may run
+    n = robot.n_cables
+    if record == "full":
+        per_step = 8 * (6 * 5 + 7 + 2 * n) + 2
+        memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
+                       f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
+    setup, keep = _setup(plant, controller, q0, qd0, steps, dt, int(seed))
+    check_trajectory(model, trajectory, duration)
 
-        known_law = type(controller) in fastsim.LAW_CODES
-    if engine == "auto":
-        engine = "fast" if compiled and known_law else "reference"
-    if engine == "fast" and not compiled:
-        raise ValueError(
-            f"the fast engine compiles the tension methods {', '.join(FAST_TENSION_METHODS)}; this "
-            f"robot uses {robot.tension_method!r}: use engine='reference'"
-        )
-    if engine == "fast" and not known_law:
-        raise ValueError(
-            f"the fast engine runs only the laws it has compiled, not {type(controller).__name__}, "
-            "which may override them: use engine='reference'"
-        )
-    check_trajectory(controller, duration)
+    library = native.lib()
     times = np.arange(steps + 1) * dt
-    q_desired, qd_desired, _ = controller.trajectory.evaluate(times)
-    start = time.perf_counter()
-    out = _allocate(steps, robot.n_cables)
-    if engine == "fast":
-        fastsim.run(controller, q0, qd0, times, dt, progress, out)
-    else:
-        _run_reference(controller, q0, qd0, times, q_desired, dt, progress, out)
-    return SimulationResult(
-        robot=robot.name, controller=controller.name, times=times, q_desired=q_desired,
-        qd_desired=qd_desired, wall_time_s=time.perf_counter() - start, engine=engine, **out,
-    )
+    arrays = _allocate(steps, n) if record == "full" else {}
+    c_record = native.Record(**{name: native.pointer(arrays.get(name)) for name in native.RECORDED})
+    summary = native.Summary()
+    desired_record: dict[str, Any] = {} if record == "summary" else {
+        "q_desired": np.zeros((steps + 1, 6)), "qd_desired": np.zeros((steps + 1, 6))}
+    failed = ctypes.c_int64()
+    run = library.cs_run_new(ctypes.byref(setup))
+    if not run:
+        raise MemoryError("the C loop could not allocate its state")
+    try:
+        for k_start in range(0, steps + 1, CHUNK_STEPS):
+            k_stop = min(k_start + CHUNK_STEPS, steps + 1)
+            q_d, qd_d, qdd_d = trajectory.evaluate(np.arange(2 * k_start, 2 * k_stop + 1) * (0.5 * dt))
+            desired = np.ascontiguousarray(np.hstack([q_d, qd_d, qdd_d]))
+            if desired_record:
+                desired_record["q_desired"][k_start:k_stop] = q_d[:-1:2]
+                desired_record["qd_desired"][k_start:k_stop] = qd_d[:-1:2]
+            status = library.cs_run_steps(run, k_stop, desired.ctypes.data, ctypes.byref(c_record),
+                                          ctypes.byref(summary), ctypes.addressof(failed))
+            if status != OK:
+                raise SimulationDiverged(float(times[failed.value]), status)
+            if progress is not None:
+                progress(k_stop / (steps + 1))
+    finally:
+        library.cs_run_free(run)
+        del keep
+    common: dict[str, Any] = {
+        "robot": robot.name, "controller": controller.name, "duration_s": float(times[-1]), "dt": dt,
+        "seed": int(seed), "stats": _statistics(summary), "wall_time_s": time.perf_counter() - start}
+    if record == "summary":
+        return RunSummary(**common)
+    recorded: dict[str, Any] = {k: v.astype(bool) if v.dtype == np.uint8 else v for k, v in arrays.items()}
+    return SimulationResult(**common, times=times, **desired_record, **recorded)
 
 
-def _allocate(steps: int, n: int) -> dict[str, Any]:
-    """The recorded arrays of a run, filled in place by the engines."""
+def _allocate(steps: int, n: int) -> dict[str, np.ndarray]:
+    """The recorded arrays of a run, filled in place by the C loop."""
     return {
-        "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)),
-        "tensions": np.zeros((steps + 1, n)), "clamped": np.zeros(steps + 1, dtype=bool),
-        "feasible": np.ones(steps + 1, dtype=bool),
+        "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)), "q_measured": np.zeros((steps + 1, 6)),
+        "tensions": np.zeros((steps + 1, n)), "applied": np.zeros((steps + 1, n)),
         "estimate": np.zeros((steps + 1, 7)),
+        "clamped": np.zeros(steps + 1, dtype=np.uint8), "feasible": np.zeros(steps + 1, dtype=np.uint8),
     }
 
 
-class _Stop(Exception):
-    def __init__(self, cause: int) -> None:
-        self.cause = cause
+def _statistics(s: native.Summary) -> dict:
+    samples = max(1, s.samples)
+    return {
+        "rms_position_error_m": math.sqrt(s.sum_position_sq / samples),
+        "max_position_error_m": s.max_position,
+        "final_position_error_m": s.final_position,
+        "rms_orientation_error_rad": math.sqrt(s.sum_orientation_sq / samples),
+        "final_orientation_error_rad": s.final_orientation,
+        "min_tension_N": s.min_tension,
+        "max_tension_N": s.max_tension,
+        "clamped_steps": int(s.clamped_steps),
+        "infeasible_steps": int(s.infeasible_steps),
+        "final_params": list(s.final_estimate),
+    }
 
 
-def _run_reference(
-    controller: Controller, q: np.ndarray, qd: np.ndarray, times: np.ndarray,
-    q_desired: np.ndarray, dt: float, progress: Progress | None, out: dict[str, Any],
-) -> None:
-    robot = controller.robot
-    adaptive = controller.adaptive
-    lower, upper = robot.tension_min, robot.tension_max
-    steps = len(times) - 1
-    estimate = controller.estimate.copy()
+def _setup(plant: Plant, controller: Controller, q0: np.ndarray, qd0: np.ndarray, steps: int, dt: float,
+           seed: int) -> tuple[native.Setup, list]:
+    """The C setup of a run, and everything its pointers refer to."""
+    robot, sensors, actuators = plant.robot, plant.sensors, plant.actuators
+    n = robot.n_cables
+    true = native.robot(robot)
+    keep: list = [true]
+    s = native.Setup()
+    s.plant.robot = true.struct
+    s.plant.params = true.hold(np.ascontiguousarray(robot.params, dtype=float))
+    lower, upper = actuators.limits(robot)
+    s.plant.saturation_min, s.plant.saturation_max = true.hold(lower), true.hold(upper)
+    if actuators.time_constant_s and actuators.time_constant_s < dt:
+        raise ValueError(f"actuators.time_constant_s = {actuators.time_constant_s:g} s is shorter than "
+                         f"the step dt = {dt:g} s, which RK4 cannot integrate; use a smaller dt, or 0 for "
+                         "no lag")
+    s.plant.time_constant, s.plant.rate_limit = actuators.time_constant_s, actuators.rate_limit
+    s.model = controller._model.struct
+    keep.append(controller._model)
+    s.law = controller._law
+    s.control_period_steps = 0 if controller.rate_hz is None else _steps_of(
+        "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)
 
-    def stage(t: float, q: np.ndarray, qd: np.ndarray, est: np.ndarray):
-        # The same checks, in the same order, as the fast engine's stage.
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(est))):
-            raise _Stop(NOT_FINITE)
-        if abs(math.cos(q[4])) < checks.EULER_SINGULARITY_COS:
-            raise _Stop(GIMBAL_LOCK)
-        # Compiled code overflows to inf and goes on, where Python's float arithmetic
-        # raises: each OverflowError below becomes what the fast engine's checks make of inf.
-        try:
-            try:
-                command = controller.command(t, q, qd, estimate=est)
-            except np.linalg.LinAlgError:
-                raise _Stop(STRUCTURE_SINGULAR) from None
-            if not np.all(np.isfinite(command.wrench)):
-                raise _Stop(NOT_FINITE)
-            applied = np.clip(command.tensions, lower, upper)
-            qdd = robot.forward_dynamics(q, qd, applied)
-        except OverflowError:
-            raise _Stop(NOT_FINITE) from None
-        if not np.all(np.isfinite(qdd)):
-            raise _Stop(NOT_FINITE)
-        try:
-            rate = controller.estimate_rate(t, q, qd, qdd, est) if adaptive else np.zeros(7)
-        except np.linalg.LinAlgError:
-            raise _Stop(ESTIMATE_SINGULAR) from None
-        except OverflowError:  # an infinite rate: the next check of the estimate stops the run
-            rate = np.full(7, math.inf)
-        return qdd, rate, command, bool(np.any(applied != command.tensions))
+    c = s.sensors
+    c.kind = native.SENSORS[sensors.kind]
+    if sensors.kind != "ideal":
+        period = s.control_period_steps or 1
+        if sensors.rate_hz is not None:
+            period = _steps_of("the sensors' period 1/rate_hz", 1.0 / sensors.rate_hz, dt, at_least_one=True)
+        c.period_steps = period
+        c.latency_steps = _steps_of("sensors.latency_s", sensors.latency_s, dt)
+        if c.latency_steps // period + 2 > native.MAX_PENDING:
+            raise ValueError(f"sensors.latency_s = {sensors.latency_s:g} s holds more than "
+                             f"{native.MAX_PENDING} samples on their way; shorten it or lower the rate")
+    c.estimator = native.ESTIMATORS[sensors.estimator]
+    c.pose_noise_std[:] = sensors.pose_noise_std
+    c.resolution, c.length_noise_std = sensors.encoder_resolution, sensors.encoder_noise_std
+    c.length_offsets = true.hold(np.ascontiguousarray(sensors.offsets(n)))
+    c.bandwidth = sensors.estimator_bandwidth_hz
 
-    report_every = max(1, steps // 100)
-    h = 0.5 * dt
-    with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is caught by the checks
-        for k in range(steps + 1):
-            t = times[k]
-            try:
-                qdd1, r1, command, c1 = stage(t, q, qd, estimate)
-                out["q"][k], out["qd"][k], out["estimate"][k] = q, qd, estimate
-                out["tensions"][k], out["feasible"][k] = command.tensions, command.feasible
-                if k == steps:
-                    out["clamped"][k] = c1
-                    break
-                qdd2, r2, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
-                q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
-                qdd3, r3, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
-                q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
-                qdd4, r4, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
-            except _Stop as stop:
-                raise SimulationDiverged(t, stop.cause) from None
-            out["clamped"][k] = c1 or c2 or c3 or c4
-            q = q + dt / 6 * (qd + 2 * (qd + h * qdd1) + 2 * qd3 + qd4)
-            qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
-            estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(estimate))):
-                raise SimulationDiverged(times[k + 1], NOT_FINITE)
-            if adaptive:
-                estimate = controller.project(estimate)
-            if np.linalg.norm(q[:3] - q_desired[k + 1, :3]) > DIVERGED_POSITION_ERROR_M:
-                raise SimulationDiverged(times[k + 1], TOO_FAR)
-            if progress is not None and k % report_every == 0:
-                progress(k / steps)
-    if progress is not None:
-        progress(1.0)
+    events = (native.Event * max(1, len(plant.events)))()
+    for i, event in enumerate(plant.events):
+        e = events[i]
+        e.step, e.time = _first_step(event.time, dt), event.time
+        e.end_step = e.detected_step = native.NEVER
+        if isinstance(event, Payload):
+            e.kind = native.PAYLOAD
+            e.params[:] = event.delta()
+        elif isinstance(event, ExternalWrench):
+            e.kind = native.WRENCH
+            e.wrench[:] = event.wrench
+            if math.isfinite(event.duration):
+                e.end_step = _first_step(event.time + event.duration, dt)
+            e.frequency = 2 * math.pi * event.frequency_hz if event.shape == "sine" else 0.0
+            e.phase = math.radians(event.phase_deg)
+        elif isinstance(event, CableBreak):
+            e.kind, e.cable = native.CABLE_BREAK, event.cable
+            if event.detected:
+                e.detected_step = _first_step(event.time + event.detection_delay_s, dt)
+    s.events, s.n_events = ctypes.addressof(events), len(plant.events)
+    keep.append(events)
+    s.steps, s.dt, s.seed = steps, dt, seed
+    state = np.ascontiguousarray(np.concatenate([q0, qd0, controller.estimate]), dtype=float)
+    s.q0, s.qd0, s.estimate0 = state.ctypes.data, state.ctypes.data + 48, state.ctypes.data + 96
+    keep.append(state)
+    return s, keep

@@ -16,6 +16,7 @@ from cablesim.controllers import (
 from cablesim.robot import inertia_matrix
 from cablesim.simulator import simulate
 from cablesim.trajectories import PaperTrajectory
+from tests import oracle
 
 
 @pytest.fixture(scope="module")
@@ -65,10 +66,54 @@ def test_table2_read_with_the_textbook_sign_is_singular_and_gets_projected(cfg):
 def test_controllers_in_a_hand_written_loop_give_the_simulators_tensions(cfg):
     for name in ("inverse-dynamics", "adaptive", "slotine-li"):
         law = make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-        result = simulate(law, duration=0.3)
+        result = simulate(cfg.robot, law, duration=0.3)
         for k in (0, 57, 300):
             command = law.command(result.times[k], result.q[k], result.qd[k], estimate=result.estimate[k])
             np.testing.assert_allclose(command.tensions, result.tensions[k], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["adaptive", "slotine-li"])
+def test_update_in_a_users_loop_is_the_simulators_sampled_law(cfg, name):
+    """A user's loop at 1 kHz (command, the plant's q̈, update, then an RK4 step of the
+    plant written here) follows the simulator's controller with rate_hz = 1000: ρ̂ has one
+    sampled evolution, ρ̂ ← Π(ρ̂ + dt ρ̂̇)."""
+    robot, dt = cfg.robot, 1e-3
+    simulated = simulate(robot, make_controller(name, robot, cfg.trajectory, cfg.estimate, cfg.gains,
+                                                rate_hz=1 / dt), duration=0.3)
+    law = make_controller(name, robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    q, qd, _ = cfg.trajectory.evaluate(0.0)
+    for k in range(300):
+        t = k * dt
+        np.testing.assert_allclose(law.estimate, simulated.estimate[k], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(q, simulated.q[k], atol=1e-12)
+        applied = np.clip(law.command(t, q, qd).tensions, robot.tension_min, robot.tension_max)
+        law.update(t, q, qd, robot.forward_dynamics(q, qd, applied), dt)
+        k1 = qd, robot.forward_dynamics(q, qd, applied)
+        k2 = qd + dt / 2 * k1[1], robot.forward_dynamics(q + dt / 2 * k1[0], qd + dt / 2 * k1[1], applied)
+        k3 = qd + dt / 2 * k2[1], robot.forward_dynamics(q + dt / 2 * k2[0], qd + dt / 2 * k2[1], applied)
+        k4 = qd + dt * k3[1], robot.forward_dynamics(q + dt * k3[0], qd + dt * k3[1], applied)
+        q = q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        qd = qd + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    assert law.estimate[0] > 2 * cfg.estimate[0]  # it adapted
+
+
+def test_the_c_projection_matches_numpy(cfg, sample):
+    """Estimates with a too light mass or an inertia with small or negative eigenvalues,
+    projected by C (the laws' cs_project) and by the NumPy oracle."""
+    g = cfg.gains
+    numpy_law = oracle.NumpyLaw("adaptive", cfg.robot, g)
+    projected_inertia = 0
+    for k in range(24):
+        estimate = sample.params()
+        estimate[0] = [0.05, 3.0][k % 2]
+        if k % 3:  # shift the inertia so that one or more eigenvalues fall below the bound
+            values = np.linalg.eigvalsh(inertia_matrix(estimate))
+            estimate[1:4] -= values[k % 3 - 1] + 0.01 * (k - 12)
+        expected = numpy_law.project(estimate)
+        np.testing.assert_allclose(project_estimate(estimate, g.min_mass, g.min_inertia_eigenvalue), expected,
+                                   rtol=1e-12, atol=1e-12)
+        projected_inertia += not np.allclose(expected[1:], estimate[1:])
+    assert projected_inertia >= 8  # the eigenvalue clipping was exercised, not only the mass
 
 
 def test_adaptive_controller_learns_in_a_users_own_loop(cfg):
@@ -130,7 +175,7 @@ def test_paper_law_decreases_its_lyapunov_function_as_the_proof_says(cfg):
     """V = ξᵀ P_L ξ + ρ̃ᵀ Γ ρ̃ with V̇ = −ξᵀ Q ξ (eq. 30 corrected): along the simulated
     loop V never rises and falls by the integral of ξᵀ Q ξ."""
     law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    result = simulate(law, duration=1.5)
+    result = simulate(cfg.robot, law, duration=1.5)
     xi = np.hstack([result.q - result.q_desired, result.qd - result.qd_desired])
     rho_error = result.estimate - cfg.robot.params
     gamma = 1.0 / cfg.gains.gamma_inv
@@ -143,7 +188,7 @@ def test_paper_law_decreases_its_lyapunov_function_as_the_proof_says(cfg):
 def test_slotine_li_decreases_its_lyapunov_function(cfg):
     """V = ½ sᵀ M s + ½ ρ̃ᵀ Γ ρ̃ with V̇ = −sᵀ K_D s; needs Ṁ − 2C skew."""
     law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    result = simulate(law, duration=1.5)
+    result = simulate(cfg.robot, law, duration=1.5)
     s = (result.qd - result.qd_desired) + cfg.gains.slotine_lambda * (result.q - result.q_desired)
     mass = cfg.robot.mass_matrix(result.q)
     rho_error = result.estimate - cfg.robot.params

@@ -1,6 +1,6 @@
-"""The compiled engine's disk cache follows the generated code: after `make derive`
-changes a kernel, the fast engine runs the new kernel, not the one it compiled before.
-Run in a temporary copy of the package with its own cache folder."""
+"""The compiled loop follows its sources: after `make derive` changes a generated kernel, or
+an edit changes the loop's C, the simulator runs the new code, never a cached library built
+from the old. Run in a temporary copy of the package with its own cache folder."""
 
 from __future__ import annotations
 
@@ -15,42 +15,55 @@ import pytest
 import cablesim
 from cablesim import generated
 
-# Final height of a short inverse-dynamics run (true parameters) on each engine.
+# Final height of a 1 s inverse-dynamics run with the true parameters, and how many
+# libraries the cache holds.
 SCRIPT = """
+import os
 import cablesim
 from cablesim.controllers import make_controller
 from cablesim.simulator import simulate
 cfg = cablesim.load()
 law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
-for engine in ("fast", "reference"):
-    print(repr(float(simulate(law, duration=0.2, engine=engine).q[-1, 2])))
+print(repr(float(simulate(cfg.robot, law, duration=1.0).q[-1, 2])))
+print(len([f for f in os.listdir(os.environ["CABLESIM_CACHE_DIR"]) if f.endswith(".so")]))
 """
 
 
-def run_copy(root: Path) -> list[float]:
-    env = {**os.environ, "PYTHONPATH": str(root / "pkg"), "XDG_CACHE_HOME": str(root / "cache")}
-    env.pop("NUMBA_CACHE_DIR", None)
+def run_copy(root: Path) -> tuple[float, int]:
+    env = {**os.environ, "PYTHONPATH": str(root / "pkg"), "CABLESIM_CACHE_DIR": str(root / "cache")}
     done = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True,
                           timeout=600, cwd=root)
     assert done.returncode == 0, done.stderr
-    return [float(line) for line in done.stdout.split()]
+    height, libraries = done.stdout.split()
+    return float(height), int(libraries)
 
 
-@pytest.mark.slow
-def test_editing_a_generated_kernel_reaches_the_compiled_engine(tmp_path):
+def edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text()
+    assert text.count(old) == 1, old
+    path.write_text(text.replace(old, new))
+
+
+@pytest.mark.slow  # compiles the library three times
+def test_editing_the_c_sources_reaches_the_simulator(tmp_path):
     package = tmp_path / "pkg" / "cablesim"
     shutil.copytree(Path(cablesim.__file__).parent, package,
                     ignore=shutil.ignore_patterns("__pycache__", "generated"))
     shutil.copytree(Path(generated.__file__).parent, package / "generated",
                     ignore=shutil.ignore_patterns("__pycache__"))
-    fast, reference = run_copy(tmp_path)
-    assert fast == pytest.approx(reference, abs=1e-9)
-    assert run_copy(tmp_path)[0] == fast  # from the cache: the same answer
+    height, libraries = run_copy(tmp_path)
+    assert libraries == 1
+    assert run_copy(tmp_path) == (height, 1)  # from the cache
 
-    kernel = package / "generated" / "dynamics.py"
-    text = kernel.read_text()
-    assert text.count("out[2] = gravity*m\n") == 1
-    kernel.write_text(text.replace("out[2] = gravity*m\n", "out[2] = 1.01*gravity*m\n"))
-    fast_after, reference_after = run_copy(tmp_path)
-    assert abs(reference_after - reference) > 1e-6  # the edit changes the plant
-    assert fast_after == pytest.approx(reference_after, abs=1e-9)
+    # Gravity 1 % stronger in the generated kernel: the plant sags by 1 % of g / K_P.
+    edit(package / "generated" / "c" / "cablesim.c", "    out[2] = gravity*m;\n",
+         "    out[2] = 1.01*gravity*m;\n")
+    sagged, libraries = run_copy(tmp_path)
+    assert libraries == 2
+    assert abs((height - sagged) - 0.01 * 9.81 / 100.0) < 2e-4
+
+    # The plant's winches clip at half the commanded tension: an edit of the loop's C.
+    edit(package / "csrc" / "loop.c", "            applied[i] = target;\n",
+         "            applied[i] = 0.5 * target;\n")
+    fallen, libraries = run_copy(tmp_path)
+    assert libraries == 3 and fallen < sagged - 0.01

@@ -1,6 +1,6 @@
 """The two built-in 8-cable robots: loading, geometry, and adaptive tracking with the
-tensions distributed within the cable limits (suspended8 distributes in closed form, which
-the fast engine compiles; constrained8 by QP, on the reference engine).
+tensions distributed within the cable limits (suspended8 distributes in closed form,
+constrained8 by QP).
 
 When every command is feasible the cables produce exactly the wrench the control law asks
 for, so the closed loop is that of the platform alone: an 8-cable robot must then track
@@ -27,7 +27,7 @@ def run(robot_name: str, law: str, duration: float | None) -> tuple:
     config = cablesim.load(robot_name)
     controller = make_controller(law, config.robot, config.trajectory, config.estimate,
                                  config.gains)
-    return controller, simulate(controller, duration=duration, engine="auto")
+    return controller, simulate(config.robot, controller, duration=duration)
 
 
 @pytest.fixture(scope="module")

@@ -1,13 +1,19 @@
-"""Closed-loop simulation: the paper's results, measured, and both engines in agreement."""
+"""Closed-loop simulation: the C loop against the NumPy oracle (tests/oracle.py) for every
+law and tension distribution, the paper's results, and what a run refuses or reports."""
 
 import numpy as np
 import pytest
 
 from cablesim import config
 from cablesim.controllers import AdaptiveController, make_controller
+from cablesim.failures import SimulationDiverged
 from cablesim.robot import CableRobot
-from cablesim.simulator import SimulationDiverged, simulate
+from cablesim.simulator import RunSummary, SimulationResult, simulate
 from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
+from tests import oracle
+
+LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+TOLERANCE = 1e-9
 
 
 @pytest.fixture(scope="module")
@@ -15,29 +21,67 @@ def cfg():
     return config.load()
 
 
-def run(cfg, name, estimate, **kwargs):
+def run(cfg, name, estimate, robot=None, rate_hz=None, **kwargs):
     trajectory = kwargs.pop("trajectory", cfg.trajectory)
     gains = kwargs.pop("gains", cfg.gains)
-    law = make_controller(name, cfg.robot, trajectory, estimate, gains)
-    return simulate(law, **kwargs)
+    robot = cfg.robot if robot is None else robot
+    law = make_controller(name, robot, trajectory, estimate, gains, rate_hz=rate_hz)
+    return simulate(robot, law, **kwargs)
 
 
-@pytest.mark.parametrize("robot", ["default", "suspended8"])  # exact and closed-form tensions
-@pytest.mark.parametrize("name", ["inverse-dynamics", "adaptive", "slotine-li"])
-def test_fast_engine_agrees_with_reference_engine(robot, name):
-    cfg = config.load(robot)
-    fast = run(cfg, name, cfg.estimate, duration=0.4, engine="fast")
-    reference = run(cfg, name, cfg.estimate, duration=0.4, engine="reference")
+LOWER, UPPER = np.array([10.0] * 4 + [200.0] * 4), np.array([400.0] * 4 + [1000.0] * 4)
+
+
+def tight_constrained8():
+    """constrained8 with top winches of 10 … 400 N and bottom ones of 200 … 1000 N: the
+    middle of the limits is no equilibrium, so the QP holds cables at their limits."""
+    robot = config.load("constrained8").robot
+    return CableRobot(robot.platform_anchors, robot.base_anchors, robot.params, tension_min=LOWER,
+                      tension_max=UPPER, tension_method="qp", name="constrained8-tight")
+
+
+def assert_matches_oracle(cfg, robot, name, duration, control_period=0):
+    dt = 1e-3
+    result = run(cfg, name, cfg.estimate, robot=robot, duration=duration,
+                 rate_hz=None if not control_period else 1 / (control_period * dt))
+    law = oracle.NumpyLaw(name, robot, cfg.gains)
+    expected = oracle.run(law, robot, cfg.trajectory, result.q[0], result.qd[0], result.estimate[0],
+                          len(result.times) - 1, dt, control_period)
     for field in ("q", "qd", "tensions", "estimate"):
-        np.testing.assert_allclose(getattr(fast, field), getattr(reference, field), rtol=1e-9, atol=1e-9)
-    assert np.array_equal(fast.clamped, reference.clamped)
-    assert np.array_equal(fast.feasible, reference.feasible)
+        actual, wanted = getattr(result, field), expected[field]
+        scale = max(1.0, float(np.abs(wanted).max()))
+        assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field
+    assert np.array_equal(result.clamped, expected["clamped"])
+    assert np.array_equal(result.feasible, expected["feasible"])
+    return result
 
 
-def test_fast_engine_refuses_a_tension_method_it_does_not_compile():
-    cfg = config.load("constrained8")  # qp
-    with pytest.raises(ValueError, match="engine='reference'"):
-        run(cfg, "adaptive", cfg.estimate, duration=0.1, engine="fast")
+@pytest.mark.parametrize("robot", ["default", "suspended8", "constrained8"])  # exact, closed form, qp
+@pytest.mark.parametrize("name", LAWS)
+def test_the_c_loop_agrees_with_the_numpy_oracle(cfg, robot, name):
+    assert_matches_oracle(cfg, config.load(robot).robot, name, 0.2)
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_the_c_loop_agrees_with_the_oracle_where_the_qp_bounds_are_active(cfg, name):
+    robot = tight_constrained8()
+    result = assert_matches_oracle(cfg, robot, name, 0.2)
+    at_bound = np.isclose(result.tensions, LOWER) | np.isclose(result.tensions, UPPER)
+    assert at_bound.any(axis=1).mean() > 0.5 and result.feasible.all()  # the active set did work
+
+
+@pytest.mark.parametrize("robot, name", [("default", "adaptive"), ("suspended8", "slotine-li"),
+                                         ("constrained8", "inverse-dynamics")])
+def test_a_sampled_controller_agrees_with_the_oracle(cfg, robot, name):
+    """Every 2nd step: the command held, ρ̂ ← Π(ρ̂ + T ρ̂̇) at the samples."""
+    assert_matches_oracle(cfg, config.load(robot).robot, name, 0.2, control_period=2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["default", "suspended8", "constrained8"])
+@pytest.mark.parametrize("name", LAWS)
+def test_every_law_and_distribution_sampled_agrees_with_the_oracle(cfg, robot, name):
+    assert_matches_oracle(cfg, config.load(robot).robot, name, 0.3, control_period=3)
 
 
 def test_inverse_dynamics_with_true_parameters_tracks_exactly(cfg):
@@ -70,41 +114,83 @@ def test_adaptive_error_shrinks_over_a_short_horizon(cfg):
     assert late < 0.05 * early
 
 
+def test_a_summary_only_run_keeps_the_same_statistics(cfg):
+    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    full = simulate(cfg.robot, law, duration=1.0)
+    brief = simulate(cfg.robot, law, duration=1.0, record="summary")
+    assert isinstance(brief, RunSummary) and not isinstance(brief, SimulationResult)
+    a, b = full.summary(), brief.summary()
+    for key in a:
+        if key != "wall_time_s":
+            assert a[key] == b[key], key
+    # ... and they are the statistics of the recorded samples
+    position = full.position_error
+    assert a["rms_position_error_m"] == pytest.approx(np.sqrt(np.mean(position**2)), rel=1e-12)
+    assert a["max_position_error_m"] == position.max() and a["final_position_error_m"] == position[-1]
+    assert a["min_tension_N"] == full.tensions.min() and a["max_tension_N"] == full.tensions.max()
+    assert a["final_params"] == full.estimate[-1].tolist()
+
+
+def test_the_plant_is_its_own_input(cfg):
+    """A controller built on a 10 % lighter model drives the true plant: the run differs
+    from the one where model and plant agree (inverse dynamics with the model's mass)."""
+    robot = cfg.robot
+    light = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params * [0.9, 1, 1, 1, 1, 1, 1])
+    law = make_controller("inverse-dynamics", light, cfg.trajectory, light.params, cfg.gains)
+    on_true = simulate(robot, law, duration=2.0)
+    on_model = simulate(light, law, duration=2.0)
+    assert on_model.position_error.max() < 1e-6  # the model is exact for its own plant
+    sag = on_true.q_desired[-1, 2] - on_true.q[-1, 2]
+    assert sag == pytest.approx(1.5 * 9.81 / (13.5 * 100.0), rel=0.02)  # (m − m̂) g / (m̂ K_P)
+
+
 def test_plant_clamps_negative_tensions_and_counts_them(cfg):
     # DEFAULT_ROBOT.md: at 20° amplitude a cable would have to push (-8 N).
     steep = PaperTrajectory(amplitude_deg=20.0)
-    fast = run(cfg, "inverse-dynamics", cfg.robot.params, trajectory=steep, duration=4.0)
-    assert fast.tensions.min() < 0
-    assert fast.clamped.sum() > 0
-    assert fast.clamped.sum() >= np.sum(np.any(fast.tensions < 0, axis=1))
+    result = run(cfg, "inverse-dynamics", cfg.robot.params, trajectory=steep, duration=4.0)
+    assert result.tensions.min() < 0
+    assert result.clamped.sum() > 0
+    assert result.clamped.sum() >= np.sum(np.any(result.tensions < 0, axis=1))
+    np.testing.assert_array_equal(result.applied, np.clip(result.tensions, 0.0, 1000.0))
 
 
 def _stiff(cfg):
     return cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
 
 
-def test_a_diverging_run_stops_and_both_engines_say_when_and_why(cfg):
-    """Gains far beyond RK4's stability at dt = 10 ms, on winches without an upper limit."""
-    robot = cfg.robot
-    unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
-    verdicts = []
-    for engine in ("fast", "reference"):
-        law = make_controller("inverse-dynamics", unlimited, cfg.trajectory, robot.params, _stiff(cfg))
-        with pytest.raises(SimulationDiverged, match=r"diverged at t = \d+\.\d+ s: ") as caught:
-            simulate(law, duration=2.0, dt=0.01, engine=engine)
-        verdicts.append((caught.value.time, caught.value.cause, str(caught.value)))
-    assert verdicts[0] == verdicts[1]
-
-
-@pytest.mark.parametrize("engine", ["fast", "reference"])
-def test_the_plant_saturates_at_the_upper_tension_limit(cfg, engine):
-    """The same unstable gains on the default robot's 1000 N winches: every applied tension
-    stays within [0, 1000] N, so the loop stays bounded, and the saturated steps are counted."""
-    law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, _stiff(cfg))
-    result = simulate(law, duration=0.5, dt=0.01, engine=engine)
+def test_the_plant_saturates_at_the_upper_tension_limit(cfg):
+    """Gains far beyond RK4's stability on the default robot's 1000 N winches: every applied
+    tension stays within [0, 1000] N, so the loop stays bounded, and the saturated steps are counted."""
+    result = run(cfg, "inverse-dynamics", cfg.robot.params, gains=_stiff(cfg), duration=0.5, dt=0.01)
     above = np.any(result.tensions > cfg.robot.tension_max, axis=1)
     assert above.any() and result.clamped[above].all()
     assert result.summary()["clamped_steps"] >= int(above.sum())
+    assert result.applied.max() <= 1000.0
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("gains", [{"gamma_inv": [1e9] * 7}, {"gamma_inv": [1e200] * 7},
+                                   {"kp": [1e6] * 6, "kd": [2e3] * 6}])
+def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains):
+    """Blow-ups of every kind (the estimate running away to inf, gains past RK4's
+    stability), on winches without an upper limit: the same step and cause as the NumPy
+    loop, never a message from inside C or NumPy."""
+    robot = cfg.robot
+    unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
+    settings = cfg.gains.__class__(**{**cfg.gains.__dict__, **{k: np.array(v) for k, v in gains.items()}})
+    controller = make_controller(law, unlimited, cfg.trajectory, cfg.estimate, settings)
+    dt = 0.01
+    expected = oracle.run(oracle.NumpyLaw(law, unlimited, settings), unlimited, cfg.trajectory,
+                          *cfg.trajectory.evaluate(0.0)[:2], controller.estimate, 50, dt)
+    try:
+        result = simulate(unlimited, controller, duration=0.5, dt=dt)
+    except SimulationDiverged as error:
+        step, cause = expected["failure"]
+        assert (error.time, error.cause) == (pytest.approx(step * dt), cause)
+        assert str(error).startswith(f"the simulation diverged at t = {step * dt:.3f} s: ")
+    else:
+        assert "failure" not in expected
+        np.testing.assert_allclose(result.q, expected["q"], atol=1e-9)
 
 
 def test_trajectory_through_a_singular_structure_matrix_is_refused(cfg):
@@ -121,78 +207,76 @@ def test_trajectory_through_gimbal_lock_is_refused(cfg):
 
 
 @pytest.mark.parametrize("kwargs, match", [({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration"),
-                                           ({"engine": "gpu"}, "engine")])
+                                           ({"record": "some"}, "record"), ({"seed": -1}, "seed"),
+                                           ({"rate_hz": 300.0}, "whole number of steps")])
 def test_bad_run_settings_are_refused(cfg, kwargs, match):
     with pytest.raises(ValueError, match=match):
         run(cfg, "adaptive", cfg.estimate, **kwargs)
 
 
-@pytest.mark.parametrize("engine", ["fast", "reference"])
-def test_commands_outside_the_tension_limits_are_counted(cfg, engine):
+def test_commands_outside_the_tension_limits_are_counted(cfg):
     # From Table 2 (m̂ = 1 kg) the first commands ask each cable for about 2 N, below 30 N.
     robot = cfg.robot
     strict = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params, tension_min=30.0,
                         tension_max=1000.0)
-    law = make_controller("adaptive", strict, cfg.trajectory, cfg.estimate, cfg.gains)
-    result = simulate(law, duration=0.2, engine=engine)
+    result = run(cfg, "adaptive", cfg.estimate, robot=strict, duration=0.2)
     below = np.any(result.tensions < 30.0, axis=1)
     assert below[0] and np.array_equal(~result.feasible, below)
     assert result.summary()["infeasible_steps"] == int(below.sum())
 
 
-@pytest.mark.parametrize("engine", ["fast", "reference"])
-def test_exact_inverse_dynamics_error_follows_the_linear_error_dynamics(cfg, engine):
+@pytest.mark.parametrize("rate_hz", [None, 1000.0])
+def test_exact_inverse_dynamics_error_follows_the_linear_error_dynamics(cfg, rate_hz):
     """With ρ̂ = ρ the closed loop is q̃̈ + K_D q̃̇ + K_P q̃ = 0 exactly: from an offset e0 at
-    rest, with K_P = 100 and K_D = 20 (critically damped), q̃(t) = e0 (1 + 10 t) e^(−10 t)."""
+    rest, with K_P = 100 and K_D = 20 (critically damped), q̃(t) = e0 (1 + 10 t) e^(−10 t).
+    Sampled at 1 kHz the hold delays the control by about dt/2, a relative error of a few
+    0.1 %."""
     q0, qd0, _ = cfg.trajectory.evaluate(0.0)
     offset = np.array([0.02, -0.01, 0.03, 0.01, -0.02, 0.015])
-    law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
-    result = simulate(law, duration=1.0, engine=engine, initial_state=(q0 + offset, qd0))
+    result = run(cfg, "inverse-dynamics", cfg.robot.params, rate_hz=rate_hz, duration=1.0,
+                 initial_state=(q0 + offset, qd0))
     t = result.times[:, None]
     expected = offset * (1 + 10 * t) * np.exp(-10 * t)
-    np.testing.assert_allclose(result.q - result.q_desired, expected, atol=1e-9)
+    tolerance = 1e-9 if rate_hz is None else 5e-3 * np.abs(offset).max()
+    np.testing.assert_allclose(result.q - result.q_desired, expected, atol=tolerance)
+    if rate_hz is not None:
+        assert np.abs(result.q - result.q_desired - expected).max() > 1e-7  # the hold shows
 
 
 def test_initial_state_is_checked(cfg):
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
     with pytest.raises(ValueError, match="initial q"):
-        simulate(law, duration=0.1, initial_state=(np.zeros(5), np.zeros(6)))
+        run(cfg, "adaptive", cfg.estimate, duration=0.1, initial_state=(np.zeros(5), np.zeros(6)))
 
 
-@pytest.mark.parametrize("law", ["adaptive", "slotine-li", "inverse-dynamics"])
-@pytest.mark.parametrize("gains", [{"gamma_inv": [1e9] * 7}, {"gamma_inv": [1e200] * 7},
-                                   {"kp": [1e6] * 6, "kd": [2e3] * 6}])
-def test_both_engines_give_the_same_verdict(cfg, law, gains):
-    """Blow-ups of every kind (the estimate running away to inf, gains past RK4's
-    stability): the same time and cause from both engines, never a message from inside
-    NumPy or numba."""
-    robot = cfg.robot
-    unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
-    settings = cfg.gains.__class__(**{**cfg.gains.__dict__, **{k: np.array(v) for k, v in gains.items()}})
-    verdicts = []
-    for engine in ("fast", "reference"):
-        controller = make_controller(law, unlimited, cfg.trajectory, cfg.estimate, settings)
-        try:
-            result = simulate(controller, duration=0.5, dt=0.01, engine=engine)
-            verdicts.append(("ran", round(float(result.position_error[-1]), 9)))
-        except SimulationDiverged as error:
-            verdicts.append((error.time, error.cause, str(error)))
-    assert verdicts[0] == verdicts[1]
-
-
-def test_the_fast_engine_refuses_a_subclass_that_may_change_the_law(cfg):
+def test_simulate_refuses_a_subclass_that_may_change_the_law(cfg):
     class Tweaked(AdaptiveController):
-        def wrench(self, t, q, qd, estimate):
+        def wrench(self, t, q, qd, estimate=None):
             return 1.1 * super().wrench(t, q, qd, estimate)
 
     law = Tweaked(cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    with pytest.raises(ValueError, match="Tweaked"):
-        simulate(law, duration=0.1, engine="fast")
-    tweaked = simulate(law, duration=0.1)  # auto: the reference engine runs the subclass's law
-    plain = simulate(make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains),
-                     duration=0.1)
-    assert tweaked.engine == "reference" and plain.engine == "fast"
-    assert not np.allclose(tweaked.tensions, plain.tensions)
+    with pytest.raises(TypeError, match="Tweaked.*your own loop"):
+        simulate(cfg.robot, law, duration=0.1)
+
+
+def test_a_controller_for_another_robot_is_refused(cfg):
+    other = config.load("suspended8").robot
+    law = make_controller("adaptive", other, cfg.trajectory, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match="8 cables, the plant 6"):
+        simulate(cfg.robot, law, duration=0.1)
+
+
+def test_progress_is_reported_and_an_interrupt_stops_the_run(cfg):
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    reports = []
+    simulate(cfg.robot, law, duration=2.0, progress=reports.append)
+    assert reports == sorted(reports) and reports[-1] == 1.0 and len(reports) > 3
+
+    def interrupt(fraction):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        simulate(cfg.robot, law, duration=2.0, progress=interrupt)
+    assert simulate(cfg.robot, law, duration=0.1).summary()["final_position_error_m"] >= 0  # still works
 
 
 @pytest.mark.parametrize("kwargs, match", [
@@ -200,6 +284,5 @@ def test_the_fast_engine_refuses_a_subclass_that_may_change_the_law(cfg):
     ({"duration": 1e9}, "memory"),
 ])
 def test_unworkable_run_sizes_are_refused_up_front(cfg, kwargs, match):
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
     with pytest.raises(ValueError, match=match):
-        simulate(law, **kwargs)
+        run(cfg, "adaptive", cfg.estimate, **kwargs)

@@ -158,6 +158,9 @@ def test_wheel_installs_generated_as_subpackage(tmp_path):
     assert "cablesim/generated/__init__.py" in names
     for name in ("c/cablesim.h", "c/cablesim.c", "c/kernels.json", "test_vectors.json"):
         assert f"cablesim/generated/{name}" in names, name  # cablesim.compiled builds from them
+    for name in ("cablesim_loop.h", "loop.c", "laws.c", "tensions.c"):
+        assert f"cablesim/csrc/{name}" in names, name
+    assert "cablesim/loop/native.py" in names and "cablesim/cli/simulate.py" in names
     assert "cablesim/robots/default.toml" in names
     top_level = {n.split("/")[0] for n in names}
     assert "generated" not in top_level

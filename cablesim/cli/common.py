@@ -13,7 +13,7 @@ from typing import Any
 
 from cablesim import __version__, config
 from cablesim.output import check_target
-from cablesim.simulator import ENGINES, SimulationResult
+from cablesim.simulator import SimulationResult
 
 # Options whose values may start with "-" (negative angles or positions): argparse would
 # take "-0.1,0,0" for an option, so main() glues such a value to its option.
@@ -61,9 +61,8 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
                    "trajectory's end the desired pose holds its final value")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S",
                    help="RK4 step, must divide the duration (default: %(default)s)")
-    p.add_argument("--engine", choices=ENGINES, default="auto",
-                   help="fast (compiled; robots with exact or closed-form tensions), reference "
-                   "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the sensor noise, recorded in summary.json (default: %(default)s)")
 
 
 def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:

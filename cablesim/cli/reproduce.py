@@ -12,6 +12,7 @@ from cablesim import plots
 from cablesim.cli import common
 from cablesim.cli.simulate import run_one
 from cablesim.output import atomic_directory
+from cablesim.simulator import ENGINE
 
 # The paper's section IV (DEFAULT_ROBOT.md): key -> (controller, initial estimate).
 SCENARIOS = {
@@ -41,8 +42,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"Reproducing the paper's section IV on robot {cfg.robot.name!r} -> {args.out}")
     results = {key: run_one(cfg, controller, estimate, args, key)
                for key, (controller, estimate) in SCENARIOS.items()}
-    engines = sorted({r.engine for r in results.values()})
-    provenance = common.provenance(args, cfg, engine=", ".join(engines), dt_s=args.dt, seed=None)
+    provenance = common.provenance(args, cfg, engine=ENGINE, dt_s=args.dt, seed=args.seed)
     with atomic_directory(args.out, provenance, inputs) as out:
         for key, result in results.items():
             np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]

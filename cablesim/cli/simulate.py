@@ -42,7 +42,7 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
-    result = simulate(law, duration=duration, dt=args.dt, engine=args.engine,
+    result = simulate(cfg.robot, law, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label))
     result.initial_estimate = estimate
     return result
@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = run_one(cfg, args.controller, args.estimate, args, key)
-    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=None)
+    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=args.seed)
     with atomic_directory(args.out, provenance, inputs) as out:
         np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
         title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"

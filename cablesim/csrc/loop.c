@@ -1,0 +1,401 @@
+/* The closed loop: plant, winches, events, sensors and controller, stepped by RK4.
+ *
+ * A step from t_k to t_{k+1} = t_k + dt:
+ *   1. the events of step k happen (a payload changes ρ, a cable breaks, the controller
+ *      learns of a break);
+ *   2. a sensor due at step k samples the true state; samples that have come through
+ *      their latency reach the estimator;
+ *   3. a sampled controller due at step k computes its command from what it measures and
+ *      holds it (zero-order hold);
+ *   4. RK4 integrates q, q̇, the winches' tensions and, for a controller evaluated at every
+ *      stage (control_period_steps = 0, the paper's loop), ρ̂; a sampled controller then
+ *      advances ρ̂ by cs_update over its period;
+ *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M.
+ * docs/loop.md says what each model does and when the controller learns what.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+
+#define MAX_PENDING 4096 /* samples on their way from sensor to controller */
+
+typedef struct {
+    double q[6], qd[6], qdd[6]; /* pose as measured; true rates for the plant estimator */
+    int64_t taken, ready;       /* steps */
+} sample;
+
+struct cs_run {
+    cs_setup s;
+    int64_t k;          /* the next step */
+    int failed;         /* a failure code: the run cannot go on */
+    int continuous;     /* control at every RK stage */
+    int lag;            /* winches with a first-order lag: their tensions are states */
+    int dim, act0;      /* RK4 state: q, q̇, [ρ̂ if continuous], [tensions if lag] at act0 */
+    double x[CS_STATE_MAX];
+    double estimate[7]; /* ρ̂ of a sampled controller */
+    double params[7];   /* the plant's platform now */
+    uint8_t broken[CS_MAX_CABLES], known[CS_MAX_CABLES];
+    double command[CS_MAX_CABLES]; /* held by a sampled controller */
+    int64_t command_feasible;
+    int tick;           /* a sampled controller computed its command at this step */
+    /* sensing */
+    cs_rng rng;
+    sample queue[MAX_PENDING];
+    int64_t head, count;
+    int64_t fresh;      /* queue slot of this step's sample, until stage 0 gives its q̈ */
+    double measured[18];/* q, q̇, q̈ the controller uses */
+    int qdd_pending;    /* measured q̈ is the true one of this step's stage 0 */
+    double observer[18];
+    int64_t last_sample_step;
+    double gains[3];
+    double fk[6];       /* warm start of the forward kinematics */
+};
+
+size_t cs_struct_size(const char *name)
+{
+    static const struct {
+        const char *name;
+        size_t size;
+    } sizes[] = {
+        {"cs_robot", sizeof(cs_robot)},   {"cs_law", sizeof(cs_law)},         {"cs_plant", sizeof(cs_plant)},
+        {"cs_sensors", sizeof(cs_sensors)}, {"cs_event", sizeof(cs_event)},   {"cs_setup", sizeof(cs_setup)},
+        {"cs_record", sizeof(cs_record)}, {"cs_summary", sizeof(cs_summary)},
+    };
+    for (size_t i = 0; i < sizeof sizes / sizeof *sizes; ++i)
+        if (strcmp(sizes[i].name, name) == 0) return sizes[i].size;
+    return 0;
+}
+
+cs_run *cs_run_new(const cs_setup *s)
+{
+    if (s->plant.robot.n < 6 || s->plant.robot.n > CS_MAX_CABLES || s->model.n != s->plant.robot.n)
+        return NULL;
+    cs_run *run = calloc(1, sizeof *run);
+    if (!run) return NULL;
+    const int n = (int)s->plant.robot.n;
+    run->s = *s;
+    run->continuous = s->control_period_steps == 0;
+    run->lag = s->plant.time_constant > 0.0;
+    run->act0 = run->continuous ? 19 : 12;
+    run->dim = run->act0 + (run->lag ? n : 0);
+    memcpy(run->x, s->q0, 6 * sizeof(double));
+    memcpy(run->x + 6, s->qd0, 6 * sizeof(double));
+    if (run->continuous) memcpy(run->x + 12, s->estimate0, 7 * sizeof(double));
+    memcpy(run->estimate, s->estimate0, sizeof run->estimate);
+    memcpy(run->params, s->plant.params, sizeof run->params);
+    cs_rng_seed(&run->rng, s->seed);
+    run->fresh = -1;
+    /* The controller starts knowing the initial state, at rest in acceleration. */
+    memcpy(run->measured, s->q0, 6 * sizeof(double));
+    memcpy(run->measured + 6, s->qd0, 6 * sizeof(double));
+    memcpy(run->observer, run->measured, sizeof run->observer);
+    memcpy(run->fk, s->q0, sizeof run->fk);
+    if (s->sensors.kind != CS_SENSOR_IDEAL)
+        cs_observer_gains((double)s->sensors.period_steps * s->dt, s->sensors.bandwidth, run->gains);
+    return run;
+}
+
+void cs_run_free(cs_run *run) { free(run); }
+
+/* ------------------------------------------------------------------- one stage */
+typedef struct {
+    cs_run *run;
+    const double *rows; /* desired at t_k, t_k + dt/2, t_{k+1} */
+    double t;           /* t_k */
+    int64_t k;
+    /* what stage 0 saw: the sample of t_k */
+    double tensions[CS_MAX_CABLES], applied[CS_MAX_CABLES], q_measured[6];
+    int64_t feasible;
+    int clamped;        /* a command saturated in any stage of the step */
+} stage_context;
+
+static const int ROW[4] = {0, 1, 1, 2};
+static const double FRACTION[4] = {0.0, 0.5, 0.5, 1.0};
+
+/* Σ of the external wrenches acting during step k at time t, as a generalised force. */
+static int external_force(const cs_run *run, int64_t k, double t, const double q[6], double out[6])
+{
+    double world[6] = {0};
+    int any = 0;
+    for (int64_t e = 0; e < run->s.n_events; ++e) {
+        const cs_event *event = run->s.events + e;
+        if (event->kind != CS_EVENT_WRENCH || k < event->step || k >= event->end_step) continue;
+        const double factor = event->frequency == 0.0 ? 1.0 : sin(event->frequency * (t - event->time) + event->phase);
+        for (int i = 0; i < 6; ++i) world[i] += factor * event->wrench[i];
+        any = 1;
+    }
+    if (any) cs_generalised_wrench(q, world, out);
+    return any;
+}
+
+static int stage(void *context, int index, const double *x, double *xdot)
+{
+    stage_context *c = context;
+    cs_run *run = c->run;
+    const cs_setup *s = &run->s;
+    const int n = (int)s->plant.robot.n;
+    const double *row = c->rows + 18 * ROW[index];
+    const double *q = x, *qd = x + 6;
+    if (!cs_all_finite(x, run->dim)) return CS_NOT_FINITE;
+    if (fabs(cos(q[4])) < CS_EULER_SINGULARITY_COS) return CS_GIMBAL_LOCK;
+
+    const int ideal = s->sensors.kind == CS_SENSOR_IDEAL;
+    const double *mq = run->measured, *mqd = run->measured + 6;
+    double stage_tensions[CS_MAX_CABLES], wrench[6];
+    const double *tensions = run->command;
+    int64_t feasible = run->command_feasible;
+    if (run->continuous) {
+        if (ideal) {
+            mq = q;
+            mqd = qd;
+        }
+        const int status = cs_command(&s->law, &s->model, mq, mqd, row, x + 12, run->known, stage_tensions,
+                                      wrench, &feasible);
+        if (status != CS_OK) return status;
+        tensions = stage_tensions;
+    }
+
+    double applied[CS_MAX_CABLES];
+    const double *low = s->plant.saturation_min, *high = s->plant.saturation_max;
+    for (int i = 0; i < n; ++i) {
+        const double target = fmin(fmax(tensions[i], low[i]), high[i]);
+        if (!run->broken[i] && target != tensions[i]) c->clamped = 1;
+        if (run->lag) {
+            const double u = x[run->act0 + i];
+            double rate = (target - u) / s->plant.time_constant;
+            rate = fmin(fmax(rate, -s->plant.rate_limit), s->plant.rate_limit);
+            xdot[run->act0 + i] = run->broken[i] ? 0.0 : rate;
+            applied[i] = fmin(fmax(u, low[i]), high[i]);
+        } else {
+            applied[i] = target;
+        }
+        if (run->broken[i]) applied[i] = 0.0;
+    }
+
+    double external[6];
+    const int pushed = external_force(run, c->k, c->t + FRACTION[index] * s->dt, q, external);
+    memcpy(xdot, qd, 6 * sizeof *xdot);
+    int status = cs_plant_acceleration(&s->plant, run->params, q, qd, applied, pushed ? external : NULL,
+                                       xdot + 6);
+    if (status != CS_OK) return status;
+
+    if (index == 0) {
+        memcpy(c->tensions, tensions, (size_t)n * sizeof *tensions);
+        memcpy(c->applied, applied, (size_t)n * sizeof *applied);
+        memcpy(c->q_measured, mq, sizeof c->q_measured);
+        c->feasible = feasible;
+        /* the true q̈ at t_k, for the ideal sensor and the plant estimator */
+        if (run->qdd_pending) {
+            memcpy(run->measured + 12, xdot + 6, 6 * sizeof *xdot);
+            run->qdd_pending = 0;
+        }
+        if (run->fresh >= 0) {
+            memcpy(run->queue[run->fresh].qdd, xdot + 6, 6 * sizeof *xdot);
+            run->fresh = -1;
+        }
+    }
+    if (run->continuous) {
+        const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
+        status = cs_estimate_rate(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, xdot + 12);
+        if (status != CS_OK) return status;
+    }
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------- sensing */
+static int take_sample(cs_run *run, int64_t k)
+{
+    const cs_setup *s = &run->s;
+    const cs_sensors *sensors = &s->sensors;
+    const int n = (int)s->plant.robot.n;
+    if (run->count == MAX_PENDING) return CS_MEASUREMENT_FAILED; /* refused by the Python side */
+    const int64_t slot = (run->head + run->count) % MAX_PENDING;
+    sample *taken = run->queue + slot;
+    if (sensors->kind == CS_SENSOR_POSE) {
+        for (int j = 0; j < 6; ++j) taken->q[j] = run->x[j] + sensors->pose_noise_std[j] * cs_rng_normal(&run->rng);
+    } else {
+        double lengths[CS_MAX_CABLES];
+        cs_cable_lengths(&s->plant.robot, run->x, lengths);
+        for (int i = 0; i < n; ++i) {
+            double l = lengths[i] + sensors->length_offsets[i];
+            if (sensors->length_noise_std > 0.0) l += sensors->length_noise_std * cs_rng_normal(&run->rng);
+            if (sensors->resolution > 0.0) l = sensors->resolution * round(l / sensors->resolution);
+            lengths[i] = l;
+        }
+        if (cs_forward_kinematics(&s->model, lengths, run->fk) != CS_OK) return CS_MEASUREMENT_FAILED;
+        memcpy(taken->q, run->fk, sizeof taken->q);
+    }
+    memcpy(taken->qd, run->x + 6, sizeof taken->qd);
+    memset(taken->qdd, 0, sizeof taken->qdd);
+    taken->taken = k;
+    taken->ready = k + sensors->latency_steps;
+    run->fresh = slot;
+    ++run->count;
+    return CS_OK;
+}
+
+static void deliver(cs_run *run, int64_t k)
+{
+    const cs_sensors *sensors = &run->s.sensors;
+    while (run->count > 0 && run->queue[run->head].ready <= k) {
+        const sample *arrived = run->queue + run->head;
+        if (sensors->estimator == CS_ESTIMATOR_OBSERVER) {
+            const double period = (double)sensors->period_steps * run->s.dt;
+            cs_observer_update(run->observer, arrived->q, (double)(arrived->taken - run->last_sample_step) * run->s.dt,
+                               period, run->gains);
+            run->last_sample_step = arrived->taken;
+            memcpy(run->measured, run->observer, sizeof run->measured);
+        } else {
+            memcpy(run->measured, arrived->q, 6 * sizeof(double));
+            memcpy(run->measured + 6, arrived->qd, 6 * sizeof(double));
+            memcpy(run->measured + 12, arrived->qdd, 6 * sizeof(double));
+            if (arrived->taken == k) run->qdd_pending = 1; /* its q̈ comes from this step's stage 0 */
+        }
+        if (run->head == run->fresh) run->fresh = -1;
+        run->head = (run->head + 1) % MAX_PENDING;
+        --run->count;
+    }
+}
+
+/* Events, sensing and a sampled controller's command at the start of step k. */
+static int begin_step(cs_run *run, int64_t k, const double *row)
+{
+    const cs_setup *s = &run->s;
+    const int n = (int)s->plant.robot.n;
+    for (int64_t e = 0; e < s->n_events; ++e) {
+        const cs_event *event = s->events + e;
+        if (event->kind == CS_EVENT_CABLE_BREAK && event->detected_step == k) run->known[event->cable] = 1;
+        if (event->step != k) continue;
+        if (event->kind == CS_EVENT_PAYLOAD)
+            for (int j = 0; j < 7; ++j) run->params[j] += event->params[j];
+        if (event->kind == CS_EVENT_CABLE_BREAK) {
+            run->broken[event->cable] = 1;
+            if (run->lag) run->x[run->act0 + event->cable] = 0.0;
+        }
+    }
+    const int ideal = s->sensors.kind == CS_SENSOR_IDEAL;
+    if (!ideal) {
+        if (k % s->sensors.period_steps == 0) {
+            const int status = take_sample(run, k);
+            if (status != CS_OK) return status;
+        }
+        deliver(run, k);
+    }
+    run->tick = !run->continuous && k % s->control_period_steps == 0;
+    if (run->tick) {
+        if (ideal) {
+            memcpy(run->measured, run->x, 12 * sizeof(double));
+            run->qdd_pending = 1;
+        }
+        double wrench[6];
+        const int status = cs_command(&s->law, &s->model, run->measured, run->measured + 6, row, run->estimate,
+                                      run->known, run->command, wrench, &run->command_feasible);
+        if (status != CS_OK) return status;
+    }
+    if (k == 0 && run->lag) { /* the winches start at what the controller first asks for */
+        double first[CS_MAX_CABLES], wrench[6];
+        const double *command = run->command;
+        if (run->continuous) {
+            const double *mq = ideal ? run->x : run->measured, *mqd = ideal ? run->x + 6 : run->measured + 6;
+            int64_t feasible;
+            const int status = cs_command(&s->law, &s->model, mq, mqd, row, run->x + 12, run->known, first,
+                                          wrench, &feasible);
+            if (status != CS_OK) return status;
+            command = first;
+        }
+        for (int i = 0; i < n; ++i)
+            run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
+    }
+    return CS_OK;
+}
+
+/* ---------------------------------------------------------------------- recording */
+static void record_sample(const cs_run *run, int64_t k, const double *x0, const double *estimate,
+                          const stage_context *c, const double *row, const cs_record *rec, cs_summary *sum)
+{
+    const int n = (int)run->s.plant.robot.n;
+    if (rec->q) memcpy(rec->q + 6 * k, x0, 6 * sizeof(double));
+    if (rec->qd) memcpy(rec->qd + 6 * k, x0 + 6, 6 * sizeof(double));
+    if (rec->q_measured) memcpy(rec->q_measured + 6 * k, c->q_measured, 6 * sizeof(double));
+    if (rec->tensions) memcpy(rec->tensions + n * k, c->tensions, (size_t)n * sizeof(double));
+    if (rec->applied) memcpy(rec->applied + n * k, c->applied, (size_t)n * sizeof(double));
+    if (rec->estimate) memcpy(rec->estimate + 7 * k, estimate, 7 * sizeof(double));
+    if (rec->clamped) rec->clamped[k] = (uint8_t)c->clamped;
+    if (rec->feasible) rec->feasible[k] = (uint8_t)(c->feasible != 0);
+
+    double position = 0.0, orientation = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        position += (x0[i] - row[i]) * (x0[i] - row[i]);
+        orientation += (x0[3 + i] - row[3 + i]) * (x0[3 + i] - row[3 + i]);
+    }
+    position = sqrt(position);
+    orientation = sqrt(orientation);
+    if (sum->samples == 0) {
+        sum->min_tension = INFINITY;
+        sum->max_tension = -INFINITY;
+    }
+    ++sum->samples;
+    sum->sum_position_sq += position * position;
+    sum->max_position = fmax(sum->max_position, position);
+    sum->final_position = position;
+    sum->sum_orientation_sq += orientation * orientation;
+    sum->final_orientation = orientation;
+    for (int i = 0; i < n; ++i) {
+        sum->min_tension = fmin(sum->min_tension, c->tensions[i]);
+        sum->max_tension = fmax(sum->max_tension, c->tensions[i]);
+    }
+    sum->clamped_steps += c->clamped;
+    sum->infeasible_steps += !c->feasible;
+    memcpy(sum->final_estimate, estimate, sizeof sum->final_estimate);
+}
+
+/* ------------------------------------------------------------------------ steps */
+int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_record *record,
+                 cs_summary *summary, int64_t *failed_step)
+{
+    const cs_setup *s = &run->s;
+    const int64_t first = run->k;
+    if (k_stop > s->steps + 1) k_stop = s->steps + 1;
+    for (int64_t k = first; k < k_stop && !run->failed; ++k) {
+        const double *rows = desired + 18 * 2 * (k - first);
+        int status = begin_step(run, k, rows);
+        double x0[CS_STATE_MAX], estimate0[7];
+        memcpy(x0, run->x, (size_t)run->dim * sizeof *x0);
+        memcpy(estimate0, run->continuous ? run->x + 12 : run->estimate, sizeof estimate0);
+        stage_context c = {.run = run, .rows = rows, .t = (double)k * s->dt, .k = k};
+        if (status == CS_OK) {
+            if (k == s->steps) { /* the last sample: no step after it */
+                double xdot[CS_STATE_MAX];
+                status = stage(&c, 0, run->x, xdot);
+            } else {
+                status = cs_rk4(stage, &c, run->x, run->dim, s->dt);
+            }
+        }
+        if (status == CS_OK && run->tick && k < s->steps) /* ρ̂ over the controller's period */
+            status = cs_update(&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
+                               run->estimate, (double)s->control_period_steps * s->dt);
+        if (status != CS_OK) {
+            run->failed = status;
+            *failed_step = k;
+            return status;
+        }
+        record_sample(run, k, x0, estimate0, &c, rows, record, summary);
+        run->k = k + 1;
+        if (k == s->steps) break;
+        if (!cs_all_finite(run->x, run->dim)) { /* before the projection, which needs a finite ρ̂ */
+            run->failed = CS_NOT_FINITE;
+        } else {
+            if (run->continuous && s->law.kind != CS_INVERSE_DYNAMICS) cs_project(&s->law, run->x + 12);
+            double distance = 0.0;
+            for (int i = 0; i < 3; ++i) distance += (run->x[i] - rows[36 + i]) * (run->x[i] - rows[36 + i]);
+            if (sqrt(distance) > CS_DIVERGED_POSITION_ERROR_M) run->failed = CS_TOO_FAR;
+        }
+        if (run->failed) {
+            *failed_step = k + 1;
+            return run->failed;
+        }
+    }
+    return CS_OK;
+}

@@ -1,0 +1,80 @@
+/* The plant: the platform's dynamics M(q, ρ) q̈ + c + g = K(q) u + Q_ext on the true
+ * geometry, an external wrench as a generalised force, and the RK4 step the loop and
+ * cs_plant_step share. */
+#include <math.h>
+#include <string.h>
+
+#include "cablesim.h"
+#include "internal.h"
+
+int cs_plant_acceleration(const cs_plant *plant, const double params[7], const double q[6],
+                          const double qd[6], const double *applied, const double *external,
+                          double qdd[6])
+{
+    const cs_robot *robot = &plant->robot;
+    const size_t n = (size_t)robot->n;
+    double structure[6 * CS_MAX_CABLES], c[6], g[6], mass[36];
+    cablesim_dynamics_structure_matrix(q, n, robot->platform_anchors, robot->base_anchors, structure);
+    cs_matvec(structure, applied, 6, (int)n, qdd);
+    cablesim_dynamics_coriolis_vector(q, qd, params, c);
+    cablesim_dynamics_gravity_vector(q, params, robot->gravity, g);
+    for (int i = 0; i < 6; ++i) qdd[i] += (external ? external[i] : 0.0) - c[i] - g[i];
+    cablesim_dynamics_mass_matrix(q, params, mass);
+    if (!cs_solve(6, mass, qdd, 1)) return CS_NOT_FINITE;
+    return cs_all_finite(qdd, 6) ? CS_OK : CS_NOT_FINITE;
+}
+
+void cs_generalised_wrench(const double q[6], const double world[6], double out[6])
+{
+    /* A force f at C and a world-frame moment m deliver the power f·ċ + m·(R P Θ̇): the
+     * generalised force is [f; Pᵀ Rᵀ m], as in the columns of K. */
+    double rotation[9], euler_rate[9], body[3];
+    cablesim_kinematics_rotation_matrix(q, rotation);
+    cablesim_kinematics_euler_rate_matrix(q, euler_rate);
+    cs_matvec_t(rotation, world + 3, 3, 3, body);
+    memcpy(out, world, 3 * sizeof *out);
+    cs_matvec_t(euler_rate, body, 3, 3, out + 3);
+}
+
+int cs_rk4(cs_derivative f, void *context, double *x, int dim, double dt)
+{
+    double k1[CS_STATE_MAX], k2[CS_STATE_MAX], k3[CS_STATE_MAX], k4[CS_STATE_MAX], y[CS_STATE_MAX];
+    const double h = 0.5 * dt;
+    int status = f(context, 0, x, k1);
+    if (status != CS_OK) return status;
+    for (int i = 0; i < dim; ++i) y[i] = x[i] + h * k1[i];
+    if ((status = f(context, 1, y, k2)) != CS_OK) return status;
+    for (int i = 0; i < dim; ++i) y[i] = x[i] + h * k2[i];
+    if ((status = f(context, 2, y, k3)) != CS_OK) return status;
+    for (int i = 0; i < dim; ++i) y[i] = x[i] + dt * k3[i];
+    if ((status = f(context, 3, y, k4)) != CS_OK) return status;
+    for (int i = 0; i < dim; ++i) x[i] = x[i] + dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    return CS_OK;
+}
+
+typedef struct {
+    const cs_plant *plant;
+    const double *applied;
+} held;
+
+static int platform_derivative(void *context, int stage, const double *x, double *xdot)
+{
+    (void)stage;
+    const held *h = context;
+    memcpy(xdot, x + 6, 6 * sizeof *xdot);
+    return cs_plant_acceleration(h->plant, h->plant->params, x, x + 6, h->applied, NULL, xdot + 6);
+}
+
+int cs_plant_step(const cs_plant *plant, double q[6], double qd[6], const double *applied, double dt)
+{
+    held context = {plant, applied};
+    double x[12];
+    memcpy(x, q, 6 * sizeof *x);
+    memcpy(x + 6, qd, 6 * sizeof *x);
+    const int status = cs_rk4(platform_derivative, &context, x, 12, dt);
+    if (status != CS_OK) return status;
+    if (!cs_all_finite(x, 12)) return CS_NOT_FINITE;
+    memcpy(q, x, 6 * sizeof *q);
+    memcpy(qd, x + 6, 6 * sizeof *qd);
+    return CS_OK;
+}

@@ -1,0 +1,173 @@
+"""An independent NumPy closed loop, the oracle the C loop is held to.
+
+Written from docs/model.md with the validated CableRobot methods (the generated NumPy
+kernels) and cablesim.tensions (NumPy, and DAQP for "qp"), sharing no code with
+cablesim/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
+or a controller sampled every ``control_period`` steps with its command held and ρ̂
+advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇). Ideal sensors and winches, no events. Slow (a Python call
+per stage): runs of a fraction of a second.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from cablesim.failures import (
+    DIVERGED_POSITION_ERROR_M,
+    ESTIMATE_SINGULAR,
+    GIMBAL_LOCK,
+    NOT_FINITE,
+    STRUCTURE_SINGULAR,
+    TOO_FAR,
+)
+from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.tensions import distribute_tensions
+
+
+class Stop(Exception):
+    def __init__(self, cause: int) -> None:
+        self.cause = cause
+
+
+class NumpyLaw:
+    """inverse-dynamics, adaptive or slotine-li, from the gains (docs/model.md)."""
+
+    def __init__(self, name: str, robot: CableRobot, gains) -> None:
+        self.name, self.robot, self.gains = name, robot, gains
+        if name == "adaptive":
+            n = 6
+            a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(gains.kp), -np.diag(gains.kd)]])
+            p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(gains.lyapunov_q))
+            self.bt_p = 0.5 * (p + p.T)[6:, :]
+
+    def wrench(self, q, qd, desired, estimate):
+        g, robot = self.gains, self.robot
+        q_d, qd_d, qdd_d = desired
+        error, error_rate = q - q_d, qd - qd_d
+        if self.name == "slotine-li":
+            lam = g.slotine_lambda
+            y = robot.slotine_li_regressor(q, qd, qd_d - lam * error, qdd_d - lam * error_rate)
+            return y @ estimate - g.slotine_kd * (error_rate + lam * error)
+        v = qdd_d - g.kd * error_rate - g.kp * error
+        return robot.regressor(q, qd, v) @ estimate
+
+    def rate(self, q, qd, qdd, desired, estimate):
+        g, robot = self.gains, self.robot
+        q_d, qd_d, qdd_d = desired
+        error, error_rate = q - q_d, qd - qd_d
+        if self.name == "adaptive":
+            phi = np.linalg.solve(robot.mass_matrix(q, estimate), robot.regressor(q, qd, qdd))
+            return -(g.gamma_inv * (phi.T @ (self.bt_p @ np.concatenate([error, error_rate]))))
+        if self.name == "slotine-li":
+            lam = g.slotine_lambda
+            y = robot.slotine_li_regressor(q, qd, qd_d - lam * error, qdd_d - lam * error_rate)
+            return -(g.gamma_inv * (y.T @ (error_rate + lam * error)))
+        return np.zeros(7)
+
+    def project(self, estimate):
+        projected = estimate.copy()
+        projected[0] = max(estimate[0], self.gains.min_mass)
+        values, vectors = np.linalg.eigh(inertia_matrix(estimate))
+        bound = self.gains.min_inertia_eigenvalue
+        if values[0] < bound:
+            inertia = (vectors * np.maximum(values, bound)) @ vectors.T
+            projected[1:4] = np.diag(inertia)
+            projected[4:7] = inertia[0, 1], inertia[0, 2], inertia[1, 2]
+        return projected
+
+    def command(self, q, qd, desired, estimate):
+        """(tensions, feasible) by the robot's distribution."""
+        robot = self.robot
+        wrench = self.wrench(q, qd, desired, estimate)
+        if not np.all(np.isfinite(wrench)):
+            raise Stop(NOT_FINITE)
+        structure = robot.structure_matrix(q)
+        if robot.tension_method == "exact":
+            try:
+                tensions = np.linalg.solve(structure, wrench)
+            except np.linalg.LinAlgError:
+                raise Stop(STRUCTURE_SINGULAR) from None
+            within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
+            return tensions, bool(within)
+        result = distribute_tensions(structure, wrench, robot.tension_min, robot.tension_max,
+                                     method=robot.tension_method)
+        return result.tensions, bool(result.feasible)
+
+
+def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps: int, dt: float,
+        control_period: int = 0) -> dict:
+    """The loop on ``plant`` (whose tension limits saturate the commands); returns the
+    recorded samples, or {"failure": (step, cause)} when it stops."""
+    lower, upper = plant.tension_min, plant.tension_max
+    adaptive = law.name != "inverse-dynamics"
+    h = 0.5 * dt
+    out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible")}
+    q, qd, estimate = np.array(q0, float), np.array(qd0, float), np.array(estimate0, float)
+    held: tuple | None = None
+
+    def desired(t):
+        return trajectory.evaluate(t)
+
+    def stage(t, q, qd, est):
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(est))):
+            raise Stop(NOT_FINITE)
+        if abs(math.cos(q[4])) < 1e-6:
+            raise Stop(GIMBAL_LOCK)
+        # Python's float arithmetic raises on overflow where C goes on with inf: an
+        # OverflowError is what C's checks make of an inf.
+        try:
+            tensions, feasible = held if control_period else law.command(q, qd, desired(t), est)
+            applied = np.clip(tensions, lower, upper)
+            qdd = plant.forward_dynamics(q, qd, applied)
+        except OverflowError:
+            raise Stop(NOT_FINITE) from None
+        if not np.all(np.isfinite(qdd)):
+            raise Stop(NOT_FINITE)
+        rate = np.zeros(7)
+        if adaptive and not control_period:
+            try:
+                rate = law.rate(q, qd, qdd, desired(t), est)
+            except np.linalg.LinAlgError:
+                raise Stop(ESTIMATE_SINGULAR) from None
+            except OverflowError:  # an infinite rate: the next check of the estimate stops the run
+                rate = np.full(7, math.inf)
+        return qdd, rate, tensions, feasible, bool(np.any(applied != tensions))
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(steps + 1):
+            t = k * dt
+            try:
+                if control_period and k % control_period == 0:
+                    held = law.command(q, qd, desired(t), estimate)
+                qdd1, r1, tensions, feasible, c1 = stage(t, q, qd, estimate)
+                for key, value in (("q", q), ("qd", qd), ("tensions", tensions), ("estimate", estimate),
+                                   ("feasible", feasible)):
+                    out[key].append(np.copy(value))
+                if k == steps:
+                    out["clamped"].append(c1)
+                    break
+                qdd2, r2, _, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
+                q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
+                qdd3, r3, _, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
+                q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
+                qdd4, r4, _, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
+                if adaptive and control_period and k % control_period == 0:
+                    rate = law.rate(q, qd, qdd1, desired(t), estimate)
+                    estimate = law.project(estimate + control_period * dt * rate)
+            except Stop as stop:
+                return {"failure": (k, stop.cause)}
+            out["clamped"].append(c1 or c2 or c3 or c4)
+            q = q + dt / 6 * (qd + 2 * (qd + h * qdd1) + 2 * qd3 + qd4)
+            qd = qd + dt / 6 * (qdd1 + 2 * qdd2 + 2 * qdd3 + qdd4)
+            if not control_period:
+                estimate = estimate + dt / 6 * (r1 + 2 * r2 + 2 * r3 + r4)
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(estimate))):
+                return {"failure": (k + 1, NOT_FINITE)}
+            if adaptive and not control_period:
+                estimate = law.project(estimate)
+            if np.linalg.norm(q[:3] - desired((k + 1) * dt)[0][:3]) > DIVERGED_POSITION_ERROR_M:
+                return {"failure": (k + 1, TOO_FAR)}
+    return {key: np.array(value) for key, value in out.items()}
