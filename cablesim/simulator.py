@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks, memory
 from cablesim.controllers import LAW_CLASSES, Controller
+from cablesim.defaults import check_step_size
 from cablesim.failures import OK, SimulationDiverged
 from cablesim.loop import CableBreak, ExternalWrench, Payload, Plant, native
 from cablesim.robot import CableRobot
@@ -212,6 +213,9 @@ def simulate(
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
     setup, keep = _setup(plant, controller, q0, qd0, steps, dt, int(seed))
     check_trajectory(model, trajectory, duration)
+
+    if controller.rate_hz is None:  # RK4 integrates the closed loop itself: it must be stable on it
+        check_step_size(controller, dt)
 
     library = native.lib()
     times = np.arange(steps + 1) * dt

@@ -158,7 +158,19 @@ def _stiff(cfg):
     return cfg.gains.__class__(**{**cfg.gains.__dict__, "kp": np.full(6, 1e6), "kd": np.full(6, 2e3)})
 
 
-def test_the_plant_saturates_at_the_upper_tension_limit(cfg):
+@pytest.fixture
+def past_the_step_check(monkeypatch):
+    """These runs go beyond RK4's stability on purpose, which simulate() refuses before the
+    run (test_stiff_gains_are_refused_before_the_run): let them reach the run itself."""
+    monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
+
+
+def test_stiff_gains_are_refused_before_the_run(cfg):
+    with pytest.raises(ValueError, match="dt = 0.01 s is too long for RK4.*kp.* = 1e"):
+        run(cfg, "inverse-dynamics", cfg.robot.params, gains=_stiff(cfg), duration=2.0, dt=0.01)
+
+
+def test_the_plant_saturates_at_the_upper_tension_limit(cfg, past_the_step_check):
     """Gains far beyond RK4's stability on the default robot's 1000 N winches: every applied
     tension stays within [0, 1000] N, so the loop stays bounded, and the saturated steps are counted."""
     result = run(cfg, "inverse-dynamics", cfg.robot.params, gains=_stiff(cfg), duration=0.5, dt=0.01)
@@ -171,7 +183,7 @@ def test_the_plant_saturates_at_the_upper_tension_limit(cfg):
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("gains", [{"gamma_inv": [1e9] * 7}, {"gamma_inv": [1e200] * 7},
                                    {"kp": [1e6] * 6, "kd": [2e3] * 6}])
-def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains):
+def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains, past_the_step_check):
     """Blow-ups of every kind (the estimate running away to inf, gains past RK4's
     stability), on winches without an upper limit: the same step and cause as the NumPy
     loop, never a message from inside C or NumPy."""
