@@ -31,12 +31,14 @@ def main() -> int:
         fraction = workspace.wrench_feasible_workspace(cfg.robot).summary()["feasible_fraction"]
         cells = []
         for law in CONTROLLERS:
-            result = simulate(make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains))
+            controller = make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+            result = simulate(cfg.robot, controller, record="summary")
             summary = result.summary()
             cells.append(f"{1e3 * summary['rms_position_error_m']:.3f} mm, "
                          f"{np.degrees(summary['rms_orientation_error_rad']):.4f}°")
-            worst_position = max(worst_position, float(result.position_error[-1]))
-            worst_orientation = max(worst_orientation, float(np.degrees(result.orientation_error[-1])))
+            worst_position = max(worst_position, summary["final_position_error_m"])
+            final_orientation = float(np.degrees(summary["final_orientation_error_rad"]))
+            worst_orientation = max(worst_orientation, final_orientation)
         print(f"| {name} | {cfg.robot.n_cables} | {cfg.robot.params[0]:g} | {100 * fraction:.1f} % | "
               + " | ".join(cells) + " |")
     print(f"\nLargest final errors: {1e3 * worst_position:.3f} mm, {worst_orientation:.4f}°")
