@@ -34,6 +34,7 @@ with the state by RK4, the limit dt → 0 of the same law.
 from __future__ import annotations
 
 import ctypes
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,8 +42,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.config import ControlGains
-from cablesim.failures import FAILURES, OK
+from cablesim.config import ControlGains, check_gains
+from cablesim.failures import FAILURES, NOT_FINITE, OK
 from cablesim.loop import native
 from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
@@ -72,27 +73,39 @@ def error_dynamics_matrix(kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
 
 def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
     """A of the error dynamics, or ValueError if the gains do not make it stable."""
-    kp, kd = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float)
-    a = error_dynamics_matrix(kp, kd)
-    eigenvalues = np.linalg.eigvals(a)
-    if np.any(eigenvalues.real >= 0):
-        worst = eigenvalues[np.argmax(eigenvalues.real)]
+    kp, kd = checks.finite_array("kp", kp), checks.finite_array("kd", kd)
+    if kp.ndim != 1 or kp.shape != kd.shape:
+        raise ValueError(f"kp and kd must be vectors of one length, got shapes {kp.shape} and {kd.shape}")
+    # Each axis is s² + kd s + kp: stable exactly when kp > 0 and kd > 0 (Routh-Hurwitz),
+    # a test that, unlike the eigenvalues of A, does not round stiff gains (kd² ≫ kp) to 0.
+    unstable = np.flatnonzero((kp <= 0) | (kd <= 0))
+    if unstable.size:
+        i = int(unstable[0])
         raise ValueError(
-            f"gains kp = {kp.tolist()}, kd = {kd.tolist()} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
-            f"stable (eigenvalue {worst:.3g}), so the Lyapunov equation has no positive definite "
-            "solution; use positive kp and kd"
+            f"gains kp[{i}] = {kp[i]:g}, kd[{i}] = {kd[i]:g} do not make q̃̈ + K_D q̃̇ + K_P q̃ = 0 "
+            "stable, so the Lyapunov equation has no positive definite solution; use positive kp "
+            "and kd"
         )
-    return a
+    return error_dynamics_matrix(kp, kd)
 
 
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
     """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
     make the error dynamics stable (then no such P_L exists)."""
-    q_diag = np.asarray(q_diagonal, dtype=float)
-    if q_diag.shape != (12,) or np.any(q_diag <= 0):
-        raise ValueError(f"lyapunov_q must be 12 positive numbers (Q = diag), got {q_diag.tolist()}")
     a = check_error_dynamics(kp, kd)
-    p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+    q_diag = checks.finite_array("lyapunov_q", q_diagonal)
+    if q_diag.shape != (len(a),) or np.any(q_diag <= 0):
+        raise ValueError(f"lyapunov_q must be {len(a)} positive numbers (Q = diag), "
+                         f"got {checks.short(q_diagonal)}")
+    with warnings.catch_warnings():  # scipy warns, then perturbs, when A is nearly marginal
+        warnings.simplefilter("error", RuntimeWarning)
+        try:
+            with np.errstate(over="raise", invalid="raise"):
+                p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
+        except (RuntimeWarning, FloatingPointError, np.linalg.LinAlgError) as error:
+            raise ValueError(f"gains kp, kd and lyapunov_q give no usable solution P_L of "
+                             f"Aᵀ P_L + P_L A = −Q ({error}); keep kd and kp within a few decades of "
+                             "each other") from None
     return 0.5 * (p + p.T)
 
 
@@ -106,10 +119,7 @@ def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalu
 
 
 def _acceleration(qdd: ArrayLike) -> np.ndarray:
-    acceleration = checks.vector_or_batch("qdd", qdd, 6, "the measured acceleration")
-    if acceleration.ndim != 1:
-        raise ValueError("qdd must be one acceleration (6,)")
-    return np.ascontiguousarray(acceleration)
+    return np.ascontiguousarray(checks.vector("qdd", qdd, 6, "the measured acceleration"))
 
 
 class ControllerError(ValueError):
@@ -135,10 +145,12 @@ class Controller:
     def __init__(self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
                  rate_hz: float | None = None) -> None:
         if not isinstance(robot, CableRobot):
-            raise TypeError(f"robot must be a CableRobot, got {type(robot).__name__}")
+            raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
         if not isinstance(trajectory, Trajectory):
-            raise TypeError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
-        if rate_hz is not None and not (isinstance(rate_hz, int | float) and 0 < rate_hz < np.inf):
+            raise TypeError(f"trajectory must be a Trajectory, got {checks.short(trajectory)}")
+        check_gains("gains", gains)
+        if rate_hz is not None and (isinstance(rate_hz, bool) or not isinstance(rate_hz, int | float)
+                                    or not 0 < rate_hz < np.inf):
             raise ValueError(f"rate_hz must be a positive number of samples per second, or None; "
                              f"got {rate_hz!r}")
         self.robot = robot
@@ -147,8 +159,12 @@ class Controller:
         self.rate_hz = None if rate_hz is None else float(rate_hz)
         self._law = native.law(self.name, gains, self._prepare())
         self._model = native.robot(robot)
+        # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
+        # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
+        # (Table 2 is none).
         rho = checks.params("estimate", estimate).copy()
-        self.estimate = self.project(rho) if self.adaptive else rho
+        checks.in_range("estimate[0] (mass m̂)", rho[0], 0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+        self.estimate = self.project(rho) if self.adaptive else checks.platform("estimate", rho, body=False)
 
     def _prepare(self) -> np.ndarray | None:
         """Check the gains for this law; Bᵀ P_L for the paper's law."""
@@ -158,65 +174,73 @@ class Controller:
     def _inputs(self, t: float, q: ArrayLike, qd: ArrayLike) -> tuple[np.ndarray, tuple]:
         """[q, q̇, q_d, q̇_d, q̈_d] in one array, and the C arguments (law, model, then
         pointers to q, q̇ and the desired motion) that refer to it."""
-        desired = np.concatenate(self.trajectory.evaluate(float(t)))
-        q = checks.vector_or_batch("q", q, 6, "the measured pose")
-        qd = checks.vector_or_batch("qd", qd, 6, "the measured velocity")
-        if q.ndim != 1 or qd.ndim != 1:
-            raise ValueError("q and qd must be one pose (6,) and one velocity (6,)")
+        desired = np.concatenate(self.trajectory.evaluate(checks.finite_scalar("t", t)))
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
         state = np.ascontiguousarray(np.concatenate([q, qd, desired]))
         address = state.ctypes.data
         return state, (ctypes.byref(self._law), ctypes.byref(self._model.struct), address, address + 48,
                        address + 96)
 
     def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
-        if estimate is None:
-            return np.ascontiguousarray(self.estimate, dtype=float)
-        return checks.params("estimate", estimate).copy()
+        """A copy for C to read (and cs_update to overwrite): the own estimate or the one given."""
+        return checks.params("estimate", self.estimate if estimate is None else estimate).copy()
 
-    def _status(self, status: int, t: float) -> None:
+    def _status(self, status: int, t: float, state: np.ndarray, rho: np.ndarray,
+                qdd: np.ndarray | None = None) -> None:
+        """ControllerError naming the inputs unless the C call returned OK."""
         if status != OK:
-            raise ControllerError(f"the {self.name} law cannot be evaluated at t = {t:g} s: "
-                                  f"{FAILURES[status]}")
+            measured = f"q = {checks.short(state[:6].tolist())}, qd = {checks.short(state[6:12].tolist())}"
+            if qdd is not None:
+                measured += f", qdd = {checks.short(qdd.tolist())}"
+            raise ControllerError(f"the {self.name} law cannot be evaluated at t = {t:g} s with {measured} "
+                                  f"and estimate = {checks.short(rho.tolist())}: {FAILURES[status]}")
 
     def wrench(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> np.ndarray:
         """The generalised wrench K u the law asks for (6,)."""
-        _state, args = self._inputs(t, q, qd)
+        state, args = self._inputs(t, q, qd)
         rho, wrench = self._estimate(estimate), np.zeros(6)
-        self._status(native.lib().cs_wrench(*args, rho.ctypes.data, wrench.ctypes.data), t)
+        self._status(native.lib().cs_wrench(*args, rho.ctypes.data, wrench.ctypes.data), t, state, rho)
         return wrench
 
     def command(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> Command:
         """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
         (default: the controller's own)."""
-        _state, args = self._inputs(t, q, qd)
+        state, args = self._inputs(t, q, qd)
         rho = self._estimate(estimate)
         tensions, wrench, feasible = np.zeros(self.robot.n_cables), np.zeros(6), ctypes.c_int64()
         self._status(native.lib().cs_command(*args, rho.ctypes.data, None, tensions.ctypes.data,
-                                             wrench.ctypes.data, ctypes.addressof(feasible)), t)
+                                             wrench.ctypes.data, ctypes.addressof(feasible)), t, state, rho)
         return Command(tensions, wrench, bool(feasible.value))
 
     def estimate_rate(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
                       estimate: ArrayLike | None = None) -> np.ndarray:
         """ρ̂̇ at this state and measured acceleration; zero for a controller that does not adapt."""
-        _state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
         acceleration = _acceleration(qdd)
         rho, rate = self._estimate(estimate), np.zeros(7)
         self._status(native.lib().cs_estimate_rate(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
-                                                   rho.ctypes.data, rate.ctypes.data), t)
+                                                   rho.ctypes.data, rate.ctypes.data), t, state, rho,
+                     acceleration)
         return rate
 
     def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
         """Advance the own estimate over one controller period dt with the measured
         acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too."""
+        state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        acceleration = _acceleration(qdd)
+        dt = checks.finite_scalar("dt", dt)
+        if dt <= 0:
+            raise ValueError(f"dt must be a positive time step (s), got {dt}")
         if not self.adaptive:
             return
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number of seconds, got {dt}")
-        _state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
-        acceleration = _acceleration(qdd)
-        rho = self._estimate(None)
-        self._status(native.lib().cs_update(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
-                                            rho.ctypes.data, float(dt)), t)
+        rho, before = self._estimate(None), self.estimate
+        status = native.lib().cs_update(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
+                                        rho.ctypes.data, dt)
+        if status == NOT_FINITE:
+            raise ValueError(f"t, q, qd, qdd and dt drive the estimate out of the finite range: "
+                             f"{checks.short(rho.tolist())}; the estimate is unchanged")
+        self._status(status, t, state, before, acceleration)
         self.estimate = rho
 
     def project(self, estimate: ArrayLike) -> np.ndarray:
@@ -274,6 +298,7 @@ def make_controller(
     rate_hz: float | None = None,
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
-    if name not in LAW_CLASSES:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    if not isinstance(name, str) or name not in LAW_CLASSES:
+        raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
+                         f"{', '.join(CONTROLLERS)}")
     return LAW_CLASSES[name](robot, trajectory, estimate, gains, rate_hz)

@@ -198,3 +198,14 @@ def test_slotine_li_decreases_its_lyapunov_function(cfg):
     assert np.all(np.diff(v) <= 1e-9 * v[0])
     dissipated = _trapezoid(np.einsum("ki,i,ki->k", s, cfg.gains.slotine_kd, s), result.times)
     assert v[0] - v[-1] == pytest.approx(dissipated, rel=1e-3)
+
+
+def test_an_update_that_fails_leaves_the_estimate_as_it_was(cfg):
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    before = law.estimate.copy()
+    q, qd, _ = cfg.trajectory.evaluate(0.5)
+    with pytest.raises(ValueError, match="estimate is unchanged"):
+        law.update(0.5, q + 0.1, qd, np.full(6, 1e200), 1e200)
+    np.testing.assert_array_equal(law.estimate, before)
+    law.update(0.5, q + 0.1, qd, np.zeros(6), 1e-3)
+    assert not np.array_equal(law.estimate, before)
