@@ -42,6 +42,21 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks, defaults
+from cablesim.loop.models import (
+    DEFAULT_BANDWIDTH_HZ,
+    ESTIMATORS,
+    SENSOR_KINDS,
+    WRENCH_SHAPES,
+    Actuators,
+    CableBreak,
+    Event,
+    ExternalWrench,
+    LoopSettings,
+    ModelError,
+    Payload,
+    Plant,
+    Sensors,
+)
 from cablesim.robot import (
     STANDARD_GRAVITY,
     CableRobot,
@@ -56,7 +71,8 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 # The known keys of every table of the format.
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
-                  "tensions", "control", "trajectory", "wrench_box")
+                  "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
+                  "model_error")
 PLATFORM_KEYS = ("mass", "inertia")
 CABLE_KEYS = ("platform_anchor", "base_anchor")
 TENSION_KEYS = ("min", "max", "method")
@@ -74,6 +90,17 @@ MIN_DURATION_S, MAX_DURATION_S = 1e-3, 1e9
 MAX_ANGLE_DEG = 360.0
 MAX_FREQUENCY_HZ = 1e3
 MAX_FILE_BYTES = 10_000_000
+# The loop's sections (cablesim.loop.models, docs/loop.md).
+CONTROL_RATE_KEY = "rate_hz"  # in [control], beside the gains
+SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
+               "encoder_offset", "estimator", "estimator_bandwidth_hz")
+ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max")
+PAYLOAD_KEYS = ("kind", "time", "mass", "inertia", "center_of_mass")
+EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
+              "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
+              "cable-break": ("kind", "time", "cable", "detection_delay_s", "detected")}
+MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass")
+MAX_RATE_HZ = 1e6
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
 # Diagonals of the gain matrices (length, unit) and the projection's two bounds.
@@ -170,6 +197,17 @@ class RobotConfig:
     source: str  # where it was read from: a file's path or "built-in robot 'NAME'"
     description: str = ""
     provenance: str = ""  # the file's `source`: where the robot's numbers come from
+    loop: LoopSettings = dataclasses.field(default_factory=LoopSettings)  # sensors, actuators, ...
+
+    @property
+    def plant(self) -> Plant:
+        """The robot with its sensors, actuators and events: what the controller drives."""
+        return Plant(self.robot, self.loop.sensors, self.loop.actuators, self.loop.events)
+
+    @property
+    def model_robot(self) -> CableRobot:
+        """The controller's robot: the robot with the errors of [model_error]."""
+        return self.loop.model_error.apply(self.robot)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RobotConfig):
@@ -184,6 +222,7 @@ class RobotConfig:
             and self.gains == other.gains
             and self.trajectory == other.trajectory
             and (self.description, self.provenance) == (other.description, other.provenance)
+            and self.loop == other.loop
         )
 
 
@@ -419,7 +458,9 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
             if problem:
                 read.problems.append(problem)
 
-    gains = _gains(read, read.table(data, "control", "control", defaults.GAIN_KEYS) or {}, params, gravity)
+    control = read.table(data, "control", "control", (*defaults.GAIN_KEYS, CONTROL_RATE_KEY)) or {}
+    gains = _gains(read, control, params, gravity)
+    loop = _loop(read, data, control, n, params)
     trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {})
     box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
     wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
@@ -432,14 +473,22 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
         raise RobotFileError(source, read.problems)
     assert anchors is not None and params is not None and estimate is not None and gains is not None
     assert trajectory is not None and wrench[0] is not None and wrench[1] is not None
+    assert loop is not None
     try:  # everything it checks was checked above, in the file's names
         robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
                            tension_method=method, name=name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
-    return RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source,
-                       description or "", provenance or "")
+    cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
+                      provenance or "", loop)
+    for section, check in (("actuators", lambda: loop.actuators.limits(robot)),
+                           ("model_error", lambda: cfg.model_robot)):
+        try:  # what needs the robot: saturation against its limits, the model's geometry
+            check()
+        except ValueError as error:
+            raise RobotFileError(source, [f"{section}: {error}"]) from error
+    return cfg
 
 
 def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float | None
@@ -484,6 +533,199 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
         read.problems[-1] = f"control: {read.problems[-1]}"
         return None
     return ControlGains(**values)
+
+
+def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
+          ) -> LoopSettings | None:
+    """[control] rate_hz, [sensors], [actuators], [[events]] and [model_error]."""
+    rate = (read.number(control, CONTROL_RATE_KEY, f"control.{CONTROL_RATE_KEY}", _REQUIRED, 0.0,
+                        MAX_RATE_HZ, open_low=True, unit="Hz") if CONTROL_RATE_KEY in control else None)
+    sensors = _sensors(read, read.table(data, "sensors", "sensors", SENSOR_KEYS) or {}, n)
+    actuators = _actuators(read, read.table(data, "actuators", "actuators", ACTUATOR_KEYS) or {}, n)
+    events = _events(read, data, n, params)
+    error_table = read.table(data, "model_error", "model_error", MODEL_ERROR_KEYS) or {}
+    model_error = _model_error(read, error_table, n, params)
+    if (CONTROL_RATE_KEY in control and rate is None) or any(
+            part is None for part in (sensors, actuators, events, model_error)):
+        return None
+    return LoopSettings(sensors, actuators, events, model_error, rate)  # type: ignore[arg-type]
+
+
+def _per_cable(read: _Reader, table: dict, key: str, path: str, n: int | None, default: Any,
+               low: float, high: float, unit: str) -> float | tuple[float, ...] | None:
+    """One number for every cable, or a list of one per cable."""
+    value = table.get(key, default)
+    if isinstance(value, list):
+        size = n if n is not None else len(value)
+        array = read.numbers(table, key, path, size, _REQUIRED, low, high, unit=unit)
+        return None if array is None else tuple(array.tolist())
+    return read.number(table, key, path, default, low, high, unit=unit)
+
+
+def _sensors(read: _Reader, table: dict, n: int | None) -> Sensors | None:
+    length, duration = checks.MAX_LENGTH_M, MAX_DURATION_S
+    fields: dict[str, Any] = {
+        "kind": read.text(table, "kind", "sensors.kind", "ideal", choices=SENSOR_KINDS),
+        "latency_s": read.number(table, "latency_s", "sensors.latency_s", 0.0, 0.0, duration, unit="s"),
+        "encoder_resolution": read.number(table, "encoder_resolution", "sensors.encoder_resolution", 0.0,
+                                          0.0, length, unit="m"),
+        "encoder_noise_std": read.number(table, "encoder_noise_std", "sensors.encoder_noise_std", 0.0, 0.0,
+                                         length, unit="m"),
+        "encoder_offset": _per_cable(read, table, "encoder_offset", "sensors.encoder_offset", n, 0.0, -length,
+                                     length, "m"),
+        "estimator": read.text(table, "estimator", "sensors.estimator", "observer", choices=ESTIMATORS),
+        "estimator_bandwidth_hz": read.number(table, "estimator_bandwidth_hz",
+                                              "sensors.estimator_bandwidth_hz", DEFAULT_BANDWIDTH_HZ, 0.0,
+                                              MAX_RATE_HZ, open_low=True, unit="Hz"),
+    }
+    rate = (read.number(table, "rate_hz", "sensors.rate_hz", _REQUIRED, 0.0, MAX_RATE_HZ, open_low=True,
+                        unit="Hz") if "rate_hz" in table else None)
+    noise = read.numbers(table, "pose_noise_std", "sensors.pose_noise_std", 6, [0.0] * 6, 0.0, length,
+                         unit="m, m, m, degrees, degrees, degrees")
+    if noise is not None and read.guard(checks.in_range, "sensors.pose_noise_std[3:6]", noise[3:], 0.0,
+                                        MAX_ANGLE_DEG, unit="degrees") is None:
+        noise = None
+    if any(v is None for v in fields.values()) or noise is None or ("rate_hz" in table and rate is None):
+        return None
+    pose_noise = (*noise[:3].tolist(), *(math.radians(d) for d in noise[3:]))
+    return read.guard(Sensors, rate_hz=rate, pose_noise_std=pose_noise, **fields)
+
+
+def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
+    force = checks.MAX_FORCE_N
+    fields: dict[str, Any] = {
+        "time_constant_s": read.number(table, "time_constant_s", "actuators.time_constant_s", 0.0, 0.0,
+                                       MAX_DURATION_S, unit="s"),
+        "rate_limit": read.number(table, "rate_limit", "actuators.rate_limit", math.inf, 0.0, math.inf,
+                                  open_low=True, unit="N/s"),
+    }
+    for key in ("min", "max"):  # default: the robot's tension limits
+        if key in table:
+            fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, _REQUIRED, 0.0,
+                                     force if key == "min" else math.inf, "N")
+    if any(v is None for v in fields.values()):
+        return None
+    return read.guard(Actuators, **fields)
+
+
+def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None) -> tuple[Event, ...] | None:
+    """[[events]]; a payload released must leave the plant a rigid body."""
+    events = data.get("events", [])
+    if not (isinstance(events, list) and all(isinstance(e, dict) for e in events)):
+        read.problem("events", f"expected an array of tables [[events]], got {_kind(events)} "
+                               f"{checks.short(events)}")
+        return None
+    duration, length, force = MAX_DURATION_S, checks.MAX_LENGTH_M, checks.MAX_FORCE_N
+    made: list[Event | None] = []
+    for i, table in enumerate(events):
+        path = f"events[{i}]"
+        kind = read.text(table, "kind", f"{path}.kind", _REQUIRED, choices=tuple(EVENT_KEYS))
+        if kind is None:
+            made.append(None)
+            continue
+        read.unknown(table, path, EVENT_KEYS[kind], EVENT_KEYS)
+        time = read.number(table, "time", f"{path}.time", _REQUIRED, 0.0, duration, unit="s")
+        event: Event | None = None
+        if kind.startswith("payload"):
+            mass = read.number(table, "mass", f"{path}.mass", _REQUIRED, 0.0, checks.MAX_MASS_KG,
+                               open_low=True, unit="kg")
+            inertia_table = read.table(table, "inertia", f"{path}.inertia", INERTIA_KEYS) or {}
+            limit = checks.MAX_INERTIA_KG_M2
+            inertia = [read.number(inertia_table, k, f"{path}.inertia.{k}", 0.0, -limit, limit, unit="kg·m²")
+                       for k in INERTIA_KEYS]
+            center = read.numbers(table, "center_of_mass", f"{path}.center_of_mass", 3, [0.0] * 3, -length,
+                                  length, unit="m")
+            if center is not None and np.any(center):
+                read.problem(f"{path}.center_of_mass",
+                             f"{center.tolist()} m: a payload off the platform's centre of mass moves it, "
+                             "which the 7-parameter model (ρ about the centre of mass) cannot represent; it "
+                             "needs the 10-parameter model. Give [0, 0, 0] until cablesim has it")
+            elif all(v is not None for v in (time, mass, center, *inertia)):
+                event = _guarded(read, path, Payload, time=time, mass=mass, inertia=tuple(inertia),
+                                 released=kind == "payload-release")
+        elif kind == "wrench":
+            shape = read.text(table, "shape", f"{path}.shape", "step", choices=WRENCH_SHAPES)
+            values = {
+                "wrench": read.numbers(table, "wrench", f"{path}.wrench", 6, _REQUIRED, -force, force,
+                                       unit="N, N·m"),
+                "duration": read.number(table, "duration", f"{path}.duration", math.inf, 0.0, math.inf,
+                                        open_low=True, unit="s"),
+                "frequency_hz": read.number(table, "frequency_hz", f"{path}.frequency_hz",
+                                            _REQUIRED if shape == "sine" else 0.0, 0.0, MAX_FREQUENCY_HZ,
+                                            unit="Hz"),
+                "phase_deg": read.number(table, "phase_deg", f"{path}.phase_deg", 0.0, -MAX_ANGLE_DEG,
+                                         MAX_ANGLE_DEG, unit="degrees"),
+            }
+            if shape is not None and time is not None and all(v is not None for v in values.values()):
+                event = _guarded(read, path, ExternalWrench, time=time, shape=shape,
+                                 **values | {"wrench": tuple(values["wrench"].tolist())})  # type: ignore[union-attr]
+        else:
+            cable = table.get("cable", _REQUIRED)
+            if isinstance(cable, bool) or not isinstance(cable, int) or not 0 <= cable < (n or 2**31):
+                cables = f"0 … {n - 1}" if n else "counted from 0"
+                read.problem(f"{path}.cable", "missing cable index" if cable is _REQUIRED else
+                             f"expected the index of a cable ({cables}), got {checks.short(cable)}")
+                cable = None
+            delay = read.number(table, "detection_delay_s", f"{path}.detection_delay_s", 0.0, 0.0, duration,
+                                unit="s")
+            detected = table.get("detected", True)
+            if not isinstance(detected, bool):
+                read.problem(f"{path}.detected", f"expected true or false, got {checks.short(detected)}")
+            elif all(v is not None for v in (time, cable, delay)):
+                event = _guarded(read, path, CableBreak, time=time, cable=cable, detection_delay_s=delay,
+                                 detected=detected)
+        made.append(event)
+    if any(e is None for e in made):
+        return None
+    ordered = sorted(((e.time, i, e) for i, e in enumerate(made) if e is not None), key=lambda x: x[:2])
+    rho = None if params is None else params.copy()
+    for _, i, event in ordered:  # the platform as the payloads come and go
+        if isinstance(event, Payload) and rho is not None:
+            rho = rho + event.delta()
+            if rho[0] <= 0 or checks.inertia_problem(rho, body=False):
+                read.problem(f"events[{i}]", f"releasing this payload at t = {event.time:g} s leaves the "
+                             f"platform with ρ = {np.round(rho, 6).tolist()}, no rigid body: release only "
+                             "what the platform carries")
+                return None
+    return tuple(e for e in made if e is not None)  # in the file's order; the plant sorts them
+
+
+def _guarded(read: _Reader, path: str, make: Any, **fields: Any) -> Any:
+    """``make(**fields)``, a ValueError recorded under ``path``."""
+    try:
+        return make(**fields)
+    except (ValueError, TypeError) as error:
+        read.problem(path, str(error))
+        return None
+
+
+def _model_error(read: _Reader, table: dict, n: int | None, params: np.ndarray | None) -> ModelError | None:
+    """Every field resolved: no anchor errors and the true mass unless the file says."""
+    fields: dict[str, Any] = {}
+    ok = True
+    for key in ("platform_anchor_errors", "base_anchor_errors"):
+        if key not in table:
+            if n is not None:
+                fields[key] = ((0.0, 0.0, 0.0),) * n
+            continue
+        rows, path = table[key], f"model_error.{key}"
+        if not (isinstance(rows, list) and (n is None or len(rows) == n)):
+            read.problem(path, f"expected a list of one [dx, dy, dz] per cable ({n} rows), got {_kind(rows)} "
+                               f"{checks.short(rows)}")
+            ok = False
+            continue
+        limit = checks.MAX_LENGTH_M
+        read_rows = [read.numbers({key: row}, key, f"{path}[{j}]", 3, _REQUIRED, -limit, limit, unit="m")
+                     for j, row in enumerate(rows)]
+        if any(r is None for r in read_rows):
+            ok = False
+            continue
+        fields[key] = tuple(tuple(r.tolist()) for r in read_rows)  # type: ignore[union-attr]
+    if "mass" in table or params is not None:
+        fields["mass"] = read.number(table, "mass", "model_error.mass", None if params is None else params[0],
+                                     0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+        ok &= fields["mass"] is not None
+    return read.guard(ModelError, **fields) if ok else None
 
 
 def _trajectory(read: _Reader, table: dict) -> Trajectory | None:
@@ -620,12 +862,54 @@ def dump(cfg: RobotConfig) -> str:
         "estimate": _platform_table(cfg.estimate),
         "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
                      "method": robot.tension_method},
-        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)},
+        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)}
+        | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
+        **_loop_tables(cfg.loop),
         "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b)}
                    for a, b in zip(robot.platform_anchors, robot.base_anchors, strict=True)],
     })
+
+
+def _given(table: dict) -> dict:
+    """The entries that are not None (TOML has no null: a field left at its default)."""
+    return {k: v for k, v in table.items() if v is not None}
+
+
+def _loop_tables(loop: LoopSettings) -> dict:
+    """[sensors], [actuators], [model_error] and [[events]] as a robot file writes them."""
+    sensors, actuators, error = loop.sensors, loop.actuators, loop.model_error
+    noise = [*sensors.pose_noise_std[:3], *(_degrees(r) for r in sensors.pose_noise_std[3:])]
+    tables: dict[str, Any] = {
+        "sensors": _given({
+            "kind": sensors.kind, "rate_hz": sensors.rate_hz, "latency_s": sensors.latency_s,
+            "pose_noise_std": noise, "encoder_resolution": sensors.encoder_resolution,
+            "encoder_noise_std": sensors.encoder_noise_std, "encoder_offset": _plain(sensors.encoder_offset),
+            "estimator": sensors.estimator, "estimator_bandwidth_hz": sensors.estimator_bandwidth_hz}),
+        "actuators": _given({"time_constant_s": actuators.time_constant_s, "rate_limit": actuators.rate_limit,
+                             "min": None if actuators.min is None else _plain(actuators.min),
+                             "max": None if actuators.max is None else _plain(actuators.max)}),
+    }
+    errors = _given({"platform_anchor_errors": error.platform_anchor_errors,
+                     "base_anchor_errors": error.base_anchor_errors, "mass": error.mass})
+    tables["model_error"] = {k: [_plain(row) for row in v] if isinstance(v, tuple) else v
+                             for k, v in errors.items()}
+    events = []
+    for event in loop.events:
+        if isinstance(event, Payload):
+            events.append({"kind": "payload-release" if event.released else "payload-attach",
+                           "time": event.time, "mass": event.mass,
+                           "inertia": dict(zip(INERTIA_KEYS, _plain(event.inertia), strict=True))})
+        elif isinstance(event, ExternalWrench):
+            events.append({"kind": "wrench", "time": event.time, "wrench": _plain(event.wrench),
+                           "duration": event.duration, "shape": event.shape,
+                           "frequency_hz": event.frequency_hz, "phase_deg": event.phase_deg})
+        else:
+            events.append({"kind": "cable-break", "time": event.time, "cable": int(event.cable),
+                           "detection_delay_s": event.detection_delay_s, "detected": event.detected})
+    tables["events"] = events  # [[events]], or events = [] when there are none
+    return tables
 
 
 def _plain(value: Any) -> Any:

@@ -46,10 +46,31 @@ BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in config.ro
                                 "duration": 5.0, "orientation": [10.0, -5.0, 30.0]}),
     "default+min-jerk": _variant({"kind": "min-jerk", "start": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
                                   "goal": [0.2, -0.1, 1.1, 5.0, -4.0, 20.0], "duration": 2.0}),
+    "default+loop": tomllib.loads(_text("default")) | {  # every section of the loop, each field set
+        "control": tomllib.loads(_text("default"))["control"] | {"rate_hz": 500.0},
+        "sensors": {"kind": "encoders", "rate_hz": 250.0, "latency_s": 0.004,
+                    "pose_noise_std": [0.001, 0.001, 0.002, 0.1, 0.1, 0.2], "encoder_resolution": 1e-5,
+                    "encoder_noise_std": 1e-4, "encoder_offset": [0.001, 0.0, -0.001, 0.0, 0.002, 0.0],
+                    "estimator": "observer", "estimator_bandwidth_hz": 25.0},
+        "actuators": {"time_constant_s": 0.01, "rate_limit": 5000.0, "min": 1.0, "max": [900.0] * 6},
+        "model_error": {"platform_anchor_errors": [[0.001, 0.0, 0.0]] * 6,
+                        "base_anchor_errors": [[0.0, 0.002, -0.001]] * 6, "mass": 14.5},
+        "events": [
+            {"kind": "payload-attach", "time": 2.0, "mass": 3.0,
+             "inertia": {"xx": 0.1, "yy": 0.1, "zz": 0.2, "xy": 0.0, "xz": 0.0, "yz": 0.0},
+             "center_of_mass": [0.0, 0.0, 0.0]},
+            {"kind": "payload-release", "time": 6.0, "mass": 1.0},
+            {"kind": "wrench", "time": 1.0, "wrench": [0.0, 0.0, -10.0, 0.0, 0.0, 1.0], "duration": 2.0,
+             "shape": "sine", "frequency_hz": 2.0, "phase_deg": 30.0},
+            {"kind": "cable-break", "time": 8.0, "cable": 2, "detection_delay_s": 0.05, "detected": True},
+        ],
+    },
 }
 KNOWN_KEYS = {*config.TOP_LEVEL_KEYS, *config.PLATFORM_KEYS, *config.INERTIA_KEYS, *config.CABLE_KEYS,
               *config.TENSION_KEYS, *config.WRENCH_BOX_KEYS, *defaults.GAIN_KEYS,
-              *(key for keys in config.TRAJECTORY_KEYS.values() for key in keys)}
+              *(key for keys in config.TRAJECTORY_KEYS.values() for key in keys), config.CONTROL_RATE_KEY,
+              *config.SENSOR_KEYS, *config.ACTUATOR_KEYS, *config.MODEL_ERROR_KEYS,
+              *(key for keys in config.EVENT_KEYS.values() for key in keys)}
 
 
 def _paths(data: Any, prefix: Path = ()) -> list[Path]:

@@ -20,8 +20,10 @@ ESTIMATES = ("table1", "table2")
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("simulate", help="one closed-loop run with figures, data and summary.json",
                             description="Simulate one controller tracking the robot's trajectory. "
-                            "The plant always uses the true parameters (Table 1 / [platform]); "
-                            "--estimate picks what the controller starts from.")
+                            "The plant is the robot file's: its true parameters (Table 1 / "
+                            "[platform]), [sensors], [actuators] and [[events]]; the controller runs on "
+                            "its model ([model_error]) at [control] rate_hz, and --estimate picks what "
+                            "it starts from (docs/loop.md).")
     common.add_robot_option(p)
     p.add_argument("--controller", choices=CONTROLLERS, required=True,
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
@@ -29,7 +31,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     mass = 100 * (1 - defaults.ESTIMATE_MASS_SHARE)
     inertia = 100 * (defaults.ESTIMATE_INERTIA_SHARE - 1)
     p.add_argument("--estimate", choices=ESTIMATES, default="table2",
-                   help="table1: the true parameters; table2: the robot file's [estimate], or "
+                   help="table1: the true parameters (the model's, with [model_error]); table2: the "
+                   "robot file's [estimate], or "
                    f"without one the platform with {mass:.0f} %% less mass and {inertia:.0f} %% more "
                    "inertia (default: %(default)s)")
     common.add_out_option(p)
@@ -38,15 +41,18 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
-    """One run of the robot file's trajectory, from the true parameters (table1) or its
-    [estimate] (table2)."""
-    initial = cfg.robot.params if estimate == "table1" else cfg.estimate
-    law = make_controller(controller, cfg.robot, cfg.trajectory, initial, cfg.gains)
+    """One run of the robot file's trajectory on its plant (robot, sensors, actuators,
+    events), by a controller on its model of the robot ([model_error]) at its rate, from the
+    model's parameters (table1) or its [estimate] (table2)."""
+    model = cfg.model_robot
+    initial = model.params if estimate == "table1" else cfg.estimate
+    law = make_controller(controller, model, cfg.trajectory, initial, cfg.gains,
+                          rate_hz=cfg.loop.control_rate_hz)
     duration = cfg.trajectory.duration if args.duration is None else args.duration
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
-    result = simulate(cfg.robot, law, duration=duration, dt=args.dt, seed=args.seed,
+    result = simulate(cfg.plant, law, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label))
     result.initial_estimate = estimate
     return result

@@ -12,10 +12,12 @@ from cablesim.loop.models import (
     CableBreak,
     Event,
     ExternalWrench,
+    LoopSettings,
     ModelError,
     Payload,
     Plant,
     Sensors,
 )
 
-__all__ = ["Actuators", "CableBreak", "Event", "ExternalWrench", "ModelError", "Payload", "Plant", "Sensors"]
+__all__ = ["Actuators", "CableBreak", "Event", "ExternalWrench", "LoopSettings", "ModelError", "Payload",
+           "Plant", "Sensors"]

@@ -320,3 +320,15 @@ class Plant:
                         f"the payload released at t = {event.time:g} s leaves the platform with ρ = "
                         f"{np.round(params, 6).tolist()}, no rigid body (mass and inertia must stay "
                         "positive): release only what the platform carries")
+
+
+@dataclass(frozen=True)
+class LoopSettings:
+    """What a robot file says about the loop beyond the robot ([sensors], [actuators],
+    [[events]], [model_error] and [control] rate_hz); the defaults are the paper's ideal loop."""
+
+    sensors: Sensors = field(default_factory=Sensors)
+    actuators: Actuators = field(default_factory=Actuators)
+    events: tuple[Event, ...] = ()
+    model_error: ModelError = field(default_factory=ModelError)
+    control_rate_hz: float | None = None

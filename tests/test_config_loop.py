@@ -1,0 +1,198 @@
+"""The loop's sections of a robot file ([sensors], [actuators], [[events]], [model_error],
+[control] rate_hz): read strictly, every problem with its field, written back by dump, and
+what they do in a run."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cablesim import config
+from cablesim.cli import main
+from cablesim.loop import CableBreak, ExternalWrench, Payload
+
+LOOP = """
+[sensors]
+kind = "pose"
+rate_hz = 500.0
+latency_s = 0.002
+pose_noise_std = [0.001, 0.001, 0.001, 0.1, 0.2, 0.3]
+estimator_bandwidth_hz = 25.0
+
+[actuators]
+time_constant_s = 0.01
+rate_limit = 2000.0
+max = 900.0
+
+[model_error]
+base_anchor_errors = [[0.005, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, -0.005, 0]]
+mass = 14.0
+
+[[events]]
+kind = "payload-attach"
+time = 5.0
+mass = 5.0
+inertia = { xx = 0.1, yy = 0.1, zz = 0.2 }
+
+[[events]]
+kind = "wrench"
+time = 2.0
+wrench = [0, 0, 10, 0, 0, 1]
+duration = 1.0
+shape = "sine"
+frequency_hz = 1.5
+phase_deg = 90.0
+
+[[events]]
+kind = "cable-break"
+time = 7.0
+cable = 3
+detection_delay_s = 0.01
+"""
+
+
+def default_text() -> str:
+    return config.builtin_text("default")
+
+
+def with_loop(extra: str = LOOP, control: str = "rate_hz = 1000.0") -> str:
+    """The default robot with loop sections (replacing its own [sensors] ... [model_error])."""
+    text = default_text()
+    start, end = text.index("[sensors]"), text.index("# [[events]]")
+    text = text[:start] + text[end:]
+    text = text.replace("[control]", f"[control]\n{control}", 1)
+    return text.replace("[[cables]]", extra + "\n[[cables]]", 1)
+
+
+def problems(text: str) -> list[str]:
+    with pytest.raises(config.RobotFileError) as info:
+        config.loads(text)
+    return info.value.problems
+
+
+def test_the_default_file_is_the_ideal_loop():
+    loop = config.load().loop
+    assert loop.sensors.kind == "ideal" and loop.actuators.time_constant_s == 0.0 and not loop.events
+    assert loop.control_rate_hz is None
+    cfg = config.load()
+    assert np.array_equal(cfg.model_robot.base_anchors, cfg.robot.base_anchors)
+    assert cfg.model_robot.params[0] == cfg.robot.params[0]
+
+
+def test_every_field_is_read_in_its_units_and_written_back():
+    cfg = config.loads(with_loop())
+    loop = cfg.loop
+    assert loop.control_rate_hz == 1000.0
+    sensors, actuators = loop.sensors, loop.actuators
+    assert sensors.kind == "pose" and sensors.rate_hz == 500.0 and sensors.latency_s == 0.002
+    np.testing.assert_allclose(loop.sensors.pose_noise_std[3:], np.radians([0.1, 0.2, 0.3]))
+    assert actuators.time_constant_s == 0.01 and actuators.max == 900.0 and actuators.min is None
+    assert [type(e) for e in loop.events] == [Payload, ExternalWrench, CableBreak]
+    payload, wrench, brake = loop.events
+    assert payload.inertia == (0.1, 0.1, 0.2, 0.0, 0.0, 0.0) and wrench.phase_deg == 90.0 and brake.cable == 3
+    model = cfg.model_robot
+    assert model.params[0] == 14.0 and model.base_anchors[0, 0] == cfg.robot.base_anchors[0, 0] + 0.005
+    again = config.loads(config.dump(cfg))
+    assert again == cfg and config.dump(again) == config.dump(cfg)
+    plant = cfg.plant
+    assert plant.robot is cfg.robot  # the plant's events in time order:
+    assert [type(e) for e in plant.events] == [ExternalWrench, Payload, CableBreak]
+
+
+@pytest.mark.parametrize("replace, expected", [
+    ('kind = "pose"', 'sensors.kind: expected one of ideal, pose, encoders, got \'camera\'',),
+    ("rate_hz = 500.0", "sensors.rate_hz must be in (0, 1e+06] Hz, got 0 Hz"),
+    ("latency_s = 0.002", "sensors.latency_s must be in [0, 1e+09] s, got -0.1 s"),
+    ("pose_noise_std = [0.001, 0.001, 0.001, 0.1, 0.2, 0.3]",
+     "sensors.pose_noise_std: expected a list of 6 numbers, got a list [0.001, 0.001]"),
+    ("estimator_bandwidth_hz = 25.0", "sensors.estimator_bandwidth_hz must be in (0, 1e+06] Hz, got 0 Hz"),
+    ("time_constant_s = 0.01", "actuators.time_constant_s must be in [0, 1e+09] s, got -1 s"),
+    ("rate_limit = 2000.0", "actuators.rate_limit must be in (0, inf] N/s, got 0 N/s"),
+    ("max = 900.0", "actuators.max: expected a list of 6 numbers, got a list [900.0, 900.0]"),
+    ("mass = 14.0", "model_error.mass must be in (0, 1e+09] kg, got -1 kg"),
+    ("time = 5.0", "events[0].time must be in [0, 1e+09] s, got -5 s"),
+    ("mass = 5.0", "events[0].mass must be in (0, 1e+09] kg, got 0 kg"),
+    ('shape = "sine"', "events[1].shape: expected one of step, sine, got 'square'"),
+    ("wrench = [0, 0, 10, 0, 0, 1]", "events[1].wrench: expected a list of 6 numbers, got a list [0, 0, 10]"),
+    ("cable = 3", "events[2].cable: expected the index of a cable (0 … 5), got 6"),
+    ("detection_delay_s = 0.01", "events[2].detection_delay_s must be in [0, 1e+09] s, got -0.01 s"),
+])
+def test_a_bad_field_is_named(replace, expected):
+    bad = {'kind = "pose"': 'kind = "camera"', "rate_hz = 500.0": "rate_hz = 0.0",
+           "latency_s = 0.002": "latency_s = -0.1",
+           "pose_noise_std = [0.001, 0.001, 0.001, 0.1, 0.2, 0.3]": "pose_noise_std = [0.001, 0.001]",
+           "estimator_bandwidth_hz = 25.0": "estimator_bandwidth_hz = 0.0",
+           "time_constant_s = 0.01": "time_constant_s = -1.0", "rate_limit = 2000.0": "rate_limit = 0.0",
+           "max = 900.0": "max = [900.0, 900.0]", "mass = 14.0": "mass = -1.0", "time = 5.0": "time = -5.0",
+           "mass = 5.0": "mass = 0.0", 'shape = "sine"': 'shape = "square"',
+           "wrench = [0, 0, 10, 0, 0, 1]": "wrench = [0, 0, 10]", "cable = 3": "cable = 6",
+           "detection_delay_s = 0.01": "detection_delay_s = -0.01"}[replace]
+    text = with_loop(LOOP.replace(replace, bad, 1))
+    assert expected in problems(text)
+
+
+@pytest.mark.parametrize("extra, expected", [
+    ('[sensors]\nkind = "ideal"\nlatency_s = 0.01\n', 'sensors.kind "ideal" measures the true state'),
+    ("[sensors]\nencoder_offset = [0.0, 0.1]\n", "sensors.encoder_offset: expected a list of 6 numbers"),
+    ('[sensors]\nkind = "pose"\nestimator = "kalman"\n', "sensors.estimator: expected one of observer"),
+    ("[sensors]\npose_noise_std = [0, 0, 0, 0, 400, 0]\n", "sensors.pose_noise_std[3:6][1] must be in"),
+    ("[actuators]\nrate_limit = 100.0\n", "actuators.rate_limit needs actuators.time_constant_s > 0"),
+    ("[actuators]\nmin = 500.0\nmax = 100.0\n", "actuators: actuators.min[0] = 500 exceeds actuators.max"),
+    ("[model_error]\nbase_anchor_errors = [[0, 0, 0]]\n",
+     "model_error.base_anchor_errors: expected a list of one [dx, dy, dz] per cable (6 rows)"),
+    ("[model_error]\nplatform_anchor_errors = [[0, 0]" + ", [0, 0, 0]" * 5 + "]\n",
+     "model_error.platform_anchor_errors[0]: expected a list of 3 numbers"),
+    ('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\ncenter_of_mass = [0.1, 0, 0]\n',
+     "events[0].center_of_mass: [0.1, 0.0, 0.0] m: a payload off the platform's centre of mass moves it"),
+    ('[[events]]\nkind = "payload-release"\ntime = 1.0\nmass = 20.0\n',
+     "events[0]: releasing this payload at t = 1 s leaves the platform with"),
+    ('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\ncable = 2\n',
+     "events[0].cable: unknown key in [events[0]] of kind 'payload-attach': it belongs to 'cable-break'"),
+    ('[[events]]\nkind = "explosion"\ntime = 1.0\n',
+     "events[0].kind: expected one of payload-attach, payload-release, wrench, cable-break, got 'explosion'"),
+    ('[[events]]\ntime = 1.0\n', "events[0].kind: missing text"),
+    ('[[events]]\nkind = "wrench"\ntime = 1.0\nwrench = [0, 0, 1, 0, 0, 0]\nshape = "sine"\n',
+     "events[0].frequency_hz: missing number (Hz)"),
+    ('[[events]]\nkind = "wrench"\ntime = 1.0\nwrench = [0, 0, 1, 0, 0, 0]\nfrequency_hz = 2.0\n',
+     'events[0]: wrench.frequency_hz belongs to shape "sine"; a step has none'),
+    ('[[events]]\nkind = "cable-break"\ntime = 1.0\ncable = 1.5\n',
+     "events[0].cable: expected the index of a cable (0 … 5), got 1.5"),
+    ('[[events]]\nkind = "cable-break"\ntime = 1.0\ncable = 1\ndetected = "yes"\n',
+     "events[0].detected: expected true or false, got 'yes'"),
+    ("[sensor]\nkind = \"pose\"\n", "sensor: unknown table at the top level; did you mean 'sensors'?"),
+    ("[actuators]\ntime_constant = 0.1\n",
+     "actuators.time_constant: unknown key in [actuators]; did you mean 'time_constant_s'?"),
+])
+def test_a_bad_section_is_named(extra, expected):
+    text = with_loop(extra, control="")
+    found = problems(text)
+    assert any(p.startswith(expected) for p in found), found
+
+
+def test_a_bad_control_rate_is_named_and_every_problem_comes_at_once():
+    text = with_loop(LOOP.replace("mass = 14.0", "mass = 0.0").replace("cable = 3", "cable = -1"),
+                     control="rate_hz = -5.0")
+    found = problems(text)
+    assert "control.rate_hz must be in (0, 1e+06] Hz, got -5 Hz" in found
+    assert "model_error.mass must be in (0, 1e+09] kg, got 0 kg" in found
+    assert any(p.startswith("events[2].cable: expected the index of a cable") for p in found)
+
+
+def test_simulate_runs_the_files_plant_and_model(tmp_path):
+    """inverse-dynamics from table1 (the model's 15 kg, exact) picks up 5 kg at t = 1 s:
+    the run's z error ends at −Δm g / (m̂ K_P); the seed is recorded."""
+    robot = tmp_path / "loaded.toml"
+    robot.write_text(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 5.0\n', control=""))
+    out = tmp_path / "run"
+    assert main(["simulate", "--robot", str(robot), "--controller", "inverse-dynamics", "--estimate",
+                 "table1", "--duration", "3", "--seed", "11", "--out", str(out)]) == 0
+    with np.load(out / "inverse_dynamics_exact.npz") as data:
+        sag = data["q"][-1, 2] - data["q_desired"][-1, 2]
+    assert sag == pytest.approx(-5.0 * 9.81 / (15.0 * 100.0), rel=0.01)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["provenance"]["seed"] == 11
+    assert summary["scenarios"]["inverse_dynamics_exact"]["seed"] == 11
+    assert math.isfinite(summary["scenarios"]["inverse_dynamics_exact"]["rms_position_error_m"])
