@@ -127,8 +127,9 @@ def library() -> ctypes.CDLL:
     """The C library (generated kernels and the closed loop), built on first use."""
     compiler = find_compiler()
     if compiler is None:
+        where = f"$CC = {os.environ['CC']!r} is no program" if os.environ.get("CC") else "no C compiler found"
         raise CompilerNotFound(
-            "no C compiler found: cablesim's controllers and simulator run in C, built once on "
+            f"{where}: cablesim's controllers and simulator run in C, built once on "
             "first use. Install one (Debian/Ubuntu: sudo apt install gcc; Fedora: sudo dnf "
             "install gcc; macOS: xcode-select --install) or point $CC at one. The NumPy "
             "functions of cablesim.generated need none."

@@ -38,7 +38,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
@@ -92,6 +91,8 @@ def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
     """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
     make the error dynamics stable (then no such P_L exists)."""
+    import scipy.linalg  # here: a third of a second to import, and only the paper's law needs it
+
     a = check_error_dynamics(kp, kd)
     q_diag = checks.finite_array("lyapunov_q", q_diagonal)
     if q_diag.shape != (len(a),) or np.any(q_diag <= 0):

@@ -1,6 +1,10 @@
 """Closed-loop simulation: the C loop against the NumPy oracle (tests/oracle.py) for every
 law and tension distribution, the paper's results, and what a run refuses or reports."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -298,3 +302,15 @@ def test_progress_is_reported_and_an_interrupt_stops_the_run(cfg):
 def test_unworkable_run_sizes_are_refused_up_front(cfg, kwargs, match):
     with pytest.raises(ValueError, match=match):
         run(cfg, "adaptive", cfg.estimate, **kwargs)
+
+
+def test_without_a_compiler_the_command_says_what_to_install(tmp_path):
+    """A new machine with no C compiler (here $CC points nowhere, and the library cache is
+    empty): one line saying what to install, no traceback."""
+    env = {**os.environ, "CC": str(tmp_path / "no-cc"), "CABLESIM_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-m", "cablesim", "simulate", "--controller", "adaptive",
+                           "--duration", "0.1", "--out", str(tmp_path / "out")], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "is no program" in done.stderr and "apt install gcc" in done.stderr
+    assert not (tmp_path / "out").exists()

@@ -67,6 +67,7 @@ def _terminate(signum: int, frame: object) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from cablesim.compiled import CompilerNotFound
     from cablesim.output import OutputRefused
     from cablesim.simulator import SimulationDiverged
 
@@ -79,7 +80,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SimulationDiverged as error:
         print(f"cablesim: {error}", file=sys.stderr)
         return 1
-    except OutputRefused as error:
+    except (OutputRefused, CompilerNotFound) as error:
         print(f"cablesim: {error}", file=sys.stderr)
         return 2
     except ValueError as error:  # includes RobotFileError: bad input, said plainly
