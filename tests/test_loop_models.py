@@ -13,6 +13,7 @@ import scipy.linalg
 
 from cablesim import config
 from cablesim.controllers import make_controller
+from cablesim.failures import MEASUREMENT_FAILED
 from cablesim.loop import Actuators, CableBreak, ExternalWrench, ModelError, Payload, Plant, Sensors, native
 from cablesim.robot import CableRobot
 from cablesim.simulator import simulate
@@ -406,3 +407,31 @@ def test_loop_settings_that_do_not_fit_the_robot_or_the_step_are_refused(cfg, kw
 def test_an_actuator_rate_limit_needs_a_lag():
     with pytest.raises(ValueError, match="rate_limit needs actuators.time_constant_s > 0"):
         Actuators(rate_limit=100.0)
+
+
+@pytest.mark.parametrize("robot", ["default", "suspended8", "constrained8"])
+def test_forward_kinematics_finds_the_pose_of_its_lengths(robot):
+    """Lengths from the generated NumPy kinematics at poses around the trajectory's start,
+    Gauss-Newton in C from the start: the pose to 1e-10, its lengths to 1e-12."""
+    model = config.load(robot)
+    home = model.trajectory.evaluate(0.0)[0]
+    c_robot = native.robot(model.robot)
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        pose = home + rng.normal(size=6) * [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
+        lengths = np.ascontiguousarray(model.robot.cable_lengths(pose))
+        found = np.ascontiguousarray(home.copy())
+        status = native.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
+                                                    found.ctypes.data)
+        assert status == 0
+        np.testing.assert_allclose(found, pose, atol=1e-10)
+        np.testing.assert_allclose(model.robot.cable_lengths(found), lengths, atol=1e-12)
+
+
+def test_lengths_no_pose_has_are_a_failed_measurement(cfg):
+    c_robot = native.robot(cfg.robot)
+    home = cfg.trajectory.evaluate(0.0)[0]
+    lengths = np.ascontiguousarray(cfg.robot.cable_lengths(home) * [1, 1, 1, 1, 1, 3])  # one far too long
+    found = np.ascontiguousarray(home.copy())
+    assert native.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
+                                              found.ctypes.data) == MEASUREMENT_FAILED
