@@ -210,7 +210,7 @@ def test_every_output_folder_holds_what_redoes_the_run(tmp_path):
     args = ["simulate", "--robot", "suspended8", "--controller", "slotine-li", "--duration", "0.5"]
     assert main([*args, "--out", str(tmp_path / "first")]) == 0
     marker = json.loads((tmp_path / "first" / "cablesim-run.json").read_text())
-    assert marker["cablesim_version"] and marker["engine"] == "fast"
+    assert marker["cablesim_version"] and marker["engine"] == "c" and marker["seed"] == 0
     assert marker["command"].startswith("cablesim simulate --robot suspended8")
     summary = json.loads((tmp_path / "first" / "summary.json").read_text())
     assert {k: v for k, v in marker.items() if k != "format_version"} == summary["provenance"]
