@@ -74,7 +74,8 @@ TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estim
                   "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
                   "model_error")
 PLATFORM_KEYS = ("mass", "inertia")
-CABLE_KEYS = ("platform_anchor", "base_anchor")
+ANCHOR_KEYS = ("platform_anchor", "base_anchor")
+CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
 TENSION_KEYS = ("min", "max", "method")
 WRENCH_BOX_KEYS = ("min", "max")
 TRAJECTORY_KEYS = {
@@ -216,7 +217,8 @@ class RobotConfig:
         return (
             (a.name, a.gravity, a.tension_method) == (b.name, b.gravity, b.tension_method)
             and all(np.array_equal(getattr(a, f), getattr(b, f)) for f in
-                    ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max"))
+                    ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max",
+                     "pulley_radii", "pulley_axes"))
             and all(np.array_equal(getattr(self, f), getattr(other, f)) for f in
                     ("estimate", "wrench_min", "wrench_max"))
             and self.gains == other.gains
@@ -370,24 +372,35 @@ class _Reader:
             return None
         return rho
 
-    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
             got = "nothing" if cables is None else f"{_kind(cables)} {checks.short(cables)}"
             self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
                                    f"and base_anchor; got {got}")
             return None
-        rows = []
+        rows, radii, axes = [], [], []
         limit = checks.MAX_LENGTH_M
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
             self.unknown(cable, path, CABLE_KEYS)
             rows.append([self.numbers(cable, key, f"{path}.{key}", 3, _REQUIRED, -limit, limit, unit="m")
-                         for key in CABLE_KEYS])
+                         for key in ANCHOR_KEYS])
+            # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
+            radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0, limit, unit="m")
+            axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
+                                _REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
+            if radius and axis is not None and not np.any(axis):
+                self.problem(f"{path}.pulley_axis", "expected a direction (the swivel axis, towards "
+                                                    "the winch), got [0, 0, 0]")
+                axis = None
+            radii.append(radius)
+            axes.append(axis)
         if len(cables) < 6:
             self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
             return None
-        if any(v is None for row in rows for v in row):
+        if any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes):
             return None
         a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
         twice = checks.coincident_cables(a, b)
@@ -396,7 +409,7 @@ class _Reader:
             self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
                                                          "one cable twice, and K loses rank")
             return None
-        return a, b
+        return a, b, np.array(radii), np.array(axes)
 
     def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
         path = f"tensions.{key}"
@@ -477,7 +490,8 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
     try:  # everything it checks was checked above, in the file's names
         robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
-                           tension_method=method, name=name)  # type: ignore[arg-type]
+                           tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
+                           name=name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
@@ -867,8 +881,10 @@ def dump(cfg: RobotConfig) -> str:
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         **_loop_tables(cfg.loop),
-        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b)}
-                   for a, b in zip(robot.platform_anchors, robot.base_anchors, strict=True)],
+        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b),
+                    **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}
+                   for a, b, r, u in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
+                                         robot.pulley_axes, strict=True)],
     })
 
 

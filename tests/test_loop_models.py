@@ -409,23 +409,38 @@ def test_an_actuator_rate_limit_needs_a_lag():
         Actuators(rate_limit=100.0)
 
 
-@pytest.mark.parametrize("robot", ["default", "suspended8", "constrained8"])
-def test_forward_kinematics_finds_the_pose_of_its_lengths(robot):
-    """Lengths from the generated NumPy kinematics at poses around the trajectory's start,
-    Gauss-Newton in C from the start: the pose to 1e-10, its lengths to 1e-12."""
-    model = config.load(robot)
-    home = model.trajectory.evaluate(0.0)[0]
-    c_robot = native.robot(model.robot)
+def with_pulleys(robot: CableRobot) -> CableRobot:
+    radii = np.where(np.arange(robot.n_cables) % 3 == 1, 0.0, 0.05)  # some point anchors among them
+    return CableRobot(robot.platform_anchors, robot.base_anchors, robot.params, tension_max=robot.tension_max,
+                      tension_method=robot.tension_method, pulley_radii=radii,
+                      pulley_axes=np.tile([0.0, 0.0, 1.0], (robot.n_cables, 1)))
+
+
+@pytest.mark.parametrize("robot, pulleys", [("default", False), ("suspended8", False),
+                                            ("constrained8", False), ("default", True), ("suspended8", True)])
+def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics_does(robot, pulleys):
+    """Lengths from the generated NumPy kinematics at poses around the trajectory's start:
+    the C Gauss-Newton of the encoder sensor, started there, finds the pose to 1e-10 (its
+    lengths to 1e-12) and agrees with cablesim.kinematics.forward_kinematics."""
+    from cablesim.kinematics import forward_kinematics
+
+    cfg = config.load(robot)
+    model = with_pulleys(cfg.robot) if pulleys else cfg.robot
+    home = cfg.trajectory.evaluate(0.0)[0]
+    c_robot = native.robot(model)
     rng = np.random.default_rng(21)
-    for _ in range(20):
-        pose = home + rng.normal(size=6) * [0.05, 0.05, 0.05, 0.05, 0.05, 0.05]
-        lengths = np.ascontiguousarray(model.robot.cable_lengths(pose))
+    for _ in range(10):
+        pose = home + rng.normal(size=6) * 0.05
+        lengths = np.ascontiguousarray(model.cable_lengths(pose))
         found = np.ascontiguousarray(home.copy())
         status = native.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
                                                     found.ctypes.data)
         assert status == 0
         np.testing.assert_allclose(found, pose, atol=1e-10)
-        np.testing.assert_allclose(model.robot.cable_lengths(found), lengths, atol=1e-12)
+        np.testing.assert_allclose(model.cable_lengths(found), lengths, atol=1e-12)
+        python = forward_kinematics(model, lengths, home)
+        assert python.converged
+        np.testing.assert_allclose(found, python.q, atol=1e-9)
 
 
 def test_lengths_no_pose_has_are_a_failed_measurement(cfg):

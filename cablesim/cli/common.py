@@ -78,7 +78,8 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
                    help="run even if the desired motion leaves the dynamic wrench-feasible workspace "
                    "(the tensions it needs, accelerations included, outside the limits)")
     p.add_argument("--seed", type=int, default=0,
-                   help="seed of the sensor noise, recorded in summary.json (default: %(default)s)")
+                   help="seed of the noise of the robot's sensors (and of a --record), recorded in "
+                   "summary.json (default: %(default)s)")
 
 
 def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:

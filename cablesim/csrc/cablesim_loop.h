@@ -39,6 +39,8 @@ typedef struct {
     int64_t n;                       /* cables, 6 ≤ n ≤ CS_MAX_CABLES */
     const double *platform_anchors;  /* (n, 3) a_i, body frame, relative to the centre of mass */
     const double *base_anchors;      /* (n, 3) b_i, world frame */
+    const double *pulleys;           /* (n, 4) [swivel axis, radius] of a pulley at each b_i
+                                      * (radius 0: a point anchor); NULL: point anchors only */
     const double *tension_min;       /* (n,) the limits the distribution aims within */
     const double *tension_max;       /* (n,) */
     double gravity;                  /* m/s² along −z */

@@ -49,7 +49,10 @@ double cs_rng_normal(cs_rng *rng);
 void cs_observer_update(double state[18], const double y[6], double elapsed, double period,
                         const double gains[3]);
 
-/* |b_i − c − R a_i| of every cable. */
+/* The structure matrix K (6, n) and the cable lengths (n) of a robot: the point-anchor
+ * kernels, and the pulley kernels for the cables over a pulley (as CableRobot merges them).
+ * cs_structure_matrix returns 0 where a cable's geometry is undefined (non-finite K). */
+int cs_structure_matrix(const cs_robot *robot, const double q[6], double *structure);
 void cs_cable_lengths(const cs_robot *robot, const double q[6], double *lengths);
 
 #endif

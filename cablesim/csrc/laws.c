@@ -92,9 +92,7 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
     double structure[6 * CS_MAX_CABLES];
     const int status = cs_wrench(law, model, q, qd, desired, estimate, wrench);
     if (status != CS_OK) return status;
-    const size_t n = (size_t)model->n;
-    cablesim_dynamics_structure_matrix(q, n, model->platform_anchors, model->base_anchors, structure);
-    if (!cs_all_finite(structure, 6 * (int)n)) return CS_NOT_FINITE; /* a cable of zero length */
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE; /* a cable of zero length */
     int64_t iterations;
     return cs_distribute(model->method, model->n, structure, wrench, model->tension_min,
                          model->tension_max, model->bound_tol, known_broken, tensions, feasible,

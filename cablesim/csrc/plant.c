@@ -12,10 +12,9 @@ int cs_plant_acceleration(const cs_plant *plant, const double params[7], const d
                           double qdd[6])
 {
     const cs_robot *robot = &plant->robot;
-    const size_t n = (size_t)robot->n;
     double structure[6 * CS_MAX_CABLES], c[6], g[6], mass[36];
-    cablesim_dynamics_structure_matrix(q, n, robot->platform_anchors, robot->base_anchors, structure);
-    cs_matvec(structure, applied, 6, (int)n, qdd);
+    if (!cs_structure_matrix(robot, q, structure)) return CS_NOT_FINITE;
+    cs_matvec(structure, applied, 6, (int)robot->n, qdd);
     cablesim_dynamics_coriolis_vector(q, qd, params, c);
     cablesim_dynamics_gravity_vector(q, params, robot->gravity, g);
     for (int i = 0; i < 6; ++i) qdd[i] += (external ? external[i] : 0.0) - c[i] - g[i];

@@ -92,16 +92,6 @@ void cs_observer_update(double state[18], const double y[6], double elapsed, dou
 #define FK_MAX_ITERATIONS 30
 #define FK_STEP_TOL 1e-12
 
-void cs_cable_lengths(const cs_robot *robot, const double q[6], double *lengths)
-{
-    double vectors[3 * CS_MAX_CABLES];
-    const size_t n = (size_t)robot->n;
-    cablesim_kinematics_cable_vectors(q, n, robot->platform_anchors, robot->base_anchors, vectors);
-    for (size_t i = 0; i < n; ++i) {
-        const double *l = vectors + 3 * i;
-        lengths[i] = sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
-    }
-}
 
 int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q[6])
 {
@@ -112,8 +102,7 @@ int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q
         if (!cs_all_finite(q, 6) || fabs(cos(q[4])) < CS_EULER_SINGULARITY_COS) return CS_MEASUREMENT_FAILED;
         double l[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], normal[36], step[6];
         cs_cable_lengths(model, q, l);
-        cablesim_dynamics_structure_matrix(q, (size_t)n, model->platform_anchors, model->base_anchors,
-                                           structure);
+        if (!cs_structure_matrix(model, q, structure)) return CS_MEASUREMENT_FAILED;
         for (int i = 0; i < n; ++i) l[i] -= lengths[i];
         cs_matvec(structure, l, 6, n, step);
         for (int r = 0; r < 6; ++r)

@@ -280,7 +280,7 @@ class ModelError:
             params[0] = self.mass
         return CableRobot(a, b, params, robot.gravity, tension_min=robot.tension_min,
                           tension_max=robot.tension_max, tension_method=robot.tension_method,
-                          name=robot.name)
+                          pulley_radii=robot.pulley_radii, pulley_axes=robot.pulley_axes, name=robot.name)
 
 
 @dataclass(frozen=True, eq=False)

@@ -37,7 +37,8 @@ def _array(size: int) -> Any:
 
 class Robot(ctypes.Structure):
     _fields_ = [("n", c_int64), ("platform_anchors", c_void_p), ("base_anchors", c_void_p),
-                ("tension_min", c_void_p), ("tension_max", c_void_p), ("gravity", c_double),
+                ("pulleys", c_void_p), ("tension_min", c_void_p), ("tension_max", c_void_p),
+                ("gravity", c_double),
                 ("method", c_int64), ("bound_tol", c_double)]
 
 
@@ -165,6 +166,9 @@ def robot(model: CableRobot) -> Bound:
     s.n = model.n_cables
     s.platform_anchors = bound.hold(np.ascontiguousarray(model.platform_anchors, dtype=float))
     s.base_anchors = bound.hold(np.ascontiguousarray(model.base_anchors, dtype=float))
+    if model.has_pulleys:  # [axis, radius] per cable, radius 0 for a point anchor, as CableRobot has them
+        s.pulleys = bound.hold(np.ascontiguousarray(np.column_stack([model.pulley_axes, model.pulley_radii]),
+                                                    dtype=float))
     s.tension_min, s.tension_max = bound.hold(lower), bound.hold(upper)
     s.gravity = model.gravity
     s.method = METHODS[model.tension_method]

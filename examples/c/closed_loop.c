@@ -139,7 +139,7 @@ int main(int argc, char **argv)
                                           TENSION_MIN};
     const double tension_max[N_CABLES] = {TENSION_MAX, TENSION_MAX, TENSION_MAX, TENSION_MAX, TENSION_MAX,
                                           TENSION_MAX};
-    const cs_robot robot = {N_CABLES, PLATFORM_ANCHORS, BASE_ANCHORS, tension_min, tension_max, GRAVITY,
+    const cs_robot robot = {N_CABLES, PLATFORM_ANCHORS, BASE_ANCHORS, NULL, tension_min, tension_max, GRAVITY,
                             CS_EXACT, 0.0};
     const cs_plant plant = {robot, TRUE_PARAMS, tension_min, tension_max, 0.0, INFINITY};
     const long steps = lround(duration / DT);
