@@ -610,9 +610,10 @@ def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
     fields: dict[str, Any] = {
         "time_constant_s": read.number(table, "time_constant_s", "actuators.time_constant_s", 0.0, 0.0,
                                        MAX_DURATION_S, unit="s"),
-        "rate_limit": read.number(table, "rate_limit", "actuators.rate_limit", math.inf, 0.0, math.inf,
-                                  open_low=True, unit="N/s"),
     }
+    if "rate_limit" in table:  # absent: none (inf is no value of a file but an upper tension limit)
+        fields["rate_limit"] = read.number(table, "rate_limit", "actuators.rate_limit", _REQUIRED, 0.0,
+                                           force, open_low=True, unit="N/s")
     for key in ("min", "max"):  # default: the robot's tension limits
         if key in table:
             fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, _REQUIRED, 0.0,
@@ -662,8 +663,8 @@ def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None)
             values = {
                 "wrench": read.numbers(table, "wrench", f"{path}.wrench", 6, _REQUIRED, -force, force,
                                        unit="N, N·m"),
-                "duration": read.number(table, "duration", f"{path}.duration", math.inf, 0.0, math.inf,
-                                        open_low=True, unit="s"),
+                "duration": read.number(table, "duration", f"{path}.duration", _REQUIRED, 0.0, duration,
+                                        open_low=True, unit="s") if "duration" in table else math.inf,
                 "frequency_hz": read.number(table, "frequency_hz", f"{path}.frequency_hz",
                                             _REQUIRED if shape == "sine" else 0.0, 0.0, MAX_FREQUENCY_HZ,
                                             unit="Hz"),
@@ -903,7 +904,8 @@ def _loop_tables(loop: LoopSettings) -> dict:
             "pose_noise_std": noise, "encoder_resolution": sensors.encoder_resolution,
             "encoder_noise_std": sensors.encoder_noise_std, "encoder_offset": _plain(sensors.encoder_offset),
             "estimator": sensors.estimator, "estimator_bandwidth_hz": sensors.estimator_bandwidth_hz}),
-        "actuators": _given({"time_constant_s": actuators.time_constant_s, "rate_limit": actuators.rate_limit,
+        "actuators": _given({"time_constant_s": actuators.time_constant_s,
+                             "rate_limit": None if math.isinf(actuators.rate_limit) else actuators.rate_limit,
                              "min": None if actuators.min is None else _plain(actuators.min),
                              "max": None if actuators.max is None else _plain(actuators.max)}),
     }
@@ -916,11 +918,13 @@ def _loop_tables(loop: LoopSettings) -> dict:
         if isinstance(event, Payload):
             events.append({"kind": "payload-release" if event.released else "payload-attach",
                            "time": event.time, "mass": event.mass,
-                           "inertia": dict(zip(INERTIA_KEYS, _plain(event.inertia), strict=True))})
+                           "inertia": dict(zip(INERTIA_KEYS, _plain(event.inertia), strict=True)),
+                           "center_of_mass": _plain(event.center_of_mass)})
         elif isinstance(event, ExternalWrench):
-            events.append({"kind": "wrench", "time": event.time, "wrench": _plain(event.wrench),
-                           "duration": event.duration, "shape": event.shape,
-                           "frequency_hz": event.frequency_hz, "phase_deg": event.phase_deg})
+            events.append({"kind": "wrench", "time": event.time, "wrench": _plain(event.wrench)}
+                          | _given({"duration": None if math.isinf(event.duration) else event.duration})
+                          | {"shape": event.shape, "frequency_hz": event.frequency_hz,
+                             "phase_deg": event.phase_deg})
         else:
             events.append({"kind": "cable-break", "time": event.time, "cable": int(event.cable),
                            "detection_delay_s": event.detection_delay_s, "detected": event.detected})

@@ -110,7 +110,7 @@ def test_every_field_is_read_in_its_units_and_written_back():
      "sensors.pose_noise_std: expected a list of 6 numbers, got a list [0.001, 0.001]"),
     ("estimator_bandwidth_hz = 25.0", "sensors.estimator_bandwidth_hz must be in (0, 1e+06] Hz, got 0 Hz"),
     ("time_constant_s = 0.01", "actuators.time_constant_s must be in [0, 1e+09] s, got -1 s"),
-    ("rate_limit = 2000.0", "actuators.rate_limit must be in (0, inf] N/s, got 0 N/s"),
+    ("rate_limit = 2000.0", "actuators.rate_limit must be in (0, 1e+15] N/s, got 0 N/s"),
     ("max = 900.0", "actuators.max: expected a list of 6 numbers, got a list [900.0, 900.0]"),
     ("mass = 14.0", "model_error.mass must be in (0, 1e+09] kg, got -1 kg"),
     ("time = 5.0", "events[0].time must be in [0, 1e+09] s, got -5 s"),

@@ -258,7 +258,7 @@ def test_nan_is_always_a_problem_and_inf_only_an_upper_tension_limit(data):
     path = data.draw(st.sampled_from([p for p in PATHS[base]
                                       if isinstance(_get(BASES[base], p), int | float)]), label="path")
     value = data.draw(st.sampled_from([math.nan, math.inf, -math.inf]), label="value")
-    upper_limit = path[:2] == ("tensions", "max") and value == math.inf
+    upper_limit = path[:2] in (("tensions", "max"), ("actuators", "max")) and value == math.inf
     _outcome(_with(BASES[base], path, value), base, _names(path), path, value,
              must_fail=not upper_limit)
 
