@@ -128,8 +128,14 @@ def _contained(mutated: Any, dumped: Any) -> bool:
     if isinstance(mutated, list) and mutated and all(isinstance(v, dict) for v in mutated):
         return isinstance(dumped, list) and len(dumped) == len(mutated) and all(
             _contained(m, d) for m, d in zip(mutated, dumped, strict=True))
-    values = np.asarray(mutated, dtype=float)  # a number or a vector; a limit may read back as one
-    return bool(np.array_equal(np.broadcast_to(np.asarray(dumped, dtype=float), values.shape), values))
+    # A number or a vector: a limit may read back as one number, a gain given as one number
+    # reads back as its vector.
+    values, back = np.asarray(mutated, dtype=float), np.asarray(dumped, dtype=float)
+    try:
+        values, back = np.broadcast_arrays(values, back)
+    except ValueError:
+        return False
+    return bool(np.array_equal(back, values))
 
 
 def _loads(data: dict, name: str) -> config.RobotConfig:
