@@ -10,6 +10,8 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 from bench.timing import median_seconds, table
 from cablesim import config
 from cablesim.controllers import make_controller
@@ -56,20 +58,25 @@ def _cold(cache: str | None) -> tuple[float, float]:
 
 
 def run() -> str:
-    cfg, law = _adaptive()
-    simulate(cfg.robot, law, duration=0.01)  # build or load the library
-    default = median_seconds(lambda: simulate(cfg.robot, law), repeat=5, min_time=0.0)
+    # Every built-in robot, interleaved (one run of each in turn, seven times) so that the
+    # shared machine's load falls on all of them alike; medians.
+    runs = {name: _adaptive(name) for name in config.robot_names()}
+    for robot_cfg, law in runs.values():
+        simulate(robot_cfg.robot, law, duration=0.01)  # build or load the library
+    seconds: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(7):
+        for name, (robot_cfg, law) in runs.items():
+            seconds[name].append(simulate(robot_cfg.robot, law).wall_time_s)
+    default = float(np.median(seconds["default"]))
     rows = [["10 s adaptive run, 1 kHz RK4, default robot", f"{default:.3f}", "1.00", "< 0.5 s",
              "yes" if default < 0.5 else "NO"]]
-    for name in config.robot_names():
+    for name, (robot_cfg, _) in runs.items():
         if name == "default":
             continue
-        robot_cfg, robot_law = _adaptive(name)
-        seconds = median_seconds(lambda c=robot_cfg, law=robot_law: simulate(c.robot, law), repeat=3,
-                                 min_time=0.0)
-        method = robot_cfg.robot.tension_method
-        rows.append([f"the same on {name} ({robot_cfg.robot.n_cables} cables, {method})", f"{seconds:.3f}",
-                     f"{seconds / default:.2f}", "≤ 2× default", "yes" if seconds <= 2 * default else "NO"])
+        median = float(np.median(seconds[name]))
+        robot = robot_cfg.robot
+        rows.append([f"the same on {name} ({robot.n_cables} cables, {robot.tension_method})", f"{median:.3f}",
+                     f"{median / default:.2f}", "≤ 2× default", "yes" if median <= 2 * default else "NO"])
     oracle = _oracle_seconds()
     rows.append(["the same run, the tests' NumPy oracle (0.5 s run × 20)", f"{oracle:.1f}",
                  f"{oracle / default:.0f}", "", ""])

@@ -109,17 +109,36 @@ def build(compiler: str, out_dir: Path) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out_dir) as tmp:
         partial = Path(tmp) / target.name
-        for flags in ((*FLAGS, NATIVE), FLAGS):
-            command = [compiler, *flags, "-I", str(source_dir()), "-I", str(loop_source_dir()),
-                       *(str(f) for f in files if f.suffix == ".c"), "-o", str(partial), "-lm"]
-            result = subprocess.run(command, capture_output=True, text=True)
-            if result.returncode == 0:
+        failure: tuple[str, str] | None = None
+        for flags in ((*FLAGS, NATIVE), FLAGS):  # compilers that refuse -march=native build without it
+            failure = _compile(compiler, flags, [f for f in files if f.suffix == ".c"], Path(tmp), partial)
+            if failure is None:
                 break
-        else:
-            raise RuntimeError(f"compiling cablesim's C library failed ({' '.join(command)}):\n"
-                               + result.stderr)
+        if failure is not None:
+            raise RuntimeError(f"compiling cablesim's C library failed ({failure[0]}):\n{failure[1]}")
         os.replace(partial, target)  # another process may have won the race: same bytes
     return target
+
+
+def _compile(compiler: str, flags: tuple[str, ...], sources: list[Path], tmp: Path, library_path: Path
+             ) -> tuple[str, str] | None:
+    """Every source to an object file, all at once (the generated kernels take most of the
+    time, so the loop's files compile beside them), then the shared library. None on
+    success, else the failed command and its messages."""
+    compile_flags = [f for f in flags if f != "-shared"]
+    include = ["-I", str(source_dir()), "-I", str(loop_source_dir())]
+    objects = [tmp / f"{i}-{source.stem}.o" for i, source in enumerate(sources)]
+    commands = [[compiler, *compile_flags, *include, "-c", str(source), "-o", str(target)]
+                for source, target in zip(sources, objects, strict=True)]
+    running = [subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+               for command in commands]
+    messages = [process.communicate()[1] for process in running]
+    for command, process, message in zip(commands, running, messages, strict=True):
+        if process.returncode != 0:
+            return " ".join(command), message
+    link = [compiler, "-shared", *(str(o) for o in objects), "-o", str(library_path), "-lm"]
+    result = subprocess.run(link, capture_output=True, text=True)
+    return None if result.returncode == 0 else (" ".join(link), result.stderr)
 
 
 @functools.cache
