@@ -45,8 +45,11 @@ def test_the_library_is_what_the_acceptance_covers():
             "cablerobot-simulator", "acrobot", "macarm"} == set(uncontrolled())
 
 
-@pytest.mark.parametrize("law", CONTROLLERS)
-@pytest.mark.parametrize("name", ["segesta", "cogiro", "fast"])
+@pytest.mark.parametrize("name, law", [
+    # SEGESTA under inverse dynamics takes half a minute: it runs in the slow set.
+    pytest.param(name, law, marks=pytest.mark.slow) if (name, law) == ("segesta", "inverse-dynamics")
+    else (name, law)
+    for name in ("segesta", "cogiro", "fast") for law in CONTROLLERS])
 def test_robots_across_the_scales_track_out_of_the_box(name, law):
     check(name, law)
 

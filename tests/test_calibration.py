@@ -116,6 +116,7 @@ def test_a_cable_that_keeps_its_direction_cannot_tell_its_offset_from_its_anchor
     assert not result.identifiable["length_offsets"][0]
 
 
+@pytest.mark.slow
 def test_self_calibration_identifies_all_but_the_world_and_body_frames(rng, ref):
     nominal = load_robot("suspended8")
     true, offsets = perturbed(nominal, rng)
