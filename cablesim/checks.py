@@ -15,6 +15,8 @@ import sys
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim.parameters import MODELS, about_center_of_mass, model_of
+
 _FLOAT = np.dtype(np.float64)
 # |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
 EULER_SINGULARITY_COS = 1e-6
@@ -144,24 +146,38 @@ def coincident_cables(a: np.ndarray, b: np.ndarray) -> tuple[int, int] | None:
     return None
 
 
-def params(name: str, value: ArrayLike) -> np.ndarray:
-    """ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], a single set (any values)."""
+def params(name: str, value: ArrayLike, size: int | None = None) -> np.ndarray:
+    """One ρ (any values) of the parameter model of ``size`` entries, or of either model
+    (7 or 10) when ``size`` is None."""
     array = finite_array(name, value)
-    if array.shape != (7,):
-        raise ValueError(
-            f"{name} must have shape (7,): [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], got shape {array.shape}"
-        )
+    allowed = [m for m in MODELS.values() if size is None or m.size == size]
+    if array.ndim != 1 or array.shape[0] not in [m.size for m in allowed]:
+        listing = " or ".join(f"({m.size},): [{', '.join(m.names)}]" for m in allowed)
+        raise ValueError(f"{name} must have shape {listing}, got shape {array.shape}")
     return array
 
 
 def platform(name: str, value: ArrayLike, *, body: bool) -> np.ndarray:
-    """ρ of a platform the dynamics can use: positive mass, positive definite inertia, both
-    within the limits; with ``body`` also the triangle inequalities of a rigid body."""
+    """ρ (either model) of a platform the dynamics can use: positive mass, the inertia about
+    the centre of mass positive definite, both within the limits, and the centre of mass
+    within the length limit of its reference point; with ``body`` also the triangle
+    inequalities of a rigid body."""
     rho = params(name, value)
-    in_range(f"{name}[0] (mass m)", rho[0], 0.0, MAX_MASS_KG, open_low=True, unit="kg")
-    problem = inertia_problem(rho, body=body)
+    model = model_of(rho)
+    mass = model.mass_index
+    in_range(f"{name}[{mass}] (mass m)", rho[mass], 0.0, MAX_MASS_KG, open_low=True, unit="kg")
+    first = min(i for row in model.inertia_index for i in row)
+    names = ", ".join(model.names[first:first + 6])
+    about = ""
+    if model.first_moment_index is not None:
+        moments = list(model.first_moment_index)
+        in_range(f"{name}[{moments[0]}:{moments[-1] + 1}]/m (centre of mass)", model.center_of_mass(rho),
+                 -MAX_LENGTH_M, MAX_LENGTH_M, unit="m")
+        about = f", less the parallel-axis term of the centre of mass {name}[1:4]/m,"
+    central, _ = about_center_of_mass(rho)
+    problem = inertia_problem(central, body=body)
     if problem:
-        raise ValueError(f"{name}[1:7] (inertia Ixx, Iyy, Izz, Ixy, Ixz, Iyz) {problem}")
+        raise ValueError(f"{name}[{first}:{first + 6}] (inertia {names}){about} {problem}")
     return rho
 
 

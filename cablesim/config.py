@@ -56,7 +56,9 @@ from cablesim.loop.models import (
     Payload,
     Plant,
     Sensors,
+    payload_problem,
 )
+from cablesim.parameters import MODELS, about_center_of_mass, about_reference_point, model_of
 from cablesim.robot import (
     STANDARD_GRAVITY,
     CableRobot,
@@ -65,7 +67,7 @@ from cablesim.robot import (
     tension_limits_problem,
 )
 from cablesim.tensions import METHODS
-from cablesim.trajectories import KINDS, PaperTrajectory, Trajectory
+from cablesim.trajectories import KINDS, PaperTrajectory, Trajectory, read_trajectory
 
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
@@ -73,7 +75,7 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
                   "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
                   "model_error")
-PLATFORM_KEYS = ("mass", "inertia")
+PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
 TENSION_KEYS = ("min", "max", "method")
@@ -82,6 +84,7 @@ TRAJECTORY_KEYS = {
     "paper": ("kind", "duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"),
     "min-jerk": ("kind", "start", "goal", "duration"),
     "circle": ("kind", "center", "radius", "period", "duration", "orientation"),
+    "file": ("kind", "file"),
 }
 # Entries of trajectory fields that are angles: degrees in a file, radians in the objects.
 ANGLE_FIELDS = {"min-jerk": {"start": 3, "goal": 3}, "circle": {"orientation": 0}}
@@ -105,7 +108,8 @@ MAX_RATE_HZ = 1e6
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
 # Diagonals of the gain matrices (length, unit) and the projection's two bounds.
-GAIN_SIZES = {"kp": (6, "1/s²"), "kd": (6, "1/s"), "lyapunov_q": (12, ""), "gamma_inv": (7, ""),
+# gamma_inv has one rate per platform parameter: its size is that of the parameter model (0).
+GAIN_SIZES = {"kp": (6, "1/s²"), "kd": (6, "1/s"), "lyapunov_q": (12, ""), "gamma_inv": (0, ""),
               "slotine_lambda": (6, "1/s"), "slotine_kd": (6, "")}
 _GAIN_REASONS = {
     "kp": "positive K_P and K_D make q̃̈ + K_D q̃̇ + K_P q̃ = 0 stable",
@@ -132,9 +136,11 @@ class RobotFileError(ValueError):
         super().__init__(f"{source}: {len(problems)} problem(s) in the robot file:\n{listing}")
 
 
-def check_gain(name: str, value: ArrayLike, *, bounded: bool) -> np.ndarray | float:
+def check_gain(name: str, value: ArrayLike, *, bounded: bool, params_size: int | None = None
+               ) -> np.ndarray | float:
     """A gain of :class:`ControlGains` (``name`` ends with its field): positive and
-    finite, and with ``bounded`` (a robot file) within the limits of the format."""
+    finite, and with ``bounded`` (a robot file) within the limits of the format; the
+    adaptation rates one per parameter (``params_size`` of them, or of either model)."""
     field = name.rsplit(".", 1)[-1]
     if field in PROJECTION_LIMITS:
         high, unit = PROJECTION_LIMITS[field]
@@ -143,8 +149,11 @@ def check_gain(name: str, value: ArrayLike, *, bounded: bool) -> np.ndarray | fl
         return float(checks.in_range(name, number, 0.0, high, open_low=True, unit=unit))
     size, unit = GAIN_SIZES[field]
     array = checks.finite_array(name, value)
-    if array.shape != (size,):
-        raise ValueError(f"{name} must be a list of {size} numbers, got shape {array.shape}")
+    sizes = [size] if size else [params_size] if params_size else [m.size for m in MODELS.values()]
+    if array.ndim != 1 or array.shape[0] not in sizes:
+        count = " or ".join(map(str, sizes))
+        why = " (one per platform parameter)" if not size else ""
+        raise ValueError(f"{name} must be a list of {count} numbers{why}, got shape {array.shape}")
     try:
         if bounded:
             return checks.in_range(name, array, MIN_GAIN, MAX_GAIN, unit=unit)
@@ -171,7 +180,7 @@ class ControlGains:
     kp: np.ndarray  # (6,) 1/s²
     kd: np.ndarray  # (6,) 1/s
     lyapunov_q: np.ndarray  # (12,) Q of Aᵀ P_L + P_L A = −Q
-    gamma_inv: np.ndarray  # (7,) adaptation rates Γ⁻¹
+    gamma_inv: np.ndarray  # (7,) or (10,) adaptation rates Γ⁻¹, one per platform parameter
     slotine_lambda: np.ndarray  # (6,) 1/s
     slotine_kd: np.ndarray  # (6,) N·s/m, N·m·s/rad
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
@@ -190,7 +199,7 @@ class RobotConfig:
     robot and scenario, wherever they were read from (``source`` is not compared)."""
 
     robot: CableRobot
-    estimate: np.ndarray  # (7,) initial parameter estimate ("table2")
+    estimate: np.ndarray  # (7,) or (10,) initial parameter estimate ("table2"), the robot's model
     gains: ControlGains
     trajectory: Trajectory
     wrench_min: np.ndarray  # (6,) box of extra wrenches the workspace must also hold
@@ -370,7 +379,13 @@ class _Reader:
         if problem:
             self.problem(f"{key}.inertia", problem)
             return None
-        return rho
+        # The inertia is about the centre of mass; off the reference point the platform is
+        # the 10-parameter one about that point (parallel-axis theorem).
+        center = self.numbers(table, "center_of_mass", f"{key}.center_of_mass", 3, [0.0] * 3,
+                              -checks.MAX_LENGTH_M, checks.MAX_LENGTH_M, unit="m")
+        if center is None:
+            return None
+        return about_reference_point(rho, center) if np.any(center != 0) else rho
 
     def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
@@ -456,6 +471,13 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
     # the gains [control] does not set.
     estimate = (read.platform(data, "estimate", body=False, required=False) if "estimate" in data
                 else None if params is None else defaults.default_estimate(params))
+    if params is not None and estimate is not None and estimate.size != params.size:
+        if estimate.size < params.size:  # an estimate with its centre of mass at the reference point
+            estimate = about_reference_point(estimate, np.zeros(3))
+        else:
+            read.problem("estimate.center_of_mass", "the estimate has a centre of mass off the reference "
+                         "point, the platform has none: give [platform] its center_of_mass")
+            estimate = None
     anchors = read.cables(data)
     n = None if anchors is None else len(anchors[0])
 
@@ -474,7 +496,8 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
     control = read.table(data, "control", "control", (*defaults.GAIN_KEYS, CONTROL_RATE_KEY)) or {}
     gains = _gains(read, control, params, gravity)
     loop = _loop(read, data, control, n, params)
-    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {})
+    folder = Path(source).parent if Path(source).is_file() else Path.cwd()  # of a trajectory file
+    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, folder)
     box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
     wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
                            checks.MAX_FORCE_N, unit="N, N·m") for key in WRENCH_BOX_KEYS]
@@ -516,13 +539,14 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
         path = f"control.{key}"
         raw: np.ndarray | float | None
         if key in GAIN_SIZES:  # a diagonal: a list, or one number for every axis
-            size = GAIN_SIZES[key][0]
+            size = GAIN_SIZES[key][0] or (7 if params is None else params.size)
             value = table[key]
             raw = read.numbers({key: [value] * size if _is_number(value) else value}, key, path, size,
                                _REQUIRED, -math.inf, math.inf)
         else:
             raw = read.number(table, key, path, _REQUIRED, -math.inf, math.inf)
-        given[key] = None if raw is None else read.guard(check_gain, path, raw, bounded=True)
+        given[key] = None if raw is None else read.guard(
+            check_gain, path, raw, bounded=True, params_size=None if params is None else params.size)
     if params is None or gravity is None or any(v is None for v in given.values()):
         return None
     sources = "platform.mass, platform.inertia and gravity (cablesim.defaults)"
@@ -650,13 +674,9 @@ def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None)
                        for k in INERTIA_KEYS]
             center = read.numbers(table, "center_of_mass", f"{path}.center_of_mass", 3, [0.0] * 3, -length,
                                   length, unit="m")
-            if center is not None and np.any(center):
-                read.problem(f"{path}.center_of_mass",
-                             f"{center.tolist()} m: a payload off the platform's centre of mass moves it, "
-                             "which the 7-parameter model (ρ about the centre of mass) cannot represent; it "
-                             "needs the 10-parameter model. Give [0, 0, 0] until cablesim has it")
-            elif all(v is not None for v in (time, mass, center, *inertia)):
+            if all(v is not None for v in (time, mass, center, *inertia)):
                 event = _guarded(read, path, Payload, time=time, mass=mass, inertia=tuple(inertia),
+                                 center_of_mass=tuple(center.tolist()),  # type: ignore[union-attr]
                                  released=kind == "payload-release")
         elif kind == "wrench":
             shape = read.text(table, "shape", f"{path}.shape", "step", choices=WRENCH_SHAPES)
@@ -692,17 +712,15 @@ def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None)
         made.append(event)
     if any(e is None for e in made):
         return None
-    ordered = sorted(((e.time, i, e) for i, e in enumerate(made) if e is not None), key=lambda x: x[:2])
-    rho = None if params is None else params.copy()
-    for _, i, event in ordered:  # the platform as the payloads come and go
-        if isinstance(event, Payload) and rho is not None:
-            rho = rho + event.delta()
-            if rho[0] <= 0 or checks.inertia_problem(rho, body=False):
-                read.problem(f"events[{i}]", f"releasing this payload at t = {event.time:g} s leaves the "
-                             f"platform with ρ = {np.round(rho, 6).tolist()}, no rigid body: release only "
-                             "what the platform carries")
-                return None
-    return tuple(e for e in made if e is not None)  # in the file's order; the plant sorts them
+    events = tuple(e for e in made if e is not None)  # in the file's order; the plant sorts them
+    if params is not None:  # the platform as the payloads come and go, in the model the plant runs
+        ten = params.size == 10 or any(isinstance(e, Payload) and e.off_center for e in events)
+        start = about_reference_point(params, np.zeros(3)) if ten and params.size == 7 else params
+        problem = payload_problem(start, events)
+        if problem is not None:
+            read.problem(f"events[{problem[0]}]", problem[1])
+            return None
+    return events
 
 
 def _guarded(read: _Reader, path: str, make: Any, **fields: Any) -> Any:
@@ -743,11 +761,23 @@ def _model_error(read: _Reader, table: dict, n: int | None, params: np.ndarray |
     return read.guard(ModelError, **fields) if ok else None
 
 
-def _trajectory(read: _Reader, table: dict) -> Trajectory | None:
+def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory | None:
+
     kind = read.text(table, "kind", "trajectory.kind", "paper", choices=tuple(KINDS))
     if kind is None:
         return None
     read.unknown(table, "trajectory", TRAJECTORY_KEYS[kind], TRAJECTORY_KEYS)
+    if kind == "file":  # poses at times in the data-file layout, relative to the robot file
+        name = read.text(table, "file", "trajectory.file", _REQUIRED)
+        if not name:
+            if name == "":
+                read.problem("trajectory.file", "expected the path of a trajectory file (t, x … theta3)")
+            return None
+        try:
+            return read_trajectory(folder / name)
+        except ValueError as error:
+            read.problem("trajectory.file", str(error))
+            return None
     length, duration = checks.MAX_LENGTH_M, MAX_DURATION_S
 
     def number(key: str, default: Any, low: float, high: float, unit: str, open_low: bool = False):
@@ -937,7 +967,14 @@ def _plain(value: Any) -> Any:
 
 
 def _platform_table(rho: np.ndarray) -> dict:
-    return {"mass": float(rho[0]), "inertia": dict(zip(INERTIA_KEYS, _plain(rho[1:]), strict=True))}
+    """Mass and inertia about the centre of mass, and the centre of mass off the reference
+    point in the 10-parameter model (which reads back to its ρ to rounding, through the
+    parallel-axis theorem both ways)."""
+    central, center = about_center_of_mass(rho)
+    table = {"mass": float(central[0]), "inertia": dict(zip(INERTIA_KEYS, _plain(central[1:]), strict=True))}
+    if model_of(rho).first_moment_index is not None:
+        table["center_of_mass"] = _plain(center)
+    return table
 
 
 def _limit(values: np.ndarray) -> float | list[float]:

@@ -114,7 +114,7 @@ def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalu
     """The nearest ρ̂ (Frobenius norm on Î) with m̂ ≥ min_mass and eig(Î) ≥ min_inertia_eigenvalue."""
     law = native.Law()
     law.min_mass, law.min_inertia_eigenvalue = float(min_mass), float(min_inertia_eigenvalue)
-    projected = checks.params("estimate", estimate).copy()
+    projected = checks.params("estimate", estimate, 7).copy()  # the adaptive laws' 7 parameters
     native.lib().cs_project(ctypes.byref(law), projected.ctypes.data)
     return projected
 
@@ -158,13 +158,20 @@ class Controller:
         self.trajectory = trajectory
         self.gains = gains
         self.rate_hz = None if rate_hz is None else float(rate_hz)
-        self._law = native.law(self.name, gains, self._prepare())
+        self._law = native.law(self.name, gains, self._prepare(), robot.model.size)
         self._model = native.robot(robot)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
-        rho = checks.params("estimate", estimate).copy()
-        checks.in_range("estimate[0] (mass m̂)", rho[0], 0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+        rho = checks.params("estimate", estimate, robot.model.size).copy()
+        mass = robot.model.mass_index
+        checks.in_range(f"estimate[{mass}] (mass m̂)", rho[mass], 0.0, checks.MAX_MASS_KG, open_low=True,
+                        unit="kg")
+        if self.adaptive and robot.model.first_moment_index is not None:
+            raise ValueError(
+                f"the {self.name} law adapts the 7 parameters of a platform posed at its centre of "
+                f"mass; {robot.name!r} has its centre of mass at {robot.center_of_mass.tolist()} m "
+                "from its reference point (10 parameters): use inverse-dynamics")
         self.estimate = self.project(rho) if self.adaptive else checks.platform("estimate", rho, body=False)
 
     def _prepare(self) -> np.ndarray | None:
@@ -185,7 +192,8 @@ class Controller:
 
     def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
         """A copy for C to read (and cs_update to overwrite): the own estimate or the one given."""
-        return checks.params("estimate", self.estimate if estimate is None else estimate).copy()
+        return checks.params("estimate", self.estimate if estimate is None else estimate,
+                             self.robot.model.size).copy()
 
     def _status(self, status: int, t: float, state: np.ndarray, rho: np.ndarray,
                 qdd: np.ndarray | None = None) -> None:
@@ -219,7 +227,8 @@ class Controller:
         """ρ̂̇ at this state and measured acceleration; zero for a controller that does not adapt."""
         state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
         acceleration = _acceleration(qdd)
-        rho, rate = self._estimate(estimate), np.zeros(7)
+        rho = self._estimate(estimate)
+        rate = np.zeros_like(rho)
         self._status(native.lib().cs_estimate_rate(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
                                                    rho.ctypes.data, rate.ctypes.data), t, state, rho,
                      acceleration)
@@ -246,7 +255,7 @@ class Controller:
 
     def project(self, estimate: ArrayLike) -> np.ndarray:
         """The nearest admissible ρ̂ (see :func:`project_estimate`)."""
-        projected = checks.params("estimate", estimate).copy()
+        projected = checks.params("estimate", estimate, 7).copy()  # the adaptive laws' 7 parameters
         native.lib().cs_project(ctypes.byref(self._law), projected.ctypes.data)
         return projected
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim.robot import PARAM_NAMES
+from cablesim.parameters import model_of
 from cablesim.simulator import SimulationResult
 
 AXES = ("x", "y", "z")
@@ -106,15 +106,100 @@ def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, tit
     """ρ̂ over time against the true ρ (dashed)."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    axes[0].plot(result.times, result.estimate[:, 0], label="m̂")
-    axes[0].axhline(true_params[0], color="k", ls="--", label="true m")
+    model = model_of(true_params)
+    mass = model.mass_index
+    axes[0].plot(result.times, result.estimate[:, mass], label="m̂")
+    axes[0].axhline(true_params[mass], color="k", ls="--", label="true m")
     axes[0].set(xlabel="time (s)", ylabel="mass (kg)", title="mass estimate")
-    for k in range(1, 7):
-        (line,) = axes[1].plot(result.times, result.estimate[:, k], label=PARAM_NAMES[k])
+    others = [k for k in range(model.size) if k != mass]
+    for k in others:
+        (line,) = axes[1].plot(result.times, result.estimate[:, k], label=model.names[k])
         axes[1].axhline(true_params[k], color=line.get_color(), ls="--", lw=0.8)
-    axes[1].set(xlabel="time (s)", ylabel="inertia (kg·m²)", title="inertia estimates (dashed: true)")
+    units = " and ".join(dict.fromkeys(model.units[k] for k in others))
+    what = "first moment and inertia" if model.first_moment_index is not None else "inertia"
+    axes[1].set(xlabel="time (s)", ylabel=f"{what} ({units})", title=f"{what} estimates (dashed: true)")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle(title)
+    return _save(fig, path)
+
+
+WRENCH_LABELS = ("f_x (N)", "f_y (N)", "f_z (N)", "τ_θ1 (N·m)", "τ_θ2 (N·m)", "τ_θ3 (N·m)")
+
+
+def measured_and_predicted_wrench(times: np.ndarray, measured: np.ndarray, predicted: np.ndarray,
+                                  path: Path, title: str) -> Path:
+    """Each generalised wrench component measured (K u) against the identified model's
+    prediction (Y ρ), with the residual below on the same scale."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(6, 1, figsize=(10, 11), sharex=True)
+    for k, ax in enumerate(axes):
+        ax.plot(times, measured[:, k], color="k", lw=1.6, label="measured K u")
+        ax.plot(times, predicted[:, k], color="tab:orange", lw=1.0, ls="--", label="predicted Y ρ")
+        residual = predicted[:, k] - measured[:, k]
+        ax.plot(times, residual + measured[:, k].min() - np.ptp(residual) - 0.05 * np.ptp(measured[:, k]),
+                color="tab:red", lw=0.8, label="residual (offset below)")
+        rms = float(np.sqrt(np.mean(residual**2)))
+        ax.set_ylabel(WRENCH_LABELS[k], fontsize=8)
+        ax.set_title(f"rms residual {rms:.3g} of rms {float(np.sqrt(np.mean(measured[:, k] ** 2))):.3g}",
+                     fontsize=8, loc="right")
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=8)
+    axes[0].legend(fontsize=8, ncol=3, loc="upper left")
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def identified_parameters(names: Sequence[str], params: np.ndarray, std: np.ndarray,
+                          nominal: np.ndarray, scales: np.ndarray, path: Path, title: str) -> Path:
+    """How far each identified parameter is from the robot file's, with its ±2σ bar, in
+    percent of the parameter's physical scale; parameters the data could not identify are
+    marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    x = np.arange(len(names))
+    known = np.isfinite(params)
+    ax.axhline(0.0, color="k", lw=1.5, label="robot file")
+    ax.errorbar(x[known], 100 * (params - nominal)[known] / scales[known],
+                yerr=200 * std[known] / scales[known], fmt="o", color="tab:blue", capsize=4,
+                label="identified ± 2σ")
+    for k in np.flatnonzero(~known):
+        ax.annotate("not identifiable", (x[k], 0.0), textcoords="offset points", xytext=(0, 8),
+                    ha="center", fontsize=8, color="tab:red", rotation=90)
+    ax.set_xticks(x, names)
+    ax.set(ylabel="identified − robot file (% of scale)",
+           title=f"{title}\nscales: the mass, mass × platform radius, largest principal moment")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def excitation(times: np.ndarray, q: np.ndarray, tensions: np.ndarray, margin: np.ndarray,
+               limits: tuple[np.ndarray, np.ndarray], path: Path, title: str) -> Path:
+    """A designed excitation: positions, angles, the tensions it takes and its dynamic
+    capacity margin over time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    for k, name in enumerate(AXES):
+        axes[0].plot(times, q[:, k], label=name)
+    axes[0].set(ylabel="position (m)")
+    for k, name in enumerate(ANGLES):
+        axes[1].plot(times, np.degrees(q[:, 3 + k]), label=name)
+    axes[1].set(ylabel="angle (°)")
+    for i in range(tensions.shape[1]):
+        axes[2].plot(times, tensions[:, i], lw=0.9, label=f"u{i + 1}")
+    lower, upper = limits
+    axes[2].axhline(float(lower.min()), color="r", ls="--", lw=1, label="limits")
+    if np.isfinite(upper.max()) and upper.max() < 2 * tensions.max():
+        axes[2].axhline(float(upper.max()), color="r", ls="--", lw=1)
+    axes[2].set(ylabel="tension (N)")
+    axes[3].plot(times, margin, color="k", label="dynamic capacity margin")
+    axes[3].axhline(0.0, color="r", ls="--", lw=1)
+    axes[3].set(ylabel="capacity margin (N)", xlabel="time (s)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, ncol=6, loc="upper right")
+    fig.suptitle(title, fontsize=10)
     return _save(fig, path)

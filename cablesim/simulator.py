@@ -83,7 +83,7 @@ class SimulationResult(RunSummary):
     applied: np.ndarray  # (K+1, n) the tensions the winches pulled with at t_k
     clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a command at either limit in some RK stage
     feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
-    estimate: np.ndarray  # (K+1, 7) ρ̂ at t_k
+    estimate: np.ndarray  # (K+1, k) ρ̂ at t_k, k the size of the controller's ρ (7 or 10)
 
     @property
     def position_error(self) -> np.ndarray:
@@ -208,7 +208,7 @@ def simulate(
         )
     n = robot.n_cables
     if record == "full":
-        per_step = 8 * (6 * 5 + 7 + 2 * n) + 2
+        per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
     setup, keep = _setup(plant, controller, q0, qd0, steps, dt, int(seed))
@@ -219,7 +219,7 @@ def simulate(
 
     library = native.lib()
     times = np.arange(steps + 1) * dt
-    arrays = _allocate(steps, n) if record == "full" else {}
+    arrays = _allocate(steps, n, controller.robot.model.size) if record == "full" else {}
     c_record = native.Record(**{name: native.pointer(arrays.get(name)) for name in native.RECORDED})
     summary = native.Summary()
     desired_record: dict[str, Any] = {} if record == "summary" else {
@@ -247,24 +247,25 @@ def simulate(
         del keep
     common: dict[str, Any] = {
         "robot": robot.name, "controller": controller.name, "duration_s": float(times[-1]), "dt": dt,
-        "seed": int(seed), "stats": _statistics(summary), "wall_time_s": time.perf_counter() - start}
+        "seed": int(seed), "stats": _statistics(summary, controller.robot.model.size),
+        "wall_time_s": time.perf_counter() - start}
     if record == "summary":
         return RunSummary(**common)
     recorded: dict[str, Any] = {k: v.astype(bool) if v.dtype == np.uint8 else v for k, v in arrays.items()}
     return SimulationResult(**common, times=times, **desired_record, **recorded)
 
 
-def _allocate(steps: int, n: int) -> dict[str, np.ndarray]:
+def _allocate(steps: int, n: int, n_params: int) -> dict[str, np.ndarray]:
     """The recorded arrays of a run, filled in place by the C loop."""
     return {
         "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)), "q_measured": np.zeros((steps + 1, 6)),
         "tensions": np.zeros((steps + 1, n)), "applied": np.zeros((steps + 1, n)),
-        "estimate": np.zeros((steps + 1, 7)),
+        "estimate": np.zeros((steps + 1, n_params)),
         "clamped": np.zeros(steps + 1, dtype=np.uint8), "feasible": np.zeros(steps + 1, dtype=np.uint8),
     }
 
 
-def _statistics(s: native.Summary) -> dict:
+def _statistics(s: native.Summary, n_params: int) -> dict:
     samples = max(1, s.samples)
     return {
         "rms_position_error_m": math.sqrt(s.sum_position_sq / samples),
@@ -276,7 +277,7 @@ def _statistics(s: native.Summary) -> dict:
         "max_tension_N": s.max_tension,
         "clamped_steps": int(s.clamped_steps),
         "infeasible_steps": int(s.infeasible_steps),
-        "final_params": list(s.final_estimate),
+        "final_params": list(s.final_estimate)[:n_params],
     }
 
 
@@ -289,7 +290,8 @@ def _setup(plant: Plant, controller: Controller, q0: np.ndarray, qd0: np.ndarray
     keep: list = [true]
     s = native.Setup()
     s.plant.robot = true.struct
-    s.plant.params = true.hold(np.ascontiguousarray(robot.params, dtype=float))
+    s.plant.n_params = plant.parameter_count  # 10 with a centre of mass off the reference point
+    s.plant.params = true.hold(np.ascontiguousarray(plant.initial_params(), dtype=float))
     lower, upper = actuators.limits(robot)
     s.plant.saturation_min, s.plant.saturation_max = true.hold(lower), true.hold(upper)
     if actuators.time_constant_s and actuators.time_constant_s < dt:
@@ -327,7 +329,7 @@ def _setup(plant: Plant, controller: Controller, q0: np.ndarray, qd0: np.ndarray
         e.end_step = e.detected_step = native.NEVER
         if isinstance(event, Payload):
             e.kind = native.PAYLOAD
-            e.params[:] = event.delta()
+            e.params[:plant.parameter_count] = event.delta(plant.parameter_count)
         elif isinstance(event, ExternalWrench):
             e.kind = native.WRENCH
             e.wrench[:] = event.wrench

@@ -17,6 +17,8 @@ __all__ = [
     "mass_matrix_batch",
     "coriolis_vector",
     "coriolis_vector_batch",
+    "gravity_vector",
+    "gravity_vector_batch",
 ]
 
 
@@ -28,8 +30,8 @@ def structure_matrix(
     """Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -95,8 +97,8 @@ def structure_matrix_batch(
     """Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
 
     Returns:
@@ -167,8 +169,8 @@ def pulley_structure_matrix(
     """Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -250,8 +252,8 @@ def pulley_structure_matrix_batch(
     """Structure matrix K of cables over swivel pulleys: column i is the Newton-Euler (body-frame moment) wrench of a unit tension pulling along the segment from the platform anchor to the leave point.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
-        platform_anchors: (n, 3) a_i, body frame, relative to C (m)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        platform_anchors: (n, 3) a_i, body frame, relative to the platform's reference point (m)
         base_anchors: (n, 3) b_i, world frame (m)
         pulleys: (n, 4) [swivel axis s_i (unit, towards the winch), radius r_i > 0 (m)] of each pulley
 
@@ -335,7 +337,7 @@ def mass_matrix(
     """Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
     Returns:
@@ -383,7 +385,7 @@ def mass_matrix_batch(
     """Mass matrix M(q, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
     Returns:
@@ -440,7 +442,7 @@ def coriolis_vector(
     """Coriolis and centrifugal vector c(q, q̇, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (6,) velocity q̇ (m/s, rad/s)
         params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -492,7 +494,7 @@ def coriolis_vector_batch(
     """Coriolis and centrifugal vector c(q, q̇, ρ) of the Newton-Euler (not symmetric) form.
 
     Args:
-        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the centre of mass (m, rad)
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
         qd: (N, 6) velocity q̇ (m/s, rad/s)
         params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
 
@@ -538,4 +540,52 @@ def coriolis_vector_batch(
     out[:, 3] = _out0
     out[:, 4] = _out1
     out[:, 5] = _out2
+    return out
+
+
+def gravity_vector(
+    q: numpy.ndarray,
+    params: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        params: (7,) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (6,) array.
+
+    Total ops: 1
+    """
+    out = numpy.zeros((6,))
+    m = float(params[0])
+    out[2] = gravity*m
+    return out
+
+
+def gravity_vector_batch(
+    q: numpy.ndarray,
+    params: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        params: (7,) or (N, 7) ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] (kg, kg·m²), body frame
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (N, 6) array.
+
+    Total ops: 1
+    """
+    N = q.shape[0]
+    m = params[..., 0]
+    _out0 = gravity*m
+    out = numpy.zeros((N, 6))
+    out[:, 2] = _out0
     return out

@@ -23,7 +23,8 @@ from cablesim.failures import (
     STRUCTURE_SINGULAR,
     TOO_FAR,
 )
-from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.parameters import inertia_matrix
+from cablesim.robot import CableRobot
 from cablesim.tensions import distribute_tensions
 
 
@@ -65,7 +66,7 @@ class NumpyLaw:
             lam = g.slotine_lambda
             y = robot.slotine_li_regressor(q, qd, qd_d - lam * error, qdd_d - lam * error_rate)
             return -(g.gamma_inv * (y.T @ (error_rate + lam * error)))
-        return np.zeros(7)
+        return np.zeros_like(estimate)
 
     def project(self, estimate):
         projected = estimate.copy()
@@ -126,14 +127,14 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
             raise Stop(NOT_FINITE) from None
         if not np.all(np.isfinite(qdd)):
             raise Stop(NOT_FINITE)
-        rate = np.zeros(7)
+        rate = np.zeros_like(est)
         if adaptive and not control_period:
             try:
                 rate = law.rate(q, qd, qdd, desired(t), est)
             except np.linalg.LinAlgError:
                 raise Stop(ESTIMATE_SINGULAR) from None
             except OverflowError:  # an infinite rate: the next check of the estimate stops the run
-                rate = np.full(7, math.inf)
+                rate = np.full_like(est, math.inf)
         return qdd, rate, tensions, feasible, bool(np.any(applied != tensions))
 
     with np.errstate(over="ignore", invalid="ignore"):

@@ -145,10 +145,8 @@ def test_a_bad_field_is_named(replace, expected):
      "model_error.base_anchor_errors: expected a list of one [dx, dy, dz] per cable (6 rows)"),
     ("[model_error]\nplatform_anchor_errors = [[0, 0]" + ", [0, 0, 0]" * 5 + "]\n",
      "model_error.platform_anchor_errors[0]: expected a list of 3 numbers"),
-    ('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\ncenter_of_mass = [0.1, 0, 0]\n',
-     "events[0].center_of_mass: [0.1, 0.0, 0.0] m: a payload off the platform's centre of mass moves it"),
     ('[[events]]\nkind = "payload-release"\ntime = 1.0\nmass = 20.0\n',
-     "events[0]: releasing this payload at t = 1 s leaves the platform with"),
+     "events[0]: releasing the payload at t = 1 s leaves the platform with"),
     ('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\ncable = 2\n',
      "events[0].cable: unknown key in [events[0]] of kind 'payload-attach': it belongs to 'cable-break'"),
     ('[[events]]\nkind = "explosion"\ntime = 1.0\n',
@@ -170,6 +168,16 @@ def test_a_bad_section_is_named(extra, expected):
     text = with_loop(extra, control="")
     found = problems(text)
     assert any(p.startswith(expected) for p in found), found
+
+
+def test_a_payload_off_the_centre_of_mass_makes_the_plant_ten_parameters():
+    cfg = config.loads(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\n'
+                                 "center_of_mass = [0.1, 0, 0]\n", control=""))
+    assert cfg.loop.events[0].center_of_mass == (0.1, 0.0, 0.0) and cfg.plant.parameter_count == 10
+    assert config.loads(config.dump(cfg)) == cfg
+    found = problems(with_loop('[[events]]\nkind = "payload-release"\ntime = 1.0\nmass = 20.0\n'
+                               "center_of_mass = [0.1, 0, 0]\n", control=""))
+    assert found[0].startswith("events[0]: releasing the payload at t = 1 s leaves the platform")
 
 
 def test_a_bad_control_rate_is_named_and_every_problem_comes_at_once():

@@ -115,9 +115,23 @@ def test_a_released_payload_is_taken_from_the_platform(cfg):
     assert result.q[-1, 2] - result.q_desired[-1, 2] == pytest.approx(5.0 * G / (20.0 * 100.0), rel=1e-6)
 
 
-def test_an_off_centre_payload_needs_the_ten_parameter_model():
-    with pytest.raises(ValueError, match="center_of_mass.*10-parameter model"):
-        Payload(time=1.0, mass=2.0, center_of_mass=(0.1, 0.0, 0.0))
+def test_an_off_centre_payload_tilts_inverse_dynamics_by_the_static_formula(cfg):
+    """5 kg at c = (0.1, 0, 0) m from the platform's centre of mass: the plant runs the
+    10-parameter model, and the controller (m̂ = 15 kg, Î_yy = 0.75 kg·m²) settles where
+    its wrench holds the payload's weight: z̃ = −Δm g / (m̂ K_P) and, as the generalised
+    gravity of θ2 is −Δm g c_x cos θ2, θ̃2 = Δm g c_x cos θ̃2 / (Î_yy K_P)."""
+    payload = Payload(time=1.0, mass=5.0, inertia=(0.01, 0.02, 0.02, 0, 0, 0), center_of_mass=(0.1, 0, 0))
+    plant = Plant(cfg.robot, events=(payload,))
+    assert plant.parameter_count == 10
+    result = simulate(plant, law(cfg, "inverse-dynamics", hold(cfg, 8.0)))
+    error = result.q[-1] - result.q_desired[-1]
+    tilt = 0.0
+    for _ in range(50):  # the fixed point
+        tilt = 5.0 * G * 0.1 * math.cos(tilt) / (0.75 * 100.0)
+    assert error[2] == pytest.approx(-5.0 * G / (15.0 * 100.0), rel=1e-6)
+    assert error[4] == pytest.approx(tilt, rel=1e-6)
+    assert np.abs(error[[0, 1, 3, 5]]).max() < 1e-9
+    np.testing.assert_allclose(Payload(1.0, 5.0).delta(10), [5.0] + [0.0] * 9)  # at O: mass only
 
 
 def test_releasing_more_than_the_platform_carries_is_refused(cfg):

@@ -11,6 +11,7 @@ import pytest
 from cablesim import config
 from cablesim.controllers import AdaptiveController, make_controller
 from cablesim.failures import SimulationDiverged
+from cablesim.parameters import about_reference_point
 from cablesim.robot import CableRobot
 from cablesim.simulator import RunSummary, SimulationResult, simulate
 from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
@@ -72,6 +73,28 @@ def test_the_c_loop_agrees_with_the_oracle_where_the_qp_bounds_are_active(cfg, n
     result = assert_matches_oracle(cfg, robot, name, 0.2)
     at_bound = np.isclose(result.tensions, LOWER) | np.isclose(result.tensions, UPPER)
     assert at_bound.any(axis=1).mean() > 0.5 and result.feasible.all()  # the active set did work
+
+
+@pytest.mark.parametrize("robot", ["default", "suspended8"])
+def test_a_ten_parameter_platform_agrees_with_the_oracle(cfg, robot):
+    """A platform posed at a reference point 5 cm off its centre of mass (the 10-parameter
+    model, which inverse dynamics takes whole), continuous and sampled."""
+    base = config.load(robot).robot
+    ten = CableRobot(base.platform_anchors, base.base_anchors,
+                     about_reference_point(base.params, [0.02, -0.01, 0.05]), tension_min=base.tension_min,
+                     tension_max=base.tension_max, tension_method=base.tension_method)
+    assert ten.model.size == 10
+    for period in (0, 2):
+        dt = 1e-3
+        law = make_controller("inverse-dynamics", ten, cfg.trajectory, ten.params * 0.9, cfg.gains,
+                              rate_hz=None if not period else 1 / (period * dt))
+        result = simulate(ten, law, duration=0.2)
+        expected = oracle.run(oracle.NumpyLaw("inverse-dynamics", ten, cfg.gains), ten, cfg.trajectory,
+                              result.q[0], result.qd[0], result.estimate[0], 200, dt, period)
+        np.testing.assert_allclose(result.q, expected["q"], atol=1e-12)
+        np.testing.assert_allclose(result.tensions, expected["tensions"], rtol=1e-9, atol=1e-9)
+        assert result.estimate.shape == (201, 10)
+        assert result.summary()["final_params"] == law.estimate.tolist()
 
 
 @pytest.mark.parametrize("robot, name", [("default", "adaptive"), ("suspended8", "slotine-li"),

@@ -18,6 +18,8 @@ from cablesim.cli import (
     calibrate,
     check,
     common,
+    excite,
+    identify,
     import_caspr,
     reproduce,
     robots,
@@ -26,7 +28,8 @@ from cablesim.cli import (
     workspace,
 )
 
-COMMANDS = (reproduce, simulate, workspace, show, calibrate, check, robots, import_caspr)
+COMMANDS = (reproduce, simulate, workspace, show, excite, identify, calibrate, check, robots,
+            import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -44,6 +47,10 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
         "  cablesim show --robot suspended8 --pose 0.2,0,1.5,0,0,10 --out view\n"
+        "  cablesim excite --duration 20 --out exc\n"
+        "  cablesim simulate --controller inverse-dynamics --trajectory exc/excitation.csv \\\n"
+        "                    --record run.csv --tension-noise 0.5 --out run3\n"
+        "  cablesim identify --data run3/run.csv --out ident\n"
         "  cablesim calibrate --robot suspended8 --data run1/run.csv --out cal1\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"

@@ -4,7 +4,9 @@
  * together with generated/c into one library); examples/c compiles the same sources.
  *
  * Conventions are those of cablesim (docs/model.md): q = [x, y, z, θ1, θ2, θ3],
- * ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz], K(q) u = M q̈ + c + g, row-major arrays, cable
+ * ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the centre of mass (7 parameters) or
+ * ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, …, Iyz] about a reference point O (10, the *_rho10
+ * kernels), K(q) u = M q̈ + c + g, row-major arrays, cable
  * arrays (n, 3). A desired motion is 18 numbers [q_d, q̇_d, q̈_d]. Every struct holds only
  * 8-byte fields (doubles, int64_t, pointers), so its layout has no padding and the
  * Python mirror (cablesim/loop/engine.py) checks its size against cs_struct_size().
@@ -21,6 +23,7 @@ extern "C" {
 #endif
 
 #define CS_MAX_CABLES 64
+#define CS_MAX_PARAMS 10 /* ρ has 7 or 10 entries */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
@@ -51,9 +54,10 @@ typedef struct {
 /* A control law and its gains (diagonals). */
 typedef struct {
     int64_t kind;                    /* CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI */
+    int64_t n_params;                /* of ρ̂: 7, or 10 for inverse dynamics only */
     double kp[6], kd[6];             /* v = q̈_d − K_D q̃̇ − K_P q̃ */
     double bt_p[6 * 12];             /* Bᵀ P_L of the paper's law, B = [0; I] */
-    double gamma_inv[7];             /* adaptation rates Γ⁻¹ */
+    double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹ (the first 7 adapt) */
     double lambda[6], slotine_kd[6]; /* Slotine-Li: s = q̃̇ + Λ q̃, K u = Y ρ̂ − K_D s */
     double min_mass, min_inertia_eigenvalue;  /* the projection's admissible set */
 } cs_law;
@@ -61,7 +65,8 @@ typedef struct {
 /* The true robot with its actuators. */
 typedef struct {
     cs_robot robot;                  /* geometry and gravity (its method is unused) */
-    const double *params;            /* (7,) the platform at t = 0 */
+    int64_t n_params;                /* 7 or 10 */
+    const double *params;            /* (n_params,) the platform at t = 0 */
     const double *saturation_min;    /* (n,) the winches' tension range */
     const double *saturation_max;    /* (n,) */
     double time_constant;            /* s, first-order lag of each winch; 0: none */
@@ -88,7 +93,7 @@ typedef struct {
     int64_t end_step;                /* wrench: the step at whose start it stops */
     int64_t cable;                   /* cable break: which cable (from 0) */
     int64_t detected_step;           /* cable break: from this step on the controller knows */
-    double params[7];                /* payload: Δρ added to the platform (negative: released) */
+    double params[CS_MAX_PARAMS];    /* payload: Δρ (the plant's model) added to the platform */
     double wrench[6];                /* wrench: world-frame force at C (N), world-frame moment (N·m) */
     double frequency;                /* wrench: rad/s; 0 for a step */
     double phase;                    /* wrench: rad; w(t) = wrench · sin(frequency (t − time) + phase) */
@@ -108,7 +113,7 @@ typedef struct {
     double dt;                       /* s */
     uint64_t seed;                   /* of the sensor noise */
     const double *q0, *qd0;          /* (6,) the initial state */
-    const double *estimate0;         /* (7,) ρ̂ at t = 0, admissible */
+    const double *estimate0;         /* (law.n_params,) ρ̂ at t = 0, admissible */
 } cs_setup;
 
 /* Where cs_run_steps writes sample k (t_k = k dt) of a run; a NULL array is not recorded. */
@@ -117,7 +122,7 @@ typedef struct {
     double *q_measured;              /* (K+1, 6) the pose the controller used at t_k */
     double *tensions;                /* (K+1, n) commanded */
     double *applied;                 /* (K+1, n) what the winches pulled with */
-    double *estimate;                /* (K+1, 7) ρ̂ */
+    double *estimate;                /* (K+1, law.n_params) ρ̂ */
     uint8_t *clamped;                /* (K+1,) the step from t_k saturated a command */
     uint8_t *feasible;               /* (K+1,) the command at t_k met its wrench within the limits */
 } cs_record;
@@ -129,7 +134,7 @@ typedef struct {
     double sum_orientation_sq, final_orientation;           /* |Θ − Θ_d|, rad */
     double min_tension, max_tension;                        /* commanded, N */
     int64_t clamped_steps, infeasible_steps;
-    double final_estimate[7];
+    double final_estimate[CS_MAX_PARAMS];
 } cs_summary;
 
 typedef struct cs_run cs_run;
@@ -138,23 +143,24 @@ typedef struct cs_run cs_run;
 size_t cs_struct_size(const char *name);
 
 /* ------------------------------------------------------------------ control laws */
-/* The generalised wrench the law asks for at the measured state. Returns CS_OK or
+/* The generalised wrench the law asks for at the measured state, with ρ̂ of law->n_params
+ * entries (10: inverse dynamics with the 10-parameter regressor). Returns CS_OK or
  * CS_NOT_FINITE. */
 int cs_wrench(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-              const double desired[18], const double estimate[7], double wrench[6]);
+              const double desired[18], const double *estimate, double wrench[6]);
 
 /* The law's tensions: wrench, then distribution by model->method over the cables not
  * known to be broken (known_broken may be NULL). Returns CS_OK, CS_NOT_FINITE or
  * CS_STRUCTURE_SINGULAR; *feasible says whether they meet the wrench within the limits. */
 int cs_command(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-               const double desired[18], const double estimate[7], const uint8_t *known_broken,
+               const double desired[18], const double *estimate, const uint8_t *known_broken,
                double *tensions, double wrench[6], int64_t *feasible);
 
-/* ρ̂̇ at the measured state and acceleration (zero for inverse dynamics). Returns CS_OK or
- * CS_ESTIMATE_SINGULAR. */
+/* ρ̂̇ (law->n_params entries) at the measured state and acceleration (zero for inverse
+ * dynamics). Returns CS_OK or CS_ESTIMATE_SINGULAR. */
 int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-                     const double qdd[6], const double desired[18], const double estimate[7],
-                     double rate[7]);
+                     const double qdd[6], const double desired[18], const double *estimate,
+                     double *rate);
 
 /* The nearest admissible ρ̂ (Frobenius norm on Î): m̂ ≥ min_mass, eig(Î) ≥ min_inertia_eigenvalue. */
 void cs_project(const cs_law *law, double estimate[7]);
@@ -162,7 +168,7 @@ void cs_project(const cs_law *law, double estimate[7]);
 /* The sampled update ρ̂ ← Π(ρ̂ + dt ρ̂̇): what a controller running every dt does, in the
  * simulator and in a user's loop. Returns as cs_estimate_rate. */
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-              const double qdd[6], const double desired[18], double estimate[7], double dt);
+              const double qdd[6], const double desired[18], double *estimate, double dt);
 
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper] (cablesim/tensions.py): method
@@ -177,9 +183,9 @@ int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6],
                   int64_t *feasible, int64_t *iterations);
 
 /* ------------------------------------------------------------------------- plant */
-/* q̈ of the plant with platform ρ = params under the given tensions and an external
+/* q̈ of the plant with platform ρ = params (plant->n_params) under the given tensions and an external
  * generalised force (may be NULL). Returns CS_OK or CS_NOT_FINITE. */
-int cs_plant_acceleration(const cs_plant *plant, const double params[7], const double q[6],
+int cs_plant_acceleration(const cs_plant *plant, const double *params, const double q[6],
                           const double qd[6], const double *applied, const double *external,
                           double qdd[6]);
 

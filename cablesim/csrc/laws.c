@@ -7,7 +7,9 @@
  *                      ρ̂̇ = −Γ⁻¹ Yᵀ s (the skew-consistent Coriolis matrix);
  *
  * and the projection of ρ̂ onto m̂ ≥ m_min, eig(Î) ≥ λ_min, which keeps M̂ invertible.
- * The tensions come from the distribution of tensions.c over the model's cables.
+ * The tensions come from the distribution of tensions.c over the model's cables. Inverse
+ * dynamics also takes the 10-parameter ρ̂ of a platform posed at a reference point off its
+ * centre of mass (the rho10 regressor); the adaptive laws adapt the 7 parameters only.
  */
 #include <math.h>
 #include <string.h>
@@ -41,23 +43,26 @@ static void law_terms(const cs_law *law, const cs_robot *model, const double q[6
 }
 
 static int terms_wrench(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-                        const double desired[18], const double estimate[7], const terms *t, double wrench[6])
+                        const double desired[18], const double *estimate, const terms *t, double wrench[6])
 {
     if (law->kind == CS_SLOTINE_LI) {
         cs_matvec(t->y_ref, estimate, 6, 7, wrench);
         for (int i = 0; i < 6; ++i) wrench[i] -= law->slotine_kd[i] * t->sliding[i];
     } else {
-        double v[6], y[42];
+        double v[6], y[6 * CS_MAX_PARAMS];
         for (int i = 0; i < 6; ++i)
             v[i] = desired[12 + i] - law->kd[i] * t->error[6 + i] - law->kp[i] * t->error[i];
-        cablesim_dynamics_regressor(q, qd, v, model->gravity, y);
-        cs_matvec(y, estimate, 6, 7, wrench);
+        if (law->n_params == 10)
+            cablesim_dynamics_rho10_regressor(q, qd, v, model->gravity, y);
+        else
+            cablesim_dynamics_regressor(q, qd, v, model->gravity, y);
+        cs_matvec(y, estimate, 6, (int)law->n_params, wrench);
     }
     return cs_all_finite(wrench, 6) ? CS_OK : CS_NOT_FINITE;
 }
 
 static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-                      const double qdd[6], const double estimate[7], const terms *t, double rate[7])
+                      const double qdd[6], const double *estimate, const terms *t, double *rate)
 {
     double weighted[7];
     if (law->kind == CS_ADAPTIVE) {
@@ -70,7 +75,7 @@ static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6
     } else if (law->kind == CS_SLOTINE_LI) {
         cs_matvec_t(t->y_ref, t->sliding, 6, 7, weighted);
     } else {
-        memset(rate, 0, 7 * sizeof *rate);
+        memset(rate, 0, (size_t)law->n_params * sizeof *rate);
         return CS_OK;
     }
     for (int j = 0; j < 7; ++j) rate[j] = -(law->gamma_inv[j] * weighted[j]);
@@ -78,7 +83,7 @@ static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6
 }
 
 int cs_wrench(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-              const double desired[18], const double estimate[7], double wrench[6])
+              const double desired[18], const double *estimate, double wrench[6])
 {
     terms t;
     law_terms(law, model, q, qd, desired, &t);
@@ -86,7 +91,7 @@ int cs_wrench(const cs_law *law, const cs_robot *model, const double q[6], const
 }
 
 int cs_command(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-               const double desired[18], const double estimate[7], const uint8_t *known_broken,
+               const double desired[18], const double *estimate, const uint8_t *known_broken,
                double *tensions, double wrench[6], int64_t *feasible)
 {
     double structure[6 * CS_MAX_CABLES];
@@ -100,8 +105,8 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
 }
 
 int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-                     const double qdd[6], const double desired[18], const double estimate[7],
-                     double rate[7])
+                     const double qdd[6], const double desired[18], const double *estimate,
+                     double *rate)
 {
     terms t;
     law_terms(law, model, q, qd, desired, &t);
@@ -131,7 +136,7 @@ void cs_project(const cs_law *law, double est[7])
 }
 
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-              const double qdd[6], const double desired[18], double estimate[7], double dt)
+              const double qdd[6], const double desired[18], double *estimate, double dt)
 {
     if (law->kind == CS_INVERSE_DYNAMICS) return CS_OK;
     double rate[7];

@@ -33,9 +33,10 @@ struct cs_run {
     int continuous;     /* control at every RK stage */
     int lag;            /* winches with a first-order lag: their tensions are states */
     int dim, act0;      /* RK4 state: q, q̇, [ρ̂ if continuous], [tensions if lag] at act0 */
+    int n_estimate;     /* entries of ρ̂: the law's n_params */
     double x[CS_STATE_MAX];
-    double estimate[7]; /* ρ̂ of a sampled controller */
-    double params[7];   /* the plant's platform now */
+    double estimate[CS_MAX_PARAMS]; /* ρ̂ of a sampled controller */
+    double params[CS_MAX_PARAMS];   /* the plant's platform now */
     uint8_t broken[CS_MAX_CABLES], known[CS_MAX_CABLES];
     double command[CS_MAX_CABLES]; /* held by a sampled controller */
     int64_t command_feasible;
@@ -70,7 +71,8 @@ size_t cs_struct_size(const char *name)
 
 cs_run *cs_run_new(const cs_setup *s)
 {
-    if (s->plant.robot.n < 6 || s->plant.robot.n > CS_MAX_CABLES || s->model.n != s->plant.robot.n)
+    if (s->plant.robot.n < 6 || s->plant.robot.n > CS_MAX_CABLES || s->model.n != s->plant.robot.n
+        || (s->law.n_params != 7 && s->law.n_params != 10) || (s->plant.n_params != 7 && s->plant.n_params != 10))
         return NULL;
     cs_run *run = calloc(1, sizeof *run);
     if (!run) return NULL;
@@ -78,13 +80,14 @@ cs_run *cs_run_new(const cs_setup *s)
     run->s = *s;
     run->continuous = s->control_period_steps == 0;
     run->lag = s->plant.time_constant > 0.0;
-    run->act0 = run->continuous ? 19 : 12;
+    run->n_estimate = (int)s->law.n_params;
+    run->act0 = run->continuous ? 12 + run->n_estimate : 12;
     run->dim = run->act0 + (run->lag ? n : 0);
     memcpy(run->x, s->q0, 6 * sizeof(double));
     memcpy(run->x + 6, s->qd0, 6 * sizeof(double));
-    if (run->continuous) memcpy(run->x + 12, s->estimate0, 7 * sizeof(double));
-    memcpy(run->estimate, s->estimate0, sizeof run->estimate);
-    memcpy(run->params, s->plant.params, sizeof run->params);
+    if (run->continuous) memcpy(run->x + 12, s->estimate0, (size_t)run->n_estimate * sizeof(double));
+    memcpy(run->estimate, s->estimate0, (size_t)run->n_estimate * sizeof(double));
+    memcpy(run->params, s->plant.params, (size_t)s->plant.n_params * sizeof(double));
     cs_rng_seed(&run->rng, s->seed);
     run->fresh = -1;
     /* The controller starts knowing the initial state, at rest in acceleration. */
@@ -269,7 +272,7 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
         if (event->kind == CS_EVENT_CABLE_BREAK && event->detected_step == k) run->known[event->cable] = 1;
         if (event->step != k) continue;
         if (event->kind == CS_EVENT_PAYLOAD)
-            for (int j = 0; j < 7; ++j) run->params[j] += event->params[j];
+            for (int j = 0; j < (int)s->plant.n_params; ++j) run->params[j] += event->params[j];
         if (event->kind == CS_EVENT_CABLE_BREAK) {
             run->broken[event->cable] = 1;
             if (run->lag) run->x[run->act0 + event->cable] = 0.0;
@@ -321,7 +324,8 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     if (rec->q_measured) memcpy(rec->q_measured + 6 * k, c->q_measured, 6 * sizeof(double));
     if (rec->tensions) memcpy(rec->tensions + n * k, c->tensions, (size_t)n * sizeof(double));
     if (rec->applied) memcpy(rec->applied + n * k, c->applied, (size_t)n * sizeof(double));
-    if (rec->estimate) memcpy(rec->estimate + 7 * k, estimate, 7 * sizeof(double));
+    const int p = run->n_estimate;
+    if (rec->estimate) memcpy(rec->estimate + p * k, estimate, (size_t)p * sizeof(double));
     if (rec->clamped) rec->clamped[k] = (uint8_t)c->clamped;
     if (rec->feasible) rec->feasible[k] = (uint8_t)(c->feasible != 0);
 
@@ -348,7 +352,7 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     }
     sum->clamped_steps += c->clamped;
     sum->infeasible_steps += !c->feasible;
-    memcpy(sum->final_estimate, estimate, sizeof sum->final_estimate);
+    memcpy(sum->final_estimate, estimate, (size_t)p * sizeof(double));
 }
 
 /* ------------------------------------------------------------------------ steps */
@@ -361,9 +365,9 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
     for (int64_t k = first; k < k_stop && !run->failed; ++k) {
         const double *rows = desired + 18 * 2 * (k - first);
         int status = begin_step(run, k, rows);
-        double x0[CS_STATE_MAX], estimate0[7];
+        double x0[CS_STATE_MAX], estimate0[CS_MAX_PARAMS];
         memcpy(x0, run->x, (size_t)run->dim * sizeof *x0);
-        memcpy(estimate0, run->continuous ? run->x + 12 : run->estimate, sizeof estimate0);
+        memcpy(estimate0, run->continuous ? run->x + 12 : run->estimate, (size_t)run->n_estimate * sizeof(double));
         stage_context c = {.run = run, .rows = rows, .t = (double)k * s->dt, .k = k};
         if (status == CS_OK) {
             if (k == s->steps) { /* the last sample: no step after it */

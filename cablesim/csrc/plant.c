@@ -7,7 +7,7 @@
 #include "cablesim.h"
 #include "internal.h"
 
-int cs_plant_acceleration(const cs_plant *plant, const double params[7], const double q[6],
+int cs_plant_acceleration(const cs_plant *plant, const double *params, const double q[6],
                           const double qd[6], const double *applied, const double *external,
                           double qdd[6])
 {
@@ -15,10 +15,16 @@ int cs_plant_acceleration(const cs_plant *plant, const double params[7], const d
     double structure[6 * CS_MAX_CABLES], c[6], g[6], mass[36];
     if (!cs_structure_matrix(robot, q, structure)) return CS_NOT_FINITE;
     cs_matvec(structure, applied, 6, (int)robot->n, qdd);
-    cablesim_dynamics_coriolis_vector(q, qd, params, c);
-    cablesim_dynamics_gravity_vector(q, params, robot->gravity, g);
+    if (plant->n_params == 10) {  /* the pose is that of a reference point off the centre of mass */
+        cablesim_dynamics_rho10_coriolis_vector(q, qd, params, c);
+        cablesim_dynamics_rho10_gravity_vector(q, params, robot->gravity, g);
+        cablesim_dynamics_rho10_mass_matrix(q, params, mass);
+    } else {
+        cablesim_dynamics_coriolis_vector(q, qd, params, c);
+        cablesim_dynamics_gravity_vector(q, params, robot->gravity, g);
+        cablesim_dynamics_mass_matrix(q, params, mass);
+    }
     for (int i = 0; i < 6; ++i) qdd[i] += (external ? external[i] : 0.0) - c[i] - g[i];
-    cablesim_dynamics_mass_matrix(q, params, mass);
     if (!cs_solve(6, mass, qdd, 1)) return CS_NOT_FINITE;
     return cs_all_finite(qdd, 6) ? CS_OK : CS_NOT_FINITE;
 }

@@ -18,7 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.robot import CableRobot, inertia_matrix
+from cablesim.parameters import about_center_of_mass, about_reference_point, inertia_matrix
+from cablesim.robot import CableRobot
 
 SENSOR_KINDS = ("ideal", "pose", "encoders")
 ESTIMATORS = ("observer", "plant")
@@ -170,8 +171,11 @@ class Actuators:
 @dataclass(frozen=True)
 class Payload:
     """A payload attached to the platform at ``time`` s (``released``: dropped from it):
-    ``mass`` kg and ``inertia`` [xx, yy, zz, xy, xz, yz] kg·m² about the platform's centre
-    of mass, added to (or taken from) the plant's ρ. The controller is not told."""
+    ``mass`` kg, ``inertia`` [xx, yy, zz, xy, xz, yz] kg·m² about its own centre of mass,
+    which sits at ``center_of_mass`` (body frame, m) from the platform's reference point
+    (its centre of mass for a 7-parameter platform). Its ρ is added to (or taken from) the
+    plant's; off the reference point that needs the 10-parameter model (parallel-axis
+    theorem), which the plant then runs. The controller is not told."""
 
     time: float
     mass: float
@@ -184,17 +188,19 @@ class Payload:
         _number("payload.mass", self.mass, open_low=True)
         object.__setattr__(self, "inertia", _vector("payload.inertia", self.inertia, 6))
         offset = _vector("payload.center_of_mass", self.center_of_mass, 3)
-        object.__setattr__(self, "center_of_mass", offset)
-        if any(offset):
-            raise ValueError(
-                f"payload.center_of_mass = {list(offset)} m: a payload whose centre of mass is off the "
-                "platform's moves the platform's centre of mass, which the 7-parameter model (ρ about "
-                "the centre of mass) cannot represent; it needs the 10-parameter model (first moments "
-                "of mass). Give [0, 0, 0] until cablesim has it")
+        object.__setattr__(self, "center_of_mass", tuple(v + 0.0 for v in offset))  # no −0.0
 
-    def delta(self) -> np.ndarray:
-        """Δρ the event adds to the plant's platform."""
-        change = np.array([self.mass, *self.inertia])
+    @property
+    def off_center(self) -> bool:
+        """Whether it sits off the reference point (it needs the 10-parameter model)."""
+        return any(self.center_of_mass)
+
+    def delta(self, size: int = 7) -> np.ndarray:
+        """Δρ the event adds to a platform of the 7- or 10-parameter model."""
+        own = np.array([self.mass, *self.inertia])  # about its centre of mass
+        if size == 7 and self.off_center:
+            raise ValueError("a payload off the reference point changes a 10-parameter platform only")
+        change = about_reference_point(own, self.center_of_mass) if size == 10 else own
         return -change if self.released else change
 
 
@@ -309,17 +315,42 @@ class Plant:
         n = self.robot.n_cables
         self.sensors.offsets(n)
         self.actuators.limits(self.robot)
-        params = self.robot.params.copy()
         for event in events:
             if isinstance(event, CableBreak) and event.cable >= n:
                 raise ValueError(f"cable-break.cable = {event.cable}, but the robot's cables are 0 … {n - 1}")
-            if isinstance(event, Payload):
-                params = params + event.delta()
-                if params[0] <= 0 or np.linalg.eigvalsh(inertia_matrix(params))[0] <= 0:
-                    raise ValueError(
-                        f"the payload released at t = {event.time:g} s leaves the platform with ρ = "
-                        f"{np.round(params, 6).tolist()}, no rigid body (mass and inertia must stay "
-                        "positive): release only what the platform carries")
+        problem = payload_problem(self.initial_params(), events)
+        if problem is not None:
+            raise ValueError(problem[1])
+
+    @property
+    def parameter_count(self) -> int:
+        """7, or 10 when the robot or a payload has its centre of mass off the reference point."""
+        ten = self.robot.model.size == 10 or any(isinstance(e, Payload) and e.off_center for e in self.events)
+        return 10 if ten else 7
+
+    def initial_params(self) -> np.ndarray:
+        """The plant's ρ at t = 0 in the model of :attr:`parameter_count`."""
+        params = self.robot.params
+        if self.parameter_count == params.size:
+            return params.copy()
+        return about_reference_point(params, np.zeros(3))
+
+
+def payload_problem(params: np.ndarray, events: tuple[Event, ...] | list[Event]) -> tuple[int, str] | None:
+    """The first payload (index in ``events``, taken in time order) that leaves the platform
+    ρ = ``params`` (7 or 10 entries) no rigid body as the payloads come and go, and why."""
+    rho = params.copy()
+    for i in sorted(range(len(events)), key=lambda k: events[k].time):
+        event = events[i]
+        if not isinstance(event, Payload):
+            continue
+        rho = rho + event.delta(rho.size)
+        at_center, _ = about_center_of_mass(rho) if rho.size == 10 else (rho, None)
+        if at_center[0] <= 0 or np.linalg.eigvalsh(inertia_matrix(at_center))[0] <= 0:
+            return i, (f"releasing the payload at t = {event.time:g} s leaves the platform with ρ = "
+                       f"{np.round(rho, 6).tolist()}, no rigid body (mass and inertia must stay positive): "
+                       "release only what the platform carries")
+    return None
 
 
 @dataclass(frozen=True)

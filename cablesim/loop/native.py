@@ -22,6 +22,7 @@ from cablesim.robot import CableRobot
 from cablesim.tensions import BOUND_RTOL
 
 MAX_CABLES = 64  # CS_MAX_CABLES
+MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # samples on their way from sensor to controller (loop.c)
 LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
 METHODS = {"exact": 0, "closed-form": 1, "qp": 2}
@@ -43,13 +44,14 @@ class Robot(ctypes.Structure):
 
 
 class Law(ctypes.Structure):
-    _fields_ = [("kind", c_int64), ("kp", _array(6)), ("kd", _array(6)), ("bt_p", _array(72)),
-                ("gamma_inv", _array(7)), ("lambda_", _array(6)), ("slotine_kd", _array(6)),
+    _fields_ = [("kind", c_int64), ("n_params", c_int64), ("kp", _array(6)), ("kd", _array(6)),
+                ("bt_p", _array(72)), ("gamma_inv", _array(MAX_PARAMS)), ("lambda_", _array(6)),
+                ("slotine_kd", _array(6)),
                 ("min_mass", c_double), ("min_inertia_eigenvalue", c_double)]
 
 
 class Plant(ctypes.Structure):
-    _fields_ = [("robot", Robot), ("params", c_void_p), ("saturation_min", c_void_p),
+    _fields_ = [("robot", Robot), ("n_params", c_int64), ("params", c_void_p), ("saturation_min", c_void_p),
                 ("saturation_max", c_void_p), ("time_constant", c_double), ("rate_limit", c_double)]
 
 
@@ -61,7 +63,7 @@ class Sensors(ctypes.Structure):
 
 class Event(ctypes.Structure):
     _fields_ = [("kind", c_int64), ("step", c_int64), ("end_step", c_int64), ("cable", c_int64),
-                ("detected_step", c_int64), ("params", _array(7)), ("wrench", _array(6)),
+                ("detected_step", c_int64), ("params", _array(MAX_PARAMS)), ("wrench", _array(6)),
                 ("frequency", c_double), ("phase", c_double), ("time", c_double)]
 
 
@@ -84,7 +86,7 @@ class Summary(ctypes.Structure):
                 ("final_position", c_double), ("sum_orientation_sq", c_double),
                 ("final_orientation", c_double), ("min_tension", c_double), ("max_tension", c_double),
                 ("clamped_steps", c_int64), ("infeasible_steps", c_int64),
-                ("final_estimate", _array(7))]
+                ("final_estimate", _array(MAX_PARAMS))]
 
 
 STRUCTS = {"cs_robot": Robot, "cs_law": Law, "cs_plant": Plant, "cs_sensors": Sensors, "cs_event": Event,
@@ -176,13 +178,15 @@ def robot(model: CableRobot) -> Bound:
     return bound
 
 
-def law(kind: str, gains: Any, bt_p: np.ndarray | None) -> Law:
-    """cs_law of a law by name, its ControlGains and (the paper's law) Bᵀ P_L."""
+def law(kind: str, gains: Any, bt_p: np.ndarray | None, n_params: int = 7) -> Law:
+    """cs_law of a law by name, its ControlGains, (the paper's law) Bᵀ P_L, and the size of
+    its estimate (10 only for inverse dynamics)."""
     s = Law()
-    s.kind = LAWS[kind]
+    s.kind, s.n_params = LAWS[kind], n_params
     s.kp[:], s.kd[:] = vector(gains.kp, 6), vector(gains.kd, 6)
     s.bt_p[:] = np.zeros(72) if bt_p is None else np.ascontiguousarray(bt_p, dtype=float).ravel()
-    s.gamma_inv[:] = vector(gains.gamma_inv, 7)
+    rates = vector(gains.gamma_inv)
+    s.gamma_inv[:rates.size] = rates
     s.lambda_[:], s.slotine_kd[:] = vector(gains.slotine_lambda, 6), vector(gains.slotine_kd, 6)
     s.min_mass, s.min_inertia_eigenvalue = float(gains.min_mass), float(gains.min_inertia_eigenvalue)
     return s

@@ -83,6 +83,7 @@ static void prepare(cs_law *law)
 {
     memset(law, 0, sizeof *law);
     law->kind = CS_ADAPTIVE;
+    law->n_params = 7;
     memcpy(law->kp, KP, sizeof law->kp);
     memcpy(law->kd, KD, sizeof law->kd);
     memcpy(law->gamma_inv, GAMMA_INV, sizeof law->gamma_inv);
@@ -141,7 +142,7 @@ int main(int argc, char **argv)
                                           TENSION_MAX};
     const cs_robot robot = {N_CABLES, PLATFORM_ANCHORS, BASE_ANCHORS, NULL, tension_min, tension_max, GRAVITY,
                             CS_EXACT, 0.0};
-    const cs_plant plant = {robot, TRUE_PARAMS, tension_min, tension_max, 0.0, INFINITY};
+    const cs_plant plant = {robot, 7, TRUE_PARAMS, tension_min, tension_max, 0.0, INFINITY};
     const long steps = lround(duration / DT);
     double q[6], qd[6], desired_now[18], est[7];
     desired(0.0, q, qd, desired_now + 12); /* start on the trajectory */

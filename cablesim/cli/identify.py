@@ -1,0 +1,138 @@
+"""`cablesim identify`: the platform's dynamic parameters from a recorded run (a data file)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+from cablesim import config, datafile, defaults, plots
+from cablesim.cli import common
+from cablesim.identification.dynamics import (
+    DEFAULT_CUTOFF_HZ,
+    METHODS,
+    IdentificationResult,
+    identify,
+    nominal_params,
+    parameter_scales,
+)
+from cablesim.output import check_target
+from cablesim.parameters import MODELS
+from cablesim.robot import CableRobot
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "identify", help="the platform's mass, centre of mass and inertia from a recorded run",
+        description="Identify the platform's dynamic parameters from a data file of poses (or "
+        "cable lengths) and tensions (docs/data-files.md), e.g. one `simulate --record` wrote. "
+        "Writes summary.json, the identified robot as a robot file, and figures of the "
+        "measured against the predicted wrench.")
+    common.add_robot_option(p)
+    p.add_argument("--data", required=True, metavar="FILE.csv",
+                   help="the run to identify from: t, tensions u1 … un and the pose or lengths l1 … ln")
+    p.add_argument("--validate", default=None, metavar="FILE2.csv",
+                   help="a second run to cross-validate on: the wrench it predicts against the measured")
+    p.add_argument("--model", choices=list(MODELS), default="rho10",
+                   help="rho10: mass, first moments (the centre of mass) and inertia about the robot's "
+                   "reference point; rho7: mass and inertia, the pose at the centre of mass "
+                   "(default: %(default)s)")
+    p.add_argument("--method", choices=METHODS, default="wls",
+                   help="ols, wls (each degree of freedom weighted by its residual) or physical "
+                   "(wls over physically consistent platforms) (default: %(default)s)")
+    p.add_argument("--cutoff", type=float, default=DEFAULT_CUTOFF_HZ, metavar="HZ",
+                   help="cut-off of the zero-phase low-pass filter on poses and tensions "
+                   "(default: %(default)s Hz)")
+    common.add_out_option(p)
+    p.set_defaults(run=run)
+
+
+def _read(path: str, n_cables: int) -> dict[str, Any]:
+    """A data file as identify's arguments times, tensions and q (the poses, if the file
+    has them) or lengths."""
+    data = datafile.read_run(path, n_cables=n_cables, require=("tensions",))
+    if data.poses is None and data.lengths is None:
+        raise datafile.DataFileError(path, "has neither poses (x … theta3) nor lengths (l1 … ln): "
+                                     "identification needs one of them")
+    motion = {"q": data.poses} if data.poses is not None else {"q": None, "lengths": data.lengths}
+    return {"times": data.t, "tensions": data.tensions, **motion}
+
+
+def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str) -> str:
+    """The identified robot as a robot file: the identified platform (the robot file's value
+    where the data could not identify one), the rest of the robot as it was. Gains sized for
+    another parameter model (an identified centre of mass gives the adaptation rates ten
+    entries) are derived anew from the identified platform."""
+    robot = cfg.robot
+    params = result.identified_params(nominal_params(robot, result.parameter_model))
+    identified = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
+                            tension_min=robot.tension_min, tension_max=robot.tension_max,
+                            tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
+                            pulley_axes=robot.pulley_axes, name=f"{robot.name}-identified")
+    same_model = identified.model is robot.model
+    estimate = cfg.estimate if same_model else nominal_params(
+        CableRobot(robot.platform_anchors, robot.base_anchors, cfg.estimate), identified.model)
+    gains = cfg.gains if same_model else config.ControlGains(**defaults.derive_gains(params, robot.gravity))
+    notes = [f"# The robot {robot.name!r} with the platform identified from {source}",
+             f"# (cablesim identify, model {result.model}, method {result.method}).",
+             *[f"# {n} was not identifiable from the run: the robot file's value is kept."
+               for n, ok in zip(result.names, result.identifiable, strict=True) if not ok]]
+    return "\n".join(notes) + "\n" + config.dump(dataclasses.replace(
+        cfg, robot=identified, estimate=estimate, gains=gains,
+        provenance=f"identified from {source}; {cfg.provenance}".rstrip("; ")))
+
+
+def run(args: argparse.Namespace) -> int:
+    files = [args.data] + ([args.validate] if args.validate else [])
+    check_target(args.out, files)  # first: a --out that holds the data is refused as that
+    cfg, inputs = common.load_robot(args)
+    robot = cfg.robot
+    data = _read(args.data, robot.n_cables)
+    result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
+    validation = other = None
+    if args.validate:
+        other = _read(args.validate, robot.n_cables)
+        validation = result.validate(**other)
+    summary = result.summary() | {
+        "data": str(args.data), "robot_params": dict(zip(result.names, nominal_params(
+            robot, result.parameter_model).tolist(), strict=True))}
+    if validation is not None:
+        summary["cross_validation"] = {"data": str(args.validate)} | validation
+    provenance = common.provenance(args, cfg, data=str(args.data), validate=args.validate)
+    with common.results_folder(args, cfg, inputs + files, provenance) as out:
+        title = f"{robot.name}: {result.model}, {result.method}"
+        figures = [plots.measured_and_predicted_wrench(
+            *result.wrenches(**data), out / "wrench.png",
+            f"{title}, identification run {Path(args.data).name}")]
+        if other is not None:
+            figures.append(plots.measured_and_predicted_wrench(
+                *result.wrenches(**other), out / "validation.png",
+                f"{title}, validation run {Path(args.validate).name}"))
+        figures.append(plots.identified_parameters(
+            result.names, result.params, result.std, nominal_params(robot, result.parameter_model),
+            parameter_scales(robot, result.parameter_model), out / "parameters.png", title))
+        identified = out / f"{robot.name}-identified.toml"
+        identified.write_text(robot_file(cfg, result, Path(args.data).name), encoding="utf-8")
+        common.write_json(out / "summary.json", {"provenance": provenance} | summary
+                          | {"robot_file": identified.name, "figures": [f.name for f in figures]})
+    print(_table(result))
+    if validation is not None:
+        relative = ", ".join(f"{d} {100 * r:.2g} %" for d, r in validation["relative_residual"].items())
+        print(f"cross-validation on {args.validate}: residual / rms wrench {relative}")
+    written = [identified.name, "summary.json"] + [f.name for f in figures]
+    print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
+    return 0
+
+
+def _table(result: IdentificationResult) -> str:
+    rows = [f"{'parameter':<10} {'value':>14} {'std':>12} {'rel. std':>9}", "-" * 48]
+    for name, value, std, relative in zip(result.names, result.params, result.std, result.relative_std,
+                                          strict=True):
+        shown = f"{value:>14.6g}" if math.isfinite(value) else f"{'not identified':>14}"
+        share = f"{100 * relative:>8.2g}%" if math.isfinite(relative) else f"{'-':>9}"
+        rows.append(f"{name:<10} {shown} {std:>12.3g} {share}")
+    rows.append(f"rank {result.rank} of {len(result.names)}, condition number {result.condition_number:.4g}, "
+                f"{result.samples} samples after decimation")
+    return "\n".join(rows)
