@@ -38,10 +38,13 @@ def run_copy(root: Path) -> tuple[float, int]:
     return float(height), int(libraries)
 
 
-def edit(path: Path, old: str, new: str) -> None:
+def edit(path: Path, old: str, new: str, within: str = "") -> None:
+    """Replace ``old`` by ``new``: the one occurrence, or the first after ``within``."""
     text = path.read_text()
-    assert text.count(old) == 1, old
-    path.write_text(text.replace(old, new))
+    start = text.index(within) if within else 0
+    assert text.count(old, start) == 1 or within, old
+    at = text.index(old, start)
+    path.write_text(text[:at] + new + text[at + len(old):])
 
 
 @pytest.mark.slow  # compiles the library three times
@@ -57,7 +60,7 @@ def test_editing_the_c_sources_reaches_the_simulator(tmp_path):
 
     # Gravity 1 % stronger in the generated kernel: the plant sags by 1 % of g / K_P.
     edit(package / "generated" / "c" / "cablesim.c", "    out[2] = gravity*m;\n",
-         "    out[2] = 1.01*gravity*m;\n")
+         "    out[2] = 1.01*gravity*m;\n", within="void cablesim_dynamics_gravity_vector(")
     sagged, libraries = run_copy(tmp_path)
     assert libraries == 2
     assert abs((height - sagged) - 0.01 * 9.81 / 100.0) < 2e-4
