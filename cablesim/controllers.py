@@ -6,7 +6,7 @@ update it from the measured acceleration::
 
     command = controller.command(t, q, qd)        # tensions for the cables
     ...apply command.tensions, measure qdd...
-    controller.update(t, q, qd, qdd, dt)          # ρ̂ += dt · ρ̂̇, then projection
+    controller.update(t, q, qd, qdd, dt)          # ρ̂ ← Π(ρ̂ + dt · ρ̂̇): one controller period
 
 The laws (q̃ = q − q_d, all gain matrices diagonal):
 
@@ -21,25 +21,33 @@ The laws (q̃ = q − q_d, all gain matrices diagonal):
 Adaptive estimates are kept in the set m̂ ≥ m_min, eig(Î) ≥ λ_min (parameter projection),
 so M̂ stays invertible. Tensions come from the robot's tension distribution (the exact
 solve for 6 cables); a negative tension is reported in the command, never dropped.
+
+The laws, the distribution and the projection are the C code of ``cablesim/csrc`` (built
+on first use, see :mod:`cablesim.compiled`): the same functions the simulator runs, so a
+controller gives the same tensions in a user's loop as in :func:`cablesim.simulator.simulate`.
+ρ̂ has one evolution, ρ̂̇ above: a controller that runs every dt (``rate_hz`` = 1/dt, or a
+user's loop calling :meth:`Controller.update`) advances it by ρ̂ ← Π(ρ̂ + dt ρ̂̇), the
+sampled law; the simulator's default controller, evaluated at every RK stage, integrates it
+with the state by RK4, the limit dt → 0 of the same law.
 """
 
 from __future__ import annotations
 
+import ctypes
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.config import ControlGains, check_gains
-from cablesim.parameters import inertia_matrix
+from cablesim.failures import FAILURES, NOT_FINITE, OK
+from cablesim.loop import native
 from cablesim.robot import CableRobot
-from cablesim.tensions import distribute_tensions
 from cablesim.trajectories import Trajectory
 
-CONTROLLERS = ("inverse-dynamics", "adaptive", "slotine-li")
+CONTROLLERS = tuple(native.LAWS)
 
 
 @dataclass(frozen=True)
@@ -83,6 +91,8 @@ def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
     """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
     make the error dynamics stable (then no such P_L exists)."""
+    import scipy.linalg  # here: a third of a second to import, and only the paper's law needs it
+
     a = check_error_dynamics(kp, kd)
     q_diag = checks.finite_array("lyapunov_q", q_diagonal)
     if q_diag.shape != (len(a),) or np.any(q_diag <= 0):
@@ -100,39 +110,60 @@ def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.n
     return 0.5 * (p + p.T)
 
 
-def project_estimate(estimate: np.ndarray, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
+def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
     """The nearest ρ̂ (Frobenius norm on Î) with m̂ ≥ min_mass and eig(Î) ≥ min_inertia_eigenvalue."""
-    projected = estimate.copy()
-    projected[0] = max(estimate[0], min_mass)
-    values, vectors = np.linalg.eigh(inertia_matrix(estimate))
-    if values[0] < min_inertia_eigenvalue:
-        inertia = (vectors * np.maximum(values, min_inertia_eigenvalue)) @ vectors.T
-        projected[1:4] = np.diag(inertia)
-        projected[4:7] = inertia[0, 1], inertia[0, 2], inertia[1, 2]
+    law = native.Law()
+    law.min_mass, law.min_inertia_eigenvalue = float(min_mass), float(min_inertia_eigenvalue)
+    projected = checks.params("estimate", estimate, 7).copy()  # the adaptive laws' 7 parameters
+    native.lib().cs_project(ctypes.byref(law), projected.ctypes.data)
     return projected
 
 
+def _acceleration(qdd: ArrayLike) -> np.ndarray:
+    return np.ascontiguousarray(checks.vector("qdd", qdd, 6, "the measured acceleration"))
+
+
+class ControllerError(ValueError):
+    """A law could not be evaluated at the state given (a singular matrix, a non-finite value)."""
+
+
 class Controller:
-    """Common machinery: desired motion, estimate, tension distribution."""
+    """Common machinery: desired motion, estimate, the law's C struct.
+
+    Args:
+        robot: the controller's own model of the robot (geometry, tension limits and
+            distribution); the plant it drives may differ (:class:`cablesim.loop.ModelError`).
+        trajectory: the desired motion.
+        estimate: ρ̂ at the start.
+        gains: the gains of the laws.
+        rate_hz: the rate the controller runs at in a simulation (zero-order hold between
+            its samples); None evaluates it at every RK stage, the paper's loop.
+    """
 
     name = "controller"
     adaptive = False
 
-    def __init__(
-        self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
-    ) -> None:
+    def __init__(self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
+                 rate_hz: float | None = None) -> None:
         if not isinstance(robot, CableRobot):
             raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
         if not isinstance(trajectory, Trajectory):
             raise TypeError(f"trajectory must be a Trajectory, got {checks.short(trajectory)}")
         check_gains("gains", gains)
+        if rate_hz is not None and (isinstance(rate_hz, bool) or not isinstance(rate_hz, int | float)
+                                    or not 0 < rate_hz < np.inf):
+            raise ValueError(f"rate_hz must be a positive number of samples per second, or None; "
+                             f"got {rate_hz!r}")
         self.robot = robot
         self.trajectory = trajectory
         self.gains = gains
+        self.rate_hz = None if rate_hz is None else float(rate_hz)
+        self._law = native.law(self.name, gains, self._prepare(), robot.model.size)
+        self._model = native.robot(robot)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
-        rho = checks.params("estimate", estimate, robot.model.size)
+        rho = checks.params("estimate", estimate, robot.model.size).copy()
         mass = robot.model.mass_index
         checks.in_range(f"estimate[{mass}] (mass m̂)", rho[mass], 0.0, checks.MAX_MASS_KG, open_low=True,
                         unit="kg")
@@ -141,78 +172,92 @@ class Controller:
                 f"the {self.name} law adapts the 7 parameters of a platform posed at its centre of "
                 f"mass; {robot.name!r} has its centre of mass at {robot.center_of_mass.tolist()} m "
                 "from its reference point (10 parameters): use inverse-dynamics")
-        if self.adaptive:
-            self.estimate = project_estimate(rho, gains.min_mass, gains.min_inertia_eigenvalue)
-        else:
-            self.estimate = checks.platform("estimate", rho, body=False).copy()
-        self._prepare()
+        self.estimate = self.project(rho) if self.adaptive else checks.platform("estimate", rho, body=False)
 
-    def _prepare(self) -> None:
-        """Check the gains for this law and precompute what it needs from them."""
+    def _prepare(self) -> np.ndarray | None:
+        """Check the gains for this law; Bᵀ P_L for the paper's law."""
+        return None
+
+    # ------------------------------------------------------------- the C calls
+    def _inputs(self, t: float, q: ArrayLike, qd: ArrayLike) -> tuple[np.ndarray, tuple]:
+        """[q, q̇, q_d, q̇_d, q̈_d] in one array, and the C arguments (law, model, then
+        pointers to q, q̇ and the desired motion) that refer to it."""
+        desired = np.concatenate(self.trajectory.evaluate(checks.finite_scalar("t", t)))
+        q = checks.vector("q", q, 6, "the measured pose")
+        qd = checks.vector("qd", qd, 6, "the measured velocity")
+        state = np.ascontiguousarray(np.concatenate([q, qd, desired]))
+        address = state.ctypes.data
+        return state, (ctypes.byref(self._law), ctypes.byref(self._model.struct), address, address + 48,
+                       address + 96)
 
     def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
-        return self.estimate if estimate is None else checks.params("estimate", estimate)
+        """A copy for C to read (and cs_update to overwrite): the own estimate or the one given."""
+        return checks.params("estimate", self.estimate if estimate is None else estimate,
+                             self.robot.model.size).copy()
 
-    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
+    def _status(self, status: int, t: float, state: np.ndarray, rho: np.ndarray,
+                qdd: np.ndarray | None = None) -> None:
+        """ControllerError naming the inputs unless the C call returned OK."""
+        if status != OK:
+            measured = f"q = {checks.short(state[:6].tolist())}, qd = {checks.short(state[6:12].tolist())}"
+            if qdd is not None:
+                measured += f", qdd = {checks.short(qdd.tolist())}"
+            raise ControllerError(f"the {self.name} law cannot be evaluated at t = {t:g} s with {measured} "
+                                  f"and estimate = {checks.short(rho.tolist())}: {FAILURES[status]}")
 
-    def estimate_rate(
-        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
-    ) -> np.ndarray:
-        """ρ̂̇ at this state; zero for a controller that does not adapt."""
-        return np.zeros_like(estimate)
+    def wrench(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> np.ndarray:
+        """The generalised wrench K u the law asks for (6,)."""
+        state, args = self._inputs(t, q, qd)
+        rho, wrench = self._estimate(estimate), np.zeros(6)
+        self._status(native.lib().cs_wrench(*args, rho.ctypes.data, wrench.ctypes.data), t, state, rho)
+        return wrench
 
-    def command(
-        self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None
-    ) -> Command:
+    def command(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> Command:
         """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
         (default: the controller's own)."""
-        t = checks.finite_scalar("t", t)
-        q = checks.vector("q", q, 6, "the measured pose")
-        qd = checks.vector("qd", qd, 6, "the measured velocity")
-        wrench = self.wrench(t, q, qd, self._estimate(estimate))
-        robot = self.robot
-        structure = robot.structure_matrix(q)
-        if robot.tension_method == "exact":
-            # The solve as it is: a negative tension is a cable asked to push, for the
-            # plant (or the user) to see, not something to clip away here.
-            try:
-                tensions = np.linalg.solve(structure, wrench)
-            except np.linalg.LinAlgError:  # still a LinAlgError (the engines catch it), now in words
-                raise np.linalg.LinAlgError(
-                    f"the structure matrix is singular at q = {np.round(q, 6).tolist()}: the cables "
-                    "cannot produce every wrench there") from None
-            within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
-            return Command(tensions, wrench, bool(within))
-        result = distribute_tensions(
-            structure, wrench, robot.tension_min, robot.tension_max, method=robot.tension_method
-        )
-        return Command(result.tensions, wrench, bool(result.feasible))
+        state, args = self._inputs(t, q, qd)
+        rho = self._estimate(estimate)
+        tensions, wrench, feasible = np.zeros(self.robot.n_cables), np.zeros(6), ctypes.c_int64()
+        self._status(native.lib().cs_command(*args, rho.ctypes.data, None, tensions.ctypes.data,
+                                             wrench.ctypes.data, ctypes.addressof(feasible)), t, state, rho)
+        return Command(tensions, wrench, bool(feasible.value))
+
+    def estimate_rate(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+                      estimate: ArrayLike | None = None) -> np.ndarray:
+        """ρ̂̇ at this state and measured acceleration; zero for a controller that does not adapt."""
+        state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        acceleration = _acceleration(qdd)
+        rho = self._estimate(estimate)
+        rate = np.zeros_like(rho)
+        self._status(native.lib().cs_estimate_rate(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
+                                                   rho.ctypes.data, rate.ctypes.data), t, state, rho,
+                     acceleration)
+        return rate
 
     def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
-        """Advance the own estimate by dt with the measured acceleration (explicit Euler),
-        then project it back into the admissible set."""
-        t = checks.finite_scalar("t", t)
-        q = checks.vector("q", q, 6, "the measured pose")
-        qd = checks.vector("qd", qd, 6, "the measured velocity")
-        qdd = checks.vector("qdd", qdd, 6, "the measured acceleration")
+        """Advance the own estimate over one controller period dt with the measured
+        acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too."""
+        state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        acceleration = _acceleration(qdd)
         dt = checks.finite_scalar("dt", dt)
         if dt <= 0:
             raise ValueError(f"dt must be a positive time step (s), got {dt}")
         if not self.adaptive:
             return
-        advanced = self.estimate + dt * self.estimate_rate(t, q, qd, qdd, self.estimate)
-        if not np.all(np.isfinite(advanced)):
+        rho, before = self._estimate(None), self.estimate
+        status = native.lib().cs_update(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
+                                        rho.ctypes.data, dt)
+        if status == NOT_FINITE:
             raise ValueError(f"t, q, qd, qdd and dt drive the estimate out of the finite range: "
-                             f"{advanced.tolist()}; the estimate is unchanged")
-        self.estimate = self.project(advanced)
+                             f"{checks.short(rho.tolist())}; the estimate is unchanged")
+        self._status(status, t, state, before, acceleration)
+        self.estimate = rho
 
-    def project(self, estimate: np.ndarray) -> np.ndarray:
-        return project_estimate(estimate, self.gains.min_mass, self.gains.min_inertia_eigenvalue)
-
-    def _errors(self, t: float, q: np.ndarray, qd: np.ndarray):
-        q_d, qd_d, qdd_d = self.trajectory.evaluate(t)
-        return q - q_d, qd - qd_d, qdd_d
+    def project(self, estimate: ArrayLike) -> np.ndarray:
+        """The nearest admissible ρ̂ (see :func:`project_estimate`)."""
+        projected = checks.params("estimate", estimate, 7).copy()  # the adaptive laws' 7 parameters
+        native.lib().cs_project(ctypes.byref(self._law), projected.ctypes.data)
+        return projected
 
 
 class InverseDynamicsController(Controller):
@@ -220,31 +265,20 @@ class InverseDynamicsController(Controller):
 
     name = "inverse-dynamics"
 
-    def _prepare(self) -> None:
+    def _prepare(self) -> np.ndarray | None:
         check_error_dynamics(self.gains.kp, self.gains.kd)
-
-    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
-        error, error_rate, qdd_d = self._errors(t, q, qd)
-        v = qdd_d - self.gains.kd * error_rate - self.gains.kp * error
-        return self.robot.regressor(q, qd, v) @ estimate
+        return None
 
 
-class AdaptiveController(InverseDynamicsController):
+class AdaptiveController(Controller):
     """The paper's adaptive law (eqs. 23-30 corrected) with parameter projection."""
 
     name = "adaptive"
     adaptive = True
 
-    def _prepare(self) -> None:
+    def _prepare(self) -> np.ndarray | None:
         self.lyapunov = lyapunov_matrix(self.gains.kp, self.gains.kd, self.gains.lyapunov_q)
-        self._bt_p = self.lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
-
-    def estimate_rate(
-        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
-    ) -> np.ndarray:
-        error, error_rate, _ = self._errors(t, q, qd)
-        phi = np.linalg.solve(self.robot.mass_matrix(q, estimate), self.robot.regressor(q, qd, qdd))
-        return -(self.gains.gamma_inv * (phi.T @ (self._bt_p @ np.concatenate([error, error_rate]))))
+        return self.lyapunov[6:, :]  # Bᵀ P_L with B = [0; I]
 
 
 class SlotineLiController(Controller):
@@ -253,7 +287,7 @@ class SlotineLiController(Controller):
     name = "slotine-li"
     adaptive = True
 
-    def _prepare(self) -> None:
+    def _prepare(self) -> np.ndarray | None:
         for field in ("slotine_lambda", "slotine_kd"):
             values = np.asarray(getattr(self.gains, field))
             if values.shape != (6,) or np.any(values <= 0):
@@ -261,36 +295,20 @@ class SlotineLiController(Controller):
                     f"{field} must be 6 positive numbers for the sliding surface to be stable, "
                     f"got {values.tolist()}"
                 )
-
-    def _reference(self, t: float, q: np.ndarray, qd: np.ndarray):
-        q_d, qd_d, qdd_d = self.trajectory.evaluate(t)
-        lam = self.gains.slotine_lambda
-        error, error_rate = q - q_d, qd - qd_d
-        return qd_d - lam * error, qdd_d - lam * error_rate, error_rate + lam * error
-
-    def wrench(self, t: float, q: np.ndarray, qd: np.ndarray, estimate: np.ndarray) -> np.ndarray:
-        qd_ref, qdd_ref, sliding = self._reference(t, q, qd)
-        y = self.robot.slotine_li_regressor(q, qd, qd_ref, qdd_ref)
-        return y @ estimate - self.gains.slotine_kd * sliding
-
-    def estimate_rate(
-        self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, estimate: np.ndarray
-    ) -> np.ndarray:
-        qd_ref, qdd_ref, sliding = self._reference(t, q, qd)
-        y = self.robot.slotine_li_regressor(q, qd, qd_ref, qdd_ref)
-        return -(self.gains.gamma_inv * (y.T @ sliding))
+        return None
 
 
-_CLASSES: dict[str, type[Controller]] = {
+LAW_CLASSES: dict[str, type[Controller]] = {
     c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController)
 }
 
 
 def make_controller(
-    name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains
+    name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
+    rate_hz: float | None = None,
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
-    if not isinstance(name, str) or name not in _CLASSES:
+    if not isinstance(name, str) or name not in LAW_CLASSES:
         raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
                          f"{', '.join(CONTROLLERS)}")
-    return _CLASSES[name](robot, trajectory, estimate, gains)
+    return LAW_CLASSES[name](robot, trajectory, estimate, gains, rate_hz)

@@ -31,7 +31,7 @@ def uncontrolled() -> list[str]:
 
 def check(name: str, law: str) -> None:
     cfg = config.load(name)
-    result = simulate(make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains))
+    result = simulate(cfg.robot, make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains))
     assert result.times[-1] == pytest.approx(cfg.trajectory.duration)
     assert result.position_error[-1] < FINAL_POSITION_M, f"{name}, {law}: {result.position_error[-1]:.3g} m"
     orientation = np.degrees(result.orientation_error[-1])
@@ -45,8 +45,11 @@ def test_the_library_is_what_the_acceptance_covers():
             "cablerobot-simulator", "acrobot", "macarm"} == set(uncontrolled())
 
 
-@pytest.mark.parametrize("law", CONTROLLERS)
-@pytest.mark.parametrize("name", ["segesta", "cogiro", "fast"])
+@pytest.mark.parametrize("name, law", [
+    # SEGESTA under inverse dynamics takes half a minute: it runs in the slow set.
+    pytest.param(name, law, marks=pytest.mark.slow) if (name, law) == ("segesta", "inverse-dynamics")
+    else (name, law)
+    for name in ("segesta", "cogiro", "fast") for law in CONTROLLERS])
 def test_robots_across_the_scales_track_out_of_the_box(name, law):
     check(name, law)
 
@@ -62,6 +65,6 @@ def test_every_robot_without_control_tracks_out_of_the_box(name, law):
 @pytest.mark.parametrize("name", uncontrolled())
 def test_inverse_dynamics_from_the_true_platform_tracks_exactly(name):
     cfg = config.load(name)
-    result = simulate(make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params,
-                                      cfg.gains))
+    result = simulate(cfg.robot, make_controller("inverse-dynamics", cfg.robot, cfg.trajectory,
+                                                 cfg.robot.params, cfg.gains))
     assert result.position_error.max() < 1e-9 and result.orientation_error.max() < 1e-9

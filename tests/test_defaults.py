@@ -89,7 +89,7 @@ def scaled_run(name: str, law: str, factor: float, duration: float):
                         tension_method=robot.tension_method, name=f"{name} ×{factor:g}")
     gains = ControlGains(**defaults.derive_gains(rho, robot.gravity))
     controller = make_controller(law, scaled, cfg.trajectory, defaults.default_estimate(rho), gains)
-    return simulate(controller, duration=duration)
+    return simulate(scaled, controller, duration=duration)
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -111,7 +111,7 @@ def test_mass_estimate_settles_with_the_designed_time_constant(law):
     cfg = config.load("cogiro")
     home = tuple(float(v) for v in cfg.trajectory.evaluate(0.0)[0])
     hold = MinimumJerkMove(start=home, goal=home, duration=3.0)
-    result = simulate(make_controller(law, cfg.robot, hold, cfg.estimate, cfg.gains))
+    result = simulate(cfg.robot, make_controller(law, cfg.robot, hold, cfg.estimate, cfg.gains))
     error = np.abs(result.estimate[:, 0] / cfg.robot.params[0] - 1)
     k1, k2 = np.searchsorted(result.times, [1.0, 3.0])
     tau = (result.times[k2] - result.times[k1]) / np.log(error[k1] / error[k2])
@@ -126,7 +126,7 @@ def test_paper_gains_on_the_125_g_platform_are_refused_before_the_run():
         if refused:
             with pytest.raises(ValueError, match=r"dt = 0.001 s is too long for RK4.*slotine_kd.*"
                                                  r"use dt ≤ 4.18e-05 s"):
-                simulate(controller)
+                simulate(segesta.robot, controller)
         else:
             defaults.check_step_size(controller, 1e-3)
 
@@ -148,10 +148,11 @@ def test_step_limit_is_where_rk4_goes_unstable(law, monkeypatch):
     defaults.check_step_size(controller, 0.95 * limit)
     monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
     start = (home + 1e-9, np.zeros(6))  # small: the stiff feedback stays within the tensions
-    below = simulate(controller, duration=300 * 0.95 * limit, dt=0.95 * limit, initial_state=start)
+    below = simulate(cfg.robot, controller, duration=300 * 0.95 * limit, dt=0.95 * limit, initial_state=start)
     assert below.position_error[-1] < 1e-10
     try:
-        above = simulate(controller, duration=300 * 1.05 * limit, dt=1.05 * limit, initial_state=start)
+        above = simulate(cfg.robot, controller, duration=300 * 1.05 * limit, dt=1.05 * limit,
+                         initial_state=start)
         assert above.position_error[-1] > 1e-3
     except SimulationDiverged:
         pass

@@ -46,10 +46,31 @@ BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in config.ro
                                 "duration": 5.0, "orientation": [10.0, -5.0, 30.0]}),
     "default+min-jerk": _variant({"kind": "min-jerk", "start": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
                                   "goal": [0.2, -0.1, 1.1, 5.0, -4.0, 20.0], "duration": 2.0}),
+    "default+loop": tomllib.loads(_text("default")) | {  # every section of the loop, each field set
+        "control": tomllib.loads(_text("default"))["control"] | {"rate_hz": 500.0},
+        "sensors": {"kind": "encoders", "rate_hz": 250.0, "latency_s": 0.004,
+                    "pose_noise_std": [0.001, 0.001, 0.002, 0.1, 0.1, 0.2], "encoder_resolution": 1e-5,
+                    "encoder_noise_std": 1e-4, "encoder_offset": [0.001, 0.0, -0.001, 0.0, 0.002, 0.0],
+                    "estimator": "observer", "estimator_bandwidth_hz": 25.0},
+        "actuators": {"time_constant_s": 0.01, "rate_limit": 5000.0, "min": 1.0, "max": [900.0] * 6},
+        "model_error": {"platform_anchor_errors": [[0.001, 0.0, 0.0]] * 6,
+                        "base_anchor_errors": [[0.0, 0.002, -0.001]] * 6, "mass": 14.5},
+        "events": [
+            {"kind": "payload-attach", "time": 2.0, "mass": 3.0,
+             "inertia": {"xx": 0.1, "yy": 0.1, "zz": 0.2, "xy": 0.0, "xz": 0.0, "yz": 0.0},
+             "center_of_mass": [0.0, 0.0, 0.0]},
+            {"kind": "payload-release", "time": 6.0, "mass": 1.0},
+            {"kind": "wrench", "time": 1.0, "wrench": [0.0, 0.0, -10.0, 0.0, 0.0, 1.0], "duration": 2.0,
+             "shape": "sine", "frequency_hz": 2.0, "phase_deg": 30.0},
+            {"kind": "cable-break", "time": 8.0, "cable": 2, "detection_delay_s": 0.05, "detected": True},
+        ],
+    },
 }
 KNOWN_KEYS = {*config.TOP_LEVEL_KEYS, *config.PLATFORM_KEYS, *config.INERTIA_KEYS, *config.CABLE_KEYS,
               *config.TENSION_KEYS, *config.WRENCH_BOX_KEYS, *defaults.GAIN_KEYS,
-              *(key for keys in config.TRAJECTORY_KEYS.values() for key in keys)}
+              *(key for keys in config.TRAJECTORY_KEYS.values() for key in keys), config.CONTROL_RATE_KEY,
+              *config.SENSOR_KEYS, *config.ACTUATOR_KEYS, *config.MODEL_ERROR_KEYS,
+              *(key for keys in config.EVENT_KEYS.values() for key in keys)}
 
 
 def _paths(data: Any, prefix: Path = ()) -> list[Path]:
@@ -107,8 +128,14 @@ def _contained(mutated: Any, dumped: Any) -> bool:
     if isinstance(mutated, list) and mutated and all(isinstance(v, dict) for v in mutated):
         return isinstance(dumped, list) and len(dumped) == len(mutated) and all(
             _contained(m, d) for m, d in zip(mutated, dumped, strict=True))
-    values = np.asarray(mutated, dtype=float)  # a number or a vector; a limit may read back as one
-    return bool(np.array_equal(np.broadcast_to(np.asarray(dumped, dtype=float), values.shape), values))
+    # A number or a vector: a limit may read back as one number, a gain given as one number
+    # reads back as its vector.
+    values, back = np.asarray(mutated, dtype=float), np.asarray(dumped, dtype=float)
+    try:
+        values, back = np.broadcast_arrays(values, back)
+    except ValueError:
+        return False
+    return bool(np.array_equal(back, values))
 
 
 def _loads(data: dict, name: str) -> config.RobotConfig:
@@ -237,7 +264,7 @@ def test_nan_is_always_a_problem_and_inf_only_an_upper_tension_limit(data):
     path = data.draw(st.sampled_from([p for p in PATHS[base]
                                       if isinstance(_get(BASES[base], p), int | float)]), label="path")
     value = data.draw(st.sampled_from([math.nan, math.inf, -math.inf]), label="value")
-    upper_limit = path[:2] == ("tensions", "max") and value == math.inf
+    upper_limit = path[:2] in (("tensions", "max"), ("actuators", "max")) and value == math.inf
     _outcome(_with(BASES[base], path, value), base, _names(path), path, value,
              must_fail=not upper_limit)
 

@@ -217,21 +217,28 @@ def test_bad_pulleys_are_named(sample):
     assert robot.has_pulleys
 
 
-def test_simulation_runs_pulleys_on_the_reference_engine():
-    from dataclasses import replace
-
+def test_a_pulley_robot_simulates_in_c_as_the_numpy_oracle_does():
+    """suspended8 with a pulley at every base anchor: the C loop merges the pulley kernels
+    per cable as CableRobot does (the oracle runs CableRobot's methods), and Slotine-Li from
+    the true platform tracks exactly."""
     from cablesim.controllers import make_controller
     from cablesim.simulator import simulate
+    from tests import oracle
 
     cfg = config.load("suspended8")
     nominal = cfg.robot
+    radii = np.array([0.05, 0.0, 0.08, 0.05, 0.03, 0.05, 0.0, 0.06])  # two point anchors among them
     robot = CableRobot(nominal.platform_anchors, nominal.base_anchors, nominal.params,
                        tension_min=2.0, tension_max=500.0, tension_method="closed-form",
-                       pulley_radii=0.05, pulley_axes=np.tile([0.0, 0.0, 1.0], (8, 1)))
-    cfg = replace(cfg, robot=robot)
+                       pulley_radii=radii, pulley_axes=np.tile([0.0, 0.0, 1.0], (8, 1)))
     law = make_controller("slotine-li", robot, cfg.trajectory, robot.params, cfg.gains)
-    result = simulate(law, duration=0.2)
-    assert result.engine == "reference"
-    assert result.summary()["max_position_error_m"] < 1e-6
-    with pytest.raises(ValueError, match="the fast engine compiles point-anchor cables only"):
-        simulate(law, duration=0.2, engine="fast")
+    result = simulate(robot, law, duration=0.2)
+    assert result.engine == "c" and result.summary()["max_position_error_m"] < 1e-6
+    numpy_law = oracle.NumpyLaw("slotine-li", robot, cfg.gains)
+    expected = oracle.run(numpy_law, robot, cfg.trajectory, result.q[0], result.qd[0], result.estimate[0],
+                          200, 1e-3)
+    np.testing.assert_allclose(result.tensions, expected["tensions"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(result.q, expected["q"], atol=1e-12)
+    point = simulate(nominal, make_controller("slotine-li", nominal, cfg.trajectory, robot.params, cfg.gains),
+                     duration=0.2)
+    assert np.abs(point.tensions - result.tensions).max() > 1e-3  # the pulleys changed the geometry

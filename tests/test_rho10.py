@@ -248,11 +248,9 @@ def test_robot_file_centre_of_mass_problems_are_named(tmp_path):
 def test_ten_parameter_robot_runs_inverse_dynamics_and_says_what_adapts(tmp_path):
     cfg = config.load(_offset_file(tmp_path))
     law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
-    result = simulate(law, duration=0.2, dt=1e-3, engine="auto")
-    assert result.engine == "reference" and result.estimate.shape == (201, 10)
+    result = simulate(cfg.robot, law, duration=0.2, dt=1e-3)
+    assert result.engine == "c" and result.estimate.shape == (201, 10)
     assert result.position_error.max() < 1e-9  # exact parameters: the law cancels the dynamics
-    with pytest.raises(ValueError, match="the fast engine compiles the 7-parameter model"):
-        simulate(law, duration=0.2, engine="fast")
     with pytest.raises(ValueError, match="adapts the 7 parameters.*use inverse-dynamics"):
         make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
 

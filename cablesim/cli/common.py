@@ -16,7 +16,7 @@ from typing import Any
 
 from cablesim import __version__, config
 from cablesim.output import atomic_directory, check_target
-from cablesim.simulator import ENGINES, SimulationResult
+from cablesim.simulator import SimulationResult
 from cablesim.trajectories import read_trajectory
 
 # Options whose values may start with "-" (negative angles or positions): argparse would
@@ -79,9 +79,9 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true",
                    help="run even if the desired motion leaves the dynamic wrench-feasible workspace "
                    "(the tensions it needs, accelerations included, outside the limits)")
-    p.add_argument("--engine", choices=ENGINES, default="auto",
-                   help="fast (compiled; robots with exact or closed-form tensions), reference "
-                   "(NumPy, any robot) or auto: fast where it applies (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the noise of the robot's sensors (and of a --record), recorded in "
+                   "summary.json (default: %(default)s)")
 
 
 def add_trajectory_option(p: argparse.ArgumentParser) -> None:

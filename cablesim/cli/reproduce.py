@@ -11,6 +11,7 @@ import numpy as np
 from cablesim import plots
 from cablesim.cli import common
 from cablesim.cli.simulate import run_one
+from cablesim.simulator import ENGINE
 
 # The paper's section IV (DEFAULT_ROBOT.md): key -> (controller, initial estimate).
 SCENARIOS = {
@@ -40,8 +41,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"Reproducing the paper's section IV on robot {cfg.robot.name!r} -> {args.out}")
     results = {key: run_one(cfg, controller, estimate, args, key)
                for key, (controller, estimate) in SCENARIOS.items()}
-    engines = sorted({r.engine for r in results.values()})
-    provenance = common.provenance(args, cfg, engine=", ".join(engines), dt_s=args.dt, seed=None)
+    provenance = common.provenance(args, cfg, engine=ENGINE, dt_s=args.dt, seed=args.seed)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         for key, result in results.items():
             np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]

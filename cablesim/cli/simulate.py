@@ -20,8 +20,10 @@ ESTIMATES = ("table1", "table2")
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("simulate", help="one closed-loop run with figures, data and summary.json",
                             description="Simulate one controller tracking the robot's trajectory. "
-                            "The plant always uses the true parameters (Table 1 / [platform]); "
-                            "--estimate picks what the controller starts from.")
+                            "The plant is the robot file's: its true parameters (Table 1 / "
+                            "[platform]), [sensors], [actuators] and [[events]]; the controller runs on "
+                            "its model ([model_error]) at [control] rate_hz, and --estimate picks what "
+                            "it starts from (docs/loop.md).")
     common.add_robot_option(p)
     p.add_argument("--controller", choices=CONTROLLERS, required=True,
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
@@ -29,7 +31,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     mass = 100 * (1 - defaults.ESTIMATE_MASS_SHARE)
     inertia = 100 * (defaults.ESTIMATE_INERTIA_SHARE - 1)
     p.add_argument("--estimate", choices=ESTIMATES, default="table2",
-                   help="table1: the true parameters; table2: the robot file's [estimate], or "
+                   help="table1: the true parameters (the model's, with [model_error]); table2: the "
+                   "robot file's [estimate], or "
                    f"without one the platform with {mass:.0f} %% less mass and {inertia:.0f} %% more "
                    "inertia (default: %(default)s)")
     common.add_trajectory_option(p)
@@ -52,9 +55,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                         help="standard deviation of the recorded lengths (default: %(default)s)")
     record.add_argument("--tension-noise", type=float, default=0.0, metavar="N",
                         help="standard deviation of the recorded tensions (default: %(default)s)")
-    record.add_argument("--seed", type=int, default=0,
-                        help="seed of the noise (default: %(default)s)")
-    p.set_defaults(run=run)
+    p.set_defaults(run=run)  # --seed (common.add_run_options) seeds this noise too
 
 
 def record_name(args: argparse.Namespace) -> str | None:
@@ -77,13 +78,12 @@ def record_name(args: argparse.Namespace) -> str | None:
 
 
 def recorded(cfg, result: SimulationResult, args: argparse.Namespace) -> datafile.Run:
-    """What the sensors read during the run: the pose, the tensions the plant applied
-    (the command clipped to the limits) and the cable lengths, with the noise asked for."""
+    """What the sensors read during the run: the pose, the tensions the winches pulled with
+    and the cable lengths, with the noise asked for."""
     robot = cfg.robot
-    applied = np.clip(result.tensions, robot.tension_min, robot.tension_max)
     angle = math.radians(args.angle_noise)
     return datafile.record(
-        result.times, poses=result.q, tensions=applied, lengths=robot.cable_lengths(result.q),
+        result.times, poses=result.q, tensions=result.applied, lengths=robot.cable_lengths(result.q),
         noise={"poses": [args.position_noise] * 3 + [angle] * 3, "lengths": args.length_noise,
                "tensions": args.tension_noise},
         seed=args.seed)
@@ -101,15 +101,18 @@ def animation_name(args: argparse.Namespace) -> str | None:
 
 
 def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
-    """One run of the robot file's trajectory, from the true parameters (table1) or its
-    [estimate] (table2)."""
-    initial = cfg.robot.params if estimate == "table1" else cfg.estimate
-    law = make_controller(controller, cfg.robot, cfg.trajectory, initial, cfg.gains)
+    """One run of the robot file's trajectory on its plant (robot, sensors, actuators,
+    events), by a controller on its model of the robot ([model_error]) at its rate, from the
+    model's parameters (table1) or its [estimate] (table2)."""
+    model = cfg.model_robot
+    initial = model.params if estimate == "table1" else cfg.estimate
+    law = make_controller(controller, model, cfg.trajectory, initial, cfg.gains,
+                          rate_hz=cfg.loop.control_rate_hz)
     duration = cfg.trajectory.duration if args.duration is None else args.duration
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
-    result = simulate(law, duration=duration, dt=args.dt, engine=args.engine,
+    result = simulate(cfg.plant, law, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label))
     result.initial_estimate = estimate
     return result
@@ -121,8 +124,7 @@ def run(args: argparse.Namespace) -> int:
     animation = animation_name(args)
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = run_one(cfg, args.controller, args.estimate, args, key)
-    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt,
-                                   seed=args.seed if record else None)
+    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=args.seed)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         written = write_run(out, cfg, result, args.estimate, args.dt, key, provenance)
         if record:
