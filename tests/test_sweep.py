@@ -331,7 +331,7 @@ def test_replay_writes_a_simulate_folder_whose_summary_is_the_row(study, two_wor
     # The draw's robot file runs the same with the plain simulate command.
     plain = tmp_path / "plain"
     assert main(["simulate", "--robot", str(out / "robot.toml"), "--controller", row["controller"],
-                 "--duration", "1", "--out", str(plain)]) == 0
+                 "--duration", "1", "--seed", str(row["seed"]), "--out", str(plain)]) == 0
     (again,) = json.loads((plain / "summary.json").read_text())["scenarios"].values()
     assert {k: v for k, v in again.items() if k != "wall_time_s"} == \
         {k: v for k, v in scenario.items() if k != "wall_time_s"}

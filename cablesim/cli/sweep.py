@@ -99,11 +99,12 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
     draw, controller = spec.run(k)
     cfg = spec.config(draw)
     key = f"run{k}_{controller.replace('-', '_')}"
-    options = argparse.Namespace(duration=spec.duration, dt=spec.dt, engine="auto")
+    options = argparse.Namespace(duration=spec.duration, dt=spec.dt, seed=spec.noise_seed(draw))
     result = simulate.run_one(cfg, controller, spec.estimate, options, key)
-    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=spec.dt, seed=spec.seed,
-                                   spec_digest=spec.digest())
-    added = experiment.run_metrics(result.times, result.estimate[:, 0], cfg.robot.params[0])
+    provenance = common.provenance(args, cfg, engine=result.engine, dt_s=spec.dt, seed=options.seed,
+                                   spec_seed=spec.seed, spec_digest=spec.digest())
+    added = experiment.run_metrics(result.times, result.estimate[:, 0],
+                                   experiment.plant_mass(cfg.plant, result.times))
     extra = {"sweep_run": {"spec": spec.source, "run": k, "draw": draw, "controller": controller,
                            "values": spec.values(draw), **added}}
     with common.results_folder(args, cfg, inputs, provenance) as out:  # robot.toml: the draw's robot

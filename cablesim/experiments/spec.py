@@ -29,7 +29,8 @@ every varied field set to a value drawn by a generator seeded with
 value therefore depends on the seed, the draw and the field alone: not on the worker
 that runs it, the order, the other fields varied or the number of runs. Every controller
 runs every draw (run ``k`` is draw ``k // len(controllers)`` of controller
-``controllers[k % len(controllers)]``), so the laws are compared on the same robots.
+``controllers[k % len(controllers)]``), so the laws are compared on the same robots, and
+with the same sensor noise: its seed is drawn from ``SeedSequence(seed, spawn_key=(d,))``.
 """
 
 from __future__ import annotations
@@ -133,6 +134,11 @@ class SweepSpec:
     def run(self, k: int) -> tuple[int, str]:
         """(draw, controller) of run ``k``."""
         return k // len(self.controllers), self.controllers[k % len(self.controllers)]
+
+    def noise_seed(self, draw: int) -> int:
+        """The seed of the sensor noise of a draw (``simulate(..., seed=)``); every
+        controller of the draw gets the same noise. 63 bits, for the int64 columns of Parquet."""
+        return int(np.random.SeedSequence(self.seed, spawn_key=(draw,)).generate_state(1, np.uint64)[0]) >> 1
 
     def values(self, draw: int) -> dict[str, float]:
         """The varied fields of a draw, by path."""

@@ -43,6 +43,7 @@ from cablesim import __version__
 from cablesim.controllers import make_controller
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
+from cablesim.loop import Payload, Plant
 from cablesim.simulator import simulate
 
 # m̂ has converged once it stays within this fraction of the plant's mass to the end.
@@ -68,15 +69,18 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
             cache.clear()
             cache[draw] = spec.config(draw)
         cfg = cache[draw]
-        initial = cfg.robot.params if spec.estimate == "table1" else cfg.estimate
-        law = make_controller(controller, cfg.robot, cfg.trajectory, initial, cfg.gains)
-        result = simulate(law, duration=spec.duration, dt=spec.dt)
+        model = cfg.model_robot  # the controller's robot, with [model_error]
+        initial = model.params if spec.estimate == "table1" else cfg.estimate
+        law = make_controller(controller, model, cfg.trajectory, initial, cfg.gains,
+                              rate_hz=cfg.loop.control_rate_hz)
+        result = simulate(cfg.plant, law, duration=spec.duration, dt=spec.dt, seed=spec.noise_seed(draw))
     except SimulationDiverged as error:
         return row | {"status": "diverged", "cause": FAILURES[error.cause], "failure_time_s": error.time}
     except Exception as error:  # noqa: BLE001 - a refused run is a result, not the sweep's end
         return row | {"status": "error", "cause": f"{type(error).__name__}: {error}"}
     result.initial_estimate = spec.estimate
-    metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], cfg.robot.params[0])
+    mass = plant_mass(cfg.plant, result.times)
+    metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], mass)
     row |= {key: value for key, value in metrics.items() if key != "controller"}
     exceeded = [f"{key} = {row[key]:.4g} > {limit:g}" for key, limit in spec.fail_if_above
                 if row[key] is not None and row[key] > limit]
@@ -85,9 +89,23 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
     return row
 
 
-def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: float) -> dict[str, float | None]:
+def plant_mass(plant: Plant, times: np.ndarray) -> np.ndarray:
+    """The plant's mass at each sample t_k = k dt: the platform's, with the payloads
+    attached or released by then, at the step the simulator applies them."""
+    from cablesim.simulator import _first_step  # the one rule of when an event happens
+
+    mass = np.full(len(times), plant.robot.params[0])
+    dt = times[1] - times[0]
+    for event in plant.events:
+        if isinstance(event, Payload):
+            mass[_first_step(event.time, dt):] += event.delta()[0]
+    return mass
+
+
+def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: np.ndarray) -> dict[str, float | None]:
     """What a sweep adds to a run's summary: when m̂ converged (the time after which it
-    stays within MASS_CONVERGENCE_TOLERANCE of the mass; None if it ends outside)."""
+    stays within MASS_CONVERGENCE_TOLERANCE of the plant's mass, payloads included; None
+    if it ends outside)."""
     outside = np.abs(mass_estimate - mass) > MASS_CONVERGENCE_TOLERANCE * mass
     if outside[-1]:
         return {"mass_convergence_time_s": None}
