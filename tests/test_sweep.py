@@ -227,6 +227,14 @@ def test_mass_convergence_time():
         {"mass_convergence_time_s": None}
 
 
+def test_the_plants_mass_has_its_payloads_from_their_step(tmp_path):
+    spec = spec_of("runs = 1\nduration = 1.0\n[set]\nevents = [{ kind = 'payload-attach', time = 0.3, "
+                   "mass = 4.0 }]", tmp_path)
+    times = np.arange(1001) * 1e-3  # 0.3 s is step 300, though 0.3 / 1e-3 = 299.99999999999994
+    mass = sweep.plant_mass(spec.config(0).plant, times)
+    assert np.all(mass[:300] == 15.0) and np.all(mass[300:] == 19.0)
+
+
 def test_batches_keep_scheduling_small():
     assert sweep.batch_size(2000, 2) == sweep.MAX_BATCH
     assert sweep.batch_size(40, 2) == 2
