@@ -172,7 +172,8 @@ def test_an_interrupted_run_removes_its_staging_and_keeps_the_previous_results(w
     (work / "out" / "result.txt").write_text("previous")
     before = snapshot(work)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cablesim", *SIMULATE, "--out", "out"],
+        # An animation keeps the run writing for many seconds: the signal lands inside.
+        [sys.executable, "-m", "cablesim", *SIMULATE[:-1], "0.5", "--animate", "run.gif", "--out", "out"],
         cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     _wait_for_staging(work, proc)
