@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.config import ControlGains, check_gains
+from cablesim.config import ControlGains, RobotConfig, check_gains
 from cablesim.failures import FAILURES, NOT_FINITE, OK
 from cablesim.loop import native
 from cablesim.robot import CableRobot
@@ -312,3 +312,12 @@ def make_controller(
         raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
                          f"{', '.join(CONTROLLERS)}")
     return LAW_CLASSES[name](robot, trajectory, estimate, gains, rate_hz)
+
+
+def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
+    """The controller ``name`` of a robot file: on the controller's model of the robot
+    ([model_error]) at its rate, from the model's parameters ("table1") or the file's
+    [estimate] ("table2")."""
+    model = cfg.model_robot
+    initial = model.params if estimate == "table1" else cfg.estimate
+    return make_controller(name, model, cfg.trajectory, initial, cfg.gains, rate_hz=cfg.loop.control_rate_hz)

@@ -11,7 +11,7 @@ import numpy as np
 
 from cablesim import datafile, defaults, plots, scene
 from cablesim.cli import common
-from cablesim.controllers import CONTROLLERS, make_controller
+from cablesim.controllers import CONTROLLERS, controller_for
 from cablesim.simulator import SimulationResult, simulate
 
 ESTIMATES = ("table1", "table2")
@@ -104,10 +104,7 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
     """One run of the robot file's trajectory on its plant (robot, sensors, actuators,
     events), by a controller on its model of the robot ([model_error]) at its rate, from the
     model's parameters (table1) or its [estimate] (table2)."""
-    model = cfg.model_robot
-    initial = model.params if estimate == "table1" else cfg.estimate
-    law = make_controller(controller, model, cfg.trajectory, initial, cfg.gains,
-                          rate_hz=cfg.loop.control_rate_hz)
+    law = controller_for(cfg, controller, estimate)
     duration = cfg.trajectory.duration if args.duration is None else args.duration
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "

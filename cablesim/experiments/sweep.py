@@ -40,7 +40,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from cablesim import __version__
-from cablesim.controllers import make_controller
+from cablesim.controllers import controller_for
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
 from cablesim.loop import Payload, Plant
@@ -69,10 +69,7 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
             cache.clear()
             cache[draw] = spec.config(draw)
         cfg = cache[draw]
-        model = cfg.model_robot  # the controller's robot, with [model_error]
-        initial = model.params if spec.estimate == "table1" else cfg.estimate
-        law = make_controller(controller, model, cfg.trajectory, initial, cfg.gains,
-                              rate_hz=cfg.loop.control_rate_hz)
+        law = controller_for(cfg, controller, spec.estimate)
         result = simulate(cfg.plant, law, duration=spec.duration, dt=spec.dt, seed=spec.noise_seed(draw))
     except SimulationDiverged as error:
         return row | {"status": "diverged", "cause": FAILURES[error.cause], "failure_time_s": error.time}
