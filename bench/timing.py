@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 def median_seconds(fn: Callable[[], object], *, repeat: int = 7, min_time: float = 0.05) -> float:
     """Median wall time of one call of ``fn()`` (s).
 
-    Like ``timeit.Timer.autorange``: the number of calls per repeat grows 1, 2, 5, 10, 20, ...
+    After one untimed call, like ``timeit.Timer.autorange``: the number of calls per repeat grows 1, 2, 5, 10, 20, ...
     until one repeat takes at least ``min_time`` seconds (``min_time=0`` times single calls);
     then ``repeat`` repeats of that many calls are timed and the median per call returned.
     """
@@ -25,6 +25,8 @@ def median_seconds(fn: Callable[[], object], *, repeat: int = 7, min_time: float
             fn()
         return time.perf_counter() - start
 
+    fn()  # the first call may load or compile code (numba, a cache): no sample, and no
+    # reason to time single calls
     number, elapsed = 1, timed(1)
     decade = 1
     while elapsed < min_time:

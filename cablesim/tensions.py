@@ -11,8 +11,8 @@ Methods
 -------
 ``"exact"`` (``n = 6`` only)
     ``u = K^-1 w``, the unique solution, then a bound check. ``K`` counts as singular when
-    its 1-norm condition number (LAPACK's estimate from the LU factors, within a small
-    factor of the true one) exceeds :data:`EXACT_CONDITION_LIMIT`; the request is
+    its 1-norm condition number (from the LU factors, compiled with numba:
+    :mod:`cablesim.exact_tensions`) exceeds :data:`EXACT_CONDITION_LIMIT`; the request is
     then reported infeasible with the minimum-norm least-squares tensions (singular values
     below ``s_max / EXACT_CONDITION_LIMIT`` dropped) clipped to the bounds.
 ``"closed-form"``
@@ -197,13 +197,12 @@ def distribute_tensions(
     if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
         _check_method(method, n)
 
+    if method == "exact":
+        return _exact(K_arr, w, lo, up, bound_tol, K_norm)
     if method == "closed-form":
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
-    elif method == "qp":
-        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol)
     else:
-        u, in_bounds = _exact(K_arr, w, lo, up, bound_tol, K_norm)
-        iterations = 1
+        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol)
     tensions = np.minimum(np.maximum(u, lo), up)
     residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
     wrench_scale = math.hypot(*w.tolist()) + K_norm * math.hypot(*tensions.tolist())
@@ -366,6 +365,15 @@ def _check_method(method: str, n: int) -> None:
 # --- single pose ----------------------------------------------------------------------------
 
 
+@functools.cache
+def _compiled_exact():
+    """The compiled exact solve (cablesim.exact_tensions), imported on first use: numba's
+    import costs more than the rest of cablesim."""
+    from cablesim.exact_tensions import solve
+
+    return solve
+
+
 def _exact(
     K: NDArray[np.float64],
     w: NDArray[np.float64],
@@ -373,23 +381,17 @@ def _exact(
     upper: NDArray[np.float64],
     bound_tol: float,
     K_norm: float,
-) -> tuple[NDArray[np.float64], bool]:
-    """Solve the square system if it is well conditioned, else least squares.
+) -> TensionResult:
+    """The square system solved if it is well conditioned, else truncated least squares.
 
-    ``K_norm`` is ‖K‖_F. Returns (tensions before clipping, whether K is regular and they
-    are within bounds).
+    ``K_norm`` is ‖K‖_F.
     """
-    lapack = _lapack()
-    lu, _, u, info = lapack.dgesv(K, w)
-    if info == 0:
-        # LAPACK's estimate of the 1-norm condition number from the LU factors, where an SVD
-        # costs several times the solve; ‖K‖₁ ≤ √6 ‖K‖_F stands in for ‖K‖₁ (at most √6
-        # too large, so the test errs towards calling K singular).
-        reciprocal, _ = lapack.dgecon(lu, math.sqrt(6.0) * K_norm, norm="1")
-        if reciprocal * EXACT_CONDITION_LIMIT > 1.0:
-            violation = max(max((lower - u).tolist()), max((u - upper).tolist()))
-            return u, violation <= bound_tol
-    return _truncated_least_squares(K, w), False
+    tensions, regular, feasible, residual = _compiled_exact()(
+        K, w, lower, upper, bound_tol, EXACT_CONDITION_LIMIT, WRENCH_RTOL, K_norm)
+    if not regular:
+        tensions = np.minimum(np.maximum(_truncated_least_squares(K, w), lower), upper)
+        feasible, residual = False, math.hypot(*(K @ tensions - w).tolist())
+    return TensionResult(tensions, feasible, "exact", residual, 1)
 
 
 def _truncated_least_squares(K: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:

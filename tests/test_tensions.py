@@ -225,6 +225,47 @@ def test_exact_treats_ill_conditioned_structure_matrix_as_singular():
         assert np.all(result.tensions >= lower) and np.all(result.tensions <= upper)
 
 
+def test_exact_condition_limit_is_the_1_norm_condition_number():
+    """The compiled solve computes ‖K‖₁‖K⁻¹‖₁ exactly: matrices whose 1-norm condition
+    number (NumPy's, from the SVD-free inverse) sits 1 % either side of the limit fall on
+    the documented sides of it."""
+    from cablesim.tensions import EXACT_CONDITION_LIMIT
+
+    rng = np.random.default_rng(651)
+    lower, upper = np.full(6, -1e12), np.full(6, 1e12)
+    tested = 0
+    for _ in range(20):
+        left, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        right, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        base = left @ np.diag(np.geomspace(1.0, 1e-9, 6)) @ right
+        cond = np.linalg.cond(base, 1)
+        for side, regular in ((0.99, True), (1.01, False)):
+            # scaling the smallest singular value scales the condition number nearly in proportion
+            K = left @ np.diag(np.r_[np.geomspace(1.0, 1e-9, 6)[:5],
+                                     1e-9 * cond / (side * EXACT_CONDITION_LIMIT)]) @ right
+            if (np.linalg.cond(K, 1) <= EXACT_CONDITION_LIMIT) != regular:
+                continue  # the proportional guess missed this side: not a test point
+            w = K @ rng.uniform(-1.0, 1.0, 6)
+            assert distribute_tensions(K, w, lower, upper, "exact").feasible == regular, (cond, side)
+            tested += 1
+    assert tested >= 30
+
+
+def test_exact_matches_numpy_solve_for_any_array_layout():
+    """The compiled solve against np.linalg.solve, on C- and Fortran-ordered and strided K."""
+    rng = np.random.default_rng(652)
+    lower, upper = np.full(6, -1e6), np.full(6, 1e6)
+    for _ in range(50):
+        K = rng.normal(size=(6, 6))
+        w = rng.normal(size=6)
+        expected = np.linalg.solve(K, w)
+        for layout in (K, np.asfortranarray(K), np.repeat(K, 2, axis=1)[:, ::2]):
+            result = distribute_tensions(layout, w, lower, upper, "exact")
+            assert result.feasible
+            np.testing.assert_allclose(result.tensions, expected, rtol=1e-9, atol=1e-12)
+            assert result.wrench_residual == pytest.approx(np.linalg.norm(K @ result.tensions - w), abs=1e-12)
+
+
 # --- optimality of the QP -------------------------------------------------------------------
 
 
