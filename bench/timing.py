@@ -10,9 +10,10 @@ from collections.abc import Callable, Sequence
 def median_seconds(fn: Callable[[], object], *, repeat: int = 7, min_time: float = 0.05) -> float:
     """Median wall time of one call of ``fn()`` (s).
 
-    After one untimed call, like ``timeit.Timer.autorange``: the number of calls per repeat grows 1, 2, 5, 10, 20, ...
-    until one repeat takes at least ``min_time`` seconds (``min_time=0`` times single calls);
-    then ``repeat`` repeats of that many calls are timed and the median per call returned.
+    After one untimed call, like ``timeit.Timer.autorange``: the number of calls per
+    repeat grows 1, 2, 5, 10, 20, ... until one repeat takes at least ``min_time`` seconds
+    (``min_time=0`` times single calls); then ``repeat`` repeats of that many calls are
+    timed and the median per call returned.
     """
     if repeat < 1:
         raise ValueError(f"repeat must be at least 1, got {repeat}")

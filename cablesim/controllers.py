@@ -18,9 +18,13 @@ The laws (q̃ = q − q_d, all gain matrices diagonal):
 * Slotine-Li: q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s and
   ρ̂̇ = −Γ⁻¹ Yᵀ s, which needs the skew-consistent Coriolis matrix.
 
-Adaptive estimates are kept in the set m̂ ≥ m_min, eig(Î) ≥ λ_min (parameter projection),
-so M̂ stays invertible. Tensions come from the robot's tension distribution (the exact
-solve for 6 cables); a negative tension is reported in the command, never dropped.
+Adaptive estimates are kept in a set of physically consistent platforms (parameter
+projection, :func:`project_estimate`), so M̂ stays invertible: m̂ ≥ m_min and eig(Î) ≥ λ_min
+for the 7 parameters of a platform posed at its centre of mass; for the 10 of one posed at
+a reference point off it (m, m·c, Ī about the point), the pseudo-inertia matrix, scaled to
+one unit, with eigenvalues ≥ λ_min, which implies m̂ ≥ m_min. Tensions come from the
+robot's tension distribution (the exact solve for 6 cables); a negative tension is
+reported in the command, never dropped.
 
 The laws, the distribution and the projection are the C code of ``cablesim/csrc`` (built
 on first use, see :mod:`cablesim.compiled`): the same functions the simulator runs, so a
@@ -111,12 +115,28 @@ def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.n
 
 
 def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
-    """The nearest ρ̂ (Frobenius norm on Î) with m̂ ≥ min_mass and eig(Î) ≥ min_inertia_eigenvalue."""
+    """The nearest admissible ρ̂ of the adaptive laws.
+
+    ρ₇ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]: m̂ ≥ min_mass and eig(Î) ≥ min_inertia_eigenvalue,
+    nearest in the Frobenius norm of Î. ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, ..., Iyz] about a
+    reference point: the pseudo-inertia matrix J = [[Σ, h], [hᵀ, m]] (Σ = ½ tr(Ī) I₃ − Ī,
+    h = m·c) with its last row and column scaled by L = √(min_inertia_eigenvalue/min_mass)
+    has every eigenvalue ≥ min_inertia_eigenvalue, nearest in the Frobenius norm of the
+    scaled J (its eigenvalues clipped). That set is convex, implies m̂ ≥ min_mass and holds
+    only physically consistent platforms (Σ̂ about the centre of mass ⪰ λ_min I, hence the
+    triangle inequalities); docs/model.md.
+    """
+    bounds = (("min_mass", min_mass, checks.MAX_MASS_KG, "kg"),
+              ("min_inertia_eigenvalue", min_inertia_eigenvalue, checks.MAX_INERTIA_KG_M2, "kg·m²"))
+    for name, value, high, unit in bounds:
+        checks.in_range(name, checks.finite_scalar(name, value), 0.0, high, open_low=True, unit=unit)
+    projected = checks.params("estimate", estimate).copy()  # ρ₇ or ρ₁₀, for C to overwrite
     law = native.Law()
+    law.n_params = projected.size
     law.min_mass, law.min_inertia_eigenvalue = float(min_mass), float(min_inertia_eigenvalue)
-    projected = checks.params("estimate", estimate, 7).copy()  # the adaptive laws' 7 parameters
     native.lib().cs_project(ctypes.byref(law), projected.ctypes.data)
     return projected
+
 
 
 def _acceleration(qdd: ArrayLike) -> np.ndarray:
@@ -150,6 +170,11 @@ class Controller:
         if not isinstance(trajectory, Trajectory):
             raise TypeError(f"trajectory must be a Trajectory, got {checks.short(trajectory)}")
         check_gains("gains", gains)
+        if self.adaptive and len(gains.gamma_inv) != robot.model.size:
+            raise ValueError(
+                f"gains.gamma_inv has {len(gains.gamma_inv)} adaptation rates, but {robot.name!r} has the "
+                f"{robot.model.size} parameters [{', '.join(robot.model.names)}] of its {robot.model.name} "
+                "model: one rate per parameter (cablesim.defaults.derive_gains makes them)")
         if rate_hz is not None and (isinstance(rate_hz, bool) or not isinstance(rate_hz, int | float)
                                     or not 0 < rate_hz < np.inf):
             raise ValueError(f"rate_hz must be a positive number of samples per second, or None; "
@@ -167,11 +192,6 @@ class Controller:
         mass = robot.model.mass_index
         checks.in_range(f"estimate[{mass}] (mass m̂)", rho[mass], 0.0, checks.MAX_MASS_KG, open_low=True,
                         unit="kg")
-        if self.adaptive and robot.model.first_moment_index is not None:
-            raise ValueError(
-                f"the {self.name} law adapts the 7 parameters of a platform posed at its centre of "
-                f"mass; {robot.name!r} has its centre of mass at {robot.center_of_mass.tolist()} m "
-                "from its reference point (10 parameters): use inverse-dynamics")
         self.estimate = self.project(rho) if self.adaptive else checks.platform("estimate", rho, body=False)
 
     def _prepare(self) -> np.ndarray | None:
@@ -255,7 +275,7 @@ class Controller:
 
     def project(self, estimate: ArrayLike) -> np.ndarray:
         """The nearest admissible ρ̂ (see :func:`project_estimate`)."""
-        projected = checks.params("estimate", estimate, 7).copy()  # the adaptive laws' 7 parameters
+        projected = checks.params("estimate", estimate, self.robot.model.size).copy()
         native.lib().cs_project(ctypes.byref(self._law), projected.ctypes.data)
         return projected
 

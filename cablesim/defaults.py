@@ -185,8 +185,10 @@ def closed_loop_modes(controller: Controller) -> list[Mode]:
     def add(matrix: np.ndarray, origin: str) -> None:
         modes.extend(Mode(complex(v), origin) for v in np.linalg.eigvals(np.atleast_2d(matrix)))
 
-    # The estimated parameter each degree of freedom excites most: m for z, Ixx, Iyy, Izz.
-    adapting = {2: 0, 3: 1, 4: 2, 5: 3}
+    # The estimated parameter each degree of freedom excites most: m for z, Ixx, Iyy, Izz
+    # (where the robot's parameter model keeps them).
+    layout = robot.model
+    adapting = {2: layout.mass_index, **{3 + k: layout.inertia_index[k][k] for k in range(3)}}
     if controller.name in ("inverse-dynamics", "adaptive"):
         ratio = np.diag(robot.mass_matrix(q0, controller.estimate)) / m_d
         for i, name in enumerate(NAMES):

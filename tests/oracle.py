@@ -23,7 +23,7 @@ from cablesim.failures import (
     STRUCTURE_SINGULAR,
     TOO_FAR,
 )
-from cablesim.parameters import inertia_matrix
+from cablesim.parameters import RHO10, inertia_matrix
 from cablesim.robot import CableRobot
 from cablesim.tensions import distribute_tensions
 
@@ -69,6 +69,8 @@ class NumpyLaw:
         return np.zeros_like(estimate)
 
     def project(self, estimate):
+        if estimate.size == 10:
+            return self.project_pseudo_inertia(estimate)
         projected = estimate.copy()
         projected[0] = max(estimate[0], self.gains.min_mass)
         values, vectors = np.linalg.eigh(inertia_matrix(estimate))
@@ -78,6 +80,18 @@ class NumpyLaw:
             projected[1:4] = np.diag(inertia)
             projected[4:7] = inertia[0, 1], inertia[0, 2], inertia[1, 2]
         return projected
+
+    def project_pseudo_inertia(self, estimate):
+        """ρ₁₀: the pseudo-inertia matrix, its mass row and column scaled by L = √(λ/m_min),
+        with its eigenvalues clipped at λ (docs/model.md)."""
+        bound = self.gains.min_inertia_eigenvalue
+        scale = np.diag([1.0, 1.0, 1.0, math.sqrt(bound / self.gains.min_mass)])
+        values, vectors = np.linalg.eigh(scale @ RHO10.pseudo_inertia(estimate) @ scale)
+        if values[0] >= bound:
+            return estimate.copy()
+        unscale = np.linalg.inv(scale)
+        clipped = (vectors * np.maximum(values, bound)) @ vectors.T
+        return RHO10.from_pseudo_inertia(unscale @ clipped @ unscale)
 
     def command(self, q, qd, desired, estimate):
         """(tensions, feasible) by the robot's distribution."""

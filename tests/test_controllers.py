@@ -1,5 +1,7 @@
 """Controllers: the Lyapunov matrix, projection, and use in a hand-written loop."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -13,7 +15,8 @@ from cablesim.controllers import (
     make_controller,
     project_estimate,
 )
-from cablesim.parameters import inertia_matrix
+from cablesim.parameters import RHO10, about_reference_point, inertia_matrix, is_physical
+from cablesim.robot import CableRobot
 from cablesim.simulator import simulate
 from cablesim.trajectories import PaperTrajectory
 from tests import oracle
@@ -114,6 +117,99 @@ def test_the_c_projection_matches_numpy(cfg, sample):
                                    rtol=1e-12, atol=1e-12)
         projected_inertia += not np.allclose(expected[1:], estimate[1:])
     assert projected_inertia >= 8  # the eigenvalue clipping was exercised, not only the mass
+
+
+def scaled_pseudo_inertia(rho, min_mass, bound):
+    """J of ρ₁₀ with its mass row and column scaled by L = √(bound/min_mass) (docs/model.md)."""
+    scale = np.diag([1.0, 1.0, 1.0, np.sqrt(bound / min_mass)])
+    return scale @ RHO10.pseudo_inertia(rho) @ scale
+
+
+def ten_parameter_estimates(sample, count):
+    """Platforms, and estimates off them: too light, negative, mass moved far off, inertia
+    shrunk below what the first moment needs."""
+    for k in range(count):
+        rho = sample.params10()
+        kind = k % 4
+        if kind == 1:
+            rho[0] *= 0.01  # a mass too small for its first moment: J indefinite
+        elif kind == 2:
+            rho[1:4] *= 20.0  # the centre of mass several metres off
+        elif kind == 3:
+            rho[4:7] -= 0.8 * rho[4:7].min()  # inertia about O below the parallel-axis term
+        yield rho
+
+
+def test_the_c_projection_of_ten_parameters_matches_numpy(cfg, sample):
+    """cs_project on ρ₁₀ against the oracle's eigenvalue clip of the scaled pseudo-inertia."""
+    g = cfg.gains
+    numpy_law = oracle.NumpyLaw("adaptive", cfg.robot, g)
+    moved = 0
+    for estimate in ten_parameter_estimates(sample, 40):
+        expected = numpy_law.project(estimate)
+        projected = project_estimate(estimate, g.min_mass, g.min_inertia_eigenvalue)
+        np.testing.assert_allclose(projected, expected, rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+        moved += not np.allclose(expected, estimate)
+    assert moved >= 25  # most estimates were outside the set
+
+
+def test_the_ten_parameter_projection_is_the_nearest_consistent_platform(cfg, sample, rng):
+    """What the projection promises, checked from its definition: the result is in the set
+    (scaled J's eigenvalues ≥ λ, hence m̂ ≥ m_min and a physical platform), a point of the
+    set is left alone, and no admissible point sampled nearby is nearer in the scaled J's
+    Frobenius norm."""
+    g = cfg.gains
+    bound, min_mass = g.min_inertia_eigenvalue, g.min_mass
+    for estimate in ten_parameter_estimates(sample, 24):
+        projected = project_estimate(estimate, min_mass, bound)
+        j = scaled_pseudo_inertia(projected, min_mass, bound)
+        assert np.linalg.eigvalsh(j)[0] >= bound * (1 - 1e-9)
+        assert projected[0] >= min_mass * (1 - 1e-9) and is_physical(projected)
+        np.testing.assert_allclose(project_estimate(projected, min_mass, bound), projected, rtol=1e-12,
+                                   atol=1e-12 * np.abs(projected).max())
+        target = scaled_pseudo_inertia(estimate, min_mass, bound)
+        distance = np.linalg.norm(j - target)
+        for _ in range(50):  # admissible points around the projection
+            candidate = projected + rng.normal(size=10) * 0.05 * np.abs(projected).max()
+            c = scaled_pseudo_inertia(candidate, min_mass, bound)
+            if np.linalg.eigvalsh(c)[0] >= bound:
+                assert np.linalg.norm(c - target) >= distance * (1 - 1e-12)
+
+
+def test_ten_parameter_laws_reduce_to_the_seven_parameter_ones_at_the_centre_of_mass(cfg, sample, rng):
+    """A platform posed at its centre of mass in the 10-parameter model (h = 0): both adaptive
+    laws ask for the wrench of the 7-parameter law and adapt m and Ī at its rates, and the
+    first moments at rates of their own."""
+    base = cfg.robot
+    ten = CableRobot(base.platform_anchors, base.base_anchors,
+                     about_reference_point(base.params, np.zeros(3)), tension_min=base.tension_min,
+                     tension_max=base.tension_max, tension_method=base.tension_method)
+    rates = cfg.gains.gamma_inv
+    gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], 0.3, 0.4, 0.5, rates[1:]])
+    seven, shared = [0, 4, 5, 6, 7, 8, 9], [0, 1, 2, 3, 4, 5, 6]
+    for name in ("adaptive", "slotine-li"):
+        for _ in range(5):
+            rho7 = sample.params()  # given to each call: no projection in between
+            rho10 = about_reference_point(rho7, np.zeros(3))
+            law7 = make_controller(name, base, cfg.trajectory, rho7, cfg.gains)
+            law10 = make_controller(name, ten, cfg.trajectory, rho10, gains10)
+            t = rng.uniform(0.0, 10.0)
+            q = np.r_[rng.uniform(-0.2, 0.2, 3) + [0.0, 0.0, 1.0], rng.uniform(-0.2, 0.2, 3)]
+            qd, qdd = rng.normal(size=6), rng.normal(size=6)
+            np.testing.assert_allclose(law10.wrench(t, q, qd, rho10), law7.wrench(t, q, qd, rho7), rtol=1e-12,
+                                       atol=1e-10)
+            rate7, rate10 = law7.estimate_rate(t, q, qd, qdd, rho7), law10.estimate_rate(t, q, qd, qdd, rho10)
+            np.testing.assert_allclose(rate10[seven], rate7[shared], rtol=1e-10,
+                                       atol=1e-10 * np.abs(rate7).max())
+            assert np.abs(rate10[1:4]).min() > 0
+
+
+def test_adaptive_rates_must_match_the_parameter_model(cfg):
+    base = cfg.robot
+    ten = CableRobot(base.platform_anchors, base.base_anchors,
+                     about_reference_point(base.params, [0, 0, 0.05]))
+    with pytest.raises(ValueError, match=r"gains.gamma_inv has 7 adaptation rates.*10 parameters"):
+        make_controller("slotine-li", ten, cfg.trajectory, ten.params, cfg.gains)
 
 
 def test_adaptive_controller_learns_in_a_users_own_loop(cfg):

@@ -156,3 +156,30 @@ def test_step_limit_is_where_rk4_goes_unstable(law, monkeypatch):
         assert above.position_error[-1] > 1e-3
     except SimulationDiverged:
         pass
+
+
+@pytest.mark.parametrize("law", ["adaptive", "slotine-li"])
+def test_ten_parameter_modes_are_the_seven_parameter_ones_at_the_centre_of_mass(law):
+    """A platform posed at its centre of mass in the 10-parameter model, with the same rates
+    for m and Ī: the adaptation loops of the step-size check read those rates, not the
+    first moments' (which sit where the inertia's rates are in the 7-parameter layout)."""
+    from cablesim.parameters import about_reference_point
+
+    cfg = config.load()
+    # Not the default's flat platform, which is on the border of the 10-parameter set: its
+    # projection moves Ī by 1e-3, enough to split the error loops' double roots.
+    thick = np.r_[cfg.robot.params[:3], 1.6, cfg.robot.params[4:]]
+
+    def robot(params):
+        return CableRobot(cfg.robot.platform_anchors, cfg.robot.base_anchors, params,
+                          tension_min=cfg.robot.tension_min, tension_max=cfg.robot.tension_max,
+                          tension_method=cfg.robot.tension_method)
+
+    base, ten = robot(thick), robot(about_reference_point(thick, np.zeros(3)))
+    rates = cfg.gains.gamma_inv
+    gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], [1e-3] * 3, rates[1:]])
+    modes7 = defaults.closed_loop_modes(make_controller(law, base, cfg.trajectory, base.params, cfg.gains))
+    modes10 = defaults.closed_loop_modes(make_controller(law, ten, cfg.trajectory, ten.params, gains10))
+    assert len(modes7) == len(modes10)
+    for seven, ten_mode in zip(modes7, modes10, strict=True):
+        assert ten_mode.eigenvalue == pytest.approx(seven.eigenvalue, rel=1e-9, abs=1e-9)

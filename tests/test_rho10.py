@@ -11,6 +11,8 @@ in test_independent.py.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -245,14 +247,43 @@ def test_robot_file_centre_of_mass_problems_are_named(tmp_path):
         config.load(_offset_file(tmp_path, center="[0.0, 0.0, 0.0]", estimate_center="[0.1, 0.0, 0.0]"))
 
 
-def test_ten_parameter_robot_runs_inverse_dynamics_and_says_what_adapts(tmp_path):
+def test_ten_parameter_robot_runs_inverse_dynamics(tmp_path):
     cfg = config.load(_offset_file(tmp_path))
     law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
     result = simulate(cfg.robot, law, duration=0.2, dt=1e-3)
     assert result.engine == "c" and result.estimate.shape == (201, 10)
     assert result.position_error.max() < 1e-9  # exact parameters: the law cancels the dynamics
-    with pytest.raises(ValueError, match="adapts the 7 parameters.*use inverse-dynamics"):
-        make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+
+
+@pytest.mark.parametrize("name", ["adaptive", "slotine-li"])
+def test_adapting_ten_parameters_learns_a_centre_of_mass_seven_cannot_represent(name):
+    """The default robot with its centre of mass 5 cm off the reference point, from Table 2
+    with the default gains: adapting 7 parameters (a model with the centre of mass at the
+    point) leaves the weight's moment about it to the inertia estimates, which cannot
+    cancel it (Slotine-Li keeps tilting, the paper's law runs away); adapting all 10 the
+    laws track and find the centre of mass in the plane the path tilts (its z component
+    moves the weight's moment only when the platform tilts, which the paper's path barely
+    does)."""
+    cfg = config.load()
+    base, center = cfg.robot, np.array([0.02, -0.01, 0.05])
+
+    def robot(params):
+        return CableRobot(base.platform_anchors, base.base_anchors, params, tension_min=base.tension_min,
+                          tension_max=base.tension_max, tension_method=base.tension_method)
+
+    plant = robot(about_reference_point(base.params, center))
+    rates = cfg.gains.gamma_inv
+    gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], [1.0] * 3, rates[1:]])
+    law7 = make_controller(name, robot(base.params), cfg.trajectory, cfg.estimate, cfg.gains)
+    law10 = make_controller(name, plant, cfg.trajectory, about_reference_point(cfg.estimate, np.zeros(3)),
+                            gains10)
+    seven, ten = simulate(plant, law7), simulate(plant, law10)
+    assert ten.feasible.all() and ten.position_error[-1] < 1e-3
+    assert ten.orientation_error[-1] < np.radians(0.05)
+    assert abs(ten.estimate[-1, 0] - base.params[0]) < 0.05 * base.params[0]
+    np.testing.assert_allclose(RHO10.center_of_mass(ten.estimate[-1])[:2], center[:2], atol=2e-3)
+    assert seven.orientation_error[-1] > 10 * ten.orientation_error[-1]
+    assert np.degrees(seven.orientation_error[-1]) > 0.3
 
 
 # ---------------------------------------------------------- Newton-Euler form, workspace

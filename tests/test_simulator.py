@@ -1,6 +1,7 @@
 """Closed-loop simulation: the C loop against the NumPy oracle (tests/oracle.py) for every
 law and tension distribution, the paper's results, and what a run refuses or reports."""
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -8,7 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from cablesim import config
+from cablesim import config, defaults
+from cablesim.config import ControlGains
 from cablesim.controllers import AdaptiveController, make_controller
 from cablesim.failures import SimulationDiverged
 from cablesim.parameters import about_reference_point
@@ -75,26 +77,42 @@ def test_the_c_loop_agrees_with_the_oracle_where_the_qp_bounds_are_active(cfg, n
     assert at_bound.any(axis=1).mean() > 0.5 and result.feasible.all()  # the active set did work
 
 
-@pytest.mark.parametrize("robot", ["default", "suspended8"])
-def test_a_ten_parameter_platform_agrees_with_the_oracle(cfg, robot):
+def ten_parameter_gains(cfg, params):
+    """The paper's gains, with the adaptation rates of a 10-parameter platform derived for it."""
+    given = {f.name: getattr(cfg.gains, f.name) for f in dataclasses.fields(cfg.gains)
+             if f.name != "gamma_inv"}
+    return ControlGains(**defaults.derive_gains(params, cfg.robot.gravity, given))
+
+
+@pytest.mark.parametrize("robot, name", [("default", "inverse-dynamics"), ("default", "adaptive"),
+                                         ("suspended8", "slotine-li"), ("suspended8", "adaptive")])
+def test_a_ten_parameter_platform_agrees_with_the_oracle(cfg, robot, name):
     """A platform posed at a reference point 5 cm off its centre of mass (the 10-parameter
-    model, which inverse dynamics takes whole), continuous and sampled."""
+    model): every law adapts or uses all ten parameters, continuous and sampled, from Table
+    2 with its centre of mass at the reference point, which the projection first makes
+    physically consistent (Table 2 breaks the triangle inequalities)."""
     base = config.load(robot).robot
     ten = CableRobot(base.platform_anchors, base.base_anchors,
                      about_reference_point(base.params, [0.02, -0.01, 0.05]), tension_min=base.tension_min,
                      tension_max=base.tension_max, tension_method=base.tension_method)
     assert ten.model.size == 10
+    gains = ten_parameter_gains(cfg, ten.params)
+    estimate = about_reference_point(cfg.estimate, [0.0, 0.0, 0.0])
     for period in (0, 2):
         dt = 1e-3
-        law = make_controller("inverse-dynamics", ten, cfg.trajectory, ten.params * 0.9, cfg.gains,
+        law = make_controller(name, ten, cfg.trajectory, estimate, gains,
                               rate_hz=None if not period else 1 / (period * dt))
         result = simulate(ten, law, duration=0.2)
-        expected = oracle.run(oracle.NumpyLaw("inverse-dynamics", ten, cfg.gains), ten, cfg.trajectory,
+        expected = oracle.run(oracle.NumpyLaw(name, ten, gains), ten, cfg.trajectory,
                               result.q[0], result.qd[0], result.estimate[0], 200, dt, period)
         np.testing.assert_allclose(result.q, expected["q"], atol=1e-12)
         np.testing.assert_allclose(result.tensions, expected["tensions"], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(result.estimate, expected["estimate"], rtol=1e-9, atol=1e-12)
         assert result.estimate.shape == (201, 10)
-        assert result.summary()["final_params"] == law.estimate.tolist()
+        if law.adaptive:  # projected at the start, and the first moments moved from zero
+            assert np.abs(result.estimate[0] - estimate).max() > 0.1
+            assert np.abs(result.estimate[-1, 1:4]).min() > 0
+        assert result.summary()["final_params"] == result.estimate[-1].tolist()
 
 
 @pytest.mark.parametrize("robot, name", [("default", "adaptive"), ("suspended8", "slotine-li"),

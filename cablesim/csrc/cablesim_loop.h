@@ -54,10 +54,10 @@ typedef struct {
 /* A control law and its gains (diagonals). */
 typedef struct {
     int64_t kind;                    /* CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI */
-    int64_t n_params;                /* of ρ̂: 7, or 10 for inverse dynamics only */
+    int64_t n_params;                /* of ρ̂: 7 (about the centre of mass) or 10 (about O) */
     double kp[6], kd[6];             /* v = q̈_d − K_D q̃̇ − K_P q̃ */
     double bt_p[6 * 12];             /* Bᵀ P_L of the paper's law, B = [0; I] */
-    double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹ (the first 7 adapt) */
+    double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹, n_params of them */
     double lambda[6], slotine_kd[6]; /* Slotine-Li: s = q̃̇ + Λ q̃, K u = Y ρ̂ − K_D s */
     double min_mass, min_inertia_eigenvalue;  /* the projection's admissible set */
 } cs_law;
@@ -144,7 +144,7 @@ size_t cs_struct_size(const char *name);
 
 /* ------------------------------------------------------------------ control laws */
 /* The generalised wrench the law asks for at the measured state, with ρ̂ of law->n_params
- * entries (10: inverse dynamics with the 10-parameter regressor). Returns CS_OK or
+ * entries (7 or 10, the model of the generated kernels it uses). Returns CS_OK or
  * CS_NOT_FINITE. */
 int cs_wrench(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
               const double desired[18], const double *estimate, double wrench[6]);
@@ -162,8 +162,13 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
                      const double qdd[6], const double desired[18], const double *estimate,
                      double *rate);
 
-/* The nearest admissible ρ̂ (Frobenius norm on Î): m̂ ≥ min_mass, eig(Î) ≥ min_inertia_eigenvalue. */
-void cs_project(const cs_law *law, double estimate[7]);
+/* The nearest admissible ρ̂ (law->n_params entries), overwritten. 7 parameters: m̂ ≥ min_mass and
+ * eig(Î) ≥ min_inertia_eigenvalue (nearest in the Frobenius norm of Î). 10 parameters: the
+ * pseudo-inertia matrix J = [[Σ, h], [hᵀ, m]], its last row and column scaled by
+ * L = √(min_inertia_eigenvalue / min_mass), has eigenvalues ≥ min_inertia_eigenvalue
+ * (nearest in the Frobenius norm of the scaled J); that implies m̂ ≥ min_mass and a
+ * physically consistent platform (docs/model.md). */
+void cs_project(const cs_law *law, double *estimate);
 
 /* The sampled update ρ̂ ← Π(ρ̂ + dt ρ̂̇): what a controller running every dt does, in the
  * simulator and in a user's loop. Returns as cs_estimate_rate. */

@@ -21,8 +21,10 @@ int cs_solve(int dim, double *a, double *b, int m);
 void cs_matvec(const double *a, const double *x, int rows, int cols, double *y);
 void cs_matvec_t(const double *a, const double *x, int rows, int cols, double *y);
 
-/* Eigen-decomposition of a symmetric 3×3 matrix (cyclic Jacobi): a = V diag(w) Vᵀ. */
-void cs_eigh3(const double a[9], double w[3], double v[9]);
+/* Eigen-decomposition of a symmetric n×n matrix, n ≤ CS_EIGH_MAX (cyclic Jacobi):
+ * a = V diag(w) Vᵀ, row-major, the eigenvectors V's columns. */
+#define CS_EIGH_MAX 4
+void cs_eigh(int n, const double *a, double *w, double *v);
 
 int cs_all_finite(const double *x, int count);
 

@@ -6,10 +6,11 @@
  *   Slotine-Li         q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s,
  *                      ρ̂̇ = −Γ⁻¹ Yᵀ s (the skew-consistent Coriolis matrix);
  *
- * and the projection of ρ̂ onto m̂ ≥ m_min, eig(Î) ≥ λ_min, which keeps M̂ invertible.
- * The tensions come from the distribution of tensions.c over the model's cables. Inverse
- * dynamics also takes the 10-parameter ρ̂ of a platform posed at a reference point off its
- * centre of mass (the rho10 regressor); the adaptive laws adapt the 7 parameters only.
+ * each with the 7-parameter ρ̂ of a platform posed at its centre of mass or the 10-parameter
+ * ρ̂ of one posed at a reference point O (law->n_params picks the generated kernels), and
+ * the projection of ρ̂ onto a set of physically consistent platforms, which keeps M̂
+ * invertible (cs_project). The tensions come from the distribution of tensions.c over the
+ * model's cables.
  */
 #include <math.h>
 #include <string.h>
@@ -20,7 +21,7 @@
 /* What wrench and rate share at one measured state. */
 typedef struct {
     double error[12];   /* ξ = [q̃; q̃̇] */
-    double y_ref[42];   /* Slotine-Li: Y(q, q̇, q̇_r, q̈_r) */
+    double y_ref[6 * CS_MAX_PARAMS]; /* Slotine-Li: Y(q, q̇, q̇_r, q̈_r), 6 × n_params */
     double sliding[6];  /* Slotine-Li: s */
 } terms;
 
@@ -38,7 +39,10 @@ static void law_terms(const cs_law *law, const cs_robot *model, const double q[6
             qdd_ref[i] = desired[12 + i] - law->lambda[i] * t->error[6 + i];
             t->sliding[i] = t->error[6 + i] + law->lambda[i] * t->error[i];
         }
-        cablesim_dynamics_slotine_li_regressor(q, qd, qd_ref, qdd_ref, model->gravity, t->y_ref);
+        if (law->n_params == 10)
+            cablesim_dynamics_rho10_slotine_li_regressor(q, qd, qd_ref, qdd_ref, model->gravity, t->y_ref);
+        else
+            cablesim_dynamics_slotine_li_regressor(q, qd, qd_ref, qdd_ref, model->gravity, t->y_ref);
     }
 }
 
@@ -46,7 +50,7 @@ static int terms_wrench(const cs_law *law, const cs_robot *model, const double q
                         const double desired[18], const double *estimate, const terms *t, double wrench[6])
 {
     if (law->kind == CS_SLOTINE_LI) {
-        cs_matvec(t->y_ref, estimate, 6, 7, wrench);
+        cs_matvec(t->y_ref, estimate, 6, (int)law->n_params, wrench);
         for (int i = 0; i < 6; ++i) wrench[i] -= law->slotine_kd[i] * t->sliding[i];
     } else {
         double v[6], y[6 * CS_MAX_PARAMS];
@@ -64,21 +68,27 @@ static int terms_wrench(const cs_law *law, const cs_robot *model, const double q
 static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                       const double qdd[6], const double *estimate, const terms *t, double *rate)
 {
-    double weighted[7];
+    const int p = (int)law->n_params;
+    double weighted[CS_MAX_PARAMS];
     if (law->kind == CS_ADAPTIVE) {
-        double mass[36], phi[42], bt_p_xi[6];
-        cablesim_dynamics_mass_matrix(q, estimate, mass);
-        cablesim_dynamics_regressor(q, qd, qdd, model->gravity, phi);
-        if (!cs_solve(6, mass, phi, 7)) return CS_ESTIMATE_SINGULAR; /* Φ = M(q, ρ̂)⁻¹ Y */
+        double mass[36], phi[6 * CS_MAX_PARAMS], bt_p_xi[6];
+        if (p == 10) {
+            cablesim_dynamics_rho10_mass_matrix(q, estimate, mass);
+            cablesim_dynamics_rho10_regressor(q, qd, qdd, model->gravity, phi);
+        } else {
+            cablesim_dynamics_mass_matrix(q, estimate, mass);
+            cablesim_dynamics_regressor(q, qd, qdd, model->gravity, phi);
+        }
+        if (!cs_solve(6, mass, phi, p)) return CS_ESTIMATE_SINGULAR; /* Φ = M(q, ρ̂)⁻¹ Y */
         cs_matvec(law->bt_p, t->error, 6, 12, bt_p_xi);
-        cs_matvec_t(phi, bt_p_xi, 6, 7, weighted);
+        cs_matvec_t(phi, bt_p_xi, 6, p, weighted);
     } else if (law->kind == CS_SLOTINE_LI) {
-        cs_matvec_t(t->y_ref, t->sliding, 6, 7, weighted);
+        cs_matvec_t(t->y_ref, t->sliding, 6, p, weighted);
     } else {
-        memset(rate, 0, (size_t)law->n_params * sizeof *rate);
+        memset(rate, 0, (size_t)p * sizeof *rate);
         return CS_OK;
     }
-    for (int j = 0; j < 7; ++j) rate[j] = -(law->gamma_inv[j] * weighted[j]);
+    for (int j = 0; j < p; ++j) rate[j] = -(law->gamma_inv[j] * weighted[j]);
     return CS_OK;
 }
 
@@ -113,37 +123,81 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
     return terms_rate(law, model, q, qd, qdd, estimate, &t, rate);
 }
 
-void cs_project(const cs_law *law, double est[7])
+/* M = V diag(max(w, bound)) Vᵀ of a symmetric n×n matrix: the nearest one (Frobenius
+ * norm) with every eigenvalue ≥ bound. Returns 0 (m untouched) if none was below. */
+static int clip_eigenvalues(int n, double *m, double bound)
+{
+    double w[CS_EIGH_MAX], v[CS_EIGH_MAX * CS_EIGH_MAX];
+    cs_eigh(n, m, w, v);
+    int below = 0;
+    for (int k = 0; k < n; ++k) below |= w[k] < bound;
+    if (!below) return 0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            double sum = 0.0;
+            for (int k = 0; k < n; ++k) sum += v[n * i + k] * (w[k] < bound ? bound : w[k]) * v[n * j + k];
+            m[n * i + j] = sum;
+        }
+    return 1;
+}
+
+/* ρ̂ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]: m̂ ≥ m_min and eig(Î) ≥ λ_min. */
+static void project7(const cs_law *law, double est[7])
 {
     if (est[0] < law->min_mass) est[0] = law->min_mass;
-    const double inertia[9] = {est[1], est[4], est[5], est[4], est[2], est[6], est[5], est[6], est[3]};
-    double w[3], v[9];
-    cs_eigh3(inertia, w, v);
-    const double bound = law->min_inertia_eigenvalue;
-    if (fmin(w[0], fmin(w[1], w[2])) >= bound) return;
-    double clipped[9] = {0};
-    for (int k = 0; k < 3; ++k) {
-        const double wk = w[k] < bound ? bound : w[k];
-        for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) clipped[3 * i + j] += v[3 * i + k] * wk * v[3 * j + k];
-    }
-    est[1] = clipped[0];
-    est[2] = clipped[4];
-    est[3] = clipped[8];
-    est[4] = clipped[1];
-    est[5] = clipped[2];
-    est[6] = clipped[5];
+    double inertia[9] = {est[1], est[4], est[5], est[4], est[2], est[6], est[5], est[6], est[3]};
+    if (!clip_eigenvalues(3, inertia, law->min_inertia_eigenvalue)) return;
+    est[1] = inertia[0];
+    est[2] = inertia[4];
+    est[3] = inertia[8];
+    est[4] = inertia[1];
+    est[5] = inertia[2];
+    est[6] = inertia[5];
+}
+
+/* ρ̂₁₀ = [m, hx, hy, hz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]: the pseudo-inertia matrix
+ * J = [[Σ, h], [hᵀ, m]] (Σ = ½ tr(Ī) I₃ − Ī), with its last row and column scaled by a length
+ * L so that every entry is in kg·m², has eigenvalues ≥ λ_min; L² = λ_min / m_min, so the
+ * corner m L² ≥ λ_min says m̂ ≥ m_min. The clip is the nearest such ρ̂ in the Frobenius
+ * norm of the scaled J, a convex set of physically consistent platforms (docs/model.md). */
+static void project10(const cs_law *law, double est[10])
+{
+    const double bound = law->min_inertia_eigenvalue, length = sqrt(bound / law->min_mass);
+    const double half_trace = 0.5 * (est[4] + est[5] + est[6]);
+    double j[16] = {half_trace - est[4], -est[7], -est[8], length * est[1],
+                    -est[7], half_trace - est[5], -est[9], length * est[2],
+                    -est[8], -est[9], half_trace - est[6], length * est[3],
+                    length * est[1], length * est[2], length * est[3], length * length * est[0]};
+    if (!clip_eigenvalues(4, j, bound)) return;
+    const double trace = j[0] + j[5] + j[10];  /* Ī = tr(Σ) I₃ − Σ */
+    est[0] = j[15] / (length * length);
+    for (int i = 0; i < 3; ++i) est[1 + i] = j[4 * i + 3] / length;
+    est[4] = trace - j[0];
+    est[5] = trace - j[5];
+    est[6] = trace - j[10];
+    est[7] = -j[1];
+    est[8] = -j[2];
+    est[9] = -j[6];
+}
+
+void cs_project(const cs_law *law, double *estimate)
+{
+    if (law->n_params == 10)
+        project10(law, estimate);
+    else
+        project7(law, estimate);
 }
 
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
               const double qdd[6], const double desired[18], double *estimate, double dt)
 {
     if (law->kind == CS_INVERSE_DYNAMICS) return CS_OK;
-    double rate[7];
+    const int p = (int)law->n_params;
+    double rate[CS_MAX_PARAMS];
     const int status = cs_estimate_rate(law, model, q, qd, qdd, desired, estimate, rate);
     if (status != CS_OK) return status;
-    for (int j = 0; j < 7; ++j) estimate[j] += dt * rate[j];
-    if (!cs_all_finite(estimate, 7)) return CS_NOT_FINITE;
+    for (int j = 0; j < p; ++j) estimate[j] += dt * rate[j];
+    if (!cs_all_finite(estimate, p)) return CS_NOT_FINITE;
     cs_project(law, estimate);
     return CS_OK;
 }

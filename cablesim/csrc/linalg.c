@@ -54,39 +54,43 @@ void cs_matvec_t(const double *a, const double *x, int rows, int cols, double *y
         for (int j = 0; j < cols; ++j) y[j] += a[cols * i + j] * x[i];
 }
 
-void cs_eigh3(const double a_in[9], double w[3], double v[9])
+void cs_eigh(int n, const double *a_in, double *w, double *v)
 {
-    double a[9];
-    memcpy(a, a_in, sizeof a);
-    for (int i = 0; i < 9; ++i) v[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    double a[CS_EIGH_MAX * CS_EIGH_MAX];
+    memcpy(a, a_in, (size_t)(n * n) * sizeof *a);
+    for (int i = 0; i < n * n; ++i) v[i] = (i % (n + 1) == 0) ? 1.0 : 0.0;
     for (int sweep = 0; sweep < 50; ++sweep) {
-        const double off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
-        if (off == 0.0 || off < 1e-30 * (a[0] * a[0] + a[4] * a[4] + a[8] * a[8])) break;
-        for (int p = 0; p < 2; ++p)
-            for (int q = p + 1; q < 3; ++q) {
-                const double apq = a[3 * p + q];
+        double off = 0.0, diagonal = 0.0;
+        for (int p = 0; p < n; ++p) {
+            diagonal += a[(n + 1) * p] * a[(n + 1) * p];
+            for (int q = p + 1; q < n; ++q) off += a[n * p + q] * a[n * p + q];
+        }
+        if (off == 0.0 || off < 1e-30 * diagonal) break;
+        for (int p = 0; p < n - 1; ++p)
+            for (int q = p + 1; q < n; ++q) {
+                const double apq = a[n * p + q];
                 if (apq == 0.0) continue;
-                const double theta = (a[3 * q + q] - a[3 * p + p]) / (2 * apq);
+                const double theta = (a[n * q + q] - a[n * p + p]) / (2 * apq);
                 const double t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1));
                 const double c = 1 / sqrt(t * t + 1), s = t * c;
-                for (int k = 0; k < 3; ++k) { /* a ← a J (columns p, q) */
-                    const double akp = a[3 * k + p], akq = a[3 * k + q];
-                    a[3 * k + p] = c * akp - s * akq;
-                    a[3 * k + q] = s * akp + c * akq;
+                for (int k = 0; k < n; ++k) { /* a ← a J (columns p, q) */
+                    const double akp = a[n * k + p], akq = a[n * k + q];
+                    a[n * k + p] = c * akp - s * akq;
+                    a[n * k + q] = s * akp + c * akq;
                 }
-                for (int k = 0; k < 3; ++k) { /* a ← Jᵀ a (rows p, q) */
-                    const double apk = a[3 * p + k], aqk = a[3 * q + k];
-                    a[3 * p + k] = c * apk - s * aqk;
-                    a[3 * q + k] = s * apk + c * aqk;
+                for (int k = 0; k < n; ++k) { /* a ← Jᵀ a (rows p, q) */
+                    const double apk = a[n * p + k], aqk = a[n * q + k];
+                    a[n * p + k] = c * apk - s * aqk;
+                    a[n * q + k] = s * apk + c * aqk;
                 }
-                for (int k = 0; k < 3; ++k) { /* v ← v J */
-                    const double vkp = v[3 * k + p], vkq = v[3 * k + q];
-                    v[3 * k + p] = c * vkp - s * vkq;
-                    v[3 * k + q] = s * vkp + c * vkq;
+                for (int k = 0; k < n; ++k) { /* v ← v J */
+                    const double vkp = v[n * k + p], vkq = v[n * k + q];
+                    v[n * k + p] = c * vkp - s * vkq;
+                    v[n * k + q] = s * vkp + c * vkq;
                 }
             }
     }
-    for (int i = 0; i < 3; ++i) w[i] = a[4 * i];
+    for (int i = 0; i < n; ++i) w[i] = a[(n + 1) * i];
 }
 
 int cs_all_finite(const double *x, int count)

@@ -180,7 +180,7 @@ def robot(model: CableRobot) -> Bound:
 
 def law(kind: str, gains: Any, bt_p: np.ndarray | None, n_params: int = 7) -> Law:
     """cs_law of a law by name, its ControlGains, (the paper's law) Bᵀ P_L, and the size of
-    its estimate (10 only for inverse dynamics)."""
+    its estimate (7 or 10, the parameter model)."""
     s = Law()
     s.kind, s.n_params = LAWS[kind], n_params
     s.kp[:], s.kd[:] = vector(gains.kp, 6), vector(gains.kd, 6)

@@ -1,0 +1,112 @@
+"""The figure and table of docs/model.md's "Adapting a centre of mass": the default robot
+whose platform's centre of mass sits 5 cm off the point its anchors are measured from,
+driven by each adaptive law adapting 7 parameters (a model that puts the centre of mass at
+that point) or all 10 (m, m·c, Ī about the point).
+
+    python tools/center_of_mass_figure.py [OUT_DIR]     (default: docs/)
+
+Both from Table 2 (centre of mass at the reference point), the default robot's gains; the
+10-parameter laws adapt the first moments at Γ⁻¹_h = Γ⁻¹_I (α/g)², the rule of
+cablesim.defaults (a first moment is excited by gravity where an inertia is by an angular
+acceleration α). The paper's loop: control at every RK stage, ideal sensors, RK4 at 1 kHz.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from cablesim import config, defaults  # noqa: E402
+from cablesim.controllers import make_controller  # noqa: E402
+from cablesim.parameters import RHO10, about_center_of_mass, about_reference_point  # noqa: E402
+from cablesim.robot import CableRobot  # noqa: E402
+from cablesim.simulator import SimulationResult, simulate  # noqa: E402
+
+CENTER_OF_MASS = (0.02, -0.01, 0.05)  # m, body frame, from the reference point
+LAWS = {"adaptive": "the paper's law", "slotine-li": "Slotine-Li"}
+
+
+def runs() -> dict[tuple[str, int], SimulationResult]:
+    """(law, parameters adapted) → its run on the offset platform."""
+    cfg = config.load()
+    base = cfg.robot
+    plant = CableRobot(base.platform_anchors, base.base_anchors,
+                       about_reference_point(base.params, CENTER_OF_MASS), tension_min=base.tension_min,
+                       tension_max=base.tension_max, tension_method=base.tension_method,
+                       name="default, centre of mass off O")
+    rates = cfg.gains.gamma_inv
+    first_moment_rate = rates[1] * (defaults.ANGULAR_ACCELERATION / base.gravity) ** 2
+    gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], [first_moment_rate] * 3, rates[1:]])
+    model7 = CableRobot(base.platform_anchors, base.base_anchors, about_center_of_mass(plant.params)[0],
+                        tension_min=base.tension_min, tension_max=base.tension_max,
+                        tension_method=base.tension_method, name="default, centre of mass assumed at O")
+    out = {}
+    for name in LAWS:
+        law7 = make_controller(name, model7, cfg.trajectory, cfg.estimate, cfg.gains)
+        law10 = make_controller(name, plant, cfg.trajectory, about_reference_point(cfg.estimate, np.zeros(3)),
+                                gains10)
+        out[name, 7] = simulate(plant, law7)
+        out[name, 10] = simulate(plant, law10)
+    return out
+
+
+def figure(results: dict[tuple[str, int], SimulationResult], path: Path) -> list[str]:
+    """Position and orientation error of the four runs, and ĉ = ĥ/m̂ of the two that adapt
+    it; returns the table's lines."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    colours = {"adaptive": "tab:blue", "slotine-li": "tab:orange"}
+    lines = ["| law | parameters adapted | rms position error | final position error "
+             "| final orientation error | final m̂ (kg) | final ĉ (mm) |",
+             "| --- | --- | ---: | ---: | ---: | ---: | --- |"]
+    for (name, size), result in results.items():
+        style = "-" if size == 10 else ":"
+        label = f"{LAWS[name]}, {size} parameters"
+        t = result.times
+        colour = colours[name]
+        axes[0].semilogy(t, np.maximum(result.position_error, 1e-9), style, color=colour, lw=1.2, label=label)
+        axes[1].semilogy(t, np.maximum(np.degrees(result.orientation_error), 1e-7), style, color=colour,
+                         lw=1.2, label=label)
+        s = result.summary()
+        final = result.estimate[-1]
+        if size == 10:
+            center = RHO10.center_of_mass(result.estimate)
+            for k, axis_name in enumerate("xyz"):
+                axes[2].plot(t, 1e3 * center[:, k], ("-", "--", "-.")[k], color=colours[name], lw=1.2,
+                             label=f"{LAWS[name]}: ĉ{axis_name}")
+            shown_center = ", ".join(f"{1e3 * v:.1f}" for v in RHO10.center_of_mass(final))
+        else:
+            shown_center = "0 (assumed)"
+        lines.append(f"| {LAWS[name]} | {size} | {1e3 * s['rms_position_error_m']:.3g} mm | "
+                     f"{1e3 * s['final_position_error_m']:.3g} mm | "
+                     f"{np.degrees(s['final_orientation_error_rad']):.3g}° | {final[0]:.4g} | "
+                     f"{shown_center} |")
+    for k, value in enumerate(CENTER_OF_MASS):
+        axes[2].axhline(1e3 * value, color="k", lw=0.6, ls=("-", "--", "-.")[k])
+    axes[0].set(xlabel="t (s)", ylabel="position error (m)", title="Position error", ylim=(1e-6, 10.0))
+    axes[1].set(xlabel="t (s)", ylabel="orientation error (°)", title="Orientation error", ylim=(1e-4, 100.0))
+    axes[2].set(xlabel="t (s)", ylabel="mm", ylim=(-40, 80),
+                title="Centre of mass ĉ = ĥ/m̂ (black: true, 20, −10, 50 mm)")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Default robot, centre of mass 5 cm off the reference point, from Table 2")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return lines
+
+
+def main() -> None:
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent.parent / "docs"
+    print("\n".join(figure(runs(), out / "center_of_mass_adaptation.png")))
+
+
+if __name__ == "__main__":
+    main()
