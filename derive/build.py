@@ -209,8 +209,7 @@ def render_all() -> dict[str, str]:
     files["__init__.py"] = python.render_package(docstring=PACKAGE_DOC)
     layouts = parameter_layouts()
     files["parameters.py"] = python.render_parameters(layouts, docstring=PARAMETERS_DOC)
-    parameters = {layout[key]: layout["names"] for layout in layouts
-                  for key in ("module", "newton_euler_module")}
+    parameters = {layout[key]: layout for layout in layouts for key in ("module", "newton_euler_module")}
     for name, text in c.render_library(kernels, docstring=C_LIBRARY_DOC, parameters=parameters).items():
         files[f"{C_DIR}/{name}"] = text
     files[vectors.FILE_NAME] = vectors.render({m: fs for m, (_, fs) in MODULES.items()})

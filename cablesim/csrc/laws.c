@@ -141,43 +141,51 @@ static int clip_eigenvalues(int n, double *m, double bound)
     return 1;
 }
 
-/* ρ̂ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]: m̂ ≥ m_min and eig(Î) ≥ λ_min. */
-static void project7(const cs_law *law, double est[7])
+/* The layouts of ρ the derivation emits (generated/c/cablesim.h). */
+static const int MASS7 = CABLESIM_DYNAMICS_MASS, INERTIA7[9] = CABLESIM_DYNAMICS_INERTIA;
+static const int MASS10 = CABLESIM_DYNAMICS_RHO10_MASS, FIRST_MOMENT10[3] = CABLESIM_DYNAMICS_RHO10_FIRST_MOMENT,
+                 INERTIA10[9] = CABLESIM_DYNAMICS_RHO10_INERTIA;
+
+/* The inertia tensor's upper triangle (r ≤ c) written back into ρ. */
+static void store_inertia(const int index[9], const double inertia[9], double *est)
 {
-    if (est[0] < law->min_mass) est[0] = law->min_mass;
-    double inertia[9] = {est[1], est[4], est[5], est[4], est[2], est[6], est[5], est[6], est[3]};
-    if (!clip_eigenvalues(3, inertia, law->min_inertia_eigenvalue)) return;
-    est[1] = inertia[0];
-    est[2] = inertia[4];
-    est[3] = inertia[8];
-    est[4] = inertia[1];
-    est[5] = inertia[2];
-    est[6] = inertia[5];
+    for (int r = 0; r < 3; ++r)
+        for (int c = r; c < 3; ++c) est[index[3 * r + c]] = inertia[3 * r + c];
 }
 
-/* ρ̂₁₀ = [m, hx, hy, hz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]: the pseudo-inertia matrix
- * J = [[Σ, h], [hᵀ, m]] (Σ = ½ tr(Ī) I₃ − Ī), with its last row and column scaled by a length
- * L so that every entry is in kg·m², has eigenvalues ≥ λ_min; L² = λ_min / m_min, so the
- * corner m L² ≥ λ_min says m̂ ≥ m_min. The clip is the nearest such ρ̂ in the Frobenius
- * norm of the scaled J, a convex set of physically consistent platforms (docs/model.md). */
-static void project10(const cs_law *law, double est[10])
+/* ρ̂ of 7 parameters: m̂ ≥ m_min and eig(Î) ≥ λ_min. */
+static void project7(const cs_law *law, double *est)
+{
+    if (est[MASS7] < law->min_mass) est[MASS7] = law->min_mass;
+    double inertia[9];
+    for (int k = 0; k < 9; ++k) inertia[k] = est[INERTIA7[k]];
+    if (clip_eigenvalues(3, inertia, law->min_inertia_eigenvalue)) store_inertia(INERTIA7, inertia, est);
+}
+
+/* ρ̂ of 10 parameters: the pseudo-inertia matrix J = [[Σ, h], [hᵀ, m]] (Σ = ½ tr(Ī) I₃ − Ī),
+ * with its last row and column scaled by a length L so that every entry is in kg·m², has
+ * eigenvalues ≥ λ_min; L² = λ_min / m_min, so the corner m L² ≥ λ_min says m̂ ≥ m_min. The
+ * clip is the nearest such ρ̂ in the Frobenius norm of the scaled J, a convex set of
+ * physically consistent platforms (docs/model.md). */
+static void project10(const cs_law *law, double *est)
 {
     const double bound = law->min_inertia_eigenvalue, length = sqrt(bound / law->min_mass);
-    const double half_trace = 0.5 * (est[4] + est[5] + est[6]);
-    double j[16] = {half_trace - est[4], -est[7], -est[8], length * est[1],
-                    -est[7], half_trace - est[5], -est[9], length * est[2],
-                    -est[8], -est[9], half_trace - est[6], length * est[3],
-                    length * est[1], length * est[2], length * est[3], length * length * est[0]};
+    const double trace = est[INERTIA10[0]] + est[INERTIA10[4]] + est[INERTIA10[8]];
+    double j[16];
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) j[4 * r + c] = (r == c ? 0.5 * trace : 0.0) - est[INERTIA10[3 * r + c]];
+        j[4 * r + 3] = j[12 + r] = length * est[FIRST_MOMENT10[r]];
+    }
+    j[15] = length * length * est[MASS10];
     if (!clip_eigenvalues(4, j, bound)) return;
-    const double trace = j[0] + j[5] + j[10];  /* Ī = tr(Σ) I₃ − Σ */
-    est[0] = j[15] / (length * length);
-    for (int i = 0; i < 3; ++i) est[1 + i] = j[4 * i + 3] / length;
-    est[4] = trace - j[0];
-    est[5] = trace - j[5];
-    est[6] = trace - j[10];
-    est[7] = -j[1];
-    est[8] = -j[2];
-    est[9] = -j[6];
+    const double sigma_trace = j[0] + j[5] + j[10]; /* Ī = tr(Σ) I₃ − Σ */
+    double inertia[9];
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) inertia[3 * r + c] = (r == c ? sigma_trace : 0.0) - j[4 * r + c];
+        est[FIRST_MOMENT10[r]] = j[4 * r + 3] / length;
+    }
+    est[MASS10] = j[15] / (length * length);
+    store_inertia(INERTIA10, inertia, est);
 }
 
 void cs_project(const cs_law *law, double *estimate)

@@ -223,6 +223,16 @@ def _context(module: str, k: Kernel) -> dict:
     }
 
 
+def _layout_macros(module: str, layout: Mapping) -> dict:
+    """The names and values of the macros that give a module's ρ layout to C code."""
+    prefix = f"{PREFIX}_{module}".upper()
+    first = layout["first_moment"]
+    return {"macro": f"{prefix}_PARAMS", "names": list(layout["names"]),
+            "mass": (f"{prefix}_MASS", layout["mass"]),
+            "first_moment": None if first is None else (f"{prefix}_FIRST_MOMENT", list(first)),
+            "inertia": (f"{prefix}_INERTIA", [k for row in layout["inertia"] for k in row])}
+
+
 def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
     """kernels.json: each C function's argument kinds and sizes and output shape, for a
     foreign-function caller (cablesim.compiled) that cannot read the header."""
@@ -244,12 +254,12 @@ def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
 
 
 def render_library(modules: Mapping[str, tuple[str, Sequence[Kernel]]], *, docstring: str,
-                   parameters: Mapping[str, Sequence[str]]) -> dict[str, str]:
+                   parameters: Mapping[str, Mapping]) -> dict[str, str]:
     """File name -> text of the header, the source and the kernel description;
-    ``parameters`` names the entries of ρ that the kernels of a module take."""
+    ``parameters`` is the layout of the ρ that the kernels of a module take (its names and
+    the indices of m, m·c and Ī, as derive.build.parameter_layouts gives them)."""
     sections = [{"module": m, "doc": doc, "functions": [_context(m, k) for k in kernels],
-                 "params": {"macro": f"{PREFIX}_{m}_PARAMS".upper(), "names": list(parameters[m])}
-                 if m in parameters else None}
+                 "params": _layout_macros(m, parameters[m]) if m in parameters else None}
                 for m, (doc, kernels) in modules.items()]
     return {
         HEADER: render(HEADER_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),

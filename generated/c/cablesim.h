@@ -321,8 +321,12 @@ void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q,
 
 /* ---- dynamics: Dynamics in the generalised (Lagrange) form M q̈ + c + g = K u, and its regressors. */
 
-/* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+/* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
+ * Indices into ρ (array initialisers): of m; of the inertia
+ * tensor's entry (r, c), about the reference point, at [3*r + c]. */
 #define CABLESIM_DYNAMICS_PARAMS 7
+#define CABLESIM_DYNAMICS_MASS 0
+#define CABLESIM_DYNAMICS_INERTIA {1, 4, 5, 4, 2, 6, 5, 6, 3}
 
 /* Structure matrix K: column i is the generalised (virtual-work) wrench of a unit tension in cable i.
  *
@@ -550,8 +554,12 @@ void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, co
 
 /* ---- newton_euler: The paper's Newton-Euler form (eqs. 9-15, body-frame moments): blkdiag(I3, Pᵀ) times it gives the generalised form. */
 
-/* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+/* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
+ * Indices into ρ (array initialisers): of m; of the inertia
+ * tensor's entry (r, c), about the reference point, at [3*r + c]. */
 #define CABLESIM_NEWTON_EULER_PARAMS 7
+#define CABLESIM_NEWTON_EULER_MASS 0
+#define CABLESIM_NEWTON_EULER_INERTIA {1, 4, 5, 4, 2, 6, 5, 6, 3}
 
 /* Structure matrix K: column i is the Newton-Euler (body-frame moment) wrench of a unit tension in cable i.
  *
@@ -677,8 +685,13 @@ void cablesim_newton_euler_gravity_vector_batch(size_t count, const double *q, c
 
 /* ---- dynamics_rho10: Dynamics of the 10-parameter model about a platform reference point O (q the pose of O, anchors relative to O), M q̈ + c + g = K u with K of `dynamics`, and its regressors. */
 
-/* ρ = [m, mcx, mcy, mcz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+/* ρ = [m, mcx, mcy, mcz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
+ * Indices into ρ (array initialisers): of m; of m·c (body frame); of the inertia
+ * tensor's entry (r, c), about the reference point, at [3*r + c]. */
 #define CABLESIM_DYNAMICS_RHO10_PARAMS 10
+#define CABLESIM_DYNAMICS_RHO10_MASS 0
+#define CABLESIM_DYNAMICS_RHO10_FIRST_MOMENT {1, 2, 3}
+#define CABLESIM_DYNAMICS_RHO10_INERTIA {4, 7, 8, 7, 5, 9, 8, 9, 6}
 
 /* Mass matrix M(q, ρ) of the generalised (Lagrange) form.
  *
@@ -854,8 +867,13 @@ void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double 
 
 /* ---- newton_euler_rho10: The Newton-Euler form of the 10-parameter model (world-frame force, body-frame moment about O); blkdiag(I3, Pᵀ) times it gives `dynamics_rho10`. K_NE is that of `newton_euler`. */
 
-/* ρ = [m, mcx, mcy, mcz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] */
+/* ρ = [m, mcx, mcy, mcz, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
+ * Indices into ρ (array initialisers): of m; of m·c (body frame); of the inertia
+ * tensor's entry (r, c), about the reference point, at [3*r + c]. */
 #define CABLESIM_NEWTON_EULER_RHO10_PARAMS 10
+#define CABLESIM_NEWTON_EULER_RHO10_MASS 0
+#define CABLESIM_NEWTON_EULER_RHO10_FIRST_MOMENT {1, 2, 3}
+#define CABLESIM_NEWTON_EULER_RHO10_INERTIA {4, 7, 8, 7, 5, 9, 8, 9, 6}
 
 /* Mass matrix M_NE(q, ρ₁₀) of the Newton-Euler form (not symmetric).
  *
