@@ -57,13 +57,18 @@ def run() -> str:
     q8 = np.array([0.2, -0.1, 1.5, 0.0, 0.05, 0.0])
     K8, w8 = robot8.structure_matrix(q8), robot8.gravity_vector(q8)
     exact = median_seconds(lambda: cablesim.distribute_tensions(K6, w6, 0.0, 1000.0, method="exact"))
+    lower6, upper6 = np.linspace(1.0, 6.0, 6), np.linspace(900.0, 1000.0, 6)  # a limit per cable
+    exact_arrays = median_seconds(
+        lambda: cablesim.distribute_tensions(K6, w6, lower6, upper6, method="exact"))
     solve = median_seconds(lambda: np.linalg.solve(K6, w6))
     closed = median_seconds(lambda: cablesim.distribute_tensions(K8, w8, 2.0, 500.0, method="closed-form"))
     qp = median_seconds(lambda: cablesim.distribute_tensions(K8, w8, 2.0, 500.0, method="qp"))
-    exact_met = "met" if exact / solve <= EXACT_TARGET else "not met"
     tension_rows = [
-        ["exact (n = 6)", f"{1e6 * exact:.1f}", f"np.linalg.solve {1e6 * solve:.1f}",
-         f"{exact / solve:.2f}×", f"≤ {EXACT_TARGET}×, {exact_met}"],
+        [what, f"{1e6 * seconds:.1f}", f"np.linalg.solve {1e6 * solve:.1f}", f"{seconds / solve:.2f}×",
+         f"≤ {EXACT_TARGET}×, {'met' if seconds / solve <= EXACT_TARGET else 'not met'}"]
+        for what, seconds in (("exact (n = 6), limits as numbers", exact),
+                              ("exact (n = 6), a limit per cable (arrays)", exact_arrays))
+    ] + [
         ["closed-form (n = 8)", f"{1e6 * closed:.1f}", "", "",
          f"≤ {CLOSED_FORM_TARGET_US} µs, {'met' if 1e6 * closed <= CLOSED_FORM_TARGET_US else 'not met'}"],
         ["qp (n = 8)", f"{1e6 * qp:.1f}", "", "",

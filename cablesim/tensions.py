@@ -306,6 +306,12 @@ def _validated_bounds(
     """Bounds as (n,) arrays, and the tolerance on bound violations."""
     if type(lower) is float and type(upper) is float and -math.inf < lower <= upper < math.inf:
         return _uniform_bounds(lower, upper, n)  # the usual call, in a fraction of a microsecond
+    if (type(lower) is np.ndarray and type(upper) is np.ndarray and lower.dtype == upper.dtype == np.float64
+            and lower.shape == upper.shape == (n,)):  # a robot's own limits: one pass over the cables
+        lo_list, up_list = lower.tolist(), upper.tolist()
+        # A sum is finite only if every term is (an overflow goes the long way, which is exact).
+        if math.isfinite(sum(lo_list) + sum(up_list)) and all(map(float.__le__, lo_list, up_list)):
+            return lower, upper, BOUND_RTOL * max(max(up_list), -min(lo_list))
     lo = _bound_array(lower, "lower", n)
     up = _bound_array(upper, "upper", n)
     lo_list, up_list = lo.tolist(), up.tolist()
