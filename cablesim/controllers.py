@@ -172,9 +172,10 @@ class Controller:
         check_gains("gains", gains)
         if self.adaptive and len(gains.gamma_inv) != robot.model.size:
             raise ValueError(
-                f"gains.gamma_inv has {len(gains.gamma_inv)} adaptation rates, but {robot.name!r} has the "
-                f"{robot.model.size} parameters [{', '.join(robot.model.names)}] of its {robot.model.name} "
-                "model: one rate per parameter (cablesim.defaults.derive_gains makes them)")
+                f"gains.gamma_inv has {len(gains.gamma_inv)} adaptation rates, but robot {robot.name!r} "
+                f"has the {robot.model.size} parameters [{', '.join(robot.model.names)}] of its "
+                f"{robot.model.name} model: one rate per parameter (cablesim.defaults.derive_gains makes "
+                "them)")
         if rate_hz is not None and (isinstance(rate_hz, bool) or not isinstance(rate_hz, int | float)
                                     or not 0 < rate_hz < np.inf):
             raise ValueError(f"rate_hz must be a positive number of samples per second, or None; "

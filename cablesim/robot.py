@@ -262,15 +262,17 @@ class CableRobot:
     def _undefined_cable(self, q: np.ndarray) -> None:
         """Raise the reason a cable's geometry is undefined at some pose of q."""
         poses = q.reshape(-1, 6)
-        anchors = poses[:, None, :3] + np.einsum("kij,nj->kni", self.rotation_matrix(poses),
-                                                  self.platform_anchors)  # A_i (N, n, 3)
-        reach = anchors - self.base_anchors
-        axial = np.einsum("kni,ni->kn", reach, self.pulley_axes)
-        radial = np.linalg.norm(reach - axial[..., None] * self.pulley_axes, axis=-1)
-        distance = np.hypot(radial - self.pulley_radii, axial)
+        with np.errstate(over="ignore", invalid="ignore"):  # the overflow being diagnosed
+            anchors = poses[:, None, :3] + np.einsum("kij,nj->kni", self.rotation_matrix(poses),
+                                                      self.platform_anchors)  # A_i (N, n, 3)
+            reach = anchors - self.base_anchors
+            axial = np.einsum("kni,ni->kn", reach, self.pulley_axes)
+            radial = np.linalg.norm(reach - axial[..., None] * self.pulley_axes, axis=-1)
+            distance = np.hypot(radial - self.pulley_radii, axial)
+            length = np.linalg.norm(reach, axis=-1)
         on = self._on_pulley
         problems = [
-            (~on & (np.linalg.norm(reach, axis=-1) < 1e-12),
+            (~on & (length < 1e-12),
              "has zero length at this pose: its platform anchor sits on its base anchor and its "
              "direction is undefined"),
             (on & (radial < 1e-12),
@@ -282,7 +284,9 @@ class CableRobot:
             if np.any(where):
                 cable = int(np.argwhere(where)[0, 1])
                 raise ValueError(f"cable {cable} {reason}")
-        raise ValueError("a cable's geometry is undefined at this pose")
+        # No anchor coincides, so the kernels overflowed: a pose beyond any robot's reach.
+        raise ValueError(f"q = {checks.short(q.tolist())} puts a cable's length or direction out of the "
+                         "floating-point range")
 
     def _kernel(self, name: str, q: np.ndarray, model: str | None = None) -> Callable[..., np.ndarray]:
         """The generated kernel ``name`` of the robot's parameter model (or of ``model``)."""

@@ -32,7 +32,8 @@ from hypothesis import event, given
 from hypothesis import strategies as st
 
 from cablesim import config
-from cablesim.controllers import make_controller
+from cablesim.controllers import make_controller, project_estimate
+from cablesim.parameters import about_reference_point
 from cablesim.robot import CableRobot
 from cablesim.tensions import distribute_tensions, distribute_tensions_batch
 from cablesim.trajectories import PaperTrajectory
@@ -88,12 +89,23 @@ DISTRIBUTIONS = {
                                                           upper=np.full(8, 500.0), method="qp")),
     "distribute_tensions(exact)": (distribute_tensions, dict(K=K6, wrench=W6, lower=0.0, upper=1000.0,
                                                              method="exact")),
+    "distribute_tensions(exact, a limit per cable)": (distribute_tensions, dict(
+        K=K6, wrench=W6, lower=np.linspace(0.0, 5.0, 6), upper=np.linspace(900.0, 1000.0, 6),
+        method="exact")),
     "distribute_tensions_batch": (distribute_tensions_batch, dict(K=np.stack([K8, K8 * 1.01]),
                                                                   wrench=np.stack([W8, W8]), lower=2.0,
                                                                   upper=500.0, method="closed-form")),
 }
 LAWS = {name: make_controller(name, SIX.robot, SIX.trajectory, SIX.estimate, SIX.gains)
         for name in ("inverse-dynamics", "adaptive", "slotine-li")}
+# The default robot with its centre of mass off the reference point: 10 parameters adapt.
+TEN = CableRobot(SIX.robot.platform_anchors, SIX.robot.base_anchors,
+                 about_reference_point(SIX.robot.params, [0.02, -0.01, 0.05]))
+TEN_ESTIMATE = about_reference_point(SIX.estimate, np.zeros(3))
+TEN_GAINS = dataclasses.replace(SIX.gains, gamma_inv=np.r_[SIX.gains.gamma_inv[0], [1.0] * 3,
+                                                           SIX.gains.gamma_inv[1:]])
+LAWS10 = {name: make_controller(name, TEN, SIX.trajectory, TEN_ESTIMATE, TEN_GAINS)
+          for name in ("adaptive", "slotine-li")}
 
 
 def _with_gains(name: str) -> Callable[..., Any]:
@@ -103,12 +115,16 @@ def _with_gains(name: str) -> Callable[..., Any]:
     return make
 
 
-def _fresh(name: str, method: str) -> Callable[..., Any]:
+def _fresh(name: str, method: str, laws: dict[str, Any] = LAWS) -> Callable[..., Any]:
     """The law's method on a copy, so that ``update`` leaves the shared law alone."""
     def call(**kwargs: Any) -> Any:
-        return getattr(copy.copy(LAWS[name]), method)(**kwargs)
-    call.__signature__ = inspect.signature(getattr(LAWS[name], method))  # type: ignore[attr-defined]
+        return getattr(copy.copy(laws[name]), method)(**kwargs)
+    call.__signature__ = inspect.signature(getattr(laws[name], method))  # type: ignore[attr-defined]
     return call
+
+
+def _fresh10(name: str, method: str) -> Callable[..., Any]:
+    return _fresh(name, method, LAWS10)
 
 
 CONTROLLERS = {
@@ -118,12 +134,21 @@ CONTROLLERS = {
        for name in LAWS},
     **{f"gains.{field.name}({name})": (_with_gains(name), {field.name: getattr(SIX.gains, field.name)})
        for name in LAWS for field in dataclasses.fields(SIX.gains)},
+    **{f"make_controller({name}, 10 parameters)": (make_controller, dict(
+        name=name, robot=TEN, trajectory=SIX.trajectory, estimate=TEN_ESTIMATE, gains=TEN_GAINS))
+       for name in LAWS10},
+    **{f"project_estimate({size})": (project_estimate, dict(estimate=estimate, min_mass=SIX.gains.min_mass,
+                                                           min_inertia_eigenvalue=SIX.gains.min_inertia_eigenvalue))
+       for size, estimate in ((7, SIX.estimate), (10, TEN_ESTIMATE))},
 }
 LOOP = {
     **{f"command({name})": (_fresh(name, "command"), dict(t=0.5, q=HOME, qd=QDD, estimate=SIX.estimate))
        for name in LAWS},
     **{f"update({name})": (_fresh(name, "update"), dict(t=0.5, q=HOME, qd=QDD, qdd=QDD, dt=1e-3))
        for name in LAWS},
+    **{f"update({name}, 10 parameters)": (_fresh10(name, "update"), dict(t=0.5, q=HOME, qd=QDD, qdd=QDD,
+                                                                         dt=1e-3))
+       for name in LAWS10},
 }
 TEXT_CHOICES = {"tension_method": ("exact", "closed-form", "qp"), "method": ("exact", "closed-form", "qp"),
                 "name": None}  # None: any text (a robot's name)
