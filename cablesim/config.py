@@ -541,6 +541,13 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
         if key in GAIN_SIZES:  # a diagonal: a list, or one number for every axis
             size = GAIN_SIZES[key][0] or (7 if params is None else params.size)
             value = table[key]
+            if key == "gamma_inv" and params is not None and isinstance(value, list) and len(value) != size:
+                offset = ", as [platform] sets center_of_mass" if model_of(params).first_moment_index else ""
+                read.problem(path, f"expected {size} adaptation rates, one per platform parameter "
+                                   f"[{', '.join(model_of(params).names)}]{offset}; got {len(value)}: "
+                                   f"{checks.short(value)}")
+                given[key] = None
+                continue
             raw = read.numbers({key: [value] * size if _is_number(value) else value}, key, path, size,
                                _REQUIRED, -math.inf, math.inf)
         else:

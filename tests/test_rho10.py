@@ -241,6 +241,12 @@ def test_robot_file_center_of_mass_makes_a_ten_parameter_robot(tmp_path):
 
 
 def test_robot_file_centre_of_mass_problems_are_named(tmp_path):
+    # the default robot's seven rates, kept when a centre of mass is added
+    kept = config.builtin_text("default").replace("mass = 15.0 ",
+                                                  "center_of_mass = [0.0, 0.0, 0.05]\nmass = 15.0 ")
+    with pytest.raises(config.RobotFileError, match=r"control.gamma_inv: expected 10 adaptation rates, one "
+                       r"per platform parameter \[m, mcx, mcy, mcz, .*center_of_mass; got 7"):
+        config.loads(kept)
     with pytest.raises(config.RobotFileError, match=r"platform.center_of_mass: expected a list of 3"):
         config.load(_offset_file(tmp_path, center="[0.1, 0.2]"))
     with pytest.raises(config.RobotFileError, match=r"estimate.center_of_mass: .*the platform has none"):
