@@ -124,6 +124,28 @@ def _adaptation_rates(rho: np.ndarray, mass_rate: float, inertia_rate: float,
     return rates
 
 
+def rates_for_model(gamma_inv: np.ndarray, params: np.ndarray, gravity: float) -> np.ndarray:
+    """Adaptation rates given for one parameter model, in the layout of ρ = ``params``'s: the
+    same rates for m and Ī, and for first moments the given rates lack, the inertia's mean
+    rate times (α/g)², the ratio at which :func:`derive_gains` sets them (a first moment is
+    excited by gravity where an inertia is by the angular acceleration α)."""
+    rates = np.asarray(gamma_inv, dtype=float)
+    source, target = model_of(rates, "gamma_inv"), model_of(params)
+    if source is target:
+        return rates.copy()
+    inertia = [source.inertia_index[r][c] for r in range(3) for c in range(r, 3)]
+    out = np.empty(target.size)
+    out[target.mass_index] = rates[source.mass_index]
+    for r in range(3):
+        for c in range(r, 3):
+            out[target.inertia_index[r][c]] = rates[source.inertia_index[r][c]]
+    if target.first_moment_index is not None:
+        accel = gravity if gravity > 0 else ACCELERATION_WITHOUT_GRAVITY
+        scale = (ANGULAR_ACCELERATION / accel) ** 2
+        out[list(target.first_moment_index)] = float(np.mean(rates[inertia])) * scale
+    return out
+
+
 def default_estimate(params: np.ndarray) -> np.ndarray:
     """ρ̂ for a robot file without [estimate]: ESTIMATE_MASS_SHARE of the mass and
     ESTIMATE_INERTIA_SHARE of the inertia tensor about the centre of mass (every entry), the

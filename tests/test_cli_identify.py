@@ -10,7 +10,9 @@ from test_identification import CENTER, PLATFORM7, multisine
 
 from cablesim import config, datafile
 from cablesim.cli import main
+from cablesim.controllers import make_controller
 from cablesim.parameters import RHO10, about_reference_point
+from cablesim.simulator import simulate
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -84,6 +86,29 @@ def test_identified_robot_file_loads_as_the_identified_platform(identified):
     np.testing.assert_allclose(cfg.robot.center_of_mass, CENTER, atol=2e-3)
     np.testing.assert_array_equal(cfg.robot.base_anchors, robot.base_anchors)
     assert cfg.trajectory == config.load(None).trajectory
+    # the robot file's gains, and adaptive control of all ten parameters from the file
+    source = config.load(offset_robot_file(out.parent))
+    assert cfg.gains == source.gains
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    assert simulate(cfg.robot, law, duration=0.5).estimate.shape == (501, 10)
+
+
+def test_a_seven_parameter_robot_identified_in_ten_keeps_its_gains(tmp_path):
+    """The default robot (7 parameters, the paper's gains) identified as rho10: the file
+    loads, its gains stay the paper's, the adaptation rates laid out for ten parameters."""
+    cfg = config.load()
+    data = recorded(tmp_path, cfg.robot, 3, "run.csv")
+    out = tmp_path / "ident"
+    assert main(["identify", "--data", str(data), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    identified = config.load(out / summary["robot_file"])
+    assert identified.robot.model is RHO10
+    assert np.array_equal(identified.gains.kp, cfg.gains.kp)
+    assert np.array_equal(identified.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]], cfg.gains.gamma_inv)
+    # The flat platform's WLS fit breaks I1 + I2 ≥ I3 in this run: the file, which must hold
+    # a rigid body, gets the physically consistent fit and says why.
+    assert summary["method"] == "wls" and summary["robot_file_method"] == "physical"
+    assert "break the triangle inequality" in (out / summary["robot_file"]).read_text()
 
 
 def test_unidentifiable_parameters_keep_the_robot_files_values(tmp_path, capsys):

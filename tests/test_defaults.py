@@ -183,3 +183,18 @@ def test_ten_parameter_modes_are_the_seven_parameter_ones_at_the_centre_of_mass(
     assert len(modes7) == len(modes10)
     for seven, ten_mode in zip(modes7, modes10, strict=True):
         assert ten_mode.eigenvalue == pytest.approx(seven.eigenvalue, rel=1e-9, abs=1e-9)
+
+
+def test_rates_for_another_model_are_the_rates_derive_gains_gives_it():
+    """At c = 0 the 10-parameter platform is the 7-parameter one: its derived rates are the
+    7-parameter derived rates laid out for 10, the first moments' at the inertia's (α/g)²."""
+    from cablesim.parameters import about_reference_point
+
+    rho7 = config.load("cogiro").robot.params
+    rho10 = about_reference_point(rho7, np.zeros(3))
+    seven = defaults.derive_gains(rho7, 9.81)["gamma_inv"]
+    ten = defaults.derive_gains(rho10, 9.81)["gamma_inv"]
+    np.testing.assert_allclose(defaults.rates_for_model(seven, rho10, 9.81), ten, rtol=1e-12)
+    np.testing.assert_allclose(defaults.rates_for_model(ten, rho7, 9.81), seven, rtol=1e-12)
+    paper = config.load().gains.gamma_inv  # given, not derived: m and Ī keep theirs
+    np.testing.assert_array_equal(defaults.rates_for_model(paper, rho10, 9.81)[[0, 4, 5, 6, 7, 8, 9]], paper)

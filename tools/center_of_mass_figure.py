@@ -41,9 +41,8 @@ def runs() -> dict[tuple[str, int], SimulationResult]:
                        about_reference_point(base.params, CENTER_OF_MASS), tension_min=base.tension_min,
                        tension_max=base.tension_max, tension_method=base.tension_method,
                        name="default, centre of mass off O")
-    rates = cfg.gains.gamma_inv
-    first_moment_rate = rates[1] * (defaults.ANGULAR_ACCELERATION / base.gravity) ** 2
-    gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], [first_moment_rate] * 3, rates[1:]])
+    rates10 = defaults.rates_for_model(cfg.gains.gamma_inv, plant.params, base.gravity)
+    gains10 = dataclasses.replace(cfg.gains, gamma_inv=rates10)
     model7 = CableRobot(base.platform_anchors, base.base_anchors, about_center_of_mass(plant.params)[0],
                         tension_min=base.tension_min, tension_max=base.tension_max,
                         tension_method=base.tension_method, name="default, centre of mass assumed at O")

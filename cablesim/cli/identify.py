@@ -8,7 +8,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from cablesim import config, datafile, defaults, plots
+import numpy as np
+
+from cablesim import checks, config, datafile, defaults, plots
 from cablesim.cli import common
 from cablesim.identification.dynamics import (
     DEFAULT_CUTOFF_HZ,
@@ -19,7 +21,7 @@ from cablesim.identification.dynamics import (
     parameter_scales,
 )
 from cablesim.output import check_target
-from cablesim.parameters import MODELS
+from cablesim.parameters import MODELS, about_center_of_mass
 from cablesim.robot import CableRobot
 
 
@@ -60,13 +62,27 @@ def _read(path: str, n_cables: int) -> dict[str, Any]:
     return {"times": data.t, "tensions": data.tensions, **motion}
 
 
-def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str) -> str:
+def identified_platform(cfg: config.RobotConfig, result: IdentificationResult) -> np.ndarray:
+    """ρ as the robot file will hold it: the identified parameters (the robot file's where the
+    data could not identify one), in the 7-parameter model when the centre of mass is at the
+    reference point (as a robot file without center_of_mass reads back)."""
+    params = result.identified_params(nominal_params(cfg.robot, result.parameter_model))
+    central, center = about_center_of_mass(params)
+    return central if not np.any(center) else params
+
+
+def rigid_body_problem(cfg: config.RobotConfig, result: IdentificationResult) -> str | None:
+    """Why the identified platform is no rigid body a robot file can hold; None if it is one."""
+    central, _ = about_center_of_mass(identified_platform(cfg, result))
+    return checks.inertia_problem(central, body=True) if central[0] > 0 else f"has mass {central[0]:g} kg"
+
+
+def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str, note: str = "") -> str:
     """The identified robot as a robot file: the identified platform (the robot file's value
-    where the data could not identify one), the rest of the robot as it was. Gains sized for
-    another parameter model (an identified centre of mass gives the adaptation rates ten
-    entries) are derived anew from the identified platform."""
+    where the data could not identify one), the rest of the robot as it was, its gains
+    with the adaptation rates laid out for the identified parameter model."""
     robot = cfg.robot
-    params = result.identified_params(nominal_params(robot, result.parameter_model))
+    params = identified_platform(cfg, result)
     identified = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
                             tension_min=robot.tension_min, tension_max=robot.tension_max,
                             tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
@@ -74,11 +90,13 @@ def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: st
     same_model = identified.model is robot.model
     estimate = cfg.estimate if same_model else nominal_params(
         CableRobot(robot.platform_anchors, robot.base_anchors, cfg.estimate), identified.model)
-    gains = cfg.gains if same_model else config.ControlGains(**defaults.derive_gains(params, robot.gravity))
+    rates = defaults.rates_for_model(cfg.gains.gamma_inv, params, robot.gravity)
+    gains = dataclasses.replace(cfg.gains, gamma_inv=rates)
     notes = [f"# The robot {robot.name!r} with the platform identified from {source}",
              f"# (cablesim identify, model {result.model}, method {result.method}).",
              *[f"# {n} was not identifiable from the run: the robot file's value is kept."
-               for n, ok in zip(result.names, result.identifiable, strict=True) if not ok]]
+               for n, ok in zip(result.names, result.identifiable, strict=True) if not ok],
+             *([f"# {note}"] if note else [])]
     return "\n".join(notes) + "\n" + config.dump(dataclasses.replace(
         cfg, robot=identified, estimate=estimate, gains=gains,
         provenance=f"identified from {source}; {cfg.provenance}".rstrip("; ")))
@@ -91,6 +109,14 @@ def run(args: argparse.Namespace) -> int:
     robot = cfg.robot
     data = _read(args.data, robot.n_cables)
     result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
+    # A robot file holds a rigid body: an unconstrained fit that is none (noise on a flat
+    # platform breaks I1 + I2 ≥ I3 half the time) is written as the physically consistent fit.
+    file_result, note = result, ""
+    problem = rigid_body_problem(cfg, result)
+    if problem is not None and args.method != "physical":
+        file_result = identify(robot, **data, model=args.model, method="physical", cutoff_hz=args.cutoff)
+        note = (f"The {args.method} estimate's platform {problem}: this file holds the physically "
+                "consistent fit (method physical).")
     validation = other = None
     if args.validate:
         other = _read(args.validate, robot.n_cables)
@@ -114,10 +140,13 @@ def run(args: argparse.Namespace) -> int:
             result.names, result.params, result.std, nominal_params(robot, result.parameter_model),
             parameter_scales(robot, result.parameter_model), out / "parameters.png", title))
         identified = out / f"{robot.name}-identified.toml"
-        identified.write_text(robot_file(cfg, result, Path(args.data).name), encoding="utf-8")
+        identified.write_text(robot_file(cfg, file_result, Path(args.data).name, note), encoding="utf-8")
         common.write_json(out / "summary.json", {"provenance": provenance} | summary
-                          | {"robot_file": identified.name, "figures": [f.name for f in figures]})
+                          | {"robot_file": identified.name, "robot_file_method": file_result.method,
+                             "figures": [f.name for f in figures]})
     print(_table(result))
+    if note:
+        print(note)
     if validation is not None:
         relative = ", ".join(f"{d} {100 * r:.2g} %" for d, r in validation["relative_residual"].items())
         print(f"cross-validation on {args.validate}: residual / rms wrench {relative}")
