@@ -138,7 +138,6 @@ def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalu
     return projected
 
 
-
 def _acceleration(qdd: ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(checks.vector("qdd", qdd, 6, "the measured acceleration"))
 
