@@ -103,7 +103,7 @@ PAYLOAD_KEYS = ("kind", "time", "mass", "inertia", "center_of_mass")
 EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
               "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
               "cable-break": ("kind", "time", "cable", "detection_delay_s", "detected")}
-MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass")
+MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass", "center_of_mass")
 MAX_RATE_HZ = 1e6
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
@@ -740,7 +740,8 @@ def _guarded(read: _Reader, path: str, make: Any, **fields: Any) -> Any:
 
 
 def _model_error(read: _Reader, table: dict, n: int | None, params: np.ndarray | None) -> ModelError | None:
-    """Every field resolved: no anchor errors and the true mass unless the file says."""
+    """Every field resolved: no anchor errors, the true mass and centre of mass unless the
+    file says."""
     fields: dict[str, Any] = {}
     ok = True
     for key in ("platform_anchor_errors", "base_anchor_errors"):
@@ -765,6 +766,12 @@ def _model_error(read: _Reader, table: dict, n: int | None, params: np.ndarray |
         fields["mass"] = read.number(table, "mass", "model_error.mass", None if params is None else params[0],
                                      0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
         ok &= fields["mass"] is not None
+    if "center_of_mass" in table or params is not None:
+        true_center = None if params is None else about_center_of_mass(params)[1].tolist()
+        center = read.numbers(table, "center_of_mass", "model_error.center_of_mass", 3, true_center,
+                              -checks.MAX_LENGTH_M, checks.MAX_LENGTH_M, unit="m")
+        fields["center_of_mass"] = None if center is None else tuple(center.tolist())
+        ok &= center is not None
     return read.guard(ModelError, **fields) if ok else None
 
 
@@ -947,9 +954,10 @@ def _loop_tables(loop: LoopSettings) -> dict:
                              "max": None if actuators.max is None else _plain(actuators.max)}),
     }
     errors = _given({"platform_anchor_errors": error.platform_anchor_errors,
-                     "base_anchor_errors": error.base_anchor_errors, "mass": error.mass})
-    tables["model_error"] = {k: [_plain(row) for row in v] if isinstance(v, tuple) else v
-                             for k, v in errors.items()}
+                     "base_anchor_errors": error.base_anchor_errors, "mass": error.mass,
+                     "center_of_mass": error.center_of_mass})
+    tables["model_error"] = {k: v if not isinstance(v, tuple) else [_plain(row) for row in v]
+                             if isinstance(v[0], tuple) else _plain(v) for k, v in errors.items()}
     events = []
     for event in loop.events:
         if isinstance(event, Payload):

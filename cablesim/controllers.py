@@ -38,6 +38,7 @@ with the state by RK4, the limit dt → 0 of the same law.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import warnings
 from dataclasses import dataclass
 
@@ -46,8 +47,10 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.config import ControlGains, RobotConfig, check_gains
+from cablesim.defaults import rates_for_model
 from cablesim.failures import FAILURES, NOT_FINITE, OK
 from cablesim.loop import native
+from cablesim.parameters import about_center_of_mass, about_reference_point
 from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
 
@@ -340,4 +343,13 @@ def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
     [estimate] ("table2")."""
     model = cfg.model_robot
     initial = model.params if estimate == "table1" else cfg.estimate
-    return make_controller(name, model, cfg.trajectory, initial, cfg.gains, rate_hz=cfg.loop.control_rate_hz)
+    # A model whose centre of mass is elsewhere than the platform's ([model_error]
+    # center_of_mass) may have the other parameter model: the estimate and the adaptation
+    # rates in its layout (a centre of mass the estimate lacks at the reference point).
+    if initial.size > model.model.size:
+        initial = about_center_of_mass(initial)[0]
+    elif initial.size < model.model.size:
+        initial = about_reference_point(initial, np.zeros(3))
+    gains = dataclasses.replace(cfg.gains, gamma_inv=rates_for_model(cfg.gains.gamma_inv, model.params,
+                                                                      model.gravity))
+    return make_controller(name, model, cfg.trajectory, initial, gains, rate_hz=cfg.loop.control_rate_hz)

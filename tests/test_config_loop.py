@@ -145,6 +145,8 @@ def test_a_bad_field_is_named(replace, expected):
      "model_error.base_anchor_errors: expected a list of one [dx, dy, dz] per cable (6 rows)"),
     ("[model_error]\nplatform_anchor_errors = [[0, 0]" + ", [0, 0, 0]" * 5 + "]\n",
      "model_error.platform_anchor_errors[0]: expected a list of 3 numbers"),
+    ("[model_error]\ncenter_of_mass = [0, 0]\n", "model_error.center_of_mass: expected a list of 3 numbers"),
+    ("[model_error]\ncenter_of_mass = [0, 0, 1e12]\n", "model_error.center_of_mass[2] must be in"),
     ('[[events]]\nkind = "payload-release"\ntime = 1.0\nmass = 20.0\n',
      "events[0]: releasing the payload at t = 1 s leaves the platform with"),
     ('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\ncable = 2\n',

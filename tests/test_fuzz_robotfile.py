@@ -54,7 +54,8 @@ BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in config.ro
                     "estimator": "observer", "estimator_bandwidth_hz": 25.0},
         "actuators": {"time_constant_s": 0.01, "rate_limit": 5000.0, "min": 1.0, "max": [900.0] * 6},
         "model_error": {"platform_anchor_errors": [[0.001, 0.0, 0.0]] * 6,
-                        "base_anchor_errors": [[0.0, 0.002, -0.001]] * 6, "mass": 14.5},
+                        "base_anchor_errors": [[0.0, 0.002, -0.001]] * 6, "mass": 14.5,
+                        "center_of_mass": [0.0, 0.001, 0.01]},
         "events": [
             {"kind": "payload-attach", "time": 2.0, "mass": 3.0,
              "inertia": {"xx": 0.1, "yy": 0.1, "zz": 0.2, "xy": 0.0, "xz": 0.0, "yz": 0.0},

@@ -5,6 +5,7 @@ latency, quantisation and observer, and the determinism of a seeded run."""
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import math
 
 import numpy as np
@@ -15,6 +16,7 @@ from cablesim import config
 from cablesim.controllers import make_controller
 from cablesim.failures import MEASUREMENT_FAILED
 from cablesim.loop import Actuators, CableBreak, ExternalWrench, ModelError, Payload, Plant, Sensors, native
+from cablesim.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
 from cablesim.robot import CableRobot
 from cablesim.simulator import simulate
 from cablesim.trajectories import MinimumJerkMove
@@ -202,6 +204,49 @@ def test_a_lighter_model_sags_by_the_static_formula(cfg):
     model = ModelError(mass=14.0).apply(cfg.robot)
     result = simulate(cfg.robot, law(cfg, "inverse-dynamics", hold(cfg), robot=model))
     assert result.q_desired[-1, 2] - result.q[-1, 2] == pytest.approx(1.0 * G / (14.0 * 100.0), rel=1e-6)
+
+
+def test_a_model_centre_of_mass_moves_the_reference_point_not_the_inertia_about_it(cfg):
+    """[model_error] center_of_mass: the model is the same body (mass, inertia about its own
+    centre of mass) with its centre of mass there, in the 10 parameters of a point off it
+    or the 7 of one at it; its mass error keeps the centre of mass where it was."""
+    offset = CableRobot(cfg.robot.platform_anchors, cfg.robot.base_anchors,
+                        about_reference_point(cfg.robot.params, [0.02, -0.01, 0.05]))
+    at_point = ModelError(center_of_mass=(0.0, 0.0, 0.0)).apply(offset)
+    assert at_point.model is RHO7
+    np.testing.assert_allclose(at_point.params, cfg.robot.params, rtol=1e-12, atol=1e-15)
+    moved = ModelError(center_of_mass=(0.0, 0.0, 0.03), mass=14.0).apply(offset)
+    np.testing.assert_allclose(moved.center_of_mass, [0.0, 0.0, 0.03], rtol=1e-12)
+    lighter = ModelError(mass=14.0).apply(offset)
+    np.testing.assert_allclose(lighter.center_of_mass, offset.center_of_mass, rtol=1e-12)
+    central, _ = about_center_of_mass(lighter.params)
+    np.testing.assert_allclose(central, np.r_[14.0, cfg.robot.params[1:]], rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match=r"model_error.center_of_mass must have shape \(3,\)"):
+        ModelError(center_of_mass=(0.0, 0.0))
+
+
+def test_a_robot_file_whose_model_puts_the_centre_of_mass_at_the_reference_point_adapts_seven():
+    """The platform's centre of mass 5 cm off and [model_error] center_of_mass = [0, 0, 0]:
+    the controller of the robot file adapts the 7 parameters of its model, as a hand-made
+    7-parameter controller on that model does, to the bit."""
+    from cablesim.controllers import controller_for
+
+    text = config.builtin_text("default").replace(
+        "mass = 15.0 ", "center_of_mass = [0.02, -0.01, 0.05]\nmass = 15.0 ", 1)
+    text = "\n".join(line for line in text.splitlines() if not line.startswith("gamma_inv"))
+    text = text.replace("[model_error]", "[model_error]\ncenter_of_mass = [0.0, 0.0, 0.0]", 1)
+    cfg = config.loads(text)
+    assert cfg.robot.model is RHO10 and cfg.model_robot.model is RHO7
+    law = controller_for(cfg, "slotine-li", "table2")
+    assert law.estimate.shape == (7,) and law.gains.gamma_inv.shape == (7,)
+    by_hand = make_controller("slotine-li", cfg.model_robot, cfg.trajectory,
+                              about_center_of_mass(cfg.estimate)[0], dataclasses.replace(
+                                  cfg.gains, gamma_inv=cfg.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]]))
+    first, second = simulate(cfg.robot, law, duration=1.0), simulate(cfg.robot, by_hand, duration=1.0)
+    np.testing.assert_array_equal(first.q, second.q)
+    assert np.degrees(first.orientation_error[-1]) > 0.1  # the weight's moment it cannot model
+    again = config.loads(config.dump(cfg))
+    assert again.loop.model_error.center_of_mass == (0.0, 0.0, 0.0)
 
 
 def test_anchors_measured_5_mm_off_leave_a_static_error(cfg):

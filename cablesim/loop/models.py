@@ -255,11 +255,15 @@ Event = Payload | ExternalWrench | CableBreak
 class ModelError:
     """How the controller's robot differs from the plant's: anchors off by
     ``platform_anchor_errors`` and ``base_anchor_errors`` ((n, 3) m, added to the true ones),
-    and a platform ``mass`` kg (None: the true one) in its parameters."""
+    a platform ``mass`` kg and a ``center_of_mass`` (m, body frame, from the reference point
+    the anchors are measured from) in its parameters (None: the true ones; the inertia about
+    the centre of mass stays the true one). A model whose centre of mass is at the reference
+    point has the 7 parameters of one posed there, otherwise the 10 about the point."""
 
     platform_anchor_errors: tuple[tuple[float, ...], ...] | None = None
     base_anchor_errors: tuple[tuple[float, ...], ...] | None = None
     mass: float | None = None
+    center_of_mass: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         for key in ("platform_anchor_errors", "base_anchor_errors"):
@@ -269,6 +273,11 @@ class ModelError:
                 object.__setattr__(self, key, tuple(tuple(float(v) for v in row) for row in array))
         if self.mass is not None:
             _number("model_error.mass", self.mass, open_low=True)
+        if self.center_of_mass is not None:
+            center = checks.vector("model_error.center_of_mass", self.center_of_mass, 3, "a point [x, y, z]")
+            checks.in_range("model_error.center_of_mass", center, -checks.MAX_LENGTH_M, checks.MAX_LENGTH_M,
+                            unit="m")
+            object.__setattr__(self, "center_of_mass", tuple(float(v) for v in center))
 
     def apply(self, robot: CableRobot) -> CableRobot:
         """The controller's robot: ``robot`` with these errors."""
@@ -281,9 +290,12 @@ class ModelError:
                     raise ValueError(f"model_error.{key} has {len(errors)} rows for a robot of "
                                      f"{len(anchors)} cables")
                 anchors += errors
-        params = robot.params.copy()
+        central, center = about_center_of_mass(robot.params)
         if self.mass is not None:
-            params[0] = self.mass
+            central[0] = self.mass
+        if self.center_of_mass is not None:
+            center = np.array(self.center_of_mass)
+        params = about_reference_point(central, center) if np.any(center) else central
         return CableRobot(a, b, params, robot.gravity, tension_min=robot.tension_min,
                           tension_max=robot.tension_max, tension_method=robot.tension_method,
                           pulley_radii=robot.pulley_radii, pulley_axes=robot.pulley_axes, name=robot.name)
