@@ -20,6 +20,30 @@ METRICS = (
 )
 LOG_FLOOR = 1e-15  # errors of exactly 0 drawn at this value on log axes
 MEDIAN_BINS = 10
+# A linear metric whose runs span more than this ratio (|largest| over the median |value|,
+# a law that ran away among ones that did not) is drawn on a symmetric log axis.
+SYMLOG_SPREAD = 1e3
+
+
+def _symlog(ax: Any, which: str, values: np.ndarray, threshold: float) -> None:
+    """A symmetric log scale on the ``which`` ("x" or "y") axis of ``ax``, ticks a few decades
+    apart."""
+    from matplotlib.ticker import SymmetricalLogLocator
+
+    getattr(ax, f"set_{which}scale")("symlog", linthresh=threshold)
+    axis = getattr(ax, f"{which}axis")
+    decades = np.log10(max(float(np.abs(values[np.isfinite(values)]).max()), threshold) / threshold)
+    base = 10.0 ** max(1, int(np.ceil(decades / 4)))
+    axis.set_major_locator(SymmetricalLogLocator(linthresh=threshold, base=base, subs=[1.0]))
+
+
+def _linear_threshold(values: np.ndarray) -> float | None:
+    """symlog's linear range for a linear metric that needs one, else None."""
+    magnitude = np.abs(values[np.isfinite(values)])
+    if magnitude.size == 0:
+        return None
+    typical = max(float(np.median(magnitude)), 1.0)
+    return typical if magnitude.max() > SYMLOG_SPREAD * typical else None
 
 
 def sweep_figures(result: Any, out: Path) -> list[Path]:
@@ -62,6 +86,12 @@ def distributions(result: Any, path: Path) -> Path:
             low, high = np.log10(every.min()), np.log10(every.max())
             bins = np.logspace(low - 0.05, high + 0.05, 40)
             ax.set_xscale("log")
+        elif (threshold := _linear_threshold(every)) is not None:
+            # edges even in asinh(v / threshold), the shape of matplotlib's symlog axis
+            edges = np.linspace(np.arcsinh(every.min() / threshold), np.arcsinh(every.max() / threshold), 41)
+            bins = threshold * np.sinh(edges)
+            bins[-1] += 1e-12 * max(1.0, abs(bins[-1]))
+            _symlog(ax, "x", every, threshold)
         else:
             bins = np.linspace(every.min(), every.max() + 1e-12 * max(1.0, abs(every.max())), 40)
         for name, rows in groups.items():
@@ -150,6 +180,8 @@ def sensitivity(result: Any, path: Path) -> Path:
                     ax.plot([], [], color=colour, lw=2, label=name)
             if log:
                 ax.set_yscale("log")
+            elif (threshold := _linear_threshold(every := _values(result.rows, column))) is not None:
+                _symlog(ax, "y", every, threshold)
             if j == 0:
                 ax.set_ylabel(label, fontsize=9)
             if i == len(METRICS) - 1:
