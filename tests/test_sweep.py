@@ -443,3 +443,16 @@ def test_two_sweeps_of_one_spec_do_not_write_one_checkpoint(study, tmp_path):
         assert again.rows() == [{"run": 3}]
         (again.folder / "batch-000000004-cut.json").write_text('[{"run": 4, "sta')  # a machine crash
         assert again.rows() == [{"run": 3}]
+
+
+def test_the_centre_of_mass_study_adapts_the_parameters_its_spec_says():
+    """examples/center_of_mass: the same draws in both specs; the 7-parameter spec's laws
+    adapt 7 parameters of a model balanced at the reference point, the other's all 10."""
+    folder = Path(__file__).resolve().parent.parent / "examples" / "center_of_mass"
+    seven, ten = load_spec(folder / "adapt7.toml"), load_spec(folder / "adapt10.toml")
+    rows7, _ = sweep.run_batch(seven, [0, 1])
+    rows10, _ = sweep.run_batch(ten, [0, 1])
+    for row7, row10 in zip(rows7, rows10, strict=True):
+        assert [row7[f"platform.center_of_mass.{k}"] for k in range(3)] == \
+            [row10[f"platform.center_of_mass.{k}"] for k in range(3)]
+        assert len(row7["final_params"]) == 7 and len(row10["final_params"]) == 10
