@@ -25,7 +25,7 @@ test-all: $(STAMP)
 	HYPOTHESIS_PROFILE=thorough $(BIN)/python -m pytest -q
 
 demo: $(STAMP)
-	$(BIN)/cablesim reproduce --out results
+	$(BIN)/cablesim reproduce --out results/paper
 
 # Excite, simulate with sensor noise, identify by every method, compare with the truth.
 identify-demo: $(STAMP)
