@@ -15,14 +15,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from test_physics import _integrate
 
 from cablesim import CableRobot, config, load_robot, parameters, workspace
 from cablesim.controllers import make_controller
 from cablesim.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
 from cablesim.simulator import simulate
 
-TOL = 1e-12
 PARAMS7 = np.array([12.0, 1.1, 0.8, 1.3, 0.15, -0.2, 0.1])  # about C, eigenvalues ~0.4, 1.0, 1.8
 CENTER = np.array([0.08, -0.05, -0.12])  # C from O, body frame (m)
 Q0 = np.array([0.05, -0.1, 1.0, 0.2, -0.15, 0.3])
@@ -146,16 +145,6 @@ def test_offset_platform_needs_the_same_tensions(sample, ref):
 
 
 # ------------------------------------------------------------------------- energy
-def _integrate(rhs, q0, qd0, duration=0.6, samples=61):
-    sol = solve_ivp(lambda t, y: np.concatenate([y[6:], rhs(y[:6], y[6:])]), (0.0, duration),
-                    np.concatenate([q0, qd0]), method="DOP853", rtol=TOL, atol=TOL,
-                    t_eval=np.linspace(0.0, duration, samples))
-    assert sol.success, sol.message
-    q, qd = sol.y[:6].T, sol.y[6:].T
-    assert np.max(np.abs(q[:, 4])) < 1.4
-    return q, qd
-
-
 def _energy(robot: CableRobot, ref, q, qd) -> float:
     """½ m |v_C|² + ½ ωᵀ I_C ω + m g z_C, from the centre of mass's motion."""
     q_c, qd_c = _centre_state(robot, ref, q, qd)
@@ -165,7 +154,7 @@ def _energy(robot: CableRobot, ref, q, qd) -> float:
 def test_free_flight_conserves_energy_and_momenta(sample, ref):
     a, b = sample.geometry(6)
     robot, _ = _pair(a, b, gravity=0.0)
-    q, qd = _integrate(lambda q, qd: robot.forward_dynamics(q, qd, np.zeros(6)), Q0, QD0)
+    q, qd = _integrate(lambda q, qd: robot.forward_dynamics(q, qd, np.zeros(6)), Q0, QD0, 0.6)
     assert np.ptp(q[:, 3:], axis=0).min() > 0.3, "the platform must actually tumble"
     energy = np.array([_energy(robot, ref, x, v) for x, v in zip(q, qd, strict=True)])
     assert np.max(np.abs(energy - energy[0])) < 1e-8 * energy[0]
@@ -190,7 +179,7 @@ def test_elastic_cables_and_gravity_conserve_energy(ref):
     def rhs(q, qd):
         return robot.forward_dynamics(q, qd, 400.0 * (robot.cable_lengths(q) - rest))
 
-    q, qd = _integrate(rhs, Q0, QD0)
+    q, qd = _integrate(rhs, Q0, QD0, 0.6)
     elastic = 200.0 * np.sum((robot.cable_lengths(q) - rest) ** 2, axis=1)
     energy = np.array([_energy(robot, ref, x, v) for x, v in zip(q, qd, strict=True)]) + elastic
     assert np.max(np.abs(energy - energy[0])) < 1e-8 * abs(energy[0])

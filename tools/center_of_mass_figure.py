@@ -25,7 +25,8 @@ import numpy as np  # noqa: E402
 
 from cablesim import config, defaults  # noqa: E402
 from cablesim.controllers import make_controller  # noqa: E402
-from cablesim.parameters import RHO10, about_center_of_mass, about_reference_point  # noqa: E402
+from cablesim.loop import ModelError  # noqa: E402
+from cablesim.parameters import RHO10, about_reference_point  # noqa: E402
 from cablesim.robot import CableRobot  # noqa: E402
 from cablesim.simulator import SimulationResult, simulate  # noqa: E402
 
@@ -43,9 +44,7 @@ def runs() -> dict[tuple[str, int], SimulationResult]:
                        name="default, centre of mass off O")
     rates10 = defaults.rates_for_model(cfg.gains.gamma_inv, plant.params, base.gravity)
     gains10 = dataclasses.replace(cfg.gains, gamma_inv=rates10)
-    model7 = CableRobot(base.platform_anchors, base.base_anchors, about_center_of_mass(plant.params)[0],
-                        tension_min=base.tension_min, tension_max=base.tension_max,
-                        tension_method=base.tension_method, name="default, centre of mass assumed at O")
+    model7 = ModelError(center_of_mass=(0.0, 0.0, 0.0)).apply(plant)  # balanced at O: 7 parameters
     out = {}
     for name in LAWS:
         law7 = make_controller(name, model7, cfg.trajectory, cfg.estimate, cfg.gains)
