@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep")
+SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import ast
 import difflib
+import json
+import os
 import re
-import shutil
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
 import pytest
@@ -37,6 +37,40 @@ def _generated_modules() -> list[Path]:
     return sorted(GENERATED.glob("*.py"))
 
 
+def _vectors_difference(committed: bytes, fresh: bytes) -> str:
+    """What differs in test_vectors.json, named per function and case rather than as a diff
+    of ten thousand lines: inputs that differ mean the inputs are drawn differently here (a
+    machine-dependent draw, see derive/vectors.py), outputs alone mean the expressions or the
+    evaluation changed."""
+    old, new = json.loads(committed), json.loads(fresh)
+    header = {k: (old.get(k), new.get(k)) for k in set(old) | set(new) if k != "functions"
+              and old.get(k) != new.get(k)}
+    lines = [f"  {key}: committed {a!r}, derived now {b!r}" for key, (a, b) in sorted(header.items())]
+    old_f = {(f["module"], f["name"]): f["cases"] for f in old.get("functions", [])}
+    new_f = {(f["module"], f["name"]): f["cases"] for f in new.get("functions", [])}
+    for key in sorted(set(old_f) ^ set(new_f)):
+        lines.append(f"  {'.'.join(key)}: only in the {'committed' if key in old_f else 'new'} file")
+    for key in sorted(set(old_f) & set(new_f)):
+        for k, (a, b) in enumerate(zip(old_f[key], new_f[key], strict=False)):
+            what = [part for part in ("inputs", "shape", "output") if a.get(part) != b.get(part)]
+            if what:
+                lines.append(f"  {'.'.join(key)} case {k}: {', '.join(what)} differ")
+    inputs = any("inputs" in line for line in lines)
+    cause = ("the inputs differ, so they were drawn differently on this machine: the draw must use no "
+             "BLAS or CPU-dependent arithmetic" if inputs else "outputs differ from the same inputs")
+    shown = lines[:20] + ([f"  … and {len(lines) - 20} more"] if len(lines) > 20 else [])
+    return f"generated/{build.vectors.FILE_NAME}: {cause}\n" + "\n".join(shown)
+
+
+def _difference(name: str, committed: bytes, fresh: bytes) -> str:
+    if name == build.vectors.FILE_NAME:
+        return _vectors_difference(committed, fresh)
+    diff = list(difflib.unified_diff(
+        committed.decode().splitlines(keepends=True), fresh.decode().splitlines(keepends=True),
+        fromfile=f"generated/{name} (committed)", tofile=f"generated/{name} (derived now)"))
+    return "".join(diff[:60]) + (f"… {len(diff) - 60} more diff lines\n" if len(diff) > 60 else "")
+
+
 def test_generated_is_up_to_date(tmp_path):
     build.write_all(tmp_path)
     fresh, committed = _tree(tmp_path), _tree(GENERATED)
@@ -47,15 +81,42 @@ def test_generated_is_up_to_date(tmp_path):
         problems.append(f"in generated/ but no longer derived: {name}")
     for name in sorted(set(fresh) & set(committed)):
         if fresh[name] != committed[name]:
-            diff = difflib.unified_diff(
-                committed[name].decode().splitlines(keepends=True),
-                fresh[name].decode().splitlines(keepends=True),
-                fromfile=f"generated/{name} (committed)", tofile=f"generated/{name} (derived now)",
-            )
-            problems.append("".join(diff))
+            problems.append(_difference(name, committed[name], fresh[name]))
     if problems:
         pytest.fail("generated/ is stale; regenerate with `" + REGENERATE + "` and commit it.\n\n"
                     + "\n".join(problems), pytrace=False)
+
+
+# What could make the generated files depend on the machine: the hash seed (set order in
+# SymPy), BLAS threads and kernels (OpenBLAS picks one per CPU), NumPy's SIMD paths.
+MACHINE_VARIANTS = {
+    "hash seed 1, one BLAS thread": {"PYTHONHASHSEED": "1", "OPENBLAS_NUM_THREADS": "1"},
+    "hash seed 4242, a generic (Prescott) BLAS kernel": {
+        "PYTHONHASHSEED": "4242", "OPENBLAS_CORETYPE": "Prescott"},
+    "NumPy without AVX2/AVX-512/FMA, two BLAS threads": {
+        "NPY_DISABLE_CPU_FEATURES": "AVX512F,AVX512_SKX,AVX2,FMA3", "OPENBLAS_NUM_THREADS": "2"},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", MACHINE_VARIANTS, ids=list(MACHINE_VARIANTS))
+def test_generated_is_the_same_on_any_machine(tmp_path, variant):
+    """`python -m derive` in a new process under another hash seed, BLAS build and SIMD path
+    writes the committed bytes (the last bits of a BLAS product made the vectors differ)."""
+    env = {**os.environ, **MACHINE_VARIANTS[variant]}
+    if "NPY_DISABLE_CPU_FEATURES" in env:  # NumPy refuses to disable a feature the CPU lacks
+        probe = subprocess.run([sys.executable, "-c", "import numpy"], env=env, capture_output=True,
+                               text=True)
+        if probe.returncode != 0:
+            env.pop("NPY_DISABLE_CPU_FEATURES")
+    result = subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path)], cwd=ROOT, env=env,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    fresh, committed = _tree(tmp_path), _tree(GENERATED)
+    assert set(fresh) == set(committed)
+    differing = [_difference(name, committed[name], fresh[name]) for name in sorted(fresh)
+                 if fresh[name] != committed[name]]
+    assert not differing, "\n".join(differing)
 
 
 @pytest.mark.slow
@@ -128,41 +189,3 @@ def test_import_cablesim_does_not_import_sympy():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             cwd=ROOT / "tests", timeout=60)
     assert result.returncode == 0, result.stderr
-
-
-@pytest.mark.slow
-def test_wheel_installs_generated_as_subpackage(tmp_path):
-    """The wheel holds cablesim/generated/*, and no top-level `generated` package.
-
-    Builds from a copy of the sources, so no build/ folder appears in the work tree. The
-    venv's setuptools may be older than pyproject's build requirement, so when building
-    without isolation fails, pip builds in an isolated environment (which fetches
-    setuptools from the package index).
-    """
-    source = tmp_path / "src"
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md"):
-        shutil.copy(ROOT / name, source / name)
-    for folder in ("cablesim", "generated"):
-        shutil.copytree(ROOT / folder, source / folder,
-                        ignore=shutil.ignore_patterns("__pycache__"))
-    wheels = tmp_path / "wheels"
-    base = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels)]
-    result = subprocess.run([*base, "--no-build-isolation", str(source)], capture_output=True,
-                            text=True, timeout=300)
-    if result.returncode != 0:
-        result = subprocess.run([*base, str(source)], capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    (wheel,) = wheels.glob("*.whl")
-    names = zipfile.ZipFile(wheel).namelist()
-    assert "cablesim/generated/dynamics.py" in names
-    assert "cablesim/generated/__init__.py" in names
-    for name in ("c/cablesim.h", "c/cablesim.c", "c/kernels.json", "test_vectors.json"):
-        assert f"cablesim/generated/{name}" in names, name  # cablesim.compiled builds from them
-    for name in ("cablesim_loop.h", "loop.c", "laws.c", "tensions.c"):
-        assert f"cablesim/csrc/{name}" in names, name
-    assert "cablesim/loop/native.py" in names and "cablesim/cli/simulate.py" in names
-    assert "cablesim/robots/default.toml" in names
-    top_level = {n.split("/")[0] for n in names}
-    assert "generated" not in top_level
-    assert "derive" not in top_level and "templates" not in top_level

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from derive import build
+from derive import build, vectors
 
 VECTORS = Path(__file__).resolve().parent.parent / "generated" / "test_vectors.json"
 RTOL = 1e-12
@@ -76,3 +76,30 @@ def test_numpy_matches_vectors(module, name, k, case):
     batched = {key: (v[None] if key not in ("gravity", "platform_anchors", "base_anchors", "pulleys") else v)
                for key, v in values.items()}
     assert_close(getattr(generated, name + "_batch")(**batched)[0], expected(case))
+
+
+def _significant_digits(x: float) -> int:
+    return len(re.sub(r"[-.]|e.*$", "", repr(float(x))).strip("0"))
+
+
+def test_inputs_are_short_decimals():
+    """Inputs are decimals of at most 12 significant digits, so every machine reads each one
+    as the same double, whatever its BLAS and SIMD code would have made of a computed one."""
+    lengths = [_significant_digits(x) for _, _, _, c in cases()
+               for v in c["inputs"].values() for x in np.ravel(v)]
+    assert max(lengths) <= vectors.INPUT_DIGITS
+
+
+def test_printed_digits_are_exact():
+    """Every printed value is the expression's value to all 30 digits: re-evaluated from the
+    file's own inputs at twice the working precision, each string comes out the same (and
+    each 0.0 is below 1e-30 of its function's largest output)."""
+    functions = {(module, f.name): f for module, (_, fs) in build.MODULES.items() for f in fs}
+    wrong = []
+    for module, name, k, case in cases():
+        f = functions[module, name]
+        shape, output = vectors._evaluate(f, inputs(case), working_digits=2 * vectors.WORKING_DIGITS)
+        assert shape == case["shape"]
+        wrong += [f"{module}.{name} case {k} cell {j}: file {a}, at 120 digits {b}"
+                  for j, (a, b) in enumerate(zip(case["output"], output, strict=True)) if a != b]
+    assert not wrong, "\n".join(wrong[:10])
