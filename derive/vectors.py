@@ -163,7 +163,7 @@ def _evaluate(f: Function, inputs: dict[str, np.ndarray | float],
         return bound
 
     def cells(cable: int | None) -> list[mpmath.mpf]:
-        bound, memo = values(cable), {}
+        bound, memo = values(cable), dict[sp.Expr, mpmath.mpf]()
         return [evaluate(e, bound, memo) for e in f.expression]  # row-major
 
     def printed(grid: np.ndarray) -> list[str]:
