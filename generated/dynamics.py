@@ -49,12 +49,14 @@ def structure_matrix(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((6, n))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -71,12 +73,14 @@ def structure_matrix(
     _t16 = _t5*_t6 + _t8
     _t17 = -_t10 + _t4*_t6*_t7
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
         b0 = float(base_anchors[i, 0])
         b1 = float(base_anchors[i, 1])
         b2 = float(base_anchors[i, 2])
+        # Intermediate terms
         _t2 = _t1*a0
         _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0
         _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2
@@ -91,6 +95,7 @@ def structure_matrix(
         _t26 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6
         _t27 = -_t23*a0 + _t26*a2
         _t28 = _t24*a0 - _t26*a1
+        # Outputs
         out[0, i] = _t20
         out[1, i] = _t21
         out[2, i] = _t22
@@ -119,6 +124,7 @@ def structure_matrix_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -131,6 +137,7 @@ def structure_matrix_batch(
     b0 = base_anchors[:, 0]
     b1 = base_anchors[:, 1]
     b2 = base_anchors[:, 2]
+    # Intermediate terms
     _t0 = numpy.cos(q5)
     _t1 = numpy.cos(q4)
     _t2 = _t1*a0
@@ -160,6 +167,7 @@ def structure_matrix_batch(
     _t26 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6
     _t27 = -_t23*a0 + _t26*a2
     _t28 = _t24*a0 - _t26*a1
+    # Outputs
     _out4 = _t27*_t7 - _t28*_t3
     _out5 = _t13*_t27 + _t14*_t28 - _t25*_t6
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t23, _t24, _t26, _t27, _t28
@@ -194,12 +202,14 @@ def pulley_structure_matrix(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((6, n))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
@@ -216,6 +226,7 @@ def pulley_structure_matrix(
     _t16 = _t0*_t10 + _t11
     _t17 = _t0*_t5*_t9 - _t13
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
@@ -226,6 +237,7 @@ def pulley_structure_matrix(
         s1 = float(pulleys[i, 1])
         s2 = float(pulleys[i, 2])
         r = float(pulleys[i, 3])
+        # Intermediate terms
         _t1 = _t0*a0
         _t8 = _t3*a0
         _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0
@@ -250,6 +262,7 @@ def pulley_structure_matrix(
         _t36 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9
         _t37 = -_t33*a0 + _t36*a2
         _t38 = _t34*a0 - _t36*a1
+        # Outputs
         out[0, i] = _t30
         out[1, i] = _t31
         out[2, i] = _t32
@@ -280,6 +293,7 @@ def pulley_structure_matrix_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -296,6 +310,7 @@ def pulley_structure_matrix_batch(
     s1 = pulleys[:, 1]
     s2 = pulleys[:, 2]
     r = pulleys[:, 3]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*a0
     _t2 = numpy.sin(q3)
@@ -335,6 +350,7 @@ def pulley_structure_matrix_batch(
     _t36 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9
     _t37 = -_t33*a0 + _t36*a2
     _t38 = _t34*a0 - _t36*a1
+    # Outputs
     _out4 = -_t2*_t38 + _t37*_t5
     _out5 = -_t0*_t35 + _t37*_t4 + _t38*_t6
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t33, _t34, _t36, _t37, _t38
@@ -364,6 +380,7 @@ def mass_matrix(
     Total ops: 46
     """
     out = numpy.zeros((6, 6))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     m = float(params[0])
@@ -373,6 +390,7 @@ def mass_matrix(
     Ixy = float(params[4])
     Ixz = float(params[5])
     Iyz = float(params[6])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = Ixy*_t0 - Ixz*_t1
@@ -387,6 +405,7 @@ def mass_matrix(
     _t11 = -Izz*_t1 + _t10
     _t12 = -Ixy*_t3 + Iyy*_t5 + _t10*_t4
     _t13 = -Ixz*_t3 + Izz*_t6 + _t4*_t8
+    # Outputs
     out[0, 0] = m
     out[1, 1] = m
     out[2, 2] = m
@@ -418,6 +437,7 @@ def mass_matrix_batch(
     Total ops: 46
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     m = params[..., 0]
@@ -427,6 +447,7 @@ def mass_matrix_batch(
     Ixy = params[..., 4]
     Ixz = params[..., 5]
     Iyz = params[..., 6]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = Ixy*_t0 - Ixz*_t1
@@ -441,6 +462,7 @@ def mass_matrix_batch(
     _t11 = -Izz*_t1 + _t10
     _t12 = -Ixy*_t3 + Iyy*_t5 + _t10*_t4
     _t13 = -Ixz*_t3 + Izz*_t6 + _t4*_t8
+    # Outputs
     _out7 = _t0*_t9 - _t1*_t11
     _out8 = _t11*_t6 - _t2*_t3 + _t5*_t9
     _out10 = _t0*_t12 - _t1*_t13
@@ -480,6 +502,7 @@ def coriolis_vector(
     Total ops: 97
     """
     out = numpy.zeros((6,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
@@ -491,6 +514,7 @@ def coriolis_vector(
     Ixy = float(params[4])
     Ixz = float(params[5])
     Iyz = float(params[6])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = _t0*qd3
     _t2 = math.cos(q3)
@@ -511,6 +535,7 @@ def coriolis_vector(
     _t17 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13
     _t18 = -_t12*_t14 + _t13*_t17 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
     _t19 = -_t11*_t17 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
+    # Outputs
     out[3] = _t16
     out[4] = -_t0*_t19 + _t18*_t2
     out[5] = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4
@@ -535,6 +560,7 @@ def coriolis_vector_batch(
     Total ops: 97
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -546,6 +572,7 @@ def coriolis_vector_batch(
     Ixy = params[..., 4]
     Ixz = params[..., 5]
     Iyz = params[..., 6]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = _t0*qd3
     _t2 = numpy.cos(q3)
@@ -566,6 +593,7 @@ def coriolis_vector_batch(
     _t17 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13
     _t18 = -_t12*_t14 + _t13*_t17 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
     _t19 = -_t11*_t17 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
+    # Outputs
     _out1 = -_t0*_t19 + _t18*_t2
     _out2 = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t17, _t18, _t19
@@ -594,6 +622,7 @@ def coriolis_matrix(
     Total ops: 139
     """
     out = numpy.zeros((6, 6))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
@@ -605,6 +634,7 @@ def coriolis_matrix(
     Ixy = float(params[4])
     Ixz = float(params[5])
     Iyz = float(params[6])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = _t0*qd3
     _t2 = math.cos(q3)
@@ -637,6 +667,7 @@ def coriolis_matrix(
     _t29 = -Ixz*_t4 + Izz*_t17 + _t21*_t7
     _t30 = -_t13*_t4 + _t17*_t25
     _t31 = -_t11*_t4 + _t18*_t26
+    # Outputs
     out[3, 4] = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2
     out[3, 5] = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18
     out[4, 3] = _t20
@@ -666,6 +697,7 @@ def coriolis_matrix_batch(
     Total ops: 139
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -677,6 +709,7 @@ def coriolis_matrix_batch(
     Ixy = params[..., 4]
     Ixz = params[..., 5]
     Iyz = params[..., 6]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = _t0*qd3
     _t2 = numpy.cos(q3)
@@ -709,6 +742,7 @@ def coriolis_matrix_batch(
     _t29 = -Ixz*_t4 + Izz*_t17 + _t21*_t7
     _t30 = -_t13*_t4 + _t17*_t25
     _t31 = -_t11*_t4 + _t18*_t26
+    # Outputs
     _out0 = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2
     _out1 = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18
     _out3 = _t0*_t2*_t25 + _t0*_t2*_t26 - _t1*_t22 - _t24*_t3
@@ -747,7 +781,9 @@ def gravity_vector(
     Total ops: 1
     """
     out = numpy.zeros((6,))
+    # Inputs
     m = float(params[0])
+    # Outputs
     out[2] = gravity*m
     return out
 
@@ -770,7 +806,9 @@ def gravity_vector_batch(
     Total ops: 1
     """
     N = q.shape[0]
+    # Inputs
     m = params[..., 0]
+    # Outputs
     _out0 = gravity*m
     out = numpy.zeros((N, 6))
     out[:, 2] = _out0
@@ -797,6 +835,7 @@ def regressor(
     Total ops: 177
     """
     out = numpy.zeros((6, 7))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
@@ -808,6 +847,7 @@ def regressor(
     qdd3 = float(qdd[3])
     qdd4 = float(qdd[4])
     qdd5 = float(qdd[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t1 = _t0*qdd5
     _t2 = math.cos(q4)
@@ -868,6 +908,7 @@ def regressor(
     _t57 = _t56*qdd5
     _t58 = _t0*_t11 + _t13*_t52
     _t59 = 2*_t2
+    # Outputs
     out[0, 0] = qdd0
     out[1, 0] = qdd1
     out[2, 0] = gravity + qdd2
@@ -912,6 +953,7 @@ def regressor_batch(
     Total ops: 177
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -923,6 +965,7 @@ def regressor_batch(
     qdd3 = qdd[:, 3]
     qdd4 = qdd[:, 4]
     qdd5 = qdd[:, 5]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*qdd5
     _t2 = numpy.cos(q4)
@@ -983,6 +1026,7 @@ def regressor_batch(
     _t57 = _t56*qdd5
     _t58 = _t0*_t11 + _t13*_t52
     _t59 = 2*_t2
+    # Outputs
     _out2 = gravity + qdd2
     _out3 = -_t1 - _t4 + qdd3
     _out6 = _t13 - _t16 + _t18 + _t22
@@ -1047,6 +1091,7 @@ def slotine_li_regressor(
     Total ops: 330
     """
     out = numpy.zeros((6, 7))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
@@ -1061,6 +1106,7 @@ def slotine_li_regressor(
     qddr3 = float(qdd_ref[3])
     qddr4 = float(qdd_ref[4])
     qddr5 = float(qdd_ref[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t1 = _t0*qddr5
     _t2 = math.cos(q4)
@@ -1129,6 +1175,7 @@ def slotine_li_regressor(
     _t65 = _t32 - _t51
     _t66 = _t31 - _t48
     _t67 = _t13*_t2 + _t2*_t8
+    # Outputs
     out[0, 0] = qddr0
     out[1, 0] = qddr1
     out[2, 0] = gravity + qddr2
@@ -1175,6 +1222,7 @@ def slotine_li_regressor_batch(
     Total ops: 330
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -1189,6 +1237,7 @@ def slotine_li_regressor_batch(
     qddr3 = qdd_ref[:, 3]
     qddr4 = qdd_ref[:, 4]
     qddr5 = qdd_ref[:, 5]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*qddr5
     _t2 = numpy.cos(q4)
@@ -1257,6 +1306,7 @@ def slotine_li_regressor_batch(
     _t65 = _t32 - _t51
     _t66 = _t31 - _t48
     _t67 = _t13*_t2 + _t2*_t8
+    # Outputs
     _out2 = gravity + qddr2
     _out3 = -_t1 - _t2*qd4*qdr5 + qddr3
     _out4 = -_t10*_t9 + _t8*qdr4
@@ -1322,6 +1372,7 @@ def mechanical_energy(
     Total ops: 47
     """
     out = numpy.zeros((2,))
+    # Inputs
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
@@ -1338,12 +1389,14 @@ def mechanical_energy(
     Ixy = float(params[4])
     Ixz = float(params[5])
     Iyz = float(params[6])
+    # Intermediate terms
     _t0 = qd3 - qd5*math.sin(q4)
     _t1 = math.cos(q3)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
     _t4 = _t1*qd4 + _t2*_t3*qd5
     _t5 = _t1*_t3*qd5 - _t2*qd4
+    # Outputs
     out[0] = (1/2)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1/2)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1/2)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1/2)*m*(qd0**2 + qd1**2 + qd2**2)
     out[1] = gravity*m*q2
     return out
@@ -1369,6 +1422,7 @@ def mechanical_energy_batch(
     Total ops: 47
     """
     N = q.shape[0]
+    # Inputs
     q2 = q[:, 2]
     q3 = q[:, 3]
     q4 = q[:, 4]
@@ -1385,12 +1439,14 @@ def mechanical_energy_batch(
     Ixy = params[..., 4]
     Ixz = params[..., 5]
     Iyz = params[..., 6]
+    # Intermediate terms
     _t0 = qd3 - qd5*numpy.sin(q4)
     _t1 = numpy.cos(q3)
     _t2 = numpy.sin(q3)
     _t3 = numpy.cos(q4)
     _t4 = _t1*qd4 + _t2*_t3*qd5
     _t5 = _t1*_t3*qd5 - _t2*qd4
+    # Outputs
     _out0 = (1/2)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1/2)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1/2)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1/2)*m*(qd0**2 + qd1**2 + qd2**2)
     _out1 = gravity*m*q2
     del _t0, _t1, _t2, _t3, _t4, _t5

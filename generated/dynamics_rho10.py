@@ -42,6 +42,7 @@ def mass_matrix(
     Total ops: 119
     """
     out = numpy.zeros((6, 6))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -55,6 +56,7 @@ def mass_matrix(
     Ixy = float(params[7])
     Ixz = float(params[8])
     Iyz = float(params[9])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = math.sin(q5)
     _t2 = _t0*_t1
@@ -95,6 +97,7 @@ def mass_matrix(
     _t37 = -Izz*_t0 + _t36
     _t38 = -Ixy*_t3 + Iyy*_t16 + _t11*_t36
     _t39 = -Ixz*_t3 + Izz*_t17 + _t11*_t34
+    # Outputs
     out[0, 0] = m
     out[0, 3] = _t10
     out[0, 4] = _t15
@@ -144,6 +147,7 @@ def mass_matrix_batch(
     Total ops: 119
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -157,6 +161,7 @@ def mass_matrix_batch(
     Ixy = params[..., 7]
     Ixz = params[..., 8]
     Iyz = params[..., 9]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = numpy.sin(q5)
     _t2 = _t0*_t1
@@ -197,6 +202,7 @@ def mass_matrix_batch(
     _t37 = -Izz*_t0 + _t36
     _t38 = -Ixy*_t3 + Iyy*_t16 + _t11*_t36
     _t39 = -Ixz*_t3 + Izz*_t17 + _t11*_t34
+    # Outputs
     _out22 = -_t0*_t37 + _t35*_t4
     _out23 = _t16*_t35 + _t17*_t37 - _t3*_t32
     _out28 = -_t0*_t39 + _t38*_t4
@@ -254,6 +260,7 @@ def coriolis_vector(
     Total ops: 172
     """
     out = numpy.zeros((6,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -269,6 +276,7 @@ def coriolis_vector(
     Ixy = float(params[7])
     Ixz = float(params[8])
     Iyz = float(params[9])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = math.sin(q5)
     _t2 = _t0*_t1
@@ -304,6 +312,7 @@ def coriolis_vector(
     _t32 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14
     _t33 = -_t13*_t29 + _t14*_t32 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22)
     _t34 = _t13*_t30 - _t18*_t32 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22)
+    # Outputs
     out[0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5
     out[1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6)
     out[2] = _t11*_t20 + _t17*_t24 - _t26*_t3
@@ -331,6 +340,7 @@ def coriolis_vector_batch(
     Total ops: 172
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -346,6 +356,7 @@ def coriolis_vector_batch(
     Ixy = params[..., 7]
     Ixz = params[..., 8]
     Iyz = params[..., 9]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = numpy.sin(q5)
     _t2 = _t0*_t1
@@ -381,6 +392,7 @@ def coriolis_vector_batch(
     _t32 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14
     _t33 = -_t13*_t29 + _t14*_t32 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22)
     _t34 = _t13*_t30 - _t18*_t32 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22)
+    # Outputs
     _out0 = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5
     _out1 = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6)
     _out2 = _t11*_t20 + _t17*_t24 - _t26*_t3
@@ -415,6 +427,7 @@ def coriolis_matrix(
     Total ops: 269
     """
     out = numpy.zeros((6, 6))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -430,6 +443,7 @@ def coriolis_matrix(
     Ixy = float(params[7])
     Ixz = float(params[8])
     Iyz = float(params[9])
+    # Intermediate terms
     _t0 = math.sin(q5)
     _t1 = math.cos(q3)
     _t2 = math.sin(q4)
@@ -493,6 +507,7 @@ def coriolis_matrix(
     _t60 = -Ixz*_t2 + Izz*_t38 + _t14*_t52
     _t61 = -_t2*_t49 + _t38*_t56
     _t62 = -_t2*_t47 + _t37*_t57
+    # Outputs
     out[0, 3] = _t12*_t7*mcz - _t19*_t20 - _t6*_t9
     out[0, 4] = _t12*_t33 - _t20*_t24 + _t29*_t6
     out[0, 5] = _t12*_t39 - _t20*_t43 + _t41*_t6
@@ -531,6 +546,7 @@ def coriolis_matrix_batch(
     Total ops: 269
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -546,6 +562,7 @@ def coriolis_matrix_batch(
     Ixy = params[..., 7]
     Ixz = params[..., 8]
     Iyz = params[..., 9]
+    # Intermediate terms
     _t0 = numpy.sin(q5)
     _t1 = numpy.cos(q3)
     _t2 = numpy.sin(q4)
@@ -609,6 +626,7 @@ def coriolis_matrix_batch(
     _t60 = -Ixz*_t2 + Izz*_t38 + _t14*_t52
     _t61 = -_t2*_t49 + _t38*_t56
     _t62 = -_t2*_t47 + _t37*_t57
+    # Outputs
     _out0 = _t12*_t7*mcz - _t19*_t20 - _t6*_t9
     _out1 = _t12*_t33 - _t20*_t24 + _t29*_t6
     _out2 = _t12*_t39 - _t20*_t43 + _t41*_t6
@@ -665,12 +683,14 @@ def gravity_vector(
     Total ops: 29
     """
     out = numpy.zeros((6,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     m = float(params[0])
     mcx = float(params[1])
     mcy = float(params[2])
     mcz = float(params[3])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.cos(q4)
     _t2 = _t0*_t1
@@ -680,6 +700,7 @@ def gravity_vector(
     _t6 = math.sin(q4)
     _t7 = gravity*(_t4*mcx + _t6*mcy)
     _t8 = -_t2*mcx - _t6*mcz
+    # Outputs
     out[2] = gravity*m
     out[3] = _t5
     out[4] = _t0*_t8*gravity - _t3*_t7
@@ -705,12 +726,14 @@ def gravity_vector_batch(
     Total ops: 29
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     m = params[..., 0]
     mcx = params[..., 1]
     mcy = params[..., 2]
     mcz = params[..., 3]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.cos(q4)
     _t2 = _t0*_t1
@@ -720,6 +743,7 @@ def gravity_vector_batch(
     _t6 = numpy.sin(q4)
     _t7 = gravity*(_t4*mcx + _t6*mcy)
     _t8 = -_t2*mcx - _t6*mcz
+    # Outputs
     _out0 = gravity*m
     _out2 = _t0*_t8*gravity - _t3*_t7
     _out3 = _t2*_t7 + _t4*_t8*gravity - _t5*_t6
@@ -752,6 +776,7 @@ def regressor(
     Total ops: 383
     """
     out = numpy.zeros((6, 10))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -764,6 +789,7 @@ def regressor(
     qdd3 = float(qdd[3])
     qdd4 = float(qdd[4])
     qdd5 = float(qdd[5])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.sin(q5)
@@ -869,6 +895,7 @@ def regressor(
     _t102 = _t38*qdd5
     _t103 = _t15*_t77 + _t4*_t51
     _t104 = 2*_t79
+    # Outputs
     out[0, 0] = qdd0
     out[0, 1] = _t11*_t36 + _t12*qdd4 + _t16*qdd5 + _t24*_t25 + _t33*_t7
     out[0, 2] = _t10*_t37 + _t11*_t48 + _t25*_t46 + _t39*qdd5 + _t42*_t7 + _t7*qdd3
@@ -930,6 +957,7 @@ def regressor_batch(
     Total ops: 383
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -942,6 +970,7 @@ def regressor_batch(
     qdd3 = qdd[:, 3]
     qdd4 = qdd[:, 4]
     qdd5 = qdd[:, 5]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.sin(q5)
@@ -1047,6 +1076,7 @@ def regressor_batch(
     _t102 = _t38*qdd5
     _t103 = _t15*_t77 + _t4*_t51
     _t104 = 2*_t79
+    # Outputs
     _out1 = _t11*_t36 + _t12*qdd4 + _t16*qdd5 + _t24*_t25 + _t33*_t7
     _out2 = _t10*_t37 + _t11*_t48 + _t25*_t46 + _t39*qdd5 + _t42*_t7 + _t7*qdd3
     _out3 = _t11*_t52 + _t25*_t56 + _t37*_t6 + _t49*qdd3 + _t50*qdd5 + _t55*_t7
@@ -1145,6 +1175,7 @@ def slotine_li_regressor(
     Total ops: 636
     """
     out = numpy.zeros((6, 10))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -1160,6 +1191,7 @@ def slotine_li_regressor(
     qddr3 = float(qdd_ref[3])
     qddr4 = float(qdd_ref[4])
     qddr5 = float(qdd_ref[5])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.sin(q5)
@@ -1287,6 +1319,7 @@ def slotine_li_regressor(
     _t124 = -_t66 + _t67
     _t125 = -_t59 + _t60
     _t126 = _t38 + _t39
+    # Outputs
     out[0, 0] = qddr0
     out[0, 1] = _t13*qddr4 + _t17*qddr5 + qdr4*(_t18*_t23 + _t26*_t8 - _t33*_t34) + qdr5*(_t18*_t37 - _t34*_t40 + _t45*_t8)
     out[0, 2] = _t11*_t46 + _t48*qddr5 + _t7*qddr3 + qdr3*(-_t18*_t21 - _t34*_t49) + qdr4*(_t0*_t14*_t5*qd3 - _t18*_t51 - _t52*_t8) + qdr5*(_t18*_t61 - _t34*_t54 + _t58*_t8)
@@ -1350,6 +1383,7 @@ def slotine_li_regressor_batch(
     Total ops: 636
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -1365,6 +1399,7 @@ def slotine_li_regressor_batch(
     qddr3 = qdd_ref[:, 3]
     qddr4 = qdd_ref[:, 4]
     qddr5 = qdd_ref[:, 5]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.sin(q5)
@@ -1492,6 +1527,7 @@ def slotine_li_regressor_batch(
     _t124 = -_t66 + _t67
     _t125 = -_t59 + _t60
     _t126 = _t38 + _t39
+    # Outputs
     _out1 = _t13*qddr4 + _t17*qddr5 + qdr4*(_t18*_t23 + _t26*_t8 - _t33*_t34) + qdr5*(_t18*_t37 - _t34*_t40 + _t45*_t8)
     _out2 = _t11*_t46 + _t48*qddr5 + _t7*qddr3 + qdr3*(-_t18*_t21 - _t34*_t49) + qdr4*(_t0*_t14*_t5*qd3 - _t18*_t51 - _t52*_t8) + qdr5*(_t18*_t61 - _t34*_t54 + _t58*_t8)
     _out3 = _t18*qddr3 + _t46*_t6 + _t62*qddr5 + qdr3*(_t20*_t8 - _t31*_t34) + qdr4*(_t0*_t18*_t31 - _t24*_t34 - _t49*_t9) + qdr5*(_t18*_t65 - _t34*_t64 + _t68*_t8)
@@ -1591,6 +1627,7 @@ def mechanical_energy(
     Total ops: 101
     """
     out = numpy.zeros((2,))
+    # Inputs
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
@@ -1611,6 +1648,7 @@ def mechanical_energy(
     Ixy = float(params[7])
     Ixz = float(params[8])
     Iyz = float(params[9])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t1 = -_t0*qd5 + qd3
     _t2 = math.cos(q3)
@@ -1629,6 +1667,7 @@ def mechanical_energy(
     _t15 = _t14*_t3
     _t16 = _t12*_t2
     _t17 = _t12*_t3
+    # Outputs
     out[0] = (1/2)*_t1*(Ixx*_t1 + Ixy*_t5 + Ixz*_t6) + (1/2)*_t5*(Ixy*_t1 + Iyy*_t5 + Iyz*_t6) + (1/2)*_t6*(Ixz*_t1 + Iyz*_t5 + Izz*_t6) + (1/2)*m*(qd0**2 + qd1**2 + qd2**2) + qd0*(_t12*_t13 + _t7*(_t0*_t16 + _t15) + _t9*(_t0*_t17 - _t14*_t2)) + qd1*(_t13*_t14 + _t7*(_t0*_t14*_t2 - _t17) + _t9*(_t0*_t15 + _t16)) + qd2*(-_t0*_t11 + _t10*_t9 + _t7*_t8)
     out[1] = gravity*(-_t0*mcx + _t10*mcy + _t8*mcz + m*q2)
     return out
@@ -1654,6 +1693,7 @@ def mechanical_energy_batch(
     Total ops: 101
     """
     N = q.shape[0]
+    # Inputs
     q2 = q[:, 2]
     q3 = q[:, 3]
     q4 = q[:, 4]
@@ -1674,6 +1714,7 @@ def mechanical_energy_batch(
     Ixy = params[..., 7]
     Ixz = params[..., 8]
     Iyz = params[..., 9]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = -_t0*qd5 + qd3
     _t2 = numpy.cos(q3)
@@ -1692,6 +1733,7 @@ def mechanical_energy_batch(
     _t15 = _t14*_t3
     _t16 = _t12*_t2
     _t17 = _t12*_t3
+    # Outputs
     _out0 = (1/2)*_t1*(Ixx*_t1 + Ixy*_t5 + Ixz*_t6) + (1/2)*_t5*(Ixy*_t1 + Iyy*_t5 + Iyz*_t6) + (1/2)*_t6*(Ixz*_t1 + Iyz*_t5 + Izz*_t6) + (1/2)*m*(qd0**2 + qd1**2 + qd2**2) + qd0*(_t12*_t13 + _t7*(_t0*_t16 + _t15) + _t9*(_t0*_t17 - _t14*_t2)) + qd1*(_t13*_t14 + _t7*(_t0*_t14*_t2 - _t17) + _t9*(_t0*_t15 + _t16)) + qd2*(-_t0*_t11 + _t10*_t9 + _t7*_t8)
     _out1 = gravity*(-_t0*mcx + _t10*mcy + _t8*mcz + m*q2)
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17

@@ -50,9 +50,11 @@ def rotation_matrix(
     Total ops: 24
     """
     out = numpy.zeros((3, 3))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.cos(q4)
     _t1 = math.cos(q5)
     _t2 = math.sin(q5)
@@ -62,6 +64,7 @@ def rotation_matrix(
     _t6 = _t1*_t5
     _t7 = _t2*_t5
     _t8 = _t1*_t3
+    # Outputs
     out[0, 0] = _t0*_t1
     out[0, 1] = -_t2*_t3 + _t4*_t6
     out[0, 2] = _t4*_t8 + _t7
@@ -88,9 +91,11 @@ def rotation_matrix_batch(
     Total ops: 24
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
+    # Intermediate terms
     _t0 = numpy.cos(q4)
     _t1 = numpy.cos(q5)
     _t2 = numpy.sin(q5)
@@ -100,6 +105,7 @@ def rotation_matrix_batch(
     _t6 = _t1*_t5
     _t7 = _t2*_t5
     _t8 = _t1*_t3
+    # Outputs
     _out0 = _t0*_t1
     _out1 = -_t2*_t3 + _t4*_t6
     _out2 = _t4*_t8 + _t7
@@ -137,11 +143,14 @@ def euler_rate_matrix(
     Total ops: 8
     """
     out = numpy.zeros((3, 3))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.cos(q4)
+    # Outputs
     out[0, 0] = 1
     out[0, 2] = -math.sin(q4)
     out[1, 1] = _t0
@@ -165,11 +174,14 @@ def euler_rate_matrix_batch(
     Total ops: 8
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.cos(q4)
+    # Outputs
     _out1 = -numpy.sin(q4)
     _out3 = _t1*_t2
     _out4 = -_t1
@@ -201,16 +213,19 @@ def euler_rate_matrix_dot(
     Total ops: 18
     """
     out = numpy.zeros((3, 3))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
     qd4 = float(qd[4])
+    # Intermediate terms
     _t0 = math.cos(q4)
     _t1 = math.sin(q3)
     _t2 = _t1*qd3
     _t3 = math.cos(q3)
     _t4 = _t3*qd3
     _t5 = qd4*math.sin(q4)
+    # Outputs
     out[0, 2] = -_t0*qd4
     out[1, 1] = -_t2
     out[1, 2] = _t0*_t4 - _t1*_t5
@@ -235,16 +250,19 @@ def euler_rate_matrix_dot_batch(
     Total ops: 18
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
     qd4 = qd[:, 4]
+    # Intermediate terms
     _t0 = numpy.cos(q4)
     _t1 = numpy.sin(q3)
     _t2 = _t1*qd3
     _t3 = numpy.cos(q3)
     _t4 = _t3*qd3
     _t5 = qd4*numpy.sin(q4)
+    # Outputs
     _out0 = -_t0*qd4
     _out1 = -_t2
     _out2 = _t0*_t4 - _t1*_t5
@@ -276,14 +294,17 @@ def angular_velocity(
     Total ops: 14
     """
     out = numpy.zeros((3,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
     qd4 = float(qd[4])
     qd5 = float(qd[5])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.cos(q4)
+    # Outputs
     out[0] = qd3 - qd5*math.sin(q4)
     out[1] = _t0*qd4 + _t1*_t2*qd5
     out[2] = _t0*_t2*qd5 - _t1*qd4
@@ -306,14 +327,17 @@ def angular_velocity_batch(
     Total ops: 14
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
     qd4 = qd[:, 4]
     qd5 = qd[:, 5]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.cos(q4)
+    # Outputs
     _out0 = qd3 - qd5*numpy.sin(q4)
     _out1 = _t0*qd4 + _t1*_t2*qd5
     _out2 = _t0*_t2*qd5 - _t1*qd4
@@ -344,12 +368,14 @@ def cable_vectors(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 3))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -360,13 +386,16 @@ def cable_vectors(
     _t8 = _t0*_t7
     _t9 = _t0*_t3
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
         b0 = float(base_anchors[i, 0])
         b1 = float(base_anchors[i, 1])
         b2 = float(base_anchors[i, 2])
+        # Intermediate terms
         _t2 = _t1*a0
+        # Outputs
         out[i, 0] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
         out[i, 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
         out[i, 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
@@ -392,6 +421,7 @@ def cable_vectors_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -404,6 +434,7 @@ def cable_vectors_batch(
     b0 = base_anchors[:, 0]
     b1 = base_anchors[:, 1]
     b2 = base_anchors[:, 2]
+    # Intermediate terms
     _t0 = numpy.cos(q5)
     _t1 = numpy.cos(q4)
     _t2 = _t1*a0
@@ -414,6 +445,7 @@ def cable_vectors_batch(
     _t7 = numpy.cos(q3)
     _t8 = _t0*_t7
     _t9 = _t0*_t3
+    # Outputs
     _out0 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
     _out1 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
     _out2 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
@@ -444,12 +476,14 @@ def cable_lengths(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 1))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t1 = math.sin(q3)
     _t2 = math.cos(q4)
@@ -460,13 +494,16 @@ def cable_lengths(
     _t8 = _t1*_t4
     _t9 = _t1*_t6
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
         b0 = float(base_anchors[i, 0])
         b1 = float(base_anchors[i, 1])
         b2 = float(base_anchors[i, 2])
+        # Intermediate terms
         _t5 = _t2*a0
+        # Outputs
         out[i, 0] = math.sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)**2 + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)**2 + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)**2)
     return out
 
@@ -490,6 +527,7 @@ def cable_lengths_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -502,6 +540,7 @@ def cable_lengths_batch(
     b0 = base_anchors[:, 0]
     b1 = base_anchors[:, 1]
     b2 = base_anchors[:, 2]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = numpy.sin(q3)
     _t2 = numpy.cos(q4)
@@ -512,6 +551,7 @@ def cable_lengths_batch(
     _t7 = _t3*_t6
     _t8 = _t1*_t4
     _t9 = _t1*_t6
+    # Outputs
     _out0 = numpy.sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)**2 + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)**2 + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)**2)
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9
     out = numpy.zeros((N, n, 1))
@@ -540,6 +580,7 @@ def cable_length_rates(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 1))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
@@ -552,6 +593,7 @@ def cable_length_rates(
     qd3 = float(qd[3])
     qd4 = float(qd[4])
     qd5 = float(qd[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t1 = math.sin(q3)
     _t2 = math.cos(q4)
@@ -569,12 +611,14 @@ def cable_length_rates(
     _t23 = _t0*_t14 - _t22
     _t30 = -_t13
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
         b0 = float(base_anchors[i, 0])
         b1 = float(base_anchors[i, 1])
         b2 = float(base_anchors[i, 2])
+        # Intermediate terms
         _t3 = _t2*a1
         _t5 = _t2*a2
         _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2
@@ -595,6 +639,7 @@ def cable_length_rates(
         _t33 = (1/2)*_t7
         _t34 = 2*_t3
         _t35 = 2*_t5
+        # Outputs
         out[i, 0] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31))
     return out
 
@@ -620,6 +665,7 @@ def cable_length_rates_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -638,6 +684,7 @@ def cable_length_rates_batch(
     b0 = base_anchors[:, 0]
     b1 = base_anchors[:, 1]
     b2 = base_anchors[:, 2]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = numpy.sin(q3)
     _t2 = numpy.cos(q4)
@@ -674,6 +721,7 @@ def cable_length_rates_batch(
     _t33 = (1/2)*_t7
     _t34 = 2*_t3
     _t35 = 2*_t5
+    # Outputs
     _out0 = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31))
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35
     out = numpy.zeros((N, n, 1))
@@ -700,12 +748,14 @@ def cable_unit_vectors(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 3))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -716,17 +766,20 @@ def cable_unit_vectors(
     _t8 = _t0*_t7
     _t9 = _t0*_t3
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
         b0 = float(base_anchors[i, 0])
         b1 = float(base_anchors[i, 1])
         b2 = float(base_anchors[i, 2])
+        # Intermediate terms
         _t2 = _t1*a0
         _t10 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0
         _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
         _t12 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
         _t13 = 1/math.sqrt(_t10**2 + _t11**2 + _t12**2)
+        # Outputs
         out[i, 0] = _t10*_t13
         out[i, 1] = _t12*_t13
         out[i, 2] = _t11*_t13
@@ -752,6 +805,7 @@ def cable_unit_vectors_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -764,6 +818,7 @@ def cable_unit_vectors_batch(
     b0 = base_anchors[:, 0]
     b1 = base_anchors[:, 1]
     b2 = base_anchors[:, 2]
+    # Intermediate terms
     _t0 = numpy.cos(q5)
     _t1 = numpy.cos(q4)
     _t2 = _t1*a0
@@ -778,6 +833,7 @@ def cable_unit_vectors_batch(
     _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2
     _t12 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1
     _t13 = 1/numpy.sqrt(_t10**2 + _t11**2 + _t12**2)
+    # Outputs
     _out0 = _t10*_t13
     _out1 = _t12*_t13
     _out2 = _t11*_t13
@@ -810,12 +866,14 @@ def pulley_cable_vectors(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 3))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
@@ -826,6 +884,7 @@ def pulley_cable_vectors(
     _t9 = _t4*_t5
     _t10 = _t2*_t5
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
@@ -836,6 +895,7 @@ def pulley_cable_vectors(
         s1 = float(pulleys[i, 1])
         s2 = float(pulleys[i, 2])
         r = float(pulleys[i, 3])
+        # Intermediate terms
         _t1 = _t0*a0
         _t6 = _t3*a0
         _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
@@ -851,6 +911,7 @@ def pulley_cable_vectors(
         _t21 = _t13*_t20 + _t18*r
         _t22 = (-_t13*r + _t18*_t20)/_t17
         _t23 = _t20/_t19
+        # Outputs
         out[i, 0] = _t23*(-_t16*_t22 - _t21*s0)
         out[i, 1] = _t23*(-_t15*_t22 - _t21*s1)
         out[i, 2] = _t23*(-_t14*_t22 - _t21*s2)
@@ -878,6 +939,7 @@ def pulley_cable_vectors_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -894,6 +956,7 @@ def pulley_cable_vectors_batch(
     s1 = pulleys[:, 1]
     s2 = pulleys[:, 2]
     r = pulleys[:, 3]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*a0
     _t2 = numpy.sin(q3)
@@ -918,6 +981,7 @@ def pulley_cable_vectors_batch(
     _t21 = _t13*_t20 + _t18*r
     _t22 = (-_t13*r + _t18*_t20)/_t17
     _t23 = _t20/_t19
+    # Outputs
     _out0 = _t23*(-_t16*_t22 - _t21*s0)
     _out1 = _t23*(-_t15*_t22 - _t21*s1)
     _out2 = _t23*(-_t14*_t22 - _t21*s2)
@@ -950,12 +1014,14 @@ def pulley_cable_lengths(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 1))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
@@ -966,6 +1032,7 @@ def pulley_cable_lengths(
     _t9 = _t4*_t5
     _t10 = _t2*_t5
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
@@ -976,6 +1043,7 @@ def pulley_cable_lengths(
         s1 = float(pulleys[i, 1])
         s2 = float(pulleys[i, 2])
         r = float(pulleys[i, 3])
+        # Intermediate terms
         _t1 = _t0*a0
         _t6 = _t3*a0
         _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
@@ -983,6 +1051,7 @@ def pulley_cable_lengths(
         _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
         _t14 = -r + math.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
         _t15 = math.sqrt(_t13**2 + _t14**2 - r**2)
+        # Outputs
         out[i, 0] = _t15 + r*(math.atan2(_t13, _t14) + math.atan2(_t15, -r))
     return out
 
@@ -1008,6 +1077,7 @@ def pulley_cable_lengths_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -1024,6 +1094,7 @@ def pulley_cable_lengths_batch(
     s1 = pulleys[:, 1]
     s2 = pulleys[:, 2]
     r = pulleys[:, 3]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*a0
     _t2 = numpy.sin(q3)
@@ -1040,6 +1111,7 @@ def pulley_cable_lengths_batch(
     _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
     _t14 = -r + numpy.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
     _t15 = numpy.sqrt(_t13**2 + _t14**2 - r**2)
+    # Outputs
     _out0 = _t15 + r*(numpy.arctan2(_t13, _t14) + numpy.arctan2(_t15, -r))
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15
     out = numpy.zeros((N, n, 1))
@@ -1070,6 +1142,7 @@ def pulley_cable_length_rates(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 1))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
@@ -1082,6 +1155,7 @@ def pulley_cable_length_rates(
     qd3 = float(qd[3])
     qd4 = float(qd[4])
     qd5 = float(qd[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
@@ -1099,6 +1173,7 @@ def pulley_cable_length_rates(
     _t24 = -_t23
     _t67 = -_t22
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
@@ -1109,6 +1184,7 @@ def pulley_cable_length_rates(
         s1 = float(pulleys[i, 1])
         s2 = float(pulleys[i, 2])
         r = float(pulleys[i, 3])
+        # Intermediate terms
         _t1 = _t0*a0
         _t4 = _t3*a1
         _t6 = _t3*a2
@@ -1178,6 +1254,7 @@ def pulley_cable_length_rates(
         _t82 = 2*_t81
         _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0)
         _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80))
+        # Outputs
         out[i, 0] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72))
     return out
 
@@ -1205,6 +1282,7 @@ def pulley_cable_length_rates_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -1227,6 +1305,7 @@ def pulley_cable_length_rates_batch(
     s1 = pulleys[:, 1]
     s2 = pulleys[:, 2]
     r = pulleys[:, 3]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*a0
     _t2 = numpy.sin(q3)
@@ -1312,6 +1391,7 @@ def pulley_cable_length_rates_batch(
     _t82 = 2*_t81
     _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0)
     _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80))
+    # Outputs
     _out0 = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72))
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54, _t55, _t56, _t57, _t58, _t59, _t60, _t61, _t62, _t63, _t64, _t65, _t66, _t67, _t68, _t69, _t70, _t71, _t72, _t73, _t74, _t75, _t76, _t77, _t78, _t79, _t80, _t81, _t82, _t83, _t84
     out = numpy.zeros((N, n, 1))
@@ -1340,12 +1420,14 @@ def pulley_wrap_angles(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((n, 1))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
@@ -1356,6 +1438,7 @@ def pulley_wrap_angles(
     _t9 = _t4*_t5
     _t10 = _t2*_t5
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
@@ -1366,12 +1449,14 @@ def pulley_wrap_angles(
         s1 = float(pulleys[i, 1])
         s2 = float(pulleys[i, 2])
         r = float(pulleys[i, 3])
+        # Intermediate terms
         _t1 = _t0*a0
         _t6 = _t3*a0
         _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0
         _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
         _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
         _t14 = -r + math.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+        # Outputs
         out[i, 0] = math.atan2(_t13, _t14) + math.atan2(math.sqrt(_t13**2 + _t14**2 - r**2), -r)
     return out
 
@@ -1397,6 +1482,7 @@ def pulley_wrap_angles_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -1413,6 +1499,7 @@ def pulley_wrap_angles_batch(
     s1 = pulleys[:, 1]
     s2 = pulleys[:, 2]
     r = pulleys[:, 3]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*a0
     _t2 = numpy.sin(q3)
@@ -1428,6 +1515,7 @@ def pulley_wrap_angles_batch(
     _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1
     _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)
     _t14 = -r + numpy.sqrt((_t11 - _t13*s0)**2 + (_t12 - _t13*s1)**2 + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)**2)
+    # Outputs
     _out0 = numpy.arctan2(_t13, _t14) + numpy.arctan2(numpy.sqrt(_t13**2 + _t14**2 - r**2), -r)
     del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14
     out = numpy.zeros((N, n, 1))

@@ -41,12 +41,14 @@ def structure_matrix(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((6, n))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.cos(q5)
     _t1 = math.cos(q4)
     _t3 = math.sin(q3)
@@ -63,12 +65,14 @@ def structure_matrix(
     _t16 = _t5*_t6 + _t8
     _t17 = -_t10 + _t4*_t6*_t7
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
         b0 = float(base_anchors[i, 0])
         b1 = float(base_anchors[i, 1])
         b2 = float(base_anchors[i, 2])
+        # Intermediate terms
         _t2 = _t1*a0
         _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0
         _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2
@@ -80,6 +84,7 @@ def structure_matrix(
         _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9
         _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21
         _t25 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6
+        # Outputs
         out[0, i] = _t20
         out[1, i] = _t21
         out[2, i] = _t22
@@ -108,6 +113,7 @@ def structure_matrix_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -120,6 +126,7 @@ def structure_matrix_batch(
     b0 = base_anchors[:, 0]
     b1 = base_anchors[:, 1]
     b2 = base_anchors[:, 2]
+    # Intermediate terms
     _t0 = numpy.cos(q5)
     _t1 = numpy.cos(q4)
     _t2 = _t1*a0
@@ -146,6 +153,7 @@ def structure_matrix_batch(
     _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9
     _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21
     _t25 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6
+    # Outputs
     _out3 = _t23*a1 - _t24*a2
     _out4 = -_t23*a0 + _t25*a2
     _out5 = _t24*a0 - _t25*a1
@@ -181,12 +189,14 @@ def pulley_structure_matrix(
     """
     n = platform_anchors.shape[0]
     out = numpy.zeros((6, n))
+    # Inputs
     q0 = float(q[0])
     q1 = float(q[1])
     q2 = float(q[2])
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
+    # Intermediate terms
     _t0 = math.sin(q4)
     _t2 = math.sin(q3)
     _t3 = math.cos(q4)
@@ -203,6 +213,7 @@ def pulley_structure_matrix(
     _t16 = _t0*_t10 + _t11
     _t17 = _t0*_t5*_t9 - _t13
     for i in range(n):
+        # Inputs
         a0 = float(platform_anchors[i, 0])
         a1 = float(platform_anchors[i, 1])
         a2 = float(platform_anchors[i, 2])
@@ -213,6 +224,7 @@ def pulley_structure_matrix(
         s1 = float(pulleys[i, 1])
         s2 = float(pulleys[i, 2])
         r = float(pulleys[i, 3])
+        # Intermediate terms
         _t1 = _t0*a0
         _t8 = _t3*a0
         _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0
@@ -234,6 +246,7 @@ def pulley_structure_matrix(
         _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6
         _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4
         _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9
+        # Outputs
         out[0, i] = _t30
         out[1, i] = _t31
         out[2, i] = _t32
@@ -264,6 +277,7 @@ def pulley_structure_matrix_batch(
     """
     N = q.shape[0]
     n = platform_anchors.shape[0]
+    # Inputs
     q0 = q[:, 0, None]
     q1 = q[:, 1, None]
     q2 = q[:, 2, None]
@@ -280,6 +294,7 @@ def pulley_structure_matrix_batch(
     s1 = pulleys[:, 1]
     s2 = pulleys[:, 2]
     r = pulleys[:, 3]
+    # Intermediate terms
     _t0 = numpy.sin(q4)
     _t1 = _t0*a0
     _t2 = numpy.sin(q3)
@@ -316,6 +331,7 @@ def pulley_structure_matrix_batch(
     _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6
     _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4
     _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9
+    # Outputs
     _out3 = _t33*a1 - _t34*a2
     _out4 = -_t33*a0 + _t35*a2
     _out5 = _t34*a0 - _t35*a1
@@ -346,6 +362,7 @@ def mass_matrix(
     Total ops: 30
     """
     out = numpy.zeros((6, 6))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     m = float(params[0])
@@ -355,6 +372,7 @@ def mass_matrix(
     Ixy = float(params[4])
     Ixz = float(params[5])
     Iyz = float(params[6])
+    # Intermediate terms
     _t0 = math.cos(q3)
     _t1 = math.sin(q3)
     _t2 = math.sin(q4)
@@ -363,6 +381,7 @@ def mass_matrix(
     _t5 = _t0*_t3
     _t6 = Iyz*_t1
     _t7 = Iyz*_t0
+    # Outputs
     out[0, 0] = m
     out[1, 1] = m
     out[2, 2] = m
@@ -394,6 +413,7 @@ def mass_matrix_batch(
     Total ops: 30
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     m = params[..., 0]
@@ -403,6 +423,7 @@ def mass_matrix_batch(
     Ixy = params[..., 4]
     Ixz = params[..., 5]
     Iyz = params[..., 6]
+    # Intermediate terms
     _t0 = numpy.cos(q3)
     _t1 = numpy.sin(q3)
     _t2 = numpy.sin(q4)
@@ -411,6 +432,7 @@ def mass_matrix_batch(
     _t5 = _t0*_t3
     _t6 = Iyz*_t1
     _t7 = Iyz*_t0
+    # Outputs
     _out4 = Ixy*_t0 - Ixz*_t1
     _out5 = -Ixx*_t2 + Ixy*_t4 + Ixz*_t5
     _out7 = Iyy*_t0 - _t6
@@ -452,6 +474,7 @@ def coriolis_vector(
     Total ops: 87
     """
     out = numpy.zeros((6,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     qd3 = float(qd[3])
@@ -463,6 +486,7 @@ def coriolis_vector(
     Ixy = float(params[4])
     Ixz = float(params[5])
     Iyz = float(params[6])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = _t0*qd3
     _t2 = math.cos(q3)
@@ -480,6 +504,7 @@ def coriolis_vector(
     _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13
     _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13
     _t16 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13
+    # Outputs
     out[3] = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10)
     out[4] = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
     out[5] = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
@@ -504,6 +529,7 @@ def coriolis_vector_batch(
     Total ops: 87
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     qd3 = qd[:, 3]
@@ -515,6 +541,7 @@ def coriolis_vector_batch(
     Ixy = params[..., 4]
     Ixz = params[..., 5]
     Iyz = params[..., 6]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = _t0*qd3
     _t2 = numpy.cos(q3)
@@ -532,6 +559,7 @@ def coriolis_vector_batch(
     _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13
     _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13
     _t16 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13
+    # Outputs
     _out0 = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10)
     _out1 = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10)
     _out2 = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10)
@@ -561,7 +589,9 @@ def gravity_vector(
     Total ops: 1
     """
     out = numpy.zeros((6,))
+    # Inputs
     m = float(params[0])
+    # Outputs
     out[2] = gravity*m
     return out
 
@@ -584,7 +614,9 @@ def gravity_vector_batch(
     Total ops: 1
     """
     N = q.shape[0]
+    # Inputs
     m = params[..., 0]
+    # Outputs
     _out0 = gravity*m
     out = numpy.zeros((N, 6))
     out[:, 2] = _out0

@@ -34,6 +34,7 @@ def mass_matrix(
     Total ops: 123
     """
     out = numpy.zeros((6, 6))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -47,6 +48,7 @@ def mass_matrix(
     Ixy = float(params[7])
     Ixz = float(params[8])
     Iyz = float(params[9])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = math.sin(q5)
     _t2 = _t0*_t1
@@ -81,6 +83,7 @@ def mass_matrix(
     _t31 = -_t20
     _t32 = Iyz*_t0
     _t33 = Iyz*_t4
+    # Outputs
     out[0, 0] = m
     out[0, 3] = _t12
     out[0, 4] = -_t0*_t17 + _t15*_t4
@@ -130,6 +133,7 @@ def mass_matrix_batch(
     Total ops: 123
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -143,6 +147,7 @@ def mass_matrix_batch(
     Ixy = params[..., 7]
     Ixz = params[..., 8]
     Iyz = params[..., 9]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = numpy.sin(q5)
     _t2 = _t0*_t1
@@ -177,6 +182,7 @@ def mass_matrix_batch(
     _t31 = -_t20
     _t32 = Iyz*_t0
     _t33 = Iyz*_t4
+    # Outputs
     _out2 = -_t0*_t17 + _t15*_t4
     _out3 = -_t12*_t3 + _t15*_t18 + _t17*_t19
     _out6 = -_t0*_t27 + _t25*_t4
@@ -248,6 +254,7 @@ def coriolis_vector(
     Total ops: 164
     """
     out = numpy.zeros((6,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     q5 = float(q[5])
@@ -263,6 +270,7 @@ def coriolis_vector(
     Ixy = float(params[7])
     Ixz = float(params[8])
     Iyz = float(params[9])
+    # Intermediate terms
     _t0 = math.sin(q3)
     _t1 = math.sin(q5)
     _t2 = _t0*_t1
@@ -295,6 +303,7 @@ def coriolis_vector(
     _t29 = Ixz*_t13 + Iyz*_t18 + Izz*_t14
     _t30 = Ixy*_t13 + Iyy*_t18 + Iyz*_t14
     _t31 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14
+    # Outputs
     out[0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5
     out[1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6)
     out[2] = _t11*_t20 + _t17*_t24 - _t26*_t3
@@ -322,6 +331,7 @@ def coriolis_vector_batch(
     Total ops: 164
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     q5 = q[:, 5]
@@ -337,6 +347,7 @@ def coriolis_vector_batch(
     Ixy = params[..., 7]
     Ixz = params[..., 8]
     Iyz = params[..., 9]
+    # Intermediate terms
     _t0 = numpy.sin(q3)
     _t1 = numpy.sin(q5)
     _t2 = _t0*_t1
@@ -369,6 +380,7 @@ def coriolis_vector_batch(
     _t29 = Ixz*_t13 + Iyz*_t18 + Izz*_t14
     _t30 = Ixy*_t13 + Iyy*_t18 + Iyz*_t14
     _t31 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14
+    # Outputs
     _out0 = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5
     _out1 = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6)
     _out2 = _t11*_t20 + _t17*_t24 - _t26*_t3
@@ -404,16 +416,19 @@ def gravity_vector(
     Total ops: 20
     """
     out = numpy.zeros((6,))
+    # Inputs
     q3 = float(q[3])
     q4 = float(q[4])
     m = float(params[0])
     mcx = float(params[1])
     mcy = float(params[2])
     mcz = float(params[3])
+    # Intermediate terms
     _t0 = math.cos(q4)
     _t1 = _t0*math.cos(q3)
     _t2 = _t0*math.sin(q3)
     _t3 = math.sin(q4)
+    # Outputs
     out[2] = gravity*m
     out[3] = gravity*(_t1*mcy - _t2*mcz)
     out[4] = gravity*(-_t1*mcx - _t3*mcz)
@@ -439,16 +454,19 @@ def gravity_vector_batch(
     Total ops: 20
     """
     N = q.shape[0]
+    # Inputs
     q3 = q[:, 3]
     q4 = q[:, 4]
     m = params[..., 0]
     mcx = params[..., 1]
     mcy = params[..., 2]
     mcz = params[..., 3]
+    # Intermediate terms
     _t0 = numpy.cos(q4)
     _t1 = _t0*numpy.cos(q3)
     _t2 = _t0*numpy.sin(q3)
     _t3 = numpy.sin(q4)
+    # Outputs
     _out0 = gravity*m
     _out1 = gravity*(_t1*mcy - _t2*mcz)
     _out2 = gravity*(-_t1*mcx - _t3*mcz)

@@ -70,9 +70,11 @@ def random_inputs(sample, module: str, names: tuple[str, ...], n: int, size: int
 
 
 def test_strict_c99_without_warnings(tmp_path):
-    """The header and source compile as ISO C99 with every warning an error, and the
-    header also as C++ (extern "C")."""
-    command = [COMPILER, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2",
+    """The header and source compile as ISO C99 with every warning an error, no local
+    shadowing another (the template's locals against SymPy's names), and no implicit
+    conversion."""
+    command = [COMPILER, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror",
+               "-O2",
                "-c", str(C_DIR / "cablesim.c"), "-o", str(tmp_path / "cablesim.o")]
     result = subprocess.run(command, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
@@ -89,6 +91,19 @@ def test_no_heap_and_no_global_state():
             if ("*" in parameter or "[" in parameter) and not re.fullmatch(r"double (\*\w*out|out\[\d+\])",
                                                                            parameter):
                 assert parameter.startswith("const double"), parameter
+
+
+def test_generated_bodies_show_inputs_intermediate_terms_and_outputs():
+    """Every function body in both backends reads under the same three headings, in order."""
+    source = (C_DIR / "cablesim.c").read_text(encoding="utf-8")
+    python = "".join(p.read_text(encoding="utf-8") for p in sorted(C_DIR.parent.glob("*.py")))
+    for text, comment in ((source, "/* {} */"), (python, "# {}")):
+        headings = [comment.format(h) for h in ("Inputs", "Intermediate terms", "Outputs")]
+        assert all(text.count(h) > 50 for h in headings), [text.count(h) for h in headings]
+        order = [h for line in text.splitlines() for h in headings if line.strip() == h]
+        for previous, current in zip(order, order[1:], strict=False):
+            # a heading comes only after one before it, or opens a new body (Inputs)
+            assert headings.index(current) > headings.index(previous) or current == headings[0]
 
 
 def test_header_documents_every_function():

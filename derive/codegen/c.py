@@ -27,7 +27,7 @@ import mpmath
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from derive.codegen.kernel import CABLE, CABLE_COUNT, CABLES, SCALAR, STATE, Argument, Kernel
+from derive.codegen.kernel import CABLE, CABLE_COUNT, CABLES, SCALAR, STATE, Argument, Kernel, sections
 from derive.codegen.templating import SCRIPT, render
 
 HEADER = "cablesim.h"
@@ -36,6 +36,7 @@ DESCRIPTION = "kernels.json"
 HEADER_TEMPLATE = "c/header.h.jinja"
 SOURCE_TEMPLATE = "c/source.c.jinja"
 PREFIX = "cablesim"
+COMMENT = "/* {} */"
 
 
 class _Printer(C99CodePrinter):
@@ -94,7 +95,7 @@ def _flat(cell: tuple[int | str, ...], shape: tuple[int | str, ...]) -> str:
         fixed = prod(s for s in shape[d + 1:] if isinstance(s, int))
         symbolic = CABLE_COUNT in shape[d + 1:]
         if index == CABLE:
-            terms.append("*".join(([str(fixed)] if fixed != 1 else []) + ["i"]))
+            terms.append("*".join(([str(fixed)] if fixed != 1 else []) + ["_i"]))
         elif symbolic:
             if index:
                 terms.append(f"{fixed * int(index)}*n" if fixed * int(index) != 1 else "n")
@@ -170,24 +171,35 @@ def _body(k: Kernel, batched: bool) -> dict:
 
     def bind(a: Argument, index: int) -> str:
         if a.kind == CABLES:
-            return f"{a.name}[{a.size}*i + {index}]"
+            return f"{a.name}[{a.size}*_i + {index}]"
         if batched:
-            row = f"{a.size}*k" if a.kind == STATE else f"{a.name}_stride*k"
+            row = f"{a.size}*_k" if a.kind == STATE else f"{a.name}_stride*_k"
             return f"{a.name}[{row} + {index}]"
         return f"{a.name}[{index}]"
 
     temps = [(t.per_cable, f"const double {t.symbol} = {printer.doprint(e)};")
              for t, e in zip(k.temporaries, expressions[:len(k.temporaries)], strict=True)]
-    offset = f"{_output_size(k)}*k + " if batched else ""
+    offset = f"{_output_size(k)}*_k + " if batched else ""
     outs = [f"out[{offset}{_flat(o.cell, k.shape)}] = {printer.doprint(e)};"
             for o, e in zip(k.outputs, expressions[len(k.temporaries):], strict=True)]
     binds = [(i.argument.kind == CABLES, f"const double {i.symbol} = {bind(i.argument, i.index)};")
              for i in k.inputs if i.argument.kind != SCALAR and i.symbol in referenced]
-    binds += [(False, f"const double {f}_{s} = {f}_{s}_block[j];") for s in trig for f in ("sin", "cos")]
+    binds += [(False, f"const double {f}_{s} = {f}_{s}_block[_j];") for s in trig for f in ("sin", "cos")]
+    # The template's and the bodies' own locals (_start, _size, _j, _k, _i) begin with an
+    # underscore, as the CSE temporaries do: an input named so, or like an argument, would
+    # shadow one (-Wshadow), so the derivation refuses it.
+    clashing = sorted(str(i.symbol) for i in k.inputs if i.argument.kind != SCALAR  # itself an argument
+                      and (str(i.symbol).startswith("_")
+                           or str(i.symbol) in {p["name"] for p in _parameters(k, batched)}))
+    if clashing:
+        raise ValueError(f"{k.name}: input symbols {clashing} would shadow a C argument or local")
     if k.per_cable:
-        return {"pre": [line for c, line in binds if not c] + [line for c, line in temps if not c],
-                "loop": [line for c, line in binds if c] + [line for c, line in temps if c] + outs}
-    return {"pre": [line for _, line in binds] + [line for _, line in temps] + outs, "loop": []}
+        return {"pre": sections(COMMENT, [line for c, line in binds if not c],
+                                [line for c, line in temps if not c], []),
+                "loop": sections(COMMENT, [line for c, line in binds if c],
+                                 [line for c, line in temps if c], outs)}
+    return {"pre": sections(COMMENT, [line for _, line in binds], [line for _, line in temps], outs),
+            "loop": []}
 
 
 def _unused(k: Kernel) -> list[str]:
@@ -202,7 +214,7 @@ def _blocks(k: Kernel) -> dict:
     inputs = {i.symbol: i for i in k.inputs}
     return {
         "declare": [f"double sin_{s}_block[CABLESIM_BLOCK], cos_{s}_block[CABLESIM_BLOCK];" for s in trig],
-        "fill": [f"cablesim_sincos(m, {inputs[s].argument.name} + {inputs[s].argument.size}*k0 + "
+        "fill": [f"cablesim_sincos(_size, {inputs[s].argument.name} + {inputs[s].argument.size}*_start + "
                  f"{inputs[s].index}, {inputs[s].argument.size}, sin_{s}_block, cos_{s}_block);"
                  for s in trig],
     }

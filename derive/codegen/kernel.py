@@ -109,6 +109,17 @@ class Kernel:
         return next((a for a in self.arguments if a.kind == CABLES), None)
 
 
+def sections(comment: str, inputs: Sequence[str], intermediate: Sequence[str],
+             outputs: Sequence[str]) -> list[str]:
+    """The lines of a body under the headings every backend prints (SymForce's layout):
+    ``comment`` is the language's comment format with a ``{}`` for the heading."""
+    lines: list[str] = []
+    for heading, part in (("Inputs", inputs), ("Intermediate terms", intermediate), ("Outputs", outputs)):
+        if part:
+            lines += [comment.format(heading), *part]
+    return lines
+
+
 def _cable_dependent(
     replacements: Sequence[tuple[sp.Symbol, sp.Expr]], cable_symbols: set[sp.Symbol]
 ) -> list[bool]:

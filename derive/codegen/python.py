@@ -14,12 +14,13 @@ from collections.abc import Sequence
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
-from derive.codegen.kernel import CABLE, CABLES, PARAMS, SCALAR, STATE, Argument, Kernel
+from derive.codegen.kernel import CABLE, CABLES, PARAMS, SCALAR, STATE, Argument, Kernel, sections
 from derive.codegen.templating import render
 
 MODULE_TEMPLATE = "python/module.py.jinja"
 PACKAGE_TEMPLATE = "python/package.py.jinja"
 PARAMETERS_TEMPLATE = "python/parameters.py.jinja"
+COMMENT = "# {}"
 
 
 class _MathPrinter(PythonCodePrinter):
@@ -75,11 +76,14 @@ def _single_body(k: Kernel, printer: PythonCodePrinter) -> dict:
     if k.per_cable:
         # Pose terms once, then a loop over cables for the rest.
         return {
-            "pre": [line for cable, line in binds if not cable] + [line for c, line in temps if not c],
-            "loop": [line for cable, line in binds if cable] + [line for c, line in temps if c] + outs,
+            "pre": sections(COMMENT, [line for cable, line in binds if not cable],
+                            [line for c, line in temps if not c], []),
+            "loop": sections(COMMENT, [line for cable, line in binds if cable],
+                             [line for c, line in temps if c], outs),
             "fill": [],
         }
-    return {"pre": [line for _, line in binds] + [line for _, line in temps] + outs, "loop": [], "fill": []}
+    return {"pre": sections(COMMENT, [line for _, line in binds], [line for _, line in temps], outs),
+            "loop": [], "fill": []}
 
 
 def _batch_body(k: Kernel, printer: PythonCodePrinter) -> dict:
@@ -99,7 +103,7 @@ def _batch_body(k: Kernel, printer: PythonCodePrinter) -> dict:
     release = [f"del {', '.join(freed)}"] if freed else []
     temps = [f"{t.symbol} = {printer.doprint(t.expression)}" for t in k.temporaries]
     binds = [line for _, line in _bindings(k, batched=True)]
-    return {"pre": binds + temps + values + release, "loop": [], "fill": fill}
+    return {"pre": sections(COMMENT, binds, temps, values + release), "loop": [], "fill": fill}
 
 
 def _context(k: Kernel) -> dict:

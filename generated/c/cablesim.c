@@ -44,9 +44,11 @@ void cablesim_sincos(size_t count, const double *x, size_t stride, double *sin_o
 
 void cablesim_kinematics_rotation_matrix(const double q[6], double out[9])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = cos(q4);
     const double _t1 = cos(q5);
     const double _t2 = sin(q5);
@@ -56,6 +58,7 @@ void cablesim_kinematics_rotation_matrix(const double q[6], double out[9])
     const double _t6 = _t1*_t5;
     const double _t7 = _t2*_t5;
     const double _t8 = _t1*_t3;
+    /* Outputs */
     out[0] = _t0*_t1;
     out[1] = -_t2*_t3 + _t4*_t6;
     out[2] = _t4*_t8 + _t7;
@@ -72,19 +75,21 @@ void cablesim_kinematics_rotation_matrix_batch(size_t count, const double *q, do
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q4;
             const double _t1 = cos_q5;
             const double _t2 = sin_q5;
@@ -94,26 +99,30 @@ void cablesim_kinematics_rotation_matrix_batch(size_t count, const double *q, do
             const double _t6 = _t1*_t5;
             const double _t7 = _t2*_t5;
             const double _t8 = _t1*_t3;
-            out[9*k + 0] = _t0*_t1;
-            out[9*k + 1] = -_t2*_t3 + _t4*_t6;
-            out[9*k + 2] = _t4*_t8 + _t7;
-            out[9*k + 3] = _t0*_t2;
-            out[9*k + 4] = _t4*_t7 + _t8;
-            out[9*k + 5] = _t2*_t3*_t4 - _t6;
-            out[9*k + 6] = -_t4;
-            out[9*k + 7] = _t0*_t5;
-            out[9*k + 8] = _t0*_t3;
+            /* Outputs */
+            out[9*_k + 0] = _t0*_t1;
+            out[9*_k + 1] = -_t2*_t3 + _t4*_t6;
+            out[9*_k + 2] = _t4*_t8 + _t7;
+            out[9*_k + 3] = _t0*_t2;
+            out[9*_k + 4] = _t4*_t7 + _t8;
+            out[9*_k + 5] = _t2*_t3*_t4 - _t6;
+            out[9*_k + 6] = -_t4;
+            out[9*_k + 7] = _t0*_t5;
+            out[9*_k + 8] = _t0*_t3;
 }
     }
 }
 
 void cablesim_kinematics_euler_rate_matrix(const double q[6], double out[9])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = sin(q3);
     const double _t2 = cos(q4);
+    /* Outputs */
     out[0] = 1;
     out[1] = 0;
     out[2] = -sin(q4);
@@ -129,44 +138,50 @@ void cablesim_kinematics_euler_rate_matrix_batch(size_t count, const double *q, 
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = sin_q3;
             const double _t2 = cos_q4;
-            out[9*k + 0] = 1;
-            out[9*k + 1] = 0;
-            out[9*k + 2] = -sin_q4;
-            out[9*k + 3] = 0;
-            out[9*k + 4] = _t0;
-            out[9*k + 5] = _t1*_t2;
-            out[9*k + 6] = 0;
-            out[9*k + 7] = -_t1;
-            out[9*k + 8] = _t0*_t2;
+            /* Outputs */
+            out[9*_k + 0] = 1;
+            out[9*_k + 1] = 0;
+            out[9*_k + 2] = -sin_q4;
+            out[9*_k + 3] = 0;
+            out[9*_k + 4] = _t0;
+            out[9*_k + 5] = _t1*_t2;
+            out[9*_k + 6] = 0;
+            out[9*_k + 7] = -_t1;
+            out[9*_k + 8] = _t0*_t2;
 }
     }
 }
 
 void cablesim_kinematics_euler_rate_matrix_dot(const double q[6], const double qd[6], double out[9])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
     const double qd4 = qd[4];
+    /* Intermediate terms */
     const double _t0 = cos(q4);
     const double _t1 = sin(q3);
     const double _t2 = _t1*qd3;
     const double _t3 = cos(q3);
     const double _t4 = _t3*qd3;
     const double _t5 = qd4*sin(q4);
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = -_t0*qd4;
@@ -182,47 +197,53 @@ void cablesim_kinematics_euler_rate_matrix_dot_batch(size_t count, const double 
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q4;
             const double _t1 = sin_q3;
             const double _t2 = _t1*qd3;
             const double _t3 = cos_q3;
             const double _t4 = _t3*qd3;
             const double _t5 = qd4*sin_q4;
-            out[9*k + 0] = 0;
-            out[9*k + 1] = 0;
-            out[9*k + 2] = -_t0*qd4;
-            out[9*k + 3] = 0;
-            out[9*k + 4] = -_t2;
-            out[9*k + 5] = _t0*_t4 - _t1*_t5;
-            out[9*k + 6] = 0;
-            out[9*k + 7] = -_t4;
-            out[9*k + 8] = -_t0*_t2 - _t3*_t5;
+            /* Outputs */
+            out[9*_k + 0] = 0;
+            out[9*_k + 1] = 0;
+            out[9*_k + 2] = -_t0*qd4;
+            out[9*_k + 3] = 0;
+            out[9*_k + 4] = -_t2;
+            out[9*_k + 5] = _t0*_t4 - _t1*_t5;
+            out[9*_k + 6] = 0;
+            out[9*_k + 7] = -_t4;
+            out[9*_k + 8] = -_t0*_t2 - _t3*_t5;
 }
     }
 }
 
 void cablesim_kinematics_angular_velocity(const double q[6], const double qd[6], double out[3])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
     const double qd4 = qd[4];
     const double qd5 = qd[5];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = sin(q3);
     const double _t2 = cos(q4);
+    /* Outputs */
     out[0] = qd3 - qd5*sin(q4);
     out[1] = _t0*qd4 + _t1*_t2*qd5;
     out[2] = _t0*_t2*qd5 - _t1*qd4;
@@ -232,37 +253,42 @@ void cablesim_kinematics_angular_velocity_batch(size_t count, const double *q, c
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = sin_q3;
             const double _t2 = cos_q4;
-            out[3*k + 0] = qd3 - qd5*sin_q4;
-            out[3*k + 1] = _t0*qd4 + _t1*_t2*qd5;
-            out[3*k + 2] = _t0*_t2*qd5 - _t1*qd4;
+            /* Outputs */
+            out[3*_k + 0] = qd3 - qd5*sin_q4;
+            out[3*_k + 1] = _t0*qd4 + _t1*_t2*qd5;
+            out[3*_k + 2] = _t0*_t2*qd5 - _t1*qd4;
 }
     }
 }
 
 void cablesim_kinematics_cable_vectors(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = cos(q5);
     const double _t1 = cos(q4);
     const double _t3 = sin(q3);
@@ -272,17 +298,20 @@ void cablesim_kinematics_cable_vectors(const double q[6], size_t n, const double
     const double _t7 = cos(q3);
     const double _t8 = _t0*_t7;
     const double _t9 = _t0*_t3;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
         const double _t2 = _t1*a0;
-        out[3*i] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
-        out[3*i + 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
-        out[3*i + 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
+        /* Outputs */
+        out[3*_i] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
+        out[3*_i + 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
+        out[3*_i + 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
     }
 }
 
@@ -291,22 +320,24 @@ void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q5;
             const double _t1 = cos_q4;
             const double _t3 = sin_q3;
@@ -316,17 +347,20 @@ void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size
             const double _t7 = cos_q3;
             const double _t8 = _t0*_t7;
             const double _t9 = _t0*_t3;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
                 const double _t2 = _t1*a0;
-                out[3*n*k + 3*i] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
-                out[3*n*k + 3*i + 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
-                out[3*n*k + 3*i + 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
+                /* Outputs */
+                out[3*n*_k + 3*_i] = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
+                out[3*n*_k + 3*_i + 1] = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
+                out[3*n*_k + 3*_i + 2] = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
             }
 }
     }
@@ -334,12 +368,14 @@ void cablesim_kinematics_cable_vectors_batch(size_t count, const double *q, size
 
 void cablesim_kinematics_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t1 = sin(q3);
     const double _t2 = cos(q4);
@@ -349,15 +385,18 @@ void cablesim_kinematics_cable_lengths(const double q[6], size_t n, const double
     const double _t7 = _t3*_t6;
     const double _t8 = _t1*_t4;
     const double _t9 = _t1*_t6;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
         const double _t5 = _t2*a0;
-        out[i] = sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)*(_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2) + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)*(-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1) + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)*(-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0));
+        /* Outputs */
+        out[_i] = sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)*(_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2) + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)*(-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1) + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)*(-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0));
     }
 }
 
@@ -366,22 +405,24 @@ void cablesim_kinematics_cable_lengths_batch(size_t count, const double *q, size
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t1 = sin_q3;
             const double _t2 = cos_q4;
@@ -391,15 +432,18 @@ void cablesim_kinematics_cable_lengths_batch(size_t count, const double *q, size
             const double _t7 = _t3*_t6;
             const double _t8 = _t1*_t4;
             const double _t9 = _t1*_t6;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
                 const double _t5 = _t2*a0;
-                out[1*n*k + i] = sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)*(_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2) + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)*(-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1) + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)*(-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0));
+                /* Outputs */
+                out[1*n*_k + _i] = sqrt((_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2)*(_t0*a0 - _t1*_t2*a1 - _t2*_t3*a2 + b2 - q2) + (-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1)*(-_t4*_t5 - a1*(_t0*_t8 + _t7) - a2*(_t0*_t3*_t4 - _t9) + b1 - q1) + (-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0)*(-_t5*_t6 - a1*(_t0*_t9 - _t3*_t4) - a2*(_t0*_t7 + _t8) + b0 - q0));
             }
 }
     }
@@ -407,6 +451,7 @@ void cablesim_kinematics_cable_lengths_batch(size_t count, const double *q, size
 
 void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
@@ -419,6 +464,7 @@ void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6
     const double qd3 = qd[3];
     const double qd4 = qd[4];
     const double qd5 = qd[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t1 = sin(q3);
     const double _t2 = cos(q4);
@@ -435,13 +481,15 @@ void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6
     const double _t22 = _t4*_t8;
     const double _t23 = _t0*_t14 - _t22;
     const double _t30 = -_t13;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
         const double _t3 = _t2*a1;
         const double _t5 = _t2*a2;
         const double _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2;
@@ -462,7 +510,8 @@ void cablesim_kinematics_cable_length_rates(const double q[6], const double qd[6
         const double _t33 = (1.0/2.0)*_t7;
         const double _t34 = 2*_t3;
         const double _t35 = 2*_t5;
-        out[i] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31));
+        /* Outputs */
+        out[_i] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31));
     }
 }
 
@@ -471,28 +520,30 @@ void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q,
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double qd0 = qd[6*k + 0];
-            const double qd1 = qd[6*k + 1];
-            const double qd2 = qd[6*k + 2];
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double qd0 = qd[6*_k + 0];
+            const double qd1 = qd[6*_k + 1];
+            const double qd2 = qd[6*_k + 2];
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t1 = sin_q3;
             const double _t2 = cos_q4;
@@ -509,13 +560,15 @@ void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q,
             const double _t22 = _t4*_t8;
             const double _t23 = _t0*_t14 - _t22;
             const double _t30 = -_t13;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
                 const double _t3 = _t2*a1;
                 const double _t5 = _t2*a2;
                 const double _t6 = -_t0*a0 + _t1*_t3 + _t4*_t5 - b2 + q2;
@@ -536,7 +589,8 @@ void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q,
                 const double _t33 = (1.0/2.0)*_t7;
                 const double _t34 = 2*_t3;
                 const double _t35 = 2*_t5;
-                out[1*n*k + i] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31));
+                /* Outputs */
+                out[1*n*_k + _i] = _t17*_t27*qd1 + _t25*_t27*qd0 + _t27*_t6*qd2 + _t27*qd3*(_t28*(-_t16*_t31 - _t29*_t30) + _t32*(-_t20*_t31 + _t23*_t29) + _t33*(2*_t1*_t2*a2 - _t34*_t4)) + _t27*qd4*(_t28*(2*_t0*_t8*a0 - _t12*_t34 - _t22*_t35) + _t32*(2*_t0*_t10*a0 - _t11*_t35 - _t14*_t34) + _t33*(_t0*_t1*_t31 + _t0*_t29*_t4 + 2*_t9)) + _t27*qd5*(_t28*(-2*_t19 - 2*_t21 - 2*_t24) + _t32*(-_t15*_t29 + 2*_t2*_t8*a0 - _t30*_t31));
             }
 }
     }
@@ -544,12 +598,14 @@ void cablesim_kinematics_cable_length_rates_batch(size_t count, const double *q,
 
 void cablesim_kinematics_cable_unit_vectors(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = cos(q5);
     const double _t1 = cos(q4);
     const double _t3 = sin(q3);
@@ -559,21 +615,24 @@ void cablesim_kinematics_cable_unit_vectors(const double q[6], size_t n, const d
     const double _t7 = cos(q3);
     const double _t8 = _t0*_t7;
     const double _t9 = _t0*_t3;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
         const double _t2 = _t1*a0;
         const double _t10 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
         const double _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
         const double _t12 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
         const double _t13 = 1.0/sqrt(_t10*_t10 + _t11*_t11 + _t12*_t12);
-        out[3*i] = _t10*_t13;
-        out[3*i + 1] = _t12*_t13;
-        out[3*i + 2] = _t11*_t13;
+        /* Outputs */
+        out[3*_i] = _t10*_t13;
+        out[3*_i + 1] = _t12*_t13;
+        out[3*_i + 2] = _t11*_t13;
     }
 }
 
@@ -582,22 +641,24 @@ void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q,
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q5;
             const double _t1 = cos_q4;
             const double _t3 = sin_q3;
@@ -607,21 +668,24 @@ void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q,
             const double _t7 = cos_q3;
             const double _t8 = _t0*_t7;
             const double _t9 = _t0*_t3;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
                 const double _t2 = _t1*a0;
                 const double _t10 = -_t0*_t2 - a1*(-_t4*_t7 + _t6*_t9) - a2*(_t5 + _t6*_t8) + b0 - q0;
                 const double _t11 = -_t1*_t3*a1 - _t1*_t7*a2 + _t6*a0 + b2 - q2;
                 const double _t12 = -_t2*_t4 - a1*(_t5*_t6 + _t8) - a2*(_t4*_t6*_t7 - _t9) + b1 - q1;
                 const double _t13 = 1.0/sqrt(_t10*_t10 + _t11*_t11 + _t12*_t12);
-                out[3*n*k + 3*i] = _t10*_t13;
-                out[3*n*k + 3*i + 1] = _t12*_t13;
-                out[3*n*k + 3*i + 2] = _t11*_t13;
+                /* Outputs */
+                out[3*n*_k + 3*_i] = _t10*_t13;
+                out[3*n*_k + 3*_i + 1] = _t12*_t13;
+                out[3*n*_k + 3*_i + 2] = _t11*_t13;
             }
 }
     }
@@ -629,12 +693,14 @@ void cablesim_kinematics_cable_unit_vectors_batch(size_t count, const double *q,
 
 void cablesim_kinematics_pulley_cable_vectors(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
@@ -644,17 +710,19 @@ void cablesim_kinematics_pulley_cable_vectors(const double q[6], size_t n, const
     const double _t8 = _t2*_t7;
     const double _t9 = _t4*_t5;
     const double _t10 = _t2*_t5;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
-        const double s0 = pulleys[4*i + 0];
-        const double s1 = pulleys[4*i + 1];
-        const double s2 = pulleys[4*i + 2];
-        const double r = pulleys[4*i + 3];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        const double s0 = pulleys[4*_i + 0];
+        const double s1 = pulleys[4*_i + 1];
+        const double s2 = pulleys[4*_i + 2];
+        const double r = pulleys[4*_i + 3];
+        /* Intermediate terms */
         const double _t1 = _t0*a0;
         const double _t6 = _t3*a0;
         const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
@@ -670,9 +738,10 @@ void cablesim_kinematics_pulley_cable_vectors(const double q[6], size_t n, const
         const double _t21 = _t13*_t20 + _t18*r;
         const double _t22 = (-_t13*r + _t18*_t20)/_t17;
         const double _t23 = _t20/_t19;
-        out[3*i] = _t23*(-_t16*_t22 - _t21*s0);
-        out[3*i + 1] = _t23*(-_t15*_t22 - _t21*s1);
-        out[3*i + 2] = _t23*(-_t14*_t22 - _t21*s2);
+        /* Outputs */
+        out[3*_i] = _t23*(-_t16*_t22 - _t21*s0);
+        out[3*_i + 1] = _t23*(-_t15*_t22 - _t21*s1);
+        out[3*_i + 2] = _t23*(-_t14*_t22 - _t21*s2);
     }
 }
 
@@ -681,22 +750,24 @@ void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
@@ -706,17 +777,19 @@ void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *
             const double _t8 = _t2*_t7;
             const double _t9 = _t4*_t5;
             const double _t10 = _t2*_t5;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
-                const double s0 = pulleys[4*i + 0];
-                const double s1 = pulleys[4*i + 1];
-                const double s2 = pulleys[4*i + 2];
-                const double r = pulleys[4*i + 3];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                const double s0 = pulleys[4*_i + 0];
+                const double s1 = pulleys[4*_i + 1];
+                const double s2 = pulleys[4*_i + 2];
+                const double r = pulleys[4*_i + 3];
+                /* Intermediate terms */
                 const double _t1 = _t0*a0;
                 const double _t6 = _t3*a0;
                 const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
@@ -732,9 +805,10 @@ void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *
                 const double _t21 = _t13*_t20 + _t18*r;
                 const double _t22 = (-_t13*r + _t18*_t20)/_t17;
                 const double _t23 = _t20/_t19;
-                out[3*n*k + 3*i] = _t23*(-_t16*_t22 - _t21*s0);
-                out[3*n*k + 3*i + 1] = _t23*(-_t15*_t22 - _t21*s1);
-                out[3*n*k + 3*i + 2] = _t23*(-_t14*_t22 - _t21*s2);
+                /* Outputs */
+                out[3*n*_k + 3*_i] = _t23*(-_t16*_t22 - _t21*s0);
+                out[3*n*_k + 3*_i + 1] = _t23*(-_t15*_t22 - _t21*s1);
+                out[3*n*_k + 3*_i + 2] = _t23*(-_t14*_t22 - _t21*s2);
             }
 }
     }
@@ -742,12 +816,14 @@ void cablesim_kinematics_pulley_cable_vectors_batch(size_t count, const double *
 
 void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
@@ -757,17 +833,19 @@ void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const
     const double _t8 = _t2*_t7;
     const double _t9 = _t4*_t5;
     const double _t10 = _t2*_t5;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
-        const double s0 = pulleys[4*i + 0];
-        const double s1 = pulleys[4*i + 1];
-        const double s2 = pulleys[4*i + 2];
-        const double r = pulleys[4*i + 3];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        const double s0 = pulleys[4*_i + 0];
+        const double s1 = pulleys[4*_i + 1];
+        const double s2 = pulleys[4*_i + 2];
+        const double r = pulleys[4*_i + 3];
+        /* Intermediate terms */
         const double _t1 = _t0*a0;
         const double _t6 = _t3*a0;
         const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
@@ -775,7 +853,8 @@ void cablesim_kinematics_pulley_cable_lengths(const double q[6], size_t n, const
         const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
         const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
         const double _t15 = sqrt(_t13*_t13 + _t14*_t14 - r*r);
-        out[i] = _t15 + r*(atan2(_t13, _t14) + atan2(_t15, -r));
+        /* Outputs */
+        out[_i] = _t15 + r*(atan2(_t13, _t14) + atan2(_t15, -r));
     }
 }
 
@@ -784,22 +863,24 @@ void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
@@ -809,17 +890,19 @@ void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *
             const double _t8 = _t2*_t7;
             const double _t9 = _t4*_t5;
             const double _t10 = _t2*_t5;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
-                const double s0 = pulleys[4*i + 0];
-                const double s1 = pulleys[4*i + 1];
-                const double s2 = pulleys[4*i + 2];
-                const double r = pulleys[4*i + 3];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                const double s0 = pulleys[4*_i + 0];
+                const double s1 = pulleys[4*_i + 1];
+                const double s2 = pulleys[4*_i + 2];
+                const double r = pulleys[4*_i + 3];
+                /* Intermediate terms */
                 const double _t1 = _t0*a0;
                 const double _t6 = _t3*a0;
                 const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
@@ -827,7 +910,8 @@ void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *
                 const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
                 const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
                 const double _t15 = sqrt(_t13*_t13 + _t14*_t14 - r*r);
-                out[1*n*k + i] = _t15 + r*(atan2(_t13, _t14) + atan2(_t15, -r));
+                /* Outputs */
+                out[1*n*_k + _i] = _t15 + r*(atan2(_t13, _t14) + atan2(_t15, -r));
             }
 }
     }
@@ -835,6 +919,7 @@ void cablesim_kinematics_pulley_cable_lengths_batch(size_t count, const double *
 
 void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const double qd[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
@@ -847,6 +932,7 @@ void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const doub
     const double qd3 = qd[3];
     const double qd4 = qd[4];
     const double qd5 = qd[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
@@ -863,17 +949,19 @@ void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const doub
     const double _t23 = -_t0*_t10*_t5 + _t16;
     const double _t24 = -_t23;
     const double _t67 = -_t22;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
-        const double s0 = pulleys[4*i + 0];
-        const double s1 = pulleys[4*i + 1];
-        const double s2 = pulleys[4*i + 2];
-        const double r = pulleys[4*i + 3];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        const double s0 = pulleys[4*_i + 0];
+        const double s1 = pulleys[4*_i + 1];
+        const double s2 = pulleys[4*_i + 2];
+        const double r = pulleys[4*_i + 3];
+        /* Intermediate terms */
         const double _t1 = _t0*a0;
         const double _t4 = _t3*a1;
         const double _t6 = _t3*a2;
@@ -943,7 +1031,8 @@ void cablesim_kinematics_pulley_cable_length_rates(const double q[6], const doub
         const double _t82 = 2*_t81;
         const double _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0);
         const double _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80));
-        out[i] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72));
+        /* Outputs */
+        out[_i] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72));
     }
 }
 
@@ -952,28 +1041,30 @@ void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const dou
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double qd0 = qd[6*k + 0];
-            const double qd1 = qd[6*k + 1];
-            const double qd2 = qd[6*k + 2];
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double qd0 = qd[6*_k + 0];
+            const double qd1 = qd[6*_k + 1];
+            const double qd2 = qd[6*_k + 2];
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
@@ -990,17 +1081,19 @@ void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const dou
             const double _t23 = -_t0*_t10*_t5 + _t16;
             const double _t24 = -_t23;
             const double _t67 = -_t22;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
-                const double s0 = pulleys[4*i + 0];
-                const double s1 = pulleys[4*i + 1];
-                const double s2 = pulleys[4*i + 2];
-                const double r = pulleys[4*i + 3];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                const double s0 = pulleys[4*_i + 0];
+                const double s1 = pulleys[4*_i + 1];
+                const double s2 = pulleys[4*_i + 2];
+                const double r = pulleys[4*_i + 3];
+                /* Intermediate terms */
                 const double _t1 = _t0*a0;
                 const double _t4 = _t3*a1;
                 const double _t6 = _t3*a2;
@@ -1070,7 +1163,8 @@ void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const dou
                 const double _t82 = 2*_t81;
                 const double _t83 = _t61*(2*_t3*_t5*a1 - 2*_t73 - _t82*s2) + _t62*(2*_t78 + 2*_t79 - _t82*s1) + _t63*(2*_t75 + 2*_t76 - _t82*s0);
                 const double _t84 = _t36*(_t41*_t83 + _t58*(2*_t74 + 2*_t77 + 2*_t80));
-                out[1*n*k + i] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72));
+                /* Outputs */
+                out[1*n*_k + _i] = qd0*(_t42 + r*(_t39*_t45 - _t42*_t46 + _t44*s0)) + qd1*(_t48 + r*(_t44*s1 + _t45*_t47 - _t46*_t48)) + qd2*(_t50 + r*(_t44*s2 + _t45*_t49 - _t46*_t50)) + qd3*(_t84 + r*(_t44*_t81 + _t45*_t83 - _t46*_t84)) + qd4*(_t65 + r*(_t44*_t59 + _t45*_t64 - _t46*_t65)) + qd5*(_t72 + r*(_t44*_t69 + _t45*_t71 - _t46*_t72));
             }
 }
     }
@@ -1078,12 +1172,14 @@ void cablesim_kinematics_pulley_cable_length_rates_batch(size_t count, const dou
 
 void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
@@ -1093,24 +1189,27 @@ void cablesim_kinematics_pulley_wrap_angles(const double q[6], size_t n, const d
     const double _t8 = _t2*_t7;
     const double _t9 = _t4*_t5;
     const double _t10 = _t2*_t5;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
-        const double s0 = pulleys[4*i + 0];
-        const double s1 = pulleys[4*i + 1];
-        const double s2 = pulleys[4*i + 2];
-        const double r = pulleys[4*i + 3];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        const double s0 = pulleys[4*_i + 0];
+        const double s1 = pulleys[4*_i + 1];
+        const double s2 = pulleys[4*_i + 2];
+        const double r = pulleys[4*_i + 3];
+        /* Intermediate terms */
         const double _t1 = _t0*a0;
         const double _t6 = _t3*a0;
         const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
         const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
         const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
         const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
-        out[i] = atan2(_t13, _t14) + atan2(sqrt(_t13*_t13 + _t14*_t14 - r*r), -r);
+        /* Outputs */
+        out[_i] = atan2(_t13, _t14) + atan2(sqrt(_t13*_t13 + _t14*_t14 - r*r), -r);
     }
 }
 
@@ -1119,22 +1218,24 @@ void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q,
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
@@ -1144,24 +1245,27 @@ void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q,
             const double _t8 = _t2*_t7;
             const double _t9 = _t4*_t5;
             const double _t10 = _t2*_t5;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
-                const double s0 = pulleys[4*i + 0];
-                const double s1 = pulleys[4*i + 1];
-                const double s2 = pulleys[4*i + 2];
-                const double r = pulleys[4*i + 3];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                const double s0 = pulleys[4*_i + 0];
+                const double s1 = pulleys[4*_i + 1];
+                const double s2 = pulleys[4*_i + 2];
+                const double r = pulleys[4*_i + 3];
+                /* Intermediate terms */
                 const double _t1 = _t0*a0;
                 const double _t6 = _t3*a0;
                 const double _t11 = _t5*_t6 + a1*(_t0*_t10 - _t4*_t7) + a2*(_t0*_t9 + _t8) - b0 + q0;
                 const double _t12 = _t6*_t7 + a1*(_t0*_t8 + _t9) + a2*(_t0*_t4*_t7 - _t10) - b1 + q1;
                 const double _t13 = _t11*s0 + _t12*s1 + s2*(-_t1 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2);
                 const double _t14 = -r + sqrt((_t11 - _t13*s0)*(_t11 - _t13*s0) + (_t12 - _t13*s1)*(_t12 - _t13*s1) + (-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2)*(-_t1 - _t13*s2 + _t2*_t3*a1 + _t3*_t4*a2 - b2 + q2));
-                out[1*n*k + i] = atan2(_t13, _t14) + atan2(sqrt(_t13*_t13 + _t14*_t14 - r*r), -r);
+                /* Outputs */
+                out[1*n*_k + _i] = atan2(_t13, _t14) + atan2(sqrt(_t13*_t13 + _t14*_t14 - r*r), -r);
             }
 }
     }
@@ -1171,12 +1275,14 @@ void cablesim_kinematics_pulley_wrap_angles_batch(size_t count, const double *q,
 
 void cablesim_dynamics_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = cos(q5);
     const double _t1 = cos(q4);
     const double _t3 = sin(q3);
@@ -1192,13 +1298,15 @@ void cablesim_dynamics_structure_matrix(const double q[6], size_t n, const doubl
     const double _t14 = _t1*_t7;
     const double _t16 = _t5*_t6 + _t8;
     const double _t17 = -_t10 + _t4*_t6*_t7;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
         const double _t2 = _t1*a0;
         const double _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0;
         const double _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2;
@@ -1213,12 +1321,13 @@ void cablesim_dynamics_structure_matrix(const double q[6], size_t n, const doubl
         const double _t26 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6;
         const double _t27 = -_t23*a0 + _t26*a2;
         const double _t28 = _t24*a0 - _t26*a1;
-        out[i] = _t20;
-        out[n + i] = _t21;
-        out[2*n + i] = _t22;
-        out[3*n + i] = _t25;
-        out[4*n + i] = _t27*_t7 - _t28*_t3;
-        out[5*n + i] = _t13*_t27 + _t14*_t28 - _t25*_t6;
+        /* Outputs */
+        out[_i] = _t20;
+        out[n + _i] = _t21;
+        out[2*n + _i] = _t22;
+        out[3*n + _i] = _t25;
+        out[4*n + _i] = _t27*_t7 - _t28*_t3;
+        out[5*n + _i] = _t13*_t27 + _t14*_t28 - _t25*_t6;
     }
 }
 
@@ -1227,22 +1336,24 @@ void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, siz
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q5;
             const double _t1 = cos_q4;
             const double _t3 = sin_q3;
@@ -1258,13 +1369,15 @@ void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, siz
             const double _t14 = _t1*_t7;
             const double _t16 = _t5*_t6 + _t8;
             const double _t17 = -_t10 + _t4*_t6*_t7;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
                 const double _t2 = _t1*a0;
                 const double _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0;
                 const double _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2;
@@ -1279,12 +1392,13 @@ void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, siz
                 const double _t26 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6;
                 const double _t27 = -_t23*a0 + _t26*a2;
                 const double _t28 = _t24*a0 - _t26*a1;
-                out[6*n*k + i] = _t20;
-                out[6*n*k + n + i] = _t21;
-                out[6*n*k + 2*n + i] = _t22;
-                out[6*n*k + 3*n + i] = _t25;
-                out[6*n*k + 4*n + i] = _t27*_t7 - _t28*_t3;
-                out[6*n*k + 5*n + i] = _t13*_t27 + _t14*_t28 - _t25*_t6;
+                /* Outputs */
+                out[6*n*_k + _i] = _t20;
+                out[6*n*_k + n + _i] = _t21;
+                out[6*n*_k + 2*n + _i] = _t22;
+                out[6*n*_k + 3*n + _i] = _t25;
+                out[6*n*_k + 4*n + _i] = _t27*_t7 - _t28*_t3;
+                out[6*n*_k + 5*n + _i] = _t13*_t27 + _t14*_t28 - _t25*_t6;
             }
 }
     }
@@ -1292,12 +1406,14 @@ void cablesim_dynamics_structure_matrix_batch(size_t count, const double *q, siz
 
 void cablesim_dynamics_pulley_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
@@ -1313,17 +1429,19 @@ void cablesim_dynamics_pulley_structure_matrix(const double q[6], size_t n, cons
     const double _t14 = _t0*_t13 - _t5*_t9;
     const double _t16 = _t0*_t10 + _t11;
     const double _t17 = _t0*_t5*_t9 - _t13;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
-        const double s0 = pulleys[4*i + 0];
-        const double s1 = pulleys[4*i + 1];
-        const double s2 = pulleys[4*i + 2];
-        const double r = pulleys[4*i + 3];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        const double s0 = pulleys[4*_i + 0];
+        const double s1 = pulleys[4*_i + 1];
+        const double s2 = pulleys[4*_i + 2];
+        const double r = pulleys[4*_i + 3];
+        /* Intermediate terms */
         const double _t1 = _t0*a0;
         const double _t8 = _t3*a0;
         const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
@@ -1348,12 +1466,13 @@ void cablesim_dynamics_pulley_structure_matrix(const double q[6], size_t n, cons
         const double _t36 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
         const double _t37 = -_t33*a0 + _t36*a2;
         const double _t38 = _t34*a0 - _t36*a1;
-        out[i] = _t30;
-        out[n + i] = _t31;
-        out[2*n + i] = _t32;
-        out[3*n + i] = _t35;
-        out[4*n + i] = -_t2*_t38 + _t37*_t5;
-        out[5*n + i] = -_t0*_t35 + _t37*_t4 + _t38*_t6;
+        /* Outputs */
+        out[_i] = _t30;
+        out[n + _i] = _t31;
+        out[2*n + _i] = _t32;
+        out[3*n + _i] = _t35;
+        out[4*n + _i] = -_t2*_t38 + _t37*_t5;
+        out[5*n + _i] = -_t0*_t35 + _t37*_t4 + _t38*_t6;
     }
 }
 
@@ -1362,22 +1481,24 @@ void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double 
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
@@ -1393,17 +1514,19 @@ void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double 
             const double _t14 = _t0*_t13 - _t5*_t9;
             const double _t16 = _t0*_t10 + _t11;
             const double _t17 = _t0*_t5*_t9 - _t13;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
-                const double s0 = pulleys[4*i + 0];
-                const double s1 = pulleys[4*i + 1];
-                const double s2 = pulleys[4*i + 2];
-                const double r = pulleys[4*i + 3];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                const double s0 = pulleys[4*_i + 0];
+                const double s1 = pulleys[4*_i + 1];
+                const double s2 = pulleys[4*_i + 2];
+                const double r = pulleys[4*_i + 3];
+                /* Intermediate terms */
                 const double _t1 = _t0*a0;
                 const double _t8 = _t3*a0;
                 const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
@@ -1428,12 +1551,13 @@ void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double 
                 const double _t36 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
                 const double _t37 = -_t33*a0 + _t36*a2;
                 const double _t38 = _t34*a0 - _t36*a1;
-                out[6*n*k + i] = _t30;
-                out[6*n*k + n + i] = _t31;
-                out[6*n*k + 2*n + i] = _t32;
-                out[6*n*k + 3*n + i] = _t35;
-                out[6*n*k + 4*n + i] = -_t2*_t38 + _t37*_t5;
-                out[6*n*k + 5*n + i] = -_t0*_t35 + _t37*_t4 + _t38*_t6;
+                /* Outputs */
+                out[6*n*_k + _i] = _t30;
+                out[6*n*_k + n + _i] = _t31;
+                out[6*n*_k + 2*n + _i] = _t32;
+                out[6*n*_k + 3*n + _i] = _t35;
+                out[6*n*_k + 4*n + _i] = -_t2*_t38 + _t37*_t5;
+                out[6*n*_k + 5*n + _i] = -_t0*_t35 + _t37*_t4 + _t38*_t6;
             }
 }
     }
@@ -1441,6 +1565,7 @@ void cablesim_dynamics_pulley_structure_matrix_batch(size_t count, const double 
 
 void cablesim_dynamics_mass_matrix(const double q[6], const double params[7], double out[36])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double m = params[0];
@@ -1450,6 +1575,7 @@ void cablesim_dynamics_mass_matrix(const double q[6], const double params[7], do
     const double Ixy = params[4];
     const double Ixz = params[5];
     const double Iyz = params[6];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = sin(q3);
     const double _t2 = Ixy*_t0 - Ixz*_t1;
@@ -1464,6 +1590,7 @@ void cablesim_dynamics_mass_matrix(const double q[6], const double params[7], do
     const double _t11 = -Izz*_t1 + _t10;
     const double _t12 = -Ixy*_t3 + Iyy*_t5 + _t10*_t4;
     const double _t13 = -Ixz*_t3 + Izz*_t6 + _t4*_t8;
+    /* Outputs */
     out[0] = m;
     out[1] = 0;
     out[2] = 0;
@@ -1506,23 +1633,25 @@ void cablesim_dynamics_mass_matrix_batch(size_t count, const double *q, const do
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            const double Ixx = params[params_stride*k + 1];
-            const double Iyy = params[params_stride*k + 2];
-            const double Izz = params[params_stride*k + 3];
-            const double Ixy = params[params_stride*k + 4];
-            const double Ixz = params[params_stride*k + 5];
-            const double Iyz = params[params_stride*k + 6];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double Ixx = params[params_stride*_k + 1];
+            const double Iyy = params[params_stride*_k + 2];
+            const double Izz = params[params_stride*_k + 3];
+            const double Ixy = params[params_stride*_k + 4];
+            const double Ixz = params[params_stride*_k + 5];
+            const double Iyz = params[params_stride*_k + 6];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = sin_q3;
             const double _t2 = Ixy*_t0 - Ixz*_t1;
@@ -1537,48 +1666,50 @@ void cablesim_dynamics_mass_matrix_batch(size_t count, const double *q, const do
             const double _t11 = -Izz*_t1 + _t10;
             const double _t12 = -Ixy*_t3 + Iyy*_t5 + _t10*_t4;
             const double _t13 = -Ixz*_t3 + Izz*_t6 + _t4*_t8;
-            out[36*k + 0] = m;
-            out[36*k + 1] = 0;
-            out[36*k + 2] = 0;
-            out[36*k + 3] = 0;
-            out[36*k + 4] = 0;
-            out[36*k + 5] = 0;
-            out[36*k + 6] = 0;
-            out[36*k + 7] = m;
-            out[36*k + 8] = 0;
-            out[36*k + 9] = 0;
-            out[36*k + 10] = 0;
-            out[36*k + 11] = 0;
-            out[36*k + 12] = 0;
-            out[36*k + 13] = 0;
-            out[36*k + 14] = m;
-            out[36*k + 15] = 0;
-            out[36*k + 16] = 0;
-            out[36*k + 17] = 0;
-            out[36*k + 18] = 0;
-            out[36*k + 19] = 0;
-            out[36*k + 20] = 0;
-            out[36*k + 21] = Ixx;
-            out[36*k + 22] = _t2;
-            out[36*k + 23] = _t7;
-            out[36*k + 24] = 0;
-            out[36*k + 25] = 0;
-            out[36*k + 26] = 0;
-            out[36*k + 27] = _t2;
-            out[36*k + 28] = _t0*_t9 - _t1*_t11;
-            out[36*k + 29] = _t11*_t6 - _t2*_t3 + _t5*_t9;
-            out[36*k + 30] = 0;
-            out[36*k + 31] = 0;
-            out[36*k + 32] = 0;
-            out[36*k + 33] = _t7;
-            out[36*k + 34] = _t0*_t12 - _t1*_t13;
-            out[36*k + 35] = _t12*_t5 + _t13*_t6 - _t3*_t7;
+            /* Outputs */
+            out[36*_k + 0] = m;
+            out[36*_k + 1] = 0;
+            out[36*_k + 2] = 0;
+            out[36*_k + 3] = 0;
+            out[36*_k + 4] = 0;
+            out[36*_k + 5] = 0;
+            out[36*_k + 6] = 0;
+            out[36*_k + 7] = m;
+            out[36*_k + 8] = 0;
+            out[36*_k + 9] = 0;
+            out[36*_k + 10] = 0;
+            out[36*_k + 11] = 0;
+            out[36*_k + 12] = 0;
+            out[36*_k + 13] = 0;
+            out[36*_k + 14] = m;
+            out[36*_k + 15] = 0;
+            out[36*_k + 16] = 0;
+            out[36*_k + 17] = 0;
+            out[36*_k + 18] = 0;
+            out[36*_k + 19] = 0;
+            out[36*_k + 20] = 0;
+            out[36*_k + 21] = Ixx;
+            out[36*_k + 22] = _t2;
+            out[36*_k + 23] = _t7;
+            out[36*_k + 24] = 0;
+            out[36*_k + 25] = 0;
+            out[36*_k + 26] = 0;
+            out[36*_k + 27] = _t2;
+            out[36*_k + 28] = _t0*_t9 - _t1*_t11;
+            out[36*_k + 29] = _t11*_t6 - _t2*_t3 + _t5*_t9;
+            out[36*_k + 30] = 0;
+            out[36*_k + 31] = 0;
+            out[36*_k + 32] = 0;
+            out[36*_k + 33] = _t7;
+            out[36*_k + 34] = _t0*_t12 - _t1*_t13;
+            out[36*_k + 35] = _t12*_t5 + _t13*_t6 - _t3*_t7;
 }
     }
 }
 
 void cablesim_dynamics_coriolis_vector(const double q[6], const double qd[6], const double params[7], double out[6])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
@@ -1590,6 +1721,7 @@ void cablesim_dynamics_coriolis_vector(const double q[6], const double qd[6], co
     const double Ixy = params[4];
     const double Ixz = params[5];
     const double Iyz = params[6];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = _t0*qd3;
     const double _t2 = cos(q3);
@@ -1610,6 +1742,7 @@ void cablesim_dynamics_coriolis_vector(const double q[6], const double qd[6], co
     const double _t17 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13;
     const double _t18 = -_t12*_t14 + _t13*_t17 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10);
     const double _t19 = -_t11*_t17 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10);
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = 0;
@@ -1622,25 +1755,27 @@ void cablesim_dynamics_coriolis_vector_batch(size_t count, const double *q, cons
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double Ixx = params[params_stride*k + 1];
-            const double Iyy = params[params_stride*k + 2];
-            const double Izz = params[params_stride*k + 3];
-            const double Ixy = params[params_stride*k + 4];
-            const double Ixz = params[params_stride*k + 5];
-            const double Iyz = params[params_stride*k + 6];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double Ixx = params[params_stride*_k + 1];
+            const double Iyy = params[params_stride*_k + 2];
+            const double Izz = params[params_stride*_k + 3];
+            const double Ixy = params[params_stride*_k + 4];
+            const double Ixz = params[params_stride*_k + 5];
+            const double Iyz = params[params_stride*_k + 6];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = _t0*qd3;
             const double _t2 = cos_q3;
@@ -1661,18 +1796,20 @@ void cablesim_dynamics_coriolis_vector_batch(size_t count, const double *q, cons
             const double _t17 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13;
             const double _t18 = -_t12*_t14 + _t13*_t17 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10);
             const double _t19 = -_t11*_t17 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10);
-            out[6*k + 0] = 0;
-            out[6*k + 1] = 0;
-            out[6*k + 2] = 0;
-            out[6*k + 3] = _t16;
-            out[6*k + 4] = -_t0*_t19 + _t18*_t2;
-            out[6*k + 5] = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4;
+            /* Outputs */
+            out[6*_k + 0] = 0;
+            out[6*_k + 1] = 0;
+            out[6*_k + 2] = 0;
+            out[6*_k + 3] = _t16;
+            out[6*_k + 4] = -_t0*_t19 + _t18*_t2;
+            out[6*_k + 5] = _t0*_t18*_t4 - _t16*_t6 + _t19*_t2*_t4;
 }
     }
 }
 
 void cablesim_dynamics_coriolis_matrix(const double q[6], const double qd[6], const double params[7], double out[36])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
@@ -1684,6 +1821,7 @@ void cablesim_dynamics_coriolis_matrix(const double q[6], const double qd[6], co
     const double Ixy = params[4];
     const double Ixz = params[5];
     const double Iyz = params[6];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = _t0*qd3;
     const double _t2 = cos(q3);
@@ -1716,6 +1854,7 @@ void cablesim_dynamics_coriolis_matrix(const double q[6], const double qd[6], co
     const double _t29 = -Ixz*_t4 + Izz*_t17 + _t21*_t7;
     const double _t30 = -_t13*_t4 + _t17*_t25;
     const double _t31 = -_t11*_t4 + _t18*_t26;
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = 0;
@@ -1758,25 +1897,27 @@ void cablesim_dynamics_coriolis_matrix_batch(size_t count, const double *q, cons
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double Ixx = params[params_stride*k + 1];
-            const double Iyy = params[params_stride*k + 2];
-            const double Izz = params[params_stride*k + 3];
-            const double Ixy = params[params_stride*k + 4];
-            const double Ixz = params[params_stride*k + 5];
-            const double Iyz = params[params_stride*k + 6];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double Ixx = params[params_stride*_k + 1];
+            const double Iyy = params[params_stride*_k + 2];
+            const double Izz = params[params_stride*_k + 3];
+            const double Ixy = params[params_stride*_k + 4];
+            const double Ixz = params[params_stride*_k + 5];
+            const double Iyz = params[params_stride*_k + 6];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = _t0*qd3;
             const double _t2 = cos_q3;
@@ -1809,42 +1950,43 @@ void cablesim_dynamics_coriolis_matrix_batch(size_t count, const double *q, cons
             const double _t29 = -Ixz*_t4 + Izz*_t17 + _t21*_t7;
             const double _t30 = -_t13*_t4 + _t17*_t25;
             const double _t31 = -_t11*_t4 + _t18*_t26;
-            out[36*k + 0] = 0;
-            out[36*k + 1] = 0;
-            out[36*k + 2] = 0;
-            out[36*k + 3] = 0;
-            out[36*k + 4] = 0;
-            out[36*k + 5] = 0;
-            out[36*k + 6] = 0;
-            out[36*k + 7] = 0;
-            out[36*k + 8] = 0;
-            out[36*k + 9] = 0;
-            out[36*k + 10] = 0;
-            out[36*k + 11] = 0;
-            out[36*k + 12] = 0;
-            out[36*k + 13] = 0;
-            out[36*k + 14] = 0;
-            out[36*k + 15] = 0;
-            out[36*k + 16] = 0;
-            out[36*k + 17] = 0;
-            out[36*k + 18] = 0;
-            out[36*k + 19] = 0;
-            out[36*k + 20] = 0;
-            out[36*k + 21] = 0;
-            out[36*k + 22] = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2;
-            out[36*k + 23] = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18;
-            out[36*k + 24] = 0;
-            out[36*k + 25] = 0;
-            out[36*k + 26] = 0;
-            out[36*k + 27] = _t20;
-            out[36*k + 28] = _t0*_t2*_t25 + _t0*_t2*_t26 - _t1*_t22 - _t24*_t3;
-            out[36*k + 29] = _t0*_t0*_t25*_t7 - _t14*(Ixy*_t2 - Ixz*_t0) + _t15*_t22 + _t16*_t24 - _t2*_t2*_t26*_t7 - _t20*_t4;
-            out[36*k + 30] = 0;
-            out[36*k + 31] = 0;
-            out[36*k + 32] = 0;
-            out[36*k + 33] = -_t27;
-            out[36*k + 34] = _t0*_t31 - _t1*_t28 - _t2*_t30 - _t29*_t3;
-            out[36*k + 35] = -_t14*(-Ixx*_t4 + Ixy*_t18 + Ixz*_t17) + _t15*_t28 + _t16*_t29 - _t17*_t31 - _t18*_t30 + _t27*_t4;
+            /* Outputs */
+            out[36*_k + 0] = 0;
+            out[36*_k + 1] = 0;
+            out[36*_k + 2] = 0;
+            out[36*_k + 3] = 0;
+            out[36*_k + 4] = 0;
+            out[36*_k + 5] = 0;
+            out[36*_k + 6] = 0;
+            out[36*_k + 7] = 0;
+            out[36*_k + 8] = 0;
+            out[36*_k + 9] = 0;
+            out[36*_k + 10] = 0;
+            out[36*_k + 11] = 0;
+            out[36*_k + 12] = 0;
+            out[36*_k + 13] = 0;
+            out[36*_k + 14] = 0;
+            out[36*_k + 15] = 0;
+            out[36*_k + 16] = 0;
+            out[36*_k + 17] = 0;
+            out[36*_k + 18] = 0;
+            out[36*_k + 19] = 0;
+            out[36*_k + 20] = 0;
+            out[36*_k + 21] = 0;
+            out[36*_k + 22] = -Ixy*_t1 - Ixz*_t3 + _t0*_t11 - _t13*_t2;
+            out[36*_k + 23] = -Ixx*_t14 + Ixy*_t15 + Ixz*_t16 - _t11*_t17 - _t13*_t18;
+            out[36*_k + 24] = 0;
+            out[36*_k + 25] = 0;
+            out[36*_k + 26] = 0;
+            out[36*_k + 27] = _t20;
+            out[36*_k + 28] = _t0*_t2*_t25 + _t0*_t2*_t26 - _t1*_t22 - _t24*_t3;
+            out[36*_k + 29] = _t0*_t0*_t25*_t7 - _t14*(Ixy*_t2 - Ixz*_t0) + _t15*_t22 + _t16*_t24 - _t2*_t2*_t26*_t7 - _t20*_t4;
+            out[36*_k + 30] = 0;
+            out[36*_k + 31] = 0;
+            out[36*_k + 32] = 0;
+            out[36*_k + 33] = -_t27;
+            out[36*_k + 34] = _t0*_t31 - _t1*_t28 - _t2*_t30 - _t29*_t3;
+            out[36*_k + 35] = -_t14*(-Ixx*_t4 + Ixy*_t18 + Ixz*_t17) + _t15*_t28 + _t16*_t29 - _t17*_t31 - _t18*_t30 + _t27*_t4;
 }
     }
 }
@@ -1852,7 +1994,9 @@ void cablesim_dynamics_coriolis_matrix_batch(size_t count, const double *q, cons
 void cablesim_dynamics_gravity_vector(const double q[6], const double params[7], double gravity, double out[6])
 {
     (void)q;
+    /* Inputs */
     const double m = params[0];
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = gravity*m;
@@ -1864,23 +2008,26 @@ void cablesim_dynamics_gravity_vector(const double q[6], const double params[7],
 void cablesim_dynamics_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
 {
     (void)q;
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            out[6*k + 0] = 0;
-            out[6*k + 1] = 0;
-            out[6*k + 2] = gravity*m;
-            out[6*k + 3] = 0;
-            out[6*k + 4] = 0;
-            out[6*k + 5] = 0;
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            /* Outputs */
+            out[6*_k + 0] = 0;
+            out[6*_k + 1] = 0;
+            out[6*_k + 2] = gravity*m;
+            out[6*_k + 3] = 0;
+            out[6*_k + 4] = 0;
+            out[6*_k + 5] = 0;
 }
     }
 }
 
 void cablesim_dynamics_regressor(const double q[6], const double qd[6], const double qdd[6], double gravity, double out[42])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
@@ -1892,6 +2039,7 @@ void cablesim_dynamics_regressor(const double q[6], const double qd[6], const do
     const double qdd3 = qdd[3];
     const double qdd4 = qdd[4];
     const double qdd5 = qdd[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t1 = _t0*qdd5;
     const double _t2 = cos(q4);
@@ -1952,6 +2100,7 @@ void cablesim_dynamics_regressor(const double q[6], const double qd[6], const do
     const double _t57 = _t56*qdd5;
     const double _t58 = _t0*_t11 + _t13*_t52;
     const double _t59 = 2*_t2;
+    /* Outputs */
     out[0] = qdd0;
     out[1] = 0;
     out[2] = 0;
@@ -2000,25 +2149,27 @@ void cablesim_dynamics_regressor_batch(size_t count, const double *q, const doub
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double qdd0 = qdd[6*k + 0];
-            const double qdd1 = qdd[6*k + 1];
-            const double qdd2 = qdd[6*k + 2];
-            const double qdd3 = qdd[6*k + 3];
-            const double qdd4 = qdd[6*k + 4];
-            const double qdd5 = qdd[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double qdd0 = qdd[6*_k + 0];
+            const double qdd1 = qdd[6*_k + 1];
+            const double qdd2 = qdd[6*_k + 2];
+            const double qdd3 = qdd[6*_k + 3];
+            const double qdd4 = qdd[6*_k + 4];
+            const double qdd5 = qdd[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t1 = _t0*qdd5;
             const double _t2 = cos_q4;
@@ -2079,54 +2230,56 @@ void cablesim_dynamics_regressor_batch(size_t count, const double *q, const doub
             const double _t57 = _t56*qdd5;
             const double _t58 = _t0*_t11 + _t13*_t52;
             const double _t59 = 2*_t2;
-            out[42*k + 0] = qdd0;
-            out[42*k + 1] = 0;
-            out[42*k + 2] = 0;
-            out[42*k + 3] = 0;
-            out[42*k + 4] = 0;
-            out[42*k + 5] = 0;
-            out[42*k + 6] = 0;
-            out[42*k + 7] = qdd1;
-            out[42*k + 8] = 0;
-            out[42*k + 9] = 0;
-            out[42*k + 10] = 0;
-            out[42*k + 11] = 0;
-            out[42*k + 12] = 0;
-            out[42*k + 13] = 0;
-            out[42*k + 14] = gravity + qdd2;
-            out[42*k + 15] = 0;
-            out[42*k + 16] = 0;
-            out[42*k + 17] = 0;
-            out[42*k + 18] = 0;
-            out[42*k + 19] = 0;
-            out[42*k + 20] = 0;
-            out[42*k + 21] = 0;
-            out[42*k + 22] = -_t1 - _t4 + qdd3;
-            out[42*k + 23] = _t12;
-            out[42*k + 24] = _t11;
-            out[42*k + 25] = _t13 - _t16 + _t18 + _t22;
-            out[42*k + 26] = _t17*_t5 - _t23 + _t27;
-            out[42*k + 27] = _t30;
-            out[42*k + 28] = 0;
-            out[42*k + 29] = _t31 + _t32;
-            out[42*k + 30] = -_t31 + _t33*qdd4 + _t34 + _t36*_t5;
-            out[42*k + 31] = -_t32 - _t34 + _t37*qdd4 - _t39*_t7;
-            out[42*k + 32] = _t40 - _t41 - _t43*_t7 + _t44*_t5;
-            out[42*k + 33] = _t0*_t7*qdd5 - _t45 + _t46*_t5 - _t47*_t7;
-            out[42*k + 34] = -_t13*_t48 + _t49*qdd5 + _t5*_t51 - _t50*_t7;
-            out[42*k + 35] = 0;
-            out[42*k + 36] = _t0*_t0*qdd5 - _t0*qdd3 + _t14*_t2*qd4 + _t53 - _t55;
-            out[42*k + 37] = _t36*_t52 + _t37*_t57 + _t55 + _t58;
-            out[42*k + 38] = _t2*_t39*_t5 + _t33*_t56*qdd5 - _t53 - _t58;
-            out[42*k + 39] = -_t0*_t13 - _t0*(-_t16 - _t35) - _t1*_t59*_t7 + _t2*_t45 + _t43*_t54 + _t44*_t52;
-            out[42*k + 40] = _t0*_t23 - _t0*_t27 + _t2*_t40 - _t41*_t59 + _t46*_t52 + _t47*_t54;
-            out[42*k + 41] = -_t0*_t30 + _t48*_t5*_t57 + _t49*qdd4 + _t50*_t54 + _t51*_t52;
+            /* Outputs */
+            out[42*_k + 0] = qdd0;
+            out[42*_k + 1] = 0;
+            out[42*_k + 2] = 0;
+            out[42*_k + 3] = 0;
+            out[42*_k + 4] = 0;
+            out[42*_k + 5] = 0;
+            out[42*_k + 6] = 0;
+            out[42*_k + 7] = qdd1;
+            out[42*_k + 8] = 0;
+            out[42*_k + 9] = 0;
+            out[42*_k + 10] = 0;
+            out[42*_k + 11] = 0;
+            out[42*_k + 12] = 0;
+            out[42*_k + 13] = 0;
+            out[42*_k + 14] = gravity + qdd2;
+            out[42*_k + 15] = 0;
+            out[42*_k + 16] = 0;
+            out[42*_k + 17] = 0;
+            out[42*_k + 18] = 0;
+            out[42*_k + 19] = 0;
+            out[42*_k + 20] = 0;
+            out[42*_k + 21] = 0;
+            out[42*_k + 22] = -_t1 - _t4 + qdd3;
+            out[42*_k + 23] = _t12;
+            out[42*_k + 24] = _t11;
+            out[42*_k + 25] = _t13 - _t16 + _t18 + _t22;
+            out[42*_k + 26] = _t17*_t5 - _t23 + _t27;
+            out[42*_k + 27] = _t30;
+            out[42*_k + 28] = 0;
+            out[42*_k + 29] = _t31 + _t32;
+            out[42*_k + 30] = -_t31 + _t33*qdd4 + _t34 + _t36*_t5;
+            out[42*_k + 31] = -_t32 - _t34 + _t37*qdd4 - _t39*_t7;
+            out[42*_k + 32] = _t40 - _t41 - _t43*_t7 + _t44*_t5;
+            out[42*_k + 33] = _t0*_t7*qdd5 - _t45 + _t46*_t5 - _t47*_t7;
+            out[42*_k + 34] = -_t13*_t48 + _t49*qdd5 + _t5*_t51 - _t50*_t7;
+            out[42*_k + 35] = 0;
+            out[42*_k + 36] = _t0*_t0*qdd5 - _t0*qdd3 + _t14*_t2*qd4 + _t53 - _t55;
+            out[42*_k + 37] = _t36*_t52 + _t37*_t57 + _t55 + _t58;
+            out[42*_k + 38] = _t2*_t39*_t5 + _t33*_t56*qdd5 - _t53 - _t58;
+            out[42*_k + 39] = -_t0*_t13 - _t0*(-_t16 - _t35) - _t1*_t59*_t7 + _t2*_t45 + _t43*_t54 + _t44*_t52;
+            out[42*_k + 40] = _t0*_t23 - _t0*_t27 + _t2*_t40 - _t41*_t59 + _t46*_t52 + _t47*_t54;
+            out[42*_k + 41] = -_t0*_t30 + _t48*_t5*_t57 + _t49*qdd4 + _t50*_t54 + _t51*_t52;
 }
     }
 }
 
 void cablesim_dynamics_slotine_li_regressor(const double q[6], const double qd[6], const double qd_ref[6], const double qdd_ref[6], double gravity, double out[42])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
@@ -2141,6 +2294,7 @@ void cablesim_dynamics_slotine_li_regressor(const double q[6], const double qd[6
     const double qddr3 = qdd_ref[3];
     const double qddr4 = qdd_ref[4];
     const double qddr5 = qdd_ref[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t1 = _t0*qddr5;
     const double _t2 = cos(q4);
@@ -2209,6 +2363,7 @@ void cablesim_dynamics_slotine_li_regressor(const double q[6], const double qd[6
     const double _t65 = _t32 - _t51;
     const double _t66 = _t31 - _t48;
     const double _t67 = _t13*_t2 + _t2*_t8;
+    /* Outputs */
     out[0] = qddr0;
     out[1] = 0;
     out[2] = 0;
@@ -2257,28 +2412,30 @@ void cablesim_dynamics_slotine_li_regressor_batch(size_t count, const double *q,
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double qdr3 = qd_ref[6*k + 3];
-            const double qdr4 = qd_ref[6*k + 4];
-            const double qdr5 = qd_ref[6*k + 5];
-            const double qddr0 = qdd_ref[6*k + 0];
-            const double qddr1 = qdd_ref[6*k + 1];
-            const double qddr2 = qdd_ref[6*k + 2];
-            const double qddr3 = qdd_ref[6*k + 3];
-            const double qddr4 = qdd_ref[6*k + 4];
-            const double qddr5 = qdd_ref[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double qdr3 = qd_ref[6*_k + 3];
+            const double qdr4 = qd_ref[6*_k + 4];
+            const double qdr5 = qd_ref[6*_k + 5];
+            const double qddr0 = qdd_ref[6*_k + 0];
+            const double qddr1 = qdd_ref[6*_k + 1];
+            const double qddr2 = qdd_ref[6*_k + 2];
+            const double qddr3 = qdd_ref[6*_k + 3];
+            const double qddr4 = qdd_ref[6*_k + 4];
+            const double qddr5 = qdd_ref[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t1 = _t0*qddr5;
             const double _t2 = cos_q4;
@@ -2347,54 +2504,56 @@ void cablesim_dynamics_slotine_li_regressor_batch(size_t count, const double *q,
             const double _t65 = _t32 - _t51;
             const double _t66 = _t31 - _t48;
             const double _t67 = _t13*_t2 + _t2*_t8;
-            out[42*k + 0] = qddr0;
-            out[42*k + 1] = 0;
-            out[42*k + 2] = 0;
-            out[42*k + 3] = 0;
-            out[42*k + 4] = 0;
-            out[42*k + 5] = 0;
-            out[42*k + 6] = 0;
-            out[42*k + 7] = qddr1;
-            out[42*k + 8] = 0;
-            out[42*k + 9] = 0;
-            out[42*k + 10] = 0;
-            out[42*k + 11] = 0;
-            out[42*k + 12] = 0;
-            out[42*k + 13] = 0;
-            out[42*k + 14] = gravity + qddr2;
-            out[42*k + 15] = 0;
-            out[42*k + 16] = 0;
-            out[42*k + 17] = 0;
-            out[42*k + 18] = 0;
-            out[42*k + 19] = 0;
-            out[42*k + 20] = 0;
-            out[42*k + 21] = 0;
-            out[42*k + 22] = -_t1 - _t2*qd4*qdr5 + qddr3;
-            out[42*k + 23] = -_t10*_t9 + _t8*qdr4;
-            out[42*k + 24] = -_t10*_t14 - _t13*qdr4;
-            out[42*k + 25] = _t15 + _t16*qddr5 + qdr4*(-_t17 + _t18*_t3) + qdr5*(-_t18*_t20 - _t19 + _t2*_t4*qd3);
-            out[42*k + 26] = -_t21 + _t22 + qdr4*(-_t23 - _t25) + qdr5*(-_t16*_t24 - _t26);
-            out[42*k + 27] = qdr4*(_t28 - _t30) + qdr5*(-_t31 - _t32);
-            out[42*k + 28] = 0;
-            out[42*k + 29] = qdr4*(_t34 + _t35) + qdr5*(_t18*_t2*_t38 - _t24*_t37);
-            out[42*k + 30] = _t36*qddr4 - _t39 + _t40 + _t41*qdr3 + qdr5*(-_t0*_t41 + _t4*_t42);
-            out[42*k + 31] = _t38*qddr4 + _t39 - _t40 - _t43*qdr3 + qdr5*(_t0*_t43 - _t45);
-            out[42*k + 32] = -_t1*_t4 + _t24*_t3*qdr3 + _t46 + qdr4*(_t3*_t30 + _t47) + qdr5*(_t2*_t38*_t7 - _t2*_t5 - _t29*_t37 - _t3*_t48);
-            out[42*k + 33] = _t1*_t3 - _t18*_t4*qdr3 - _t49 + qdr4*(_t28*_t4 + _t50) + qdr5*(_t11*_t2 - _t12*_t37 + _t27*_t52 + _t4*_t51);
-            out[42*k + 34] = -_t15*_t53 + _t54*qddr5 + _t55*qdr3 + qdr4*(-_t36*qd3 + _t38*qd3) + qdr5*(-_t0*_t55 + _t56 - _t57);
-            out[42*k + 35] = 0;
-            out[42*k + 36] = _t0*_t0*qddr5 - _t0*qddr3 + qdr4*(-_t18*_t37 + _t24*_t52) + qdr5*(_t0*_t2*qd4 - _t34*_t58 - _t35*_t58);
-            out[42*k + 37] = -_t30*_t61 + _t38*_t60 + _t59 + qdr4*(-_t0*_t8 - _t52*qd3) + qdr5*(_t0*_t2*_t30 + _t2*_t57 + _t62*_t9);
-            out[42*k + 38] = -_t28*_t61 + _t36*_t60 - _t59 + qdr4*(_t0*_t12*_t4 - _t37*qd3) + qdr5*(_t14*_t62 + _t2*_t56 + _t2*_t63);
-            out[42*k + 39] = -_t0*_t15 - _t16*_t64 + _t2*_t49 - _t25*_t61 + qdr4*(_t0*_t17 + _t3*_t65 - _t37*_t7) + qdr5*(_t0*_t2*_t24*_t4 - _t0*_t42 - _t11*_t58 - _t20*_t65 - _t47*_t58);
-            out[42*k + 40] = _t0*_t21 + _t2*_t46 - _t20*_t64 - _t33*_t61 + qdr4*(_t0*_t23 + _t12*_t52 - _t4*_t66) + qdr5*(_t0*_t18*_t2*_t3 - _t0*_t44 - _t16*_t66 - _t5*_t58 - _t50*_t58);
-            out[42*k + 41] = _t4*_t53*_t60 + _t54*qddr4 - _t67*qdr3 + qdr4*(_t0*_t29*_t4 - 2*_t17*_t20 - _t63) + qdr5*(_t0*_t31 + _t0*_t32 + _t0*_t67 + _t2*_t4*_t42 + _t2*_t45);
+            /* Outputs */
+            out[42*_k + 0] = qddr0;
+            out[42*_k + 1] = 0;
+            out[42*_k + 2] = 0;
+            out[42*_k + 3] = 0;
+            out[42*_k + 4] = 0;
+            out[42*_k + 5] = 0;
+            out[42*_k + 6] = 0;
+            out[42*_k + 7] = qddr1;
+            out[42*_k + 8] = 0;
+            out[42*_k + 9] = 0;
+            out[42*_k + 10] = 0;
+            out[42*_k + 11] = 0;
+            out[42*_k + 12] = 0;
+            out[42*_k + 13] = 0;
+            out[42*_k + 14] = gravity + qddr2;
+            out[42*_k + 15] = 0;
+            out[42*_k + 16] = 0;
+            out[42*_k + 17] = 0;
+            out[42*_k + 18] = 0;
+            out[42*_k + 19] = 0;
+            out[42*_k + 20] = 0;
+            out[42*_k + 21] = 0;
+            out[42*_k + 22] = -_t1 - _t2*qd4*qdr5 + qddr3;
+            out[42*_k + 23] = -_t10*_t9 + _t8*qdr4;
+            out[42*_k + 24] = -_t10*_t14 - _t13*qdr4;
+            out[42*_k + 25] = _t15 + _t16*qddr5 + qdr4*(-_t17 + _t18*_t3) + qdr5*(-_t18*_t20 - _t19 + _t2*_t4*qd3);
+            out[42*_k + 26] = -_t21 + _t22 + qdr4*(-_t23 - _t25) + qdr5*(-_t16*_t24 - _t26);
+            out[42*_k + 27] = qdr4*(_t28 - _t30) + qdr5*(-_t31 - _t32);
+            out[42*_k + 28] = 0;
+            out[42*_k + 29] = qdr4*(_t34 + _t35) + qdr5*(_t18*_t2*_t38 - _t24*_t37);
+            out[42*_k + 30] = _t36*qddr4 - _t39 + _t40 + _t41*qdr3 + qdr5*(-_t0*_t41 + _t4*_t42);
+            out[42*_k + 31] = _t38*qddr4 + _t39 - _t40 - _t43*qdr3 + qdr5*(_t0*_t43 - _t45);
+            out[42*_k + 32] = -_t1*_t4 + _t24*_t3*qdr3 + _t46 + qdr4*(_t3*_t30 + _t47) + qdr5*(_t2*_t38*_t7 - _t2*_t5 - _t29*_t37 - _t3*_t48);
+            out[42*_k + 33] = _t1*_t3 - _t18*_t4*qdr3 - _t49 + qdr4*(_t28*_t4 + _t50) + qdr5*(_t11*_t2 - _t12*_t37 + _t27*_t52 + _t4*_t51);
+            out[42*_k + 34] = -_t15*_t53 + _t54*qddr5 + _t55*qdr3 + qdr4*(-_t36*qd3 + _t38*qd3) + qdr5*(-_t0*_t55 + _t56 - _t57);
+            out[42*_k + 35] = 0;
+            out[42*_k + 36] = _t0*_t0*qddr5 - _t0*qddr3 + qdr4*(-_t18*_t37 + _t24*_t52) + qdr5*(_t0*_t2*qd4 - _t34*_t58 - _t35*_t58);
+            out[42*_k + 37] = -_t30*_t61 + _t38*_t60 + _t59 + qdr4*(-_t0*_t8 - _t52*qd3) + qdr5*(_t0*_t2*_t30 + _t2*_t57 + _t62*_t9);
+            out[42*_k + 38] = -_t28*_t61 + _t36*_t60 - _t59 + qdr4*(_t0*_t12*_t4 - _t37*qd3) + qdr5*(_t14*_t62 + _t2*_t56 + _t2*_t63);
+            out[42*_k + 39] = -_t0*_t15 - _t16*_t64 + _t2*_t49 - _t25*_t61 + qdr4*(_t0*_t17 + _t3*_t65 - _t37*_t7) + qdr5*(_t0*_t2*_t24*_t4 - _t0*_t42 - _t11*_t58 - _t20*_t65 - _t47*_t58);
+            out[42*_k + 40] = _t0*_t21 + _t2*_t46 - _t20*_t64 - _t33*_t61 + qdr4*(_t0*_t23 + _t12*_t52 - _t4*_t66) + qdr5*(_t0*_t18*_t2*_t3 - _t0*_t44 - _t16*_t66 - _t5*_t58 - _t50*_t58);
+            out[42*_k + 41] = _t4*_t53*_t60 + _t54*qddr4 - _t67*qdr3 + qdr4*(_t0*_t29*_t4 - 2*_t17*_t20 - _t63) + qdr5*(_t0*_t31 + _t0*_t32 + _t0*_t67 + _t2*_t4*_t42 + _t2*_t45);
 }
     }
 }
 
 void cablesim_dynamics_mechanical_energy(const double q[6], const double qd[6], const double params[7], double gravity, double out[2])
 {
+    /* Inputs */
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
@@ -2411,12 +2570,14 @@ void cablesim_dynamics_mechanical_energy(const double q[6], const double qd[6], 
     const double Ixy = params[4];
     const double Ixz = params[5];
     const double Iyz = params[6];
+    /* Intermediate terms */
     const double _t0 = qd3 - qd5*sin(q4);
     const double _t1 = cos(q3);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
     const double _t4 = _t1*qd4 + _t2*_t3*qd5;
     const double _t5 = _t1*_t3*qd5 - _t2*qd4;
+    /* Outputs */
     out[0] = (1.0/2.0)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1.0/2.0)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1.0/2.0)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2);
     out[1] = gravity*m*q2;
 }
@@ -2425,38 +2586,41 @@ void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, co
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q2 = q[6*k + 2];
-            const double qd0 = qd[6*k + 0];
-            const double qd1 = qd[6*k + 1];
-            const double qd2 = qd[6*k + 2];
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double m = params[params_stride*k + 0];
-            const double Ixx = params[params_stride*k + 1];
-            const double Iyy = params[params_stride*k + 2];
-            const double Izz = params[params_stride*k + 3];
-            const double Ixy = params[params_stride*k + 4];
-            const double Ixz = params[params_stride*k + 5];
-            const double Iyz = params[params_stride*k + 6];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q2 = q[6*_k + 2];
+            const double qd0 = qd[6*_k + 0];
+            const double qd1 = qd[6*_k + 1];
+            const double qd2 = qd[6*_k + 2];
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double m = params[params_stride*_k + 0];
+            const double Ixx = params[params_stride*_k + 1];
+            const double Iyy = params[params_stride*_k + 2];
+            const double Izz = params[params_stride*_k + 3];
+            const double Ixy = params[params_stride*_k + 4];
+            const double Ixz = params[params_stride*_k + 5];
+            const double Iyz = params[params_stride*_k + 6];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = qd3 - qd5*sin_q4;
             const double _t1 = cos_q3;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
             const double _t4 = _t1*qd4 + _t2*_t3*qd5;
             const double _t5 = _t1*_t3*qd5 - _t2*qd4;
-            out[2*k + 0] = (1.0/2.0)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1.0/2.0)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1.0/2.0)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2);
-            out[2*k + 1] = gravity*m*q2;
+            /* Outputs */
+            out[2*_k + 0] = (1.0/2.0)*_t0*(Ixx*_t0 + Ixy*_t4 + Ixz*_t5) + (1.0/2.0)*_t4*(Ixy*_t0 + Iyy*_t4 + Iyz*_t5) + (1.0/2.0)*_t5*(Ixz*_t0 + Iyz*_t4 + Izz*_t5) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2);
+            out[2*_k + 1] = gravity*m*q2;
 }
     }
 }
@@ -2465,12 +2629,14 @@ void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, co
 
 void cablesim_newton_euler_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = cos(q5);
     const double _t1 = cos(q4);
     const double _t3 = sin(q3);
@@ -2486,13 +2652,15 @@ void cablesim_newton_euler_structure_matrix(const double q[6], size_t n, const d
     const double _t14 = _t1*_t7;
     const double _t16 = _t5*_t6 + _t8;
     const double _t17 = -_t10 + _t4*_t6*_t7;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
         const double _t2 = _t1*a0;
         const double _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0;
         const double _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2;
@@ -2504,12 +2672,13 @@ void cablesim_newton_euler_structure_matrix(const double q[6], size_t n, const d
         const double _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9;
         const double _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21;
         const double _t25 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6;
-        out[i] = _t20;
-        out[n + i] = _t21;
-        out[2*n + i] = _t22;
-        out[3*n + i] = _t23*a1 - _t24*a2;
-        out[4*n + i] = -_t23*a0 + _t25*a2;
-        out[5*n + i] = _t24*a0 - _t25*a1;
+        /* Outputs */
+        out[_i] = _t20;
+        out[n + _i] = _t21;
+        out[2*n + _i] = _t22;
+        out[3*n + _i] = _t23*a1 - _t24*a2;
+        out[4*n + _i] = -_t23*a0 + _t25*a2;
+        out[5*n + _i] = _t24*a0 - _t25*a1;
     }
 }
 
@@ -2518,22 +2687,24 @@ void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q,
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q5;
             const double _t1 = cos_q4;
             const double _t3 = sin_q3;
@@ -2549,13 +2720,15 @@ void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q,
             const double _t14 = _t1*_t7;
             const double _t16 = _t5*_t6 + _t8;
             const double _t17 = -_t10 + _t4*_t6*_t7;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
                 const double _t2 = _t1*a0;
                 const double _t12 = -_t0*_t2 - _t11*a1 - _t9*a2 + b0 - q0;
                 const double _t15 = -_t13*a1 - _t14*a2 + _t6*a0 + b2 - q2;
@@ -2567,12 +2740,13 @@ void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q,
                 const double _t23 = _t14*_t22 + _t17*_t21 + _t20*_t9;
                 const double _t24 = _t11*_t20 + _t13*_t22 + _t16*_t21;
                 const double _t25 = _t0*_t1*_t20 + _t1*_t21*_t4 - _t22*_t6;
-                out[6*n*k + i] = _t20;
-                out[6*n*k + n + i] = _t21;
-                out[6*n*k + 2*n + i] = _t22;
-                out[6*n*k + 3*n + i] = _t23*a1 - _t24*a2;
-                out[6*n*k + 4*n + i] = -_t23*a0 + _t25*a2;
-                out[6*n*k + 5*n + i] = _t24*a0 - _t25*a1;
+                /* Outputs */
+                out[6*n*_k + _i] = _t20;
+                out[6*n*_k + n + _i] = _t21;
+                out[6*n*_k + 2*n + _i] = _t22;
+                out[6*n*_k + 3*n + _i] = _t23*a1 - _t24*a2;
+                out[6*n*_k + 4*n + _i] = -_t23*a0 + _t25*a2;
+                out[6*n*_k + 5*n + _i] = _t24*a0 - _t25*a1;
             }
 }
     }
@@ -2580,12 +2754,14 @@ void cablesim_newton_euler_structure_matrix_batch(size_t count, const double *q,
 
 void cablesim_newton_euler_pulley_structure_matrix(const double q[6], size_t n, const double *platform_anchors, const double *base_anchors, const double *pulleys, double *out)
 {
+    /* Inputs */
     const double q0 = q[0];
     const double q1 = q[1];
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t2 = sin(q3);
     const double _t3 = cos(q4);
@@ -2601,17 +2777,19 @@ void cablesim_newton_euler_pulley_structure_matrix(const double q[6], size_t n, 
     const double _t14 = _t0*_t13 - _t5*_t9;
     const double _t16 = _t0*_t10 + _t11;
     const double _t17 = _t0*_t5*_t9 - _t13;
-    for (size_t i = 0; i < n; ++i) {
-        const double a0 = platform_anchors[3*i + 0];
-        const double a1 = platform_anchors[3*i + 1];
-        const double a2 = platform_anchors[3*i + 2];
-        const double b0 = base_anchors[3*i + 0];
-        const double b1 = base_anchors[3*i + 1];
-        const double b2 = base_anchors[3*i + 2];
-        const double s0 = pulleys[4*i + 0];
-        const double s1 = pulleys[4*i + 1];
-        const double s2 = pulleys[4*i + 2];
-        const double r = pulleys[4*i + 3];
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a0 = platform_anchors[3*_i + 0];
+        const double a1 = platform_anchors[3*_i + 1];
+        const double a2 = platform_anchors[3*_i + 2];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        const double s0 = pulleys[4*_i + 0];
+        const double s1 = pulleys[4*_i + 1];
+        const double s2 = pulleys[4*_i + 2];
+        const double r = pulleys[4*_i + 3];
+        /* Intermediate terms */
         const double _t1 = _t0*a0;
         const double _t8 = _t3*a0;
         const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
@@ -2633,12 +2811,13 @@ void cablesim_newton_euler_pulley_structure_matrix(const double q[6], size_t n, 
         const double _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6;
         const double _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4;
         const double _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
-        out[i] = _t30;
-        out[n + i] = _t31;
-        out[2*n + i] = _t32;
-        out[3*n + i] = _t33*a1 - _t34*a2;
-        out[4*n + i] = -_t33*a0 + _t35*a2;
-        out[5*n + i] = _t34*a0 - _t35*a1;
+        /* Outputs */
+        out[_i] = _t30;
+        out[n + _i] = _t31;
+        out[2*n + _i] = _t32;
+        out[3*n + _i] = _t33*a1 - _t34*a2;
+        out[4*n + _i] = -_t33*a0 + _t35*a2;
+        out[5*n + _i] = _t34*a0 - _t35*a1;
     }
 }
 
@@ -2647,22 +2826,24 @@ void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const dou
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q0 = q[6*k + 0];
-            const double q1 = q[6*k + 1];
-            const double q2 = q[6*k + 2];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[6*_k + 0];
+            const double q1 = q[6*_k + 1];
+            const double q2 = q[6*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t2 = sin_q3;
             const double _t3 = cos_q4;
@@ -2678,17 +2859,19 @@ void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const dou
             const double _t14 = _t0*_t13 - _t5*_t9;
             const double _t16 = _t0*_t10 + _t11;
             const double _t17 = _t0*_t5*_t9 - _t13;
-            for (size_t i = 0; i < n; ++i) {
-                const double a0 = platform_anchors[3*i + 0];
-                const double a1 = platform_anchors[3*i + 1];
-                const double a2 = platform_anchors[3*i + 2];
-                const double b0 = base_anchors[3*i + 0];
-                const double b1 = base_anchors[3*i + 1];
-                const double b2 = base_anchors[3*i + 2];
-                const double s0 = pulleys[4*i + 0];
-                const double s1 = pulleys[4*i + 1];
-                const double s2 = pulleys[4*i + 2];
-                const double r = pulleys[4*i + 3];
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a0 = platform_anchors[3*_i + 0];
+                const double a1 = platform_anchors[3*_i + 1];
+                const double a2 = platform_anchors[3*_i + 2];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                const double s0 = pulleys[4*_i + 0];
+                const double s1 = pulleys[4*_i + 1];
+                const double s2 = pulleys[4*_i + 2];
+                const double r = pulleys[4*_i + 3];
+                /* Intermediate terms */
                 const double _t1 = _t0*a0;
                 const double _t8 = _t3*a0;
                 const double _t15 = _t12*a2 + _t14*a1 + _t7*_t8 - b0 + q0;
@@ -2710,12 +2893,13 @@ void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const dou
                 const double _t33 = _t12*_t30 + _t17*_t31 + _t32*_t6;
                 const double _t34 = _t14*_t30 + _t16*_t31 + _t32*_t4;
                 const double _t35 = -_t0*_t32 + _t3*_t30*_t7 + _t3*_t31*_t9;
-                out[6*n*k + i] = _t30;
-                out[6*n*k + n + i] = _t31;
-                out[6*n*k + 2*n + i] = _t32;
-                out[6*n*k + 3*n + i] = _t33*a1 - _t34*a2;
-                out[6*n*k + 4*n + i] = -_t33*a0 + _t35*a2;
-                out[6*n*k + 5*n + i] = _t34*a0 - _t35*a1;
+                /* Outputs */
+                out[6*n*_k + _i] = _t30;
+                out[6*n*_k + n + _i] = _t31;
+                out[6*n*_k + 2*n + _i] = _t32;
+                out[6*n*_k + 3*n + _i] = _t33*a1 - _t34*a2;
+                out[6*n*_k + 4*n + _i] = -_t33*a0 + _t35*a2;
+                out[6*n*_k + 5*n + _i] = _t34*a0 - _t35*a1;
             }
 }
     }
@@ -2723,6 +2907,7 @@ void cablesim_newton_euler_pulley_structure_matrix_batch(size_t count, const dou
 
 void cablesim_newton_euler_mass_matrix(const double q[6], const double params[7], double out[36])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double m = params[0];
@@ -2732,6 +2917,7 @@ void cablesim_newton_euler_mass_matrix(const double q[6], const double params[7]
     const double Ixy = params[4];
     const double Ixz = params[5];
     const double Iyz = params[6];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = sin(q3);
     const double _t2 = sin(q4);
@@ -2740,6 +2926,7 @@ void cablesim_newton_euler_mass_matrix(const double q[6], const double params[7]
     const double _t5 = _t0*_t3;
     const double _t6 = Iyz*_t1;
     const double _t7 = Iyz*_t0;
+    /* Outputs */
     out[0] = m;
     out[1] = 0;
     out[2] = 0;
@@ -2782,23 +2969,25 @@ void cablesim_newton_euler_mass_matrix_batch(size_t count, const double *q, cons
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            const double Ixx = params[params_stride*k + 1];
-            const double Iyy = params[params_stride*k + 2];
-            const double Izz = params[params_stride*k + 3];
-            const double Ixy = params[params_stride*k + 4];
-            const double Ixz = params[params_stride*k + 5];
-            const double Iyz = params[params_stride*k + 6];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double Ixx = params[params_stride*_k + 1];
+            const double Iyy = params[params_stride*_k + 2];
+            const double Izz = params[params_stride*_k + 3];
+            const double Ixy = params[params_stride*_k + 4];
+            const double Ixz = params[params_stride*_k + 5];
+            const double Iyz = params[params_stride*_k + 6];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = sin_q3;
             const double _t2 = sin_q4;
@@ -2807,48 +2996,50 @@ void cablesim_newton_euler_mass_matrix_batch(size_t count, const double *q, cons
             const double _t5 = _t0*_t3;
             const double _t6 = Iyz*_t1;
             const double _t7 = Iyz*_t0;
-            out[36*k + 0] = m;
-            out[36*k + 1] = 0;
-            out[36*k + 2] = 0;
-            out[36*k + 3] = 0;
-            out[36*k + 4] = 0;
-            out[36*k + 5] = 0;
-            out[36*k + 6] = 0;
-            out[36*k + 7] = m;
-            out[36*k + 8] = 0;
-            out[36*k + 9] = 0;
-            out[36*k + 10] = 0;
-            out[36*k + 11] = 0;
-            out[36*k + 12] = 0;
-            out[36*k + 13] = 0;
-            out[36*k + 14] = m;
-            out[36*k + 15] = 0;
-            out[36*k + 16] = 0;
-            out[36*k + 17] = 0;
-            out[36*k + 18] = 0;
-            out[36*k + 19] = 0;
-            out[36*k + 20] = 0;
-            out[36*k + 21] = Ixx;
-            out[36*k + 22] = Ixy*_t0 - Ixz*_t1;
-            out[36*k + 23] = -Ixx*_t2 + Ixy*_t4 + Ixz*_t5;
-            out[36*k + 24] = 0;
-            out[36*k + 25] = 0;
-            out[36*k + 26] = 0;
-            out[36*k + 27] = Ixy;
-            out[36*k + 28] = Iyy*_t0 - _t6;
-            out[36*k + 29] = -Ixy*_t2 + Iyy*_t4 + _t3*_t7;
-            out[36*k + 30] = 0;
-            out[36*k + 31] = 0;
-            out[36*k + 32] = 0;
-            out[36*k + 33] = Ixz;
-            out[36*k + 34] = -Izz*_t1 + _t7;
-            out[36*k + 35] = -Ixz*_t2 + Izz*_t5 + _t3*_t6;
+            /* Outputs */
+            out[36*_k + 0] = m;
+            out[36*_k + 1] = 0;
+            out[36*_k + 2] = 0;
+            out[36*_k + 3] = 0;
+            out[36*_k + 4] = 0;
+            out[36*_k + 5] = 0;
+            out[36*_k + 6] = 0;
+            out[36*_k + 7] = m;
+            out[36*_k + 8] = 0;
+            out[36*_k + 9] = 0;
+            out[36*_k + 10] = 0;
+            out[36*_k + 11] = 0;
+            out[36*_k + 12] = 0;
+            out[36*_k + 13] = 0;
+            out[36*_k + 14] = m;
+            out[36*_k + 15] = 0;
+            out[36*_k + 16] = 0;
+            out[36*_k + 17] = 0;
+            out[36*_k + 18] = 0;
+            out[36*_k + 19] = 0;
+            out[36*_k + 20] = 0;
+            out[36*_k + 21] = Ixx;
+            out[36*_k + 22] = Ixy*_t0 - Ixz*_t1;
+            out[36*_k + 23] = -Ixx*_t2 + Ixy*_t4 + Ixz*_t5;
+            out[36*_k + 24] = 0;
+            out[36*_k + 25] = 0;
+            out[36*_k + 26] = 0;
+            out[36*_k + 27] = Ixy;
+            out[36*_k + 28] = Iyy*_t0 - _t6;
+            out[36*_k + 29] = -Ixy*_t2 + Iyy*_t4 + _t3*_t7;
+            out[36*_k + 30] = 0;
+            out[36*_k + 31] = 0;
+            out[36*_k + 32] = 0;
+            out[36*_k + 33] = Ixz;
+            out[36*_k + 34] = -Izz*_t1 + _t7;
+            out[36*_k + 35] = -Ixz*_t2 + Izz*_t5 + _t3*_t6;
 }
     }
 }
 
 void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6], const double params[7], double out[6])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double qd3 = qd[3];
@@ -2860,6 +3051,7 @@ void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6]
     const double Ixy = params[4];
     const double Ixz = params[5];
     const double Iyz = params[6];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = _t0*qd3;
     const double _t2 = cos(q3);
@@ -2877,6 +3069,7 @@ void cablesim_newton_euler_coriolis_vector(const double q[6], const double qd[6]
     const double _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13;
     const double _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13;
     const double _t16 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13;
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = 0;
@@ -2889,25 +3082,27 @@ void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, 
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double Ixx = params[params_stride*k + 1];
-            const double Iyy = params[params_stride*k + 2];
-            const double Izz = params[params_stride*k + 3];
-            const double Ixy = params[params_stride*k + 4];
-            const double Ixz = params[params_stride*k + 5];
-            const double Iyz = params[params_stride*k + 6];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double Ixx = params[params_stride*_k + 1];
+            const double Iyy = params[params_stride*_k + 2];
+            const double Izz = params[params_stride*_k + 3];
+            const double Ixy = params[params_stride*_k + 4];
+            const double Ixz = params[params_stride*_k + 5];
+            const double Iyz = params[params_stride*_k + 6];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = _t0*qd3;
             const double _t2 = cos_q3;
@@ -2925,12 +3120,13 @@ void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, 
             const double _t14 = Ixz*_t12 + Iyz*_t11 + Izz*_t13;
             const double _t15 = Ixy*_t12 + Iyy*_t11 + Iyz*_t13;
             const double _t16 = Ixx*_t12 + Ixy*_t11 + Ixz*_t13;
-            out[6*k + 0] = 0;
-            out[6*k + 1] = 0;
-            out[6*k + 2] = 0;
-            out[6*k + 3] = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10);
-            out[6*k + 4] = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10);
-            out[6*k + 5] = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10);
+            /* Outputs */
+            out[6*_k + 0] = 0;
+            out[6*_k + 1] = 0;
+            out[6*_k + 2] = 0;
+            out[6*_k + 3] = _t11*_t14 - _t13*_t15 + qd4*(-Ixy*_t1 - Ixz*_t3) + qd5*(-Ixx*_t5 + Ixy*_t8 + Ixz*_t10);
+            out[6*_k + 4] = -_t12*_t14 + _t13*_t16 + qd4*(-Iyy*_t1 - Iyz*_t3) + qd5*(-Ixy*_t5 + Iyy*_t8 + Iyz*_t10);
+            out[6*_k + 5] = -_t11*_t16 + _t12*_t15 + qd4*(-Iyz*_t1 - Izz*_t3) + qd5*(-Ixz*_t5 + Iyz*_t8 + Izz*_t10);
 }
     }
 }
@@ -2938,7 +3134,9 @@ void cablesim_newton_euler_coriolis_vector_batch(size_t count, const double *q, 
 void cablesim_newton_euler_gravity_vector(const double q[6], const double params[7], double gravity, double out[6])
 {
     (void)q;
+    /* Inputs */
     const double m = params[0];
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = gravity*m;
@@ -2950,17 +3148,19 @@ void cablesim_newton_euler_gravity_vector(const double q[6], const double params
 void cablesim_newton_euler_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
 {
     (void)q;
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            out[6*k + 0] = 0;
-            out[6*k + 1] = 0;
-            out[6*k + 2] = gravity*m;
-            out[6*k + 3] = 0;
-            out[6*k + 4] = 0;
-            out[6*k + 5] = 0;
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            /* Outputs */
+            out[6*_k + 0] = 0;
+            out[6*_k + 1] = 0;
+            out[6*_k + 2] = gravity*m;
+            out[6*_k + 3] = 0;
+            out[6*_k + 4] = 0;
+            out[6*_k + 5] = 0;
 }
     }
 }
@@ -2969,6 +3169,7 @@ void cablesim_newton_euler_gravity_vector_batch(size_t count, const double *q, c
 
 void cablesim_dynamics_rho10_mass_matrix(const double q[6], const double params[10], double out[36])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -2982,6 +3183,7 @@ void cablesim_dynamics_rho10_mass_matrix(const double q[6], const double params[
     const double Ixy = params[7];
     const double Ixz = params[8];
     const double Iyz = params[9];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = sin(q5);
     const double _t2 = _t0*_t1;
@@ -3022,6 +3224,7 @@ void cablesim_dynamics_rho10_mass_matrix(const double q[6], const double params[
     const double _t37 = -Izz*_t0 + _t36;
     const double _t38 = -Ixy*_t3 + Iyy*_t16 + _t11*_t36;
     const double _t39 = -Ixz*_t3 + Izz*_t17 + _t11*_t34;
+    /* Outputs */
     out[0] = m;
     out[1] = 0;
     out[2] = 0;
@@ -3065,29 +3268,31 @@ void cablesim_dynamics_rho10_mass_matrix_batch(size_t count, const double *q, co
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double Ixx = params[params_stride*k + 4];
-            const double Iyy = params[params_stride*k + 5];
-            const double Izz = params[params_stride*k + 6];
-            const double Ixy = params[params_stride*k + 7];
-            const double Ixz = params[params_stride*k + 8];
-            const double Iyz = params[params_stride*k + 9];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double Ixx = params[params_stride*_k + 4];
+            const double Iyy = params[params_stride*_k + 5];
+            const double Izz = params[params_stride*_k + 6];
+            const double Ixy = params[params_stride*_k + 7];
+            const double Ixz = params[params_stride*_k + 8];
+            const double Iyz = params[params_stride*_k + 9];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = sin_q5;
             const double _t2 = _t0*_t1;
@@ -3128,48 +3333,50 @@ void cablesim_dynamics_rho10_mass_matrix_batch(size_t count, const double *q, co
             const double _t37 = -Izz*_t0 + _t36;
             const double _t38 = -Ixy*_t3 + Iyy*_t16 + _t11*_t36;
             const double _t39 = -Ixz*_t3 + Izz*_t17 + _t11*_t34;
-            out[36*k + 0] = m;
-            out[36*k + 1] = 0;
-            out[36*k + 2] = 0;
-            out[36*k + 3] = _t10;
-            out[36*k + 4] = _t15;
-            out[36*k + 5] = _t18;
-            out[36*k + 6] = 0;
-            out[36*k + 7] = m;
-            out[36*k + 8] = 0;
-            out[36*k + 9] = _t21;
-            out[36*k + 10] = _t25;
-            out[36*k + 11] = _t26;
-            out[36*k + 12] = 0;
-            out[36*k + 13] = 0;
-            out[36*k + 14] = m;
-            out[36*k + 15] = _t27;
-            out[36*k + 16] = _t30;
-            out[36*k + 17] = _t31;
-            out[36*k + 18] = _t10;
-            out[36*k + 19] = _t21;
-            out[36*k + 20] = _t27;
-            out[36*k + 21] = Ixx;
-            out[36*k + 22] = _t32;
-            out[36*k + 23] = _t33;
-            out[36*k + 24] = _t15;
-            out[36*k + 25] = _t25;
-            out[36*k + 26] = _t30;
-            out[36*k + 27] = _t32;
-            out[36*k + 28] = -_t0*_t37 + _t35*_t4;
-            out[36*k + 29] = _t16*_t35 + _t17*_t37 - _t3*_t32;
-            out[36*k + 30] = _t18;
-            out[36*k + 31] = _t26;
-            out[36*k + 32] = _t31;
-            out[36*k + 33] = _t33;
-            out[36*k + 34] = -_t0*_t39 + _t38*_t4;
-            out[36*k + 35] = _t16*_t38 + _t17*_t39 - _t3*_t33;
+            /* Outputs */
+            out[36*_k + 0] = m;
+            out[36*_k + 1] = 0;
+            out[36*_k + 2] = 0;
+            out[36*_k + 3] = _t10;
+            out[36*_k + 4] = _t15;
+            out[36*_k + 5] = _t18;
+            out[36*_k + 6] = 0;
+            out[36*_k + 7] = m;
+            out[36*_k + 8] = 0;
+            out[36*_k + 9] = _t21;
+            out[36*_k + 10] = _t25;
+            out[36*_k + 11] = _t26;
+            out[36*_k + 12] = 0;
+            out[36*_k + 13] = 0;
+            out[36*_k + 14] = m;
+            out[36*_k + 15] = _t27;
+            out[36*_k + 16] = _t30;
+            out[36*_k + 17] = _t31;
+            out[36*_k + 18] = _t10;
+            out[36*_k + 19] = _t21;
+            out[36*_k + 20] = _t27;
+            out[36*_k + 21] = Ixx;
+            out[36*_k + 22] = _t32;
+            out[36*_k + 23] = _t33;
+            out[36*_k + 24] = _t15;
+            out[36*_k + 25] = _t25;
+            out[36*_k + 26] = _t30;
+            out[36*_k + 27] = _t32;
+            out[36*_k + 28] = -_t0*_t37 + _t35*_t4;
+            out[36*_k + 29] = _t16*_t35 + _t17*_t37 - _t3*_t32;
+            out[36*_k + 30] = _t18;
+            out[36*_k + 31] = _t26;
+            out[36*_k + 32] = _t31;
+            out[36*_k + 33] = _t33;
+            out[36*_k + 34] = -_t0*_t39 + _t38*_t4;
+            out[36*_k + 35] = _t16*_t38 + _t17*_t39 - _t3*_t33;
 }
     }
 }
 
 void cablesim_dynamics_rho10_coriolis_vector(const double q[6], const double qd[6], const double params[10], double out[6])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -3185,6 +3392,7 @@ void cablesim_dynamics_rho10_coriolis_vector(const double q[6], const double qd[
     const double Ixy = params[7];
     const double Ixz = params[8];
     const double Iyz = params[9];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = sin(q5);
     const double _t2 = _t0*_t1;
@@ -3220,6 +3428,7 @@ void cablesim_dynamics_rho10_coriolis_vector(const double q[6], const double qd[
     const double _t32 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14;
     const double _t33 = -_t13*_t29 + _t14*_t32 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22);
     const double _t34 = _t13*_t30 - _t18*_t32 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22);
+    /* Outputs */
     out[0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
     out[1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
     out[2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
@@ -3233,31 +3442,33 @@ void cablesim_dynamics_rho10_coriolis_vector_batch(size_t count, const double *q
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double Ixx = params[params_stride*k + 4];
-            const double Iyy = params[params_stride*k + 5];
-            const double Izz = params[params_stride*k + 6];
-            const double Ixy = params[params_stride*k + 7];
-            const double Ixz = params[params_stride*k + 8];
-            const double Iyz = params[params_stride*k + 9];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double Ixx = params[params_stride*_k + 4];
+            const double Iyy = params[params_stride*_k + 5];
+            const double Izz = params[params_stride*_k + 6];
+            const double Ixy = params[params_stride*_k + 7];
+            const double Ixz = params[params_stride*_k + 8];
+            const double Iyz = params[params_stride*_k + 9];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = sin_q5;
             const double _t2 = _t0*_t1;
@@ -3293,18 +3504,20 @@ void cablesim_dynamics_rho10_coriolis_vector_batch(size_t count, const double *q
             const double _t32 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14;
             const double _t33 = -_t13*_t29 + _t14*_t32 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22);
             const double _t34 = _t13*_t30 - _t18*_t32 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22);
-            out[6*k + 0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
-            out[6*k + 1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
-            out[6*k + 2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
-            out[6*k + 3] = _t31;
-            out[6*k + 4] = -_t0*_t34 + _t33*_t4;
-            out[6*k + 5] = _t11*_t34 + _t17*_t33 - _t3*_t31;
+            /* Outputs */
+            out[6*_k + 0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
+            out[6*_k + 1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
+            out[6*_k + 2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
+            out[6*_k + 3] = _t31;
+            out[6*_k + 4] = -_t0*_t34 + _t33*_t4;
+            out[6*_k + 5] = _t11*_t34 + _t17*_t33 - _t3*_t31;
 }
     }
 }
 
 void cablesim_dynamics_rho10_coriolis_matrix(const double q[6], const double qd[6], const double params[10], double out[36])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -3320,6 +3533,7 @@ void cablesim_dynamics_rho10_coriolis_matrix(const double q[6], const double qd[
     const double Ixy = params[7];
     const double Ixz = params[8];
     const double Iyz = params[9];
+    /* Intermediate terms */
     const double _t0 = sin(q5);
     const double _t1 = cos(q3);
     const double _t2 = sin(q4);
@@ -3383,6 +3597,7 @@ void cablesim_dynamics_rho10_coriolis_matrix(const double q[6], const double qd[
     const double _t60 = -Ixz*_t2 + Izz*_t38 + _t14*_t52;
     const double _t61 = -_t2*_t49 + _t38*_t56;
     const double _t62 = -_t2*_t47 + _t37*_t57;
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = 0;
@@ -3426,31 +3641,33 @@ void cablesim_dynamics_rho10_coriolis_matrix_batch(size_t count, const double *q
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double Ixx = params[params_stride*k + 4];
-            const double Iyy = params[params_stride*k + 5];
-            const double Izz = params[params_stride*k + 6];
-            const double Ixy = params[params_stride*k + 7];
-            const double Ixz = params[params_stride*k + 8];
-            const double Iyz = params[params_stride*k + 9];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double Ixx = params[params_stride*_k + 4];
+            const double Iyy = params[params_stride*_k + 5];
+            const double Izz = params[params_stride*_k + 6];
+            const double Ixy = params[params_stride*_k + 7];
+            const double Ixz = params[params_stride*_k + 8];
+            const double Iyz = params[params_stride*_k + 9];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q5;
             const double _t1 = cos_q3;
             const double _t2 = sin_q4;
@@ -3514,54 +3731,57 @@ void cablesim_dynamics_rho10_coriolis_matrix_batch(size_t count, const double *q
             const double _t60 = -Ixz*_t2 + Izz*_t38 + _t14*_t52;
             const double _t61 = -_t2*_t49 + _t38*_t56;
             const double _t62 = -_t2*_t47 + _t37*_t57;
-            out[36*k + 0] = 0;
-            out[36*k + 1] = 0;
-            out[36*k + 2] = 0;
-            out[36*k + 3] = _t12*_t7*mcz - _t19*_t20 - _t6*_t9;
-            out[36*k + 4] = _t12*_t33 - _t20*_t24 + _t29*_t6;
-            out[36*k + 5] = _t12*_t39 - _t20*_t43 + _t41*_t6;
-            out[36*k + 6] = 0;
-            out[36*k + 7] = 0;
-            out[36*k + 8] = 0;
-            out[36*k + 9] = -_t19*_t46 + _t44*_t7*mcz - _t45*_t9;
-            out[36*k + 10] = -_t24*_t46 + _t29*_t45 + _t33*_t44;
-            out[36*k + 11] = _t39*_t44 + _t41*_t45 - _t43*_t46;
-            out[36*k + 12] = 0;
-            out[36*k + 13] = 0;
-            out[36*k + 14] = 0;
-            out[36*k + 15] = -_t35*_t38 + _t37*_t9 + _t42;
-            out[36*k + 16] = _t2*_t24 - _t29*_t37 - _t33*_t38;
-            out[36*k + 17] = _t2*_t43 - _t37*_t41 - _t38*_t39;
-            out[36*k + 18] = 0;
-            out[36*k + 19] = 0;
-            out[36*k + 20] = 0;
-            out[36*k + 21] = 0;
-            out[36*k + 22] = -Ixy*_t21 - Ixz*_t22 - _t1*_t49 + _t3*_t47;
-            out[36*k + 23] = -Ixx*_t34 + Ixy*_t36 + Ixz*_t40 - _t37*_t49 - _t38*_t47;
-            out[36*k + 24] = 0;
-            out[36*k + 25] = 0;
-            out[36*k + 26] = 0;
-            out[36*k + 27] = _t51;
-            out[36*k + 28] = _t1*_t3*_t56 + _t1*_t3*_t57 - _t21*_t53 - _t22*_t55;
-            out[36*k + 29] = -_t1*_t1*_t14*_t57 + _t14*_t3*_t3*_t56 - _t2*_t51 - _t34*(Ixy*_t1 - Ixz*_t3) + _t36*_t53 + _t40*_t55;
-            out[36*k + 30] = 0;
-            out[36*k + 31] = 0;
-            out[36*k + 32] = 0;
-            out[36*k + 33] = -_t58;
-            out[36*k + 34] = -_t1*_t61 - _t21*_t59 - _t22*_t60 + _t3*_t62;
-            out[36*k + 35] = _t2*_t58 - _t34*(-Ixx*_t2 + Ixy*_t37 + Ixz*_t38) + _t36*_t59 - _t37*_t61 - _t38*_t62 + _t40*_t60;
+            /* Outputs */
+            out[36*_k + 0] = 0;
+            out[36*_k + 1] = 0;
+            out[36*_k + 2] = 0;
+            out[36*_k + 3] = _t12*_t7*mcz - _t19*_t20 - _t6*_t9;
+            out[36*_k + 4] = _t12*_t33 - _t20*_t24 + _t29*_t6;
+            out[36*_k + 5] = _t12*_t39 - _t20*_t43 + _t41*_t6;
+            out[36*_k + 6] = 0;
+            out[36*_k + 7] = 0;
+            out[36*_k + 8] = 0;
+            out[36*_k + 9] = -_t19*_t46 + _t44*_t7*mcz - _t45*_t9;
+            out[36*_k + 10] = -_t24*_t46 + _t29*_t45 + _t33*_t44;
+            out[36*_k + 11] = _t39*_t44 + _t41*_t45 - _t43*_t46;
+            out[36*_k + 12] = 0;
+            out[36*_k + 13] = 0;
+            out[36*_k + 14] = 0;
+            out[36*_k + 15] = -_t35*_t38 + _t37*_t9 + _t42;
+            out[36*_k + 16] = _t2*_t24 - _t29*_t37 - _t33*_t38;
+            out[36*_k + 17] = _t2*_t43 - _t37*_t41 - _t38*_t39;
+            out[36*_k + 18] = 0;
+            out[36*_k + 19] = 0;
+            out[36*_k + 20] = 0;
+            out[36*_k + 21] = 0;
+            out[36*_k + 22] = -Ixy*_t21 - Ixz*_t22 - _t1*_t49 + _t3*_t47;
+            out[36*_k + 23] = -Ixx*_t34 + Ixy*_t36 + Ixz*_t40 - _t37*_t49 - _t38*_t47;
+            out[36*_k + 24] = 0;
+            out[36*_k + 25] = 0;
+            out[36*_k + 26] = 0;
+            out[36*_k + 27] = _t51;
+            out[36*_k + 28] = _t1*_t3*_t56 + _t1*_t3*_t57 - _t21*_t53 - _t22*_t55;
+            out[36*_k + 29] = -_t1*_t1*_t14*_t57 + _t14*_t3*_t3*_t56 - _t2*_t51 - _t34*(Ixy*_t1 - Ixz*_t3) + _t36*_t53 + _t40*_t55;
+            out[36*_k + 30] = 0;
+            out[36*_k + 31] = 0;
+            out[36*_k + 32] = 0;
+            out[36*_k + 33] = -_t58;
+            out[36*_k + 34] = -_t1*_t61 - _t21*_t59 - _t22*_t60 + _t3*_t62;
+            out[36*_k + 35] = _t2*_t58 - _t34*(-Ixx*_t2 + Ixy*_t37 + Ixz*_t38) + _t36*_t59 - _t37*_t61 - _t38*_t62 + _t40*_t60;
 }
     }
 }
 
 void cablesim_dynamics_rho10_gravity_vector(const double q[6], const double params[10], double gravity, double out[6])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double m = params[0];
     const double mcx = params[1];
     const double mcy = params[2];
     const double mcz = params[3];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = cos(q4);
     const double _t2 = _t0*_t1;
@@ -3571,6 +3791,7 @@ void cablesim_dynamics_rho10_gravity_vector(const double q[6], const double para
     const double _t6 = sin(q4);
     const double _t7 = gravity*(_t4*mcx + _t6*mcy);
     const double _t8 = -_t2*mcx - _t6*mcz;
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = gravity*m;
@@ -3583,20 +3804,22 @@ void cablesim_dynamics_rho10_gravity_vector_batch(size_t count, const double *q,
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = cos_q4;
             const double _t2 = _t0*_t1;
@@ -3606,18 +3829,20 @@ void cablesim_dynamics_rho10_gravity_vector_batch(size_t count, const double *q,
             const double _t6 = sin_q4;
             const double _t7 = gravity*(_t4*mcx + _t6*mcy);
             const double _t8 = -_t2*mcx - _t6*mcz;
-            out[6*k + 0] = 0;
-            out[6*k + 1] = 0;
-            out[6*k + 2] = gravity*m;
-            out[6*k + 3] = _t5;
-            out[6*k + 4] = _t0*_t8*gravity - _t3*_t7;
-            out[6*k + 5] = _t2*_t7 + _t4*_t8*gravity - _t5*_t6;
+            /* Outputs */
+            out[6*_k + 0] = 0;
+            out[6*_k + 1] = 0;
+            out[6*_k + 2] = gravity*m;
+            out[6*_k + 3] = _t5;
+            out[6*_k + 4] = _t0*_t8*gravity - _t3*_t7;
+            out[6*_k + 5] = _t2*_t7 + _t4*_t8*gravity - _t5*_t6;
 }
     }
 }
 
 void cablesim_dynamics_rho10_regressor(const double q[6], const double qd[6], const double qdd[6], double gravity, double out[60])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -3630,6 +3855,7 @@ void cablesim_dynamics_rho10_regressor(const double q[6], const double qd[6], co
     const double qdd3 = qdd[3];
     const double qdd4 = qdd[4];
     const double qdd5 = qdd[5];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = sin(q3);
     const double _t2 = sin(q5);
@@ -3735,6 +3961,7 @@ void cablesim_dynamics_rho10_regressor(const double q[6], const double qd[6], co
     const double _t102 = _t38*qdd5;
     const double _t103 = _t15*_t77 + _t4*_t51;
     const double _t104 = 2*_t79;
+    /* Outputs */
     out[0] = qdd0;
     out[1] = _t11*_t36 + _t12*qdd4 + _t16*qdd5 + _t24*_t25 + _t33*_t7;
     out[2] = _t10*_t37 + _t11*_t48 + _t25*_t46 + _t39*qdd5 + _t42*_t7 + _t7*qdd3;
@@ -3802,28 +4029,30 @@ void cablesim_dynamics_rho10_regressor_batch(size_t count, const double *q, cons
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double qdd0 = qdd[6*k + 0];
-            const double qdd1 = qdd[6*k + 1];
-            const double qdd2 = qdd[6*k + 2];
-            const double qdd3 = qdd[6*k + 3];
-            const double qdd4 = qdd[6*k + 4];
-            const double qdd5 = qdd[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double qdd0 = qdd[6*_k + 0];
+            const double qdd1 = qdd[6*_k + 1];
+            const double qdd2 = qdd[6*_k + 2];
+            const double qdd3 = qdd[6*_k + 3];
+            const double qdd4 = qdd[6*_k + 4];
+            const double qdd5 = qdd[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = sin_q3;
             const double _t2 = sin_q5;
@@ -3929,72 +4158,74 @@ void cablesim_dynamics_rho10_regressor_batch(size_t count, const double *q, cons
             const double _t102 = _t38*qdd5;
             const double _t103 = _t15*_t77 + _t4*_t51;
             const double _t104 = 2*_t79;
-            out[60*k + 0] = qdd0;
-            out[60*k + 1] = _t11*_t36 + _t12*qdd4 + _t16*qdd5 + _t24*_t25 + _t33*_t7;
-            out[60*k + 2] = _t10*_t37 + _t11*_t48 + _t25*_t46 + _t39*qdd5 + _t42*_t7 + _t7*qdd3;
-            out[60*k + 3] = _t11*_t52 + _t25*_t56 + _t37*_t6 + _t49*qdd3 + _t50*qdd5 + _t55*_t7;
-            out[60*k + 4] = 0;
-            out[60*k + 5] = 0;
-            out[60*k + 6] = 0;
-            out[60*k + 7] = 0;
-            out[60*k + 8] = 0;
-            out[60*k + 9] = 0;
-            out[60*k + 10] = qdd1;
-            out[60*k + 11] = _t24*_t61 + _t33*_t62 + _t36*_t58 + _t59*qdd4 + _t60*qdd5;
-            out[60*k + 12] = _t3*_t37 + _t42*_t62 + _t46*_t61 + _t48*_t58 + _t62*qdd3 + _t63*qdd5;
-            out[60*k + 13] = _t37*_t9 + _t52*_t58 + _t55*_t62 + _t56*_t61 + _t64*qdd3 + _t65*qdd5;
-            out[60*k + 14] = 0;
-            out[60*k + 15] = 0;
-            out[60*k + 16] = 0;
-            out[60*k + 17] = 0;
-            out[60*k + 18] = 0;
-            out[60*k + 19] = 0;
-            out[60*k + 20] = gravity + qdd2;
-            out[60*k + 21] = _t14*_t33 + _t15*_t36 - _t24*_t4 + _t70*qdd4;
-            out[60*k + 22] = _t14*_t42 + _t15*_t48 - _t4*_t46 + _t72 - _t74;
-            out[60*k + 23] = _t0*_t13*_t55 + _t1*_t13*_t52 - _t4*_t56 - _t76 - _t78;
-            out[60*k + 24] = 0;
-            out[60*k + 25] = 0;
-            out[60*k + 26] = 0;
-            out[60*k + 27] = 0;
-            out[60*k + 28] = 0;
-            out[60*k + 29] = 0;
-            out[60*k + 30] = 0;
-            out[60*k + 31] = 0;
-            out[60*k + 32] = _t14*gravity + _t14*qdd2 + _t62*qdd1 + _t7*qdd0;
-            out[60*k + 33] = -_t15*gravity - _t15*qdd2 + _t49*qdd0 + _t64*qdd1;
-            out[60*k + 34] = -_t41 - _t79 + qdd3;
-            out[60*k + 35] = _t80;
-            out[60*k + 36] = _t51;
-            out[60*k + 37] = _t15*qdd5 - _t28 + _t77 + _t81;
-            out[60*k + 38] = -_t73 + _t82 + _t83;
-            out[60*k + 39] = _t84;
-            out[60*k + 40] = 0;
-            out[60*k + 41] = _t12*qdd0 + _t59*qdd1 - _t67*gravity - _t69*gravity + _t70*qdd2;
-            out[60*k + 42] = _t1*_t13*_t2*qdd1 + _t1*_t13*_t5*qdd0 - _t85*gravity - _t85*qdd2;
-            out[60*k + 43] = _t0*_t13*_t2*qdd1 + _t0*_t13*_t5*qdd0 - _t86*gravity - _t86*qdd2;
-            out[60*k + 44] = _t87 + _t88;
-            out[60*k + 45] = _t0*_t90 + _t68*qdd4 - _t87 + _t89;
-            out[60*k + 46] = -_t1*_t91 + _t66*qdd4 - _t88 - _t89;
-            out[60*k + 47] = -_t0*_t79 + _t0*_t93 - _t1*_t92 + _t71;
-            out[60*k + 48] = _t0*_t94 + _t1*_t4*qdd5 - _t1*_t95 - _t75;
-            out[60*k + 49] = _t0*_t99 - _t1*_t98 - _t77*_t96 + _t97*qdd5;
-            out[60*k + 50] = 0;
-            out[60*k + 51] = _t16*qdd0 + _t60*qdd1;
-            out[60*k + 52] = _t39*qdd0 + _t63*qdd1;
-            out[60*k + 53] = _t50*qdd0 + _t65*qdd1;
-            out[60*k + 54] = _t100 - _t101 + _t26*_t40 + _t4*_t4*qdd5 - _t4*qdd3;
-            out[60*k + 55] = _t101 + _t102*_t66 + _t103 + _t15*_t90;
-            out[60*k + 56] = _t0*_t13*_t91 - _t100 - _t103 + _t38*_t68*qdd5;
-            out[60*k + 57] = -_t104*_t15 + _t14*_t92 + _t15*_t93 + _t33*_t4 + _t76 - _t78;
-            out[60*k + 58] = -_t104*_t14 + _t14*_t95 + _t15*_t94 - _t4*_t83 + _t72 + _t74;
-            out[60*k + 59] = _t0*_t102*_t96 + _t14*_t98 + _t15*_t99 - _t4*_t84 + _t97*qdd4;
+            /* Outputs */
+            out[60*_k + 0] = qdd0;
+            out[60*_k + 1] = _t11*_t36 + _t12*qdd4 + _t16*qdd5 + _t24*_t25 + _t33*_t7;
+            out[60*_k + 2] = _t10*_t37 + _t11*_t48 + _t25*_t46 + _t39*qdd5 + _t42*_t7 + _t7*qdd3;
+            out[60*_k + 3] = _t11*_t52 + _t25*_t56 + _t37*_t6 + _t49*qdd3 + _t50*qdd5 + _t55*_t7;
+            out[60*_k + 4] = 0;
+            out[60*_k + 5] = 0;
+            out[60*_k + 6] = 0;
+            out[60*_k + 7] = 0;
+            out[60*_k + 8] = 0;
+            out[60*_k + 9] = 0;
+            out[60*_k + 10] = qdd1;
+            out[60*_k + 11] = _t24*_t61 + _t33*_t62 + _t36*_t58 + _t59*qdd4 + _t60*qdd5;
+            out[60*_k + 12] = _t3*_t37 + _t42*_t62 + _t46*_t61 + _t48*_t58 + _t62*qdd3 + _t63*qdd5;
+            out[60*_k + 13] = _t37*_t9 + _t52*_t58 + _t55*_t62 + _t56*_t61 + _t64*qdd3 + _t65*qdd5;
+            out[60*_k + 14] = 0;
+            out[60*_k + 15] = 0;
+            out[60*_k + 16] = 0;
+            out[60*_k + 17] = 0;
+            out[60*_k + 18] = 0;
+            out[60*_k + 19] = 0;
+            out[60*_k + 20] = gravity + qdd2;
+            out[60*_k + 21] = _t14*_t33 + _t15*_t36 - _t24*_t4 + _t70*qdd4;
+            out[60*_k + 22] = _t14*_t42 + _t15*_t48 - _t4*_t46 + _t72 - _t74;
+            out[60*_k + 23] = _t0*_t13*_t55 + _t1*_t13*_t52 - _t4*_t56 - _t76 - _t78;
+            out[60*_k + 24] = 0;
+            out[60*_k + 25] = 0;
+            out[60*_k + 26] = 0;
+            out[60*_k + 27] = 0;
+            out[60*_k + 28] = 0;
+            out[60*_k + 29] = 0;
+            out[60*_k + 30] = 0;
+            out[60*_k + 31] = 0;
+            out[60*_k + 32] = _t14*gravity + _t14*qdd2 + _t62*qdd1 + _t7*qdd0;
+            out[60*_k + 33] = -_t15*gravity - _t15*qdd2 + _t49*qdd0 + _t64*qdd1;
+            out[60*_k + 34] = -_t41 - _t79 + qdd3;
+            out[60*_k + 35] = _t80;
+            out[60*_k + 36] = _t51;
+            out[60*_k + 37] = _t15*qdd5 - _t28 + _t77 + _t81;
+            out[60*_k + 38] = -_t73 + _t82 + _t83;
+            out[60*_k + 39] = _t84;
+            out[60*_k + 40] = 0;
+            out[60*_k + 41] = _t12*qdd0 + _t59*qdd1 - _t67*gravity - _t69*gravity + _t70*qdd2;
+            out[60*_k + 42] = _t1*_t13*_t2*qdd1 + _t1*_t13*_t5*qdd0 - _t85*gravity - _t85*qdd2;
+            out[60*_k + 43] = _t0*_t13*_t2*qdd1 + _t0*_t13*_t5*qdd0 - _t86*gravity - _t86*qdd2;
+            out[60*_k + 44] = _t87 + _t88;
+            out[60*_k + 45] = _t0*_t90 + _t68*qdd4 - _t87 + _t89;
+            out[60*_k + 46] = -_t1*_t91 + _t66*qdd4 - _t88 - _t89;
+            out[60*_k + 47] = -_t0*_t79 + _t0*_t93 - _t1*_t92 + _t71;
+            out[60*_k + 48] = _t0*_t94 + _t1*_t4*qdd5 - _t1*_t95 - _t75;
+            out[60*_k + 49] = _t0*_t99 - _t1*_t98 - _t77*_t96 + _t97*qdd5;
+            out[60*_k + 50] = 0;
+            out[60*_k + 51] = _t16*qdd0 + _t60*qdd1;
+            out[60*_k + 52] = _t39*qdd0 + _t63*qdd1;
+            out[60*_k + 53] = _t50*qdd0 + _t65*qdd1;
+            out[60*_k + 54] = _t100 - _t101 + _t26*_t40 + _t4*_t4*qdd5 - _t4*qdd3;
+            out[60*_k + 55] = _t101 + _t102*_t66 + _t103 + _t15*_t90;
+            out[60*_k + 56] = _t0*_t13*_t91 - _t100 - _t103 + _t38*_t68*qdd5;
+            out[60*_k + 57] = -_t104*_t15 + _t14*_t92 + _t15*_t93 + _t33*_t4 + _t76 - _t78;
+            out[60*_k + 58] = -_t104*_t14 + _t14*_t95 + _t15*_t94 - _t4*_t83 + _t72 + _t74;
+            out[60*_k + 59] = _t0*_t102*_t96 + _t14*_t98 + _t15*_t99 - _t4*_t84 + _t97*qdd4;
 }
     }
 }
 
 void cablesim_dynamics_rho10_slotine_li_regressor(const double q[6], const double qd[6], const double qd_ref[6], const double qdd_ref[6], double gravity, double out[60])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -4010,6 +4241,7 @@ void cablesim_dynamics_rho10_slotine_li_regressor(const double q[6], const doubl
     const double qddr3 = qdd_ref[3];
     const double qddr4 = qdd_ref[4];
     const double qddr5 = qdd_ref[5];
+    /* Intermediate terms */
     const double _t0 = cos(q3);
     const double _t1 = sin(q3);
     const double _t2 = sin(q5);
@@ -4137,6 +4369,7 @@ void cablesim_dynamics_rho10_slotine_li_regressor(const double q[6], const doubl
     const double _t124 = -_t66 + _t67;
     const double _t125 = -_t59 + _t60;
     const double _t126 = _t38 + _t39;
+    /* Outputs */
     out[0] = qddr0;
     out[1] = _t13*qddr4 + _t17*qddr5 + qdr4*(_t18*_t23 + _t26*_t8 - _t33*_t34) + qdr5*(_t18*_t37 - _t34*_t40 + _t45*_t8);
     out[2] = _t11*_t46 + _t48*qddr5 + _t7*qddr3 + qdr3*(-_t18*_t21 - _t34*_t49) + qdr4*(_t0*_t14*_t5*qd3 - _t18*_t51 - _t52*_t8) + qdr5*(_t18*_t61 - _t34*_t54 + _t58*_t8);
@@ -4204,31 +4437,33 @@ void cablesim_dynamics_rho10_slotine_li_regressor_batch(size_t count, const doub
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double qdr3 = qd_ref[6*k + 3];
-            const double qdr4 = qd_ref[6*k + 4];
-            const double qdr5 = qd_ref[6*k + 5];
-            const double qddr0 = qdd_ref[6*k + 0];
-            const double qddr1 = qdd_ref[6*k + 1];
-            const double qddr2 = qdd_ref[6*k + 2];
-            const double qddr3 = qdd_ref[6*k + 3];
-            const double qddr4 = qdd_ref[6*k + 4];
-            const double qddr5 = qdd_ref[6*k + 5];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double qdr3 = qd_ref[6*_k + 3];
+            const double qdr4 = qd_ref[6*_k + 4];
+            const double qdr5 = qd_ref[6*_k + 5];
+            const double qddr0 = qdd_ref[6*_k + 0];
+            const double qddr1 = qdd_ref[6*_k + 1];
+            const double qddr2 = qdd_ref[6*_k + 2];
+            const double qddr3 = qdd_ref[6*_k + 3];
+            const double qddr4 = qdd_ref[6*_k + 4];
+            const double qddr5 = qdd_ref[6*_k + 5];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q3;
             const double _t1 = sin_q3;
             const double _t2 = sin_q5;
@@ -4356,72 +4591,74 @@ void cablesim_dynamics_rho10_slotine_li_regressor_batch(size_t count, const doub
             const double _t124 = -_t66 + _t67;
             const double _t125 = -_t59 + _t60;
             const double _t126 = _t38 + _t39;
-            out[60*k + 0] = qddr0;
-            out[60*k + 1] = _t13*qddr4 + _t17*qddr5 + qdr4*(_t18*_t23 + _t26*_t8 - _t33*_t34) + qdr5*(_t18*_t37 - _t34*_t40 + _t45*_t8);
-            out[60*k + 2] = _t11*_t46 + _t48*qddr5 + _t7*qddr3 + qdr3*(-_t18*_t21 - _t34*_t49) + qdr4*(_t0*_t14*_t5*qd3 - _t18*_t51 - _t52*_t8) + qdr5*(_t18*_t61 - _t34*_t54 + _t58*_t8);
-            out[60*k + 3] = _t18*qddr3 + _t46*_t6 + _t62*qddr5 + qdr3*(_t20*_t8 - _t31*_t34) + qdr4*(_t0*_t18*_t31 - _t24*_t34 - _t49*_t9) + qdr5*(_t18*_t65 - _t34*_t64 + _t68*_t8);
-            out[60*k + 4] = 0;
-            out[60*k + 5] = 0;
-            out[60*k + 6] = 0;
-            out[60*k + 7] = 0;
-            out[60*k + 8] = 0;
-            out[60*k + 9] = 0;
-            out[60*k + 10] = qddr1;
-            out[60*k + 11] = _t72*qddr4 + _t73*qddr5 + qdr4*(_t23*_t74 + _t26*_t69 - _t33*_t75) + qdr5*(_t37*_t74 - _t40*_t75 + _t45*_t69);
-            out[60*k + 12] = _t3*_t46 + _t76*qddr3 + _t77*qddr5 + qdr3*(-_t21*_t74 - _t49*_t75) + qdr4*(_t0*_t14*_t2*qd3 - _t51*_t74 - _t52*_t69) + qdr5*(-_t54*_t75 + _t58*_t69 + _t61*_t74);
-            out[60*k + 13] = _t10*_t46 + _t74*qddr3 + _t78*qddr5 + qdr3*(_t20*_t69 - _t31*_t75) + qdr4*(_t0*_t31*_t74 - _t14*_t3*qd3 - _t49*_t70) + qdr5*(-_t64*_t75 + _t65*_t74 + _t68*_t69);
-            out[60*k + 14] = 0;
-            out[60*k + 15] = 0;
-            out[60*k + 16] = 0;
-            out[60*k + 17] = 0;
-            out[60*k + 18] = 0;
-            out[60*k + 19] = 0;
-            out[60*k + 20] = gravity + qddr2;
-            out[60*k + 21] = _t83*qddr4 + qdr4*(-_t15*_t26 - _t16*_t23 + _t33*_t4) + qdr5*(-_t15*_t45 - _t16*_t37 + _t4*_t40);
-            out[60*k + 22] = _t85 - _t87 + qdr3*(_t35 + _t53) + qdr4*(_t16*_t56 - _t88 + _t89) + qdr5*(-_t15*_t58 - _t16*_t61 + _t4*_t54);
-            out[60*k + 23] = -_t91 + _t93 + qdr3*(_t63 - _t94) + qdr4*(-_t15*_t32 + _t95 + _t96) + qdr5*(-_t15*_t68 - _t16*_t65 + _t4*_t64);
-            out[60*k + 24] = 0;
-            out[60*k + 25] = 0;
-            out[60*k + 26] = 0;
-            out[60*k + 27] = 0;
-            out[60*k + 28] = 0;
-            out[60*k + 29] = 0;
-            out[60*k + 30] = 0;
-            out[60*k + 31] = 0;
-            out[60*k + 32] = _t15*gravity + _t15*qddr2 + _t7*qddr0 + _t76*qddr1;
-            out[60*k + 33] = -_t16*gravity - _t16*qddr2 + _t18*qddr0 + _t74*qddr1;
-            out[60*k + 34] = -_t55*qdr5 - _t97 + qddr3;
-            out[60*k + 35] = _t98*qdr4 - _t99*qdr5;
-            out[60*k + 36] = -_t0*_t31*qdr4 - _t100*qdr5;
-            out[60*k + 37] = _t16*qddr5 + _t92 + qdr4*(_t1*_t20 - _t24) + qdr5*(_t42 - _t43 - _t94);
-            out[60*k + 38] = _t101 - _t23*qdr4 - _t37*qdr5 - _t86;
-            out[60*k + 39] = qdr4*(_t51 - _t56) + qdr5*(-_t60 - _t67);
-            out[60*k + 40] = 0;
-            out[60*k + 41] = _t13*qddr0 + _t72*qddr1 - _t80*gravity - _t82*gravity + _t83*qddr2;
-            out[60*k + 42] = _t1*_t14*_t2*qddr1 + _t1*_t14*_t5*qddr0 - _t102*gravity - _t102*qddr2;
-            out[60*k + 43] = _t0*_t14*_t2*qddr1 + _t0*_t14*_t5*qddr0 - _t103*gravity - _t103*qddr2;
-            out[60*k + 44] = qdr4*(_t105 + _t106) + qdr5*(_t14*_t20*_t79 - _t21*_t82);
-            out[60*k + 45] = -_t107 + _t108 + _t52*qdr3 + _t81*qddr4 + qdr5*(_t0*_t44 - _t1*_t53);
-            out[60*k + 46] = _t107 - _t108 - _t109*_t50 + _t79*qddr4 + qdr5*(_t103*_t50 - _t111);
-            out[60*k + 47] = -_t0*_t97 + _t25*qdr3 + _t84 + qdr4*(_t1*_t56 + _t112) + qdr5*(-_t14*_t27 + _t14*_t28*_t79 - _t25*_t4 - _t96);
-            out[60*k + 48] = _t1*_t97 - _t109*_t20 - _t90 + qdr4*(_t0*_t51 + _t113) + qdr5*(_t0*_t66 + _t14*_t30 - _t31*_t82 + _t89);
-            out[60*k + 49] = -_t114*_t92 + _t115*qddr5 + _t116*qdr3 + qdr4*(_t79*qd3 - _t81*qd3) + qdr5*(-_t116*_t4 + _t117 - _t118);
-            out[60*k + 50] = 0;
-            out[60*k + 51] = _t17*qddr0 + _t73*qddr1;
-            out[60*k + 52] = _t48*qddr0 + _t77*qddr1;
-            out[60*k + 53] = _t62*qddr0 + _t78*qddr1;
-            out[60*k + 54] = _t4*_t4*qddr5 - _t4*qddr3 + qdr4*(-_t20*_t82 + _t21*_t80) + qdr5*(-_t105*_t47 - _t106*_t47 + _t14*_t4*qd4);
-            out[60*k + 55] = _t119 + _t120*_t79 - _t57*qdr3 + qdr4*(-_t4*_t98 - _t80*qd3) + qdr5*(_t118*_t14 + _t15*_t53 + _t4*_t99);
-            out[60*k + 56] = -_t119 + _t120*_t81 - _t121*_t51 + qdr4*(_t0*_t31*_t4 - _t82*qd3) + qdr5*(_t100*_t4 + _t117*_t14 + _t122*_t14);
-            out[60*k + 57] = -_t123*_t16 - _t41*qdr3 + _t91 + _t93 + qdr4*(_t1*_t124 - _t28*_t82 + _t95) + qdr5*(_t0*_t14*_t21*_t4 - _t112*_t47 - _t124*_t15 - _t30*_t47 - _t4*_t44);
-            out[60*k + 58] = -_t104*_t121 - _t123*_t15 + _t85 + _t87 + qdr4*(-_t0*_t125 + _t31*_t80 + _t88) + qdr5*(_t1*_t14*_t20*_t4 - _t110*_t4 - _t113*_t47 - _t125*_t16 - _t27*_t47);
-            out[60*k + 59] = _t0*_t114*_t120 + _t115*qddr4 - _t126*qdr3 + qdr4*(_t0*_t4*_t49 - _t122 - 2*_t16*_t19) + qdr5*(_t0*_t14*_t44 + _t111*_t14 + _t126*_t4 + _t16*_t53 + _t4*_t60);
+            /* Outputs */
+            out[60*_k + 0] = qddr0;
+            out[60*_k + 1] = _t13*qddr4 + _t17*qddr5 + qdr4*(_t18*_t23 + _t26*_t8 - _t33*_t34) + qdr5*(_t18*_t37 - _t34*_t40 + _t45*_t8);
+            out[60*_k + 2] = _t11*_t46 + _t48*qddr5 + _t7*qddr3 + qdr3*(-_t18*_t21 - _t34*_t49) + qdr4*(_t0*_t14*_t5*qd3 - _t18*_t51 - _t52*_t8) + qdr5*(_t18*_t61 - _t34*_t54 + _t58*_t8);
+            out[60*_k + 3] = _t18*qddr3 + _t46*_t6 + _t62*qddr5 + qdr3*(_t20*_t8 - _t31*_t34) + qdr4*(_t0*_t18*_t31 - _t24*_t34 - _t49*_t9) + qdr5*(_t18*_t65 - _t34*_t64 + _t68*_t8);
+            out[60*_k + 4] = 0;
+            out[60*_k + 5] = 0;
+            out[60*_k + 6] = 0;
+            out[60*_k + 7] = 0;
+            out[60*_k + 8] = 0;
+            out[60*_k + 9] = 0;
+            out[60*_k + 10] = qddr1;
+            out[60*_k + 11] = _t72*qddr4 + _t73*qddr5 + qdr4*(_t23*_t74 + _t26*_t69 - _t33*_t75) + qdr5*(_t37*_t74 - _t40*_t75 + _t45*_t69);
+            out[60*_k + 12] = _t3*_t46 + _t76*qddr3 + _t77*qddr5 + qdr3*(-_t21*_t74 - _t49*_t75) + qdr4*(_t0*_t14*_t2*qd3 - _t51*_t74 - _t52*_t69) + qdr5*(-_t54*_t75 + _t58*_t69 + _t61*_t74);
+            out[60*_k + 13] = _t10*_t46 + _t74*qddr3 + _t78*qddr5 + qdr3*(_t20*_t69 - _t31*_t75) + qdr4*(_t0*_t31*_t74 - _t14*_t3*qd3 - _t49*_t70) + qdr5*(-_t64*_t75 + _t65*_t74 + _t68*_t69);
+            out[60*_k + 14] = 0;
+            out[60*_k + 15] = 0;
+            out[60*_k + 16] = 0;
+            out[60*_k + 17] = 0;
+            out[60*_k + 18] = 0;
+            out[60*_k + 19] = 0;
+            out[60*_k + 20] = gravity + qddr2;
+            out[60*_k + 21] = _t83*qddr4 + qdr4*(-_t15*_t26 - _t16*_t23 + _t33*_t4) + qdr5*(-_t15*_t45 - _t16*_t37 + _t4*_t40);
+            out[60*_k + 22] = _t85 - _t87 + qdr3*(_t35 + _t53) + qdr4*(_t16*_t56 - _t88 + _t89) + qdr5*(-_t15*_t58 - _t16*_t61 + _t4*_t54);
+            out[60*_k + 23] = -_t91 + _t93 + qdr3*(_t63 - _t94) + qdr4*(-_t15*_t32 + _t95 + _t96) + qdr5*(-_t15*_t68 - _t16*_t65 + _t4*_t64);
+            out[60*_k + 24] = 0;
+            out[60*_k + 25] = 0;
+            out[60*_k + 26] = 0;
+            out[60*_k + 27] = 0;
+            out[60*_k + 28] = 0;
+            out[60*_k + 29] = 0;
+            out[60*_k + 30] = 0;
+            out[60*_k + 31] = 0;
+            out[60*_k + 32] = _t15*gravity + _t15*qddr2 + _t7*qddr0 + _t76*qddr1;
+            out[60*_k + 33] = -_t16*gravity - _t16*qddr2 + _t18*qddr0 + _t74*qddr1;
+            out[60*_k + 34] = -_t55*qdr5 - _t97 + qddr3;
+            out[60*_k + 35] = _t98*qdr4 - _t99*qdr5;
+            out[60*_k + 36] = -_t0*_t31*qdr4 - _t100*qdr5;
+            out[60*_k + 37] = _t16*qddr5 + _t92 + qdr4*(_t1*_t20 - _t24) + qdr5*(_t42 - _t43 - _t94);
+            out[60*_k + 38] = _t101 - _t23*qdr4 - _t37*qdr5 - _t86;
+            out[60*_k + 39] = qdr4*(_t51 - _t56) + qdr5*(-_t60 - _t67);
+            out[60*_k + 40] = 0;
+            out[60*_k + 41] = _t13*qddr0 + _t72*qddr1 - _t80*gravity - _t82*gravity + _t83*qddr2;
+            out[60*_k + 42] = _t1*_t14*_t2*qddr1 + _t1*_t14*_t5*qddr0 - _t102*gravity - _t102*qddr2;
+            out[60*_k + 43] = _t0*_t14*_t2*qddr1 + _t0*_t14*_t5*qddr0 - _t103*gravity - _t103*qddr2;
+            out[60*_k + 44] = qdr4*(_t105 + _t106) + qdr5*(_t14*_t20*_t79 - _t21*_t82);
+            out[60*_k + 45] = -_t107 + _t108 + _t52*qdr3 + _t81*qddr4 + qdr5*(_t0*_t44 - _t1*_t53);
+            out[60*_k + 46] = _t107 - _t108 - _t109*_t50 + _t79*qddr4 + qdr5*(_t103*_t50 - _t111);
+            out[60*_k + 47] = -_t0*_t97 + _t25*qdr3 + _t84 + qdr4*(_t1*_t56 + _t112) + qdr5*(-_t14*_t27 + _t14*_t28*_t79 - _t25*_t4 - _t96);
+            out[60*_k + 48] = _t1*_t97 - _t109*_t20 - _t90 + qdr4*(_t0*_t51 + _t113) + qdr5*(_t0*_t66 + _t14*_t30 - _t31*_t82 + _t89);
+            out[60*_k + 49] = -_t114*_t92 + _t115*qddr5 + _t116*qdr3 + qdr4*(_t79*qd3 - _t81*qd3) + qdr5*(-_t116*_t4 + _t117 - _t118);
+            out[60*_k + 50] = 0;
+            out[60*_k + 51] = _t17*qddr0 + _t73*qddr1;
+            out[60*_k + 52] = _t48*qddr0 + _t77*qddr1;
+            out[60*_k + 53] = _t62*qddr0 + _t78*qddr1;
+            out[60*_k + 54] = _t4*_t4*qddr5 - _t4*qddr3 + qdr4*(-_t20*_t82 + _t21*_t80) + qdr5*(-_t105*_t47 - _t106*_t47 + _t14*_t4*qd4);
+            out[60*_k + 55] = _t119 + _t120*_t79 - _t57*qdr3 + qdr4*(-_t4*_t98 - _t80*qd3) + qdr5*(_t118*_t14 + _t15*_t53 + _t4*_t99);
+            out[60*_k + 56] = -_t119 + _t120*_t81 - _t121*_t51 + qdr4*(_t0*_t31*_t4 - _t82*qd3) + qdr5*(_t100*_t4 + _t117*_t14 + _t122*_t14);
+            out[60*_k + 57] = -_t123*_t16 - _t41*qdr3 + _t91 + _t93 + qdr4*(_t1*_t124 - _t28*_t82 + _t95) + qdr5*(_t0*_t14*_t21*_t4 - _t112*_t47 - _t124*_t15 - _t30*_t47 - _t4*_t44);
+            out[60*_k + 58] = -_t104*_t121 - _t123*_t15 + _t85 + _t87 + qdr4*(-_t0*_t125 + _t31*_t80 + _t88) + qdr5*(_t1*_t14*_t20*_t4 - _t110*_t4 - _t113*_t47 - _t125*_t16 - _t27*_t47);
+            out[60*_k + 59] = _t0*_t114*_t120 + _t115*qddr4 - _t126*qdr3 + qdr4*(_t0*_t4*_t49 - _t122 - 2*_t16*_t19) + qdr5*(_t0*_t14*_t44 + _t111*_t14 + _t126*_t4 + _t16*_t53 + _t4*_t60);
 }
     }
 }
 
 void cablesim_dynamics_rho10_mechanical_energy(const double q[6], const double qd[6], const double params[10], double gravity, double out[2])
 {
+    /* Inputs */
     const double q2 = q[2];
     const double q3 = q[3];
     const double q4 = q[4];
@@ -4442,6 +4679,7 @@ void cablesim_dynamics_rho10_mechanical_energy(const double q[6], const double q
     const double Ixy = params[7];
     const double Ixz = params[8];
     const double Iyz = params[9];
+    /* Intermediate terms */
     const double _t0 = sin(q4);
     const double _t1 = -_t0*qd5 + qd3;
     const double _t2 = cos(q3);
@@ -4460,6 +4698,7 @@ void cablesim_dynamics_rho10_mechanical_energy(const double q[6], const double q
     const double _t15 = _t14*_t3;
     const double _t16 = _t12*_t2;
     const double _t17 = _t12*_t3;
+    /* Outputs */
     out[0] = (1.0/2.0)*_t1*(Ixx*_t1 + Ixy*_t5 + Ixz*_t6) + (1.0/2.0)*_t5*(Ixy*_t1 + Iyy*_t5 + Iyz*_t6) + (1.0/2.0)*_t6*(Ixz*_t1 + Iyz*_t5 + Izz*_t6) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2) + qd0*(_t12*_t13 + _t7*(_t0*_t16 + _t15) + _t9*(_t0*_t17 - _t14*_t2)) + qd1*(_t13*_t14 + _t7*(_t0*_t14*_t2 - _t17) + _t9*(_t0*_t15 + _t16)) + qd2*(-_t0*_t11 + _t10*_t9 + _t7*_t8);
     out[1] = gravity*(-_t0*mcx + _t10*mcy + _t8*mcz + m*q2);
 }
@@ -4469,36 +4708,38 @@ void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double 
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double q2 = q[6*k + 2];
-            const double qd0 = qd[6*k + 0];
-            const double qd1 = qd[6*k + 1];
-            const double qd2 = qd[6*k + 2];
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double m = params[params_stride*k + 0];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double Ixx = params[params_stride*k + 4];
-            const double Iyy = params[params_stride*k + 5];
-            const double Izz = params[params_stride*k + 6];
-            const double Ixy = params[params_stride*k + 7];
-            const double Ixz = params[params_stride*k + 8];
-            const double Iyz = params[params_stride*k + 9];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q2 = q[6*_k + 2];
+            const double qd0 = qd[6*_k + 0];
+            const double qd1 = qd[6*_k + 1];
+            const double qd2 = qd[6*_k + 2];
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double m = params[params_stride*_k + 0];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double Ixx = params[params_stride*_k + 4];
+            const double Iyy = params[params_stride*_k + 5];
+            const double Izz = params[params_stride*_k + 6];
+            const double Ixy = params[params_stride*_k + 7];
+            const double Ixz = params[params_stride*_k + 8];
+            const double Iyz = params[params_stride*_k + 9];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q4;
             const double _t1 = -_t0*qd5 + qd3;
             const double _t2 = cos_q3;
@@ -4517,8 +4758,9 @@ void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double 
             const double _t15 = _t14*_t3;
             const double _t16 = _t12*_t2;
             const double _t17 = _t12*_t3;
-            out[2*k + 0] = (1.0/2.0)*_t1*(Ixx*_t1 + Ixy*_t5 + Ixz*_t6) + (1.0/2.0)*_t5*(Ixy*_t1 + Iyy*_t5 + Iyz*_t6) + (1.0/2.0)*_t6*(Ixz*_t1 + Iyz*_t5 + Izz*_t6) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2) + qd0*(_t12*_t13 + _t7*(_t0*_t16 + _t15) + _t9*(_t0*_t17 - _t14*_t2)) + qd1*(_t13*_t14 + _t7*(_t0*_t14*_t2 - _t17) + _t9*(_t0*_t15 + _t16)) + qd2*(-_t0*_t11 + _t10*_t9 + _t7*_t8);
-            out[2*k + 1] = gravity*(-_t0*mcx + _t10*mcy + _t8*mcz + m*q2);
+            /* Outputs */
+            out[2*_k + 0] = (1.0/2.0)*_t1*(Ixx*_t1 + Ixy*_t5 + Ixz*_t6) + (1.0/2.0)*_t5*(Ixy*_t1 + Iyy*_t5 + Iyz*_t6) + (1.0/2.0)*_t6*(Ixz*_t1 + Iyz*_t5 + Izz*_t6) + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2) + qd0*(_t12*_t13 + _t7*(_t0*_t16 + _t15) + _t9*(_t0*_t17 - _t14*_t2)) + qd1*(_t13*_t14 + _t7*(_t0*_t14*_t2 - _t17) + _t9*(_t0*_t15 + _t16)) + qd2*(-_t0*_t11 + _t10*_t9 + _t7*_t8);
+            out[2*_k + 1] = gravity*(-_t0*mcx + _t10*mcy + _t8*mcz + m*q2);
 }
     }
 }
@@ -4527,6 +4769,7 @@ void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double 
 
 void cablesim_newton_euler_rho10_mass_matrix(const double q[6], const double params[10], double out[36])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -4540,6 +4783,7 @@ void cablesim_newton_euler_rho10_mass_matrix(const double q[6], const double par
     const double Ixy = params[7];
     const double Ixz = params[8];
     const double Iyz = params[9];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = sin(q5);
     const double _t2 = _t0*_t1;
@@ -4574,6 +4818,7 @@ void cablesim_newton_euler_rho10_mass_matrix(const double q[6], const double par
     const double _t31 = -_t20;
     const double _t32 = Iyz*_t0;
     const double _t33 = Iyz*_t4;
+    /* Outputs */
     out[0] = m;
     out[1] = 0;
     out[2] = 0;
@@ -4617,29 +4862,31 @@ void cablesim_newton_euler_rho10_mass_matrix_batch(size_t count, const double *q
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double Ixx = params[params_stride*k + 4];
-            const double Iyy = params[params_stride*k + 5];
-            const double Izz = params[params_stride*k + 6];
-            const double Ixy = params[params_stride*k + 7];
-            const double Ixz = params[params_stride*k + 8];
-            const double Iyz = params[params_stride*k + 9];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double Ixx = params[params_stride*_k + 4];
+            const double Iyy = params[params_stride*_k + 5];
+            const double Izz = params[params_stride*_k + 6];
+            const double Ixy = params[params_stride*_k + 7];
+            const double Ixz = params[params_stride*_k + 8];
+            const double Iyz = params[params_stride*_k + 9];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = sin_q5;
             const double _t2 = _t0*_t1;
@@ -4674,48 +4921,50 @@ void cablesim_newton_euler_rho10_mass_matrix_batch(size_t count, const double *q
             const double _t31 = -_t20;
             const double _t32 = Iyz*_t0;
             const double _t33 = Iyz*_t4;
-            out[36*k + 0] = m;
-            out[36*k + 1] = 0;
-            out[36*k + 2] = 0;
-            out[36*k + 3] = _t12;
-            out[36*k + 4] = -_t0*_t17 + _t15*_t4;
-            out[36*k + 5] = -_t12*_t3 + _t15*_t18 + _t17*_t19;
-            out[36*k + 6] = 0;
-            out[36*k + 7] = m;
-            out[36*k + 8] = 0;
-            out[36*k + 9] = _t23;
-            out[36*k + 10] = -_t0*_t27 + _t25*_t4;
-            out[36*k + 11] = _t18*_t25 + _t19*_t27 - _t23*_t3;
-            out[36*k + 12] = 0;
-            out[36*k + 13] = 0;
-            out[36*k + 14] = m;
-            out[36*k + 15] = _t28;
-            out[36*k + 16] = -_t0*_t29 + _t30*_t4;
-            out[36*k + 17] = _t18*_t30 + _t19*_t29 - _t28*_t3;
-            out[36*k + 18] = -_t10*mcz + _t7*mcy;
-            out[36*k + 19] = -_t21*mcz + _t31*mcy;
-            out[36*k + 20] = _t28;
-            out[36*k + 21] = Ixx;
-            out[36*k + 22] = Ixy*_t4 - Ixz*_t0;
-            out[36*k + 23] = -Ixx*_t3 + Ixy*_t18 + Ixz*_t19;
-            out[36*k + 24] = _t13*_t5*mcz - _t7*mcx;
-            out[36*k + 25] = _t1*_t13*mcz - _t31*mcx;
-            out[36*k + 26] = _t30;
-            out[36*k + 27] = Ixy;
-            out[36*k + 28] = Iyy*_t4 - _t32;
-            out[36*k + 29] = -Ixy*_t3 + Iyy*_t18 + _t13*_t33;
-            out[36*k + 30] = _t10*mcx - _t16;
-            out[36*k + 31] = _t21*mcx - _t26;
-            out[36*k + 32] = _t29;
-            out[36*k + 33] = Ixz;
-            out[36*k + 34] = -Izz*_t0 + _t33;
-            out[36*k + 35] = -Ixz*_t3 + Izz*_t19 + _t13*_t32;
+            /* Outputs */
+            out[36*_k + 0] = m;
+            out[36*_k + 1] = 0;
+            out[36*_k + 2] = 0;
+            out[36*_k + 3] = _t12;
+            out[36*_k + 4] = -_t0*_t17 + _t15*_t4;
+            out[36*_k + 5] = -_t12*_t3 + _t15*_t18 + _t17*_t19;
+            out[36*_k + 6] = 0;
+            out[36*_k + 7] = m;
+            out[36*_k + 8] = 0;
+            out[36*_k + 9] = _t23;
+            out[36*_k + 10] = -_t0*_t27 + _t25*_t4;
+            out[36*_k + 11] = _t18*_t25 + _t19*_t27 - _t23*_t3;
+            out[36*_k + 12] = 0;
+            out[36*_k + 13] = 0;
+            out[36*_k + 14] = m;
+            out[36*_k + 15] = _t28;
+            out[36*_k + 16] = -_t0*_t29 + _t30*_t4;
+            out[36*_k + 17] = _t18*_t30 + _t19*_t29 - _t28*_t3;
+            out[36*_k + 18] = -_t10*mcz + _t7*mcy;
+            out[36*_k + 19] = -_t21*mcz + _t31*mcy;
+            out[36*_k + 20] = _t28;
+            out[36*_k + 21] = Ixx;
+            out[36*_k + 22] = Ixy*_t4 - Ixz*_t0;
+            out[36*_k + 23] = -Ixx*_t3 + Ixy*_t18 + Ixz*_t19;
+            out[36*_k + 24] = _t13*_t5*mcz - _t7*mcx;
+            out[36*_k + 25] = _t1*_t13*mcz - _t31*mcx;
+            out[36*_k + 26] = _t30;
+            out[36*_k + 27] = Ixy;
+            out[36*_k + 28] = Iyy*_t4 - _t32;
+            out[36*_k + 29] = -Ixy*_t3 + Iyy*_t18 + _t13*_t33;
+            out[36*_k + 30] = _t10*mcx - _t16;
+            out[36*_k + 31] = _t21*mcx - _t26;
+            out[36*_k + 32] = _t29;
+            out[36*_k + 33] = Ixz;
+            out[36*_k + 34] = -Izz*_t0 + _t33;
+            out[36*_k + 35] = -Ixz*_t3 + Izz*_t19 + _t13*_t32;
 }
     }
 }
 
 void cablesim_newton_euler_rho10_coriolis_vector(const double q[6], const double qd[6], const double params[10], double out[6])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double q5 = q[5];
@@ -4731,6 +4980,7 @@ void cablesim_newton_euler_rho10_coriolis_vector(const double q[6], const double
     const double Ixy = params[7];
     const double Ixz = params[8];
     const double Iyz = params[9];
+    /* Intermediate terms */
     const double _t0 = sin(q3);
     const double _t1 = sin(q5);
     const double _t2 = _t0*_t1;
@@ -4763,6 +5013,7 @@ void cablesim_newton_euler_rho10_coriolis_vector(const double q[6], const double
     const double _t29 = Ixz*_t13 + Iyz*_t18 + Izz*_t14;
     const double _t30 = Ixy*_t13 + Iyy*_t18 + Iyz*_t14;
     const double _t31 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14;
+    /* Outputs */
     out[0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
     out[1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
     out[2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
@@ -4776,31 +5027,33 @@ void cablesim_newton_euler_rho10_coriolis_vector_batch(size_t count, const doubl
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
     double sin_q5_block[CABLESIM_BLOCK], cos_q5_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        cablesim_sincos(m, q + 6*k0 + 5, 6, sin_q5_block, cos_q5_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double qd3 = qd[6*k + 3];
-            const double qd4 = qd[6*k + 4];
-            const double qd5 = qd[6*k + 5];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double Ixx = params[params_stride*k + 4];
-            const double Iyy = params[params_stride*k + 5];
-            const double Izz = params[params_stride*k + 6];
-            const double Ixy = params[params_stride*k + 7];
-            const double Ixz = params[params_stride*k + 8];
-            const double Iyz = params[params_stride*k + 9];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
-            const double sin_q5 = sin_q5_block[j];
-            const double cos_q5 = cos_q5_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        cablesim_sincos(_size, q + 6*_start + 5, 6, sin_q5_block, cos_q5_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[6*_k + 3];
+            const double qd4 = qd[6*_k + 4];
+            const double qd5 = qd[6*_k + 5];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double Ixx = params[params_stride*_k + 4];
+            const double Iyy = params[params_stride*_k + 5];
+            const double Izz = params[params_stride*_k + 6];
+            const double Ixy = params[params_stride*_k + 7];
+            const double Ixz = params[params_stride*_k + 8];
+            const double Iyz = params[params_stride*_k + 9];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            const double sin_q5 = sin_q5_block[_j];
+            const double cos_q5 = cos_q5_block[_j];
+            /* Intermediate terms */
             const double _t0 = sin_q3;
             const double _t1 = sin_q5;
             const double _t2 = _t0*_t1;
@@ -4833,28 +5086,32 @@ void cablesim_newton_euler_rho10_coriolis_vector_batch(size_t count, const doubl
             const double _t29 = Ixz*_t13 + Iyz*_t18 + Izz*_t14;
             const double _t30 = Ixy*_t13 + Iyy*_t18 + Iyz*_t14;
             const double _t31 = Ixx*_t13 + Ixy*_t18 + Ixz*_t14;
-            out[6*k + 0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
-            out[6*k + 1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
-            out[6*k + 2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
-            out[6*k + 3] = -_t14*_t30 + _t18*_t29 + qd4*(-Ixy*_t28 - Ixz*_t25) + qd5*(-Ixx*_t10 + Ixy*_t12 + Ixz*_t22);
-            out[6*k + 4] = -_t13*_t29 + _t14*_t31 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22);
-            out[6*k + 5] = _t13*_t30 - _t18*_t31 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22);
+            /* Outputs */
+            out[6*_k + 0] = _t20*(_t2 + _t3*_t6) + _t24*(-_t1*_t4 + _t21*_t3) + _t27*_t5;
+            out[6*_k + 1] = _t1*_t27 + _t20*(_t1*_t3*_t4 - _t21) + _t24*(_t2*_t3 + _t6);
+            out[6*_k + 2] = _t11*_t20 + _t17*_t24 - _t26*_t3;
+            out[6*_k + 3] = -_t14*_t30 + _t18*_t29 + qd4*(-Ixy*_t28 - Ixz*_t25) + qd5*(-Ixx*_t10 + Ixy*_t12 + Ixz*_t22);
+            out[6*_k + 4] = -_t13*_t29 + _t14*_t31 + qd4*(-Iyy*_t28 - Iyz*_t25) + qd5*(-Ixy*_t10 + Iyy*_t12 + Iyz*_t22);
+            out[6*_k + 5] = _t13*_t30 - _t18*_t31 + qd4*(-Iyz*_t28 - Izz*_t25) + qd5*(-Ixz*_t10 + Iyz*_t12 + Izz*_t22);
 }
     }
 }
 
 void cablesim_newton_euler_rho10_gravity_vector(const double q[6], const double params[10], double gravity, double out[6])
 {
+    /* Inputs */
     const double q3 = q[3];
     const double q4 = q[4];
     const double m = params[0];
     const double mcx = params[1];
     const double mcy = params[2];
     const double mcz = params[3];
+    /* Intermediate terms */
     const double _t0 = cos(q4);
     const double _t1 = _t0*cos(q3);
     const double _t2 = _t0*sin(q3);
     const double _t3 = sin(q4);
+    /* Outputs */
     out[0] = 0;
     out[1] = 0;
     out[2] = gravity*m;
@@ -4867,30 +5124,33 @@ void cablesim_newton_euler_rho10_gravity_vector_batch(size_t count, const double
 {
     double sin_q3_block[CABLESIM_BLOCK], cos_q3_block[CABLESIM_BLOCK];
     double sin_q4_block[CABLESIM_BLOCK], cos_q4_block[CABLESIM_BLOCK];
-    for (size_t k0 = 0; k0 < count; k0 += CABLESIM_BLOCK) {
-        const size_t m = count - k0 < CABLESIM_BLOCK ? count - k0 : CABLESIM_BLOCK;
-        cablesim_sincos(m, q + 6*k0 + 3, 6, sin_q3_block, cos_q3_block);
-        cablesim_sincos(m, q + 6*k0 + 4, 6, sin_q4_block, cos_q4_block);
-        for (size_t j = 0; j < m; ++j) {
-            const size_t k = k0 + j;
-            const double m = params[params_stride*k + 0];
-            const double mcx = params[params_stride*k + 1];
-            const double mcy = params[params_stride*k + 2];
-            const double mcz = params[params_stride*k + 3];
-            const double sin_q3 = sin_q3_block[j];
-            const double cos_q3 = cos_q3_block[j];
-            const double sin_q4 = sin_q4_block[j];
-            const double cos_q4 = cos_q4_block[j];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_BLOCK ? count - _start : CABLESIM_BLOCK;
+        cablesim_sincos(_size, q + 6*_start + 3, 6, sin_q3_block, cos_q3_block);
+        cablesim_sincos(_size, q + 6*_start + 4, 6, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double mcx = params[params_stride*_k + 1];
+            const double mcy = params[params_stride*_k + 2];
+            const double mcz = params[params_stride*_k + 3];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
             const double _t0 = cos_q4;
             const double _t1 = _t0*cos_q3;
             const double _t2 = _t0*sin_q3;
             const double _t3 = sin_q4;
-            out[6*k + 0] = 0;
-            out[6*k + 1] = 0;
-            out[6*k + 2] = gravity*m;
-            out[6*k + 3] = gravity*(_t1*mcy - _t2*mcz);
-            out[6*k + 4] = gravity*(-_t1*mcx - _t3*mcz);
-            out[6*k + 5] = gravity*(_t2*mcx + _t3*mcy);
+            /* Outputs */
+            out[6*_k + 0] = 0;
+            out[6*_k + 1] = 0;
+            out[6*_k + 2] = gravity*m;
+            out[6*_k + 3] = gravity*(_t1*mcy - _t2*mcz);
+            out[6*_k + 4] = gravity*(-_t1*mcx - _t3*mcz);
+            out[6*_k + 5] = gravity*(_t2*mcx + _t3*mcy);
 }
     }
 }
