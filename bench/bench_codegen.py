@@ -3,12 +3,15 @@
 (a) M, c, K (n = 6, default robot geometry) and Y at N = 10,000 states:
     * generated: the NumPy batch functions of cablesim.generated (the pure path);
     * compiled: the same kernels in C (cablesim.compiled, one call for the batch);
+    * robot.method(Q): the public API (``robot.mass_matrix(Q)``, ...), which checks its
+      inputs and runs the compiled kernels;
     * lambdify: ``sympy.lambdify(..., modules="numpy", cse=True)`` (bench_dynamics);
     * SymEngine-LLVM: ``symengine.Lambdify(args, exprs, backend="llvm", cse=True)`` of the
       same expressions, called with its natural input, one (N, args) array stacked
       beforehand (the stacking is not timed; K's one-cable column runs over N·n rows and
       is laid out as (N, 6, n), which is timed, since that is the result asked for).
-    All four are checked to agree before they are timed. Target: compiled ≤ SymEngine-LLVM.
+    All five are checked to agree before they are timed. Target: compiled and the public
+    methods ≤ SymEngine-LLVM.
 (b) The one-off costs: building the C library, compiling SymEngine's LLVM code.
 (c) The paper's adaptive closed loop for 10 s: examples/c against the fast engine.
 """
@@ -110,26 +113,29 @@ def run() -> str:
     cases = [
         ("M", lambda: gen.mass_matrix_batch(q, params), lambda: c_mass(q, params),
          lambda: _stack(flat["M"](*q.T, *params), (6, 6), (BATCH,)),
-         lambda: symengine["M"](se_inputs["M"]).reshape(BATCH, 6, 6)),
+         lambda: symengine["M"](se_inputs["M"]).reshape(BATCH, 6, 6), lambda: robot.mass_matrix(q, params)),
         ("c", lambda: gen.coriolis_vector_batch(q, qd, params), lambda: c_coriolis(q, qd, params),
          lambda: _stack(flat["c"](*q.T, *qd.T, *params), (6,), (BATCH,)),
-         lambda: symengine["c"](se_inputs["c"])),
+         lambda: symengine["c"](se_inputs["c"]), lambda: robot.coriolis_vector(q, qd, params)),
         (f"K (n = {n})", lambda: gen.structure_matrix_batch(q, a, b), lambda: c_structure(q, a, b),
          lambda: np.stack(np.broadcast_arrays(*flat["K"](*q_cable, *a.T, *b.T)), axis=1),
-         lambda: symengine["K"](se_inputs["K"]).reshape(BATCH, n, 6).transpose(0, 2, 1).copy()),
+         lambda: symengine["K"](se_inputs["K"]).reshape(BATCH, n, 6).transpose(0, 2, 1).copy(),
+         lambda: robot.structure_matrix(q)),
         ("Y", lambda: gen.regressor_batch(q, qd, qdd, gravity), lambda: c_regressor(q, qd, qdd, gravity),
          lambda: _stack(flat["Y"](*q.T, *qd.T, *qdd.T, gravity), (6, 7), (BATCH,)),
-         lambda: symengine["Y"](se_inputs["Y"]).reshape(BATCH, 6, 7)),
+         lambda: symengine["Y"](se_inputs["Y"]).reshape(BATCH, 6, 7), lambda: robot.regressor(q, qd, qdd)),
     ]
     rows = []
     for name, *fns in cases:
         _agree(f"{name} batch", *(f() for f in fns))
-        t_gen, t_c, t_lam, t_se = (median_seconds(f) for f in fns)
-        rows.append([name, _us(t_gen), _us(t_c), _us(t_lam), _us(t_se), f"{t_c / t_se:.2f}",
-                     f"{t_c / t_lam:.2f}", f"{t_gen / t_lam:.2f}", f"compiled/SymEngine ≤ {TARGET}",
-                     "yes" if t_c / t_se <= TARGET else "NO"])
-    headers = ["quantity", "generated NumPy (µs)", "compiled C (µs)", "lambdify (µs)",
-               "SymEngine-LLVM (µs)", "C/SymEngine", "C/lambdify", "NumPy/lambdify", "target", "met"]
+        t_gen, t_c, t_lam, t_se, t_api = (median_seconds(f) for f in fns)
+        met = max(t_c, t_api) / t_se <= TARGET
+        rows.append([name, _us(t_gen), _us(t_c), _us(t_api), _us(t_lam), _us(t_se), f"{t_c / t_se:.2f}",
+                     f"{t_api / t_se:.2f}", f"{t_c / t_lam:.2f}", f"{t_gen / t_lam:.2f}",
+                     f"C and robot/SymEngine ≤ {TARGET}", "yes" if met else "NO"])
+    headers = ["quantity", "generated NumPy (µs)", "compiled C (µs)", "robot.method(Q) (µs)", "lambdify (µs)",
+               "SymEngine-LLVM (µs)", "C/SymEngine", "robot/SymEngine", "C/lambdify", "NumPy/lambdify",
+               "target", "met"]
     one_off = table(["one-off cost", "s"], [["build the C library (cc, all 17 kernels)", f"{c_build:.2f}"],
                                            ["SymEngine-LLVM compile of M, c, K, Y", f"{se_compile:.2f}"]])
     loop = table(["10 s adaptive closed loop (default robot, RK4 at 1 kHz)", "ms", "µs per step",

@@ -6,7 +6,8 @@ simulator call (:mod:`cablesim.loop.engine`).
 
 The NumPy functions of :mod:`cablesim.generated` are the pure path and the reference;
 this module is the fast path for batches (one C call runs a whole batch, with no
-intermediate arrays) and the way the tests reach the C code. The library is built
+intermediate arrays; :class:`cablesim.CableRobot`'s methods take it for a batch of
+states whenever the library is :func:`available`) and the way the tests reach the C code. The library is built
 with the system C compiler on first use (``$CC``, else ``cc``, ``gcc`` or ``clang``)
 into a cache folder keyed by a hash of the sources, the compiler and its flags, so a
 regenerated library is rebuilt and a stale one is never loaded::
@@ -154,6 +155,17 @@ def library() -> ctypes.CDLL:
             "functions of cablesim.generated need none."
         )
     return ctypes.CDLL(str(build(compiler, cache_dir())))
+
+
+@functools.cache
+def available() -> bool:
+    """Whether the C library loads here (built now if need be): the batch methods of
+    :class:`cablesim.CableRobot` run it then, and the NumPy kernels where no compiler is."""
+    try:
+        library()
+    except (CompilerNotFound, RuntimeError, OSError):
+        return False
+    return True
 
 
 @functools.cache

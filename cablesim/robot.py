@@ -38,7 +38,20 @@ STRUCTURE_SINGULAR_RATIO = 1e-9
 
 
 def _pick(single: Callable[..., np.ndarray], batch: Callable[..., np.ndarray], q: np.ndarray):
-    return batch if q.ndim == 2 else single
+    """The kernel for q: one state's NumPy kernel (a ctypes call would cost more than it
+    does), or for a batch the same kernel compiled when the C library is available."""
+    return _fastest_batch(batch) if q.ndim == 2 else single
+
+
+def _fastest_batch(batch: Callable[..., np.ndarray]) -> Callable[..., np.ndarray]:
+    """The compiled form of the generated NumPy batch kernel ``batch``, or ``batch`` itself
+    where no C library can be built (same arguments, same results to 1e-12)."""
+    from cablesim import compiled  # ctypes and the build only for a batch
+
+    if not compiled.available():
+        return batch
+    module = batch.__module__.rsplit(".", 1)[1]
+    return compiled.batch(module, batch.__name__.removesuffix("_batch"))
 
 
 class CableRobot:
@@ -241,12 +254,13 @@ class CableRobot:
             return out
         try:
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                point_kernel, pulley_kernel = (_pick(*point, states[0]), _pick(*pulley, states[0]))
                 if not self.has_pulleys:
-                    out = point[batched](*states, a, b)
+                    out = point_kernel(*states, a, b)
                 else:
                     on = self._on_pulley
-                    point_part = point[batched](*states, a[~on], b[~on])
-                    pulley_part = pulley[batched](*states, a[on], b[on], self._pulley_table)
+                    point_part = point_kernel(*states, a[~on], b[~on])
+                    pulley_part = pulley_kernel(*states, a[on], b[on], self._pulley_table)
                     axis = (0 if rows else 1) + batched
                     shape = list(point_part.shape)
                     shape[axis] = self.n_cables
@@ -291,7 +305,7 @@ class CableRobot:
     def _kernel(self, name: str, q: np.ndarray, model: str | None = None) -> Callable[..., np.ndarray]:
         """The generated kernel ``name`` of the robot's parameter model (or of ``model``)."""
         kernels = (self.model if model is None else parameter_model(model)).kernels
-        return getattr(kernels, f"{name}_batch" if q.ndim == 2 else name)
+        return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), q)
 
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""
@@ -340,16 +354,18 @@ class CableRobot:
         the weight g_NE alone without q̇ and q̈ (defined at every orientation): (6,) or (N, 6)."""
         (q,) = self._states(q=q)
         kernels = self.model.newton_euler_kernels
-        batched = q.ndim == 2
-        gravity = (kernels.gravity_vector_batch if batched else kernels.gravity_vector)(
-            q, self.params, self.gravity)
+
+        def kernel(name: str) -> Callable[..., np.ndarray]:
+            return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), q)
+
+        gravity = kernel("gravity_vector")(q, self.params, self.gravity)
         if qd is None or qdd is None:
             if qd is not None or qdd is not None:
                 raise ValueError("newton_euler_wrench takes both qd and qdd (a motion) or neither (at rest)")
             return gravity
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
-        mass = (kernels.mass_matrix_batch if batched else kernels.mass_matrix)(q, self.params)
-        coriolis = (kernels.coriolis_vector_batch if batched else kernels.coriolis_vector)(q, qd, self.params)
+        mass = kernel("mass_matrix")(q, self.params)
+        coriolis = kernel("coriolis_vector")(q, qd, self.params)
         return np.einsum("...ij,...j->...i", mass, qdd) + coriolis + gravity
 
     def forward_dynamics(

@@ -81,6 +81,27 @@ def test_batch_equals_single(robot, states):
                                        err_msg=name)
 
 
+def test_batches_run_compiled_and_agree_with_the_numpy_kernels(robot, states, monkeypatch):
+    """A batch through the public methods runs the C kernels when the library builds, with
+    the NumPy kernels' results to 1e-12; without it (no compiler) the NumPy kernels."""
+    from cablesim import compiled
+
+    if not compiled.available():
+        pytest.skip("no C compiler here: the batch methods run the NumPy kernels")
+    q, qd, qdd = states
+    original, ran = compiled.batch, set()
+    monkeypatch.setattr(compiled, "batch", lambda module, name: ran.add(name) or original(module, name))
+    fast = _calls(robot, q, qd, qdd, batched=True)
+    assert {"mass_matrix", "coriolis_vector", "structure_matrix", "regressor", "slotine_li_regressor",
+            "cable_lengths", "rotation_matrix"} <= ran
+    monkeypatch.setattr(compiled, "available", lambda: False)
+    ran.clear()
+    pure = _calls(robot, q, qd, qdd, batched=True)
+    assert not ran
+    for name, (value, _) in pure.items():
+        np.testing.assert_allclose(fast[name][0], value, rtol=1e-12, atol=1e-12, err_msg=name)
+
+
 def test_batched_params(robot, states, sample):
     """params (N, 7): one platform per state, as an estimator running on a batch uses."""
     q, qd, qdd = states
