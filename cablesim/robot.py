@@ -352,13 +352,13 @@ class CableRobot:
         """The wrench the cables must apply, in the coordinates of K_NE (world-frame force,
         body-frame moment about the reference point): M_NE q̈ + c_NE + g_NE for a motion,
         the weight g_NE alone without q̇ and q̈ (defined at every orientation): (6,) or (N, 6)."""
-        (q,) = self._states(q=q)
+        (pose,) = self._states(q=q)
         kernels = self.model.newton_euler_kernels
 
         def kernel(name: str) -> Callable[..., np.ndarray]:
-            return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), q)
+            return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), pose)
 
-        gravity = kernel("gravity_vector")(q, self.params, self.gravity)
+        gravity = kernel("gravity_vector")(pose, self.params, self.gravity)
         if qd is None or qdd is None:
             if qd is not None or qdd is not None:
                 raise ValueError("newton_euler_wrench takes both qd and qdd (a motion) or neither (at rest)")
