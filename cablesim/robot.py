@@ -145,6 +145,22 @@ class CableRobot:
     def __repr__(self) -> str:
         return f"CableRobot(name={self.name!r}, n_cables={self.n_cables}, params={self.params.tolist()})"
 
+    def replace(self, **changes: Any) -> CableRobot:
+        """A copy with some constructor arguments changed and every other one kept (anchors,
+        platform, gravity, tension limits and method, pulleys, name), checked again as a new
+        robot is: ``robot.replace(params=identified)``. A copy rebuilt field by field loses
+        the fields it forgets (tension limits, pulleys)."""
+        fields: dict[str, Any] = {"platform_anchors": self.platform_anchors,
+                                  "base_anchors": self.base_anchors,
+                                  "params": self.params, "gravity": self.gravity,
+                                  "tension_min": self.tension_min, "tension_max": self.tension_max,
+                                  "tension_method": self.tension_method, "pulley_radii": self.pulley_radii,
+                                  "pulley_axes": self.pulley_axes, "name": self.name}
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise TypeError(f"CableRobot.replace got {', '.join(unknown)}; it takes {', '.join(fields)}")
+        return CableRobot(**(fields | changes))
+
     @property
     def n_cables(self) -> int:
         return int(self.platform_anchors.shape[0])

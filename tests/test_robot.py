@@ -411,3 +411,22 @@ def test_newton_euler_structure_matrix_maps_to_the_generalised_one():
         k = robot.structure_matrix(q)
         np.testing.assert_allclose(k[:3], k_ne[:3], rtol=1e-13)
         np.testing.assert_allclose(k[3:], euler_rate_matrix(q).T @ k_ne[3:], rtol=1e-12, atol=1e-14)
+
+
+def test_replace_keeps_every_field_it_is_not_given():
+    robot = load_robot("suspended8").replace(  # pulleys, per-cable limits, closed-form distribution
+        pulley_radii=np.full(8, 0.05), pulley_axes=np.tile([0.0, 0.0, 1.0], (8, 1)),
+        tension_min=np.linspace(1.0, 8.0, 8), tension_method="closed-form")
+    assert robot.has_pulleys and robot.tension_min[7] == 8.0
+    heavier = robot.params.copy()
+    heavier[0] *= 2
+    copy = robot.replace(params=heavier, name="heavier")
+    assert copy.name == "heavier" and copy.params[0] == 2 * robot.params[0]
+    for field in ("platform_anchors", "base_anchors", "tension_min", "tension_max", "pulley_radii",
+                  "pulley_axes"):
+        np.testing.assert_array_equal(getattr(copy, field), getattr(robot, field), err_msg=field)
+    assert (copy.gravity, copy.tension_method) == (robot.gravity, robot.tension_method)
+    with pytest.raises(TypeError, match="takes platform_anchors"):
+        robot.replace(mass=3.0)
+    with pytest.raises(ValueError, match="gravity"):
+        robot.replace(gravity=-1.0)
