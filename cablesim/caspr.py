@@ -39,12 +39,16 @@ fetched).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import re
+import stat
 import tempfile
 import textwrap
+import tomllib
+import unicodedata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -63,9 +67,10 @@ JOINT_TYPE = "SPATIAL_EULER_XYZ"
 INERTIA_TAGS = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 # The proposed trajectory: the paper's scenario (10 s, a circle at rest at both ends, 5°
 # oscillations at 0.5/0.4/0.3 Hz, whole periods), moved to the robot's home and sized to it.
-# Its radius is a tenth of the base's smaller horizontal half-width, at most 0.35 m (a peak
-# acceleration of 0.05 g in 10 s); radius and amplitude are halved until the cables can
-# produce the motion's wrench with a margin of MARGIN_SHARE of the static margin at the centre.
+# Its radius is a tenth of the base's smaller horizontal half-width; a circle wider than
+# MAX_RADIUS_M takes a multiple of 10 s, so that its peak acceleration stays that of 0.35 m
+# in 10 s (0.05 g); radius and amplitude are halved until the cables can produce the
+# motion's wrench with a margin of MARGIN_SHARE of the static margin at the centre.
 TRAJECTORY_DURATION_S = 10.0
 RADIUS_SHARE = 0.1
 MAX_RADIUS_M = 0.35
@@ -76,6 +81,17 @@ HALVINGS = 6
 # the best margin on a grid of the joint's range; otherwise the best grid point is.
 HOME_MARGIN_SHARE = 0.25
 CENTRE_GRID = 15
+# CASPR's "unbounded" force_max (9999999999 in its examples): any limit from here up,
+# beyond every real cable of its library (FAST's 1.2e6 N), is taken for that sentinel. The
+# distribution of n ≠ 6 cables aims at the middle of finite limits, so it is written as
+# UNBOUNDED_WEIGHTS times the platform's weight, and the file says so.
+UNBOUNDED_FORCE_N = 1e9
+UNBOUNDED_WEIGHTS = 100.0
+# Lengths beyond these are taken for millimetres (CASPR's library: FAST's platform anchors
+# reach 6.5 m from its centre, its base is 600 m across).
+MAX_PLATFORM_RADIUS_M = 20.0
+MAX_BASE_EXTENT_M = 2000.0
+MAX_LISTED = 12  # trajectories or operational spaces named in the header, at most
 # |cos θ2| below this: θ1 and θ3 turn about one axis and are not separable (gimbal lock).
 GIMBAL_LOCK_COS = 1e-9
 
@@ -124,10 +140,20 @@ class CasprCable:
 
     name: str
     reference: str  # attachment_reference: "joint" or "com"
-    base_location: np.ndarray  # (3,) link 0, world frame
+    base_location: np.ndarray  # (3,) link 0, world frame (a pulley's <fixed_location>)
     platform_location: np.ndarray  # (3,) link 1, relative to the joint or the centre of mass
     force_min: float
     force_max: float
+    pulley_radius: float = 0.0  # <base_rotating_pulley>: the wheel's radius (m); 0: a point
+    cable_entry: np.ndarray | None = None  # its <cable_entry_vector> (the cable's way in)
+
+    @property
+    def pulley_axis(self) -> np.ndarray:
+        """cablesim's swivel axis: the unit vector back towards the winch, −entry/|entry|
+        (CASPR's cable_entry_vector is the direction the cable runs into the pulley)."""
+        if self.cable_entry is None:
+            return np.array([0.0, 0.0, 1.0])
+        return -self.cable_entry / np.linalg.norm(self.cable_entry)
 
 
 @dataclass(frozen=True)
@@ -150,6 +176,7 @@ class CasprModel:
     other_cable_sets: tuple[str, ...]
     cables: tuple[CasprCable, ...]
     not_imported: tuple[str, ...]  # elements that do not change the model, for the header
+    sibling_notes: tuple[str, ...] = ()  # the trajectories and operational spaces beside them
 
     @property
     def inertia(self) -> np.ndarray:
@@ -187,11 +214,31 @@ class CasprModel:
         centre = self.parent_location + q[:3] + rotation @ self.com_location
         return np.concatenate([centre, euler_angles(rotation)])
 
+    @property
+    def tension_max(self) -> np.ndarray:
+        """(n,) the upper limits cablesim uses: CASPR's force_max, or for a sentinel of
+        "unbounded" (at least UNBOUNDED_FORCE_N) the stated :meth:`unbounded_limit`."""
+        return np.array([self.unbounded_limit if c.force_max >= UNBOUNDED_FORCE_N else c.force_max
+                         for c in self.cables])
+
+    @property
+    def unbounded_limit(self) -> float:
+        """The limit written for CASPR's "unbounded" force_max: UNBOUNDED_WEIGHTS times the
+        platform's weight (at least twice the largest force_min), to 3 significant digits."""
+        limit = max(UNBOUNDED_WEIGHTS * self.mass * STANDARD_GRAVITY,
+                    2.0 * max(c.force_min for c in self.cables))
+        return float(f"{limit:.3g}")
+
+    @property
+    def unbounded_cables(self) -> list[int]:
+        return [k for k, c in enumerate(self.cables) if c.force_max >= UNBOUNDED_FORCE_N]
+
     def robot(self, name: str) -> CableRobot:
         return CableRobot(
             self.platform_anchors, self.base_anchors, self.params, STANDARD_GRAVITY,
-            tension_min=[c.force_min for c in self.cables],
-            tension_max=[c.force_max for c in self.cables], name=name,
+            tension_min=[c.force_min for c in self.cables], tension_max=self.tension_max,
+            pulley_radii=[c.pulley_radius for c in self.cables],
+            pulley_axes=[c.pulley_axis for c in self.cables], name=name,
         )
 
 
@@ -239,6 +286,10 @@ class _Reader:
         self.path = path
         self.problems: list[str] = []
         self.not_imported: list[str] = []
+        # Set when the bodies file has several links: cables on links other than 0 and 1
+        # are then skipped without a problem each (the root cause is reported once).
+        self.multi_link = False
+        self.skipped_links: set[str] = set()
 
     def problem(self, where: str, message: str) -> None:
         self.problems.append(f"{where}: {message}")
@@ -258,7 +309,7 @@ class _Reader:
                 found[tag] = child
                 reason = known[tag]
                 if reason is not None:
-                    self.not_imported.append(f"{where}/{tag}: {reason} ({_text(child) or 'empty'})")
+                    self.not_imported.append(f"{where}/{tag}: {reason} ({_quote(_text(child)) if _text(child) else 'empty'})")
         return found
 
     def attributes(self, element: ET.Element, where: str, known: dict[str, str | None]) -> None:
@@ -266,7 +317,7 @@ class _Reader:
             if key not in known:
                 self.problem(where, f"unsupported attribute {key}={value!r}")
             elif known[key] is not None:
-                self.not_imported.append(f"{where}@{key}: {known[key]} ({value})")
+                self.not_imported.append(f"{where}@{key}: {known[key]} ({_quote(value)})")
 
     def required(self, found: dict[str, ET.Element], tag: str, where: str) -> ET.Element | None:
         if tag not in found:
@@ -334,10 +385,12 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
     for link in others:
         read.problem("links", f"unsupported link type {_element_name(link)}: cablesim models one "
                      "rigid platform")
+    read.multi_link = bool(others)
     if len(rigid) != 1:
         names = ", ".join(repr(link.get("name", "?")) for link in rigid)
         read.problem("links", f"the file has {len(rigid)} rigid links ({names}): cablesim models a single "
                      "rigid platform; multi-link bodies are not supported")
+        read.multi_link = len(rigid) > 1 or bool(others)
         return None
     link = rigid[0]
     where = f"link_rigid {link.get('name', '?')!r}"
@@ -402,7 +455,7 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
 OTHER_CABLE_MODELS = ("cable_linear_spring", "cable_passive_linear_spring", "cable_vsd_torsion_spring",
                       "cable_vsd_flexure_linear", "cable_vsd_polynomial", "muscle_hill_type",
                       "pneumatic_artificial_muscle")
-PULLEY_ATTACHMENTS = ("base_rotating_pulley", "screw_base_rotating_pulley")
+PULLEY_ATTACHMENTS = ("screw_base_rotating_pulley",)  # refused; base_rotating_pulley is read
 
 
 def _read_cables(path: Path, read: _Reader, cable_set: str | None
@@ -477,17 +530,40 @@ def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> Caspr
         return None
     before = len(read.problems)
     points: dict[int, np.ndarray] = {}
+    radius, entry = 0.0, None
     for child in attachments:
         aw = f"{where}/attachments"
+        if child.tag == "base_rotating_pulley":
+            if 0 in points:
+                read.problem(aw, "two attachments on link 0: cablesim models one straight segment "
+                             "from a base point (or a pulley) to a platform point")
+                continue
+            pw = f"{aw}/base_rotating_pulley"
+            items = read.children(child, pw, {"fixed_location": None, "pulley_radius": None,
+                                              "cable_entry_vector": None})
+            points[0] = read.vector(read.required(items, "fixed_location", pw), f"{pw}/fixed_location")
+            radius = read.number(read.required(items, "pulley_radius", pw), f"{pw}/pulley_radius")
+            if math.isfinite(radius) and radius < 0:
+                read.problem(f"{pw}/pulley_radius", f"expected a radius ≥ 0 (m), got {radius:g}")
+            entry = read.vector(read.required(items, "cable_entry_vector", pw), f"{pw}/cable_entry_vector")
+            if np.all(np.isfinite(entry)) and not np.any(entry):
+                read.problem(f"{pw}/cable_entry_vector", "expected a direction, got [0 0 0]")
+            continue
         if child.tag in PULLEY_ATTACHMENTS:
-            read.problem(aw, f"<{child.tag}> is not supported: cablesim models point attachments "
-                         "(a pulley moves the cable's exit point)")
+            read.problem(aw, f"<{child.tag}> is not supported: its pulley travels along a screw as the "
+                         "cable winds; cablesim's pulleys are fixed swivels (<base_rotating_pulley>)")
             continue
         if child.tag != "attachment":
-            read.problem(aw, f"unsupported element <{child.tag}> (cablesim reads attachment)")
+            read.problem(aw, f"unsupported element <{child.tag}> (cablesim reads attachment, "
+                         "base_rotating_pulley)")
             continue
         items = read.children(child, f"{aw}/attachment", {"link": None, "location": None})
         link = _text(items["link"]) if "link" in items else ""
+        if read.multi_link and link not in ("0", "1"):
+            # The bodies file has several links (reported there once): a cable on another
+            # link is a consequence of that, not a problem of its own.
+            read.skipped_links.add(link)
+            return None
         if link not in ("0", "1"):
             read.problem(f"{aw}/attachment/link", f"expected 0 (base) or 1 (platform), got {link!r}")
         elif int(link) in points:
@@ -502,6 +578,8 @@ def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> Caspr
         read.problem(f"{where}/attachments", "expected one attachment on link 0 (base) and one on "
                      f"link 1 (platform), got {'links ' + str(sorted(points)) if points else 'none'}")
         return None
+    if radius > 0 and entry is not None and np.all(np.isfinite(entry)) and np.any(entry):
+        return CasprCable(name, reference, points[0], points[1], force_min, force_max, radius, entry)
     return CasprCable(name, reference, points[0], points[1], force_min, force_max)
 
 
@@ -510,7 +588,10 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
     CasprImportError lists every problem of both files at once."""
     bodies_path, cables_path = Path(bodies_path), Path(cables_path)
     bodies_read, cables_read = _Reader(bodies_path), _Reader(cables_path)
+    _require_regular(bodies_path, "BODIES.xml")
+    _require_regular(cables_path, "CABLES.xml")
     body = _read_bodies(bodies_path, bodies_read)
+    cables_read.multi_link = bodies_read.multi_link
     chosen, reason, others, cables = _read_cables(cables_path, cables_read, cable_set)
     problems = [f"{bodies_path}: {p}" for p in bodies_read.problems]
     problems += [f"{cables_path}: {p}" for p in cables_read.problems]
@@ -525,12 +606,75 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
         body.q_max, chosen, reason, others, tuple(cables),
         tuple(bodies_read.not_imported + cables_read.not_imported),
     )
+    model = dataclasses.replace(model, sibling_notes=tuple(_sibling_notes(bodies_path)))
+    units = _unit_problem(model)
+    if units:
+        raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [units])
     try:
         model.robot("check")
         model.pose(model.q_initial)
     except ValueError as error:
         raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [str(error)]) from error
     return model
+
+
+def _sibling_notes(bodies_path: Path) -> list[str]:
+    """What CASPR's ``<model>_trajectories.xml`` and ``<model>_operational_spaces.xml``
+    beside the bodies file hold, by id: cablesim imports neither (a trajectory of joint
+    waypoints would need CASPR's splines; operational spaces are CASPR's task outputs)."""
+    stem = bodies_path.name.removesuffix("_bodies.xml")
+    if stem == bodies_path.name:
+        return []
+    notes = []
+    for suffix, what in (("_trajectories.xml", "trajectories"), ("_operational_spaces.xml", "operational spaces")):
+        path = bodies_path.with_name(stem + suffix)
+        try:
+            if not stat.S_ISREG(os.stat(path).st_mode):
+                continue
+            root = _parse(path)
+        except (OSError, CasprImportError):
+            continue
+        items = [f"<{e.tag}> {_quote(e.get('id', ''))}" + (f" ({len(e.findall('.//point'))} points)"
+                                                            if e.find(".//point") is not None else "")
+                 for e in root.iter() if e.get("id") is not None]
+        notes.append(f"{_quote(path.name)}: CASPR's {what}, "
+                     + (", ".join(items[:MAX_LISTED]) + (f" and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED
+                                                          else "") if items else "none defined")
+                     + (" (cablesim proposes its own trajectory, below)" if what == "trajectories" else ""))
+    return notes
+
+
+def _require_regular(path: Path, what: str) -> None:
+    """CasprImportError unless ``path`` is a regular file: a FIFO or a device would block
+    the read or never end."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as error:
+        raise CasprImportError(str(path), [f"cannot read {what}: {error.strerror}"]) from error
+    if not stat.S_ISREG(mode):
+        raise CasprImportError(str(path), [f"{what} is not a regular file ({_file_kind(mode)}); "
+                                           "give CASPR's XML file"])
+
+
+def _file_kind(mode: int) -> str:
+    for test, kind in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a device"),
+                       (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "not a file"
+
+
+def _unit_problem(model: CasprModel) -> str | None:
+    """Why the model's lengths look like millimetres (CASPR's files are in metres), or None."""
+    platform = float(np.max(np.linalg.norm(model.platform_anchors, axis=1)))
+    extent = float(np.max(model.base_anchors.max(axis=0) - model.base_anchors.min(axis=0)))
+    if platform > MAX_PLATFORM_RADIUS_M or extent > MAX_BASE_EXTENT_M:
+        return (f"the platform's anchors reach {platform:.4g} m from its centre of mass and the base is "
+                f"{extent:.4g} m across (the largest of CASPR's library: 6.5 m "
+                f"and 600 m; this reader's limits {MAX_PLATFORM_RADIUS_M:g} m and {MAX_BASE_EXTENT_M:g} m): "
+                "CASPR's files are in metres and these lengths are likely in millimetres; divide every "
+                "location (and pulley radius) by 1000")
+    return None
 
 
 # ------------------------------------------------------------------------ writing
@@ -549,7 +693,20 @@ def _vector(values: ArrayLike) -> str:
 
 
 def _string(text: str) -> str:
-    return json.dumps(text, ensure_ascii=False)  # a JSON string is a valid TOML basic string
+    """A TOML basic string of any text: JSON's escapes, and every other control, format or
+    line-separating character as \\uXXXX (TOML forbids DEL in strings and comments)."""
+    quoted = json.dumps(text, ensure_ascii=False)  # a JSON string is a valid TOML basic string
+    return "".join(f"\\u{ord(c):04x}" if _unsafe(c) else c for c in quoted)
+
+
+def _quote(text: str) -> str:
+    """A string from a foreign file as it appears in a comment: quoted and escaped, so that
+    no newline or control character of it can end the comment or start a TOML line."""
+    return _string(text)
+
+
+def _unsafe(character: str) -> bool:
+    return unicodedata.category(character)[0] == "C" or unicodedata.category(character) in ("Zl", "Zp")
 
 
 def _xml_numbers(values: ArrayLike) -> str:
@@ -594,6 +751,12 @@ class ProposedTrajectory:
         ]
 
 
+def proposed_duration(radius: float) -> float:
+    """TRAJECTORY_DURATION_S, or the multiple of it (whole periods of the oscillations) that
+    keeps a circle of ``radius`` at the peak acceleration of MAX_RADIUS_M in 10 s."""
+    return TRAJECTORY_DURATION_S * max(1, math.ceil(math.sqrt(radius / MAX_RADIUS_M) - 1e-9))
+
+
 def propose_trajectory(robot: CableRobot, home: np.ndarray,
                        bounds: workspace.Bounds | None = None) -> ProposedTrajectory:
     """A default trajectory for ``robot`` around ``home`` (module constants say how), inside
@@ -615,13 +778,14 @@ def propose_trajectory(robot: CableRobot, home: np.ndarray,
                   f"joint's range (at the home pose it is {home_margin:.4g} N)")
     centre_margin = workspace.capacity_margin(robot, np.concatenate([centre, np.zeros(3)]))
     extent = robot.base_anchors.max(axis=0) - robot.base_anchors.min(axis=0)
-    radius = min(RADIUS_SHARE * 0.5 * float(min(extent[0], extent[1])), MAX_RADIUS_M)
+    radius = RADIUS_SHARE * 0.5 * float(min(extent[0], extent[1]))
     # Smaller motions in order of their total halvings, the radius kept longest.
     sizes = [(radius / 2**i, AMPLITUDE_DEG / 2 ** (k - i)) for k in range(HALVINGS + 1) for i in range(k + 1)]
     for size, amplitude in sizes:
         # Rounded, so that the file holds the numbers that were checked.
+        size = float(f"{size:.3g}")
         trajectory = PaperTrajectory(
-            duration=TRAJECTORY_DURATION_S, radius=float(f"{size:.3g}"), amplitude_deg=amplitude,
+            duration=proposed_duration(size), radius=size, amplitude_deg=amplitude,
             center=tuple(float(f"{c:.6g}") for c in centre),  # type: ignore[arg-type]
         )
         margins = workspace.trajectory_margins(robot, trajectory, dynamic=True)
@@ -631,6 +795,27 @@ def propose_trajectory(robot: CableRobot, home: np.ndarray,
                      f"radius {sizes[-1][0]:.3g} m and amplitude {sizes[-1][1]:.3g}°: write one by hand")
 
 
+def model_notes(model: CasprModel) -> list[str]:
+    """What the header says about the model beyond where each value came from: a
+    placeholder platform, the joint's range, CASPR's trajectories and operational spaces."""
+    notes = []
+    i = model.inertia_given
+    isotropic = (i["Ixx"] == i["Iyy"] == i["Izz"]) and not (i["Ixy"] or i["Ixz"] or i["Iyz"])
+    if isotropic and math.log2(model.mass).is_integer():
+        notes.append(
+            f"PLACEHOLDER PLATFORM: CASPR's file gives a mass of {model.mass:g} kg (a power of two) and an "
+            f"isotropic inertia of {i['Ixx']:g} kg·m² without products, which looks like a placeholder, not "
+            "the real robot's platform; the gains, tensions and margins below follow from it. Put the real "
+            "mass and inertia in [platform] before drawing conclusions.")
+    notes.append(
+        f"CASPR's joint range q_min = [{_xml_numbers(model.q_min)}], q_max = [{_xml_numbers(model.q_max)}] "
+        "(m, rad) has no field in a robot file: cablesim's workspace, excitation and checks use the frame "
+        "(the base anchors' box above the floor). The proposed trajectory's centre was searched within "
+        "the range.")
+    notes += [f"Not imported: {note}" for note in model.sibling_notes]
+    return notes
+
+
 def robot_toml(model: CasprModel, name: str, description: str, source: str,
                trajectory_lines: list[str], notes: list[str]) -> str:
     """The cablesim robot file of ``model``, with comments saying where each value came from."""
@@ -638,12 +823,14 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
     lines = [
         f"{MARKER} from CASPR model files; re-import rather than edit",
         "# (cablesim overwrites a file that starts with the line above, and no other).",
-        f"#   bodies: {bodies}, link {model.link_name!r}",
-        f"#   cables: {cables}, cable set {model.cable_set!r} ({model.cable_set_reason})",
+        f"#   bodies: {_quote(bodies)}, link {_quote(model.link_name)}",
+        f"#   cables: {_quote(cables)}, cable set {_quote(model.cable_set)} ({model.cable_set_reason})",
     ]
     if model.other_cable_sets:
-        lines.append(f"#   other cable sets in the file, not imported: {', '.join(model.other_cable_sets)}")
+        lines += _comment("other cable sets in the file, not imported: "
+                          + ", ".join(_quote(other) for other in model.other_cable_sets), "  ")
     lines += [line for note in notes for line in _comment(note)]
+    lines += [line for note in model_notes(model) for line in _comment(note)]
     lines += [
         "#",
         "# CASPR's SPATIAL_EULER_XYZ pose [x, y, z, α, β, γ] places the joint frame at",
@@ -668,7 +855,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         f"source = {_string(source)}",
         _line(f"gravity = {_number(STANDARD_GRAVITY)}", "m/s², along −z (CASPR's GRAVITY_CONSTANT)"),
         "",
-        _line("[platform]", f"{bodies}, <physical> of link {model.link_name!r}"),
+        _line("[platform]", f"{_quote(bodies)}, <physical> of link {_quote(model.link_name)}"),
         _line(f"mass = {_number(model.mass)}", "kg, <mass>"),
     ]
     if model.inertia_reference == "com":
@@ -682,10 +869,18 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
                   "# ([[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]])."]
     lines.append(f"inertia = {{ {inertia} }}")
     lows = [c.force_min for c in model.cables]
-    highs = [c.force_max for c in model.cables]
+    highs = model.tension_max.tolist()
+    lines += ["", _line("[tensions]", "<force_min>, <force_max> of each cable")]
+    if model.unbounded_cables:
+        given = sorted({model.cables[k].force_max for k in model.unbounded_cables})
+        lines += _comment(
+            f"CASPR's force_max {', '.join(f'{v:.10g}' for v in given)} N of cables "
+            f"{', '.join(str(k + 1) for k in model.unbounded_cables)} is its way of saying "
+            f"\"unbounded\" (any limit from {UNBOUNDED_FORCE_N:g} N up is taken so), not a cable's "
+            f"strength. cablesim's distributions of more than 6 cables aim at the middle of finite "
+            f"limits, so these cables get a stated limit instead: {UNBOUNDED_WEIGHTS:g} times the "
+            f"platform's weight, {model.unbounded_limit:g} N. Put the real winches' limit here.")
     lines += [
-        "",
-        _line("[tensions]", f"{cables}: <force_min>, <force_max> of each cable"),
         _line(f"min = {_number(lows[0]) if len(set(lows)) == 1 else _vector(lows)}", "N"),
         _line(f"max = {_number(highs[0]) if len(set(highs)) == 1 else _vector(highs)}", "N"),
         _line(f"method = {_string('exact' if len(model.cables) == 6 else 'closed-form')}",
@@ -698,11 +893,19 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         shift = " − com_location" if cable.reference == "joint" else ""
         lines += [
             "",
-            _line("[[cables]]", f"{k + 1}: {cable.name!r}, attachment_reference=\"{cable.reference}\""),
+            _line("[[cables]]", f"{k + 1}: {_quote(cable.name)}, attachment_reference=\"{cable.reference}\""),
             _line(f"platform_anchor = {_vector(a)}",
                   f"link 1 [{_xml_numbers(cable.platform_location)}]{shift}"),
-            _line(f"base_anchor = {_vector(b)}", f"link 0 [{_xml_numbers(cable.base_location)}]"),
         ]
+        if cable.pulley_radius > 0:
+            lines += [
+                _line(f"base_anchor = {_vector(b)}", f"<base_rotating_pulley> fixed_location"),
+                _line(f"pulley_radius = {_number(cable.pulley_radius)}", "m, <pulley_radius>"),
+                _line(f"pulley_axis = {_vector(cable.pulley_axis)}",
+                      f"towards the winch: −<cable_entry_vector> [{_xml_numbers(cable.cable_entry)}]"),
+            ]
+        else:
+            lines.append(_line(f"base_anchor = {_vector(b)}", f"link 0 [{_xml_numbers(cable.base_location)}]"))
     return "\n".join(lines) + "\n"
 
 
@@ -723,7 +926,55 @@ def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: st
         trajectory_lines = trajectory.toml_lines()
     except ValueError as error:
         trajectory_lines = _comment(f"No [trajectory]: {error}.")
-    return robot_toml(model, name, description, source, trajectory_lines, notes or [])
+    text = robot_toml(model, name, description, source, trajectory_lines, notes or [])
+    verify_robot_file(text, model, name, description, source)
+    return text
+
+
+def verify_robot_file(text: str, model: CasprModel, name: str, description: str, source: str) -> None:
+    """Read the written robot file back (TOML) and compare it with what was meant: the
+    same tables and keys, the same strings, masses, limits and cables. A foreign string
+    that escaped its quotes or its comment would add or change something here. ValueError
+    names the first difference (a bug of this writer, not of the input)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"the robot file written for {name!r} is not valid TOML ({error}); "
+                         "please report this with the CASPR files") from error
+    tables = {"name", "description", "source", "gravity", "platform", "tensions", "cables"}
+    if "\n[trajectory]" in text:
+        tables.add("trajectory")
+    robot = model.robot(name)
+    pulley = [c.pulley_radius > 0 for c in model.cables]
+    meant_cables = [{"platform_anchor": a, "base_anchor": b, **({"pulley_radius": c.pulley_radius,
+                                                                  "pulley_axis": c.pulley_axis} if p else {})}
+                    for a, b, c, p in zip(model.platform_anchors, model.base_anchors, model.cables, pulley,
+                                          strict=True)]
+    checks_ = [
+        ("the tables", set(data), tables),
+        ("name", data.get("name"), name), ("description", data.get("description"), description),
+        ("source", data.get("source"), source),
+        ("platform keys", set(data.get("platform", {})), {"mass", "inertia"}),
+        ("tensions keys", set(data.get("tensions", {})), {"min", "max", "method"}),
+        ("the number of cables", len(data.get("cables", [])), len(model.cables)),
+    ]
+    for what, got, meant in checks_:
+        if got != meant:
+            raise ValueError(f"the robot file written for {name!r} reads back with {what} {got!r}, "
+                             f"not {meant!r}; please report this with the CASPR files")
+    numbers = [("platform.mass", data["platform"]["mass"], model.mass),
+               ("tensions.min", data["tensions"]["min"], robot.tension_min),
+               ("tensions.max", data["tensions"]["max"], robot.tension_max)]
+    for k, (cable, meant) in enumerate(zip(data["cables"], meant_cables, strict=True)):
+        if set(cable) != set(meant):
+            raise ValueError(f"the robot file written for {name!r} reads back with cables[{k}] keys "
+                             f"{sorted(cable)}, not {sorted(meant)}; please report this with the CASPR files")
+        numbers += [(f"cables[{k}].{key}", cable[key], value) for key, value in meant.items()]
+    for what, got, meant in numbers:
+        if not np.allclose(np.broadcast_to(np.asarray(got, dtype=float), np.shape(meant)), meant,
+                           rtol=1e-14, atol=0.0):
+            raise ValueError(f"the robot file written for {name!r} reads back with {what} = {got!r}, "
+                             f"not {meant!r}; please report this with the CASPR files")
 
 
 def _centre_bounds(model: CasprModel, robot: CableRobot) -> workspace.Bounds:
@@ -746,10 +997,18 @@ def write_robot_file(text: str, out: str | Path) -> Path:
     only if this importer wrote it (its first line is :data:`MARKER`); anything else is
     refused with ValueError."""
     target = Path(out)
-    if target.is_dir():
+    try:
+        mode: int | None = os.stat(target).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:  # a path through a file, a loop, no permission
+        raise ValueError(f"--out {target}: cannot use this path ({error.strerror or error})") from error
+    if mode is not None and stat.S_ISDIR(mode):
         raise ValueError(f"--out {target} is a folder; give the robot file's path, "
                          f"e.g. {target / 'robot.toml'}")
-    if target.exists():
+    if mode is not None and not stat.S_ISREG(mode):
+        raise ValueError(f"--out {target} is {_file_kind(mode)}, not a robot file; refusing to write to it")
+    if mode is not None:
         try:
             with open(target, encoding="utf-8") as file:
                 first = file.readline()
@@ -759,15 +1018,21 @@ def write_robot_file(text: str, out: str | Path) -> Path:
         if not first.startswith(MARKER):
             raise ValueError(f"--out {target} exists and was not written by `cablesim import caspr`; "
                              "refusing to overwrite it (remove it or choose another path)")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=".toml",
-                                           dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=".toml",
+                                               dir=target.parent)
+    except OSError as error:
+        raise ValueError(f"--out {target}: cannot write in {target.parent} ({error.strerror or error})") from error
     try:
         with os.fdopen(descriptor, "w", encoding="utf-8") as file:
             file.write(text)
         config.load(staging)
         os.chmod(staging, 0o644)
         os.replace(staging, target)
+    except OSError as error:
+        Path(staging).unlink(missing_ok=True)
+        raise ValueError(f"--out {target}: cannot write the robot file ({error.strerror or error})") from error
     except BaseException:
         Path(staging).unlink(missing_ok=True)
         raise

@@ -259,9 +259,24 @@ class CableRobot:
             self._undefined_cable(states[0])
         return out
 
+    def geometry_defined(self, q: ArrayLike) -> np.ndarray:
+        """(N,) bool: at which poses of q (N, 6) every cable's length and direction are
+        defined (no anchor on its base point, none on a pulley's axis or inside its wheel)."""
+        poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+        return ~np.any([where for where, _ in self._undefined_cables(poses)], axis=(0, 2))
+
     def _undefined_cable(self, q: np.ndarray) -> None:
         """Raise the reason a cable's geometry is undefined at some pose of q."""
-        poses = q.reshape(-1, 6)
+        for where, reason in self._undefined_cables(q.reshape(-1, 6)):
+            if np.any(where):
+                cable = int(np.argwhere(where)[0, 1])
+                raise ValueError(f"cable {cable} {reason}")
+        # No anchor coincides, so the kernels overflowed: a pose beyond any robot's reach.
+        raise ValueError(f"q = {checks.short(q.tolist())} puts a cable's length or direction out of the "
+                         "floating-point range")
+
+    def _undefined_cables(self, poses: np.ndarray) -> list[tuple[np.ndarray, str]]:
+        """[(where (N, n) bool, why)] for each way a cable's geometry can be undefined."""
         with np.errstate(over="ignore", invalid="ignore"):  # the overflow being diagnosed
             anchors = poses[:, None, :3] + np.einsum("kij,nj->kni", self.rotation_matrix(poses),
                                                       self.platform_anchors)  # A_i (N, n, 3)
@@ -271,7 +286,7 @@ class CableRobot:
             distance = np.hypot(radial - self.pulley_radii, axial)
             length = np.linalg.norm(reach, axis=-1)
         on = self._on_pulley
-        problems = [
+        return [
             (~on & (length < 1e-12),
              "has zero length at this pose: its platform anchor sits on its base anchor and its "
              "direction is undefined"),
@@ -280,13 +295,6 @@ class CableRobot:
             (on & (distance <= self.pulley_radii),
              "has its platform anchor inside its pulley's wheel"),
         ]
-        for where, reason in problems:
-            if np.any(where):
-                cable = int(np.argwhere(where)[0, 1])
-                raise ValueError(f"cable {cable} {reason}")
-        # No anchor coincides, so the kernels overflowed: a pose beyond any robot's reach.
-        raise ValueError(f"q = {checks.short(q.tolist())} puts a cable's length or direction out of the "
-                         "floating-point range")
 
     def _kernel(self, name: str, q: np.ndarray, model: str | None = None) -> Callable[..., np.ndarray]:
         """The generated kernel ``name`` of the robot's parameter model (or of ``model``)."""

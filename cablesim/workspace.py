@@ -114,6 +114,13 @@ DEGENERATE_RTOL = 1e-10
 """A combination of 5 columns spans no facet when |c| (the norm of their generalised
 cross product) is below this times the product of their norms (Hadamard's bound)."""
 _CHUNK = 1024  # poses per vectorised block: small enough to stay in cache
+# A block's arrays hold about this many doubles per combination and pose beyond the n of
+# the projections (normals, wedge products, supports, slacks); blocks are cut to
+# BLOCK_BYTES, so that C(n, 5) combinations of many cables (42,504 for 24) fit.
+_DOUBLES_PER_COMBINATION = 30
+BLOCK_BYTES = 64 * 2**20
+# The plan of combinations (Python tuples and sets while it is built, index arrays after).
+PLAN_BYTES_PER_COMBINATION = 600
 
 
 # ------------------------------------------------------------------ facet normals
@@ -137,6 +144,26 @@ def _wedge_table(k: int) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np
             rows[a, j] = r
             signs[a, j] = (-1.0) ** (k - j)
     return index, rows, signs
+
+
+def combination_count(n: int) -> int:
+    """C(n, 5): the facets hyperplane shifting visits for n cables."""
+    return math.comb(n, 5)
+
+
+def require_memory(n: int) -> None:
+    """ValueError, with the estimate, if hyperplane shifting over n cables cannot fit in
+    memory even one pose at a time (C(n, 5) combinations of 5 columns)."""
+    count = combination_count(n)
+    memory.require(count * (PLAN_BYTES_PER_COMBINATION + 8 * (n + _DOUBLES_PER_COMBINATION)),
+                   f"the wrench-feasibility check of {n} cables ({count:,} combinations of 5 cables)",
+                   "the workspace, feasibility and trajectory checks need fewer cables")
+
+
+def _block_poses(n: int) -> int:
+    """Poses per vectorised block for n cables: at most _CHUNK, within BLOCK_BYTES."""
+    per_pose = 8 * combination_count(n) * (n + _DOUBLES_PER_COMBINATION)
+    return max(1, min(_CHUNK, BLOCK_BYTES // per_pose))
 
 
 @cache
@@ -178,6 +205,7 @@ def facet_normals(K: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_],
     K = np.asarray(K, dtype=float)
     if K.ndim != 3 or K.shape[1] != 6 or K.shape[2] < 6:
         raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K.shape}")
+    require_memory(K.shape[2])
     normals, valid = _normals(np.ascontiguousarray(K.transpose(2, 1, 0)))
     return normals.transpose(2, 0, 1), valid.T, _column_plan(K.shape[2])[2]
 
@@ -255,10 +283,12 @@ def zonotope_margin(
         raise ValueError(f"wrench must have shape ({N}, 6) or (6,), got {np.shape(wrench)}")
     lo, up = _bounds(lower, upper, n)
     bmin, bmax = _box(box_min, box_max)
+    require_memory(n)
     _, _, _, members = _column_plan(n)
     margin = np.empty(N)
-    for start in range(0, N, _CHUNK):
-        block = slice(start, start + _CHUNK)
+    step = _block_poses(n)
+    for start in range(0, N, step):
+        block = slice(start, start + step)
         columns = np.ascontiguousarray(K_arr[block].transpose(2, 1, 0))  # (n, 6, b)
         normals, valid = _normals(columns)  # (C, 6, b), (C, b)
         projection = np.einsum("cib,jib->cjb", normals, columns)
@@ -316,7 +346,8 @@ def capacity_margin_batch(
     required = robot.newton_euler_wrench(poses) if wrench is None else np.broadcast_to(
         checks.finite_array("wrench", wrench), poses.shape)
     margin = np.full(len(poses), -np.inf)
-    usable = np.all(robot.cable_lengths(poses) > 1e-9, axis=-1)
+    usable = robot.geometry_defined(poses)  # a pose where a cable is undefined: −inf, not an error
+    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
     if usable.any():
         K = robot.newton_euler_structure_matrix(poses[usable])
         margin[usable] = zonotope_margin(K, required[usable], robot.tension_min, robot.tension_max,

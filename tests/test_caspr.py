@@ -207,8 +207,8 @@ def test_written_file_says_where_values_came_from(files, tmp_path):
     assert text.startswith(caspr.MARKER)
     data = tomllib.loads(text)
     assert data["name"] == "Test" and "Test_bodies.xml" in data["source"]
-    for fact in ("cable set 'original' (the file's default_cable_set)",
-                 "other cable sets in the file, not imported: with_pulleys",
+    for fact in ('cable set "original" (the file\'s default_cable_set)',
+                 'other cable sets in the file, not imported: "with_pulleys"',
                  'ref="joint"', "− com_location", "end_location", "display_range"):
         assert fact in text, fact
     # The home pose is turned, so no trajectory is proposed, and the file says why.
@@ -251,10 +251,11 @@ def problems(bodies, cables, cable_set=None) -> list[str]:
     return info.value.problems
 
 
-def test_pulley_cable_set_is_refused_naming_the_element_and_cable(files):
-    found = problems(*files(), cable_set="with_pulleys")
+def test_screw_drive_pulleys_are_refused_naming_the_element_and_cable(files):
+    screw = cables_xml().replace("base_rotating_pulley", "screw_base_rotating_pulley")
+    found = problems(*files(cables=screw), cable_set="with_pulleys")
     assert len(found) == 8
-    assert "cable_ideal 'cable 1'" in found[0] and "<base_rotating_pulley> is not supported" in found[0]
+    assert "cable_ideal 'cable 1'" in found[0] and "<screw_base_rotating_pulley> is not supported" in found[0]
 
 
 def test_multi_link_body_is_refused_naming_the_links(files):
@@ -324,7 +325,7 @@ def test_write_replaces_its_own_file_atomically(files, tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(os, "replace", failing_replace)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(ValueError, match="cannot write the robot file \\(disk full\\)"):
         caspr.write_robot_file(text, target)
     assert '"Again"' in target.read_text()  # the old file untouched, no temporary left behind
     assert sorted(p.name for p in target.parent.iterdir()) == ["robot.toml"]
@@ -347,9 +348,9 @@ def test_import_command_writes_a_robot_file_and_refuses_what_it_did_not_write(fi
     assert cfg.robot.name == "mine" and cfg.robot.n_cables == 8
     assert main(["import", "caspr", str(bodies), str(cables), "--out", str(out)]) == 0  # its own file
     assert config.load(out).robot.name == "Test"
-    assert main(["import", "caspr", str(bodies), str(cables), "--cable-set", "with_pulleys",
+    assert main(["import", "caspr", str(bodies), str(cables), "--cable-set", "no-such-set",
                  "--out", str(out)]) == 2
-    assert "base_rotating_pulley" in capsys.readouterr().err
+    assert "no cable set 'no-such-set'" in capsys.readouterr().err
     assert config.load(out).robot.name == "Test"  # a refused import leaves the file as it was
     theirs = tmp_path / "theirs.toml"
     theirs.write_text(config.builtin_text("default"))

@@ -86,7 +86,7 @@ static void prepare(cs_law *law)
     law->n_params = 7;
     memcpy(law->kp, KP, sizeof law->kp);
     memcpy(law->kd, KD, sizeof law->kd);
-    memcpy(law->gamma_inv, GAMMA_INV, sizeof law->gamma_inv);
+    memcpy(law->gamma_inv, GAMMA_INV, sizeof GAMMA_INV); /* 7 of its CS_MAX_PARAMS entries */
     law->min_mass = MIN_MASS;
     law->min_inertia_eigenvalue = MIN_INERTIA_EIGENVALUE;
     for (int i = 0; i < 6; ++i) {
