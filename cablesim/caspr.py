@@ -86,7 +86,7 @@ CENTRE_GRID = 15
 # distribution of n ≠ 6 cables aims at the middle of finite limits, so it is written as
 # UNBOUNDED_WEIGHTS times the platform's weight, and the file says so.
 UNBOUNDED_FORCE_N = 1e9
-UNBOUNDED_WEIGHTS = 100.0
+UNBOUNDED_WEIGHTS = 10.0
 # Lengths beyond these are taken for millimetres (CASPR's library: FAST's platform anchors
 # reach 6.5 m from its centre, its base is 600 m across).
 MAX_PLATFORM_RADIUS_M = 20.0
@@ -955,6 +955,9 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
         ("name", data.get("name"), name), ("description", data.get("description"), description),
         ("source", data.get("source"), source),
         ("platform keys", set(data.get("platform", {})), {"mass", "inertia"}),
+        ("inertia keys", set(data.get("platform", {}).get("inertia", {})), set(config.INERTIA_KEYS)),
+        ("trajectory keys", set(data.get("trajectory", {})),
+         set(config.TRAJECTORY_KEYS["paper"]) if "trajectory" in tables else set()),
         ("tensions keys", set(data.get("tensions", {})), {"min", "max", "method"}),
         ("the number of cables", len(data.get("cables", [])), len(model.cables)),
     ]

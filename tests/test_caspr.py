@@ -18,6 +18,7 @@ import pytest
 from cablesim import caspr, config
 from cablesim import workspace as ws
 from cablesim.parameters import inertia_matrix
+from cablesim.trajectories import PaperTrajectory
 from tests.conftest import rot_x, rot_y, rot_z, rotation
 
 MASS = 20.0
@@ -357,3 +358,203 @@ def test_import_command_writes_a_robot_file_and_refuses_what_it_did_not_write(fi
     assert main(["import", "caspr", str(bodies), str(cables), "--out", str(theirs)]) == 2
     assert "was not written by `cablesim import caspr`" in capsys.readouterr().err
     assert theirs.read_text() == config.builtin_text("default")
+
+
+# ------------------------------------------------------------------------ issue 18 and 25
+def caspr_pulley_length(r_f: np.ndarray, v_f: np.ndarray, r_b: np.ndarray, radius: float) -> float:
+    """The cable length over CASPR's BaseRotatingPulleyAttachment, written from its
+    ComputePulleyLeavingLocation: the wheel's centre in the plane of v_F and r_B, the leave
+    point, the arc from the entry point r_F, plus the straight segment to r_B."""
+    v_fb = r_b - r_f
+    n_plane = np.cross(v_f, v_fb)
+    n_unit = n_plane / np.linalg.norm(n_plane)
+    v_fc = np.cross(n_plane, v_f)
+    r_c = r_f + radius * v_fc / np.linalg.norm(v_fc)
+    rho = radius / np.linalg.norm(r_b - r_c)
+    r_a = r_c + rho**2 * (r_b - r_c) - rho * np.sqrt(1 - rho**2) * np.cross(n_unit, r_b - r_c)
+    n1 = (r_f - r_c) / np.linalg.norm(r_f - r_c)
+    n2 = (r_a - r_c) / np.linalg.norm(r_a - r_c)
+    return float(radius * np.arccos(np.clip(n1 @ n2, -1.0, 1.0)) + np.linalg.norm(r_b - r_a))
+
+
+# Entry vectors of the cables into their pulleys: up the frame's posts, tilted differently.
+ENTRY = np.array([[0.1, 0.0, 1.0], [0.0, 0.2, 1.0], [0.0, 0.0, 1.0], [-0.1, 0.1, 1.0],
+                  [0.0, -0.1, 1.0], [0.2, 0.0, 1.0], [0.0, 0.0, 2.0], [-0.1, -0.1, 1.0]])
+RADIUS = 0.06
+
+
+def pulley_cables_xml() -> str:
+    return cables_xml().replace('<cable_set id="with_pulleys">', '<cable_set id="unused">').replace(
+        "</cables>", '  <cable_set id="tilted">' + "".join(cable_xml(k, base=f"""<base_rotating_pulley>
+          <fixed_location>{xyz(BASE[k])}</fixed_location><pulley_radius>{RADIUS!r}</pulley_radius>
+          <cable_entry_vector>{xyz(ENTRY[k])}</cable_entry_vector></base_rotating_pulley>""")
+            for k in range(8)) + "\n  </cable_set>\n</cables>")
+
+
+def test_rotating_pulleys_import_with_caspr_cable_lengths(files, tmp_path, rng):
+    bodies, cables = files(cables=pulley_cables_xml())
+    cfg = load_text(tmp_path, caspr.import_caspr(bodies, cables, "tilted"))
+    model = caspr.read_model(bodies, cables, "tilted")
+    assert cfg.robot.has_pulleys and np.all(cfg.robot.pulley_radii == RADIUS)
+    low, high = np.array([-0.5, -0.5, 0.6, -0.4, -0.4, -0.6]), np.array([0.5, 0.5, 1.8, 0.4, 0.4, 0.6])
+    for q_caspr in rng.uniform(low, high, size=(30, 6)):
+        points = caspr_platform_points(q_caspr)
+        expected = [caspr_pulley_length(BASE[k], ENTRY[k], points[k], RADIUS) for k in range(8)]
+        np.testing.assert_allclose(cfg.robot.cable_lengths(model.pose(q_caspr)), expected, rtol=0, atol=1e-12)
+    # the arc counts: a point anchor at the fixed location would be shorter by about r·β
+    q = model.pose(np.array([0.1, 0.1, 1.0, 0.0, 0.0, 0.0]))
+    point = np.linalg.norm(BASE - caspr_platform_points(np.array([0.1, 0.1, 1.0, 0, 0, 0])), axis=1)
+    assert np.all(cfg.robot.cable_lengths(q) - point > 0.5 * RADIUS)
+
+
+def test_unbounded_force_max_is_imported_as_a_stated_limit(files, tmp_path):
+    text = cables_xml().replace("<force_max>600.0</force_max>", "<force_max>9999999999</force_max>")
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"), cables=text)
+    written = caspr.import_caspr(bodies, cables)
+    robot = load_text(tmp_path, written).robot
+    stated = float(f"{caspr.UNBOUNDED_WEIGHTS * MASS * 9.81:.3g}")  # 10 × 20 kg × g = 1960 N
+    np.testing.assert_array_equal(robot.tension_max, [500.0] * 4 + [stated] * 4)
+    assert stated == 1960.0
+    joined = " ".join(line.lstrip("# ") for line in written.splitlines())
+    assert "9999999999 N of cables 5, 6, 7, 8" in joined and '"unbounded"' in joined
+    assert "1960 N. Put the real winches' limit here" in joined
+
+
+def test_multi_link_root_cause_is_reported_once(files):
+    # CASPR's multi-link models attach cables to every link: each would be a problem of its own
+    cables = cables_xml()
+    for k in range(3):
+        cables = cables.replace("<link>1</link>", f"<link>{k + 2}</link>", 1)
+    found = problems(*files(bodies=bodies_xml(extra_link=True), cables=cables))
+    assert len(found) == 1 and "multi-link bodies are not supported" in found[0]
+
+
+@pytest.mark.parametrize("where", ["cable set", "cable name", "link name"])
+def test_foreign_strings_cannot_add_lines_to_the_robot_file(files, tmp_path, where):
+    evil = "x\ncontrol.kp = 0.01\n[[cables]]\r\nplatform_anchor = [0, 0, 0]\x7f\u2028"
+    escaped = evil.replace("\n", "\\n").replace("\r", "\\r").replace("\x7f", "\\u007f").replace("\u2028", "\\u2028")
+    cables, bodies = cables_xml(), bodies_xml(q_initial="0 0 2.2 0 0 0")
+    if where == "cable set":
+        cables = cables.replace('<cable_set id="with_pulleys">', '<cable_set id="x&#10;control.kp = 0.01&#10;'
+                                '[[cables]]&#13;&#10;platform_anchor = [0, 0, 0]&#127;&#8232;">')
+    elif where == "cable name":
+        cables = cables.replace('name="cable 2"', 'name="x&#10;control.kp = 0.01&#10;[[cables]]&#13;&#10;'
+                                'platform_anchor = [0, 0, 0]&#127;&#8232;"')
+    else:
+        bodies = bodies.replace('name="Test platform"', 'name="x&#10;control.kp = 0.01&#10;[[cables]]&#13;'
+                                '&#10;platform_anchor = [0, 0, 0]&#127;&#8232;"')
+    text = caspr.import_caspr(*files(bodies=bodies, cables=cables))
+    assert escaped in " ".join(line.lstrip("# ") for line in text.splitlines())  # comments may wrap
+    data = tomllib.loads(text)
+    assert "control" not in data and len(data["cables"]) == 8
+    cfg = load_text(tmp_path, text)
+    assert cfg.robot.n_cables == 8 and cfg.gains.kp[0] != 0.01
+
+
+def test_the_written_file_is_read_back_and_compared(files, monkeypatch):
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    original = caspr.robot_toml
+
+    def injected(*args, **kwargs):
+        return original(*args, **kwargs).replace("\n[[cables]]", "\ncontrol.kp = 0.01\n[[cables]]", 1)
+
+    monkeypatch.setattr(caspr, "robot_toml", injected)
+    with pytest.raises(ValueError, match="reads back with trajectory keys .*control"):
+        caspr.import_caspr(bodies, cables)
+
+
+def test_a_model_in_millimetres_is_refused_naming_the_unit(files):
+    cables = cables_xml()
+    for k in range(8):
+        cables = cables.replace(f"<location>{xyz(BASE[k])}</location>", f"<location>{xyz(1000 * BASE[k])}</location>")
+        cables = cables.replace(f"<location>{xyz(PLATFORM[k])}</location>",
+                                f"<location>{xyz(1000 * PLATFORM[k])}</location>")
+    found = problems(*files(cables=cables))
+    assert len(found) == 1 and "millimetres" in found[0] and "4000 m across" in found[0]
+
+
+@pytest.fixture
+def no_hang():
+    """Fail instead of blocking forever (a FIFO opened for reading waits for a writer)."""
+    import signal
+
+    def expired(*_):
+        raise TimeoutError("blocked on a FIFO")
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(20)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this system")
+def test_a_fifo_is_refused_as_input_and_as_output(files, tmp_path, no_hang, capsys):
+    from cablesim.cli import main
+
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    fifo = tmp_path / "pipe.xml"
+    os.mkfifo(fifo)
+    found = problems(fifo, cables)
+    assert len(found) == 1 and "BODIES.xml is not a regular file (a FIFO)" in found[0]
+    assert main(["import", "caspr", str(bodies), str(cables), "--out", str(fifo)]) == 2
+    assert "is a FIFO, not a robot file" in capsys.readouterr().err
+
+
+def test_out_errors_are_clean_messages(files, tmp_path, capsys):
+    from cablesim.cli import main
+
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    a_file = tmp_path / "plain.txt"
+    a_file.write_text("x")
+    for out in (a_file / "robot.toml", a_file / "deeper" / "robot.toml"):
+        assert main(["import", "caspr", str(bodies), str(cables), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("cablesim: error: --out") and "Traceback" not in err and "Not a directory" in err
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root writes into read-only folders")
+def test_out_in_an_unwritable_folder_is_a_clean_message(files, tmp_path, capsys):
+    from cablesim.cli import main
+
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    assert main(["import", "caspr", str(bodies), str(cables), "--out", str(locked / "r.toml")]) == 2
+    assert "Permission denied" in capsys.readouterr().err
+
+
+def test_placeholder_platform_is_marked_in_the_file(files):
+    placeholder = bodies_xml(q_initial="0 0 2.2 0 0 0", inertia=np.eye(3), reference="com").replace(
+        f"<mass>{MASS!r}</mass>", "<mass>1</mass>")
+    assert "PLACEHOLDER PLATFORM" in caspr.import_caspr(*files(bodies=placeholder))
+    assert "PLACEHOLDER" not in caspr.import_caspr(*files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0")))
+
+
+def test_joint_range_trajectories_and_operational_spaces_are_named_in_the_file(files, tmp_path):
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    (tmp_path / "Test_trajectories.xml").write_text(
+        '<trajectories><joint_trajectories><quintic_spline_trajectory id="lift" time_definition="relative">'
+        "<points><point><q>0 0 1 0 0 0</q></point><point time=\"2\"><q>0 0 2 0 0 0</q></point></points>"
+        "</quintic_spline_trajectory></joint_trajectories></trajectories>")
+    (tmp_path / "Test_operational_spaces.xml").write_text(
+        '<operational_spaces><position id="tool"/></operational_spaces>')
+    text = " ".join(line.lstrip("# ") for line in caspr.import_caspr(bodies, cables).splitlines())
+    assert "q_max = [1.5 1.5 2.5 3.1416 3.1416 3.1416]" in text and "has no field in a robot file" in text
+    assert '"Test_trajectories.xml": CASPR\'s trajectories, <quintic_spline_trajectory> "lift" (2 points)' in text
+    assert '"Test_operational_spaces.xml": CASPR\'s operational spaces, <position> "tool"' in text
+
+
+def test_proposed_trajectory_is_sized_to_a_large_frame():
+    """A 40 m frame gets a 2 m circle (a tenth of its half-width), slow enough to keep the
+    0.05 g of 0.35 m in 10 s: not the 0.35 m of a small robot."""
+    from cablesim.robot import CableRobot
+
+    robot = CableRobot(PLATFORM, BASE * 10.0, [MASS, 2.0, 2.5, 3.0, 0.0, 0.0, 0.0],
+                       tension_min=5.0, tension_max=5000.0)
+    proposed = caspr.propose_trajectory(robot, np.array([0.0, 0.0, 22.0, 0.0, 0.0, 0.0]))
+    t = proposed.trajectory
+    assert t.radius == 2.0 and t.duration == 30.0  # ⌈√(2 / 0.35)⌉ = 3 periods of 10 s
+    peak = float(np.abs(t.evaluate(np.linspace(0, t.duration, 3001))[2][:, :2]).max())
+    small = PaperTrajectory(duration=10.0, radius=0.35)
+    assert peak <= float(np.abs(small.evaluate(np.linspace(0, 10.0, 1001))[2][:, :2]).max())
