@@ -45,7 +45,6 @@ import math
 import os
 import re
 import stat
-import tempfile
 import textwrap
 import tomllib
 import unicodedata
@@ -57,7 +56,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import config, workspace
+from cablesim import config, output, workspace
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import PaperTrajectory
 
@@ -652,16 +651,8 @@ def _require_regular(path: Path, what: str) -> None:
     except OSError as error:
         raise CasprImportError(str(path), [f"cannot read {what}: {error.strerror}"]) from error
     if not stat.S_ISREG(mode):
-        raise CasprImportError(str(path), [f"{what} is not a regular file ({_file_kind(mode)}); "
+        raise CasprImportError(str(path), [f"{what} is not a regular file ({output.file_kind(mode)}); "
                                            "give CASPR's XML file"])
-
-
-def _file_kind(mode: int) -> str:
-    for test, kind in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a device"),
-                       (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket")):
-        if test(mode):
-            return kind
-    return "not a file"
 
 
 def _unit_problem(model: CasprModel) -> str | None:
@@ -994,49 +985,9 @@ def _centre_bounds(model: CasprModel, robot: CableRobot) -> workspace.Bounds:
 
 
 def write_robot_file(text: str, out: str | Path) -> Path:
-    """Write the robot file ``text`` to ``out`` atomically: into a temporary file beside it,
-    read back as a robot file (:func:`cablesim.config.load`), then renamed, so that a
-    failure leaves neither a half-written nor an invalid file. An existing file is replaced
-    only if this importer wrote it (its first line is :data:`MARKER`); anything else is
-    refused with ValueError."""
-    target = Path(out)
-    try:
-        mode: int | None = os.stat(target).st_mode
-    except FileNotFoundError:
-        mode = None
-    except OSError as error:  # a path through a file, a loop, no permission
-        raise ValueError(f"--out {target}: cannot use this path ({error.strerror or error})") from error
-    if mode is not None and stat.S_ISDIR(mode):
-        raise ValueError(f"--out {target} is a folder; give the robot file's path, "
-                         f"e.g. {target / 'robot.toml'}")
-    if mode is not None and not stat.S_ISREG(mode):
-        raise ValueError(f"--out {target} is {_file_kind(mode)}, not a robot file; refusing to write to it")
-    if mode is not None:
-        try:
-            with open(target, encoding="utf-8") as file:
-                first = file.readline()
-        except (OSError, UnicodeDecodeError) as error:
-            raise ValueError(f"--out {target} exists and cannot be read as a robot file ({error}); "
-                             "refusing to overwrite it") from error
-        if not first.startswith(MARKER):
-            raise ValueError(f"--out {target} exists and was not written by `cablesim import caspr`; "
-                             "refusing to overwrite it (remove it or choose another path)")
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=".toml",
-                                               dir=target.parent)
-    except OSError as error:
-        raise ValueError(f"--out {target}: cannot write in {target.parent} ({error.strerror or error})") from error
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8") as file:
-            file.write(text)
-        config.load(staging)
-        os.chmod(staging, 0o644)
-        os.replace(staging, target)
-    except OSError as error:
-        Path(staging).unlink(missing_ok=True)
-        raise ValueError(f"--out {target}: cannot write the robot file ({error.strerror or error})") from error
-    except BaseException:
-        Path(staging).unlink(missing_ok=True)
-        raise
-    return target
+    """Write the robot file ``text`` to ``out`` atomically (:func:`cablesim.output.write_marked_file`):
+    read back as a robot file (:func:`cablesim.config.load`) before it is renamed into
+    place; an existing file is replaced only if this importer wrote it (its first line is
+    :data:`MARKER`); anything else is refused with ValueError."""
+    return output.write_marked_file(text, out, MARKER, "`cablesim import caspr`", "robot file",
+                                    check=config.load, example="robot.toml")

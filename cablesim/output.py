@@ -24,8 +24,9 @@ import json
 import os
 import shutil
 import signal
+import stat
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -169,3 +170,64 @@ def _alive(pid: int) -> bool:
 
 def _reason(error: OSError) -> str:
     return error.strerror or str(error)
+
+
+# ------------------------------------------------------------------ single files
+def file_kind(mode: int) -> str:
+    """What a non-regular file is, for a message."""
+    for test, kind in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a device"),
+                       (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "not a regular file"
+
+
+def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, writer: str, what: str,
+                      check: Callable[[str], Any] | None = None, example: str = "out.txt") -> Path:
+    """Write ``text`` (whose first line starts with ``marker``) to ``out`` atomically: into
+    a temporary file beside it, checked by ``check(path)`` if given, then renamed, so that a
+    failure leaves neither a half-written nor an invalid file. An existing file is replaced
+    only if its first line starts with ``marker`` (``writer`` wrote it); a folder, a FIFO,
+    a device or any other file is refused, and every OSError becomes a ValueError that
+    names ``--out`` and the reason."""
+    target = Path(out)
+    try:
+        mode: int | None = os.stat(target).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:  # a path through a file, a loop, no permission
+        raise ValueError(f"--out {target}: cannot use this path ({_reason(error)})") from error
+    if mode is not None and stat.S_ISDIR(mode):
+        raise ValueError(f"--out {target} is a folder; give the {what}'s path, e.g. {target / example}")
+    if mode is not None and not stat.S_ISREG(mode):
+        raise ValueError(f"--out {target} is {file_kind(mode)}, not a {what}; refusing to write to it")
+    if mode is not None:
+        try:
+            with open(target, encoding="utf-8") as file:
+                first = file.readline()
+        except (OSError, UnicodeDecodeError) as error:
+            raise ValueError(f"--out {target} exists and cannot be read as a {what} ({error}); "
+                             "refusing to overwrite it") from error
+        if not first.startswith(marker):
+            raise ValueError(f"--out {target} exists and was not written by {writer}; "
+                             "refusing to overwrite it (remove it or choose another path)")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=target.suffix,
+                                               dir=target.parent)
+    except OSError as error:
+        raise ValueError(f"--out {target}: cannot write in {target.parent} ({_reason(error)})") from error
+    try:
+        with os.fdopen(descriptor, "w", encoding="utf-8") as file:
+            file.write(text)
+        if check is not None:
+            check(staging)
+        os.chmod(staging, 0o644)
+        os.replace(staging, target)
+    except OSError as error:
+        Path(staging).unlink(missing_ok=True)
+        raise ValueError(f"--out {target}: cannot write the {what} ({_reason(error)})") from error
+    except BaseException:
+        Path(staging).unlink(missing_ok=True)
+        raise
+    return target
