@@ -308,7 +308,8 @@ class _Reader:
                 found[tag] = child
                 reason = known[tag]
                 if reason is not None:
-                    self.not_imported.append(f"{where}/{tag}: {reason} ({_quote(_text(child)) if _text(child) else 'empty'})")
+                    given = _quote(_text(child)) if _text(child) else "empty"
+                    self.not_imported.append(f"{where}/{tag}: {reason} ({given})")
         return found
 
     def attributes(self, element: ET.Element, where: str, known: dict[str, str | None]) -> None:
@@ -625,7 +626,8 @@ def _sibling_notes(bodies_path: Path) -> list[str]:
     if stem == bodies_path.name:
         return []
     notes = []
-    for suffix, what in (("_trajectories.xml", "trajectories"), ("_operational_spaces.xml", "operational spaces")):
+    for suffix, what in (("_trajectories.xml", "trajectories"),
+                         ("_operational_spaces.xml", "operational spaces")):
         path = bodies_path.with_name(stem + suffix)
         try:
             if not stat.S_ISREG(os.stat(path).st_mode):
@@ -637,8 +639,9 @@ def _sibling_notes(bodies_path: Path) -> list[str]:
                                                             if e.find(".//point") is not None else "")
                  for e in root.iter() if e.get("id") is not None]
         notes.append(f"{_quote(path.name)}: CASPR's {what}, "
-                     + (", ".join(items[:MAX_LISTED]) + (f" and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED
-                                                          else "") if items else "none defined")
+                     + (", ".join(items[:MAX_LISTED])
+                        + (f" and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED else "")
+                        if items else "none defined")
                      + (" (cablesim proposes its own trajectory, below)" if what == "trajectories" else ""))
     return notes
 
@@ -863,9 +866,9 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
     highs = model.tension_max.tolist()
     lines += ["", _line("[tensions]", "<force_min>, <force_max> of each cable")]
     if model.unbounded_cables:
-        given = sorted({model.cables[k].force_max for k in model.unbounded_cables})
+        sentinels = sorted({model.cables[k].force_max for k in model.unbounded_cables})
         lines += _comment(
-            f"CASPR's force_max {', '.join(f'{v:.10g}' for v in given)} N of cables "
+            f"CASPR's force_max {', '.join(f'{v:.10g}' for v in sentinels)} N of cables "
             f"{', '.join(str(k + 1) for k in model.unbounded_cables)} is its way of saying "
             f"\"unbounded\" (any limit from {UNBOUNDED_FORCE_N:g} N up is taken so), not a cable's "
             f"strength. cablesim's distributions of more than 6 cables aim at the middle of finite "
@@ -889,14 +892,16 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
                   f"link 1 [{_xml_numbers(cable.platform_location)}]{shift}"),
         ]
         if cable.pulley_radius > 0:
+            entry = cable.cable_entry if cable.cable_entry is not None else -cable.pulley_axis
             lines += [
-                _line(f"base_anchor = {_vector(b)}", f"<base_rotating_pulley> fixed_location"),
+                _line(f"base_anchor = {_vector(b)}", "<base_rotating_pulley> fixed_location"),
                 _line(f"pulley_radius = {_number(cable.pulley_radius)}", "m, <pulley_radius>"),
                 _line(f"pulley_axis = {_vector(cable.pulley_axis)}",
-                      f"towards the winch: −<cable_entry_vector> [{_xml_numbers(cable.cable_entry)}]"),
+                      f"towards the winch: −<cable_entry_vector> [{_xml_numbers(entry)}]"),
             ]
         else:
-            lines.append(_line(f"base_anchor = {_vector(b)}", f"link 0 [{_xml_numbers(cable.base_location)}]"))
+            lines.append(_line(f"base_anchor = {_vector(b)}",
+                               f"link 0 [{_xml_numbers(cable.base_location)}]"))
     return "\n".join(lines) + "\n"
 
 
@@ -956,7 +961,8 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
         if got != meant:
             raise ValueError(f"the robot file written for {name!r} reads back with {what} {got!r}, "
                              f"not {meant!r}; please report this with the CASPR files")
-    numbers = [("platform.mass", data["platform"]["mass"], model.mass),
+    numbers: list[tuple[str, object, np.ndarray | float]] = [
+               ("platform.mass", data["platform"]["mass"], model.mass),
                ("tensions.min", data["tensions"]["min"], robot.tension_min),
                ("tensions.max", data["tensions"]["max"], robot.tension_max)]
     for k, (cable, meant) in enumerate(zip(data["cables"], meant_cables, strict=True)):
@@ -965,7 +971,9 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
                              f"{sorted(cable)}, not {sorted(meant)}; please report this with the CASPR files")
         numbers += [(f"cables[{k}].{key}", cable[key], value) for key, value in meant.items()]
     for what, got, meant in numbers:
-        if not np.allclose(np.broadcast_to(np.asarray(got, dtype=float), np.shape(meant)), meant,
+        meant_values = np.asarray(meant, dtype=float)
+        got_values = np.asarray(got, dtype=float)  # type: ignore[arg-type]  # TOML numbers or lists
+        if not np.allclose(np.broadcast_to(got_values, meant_values.shape), meant_values,
                            rtol=1e-14, atol=0.0):
             raise ValueError(f"the robot file written for {name!r} reads back with {what} = {got!r}, "
                              f"not {meant!r}; please report this with the CASPR files")

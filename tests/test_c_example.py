@@ -1,62 +1,141 @@
 """examples/c: the paper's adaptive law sampled at 1 kHz in a C program of its own over
-cablesim's C loop functions, built with its own Makefile and run for the whole 10 s
-scenario, against cablesim.simulator.simulate with rate_hz = 1000 on the same robot: every
-recorded sample to 1e-9.
+cablesim's C loop functions, built with its own Makefile against a header written by
+`cablesim export c`, and run for the whole scenario against cablesim.simulator.simulate
+with rate_hz = 1000 on the same robot file: every recorded sample to 1e-9.
 
-The C program carries the robot, gains and trajectory as its own constants, so this also
-checks them against the default robot file. Skipped without a C compiler or make.
+Robots: the default (6 cables, the exact solve), suspended8 (8 cables, the closed-form
+distribution), constrained8 (8 cables, QP) and suspended8 over swivel pulleys. Every build
+has -Wall -Wextra -Wpedantic -Werror; the sanitizer test builds the loop, the generated C
+and the example with AddressSanitizer and UndefinedBehaviorSanitizer and runs them.
+Skipped without a C compiler or make (and the sanitizer test without sanitizer support).
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import cablesim
+from cablesim import config, export_c
 from cablesim.compiled import find_compiler
 from cablesim.controllers import make_controller
 from cablesim.simulator import simulate
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "c"
 TOLERANCE = 1e-9
+STRICT = "-O2 -std=c99 -Wall -Wextra -Wpedantic -Werror"
+SANITIZERS = "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
 
 pytestmark = pytest.mark.skipif(find_compiler() is None or shutil.which("make") is None,
                                 reason="no C compiler or no make: examples/c is not built or checked")
 
 
-def _build(tmp_path: Path) -> Path:
-    result = subprocess.run(["make", "-C", str(EXAMPLE), f"BUILD={tmp_path}", f"CC={find_compiler()}"],
-                            capture_output=True, text=True, timeout=120)
+def _build(build: Path, robot_header: Path | None = None, cflags: str = STRICT, ldflags: str = "") -> Path:
+    command = ["make", "-C", str(EXAMPLE), f"BUILD={build}", f"CC={find_compiler()}", f"CFLAGS={cflags}",
+               f"LDFLAGS={ldflags}"]
+    if robot_header is not None:
+        command.append(f"ROBOT={robot_header}")
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
-    return tmp_path / "closed_loop"
+    return build / "closed_loop"
 
 
-@pytest.mark.slow  # builds the program (about 5 s) and runs 10 s of the scenario in Python too
+def pulley_robot(tmp_path: Path) -> Path:
+    """suspended8 with a swivel pulley of 5 cm at every base anchor, the axis up its post."""
+    text = config.builtin_text("suspended8")
+    data = tomllib.loads(text)
+    lines = text.replace('name = "suspended8"', 'name = "suspended8-pulleys"', 1).splitlines()
+    out, seen = [], 0
+    for line in lines:
+        out.append(line)
+        if line.startswith("base_anchor"):
+            axis = [0.0, 0.0, -1.0] if seen % 2 == 0 else [0.1, 0.0, -1.0]
+            out += ["pulley_radius = 0.05", f"pulley_axis = {axis}"]
+            seen += 1
+    assert seen == len(data["cables"]) == 8
+    path = tmp_path / "pulleys.toml"
+    path.write_text("\n".join(out) + "\n")
+    assert config.load(path).robot.has_pulleys
+    return path
+
+
+def _compare(csv: Path, robot: str | Path | None, duration: float | None = None) -> None:
+    data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    cfg = cablesim.load(robot)
+    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=1000.0)
+    result = simulate(cfg.robot, law, duration=duration)
+    n, p = cfg.robot.n_cables, cfg.robot.model.size
+    assert data.shape == (len(result.times), 13 + n + p)
+    columns = {"t": (0, result.times[:, None]), "q": (1, result.q), "qd": (7, result.qd),
+               "tensions": (13, result.tensions), "estimate": (13 + n, result.estimate)}
+    for name, (start, expected) in columns.items():
+        actual = data[:, start:start + expected.shape[1]]
+        scale = max(1.0, float(np.abs(expected).max()))
+        error = float(np.abs(actual - expected).max())
+        assert error <= TOLERANCE * scale, f"{cfg.robot.name}, {name}: C and Python differ by {error:.3g}"
+    if duration is None:  # the scenario did something: the estimate learnt the mass
+        mass = cfg.robot.params[0]
+        assert abs(data[-1, 13 + n] - mass) < 1e-3 * mass < abs(data[0, 13 + n] - mass)
+
+
+def test_default_robot_h_is_what_export_c_writes():
+    """The committed header is the command's output for the default robot, not a copy by hand."""
+    assert (EXAMPLE / "default_robot.h").read_text(encoding="utf-8") == export_c.header_text("default")
+
+
+@pytest.mark.slow  # builds the program (about 5-20 s) and runs the scenario in Python too
 def test_c_closed_loop_matches_the_simulator(tmp_path):
     program = _build(tmp_path)
     csv = tmp_path / "loop.csv"
     run = subprocess.run([str(program), str(csv)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert "simulated 10.000 s" in run.stderr
-    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    _compare(csv, None)
 
-    cfg = cablesim.load()
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=1000.0)
-    result = simulate(cfg.robot, law)
-    assert data.shape == (len(result.times), 26)
-    columns = {"t": (0, result.times[:, None]), "q": (1, result.q), "qd": (7, result.qd),
-               "tensions": (13, result.tensions), "estimate": (19, result.estimate)}
-    for name, (start, expected) in columns.items():
-        actual = data[:, start:start + expected.shape[1]]
-        scale = max(1.0, float(np.abs(expected).max()))
-        error = float(np.abs(actual - expected).max())
-        assert error <= TOLERANCE * scale, f"{name}: C and Python differ by {error:.3g}"
-    # the scenario did something: the estimate learnt the mass from 1 kg
-    assert abs(data[-1, 19] - cfg.robot.params[0]) < 1e-3 < abs(data[0, 19] - cfg.robot.params[0])
+
+@pytest.mark.slow  # one build per robot (about 5-20 s each)
+@pytest.mark.parametrize("robot", ["suspended8", "constrained8", "pulleys"])
+def test_c_closed_loop_matches_the_simulator_on_other_robots(tmp_path, robot):
+    path = pulley_robot(tmp_path) if robot == "pulleys" else robot
+    header = export_c.write_header(path, tmp_path / "robot.h")
+    program = _build(tmp_path / "build", header)
+    csv = tmp_path / "loop.csv"
+    run = subprocess.run([str(program), str(csv)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    _compare(csv, path)
+
+
+def _sanitizers_work(tmp_path: Path) -> bool:
+    source = tmp_path / "probe.c"
+    source.write_text("int main(void) { return 0; }\n")
+    probe = subprocess.run([find_compiler() or "cc", *SANITIZERS.split(), str(source), "-o",
+                            str(tmp_path / "probe")], capture_output=True, text=True)
+    return probe.returncode == 0 and subprocess.run([str(tmp_path / "probe")]).returncode == 0
+
+
+@pytest.mark.slow  # builds with sanitizers (about 20 s per robot)
+@pytest.mark.parametrize("robot", ["constrained8", "pulleys"])
+def test_c_loop_generated_c_and_example_under_address_and_undefined_sanitizers(tmp_path, robot):
+    if not _sanitizers_work(tmp_path):
+        pytest.skip(f"{find_compiler()} cannot build and run with {SANITIZERS}")
+    path = pulley_robot(tmp_path) if robot == "pulleys" else robot
+    header = export_c.write_header(path, tmp_path / "robot.h")
+    program = _build(tmp_path / "build", header, cflags=f"-O1 -g -std=c99 -Wall -Wextra -Wpedantic -Werror "
+                     f"{SANITIZERS}", ldflags=SANITIZERS)
+    csv = tmp_path / "loop.csv"
+    env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0",
+           "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
+    run = subprocess.run([str(program), str(csv), "2.0"], capture_output=True, text=True, timeout=300,
+                         env=env)
+    assert run.returncode == 0, run.stderr
+    assert "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
+    _compare(csv, path, duration=2.0)
 
 
 def test_c_closed_loop_refuses_bad_arguments_and_leaves_no_csv(tmp_path):
@@ -67,3 +146,23 @@ def test_c_closed_loop_refuses_bad_arguments_and_leaves_no_csv(tmp_path):
                                 capture_output=True, text=True)
     assert unwritable.returncode == 2
     assert not list(tmp_path.rglob("x.csv*"))
+
+
+def test_export_c_refuses_what_the_example_does_not_model(tmp_path, capsys):
+    from cablesim.cli import main
+
+    robot = tmp_path / "circle.toml"
+    robot.write_text(config.builtin_text("default").replace('kind = "paper"', 'kind = "circle"', 1)
+                     .replace("amplitude_deg = 5.0", "period = 10.0").replace(
+                         "frequencies_hz = [0.5, 0.4, 0.3]\n", "").replace("fade_in = 1.0", ""))
+    assert main(["export", "c", "--robot", str(robot), "--out", str(tmp_path / "r.h")]) == 2
+    assert "follows the paper's scenario only" in capsys.readouterr().err
+    noisy = tmp_path / "noisy.toml"
+    noisy.write_text(config.builtin_text("default").replace('kind = "ideal"', 'kind = "pose"', 1))
+    assert main(["export", "c", "--robot", str(noisy), "--out", str(tmp_path / "r.h")]) == 2
+    assert "beyond the ideal loop" in capsys.readouterr().err
+    theirs = tmp_path / "theirs.h"
+    theirs.write_text("/* mine */\n")
+    assert main(["export", "c", "--out", str(theirs)]) == 2
+    assert "was not written by `cablesim export c`" in capsys.readouterr().err
+    assert theirs.read_text() == "/* mine */\n" and not (tmp_path / "r.h").exists()

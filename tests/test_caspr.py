@@ -432,7 +432,8 @@ def test_multi_link_root_cause_is_reported_once(files):
 @pytest.mark.parametrize("where", ["cable set", "cable name", "link name"])
 def test_foreign_strings_cannot_add_lines_to_the_robot_file(files, tmp_path, where):
     evil = "x\ncontrol.kp = 0.01\n[[cables]]\r\nplatform_anchor = [0, 0, 0]\x7f\u2028"
-    escaped = evil.replace("\n", "\\n").replace("\r", "\\r").replace("\x7f", "\\u007f").replace("\u2028", "\\u2028")
+    escaped = (evil.replace("\n", "\\n").replace("\r", "\\r").replace("\x7f", "\\u007f")
+               .replace("\u2028", "\\u2028"))
     cables, bodies = cables_xml(), bodies_xml(q_initial="0 0 2.2 0 0 0")
     if where == "cable set":
         cables = cables.replace('<cable_set id="with_pulleys">', '<cable_set id="x&#10;control.kp = 0.01&#10;'
@@ -466,7 +467,8 @@ def test_the_written_file_is_read_back_and_compared(files, monkeypatch):
 def test_a_model_in_millimetres_is_refused_naming_the_unit(files):
     cables = cables_xml()
     for k in range(8):
-        cables = cables.replace(f"<location>{xyz(BASE[k])}</location>", f"<location>{xyz(1000 * BASE[k])}</location>")
+        cables = cables.replace(f"<location>{xyz(BASE[k])}</location>",
+                                f"<location>{xyz(1000 * BASE[k])}</location>")
         cables = cables.replace(f"<location>{xyz(PLATFORM[k])}</location>",
                                 f"<location>{xyz(1000 * PLATFORM[k])}</location>")
     found = problems(*files(cables=cables))
@@ -510,7 +512,8 @@ def test_out_errors_are_clean_messages(files, tmp_path, capsys):
     for out in (a_file / "robot.toml", a_file / "deeper" / "robot.toml"):
         assert main(["import", "caspr", str(bodies), str(cables), "--out", str(out)]) == 2
         err = capsys.readouterr().err
-        assert err.startswith("cablesim: error: --out") and "Traceback" not in err and "Not a directory" in err
+        assert err.startswith("cablesim: error: --out") and "Traceback" not in err
+        assert "Not a directory" in err
 
 
 @pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root writes into read-only folders")
@@ -541,7 +544,8 @@ def test_joint_range_trajectories_and_operational_spaces_are_named_in_the_file(f
         '<operational_spaces><position id="tool"/></operational_spaces>')
     text = " ".join(line.lstrip("# ") for line in caspr.import_caspr(bodies, cables).splitlines())
     assert "q_max = [1.5 1.5 2.5 3.1416 3.1416 3.1416]" in text and "has no field in a robot file" in text
-    assert '"Test_trajectories.xml": CASPR\'s trajectories, <quintic_spline_trajectory> "lift" (2 points)' in text
+    assert ('"Test_trajectories.xml": CASPR\'s trajectories, <quintic_spline_trajectory> "lift" '
+            "(2 points)") in text
     assert '"Test_operational_spaces.xml": CASPR\'s operational spaces, <position> "tool"' in text
 
 

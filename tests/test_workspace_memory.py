@@ -22,7 +22,8 @@ def ring_robot_file(n: int) -> str:
     for k, a in enumerate(angles):
         up = k % 2 == 0
         lines += ["[[cables]]",
-                  f"platform_anchor = [{0.3 * np.cos(a + 0.3):.6f}, {0.3 * np.sin(a + 0.3):.6f}, {0.1 if up else -0.1}]",
+                  f"platform_anchor = [{0.3 * np.cos(a + 0.3):.6f}, {0.3 * np.sin(a + 0.3):.6f}, "
+                  f"{0.1 if up else -0.1}]",
                   f"base_anchor = [{3 * np.cos(a):.6f}, {3 * np.sin(a):.6f}, {3.0 if up else 0.0}]"]
     return "\n".join(lines) + "\n"
 

@@ -19,6 +19,7 @@ from cablesim.cli import (
     check,
     common,
     excite,
+    export,
     identify,
     import_caspr,
     reproduce,
@@ -30,7 +31,7 @@ from cablesim.cli import (
 )
 
 COMMANDS = (reproduce, simulate, workspace, show, excite, identify, calibrate, sweep, check, robots,
-            import_caspr)
+            import_caspr, export)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -57,6 +58,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim check my_robot.toml\n"
         "  cablesim robots --show default > my_robot.toml\n"
         "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"
+        "  cablesim export c --robot suspended8 --out suspended8.h\n"
         "  cablesim COMMAND --help     (the options of one command)",
         description="Simulate and analyse cable-driven parallel robots. Every command works on\n"
         "the built-in default robot (6 cables, the seed paper's platform) unless --robot\n"

@@ -1,21 +1,24 @@
-/* The paper's adaptive controller on the default robot, as a real-time computer would run
+/* The paper's adaptive controller on a cablesim robot, as a real-time computer would run
  * it: a controller sampled at 1 kHz in plain C99, no heap, no library but libm.
  *
- * The law, the exact 6×6 tension solve, the sampled update of the estimate and the plant
+ * The law, the tension distribution, the sampled update of the estimate and the plant
  * are cablesim's own C functions (cablesim/csrc, over the generated kernels of
  * generated/c), the ones its Python controllers and simulator call:
- *   control     cs_command: K u = Y(q, q̇, v) ρ̂, v = q̈_d − K_D q̃̇ − K_P q̃, u = K⁻¹ (K u);
+ *   control     cs_command: K u = Y(q, q̇, v) ρ̂, v = q̈_d − K_D q̃̇ − K_P q̃, u distributed over
+ *               the cables by the robot's method (the exact 6 × 6 solve, closed form or QP);
  *   winches     u clipped into [TENSION_MIN, TENSION_MAX] and held for the period;
  *   adaptation  cs_update: ρ̂ ← Π(ρ̂ + T ρ̂̇), ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P_L ξ, Φ = M(q, ρ̂)⁻¹ Y(q, q̇, q̈)
  *               with the plant's q̈ at the sample, Π the projection onto m̂ ≥ m_min, eig(Î) ≥ λ_min;
  *   plant       cs_plant_step: one RK4 step of the true platform under the held tensions.
- * This is cablesim's simulator with `rate_hz = 1000` on the default robot.
+ * This is cablesim's simulator with `rate_hz = 1000` on the robot of ROBOT_HEADER, a header
+ * written by `cablesim export c --robot NAME|FILE --out FILE.h` (default: default_robot.h,
+ * the default robot's).
  *
  * Usage: closed_loop [OUT.csv [DURATION_S]]  (default closed_loop.csv, the trajectory's
- * 10 s). One row per step: t, q (6), q̇ (6), commanded tensions u (6), ρ̂ (7), written
- * to OUT.csv.partial and renamed when the run succeeds, so a failed run leaves no CSV.
- * The time the loop took (the steps themselves, CSV writing left out) and its slowest
- * step go to stderr. Exit status 1 if the loop diverges or a solve is singular, 2 on
+ * duration). One row per step: t, q (6), q̇ (6), commanded tensions u (N_CABLES), ρ̂
+ * (N_PARAMS), written to OUT.csv.partial and renamed when the run succeeds, so a failed run
+ * leaves no CSV. The time the loop took (the steps themselves, CSV writing left out) and its
+ * slowest step go to stderr. Exit status 1 if the loop diverges or a solve is singular, 2 on
  * bad arguments or an unwritable file.
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime */
@@ -27,7 +30,10 @@
 #include <time.h>
 
 #include "cablesim_loop.h"
-#include "default_robot.h"
+#ifndef ROBOT_HEADER
+#define ROBOT_HEADER "default_robot.h"
+#endif
+#include ROBOT_HEADER
 
 #define DT 1e-3
 #define DIVERGED_POSITION_ERROR_M 10.0
@@ -76,35 +82,30 @@ static void desired(double t, double q[6], double qd[6], double qdd[6])
 }
 
 /* ---------------------------------------------------------------- control law */
-/* Bᵀ P_L for diagonal gains: Aᵀ P_L + P_L A = −Q splits into one 2×2 Lyapunov
- * equation per axis, A_i = [0 1; −kp −kd], whose solution is closed form:
- * p12 = q1 / (2 kp), p22 = (q1/kp + q2) / (2 kd). */
+/* The adaptive law with the gains of the header: K_P, K_D, Bᵀ P_L (cablesim solves
+ * Aᵀ P_L + P_L A = −Q for it), Γ⁻¹ and the projection's bounds. */
 static void prepare(cs_law *law)
 {
     memset(law, 0, sizeof *law);
     law->kind = CS_ADAPTIVE;
-    law->n_params = 7;
+    law->n_params = N_PARAMS;
     memcpy(law->kp, KP, sizeof law->kp);
     memcpy(law->kd, KD, sizeof law->kd);
-    memcpy(law->gamma_inv, GAMMA_INV, sizeof GAMMA_INV); /* 7 of its CS_MAX_PARAMS entries */
+    memcpy(law->bt_p, BT_P, sizeof law->bt_p);
+    memcpy(law->gamma_inv, GAMMA_INV, sizeof GAMMA_INV); /* N_PARAMS of its CS_MAX_PARAMS entries */
     law->min_mass = MIN_MASS;
     law->min_inertia_eigenvalue = MIN_INERTIA_EIGENVALUE;
-    for (int i = 0; i < 6; ++i) {
-        const double q1 = LYAPUNOV_Q[i], q2 = LYAPUNOV_Q[6 + i];
-        law->bt_p[12 * i + i] = q1 / (2 * KP[i]);
-        law->bt_p[12 * i + 6 + i] = (q1 / KP[i] + q2) / (2 * KD[i]);
-    }
 }
 
 /* --------------------------------------------------------------------- the loop */
 static void write_row(FILE *f, double t, const double q[6], const double qd[6],
-                      const double u[6], const double est[7])
+                      const double u[N_CABLES], const double est[N_PARAMS])
 {
     fprintf(f, "%.17g", t);
     for (int i = 0; i < 6; ++i) fprintf(f, ",%.17g", q[i]);
     for (int i = 0; i < 6; ++i) fprintf(f, ",%.17g", qd[i]);
-    for (int i = 0; i < 6; ++i) fprintf(f, ",%.17g", u[i]);
-    for (int i = 0; i < 7; ++i) fprintf(f, ",%.17g", est[i]);
+    for (int i = 0; i < N_CABLES; ++i) fprintf(f, ",%.17g", u[i]);
+    for (int i = 0; i < N_PARAMS; ++i) fprintf(f, ",%.17g", est[i]);
     fputc('\n', f);
 }
 
@@ -131,20 +132,22 @@ int main(int argc, char **argv)
         perror(partial);
         return 2;
     }
-    fprintf(csv, "t,x,y,z,theta1,theta2,theta3,xd,yd,zd,theta1d,theta2d,theta3d,"
-                 "u1,u2,u3,u4,u5,u6,m,Ixx,Iyy,Izz,Ixy,Ixz,Iyz\n");
+    fprintf(csv, "t,x,y,z,theta1,theta2,theta3,xd,yd,zd,theta1d,theta2d,theta3d");
+    for (int i = 0; i < N_CABLES; ++i) fprintf(csv, ",u%d", i + 1);
+    fprintf(csv, ",%s\n", ESTIMATE_COLUMNS);
 
     cs_law law;
     prepare(&law);
-    const double tension_min[N_CABLES] = {TENSION_MIN, TENSION_MIN, TENSION_MIN, TENSION_MIN, TENSION_MIN,
-                                          TENSION_MIN};
-    const double tension_max[N_CABLES] = {TENSION_MAX, TENSION_MAX, TENSION_MAX, TENSION_MAX, TENSION_MAX,
-                                          TENSION_MAX};
-    const cs_robot robot = {N_CABLES, PLATFORM_ANCHORS, BASE_ANCHORS, NULL, tension_min, tension_max, GRAVITY,
-                            CS_EXACT, 0.0};
-    const cs_plant plant = {robot, 7, TRUE_PARAMS, tension_min, tension_max, 0.0, INFINITY};
+#if HAS_PULLEYS
+    const double *pulleys = PULLEYS;
+#else
+    const double *pulleys = NULL;
+#endif
+    const cs_robot robot = {N_CABLES, PLATFORM_ANCHORS, BASE_ANCHORS, pulleys, TENSION_MIN, TENSION_MAX,
+                            GRAVITY, TENSION_METHOD, BOUND_TOL};
+    const cs_plant plant = {robot, N_PARAMS, TRUE_PARAMS, TENSION_MIN, TENSION_MAX, 0.0, INFINITY};
     const long steps = lround(duration / DT);
-    double q[6], qd[6], desired_now[18], est[7];
+    double q[6], qd[6], desired_now[18], est[N_PARAMS];
     desired(0.0, q, qd, desired_now + 12); /* start on the trajectory */
     memcpy(est, INITIAL_ESTIMATE, sizeof est);
     cs_project(&law, est);
@@ -163,7 +166,7 @@ int main(int argc, char **argv)
             status = 1;
             break;
         }
-        for (int i = 0; i < N_CABLES; ++i) applied[i] = fmin(fmax(tensions[i], TENSION_MIN), TENSION_MAX);
+        for (int i = 0; i < N_CABLES; ++i) applied[i] = fmin(fmax(tensions[i], TENSION_MIN[i]), TENSION_MAX[i]);
         clock_gettime(CLOCK_MONOTONIC, &stop);
         double elapsed = seconds(start, stop);
         write_row(csv, t, q, qd, tensions, est); /* a step's start is recorded before it runs */
