@@ -5,12 +5,25 @@ CASPR (github.com/darwinlau/CASPR) describes a cable robot in two XML files: the
 with its force limits and attachments). cablesim models one rigid platform on a 6-DOF
 joint with straight cables between a base point and a platform point, so this module
 reads exactly that: a single ``link_rigid`` on a ``SPATIAL_EULER_XYZ`` joint, with
-``cable_ideal`` cables of two point attachments. Anything in the files that would change
-the model (more links, another joint, pulleys, elastic cables, a cable over several
-segments, an element this reader does not know) is refused by name with
-:class:`CasprImportError`, every problem at once; elements that do not change the model
-(display settings, the end-effector point, cable diameters) are listed in the written
-file's header, so nothing is dropped without a word.
+``cable_ideal`` cables from a base point or a ``base_rotating_pulley`` (a swivel pulley,
+as robot files hold them) to a platform point. Anything in the files that would change
+the model (more links, another joint, screw-drive pulleys, elastic cables, a cable over
+several segments, an element this reader does not know, lengths in millimetres) is
+refused by name with :class:`CasprImportError`, every problem at once and one root cause
+once; elements that do not change the model (display settings, the end-effector point,
+cable diameters, the joint's range, CASPR's trajectories and operational spaces) are
+listed in the written file's header, so nothing is dropped without a word. Every string
+from the files is quoted and escaped there, and the written file is read back and
+compared with what was meant (:func:`verify_robot_file`).
+
+* Pulleys (``BaseRotatingPulleyAttachment``): ``fixed_location`` is where the cable from
+  the winch first touches the wheel, ``cable_entry_vector`` the direction it runs in; the
+  wheel swivels about that line. cablesim's pulley has b = fixed_location and the swivel
+  axis pointing back towards the winch, s = −entry/|entry| (the same wrap and leave point
+  as CASPR's ``ComputePulleyLeavingLocation``, checked by tests/test_caspr.py).
+* CASPR writes an "unbounded" cable as ``force_max`` 9999999999: from UNBOUNDED_FORCE_N
+  up it is written as a stated limit (:attr:`CasprModel.unbounded_limit`), because the
+  closed-form and QP distributions need finite limits.
 
 Conventions, read from CASPR's source (``src/Model/``):
 
