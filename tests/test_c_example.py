@@ -138,6 +138,32 @@ def test_c_loop_generated_c_and_example_under_address_and_undefined_sanitizers(t
     _compare(csv, path, duration=2.0)
 
 
+@pytest.mark.slow  # builds the loop and the generated C with sanitizers (about 20 s)
+def test_whole_c_loop_under_address_and_undefined_sanitizers(tmp_path):
+    """cs_run_new and cs_run_steps, the loop the simulator runs, with encoders, a sampled
+    controller, lagging winches, a payload, a wrench and a cable break, under each law
+    (tests/c/loop_driver.c), on suspended8 over pulleys."""
+    if not _sanitizers_work(tmp_path):
+        pytest.skip(f"{find_compiler()} cannot build and run with {SANITIZERS}")
+    header = export_c.write_header(pulley_robot(tmp_path), tmp_path / "robot.h")
+    root = EXAMPLE.parent.parent
+    program = tmp_path / "driver"
+    sources = [root / "tests" / "c" / "loop_driver.c", root / "generated" / "c" / "cablesim.c",
+               *sorted((root / "cablesim" / "csrc").glob("*.c"))]
+    build = subprocess.run([find_compiler() or "cc", "-O1", "-g", "-std=c99", "-Wall", "-Wextra",
+                            "-Wpedantic", "-Werror", *SANITIZERS.split(), f'-DROBOT_HEADER="{header}"',
+                            f"-I{root / 'generated' / 'c'}", f"-I{root / 'cablesim' / 'csrc'}",
+                            *map(str, sources), "-o", str(program), "-lm"],
+                           capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, build.stderr
+    env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=1",
+           "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
+    run = subprocess.run([str(program), "1500"], capture_output=True, text=True, timeout=300, env=env)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr.count("samples") == 3
+    assert "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
+
+
 def test_c_closed_loop_refuses_bad_arguments_and_leaves_no_csv(tmp_path):
     program = _build(tmp_path)
     bad = subprocess.run([str(program), str(tmp_path / "x.csv"), "-1"], capture_output=True, text=True)
