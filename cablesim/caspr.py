@@ -69,7 +69,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import config, output, workspace
+from cablesim import config, datafile, output, workspace
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import PaperTrajectory
 
@@ -655,7 +655,8 @@ def _sibling_notes(bodies_path: Path) -> list[str]:
                      + (", ".join(items[:MAX_LISTED])
                         + (f" and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED else "")
                         if items else "none defined")
-                     + (" (cablesim proposes its own trajectory, below)" if what == "trajectories" else ""))
+                     + (" (the [trajectory] below is cablesim's proposal unless `import caspr "
+                        "--trajectory ID` made it one of these)" if what == "trajectories" else ""))
     return notes
 
 
@@ -918,11 +919,164 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
     return "\n".join(lines) + "\n"
 
 
+# ------------------------------------------------------------------------ CASPR's trajectories
+# CASPR's joint-space splines (src/Trajectory): each segment between two points is the
+# polynomial of this degree that meets q, q̇ (and q̈ for quintic) at both ends.
+SPLINE_DEGREES = {"quintic_spline_trajectory": 5, "cubic_spline_trajectory": 3,
+                  "linear_spline_trajectory": 1}
+TRAJECTORY_SAMPLE_S = 0.01  # the table's step at most (the file trajectory joins it by a C² spline)
+MAX_TRAJECTORY_SAMPLES = 1_000_000
+
+
+@dataclass(frozen=True)
+class CasprTrajectory:
+    """A joint trajectory of CASPR's ``<model>_trajectories.xml``, sampled as cablesim poses."""
+
+    trajectory_id: str
+    kind: str
+    path: str
+    points: int
+    time_definition: str
+    step: float
+    times: np.ndarray  # (N,) s from 0
+    poses: np.ndarray  # (N, 6) cablesim poses [c, θ1, θ2, θ3]
+
+    def run(self) -> datafile.Run:
+        return datafile.Run(self.times, self.poses)
+
+
+def _segment(q0: np.ndarray, v0: np.ndarray, a0: np.ndarray, q1: np.ndarray, v1: np.ndarray,
+             a1: np.ndarray, duration: float, degree: int, t: np.ndarray) -> np.ndarray:
+    """q at times t (0 ≤ t ≤ duration) of the segment's polynomial, (len(t), 6)."""
+    s = (t / duration)[:, None]
+    if degree == 1:
+        return q0 + (q1 - q0) * s
+    v0, v1 = v0 * duration, v1 * duration  # in the segment's own time τ = t / duration
+    if degree == 3:
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        return h00 * q0 + h10 * v0 + h01 * q1 + h11 * v1
+    a0, a1 = a0 * duration**2, a1 * duration**2
+    # The quintic with q, q', q'' given at τ = 0 and 1.
+    c3 = 10 * (q1 - q0) - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
+    c4 = -15 * (q1 - q0) + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
+    c5 = 6 * (q1 - q0) - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1
+    return q0 + v0 * s + 0.5 * a0 * s**2 + c3 * s**3 + c4 * s**4 + c5 * s**5
+
+
+def read_trajectory(model: CasprModel, trajectory_id: str) -> CasprTrajectory:
+    """Joint trajectory ``trajectory_id`` of the ``<model>_trajectories.xml`` beside the
+    bodies file, interpolated in CASPR's joint coordinates as CASPR's splines are, sampled
+    every min(time_step, TRAJECTORY_SAMPLE_S) and at every point, and converted to cablesim
+    poses (:meth:`CasprModel.pose`). CasprImportError says what is missing or unsupported."""
+    bodies = Path(model.bodies_path)
+    path = bodies.with_name(bodies.name.removesuffix("_bodies.xml") + "_trajectories.xml")
+    where = f"--trajectory {trajectory_id!r}"
+    if not path.exists():
+        raise CasprImportError(str(path), [f"{where}: no trajectories file beside {bodies.name}"])
+    _require_regular(path, "the trajectories file")
+    root = _parse(path)
+    found = [e for e in root.iter() if e.get("id") == trajectory_id]
+    ids = [_quote(e.get("id", "")) for e in root.iter() if e.get("id") is not None]
+    if not found:
+        raise CasprImportError(str(path), [f"{where}: no such trajectory; the file has "
+                                           f"{', '.join(ids) or 'none'}"])
+    element = found[0]
+    if element.tag not in SPLINE_DEGREES:
+        raise CasprImportError(str(path), [f"{where}: <{element.tag}> is not supported (cablesim reads "
+                                           f"{', '.join(SPLINE_DEGREES)})"])
+    read = _Reader(path)
+    definition = element.get("time_definition", "")
+    if definition not in ("relative", "absolute"):
+        read.problem(where, f"time_definition must be \"relative\" or \"absolute\", got {definition!r}")
+    step = TRAJECTORY_SAMPLE_S
+    if element.get("time_step") is not None:
+        given = read.numbers(element.get("time_step"), 1, f"{where}@time_step")[0]
+        if math.isfinite(given) and given <= 0:
+            read.problem(f"{where}@time_step", f"expected a positive step (s), got {given:g}")
+        elif math.isfinite(given):
+            step = min(step, float(given))
+    points_element = element.find("points")
+    points = list(points_element) if points_element is not None else []
+    if len(points) < 2:
+        read.problem(where, f"expected at least 2 <point>s, got {len(points)}")
+    knots: list[float] = []
+    q: list[np.ndarray] = []
+    qd: list[np.ndarray] = []
+    qdd: list[np.ndarray] = []
+    for k, point in enumerate(points):
+        pw = f"{where}/point {k + 1}"
+        if point.tag != "point":
+            read.problem(pw, f"unsupported element <{point.tag}> (cablesim reads point)")
+            continue
+        position = point.find("q")
+        q.append(read.numbers(None if position is None else _text(position), 6, f"{pw}/q"))
+        for tag, into in (("q_dot", qd), ("q_ddot", qdd)):
+            child = point.find(tag)
+            into.append(np.zeros(6) if child is None else read.numbers(_text(child), 6, f"{pw}/{tag}"))
+        time = 0.0 if k == 0 and point.get("time") is None else read.numbers(point.get("time"), 1,
+                                                                           f"{pw}@time")[0]
+        knots.append(time)
+    if read.problems:
+        raise CasprImportError(str(path), read.problems)
+    times = np.cumsum(knots) if definition == "relative" else np.array(knots) - knots[0]
+    if not np.all(np.diff(times) > 0):
+        raise CasprImportError(str(path), [f"{where}: the points' times {knots} do not increase"])
+    if times[-1] / step > MAX_TRAJECTORY_SAMPLES:
+        raise CasprImportError(str(path), [f"{where}: {times[-1]:g} s at {step:g} s is more than "
+                                           f"{MAX_TRAJECTORY_SAMPLES:,} samples"])
+    degree = SPLINE_DEGREES[element.tag]
+    samples, joint = [], []
+    for k in range(len(times) - 1):
+        duration = float(times[k + 1] - times[k])
+        local = np.arange(0.0, duration, step)
+        samples.append(times[k] + local)
+        joint.append(_segment(q[k], qd[k], qdd[k], q[k + 1], qd[k + 1], qdd[k + 1], duration, degree, local))
+    samples.append(times[-1:])
+    joint.append(q[-1][None])
+    t, qs = np.concatenate(samples), np.concatenate(joint)
+    try:
+        poses = np.array([model.pose(row) for row in qs])
+    except ValueError as error:
+        raise CasprImportError(str(path), [f"{where}: {error}"]) from error
+    return CasprTrajectory(trajectory_id, element.tag, str(path), len(points), definition, step, t, poses)
+
+
+def trajectory_file_name(out: str | Path, trajectory_id: str) -> str:
+    """The trajectory table's file name beside the robot file ``out``."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]", "_", trajectory_id)[:60] or "trajectory"
+    return f"{Path(out).stem}_{safe}.csv"
+
+
+def _trajectory_lines(robot: CableRobot, trajectory: CasprTrajectory, file_name: str) -> list[str]:
+    from cablesim.trajectories import SampledTrajectory
+
+    margins = workspace.trajectory_margins(robot, SampledTrajectory(trajectory.times, trajectory.poses),
+                                           dynamic=True)
+    verdict = (f"along it the cables produce M q̈ + c + g of the true platform with a capacity margin ≥ "
+               f"{margins.margin_min_N:.4g} N" if margins.inside else
+               f"it LEAVES the dynamic wrench-feasible workspace (margin {margins.margin_min_N:.4g} N at "
+               f"t = {margins.worst_time:.3g} s): the cables cannot produce its wrench there")
+    return [
+        _line("[trajectory]", f"CASPR's <{trajectory.kind}> {_quote(trajectory.trajectory_id)}"),
+        *_comment(f"From {_quote(Path(trajectory.path).name)}: {trajectory.points} points over "
+                  f"{trajectory.times[-1]:g} s (time_definition {_quote(trajectory.time_definition)}), "
+                  f"interpolated in CASPR's joint coordinates as its spline does, sampled every "
+                  f"{trajectory.step:g} s and at every point, converted to cablesim poses and written to "
+                  f"{_quote(file_name)} (a C² spline through the samples). Checked with cablesim.workspace: "
+                  f"{verdict}."),
+        f"kind = {_string('file')}",
+        f"file = {_string(file_name)}",
+    ]
+
+
 def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: str | None = None, *,
                  name: str | None = None, description: str | None = None, source: str | None = None,
-                 notes: list[str] | None = None) -> str:
+                 notes: list[str] | None = None, trajectory: CasprTrajectory | None = None,
+                 trajectory_file: str | None = None) -> str:
     """The cablesim robot file (TOML text) of a CASPR body file and cable set, with a
-    proposed trajectory (:func:`propose_trajectory`). ``notes`` are added to the header."""
+    proposed trajectory (:func:`propose_trajectory`), or CASPR's ``trajectory``
+    (:func:`read_trajectory`) as a file trajectory of ``trajectory_file`` (written by the
+    caller beside the robot file). ``notes`` are added to the header."""
     model = read_model(bodies_path, cables_path, cable_set)
     stem = Path(bodies_path).stem.removesuffix("_bodies")
     name = name or stem
@@ -930,11 +1084,14 @@ def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: st
                                    f"{model.mass:g} kg (imported from CASPR)")
     source = source or f"CASPR model files {Path(bodies_path).name}, {Path(cables_path).name}"
     robot = model.robot(name)
-    try:
-        trajectory = propose_trajectory(robot, model.pose(model.q_initial), _centre_bounds(model, robot))
-        trajectory_lines = trajectory.toml_lines()
-    except ValueError as error:
-        trajectory_lines = _comment(f"No [trajectory]: {error}.")
+    if trajectory is not None:
+        trajectory_lines = _trajectory_lines(robot, trajectory, trajectory_file or "trajectory.csv")
+    else:
+        try:
+            proposed = propose_trajectory(robot, model.pose(model.q_initial), _centre_bounds(model, robot))
+            trajectory_lines = proposed.toml_lines()
+        except ValueError as error:
+            trajectory_lines = _comment(f"No [trajectory]: {error}.")
     text = robot_toml(model, name, description, source, trajectory_lines, notes or [])
     verify_robot_file(text, model, name, description, source)
     return text
@@ -966,7 +1123,8 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
         ("platform keys", set(data.get("platform", {})), {"mass", "inertia"}),
         ("inertia keys", set(data.get("platform", {}).get("inertia", {})), set(config.INERTIA_KEYS)),
         ("trajectory keys", set(data.get("trajectory", {})),
-         set(config.TRAJECTORY_KEYS["paper"]) if "trajectory" in tables else set()),
+         set(config.TRAJECTORY_KEYS[data["trajectory"].get("kind") if data.get("trajectory", {}).get("kind")
+                                    in ("paper", "file") else "paper"]) if "trajectory" in tables else set()),
         ("tensions keys", set(data.get("tensions", {})), {"min", "max", "method"}),
         ("the number of cables", len(data.get("cables", [])), len(model.cables)),
     ]

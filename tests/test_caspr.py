@@ -562,3 +562,51 @@ def test_proposed_trajectory_is_sized_to_a_large_frame():
     peak = float(np.abs(t.evaluate(np.linspace(0, t.duration, 3001))[2][:, :2]).max())
     small = PaperTrajectory(duration=10.0, radius=0.35)
     assert peak <= float(np.abs(small.evaluate(np.linspace(0, 10.0, 1001))[2][:, :2]).max())
+
+
+TRAJECTORY_XML = """<?xml version="1.0" encoding="utf-8"?>
+<trajectories><joint_trajectories>
+  <quintic_spline_trajectory id="lift" time_definition="relative" time_step="0.05">
+    <points>
+      <point><q>0 0 1.8 0 0 0</q><q_dot>0 0 0 0 0 0</q_dot><q_ddot>0 0 0 0 0 0</q_ddot></point>
+      <point time="2"><q>0.2 0.1 2.2 0.1 -0.05 0.2</q><q_dot>0 0 0 0 0 0</q_dot>
+        <q_ddot>0 0 0 0 0 0</q_ddot></point>
+      <point time="3"><q>-0.1 0 2.0 0 0 -0.1</q><q_dot>0 0 0 0 0 0</q_dot><q_ddot>0 0 0 0 0 0</q_ddot></point>
+    </points>
+  </quintic_spline_trajectory>
+  <parabolic_blend_trajectory id="blend"/>
+</joint_trajectories></trajectories>
+"""
+
+
+def test_caspr_trajectory_is_imported_as_a_file_trajectory(files, tmp_path, capsys):
+    """CASPR's quintic segments from rest to rest: q0 + (q1 − q0)(10s³ − 15s⁴ + 6s⁵), placed
+    as CASPR places the platform, are what the robot file's trajectory follows."""
+    from cablesim.cli import main
+
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    (tmp_path / "Test_trajectories.xml").write_text(TRAJECTORY_XML)
+    out = tmp_path / "robots" / "test.toml"
+    assert main(["import", "caspr", str(bodies), str(cables), "--trajectory", "lift", "--out", str(out)]) == 0
+    assert (tmp_path / "robots" / "test_lift.csv").exists()
+    cfg = config.load(out)
+    model = caspr.read_model(bodies, cables)
+    knots = np.array([[0, 0, 1.8, 0, 0, 0], [0.2, 0.1, 2.2, 0.1, -0.05, 0.2], [-0.1, 0, 2.0, 0, 0, -0.1]])
+    assert cfg.trajectory.duration == 5.0
+    for t, start, end, duration in ((0.7, 0, 1, 2.0), (1.3, 0, 1, 2.0), (3.9, 1, 2, 3.0)):
+        s = (t - (0.0 if start == 0 else 2.0)) / duration
+        q_caspr = knots[start] + (knots[end] - knots[start]) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+        q = cfg.trajectory.evaluate(np.array([t]))[0][0]
+        np.testing.assert_allclose(q, model.pose(q_caspr), atol=1e-6)
+        np.testing.assert_allclose(cfg.robot.cable_lengths(q), np.linalg.norm(
+            BASE - caspr_platform_points(q_caspr), axis=1), atol=1e-6)
+    text = " ".join(line.lstrip("# ") for line in out.read_text().splitlines())
+    assert "CASPR's <quintic_spline_trajectory> \"lift\"" in text and "sampled every 0.01 s" in text
+    # unsupported kinds and unknown ids are refused by name; the robot file stays as it was
+    before = out.read_text()
+    for trajectory, message in (("blend", "<parabolic_blend_trajectory> is not supported"),
+                                ("none", "no such trajectory; the file has \"lift\", \"blend\"")):
+        assert main(["import", "caspr", str(bodies), str(cables), "--trajectory", trajectory,
+                     "--out", str(out)]) == 2
+        assert message in capsys.readouterr().err
+    assert out.read_text() == before

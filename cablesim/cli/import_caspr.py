@@ -4,8 +4,10 @@ model files (cablesim.caspr)."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from cablesim import caspr, config
+from cablesim import caspr, config, datafile, output
+from cablesim.trajectories import read_trajectory
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -27,12 +29,28 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     q.add_argument("--cable-set", default=None, metavar="NAME",
                    help="the cable set to import (default: the file's default_cable_set)")
     q.add_argument("--name", default=None, help="the robot's name (default: from the bodies file's name)")
+    q.add_argument("--trajectory", default=None, metavar="ID",
+                   help="follow CASPR's joint trajectory ID of <model>_trajectories.xml beside BODIES.xml "
+                   "(quintic, cubic or linear spline), written as a table FILE_ID.csv beside --out, "
+                   "instead of cablesim's proposal")
     q.add_argument("--out", required=True, metavar="FILE.toml", help="the robot file to write")
     q.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    text = caspr.import_caspr(args.bodies, args.cables, args.cable_set, name=args.name)
+    trajectory, table = None, None
+    if args.trajectory is not None:
+        trajectory = caspr.read_trajectory(caspr.read_model(args.bodies, args.cables, args.cable_set),
+                                           args.trajectory)
+        table = Path(args.out).with_name(caspr.trajectory_file_name(args.out, args.trajectory))
+    text = caspr.import_caspr(args.bodies, args.cables, args.cable_set, name=args.name, trajectory=trajectory,
+                              trajectory_file=table.name if table else None)
+    if trajectory is not None and table is not None:
+        comment = f"{caspr.MARKER}: CASPR's trajectory {args.trajectory!r} of {Path(trajectory.path).name}"
+        output.write_marked_file(datafile.format_run(trajectory.run(), [comment.removeprefix("# ")]), table,
+                                 caspr.MARKER, "`cablesim import caspr`", "trajectory file",
+                                 check=read_trajectory, example="trajectory.csv")
+        print(f"Wrote {table}: {len(trajectory.times)} poses over {trajectory.times[-1]:g} s")
     path = caspr.write_robot_file(text, args.out)
     cfg = config.load(path)
     robot = cfg.robot
