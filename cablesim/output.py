@@ -182,14 +182,11 @@ def file_kind(mode: int) -> str:
     return "not a regular file"
 
 
-def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, writer: str, what: str,
-                      check: Callable[[str], Any] | None = None, example: str = "out.txt") -> Path:
-    """Write ``text`` (whose first line starts with ``marker``) to ``out`` atomically: into
-    a temporary file beside it, checked by ``check(path)`` if given, then renamed, so that a
-    failure leaves neither a half-written nor an invalid file. An existing file is replaced
-    only if its first line starts with ``marker`` (``writer`` wrote it); a folder, a FIFO,
-    a device or any other file is refused, and every OSError becomes a ValueError that
-    names ``--out`` and the reason."""
+def check_marked_target(out: str | os.PathLike[str], marker: str, writer: str, what: str,
+                        example: str = "out.txt") -> Path:
+    """ValueError unless ``out`` is missing or a regular file whose first line starts with
+    ``marker``: what :func:`write_marked_file` may replace (to check several targets before
+    writing any)."""
     target = Path(out)
     try:
         mode: int | None = os.stat(target).st_mode
@@ -211,6 +208,18 @@ def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, write
         if not first.startswith(marker):
             raise ValueError(f"--out {target} exists and was not written by {writer}; "
                              "refusing to overwrite it (remove it or choose another path)")
+    return target
+
+
+def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, writer: str, what: str,
+                      check: Callable[[str], Any] | None = None, example: str = "out.txt") -> Path:
+    """Write ``text`` (whose first line starts with ``marker``) to ``out`` atomically: into
+    a temporary file beside it, checked by ``check(path)`` if given, then renamed, so that a
+    failure leaves neither a half-written nor an invalid file. An existing file is replaced
+    only if its first line starts with ``marker`` (``writer`` wrote it); a folder, a FIFO,
+    a device or any other file is refused, and every OSError becomes a ValueError that
+    names ``--out`` and the reason."""
+    target = check_marked_target(out, marker, writer, what, example)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=target.suffix,

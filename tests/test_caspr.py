@@ -610,3 +610,16 @@ def test_caspr_trajectory_is_imported_as_a_file_trajectory(files, tmp_path, caps
                      "--out", str(out)]) == 2
         assert message in capsys.readouterr().err
     assert out.read_text() == before
+
+
+def test_trajectory_table_is_not_written_beside_a_refused_robot_file(files, tmp_path, capsys):
+    from cablesim.cli import main
+
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
+    (tmp_path / "Test_trajectories.xml").write_text(TRAJECTORY_XML)
+    theirs = tmp_path / "theirs.toml"
+    theirs.write_text("name = 'mine'\n")
+    assert main(["import", "caspr", str(bodies), str(cables), "--trajectory", "lift",
+                 "--out", str(theirs)]) == 2
+    assert "was not written by `cablesim import caspr`" in capsys.readouterr().err
+    assert not (tmp_path / "theirs_lift.csv").exists() and theirs.read_text() == "name = 'mine'\n"

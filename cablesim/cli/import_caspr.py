@@ -46,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
     text = caspr.import_caspr(args.bodies, args.cables, args.cable_set, name=args.name, trajectory=trajectory,
                               trajectory_file=table.name if table else None)
     if trajectory is not None and table is not None:
+        output.check_marked_target(args.out, caspr.MARKER, "`cablesim import caspr`", "robot file")
         comment = f"{caspr.MARKER}: CASPR's trajectory {args.trajectory!r} of {Path(trajectory.path).name}"
         output.write_marked_file(datafile.format_run(trajectory.run(), [comment.removeprefix("# ")]), table,
                                  caspr.MARKER, "`cablesim import caspr`", "trajectory file",
