@@ -4,7 +4,8 @@ cablesim's C loop functions, built with its own Makefile against a header writte
 with rate_hz = 1000 on the same robot file: every recorded sample to 1e-9.
 
 Robots: the default (6 cables, the exact solve), suspended8 (8 cables, the closed-form
-distribution), constrained8 (8 cables, QP) and suspended8 over swivel pulleys. Every build
+distribution), constrained8 (8 cables, QP), suspended8 over swivel pulleys, and suspended8
+with its centre of mass off its reference point (the 10-parameter model). Every build
 has -Wall -Wextra -Wpedantic -Werror; the sanitizer test builds the loop, the generated C
 and the example with AddressSanitizer and UndefinedBehaviorSanitizer and runs them.
 Skipped without a C compiler or make (and the sanitizer test without sanitizer support).
@@ -65,6 +66,26 @@ def pulley_robot(tmp_path: Path) -> Path:
     return path
 
 
+def rho10_robot(tmp_path: Path) -> Path:
+    """suspended8 with its centre of mass off the anchors' reference point (the 10-parameter
+    model), its estimate and gains from cablesim.defaults."""
+    lines, skip = [], False
+    for line in config.builtin_text("suspended8").splitlines():
+        if line.startswith("["):
+            skip = line.startswith(("[estimate]", "[control]"))
+        if not skip:
+            lines.append(line)
+        if line == "mass = 15.0" and not skip:
+            lines.append("center_of_mass = [0.0, 0.01, 0.03]")
+    path = tmp_path / "rho10.toml"
+    path.write_text("\n".join(lines) + "\n")
+    assert config.load(path).robot.model.size == 10
+    return path
+
+
+ROBOTS = {"pulleys": pulley_robot, "rho10": rho10_robot}
+
+
 def _compare(csv: Path, robot: str | Path | None, duration: float | None = None) -> None:
     data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     cfg = cablesim.load(robot)
@@ -100,9 +121,9 @@ def test_c_closed_loop_matches_the_simulator(tmp_path):
 
 
 @pytest.mark.slow  # one build per robot (about 5-20 s each)
-@pytest.mark.parametrize("robot", ["suspended8", "constrained8", "pulleys"])
+@pytest.mark.parametrize("robot", ["suspended8", "constrained8", "pulleys", "rho10"])
 def test_c_closed_loop_matches_the_simulator_on_other_robots(tmp_path, robot):
-    path = pulley_robot(tmp_path) if robot == "pulleys" else robot
+    path = ROBOTS[robot](tmp_path) if robot in ROBOTS else robot
     header = export_c.write_header(path, tmp_path / "robot.h")
     program = _build(tmp_path / "build", header)
     csv = tmp_path / "loop.csv"
@@ -124,7 +145,7 @@ def _sanitizers_work(tmp_path: Path) -> bool:
 def test_c_loop_generated_c_and_example_under_address_and_undefined_sanitizers(tmp_path, robot):
     if not _sanitizers_work(tmp_path):
         pytest.skip(f"{find_compiler()} cannot build and run with {SANITIZERS}")
-    path = pulley_robot(tmp_path) if robot == "pulleys" else robot
+    path = ROBOTS[robot](tmp_path) if robot in ROBOTS else robot
     header = export_c.write_header(path, tmp_path / "robot.h")
     program = _build(tmp_path / "build", header, cflags=f"-O1 -g -std=c99 -Wall -Wextra -Wpedantic -Werror "
                      f"{SANITIZERS}", ldflags=SANITIZERS)
