@@ -5,12 +5,25 @@ CASPR (github.com/darwinlau/CASPR) describes a cable robot in two XML files: the
 with its force limits and attachments). cablesim models one rigid platform on a 6-DOF
 joint with straight cables between a base point and a platform point, so this module
 reads exactly that: a single ``link_rigid`` on a ``SPATIAL_EULER_XYZ`` joint, with
-``cable_ideal`` cables of two point attachments. Anything in the files that would change
-the model (more links, another joint, pulleys, elastic cables, a cable over several
-segments, an element this reader does not know) is refused by name with
-:class:`CasprImportError`, every problem at once; elements that do not change the model
-(display settings, the end-effector point, cable diameters) are listed in the written
-file's header, so nothing is dropped without a word.
+``cable_ideal`` cables from a base point or a ``base_rotating_pulley`` (a swivel pulley,
+as robot files hold them) to a platform point. Anything in the files that would change
+the model (more links, another joint, screw-drive pulleys, elastic cables, a cable over
+several segments, an element this reader does not know, lengths in millimetres) is
+refused by name with :class:`CasprImportError`, every problem at once and one root cause
+once; elements that do not change the model (display settings, the end-effector point,
+cable diameters, the joint's range, CASPR's trajectories and operational spaces) are
+listed in the written file's header, so nothing is dropped without a word. Every string
+from the files is quoted and escaped there, and the written file is read back and
+compared with what was meant (:func:`verify_robot_file`).
+
+* Pulleys (``BaseRotatingPulleyAttachment``): ``fixed_location`` is where the cable from
+  the winch first touches the wheel, ``cable_entry_vector`` the direction it runs in; the
+  wheel swivels about that line. cablesim's pulley has b = fixed_location and the swivel
+  axis pointing back towards the winch, s = −entry/|entry| (the same wrap and leave point
+  as CASPR's ``ComputePulleyLeavingLocation``, checked by tests/test_caspr.py).
+* CASPR writes an "unbounded" cable as ``force_max`` 9999999999: from UNBOUNDED_FORCE_N
+  up it is written as a stated limit (:attr:`CasprModel.unbounded_limit`), because the
+  closed-form and QP distributions need finite limits.
 
 Conventions, read from CASPR's source (``src/Model/``):
 
@@ -39,12 +52,15 @@ fetched).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import re
-import tempfile
+import stat
 import textwrap
+import tomllib
+import unicodedata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,7 +69,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import config, workspace
+from cablesim import config, datafile, output, workspace
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import PaperTrajectory
 
@@ -63,9 +79,10 @@ JOINT_TYPE = "SPATIAL_EULER_XYZ"
 INERTIA_TAGS = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 # The proposed trajectory: the paper's scenario (10 s, a circle at rest at both ends, 5°
 # oscillations at 0.5/0.4/0.3 Hz, whole periods), moved to the robot's home and sized to it.
-# Its radius is a tenth of the base's smaller horizontal half-width, at most 0.35 m (a peak
-# acceleration of 0.05 g in 10 s); radius and amplitude are halved until the cables can
-# produce the motion's wrench with a margin of MARGIN_SHARE of the static margin at the centre.
+# Its radius is a tenth of the base's smaller horizontal half-width; a circle wider than
+# MAX_RADIUS_M takes a multiple of 10 s, so that its peak acceleration stays that of 0.35 m
+# in 10 s (0.05 g); radius and amplitude are halved until the cables can produce the
+# motion's wrench with a margin of MARGIN_SHARE of the static margin at the centre.
 TRAJECTORY_DURATION_S = 10.0
 RADIUS_SHARE = 0.1
 MAX_RADIUS_M = 0.35
@@ -76,6 +93,17 @@ HALVINGS = 6
 # the best margin on a grid of the joint's range; otherwise the best grid point is.
 HOME_MARGIN_SHARE = 0.25
 CENTRE_GRID = 15
+# CASPR's "unbounded" force_max (9999999999 in its examples): any limit from here up,
+# beyond every real cable of its library (FAST's 1.2e6 N), is taken for that sentinel. The
+# distribution of n ≠ 6 cables aims at the middle of finite limits, so it is written as
+# UNBOUNDED_WEIGHTS times the platform's weight, and the file says so.
+UNBOUNDED_FORCE_N = 1e9
+UNBOUNDED_WEIGHTS = 10.0
+# Lengths beyond these are taken for millimetres (CASPR's library: FAST's platform anchors
+# reach 6.5 m from its centre, its base is 600 m across).
+MAX_PLATFORM_RADIUS_M = 20.0
+MAX_BASE_EXTENT_M = 2000.0
+MAX_LISTED = 12  # trajectories or operational spaces named in the header, at most
 # |cos θ2| below this: θ1 and θ3 turn about one axis and are not separable (gimbal lock).
 GIMBAL_LOCK_COS = 1e-9
 
@@ -124,10 +152,20 @@ class CasprCable:
 
     name: str
     reference: str  # attachment_reference: "joint" or "com"
-    base_location: np.ndarray  # (3,) link 0, world frame
+    base_location: np.ndarray  # (3,) link 0, world frame (a pulley's <fixed_location>)
     platform_location: np.ndarray  # (3,) link 1, relative to the joint or the centre of mass
     force_min: float
     force_max: float
+    pulley_radius: float = 0.0  # <base_rotating_pulley>: the wheel's radius (m); 0: a point
+    cable_entry: np.ndarray | None = None  # its <cable_entry_vector> (the cable's way in)
+
+    @property
+    def pulley_axis(self) -> np.ndarray:
+        """cablesim's swivel axis: the unit vector back towards the winch, −entry/|entry|
+        (CASPR's cable_entry_vector is the direction the cable runs into the pulley)."""
+        if self.cable_entry is None:
+            return np.array([0.0, 0.0, 1.0])
+        return -self.cable_entry / np.linalg.norm(self.cable_entry)
 
 
 @dataclass(frozen=True)
@@ -150,6 +188,7 @@ class CasprModel:
     other_cable_sets: tuple[str, ...]
     cables: tuple[CasprCable, ...]
     not_imported: tuple[str, ...]  # elements that do not change the model, for the header
+    sibling_notes: tuple[str, ...] = ()  # the trajectories and operational spaces beside them
 
     @property
     def inertia(self) -> np.ndarray:
@@ -187,11 +226,31 @@ class CasprModel:
         centre = self.parent_location + q[:3] + rotation @ self.com_location
         return np.concatenate([centre, euler_angles(rotation)])
 
+    @property
+    def tension_max(self) -> np.ndarray:
+        """(n,) the upper limits cablesim uses: CASPR's force_max, or for a sentinel of
+        "unbounded" (at least UNBOUNDED_FORCE_N) the stated :meth:`unbounded_limit`."""
+        return np.array([self.unbounded_limit if c.force_max >= UNBOUNDED_FORCE_N else c.force_max
+                         for c in self.cables])
+
+    @property
+    def unbounded_limit(self) -> float:
+        """The limit written for CASPR's "unbounded" force_max: UNBOUNDED_WEIGHTS times the
+        platform's weight (at least twice the largest force_min), to 3 significant digits."""
+        limit = max(UNBOUNDED_WEIGHTS * self.mass * STANDARD_GRAVITY,
+                    2.0 * max(c.force_min for c in self.cables))
+        return float(f"{limit:.3g}")
+
+    @property
+    def unbounded_cables(self) -> list[int]:
+        return [k for k, c in enumerate(self.cables) if c.force_max >= UNBOUNDED_FORCE_N]
+
     def robot(self, name: str) -> CableRobot:
         return CableRobot(
             self.platform_anchors, self.base_anchors, self.params, STANDARD_GRAVITY,
-            tension_min=[c.force_min for c in self.cables],
-            tension_max=[c.force_max for c in self.cables], name=name,
+            tension_min=[c.force_min for c in self.cables], tension_max=self.tension_max,
+            pulley_radii=[c.pulley_radius for c in self.cables],
+            pulley_axes=[c.pulley_axis for c in self.cables], name=name,
         )
 
 
@@ -239,6 +298,10 @@ class _Reader:
         self.path = path
         self.problems: list[str] = []
         self.not_imported: list[str] = []
+        # Set when the bodies file has several links: cables on links other than 0 and 1
+        # are then skipped without a problem each (the root cause is reported once).
+        self.multi_link = False
+        self.skipped_links: set[str] = set()
 
     def problem(self, where: str, message: str) -> None:
         self.problems.append(f"{where}: {message}")
@@ -258,7 +321,8 @@ class _Reader:
                 found[tag] = child
                 reason = known[tag]
                 if reason is not None:
-                    self.not_imported.append(f"{where}/{tag}: {reason} ({_text(child) or 'empty'})")
+                    given = _quote(_text(child)) if _text(child) else "empty"
+                    self.not_imported.append(f"{where}/{tag}: {reason} ({given})")
         return found
 
     def attributes(self, element: ET.Element, where: str, known: dict[str, str | None]) -> None:
@@ -266,7 +330,7 @@ class _Reader:
             if key not in known:
                 self.problem(where, f"unsupported attribute {key}={value!r}")
             elif known[key] is not None:
-                self.not_imported.append(f"{where}@{key}: {known[key]} ({value})")
+                self.not_imported.append(f"{where}@{key}: {known[key]} ({_quote(value)})")
 
     def required(self, found: dict[str, ET.Element], tag: str, where: str) -> ET.Element | None:
         if tag not in found:
@@ -334,10 +398,12 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
     for link in others:
         read.problem("links", f"unsupported link type {_element_name(link)}: cablesim models one "
                      "rigid platform")
+    read.multi_link = bool(others)
     if len(rigid) != 1:
         names = ", ".join(repr(link.get("name", "?")) for link in rigid)
         read.problem("links", f"the file has {len(rigid)} rigid links ({names}): cablesim models a single "
                      "rigid platform; multi-link bodies are not supported")
+        read.multi_link = len(rigid) > 1 or bool(others)
         return None
     link = rigid[0]
     where = f"link_rigid {link.get('name', '?')!r}"
@@ -402,7 +468,7 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
 OTHER_CABLE_MODELS = ("cable_linear_spring", "cable_passive_linear_spring", "cable_vsd_torsion_spring",
                       "cable_vsd_flexure_linear", "cable_vsd_polynomial", "muscle_hill_type",
                       "pneumatic_artificial_muscle")
-PULLEY_ATTACHMENTS = ("base_rotating_pulley", "screw_base_rotating_pulley")
+PULLEY_ATTACHMENTS = ("screw_base_rotating_pulley",)  # refused; base_rotating_pulley is read
 
 
 def _read_cables(path: Path, read: _Reader, cable_set: str | None
@@ -477,17 +543,40 @@ def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> Caspr
         return None
     before = len(read.problems)
     points: dict[int, np.ndarray] = {}
+    radius, entry = 0.0, None
     for child in attachments:
         aw = f"{where}/attachments"
+        if child.tag == "base_rotating_pulley":
+            if 0 in points:
+                read.problem(aw, "two attachments on link 0: cablesim models one straight segment "
+                             "from a base point (or a pulley) to a platform point")
+                continue
+            pw = f"{aw}/base_rotating_pulley"
+            items = read.children(child, pw, {"fixed_location": None, "pulley_radius": None,
+                                              "cable_entry_vector": None})
+            points[0] = read.vector(read.required(items, "fixed_location", pw), f"{pw}/fixed_location")
+            radius = read.number(read.required(items, "pulley_radius", pw), f"{pw}/pulley_radius")
+            if math.isfinite(radius) and radius < 0:
+                read.problem(f"{pw}/pulley_radius", f"expected a radius ≥ 0 (m), got {radius:g}")
+            entry = read.vector(read.required(items, "cable_entry_vector", pw), f"{pw}/cable_entry_vector")
+            if np.all(np.isfinite(entry)) and not np.any(entry):
+                read.problem(f"{pw}/cable_entry_vector", "expected a direction, got [0 0 0]")
+            continue
         if child.tag in PULLEY_ATTACHMENTS:
-            read.problem(aw, f"<{child.tag}> is not supported: cablesim models point attachments "
-                         "(a pulley moves the cable's exit point)")
+            read.problem(aw, f"<{child.tag}> is not supported: its pulley travels along a screw as the "
+                         "cable winds; cablesim's pulleys are fixed swivels (<base_rotating_pulley>)")
             continue
         if child.tag != "attachment":
-            read.problem(aw, f"unsupported element <{child.tag}> (cablesim reads attachment)")
+            read.problem(aw, f"unsupported element <{child.tag}> (cablesim reads attachment, "
+                         "base_rotating_pulley)")
             continue
         items = read.children(child, f"{aw}/attachment", {"link": None, "location": None})
         link = _text(items["link"]) if "link" in items else ""
+        if read.multi_link and link not in ("0", "1"):
+            # The bodies file has several links (reported there once): a cable on another
+            # link is a consequence of that, not a problem of its own.
+            read.skipped_links.add(link)
+            return None
         if link not in ("0", "1"):
             read.problem(f"{aw}/attachment/link", f"expected 0 (base) or 1 (platform), got {link!r}")
         elif int(link) in points:
@@ -502,6 +591,8 @@ def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> Caspr
         read.problem(f"{where}/attachments", "expected one attachment on link 0 (base) and one on "
                      f"link 1 (platform), got {'links ' + str(sorted(points)) if points else 'none'}")
         return None
+    if radius > 0 and entry is not None and np.all(np.isfinite(entry)) and np.any(entry):
+        return CasprCable(name, reference, points[0], points[1], force_min, force_max, radius, entry)
     return CasprCable(name, reference, points[0], points[1], force_min, force_max)
 
 
@@ -510,7 +601,10 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
     CasprImportError lists every problem of both files at once."""
     bodies_path, cables_path = Path(bodies_path), Path(cables_path)
     bodies_read, cables_read = _Reader(bodies_path), _Reader(cables_path)
+    _require_regular(bodies_path, "BODIES.xml")
+    _require_regular(cables_path, "CABLES.xml")
     body = _read_bodies(bodies_path, bodies_read)
+    cables_read.multi_link = bodies_read.multi_link
     chosen, reason, others, cables = _read_cables(cables_path, cables_read, cable_set)
     problems = [f"{bodies_path}: {p}" for p in bodies_read.problems]
     problems += [f"{cables_path}: {p}" for p in cables_read.problems]
@@ -525,12 +619,70 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
         body.q_max, chosen, reason, others, tuple(cables),
         tuple(bodies_read.not_imported + cables_read.not_imported),
     )
+    model = dataclasses.replace(model, sibling_notes=tuple(_sibling_notes(bodies_path)))
+    units = _unit_problem(model)
+    if units:
+        raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [units])
     try:
         model.robot("check")
         model.pose(model.q_initial)
     except ValueError as error:
         raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [str(error)]) from error
     return model
+
+
+def _sibling_notes(bodies_path: Path) -> list[str]:
+    """What CASPR's ``<model>_trajectories.xml`` and ``<model>_operational_spaces.xml``
+    beside the bodies file hold, by id: cablesim imports neither (a trajectory of joint
+    waypoints would need CASPR's splines; operational spaces are CASPR's task outputs)."""
+    stem = bodies_path.name.removesuffix("_bodies.xml")
+    if stem == bodies_path.name:
+        return []
+    notes = []
+    for suffix, what in (("_trajectories.xml", "trajectories"),
+                         ("_operational_spaces.xml", "operational spaces")):
+        path = bodies_path.with_name(stem + suffix)
+        try:
+            if not stat.S_ISREG(os.stat(path).st_mode):
+                continue
+            root = _parse(path)
+        except (OSError, CasprImportError):
+            continue
+        items = [f"<{e.tag}> {_quote(e.get('id', ''))}" + (f" ({len(e.findall('.//point'))} points)"
+                                                            if e.find(".//point") is not None else "")
+                 for e in root.iter() if e.get("id") is not None]
+        notes.append(f"{_quote(path.name)}: CASPR's {what}, "
+                     + (", ".join(items[:MAX_LISTED])
+                        + (f" and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED else "")
+                        if items else "none defined")
+                     + (" (the [trajectory] below is cablesim's proposal unless `import caspr "
+                        "--trajectory ID` made it one of these)" if what == "trajectories" else ""))
+    return notes
+
+
+def _require_regular(path: Path, what: str) -> None:
+    """CasprImportError unless ``path`` is a regular file: a FIFO or a device would block
+    the read or never end."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as error:
+        raise CasprImportError(str(path), [f"cannot read {what}: {error.strerror}"]) from error
+    if not stat.S_ISREG(mode):
+        raise CasprImportError(str(path), [f"{what} is not a regular file ({output.file_kind(mode)}); "
+                                           "give CASPR's XML file"])
+
+
+def _unit_problem(model: CasprModel) -> str | None:
+    """Why the model's lengths look like millimetres (CASPR's files are in metres), or None."""
+    platform = float(np.max(np.linalg.norm(model.platform_anchors, axis=1)))
+    extent = float(np.max(model.base_anchors.max(axis=0) - model.base_anchors.min(axis=0)))
+    if platform > MAX_PLATFORM_RADIUS_M or extent > MAX_BASE_EXTENT_M:
+        return (f"the platform's anchors reach {platform:.4g} m from its centre of mass and the base is "
+                f"{extent:.4g} m across (the largest of CASPR's library: 6.5 m "
+                f"and 600 m; this reader's limits {MAX_PLATFORM_RADIUS_M:g} m and {MAX_BASE_EXTENT_M:g} m): "
+                "CASPR's files are in metres and these lengths are likely in millimetres; divide every "
+                "location (and pulley radius) by 1000")
+    return None
 
 
 # ------------------------------------------------------------------------ writing
@@ -549,7 +701,20 @@ def _vector(values: ArrayLike) -> str:
 
 
 def _string(text: str) -> str:
-    return json.dumps(text, ensure_ascii=False)  # a JSON string is a valid TOML basic string
+    """A TOML basic string of any text: JSON's escapes, and every other control, format or
+    line-separating character as \\uXXXX (TOML forbids DEL in strings and comments)."""
+    quoted = json.dumps(text, ensure_ascii=False)  # a JSON string is a valid TOML basic string
+    return "".join(f"\\u{ord(c):04x}" if _unsafe(c) else c for c in quoted)
+
+
+def _quote(text: str) -> str:
+    """A string from a foreign file as it appears in a comment: quoted and escaped, so that
+    no newline or control character of it can end the comment or start a TOML line."""
+    return _string(text)
+
+
+def _unsafe(character: str) -> bool:
+    return unicodedata.category(character)[0] == "C" or unicodedata.category(character) in ("Zl", "Zp")
 
 
 def _xml_numbers(values: ArrayLike) -> str:
@@ -594,6 +759,12 @@ class ProposedTrajectory:
         ]
 
 
+def proposed_duration(radius: float) -> float:
+    """TRAJECTORY_DURATION_S, or the multiple of it (whole periods of the oscillations) that
+    keeps a circle of ``radius`` at the peak acceleration of MAX_RADIUS_M in 10 s."""
+    return TRAJECTORY_DURATION_S * max(1, math.ceil(math.sqrt(radius / MAX_RADIUS_M) - 1e-9))
+
+
 def propose_trajectory(robot: CableRobot, home: np.ndarray,
                        bounds: workspace.Bounds | None = None) -> ProposedTrajectory:
     """A default trajectory for ``robot`` around ``home`` (module constants say how), inside
@@ -615,13 +786,14 @@ def propose_trajectory(robot: CableRobot, home: np.ndarray,
                   f"joint's range (at the home pose it is {home_margin:.4g} N)")
     centre_margin = workspace.capacity_margin(robot, np.concatenate([centre, np.zeros(3)]))
     extent = robot.base_anchors.max(axis=0) - robot.base_anchors.min(axis=0)
-    radius = min(RADIUS_SHARE * 0.5 * float(min(extent[0], extent[1])), MAX_RADIUS_M)
+    radius = RADIUS_SHARE * 0.5 * float(min(extent[0], extent[1]))
     # Smaller motions in order of their total halvings, the radius kept longest.
     sizes = [(radius / 2**i, AMPLITUDE_DEG / 2 ** (k - i)) for k in range(HALVINGS + 1) for i in range(k + 1)]
     for size, amplitude in sizes:
         # Rounded, so that the file holds the numbers that were checked.
+        size = float(f"{size:.3g}")
         trajectory = PaperTrajectory(
-            duration=TRAJECTORY_DURATION_S, radius=float(f"{size:.3g}"), amplitude_deg=amplitude,
+            duration=proposed_duration(size), radius=size, amplitude_deg=amplitude,
             center=tuple(float(f"{c:.6g}") for c in centre),  # type: ignore[arg-type]
         )
         margins = workspace.trajectory_margins(robot, trajectory, dynamic=True)
@@ -631,6 +803,27 @@ def propose_trajectory(robot: CableRobot, home: np.ndarray,
                      f"radius {sizes[-1][0]:.3g} m and amplitude {sizes[-1][1]:.3g}°: write one by hand")
 
 
+def model_notes(model: CasprModel) -> list[str]:
+    """What the header says about the model beyond where each value came from: a
+    placeholder platform, the joint's range, CASPR's trajectories and operational spaces."""
+    notes = []
+    i = model.inertia_given
+    isotropic = (i["Ixx"] == i["Iyy"] == i["Izz"]) and not (i["Ixy"] or i["Ixz"] or i["Iyz"])
+    if isotropic and math.log2(model.mass).is_integer():
+        notes.append(
+            f"PLACEHOLDER PLATFORM: CASPR's file gives a mass of {model.mass:g} kg (a power of two) and an "
+            f"isotropic inertia of {i['Ixx']:g} kg·m² without products, which looks like a placeholder, not "
+            "the real robot's platform; the gains, tensions and margins below follow from it. Put the real "
+            "mass and inertia in [platform] before drawing conclusions.")
+    notes.append(
+        f"CASPR's joint range q_min = [{_xml_numbers(model.q_min)}], q_max = [{_xml_numbers(model.q_max)}] "
+        "(m, rad) has no field in a robot file: cablesim's workspace, excitation and checks use the frame "
+        "(the base anchors' box above the floor). The proposed trajectory's centre was searched within "
+        "the range.")
+    notes += [f"Not imported: {note}" for note in model.sibling_notes]
+    return notes
+
+
 def robot_toml(model: CasprModel, name: str, description: str, source: str,
                trajectory_lines: list[str], notes: list[str]) -> str:
     """The cablesim robot file of ``model``, with comments saying where each value came from."""
@@ -638,12 +831,14 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
     lines = [
         f"{MARKER} from CASPR model files; re-import rather than edit",
         "# (cablesim overwrites a file that starts with the line above, and no other).",
-        f"#   bodies: {bodies}, link {model.link_name!r}",
-        f"#   cables: {cables}, cable set {model.cable_set!r} ({model.cable_set_reason})",
+        f"#   bodies: {_quote(bodies)}, link {_quote(model.link_name)}",
+        f"#   cables: {_quote(cables)}, cable set {_quote(model.cable_set)} ({model.cable_set_reason})",
     ]
     if model.other_cable_sets:
-        lines.append(f"#   other cable sets in the file, not imported: {', '.join(model.other_cable_sets)}")
+        lines += _comment("other cable sets in the file, not imported: "
+                          + ", ".join(_quote(other) for other in model.other_cable_sets), "  ")
     lines += [line for note in notes for line in _comment(note)]
+    lines += [line for note in model_notes(model) for line in _comment(note)]
     lines += [
         "#",
         "# CASPR's SPATIAL_EULER_XYZ pose [x, y, z, α, β, γ] places the joint frame at",
@@ -668,7 +863,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         f"source = {_string(source)}",
         _line(f"gravity = {_number(STANDARD_GRAVITY)}", "m/s², along −z (CASPR's GRAVITY_CONSTANT)"),
         "",
-        _line("[platform]", f"{bodies}, <physical> of link {model.link_name!r}"),
+        _line("[platform]", f"{_quote(bodies)}, <physical> of link {_quote(model.link_name)}"),
         _line(f"mass = {_number(model.mass)}", "kg, <mass>"),
     ]
     if model.inertia_reference == "com":
@@ -682,10 +877,18 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
                   "# ([[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]])."]
     lines.append(f"inertia = {{ {inertia} }}")
     lows = [c.force_min for c in model.cables]
-    highs = [c.force_max for c in model.cables]
+    highs = model.tension_max.tolist()
+    lines += ["", _line("[tensions]", "<force_min>, <force_max> of each cable")]
+    if model.unbounded_cables:
+        sentinels = sorted({model.cables[k].force_max for k in model.unbounded_cables})
+        lines += _comment(
+            f"CASPR's force_max {', '.join(f'{v:.10g}' for v in sentinels)} N of cables "
+            f"{', '.join(str(k + 1) for k in model.unbounded_cables)} is its way of saying "
+            f"\"unbounded\" (any limit from {UNBOUNDED_FORCE_N:g} N up is taken so), not a cable's "
+            f"strength. cablesim's distributions of more than 6 cables aim at the middle of finite "
+            f"limits, so these cables get a stated limit instead: {UNBOUNDED_WEIGHTS:g} times the "
+            f"platform's weight, {model.unbounded_limit:g} N. Put the real winches' limit here.")
     lines += [
-        "",
-        _line("[tensions]", f"{cables}: <force_min>, <force_max> of each cable"),
         _line(f"min = {_number(lows[0]) if len(set(lows)) == 1 else _vector(lows)}", "N"),
         _line(f"max = {_number(highs[0]) if len(set(highs)) == 1 else _vector(highs)}", "N"),
         _line(f"method = {_string('exact' if len(model.cables) == 6 else 'closed-form')}",
@@ -698,19 +901,182 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         shift = " − com_location" if cable.reference == "joint" else ""
         lines += [
             "",
-            _line("[[cables]]", f"{k + 1}: {cable.name!r}, attachment_reference=\"{cable.reference}\""),
+            _line("[[cables]]", f"{k + 1}: {_quote(cable.name)}, attachment_reference=\"{cable.reference}\""),
             _line(f"platform_anchor = {_vector(a)}",
                   f"link 1 [{_xml_numbers(cable.platform_location)}]{shift}"),
-            _line(f"base_anchor = {_vector(b)}", f"link 0 [{_xml_numbers(cable.base_location)}]"),
         ]
+        if cable.pulley_radius > 0:
+            entry = cable.cable_entry if cable.cable_entry is not None else -cable.pulley_axis
+            lines += [
+                _line(f"base_anchor = {_vector(b)}", "<base_rotating_pulley> fixed_location"),
+                _line(f"pulley_radius = {_number(cable.pulley_radius)}", "m, <pulley_radius>"),
+                _line(f"pulley_axis = {_vector(cable.pulley_axis)}",
+                      f"towards the winch: −<cable_entry_vector> [{_xml_numbers(entry)}]"),
+            ]
+        else:
+            lines.append(_line(f"base_anchor = {_vector(b)}",
+                               f"link 0 [{_xml_numbers(cable.base_location)}]"))
     return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------ CASPR's trajectories
+# CASPR's joint-space splines (src/Trajectory): each segment between two points is the
+# polynomial of this degree that meets q, q̇ (and q̈ for quintic) at both ends.
+SPLINE_DEGREES = {"quintic_spline_trajectory": 5, "cubic_spline_trajectory": 3,
+                  "linear_spline_trajectory": 1}
+TRAJECTORY_SAMPLE_S = 0.01  # the table's step at most (the file trajectory joins it by a C² spline)
+MAX_TRAJECTORY_SAMPLES = 1_000_000
+
+
+@dataclass(frozen=True)
+class CasprTrajectory:
+    """A joint trajectory of CASPR's ``<model>_trajectories.xml``, sampled as cablesim poses."""
+
+    trajectory_id: str
+    kind: str
+    path: str
+    points: int
+    time_definition: str
+    step: float
+    times: np.ndarray  # (N,) s from 0
+    poses: np.ndarray  # (N, 6) cablesim poses [c, θ1, θ2, θ3]
+
+    def run(self) -> datafile.Run:
+        return datafile.Run(self.times, self.poses)
+
+
+def _segment(q0: np.ndarray, v0: np.ndarray, a0: np.ndarray, q1: np.ndarray, v1: np.ndarray,
+             a1: np.ndarray, duration: float, degree: int, t: np.ndarray) -> np.ndarray:
+    """q at times t (0 ≤ t ≤ duration) of the segment's polynomial, (len(t), 6)."""
+    s = (t / duration)[:, None]
+    if degree == 1:
+        return q0 + (q1 - q0) * s
+    v0, v1 = v0 * duration, v1 * duration  # in the segment's own time τ = t / duration
+    if degree == 3:
+        h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+        return h00 * q0 + h10 * v0 + h01 * q1 + h11 * v1
+    a0, a1 = a0 * duration**2, a1 * duration**2
+    # The quintic with q, q', q'' given at τ = 0 and 1.
+    c3 = 10 * (q1 - q0) - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
+    c4 = -15 * (q1 - q0) + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
+    c5 = 6 * (q1 - q0) - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1
+    return q0 + v0 * s + 0.5 * a0 * s**2 + c3 * s**3 + c4 * s**4 + c5 * s**5
+
+
+def read_trajectory(model: CasprModel, trajectory_id: str) -> CasprTrajectory:
+    """Joint trajectory ``trajectory_id`` of the ``<model>_trajectories.xml`` beside the
+    bodies file, interpolated in CASPR's joint coordinates as CASPR's splines are, sampled
+    every min(time_step, TRAJECTORY_SAMPLE_S) and at every point, and converted to cablesim
+    poses (:meth:`CasprModel.pose`). CasprImportError says what is missing or unsupported."""
+    bodies = Path(model.bodies_path)
+    path = bodies.with_name(bodies.name.removesuffix("_bodies.xml") + "_trajectories.xml")
+    where = f"--trajectory {trajectory_id!r}"
+    if not path.exists():
+        raise CasprImportError(str(path), [f"{where}: no trajectories file beside {bodies.name}"])
+    _require_regular(path, "the trajectories file")
+    root = _parse(path)
+    found = [e for e in root.iter() if e.get("id") == trajectory_id]
+    ids = [_quote(e.get("id", "")) for e in root.iter() if e.get("id") is not None]
+    if not found:
+        raise CasprImportError(str(path), [f"{where}: no such trajectory; the file has "
+                                           f"{', '.join(ids) or 'none'}"])
+    element = found[0]
+    if element.tag not in SPLINE_DEGREES:
+        raise CasprImportError(str(path), [f"{where}: <{element.tag}> is not supported (cablesim reads "
+                                           f"{', '.join(SPLINE_DEGREES)})"])
+    read = _Reader(path)
+    definition = element.get("time_definition", "")
+    if definition not in ("relative", "absolute"):
+        read.problem(where, f"time_definition must be \"relative\" or \"absolute\", got {definition!r}")
+    step = TRAJECTORY_SAMPLE_S
+    if element.get("time_step") is not None:
+        given = read.numbers(element.get("time_step"), 1, f"{where}@time_step")[0]
+        if math.isfinite(given) and given <= 0:
+            read.problem(f"{where}@time_step", f"expected a positive step (s), got {given:g}")
+        elif math.isfinite(given):
+            step = min(step, float(given))
+    points_element = element.find("points")
+    points = list(points_element) if points_element is not None else []
+    if len(points) < 2:
+        read.problem(where, f"expected at least 2 <point>s, got {len(points)}")
+    knots: list[float] = []
+    q: list[np.ndarray] = []
+    qd: list[np.ndarray] = []
+    qdd: list[np.ndarray] = []
+    for k, point in enumerate(points):
+        pw = f"{where}/point {k + 1}"
+        if point.tag != "point":
+            read.problem(pw, f"unsupported element <{point.tag}> (cablesim reads point)")
+            continue
+        position = point.find("q")
+        q.append(read.numbers(None if position is None else _text(position), 6, f"{pw}/q"))
+        for tag, into in (("q_dot", qd), ("q_ddot", qdd)):
+            child = point.find(tag)
+            into.append(np.zeros(6) if child is None else read.numbers(_text(child), 6, f"{pw}/{tag}"))
+        time = 0.0 if k == 0 and point.get("time") is None else read.numbers(point.get("time"), 1,
+                                                                           f"{pw}@time")[0]
+        knots.append(time)
+    if read.problems:
+        raise CasprImportError(str(path), read.problems)
+    times = np.cumsum(knots) if definition == "relative" else np.array(knots) - knots[0]
+    if not np.all(np.diff(times) > 0):
+        raise CasprImportError(str(path), [f"{where}: the points' times {knots} do not increase"])
+    if times[-1] / step > MAX_TRAJECTORY_SAMPLES:
+        raise CasprImportError(str(path), [f"{where}: {times[-1]:g} s at {step:g} s is more than "
+                                           f"{MAX_TRAJECTORY_SAMPLES:,} samples"])
+    degree = SPLINE_DEGREES[element.tag]
+    samples, joint = [], []
+    for k in range(len(times) - 1):
+        duration = float(times[k + 1] - times[k])
+        local = np.arange(0.0, duration, step)
+        samples.append(times[k] + local)
+        joint.append(_segment(q[k], qd[k], qdd[k], q[k + 1], qd[k + 1], qdd[k + 1], duration, degree, local))
+    samples.append(times[-1:])
+    joint.append(q[-1][None])
+    t, qs = np.concatenate(samples), np.concatenate(joint)
+    try:
+        poses = np.array([model.pose(row) for row in qs])
+    except ValueError as error:
+        raise CasprImportError(str(path), [f"{where}: {error}"]) from error
+    return CasprTrajectory(trajectory_id, element.tag, str(path), len(points), definition, step, t, poses)
+
+
+def trajectory_file_name(out: str | Path, trajectory_id: str) -> str:
+    """The trajectory table's file name beside the robot file ``out``."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]", "_", trajectory_id)[:60] or "trajectory"
+    return f"{Path(out).stem}_{safe}.csv"
+
+
+def _trajectory_lines(robot: CableRobot, trajectory: CasprTrajectory, file_name: str) -> list[str]:
+    from cablesim.trajectories import SampledTrajectory
+
+    margins = workspace.trajectory_margins(robot, SampledTrajectory(trajectory.times, trajectory.poses),
+                                           dynamic=True)
+    verdict = (f"along it the cables produce M q̈ + c + g of the true platform with a capacity margin ≥ "
+               f"{margins.margin_min_N:.4g} N" if margins.inside else
+               f"it LEAVES the dynamic wrench-feasible workspace (margin {margins.margin_min_N:.4g} N at "
+               f"t = {margins.worst_time:.3g} s): the cables cannot produce its wrench there")
+    return [
+        _line("[trajectory]", f"CASPR's <{trajectory.kind}> {_quote(trajectory.trajectory_id)}"),
+        *_comment(f"From {_quote(Path(trajectory.path).name)}: {trajectory.points} points over "
+                  f"{trajectory.times[-1]:g} s (time_definition {_quote(trajectory.time_definition)}), "
+                  f"interpolated in CASPR's joint coordinates as its spline does, sampled every "
+                  f"{trajectory.step:g} s and at every point, converted to cablesim poses and written to "
+                  f"{_quote(file_name)} (a C² spline through the samples). Checked with cablesim.workspace: "
+                  f"{verdict}."),
+        f"kind = {_string('file')}",
+        f"file = {_string(file_name)}",
+    ]
 
 
 def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: str | None = None, *,
                  name: str | None = None, description: str | None = None, source: str | None = None,
-                 notes: list[str] | None = None) -> str:
+                 notes: list[str] | None = None, trajectory: CasprTrajectory | None = None,
+                 trajectory_file: str | None = None) -> str:
     """The cablesim robot file (TOML text) of a CASPR body file and cable set, with a
-    proposed trajectory (:func:`propose_trajectory`). ``notes`` are added to the header."""
+    proposed trajectory (:func:`propose_trajectory`), or CASPR's ``trajectory``
+    (:func:`read_trajectory`) as a file trajectory of ``trajectory_file`` (written by the
+    caller beside the robot file). ``notes`` are added to the header."""
     model = read_model(bodies_path, cables_path, cable_set)
     stem = Path(bodies_path).stem.removesuffix("_bodies")
     name = name or stem
@@ -718,12 +1084,70 @@ def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: st
                                    f"{model.mass:g} kg (imported from CASPR)")
     source = source or f"CASPR model files {Path(bodies_path).name}, {Path(cables_path).name}"
     robot = model.robot(name)
+    if trajectory is not None:
+        trajectory_lines = _trajectory_lines(robot, trajectory, trajectory_file or "trajectory.csv")
+    else:
+        try:
+            proposed = propose_trajectory(robot, model.pose(model.q_initial), _centre_bounds(model, robot))
+            trajectory_lines = proposed.toml_lines()
+        except ValueError as error:
+            trajectory_lines = _comment(f"No [trajectory]: {error}.")
+    text = robot_toml(model, name, description, source, trajectory_lines, notes or [])
+    verify_robot_file(text, model, name, description, source)
+    return text
+
+
+def verify_robot_file(text: str, model: CasprModel, name: str, description: str, source: str) -> None:
+    """Read the written robot file back (TOML) and compare it with what was meant: the
+    same tables and keys, the same strings, masses, limits and cables. A foreign string
+    that escaped its quotes or its comment would add or change something here. ValueError
+    names the first difference (a bug of this writer, not of the input)."""
     try:
-        trajectory = propose_trajectory(robot, model.pose(model.q_initial), _centre_bounds(model, robot))
-        trajectory_lines = trajectory.toml_lines()
-    except ValueError as error:
-        trajectory_lines = _comment(f"No [trajectory]: {error}.")
-    return robot_toml(model, name, description, source, trajectory_lines, notes or [])
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"the robot file written for {name!r} is not valid TOML ({error}); "
+                         "please report this with the CASPR files") from error
+    tables = {"name", "description", "source", "gravity", "platform", "tensions", "cables"}
+    if "\n[trajectory]" in text:
+        tables.add("trajectory")
+    robot = model.robot(name)
+    pulley = [c.pulley_radius > 0 for c in model.cables]
+    meant_cables = [{"platform_anchor": a, "base_anchor": b, **({"pulley_radius": c.pulley_radius,
+                                                                  "pulley_axis": c.pulley_axis} if p else {})}
+                    for a, b, c, p in zip(model.platform_anchors, model.base_anchors, model.cables, pulley,
+                                          strict=True)]
+    checks_ = [
+        ("the tables", set(data), tables),
+        ("name", data.get("name"), name), ("description", data.get("description"), description),
+        ("source", data.get("source"), source),
+        ("platform keys", set(data.get("platform", {})), {"mass", "inertia"}),
+        ("inertia keys", set(data.get("platform", {}).get("inertia", {})), set(config.INERTIA_KEYS)),
+        ("trajectory keys", set(data.get("trajectory", {})),
+         set(config.TRAJECTORY_KEYS[data["trajectory"].get("kind") if data.get("trajectory", {}).get("kind")
+                                    in ("paper", "file") else "paper"]) if "trajectory" in tables else set()),
+        ("tensions keys", set(data.get("tensions", {})), {"min", "max", "method"}),
+        ("the number of cables", len(data.get("cables", [])), len(model.cables)),
+    ]
+    for what, got, meant in checks_:
+        if got != meant:
+            raise ValueError(f"the robot file written for {name!r} reads back with {what} {got!r}, "
+                             f"not {meant!r}; please report this with the CASPR files")
+    numbers: list[tuple[str, object, np.ndarray | float]] = [
+               ("platform.mass", data["platform"]["mass"], model.mass),
+               ("tensions.min", data["tensions"]["min"], robot.tension_min),
+               ("tensions.max", data["tensions"]["max"], robot.tension_max)]
+    for k, (cable, meant) in enumerate(zip(data["cables"], meant_cables, strict=True)):
+        if set(cable) != set(meant):
+            raise ValueError(f"the robot file written for {name!r} reads back with cables[{k}] keys "
+                             f"{sorted(cable)}, not {sorted(meant)}; please report this with the CASPR files")
+        numbers += [(f"cables[{k}].{key}", cable[key], value) for key, value in meant.items()]
+    for what, got, meant in numbers:
+        meant_values = np.asarray(meant, dtype=float)
+        got_values = np.asarray(got, dtype=float)  # type: ignore[arg-type]  # TOML numbers or lists
+        if not np.allclose(np.broadcast_to(got_values, meant_values.shape), meant_values,
+                           rtol=1e-14, atol=0.0):
+            raise ValueError(f"the robot file written for {name!r} reads back with {what} = {got!r}, "
+                             f"not {meant!r}; please report this with the CASPR files")
 
 
 def _centre_bounds(model: CasprModel, robot: CableRobot) -> workspace.Bounds:
@@ -740,35 +1164,9 @@ def _centre_bounds(model: CasprModel, robot: CableRobot) -> workspace.Bounds:
 
 
 def write_robot_file(text: str, out: str | Path) -> Path:
-    """Write the robot file ``text`` to ``out`` atomically: into a temporary file beside it,
-    read back as a robot file (:func:`cablesim.config.load`), then renamed, so that a
-    failure leaves neither a half-written nor an invalid file. An existing file is replaced
-    only if this importer wrote it (its first line is :data:`MARKER`); anything else is
-    refused with ValueError."""
-    target = Path(out)
-    if target.is_dir():
-        raise ValueError(f"--out {target} is a folder; give the robot file's path, "
-                         f"e.g. {target / 'robot.toml'}")
-    if target.exists():
-        try:
-            with open(target, encoding="utf-8") as file:
-                first = file.readline()
-        except (OSError, UnicodeDecodeError) as error:
-            raise ValueError(f"--out {target} exists and cannot be read as a robot file ({error}); "
-                             "refusing to overwrite it") from error
-        if not first.startswith(MARKER):
-            raise ValueError(f"--out {target} exists and was not written by `cablesim import caspr`; "
-                             "refusing to overwrite it (remove it or choose another path)")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=".toml",
-                                           dir=target.parent)
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8") as file:
-            file.write(text)
-        config.load(staging)
-        os.chmod(staging, 0o644)
-        os.replace(staging, target)
-    except BaseException:
-        Path(staging).unlink(missing_ok=True)
-        raise
-    return target
+    """Write the robot file ``text`` to ``out`` atomically (:func:`cablesim.output.write_marked_file`):
+    read back as a robot file (:func:`cablesim.config.load`) before it is renamed into
+    place; an existing file is replaced only if this importer wrote it (its first line is
+    :data:`MARKER`); anything else is refused with ValueError."""
+    return output.write_marked_file(text, out, MARKER, "`cablesim import caspr`", "robot file",
+                                    check=config.load, example="robot.toml")
