@@ -212,7 +212,7 @@ class RobotConfig:
     @property
     def plant(self) -> Plant:
         """The robot with its sensors, actuators and events: what the controller drives."""
-        return Plant(self.robot, self.loop.sensors, self.loop.actuators, self.loop.events)
+        return Plant(self.robot, self.loop.sensors, self.loop.actuators, self.loop.events, self.loop.limits)
 
     @property
     def model_robot(self) -> CableRobot:

@@ -23,8 +23,25 @@ def _pyplot():
     return plt
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
+def _limits_note(results: Sequence[SimulationResult]) -> list[str]:
+    """What each run that left its limits (the frame, the floor, a cable's length range, the
+    orientation bound) did, for its figure."""
+    lines = []
+    for r in results:
+        v = r.limit_violation
+        if v is not None:
+            what = "the run stopped there" if v["stopped"] else "the run went on"
+            lines.append(f"{r.controller}: at t = {v['time_s']:.2f} s {v['message']} ({what})")
+    return lines
+
+
+def _save(fig, path: Path, results: Sequence[SimulationResult] = ()) -> Path:
+    lines = _limits_note(results)
+    if lines:  # in red under the plots: the figure shows a run outside its limits
+        fig.text(0.5, 0.005, "\n".join(lines), ha="center", va="bottom", color="tab:red", fontsize=9)
+        fig.tight_layout(rect=(0.0, 0.025 + 0.03 * len(lines), 1.0, 1.0))
+    else:
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     _pyplot().close(fig)
     return path
@@ -54,7 +71,7 @@ def tracking(results: Sequence[SimulationResult], labels: Sequence[str], path: P
         if row == 3:
             ax.set_xlabel("time (s)")
     fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, results)
 
 
 def errors(results: Sequence[SimulationResult], labels: Sequence[str], path: Path, title: str) -> Path:
@@ -77,7 +94,7 @@ def errors(results: Sequence[SimulationResult], labels: Sequence[str], path: Pat
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, results)
 
 
 def tensions(result: SimulationResult, path: Path, title: str,
@@ -94,22 +111,28 @@ def tensions(result: SimulationResult, path: Path, title: str,
             ax.axhline(upper, color="r", ls="--", lw=1, label=f"upper limit {upper:g} N")
         else:  # drawing it would flatten the tensions into a line at the bottom
             ax.plot([], [], color="r", ls="--", lw=1, label=f"upper limit {upper:g} N (off the chart)")
-    clamped = int(result.clamped.sum())
+    clamped, infeasible = int(result.clamped.sum()), int(np.count_nonzero(~result.feasible))
     ax.set(xlabel="time (s)", ylabel="tension (N)",
-           title=f"{title}  (min {result.tensions.min():.2f} N, saturated steps {clamped})")
+           title=f"{title}\n(min {result.tensions.min():.2f} N, steps at a tension limit {clamped}, "
+           f"steps whose wrench the cables could not give {infeasible})")
     ax.grid(True, alpha=0.3)
     ax.legend(ncol=4, fontsize=8)
-    return _save(fig, path)
+    return _save(fig, path, [result])
 
 
-def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, title: str) -> Path:
-    """ρ̂ over time against the true ρ (dashed)."""
+def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, title: str,
+              true_mass: np.ndarray | None = None) -> Path:
+    """ρ̂ over time against the true ρ (dashed); ``true_mass`` (one per sample): the plant's
+    mass as payloads come and go, drawn as the step it is."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     model = model_of(true_params)
     mass = model.mass_index
     axes[0].plot(result.times, result.estimate[:, mass], label="m̂")
-    axes[0].axhline(true_params[mass], color="k", ls="--", label="true m")
+    if true_mass is None:
+        axes[0].axhline(true_params[mass], color="k", ls="--", label="true m")
+    else:
+        axes[0].step(result.times, true_mass, where="post", color="k", ls="--", label="true m")
     axes[0].set(xlabel="time (s)", ylabel="mass (kg)", title="mass estimate")
     others = [k for k in range(model.size) if k != mass]
     for k in others:
@@ -122,7 +145,7 @@ def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, tit
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle(title)
-    return _save(fig, path)
+    return _save(fig, path, [result])
 
 
 WRENCH_LABELS = ("f_x (N)", "f_y (N)", "f_z (N)", "τ_θ1 (N·m)", "τ_θ2 (N·m)", "τ_θ3 (N·m)")

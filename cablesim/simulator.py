@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks, memory
 from cablesim.controllers import LAW_CLASSES, Controller
 from cablesim.defaults import check_step_size
-from cablesim.failures import OK, SimulationDiverged
+from cablesim.failures import LEFT_FRAME, LIMITS, OK, SimulationDiverged, limit_message
 from cablesim.loop import CableBreak, ExternalWrench, Payload, Plant, native
 from cablesim.robot import CableRobot
 from cablesim.trajectories import Trajectory
@@ -62,11 +62,20 @@ class RunSummary:
     wall_time_s: float = 0.0
     engine: str = ENGINE
     initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
+    # The first sample outside the run's limits (cablesim.loop.RunLimits), None if none:
+    # {"time_s", "cause" (left-frame, cable-length, diverged), "code" (cablesim.failures),
+    # "message", "stopped" (the run ended there; False when it kept going), "samples_outside"}.
+    limit_violation: dict | None = None
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the run ended before its duration because it left its limits."""
+        return self.limit_violation is not None and self.limit_violation["stopped"]
 
     def summary(self) -> dict:
         return {"controller": self.controller, "initial_estimate": self.initial_estimate,
                 "duration_s": self.duration_s, **self.stats, "seed": self.seed,
-                "wall_time_s": self.wall_time_s}
+                "limit_violation": self.limit_violation, "wall_time_s": self.wall_time_s}
 
 
 @dataclass(kw_only=True)
@@ -144,12 +153,14 @@ def _first_step(seconds: float, dt: float) -> int:
 def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
              duration: float | None = ..., dt: float = ..., seed: int = ...,
              record: Literal["full"] = ..., progress: Progress | None = ...,
-             initial_state: tuple[ArrayLike, ArrayLike] | None = ...) -> SimulationResult: ...
+             initial_state: tuple[ArrayLike, ArrayLike] | None = ...,
+             keep_going: bool | None = ...) -> SimulationResult: ...
 @overload
 def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
              duration: float | None = ..., dt: float = ..., seed: int = ...,
              record: Literal["summary"], progress: Progress | None = ...,
-             initial_state: tuple[ArrayLike, ArrayLike] | None = ...) -> RunSummary: ...
+             initial_state: tuple[ArrayLike, ArrayLike] | None = ...,
+             keep_going: bool | None = ...) -> RunSummary: ...
 
 
 def simulate(
@@ -163,11 +174,19 @@ def simulate(
     record: str = "full",
     progress: Progress | None = None,
     initial_state: tuple[ArrayLike, ArrayLike] | None = None,
+    keep_going: bool | None = None,
 ) -> SimulationResult | RunSummary:
     """Track ``trajectory`` (default: the controller's) on ``plant`` for ``duration`` s
     (default: the trajectory's) with RK4 steps of ``dt``, from ``initial_state`` = (q, q̇)
     (default: on the trajectory at t = 0). ``seed`` seeds the sensor noise; ``record`` is
-    "full" (every sample, a :class:`SimulationResult`) or "summary" (a :class:`RunSummary`)."""
+    "full" (every sample, a :class:`SimulationResult`) or "summary" (a :class:`RunSummary`).
+
+    A run that leaves the plant's limits (``plant.limits``: the robot's frame and floor,
+    the cables' length range, an orientation error beyond 90°) stops at that sample: the
+    results end there and ``limit_violation`` says when and why. ``keep_going`` (default:
+    ``plant.limits.keep_going``) runs on to the end and still reports the first violation.
+    A run that cannot go on (a non-finite state, a singular matrix, a position error above
+    10 m) raises :class:`cablesim.failures.SimulationDiverged`."""
     start = time.perf_counter()
     if isinstance(plant, CableRobot):
         plant = Plant(plant)
@@ -212,6 +231,19 @@ def simulate(
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
     setup, keep = _setup(plant, controller, q0, qd0, steps, dt, int(seed))
+    limits = plant.limits
+    go_on = limits.keep_going if keep_going is None else bool(keep_going)
+    frame, lengths = limits.box(robot), limits.lengths(n)
+    setup.limits.keep_going = int(go_on)
+    setup.limits.max_orientation_error = limits.max_orientation_error
+    if frame is not None:
+        box = np.ascontiguousarray(np.array(frame, dtype=float).T.ravel())  # x0, y0, z0, x1, y1, z1
+        setup.limits.frame = box.ctypes.data
+        keep.append(box)
+    if lengths is not None:
+        ranges = np.ascontiguousarray(np.stack(lengths), dtype=float)
+        setup.limits.length_min, setup.limits.length_max = ranges.ctypes.data, ranges.ctypes.data + 8 * n
+        keep.append(ranges)
     check_trajectory(model, trajectory, duration)
 
     if controller.rate_hz is None:  # RK4 integrates the closed loop itself: it must be stable on it
@@ -225,6 +257,7 @@ def simulate(
     desired_record: dict[str, Any] = {} if record == "summary" else {
         "q_desired": np.zeros((steps + 1, 6)), "qd_desired": np.zeros((steps + 1, 6))}
     failed = ctypes.c_int64()
+    last = steps  # the last sample recorded
     run = library.cs_run_new(ctypes.byref(setup))
     if not run:
         raise MemoryError("the C loop could not allocate its state")
@@ -238,6 +271,9 @@ def simulate(
                 desired_record["qd_desired"][k_start:k_stop] = qd_d[:-1:2]
             status = library.cs_run_steps(run, k_stop, desired.ctypes.data, ctypes.byref(c_record),
                                           ctypes.byref(summary), ctypes.addressof(failed))
+            if status in LIMITS:  # outside the run's limits: the results end at that sample
+                last = int(failed.value)
+                break
             if status != OK:
                 raise SimulationDiverged(float(times[failed.value]), status)
             if progress is not None:
@@ -245,14 +281,30 @@ def simulate(
     finally:
         library.cs_run_free(run)
         del keep
+    violation = None
+    if summary.stop_code != OK:
+        code = int(summary.stop_code)
+        violation = {
+            "time_s": float(times[summary.stop_step]), "cause": LIMITS[code], "code": code,
+            "message": limit_message(code, int(summary.stop_index), float(summary.stop_value), frame,
+                                     lengths, limits.max_orientation_error),
+            "stopped": not go_on, "samples_outside": int(summary.violations)}
     common: dict[str, Any] = {
-        "robot": robot.name, "controller": controller.name, "duration_s": float(times[-1]), "dt": dt,
+        "robot": robot.name, "controller": controller.name, "duration_s": float(times[last]), "dt": dt,
         "seed": int(seed), "stats": _statistics(summary, controller.robot.model.size),
-        "wall_time_s": time.perf_counter() - start}
+        "wall_time_s": time.perf_counter() - start, "limit_violation": violation}
     if record == "summary":
         return RunSummary(**common)
-    recorded: dict[str, Any] = {k: v.astype(bool) if v.dtype == np.uint8 else v for k, v in arrays.items()}
-    return SimulationResult(**common, times=times, **desired_record, **recorded)
+    recorded: dict[str, Any] = {k: (v.astype(bool) if v.dtype == np.uint8 else v)[:last + 1]
+                                for k, v in arrays.items()}
+    if violation is not None and go_on and violation["code"] == LEFT_FRAME and frame is not None:
+        axis = int(summary.stop_index) % 3  # how far out the run went, along the wall it crossed
+        column = recorded["q"][:, axis]
+        worst = int(np.argmax(column) if summary.stop_index >= 3 else np.argmin(column))
+        violation["message"] += (f"; at worst {'xyz'[axis]} = {column[worst]:.4g} m at "
+                                 f"t = {times[worst]:.3f} s")
+    desired_record = {k: v[:last + 1] for k, v in desired_record.items()}
+    return SimulationResult(**common, times=times[:last + 1], **desired_record, **recorded)
 
 
 def _allocate(steps: int, n: int, n_params: int) -> dict[str, np.ndarray]:
@@ -277,6 +329,7 @@ def _statistics(s: native.Summary, n_params: int) -> dict:
         "max_tension_N": s.max_tension,
         "clamped_steps": int(s.clamped_steps),
         "infeasible_steps": int(s.infeasible_steps),
+        "adaptation_paused_steps": int(s.frozen_steps),
         "final_params": list(s.final_estimate)[:n_params],
     }
 
@@ -294,6 +347,7 @@ def _setup(plant: Plant, controller: Controller, q0: np.ndarray, qd0: np.ndarray
     s.plant.params = true.hold(np.ascontiguousarray(plant.initial_params(), dtype=float))
     lower, upper = actuators.limits(robot)
     s.plant.saturation_min, s.plant.saturation_max = true.hold(lower), true.hold(upper)
+    s.plant.robot.bound_tol = native.bound_tolerance(lower, upper)  # "at a winch's limit" within this
     if actuators.time_constant_s and actuators.time_constant_s < dt:
         raise ValueError(f"actuators.time_constant_s = {actuators.time_constant_s:g} s is shorter than "
                          f"the step dt = {dt:g} s, which RK4 cannot integrate; use a smaller dt, or 0 for "

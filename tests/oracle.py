@@ -4,7 +4,8 @@ Written from docs/model.md with the validated CableRobot methods (the generated 
 kernels) and cablesim.tensions (NumPy, and DAQP for "qp"), sharing no code with
 cablesim/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
 or a controller sampled every ``control_period`` steps with its command held and ρ̂
-advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇). Ideal sensors and winches, no events. Slow (a Python call
+advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command that missed its wrench or
+was clipped, and a step counts as clamped when a command is at or beyond a limit. Ideal sensors and winches, no events. Slow (a Python call
 per stage): runs of a fraction of a second.
 """
 
@@ -25,7 +26,7 @@ from cablesim.failures import (
 )
 from cablesim.parameters import RHO10, inertia_matrix
 from cablesim.robot import CableRobot
-from cablesim.tensions import distribute_tensions
+from cablesim.tensions import BOUND_RTOL, distribute_tensions
 
 
 class Stop(Exception):
@@ -117,6 +118,9 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     """The loop on ``plant`` (whose tension limits saturate the commands); returns the
     recorded samples, or {"failure": (step, cause)} when it stops."""
     lower, upper = plant.tension_min, plant.tension_max
+    # "at a limit" within the tolerance cablesim.tensions allows its bounds (docs/loop.md)
+    tol = BOUND_RTOL * max(float(upper.max()), -float(lower.min()))
+    tol = tol if math.isfinite(tol) else 0.0
     adaptive = law.name != "inverse-dynamics"
     h = 0.5 * dt
     out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible")}
@@ -142,14 +146,17 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
         if not np.all(np.isfinite(qdd)):
             raise Stop(NOT_FINITE)
         rate = np.zeros_like(est)
-        if adaptive and not control_period:
+        clipped = bool(np.any(applied != tensions))
+        at_limit = bool(np.any((tensions <= lower + tol) | (tensions >= upper - tol)))
+        # A command the cables did not realise (missed its wrench, or clipped) teaches nothing.
+        if adaptive and not control_period and feasible and not clipped:
             try:
                 rate = law.rate(q, qd, qdd, desired(t), est)
             except np.linalg.LinAlgError:
                 raise Stop(ESTIMATE_SINGULAR) from None
             except OverflowError:  # an infinite rate: the next check of the estimate stops the run
                 rate = np.full_like(est, math.inf)
-        return qdd, rate, tensions, feasible, bool(np.any(applied != tensions))
+        return qdd, rate, tensions, feasible, at_limit, clipped
 
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(steps + 1):
@@ -157,19 +164,19 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
             try:
                 if control_period and k % control_period == 0:
                     held = law.command(q, qd, desired(t), estimate)
-                qdd1, r1, tensions, feasible, c1 = stage(t, q, qd, estimate)
+                qdd1, r1, tensions, feasible, c1, clipped = stage(t, q, qd, estimate)
                 for key, value in (("q", q), ("qd", qd), ("tensions", tensions), ("estimate", estimate),
                                    ("feasible", feasible)):
                     out[key].append(np.copy(value))
                 if k == steps:
                     out["clamped"].append(c1)
                     break
-                qdd2, r2, _, _, c2 = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
+                qdd2, r2, _, _, c2, _ = stage(t + h, q + h * qd, qd + h * qdd1, estimate + h * r1)
                 q3, qd3 = q + h * (qd + h * qdd1), qd + h * qdd2
-                qdd3, r3, _, _, c3 = stage(t + h, q3, qd3, estimate + h * r2)
+                qdd3, r3, _, _, c3, _ = stage(t + h, q3, qd3, estimate + h * r2)
                 q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
-                qdd4, r4, _, _, c4 = stage(t + dt, q4, qd4, estimate + dt * r3)
-                if adaptive and control_period and k % control_period == 0:
+                qdd4, r4, _, _, c4, _ = stage(t + dt, q4, qd4, estimate + dt * r3)
+                if adaptive and control_period and k % control_period == 0 and held[1] and not clipped:
                     rate = law.rate(q, qd, qdd1, desired(t), estimate)
                     estimate = law.project(estimate + control_period * dt * rate)
             except Stop as stop:

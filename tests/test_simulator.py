@@ -13,6 +13,7 @@ from cablesim import config, defaults
 from cablesim.config import ControlGains
 from cablesim.controllers import AdaptiveController, make_controller
 from cablesim.failures import SimulationDiverged
+from cablesim.loop import Plant, RunLimits
 from cablesim.parameters import about_reference_point
 from cablesim.robot import CableRobot
 from cablesim.simulator import RunSummary, SimulationResult, simulate
@@ -136,11 +137,55 @@ def test_inverse_dynamics_with_true_parameters_tracks_exactly(cfg):
 
 
 def test_inverse_dynamics_with_table2_sags(cfg):
-    result = run(cfg, "inverse-dynamics", cfg.estimate)
+    result = run(cfg, "inverse-dynamics", cfg.estimate, keep_going=True)  # through the floor
     sag = result.q_desired[-1, 2] - result.q[-1, 2]
     assert sag > 1.0
     # The static sag of the 1 kg estimate: (m - m̂) g / (m̂ K_P), an independent formula.
     assert sag == pytest.approx((15.0 - 1.0) * 9.81 / (1.0 * 100.0), rel=0.01)
+    # It sinks through the floor of the default robot's frame (z = 0), which is reported.
+    assert result.q[-1, 2] < -0.3
+    violation = result.limit_violation
+    assert violation["cause"] == "left-frame" and not violation["stopped"] and not result.stopped
+    first = int(np.argmax(result.q[:, 2] < 0.0))
+    assert violation["time_s"] == pytest.approx(result.times[first])
+    assert violation["samples_outside"] == int(np.count_nonzero(result.q[:, 2] < 0.0))
+    assert "below the floor at z = 0 m" in violation["message"]
+    assert f"at worst z = {result.q[:, 2].min():.4g} m" in violation["message"]
+
+
+def test_a_run_that_leaves_the_frame_stops_there_with_its_cause(cfg):
+    result = run(cfg, "inverse-dynamics", cfg.estimate)
+    below = np.flatnonzero(result.q[:, 2] < 0.0)
+    assert result.stopped and list(below) == [len(result.times) - 1]  # the first sample under the floor
+    assert result.times[-1] < 1.0 and result.duration_s == result.times[-1]
+    assert all(len(a) == len(result.times) for a in result.arrays().values())
+    summary = result.summary()
+    assert summary["limit_violation"]["cause"] == "left-frame"
+    assert summary["limit_violation"]["time_s"] == result.times[-1]
+    # summary-only runs stop at the same sample with the same statistics
+    quick = run(cfg, "inverse-dynamics", cfg.estimate, record="summary")
+    assert quick.summary()["limit_violation"] == summary["limit_violation"]
+    assert quick.stats == result.stats
+
+
+def test_a_frame_of_the_callers_and_the_cable_length_range_stop_a_run(cfg):
+    robot = cfg.robot
+    law = make_controller("inverse-dynamics", robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    box = RunLimits(frame=((-3.0, 3.0), (-3.0, 3.0), (0.5, 3.0)))
+    result = simulate(Plant(robot, limits=box), law)
+    assert result.stopped and result.q[-1, 2] < 0.5 <= result.q[-2, 2]
+    assert "below the frame's bottom at z = 0.5 m" in result.limit_violation["message"]
+    # the lengths along the path, and a range that the sag leaves
+    lengths = robot.cable_lengths(cfg.trajectory.evaluate(np.linspace(0, 10, 101))[0])
+    limit = float(lengths.max()) + 0.05
+    result = simulate(Plant(robot, limits=RunLimits(check_frame=False, cable_length_max=limit)), law)
+    measured = robot.cable_lengths(result.q)
+    assert result.stopped and result.limit_violation["cause"] == "cable-length"
+    assert measured[-1].max() > limit and measured[:-1].max() <= limit
+    cable = int(np.argmax(measured[-1]))
+    assert result.limit_violation["message"].startswith(f"cable {cable}'s length left its range")
+    with pytest.raises(ValueError, match=r"simulation.cable_length_min\[0\] = 9 m exceeds"):
+        Plant(robot, limits=RunLimits(cable_length_min=(9.0,) + (0.0,) * 5, cable_length_max=5.0))
 
 
 @pytest.mark.parametrize("name", ["adaptive", "slotine-li"])
@@ -239,8 +284,9 @@ def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains, past_the_step_check
     dt = 0.01
     expected = oracle.run(oracle.NumpyLaw(law, unlimited, settings), unlimited, cfg.trajectory,
                           *cfg.trajectory.evaluate(0.0)[:2], controller.estimate, 50, dt)
-    try:
-        result = simulate(unlimited, controller, duration=0.5, dt=dt)
+    anywhere = Plant(unlimited, limits=RunLimits(check_frame=False, max_orientation_error=np.inf))
+    try:  # the hard failures, without the run's limits (the frame) that would stop it first
+        result = simulate(anywhere, controller, duration=0.5, dt=dt)
     except SimulationDiverged as error:
         step, cause = expected["failure"]
         assert (error.time, error.cause) == (pytest.approx(step * dt), cause)

@@ -82,6 +82,11 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0,
                    help="seed of the noise of the robot's sensors (and of a --record), recorded in "
                    "summary.json (default: %(default)s)")
+    p.add_argument("--keep-going", action="store_true",
+                   help="run on to the end when the platform leaves the robot's frame or the floor, "
+                   "a cable's length leaves its range or the orientation error exceeds 90° "
+                   "([simulation] in the robot file); the first violation is still reported "
+                   "(default: stop there, as [simulation] keep_going says)")
 
 
 def add_trajectory_option(p: argparse.ArgumentParser) -> None:
@@ -167,7 +172,20 @@ def results_table(results: dict[str, SimulationResult]) -> str:
             f"{s['min_tension_N']:>10.2f} {s['max_tension_N']:>10.2f} {s['clamped_steps']:>8d} "
             f"{s['infeasible_steps']:>10d} {s['final_params'][0]:>8.3f}"
         )
-    return "\n".join(rows)
+    notes = [line for key, r in results.items() if (line := limit_report(key, r)) is not None]
+    return "\n".join(rows + notes)
+
+
+def limit_report(key: str, result: SimulationResult) -> str | None:
+    """One line on a run that left its limits (cablesim.loop.RunLimits), None if it did not."""
+    v = result.limit_violation
+    if v is None:
+        return None
+    if v["stopped"]:
+        return (f"{key}: stopped at t = {v['time_s']:.3f} s ({v['cause']}): {v['message']}; the results "
+                "end there (--keep-going runs on)")
+    return (f"{key}: WARNING, from t = {v['time_s']:.3f} s ({v['cause']}): {v['message']} "
+            f"({v['samples_outside']} samples outside the limits; the run went on)")
 
 
 def write_run_summary(out: Path, provenance: dict[str, Any], cfg: config.RobotConfig, dt: float,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -39,8 +40,12 @@ def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     start = time.perf_counter()
     print(f"Reproducing the paper's section IV on robot {cfg.robot.name!r} -> {args.out}")
-    results = {key: run_one(cfg, controller, estimate, args, key)
+    # The paper's figures show whole runs: each runs to its end, and a run that leaves its
+    # limits (inverse dynamics from Table 2 sags 1.37 m, below the floor) is reported, in
+    # the output, summary.json and on its figures.
+    results = {key: run_one(cfg, controller, estimate, args, key, keep_going=True)
                for key, (controller, estimate) in SCENARIOS.items()}
+    warnings = [line for key, r in results.items() if (line := common.limit_report(key, r)) is not None]
     provenance = common.provenance(args, cfg, engine=ENGINE, dt_s=args.dt, seed=args.seed)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         for key, result in results.items():
@@ -61,11 +66,15 @@ def run(args: argparse.Namespace) -> int:
             plots.tensions(adaptive, out / "fig09.png", "Fig. 9: cable tensions, adaptive control",
                            (cfg.robot.tension_min, cfg.robot.tension_max)),
             plots.estimates(adaptive, cfg.robot.params, out / "fig10.png",
-                            "Fig. 10: parameter estimates, adaptive control from Table 2"),
+                            "Fig. 10: parameter estimates, adaptive control from Table 2",
+                            cfg.plant.mass_history(adaptive.times)),
         ]
         common.write_run_summary(out, provenance, cfg, args.dt,
-                                 {key: r.summary() for key, r in results.items()}, figures)
+                                 {key: r.summary() for key, r in results.items()}, figures,
+                                 {"warnings": warnings})
     print(common.results_table(results))
+    for line in warnings:
+        print(f"cablesim: {line}", file=sys.stderr)
     print(f"Done in {time.perf_counter() - start:.1f} s. Figures: "
           f"{Path(args.out) / 'fig04.png'} ... fig10.png; data and summary.json beside them.")
     return 0

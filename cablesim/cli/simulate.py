@@ -100,17 +100,20 @@ def animation_name(args: argparse.Namespace) -> str | None:
     return name
 
 
-def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
+def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str,
+            keep_going: bool = False) -> SimulationResult:
     """One run of the robot file's trajectory on its plant (robot, sensors, actuators,
     events), by a controller on its model of the robot ([model_error]) at its rate, from the
-    model's parameters (table1) or its [estimate] (table2)."""
+    model's parameters (table1) or its [estimate] (table2). It stops where it leaves its
+    limits unless ``keep_going``, --keep-going or the robot file's [simulation] keep_going."""
     law = controller_for(cfg, controller, estimate)
+    keep_going = keep_going or getattr(args, "keep_going", False)
     duration = cfg.trajectory.duration if args.duration is None else args.duration
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
     result = simulate(cfg.plant, law, duration=duration, dt=args.dt, seed=args.seed,
-                      progress=common.ProgressBar(label))
+                      progress=common.ProgressBar(label), keep_going=keep_going or None)
     result.initial_estimate = estimate
     return result
 
@@ -137,6 +140,9 @@ def run(args: argparse.Namespace) -> int:
             written.append(animation)
     print(common.results_table({key: result}))
     print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
+    if result.stopped:  # results written, but the run did not reach its end
+        print(f"cablesim: {common.limit_report(key, result)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -150,7 +156,8 @@ def write_run(out: Path, cfg, result: SimulationResult, estimate: str, dt: float
         plots.tracking([result], [result.controller], out / "tracking.png", title),
         plots.errors([result], [result.controller], out / "errors.png", title),
         plots.tensions(result, out / "tensions.png", title, (cfg.robot.tension_min, cfg.robot.tension_max)),
-        plots.estimates(result, cfg.robot.params, out / "estimates.png", title),
+        plots.estimates(result, cfg.robot.params, out / "estimates.png", title,
+                        cfg.plant.mass_history(result.times)),
     ]
     common.write_run_summary(out, provenance, cfg, dt, {key: result.summary()}, figures, extra)
     return [f.name for f in figures] + [f"{key}.npz", "summary.json"]

@@ -34,7 +34,9 @@ enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
 /* Why a run stops: the codes of cablesim/failures.py. */
 enum {
     CS_OK = 0, CS_NOT_FINITE = 1, CS_TOO_FAR = 2, CS_GIMBAL_LOCK = 3, CS_STRUCTURE_SINGULAR = 4,
-    CS_ESTIMATE_SINGULAR = 5, CS_MEASUREMENT_FAILED = 6
+    CS_ESTIMATE_SINGULAR = 5, CS_MEASUREMENT_FAILED = 6,
+    /* The run's limits (cs_limits): the run stops there unless it keeps going. */
+    CS_LEFT_FRAME = 7, CS_CABLE_LENGTH = 8, CS_ORIENTATION_DIVERGED = 9
 };
 
 /* A robot as a controller or a plant knows it. */
@@ -100,6 +102,18 @@ typedef struct {
     double time;                     /* s, the step's start time */
 } cs_event;
 
+/* Where a run must stay: the platform's reference point inside a box (the robot's frame,
+ * down to the floor), each cable's length within its range, the orientation error below a
+ * bound. Checked at every sample; the first sample outside stops the run with its code
+ * (cs_summary.stop_*) unless keep_going, which only records it. */
+typedef struct {
+    const double *frame;             /* (6,) [x0, y0, z0, x1, y1, z1] m; NULL: not checked */
+    const double *length_min;        /* (n,) m; NULL: lengths not checked */
+    const double *length_max;        /* (n,) m */
+    double max_orientation_error;    /* rad, of |Θ − Θ_d|; inf: not checked */
+    int64_t keep_going;              /* 1: record the first violation and go on */
+} cs_limits;
+
 /* Everything a run needs; the arrays it points to must outlive the run. */
 typedef struct {
     cs_plant plant;
@@ -114,6 +128,7 @@ typedef struct {
     uint64_t seed;                   /* of the sensor noise */
     const double *q0, *qd0;          /* (6,) the initial state */
     const double *estimate0;         /* (law.n_params,) ρ̂ at t = 0, admissible */
+    cs_limits limits;
 } cs_setup;
 
 /* Where cs_run_steps writes sample k (t_k = k dt) of a run; a NULL array is not recorded. */
@@ -123,7 +138,7 @@ typedef struct {
     double *tensions;                /* (K+1, n) commanded */
     double *applied;                 /* (K+1, n) what the winches pulled with */
     double *estimate;                /* (K+1, law.n_params) ρ̂ */
-    uint8_t *clamped;                /* (K+1,) the step from t_k saturated a command */
+    uint8_t *clamped;                /* (K+1,) in the step from t_k a command reached a winch's limit */
     uint8_t *feasible;               /* (K+1,) the command at t_k met its wrench within the limits */
 } cs_record;
 
@@ -133,8 +148,16 @@ typedef struct {
     double sum_position_sq, max_position, final_position;   /* |c − c_d|, m */
     double sum_orientation_sq, final_orientation;           /* |Θ − Θ_d|, rad */
     double min_tension, max_tension;                        /* commanded, N */
-    int64_t clamped_steps, infeasible_steps;
+    int64_t clamped_steps;                                  /* a command at or beyond a limit */
+    int64_t infeasible_steps;                               /* the command missed its wrench */
+    int64_t frozen_steps;                                   /* ρ̂ not adapted: command not realised */
     double final_estimate[CS_MAX_PARAMS];
+    /* The first sample outside the run's limits (cs_limits): its code (CS_OK: none), the
+     * sample k, which coordinate (frame: 0-2 below x0, y0, z0, 3-5 above x1, y1, z1) or
+     * cable, and the value that left (m, or rad); violations counts such samples. */
+    int64_t stop_code, stop_step, stop_index;
+    double stop_value;
+    int64_t violations;
 } cs_summary;
 
 typedef struct cs_run cs_run;

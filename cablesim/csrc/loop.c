@@ -10,7 +10,12 @@
  *   4. RK4 integrates q, q̇, the winches' tensions and, for a controller evaluated at every
  *      stage (control_period_steps = 0, the paper's loop), ρ̂; a sampled controller then
  *      advances ρ̂ by cs_update over its period;
- *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M.
+ *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M;
+ *      each recorded sample inside the run's limits (cs_limits: frame, cable lengths,
+ *      orientation error), else the run stops there unless it keeps going.
+ * An adaptive law learns only from what the cables realised: in a stage (or, sampled, a
+ * period) whose command missed its wrench (infeasible) or was clipped by a winch, ρ̂ is not
+ * adapted (docs/loop.md).
  * docs/loop.md says what each model does and when the controller learns what.
  */
 #include <math.h>
@@ -62,7 +67,7 @@ size_t cs_struct_size(const char *name)
     } sizes[] = {
         {"cs_robot", sizeof(cs_robot)},   {"cs_law", sizeof(cs_law)},         {"cs_plant", sizeof(cs_plant)},
         {"cs_sensors", sizeof(cs_sensors)}, {"cs_event", sizeof(cs_event)},   {"cs_setup", sizeof(cs_setup)},
-        {"cs_record", sizeof(cs_record)}, {"cs_summary", sizeof(cs_summary)},
+        {"cs_record", sizeof(cs_record)}, {"cs_summary", sizeof(cs_summary)}, {"cs_limits", sizeof(cs_limits)},
     };
     for (size_t i = 0; i < sizeof sizes / sizeof *sizes; ++i)
         if (strcmp(sizes[i].name, name) == 0) return sizes[i].size;
@@ -111,7 +116,9 @@ typedef struct {
     /* what stage 0 saw: the sample of t_k */
     double tensions[CS_MAX_CABLES], applied[CS_MAX_CABLES], q_measured[6];
     int64_t feasible;
-    int clamped;        /* a command saturated in any stage of the step */
+    int clamped;        /* a command reached a winch's limit in any stage of the step */
+    int clipped;        /* a winch clipped a command (beyond its limit) in any stage */
+    int frozen;         /* ρ̂ was not adapted in some stage: its command was not realised */
 } stage_context;
 
 static const int ROW[4] = {0, 1, 1, 2};
@@ -162,9 +169,14 @@ static int stage(void *context, int index, const double *x, double *xdot)
 
     double applied[CS_MAX_CABLES];
     const double *low = s->plant.saturation_min, *high = s->plant.saturation_max;
+    const double tol = isfinite(s->plant.robot.bound_tol) ? s->plant.robot.bound_tol : 0.0;
+    int clipped = 0;
     for (int i = 0; i < n; ++i) {
         const double target = fmin(fmax(tensions[i], low[i]), high[i]);
-        if (!run->broken[i] && target != tensions[i]) c->clamped = 1;
+        if (!run->broken[i]) {
+            if (target != tensions[i]) clipped = 1;
+            if (tensions[i] <= low[i] + tol || tensions[i] >= high[i] - tol) c->clamped = 1;
+        }
         if (run->lag) {
             const double u = x[run->act0 + i];
             double rate = (target - u) / s->plant.time_constant;
@@ -199,10 +211,16 @@ static int stage(void *context, int index, const double *x, double *xdot)
             run->fresh = -1;
         }
     }
+    c->clipped |= clipped;
     if (run->continuous) {
-        const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
-        status = cs_estimate_rate(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, xdot + 12);
-        if (status != CS_OK) return status;
+        if (feasible && !clipped) {
+            const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
+            status = cs_estimate_rate(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, xdot + 12);
+            if (status != CS_OK) return status;
+        } else { /* not realised: the error equation the law adapts on does not hold */
+            memset(xdot + 12, 0, (size_t)run->n_estimate * sizeof *xdot);
+            c->frozen = s->law.kind != CS_INVERSE_DYNAMICS;
+        }
     }
     return CS_OK;
 }
@@ -352,7 +370,52 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     }
     sum->clamped_steps += c->clamped;
     sum->infeasible_steps += !c->feasible;
+    sum->frozen_steps += c->frozen;
     memcpy(sum->final_estimate, estimate, (size_t)p * sizeof(double));
+}
+
+/* ----------------------------------------------------------------------- limits */
+/* The first of the run's limits that the state x (sample k, desired row) is outside:
+ * its code, *index and *value as cs_summary.stop_*; CS_OK inside them all. */
+static int outside_limits(const cs_run *run, const double *x, const double *row, int64_t *index, double *value)
+{
+    const cs_limits *limits = &run->s.limits;
+    if (limits->frame) {
+        for (int j = 0; j < 3; ++j) {
+            if (x[j] < limits->frame[j]) {
+                *index = j;
+                *value = x[j];
+                return CS_LEFT_FRAME;
+            }
+            if (x[j] > limits->frame[3 + j]) {
+                *index = 3 + j;
+                *value = x[j];
+                return CS_LEFT_FRAME;
+            }
+        }
+    }
+    if (limits->length_min) {
+        const int n = (int)run->s.plant.robot.n;
+        double lengths[CS_MAX_CABLES];
+        cs_cable_lengths(&run->s.plant.robot, x, lengths);
+        for (int i = 0; i < n; ++i) {
+            if (run->broken[i]) continue; /* a broken cable has no length to keep */
+            if (lengths[i] < limits->length_min[i] || lengths[i] > limits->length_max[i]) {
+                *index = i;
+                *value = lengths[i];
+                return CS_CABLE_LENGTH;
+            }
+        }
+    }
+    double orientation = 0.0;
+    for (int i = 3; i < 6; ++i) orientation += (x[i] - row[i]) * (x[i] - row[i]);
+    orientation = sqrt(orientation);
+    if (orientation > limits->max_orientation_error) {
+        *index = 0;
+        *value = orientation;
+        return CS_ORIENTATION_DIVERGED;
+    }
+    return CS_OK;
 }
 
 /* ------------------------------------------------------------------------ steps */
@@ -377,16 +440,35 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
                 status = cs_rk4(stage, &c, run->x, run->dim, s->dt);
             }
         }
-        if (status == CS_OK && run->tick && k < s->steps) /* ρ̂ over the controller's period */
-            status = cs_update(&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
+        if (status == CS_OK && run->tick && k < s->steps && run->command_feasible && !c.clipped)
+            status = cs_update( /* ρ̂ over the controller's period, from a command the cables realised */&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
                                run->estimate, (double)s->control_period_steps * s->dt);
         if (status != CS_OK) {
             run->failed = status;
             *failed_step = k;
             return status;
         }
+        if (run->tick && k < s->steps && s->law.kind != CS_INVERSE_DYNAMICS && !(run->command_feasible && !c.clipped))
+            c.frozen = 1;
         record_sample(run, k, x0, estimate0, &c, rows, record, summary);
         run->k = k + 1;
+        int64_t index = 0;
+        double value = 0.0;
+        const int outside = outside_limits(run, x0, rows, &index, &value);
+        if (outside != CS_OK) {
+            if (summary->stop_code == CS_OK) {
+                summary->stop_code = outside;
+                summary->stop_step = k;
+                summary->stop_index = index;
+                summary->stop_value = value;
+            }
+            ++summary->violations;
+            if (!s->limits.keep_going) {
+                run->failed = outside;
+                *failed_step = k;
+                return outside;
+            }
+        }
         if (k == s->steps) break;
         if (!cs_all_finite(run->x, run->dim)) { /* before the projection, which needs a finite ρ̂ */
             run->failed = CS_NOT_FINITE;

@@ -78,7 +78,12 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
     result.initial_estimate = spec.estimate
     mass = plant_mass(cfg.plant, result.times)
     metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], mass)
+    violation = metrics.pop("limit_violation")
     row |= {key: value for key, value in metrics.items() if key != "controller"}
+    if violation is not None:  # left the frame, a cable's length range or the orientation bound
+        row |= {"cause": FAILURES[violation["code"]], "failure_time_s": violation["time_s"]}
+        if violation["stopped"]:
+            return row | {"status": "stopped"}
     exceeded = [f"{key} = {row[key]:.4g} > {limit:g}" for key, limit in spec.fail_if_above
                 if row[key] is not None and row[key] > limit]
     if exceeded:
@@ -89,14 +94,7 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
 def plant_mass(plant: Plant, times: np.ndarray) -> np.ndarray:
     """The plant's mass at each sample t_k = k dt: the platform's, with the payloads
     attached or released by then, at the step the simulator applies them."""
-    from cablesim.simulator import _first_step  # the one rule of when an event happens
-
-    mass = np.full(len(times), plant.robot.params[0])
-    dt = times[1] - times[0]
-    for event in plant.events:
-        if isinstance(event, Payload):
-            mass[_first_step(event.time, dt):] += event.delta()[0]
-    return mass
+    return plant.mass_history(times)
 
 
 def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: np.ndarray) -> dict[str, float | None]:

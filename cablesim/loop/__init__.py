@@ -16,8 +16,9 @@ from cablesim.loop.models import (
     ModelError,
     Payload,
     Plant,
+    RunLimits,
     Sensors,
 )
 
 __all__ = ["Actuators", "CableBreak", "Event", "ExternalWrench", "LoopSettings", "ModelError", "Payload",
-           "Plant", "Sensors"]
+           "Plant", "RunLimits", "Sensors"]

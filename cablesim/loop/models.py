@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.parameters import about_center_of_mass, about_reference_point, inertia_matrix
 from cablesim.robot import CableRobot
 
@@ -252,6 +253,76 @@ Event = Payload | ExternalWrench | CableBreak
 
 
 @dataclass(frozen=True)
+class RunLimits:
+    """Where a run must stay, checked at every sample (docs/loop.md): the platform's
+    reference point inside ``frame`` (((x0, x1), (y0, y1), (z0, z1)) m; None: the robot's
+    frame, the box of its base anchors down to the floor, :func:`cablesim.workspace.default_bounds`;
+    ``check_frame`` False: anywhere), each cable's length within [``cable_length_min``,
+    ``cable_length_max``] m (one number or one per cable; default 0 and inf), and the
+    orientation error |Θ − Θ_d| below ``max_orientation_error`` rad. The first sample
+    outside stops the run, its results up to there with the cause; ``keep_going`` runs on
+    to the end and reports the first."""
+
+    keep_going: bool = False
+    check_frame: bool = True
+    frame: tuple[tuple[float, float], ...] | None = None
+    cable_length_min: float | tuple[float, ...] = 0.0
+    cable_length_max: float | tuple[float, ...] = math.inf
+    max_orientation_error: float = math.radians(DIVERGED_ORIENTATION_ERROR_DEG)
+
+    def __post_init__(self) -> None:
+        for key in ("keep_going", "check_frame"):
+            if not isinstance(getattr(self, key), bool):
+                raise TypeError(f"simulation.{key} must be true or false, got {getattr(self, key)!r}")
+        if self.frame is not None:
+            box = checks.finite_array("simulation.frame", self.frame)
+            if box.shape != (3, 2) or np.any(box[:, 0] >= box[:, 1]):
+                raise ValueError(f"simulation.frame must be [[x0, x1], [y0, y1], [z0, z1]] with each low "
+                                 f"below its high, got {box.tolist()}")
+            object.__setattr__(self, "frame", tuple(tuple(float(v) for v in row) for row in box))
+        for key, infinite in (("cable_length_min", False), ("cable_length_max", True)):
+            value = getattr(self, key)
+            if np.ndim(value) == 0:
+                object.__setattr__(self, key, _number(f"simulation.{key}", value, allow_infinite=infinite))
+            else:
+                array = np.asarray(value, dtype=float)
+                if array.ndim != 1 or np.any(np.isnan(array)) or np.any(array < 0) or (
+                        not infinite and not np.all(np.isfinite(array))):
+                    raise ValueError(f"simulation.{key} must be one length ≥ 0 (m) or one per cable, got "
+                                     f"{array.tolist()}")
+                object.__setattr__(self, key, tuple(array.tolist()))
+        _number("simulation.max_orientation_error", self.max_orientation_error, open_low=True,
+                allow_infinite=True)
+
+    def lengths(self, n: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The cables' (min, max) lengths, one per cable; None when they are not checked."""
+        ranges = []
+        for key in ("cable_length_min", "cable_length_max"):
+            value = np.asarray(getattr(self, key), dtype=float)
+            if value.ndim == 1 and value.size != n:
+                raise ValueError(f"simulation.{key} has {value.size} entries for a robot of {n} cables")
+            ranges.append(np.broadcast_to(value, (n,)).copy())
+        low, high = ranges
+        if np.any(low > high):
+            i = int(np.argmax(low > high))
+            raise ValueError(f"simulation.cable_length_min[{i}] = {low[i]:g} m exceeds "
+                             f"simulation.cable_length_max[{i}] = {high[i]:g} m")
+        if np.all(low <= 0) and np.all(np.isinf(high)):
+            return None
+        return low, high
+
+    def box(self, robot: CableRobot) -> tuple[tuple[float, float], ...] | None:
+        """The frame the platform must stay in, None when not checked."""
+        if not self.check_frame:
+            return None
+        if self.frame is not None:
+            return self.frame
+        from cablesim.workspace import default_bounds
+
+        return default_bounds(robot)
+
+
+@dataclass(frozen=True)
 class ModelError:
     """How the controller's robot differs from the plant's: anchors off by
     ``platform_anchor_errors`` and ``base_anchor_errors`` ((n, 3) m, added to the true ones),
@@ -309,11 +380,13 @@ class Plant:
     sensors: Sensors = field(default_factory=Sensors)
     actuators: Actuators = field(default_factory=Actuators)
     events: tuple[Event, ...] = ()
+    limits: RunLimits = field(default_factory=RunLimits)
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, CableRobot):
             raise TypeError(f"plant.robot must be a CableRobot, got {type(self.robot).__name__}")
-        parts = (("sensors", self.sensors, Sensors), ("actuators", self.actuators, Actuators))
+        parts = (("sensors", self.sensors, Sensors), ("actuators", self.actuators, Actuators),
+                 ("limits", self.limits, RunLimits))
         for name, value, kind in parts:
             if not isinstance(value, kind):
                 raise TypeError(f"plant.{name} must be a {kind.__name__}, got {type(value).__name__}")
@@ -327,6 +400,7 @@ class Plant:
         n = self.robot.n_cables
         self.sensors.offsets(n)
         self.actuators.limits(self.robot)
+        self.limits.lengths(n)
         for event in events:
             if isinstance(event, CableBreak) and event.cable >= n:
                 raise ValueError(f"cable-break.cable = {event.cable}, but the robot's cables are 0 … {n - 1}")
@@ -339,6 +413,18 @@ class Plant:
         """7, or 10 when the robot or a payload has its centre of mass off the reference point."""
         ten = self.robot.model.size == 10 or any(isinstance(e, Payload) and e.off_center for e in self.events)
         return 10 if ten else 7
+
+    def mass_history(self, times: np.ndarray) -> np.ndarray:
+        """The plant's mass at each sample t_k = k dt: the platform's, with the payloads
+        attached or released by then, at the step the simulator applies them."""
+        from cablesim.simulator import _first_step  # the one rule of when an event happens
+
+        mass = np.full(len(times), self.robot.params[0])
+        dt = times[1] - times[0] if len(times) > 1 else 1.0
+        for event in self.events:
+            if isinstance(event, Payload):
+                mass[_first_step(event.time, dt):] += event.delta()[0]
+        return mass
 
     def initial_params(self) -> np.ndarray:
         """The plant's ρ at t = 0 in the model of :attr:`parameter_count`."""
@@ -375,3 +461,4 @@ class LoopSettings:
     events: tuple[Event, ...] = ()
     model_error: ModelError = field(default_factory=ModelError)
     control_rate_hz: float | None = None
+    limits: RunLimits = field(default_factory=RunLimits)

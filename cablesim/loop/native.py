@@ -67,11 +67,16 @@ class Event(ctypes.Structure):
                 ("frequency", c_double), ("phase", c_double), ("time", c_double)]
 
 
+class Limits(ctypes.Structure):
+    _fields_ = [("frame", c_void_p), ("length_min", c_void_p), ("length_max", c_void_p),
+                ("max_orientation_error", c_double), ("keep_going", c_int64)]
+
+
 class Setup(ctypes.Structure):
     _fields_ = [("plant", Plant), ("model", Robot), ("law", Law), ("sensors", Sensors),
                 ("events", c_void_p), ("n_events", c_int64), ("control_period_steps", c_int64),
                 ("steps", c_int64), ("dt", c_double), ("seed", c_uint64), ("q0", c_void_p),
-                ("qd0", c_void_p), ("estimate0", c_void_p)]
+                ("qd0", c_void_p), ("estimate0", c_void_p), ("limits", Limits)]
 
 
 RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible")
@@ -85,12 +90,13 @@ class Summary(ctypes.Structure):
     _fields_ = [("samples", c_int64), ("sum_position_sq", c_double), ("max_position", c_double),
                 ("final_position", c_double), ("sum_orientation_sq", c_double),
                 ("final_orientation", c_double), ("min_tension", c_double), ("max_tension", c_double),
-                ("clamped_steps", c_int64), ("infeasible_steps", c_int64),
-                ("final_estimate", _array(MAX_PARAMS))]
+                ("clamped_steps", c_int64), ("infeasible_steps", c_int64), ("frozen_steps", c_int64),
+                ("final_estimate", _array(MAX_PARAMS)), ("stop_code", c_int64), ("stop_step", c_int64),
+                ("stop_index", c_int64), ("stop_value", c_double), ("violations", c_int64)]
 
 
 STRUCTS = {"cs_robot": Robot, "cs_law": Law, "cs_plant": Plant, "cs_sensors": Sensors, "cs_event": Event,
-           "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary}
+           "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary, "cs_limits": Limits}
 
 _P = c_void_p  # an array's data
 _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
