@@ -192,6 +192,46 @@ def test_a_break_the_controller_never_learns_of_leaves_an_error(cfg):
     assert unknown.position_error[-1] > 1e-4
 
 
+@pytest.fixture(scope="module")
+def cogiro_break():
+    """CoGiRo (closed-form distribution, 100 … 5000 N) loses cable 0 at t = 2 s."""
+    cogiro = config.load("cogiro")
+    return cogiro, Plant(cogiro.robot, events=(CableBreak(time=2.0, cable=0),))
+
+
+def test_clamped_counts_the_commands_at_a_tension_limit(cogiro_break):
+    """The closed form clips inside the limits, so the winches never clip: a step counts as
+    clamped when a cable's command sits at a limit, as the tensions figure shows it."""
+    cogiro, plant = cogiro_break
+    controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.trajectory, cogiro.estimate,
+                                 cogiro.gains)
+    result = simulate(plant, controller, duration=4.0)
+    alive = result.tensions[:, 1:]  # cable 0 is gone from t = 2 s (and commanded 0 N then)
+    at_limit = np.any((alive <= 100.0 + 1e-6) | (alive >= 5000.0 - 1e-6), axis=1)
+    assert at_limit[result.times >= 2.0].mean() > 0.9  # after the break: pinned at 100 N or 5000 N
+    assert np.all(result.clamped[at_limit])
+    assert result.summary()["clamped_steps"] == int(result.clamped.sum()) >= int(at_limit.sum())
+    assert not result.clamped[result.times < 2.0].any()  # before it: within the limits
+
+
+def test_an_adaptive_law_does_not_learn_from_commands_the_cables_cannot_realise(cogiro_break):
+    """After the break CoGiRo's seven cables cannot give the wrench the law asks for: the
+    error equation the law adapts on does not hold, and m̂ must not run away (it went to
+    20,000 kg for the 91 kg platform when it learned from those steps)."""
+    cogiro, plant = cogiro_break
+    for rate_hz in (None, 1000.0):  # ρ̂ in the ODE's stages, and sampled every step
+        controller = make_controller("adaptive", cogiro.robot, cogiro.trajectory, cogiro.estimate,
+                                     cogiro.gains, rate_hz=rate_hz)
+        result = simulate(plant, controller, duration=4.0, keep_going=True)
+        mass = result.estimate[:, 0]
+        assert abs(mass[-1] - 91.058) < 0.05 * 91.058, rate_hz
+        assert result.summary()["adaptation_paused_steps"] > 0
+        if rate_hz is not None:  # ρ̂ moves exactly at the steps whose command the cables realised
+            moved = np.any(np.diff(result.estimate, axis=0) != 0, axis=1)
+            realised = result.feasible[:-1]
+            assert not moved[~realised].any() and moved[realised].mean() > 0.99
+
+
 def test_a_cable_the_robot_does_not_have_is_refused(cfg):
     with pytest.raises(ValueError, match="cable-break.cable = 6, but the robot's cables are 0 … 5"):
         Plant(cfg.robot, events=(CableBreak(time=1.0, cable=6),))
