@@ -55,9 +55,11 @@ from cablesim.loop.models import (
     ModelError,
     Payload,
     Plant,
+    RunLimits,
     Sensors,
     payload_problem,
 )
+from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.parameters import MODELS, about_center_of_mass, about_reference_point, model_of
 from cablesim.robot import (
     STANDARD_GRAVITY,
@@ -74,7 +76,7 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 # The known keys of every table of the format.
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
                   "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
-                  "model_error")
+                  "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
@@ -104,6 +106,8 @@ EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
               "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
               "cable-break": ("kind", "time", "cable", "detection_delay_s", "detected")}
 MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass", "center_of_mass")
+SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable_length_min", "cable_length_max",
+                   "max_orientation_error_deg")
 MAX_RATE_HZ = 1e6
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
@@ -590,10 +594,50 @@ def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.nd
     events = _events(read, data, n, params)
     error_table = read.table(data, "model_error", "model_error", MODEL_ERROR_KEYS) or {}
     model_error = _model_error(read, error_table, n, params)
+    limits = _simulation(read, read.table(data, "simulation", "simulation", SIMULATION_KEYS) or {}, n)
     if (CONTROL_RATE_KEY in control and rate is None) or any(
-            part is None for part in (sensors, actuators, events, model_error)):
+            part is None for part in (sensors, actuators, events, model_error, limits)):
         return None
-    return LoopSettings(sensors, actuators, events, model_error, rate)  # type: ignore[arg-type]
+    return LoopSettings(sensors, actuators, events, model_error, rate, limits)  # type: ignore[arg-type]
+
+
+def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
+    """[simulation]: where a run must stay, and whether it stops there (RunLimits)."""
+    fields: dict[str, Any] = {}
+    for key, default in (("keep_going", False), ("check_frame", True)):
+        value = table.get(key, default)
+        if not isinstance(value, bool):
+            read.problem(f"simulation.{key}", f"expected true or false, got {checks.short(value)}")
+            value = None
+        fields[key] = value
+    length = checks.MAX_LENGTH_M
+    if "frame_min" in table or "frame_max" in table:
+        corners = [read.numbers(table, key, f"simulation.{key}", 3, _REQUIRED, -length, length, unit="m")
+                   for key in ("frame_min", "frame_max")]
+        fields["frame"] = None
+        if corners[0] is not None and corners[1] is not None:
+            if np.any(corners[0] >= corners[1]):
+                i = int(np.argmax(corners[0] >= corners[1]))
+                read.problem(f"simulation.frame_min[{i}]", f"{corners[0][i]:g} m is not below "
+                             f"simulation.frame_max[{i}] = {corners[1][i]:g} m")
+            else:
+                fields["frame"] = tuple(zip(corners[0].tolist(), corners[1].tolist(), strict=True))
+    for key, default, high in (("cable_length_min", 0.0, length), ("cable_length_max", math.inf, math.inf)):
+        fields[key] = _per_cable(read, table, key, f"simulation.{key}", n, default, 0.0, high, "m")
+    fields["max_orientation_error"] = read.number(
+        table, "max_orientation_error_deg", "simulation.max_orientation_error_deg",
+        DIVERGED_ORIENTATION_ERROR_DEG, 0.0, math.inf, open_low=True, unit="degrees")
+    if any(v is None for v in fields.values()):
+        return None
+    fields["max_orientation_error"] = math.radians(fields["max_orientation_error"])
+    limits = read.guard(RunLimits, **fields)
+    if limits is not None and n is not None:
+        try:  # the range of each cable: its minimum below its maximum
+            limits.lengths(n)
+        except ValueError as error:
+            read.problems.append(str(error))
+            return None
+    return limits
 
 
 def _per_cable(read: _Reader, table: dict, key: str, path: str, n: int | None, default: Any,
@@ -974,6 +1018,12 @@ def _loop_tables(loop: LoopSettings) -> dict:
             events.append({"kind": "cable-break", "time": event.time, "cable": int(event.cable),
                            "detection_delay_s": event.detection_delay_s, "detected": event.detected})
     tables["events"] = events  # [[events]], or events = [] when there are none
+    limits = loop.limits
+    tables["simulation"] = {"keep_going": limits.keep_going, "check_frame": limits.check_frame} | (
+        {} if limits.frame is None else {"frame_min": [lo for lo, _ in limits.frame],
+                                          "frame_max": [hi for _, hi in limits.frame]}) | {
+        "cable_length_min": _plain(limits.cable_length_min), "cable_length_max": _plain(limits.cable_length_max),
+        "max_orientation_error_deg": _degrees(limits.max_orientation_error)}
     return tables
 
 

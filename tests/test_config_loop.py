@@ -206,3 +206,56 @@ def test_simulate_runs_the_files_plant_and_model(tmp_path):
     assert summary["provenance"]["seed"] == 11
     assert summary["scenarios"]["inverse_dynamics_exact"]["seed"] == 11
     assert math.isfinite(summary["scenarios"]["inverse_dynamics_exact"]["rms_position_error_m"])
+
+
+def test_the_simulation_section_is_read_written_back_and_every_problem_named():
+    text = default_text().replace("keep_going = false", "keep_going = true\nframe_min = [-1, -1, 0.5]\n"
+                                  "frame_max = [1, 1, 2.5]").replace(
+        "cable_length_max = inf", "cable_length_max = [3, 3, 3, 3, 3, 3.5]").replace(
+        "max_orientation_error_deg = 90.0", "max_orientation_error_deg = 30.0")
+    cfg = config.loads(text)
+    limits = cfg.plant.limits
+    assert limits.keep_going and limits.frame == ((-1.0, 1.0), (-1.0, 1.0), (0.5, 2.5))
+    assert limits.cable_length_max == (3.0,) * 5 + (3.5,)
+    assert limits.max_orientation_error == pytest.approx(math.radians(30.0))
+    assert config.loads(config.dump(cfg)) == cfg
+    found = problems(default_text().replace("keep_going = false", 'keep_going = "yes"\nframe_min = [0, 0, 5]\n'
+                                            "frame_max = [1, 1, 1]").replace(
+        "cable_length_min = 0.0", "cable_length_min = [1, 2]").replace(
+        "max_orientation_error_deg = 90.0", "max_orientation_error_deg = 0"))
+    assert "simulation.keep_going: expected true or false, got 'yes'" in found
+    assert "simulation.frame_min[2]: 5 m is not below simulation.frame_max[2] = 1 m" in found
+    assert any(p.startswith("simulation.cable_length_min: expected a list of 6 numbers") for p in found)
+    assert any(p.startswith("simulation.max_orientation_error_deg must be in (0, inf] degrees") for p in found)
+    assert problems(default_text().replace("cable_length_min = 0.0", "cable_length_min = 9.0").replace(
+        "cable_length_max = inf", "cable_length_max = 5.0")) == [
+        "simulation.cable_length_min[0] = 9 m exceeds simulation.cable_length_max[0] = 5 m"]
+
+
+def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path, capsys):
+    """Inverse dynamics from Table 2 sags 1.37 m from z = 1 m: through the default robot's
+    floor. The run stops there (exit 1, results up to there), the cause in the output and
+    summary.json; --keep-going or the file's keep_going runs on and warns."""
+    out = tmp_path / "stopped"
+    args = ["simulate", "--controller", "inverse-dynamics", "--estimate", "table2"]
+    assert main([*args, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "stopped at t = 0.576 s (left-frame): the platform left the robot's frame: z = " in err
+    assert "below the floor at z = 0 m" in err
+    scenario = json.loads((out / "summary.json").read_text())["scenarios"]["inverse_dynamics_uncertain"]
+    assert scenario["limit_violation"]["stopped"] and scenario["duration_s"] == pytest.approx(0.576)
+    with np.load(out / "inverse_dynamics_uncertain.npz") as data:
+        assert data["q"][-1, 2] < 0.0 <= data["q"][-2, 2]
+    robot = tmp_path / "going.toml"
+    robot.write_text(default_text().replace("keep_going = false", "keep_going = true"))
+    for extra in (["--keep-going"], ["--robot", str(robot)]):
+        going = tmp_path / f"going{len(extra)}"
+        assert main([*args, *extra, "--out", str(going)]) == 0
+        captured = capsys.readouterr()
+        assert "WARNING, from t = 0.576 s (left-frame)" in captured.out
+        scenario = json.loads((going / "summary.json").read_text())["scenarios"]["inverse_dynamics_uncertain"]
+        assert scenario["duration_s"] == 10.0 and not scenario["limit_violation"]["stopped"]
+        with np.load(going / "inverse_dynamics_uncertain.npz") as data:
+            deepest, end = data["q"][:, 2].min(), data["q"][-1, 2]
+        assert f"at worst z = {deepest:.4g} m" in scenario["limit_violation"]["message"]
+        assert deepest < end < -0.3  # overshoots to 0.97 m below, settles 0.37 m below
