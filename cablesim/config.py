@@ -1138,6 +1138,17 @@ def check(robot: str | Path | RobotConfig | None = None) -> dict[str, Any]:
         hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
     except ValueError:  # a distribution that is not complete can miss a feasible pose
         hover = None
+    phases = []  # the path after each payload and cable break, on the robot they leave
+    for start, robot, what in _phases(cfg):
+        later = path.times >= start - 1e-9
+        if not np.any(later):
+            continue
+        after = workspace.trajectory_margins(robot, cfg.trajectory, path.times[later], cfg.wrench_min,
+                                             cfg.wrench_max)
+        phases.append({"time_s": start, "event": what, "path_feasible": after.inside,
+                       "min_margin_N": after.margin_min_N, "worst_time_s": after.worst_time})
+    worst = min([{"min_margin_N": path.margin_min_N, "worst_time_s": path.worst_time}, *phases],
+                key=lambda p: p["min_margin_N"])
     return {
         "name": model.name,
         "source": cfg.source,
@@ -1151,7 +1162,36 @@ def check(robot: str | Path | RobotConfig | None = None) -> dict[str, Any]:
         "home_feasible": bool(margin >= 0),
         "home_margin_N": float(margin),
         "home_tensions_N": hover,
-        "path_feasible": path.inside,
-        "path_min_margin_N": path.margin_min_N,
-        "path_worst_time_s": path.worst_time,
+        # the path as the robot file's events leave the robot: payloads and cable breaks
+        "path_feasible": path.inside and all(p["path_feasible"] for p in phases),
+        "path_min_margin_N": worst["min_margin_N"],
+        "path_worst_time_s": worst["worst_time_s"],
+        "path_feasible_without_events": path.inside,
+        "events": phases,
     }
+
+
+def _phases(cfg: RobotConfig) -> list[tuple[float, CableRobot, str]]:
+    """After each payload or cable break of the robot file (in time order): its time, the
+    robot it leaves (the platform with the payloads on it, the broken cables giving no
+    tension) and what happened. External wrenches are the wrench box's to hold."""
+    robot, plant = cfg.robot, cfg.plant
+    params = plant.initial_params()
+    lower, upper = robot.tension_min.copy(), robot.tension_max.copy()
+    phases = []
+    for event in plant.events:  # sorted by time
+        if isinstance(event, Payload):
+            params = params + event.delta(params.size)
+            what = (f"payload of {event.mass:g} kg {'released' if event.released else 'attached'} "
+                    f"(platform {params[0]:g} kg)")
+        elif isinstance(event, CableBreak):
+            lower[event.cable] = upper[event.cable] = 0.0
+            what = f"cable {event.cable} breaks"
+        else:
+            continue
+        after = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
+                           tension_min=lower.copy(), tension_max=upper.copy(),
+                           tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
+                           pulley_axes=robot.pulley_axes, name=robot.name)
+        phases.append((float(event.time), after, what))
+    return phases

@@ -259,3 +259,32 @@ def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path
             deepest, end = data["q"][:, 2].min(), data["q"][-1, 2]
         assert f"at worst z = {deepest:.4g} m" in scenario["limit_violation"]["message"]
         assert deepest < end < -0.3  # overshoots to 0.97 m below, settles 0.37 m below
+
+
+def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path, capsys):
+    cogiro = config.builtin_text("cogiro")
+    assert config.check(config.loads(cogiro))["path_feasible"]
+    broken = config.check(config.loads(cogiro + '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'))
+    (phase,) = broken["events"]
+    assert phase["event"] == "cable 0 breaks" and phase["time_s"] == 2.0
+    assert broken["path_feasible_without_events"] and not broken["path_feasible"]
+    assert not phase["path_feasible"] and phase["worst_time_s"] >= 2.0
+    assert broken["path_min_margin_N"] == phase["min_margin_N"] < 0
+    # Six winches of at most 1 kN cannot hold the 15 kg platform with 800 kg on it (7.8 kN);
+    # with 1 kg more it is held, with the margins of a 16 kg platform from then on.
+    payload = '[[events]]\nkind = "payload-attach"\ntime = 5.0\nmass = {}\n'
+    heavy = config.check(config.loads(with_loop(payload.format(800.0), control="")))
+    light = config.check(config.loads(with_loop(payload.format(1.0), control="")))
+    from cablesim import workspace
+
+    sixteen = config.loads(default_text().replace("mass = 15.0", "mass = 16.0", 1))  # the platform after
+    assert sixteen.robot.params[0] == 16.0
+    after = workspace.trajectory_margins(sixteen.robot, sixteen.trajectory, np.linspace(5.0, 10.0, 501))
+    assert not heavy["path_feasible"] and heavy["events"][0]["event"].startswith("payload of 800 kg attached")
+    assert light["path_feasible"] and light["events"][0]["min_margin_N"] == pytest.approx(after.margin_min_N)
+    robot = tmp_path / "heavy.toml"
+    robot.write_text(with_loop(payload.format(800.0), control=""))
+    assert main(["check", str(robot)]) == 0
+    out = capsys.readouterr().out
+    assert "NOT held within the limits at some poses with the file's events" in out
+    assert "from t = 5 s  payload of 800 kg attached (platform 815 kg): the rest of the path NOT held" in out

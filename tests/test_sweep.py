@@ -23,8 +23,9 @@ from cablesim.experiments import spec as specs
 from cablesim.experiments import sweep
 from cablesim.experiments.spec import SpecError, load_spec, parse_spec
 
-# Draws that finish, fail the limit, diverge and are refused: under g = 1000 m/s² the
-# platform weighs 15 kN, the cables give at most 6 × 1 kN and it falls (adaptive); the
+# Draws that finish, fail the limit, stop and are refused: under g = 1000 m/s² the
+# platform weighs 15 kN, the cables give at most 6 × 1 kN and it falls through the floor of
+# the robot's frame, 1 m below the path (adaptive); the
 # gains derived for Slotine-Li at that weight make dt = 1 ms unstable, and simulate refuses.
 STUDY = """
 robot = "default"
@@ -188,17 +189,21 @@ def test_rows_of_a_study(study):
     _, spec, rows = study
     assert [row["run"] for row in rows] == list(range(12))
     statuses = {row["status"] for row in rows}
-    assert statuses == {"ok", "failed", "diverged", "error"}, statuses
+    assert statuses == {"ok", "failed", "stopped", "error"}, statuses
     for row in rows:
         assert (row["draw"], row["controller"]) == spec.run(row["run"])
         assert row["platform.mass"] == spec.values(row["draw"])["platform.mass"]
-        if row["status"] in ("diverged", "error"):
-            assert row["gravity"] == 1000.0 and row.get("final_position_error_m") is None
-        if row["status"] == "diverged":
-            assert row["cause"] == "the position error exceeded 10 m"
-            # Falling at g at most, and at least at g − 6 kN / m; 0.5 m for the desired motion.
+        if row["status"] in ("stopped", "error"):
+            assert row["gravity"] == 1000.0
+        if row["status"] == "error":
+            assert row.get("final_position_error_m") is None
+        if row["status"] == "stopped":
+            assert row["cause"] == "the platform left the robot's frame"
+            # Falling the 1 m to the floor at g at most, and at least at g − 6 kN / m; the
+            # first sample below it at most a step later.
             slowest = 1000.0 - 6 * 1000.0 / row["platform.mass"]
-            assert np.sqrt(2 * 10 / 1000.0) <= row["failure_time_s"] <= np.sqrt(2 * 10.5 / slowest)
+            assert np.sqrt(2 / 1000.0) <= row["failure_time_s"] <= np.sqrt(2 / slowest) + 1e-3
+            assert row["duration_s"] == row["failure_time_s"]  # its statistics end there
         elif row["status"] == "error":
             assert row["controller"] == "slotine-li" and "too long for RK4" in row["cause"]
         else:
@@ -343,13 +348,14 @@ def test_replay_writes_a_simulate_folder_whose_summary_is_the_row(study, two_wor
     (again,) = json.loads((plain / "summary.json").read_text())["scenarios"].values()
     assert {k: v for k, v in again.items() if k != "wall_time_s"} == \
         {k: v for k, v in scenario.items() if k != "wall_time_s"}
-    diverged = next(row for row in table if row["status"] == "diverged")
+    stopped = next(row for row in table if row["status"] == "stopped")
     capsys.readouterr()
-    assert main(["sweep", str(folder / "study.toml"), "--replay", str(diverged["run"]),
+    assert main(["sweep", str(folder / "study.toml"), "--replay", str(stopped["run"]),
                  "--out", str(tmp_path / "fell")]) == 1
-    cause = f"diverged at t = {diverged['failure_time_s']:.3f} s: {diverged['cause']}"
+    cause = f"stopped at t = {stopped['failure_time_s']:.3f} s (left-frame): {stopped['cause']}"
     assert cause in capsys.readouterr().err
-    assert not (tmp_path / "fell").exists()
+    with np.load(next((tmp_path / "fell").glob("*.npz"))) as data:  # the run up to the floor
+        assert data["q"][-1, 2] < 0.0 <= data["q"][-2, 2]
     assert main(["sweep", str(folder / "study.toml"), "--replay", "12", "--out", str(tmp_path / "x")]) == 2
 
 

@@ -37,6 +37,11 @@ def run(args: argparse.Namespace) -> int:
           f"static load {_held(facts['home_feasible'])} (margin {facts['home_margin_N']:.3g} N{spread})")
     path = ("held within the limits at every pose" if facts["path_feasible"]
             else "NOT held within the limits at some poses")
-    print(f"  path              {path} (smallest margin {facts['path_min_margin_N']:.3g} N, "
+    events = " with the file's events" if facts["events"] else ""
+    print(f"  path              {path}{events} (smallest margin {facts['path_min_margin_N']:.3g} N, "
           f"at t = {facts['path_worst_time_s']:g} s)")
+    for phase in facts["events"]:
+        held = "held" if phase["path_feasible"] else "NOT held"
+        print(f"    from t = {phase['time_s']:g} s  {phase['event']}: the rest of the path {held} "
+              f"(smallest margin {phase['min_margin_N']:.3g} N, at t = {phase['worst_time_s']:g} s)")
     return 0

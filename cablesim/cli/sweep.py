@@ -111,4 +111,7 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
         names = simulate.write_run(out, cfg, result, spec.estimate, spec.dt, key, provenance, extra)
     print(common.results_table({key: result}))
     print(f"Wrote {Path(args.out)}/: {common.ROBOT_FILE}, {', '.join(names)}")
+    if result.stopped:  # as `cablesim simulate`: the results up to where the run left its limits
+        print(f"cablesim: {common.limit_report(key, result)}", file=sys.stderr)
+        return 1
     return 0
