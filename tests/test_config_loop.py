@@ -288,3 +288,23 @@ def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path
     out = capsys.readouterr().out
     assert "NOT held within the limits at some poses with the file's events" in out
     assert "from t = 5 s  payload of 800 kg attached (platform 815 kg): the rest of the path NOT held" in out
+
+
+def test_the_estimates_figure_draws_the_true_mass_as_a_step_at_the_payload(tmp_path, monkeypatch):
+    """A 5 kg payload at t = 1 s: after it the true mass is 20 kg, so an m̂ of 17 kg is an
+    under-estimate; the figure's "true m" line must say 20 kg from the pickup on."""
+    from cablesim import plots
+
+    figures = []
+    real = plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path, results=(): figures.append(
+        [(line.get_label(), line.get_xdata(), line.get_ydata()) for ax in fig.axes for line in ax.lines])
+        or real(fig, path, results))
+    robot = tmp_path / "loaded.toml"
+    robot.write_text(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 5.0\n', control=""))
+    assert main(["simulate", "--robot", str(robot), "--controller", "slotine-li", "--duration", "2",
+                 "--out", str(tmp_path / "run")]) == 0
+    lines = next(f for f in figures if any(label == "m̂" for label, _, _ in f))
+    (_, t, mass), = [(label, x, y) for label, x, y in lines if label == "true m"]
+    t, mass = np.asarray(t, float), np.asarray(mass, float)
+    assert np.all(mass[t < 1.0] == 15.0) and np.all(mass[t >= 1.0] == 20.0) and t.max() == 2.0

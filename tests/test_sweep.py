@@ -226,10 +226,41 @@ def test_rows_do_not_depend_on_batches_or_order(study):
 def test_mass_convergence_time():
     times = np.arange(6) * 0.5
     assert sweep.run_metrics(times, np.array([1, 5, 9.4, 10.4, 9.6, 10.1]), 10.0) == \
-        {"mass_convergence_time_s": 1.5}
-    assert sweep.run_metrics(times, np.full(6, 10.0), 10.0) == {"mass_convergence_time_s": 0.0}
+        {"mass_convergence_time_s": 1.5, "mass_convergence_after_change_s": 1.5}
+    assert sweep.run_metrics(times, np.full(6, 10.0), 10.0) == \
+        {"mass_convergence_time_s": 0.0, "mass_convergence_after_change_s": 0.0}
     assert sweep.run_metrics(times, np.array([10, 10, 10, 10, 10, 9]), 10.0) == \
-        {"mass_convergence_time_s": None}
+        {"mass_convergence_time_s": None, "mass_convergence_after_change_s": None}
+
+
+def test_mass_convergence_is_also_counted_from_the_last_payload():
+    """A payload of 5 kg at t = 1 s (sample 2): m̂ reaches the new 15 kg within 5 % at t =
+    2 s, 1 s after the pickup; an estimate already within 5 % of the new mass took 0 s."""
+    times = np.arange(8) * 0.5
+    mass = np.array([10, 10, 15, 15, 15, 15, 15, 15.0])
+    assert sweep.run_metrics(times, np.array([10, 10, 10, 12, 14.5, 15, 15, 15.0]), mass) == \
+        {"mass_convergence_time_s": 2.0, "mass_convergence_after_change_s": 1.0}
+    assert sweep.run_metrics(times, np.full(8, 14.5), mass) == \
+        {"mass_convergence_time_s": 1.0, "mass_convergence_after_change_s": 0.0}
+
+
+def test_the_sweep_table_says_what_its_convergence_column_is(study):
+    from cablesim.cli.sweep import table
+
+    _, spec, rows = study
+    result = sweep.SweepResult(spec, rows, adopted=0)
+    summary = sweep.summarise(result)
+    text = table(summary)
+    assert "m̂ conv.* (s)" in text and "converged" in text
+    assert ("* m̂ conv.: the median, over the converged runs only (`converged`: of the runs that finished), "
+            "of the time m̂ took to stay within 5 % of the plant's mass, counted from the last payload "
+            "event (from t = 0 without one)") in text
+    for name, c in summary["controllers"].items():
+        line = next(row for row in text.splitlines() if row.startswith(name))
+        assert f"{c['mass_converged']}/{c['mass_finished']}" in line
+        finished = [r for r in rows if r["controller"] == name and r["status"] in ("ok", "failed")]
+        assert c["mass_finished"] == len(finished)
+        assert c["mass_converged"] == sum(r["mass_convergence_time_s"] is not None for r in finished)
 
 
 def test_the_plants_mass_has_its_payloads_from_their_step(tmp_path):

@@ -74,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
 
 def table(summary: dict) -> str:
     header = (f"{'controller':<18} {'runs':>6} {'failed':>7} {'median final (m)':>17} "
-              f"{'p95 final (m)':>14} {'median rms (m)':>15} {'median m̂ conv. (s)':>19} {'min u (N)':>10}")
+              f"{'p95 final (m)':>14} {'median rms (m)':>15} {'m̂ conv.* (s)':>13} {'converged':>11} "
+              f"{'min u (N)':>10}")
     rows = [header, "-" * len(header)]
     for name, c in summary["controllers"].items():
         q = c["quantiles"]
@@ -82,12 +83,16 @@ def table(summary: dict) -> str:
         def cell(metric: str, quantile: str, fmt: str, q=q) -> str:
             return format(q[metric][quantile], fmt) if metric in q else "-"
 
+        converged = f"{c['mass_converged']}/{c['mass_finished']}"
         rows.append(f"{name:<18} {c['runs']:>6} {100 * c['failure_rate']:>6.1f}% "
                     f"{cell('final_position_error_m', 'median', '17.3e')} "
                     f"{cell('final_position_error_m', 'p95', '14.3e')} "
                     f"{cell('rms_position_error_m', 'median', '15.3e')} "
-                    f"{cell('mass_convergence_time_s', 'median', '19.3f')} "
+                    f"{cell('mass_convergence_after_change_s', 'median', '13.3f')} {converged:>11} "
                     f"{cell('min_tension_N', 'min', '10.2f')}")
+    rows.append(f"* m̂ conv.: the median, over the converged runs only (`converged`: of the runs that "
+                f"finished), of the time m̂ took to stay within {100 * summary['mass_convergence_tolerance']:g} % "
+                "of the plant's mass, counted from the last payload event (from t = 0 without one)")
     return "\n".join(rows)
 
 

@@ -15,7 +15,8 @@ from cablesim.plots import _pyplot, _save
 METRICS = (
     ("final_position_error_m", "final position error (m)", True),
     ("rms_position_error_m", "rms position error (m)", True),
-    ("mass_convergence_time_s", "convergence time of m̂ (s)", False),
+    ("mass_convergence_after_change_s", "m̂ convergence after the last payload event, converged runs (s)",
+     False),
     ("min_tension_N", "minimum tension (N)", False),
 )
 LOG_FLOOR = 1e-15  # errors of exactly 0 drawn at this value on log axes
@@ -98,8 +99,8 @@ def distributions(result: Any, path: Path) -> Path:
             values = _values(rows, column)
             finished = sum(1 for row in rows if row["status"] in ("ok", "failed"))
             note = ""
-            if column == "mass_convergence_time_s" and finished - len(values):
-                note = f", {finished - len(values)} not converged"
+            if column == "mass_convergence_after_change_s":
+                note = f", {len(values)} of {finished} converged"
             if len(values) == 0:
                 ax.plot([], [], label=f"{name}: none{note}")
                 continue

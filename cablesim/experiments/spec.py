@@ -66,7 +66,8 @@ DISTRIBUTIONS = {
 # Metrics a run can be failed on ([fail_if_above]); the sweep's rows have each as a column.
 THRESHOLD_METRICS = ("rms_position_error_m", "max_position_error_m", "final_position_error_m",
                      "rms_orientation_error_rad", "final_orientation_error_rad", "max_tension_N",
-                     "clamped_steps", "infeasible_steps", "mass_convergence_time_s")
+                     "clamped_steps", "infeasible_steps", "mass_convergence_time_s",
+                     "mass_convergence_after_change_s")
 MAX_RUNS = 10_000_000
 MAX_SEED = 2**63 - 1
 MAX_DRAW_PROBLEMS = 3  # invalid draws listed in full; the rest are counted

@@ -78,7 +78,7 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
     result.initial_estimate = spec.estimate
     mass = plant_mass(cfg.plant, result.times)
     metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], mass)
-    violation = metrics.pop("limit_violation")
+    violation = metrics["limit_violation"]
     row |= {key: value for key, value in metrics.items() if key != "controller"}
     if violation is not None:  # left the frame, a cable's length range or the orientation bound
         row |= {"cause": FAILURES[violation["code"]], "failure_time_s": violation["time_s"]}
@@ -100,12 +100,18 @@ def plant_mass(plant: Plant, times: np.ndarray) -> np.ndarray:
 def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: np.ndarray) -> dict[str, float | None]:
     """What a sweep adds to a run's summary: when m̂ converged (the time after which it
     stays within MASS_CONVERGENCE_TOLERANCE of the plant's mass, payloads included; None
-    if it ends outside)."""
+    if it ends outside), as an absolute time and counted from the last change of the
+    plant's mass (the last payload event; t = 0 without one; 0 if m̂ was already within
+    the tolerance of the new mass then)."""
     outside = np.abs(mass_estimate - mass) > MASS_CONVERGENCE_TOLERANCE * mass
     if outside[-1]:
-        return {"mass_convergence_time_s": None}
+        return {"mass_convergence_time_s": None, "mass_convergence_after_change_s": None}
     last = np.flatnonzero(outside)
-    return {"mass_convergence_time_s": float(times[last[-1] + 1]) if len(last) else 0.0}
+    converged = float(times[last[-1] + 1]) if len(last) else 0.0
+    changes = np.flatnonzero(np.diff(np.broadcast_to(mass, np.shape(times))) != 0)
+    changed = float(times[changes[-1] + 1]) if len(changes) else 0.0
+    return {"mass_convergence_time_s": converged,
+            "mass_convergence_after_change_s": max(0.0, converged - changed)}
 
 
 def run_batch(spec: SweepSpec, runs: Sequence[int]) -> tuple[list[dict[str, Any]], dict[str, float]]:
@@ -437,12 +443,16 @@ def summarise(result: SweepResult) -> dict[str, Any]:
             "failure_rate": len(failed) / len(rows), "failure_causes": causes,
             "mass_not_converged": sum(1 for row in rows if row["status"] in ("ok", "failed")
                                       and row.get("mass_convergence_time_s") is None),
+            "mass_finished": sum(1 for row in rows if row["status"] in ("ok", "failed")),
+            "mass_converged": sum(1 for row in rows if row["status"] in ("ok", "failed")
+                                  and row.get("mass_convergence_time_s") is not None),
             "quantiles": quantiles,
         }
     failures = [{key: row[key] for key in ("run", "draw", "controller", "status", "cause")}
                 | {"replay": replay_command(spec, row["run"])}
                 for row in result.rows if row["status"] != "ok"]
-    return {"controllers": controllers, "failed_runs": failures}
+    return {"controllers": controllers, "failed_runs": failures,
+            "mass_convergence_tolerance": MASS_CONVERGENCE_TOLERANCE}
 
 
 def failure_kind(row: dict[str, Any]) -> str:
