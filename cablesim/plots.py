@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -31,7 +32,8 @@ def _limits_note(results: Sequence[SimulationResult]) -> list[str]:
         v = r.limit_violation
         if v is not None:
             what = "the run stopped there" if v["stopped"] else "the run went on"
-            lines.append(f"{r.controller}: at t = {v['time_s']:.2f} s {v['message']} ({what})")
+            lines += textwrap.wrap(f"{r.controller}: at t = {v['time_s']:.3f} s {v['message']} ({what})",
+                                   width=130)
     return lines
 
 

@@ -302,7 +302,7 @@ def simulate(
         column = recorded["q"][:, axis]
         worst = int(np.argmax(column) if summary.stop_index >= 3 else np.argmin(column))
         violation["message"] += (f"; at worst {'xyz'[axis]} = {column[worst]:.4g} m at "
-                                 f"t = {times[worst]:.3f} s")
+                                 f"t = {times[worst]:.3f} s, at the end {column[-1]:.4g} m")
     desired_record = {k: v[:last + 1] for k, v in desired_record.items()}
     return SimulationResult(**common, times=times[:last + 1], **desired_record, **recorded)
 

@@ -49,6 +49,43 @@ def test_reproduce_writes_the_papers_figures_data_and_summary(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no staging left
 
 
+def test_reproduce_runs_fig_5_through_the_floor_to_its_end_and_says_so(tmp_path, capsys, monkeypatch):
+    """Inverse dynamics from Table 2 (figs 5 and 6) sags 1.37 m below the path at z = 1 m:
+    through the floor of the default robot's 3 m frame. It is the paper's own scenario, so
+    it runs to its end, and the output, summary.json and its figures say where it went."""
+    from cablesim import plots
+
+    notes: dict[str, list[str]] = {}
+    real = plots._save
+
+    def save(fig, path, results=()):
+        written = real(fig, path, results)
+        notes[path.name] = [t.get_text() for t in fig.texts if t is not fig._suptitle]
+        return written
+
+    monkeypatch.setattr(plots, "_save", save)
+    out = tmp_path / "results"
+    assert main(["reproduce", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    sagging = summary["scenarios"]["inverse_dynamics_uncertain"]
+    with np.load(out / "inverse_dynamics_uncertain.npz") as data:
+        z, t = data["q"][:, 2], data["times"]
+    assert sagging["duration_s"] == 10.0 and z[-1] < -0.35  # to the end, 0.37 m under the floor
+    violation = sagging["limit_violation"]
+    assert violation["cause"] == "left-frame" and not violation["stopped"]
+    assert violation["time_s"] == t[np.argmax(z < 0)]
+    (warning,) = summary["warnings"]
+    assert warning.startswith("inverse_dynamics_uncertain: WARNING, from t = 0.576 s (left-frame)")
+    assert warning in err
+    for figure in ("fig05.png", "fig06.png"):
+        (text,) = notes[figure]
+        assert "below the floor at z = 0 m" in text and "(the run went on)" in text
+    for key, scenario in summary["scenarios"].items():  # the others stay inside their limits
+        assert (scenario["limit_violation"] is None) == (key != "inverse_dynamics_uncertain")
+    assert not notes["fig07.png"] and not notes["fig10.png"]
+
+
 def test_simulate_with_a_robot_file(tmp_path):
     robot = tmp_path / "mine.toml"
     from importlib import resources
