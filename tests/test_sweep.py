@@ -493,3 +493,47 @@ def test_the_centre_of_mass_study_adapts_the_parameters_its_spec_says():
         assert [row7[f"platform.center_of_mass.{k}"] for k in range(3)] == \
             [row10[f"platform.center_of_mass.{k}"] for k in range(3)]
         assert len(row7["final_params"]) == 7 and len(row10["final_params"]) == 10
+
+
+def test_a_field_both_set_and_varied_is_refused(tmp_path):
+    with pytest.raises(SpecError) as info:
+        spec_of("runs = 2\n[set]\n'platform.mass' = 20.0\n[vary]\n'platform.mass' = { uniform = [14.0, 16.0] }",
+                tmp_path)
+    assert info.value.problems == [
+        'vary."platform.mass": platform.mass is also in [set] (platform.mass = 20.0): a field is either set '
+        "for every draw or varied, not both"]
+
+
+def test_a_spec_that_varies_nothing_is_refused_unless_its_noise_differs(tmp_path):
+    with pytest.raises(SpecError) as info:
+        spec_of("controllers = ['adaptive', 'slotine-li']", tmp_path)  # 100 draws of one robot
+    (problem,) = info.value.problems
+    assert problem.startswith("vary: nothing is varied and the robot's sensors have no noise, so the 100 "
+                              "draws (× 2 controllers) would all be the same run")
+    assert spec_of("runs = 1", tmp_path).runs == 1
+    noisy = ("runs = 3\n[set]\n'sensors.kind' = 'pose'\n'sensors.pose_noise_std' = [1e-4, 1e-4, 1e-4, 0, 0, 0]\n"
+             "'control.rate_hz' = 1000.0")
+    spec = spec_of(noisy, tmp_path)  # each draw its own noise seed: a study of the noise
+    assert len({spec.noise_seed(d) for d in range(3)}) == 3
+
+
+def test_a_large_sweep_checks_its_first_draws_up_front_with_progress_and_the_rest_as_they_run(
+        tmp_path, monkeypatch):
+    checked = []
+    monkeypatch.setattr(specs.SweepSpec, "config", lambda self, draw: checked.append(draw))
+    told: list[float] = []
+    spec = load_spec(write_spec(tmp_path, "runs = 10000000\n[vary]\n'platform.mass' " + N.replace("1.0", "15.0")),
+                     progress=told.append)
+    assert spec.runs == 10_000_000 and checked == list(range(specs.CHECKED_DRAWS))
+    assert told[-1] == 1.0 and len(told) >= 100 and told == sorted(told)
+    monkeypatch.undo()
+    # Draw 34 of seed 2 has a negative mass: beyond the draws checked up front it is a row
+    # with the reader's problem, within them the spec is refused.
+    text = "runs = 40\nseed = 2\n[vary]\n'platform.mass' = { normal = [15.0, 10.0] }"
+    monkeypatch.setattr(specs, "CHECKED_DRAWS", 20)
+    spec = spec_of(text, tmp_path)
+    row = sweep.run_row(spec, 34)  # draw 34, the one controller
+    assert row["status"] == "error" and "platform.mass must be in (0, 1e+09] kg" in row["cause"]
+    monkeypatch.setattr(specs, "CHECKED_DRAWS", 40)
+    with pytest.raises(SpecError, match=r"draw 34 \(platform.mass = -"):
+        spec_of(text, tmp_path)

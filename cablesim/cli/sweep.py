@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise ValueError("--workers sizes the local cluster; a cluster at --scheduler has its own workers")
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, progress=common.ProgressBar("checking the draws"))
     inputs = [args.spec] + ([spec.robot] if Path(spec.robot).is_file() else [])
     target = check_target(args.out, inputs)  # refused before any run
     if args.replay is not None:

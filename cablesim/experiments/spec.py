@@ -43,13 +43,14 @@ import math
 import re
 import tomllib
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cablesim import __version__, config
+from cablesim import __version__, checks, config
 from cablesim.controllers import CONTROLLERS
 
 # The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
@@ -71,6 +72,9 @@ THRESHOLD_METRICS = ("rms_position_error_m", "max_position_error_m", "final_posi
 MAX_RUNS = 10_000_000
 MAX_SEED = 2**63 - 1
 MAX_DRAW_PROBLEMS = 3  # invalid draws listed in full; the rest are counted
+# Draws validated before the first run (a few ms each); a larger sweep's later draws are
+# validated as they run, an invalid one a row of status "error" with the reader's problem.
+CHECKED_DRAWS = 1_000
 
 
 class SpecError(ValueError):
@@ -192,8 +196,9 @@ def robot_config(data: dict[str, Any], source: str) -> config.RobotConfig:
     return config.loads(config.toml_text(data), source, str(data.get("name", "custom")))
 
 
-def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep spec file, and every draw it makes."""
+def load_spec(path: str | Path, progress: Callable[[float], None] | None = None) -> SweepSpec:
+    """Read and validate a sweep spec file, and the first :data:`CHECKED_DRAWS` draws it
+    makes (``progress`` is told the fraction checked)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -204,10 +209,11 @@ def load_spec(path: str | Path) -> SweepSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise SpecError(str(path), [f"not valid TOML: {error}"]) from error
-    return parse_spec(data, str(path), path.resolve().parent)
+    return parse_spec(data, str(path), path.resolve().parent, progress)
 
 
-def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
+def parse_spec(data: dict[str, Any], source: str, folder: Path,
+               progress: Callable[[float], None] | None = None) -> SweepSpec:
     """A spec from its TOML data; ``folder`` is where a relative robot path starts."""
     problems: list[str] = []
     _unknown(problems, data, "", TOP_LEVEL_KEYS)
@@ -234,6 +240,21 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
         if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
             problems.append(f"dt: {dt:g} s must divide the duration {duration:g} s into whole steps")
     vary = _variations(problems, data.get("vary", {}), robot_data)
+    fixed = data.get("set", {})
+    if isinstance(fixed, dict):  # a field is set for every draw or varied, not both
+        for raw_path in fixed:
+            path = _canonical_path(raw_path)
+            for variation in vary:
+                both = [p for p in variation.paths if p == path]  # (a list set, one entry varied: fine)
+                if both:
+                    problems.append(f"vary.{json.dumps(variation.path, ensure_ascii=False)}: {both[0]} is "
+                                    f"also in [set] ({raw_path} = {checks.short(fixed[raw_path])}): a field is "
+                                    "either set for every draw or varied, not both")
+    if not vary and runs is not None and runs > 1 and base is not None and not _noisy(base):
+        problems.append(f"vary: nothing is varied and the robot's sensors have no noise, so the {runs} "
+                        f"draws (× {len(controllers) or 1} controllers) would all be the same run; vary "
+                        "a field in [vary], give [sensors] noise (each draw has its own noise seed), "
+                        "or set runs = 1")
     thresholds = _thresholds(problems, data.get("fail_if_above", {}))
     if problems:
         raise SpecError(source, problems)
@@ -241,8 +262,14 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path) -> SweepSpec:
     assert duration is not None and dt is not None
     spec = SweepSpec(source, robot, robot_data, controllers, estimate, runs, seed, duration, dt,
                      vary, thresholds, data.get("set", {}))
-    _check_draws(spec)
+    _check_draws(spec, progress)
     return spec
+
+
+def _noisy(cfg: config.RobotConfig) -> bool:
+    """Whether runs of the same robot differ by their noise seed alone."""
+    sensors = cfg.loop.sensors
+    return sensors.kind != "ideal" and bool(any(sensors.pose_noise_std) or sensors.encoder_noise_std)
 
 
 def _unknown(problems: list[str], table: dict, where: str, known: tuple[str, ...]) -> None:
@@ -470,17 +497,23 @@ def _thresholds(problems: list[str], table: object) -> tuple[tuple[str, float], 
     return tuple(limits)
 
 
-def _check_draws(spec: SweepSpec) -> None:
-    """Every draw must make a valid robot file: a problem is reported before any run."""
+def _check_draws(spec: SweepSpec, progress: Callable[[float], None] | None = None) -> None:
+    """Every draw must make a valid robot file: a problem among the first
+    :data:`CHECKED_DRAWS` is reported before any run (the others as they run)."""
     invalid = []
-    for draw in range(spec.runs if spec.vary else 0):
+    checked = min(spec.runs, CHECKED_DRAWS) if spec.vary else 0
+    for draw in range(checked):
         try:
             spec.config(draw)
         except config.RobotFileError as error:
             invalid.append((draw, error.problems))
+        if progress is not None and (draw + 1) % max(1, checked // 100) == 0:
+            progress((draw + 1) / checked)
+    if progress is not None and checked:
+        progress(1.0)
     if not invalid:
         return
-    if len(invalid) == spec.runs:  # a field the robot file cannot have, most likely: say it once
+    if len(invalid) == checked:  # a field the robot file cannot have, most likely: say it once
         raise SpecError(spec.source, [f"every draw makes an invalid robot; draw 0: {problem}"
                                       for problem in invalid[0][1]])
     problems = []
@@ -488,7 +521,8 @@ def _check_draws(spec: SweepSpec) -> None:
         values = ", ".join(f"{path} = {value:.6g}" for path, value in spec.values(draw).items())
         problems.append(f"draw {draw} ({values}) makes an invalid robot: {'; '.join(found)}")
     if len(invalid) > MAX_DRAW_PROBLEMS:
-        problems.append(f"... {len(invalid)} of {spec.runs} draws are invalid in all")
+        of = f"the first {checked:,}" if checked < spec.runs else f"{spec.runs}"
+        problems.append(f"... {len(invalid)} of {of} draws are invalid in all")
     problems.append("narrow the distributions (a uniform one stays within its bounds) so that every "
                     "draw is a valid robot file")
     raise SpecError(spec.source, problems)
