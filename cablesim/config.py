@@ -57,6 +57,7 @@ from cablesim.loop.models import (
     Plant,
     RunLimits,
     Sensors,
+    event_problems,
     payload_problem,
 )
 from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
@@ -509,6 +510,12 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
         i = int(np.argmax(wrench[0] > wrench[1]))
         read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
                                              f"{wrench[1][i]:g}")
+    if loop is not None and anchors is not None:  # the events against the robot: breaks, payloads
+        for index, key, message in event_problems(loop.events, anchors[1]):
+            read.problem(f"events[{index}].{key}", message)
+    if loop is not None and trajectory is not None and loop.sensors.latency_s >= trajectory.duration > 0:
+        read.problem("sensors.latency_s", f"{loop.sensors.latency_s:g} s is not shorter than the trajectory's "
+                     f"duration {trajectory.duration:g} s: no sample would reach the controller during the run")
     if read.problems:
         raise RobotFileError(source, read.problems)
     assert anchors is not None and params is not None and estimate is not None and gains is not None

@@ -135,6 +135,21 @@ def check_trajectory(robot: CableRobot, trajectory: Trajectory, duration: float)
         )
 
 
+def late_events(plant: Plant, duration: float) -> list[str]:
+    """The plant's events that come after the end of a run of ``duration`` s: they never
+    happen in it (a longer run would see them)."""
+    return [f"the {_event_name(e)} at t = {e.time:g} s comes after the end of the run (t = {duration:g} s) "
+            "and does not happen in it" for e in plant.events if e.time > duration + 1e-9]
+
+
+def _event_name(event: object) -> str:
+    if isinstance(event, CableBreak):
+        return f"break of cable {event.cable}"
+    if isinstance(event, Payload):
+        return "payload release" if event.released else "payload pickup"
+    return "external wrench"
+
+
 def _steps_of(name: str, seconds: float, dt: float, *, at_least_one: bool = False) -> int:
     """A period or a latency in steps; ValueError if dt does not divide it."""
     steps = round(seconds / dt)
@@ -225,6 +240,9 @@ def simulate(
             f"dt = {dt:g} s does not divide the duration {duration:g} s ({duration / dt:.6g} steps); "
             f"use dt = {duration / max(steps, 1):.6g} s for {max(steps, 1)} steps"
         )
+    if plant.sensors.kind != "ideal" and plant.sensors.latency_s >= duration:
+        raise ValueError(f"sensors.latency_s = {plant.sensors.latency_s:g} s is not shorter than the run "
+                         f"({duration:g} s): no sample would reach the controller; shorten the latency")
     n = robot.n_cables
     if record == "full":
         per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags

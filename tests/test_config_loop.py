@@ -308,3 +308,48 @@ def test_the_estimates_figure_draws_the_true_mass_as_a_step_at_the_payload(tmp_p
     (_, t, mass), = [(label, x, y) for label, x, y in lines if label == "true m"]
     t, mass = np.asarray(t, float), np.asarray(mass, float)
     assert np.all(mass[t < 1.0] == 15.0) and np.all(mass[t >= 1.0] == 20.0) and t.max() == 2.0
+
+
+def test_events_and_a_latency_that_cannot_be_are_refused_with_their_field_and_limit():
+    """A cable broken twice, a payload 100 m off a platform whose frame is 6.7 m across, a
+    latency longer than the run: refused all at once, each named with its value and limit."""
+    extra = ('[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 1\n\n[[events]]\nkind = "cable-break"\n'
+             'time = 1.0\ncable = 1\n\n[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 2.0\n'
+             'center_of_mass = [100.0, 0.0, 0.0]\n\n[sensors]\nkind = "pose"\nlatency_s = 20.0\n')
+    # the default robot's frame, anchors at 90°, 210° and 330° ± 5° on 2.5 m: x ±2.27 m,
+    # y −1.43 … 2.49 m, z 0 … 3 m
+    size = float(np.linalg.norm([2 * 2.5 * math.cos(math.radians(25)),
+                                 2.5 * (math.sin(math.radians(85)) + math.sin(math.radians(35))), 3.0]))
+    found = problems(with_loop(extra, control=""))
+    assert sorted(found) == [
+        "events[0].cable: cable 1 breaks already at t = 1 s (events[1]); a cable breaks once",
+        f"events[2].center_of_mass: the payload sits 100 m from the platform's reference point, beyond the "
+        f"robot's size (its frame's diagonal, {size:.4g} m)",
+        "sensors.latency_s: 20 s is not shorter than the trajectory's duration 10 s: no sample would reach "
+        "the controller during the run"]
+
+
+def test_the_plant_and_the_run_refuse_them_too():
+    from cablesim.controllers import make_controller
+    from cablesim.loop import Plant, Sensors
+    from cablesim.simulator import simulate
+
+    cfg = config.load()
+    with pytest.raises(ValueError, match=r"plant.events\[1\] \(CableBreak\) cable: cable 2 breaks already at "
+                                         r"t = 1 s \(events\[0\]\)"):
+        Plant(cfg.robot, events=(CableBreak(1.0, 2), CableBreak(3.0, 2)))
+    with pytest.raises(ValueError, match="center_of_mass: the payload sits 50 m from the platform's reference"):
+        Plant(cfg.robot, events=(Payload(time=1.0, mass=1.0, center_of_mass=(0.0, 50.0, 0.0)),))
+    late = Plant(cfg.robot, sensors=Sensors(kind="pose", latency_s=0.5))
+    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match=r"sensors.latency_s = 0.5 s is not shorter than the run \(0.5 s\)"):
+        simulate(late, law, duration=0.5)
+
+
+def test_an_event_after_the_end_of_the_run_is_said(tmp_path, capsys):
+    robot = tmp_path / "late.toml"
+    robot.write_text(with_loop('[[events]]\nkind = "cable-break"\ntime = 7.0\ncable = 2\n', control=""))
+    assert main(["simulate", "--robot", str(robot), "--controller", "inverse-dynamics", "--estimate", "table1",
+                 "--duration", "2", "--out", str(tmp_path / "run")]) == 0
+    assert ("note: the break of cable 2 at t = 7 s comes after the end of the run (t = 2 s) and does not "
+            "happen in it") in capsys.readouterr().err

@@ -537,3 +537,14 @@ def test_a_large_sweep_checks_its_first_draws_up_front_with_progress_and_the_res
     monkeypatch.setattr(specs, "CHECKED_DRAWS", 40)
     with pytest.raises(SpecError, match=r"draw 34 \(platform.mass = -"):
         spec_of(text, tmp_path)
+
+
+def test_a_sweep_whose_runs_end_before_an_event_or_a_sample_is_refused(tmp_path):
+    with pytest.raises(SpecError) as info:
+        spec_of("runs = 1\nduration = 1.0\n[set]\nevents = [{ kind = 'payload-attach', time = 5.0, mass = 4.0 }]",
+                tmp_path)
+    assert info.value.problems == [
+        "duration: 1 s, but the payload pickup at t = 5 s comes after it: every run would end before it "
+        "happens; lengthen the duration or move the event"]
+    with pytest.raises(SpecError, match="duration: 1 s is not longer than sensors.latency_s = 1 s"):
+        spec_of("runs = 1\nduration = 1.0\n[set]\n'sensors.kind' = 'pose'\n'sensors.latency_s' = 1.0", tmp_path)

@@ -12,7 +12,7 @@ import numpy as np
 from cablesim import datafile, defaults, plots, scene
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, controller_for
-from cablesim.simulator import SimulationResult, simulate
+from cablesim.simulator import SimulationResult, late_events, simulate
 
 ESTIMATES = ("table1", "table2")
 
@@ -112,6 +112,8 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
+    for note in late_events(cfg.plant, duration):
+        print(f"note: {note}", file=sys.stderr)
     result = simulate(cfg.plant, law, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label), keep_going=keep_going or None)
     result.initial_estimate = estimate

@@ -240,6 +240,16 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
         if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
             problems.append(f"dt: {dt:g} s must divide the duration {duration:g} s into whole steps")
     vary = _variations(problems, data.get("vary", {}), robot_data)
+    if base is not None and duration is not None:  # every run of the sweep is this long
+        from cablesim.simulator import late_events
+
+        problems += [f"duration: {duration:g} s, but {note.split(' comes after')[0]} comes after it: every run "
+                     "would end before it happens; lengthen the duration or move the event"
+                     for note in late_events(base.plant, duration)]
+        sensors = base.loop.sensors
+        if sensors.kind != "ideal" and sensors.latency_s >= duration:
+            problems.append(f"duration: {duration:g} s is not longer than sensors.latency_s = "
+                            f"{sensors.latency_s:g} s: no sample would reach the controller")
     fixed = data.get("set", {})
     if isinstance(fixed, dict):  # a field is set for every draw or varied, not both
         for raw_path in fixed:

@@ -407,6 +407,9 @@ class Plant:
         problem = payload_problem(self.initial_params(), events)
         if problem is not None:
             raise ValueError(problem[1])
+        for index, name, message in event_problems(events, self.robot.base_anchors)[:1]:
+            kind = type(events[index]).__name__
+            raise ValueError(f"plant.events[{index}] ({kind}) {name}: {message}")
 
     @property
     def parameter_count(self) -> int:
@@ -432,6 +435,37 @@ class Plant:
         if self.parameter_count == params.size:
             return params.copy()
         return about_reference_point(params, np.zeros(3))
+
+
+def robot_size(base_anchors: np.ndarray) -> float:
+    """The robot's size (m): the diagonal of its frame, the box of its base anchors down to the floor."""
+    low = np.minimum(base_anchors.min(axis=0), [np.inf, np.inf, 0.0])
+    return float(np.linalg.norm(base_anchors.max(axis=0) - low))
+
+
+def event_problems(events: tuple[Event, ...] | list[Event], base_anchors: np.ndarray) -> list[tuple[int, str, str]]:
+    """What is wrong with a run's events whatever its length, as (index in ``events``, field,
+    problem): a cable broken twice, a payload that sits beyond the robot's size from the
+    platform (a typo in its centre of mass: the platform cannot carry it there)."""
+    found: list[tuple[int, str, str]] = []
+    broken: dict[int, tuple[int, float]] = {}
+    size = robot_size(base_anchors)
+    for i in sorted(range(len(events)), key=lambda k: events[k].time):
+        event = events[i]
+        if isinstance(event, CableBreak):
+            if event.cable in broken:
+                first, when = broken[event.cable]
+                found.append((i, "cable", f"cable {event.cable} breaks already at t = {when:g} s (events[{first}]); "
+                                          "a cable breaks once"))
+            else:
+                broken[event.cable] = (i, event.time)
+        elif isinstance(event, Payload):
+            offset = float(np.linalg.norm(event.center_of_mass))
+            if offset > size:
+                found.append((i, "center_of_mass", f"the payload sits {offset:g} m from the platform's reference "
+                                                   f"point, beyond the robot's size (its frame's diagonal, "
+                                                   f"{size:.4g} m)"))
+    return found
 
 
 def payload_problem(params: np.ndarray, events: tuple[Event, ...] | list[Event]) -> tuple[int, str] | None:
