@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks, defaults
+from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.loop.models import (
     DEFAULT_BANDWIDTH_HZ,
     ESTIMATORS,
@@ -60,7 +61,6 @@ from cablesim.loop.models import (
     event_problems,
     payload_problem,
 )
-from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.parameters import MODELS, about_center_of_mass, about_reference_point, model_of
 from cablesim.robot import (
     STANDARD_GRAVITY,
@@ -107,8 +107,8 @@ EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
               "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
               "cable-break": ("kind", "time", "cable", "detection_delay_s", "detected")}
 MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass", "center_of_mass")
-SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable_length_min", "cable_length_max",
-                   "max_orientation_error_deg")
+SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable_length_min",
+                   "cable_length_max", "max_orientation_error_deg")
 MAX_RATE_HZ = 1e6
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
@@ -514,8 +514,9 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
         for index, key, message in event_problems(loop.events, anchors[1]):
             read.problem(f"events[{index}].{key}", message)
     if loop is not None and trajectory is not None and loop.sensors.latency_s >= trajectory.duration > 0:
-        read.problem("sensors.latency_s", f"{loop.sensors.latency_s:g} s is not shorter than the trajectory's "
-                     f"duration {trajectory.duration:g} s: no sample would reach the controller during the run")
+        read.problem("sensors.latency_s", f"{loop.sensors.latency_s:g} s is not shorter than the "
+                     f"trajectory's duration {trajectory.duration:g} s: no sample would reach the controller "
+                     "during the run")
     if read.problems:
         raise RobotFileError(source, read.problems)
     assert anchors is not None and params is not None and estimate is not None and gains is not None
@@ -611,7 +612,7 @@ def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.nd
 def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
     """[simulation]: where a run must stay, and whether it stops there (RunLimits)."""
     fields: dict[str, Any] = {}
-    for key, default in (("keep_going", False), ("check_frame", True)):
+    for key, default in (("keep_going", False), ("check_frame", True)):  # bool values
         value = table.get(key, default)
         if not isinstance(value, bool):
             read.problem(f"simulation.{key}", f"expected true or false, got {checks.short(value)}")
@@ -629,8 +630,8 @@ def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
                              f"simulation.frame_max[{i}] = {corners[1][i]:g} m")
             else:
                 fields["frame"] = tuple(zip(corners[0].tolist(), corners[1].tolist(), strict=True))
-    for key, default, high in (("cable_length_min", 0.0, length), ("cable_length_max", math.inf, math.inf)):
-        fields[key] = _per_cable(read, table, key, f"simulation.{key}", n, default, 0.0, high, "m")
+    for name, least, high in (("cable_length_min", 0.0, length), ("cable_length_max", math.inf, math.inf)):
+        fields[name] = _per_cable(read, table, name, f"simulation.{name}", n, least, 0.0, high, "m")
     fields["max_orientation_error"] = read.number(
         table, "max_orientation_error_deg", "simulation.max_orientation_error_deg",
         DIVERGED_ORIENTATION_ERROR_DEG, 0.0, math.inf, open_low=True, unit="degrees")
@@ -1029,7 +1030,8 @@ def _loop_tables(loop: LoopSettings) -> dict:
     tables["simulation"] = {"keep_going": limits.keep_going, "check_frame": limits.check_frame} | (
         {} if limits.frame is None else {"frame_min": [lo for lo, _ in limits.frame],
                                           "frame_max": [hi for _, hi in limits.frame]}) | {
-        "cable_length_min": _plain(limits.cable_length_min), "cable_length_max": _plain(limits.cable_length_max),
+        "cable_length_min": _plain(limits.cable_length_min),
+        "cable_length_max": _plain(limits.cable_length_max),
         "max_orientation_error_deg": _degrees(limits.max_orientation_error)}
     return tables
 
@@ -1145,17 +1147,17 @@ def check(robot: str | Path | RobotConfig | None = None) -> dict[str, Any]:
         hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
     except ValueError:  # a distribution that is not complete can miss a feasible pose
         hover = None
-    phases = []  # the path after each payload and cable break, on the robot they leave
-    for start, robot, what in _phases(cfg):
+    phases: list[dict[str, Any]] = []  # the path after each payload and cable break, on the robot they leave
+    for start, after_robot, what in _phases(cfg):
         later = path.times >= start - 1e-9
         if not np.any(later):
             continue
-        after = workspace.trajectory_margins(robot, cfg.trajectory, path.times[later], cfg.wrench_min,
+        after = workspace.trajectory_margins(after_robot, cfg.trajectory, path.times[later], cfg.wrench_min,
                                              cfg.wrench_max)
         phases.append({"time_s": start, "event": what, "path_feasible": after.inside,
                        "min_margin_N": after.margin_min_N, "worst_time_s": after.worst_time})
-    worst = min([{"min_margin_N": path.margin_min_N, "worst_time_s": path.worst_time}, *phases],
-                key=lambda p: p["min_margin_N"])
+    worst: dict[str, Any] = min([{"min_margin_N": path.margin_min_N, "worst_time_s": path.worst_time},
+                                 *phases], key=lambda p: p["min_margin_N"])
     return {
         "name": model.name,
         "source": cfg.source,

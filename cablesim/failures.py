@@ -42,8 +42,12 @@ def limit_message(code: int, index: int, value: float, frame: tuple | None = Non
     if code == LEFT_FRAME and frame is not None:
         axis, above = AXES[index % 3], index >= 3
         limit = frame[index % 3][1 if above else 0]  # frame: ((x0, x1), (y0, y1), (z0, z1))
-        wall = ("the floor" if axis == "z" and not above and limit == 0.0 else
-                f"the frame's {'top' if axis == 'z' else 'side'}" if above or axis != "z" else "the frame's bottom")
+        if axis != "z":
+            wall = "the frame's side"
+        elif above:
+            wall = "the frame's top"
+        else:
+            wall = "the floor" if limit == 0.0 else "the frame's bottom"
         side = "above" if above else "below"
         return (f"the platform left the robot's frame: {axis} = {value:.4g} m, {side} "
                 f"{wall} at {axis} = {limit:.4g} m")

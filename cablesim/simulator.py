@@ -299,7 +299,7 @@ def simulate(
     finally:
         library.cs_run_free(run)
         del keep
-    violation = None
+    violation: dict[str, Any] | None = None
     if summary.stop_code != OK:
         code = int(summary.stop_code)
         violation = {

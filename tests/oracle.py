@@ -5,7 +5,8 @@ kernels) and cablesim.tensions (NumPy, and DAQP for "qp"), sharing no code with
 cablesim/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
 or a controller sampled every ``control_period`` steps with its command held and ρ̂
 advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command that missed its wrench or
-was clipped, and a step counts as clamped when a command is at or beyond a limit. Ideal sensors and winches, no events. Slow (a Python call
+was clipped, and a step counts as clamped when a command is at or beyond a limit. Ideal
+sensors and winches, no events. Slow (a Python call
 per stage): runs of a fraction of a second.
 """
 

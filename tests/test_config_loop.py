@@ -219,14 +219,15 @@ def test_the_simulation_section_is_read_written_back_and_every_problem_named():
     assert limits.cable_length_max == (3.0,) * 5 + (3.5,)
     assert limits.max_orientation_error == pytest.approx(math.radians(30.0))
     assert config.loads(config.dump(cfg)) == cfg
-    found = problems(default_text().replace("keep_going = false", 'keep_going = "yes"\nframe_min = [0, 0, 5]\n'
-                                            "frame_max = [1, 1, 1]").replace(
+    found = problems(default_text().replace("keep_going = false", 'keep_going = "yes"\n'
+                                            "frame_min = [0, 0, 5]\nframe_max = [1, 1, 1]").replace(
         "cable_length_min = 0.0", "cable_length_min = [1, 2]").replace(
         "max_orientation_error_deg = 90.0", "max_orientation_error_deg = 0"))
     assert "simulation.keep_going: expected true or false, got 'yes'" in found
     assert "simulation.frame_min[2]: 5 m is not below simulation.frame_max[2] = 1 m" in found
     assert any(p.startswith("simulation.cable_length_min: expected a list of 6 numbers") for p in found)
-    assert any(p.startswith("simulation.max_orientation_error_deg must be in (0, inf] degrees") for p in found)
+    assert any(p.startswith("simulation.max_orientation_error_deg must be in (0, inf] degrees")
+               for p in found)
     assert problems(default_text().replace("cable_length_min = 0.0", "cable_length_min = 9.0").replace(
         "cable_length_max = inf", "cable_length_max = 5.0")) == [
         "simulation.cable_length_min[0] = 9 m exceeds simulation.cable_length_max[0] = 5 m"]
@@ -264,7 +265,8 @@ def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path
 def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path, capsys):
     cogiro = config.builtin_text("cogiro")
     assert config.check(config.loads(cogiro))["path_feasible"]
-    broken = config.check(config.loads(cogiro + '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'))
+    event = '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'
+    broken = config.check(config.loads(cogiro + event))
     (phase,) = broken["events"]
     assert phase["event"] == "cable 0 breaks" and phase["time_s"] == 2.0
     assert broken["path_feasible_without_events"] and not broken["path_feasible"]
@@ -338,7 +340,7 @@ def test_the_plant_and_the_run_refuse_them_too():
     with pytest.raises(ValueError, match=r"plant.events\[1\] \(CableBreak\) cable: cable 2 breaks already at "
                                          r"t = 1 s \(events\[0\]\)"):
         Plant(cfg.robot, events=(CableBreak(1.0, 2), CableBreak(3.0, 2)))
-    with pytest.raises(ValueError, match="center_of_mass: the payload sits 50 m from the platform's reference"):
+    with pytest.raises(ValueError, match="center_of_mass: the payload sits 50 m from the platform's"):
         Plant(cfg.robot, events=(Payload(time=1.0, mass=1.0, center_of_mass=(0.0, 50.0, 0.0)),))
     late = Plant(cfg.robot, sensors=Sensors(kind="pose", latency_s=0.5))
     law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
@@ -349,7 +351,7 @@ def test_the_plant_and_the_run_refuse_them_too():
 def test_an_event_after_the_end_of_the_run_is_said(tmp_path, capsys):
     robot = tmp_path / "late.toml"
     robot.write_text(with_loop('[[events]]\nkind = "cable-break"\ntime = 7.0\ncable = 2\n', control=""))
-    assert main(["simulate", "--robot", str(robot), "--controller", "inverse-dynamics", "--estimate", "table1",
-                 "--duration", "2", "--out", str(tmp_path / "run")]) == 0
+    assert main(["simulate", "--robot", str(robot), "--controller", "inverse-dynamics", "--estimate",
+                 "table1", "--duration", "2", "--out", str(tmp_path / "run")]) == 0
     assert ("note: the break of cable 2 at t = 7 s comes after the end of the run (t = 2 s) and does not "
             "happen in it") in capsys.readouterr().err

@@ -497,8 +497,8 @@ def test_the_centre_of_mass_study_adapts_the_parameters_its_spec_says():
 
 def test_a_field_both_set_and_varied_is_refused(tmp_path):
     with pytest.raises(SpecError) as info:
-        spec_of("runs = 2\n[set]\n'platform.mass' = 20.0\n[vary]\n'platform.mass' = { uniform = [14.0, 16.0] }",
-                tmp_path)
+        spec_of("runs = 2\n[set]\n'platform.mass' = 20.0\n[vary]\n"
+                "'platform.mass' = { uniform = [14.0, 16.0] }", tmp_path)
     assert info.value.problems == [
         'vary."platform.mass": platform.mass is also in [set] (platform.mass = 20.0): a field is either set '
         "for every draw or varied, not both"]
@@ -511,8 +511,8 @@ def test_a_spec_that_varies_nothing_is_refused_unless_its_noise_differs(tmp_path
     assert problem.startswith("vary: nothing is varied and the robot's sensors have no noise, so the 100 "
                               "draws (× 2 controllers) would all be the same run")
     assert spec_of("runs = 1", tmp_path).runs == 1
-    noisy = ("runs = 3\n[set]\n'sensors.kind' = 'pose'\n'sensors.pose_noise_std' = [1e-4, 1e-4, 1e-4, 0, 0, 0]\n"
-             "'control.rate_hz' = 1000.0")
+    noisy = ("runs = 3\n[set]\n'sensors.kind' = 'pose'\n"
+             "'sensors.pose_noise_std' = [1e-4, 1e-4, 1e-4, 0, 0, 0]\n'control.rate_hz' = 1000.0")
     spec = spec_of(noisy, tmp_path)  # each draw its own noise seed: a study of the noise
     assert len({spec.noise_seed(d) for d in range(3)}) == 3
 
@@ -522,8 +522,8 @@ def test_a_large_sweep_checks_its_first_draws_up_front_with_progress_and_the_res
     checked = []
     monkeypatch.setattr(specs.SweepSpec, "config", lambda self, draw: checked.append(draw))
     told: list[float] = []
-    spec = load_spec(write_spec(tmp_path, "runs = 10000000\n[vary]\n'platform.mass' " + N.replace("1.0", "15.0")),
-                     progress=told.append)
+    text = "runs = 10000000\n[vary]\n'platform.mass' " + N.replace("1.0", "15.0")
+    spec = load_spec(write_spec(tmp_path, text), progress=told.append)
     assert spec.runs == 10_000_000 and checked == list(range(specs.CHECKED_DRAWS))
     assert told[-1] == 1.0 and len(told) >= 100 and told == sorted(told)
     monkeypatch.undo()
@@ -541,10 +541,11 @@ def test_a_large_sweep_checks_its_first_draws_up_front_with_progress_and_the_res
 
 def test_a_sweep_whose_runs_end_before_an_event_or_a_sample_is_refused(tmp_path):
     with pytest.raises(SpecError) as info:
-        spec_of("runs = 1\nduration = 1.0\n[set]\nevents = [{ kind = 'payload-attach', time = 5.0, mass = 4.0 }]",
-                tmp_path)
+        spec_of("runs = 1\nduration = 1.0\n[set]\n"
+                "events = [{ kind = 'payload-attach', time = 5.0, mass = 4.0 }]", tmp_path)
     assert info.value.problems == [
         "duration: 1 s, but the payload pickup at t = 5 s comes after it: every run would end before it "
         "happens; lengthen the duration or move the event"]
     with pytest.raises(SpecError, match="duration: 1 s is not longer than sensors.latency_s = 1 s"):
-        spec_of("runs = 1\nduration = 1.0\n[set]\n'sensors.kind' = 'pose'\n'sensors.latency_s' = 1.0", tmp_path)
+        spec_of("runs = 1\nduration = 1.0\n[set]\n'sensors.kind' = 'pose'\n'sensors.latency_s' = 1.0",
+                tmp_path)

@@ -90,8 +90,9 @@ def table(summary: dict) -> str:
                     f"{cell('rms_position_error_m', 'median', '15.3e')} "
                     f"{cell('mass_convergence_after_change_s', 'median', '13.3f')} {converged:>11} "
                     f"{cell('min_tension_N', 'min', '10.2f')}")
+    tolerance = 100 * summary["mass_convergence_tolerance"]
     rows.append(f"* m̂ conv.: the median, over the converged runs only (`converged`: of the runs that "
-                f"finished), of the time m̂ took to stay within {100 * summary['mass_convergence_tolerance']:g} % "
+                f"finished), of the time m̂ took to stay within {tolerance:g} % "
                 "of the plant's mass, counted from the last payload event (from t = 0 without one)")
     return "\n".join(rows)
 

@@ -243,8 +243,8 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     if base is not None and duration is not None:  # every run of the sweep is this long
         from cablesim.simulator import late_events
 
-        problems += [f"duration: {duration:g} s, but {note.split(' comes after')[0]} comes after it: every run "
-                     "would end before it happens; lengthen the duration or move the event"
+        problems += [f"duration: {duration:g} s, but {note.split(' comes after')[0]} comes after it: every "
+                     "run would end before it happens; lengthen the duration or move the event"
                      for note in late_events(base.plant, duration)]
         sensors = base.loop.sensors
         if sensors.kind != "ideal" and sensors.latency_s >= duration:
@@ -257,9 +257,10 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
             for variation in vary:
                 both = [p for p in variation.paths if p == path]  # (a list set, one entry varied: fine)
                 if both:
+                    value = checks.short(fixed[raw_path])
                     problems.append(f"vary.{json.dumps(variation.path, ensure_ascii=False)}: {both[0]} is "
-                                    f"also in [set] ({raw_path} = {checks.short(fixed[raw_path])}): a field is "
-                                    "either set for every draw or varied, not both")
+                                    f"also in [set] ({raw_path} = {value}): a field is either set for every "
+                                    "draw or varied, not both")
     if not vary and runs is not None and runs > 1 and base is not None and not _noisy(base):
         problems.append(f"vary: nothing is varied and the robot's sensors have no noise, so the {runs} "
                         f"draws (× {len(controllers) or 1} controllers) would all be the same run; vary "

@@ -43,7 +43,7 @@ from cablesim import __version__
 from cablesim.controllers import controller_for
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
-from cablesim.loop import Payload, Plant
+from cablesim.loop import Plant
 from cablesim.simulator import simulate
 
 # m̂ has converged once it stays within this fraction of the plant's mass to the end.

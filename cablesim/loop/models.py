@@ -408,8 +408,7 @@ class Plant:
         if problem is not None:
             raise ValueError(problem[1])
         for index, name, message in event_problems(events, self.robot.base_anchors)[:1]:
-            kind = type(events[index]).__name__
-            raise ValueError(f"plant.events[{index}] ({kind}) {name}: {message}")
+            raise ValueError(f"plant.events[{index}] ({type(events[index]).__name__}) {name}: {message}")
 
     @property
     def parameter_count(self) -> int:
@@ -443,7 +442,8 @@ def robot_size(base_anchors: np.ndarray) -> float:
     return float(np.linalg.norm(base_anchors.max(axis=0) - low))
 
 
-def event_problems(events: tuple[Event, ...] | list[Event], base_anchors: np.ndarray) -> list[tuple[int, str, str]]:
+def event_problems(events: tuple[Event, ...] | list[Event], base_anchors: np.ndarray
+                   ) -> list[tuple[int, str, str]]:
     """What is wrong with a run's events whatever its length, as (index in ``events``, field,
     problem): a cable broken twice, a payload that sits beyond the robot's size from the
     platform (a typo in its centre of mass: the platform cannot carry it there)."""
@@ -455,16 +455,16 @@ def event_problems(events: tuple[Event, ...] | list[Event], base_anchors: np.nda
         if isinstance(event, CableBreak):
             if event.cable in broken:
                 first, when = broken[event.cable]
-                found.append((i, "cable", f"cable {event.cable} breaks already at t = {when:g} s (events[{first}]); "
-                                          "a cable breaks once"))
+                found.append((i, "cable", f"cable {event.cable} breaks already at t = {when:g} s "
+                                          f"(events[{first}]); a cable breaks once"))
             else:
                 broken[event.cable] = (i, event.time)
         elif isinstance(event, Payload):
             offset = float(np.linalg.norm(event.center_of_mass))
             if offset > size:
-                found.append((i, "center_of_mass", f"the payload sits {offset:g} m from the platform's reference "
-                                                   f"point, beyond the robot's size (its frame's diagonal, "
-                                                   f"{size:.4g} m)"))
+                found.append((i, "center_of_mass", f"the payload sits {offset:g} m from the platform's "
+                                                   "reference point, beyond the robot's size (its frame's "
+                                                   f"diagonal, {size:.4g} m)"))
     return found
 
 
