@@ -105,12 +105,12 @@ typedef struct {
 /* Where a run must stay: the platform's reference point inside a box (the robot's frame,
  * down to the floor), each cable's length within its range, the orientation error below a
  * bound. Checked at every sample; the first sample outside stops the run with its code
- * (cs_summary.stop_*) unless keep_going, which only records it. */
+ * (cs_summary.stop_*) unless keep_going, which only records it. All zero: nothing checked. */
 typedef struct {
     const double *frame;             /* (6,) [x0, y0, z0, x1, y1, z1] m; NULL: not checked */
     const double *length_min;        /* (n,) m; NULL: lengths not checked */
     const double *length_max;        /* (n,) m */
-    double max_orientation_error;    /* rad, of |Θ − Θ_d|; inf: not checked */
+    double max_orientation_error;    /* rad, of |Θ − Θ_d|; 0 or inf: not checked */
     int64_t keep_going;              /* 1: record the first violation and go on */
 } cs_limits;
 

@@ -410,7 +410,7 @@ static int outside_limits(const cs_run *run, const double *x, const double *row,
     double orientation = 0.0;
     for (int i = 3; i < 6; ++i) orientation += (x[i] - row[i]) * (x[i] - row[i]);
     orientation = sqrt(orientation);
-    if (orientation > limits->max_orientation_error) {
+    if (limits->max_orientation_error > 0.0 && orientation > limits->max_orientation_error) {
         *index = 0;
         *value = orientation;
         return CS_ORIENTATION_DIVERGED;
