@@ -214,6 +214,25 @@ def test_clamped_counts_the_commands_at_a_tension_limit(cogiro_break):
     assert not result.clamped[result.times < 2.0].any()  # before it: within the limits
 
 
+def test_the_tensions_figure_says_how_many_steps_it_shows_at_a_limit(cogiro_break, tmp_path, monkeypatch):
+    from cablesim import plots
+
+    cogiro, plant = cogiro_break
+    controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.trajectory, cogiro.estimate,
+                                 cogiro.gains)
+    result = simulate(plant, controller, duration=3.0)
+    titles = []
+    real = plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path, results=(): titles.append(fig.axes[0].get_title())
+                        or real(fig, path, results))
+    limits = (cogiro.robot.tension_min, cogiro.robot.tension_max)
+    plots.tensions(result, tmp_path / "tensions.png", "cogiro", limits)
+    (title,) = titles
+    assert result.clamped.sum() > 900  # from the break at t = 2 s on
+    assert f"steps at a tension limit {int(result.clamped.sum())}," in title
+    assert f"steps whose wrench the cables could not give {int((~result.feasible).sum())})" in title
+
+
 def test_an_adaptive_law_does_not_learn_from_commands_the_cables_cannot_realise(cogiro_break):
     """After the break CoGiRo's seven cables cannot give the wrench the law asks for: the
     error equation the law adapts on does not hold, and m̂ must not run away (it went to
