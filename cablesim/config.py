@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks, defaults
+from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.loop.models import (
     DEFAULT_BANDWIDTH_HZ,
     ESTIMATORS,
@@ -55,7 +56,9 @@ from cablesim.loop.models import (
     ModelError,
     Payload,
     Plant,
+    RunLimits,
     Sensors,
+    event_problems,
     payload_problem,
 )
 from cablesim.parameters import MODELS, about_center_of_mass, about_reference_point, model_of
@@ -74,7 +77,7 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 # The known keys of every table of the format.
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
                   "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
-                  "model_error")
+                  "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
@@ -104,6 +107,8 @@ EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
               "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
               "cable-break": ("kind", "time", "cable", "detection_delay_s", "detected")}
 MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass", "center_of_mass")
+SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable_length_min",
+                   "cable_length_max", "max_orientation_error_deg")
 MAX_RATE_HZ = 1e6
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
@@ -212,7 +217,7 @@ class RobotConfig:
     @property
     def plant(self) -> Plant:
         """The robot with its sensors, actuators and events: what the controller drives."""
-        return Plant(self.robot, self.loop.sensors, self.loop.actuators, self.loop.events)
+        return Plant(self.robot, self.loop.sensors, self.loop.actuators, self.loop.events, self.loop.limits)
 
     @property
     def model_robot(self) -> CableRobot:
@@ -505,6 +510,13 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
         i = int(np.argmax(wrench[0] > wrench[1]))
         read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
                                              f"{wrench[1][i]:g}")
+    if loop is not None and anchors is not None:  # the events against the robot: breaks, payloads
+        for index, key, message in event_problems(loop.events, anchors[1]):
+            read.problem(f"events[{index}].{key}", message)
+    if loop is not None and trajectory is not None and loop.sensors.latency_s >= trajectory.duration > 0:
+        read.problem("sensors.latency_s", f"{loop.sensors.latency_s:g} s is not shorter than the "
+                     f"trajectory's duration {trajectory.duration:g} s: no sample would reach the controller "
+                     "during the run")
     if read.problems:
         raise RobotFileError(source, read.problems)
     assert anchors is not None and params is not None and estimate is not None and gains is not None
@@ -590,10 +602,50 @@ def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.nd
     events = _events(read, data, n, params)
     error_table = read.table(data, "model_error", "model_error", MODEL_ERROR_KEYS) or {}
     model_error = _model_error(read, error_table, n, params)
+    limits = _simulation(read, read.table(data, "simulation", "simulation", SIMULATION_KEYS) or {}, n)
     if (CONTROL_RATE_KEY in control and rate is None) or any(
-            part is None for part in (sensors, actuators, events, model_error)):
+            part is None for part in (sensors, actuators, events, model_error, limits)):
         return None
-    return LoopSettings(sensors, actuators, events, model_error, rate)  # type: ignore[arg-type]
+    return LoopSettings(sensors, actuators, events, model_error, rate, limits)  # type: ignore[arg-type]
+
+
+def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
+    """[simulation]: where a run must stay, and whether it stops there (RunLimits)."""
+    fields: dict[str, Any] = {}
+    for key, default in (("keep_going", False), ("check_frame", True)):  # bool values
+        value = table.get(key, default)
+        if not isinstance(value, bool):
+            read.problem(f"simulation.{key}", f"expected true or false, got {checks.short(value)}")
+            value = None
+        fields[key] = value
+    length = checks.MAX_LENGTH_M
+    if "frame_min" in table or "frame_max" in table:
+        corners = [read.numbers(table, key, f"simulation.{key}", 3, _REQUIRED, -length, length, unit="m")
+                   for key in ("frame_min", "frame_max")]
+        fields["frame"] = None
+        if corners[0] is not None and corners[1] is not None:
+            if np.any(corners[0] >= corners[1]):
+                i = int(np.argmax(corners[0] >= corners[1]))
+                read.problem(f"simulation.frame_min[{i}]", f"{corners[0][i]:g} m is not below "
+                             f"simulation.frame_max[{i}] = {corners[1][i]:g} m")
+            else:
+                fields["frame"] = tuple(zip(corners[0].tolist(), corners[1].tolist(), strict=True))
+    for name, least, high in (("cable_length_min", 0.0, length), ("cable_length_max", math.inf, math.inf)):
+        fields[name] = _per_cable(read, table, name, f"simulation.{name}", n, least, 0.0, high, "m")
+    fields["max_orientation_error"] = read.number(
+        table, "max_orientation_error_deg", "simulation.max_orientation_error_deg",
+        DIVERGED_ORIENTATION_ERROR_DEG, 0.0, math.inf, open_low=True, unit="degrees")
+    if any(v is None for v in fields.values()):
+        return None
+    fields["max_orientation_error"] = math.radians(fields["max_orientation_error"])
+    limits = read.guard(RunLimits, **fields)
+    if limits is not None and n is not None:
+        try:  # the range of each cable: its minimum below its maximum
+            limits.lengths(n)
+        except ValueError as error:
+            read.problems.append(str(error))
+            return None
+    return limits
 
 
 def _per_cable(read: _Reader, table: dict, key: str, path: str, n: int | None, default: Any,
@@ -974,6 +1026,13 @@ def _loop_tables(loop: LoopSettings) -> dict:
             events.append({"kind": "cable-break", "time": event.time, "cable": int(event.cable),
                            "detection_delay_s": event.detection_delay_s, "detected": event.detected})
     tables["events"] = events  # [[events]], or events = [] when there are none
+    limits = loop.limits
+    tables["simulation"] = {"keep_going": limits.keep_going, "check_frame": limits.check_frame} | (
+        {} if limits.frame is None else {"frame_min": [lo for lo, _ in limits.frame],
+                                          "frame_max": [hi for _, hi in limits.frame]}) | {
+        "cable_length_min": _plain(limits.cable_length_min),
+        "cable_length_max": _plain(limits.cable_length_max),
+        "max_orientation_error_deg": _degrees(limits.max_orientation_error)}
     return tables
 
 
@@ -1088,6 +1147,17 @@ def check(robot: str | Path | RobotConfig | None = None) -> dict[str, Any]:
         hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
     except ValueError:  # a distribution that is not complete can miss a feasible pose
         hover = None
+    phases: list[dict[str, Any]] = []  # the path after each payload and cable break, on the robot they leave
+    for start, after_robot, what in _phases(cfg):
+        later = path.times >= start - 1e-9
+        if not np.any(later):
+            continue
+        after = workspace.trajectory_margins(after_robot, cfg.trajectory, path.times[later], cfg.wrench_min,
+                                             cfg.wrench_max)
+        phases.append({"time_s": start, "event": what, "path_feasible": after.inside,
+                       "min_margin_N": after.margin_min_N, "worst_time_s": after.worst_time})
+    worst: dict[str, Any] = min([{"min_margin_N": path.margin_min_N, "worst_time_s": path.worst_time},
+                                 *phases], key=lambda p: p["min_margin_N"])
     return {
         "name": model.name,
         "source": cfg.source,
@@ -1101,7 +1171,36 @@ def check(robot: str | Path | RobotConfig | None = None) -> dict[str, Any]:
         "home_feasible": bool(margin >= 0),
         "home_margin_N": float(margin),
         "home_tensions_N": hover,
-        "path_feasible": path.inside,
-        "path_min_margin_N": path.margin_min_N,
-        "path_worst_time_s": path.worst_time,
+        # the path as the robot file's events leave the robot: payloads and cable breaks
+        "path_feasible": path.inside and all(p["path_feasible"] for p in phases),
+        "path_min_margin_N": worst["min_margin_N"],
+        "path_worst_time_s": worst["worst_time_s"],
+        "path_feasible_without_events": path.inside,
+        "events": phases,
     }
+
+
+def _phases(cfg: RobotConfig) -> list[tuple[float, CableRobot, str]]:
+    """After each payload or cable break of the robot file (in time order): its time, the
+    robot it leaves (the platform with the payloads on it, the broken cables giving no
+    tension) and what happened. External wrenches are the wrench box's to hold."""
+    robot, plant = cfg.robot, cfg.plant
+    params = plant.initial_params()
+    lower, upper = robot.tension_min.copy(), robot.tension_max.copy()
+    phases = []
+    for event in plant.events:  # sorted by time
+        if isinstance(event, Payload):
+            params = params + event.delta(params.size)
+            what = (f"payload of {event.mass:g} kg {'released' if event.released else 'attached'} "
+                    f"(platform {params[0]:g} kg)")
+        elif isinstance(event, CableBreak):
+            lower[event.cable] = upper[event.cable] = 0.0
+            what = f"cable {event.cable} breaks"
+        else:
+            continue
+        after = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
+                           tension_min=lower.copy(), tension_max=upper.copy(),
+                           tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
+                           pulley_axes=robot.pulley_axes, name=robot.name)
+        phases.append((float(event.time), after, what))
+    return phases

@@ -206,3 +206,152 @@ def test_simulate_runs_the_files_plant_and_model(tmp_path):
     assert summary["provenance"]["seed"] == 11
     assert summary["scenarios"]["inverse_dynamics_exact"]["seed"] == 11
     assert math.isfinite(summary["scenarios"]["inverse_dynamics_exact"]["rms_position_error_m"])
+
+
+def test_the_simulation_section_is_read_written_back_and_every_problem_named():
+    text = default_text().replace("keep_going = false", "keep_going = true\nframe_min = [-1, -1, 0.5]\n"
+                                  "frame_max = [1, 1, 2.5]").replace(
+        "cable_length_max = inf", "cable_length_max = [3, 3, 3, 3, 3, 3.5]").replace(
+        "max_orientation_error_deg = 90.0", "max_orientation_error_deg = 30.0")
+    cfg = config.loads(text)
+    limits = cfg.plant.limits
+    assert limits.keep_going and limits.frame == ((-1.0, 1.0), (-1.0, 1.0), (0.5, 2.5))
+    assert limits.cable_length_max == (3.0,) * 5 + (3.5,)
+    assert limits.max_orientation_error == pytest.approx(math.radians(30.0))
+    assert config.loads(config.dump(cfg)) == cfg
+    found = problems(default_text().replace("keep_going = false", 'keep_going = "yes"\n'
+                                            "frame_min = [0, 0, 5]\nframe_max = [1, 1, 1]").replace(
+        "cable_length_min = 0.0", "cable_length_min = [1, 2]").replace(
+        "max_orientation_error_deg = 90.0", "max_orientation_error_deg = 0"))
+    assert "simulation.keep_going: expected true or false, got 'yes'" in found
+    assert "simulation.frame_min[2]: 5 m is not below simulation.frame_max[2] = 1 m" in found
+    assert any(p.startswith("simulation.cable_length_min: expected a list of 6 numbers") for p in found)
+    assert any(p.startswith("simulation.max_orientation_error_deg must be in (0, inf] degrees")
+               for p in found)
+    assert problems(default_text().replace("cable_length_min = 0.0", "cable_length_min = 9.0").replace(
+        "cable_length_max = inf", "cable_length_max = 5.0")) == [
+        "simulation.cable_length_min[0] = 9 m exceeds simulation.cable_length_max[0] = 5 m"]
+
+
+def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path, capsys):
+    """Inverse dynamics from Table 2 sags 1.37 m from z = 1 m: through the default robot's
+    floor. The run stops there (exit 1, results up to there), the cause in the output and
+    summary.json; --keep-going or the file's keep_going runs on and warns."""
+    out = tmp_path / "stopped"
+    args = ["simulate", "--controller", "inverse-dynamics", "--estimate", "table2"]
+    assert main([*args, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "stopped at t = 0.576 s (left-frame): the platform left the robot's frame: z = " in err
+    assert "below the floor at z = 0 m" in err
+    scenario = json.loads((out / "summary.json").read_text())["scenarios"]["inverse_dynamics_uncertain"]
+    assert scenario["limit_violation"]["stopped"] and scenario["duration_s"] == pytest.approx(0.576)
+    with np.load(out / "inverse_dynamics_uncertain.npz") as data:
+        assert data["q"][-1, 2] < 0.0 <= data["q"][-2, 2]
+    robot = tmp_path / "going.toml"
+    robot.write_text(default_text().replace("keep_going = false", "keep_going = true"))
+    for extra in (["--keep-going"], ["--robot", str(robot)]):
+        going = tmp_path / f"going{len(extra)}"
+        assert main([*args, *extra, "--out", str(going)]) == 0
+        captured = capsys.readouterr()
+        assert "WARNING, from t = 0.576 s (left-frame)" in captured.out
+        scenario = json.loads((going / "summary.json").read_text())["scenarios"]["inverse_dynamics_uncertain"]
+        assert scenario["duration_s"] == 10.0 and not scenario["limit_violation"]["stopped"]
+        with np.load(going / "inverse_dynamics_uncertain.npz") as data:
+            deepest, end = data["q"][:, 2].min(), data["q"][-1, 2]
+        assert f"at worst z = {deepest:.4g} m" in scenario["limit_violation"]["message"]
+        assert deepest < end < -0.3  # overshoots to 0.97 m below, settles 0.37 m below
+
+
+def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path, capsys):
+    cogiro = config.builtin_text("cogiro")
+    assert config.check(config.loads(cogiro))["path_feasible"]
+    event = '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'
+    broken = config.check(config.loads(cogiro + event))
+    (phase,) = broken["events"]
+    assert phase["event"] == "cable 0 breaks" and phase["time_s"] == 2.0
+    assert broken["path_feasible_without_events"] and not broken["path_feasible"]
+    assert not phase["path_feasible"] and phase["worst_time_s"] >= 2.0
+    assert broken["path_min_margin_N"] == phase["min_margin_N"] < 0
+    # Six winches of at most 1 kN cannot hold the 15 kg platform with 800 kg on it (7.8 kN);
+    # with 1 kg more it is held, with the margins of a 16 kg platform from then on.
+    payload = '[[events]]\nkind = "payload-attach"\ntime = 5.0\nmass = {}\n'
+    heavy = config.check(config.loads(with_loop(payload.format(800.0), control="")))
+    light = config.check(config.loads(with_loop(payload.format(1.0), control="")))
+    from cablesim import workspace
+
+    sixteen = config.loads(default_text().replace("mass = 15.0", "mass = 16.0", 1))  # the platform after
+    assert sixteen.robot.params[0] == 16.0
+    after = workspace.trajectory_margins(sixteen.robot, sixteen.trajectory, np.linspace(5.0, 10.0, 501))
+    assert not heavy["path_feasible"] and heavy["events"][0]["event"].startswith("payload of 800 kg attached")
+    assert light["path_feasible"] and light["events"][0]["min_margin_N"] == pytest.approx(after.margin_min_N)
+    robot = tmp_path / "heavy.toml"
+    robot.write_text(with_loop(payload.format(800.0), control=""))
+    assert main(["check", str(robot)]) == 0
+    out = capsys.readouterr().out
+    assert "NOT held within the limits at some poses with the file's events" in out
+    assert "from t = 5 s  payload of 800 kg attached (platform 815 kg): the rest of the path NOT held" in out
+
+
+def test_the_estimates_figure_draws_the_true_mass_as_a_step_at_the_payload(tmp_path, monkeypatch):
+    """A 5 kg payload at t = 1 s: after it the true mass is 20 kg, so an m̂ of 17 kg is an
+    under-estimate; the figure's "true m" line must say 20 kg from the pickup on."""
+    from cablesim import plots
+
+    figures = []
+    real = plots._save
+    monkeypatch.setattr(plots, "_save", lambda fig, path, results=(): figures.append(
+        [(line.get_label(), line.get_xdata(), line.get_ydata()) for ax in fig.axes for line in ax.lines])
+        or real(fig, path, results))
+    robot = tmp_path / "loaded.toml"
+    robot.write_text(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 5.0\n', control=""))
+    assert main(["simulate", "--robot", str(robot), "--controller", "slotine-li", "--duration", "2",
+                 "--out", str(tmp_path / "run")]) == 0
+    lines = next(f for f in figures if any(label == "m̂" for label, _, _ in f))
+    (_, t, mass), = [(label, x, y) for label, x, y in lines if label == "true m"]
+    t, mass = np.asarray(t, float), np.asarray(mass, float)
+    assert np.all(mass[t < 1.0] == 15.0) and np.all(mass[t >= 1.0] == 20.0) and t.max() == 2.0
+
+
+def test_events_and_a_latency_that_cannot_be_are_refused_with_their_field_and_limit():
+    """A cable broken twice, a payload 100 m off a platform whose frame is 6.7 m across, a
+    latency longer than the run: refused all at once, each named with its value and limit."""
+    extra = ('[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 1\n\n[[events]]\nkind = "cable-break"\n'
+             'time = 1.0\ncable = 1\n\n[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 2.0\n'
+             'center_of_mass = [100.0, 0.0, 0.0]\n\n[sensors]\nkind = "pose"\nlatency_s = 20.0\n')
+    # the default robot's frame, anchors at 90°, 210° and 330° ± 5° on 2.5 m: x ±2.27 m,
+    # y −1.43 … 2.49 m, z 0 … 3 m
+    size = float(np.linalg.norm([2 * 2.5 * math.cos(math.radians(25)),
+                                 2.5 * (math.sin(math.radians(85)) + math.sin(math.radians(35))), 3.0]))
+    found = problems(with_loop(extra, control=""))
+    assert sorted(found) == [
+        "events[0].cable: cable 1 breaks already at t = 1 s (events[1]); a cable breaks once",
+        f"events[2].center_of_mass: the payload sits 100 m from the platform's reference point, beyond the "
+        f"robot's size (its frame's diagonal, {size:.4g} m)",
+        "sensors.latency_s: 20 s is not shorter than the trajectory's duration 10 s: no sample would reach "
+        "the controller during the run"]
+
+
+def test_the_plant_and_the_run_refuse_them_too():
+    from cablesim.controllers import make_controller
+    from cablesim.loop import Plant, Sensors
+    from cablesim.simulator import simulate
+
+    cfg = config.load()
+    with pytest.raises(ValueError, match=r"plant.events\[1\] \(CableBreak\) cable: cable 2 breaks already at "
+                                         r"t = 1 s \(events\[0\]\)"):
+        Plant(cfg.robot, events=(CableBreak(1.0, 2), CableBreak(3.0, 2)))
+    with pytest.raises(ValueError, match="center_of_mass: the payload sits 50 m from the platform's"):
+        Plant(cfg.robot, events=(Payload(time=1.0, mass=1.0, center_of_mass=(0.0, 50.0, 0.0)),))
+    late = Plant(cfg.robot, sensors=Sensors(kind="pose", latency_s=0.5))
+    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match=r"sensors.latency_s = 0.5 s is not shorter than the run \(0.5 s\)"):
+        simulate(late, law, duration=0.5)
+
+
+def test_an_event_after_the_end_of_the_run_is_said(tmp_path, capsys):
+    robot = tmp_path / "late.toml"
+    robot.write_text(with_loop('[[events]]\nkind = "cable-break"\ntime = 7.0\ncable = 2\n', control=""))
+    assert main(["simulate", "--robot", str(robot), "--controller", "inverse-dynamics", "--estimate",
+                 "table1", "--duration", "2", "--out", str(tmp_path / "run")]) == 0
+    assert ("note: the break of cable 2 at t = 7 s comes after the end of the run (t = 2 s) and does not "
+            "happen in it") in capsys.readouterr().err

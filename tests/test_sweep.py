@@ -23,8 +23,9 @@ from cablesim.experiments import spec as specs
 from cablesim.experiments import sweep
 from cablesim.experiments.spec import SpecError, load_spec, parse_spec
 
-# Draws that finish, fail the limit, diverge and are refused: under g = 1000 m/s² the
-# platform weighs 15 kN, the cables give at most 6 × 1 kN and it falls (adaptive); the
+# Draws that finish, fail the limit, stop and are refused: under g = 1000 m/s² the
+# platform weighs 15 kN, the cables give at most 6 × 1 kN and it falls through the floor of
+# the robot's frame, 1 m below the path (adaptive); the
 # gains derived for Slotine-Li at that weight make dt = 1 ms unstable, and simulate refuses.
 STUDY = """
 robot = "default"
@@ -188,17 +189,21 @@ def test_rows_of_a_study(study):
     _, spec, rows = study
     assert [row["run"] for row in rows] == list(range(12))
     statuses = {row["status"] for row in rows}
-    assert statuses == {"ok", "failed", "diverged", "error"}, statuses
+    assert statuses == {"ok", "failed", "stopped", "error"}, statuses
     for row in rows:
         assert (row["draw"], row["controller"]) == spec.run(row["run"])
         assert row["platform.mass"] == spec.values(row["draw"])["platform.mass"]
-        if row["status"] in ("diverged", "error"):
-            assert row["gravity"] == 1000.0 and row.get("final_position_error_m") is None
-        if row["status"] == "diverged":
-            assert row["cause"] == "the position error exceeded 10 m"
-            # Falling at g at most, and at least at g − 6 kN / m; 0.5 m for the desired motion.
+        if row["status"] in ("stopped", "error"):
+            assert row["gravity"] == 1000.0
+        if row["status"] == "error":
+            assert row.get("final_position_error_m") is None
+        if row["status"] == "stopped":
+            assert row["cause"] == "the platform left the robot's frame"
+            # Falling the 1 m to the floor at g at most, and at least at g − 6 kN / m; the
+            # first sample below it at most a step later.
             slowest = 1000.0 - 6 * 1000.0 / row["platform.mass"]
-            assert np.sqrt(2 * 10 / 1000.0) <= row["failure_time_s"] <= np.sqrt(2 * 10.5 / slowest)
+            assert np.sqrt(2 / 1000.0) <= row["failure_time_s"] <= np.sqrt(2 / slowest) + 1e-3
+            assert row["duration_s"] == row["failure_time_s"]  # its statistics end there
         elif row["status"] == "error":
             assert row["controller"] == "slotine-li" and "too long for RK4" in row["cause"]
         else:
@@ -221,10 +226,41 @@ def test_rows_do_not_depend_on_batches_or_order(study):
 def test_mass_convergence_time():
     times = np.arange(6) * 0.5
     assert sweep.run_metrics(times, np.array([1, 5, 9.4, 10.4, 9.6, 10.1]), 10.0) == \
-        {"mass_convergence_time_s": 1.5}
-    assert sweep.run_metrics(times, np.full(6, 10.0), 10.0) == {"mass_convergence_time_s": 0.0}
+        {"mass_convergence_time_s": 1.5, "mass_convergence_after_change_s": 1.5}
+    assert sweep.run_metrics(times, np.full(6, 10.0), 10.0) == \
+        {"mass_convergence_time_s": 0.0, "mass_convergence_after_change_s": 0.0}
     assert sweep.run_metrics(times, np.array([10, 10, 10, 10, 10, 9]), 10.0) == \
-        {"mass_convergence_time_s": None}
+        {"mass_convergence_time_s": None, "mass_convergence_after_change_s": None}
+
+
+def test_mass_convergence_is_also_counted_from_the_last_payload():
+    """A payload of 5 kg at t = 1 s (sample 2): m̂ reaches the new 15 kg within 5 % at t =
+    2 s, 1 s after the pickup; an estimate already within 5 % of the new mass took 0 s."""
+    times = np.arange(8) * 0.5
+    mass = np.array([10, 10, 15, 15, 15, 15, 15, 15.0])
+    assert sweep.run_metrics(times, np.array([10, 10, 10, 12, 14.5, 15, 15, 15.0]), mass) == \
+        {"mass_convergence_time_s": 2.0, "mass_convergence_after_change_s": 1.0}
+    assert sweep.run_metrics(times, np.full(8, 14.5), mass) == \
+        {"mass_convergence_time_s": 1.0, "mass_convergence_after_change_s": 0.0}
+
+
+def test_the_sweep_table_says_what_its_convergence_column_is(study):
+    from cablesim.cli.sweep import table
+
+    _, spec, rows = study
+    result = sweep.SweepResult(spec, rows, adopted=0)
+    summary = sweep.summarise(result)
+    text = table(summary)
+    assert "m̂ conv.* (s)" in text and "converged" in text
+    assert ("* m̂ conv.: the median, over the converged runs only (`converged`: of the runs that finished), "
+            "of the time m̂ took to stay within 5 % of the plant's mass, counted from the last payload "
+            "event (from t = 0 without one)") in text
+    for name, c in summary["controllers"].items():
+        line = next(row for row in text.splitlines() if row.startswith(name))
+        assert f"{c['mass_converged']}/{c['mass_finished']}" in line
+        finished = [r for r in rows if r["controller"] == name and r["status"] in ("ok", "failed")]
+        assert c["mass_finished"] == len(finished)
+        assert c["mass_converged"] == sum(r["mass_convergence_time_s"] is not None for r in finished)
 
 
 def test_the_plants_mass_has_its_payloads_from_their_step(tmp_path):
@@ -343,13 +379,14 @@ def test_replay_writes_a_simulate_folder_whose_summary_is_the_row(study, two_wor
     (again,) = json.loads((plain / "summary.json").read_text())["scenarios"].values()
     assert {k: v for k, v in again.items() if k != "wall_time_s"} == \
         {k: v for k, v in scenario.items() if k != "wall_time_s"}
-    diverged = next(row for row in table if row["status"] == "diverged")
+    stopped = next(row for row in table if row["status"] == "stopped")
     capsys.readouterr()
-    assert main(["sweep", str(folder / "study.toml"), "--replay", str(diverged["run"]),
+    assert main(["sweep", str(folder / "study.toml"), "--replay", str(stopped["run"]),
                  "--out", str(tmp_path / "fell")]) == 1
-    cause = f"diverged at t = {diverged['failure_time_s']:.3f} s: {diverged['cause']}"
+    cause = f"stopped at t = {stopped['failure_time_s']:.3f} s (left-frame): {stopped['cause']}"
     assert cause in capsys.readouterr().err
-    assert not (tmp_path / "fell").exists()
+    with np.load(next((tmp_path / "fell").glob("*.npz"))) as data:  # the run up to the floor
+        assert data["q"][-1, 2] < 0.0 <= data["q"][-2, 2]
     assert main(["sweep", str(folder / "study.toml"), "--replay", "12", "--out", str(tmp_path / "x")]) == 2
 
 
@@ -456,3 +493,59 @@ def test_the_centre_of_mass_study_adapts_the_parameters_its_spec_says():
         assert [row7[f"platform.center_of_mass.{k}"] for k in range(3)] == \
             [row10[f"platform.center_of_mass.{k}"] for k in range(3)]
         assert len(row7["final_params"]) == 7 and len(row10["final_params"]) == 10
+
+
+def test_a_field_both_set_and_varied_is_refused(tmp_path):
+    with pytest.raises(SpecError) as info:
+        spec_of("runs = 2\n[set]\n'platform.mass' = 20.0\n[vary]\n"
+                "'platform.mass' = { uniform = [14.0, 16.0] }", tmp_path)
+    assert info.value.problems == [
+        'vary."platform.mass": platform.mass is also in [set] (platform.mass = 20.0): a field is either set '
+        "for every draw or varied, not both"]
+
+
+def test_a_spec_that_varies_nothing_is_refused_unless_its_noise_differs(tmp_path):
+    with pytest.raises(SpecError) as info:
+        spec_of("controllers = ['adaptive', 'slotine-li']", tmp_path)  # 100 draws of one robot
+    (problem,) = info.value.problems
+    assert problem.startswith("vary: nothing is varied and the robot's sensors have no noise, so the 100 "
+                              "draws (× 2 controllers) would all be the same run")
+    assert spec_of("runs = 1", tmp_path).runs == 1
+    noisy = ("runs = 3\n[set]\n'sensors.kind' = 'pose'\n"
+             "'sensors.pose_noise_std' = [1e-4, 1e-4, 1e-4, 0, 0, 0]\n'control.rate_hz' = 1000.0")
+    spec = spec_of(noisy, tmp_path)  # each draw its own noise seed: a study of the noise
+    assert len({spec.noise_seed(d) for d in range(3)}) == 3
+
+
+def test_a_large_sweep_checks_its_first_draws_up_front_with_progress_and_the_rest_as_they_run(
+        tmp_path, monkeypatch):
+    checked = []
+    monkeypatch.setattr(specs.SweepSpec, "config", lambda self, draw: checked.append(draw))
+    told: list[float] = []
+    text = "runs = 10000000\n[vary]\n'platform.mass' " + N.replace("1.0", "15.0")
+    spec = load_spec(write_spec(tmp_path, text), progress=told.append)
+    assert spec.runs == 10_000_000 and checked == list(range(specs.CHECKED_DRAWS))
+    assert told[-1] == 1.0 and len(told) >= 100 and told == sorted(told)
+    monkeypatch.undo()
+    # Draw 34 of seed 2 has a negative mass: beyond the draws checked up front it is a row
+    # with the reader's problem, within them the spec is refused.
+    text = "runs = 40\nseed = 2\n[vary]\n'platform.mass' = { normal = [15.0, 10.0] }"
+    monkeypatch.setattr(specs, "CHECKED_DRAWS", 20)
+    spec = spec_of(text, tmp_path)
+    row = sweep.run_row(spec, 34)  # draw 34, the one controller
+    assert row["status"] == "error" and "platform.mass must be in (0, 1e+09] kg" in row["cause"]
+    monkeypatch.setattr(specs, "CHECKED_DRAWS", 40)
+    with pytest.raises(SpecError, match=r"draw 34 \(platform.mass = -"):
+        spec_of(text, tmp_path)
+
+
+def test_a_sweep_whose_runs_end_before_an_event_or_a_sample_is_refused(tmp_path):
+    with pytest.raises(SpecError) as info:
+        spec_of("runs = 1\nduration = 1.0\n[set]\n"
+                "events = [{ kind = 'payload-attach', time = 5.0, mass = 4.0 }]", tmp_path)
+    assert info.value.problems == [
+        "duration: 1 s, but the payload pickup at t = 5 s comes after it: every run would end before it "
+        "happens; lengthen the duration or move the event"]
+    with pytest.raises(SpecError, match="duration: 1 s is not longer than sensors.latency_s = 1 s"):
+        spec_of("runs = 1\nduration = 1.0\n[set]\n'sensors.kind' = 'pose'\n'sensors.latency_s' = 1.0",
+                tmp_path)

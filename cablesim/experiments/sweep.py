@@ -43,7 +43,7 @@ from cablesim import __version__
 from cablesim.controllers import controller_for
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
-from cablesim.loop import Payload, Plant
+from cablesim.loop import Plant
 from cablesim.simulator import simulate
 
 # m̂ has converged once it stays within this fraction of the plant's mass to the end.
@@ -78,7 +78,12 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
     result.initial_estimate = spec.estimate
     mass = plant_mass(cfg.plant, result.times)
     metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], mass)
+    violation = metrics["limit_violation"]
     row |= {key: value for key, value in metrics.items() if key != "controller"}
+    if violation is not None:  # left the frame, a cable's length range or the orientation bound
+        row |= {"cause": FAILURES[violation["code"]], "failure_time_s": violation["time_s"]}
+        if violation["stopped"]:
+            return row | {"status": "stopped"}
     exceeded = [f"{key} = {row[key]:.4g} > {limit:g}" for key, limit in spec.fail_if_above
                 if row[key] is not None and row[key] > limit]
     if exceeded:
@@ -89,25 +94,24 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
 def plant_mass(plant: Plant, times: np.ndarray) -> np.ndarray:
     """The plant's mass at each sample t_k = k dt: the platform's, with the payloads
     attached or released by then, at the step the simulator applies them."""
-    from cablesim.simulator import _first_step  # the one rule of when an event happens
-
-    mass = np.full(len(times), plant.robot.params[0])
-    dt = times[1] - times[0]
-    for event in plant.events:
-        if isinstance(event, Payload):
-            mass[_first_step(event.time, dt):] += event.delta()[0]
-    return mass
+    return plant.mass_history(times)
 
 
 def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: np.ndarray) -> dict[str, float | None]:
     """What a sweep adds to a run's summary: when m̂ converged (the time after which it
     stays within MASS_CONVERGENCE_TOLERANCE of the plant's mass, payloads included; None
-    if it ends outside)."""
+    if it ends outside), as an absolute time and counted from the last change of the
+    plant's mass (the last payload event; t = 0 without one; 0 if m̂ was already within
+    the tolerance of the new mass then)."""
     outside = np.abs(mass_estimate - mass) > MASS_CONVERGENCE_TOLERANCE * mass
     if outside[-1]:
-        return {"mass_convergence_time_s": None}
+        return {"mass_convergence_time_s": None, "mass_convergence_after_change_s": None}
     last = np.flatnonzero(outside)
-    return {"mass_convergence_time_s": float(times[last[-1] + 1]) if len(last) else 0.0}
+    converged = float(times[last[-1] + 1]) if len(last) else 0.0
+    changes = np.flatnonzero(np.diff(np.broadcast_to(mass, np.shape(times))) != 0)
+    changed = float(times[changes[-1] + 1]) if len(changes) else 0.0
+    return {"mass_convergence_time_s": converged,
+            "mass_convergence_after_change_s": max(0.0, converged - changed)}
 
 
 def run_batch(spec: SweepSpec, runs: Sequence[int]) -> tuple[list[dict[str, Any]], dict[str, float]]:
@@ -439,12 +443,16 @@ def summarise(result: SweepResult) -> dict[str, Any]:
             "failure_rate": len(failed) / len(rows), "failure_causes": causes,
             "mass_not_converged": sum(1 for row in rows if row["status"] in ("ok", "failed")
                                       and row.get("mass_convergence_time_s") is None),
+            "mass_finished": sum(1 for row in rows if row["status"] in ("ok", "failed")),
+            "mass_converged": sum(1 for row in rows if row["status"] in ("ok", "failed")
+                                  and row.get("mass_convergence_time_s") is not None),
             "quantiles": quantiles,
         }
     failures = [{key: row[key] for key in ("run", "draw", "controller", "status", "cause")}
                 | {"replay": replay_command(spec, row["run"])}
                 for row in result.rows if row["status"] != "ok"]
-    return {"controllers": controllers, "failed_runs": failures}
+    return {"controllers": controllers, "failed_runs": failures,
+            "mass_convergence_tolerance": MASS_CONVERGENCE_TOLERANCE}
 
 
 def failure_kind(row: dict[str, Any]) -> str:
