@@ -86,10 +86,8 @@ def with_geometry(robot: CableRobot, platform_anchors: ArrayLike, base_anchors: 
                   name: str | None = None) -> CableRobot:
     """A copy of ``robot`` with other anchors (same platform, gravity, tension limits and
     pulleys: each pulley moves with its base anchor)."""
-    return CableRobot(platform_anchors, base_anchors, robot.params, robot.gravity,
-                      tension_min=robot.tension_min, tension_max=robot.tension_max,
-                      tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
-                      pulley_axes=robot.pulley_axes, name=name or robot.name)
+    return robot.replaced(platform_anchors=platform_anchors, base_anchors=base_anchors,
+                          name=name or robot.name)
 
 
 @dataclass(frozen=True, eq=False)

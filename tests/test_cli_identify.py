@@ -138,3 +138,56 @@ def test_bad_data_and_outputs_are_refused(tmp_path, capsys):
     assert main(["identify", "--data", str(data), "--out", str(tmp_path)]) == 2
     assert "it holds" in capsys.readouterr().err
     assert not (tmp_path / "a").exists()
+
+
+def recorded_at_home(tmp_path, cfg, seed: int, name: str):
+    """A multisine run of a robot file about its trajectory's start, tensions from inverse
+    dynamics (distributed over the cables as the robot file says), 0.5 N of noise."""
+    t, q, qd, qdd = multisine(np.random.default_rng(seed))
+    q = q + cfg.trajectory.evaluate(0.0)[0] - np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    run = datafile.record(t, poses=q, tensions=cfg.robot.inverse_dynamics(q, qd, qdd),
+                          noise={"tensions": 0.5}, seed=seed)
+    return datafile.write_run(tmp_path / name, run)
+
+
+@pytest.mark.parametrize("name", ["suspended8", pytest.param("cogiro", marks=pytest.mark.slow)])
+def test_eight_cable_robots_are_identified_and_the_file_drives_the_original(tmp_path, capsys, name):
+    """Issue 18: identify (rho10 by default) refused every robot without 6 cables; the file
+    it writes must run a controller on the identified platform against the original robot."""
+    cfg = config.load(name)
+    data = recorded_at_home(tmp_path, cfg, 4, "run.csv")
+    out = tmp_path / "ident"
+    assert main(["identify", "--robot", name, "--data", str(data), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    mass, std = summary["params"]["m"], summary["std"]["m"]
+    assert abs(mass - cfg.robot.params[0]) < 5 * std
+    identified = config.load(out / summary["robot_file"])
+    assert identified.robot.n_cables == 8
+    assert identified.robot.tension_method == cfg.robot.tension_method
+    np.testing.assert_array_equal(identified.robot.tension_max, cfg.robot.tension_max)
+    # [estimate] is the identified platform too, and the description says its mass
+    np.testing.assert_array_equal(identified.estimate, identified.robot.params)
+    assert f"{identified.robot.params[0]:.6g} kg" in identified.description
+    assert f"{cfg.robot.params[0]:.6g} kg platform" not in identified.description
+    capsys.readouterr()
+    # simulate --estimate FILE: the controller starts from the identified platform, the plant
+    # is the original robot; inverse dynamics keeps its estimate, so m̂ is the identified mass
+    run = tmp_path / "sim"
+    assert main(["simulate", "--robot", name, "--controller", "inverse-dynamics", "--estimate",
+                 str(out / summary["robot_file"]), "--duration", "0.2", "--out", str(run)]) == 0
+    result = json.loads((run / "summary.json").read_text())
+    (scenario,) = result["scenarios"].values()
+    assert scenario["final_params"][0] == pytest.approx(identified.robot.params[0], rel=1e-12)
+    assert result["robot"]["params"]["m"] == cfg.robot.params[0]  # the plant is the original
+
+
+def test_simulate_estimate_refuses_a_file_of_another_robot(tmp_path, capsys):
+    other = tmp_path / "six.toml"
+    other.write_text(config.builtin_text("default"))
+    code = main(["simulate", "--robot", "suspended8", "--controller", "adaptive", "--estimate",
+                 str(other), "--duration", "0.1", "--out", str(tmp_path / "sim")])
+    assert code == 2
+    assert "has 6 cables, --robot 'suspended8' 8" in capsys.readouterr().err
+    assert main(["simulate", "--controller", "adaptive", "--estimate", "table3", "--duration", "0.1",
+                 "--out", str(tmp_path / "sim")]) == 2
+    assert "--estimate must be table1, table2 or a robot file" in capsys.readouterr().err

@@ -22,7 +22,6 @@ from cablesim.identification.dynamics import (
 )
 from cablesim.output import check_target
 from cablesim.parameters import MODELS, about_center_of_mass
-from cablesim.robot import CableRobot
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -79,26 +78,28 @@ def rigid_body_problem(cfg: config.RobotConfig, result: IdentificationResult) ->
 
 def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str, note: str = "") -> str:
     """The identified robot as a robot file: the identified platform (the robot file's value
-    where the data could not identify one), the rest of the robot as it was, its gains
-    with the adaptation rates laid out for the identified parameter model."""
+    where the data could not identify one) as its [platform] and as its [estimate], so that
+    every estimate a controller starts from is the identified one (`simulate --robot FILE`),
+    and `simulate --robot ORIGINAL --estimate FILE` runs a controller on it against the
+    original plant; the rest of the robot as it was, its gains with the adaptation rates
+    laid out for the identified parameter model."""
     robot = cfg.robot
     params = identified_platform(cfg, result)
-    identified = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
-                            tension_min=robot.tension_min, tension_max=robot.tension_max,
-                            tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
-                            pulley_axes=robot.pulley_axes, name=f"{robot.name}-identified")
-    same_model = identified.model is robot.model
-    estimate = cfg.estimate if same_model else nominal_params(
-        CableRobot(robot.platform_anchors, robot.base_anchors, cfg.estimate), identified.model)
+    identified = robot.replaced(params=params, name=f"{robot.name}-identified")
     rates = defaults.rates_for_model(cfg.gains.gamma_inv, params, robot.gravity)
     gains = dataclasses.replace(cfg.gains, gamma_inv=rates)
+    mass, before = float(params[0]), float(robot.params[0])
     notes = [f"# The robot {robot.name!r} with the platform identified from {source}",
-             f"# (cablesim identify, model {result.model}, method {result.method}).",
+             f"# (cablesim identify, model {result.model}, method {result.method}): [platform] and",
+             "# [estimate] both hold the identified platform. To run a controller on it against the",
+             f"# original robot: cablesim simulate --robot ORIGINAL --estimate {robot.name}-identified.toml",
              *[f"# {n} was not identifiable from the run: the robot file's value is kept."
                for n, ok in zip(result.names, result.identifiable, strict=True) if not ok],
              *([f"# {note}"] if note else [])]
+    description = (f"{robot.name} with its platform identified from {source}: {mass:.6g} kg "
+                   f"(the robot file had {before:.6g} kg)")
     return "\n".join(notes) + "\n" + config.dump(dataclasses.replace(
-        cfg, robot=identified, estimate=estimate, gains=gains,
+        cfg, robot=identified, estimate=params, gains=gains, description=description,
         provenance=f"identified from {source}; {cfg.provenance}".rstrip("; ")))
 
 

@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from cablesim import datafile, defaults, plots, scene
+from cablesim import config, datafile, defaults, plots, scene
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, controller_for
+from cablesim.output import check_target
+from cablesim.parameters import about_center_of_mass
 from cablesim.simulator import SimulationResult, simulate
 
 ESTIMATES = ("table1", "table2")
@@ -30,11 +33,13 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "law, corrected) or slotine-li")
     mass = 100 * (1 - defaults.ESTIMATE_MASS_SHARE)
     inertia = 100 * (defaults.ESTIMATE_INERTIA_SHARE - 1)
-    p.add_argument("--estimate", choices=ESTIMATES, default="table2",
+    p.add_argument("--estimate", default="table2", metavar="table1|table2|FILE.toml",
                    help="table1: the true parameters (the model's, with [model_error]); table2: the "
                    "robot file's [estimate], or "
                    f"without one the platform with {mass:.0f} %% less mass and {inertia:.0f} %% more "
-                   "inertia (default: %(default)s)")
+                   "inertia; FILE.toml: the [platform] of another robot file of the same cables, e.g. "
+                   "the X-identified.toml of `cablesim identify`, so that the controller starts from "
+                   "the identified platform and drives --robot's (default: %(default)s)")
     common.add_trajectory_option(p)
     common.add_out_option(p)
     common.add_run_options(p)
@@ -100,6 +105,31 @@ def animation_name(args: argparse.Namespace) -> str | None:
     return name
 
 
+def estimate_from(cfg, estimate: str) -> tuple[config.RobotConfig, str, list[str]]:
+    """(cfg, "table1" or "table2", input files) for --estimate: a robot file's platform
+    becomes cfg's [estimate] (then "table2"), so that the run's robot.toml redoes it."""
+    if estimate in ESTIMATES:
+        return cfg, estimate, []
+    if not estimate.endswith(".toml"):
+        raise ValueError(f"--estimate must be table1, table2 or a robot file (.toml), got {estimate!r}")
+    other = config.load(estimate)
+    if other.robot.n_cables != cfg.robot.n_cables:
+        raise ValueError(f"--estimate {estimate}: the robot {other.robot.name!r} has "
+                         f"{other.robot.n_cables} cables, --robot {cfg.robot.name!r} "
+                         f"{cfg.robot.n_cables}; give the file of this robot's platform")
+    if not (np.allclose(other.robot.platform_anchors, cfg.robot.platform_anchors, atol=1e-6)
+            and np.allclose(other.robot.base_anchors, cfg.robot.base_anchors, atol=1e-6)):
+        print(f"note: --estimate {estimate} has other anchors than --robot; only its platform "
+              "(mass, centre of mass, inertia) is used", file=sys.stderr)
+    params = other.robot.params
+    if params.size > cfg.robot.params.size:  # a robot file's estimate has no centre of mass of its own
+        params, center = about_center_of_mass(params)
+        print(f"note: --robot {cfg.robot.name!r} has its centre of mass at the reference point (7 "
+              f"parameters): the estimate's centre of mass {np.round(center, 6).tolist()} m is dropped",
+              file=sys.stderr)
+    return dataclasses.replace(cfg, estimate=params), "table2", [estimate]
+
+
 def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label: str) -> SimulationResult:
     """One run of the robot file's trajectory on its plant (robot, sensors, actuators,
     events), by a controller on its model of the robot ([model_error]) at its rate, from the
@@ -117,10 +147,16 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
 
 def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
+    cfg, estimate, estimate_files = estimate_from(cfg, args.estimate)
+    inputs += estimate_files
+    check_target(args.out, inputs)  # the --estimate file may not be in --out either
     record = record_name(args)
     animation = animation_name(args)
-    key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
-    result = run_one(cfg, args.controller, args.estimate, args, key)
+    kind = "exact" if estimate == "table1" else "from_file" if estimate_files else "uncertain"
+    key = f"{args.controller.replace('-', '_')}_{kind}"
+    result = run_one(cfg, args.controller, estimate, args, key)
+    if estimate_files:
+        result.initial_estimate = "custom"
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=args.seed)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         written = write_run(out, cfg, result, args.estimate, args.dt, key, provenance)
