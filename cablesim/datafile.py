@@ -37,6 +37,7 @@ from cablesim import checks
 POSE_COLUMNS = ("x", "y", "z", "theta1", "theta2", "theta3")
 _NUMBERED = re.compile(r"^([ul])([1-9][0-9]*)$")
 _GROUPS = {"u": "tensions", "l": "lengths"}
+_NUMBER = re.compile(r"\s*[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?\s*\Z")
 
 
 class DataFileError(ValueError):
@@ -176,12 +177,12 @@ def read_run(path: str | Path, n_cables: int | None = None,
             raise DataFileError(source, f"has {len(fields)} fields, the header has {len(names)}", line)
         values = []
         for name, field in zip(names, fields, strict=True):
-            try:
-                value = float(field)
-            except ValueError:
-                value = math.nan
+            # Python's float() also reads '3_7.5' as 37.5 and digits of other scripts: a cell
+            # must be a decimal number as every spreadsheet and program writes it.
+            value = float(field) if _NUMBER.match(field) else math.nan
             if not math.isfinite(value):
-                raise DataFileError(source, f"{field.strip()!r} is not a finite number", line, name)
+                hint = " (digits may not be grouped with '_')" if "_" in field else ""
+                raise DataFileError(source, f"{field.strip()!r} is not a finite number{hint}", line, name)
             values.append(value)
         if rows and values[0] <= rows[-1][0]:
             raise DataFileError(source, f"t = {values[0]!r} s does not come after the previous "

@@ -191,3 +191,23 @@ def test_simulate_estimate_refuses_a_file_of_another_robot(tmp_path, capsys):
     assert main(["simulate", "--controller", "adaptive", "--estimate", "table3", "--duration", "0.1",
                  "--out", str(tmp_path / "sim")]) == 2
     assert "--estimate must be table1, table2 or a robot file" in capsys.readouterr().err
+
+
+def test_data_that_cannot_come_from_the_robot_are_refused_with_the_cause(tmp_path, capsys):
+    """Issues 18 and 25: the file's lengths in millimetres, another robot's run: exit 2, the
+    cause named, nothing written (before, the wrong robot failed on an internal
+    parallel-axis message and the millimetres were not looked at)."""
+    cfg = config.load("cogiro")
+    t, q, qd, qdd = multisine(np.random.default_rng(5))
+    q = q + np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    u = cfg.robot.inverse_dynamics(q, qd, qdd)
+    millimetres = datafile.write_run(tmp_path / "mm.csv", datafile.Run(
+        t=t, poses=q, tensions=u, lengths=1000 * cfg.robot.cable_lengths(q)))
+    out = tmp_path / "ident"
+    assert main(["identify", "--robot", "cogiro", "--data", str(millimetres), "--out", str(out)]) == 2
+    assert "the lengths l1 … l8 look like millimetres" in capsys.readouterr().err
+    good = datafile.write_run(tmp_path / "run.csv", datafile.Run(t=t, poses=q, tensions=u))
+    assert main(["identify", "--robot", "ipanema2", "--data", str(good), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "the data do not fit robot 'ipanema2'" in err and "parallel-axis" not in err
+    assert not out.exists()

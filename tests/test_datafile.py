@@ -49,6 +49,8 @@ def test_a_spreadsheet_byte_order_mark_is_not_part_of_the_first_name(tmp_path):
         ("# c\nt,l1,l2\n0,1,2\n1,abc,2\n", 4, "l1", "'abc' is not a finite number"),
         ("t,l1\n0,1\n1,nan\n", 3, "l1", "'nan' is not a finite number"),
         ("t,l1\n0,1\n1,\n", 3, "l1", "'' is not a finite number"),
+        ("t,l1\n0,1\n1,3_7.5\n", 3, "l1", "'3_7.5' is not a finite number \\(digits may not be grouped"),
+        ("t,l1\n0,1\n1,١٢\n", 3, "l1", "is not a finite number"),
         ("t,l1\n0,1\n1,2,3\n", 3, None, "has 3 fields, the header has 2"),
         ("t,l1\n0.3,1\n0.2,1\n", 3, "t", "does not come after"),
         ("t,l1\n", None, None, "no samples"),

@@ -185,3 +185,36 @@ def test_bad_input_is_named(run):
             cablesim.identify(**arguments)
     with pytest.raises(ValueError, match="too short for a filter"):
         cablesim.identify(robot, t[:600], q[:600], u[:600])
+
+
+def test_angles_in_degrees_are_refused_not_fitted(run):
+    """Issue 25: a run whose angles were written in degrees gave m = 14.36 kg for 15."""
+    robot, t, q, u = run
+    degrees = q.copy()
+    degrees[:, 3:] = np.degrees(q[:, 3:])
+    with pytest.raises(ValueError, match="angles theta1, theta2, theta3 look like degrees"):
+        cablesim.identify(robot, t, degrees, u)
+
+
+def test_tensions_that_push_are_refused_and_a_few_negative_ones_warned_about(run):
+    """Issue 25: every tension negated gave m = −15 kg; cables only pull."""
+    robot, t, q, u = run
+    with pytest.raises(ValueError, match=r"u1, u2, .* mostly negative .*sign looks inverted"):
+        cablesim.identify(robot, t, q, -u)
+    some = u.copy()
+    some[::20, 2] = -0.5  # 5 % of cable 3's samples, as an offset load cell reads a slack cable
+    result = cablesim.identify(robot, t, q, some)
+    assert len(result.warnings) == 1 and result.warnings[0].startswith("tension column u3: negative in 5.0 %")
+    assert result.summary()["warnings"] == list(result.warnings)
+
+
+def test_data_of_another_robot_are_refused_naming_the_misfit():
+    """Issue 18: CoGiRo's run identified with IPAnema 2's geometry (8 cables both)."""
+    cogiro, ipanema = load_robot("cogiro"), load_robot("ipanema2")
+    t, q, qd, qdd = multisine(np.random.default_rng(11))
+    q = q + np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # about [0, 0, 2]: inside both frames
+    u = cogiro.inverse_dynamics(q, qd, qdd)
+    assert cablesim.identify(cogiro, t, q, u).force_misfit < 1e-6
+    with pytest.raises(ValueError, match=r"do not fit robot 'ipanema2': the best platform leaves \d+ % "
+                                         r"of the measured force"):
+        cablesim.identify(ipanema, t, q, u)

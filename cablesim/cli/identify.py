@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from cablesim import checks, config, datafile, defaults, plots
+from cablesim import checks, config, datafile, defaults, plausibility, plots
 from cablesim.cli import common
 from cablesim.identification.dynamics import (
     DEFAULT_CUTOFF_HZ,
@@ -22,6 +23,7 @@ from cablesim.identification.dynamics import (
 )
 from cablesim.output import check_target
 from cablesim.parameters import MODELS, about_center_of_mass
+from cablesim.robot import CableRobot
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -50,13 +52,18 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def _read(path: str, n_cables: int) -> dict[str, Any]:
+def _read(path: str, robot: CableRobot) -> dict[str, Any]:
     """A data file as identify's arguments times, tensions and q (the poses, if the file
     has them) or lengths."""
-    data = datafile.read_run(path, n_cables=n_cables, require=("tensions",))
+    data = datafile.read_run(path, n_cables=robot.n_cables, require=("tensions",))
     if data.poses is None and data.lengths is None:
         raise datafile.DataFileError(path, "has neither poses (x … theta3) nor lengths (l1 … ln): "
                                      "identification needs one of them")
+    if data.poses is not None and data.lengths is not None:  # what the file holds must agree
+        try:
+            plausibility.check_lengths(robot, data.poses, data.lengths)
+        except ValueError as error:
+            raise datafile.DataFileError(path, str(error)) from None
     motion = {"q": data.poses} if data.poses is not None else {"q": None, "lengths": data.lengths}
     return {"times": data.t, "tensions": data.tensions, **motion}
 
@@ -72,8 +79,14 @@ def identified_platform(cfg: config.RobotConfig, result: IdentificationResult) -
 
 def rigid_body_problem(cfg: config.RobotConfig, result: IdentificationResult) -> str | None:
     """Why the identified platform is no rigid body a robot file can hold; None if it is one."""
-    central, _ = about_center_of_mass(identified_platform(cfg, result))
-    return checks.inertia_problem(central, body=True) if central[0] > 0 else f"has mass {central[0]:g} kg"
+    params = result.identified_params(nominal_params(cfg.robot, result.parameter_model))
+    if not params[0] > 0:
+        return f"has mass {params[0]:g} kg"
+    try:
+        central, _ = about_center_of_mass(params)
+    except ValueError:  # the inertia less the parallel-axis term of its centre of mass
+        return "has no positive definite inertia about its centre of mass"
+    return checks.inertia_problem(central, body=True)
 
 
 def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str, note: str = "") -> str:
@@ -108,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     check_target(args.out, files)  # first: a --out that holds the data is refused as that
     cfg, inputs = common.load_robot(args)
     robot = cfg.robot
-    data = _read(args.data, robot.n_cables)
+    data = _read(args.data, robot)
     result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
     # A robot file holds a rigid body: an unconstrained fit that is none (noise on a flat
     # platform breaks I1 + I2 ≥ I3 half the time) is written as the physically consistent fit.
@@ -120,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
                 "consistent fit (method physical).")
     validation = other = None
     if args.validate:
-        other = _read(args.validate, robot.n_cables)
+        other = _read(args.validate, robot)
         validation = result.validate(**other)
     summary = result.summary() | {
         "data": str(args.data), "robot_params": dict(zip(result.names, nominal_params(
@@ -146,6 +159,8 @@ def run(args: argparse.Namespace) -> int:
                           | {"robot_file": identified.name, "robot_file_method": file_result.method,
                              "figures": [f.name for f in figures]})
     print(_table(result))
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     if note:
         print(note)
     if validation is not None:

@@ -77,6 +77,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.parameters import ParameterModel, about_center_of_mass, about_reference_point, inertia_matrix
 from cablesim.parameters import model as parameter_model
+from cablesim.plausibility import BETTER_SHARE, DEGREES, as_radians, check_tensions, columns
 from cablesim.robot import CableRobot
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "METHODS", "IdentificationResult", "identify", "prepare"]
@@ -94,6 +95,9 @@ IDENTIFIED_SHARE = 0.1
 not identified."""
 RANK_RTOL = 1e-10  # singular values below this times the largest are zero whatever the noise
 DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")  # the wrench's components
+FORCE_MISFIT = 0.1
+"""A fit that leaves more than this share of the measured force (RMS of |K u|'s force) unexplained
+does not describe the data: a run of the robot leaves noise, well below 1 %."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,6 +134,13 @@ class IdentificationResult:
     robot: CableRobot = field(repr=False)
     solution: np.ndarray = field(repr=False)  # (k,) as used by predict (no NaN)
     singular_values: np.ndarray = field(repr=False)
+    warnings: tuple[str, ...] = ()  # what in the data looks doubtful, but not impossible
+
+    @property
+    def force_misfit(self) -> float:
+        """RMS of the force residual over the RMS of the measured force (0: explained)."""
+        force = float(np.linalg.norm(self.wrench_rms[:3]))
+        return float(np.linalg.norm(self.residual_rms[:3])) / force if force > 0 else math.inf
 
     @property
     def relative_std(self) -> np.ndarray:
@@ -190,6 +201,8 @@ class IdentificationResult:
             "weights": _named(DEGREES_OF_FREEDOM, self.weights),
             "cutoff_hz": self.cutoff_hz,
             "samples": self.samples,
+            "force_misfit": _json_number(self.force_misfit),
+            "warnings": list(self.warnings),
         }
 
     def identified_params(self, fallback: ArrayLike) -> np.ndarray:
@@ -454,10 +467,37 @@ def identify(
     Returns:
         :class:`IdentificationResult`.
     """
-    target = parameter_model(model)
+    parameter_model(model)  # an unknown model is refused before any work
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     samples = prepare(robot, times, q, tensions, cutoff_hz=cutoff_hz, lengths=lengths)
+    warnings = check_tensions(tensions)
+    cutoff = DEFAULT_CUTOFF_HZ if cutoff_hz is None else float(cutoff_hz)
+    result = _identify(robot, samples, model, method, cutoff, tuple(warnings))
+    # Data that cannot come from this robot: said, not fitted.
+    converted = None if q is None else as_radians(checks.finite_array("q", q))
+    if converted is not None:
+        other = _identify(robot, prepare(robot, times, converted, tensions, cutoff_hz=cutoff), model,
+                          "ols", cutoff, ())
+        if other.force_misfit <= BETTER_SHARE * result.force_misfit:
+            raise ValueError(DEGREES.format(largest=float(np.max(np.abs(np.asarray(q)[:, 3:]))))
+                             + f": read as degrees they explain the measured force to "
+                             f"{100 * other.force_misfit:.2g} % instead of {100 * result.force_misfit:.2g} %")
+    if result.force_misfit > FORCE_MISFIT:
+        force, residual = np.linalg.norm(result.wrench_rms[:3]), np.linalg.norm(result.residual_rms[:3])
+        raise ValueError(
+            f"the data do not fit robot {robot.name!r}: the best platform leaves "
+            f"{100 * result.force_misfit:.0f} % of the measured force K(q) u unexplained (residual "
+            f"{residual:.4g} N RMS against {force:.4g} N; a run of the robot leaves its noise, below 1 %). "
+            f"Were the data recorded on another robot, the tension columns "
+            f"{columns('u', robot.n_cables)} in another order than its [[cables]], or the poses in "
+            "another frame?")
+    return result
+
+
+def _identify(robot: CableRobot, samples: Samples, model: str, method: str, cutoff: float,
+              warnings: tuple[str, ...]) -> IdentificationResult:
+    target = parameter_model(model)
     regressor = robot.regressor(samples.q, samples.qd, samples.qdd, model=model)  # (N, 6, k)
     if regressor.shape[0] * 6 < target.size:
         raise ValueError(f"{regressor.shape[0]} samples give fewer equations than the {target.size} "
@@ -486,8 +526,9 @@ def identify(
         base_parameters=_base_parameters(solve, target.names, scales),
         residual_rms=np.sqrt(np.mean(residual**2, axis=0)),
         wrench_rms=np.sqrt(np.mean(samples.wrench**2, axis=0)),
-        weights=weights, cutoff_hz=DEFAULT_CUTOFF_HZ if cutoff_hz is None else float(cutoff_hz),
+        weights=weights, cutoff_hz=cutoff,
         samples=int(samples.t.size), robot=robot, solution=solution, singular_values=solve.singular_values,
+        warnings=warnings,
     )
 
 
