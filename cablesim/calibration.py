@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks, memory
+from cablesim import checks, memory, plausibility
 from cablesim.robot import CableRobot
 
 __all__ = ["ESTIMABLE", "CalibrationResult", "calibrate", "with_geometry"]
@@ -72,9 +72,16 @@ COST_RTOL = 1e-10
 """... or when a step lowers the squared residual by less than this share of it."""
 INITIAL_DAMPING = 1e-4
 """Levenberg-Marquardt's first μ, relative to the largest squared singular value."""
-SELF_CALIBRATION_MAX_POSES = 500
-"""Self-calibration estimates 6 numbers per pose besides the geometry and solves densely
-(SVD of an N·n × (6N + p) Jacobian): above this many poses it takes minutes; subsample."""
+SVD_FLOPS_PER_S = 5e8
+"""What a dense SVD achieves on a modest shared machine (4mn² + 8n³ flops for m × n), for the
+run time that self-calibration is refused beyond."""
+TYPICAL_ITERATIONS = 10  # Levenberg-Marquardt steps of a calibration that converges
+MAX_SECONDS = 120.0
+"""Calibrations whose estimated run time is beyond this are refused with the estimate."""
+WEAK_FACTOR = 10.0
+"""A combination of parameters whose σ exceeds this times the length noise's is weakly
+determined: the poses amplify the noise tenfold along it."""
+MAX_WEAK = 6  # weak combinations named (the weakest first)
 START_RESIDUAL = 0.1
 """m: the largest RMS residual of the nominal geometry's forward kinematics accepted as a
 start for self-calibration."""
@@ -102,6 +109,8 @@ class CalibrationResult:
     residual_before: np.ndarray  # (N, n) model − measured lengths with the nominal geometry, zero offsets (m)
     residual_after: np.ndarray  # (N, n) with the estimates (m)
     unidentifiable: list[str]  # the combinations the data cannot identify, named
+    weak: list[dict[str, Any]]  # identified but poorly: {"combination", "std"} (m), weakest first
+    warnings: list[str]  # what makes the estimates doubtful
     rank: int
     n_parameters: int
     noise: float  # σ of the length residuals behind ``std`` (m)
@@ -135,7 +144,15 @@ class CalibrationResult:
             "rms_per_cable_after_m": _json(self.rms_per_cable()),
             "estimates": estimates,
             "unidentifiable": self.unidentifiable,
+            "weak_combinations": self.weak,
+            "warnings": self.warnings,
         }
+
+    def corrections(self, robot: CableRobot) -> dict[str, np.ndarray]:
+        """Each estimate less the nominal ``robot``'s value (offsets: less zero), in m."""
+        nominal = {"base_anchors": robot.base_anchors, "platform_anchors": robot.platform_anchors,
+                   "length_offsets": np.zeros(robot.n_cables)}
+        return {k: self.estimates[k] - nominal[k] for k in self.estimates if k != "poses"}
 
 
 # ------------------------------------------------------------------ the parameters
@@ -369,17 +386,29 @@ def calibrate(
     if noise is not None and not (isinstance(noise, int | float) and math.isfinite(noise) and noise > 0):
         raise ValueError(f"noise must be a positive standard deviation (m) or None, got {noise!r}")
     count = measured.shape[0]
-    if poses is None and count > SELF_CALIBRATION_MAX_POSES:
-        raise ValueError(
-            f"self-calibration from {count} poses: it estimates every pose as well and solves "
-            f"densely, which is practical up to {SELF_CALIBRATION_MAX_POSES} poses; pass a "
-            "subsample (e.g. every k-th row of lengths)")
-    unknowns = sum(3 * n for e in wanted if e != "length_offsets") + n + (6 * count if poses is None else 0)
+    geometry = sum(3 * n if e != "length_offsets" else n for e in wanted)
+    unknowns = geometry + (6 * count if poses is None else 0)
     memory.require(3 * 8.0 * count * n * unknowns, f"calibration from {count} poses",
                    "pass fewer poses (e.g. every k-th)")
+    seconds = run_time(count * n, unknowns)
+    if seconds > MAX_SECONDS:
+        # the largest count of poses that fits the time, for the message
+        fits = next((k for k in range(count, 0, -1)
+                     if run_time(k * n, geometry + (6 * k if poses is None else 0)) <= MAX_SECONDS), 1)
+        raise ValueError(
+            f"{'self-' if poses is None else ''}calibration from {count} poses fits {unknowns} unknowns"
+            f"{' (6 per pose, as the poses are estimated too)' if poses is None else ''}: each step "
+            f"solves a dense {count * n} × {unknowns} problem, about {seconds / TYPICAL_ITERATIONS:.0f} s, "
+            f"the calibration about {seconds / 60:.0f} min; pass at most {fits} poses (e.g. every "
+            f"{math.ceil(count / fits)}-th), which also keeps the fit from following the noise")
     from cablesim.kinematics import canonical_angles, forward_kinematics  # numba: only when used
 
     if poses is None:
+        typical = float(np.median(np.linalg.norm(robot.base_anchors - robot.base_anchors.mean(axis=0),
+                                                 axis=1)))
+        units = plausibility.length_units(robot, measured, typical)
+        if units is not None:
+            raise ValueError(units)
         start = forward_kinematics(robot, measured, warm_start=False, max_residual=START_RESIDUAL)
         if not np.all(start.converged):
             k = int(np.flatnonzero(~np.asarray(start.converged))[0])
@@ -394,6 +423,7 @@ def calibrate(
             raise ValueError(f"poses must have shape ({count}, 6), one pose per row of lengths, "
                              f"got {known_poses.shape}")
         checks.away_from_euler_singularity(known_poses)
+        plausibility.check_lengths(robot, known_poses, measured)
         start_poses = None
     layout = _Layout.of(wanted, n, None if known_poses is not None else count)
     problem = _Problem(robot, layout, known_poses, measured)
@@ -419,10 +449,21 @@ def calibrate(
     unidentifiable_mask = np.linalg.norm(null, axis=1) > NULL_TOL
 
     a, b, offsets, fitted_poses = problem.unpack(x)
+    rms_after, frame = float(np.sqrt(cost / r.size)), plausibility.frame_size(robot)
+    if rms_after > plausibility.MISFIT_SHARE * frame:
+        raise ValueError(
+            f"the calibrated geometry still misses the lengths by {rms_after:.4g} m RMS, "
+            f"{100 * rms_after / frame:.2g} % of robot {robot.name!r}'s {frame:.4g} m frame: the data "
+            "do not fit this robot (another robot's, lengths or angles in other units, or poses in "
+            "another frame?)")
     names = _describe_null(layout, scale, null, _named_candidates(robot, layout, a, b, fitted_poses))
     estimates = layout.split(x)
     if "poses" in estimates:
         estimates["poses"] = canonical_angles(estimates["poses"])
+    weak = _weak_combinations(layout, scale, s[:rank], vt[:rank], sigma)
+    initial_split = layout.split(np.concatenate([np.ravel(initial[k]) for k, _, _ in layout.blocks]))
+    fitted = math.sqrt(cost / dof) if dof > 0 else math.nan  # the residual's own σ
+    warnings = _warnings(layout, estimates, initial_split, layout.split(std), fitted, noise, frame)
     return CalibrationResult(
         robot=with_geometry(robot, a, b, name=f"{robot.name}-calibrated"),
         estimates={k: v.copy() for k, v in estimates.items()},
@@ -431,6 +472,8 @@ def calibrate(
         residual_before=before,
         residual_after=r.reshape(count, n),
         unidentifiable=names,
+        weak=weak,
+        warnings=warnings,
         rank=rank,
         n_parameters=layout.size,
         noise=sigma,
@@ -438,6 +481,63 @@ def calibrate(
         self_calibration=known_poses is None,
         singular_values=s,
     )
+
+
+def run_time(rows: int, unknowns: int) -> float:
+    """Estimated seconds of a calibration solving ``rows`` × ``unknowns`` densely (one SVD per
+    Levenberg-Marquardt step, :data:`TYPICAL_ITERATIONS` of them)."""
+    m, k = max(rows, unknowns), min(rows, unknowns)
+    return TYPICAL_ITERATIONS * (4.0 * m * k * k + 8.0 * k**3) / SVD_FLOPS_PER_S
+
+
+def _weak_combinations(layout: _Layout, scale: np.ndarray, s: np.ndarray, vt: np.ndarray, sigma: float
+                       ) -> list[dict[str, Any]]:
+    """The unit-norm combinations of the geometry's parameters (m) whose σ exceeds
+    :data:`WEAK_FACTOR` times the length noise's, weakest first: the eigenvectors of the
+    geometry's covariance (the estimated poses, if any, marginalised) on the identified
+    subspace of the scaled Jacobian's SVD."""
+    if not (math.isfinite(sigma) and sigma > 0) or s.size == 0:
+        return []
+    names = layout.names()
+    geometry = np.flatnonzero([not name.startswith("q") for name in names])
+    factor = (vt.T / s)[geometry] / scale[geometry, None]  # covariance = σ² factor factorᵀ
+    variances, vectors = np.linalg.eigh(sigma**2 * factor @ factor.T)
+    out = []
+    for variance, c in zip(variances[::-1], vectors.T[::-1], strict=True):
+        std = math.sqrt(max(float(variance), 0.0))
+        if std <= WEAK_FACTOR * sigma or len(out) == MAX_WEAK:
+            break
+        c = c * np.sign(c[np.argmax(np.abs(c))])
+        top = np.argsort(-np.abs(c))[:4]
+        terms = " ".join(f"{'+' if c[k] > 0 else '−'} {abs(c[k]):.2f}·{names[geometry[k]]}" for k in top
+                         if abs(c[k]) >= 0.1)
+        out.append({"combination": terms.lstrip("+ "), "std": std})
+    return out
+
+
+def _warnings(layout: _Layout, estimates: dict[str, np.ndarray], nominal: dict[str, np.ndarray],
+              std: dict[str, np.ndarray], fitted: float, noise: float | None, frame: float) -> list[str]:
+    """What makes the estimates doubtful: σ larger than the corrections they claim, offsets
+    beyond the robot's size, a residual far above the stated noise."""
+    out = []
+    names = [name for name, _, _ in layout.blocks if name != "poses"]
+    corrections = np.concatenate([np.ravel(estimates[k] - nominal[k]) for k in names])
+    deviations = np.concatenate([np.ravel(std[k]) for k in names])
+    unresolved = np.abs(corrections) < deviations
+    if np.mean(unresolved) > 0.5:
+        out.append(f"{int(unresolved.sum())} of {unresolved.size} corrections are smaller than their own σ "
+                   f"(median correction {1e3 * np.median(np.abs(corrections)):.3g} mm, median σ "
+                   f"{1e3 * np.median(deviations):.3g} mm): these poses cannot resolve them; the "
+                   "calibrated robot is not known to be better than the nominal one (see the weak "
+                   "combinations; measure more varied poses, e.g. from `cablesim calibration-poses`)")
+    if "length_offsets" in estimates and np.max(np.abs(estimates["length_offsets"])) > frame:
+        out.append(f"encoder offsets up to {np.max(np.abs(estimates['length_offsets'])):.4g} m, beyond the "
+                   f"robot's {frame:.4g} m frame: are the lengths l1 … ln in metres?")
+    if noise is not None and fitted > 3.0 * noise:
+        out.append(f"the residual ({fitted:.3g} m RMS) is {fitted / noise:.2g} times the stated noise "
+                   f"({noise:.3g} m): the model does not explain the data to its noise (poses measured "
+                   "with larger errors, an elastic cable, or another robot's data?)")
+    return out
 
 
 def _levenberg_marquardt(problem: _Problem, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, int]:

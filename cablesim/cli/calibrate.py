@@ -14,7 +14,10 @@ from cablesim.calibration import ESTIMABLE, CalibrationResult
 from cablesim.cli import common
 from cablesim.output import check_target
 
-SELF_CALIBRATION_POSES = 200  # evenly spaced samples of a long run (each pose is estimated too)
+SELF_CALIBRATION_POSES = 50
+"""Evenly spaced samples of a long run self-calibration uses by default: each pose adds 6
+unknowns, and 8 cables give 2 equations per pose beyond them (25 poses for 56 anchors and
+offsets less the 12 frame combinations; twice that leaves room for the noise)."""
 CALIBRATED_FILE = "calibrated.toml"
 
 
@@ -32,6 +35,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help=f"comma-separated, of {', '.join(ESTIMABLE)} (default: all)")
     p.add_argument("--self-calibrate", action="store_true",
                    help="ignore any pose columns: estimate the poses from the lengths as well")
+    p.add_argument("--poses", type=int, default=None, metavar="N",
+                   help="use N evenly spaced samples of the file (default: all; with --self-calibrate "
+                   f"{SELF_CALIBRATION_POSES}, as each pose is estimated too)")
     p.add_argument("--noise", type=float, default=None, metavar="M",
                    help="standard deviation of the lengths (m) behind the reported standard "
                    "deviations (default: estimated from the residuals)")
@@ -48,6 +54,21 @@ def calibrated_robot_file(cfg: config.RobotConfig, result: CalibrationResult, da
         offsets = ", ".join(repr(float(v)) for v in result.estimates["length_offsets"])
         header.append(f"# Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
     return "\n".join(header) + "\n" + config.dump(dataclasses.replace(cfg, robot=result.robot))
+
+
+def estimates_table(result: CalibrationResult, robot) -> str:
+    """Each cable's estimates, their corrections to the nominal robot and σ (mm)."""
+    corrections = result.corrections(robot)
+    labels = {"base_anchors": "b", "platform_anchors": "a", "length_offsets": "o"}
+    rows = [f"{'':<5} {'estimate (m)':>30}   {'correction ± σ (mm)':<40}"]
+    for i in range(robot.n_cables):
+        for name in corrections:
+            value, change, std = result.estimates[name][i], corrections[name][i], result.std[name][i]
+            shown = ", ".join(f"{v:.5f}" for v in np.atleast_1d(value))
+            delta = ", ".join(f"{1e3 * c:+.3g} ± {1e3 * e:.2g}" for c, e in
+                              zip(np.atleast_1d(change), np.atleast_1d(std), strict=True))
+            rows.append(f"{labels[name]}{i + 1:<4} {shown:>30}   {delta}")
+    return "\n".join(rows)
 
 
 def plot_residuals(result: CalibrationResult, path: Path, title: str) -> Path:
@@ -86,11 +107,15 @@ def run(args: argparse.Namespace) -> int:
     check_target(args.out, inputs)  # before the work: --out must not hold the data file
     lengths, poses = run_data.lengths, None if args.self_calibrate else run_data.poses
     assert lengths is not None
+    wanted = args.poses if args.poses is not None else SELF_CALIBRATION_POSES if args.self_calibrate else None
+    if wanted is not None and wanted < 1:
+        raise ValueError(f"--poses must be a positive number of poses, got {wanted}")
     used = np.arange(run_data.n_samples)
-    if args.self_calibrate and run_data.n_samples > SELF_CALIBRATION_POSES:
-        used = np.linspace(0, run_data.n_samples - 1, SELF_CALIBRATION_POSES).round().astype(int)
-        print(f"note: self-calibration uses {SELF_CALIBRATION_POSES} evenly spaced of the "
-              f"{run_data.n_samples} samples (it estimates every pose too)", file=sys.stderr)
+    if wanted is not None and run_data.n_samples > wanted:
+        used = np.unique(np.linspace(0, run_data.n_samples - 1, wanted).round().astype(int))
+        why = " (it estimates every pose too; --poses N for another count)" if args.self_calibrate else ""
+        print(f"note: the calibration uses {used.size} evenly spaced of the {run_data.n_samples} "
+              f"samples{why}", file=sys.stderr)
     result = calibrate(cfg.robot, None if poses is None else poses[used], lengths[used], estimate,
                        noise=args.noise)
     provenance = common.provenance(args, cfg, data=str(args.data), seed=None)
@@ -108,8 +133,14 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'self-' if result.self_calibration else ''}calibration of {cfg.robot.name} from "
           f"{used.size} poses: rank {result.rank} of {result.n_parameters} parameters")
     print(f"RMS length residual {summary['rms_before_m']:.3e} m before, {summary['rms_after_m']:.3e} m after")
+    print(estimates_table(result, cfg.robot))
     for name in result.unidentifiable:
         print(f"  not identifiable: {name}")
+    for weak in result.weak:
+        std = f"{weak['std']:.3g} m" if weak["std"] >= 1 else f"{1e3 * weak['std']:.3g} mm"
+        print(f"  weakly determined: {weak['combination']} (σ {std})")
+    for warning in result.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), residuals.png, summary.json, "
           f"{common.ROBOT_FILE} (the robot as given)")
     return 0
