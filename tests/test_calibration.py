@@ -163,3 +163,53 @@ def test_bad_input_is_named(rng):
         calibrate(robot, poses, lengths, noise=-1.0)
     with pytest.raises(ValueError, match="self-calibration needs a start"):
         calibrate(robot, None, lengths * 3.0 + 5.0)
+
+
+def test_lengths_in_millimetres_and_angles_in_degrees_are_refused_with_the_cause(rng):
+    """Issue 25: both wrote a calibrated robot with encoder offsets of hundreds of metres."""
+    robot = load_robot("suspended8")
+    poses = feasible_poses(robot, 30, rng, tilt=0.3)
+    lengths = robot.cable_lengths(poses)
+    with pytest.raises(ValueError, match=r"lengths l1 … l8 look like millimetres"):
+        calibrate(robot, poses, 1000 * lengths)
+    with pytest.raises(ValueError, match=r"lengths l1 … l8 look like millimetres"):
+        calibrate(robot, None, 1000 * lengths)
+    degrees = poses.copy()
+    degrees[:, 3:] = np.degrees(poses[:, 3:])
+    with pytest.raises(ValueError, match="angles theta1, theta2, theta3 look like degrees"):
+        calibrate(robot, degrees, lengths)
+    other = load_robot("constrained8")  # 8 cables too, another frame
+    with pytest.raises(ValueError, match="the data do not fit this robot"):
+        calibrate(other, poses, lengths)
+
+
+def test_poses_that_cannot_resolve_the_corrections_are_warned_about(rng, ref):
+    """Issue 18: poses in a small box (a few cm, half a degree) gave rank 56 of 56 with σ
+    far above the corrections, silently; varied poses give neither warning."""
+    nominal = load_robot("suspended8")
+    true, offsets = perturbed(nominal, rng)
+    home = np.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0])
+    path = home + rng.uniform(-1, 1, (40, 6)) * [0.03, 0.03, 0.03, 0.01, 0.01, 0.01]
+    lengths = measure(true, offsets, path, ref) + rng.normal(0, 1e-4, (40, 8))
+    result = calibrate(nominal, path, lengths)
+    assert result.rank == result.n_parameters
+    assert len(result.warnings) == 1 and "corrections are smaller than their own σ" in result.warnings[0]
+    assert len(result.weak) == 6 and all(w["std"] > 1e-3 for w in result.weak)
+    assert [w["std"] for w in result.weak] == sorted((w["std"] for w in result.weak), reverse=True)
+    assert result.summary()["weak_combinations"] == result.weak
+    varied = feasible_poses(nominal, 40, rng, tilt=0.3)
+    good = calibrate(nominal, varied, measure(true, offsets, varied, ref) + rng.normal(0, 1e-4, (40, 8)))
+    assert good.warnings == [] and good.weak == []
+    # a stated noise far below the residual is no noise of these data
+    doubtful = calibrate(nominal, varied, measure(true, offsets, varied, ref) + rng.normal(0, 1e-4, (40, 8)),
+                         noise=1e-6)
+    assert any("times the stated noise" in w for w in doubtful.warnings)
+
+
+def test_a_calibration_of_many_minutes_is_refused_with_the_count_that_fits():
+    """Issue 18: self-calibration from 200 poses (1,256 unknowns) ran 680 s."""
+    robot = load_robot("suspended8")
+    lengths = np.full((200, 8), 2.0)
+    with pytest.raises(ValueError, match=r"self-calibration from 200 poses fits 1256 unknowns .* pass at "
+                                         r"most \d+ poses"):
+        calibrate(robot, None, lengths)

@@ -127,6 +127,11 @@ def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_acce
     assert text.startswith("# Calibrated by `cablesim calibrate`") and "# Encoder zero offsets" in text
     np.testing.assert_array_equal(load_robot(out / "robot.toml").base_anchors,
                                   load_robot("suspended8").base_anchors)  # the robot as given
+    # the estimates are printed, each with its correction and σ (issue 18)
+    printed = capsys.readouterr().out
+    rows = {line.split()[0]: line for line in printed.splitlines() if line[:1] in "bao" and line[1:2].isdigit()}
+    assert "correction ± σ (mm)" in printed and len(rows) == 24
+    assert "-10 ± " in rows["o1"] and "+10 ± " in rows["o8"]
     assert main(["show", "--robot", str(out / "calibrated.toml"), "--out", str(tmp_path / "view")]) == 0
     capsys.readouterr()
 
