@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks, memory, plausibility
 from cablesim.robot import CableRobot
 
-__all__ = ["ESTIMABLE", "CalibrationResult", "calibrate", "with_geometry"]
+__all__ = ["ESTIMABLE", "CalibrationResult", "PoseDesign", "calibrate", "design_poses", "with_geometry"]
 
 ESTIMABLE = ("base_anchors", "platform_anchors", "length_offsets")
 RANK_RTOL = 1e-8
@@ -481,6 +481,94 @@ def calibrate(
         self_calibration=known_poses is None,
         singular_values=s,
     )
+
+
+@dataclass(frozen=True, eq=False)
+class PoseDesign:
+    """What :func:`design_poses` chose: the poses to measure and what they promise."""
+
+    poses: np.ndarray  # (count, 6) m, rad
+    condition_number: float  # of the column-scaled calibration Jacobian at these poses
+    random_condition_number: float  # of as many random wrench-feasible poses
+    std_per_noise: dict[str, np.ndarray]  # σ of each estimate per metre of length noise
+    random_std_per_noise: dict[str, np.ndarray]  # the same for the random poses
+    candidates: int
+
+    def summary(self) -> dict[str, Any]:
+        def medians(std: dict[str, np.ndarray]) -> dict[str, float]:
+            return {k: float(np.median(v)) for k, v in std.items()}
+
+        return {"poses": int(self.poses.shape[0]), "candidates": self.candidates,
+                "condition_number": self.condition_number,
+                "random_condition_number": self.random_condition_number,
+                "median_std_per_noise": medians(self.std_per_noise),
+                "random_median_std_per_noise": medians(self.random_std_per_noise)}
+
+
+def design_poses(robot: CableRobot, count: int, rng: np.random.Generator,
+                 estimate: Iterable[str] = ESTIMABLE, *, candidates: int = 2000,
+                 tilt: float = 0.3) -> PoseDesign:
+    """``count`` poses to measure for calibrating ``estimate``: of ``candidates`` random
+    wrench-feasible poses (:func:`cablesim.workspace.feasible_poses`, angles within ±tilt
+    rad), those chosen one by one to maximise the determinant of the information matrix
+    JᵀJ of the column-scaled Jacobian (D-optimal design, greedy: each pose adds the most
+    log det(I + J_k F⁻¹ J_kᵀ)), which shrinks every σ together and keeps the condition
+    number low. A start F = ε I lets the first poses be chosen before JᵀJ has full rank.
+    The candidates keep off the frame's faces by the excitation's clearance."""
+    from cablesim.identification.excitation import BOX_CLEARANCE
+    from cablesim.workspace import default_bounds, feasible_poses
+
+    wanted = tuple(e for e in ESTIMABLE if e in tuple(estimate))
+    layout = _Layout.of(wanted, robot.n_cables, None)
+    n, size = robot.n_cables, layout.size
+    if not (isinstance(count, int) and count * n >= size):
+        raise ValueError(f"count must be an integer of at least {math.ceil(size / n)} poses (each gives "
+                         f"{n} lengths for {size} parameters), got {count!r}")
+    if not (isinstance(candidates, int) and candidates >= count):
+        raise ValueError(f"candidates must be an integer of at least count = {count}, got {candidates!r}")
+    # Kept off the frame's faces (the floor among them) as excitations are: the design goes
+    # to the edges of what it is given, where a platform of some size would touch.
+    frame = np.array(default_bounds(robot))
+    inner = frame + BOX_CLEARANCE * np.outer(frame[:, 1] - frame[:, 0], [1.0, -1.0])
+    pool = np.zeros((0, 6))
+    while len(pool) < candidates:
+        more = feasible_poses(robot, candidates, rng, tilt=tilt)
+        inside = np.all((more[:, :3] >= inner[:, 0]) & (more[:, :3] <= inner[:, 1]), axis=1)
+        if not inside.any():
+            raise ValueError(f"robot {robot.name!r} holds its platform nowhere inside its frame less "
+                             f"{100 * BOX_CLEARANCE:g} % of its size at each face")
+        pool = np.concatenate([pool, more[inside]])[:candidates]
+    x = np.concatenate([np.ravel({"base_anchors": robot.base_anchors, "platform_anchors":
+                                  robot.platform_anchors, "length_offsets": np.zeros(n)}[name])
+                        for name, _, _ in layout.blocks])
+    jac = _Problem(robot, layout, pool, np.zeros((candidates, n))).jacobian(x)
+    scaled = (jac / _column_scale(jac)).reshape(candidates, n, size)
+    information = 1e-6 * np.trace(scaled.reshape(-1, size).T @ scaled.reshape(-1, size)) / (size * candidates)
+    fisher = information * np.eye(size)
+    chosen: list[int] = []
+    free = np.ones(candidates, dtype=bool)
+    for _ in range(count):
+        inverse = np.linalg.inv(fisher)
+        gain = (scaled.reshape(-1, size) @ inverse).reshape(scaled.shape) @ scaled.transpose(0, 2, 1)
+        _, logdet = np.linalg.slogdet(np.eye(n) + gain)
+        logdet[~free] = -np.inf
+        best = int(np.argmax(logdet))
+        chosen.append(best)
+        free[best] = False
+        fisher += scaled[best].T @ scaled[best]
+    poses = pool[chosen]
+
+    def promise(at: np.ndarray) -> tuple[float, dict[str, np.ndarray]]:
+        j = _Problem(robot, layout, at, np.zeros((len(at), n))).jacobian(x)
+        column = _column_scale(j)
+        _, values, vt = np.linalg.svd(j / column, full_matrices=False)
+        std = np.sqrt(np.sum((vt.T / values) ** 2, axis=1)) / column
+        return float(values[0] / values[-1]), layout.split(std)
+
+    designed, designed_std = promise(poses)
+    random, random_std = promise(pool[:count])  # the pool is random: its first poses are a random draw
+    return PoseDesign(poses=poses, condition_number=designed, random_condition_number=random,
+                      std_per_noise=designed_std, random_std_per_noise=random_std, candidates=candidates)
 
 
 def run_time(rows: int, unknowns: int) -> float:

@@ -10,7 +10,7 @@ import pytest
 
 from cablesim import calibrate, load_robot, robot_names
 from cablesim.calibration import with_geometry
-from cablesim.workspace import feasible_poses
+from cablesim.workspace import capacity_margin_batch, feasible_poses
 
 PERTURBATION_M = 0.005
 OFFSET_M = 0.01
@@ -213,3 +213,28 @@ def test_a_calibration_of_many_minutes_is_refused_with_the_count_that_fits():
     with pytest.raises(ValueError, match=r"self-calibration from 200 poses fits 1256 unknowns .* pass at "
                                          r"most \d+ poses"):
         calibrate(robot, None, lengths)
+
+
+def test_designed_poses_calibrate_better_than_random_ones(rng, ref):
+    """Issue 18's pose designer: the D-optimal choice of 20 of 300 feasible poses has a lower
+    condition number than 20 random ones, and its estimates land nearer the truth under the
+    same encoder noise (errors measured against the true geometry, not the reported σ)."""
+    from cablesim.calibration import design_poses
+
+    nominal = load_robot("suspended8")
+    design = design_poses(nominal, 20, np.random.default_rng(1), candidates=300)
+    assert design.poses.shape == (20, 6) and len({tuple(p) for p in design.poses}) == 20
+    assert design.condition_number < 0.6 * design.random_condition_number
+    assert np.all(capacity_margin_batch(nominal, design.poses) >= 0)
+    true, offsets = perturbed(nominal, rng)
+    truth = np.concatenate([true.base_anchors.ravel(), true.platform_anchors.ravel(), offsets])
+    random = feasible_poses(nominal, 20, rng, tilt=0.3)
+    errors = {}
+    for label, poses in (("designed", design.poses), ("random", random)):
+        clean = measure(true, offsets, poses, ref)
+        squared = [np.mean((stacked(calibrate(nominal, poses, clean + rng.normal(0, 1e-4, clean.shape)))[0]
+                            - truth) ** 2) for _ in range(5)]
+        errors[label] = float(np.sqrt(np.mean(squared)))
+    assert errors["designed"] < 0.8 * errors["random"], errors
+    with pytest.raises(ValueError, match="count must be an integer of at least 7 poses"):
+        design_poses(nominal, 6, rng)

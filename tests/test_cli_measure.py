@@ -129,7 +129,8 @@ def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_acce
                                   load_robot("suspended8").base_anchors)  # the robot as given
     # the estimates are printed, each with its correction and σ (issue 18)
     printed = capsys.readouterr().out
-    rows = {line.split()[0]: line for line in printed.splitlines() if line[:1] in "bao" and line[1:2].isdigit()}
+    rows = {line.split()[0]: line for line in printed.splitlines()
+            if line[:1] in "bao" and line[1:2].isdigit()}
     assert "correction ± σ (mm)" in printed and len(rows) == 24
     assert "-10 ± " in rows["o1"] and "+10 ± " in rows["o8"]
     assert main(["show", "--robot", str(out / "calibrated.toml"), "--out", str(tmp_path / "view")]) == 0
@@ -205,3 +206,31 @@ def test_an_animation_needs_matching_samples():
     robot = load_robot()
     with pytest.raises(ValueError, match="same samples"):
         animate_run(robot, np.zeros(3), np.zeros((3, 6)), np.zeros((2, 6)), "x.gif")
+
+
+def test_calibration_poses_writes_poses_that_calibrate_cleanly(tmp_path, capsys):
+    """Issue 18: a pose designer beside `excite`; its file, once lengths are measured at the
+    poses, calibrates without a warning."""
+    from cablesim.datafile import Run, write_run
+
+    out = tmp_path / "design"
+    assert main(["calibration-poses", "--robot", "suspended8", "--count", "24", "--candidates", "300",
+                 "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["condition_number"] < summary["random_condition_number"]
+    assert f"condition number of the scaled calibration Jacobian {summary['condition_number']:.4g}" in printed
+    design = read_run(out / "poses.csv", require=["poses"])
+    assert design.poses.shape == (24, 6) and design.lengths is None
+    true = load_robot(perturbed_robot_file(tmp_path))
+    rng = np.random.default_rng(2)
+    lengths = true.cable_lengths(design.poses) + rng.normal(0, 1e-4, (24, 8))
+    measured = write_run(tmp_path / "measured.csv", Run(t=design.t, poses=design.poses, lengths=lengths))
+    assert main(["calibrate", "--robot", "suspended8", "--data", str(measured),
+                 "--out", str(tmp_path / "c")]) == 0
+    captured = capsys.readouterr()
+    assert "warning" not in captured.err and "weakly determined" not in captured.out
+    for bad, message in ((["--count", "3"], "count must be an integer of at least 7 poses"),
+                         (["--count", "20", "--tilt", "95"], "--tilt must be an angle in degrees")):
+        assert main(["calibration-poses", "--robot", "suspended8", *bad, "--out", str(tmp_path / "x")]) == 2
+        assert message in capsys.readouterr().err

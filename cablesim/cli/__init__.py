@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from cablesim import __version__
 from cablesim.cli import (
     calibrate,
+    calibration_poses,
     check,
     common,
     excite,
@@ -29,8 +30,8 @@ from cablesim.cli import (
     workspace,
 )
 
-COMMANDS = (reproduce, simulate, workspace, show, excite, identify, calibrate, sweep, check, robots,
-            import_caspr)
+COMMANDS = (reproduce, simulate, workspace, show, excite, identify, calibration_poses, calibrate, sweep,
+            check, robots, import_caspr)
 SCENARIOS = reproduce.SCENARIOS
 
 
@@ -52,6 +53,7 @@ def parser() -> argparse.ArgumentParser:
         "  cablesim simulate --controller inverse-dynamics --trajectory exc/excitation.csv \\\n"
         "                    --record run.csv --tension-noise 0.5 --out run3\n"
         "  cablesim identify --data run3/run.csv --out ident\n"
+        "  cablesim calibration-poses --robot suspended8 --count 40 --out poses\n"
         "  cablesim calibrate --robot suspended8 --data run1/run.csv --out cal1\n"
         "  cablesim sweep study.toml --out study\n"
         "  cablesim check my_robot.toml\n"
