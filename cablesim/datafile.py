@@ -37,6 +37,8 @@ from cablesim import checks
 POSE_COLUMNS = ("x", "y", "z", "theta1", "theta2", "theta3")
 _NUMBERED = re.compile(r"^([ul])([1-9][0-9]*)$")
 _GROUPS = {"u": "tensions", "l": "lengths"}
+MAX_TIME_S = 1e9  # 30 years of samples
+MAX_ANGLE_RAD = 1e3  # 160 turns: no platform on cables turns further
 _NUMBER = re.compile(r"\s*[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?\s*\Z")
 
 
@@ -145,6 +147,18 @@ def _header(source: str, names: list[str], line: int) -> dict[str, int]:
     return seen
 
 
+def _limit(name: str) -> tuple[float, str]:
+    """The largest magnitude a column's numbers may have, and its unit (beyond it a
+    computation on them would overflow, and no robot measures it)."""
+    if name == "t":
+        return MAX_TIME_S, "s"
+    if name.startswith("theta"):
+        return MAX_ANGLE_RAD, "rad"
+    if name.startswith("u"):
+        return checks.MAX_FORCE_N, "N"
+    return checks.MAX_LENGTH_M, "m"
+
+
 def read_run(path: str | Path, n_cables: int | None = None,
              require: Iterable[str] = ()) -> Run:
     """The run of a data file.
@@ -163,6 +177,7 @@ def read_run(path: str | Path, n_cables: int | None = None,
         raise DataFileError(source, f"is not UTF-8 text ({error.reason})") from error
     header: dict[str, int] | None = None
     names: list[str] = []
+    limits: dict[str, tuple[float, str]] = {}
     rows: list[list[float]] = []
     reader = csv.reader(text.splitlines())
     for fields in reader:
@@ -172,6 +187,7 @@ def read_run(path: str | Path, n_cables: int | None = None,
         if header is None:
             header = _header(source, fields, line)
             names = list(header)
+            limits = {name: _limit(name) for name in names}
             continue
         if len(fields) != len(names):
             raise DataFileError(source, f"has {len(fields)} fields, the header has {len(names)}", line)
@@ -183,6 +199,10 @@ def read_run(path: str | Path, n_cables: int | None = None,
             if not math.isfinite(value):
                 hint = " (digits may not be grouped with '_')" if "_" in field else ""
                 raise DataFileError(source, f"{field.strip()!r} is not a finite number{hint}", line, name)
+            limit, unit = limits[name]
+            if abs(value) > limit:
+                raise DataFileError(source, f"{value:g} is beyond the ±{limit:g} {unit} of any run", line,
+                                    name)
             values.append(value)
         if rows and values[0] <= rows[-1][0]:
             raise DataFileError(source, f"t = {values[0]!r} s does not come after the previous "

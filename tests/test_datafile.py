@@ -51,6 +51,8 @@ def test_a_spreadsheet_byte_order_mark_is_not_part_of_the_first_name(tmp_path):
         ("t,l1\n0,1\n1,\n", 3, "l1", "'' is not a finite number"),
         ("t,l1\n0,1\n1,3_7.5\n", 3, "l1", "'3_7.5' is not a finite number \\(digits may not be grouped"),
         ("t,l1\n0,1\n1,١٢\n", 3, "l1", "is not a finite number"),
+        ("t,l1\n0,1\n1,1e300\n", 3, "l1", r"1e\+300 is beyond the ±1e\+06 m of any run"),
+        ("t,u1\n0,1\n1,-2e15\n", 3, "u1", r"beyond the ±1e\+15 N"),
         ("t,l1\n0,1\n1,2,3\n", 3, None, "has 3 fields, the header has 2"),
         ("t,l1\n0.3,1\n0.2,1\n", 3, "t", "does not come after"),
         ("t,l1\n", None, None, "no samples"),

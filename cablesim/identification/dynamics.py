@@ -226,7 +226,7 @@ def _times_and_poses(robot: CableRobot, times: ArrayLike, q: ArrayLike | None,
         raise ValueError(f"times must be uniformly sampled (the filter assumes it): the step from "
                          f"times[{k}] is {steps[k]:.6g} s, the median {dt:.6g} s; resample the run first")
     if q is not None and lengths is None:
-        poses = checks.finite_array("q", q)
+        poses = checks.finite_array("q", q, checks.MAX_LENGTH_M)
     elif lengths is not None and q is None:
         from cablesim.kinematics import forward_kinematics
 
@@ -291,7 +291,7 @@ def prepare(robot: CableRobot, times: ArrayLike, q: ArrayLike | None, tensions: 
     velocities and accelerations by central differences, edges dropped, decimated."""
     cutoff = DEFAULT_CUTOFF_HZ if cutoff_hz is None else float(cutoff_hz)
     t, poses = _times_and_poses(robot, times, q, lengths)
-    u = checks.finite_array("tensions", tensions)
+    u = checks.finite_array("tensions", tensions, checks.MAX_FORCE_N)
     if u.shape != (t.size, robot.n_cables):
         raise ValueError(f"tensions must have shape ({t.size}, {robot.n_cables}), one tension per cable "
                          f"and sample, got {u.shape}")
