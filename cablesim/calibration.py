@@ -590,7 +590,7 @@ def _weak_combinations(layout: _Layout, scale: np.ndarray, s: np.ndarray, vt: np
     geometry = np.flatnonzero([not name.startswith("q") for name in names])
     factor = (vt.T / s)[geometry] / scale[geometry, None]  # covariance = σ² factor factorᵀ
     variances, vectors = np.linalg.eigh(sigma**2 * factor @ factor.T)
-    out = []
+    out: list[dict[str, Any]] = []
     for variance, c in zip(variances[::-1], vectors.T[::-1], strict=True):
         std = math.sqrt(max(float(variance), 0.0))
         if std <= WEAK_FACTOR * sigma or len(out) == MAX_WEAK:

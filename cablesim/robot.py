@@ -421,10 +421,11 @@ class CableRobot:
     def replaced(self, **changes: Any) -> CableRobot:
         """A copy with some constructor arguments changed (``params=...``, ``name=...``): the
         gravity, tension limits and method and the pulleys are kept unless given."""
-        kept = dict(platform_anchors=self.platform_anchors, base_anchors=self.base_anchors,
-                    params=self.params, gravity=self.gravity, tension_min=self.tension_min,
-                    tension_max=self.tension_max, tension_method=self.tension_method,
-                    pulley_radii=self.pulley_radii, pulley_axes=self.pulley_axes, name=self.name)
+        kept: dict[str, Any] = dict(platform_anchors=self.platform_anchors, base_anchors=self.base_anchors,
+                                    params=self.params, gravity=self.gravity, tension_min=self.tension_min,
+                                    tension_max=self.tension_max, tension_method=self.tension_method,
+                                    pulley_radii=self.pulley_radii, pulley_axes=self.pulley_axes,
+                                    name=self.name)
         return CableRobot(**(kept | changes))
 
     def describe(self) -> dict[str, Any]:
