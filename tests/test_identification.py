@@ -11,6 +11,8 @@ is in test_identify_recovery.py.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -218,3 +220,16 @@ def test_data_of_another_robot_are_refused_naming_the_misfit():
     with pytest.raises(ValueError, match=r"do not fit robot 'ipanema2': the best platform leaves \d+ % "
                                          r"of the measured force"):
         cablesim.identify(ipanema, t, q, u)
+
+
+def test_a_run_drowned_in_tension_noise_is_said_to_be_so_not_another_robots(run):
+    """Tensions with 300 N of noise on a 15 kg platform: the force is mostly noise, which the
+    result says (and its σ show), instead of blaming the robot."""
+    robot, t, q, u = run
+    noisy = u + np.random.default_rng(12).normal(0, 300.0, u.shape)
+    result = cablesim.identify(robot, t, q, noisy)
+    assert result.force_misfit > 0.1
+    (warning,) = [w for w in result.warnings if not w.startswith("tension column")]  # those push too
+    assert re.match(r"the tensions' noise \(σ ≈ (29\d|30\d) N per cable", warning)  # 300 N estimated
+    assert "this run hardly tells the platform" in warning
+    assert abs(result.params[0] - 15.0) < 5 * result.std[0]

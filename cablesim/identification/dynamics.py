@@ -67,6 +67,7 @@ the errors of simulated runs to bounds derived from these standard deviations.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -95,6 +96,7 @@ IDENTIFIED_SHARE = 0.1
 not identified."""
 RANK_RTOL = 1e-10  # singular values below this times the largest are zero whatever the noise
 DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")  # the wrench's components
+NOISE_FACTOR = 3.0  # a force residual within this many times the tension noise's is that noise
 FORCE_MISFIT = 0.1
 """A fit that leaves more than this share of the measured force (RMS of |K u|'s force) unexplained
 does not describe the data: a run of the robot leaves noise, well below 1 %."""
@@ -485,14 +487,36 @@ def identify(
                              f"{100 * other.force_misfit:.2g} % instead of {100 * result.force_misfit:.2g} %")
     if result.force_misfit > FORCE_MISFIT:
         force, residual = np.linalg.norm(result.wrench_rms[:3]), np.linalg.norm(result.residual_rms[:3])
+        sigma, noise = _tension_noise(robot, times, tensions, samples, cutoff)
+        if residual <= NOISE_FACTOR * noise:  # noise the filter lets through, not a misfit
+            return dataclasses.replace(result, warnings=result.warnings + (
+                f"the tensions' noise (σ ≈ {np.median(sigma):.3g} N per cable, {noise:.3g} N on the force "
+                f"after the filter) leaves {100 * result.force_misfit:.0f} % of the measured force "
+                f"({force:.4g} N RMS) unexplained: this run hardly tells the platform; record larger "
+                "motions or less noisy tensions",))
         raise ValueError(
             f"the data do not fit robot {robot.name!r}: the best platform leaves "
             f"{100 * result.force_misfit:.0f} % of the measured force K(q) u unexplained (residual "
-            f"{residual:.4g} N RMS against {force:.4g} N; a run of the robot leaves its noise, below 1 %). "
-            f"Were the data recorded on another robot, the tension columns "
-            f"{columns('u', robot.n_cables)} in another order than its [[cables]], or the poses in "
-            "another frame?")
+            f"{residual:.4g} N RMS against {force:.4g} N, {residual / noise:.3g} times what the tensions' "
+            f"noise of about {np.median(sigma):.3g} N per cable leaves). Were the data recorded on another "
+            f"robot, the tension columns {columns('u', robot.n_cables)} in another order than its "
+            "[[cables]], or the poses in another frame?")
     return result
+
+
+def _tension_noise(robot: CableRobot, times: ArrayLike, tensions: ArrayLike, samples: Samples,
+                   cutoff: float) -> tuple[np.ndarray, float]:
+    """(σ of each cable's tension noise, RMS of the force noise it leaves after the filter), for
+    white noise: σ from what the filter removes, the share 2 f_c / f_s of its power left in."""
+    t, u = np.asarray(times, dtype=float), np.asarray(tensions, dtype=float)
+    apply, rate = _low_pass(t, cutoff)
+    edge = int(EDGE_PERIODS / cutoff * rate)
+    share = min(1.0, 2.0 * cutoff / rate)
+    removed = (u - apply(u))[edge:-edge or None]
+    sigma = np.std(removed, axis=0) / math.sqrt(max(1e-12, 1.0 - share))
+    structure = robot.structure_matrix(samples.q)[:, :3, :]  # (N, 3, n)
+    force = math.sqrt(float(np.mean(np.sum(structure**2 * (sigma**2 * share), axis=(1, 2)))))
+    return sigma, max(force, 1e-300)
 
 
 def _identify(robot: CableRobot, samples: Samples, model: str, method: str, cutoff: float,
