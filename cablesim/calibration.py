@@ -404,9 +404,7 @@ def calibrate(
     from cablesim.kinematics import canonical_angles, forward_kinematics  # numba: only when used
 
     if poses is None:
-        typical = float(np.median(np.linalg.norm(robot.base_anchors - robot.base_anchors.mean(axis=0),
-                                                 axis=1)))
-        units = plausibility.length_units(robot, measured, typical)
+        units = plausibility.length_units(robot, measured, plausibility.typical_length(robot))
         if units is not None:
             raise ValueError(units)
         start = forward_kinematics(robot, measured, warm_start=False, max_residual=START_RESIDUAL)

@@ -116,6 +116,13 @@ def check_lengths(robot: CableRobot, poses: np.ndarray, lengths: np.ndarray) -> 
             "(recorded on another robot, or the poses in another frame?)")
 
 
+def typical_length(robot: CableRobot) -> float:
+    """About how long the robot's cables are (m): the median distance of its base anchors
+    from their centre, for lengths measured at unknown poses."""
+    b = robot.base_anchors
+    return float(np.median(np.linalg.norm(b - b.mean(axis=0), axis=1)))
+
+
 def frame_size(robot: CableRobot) -> float:
     """The diagonal (m) of the box of the base anchors: the scale of the robot."""
     b = robot.base_anchors

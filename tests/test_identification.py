@@ -233,3 +233,9 @@ def test_a_run_drowned_in_tension_noise_is_said_to_be_so_not_another_robots(run)
     assert re.match(r"the tensions' noise \(σ ≈ (29\d|30\d) N per cable", warning)  # 300 N estimated
     assert "this run hardly tells the platform" in warning
     assert abs(result.params[0] - 15.0) < 5 * result.std[0]
+
+
+def test_lengths_in_millimetres_are_named_when_no_pose_fits_them(run):
+    robot, t, q, u = run
+    with pytest.raises(ValueError, match=r"match no pose .*: the lengths l1 … l6 look like millimetres"):
+        cablesim.identify(robot, t[:800], None, u[:800], lengths=1000 * robot.cable_lengths(q[:800]))

@@ -78,7 +78,15 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.parameters import ParameterModel, about_center_of_mass, about_reference_point, inertia_matrix
 from cablesim.parameters import model as parameter_model
-from cablesim.plausibility import BETTER_SHARE, DEGREES, as_radians, check_tensions, columns
+from cablesim.plausibility import (
+    BETTER_SHARE,
+    DEGREES,
+    as_radians,
+    check_tensions,
+    columns,
+    length_units,
+    typical_length,
+)
 from cablesim.robot import CableRobot
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "METHODS", "IdentificationResult", "identify", "prepare"]
@@ -237,8 +245,10 @@ def _times_and_poses(robot: CableRobot, times: ArrayLike, q: ArrayLike | None,
             raise ValueError(f"lengths must have shape ({t.size}, {robot.n_cables}), one row per sample")
         if not np.all(found.converged):
             k = int(np.argmin(found.converged))
+            units = length_units(robot, np.asarray(lengths, dtype=float), typical_length(robot))
             raise ValueError(f"the lengths of sample {k} (t = {t[k]} s) match no pose of the robot "
-                             f"(residual {float(np.asarray(found.residual)[k]):.3g} m)")
+                             f"(residual {float(np.asarray(found.residual)[k]):.3g} m)"
+                             + (f": {units}" if units else ""))
         poses = np.asarray(found.q)
     else:
         raise ValueError("give the poses q or the cable lengths, one of them")
