@@ -399,8 +399,9 @@ def calibrate(
             f"{'self-' if poses is None else ''}calibration from {count} poses fits {unknowns} unknowns"
             f"{' (6 per pose, as the poses are estimated too)' if poses is None else ''}: each step "
             f"solves a dense {count * n} × {unknowns} problem, about {seconds / TYPICAL_ITERATIONS:.0f} s, "
-            f"the calibration about {seconds / 60:.0f} min; pass at most {fits} poses (e.g. every "
-            f"{math.ceil(count / fits)}-th), which also keeps the fit from following the noise")
+            f"the calibration about {seconds / 60:.0f} min; pass at most {fits} poses (e.g. one sample "
+            f"in {math.ceil(count / fits)}; `calibrate --poses {fits}`), which also keeps the fit from "
+            "following the noise")
     from cablesim.kinematics import canonical_angles, forward_kinematics  # numba: only when used
 
     if poses is None:
