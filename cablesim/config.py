@@ -1198,9 +1198,6 @@ def _phases(cfg: RobotConfig) -> list[tuple[float, CableRobot, str]]:
             what = f"cable {event.cable} breaks"
         else:
             continue
-        after = CableRobot(robot.platform_anchors, robot.base_anchors, params, robot.gravity,
-                           tension_min=lower.copy(), tension_max=upper.copy(),
-                           tension_method=robot.tension_method, pulley_radii=robot.pulley_radii,
-                           pulley_axes=robot.pulley_axes, name=robot.name)
+        after = robot.replace(params=params, tension_min=lower.copy(), tension_max=upper.copy())
         phases.append((float(event.time), after, what))
     return phases

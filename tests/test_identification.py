@@ -11,6 +11,8 @@ is in test_identify_recovery.py.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -185,3 +187,55 @@ def test_bad_input_is_named(run):
             cablesim.identify(**arguments)
     with pytest.raises(ValueError, match="too short for a filter"):
         cablesim.identify(robot, t[:600], q[:600], u[:600])
+
+
+def test_angles_in_degrees_are_refused_not_fitted(run):
+    """Issue 25: a run whose angles were written in degrees gave m = 14.36 kg for 15."""
+    robot, t, q, u = run
+    degrees = q.copy()
+    degrees[:, 3:] = np.degrees(q[:, 3:])
+    with pytest.raises(ValueError, match="angles theta1, theta2, theta3 look like degrees"):
+        cablesim.identify(robot, t, degrees, u)
+
+
+def test_tensions_that_push_are_refused_and_a_few_negative_ones_warned_about(run):
+    """Issue 25: every tension negated gave m = −15 kg; cables only pull."""
+    robot, t, q, u = run
+    with pytest.raises(ValueError, match=r"u1, u2, .* mostly negative .*sign looks inverted"):
+        cablesim.identify(robot, t, q, -u)
+    some = u.copy()
+    some[::20, 2] = -0.5  # 5 % of cable 3's samples, as an offset load cell reads a slack cable
+    result = cablesim.identify(robot, t, q, some)
+    assert len(result.warnings) == 1 and result.warnings[0].startswith("tension column u3: negative in 5.0 %")
+    assert result.summary()["warnings"] == list(result.warnings)
+
+
+def test_data_of_another_robot_are_refused_naming_the_misfit():
+    """Issue 18: CoGiRo's run identified with IPAnema 2's geometry (8 cables both)."""
+    cogiro, ipanema = load_robot("cogiro"), load_robot("ipanema2")
+    t, q, qd, qdd = multisine(np.random.default_rng(11))
+    q = q + np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # about [0, 0, 2]: inside both frames
+    u = cogiro.inverse_dynamics(q, qd, qdd)
+    assert cablesim.identify(cogiro, t, q, u).force_misfit < 1e-6
+    with pytest.raises(ValueError, match=r"do not fit robot 'ipanema2': the best platform leaves \d+ % "
+                                         r"of the measured force"):
+        cablesim.identify(ipanema, t, q, u)
+
+
+def test_a_run_drowned_in_tension_noise_is_said_to_be_so_not_another_robots(run):
+    """Tensions with 300 N of noise on a 15 kg platform: the force is mostly noise, which the
+    result says (and its σ show), instead of blaming the robot."""
+    robot, t, q, u = run
+    noisy = u + np.random.default_rng(12).normal(0, 300.0, u.shape)
+    result = cablesim.identify(robot, t, q, noisy)
+    assert result.force_misfit > 0.1
+    (warning,) = [w for w in result.warnings if not w.startswith("tension column")]  # those push too
+    assert re.match(r"the tensions' noise \(σ ≈ (29\d|30\d) N per cable", warning)  # 300 N estimated
+    assert "this run hardly tells the platform" in warning
+    assert abs(result.params[0] - 15.0) < 5 * result.std[0]
+
+
+def test_lengths_in_millimetres_are_named_when_no_pose_fits_them(run):
+    robot, t, q, u = run
+    with pytest.raises(ValueError, match=r"match no pose .*: the lengths l1 … l6 look like millimetres"):
+        cablesim.identify(robot, t[:800], None, u[:800], lengths=1000 * robot.cable_lengths(q[:800]))

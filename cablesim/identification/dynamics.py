@@ -67,6 +67,7 @@ the errors of simulated runs to bounds derived from these standard deviations.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -77,6 +78,15 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.parameters import ParameterModel, about_center_of_mass, about_reference_point, inertia_matrix
 from cablesim.parameters import model as parameter_model
+from cablesim.plausibility import (
+    BETTER_SHARE,
+    DEGREES,
+    as_radians,
+    check_tensions,
+    columns,
+    length_units,
+    typical_length,
+)
 from cablesim.robot import CableRobot
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "METHODS", "IdentificationResult", "identify", "prepare"]
@@ -94,6 +104,10 @@ IDENTIFIED_SHARE = 0.1
 not identified."""
 RANK_RTOL = 1e-10  # singular values below this times the largest are zero whatever the noise
 DEGREES_OF_FREEDOM = ("x", "y", "z", "theta1", "theta2", "theta3")  # the wrench's components
+NOISE_FACTOR = 3.0  # a force residual within this many times the tension noise's is that noise
+FORCE_MISFIT = 0.1
+"""A fit that leaves more than this share of the measured force (RMS of |K u|'s force) unexplained
+does not describe the data: a run of the robot leaves noise, well below 1 %."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,6 +144,13 @@ class IdentificationResult:
     robot: CableRobot = field(repr=False)
     solution: np.ndarray = field(repr=False)  # (k,) as used by predict (no NaN)
     singular_values: np.ndarray = field(repr=False)
+    warnings: tuple[str, ...] = ()  # what in the data looks doubtful, but not impossible
+
+    @property
+    def force_misfit(self) -> float:
+        """RMS of the force residual over the RMS of the measured force (0: explained)."""
+        force = float(np.linalg.norm(self.wrench_rms[:3]))
+        return float(np.linalg.norm(self.residual_rms[:3])) / force if force > 0 else math.inf
 
     @property
     def relative_std(self) -> np.ndarray:
@@ -190,6 +211,8 @@ class IdentificationResult:
             "weights": _named(DEGREES_OF_FREEDOM, self.weights),
             "cutoff_hz": self.cutoff_hz,
             "samples": self.samples,
+            "force_misfit": _json_number(self.force_misfit),
+            "warnings": list(self.warnings),
         }
 
     def identified_params(self, fallback: ArrayLike) -> np.ndarray:
@@ -213,7 +236,7 @@ def _times_and_poses(robot: CableRobot, times: ArrayLike, q: ArrayLike | None,
         raise ValueError(f"times must be uniformly sampled (the filter assumes it): the step from "
                          f"times[{k}] is {steps[k]:.6g} s, the median {dt:.6g} s; resample the run first")
     if q is not None and lengths is None:
-        poses = checks.finite_array("q", q)
+        poses = checks.finite_array("q", q, checks.MAX_LENGTH_M)
     elif lengths is not None and q is None:
         from cablesim.kinematics import forward_kinematics
 
@@ -222,8 +245,10 @@ def _times_and_poses(robot: CableRobot, times: ArrayLike, q: ArrayLike | None,
             raise ValueError(f"lengths must have shape ({t.size}, {robot.n_cables}), one row per sample")
         if not np.all(found.converged):
             k = int(np.argmin(found.converged))
+            units = length_units(robot, np.asarray(lengths, dtype=float), typical_length(robot))
             raise ValueError(f"the lengths of sample {k} (t = {t[k]} s) match no pose of the robot "
-                             f"(residual {float(np.asarray(found.residual)[k]):.3g} m)")
+                             f"(residual {float(np.asarray(found.residual)[k]):.3g} m)"
+                             + (f": {units}" if units else ""))
         poses = np.asarray(found.q)
     else:
         raise ValueError("give the poses q or the cable lengths, one of them")
@@ -278,7 +303,7 @@ def prepare(robot: CableRobot, times: ArrayLike, q: ArrayLike | None, tensions: 
     velocities and accelerations by central differences, edges dropped, decimated."""
     cutoff = DEFAULT_CUTOFF_HZ if cutoff_hz is None else float(cutoff_hz)
     t, poses = _times_and_poses(robot, times, q, lengths)
-    u = checks.finite_array("tensions", tensions)
+    u = checks.finite_array("tensions", tensions, checks.MAX_FORCE_N)
     if u.shape != (t.size, robot.n_cables):
         raise ValueError(f"tensions must have shape ({t.size}, {robot.n_cables}), one tension per cable "
                          f"and sample, got {u.shape}")
@@ -454,10 +479,59 @@ def identify(
     Returns:
         :class:`IdentificationResult`.
     """
-    target = parameter_model(model)
+    parameter_model(model)  # an unknown model is refused before any work
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     samples = prepare(robot, times, q, tensions, cutoff_hz=cutoff_hz, lengths=lengths)
+    warnings = check_tensions(tensions)
+    cutoff = DEFAULT_CUTOFF_HZ if cutoff_hz is None else float(cutoff_hz)
+    result = _identify(robot, samples, model, method, cutoff, tuple(warnings))
+    # Data that cannot come from this robot: said, not fitted.
+    converted = None if q is None else as_radians(checks.finite_array("q", q))
+    if converted is not None:
+        other = _identify(robot, prepare(robot, times, converted, tensions, cutoff_hz=cutoff), model,
+                          "ols", cutoff, ())
+        if other.force_misfit <= BETTER_SHARE * result.force_misfit:
+            raise ValueError(DEGREES.format(largest=float(np.max(np.abs(np.asarray(q)[:, 3:]))))
+                             + f": read as degrees they explain the measured force to "
+                             f"{100 * other.force_misfit:.2g} % instead of {100 * result.force_misfit:.2g} %")
+    if result.force_misfit > FORCE_MISFIT:
+        force, residual = np.linalg.norm(result.wrench_rms[:3]), np.linalg.norm(result.residual_rms[:3])
+        sigma, noise = _tension_noise(robot, times, tensions, samples, cutoff)
+        if residual <= NOISE_FACTOR * noise:  # noise the filter lets through, not a misfit
+            return dataclasses.replace(result, warnings=result.warnings + (
+                f"the tensions' noise (σ ≈ {np.median(sigma):.3g} N per cable, {noise:.3g} N on the force "
+                f"after the filter) leaves {100 * result.force_misfit:.0f} % of the measured force "
+                f"({force:.4g} N RMS) unexplained: this run hardly tells the platform; record larger "
+                "motions or less noisy tensions",))
+        raise ValueError(
+            f"the data do not fit robot {robot.name!r}: the best platform leaves "
+            f"{100 * result.force_misfit:.0f} % of the measured force K(q) u unexplained (residual "
+            f"{residual:.4g} N RMS against {force:.4g} N, {residual / noise:.3g} times what the tensions' "
+            f"noise of about {np.median(sigma):.3g} N per cable leaves). Were the data recorded on another "
+            f"robot, the tension columns {columns('u', robot.n_cables)} in another order than its "
+            "[[cables]], or the poses in another frame?")
+    return result
+
+
+def _tension_noise(robot: CableRobot, times: ArrayLike, tensions: ArrayLike, samples: Samples,
+                   cutoff: float) -> tuple[np.ndarray, float]:
+    """(σ of each cable's tension noise, RMS of the force noise it leaves after the filter), for
+    white noise: σ from what the filter removes, the share 2 f_c / f_s of its power left in."""
+    t, u = np.asarray(times, dtype=float), np.asarray(tensions, dtype=float)
+    apply, rate = _low_pass(t, cutoff)
+    edge = int(EDGE_PERIODS / cutoff * rate)
+    share = min(1.0, 2.0 * cutoff / rate)
+    removed = (u - apply(u))[edge:-edge or None]
+    sigma = np.std(removed, axis=0) / math.sqrt(max(1e-12, 1.0 - share))
+    structure = robot.structure_matrix(samples.q)[:, :3, :]  # (N, 3, n)
+    force = math.sqrt(float(np.mean(np.sum(structure**2 * (sigma**2 * share), axis=(1, 2)))))
+    return sigma, max(force, 1e-300)
+
+
+def _identify(robot: CableRobot, samples: Samples, model: str, method: str, cutoff: float,
+              warnings: tuple[str, ...]) -> IdentificationResult:
+    target = parameter_model(model)
     regressor = robot.regressor(samples.q, samples.qd, samples.qdd, model=model)  # (N, 6, k)
     if regressor.shape[0] * 6 < target.size:
         raise ValueError(f"{regressor.shape[0]} samples give fewer equations than the {target.size} "
@@ -486,8 +560,9 @@ def identify(
         base_parameters=_base_parameters(solve, target.names, scales),
         residual_rms=np.sqrt(np.mean(residual**2, axis=0)),
         wrench_rms=np.sqrt(np.mean(samples.wrench**2, axis=0)),
-        weights=weights, cutoff_hz=DEFAULT_CUTOFF_HZ if cutoff_hz is None else float(cutoff_hz),
+        weights=weights, cutoff_hz=cutoff,
         samples=int(samples.t.size), robot=robot, solution=solution, singular_values=solve.singular_values,
+        warnings=warnings,
     )
 
 

@@ -367,9 +367,7 @@ class ModelError:
         if self.center_of_mass is not None:
             center = np.array(self.center_of_mass)
         params = about_reference_point(central, center) if np.any(center) else central
-        return CableRobot(a, b, params, robot.gravity, tension_min=robot.tension_min,
-                          tension_max=robot.tension_max, tension_method=robot.tension_method,
-                          pulley_radii=robot.pulley_radii, pulley_axes=robot.pulley_axes, name=robot.name)
+        return robot.replace(platform_anchors=a, base_anchors=b, params=params)
 
 
 @dataclass(frozen=True, eq=False)
