@@ -53,7 +53,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import config, workspace
+from cablesim import config, inputs, workspace
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import PaperTrajectory
 
@@ -201,9 +201,9 @@ def _parse(path: Path) -> ET.Element:
     which can expand without bound) and entity references (expat drops undeclared ones
     silently when a DOCTYPE names an external DTD) are refused."""
     try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise CasprImportError(str(path), [f"cannot read the file: {error.strerror}"]) from error
+        data = inputs.read_bytes(path, "CASPR model file")
+    except inputs.InputRefused as error:
+        raise CasprImportError(str(path), [error.reason]) from None
     entity = _UNDECLARED_ENTITY.search(data)
     if entity:
         raise CasprImportError(str(path), [f"uses the XML entity {entity.group().decode(errors='replace')}; "

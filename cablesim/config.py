@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks, defaults
+from cablesim import checks, defaults, inputs
 from cablesim.loop.models import (
     DEFAULT_BANDWIDTH_HZ,
     ESTIMATORS,
@@ -857,17 +857,12 @@ def _locate(robot: str | Path | None) -> tuple[str, str, str]:
         raise TypeError(f"robot must be a built-in robot's name or a file's path, got {checks.short(robot)}")
     path = Path(robot)
     source = str(path)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         raise RobotFileError(source, [f"no such file, and not a built-in robot ({', '.join(robot_names())})"])
-    if path.is_dir():
-        raise RobotFileError(source, ["is a folder, not a robot file"])
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            megabytes = MAX_FILE_BYTES // 1_000_000
-            raise RobotFileError(source, [f"is larger than {megabytes} MB: not a robot file"])
-        raw = path.read_bytes()
-    except OSError as error:
-        raise RobotFileError(source, [f"cannot be read: {error.strerror or error}"]) from error
+        raw = inputs.read_bytes(path, "robot file", MAX_FILE_BYTES)
+    except inputs.InputRefused as error:
+        raise RobotFileError(source, [error.reason]) from None
     if b"\0" in raw:
         offset = raw.index(b"\0")
         raise RobotFileError(source, [f"is a binary file (a NUL byte at offset {offset}), not a robot "

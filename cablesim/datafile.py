@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks
+from cablesim import checks, inputs
 
 POSE_COLUMNS = ("x", "y", "z", "theta1", "theta2", "theta3")
 _NUMBERED = re.compile(r"^([ul])([1-9][0-9]*)$")
@@ -155,9 +155,11 @@ def read_run(path: str | Path, n_cables: int | None = None,
     """
     source = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")  # a spreadsheet's BOM is no column name
-    except OSError as error:
-        raise DataFileError(source, f"cannot be read: {error.strerror or error}") from error
+        raw = inputs.read_bytes(path, "data file")
+    except inputs.InputRefused as error:
+        raise DataFileError(source, error.reason) from None
+    try:
+        text = raw.decode("utf-8-sig")  # a spreadsheet's BOM is no column name
     except UnicodeDecodeError as error:
         raise DataFileError(source, f"is not UTF-8 text ({error.reason})") from error
     header: dict[str, int] | None = None

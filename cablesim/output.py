@@ -10,7 +10,9 @@ with one line that says why and what to do (:class:`OutputRefused`):
   a mount point;
 * anything that is not a directory (a file, a device, a FIFO, a symbolic link);
 * a folder holding any of the run's inputs (the robot file it just read);
-* a non-empty folder without the marker.
+* a non-empty folder without the marker, or whose marker does not parse, or that holds a
+  file the marker does not list (the user's notebook beside the results) or one that
+  changed since (the marker lists every file written, with its size and SHA-256).
 
 A run stopped by an exception, Ctrl-C or SIGTERM removes its staging folder; a staging
 folder left behind by a process that no longer exists (killed with SIGKILL) is removed
@@ -20,6 +22,7 @@ by the next run that writes beside it.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
@@ -30,7 +33,8 @@ from pathlib import Path
 from typing import Any
 
 MARKER = "cablesim-run.json"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the marker lists the files written, with sizes and hashes
+MAX_MARKER_BYTES = 10_000_000
 _STAGING = ".{name}.partial-{pid}-"
 _SWAP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
@@ -80,10 +84,91 @@ def _checked(given: Path, inputs: Iterable[str | os.PathLike[str]]) -> Path:
         return target
     if not target.is_dir():
         raise _refuse(given, "it exists and is not a folder")
-    if (target / MARKER).is_file() or not any(target.iterdir()):
+    if not any(target.iterdir()):
         return target
-    raise _refuse(given, f"it is a folder that cablesim did not write (no {MARKER} in it)",
-                  "choose a new folder name, or empty or remove that folder yourself")
+    if not (target / MARKER).exists() and not (target / MARKER).is_symlink():
+        raise _refuse(given, f"it is a folder that cablesim did not write (no {MARKER} in it)",
+                      "choose a new folder name, or empty or remove that folder yourself")
+    problem = _not_as_written(target)
+    if problem is not None:
+        raise _refuse(given, problem, "choose a new folder name, or move those files out of it yourself")
+    return target
+
+
+def _not_as_written(folder: Path) -> str | None:
+    """Why ``folder`` is not exactly what cablesim wrote there (its marker lists every
+    file with its size and SHA-256), or None. A file cablesim wrote that is gone is no
+    loss; a file it did not write, or one changed since, would be."""
+    files = _manifest(folder / MARKER)
+    if files is None:
+        return (f"its {MARKER} is not one cablesim wrote (it does not parse, or lists no files), so "
+                "the folder may hold files that are not cablesim's")
+    foreign, changed = [], []
+    for name, path in _entries(folder):
+        if name == MARKER:
+            continue
+        entry = files.get(name)
+        if entry is None or path.is_symlink() or not path.is_file():
+            foreign.append(name)
+        elif path.stat().st_size != entry["bytes"] or _sha256(path) != entry["sha256"]:
+            changed.append(name)
+    if foreign:
+        return f"it holds {_listing(foreign)}, which cablesim did not write there"
+    if changed:
+        return f"{_listing(changed)} changed since cablesim wrote {'it' if len(changed) == 1 else 'them'}"
+    return None
+
+
+def _manifest(marker: Path) -> dict[str, dict[str, Any]] | None:
+    """The files a marker lists ({name: {"bytes", "sha256"}}), or None if it is no marker."""
+    if marker.is_symlink() or not marker.is_file() or marker.stat().st_size > MAX_MARKER_BYTES:
+        return None
+    try:
+        document = json.loads(marker.read_bytes().decode("utf-8"))
+    except (OSError, ValueError):
+        return None
+    files = document.get("files") if isinstance(document, dict) else None
+    if not isinstance(files, dict):
+        return None
+    for entry in files.values():
+        if not (isinstance(entry, dict) and isinstance(entry.get("bytes"), int)
+                and isinstance(entry.get("sha256"), str)):
+            return None
+    return files
+
+
+def _entries(folder: Path) -> Iterator[tuple[str, Path]]:
+    """Every file, link and other non-folder below ``folder``, by its relative name
+    (folders are walked, not followed through links)."""
+    for root, dirs, names in os.walk(folder):
+        for name in [*names, *(d for d in dirs if os.path.islink(os.path.join(root, d)))]:
+            path = Path(root, name)
+            yield path.relative_to(folder).as_posix(), path
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as file:
+        for block in iter(lambda: file.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _listing(names: list[str], shown: int = 5) -> str:
+    quoted = ", ".join(repr(name) for name in sorted(names)[:shown])
+    more = f" and {len(names) - shown} more" if len(names) > shown else ""
+    return quoted + more
+
+
+def seal(folder: str | os.PathLike[str], provenance: dict[str, Any]) -> None:
+    """Write :data:`MARKER` into ``folder``: ``provenance`` and every file the folder holds
+    (name, size, SHA-256), so that a later run replaces the folder only while it holds
+    exactly those files."""
+    folder = Path(folder)
+    files = {name: {"bytes": path.stat().st_size, "sha256": _sha256(path)}
+             for name, path in sorted(_entries(folder)) if name != MARKER and path.is_file()}
+    document = {"format_version": FORMAT_VERSION, **provenance, "files": files}
+    (folder / MARKER).write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
 
 
 def _creatable(given: Path, target: Path) -> None:
@@ -119,10 +204,9 @@ def atomic_directory(
         raise OutputRefused(f"cannot write results to {os.fspath(out)!r}: {_reason(error)}") from error
     try:
         staging.chmod(0o755)  # mkdtemp makes it private; results are for sharing
-        (staging / MARKER).write_text(
-            json.dumps({"format_version": FORMAT_VERSION, **provenance}, indent=2) + "\n", encoding="utf-8"
-        )
+        seal(staging, provenance)
         yield staging
+        seal(staging, provenance)  # now with every file the run wrote
         _swap(staging, target)
     except BaseException as error:
         shutil.rmtree(staging, ignore_errors=True)

@@ -17,7 +17,7 @@ from typing import Any
 from cablesim import __version__, config
 from cablesim.output import atomic_directory, check_target
 from cablesim.simulator import SimulationResult
-from cablesim.trajectories import read_trajectory
+from cablesim.trajectories import SampledTrajectory, read_trajectory
 
 # Options whose values may start with "-" (negative angles or positions): argparse would
 # take "-0.1,0,0" for an option, so main() glues such a value to its option.
@@ -98,6 +98,7 @@ def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]
     done."""
     cfg = config.load(args.robot)
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
+    inputs += named_inputs(cfg)  # the trajectory file a robot file names is an input too
     trajectory_file = getattr(args, "trajectory_file", None)
     if trajectory_file is not None:
         cfg = dataclasses.replace(cfg, trajectory=read_trajectory(trajectory_file))
@@ -109,6 +110,14 @@ def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]
 
         require_feasible_path(cfg.robot, cfg.trajectory, args.duration)
     return cfg, inputs
+
+
+def named_inputs(cfg: config.RobotConfig) -> list[str]:
+    """The files a robot file names and the run reads through it: its trajectory file
+    (``[trajectory] kind = "file"``). A --out holding one is refused like one holding the
+    robot file itself."""
+    source = getattr(cfg.trajectory, "source", "")
+    return [source] if isinstance(cfg.trajectory, SampledTrajectory) and source else []
 
 
 ROBOT_FILE = "robot.toml"

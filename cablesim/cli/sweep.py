@@ -11,7 +11,7 @@ from cablesim.cli import common, simulate
 from cablesim.experiments import figures
 from cablesim.experiments import sweep as experiment
 from cablesim.experiments.spec import SweepSpec, load_spec
-from cablesim.output import check_target
+from cablesim.output import OutputRefused, check_target
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -39,14 +39,25 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None:
+        cores = experiment.available_cores()
+        if not 1 <= args.workers <= cores:
+            raise ValueError(f"--workers must be between 1 and {cores} (the cores this process may use: "
+                             f"one worker process per core), got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise ValueError("--workers sizes the local cluster; a cluster at --scheduler has its own workers")
+    if args.scheduler is not None:
+        experiment.check_address_form(args.scheduler)
     spec = load_spec(args.spec)
-    inputs = [args.spec] + ([spec.robot] if Path(spec.robot).is_file() else [])
+    inputs = ([args.spec] + ([spec.robot] if Path(spec.robot).is_file() else [])
+              + common.named_inputs(spec.base_config()))
     target = check_target(args.out, inputs)  # refused before any run
     if args.replay is not None:
+        if is_sweep_folder(target):
+            raise OutputRefused(
+                f"refusing to write the replay to {args.out!r}: it holds the results of a sweep "
+                f"({experiment.ROWS_FILE}), which one run would replace; write the replay elsewhere, "
+                f"e.g. --out replay-{args.replay}")
         return replay(args, spec, inputs)
     progress = common.ProgressBar(f"sweep, {spec.total_runs:,} runs")
     try:
@@ -70,6 +81,11 @@ def run(args: argparse.Namespace) -> int:
               f"{result.computed:,}", file=sys.stderr)
     print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
+
+
+def is_sweep_folder(target: Path) -> bool:
+    """Whether ``target`` holds a finished sweep's results (cablesim's folder with rows)."""
+    return (target / experiment.ROWS_FILE).exists() or (target / experiment.ROWS_FILE).is_symlink()
 
 
 def table(summary: dict) -> str:

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from cablesim import __version__, config
+from cablesim import __version__, config, inputs
 from cablesim.controllers import CONTROLLERS
 
 # The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
@@ -68,6 +68,7 @@ THRESHOLD_METRICS = ("rms_position_error_m", "max_position_error_m", "final_posi
                      "rms_orientation_error_rad", "final_orientation_error_rad", "max_tension_N",
                      "clamped_steps", "infeasible_steps", "mass_convergence_time_s")
 MAX_RUNS = 10_000_000
+MAX_SPEC_BYTES = 1_000_000  # a spec is a page of TOML
 MAX_SEED = 2**63 - 1
 MAX_DRAW_PROBLEMS = 3  # invalid draws listed in full; the rest are counted
 
@@ -195,10 +196,9 @@ def load_spec(path: str | Path) -> SweepSpec:
     """Read and validate a sweep spec file, and every draw it makes."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        reason = getattr(error, "strerror", None) or str(error)
-        raise SpecError(str(path), [f"cannot be read: {reason}"]) from error
+        text = inputs.read_text(path, "sweep spec", MAX_SPEC_BYTES)
+    except inputs.InputRefused as error:
+        raise SpecError(str(path), [error.reason]) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -262,10 +262,9 @@ def _robot(problems: list[str], robot: object, folder: Path) -> tuple[str, dict 
     else:
         path = folder / robot
         try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as error:
-            reason = getattr(error, "strerror", None) or str(error)
-            problems.append(f"robot: {str(path)!r}: {reason}; not a readable robot file, nor a "
+            text = inputs.read_text(path, "robot file", config.MAX_FILE_BYTES)
+        except inputs.InputRefused as error:
+            problems.append(f"robot: {str(path)!r}: {error.reason}; not a readable robot file, nor a "
                             f"built-in robot ({', '.join(config.robot_names())})")
             return robot, None
         robot = str(path.resolve())

@@ -210,24 +210,95 @@ def finished_rows(target: Path, digest: str) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------------- Dask
-def check_address(address: str) -> None:
-    """A clear error, at once, for a scheduler address that is malformed or where
-    nothing listens (Dask itself would retry until its timeout)."""
-    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+def check_address_form(address: str) -> tuple[str, int]:
+    """(host, port) of a scheduler address ``tcp://HOST:PORT`` (or ``HOST:PORT``); a clear
+    ValueError for anything else, other protocols included (tls:// needs certificates and
+    ucx:// a library that cablesim takes no options for; inproc:// is no other process)."""
+    text = address.strip()
+    parts = urlsplit(text if "://" in text else f"tcp://{text}")
+    if parts.scheme != "tcp":
+        raise ValueError(f"--scheduler: cablesim connects to a Dask scheduler over tcp:// only, got "
+                         f"{address!r}; give tcp://HOST:PORT, as `dask scheduler` prints it")
     try:
         port = parts.port
     except ValueError:
         port = None
-    if parts.scheme != "tcp":
-        return  # tls://, ucx://, ...: left to Dask
-    if not parts.hostname or port is None:
+    if not parts.hostname or port is None or port == 0 or parts.path not in ("", "/") or parts.query:
         raise ValueError(f"--scheduler: expected tcp://HOST:PORT (as `dask scheduler` prints it), "
                          f"got {address!r}")
+    return parts.hostname, port
+
+
+def check_address(address: str, timeout: float | None = None) -> None:
+    """A clear ValueError, within ``timeout`` (default :data:`SCHEDULER_TIMEOUT_S`), for a
+    scheduler address that is malformed, where nothing listens, or where what listens does
+    not greet as a Dask scheduler does (Dask itself would retry until its timeout, wait
+    for ever on a server that never answers, or take a stranger's first bytes for the
+    length of a message to allocate)."""
+    host, port = check_address_form(address)
+    timeout = SCHEDULER_TIMEOUT_S if timeout is None else timeout
+    deadline = time.monotonic() + timeout
     try:
-        socket.create_connection((parts.hostname, port), timeout=SCHEDULER_TIMEOUT_S).close()
+        connection = socket.create_connection((host, port), timeout=timeout)
     except OSError as error:
-        raise ValueError(f"--scheduler: cannot reach a Dask scheduler at {address}: "
-                         f"{error.strerror or error}") from error
+        reason = "no answer" if isinstance(error, TimeoutError) else error.strerror or error
+        raise ValueError(f"--scheduler: cannot reach a Dask scheduler at {address}: {reason}") from None
+    with connection:
+        problem = _greeting_problem(connection, deadline)
+    if problem is not None:
+        raise ValueError(f"--scheduler: {address} is not a Dask scheduler: {problem}; give the address "
+                         "`dask scheduler` prints (tcp://HOST:8786 by default)")
+
+
+MAX_GREETING_BYTES = 1 << 16  # a scheduler's first message (its handshake) is a few dozen bytes
+
+
+def _greeting_problem(connection: socket.socket, deadline: float) -> str | None:
+    """Why the first message on ``connection`` is not a Dask scheduler's handshake (a
+    length, then a msgpack'd table of compression, python and pickle protocol), or None."""
+    import struct
+
+    def receive(count: int) -> bytes | None:
+        data = b""
+        while len(data) < count:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            connection.settimeout(left)
+            try:
+                chunk = connection.recv(count - len(data))
+            except TimeoutError:
+                return None
+            except OSError as error:
+                raise ValueError(f"--scheduler: the connection failed: {error.strerror or error}") from None
+            if not chunk:
+                return data
+            data += chunk
+        return data
+
+    seconds = f"{SCHEDULER_TIMEOUT_S:g}"
+    head = receive(8)
+    if head is None:
+        return f"it accepted the connection but sent nothing within {seconds} s"
+    if len(head) < 8:
+        return "it closed the connection without a greeting"
+    (size,) = struct.unpack("<Q", head)
+    if not 0 < size <= MAX_GREETING_BYTES:
+        return "its first bytes are no Dask message"
+    body = receive(size)
+    if body is None:
+        return f"its greeting did not arrive within {seconds} s"
+    try:
+        from distributed.protocol.core import loads
+        from distributed.protocol.utils import unpack_frames
+
+        frames, more = unpack_frames(body, partial=True)
+        greeting = loads(frames, deserialize=False) if not more else None
+    except Exception:  # noqa: BLE001 - whatever garbage makes the decoder raise
+        greeting = None
+    if not (isinstance(greeting, dict) and "python" in greeting and "compression" in greeting):
+        return "its first message is no Dask handshake"
+    return None
 
 
 def available_cores() -> int:
@@ -245,9 +316,9 @@ def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterato
         check_address(scheduler)
         try:
             client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
-        except OSError as error:
+        except Exception as error:  # noqa: BLE001 - OSError, TimeoutError, a protocol error, ...
             raise ValueError(f"--scheduler: cannot connect to the Dask scheduler at {scheduler}: "
-                             f"{error}") from error
+                             f"{error}") from None
         with client:
             try:
                 client.wait_for_workers(1, timeout=SCHEDULER_TIMEOUT_S)
