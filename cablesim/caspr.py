@@ -765,7 +765,7 @@ def write_robot_file(text: str, out: str | Path) -> Path:
     try:
         with os.fdopen(descriptor, "w", encoding="utf-8") as file:
             file.write(text)
-        config.load(staging)
+        config.loads(text, str(target), target.stem)  # named as the file it becomes, not the staging file
         os.chmod(staging, 0o644)
         os.replace(staging, target)
     except BaseException:

@@ -25,9 +25,10 @@ import math
 import os
 import re
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -144,6 +145,19 @@ def _header(source: str, names: list[str], line: int) -> dict[str, int]:
     return seen
 
 
+def _csv_rows(source: str, reader: Any) -> Iterator[list[str]]:
+    """The rows of ``reader``, with the csv module's own errors (a field past its size
+    limit, an unclosed quote) said as the data file's, at their line."""
+    while True:
+        try:
+            fields = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            raise DataFileError(source, f"is not a CSV data file here ({error})", reader.line_num) from None
+        yield fields
+
+
 def read_run(path: str | Path, n_cables: int | None = None,
              require: Iterable[str] = ()) -> Run:
     """The run of a data file.
@@ -166,7 +180,7 @@ def read_run(path: str | Path, n_cables: int | None = None,
     names: list[str] = []
     rows: list[list[float]] = []
     reader = csv.reader(text.splitlines())
-    for fields in reader:
+    for fields in _csv_rows(source, reader):
         line = reader.line_num
         if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
             continue

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import signal
 import sys
 from collections.abc import Sequence
@@ -70,14 +71,38 @@ def parser() -> argparse.ArgumentParser:
     return top
 
 
-def _glue_values(argv: Sequence[str]) -> list[str]:
-    """["--orientation", "-5,0,0"] -> ["--orientation=-5,0,0"]."""
+# A value that starts like a negative number (or a list of them): "-0.1,0,1", "-5", "-inf".
+_NEGATIVE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def _value_options(top: argparse.ArgumentParser) -> set[str]:
+    """Every option of every command that takes one value (--home, --pose, --duration, ...)."""
+    found: set[str] = set()
+    parsers = [top]
+    while parsers:
+        p = parsers.pop()
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                parsers += action.choices.values()
+            elif action.option_strings and action.nargs is None and isinstance(action, argparse._StoreAction):
+                found.update(o for o in action.option_strings if o.startswith("--"))
+    return found
+
+
+def _glue_values(argv: Sequence[str], options: set[str]) -> list[str]:
+    """["--home", "-0.1,0,1,0,0,0"] -> ["--home=-0.1,0,1,0,0,0"]: argparse would take a value
+    that starts with "-" for an option, for every option that takes a value."""
     out: list[str] = []
     items = iter(argv)
     for item in items:
-        if item in common.VALUE_OPTIONS:
+        if item in options:
             value = next(items, None)
-            out.append(item if value is None else f"{item}={value}")
+            if value is None:
+                out.append(item)
+            elif _NEGATIVE.match(value):
+                out.append(f"{item}={value}")
+            else:
+                out += [item, value]
         else:
             out.append(item)
     return out
@@ -93,7 +118,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from cablesim.simulator import SimulationDiverged
 
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parser().parse_args(_glue_values(argv))
+    top = parser()
+    args = top.parse_args(_glue_values(argv, _value_options(top)))
     args.argv = argv
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:

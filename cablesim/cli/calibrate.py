@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -75,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
     from cablesim.calibration import calibrate
     from cablesim.datafile import read_run
 
+    if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
+        raise ValueError(f"--noise must be a standard deviation of the lengths > 0 m, got {args.noise:g}")
     cfg, inputs = common.load_robot(args)
     estimate = [e.strip() for e in args.estimate.split(",") if e.strip()]
     unknown = [e for e in estimate if e not in ESTIMABLE]

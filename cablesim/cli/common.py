@@ -19,10 +19,6 @@ from cablesim.output import atomic_directory, check_target
 from cablesim.simulator import SimulationResult
 from cablesim.trajectories import SampledTrajectory, read_trajectory
 
-# Options whose values may start with "-" (negative angles or positions): argparse would
-# take "-0.1,0,0" for an option, so main() glues such a value to its option.
-VALUE_OPTIONS = ("--orientation", "--pose")
-
 
 class ProgressBar:
     """A one-line progress bar on stderr; plain lines when stderr is not a terminal."""

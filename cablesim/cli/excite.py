@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import datafile, plots
+from cablesim import datafile, memory, plots
 from cablesim.cli import common
 from cablesim.identification.excitation import BAND_HZ, design_excitation
 from cablesim.parameters import MODELS
@@ -47,9 +47,16 @@ def home_pose(args: argparse.Namespace, cfg) -> np.ndarray:
     return np.concatenate([0.5 * (q[:, :3].min(axis=0) + q[:, :3].max(axis=0)), np.zeros(3)])
 
 
+# Memory per second of the designed run (measured: about 150 kB/s at 2000 s, from the
+# sampled table, its file, the regressor and the figure's dynamic margins).
+BYTES_PER_SECOND = 200e3
+
+
 def run(args: argparse.Namespace) -> int:
     from cablesim.workspace import trajectory_margins
 
+    memory.require(BYTES_PER_SECOND * args.duration, f"an excitation of --duration {args.duration:g} s",
+                   "design a shorter one (whole periods of about 10 s; a few minutes identify a platform)")
     cfg, inputs = common.load_robot(args)
     robot = cfg.robot
     home = home_pose(args, cfg)

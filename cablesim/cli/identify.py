@@ -62,6 +62,15 @@ def _read(path: str, n_cables: int) -> dict[str, Any]:
     return {"times": data.t, "tensions": data.tensions, **motion}
 
 
+def _check_cutoff(cutoff: float, times: np.ndarray, source: str) -> None:
+    """--cutoff must lie between 0 and the Nyquist frequency of the data's samples."""
+    steps = np.diff(times)
+    nyquist = 0.5 / float(np.median(steps)) if steps.size else math.inf
+    if not (math.isfinite(cutoff) and 0 < cutoff < nyquist):
+        raise ValueError(f"--cutoff must be a frequency above 0 and below {nyquist:g} Hz (the Nyquist "
+                         f"frequency of the samples of {source}), got {cutoff:g} Hz")
+
+
 def identified_platform(cfg: config.RobotConfig, result: IdentificationResult) -> np.ndarray:
     """ρ as the robot file will hold it: the identified parameters (the robot file's where the
     data could not identify one), in the 7-parameter model when the centre of mass is at the
@@ -108,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     robot = cfg.robot
     data = _read(args.data, robot.n_cables)
+    _check_cutoff(args.cutoff, data["times"], args.data)
     result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
     # A robot file holds a rigid body: an unconstrained fit that is none (noise on a flat
     # platform breaks I1 + I2 ≥ I3 half the time) is written as the physically consistent fit.

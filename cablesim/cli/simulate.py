@@ -97,6 +97,12 @@ def animation_name(args: argparse.Namespace) -> str | None:
     if name != args.animate or Path(name).suffix not in (".gif", ".mp4") or name.startswith("."):
         raise ValueError(f"--animate must be a plain file name ending in .gif or .mp4 (it is written "
                          f"inside the output folder), got {args.animate!r}")
+    if Path(name).suffix == ".mp4":
+        from matplotlib import animation
+
+        if not animation.FFMpegWriter.isAvailable():
+            raise ValueError(f"--animate {name}: writing MP4 needs ffmpeg, which is not installed "
+                             "(not on PATH); install it or write a .gif")
     return name
 
 
@@ -116,9 +122,9 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
 
 
 def run(args: argparse.Namespace) -> int:
-    cfg, inputs = common.load_robot(args)
-    record = record_name(args)
+    record = record_name(args)  # the options first: nothing is run for a misspelt one
     animation = animation_name(args)
+    cfg, inputs = common.load_robot(args)
     key = f"{args.controller.replace('-', '_')}_{'exact' if args.estimate == 'table1' else 'uncertain'}"
     result = run_one(cfg, args.controller, args.estimate, args, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=args.seed)

@@ -145,8 +145,8 @@ class Checkpoint:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(lock)
-            raise ValueError(f"another sweep is writing {str(self.target)!r} with this spec "
-                             f"(its checkpoint {str(self.folder)!r} is locked); wait for it to end") from None
+            raise ValueError(f"another sweep of this spec is writing {str(self.target)!r} (it holds the "
+                             "lock on the runs done so far); wait for it to end") from None
         self._lock = lock
         return self
 
