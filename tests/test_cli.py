@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cablesim.cli import SCENARIOS, main
+from cablesim.output import seal
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUMMARY_KEYS = {
@@ -84,8 +85,8 @@ def test_broken_robot_file_is_reported_with_every_problem(tmp_path, capsys):
 def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
-    (out / "cablesim-run.json").write_text("{}")  # earlier results of cablesim's
     (out / "summary.json").write_text("good")
+    seal(out, {"command": "an earlier run"})  # earlier results of cablesim's
     robot = tmp_path / "unstable.toml"
     from importlib import resources
 

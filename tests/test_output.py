@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from cablesim.cli import main
-from cablesim.output import MARKER, OutputRefused, atomic_directory, check_target
+from cablesim.output import MARKER, OutputRefused, atomic_directory, check_target, seal
 
 # A short run of each kind: every command writes through the same atomic folder.
 SIMULATE = ["simulate", "--controller", "inverse-dynamics", "--estimate", "table1", "--duration", "0.02"]
@@ -131,8 +131,8 @@ def test_file_system_errors_are_one_line(work, capsys, out, reason):
 
 def test_a_failed_block_leaves_the_previous_results(work):
     (work / "old").mkdir()
-    (work / "old" / MARKER).write_text("{}")
     (work / "old" / "result.txt").write_text("previous")
+    seal(work / "old", {"command": "an earlier run"})
     before = snapshot(work)
     with pytest.raises(RuntimeError), atomic_directory("old", {"command": "test"}) as staging:
         (staging / "half.txt").write_text("half")
@@ -168,8 +168,8 @@ def _wait_for_staging(folder: Path, proc: subprocess.Popen, timeout: float = 120
 @pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupted_run_removes_its_staging_and_keeps_the_previous_results(work, signum, code):
     (work / "out").mkdir()
-    (work / "out" / MARKER).write_text("{}")
     (work / "out" / "result.txt").write_text("previous")
+    seal(work / "out", {"command": "an earlier run"})
     before = snapshot(work)
     proc = subprocess.Popen(
         # An animation keeps the run writing for many seconds: the signal lands inside.

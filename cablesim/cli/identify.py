@@ -117,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     robot = cfg.robot
     data = _read(args.data, robot.n_cables)
+    other = _read(args.validate, robot.n_cables) if args.validate else None  # read up front, as --data
     _check_cutoff(args.cutoff, data["times"], args.data)
     result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
     # A robot file holds a rigid body: an unconstrained fit that is none (noise on a flat
@@ -127,9 +128,8 @@ def run(args: argparse.Namespace) -> int:
         file_result = identify(robot, **data, model=args.model, method="physical", cutoff_hz=args.cutoff)
         note = (f"The {args.method} estimate's platform {problem}: this file holds the physically "
                 "consistent fit (method physical).")
-    validation = other = None
-    if args.validate:
-        other = _read(args.validate, robot.n_cables)
+    validation = None
+    if other is not None:
         validation = result.validate(**other)
     summary = result.summary() | {
         "data": str(args.data), "robot_params": dict(zip(result.names, nominal_params(
