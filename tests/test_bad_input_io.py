@@ -145,7 +145,8 @@ def test_simulate_refuses_out_holding_the_robot_files_trajectory(work, capsys):
     _exc_tree(work)
     before = snapshot(work)
     line = refused([*SIMULATE, "--robot", "my.toml", "--out", "exc"], capsys)
-    assert line.startswith("cablesim: refusing to write results to 'exc': it holds") and "excitation.csv" in line
+    assert line.startswith("cablesim: refusing to write results to 'exc': it holds")
+    assert "excitation.csv" in line
     assert "an input of this run" in line
     assert snapshot(work) == before
 
@@ -299,7 +300,8 @@ SPECIAL_INPUTS = {
     "robot": ([*SIMULATE, "--robot", "FILE", "--out", "o"], "robot file"),
     "trajectory": ([*SIMULATE, "--trajectory", "FILE", "--out", "o"], "data file"),
     "identify data": (["identify", "--data", "FILE", "--out", "o"], "data file"),
-    "identify validate": (["identify", "--data", "good.csv", "--validate", "FILE", "--out", "o"], "data file"),
+    "identify validate": (["identify", "--data", "good.csv", "--validate", "FILE", "--out", "o"],
+                          "data file"),
     "calibrate data": (["calibrate", "--data", "FILE", "--out", "o"], "data file"),
     "sweep spec": (["sweep", "FILE", "--out", "o"], "sweep spec"),
     "spec's robot": (["sweep", "spec.toml", "--out", "o"], "robot file"),
@@ -549,7 +551,8 @@ def test_calibrate_noise_is_named_as_the_option(work, capsys, noise):
     _recorded(work)
     before = snapshot(work)
     line = refused(["calibrate", "--data", "run.csv", "--noise", noise, "--out", "o"], capsys)
-    assert line == f"cablesim: error: --noise must be a standard deviation of the lengths > 0 m, got {float(noise):g}"
+    assert line == ("cablesim: error: --noise must be a standard deviation of the lengths > 0 m, "
+                    f"got {float(noise):g}")
     assert snapshot(work) == before
 
 

@@ -18,7 +18,6 @@ from cablesim import __version__
 from cablesim.cli import (
     calibrate,
     check,
-    common,
     excite,
     identify,
     import_caspr,
