@@ -101,8 +101,9 @@ def _not_as_written(folder: Path) -> str | None:
     loss; a file it did not write, or one changed since, would be."""
     files = _manifest(folder / MARKER)
     if files is None:
-        return (f"its {MARKER} is not one cablesim wrote (it does not parse, or lists no files), so "
-                "the folder may hold files that are not cablesim's")
+        return (f"its {MARKER} is not one cablesim wrote (it does not parse, or lists no files; "
+                "cablesim before format 2 listed none), so the folder may hold files that are not "
+                "cablesim's")
     foreign, changed = [], []
     for name, path in _entries(folder):
         if name == MARKER:

@@ -578,3 +578,16 @@ def test_an_imported_robot_file_that_does_not_read_back_is_named_as_itself(work,
     assert first.startswith(f"{work / 'o.toml'}: ") and first.endswith(" problem(s) in the robot file:")
     assert ".partial" not in str(error.value)
     assert sorted(p.name for p in work.iterdir()) == []
+
+
+def test_a_refused_runs_cause_is_the_message_without_pythons_class(work):
+    """A run refused in cablesim's words (under g = 1000 m/s² the gains derived for
+    Slotine-Li make dt = 1 ms unstable) keeps those words as its row's cause."""
+    from cablesim.experiments.spec import load_spec
+
+    (work / "spec.toml").write_text('robot = "default"\ncontrollers = ["slotine-li"]\nruns = 1\n'
+                                    'duration = 0.02\n[set]\ngravity = 1000.0\n')
+    row = experiment.run_row(load_spec(work / "spec.toml"), 0)
+    assert row["status"] == "error"
+    assert row["cause"].startswith("dt = 0.001 s is too long for RK4 on the fastest closed-loop mode of "
+                                   "slotine-li"), row["cause"]

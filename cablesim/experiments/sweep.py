@@ -73,7 +73,9 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
         result = simulate(cfg.plant, law, duration=spec.duration, dt=spec.dt, seed=spec.noise_seed(draw))
     except SimulationDiverged as error:
         return row | {"status": "diverged", "cause": FAILURES[error.cause], "failure_time_s": error.time}
-    except Exception as error:  # noqa: BLE001 - a refused run is a result, not the sweep's end
+    except ValueError as error:  # refused, in cablesim's words (a draw's gains too fast for dt)
+        return row | {"status": "error", "cause": str(error)}
+    except Exception as error:  # noqa: BLE001 - a failed run is a result, not the sweep's end
         return row | {"status": "error", "cause": f"{type(error).__name__}: {error}"}
     result.initial_estimate = spec.estimate
     mass = plant_mass(cfg.plant, result.times)
