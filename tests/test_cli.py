@@ -214,7 +214,8 @@ def test_every_output_folder_holds_what_redoes_the_run(tmp_path):
     assert marker["cablesim_version"] and marker["engine"] == "c" and marker["seed"] == 0
     assert marker["command"].startswith("cablesim simulate --robot suspended8")
     summary = json.loads((tmp_path / "first" / "summary.json").read_text())
-    assert {k: v for k, v in marker.items() if k != "format_version"} == summary["provenance"]
+    assert {k: v for k, v in marker.items() if k not in ("format_version", "files")} == summary["provenance"]
+    assert "summary.json" in marker["files"] and "robot.toml" in marker["files"]  # what it wrote
     redo = ["simulate", "--robot", str(tmp_path / "first" / "robot.toml"), *args[3:]]
     assert main([*redo, "--out", str(tmp_path / "again")]) == 0
     first, again = (json.loads((tmp_path / d / "summary.json").read_text())["scenarios"]

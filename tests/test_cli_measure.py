@@ -10,6 +10,7 @@ import pytest
 from cablesim import forward_kinematics, load_robot
 from cablesim.cli import main
 from cablesim.datafile import read_run
+from cablesim.output import seal
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -163,10 +164,11 @@ def test_calibrate_refuses_bad_input(tmp_path, capsys, case, message):
     folder = tmp_path / "data"
     if case == "out holds the data":  # a folder cablesim wrote, which it could replace
         folder.mkdir()
-        (folder / "cablesim-run.json").write_text("{}")
     lengths = np.ones((3, 2 if case == "cables" else 8))
     poses = None if case == "no poses" else np.zeros((3, 6))
     data = write_run(folder / "run.csv", Run(t=np.arange(3.0), poses=poses, lengths=lengths))
+    if case == "out holds the data":
+        seal(folder, {"command": "an earlier run"})
     out = folder if case == "out holds the data" else tmp_path / "cal"
     args = ["calibrate", "--robot", "suspended8", "--data", str(data), "--out", str(out)]
     if case == "estimate":

@@ -78,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
         raise ValueError(f"--noise must be a standard deviation of the lengths > 0 m, got {args.noise:g}")
+    check_target(args.out, [args.data])  # first: a --out that holds the data is refused as that
     cfg, inputs = common.load_robot(args)
     estimate = [e.strip() for e in args.estimate.split(",") if e.strip()]
     unknown = [e for e in estimate if e not in ESTIMABLE]
