@@ -591,3 +591,19 @@ def test_a_refused_runs_cause_is_the_message_without_pythons_class(work):
     assert row["status"] == "error"
     assert row["cause"].startswith("dt = 0.001 s is too long for RK4 on the fastest closed-loop mode of "
                                    "slotine-li"), row["cause"]
+
+
+def test_a_sweep_whose_runs_do_not_fit_in_memory_is_refused_before_the_cluster(work, capsys, monkeypatch):
+    import distributed
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started")
+
+    monkeypatch.setattr(distributed, "LocalCluster", no_cluster)
+    (work / "spec.toml").write_text('robot = "default"\nruns = 2\nduration = 100000.0\n')
+    before = snapshot(work)
+    line = refused(["sweep", "spec.toml", "--out", "o", "--workers", "1"], capsys)
+    assert line.startswith("cablesim: error: 1 run(s) at once of 100,000,001 steps each (duration 100000 s "
+                           "at dt = 0.001 s) would need about ")
+    assert line.endswith("shorten the spec's duration, raise its dt or use fewer --workers")
+    assert snapshot(work) == before

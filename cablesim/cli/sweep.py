@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from cablesim import memory
 from cablesim.cli import common, simulate
 from cablesim.experiments import figures
 from cablesim.experiments import sweep as experiment
@@ -59,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
                 f"({experiment.ROWS_FILE}), which one run would replace; write the replay elsewhere, "
                 f"e.g. --out replay-{args.replay}")
         return replay(args, spec, inputs)
+    if args.scheduler is None:
+        require_run_memory(spec, args.workers or experiment.available_cores())
     progress = common.ProgressBar(f"sweep, {spec.total_runs:,} runs")
     try:
         result = experiment.run_sweep(spec, target, scheduler=args.scheduler, workers=args.workers,
@@ -81,6 +84,17 @@ def run(args: argparse.Namespace) -> int:
               f"{result.computed:,}", file=sys.stderr)
     print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
+
+
+def require_run_memory(spec: SweepSpec, workers: int) -> None:
+    """Refuse up front a sweep whose runs, one per worker of the local cluster at a time,
+    would not fit in memory: each run keeps its full record (docs/sweeps.md), as
+    simulate() estimates it."""
+    steps = round(spec.duration / spec.dt)
+    per_step = 8 * (6 * 5 + 10 + 2 * spec.base_config().robot.n_cables) + 2  # as simulate() counts
+    memory.require((steps + 1) * per_step * workers,
+                   f"{workers} run(s) at once of {steps + 1:,} steps each (duration {spec.duration:g} s at "
+                   f"dt = {spec.dt:g} s)", "shorten the spec's duration, raise its dt or use fewer --workers")
 
 
 def is_sweep_folder(target: Path) -> bool:
