@@ -435,7 +435,7 @@ def test_a_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
 def test_two_sweeps_of_one_spec_do_not_write_one_checkpoint(study, tmp_path):
     _, spec, _ = study
     with sweep.Checkpoint(tmp_path / "out", spec.digest()) as held:
-        with pytest.raises(ValueError, match="another sweep is writing"), \
+        with pytest.raises(ValueError, match="another sweep of this spec is writing"), \
                 sweep.Checkpoint(tmp_path / "out", spec.digest()):
             pass
         held.add([{"run": 3}])
