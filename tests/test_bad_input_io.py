@@ -603,7 +603,23 @@ def test_a_sweep_whose_runs_do_not_fit_in_memory_is_refused_before_the_cluster(w
     (work / "spec.toml").write_text('robot = "default"\nruns = 2\nduration = 100000.0\n')
     before = snapshot(work)
     line = refused(["sweep", "spec.toml", "--out", "o", "--workers", "1"], capsys)
-    assert line.startswith("cablesim: error: 1 run(s) at once of 100,000,001 steps each (duration 100000 s "
-                           "at dt = 0.001 s) would need about ")
+    assert line.startswith("cablesim: error: spec.toml: 1 run(s) at once of 100,000,001 steps each "
+                           "(duration 100000 s at dt = 0.001 s) would need about ")
     assert line.endswith("shorten the spec's duration, raise its dt or use fewer --workers")
+    assert snapshot(work) == before
+
+
+@pytest.mark.parametrize("parameters, shown", [("3", "3"), ("false", "False"), ('"15"', "'15'"),
+                                               ("{ mean = 15.0 }", "{'mean': 15.0}")])
+def test_a_distribution_whose_parameters_are_no_list_is_refused(work, capsys, parameters, shown):
+    """Found by tests/test_fuzz_sweepspec.py: `len()` of a number was a TypeError traceback."""
+    (work / "spec.toml").write_text(f'robot = "default"\nruns = 2\n[vary]\n'
+                                    f'"platform.mass" = {{ normal = {parameters} }}\n')
+    before = snapshot(work)
+    assert main(["sweep", "spec.toml", "--out", "o"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert err.splitlines() == ["cablesim: error: spec.toml: 1 problem(s) in the sweep spec:",
+                                '  - vary."platform.mass": normal takes [mean, standard deviation] (finite '
+                                f"numbers), got {shown}"]
     assert snapshot(work) == before

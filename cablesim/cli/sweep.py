@@ -93,8 +93,9 @@ def require_run_memory(spec: SweepSpec, workers: int) -> None:
     steps = round(spec.duration / spec.dt)
     per_step = 8 * (6 * 5 + 10 + 2 * spec.base_config().robot.n_cables) + 2  # as simulate() counts
     memory.require((steps + 1) * per_step * workers,
-                   f"{workers} run(s) at once of {steps + 1:,} steps each (duration {spec.duration:g} s at "
-                   f"dt = {spec.dt:g} s)", "shorten the spec's duration, raise its dt or use fewer --workers")
+                   f"{spec.source}: {workers} run(s) at once of {steps + 1:,} steps each (duration "
+                   f"{spec.duration:g} s at dt = {spec.dt:g} s)",
+                   "shorten the spec's duration, raise its dt or use fewer --workers")
 
 
 def is_sweep_folder(target: Path) -> bool:

@@ -373,8 +373,9 @@ def _distribution(problems: list[str], where: str, paths: list[str], entry: obje
         problems.append(f"{where}: unknown distribution {kind!r}; {hint}")
         return None
     expected = DISTRIBUTIONS[kind]
-    count_ok = len(parameters) >= 1 if kind == "choice" else len(parameters) == 2
-    if not (isinstance(parameters, list) and count_ok and all(map(_number, parameters))):
+    count_ok = isinstance(parameters, list) and (len(parameters) >= 1 if kind == "choice"
+                                                 else len(parameters) == 2)
+    if not (count_ok and all(map(_number, parameters))):
         problems.append(f"{where}: {kind} takes {expected} (finite numbers), got {parameters!r}")
         return None
     if kind in ("normal", "lognormal") and parameters[1] < 0:
