@@ -69,7 +69,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import config, datafile, output, workspace
+from cablesim import config, datafile, inputs, output, workspace
 from cablesim.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.trajectories import PaperTrajectory
 
@@ -260,9 +260,9 @@ def _parse(path: Path) -> ET.Element:
     which can expand without bound) and entity references (expat drops undeclared ones
     silently when a DOCTYPE names an external DTD) are refused."""
     try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise CasprImportError(str(path), [f"cannot read the file: {error.strerror}"]) from error
+        data = inputs.read_bytes(path, "CASPR model file")
+    except inputs.InputRefused as error:
+        raise CasprImportError(str(path), [error.reason]) from None
     entity = _UNDECLARED_ENTITY.search(data)
     if entity:
         raise CasprImportError(str(path), [f"uses the XML entity {entity.group().decode(errors='replace')}; "
@@ -601,8 +601,6 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
     CasprImportError lists every problem of both files at once."""
     bodies_path, cables_path = Path(bodies_path), Path(cables_path)
     bodies_read, cables_read = _Reader(bodies_path), _Reader(cables_path)
-    _require_regular(bodies_path, "BODIES.xml")
-    _require_regular(cables_path, "CABLES.xml")
     body = _read_bodies(bodies_path, bodies_read)
     cables_read.multi_link = bodies_read.multi_link
     chosen, reason, others, cables = _read_cables(cables_path, cables_read, cable_set)
@@ -658,18 +656,6 @@ def _sibling_notes(bodies_path: Path) -> list[str]:
                      + (" (the [trajectory] below is cablesim's proposal unless `import caspr "
                         "--trajectory ID` made it one of these)" if what == "trajectories" else ""))
     return notes
-
-
-def _require_regular(path: Path, what: str) -> None:
-    """CasprImportError unless ``path`` is a regular file: a FIFO or a device would block
-    the read or never end."""
-    try:
-        mode = os.stat(path).st_mode
-    except OSError as error:
-        raise CasprImportError(str(path), [f"cannot read {what}: {error.strerror}"]) from error
-    if not stat.S_ISREG(mode):
-        raise CasprImportError(str(path), [f"{what} is not a regular file ({output.file_kind(mode)}); "
-                                           "give CASPR's XML file"])
 
 
 def _unit_problem(model: CasprModel) -> str | None:
@@ -973,7 +959,6 @@ def read_trajectory(model: CasprModel, trajectory_id: str) -> CasprTrajectory:
     where = f"--trajectory {trajectory_id!r}"
     if not path.exists():
         raise CasprImportError(str(path), [f"{where}: no trajectories file beside {bodies.name}"])
-    _require_regular(path, "the trajectories file")
     root = _parse(path)
     found = [e for e in root.iter() if e.get("id") == trajectory_id]
     ids = [_quote(e.get("id", "")) for e in root.iter() if e.get("id") is not None]
@@ -1165,8 +1150,11 @@ def _centre_bounds(model: CasprModel, robot: CableRobot) -> workspace.Bounds:
 
 def write_robot_file(text: str, out: str | Path) -> Path:
     """Write the robot file ``text`` to ``out`` atomically (:func:`cablesim.output.write_marked_file`):
-    read back as a robot file (:func:`cablesim.config.load`) before it is renamed into
-    place; an existing file is replaced only if this importer wrote it (its first line is
-    :data:`MARKER`); anything else is refused with ValueError."""
+    read back as a robot file (:func:`cablesim.config.loads`, under the name of the file it
+    becomes, not the staging file's) before it is renamed into place; an existing file is
+    replaced only if this importer wrote it (its first line is :data:`MARKER`); anything
+    else is refused with ValueError."""
     return output.write_marked_file(text, out, MARKER, "`cablesim import caspr`", "robot file",
-                                    check=config.load, example="robot.toml")
+                                    check=lambda staging: config.loads(text, str(out), Path(out).stem,
+                                                                       folder=Path(staging).parent),
+                                    example="robot.toml")

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks, defaults
+from cablesim import checks, defaults, inputs
 from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.loop.models import (
     DEFAULT_BANDWIDTH_HZ,
@@ -463,7 +463,7 @@ class _Reader:
         return np.array([math.radians(d) for d in degrees]) if ok else None
 
 
-def _read(data: dict, source: str, default_name: str) -> RobotConfig:
+def _read(data: dict, source: str, default_name: str, folder: Path | None = None) -> RobotConfig:
     read = _Reader()
     read.unknown(data, "", TOP_LEVEL_KEYS)
     name = read.text(data, "name", "name", default_name)
@@ -501,7 +501,8 @@ def _read(data: dict, source: str, default_name: str) -> RobotConfig:
     control = read.table(data, "control", "control", (*defaults.GAIN_KEYS, CONTROL_RATE_KEY)) or {}
     gains = _gains(read, control, params, gravity)
     loop = _loop(read, data, control, n, params)
-    folder = Path(source).parent if Path(source).is_file() else Path.cwd()  # of a trajectory file
+    if folder is None:  # where a trajectory file's relative name resolves
+        folder = Path(source).parent if Path(source).is_file() else Path.cwd()
     trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, folder)
     box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
     wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
@@ -909,17 +910,12 @@ def _locate(robot: str | Path | None) -> tuple[str, str, str]:
         raise TypeError(f"robot must be a built-in robot's name or a file's path, got {checks.short(robot)}")
     path = Path(robot)
     source = str(path)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         raise RobotFileError(source, [f"no such file, and not a built-in robot ({', '.join(robot_names())})"])
-    if path.is_dir():
-        raise RobotFileError(source, ["is a folder, not a robot file"])
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            megabytes = MAX_FILE_BYTES // 1_000_000
-            raise RobotFileError(source, [f"is larger than {megabytes} MB: not a robot file"])
-        raw = path.read_bytes()
-    except OSError as error:
-        raise RobotFileError(source, [f"cannot be read: {error.strerror or error}"]) from error
+        raw = inputs.read_bytes(path, "robot file", MAX_FILE_BYTES)
+    except inputs.InputRefused as error:
+        raise RobotFileError(source, [error.reason]) from None
     if b"\0" in raw:
         offset = raw.index(b"\0")
         raise RobotFileError(source, [f"is a binary file (a NUL byte at offset {offset}), not a robot "
@@ -932,16 +928,19 @@ def _locate(robot: str | Path | None) -> tuple[str, str, str]:
     return source, text, path.stem
 
 
-def loads(text: str, source: str = "<robot text>", name: str = "custom") -> RobotConfig:
+def loads(text: str, source: str = "<robot text>", name: str = "custom",
+          folder: str | Path | None = None) -> RobotConfig:
     """Read and validate a robot from TOML text; ``source`` labels its problems and
-    ``name`` is the robot's name unless the text gives one."""
+    ``name`` is the robot's name unless the text gives one. A trajectory file's relative
+    name resolves in ``folder``, by default the folder of ``source`` if that is a file and
+    the working directory otherwise."""
     if not isinstance(text, str):
         raise TypeError(f"text must be a string of TOML, got {checks.short(text)}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise RobotFileError(source, [f"not valid TOML: {error}"]) from error
-    return _read(data, source, name)
+    return _read(data, source, name, None if folder is None else Path(folder))
 
 
 def load(robot: str | Path | None = None) -> RobotConfig:

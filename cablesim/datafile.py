@@ -25,14 +25,15 @@ import math
 import os
 import re
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks
+from cablesim import checks, inputs
 
 POSE_COLUMNS = ("x", "y", "z", "theta1", "theta2", "theta3")
 _NUMBERED = re.compile(r"^([ul])([1-9][0-9]*)$")
@@ -159,6 +160,19 @@ def _limit(name: str) -> tuple[float, str]:
     return checks.MAX_LENGTH_M, "m"
 
 
+def _csv_rows(source: str, reader: Any) -> Iterator[list[str]]:
+    """The rows of ``reader``, with the csv module's own errors (a field past its size
+    limit, an unclosed quote) said as the data file's, at their line."""
+    while True:
+        try:
+            fields = next(reader)
+        except StopIteration:
+            return
+        except csv.Error as error:
+            raise DataFileError(source, f"is not a CSV data file here ({error})", reader.line_num) from None
+        yield fields
+
+
 def read_run(path: str | Path, n_cables: int | None = None,
              require: Iterable[str] = ()) -> Run:
     """The run of a data file.
@@ -170,9 +184,11 @@ def read_run(path: str | Path, n_cables: int | None = None,
     """
     source = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")  # a spreadsheet's BOM is no column name
-    except OSError as error:
-        raise DataFileError(source, f"cannot be read: {error.strerror or error}") from error
+        raw = inputs.read_bytes(path, "data file")
+    except inputs.InputRefused as error:
+        raise DataFileError(source, error.reason) from None
+    try:
+        text = raw.decode("utf-8-sig")  # a spreadsheet's BOM is no column name
     except UnicodeDecodeError as error:
         raise DataFileError(source, f"is not UTF-8 text ({error.reason})") from error
     header: dict[str, int] | None = None
@@ -180,7 +196,7 @@ def read_run(path: str | Path, n_cables: int | None = None,
     limits: dict[str, tuple[float, str]] = {}
     rows: list[list[float]] = []
     reader = csv.reader(text.splitlines())
-    for fields in reader:
+    for fields in _csv_rows(source, reader):
         line = reader.line_num
         if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
             continue

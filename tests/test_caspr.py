@@ -498,7 +498,7 @@ def test_a_fifo_is_refused_as_input_and_as_output(files, tmp_path, no_hang, caps
     fifo = tmp_path / "pipe.xml"
     os.mkfifo(fifo)
     found = problems(fifo, cables)
-    assert len(found) == 1 and "BODIES.xml is not a regular file (a FIFO)" in found[0]
+    assert len(found) == 1 and "is a FIFO (named pipe), not a CASPR model file" in found[0]
     assert main(["import", "caspr", str(bodies), str(cables), "--out", str(fifo)]) == 2
     assert "is a FIFO, not a robot file" in capsys.readouterr().err
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cablesim.cli import SCENARIOS, main
+from cablesim.output import seal
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUMMARY_KEYS = {
@@ -121,8 +122,8 @@ def test_broken_robot_file_is_reported_with_every_problem(tmp_path, capsys):
 def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
-    (out / "cablesim-run.json").write_text("{}")  # earlier results of cablesim's
     (out / "summary.json").write_text("good")
+    seal(out, {"command": "an earlier run"})  # earlier results of cablesim's
     robot = tmp_path / "unstable.toml"
     from importlib import resources
 
@@ -250,7 +251,8 @@ def test_every_output_folder_holds_what_redoes_the_run(tmp_path):
     assert marker["cablesim_version"] and marker["engine"] == "c" and marker["seed"] == 0
     assert marker["command"].startswith("cablesim simulate --robot suspended8")
     summary = json.loads((tmp_path / "first" / "summary.json").read_text())
-    assert {k: v for k, v in marker.items() if k != "format_version"} == summary["provenance"]
+    assert {k: v for k, v in marker.items() if k not in ("format_version", "files")} == summary["provenance"]
+    assert "summary.json" in marker["files"] and "robot.toml" in marker["files"]  # what it wrote
     redo = ["simulate", "--robot", str(tmp_path / "first" / "robot.toml"), *args[3:]]
     assert main([*redo, "--out", str(tmp_path / "again")]) == 0
     first, again = (json.loads((tmp_path / d / "summary.json").read_text())["scenarios"]

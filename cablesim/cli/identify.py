@@ -68,6 +68,15 @@ def _read(path: str, robot: CableRobot) -> dict[str, Any]:
     return {"times": data.t, "tensions": data.tensions, **motion}
 
 
+def _check_cutoff(cutoff: float, times: np.ndarray, source: str) -> None:
+    """--cutoff must lie between 0 and the Nyquist frequency of the data's samples."""
+    steps = np.diff(times)
+    nyquist = 0.5 / float(np.median(steps)) if steps.size else math.inf
+    if not (math.isfinite(cutoff) and 0 < cutoff < nyquist):
+        raise ValueError(f"--cutoff must be a frequency above 0 and below {nyquist:g} Hz (the Nyquist "
+                         f"frequency of the samples of {source}), got {cutoff:g} Hz")
+
+
 def identified_platform(cfg: config.RobotConfig, result: IdentificationResult) -> np.ndarray:
     """ρ as the robot file will hold it: the identified parameters (the robot file's where the
     data could not identify one), in the 7-parameter model when the centre of mass is at the
@@ -122,6 +131,8 @@ def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     robot = cfg.robot
     data = _read(args.data, robot)
+    other = _read(args.validate, robot) if args.validate else None  # read up front, as --data
+    _check_cutoff(args.cutoff, data["times"], args.data)
     result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
     # A robot file holds a rigid body: an unconstrained fit that is none (noise on a flat
     # platform breaks I1 + I2 ≥ I3 half the time) is written as the physically consistent fit.
@@ -131,9 +142,8 @@ def run(args: argparse.Namespace) -> int:
         file_result = identify(robot, **data, model=args.model, method="physical", cutoff_hz=args.cutoff)
         note = (f"The {args.method} estimate's platform {problem}: this file holds the physically "
                 "consistent fit (method physical).")
-    validation = other = None
-    if args.validate:
-        other = _read(args.validate, robot)
+    validation = None
+    if other is not None:
         validation = result.validate(**other)
     summary = result.summary() | {
         "data": str(args.data), "robot_params": dict(zip(result.names, nominal_params(

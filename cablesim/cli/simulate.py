@@ -102,6 +102,12 @@ def animation_name(args: argparse.Namespace) -> str | None:
     if name != args.animate or Path(name).suffix not in (".gif", ".mp4") or name.startswith("."):
         raise ValueError(f"--animate must be a plain file name ending in .gif or .mp4 (it is written "
                          f"inside the output folder), got {args.animate!r}")
+    if Path(name).suffix == ".mp4":
+        from matplotlib import animation
+
+        if not animation.FFMpegWriter.isAvailable():
+            raise ValueError(f"--animate {name}: writing MP4 needs ffmpeg, which is not installed "
+                             "(not on PATH); install it or write a .gif")
     return name
 
 
@@ -151,12 +157,12 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
 
 
 def run(args: argparse.Namespace) -> int:
+    record = record_name(args)  # the options first: nothing is run for a misspelt one
+    animation = animation_name(args)
     cfg, inputs = common.load_robot(args)
     cfg, estimate, estimate_files = estimate_from(cfg, args.estimate)
     inputs += estimate_files
     check_target(args.out, inputs)  # the --estimate file may not be in --out either
-    record = record_name(args)
-    animation = animation_name(args)
     kind = "exact" if estimate == "table1" else "from_file" if estimate_files else "uncertain"
     key = f"{args.controller.replace('-', '_')}_{kind}"
     result = run_one(cfg, args.controller, estimate, args, key)

@@ -7,11 +7,12 @@ import argparse
 import sys
 from pathlib import Path
 
+from cablesim import memory
 from cablesim.cli import common, simulate
 from cablesim.experiments import figures
 from cablesim.experiments import sweep as experiment
 from cablesim.experiments.spec import SweepSpec, load_spec
-from cablesim.output import check_target
+from cablesim.output import OutputRefused, check_target
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -39,15 +40,28 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None:
+        cores = experiment.available_cores()
+        if not 1 <= args.workers <= cores:
+            raise ValueError(f"--workers must be between 1 and {cores} (the cores this process may use: "
+                             f"one worker process per core), got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise ValueError("--workers sizes the local cluster; a cluster at --scheduler has its own workers")
+    if args.scheduler is not None:
+        experiment.check_address_form(args.scheduler)
     spec = load_spec(args.spec, progress=common.ProgressBar("checking the draws"))
-    inputs = [args.spec] + ([spec.robot] if Path(spec.robot).is_file() else [])
+    inputs = ([args.spec] + ([spec.robot] if Path(spec.robot).is_file() else [])
+              + common.named_inputs(spec.base_config()))
     target = check_target(args.out, inputs)  # refused before any run
     if args.replay is not None:
+        if is_sweep_folder(target):
+            raise OutputRefused(
+                f"refusing to write the replay to {args.out!r}: it holds the results of a sweep "
+                f"({experiment.ROWS_FILE}), which one run would replace; write the replay elsewhere, "
+                f"e.g. --out replay-{args.replay}")
         return replay(args, spec, inputs)
+    if args.scheduler is None:
+        require_run_memory(spec, args.workers or experiment.available_cores())
     progress = common.ProgressBar(f"sweep, {spec.total_runs:,} runs")
     try:
         result = experiment.run_sweep(spec, target, scheduler=args.scheduler, workers=args.workers,
@@ -70,6 +84,23 @@ def run(args: argparse.Namespace) -> int:
               f"{result.computed:,}", file=sys.stderr)
     print(f"Wrote {Path(args.out)}/: {', '.join(names)}")
     return 0
+
+
+def require_run_memory(spec: SweepSpec, workers: int) -> None:
+    """Refuse up front a sweep whose runs, one per worker of the local cluster at a time,
+    would not fit in memory: each run keeps its full record (docs/sweeps.md), as
+    simulate() estimates it."""
+    steps = round(spec.duration / spec.dt)
+    per_step = 8 * (6 * 5 + 10 + 2 * spec.base_config().robot.n_cables) + 2  # as simulate() counts
+    memory.require((steps + 1) * per_step * workers,
+                   f"{spec.source}: {workers} run(s) at once of {steps + 1:,} steps each (duration "
+                   f"{spec.duration:g} s at dt = {spec.dt:g} s)",
+                   "shorten the spec's duration, raise its dt or use fewer --workers")
+
+
+def is_sweep_folder(target: Path) -> bool:
+    """Whether ``target`` holds a finished sweep's results (cablesim's folder with rows)."""
+    return (target / experiment.ROWS_FILE).exists() or (target / experiment.ROWS_FILE).is_symlink()
 
 
 def table(summary: dict) -> str:

@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from cablesim import __version__, checks, config
+from cablesim import __version__, checks, config, inputs
 from cablesim.controllers import CONTROLLERS
 
 # The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
@@ -70,11 +70,13 @@ THRESHOLD_METRICS = ("rms_position_error_m", "max_position_error_m", "final_posi
                      "clamped_steps", "infeasible_steps", "mass_convergence_time_s",
                      "mass_convergence_after_change_s")
 MAX_RUNS = 10_000_000
+MAX_SPEC_BYTES = 1_000_000  # a spec is a page of TOML
 MAX_SEED = 2**63 - 1
 MAX_DRAW_PROBLEMS = 3  # invalid draws listed in full; the rest are counted
 # Draws validated before the first run (a few ms each); a larger sweep's later draws are
 # validated as they run, an invalid one a row of status "error" with the reader's problem.
 CHECKED_DRAWS = 1_000
+PROGRESS_DRAWS = 200  # from this many draws up front, the check shows its progress
 
 
 class SpecError(ValueError):
@@ -201,10 +203,9 @@ def load_spec(path: str | Path, progress: Callable[[float], None] | None = None)
     makes (``progress`` is told the fraction checked)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        reason = getattr(error, "strerror", None) or str(error)
-        raise SpecError(str(path), [f"cannot be read: {reason}"]) from error
+        text = inputs.read_text(path, "sweep spec", MAX_SPEC_BYTES)
+    except inputs.InputRefused as error:
+        raise SpecError(str(path), [error.reason]) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -261,7 +262,8 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
                     problems.append(f"vary.{json.dumps(variation.path, ensure_ascii=False)}: {both[0]} is "
                                     f"also in [set] ({raw_path} = {value}): a field is either set for every "
                                     "draw or varied, not both")
-    if not vary and runs is not None and runs > 1 and base is not None and not _noisy(base):
+    # (a [vary] whose entries were refused above already has its problem: no follow-on one)
+    if not data.get("vary") and runs is not None and runs > 1 and base is not None and not _noisy(base):
         problems.append(f"vary: nothing is varied and the robot's sensors have no noise, so the {runs} "
                         f"draws (× {len(controllers) or 1} controllers) would all be the same run; vary "
                         "a field in [vary], give [sensors] noise (each draw has its own noise seed), "
@@ -301,10 +303,9 @@ def _robot(problems: list[str], robot: object, folder: Path) -> tuple[str, dict 
     else:
         path = folder / robot
         try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as error:
-            reason = getattr(error, "strerror", None) or str(error)
-            problems.append(f"robot: {str(path)!r}: {reason}; not a readable robot file, nor a "
+            text = inputs.read_text(path, "robot file", config.MAX_FILE_BYTES)
+        except inputs.InputRefused as error:
+            problems.append(f"robot: {str(path)!r}: {error.reason}; not a readable robot file, nor a "
                             f"built-in robot ({', '.join(config.robot_names())})")
             return robot, None
         robot = str(path.resolve())
@@ -413,8 +414,9 @@ def _distribution(problems: list[str], where: str, paths: list[str], entry: obje
         problems.append(f"{where}: unknown distribution {kind!r}; {hint}")
         return None
     expected = DISTRIBUTIONS[kind]
-    count_ok = len(parameters) >= 1 if kind == "choice" else len(parameters) == 2
-    if not (isinstance(parameters, list) and count_ok and all(map(_number, parameters))):
+    count_ok = isinstance(parameters, list) and (len(parameters) >= 1 if kind == "choice"
+                                                 else len(parameters) == 2)
+    if not (count_ok and all(map(_number, parameters))):
         problems.append(f"{where}: {kind} takes {expected} (finite numbers), got {parameters!r}")
         return None
     if kind in ("normal", "lognormal") and parameters[1] < 0:
@@ -513,6 +515,8 @@ def _check_draws(spec: SweepSpec, progress: Callable[[float], None] | None = Non
     :data:`CHECKED_DRAWS` is reported before any run (the others as they run)."""
     invalid = []
     checked = min(spec.runs, CHECKED_DRAWS) if spec.vary else 0
+    if checked < PROGRESS_DRAWS:  # checked in a moment: a progress line would only be noise
+        progress = None
     for draw in range(checked):
         try:
             spec.config(draw)
