@@ -27,13 +27,19 @@ class RobotRow:
 
 
 def rows() -> list[RobotRow]:
-    """One row per built-in robot, in name order."""
+    """One row per built-in robot, in name order. Read by the robot-file reader's own
+    [platform] and [[cables]] readers only: a listing needs no gains (whose Lyapunov
+    solution imports SciPy), and every built-in file is validated whole by its tests."""
     found = []
     for name in config.robot_names():
-        robot = config.load(name).robot
         data = tomllib.loads(config.builtin_text(name))
-        size = tuple(high - low for low, high in workspace.default_bounds(robot))
-        found.append(RobotRow(name, robot.n_cables, float(robot.params[0]), size,  # type: ignore[arg-type]
+        read = config._Reader()
+        params = read.platform(data, "platform", body=True, required=True)
+        anchors = read.cables(data)
+        if read.problems or params is None or anchors is None:
+            raise config.RobotFileError(name, read.problems)
+        size = tuple(high - low for low, high in workspace.anchor_bounds(anchors[1]))
+        found.append(RobotRow(name, len(anchors[1]), float(params[0]), size,  # type: ignore[arg-type]
                               str(data.get("description", "")), str(data.get("source", OWN_SOURCE))))
     return found
 

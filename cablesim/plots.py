@@ -1,89 +1,201 @@
-"""Figures of simulation results (matplotlib, Agg backend: no screen needed)."""
+"""Figures of simulation results, and the one figure style every figure of cablesim uses.
+
+Every figure writer in cablesim (this module, :mod:`cablesim.scene`, the workspace slices,
+calibration, sweeps, ``tools/`` and the examples) builds its figure with :func:`new_figure`
+or :func:`subplots` under :func:`styled` and writes it with :func:`save`: matplotlib's Agg
+canvas directly (no pyplot, no global backend switch, so figures render headless, leave an
+interactive session alone and skip pyplot's import), constrained layout, and
+:data:`STYLE`: a paper's sizes, a grid, and tick labels without offsets or multipliers
+(units are chosen so that the numbers read as they are, see :func:`scaled_unit`).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import functools
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from cablesim.parameters import model_of
-from cablesim.simulator import SimulationResult
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from cablesim.simulator import SimulationResult
 
 AXES = ("x", "y", "z")
 ANGLES = ("θ1", "θ2", "θ3")
 
+# The rcParams of every figure: a paper's font sizes, a light grid, and plain tick labels
+# (no "+2.4e2" offset, no "×10⁻⁴" multiplier between 10⁻⁷ and 10⁹).
+STYLE: dict[str, Any] = {
+    "font.size": 9.0,
+    "axes.titlesize": 9.5,
+    "axes.labelsize": 9.0,
+    "figure.titlesize": 11.0,
+    "legend.fontsize": 8.0,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.6,
+    "lines.linewidth": 1.2,
+    "legend.framealpha": 0.85,
+    "legend.borderaxespad": 0.4,
+    "axes.formatter.useoffset": False,
+    "axes.formatter.limits": (-7, 9),
+    "savefig.dpi": 110,
+    "figure.dpi": 110,
+}
+DPI = STYLE["savefig.dpi"]
+# Colours of the runs of a figure in order, the desired motion's style.
+DESIRED = {"color": "k", "ls": "--", "lw": 1.4}
 
-def _pyplot():
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+@contextlib.contextmanager
+def style() -> Iterator[None]:
+    """:data:`STYLE` in force: build, draw and save a figure inside it."""
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    with matplotlib.rc_context(STYLE):
+        yield
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _pyplot().close(fig)
+def styled(writer: F) -> F:
+    """A figure writer run under :func:`style`."""
+
+    @functools.wraps(writer)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        with style():
+            return writer(*args, **kwargs)
+
+    return run  # type: ignore[return-value]
+
+
+def new_figure(figsize: tuple[float, float], dpi: float = DPI) -> Figure:
+    """An empty figure on an Agg canvas, constrained layout."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=figsize, dpi=dpi, layout="constrained")
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def subplots(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (8.0, 5.0),
+             **kwargs: Any) -> tuple[Figure, Any]:
+    """:func:`new_figure` with a grid of axes, as ``pyplot.subplots``."""
+    figure = new_figure(figsize)
+    return figure, figure.subplots(nrows, ncols, **kwargs)
+
+
+def save(figure: Figure, path: str | Path) -> Path:
+    """Write ``figure`` as a PNG (one draw). Returns the path."""
+    path = Path(path)
+    figure.savefig(path, dpi=DPI)
     return path
 
 
+def colours() -> list[str]:
+    """The colour cycle of :data:`STYLE`, for runs that keep one colour across panels."""
+    import matplotlib
+
+    return list(matplotlib.rcParams["axes.prop_cycle"].by_key()["color"])
+
+
+LENGTH_UNITS = ((1.0, "m"), (1e-3, "mm"), (1e-6, "µm"), (1e-9, "nm"), (1e-12, "pm"))
+ANGLE_UNITS = ((1.0, "rad"), (1e-3, "mrad"), (1e-6, "µrad"), (1e-9, "nrad"), (1e-12, "prad"))
+
+
+def scaled_unit(values: np.ndarray, units: Sequence[tuple[float, str]] = LENGTH_UNITS
+                ) -> tuple[float, str]:
+    """(factor, unit) of ``units`` (largest first) in which the largest magnitude of
+    ``values`` reads between 1 and 1000: plot ``values / factor`` against ``unit``."""
+    finite = np.abs(np.asarray(values, dtype=float))
+    finite = finite[np.isfinite(finite)]
+    largest = float(finite.max()) if finite.size else 0.0
+    for factor, unit in units:
+        if largest >= factor:
+            return factor, unit
+    return units[-1] if largest > 0 else units[0]
+
+
+def legend_outside(figure: Figure, handles: Sequence[Any], labels: Sequence[str],
+                   where: str = "lower center", ncols: int | None = None) -> Any:
+    """One legend for the whole figure, outside every axes (``where``: "lower center",
+    "upper center", "center right"...), for lines that mean the same in every panel."""
+    return figure.legend(handles, labels, loc=f"outside {where}",
+                         ncols=ncols if ncols is not None else min(len(labels), 6), frameon=False)
+
+
+@styled
 def tracking(results: Sequence[SimulationResult], labels: Sequence[str], path: Path, title: str) -> Path:
-    """Desired and actual path seen from above, and x, y, z and the angles over time."""
-    plt = _pyplot()
-    fig = plt.figure(figsize=(11, 6.5))
-    top = fig.add_subplot(1, 2, 1)
+    """Desired and actual path seen from above (equal scales), and each of x, y, z and
+    θ1, θ2, θ3 over time in a panel of its own; one colour per run in every panel, the
+    desired motion dashed, one legend for all."""
+    figure = new_figure((12.0, 6.8))
+    grid = figure.add_gridspec(3, 3, width_ratios=(1.3, 1.0, 1.0))
+    top = figure.add_subplot(grid[:, 0])
     reference = results[0]
-    top.plot(reference.q_desired[:, 0], reference.q_desired[:, 1], "k--", lw=2, label="desired")
-    for result, label in zip(results, labels, strict=True):
-        top.plot(result.q[:, 0], result.q[:, 1], lw=1.2, label=label)
+    palette = colours()
+    top.plot(reference.q_desired[:, 0], reference.q_desired[:, 1], **DESIRED)
+    for k, result in enumerate(results):
+        top.plot(result.q[:, 0], result.q[:, 1], color=palette[k % len(palette)])
     top.set(xlabel="x (m)", ylabel="y (m)", title="path seen from above", aspect="equal")
-    top.legend(loc="best", fontsize=8)
-    for row, (index, name, unit, scale) in enumerate(
-        [(0, "x", "m", 1.0), (1, "y", "m", 1.0), (2, "z", "m", 1.0), (3, "θ1..θ3", "deg", 180 / np.pi)]
-    ):
-        ax = fig.add_subplot(4, 2, 2 * row + 2)
-        columns = [index] if index < 3 else [3, 4, 5]
-        for column in columns:
-            ax.plot(reference.times, scale * reference.q_desired[:, column], "k--", lw=1.5)
-            for result in results:
-                ax.plot(result.times, scale * result.q[:, column], lw=1)
-        ax.set_ylabel(f"{name} ({unit})")
-        if row == 3:
-            ax.set_xlabel("time (s)")
-    fig.suptitle(title)
-    return _save(fig, path)
+    first = None
+    for column, names, unit, scale in ((1, AXES, "m", 1.0), (2, ANGLES, "°", 180 / np.pi)):
+        for row, name in enumerate(names):
+            index = 3 * (column - 1) + row
+            ax = figure.add_subplot(grid[row, column], sharex=first)
+            first = first or ax
+            ax.plot(reference.times, scale * reference.q_desired[:, index], **DESIRED)
+            for k, result in enumerate(results):
+                ax.plot(result.times, scale * result.q[:, index], color=palette[k % len(palette)])
+            ax.set_ylabel(f"{name} ({unit})")
+            if row == 2:
+                ax.set_xlabel("time (s)")
+            else:
+                ax.tick_params(labelbottom=False)
+    handles = top.get_lines()
+    legend_outside(figure, handles, ["desired", *labels])
+    figure.suptitle(title)
+    return save(figure, path)
 
 
+@styled
 def errors(results: Sequence[SimulationResult], labels: Sequence[str], path: Path, title: str) -> Path:
-    """Position and orientation errors over time, per axis and in norm (log scale)."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True)
+    """Position and orientation errors over time, in norm (log scale, every run) and per
+    axis (the last run), each in the unit its size reads best in."""
+    figure, axes = subplots(2, 2, figsize=(11.0, 6.5), sharex=True)
     for result, label in zip(results, labels, strict=True):
         axes[0, 0].semilogy(result.times, np.maximum(result.position_error, 1e-12), label=label)
         axes[1, 0].semilogy(result.times, np.maximum(result.orientation_error, 1e-12), label=label)
     axes[0, 0].set(ylabel="|c − c_d| (m)", title="position error")
     axes[1, 0].set(ylabel="|Θ − Θ_d| (rad)", xlabel="time (s)", title="orientation error")
     last = results[-1]
+    position = last.q[:, :3] - last.q_desired[:, :3]
+    angle = last.q[:, 3:] - last.q_desired[:, 3:]
+    factor, unit = scaled_unit(position, LENGTH_UNITS)
     for k, name in enumerate(AXES):
-        axes[0, 1].plot(last.times, 1e3 * (last.q[:, k] - last.q_desired[:, k]), label=name)
+        axes[0, 1].plot(last.times, position[:, k] / factor, label=name)
+    angle_factor, angle_unit = scaled_unit(angle, ANGLE_UNITS)
     for k, name in enumerate(ANGLES):
-        axes[1, 1].plot(last.times, np.degrees(last.q[:, 3 + k] - last.q_desired[:, 3 + k]), label=name)
-    axes[0, 1].set(ylabel="error (mm)", title=f"components, {labels[-1]}")
-    axes[1, 1].set(ylabel="error (deg)", xlabel="time (s)")
+        axes[1, 1].plot(last.times, angle[:, k] / angle_factor, label=name)
+    axes[0, 1].set(ylabel=f"c − c_d ({unit})", title=f"components, {labels[-1]}")
+    axes[1, 1].set(ylabel=f"Θ − Θ_d ({angle_unit})", xlabel="time (s)")
     for ax in axes.flat:
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(title)
-    return _save(fig, path)
+        ax.legend(loc="best")
+    figure.suptitle(title)
+    return save(figure, path)
 
 
+@styled
 def tensions(result: SimulationResult, path: Path, title: str,
              limits: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(10, 5))
+    figure, ax = subplots(figsize=(10.0, 5.0))
     for i in range(result.tensions.shape[1]):
         ax.plot(result.times, result.tensions[:, i], lw=1, label=f"u{i + 1}")
     ax.axhline(0.0, color="k", lw=0.8)
@@ -97,15 +209,17 @@ def tensions(result: SimulationResult, path: Path, title: str,
     clamped = int(result.clamped.sum())
     ax.set(xlabel="time (s)", ylabel="tension (N)",
            title=f"{title}  (min {result.tensions.min():.2f} N, saturated steps {clamped})")
-    ax.grid(True, alpha=0.3)
-    ax.legend(ncol=4, fontsize=8)
-    return _save(fig, path)
+    # Outside the axes, on the right: inside, the cables' lines run under it.
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), ncols=1 + result.tensions.shape[1] // 13)
+    return save(figure, path)
 
 
+@styled
 def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, title: str) -> Path:
     """ρ̂ over time against the true ρ (dashed)."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    from cablesim.parameters import model_of
+
+    figure, axes = subplots(1, 2, figsize=(11.0, 4.5))
     model = model_of(true_params)
     mass = model.mass_index
     axes[0].plot(result.times, result.estimate[:, mass], label="m̂")
@@ -118,22 +232,21 @@ def estimates(result: SimulationResult, true_params: np.ndarray, path: Path, tit
     units = " and ".join(dict.fromkeys(model.units[k] for k in others))
     what = "first moment and inertia" if model.first_moment_index is not None else "inertia"
     axes[1].set(xlabel="time (s)", ylabel=f"{what} ({units})", title=f"{what} estimates (dashed: true)")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, ncol=2)
-    fig.suptitle(title)
-    return _save(fig, path)
+    axes[0].legend(loc="best")
+    axes[1].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    figure.suptitle(title)
+    return save(figure, path)
 
 
 WRENCH_LABELS = ("f_x (N)", "f_y (N)", "f_z (N)", "τ_θ1 (N·m)", "τ_θ2 (N·m)", "τ_θ3 (N·m)")
 
 
+@styled
 def measured_and_predicted_wrench(times: np.ndarray, measured: np.ndarray, predicted: np.ndarray,
                                   path: Path, title: str) -> Path:
     """Each generalised wrench component measured (K u) against the identified model's
     prediction (Y ρ), with the residual below on the same scale."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(6, 1, figsize=(10, 11), sharex=True)
+    figure, axes = subplots(6, 1, figsize=(10.0, 11.0), sharex=True)
     for k, ax in enumerate(axes):
         ax.plot(times, measured[:, k], color="k", lw=1.6, label="measured K u")
         ax.plot(times, predicted[:, k], color="tab:orange", lw=1.0, ls="--", label="predicted Y ρ")
@@ -141,24 +254,23 @@ def measured_and_predicted_wrench(times: np.ndarray, measured: np.ndarray, predi
         ax.plot(times, residual + measured[:, k].min() - np.ptp(residual) - 0.05 * np.ptp(measured[:, k]),
                 color="tab:red", lw=0.8, label="residual (offset below)")
         rms = float(np.sqrt(np.mean(residual**2)))
-        ax.set_ylabel(WRENCH_LABELS[k], fontsize=8)
+        ax.set_ylabel(WRENCH_LABELS[k])
         ax.set_title(f"rms residual {rms:.3g} of rms {float(np.sqrt(np.mean(measured[:, k] ** 2))):.3g}",
                      fontsize=8, loc="right")
-        ax.grid(True, alpha=0.3)
-        ax.tick_params(labelsize=8)
-    axes[0].legend(fontsize=8, ncol=3, loc="upper left")
+    legend_outside(figure, axes[0].get_lines(), [line.get_label() for line in axes[0].get_lines()],
+                   where="upper center")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(title)
-    return _save(fig, path)
+    figure.suptitle(title)
+    return save(figure, path)
 
 
+@styled
 def identified_parameters(names: Sequence[str], params: np.ndarray, std: np.ndarray,
                           nominal: np.ndarray, scales: np.ndarray, path: Path, title: str) -> Path:
     """How far each identified parameter is from the robot file's, with its ±2σ bar, in
     percent of the parameter's physical scale; parameters the data could not identify are
     marked."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(10, 4.5))
+    figure, ax = subplots(figsize=(10.0, 4.5))
     x = np.arange(len(names))
     known = np.isfinite(params)
     ax.axhline(0.0, color="k", lw=1.5, label="robot file")
@@ -169,19 +281,18 @@ def identified_parameters(names: Sequence[str], params: np.ndarray, std: np.ndar
         ax.annotate("not identifiable", (x[k], 0.0), textcoords="offset points", xytext=(0, 8),
                     ha="center", fontsize=8, color="tab:red", rotation=90)
     ax.set_xticks(x, names)
-    ax.set(ylabel="identified − robot file (% of scale)",
+    ax.set(xlabel="parameter", ylabel="identified − robot file (% of scale)",
            title=f"{title}\nscales: the mass, mass × platform radius, largest principal moment")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    return _save(fig, path)
+    ax.legend(loc="best")
+    return save(figure, path)
 
 
+@styled
 def excitation(times: np.ndarray, q: np.ndarray, tensions: np.ndarray, margin: np.ndarray,
                limits: tuple[np.ndarray, np.ndarray], path: Path, title: str) -> Path:
     """A designed excitation: positions, angles, the tensions it takes and its dynamic
     capacity margin over time."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    figure, axes = subplots(4, 1, figsize=(10.0, 10.0), sharex=True)
     for k, name in enumerate(AXES):
         axes[0].plot(times, q[:, k], label=name)
     axes[0].set(ylabel="position (m)")
@@ -198,8 +309,7 @@ def excitation(times: np.ndarray, q: np.ndarray, tensions: np.ndarray, margin: n
     axes[3].plot(times, margin, color="k", label="dynamic capacity margin")
     axes[3].axhline(0.0, color="r", ls="--", lw=1)
     axes[3].set(ylabel="capacity margin (N)", xlabel="time (s)")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, ncol=6, loc="upper right")
-    fig.suptitle(title, fontsize=10)
-    return _save(fig, path)
+    for ax in axes:  # outside on the right: a designed excitation fills its panels
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), ncols=1 + len(ax.get_lines()) // 9)
+    figure.suptitle(title, fontsize=10)
+    return save(figure, path)

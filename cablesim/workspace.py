@@ -345,7 +345,12 @@ Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 def default_bounds(robot: CableRobot) -> Bounds:
     """((x0, x1), (y0, y1), (z0, z1)): the base anchors' bounding box in x and y, and in z
     from min(0, lowest base anchor) (the floor) to the highest base anchor; never empty."""
-    b = robot.base_anchors
+    return anchor_bounds(robot.base_anchors)
+
+
+def anchor_bounds(base_anchors: np.ndarray) -> Bounds:
+    """:func:`default_bounds` of a robot with these base anchors (n, 3)."""
+    b = np.asarray(base_anchors, dtype=float)
     low, high = b.min(axis=0), b.max(axis=0)
     # Anchors all in one vertical plane leave an axis without extent: give it the largest.
     flat = high[:2] - low[:2] <= 0
@@ -667,11 +672,12 @@ def write_workspace_report(
     resolution: int = DEFAULT_RESOLUTION,
     trajectory: bool = True,
     progress: Callable[[float], None] | None = None,
+    figures: bool = True,
 ) -> dict[str, Any]:
     """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
     workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
-    centroid and the middle height), workspace.npz (the grid, its margin and the slices)
-    and summary.json. The file's wrench box applies. Returns the summary.
+    centroid and the middle height; not with ``figures`` False), workspace.npz (the grid, its
+    margin and the slices) and summary.json. The file's wrench box applies. Returns the summary.
 
     summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
     resolution, bounds_m and, with ``trajectory``, trajectory_inside,
@@ -717,9 +723,10 @@ def write_workspace_report(
         axes[normal] = np.array([centre[normal]])
         cut = wrench_feasible_workspace(robot, axes[0], axes[1], axes[2], orientation=theta,
                                         wrench_min=box_min, wrench_max=box_max)
-        name = f"workspace_{plane}.png"
-        plot_slice(cut, out / name, robot.base_anchors, path_positions)
-        files.append(name)
+        if figures:
+            name = f"workspace_{plane}.png"
+            plot_slice(cut, out / name, robot.base_anchors, path_positions)
+            files.append(name)
         data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
         data[f"slice_{plane}_level"] = np.array(centre[normal])
     summary["figures"] = files

@@ -36,6 +36,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="standard deviation of the lengths (m) behind the reported standard "
                    "deviations (default: estimated from the residuals)")
     common.add_out_option(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -52,23 +53,26 @@ def calibrated_robot_file(cfg: config.RobotConfig, result: CalibrationResult, da
 
 def plot_residuals(result: CalibrationResult, path: Path, title: str) -> Path:
     """Bars of the RMS length residual of each cable before and after, on a log scale."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from cablesim import plots
+
+    with plots.style():
+        return _residuals_figure(result, path, title)
+
+
+def _residuals_figure(result: CalibrationResult, path: Path, title: str) -> Path:
+    from cablesim import plots
 
     before, after = result.rms_per_cable(after=False), result.rms_per_cable()
     cables = np.arange(1, before.size + 1)
-    figure = Figure(figsize=(7.5, 4.2), dpi=110, layout="constrained")
-    FigureCanvasAgg(figure)
-    ax = figure.add_subplot()
+    figure, ax = plots.subplots(figsize=(7.5, 4.2))
     floor = 1e-16  # a residual at rounding level still gets a visible bar
     ax.bar(cables - 0.2, np.maximum(before, floor), 0.4, label="nominal geometry", color="tab:red")
     ax.bar(cables + 0.2, np.maximum(after, floor), 0.4, label="calibrated", color="tab:green")
     ax.set(yscale="log", xlabel="cable", ylabel="RMS length residual over the poses (m)", xticks=cables)
     ax.set_title(title, fontsize=9)
-    ax.grid(axis="y", which="major", alpha=0.3)
-    ax.legend(fontsize=8)
-    figure.savefig(path)
-    return path
+    ax.grid(False, axis="x")
+    ax.legend(loc="best")
+    return plots.save(figure, path)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -99,10 +103,10 @@ def run(args: argparse.Namespace) -> int:
         robot_file.write_text(calibrated_robot_file(cfg, result, str(args.data)), encoding="utf-8")
         title = (f"{cfg.robot.name}: {'self-' if result.self_calibration else ''}calibration from "
                  f"{used.size} poses")
-        figure = plot_residuals(result, out / "residuals.png", title)
+        figures = [plot_residuals(result, out / "residuals.png", title).name] if args.figures else []
         common.write_json(out / "summary.json", {
             "provenance": provenance, **result.summary(), "samples_used": used.tolist()
-            if used.size < run_data.n_samples else "all", "figures": [figure.name],
+            if used.size < run_data.n_samples else "all", "figures": figures,
             "calibrated_robot_file": robot_file.name})
     summary = result.summary()
     print(f"{'self-' if result.self_calibration else ''}calibration of {cfg.robot.name} from "
@@ -110,6 +114,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"RMS length residual {summary['rms_before_m']:.3e} m before, {summary['rms_after_m']:.3e} m after")
     for name in result.unidentifiable:
         print(f"  not identifiable: {name}")
-    print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), residuals.png, summary.json, "
-          f"{common.ROBOT_FILE} (the robot as given)")
+    print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), "
+          f"{''.join(f'{name}, ' for name in figures)}summary.json, {common.ROBOT_FILE} (the robot as given)")
     return 0

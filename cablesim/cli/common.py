@@ -19,10 +19,6 @@ from cablesim.output import atomic_directory, check_target
 from cablesim.simulator import SimulationResult
 from cablesim.trajectories import read_trajectory
 
-# Options whose values may start with "-" (negative angles or positions): argparse would
-# take "-0.1,0,0" for an option, so main() glues such a value to its option.
-VALUE_OPTIONS = ("--orientation", "--pose")
-
 
 class ProgressBar:
     """A one-line progress bar on stderr; plain lines when stderr is not a terminal."""
@@ -57,6 +53,12 @@ def add_robot_option(p: argparse.ArgumentParser) -> None:
 def add_out_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR",
                    help="output folder: created, or replaced atomically if cablesim wrote it")
+
+
+def add_figures_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write no figures, only the data and summary.json (its \"figures\" list is "
+                   "empty); the figures take most of a short run's time")
 
 
 def positive_seconds(text: str) -> float:

@@ -34,6 +34,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="the parameters to identify (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="seed of the optimiser's start (default: %(default)s)")
     common.add_out_option(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -65,21 +66,24 @@ def run(args: argparse.Namespace) -> int:
             f"excitation for {args.model}: {designed.harmonics} harmonics of {1 / designed.period:g} Hz, "
             f"{designed.periods} period(s); condition number {excitation.condition_number:.4g}",
             "a trajectory file: simulate --trajectory FILE, or [trajectory] kind = \"file\" in a robot file"])
-        times = np.linspace(0.0, designed.duration, int(round(designed.duration / 0.01)) + 1)
-        margins = trajectory_margins(robot, designed, times=times, dynamic=True)
-        q, qd, qdd = designed.evaluate(times)
-        figure = plots.excitation(times, q, robot.inverse_dynamics(q, qd, qdd), margins.margin,
-                                  (robot.tension_min, robot.tension_max), out / "excitation.png",
-                                  f"excitation of {robot.name} for {args.model}: condition number "
-                                  f"{excitation.condition_number:.3g} (robot file's trajectory "
-                                  f"{excitation.robot_condition_number:.3g})")
+        figures = []
+        if args.figures:
+            times = np.linspace(0.0, designed.duration, int(round(designed.duration / 0.01)) + 1)
+            margins = trajectory_margins(robot, designed, times=times, dynamic=True)
+            q, qd, qdd = designed.evaluate(times)
+            figures.append(plots.excitation(
+                times, q, robot.inverse_dynamics(q, qd, qdd), margins.margin,
+                (robot.tension_min, robot.tension_max), out / "excitation.png",
+                f"excitation of {robot.name} for {args.model}: condition number "
+                f"{excitation.condition_number:.3g} (robot file's trajectory "
+                f"{excitation.robot_condition_number:.3g})").name)
         common.write_json(out / "summary.json", {
             "provenance": provenance, "robot": robot.describe(), "home": home.tolist(), **summary,
-            "trajectory_file": TRAJECTORY_FILE, "figures": [figure.name]})
+            "trajectory_file": TRAJECTORY_FILE, "figures": figures})
     print(f"condition number of the scaled regressor ({args.model}): robot file's trajectory "
           f"{excitation.robot_condition_number:.4g}, optimiser's start "
           f"{excitation.start_condition_number:.4g}, designed {excitation.condition_number:.4g}")
     print(f"smallest singular value per sample: start {excitation.start_sigma_min:.3g}, designed "
           f"{excitation.sigma_min:.3g}; dynamic capacity margin ≥ {excitation.margin_min_N:.3g} N")
-    print(f"Wrote {Path(args.out)}/: {TRAJECTORY_FILE}, excitation.png, summary.json")
+    print(f"Wrote {Path(args.out)}/: {', '.join([TRAJECTORY_FILE, *figures, 'summary.json'])}")
     return 0

@@ -48,6 +48,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="cut-off of the zero-phase low-pass filter on poses and tensions "
                    "(default: %(default)s Hz)")
     common.add_out_option(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -128,17 +129,7 @@ def run(args: argparse.Namespace) -> int:
         summary["cross_validation"] = {"data": str(args.validate)} | validation
     provenance = common.provenance(args, cfg, data=str(args.data), validate=args.validate)
     with common.results_folder(args, cfg, inputs + files, provenance) as out:
-        title = f"{robot.name}: {result.model}, {result.method}"
-        figures = [plots.measured_and_predicted_wrench(
-            *result.wrenches(**data), out / "wrench.png",
-            f"{title}, identification run {Path(args.data).name}")]
-        if other is not None:
-            figures.append(plots.measured_and_predicted_wrench(
-                *result.wrenches(**other), out / "validation.png",
-                f"{title}, validation run {Path(args.validate).name}"))
-        figures.append(plots.identified_parameters(
-            result.names, result.params, result.std, nominal_params(robot, result.parameter_model),
-            parameter_scales(robot, result.parameter_model), out / "parameters.png", title))
+        figures = write_figures(out, args, robot, result, data, other) if args.figures else []
         identified = out / f"{robot.name}-identified.toml"
         identified.write_text(robot_file(cfg, file_result, Path(args.data).name, note), encoding="utf-8")
         common.write_json(out / "summary.json", {"provenance": provenance} | summary
@@ -153,6 +144,24 @@ def run(args: argparse.Namespace) -> int:
     written = [identified.name, "summary.json"] + [f.name for f in figures]
     print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
     return 0
+
+
+def write_figures(out: Path, args: argparse.Namespace, robot: CableRobot, result: IdentificationResult,
+                  data: dict[str, Any], other: dict[str, Any] | None) -> list[Path]:
+    """wrench.png (and validation.png with --validate): the measured wrench against the
+    identified model's; parameters.png: each parameter against the robot file's."""
+    title = f"{robot.name}: {result.model}, {result.method}"
+    figures = [plots.measured_and_predicted_wrench(
+        *result.wrenches(**data), out / "wrench.png",
+        f"{title}, identification run {Path(args.data).name}")]
+    if other is not None:
+        figures.append(plots.measured_and_predicted_wrench(
+            *result.wrenches(**other), out / "validation.png",
+            f"{title}, validation run {Path(args.validate).name}"))
+    figures.append(plots.identified_parameters(
+        result.names, result.params, result.std, nominal_params(robot, result.parameter_model),
+        parameter_scales(robot, result.parameter_model), out / "parameters.png", title))
+    return figures
 
 
 def _table(result: IdentificationResult) -> str:

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import plots
 from cablesim.cli import common
 from cablesim.cli.simulate import run_one
 from cablesim.simulator import ENGINE
@@ -32,6 +31,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     common.add_out_option(p)
     common.add_robot_option(p)
     common.add_run_options(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -45,27 +45,34 @@ def run(args: argparse.Namespace) -> int:
     with common.results_folder(args, cfg, inputs, provenance) as out:
         for key, result in results.items():
             np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
-        exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]
-        inverse, adaptive = results["inverse_dynamics_uncertain"], results["adaptive_uncertain"]
-        figures = [
-            plots.tracking(exact, ["inverse dynamics", "adaptive"], out / "fig04.png",
-                           "Fig. 4: no uncertainty (Table 1), inverse dynamics and adaptive"),
-            plots.tracking([inverse], ["inverse dynamics"], out / "fig05.png",
-                           "Fig. 5: inverse dynamics with Table 2: tracking"),
-            plots.errors([inverse], ["inverse dynamics"], out / "fig06.png",
-                         "Fig. 6: inverse dynamics with Table 2: tracking error"),
-            plots.tracking([adaptive], ["adaptive"], out / "fig07.png",
-                           "Fig. 7: adaptive control from Table 2: tracking"),
-            plots.errors([adaptive, results["slotine_li_uncertain"]], ["adaptive", "Slotine-Li"],
-                         out / "fig08.png", "Fig. 8: adaptive control from Table 2: tracking error"),
-            plots.tensions(adaptive, out / "fig09.png", "Fig. 9: cable tensions, adaptive control",
-                           (cfg.robot.tension_min, cfg.robot.tension_max)),
-            plots.estimates(adaptive, cfg.robot.params, out / "fig10.png",
-                            "Fig. 10: parameter estimates, adaptive control from Table 2"),
-        ]
+        figures = paper_figures(out, cfg, results) if args.figures else []
         common.write_run_summary(out, provenance, cfg, args.dt,
                                  {key: r.summary() for key, r in results.items()}, figures)
     print(common.results_table(results))
-    print(f"Done in {time.perf_counter() - start:.1f} s. Figures: "
-          f"{Path(args.out) / 'fig04.png'} ... fig10.png; data and summary.json beside them.")
+    shown = f"Figures: {Path(args.out) / 'fig04.png'} ... fig10.png; data" if args.figures else "Data"
+    print(f"Done in {time.perf_counter() - start:.1f} s. {shown} and summary.json beside them.")
     return 0
+
+
+def paper_figures(out: Path, cfg, results: dict) -> list[Path]:
+    """fig04.png ... fig10.png: the paper's figures 4 to 10 from the scenarios' results."""
+    from cablesim import plots
+
+    exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]
+    inverse, adaptive = results["inverse_dynamics_uncertain"], results["adaptive_uncertain"]
+    return [
+        plots.tracking(exact, ["inverse dynamics", "adaptive"], out / "fig04.png",
+                       "Fig. 4: no uncertainty (Table 1), inverse dynamics and adaptive"),
+        plots.tracking([inverse], ["inverse dynamics"], out / "fig05.png",
+                       "Fig. 5: inverse dynamics with Table 2: tracking"),
+        plots.errors([inverse], ["inverse dynamics"], out / "fig06.png",
+                     "Fig. 6: inverse dynamics with Table 2: tracking error"),
+        plots.tracking([adaptive], ["adaptive"], out / "fig07.png",
+                       "Fig. 7: adaptive control from Table 2: tracking"),
+        plots.errors([adaptive, results["slotine_li_uncertain"]], ["adaptive", "Slotine-Li"],
+                     out / "fig08.png", "Fig. 8: adaptive control from Table 2: tracking error"),
+        plots.tensions(adaptive, out / "fig09.png", "Fig. 9: cable tensions, adaptive control",
+                       (cfg.robot.tension_min, cfg.robot.tension_max)),
+        plots.estimates(adaptive, cfg.robot.params, out / "fig10.png",
+                        "Fig. 10: parameter estimates, adaptive control from Table 2"),
+    ]

@@ -19,6 +19,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="platform pose: position in m, angles in degrees (default: the start of "
                    "the robot file's trajectory)")
     common.add_out_option(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -39,18 +40,18 @@ def run(args: argparse.Namespace) -> int:
     margin = capacity_margin(robot, q, cfg.wrench_min, cfg.wrench_max)
     provenance = common.provenance(args, cfg, seed=None)
     with common.results_folder(args, cfg, inputs, provenance) as out:
-        figure = draw_robot(robot, q, out / "robot.png")
+        figures = [draw_robot(robot, q, out / "robot.png").name] if args.figures else []
         common.write_json(out / "summary.json", {
             "provenance": provenance,
             "robot": robot.describe() | {"source": cfg.source},
             "pose": {"position_m": q[:3].tolist(), "angles_deg": np.degrees(q[3:]).tolist()},
             "cable_lengths_m": lengths.tolist(),
             "capacity_margin_N": margin if math.isfinite(margin) else None,
-            "figures": [figure.name],
+            "figures": figures,
         })
     for i, length in enumerate(lengths):
         print(f"l{i + 1} = {length:.6f} m")
     state = "inside" if margin >= 0 else "outside"
     print(f"capacity margin {margin:.4g} N: {state} the wrench-feasible workspace")
-    print(f"Wrote {args.out}/: robot.png, summary.json, {common.ROBOT_FILE}")
+    print(f"Wrote {args.out}/: {', '.join([*figures, 'summary.json', common.ROBOT_FILE])}")
     return 0

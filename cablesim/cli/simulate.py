@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import datafile, defaults, plots, scene
+from cablesim import datafile, defaults
 from cablesim.cli import common
 from cablesim.controllers import CONTROLLERS, controller_for
 from cablesim.simulator import SimulationResult, simulate
@@ -38,9 +38,11 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     common.add_trajectory_option(p)
     common.add_out_option(p)
     common.add_run_options(p)
+    common.add_figures_option(p)
     p.add_argument("--animate", metavar="FILE", default=None,
                    help="also write an animation of the run into --out, cables coloured by tension: "
-                   "a plain file name ending in .gif, or .mp4 where ffmpeg is installed")
+                   "a plain file name ending in .gif, or .mp4 where ffmpeg is installed (written "
+                   "with --no-figures too: it is asked for by name)")
     record = p.add_argument_group(
         "recording", "write the run as a data file (docs/data-files.md) for calibration and "
         "identification, as sensors would read it: seeded additive Gaussian noise")
@@ -123,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
     result = run_one(cfg, args.controller, args.estimate, args, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=args.dt, seed=args.seed)
     with common.results_folder(args, cfg, inputs, provenance) as out:
-        written = write_run(out, cfg, result, args.estimate, args.dt, key, provenance)
+        written = write_run(out, cfg, result, args.estimate, args.dt, key, provenance,
+                            figures=args.figures)
         if record:
             datafile.write_run(out / record, recorded(cfg, result, args), comments=[
                 f"{provenance['command']}", f"robot: {cfg.source}",
@@ -131,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
                 f"lengths {args.length_noise} m, tensions {args.tension_noise} N; seed {args.seed}"])
             written.append(record)
         if animation:
+            from cablesim import scene
+
             title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
             scene.animate_run(cfg.robot, result.times, result.q, result.tensions, out / animation,
                               title, progress=common.ProgressBar(f"animation, {scene.MAX_FRAMES} frames"))
@@ -141,16 +146,23 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_run(out: Path, cfg, result: SimulationResult, estimate: str, dt: float, key: str,
-              provenance: dict, extra: dict | None = None) -> list[str]:
-    """The folder of one run: its data, figures and summary.json (with ``extra`` added);
-    the names of the files written."""
+              provenance: dict, extra: dict | None = None, figures: bool = True) -> list[str]:
+    """The folder of one run: its data, figures (unless ``figures`` is False) and
+    summary.json (with ``extra`` added); the names of the files written."""
     np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
+    written = write_figures(out, cfg, result, estimate) if figures else []
+    common.write_run_summary(out, provenance, cfg, dt, {key: result.summary()}, written, extra)
+    return [f.name for f in written] + [f"{key}.npz", "summary.json"]
+
+
+def write_figures(out: Path, cfg, result: SimulationResult, estimate: str) -> list[Path]:
+    """tracking.png, errors.png, tensions.png and estimates.png of one run."""
+    from cablesim import plots
+
     title = f"{result.controller} on {cfg.robot.name}, from {estimate}"
-    figures = [
+    return [
         plots.tracking([result], [result.controller], out / "tracking.png", title),
         plots.errors([result], [result.controller], out / "errors.png", title),
         plots.tensions(result, out / "tensions.png", title, (cfg.robot.tension_min, cfg.robot.tension_max)),
         plots.estimates(result, cfg.robot.params, out / "estimates.png", title),
     ]
-    common.write_run_summary(out, provenance, cfg, dt, {key: result.summary()}, figures, extra)
-    return [f.name for f in figures] + [f"{key}.npz", "summary.json"]

@@ -35,6 +35,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--replay", type=int, default=None, metavar="K",
                    help="rerun run K alone, here, into a `cablesim simulate` folder")
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -61,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     provenance = common.provenance(args, spec.base_config(), seed=spec.seed, spec_digest=spec.digest())
     summary = experiment.summarise(result)
     with common.results_folder(args, spec.base_config(), inputs, provenance) as out:
-        names = [path.name for path in figures.sweep_figures(result, out)]
+        names = [path.name for path in figures.sweep_figures(result, out)] if args.figures else []
         names = experiment.write_results(out, result, summary, provenance, names) + names
     experiment.Checkpoint(target, spec.digest()).remove()
     print(table(summary))
@@ -108,7 +109,8 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
     extra = {"sweep_run": {"spec": spec.source, "run": k, "draw": draw, "controller": controller,
                            "values": spec.values(draw), **added}}
     with common.results_folder(args, cfg, inputs, provenance) as out:  # robot.toml: the draw's robot
-        names = simulate.write_run(out, cfg, result, spec.estimate, spec.dt, key, provenance, extra)
+        names = simulate.write_run(out, cfg, result, spec.estimate, spec.dt, key, provenance, extra,
+                                   figures=args.figures)
     print(common.results_table({key: result}))
     print(f"Wrote {Path(args.out)}/: {common.ROBOT_FILE}, {', '.join(names)}")
     return 0

@@ -23,6 +23,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--trajectory", action="store_true",
                    help="also check every pose of the robot's trajectory and draw its path")
     common.add_out_option(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     with common.results_folder(args, cfg, inputs, provenance) as out:
         summary = workspace.write_workspace_report(
             cfg, out, orientation=[math.radians(v) for v in orientation_deg],
-            resolution=args.resolution, trajectory=args.trajectory,
+            resolution=args.resolution, trajectory=args.trajectory, figures=args.figures,
             progress=common.ProgressBar(f"workspace, {args.resolution}³ grid"),
         )
     print(json.dumps(summary, indent=2))

@@ -1,5 +1,5 @@
 """Figures of a sweep: distributions per controller, failure rates, and each metric
-against each varied field (matplotlib, Agg backend)."""
+against each varied field (the figure style of :mod:`cablesim.plots`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from cablesim.experiments.sweep import failure_kind
-from cablesim.plots import _pyplot, _save
+from cablesim.plots import colours, legend_outside, save, styled, subplots
 
 # (column, axis label, log scale) of the metrics every figure shows.
 METRICS = (
@@ -69,11 +69,11 @@ def _title(result: Any) -> str:
             f"(estimate {spec.estimate}, seed {spec.seed})")
 
 
+@styled
 def distributions(result: Any, path: Path) -> Path:
     """Histograms per controller of the final and rms position error, the convergence
     time of m̂ and the minimum tension, over the runs that finished."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    fig, axes = subplots(2, 2, figsize=(11.0, 7.5))
     groups = _by_controller(result)
     for ax, (column, label, log) in zip(axes.flat, METRICS, strict=True):
         every = _values(result.rows, column)
@@ -109,18 +109,17 @@ def distributions(result: Any, path: Path) -> Path:
                     label=f"{name}: median {np.median(values):.3g} {unit}{note}")
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
+        ax.legend(loc="best")
     fig.suptitle(_title(result), fontsize=10)
-    return _save(fig, path)
+    return save(fig, path)
 
 
+@styled
 def failures(result: Any, path: Path) -> Path:
     """Failure rate per controller, split by cause."""
-    plt = _pyplot()
     groups = _by_controller(result)
     causes = sorted({_cause(row) for row in result.rows if row["status"] != "ok"})
-    fig, ax = plt.subplots(figsize=(8, 4.5 + 0.25 * len(causes)))
+    fig, ax = subplots(figsize=(8.0, 4.5 + 0.25 * len(causes)))
     names = list(groups)
     bottom = np.zeros(len(names))
     ax.bar(names, bottom)  # one place per controller, failed or not
@@ -134,32 +133,32 @@ def failures(result: Any, path: Path) -> Path:
         ax.text(i, bottom[i], f"{bottom[i]:.1f} % ({count} of {len(groups[name])})", ha="center",
                 va="bottom", fontsize=9)
     ax.set_ylim(0, max(5.0, 1.15 * bottom.max()))
-    ax.set_ylabel("failed runs (%)")
+    ax.set(xlabel="controller", ylabel="failed runs (%)")
     ax.set_title(_title(result), fontsize=10)
-    if causes:  # below the bars, which may reach the top
-        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
+    if causes:  # below the axes (the bars may reach the top), clear of the axis label
+        legend_outside(fig, *ax.get_legend_handles_labels(), where="lower center", ncols=1)
     else:
         ax.text(0.5, 0.6, "no run failed", ha="center", transform=ax.transAxes)
-    ax.grid(alpha=0.3, axis="y")
-    return _save(fig, path)
+    ax.grid(False, axis="x")
+    return save(fig, path)
 
 
 def _cause(row: dict) -> str:
     return failure_kind(row)[:70]
 
 
+@styled
 def sensitivity(result: Any, path: Path) -> Path:
     """Each metric against each varied field: every run, and the median per decile of
     the field for each controller."""
     from matplotlib.ticker import MaxNLocator
 
-    plt = _pyplot()
     fields = [v.path for v in result.spec.vary]
-    fig, axes = plt.subplots(len(METRICS), len(fields), figsize=(3.6 * len(fields) + 1.5, 10),
-                             squeeze=False)
+    fig, axes = subplots(len(METRICS), len(fields), figsize=(3.6 * len(fields) + 1.5, 10.0),
+                         squeeze=False)
     groups = _by_controller(result)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for j, field in enumerate(fields):
+    palette = colours()
+    for j, (field, vary) in enumerate(zip(fields, result.spec.vary, strict=True)):
         for i, (column, label, log) in enumerate(METRICS):
             ax = axes[i, j]
             for c, (name, rows) in enumerate(groups.items()):
@@ -168,7 +167,7 @@ def sensitivity(result: Any, path: Path) -> Path:
                 y = np.array([row[column] for row in have], dtype=float)
                 if log:
                     y = np.maximum(y, LOG_FLOOR)
-                colour = colours[c % len(colours)]
+                colour = palette[c % len(palette)]
                 ax.scatter(x, y, s=4, alpha=0.35, color=colour, lw=0)
                 if len(x) >= 2 * MEDIAN_BINS:
                     edges = np.quantile(x, np.linspace(0, 1, MEDIAN_BINS + 1))
@@ -182,13 +181,77 @@ def sensitivity(result: Any, path: Path) -> Path:
                 ax.set_yscale("log")
             elif (threshold := _linear_threshold(every := _values(result.rows, column))) is not None:
                 _symlog(ax, "y", every, threshold)
-            if j == 0:
-                ax.set_ylabel(label, fontsize=9)
-            if i == len(METRICS) - 1:
-                ax.set_xlabel(field, fontsize=9)
-            ax.grid(alpha=0.3)
-            ax.tick_params(labelsize=8)
+            ax.set_ylabel(label)
+            ax.set_xlabel(field_label(field, vary.also))
             ax.xaxis.set_major_locator(MaxNLocator(4))
-    axes[0, 0].legend(fontsize=8)
-    fig.suptitle(_title(result) + "; lines: medians per decile of the field", fontsize=10)
-    return _save(fig, path)
+    legend_outside(fig, *axes[0, 0].get_legend_handles_labels(), where="upper center")
+    fig.suptitle(_title(result) + "; dots: runs, lines: medians per decile of the field", fontsize=10)
+    return save(fig, path)
+
+
+# What a robot-file field is and its unit in the file (docs: `cablesim robots --show default`),
+# for the axes of the sensitivity figure: (pattern of the dotted path, name, unit); {i} is a
+# list index counted from 1, {c} the coordinate an index names.
+FIELD_LABELS: tuple[tuple[str, str, str], ...] = (
+    (r"platform\.mass", "platform mass", "kg"),
+    (r"platform\.inertia\.(\w+)", "platform I_{w}", "kg·m²"),
+    (r"platform\.center_of_mass\.(\d)", "platform centre of mass {c}", "m"),
+    (r"estimate\.mass", "estimated mass m̂(0)", "kg"),
+    (r"estimate\.inertia\.(\w+)", "estimated I_{w}", "kg·m²"),
+    (r"estimate\.center_of_mass\.(\d)", "estimated centre of mass {c}", "m"),
+    (r"cables\.(\d+)\.base_anchor\.(\d)", "cable {i} base anchor {c}", "m"),
+    (r"cables\.(\d+)\.platform_anchor\.(\d)", "cable {i} platform anchor {c}", "m"),
+    (r"cables\.(\d+)\.pulley_radius", "cable {i} pulley radius", "m"),
+    (r"tensions\.min", "minimum tension", "N"),
+    (r"tensions\.max", "maximum tension", "N"),
+    (r"gravity", "gravity", "m/s²"),
+    (r"sensors\.pose_noise_std\.(\d)", "pose noise σ {q}", "{pose}"),
+    (r"sensors\.encoder_noise_std", "encoder noise σ", "m"),
+    (r"sensors\.encoder_resolution", "encoder resolution", "m"),
+    (r"sensors\.encoder_offset\.(\d+)", "encoder {i} offset", "m"),
+    (r"sensors\.rate_hz", "sensor rate", "Hz"),
+    (r"sensors\.latency_s", "sensor latency", "s"),
+    (r"sensors\.estimator_bandwidth_hz", "observer bandwidth", "Hz"),
+    (r"actuators\.time_constant_s", "winch time constant", "s"),
+    (r"actuators\.rate_limit", "winch rate limit", "N/s"),
+    (r"actuators\.min", "winch minimum", "N"),
+    (r"actuators\.max", "winch maximum", "N"),
+    (r"control\.rate_hz", "control rate", "Hz"),
+    (r"control\.kp\.(\d)", "K_P {q}", "1/s²"),
+    (r"control\.kd\.(\d)", "K_D {q}", "1/s"),
+    (r"control\.slotine_lambda\.(\d)", "Λ {q}", "1/s"),
+    (r"events\.(\d+)\.mass", "payload mass", "kg"),
+    (r"events\.(\d+)\.time", "event time", "s"),
+    (r"events\.(\d+)\.wrench\.(\d)", "external wrench {q}", "{wrench}"),
+    (r"model_error\.mass", "model's mass", "kg"),
+    (r"model_error\.center_of_mass\.(\d)", "model's centre of mass {c}", "m"),
+    (r"trajectory\.radius", "trajectory radius", "m"),
+    (r"trajectory\.duration", "trajectory duration", "s"),
+)
+POSE = ("x", "y", "z", "θ1", "θ2", "θ3")
+
+
+def field_label(path: str, also: tuple[str, ...] = ()) -> str:
+    """An axis label for a varied robot-file field: what it is, in words, and its unit in
+    the robot file; a field that shares its value (``also``) names every coordinate it sets,
+    e.g. "pose noise σ x, y, z (m)". A field not known here is labelled by its path."""
+    import re
+
+    for pattern, name, unit in FIELD_LABELS:
+        match = re.fullmatch(pattern, path)
+        if match is None:
+            continue
+        numbers = [int(g) for g in match.groups() if g.isdigit()]
+        last = numbers[-1] if numbers else 0
+        words = {"i": numbers[0] + 1 if numbers else "", "w": match.groups()[-1] if match.groups() else "",
+                 "c": "xyz"[last] if last < 3 else str(last), "q": POSE[last] if last < 6 else str(last)}
+        if "{c}" in name or "{q}" in name:  # every coordinate a shared value sets
+            matches = [re.fullmatch(pattern, a) for a in also]
+            coordinates = [last] + [int(m.groups()[-1]) for m in matches
+                                    if m is not None and m.groups()[-1].isdigit()]
+            key = "c" if "{c}" in name else "q"
+            names = "xyz" if key == "c" else POSE
+            words[key] = ", ".join(names[k] if k < len(names) else str(k) for k in coordinates)
+        units = {"pose": "m" if last < 3 else "°", "wrench": "N" if last < 3 else "N·m"}
+        return f"{name.format(**words)} ({units.get(unit.strip('{}'), unit)})"
+    return path
