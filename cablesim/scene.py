@@ -1,7 +1,8 @@
-"""3-D drawings of a robot at a pose: frame, anchors, cables with their lengths, platform.
+"""Drawings of a robot at a pose: frame, anchors, cables with their lengths, platform;
+and the animation of a run.
 
-Figures use matplotlib's Agg canvas directly (no pyplot, no global backend switch), so
-they render headless and leave an interactive session alone.
+Figures are built in the figure style of :mod:`cablesim.plots` (Agg canvas, no pyplot).
+Every view draws x, y and z to one scale.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim import checks
+from cablesim import checks, plots
 from cablesim.robot import CableRobot
 
 __all__ = ["animate_run", "draw_robot"]
@@ -64,7 +65,8 @@ def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
             if np.count_nonzero(corners[i] != corners[j]) == 1]
 
 
-def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = True) -> None:
+def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = True,
+          zoom: float = 1.0) -> None:
     """The robot at q on a 3-D axes; with ``moving`` False only what stays put (the frame,
     the base anchors, the view), for an animation to draw the rest frame by frame."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -77,14 +79,30 @@ def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = T
     if moving:
         _draw_moving(ax, robot, q, platform, rotation, numbered, Poly3DCollection)
     ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
-    points = np.vstack([base, platform, [[0.0, 0.0, 0.0]]])
-    low, high = points.min(axis=0), points.max(axis=0)
-    centre, half = 0.5 * (low + high), 0.5 * float(np.max(high - low)) * 1.05
-    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
-           zlim=(centre[2] - half, centre[2] + half), xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
-    ax.set_box_aspect((1, 1, 1))
+    low, high = view_limits(robot, platform)
+    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), zlim=(low[2], high[2]),
+           xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+    ax.set_box_aspect(tuple(high - low), zoom=zoom)  # one scale on every axis: the robot's own shape
     ax.grid(False)
-    ax.tick_params(labelsize=7)
+    from matplotlib.ticker import MaxNLocator
+
+    longest = float(np.max(high - low))
+    for axis, extent in zip((ax.xaxis, ax.yaxis, ax.zaxis), high - low, strict=True):
+        # ticks as far apart on every axis, a short one gets fewer (no labels piled up)
+        axis.set_major_locator(MaxNLocator(max(3, int(round(6 * extent / longest))), min_n_ticks=3))
+    ax.tick_params(labelsize=7, pad=0)
+
+
+def view_limits(robot: CableRobot, platform: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners of the box a view shows: the frame (base anchors down to the
+    floor z = 0, pulleys included) and the platform's anchors, a margin around them of 4 %
+    of the largest extent on every side."""
+    edges = np.vstack(_frame_edges(robot))
+    reach = robot.pulley_radii[:, None]  # a wheel lies within its radius of its anchor
+    points = np.vstack([edges, platform, robot.base_anchors + reach, robot.base_anchors - reach])
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = 0.04 * float(np.max(high - low) or 1.0)
+    return low - pad, high + pad
 
 
 def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
@@ -123,41 +141,99 @@ def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rot
         ax.quiver(*q[:3], *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
 
 
+def _hull_2d(points: np.ndarray) -> np.ndarray:
+    """The convex hull (counter-clockwise) of 2-D points (k, 2): the platform seen from above."""
+    ordered = sorted(map(tuple, np.round(points, 12)))
+    if len(ordered) < 3:
+        return np.array(ordered)
+
+    def half(sequence: list) -> list:
+        chain: list = []
+        for p in sequence:
+            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (p[1] - chain[-2][1])
+                                       - (chain[-1][1] - chain[-2][1]) * (p[0] - chain[-2][0])) <= 0:
+                chain.pop()
+            chain.append(p)
+        return chain
+
+    return np.array(half(ordered)[:-1] + half(ordered[::-1])[:-1])
+
+
+def _draw_plan(ax, robot: CableRobot, q: np.ndarray) -> None:
+    """The robot at q seen from straight above on a 2-D axes, x and y to one scale."""
+    from matplotlib.patches import Polygon
+
+    rotation = robot.rotation_matrix(q)
+    platform = q[:3] + robot.platform_anchors @ rotation.T
+    base = robot.base_anchors
+    for k, edge in enumerate(_frame_edges(robot)):
+        ax.plot(*edge[:, :2].T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+    leave = platform + robot.cable_vectors(q)
+    wraps = robot.pulley_wrap_angles(q)
+    for i in range(robot.n_cables):
+        ax.plot(*np.stack([platform[i], leave[i]])[:, :2].T, color=CABLE_COLOUR, lw=1.4,
+                label="cables" if i == 0 else None)
+        if robot.pulley_radii[i] > 0:
+            wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
+                                        platform[i], wraps[i])
+            ax.plot(*wheel[:, :2].T, color="0.35", lw=0.8)
+            ax.plot(*arc[:, :2].T, color=CABLE_COLOUR, lw=1.8)
+    ax.add_patch(Polygon(_hull_2d(platform[:, :2]), closed=True, facecolor=PLATFORM_COLOUR,
+                         edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    ax.plot(*base[:, :2].T, "s", ms=5, color=BASE_COLOUR, ls="none")
+    ax.plot(*platform[:, :2].T, "o", ms=3.5, color="darkgreen", ls="none")
+    places: dict[tuple[float, float], list[int]] = {}
+    for i, point in enumerate(base):  # anchors stacked above each other share one label
+        places.setdefault(tuple(np.round(point[:2], 6)), []).append(i + 1)
+    for numbers in places.values():
+        ax.annotate(", ".join(map(str, numbers)), base[numbers[0] - 1, :2], textcoords="offset points",
+                    xytext=(4, 3), fontsize=7, color=BASE_COLOUR)
+    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+    for axis, colour in zip(rotation.T[:2], ("red", "green"), strict=True):
+        ax.annotate("", q[:2] + size * axis[:2], q[:2], arrowprops={"arrowstyle": "->", "color": colour,
+                                                                      "lw": 1.2})
+    low, high = view_limits(robot, platform)
+    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), xlabel="x (m)", ylabel="y (m)",
+           aspect="equal")
+
+
+@plots.styled
 def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | None = None) -> Path:
-    """A PNG of the robot at pose q (6,): two views (from the side and from above) of the
-    frame (the box of the base anchors down to the floor), base anchors, cables (numbered
-    in the side view; their lengths in a table beside), the platform (the hull of its
-    anchors) and its body axes at C (x red, y green, z blue). Returns the file's path."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    """A PNG of the robot at pose q (6,): a view from the side and above (3-D) and one from
+    straight above (a plan), each to one scale on every axis, of the frame (the box of the
+    base anchors down to the floor), base anchors, cables (numbered in the side view; their
+    lengths in a table beside), the platform (the hull of its anchors) and its body axes at C
+    (x red, y green, z blue). Returns the file's path."""
+    from matplotlib.lines import Line2D
 
     pose = checks.finite_array("q", q)
     if pose.shape != (6,):
         raise ValueError(f"q must be one pose [x, y, z, θ1, θ2, θ3] of shape (6,), got {pose.shape}")
-    figure = Figure(figsize=(14, 6.2), dpi=110, layout="constrained")
-    FigureCanvasAgg(figure)
-    for k, (elevation, azimuth) in enumerate(VIEWS):
-        ax = figure.add_subplot(1, 2, k + 1, projection="3d")
-        ax.set_proj_type("persp" if k == 0 else "ortho")
-        _draw(ax, robot, pose, numbered=k == 0)
-        ax.view_init(elev=elevation, azim=azimuth)
-        if k == 0:
-            ax.set_title("from the side, cables numbered", fontsize=10)
-            ax.legend(loc="upper left", fontsize=8, frameon=False)
-        else:
-            ax.set_title("from above", fontsize=10)
-            ax.set_zticks([])
-            ax.set_zlabel("")
+    figure = plots.new_figure((13.0, 6.0))
+    figure.get_layout_engine().set(wspace=0.12)  # room for the side view's z label, which
+    grid = figure.add_gridspec(1, 3, width_ratios=(1.25, 1.0, 0.22))  # the layout does not see
+    side = figure.add_subplot(grid[0, 0], projection="3d")
+    side.set_proj_type("persp")
+    _draw(side, robot, pose, numbered=True)
+    side.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
+    side.set_title("from the side, cables numbered")
+    plan = figure.add_subplot(grid[0, 1])
+    _draw_plan(plan, robot, pose)
+    plan.set_title("from above")
+    table = figure.add_subplot(grid[0, 2])
+    table.axis("off")
     lengths = robot.cable_lengths(pose)
-    table = "\n".join(f"l{i + 1} = {length:.4f} m" for i, length in enumerate(lengths))
-    figure.text(0.995, 0.5, "cable lengths\n" + table, ha="right", va="center", fontsize=9,
-                family="monospace", color="saddlebrown")
+    rows = "\n".join(f"l{i + 1} = {v:.4f} m" for i, v in enumerate(lengths))
+    table.text(0.0, 0.5, "cable lengths\n" + rows,
+               ha="left", va="center", fontsize=8.5, family="monospace", color="saddlebrown",
+               transform=table.transAxes)
+    handles, labels = side.get_legend_handles_labels()
+    axes = [Line2D([], [], color=c, lw=1.2) for c in ("red", "green", "blue")]
+    plots.legend_outside(figure, [*handles, *axes], [*labels, "body x", "body y", "body z"],
+                         ncols=len(labels) + 3)
     degrees = np.degrees(pose[3:]).round(2).tolist()
-    figure.suptitle(title or f"{robot.name} at c = {pose[:3].round(3).tolist()} m, "
-                    f"Θ = {degrees}°", fontsize=11)
-    path = Path(path)
-    figure.savefig(path)
-    return path
+    figure.suptitle(title or f"{robot.name} at c = {pose[:3].round(3).tolist()} m, Θ = {degrees}°")
+    return plots.save(figure, path)
 
 
 # Frames of an animation at most: a 3-D frame costs tens of milliseconds to render.

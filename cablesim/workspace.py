@@ -607,11 +607,21 @@ def plot_slice(
     title: str | None = None,
 ) -> Path:
     """Draw a 2-D slice (one axis of ``result`` of length 1) as a PNG: the margin as a colour
-    map, the feasible border (margin = 0) as a contour, the base anchors projected onto the
-    plane and, if given, a path (M, 3) projected onto it. Returns the file's path."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    map (its colour bar as tall as the plot), the feasible border (margin = 0) as a contour,
+    the base anchors projected onto the plane and, if given, a path (M, 3) projected onto
+    it, to one scale in both directions (the figure sized to the slice); the legend below,
+    clear of the axis labels. Returns the file's path."""
+    from cablesim import plots
+
+    with plots.style():
+        return _slice_figure(result, path, base_anchors, trajectory_positions, title)
+
+
+def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.ndarray | None,
+                  trajectory_positions: np.ndarray | None, title: str | None) -> Path:
     from matplotlib.colors import TwoSlopeNorm
-    from matplotlib.figure import Figure
+
+    from cablesim import plots
 
     axes = (result.x, result.y, result.z)
     flat = [i for i, a in enumerate(axes) if a.size == 1]
@@ -622,8 +632,17 @@ def plot_slice(
     names = "xyz"
     margin = np.squeeze(result.margin, axis=normal)  # (len first, len second)
     finite = margin[np.isfinite(margin)]
-    figure = Figure(figsize=(6.4, 5.2), dpi=110, layout="constrained")
-    FigureCanvasAgg(figure)
+    # Leave room for anchors on the edge of the grid (the default bounds end at them).
+    limits = []
+    for axis in (first, second):
+        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
+        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
+        pad = 0.04 * (high_end - low_end or 1.0)
+        limits.append((low_end - pad, high_end + pad))
+    # The figure takes the slice's shape (within 3:10 and 2:1), so that the plot at one scale
+    # fills it instead of floating in blank space.
+    shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
+    figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
     ax = figure.add_subplot()
     if finite.size:
         low, high = float(finite.min()), float(finite.max())
@@ -634,7 +653,9 @@ def plot_slice(
         norm = TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high) if crosses else None
         mesh = ax.pcolormesh(axes[first], axes[second], shown.T, cmap="RdYlGn", norm=norm,
                              shading="nearest")
-        figure.colorbar(mesh, ax=ax, label="capacity margin (N; N·m counts as N)")
+        # On an inset of the axes, so that it is exactly as tall as the plot at one scale.
+        bar = figure.colorbar(mesh, cax=ax.inset_axes((1.04, 0.0, 0.045, 1.0)))
+        bar.set_label("capacity margin (N)")
         if crosses:
             ax.contour(axes[first], axes[second], shown.T, levels=[0.0], colors="k",
                        linewidths=1.5)
@@ -644,25 +665,19 @@ def plot_slice(
     if trajectory_positions is not None:
         ax.plot(trajectory_positions[:, first], trajectory_positions[:, second], "-",
                 color="magenta", lw=2, label="trajectory (projected)")
-    # Leave room for anchors on the edge of the grid (the default bounds end at them).
-    for axis, setter in ((first, ax.set_xlim), (second, ax.set_ylim)):
-        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
-        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
-        pad = 0.04 * (high_end - low_end or 1.0)
-        setter(low_end - pad, high_end + pad)
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
     ax.set_xlabel(f"{names[first]} (m)")
     ax.set_ylabel(f"{names[second]} (m)")
     ax.set_aspect("equal")
     level = float(axes[normal][0])
     degrees = np.degrees(result.orientation).round(1).tolist()
-    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.3g} m, Θ = {degrees}°; "
-                 "black: feasible border", fontsize=9)
+    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; "
+                 "black: feasible border\n(capacity margin: torque margins in N·m count as N)", fontsize=9)
+    ax.grid(False)
     if base_anchors is not None or trajectory_positions is not None:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8,
-                  frameon=False)
-    path = Path(path)
-    figure.savefig(path)
-    return path
+        plots.legend_outside(figure, *ax.get_legend_handles_labels(), ncols=2)
+    return plots.save(figure, path)
 
 
 def write_workspace_report(
