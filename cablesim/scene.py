@@ -7,7 +7,7 @@ Every view draws x, y and z to one scale.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -241,6 +241,7 @@ MAX_FRAMES = 100
 ANIMATION_FPS = 10
 
 
+@plots.styled
 def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: ArrayLike,
                 path: str | Path, title: str | None = None,
                 progress: Callable[[float], None] | None = None) -> Path:
@@ -248,10 +249,12 @@ def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: Arr
     its tension (colour bar in N over the run's range), the path of C, and the time. A
     GIF, or an MP4 when the path ends in .mp4 and ffmpeg is installed. At most
     :data:`MAX_FRAMES` frames, evenly spaced in time; ``progress`` is told the fraction of
-    frames rendered. Returns the file's path."""
+    frames rendered. Returns the file's path.
+
+    What stays put (frame, anchors, path, colour bar, title) is rendered once; each frame
+    restores that image and draws only the cables, the platform, its centre and the clock
+    onto it (blitting), then hands the pixels to the encoder: no frame redraws the figure."""
     from matplotlib import animation, cm, colormaps, colors
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     t = checks.finite_array("times", times)
@@ -261,19 +264,14 @@ def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: Arr
         raise ValueError(f"times (K,), q (K, 6) and tensions (K, {robot.n_cables}) must describe the "
                          f"same samples, got {t.shape}, {poses.shape}, {u.shape}")
     path = Path(path)
-    writer: animation.AbstractMovieWriter
     if path.suffix == ".mp4":
         if not animation.FFMpegWriter.isAvailable():
             raise ValueError(f"{path.name}: writing MP4 needs ffmpeg, which is not installed; use .gif")
-        writer = animation.FFMpegWriter(fps=ANIMATION_FPS)
-    elif path.suffix == ".gif":
-        writer = animation.PillowWriter(fps=ANIMATION_FPS)
-    else:
+    elif path.suffix != ".gif":
         raise ValueError(f"an animation is a .gif or .mp4 file, got {path.name!r}")
     frames = np.unique(np.linspace(0, len(t) - 1, min(MAX_FRAMES, len(t))).round().astype(int))
 
-    figure = Figure(figsize=(7.5, 6.5), dpi=80, layout="constrained")
-    FigureCanvasAgg(figure)
+    figure = plots.new_figure((7.5, 6.5), dpi=ANIMATION_DPI)
     ax = figure.add_subplot(projection="3d")
     _draw(ax, robot, poses[0], numbered=False, moving=False)
     ax.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
@@ -281,16 +279,22 @@ def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: Arr
     low, high = float(u.min()), float(u.max())
     scale = colors.Normalize(vmin=low, vmax=high if high > low else low + 1.0)
     colormap = colormaps["viridis"]
-    cables = [ax.plot([], [], [], lw=2.2)[0] for _ in range(robot.n_cables)]
+    cables = [ax.plot([], [], [], lw=2.2, animated=True)[0] for _ in range(robot.n_cables)]
     faces = _platform_faces(robot.platform_anchors)  # in the body frame
-    platform = Poly3DCollection([], facecolor=PLATFORM_COLOUR, edgecolor="darkgreen", alpha=0.4, lw=0.8)
+    platform = Poly3DCollection([], facecolor=PLATFORM_COLOUR, edgecolor="darkgreen", alpha=0.4, lw=0.8,
+                                animated=True)
     ax.add_collection3d(platform)
-    (centre,) = ax.plot([], [], [], "o", color="darkgreen", ms=4)
-    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
-    figure.colorbar(cm.ScalarMappable(norm=scale, cmap=colormap), ax=ax, shrink=0.6, label="tension (N)")
+    (centre,) = ax.plot([], [], [], "o", color="darkgreen", ms=4, animated=True)
+    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9, animated=True)
+    figure.colorbar(cm.ScalarMappable(norm=scale, cmap=colormap), ax=ax, shrink=0.6, pad=0.1,
+                    label="tension (N)")  # pad: clear of the z label
     ax.set_title(title or f"{robot.name}: cables coloured by tension", fontsize=10)
+    canvas = figure.canvas
+    canvas.draw()  # everything but the animated artists; fixes the layout and the projection
+    figure.set_layout_engine("none")
+    background = canvas.copy_from_bbox(figure.bbox)  # type: ignore[attr-defined]
 
-    def show(k: int) -> list:
+    def render(k: int) -> np.ndarray:
         rotation = robot.rotation_matrix(poses[k])
         anchors = poses[k, :3] + robot.platform_anchors @ rotation.T
         leave = anchors + robot.cable_vectors(poses[k])
@@ -300,9 +304,60 @@ def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: Arr
         platform.set_verts([poses[k, :3] + face @ rotation.T for face in faces])
         centre.set_data_3d([poses[k, 0]], [poses[k, 1]], [poses[k, 2]])
         clock.set_text(f"t = {t[k]:5.2f} s   tensions {u[k].min():.1f}..{u[k].max():.1f} N")
-        return [*cables, platform, centre, clock]
+        canvas.restore_region(background)  # type: ignore[attr-defined]
+        platform.do_3d_projection()
+        for artist in (platform, *cables, centre, clock):
+            ax.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())  # type: ignore[attr-defined]
 
-    movie = animation.FuncAnimation(figure, show, frames=frames, blit=False)
-    movie.save(str(path), writer=writer, progress_callback=None if progress is None else
-               lambda i, n: progress((i + 1) / n))
+    if path.suffix == ".gif":
+        _write_gif(path, (render(k) for k in frames), len(frames), progress)
+    else:
+        _write_mp4(path, (render(k) for k in frames), len(frames), progress,
+                   animation.FFMpegWriter.bin_path())
     return path
+
+
+ANIMATION_DPI = 80
+
+
+def _write_gif(path: Path, frames: Iterator[np.ndarray], count: int,
+               progress: Callable[[float], None] | None) -> None:
+    """RGBA frames as a looping GIF at :data:`ANIMATION_FPS`, each reduced to its own
+    palette by the fast octree quantiser (no dithering: flat colours stay flat)."""
+    from PIL import Image
+
+    images = []
+    for k, rgba in enumerate(frames):
+        image = Image.fromarray(rgba[..., :3].copy())
+        images.append(image.quantize(colors=255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE))
+        if progress is not None:
+            progress((k + 1) / count)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(round(1000 / ANIMATION_FPS)),
+                   loop=0, optimize=False)
+
+
+def _write_mp4(path: Path, frames: Iterator[np.ndarray], count: int,
+               progress: Callable[[float], None] | None, ffmpeg: str) -> None:
+    """RGBA frames piped to ffmpeg as raw video, encoded as H.264 at :data:`ANIMATION_FPS`."""
+    import subprocess
+
+    process = None
+    try:
+        for k, rgba in enumerate(frames):
+            if process is None:
+                height, width = rgba.shape[:2]
+                process = subprocess.Popen(
+                    [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba",
+                     "-s", f"{width}x{height}", "-r", str(ANIMATION_FPS), "-i", "-",
+                     "-vcodec", "libx264", "-pix_fmt", "yuv420p", str(path)], stdin=subprocess.PIPE)
+            assert process.stdin is not None
+            process.stdin.write(rgba.tobytes())
+            if progress is not None:
+                progress((k + 1) / count)
+    finally:
+        if process is not None:
+            assert process.stdin is not None
+            process.stdin.close()
+            if process.wait() != 0:
+                raise ValueError(f"{path.name}: ffmpeg failed (exit status {process.returncode})")
