@@ -126,7 +126,8 @@ def scaled_unit(values: np.ndarray, units: Sequence[tuple[float, str]] = LENGTH_
 def legend_outside(figure: Figure, handles: Sequence[Any], labels: Sequence[str],
                    where: str = "lower center", ncols: int | None = None) -> Any:
     """One legend for the whole figure, outside every axes (``where``: "lower center",
-    "upper center", "center right"...), for lines that mean the same in every panel."""
+    "center right"...; not "upper center", where the figure's title is), for lines that
+    mean the same in every panel."""
     return figure.legend(handles, labels, loc=f"outside {where}",
                          ncols=ncols if ncols is not None else min(len(labels), 6), frameon=False)
 
@@ -257,8 +258,7 @@ def measured_and_predicted_wrench(times: np.ndarray, measured: np.ndarray, predi
         ax.set_ylabel(WRENCH_LABELS[k])
         ax.set_title(f"rms residual {rms:.3g} of rms {float(np.sqrt(np.mean(measured[:, k] ** 2))):.3g}",
                      fontsize=8, loc="right")
-    legend_outside(figure, axes[0].get_lines(), [line.get_label() for line in axes[0].get_lines()],
-                   where="upper center")
+    legend_outside(figure, axes[0].get_lines(), [line.get_label() for line in axes[0].get_lines()])
     axes[-1].set_xlabel("time (s)")
     figure.suptitle(title)
     return save(figure, path)

@@ -180,8 +180,8 @@ def _draw_plan(ax, robot: CableRobot, q: np.ndarray) -> None:
             ax.plot(*arc[:, :2].T, color=CABLE_COLOUR, lw=1.8)
     ax.add_patch(Polygon(_hull_2d(platform[:, :2]), closed=True, facecolor=PLATFORM_COLOUR,
                          edgecolor="darkgreen", alpha=0.35, lw=0.8))
-    ax.plot(*base[:, :2].T, "s", ms=5, color=BASE_COLOUR, ls="none")
-    ax.plot(*platform[:, :2].T, "o", ms=3.5, color="darkgreen", ls="none")
+    ax.scatter(*base[:, :2].T, marker="s", s=22, color=BASE_COLOUR, zorder=3)
+    ax.scatter(*platform[:, :2].T, marker="o", s=14, color="darkgreen", zorder=3)
     places: dict[tuple[float, float], list[int]] = {}
     for i, point in enumerate(base):  # anchors stacked above each other share one label
         places.setdefault(tuple(np.round(point[:2], 6)), []).append(i + 1)

@@ -184,7 +184,7 @@ def sensitivity(result: Any, path: Path) -> Path:
             ax.set_ylabel(label)
             ax.set_xlabel(field_label(field, vary.also))
             ax.xaxis.set_major_locator(MaxNLocator(4))
-    legend_outside(fig, *axes[0, 0].get_legend_handles_labels(), where="upper center")
+    legend_outside(fig, *axes[0, 0].get_legend_handles_labels(), where="lower center")
     fig.suptitle(_title(result) + "; dots: runs, lines: medians per decile of the field", fontsize=10)
     return save(fig, path)
 

@@ -1,0 +1,297 @@
+"""The figures every command writes, inspected as matplotlib Figure objects after they are
+drawn: every line named by a legend, no legend over a label, units on every axis, no tick
+offsets or multipliers, colour bars no taller than their plot, geometry at one scale; and
+what makes them fast (no figure work with --no-figures, a start-up that imports only its
+command, an animation that never redraws its figure)."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from cablesim import config, plots, scene
+from cablesim.cli import COMMANDS, main, parser
+from cablesim.cli.simulate import run_one
+from cablesim.workspace import write_workspace_report
+
+# Axis labels that are counts or categories, which have no unit.
+UNITLESS = ("runs", "cable", "parameter", "controller")
+
+
+@pytest.fixture
+def saved(monkeypatch):
+    """Every Figure saved while the test runs, in order (whatever module saves it)."""
+    figures: list[Figure] = []
+    original = Figure.savefig
+
+    def keep(self, *args, **kwargs):
+        figures.append(self)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return figures
+
+
+def _all_axes(figure: Figure) -> list:
+    """The figure's axes and their insets (a colour bar on an inset is one)."""
+    return [*figure.axes, *(child for ax in figure.axes for child in ax.child_axes)]
+
+
+def _is_3d(ax) -> bool:
+    return ax.name == "3d"
+
+
+def _is_colourbar(ax) -> bool:
+    return hasattr(ax, "_colorbar")
+
+
+def _constant(line) -> bool:
+    """A reference line (axhline, axvline, a limit): not a curve a legend must name."""
+    x, y = (np.asarray(v, dtype=float) for v in line.get_data())
+    return x.size < 2 or np.ptp(y) == 0 or np.ptp(x) == 0
+
+
+def _style(line) -> tuple:
+    from matplotlib.colors import to_rgba
+
+    return to_rgba(line.get_color()), line.get_linestyle()
+
+
+def _legend_styles(figure: Figure, ax) -> set:
+    legends = [*figure.legends, *([ax.get_legend()] if ax.get_legend() else [])]
+    return {_style(handle) for legend in legends for handle in legend.legend_handles
+            if hasattr(handle, "get_linestyle") and hasattr(handle, "get_color")}
+
+
+def _texts(figure: Figure, renderer) -> list[tuple[str, object]]:
+    """(what, bounding box) of every label, tick label and title of the figure."""
+    found = []
+    for ax in _all_axes(figure):
+        if not ax.get_visible() or not ax.axison:
+            continue
+        axes = (ax.xaxis, ax.yaxis, *((ax.zaxis,) if _is_3d(ax) else ()))
+        for axis in axes:
+            if axis.label.get_text():
+                found.append((f"label {axis.label.get_text()!r}", axis.label.get_window_extent(renderer)))
+            for tick in axis.get_ticklabels():
+                if tick.get_visible() and tick.get_text():
+                    found.append((f"tick {tick.get_text()!r}", tick.get_window_extent(renderer)))
+        for title in (ax.title, ax._left_title, ax._right_title):
+            if title.get_text():
+                found.append((f"title {title.get_text()!r}", title.get_window_extent(renderer)))
+    if figure._suptitle is not None and figure._suptitle.get_text():
+        found.append(("suptitle", figure._suptitle.get_window_extent(renderer)))
+    return found
+
+
+def check_figure(figure: Figure, name: str = "") -> None:
+    """The standards of a figure fit for a paper, on the drawn figure."""
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    texts = _texts(figure, renderer)
+    for ax in figure.axes:
+        if not ax.get_visible() or not ax.axison or _is_colourbar(ax):
+            continue
+        where = f"{name}: axes {ax.get_title() or ax.get_ylabel()!r}"
+        lines = [line for line in ax.get_lines() if not _constant(line)]
+        if len(ax.get_lines()) > 1 and not _is_3d(ax):
+            named = _legend_styles(figure, ax)
+            unnamed = [line for line in lines if _style(line) not in named]
+            assert not unnamed, f"{where}: {len(unnamed)} lines no legend names"
+        for axis in (ax.xaxis, ax.yaxis):
+            assert axis.get_offset_text().get_text() == "", f"{where}: offset {axis.get_offset_text()}"
+            shown = any(t.get_visible() and t.get_text() for t in axis.get_ticklabels())
+            label = axis.label.get_text()
+            if shown and not _categorical(axis):
+                assert label, f"{where}: an axis with numbers and no label"
+                assert "(" in label or label in UNITLESS, f"{where}: no unit in {label!r}"
+    for legend in [*figure.legends, *(ax.get_legend() for ax in figure.axes if ax.get_legend())]:
+        box = legend.get_window_extent(renderer)
+        for what, extent in texts:
+            assert not box.overlaps(extent), f"{name}: a legend lies over the {what}"
+    plots_2d = [a for a in figure.axes if not _is_colourbar(a) and not _is_3d(a) and a.axison]
+    for ax in _all_axes(figure):  # a colour bar no taller than the plot beside it
+        if _is_colourbar(ax) and plots_2d:
+            tallest = max(a.get_window_extent(renderer).height for a in plots_2d)
+            assert ax.get_window_extent(renderer).height <= tallest + 1, f"{name}: colour bar too tall"
+
+
+def _categorical(axis) -> bool:
+    """Tick labels that are names (parameters, controllers), not numbers."""
+    labels = [t.get_text() for t in axis.get_ticklabels() if t.get_text()]
+    return bool(labels) and not all(re.fullmatch(r"[−\-+0-9.,e×^{}$\\a-z ]*[0-9][0-9.]*", t) for t in labels)
+
+
+def _run(robot: str, estimate: str = "table2", duration: float = 1.0):
+    cfg = config.load(robot)
+    options = argparse.Namespace(duration=duration, dt=1e-3, seed=0)
+    return cfg, run_one(cfg, "adaptive", estimate, options, "x")
+
+
+def _run_figures(cfg, result, tmp_path) -> list[tuple[str, object]]:
+    return [
+        ("tracking", lambda: plots.tracking([result], ["adaptive"], tmp_path / "t.png", "tracking")),
+        ("errors", lambda: plots.errors([result], ["adaptive"], tmp_path / "e.png", "errors")),
+        ("tensions", lambda: plots.tensions(result, tmp_path / "u.png", "tensions",
+                                            (cfg.robot.tension_min, cfg.robot.tension_max))),
+        ("estimates", lambda: plots.estimates(result, cfg.robot.params, tmp_path / "m.png", "estimates")),
+    ]
+
+
+@pytest.mark.parametrize("robot,estimate", [("default", "table2"), ("default", "table1"), ("fast", "table2"),
+                                            ("cogiro", "table2"), ("suspended8", "table2")])
+def test_the_figures_of_a_run_are_fit_for_a_paper(robot, estimate, saved, tmp_path):
+    """Every line named (the angle panels too), units everywhere, no offset notation (FAST's
+    z at 241.667 m, the errors of an exact run at 1e-14 m)."""
+    cfg, result = _run(robot, estimate)
+    for name, write in _run_figures(cfg, result, tmp_path):
+        write()
+        check_figure(saved[-1], f"{robot} {name}")
+
+
+def test_tracking_shows_each_angle_against_its_desired_value(saved, tmp_path):
+    cfg, result = _run("default")
+    plots.tracking([result], ["adaptive"], tmp_path / "t.png", "tracking")
+    labels = {ax.get_ylabel() for ax in saved[-1].axes}
+    assert {"θ1 (°)", "θ2 (°)", "θ3 (°)", "x (m)", "y (m)", "z (m)"} <= labels
+    top = next(ax for ax in saved[-1].axes if ax.get_title() == "path seen from above")
+    assert top.get_aspect() == 1.0
+
+
+def test_show_draws_cogiro_to_its_own_extent_at_one_scale(saved, tmp_path):
+    """CoGiRo's frame is 15 × 11 × 5.4 m: its z axis spans the frame, not −4 … 10 m, and the
+    side view's labels do not run into the plan's."""
+    cfg = config.load("cogiro")
+    q = cfg.trajectory.evaluate(0.0)[0]
+    scene.draw_robot(cfg.robot, q, tmp_path / "robot.png")
+    figure = saved[-1]
+    check_figure(figure, "show cogiro")
+    side = next(ax for ax in figure.axes if _is_3d(ax))
+    top = float(cfg.robot.base_anchors[:, 2].max())
+    low, high = side.get_zlim()
+    assert -0.05 * 15.0 <= low <= 0.0 and top <= high <= top + 0.05 * 15.0  # was −4 … 10 m
+    spans = np.array([np.ptp(side.get_xlim()), np.ptp(side.get_ylim()), np.ptp(side.get_zlim())])
+    aspect = np.asarray(side.get_box_aspect())
+    assert aspect / aspect[0] == pytest.approx(spans / spans[0], rel=1e-6)  # one scale
+    plan = next(ax for ax in figure.axes if ax.get_title() == "from above")
+    assert plan.get_aspect() == 1.0
+    renderer = figure.canvas.get_renderer()
+    side_texts = [side.zaxis.label, side.yaxis.label, *side.zaxis.get_ticklabels()]
+    for text in side_texts:
+        assert not text.get_window_extent(renderer).overlaps(plan.yaxis.label.get_window_extent(renderer))
+
+
+@pytest.mark.parametrize("robot", ["cogiro", "fast"])
+def test_workspace_slices_are_fit_for_a_paper(robot, saved, tmp_path):
+    """Colour bar as tall as the plot, legend clear of the x label, equal scales, and the
+    slice's level as it is (FAST's z = 241.667 m, not 242)."""
+    cfg = config.load(robot)
+    summary = write_workspace_report(cfg, tmp_path, resolution=4, trajectory=True)
+    assert len(saved) == 3 == len(summary["figures"])
+    levels = np.load(tmp_path / "workspace.npz")
+    for figure, plane in zip(saved, ("xy", "xz", "yz"), strict=True):
+        check_figure(figure, f"{robot} workspace_{plane}")
+        plot = next(ax for ax in figure.axes if not _is_colourbar(ax))
+        assert plot.get_aspect() == 1.0
+        level = float(levels[f"slice_{plane}_level"])
+        assert f"= {level:.6g} m" in plot.get_title()
+        renderer = figure.canvas.get_renderer()
+        bar = next(ax for ax in _all_axes(figure) if _is_colourbar(ax))
+        assert bar.get_window_extent(renderer).height <= plot.get_window_extent(renderer).height + 1
+
+
+def test_sensitivity_axes_name_the_field_and_its_unit(saved, tmp_path):
+    from cablesim.experiments import figures
+
+    noise = "sensors.pose_noise_std.0"
+    vary = [SimpleNamespace(path=noise, also=("sensors.pose_noise_std.1", "sensors.pose_noise_std.2")),
+            SimpleNamespace(path="events.0.mass", also=())]
+    rng = np.random.default_rng(0)
+    rows = [{"controller": c, "status": "ok", noise: rng.uniform(0, 1e-3),
+             "events.0.mass": rng.uniform(0, 10), "final_position_error_m": rng.uniform(1e-6, 1e-2),
+             "rms_position_error_m": rng.uniform(1e-6, 1e-2), "mass_convergence_time_s": rng.uniform(0, 1),
+             "min_tension_N": rng.uniform(1, 10)}
+            for c in ("adaptive", "slotine-li") for _ in range(40)]
+    spec = SimpleNamespace(vary=vary, controllers=["adaptive", "slotine-li"], runs=40, duration=10.0,
+                           estimate="table2", seed=1)
+    figures.sensitivity(SimpleNamespace(spec=spec, rows=rows), tmp_path / "sensitivity.png")
+    figure = saved[-1]
+    check_figure(figure, "sensitivity")
+    labels = {ax.get_xlabel() for ax in figure.axes}
+    assert labels == {"pose noise σ x, y, z (m)", "payload mass (kg)"}
+
+
+def test_field_labels():
+    from cablesim.experiments.figures import field_label
+
+    assert field_label("cables.2.base_anchor.0") == "cable 3 base anchor x (m)"
+    assert field_label("platform.inertia.xy") == "platform I_xy (kg·m²)"
+    assert field_label("sensors.pose_noise_std.4") == "pose noise σ θ2 (°)"
+    assert field_label("no.such.field") == "no.such.field"
+
+
+FIGURE_COMMANDS = ("reproduce", "simulate", "workspace", "show", "excite", "identify", "calibrate", "sweep")
+
+
+@pytest.mark.parametrize("command", FIGURE_COMMANDS)
+def test_every_command_that_writes_figures_takes_no_figures(command):
+    p = parser(only=command)
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    assert "--no-figures" in sub._option_string_actions
+    assert sub._option_string_actions["--no-figures"].dest == "figures"
+
+
+@pytest.mark.parametrize("args", [["simulate", "--controller", "adaptive", "--duration", "0.2"], ["show"],
+                                  ["workspace", "--resolution", "3"], ["reproduce", "--duration", "0.1"]])
+def test_no_figures_writes_no_figure(args, saved, tmp_path):
+    import json
+
+    out = tmp_path / "out"
+    assert main([*args, "--no-figures", "--out", str(out)]) == 0
+    assert saved == [] and not list(out.glob("*.png"))
+    assert json.loads((out / "summary.json").read_text())["figures"] == []
+
+
+def _imported_by(argv: list[str]) -> set[str]:
+    code = (f"import sys\nfrom cablesim.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n"
+            "    pass\nprint(' '.join(sorted(sys.modules)))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return set(done.stdout.splitlines()[-1].split())
+
+
+def test_version_and_robots_import_only_what_they_need():
+    """`--version` needs no NumPy; `robots` no SciPy, matplotlib or controllers."""
+    version = _imported_by(["--version"])
+    assert "numpy" not in version and "cablesim.config" not in version
+    robots = _imported_by(["robots"])
+    assert not {"scipy", "matplotlib", "cablesim.controllers", "cablesim.simulator"} & robots
+    assert set(COMMANDS) >= {"robots", "simulate"}
+
+
+def test_animation_renders_its_figure_once(monkeypatch, tmp_path):
+    """Frames are blitted onto one rendered background: a full draw per frame made 100
+    frames take over a minute."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    draws = []
+    original = FigureCanvasAgg.draw
+
+    def counted(self, *args, **kwargs):
+        draws.append(1)
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(FigureCanvasAgg, "draw", counted)
+    cfg, result = _run("default", duration=0.5)
+    path = scene.animate_run(cfg.robot, result.times[:30], result.q[:30], result.tensions[:30],
+                             tmp_path / "run.gif")
+    assert len(draws) == 1
+    with Image.open(path) as gif:
+        assert gif.n_frames == 30 and gif.size == (600, 520)
