@@ -92,11 +92,65 @@ def subplots(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (8.0
     return figure, figure.subplots(nrows, ncols, **kwargs)
 
 
+# Ticks on a linear axis at most (matplotlib's default packs up to ten into a tall panel):
+# fewer labels to lay out, and as many as a printed figure can show.
+MAX_TICKS = 6
+# Lines of more points than this are drawn from at most 5 of every THIN_BUCKETS-th share
+# of them (the first, and those at the least and largest x and y): the same pixels.
+THIN_ABOVE, THIN_BUCKETS = 4000, 500
+# PNG compression: level 1 writes in a third of the time for files about 10 % larger.
+PNG_OPTIONS = {"compress_level": 1}
+
+
 def save(figure: Figure, path: str | Path) -> Path:
-    """Write ``figure`` as a PNG (one draw). Returns the path."""
+    """Write ``figure`` as a PNG: at most :data:`MAX_TICKS` ticks on a linear axis (no minor
+    ticks on a log axis of more decades, whose major ticks skip decades), long
+    lines thinned to what the pixels show (:func:`thin`), the layout computed once and then
+    fixed (savefig would otherwise draw the whole figure without rendering, only to lay it
+    out, before the draw it renders). Returns the path."""
+    from matplotlib.ticker import AutoLocator, MaxNLocator, NullLocator
+
     path = Path(path)
-    figure.savefig(path, dpi=DPI)
+    for ax in figure.axes:
+        if ax.name == "3d":
+            continue
+        for axis in (ax.xaxis, ax.yaxis):
+            if type(axis.get_major_locator()) is AutoLocator:
+                axis.set_major_locator(MaxNLocator(MAX_TICKS, steps=[1, 2, 2.5, 5, 10]))
+            elif axis.get_scale() == "log":
+                low, high = sorted(axis.get_view_interval())
+                if low > 0 and high / low > 10.0**MAX_TICKS:  # major ticks skip decades: no minor
+                    axis.set_minor_locator(NullLocator())
+        for line in ax.get_lines():
+            thin(line)
+    engine = figure.get_layout_engine()
+    if engine is not None:
+        engine.execute(figure)
+        figure.set_layout_engine(None)  # None, not "none": savefig skips its layout draw
+    figure.savefig(path, dpi=DPI, pil_kwargs=PNG_OPTIONS)
     return path
+
+
+def thin(line: Any) -> None:
+    """Keep, of a line (no markers) of more than :data:`THIN_ABOVE` points, the first point
+    of each of :data:`THIN_BUCKETS` runs of consecutive points and the points of least and
+    largest x and y in the run: at a pixel or less per run, the line looks the same (peaks
+    and dips included) and draws several times faster."""
+    if line.get_marker() not in ("None", "", " ", None):
+        return
+    x, y = (np.asarray(v, dtype=float) for v in line.get_data(orig=True))
+    n = x.size
+    if n <= THIN_ABOVE or y.shape != x.shape or not (np.isfinite(x).all() and np.isfinite(y).all()):
+        return
+    size = -(-n // THIN_BUCKETS)
+    whole = (n // size) * size
+    starts = np.arange(0, whole, size)
+    keep = [np.arange(0, n, size), np.arange(whole, n), [n - 1]]
+    for values in (x, y):
+        runs = values[:whole].reshape(-1, size)
+        keep += [starts + runs.argmin(axis=1), starts + runs.argmax(axis=1)]
+    chosen = np.unique(np.concatenate(keep))
+    line.set_data(x[chosen], y[chosen])
 
 
 def colours() -> list[str]:

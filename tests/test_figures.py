@@ -295,3 +295,23 @@ def test_animation_renders_its_figure_once(monkeypatch, tmp_path):
     assert len(draws) == 1
     with Image.open(path) as gif:
         assert gif.n_frames == 30 and gif.size == (600, 520)
+
+
+def test_thinning_keeps_what_the_pixels_show():
+    """A 10,001-point line is drawn from a few thousand points, its ends, peaks and dips
+    among them; short lines and lines with markers are left alone."""
+    from matplotlib.lines import Line2D
+
+    t = np.linspace(0.0, 10.0, 10_001)
+    y = np.sin(3 * t) * np.exp(-t / 5)
+    y[1234] = 7.0  # a one-sample spike
+    line = Line2D(t, y)
+    plots.thin(line)
+    x_kept, y_kept = line.get_data()
+    assert len(x_kept) <= 5 * plots.THIN_BUCKETS + 2 and len(x_kept) < len(t) / 2
+    assert x_kept[0] == t[0] and x_kept[-1] == t[-1] and np.all(np.diff(x_kept) > 0)
+    assert y_kept.max() == 7.0 and y_kept.min() == y.min()
+    short, marked = Line2D(t[:100], y[:100]), Line2D(t, y, marker="o")
+    plots.thin(short)
+    plots.thin(marked)
+    assert len(short.get_xdata()) == 100 and len(marked.get_xdata()) == len(t)
