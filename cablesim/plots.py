@@ -15,7 +15,7 @@ import contextlib
 import functools
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
@@ -50,7 +50,7 @@ STYLE: dict[str, Any] = {
 }
 DPI = STYLE["savefig.dpi"]
 # Colours of the runs of a figure in order, the desired motion's style.
-DESIRED = {"color": "k", "ls": "--", "lw": 1.4}
+DESIRED: dict[str, Any] = {"color": "k", "ls": "--", "lw": 1.4}
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -60,7 +60,7 @@ def style() -> Iterator[None]:
     """:data:`STYLE` in force: build, draw and save a figure inside it."""
     import matplotlib
 
-    with matplotlib.rc_context(STYLE):
+    with matplotlib.rc_context(cast(Any, STYLE)):
         yield
 
 
@@ -145,7 +145,7 @@ def thin(line: Any) -> None:
     size = -(-n // THIN_BUCKETS)
     whole = (n // size) * size
     starts = np.arange(0, whole, size)
-    keep = [np.arange(0, n, size), np.arange(whole, n), [n - 1]]
+    keep: list[np.ndarray] = [np.arange(0, n, size), np.arange(whole, n), np.array([n - 1])]
     for values in (x, y):
         runs = values[:whole].reshape(-1, size)
         keep += [starts + runs.argmin(axis=1), starts + runs.argmax(axis=1)]
@@ -182,7 +182,7 @@ def legend_outside(figure: Figure, handles: Sequence[Any], labels: Sequence[str]
     """One legend for the whole figure, outside every axes (``where``: "lower center",
     "center right"...; not "upper center", where the figure's title is), for lines that
     mean the same in every panel."""
-    return figure.legend(handles, labels, loc=f"outside {where}",
+    return figure.legend(handles, labels, loc=cast(Any, f"outside {where}"),
                          ncols=ncols if ncols is not None else min(len(labels), 6), frameon=False)
 
 

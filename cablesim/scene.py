@@ -204,14 +204,17 @@ def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | N
     base anchors down to the floor), base anchors, cables (numbered in the side view; their
     lengths in a table beside), the platform (the hull of its anchors) and its body axes at C
     (x red, y green, z blue). Returns the file's path."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
     from matplotlib.lines import Line2D
 
     pose = checks.finite_array("q", q)
     if pose.shape != (6,):
         raise ValueError(f"q must be one pose [x, y, z, θ1, θ2, θ3] of shape (6,), got {pose.shape}")
     figure = plots.new_figure((13.0, 6.0))
-    figure.get_layout_engine().set(wspace=0.12)  # room for the side view's z label, which
-    grid = figure.add_gridspec(1, 3, width_ratios=(1.25, 1.0, 0.22))  # the layout does not see
+    engine = figure.get_layout_engine()
+    assert isinstance(engine, ConstrainedLayoutEngine)
+    engine.set(wspace=0.12)  # room for the side view's z label, which the layout does not see
+    grid = figure.add_gridspec(1, 3, width_ratios=(1.25, 1.0, 0.22))
     side = figure.add_subplot(grid[0, 0], projection="3d")
     side.set_proj_type("persp")
     _draw(side, robot, pose, numbered=True)

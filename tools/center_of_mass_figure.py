@@ -17,18 +17,14 @@ import dataclasses
 import sys
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from cablesim import config, defaults  # noqa: E402
-from cablesim.controllers import make_controller  # noqa: E402
-from cablesim.loop import ModelError  # noqa: E402
-from cablesim.parameters import RHO10, about_reference_point  # noqa: E402
-from cablesim.robot import CableRobot  # noqa: E402
-from cablesim.simulator import SimulationResult, simulate  # noqa: E402
+from cablesim import config, defaults, plots
+from cablesim.controllers import make_controller
+from cablesim.loop import ModelError
+from cablesim.parameters import RHO10, about_reference_point
+from cablesim.robot import CableRobot
+from cablesim.simulator import SimulationResult, simulate
 
 CENTER_OF_MASS = (0.02, -0.01, 0.05)  # m, body frame, from the reference point
 LAWS = {"adaptive": "the paper's law", "slotine-li": "Slotine-Li"}
@@ -55,10 +51,11 @@ def runs() -> dict[tuple[str, int], SimulationResult]:
     return out
 
 
+@plots.styled
 def figure(results: dict[tuple[str, int], SimulationResult], path: Path) -> list[str]:
     """Position and orientation error of the four runs, and ĉ = ĥ/m̂ of the two that adapt
     it; returns the table's lines."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    fig, axes = plots.subplots(1, 3, figsize=(15.0, 4.4))
     colours = {"adaptive": "tab:blue", "slotine-li": "tab:orange"}
     lines = ["| law | parameters adapted | rms position error | final position error "
              "| final orientation error | final m̂ (kg) | final ĉ (mm) |",
@@ -95,9 +92,7 @@ def figure(results: dict[tuple[str, int], SimulationResult], path: Path) -> list
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Default robot, centre of mass 5 cm off the reference point, from Table 2")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plots.save(fig, path)
     return lines
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import config
+from cablesim import config, plots
 from cablesim.cli import main as cablesim
 from cablesim.controllers import make_controller
 from cablesim.identification.dynamics import METHODS, nominal_params, parameter_scales
@@ -69,16 +69,12 @@ def recovery_table(out: Path, truth) -> str:
     return "\n".join(lines) + "\n"
 
 
+@plots.styled
 def adaptive_figure(out: Path, identified: np.ndarray) -> Path:
     """Position error of both adaptive laws on the robot's own scenario, from Table 2 and from
     the identified platform."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     cfg = config.load()
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig, ax = plots.subplots(figsize=(9.0, 4.5))
     rows = []
     for law, colour in (("adaptive", "tab:blue"), ("slotine-li", "tab:orange")):
         for label, estimate, style in (("Table 2", cfg.estimate, "--"), ("identified", identified, "-")):
@@ -92,10 +88,7 @@ def adaptive_figure(out: Path, identified: np.ndarray) -> Path:
                  "identified platform")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "adaptive.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    path = plots.save(fig, out / "adaptive.png")
     for law, label, rms, worst in rows:
         print(f"  {law:<11} from {label:<10}: rms {rms:.3g} m, max {worst:.3g} m")
     return path

@@ -20,16 +20,12 @@ import math
 import sys
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from cablesim import config  # noqa: E402
-from cablesim.controllers import make_controller  # noqa: E402
-from cablesim.loop import Payload, Plant, Sensors  # noqa: E402
-from cablesim.simulator import simulate  # noqa: E402
+from cablesim import config, plots
+from cablesim.controllers import make_controller
+from cablesim.loop import Payload, Plant, Sensors
+from cablesim.simulator import simulate
 
 POSITION_NOISE_M = (0.0, 1e-4, 3e-4, 1e-3, 3e-3)  # σ of each position coordinate, angles exact
 ANGLE_NOISE_DEG = (0.0, 1e-3, 3e-3, 1e-2, 3e-2)  # σ of each angle, positions exact
@@ -37,12 +33,15 @@ PAYLOAD_KG, PICK_UP_S = 5.0, 5.0
 LAWS = {"adaptive": "the paper's law (uses the measured q̈)", "slotine-li": "Slotine-Li (does not)"}
 
 
+@plots.styled
 def noise_figure(path: Path) -> list[str]:
     """Rows: the two laws; columns: noise on the positions, noise on the angles. Each
     panel: the tracking error for each noise level. Returns the table of docs/loop.md."""
     cfg = config.load()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True, sharey=True)
-    colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(POSITION_NOISE_M)))
+    from matplotlib import colormaps
+
+    fig, axes = plots.subplots(2, 2, figsize=(11.0, 7.0), sharex=True, sharey=True)
+    colours = colormaps["viridis"](np.linspace(0.0, 0.85, len(POSITION_NOISE_M)))
     sweeps = [("position", [(f"{1e3 * s:g} mm", (s,) * 3 + (0.0,) * 3) for s in POSITION_NOISE_M]),
               ("angle", [(f"{a:g}°", (0.0,) * 3 + (math.radians(a),) * 3) for a in ANGLE_NOISE_DEG])]
     lines = ["| noise σ | law | final position error | final m̂ (kg) | final Îxx (kg·m²) |",
@@ -70,12 +69,11 @@ def noise_figure(path: Path) -> list[str]:
         axes[row, 0].set_ylabel("|c − c_d| (m)")
     fig.suptitle("Pose measured with Gaussian noise, rates from the observer (20 Hz), control at 1 kHz, "
                  "from Table 2", fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plots.save(fig, path)
     return lines
 
 
+@plots.styled
 def payload_figure(path: Path) -> list[str]:
     cfg = config.load()
     plant = Plant(cfg.robot, events=(Payload(time=PICK_UP_S, mass=PAYLOAD_KG),))
@@ -84,7 +82,7 @@ def payload_figure(path: Path) -> list[str]:
     for name, title in LAWS.items():
         runs[title.split(" (")[0]] = make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
     sag = PAYLOAD_KG * cfg.robot.gravity / (cfg.robot.params[0] * cfg.gains.kp[2])
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    fig, axes = plots.subplots(3, 1, figsize=(9.0, 9.0), sharex=True)
     lines = []
     for (label, law), colour in zip(runs.items(), ("tab:red", "tab:blue", "tab:green"), strict=True):
         result = simulate(plant, law)
@@ -107,9 +105,7 @@ def payload_figure(path: Path) -> list[str]:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     fig.suptitle(f"A {PAYLOAD_KG:g} kg payload picked up at t = {PICK_UP_S:g} s (no controller is told)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    plots.save(fig, path)
     lines.append(f"predicted sag of inverse dynamics: {sag * 1e3:.3f} mm")
     return lines
 

@@ -136,7 +136,8 @@ def failures(result: Any, path: Path) -> Path:
     ax.set(xlabel="controller", ylabel="failed runs (%)")
     ax.set_title(_title(result), fontsize=10)
     if causes:  # below the axes (the bars may reach the top), clear of the axis label
-        legend_outside(fig, *ax.get_legend_handles_labels(), where="lower center", ncols=1)
+        handles, labels = ax.get_legend_handles_labels()
+        legend_outside(fig, handles, labels, where="lower center", ncols=1)
     else:
         ax.text(0.5, 0.6, "no run failed", ha="center", transform=ax.transAxes)
     ax.grid(False, axis="x")
@@ -184,7 +185,8 @@ def sensitivity(result: Any, path: Path) -> Path:
             ax.set_ylabel(label)
             ax.set_xlabel(field_label(field, vary.also))
             ax.xaxis.set_major_locator(MaxNLocator(4))
-    legend_outside(fig, *axes[0, 0].get_legend_handles_labels(), where="lower center")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    legend_outside(fig, handles, labels, where="lower center")
     fig.suptitle(_title(result) + "; dots: runs, lines: medians per decile of the field", fontsize=10)
     return save(fig, path)
 

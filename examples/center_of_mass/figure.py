@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
+from cablesim import plots
 from cablesim.parameters import RHO10
-from cablesim.plots import _pyplot, _save
 
 CENTER = [f"platform.center_of_mass.{k}" for k in range(3)]
 EDGES_MM = np.array([0.0, 15.0, 30.0, 45.0, 60.0, 90.0])  # |c| bins; the cube's corner is at 87 mm
@@ -36,9 +36,9 @@ def counts(x: np.ndarray) -> list[int]:
     return np.histogram(np.clip(x, EDGES_MM[0], EDGES_MM[-1]), EDGES_MM)[0].tolist()
 
 
+@plots.styled
 def main(seven: Path, ten: Path, out: Path) -> None:
-    plt = _pyplot()
-    fig, (failure_ax, tilt_ax, center_ax) = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig, (failure_ax, tilt_ax, center_ax) = plots.subplots(1, 3, figsize=(15.0, 4.6))
     lines = ["| law | parameters adapted | failed (final error > 1 cm) | median final orientation error "
              "(runs that did not fail) | median final \\|ĉ − c\\| in x, y |",
              "| --- | --- | ---: | ---: | ---: |"]
@@ -78,7 +78,7 @@ def main(seven: Path, ten: Path, out: Path) -> None:
         ax.legend(fontsize=8)
     fig.suptitle("Default robot from Table 2, centre of mass uniform in a 10 cm cube about the reference "
                  "point (500 draws, both laws on each)", fontsize=10)
-    _save(fig, out)
+    plots.save(fig, out)
     print("\n".join(lines))
 
 

@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
-from cablesim import config
-from cablesim.plots import _pyplot, _save
+from cablesim import config, plots
 
 NOISE, PAYLOAD = "sensors.pose_noise_std.0", "events.0.mass"
 PICKUP_S = 5.0
@@ -35,13 +34,13 @@ def column(rows: list[dict], key: str) -> np.ndarray:
     return np.array([np.nan if row[key] is None else row[key] for row in rows], dtype=float)
 
 
+@plots.styled
 def main(folder: Path, out: Path) -> None:
     rows = pq.read_table(folder / "rows.parquet").to_pylist()
     spec = json.loads((folder / "summary.json").read_text())["spec"]
     limit = spec["fail_if_above"]["final_position_error_m"]
     platform = config.load(folder / "robot.toml").robot.params[0]  # the mass before the pickup
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    fig, axes = plots.subplots(2, 2, figsize=(11.0, 8.0))
     (error_ax, mass_ax), (failure_ax, payload_ax) = axes
     noise_edges = np.linspace(0.0, 1.0, BINS + 1)
     for name in spec["controllers"]:
@@ -77,7 +76,7 @@ def main(folder: Path, out: Path) -> None:
         ax.legend(fontsize=8)
     fig.suptitle(f"The paper's adaptive law and Slotine-Li, both from {spec['estimate']}: {spec['runs']} "
                  f"draws of pose noise and payload, {spec['duration_s']:g} s each", fontsize=10)
-    _save(fig, out)
+    plots.save(fig, out)
 
 
 if __name__ == "__main__":
