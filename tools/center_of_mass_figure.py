@@ -86,11 +86,10 @@ def figure(results: dict[tuple[str, int], SimulationResult], path: Path) -> list
         axes[2].axhline(1e3 * value, color="k", lw=0.6, ls=("-", "--", "-.")[k])
     axes[0].set(xlabel="t (s)", ylabel="position error (m)", title="Position error", ylim=(1e-6, 10.0))
     axes[1].set(xlabel="t (s)", ylabel="orientation error (°)", title="Orientation error", ylim=(1e-4, 100.0))
-    axes[2].set(xlabel="t (s)", ylabel="mm", ylim=(-40, 80),
+    axes[2].set(xlabel="t (s)", ylabel="estimated centre of mass ĉ (mm)", ylim=(-40, 80),
                 title="Centre of mass ĉ = ĥ/m̂ (black: true, 20, −10, 50 mm)")
     for ax in axes:
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(loc="best")
     fig.suptitle("Default robot, centre of mass 5 cm off the reference point, from Table 2")
     plots.save(fig, path)
     return lines

@@ -86,7 +86,6 @@ def adaptive_figure(out: Path, identified: np.ndarray) -> Path:
     ax.set(xlabel="time (s)", ylabel="position error |c − c_d| (m)",
            title="default robot, paper's scenario: adaptive control from Table 2 and from the "
                  "identified platform")
-    ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     path = plots.save(fig, out / "adaptive.png")
     for law, label, rms, worst in rows:

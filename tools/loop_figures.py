@@ -62,7 +62,6 @@ def noise_figure(path: Path) -> list[str]:
                     lines.append(f"| {label} on each {kind} | {name} | {s['final_position_error_m']:.2g} m | "
                                  f"{s['final_params'][0]:.4g} | {s['final_params'][1]:.3g} |")
             ax.set_title(f"{title}: {kind} noise", fontsize=10)
-            ax.grid(True, which="both", alpha=0.3)
         axes[0, column].legend(loc="lower left", fontsize=8, ncol=2)
         axes[1, column].set_xlabel("t (s)")
     for row in range(2):
@@ -102,7 +101,6 @@ def payload_figure(path: Path) -> list[str]:
     axes[2].set_xlabel("t (s)")
     for ax in axes:
         ax.axvline(PICK_UP_S, color="grey", lw=0.8)
-        ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     fig.suptitle(f"A {PAYLOAD_KG:g} kg payload picked up at t = {PICK_UP_S:g} s (no controller is told)")
     plots.save(fig, path)

@@ -74,7 +74,6 @@ def main(seven: Path, ten: Path, out: Path) -> None:
                 title="Final orientation error, median of runs that did not fail")
     center_ax.set(xlabel="|c| (mm)", ylabel="mm", title="Centre of mass learned: |ĉ − c| in x, y, median")
     for ax in (failure_ax, tilt_ax, center_ax):
-        ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Default robot from Table 2, centre of mass uniform in a 10 cm cube about the reference "
                  "point (500 draws, both laws on each)", fontsize=10)

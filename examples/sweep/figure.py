@@ -72,7 +72,6 @@ def main(folder: Path, out: Path) -> None:
                    ylabel="time to learn it (s): m̂ within 5 % to the end",
                    title=f"draws with σ < {1e3 * QUIET_NOISE_M:g} mm", yscale="log")
     for ax in axes.flat:
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(f"The paper's adaptive law and Slotine-Li, both from {spec['estimate']}: {spec['runs']} "
                  f"draws of pose noise and payload, {spec['duration_s']:g} s each", fontsize=10)
