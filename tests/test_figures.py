@@ -315,3 +315,16 @@ def test_thinning_keeps_what_the_pixels_show():
     plots.thin(short)
     plots.thin(marked)
     assert len(short.get_xdata()) == 100 and len(marked.get_xdata()) == len(t)
+
+
+def test_calibration_residuals_within_a_decade_are_bars_from_zero(saved, tmp_path):
+    """Residuals all near the noise (100 µm): a log axis showed no decade, only labels like
+    1.004×10⁻⁴; the bars start at 0 in µm instead, the legend below them."""
+    from cablesim.cli.calibrate import plot_residuals
+
+    result = SimpleNamespace(rms_per_cable=lambda after=True: np.full(6, 1.0e-4 if after else 1.004e-4))
+    plot_residuals(result, tmp_path / "residuals.png", "calibration")
+    figure = saved[-1]
+    check_figure(figure, "residuals")
+    ax = figure.axes[0]
+    assert ax.get_yscale() == "linear" and ax.get_ylim()[0] == 0.0 and "(µm)" in ax.get_ylabel()

@@ -66,12 +66,19 @@ def _residuals_figure(result: CalibrationResult, path: Path, title: str) -> Path
     cables = np.arange(1, before.size + 1)
     figure, ax = plots.subplots(figsize=(7.5, 4.2))
     floor = 1e-16  # a residual at rounding level still gets a visible bar
-    ax.bar(cables - 0.2, np.maximum(before, floor), 0.4, label="nominal geometry", color="tab:red")
-    ax.bar(cables + 0.2, np.maximum(after, floor), 0.4, label="calibrated", color="tab:green")
-    ax.set(yscale="log", xlabel="cable", ylabel="RMS length residual over the poses (m)", xticks=cables)
+    both = np.maximum(np.concatenate([before, after]), floor)
+    if both.max() / both.min() >= 100:  # decades apart: a log axis in m
+        factor, unit = 1.0, "m"
+        ax.set_yscale("log")
+    else:  # within two decades a log axis shows no decade at all: bars from 0, in a unit that reads
+        factor, unit = plots.scaled_unit(both)
+    ax.bar(cables - 0.2, np.maximum(before, floor) / factor, 0.4, label="nominal geometry", color="tab:red")
+    ax.bar(cables + 0.2, np.maximum(after, floor) / factor, 0.4, label="calibrated", color="tab:green")
+    ax.set(xlabel="cable", ylabel=f"RMS length residual over the poses ({unit})", xticks=cables)
     ax.set_title(title, fontsize=9)
     ax.grid(False, axis="x")
-    ax.legend(loc="best")
+    handles, labels = ax.get_legend_handles_labels()
+    plots.legend_outside(figure, handles, labels)  # below: the bars may fill the axes
     return plots.save(figure, path)
 
 
