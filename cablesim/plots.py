@@ -104,11 +104,12 @@ PNG_OPTIONS = {"compress_level": 1}
 
 def save(figure: Figure, path: str | Path) -> Path:
     """Write ``figure`` as a PNG: at most :data:`MAX_TICKS` ticks on a linear axis (no minor
-    ticks on a log axis of more decades, whose major ticks skip decades), long
+    ticks on a log axis of more decades, whose major ticks skip decades; a log axis of two
+    decades or more labelled by :func:`decade`), long
     lines thinned to what the pixels show (:func:`thin`), the layout computed once and then
     fixed (savefig would otherwise draw the whole figure without rendering, only to lay it
     out, before the draw it renders). Returns the path."""
-    from matplotlib.ticker import AutoLocator, MaxNLocator, NullLocator
+    from matplotlib.ticker import AutoLocator, FuncFormatter, MaxNLocator, NullLocator
 
     path = Path(path)
     for ax in figure.axes:
@@ -121,6 +122,8 @@ def save(figure: Figure, path: str | Path) -> Path:
                 low, high = sorted(axis.get_view_interval())
                 if low > 0 and high / low > 10.0**MAX_TICKS:  # major ticks skip decades: no minor
                     axis.set_minor_locator(NullLocator())
+                if low > 0 and high / low >= 100.0:  # decades as plain text, not mathtext
+                    axis.set_major_formatter(FuncFormatter(decade))
         for line in ax.get_lines():
             thin(line)
     engine = figure.get_layout_engine()
@@ -129,6 +132,20 @@ def save(figure: Figure, path: str | Path) -> Path:
         figure.set_layout_engine(None)  # None, not "none": savefig skips its layout draw
     figure.savefig(path, dpi=DPI, pil_kwargs=PNG_OPTIONS)
     return path
+
+
+SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def decade(value: float, position: int | None = None) -> str:
+    """The label of a log axis' tick at a power of ten, 10⁻³, in plain text (matplotlib's
+    default, mathtext, costs a parse per label); nothing between the powers."""
+    if not value > 0:
+        return ""
+    exponent = float(np.log10(value))
+    if abs(exponent - round(exponent)) > 1e-9:
+        return ""
+    return "10" + str(int(round(exponent))).translate(SUPERSCRIPTS)
 
 
 def thin(line: Any) -> None:

@@ -126,7 +126,8 @@ def check_figure(figure: Figure, name: str = "") -> None:
 def _categorical(axis) -> bool:
     """Tick labels that are names (parameters, controllers), not numbers."""
     labels = [t.get_text() for t in axis.get_ticklabels() if t.get_text()]
-    return bool(labels) and not all(re.fullmatch(r"[−\-+0-9.,e×^{}$\\a-z ]*[0-9][0-9.]*", t) for t in labels)
+    number = r"[−\-+0-9.,e×^{}$\\a-z ]*[0-9⁰¹²³⁴⁵⁶⁷⁸⁹][0-9.⁰¹²³⁴⁵⁶⁷⁸⁹]*|10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+"
+    return bool(labels) and not all(re.fullmatch(number, t) for t in labels)
 
 
 def _run(robot: str, estimate: str = "table2", duration: float = 1.0):
@@ -328,3 +329,8 @@ def test_calibration_residuals_within_a_decade_are_bars_from_zero(saved, tmp_pat
     check_figure(figure, "residuals")
     ax = figure.axes[0]
     assert ax.get_yscale() == "linear" and ax.get_ylim()[0] == 0.0 and "(µm)" in ax.get_ylabel()
+
+
+def test_decades_are_plain_text():
+    assert [plots.decade(v) for v in (1e-12, 1e-2, 1.0, 10.0, 1e3, 2e-3, 0.0)] == [
+        "10⁻¹²", "10⁻²", "10⁰", "10¹", "10³", "", ""]
