@@ -376,7 +376,12 @@ Bounds = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 def default_bounds(robot: CableRobot) -> Bounds:
     """((x0, x1), (y0, y1), (z0, z1)): the base anchors' bounding box in x and y, and in z
     from min(0, lowest base anchor) (the floor) to the highest base anchor; never empty."""
-    b = robot.base_anchors
+    return anchor_bounds(robot.base_anchors)
+
+
+def anchor_bounds(base_anchors: np.ndarray) -> Bounds:
+    """:func:`default_bounds` of a robot with these base anchors (n, 3)."""
+    b = np.asarray(base_anchors, dtype=float)
     low, high = b.min(axis=0), b.max(axis=0)
     # Anchors all in one vertical plane leave an axis without extent: give it the largest.
     flat = high[:2] - low[:2] <= 0
@@ -633,11 +638,21 @@ def plot_slice(
     title: str | None = None,
 ) -> Path:
     """Draw a 2-D slice (one axis of ``result`` of length 1) as a PNG: the margin as a colour
-    map, the feasible border (margin = 0) as a contour, the base anchors projected onto the
-    plane and, if given, a path (M, 3) projected onto it. Returns the file's path."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    map (its colour bar as tall as the plot), the feasible border (margin = 0) as a contour,
+    the base anchors projected onto the plane and, if given, a path (M, 3) projected onto
+    it, to one scale in both directions (the figure sized to the slice); the legend below,
+    clear of the axis labels. Returns the file's path."""
+    from cablesim import plots
+
+    with plots.style():
+        return _slice_figure(result, path, base_anchors, trajectory_positions, title)
+
+
+def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.ndarray | None,
+                  trajectory_positions: np.ndarray | None, title: str | None) -> Path:
     from matplotlib.colors import TwoSlopeNorm
-    from matplotlib.figure import Figure
+
+    from cablesim import plots
 
     axes = (result.x, result.y, result.z)
     flat = [i for i, a in enumerate(axes) if a.size == 1]
@@ -648,8 +663,17 @@ def plot_slice(
     names = "xyz"
     margin = np.squeeze(result.margin, axis=normal)  # (len first, len second)
     finite = margin[np.isfinite(margin)]
-    figure = Figure(figsize=(6.4, 5.2), dpi=110, layout="constrained")
-    FigureCanvasAgg(figure)
+    # Leave room for anchors on the edge of the grid (the default bounds end at them).
+    limits = []
+    for axis in (first, second):
+        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
+        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
+        pad = 0.04 * (high_end - low_end or 1.0)
+        limits.append((low_end - pad, high_end + pad))
+    # The figure takes the slice's shape (within 3:10 and 2:1), so that the plot at one scale
+    # fills it instead of floating in blank space.
+    shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
+    figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
     ax = figure.add_subplot()
     if finite.size:
         low, high = float(finite.min()), float(finite.max())
@@ -660,7 +684,9 @@ def plot_slice(
         norm = TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high) if crosses else None
         mesh = ax.pcolormesh(axes[first], axes[second], shown.T, cmap="RdYlGn", norm=norm,
                              shading="nearest")
-        figure.colorbar(mesh, ax=ax, label="capacity margin (N; N·m counts as N)")
+        # On an inset of the axes, so that it is exactly as tall as the plot at one scale.
+        bar = figure.colorbar(mesh, cax=ax.inset_axes((1.04, 0.0, 0.045, 1.0)))
+        bar.set_label("capacity margin (N)")
         if crosses:
             ax.contour(axes[first], axes[second], shown.T, levels=[0.0], colors="k",
                        linewidths=1.5)
@@ -670,25 +696,19 @@ def plot_slice(
     if trajectory_positions is not None:
         ax.plot(trajectory_positions[:, first], trajectory_positions[:, second], "-",
                 color="magenta", lw=2, label="trajectory (projected)")
-    # Leave room for anchors on the edge of the grid (the default bounds end at them).
-    for axis, setter in ((first, ax.set_xlim), (second, ax.set_ylim)):
-        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
-        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
-        pad = 0.04 * (high_end - low_end or 1.0)
-        setter(low_end - pad, high_end + pad)
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
     ax.set_xlabel(f"{names[first]} (m)")
     ax.set_ylabel(f"{names[second]} (m)")
     ax.set_aspect("equal")
     level = float(axes[normal][0])
     degrees = np.degrees(result.orientation).round(1).tolist()
-    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.3g} m, Θ = {degrees}°; "
-                 "black: feasible border", fontsize=9)
+    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; "
+                 "black: feasible border\n(capacity margin: torque margins in N·m count as N)", fontsize=9)
+    ax.grid(False)
     if base_anchors is not None or trajectory_positions is not None:
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8,
-                  frameon=False)
-    path = Path(path)
-    figure.savefig(path)
-    return path
+        plots.legend_outside(figure, *ax.get_legend_handles_labels(), ncols=2)
+    return plots.save(figure, path)
 
 
 def write_workspace_report(
@@ -698,11 +718,12 @@ def write_workspace_report(
     resolution: int = DEFAULT_RESOLUTION,
     trajectory: bool = True,
     progress: Callable[[float], None] | None = None,
+    figures: bool = True,
 ) -> dict[str, Any]:
     """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
     workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
-    centroid and the middle height), workspace.npz (the grid, its margin and the slices)
-    and summary.json. The file's wrench box applies. Returns the summary.
+    centroid and the middle height; not with ``figures`` False), workspace.npz (the grid, its
+    margin and the slices) and summary.json. The file's wrench box applies. Returns the summary.
 
     summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
     resolution, bounds_m and, with ``trajectory``, trajectory_inside,
@@ -748,9 +769,10 @@ def write_workspace_report(
         axes[normal] = np.array([centre[normal]])
         cut = wrench_feasible_workspace(robot, axes[0], axes[1], axes[2], orientation=theta,
                                         wrench_min=box_min, wrench_max=box_max)
-        name = f"workspace_{plane}.png"
-        plot_slice(cut, out / name, robot.base_anchors, path_positions)
-        files.append(name)
+        if figures:
+            name = f"workspace_{plane}.png"
+            plot_slice(cut, out / name, robot.base_anchors, path_positions)
+            files.append(name)
         data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
         data[f"slice_{plane}_level"] = np.array(centre[normal])
     summary["figures"] = files

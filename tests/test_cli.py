@@ -57,14 +57,14 @@ def test_reproduce_runs_fig_5_through_the_floor_to_its_end_and_says_so(tmp_path,
     from cablesim import plots
 
     notes: dict[str, list[str]] = {}
-    real = plots._save
+    real = plots.save
 
     def save(fig, path, results=()):
         written = real(fig, path, results)
         notes[path.name] = [t.get_text() for t in fig.texts if t is not fig._suptitle]
         return written
 
-    monkeypatch.setattr(plots, "_save", save)
+    monkeypatch.setattr(plots, "save", save)
     out = tmp_path / "results"
     assert main(["reproduce", "--out", str(out)]) == 0
     err = capsys.readouterr().err

@@ -298,8 +298,8 @@ def test_the_estimates_figure_draws_the_true_mass_as_a_step_at_the_payload(tmp_p
     from cablesim import plots
 
     figures = []
-    real = plots._save
-    monkeypatch.setattr(plots, "_save", lambda fig, path, results=(): figures.append(
+    real = plots.save
+    monkeypatch.setattr(plots, "save", lambda fig, path, results=(): figures.append(
         [(line.get_label(), line.get_xdata(), line.get_ydata()) for ax in fig.axes for line in ax.lines])
         or real(fig, path, results))
     robot = tmp_path / "loaded.toml"

@@ -222,8 +222,8 @@ def test_the_tensions_figure_says_how_many_steps_it_shows_at_a_limit(cogiro_brea
                                  cogiro.gains)
     result = simulate(plant, controller, duration=3.0)
     titles = []
-    real = plots._save
-    monkeypatch.setattr(plots, "_save", lambda fig, path, results=(): titles.append(fig.axes[0].get_title())
+    real = plots.save
+    monkeypatch.setattr(plots, "save", lambda fig, path, results=(): titles.append(fig.axes[0].get_title())
                         or real(fig, path, results))
     limits = (cogiro.robot.tension_min, cogiro.robot.tension_max)
     plots.tensions(result, tmp_path / "tensions.png", "cogiro", limits)

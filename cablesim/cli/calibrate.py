@@ -43,6 +43,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="standard deviation of the lengths (m) behind the reported standard "
                    "deviations (default: estimated from the residuals)")
     common.add_out_option(p)
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -74,23 +75,33 @@ def estimates_table(result: CalibrationResult, robot) -> str:
 
 def plot_residuals(result: CalibrationResult, path: Path, title: str) -> Path:
     """Bars of the RMS length residual of each cable before and after, on a log scale."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from cablesim import plots
+
+    with plots.style():
+        return _residuals_figure(result, path, title)
+
+
+def _residuals_figure(result: CalibrationResult, path: Path, title: str) -> Path:
+    from cablesim import plots
 
     before, after = result.rms_per_cable(after=False), result.rms_per_cable()
     cables = np.arange(1, before.size + 1)
-    figure = Figure(figsize=(7.5, 4.2), dpi=110, layout="constrained")
-    FigureCanvasAgg(figure)
-    ax = figure.add_subplot()
+    figure, ax = plots.subplots(figsize=(7.5, 4.2))
     floor = 1e-16  # a residual at rounding level still gets a visible bar
-    ax.bar(cables - 0.2, np.maximum(before, floor), 0.4, label="nominal geometry", color="tab:red")
-    ax.bar(cables + 0.2, np.maximum(after, floor), 0.4, label="calibrated", color="tab:green")
-    ax.set(yscale="log", xlabel="cable", ylabel="RMS length residual over the poses (m)", xticks=cables)
+    both = np.maximum(np.concatenate([before, after]), floor)
+    if both.max() / both.min() >= 100:  # decades apart: a log axis in m
+        factor, unit = 1.0, "m"
+        ax.set_yscale("log")
+    else:  # within two decades a log axis shows no decade at all: bars from 0, in a unit that reads
+        factor, unit = plots.scaled_unit(both)
+    ax.bar(cables - 0.2, np.maximum(before, floor) / factor, 0.4, label="nominal geometry", color="tab:red")
+    ax.bar(cables + 0.2, np.maximum(after, floor) / factor, 0.4, label="calibrated", color="tab:green")
+    ax.set(xlabel="cable", ylabel=f"RMS length residual over the poses ({unit})", xticks=cables)
     ax.set_title(title, fontsize=9)
-    ax.grid(axis="y", which="major", alpha=0.3)
-    ax.legend(fontsize=8)
-    figure.savefig(path)
-    return path
+    ax.grid(False, axis="x")
+    handles, labels = ax.get_legend_handles_labels()
+    plots.legend_outside(figure, handles, labels)  # below: the bars may fill the axes
+    return plots.save(figure, path)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -128,10 +139,10 @@ def run(args: argparse.Namespace) -> int:
         robot_file.write_text(calibrated_robot_file(cfg, result, str(args.data)), encoding="utf-8")
         title = (f"{cfg.robot.name}: {'self-' if result.self_calibration else ''}calibration from "
                  f"{used.size} poses")
-        figure = plot_residuals(result, out / "residuals.png", title)
+        figures = [plot_residuals(result, out / "residuals.png", title).name] if args.figures else []
         common.write_json(out / "summary.json", {
             "provenance": provenance, **result.summary(), "samples_used": used.tolist()
-            if used.size < run_data.n_samples else "all", "figures": [figure.name],
+            if used.size < run_data.n_samples else "all", "figures": figures,
             "calibrated_robot_file": robot_file.name})
     summary = result.summary()
     print(f"{'self-' if result.self_calibration else ''}calibration of {cfg.robot.name} from "
@@ -145,6 +156,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"  weakly determined: {weak['combination']} (σ {std})")
     for warning in result.warnings:
         print(f"warning: {warning}", file=sys.stderr)
-    print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), residuals.png, summary.json, "
-          f"{common.ROBOT_FILE} (the robot as given)")
+    print(f"Wrote {args.out}/: {CALIBRATED_FILE} (the calibrated robot), "
+          f"{''.join(f'{name}, ' for name in figures)}summary.json, {common.ROBOT_FILE} (the robot as given)")
     return 0

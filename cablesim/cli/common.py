@@ -55,6 +55,12 @@ def add_out_option(p: argparse.ArgumentParser) -> None:
                    help="output folder: created, or replaced atomically if cablesim wrote it")
 
 
+def add_figures_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write no figures, only the data and summary.json (its \"figures\" list is "
+                   "empty); the figures take most of a short run's time")
+
+
 def positive_seconds(text: str) -> float:
     """An argparse type: a positive, finite number of seconds."""
     try:
