@@ -51,8 +51,8 @@ def test_file_without_control_or_estimate_gets_them_from_its_platform():
 
 
 def test_gains_a_file_sets_are_kept_and_the_others_follow_them(tmp_path):
-    text = robot_text("cogiro").replace("[trajectory]",
-                                        "[control]\nkp = 900.0\nmin_mass = 5.0\n\n[trajectory]", 1)
+    text = robot_text("cogiro").replace("\n[trajectory]",  # the table, not a comment naming it
+                                        "\n[control]\nkp = 900.0\nmin_mass = 5.0\n\n[trajectory]", 1)
     path = tmp_path / "tuned.toml"
     path.write_text(text)
     gains = config.load(path).gains

@@ -172,13 +172,20 @@ def test_an_interrupted_run_removes_its_staging_and_keeps_the_previous_results(w
     seal(work / "out", {"command": "an earlier run"})
     before = snapshot(work)
     proc = subprocess.Popen(
-        # An animation keeps the run writing for many seconds: the signal lands inside.
-        [sys.executable, "-m", "cablesim", *SIMULATE[:-1], "0.5", "--animate", "run.gif", "--out", "out"],
+        # The paper's five scenarios and seven figures keep writing into the staging folder
+        # for seconds after it appears (an animation of 100 frames now takes under two): the
+        # signal lands inside.
+        [sys.executable, "-m", "cablesim", "reproduce", "--out", "out"],
         cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    _wait_for_staging(work, proc)
-    proc.send_signal(signum)
-    _, err = proc.communicate(timeout=60)
+    try:
+        _wait_for_staging(work, proc)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=300)
+    finally:  # a run that outlives the test is ended, its pipes closed
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == code, err
     assert "interrupted; previous results untouched" in err and "Traceback" not in err
     assert snapshot(work) == before
