@@ -31,6 +31,10 @@ from cablesim.trajectories import PaperTrajectory
 MARKER = "/* Written by `cablesim export c`"
 METHOD_NAMES = {0: "CS_EXACT", 1: "CS_CLOSED_FORM", 2: "CS_QP"}
 RATE_HZ = 1000.0  # the example's controller rate (closed_loop.c's DT)
+# Significant digits of each constant: the gains come from a Lyapunov solve whose last bits
+# depend on the machine's LAPACK, and the committed header must not (12 digits keep the
+# example within 1e-9 of the simulator, tests/test_c_example.py).
+DIGITS = 12
 
 
 def _c_number(value: float) -> str:
@@ -39,7 +43,7 @@ def _c_number(value: float) -> str:
         raise ValueError("a constant is NaN")
     if math.isinf(value):
         return "INFINITY" if value > 0 else "-INFINITY"
-    text = repr(value)
+    text = f"{value:.{DIGITS}g}"
     return text if any(c in text for c in ".eE") else text + ".0"
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from cablesim import config, export_c
 from cablesim.compiled import find_compiler
 from cablesim.controllers import make_controller
 from cablesim.simulator import simulate
+from tests.test_staleness import MACHINE_VARIANTS
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "c"
 TOLERANCE = 1e-9
@@ -108,6 +110,23 @@ def _compare(csv: Path, robot: str | Path | None, duration: float | None = None)
 def test_default_robot_h_is_what_export_c_writes():
     """The committed header is the command's output for the default robot, not a copy by hand."""
     assert (EXAMPLE / "default_robot.h").read_text(encoding="utf-8") == export_c.header_text("default")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", MACHINE_VARIANTS, ids=list(MACHINE_VARIANTS))
+def test_the_header_is_the_same_on_any_machine(variant):
+    """Its gains come from a Lyapunov solve (LAPACK): under another BLAS kernel, thread count
+    or SIMD path the command writes the committed bytes (with every digit of a double, the
+    last ones differed under OpenBLAS's generic kernel)."""
+    env = {**os.environ, **MACHINE_VARIANTS[variant]}
+    code = ("import sys; from cablesim import export_c; "
+            "sys.stdout.write(export_c.header_text('default'))")
+    result = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                            timeout=300)
+    if result.returncode != 0 and "NPY_DISABLE_CPU_FEATURES" in env:  # a feature this CPU lacks
+        pytest.skip(result.stderr.strip().splitlines()[-1])
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == (EXAMPLE / "default_robot.h").read_text(encoding="utf-8")
 
 
 @pytest.mark.slow  # builds the program (about 5-20 s) and runs the scenario in Python too

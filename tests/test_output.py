@@ -177,6 +177,9 @@ def test_an_interrupted_run_removes_its_staging_and_keeps_the_previous_results(w
         # signal lands inside.
         [sys.executable, "-m", "cablesim", "reproduce", "--out", "out"],
         cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # as from a terminal: a test run started in the background (`make test &`, some CI)
+        # passes SIGINT on ignored, and Python then never raises KeyboardInterrupt
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         _wait_for_staging(work, proc)
