@@ -58,6 +58,11 @@ def finite_array(name: str, value: ArrayLike, limit: float = FINITE) -> np.ndarr
     if array.dtype.kind not in "iuf":
         raise TypeError(f"{name} must be a number or an array of numbers, got {short(value)}")
     array = array.astype(float, copy=False)
+    if limit == FINITE and array.size > 64:  # a batch: a sum of finite numbers is finite unless
+        with np.errstate(over="ignore", invalid="ignore"):  # it overflows (then the full test);
+            total = float(array.sum())  # no temporary array, half the time of max(abs)
+        if math.isfinite(total):
+            return array
     if array.size and not np.max(np.abs(array)) <= limit:  # one pass; NaN fails the test too
         magnitude = np.abs(array)
         bad = np.argwhere(~(magnitude <= limit))[0]
