@@ -219,6 +219,7 @@ def test_bad_shapes_are_refused_by_name(sample):
         compiled.batch("dynamics", "nope")
 
 
+@pytest.mark.slow  # rebuilds the whole library twice (about 9 s)
 def test_library_is_rebuilt_when_the_source_changes(tmp_path, monkeypatch):
     """The cache key covers the sources: a changed source gets a new library, never the old."""
     first = compiled.build(COMPILER, tmp_path)

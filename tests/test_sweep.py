@@ -439,6 +439,7 @@ duration = 3.0
 """
 
 
+@pytest.mark.slow  # starts, kills and resumes a sweep (about 6 s)
 def test_a_killed_sweep_resumes_without_redoing_finished_runs(tmp_path):
     spec_path = write_spec(tmp_path, RESUMABLE)
     spec = load_spec(spec_path)
@@ -482,6 +483,7 @@ def test_two_sweeps_of_one_spec_do_not_write_one_checkpoint(study, tmp_path):
         assert again.rows() == [{"run": 3}]
 
 
+@pytest.mark.slow  # two studies' draws (about 6 s)
 def test_the_centre_of_mass_study_adapts_the_parameters_its_spec_says():
     """examples/center_of_mass: the same draws in both specs; the 7-parameter spec's laws
     adapt 7 parameters of a model balanced at the reference point, the other's all 10."""

@@ -28,6 +28,7 @@ def ring_robot_file(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+@pytest.mark.slow  # 16 cables in a subprocess (about 7 s)
 @pytest.mark.skipif(sys.platform != "linux", reason="the address-space limit is Linux's")
 def test_sixteen_cables_fit_in_a_small_address_space(tmp_path):
     """1,024 poses of 16 cables took about 2.6 GB in one block; under a 1.5 GB address space
