@@ -22,9 +22,7 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import re
-import tempfile
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -268,20 +266,10 @@ def format_run(run: Run, comments: Iterable[str] = ()) -> str:
 
 
 def write_run(path: str | Path, run: Run, comments: Iterable[str] = ()) -> Path:
-    """Write ``run`` to ``path``, atomically (a temporary file renamed into place)."""
-    target = Path(path)
-    text = format_run(run, comments)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, staging = tempfile.mkstemp(prefix=f".{target.name}.partial-", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-        os.chmod(staging, 0o644)  # mkstemp makes it private; data are for sharing
-        os.replace(staging, target)
-    except BaseException:
-        Path(staging).unlink(missing_ok=True)
-        raise
-    return target
+    """Write ``run`` to ``path``, atomically (:func:`cablesim.output.write_atomically`)."""
+    from cablesim.output import write_atomically
+
+    return write_atomically(path, format_run(run, comments))
 
 
 def record(t: ArrayLike, poses: ArrayLike | None = None, tensions: ArrayLike | None = None,

@@ -296,6 +296,33 @@ def check_marked_target(out: str | os.PathLike[str], marker: str, writer: str, w
     return target
 
 
+def write_atomically(target: str | os.PathLike[str], text: str, check: Callable[[str], Any] | None = None
+                     ) -> Path:
+    """Write ``text`` to ``target`` so that no reader, crash or failure ever sees half of it:
+    into a temporary file beside it (``.STEM.partial-*.SUFFIX``, so that a reader that goes by
+    the suffix can check it), flushed to disk, checked by
+    ``check(staging path)`` if given, made readable by all (mkstemp makes it private), then
+    renamed into place. On any exception the temporary file is removed and ``target`` is as
+    it was. Every file cablesim writes whole goes through here."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=target.suffix,
+                                           dir=target.parent)
+    try:
+        with os.fdopen(descriptor, "w", encoding="utf-8", newline="") as file:
+            file.write(text)
+            file.flush()
+            os.fsync(file.fileno())  # on disk before its name says it is whole
+        if check is not None:
+            check(staging)
+        os.chmod(staging, 0o644)
+        os.replace(staging, target)
+    except BaseException:
+        Path(staging).unlink(missing_ok=True)
+        raise
+    return target
+
+
 def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, writer: str, what: str,
                       check: Callable[[str], Any] | None = None, example: str = "out.txt") -> Path:
     """Write ``text`` (whose first line starts with ``marker``) to ``out`` atomically: into
@@ -306,22 +333,6 @@ def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, write
     names ``--out`` and the reason."""
     target = check_marked_target(out, marker, writer, what, example)
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=target.suffix,
-                                               dir=target.parent)
+        return write_atomically(target, text, check)
     except OSError as error:
-        raise ValueError(f"--out {target}: cannot write in {target.parent} ({_reason(error)})") from error
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8") as file:
-            file.write(text)
-        if check is not None:
-            check(staging)
-        os.chmod(staging, 0o644)
-        os.replace(staging, target)
-    except OSError as error:
-        Path(staging).unlink(missing_ok=True)
         raise ValueError(f"--out {target}: cannot write the {what} ({_reason(error)})") from error
-    except BaseException:
-        Path(staging).unlink(missing_ok=True)
-        raise
-    return target

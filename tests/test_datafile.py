@@ -97,7 +97,7 @@ def test_a_failed_write_keeps_the_previous_file(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("cablesim.datafile.os.replace", broken)
+    monkeypatch.setattr("cablesim.output.os.replace", broken)
     with pytest.raises(OSError, match="disk full"):
         write_run(path, run)
     assert path.read_text() == "t,l1\n0,1\n"

@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cablesim.cli import main
@@ -198,3 +199,27 @@ def test_a_closed_pipe_ends_quietly(tmp_path):
     proc = subprocess.run(f"{sys.executable} -m cablesim robots | head -1", shell=True, cwd=tmp_path,
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stderr == "" and proc.stdout.count("\n") == 1
+
+
+def test_every_whole_file_is_on_disk_before_its_name(tmp_path, monkeypatch):
+    """A data file, a marked file and a sweep's checkpoint batch all go through one writer,
+    which flushes the bytes to disk before renaming them into place (a crash right after the
+    rename must not leave an empty file under the final name)."""
+    import cablesim.output as output
+    from cablesim import datafile
+    from cablesim.experiments.sweep import Checkpoint
+
+    events: list[str] = []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(output.os, "fsync", lambda fd: events.append("fsync") or real_fsync(fd))
+    monkeypatch.setattr(output.os, "replace", lambda a, b: events.append(f"replace {Path(b).name}")
+                        or real_replace(a, b))
+    datafile.write_run(tmp_path / "run.csv", datafile.Run(t=np.arange(3.0), lengths=np.ones((3, 6))))
+    output.write_marked_file("# mine\n", tmp_path / "note.txt", "# mine", "a test", "note")
+    checkpoint = Checkpoint.__new__(Checkpoint)
+    checkpoint.folder = tmp_path / "checkpoint"
+    checkpoint.folder.mkdir()
+    checkpoint.add([{"run": 0}])
+    replaced = [e for e in events if e.startswith("replace")]
+    assert [e.split()[1] for e in replaced][:2] == ["run.csv", "note.txt"] and len(replaced) == 3
+    assert events == [step for name in replaced for step in ("fsync", name)]

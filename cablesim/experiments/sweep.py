@@ -39,7 +39,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
-from cablesim import __version__
+from cablesim import __version__, output
 from cablesim.controllers import controller_for
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
@@ -173,12 +173,7 @@ class Checkpoint:
 
     def add(self, rows: list[dict[str, Any]]) -> None:
         name = f"batch-{rows[0]['run']:09d}-{uuid.uuid4().hex[:8]}"
-        partial = self.folder / f".{name}.tmp"
-        with partial.open("w", encoding="utf-8") as file:
-            json.dump(rows, file)
-            file.flush()
-            os.fsync(file.fileno())  # on disk before its name says it is whole
-        os.replace(partial, self.folder / f"{name}.json")
+        output.write_atomically(self.folder / f"{name}.json", json.dumps(rows))
 
     def remove(self) -> None:
         """This checkpoint, and those of other specs for the same folder that no sweep holds."""
