@@ -253,7 +253,8 @@ def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path
         going = tmp_path / f"going{len(extra)}"
         assert main([*args, *extra, "--out", str(going)]) == 0
         captured = capsys.readouterr()
-        assert "WARNING, from t = 0.576 s (left-frame)" in captured.out
+        assert "WARNING, from t = 0.576 s (left-frame)" in captured.err
+        assert "WARNING" not in captured.out  # said once, as a warning
         scenario = json.loads((going / "summary.json").read_text())["scenarios"]["inverse_dynamics_uncertain"]
         assert scenario["duration_s"] == 10.0 and not scenario["limit_violation"]["stopped"]
         with np.load(going / "inverse_dynamics_uncertain.npz") as data:

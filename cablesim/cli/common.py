@@ -183,8 +183,7 @@ def results_table(results: dict[str, SimulationResult]) -> str:
             f"{s['min_tension_N']:>10.2f} {s['max_tension_N']:>10.2f} {s['clamped_steps']:>8d} "
             f"{s['infeasible_steps']:>10d} {s['final_params'][0]:>8.3f}"
         )
-    notes = [line for key, r in results.items() if (line := limit_report(key, r)) is not None]
-    return "\n".join(rows + notes)
+    return "\n".join(rows)  # a run that left its limits is reported on stderr (limit_report)
 
 
 def limit_report(key: str, result: SimulationResult) -> str | None:

@@ -189,10 +189,10 @@ def run(args: argparse.Namespace) -> int:
             written.append(animation)
     print(common.results_table({key: result}))
     print(f"Wrote {Path(args.out)}/: {', '.join(written)}")
-    if result.stopped:  # results written, but the run did not reach its end
-        print(f"cablesim: {common.limit_report(key, result)}", file=sys.stderr)
-        return 1
-    return 0
+    report = common.limit_report(key, result)
+    if report is not None:  # on stderr, once: the run left its limits (and stopped, or went on)
+        print(f"cablesim: {report}", file=sys.stderr)
+    return 1 if result.stopped else 0  # stopped: results written, but the run did not reach its end
 
 
 def write_run(out: Path, cfg, result: SimulationResult, estimate: str, dt: float, key: str,

@@ -150,7 +150,7 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
                                    figures=args.figures)
     print(common.results_table({key: result}))
     print(f"Wrote {Path(args.out)}/: {common.ROBOT_FILE}, {', '.join(names)}")
-    if result.stopped:  # as `cablesim simulate`: the results up to where the run left its limits
-        print(f"cablesim: {common.limit_report(key, result)}", file=sys.stderr)
-        return 1
-    return 0
+    report = common.limit_report(key, result)
+    if report is not None:  # on stderr, once: the run left its limits (and stopped, or went on)
+        print(f"cablesim: {report}", file=sys.stderr)
+    return 1 if result.stopped else 0  # stopped: results written, but the run did not reach its end
