@@ -111,6 +111,8 @@ def _every_command(bin_dir: Path, work: Path) -> None:
     assert read_run(work / "recorded" / "run.csv").poses is not None
     _run(bin_dir, work, cablesim, "identify", "--data", "recorded/run.csv", "--out", "identified")
     _run(bin_dir, work, cablesim, "calibrate", "--data", "recorded/run.csv", "--out", "calibrated")
+    _run(bin_dir, work, cablesim, "calibration-poses", "--robot", "cogiro", "--count", "12", "--out", "poses")
+    _run(bin_dir, work, cablesim, "export", "c", "--robot", "suspended8", "--out", "suspended8.h")
     _run(bin_dir, work, cablesim, "show", "--out", "drawing")
     _run(bin_dir, work, cablesim, "workspace", "--resolution", "5", "--out", "workspace")
     (work / "sweep.toml").write_text('robot = "default"\ncontrollers = ["adaptive", "slotine-li"]\nruns = 2\n'
