@@ -88,6 +88,19 @@ def run() -> str:
         cold = _cold(cache)
     rows.append(["empty cache: first 10 s run, compiling the library", f"{cold[1]:.2f}", "", "< 5 s",
                  "yes" if cold[1] < 5 else "NO"])
+    for figures in (["--no-figures"], []):
+        runs = []
+        for _ in range(5):
+            with tempfile.TemporaryDirectory() as out:
+                start = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "cablesim", "simulate", "--controller", "adaptive",
+                                "--duration", "10", "--out", f"{out}/s", *figures],
+                               check=True, capture_output=True)
+                runs.append(time.perf_counter() - start)
+        median = float(np.median(runs))
+        what = "without figures" if figures else "with its 4 figures"
+        rows.append([f"`cablesim simulate` 10 s, {what} (new process)", f"{median:.2f}", "",
+                     "" if figures else "< 2 s", "" if figures else "yes" if median < 2 else "NO"])
     reproduce = []
     for _ in range(3):
         with tempfile.TemporaryDirectory() as out:

@@ -7,12 +7,17 @@ canvas directly (no pyplot, no global backend switch, so figures render headless
 interactive session alone and skip pyplot's import), constrained layout, and
 :data:`STYLE`: a paper's sizes, a grid, and tick labels without offsets or multipliers
 (units are chosen so that the numbers read as they are, see :func:`scaled_unit`).
+A command's figures are drawn at once in forked processes by :func:`write_all`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
+import json
+import os
+import signal
+import sys
 import textwrap
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -159,6 +164,68 @@ def save(figure: Figure, path: str | Path, results: Sequence[SimulationResult] =
                     fontsize=9)
     figure.savefig(path, dpi=DPI, pil_kwargs=PNG_OPTIONS)
     return path
+
+
+# Figure writers run at once in forked processes (Linux only: a forked child of a process
+# that has loaded matplotlib starts drawing at once; macOS forbids fork after some system
+# libraries, and a new interpreter would spend longer importing than drawing).
+MAX_PROCESSES = 4
+
+
+def write_all(writers: Sequence[Callable[[], Path]]) -> list[Path]:
+    """Run ``writers`` (each draws and saves one figure, returning its path) and return the
+    paths in order, on Linux spread over as many forked processes as there are free
+    processors (at most :data:`MAX_PROCESSES`; writers ``k``, ``k + p``, ... in process
+    ``k``, so list the slowest first). A writer that fails in a child raises here with the
+    child's message; an interrupt stops the children."""
+    free = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    processes = min(len(writers), MAX_PROCESSES, free)
+    if processes < 2 or not sys.platform.startswith("linux"):
+        return [write() for write in writers]
+    import matplotlib.figure  # noqa: F401  loaded once, before the fork, for every child
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    children: list[tuple[int, int]] = []  # (pid, read end of its pipe)
+    paths: dict[int, Path] = {}
+    try:
+        for k in range(1, processes):
+            read, write = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: draw its share, report, and leave without cleaning up
+                os.close(read)
+                report: dict[str, Any]
+                try:
+                    report = {"paths": {i: str(writers[i]()) for i in range(k, len(writers), processes)}}
+                except BaseException as error:  # noqa: BLE001  reported to the parent
+                    report = {"error": f"{type(error).__name__}: {error}"}
+                os.write(write, json.dumps(report).encode())
+                os._exit(0)
+            os.close(write)
+            children.append((pid, read))
+        paths.update({i: writers[i]() for i in range(0, len(writers), processes)})
+        failures: list[str] = []
+        while children:
+            pid, read = children[0]
+            with os.fdopen(read, "rb") as pipe:
+                text = pipe.read().decode(errors="replace")
+            children.pop(0)
+            os.waitpid(pid, 0)
+            report = json.loads(text) if text else {"error": "a figure process ended without a report"}
+            if "error" in report:
+                failures.append(report["error"])
+            else:
+                paths.update({int(i): Path(path) for i, path in report["paths"].items()})
+        if failures:
+            raise RuntimeError("drawing a figure failed: " + "; ".join(failures))
+    finally:  # interrupted or failed here: no child outlives the run
+        for pid, read in children:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGTERM)
+                os.waitpid(pid, 0)
+            with contextlib.suppress(OSError):
+                os.close(read)
+    return [paths[i] for i in range(len(writers))]
 
 
 SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")

@@ -65,6 +65,7 @@ def test_reproduce_runs_fig_5_through_the_floor_to_its_end_and_says_so(tmp_path,
         return written
 
     monkeypatch.setattr(plots, "save", save)
+    monkeypatch.setattr(plots, "MAX_PROCESSES", 1)  # every figure drawn here, where save is seen
     out = tmp_path / "results"
     assert main(["reproduce", "--out", str(out)]) == 0
     err = capsys.readouterr().err

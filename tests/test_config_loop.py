@@ -303,6 +303,7 @@ def test_the_estimates_figure_draws_the_true_mass_as_a_step_at_the_payload(tmp_p
     monkeypatch.setattr(plots, "save", lambda fig, path, results=(): figures.append(
         [(line.get_label(), line.get_xdata(), line.get_ydata()) for ax in fig.axes for line in ax.lines])
         or real(fig, path, results))
+    monkeypatch.setattr(plots, "MAX_PROCESSES", 1)  # every figure drawn here, where save is seen
     robot = tmp_path / "loaded.toml"
     robot.write_text(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 5.0\n', control=""))
     assert main(["simulate", "--robot", str(robot), "--controller", "slotine-li", "--duration", "2",

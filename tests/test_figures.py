@@ -334,3 +334,28 @@ def test_calibration_residuals_within_a_decade_are_bars_from_zero(saved, tmp_pat
 def test_decades_are_plain_text():
     assert [plots.decade(v) for v in (1e-12, 1e-2, 1.0, 10.0, 1e3, 2e-3, 0.0)] == [
         "10⁻¹²", "10⁻²", "10⁰", "10¹", "10³", "", ""]
+
+
+def _figure_writer(path):
+    def write():
+        figure, ax = plots.subplots(figsize=(3.0, 2.0))
+        ax.plot([0.0, 1.0], [0.0, 1.0])
+        ax.set(xlabel="x (m)", ylabel="y (m)")
+        return plots.save(figure, path)
+
+    return write
+
+
+def test_figures_drawn_in_parallel_come_back_in_order(tmp_path):
+    paths = [tmp_path / f"f{k}.png" for k in range(5)]
+    assert plots.write_all([_figure_writer(p) for p in paths]) == paths
+    assert all(p.read_bytes().startswith(b"\x89PNG") for p in paths)
+
+
+def test_a_figure_that_fails_in_another_process_fails_the_run(tmp_path):
+    def broken():
+        raise ValueError("no data for panel 3")
+
+    writers = [_figure_writer(tmp_path / "a.png"), broken, _figure_writer(tmp_path / "c.png"), broken]
+    with pytest.raises((RuntimeError, ValueError), match="no data for panel 3"):
+        plots.write_all(writers)

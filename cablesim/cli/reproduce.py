@@ -68,20 +68,20 @@ def paper_figures(out: Path, cfg, results: dict) -> list[Path]:
 
     exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]
     inverse, adaptive = results["inverse_dynamics_uncertain"], results["adaptive_uncertain"]
-    return [
-        plots.tracking(exact, ["inverse dynamics", "adaptive"], out / "fig04.png",
-                       "Fig. 4: no uncertainty (Table 1), inverse dynamics and adaptive"),
-        plots.tracking([inverse], ["inverse dynamics"], out / "fig05.png",
-                       "Fig. 5: inverse dynamics with Table 2: tracking"),
-        plots.errors([inverse], ["inverse dynamics"], out / "fig06.png",
-                     "Fig. 6: inverse dynamics with Table 2: tracking error"),
-        plots.tracking([adaptive], ["adaptive"], out / "fig07.png",
-                       "Fig. 7: adaptive control from Table 2: tracking"),
-        plots.errors([adaptive, results["slotine_li_uncertain"]], ["adaptive", "Slotine-Li"],
-                     out / "fig08.png", "Fig. 8: adaptive control from Table 2: tracking error"),
-        plots.tensions(adaptive, out / "fig09.png", "Fig. 9: cable tensions, adaptive control",
-                       (cfg.robot.tension_min, cfg.robot.tension_max)),
-        plots.estimates(adaptive, cfg.robot.params, out / "fig10.png",
-                        "Fig. 10: parameter estimates, adaptive control from Table 2",
-                        cfg.plant.mass_history(adaptive.times)),
-    ]
+    return plots.write_all([
+        lambda: plots.tracking(exact, ["inverse dynamics", "adaptive"], out / "fig04.png",
+                               "Fig. 4: no uncertainty (Table 1), inverse dynamics and adaptive"),
+        lambda: plots.tracking([inverse], ["inverse dynamics"], out / "fig05.png",
+                               "Fig. 5: inverse dynamics with Table 2: tracking"),
+        lambda: plots.errors([inverse], ["inverse dynamics"], out / "fig06.png",
+                             "Fig. 6: inverse dynamics with Table 2: tracking error"),
+        lambda: plots.tracking([adaptive], ["adaptive"], out / "fig07.png",
+                               "Fig. 7: adaptive control from Table 2: tracking"),
+        lambda: plots.errors([adaptive, results["slotine_li_uncertain"]], ["adaptive", "Slotine-Li"],
+                             out / "fig08.png", "Fig. 8: adaptive control from Table 2: tracking error"),
+        lambda: plots.tensions(adaptive, out / "fig09.png", "Fig. 9: cable tensions, adaptive control",
+                               (cfg.robot.tension_min, cfg.robot.tension_max)),
+        lambda: plots.estimates(adaptive, cfg.robot.params, out / "fig10.png",
+                                "Fig. 10: parameter estimates, adaptive control from Table 2",
+                                cfg.plant.mass_history(adaptive.times)),
+    ])

@@ -210,10 +210,11 @@ def write_figures(out: Path, cfg, result: SimulationResult, estimate: str) -> li
     from cablesim import plots
 
     title = f"{result.controller} on {cfg.robot.name}, from {estimate}"
-    return [
-        plots.tracking([result], [result.controller], out / "tracking.png", title),
-        plots.errors([result], [result.controller], out / "errors.png", title),
-        plots.tensions(result, out / "tensions.png", title, (cfg.robot.tension_min, cfg.robot.tension_max)),
-        plots.estimates(result, cfg.robot.params, out / "estimates.png", title,
-                        cfg.plant.mass_history(result.times)),
-    ]
+    return plots.write_all([  # the slowest first
+        lambda: plots.tracking([result], [result.controller], out / "tracking.png", title),
+        lambda: plots.errors([result], [result.controller], out / "errors.png", title),
+        lambda: plots.tensions(result, out / "tensions.png", title,
+                               (cfg.robot.tension_min, cfg.robot.tension_max)),
+        lambda: plots.estimates(result, cfg.robot.params, out / "estimates.png", title,
+                                cfg.plant.mass_history(result.times)),
+    ])

@@ -54,7 +54,7 @@ def main(seven: Path, ten: Path, out: Path) -> None:
                                else row["final_orientation_error_rad"] for row in mine])
             label = f"{LAWS[name]}, {size} parameters"
             failure_ax.plot(*binned(distance, 100 * failed, np.mean), "o" + style, color=colour, lw=2,
-                            label=f"{label}: {100 * failed.mean():.1f} %")
+                            label=f"{label} (failed in {100 * failed.mean():.1f} % of all draws)")
             tilt_ax.semilogy(*binned(distance, tilt), "o" + style, color=colour, lw=2, label=label)
             learned = "assumed 0"
             if size == 10:
@@ -66,15 +66,16 @@ def main(seven: Path, ten: Path, out: Path) -> None:
             lines.append(f"| {LAWS[name]} | {size} | {100 * failed.mean():.1f} % ({int(failed.sum())} of "
                          f"{len(mine)}) | {np.nanmedian(tilt):.3g}° | {learned} |")
     for centre, count in zip(0.5 * (EDGES_MM[:-1] + EDGES_MM[1:]), counts(distance), strict=True):
-        failure_ax.annotate(f"{count} draws", (centre, -4), ha="center", fontsize=7, color="0.4")
+        failure_ax.annotate(f"{count}", (centre, -5), ha="center", va="center", fontsize=7, color="0.4")
     failure_ax.set(xlabel="|c|, centre of mass from the reference point (mm)", ylabel="failed runs (%)",
-                   title=f"Failed: final position error > {1e3 * limit['final_position_error_m']:g} mm",
-                   ylim=(-8, 105))
+                   title=f"Failed: final position error > {1e3 * limit['final_position_error_m']:g} mm\n"
+                   "(grey: draws in each bin)", ylim=(-10, 105))
     tilt_ax.set(xlabel="|c| (mm)", ylabel="final orientation error (°)",
                 title="Final orientation error, median of runs that did not fail")
-    center_ax.set(xlabel="|c| (mm)", ylabel="mm", title="Centre of mass learned: |ĉ − c| in x, y, median")
-    for ax in (failure_ax, tilt_ax, center_ax):
-        ax.legend(fontsize=8)
+    center_ax.set(xlabel="|c| (mm)", ylabel="|ĉ − c| in x, y (mm)",
+                  title="Centre of mass learned: |ĉ − c| in x, y, median")
+    # One legend below the panels: each line is the same law and model in every panel.
+    plots.legend_outside(fig, *failure_ax.get_legend_handles_labels(), ncols=2)
     fig.suptitle("Default robot from Table 2, centre of mass uniform in a 10 cm cube about the reference "
                  "point (500 draws, both laws on each)", fontsize=10)
     plots.save(fig, out)
