@@ -2,7 +2,7 @@
 
 (a) M, c, K (n = 6, default robot geometry) and Y at N = 10,000 states:
     * generated: the NumPy batch functions of cablesim.generated (the pure path);
-    * compiled: the same kernels in C (cablesim.compiled, one call for the batch);
+    * compiled: the same kernels in C (cablesim.native.compiled, one call for the batch);
     * robot.method(Q): the public API (``robot.mass_matrix(Q)``, ...), which checks its
       inputs and runs the compiled kernels;
     * lambdify: ``sympy.lambdify(..., modules="numpy", cse=True)`` (bench_dynamics);
@@ -29,10 +29,11 @@ import symengine as se
 
 from bench.bench_dynamics import BATCH, SEED, _agree, _lambdified, _stack, _us
 from bench.timing import median_seconds, table
-from cablesim import compiled, load, load_robot
-from cablesim.controllers import make_controller
+from cablesim import load, load_robot
+from cablesim.control.laws import make_controller
 from cablesim.generated import dynamics as gen
-from cablesim.simulator import simulate
+from cablesim.native import compiled
+from cablesim.sim.simulator import simulate
 from derive import model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -81,7 +82,8 @@ def _closed_loop() -> list[list[str]]:
     c = sorted(c_times)[len(c_times) // 2]
     steps = round(cfg.trajectory.duration / 1e-3)
     return [["C (examples/c)", f"{c * 1e3:.0f}", f"{c / steps * 1e6:.1f}", f"{c / fast:.2f}"],
-            ["cablesim.simulator (C, called from Python)", f"{fast * 1e3:.0f}", f"{fast / steps * 1e6:.1f}",
+            ["cablesim.sim.simulator (C, called from Python)", f"{fast * 1e3:.0f}",
+             f"{fast / steps * 1e6:.1f}",
              "1.00"]]
 
 

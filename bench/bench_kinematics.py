@@ -1,7 +1,7 @@
 """Forward kinematics against ``scipy.optimize.least_squares`` with the same analytic Jacobian.
 
 For each built-in robot: random poses of its wrench-feasible workspace (angles within
-±20°, :func:`cablesim.workspace.feasible_poses`) and its own trajectory sampled at
+±20°, :func:`cablesim.analysis.workspace.feasible_poses`) and its own trajectory sampled at
 1 kHz. The baseline is ``least_squares(method="lm")`` on the same residual l(q) − L with
 the Jacobian −Kᵀ from the robot's generated kernels, tolerances at 1e-15 so that it reaches
 the same accuracy; warm-started along the trajectory from the previous pose, and cold from
@@ -20,8 +20,9 @@ from scipy.optimize import least_squares
 
 from bench.timing import median_seconds, table
 from cablesim import forward_kinematics, load, load_robot, robot_names
-from cablesim.robot import CableRobot
-from cablesim.workspace import default_bounds, feasible_poses
+from cablesim.analysis.workspace import feasible_poses
+from cablesim.model.geometry import default_bounds
+from cablesim.model.robot import CableRobot
 
 POSES = 200
 TILT_RAD = np.radians(20.0)

@@ -13,9 +13,9 @@ import time
 import numpy as np
 
 from bench.timing import median_seconds, table
-from cablesim import config
-from cablesim.controllers import make_controller
-from cablesim.simulator import simulate
+from cablesim.control.laws import make_controller
+from cablesim.io import robot_file
+from cablesim.sim.simulator import simulate
 
 ORACLE_SECONDS = 0.5  # the NumPy loop runs 0.5 s of the 10 s scenario; scaled by 20 below
 # A new process's first 10 s run, library load included (wall_time_s counts from the call).
@@ -23,8 +23,8 @@ COLD = """
 import time
 start = time.perf_counter()
 import cablesim
-from cablesim.controllers import make_controller
-from cablesim.simulator import simulate
+from cablesim.control.laws import make_controller
+from cablesim.sim.simulator import simulate
 imported = time.perf_counter()
 cfg = cablesim.load()
 law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
@@ -34,7 +34,7 @@ print(imported - start, time.perf_counter() - imported)
 
 
 def _adaptive(robot: str = "default"):
-    cfg = config.load(robot)
+    cfg = robot_file.load(robot)
     return cfg, make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
 
 
@@ -60,7 +60,7 @@ def _cold(cache: str | None) -> tuple[float, float]:
 def run() -> str:
     # Every built-in robot, interleaved (one run of each in turn, seven times) so that the
     # shared machine's load falls on all of them alike; medians.
-    runs = {name: _adaptive(name) for name in config.robot_names()}
+    runs = {name: _adaptive(name) for name in robot_file.robot_names()}
     for robot_cfg, law in runs.values():
         simulate(robot_cfg.robot, law, duration=0.01)  # build or load the library
     seconds: dict[str, list[float]] = {name: [] for name in runs}

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.optimize import linprog, minimize
 
 from bench.timing import median_seconds, table
-from cablesim.tensions import distribute_tensions, distribute_tensions_batch
+from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
 
 N_CABLES = 8
 N_PROBLEMS = 64

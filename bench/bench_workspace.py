@@ -19,7 +19,7 @@ from scipy.optimize import linprog
 
 import cablesim
 from bench.timing import median_seconds, table
-from cablesim import workspace as ws
+from cablesim.analysis import workspace as ws
 
 ROBOTS = ("default", "suspended8", "constrained8")
 TARGET_SPEEDUP = 20.0

@@ -8,13 +8,13 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from cablesim.calibration import CalibrationResult, calibrate
-    from cablesim.config import RobotFileError, load, load_robot, robot_names
+    from cablesim.identification.calibration import CalibrationResult, calibrate
     from cablesim.identification.dynamics import IdentificationResult, identify
-    from cablesim.kinematics import KinematicsResult, forward_kinematics
-    from cablesim.parameters import inertia_matrix
-    from cablesim.robot import CableRobot
-    from cablesim.tensions import TensionResult, distribute_tensions, distribute_tensions_batch
+    from cablesim.io.robot_file import RobotFileError, load, load_robot, robot_names
+    from cablesim.model.kinematics import KinematicsResult, forward_kinematics
+    from cablesim.model.parameters import inertia_matrix
+    from cablesim.model.robot import CableRobot
+    from cablesim.tensions.distribute import TensionResult, distribute_tensions, distribute_tensions_batch
 
 __all__ = [
     "CableRobot",
@@ -38,24 +38,22 @@ __version__ = "0.1.0"
 # Every name is loaded on first use, from the module that defines it: `cablesim --version`
 # and `import cablesim` cost no NumPy, and forward kinematics (numba, whose import alone
 # costs more than the rest of cablesim) only what uses it.
-_LAZY = {
-    "CalibrationResult": "cablesim.calibration", "calibrate": "cablesim.calibration",
-    "RobotFileError": "cablesim.config", "load": "cablesim.config", "load_robot": "cablesim.config",
-    "robot_names": "cablesim.config",
-    "IdentificationResult": "cablesim.identification.dynamics",
-    "identify": "cablesim.identification.dynamics",
-    "KinematicsResult": "cablesim.kinematics", "forward_kinematics": "cablesim.kinematics",
-    "inertia_matrix": "cablesim.parameters",
-    "CableRobot": "cablesim.robot",
-    "TensionResult": "cablesim.tensions", "distribute_tensions": "cablesim.tensions",
-    "distribute_tensions_batch": "cablesim.tensions",
+_HOMES = {
+    "cablesim.identification.calibration": ("CalibrationResult", "calibrate"),
+    "cablesim.io.robot_file": ("RobotFileError", "load", "load_robot", "robot_names"),
+    "cablesim.identification.dynamics": ("IdentificationResult", "identify"),
+    "cablesim.model.kinematics": ("KinematicsResult", "forward_kinematics"),
+    "cablesim.model.parameters": ("inertia_matrix",),
+    "cablesim.model.robot": ("CableRobot",),
+    "cablesim.tensions.distribute": ("TensionResult", "distribute_tensions", "distribute_tensions_batch"),
 }
+_LAZY = {name: module for module, names in _HOMES.items() for name in names}
 
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
-    try:  # a submodule, as `import cablesim` then `cablesim.config` found it when it was eager
+    try:  # a submodule, as `import cablesim` then `cablesim.io.robot_file` found it when it was eager
         return importlib.import_module(f"cablesim.{name}")
     except ModuleNotFoundError as error:
         if error.name != f"cablesim.{name}":

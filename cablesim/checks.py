@@ -11,13 +11,16 @@ from __future__ import annotations
 import math
 import reprlib
 import sys
+from typing import Final
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim.parameters import MODELS, about_center_of_mass, model_of
-
 _FLOAT = np.dtype(np.float64)
+
+# ------------------------------------------------------ numerical thresholds, once
+BOUND_RTOL: Final = 1e-10
+"""Bound violation accepted, relative to the largest bound magnitude."""
 # |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
 EULER_SINGULARITY_COS = 1e-6
 
@@ -148,59 +151,6 @@ def coincident_cables(a: np.ndarray, b: np.ndarray) -> tuple[int, int] | None:
         same = np.flatnonzero(np.all(np.abs(pairs[i + 1:] - pairs[i]) < 1e-12, axis=1))
         if same.size:
             return i, i + 1 + int(same[0])
-    return None
-
-
-def params(name: str, value: ArrayLike, size: int | None = None) -> np.ndarray:
-    """One ρ (any values) of the parameter model of ``size`` entries, or of either model
-    (7 or 10) when ``size`` is None."""
-    array = finite_array(name, value)
-    allowed = [m for m in MODELS.values() if size is None or m.size == size]
-    if array.ndim != 1 or array.shape[0] not in [m.size for m in allowed]:
-        listing = " or ".join(f"({m.size},): [{', '.join(m.names)}]" for m in allowed)
-        raise ValueError(f"{name} must have shape {listing}, got shape {array.shape}")
-    return array
-
-
-def platform(name: str, value: ArrayLike, *, body: bool) -> np.ndarray:
-    """ρ (either model) of a platform the dynamics can use: positive mass, the inertia about
-    the centre of mass positive definite, both within the limits, and the centre of mass
-    within the length limit of its reference point; with ``body`` also the triangle
-    inequalities of a rigid body."""
-    rho = params(name, value)
-    model = model_of(rho)
-    mass = model.mass_index
-    in_range(f"{name}[{mass}] (mass m)", rho[mass], 0.0, MAX_MASS_KG, open_low=True, unit="kg")
-    first = min(i for row in model.inertia_index for i in row)
-    names = ", ".join(model.names[first:first + 6])
-    about = ""
-    if model.first_moment_index is not None:
-        moments = list(model.first_moment_index)
-        in_range(f"{name}[{moments[0]}:{moments[-1] + 1}]/m (centre of mass)", model.center_of_mass(rho),
-                 -MAX_LENGTH_M, MAX_LENGTH_M, unit="m")
-        about = f", less the parallel-axis term of the centre of mass {name}[1:4]/m,"
-    central, _ = about_center_of_mass(rho)
-    problem = inertia_problem(central, body=body)
-    if problem:
-        raise ValueError(f"{name}[{first}:{first + 6}] (inertia {names}){about} {problem}")
-    return rho
-
-
-def inertia_problem(rho: np.ndarray, *, body: bool) -> str | None:
-    """Why ρ[1:7] is no inertia tensor the dynamics can use (or, with ``body``, no rigid
-    body's), as the end of a sentence; None if it is fine."""
-    _, ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in rho)
-    if max(abs(v) for v in (ixx, iyy, izz, ixy, ixz, iyz)) > MAX_INERTIA_KG_M2:
-        return f"must stay within ±{MAX_INERTIA_KG_M2:g} kg·m², got {[ixx, iyy, izz, ixy, ixz, iyz]}"
-    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-    moments = np.linalg.eigvalsh(tensor)
-    listing = ", ".join(f"{m:.6g}" for m in moments)
-    if moments[0] <= 0:
-        return (f"must form a positive definite tensor; its principal moments (eigenvalues) "
-                f"are {listing} kg·m²")
-    if body and moments[0] + moments[1] < moments[2] * (1 - TRIANGLE_RTOL):
-        return (f"is no rigid body's: its principal moments {listing} kg·m² break the triangle "
-                f"inequality I1 + I2 ≥ I3 ({moments[0] + moments[1]:.6g} < {moments[2]:.6g})")
     return None
 
 

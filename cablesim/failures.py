@@ -1,5 +1,5 @@
 """Why a closed-loop run stops, in the robot's terms: the codes the C loop
-(``cablesim/csrc/cablesim_loop.h``) reports, and what they mean."""
+(``cablesim/native/csrc/cablesim_loop.h``) reports, and what they mean."""
 
 from __future__ import annotations
 

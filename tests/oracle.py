@@ -1,8 +1,8 @@
 """An independent NumPy closed loop, the oracle the C loop is held to.
 
 Written from docs/model.md with the validated CableRobot methods (the generated NumPy
-kernels) and cablesim.tensions (NumPy, and DAQP for "qp"), sharing no code with
-cablesim/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
+kernels) and cablesim.tensions.distribute (NumPy, and DAQP for "qp"), sharing no code with
+cablesim/native/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
 or a controller sampled every ``control_period`` steps with its command held and ρ̂
 advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command that missed its wrench or
 was clipped, and a step counts as clamped when a command is at or beyond a limit. Ideal
@@ -17,6 +17,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from cablesim.checks import BOUND_RTOL
 from cablesim.failures import (
     DIVERGED_POSITION_ERROR_M,
     ESTIMATE_SINGULAR,
@@ -25,9 +26,9 @@ from cablesim.failures import (
     STRUCTURE_SINGULAR,
     TOO_FAR,
 )
-from cablesim.parameters import RHO10, inertia_matrix
-from cablesim.robot import CableRobot
-from cablesim.tensions import BOUND_RTOL, distribute_tensions
+from cablesim.model.parameters import RHO10, inertia_matrix
+from cablesim.model.robot import CableRobot
+from cablesim.tensions.distribute import distribute_tensions
 
 
 class Stop(Exception):
@@ -119,7 +120,7 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     """The loop on ``plant`` (whose tension limits saturate the commands); returns the
     recorded samples, or {"failure": (step, cause)} when it stops."""
     lower, upper = plant.tension_min, plant.tension_max
-    # "at a limit" within the tolerance cablesim.tensions allows its bounds (docs/loop.md)
+    # "at a limit" within the tolerance cablesim.tensions.distribute allows its bounds (docs/loop.md)
     tol = BOUND_RTOL * max(float(upper.max()), -float(lower.min()))
     tol = tol if math.isfinite(tol) else 0.0
     adaptive = law.name != "inverse-dynamics"

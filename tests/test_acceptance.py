@@ -1,5 +1,5 @@
 """Every built-in robot without a [control] table works out of the box: with the gains and
-the estimate derived from its platform (cablesim.defaults), each law tracks the robot's own
+the estimate derived from its platform (cablesim.control.gains), each law tracks the robot's own
 trajectory to its end within 1 mm and 0.05°, every command realisable within the cable
 limits, and inverse dynamics from the true platform tracks it exactly.
 
@@ -15,9 +15,9 @@ import tomllib
 import numpy as np
 import pytest
 
-from cablesim import config
-from cablesim.controllers import CONTROLLERS, make_controller
-from cablesim.simulator import simulate
+from cablesim.control.laws import CONTROLLERS, make_controller
+from cablesim.io import robot_file
+from cablesim.sim.simulator import simulate
 
 FINAL_POSITION_M = 1e-3
 FINAL_ORIENTATION_DEG = 0.05
@@ -25,12 +25,12 @@ FINAL_ORIENTATION_DEG = 0.05
 
 def uncontrolled() -> list[str]:
     """Built-in robots whose file has no [control] table."""
-    return [name for name in config.robot_names()
-            if "control" not in tomllib.loads(config.builtin_text(name))]
+    return [name for name in robot_file.robot_names()
+            if "control" not in tomllib.loads(robot_file.builtin_text(name))]
 
 
 def check(name: str, law: str) -> None:
-    cfg = config.load(name)
+    cfg = robot_file.load(name)
     result = simulate(cfg.robot, make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains))
     assert result.times[-1] == pytest.approx(cfg.trajectory.duration)
     assert result.position_error[-1] < FINAL_POSITION_M, f"{name}, {law}: {result.position_error[-1]:.3g} m"
@@ -64,7 +64,7 @@ def test_every_robot_without_control_tracks_out_of_the_box(name, law):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", uncontrolled())
 def test_inverse_dynamics_from_the_true_platform_tracks_exactly(name):
-    cfg = config.load(name)
+    cfg = robot_file.load(name)
     result = simulate(cfg.robot, make_controller("inverse-dynamics", cfg.robot, cfg.trajectory,
                                                  cfg.robot.params, cfg.gains))
     assert result.position_error.max() < 1e-9 and result.orientation_error.max() < 1e-9

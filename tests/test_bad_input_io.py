@@ -27,9 +27,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cablesim import datafile
 from cablesim.cli import main
 from cablesim.experiments import sweep as experiment
+from cablesim.io import datafile
 
 MARKER = "cablesim-run.json"
 SIMULATE = ["simulate", "--controller", "inverse-dynamics", "--estimate", "table1", "--duration", "0.02"]
@@ -571,9 +571,9 @@ def test_a_locked_sweep_is_said_without_its_hidden_folder(work):
 def test_an_imported_robot_file_that_does_not_read_back_is_named_as_itself(work, monkeypatch):
     """The importer's robot file is read back before it is put in place: a problem names
     the file asked for, not the hidden file it is staged in."""
-    from cablesim import caspr, config
+    from cablesim.io import caspr, robot_file
 
-    with pytest.raises(config.RobotFileError) as error:
+    with pytest.raises(robot_file.RobotFileError) as error:
         caspr.write_robot_file(f"{caspr.MARKER}\nname = 1\n", work / "o.toml")
     first = str(error.value).splitlines()[0]
     assert first.startswith(f"{work / 'o.toml'}: ") and first.endswith(" problem(s) in the robot file:")

@@ -1,5 +1,5 @@
 """The generated C library (generated/c) compiled with the system C compiler and called
-through ctypes (cablesim.compiled): every function, one state and batched, against the
+through ctypes (cablesim.native.compiled): every function, one state and batched, against the
 NumPy functions at seeded random states and against generated/test_vectors.json.
 
 Skipped, with a message saying so, where no C compiler is found.
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cablesim import compiled
+from cablesim.native import compiled
 from tests.test_vectors import assert_close, cases, expected, inputs
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -1,6 +1,6 @@
 """examples/c: the paper's adaptive law sampled at 1 kHz in a C program of its own over
 cablesim's C loop functions, built with its own Makefile against a header written by
-`cablesim export c`, and run for the whole scenario against cablesim.simulator.simulate
+`cablesim export c`, and run for the whole scenario against cablesim.sim.simulator.simulate
 with rate_hz = 1000 on the same robot file: every recorded sample to 1e-9.
 
 Robots: the default (6 cables, the exact solve), suspended8 (8 cables, the closed-form
@@ -24,10 +24,10 @@ import numpy as np
 import pytest
 
 import cablesim
-from cablesim import config, export_c
-from cablesim.compiled import find_compiler
-from cablesim.controllers import make_controller
-from cablesim.simulator import simulate
+from cablesim.control.laws import make_controller
+from cablesim.io import export_c, robot_file
+from cablesim.native.compiled import find_compiler
+from cablesim.sim.simulator import simulate
 from tests.test_staleness import MACHINE_VARIANTS
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "c"
@@ -51,7 +51,7 @@ def _build(build: Path, robot_header: Path | None = None, cflags: str = STRICT, 
 
 def pulley_robot(tmp_path: Path) -> Path:
     """suspended8 with a swivel pulley of 5 cm at every base anchor, the axis up its post."""
-    text = config.builtin_text("suspended8")
+    text = robot_file.builtin_text("suspended8")
     data = tomllib.loads(text)
     lines = text.replace('name = "suspended8"', 'name = "suspended8-pulleys"', 1).splitlines()
     out, seen = [], 0
@@ -64,7 +64,7 @@ def pulley_robot(tmp_path: Path) -> Path:
     assert seen == len(data["cables"]) == 8
     path = tmp_path / "pulleys.toml"
     path.write_text("\n".join(out) + "\n")
-    assert config.load(path).robot.has_pulleys
+    assert robot_file.load(path).robot.has_pulleys
     return path
 
 
@@ -72,7 +72,7 @@ def rho10_robot(tmp_path: Path) -> Path:
     """suspended8 with its centre of mass off the anchors' reference point (the 10-parameter
     model), its estimate and gains from cablesim.defaults."""
     lines, skip = [], False
-    for line in config.builtin_text("suspended8").splitlines():
+    for line in robot_file.builtin_text("suspended8").splitlines():
         if line.startswith("["):
             skip = line.startswith(("[estimate]", "[control]"))
         if not skip:
@@ -81,7 +81,7 @@ def rho10_robot(tmp_path: Path) -> Path:
             lines.append("center_of_mass = [0.0, 0.01, 0.03]")
     path = tmp_path / "rho10.toml"
     path.write_text("\n".join(lines) + "\n")
-    assert config.load(path).robot.model.size == 10
+    assert robot_file.load(path).robot.model.size == 10
     return path
 
 
@@ -119,7 +119,7 @@ def test_the_header_is_the_same_on_any_machine(variant):
     or SIMD path the command writes the committed bytes (with every digit of a double, the
     last ones differed under OpenBLAS's generic kernel)."""
     env = {**os.environ, **MACHINE_VARIANTS[variant]}
-    code = ("import sys; from cablesim import export_c; "
+    code = ("import sys; from cablesim.io import export_c; "
             "sys.stdout.write(export_c.header_text('default'))")
     result = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                             timeout=300)
@@ -218,13 +218,13 @@ def test_export_c_refuses_what_the_example_does_not_model(tmp_path, capsys):
     from cablesim.cli import main
 
     robot = tmp_path / "circle.toml"
-    robot.write_text(config.builtin_text("default").replace('kind = "paper"', 'kind = "circle"', 1)
+    robot.write_text(robot_file.builtin_text("default").replace('kind = "paper"', 'kind = "circle"', 1)
                      .replace("amplitude_deg = 5.0", "period = 10.0").replace(
                          "frequencies_hz = [0.5, 0.4, 0.3]\n", "").replace("fade_in = 1.0", ""))
     assert main(["export", "c", "--robot", str(robot), "--out", str(tmp_path / "r.h")]) == 2
     assert "follows the paper's scenario only" in capsys.readouterr().err
     noisy = tmp_path / "noisy.toml"
-    noisy.write_text(config.builtin_text("default").replace('kind = "ideal"', 'kind = "pose"', 1))
+    noisy.write_text(robot_file.builtin_text("default").replace('kind = "ideal"', 'kind = "pose"', 1))
     assert main(["export", "c", "--robot", str(noisy), "--out", str(tmp_path / "r.h")]) == 2
     assert "beyond the ideal loop" in capsys.readouterr().err
     theirs = tmp_path / "theirs.h"

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from cablesim import calibrate, load_robot, robot_names
-from cablesim.calibration import with_geometry
-from cablesim.workspace import capacity_margin_batch, feasible_poses
+from cablesim.analysis.workspace import capacity_margin_batch, feasible_poses
+from cablesim.identification.calibration import with_geometry
 
 PERTURBATION_M = 0.005
 OFFSET_M = 0.01
@@ -219,7 +219,7 @@ def test_designed_poses_calibrate_better_than_random_ones(rng, ref):
     """Issue 18's pose designer: the D-optimal choice of 20 of 300 feasible poses has a lower
     condition number than 20 random ones, and its estimates land nearer the truth under the
     same encoder noise (errors measured against the true geometry, not the reported σ)."""
-    from cablesim.calibration import design_poses
+    from cablesim.identification.calibration import design_poses
 
     nominal = load_robot("suspended8")
     design = design_poses(nominal, 20, np.random.default_rng(1), candidates=300)

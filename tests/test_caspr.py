@@ -15,10 +15,11 @@ import tomllib
 import numpy as np
 import pytest
 
-from cablesim import caspr, config
-from cablesim import workspace as ws
-from cablesim.parameters import inertia_matrix
-from cablesim.trajectories import PaperTrajectory
+from cablesim.analysis import workspace as ws
+from cablesim.io import caspr, robot_file
+from cablesim.model.parameters import inertia_matrix
+from cablesim.model.trajectories import PaperTrajectory
+from cablesim.sim import scenario
 from tests.conftest import rot_x, rot_y, rot_z, rotation
 
 MASS = 20.0
@@ -113,10 +114,10 @@ def files(tmp_path):
     return write
 
 
-def load_text(tmp_path, text: str, name: str = "imported.toml") -> config.RobotConfig:
+def load_text(tmp_path, text: str, name: str = "imported.toml") -> scenario.RobotConfig:
     path = tmp_path / name
     path.write_text(text)
-    return config.load(path)
+    return robot_file.load(path)
 
 
 def caspr_platform_points(q_caspr: np.ndarray) -> np.ndarray:
@@ -345,19 +346,19 @@ def test_import_command_writes_a_robot_file_and_refuses_what_it_did_not_write(fi
     out = tmp_path / "robots" / "mine.toml"
     assert main(["import", "caspr", str(bodies), str(cables), "--name", "mine", "--out", str(out)]) == 0
     assert "Wrote" in capsys.readouterr().out
-    cfg = config.load(out)
+    cfg = robot_file.load(out)
     assert cfg.robot.name == "mine" and cfg.robot.n_cables == 8
     assert main(["import", "caspr", str(bodies), str(cables), "--out", str(out)]) == 0  # its own file
-    assert config.load(out).robot.name == "Test"
+    assert robot_file.load(out).robot.name == "Test"
     assert main(["import", "caspr", str(bodies), str(cables), "--cable-set", "no-such-set",
                  "--out", str(out)]) == 2
     assert "no cable set 'no-such-set'" in capsys.readouterr().err
-    assert config.load(out).robot.name == "Test"  # a refused import leaves the file as it was
+    assert robot_file.load(out).robot.name == "Test"  # a refused import leaves the file as it was
     theirs = tmp_path / "theirs.toml"
-    theirs.write_text(config.builtin_text("default"))
+    theirs.write_text(robot_file.builtin_text("default"))
     assert main(["import", "caspr", str(bodies), str(cables), "--out", str(theirs)]) == 2
     assert "was not written by `cablesim import caspr`" in capsys.readouterr().err
-    assert theirs.read_text() == config.builtin_text("default")
+    assert theirs.read_text() == robot_file.builtin_text("default")
 
 
 # ------------------------------------------------------------------------ issue 18 and 25
@@ -552,7 +553,7 @@ def test_joint_range_trajectories_and_operational_spaces_are_named_in_the_file(f
 def test_proposed_trajectory_is_sized_to_a_large_frame():
     """A 40 m frame gets a 2 m circle (a tenth of its half-width), slow enough to keep the
     0.05 g of 0.35 m in 10 s: not the 0.35 m of a small robot."""
-    from cablesim.robot import CableRobot
+    from cablesim.model.robot import CableRobot
 
     robot = CableRobot(PLATFORM, BASE * 10.0, [MASS, 2.0, 2.5, 3.0, 0.0, 0.0, 0.0],
                        tension_min=5.0, tension_max=5000.0)
@@ -589,7 +590,7 @@ def test_caspr_trajectory_is_imported_as_a_file_trajectory(files, tmp_path, caps
     out = tmp_path / "robots" / "test.toml"
     assert main(["import", "caspr", str(bodies), str(cables), "--trajectory", "lift", "--out", str(out)]) == 0
     assert (tmp_path / "robots" / "test_lift.csv").exists()
-    cfg = config.load(out)
+    cfg = robot_file.load(out)
     model = caspr.read_model(bodies, cables)
     knots = np.array([[0, 0, 1.8, 0, 0, 0], [0.2, 0.1, 2.2, 0.1, -0.05, 0.2], [-0.1, 0, 2.0, 0, 0, -0.1]])
     assert cfg.trajectory.duration == 5.0

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cablesim.cli import SCENARIOS, main
-from cablesim.output import seal
+from cablesim.io.output import seal
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SUMMARY_KEYS = {
@@ -54,7 +54,7 @@ def test_reproduce_runs_fig_5_through_the_floor_to_its_end_and_says_so(tmp_path,
     """Inverse dynamics from Table 2 (figs 5 and 6) sags 1.37 m below the path at z = 1 m:
     through the floor of the default robot's 3 m frame. It is the paper's own scenario, so
     it runs to its end, and the output, summary.json and its figures say where it went."""
-    from cablesim import plots
+    from cablesim.report import plots
 
     notes: dict[str, list[str]] = {}
     real = plots.save

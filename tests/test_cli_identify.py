@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from test_identification import CENTER, PLATFORM7, multisine
 
-from cablesim import config, datafile
 from cablesim.cli import main
-from cablesim.controllers import make_controller
-from cablesim.parameters import RHO10, about_reference_point
-from cablesim.simulator import simulate
+from cablesim.control.laws import make_controller
+from cablesim.io import datafile
+from cablesim.io import robot_file as config
+from cablesim.model.parameters import RHO10, about_reference_point
+from cablesim.sim.simulator import simulate
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

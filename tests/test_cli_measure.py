@@ -9,8 +9,8 @@ import pytest
 
 from cablesim import forward_kinematics, load_robot
 from cablesim.cli import main
-from cablesim.datafile import read_run
-from cablesim.output import seal
+from cablesim.io.datafile import read_run
+from cablesim.io.output import seal
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -89,7 +89,7 @@ def perturbed_robot_file(tmp_path, name="suspended8", seed=3):
     """A copy of a built-in robot file with every anchor coordinate moved by N(0, 5 mm)."""
     import re
 
-    from cablesim import config
+    from cablesim.io import robot_file
 
     rng = np.random.default_rng(seed)
 
@@ -98,15 +98,15 @@ def perturbed_robot_file(tmp_path, name="suspended8", seed=3):
         return f"{match.group(1)}{match.group(2)}[{', '.join(repr(float(v)) for v in vector)}]"
 
     text = re.sub(r"^(\s*)(platform_anchor = |base_anchor = )\[([^\]]*)\]", move,
-                  config.builtin_text(name), flags=re.M)
+                  robot_file.builtin_text(name), flags=re.M)
     path = tmp_path / "true.toml"
     path.write_text(text)
     return path
 
 
 def test_calibrate_recovers_the_robot_and_writes_a_robot_file_every_command_accepts(tmp_path, rng, capsys):
-    from cablesim.datafile import Run, write_run
-    from cablesim.workspace import feasible_poses
+    from cablesim.analysis.workspace import feasible_poses
+    from cablesim.io.datafile import Run, write_run
 
     true = load_robot(perturbed_robot_file(tmp_path))
     poses = feasible_poses(load_robot("suspended8"), 40, rng, tilt=0.3)
@@ -165,7 +165,7 @@ def test_calibrate_from_a_simulated_recording(tmp_path):
     ("out holds the data", "an input of this run"),
 ])
 def test_calibrate_refuses_bad_input(tmp_path, capsys, case, message):
-    from cablesim.datafile import Run, write_run
+    from cablesim.io.datafile import Run, write_run
 
     folder = tmp_path / "data"
     if case == "out holds the data":  # a folder cablesim wrote, which it could replace
@@ -203,7 +203,7 @@ def test_simulate_animates_the_run_with_cables_coloured_by_tension(tmp_path, cap
 
 
 def test_an_animation_needs_matching_samples():
-    from cablesim.scene import animate_run
+    from cablesim.report.scene import animate_run
 
     robot = load_robot()
     with pytest.raises(ValueError, match="same samples"):
@@ -213,7 +213,7 @@ def test_an_animation_needs_matching_samples():
 def test_calibration_poses_writes_poses_that_calibrate_cleanly(tmp_path, capsys):
     """Issue 18: a pose designer beside `excite`; its file, once lengths are measured at the
     poses, calibrates without a warning."""
-    from cablesim.datafile import Run, write_run
+    from cablesim.io.datafile import Run, write_run
 
     out = tmp_path / "design"
     assert main(["calibration-poses", "--robot", "suspended8", "--count", "24", "--candidates", "300",

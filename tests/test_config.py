@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import cablesim
-from cablesim import config
-from cablesim.robot import CableRobot
-from cablesim.trajectories import Circle, MinimumJerkMove, PaperTrajectory
+from cablesim.io import robot_file, toml
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import Circle, MinimumJerkMove, PaperTrajectory
+from cablesim.sim import check, scenario
 
 
 def default_text():
@@ -20,8 +21,8 @@ def default_text():
 
 
 def problems_of(text: str) -> list[str]:
-    with pytest.raises(config.RobotFileError) as info:
-        config.loads(text, "test.toml")
+    with pytest.raises(robot_file.RobotFileError) as info:
+        robot_file.loads(text, "test.toml")
     assert str(info.value).startswith("test.toml: ")
     return info.value.problems
 
@@ -66,8 +67,8 @@ def test_every_problem_is_reported_at_once_with_its_field(tmp_path):
                     .replace('kind = "paper"', 'kind = "spiral"')
                     .replace("max = 1000.0", "max = -3.0")
                     .replace("gravity = 9.81 ", "gravty = 9.81 "))
-    with pytest.raises(config.RobotFileError) as info:
-        config.load(path)
+    with pytest.raises(robot_file.RobotFileError) as info:
+        robot_file.load(path)
     message = str(info.value)
     assert message.startswith(f"{path}: 5 problem(s)")
     expected = [
@@ -110,9 +111,9 @@ def test_every_unknown_key_is_an_error_with_the_nearest_known_key(old, new, path
 
 
 def test_sources_of_robot_numbers_are_a_known_key():
-    cfg = config.loads(replaced('name = "default"', 'name = "default"\nsource = "CASPR, model X"'))
+    cfg = robot_file.loads(replaced('name = "default"', 'name = "default"\nsource = "CASPR, model X"'))
     assert cfg.provenance == "CASPR, model X"
-    assert 'source = "CASPR, model X"' in config.dump(cfg)
+    assert 'source = "CASPR, model X"' in robot_file.dump(cfg)
 
 
 @pytest.mark.parametrize(("old", "new", "expected"), [
@@ -140,8 +141,9 @@ def test_values_of_the_wrong_kind_are_refused(old, new, expected):
 
 def test_tension_limits_may_be_one_number_or_one_per_cable():
     per_cable = replaced("max = 1000.0", "max = [100.0, 200.0, 300.0, 400.0, 500.0, 600.0]")
-    np.testing.assert_array_equal(config.loads(per_cable).robot.tension_max, [100, 200, 300, 400, 500, 600])
-    robot = config.loads(replaced("max = 1000.0", "max = 123.0")).robot
+    np.testing.assert_array_equal(robot_file.loads(per_cable).robot.tension_max,
+                                  [100, 200, 300, 400, 500, 600])
+    robot = robot_file.loads(replaced("max = 1000.0", "max = 123.0")).robot
     np.testing.assert_array_equal(robot.tension_max, np.full(6, 123.0))  # what the plant saturates at
     assert "tensions.max must be a number or have shape (6,)" in only_problem(
         replaced("max = 1000.0", "max = [1.0, 2.0]"))
@@ -151,7 +153,7 @@ def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
     assert "platform.mass must be finite" in only_problem(replaced("mass = 15.0", "mass = nan"))
     assert "gravity must be in [0, 1000]" in only_problem(replaced("gravity = 9.81 ", "gravity = inf "))
     assert "tensions.min[0] must be at most 1e+15 N" in only_problem(replaced("min = 0.0  ", "min = inf  "))
-    assert math.isinf(config.loads(replaced("max = 1000.0", "max = inf")).robot.tension_max[0])
+    assert math.isinf(robot_file.loads(replaced("max = 1000.0", "max = inf")).robot.tension_max[0])
     eight = (resources.files("cablesim") / "robots" / "suspended8.toml").read_text()
     assert only_problem(replaced("max = 500.0", "max = inf", eight)) == (
         'tensions.max must be finite for tensions.method "closed-form": the distribution aims at the '
@@ -184,7 +186,7 @@ def test_impossible_platforms_are_refused_in_the_files_names():
     assert only_problem(negative).startswith("platform.inertia: must form a positive definite tensor")
     # The default platform is a flat plate, the triangle's edge (1.25 + 0.75 = 2); rounding
     # within TRIANGLE_RTOL passes, more does not.
-    config.loads(replaced("zz = 2.0,", "zz = 2.0000015,"))
+    robot_file.loads(replaced("zz = 2.0,", "zz = 2.0000015,"))
     assert "triangle" in only_problem(replaced("zz = 2.0,", "zz = 2.0001,"))
     estimate = replaced("xx = 2.0, yy = 2.0, zz = 2.0, xy = 1.0", "xx = 2.0, yy = 2.0, zz = 2.0, xy = 3.0")
     assert only_problem(estimate).startswith("estimate.inertia: must form a positive definite tensor")
@@ -193,7 +195,7 @@ def test_impossible_platforms_are_refused_in_the_files_names():
 
 def test_the_estimate_need_not_be_a_rigid_body():
     """Table 2 (eigenvalues 1, 1, 4) is no body, which is fine for an initial guess (ERRATA.md)."""
-    np.testing.assert_array_equal(config.load().estimate, [1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(robot_file.load().estimate, [1.0, 2.0, 2.0, 2.0, 1.0, 1.0, 1.0])
 
 
 def test_fewer_than_six_or_coincident_cables_are_named():
@@ -207,24 +209,25 @@ def test_fewer_than_six_or_coincident_cables_are_named():
 
 
 def test_bad_files_name_the_file(tmp_path):
-    with pytest.raises(config.RobotFileError, match="(?s)nope.toml: .*no such file, and not a built-in"):
-        config.load(tmp_path / "nope.toml")
-    with pytest.raises(config.RobotFileError, match="is a folder, not a robot file"):
-        config.load(tmp_path)
+    with pytest.raises(robot_file.RobotFileError, match="(?s)nope.toml: .*no such file, and not a built-in"):
+        robot_file.load(tmp_path / "nope.toml")
+    with pytest.raises(robot_file.RobotFileError, match="is a folder, not a robot file"):
+        robot_file.load(tmp_path)
     broken = tmp_path / "broken.toml"
     broken.write_text("[platform\nmass = 1")
-    with pytest.raises(config.RobotFileError, match="(?s)broken.toml: .*not valid TOML"):
-        config.load(broken)
+    with pytest.raises(robot_file.RobotFileError, match="(?s)broken.toml: .*not valid TOML"):
+        robot_file.load(broken)
     binary = tmp_path / "robot.npz"
     binary.write_bytes(b"PK\x03\x04\x00\x00binary")
-    with pytest.raises(config.RobotFileError, match=r"(?s)robot.npz: .*binary file \(a NUL byte at offset 4"):
-        config.load(binary)
+    with pytest.raises(robot_file.RobotFileError,
+                       match=r"(?s)robot.npz: .*binary file \(a NUL byte at offset 4"):
+        robot_file.load(binary)
     latin1 = tmp_path / "latin1.toml"
     latin1.write_bytes(b'name = "d\xe9faut"\n')
-    with pytest.raises(config.RobotFileError, match=r"(?s)latin1.toml: .*not UTF-8 text \(byte 0xe9 at"):
-        config.load(latin1)
+    with pytest.raises(robot_file.RobotFileError, match=r"(?s)latin1.toml: .*not UTF-8 text \(byte 0xe9 at"):
+        robot_file.load(latin1)
     with pytest.raises(TypeError, match="robot must be"):
-        config.load(3)  # type: ignore[arg-type]
+        robot_file.load(3)  # type: ignore[arg-type]
 
 
 def with_trajectory(table: str) -> str:
@@ -233,16 +236,16 @@ def with_trajectory(table: str) -> str:
 
 
 def test_trajectory_kinds_and_their_angles_in_degrees():
-    circle = config.loads(with_trajectory(
+    circle = robot_file.loads(with_trajectory(
         'kind = "circle"\ncenter = [0, 0, 1]\nradius = 0.2\nperiod = 5.0\nduration = 5.0\n'
         "orientation = [10.0, -5.0, 30.0]")).trajectory
     assert circle == Circle((0, 0, 1), 0.2, 5.0, 5.0, tuple(math.radians(d) for d in (10.0, -5.0, 30.0)))
-    move = config.loads(with_trajectory(
+    move = robot_file.loads(with_trajectory(
         'kind = "min-jerk"\nstart = [0, 0, 1, 0, 0, 0]\ngoal = [0.2, 0, 1.1, 4.0, -2.0, 45.0]\n'
         "duration = 2.0")).trajectory
     assert isinstance(move, MinimumJerkMove)
     np.testing.assert_allclose(move.evaluate(2.0)[0], [0.2, 0, 1.1, *np.radians([4.0, -2.0, 45.0])])
-    assert isinstance(config.load().trajectory, PaperTrajectory)
+    assert isinstance(robot_file.load().trajectory, PaperTrajectory)
 
 
 def test_theta2_of_a_trajectory_stays_clear_of_the_euler_singularity():
@@ -280,7 +283,7 @@ def test_trajectory_derivatives_are_consistent(trajectory):
 
 
 # ------------------------------------------------------------------------------ dump
-def assert_same_robot_file(a: config.RobotConfig, b: config.RobotConfig) -> None:
+def assert_same_robot_file(a: scenario.RobotConfig, b: scenario.RobotConfig) -> None:
     """Field by field, independently of RobotConfig.__eq__."""
     for field in ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max"):
         np.testing.assert_array_equal(getattr(a.robot, field), getattr(b.robot, field), err_msg=field)
@@ -310,29 +313,30 @@ VARIANTS = {
 }
 
 
-@pytest.mark.parametrize("text", [*(config.load(n) for n in config.robot_names())] + list(VARIANTS.values()),
-                         ids=[*config.robot_names(), *VARIANTS])
+@pytest.mark.parametrize("text", [*(robot_file.load(n) for n in robot_file.robot_names())]
+                         + list(VARIANTS.values()),
+                         ids=[*robot_file.robot_names(), *VARIANTS])
 def test_dump_reads_back_as_the_same_robot(text):
-    cfg = text if isinstance(text, config.RobotConfig) else config.loads(text)
-    dumped = config.dump(cfg)
-    again = config.loads(dumped)
+    cfg = text if isinstance(text, scenario.RobotConfig) else robot_file.loads(text)
+    dumped = robot_file.dump(cfg)
+    again = robot_file.loads(dumped)
     assert_same_robot_file(again, cfg)
     assert again == cfg
-    assert config.dump(again) == dumped
+    assert robot_file.dump(again) == dumped
     data = tomllib.loads(dumped)
-    assert set(data) == set(config.TOP_LEVEL_KEYS)  # every field written out
-    assert set(data["trajectory"]) == set(config.TRAJECTORY_KEYS[data["trajectory"]["kind"]])
+    assert set(data) == set(robot_file.TOP_LEVEL_KEYS)  # every field written out
+    assert set(data["trajectory"]) == set(robot_file.TRAJECTORY_KEYS[data["trajectory"]["kind"]])
 
 
 def test_dump_writes_angles_in_degrees_as_typed():
-    dumped = config.dump(config.loads(VARIANTS["circle"]))
+    dumped = robot_file.dump(robot_file.loads(VARIANTS["circle"]))
     assert "orientation = [10.0, -5.0, 33.3]" in dumped
-    dumped = config.dump(config.loads(VARIANTS["min-jerk"]))
+    dumped = robot_file.dump(robot_file.loads(VARIANTS["min-jerk"]))
     assert "goal = [0.2, 0.0, 1.1, 12.5, -7.0, 45.0]" in dumped
 
 
 def test_robot_configs_differ_when_any_field_does():
-    cfg = config.load()
+    cfg = robot_file.load()
     robot = cfg.robot
 
     def rebuilt(**change):
@@ -360,22 +364,22 @@ def test_robot_configs_differ_when_any_field_does():
     ]
     for other in changed:
         assert other != cfg
-        assert config.loads(config.dump(other)) == other
+        assert robot_file.loads(robot_file.dump(other)) == other
 
 
 def test_toml_text_reads_back_as_the_same_data():
     data = {"a": 1, "b b": "x\"y\\z\n\x01\x7f", "t": True, "f": -0.0, "big": 1e300, "l": [1, [2.5, "s"], []],
             "tab": {"inline": {"deep": {"x": 1}}, "list": [{"k": 1}, 2], "": 3},
             "empty": {}, "rows": [{"a": [1, 2]}, {"b": {"c": 1}}], "nothing": []}
-    text = config.toml_text(data)
+    text = toml.toml_text(data)
     assert tomllib.loads(text) == data
 
 
 # ----------------------------------------------------------------------------- check
 def test_check_of_the_built_in_robots():
-    for name in config.robot_names():
-        facts = config.check(name)
-        cfg = config.load(name)
+    for name in robot_file.robot_names():
+        facts = check.check(robot_file.load(name))
+        cfg = robot_file.load(name)
         assert facts["cables"] == cfg.robot.n_cables
         assert facts["tension_method"] == cfg.robot.tension_method
         assert facts["mass_kg"] == cfg.robot.params[0]
@@ -383,12 +387,12 @@ def test_check_of_the_built_in_robots():
         assert facts["path_feasible"] == (facts["path_min_margin_N"] >= 0)
         assert facts["home_margin_N"] >= facts["path_min_margin_N"]
     for name in ("default", "suspended8", "constrained8"):  # built around the paper's scenario
-        assert config.check(name)["path_feasible"]
+        assert check.check(robot_file.load(name))["path_feasible"]
 
 
 def six_cable_home(text: str):
     """The home pose, K and the weight of a 6-cable robot, for the exact solve as an oracle."""
-    cfg = config.loads(text)
+    cfg = robot_file.loads(text)
     home = cfg.trajectory.evaluate(0.0)[0]
     return cfg, np.linalg.solve(cfg.robot.structure_matrix(home), cfg.robot.gravity_vector(home))
 
@@ -400,7 +404,7 @@ def test_check_home_feasibility_agrees_with_the_exact_solve_of_six_cables(tmp_pa
     path = tmp_path / "robot.toml"
     path.write_text(replaced("max = 1000.0", f"max = {limit}"))
     _, tensions = six_cable_home(path.read_text())
-    facts = config.check(path)
+    facts = check.check(robot_file.load(path))
     assert facts["home_feasible"] == bool(np.all((tensions >= 0) & (tensions <= limit)))
     assert facts["home_feasible"] == (limit > 46.05)  # the largest hover tension, 46.04 N
     if facts["home_feasible"]:
@@ -410,8 +414,8 @@ def test_check_home_feasibility_agrees_with_the_exact_solve_of_six_cables(tmp_pa
 
 
 def test_check_raises_the_files_problems():
-    with pytest.raises(config.RobotFileError, match="nope"):
-        config.check("nope")
+    with pytest.raises(robot_file.RobotFileError, match="nope"):
+        robot_file.load("nope")
 
 
 def test_gains_whose_lyapunov_equation_has_no_usable_solution_are_refused_when_read():
@@ -422,6 +426,6 @@ def test_gains_whose_lyapunov_equation_has_no_usable_solution_are_refused_when_r
 
 
 def test_a_gain_may_be_one_number_for_every_axis():
-    cfg = config.loads(replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = 100"))
+    cfg = robot_file.loads(replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = 100"))
     np.testing.assert_array_equal(cfg.gains.kp, np.full(6, 100.0))
-    assert cfg == config.load()
+    assert cfg == robot_file.load()

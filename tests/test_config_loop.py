@@ -10,9 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from cablesim import config
 from cablesim.cli import main
-from cablesim.loop import CableBreak, ExternalWrench, Payload
+from cablesim.io import robot_file
+from cablesim.sim import check
+from cablesim.sim.plant import CableBreak, ExternalWrench, Payload
 
 LOOP = """
 [sensors]
@@ -55,7 +56,7 @@ detection_delay_s = 0.01
 
 
 def default_text() -> str:
-    return config.builtin_text("default")
+    return robot_file.builtin_text("default")
 
 
 def with_loop(extra: str = LOOP, control: str = "rate_hz = 1000.0") -> str:
@@ -68,22 +69,22 @@ def with_loop(extra: str = LOOP, control: str = "rate_hz = 1000.0") -> str:
 
 
 def problems(text: str) -> list[str]:
-    with pytest.raises(config.RobotFileError) as info:
-        config.loads(text)
+    with pytest.raises(robot_file.RobotFileError) as info:
+        robot_file.loads(text)
     return info.value.problems
 
 
 def test_the_default_file_is_the_ideal_loop():
-    loop = config.load().loop
+    loop = robot_file.load().loop
     assert loop.sensors.kind == "ideal" and loop.actuators.time_constant_s == 0.0 and not loop.events
     assert loop.control_rate_hz is None
-    cfg = config.load()
+    cfg = robot_file.load()
     assert np.array_equal(cfg.model_robot.base_anchors, cfg.robot.base_anchors)
     assert cfg.model_robot.params[0] == cfg.robot.params[0]
 
 
 def test_every_field_is_read_in_its_units_and_written_back():
-    cfg = config.loads(with_loop())
+    cfg = robot_file.loads(with_loop())
     loop = cfg.loop
     assert loop.control_rate_hz == 1000.0
     sensors, actuators = loop.sensors, loop.actuators
@@ -95,8 +96,8 @@ def test_every_field_is_read_in_its_units_and_written_back():
     assert payload.inertia == (0.1, 0.1, 0.2, 0.0, 0.0, 0.0) and wrench.phase_deg == 90.0 and brake.cable == 3
     model = cfg.model_robot
     assert model.params[0] == 14.0 and model.base_anchors[0, 0] == cfg.robot.base_anchors[0, 0] + 0.005
-    again = config.loads(config.dump(cfg))
-    assert again == cfg and config.dump(again) == config.dump(cfg)
+    again = robot_file.loads(robot_file.dump(cfg))
+    assert again == cfg and robot_file.dump(again) == robot_file.dump(cfg)
     plant = cfg.plant
     assert plant.robot is cfg.robot  # the plant's events in time order:
     assert [type(e) for e in plant.events] == [ExternalWrench, Payload, CableBreak]
@@ -173,10 +174,10 @@ def test_a_bad_section_is_named(extra, expected):
 
 
 def test_a_payload_off_the_centre_of_mass_makes_the_plant_ten_parameters():
-    cfg = config.loads(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\n'
+    cfg = robot_file.loads(with_loop('[[events]]\nkind = "payload-attach"\ntime = 1.0\nmass = 1.0\n'
                                  "center_of_mass = [0.1, 0, 0]\n", control=""))
     assert cfg.loop.events[0].center_of_mass == (0.1, 0.0, 0.0) and cfg.plant.parameter_count == 10
-    assert config.loads(config.dump(cfg)) == cfg
+    assert robot_file.loads(robot_file.dump(cfg)) == cfg
     found = problems(with_loop('[[events]]\nkind = "payload-release"\ntime = 1.0\nmass = 20.0\n'
                                "center_of_mass = [0.1, 0, 0]\n", control=""))
     assert found[0].startswith("events[0]: releasing the payload at t = 1 s leaves the platform")
@@ -213,12 +214,12 @@ def test_the_simulation_section_is_read_written_back_and_every_problem_named():
                                   "frame_max = [1, 1, 2.5]").replace(
         "cable_length_max = inf", "cable_length_max = [3, 3, 3, 3, 3, 3.5]").replace(
         "max_orientation_error_deg = 90.0", "max_orientation_error_deg = 30.0")
-    cfg = config.loads(text)
+    cfg = robot_file.loads(text)
     limits = cfg.plant.limits
     assert limits.keep_going and limits.frame == ((-1.0, 1.0), (-1.0, 1.0), (0.5, 2.5))
     assert limits.cable_length_max == (3.0,) * 5 + (3.5,)
     assert limits.max_orientation_error == pytest.approx(math.radians(30.0))
-    assert config.loads(config.dump(cfg)) == cfg
+    assert robot_file.loads(robot_file.dump(cfg)) == cfg
     found = problems(default_text().replace("keep_going = false", 'keep_going = "yes"\n'
                                             "frame_min = [0, 0, 5]\nframe_max = [1, 1, 1]").replace(
         "cable_length_min = 0.0", "cable_length_min = [1, 2]").replace(
@@ -264,10 +265,10 @@ def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path
 
 
 def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path, capsys):
-    cogiro = config.builtin_text("cogiro")
-    assert config.check(config.loads(cogiro))["path_feasible"]
+    cogiro = robot_file.builtin_text("cogiro")
+    assert check.check(robot_file.loads(cogiro))["path_feasible"]
     event = '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'
-    broken = config.check(config.loads(cogiro + event))
+    broken = check.check(robot_file.loads(cogiro + event))
     (phase,) = broken["events"]
     assert phase["event"] == "cable 0 breaks" and phase["time_s"] == 2.0
     assert broken["path_feasible_without_events"] and not broken["path_feasible"]
@@ -276,11 +277,11 @@ def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path
     # Six winches of at most 1 kN cannot hold the 15 kg platform with 800 kg on it (7.8 kN);
     # with 1 kg more it is held, with the margins of a 16 kg platform from then on.
     payload = '[[events]]\nkind = "payload-attach"\ntime = 5.0\nmass = {}\n'
-    heavy = config.check(config.loads(with_loop(payload.format(800.0), control="")))
-    light = config.check(config.loads(with_loop(payload.format(1.0), control="")))
-    from cablesim import workspace
+    heavy = check.check(robot_file.loads(with_loop(payload.format(800.0), control="")))
+    light = check.check(robot_file.loads(with_loop(payload.format(1.0), control="")))
+    from cablesim.analysis import workspace
 
-    sixteen = config.loads(default_text().replace("mass = 15.0", "mass = 16.0", 1))  # the platform after
+    sixteen = robot_file.loads(default_text().replace("mass = 15.0", "mass = 16.0", 1))  # the platform after
     assert sixteen.robot.params[0] == 16.0
     after = workspace.trajectory_margins(sixteen.robot, sixteen.trajectory, np.linspace(5.0, 10.0, 501))
     assert not heavy["path_feasible"] and heavy["events"][0]["event"].startswith("payload of 800 kg attached")
@@ -296,7 +297,7 @@ def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path
 def test_the_estimates_figure_draws_the_true_mass_as_a_step_at_the_payload(tmp_path, monkeypatch):
     """A 5 kg payload at t = 1 s: after it the true mass is 20 kg, so an m̂ of 17 kg is an
     under-estimate; the figure's "true m" line must say 20 kg from the pickup on."""
-    from cablesim import plots
+    from cablesim.report import plots
 
     figures = []
     real = plots.save
@@ -334,11 +335,11 @@ def test_events_and_a_latency_that_cannot_be_are_refused_with_their_field_and_li
 
 
 def test_the_plant_and_the_run_refuse_them_too():
-    from cablesim.controllers import make_controller
-    from cablesim.loop import Plant, Sensors
-    from cablesim.simulator import simulate
+    from cablesim.control.laws import make_controller
+    from cablesim.sim.plant import Plant, Sensors
+    from cablesim.sim.simulator import simulate
 
-    cfg = config.load()
+    cfg = robot_file.load()
     with pytest.raises(ValueError, match=r"plant.events\[1\] \(CableBreak\) cable: cable 2 breaks already at "
                                          r"t = 1 s \(events\[0\]\)"):
         Plant(cfg.robot, events=(CableBreak(1.0, 2), CableBreak(3.0, 2)))

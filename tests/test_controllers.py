@@ -5,26 +5,25 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cablesim import config
-from cablesim.controllers import (
+from cablesim.control.laws import (
     AdaptiveController,
     InverseDynamicsController,
     SlotineLiController,
-    error_dynamics_matrix,
-    lyapunov_matrix,
     make_controller,
     project_estimate,
 )
-from cablesim.parameters import RHO10, about_reference_point, inertia_matrix, is_physical
-from cablesim.robot import CableRobot
-from cablesim.simulator import simulate
-from cablesim.trajectories import PaperTrajectory
+from cablesim.control.stability import error_dynamics_matrix, lyapunov_matrix
+from cablesim.io import robot_file
+from cablesim.model.parameters import RHO10, about_reference_point, inertia_matrix, is_physical
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import PaperTrajectory
+from cablesim.sim.simulator import simulate
 from tests import oracle
 
 
 @pytest.fixture(scope="module")
 def cfg():
-    return config.load()
+    return robot_file.load()
 
 
 def test_lyapunov_solution_satisfies_its_equation(cfg):
@@ -242,7 +241,7 @@ def test_negative_tension_is_reported_not_dropped(cfg):
 
 
 def test_slotine_li_estimate_rate_is_zero_on_the_reference():
-    cfg = config.load()
+    cfg = robot_file.load()
     law = SlotineLiController(cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
     q, qd, qdd = cfg.trajectory.evaluate(2.0)
     assert np.allclose(law.estimate_rate(2.0, q, qd, qdd, law.estimate), 0.0)

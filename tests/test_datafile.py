@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cablesim.datafile import DataFileError, Run, format_run, read_run, record, write_run
+from cablesim.io.datafile import DataFileError, Run, format_run, read_run, record, write_run
 
 
 def write(tmp_path, text, name="run.csv"):
@@ -97,7 +97,7 @@ def test_a_failed_write_keeps_the_previous_file(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr("cablesim.output.os.replace", broken)
+    monkeypatch.setattr("cablesim.io.output.os.replace", broken)
     with pytest.raises(OSError, match="disk full"):
         write_run(path, run)
     assert path.read_text() == "t,l1\n0,1\n"

@@ -20,8 +20,8 @@ from cablesim import generated
 SCRIPT = """
 import os
 import cablesim
-from cablesim.controllers import make_controller
-from cablesim.simulator import simulate
+from cablesim.control.laws import make_controller
+from cablesim.sim.simulator import simulate
 cfg = cablesim.load()
 law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
 print(repr(float(simulate(cfg.robot, law, duration=1.0).q[-1, 2])))

@@ -8,12 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from cablesim import config, datafile, load
+from cablesim import load
+from cablesim.analysis.workspace import require_feasible_path, trajectory_margins
 from cablesim.cli import main
 from cablesim.identification import excitation
 from cablesim.identification.excitation import FourierTrajectory, design_excitation, scaled_regressor
-from cablesim.trajectories import PaperTrajectory, SampledTrajectory, read_trajectory
-from cablesim.workspace import default_bounds, require_feasible_path, trajectory_margins
+from cablesim.io import datafile
+from cablesim.io import robot_file as config
+from cablesim.io.datafile import read_trajectory
+from cablesim.model.geometry import default_bounds
+from cablesim.model.trajectories import PaperTrajectory, SampledTrajectory
 
 WAYPOINTS_T = np.array([0.0, 1.0, 2.5, 4.0])
 WAYPOINTS_Q = np.array([[0.0, 0.0, 1.0, 0.0, 0.0, 0.0], [0.2, -0.1, 1.1, 0.05, 0.0, 0.1],

@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from cablesim import config, plots, scene
 from cablesim.cli import COMMANDS, main, parser
 from cablesim.cli.simulate import run_one
-from cablesim.workspace import write_workspace_report
+from cablesim.io import robot_file
+from cablesim.report import plots, scene
+from cablesim.report.workspace import write_workspace_report
 
 # Axis labels that are counts or categories, which have no unit.
 UNITLESS = ("runs", "cable", "parameter", "controller")
@@ -131,7 +132,7 @@ def _categorical(axis) -> bool:
 
 
 def _run(robot: str, estimate: str = "table2", duration: float = 1.0):
-    cfg = config.load(robot)
+    cfg = robot_file.load(robot)
     options = argparse.Namespace(duration=duration, dt=1e-3, seed=0)
     return cfg, run_one(cfg, "adaptive", estimate, options, "x")
 
@@ -169,7 +170,7 @@ def test_tracking_shows_each_angle_against_its_desired_value(saved, tmp_path):
 def test_show_draws_cogiro_to_its_own_extent_at_one_scale(saved, tmp_path):
     """CoGiRo's frame is 15 × 11 × 5.4 m: its z axis spans the frame, not −4 … 10 m, and the
     side view's labels do not run into the plan's."""
-    cfg = config.load("cogiro")
+    cfg = robot_file.load("cogiro")
     q = cfg.trajectory.evaluate(0.0)[0]
     scene.draw_robot(cfg.robot, q, tmp_path / "robot.png")
     figure = saved[-1]
@@ -193,7 +194,7 @@ def test_show_draws_cogiro_to_its_own_extent_at_one_scale(saved, tmp_path):
 def test_workspace_slices_are_fit_for_a_paper(robot, saved, tmp_path):
     """Colour bar as tall as the plot, legend clear of the x label, equal scales, and the
     slice's level as it is (FAST's z = 241.667 m, not 242)."""
-    cfg = config.load(robot)
+    cfg = robot_file.load(robot)
     summary = write_workspace_report(cfg, tmp_path, resolution=4, trajectory=True)
     assert len(saved) == 3 == len(summary["figures"])
     levels = np.load(tmp_path / "workspace.npz")
@@ -209,7 +210,7 @@ def test_workspace_slices_are_fit_for_a_paper(robot, saved, tmp_path):
 
 
 def test_sensitivity_axes_name_the_field_and_its_unit(saved, tmp_path):
-    from cablesim.experiments import figures
+    from cablesim.report import sweep as sweep_report
 
     noise = "sensors.pose_noise_std.0"
     vary = [SimpleNamespace(path=noise, also=("sensors.pose_noise_std.1", "sensors.pose_noise_std.2")),
@@ -222,7 +223,7 @@ def test_sensitivity_axes_name_the_field_and_its_unit(saved, tmp_path):
             for c in ("adaptive", "slotine-li") for _ in range(40)]
     spec = SimpleNamespace(vary=vary, controllers=["adaptive", "slotine-li"], runs=40, duration=10.0,
                            estimate="table2", seed=1)
-    figures.sensitivity(SimpleNamespace(spec=spec, rows=rows), tmp_path / "sensitivity.png")
+    sweep_report.sensitivity(SimpleNamespace(spec=spec, rows=rows), tmp_path / "sensitivity.png")
     figure = saved[-1]
     check_figure(figure, "sensitivity")
     labels = {ax.get_xlabel() for ax in figure.axes}
@@ -230,7 +231,7 @@ def test_sensitivity_axes_name_the_field_and_its_unit(saved, tmp_path):
 
 
 def test_field_labels():
-    from cablesim.experiments.figures import field_label
+    from cablesim.report.sweep import field_label
 
     assert field_label("cables.2.base_anchor.0") == "cable 3 base anchor x (m)"
     assert field_label("platform.inertia.xy") == "platform I_xy (kg·m²)"
@@ -270,9 +271,9 @@ def _imported_by(argv: list[str]) -> set[str]:
 def test_version_and_robots_import_only_what_they_need():
     """`--version` needs no NumPy; `robots` no SciPy, matplotlib or controllers."""
     version = _imported_by(["--version"])
-    assert "numpy" not in version and "cablesim.config" not in version
+    assert "numpy" not in version and "cablesim.io.robot_file" not in version
     robots = _imported_by(["robots"])
-    assert not {"scipy", "matplotlib", "cablesim.controllers", "cablesim.simulator"} & robots
+    assert not {"scipy", "matplotlib", "cablesim.control.laws", "cablesim.sim.simulator"} & robots
     assert set(COMMANDS) >= {"robots", "simulate"}
 
 

@@ -31,28 +31,29 @@ import numpy as np
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from cablesim import config
-from cablesim.controllers import make_controller, project_estimate
-from cablesim.parameters import about_reference_point
-from cablesim.robot import CableRobot
-from cablesim.tensions import distribute_tensions, distribute_tensions_batch
-from cablesim.trajectories import PaperTrajectory
+from cablesim.control.laws import make_controller, project_estimate
+from cablesim.io import robot_file
+from cablesim.model.parameters import about_reference_point
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import PaperTrajectory
+from cablesim.sim import scenario
+from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
 
-SIX = config.load("default")
-EIGHT = config.load("suspended8")
+SIX = robot_file.load("default")
+EIGHT = robot_file.load("suspended8")
 HOME = SIX.trajectory.evaluate(0.0)[0]
 HOME8 = EIGHT.trajectory.evaluate(0.0)[0]
 ZERO = np.zeros(6)
 
 
-def _robot_arguments(cfg: config.RobotConfig) -> dict[str, Any]:
+def _robot_arguments(cfg: scenario.RobotConfig) -> dict[str, Any]:
     robot = cfg.robot
     return dict(platform_anchors=robot.platform_anchors, base_anchors=robot.base_anchors,
                 params=robot.params, gravity=robot.gravity, tension_min=robot.tension_min[0],
                 tension_max=robot.tension_max, tension_method=robot.tension_method, name=robot.name)
 
 
-def _method(cfg: config.RobotConfig, name: str) -> Callable[..., Any]:
+def _method(cfg: scenario.RobotConfig, name: str) -> Callable[..., Any]:
     return getattr(cfg.robot, name)
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from cablesim import caspr, config
+from cablesim.io import caspr, robot_file
 from tests.test_caspr import bodies_xml, cables_xml, pulley_cables_xml
 
 # A turned home: the trajectory proposal stops at once, so that each example stays fast;
@@ -119,6 +119,6 @@ def test_corrupted_caspr_models_import_or_are_refused_cleanly(model):
         assert set(data) <= TABLES, set(data) - TABLES
         model_ = caspr.read_model(b, c, cable_set)
         out = caspr.write_robot_file(text, Path(folder) / "robot.toml")
-        cfg = config.load(out)
+        cfg = robot_file.load(out)
         assert cfg.robot.n_cables == len(model_.cables) == len(data["cables"])
         assert cfg.robot.params[0] == model_.mass

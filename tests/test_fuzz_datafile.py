@@ -26,15 +26,16 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 from test_identification import multisine
 
-from cablesim import calibrate, config, datafile
+from cablesim import calibrate
+from cablesim.analysis.workspace import feasible_poses
 from cablesim.cli.identify import _read
 from cablesim.identification.dynamics import identify
-from cablesim.workspace import feasible_poses
+from cablesim.io import datafile, robot_file
 
 EXAMPLES = max(20, settings().max_examples // 10)
 
-SIX = config.load("default").robot
-EIGHT = config.load("suspended8").robot
+SIX = robot_file.load("default").robot
+EIGHT = robot_file.load("suspended8").robot
 
 
 def _identification_text() -> str:

@@ -26,7 +26,9 @@ import numpy as np
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
-from cablesim import config, defaults
+from cablesim.control import gains
+from cablesim.io import robot_file, toml
+from cablesim.sim import check, scenario
 
 Path = tuple[str | int, ...]
 
@@ -41,7 +43,7 @@ def _variant(trajectory: dict) -> dict:
     return data
 
 
-BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in config.robot_names()} | {
+BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in robot_file.robot_names()} | {
     "default+circle": _variant({"kind": "circle", "center": [0.0, 0.1, 1.0], "radius": 0.2, "period": 5.0,
                                 "duration": 5.0, "orientation": [10.0, -5.0, 30.0]}),
     "default+min-jerk": _variant({"kind": "min-jerk", "start": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
@@ -67,11 +69,12 @@ BASES: dict[str, dict] = {name: tomllib.loads(_text(name)) for name in config.ro
         ],
     },
 }
-KNOWN_KEYS = {*config.TOP_LEVEL_KEYS, *config.PLATFORM_KEYS, *config.INERTIA_KEYS, *config.CABLE_KEYS,
-              *config.TENSION_KEYS, *config.WRENCH_BOX_KEYS, *defaults.GAIN_KEYS,
-              *(key for keys in config.TRAJECTORY_KEYS.values() for key in keys), config.CONTROL_RATE_KEY,
-              *config.SENSOR_KEYS, *config.ACTUATOR_KEYS, *config.MODEL_ERROR_KEYS,
-              *(key for keys in config.EVENT_KEYS.values() for key in keys)}
+KNOWN_KEYS = {*robot_file.TOP_LEVEL_KEYS, *robot_file.PLATFORM_KEYS, *robot_file.INERTIA_KEYS,
+              *robot_file.CABLE_KEYS, *robot_file.TENSION_KEYS, *robot_file.WRENCH_BOX_KEYS, *gains.GAIN_KEYS,
+              *(key for keys in robot_file.TRAJECTORY_KEYS.values() for key in keys),
+              robot_file.CONTROL_RATE_KEY,
+              *robot_file.SENSOR_KEYS, *robot_file.ACTUATOR_KEYS, *robot_file.MODEL_ERROR_KEYS,
+              *(key for keys in robot_file.EVENT_KEYS.values() for key in keys)}
 
 
 def _paths(data: Any, prefix: Path = ()) -> list[Path]:
@@ -112,7 +115,7 @@ def _names(*paths: Path) -> set[str]:
     return {_render(path[:k]) for path in paths for k in range(1, len(path) + 1)}
 
 
-def _assert_problems_name(error: config.RobotFileError, names: set[str]) -> None:
+def _assert_problems_name(error: robot_file.RobotFileError, names: set[str]) -> None:
     """Each problem starts with, or mentions as a whole word, one of the names."""
     patterns = [re.compile(r"(?<![\w.\"])" + re.escape(name) + r"(?![\w\"])") for name in names]
     for problem in error.problems:
@@ -139,23 +142,23 @@ def _contained(mutated: Any, dumped: Any) -> bool:
     return bool(np.array_equal(back, values))
 
 
-def _loads(data: dict, name: str) -> config.RobotConfig:
-    return config.loads(config.toml_text(data), "fuzz.toml", name)
+def _loads(data: dict, name: str) -> scenario.RobotConfig:
+    return robot_file.loads(toml.toml_text(data), "fuzz.toml", name)
 
 
 def _outcome(data: dict, base: str, names: set[str], mutated_path: Path | None = None,
-             mutated: Any = None, must_fail: bool = False) -> config.RobotConfig | None:
+             mutated: Any = None, must_fail: bool = False) -> scenario.RobotConfig | None:
     """Load the mutated file; check what it gives against the rules of the module docstring."""
     try:
         cfg = _loads(data, base)
-    except config.RobotFileError as error:
+    except robot_file.RobotFileError as error:
         event("refused")
         _assert_problems_name(error, names)
         return None
     event("loaded")
     assert not must_fail, "a mutation that no robot file may have was accepted"
-    dumped = config.dump(cfg)
-    assert config.loads(dumped, "dump") == cfg
+    dumped = robot_file.dump(cfg)
+    assert robot_file.loads(dumped, "dump") == cfg
     if mutated_path is not None:
         assert _contained(mutated, _get(tomllib.loads(dumped), mutated_path)), (mutated_path, mutated)
     return cfg
@@ -253,7 +256,7 @@ def test_scaled_numbers_load_and_check_or_are_a_problem_naming_them(data):
     value = _scaled(_get(BASES[base], path), factor)
     cfg = _outcome(_with(BASES[base], path, value), base, _names(path), path, value)
     if cfg is not None:  # what `cablesim check` reports: every fact of the right kind
-        facts = config.check(cfg)
+        facts = check.check(cfg)
         assert facts["cables"] == cfg.robot.n_cables
         assert isinstance(facts["home_feasible"], bool) and isinstance(facts["path_feasible"], bool)
         assert facts["home_feasible"] == (facts["home_margin_N"] >= 0)
@@ -283,7 +286,7 @@ def test_an_unknown_key_is_a_problem_naming_it(data):
 
 
 @given(st.binary(max_size=200) | st.text(max_size=200).map(str.encode)
-       | st.sampled_from([config.toml_text(data) for data in BASES.values()]).flatmap(
+       | st.sampled_from([toml.toml_text(data) for data in BASES.values()]).flatmap(
            lambda text: st.integers(0, len(text)).map(lambda cut: text[:cut].encode())))
 def test_any_bytes_are_a_robot_or_problems_naming_the_file(raw):
     """Whatever a file holds (binary, text, a robot file cut short) loads or is refused as one."""
@@ -291,8 +294,8 @@ def test_any_bytes_are_a_robot_or_problems_naming_the_file(raw):
         path = pathlib.Path(folder) / "robot.toml"
         path.write_bytes(raw)
         try:
-            config.load(path)
-        except config.RobotFileError as error:
+            robot_file.load(path)
+        except robot_file.RobotFileError as error:
             event("refused")
             assert str(error).startswith(f"{path}: ")
             return

@@ -34,11 +34,11 @@ import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from cablesim import config
 from cablesim.cli import main
 from cablesim.cli import sweep as sweep_command
 from cablesim.experiments import sweep as experiment
 from cablesim.experiments.spec import DISTRIBUTIONS, THRESHOLD_METRICS, TOP_LEVEL_KEYS, SpecError, load_spec
+from cablesim.io import toml
 
 BASE: dict[str, Any] = {
     "robot": "default", "controllers": ["adaptive", "slotine-li"], "estimate": "table2", "runs": 3,
@@ -143,7 +143,7 @@ def _run_sweep(*args: Any, **kwargs: Any) -> Any:
 
 def _toml(data: dict[str, Any]) -> str | None:
     try:
-        return config.toml_text(data)
+        return toml.toml_text(data)
     except (TypeError, ValueError):
         return None
 
@@ -205,7 +205,7 @@ def test_plausible_specs_are_accepted_or_refused_plainly(data):
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         spec = folder / "spec.toml"
-        spec.write_text(config.toml_text(data), encoding="utf-8")
+        spec.write_text(toml.toml_text(data), encoding="utf-8")
         outcome = _command(folder, spec)
         event(outcome if outcome == "accepted" else "refused")
 
@@ -239,9 +239,9 @@ def test_the_stand_in_is_where_the_sweep_starts(tmp_path):
     """The fuzzing's "accepted" means the command got as far as the sweep itself."""
     assert sweep_command.experiment is experiment
     spec = tmp_path / "spec.toml"
-    spec.write_text(config.toml_text(BASE))
+    spec.write_text(toml.toml_text(BASE))
     assert _command(tmp_path, spec) == "accepted"
-    spec.write_text(config.toml_text(BASE | {"runs": 0}))
+    spec.write_text(toml.toml_text(BASE | {"runs": 0}))
     assert _command(tmp_path, spec).startswith("cablesim: error: ")
 
 

@@ -19,7 +19,7 @@ import pytest
 import cablesim
 from cablesim import CableRobot, load_robot
 from cablesim.identification.dynamics import DEFAULT_CUTOFF_HZ, SAMPLES_PER_CUTOFF, prepare
-from cablesim.parameters import RHO7, RHO10, about_reference_point, is_physical
+from cablesim.model.parameters import RHO7, RHO10, about_reference_point, is_physical
 
 RATE_HZ = 500.0
 DURATION_S = 20.0

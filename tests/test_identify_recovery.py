@@ -25,13 +25,14 @@ import math
 import numpy as np
 import pytest
 
-from cablesim import datafile, identify, load
-from cablesim.controllers import make_controller
+from cablesim import identify, load
+from cablesim.analysis.workspace import require_feasible_path
+from cablesim.control.laws import make_controller
 from cablesim.identification.dynamics import METHODS, nominal_params, parameter_scales
 from cablesim.identification.excitation import UNIT_AMPLITUDE, FourierTrajectory, design_excitation
-from cablesim.parameters import RHO10, is_physical
-from cablesim.simulator import simulate
-from cablesim.workspace import require_feasible_path
+from cablesim.io import datafile
+from cablesim.model.parameters import RHO10, is_physical
+from cablesim.sim.simulator import simulate
 
 SIGMAS = 5.0
 HOME = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])

@@ -27,7 +27,7 @@ import sympy as sp
 import sympy.physics.mechanics as me
 
 from cablesim import CableRobot
-from cablesim.parameters import about_reference_point
+from cablesim.model.parameters import about_reference_point
 from derive import model
 
 N_CABLES = 6

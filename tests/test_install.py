@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 
-from cablesim.datafile import read_run
+from cablesim.io.datafile import read_run
 from tests.test_caspr import bodies_xml, cables_xml
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from cablesim import CableRobot, forward_kinematics, load, load_robot, robot_names
-from cablesim.kinematics import canonical_angles
-from cablesim.workspace import capacity_margin_batch, default_bounds, feasible_poses
+from cablesim.analysis.workspace import capacity_margin_batch, feasible_poses
+from cablesim.model.geometry import default_bounds
+from cablesim.model.kinematics import canonical_angles
 
 
 @pytest.fixture(params=[6, 8], ids=["n6", "n8"])

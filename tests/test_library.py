@@ -11,8 +11,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from cablesim import caspr, config, library
-from cablesim import workspace as ws
+from cablesim.analysis import workspace as ws
+from cablesim.io import caspr, library, robot_file
 
 # name: (cables, mass kg, (Ixx, Iyy, Izz), com_location, cable 1's base and platform points
 # as the XML gives them, relative to the joint unless the model says "com")
@@ -32,13 +32,13 @@ CASPR = {
 
 
 def text(name: str) -> str:
-    return config.builtin_text(name)
+    return robot_file.builtin_text(name)
 
 
 @pytest.mark.parametrize("name", CASPR)
 def test_built_in_robot_holds_the_published_numbers(name):
     cables, mass, moments, com, base, platform = CASPR[name]
-    robot = config.load(name).robot
+    robot = robot_file.load(name).robot
     assert robot.n_cables == cables
     assert robot.params[0] == mass
     np.testing.assert_array_equal(robot.params[1:4], moments)
@@ -52,7 +52,7 @@ def test_built_in_robot_holds_the_published_numbers(name):
 
 @pytest.mark.parametrize("name", CASPR)
 def test_default_trajectory_is_inside_the_dynamic_workspace(name):
-    cfg = config.load(name)
+    cfg = robot_file.load(name)
     check = ws.trajectory_margins(cfg.robot, cfg.trajectory, dynamic=True)
     assert check.inside, f"{name}: margin {check.margin_min_N:.3g} N at t = {check.worst_time} s"
     start, _, _ = cfg.trajectory.evaluate(0.0)
@@ -61,7 +61,7 @@ def test_default_trajectory_is_inside_the_dynamic_workspace(name):
 
 def test_listing_has_every_built_in_robot_with_cables_mass_size_and_source():
     rows = {row.name: row for row in library.rows()}
-    assert set(rows) == set(config.robot_names()) and set(CASPR) <= set(rows)
+    assert set(rows) == set(robot_file.robot_names()) and set(CASPR) <= set(rows)
     for name, (cables, mass, *_) in CASPR.items():
         assert (rows[name].cables, rows[name].mass_kg) == (cables, mass)
         assert "CASPR" in rows[name].source

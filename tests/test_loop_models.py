@@ -12,21 +12,22 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from cablesim import config
-from cablesim.controllers import make_controller
+from cablesim.control.laws import make_controller
 from cablesim.failures import MEASUREMENT_FAILED
-from cablesim.loop import Actuators, CableBreak, ExternalWrench, ModelError, Payload, Plant, Sensors, native
-from cablesim.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
-from cablesim.robot import CableRobot
-from cablesim.simulator import simulate
-from cablesim.trajectories import MinimumJerkMove
+from cablesim.io import robot_file
+from cablesim.model.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import MinimumJerkMove
+from cablesim.native import closed_loop
+from cablesim.sim.plant import Actuators, CableBreak, ExternalWrench, ModelError, Payload, Plant, Sensors
+from cablesim.sim.simulator import simulate
 
 G = 9.81
 
 
 @pytest.fixture(scope="module")
 def cfg():
-    return config.load()
+    return robot_file.load()
 
 
 def hold(cfg, duration=10.0):
@@ -169,7 +170,7 @@ def test_a_sinusoidal_wrench_drives_the_error_dynamics_at_its_frequency(cfg):
 def test_a_redundant_robot_survives_a_cable_break(cfg):
     """suspended8 loses cable 2 at t = 4 s: the plant gets nothing from it, the controller
     learns of it 20 ms later and distributes over the other seven."""
-    eight = config.load("suspended8")
+    eight = robot_file.load("suspended8")
     controller = make_controller("inverse-dynamics", eight.robot, eight.trajectory, eight.robot.params,
                                  eight.gains)
     intact = simulate(eight.robot, controller)
@@ -183,7 +184,7 @@ def test_a_redundant_robot_survives_a_cable_break(cfg):
 
 
 def test_a_break_the_controller_never_learns_of_leaves_an_error(cfg):
-    eight = config.load("suspended8")
+    eight = robot_file.load("suspended8")
     controller = make_controller("inverse-dynamics", eight.robot, eight.trajectory, eight.robot.params,
                                  eight.gains)
     never = CableBreak(time=4.0, cable=2, detected=False)
@@ -195,7 +196,7 @@ def test_a_break_the_controller_never_learns_of_leaves_an_error(cfg):
 @pytest.fixture(scope="module")
 def cogiro_break():
     """CoGiRo (closed-form distribution, 100 … 5000 N) loses cable 0 at t = 2 s."""
-    cogiro = config.load("cogiro")
+    cogiro = robot_file.load("cogiro")
     return cogiro, Plant(cogiro.robot, events=(CableBreak(time=2.0, cable=0),))
 
 
@@ -215,7 +216,7 @@ def test_clamped_counts_the_commands_at_a_tension_limit(cogiro_break):
 
 
 def test_the_tensions_figure_says_how_many_steps_it_shows_at_a_limit(cogiro_break, tmp_path, monkeypatch):
-    from cablesim import plots
+    from cablesim.report import plots
 
     cogiro, plant = cogiro_break
     controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.trajectory, cogiro.estimate,
@@ -288,13 +289,13 @@ def test_a_robot_file_whose_model_puts_the_centre_of_mass_at_the_reference_point
     """The platform's centre of mass 5 cm off and [model_error] center_of_mass = [0, 0, 0]:
     the controller of the robot file adapts the 7 parameters of its model, as a hand-made
     7-parameter controller on that model does, to the bit."""
-    from cablesim.controllers import controller_for
+    from cablesim.sim.scenario import controller_for
 
-    text = config.builtin_text("default").replace(
+    text = robot_file.builtin_text("default").replace(
         "mass = 15.0 ", "center_of_mass = [0.02, -0.01, 0.05]\nmass = 15.0 ", 1)
     text = "\n".join(line for line in text.splitlines() if not line.startswith("gamma_inv"))
     text = text.replace("[model_error]", "[model_error]\ncenter_of_mass = [0.0, 0.0, 0.0]", 1)
-    cfg = config.loads(text)
+    cfg = robot_file.loads(text)
     assert cfg.robot.model is RHO10 and cfg.model_robot.model is RHO7
     law = controller_for(cfg, "slotine-li", "table2")
     assert law.estimate.shape == (7,) and law.gains.gamma_inv.shape == (7,)
@@ -304,7 +305,7 @@ def test_a_robot_file_whose_model_puts_the_centre_of_mass_at_the_reference_point
     first, second = simulate(cfg.robot, law, duration=1.0), simulate(cfg.robot, by_hand, duration=1.0)
     np.testing.assert_array_equal(first.q, second.q)
     assert np.degrees(first.orientation_error[-1]) > 0.1  # the weight's moment it cannot model
-    again = config.loads(config.dump(cfg))
+    again = robot_file.loads(robot_file.dump(cfg))
     assert again.loop.model_error.center_of_mass == (0.0, 0.0, 0.0)
 
 
@@ -341,7 +342,7 @@ def test_encoder_quantisation_bounds_the_pose_error(robot):
     """Lengths rounded to δ = 0.1 mm are off by at most δ/2 each; through forward kinematics
     (K^T Δq = Δl in the least-squares sense) each coordinate j is off by at most
     Σ_i |[(K K^T)⁻¹ K]_ji| δ/2, to first order."""
-    cfg = config.load(robot)
+    cfg = robot_file.load(robot)
     resolution = 1e-4
     encoders = Sensors(kind="encoders", encoder_resolution=resolution, estimator="plant")
     plant = Plant(cfg.robot, sensors=encoders)
@@ -414,7 +415,7 @@ def test_the_noise_generator_is_xoshiro256_starstar_seeded_by_splitmix64():
     u2 = (draw() >> 11) * 2.0**-53
     radius = math.sqrt(-2 * math.log(u1))
     out = np.zeros(100_000)
-    native.lib().cs_normal_numbers(0, len(out), out.ctypes.data)
+    closed_loop.lib().cs_normal_numbers(0, len(out), out.ctypes.data)
     assert out[0] == pytest.approx(radius * math.cos(2 * math.pi * u2), rel=1e-15)
     assert out[1] == pytest.approx(radius * math.sin(2 * math.pi * u2), rel=1e-15)
     assert abs(out.mean()) < 0.01 and out.std() == pytest.approx(1.0, abs=0.01)
@@ -437,7 +438,7 @@ def test_a_slow_sensor_is_held_between_its_samples(cfg):
 
 
 def observer_update(state, y, elapsed, period, gains):
-    library = native.lib()
+    library = closed_loop.lib()
     function = library.cs_observer_update
     function.restype, function.argtypes = None, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double,
                                                  ctypes.c_double, ctypes.c_void_p]
@@ -447,7 +448,7 @@ def observer_update(state, y, elapsed, period, gains):
 
 def observer_gains(period, bandwidth):
     gains = np.zeros(3)
-    native.lib().cs_observer_gains(period, bandwidth, gains.ctypes.data)
+    closed_loop.lib().cs_observer_gains(period, bandwidth, gains.ctypes.data)
     return gains
 
 
@@ -539,19 +540,19 @@ def with_pulleys(robot: CableRobot) -> CableRobot:
 def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics_does(robot, pulleys):
     """Lengths from the generated NumPy kinematics at poses around the trajectory's start:
     the C Gauss-Newton of the encoder sensor, started there, finds the pose to 1e-10 (its
-    lengths to 1e-12) and agrees with cablesim.kinematics.forward_kinematics."""
-    from cablesim.kinematics import forward_kinematics
+    lengths to 1e-12) and agrees with cablesim.model.kinematics.forward_kinematics."""
+    from cablesim.model.kinematics import forward_kinematics
 
-    cfg = config.load(robot)
+    cfg = robot_file.load(robot)
     model = with_pulleys(cfg.robot) if pulleys else cfg.robot
     home = cfg.trajectory.evaluate(0.0)[0]
-    c_robot = native.robot(model)
+    c_robot = closed_loop.robot(model)
     rng = np.random.default_rng(21)
     for _ in range(10):
         pose = home + rng.normal(size=6) * 0.05
         lengths = np.ascontiguousarray(model.cable_lengths(pose))
         found = np.ascontiguousarray(home.copy())
-        status = native.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
+        status = closed_loop.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
                                                     found.ctypes.data)
         assert status == 0
         np.testing.assert_allclose(found, pose, atol=1e-10)
@@ -562,9 +563,9 @@ def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics
 
 
 def test_lengths_no_pose_has_are_a_failed_measurement(cfg):
-    c_robot = native.robot(cfg.robot)
+    c_robot = closed_loop.robot(cfg.robot)
     home = cfg.trajectory.evaluate(0.0)[0]
     lengths = np.ascontiguousarray(cfg.robot.cable_lengths(home) * [1, 1, 1, 1, 1, 3])  # one far too long
     found = np.ascontiguousarray(home.copy())
-    assert native.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
+    assert closed_loop.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
                                               found.ctypes.data) == MEASUREMENT_FAILED

@@ -1,4 +1,5 @@
-"""The loop's tension distribution in C (cablesim/csrc/tensions.c) against cablesim.tensions:
+"""The loop's tension distribution in C (cablesim/native/csrc/tensions.c) against
+cablesim.tensions.distribute:
 the QP's dual active-set method against DAQP, its infeasible fallback against scipy's
 bounded least squares, Pott's closed form against the NumPy one, on seeded random problems
 with bounds active, inactive and out of reach."""
@@ -10,22 +11,24 @@ import ctypes
 import numpy as np
 import pytest
 
-from cablesim.loop import native
-from cablesim.tensions import distribute_tensions
+from cablesim.native import closed_loop
+from cablesim.tensions.distribute import distribute_tensions
 
 TOLERANCE = 1e-9
 
 
 def c_distribute(method: str, K, w, lower, upper, fixed=None):
-    lib = native.lib()
+    lib = closed_loop.lib()
     n = K.shape[1]
     K, w = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(w, dtype=float)
     lower, upper = np.ascontiguousarray(lower, dtype=float), np.ascontiguousarray(upper, dtype=float)
     u, feasible, iterations = np.zeros(n), ctypes.c_int64(), ctypes.c_int64()
     mask = None if fixed is None else np.ascontiguousarray(fixed, dtype=np.uint8)
-    status = lib.cs_distribute(native.METHODS[method], n, K.ctypes.data, w.ctypes.data, lower.ctypes.data,
-                               upper.ctypes.data, native.bound_tolerance(lower, upper), native.pointer(mask),
-                               u.ctypes.data, ctypes.addressof(feasible), ctypes.addressof(iterations))
+    tolerance = closed_loop.bound_tolerance(lower, upper)
+    status = lib.cs_distribute(closed_loop.METHODS[method], n, K.ctypes.data, w.ctypes.data,
+                               lower.ctypes.data, upper.ctypes.data, tolerance,
+                               closed_loop.pointer(mask), u.ctypes.data, ctypes.addressof(feasible),
+                               ctypes.addressof(iterations))
     assert status == 0
     return u, bool(feasible.value), iterations.value
 

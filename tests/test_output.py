@@ -1,4 +1,4 @@
-"""Output folders never destroy what cablesim did not write (cablesim.output and the
+"""Output folders never destroy what cablesim did not write (cablesim.io.output and the
 command line). Every case runs inside a temporary folder, with stand-ins (a FIFO for a
 device, a symlink, the working directory itself) instead of real system paths, and
 checks that nothing outside the output folder changed."""
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cablesim.cli import main
-from cablesim.output import MARKER, OutputRefused, atomic_directory, check_target, seal
+from cablesim.io.output import MARKER, OutputRefused, atomic_directory, check_target, seal
 
 # A short run of each kind: every command writes through the same atomic folder.
 SIMULATE = ["simulate", "--controller", "inverse-dynamics", "--estimate", "table1", "--duration", "0.02"]
@@ -205,9 +205,9 @@ def test_every_whole_file_is_on_disk_before_its_name(tmp_path, monkeypatch):
     """A data file, a marked file and a sweep's checkpoint batch all go through one writer,
     which flushes the bytes to disk before renaming them into place (a crash right after the
     rename must not leave an empty file under the final name)."""
-    import cablesim.output as output
-    from cablesim import datafile
+    import cablesim.io.output as output
     from cablesim.experiments.sweep import Checkpoint
+    from cablesim.io import datafile
 
     events: list[str] = []
     real_fsync, real_replace = os.fsync, os.replace

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from cablesim import CableRobot, calibrate, config, forward_kinematics, load_robot
-from cablesim.calibration import with_geometry
+from cablesim import CableRobot, calibrate, forward_kinematics, load_robot
+from cablesim.analysis.workspace import capacity_margin_batch
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
-from cablesim.workspace import capacity_margin_batch
+from cablesim.identification.calibration import with_geometry
+from cablesim.io import robot_file
 
 
 def pulley_robot(n: int, sample, radius=(0.02, 0.12), point_cables=(1,)) -> CableRobot:
@@ -177,23 +178,23 @@ def test_robot_files_give_pulleys(tmp_path):
     first = "base_anchor = [0.217889356869145, 2.490486745229364, 3.0]\n"
     path = tmp_path / "pulleys.toml"
     path.write_text(text.replace(first, first + "pulley_radius = 0.05\npulley_axis = [0, 0, 2]\n"))
-    robot = config.load_robot(path)
+    robot = robot_file.load_robot(path)
     assert robot.has_pulleys and robot.pulley_radii.tolist() == [0.05, 0, 0, 0, 0, 0]
     np.testing.assert_array_equal(robot.pulley_axes[0], [0.0, 0.0, 1.0])
     path.write_text(text.replace(first, first + "pulley_radius = 0.05\n"))
-    with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_axis: missing list of 3"):
-        config.load_robot(path)
+    with pytest.raises(robot_file.RobotFileError, match=r"cables\[0\].pulley_axis: missing list of 3"):
+        robot_file.load_robot(path)
     path.write_text(text.replace(first, first + "pulley_radius = -0.05\npulley_axis = [0, 0, 1]\n"))
-    with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_radius must be in \[0, "):
-        config.load_robot(path)
+    with pytest.raises(robot_file.RobotFileError, match=r"cables\[0\].pulley_radius must be in \[0, "):
+        robot_file.load_robot(path)
     path.write_text(text.replace(first, first + "pulley_radius = 0.05\npulley_axis = [0, 0, 0]\n"))
-    with pytest.raises(config.RobotFileError, match=r"cables\[0\].pulley_axis: expected a direction"):
-        config.load_robot(path)
+    with pytest.raises(robot_file.RobotFileError, match=r"cables\[0\].pulley_axis: expected a direction"):
+        robot_file.load_robot(path)
     # A robot file written back (every output folder's robot.toml) keeps the pulleys.
     path.write_text(text.replace(first, first + "pulley_radius = 0.05\npulley_axis = [0, 1, 2]\n"))
-    cfg = config.load(path)
-    assert config.loads(config.dump(cfg)) == cfg
-    assert config.loads(config.dump(cfg)).robot.has_pulleys
+    cfg = robot_file.load(path)
+    assert robot_file.loads(robot_file.dump(cfg)) == cfg
+    assert robot_file.loads(robot_file.dump(cfg)).robot.has_pulleys
 
 
 def test_bad_pulleys_are_named(sample):
@@ -221,11 +222,11 @@ def test_a_pulley_robot_simulates_in_c_as_the_numpy_oracle_does():
     """suspended8 with a pulley at every base anchor: the C loop merges the pulley kernels
     per cable as CableRobot does (the oracle runs CableRobot's methods), and Slotine-Li from
     the true platform tracks exactly."""
-    from cablesim.controllers import make_controller
-    from cablesim.simulator import simulate
+    from cablesim.control.laws import make_controller
+    from cablesim.sim.simulator import simulate
     from tests import oracle
 
-    cfg = config.load("suspended8")
+    cfg = robot_file.load("suspended8")
     nominal = cfg.robot
     radii = np.array([0.05, 0.0, 0.08, 0.05, 0.03, 0.05, 0.0, 0.06])  # two point anchors among them
     robot = CableRobot(nominal.platform_anchors, nominal.base_anchors, nominal.params,

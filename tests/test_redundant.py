@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import cablesim
-from cablesim import workspace as ws
-from cablesim.controllers import make_controller
-from cablesim.simulator import SimulationResult, simulate
+from cablesim.analysis import workspace as ws
+from cablesim.control.laws import make_controller
+from cablesim.sim.simulator import SimulationResult, simulate
 
 REDUNDANT = ("suspended8", "constrained8")
 CASES = [(robot, law) for robot in REDUNDANT for law in ("adaptive", "slotine-li")]

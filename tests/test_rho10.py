@@ -17,10 +17,13 @@ import numpy as np
 import pytest
 from test_physics import _integrate
 
-from cablesim import CableRobot, config, load_robot, parameters, workspace
-from cablesim.controllers import make_controller
-from cablesim.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
-from cablesim.simulator import simulate
+from cablesim import CableRobot, load_robot
+from cablesim.analysis import workspace
+from cablesim.control.laws import make_controller
+from cablesim.io import robot_file
+from cablesim.model import parameters
+from cablesim.model.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
+from cablesim.sim.simulator import simulate
 
 PARAMS7 = np.array([12.0, 1.1, 0.8, 1.3, 0.15, -0.2, 0.1])  # about C, eigenvalues ~0.4, 1.0, 1.8
 CENTER = np.array([0.08, -0.05, -0.12])  # C from O, body frame (m)
@@ -203,7 +206,7 @@ def test_mass_matrix_positive_definite_and_skew_identity(sample):
 
 # -------------------------------------------------------------------- robot files
 def _offset_file(tmp_path, center="[0.02, -0.01, 0.05]", estimate_center=None):
-    text = config.builtin_text("default").replace(
+    text = robot_file.builtin_text("default").replace(
         "mass = 15.0 ", f"center_of_mass = {center}\nmass = 15.0 ", 1)
     text = "\n".join(line for line in text.splitlines() if not line.startswith("gamma_inv"))
     if estimate_center is not None:
@@ -214,7 +217,7 @@ def _offset_file(tmp_path, center="[0.02, -0.01, 0.05]", estimate_center=None):
 
 
 def test_robot_file_center_of_mass_makes_a_ten_parameter_robot(tmp_path):
-    cfg = config.load(_offset_file(tmp_path))
+    cfg = robot_file.load(_offset_file(tmp_path))
     center = np.array([0.02, -0.01, 0.05])
     assert cfg.robot.model is RHO10
     np.testing.assert_allclose(cfg.robot.center_of_mass, center, rtol=1e-15)
@@ -223,27 +226,28 @@ def test_robot_file_center_of_mass_makes_a_ten_parameter_robot(tmp_path):
     # [estimate] gives no centre of mass: the estimate puts it at O
     assert cfg.estimate.shape == (10,) and np.all(RHO10.first_moment(cfg.estimate) == 0)
     assert cfg.gains.gamma_inv.shape == (10,)
-    cfg = config.load(_offset_file(tmp_path, estimate_center="[0.0, 0.0, 0.04]"))
+    cfg = robot_file.load(_offset_file(tmp_path, estimate_center="[0.0, 0.0, 0.04]"))
     np.testing.assert_allclose(RHO10.center_of_mass(cfg.estimate), [0.0, 0.0, 0.04], rtol=1e-15)
     # a zero centre of mass is the 7-parameter robot it always was
-    assert config.load(_offset_file(tmp_path, center="[0.0, 0.0, 0.0]")).robot.model is RHO7
+    assert robot_file.load(_offset_file(tmp_path, center="[0.0, 0.0, 0.0]")).robot.model is RHO7
 
 
 def test_robot_file_centre_of_mass_problems_are_named(tmp_path):
     # the default robot's seven rates, kept when a centre of mass is added
-    kept = config.builtin_text("default").replace("mass = 15.0 ",
+    kept = robot_file.builtin_text("default").replace("mass = 15.0 ",
                                                   "center_of_mass = [0.0, 0.0, 0.05]\nmass = 15.0 ")
-    with pytest.raises(config.RobotFileError, match=r"control.gamma_inv: expected 10 adaptation rates, one "
+    with pytest.raises(robot_file.RobotFileError,
+                       match=r"control.gamma_inv: expected 10 adaptation rates, one "
                        r"per platform parameter \[m, mcx, mcy, mcz, .*center_of_mass; got 7"):
-        config.loads(kept)
-    with pytest.raises(config.RobotFileError, match=r"platform.center_of_mass: expected a list of 3"):
-        config.load(_offset_file(tmp_path, center="[0.1, 0.2]"))
-    with pytest.raises(config.RobotFileError, match=r"estimate.center_of_mass: .*the platform has none"):
-        config.load(_offset_file(tmp_path, center="[0.0, 0.0, 0.0]", estimate_center="[0.1, 0.0, 0.0]"))
+        robot_file.loads(kept)
+    with pytest.raises(robot_file.RobotFileError, match=r"platform.center_of_mass: expected a list of 3"):
+        robot_file.load(_offset_file(tmp_path, center="[0.1, 0.2]"))
+    with pytest.raises(robot_file.RobotFileError, match=r"estimate.center_of_mass: .*the platform has none"):
+        robot_file.load(_offset_file(tmp_path, center="[0.0, 0.0, 0.0]", estimate_center="[0.1, 0.0, 0.0]"))
 
 
 def test_ten_parameter_robot_runs_inverse_dynamics(tmp_path):
-    cfg = config.load(_offset_file(tmp_path))
+    cfg = robot_file.load(_offset_file(tmp_path))
     law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
     result = simulate(cfg.robot, law, duration=0.2, dt=1e-3)
     assert result.engine == "c" and result.estimate.shape == (201, 10)
@@ -259,7 +263,7 @@ def test_adapting_ten_parameters_learns_a_centre_of_mass_seven_cannot_represent(
     laws track and find the centre of mass in the plane the path tilts (its z component
     moves the weight's moment only when the platform tilts, which the paper's path barely
     does)."""
-    cfg = config.load()
+    cfg = robot_file.load()
     base, center = cfg.robot, np.array([0.02, -0.01, 0.05])
 
     def robot(params):

@@ -84,7 +84,7 @@ def test_batch_equals_single(robot, states):
 def test_batches_run_compiled_and_agree_with_the_numpy_kernels(robot, states, monkeypatch):
     """A batch through the public methods runs the C kernels when the library builds, with
     the NumPy kernels' results to 1e-12; without it (no compiler) the NumPy kernels."""
-    from cablesim import compiled
+    from cablesim.native import compiled
 
     if not compiled.available():
         pytest.skip("no C compiler here: the batch methods run the NumPy kernels")

@@ -9,15 +9,16 @@ import sys
 import numpy as np
 import pytest
 
-from cablesim import config, defaults
-from cablesim.config import ControlGains
-from cablesim.controllers import AdaptiveController, make_controller
+from cablesim.control import gains as defaults
+from cablesim.control.gains import ControlGains
+from cablesim.control.laws import AdaptiveController, make_controller
 from cablesim.failures import SimulationDiverged
-from cablesim.loop import Plant, RunLimits
-from cablesim.parameters import about_reference_point
-from cablesim.robot import CableRobot
-from cablesim.simulator import RunSummary, SimulationResult, simulate
-from cablesim.trajectories import MinimumJerkMove, PaperTrajectory
+from cablesim.io import robot_file
+from cablesim.model.parameters import about_reference_point
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import MinimumJerkMove, PaperTrajectory
+from cablesim.sim.plant import Plant, RunLimits
+from cablesim.sim.simulator import RunSummary, SimulationResult, simulate
 from tests import oracle
 
 LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
@@ -26,7 +27,7 @@ TOLERANCE = 1e-9
 
 @pytest.fixture(scope="module")
 def cfg():
-    return config.load()
+    return robot_file.load()
 
 
 def run(cfg, name, estimate, robot=None, rate_hz=None, **kwargs):
@@ -43,7 +44,7 @@ LOWER, UPPER = np.array([10.0] * 4 + [200.0] * 4), np.array([400.0] * 4 + [1000.
 def tight_constrained8():
     """constrained8 with top winches of 10 … 400 N and bottom ones of 200 … 1000 N: the
     middle of the limits is no equilibrium, so the QP holds cables at their limits."""
-    robot = config.load("constrained8").robot
+    robot = robot_file.load("constrained8").robot
     return CableRobot(robot.platform_anchors, robot.base_anchors, robot.params, tension_min=LOWER,
                       tension_max=UPPER, tension_method="qp", name="constrained8-tight")
 
@@ -67,7 +68,7 @@ def assert_matches_oracle(cfg, robot, name, duration, control_period=0):
 @pytest.mark.parametrize("robot", ["default", "suspended8", "constrained8"])  # exact, closed form, qp
 @pytest.mark.parametrize("name", LAWS)
 def test_the_c_loop_agrees_with_the_numpy_oracle(cfg, robot, name):
-    assert_matches_oracle(cfg, config.load(robot).robot, name, 0.2)
+    assert_matches_oracle(cfg, robot_file.load(robot).robot, name, 0.2)
 
 
 @pytest.mark.parametrize("name", LAWS)
@@ -92,7 +93,7 @@ def test_a_ten_parameter_platform_agrees_with_the_oracle(cfg, robot, name):
     model): every law adapts or uses all ten parameters, continuous and sampled, from Table
     2 with its centre of mass at the reference point, which the projection first makes
     physically consistent (Table 2 breaks the triangle inequalities)."""
-    base = config.load(robot).robot
+    base = robot_file.load(robot).robot
     ten = CableRobot(base.platform_anchors, base.base_anchors,
                      about_reference_point(base.params, [0.02, -0.01, 0.05]), tension_min=base.tension_min,
                      tension_max=base.tension_max, tension_method=base.tension_method)
@@ -120,14 +121,14 @@ def test_a_ten_parameter_platform_agrees_with_the_oracle(cfg, robot, name):
                                          ("constrained8", "inverse-dynamics")])
 def test_a_sampled_controller_agrees_with_the_oracle(cfg, robot, name):
     """Every 2nd step: the command held, ρ̂ ← Π(ρ̂ + T ρ̂̇) at the samples."""
-    assert_matches_oracle(cfg, config.load(robot).robot, name, 0.2, control_period=2)
+    assert_matches_oracle(cfg, robot_file.load(robot).robot, name, 0.2, control_period=2)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", ["default", "suspended8", "constrained8"])
 @pytest.mark.parametrize("name", LAWS)
 def test_every_law_and_distribution_sampled_agrees_with_the_oracle(cfg, robot, name):
-    assert_matches_oracle(cfg, config.load(robot).robot, name, 0.3, control_period=3)
+    assert_matches_oracle(cfg, robot_file.load(robot).robot, name, 0.3, control_period=3)
 
 
 def test_inverse_dynamics_with_true_parameters_tracks_exactly(cfg):
@@ -252,7 +253,7 @@ def _stiff(cfg):
 def past_the_step_check(monkeypatch):
     """These runs go beyond RK4's stability on purpose, which simulate() refuses before the
     run (test_stiff_gains_are_refused_before_the_run): let them reach the run itself."""
-    monkeypatch.setattr("cablesim.simulator.check_step_size", lambda controller, dt: None)
+    monkeypatch.setattr("cablesim.sim.simulator.check_step_size", lambda controller, dt: None)
 
 
 def test_stiff_gains_are_refused_before_the_run(cfg):
@@ -362,7 +363,7 @@ def test_simulate_refuses_a_subclass_that_may_change_the_law(cfg):
 
 
 def test_a_controller_for_another_robot_is_refused(cfg):
-    other = config.load("suspended8").robot
+    other = robot_file.load("suspended8").robot
     law = make_controller("adaptive", other, cfg.trajectory, cfg.estimate, cfg.gains)
     with pytest.raises(ValueError, match="8 cables, the plant 6"):
         simulate(cfg.robot, law, duration=0.1)

@@ -183,7 +183,7 @@ def test_functions_document_their_cost(path):
 
 
 def test_import_cablesim_does_not_import_sympy():
-    code = ("import sys, cablesim, cablesim.robot, cablesim.generated.dynamics; "
+    code = ("import sys, cablesim, cablesim.model.robot, cablesim.generated.dynamics; "
             "bad = [m for m in ('sympy', 'jinja2', 'derive') if m in sys.modules]; "
             "assert not bad, bad")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

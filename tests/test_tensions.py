@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from cablesim.tensions import (
+from cablesim.tensions.distribute import (
     METHODS,
     TensionResult,
     distribute_tensions,
@@ -229,7 +229,7 @@ def test_exact_condition_limit_is_the_1_norm_condition_number():
     """The compiled solve computes ‖K‖₁‖K⁻¹‖₁ exactly: matrices whose 1-norm condition
     number (NumPy's, from the SVD-free inverse) sits 1 % either side of the limit fall on
     the documented sides of it."""
-    from cablesim.tensions import EXACT_CONDITION_LIMIT
+    from cablesim.tensions.distribute import EXACT_CONDITION_LIMIT
 
     rng = np.random.default_rng(651)
     lower, upper = np.full(6, -1e12), np.full(6, 1e12)

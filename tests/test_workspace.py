@@ -11,10 +11,12 @@ import pytest
 from scipy.optimize import linprog
 
 import cablesim
-from cablesim import workspace as ws
-from cablesim.config import RobotConfig
-from cablesim.robot import CableRobot
-from cablesim.trajectories import Circle
+from cablesim.analysis import workspace as ws
+from cablesim.model import geometry
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import Circle
+from cablesim.report import workspace
+from cablesim.sim.scenario import RobotConfig
 
 ROBOTS = ("default", "suspended8", "constrained8")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -64,7 +66,7 @@ def random_poses(rng: np.random.Generator, robot: CableRobot, count: int,
                  tilt_deg: float = 15.0) -> np.ndarray:
     """Positions anywhere in the default bounds (inside and outside the workspace),
     orientations within ±tilt_deg."""
-    (x0, x1), (y0, y1), (z0, z1) = ws.default_bounds(robot)
+    (x0, x1), (y0, y1), (z0, z1) = geometry.default_bounds(robot)
     low = [x0, y0, z0 + 0.3, *[-math.radians(tilt_deg)] * 3]
     high = [x1, y1, z1 - 0.3, *[math.radians(tilt_deg)] * 3]
     return rng.uniform(low, high, size=(count, 6))
@@ -266,7 +268,7 @@ def test_grid_and_single_pose_agree(configs, name):
 
 def test_grid_covers_the_default_bounds(configs):
     robot = configs["default"].robot
-    (x0, x1), (y0, y1), (z0, z1) = ws.default_bounds(robot)
+    (x0, x1), (y0, y1), (z0, z1) = geometry.default_bounds(robot)
     assert (x0, x1) == pytest.approx((-2.265769, 2.265769), abs=1e-6)
     assert (z0, z1) == (0.0, 3.0)
     result = ws.wrench_feasible_workspace(robot, resolution=4)
@@ -332,7 +334,7 @@ def test_a_path_leaving_the_workspace_is_flagged(configs):
 # ------------------------------------------------------------------ the report
 def test_report_writes_figures_data_and_summary(configs, tmp_path):
     config = configs["default"]
-    summary = ws.write_workspace_report(config, tmp_path, resolution=10, trajectory=True)
+    summary = workspace.write_workspace_report(config, tmp_path, resolution=10, trajectory=True)
     assert summary["trajectory_inside"] is True
     assert summary["trajectory_margin_min_N"] > 0
     on_disk = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))
@@ -349,7 +351,7 @@ def test_report_writes_figures_data_and_summary(configs, tmp_path):
 
 
 def test_report_without_trajectory(configs, tmp_path):
-    summary = ws.write_workspace_report(configs["suspended8"], tmp_path, resolution=6,
+    summary = workspace.write_workspace_report(configs["suspended8"], tmp_path, resolution=6,
                                         trajectory=False)
     assert "trajectory_inside" not in summary
     assert (tmp_path / "workspace_xz.png").read_bytes()[:8] == PNG_SIGNATURE
@@ -372,6 +374,6 @@ def test_default_bounds_are_never_empty():
                   [0, 0.1, 0.1], [0, -0.1, 0.1]])
     b = np.array([[0, 1, 3], [0, -1, 3], [0, 2, 2], [0, -2, 2], [0, 1.5, 3.5], [0, -1.5, 3.5]])
     robot = CableRobot(a, b, [15.0, 1.25, 0.75, 2.0, 0.0, 0.0, 0.0])
-    (x0, x1), (y0, y1), (z0, z1) = ws.default_bounds(robot)
+    (x0, x1), (y0, y1), (z0, z1) = geometry.default_bounds(robot)
     assert x0 < 0 < x1 and y0 < y1 and z0 < z1
-    assert all(axis.size == 3 for axis in ws.grid_axes(ws.default_bounds(robot), 3))
+    assert all(axis.size == 3 for axis in ws.grid_axes(geometry.default_bounds(robot), 3))

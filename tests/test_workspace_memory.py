@@ -11,7 +11,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from cablesim import memory, workspace
+from cablesim import memory
+from cablesim.analysis import workspace
 
 
 def ring_robot_file(n: int) -> str:
@@ -39,7 +40,7 @@ def test_sixteen_cables_fit_in_a_small_address_space(tmp_path):
         import resource
         import numpy as np
         import cablesim
-        from cablesim import workspace
+        from cablesim.analysis import workspace
         robot = cablesim.load_robot({str(path)!r})
         poses = np.zeros((1024, 6))
         poses[:, 2] = np.linspace(0.8, 1.6, 1024)

@@ -3,7 +3,7 @@
     python tools/caspr_library.py CASPR/data/model_config/models/SCDM/spatial_manipulators \
         [--commit HASH] [--out cablesim/robots]
 
-Each robot is imported with :func:`cablesim.caspr.import_caspr` from its CASPR body and
+Each robot is imported with :func:`cablesim.io.caspr.import_caspr` from its CASPR body and
 cable files (the files' default cable set), with the reference CASPR's README.txt gives
 for it. Only files the importer wrote are replaced, so the hand-written robots are safe.
 The built-in files were written from CASPR commit a6971eeb65c4167ac856d147fc37443b07d0010d.
@@ -15,7 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cablesim import caspr
+from cablesim.io import caspr
 
 REPOSITORY = "github.com/darwinlau/CASPR"
 FOLDER = "data/model_config/models/SCDM/spatial_manipulators"

@@ -7,7 +7,7 @@ that point) or all 10 (m, m·c, Ī about the point).
 
 Both from Table 2 (centre of mass at the reference point), the default robot's gains; the
 10-parameter laws adapt the first moments at Γ⁻¹_h = Γ⁻¹_I (α/g)², the rule of
-cablesim.defaults (a first moment is excited by gravity where an inertia is by an angular
+cablesim.control.gains (a first moment is excited by gravity where an inertia is by an angular
 acceleration α). The paper's loop: control at every RK stage, ideal sensors, RK4 at 1 kHz.
 """
 
@@ -19,12 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import config, defaults, plots
-from cablesim.controllers import make_controller
-from cablesim.loop import ModelError
-from cablesim.parameters import RHO10, about_reference_point
-from cablesim.robot import CableRobot
-from cablesim.simulator import SimulationResult, simulate
+from cablesim.control import gains
+from cablesim.control.laws import make_controller
+from cablesim.io import robot_file
+from cablesim.model.parameters import RHO10, about_reference_point
+from cablesim.model.robot import CableRobot
+from cablesim.report import plots
+from cablesim.sim.plant import ModelError
+from cablesim.sim.simulator import SimulationResult, simulate
 
 CENTER_OF_MASS = (0.02, -0.01, 0.05)  # m, body frame, from the reference point
 LAWS = {"adaptive": "the paper's law", "slotine-li": "Slotine-Li"}
@@ -32,13 +34,13 @@ LAWS = {"adaptive": "the paper's law", "slotine-li": "Slotine-Li"}
 
 def runs() -> dict[tuple[str, int], SimulationResult]:
     """(law, parameters adapted) → its run on the offset platform."""
-    cfg = config.load()
+    cfg = robot_file.load()
     base = cfg.robot
     plant = CableRobot(base.platform_anchors, base.base_anchors,
                        about_reference_point(base.params, CENTER_OF_MASS), tension_min=base.tension_min,
                        tension_max=base.tension_max, tension_method=base.tension_method,
                        name="default, centre of mass off O")
-    rates10 = defaults.rates_for_model(cfg.gains.gamma_inv, plant.params, base.gravity)
+    rates10 = gains.rates_for_model(cfg.gains.gamma_inv, plant.params, base.gravity)
     gains10 = dataclasses.replace(cfg.gains, gamma_inv=rates10)
     model7 = ModelError(center_of_mass=(0.0, 0.0, 0.0)).apply(plant)  # balanced at O: 7 parameters
     out = {}

@@ -21,12 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import config, plots
 from cablesim.cli import main as cablesim
-from cablesim.controllers import make_controller
+from cablesim.control.laws import make_controller
 from cablesim.identification.dynamics import METHODS, nominal_params, parameter_scales
-from cablesim.parameters import MODELS
-from cablesim.simulator import simulate
+from cablesim.io import robot_file
+from cablesim.model.parameters import MODELS
+from cablesim.report import plots
+from cablesim.sim.simulator import simulate
 
 DURATION_S = 20.0
 POSITION_NOISE_M = 1e-4
@@ -73,7 +74,7 @@ def recovery_table(out: Path, truth) -> str:
 def adaptive_figure(out: Path, identified: np.ndarray) -> Path:
     """Position error of both adaptive laws on the robot's own scenario, from Table 2 and from
     the identified platform."""
-    cfg = config.load()
+    cfg = robot_file.load()
     fig, ax = plots.subplots(figsize=(9.0, 4.5))
     rows = []
     for law, colour in (("adaptive", "tab:blue"), ("slotine-li", "tab:orange")):
@@ -107,7 +108,7 @@ def main() -> int:
         for method in METHODS:
             step("identify", "--data", str(out / "run" / "run.csv"), "--model", model, "--method", method,
                  "--out", str(out / f"{model}-{method}"))
-    truth = config.load().robot
+    truth = robot_file.load().robot
     table = recovery_table(out, truth)
     (out / "table.md").write_text(table, encoding="utf-8")
     print(table)

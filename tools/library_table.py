@@ -3,7 +3,7 @@ default estimate on its default trajectory (RK4, 1 kHz), and its workspace.
 
     python tools/library_table.py
 
-The workspace fraction is the share of a 20³ grid of the frame (cablesim.workspace's
+The workspace fraction is the share of a 20³ grid of the frame (cablesim.analysis.workspace's
 default bounds) where the platform's weight can be held at Θ = 0.
 """
 
@@ -14,20 +14,21 @@ import tomllib
 
 import numpy as np
 
-from cablesim import config, workspace
-from cablesim.controllers import CONTROLLERS, make_controller
-from cablesim.simulator import simulate
+from cablesim.analysis import workspace
+from cablesim.control.laws import CONTROLLERS, make_controller
+from cablesim.io import robot_file
+from cablesim.sim.simulator import simulate
 
 
 def main() -> int:
-    names = [name for name in config.robot_names()
-             if "control" not in tomllib.loads(config.builtin_text(name))]
+    names = [name for name in robot_file.robot_names()
+             if "control" not in tomllib.loads(robot_file.builtin_text(name))]
     laws = " | ".join(f"{law} rms" for law in CONTROLLERS)
     print(f"| robot | cables | mass (kg) | workspace | {laws} |")
     print("| --- | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS))
     worst_position, worst_orientation = 0.0, 0.0
     for name in names:
-        cfg = config.load(name)
+        cfg = robot_file.load(name)
         fraction = workspace.wrench_feasible_workspace(cfg.robot).summary()["feasible_fraction"]
         cells = []
         for law in CONTROLLERS:

@@ -22,10 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import config, plots
-from cablesim.controllers import make_controller
-from cablesim.loop import Payload, Plant, Sensors
-from cablesim.simulator import simulate
+from cablesim.control.laws import make_controller
+from cablesim.io import robot_file
+from cablesim.report import plots
+from cablesim.sim.plant import Payload, Plant, Sensors
+from cablesim.sim.simulator import simulate
 
 POSITION_NOISE_M = (0.0, 1e-4, 3e-4, 1e-3, 3e-3)  # σ of each position coordinate, angles exact
 ANGLE_NOISE_DEG = (0.0, 1e-3, 3e-3, 1e-2, 3e-2)  # σ of each angle, positions exact
@@ -37,7 +38,7 @@ LAWS = {"adaptive": "the paper's law (uses the measured q̈)", "slotine-li": "Sl
 def noise_figure(path: Path) -> list[str]:
     """Rows: the two laws; columns: noise on the positions, noise on the angles. Each
     panel: the tracking error for each noise level. Returns the table of docs/loop.md."""
-    cfg = config.load()
+    cfg = robot_file.load()
     from matplotlib import colormaps
 
     fig, axes = plots.subplots(2, 2, figsize=(11.0, 7.0), sharex=True, sharey=True)
@@ -74,7 +75,7 @@ def noise_figure(path: Path) -> list[str]:
 
 @plots.styled
 def payload_figure(path: Path) -> list[str]:
-    cfg = config.load()
+    cfg = robot_file.load()
     plant = Plant(cfg.robot, events=(Payload(time=PICK_UP_S, mass=PAYLOAD_KG),))
     runs = {"inverse dynamics (m̂ = 15 kg)": make_controller("inverse-dynamics", cfg.robot, cfg.trajectory,
                                                              cfg.robot.params, cfg.gains)}

@@ -143,11 +143,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.run(args))
     except Exception as error:
-        if _raised(error, "cablesim.simulator", "SimulationDiverged"):
+        if _raised(error, "cablesim.sim.simulator", "SimulationDiverged"):
             print(f"cablesim: {error}", file=sys.stderr)
             return 1
-        if _raised(error, "cablesim.output", "OutputRefused") or _raised(
-                error, "cablesim.compiled", "CompilerNotFound"):
+        if _raised(error, "cablesim.io.output", "OutputRefused") or _raised(
+                error, "cablesim.native.compiled", "CompilerNotFound"):
             print(f"cablesim: {error}", file=sys.stderr)
             return 2
         if isinstance(error, BrokenPipeError):  # `cablesim robots | head -1`: the reader has gone

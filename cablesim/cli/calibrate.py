@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import config
-from cablesim.calibration import ESTIMABLE, CalibrationResult
 from cablesim.cli import common
-from cablesim.output import check_target
+from cablesim.identification.calibration import ESTIMABLE, CalibrationResult
+from cablesim.io import robot_file as config
+from cablesim.io.output import check_target
+from cablesim.sim import scenario
 
 SELF_CALIBRATION_POSES = 50
 """Evenly spaced samples of a long run self-calibration uses by default: each pose adds 6
@@ -47,7 +48,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def calibrated_robot_file(cfg: config.RobotConfig, result: CalibrationResult, data: str) -> str:
+def calibrated_robot_file(cfg: scenario.RobotConfig, result: CalibrationResult, data: str) -> str:
     """The robot file of the calibrated robot (the rest of ``cfg`` unchanged), the encoder
     offsets as a comment: they belong to the encoders, not to the robot."""
     header = [f"# Calibrated by `cablesim calibrate` from {data}; estimated: "
@@ -75,14 +76,14 @@ def estimates_table(result: CalibrationResult, robot) -> str:
 
 def plot_residuals(result: CalibrationResult, path: Path, title: str) -> Path:
     """Bars of the RMS length residual of each cable before and after, on a log scale."""
-    from cablesim import plots
+    from cablesim.report import plots
 
     with plots.style():
         return _residuals_figure(result, path, title)
 
 
 def _residuals_figure(result: CalibrationResult, path: Path, title: str) -> Path:
-    from cablesim import plots
+    from cablesim.report import plots
 
     before, after = result.rms_per_cable(after=False), result.rms_per_cable()
     cables = np.arange(1, before.size + 1)
@@ -105,8 +106,8 @@ def _residuals_figure(result: CalibrationResult, path: Path, title: str) -> Path
 
 
 def run(args: argparse.Namespace) -> int:
-    from cablesim.calibration import calibrate
-    from cablesim.datafile import read_run
+    from cablesim.identification.calibration import calibrate
+    from cablesim.io.datafile import read_run
 
     if args.noise is not None and not (math.isfinite(args.noise) and args.noise > 0):
         raise ValueError(f"--noise must be a standard deviation of the lengths > 0 m, got {args.noise:g}")

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import datafile
-from cablesim.calibration import ESTIMABLE
 from cablesim.cli import common
+from cablesim.identification.calibration import ESTIMABLE
+from cablesim.io import datafile
 
 POSES_FILE = "poses.csv"
 
@@ -42,7 +42,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cablesim.calibration import design_poses
+    from cablesim.identification.calibration import design_poses
 
     cfg, inputs = common.load_robot(args)
     estimate = [e.strip() for e in args.estimate.split(",") if e.strip()]

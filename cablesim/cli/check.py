@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from cablesim import config
+from cablesim.io import robot_file
+from cablesim.sim import check
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -22,7 +23,7 @@ def _held(feasible: bool) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    facts = config.check(args.robot)
+    facts = check.check(robot_file.load(args.robot))
     low, high = facts["tension_limits_N"]
     x, y, z, *angles = facts["home_pose"]
     print(f"{facts['source']}: ok")

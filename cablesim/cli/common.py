@@ -14,10 +14,13 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from cablesim import __version__, config
-from cablesim.output import atomic_directory, check_target
-from cablesim.simulator import SimulationResult
-from cablesim.trajectories import SampledTrajectory, read_trajectory
+from cablesim import __version__
+from cablesim.io import robot_file
+from cablesim.io.datafile import read_trajectory
+from cablesim.io.output import atomic_directory, check_target
+from cablesim.model.trajectories import SampledTrajectory
+from cablesim.sim import scenario
+from cablesim.sim.simulator import SimulationResult
 
 
 class ProgressBar:
@@ -98,12 +101,12 @@ def add_trajectory_option(p: argparse.ArgumentParser) -> None:
                    "file's trajectory")
 
 
-def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]:
+def load_robot(args: argparse.Namespace) -> tuple[scenario.RobotConfig, list[str]]:
     """The robot file of --robot (with the trajectory of --trajectory FILE, where the command
     has it) and the input files of the run. A --out that may not be written, and (unless
     --force) a desired motion the cables cannot hold, are refused here, before any work is
     done."""
-    cfg = config.load(args.robot)
+    cfg = robot_file.load(args.robot)
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
     inputs += named_inputs(cfg)  # the trajectory file a robot file names is an input too
     trajectory_file = getattr(args, "trajectory_file", None)
@@ -113,13 +116,13 @@ def load_robot(args: argparse.Namespace) -> tuple[config.RobotConfig, list[str]]
     if getattr(args, "out", None) is not None:
         check_target(args.out, inputs)
     if hasattr(args, "force") and not args.force:
-        from cablesim.workspace import require_feasible_path
+        from cablesim.analysis.workspace import require_feasible_path
 
         require_feasible_path(cfg.robot, cfg.trajectory, args.duration)
     return cfg, inputs
 
 
-def named_inputs(cfg: config.RobotConfig) -> list[str]:
+def named_inputs(cfg: scenario.RobotConfig) -> list[str]:
     """The files a robot file names and the run reads through it: its trajectory file
     (``[trajectory] kind = "file"``). A --out holding one is refused like one holding the
     robot file itself."""
@@ -130,7 +133,7 @@ def named_inputs(cfg: config.RobotConfig) -> list[str]:
 ROBOT_FILE = "robot.toml"
 
 
-def provenance(args: argparse.Namespace, cfg: config.RobotConfig, **extra: Any) -> dict[str, Any]:
+def provenance(args: argparse.Namespace, cfg: scenario.RobotConfig, **extra: Any) -> dict[str, Any]:
     """What redoing the run needs: version, command line, robot (its resolved file is
     :data:`ROBOT_FILE` in the folder), and whatever else the command adds (engine, seed)."""
     return {
@@ -144,13 +147,13 @@ def provenance(args: argparse.Namespace, cfg: config.RobotConfig, **extra: Any) 
 
 
 @contextlib.contextmanager
-def results_folder(args: argparse.Namespace, cfg: config.RobotConfig, inputs: list[str],
+def results_folder(args: argparse.Namespace, cfg: scenario.RobotConfig, inputs: list[str],
                    provenance: dict[str, Any]) -> Iterator[Path]:
-    """The command's output folder (atomic, see :mod:`cablesim.output`), holding from the
+    """The command's output folder (atomic, see :mod:`cablesim.io.output`), holding from the
     start the provenance marker and the robot as resolved (every default filled in), so
     that ``--robot OUT/robot.toml`` redoes the run."""
     with atomic_directory(args.out, provenance, inputs) as out:
-        (out / ROBOT_FILE).write_text(config.dump(cfg), encoding="utf-8")
+        (out / ROBOT_FILE).write_text(robot_file.dump(cfg), encoding="utf-8")
         yield out
 
 
@@ -198,7 +201,7 @@ def limit_report(key: str, result: SimulationResult) -> str | None:
             f"({v['samples_outside']} samples outside the limits; the run went on)")
 
 
-def write_run_summary(out: Path, provenance: dict[str, Any], cfg: config.RobotConfig, dt: float,
+def write_run_summary(out: Path, provenance: dict[str, Any], cfg: scenario.RobotConfig, dt: float,
                       scenarios: dict[str, dict], figures: list[Path], extra: dict | None = None) -> None:
     """summary.json of a folder of simulation runs (``extra``: what a command adds)."""
     write_json(out / "summary.json", {

@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import datafile, memory, plots
+from cablesim import memory
 from cablesim.cli import common
 from cablesim.identification.excitation import BAND_HZ, design_excitation
-from cablesim.parameters import MODELS
+from cablesim.io import datafile
+from cablesim.model.parameters import MODELS
+from cablesim.report import plots
 
 TRAJECTORY_FILE = "excitation.csv"
 
@@ -54,7 +56,7 @@ BYTES_PER_SECOND = 200e3
 
 
 def run(args: argparse.Namespace) -> int:
-    from cablesim.workspace import trajectory_margins
+    from cablesim.analysis.workspace import trajectory_margins
 
     memory.require(BYTES_PER_SECOND * args.duration, f"an excitation of --duration {args.duration:g} s",
                    "design a shorter one (whole periods of about 10 s; a few minutes identify a platform)")

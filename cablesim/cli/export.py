@@ -1,11 +1,11 @@
 """`cablesim export c --robot NAME|FILE --out FILE.h`: a robot file's constants as a C
-header that examples/c compiles against (cablesim.export_c)."""
+header that examples/c compiles against (cablesim.io.export_c)."""
 
 from __future__ import annotations
 
 import argparse
 
-from cablesim import export_c
+from cablesim.io import export_c
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:

@@ -11,8 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from cablesim import checks, config, datafile, defaults, plausibility, plots
 from cablesim.cli import common
+from cablesim.control import gains as defaults
+from cablesim.identification import plausibility
 from cablesim.identification.dynamics import (
     DEFAULT_CUTOFF_HZ,
     METHODS,
@@ -21,9 +22,14 @@ from cablesim.identification.dynamics import (
     nominal_params,
     parameter_scales,
 )
-from cablesim.output import check_target
-from cablesim.parameters import MODELS, about_center_of_mass
-from cablesim.robot import CableRobot
+from cablesim.io import datafile
+from cablesim.io import robot_file as config
+from cablesim.io.output import check_target
+from cablesim.model import parameters
+from cablesim.model.parameters import MODELS, about_center_of_mass
+from cablesim.model.robot import CableRobot
+from cablesim.report import plots
+from cablesim.sim import scenario
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -78,7 +84,7 @@ def _check_cutoff(cutoff: float, times: np.ndarray, source: str) -> None:
                          f"frequency of the samples of {source}), got {cutoff:g} Hz")
 
 
-def identified_platform(cfg: config.RobotConfig, result: IdentificationResult) -> np.ndarray:
+def identified_platform(cfg: scenario.RobotConfig, result: IdentificationResult) -> np.ndarray:
     """ρ as the robot file will hold it: the identified parameters (the robot file's where the
     data could not identify one), in the 7-parameter model when the centre of mass is at the
     reference point (as a robot file without center_of_mass reads back)."""
@@ -87,7 +93,7 @@ def identified_platform(cfg: config.RobotConfig, result: IdentificationResult) -
     return central if not np.any(center) else params
 
 
-def rigid_body_problem(cfg: config.RobotConfig, result: IdentificationResult) -> str | None:
+def rigid_body_problem(cfg: scenario.RobotConfig, result: IdentificationResult) -> str | None:
     """Why the identified platform is no rigid body a robot file can hold; None if it is one."""
     params = result.identified_params(nominal_params(cfg.robot, result.parameter_model))
     if not params[0] > 0:
@@ -96,10 +102,10 @@ def rigid_body_problem(cfg: config.RobotConfig, result: IdentificationResult) ->
         central, _ = about_center_of_mass(params)
     except ValueError:  # the inertia less the parallel-axis term of its centre of mass
         return "has no positive definite inertia about its centre of mass"
-    return checks.inertia_problem(central, body=True)
+    return parameters.inertia_problem(central, body=True)
 
 
-def robot_file(cfg: config.RobotConfig, result: IdentificationResult, source: str, note: str = "") -> str:
+def robot_file(cfg: scenario.RobotConfig, result: IdentificationResult, source: str, note: str = "") -> str:
     """The identified robot as a robot file: the identified platform (the robot file's value
     where the data could not identify one) as its [platform] and as its [estimate], so that
     every estimate a controller starts from is the identified one (`simulate --robot FILE`),

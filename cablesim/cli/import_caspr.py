@@ -1,13 +1,13 @@
 """`cablesim import caspr BODIES.xml CABLES.xml --out FILE.toml`: a robot file from CASPR's
-model files (cablesim.caspr)."""
+model files (cablesim.io.caspr)."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from cablesim import caspr, config, datafile, output
-from cablesim.trajectories import read_trajectory
+from cablesim.io import caspr, datafile, output, robot_file
+from cablesim.io.datafile import read_trajectory
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
                                  check=read_trajectory, example="trajectory.csv")
         print(f"Wrote {table}: {len(trajectory.times)} poses over {trajectory.times[-1]:g} s")
     path = caspr.write_robot_file(text, args.out)
-    cfg = config.load(path)
+    cfg = robot_file.load(path)
     robot = cfg.robot
     print(f"Wrote {path}: {robot.name!r}, {robot.n_cables} cables, {robot.params[0]:g} kg, "
           f"tensions {robot.tension_min.min():g}..{robot.tension_max.max():g} N ({robot.tension_method})")

@@ -11,7 +11,7 @@ import numpy as np
 
 from cablesim.cli import common
 from cablesim.cli.simulate import run_one
-from cablesim.simulator import ENGINE
+from cablesim.sim.simulator import ENGINE
 
 # The paper's section IV (DEFAULT_ROBOT.md): key -> (controller, initial estimate).
 SCENARIOS = {
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
 
 def paper_figures(out: Path, cfg, results: dict) -> list[Path]:
     """fig04.png ... fig10.png: the paper's figures 4 to 10 from the scenarios' results."""
-    from cablesim import plots
+    from cablesim.report import plots
 
     exact = [results["inverse_dynamics_exact"], results["adaptive_exact"]]
     inverse, adaptive = results["inverse_dynamics_uncertain"], results["adaptive_uncertain"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cablesim import config, library
+from cablesim.io import library, robot_file
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -18,10 +18,10 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if args.show is not None:
-        if args.show not in config.robot_names():
+        if args.show not in robot_file.robot_names():
             raise ValueError(f"--show: no built-in robot {args.show!r}; choose one of "
-                             f"{', '.join(config.robot_names())}")
-        print(config.builtin_text(args.show), end="")
+                             f"{', '.join(robot_file.robot_names())}")
+        print(robot_file.builtin_text(args.show), end="")
         return 0
     print(library.table())
     return 0

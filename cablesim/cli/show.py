@@ -30,8 +30,8 @@ def pose_option(text: str) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cablesim.scene import draw_robot
-    from cablesim.workspace import capacity_margin
+    from cablesim.analysis.workspace import capacity_margin
+    from cablesim.report.scene import draw_robot
 
     cfg, inputs = common.load_robot(args)
     robot = cfg.robot

@@ -10,12 +10,15 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim import config, datafile, defaults
 from cablesim.cli import common
-from cablesim.controllers import CONTROLLERS, controller_for
-from cablesim.output import check_target
-from cablesim.parameters import about_center_of_mass
-from cablesim.simulator import SimulationResult, late_events, simulate
+from cablesim.control import gains
+from cablesim.control.laws import CONTROLLERS
+from cablesim.io import datafile, robot_file
+from cablesim.io.output import check_target
+from cablesim.model.parameters import about_center_of_mass
+from cablesim.sim import scenario
+from cablesim.sim.scenario import controller_for
+from cablesim.sim.simulator import SimulationResult, late_events, simulate
 
 ESTIMATES = ("table1", "table2")
 
@@ -31,8 +34,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", choices=CONTROLLERS, required=True,
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
                    "law, corrected) or slotine-li")
-    mass = 100 * (1 - defaults.ESTIMATE_MASS_SHARE)
-    inertia = 100 * (defaults.ESTIMATE_INERTIA_SHARE - 1)
+    mass = 100 * (1 - gains.ESTIMATE_MASS_SHARE)
+    inertia = 100 * (gains.ESTIMATE_INERTIA_SHARE - 1)
     p.add_argument("--estimate", default="table2", metavar="table1|table2|FILE.toml",
                    help="table1: the true parameters (the model's, with [model_error]); table2: the "
                    "robot file's [estimate], or "
@@ -105,22 +108,22 @@ def animation_name(args: argparse.Namespace) -> str | None:
         raise ValueError(f"--animate must be a plain file name ending in .gif or .mp4 (it is written "
                          f"inside the output folder), got {args.animate!r}")
     if Path(name).suffix == ".mp4":
-        from matplotlib import animation
+        from cablesim.report import scene
 
-        if not animation.FFMpegWriter.isAvailable():
+        if not scene.can_write_mp4():
             raise ValueError(f"--animate {name}: writing MP4 needs ffmpeg, which is not installed "
                              "(not on PATH); install it or write a .gif")
     return name
 
 
-def estimate_from(cfg, estimate: str) -> tuple[config.RobotConfig, str, list[str]]:
+def estimate_from(cfg, estimate: str) -> tuple[scenario.RobotConfig, str, list[str]]:
     """(cfg, "table1" or "table2", input files) for --estimate: a robot file's platform
     becomes cfg's [estimate] (then "table2"), so that the run's robot.toml redoes it."""
     if estimate in ESTIMATES:
         return cfg, estimate, []
     if not estimate.endswith(".toml"):
         raise ValueError(f"--estimate must be table1, table2 or a robot file (.toml), got {estimate!r}")
-    other = config.load(estimate)
+    other = robot_file.load(estimate)
     if other.robot.n_cables != cfg.robot.n_cables:
         raise ValueError(f"--estimate {estimate}: the robot {other.robot.name!r} has "
                          f"{other.robot.n_cables} cables, --robot {cfg.robot.name!r} "
@@ -181,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
                 f"lengths {args.length_noise} m, tensions {args.tension_noise} N; seed {args.seed}"])
             written.append(record)
         if animation:
-            from cablesim import scene
+            from cablesim.report import scene
 
             title = f"{args.controller} on {cfg.robot.name}, from {args.estimate}"
             scene.animate_run(cfg.robot, result.times, result.q, result.tensions, out / animation,
@@ -207,7 +210,7 @@ def write_run(out: Path, cfg, result: SimulationResult, estimate: str, dt: float
 
 def write_figures(out: Path, cfg, result: SimulationResult, estimate: str) -> list[Path]:
     """tracking.png, errors.png, tensions.png and estimates.png of one run."""
-    from cablesim import plots
+    from cablesim.report import plots
 
     title = f"{result.controller} on {cfg.robot.name}, from {estimate}"
     return plots.write_all([  # the slowest first

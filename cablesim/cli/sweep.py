@@ -9,10 +9,10 @@ from pathlib import Path
 
 from cablesim import memory
 from cablesim.cli import common, simulate
-from cablesim.experiments import figures
 from cablesim.experiments import sweep as experiment
 from cablesim.experiments.spec import SweepSpec, load_spec
-from cablesim.output import OutputRefused, check_target
+from cablesim.io.output import OutputRefused, check_target
+from cablesim.report import sweep as sweep_report
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     provenance = common.provenance(args, spec.base_config(), seed=spec.seed, spec_digest=spec.digest())
     summary = experiment.summarise(result)
     with common.results_folder(args, spec.base_config(), inputs, provenance) as out:
-        names = [path.name for path in figures.sweep_figures(result, out)] if args.figures else []
+        names = [path.name for path in sweep_report.sweep_figures(result, out)] if args.figures else []
         names = experiment.write_results(out, result, summary, provenance, names) + names
     experiment.Checkpoint(target, spec.digest()).remove()
     print(table(summary))

@@ -28,7 +28,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from cablesim import workspace  # scipy.spatial and friends: only for this command
+    from cablesim.report import workspace  # scipy.spatial and friends: only for this command
 
     cfg, inputs = common.load_robot(args)
     orientation_deg = common.angles_deg("--orientation", args.orientation)

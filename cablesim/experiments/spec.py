@@ -50,8 +50,11 @@ from typing import Any
 
 import numpy as np
 
-from cablesim import __version__, checks, config, inputs
-from cablesim.controllers import CONTROLLERS
+from cablesim import __version__, checks
+from cablesim.control.laws import CONTROLLERS
+from cablesim.io import inputs, toml
+from cablesim.io import robot_file as config
+from cablesim.sim import scenario
 
 # The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
 ESTIMATES = ("table1", "table2")
@@ -161,11 +164,11 @@ class SweepSpec:
                 assert problem is None, problem  # the spec was read only if every path could be set
         return data
 
-    def base_config(self) -> config.RobotConfig:
+    def base_config(self) -> scenario.RobotConfig:
         """The robot every draw starts from: the robot file with [set] applied."""
         return robot_config(self.robot_data, f"{self.source}, robot with [set]")
 
-    def config(self, draw: int) -> config.RobotConfig:
+    def config(self, draw: int) -> scenario.RobotConfig:
         """The validated robot of a draw; RobotFileError if the draw makes it invalid."""
         return robot_config(self.robot_file(draw), f"{self.source}, draw {draw}")
 
@@ -193,9 +196,9 @@ class SweepSpec:
         }
 
 
-def robot_config(data: dict[str, Any], source: str) -> config.RobotConfig:
+def robot_config(data: dict[str, Any], source: str) -> scenario.RobotConfig:
     """A robot file's TOML data, read and validated as the robot file reader does."""
-    return config.loads(config.toml_text(data), source, str(data.get("name", "custom")))
+    return config.loads(toml.toml_text(data), source, str(data.get("name", "custom")))
 
 
 def load_spec(path: str | Path, progress: Callable[[float], None] | None = None) -> SweepSpec:
@@ -242,7 +245,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
             problems.append(f"dt: {dt:g} s must divide the duration {duration:g} s into whole steps")
     vary = _variations(problems, data.get("vary", {}), robot_data)
     if base is not None and duration is not None:  # every run of the sweep is this long
-        from cablesim.simulator import late_events
+        from cablesim.sim.simulator import late_events
 
         problems += [f"duration: {duration:g} s, but {note.split(' comes after')[0]} comes after it: every "
                      "run would end before it happens; lengthen the duration or move the event"
@@ -279,7 +282,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     return spec
 
 
-def _noisy(cfg: config.RobotConfig) -> bool:
+def _noisy(cfg: scenario.RobotConfig) -> bool:
     """Whether runs of the same robot differ by their noise seed alone."""
     sensors = cfg.loop.sensors
     return sensors.kind != "ideal" and bool(any(sensors.pose_noise_std) or sensors.encoder_noise_std)

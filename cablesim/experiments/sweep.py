@@ -39,12 +39,14 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
-from cablesim import __version__, output
-from cablesim.controllers import controller_for
+from cablesim import __version__
 from cablesim.experiments.spec import SweepSpec
 from cablesim.failures import FAILURES, SimulationDiverged
-from cablesim.loop import Plant
-from cablesim.simulator import simulate
+from cablesim.io import output
+from cablesim.report.sweep import failure_kind
+from cablesim.sim.plant import Plant
+from cablesim.sim.scenario import controller_for
+from cablesim.sim.simulator import simulate
 
 # m̂ has converged once it stays within this fraction of the plant's mass to the end.
 MASS_CONVERGENCE_TOLERANCE = 0.05
@@ -521,13 +523,6 @@ def summarise(result: SweepResult) -> dict[str, Any]:
                 for row in result.rows if row["status"] != "ok"]
     return {"controllers": controllers, "failed_runs": failures,
             "mass_convergence_tolerance": MASS_CONVERGENCE_TOLERANCE}
-
-
-def failure_kind(row: dict[str, Any]) -> str:
-    """Why a run failed, without its numbers: runs that failed alike share it."""
-    if row["status"] == "failed":  # "metric = value > limit; ...": the metrics, not the values
-        return "above " + ", ".join(part.split(" = ")[0] for part in row["cause"].split("; "))
-    return f"{row['status']}: {row['cause']}"
 
 
 def _metric_columns(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[str]:

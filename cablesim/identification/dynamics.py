@@ -3,14 +3,14 @@
 Model
 -----
 The dynamics are linear in ρ: Y(q, q̇, q̈) ρ = M q̈ + c + g = K(q) u (the generated
-regressor of ``model``, "rho7" or "rho10"; see :mod:`cablesim.parameters`). Stacking
+regressor of ``model``, "rho7" or "rho10"; see :mod:`cablesim.model.parameters`). Stacking
 the six equations of every sample gives W ρ = y with W (6N × k) the observation matrix
 and y the measured generalised wrench K(q) u.
 
 Data
 ----
 What a lab records: poses q (or cable lengths, turned into poses by
-:func:`cablesim.kinematics.forward_kinematics`) and tensions u, uniformly sampled.
+:func:`cablesim.model.kinematics.forward_kinematics`) and tensions u, uniformly sampled.
 Following Gautier's practice (Gautier, "Dynamic identification of robots with power
 model", ICRA 1997; Gautier and Poignet, "Extended Kalman filtering and weighted least
 squares dynamic identification of robot", Control Engineering Practice 2001):
@@ -76,9 +76,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.parameters import ParameterModel, about_center_of_mass, about_reference_point, inertia_matrix
-from cablesim.parameters import model as parameter_model
-from cablesim.plausibility import (
+from cablesim.identification.plausibility import (
     BETTER_SHARE,
     DEGREES,
     as_radians,
@@ -87,7 +85,14 @@ from cablesim.plausibility import (
     length_units,
     typical_length,
 )
-from cablesim.robot import CableRobot
+from cablesim.model.parameters import (
+    ParameterModel,
+    about_center_of_mass,
+    about_reference_point,
+    inertia_matrix,
+)
+from cablesim.model.parameters import model as parameter_model
+from cablesim.model.robot import CableRobot
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "METHODS", "IdentificationResult", "identify", "prepare"]
 
@@ -238,7 +243,7 @@ def _times_and_poses(robot: CableRobot, times: ArrayLike, q: ArrayLike | None,
     if q is not None and lengths is None:
         poses = checks.finite_array("q", q, checks.MAX_LENGTH_M)
     elif lengths is not None and q is None:
-        from cablesim.kinematics import forward_kinematics
+        from cablesim.model.kinematics import forward_kinematics
 
         found = forward_kinematics(robot, lengths, max_residual=1e-3)
         if np.asarray(found.q).shape != (t.size, 6):

@@ -28,16 +28,16 @@ conditioned and still drown in it). Each term is 1 at the start.
 
 Constraints, at :data:`CONSTRAINT_SAMPLES` poses per period: the dynamic capacity margin
 (the tensions for M q̈ + c + g of the robot's own platform inside their limits,
-:func:`cablesim.workspace.trajectory_margins` with ``dynamic=True``) at least
+:func:`cablesim.analysis.workspace.trajectory_margins` with ``dynamic=True``) at least
 :data:`MARGIN_SHARE` of the static margin at the home pose (what the robot has to spare
 there, in its own scale), the position inside the robot's frame
-(:func:`cablesim.workspace.default_bounds`: the base anchors' box above the floor) by
+(:func:`cablesim.model.geometry.default_bounds`: the base anchors' box above the floor) by
 :data:`BOX_CLEARANCE` of its size, and
 every angle within ±:data:`ANGLE_LIMIT_DEG`, far from the Euler singularity at θ2 = ±90°.
 SLSQP (scipy) solves, in coefficients measured in units of :data:`UNIT_AMPLITUDE` (so that
 every variable and the criterion are of order one), from a small random motion (seeded)
 about the home pose; the result is checked on the finer grid of
-:func:`cablesim.workspace.require_feasible_path` before it is returned.
+:func:`cablesim.analysis.workspace.require_feasible_path` before it is returned.
 """
 
 from __future__ import annotations
@@ -49,9 +49,9 @@ from typing import Any
 import numpy as np
 
 from cablesim.identification.dynamics import parameter_scales
-from cablesim.parameters import model as parameter_model
-from cablesim.robot import CableRobot
-from cablesim.trajectories import SampledTrajectory, Trajectory
+from cablesim.model.parameters import model as parameter_model
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import SampledTrajectory, Trajectory
 
 __all__ = ["BAND_HZ", "Excitation", "FourierTrajectory", "design_excitation"]
 
@@ -175,12 +175,8 @@ def design_excitation(robot: CableRobot, duration: float, home: np.ndarray, *, m
     file's trajectory) gets its condition number reported beside."""
     from scipy.optimize import minimize
 
-    from cablesim.workspace import (
-        capacity_margin_batch,
-        default_bounds,
-        require_feasible_path,
-        trajectory_margins,
-    )
+    from cablesim.analysis.workspace import capacity_margin_batch, require_feasible_path, trajectory_margins
+    from cablesim.model.geometry import default_bounds
 
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration}")

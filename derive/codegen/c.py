@@ -247,7 +247,7 @@ def _layout_macros(module: str, layout: Mapping) -> dict:
 
 def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
     """kernels.json: each C function's argument kinds and sizes and output shape, for a
-    foreign-function caller (cablesim.compiled) that cannot read the header."""
+    foreign-function caller (cablesim.native.compiled) that cannot read the header."""
     kernels = [
         {
             "module": module,

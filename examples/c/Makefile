@@ -6,7 +6,7 @@ CC ?= cc
 CFLAGS ?= -O2 -std=c99 -Wall -Wextra -Wpedantic
 LDFLAGS ?=
 GENERATED := ../../generated/c
-LOOP := ../../cablesim/csrc
+LOOP := ../../cablesim/native/csrc
 BUILD ?= build
 ROBOT ?= default_robot.h
 

@@ -2,7 +2,7 @@
  * it: a controller sampled at 1 kHz in plain C99, no heap, no library but libm.
  *
  * The law, the tension distribution, the sampled update of the estimate and the plant
- * are cablesim's own C functions (cablesim/csrc, over the generated kernels of
+ * are cablesim's own C functions (cablesim/native/csrc, over the generated kernels of
  * generated/c), the ones its Python controllers and simulator call:
  *   control     cs_command: K u = Y(q, q̇, v) ρ̂, v = q̈_d − K_D q̃̇ − K_P q̃, u distributed over
  *               the cables by the robot's method (the exact 6 × 6 solve, closed form or QP);
@@ -49,7 +49,7 @@ static void minimum_jerk(double tau, double s[3])
     s[2] = 60 * tau * (1 - tau) * (1 - 2 * tau);
 }
 
-/* q_d, q̇_d, q̈_d of cablesim.trajectories.PaperTrajectory at time t */
+/* q_d, q̇_d, q̈_d of cablesim.model.trajectories.PaperTrajectory at time t */
 static void desired(double t, double q[6], double qd[6], double qdd[6])
 {
     double s[3], h[3];

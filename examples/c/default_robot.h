@@ -4,7 +4,7 @@
  * The constants of examples/c/closed_loop.c: the robot, the true platform, the initial
  * estimate, the adaptive law's gains as cablesim's controller passes them to the C loop
  * (cs_law), and the paper's trajectory. tests/test_c_example.py holds the example to
- * cablesim.simulator.simulate with rate_hz = 1000 on the same robot file. */
+ * cablesim.sim.simulator.simulate with rate_hz = 1000 on the same robot file. */
 #ifndef CABLESIM_EXAMPLE_ROBOT_H
 #define CABLESIM_EXAMPLE_ROBOT_H
 

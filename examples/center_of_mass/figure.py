@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
-from cablesim import plots
-from cablesim.parameters import RHO10
+from cablesim.model.parameters import RHO10
+from cablesim.report import plots
 
 CENTER = [f"platform.center_of_mass.{k}" for k in range(3)]
 EDGES_MM = np.array([0.0, 15.0, 30.0, 45.0, 60.0, 90.0])  # |c| bins; the cube's corner is at 87 mm

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 
-from cablesim import config, plots
+from cablesim.io import robot_file
+from cablesim.report import plots
 
 NOISE, PAYLOAD = "sensors.pose_noise_std.0", "events.0.mass"
 PICKUP_S = 5.0
@@ -39,7 +40,7 @@ def main(folder: Path, out: Path) -> None:
     rows = pq.read_table(folder / "rows.parquet").to_pylist()
     spec = json.loads((folder / "summary.json").read_text())["spec"]
     limit = spec["fail_if_above"]["final_position_error_m"]
-    platform = config.load(folder / "robot.toml").robot.params[0]  # the mass before the pickup
+    platform = robot_file.load(folder / "robot.toml").robot.params[0]  # the mass before the pickup
     fig, axes = plots.subplots(2, 2, figsize=(11.0, 8.0))
     (error_ax, mass_ax), (failure_ax, payload_ax) = axes
     noise_edges = np.linspace(0.0, 1.0, BINS + 1)

@@ -1,0 +1,1 @@
+"""The control laws, their gains and the stability of the loop they close."""

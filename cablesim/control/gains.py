@@ -1,0 +1,242 @@
+"""The gains of the control laws: their type and checks, and the gains and estimates that
+scale with the robot.
+
+A robot file may set any gain of its ``[control]`` table; every gain it does not set is
+derived here from the platform of ``[platform]`` (m, Ī) and gravity, so that each law
+behaves alike on a 125 g platform and on a 30 t one. Gains the file sets are used as
+given, and derived gains build on them (a file that sets kp gets the Lyapunov weights of
+its kp). The paper's default robot sets every gain and its estimate, so nothing here
+touches its results.
+
+Gains (diagonal matrices as their diagonals; M_d = [m, m, m, Ixx, Iyy, Izz] is the
+diagonal of the mass matrix at Θ = 0):
+
+* Mass-normalised laws, from a closed-loop natural frequency ω (:data:`NATURAL_FREQUENCY`,
+  or √kp of a kp the file sets, per degree of freedom) and damping ζ (:data:`DAMPING`):
+  kp = ω², kd = 2ζω, so q̃̈ + kd q̃̇ + kp q̃ = 0 for any mass; Slotine-Li's λ = ω.
+* Force-unit gains scale with the platform: Slotine-Li's K_D = 2ζω·M_d, so its sliding
+  variable s obeys M ṡ = −K_D s (decays at 2ζω) whatever the mass.
+* Adaptation rates Γ⁻¹ from an adaptation time constant τ_a = :data:`ADAPTATION_PERIODS`/ω.
+  Near convergence, with the tracking errors settled (τ_a ≫ 1/ω), a mass estimate error m̃
+  decays as exp(−t/τ) with, for Slotine-Li, τ = K_D,z/(γ_m a²) (K_D s ≈ Y ρ̃ and
+  ρ̂̇ = −Γ⁻¹ Yᵀ s), and for the paper's law τ = 2 m² kp²/(γ_m q_1 a²) (kp q̃ ≈ M̂⁻¹ Y ρ̃,
+  ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P ξ with p_12 = q_1/(2 kp) from Aᵀ P + P A = −Q); a is the acceleration
+  that excites the parameter, gravity g for the mass. Hence γ_m = K_D,z/(τ_a g²), and the
+  Lyapunov weights q_1 = 2 M_d² kp²/K_D (per degree of freedom), q_2 = q_1/kp give the
+  paper's law the same τ_a with the same Γ⁻¹ (one ``gamma_inv`` serves both laws). The
+  inertia rates use τ_a of the rotations at a characteristic angular acceleration
+  :data:`ANGULAR_ACCELERATION`, with the mean rotational K_D/τ_a.
+* Projection bounds relative to the platform: m̂ ≥ :data:`MIN_MASS_SHARE`·m and
+  eig(Î) ≥ :data:`MIN_INERTIA_SHARE`·(smallest principal moment), which keep the true
+  platform and the default estimate well inside.
+
+Default estimate (a file without ``[estimate]``): the platform with its mass
+:data:`ESTIMATE_MASS_SHARE` of the true one and its inertia tensor
+:data:`ESTIMATE_INERTIA_SHARE` of it: a platform that was weighed (to a few percent) and
+whose inertia comes from a model. Never an absolute mass. With ω = 20 rad/s, inverse
+dynamics from this estimate sags by (m − m̂) g/(m̂ ω²) = 0.5 mm, and the adaptive laws
+remove the error.
+
+The step size these gains allow is :mod:`cablesim.control.stability`'s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.model.parameters import (
+    MODELS,
+    about_center_of_mass,
+    about_reference_point,
+    inertia_matrix,
+    model_of,
+)
+
+NATURAL_FREQUENCY = 20.0  # ω, rad/s
+DAMPING = 1.0  # ζ, critical
+ADAPTATION_PERIODS = 10.0  # τ_a = ADAPTATION_PERIODS / ω
+ANGULAR_ACCELERATION = 1.0  # rad/s², what excites the inertia estimates
+MIN_MASS_SHARE = 0.01
+MIN_INERTIA_SHARE = 0.01
+ESTIMATE_MASS_SHARE = 0.98
+ESTIMATE_INERTIA_SHARE = 1.1
+# Without gravity the mass is excited by the motion: a characteristic acceleration (m/s²).
+ACCELERATION_WITHOUT_GRAVITY = 1.0
+
+GAIN_KEYS = ("kp", "kd", "lyapunov_q", "gamma_inv", "slotine_lambda", "slotine_kd", "min_mass",
+             "min_inertia_eigenvalue")
+
+
+def mass_diagonal(params: np.ndarray) -> np.ndarray:
+    """M_d = [m, m, m, Ixx, Iyy, Izz]: the diagonal of M at Θ = 0 (the inertia about the
+    pose's reference point)."""
+    model = model_of(params)
+    return np.concatenate([[model.mass(params)] * 3, np.diag(model.inertia(params))])
+
+
+def derive_gains(params: np.ndarray, gravity: float, given: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Every gain of ``ControlGains``: those in ``given`` as they are, the others derived
+    from the platform ρ and gravity as the module docstring says."""
+    given = dict(given or {})
+    unknown = set(given) - set(GAIN_KEYS)
+    if unknown:
+        raise ValueError(f"unknown gains {sorted(unknown)}; expected some of {list(GAIN_KEYS)}")
+    rho = np.asarray(params, dtype=float)
+    m_d = mass_diagonal(rho)
+    gains: dict[str, Any] = {}
+
+    def take(key: str, derived) -> Any:
+        gains[key] = given[key] if key in given else derived()
+        return gains[key]
+
+    kp = take("kp", lambda: np.full(6, NATURAL_FREQUENCY**2))
+    omega = np.sqrt(kp)  # per degree of freedom: the file's kp sets its natural frequency
+    take("kd", lambda: 2 * DAMPING * omega)
+    take("slotine_lambda", lambda: omega)
+    slotine_kd = take("slotine_kd", lambda: 2 * DAMPING * omega * m_d)
+    weights = 2 * m_d**2 * kp**2 / slotine_kd
+    take("lyapunov_q", lambda: np.concatenate([weights, weights / kp]))
+    tau = ADAPTATION_PERIODS / omega
+    accel = gravity if gravity > 0 else ACCELERATION_WITHOUT_GRAVITY
+    rotation_rate = float(np.mean(slotine_kd[3:] / tau[3:])) / ANGULAR_ACCELERATION**2
+    take("gamma_inv", lambda: _adaptation_rates(rho, float(slotine_kd[2] / tau[2]) / accel**2, rotation_rate,
+                                                float(np.mean(slotine_kd[3:] / tau[3:])) / accel**2))
+    central, _ = about_center_of_mass(rho)
+    take("min_mass", lambda: MIN_MASS_SHARE * float(rho[model_of(rho).mass_index]))
+    take("min_inertia_eigenvalue",
+         lambda: MIN_INERTIA_SHARE * float(np.linalg.eigvalsh(inertia_matrix(central))[0]))
+    return gains
+
+
+def _adaptation_rates(rho: np.ndarray, mass_rate: float, inertia_rate: float,
+                      first_moment_rate: float) -> np.ndarray:
+    """Γ⁻¹ in the layout of ρ's model. A first moment h is excited by gravity through the
+    moment g (h × Rᵀ e_z) of the weight about O, so its rate is the rotations' K_D/τ_a
+    over g², as the mass's is the vertical one's."""
+    model = model_of(rho)
+    rates = np.full(model.size, inertia_rate)
+    rates[model.mass_index] = mass_rate
+    if model.first_moment_index is not None:
+        rates[list(model.first_moment_index)] = first_moment_rate
+    return rates
+
+
+def rates_for_model(gamma_inv: np.ndarray, params: np.ndarray, gravity: float) -> np.ndarray:
+    """Adaptation rates given for one parameter model, in the layout of ρ = ``params``'s: the
+    same rates for m and Ī, and for first moments the given rates lack, the inertia's mean
+    rate times (α/g)², the ratio at which :func:`derive_gains` sets them (a first moment is
+    excited by gravity where an inertia is by the angular acceleration α)."""
+    rates = np.asarray(gamma_inv, dtype=float)
+    source, target = model_of(rates, "gamma_inv"), model_of(params)
+    if source is target:
+        return rates.copy()
+    inertia = [source.inertia_index[r][c] for r in range(3) for c in range(r, 3)]
+    out = np.empty(target.size)
+    out[target.mass_index] = rates[source.mass_index]
+    for r in range(3):
+        for c in range(r, 3):
+            out[target.inertia_index[r][c]] = rates[source.inertia_index[r][c]]
+    if target.first_moment_index is not None:
+        accel = gravity if gravity > 0 else ACCELERATION_WITHOUT_GRAVITY
+        scale = (ANGULAR_ACCELERATION / accel) ** 2
+        out[list(target.first_moment_index)] = float(np.mean(rates[inertia])) * scale
+    return out
+
+
+def default_estimate(params: np.ndarray) -> np.ndarray:
+    """ρ̂ for a robot file without [estimate]: ESTIMATE_MASS_SHARE of the mass and
+    ESTIMATE_INERTIA_SHARE of the inertia tensor about the centre of mass (every entry), the
+    centre of mass where it is."""
+    rho = np.asarray(params, dtype=float)
+    central, center = about_center_of_mass(rho)
+    central = np.concatenate([[ESTIMATE_MASS_SHARE * central[0]], ESTIMATE_INERTIA_SHARE * central[1:]])
+    return central if model_of(rho).first_moment_index is None else about_reference_point(central, center)
+
+
+# Diagonals of the gain matrices (length, unit) and the projection's two bounds.
+# gamma_inv has one rate per platform parameter: its size is that of the parameter model (0).
+GAIN_SIZES = {"kp": (6, "1/s²"), "kd": (6, "1/s"), "lyapunov_q": (12, ""), "gamma_inv": (0, ""),
+              "slotine_lambda": (6, "1/s"), "slotine_kd": (6, "")}
+
+
+_GAIN_REASONS = {
+    "kp": "positive K_P and K_D make q̃̈ + K_D q̃̇ + K_P q̃ = 0 stable",
+    "kd": "positive K_P and K_D make q̃̈ + K_D q̃̇ + K_P q̃ = 0 stable",
+    "lyapunov_q": "Q of Aᵀ P_L + P_L A = −Q must be positive definite",
+    "gamma_inv": "the adaptation rates Γ⁻¹ must be positive definite",
+    "slotine_lambda": "a positive Λ makes the sliding surface s = q̃̇ + Λ q̃ stable",
+    "slotine_kd": "a positive K_D makes s → 0 stable",
+}
+
+
+PROJECTION_LIMITS = {"min_mass": (checks.MAX_MASS_KG, "kg"),
+                     "min_inertia_eigenvalue": (checks.MAX_INERTIA_KG_M2, "kg·m²")}
+
+
+# Positive, and bounded both ways, given or derived from the platform (whose limits keep
+# the derived ones far inside): beyond these a gain is a typing error.
+MIN_GAIN, MAX_GAIN = 1e-100, 1e100
+
+
+def check_gain(name: str, value: ArrayLike, *, bounded: bool, params_size: int | None = None
+               ) -> np.ndarray | float:
+    """A gain of :class:`ControlGains` (``name`` ends with its field): positive and
+    finite, and with ``bounded`` (a robot file) within the limits of the format; the
+    adaptation rates one per parameter (``params_size`` of them, or of either model)."""
+    field = name.rsplit(".", 1)[-1]
+    if field in PROJECTION_LIMITS:
+        high, unit = PROJECTION_LIMITS[field]
+        number = checks.finite_scalar(name, value)
+        high = high if bounded else math.inf
+        return float(checks.in_range(name, number, 0.0, high, open_low=True, unit=unit))
+    size, unit = GAIN_SIZES[field]
+    array = checks.finite_array(name, value)
+    sizes = [size] if size else [params_size] if params_size else [m.size for m in MODELS.values()]
+    if array.ndim != 1 or array.shape[0] not in sizes:
+        count = " or ".join(map(str, sizes))
+        why = " (one per platform parameter)" if not size else ""
+        raise ValueError(f"{name} must be a list of {count} numbers{why}, got shape {array.shape}")
+    try:
+        if bounded:
+            return checks.in_range(name, array, MIN_GAIN, MAX_GAIN, unit=unit)
+        return checks.in_range(name, array, 0.0, math.inf, open_low=True, unit=unit)
+    except ValueError as error:
+        raise ValueError(f"{error} ({_GAIN_REASONS[field]})") from None
+
+
+def check_gains(name: str, gains: object) -> None:
+    """Every field of ``gains`` (a :class:`ControlGains` called ``name``) positive and
+    finite. The Python API takes any such gains (a test may drive a loop to blow up on
+    purpose); robot files also bound them."""
+    if not isinstance(gains, ControlGains):
+        raise TypeError(f"{name} must be a ControlGains, got {checks.short(gains)}")
+    for field in dataclasses.fields(gains):
+        check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)
+
+
+@dataclass(frozen=True, eq=False)
+class ControlGains:
+    """Gains of the three controllers (diagonal matrices as their diagonals); a controller
+    checks them (:func:`check_gains`) when it is made."""
+
+    kp: np.ndarray  # (6,) 1/s²
+    kd: np.ndarray  # (6,) 1/s
+    lyapunov_q: np.ndarray  # (12,) Q of Aᵀ P_L + P_L A = −Q
+    gamma_inv: np.ndarray  # (7,) or (10,) adaptation rates Γ⁻¹, one per platform parameter
+    slotine_lambda: np.ndarray  # (6,) 1/s
+    slotine_kd: np.ndarray  # (6,) N·s/m, N·m·s/rad
+    min_mass: float  # projection: m̂ ≥ min_mass (kg)
+    min_inertia_eigenvalue: float  # projection: eig(Î) ≥ this (kg·m²)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ControlGains):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
+                   for f in dataclasses.fields(self))

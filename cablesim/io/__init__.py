@@ -1,0 +1,1 @@
+"""Files: robot files, data files, output folders, the CASPR importer, exported C."""

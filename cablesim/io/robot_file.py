@@ -1,0 +1,943 @@
+"""Robots as TOML files: geometry, platform, tension limits, gains and a trajectory.
+
+A file names its fields as in ``cablesim/robots/default.toml``, which documents them.
+Robots shipped with cablesim are addressable by name (``default``, ...), any other robot
+by the path of its file.
+
+Reading is strict, and every problem in a file is reported at once, each with its TOML
+path (``platform.inertia``, ``cables[2].base_anchor``; cables count from 0) and what was
+expected, as one :class:`RobotFileError` (a ValueError):
+
+* a key or table the format does not know is an error, with the nearest known key;
+* a vector is a list of exactly its size (only tension limits may be one number for
+  every cable); NaN is never a value, inf only an upper tension limit;
+* the platform must be a rigid body (positive mass, principal moments positive and
+  satisfying I1 + I2 ≥ I3); the estimate needs only what the controllers need (positive
+  mass, positive definite inertia: Table 2 of the paper is no body);
+* magnitudes stay within the limits of :mod:`cablesim.checks` (1e6 m, 1e9 kg, 1e15 N,
+  gains within [1e-100, 1e100], times of a trajectory within [1e-3, 1e9] s), so that no
+  product overflows in a run;
+* gains that [control] does not set, and the estimate if there is no [estimate], are
+  derived from the platform (:mod:`cablesim.control.gains`);
+* angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
+  ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
+
+:func:`dump` writes a loaded robot back as TOML with every field resolved, such that
+``loads(dump(cfg)) == cfg``; :func:`check` gives the facts a person checks a file for.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablesim import checks
+from cablesim.control import gains as defaults
+from cablesim.control.gains import GAIN_SIZES, MAX_GAIN, MIN_GAIN, ControlGains, check_gain
+from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
+from cablesim.io import inputs
+from cablesim.io.datafile import read_trajectory
+from cablesim.io.toml import toml_key, toml_text
+from cablesim.model import parameters
+from cablesim.model.geometry import readable_degrees
+from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
+from cablesim.model.robot import (
+    STANDARD_GRAVITY,
+    CableRobot,
+    default_tension_method,
+    tension_bound,
+    tension_limits_problem,
+)
+from cablesim.model.trajectories import KINDS, PaperTrajectory, Trajectory
+from cablesim.sim.plant import (
+    DEFAULT_BANDWIDTH_HZ,
+    ESTIMATORS,
+    SENSOR_KINDS,
+    WRENCH_SHAPES,
+    Actuators,
+    CableBreak,
+    Event,
+    ExternalWrench,
+    LoopSettings,
+    ModelError,
+    Payload,
+    RunLimits,
+    Sensors,
+    event_problems,
+    payload_problem,
+)
+from cablesim.sim.scenario import RobotConfig
+from cablesim.tensions.distribute import METHODS
+
+INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
+
+# The known keys of every table of the format.
+TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
+                  "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
+                  "model_error", "simulation")
+PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
+ANCHOR_KEYS = ("platform_anchor", "base_anchor")
+CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
+TENSION_KEYS = ("min", "max", "method")
+WRENCH_BOX_KEYS = ("min", "max")
+TRAJECTORY_KEYS = {
+    "paper": ("kind", "duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"),
+    "min-jerk": ("kind", "start", "goal", "duration"),
+    "circle": ("kind", "center", "radius", "period", "duration", "orientation"),
+    "file": ("kind", "file"),
+}
+# Entries of trajectory fields that are angles: degrees in a file, radians in the objects.
+ANGLE_FIELDS = {"min-jerk": {"start": 3, "goal": 3}, "circle": {"orientation": 0}}
+# Times of a trajectory (durations, fade-in, period): below the minimum their squares,
+# which divide the accelerations, lose all precision.
+MIN_DURATION_S, MAX_DURATION_S = 1e-3, 1e9
+MAX_ANGLE_DEG = 360.0
+MAX_FREQUENCY_HZ = 1e3
+MAX_FILE_BYTES = 10_000_000
+# The loop's sections (cablesim.sim.plant, docs/loop.md).
+CONTROL_RATE_KEY = "rate_hz"  # in [control], beside the gains
+SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
+               "encoder_offset", "estimator", "estimator_bandwidth_hz")
+ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max")
+PAYLOAD_KEYS = ("kind", "time", "mass", "inertia", "center_of_mass")
+EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
+              "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
+              "cable-break": ("kind", "time", "cable", "detection_delay_s", "detected")}
+MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass", "center_of_mass")
+SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable_length_min",
+                   "cable_length_max", "max_orientation_error_deg")
+MAX_RATE_HZ = 1e6
+
+
+class RobotFileError(ValueError):
+    """A robot file with one or more problems; ``problems`` lists them."""
+
+    def __init__(self, source: str, problems: list[str]) -> None:
+        self.source = source
+        self.problems = problems
+        listing = "\n".join(f"  - {p}" for p in problems)
+        super().__init__(f"{source}: {len(problems)} problem(s) in the robot file:\n{listing}")
+
+
+# ---------------------------------------------------------------------------- reading
+_REQUIRED = object()  # the default of a field that has none
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{toml_key(key)}" if path else toml_key(key)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _kind(value: object) -> str:
+    names = {bool: "a boolean", str: "a string", dict: "a table", list: "a list", int: "an integer",
+             float: "a number"}
+    return next((text for kind, text in names.items() if isinstance(value, kind)),
+                type(value).__name__)
+
+
+class _Reader:
+    """Reads fields and collects every problem instead of stopping at the first. A field
+    with a problem reads as None, and what depends on it is not checked."""
+
+    def __init__(self) -> None:
+        self.problems: list[str] = []
+
+    def problem(self, path: str, message: str) -> None:
+        self.problems.append(f"{path}: {message}")
+
+    def guard(self, check: Any, *args: Any, **kwargs: Any) -> Any:
+        """``check(*args)``, its ValueError or TypeError (which names the field) recorded."""
+        try:
+            return check(*args, **kwargs)
+        except (ValueError, TypeError) as error:
+            self.problems.append(str(error))
+            return None
+
+    def unknown(self, table: dict, path: str, known: tuple[str, ...], other_kinds: dict | None = None
+                ) -> None:
+        for key, value in table.items():
+            if key in known:
+                continue
+            what = ("table" if isinstance(value, dict)
+                    else "array of tables" if isinstance(value, list) and value
+                    and all(isinstance(v, dict) for v in value) else "key")
+            where = f" in [{path}]" if path else " at the top level"
+            owners = [kind for kind, keys in (other_kinds or {}).items() if key in keys]
+            if owners:
+                message = f"unknown {what}{where} of kind {table.get('kind')!r}: it belongs to {owners[0]!r}"
+            else:
+                message = f"unknown {what}{where}"
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(known)}"
+            self.problem(_join(path, key), f"{message}; {hint}")
+
+    def table(self, data: dict, key: str, path: str, known: tuple[str, ...] | None,
+              required: bool = False) -> dict | None:
+        value = data.get(key)
+        if value is None:
+            if required:
+                self.problem(path, "missing table")
+            return None
+        if not isinstance(value, dict):
+            self.problem(path, f"expected a table, got {_kind(value)} {checks.short(value)}")
+            return None
+        if known is not None:
+            self.unknown(value, path, known)
+        return value
+
+    def text(self, data: dict, key: str, path: str, default: Any,
+             choices: tuple[str, ...] | None = None) -> str | None:
+        value = data.get(key, default)
+        if value is _REQUIRED:
+            self.problem(path, "missing text")
+            return None
+        if value is None:
+            return None
+        if not isinstance(value, str):
+            self.problem(path, f"expected a string, got {_kind(value)} {checks.short(value)}")
+            return None
+        if choices is not None and value not in choices:
+            close = difflib.get_close_matches(value, choices, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            self.problem(path, f"expected one of {', '.join(choices)}, got {value!r}{hint}")
+            return None
+        return value
+
+    def number(self, data: dict, key: str, path: str, default: Any, low: float, high: float, *,
+               open_low: bool = False, open_high: bool = False, unit: str = "") -> float | None:
+        value = data.get(key, default)
+        if value is _REQUIRED:
+            self.problem(path, f"missing number ({unit})" if unit else "missing number")
+            return None
+        if not _is_number(value):
+            self.problem(path, f"expected a number, got {_kind(value)} {checks.short(value)}")
+            return None
+        number = self.guard(checks.finite_scalar, path, value, math.inf)
+        if number is None or self.guard(checks.in_range, path, number, low, high, open_low=open_low,
+                                        open_high=open_high, unit=unit) is None:
+            return None
+        return float(number)
+
+    def numbers(self, data: dict, key: str, path: str, size: int, default: Any, low: float,
+                high: float, *, open_low: bool = False, unit: str = "") -> np.ndarray | None:
+        """A list of exactly ``size`` numbers, each in [low, high]."""
+        value = data.get(key, default)
+        if value is _REQUIRED:
+            self.problem(path, f"missing list of {size} numbers")
+            return None
+        if not (isinstance(value, list) and len(value) == size and all(map(_is_number, value))):
+            self.problem(path, f"expected a list of {size} numbers, got {_kind(value)} {checks.short(value)}")
+            return None
+        array = self.guard(checks.finite_array, path, value, math.inf)
+        if array is None or self.guard(checks.in_range, path, array, low, high, open_low=open_low,
+                                       unit=unit) is None:
+            return None
+        return array
+
+    def platform(self, data: dict, key: str, *, body: bool, required: bool) -> np.ndarray | None:
+        table = self.table(data, key, key, PLATFORM_KEYS, required)
+        if table is None:
+            return None
+        mass = self.number(table, "mass", f"{key}.mass", _REQUIRED, 0.0, checks.MAX_MASS_KG,
+                           open_low=True, unit="kg")
+        inertia = self.table(table, "inertia", f"{key}.inertia", INERTIA_KEYS, required=True)
+        if inertia is None:
+            return None
+        limit = checks.MAX_INERTIA_KG_M2
+        values = [self.number(inertia, k, f"{key}.inertia.{k}", _REQUIRED, -limit, limit, unit="kg·m²")
+                  for k in INERTIA_KEYS]
+        if mass is None or None in values:
+            return None
+        rho = np.array([mass, *values])
+        problem = parameters.inertia_problem(rho, body=body)
+        if problem:
+            self.problem(f"{key}.inertia", problem)
+            return None
+        # The inertia is about the centre of mass; off the reference point the platform is
+        # the 10-parameter one about that point (parallel-axis theorem).
+        center = self.numbers(table, "center_of_mass", f"{key}.center_of_mass", 3, [0.0] * 3,
+                              -checks.MAX_LENGTH_M, checks.MAX_LENGTH_M, unit="m")
+        if center is None:
+            return None
+        return about_reference_point(rho, center) if np.any(center != 0) else rho
+
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
+        cables = data.get("cables")
+        if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
+            got = "nothing" if cables is None else f"{_kind(cables)} {checks.short(cables)}"
+            self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
+                                   f"and base_anchor; got {got}")
+            return None
+        rows, radii, axes = [], [], []
+        limit = checks.MAX_LENGTH_M
+        for i, cable in enumerate(cables):
+            path = f"cables[{i}]"
+            self.unknown(cable, path, CABLE_KEYS)
+            rows.append([self.numbers(cable, key, f"{path}.{key}", 3, _REQUIRED, -limit, limit, unit="m")
+                         for key in ANCHOR_KEYS])
+            # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
+            radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0, limit, unit="m")
+            axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
+                                _REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
+            if radius and axis is not None and not np.any(axis):
+                self.problem(f"{path}.pulley_axis", "expected a direction (the swivel axis, towards "
+                                                    "the winch), got [0, 0, 0]")
+                axis = None
+            radii.append(radius)
+            axes.append(axis)
+        if len(cables) < 6:
+            self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
+            return None
+        if any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes):
+            return None
+        a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
+        twice = checks.coincident_cables(a, b)
+        if twice:
+            i, j = twice
+            self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
+                                                         "one cable twice, and K loses rank")
+            return None
+        return a, b, np.array(radii), np.array(axes)
+
+    def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
+        path = f"tensions.{key}"
+        value = table.get(key, default)
+        if not (_is_number(value) or isinstance(value, list) and all(map(_is_number, value))):
+            self.problem(path, f"expected a number or a list of one per cable, got {_kind(value)} "
+                               f"{checks.short(value)}")
+            return None
+        if n is None:  # the cables have problems: check the values alone
+            n = len(value) if isinstance(value, list) else 1
+        return self.guard(tension_bound, path, value, n, allow_infinite=key == "max")
+
+    def pose(self, table: dict, key: str, path: str, default: Any) -> np.ndarray | None:
+        """[x, y, z (m), θ1, θ2, θ3 (degrees)], angles returned in radians."""
+        values = self.numbers(table, key, path, 6, default, -math.inf, math.inf)
+        if values is None:
+            return None
+        position = self.guard(checks.in_range, path, values[:3], -checks.MAX_LENGTH_M,
+                              checks.MAX_LENGTH_M, unit="m")
+        angles = self.angles(values[3:], path, first=3)
+        return None if position is None or angles is None else np.concatenate([position, angles])
+
+    def angles(self, degrees: np.ndarray, path: str, first: int) -> np.ndarray | None:
+        """Three Euler angles in degrees (entries first..first+2 of ``path``), in radians."""
+        ok = True
+        for k, value in enumerate(degrees):
+            limit = 90.0 if k == 1 else MAX_ANGLE_DEG  # θ2 = ±90° is the Euler singularity
+            name = f"{path}[{first + k}] (θ{k + 1})"
+            ok &= self.guard(checks.in_range, name, value, -limit, limit, open_low=k == 1,
+                             open_high=k == 1, unit="degrees") is not None
+        return np.array([math.radians(d) for d in degrees]) if ok else None
+
+
+def _read(data: dict, source: str, default_name: str, folder: Path | None = None) -> RobotConfig:
+    read = _Reader()
+    read.unknown(data, "", TOP_LEVEL_KEYS)
+    name = read.text(data, "name", "name", default_name)
+    description = read.text(data, "description", "description", "")
+    provenance = read.text(data, "source", "source", "")
+    gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY,
+                          unit="m/s²")
+    params = read.platform(data, "platform", body=True, required=True)
+    # Without [estimate] the estimate is relative to the platform (cablesim.control.gains), as are
+    # the gains [control] does not set.
+    estimate = (read.platform(data, "estimate", body=False, required=False) if "estimate" in data
+                else None if params is None else defaults.default_estimate(params))
+    if params is not None and estimate is not None and estimate.size != params.size:
+        if estimate.size < params.size:  # an estimate with its centre of mass at the reference point
+            estimate = about_reference_point(estimate, np.zeros(3))
+        else:
+            read.problem("estimate.center_of_mass", "the estimate has a centre of mass off the reference "
+                         "point, the platform has none: give [platform] its center_of_mass")
+            estimate = None
+    anchors = read.cables(data)
+    n = None if anchors is None else len(anchors[0])
+
+    tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
+    method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
+    lower = read.tension_limit(tensions, "min", n, 0.0)
+    upper = read.tension_limit(tensions, "max", n, math.inf)
+    if n is not None:
+        method = method or (None if "method" in tensions else default_tension_method(n))
+        if lower is not None and upper is not None and method is not None:
+            problem = tension_limits_problem(lower, upper, method, n,
+                                             names=("tensions.min", "tensions.max", "tensions.method"))
+            if problem:
+                read.problems.append(problem)
+
+    control = read.table(data, "control", "control", (*defaults.GAIN_KEYS, CONTROL_RATE_KEY)) or {}
+    gains = _gains(read, control, params, gravity)
+    loop = _loop(read, data, control, n, params)
+    if folder is None:  # where a trajectory file's relative name resolves
+        folder = Path(source).parent if Path(source).is_file() else Path.cwd()
+    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, folder)
+    box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
+    wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
+                           checks.MAX_FORCE_N, unit="N, N·m") for key in WRENCH_BOX_KEYS]
+    if wrench[0] is not None and wrench[1] is not None and np.any(wrench[0] > wrench[1]):
+        i = int(np.argmax(wrench[0] > wrench[1]))
+        read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
+                                             f"{wrench[1][i]:g}")
+    if loop is not None and anchors is not None:  # the events against the robot: breaks, payloads
+        for index, key, message in event_problems(loop.events, anchors[1]):
+            read.problem(f"events[{index}].{key}", message)
+    if loop is not None and trajectory is not None and loop.sensors.latency_s >= trajectory.duration > 0:
+        read.problem("sensors.latency_s", f"{loop.sensors.latency_s:g} s is not shorter than the "
+                     f"trajectory's duration {trajectory.duration:g} s: no sample would reach the controller "
+                     "during the run")
+    if read.problems:
+        raise RobotFileError(source, read.problems)
+    assert anchors is not None and params is not None and estimate is not None and gains is not None
+    assert trajectory is not None and wrench[0] is not None and wrench[1] is not None
+    assert loop is not None
+    try:  # everything it checks was checked above, in the file's names
+        robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
+                           tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
+                           tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
+                           name=name)  # type: ignore[arg-type]
+    except ValueError as error:
+        raise RobotFileError(source, [str(error)]) from error
+    cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
+                      provenance or "", loop)
+    for section, check in (("actuators", lambda: loop.actuators.limits(robot)),
+                           ("model_error", lambda: cfg.model_robot)):
+        try:  # what needs the robot: saturation against its limits, the model's geometry
+            check()
+        except ValueError as error:
+            raise RobotFileError(source, [f"{section}: {error}"]) from error
+    return cfg
+
+
+def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float | None
+           ) -> ControlGains | None:
+    """The gains [control] sets, and the others derived from the platform (cablesim.control.gains);
+    every one within the format's range, given or derived, so that a dump reads back."""
+    given: dict[str, Any] = {}
+    for key in defaults.GAIN_KEYS:
+        if key not in table:
+            continue
+        path = f"control.{key}"
+        raw: np.ndarray | float | None
+        if key in GAIN_SIZES:  # a diagonal: a list, or one number for every axis
+            size = GAIN_SIZES[key][0] or (7 if params is None else params.size)
+            value = table[key]
+            if key == "gamma_inv" and params is not None and isinstance(value, list) and len(value) != size:
+                offset = ", as [platform] sets center_of_mass" if model_of(params).first_moment_index else ""
+                read.problem(path, f"expected {size} adaptation rates, one per platform parameter "
+                                   f"[{', '.join(model_of(params).names)}]{offset}; got {len(value)}: "
+                                   f"{checks.short(value)}")
+                given[key] = None
+                continue
+            raw = read.numbers({key: [value] * size if _is_number(value) else value}, key, path, size,
+                               _REQUIRED, -math.inf, math.inf)
+        else:
+            raw = read.number(table, key, path, _REQUIRED, -math.inf, math.inf)
+        given[key] = None if raw is None else read.guard(
+            check_gain, path, raw, bounded=True, params_size=None if params is None else params.size)
+    if params is None or gravity is None or any(v is None for v in given.values()):
+        return None
+    sources = "platform.mass, platform.inertia and gravity (cablesim.control.gains)"
+    try:
+        with np.errstate(all="ignore"):  # out-of-range results are refused just below
+            values = defaults.derive_gains(params, gravity, given)
+    except ArithmeticError:  # Python floats: a gravity so small that its square is 0
+        read.problem("control", f"the gains [control] does not set cannot be derived from {sources}")
+        return None
+    for key in sorted(set(values) - set(given)):
+        try:
+            check_gain(f"control.{key}", values[key], bounded=True)
+        except ValueError:
+            read.problem(f"control.{key}", f"derived from {sources} as {checks.short(values[key])}, "
+                         f"outside [{MIN_GAIN:g}, {MAX_GAIN:g}]; set it in [control]")
+            return None
+    from cablesim.control.stability import lyapunov_matrix  # here: controllers imports this module
+
+    # Gains within their ranges can still be decades apart, so that the adaptive law's
+    # Lyapunov equation has no usable solution: say so now rather than when a law is made.
+    if read.guard(lyapunov_matrix, values["kp"], values["kd"], values["lyapunov_q"]) is None:
+        read.problems[-1] = f"control: {read.problems[-1]}"
+        return None
+    return ControlGains(**values)
+
+
+def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
+          ) -> LoopSettings | None:
+    """[control] rate_hz, [sensors], [actuators], [[events]] and [model_error]."""
+    rate = (read.number(control, CONTROL_RATE_KEY, f"control.{CONTROL_RATE_KEY}", _REQUIRED, 0.0,
+                        MAX_RATE_HZ, open_low=True, unit="Hz") if CONTROL_RATE_KEY in control else None)
+    sensors = _sensors(read, read.table(data, "sensors", "sensors", SENSOR_KEYS) or {}, n)
+    actuators = _actuators(read, read.table(data, "actuators", "actuators", ACTUATOR_KEYS) or {}, n)
+    events = _events(read, data, n, params)
+    error_table = read.table(data, "model_error", "model_error", MODEL_ERROR_KEYS) or {}
+    model_error = _model_error(read, error_table, n, params)
+    limits = _simulation(read, read.table(data, "simulation", "simulation", SIMULATION_KEYS) or {}, n)
+    if (CONTROL_RATE_KEY in control and rate is None) or any(
+            part is None for part in (sensors, actuators, events, model_error, limits)):
+        return None
+    return LoopSettings(sensors, actuators, events, model_error, rate, limits)  # type: ignore[arg-type]
+
+
+def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
+    """[simulation]: where a run must stay, and whether it stops there (RunLimits)."""
+    fields: dict[str, Any] = {}
+    for key, default in (("keep_going", False), ("check_frame", True)):  # bool values
+        value = table.get(key, default)
+        if not isinstance(value, bool):
+            read.problem(f"simulation.{key}", f"expected true or false, got {checks.short(value)}")
+            value = None
+        fields[key] = value
+    length = checks.MAX_LENGTH_M
+    if "frame_min" in table or "frame_max" in table:
+        corners = [read.numbers(table, key, f"simulation.{key}", 3, _REQUIRED, -length, length, unit="m")
+                   for key in ("frame_min", "frame_max")]
+        fields["frame"] = None
+        if corners[0] is not None and corners[1] is not None:
+            if np.any(corners[0] >= corners[1]):
+                i = int(np.argmax(corners[0] >= corners[1]))
+                read.problem(f"simulation.frame_min[{i}]", f"{corners[0][i]:g} m is not below "
+                             f"simulation.frame_max[{i}] = {corners[1][i]:g} m")
+            else:
+                fields["frame"] = tuple(zip(corners[0].tolist(), corners[1].tolist(), strict=True))
+    for name, least, high in (("cable_length_min", 0.0, length), ("cable_length_max", math.inf, math.inf)):
+        fields[name] = _per_cable(read, table, name, f"simulation.{name}", n, least, 0.0, high, "m")
+    fields["max_orientation_error"] = read.number(
+        table, "max_orientation_error_deg", "simulation.max_orientation_error_deg",
+        DIVERGED_ORIENTATION_ERROR_DEG, 0.0, math.inf, open_low=True, unit="degrees")
+    if any(v is None for v in fields.values()):
+        return None
+    fields["max_orientation_error"] = math.radians(fields["max_orientation_error"])
+    limits = read.guard(RunLimits, **fields)
+    if limits is not None and n is not None:
+        try:  # the range of each cable: its minimum below its maximum
+            limits.lengths(n)
+        except ValueError as error:
+            read.problems.append(str(error))
+            return None
+    return limits
+
+
+def _per_cable(read: _Reader, table: dict, key: str, path: str, n: int | None, default: Any,
+               low: float, high: float, unit: str) -> float | tuple[float, ...] | None:
+    """One number for every cable, or a list of one per cable."""
+    value = table.get(key, default)
+    if isinstance(value, list):
+        size = n if n is not None else len(value)
+        array = read.numbers(table, key, path, size, _REQUIRED, low, high, unit=unit)
+        return None if array is None else tuple(array.tolist())
+    return read.number(table, key, path, default, low, high, unit=unit)
+
+
+def _sensors(read: _Reader, table: dict, n: int | None) -> Sensors | None:
+    length, duration = checks.MAX_LENGTH_M, MAX_DURATION_S
+    fields: dict[str, Any] = {
+        "kind": read.text(table, "kind", "sensors.kind", "ideal", choices=SENSOR_KINDS),
+        "latency_s": read.number(table, "latency_s", "sensors.latency_s", 0.0, 0.0, duration, unit="s"),
+        "encoder_resolution": read.number(table, "encoder_resolution", "sensors.encoder_resolution", 0.0,
+                                          0.0, length, unit="m"),
+        "encoder_noise_std": read.number(table, "encoder_noise_std", "sensors.encoder_noise_std", 0.0, 0.0,
+                                         length, unit="m"),
+        "encoder_offset": _per_cable(read, table, "encoder_offset", "sensors.encoder_offset", n, 0.0, -length,
+                                     length, "m"),
+        "estimator": read.text(table, "estimator", "sensors.estimator", "observer", choices=ESTIMATORS),
+        "estimator_bandwidth_hz": read.number(table, "estimator_bandwidth_hz",
+                                              "sensors.estimator_bandwidth_hz", DEFAULT_BANDWIDTH_HZ, 0.0,
+                                              MAX_RATE_HZ, open_low=True, unit="Hz"),
+    }
+    rate = (read.number(table, "rate_hz", "sensors.rate_hz", _REQUIRED, 0.0, MAX_RATE_HZ, open_low=True,
+                        unit="Hz") if "rate_hz" in table else None)
+    noise = read.numbers(table, "pose_noise_std", "sensors.pose_noise_std", 6, [0.0] * 6, 0.0, length,
+                         unit="m, m, m, degrees, degrees, degrees")
+    if noise is not None and read.guard(checks.in_range, "sensors.pose_noise_std[3:6]", noise[3:], 0.0,
+                                        MAX_ANGLE_DEG, unit="degrees") is None:
+        noise = None
+    if any(v is None for v in fields.values()) or noise is None or ("rate_hz" in table and rate is None):
+        return None
+    pose_noise = (*noise[:3].tolist(), *(math.radians(d) for d in noise[3:]))
+    return read.guard(Sensors, rate_hz=rate, pose_noise_std=pose_noise, **fields)
+
+
+def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
+    force = checks.MAX_FORCE_N
+    fields: dict[str, Any] = {
+        "time_constant_s": read.number(table, "time_constant_s", "actuators.time_constant_s", 0.0, 0.0,
+                                       MAX_DURATION_S, unit="s"),
+    }
+    if "rate_limit" in table:  # absent: none (inf is no value of a file but an upper tension limit)
+        fields["rate_limit"] = read.number(table, "rate_limit", "actuators.rate_limit", _REQUIRED, 0.0,
+                                           force, open_low=True, unit="N/s")
+    for key in ("min", "max"):  # default: the robot's tension limits
+        if key in table:
+            fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, _REQUIRED, 0.0,
+                                     force if key == "min" else math.inf, "N")
+    if any(v is None for v in fields.values()):
+        return None
+    return read.guard(Actuators, **fields)
+
+
+def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None) -> tuple[Event, ...] | None:
+    """[[events]]; a payload released must leave the plant a rigid body."""
+    events = data.get("events", [])
+    if not (isinstance(events, list) and all(isinstance(e, dict) for e in events)):
+        read.problem("events", f"expected an array of tables [[events]], got {_kind(events)} "
+                               f"{checks.short(events)}")
+        return None
+    duration, length, force = MAX_DURATION_S, checks.MAX_LENGTH_M, checks.MAX_FORCE_N
+    made: list[Event | None] = []
+    for i, table in enumerate(events):
+        path = f"events[{i}]"
+        kind = read.text(table, "kind", f"{path}.kind", _REQUIRED, choices=tuple(EVENT_KEYS))
+        if kind is None:
+            made.append(None)
+            continue
+        read.unknown(table, path, EVENT_KEYS[kind], EVENT_KEYS)
+        time = read.number(table, "time", f"{path}.time", _REQUIRED, 0.0, duration, unit="s")
+        event: Event | None = None
+        if kind.startswith("payload"):
+            mass = read.number(table, "mass", f"{path}.mass", _REQUIRED, 0.0, checks.MAX_MASS_KG,
+                               open_low=True, unit="kg")
+            inertia_table = read.table(table, "inertia", f"{path}.inertia", INERTIA_KEYS) or {}
+            limit = checks.MAX_INERTIA_KG_M2
+            inertia = [read.number(inertia_table, k, f"{path}.inertia.{k}", 0.0, -limit, limit, unit="kg·m²")
+                       for k in INERTIA_KEYS]
+            center = read.numbers(table, "center_of_mass", f"{path}.center_of_mass", 3, [0.0] * 3, -length,
+                                  length, unit="m")
+            if all(v is not None for v in (time, mass, center, *inertia)):
+                event = _guarded(read, path, Payload, time=time, mass=mass, inertia=tuple(inertia),
+                                 center_of_mass=tuple(center.tolist()),  # type: ignore[union-attr]
+                                 released=kind == "payload-release")
+        elif kind == "wrench":
+            shape = read.text(table, "shape", f"{path}.shape", "step", choices=WRENCH_SHAPES)
+            values = {
+                "wrench": read.numbers(table, "wrench", f"{path}.wrench", 6, _REQUIRED, -force, force,
+                                       unit="N, N·m"),
+                "duration": read.number(table, "duration", f"{path}.duration", _REQUIRED, 0.0, duration,
+                                        open_low=True, unit="s") if "duration" in table else math.inf,
+                "frequency_hz": read.number(table, "frequency_hz", f"{path}.frequency_hz",
+                                            _REQUIRED if shape == "sine" else 0.0, 0.0, MAX_FREQUENCY_HZ,
+                                            unit="Hz"),
+                "phase_deg": read.number(table, "phase_deg", f"{path}.phase_deg", 0.0, -MAX_ANGLE_DEG,
+                                         MAX_ANGLE_DEG, unit="degrees"),
+            }
+            if shape is not None and time is not None and all(v is not None for v in values.values()):
+                event = _guarded(read, path, ExternalWrench, time=time, shape=shape,
+                                 **values | {"wrench": tuple(values["wrench"].tolist())})  # type: ignore[union-attr]
+        else:
+            cable = table.get("cable", _REQUIRED)
+            if isinstance(cable, bool) or not isinstance(cable, int) or not 0 <= cable < (n or 2**31):
+                cables = f"0 … {n - 1}" if n else "counted from 0"
+                read.problem(f"{path}.cable", "missing cable index" if cable is _REQUIRED else
+                             f"expected the index of a cable ({cables}), got {checks.short(cable)}")
+                cable = None
+            delay = read.number(table, "detection_delay_s", f"{path}.detection_delay_s", 0.0, 0.0, duration,
+                                unit="s")
+            detected = table.get("detected", True)
+            if not isinstance(detected, bool):
+                read.problem(f"{path}.detected", f"expected true or false, got {checks.short(detected)}")
+            elif all(v is not None for v in (time, cable, delay)):
+                event = _guarded(read, path, CableBreak, time=time, cable=cable, detection_delay_s=delay,
+                                 detected=detected)
+        made.append(event)
+    if any(e is None for e in made):
+        return None
+    events = tuple(e for e in made if e is not None)  # in the file's order; the plant sorts them
+    if params is not None:  # the platform as the payloads come and go, in the model the plant runs
+        ten = params.size == 10 or any(isinstance(e, Payload) and e.off_center for e in events)
+        start = about_reference_point(params, np.zeros(3)) if ten and params.size == 7 else params
+        problem = payload_problem(start, events)
+        if problem is not None:
+            read.problem(f"events[{problem[0]}]", problem[1])
+            return None
+    return events
+
+
+def _guarded(read: _Reader, path: str, make: Any, **fields: Any) -> Any:
+    """``make(**fields)``, a ValueError recorded under ``path``."""
+    try:
+        return make(**fields)
+    except (ValueError, TypeError) as error:
+        read.problem(path, str(error))
+        return None
+
+
+def _model_error(read: _Reader, table: dict, n: int | None, params: np.ndarray | None) -> ModelError | None:
+    """Every field resolved: no anchor errors, the true mass and centre of mass unless the
+    file says."""
+    fields: dict[str, Any] = {}
+    ok = True
+    for key in ("platform_anchor_errors", "base_anchor_errors"):
+        if key not in table:
+            if n is not None:
+                fields[key] = ((0.0, 0.0, 0.0),) * n
+            continue
+        rows, path = table[key], f"model_error.{key}"
+        if not (isinstance(rows, list) and (n is None or len(rows) == n)):
+            read.problem(path, f"expected a list of one [dx, dy, dz] per cable ({n} rows), got {_kind(rows)} "
+                               f"{checks.short(rows)}")
+            ok = False
+            continue
+        limit = checks.MAX_LENGTH_M
+        read_rows = [read.numbers({key: row}, key, f"{path}[{j}]", 3, _REQUIRED, -limit, limit, unit="m")
+                     for j, row in enumerate(rows)]
+        if any(r is None for r in read_rows):
+            ok = False
+            continue
+        fields[key] = tuple(tuple(r.tolist()) for r in read_rows)  # type: ignore[union-attr]
+    if "mass" in table or params is not None:
+        fields["mass"] = read.number(table, "mass", "model_error.mass", None if params is None else params[0],
+                                     0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+        ok &= fields["mass"] is not None
+    if "center_of_mass" in table or params is not None:
+        true_center = None if params is None else about_center_of_mass(params)[1].tolist()
+        center = read.numbers(table, "center_of_mass", "model_error.center_of_mass", 3, true_center,
+                              -checks.MAX_LENGTH_M, checks.MAX_LENGTH_M, unit="m")
+        fields["center_of_mass"] = None if center is None else tuple(center.tolist())
+        ok &= center is not None
+    return read.guard(ModelError, **fields) if ok else None
+
+
+def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory | None:
+
+    kind = read.text(table, "kind", "trajectory.kind", "paper", choices=tuple(KINDS))
+    if kind is None:
+        return None
+    read.unknown(table, "trajectory", TRAJECTORY_KEYS[kind], TRAJECTORY_KEYS)
+    if kind == "file":  # poses at times in the data-file layout, relative to the robot file
+        name = read.text(table, "file", "trajectory.file", _REQUIRED)
+        if not name:
+            if name == "":
+                read.problem("trajectory.file", "expected the path of a trajectory file (t, x … theta3)")
+            return None
+        try:
+            return read_trajectory(folder / name)
+        except ValueError as error:
+            read.problem("trajectory.file", str(error))
+            return None
+    length, duration = checks.MAX_LENGTH_M, MAX_DURATION_S
+
+    def number(key: str, default: Any, low: float, high: float, unit: str, open_low: bool = False):
+        return read.number(table, key, f"trajectory.{key}", default, low, high, open_low=open_low,
+                           unit=unit)
+
+    def position(key: str, default: Any):
+        return read.numbers(table, key, f"trajectory.{key}", 3, default, -length, length, unit="m")
+
+    fields: dict[str, Any]
+    if kind == "paper":
+        paper = PaperTrajectory()
+        fields = {
+            "duration": number("duration", paper.duration, MIN_DURATION_S, duration, "s"),
+            "center": position("center", list(paper.center)),
+            "radius": number("radius", paper.radius, 0.0, length, "m"),
+            "amplitude_deg": read.number(table, "amplitude_deg", "trajectory.amplitude_deg",
+                                         paper.amplitude_deg, 0.0, 90.0, open_high=True, unit="degrees"),
+            "frequencies_hz": read.numbers(table, "frequencies_hz", "trajectory.frequencies_hz", 3,
+                                           list(paper.frequencies_hz), 0.0, MAX_FREQUENCY_HZ, unit="Hz"),
+            "fade_in": number("fade_in", paper.fade_in, MIN_DURATION_S, duration, "s"),
+        }
+    elif kind == "min-jerk":
+        fields = {
+            "start": read.pose(table, "start", "trajectory.start", _REQUIRED),
+            "goal": read.pose(table, "goal", "trajectory.goal", _REQUIRED),
+            "duration": number("duration", _REQUIRED, MIN_DURATION_S, duration, "s"),
+        }
+    else:
+        orientation = read.numbers(table, "orientation", "trajectory.orientation", 3, [0.0] * 3,
+                                   -math.inf, math.inf)
+        fields = {
+            "center": position("center", _REQUIRED),
+            "radius": number("radius", _REQUIRED, 0.0, length, "m"),
+            "period": number("period", _REQUIRED, MIN_DURATION_S, duration, "s"),
+            "duration": number("duration", _REQUIRED, MIN_DURATION_S, duration, "s"),
+            "orientation": None if orientation is None
+            else read.angles(orientation, "trajectory.orientation", first=0),
+        }
+    if any(v is None for v in fields.values()):
+        return None
+    return KINDS[kind](**{k: tuple(v) if isinstance(v, np.ndarray) else v for k, v in fields.items()})
+
+
+def robot_names() -> list[str]:
+    """Names of the robots shipped with cablesim."""
+    folder = resources.files("cablesim") / "robots"
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in robot."""
+    return (resources.files("cablesim") / "robots" / f"{name}.toml").read_text(encoding="utf-8")
+
+
+def _locate(robot: str | Path | None) -> tuple[str, str, str]:
+    """(source label, TOML text, default name) of a robot name or file."""
+    if robot is None:
+        robot = "default"
+    if isinstance(robot, str) and robot in robot_names():
+        return f"built-in robot {robot!r}", builtin_text(robot), robot
+    if not isinstance(robot, str | Path):
+        raise TypeError(f"robot must be a built-in robot's name or a file's path, got {checks.short(robot)}")
+    path = Path(robot)
+    source = str(path)
+    if not path.exists() and not path.is_symlink():
+        raise RobotFileError(source, [f"no such file, and not a built-in robot ({', '.join(robot_names())})"])
+    try:
+        raw = inputs.read_bytes(path, "robot file", MAX_FILE_BYTES)
+    except inputs.InputRefused as error:
+        raise RobotFileError(source, [error.reason]) from None
+    if b"\0" in raw:
+        offset = raw.index(b"\0")
+        raise RobotFileError(source, [f"is a binary file (a NUL byte at offset {offset}), not a robot "
+                                      "file: robot files are TOML text"])
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise RobotFileError(source, [f"is not UTF-8 text (byte 0x{raw[error.start]:02x} at offset "
+                                      f"{error.start}): robot files are TOML, which is UTF-8"]) from error
+    return source, text, path.stem
+
+
+def loads(text: str, source: str = "<robot text>", name: str = "custom",
+          folder: str | Path | None = None) -> RobotConfig:
+    """Read and validate a robot from TOML text; ``source`` labels its problems and
+    ``name`` is the robot's name unless the text gives one. A trajectory file's relative
+    name resolves in ``folder``, by default the folder of ``source`` if that is a file and
+    the working directory otherwise."""
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a string of TOML, got {checks.short(text)}")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise RobotFileError(source, [f"not valid TOML: {error}"]) from error
+    return _read(data, source, name, None if folder is None else Path(folder))
+
+
+def load(robot: str | Path | None = None) -> RobotConfig:
+    """Read and validate a robot: a built-in name, a TOML file path, or None for the default."""
+    source, text, name = _locate(robot)
+    return loads(text, source, name)
+
+
+def load_robot(robot: str | Path | None = None) -> CableRobot:
+    """The robot of a built-in name or a TOML file; None gives the default robot."""
+    return load(robot).robot
+
+
+# ---------------------------------------------------------------------------- writing
+def dump(cfg: RobotConfig) -> str:
+    """The robot as a TOML robot file with every field resolved (defaults written out,
+    angles in degrees); ``loads(dump(cfg)) == cfg``."""
+    if not isinstance(cfg, RobotConfig):
+        raise TypeError(f"cfg must be a RobotConfig (what load gives), got {checks.short(cfg)}")
+    robot = cfg.robot
+    header = ("# A robot file written by cablesim: every field resolved, angles in degrees.\n"
+              "# cablesim/robots/default.toml documents the fields.\n")
+    return header + toml_text({
+        "name": robot.name,
+        "description": cfg.description,
+        "source": cfg.provenance,
+        "gravity": robot.gravity,
+        "platform": _platform_table(robot.params),
+        "estimate": _platform_table(cfg.estimate),
+        "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
+                     "method": robot.tension_method},
+        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)}
+        | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz}),
+        "trajectory": _trajectory_table(cfg.trajectory),
+        "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
+        **_loop_tables(cfg.loop),
+        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b),
+                    **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}
+                   for a, b, r, u in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
+                                         robot.pulley_axes, strict=True)],
+    })
+
+
+def _given(table: dict) -> dict:
+    """The entries that are not None (TOML has no null: a field left at its default)."""
+    return {k: v for k, v in table.items() if v is not None}
+
+
+def _loop_tables(loop: LoopSettings) -> dict:
+    """[sensors], [actuators], [model_error] and [[events]] as a robot file writes them."""
+    sensors, actuators, error = loop.sensors, loop.actuators, loop.model_error
+    noise = [*sensors.pose_noise_std[:3], *(readable_degrees(r) for r in sensors.pose_noise_std[3:])]
+    tables: dict[str, Any] = {
+        "sensors": _given({
+            "kind": sensors.kind, "rate_hz": sensors.rate_hz, "latency_s": sensors.latency_s,
+            "pose_noise_std": noise, "encoder_resolution": sensors.encoder_resolution,
+            "encoder_noise_std": sensors.encoder_noise_std, "encoder_offset": _plain(sensors.encoder_offset),
+            "estimator": sensors.estimator, "estimator_bandwidth_hz": sensors.estimator_bandwidth_hz}),
+        "actuators": _given({"time_constant_s": actuators.time_constant_s,
+                             "rate_limit": None if math.isinf(actuators.rate_limit) else actuators.rate_limit,
+                             "min": None if actuators.min is None else _plain(actuators.min),
+                             "max": None if actuators.max is None else _plain(actuators.max)}),
+    }
+    errors = _given({"platform_anchor_errors": error.platform_anchor_errors,
+                     "base_anchor_errors": error.base_anchor_errors, "mass": error.mass,
+                     "center_of_mass": error.center_of_mass})
+    tables["model_error"] = {k: v if not isinstance(v, tuple) else [_plain(row) for row in v]
+                             if isinstance(v[0], tuple) else _plain(v) for k, v in errors.items()}
+    events = []
+    for event in loop.events:
+        if isinstance(event, Payload):
+            events.append({"kind": "payload-release" if event.released else "payload-attach",
+                           "time": event.time, "mass": event.mass,
+                           "inertia": dict(zip(INERTIA_KEYS, _plain(event.inertia), strict=True)),
+                           "center_of_mass": _plain(event.center_of_mass)})
+        elif isinstance(event, ExternalWrench):
+            events.append({"kind": "wrench", "time": event.time, "wrench": _plain(event.wrench)}
+                          | _given({"duration": None if math.isinf(event.duration) else event.duration})
+                          | {"shape": event.shape, "frequency_hz": event.frequency_hz,
+                             "phase_deg": event.phase_deg})
+        else:
+            events.append({"kind": "cable-break", "time": event.time, "cable": int(event.cable),
+                           "detection_delay_s": event.detection_delay_s, "detected": event.detected})
+    tables["events"] = events  # [[events]], or events = [] when there are none
+    limits = loop.limits
+    tables["simulation"] = {"keep_going": limits.keep_going, "check_frame": limits.check_frame} | (
+        {} if limits.frame is None else {"frame_min": [lo for lo, _ in limits.frame],
+                                          "frame_max": [hi for _, hi in limits.frame]}) | {
+        "cable_length_min": _plain(limits.cable_length_min),
+        "cable_length_max": _plain(limits.cable_length_max),
+        "max_orientation_error_deg": readable_degrees(limits.max_orientation_error)}
+    return tables
+
+
+def _plain(value: Any) -> Any:
+    return [float(v) for v in value] if isinstance(value, np.ndarray | tuple | list) else float(value)
+
+
+def _platform_table(rho: np.ndarray) -> dict:
+    """Mass and inertia about the centre of mass, and the centre of mass off the reference
+    point in the 10-parameter model (which reads back to its ρ to rounding, through the
+    parallel-axis theorem both ways)."""
+    central, center = about_center_of_mass(rho)
+    table = {"mass": float(central[0]), "inertia": dict(zip(INERTIA_KEYS, _plain(central[1:]), strict=True))}
+    if model_of(rho).first_moment_index is not None:
+        table["center_of_mass"] = _plain(center)
+    return table
+
+
+def _limit(values: np.ndarray) -> float | list[float]:
+    """One number when every cable has the same limit, as a person writes it."""
+    return float(values[0]) if np.all(values == values[0]) else _plain(values)
+
+
+def _trajectory_table(trajectory: Trajectory) -> dict:
+    table = trajectory.describe()
+    for key, first in ANGLE_FIELDS.get(table["kind"], {}).items():
+        table[key][first:first + 3] = [readable_degrees(r) for r in table[key][first:first + 3]]
+    return table
+
+

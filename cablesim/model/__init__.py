@@ -1,0 +1,1 @@
+"""The robot: parameters, geometry, the dynamics' kernels, trajectories, kinematics."""

@@ -1,0 +1,1 @@
+"""The only package that builds, loads and calls C: the compiled kernels and the closed loop."""

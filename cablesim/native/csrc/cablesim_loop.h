@@ -1,0 +1,251 @@
+/* The closed loop of cablesim in C: control laws, tension distribution, plant, sensors,
+ * actuators, events and the RK4 loop, written once. cablesim's Python controllers and
+ * simulator call these functions through ctypes (cablesim/native/compiled.py builds this folder
+ * together with generated/c into one library); examples/c compiles the same sources.
+ *
+ * Conventions are those of cablesim (docs/model.md): q = [x, y, z, θ1, θ2, θ3],
+ * ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the centre of mass (7 parameters) or
+ * ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, …, Iyz] about a reference point O (10, the *_rho10
+ * kernels), K(q) u = M q̈ + c + g, row-major arrays, cable
+ * arrays (n, 3). A desired motion is 18 numbers [q_d, q̇_d, q̈_d]. Every struct holds only
+ * 8-byte fields (doubles, int64_t, pointers), so its layout has no padding and the
+ * Python mirror (cablesim/loop/engine.py) checks its size against cs_struct_size().
+ * Nothing here allocates except cs_run_new; nothing keeps global state.
+ */
+#ifndef CABLESIM_LOOP_H
+#define CABLESIM_LOOP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define CS_MAX_CABLES 64
+#define CS_MAX_PARAMS 10 /* ρ has 7 or 10 entries */
+
+/* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
+enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
+enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2 };
+enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
+enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
+enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
+/* Why a run stops: the codes of cablesim/failures.py. */
+enum {
+    CS_OK = 0, CS_NOT_FINITE = 1, CS_TOO_FAR = 2, CS_GIMBAL_LOCK = 3, CS_STRUCTURE_SINGULAR = 4,
+    CS_ESTIMATE_SINGULAR = 5, CS_MEASUREMENT_FAILED = 6,
+    /* The run's limits (cs_limits): the run stops there unless it keeps going. */
+    CS_LEFT_FRAME = 7, CS_CABLE_LENGTH = 8, CS_ORIENTATION_DIVERGED = 9
+};
+
+/* A robot as a controller or a plant knows it. */
+typedef struct {
+    int64_t n;                       /* cables, 6 ≤ n ≤ CS_MAX_CABLES */
+    const double *platform_anchors;  /* (n, 3) a_i, body frame, relative to the centre of mass */
+    const double *base_anchors;      /* (n, 3) b_i, world frame */
+    const double *pulleys;           /* (n, 4) [swivel axis, radius] of a pulley at each b_i
+                                      * (radius 0: a point anchor); NULL: point anchors only */
+    const double *tension_min;       /* (n,) the limits the distribution aims within */
+    const double *tension_max;       /* (n,) */
+    double gravity;                  /* m/s² along −z */
+    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP */
+    double bound_tol;                /* tensions within the limits up to this (N) */
+} cs_robot;
+
+/* A control law and its gains (diagonals). */
+typedef struct {
+    int64_t kind;                    /* CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI */
+    int64_t n_params;                /* of ρ̂: 7 (about the centre of mass) or 10 (about O) */
+    double kp[6], kd[6];             /* v = q̈_d − K_D q̃̇ − K_P q̃ */
+    double bt_p[6 * 12];             /* Bᵀ P_L of the paper's law, B = [0; I] */
+    double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹, n_params of them */
+    double lambda[6], slotine_kd[6]; /* Slotine-Li: s = q̃̇ + Λ q̃, K u = Y ρ̂ − K_D s */
+    double min_mass, min_inertia_eigenvalue;  /* the projection's admissible set */
+} cs_law;
+
+/* The true robot with its actuators. */
+typedef struct {
+    cs_robot robot;                  /* geometry and gravity (its method is unused) */
+    int64_t n_params;                /* 7 or 10 */
+    const double *params;            /* (n_params,) the platform at t = 0 */
+    const double *saturation_min;    /* (n,) the winches' tension range */
+    const double *saturation_max;    /* (n,) */
+    double time_constant;            /* s, first-order lag of each winch; 0: none */
+    double rate_limit;               /* N/s, |u̇| of each winch; inf: none (needs a lag) */
+} cs_plant;
+
+/* What the controller measures. */
+typedef struct {
+    int64_t kind;                    /* CS_SENSOR_IDEAL, CS_SENSOR_POSE, CS_SENSOR_ENCODERS */
+    int64_t period_steps;            /* a sample every this many steps (pose, encoders) */
+    int64_t latency_steps;           /* a sample reaches the controller this many steps later */
+    int64_t estimator;               /* CS_ESTIMATOR_OBSERVER or CS_ESTIMATOR_PLANT */
+    double pose_noise_std[6];        /* m, rad: Gaussian, per coordinate */
+    double resolution;               /* m per encoder count; 0: none */
+    double length_noise_std;         /* m */
+    const double *length_offsets;    /* (n,) m: each encoder's zero error */
+    double bandwidth;                /* Hz, the observer's triple pole at −2π·bandwidth */
+} cs_sensors;
+
+/* Something that happens to the plant during a run, at the start of a step. */
+typedef struct {
+    int64_t kind;                    /* CS_EVENT_PAYLOAD, CS_EVENT_WRENCH, CS_EVENT_CABLE_BREAK */
+    int64_t step;                    /* the step at whose start it happens */
+    int64_t end_step;                /* wrench: the step at whose start it stops */
+    int64_t cable;                   /* cable break: which cable (from 0) */
+    int64_t detected_step;           /* cable break: from this step on the controller knows */
+    double params[CS_MAX_PARAMS];    /* payload: Δρ (the plant's model) added to the platform */
+    double wrench[6];                /* wrench: world-frame force at C (N), world-frame moment (N·m) */
+    double frequency;                /* wrench: rad/s; 0 for a step */
+    double phase;                    /* wrench: rad; w(t) = wrench · sin(frequency (t − time) + phase) */
+    double time;                     /* s, the step's start time */
+} cs_event;
+
+/* Where a run must stay: the platform's reference point inside a box (the robot's frame,
+ * down to the floor), each cable's length within its range, the orientation error below a
+ * bound. Checked at every sample; the first sample outside stops the run with its code
+ * (cs_summary.stop_*) unless keep_going, which only records it. All zero: nothing checked. */
+typedef struct {
+    const double *frame;             /* (6,) [x0, y0, z0, x1, y1, z1] m; NULL: not checked */
+    const double *length_min;        /* (n,) m; NULL: lengths not checked */
+    const double *length_max;        /* (n,) m */
+    double max_orientation_error;    /* rad, of |Θ − Θ_d|; 0 or inf: not checked */
+    int64_t keep_going;              /* 1: record the first violation and go on */
+} cs_limits;
+
+/* Everything a run needs; the arrays it points to must outlive the run. */
+typedef struct {
+    cs_plant plant;
+    cs_robot model;                  /* the controller's robot */
+    cs_law law;
+    cs_sensors sensors;
+    const cs_event *events;          /* sorted by step */
+    int64_t n_events;
+    int64_t control_period_steps;    /* 0: control at every RK stage, ρ̂ integrated by RK4 */
+    int64_t steps;                   /* RK4 steps of the run */
+    double dt;                       /* s */
+    uint64_t seed;                   /* of the sensor noise */
+    const double *q0, *qd0;          /* (6,) the initial state */
+    const double *estimate0;         /* (law.n_params,) ρ̂ at t = 0, admissible */
+    cs_limits limits;
+} cs_setup;
+
+/* Where cs_run_steps writes sample k (t_k = k dt) of a run; a NULL array is not recorded. */
+typedef struct {
+    double *q, *qd;                  /* (K+1, 6) the true state */
+    double *q_measured;              /* (K+1, 6) the pose the controller used at t_k */
+    double *tensions;                /* (K+1, n) commanded */
+    double *applied;                 /* (K+1, n) what the winches pulled with */
+    double *estimate;                /* (K+1, law.n_params) ρ̂ */
+    uint8_t *clamped;                /* (K+1,) in the step from t_k a command reached a winch's limit */
+    uint8_t *feasible;               /* (K+1,) the command at t_k met its wrench within the limits */
+} cs_record;
+
+/* Running statistics over the samples k = 0..K, kept whatever is recorded. */
+typedef struct {
+    int64_t samples;
+    double sum_position_sq, max_position, final_position;   /* |c − c_d|, m */
+    double sum_orientation_sq, final_orientation;           /* |Θ − Θ_d|, rad */
+    double min_tension, max_tension;                        /* commanded, N */
+    int64_t clamped_steps;                                  /* a command at or beyond a limit */
+    int64_t infeasible_steps;                               /* the command missed its wrench */
+    int64_t frozen_steps;                                   /* ρ̂ not adapted: command not realised */
+    double final_estimate[CS_MAX_PARAMS];
+    /* The first sample outside the run's limits (cs_limits): its code (CS_OK: none), the
+     * sample k, which coordinate (frame: 0-2 below x0, y0, z0, 3-5 above x1, y1, z1) or
+     * cable, and the value that left (m, or rad); violations counts such samples. */
+    int64_t stop_code, stop_step, stop_index;
+    double stop_value;
+    int64_t violations;
+} cs_summary;
+
+typedef struct cs_run cs_run;
+
+/* sizeof of the structs above, by name ("cs_robot", ...), for the Python mirror; 0 if unknown. */
+size_t cs_struct_size(const char *name);
+
+/* ------------------------------------------------------------------ control laws */
+/* The generalised wrench the law asks for at the measured state, with ρ̂ of law->n_params
+ * entries (7 or 10, the model of the generated kernels it uses). Returns CS_OK or
+ * CS_NOT_FINITE. */
+int cs_wrench(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+              const double desired[18], const double *estimate, double wrench[6]);
+
+/* The law's tensions: wrench, then distribution by model->method over the cables not
+ * known to be broken (known_broken may be NULL). Returns CS_OK, CS_NOT_FINITE or
+ * CS_STRUCTURE_SINGULAR; *feasible says whether they meet the wrench within the limits. */
+int cs_command(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+               const double desired[18], const double *estimate, const uint8_t *known_broken,
+               double *tensions, double wrench[6], int64_t *feasible);
+
+/* ρ̂̇ (law->n_params entries) at the measured state and acceleration (zero for inverse
+ * dynamics). Returns CS_OK or CS_ESTIMATE_SINGULAR. */
+int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                     const double qdd[6], const double desired[18], const double *estimate,
+                     double *rate);
+
+/* The nearest admissible ρ̂ (law->n_params entries), overwritten. 7 parameters: m̂ ≥ min_mass and
+ * eig(Î) ≥ min_inertia_eigenvalue (nearest in the Frobenius norm of Î). 10 parameters: the
+ * pseudo-inertia matrix J = [[Σ, h], [hᵀ, m]], its last row and column scaled by
+ * L = √(min_inertia_eigenvalue / min_mass), has eigenvalues ≥ min_inertia_eigenvalue
+ * (nearest in the Frobenius norm of the scaled J); that implies m̂ ≥ min_mass and a
+ * physically consistent platform (docs/model.md). */
+void cs_project(const cs_law *law, double *estimate);
+
+/* The sampled update ρ̂ ← Π(ρ̂ + dt ρ̂̇): what a controller running every dt does, in the
+ * simulator and in a user's loop. Returns as cs_estimate_rate. */
+int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+              const double qdd[6], const double desired[18], double *estimate, double dt);
+
+/* ------------------------------------------------------------ tension distribution */
+/* Tensions u (n) with K u = w within [lower, upper] (cablesim/tensions/distribute.py): method
+ * CS_EXACT (n = 6, the solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped) or CS_QP
+ * (min |u − u_mid|² by a dual active-set method; when infeasible, the tensions within the
+ * limits whose wrench is nearest to w). Cables with fixed[i] != 0 carry no tension and are
+ * left out (fixed may be NULL). Returns CS_OK, or CS_STRUCTURE_SINGULAR for a singular
+ * exact solve; *feasible as cablesim.tensions.distribute.TensionResult.feasible, *iterations the
+ * method's solves or active-set steps. */
+int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
+                  const double *upper, double bound_tol, const uint8_t *fixed, double *u,
+                  int64_t *feasible, int64_t *iterations);
+
+/* ------------------------------------------------------------------------- plant */
+/* q̈ of the plant with platform ρ = params (plant->n_params) under the given tensions and an external
+ * generalised force (may be NULL). Returns CS_OK or CS_NOT_FINITE. */
+int cs_plant_acceleration(const cs_plant *plant, const double *params, const double q[6],
+                          const double qd[6], const double *applied, const double *external,
+                          double qdd[6]);
+
+/* One RK4 step of dt of the platform alone under tensions held constant (no actuator lag,
+ * no events): the integrator of the simulator, for a loop written around it. */
+int cs_plant_step(const cs_plant *plant, double q[6], double qd[6], const double *applied, double dt);
+
+/* --------------------------------------------------------------------- sensors */
+/* Gains (g, h, k) of the observer for a sample period (s) and bandwidth (Hz): see docs/loop.md. */
+void cs_observer_gains(double period, double bandwidth, double gains[3]);
+
+/* The pose whose cable lengths (model's geometry) are nearest to `lengths`, by Gauss-Newton
+ * from q (overwritten). Returns CS_OK or CS_MEASUREMENT_FAILED. */
+int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q[6]);
+
+/* count standard normal numbers from the generator the runs use, seeded with seed. */
+void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
+
+/* ---------------------------------------------------------------------- the loop */
+/* A run from the setup's initial state; NULL if memory is short. */
+cs_run *cs_run_new(const cs_setup *setup);
+void cs_run_free(cs_run *run);
+/* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K
+ * is the last sample, with no step after it). desired holds [q_d, q̇_d, q̈_d] at the
+ * stage times t_k, t_k + dt/2, t_{k+1}, ... from the current step: 2 (k_stop − k) + 1 rows.
+ * Returns CS_OK, or a failure code with *failed_step the step whose start time is
+ * reported (the run cannot go on after a failure). */
+int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_record *record,
+                 cs_summary *summary, int64_t *failed_step);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

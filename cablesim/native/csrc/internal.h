@@ -1,0 +1,60 @@
+/* What the loop's C files share among themselves (not part of the library's API). */
+#ifndef CABLESIM_LOOP_INTERNAL_H
+#define CABLESIM_LOOP_INTERNAL_H
+
+#include <stdint.h>
+
+#include "cablesim_loop.h"
+
+/* |cos θ2| below this: P(Θ) is singular (cablesim.checks.EULER_SINGULARITY_COS). */
+#define CS_EULER_SINGULARITY_COS 1e-6
+/* A position error this large is no longer tracking (cablesim.failures). */
+#define CS_DIVERGED_POSITION_ERROR_M 10.0
+/* cablesim.tensions.distribute.WRENCH_RTOL: the wrench counts as met within this backward error. */
+#define CS_WRENCH_RTOL 1e-9
+
+/* Solve A X = B (A dim×dim, B dim×m, row-major, both overwritten: B becomes X) by Gaussian
+ * elimination with partial pivoting, as LAPACK's getrf/getrs. Returns 0 if a pivot is zero. */
+int cs_solve(int dim, double *a, double *b, int m);
+
+/* y = A x for A rows×cols row-major; y = Aᵀ x. */
+void cs_matvec(const double *a, const double *x, int rows, int cols, double *y);
+void cs_matvec_t(const double *a, const double *x, int rows, int cols, double *y);
+
+/* Eigen-decomposition of a symmetric n×n matrix, n ≤ CS_EIGH_MAX (cyclic Jacobi):
+ * a = V diag(w) Vᵀ, row-major, the eigenvectors V's columns. */
+#define CS_EIGH_MAX 4
+void cs_eigh(int n, const double *a, double *w, double *v);
+
+int cs_all_finite(const double *x, int count);
+
+/* The generalised force [f; Pᵀ Rᵀ m] of a world-frame wrench [f; m] acting at C. */
+void cs_generalised_wrench(const double q[6], const double world[6], double out[6]);
+
+/* ẋ = f(x) at RK stage 0..3 (times t, t + dt/2, t + dt/2, t + dt); CS_OK or a failure. */
+typedef int (*cs_derivative)(void *context, int stage, const double *x, double *xdot);
+#define CS_STATE_MAX (12 + CS_MAX_PARAMS + CS_MAX_CABLES)
+/* One classical RK4 step of x (dim ≤ CS_STATE_MAX); stops at the first failing stage. */
+int cs_rk4(cs_derivative f, void *context, double *x, int dim, double dt);
+
+/* The noise generator: xoshiro256** seeded by splitmix64, normals by Box-Muller. */
+typedef struct {
+    uint64_t s[4];
+    double spare;
+    int64_t has_spare;
+} cs_rng;
+void cs_rng_seed(cs_rng *rng, uint64_t seed);
+double cs_rng_normal(cs_rng *rng);
+
+/* The observer's state [p, v, a] (6 each) advanced by `elapsed` s and corrected by the
+ * pose y; period is the sample period its gains were made for. */
+void cs_observer_update(double state[18], const double y[6], double elapsed, double period,
+                        const double gains[3]);
+
+/* The structure matrix K (6, n) and the cable lengths (n) of a robot: the point-anchor
+ * kernels, and the pulley kernels for the cables over a pulley (as CableRobot merges them).
+ * cs_structure_matrix returns 0 where a cable's geometry is undefined (non-finite K). */
+int cs_structure_matrix(const cs_robot *robot, const double q[6], double *structure);
+void cs_cable_lengths(const cs_robot *robot, const double q[6], double *lengths);
+
+#endif

@@ -1,0 +1,374 @@
+"""Drawings of a robot at a pose: frame, anchors, cables with their lengths, platform;
+and the animation of a run.
+
+Figures are built in the figure style of :mod:`cablesim.report.plots` (Agg canvas, no pyplot).
+Every view draws x, y and z to one scale.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.model.robot import CableRobot
+from cablesim.report import plots
+
+__all__ = ["animate_run", "draw_robot"]
+
+# (elevation, azimuth) of the two views (degrees): one from the side and above, one from
+# straight above.
+VIEWS = ((22.0, -58.0), (90.0, -90.0))
+CABLE_COLOUR = "tab:orange"
+BASE_COLOUR = "navy"
+PLATFORM_COLOUR = "tab:green"
+
+
+def _platform_faces(points: np.ndarray) -> list[np.ndarray]:
+    """Polygons of the convex hull of the platform anchors (one polygon when they are coplanar)."""
+    centre = points.mean(axis=0)
+    _, singular, basis = np.linalg.svd(points - centre)
+    if singular.size < 3 or singular[2] < 1e-9 * singular[0]:
+        flat = (points - centre) @ basis[:2].T
+        order = np.argsort(np.arctan2(flat[:, 1], flat[:, 0]))
+        return [points[order]]
+    from scipy.spatial import ConvexHull
+
+    return [points[simplex] for simplex in ConvexHull(points).simplices]
+
+
+def _pulley_curves(base: np.ndarray, axis: np.ndarray, radius: float, anchor: np.ndarray,
+                   wrap: float) -> tuple[np.ndarray, np.ndarray]:
+    """The wheel (a circle of 73 points) and the cable's arc on it, from the base anchor
+    through the wrap angle: the wheel lies in the plane of the swivel axis and the platform
+    anchor, its centre one radius from the axis towards the anchor."""
+    reach = anchor - base
+    radial = reach - (reach @ axis) * axis
+    towards = radial / np.linalg.norm(radial)
+    centre = base + radius * towards
+
+    def rim(angles: np.ndarray) -> np.ndarray:
+        return centre - radius * (np.cos(angles)[:, None] * towards + np.sin(angles)[:, None] * axis)
+
+    return rim(np.linspace(0.0, 2 * np.pi, 73)), rim(np.linspace(0.0, wrap, 25))
+
+
+def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
+    """The 12 edges of the box spanned by the base anchors and the floor z = 0."""
+    low = np.minimum(robot.base_anchors.min(axis=0), [np.inf, np.inf, 0.0])
+    high = robot.base_anchors.max(axis=0)
+    corners = np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
+                        for z in (low[2], high[2])])
+    return [corners[[i, j]] for i in range(8) for j in range(i + 1, 8)
+            if np.count_nonzero(corners[i] != corners[j]) == 1]
+
+
+def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = True,
+          zoom: float = 1.0) -> None:
+    """The robot at q on a 3-D axes; with ``moving`` False only what stays put (the frame,
+    the base anchors, the view), for an animation to draw the rest frame by frame."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    rotation = robot.rotation_matrix(q)
+    platform = q[:3] + robot.platform_anchors @ rotation.T  # world positions of the a_i
+    base = robot.base_anchors
+    for k, edge in enumerate(_frame_edges(robot)):
+        ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+    if moving:
+        _draw_moving(ax, robot, q, platform, rotation, numbered, Poly3DCollection)
+    ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
+    low, high = view_limits(robot, platform)
+    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), zlim=(low[2], high[2]),
+           xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+    ax.set_box_aspect(tuple(high - low), zoom=zoom)  # one scale on every axis: the robot's own shape
+    ax.grid(False)
+    from matplotlib.ticker import MaxNLocator
+
+    longest = float(np.max(high - low))
+    for axis, extent in zip((ax.xaxis, ax.yaxis, ax.zaxis), high - low, strict=True):
+        # ticks as far apart on every axis, a short one gets fewer (no labels piled up)
+        axis.set_major_locator(MaxNLocator(max(3, int(round(6 * extent / longest))), min_n_ticks=3))
+    ax.tick_params(labelsize=7, pad=0)
+
+
+def view_limits(robot: CableRobot, platform: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners of the box a view shows: the frame (base anchors down to the
+    floor z = 0, pulleys included) and the platform's anchors, a margin around them of 4 %
+    of the largest extent on every side."""
+    edges = np.vstack(_frame_edges(robot))
+    reach = robot.pulley_radii[:, None]  # a wheel lies within its radius of its anchor
+    points = np.vstack([edges, platform, robot.base_anchors + reach, robot.base_anchors - reach])
+    low, high = points.min(axis=0), points.max(axis=0)
+    pad = 0.04 * float(np.max(high - low) or 1.0)
+    return low - pad, high + pad
+
+
+def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
+                 numbered: bool, Poly3DCollection) -> None:
+    base = robot.base_anchors
+    ax.add_collection3d(Poly3DCollection(_platform_faces(platform), facecolor=PLATFORM_COLOUR,
+                                         edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
+    wraps = robot.pulley_wrap_angles(q)
+    first_pulley = int(np.argmax(robot.pulley_radii > 0))
+    for i in range(robot.n_cables):
+        ax.plot(*np.stack([platform[i], leave[i]]).T, color=CABLE_COLOUR, lw=1.4,
+                label="cables" if i == 0 else None)
+        if robot.pulley_radii[i] > 0:
+            wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
+                                        platform[i], wraps[i])
+            ax.plot(*wheel.T, color="0.35", lw=0.8, label="pulleys" if i == first_pulley else None)
+            ax.plot(*arc.T, color=CABLE_COLOUR, lw=1.8)
+        if numbered:
+            # Numbers on the cables (two thirds of the way out, where they pile up less),
+            # the lengths in the figure's table.
+            where = platform[i] + 0.65 * (leave[i] - platform[i])
+            ax.text(*where, f"{i + 1}", fontsize=7, color="saddlebrown")
+    # One label per place: anchors stacked above each other (seen from above) share it.
+    places: dict[tuple[float, float, float], list[int]] = {}
+    for i, point in enumerate(base):
+        key = tuple(np.round(point if numbered else [*point[:2], 0.0], 6))
+        places.setdefault(key, []).append(i + 1)
+    for numbers in places.values():
+        point = base[numbers[0] - 1]
+        ax.text(*point, " " + ", ".join(map(str, numbers)), fontsize=7, color=BASE_COLOUR)
+    ax.scatter(*platform.T, marker="o", s=14, color="darkgreen", depthshade=False,
+               label="platform anchors a_i")
+    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+    for axis, colour in zip(rotation.T, ("red", "green", "blue"), strict=True):  # body frame at C
+        ax.quiver(*q[:3], *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
+
+
+def _hull_2d(points: np.ndarray) -> np.ndarray:
+    """The convex hull (counter-clockwise) of 2-D points (k, 2): the platform seen from above."""
+    ordered = sorted(map(tuple, np.round(points, 12)))
+    if len(ordered) < 3:
+        return np.array(ordered)
+
+    def half(sequence: list) -> list:
+        chain: list = []
+        for p in sequence:
+            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (p[1] - chain[-2][1])
+                                       - (chain[-1][1] - chain[-2][1]) * (p[0] - chain[-2][0])) <= 0:
+                chain.pop()
+            chain.append(p)
+        return chain
+
+    return np.array(half(ordered)[:-1] + half(ordered[::-1])[:-1])
+
+
+def _draw_plan(ax, robot: CableRobot, q: np.ndarray) -> None:
+    """The robot at q seen from straight above on a 2-D axes, x and y to one scale."""
+    from matplotlib.patches import Polygon
+
+    rotation = robot.rotation_matrix(q)
+    platform = q[:3] + robot.platform_anchors @ rotation.T
+    base = robot.base_anchors
+    for k, edge in enumerate(_frame_edges(robot)):
+        ax.plot(*edge[:, :2].T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+    leave = platform + robot.cable_vectors(q)
+    wraps = robot.pulley_wrap_angles(q)
+    for i in range(robot.n_cables):
+        ax.plot(*np.stack([platform[i], leave[i]])[:, :2].T, color=CABLE_COLOUR, lw=1.4,
+                label="cables" if i == 0 else None)
+        if robot.pulley_radii[i] > 0:
+            wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
+                                        platform[i], wraps[i])
+            ax.plot(*wheel[:, :2].T, color="0.35", lw=0.8)
+            ax.plot(*arc[:, :2].T, color=CABLE_COLOUR, lw=1.8)
+    ax.add_patch(Polygon(_hull_2d(platform[:, :2]), closed=True, facecolor=PLATFORM_COLOUR,
+                         edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    ax.scatter(*base[:, :2].T, marker="s", s=22, color=BASE_COLOUR, zorder=3)
+    ax.scatter(*platform[:, :2].T, marker="o", s=14, color="darkgreen", zorder=3)
+    places: dict[tuple[float, float], list[int]] = {}
+    for i, point in enumerate(base):  # anchors stacked above each other share one label
+        places.setdefault(tuple(np.round(point[:2], 6)), []).append(i + 1)
+    for numbers in places.values():
+        ax.annotate(", ".join(map(str, numbers)), base[numbers[0] - 1, :2], textcoords="offset points",
+                    xytext=(4, 3), fontsize=7, color=BASE_COLOUR)
+    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+    for axis, colour in zip(rotation.T[:2], ("red", "green"), strict=True):
+        ax.annotate("", q[:2] + size * axis[:2], q[:2], arrowprops={"arrowstyle": "->", "color": colour,
+                                                                      "lw": 1.2})
+    low, high = view_limits(robot, platform)
+    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), xlabel="x (m)", ylabel="y (m)",
+           aspect="equal")
+
+
+@plots.styled
+def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | None = None) -> Path:
+    """A PNG of the robot at pose q (6,): a view from the side and above (3-D) and one from
+    straight above (a plan), each to one scale on every axis, of the frame (the box of the
+    base anchors down to the floor), base anchors, cables (numbered in the side view; their
+    lengths in a table beside), the platform (the hull of its anchors) and its body axes at C
+    (x red, y green, z blue). Returns the file's path."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+    from matplotlib.lines import Line2D
+
+    pose = checks.finite_array("q", q)
+    if pose.shape != (6,):
+        raise ValueError(f"q must be one pose [x, y, z, θ1, θ2, θ3] of shape (6,), got {pose.shape}")
+    figure = plots.new_figure((13.0, 6.0))
+    engine = figure.get_layout_engine()
+    assert isinstance(engine, ConstrainedLayoutEngine)
+    engine.set(wspace=0.12)  # room for the side view's z label, which the layout does not see
+    grid = figure.add_gridspec(1, 3, width_ratios=(1.25, 1.0, 0.22))
+    side = figure.add_subplot(grid[0, 0], projection="3d")
+    side.set_proj_type("persp")
+    _draw(side, robot, pose, numbered=True)
+    side.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
+    side.set_title("from the side, cables numbered")
+    plan = figure.add_subplot(grid[0, 1])
+    _draw_plan(plan, robot, pose)
+    plan.set_title("from above")
+    table = figure.add_subplot(grid[0, 2])
+    table.axis("off")
+    lengths = robot.cable_lengths(pose)
+    rows = "\n".join(f"l{i + 1} = {v:.4f} m" for i, v in enumerate(lengths))
+    table.text(0.0, 0.5, "cable lengths\n" + rows,
+               ha="left", va="center", fontsize=8.5, family="monospace", color="saddlebrown",
+               transform=table.transAxes)
+    handles, labels = side.get_legend_handles_labels()
+    axes = [Line2D([], [], color=c, lw=1.2) for c in ("red", "green", "blue")]
+    plots.legend_outside(figure, [*handles, *axes], [*labels, "body x", "body y", "body z"],
+                         ncols=len(labels) + 3)
+    degrees = np.degrees(pose[3:]).round(2).tolist()
+    figure.suptitle(title or f"{robot.name} at c = {pose[:3].round(3).tolist()} m, Θ = {degrees}°")
+    return plots.save(figure, path)
+
+
+# Frames of an animation at most: a 3-D frame costs tens of milliseconds to render.
+MAX_FRAMES = 100
+ANIMATION_FPS = 10
+
+
+@plots.styled
+def can_write_mp4() -> bool:
+    """Whether :func:`animate_run` can write an MP4 here (matplotlib finds ffmpeg on PATH)."""
+    from matplotlib import animation
+
+    return bool(animation.FFMpegWriter.isAvailable())
+
+
+def animate_run(robot: CableRobot, times: ArrayLike, q: ArrayLike, tensions: ArrayLike,
+                path: str | Path, title: str | None = None,
+                progress: Callable[[float], None] | None = None) -> Path:
+    """An animation of a run from the side: the platform moving, each cable coloured by
+    its tension (colour bar in N over the run's range), the path of C, and the time. A
+    GIF, or an MP4 when the path ends in .mp4 and ffmpeg is installed. At most
+    :data:`MAX_FRAMES` frames, evenly spaced in time; ``progress`` is told the fraction of
+    frames rendered. Returns the file's path.
+
+    What stays put (frame, anchors, path, colour bar, title) is rendered once; each frame
+    restores that image and draws only the cables, the platform, its centre and the clock
+    onto it (blitting), then hands the pixels to the encoder: no frame redraws the figure."""
+    from matplotlib import animation, cm, colormaps, colors
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    t = checks.finite_array("times", times)
+    poses = checks.vector_or_batch("q", q, 6, "one pose per sample")
+    u = checks.finite_array("tensions", tensions)
+    if poses.ndim != 2 or t.shape != (len(poses),) or u.shape != (len(poses), robot.n_cables):
+        raise ValueError(f"times (K,), q (K, 6) and tensions (K, {robot.n_cables}) must describe the "
+                         f"same samples, got {t.shape}, {poses.shape}, {u.shape}")
+    path = Path(path)
+    if path.suffix == ".mp4":
+        if not animation.FFMpegWriter.isAvailable():
+            raise ValueError(f"{path.name}: writing MP4 needs ffmpeg, which is not installed; use .gif")
+    elif path.suffix != ".gif":
+        raise ValueError(f"an animation is a .gif or .mp4 file, got {path.name!r}")
+    frames = np.unique(np.linspace(0, len(t) - 1, min(MAX_FRAMES, len(t))).round().astype(int))
+
+    figure = plots.new_figure((7.5, 6.5), dpi=ANIMATION_DPI)
+    ax = figure.add_subplot(projection="3d")
+    _draw(ax, robot, poses[0], numbered=False, moving=False)
+    ax.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
+    ax.plot(*poses[:, :3].T, color="0.6", lw=0.8)
+    low, high = float(u.min()), float(u.max())
+    scale = colors.Normalize(vmin=low, vmax=high if high > low else low + 1.0)
+    colormap = colormaps["viridis"]
+    cables = [ax.plot([], [], [], lw=2.2, animated=True)[0] for _ in range(robot.n_cables)]
+    faces = _platform_faces(robot.platform_anchors)  # in the body frame
+    platform = Poly3DCollection([], facecolor=PLATFORM_COLOUR, edgecolor="darkgreen", alpha=0.4, lw=0.8,
+                                animated=True)
+    ax.add_collection3d(platform)
+    (centre,) = ax.plot([], [], [], "o", color="darkgreen", ms=4, animated=True)
+    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=9, animated=True)
+    figure.colorbar(cm.ScalarMappable(norm=scale, cmap=colormap), ax=ax, shrink=0.6, pad=0.1,
+                    label="tension (N)")  # pad: clear of the z label
+    ax.set_title(title or f"{robot.name}: cables coloured by tension", fontsize=10)
+    canvas = figure.canvas
+    canvas.draw()  # everything but the animated artists; fixes the layout and the projection
+    figure.set_layout_engine("none")
+    background = canvas.copy_from_bbox(figure.bbox)  # type: ignore[attr-defined]
+
+    def render(k: int) -> np.ndarray:
+        rotation = robot.rotation_matrix(poses[k])
+        anchors = poses[k, :3] + robot.platform_anchors @ rotation.T
+        leave = anchors + robot.cable_vectors(poses[k])
+        for i, line in enumerate(cables):
+            line.set_data_3d(*np.stack([anchors[i], leave[i]]).T)
+            line.set_color(colormap(scale(u[k, i])))
+        platform.set_verts([poses[k, :3] + face @ rotation.T for face in faces])
+        centre.set_data_3d([poses[k, 0]], [poses[k, 1]], [poses[k, 2]])
+        clock.set_text(f"t = {t[k]:5.2f} s   tensions {u[k].min():.1f}..{u[k].max():.1f} N")
+        canvas.restore_region(background)  # type: ignore[attr-defined]
+        platform.do_3d_projection()
+        for artist in (platform, *cables, centre, clock):
+            ax.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())  # type: ignore[attr-defined]
+
+    if path.suffix == ".gif":
+        _write_gif(path, (render(k) for k in frames), len(frames), progress)
+    else:
+        _write_mp4(path, (render(k) for k in frames), len(frames), progress,
+                   animation.FFMpegWriter.bin_path())
+    return path
+
+
+ANIMATION_DPI = 80
+
+
+def _write_gif(path: Path, frames: Iterator[np.ndarray], count: int,
+               progress: Callable[[float], None] | None) -> None:
+    """RGBA frames as a looping GIF at :data:`ANIMATION_FPS`, each reduced to its own
+    palette by the fast octree quantiser (no dithering: flat colours stay flat)."""
+    from PIL import Image
+
+    images = []
+    for k, rgba in enumerate(frames):
+        image = Image.fromarray(rgba[..., :3].copy())
+        images.append(image.quantize(colors=255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE))
+        if progress is not None:
+            progress((k + 1) / count)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(round(1000 / ANIMATION_FPS)),
+                   loop=0, optimize=False)
+
+
+def _write_mp4(path: Path, frames: Iterator[np.ndarray], count: int,
+               progress: Callable[[float], None] | None, ffmpeg: str) -> None:
+    """RGBA frames piped to ffmpeg as raw video, encoded as H.264 at :data:`ANIMATION_FPS`."""
+    import subprocess
+
+    process = None
+    try:
+        for k, rgba in enumerate(frames):
+            if process is None:
+                height, width = rgba.shape[:2]
+                process = subprocess.Popen(
+                    [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba",
+                     "-s", f"{width}x{height}", "-r", str(ANIMATION_FPS), "-i", "-",
+                     "-vcodec", "libx264", "-pix_fmt", "yuv420p", str(path)], stdin=subprocess.PIPE)
+            assert process.stdin is not None
+            process.stdin.write(rgba.tobytes())
+            if progress is not None:
+                progress((k + 1) / count)
+    finally:
+        if process is not None:
+            assert process.stdin is not None
+            process.stdin.close()
+            if process.wait() != 0:
+                raise ValueError(f"{path.name}: ffmpeg failed (exit status {process.returncode})")

@@ -1,0 +1,181 @@
+"""Figures and the report folder of a wrench-feasible workspace analysis
+(:mod:`cablesim.analysis.workspace` computes; this draws and writes)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.analysis.workspace import (
+    DEFAULT_RESOLUTION,
+    WorkspaceResult,
+    grid_axes,
+    trajectory_margins,
+    wrench_feasible_workspace,
+)
+from cablesim.model.geometry import default_bounds
+from cablesim.report import plots
+from cablesim.sim.scenario import RobotConfig
+
+
+# -------------------------------------------------------------------------- figures
+def plot_slice(
+    result: WorkspaceResult,
+    path: str | Path,
+    base_anchors: np.ndarray | None = None,
+    trajectory_positions: np.ndarray | None = None,
+    title: str | None = None,
+) -> Path:
+    """Draw a 2-D slice (one axis of ``result`` of length 1) as a PNG: the margin as a colour
+    map (its colour bar as tall as the plot), the feasible border (margin = 0) as a contour,
+    the base anchors projected onto the plane and, if given, a path (M, 3) projected onto
+    it, to one scale in both directions (the figure sized to the slice); the legend below,
+    clear of the axis labels. Returns the file's path."""
+    with plots.style():
+        return _slice_figure(result, path, base_anchors, trajectory_positions, title)
+
+
+def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.ndarray | None,
+                  trajectory_positions: np.ndarray | None, title: str | None) -> Path:
+    from matplotlib.colors import TwoSlopeNorm
+
+    axes = (result.x, result.y, result.z)
+    flat = [i for i, a in enumerate(axes) if a.size == 1]
+    if len(flat) != 1:
+        raise ValueError("plot_slice needs a result with exactly one axis of a single point")
+    normal = flat[0]
+    first, second = (i for i in range(3) if i != normal)
+    names = "xyz"
+    margin = np.squeeze(result.margin, axis=normal)  # (len first, len second)
+    finite = margin[np.isfinite(margin)]
+    # Leave room for anchors on the edge of the grid (the default bounds end at them).
+    limits = []
+    for axis in (first, second):
+        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
+        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
+        pad = 0.04 * (high_end - low_end or 1.0)
+        limits.append((low_end - pad, high_end + pad))
+    # The figure takes the slice's shape (within 3:10 and 2:1), so that the plot at one scale
+    # fills it instead of floating in blank space.
+    shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
+    figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
+    ax = figure.add_subplot()
+    if finite.size:
+        low, high = float(finite.min()), float(finite.max())
+        crosses = low < 0.0 < high
+        if crosses:  # red for infeasible, green for feasible, white at the border
+            low = max(low, -high)  # deep outside (large negative bounds) saturates
+        shown = np.clip(margin, low, high)
+        norm = TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high) if crosses else None
+        mesh = ax.pcolormesh(axes[first], axes[second], shown.T, cmap="RdYlGn", norm=norm,
+                             shading="nearest")
+        # On an inset of the axes, so that it is exactly as tall as the plot at one scale.
+        bar = figure.colorbar(mesh, cax=ax.inset_axes((1.04, 0.0, 0.045, 1.0)))
+        bar.set_label("capacity margin (N)")
+        if crosses:
+            ax.contour(axes[first], axes[second], shown.T, levels=[0.0], colors="k",
+                       linewidths=1.5)
+    if base_anchors is not None:
+        ax.plot(base_anchors[:, first], base_anchors[:, second], "s", color="navy", ms=6,
+                label="base anchors (projected)")
+    if trajectory_positions is not None:
+        ax.plot(trajectory_positions[:, first], trajectory_positions[:, second], "-",
+                color="magenta", lw=2, label="trajectory (projected)")
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
+    ax.set_xlabel(f"{names[first]} (m)")
+    ax.set_ylabel(f"{names[second]} (m)")
+    ax.set_aspect("equal")
+    level = float(axes[normal][0])
+    degrees = np.degrees(result.orientation).round(1).tolist()
+    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; "
+                 "black: feasible border\n(capacity margin: torque margins in N·m count as N)", fontsize=9)
+    ax.grid(False)
+    if base_anchors is not None or trajectory_positions is not None:
+        plots.legend_outside(figure, *ax.get_legend_handles_labels(), ncols=2)
+    return plots.save(figure, path)
+
+
+def write_workspace_report(
+    config: RobotConfig,
+    out_dir: str | Path,
+    orientation: ArrayLike = (0.0, 0.0, 0.0),
+    resolution: int = DEFAULT_RESOLUTION,
+    trajectory: bool = True,
+    progress: Callable[[float], None] | None = None,
+    figures: bool = True,
+) -> dict[str, Any]:
+    """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
+    workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
+    centroid and the middle height; not with ``figures`` False), workspace.npz (the grid, its
+    margin and the slices) and summary.json. The file's wrench box applies. Returns the summary.
+
+    summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
+    resolution, bounds_m and, with ``trajectory``, trajectory_inside,
+    trajectory_margin_min_N and trajectory_worst_time_s (the dynamic wrench M q̈ + c + g
+    of the desired motion at the trajectory's own poses, sampled every :data:`PATH_STEP_S`).
+    """
+    robot = config.robot
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    theta = checks.finite_array("orientation", orientation)
+    bounds = default_bounds(robot)
+    box_min, box_max = config.wrench_min, config.wrench_max
+    result = wrench_feasible_workspace(robot, orientation=theta, wrench_min=box_min,
+                                       wrench_max=box_max, resolution=resolution, bounds=bounds,
+                                       progress=progress)
+    summary: dict[str, Any] = {"robot": robot.name, "orientation_rad": theta.tolist(),
+                               "resolution": int(resolution), "bounds_m": [list(b) for b in bounds],
+                               **result.summary()}
+    data: dict[str, np.ndarray] = {
+        "x": result.x, "y": result.y, "z": result.z, "margin": result.margin,
+        "feasible": result.feasible, "orientation": theta, "base_anchors": robot.base_anchors,
+        "wrench_min": box_min, "wrench_max": box_max,
+    }
+    path_positions = None
+    if trajectory:
+        check = trajectory_margins(robot, config.trajectory, wrench_min=box_min, wrench_max=box_max,
+                                   dynamic=True)
+        path_positions = check.q[:, :3]
+        centre = 0.5 * (path_positions.min(axis=0) + path_positions.max(axis=0))
+        summary.update(trajectory_inside=check.inside,
+                       trajectory_check="dynamic wrench M q̈ + c + g of the desired motion",
+                       trajectory_margin_min_N=_json_number(check.margin_min_N),
+                       trajectory_worst_time_s=check.worst_time)
+        data.update(trajectory_times=check.times, trajectory_q=check.q,
+                    trajectory_margin=check.margin)
+    else:
+        centre = np.array([robot.base_anchors[:, 0].mean(), robot.base_anchors[:, 1].mean(),
+                           0.5 * (bounds[2][0] + bounds[2][1])])
+    fine = grid_axes(bounds, SLICE_RESOLUTION)
+    files = []
+    for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):
+        axes = list(fine)
+        axes[normal] = np.array([centre[normal]])
+        cut = wrench_feasible_workspace(robot, axes[0], axes[1], axes[2], orientation=theta,
+                                        wrench_min=box_min, wrench_max=box_max)
+        if figures:
+            name = f"workspace_{plane}.png"
+            plot_slice(cut, out / name, robot.base_anchors, path_positions)
+            files.append(name)
+        data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
+        data[f"slice_{plane}_level"] = np.array(centre[normal])
+    summary["figures"] = files
+    np.savez_compressed(out / "workspace.npz", allow_pickle=False, **data)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    return summary
+
+
+SLICE_RESOLUTION = 101
+"""Points per axis of the 2-D slices drawn by :func:`write_workspace_report`."""
+
+
+def _json_number(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None

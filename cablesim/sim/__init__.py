@@ -1,0 +1,1 @@
+"""The plant, the scenario a robot file describes, and the simulator."""

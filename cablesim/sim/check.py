@@ -1,0 +1,89 @@
+"""What ``cablesim check`` reports of a scenario: its numbers, and whether its home pose and
+its whole path are wrench-feasible, before and after each of its events."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cablesim.analysis import workspace
+from cablesim.model.geometry import readable_degrees
+from cablesim.model.robot import CableRobot
+from cablesim.sim.plant import CableBreak, Payload
+from cablesim.sim.scenario import RobotConfig
+
+CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
+
+
+# ---------------------------------------------------------------------------- checking
+def check(cfg: RobotConfig) -> dict[str, Any]:
+    """What ``cablesim check`` reports of a loaded robot file: its
+    numbers, and whether its home pose (the trajectory's start) and its whole path are
+    wrench-feasible, statically (gravity plus the wrench box, tensions within their
+    limits; :mod:`cablesim.analysis.workspace`)."""
+    model = cfg.robot
+    home = cfg.trajectory.evaluate(0.0)[0]
+    margin = workspace.capacity_margin(model, home, cfg.wrench_min, cfg.wrench_max)
+    duration = cfg.trajectory.duration  # sampled as the workspace does, but never more than a limit
+    count = min(int(duration / workspace.PATH_STEP_S) + 1, CHECK_POSES)
+    path = workspace.trajectory_margins(model, cfg.trajectory, np.linspace(0.0, duration, max(count, 2)),
+                                        cfg.wrench_min, cfg.wrench_max)
+    try:
+        hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
+    except ValueError:  # a distribution that is not complete can miss a feasible pose
+        hover = None
+    phases: list[dict[str, Any]] = []  # the path after each payload and cable break, on the robot they leave
+    for start, after_robot, what in _phases(cfg):
+        later = path.times >= start - 1e-9
+        if not np.any(later):
+            continue
+        after = workspace.trajectory_margins(after_robot, cfg.trajectory, path.times[later], cfg.wrench_min,
+                                             cfg.wrench_max)
+        phases.append({"time_s": start, "event": what, "path_feasible": after.inside,
+                       "min_margin_N": after.margin_min_N, "worst_time_s": after.worst_time})
+    worst: dict[str, Any] = min([{"min_margin_N": path.margin_min_N, "worst_time_s": path.worst_time},
+                                 *phases], key=lambda p: p["min_margin_N"])
+    return {
+        "name": model.name,
+        "source": cfg.source,
+        "cables": model.n_cables,
+        "tension_method": model.tension_method,
+        "mass_kg": float(model.params[0]),
+        "tension_limits_N": [float(model.tension_min.min()), float(model.tension_max.max())],
+        "trajectory": cfg.trajectory.describe()["kind"],
+        "duration_s": float(cfg.trajectory.duration),
+        "home_pose": [*home[:3].tolist(), *(readable_degrees(float(r)) for r in home[3:])],
+        "home_feasible": bool(margin >= 0),
+        "home_margin_N": float(margin),
+        "home_tensions_N": hover,
+        # the path as the robot file's events leave the robot: payloads and cable breaks
+        "path_feasible": path.inside and all(p["path_feasible"] for p in phases),
+        "path_min_margin_N": worst["min_margin_N"],
+        "path_worst_time_s": worst["worst_time_s"],
+        "path_feasible_without_events": path.inside,
+        "events": phases,
+    }
+
+
+def _phases(cfg: RobotConfig) -> list[tuple[float, CableRobot, str]]:
+    """After each payload or cable break of the robot file (in time order): its time, the
+    robot it leaves (the platform with the payloads on it, the broken cables giving no
+    tension) and what happened. External wrenches are the wrench box's to hold."""
+    robot, plant = cfg.robot, cfg.plant
+    params = plant.initial_params()
+    lower, upper = robot.tension_min.copy(), robot.tension_max.copy()
+    phases = []
+    for event in plant.events:  # sorted by time
+        if isinstance(event, Payload):
+            params = params + event.delta(params.size)
+            what = (f"payload of {event.mass:g} kg {'released' if event.released else 'attached'} "
+                    f"(platform {params[0]:g} kg)")
+        elif isinstance(event, CableBreak):
+            lower[event.cable] = upper[event.cable] = 0.0
+            what = f"cable {event.cable} breaks"
+        else:
+            continue
+        after = robot.replace(params=params, tension_min=lower.copy(), tension_max=upper.copy())
+        phases.append((float(event.time), after, what))
+    return phases

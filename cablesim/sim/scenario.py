@@ -1,0 +1,85 @@
+"""The scenario a robot file describes, built once: the robot (the plant's), the controller's
+model of it, the plant with its sensors, actuators and events, the gains, the desired
+motion, and the controller a run uses."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cablesim.control.gains import ControlGains, rates_for_model
+from cablesim.model.parameters import about_center_of_mass, about_reference_point
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import Trajectory
+from cablesim.sim.plant import LoopSettings, Plant
+
+if TYPE_CHECKING:
+    from cablesim.control.laws import Controller
+
+
+@dataclass(frozen=True, eq=False)
+class RobotConfig:
+    """Everything a robot file says. Two configs are equal when they describe the same
+    robot and scenario, wherever they were read from (``source`` is not compared)."""
+
+    robot: CableRobot
+    estimate: np.ndarray  # (7,) or (10,) initial parameter estimate ("table2"), the robot's model
+    gains: ControlGains
+    trajectory: Trajectory
+    wrench_min: np.ndarray  # (6,) box of extra wrenches the workspace must also hold
+    wrench_max: np.ndarray
+    source: str  # where it was read from: a file's path or "built-in robot 'NAME'"
+    description: str = ""
+    provenance: str = ""  # the file's `source`: where the robot's numbers come from
+    loop: LoopSettings = dataclasses.field(default_factory=LoopSettings)  # sensors, actuators, ...
+
+    @cached_property
+    def plant(self) -> Plant:
+        """The robot with its sensors, actuators and events: what the controller drives."""
+        return Plant(self.robot, self.loop.sensors, self.loop.actuators, self.loop.events, self.loop.limits)
+
+    @cached_property
+    def model_robot(self) -> CableRobot:
+        """The controller's robot: the robot with the errors of [model_error]."""
+        return self.loop.model_error.apply(self.robot)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RobotConfig):
+            return NotImplemented
+        a, b = self.robot, other.robot
+        return (
+            (a.name, a.gravity, a.tension_method) == (b.name, b.gravity, b.tension_method)
+            and all(np.array_equal(getattr(a, f), getattr(b, f)) for f in
+                    ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max",
+                     "pulley_radii", "pulley_axes"))
+            and all(np.array_equal(getattr(self, f), getattr(other, f)) for f in
+                    ("estimate", "wrench_min", "wrench_max"))
+            and self.gains == other.gains
+            and self.trajectory == other.trajectory
+            and (self.description, self.provenance) == (other.description, other.provenance)
+            and self.loop == other.loop
+        )
+
+
+def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
+    """The controller ``name`` of a robot file: on the controller's model of the robot
+    ([model_error]) at its rate, from the model's parameters ("table1") or the file's
+    [estimate] ("table2")."""
+    from cablesim.control.laws import make_controller  # the laws load C: not for reading a file
+
+    model = cfg.model_robot
+    initial = model.params if estimate == "table1" else cfg.estimate
+    # A model whose centre of mass is elsewhere than the platform's ([model_error]
+    # center_of_mass) may have the other parameter model: the estimate and the adaptation
+    # rates in its layout (a centre of mass the estimate lacks at the reference point).
+    if initial.size > model.model.size:
+        initial = about_center_of_mass(initial)[0]
+    elif initial.size < model.model.size:
+        initial = about_reference_point(initial, np.zeros(3))
+    gains = dataclasses.replace(cfg.gains, gamma_inv=rates_for_model(cfg.gains.gamma_inv, model.params,
+                                                                      model.gravity))
+    return make_controller(name, model, cfg.trajectory, initial, gains, rate_hz=cfg.loop.control_rate_hz)

@@ -1,0 +1,424 @@
+"""Closed-loop simulation: a controller tracking a trajectory on a plant.
+
+    result = simulate(plant, controller)              # plant: a Plant, or a CableRobot alone
+
+The plant is the true robot with its sensors, actuators and events
+(:class:`cablesim.loop.Plant`); the controller has its own robot model, which may differ
+(:class:`cablesim.loop.ModelError`). The trajectory is the controller's unless given.
+
+Integration is fixed-step RK4 (1 kHz by default). By default the controller is evaluated
+at every RK stage with the true state (the paper's loop) and ρ̂ is integrated with the
+state; a controller with a rate runs every 1/rate s and holds its command in between
+(docs/loop.md). The winches saturate every command into their range (the robot's tension
+limits unless [actuators] says otherwise); every step in which a limit clamped a command is
+counted.
+
+The whole loop runs in C (``cablesim/native/csrc``, built on first use with the system's C
+compiler, see :mod:`cablesim.native.compiled`), one call per chunk of steps so that progress is
+reported and Ctrl-C stops a run within milliseconds. ``record="summary"`` keeps only the
+statistics of :meth:`RunSummary.summary`, for sweeps.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal, overload
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim import checks, memory
+from cablesim.control.laws import LAW_CLASSES, Controller
+from cablesim.control.stability import check_step_size
+from cablesim.failures import LEFT_FRAME, LIMITS, OK, SimulationDiverged, limit_message
+from cablesim.model.robot import CableRobot
+from cablesim.model.trajectories import Trajectory
+from cablesim.native import closed_loop
+from cablesim.sim.plant import CableBreak, ExternalWrench, Payload, Plant
+
+# The desired path is checked every 10 ms; a structure matrix whose singular values span
+# less than this ratio is refused well before the solve itself breaks down.
+TRAJECTORY_CHECK_STEP_S = 0.01
+TRAJECTORY_SINGULAR_RATIO = 1e-6
+ENGINE = "c"
+CHUNK_STEPS = 500  # steps per call into C: progress and Ctrl-C between chunks
+RECORDS = ("full", "summary")
+Progress = Callable[[float], None]  # called with the fraction done, 0..1
+
+
+@dataclass(kw_only=True)
+class RunSummary:
+    """What every run keeps: its statistics over the samples k = 0..K."""
+
+    robot: str
+    controller: str
+    duration_s: float
+    dt: float
+    seed: int
+    stats: dict
+    wall_time_s: float = 0.0
+    engine: str = ENGINE
+    initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
+    # The first sample outside the run's limits (cablesim.loop.RunLimits), None if none:
+    # {"time_s", "cause" (left-frame, cable-length, diverged), "code" (cablesim.failures),
+    # "message", "stopped" (the run ended there; False when it kept going), "samples_outside"}.
+    limit_violation: dict | None = None
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the run ended before its duration because it left its limits."""
+        return self.limit_violation is not None and self.limit_violation["stopped"]
+
+    def summary(self) -> dict:
+        return {"controller": self.controller, "initial_estimate": self.initial_estimate,
+                "duration_s": self.duration_s, **self.stats, "seed": self.seed,
+                "limit_violation": self.limit_violation, "wall_time_s": self.wall_time_s}
+
+
+@dataclass(kw_only=True)
+class SimulationResult(RunSummary):
+    """Samples at every step k = 0..K (times t_k = k·dt)."""
+
+    times: np.ndarray  # (K+1,)
+    q: np.ndarray  # (K+1, 6) the true state
+    qd: np.ndarray  # (K+1, 6)
+    q_desired: np.ndarray  # (K+1, 6)
+    qd_desired: np.ndarray  # (K+1, 6)
+    q_measured: np.ndarray  # (K+1, 6) the pose the controller used at t_k
+    tensions: np.ndarray  # (K+1, n) commanded at t_k (before the winches saturate them)
+    applied: np.ndarray  # (K+1, n) the tensions the winches pulled with at t_k
+    clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a command at either limit in some RK stage
+    feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
+    estimate: np.ndarray  # (K+1, k) ρ̂ at t_k, k the size of the controller's ρ (7 or 10)
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """|c − c_d| (m) at every sample."""
+        return np.linalg.norm(self.q[:, :3] - self.q_desired[:, :3], axis=1)
+
+    @property
+    def orientation_error(self) -> np.ndarray:
+        """|Θ − Θ_d| (rad) at every sample."""
+        return np.linalg.norm(self.q[:, 3:] - self.q_desired[:, 3:], axis=1)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorded data, for np.savez."""
+        return {
+            "times": self.times, "q": self.q, "qd": self.qd, "q_desired": self.q_desired,
+            "qd_desired": self.qd_desired, "q_measured": self.q_measured, "tensions": self.tensions,
+            "applied": self.applied, "clamped": self.clamped, "feasible": self.feasible,
+            "estimate": self.estimate, "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+        }
+
+
+def check_trajectory(robot: CableRobot, trajectory: Trajectory, duration: float) -> None:
+    """Refuse a desired motion that crosses the Euler singularity or a pose where the
+    structure matrix of ``robot`` loses rank: no controller can follow it there."""
+    times = np.linspace(0.0, duration, max(2, int(duration / TRAJECTORY_CHECK_STEP_S) + 1))
+    q_d, _, _ = trajectory.evaluate(times)
+    near_gimbal_lock = np.abs(np.cos(q_d[:, 4])) < 1e-3
+    if np.any(near_gimbal_lock):
+        t = times[np.argmax(near_gimbal_lock)]
+        raise ValueError(f"the trajectory reaches θ2 = ±π/2 at t = {t:.3f} s, where P(Θ) is singular")
+    singular = np.linalg.svd(robot.structure_matrix(q_d), compute_uv=False)
+    ratio = singular[:, -1] / singular[:, 0]
+    if np.any(ratio < TRAJECTORY_SINGULAR_RATIO):
+        k = int(np.argmin(ratio))
+        raise ValueError(
+            f"the trajectory leaves the region where the structure matrix is invertible: at "
+            f"t = {times[k]:.3f} s (q = {np.round(q_d[k], 4).tolist()}) its singular values "
+            f"span a ratio of {ratio[k]:.2g}; move the path away from that pose"
+        )
+
+
+def late_events(plant: Plant, duration: float) -> list[str]:
+    """The plant's events that come after the end of a run of ``duration`` s: they never
+    happen in it (a longer run would see them)."""
+    return [f"the {_event_name(e)} at t = {e.time:g} s comes after the end of the run (t = {duration:g} s) "
+            "and does not happen in it" for e in plant.events if e.time > duration + 1e-9]
+
+
+def _event_name(event: object) -> str:
+    if isinstance(event, CableBreak):
+        return f"break of cable {event.cable}"
+    if isinstance(event, Payload):
+        return "payload release" if event.released else "payload pickup"
+    return "external wrench"
+
+
+def _steps_of(name: str, seconds: float, dt: float, *, at_least_one: bool = False) -> int:
+    """A period or a latency in steps; ValueError if dt does not divide it."""
+    steps = round(seconds / dt)
+    if abs(steps * dt - seconds) > 1e-9 * max(seconds, dt) or (at_least_one and steps < 1):
+        raise ValueError(f"{name} = {seconds:g} s is not a whole number of steps of dt = {dt:g} s; "
+                         "choose a rate, latency or dt that fits")
+    return steps
+
+
+def _first_step(seconds: float, dt: float) -> int:
+    """The first step boundary at or after a time (a time within 1e-9 of one is on it)."""
+    return max(0, math.ceil(seconds / dt - 1e-9))
+
+
+@overload
+def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
+             duration: float | None = ..., dt: float = ..., seed: int = ...,
+             record: Literal["full"] = ..., progress: Progress | None = ...,
+             initial_state: tuple[ArrayLike, ArrayLike] | None = ...,
+             keep_going: bool | None = ...) -> SimulationResult: ...
+@overload
+def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
+             duration: float | None = ..., dt: float = ..., seed: int = ...,
+             record: Literal["summary"], progress: Progress | None = ...,
+             initial_state: tuple[ArrayLike, ArrayLike] | None = ...,
+             keep_going: bool | None = ...) -> RunSummary: ...
+
+
+def simulate(
+    plant: Plant | CableRobot,
+    controller: Controller,
+    trajectory: Trajectory | None = None,
+    *,
+    duration: float | None = None,
+    dt: float = 1e-3,
+    seed: int = 0,
+    record: str = "full",
+    progress: Progress | None = None,
+    initial_state: tuple[ArrayLike, ArrayLike] | None = None,
+    keep_going: bool | None = None,
+) -> SimulationResult | RunSummary:
+    """Track ``trajectory`` (default: the controller's) on ``plant`` for ``duration`` s
+    (default: the trajectory's) with RK4 steps of ``dt``, from ``initial_state`` = (q, q̇)
+    (default: on the trajectory at t = 0). ``seed`` seeds the sensor noise; ``record`` is
+    "full" (every sample, a :class:`SimulationResult`) or "summary" (a :class:`RunSummary`).
+
+    A run that leaves the plant's limits (``plant.limits``: the robot's frame and floor,
+    the cables' length range, an orientation error beyond 90°) stops at that sample: the
+    results end there and ``limit_violation`` says when and why. ``keep_going`` (default:
+    ``plant.limits.keep_going``) runs on to the end and still reports the first violation.
+    A run that cannot go on (a non-finite state, a singular matrix, a position error above
+    10 m) raises :class:`cablesim.failures.SimulationDiverged`."""
+    start = time.perf_counter()
+    if isinstance(plant, CableRobot):
+        plant = Plant(plant)
+    if not isinstance(plant, Plant):
+        raise TypeError(f"plant must be a Plant or a CableRobot, got {type(plant).__name__}")
+    if type(controller) not in LAW_CLASSES.values():
+        raise TypeError(
+            f"simulate runs the built-in laws ({', '.join(LAW_CLASSES)}) in C; a "
+            f"{type(controller).__name__} may change them: run it in your own loop with its "
+            "command() and update()")
+    trajectory = controller.trajectory if trajectory is None else trajectory
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+    if record not in RECORDS:
+        raise ValueError(f"record must be one of {', '.join(RECORDS)}, got {record!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+        raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
+    robot, model = plant.robot, controller.robot
+    if model.n_cables != robot.n_cables:
+        raise ValueError(f"the controller's robot has {model.n_cables} cables, the plant {robot.n_cables}")
+    if initial_state is None:
+        q0, qd0, _ = trajectory.evaluate(0.0)
+    else:
+        q0 = checks.vector_or_batch("initial q", initial_state[0], 6, "the pose at t = 0")
+        qd0 = checks.vector_or_batch("initial qd", initial_state[1], 6, "the velocity at t = 0")
+        if q0.ndim != 1 or qd0.ndim != 1:
+            raise ValueError("initial_state must be one pose (6,) and one velocity (6,)")
+    duration = trajectory.duration if duration is None else float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be a positive number of seconds, got {duration}")
+    if not (math.isfinite(dt) and 0 < dt <= duration):
+        raise ValueError(f"dt must be positive and at most the duration, got {dt}")
+    steps = int(round(duration / dt))
+    if abs(steps * dt - duration) > 1e-9 * duration:
+        raise ValueError(
+            f"dt = {dt:g} s does not divide the duration {duration:g} s ({duration / dt:.6g} steps); "
+            f"use dt = {duration / max(steps, 1):.6g} s for {max(steps, 1)} steps"
+        )
+    if plant.sensors.kind != "ideal" and plant.sensors.latency_s >= duration:
+        raise ValueError(f"sensors.latency_s = {plant.sensors.latency_s:g} s is not shorter than the run "
+                         f"({duration:g} s): no sample would reach the controller; shorten the latency")
+    n = robot.n_cables
+    if record == "full":
+        per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
+        memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
+                       f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
+    setup, keep = _setup(plant, controller, q0, qd0, steps, dt, int(seed))
+    limits = plant.limits
+    go_on = limits.keep_going if keep_going is None else bool(keep_going)
+    frame, lengths = limits.box(robot), limits.lengths(n)
+    setup.limits.keep_going = int(go_on)
+    setup.limits.max_orientation_error = limits.max_orientation_error
+    if frame is not None:
+        box = np.ascontiguousarray(np.array(frame, dtype=float).T.ravel())  # x0, y0, z0, x1, y1, z1
+        setup.limits.frame = box.ctypes.data
+        keep.append(box)
+    if lengths is not None:
+        ranges = np.ascontiguousarray(np.stack(lengths), dtype=float)
+        setup.limits.length_min, setup.limits.length_max = ranges.ctypes.data, ranges.ctypes.data + 8 * n
+        keep.append(ranges)
+    check_trajectory(model, trajectory, duration)
+
+    if controller.rate_hz is None:  # RK4 integrates the closed loop itself: it must be stable on it
+        check_step_size(controller, dt)
+
+    library = closed_loop.lib()
+    times = np.arange(steps + 1) * dt
+    arrays = _allocate(steps, n, controller.robot.model.size) if record == "full" else {}
+    c_record = closed_loop.Record(**{name: closed_loop.pointer(arrays.get(name))
+                                     for name in closed_loop.RECORDED})
+    summary = closed_loop.Summary()
+    desired_record: dict[str, Any] = {} if record == "summary" else {
+        "q_desired": np.zeros((steps + 1, 6)), "qd_desired": np.zeros((steps + 1, 6))}
+    failed = ctypes.c_int64()
+    last = steps  # the last sample recorded
+    run = library.cs_run_new(ctypes.byref(setup))
+    if not run:
+        raise MemoryError("the C loop could not allocate its state")
+    try:
+        for k_start in range(0, steps + 1, CHUNK_STEPS):
+            k_stop = min(k_start + CHUNK_STEPS, steps + 1)
+            q_d, qd_d, qdd_d = trajectory.evaluate(np.arange(2 * k_start, 2 * k_stop + 1) * (0.5 * dt))
+            desired = np.ascontiguousarray(np.hstack([q_d, qd_d, qdd_d]))
+            if desired_record:
+                desired_record["q_desired"][k_start:k_stop] = q_d[:-1:2]
+                desired_record["qd_desired"][k_start:k_stop] = qd_d[:-1:2]
+            status = library.cs_run_steps(run, k_stop, desired.ctypes.data, ctypes.byref(c_record),
+                                          ctypes.byref(summary), ctypes.addressof(failed))
+            if status in LIMITS:  # outside the run's limits: the results end at that sample
+                last = int(failed.value)
+                break
+            if status != OK:
+                raise SimulationDiverged(float(times[failed.value]), status)
+            if progress is not None:
+                progress(k_stop / (steps + 1))
+    finally:
+        library.cs_run_free(run)
+        del keep
+    violation: dict[str, Any] | None = None
+    if summary.stop_code != OK:
+        code = int(summary.stop_code)
+        violation = {
+            "time_s": float(times[summary.stop_step]), "cause": LIMITS[code], "code": code,
+            "message": limit_message(code, int(summary.stop_index), float(summary.stop_value), frame,
+                                     lengths, limits.max_orientation_error),
+            "stopped": not go_on, "samples_outside": int(summary.violations)}
+    common: dict[str, Any] = {
+        "robot": robot.name, "controller": controller.name, "duration_s": float(times[last]), "dt": dt,
+        "seed": int(seed), "stats": _statistics(summary, controller.robot.model.size),
+        "wall_time_s": time.perf_counter() - start, "limit_violation": violation}
+    if record == "summary":
+        return RunSummary(**common)
+    recorded: dict[str, Any] = {k: (v.astype(bool) if v.dtype == np.uint8 else v)[:last + 1]
+                                for k, v in arrays.items()}
+    if violation is not None and go_on and violation["code"] == LEFT_FRAME and frame is not None:
+        axis = int(summary.stop_index) % 3  # how far out the run went, along the wall it crossed
+        column = recorded["q"][:, axis]
+        worst = int(np.argmax(column) if summary.stop_index >= 3 else np.argmin(column))
+        violation["message"] += (f"; at worst {'xyz'[axis]} = {column[worst]:.4g} m at "
+                                 f"t = {times[worst]:.3f} s, at the end {column[-1]:.4g} m")
+    desired_record = {k: v[:last + 1] for k, v in desired_record.items()}
+    return SimulationResult(**common, times=times[:last + 1], **desired_record, **recorded)
+
+
+def _allocate(steps: int, n: int, n_params: int) -> dict[str, np.ndarray]:
+    """The recorded arrays of a run, filled in place by the C loop."""
+    return {
+        "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)), "q_measured": np.zeros((steps + 1, 6)),
+        "tensions": np.zeros((steps + 1, n)), "applied": np.zeros((steps + 1, n)),
+        "estimate": np.zeros((steps + 1, n_params)),
+        "clamped": np.zeros(steps + 1, dtype=np.uint8), "feasible": np.zeros(steps + 1, dtype=np.uint8),
+    }
+
+
+def _statistics(s: closed_loop.Summary, n_params: int) -> dict:
+    samples = max(1, s.samples)
+    return {
+        "rms_position_error_m": math.sqrt(s.sum_position_sq / samples),
+        "max_position_error_m": s.max_position,
+        "final_position_error_m": s.final_position,
+        "rms_orientation_error_rad": math.sqrt(s.sum_orientation_sq / samples),
+        "final_orientation_error_rad": s.final_orientation,
+        "min_tension_N": s.min_tension,
+        "max_tension_N": s.max_tension,
+        "clamped_steps": int(s.clamped_steps),
+        "infeasible_steps": int(s.infeasible_steps),
+        "adaptation_paused_steps": int(s.frozen_steps),
+        "final_params": list(s.final_estimate)[:n_params],
+    }
+
+
+def _setup(plant: Plant, controller: Controller, q0: np.ndarray, qd0: np.ndarray, steps: int, dt: float,
+           seed: int) -> tuple[closed_loop.Setup, list]:
+    """The C setup of a run, and everything its pointers refer to."""
+    robot, sensors, actuators = plant.robot, plant.sensors, plant.actuators
+    n = robot.n_cables
+    true = closed_loop.robot(robot)
+    keep: list = [true]
+    s = closed_loop.Setup()
+    s.plant.robot = true.struct
+    s.plant.n_params = plant.parameter_count  # 10 with a centre of mass off the reference point
+    s.plant.params = true.hold(np.ascontiguousarray(plant.initial_params(), dtype=float))
+    lower, upper = actuators.limits(robot)
+    s.plant.saturation_min, s.plant.saturation_max = true.hold(lower), true.hold(upper)
+    s.plant.robot.bound_tol = closed_loop.bound_tolerance(lower, upper)  # "at a winch's limit" within this
+    if actuators.time_constant_s and actuators.time_constant_s < dt:
+        raise ValueError(f"actuators.time_constant_s = {actuators.time_constant_s:g} s is shorter than "
+                         f"the step dt = {dt:g} s, which RK4 cannot integrate; use a smaller dt, or 0 for "
+                         "no lag")
+    s.plant.time_constant, s.plant.rate_limit = actuators.time_constant_s, actuators.rate_limit
+    s.model = controller._model.struct
+    keep.append(controller._model)
+    s.law = controller._law
+    s.control_period_steps = 0 if controller.rate_hz is None else _steps_of(
+        "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)
+
+    c = s.sensors
+    c.kind = closed_loop.SENSORS[sensors.kind]
+    if sensors.kind != "ideal":
+        period = s.control_period_steps or 1
+        if sensors.rate_hz is not None:
+            period = _steps_of("the sensors' period 1/rate_hz", 1.0 / sensors.rate_hz, dt, at_least_one=True)
+        c.period_steps = period
+        c.latency_steps = _steps_of("sensors.latency_s", sensors.latency_s, dt)
+        if c.latency_steps // period + 2 > closed_loop.MAX_PENDING:
+            raise ValueError(f"sensors.latency_s = {sensors.latency_s:g} s holds more than "
+                             f"{closed_loop.MAX_PENDING} samples on their way; shorten it or lower the rate")
+    c.estimator = closed_loop.ESTIMATORS[sensors.estimator]
+    c.pose_noise_std[:] = sensors.pose_noise_std
+    c.resolution, c.length_noise_std = sensors.encoder_resolution, sensors.encoder_noise_std
+    c.length_offsets = true.hold(np.ascontiguousarray(sensors.offsets(n)))
+    c.bandwidth = sensors.estimator_bandwidth_hz
+
+    events = (closed_loop.Event * max(1, len(plant.events)))()
+    for i, event in enumerate(plant.events):
+        e = events[i]
+        e.step, e.time = _first_step(event.time, dt), event.time
+        e.end_step = e.detected_step = closed_loop.NEVER
+        if isinstance(event, Payload):
+            e.kind = closed_loop.PAYLOAD
+            e.params[:plant.parameter_count] = event.delta(plant.parameter_count)
+        elif isinstance(event, ExternalWrench):
+            e.kind = closed_loop.WRENCH
+            e.wrench[:] = event.wrench
+            if math.isfinite(event.duration):
+                e.end_step = _first_step(event.time + event.duration, dt)
+            e.frequency = 2 * math.pi * event.frequency_hz if event.shape == "sine" else 0.0
+            e.phase = math.radians(event.phase_deg)
+        elif isinstance(event, CableBreak):
+            e.kind, e.cable = closed_loop.CABLE_BREAK, event.cable
+            if event.detected:
+                e.detected_step = _first_step(event.time + event.detection_delay_s, dt)
+    s.events, s.n_events = ctypes.addressof(events), len(plant.events)
+    keep.append(events)
+    s.steps, s.dt, s.seed = steps, dt, seed
+    state = np.ascontiguousarray(np.concatenate([q0, qd0, controller.estimate]), dtype=float)
+    s.q0, s.qd0, s.estimate0 = state.ctypes.data, state.ctypes.data + 48, state.ctypes.data + 96
+    keep.append(state)
+    return s, keep

@@ -1,0 +1,1 @@
+"""Tension distribution: one meaning each of exact, feasible and singular."""

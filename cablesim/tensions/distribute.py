@@ -1,0 +1,578 @@
+"""Tension distribution: cable tensions that produce a requested platform wrench.
+
+A robot with ``n >= 6`` cables has a structure (wrench) matrix ``K`` of shape ``(6, n)``:
+column ``i`` is the wrench that a unit tension in cable ``i`` exerts on the platform.
+Tensions ``u`` of shape ``(n,)`` must satisfy ``K @ u = w`` for the requested wrench ``w``
+and stay within ``lower <= u <= upper`` (cables cannot push, and break or slip when pulled
+too hard). For ``n > 6`` there are infinitely many solutions; every method here aims at
+the *middle of the bounds* ``u_m = (lower + upper) / 2``, the choice with the most margin.
+
+Methods
+-------
+``"exact"`` (``n = 6`` only)
+    ``u = K^-1 w``, the unique solution, then a bound check. ``K`` counts as singular when
+    its 1-norm condition number (from the LU factors, compiled with numba:
+    :mod:`cablesim.tensions.exact`) exceeds :data:`EXACT_CONDITION_LIMIT`; the request is
+    then reported infeasible with the minimum-norm least-squares tensions (singular values
+    below ``s_max / EXACT_CONDITION_LIMIT`` dropped) clipped to the bounds.
+``"closed-form"``
+    The improved closed-form method of Pott [1]_: ``u = u_m + K_r^+ (w - K u_m)``; while a
+    tension is out of bounds and more than 6 cables are free, the cable with the largest
+    violation is fixed at the bound it violates, its force moves to the wrench side, its
+    column is removed and the solve is repeated. At most ``n - 5`` solves of a 6 x 6 system
+    ``K_r K_r^T``: fast and of fixed worst-case cost, made for control loops.
+
+    Guarantees: ``feasible=True`` only if the returned tensions meet the wrench and the
+    bounds. If the middle solution ``u_m + K^+ (w - K u_m)`` is inside the bounds it is
+    returned, and it is then the same answer as ``"qp"``. The method is *not complete*:
+    cables once fixed are never released, so near the border of the feasible set it may
+    report infeasible where a solution exists (use ``"qp"`` to decide feasibility). The
+    tensions vary continuously with ``K`` and ``w``, except where two cables that both
+    violate their bounds swap places as the largest violation.
+``"qp"``
+    The exact optimum of ``min ||u - u_m||^2  s.t.  K u = w,  lower <= u <= upper``, solved by
+    the dual active-set solver DAQP [2]_. The problem is strictly convex, so the answer is
+    unique and continuous (piecewise affine) in ``w``; it is complete: it reports feasible
+    exactly when admissible tensions exist (up to the tolerances below).
+
+Failures never raise. The returned tensions are always inside the bounds; on failure they
+are, for ``"exact"`` and ``"closed-form"``, the method's own answer clipped to the bounds
+(cheap, so a control loop or a workspace grid stays fast, but not the nearest wrench), and
+for ``"qp"`` the tensions within the bounds whose wrench is nearest to ``w`` in the 2-norm
+(bounded least squares, ``scipy.optimize.lsq_linear`` with BVLS: slower, run only on
+failure). Malformed requests (wrong shapes, NaN or inf, ``lower > upper``, unknown method)
+raise :class:`ValueError` naming the offending argument.
+
+Tolerances: tensions count as inside the bounds within ``BOUND_RTOL * max(|lower|, |upper|)``
+(then clipped exactly into them), and the wrench counts as met when
+``||K u - w|| <= WRENCH_RTOL * (||w|| + ||K||_F ||u||)`` (2-norms), a normwise relative
+backward error, so that a wrench near zero (pretension only) is judged by the size of the
+cable forces rather than by its own size.
+
+:func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
+for ``"exact"`` and ``"closed-form"`` (suitable for workspace grids of 10^4..10^5 poses);
+``"qp"`` loops over the poses.
+
+References
+----------
+.. [1] A. Pott, "An improved force distribution algorithm for over-constrained cable-driven
+   parallel robots", in Computational Kinematics (CK 2013), Mechanisms and Machine
+   Science 15, Springer, 2014.
+.. [2] D. Arnström, A. Bemporad, D. Axehill, "A dual active-set solver for embedded
+   quadratic programming using recursive LDL^T updates", IEEE Transactions on Automatic
+   Control 67(8), 2022.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cablesim import checks
+from cablesim.checks import BOUND_RTOL
+
+__all__ = [
+    "EXACT_CONDITION_LIMIT",
+    "METHODS",
+    "WRENCH_RTOL",
+    "TensionBatchResult",
+    "TensionResult",
+    "distribute_tensions",
+    "distribute_tensions_batch",
+]
+
+METHODS: Final = ("exact", "closed-form", "qp")
+"""The valid values of ``method``."""
+_METHOD_SET: Final = frozenset(METHODS)
+
+WRENCH_RTOL: Final = 1e-9
+"""Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
+EXACT_CONDITION_LIMIT: Final = 1e10
+"""Condition number of ``K`` above which method ``"exact"`` treats ``K`` as singular."""
+
+VANISHING_STRUCTURE: Final = 1e-50
+"""A ``K`` with no entry this large is refused: its solves would overflow."""
+
+_DAQP_EQUALITY: Final = 5  # DAQP sense flag for an equality constraint
+
+
+@functools.cache
+def _lapack():
+    """scipy's LAPACK wrappers, loaded on first use: scipy.linalg adds a third of a
+    second to ``import cablesim``, and many programs never distribute a tension."""
+    from scipy.linalg import lapack
+
+    return lapack
+
+
+@dataclass(frozen=True, eq=False)
+class TensionResult:
+    """Tensions for one pose.
+
+    Attributes
+    ----------
+    tensions : ndarray, shape (n,)
+        Cable tensions, always within the bounds.
+    feasible : bool
+        True if ``tensions`` meet the wrench and the bounds (see the module tolerances) and
+        the method succeeded.
+    method : str
+        The method used.
+    wrench_residual : float
+        ``||K @ tensions - wrench||`` (2-norm).
+    iterations : int
+        ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
+        bound); ``"qp"``: DAQP active-set iterations.
+    """
+
+    tensions: NDArray[np.float64]
+    feasible: bool
+    method: str
+    wrench_residual: float
+    iterations: int
+
+
+@dataclass(frozen=True, eq=False)
+class TensionBatchResult:
+    """Tensions for ``N`` poses; fields as in :class:`TensionResult`, batch axis first.
+
+    Attributes
+    ----------
+    tensions : ndarray, shape (N, n)
+    feasible : ndarray of bool, shape (N,)
+    method : str
+    wrench_residual : ndarray, shape (N,)
+    iterations : ndarray of int, shape (N,)
+    """
+
+    tensions: NDArray[np.float64]
+    feasible: NDArray[np.bool_]
+    method: str
+    wrench_residual: NDArray[np.float64]
+    iterations: NDArray[np.int_]
+
+
+def distribute_tensions(
+    K: ArrayLike,
+    wrench: ArrayLike,
+    lower: ArrayLike,
+    upper: ArrayLike,
+    method: str = "closed-form",
+) -> TensionResult:
+    """Cable tensions that produce ``wrench`` within the tension bounds.
+
+    Parameters
+    ----------
+    K : array_like, shape (6, n)
+        Structure matrix, ``n >= 6`` cables.
+    wrench : array_like, shape (6,)
+        Requested wrench (force, moment).
+    lower, upper : float or array_like, shape (n,)
+        Tension bounds in N; scalars apply to every cable.
+    method : {"closed-form", "exact", "qp"}
+        See the module docstring. ``"exact"`` needs ``n = 6``.
+
+    Returns
+    -------
+    TensionResult
+        Never raises for an infeasible request: ``feasible`` is False and the tensions are
+        the method's fallback within the bounds.
+
+    Raises
+    ------
+    ValueError
+        On malformed input; the message names the argument.
+    """
+    K_arr, K_norm = _structure(K)
+    n = K_arr.shape[1]
+    w = checks.vector("wrench", wrench, 6, "force and moment")
+    lo, up, bound_tol = _validated_bounds(lower, upper, n)
+    if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
+        _check_method(method, n)
+
+    if method == "exact":
+        return _exact(K_arr, w, lo, up, bound_tol, K_norm)
+    if method == "closed-form":
+        u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
+    else:
+        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol)
+    tensions = np.minimum(np.maximum(u, lo), up)
+    residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
+    wrench_scale = math.hypot(*w.tolist()) + K_norm * math.hypot(*tensions.tolist())
+    feasible = in_bounds and residual_norm <= WRENCH_RTOL * wrench_scale
+    if method == "qp" and not feasible:
+        tensions = _nearest_admissible(K_arr, w, lo, up)
+        residual = K_arr @ tensions - w
+        residual_norm = math.sqrt(residual @ residual)
+    return TensionResult(tensions, feasible, method, residual_norm, iterations)
+
+
+def distribute_tensions_batch(
+    K: ArrayLike,
+    wrench: ArrayLike,
+    lower: ArrayLike,
+    upper: ArrayLike,
+    method: str = "closed-form",
+) -> TensionBatchResult:
+    """Tension distribution for ``N`` poses at once; same answers as :func:`distribute_tensions`.
+
+    Parameters
+    ----------
+    K : array_like, shape (N, 6, n)
+        Structure matrices, ``n >= 6`` cables.
+    wrench : array_like, shape (N, 6) or (6,)
+        Requested wrenches; a single wrench applies to every pose.
+    lower, upper : float or array_like, shape (n,)
+        Tension bounds, the same for every pose.
+    method : {"closed-form", "exact", "qp"}
+        ``"exact"`` and ``"closed-form"`` are vectorised; ``"qp"`` loops over the poses.
+
+    Returns
+    -------
+    TensionBatchResult
+
+    Raises
+    ------
+    ValueError
+        On malformed input; the message names the argument.
+    """
+    K_arr = checks.finite_array("K", K)
+    if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
+        raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K_arr.shape}")
+    N, _, n = K_arr.shape
+    _not_vanishing(K_arr)
+    w = checks.finite_array("wrench", wrench)
+    if w.shape == (6,):
+        w = np.broadcast_to(w, (N, 6))
+    elif w.shape != (N, 6):
+        raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
+                         f"or one for all), got shape {w.shape}")
+    lo, up, bound_tol = _validated_bounds(lower, upper, n)
+    _check_method(method, n)
+
+    if method == "qp":
+        results = [distribute_tensions(K_arr[k], w[k], lo, up, method="qp") for k in range(N)]
+        return TensionBatchResult(
+            tensions=np.array([r.tensions for r in results]).reshape(N, n),
+            feasible=np.array([r.feasible for r in results], dtype=bool),
+            method=method,
+            wrench_residual=np.array([r.wrench_residual for r in results], dtype=float),
+            iterations=np.array([r.iterations for r in results], dtype=int),
+        )
+    if method == "closed-form":
+        u, in_bounds, iterations = _closed_form_batch(K_arr, w, lo, up, bound_tol)
+    else:
+        u, in_bounds = _exact_batch(K_arr, w, lo, up, bound_tol)
+        iterations = np.ones(N, dtype=int)
+    tensions = np.minimum(np.maximum(u, lo), up)
+    residual = np.einsum("kij,kj->ki", K_arr, tensions) - w
+    residual_norm = np.sqrt(np.einsum("ki,ki->k", residual, residual))
+    K_norm = np.linalg.norm(K_arr, axis=(1, 2))
+    wrench_scale = np.linalg.norm(w, axis=1) + K_norm * np.linalg.norm(tensions, axis=1)
+    feasible = in_bounds & (residual_norm <= WRENCH_RTOL * wrench_scale)
+    return TensionBatchResult(tensions, feasible, method, residual_norm, iterations)
+
+
+# --- validation ---------------------------------------------------------------------------
+
+
+def _structure(K: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """K as a finite (6, n) float array, n ≥ 6, with some entry not vanishing, and ‖K‖_F."""
+    if (type(K) is np.ndarray and K.dtype == np.float64 and K.ndim == 2 and K.shape[0] == 6
+            and K.shape[1] >= 6):
+        flat = K.ravel()
+        # ‖K‖_F ≥ max|K_ij| ≥ ‖K‖_F / √(6n): a large enough norm clears the vanishing test,
+        # and a finite one the finiteness test, in one product.
+        squared = float(flat @ flat)
+        if math.isfinite(squared) and squared >= VANISHING_STRUCTURE**2 * flat.size:
+            return K, math.sqrt(squared)
+    K_arr = checks.finite_array("K", K)
+    if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
+        raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
+    _not_vanishing(K_arr[None])
+    return K_arr, float(np.linalg.norm(K_arr))
+
+
+def _validated_bounds(
+    lower: ArrayLike, upper: ArrayLike, n: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """Bounds as (n,) arrays, and the tolerance on bound violations."""
+    if type(lower) is float and type(upper) is float and -math.inf < lower <= upper < math.inf:
+        return _uniform_bounds(lower, upper, n)  # the usual call, in a fraction of a microsecond
+    if (type(lower) is np.ndarray and type(upper) is np.ndarray and lower.dtype == upper.dtype == np.float64
+            and lower.shape == upper.shape == (n,)):  # a robot's own limits: one pass over the cables
+        lo_list, up_list = lower.tolist(), upper.tolist()
+        # A sum is finite only if every term is (an overflow goes the long way, which is exact).
+        if math.isfinite(sum(lo_list) + sum(up_list)) and all(map(float.__le__, lo_list, up_list)):
+            return lower, upper, BOUND_RTOL * max(max(up_list), -min(lo_list))
+    lo = _bound_array(lower, "lower", n)
+    up = _bound_array(upper, "upper", n)
+    lo_list, up_list = lo.tolist(), up.tolist()
+    if any(a > b for a, b in zip(lo_list, up_list, strict=True)):
+        cable = int(np.argmax(lo > up))
+        raise ValueError(
+            f"lower must not exceed upper: cable {cable} has lower={lo[cable]} > upper={up[cable]}"
+        )
+    # With lo <= up, max(|lo|, |up|) over all cables is max(up, -lo).
+    return lo, up, BOUND_RTOL * max(max(up_list), -min(lo_list))
+
+
+@functools.lru_cache(maxsize=64)
+def _uniform_bounds(lower: float, upper: float, n: int
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """The same bounds for every cable, made once (read-only: callers share them)."""
+    lo, up = np.full(n, lower), np.full(n, upper)
+    lo.flags.writeable = up.flags.writeable = False
+    return lo, up, BOUND_RTOL * max(upper, -lower)
+
+
+def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
+    if type(value) is float and math.isfinite(value):  # the usual case: no array checks
+        return np.full(n, float(value))
+    array = checks.finite_array(name, value)
+    if array.ndim == 0:
+        return np.full(n, array)
+    if array.shape != (n,):
+        raise ValueError(
+            f"{name} must be a scalar or have shape ({n},) for the n = {n} cables of K, "
+            f"got shape {array.shape}"
+        )
+    return array
+
+
+def _not_vanishing(K: NDArray[np.float64]) -> None:
+    """A structure matrix has unit force columns; one whose entries all vanish would need
+    tensions (and intermediates of the solves) beyond the floating-point range."""
+    peak = np.max(np.abs(K), axis=(1, 2)) if K.size else np.zeros(len(K))
+    tiny = peak < VANISHING_STRUCTURE
+    if np.any(tiny):
+        where = f" (pose {int(np.argmax(tiny))})" if len(K) > 1 else ""
+        raise ValueError(f"K{where} has no entry of magnitude {VANISHING_STRUCTURE:g} or more: "
+                         "it is no structure matrix (its force rows hold the cables' unit directions)")
+
+
+def _check_method(method: str, n: int) -> None:
+    if not isinstance(method, str) or method not in METHODS:
+        valid = ", ".join(repr(m) for m in METHODS)
+        raise ValueError(f"method must be one of {valid}, got {checks.short(method)}")
+    if method == "exact" and n != 6:
+        raise ValueError(
+            f"method 'exact' needs K with n = 6 cables, got n = {n}; use 'closed-form' or 'qp'"
+        )
+
+
+# --- single pose ----------------------------------------------------------------------------
+
+
+@functools.cache
+def _compiled_exact():
+    """The compiled exact solve (cablesim.tensions.exact), imported on first use: numba's
+    import costs more than the rest of cablesim."""
+    from cablesim.tensions.exact import solve
+
+    return solve
+
+
+def _exact(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+    K_norm: float,
+) -> TensionResult:
+    """The square system solved if it is well conditioned, else truncated least squares.
+
+    ``K_norm`` is ‖K‖_F.
+    """
+    tensions, regular, feasible, residual = _compiled_exact()(
+        K, w, lower, upper, bound_tol, EXACT_CONDITION_LIMIT, WRENCH_RTOL, K_norm)
+    if not regular:
+        tensions = np.minimum(np.maximum(_truncated_least_squares(K, w), lower), upper)
+        feasible, residual = False, math.hypot(*(K @ tensions - w).tolist())
+    return TensionResult(tensions, feasible, "exact", residual, 1)
+
+
+def _truncated_least_squares(K: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Minimum-norm least squares, ignoring directions weaker than the condition limit."""
+    return np.asarray(np.linalg.lstsq(K, w, rcond=1.0 / EXACT_CONDITION_LIMIT)[0], dtype=float)
+
+
+def _closed_form(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """Pott's improved closed form.
+
+    Returns (tensions before clipping, whether they are within bounds, number of solves).
+    """
+    n = K.shape[1]
+    middle = 0.5 * (lower + upper)
+    # Fixed cables sit at their bound in `base` and have weight 0 in `free`; the normal
+    # matrix K_r K_r^T of the free cables is downdated by one outer product per fixed cable.
+    base = middle.copy()
+    free = np.ones(n)
+    KT = K.T
+    normal = K @ KT
+    rhs = w - K @ middle
+    solves = 0
+    while True:
+        solves += 1
+        _, _, x, info = _lapack().dgesv(normal, rhs)
+        if info != 0:  # singular: the free cables cannot span every wrench
+            return base, False, solves
+        u = KT @ x
+        u *= free
+        u += base
+        violation = lower - u
+        np.maximum(violation, u - upper, out=violation)
+        worst = int(violation.argmax())
+        if violation[worst] <= bound_tol:
+            return u, True, solves
+        if solves == n - 5:  # only 6 cables were free: their tensions were unique
+            return u, False, solves
+        bound = lower[worst] if u[worst] < lower[worst] else upper[worst]
+        base[worst] = bound
+        free[worst] = 0.0
+        column = KT[worst]
+        normal -= column[:, None] * column
+        rhs -= column * (bound - middle[worst])
+
+
+def _qp(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """Tensions nearest to the middle of the bounds, by DAQP.
+
+    Returns (tensions, whether DAQP solved it, DAQP iterations).
+    """
+    import daqp  # here: a compiled extension that only this method needs
+
+    n = K.shape[1]
+    # DAQP takes the n simple bounds first, then the rows of A; equal bounds with the
+    # equality flag make K u = w. It needs C int flags and writable float64 buffers.
+    sense = np.zeros(n + 6, dtype=np.intc)
+    sense[n:] = _DAQP_EQUALITY
+    u, _, exitflag, info = daqp.solve(
+        np.eye(n),
+        -0.5 * (lower + upper),
+        np.ascontiguousarray(K),
+        np.concatenate((upper, w)),
+        np.concatenate((lower, w)),
+        sense,
+        primal_tol=max(bound_tol, 1e-12),  # DAQP needs a positive tolerance
+    )
+    return u, exitflag > 0, int(info["iterations"])
+
+
+def _nearest_admissible(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Tensions within the bounds with the wrench nearest to ``w`` (bounded least squares)."""
+    from scipy.optimize import lsq_linear  # slow to import, rarely needed
+
+    # lsq_linear needs lower < upper strictly: cables with equal bounds are fixed.
+    movable = lower < upper
+    tensions = lower.copy()
+    if movable.any():
+        pinned = ~movable
+        rhs = w - K[:, pinned] @ lower[pinned]
+        fit = lsq_linear(K[:, movable], rhs, bounds=(lower[movable], upper[movable]), method="bvls")
+        tensions[movable] = np.minimum(np.maximum(fit.x, lower[movable]), upper[movable])
+    return tensions
+
+
+# --- many poses -----------------------------------------------------------------------------
+
+
+def _exact_batch(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """:func:`_exact` on every pose."""
+    singular_values = np.linalg.svd(K, compute_uv=False)
+    regular = singular_values[:, -1] * EXACT_CONDITION_LIMIT > singular_values[:, 0]
+    u = np.empty_like(w)
+    x, singular = _solve_each(K[regular], w[regular])
+    u[regular] = x
+    regular[np.flatnonzero(regular)[singular]] = False
+    for k in np.flatnonzero(~regular):
+        u[k] = _truncated_least_squares(K[k], w[k])
+    violation = np.max(np.maximum(lower - u, u - upper), axis=1)
+    return u, regular & (violation <= bound_tol)
+
+
+def _closed_form_batch(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.int_]]:
+    """:func:`_closed_form` on every pose; each round works on the poses still violating."""
+    N, _, n = K.shape
+    middle = 0.5 * (lower + upper)
+    base = np.tile(middle, (N, 1))
+    free = np.ones((N, n))
+    KT = K.transpose(0, 2, 1)
+    normal = K @ KT
+    rhs = w - K @ middle
+    tensions = base.copy()
+    in_bounds = np.zeros(N, dtype=bool)
+    solves = np.zeros(N, dtype=int)
+    pending = np.arange(N)
+    for round_number in range(1, n - 4):
+        x, singular = _solve_each(normal[pending], rhs[pending])
+        u = base[pending] + free[pending] * (KT[pending] @ x[:, :, None])[:, :, 0]
+        tensions[pending] = u
+        solves[pending] = round_number
+        violation = np.maximum(lower - u, u - upper)
+        worst = np.argmax(violation, axis=1)
+        worst_violation = violation[np.arange(pending.size), worst]
+        in_bounds[pending] = ~singular & (worst_violation <= bound_tol)
+        go_on = ~singular & (worst_violation > bound_tol)
+        if round_number == n - 5 or not go_on.any():
+            break
+        pending, worst, u_worst = pending[go_on], worst[go_on], u[go_on, worst[go_on]]
+        bound = np.where(u_worst < lower[worst], lower[worst], upper[worst])
+        base[pending, worst] = bound
+        free[pending, worst] = 0.0
+        column = K[pending, :, worst]
+        normal[pending] -= column[:, :, None] * column[:, None, :]
+        rhs[pending] -= column * (bound - middle[worst])[:, None]
+    return tensions, in_bounds, solves
+
+
+def _solve_each(
+    A: NDArray[np.float64], b: NDArray[np.float64]
+) -> tuple[NDArray[np.floating], NDArray[np.bool_]]:
+    """Solve the stack ``A x = b``; singular systems get x = 0 and are flagged."""
+    singular = np.zeros(len(A), dtype=bool)
+    try:
+        return np.linalg.solve(A, b[:, :, None])[:, :, 0], singular
+    except np.linalg.LinAlgError:  # some system is singular: find which, one by one
+        x = np.zeros_like(b)
+        for k in range(len(A)):
+            _, _, x_k, info = _lapack().dgesv(A[k], b[k])
+            singular[k] = info != 0
+            if not singular[k]:
+                x[k] = x_k
+        return x, singular

@@ -1,0 +1,99 @@
+"""The exact tension solve of six cables, compiled: ``u = K⁻¹ w`` with its condition test,
+the bound check, the clip and the wrench residual in one call.
+
+:func:`cablesim.tensions.distribute_tensions` runs this for ``method="exact"``. The solve is
+a 6 × 6 system, a few hundred flops: through LAPACK's wrappers (a solve, then a condition
+estimate) and the NumPy operations around them the call cost three times the bare
+``np.linalg.solve``; compiled in one function it costs little more than the call itself.
+Loaded on first use (numba's import costs more than the rest of cablesim), cached in a
+folder keyed by this file (:mod:`cablesim.jitcache`).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from cablesim.jitcache import cache_folder
+
+_previous_cache_dir = numba.config.CACHE_DIR  # type: ignore[attr-defined]
+_cache = cache_folder(__file__)
+if _cache is not None:
+    numba.config.CACHE_DIR = _cache  # type: ignore[attr-defined]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def solve(K, w, lower, upper, bound_tol, condition_limit, wrench_rtol, K_norm):  # pragma: no cover (compiled)
+    """(tensions clipped to the bounds, regular, feasible, ‖K u − w‖) for a (6, 6) K.
+
+    LU with partial pivoting, as LAPACK's getrf. K counts as singular (``regular`` False,
+    the other outputs then meaningless) when a pivot vanishes or its 1-norm condition
+    number ‖K‖₁ ‖K⁻¹‖₁, computed exactly from the factors, exceeds ``condition_limit``.
+    ``feasible``: K regular, the solution within the bounds up to ``bound_tol`` and the
+    clipped tensions meeting w within the backward error ``wrench_rtol`` of
+    cablesim.tensions.distribute (``K_norm`` is ‖K‖_F).
+    """
+    lu = K.copy()
+    order = np.arange(6)
+    for col in range(6):
+        pivot = col
+        for row in range(col + 1, 6):
+            if abs(lu[row, col]) > abs(lu[pivot, col]):
+                pivot = row
+        if lu[pivot, col] == 0.0:
+            return np.zeros(6), False, False, 0.0
+        if pivot != col:
+            for j in range(6):
+                lu[col, j], lu[pivot, j] = lu[pivot, j], lu[col, j]
+            order[col], order[pivot] = order[pivot], order[col]
+        for row in range(col + 1, 6):
+            factor = lu[row, col] / lu[col, col]
+            lu[row, col] = factor
+            for j in range(col + 1, 6):
+                lu[row, j] -= factor * lu[col, j]
+
+    def substitute(b):  # x with K x = b, from the factors
+        x = np.empty(6)
+        for i in range(6):
+            x[i] = b[order[i]]
+            for j in range(i):
+                x[i] -= lu[i, j] * x[j]
+        for i in range(5, -1, -1):
+            for j in range(i + 1, 6):
+                x[i] -= lu[i, j] * x[j]
+            x[i] /= lu[i, i]
+        return x
+
+    norm_k = 0.0
+    norm_inverse = 0.0
+    unit = np.zeros(6)
+    for j in range(6):
+        norm_k = max(norm_k, np.sum(np.abs(K[:, j])))
+        unit[j] = 1.0
+        norm_inverse = max(norm_inverse, np.sum(np.abs(substitute(unit))))
+        unit[j] = 0.0
+    if not norm_k * norm_inverse <= condition_limit:  # NaN (an overflowed inverse) included
+        return np.zeros(6), False, False, 0.0
+
+    u = substitute(w)
+    within = True
+    tensions = np.empty(6)
+    for i in range(6):
+        within = within and lower[i] - bound_tol <= u[i] <= upper[i] + bound_tol
+        tensions[i] = min(max(u[i], lower[i]), upper[i])
+    residual = 0.0
+    w_norm = 0.0
+    u_norm = 0.0
+    for r in range(6):
+        produced = 0.0
+        for i in range(6):
+            produced += K[r, i] * tensions[i]
+        residual += (produced - w[r]) ** 2
+        w_norm += w[r] ** 2
+        u_norm += tensions[r] ** 2
+    residual = np.sqrt(residual)
+    feasible = within and residual <= wrench_rtol * (np.sqrt(w_norm) + K_norm * np.sqrt(u_norm))
+    return tensions, True, feasible, residual
+
+
+numba.config.CACHE_DIR = _previous_cache_dir  # type: ignore[attr-defined]
