@@ -1,7 +1,7 @@
 """An independent NumPy closed loop, the oracle the C loop is held to.
 
 Written from docs/model.md with the validated CableRobot methods (the generated NumPy
-kernels) and cablesim.tensions.distribute (NumPy, and DAQP for "qp"), sharing no code with
+kernels) and cablesim.tensions.distribute (NumPy, numba for "exact", DAQP for "qp"), sharing no code with
 cablesim/native/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
 or a controller sampled every ``control_period`` steps with its command held and ρ̂
 advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command that missed its wrench or
@@ -17,7 +17,6 @@ import math
 import numpy as np
 import scipy.linalg
 
-from cablesim.checks import BOUND_RTOL
 from cablesim.failures import (
     DIVERGED_POSITION_ERROR_M,
     ESTIMATE_SINGULAR,
@@ -28,7 +27,7 @@ from cablesim.failures import (
 )
 from cablesim.model.parameters import RHO10, inertia_matrix
 from cablesim.model.robot import CableRobot
-from cablesim.tensions.distribute import distribute_tensions
+from cablesim.tensions.distribute import bound_tolerance, distribute_tensions
 
 
 class Stop(Exception):
@@ -102,16 +101,10 @@ class NumpyLaw:
         wrench = self.wrench(q, qd, desired, estimate)
         if not np.all(np.isfinite(wrench)):
             raise Stop(NOT_FINITE)
-        structure = robot.structure_matrix(q)
-        if robot.tension_method == "exact":
-            try:
-                tensions = np.linalg.solve(structure, wrench)
-            except np.linalg.LinAlgError:
-                raise Stop(STRUCTURE_SINGULAR) from None
-            within = np.all(tensions >= robot.tension_min) and np.all(tensions <= robot.tension_max)
-            return tensions, bool(within)
-        result = distribute_tensions(structure, wrench, robot.tension_min, robot.tension_max,
-                                     method=robot.tension_method)
+        result = distribute_tensions(robot.structure_matrix(q), wrench, robot.tension_min,
+                                     robot.tension_max, method=robot.tension_method)
+        if result.singular:
+            raise Stop(STRUCTURE_SINGULAR)
         return result.tensions, bool(result.feasible)
 
 
@@ -121,8 +114,7 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     recorded samples, or {"failure": (step, cause)} when it stops."""
     lower, upper = plant.tension_min, plant.tension_max
     # "at a limit" within the tolerance cablesim.tensions.distribute allows its bounds (docs/loop.md)
-    tol = BOUND_RTOL * max(float(upper.max()), -float(lower.min()))
-    tol = tol if math.isfinite(tol) else 0.0
+    tol = bound_tolerance(lower, upper)
     adaptive = law.name != "inverse-dynamics"
     h = 0.5 * dt
     out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible")}

@@ -78,9 +78,13 @@ def lp_margin(K, wrench, lower, upper) -> float:
 
 
 def assert_admissible(result: TensionResult, K, wrench, lower, upper) -> None:
-    """The answer is within bounds and its reported residual is the true one."""
+    """The answer is within bounds (exact: the solve as it is) and its reported residual is
+    the true one."""
     u = result.tensions
-    assert np.all(u >= lower) and np.all(u <= upper)
+    if result.method == "exact":
+        np.testing.assert_allclose(u, np.linalg.solve(K, wrench), rtol=1e-9, atol=1e-9 * np.abs(u).max())
+    else:
+        assert np.all(u >= lower) and np.all(u <= upper)
     assert result.wrench_residual == pytest.approx(np.linalg.norm(K @ u - wrench), abs=1e-9)
 
 
@@ -198,10 +202,14 @@ def test_singular_structure_matrix_is_infeasible_not_an_error():
     u_true = 0.5 * (lower + upper)
     for method in METHODS:
         result = distribute_tensions(K, K @ u_true + [1, 0, 0, 0, 0, 0], lower, upper, method)
-        assert not result.feasible
-        assert np.all(result.tensions >= lower) and np.all(result.tensions <= upper)
-    # "exact" declines a singular K even when the wrench could be met.
-    assert not distribute_tensions(K, K @ u_true, lower, upper, "exact").feasible
+        assert not result.feasible and result.singular == (method == "exact")
+        if method != "exact":
+            assert np.all(result.tensions >= lower) and np.all(result.tensions <= upper)
+    # "exact" declines a singular K even when the wrench could be met, with the least-squares
+    # tensions as they are.
+    declined = distribute_tensions(K, K @ u_true, lower, upper, "exact")
+    assert declined.singular and not declined.feasible
+    np.testing.assert_allclose(declined.tensions, np.linalg.lstsq(K, K @ u_true, rcond=1e-10)[0], rtol=1e-9)
     K8 = rng.normal(size=(6, 8))
     K8[5] = 0.0  # no cable produces the last wrench component
     lower8, upper8 = random_bounds(rng, 8)
@@ -221,8 +229,9 @@ def test_exact_treats_ill_conditioned_structure_matrix_as_singular():
     for condition, regular in ((1e6, True), (1e12, False)):
         K = rotation_left @ np.diag(np.geomspace(1.0, 1.0 / condition, 6)) @ rotation_right
         result = distribute_tensions(K, K @ u_true, lower, upper, method="exact")
-        assert result.feasible == regular, condition
-        assert np.all(result.tensions >= lower) and np.all(result.tensions <= upper)
+        assert result.feasible == regular and result.singular == (not regular), condition
+        if regular:
+            np.testing.assert_allclose(result.tensions, u_true, rtol=1e-6)
 
 
 def test_exact_condition_limit_is_the_1_norm_condition_number():

@@ -30,12 +30,9 @@ from cablesim.generated import newton_euler as _ne
 from cablesim.model import parameters
 from cablesim.model.parameters import ParameterModel, model_of
 from cablesim.model.parameters import model as parameter_model
-from cablesim.tensions.distribute import METHODS, distribute_tensions_batch
+from cablesim.tensions.distribute import EXACT_CONDITION_LIMIT, METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
-# Smallest singular value of K, relative to the largest, below which the robot
-# has lost control of some direction (a 6-cable robot can no longer solve for u).
-STRUCTURE_SINGULAR_RATIO = 1e-9
 
 
 def _pick(single: Callable[..., np.ndarray], batch: Callable[..., np.ndarray], q: np.ndarray):
@@ -415,12 +412,13 @@ class CableRobot:
     def inverse_dynamics(
         self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, params: ArrayLike | None = None
     ) -> np.ndarray:
-        """Tensions u with K u = M q̈ + c + g: (n,) or (N, n).
+        """Tensions u with K u = M q̈ + c + g by the robot's ``tension_method``: (n,) or (N, n).
 
-        With 6 cables this is the exact solve, whatever the signs (check them: a
-        negative tension is a cable that would have to push). With more, the wrench is
-        distributed within the robot's tension limits by its ``tension_method``; a
-        wrench that no admissible tensions produce raises ValueError.
+        Tensions that meet the wrench, or ValueError (what exact, feasible and singular mean:
+        :mod:`cablesim.tensions.distribute`). "exact" (6 cables) returns the solve whatever
+        its signs and the limits (check them: a negative tension is a cable that would have
+        to push), and raises where K is singular. "closed-form" and "qp" return tensions
+        within the limits, and raise where they find none that are feasible.
         """
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
         checks.away_from_euler_singularity(q)
@@ -430,15 +428,17 @@ class CableRobot:
             + self.coriolis_vector(q, qd, rho)
             + self.gravity_vector(q, rho)
         )
-        structure = self.structure_matrix(q)
-        if self.n_cables == 6:
-            self._controllable(q, structure)
-            return np.linalg.solve(structure, wrench[..., None])[..., 0]
-        result = distribute_tensions_batch(
-            structure.reshape(-1, 6, self.n_cables), wrench.reshape(-1, 6),
-            self.tension_min, self.tension_max, method=self.tension_method,
-        )
-        if not np.all(result.feasible):
+        structures = self.structure_matrix(q).reshape(-1, 6, self.n_cables)
+        result = distribute_tensions_batch(structures, wrench.reshape(-1, 6), self.tension_min,
+                                           self.tension_max, method=self.tension_method)
+        if np.any(result.singular):
+            index = int(np.argmax(result.singular))
+            raise ValueError(
+                f"the structure matrix is singular at q = {q.reshape(-1, 6)[index].tolist()} (1-norm "
+                f"condition number {np.linalg.cond(structures[index], 1):.3g}, above "
+                f"{EXACT_CONDITION_LIMIT:g}): the cables cannot produce every wrench there"
+            )
+        if self.tension_method != "exact" and not np.all(result.feasible):
             bad = int(np.flatnonzero(~result.feasible)[0])
             raise ValueError(
                 f"no tensions within [{self.tension_min.min():g}, {self.tension_max.max():g}] N produce "
@@ -447,17 +447,6 @@ class CableRobot:
                 "leaves the wrench-feasible workspace"
             )
         return result.tensions.reshape(wrench.shape[:-1] + (self.n_cables,))
-
-    def _controllable(self, q: np.ndarray, structure: np.ndarray) -> None:
-        singular = np.linalg.svd(structure, compute_uv=False)
-        ratio = singular[..., -1] / singular[..., 0]
-        if np.any(ratio < STRUCTURE_SINGULAR_RATIO):
-            index = int(np.argmin(ratio))
-            pose = q.reshape(-1, 6)[index].tolist()
-            raise ValueError(
-                f"the structure matrix is singular at q = {pose} (smallest/largest singular value "
-                f"{float(np.ravel(ratio)[index]):.3g}): the cables cannot produce every wrench there"
-            )
 
     def describe(self) -> dict[str, Any]:
         pulleys = {"pulley_radii": self.pulley_radii.tolist()} if self.has_pulleys else {}

@@ -10,11 +10,8 @@ the *middle of the bounds* ``u_m = (lower + upper) / 2``, the choice with the mo
 Methods
 -------
 ``"exact"`` (``n = 6`` only)
-    ``u = K^-1 w``, the unique solution, then a bound check. ``K`` counts as singular when
-    its 1-norm condition number (from the LU factors, compiled with numba:
-    :mod:`cablesim.tensions.exact`) exceeds :data:`EXACT_CONDITION_LIMIT`; the request is
-    then reported infeasible with the minimum-norm least-squares tensions (singular values
-    below ``s_max / EXACT_CONDITION_LIMIT`` dropped) clipped to the bounds.
+    ``u = K^-1 w``, the unique solution, by LU with partial pivoting compiled with numba
+    (:mod:`cablesim.tensions.exact`).
 ``"closed-form"``
     The improved closed-form method of Pott [1]_: ``u = u_m + K_r^+ (w - K u_m)``; while a
     tension is out of bounds and more than 6 cables are free, the cable with the largest
@@ -22,8 +19,7 @@ Methods
     column is removed and the solve is repeated. At most ``n - 5`` solves of a 6 x 6 system
     ``K_r K_r^T``: fast and of fixed worst-case cost, made for control loops.
 
-    Guarantees: ``feasible=True`` only if the returned tensions meet the wrench and the
-    bounds. If the middle solution ``u_m + K^+ (w - K u_m)`` is inside the bounds it is
+    Guarantees: if the middle solution ``u_m + K^+ (w - K u_m)`` is inside the bounds it is
     returned, and it is then the same answer as ``"qp"``. The method is *not complete*:
     cables once fixed are never released, so near the border of the feasible set it may
     report infeasible where a solution exists (use ``"qp"`` to decide feasibility). The
@@ -35,19 +31,48 @@ Methods
     unique and continuous (piecewise affine) in ``w``; it is complete: it reports feasible
     exactly when admissible tensions exist (up to the tolerances below).
 
-Failures never raise. The returned tensions are always inside the bounds; on failure they
-are, for ``"exact"`` and ``"closed-form"``, the method's own answer clipped to the bounds
-(cheap, so a control loop or a workspace grid stays fast, but not the nearest wrench), and
-for ``"qp"`` the tensions within the bounds whose wrench is nearest to ``w`` in the 2-norm
-(bounded least squares, ``scipy.optimize.lsq_linear`` with BVLS: slower, run only on
-failure). Malformed requests (wrong shapes, NaN or inf, ``lower > upper``, unknown method)
-raise :class:`ValueError` naming the offending argument.
+Exact, feasible, singular
+-------------------------
+One meaning each, on every path that distributes tensions: :func:`distribute_tensions` and
+:func:`distribute_tensions_batch` here, the C loop's ``cs_distribute``
+(``cablesim/native/csrc/tensions.c``, which the controllers and the simulator run) and
+:meth:`cablesim.model.robot.CableRobot.inverse_dynamics`.
 
-Tolerances: tensions count as inside the bounds within ``BOUND_RTOL * max(|lower|, |upper|)``
-(then clipped exactly into them), and the wrench counts as met when
-``||K u - w|| <= WRENCH_RTOL * (||w|| + ||K||_F ||u||)`` (2-norms), a normwise relative
-backward error, so that a wrench near zero (pretension only) is judged by the size of the
-cable forces rather than by its own size.
+*exact*
+    Returns ``K^-1 w`` as it is: any sign, and beyond the bounds if that is what the
+    wrench takes. Six cables have no other tensions to offer; a negative tension is a cable
+    asked to push, for the plant (which saturates it) or the user to see, not something to
+    clip away. The bounds are judged (*feasible*), not enforced. Upper bounds may be
+    infinite for exact only (the others aim at the middle of the bounds).
+*singular*
+    ``K`` counts as singular when a pivot of its LU factors vanishes or its 1-norm
+    condition number ``||K||_1 ||K^-1||_1`` (computed exactly from the factors) exceeds
+    :data:`EXACT_CONDITION_LIMIT`. Only exact asks, since only its answer needs ``K^-1``: a
+    singular ``K`` has no exact tensions. Here the result then says ``singular=True`` and
+    ``feasible=False``, with the minimum-norm least-squares tensions (singular values below
+    ``s_max / EXACT_CONDITION_LIMIT`` dropped) as they are; the C loop stops with
+    ``STRUCTURE_SINGULAR``; ``CableRobot.inverse_dynamics`` raises :class:`ValueError`.
+    ``"closed-form"`` and ``"qp"`` judge each answer by *feasible* alone: a ``K`` of lower
+    rank leaves some wrenches out of reach, which they report infeasible.
+*feasible*
+    The returned tensions meet the wrench, ``||K u - w|| <= WRENCH_RTOL (||w|| +
+    ||K||_F ||u||)`` (2-norms: a normwise relative backward error, so that a wrench near zero,
+    pretension only, is judged by the size of the cable forces rather than by its own size),
+    and lie within the bounds up to :func:`bound_tolerance`, ``BOUND_RTOL * max(|lower|,
+    |upper|)`` over all cables (0 if a bound is infinite: no tolerance is relative to it);
+    for exact, ``K`` is also regular. ``"closed-form"`` and ``"qp"`` return tensions clipped
+    exactly into the bounds, on success and on failure; exact returns its solve unclipped.
+    ``CableRobot.inverse_dynamics`` returns tensions that meet the wrench or raises: exact's
+    solve whatever the bounds (raising for a singular ``K``), the other methods' tensions
+    only when feasible.
+
+Failures never raise. On failure the tensions are, for ``"closed-form"``, its own answer
+clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, but not the
+nearest wrench), for ``"qp"`` the tensions within the bounds whose wrench is nearest to
+``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear`` with BVLS: slower,
+run only on failure), and for ``"exact"`` its solve (above). Malformed requests (wrong
+shapes, NaN, inf other than an upper bound of exact, ``lower > upper``, unknown method)
+raise :class:`ValueError` naming the offending argument.
 
 :func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
 for ``"exact"`` and ``"closed-form"`` (suitable for workspace grids of 10^4..10^5 poses);
@@ -82,6 +107,7 @@ __all__ = [
     "WRENCH_RTOL",
     "TensionBatchResult",
     "TensionResult",
+    "bound_tolerance",
     "distribute_tensions",
     "distribute_tensions_batch",
 ]
@@ -93,7 +119,7 @@ _METHOD_SET: Final = frozenset(METHODS)
 WRENCH_RTOL: Final = 1e-9
 """Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
 EXACT_CONDITION_LIMIT: Final = 1e10
-"""Condition number of ``K`` above which method ``"exact"`` treats ``K`` as singular."""
+"""1-norm condition number of ``K`` above which it counts as singular (see the module)."""
 
 VANISHING_STRUCTURE: Final = 1e-50
 """A ``K`` with no entry this large is refused: its solves would overflow."""
@@ -117,10 +143,10 @@ class TensionResult:
     Attributes
     ----------
     tensions : ndarray, shape (n,)
-        Cable tensions, always within the bounds.
+        Cable tensions: within the bounds for ``"closed-form"`` and ``"qp"``, the solve as it
+        is for ``"exact"`` (see the module).
     feasible : bool
-        True if ``tensions`` meet the wrench and the bounds (see the module tolerances) and
-        the method succeeded.
+        True if ``tensions`` meet the wrench and the bounds (see the module).
     method : str
         The method used.
     wrench_residual : float
@@ -128,6 +154,9 @@ class TensionResult:
     iterations : int
         ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
         bound); ``"qp"``: DAQP active-set iterations.
+    singular : bool
+        ``"exact"`` found ``K`` singular (see the module) and has no tensions; always False
+        for the other methods.
     """
 
     tensions: NDArray[np.float64]
@@ -135,6 +164,7 @@ class TensionResult:
     method: str
     wrench_residual: float
     iterations: int
+    singular: bool
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,6 +178,7 @@ class TensionBatchResult:
     method : str
     wrench_residual : ndarray, shape (N,)
     iterations : ndarray of int, shape (N,)
+    singular : ndarray of bool, shape (N,)
     """
 
     tensions: NDArray[np.float64]
@@ -155,6 +186,7 @@ class TensionBatchResult:
     method: str
     wrench_residual: NDArray[np.float64]
     iterations: NDArray[np.int_]
+    singular: NDArray[np.bool_]
 
 
 def distribute_tensions(
@@ -173,7 +205,8 @@ def distribute_tensions(
     wrench : array_like, shape (6,)
         Requested wrench (force, moment).
     lower, upper : float or array_like, shape (n,)
-        Tension bounds in N; scalars apply to every cable.
+        Tension bounds in N; scalars apply to every cable. ``upper`` may be inf for
+        ``"exact"``.
     method : {"closed-form", "exact", "qp"}
         See the module docstring. ``"exact"`` needs ``n = 6``.
 
@@ -181,7 +214,7 @@ def distribute_tensions(
     -------
     TensionResult
         Never raises for an infeasible request: ``feasible`` is False and the tensions are
-        the method's fallback within the bounds.
+        the method's fallback (see the module).
 
     Raises
     ------
@@ -191,12 +224,12 @@ def distribute_tensions(
     K_arr, K_norm = _structure(K)
     n = K_arr.shape[1]
     w = checks.vector("wrench", wrench, 6, "force and moment")
-    lo, up, bound_tol = _validated_bounds(lower, upper, n)
     if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
         _check_method(method, n)
+    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method == "exact")
 
     if method == "exact":
-        return _exact(K_arr, w, lo, up, bound_tol, K_norm)
+        return _exact(K_arr, w, lo, up, bound_tol)
     if method == "closed-form":
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
     else:
@@ -209,7 +242,7 @@ def distribute_tensions(
         tensions = _nearest_admissible(K_arr, w, lo, up)
         residual = K_arr @ tensions - w
         residual_norm = math.sqrt(residual @ residual)
-    return TensionResult(tensions, feasible, method, residual_norm, iterations)
+    return TensionResult(tensions, feasible, method, residual_norm, iterations, False)
 
 
 def distribute_tensions_batch(
@@ -228,7 +261,7 @@ def distribute_tensions_batch(
     wrench : array_like, shape (N, 6) or (6,)
         Requested wrenches; a single wrench applies to every pose.
     lower, upper : float or array_like, shape (n,)
-        Tension bounds, the same for every pose.
+        Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"``.
     method : {"closed-form", "exact", "qp"}
         ``"exact"`` and ``"closed-form"`` are vectorised; ``"qp"`` loops over the poses.
 
@@ -252,9 +285,11 @@ def distribute_tensions_batch(
     elif w.shape != (N, 6):
         raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
                          f"or one for all), got shape {w.shape}")
-    lo, up, bound_tol = _validated_bounds(lower, upper, n)
     _check_method(method, n)
+    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method == "exact")
 
+    if method == "exact":
+        return _exact_batch(np.ascontiguousarray(K_arr), np.ascontiguousarray(w), lo, up, bound_tol)
     if method == "qp":
         results = [distribute_tensions(K_arr[k], w[k], lo, up, method="qp") for k in range(N)]
         return TensionBatchResult(
@@ -263,19 +298,16 @@ def distribute_tensions_batch(
             method=method,
             wrench_residual=np.array([r.wrench_residual for r in results], dtype=float),
             iterations=np.array([r.iterations for r in results], dtype=int),
+            singular=np.zeros(N, dtype=bool),
         )
-    if method == "closed-form":
-        u, in_bounds, iterations = _closed_form_batch(K_arr, w, lo, up, bound_tol)
-    else:
-        u, in_bounds = _exact_batch(K_arr, w, lo, up, bound_tol)
-        iterations = np.ones(N, dtype=int)
+    u, in_bounds, iterations = _closed_form_batch(K_arr, w, lo, up, bound_tol)
     tensions = np.minimum(np.maximum(u, lo), up)
     residual = np.einsum("kij,kj->ki", K_arr, tensions) - w
     residual_norm = np.sqrt(np.einsum("ki,ki->k", residual, residual))
     K_norm = np.linalg.norm(K_arr, axis=(1, 2))
     wrench_scale = np.linalg.norm(w, axis=1) + K_norm * np.linalg.norm(tensions, axis=1)
     feasible = in_bounds & (residual_norm <= WRENCH_RTOL * wrench_scale)
-    return TensionBatchResult(tensions, feasible, method, residual_norm, iterations)
+    return TensionBatchResult(tensions, feasible, method, residual_norm, iterations, np.zeros(N, dtype=bool))
 
 
 # --- validation ---------------------------------------------------------------------------
@@ -298,10 +330,23 @@ def _structure(K: ArrayLike) -> tuple[NDArray[np.float64], float]:
     return K_arr, float(np.linalg.norm(K_arr))
 
 
+def bound_tolerance(lower: ArrayLike, upper: ArrayLike) -> float:
+    """How far (N) tensions may lie outside the bounds ``lower <= upper`` and count as
+    within them: ``BOUND_RTOL * max(|lower|, |upper|)`` over all cables, 0 if a bound is
+    infinite (see the module)."""
+    # With lower <= upper, max(|lower|, |upper|) over all cables is max(upper, -lower).
+    return _tolerance(max(float(np.max(upper)), -float(np.min(lower))))
+
+
+def _tolerance(largest_bound: float) -> float:
+    return BOUND_RTOL * largest_bound if largest_bound < math.inf else 0.0
+
+
 def _validated_bounds(
-    lower: ArrayLike, upper: ArrayLike, n: int
+    lower: ArrayLike, upper: ArrayLike, n: int, infinite_upper: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
-    """Bounds as (n,) arrays, and the tolerance on bound violations."""
+    """Bounds as (n,) arrays, and the tolerance on bound violations; ``infinite_upper``
+    admits upper bounds of inf."""
     if type(lower) is float and type(upper) is float and -math.inf < lower <= upper < math.inf:
         return _uniform_bounds(lower, upper, n)  # the usual call, in a fraction of a microsecond
     if (type(lower) is np.ndarray and type(upper) is np.ndarray and lower.dtype == upper.dtype == np.float64
@@ -309,17 +354,16 @@ def _validated_bounds(
         lo_list, up_list = lower.tolist(), upper.tolist()
         # A sum is finite only if every term is (an overflow goes the long way, which is exact).
         if math.isfinite(sum(lo_list) + sum(up_list)) and all(map(float.__le__, lo_list, up_list)):
-            return lower, upper, BOUND_RTOL * max(max(up_list), -min(lo_list))
+            return lower, upper, _tolerance(max(max(up_list), -min(lo_list)))
     lo = _bound_array(lower, "lower", n)
-    up = _bound_array(upper, "upper", n)
+    up = _bound_array(upper, "upper", n, math.inf if infinite_upper else checks.FINITE)
     lo_list, up_list = lo.tolist(), up.tolist()
     if any(a > b for a, b in zip(lo_list, up_list, strict=True)):
         cable = int(np.argmax(lo > up))
         raise ValueError(
             f"lower must not exceed upper: cable {cable} has lower={lo[cable]} > upper={up[cable]}"
         )
-    # With lo <= up, max(|lo|, |up|) over all cables is max(up, -lo).
-    return lo, up, BOUND_RTOL * max(max(up_list), -min(lo_list))
+    return lo, up, _tolerance(max(max(up_list), -min(lo_list)))
 
 
 @functools.lru_cache(maxsize=64)
@@ -328,13 +372,14 @@ def _uniform_bounds(lower: float, upper: float, n: int
     """The same bounds for every cable, made once (read-only: callers share them)."""
     lo, up = np.full(n, lower), np.full(n, upper)
     lo.flags.writeable = up.flags.writeable = False
-    return lo, up, BOUND_RTOL * max(upper, -lower)
+    return lo, up, _tolerance(max(upper, -lower))
 
 
-def _bound_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
+def _bound_array(value: ArrayLike, name: str, n: int, limit: float = checks.FINITE) -> NDArray[np.float64]:
+    """A bound per cable, each within ±``limit`` (inf: any but NaN)."""
     if type(value) is float and math.isfinite(value):  # the usual case: no array checks
         return np.full(n, float(value))
-    array = checks.finite_array(name, value)
+    array = checks.finite_array(name, value, limit)
     if array.ndim == 0:
         return np.full(n, array)
     if array.shape != (n,):
@@ -371,11 +416,11 @@ def _check_method(method: str, n: int) -> None:
 
 @functools.cache
 def _compiled_exact():
-    """The compiled exact solve (cablesim.tensions.exact), imported on first use: numba's
+    """The compiled exact solves (cablesim.tensions.exact), imported on first use: numba's
     import costs more than the rest of cablesim."""
-    from cablesim.tensions.exact import solve
+    from cablesim.tensions import exact
 
-    return solve
+    return exact
 
 
 def _exact(
@@ -384,18 +429,14 @@ def _exact(
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
     bound_tol: float,
-    K_norm: float,
 ) -> TensionResult:
-    """The square system solved if it is well conditioned, else truncated least squares.
-
-    ``K_norm`` is ‖K‖_F.
-    """
-    tensions, regular, feasible, residual = _compiled_exact()(
-        K, w, lower, upper, bound_tol, EXACT_CONDITION_LIMIT, WRENCH_RTOL, K_norm)
+    """The square system solved as it is if ``K`` is regular, else truncated least squares."""
+    tensions, regular, feasible, residual = _compiled_exact().solve(
+        K, w, lower, upper, bound_tol, EXACT_CONDITION_LIMIT, WRENCH_RTOL)
     if not regular:
-        tensions = np.minimum(np.maximum(_truncated_least_squares(K, w), lower), upper)
-        feasible, residual = False, math.hypot(*(K @ tensions - w).tolist())
-    return TensionResult(tensions, feasible, "exact", residual, 1)
+        tensions = _truncated_least_squares(K, w)
+        residual = math.hypot(*(K @ tensions - w).tolist())
+    return TensionResult(tensions, feasible, "exact", residual, 1, not regular)
 
 
 def _truncated_least_squares(K: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -506,18 +547,14 @@ def _exact_batch(
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
     bound_tol: float,
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """:func:`_exact` on every pose."""
-    singular_values = np.linalg.svd(K, compute_uv=False)
-    regular = singular_values[:, -1] * EXACT_CONDITION_LIMIT > singular_values[:, 0]
-    u = np.empty_like(w)
-    x, singular = _solve_each(K[regular], w[regular])
-    u[regular] = x
-    regular[np.flatnonzero(regular)[singular]] = False
+) -> TensionBatchResult:
+    """:func:`_exact` on every pose, by the same compiled solve."""
+    u, regular, feasible, residual = _compiled_exact().solve_batch(
+        K, w, lower, upper, bound_tol, EXACT_CONDITION_LIMIT, WRENCH_RTOL)
     for k in np.flatnonzero(~regular):
         u[k] = _truncated_least_squares(K[k], w[k])
-    violation = np.max(np.maximum(lower - u, u - upper), axis=1)
-    return u, regular & (violation <= bound_tol)
+        residual[k] = math.hypot(*(K[k] @ u[k] - w[k]).tolist())
+    return TensionBatchResult(u, feasible, "exact", residual, np.ones(len(K), dtype=int), ~regular)
 
 
 def _closed_form_batch(

@@ -1,7 +1,10 @@
 """The exact tension solve of six cables, compiled: ``u = K⁻¹ w`` with its condition test,
-the bound check, the clip and the wrench residual in one call.
+the bound check and the wrench residual in one call, for one pose or a batch.
 
-:func:`cablesim.tensions.distribute_tensions` runs this for ``method="exact"``. The solve is
+:func:`cablesim.tensions.distribute_tensions` runs :func:`solve` for ``method="exact"``,
+:func:`cablesim.tensions.distribute_tensions_batch` runs :func:`solve_batch` (the same
+function on each pose, so that the two agree bit for bit). What exact, singular and
+feasible mean is the module docstring of :mod:`cablesim.tensions.distribute`. The solve is
 a 6 × 6 system, a few hundred flops: through LAPACK's wrappers (a solve, then a condition
 estimate) and the NumPy operations around them the call cost three times the bare
 ``np.linalg.solve``; compiled in one function it costs little more than the call itself.
@@ -23,15 +26,14 @@ if _cache is not None:
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def solve(K, w, lower, upper, bound_tol, condition_limit, wrench_rtol, K_norm):  # pragma: no cover (compiled)
-    """(tensions clipped to the bounds, regular, feasible, ‖K u − w‖) for a (6, 6) K.
+def solve(K, w, lower, upper, bound_tol, condition_limit, wrench_rtol):  # pragma: no cover (compiled)
+    """(u, regular, feasible, ‖K u − w‖) for a (6, 6) K: u = K⁻¹ w as it is, unclipped.
 
     LU with partial pivoting, as LAPACK's getrf. K counts as singular (``regular`` False,
     the other outputs then meaningless) when a pivot vanishes or its 1-norm condition
     number ‖K‖₁ ‖K⁻¹‖₁, computed exactly from the factors, exceeds ``condition_limit``.
-    ``feasible``: K regular, the solution within the bounds up to ``bound_tol`` and the
-    clipped tensions meeting w within the backward error ``wrench_rtol`` of
-    cablesim.tensions.distribute (``K_norm`` is ‖K‖_F).
+    ``feasible``: K regular, u within the bounds up to ``bound_tol`` and meeting w within
+    the backward error ``wrench_rtol`` of cablesim.tensions.distribute.
     """
     lu = K.copy()
     order = np.arange(6)
@@ -77,23 +79,37 @@ def solve(K, w, lower, upper, bound_tol, condition_limit, wrench_rtol, K_norm): 
 
     u = substitute(w)
     within = True
-    tensions = np.empty(6)
     for i in range(6):
         within = within and lower[i] - bound_tol <= u[i] <= upper[i] + bound_tol
-        tensions[i] = min(max(u[i], lower[i]), upper[i])
     residual = 0.0
     w_norm = 0.0
     u_norm = 0.0
+    k_norm = 0.0
     for r in range(6):
         produced = 0.0
         for i in range(6):
-            produced += K[r, i] * tensions[i]
+            produced += K[r, i] * u[i]
+            k_norm += K[r, i] ** 2
         residual += (produced - w[r]) ** 2
         w_norm += w[r] ** 2
-        u_norm += tensions[r] ** 2
+        u_norm += u[r] ** 2
     residual = np.sqrt(residual)
-    feasible = within and residual <= wrench_rtol * (np.sqrt(w_norm) + K_norm * np.sqrt(u_norm))
-    return tensions, True, feasible, residual
+    feasible = within and residual <= wrench_rtol * (np.sqrt(w_norm) + np.sqrt(k_norm) * np.sqrt(u_norm))
+    return u, True, feasible, residual
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def solve_batch(K, w, lower, upper, bound_tol, condition_limit, wrench_rtol):  # pragma: no cover (compiled)
+    """:func:`solve` on each pose of K (N, 6, 6) and w (N, 6): (u, regular, feasible, residual)."""
+    count = K.shape[0]
+    u = np.zeros((count, 6))
+    regular = np.zeros(count, dtype=np.bool_)
+    feasible = np.zeros(count, dtype=np.bool_)
+    residual = np.zeros(count)
+    for k in range(count):
+        u[k], regular[k], feasible[k], residual[k] = solve(
+            K[k], w[k], lower, upper, bound_tol, condition_limit, wrench_rtol)
+    return u, regular, feasible, residual
 
 
 numba.config.CACHE_DIR = _previous_cache_dir  # type: ignore[attr-defined]

@@ -199,13 +199,15 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
               const double qdd[6], const double desired[18], double *estimate, double dt);
 
 /* ------------------------------------------------------------ tension distribution */
-/* Tensions u (n) with K u = w within [lower, upper] (cablesim/tensions/distribute.py): method
- * CS_EXACT (n = 6, the solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped) or CS_QP
- * (min |u − u_mid|² by a dual active-set method; when infeasible, the tensions within the
- * limits whose wrench is nearest to w). Cables with fixed[i] != 0 carry no tension and are
- * left out (fixed may be NULL). Returns CS_OK, or CS_STRUCTURE_SINGULAR for a singular
- * exact solve; *feasible as cablesim.tensions.distribute.TensionResult.feasible, *iterations the
- * method's solves or active-set steps. */
+/* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
+ * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
+ * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped) or CS_QP (min |u − u_mid|² by a
+ * dual active-set method; when infeasible, the tensions within the limits whose wrench is
+ * nearest to w). bound_tol is the tolerance on the limits (bound_tolerance there; inf counts
+ * as 0). Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
+ * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
+ * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves or
+ * active-set steps. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
                   const double *upper, double bound_tol, const uint8_t *fixed, double *u,
                   int64_t *feasible, int64_t *iterations);

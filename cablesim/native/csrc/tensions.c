@@ -1,5 +1,6 @@
-/* Tension distribution in the loop: the methods of cablesim/tensions/distribute.py (whose docstring
- * states what each guarantees), for one pose, with no heap.
+/* Tension distribution in the loop: the methods of cablesim/tensions/distribute.py, for one pose,
+ * with no heap. What exact, feasible and singular mean is that module's docstring: this file
+ * keeps each meaning, with the same thresholds (internal.h).
  *
  * "qp" is min ½|u − u_m|² s.t. K u = w, lower ≤ u ≤ upper, u_m the middle of the limits,
  * solved by the dual active-set method of Goldfarb and Idnani, as DAQP does. With the
@@ -27,12 +28,30 @@ static void column(const double *K, int n, int i, double k[6])
 }
 
 /* ------------------------------------------------------------------------- exact */
+/* u = K⁻¹ w as it is; returns 0 if K is singular: a vanishing pivot, or a 1-norm condition
+ * number ‖K‖₁ ‖K⁻¹‖₁ above CS_EXACT_CONDITION_LIMIT (K⁻¹ from the same factors, solved
+ * beside w, as cablesim/tensions/exact.py computes it). */
 static int exact(const double *K, const double w[6], double u[6])
 {
-    double a[36];
+    double a[36], b[6 * 7]; /* right-hand sides: w, then the unit vectors */
     memcpy(a, K, sizeof a);
-    memcpy(u, w, 6 * sizeof *u);
-    return cs_solve(6, a, u, 1);
+    for (int r = 0; r < 6; ++r) {
+        b[7 * r] = w[r];
+        for (int c = 0; c < 6; ++c) b[7 * r + 1 + c] = r == c ? 1.0 : 0.0;
+    }
+    if (!cs_solve(6, a, b, 7)) return 0;
+    double norm_k = 0.0, norm_inverse = 0.0;
+    for (int c = 0; c < 6; ++c) {
+        double column_k = 0.0, column_inverse = 0.0;
+        for (int r = 0; r < 6; ++r) {
+            column_k += fabs(K[6 * r + c]);
+            column_inverse += fabs(b[7 * r + 1 + c]);
+        }
+        norm_k = fmax(norm_k, column_k);
+        norm_inverse = fmax(norm_inverse, column_inverse);
+    }
+    for (int r = 0; r < 6; ++r) u[r] = b[7 * r];
+    return norm_k * norm_inverse <= CS_EXACT_CONDITION_LIMIT; /* NaN (an overflowed inverse) fails */
 }
 
 /* ------------------------------------------------------------------- closed form */
@@ -314,22 +333,23 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
                   int64_t *feasible, int64_t *iterations)
 {
     const int n = (int)n64;
+    /* A tolerance relative to an infinite bound is none (cablesim.tensions.distribute.bound_tolerance). */
+    const double tol = isfinite(bound_tol) ? bound_tol : 0.0;
+    int in_bounds = 1;
     if (method == CS_EXACT) {
         /* The solve as it is: a negative tension is a cable asked to push, for the plant
          * (or the user) to see, not something to clip away here. */
         *iterations = 1;
         if (!exact(K, w, u)) return CS_STRUCTURE_SINGULAR;
-        int within = 1;
-        for (int i = 0; i < 6; ++i) within &= u[i] >= lower[i] && u[i] <= upper[i];
-        *feasible = within;
-        return CS_OK;
-    }
-    const int in_bounds = method == CS_CLOSED_FORM
-        ? closed_form(n, K, w, lower, upper, bound_tol, fixed, u, iterations)
-        : qp(n, K, w, lower, upper, fmax(bound_tol, 1e-12), fixed, u, iterations);
-    for (int i = 0; i < n; ++i) {
-        u[i] = fixed && fixed[i] ? 0.0 : fmin(fmax(u[i], lower[i]), upper[i]);
-        if (!isfinite(u[i])) u[i] = 0.5 * (lower[i] + upper[i]);
+        for (int i = 0; i < 6; ++i) in_bounds &= u[i] >= lower[i] - tol && u[i] <= upper[i] + tol;
+    } else {
+        in_bounds = method == CS_CLOSED_FORM
+            ? closed_form(n, K, w, lower, upper, tol, fixed, u, iterations)
+            : qp(n, K, w, lower, upper, fmax(tol, 1e-12), fixed, u, iterations);
+        for (int i = 0; i < n; ++i) {
+            u[i] = fixed && fixed[i] ? 0.0 : fmin(fmax(u[i], lower[i]), upper[i]);
+            if (!isfinite(u[i])) u[i] = 0.5 * (lower[i] + upper[i]);
+        }
     }
     /* The wrench is met within a normwise backward error, as cablesim.tensions.distribute judges it. */
     double residual = 0.0, w_norm = 0.0, k_norm = 0.0, u_norm = 0.0, produced[6];
