@@ -535,6 +535,19 @@ def with_pulleys(robot: CableRobot) -> CableRobot:
                       pulley_axes=np.tile([0.0, 0.0, 1.0], (robot.n_cables, 1)))
 
 
+def c_forward_kinematics(model: CableRobot, lengths, start) -> tuple[int, np.ndarray]:
+    """(status, pose) of the encoder sensor's forward kinematics from ``start``."""
+    found = np.ascontiguousarray(start, dtype=float).copy()
+    lengths = np.ascontiguousarray(lengths, dtype=float)
+    status = closed_loop.lib().cs_forward_kinematics(ctypes.byref(closed_loop.robot(model).struct),
+                                                     lengths.ctypes.data, found.ctypes.data)
+    return status, found
+
+
+def length_rms(model: CableRobot, q, lengths) -> float:
+    return float(np.sqrt(np.mean((model.cable_lengths(q) - lengths) ** 2)))
+
+
 @pytest.mark.parametrize("robot, pulleys", [("default", False), ("suspended8", False),
                                             ("constrained8", False), ("default", True), ("suspended8", True)])
 def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics_does(robot, pulleys):
@@ -546,14 +559,11 @@ def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics
     cfg = robot_file.load(robot)
     model = with_pulleys(cfg.robot) if pulleys else cfg.robot
     home = cfg.trajectory.evaluate(0.0)[0]
-    c_robot = closed_loop.robot(model)
     rng = np.random.default_rng(21)
     for _ in range(10):
         pose = home + rng.normal(size=6) * 0.05
-        lengths = np.ascontiguousarray(model.cable_lengths(pose))
-        found = np.ascontiguousarray(home.copy())
-        status = closed_loop.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
-                                                    found.ctypes.data)
+        lengths = model.cable_lengths(pose)
+        status, found = c_forward_kinematics(model, lengths, home)
         assert status == 0
         np.testing.assert_allclose(found, pose, atol=1e-10)
         np.testing.assert_allclose(model.cable_lengths(found), lengths, atol=1e-12)
@@ -562,10 +572,52 @@ def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics
         np.testing.assert_allclose(found, python.q, atol=1e-9)
 
 
-def test_lengths_no_pose_has_are_a_failed_measurement(cfg):
-    c_robot = closed_loop.robot(cfg.robot)
-    home = cfg.trajectory.evaluate(0.0)[0]
-    lengths = np.ascontiguousarray(cfg.robot.cable_lengths(home) * [1, 1, 1, 1, 1, 3])  # one far too long
-    found = np.ascontiguousarray(home.copy())
-    assert closed_loop.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
-                                              found.ctypes.data) == MEASUREMENT_FAILED
+# Forward kinematics has one contract in C and Python (cablesim/model/kinematics.py): what
+# converged means, what a failure returns.
+def test_lengths_no_pose_has_fail_with_the_smallest_residual_reached(cfg):
+    """A failed measurement in C, not converged in Python, and both return a pose whose
+    lengths are nearer than the start's (C used to leave its last iterate, at 1e42 m)."""
+    from cablesim.model.kinematics import forward_kinematics
+
+    model, home = cfg.robot, cfg.trajectory.evaluate(0.0)[0]
+    lengths = model.cable_lengths(home) * [1, 1, 1, 1, 1, 3]  # one far too long
+    status, found = c_forward_kinematics(model, lengths, home)
+    python = forward_kinematics(model, lengths, home)
+    assert status == MEASUREMENT_FAILED and not python.converged
+    for pose in (found, python.q):
+        assert length_rms(model, pose, lengths) <= length_rms(model, home, lengths)
+
+
+def test_a_least_squares_pose_is_converged_for_any_residual_in_c_and_python():
+    """Eight lengths that no pose has (one encoder 1 cm off): C, which accepts any residual,
+    measures their least-squares pose; Python finds the same pose, converged with
+    max_residual = inf and flagged with the default."""
+    from cablesim.model.kinematics import forward_kinematics
+
+    cfg = robot_file.load("suspended8")
+    model, home = cfg.robot, cfg.trajectory.evaluate(0.0)[0]
+    lengths = model.cable_lengths(home + 0.02)
+    lengths[3] += 0.01
+    status, found = c_forward_kinematics(model, lengths, home)
+    assert status == 0 and length_rms(model, found, lengths) > 1e-4
+    accepting = forward_kinematics(model, lengths, home, max_residual=math.inf)
+    strict = forward_kinematics(model, lengths, home)
+    assert accepting.converged and not strict.converged
+    for python in (accepting, strict):
+        np.testing.assert_allclose(python.q, found, atol=1e-9)
+        assert python.residual == pytest.approx(length_rms(model, found, lengths), rel=1e-9)
+
+
+def test_a_pose_in_gimbal_lock_is_not_converged_in_c_or_python(cfg):
+    """The lengths of a pose at θ2 = 90°, where the angles are not unique: neither side
+    reports a pose for them (Python used to, converged)."""
+    from cablesim.model.kinematics import forward_kinematics
+
+    locked = cfg.trajectory.evaluate(0.0)[0].copy()
+    locked[4] = math.pi / 2
+    lengths = cfg.robot.cable_lengths(locked)
+    status, _ = c_forward_kinematics(cfg.robot, lengths, locked + 0.01)
+    assert status == MEASUREMENT_FAILED
+    for start in (locked + 0.01, None):
+        python = forward_kinematics(cfg.robot, lengths, start)
+        assert not python.converged and python.residual < 1e-12

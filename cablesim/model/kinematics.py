@@ -16,7 +16,7 @@ Levenberg-Marquardt with Marquardt's scaling (the diagonal of KKᵀ, which makes
 independent of metres versus radians) and Nielsen's update of the damping, compiled with
 numba over the generated single-pose kernels. Near a solution of consistent lengths the
 damping vanishes and the iteration is Gauss-Newton (quadratic convergence); each solve
-stops when the step is below :data:`STEP_TOL` relative to the pose.
+stops when it is stationary (below).
 
 Starts. A batch along a trajectory starts each pose from the previous solution (warm
 start). Without a guess, and whenever a start ends in a solution that is not plausible
@@ -40,15 +40,31 @@ jumped farther must be plausible too. Along a trajectory that is all it takes; f
 unrelated sets of lengths pass ``warm_start=False``, since a warm start from an unrelated
 pose can land in another plausible mode.
 
-Verdict. A solve has *converged* when the iteration became stationary and the RMS of
-l(q) − L is at most ``max_residual`` (m). Lengths that no pose produces (too long, too
-short, inconsistent between cables) end at a least-squares point with a larger residual
-and are reported converged = False with that residual: never a wrong pose marked good.
-Measured lengths carry noise: with more than 6 cables, raise ``max_residual`` to the
-encoders' noise level.
+Contract
+--------
+Forward kinematics is written twice: here, and in the C loop's encoder sensor
+(``cs_forward_kinematics`` in ``cablesim/native/csrc/sensors.c``, plain Gauss-Newton from
+the previous measurement, at most 30 iterations). The methods differ; what they promise
+does not:
 
-Angles come back in the canonical range θ1, θ3 ∈ (−π, π], θ2 ∈ [−π/2, π/2] (the triples
-(θ1 + π, π − θ2, θ3 + π) and (θ1, θ2, θ3) are the same rotation).
+* Inputs: the robot's geometry, the lengths L (n,) and a start pose. C is always given
+  its start; here it is optional (cold start) and a batch may start each pose from the
+  previous solution.
+* *Stationary*: an iteration's step is below :data:`STEP_TOL` (1 + max |q|).
+* *Converged*: stationary within the iteration limit, at a finite pose away from the Euler
+  singularity (|cos θ2| ≥ :data:`cablesim.checks.EULER_SINGULARITY_COS`, where K loses rank
+  and the angles are not unique), with the RMS of l(q) − L at most ``max_residual`` (m).
+  C's is ``max_residual = inf``: the loop's lengths carry the encoders' noise and are
+  matched to the controller's model with its anchor errors, and their least-squares pose
+  is the measurement. Lengths that no pose produces (too long, too short, inconsistent
+  between cables) end at a least-squares point with a larger residual: never a wrong pose
+  marked good. Measured lengths carry noise: with more than 6 cables, raise
+  ``max_residual`` to the encoders' noise level.
+* On failure: the pose of the smallest residual reached, flagged (here converged = False
+  with that residual; C returns ``CS_MEASUREMENT_FAILED``), never an exception.
+* The angles: here in the canonical range θ1, θ3 ∈ (−π, π], θ2 ∈ [−π/2, π/2] (the triples
+  (θ1 + π, π − θ2, θ3 + π) and (θ1, θ2, θ3) are the same rotation); C keeps the branch of
+  its start, which the loop compares with the trajectory's.
 """
 
 from __future__ import annotations
@@ -61,6 +77,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.checks import EULER_SINGULARITY_COS
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
 from cablesim.jitcache import cache_folder
@@ -71,8 +88,8 @@ __all__ = ["DEFAULT_MAX_RESIDUAL", "KinematicsResult", "forward_kinematics"]
 
 DEFAULT_MAX_RESIDUAL = 1e-6
 """RMS length residual (m) up to which lengths count as consistent with the pose found."""
-STEP_TOL = 1e-10
-"""A solve is stationary when its step is below this times (1 + max |q|)."""
+STEP_TOL = 1e-12
+"""A solve is stationary when its step is below this times (1 + max |q|); C's CS_FK_STEP_TOL."""
 INITIAL_DAMPING = 1e-6
 """Levenberg-Marquardt damping of the first step, relative to diag(KKᵀ): nearly Gauss-Newton,
 so that a good start converges quadratically; failed steps raise it."""
@@ -314,6 +331,14 @@ def _trilateration(measured, a, b):
 
 
 @_jit
+def _converged(q, cost, n, stationary, tolerance):
+    """The contract's converged (module docstring) for n cables: stationary, finite, away
+    from the Euler singularity, with an RMS residual within ``tolerance``."""
+    return (stationary and cost < math.inf and math.sqrt(cost / n) <= tolerance
+            and abs(math.cos(q[4])) >= EULER_SINGULARITY_COS)
+
+
+@_jit
 def _inside(q, box):
     for j in range(3):
         if q[j] < box[j, 0] or q[j] > box[j, 1]:
@@ -380,7 +405,7 @@ def _cold(measured, cables, box, weight, tension_min, step_tol, max_iterations, 
                 start, measured, cables, step_tol, max_iterations)
             total += iterations
             rank = 3
-            if stationary and math.sqrt(cost / n) <= tolerance:
+            if _converged(q, cost, n, stationary, tolerance):
                 rank = 2
                 if _inside(q, box):
                     rank = 1
@@ -413,12 +438,14 @@ def _solve_batch(measured, guesses, mode, warm, cables, box, weight, tension_min
             q, cost, used, stationary = _levenberg_marquardt(
                 start, measured[k], cables, step_tol, max_iterations)
             total += used
-            good = (stationary and math.sqrt(cost / n) <= tolerance and _inside(q, box)
+            good = (_converged(q, cost, n, stationary, tolerance) and _inside(q, box)
                     and (_near(q, start) or n != 6 or _holds_its_weight(q, cables, weight, tension_min)))
         if not good:
-            q, cost, used, good = _cold(measured[k], cables, box, weight, tension_min, step_tol,
-                                        max_iterations, tolerance)
+            cold_q, cold_cost, used, good = _cold(measured[k], cables, box, weight, tension_min, step_tol,
+                                                  max_iterations, tolerance)
             total += used
+            if good or cold_cost <= cost:  # a failure returns the smallest residual reached
+                q, cost = cold_q, cold_cost
         poses[k], costs[k], iterations[k], converged[k] = q, cost, total, good
     return poses, costs, iterations, converged
 
@@ -459,7 +486,8 @@ def forward_kinematics(
             previous solution. Right for a trajectory sampled finely enough (the warm start
             follows the robot's assembly mode); turn it off for unrelated sets of lengths.
         max_residual: RMS of l(q) − L (m) up to which a stationary point counts as
-            converged; raise it to the noise level of measured lengths.
+            converged; raise it to the noise level of measured lengths, or inf to take
+            any least-squares pose (as the C loop's encoder sensor does).
 
     Returns:
         :class:`KinematicsResult`; for one set of lengths its fields are scalars.
@@ -472,8 +500,8 @@ def forward_kinematics(
     if np.any(measured < 0):
         index = tuple(int(i) for i in np.argwhere(measured < 0)[0])
         raise ValueError(f"lengths must be ≥ 0 (m), but lengths{list(index)} = {measured[index]}")
-    if not (isinstance(max_residual, int | float) and math.isfinite(max_residual) and max_residual > 0):
-        raise ValueError(f"max_residual must be a positive number of metres, got {max_residual!r}")
+    if not (isinstance(max_residual, int | float) and max_residual > 0):  # NaN fails too
+        raise ValueError(f"max_residual must be a positive number of metres (inf: any), got {max_residual!r}")
     batch = measured.reshape(-1, n)
     guesses, mode = np.zeros((1, 6)), 0
     if initial_guess is not None:

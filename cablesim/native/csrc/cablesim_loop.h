@@ -228,7 +228,9 @@ int cs_plant_step(const cs_plant *plant, double q[6], double qd[6], const double
 void cs_observer_gains(double period, double bandwidth, double gains[3]);
 
 /* The pose whose cable lengths (model's geometry) are nearest to `lengths`, by Gauss-Newton
- * from q (overwritten). Returns CS_OK or CS_MEASUREMENT_FAILED. */
+ * from q, with the contract of cablesim/model/kinematics.py (its docstring) and any residual
+ * accepted: CS_OK with q the stationary pose, or CS_MEASUREMENT_FAILED with q the iterate of
+ * the smallest residual reached. */
 int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q[6]);
 
 /* count standard normal numbers from the generator the runs use, seeded with seed. */

@@ -12,6 +12,8 @@
 #define CS_DIVERGED_POSITION_ERROR_M 10.0
 /* cablesim.tensions.distribute.WRENCH_RTOL: the wrench counts as met within this backward error. */
 #define CS_WRENCH_RTOL 1e-9
+/* cablesim.model.kinematics.STEP_TOL: forward kinematics is stationary below this step × (1 + |q|). */
+#define CS_FK_STEP_TOL 1e-12
 /* cablesim.tensions.distribute.EXACT_CONDITION_LIMIT: K is singular above this 1-norm condition number. */
 #define CS_EXACT_CONDITION_LIMIT 1e10
 

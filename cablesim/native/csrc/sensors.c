@@ -89,21 +89,30 @@ void cs_observer_update(double state[18], const double y[6], double elapsed, dou
 }
 
 /* ------------------------------------------------------- forward kinematics */
+/* The contract of cablesim/model/kinematics.py (its module docstring), with max_residual = ∞:
+ * this is its method. */
 #define FK_MAX_ITERATIONS 30
-#define FK_STEP_TOL 1e-12
-
 
 int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q[6])
 {
     /* Gauss-Newton on l(q) = L with the Jacobian ∂l/∂q = −Kᵀ (virtual work):
      * Kᵀ Δq = l(q) − L in the least-squares sense, Δq = (K Kᵀ)⁻¹ K (l(q) − L). */
     const int n = (int)model->n;
+    double best[6], best_cost = INFINITY; /* the iterate of the smallest residual, for a failure */
+    memcpy(best, q, sizeof best);
     for (int iteration = 0; iteration < FK_MAX_ITERATIONS; ++iteration) {
-        if (!cs_all_finite(q, 6) || fabs(cos(q[4])) < CS_EULER_SINGULARITY_COS) return CS_MEASUREMENT_FAILED;
-        double l[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], normal[36], step[6];
+        if (!cs_all_finite(q, 6) || fabs(cos(q[4])) < CS_EULER_SINGULARITY_COS) break;
+        double l[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], normal[36], step[6], cost = 0.0;
         cs_cable_lengths(model, q, l);
-        if (!cs_structure_matrix(model, q, structure)) return CS_MEASUREMENT_FAILED;
-        for (int i = 0; i < n; ++i) l[i] -= lengths[i];
+        if (!cs_structure_matrix(model, q, structure)) break;
+        for (int i = 0; i < n; ++i) {
+            l[i] -= lengths[i];
+            cost += l[i] * l[i];
+        }
+        if (cost < best_cost) {
+            best_cost = cost;
+            memcpy(best, q, sizeof best);
+        }
         cs_matvec(structure, l, 6, n, step);
         for (int r = 0; r < 6; ++r)
             for (int c = 0; c < 6; ++c) {
@@ -111,14 +120,17 @@ int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q
                 for (int i = 0; i < n; ++i) dot += structure[n * r + i] * structure[n * c + i];
                 normal[6 * r + c] = dot;
             }
-        if (!cs_solve(6, normal, step, 1)) return CS_MEASUREMENT_FAILED;
+        if (!cs_solve(6, normal, step, 1)) break;
         double largest = 0.0, size = 0.0;
         for (int j = 0; j < 6; ++j) {
             q[j] += step[j];
             largest = fmax(largest, fabs(step[j]));
             size = fmax(size, fabs(q[j]));
         }
-        if (largest <= FK_STEP_TOL * (1.0 + size)) return cs_all_finite(q, 6) ? CS_OK : CS_MEASUREMENT_FAILED;
+        if (largest <= CS_FK_STEP_TOL * (1.0 + size) && cs_all_finite(q, 6)
+            && fabs(cos(q[4])) >= CS_EULER_SINGULARITY_COS)
+            return CS_OK;
     }
+    memcpy(q, best, sizeof best);
     return CS_MEASUREMENT_FAILED;
 }
