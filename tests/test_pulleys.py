@@ -3,6 +3,8 @@ leave point, the power identity, radius 0 as the point anchor, and every use of 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -195,6 +197,30 @@ def test_robot_files_give_pulleys(tmp_path):
     cfg = robot_file.load(path)
     assert robot_file.loads(robot_file.dump(cfg)) == cfg
     assert robot_file.loads(robot_file.dump(cfg)).robot.has_pulleys
+
+
+def test_the_cable_table_is_the_one_description_of_point_anchors_and_pulleys(sample):
+    """CableRobot.cable_table, which robot files write and the CASPR importer checks its
+    files against: a point anchor has no pulley keys, a pulley its radius and unit axis;
+    the table builds the same robot again, and a robot file holds it as it is."""
+    import tomllib
+
+    from cablesim.model.robot import POINT_ANCHOR_AXIS
+
+    robot = pulley_robot(8, sample, point_cables=(0, 5))
+    table = robot.cable_table()
+    anchors, pulley = {"platform_anchor", "base_anchor"}, {"pulley_radius", "pulley_axis"}
+    assert [set(row) for row in table] == [anchors if i in (0, 5) else anchors | pulley for i in range(8)]
+    rebuilt = CableRobot([row["platform_anchor"] for row in table], [row["base_anchor"] for row in table],
+                         robot.params, tension_max=1000.0,
+                         pulley_radii=[row.get("pulley_radius", 0.0) for row in table],
+                         pulley_axes=[row.get("pulley_axis", POINT_ANCHOR_AXIS) for row in table])
+    assert rebuilt.cable_table() == table
+    np.testing.assert_array_equal(rebuilt.pulley_axes, robot.pulley_axes)
+    cfg = robot_file.load("default")
+    cfg = dataclasses.replace(cfg, robot=robot.replace(tension_min=0.0, tension_max=1000.0,
+                                                       tension_method="closed-form"))
+    assert tomllib.loads(robot_file.dump(cfg))["cables"] == table
 
 
 def test_bad_pulleys_are_named(sample):

@@ -72,7 +72,7 @@ from numpy.typing import ArrayLike
 from cablesim.analysis import workspace
 from cablesim.io import datafile, inputs, output, robot_file
 from cablesim.model import geometry
-from cablesim.model.robot import STANDARD_GRAVITY, CableRobot
+from cablesim.model.robot import POINT_ANCHOR_AXIS, STANDARD_GRAVITY, CableRobot
 from cablesim.model.trajectories import PaperTrajectory
 
 # The first line of every file the importer writes: only such a file may be overwritten.
@@ -166,7 +166,7 @@ class CasprCable:
         """cablesim's swivel axis: the unit vector back towards the winch, −entry/|entry|
         (CASPR's cable_entry_vector is the direction the cable runs into the pulley)."""
         if self.cable_entry is None:
-            return np.array([0.0, 0.0, 1.0])
+            return np.array(POINT_ANCHOR_AXIS)
         return -self.cable_entry / np.linalg.norm(self.cable_entry)
 
 
@@ -1100,11 +1100,6 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
     if "\n[trajectory]" in text:
         tables.add("trajectory")
     robot = model.robot(name)
-    pulley = [c.pulley_radius > 0 for c in model.cables]
-    meant_cables = [{"platform_anchor": a, "base_anchor": b, **({"pulley_radius": c.pulley_radius,
-                                                                  "pulley_axis": c.pulley_axis} if p else {})}
-                    for a, b, c, p in zip(model.platform_anchors, model.base_anchors, model.cables, pulley,
-                                          strict=True)]
     checks_ = [
         ("the tables", set(data), tables),
         ("name", data.get("name"), name), ("description", data.get("description"), description),
@@ -1126,7 +1121,7 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
                ("platform.mass", data["platform"]["mass"], model.mass),
                ("tensions.min", data["tensions"]["min"], robot.tension_min),
                ("tensions.max", data["tensions"]["max"], robot.tension_max)]
-    for k, (cable, meant) in enumerate(zip(data["cables"], meant_cables, strict=True)):
+    for k, (cable, meant) in enumerate(zip(data["cables"], robot.cable_table(), strict=True)):
         if set(cable) != set(meant):
             raise ValueError(f"the robot file written for {name!r} reads back with cables[{k}] keys "
                              f"{sorted(cable)}, not {sorted(meant)}; please report this with the CASPR files")

@@ -49,6 +49,7 @@ from cablesim.model import parameters
 from cablesim.model.geometry import readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
 from cablesim.model.robot import (
+    POINT_ANCHOR_AXIS,
     STANDARD_GRAVITY,
     CableRobot,
     default_tension_method,
@@ -289,7 +290,7 @@ class _Reader:
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
             radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0, limit, unit="m")
             axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
-                                _REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
+                                _REQUIRED if radius else list(POINT_ANCHOR_AXIS), -limit, limit)
             if radius and axis is not None and not np.any(axis):
                 self.problem(f"{path}.pulley_axis", "expected a direction (the swivel axis, towards "
                                                     "the winch), got [0, 0, 0]")
@@ -856,10 +857,7 @@ def dump(cfg: RobotConfig) -> str:
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         **_loop_tables(cfg.loop),
-        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b),
-                    **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}
-                   for a, b, r, u in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
-                                         robot.pulley_axes, strict=True)],
+        "cables": robot.cable_table(),
     })
 
 

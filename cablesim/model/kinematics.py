@@ -140,11 +140,10 @@ class KinematicsResult:
 def _cables(robot: CableRobot) -> tuple:
     """The robot's cables as the compiled solver takes them: (anchors a, b, point-anchor
     cables: a, b, indices, pulley cables: a, b, [axis, radius], indices)."""
-    on = robot.pulley_radii > 0
+    on = robot.on_pulley
     a, b = robot.platform_anchors, robot.base_anchors
-    table = np.column_stack([robot.pulley_axes, robot.pulley_radii])[on]
     return tuple(np.ascontiguousarray(x) for x in (
-        a, b, a[~on], b[~on], np.flatnonzero(~on), a[on], b[on], table, np.flatnonzero(on)))
+        a, b, a[~on], b[~on], np.flatnonzero(~on), a[on], b[on], robot.pulley_table, np.flatnonzero(on)))
 
 
 @_jit

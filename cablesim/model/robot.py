@@ -33,6 +33,8 @@ from cablesim.model.parameters import model as parameter_model
 from cablesim.tensions.distribute import EXACT_CONDITION_LIMIT, METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
+# The swivel axis of a point anchor (pulley radius 0), which has no wheel to turn: unused.
+POINT_ANCHOR_AXIS = (0.0, 0.0, 1.0)
 
 
 def _pick(single: Callable[..., np.ndarray], batch: Callable[..., np.ndarray], q: np.ndarray):
@@ -122,10 +124,12 @@ class CableRobot:
         if not isinstance(name, str):
             raise TypeError(f"name must be a string, got {checks.short(name)}")
         self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
-        self._on_pulley = self.pulley_radii > 0
-        self._any_pulley = bool(np.any(self._on_pulley))  # asked on every kernel call
-        self._pulley_table = np.ascontiguousarray(np.column_stack(
-            [self.pulley_axes, self.pulley_radii])[self._on_pulley])
+        # Which cables run over a pulley, and their [axis, radius] rows in cable order: the
+        # pulley kernels' table. The point-anchor kernels take the other cables.
+        self.on_pulley = self.pulley_radii > 0
+        self.pulley_table = np.ascontiguousarray(np.column_stack(
+            [self.pulley_axes, self.pulley_radii])[self.on_pulley])
+        self._any_pulley = bool(np.any(self.on_pulley))  # asked on every kernel call
         self.name = name
         n = a.shape[0]
         self.tension_min = tension_bound("tension_min", tension_min, n, allow_infinite=False)
@@ -167,6 +171,15 @@ class CableRobot:
     def has_pulleys(self) -> bool:
         """Whether some cable runs over a swivel pulley (radius > 0) at its base anchor."""
         return self._any_pulley
+
+    def cable_table(self) -> list[dict[str, Any]]:
+        """Each cable as a robot file describes it: its ``platform_anchor`` and
+        ``base_anchor``, and over a swivel pulley its ``pulley_radius`` and ``pulley_axis``
+        (a point anchor has neither), as plain numbers."""
+        return [{"platform_anchor": a.tolist(), "base_anchor": b.tolist(),
+                 **({"pulley_radius": float(r), "pulley_axis": u.tolist()} if r > 0 else {})}
+                for a, b, r, u in zip(self.platform_anchors, self.base_anchors, self.pulley_radii,
+                                      self.pulley_axes, strict=True)]
 
     @property
     def center_of_mass(self) -> np.ndarray:
@@ -230,11 +243,11 @@ class CableRobot:
         (q,) = self._states(q=q)
         angles = np.zeros(q.shape[:-1] + (self.n_cables,))
         if self.has_pulleys:
-            on = self._on_pulley
+            on = self.on_pulley
             fn = _pick(_kin.pulley_wrap_angles, _kin.pulley_wrap_angles_batch, q)
             with np.errstate(invalid="ignore"):
                 angles[..., on] = fn(q, self.platform_anchors[on], self.base_anchors[on],
-                                     self._pulley_table)[..., 0]
+                                     self.pulley_table)[..., 0]
         return angles
 
     # --------------------------------------------------------------- dynamics
@@ -272,9 +285,9 @@ class CableRobot:
                 if not self.has_pulleys:
                     out = point_kernel(*states, a, b)
                 else:
-                    on = self._on_pulley
+                    on = self.on_pulley
                     point_part = point_kernel(*states, a[~on], b[~on])
-                    pulley_part = pulley_kernel(*states, a[on], b[on], self._pulley_table)
+                    pulley_part = pulley_kernel(*states, a[on], b[on], self.pulley_table)
                     axis = (0 if rows else 1) + batched
                     shape = list(point_part.shape)
                     shape[axis] = self.n_cables
@@ -313,7 +326,7 @@ class CableRobot:
             radial = np.linalg.norm(reach - axial[..., None] * self.pulley_axes, axis=-1)
             distance = np.hypot(radial - self.pulley_radii, axial)
             length = np.linalg.norm(reach, axis=-1)
-        on = self._on_pulley
+        on = self.on_pulley
         return [
             (~on & (length < 1e-12),
              "has zero length at this pose: its platform anchor sits on its base anchor and its "
@@ -484,14 +497,14 @@ def tension_bound(name: str, value: ArrayLike, n: int, *, allow_infinite: bool) 
 
 
 def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(radii (n,), unit swivel axes (n, 3)); a point anchor (radius 0) gets the axis +z."""
+    """(radii (n,), unit swivel axes (n, 3)); a point anchor (radius 0) gets POINT_ANCHOR_AXIS."""
     r = np.zeros(n) if radii is None else checks.finite_array("pulley_radii", radii)
     if r.ndim == 0:
         r = np.full(n, float(r))
     if r.shape != (n,) or np.any(r < 0):
         raise ValueError(f"pulley_radii must be {n} radii ≥ 0 (m), one per cable (0: a point "
                          f"anchor), got {np.asarray(radii).tolist()}")
-    u = np.tile([0.0, 0.0, 1.0], (n, 1)) if axes is None else checks.anchors("pulley_axes", axes)
+    u = np.tile(POINT_ANCHOR_AXIS, (n, 1)) if axes is None else checks.anchors("pulley_axes", axes)
     if u.shape != (n, 3):
         raise ValueError(f"pulley_axes must have shape ({n}, 3), one swivel axis per cable, got {u.shape}")
     norms = np.linalg.norm(u, axis=1)
@@ -504,7 +517,7 @@ def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[n
     # idempotent and a robot written to a file reads back the same.
     scale = np.where((norms > 1e-9) & (np.abs(norms - 1.0) > 1e-12), norms, 1.0)
     unit = u / scale[:, None]
-    return r, np.where(r[:, None] > 0, unit, [0.0, 0.0, 1.0])  # a point anchor's axis is unused
+    return r, np.where(r[:, None] > 0, unit, POINT_ANCHOR_AXIS)
 
 
 def tension_limits_problem(
