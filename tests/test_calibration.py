@@ -238,3 +238,22 @@ def test_designed_poses_calibrate_better_than_random_ones(rng, ref):
     assert errors["designed"] < 0.8 * errors["random"], errors
     with pytest.raises(ValueError, match="count must be an integer of at least 7 poses"):
         design_poses(nominal, 6, rng)
+
+
+@pytest.mark.parametrize("share, fits", [(0.9, True), (1.1, False)])
+def test_measured_lengths_are_judged_against_the_robot_size_the_plant_uses(rng, share, fits):
+    """One size of a robot (cablesim.model.geometry.robot_size: the box of its base anchors
+    down to the floor, as the plant's limits take it): lengths that miss the robot's by
+    ``share`` × MISFIT_SHARE of it, each encoder's offset removed, fit or do not."""
+    from cablesim.identification.plausibility import MISFIT_SHARE, check_lengths
+    from cablesim.model.geometry import robot_size
+
+    robot = load_robot("default")  # base anchors 2.5-3 m up: the floor makes the robot 6 times taller
+    poses = feasible_poses(robot, 20, rng, tilt=0.1)
+    miss = share * MISFIT_SHARE * robot_size(robot.base_anchors)
+    lengths = robot.cable_lengths(poses) + miss * np.where(np.arange(20) % 2, 1.0, -1.0)[:, None]
+    if fits:
+        check_lengths(robot, poses, lengths)
+    else:
+        with pytest.raises(ValueError, match="the data do not fit this robot"):
+            check_lengths(robot, poses, lengths)

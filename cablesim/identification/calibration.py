@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks, memory
 from cablesim.identification import plausibility
+from cablesim.model.geometry import robot_size
 from cablesim.model.robot import CableRobot
 
 __all__ = ["ESTIMABLE", "CalibrationResult", "PoseDesign", "calibrate", "design_poses", "with_geometry"]
@@ -449,7 +450,7 @@ def calibrate(
     unidentifiable_mask = np.linalg.norm(null, axis=1) > NULL_TOL
 
     a, b, offsets, fitted_poses = problem.unpack(x)
-    rms_after, frame = float(np.sqrt(cost / r.size)), plausibility.frame_size(robot)
+    rms_after, frame = float(np.sqrt(cost / r.size)), robot_size(robot.base_anchors)
     if rms_after > plausibility.MISFIT_SHARE * frame:
         raise ValueError(
             f"the calibrated geometry still misses the lengths by {rms_after:.4g} m RMS, "

@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim.model.geometry import robot_size
 from cablesim.model.robot import CableRobot
 
 DEGREE_SUSPECT_RAD = 0.3
@@ -107,7 +108,7 @@ def check_lengths(robot: CableRobot, poses: np.ndarray, lengths: np.ndarray) -> 
     cause = explain_lengths(robot, poses, lengths)
     if cause is not None:
         raise ValueError(cause)
-    mismatch, frame = length_mismatch(robot, poses, lengths), frame_size(robot)
+    mismatch, frame = length_mismatch(robot, poses, lengths), robot_size(robot.base_anchors)
     if mismatch > MISFIT_SHARE * frame:
         raise ValueError(
             f"the lengths {columns('l', robot.n_cables)} differ from robot {robot.name!r}'s cable "
@@ -121,9 +122,3 @@ def typical_length(robot: CableRobot) -> float:
     from their centre, for lengths measured at unknown poses."""
     b = robot.base_anchors
     return float(np.median(np.linalg.norm(b - b.mean(axis=0), axis=1)))
-
-
-def frame_size(robot: CableRobot) -> float:
-    """The diagonal (m) of the box of the base anchors: the scale of the robot."""
-    b = robot.base_anchors
-    return float(np.linalg.norm(b.max(axis=0) - b.min(axis=0)))
