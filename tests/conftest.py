@@ -12,6 +12,7 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -159,3 +160,52 @@ def sample() -> Sampler:
 @pytest.fixture(scope="session")
 def ref() -> Reference:
     return Reference()
+
+
+# ----------------------------------------------------------------------- markers
+# `compiler`: the test builds or runs C (the closed loop, the compiled kernels, the
+# sanitizers); without a C compiler and without a library already built it is skipped
+# with the reason, not failed. `sympy`: the test needs the derivation's CAS (the
+# `derive` extra); those modules skip themselves with pytest.importorskip.
+def _no_compiler_reason() -> str | None:
+    from cablesim.native import compiled
+
+    if compiled.find_compiler() is not None:
+        return None
+    where = f"$CC = {os.environ['CC']!r} is no program" if os.environ.get("CC") else "no C compiler on PATH"
+    return f"needs a C compiler ({where}; install gcc or clang, or set $CC)"
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    needs_compiler = [item for item in items if item.get_closest_marker("compiler")]
+    reason = _no_compiler_reason() if needs_compiler else None
+    if reason:
+        for item in needs_compiler:
+            item.add_marker(pytest.mark.skip(reason=reason))
+
+
+def _has_sympy() -> bool:
+    try:
+        import sympy  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+_SKIPPED_FOR_SYMPY: list[str] = []
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """Without SymPy, modules marked `sympy` are not even imported (they import it at the top)."""
+    if collection_path.suffix == ".py" and not _has_sympy() and \
+            "pytestmark = pytest.mark.sympy" in collection_path.read_text():
+        _SKIPPED_FOR_SYMPY.append(collection_path.name)
+        return True
+    return None
+
+
+def pytest_terminal_summary(terminalreporter: Any) -> None:
+    if _SKIPPED_FOR_SYMPY:
+        names = ", ".join(sorted(_SKIPPED_FOR_SYMPY))
+        terminalreporter.write_line(f"skipped {len(_SKIPPED_FOR_SYMPY)} modules that need SymPy "
+                                    f"(pip install -e '.[derive]'): {names}")

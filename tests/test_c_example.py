@@ -189,7 +189,7 @@ def test_whole_c_loop_under_address_and_undefined_sanitizers(tmp_path):
     root = EXAMPLE.parent.parent
     program = tmp_path / "driver"
     sources = [root / "tests" / "c" / "loop_driver.c", root / "generated" / "c" / "cablesim.c",
-               *sorted((root / "cablesim" / "csrc").glob("*.c"))]
+               *sorted((root / "cablesim" / "native" / "csrc").glob("*.c"))]
     build = subprocess.run([find_compiler() or "cc", "-O1", "-g", "-std=c99", "-Wall", "-Wextra",
                             "-Wpedantic", "-Werror", *SANITIZERS.split(), f'-DROBOT_HEADER="{header}"',
                             f"-I{root / 'generated' / 'c'}", f"-I{root / 'cablesim' / 'csrc'}",

@@ -66,7 +66,7 @@ def test_editing_the_c_sources_reaches_the_simulator(tmp_path):
     assert abs((height - sagged) - 0.01 * 9.81 / 100.0) < 2e-4
 
     # The plant's winches clip at half the commanded tension: an edit of the loop's C.
-    edit(package / "csrc" / "loop.c", "            applied[i] = target;\n",
+    edit(package / "native" / "csrc" / "loop.c", "            applied[i] = target;\n",
          "            applied[i] = 0.5 * target;\n")
     fallen, libraries = run_copy(tmp_path)
     assert libraries == 3 and fallen < sagged - 0.01

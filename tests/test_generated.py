@@ -31,6 +31,8 @@ from cablesim.generated import (
 )
 from derive import model
 
+pytestmark = pytest.mark.sympy
+
 DIGITS = 30
 RTOL = 1e-12
 

@@ -30,6 +30,8 @@ from cablesim import CableRobot
 from cablesim.model.parameters import about_reference_point
 from derive import model
 
+pytestmark = pytest.mark.sympy
+
 N_CABLES = 6
 DIGITS = 30
 

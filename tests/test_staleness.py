@@ -18,6 +18,8 @@ import sympy
 
 from derive import build
 
+pytestmark = pytest.mark.sympy
+
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "generated"
 TEMPLATES = ROOT / "templates"

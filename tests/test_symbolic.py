@@ -24,6 +24,8 @@ import sympy as sp
 from derive import model
 from derive.codegen import STATE, Argument, Function
 
+pytestmark = pytest.mark.sympy
+
 _T = sp.symbols("t3:6", real=True)
 _S = sp.symbols("s3:6", real=True)
 _C = sp.symbols("c3:6", real=True)

@@ -18,6 +18,8 @@ import pytest
 
 from derive import build, vectors
 
+pytestmark = pytest.mark.sympy
+
 VECTORS = Path(__file__).resolve().parent.parent / "generated" / "test_vectors.json"
 RTOL = 1e-12
 

@@ -71,7 +71,7 @@ from numpy.typing import ArrayLike
 
 from cablesim.analysis import workspace
 from cablesim.io import datafile, inputs, output, robot_file
-from cablesim.model import geometry
+from cablesim.model import geometry, parameters
 from cablesim.model.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.model.trajectories import PaperTrajectory
 
@@ -628,6 +628,13 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
         model.pose(model.q_initial)
     except ValueError as error:
         raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [str(error)]) from error
+    # A robot file holds a rigid body (CableRobot takes any positive definite inertia).
+    body_problem = parameters.inertia_problem(model.params, body=True)
+    if body_problem:
+        raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [
+            f"{bodies_path}: the platform's inertia about its centre of mass (<inertia ref="
+            f"\"{model.inertia_reference}\">, moved by the parallel-axis theorem where ref is the joint) "
+            f"{body_problem}"])
     return model
 
 
