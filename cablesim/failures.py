@@ -10,7 +10,7 @@ DIVERGED_POSITION_ERROR_M = 10.0
 DIVERGED_ORIENTATION_ERROR_DEG = 90.0
 
 OK, NOT_FINITE, TOO_FAR, GIMBAL_LOCK, STRUCTURE_SINGULAR, ESTIMATE_SINGULAR, MEASUREMENT_FAILED = range(7)
-# Where a run must stay (cablesim.loop.RunLimits): the first sample outside stops it, with
+# Where a run must stay (cablesim.sim.plant.RunLimits): the first sample outside stops it, with
 # its results up to there, unless it keeps going (then the first is reported).
 LEFT_FRAME, CABLE_LENGTH, ORIENTATION_DIVERGED = 7, 8, 9
 LIMITS = {
