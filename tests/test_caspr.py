@@ -46,14 +46,17 @@ def xyz(values) -> str:
     return " ".join(num(v) for v in values)
 
 
+Q_MIN, Q_MAX = "-1.5 -1.5 0 -3.1416 -3.1416 -3.1416", "1.5 1.5 2.5 3.1416 3.1416 3.1416"
+
+
 def bodies_xml(q_initial: str = "0.1 -0.2 1.2 0.3 -0.2 0.5", extra_link: bool = False,
                extra: str = "", joint: str = "SPATIAL_EULER_XYZ", inertia: np.ndarray = INERTIA_O,
-               reference: str = "joint") -> str:
+               reference: str = "joint", q_min: str = Q_MIN, q_max: str = Q_MAX) -> str:
     i = inertia
     link = f"""
       <link_rigid num="{{num}}" name="{{name}}">
-        <joint type="{joint}" q_initial="{q_initial}" q_min="-1.5 -1.5 0 -3.1416 -3.1416 -3.1416"
-               q_max="1.5 1.5 2.5 3.1416 3.1416 3.1416"/>
+        <joint type="{joint}" q_initial="{q_initial}" q_min="{q_min}"
+               q_max="{q_max}"/>
         <physical>
           <mass>{MASS!r}</mass>
           <com_location>{xyz(COM)}</com_location>
@@ -209,10 +212,12 @@ def test_written_file_says_where_values_came_from(files, tmp_path):
     assert text.startswith(caspr.MARKER)
     data = tomllib.loads(text)
     assert data["name"] == "Test" and "Test_bodies.xml" in data["source"]
+    joined = " ".join(line.lstrip("# ") for line in text.splitlines())  # comments wrap
     for fact in ('cable set "original" (the file\'s default_cable_set)',
-                 'other cable sets in the file, not imported: "with_pulleys"',
+                 'other cable sets in the file (`--cable-set ID` imports one instead): "with_pulleys" '
+                 "(8 cables, 8 over swivel pulleys)",
                  'ref="joint"', "− com_location", "end_location", "display_range"):
-        assert fact in text, fact
+        assert fact in joined, fact
     # The home pose is turned, so no trajectory is proposed, and the file says why.
     assert "\n[trajectory]" not in text and "\n# No [trajectory]: the home pose is turned" in text
 
@@ -461,7 +466,7 @@ def test_the_written_file_is_read_back_and_compared(files, monkeypatch):
         return original(*args, **kwargs).replace("\n[[cables]]", "\ncontrol.kp = 0.01\n[[cables]]", 1)
 
     monkeypatch.setattr(caspr, "robot_toml", injected)
-    with pytest.raises(ValueError, match="reads back with trajectory keys .*control"):
+    with pytest.raises(ValueError, match="reads back with simulation keys .*control"):
         caspr.import_caspr(bodies, cables)
 
 
@@ -535,7 +540,7 @@ def test_placeholder_platform_is_marked_in_the_file(files):
     assert "PLACEHOLDER" not in caspr.import_caspr(*files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0")))
 
 
-def test_joint_range_trajectories_and_operational_spaces_are_named_in_the_file(files, tmp_path):
+def test_trajectories_and_operational_spaces_are_named_in_the_file(files, tmp_path):
     bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
     (tmp_path / "Test_trajectories.xml").write_text(
         '<trajectories><joint_trajectories><quintic_spline_trajectory id="lift" time_definition="relative">'
@@ -544,7 +549,6 @@ def test_joint_range_trajectories_and_operational_spaces_are_named_in_the_file(f
     (tmp_path / "Test_operational_spaces.xml").write_text(
         '<operational_spaces><position id="tool"/></operational_spaces>')
     text = " ".join(line.lstrip("# ") for line in caspr.import_caspr(bodies, cables).splitlines())
-    assert "q_max = [1.5 1.5 2.5 3.1416 3.1416 3.1416]" in text and "has no field in a robot file" in text
     assert ('"Test_trajectories.xml": CASPR\'s trajectories, <quintic_spline_trajectory> "lift" '
             "(2 points)") in text
     assert '"Test_operational_spaces.xml": CASPR\'s operational spaces, <position> "tool"' in text
@@ -624,3 +628,221 @@ def test_trajectory_table_is_not_written_beside_a_refused_robot_file(files, tmp_
                  "--out", str(theirs)]) == 2
     assert "was not written by `cablesim import caspr`" in capsys.readouterr().err
     assert not (tmp_path / "theirs_lift.csv").exists() and theirs.read_text() == "name = 'mine'\n"
+
+
+# ------------------------------------------------------------------------ issue 18: joint limits
+# A narrow joint range: x and y within ±5 cm, z within 10 cm of the home.
+NARROW_MIN, NARROW_MAX = "-0.05 -0.05 2.15 -3.1416 -3.1416 -3.1416", "0.05 0.05 2.25 3.1416 3.1416 3.1416"
+# ... the box of the centre of mass it gives at Θ = 0: parent location + q + com_location
+NARROW_FRAME = np.column_stack([PARENT + [-0.05, -0.05, 2.15] + COM, PARENT + [0.05, 0.05, 2.25] + COM])
+
+
+def narrow_files(files):
+    return files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0", q_min=NARROW_MIN, q_max=NARROW_MAX))
+
+
+def test_joint_range_is_the_frame_and_the_workspace_grid(files, tmp_path):
+    from cablesim.report.workspace import write_workspace_report
+
+    cfg = load_text(tmp_path, caspr.import_caspr(*narrow_files(files)))
+    np.testing.assert_allclose(cfg.loop.limits.frame, NARROW_FRAME, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(cfg.plant.limits.box(cfg.robot), NARROW_FRAME, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(cfg.workspace_bounds, NARROW_FRAME, rtol=0, atol=1e-15)
+    summary = write_workspace_report(cfg, tmp_path / "ws", resolution=3, trajectory=False, figures=False)
+    np.testing.assert_allclose(summary["bounds_m"], NARROW_FRAME, rtol=0, atol=1e-15)
+    # the proposal is sized to the range: 0.2 m (a tenth of the base's half-width) halved to fit
+    positions = cfg.trajectory.evaluate(np.linspace(0.0, cfg.trajectory.duration, 1001))[0][:, :3]
+    assert np.all((positions >= NARROW_FRAME[:, 0]) & (positions <= NARROW_FRAME[:, 1]))
+    assert cfg.trajectory.radius == 0.025
+
+
+def test_a_run_that_leaves_the_joint_range_stops(files, tmp_path, capsys):
+    from cablesim.cli import main
+    from cablesim.io import datafile
+
+    out = tmp_path / "robot.toml"
+    caspr.write_robot_file(caspr.import_caspr(*narrow_files(files)), out)
+    home = caspr.read_model(*narrow_files(files)).pose(np.array([0.0, 0.0, 2.2, 0.0, 0.0, 0.0]))
+    away = home + [0.3, 0.0, 0.0, 0.0, 0.0, 0.0]  # 30 cm along x: inside the base's box, not the range
+    datafile.write_run(tmp_path / "away.csv", datafile.Run(np.array([0.0, 2.0]), np.array([home, away])))
+    run = tmp_path / "run"
+    assert main(["simulate", "--robot", str(out), "--controller", "inverse-dynamics", "--estimate", "table1",
+                 "--trajectory", str(tmp_path / "away.csv"), "--no-figures", "--out", str(run)]) == 1
+    assert "(left-frame): the platform left the robot's frame: x = " in capsys.readouterr().err
+    with np.load(run / "inverse_dynamics_exact.npz") as data:
+        assert data["q"][-1, 0] > NARROW_FRAME[0, 1] >= data["q"][-2, 0]
+
+
+def test_excite_keeps_its_motion_in_the_joint_range(files, tmp_path, monkeypatch):
+    """The frame a designed motion keeps to is the file's: in the base anchors' box (4 m
+    across), the same design moves the platform beyond the 10 cm of the joint's range."""
+    from cablesim.cli import main
+    from cablesim.identification import excitation
+    from cablesim.io.datafile import read_trajectory
+
+    monkeypatch.setattr(excitation, "MAX_ITERATIONS", 3)
+    out = tmp_path / "robot.toml"
+    caspr.write_robot_file(caspr.import_caspr(*narrow_files(files)), out)
+    cfg = robot_file.load(out)
+    home = ",".join(f"{v:g}" for v in NARROW_FRAME.mean(axis=1)) + ",0,0,0"
+    assert main(["excite", "--robot", str(out), "--duration", "10", "--home", home, "--no-figures",
+                 "--out", str(tmp_path / "exc")]) == 0
+    positions = read_trajectory(tmp_path / "exc" / "excitation.csv").poses[:, :3]
+    assert np.all((positions >= NARROW_FRAME[:, 0]) & (positions <= NARROW_FRAME[:, 1]))
+    unbounded = excitation.design_excitation(cfg.robot, 10.0, np.array([*NARROW_FRAME.mean(axis=1), 0, 0, 0]))
+    q = unbounded.trajectory.evaluate(np.linspace(0.0, 10.0, 2001))[0][:, :3]
+    assert np.any((q < NARROW_FRAME[:, 0]) | (q > NARROW_FRAME[:, 1]))
+
+
+@pytest.mark.parametrize("q_min, q_max, mapped", [
+    (Q_MIN, Q_MAX, "Its angle ranges are each a full turn"),
+    ("-1.5 -1.5 0 -0.5 -0.5 -3.1416", "1.5 1.5 2.5 0.5 0.5 3.1416", "Its angle ranges are NOT mapped"),
+])
+def test_the_file_says_how_the_joint_range_maps(files, q_min, q_max, mapped):
+    bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0", q_min=q_min, q_max=q_max))
+    text = " ".join(line.lstrip("# ") for line in caspr.import_caspr(bodies, cables).splitlines())
+    assert f"CASPR's joint range q_min = [{q_min}], q_max = [{q_max}] (m, rad): its x, y, z" in text
+    assert "are the [simulation] frame below" in text and mapped in text
+    turned = 2 * np.linalg.norm(COM)  # the centre of mass off the joint moves as the platform turns
+    assert f"up to {turned:.3g} m: near a face, the frame and CASPR's range" in text
+
+
+def test_a_joint_range_that_is_no_box_or_misses_the_home_is_refused(files):
+    found = problems(*files(bodies=bodies_xml(q_min="-1.5 2 0 -3.1416 -3.1416 -3.1416")))
+    assert len(found) == 1 and "joint@q_min: y: q_min 2 m is not below q_max 1.5 m" in found[0]
+    found = problems(*files(bodies=bodies_xml(q_initial="0 0 3 0 0 0")))
+    assert len(found) == 1 and "joint@q_initial: z = 3 m is outside the joint's range [0, 2.5] m" in found[0]
+    found = problems(*files(bodies=bodies_xml(q_min="-1.5 -1.5 -2e6 -3.1416 -3.1416 -3.1416")))
+    assert len(found) == 1 and "not a box within ±1e+06 m" in found[0]
+
+
+# ------------------------------------------------------------------------ issue 18: CAROCA's pulleys
+# CASPR's CAROCA model as its files give it: data/model_config/models/SCDM/spatial_manipulators/
+# CAROCA/CAROCA_bodies.xml and CAROCA_cables.xml of github.com/darwinlau/CASPR (commit
+# a6971eeb65c4, BSD 3-Clause licence, (c) 2017 Darwin Lau), written here with the same elements
+# in the same order: the platform's numbers, a commented-out second link, and three cable
+# sets of which "with_rotating_pulleys" runs every cable over a swivel pulley of radius
+# 0.045 m entered along +z (cables 1-8 as the file numbers them; only the numbers are copied).
+CAROCA_BASE = np.array([[1.659, -2.850, 3.221], [1.350, -3.159, 3.221], [-1.350, -3.159, 3.221],
+                        [-1.659, -2.850, 3.221], [-1.659, 2.850, 3.221], [-1.350, 3.159, 3.221],
+                        [1.359, 3.159, 3.221], [1.659, 2.850, 3.221]])
+CAROCA_PLATFORM = np.array([[0.16, 0.14, 0.105], [-0.13, -0.21, -0.105], [0.13, -0.21, 0.105],
+                            [-0.16, 0.14, -0.105], [-0.16, -0.14, 0.105], [0.13, 0.21, -0.105],
+                            [-0.13, 0.21, 0.105], [0.16, -0.14, -0.105]])
+GAZEBO_BASE = np.array([[-3.5, -2.0, 3.5]] * 2 + [[3.5, -2.0, 3.5]] * 2 + [[-3.5, 2.0, 3.5]] * 2
+                       + [[3.5, 2.0, 3.5]] * 2)
+GAZEBO_PLATFORM = np.array([[0.6, -0.3, -0.2], [-0.6, 0.3, 0.2], [-0.6, -0.3, 0.2], [0.6, 0.3, -0.2],
+                            [-0.6, -0.3, -0.2], [0.6, 0.3, 0.2], [0.6, -0.3, 0.2], [-0.6, 0.3, -0.2]])
+CAROCA_PULLEY_RADIUS = 0.045
+CAROCA_ENTRY = np.array([0.0, 0.0, 1.0])
+
+CAROCA_BODIES = """<?xml version="1.0" encoding="utf-8"?>
+<!DOCTYPE bodies_system SYSTEM "../../../../templates/bodies.dtd">
+<!-- Template generated XML file for rigid bodies in CASPR -->
+<bodies_system>
+    <links display_range="-4 4 -4 4 0 3.5" view_angle="-37 32">
+        <!-- <link_rigid num="1" name="Small Platform">
+            <joint type="SPATIAL_EULER_XYZ" q_initial="0 0 1 0 0 0"/>
+            <physical><mass>30</mass></physical>
+        </link_rigid> -->
+        <link_rigid num="1" name="Large Platform (Gazebo sim)">
+            <joint type="SPATIAL_EULER_XYZ" q_initial="0 0 1 0 0 0"
+                   q_min="-3.5 -3.5 0 -3.1416 -3.1416 -3.1416" q_max="3.5 3.5 3.5 3.1416 3.1416 3.1416"/>
+            <physical>
+                <mass>150</mass>
+                <com_location>0 0 0</com_location>
+                <end_location>0 0 0</end_location>
+                <inertia ref="com">
+                    <Ixx>6.5</Ixx>
+                    <Iyy>20</Iyy>
+                    <Izz>22.5</Izz>
+                    <Ixy>0.0</Ixy>
+                    <Ixz>0.0</Ixz>
+                    <Iyz>0.0</Iyz>
+                </inertia>
+            </physical>
+            <parent>
+                <num>0</num>
+                <location>0 0 0</location>
+            </parent>
+        </link_rigid>
+    </links>
+</bodies_system>"""
+
+
+def caroca_cable(k: int, base: str, platform: np.ndarray) -> str:
+    return f"""
+      <cable_ideal name="{k + 1}" attachment_reference="joint">
+      <properties>
+        <force_min>0</force_min>
+        <force_max>1000</force_max>
+      </properties>
+      <attachments>
+        {base}
+        <attachment>
+          <link>1</link>
+          <location>{xyz(platform[k])}</location>
+        </attachment>
+      </attachments>
+    </cable_ideal>
+    """
+
+
+def caroca_cables_xml() -> str:
+    def point(b: np.ndarray) -> str:
+        return (f"<attachment>\n          <link>0</link>\n          <location>{xyz(b)}</location>\n"
+                "        </attachment>")
+
+    def pulley(b: np.ndarray) -> str:
+        return (f"<base_rotating_pulley>\n          <fixed_location>{xyz(b)}</fixed_location>\n"
+                f"          <pulley_radius>{CAROCA_PULLEY_RADIUS!r}</pulley_radius>\n"
+                f"          <cable_entry_vector>{xyz(CAROCA_ENTRY)}</cable_entry_vector>\n"
+                "        </base_rotating_pulley>")
+
+    layouts = (("original", point, CAROCA_BASE, CAROCA_PLATFORM),
+               ("with_rotating_pulleys", pulley, CAROCA_BASE, CAROCA_PLATFORM),
+               ("gazebo_sim", point, GAZEBO_BASE, GAZEBO_PLATFORM))
+    sets = {name: [caroca_cable(k, attach(b), platform) for k, b in enumerate(base)]
+            for name, attach, base, platform in layouts}
+    body = "".join(f'\n  <cable_set id="{name}">\n{"".join(cables)}\n  </cable_set>\n  '
+                   for name, cables in sets.items())
+    return f"""<?xml version="1.0" encoding="utf-8"?>
+<!DOCTYPE cables SYSTEM "../../../../templates/cables.dtd">
+<!-- Template generated XML file for cables in CASPR -->
+<cables default_cable_set="original">
+  <!-- Use cable set tags for each possible set of cable attachments -->{body}
+</cables>"""
+
+
+def test_caroca_with_rotating_pulleys_imports_checks_and_runs(tmp_path, rng, capsys):
+    from cablesim.cli import main
+    from cablesim.sim.check import check
+
+    bodies, cables = tmp_path / "CAROCA_bodies.xml", tmp_path / "CAROCA_cables.xml"
+    bodies.write_text(CAROCA_BODIES)
+    cables.write_text(caroca_cables_xml())
+    out = tmp_path / "caroca_pulleys.toml"
+    assert main(["import", "caspr", str(bodies), str(cables), "--cable-set", "with_rotating_pulleys",
+                 "--out", str(out)]) == 0
+    cfg = robot_file.load(out)
+    robot, model = cfg.robot, caspr.read_model(bodies, cables, "with_rotating_pulleys")
+    np.testing.assert_array_equal(robot.base_anchors, CAROCA_BASE)
+    np.testing.assert_array_equal(robot.pulley_radii, CAROCA_PULLEY_RADIUS)
+    np.testing.assert_array_equal(robot.pulley_axes, np.tile(-CAROCA_ENTRY, (8, 1)))  # towards the winch
+    # the lengths CASPR's BaseRotatingPulleyAttachment gives, at poses of the joint's range
+    low, high = np.array([-0.5, -0.5, 0.5, -0.3, -0.3, -0.5]), np.array([0.5, 0.5, 1.5, 0.3, 0.3, 0.5])
+    for q_caspr in rng.uniform(low, high, size=(20, 6)):
+        points = q_caspr[:3] + CAROCA_PLATFORM @ caspr.caspr_rotation(q_caspr[3:]).T  # com, parent at 0
+        expected = [caspr_pulley_length(CAROCA_BASE[k], CAROCA_ENTRY, points[k], CAROCA_PULLEY_RADIUS)
+                    for k in range(8)]
+        np.testing.assert_allclose(robot.cable_lengths(model.pose(q_caspr)), expected, rtol=0, atol=1e-12)
+    facts = check(cfg)
+    assert facts["home_feasible"] and facts["path_feasible"]
+    run = tmp_path / "run"
+    assert main(["simulate", "--robot", str(out), "--controller", "adaptive", "--duration", "2",
+                 "--no-figures", "--out", str(run)]) == 0
+    capsys.readouterr()
+    # the default set's file says the pulley set is there and imports
+    text = " ".join(line.lstrip("# ") for line in caspr.import_caspr(bodies, cables).splitlines())
+    assert ('other cable sets in the file (`--cable-set ID` imports one instead): "with_rotating_pulleys" '
+            '(8 cables, 8 over swivel pulleys), "gazebo_sim" (8 cables)') in text

@@ -11,6 +11,7 @@ import pytest
 
 import cablesim
 from cablesim.io import robot_file, toml
+from cablesim.model.geometry import default_bounds
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Circle, MinimumJerkMove, PaperTrajectory
 from cablesim.sim import check, scenario
@@ -361,10 +362,28 @@ def test_robot_configs_differ_when_any_field_does():
         dataclasses.replace(cfg, wrench_min=cfg.wrench_min - 1),
         dataclasses.replace(cfg, wrench_max=cfg.wrench_max + 1),
         dataclasses.replace(cfg, description="other"), dataclasses.replace(cfg, provenance="other"),
+        dataclasses.replace(cfg, workspace_grid=((-1.0, 1.0), (-1.0, 1.0), (0.5, 2.5))),
     ]
     for other in changed:
         assert other != cfg
         assert robot_file.loads(robot_file.dump(other)) == other
+
+
+def grid(low: str, high: str | None = None) -> str:
+    """The default robot with [workspace] grid_min = low (and grid_max = high) set."""
+    text = replaced("# grid_min = [-2.5, -2.5, 0.0]", f"grid_min = {low}")
+    return text if high is None else replaced("# grid_max = [2.5, 2.5, 3.0]", f"grid_max = {high}", text)
+
+
+def test_the_workspace_grid_is_read_written_back_and_its_problems_named():
+    cfg = robot_file.loads(grid("[-1, -1, 0.5]", "[1, 1, 2.5]"))
+    assert cfg.workspace_grid == ((-1.0, 1.0), (-1.0, 1.0), (0.5, 2.5)) == cfg.workspace_bounds
+    assert robot_file.loads(robot_file.dump(cfg)) == cfg
+    default = robot_file.load()
+    assert default.workspace_grid is None and default.workspace_bounds == default_bounds(default.robot)
+    assert only_problem(grid("[0, 0, 3]", "[1, 1, 1]")) == ("workspace.grid_min[2]: 3 m is not below "
+                                                           "workspace.grid_max[2] = 1 m")
+    assert only_problem(grid("[0, 0, 0]")).startswith("workspace.grid_max: missing")
 
 
 def test_toml_text_reads_back_as_the_same_data():

@@ -28,7 +28,8 @@ from tests.test_caspr import bodies_xml, cables_xml, pulley_cables_xml
 # one bodies file with a level home keeps the proposal in the fuzzed path too.
 BODIES = {"turned": bodies_xml(), "level": bodies_xml(q_initial="0 0 2.2 0 0 0")}
 CABLES = {"points": cables_xml(), "pulleys": pulley_cables_xml()}
-TABLES = {"name", "description", "source", "gravity", "platform", "tensions", "trajectory", "cables"}
+TABLES = {"name", "description", "source", "gravity", "platform", "tensions", "trajectory", "workspace",
+          "simulation", "cables"}
 
 texts = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),

@@ -24,7 +24,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         description="Design a band-limited Fourier-series trajectory (at most "
         f"{BAND_HZ:g} Hz) from and to rest at a home pose that makes the platform's parameters "
         "identifiable: it minimises the condition number of the stacked regressor (and keeps its "
-        "smallest singular value large) within the dynamic wrench-feasible workspace. Writes "
+        "smallest singular value large) within the dynamic wrench-feasible workspace and the frame a "
+        "run must stay in ([simulation] frame_min, frame_max). Writes "
         f"{TRAJECTORY_FILE} (for `simulate --trajectory` and robot files), a figure and summary.json.")
     common.add_robot_option(p)
     p.add_argument("--duration", type=common.positive_seconds, required=True, metavar="S",
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     robot = cfg.robot
     home = home_pose(args, cfg)
     excitation = design_excitation(robot, args.duration, home, model=args.model, seed=args.seed,
-                                   compare_with=cfg.trajectory)
+                                   compare_with=cfg.trajectory, frame=cfg.loop.limits.box(robot))
     designed = excitation.trajectory
     table = designed.sampled()
     provenance = common.provenance(args, cfg, seed=args.seed)

@@ -13,8 +13,10 @@ from cablesim.cli import common
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("workspace", help="wrench-feasible workspace: slices, data, summary.json",
                             description="Decide over a grid of positions at a fixed orientation "
-                            "where the platform's static wrench can be held with every tension "
-                            "within its limits, and with what capacity margin (N).")
+                            "(the robot file's [workspace] grid_min … grid_max; by default the box of "
+                            "its base anchors down to the floor) where the platform's static wrench "
+                            "can be held with every tension within its limits, and with what capacity "
+                            "margin (N).")
     common.add_robot_option(p)
     p.add_argument("--orientation", default="0,0,0", metavar="θ1,θ2,θ3",
                    help="platform orientation in degrees (default: %(default)s)")

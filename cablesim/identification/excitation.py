@@ -30,9 +30,9 @@ Constraints, at :data:`CONSTRAINT_SAMPLES` poses per period: the dynamic capacit
 (the tensions for M q̈ + c + g of the robot's own platform inside their limits,
 :func:`cablesim.analysis.workspace.trajectory_margins` with ``dynamic=True``) at least
 :data:`MARGIN_SHARE` of the static margin at the home pose (what the robot has to spare
-there, in its own scale), the position inside the robot's frame
-(:func:`cablesim.model.geometry.default_bounds`: the base anchors' box above the floor) by
-:data:`BOX_CLEARANCE` of its size, and
+there, in its own scale), the position inside the frame a run must stay in (the robot
+file's [simulation] frame, by default :func:`cablesim.model.geometry.default_bounds`: the
+base anchors' box above the floor) by :data:`BOX_CLEARANCE` of its size, and
 every angle within ±:data:`ANGLE_LIMIT_DEG`, far from the Euler singularity at θ2 = ±90°.
 SLSQP (scipy) solves, in coefficients measured in units of :data:`UNIT_AMPLITUDE` (so that
 every variable and the criterion are of order one), from a small random motion (seeded)
@@ -47,8 +47,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from cablesim.identification.dynamics import parameter_scales
+from cablesim.model.geometry import default_bounds
 from cablesim.model.parameters import model as parameter_model
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import SampledTrajectory, Trajectory
@@ -169,14 +171,15 @@ def _singular(w: np.ndarray) -> np.ndarray:
 
 
 def design_excitation(robot: CableRobot, duration: float, home: np.ndarray, *, model: str = "rho10",
-                      seed: int = 0, compare_with: Trajectory | None = None) -> Excitation:
+                      seed: int = 0, compare_with: Trajectory | None = None,
+                      frame: ArrayLike | None = None) -> Excitation:
     """An excitation of ``duration`` s for ``robot`` from and to rest at ``home`` (see the
-    module docstring), designed for identifying ``model``; ``compare_with`` (e.g. the robot
-    file's trajectory) gets its condition number reported beside."""
+    module docstring), designed for identifying ``model``, inside ``frame`` (((x0, x1),
+    (y0, y1), (z0, z1)) m; default: the robot's, :func:`cablesim.model.geometry.default_bounds`);
+    ``compare_with`` (e.g. the robot file's trajectory) gets its condition number reported beside."""
     from scipy.optimize import minimize
 
     from cablesim.analysis.workspace import capacity_margin_batch, require_feasible_path, trajectory_margins
-    from cablesim.model.geometry import default_bounds
 
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration}")
@@ -192,9 +195,9 @@ def design_excitation(robot: CableRobot, duration: float, home: np.ndarray, *, m
         raise ValueError(f"the home pose {np.round(home, 4).tolist()} is outside the wrench-feasible "
                          f"workspace (capacity margin {static:.3g} N): start from a pose inside it")
     margin_floor = MARGIN_SHARE * static
-    frame = np.array(default_bounds(robot))  # (3, 2)
-    size = frame[:, 1] - frame[:, 0]
-    box = frame + BOX_CLEARANCE * np.outer(size, [1.0, -1.0])
+    walls = np.array(default_bounds(robot) if frame is None else frame, dtype=float)  # (3, 2)
+    size = walls[:, 1] - walls[:, 0]
+    box = walls + BOX_CLEARANCE * np.outer(size, [1.0, -1.0])
     inner = box + (1 - GRID_SHARE) * np.outer(box[:, 1] - box[:, 0], [0.5, -0.5])
     if np.any(home[:3] < box[:, 0]) or np.any(home[:3] > box[:, 1]) or np.any(
             np.abs(home[3:]) > math.radians(ANGLE_LIMIT_DEG)):

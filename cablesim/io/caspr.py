@@ -69,7 +69,9 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim import checks
 from cablesim.analysis import workspace
+from cablesim.identification.excitation import ANGLE_LIMIT_DEG
 from cablesim.io import datafile, inputs, output, robot_file
 from cablesim.model import geometry, parameters
 from cablesim.model.robot import STANDARD_GRAVITY, CableRobot
@@ -84,16 +86,19 @@ INERTIA_TAGS = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 # Its radius is a tenth of the base's smaller horizontal half-width; a circle wider than
 # MAX_RADIUS_M takes a multiple of 10 s, so that its peak acceleration stays that of 0.35 m
 # in 10 s (0.05 g); radius and amplitude are halved until the cables can produce the
-# motion's wrench with a margin of MARGIN_SHARE of the static margin at the centre.
+# motion's wrench with a margin of MARGIN_SHARE of the static margin at the centre, and
+# the path keeps FRAME_CLEARANCE_SHARE of the radius from the faces of the frame.
 TRAJECTORY_DURATION_S = 10.0
 RADIUS_SHARE = 0.1
 MAX_RADIUS_M = 0.35
 AMPLITUDE_DEG = 5.0
 MARGIN_SHARE = 0.25
+FRAME_CLEARANCE_SHARE = 0.1  # of the radius: the path's least distance from the frame's faces
 HALVINGS = 6
 # The home pose is the trajectory's centre if its static margin is at least this share of
 # the best margin on a grid of the joint's range; otherwise the best grid point is.
 HOME_MARGIN_SHARE = 0.25
+FRAME_CLEARANCE_SHARE = 0.1  # of the radius: the path's least distance from the frame's faces
 CENTRE_GRID = 15
 # CASPR's "unbounded" force_max (9999999999 in its examples): any limit from here up,
 # beyond every real cable of its library (FAST's 1.2e6 N), is taken for that sentinel. The
@@ -106,6 +111,8 @@ UNBOUNDED_WEIGHTS = 10.0
 MAX_PLATFORM_RADIUS_M = 20.0
 MAX_BASE_EXTENT_M = 2000.0
 MAX_LISTED = 12  # trajectories or operational spaces named in the header, at most
+# An angle range at least this wide is a full turn (CASPR's files write ±3.1416 or ±3.14159).
+FULL_TURN_RAD = 2 * math.pi - 1e-3
 # |cos θ2| below this: θ1 and θ3 turn about one axis and are not separable (gimbal lock).
 GIMBAL_LOCK_COS = 1e-9
 
@@ -187,7 +194,7 @@ class CasprModel:
     q_max: np.ndarray
     cable_set: str
     cable_set_reason: str  # why this set: chosen, or the file's default
-    other_cable_sets: tuple[str, ...]
+    other_cable_sets: tuple[tuple[str, str], ...]  # (id, what it holds or why it would be refused)
     cables: tuple[CasprCable, ...]
     not_imported: tuple[str, ...]  # elements that do not change the model, for the header
     sibling_notes: tuple[str, ...] = ()  # the trajectories and operational spaces beside them
@@ -220,6 +227,21 @@ class CasprModel:
     def base_anchors(self) -> np.ndarray:
         """(n, 3) b_i, world frame."""
         return np.array([c.base_location for c in self.cables])
+
+    @property
+    def frame(self) -> geometry.Bounds:
+        """The box of the centre of mass that the joint's range [q_min, q_max] of x, y, z
+        gives at Θ = 0, placed as :meth:`pose` places it (parent location + (x, y, z) +
+        com_location), to 15 significant digits as the robot file holds it."""
+        low, high = (self.parent_location + q[:3] + self.com_location for q in (self.q_min, self.q_max))
+        return tuple((float(f"{lo:.15g}") + 0.0, float(f"{hi:.15g}") + 0.0)  # type: ignore[return-value]
+                     for lo, hi in zip(low, high, strict=True))
+
+    @property
+    def every_orientation(self) -> bool:
+        """Whether the joint's angle ranges are each a full turn: every orientation, in CASPR's
+        angles and in cablesim's alike."""
+        return bool(np.all(self.q_max[3:] - self.q_min[3:] >= FULL_TURN_RAD))
 
     def pose(self, q_caspr: ArrayLike) -> np.ndarray:
         """The cablesim pose [c, θ1, θ2, θ3] of a CASPR pose [x, y, z, α, β, γ]."""
@@ -427,6 +449,16 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
                 read.problem(f"{where}/joint", f"missing attribute {key} (6 numbers)")
         q_initial, q_min, q_max = (read.numbers(joint.get(key, ""), 6, f"{where}/joint@{key}")
                                    for key in ("q_initial", "q_min", "q_max"))
+        for k, axis in enumerate("xyz"):  # the range of x, y, z becomes the robot file's frame
+            low, high, home = q_min[k], q_max[k], q_initial[k]
+            if not np.all(np.isfinite([low, high, home])):
+                continue  # reported above
+            if low >= high:
+                read.problem(f"{where}/joint@q_min", f"{axis}: q_min {low:g} m is not below q_max {high:g} m "
+                             "(the joint's range of x, y, z becomes the robot's frame)")
+            elif not low <= home <= high:
+                read.problem(f"{where}/joint@q_initial", f"{axis} = {home:g} m is outside the joint's range "
+                             f"[{low:g}, {high:g}] m")
 
     mass, com, reference, inertia = math.nan, np.full(3, math.nan), "com", {}
     physical = read.required(parts, "physical", where)
@@ -474,7 +506,7 @@ PULLEY_ATTACHMENTS = ("screw_base_rotating_pulley",)  # refused; base_rotating_p
 
 
 def _read_cables(path: Path, read: _Reader, cable_set: str | None
-                 ) -> tuple[str, str, tuple[str, ...], list[CasprCable]]:
+                 ) -> tuple[str, str, tuple[tuple[str, str], ...], list[CasprCable]]:
     root = _parse(path)
     if root.tag != "cables":
         read.problem("root", f"expected <cables> (a CASPR cables file), got <{root.tag}>")
@@ -498,18 +530,22 @@ def _read_cables(path: Path, read: _Reader, cable_set: str | None
     else:
         read.problem("cables", f"no default_cable_set and {len(sets)} cable sets ({', '.join(sets)}): "
                      "choose one with --cable-set")
-        return "", "", tuple(sets), []
+        return "", "", (), []
     if chosen not in sets:
         read.problem("cables", f"no cable set {chosen!r} ({reason}); the file has "
                      f"{', '.join(sets) or 'none'}")
-        return chosen, reason, tuple(sets), []
-    others = tuple(s for s in sets if s != chosen)
-    element = sets[chosen]
-    read.attributes(element, f"cable_set {chosen!r}", {"id": None})
+        return chosen, reason, (), []
+    others = tuple((other, _cable_set_summary(path, read, element, other))
+                   for other, element in sets.items() if other != chosen)
+    return chosen, reason, others, _read_cable_set(sets[chosen], chosen, read)
+
+
+def _read_cable_set(element: ET.Element, set_id: str, read: _Reader) -> list[CasprCable]:
+    read.attributes(element, f"cable_set {set_id!r}", {"id": None})
     cables = []
     for k, item in enumerate(element):
         name = item.get("name", f"#{k + 1}")
-        where = f"cable_set {chosen!r}/{item.tag} {name!r}"
+        where = f"cable_set {set_id!r}/{item.tag} {name!r}"
         if item.tag in OTHER_CABLE_MODELS:
             read.problem(where, f"cable model <{item.tag}> is not supported: cablesim models ideal "
                          "(inextensible, massless) cables, <cable_ideal>")
@@ -520,7 +556,22 @@ def _read_cables(path: Path, read: _Reader, cable_set: str | None
         cable = _read_cable(item, where, name, read)
         if cable is not None:
             cables.append(cable)
-    return chosen, reason, others, cables
+    return cables
+
+
+def _cable_set_summary(path: Path, read: _Reader, element: ET.Element, set_id: str) -> str:
+    """What a cable set that is not imported holds, read as if it were (its cables, those
+    over swivel pulleys), or that it would be refused: the header says whether
+    ``--cable-set`` would import it."""
+    scratch = _Reader(path)
+    scratch.multi_link = read.multi_link
+    cables = _read_cable_set(element, set_id, scratch)
+    if scratch.problems:
+        return f"refused: {len(scratch.problems)} problem(s), listed by importing it"
+    if len(cables) < 6:
+        return f"{len(cables)} cables, too few for a spatial robot"
+    pulleys = sum(c.pulley_radius > 0 for c in cables)
+    return f"{len(cables)} cables" + (f", {pulleys} over swivel pulleys" if pulleys else "")
 
 
 def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> CasprCable | None:
@@ -623,6 +674,12 @@ def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str 
     units = _unit_problem(model)
     if units:
         raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [units])
+    frame = np.array(model.frame)
+    if np.any(np.abs(frame) > checks.MAX_LENGTH_M) or np.any(frame[:, 0] >= frame[:, 1]):
+        raise CasprImportError(f"{bodies_path.name} + {cables_path.name}", [
+            f"{bodies_path}: the joint's range of x, y, z at the centre of mass (parent location + q + "
+            f"com_location) is {frame.tolist()} m: not a box within ±{checks.MAX_LENGTH_M:g} m with each low "
+            "below its high, which the robot file's frame must be"])
     try:
         model.robot("check")
         model.pose(model.q_initial)
@@ -764,10 +821,12 @@ def proposed_duration(radius: float) -> float:
 def propose_trajectory(robot: CableRobot, home: np.ndarray,
                        bounds: geometry.Bounds | None = None) -> ProposedTrajectory:
     """A default trajectory for ``robot`` around ``home`` (module constants say how), inside
-    the dynamic wrench-feasible workspace; ValueError if none of the sizes tried is."""
+    the dynamic wrench-feasible workspace and ``bounds`` (default: the robot's frame, where the
+    centre is also searched); ValueError if none of the sizes tried is."""
     if np.any(np.abs(home[3:]) > 1e-12):
         raise ValueError(f"the home pose is turned (Θ = {home[3:].tolist()} rad); the proposed "
                          "trajectory oscillates about Θ = 0: write a [trajectory] by hand")
+    box = np.array(bounds or geometry.default_bounds(robot))
     grid = workspace.wrench_feasible_workspace(robot, resolution=CENTRE_GRID, bounds=bounds)
     best = np.unravel_index(int(np.argmax(grid.margin)), grid.margin.shape)
     best_margin = float(grid.margin[best])
@@ -793,10 +852,14 @@ def propose_trajectory(robot: CableRobot, home: np.ndarray,
             center=tuple(float(f"{c:.6g}") for c in centre),  # type: ignore[arg-type]
         )
         margins = workspace.trajectory_margins(robot, trajectory, dynamic=True)
-        if margins.margin_min_N >= MARGIN_SHARE * centre_margin:
+        room = FRAME_CLEARANCE_SHARE * size  # for the tracking error, before a run stops at a face
+        positions = margins.q[:, :3]
+        inside = np.all((positions >= box[:, 0] + room) & (positions <= box[:, 1] - room))
+        if inside and margins.margin_min_N >= MARGIN_SHARE * centre_margin:
             return ProposedTrajectory(trajectory, margins.margin_min_N, centre_margin, reason)
-    raise ValueError(f"the proposed trajectory leaves the dynamic wrench-feasible workspace even at "
-                     f"radius {sizes[-1][0]:.3g} m and amplitude {sizes[-1][1]:.3g}°: write one by hand")
+    raise ValueError(f"the proposed trajectory leaves the dynamic wrench-feasible workspace or the frame "
+                     f"even at radius {sizes[-1][0]:.3g} m and amplitude {sizes[-1][1]:.3g}°: "
+                     "write one by hand")
 
 
 def model_notes(model: CasprModel) -> list[str]:
@@ -811,13 +874,49 @@ def model_notes(model: CasprModel) -> list[str]:
             f"isotropic inertia of {i['Ixx']:g} kg·m² without products, which looks like a placeholder, not "
             "the real robot's platform; the gains, tensions and margins below follow from it. Put the real "
             "mass and inertia in [platform] before drawing conclusions.")
-    notes.append(
-        f"CASPR's joint range q_min = [{_xml_numbers(model.q_min)}], q_max = [{_xml_numbers(model.q_max)}] "
-        "(m, rad) has no field in a robot file: cablesim's workspace, excitation and checks use the frame "
-        "(the base anchors' box above the floor). The proposed trajectory's centre was searched within "
-        "the range.")
+    notes.append(_joint_range_note(model))
     notes += [f"Not imported: {note}" for note in model.sibling_notes]
     return notes
+
+
+def _joint_range_note(model: CasprModel) -> str:
+    """How the joint's range maps to the frame, the workspace grid and the excitation: its
+    positions do, its angles only where they are cablesim's."""
+    offset = float(np.linalg.norm(model.com_location))
+    turned = (f" Turned by R, the centre of mass moves by (R − 1)·com_location, up to {2 * offset:.3g} m: "
+              "near a face, the frame and CASPR's range (of the joint's origin) differ by that much."
+              if offset > 0 else "")
+    if model.every_orientation:
+        angles = ("Its angle ranges are each a full turn, every orientation in CASPR's angles and in "
+                  "cablesim's alike, which the frame and the grid allow too (they bound positions only); "
+                  f"`cablesim excite` keeps every angle within its own ±{ANGLE_LIMIT_DEG:g}°.")
+    else:
+        angles = ("Its angle ranges are NOT mapped: they bound CASPR's XYZ Euler angles "
+                  "(R = Rx(α)·Ry(β)·Rz(γ)), and the same limits on cablesim's angles "
+                  "(R = Rz(θ3)·Ry(θ2)·Rx(θ1)) are another set of orientations. The frame and the grid "
+                  "bound positions only and `cablesim excite` keeps every angle within "
+                  f"±{ANGLE_LIMIT_DEG:g}°: keep the orientations within the joint's range by hand.")
+    return (f"CASPR's joint range q_min = [{_xml_numbers(model.q_min)}], "
+            f"q_max = [{_xml_numbers(model.q_max)}] (m, rad): its x, y, z, moved to the centre of mass "
+            "as the home pose is (parent location + (x, y, z) + com_location, at Θ = 0), are the "
+            "[simulation] frame below (a run stops where the centre of mass leaves it; `cablesim "
+            "excite` keeps its motion inside) and the [workspace] grid of `cablesim workspace`."
+            f"{turned} {angles} The proposed trajectory's centre was searched within the range.")
+
+
+def _frame_lines(model: CasprModel) -> list[str]:
+    """[workspace] and [simulation]: the joint's range of x, y, z as the box of each (the header says how)."""
+    low, high = ([corner[i] for corner in model.frame] for i in (0, 1))
+    return [
+        "",
+        _line("[workspace]", "CASPR's joint range of x, y, z at the centre of mass"),
+        _line(f"grid_min = {_vector(low)}", "m, parent location + q_min[0:3] + com_location"),
+        _line(f"grid_max = {_vector(high)}", "m, parent location + q_max[0:3] + com_location"),
+        "",
+        _line("[simulation]", "a run stops where the centre of mass leaves the same box"),
+        _line(f"frame_min = {_vector(low)}", "m"),
+        _line(f"frame_max = {_vector(high)}", "m"),
+    ]
 
 
 def robot_toml(model: CasprModel, name: str, description: str, source: str,
@@ -831,8 +930,9 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         f"#   cables: {_quote(cables)}, cable set {_quote(model.cable_set)} ({model.cable_set_reason})",
     ]
     if model.other_cable_sets:
-        lines += _comment("other cable sets in the file, not imported: "
-                          + ", ".join(_quote(other) for other in model.other_cable_sets), "  ")
+        lines += _comment("other cable sets in the file (`--cable-set ID` imports one instead): "
+                          + ", ".join(f"{_quote(other)} ({summary})"
+                                      for other, summary in model.other_cable_sets), "  ")
     lines += [line for note in notes for line in _comment(note)]
     lines += [line for note in model_notes(model) for line in _comment(note)]
     lines += [
@@ -891,6 +991,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
               "cablesim's choice (exact for 6 cables)"),
         "",
         *trajectory_lines,
+        *_frame_lines(model),
     ]
     for k, (cable, a, b) in enumerate(zip(model.cables, model.platform_anchors, model.base_anchors,
                                           strict=True)):
@@ -1103,7 +1204,8 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"the robot file written for {name!r} is not valid TOML ({error}); "
                          "please report this with the CASPR files") from error
-    tables = {"name", "description", "source", "gravity", "platform", "tensions", "cables"}
+    tables = {"name", "description", "source", "gravity", "platform", "tensions", "workspace", "simulation",
+              "cables"}
     if "\n[trajectory]" in text:
         tables.add("trajectory")
     robot = model.robot(name)
@@ -1123,6 +1225,8 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
                                         if data.get("trajectory", {}).get("kind") in ("paper", "file")
                                         else "paper"]) if "trajectory" in tables else set()),
         ("tensions keys", set(data.get("tensions", {})), {"min", "max", "method"}),
+        ("workspace keys", set(data.get("workspace", {})), set(robot_file.WORKSPACE_KEYS)),
+        ("simulation keys", set(data.get("simulation", {})), {"frame_min", "frame_max"}),
         ("the number of cables", len(data.get("cables", [])), len(model.cables)),
     ]
     for what, got, meant in checks_:
@@ -1133,6 +1237,10 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
                ("platform.mass", data["platform"]["mass"], model.mass),
                ("tensions.min", data["tensions"]["min"], robot.tension_min),
                ("tensions.max", data["tensions"]["max"], robot.tension_max)]
+    frame = np.array(model.frame)
+    for table, low, high in (("workspace", "grid_min", "grid_max"), ("simulation", "frame_min", "frame_max")):
+        numbers += [(f"{table}.{low}", data[table][low], frame[:, 0]),
+                    (f"{table}.{high}", data[table][high], frame[:, 1])]
     for k, (cable, meant) in enumerate(zip(data["cables"], meant_cables, strict=True)):
         if set(cable) != set(meant):
             raise ValueError(f"the robot file written for {name!r} reads back with cables[{k}] keys "
@@ -1148,13 +1256,10 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
 
 
 def _centre_bounds(model: CasprModel, robot: CableRobot) -> geometry.Bounds:
-    """The positions of C that the joint's range [q_min, q_max] allows at Θ = 0, within the
-    default workspace box (the base anchors' bounding box)."""
-    low = model.parent_location + model.q_min[:3] + model.com_location
-    high = model.parent_location + model.q_max[:3] + model.com_location
+    """The positions of C that the joint's range allows at Θ = 0 (:attr:`CasprModel.frame`),
+    within the default workspace box (the base anchors' bounding box)."""
     box = geometry.default_bounds(robot)
-    bounds = tuple((max(float(lo), b[0]), min(float(hi), b[1]))
-                   for lo, hi, b in zip(low, high, box, strict=True))
+    bounds = tuple((max(lo, b[0]), min(hi, b[1])) for (lo, hi), b in zip(model.frame, box, strict=True))
     if any(lo >= hi for lo, hi in bounds):
         return box
     return bounds  # type: ignore[return-value]

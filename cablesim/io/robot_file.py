@@ -46,7 +46,7 @@ from cablesim.io import inputs
 from cablesim.io.datafile import read_trajectory
 from cablesim.io.toml import toml_key, toml_text
 from cablesim.model import parameters
-from cablesim.model.geometry import readable_degrees
+from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
 from cablesim.model.robot import (
     STANDARD_GRAVITY,
@@ -80,13 +80,14 @@ INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 # The known keys of every table of the format.
 TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
-                  "tensions", "control", "trajectory", "wrench_box", "sensors", "actuators", "events",
-                  "model_error", "simulation")
+                  "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors", "actuators",
+                  "events", "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
 TENSION_KEYS = ("min", "max", "method")
 WRENCH_BOX_KEYS = ("min", "max")
+WORKSPACE_KEYS = ("grid_min", "grid_max")
 TRAJECTORY_KEYS = {
     "paper": ("kind", "duration", "center", "radius", "amplitude_deg", "frequencies_hz", "fade_in"),
     "min-jerk": ("kind", "start", "goal", "duration"),
@@ -390,6 +391,8 @@ def _read(data: dict, source: str, default_name: str, folder: Path | None = None
         i = int(np.argmax(wrench[0] > wrench[1]))
         read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
                                              f"{wrench[1][i]:g}")
+    grid_table = read.table(data, "workspace", "workspace", WORKSPACE_KEYS) or {}
+    grid = _box(read, grid_table, "workspace", WORKSPACE_KEYS) if grid_table else None
     if loop is not None and anchors is not None:  # the events against the robot: breaks, payloads
         for index, key, message in event_problems(loop.events, anchors[1]):
             read.problem(f"events[{index}].{key}", message)
@@ -410,7 +413,7 @@ def _read(data: dict, source: str, default_name: str, folder: Path | None = None
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
-                      provenance or "", loop)
+                      provenance or "", loop, grid)
     for section, check in (("actuators", lambda: loop.actuators.limits(robot)),
                            ("model_error", lambda: cfg.model_robot)):
         try:  # what needs the robot: saturation against its limits, the model's geometry
@@ -500,16 +503,7 @@ def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
         fields[key] = value
     length = checks.MAX_LENGTH_M
     if "frame_min" in table or "frame_max" in table:
-        corners = [read.numbers(table, key, f"simulation.{key}", 3, _REQUIRED, -length, length, unit="m")
-                   for key in ("frame_min", "frame_max")]
-        fields["frame"] = None
-        if corners[0] is not None and corners[1] is not None:
-            if np.any(corners[0] >= corners[1]):
-                i = int(np.argmax(corners[0] >= corners[1]))
-                read.problem(f"simulation.frame_min[{i}]", f"{corners[0][i]:g} m is not below "
-                             f"simulation.frame_max[{i}] = {corners[1][i]:g} m")
-            else:
-                fields["frame"] = tuple(zip(corners[0].tolist(), corners[1].tolist(), strict=True))
+        fields["frame"] = _box(read, table, "simulation", ("frame_min", "frame_max"))
     for name, least, high in (("cable_length_min", 0.0, length), ("cable_length_max", math.inf, math.inf)):
         fields[name] = _per_cable(read, table, name, f"simulation.{name}", n, least, 0.0, high, "m")
     fields["max_orientation_error"] = read.number(
@@ -526,6 +520,22 @@ def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
             read.problems.append(str(error))
             return None
     return limits
+
+
+def _box(read: _Reader, table: dict, section: str, keys: tuple[str, str]) -> Bounds | None:
+    """The box [x0, y0, z0] … [x1, y1, z1] (m) that ``keys`` (low corner, high corner, both
+    required) of ``table`` give; None when they have a problem (recorded)."""
+    length = checks.MAX_LENGTH_M
+    corners = [read.numbers(table, key, f"{section}.{key}", 3, _REQUIRED, -length, length, unit="m")
+               for key in keys]
+    if corners[0] is None or corners[1] is None:
+        return None
+    if np.any(corners[0] >= corners[1]):
+        i = int(np.argmax(corners[0] >= corners[1]))
+        read.problem(f"{section}.{keys[0]}[{i}]", f"{corners[0][i]:g} m is not below "
+                     f"{section}.{keys[1]}[{i}] = {corners[1][i]:g} m")
+        return None
+    return tuple(zip(corners[0].tolist(), corners[1].tolist(), strict=True))  # type: ignore[return-value]
 
 
 def _per_cable(read: _Reader, table: dict, key: str, path: str, n: int | None, default: Any,
@@ -855,6 +865,8 @@ def dump(cfg: RobotConfig) -> str:
         | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
+        "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],
+                                                            "grid_max": [hi for _, hi in cfg.workspace_grid]},
         **_loop_tables(cfg.loop),
         "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b),
                     **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}

@@ -20,7 +20,6 @@ from cablesim.analysis.workspace import (
     trajectory_margins,
     wrench_feasible_workspace,
 )
-from cablesim.model.geometry import default_bounds
 from cablesim.report import plots
 from cablesim.sim.scenario import RobotConfig
 
@@ -115,7 +114,8 @@ def write_workspace_report(
     """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
     workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
     centroid and the middle height; not with ``figures`` False), workspace.npz (the grid, its
-    margin and the slices) and summary.json. The file's wrench box applies. Returns the summary.
+    margin and the slices) and summary.json, on the grid of the file's [workspace] box (by
+    default the robot's frame). The file's wrench box applies. Returns the summary.
 
     summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
     resolution, bounds_m and, with ``trajectory``, trajectory_inside,
@@ -126,7 +126,7 @@ def write_workspace_report(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     theta = checks.finite_array("orientation", orientation)
-    bounds = default_bounds(robot)
+    bounds = config.workspace_bounds
     box_min, box_max = config.wrench_min, config.wrench_max
     result = wrench_feasible_workspace(robot, orientation=theta, wrench_min=box_min,
                                        wrench_max=box_max, resolution=resolution, bounds=bounds,

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cablesim.control.gains import ControlGains, rates_for_model
+from cablesim.model.geometry import Bounds, default_bounds
 from cablesim.model.parameters import about_center_of_mass, about_reference_point
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
@@ -36,6 +37,13 @@ class RobotConfig:
     description: str = ""
     provenance: str = ""  # the file's `source`: where the robot's numbers come from
     loop: LoopSettings = dataclasses.field(default_factory=LoopSettings)  # sensors, actuators, ...
+    workspace_grid: Bounds | None = None  # [workspace] grid_min … grid_max; None: the robot's frame
+
+    @property
+    def workspace_bounds(self) -> Bounds:
+        """The box the workspace is computed on: [workspace] grid_min … grid_max, or the
+        robot's frame, the base anchors' box down to the floor (geometry.default_bounds)."""
+        return self.workspace_grid or default_bounds(self.robot)
 
     @cached_property
     def plant(self) -> Plant:
@@ -62,6 +70,7 @@ class RobotConfig:
             and self.trajectory == other.trajectory
             and (self.description, self.provenance) == (other.description, other.provenance)
             and self.loop == other.loop
+            and self.workspace_grid == other.workspace_grid
         )
 
 
