@@ -19,7 +19,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         description="Read CASPR's body XML (one link_rigid on a SPATIAL_EULER_XYZ joint) and "
         "cable XML (one cable set of cable_ideal cables) and write a cablesim robot file whose "
         "comments say where each value came from, with a trajectory proposed inside the dynamic "
-        "wrench-feasible workspace. Swivel pulleys (base_rotating_pulley) become the robot file's "
+        "wrench-feasible workspace. The joint's range of x, y, z becomes the robot's frame ([simulation]) "
+        "and workspace grid ([workspace]); swivel pulleys (base_rotating_pulley) become the robot file's "
         "pulleys; anything the model cannot hold (screw-drive pulleys, more links, elastic cables, a "
         "model in millimetres) is refused by name. An existing --out is replaced only if this command "
         "wrote it; FIFOs, devices and folders are refused.",

@@ -11,7 +11,7 @@ the model (more links, another joint, screw-drive pulleys, elastic cables, a cab
 several segments, an element this reader does not know, lengths in millimetres) is
 refused by name with :class:`CasprImportError`, every problem at once and one root cause
 once; elements that do not change the model (display settings, the end-effector point,
-cable diameters, the joint's range, CASPR's trajectories and operational spaces) are
+cable diameters, CASPR's trajectories and operational spaces, the other cable sets) are
 listed in the written file's header, so nothing is dropped without a word. Every string
 from the files is quoted and escaped there, and the written file is read back and
 compared with what was meant (:func:`verify_robot_file`).
@@ -21,6 +21,11 @@ compared with what was meant (:func:`verify_robot_file`).
   wheel swivels about that line. cablesim's pulley has b = fixed_location and the swivel
   axis pointing back towards the winch, s = −entry/|entry| (the same wrap and leave point
   as CASPR's ``ComputePulleyLeavingLocation``, checked by tests/test_caspr.py).
+* The joint's range ``q_min`` … ``q_max``: its x, y, z, placed as the home pose is (parent
+  location + (x, y, z) + R r_G at R = 1, :attr:`CasprModel.frame`), is the robot file's
+  ``[simulation]`` frame (where a run stops, and what ``cablesim excite`` keeps to) and its
+  ``[workspace]`` grid. Its angles bound CASPR's α, β, γ, not cablesim's θ, and are not
+  mapped; the header says so unless each is a full turn (every orientation either way).
 * CASPR writes an "unbounded" cable as ``force_max`` 9999999999: from UNBOUNDED_FORCE_N
   up it is written as a stated limit (:attr:`CasprModel.unbounded_limit`), because the
   closed-form and QP distributions need finite limits.
