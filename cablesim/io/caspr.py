@@ -103,7 +103,6 @@ HALVINGS = 6
 # The home pose is the trajectory's centre if its static margin is at least this share of
 # the best margin on a grid of the joint's range; otherwise the best grid point is.
 HOME_MARGIN_SHARE = 0.25
-FRAME_CLEARANCE_SHARE = 0.1  # of the radius: the path's least distance from the frame's faces
 CENTRE_GRID = 15
 # CASPR's "unbounded" force_max (9999999999 in its examples): any limit from here up,
 # beyond every real cable of its library (FAST's 1.2e6 N), is taken for that sentinel. The
