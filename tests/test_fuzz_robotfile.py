@@ -74,6 +74,7 @@ KNOWN_KEYS = {*robot_file.TOP_LEVEL_KEYS, *robot_file.PLATFORM_KEYS, *robot_file
               *(key for keys in robot_file.TRAJECTORY_KEYS.values() for key in keys),
               robot_file.CONTROL_RATE_KEY,
               *robot_file.SENSOR_KEYS, *robot_file.ACTUATOR_KEYS, *robot_file.MODEL_ERROR_KEYS,
+              *robot_file.SIMULATION_KEYS, *robot_file.WORKSPACE_KEYS,
               *(key for keys in robot_file.EVENT_KEYS.values() for key in keys)}
 
 
