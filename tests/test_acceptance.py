@@ -10,23 +10,16 @@ runs all of them.
 
 from __future__ import annotations
 
-import tomllib
-
 import numpy as np
 import pytest
 
 from cablesim.control.laws import CONTROLLERS, make_controller
 from cablesim.io import robot_file
 from cablesim.sim.simulator import simulate
+from tools import library_table
 
 FINAL_POSITION_M = 1e-3
 FINAL_ORIENTATION_DEG = 0.05
-
-
-def uncontrolled() -> list[str]:
-    """Built-in robots whose file has no [control] table."""
-    return [name for name in robot_file.robot_names()
-            if "control" not in tomllib.loads(robot_file.builtin_text(name))]
 
 
 def check(name: str, law: str) -> None:
@@ -42,7 +35,7 @@ def check(name: str, law: str) -> None:
 
 def test_the_library_is_what_the_acceptance_covers():
     assert {"cogiro", "fast", "segesta", "ipanema1", "ipanema2", "caroca", "robocrane",
-            "cablerobot-simulator", "acrobot", "macarm"} == set(uncontrolled())
+            "cablerobot-simulator", "acrobot", "macarm"} == set(library_table.robots())
 
 
 @pytest.mark.parametrize("name, law", [
@@ -56,13 +49,13 @@ def test_robots_across_the_scales_track_out_of_the_box(name, law):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("law", CONTROLLERS)
-@pytest.mark.parametrize("name", uncontrolled())
+@pytest.mark.parametrize("name", library_table.robots())
 def test_every_robot_without_control_tracks_out_of_the_box(name, law):
     check(name, law)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", uncontrolled())
+@pytest.mark.parametrize("name", library_table.robots())
 def test_inverse_dynamics_from_the_true_platform_tracks_exactly(name):
     cfg = robot_file.load(name)
     result = simulate(cfg.robot, make_controller("inverse-dynamics", cfg.robot, cfg.trajectory,

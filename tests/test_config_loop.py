@@ -264,6 +264,31 @@ def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path
         assert deepest < end < -0.3  # overshoots to 0.97 m below, settles 0.37 m below
 
 
+def test_simulate_stops_where_the_platform_turns_over_and_says_so(tmp_path, capsys):
+    """CoGiRo after a cable break turns past 90° at t = 5.374 s: the run stops there as
+    diverged (exit 1); --keep-going or the file's keep_going runs on and warns."""
+    from test_simulator import broken_cogiro
+
+    robot = tmp_path / "broken.toml"
+    robot.write_text(broken_cogiro())
+    args = ["simulate", "--controller", "adaptive", "--no-figures"]
+    assert main([*args, "--robot", str(robot), "--out", str(tmp_path / "stopped")]) == 1
+    err = capsys.readouterr().err
+    assert ("stopped at t = 5.374 s (diverged): the run diverged: the orientation error reached 90.1°, "
+            "beyond 90°; the results end there") in err
+    (scenario,) = json.loads((tmp_path / "stopped" / "summary.json").read_text())["scenarios"].values()
+    assert scenario["limit_violation"]["cause"] == "diverged"
+    assert scenario["duration_s"] == pytest.approx(5.374)
+    going = tmp_path / "going.toml"
+    going.write_text(broken_cogiro("keep_going = true\n"))
+    for extra in (["--robot", str(robot), "--keep-going"], ["--robot", str(going)]):
+        out = tmp_path / f"going{len(extra)}"
+        assert main([*args, *extra, "--out", str(out)]) == 0
+        assert "WARNING, from t = 5.374 s (diverged): the run diverged" in capsys.readouterr().err
+        (scenario,) = json.loads((out / "summary.json").read_text())["scenarios"].values()
+        assert scenario["duration_s"] == 20.0 and not scenario["limit_violation"]["stopped"]
+
+
 def test_check_judges_the_path_with_the_files_cable_breaks_and_payloads(tmp_path, capsys):
     cogiro = robot_file.builtin_text("cogiro")
     assert check.check(robot_file.loads(cogiro))["path_feasible"]

@@ -1,7 +1,12 @@
-"""The README's Python example runs as written."""
+"""The README's Python example runs as written, its links stay inside the repository, and
+its robot library table is what tools/library_table.py prints."""
 
 import re
 from pathlib import Path
+
+import pytest
+
+from tools import library_table
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 
@@ -21,3 +26,30 @@ def test_readme_and_docs_point_only_inside_the_repository():
         for target in re.findall(r"\]\(([^)#]+)\)", text):  # Markdown links and images
             if "://" not in target:
                 assert (page.parent / target).exists(), f"{page.name} links to missing {target}"
+
+
+def readme_library_table() -> list[str]:
+    """The lines of the README's robot library table, its heading first."""
+    lines = README.read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| robot | cables |"))
+    end = next(i for i in range(start, len(lines)) if not lines[i].startswith("|"))
+    return lines[start:end]
+
+
+def test_the_readme_library_table_has_the_tools_heading_and_robots():
+    """One heading and one alignment row (a second, pasted one showed as a row of dashes),
+    then one row per robot the tool lists, in its order."""
+    table = readme_library_table()
+    assert table[:2] == library_table.header()
+    assert [line.split(" | ")[0].removeprefix("| ") for line in table[2:]] == library_table.robots()
+
+
+# The quick set recomputes CoGiRo's row (a few seconds), the slow set every row.
+QUICK_ROWS = ("cogiro",)
+
+
+@pytest.mark.parametrize("name", [name if name in QUICK_ROWS else pytest.param(name, marks=pytest.mark.slow)
+                                  for name in library_table.robots()])
+def test_each_row_of_the_readme_library_table_is_what_the_tool_computes(name):
+    line, _, _ = library_table.row(name)
+    assert line in readme_library_table()

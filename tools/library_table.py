@@ -4,7 +4,8 @@ default estimate on its default trajectory (RK4, 1 kHz), and its workspace.
     python tools/library_table.py
 
 The workspace fraction is the share of a 20³ grid of the frame (cablesim.analysis.workspace's
-default bounds) where the platform's weight can be held at Θ = 0.
+default bounds) where the platform's weight can be held at Θ = 0. tests/test_readme.py holds
+the README's table to what this prints.
 """
 
 from __future__ import annotations
@@ -20,28 +21,45 @@ from cablesim.io import robot_file
 from cablesim.sim.simulator import simulate
 
 
-def main() -> int:
-    names = [name for name in robot_file.robot_names()
-             if "control" not in tomllib.loads(robot_file.builtin_text(name))]
+def robots() -> list[str]:
+    """The built-in robots the table lists: those whose file sets no gains."""
+    return [name for name in robot_file.robot_names()
+            if "control" not in tomllib.loads(robot_file.builtin_text(name))]
+
+
+def header() -> list[str]:
+    """The table's heading and its alignment row."""
     laws = " | ".join(f"{law} rms" for law in CONTROLLERS)
-    print(f"| robot | cables | mass (kg) | workspace | {laws} |")
-    print("| --- | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS))
+    return [f"| robot | cables | mass (kg) | workspace | {laws} |",
+            "| --- | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS)]
+
+
+def row(name: str) -> tuple[str, float, float]:
+    """The table's row of robot ``name``, and the largest final position (m) and orientation
+    (°) error of its laws."""
+    cfg = robot_file.load(name)
+    fraction = workspace.wrench_feasible_workspace(cfg.robot).summary()["feasible_fraction"]
+    cells = []
     worst_position, worst_orientation = 0.0, 0.0
-    for name in names:
-        cfg = robot_file.load(name)
-        fraction = workspace.wrench_feasible_workspace(cfg.robot).summary()["feasible_fraction"]
-        cells = []
-        for law in CONTROLLERS:
-            controller = make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-            result = simulate(cfg.robot, controller, record="summary")
-            summary = result.summary()
-            cells.append(f"{1e3 * summary['rms_position_error_m']:.3f} mm, "
-                         f"{np.degrees(summary['rms_orientation_error_rad']):.4f}°")
-            worst_position = max(worst_position, summary["final_position_error_m"])
-            final_orientation = float(np.degrees(summary["final_orientation_error_rad"]))
-            worst_orientation = max(worst_orientation, final_orientation)
-        print(f"| {name} | {cfg.robot.n_cables} | {cfg.robot.params[0]:g} | {100 * fraction:.1f} % | "
-              + " | ".join(cells) + " |")
+    for law in CONTROLLERS:
+        controller = make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+        summary = simulate(cfg.robot, controller, record="summary").summary()
+        cells.append(f"{1e3 * summary['rms_position_error_m']:.3f} mm, "
+                     f"{np.degrees(summary['rms_orientation_error_rad']):.4f}°")
+        worst_position = max(worst_position, summary["final_position_error_m"])
+        worst_orientation = max(worst_orientation, float(np.degrees(summary["final_orientation_error_rad"])))
+    line = (f"| {name} | {cfg.robot.n_cables} | {cfg.robot.params[0]:g} | {100 * fraction:.1f} % | "
+            + " | ".join(cells) + " |")
+    return line, worst_position, worst_orientation
+
+
+def main() -> int:
+    print("\n".join(header()))
+    worst_position, worst_orientation = 0.0, 0.0
+    for name in robots():
+        line, position, orientation = row(name)
+        print(line)
+        worst_position, worst_orientation = max(worst_position, position), max(worst_orientation, orientation)
     print(f"\nLargest final errors: {1e3 * worst_position:.3f} mm, {worst_orientation:.4f}°")
     return 0
 
