@@ -24,6 +24,7 @@ from cablesim.report.workspace import write_workspace_report
 
 # Axis labels that are counts or categories, which have no unit.
 UNITLESS = ("runs", "cable", "parameter", "controller")
+COUNTS = ("runs",)  # axes of whole numbers: no tick at 0.5 of a run
 
 
 @pytest.fixture
@@ -66,9 +67,17 @@ def _style(line) -> tuple:
 
 
 def _legend_styles(figure: Figure, ax) -> set:
+    """The styles of the lines the figure's legends and the axes' own name, an error bar's
+    data line among them (its legend handle is the bars' LineCollection)."""
+    from matplotlib.container import ErrorbarContainer
+    from matplotlib.lines import Line2D
+
     legends = [*figure.legends, *([ax.get_legend()] if ax.get_legend() else [])]
+    named = {text.get_text() for legend in legends for text in legend.get_texts()}
+    bars = [c.lines[0] for a in figure.axes for c in a.containers
+            if isinstance(c, ErrorbarContainer) and c.get_label() in named and c.lines[0]]
     return {_style(handle) for legend in legends for handle in legend.legend_handles
-            if hasattr(handle, "get_linestyle") and hasattr(handle, "get_color")}
+            if isinstance(handle, Line2D)} | {_style(line) for line in bars}
 
 
 def _texts(figure: Figure, renderer) -> list[tuple[str, object]]:
@@ -106,8 +115,17 @@ def check_figure(figure: Figure, name: str = "") -> None:
             named = _legend_styles(figure, ax)
             unnamed = [line for line in lines if _style(line) not in named]
             assert not unnamed, f"{where}: {len(unnamed)} lines no legend names"
+        box = ax.get_window_extent(renderer)
+        for text in ax.texts:  # notes and annotations: inside their panel, not cut by its edge
+            if text.get_visible() and text.get_text():
+                extent = text.get_window_extent(renderer)
+                assert box.x0 - 1 <= extent.x0 and extent.x1 <= box.x1 + 1 and box.y0 - 1 <= extent.y0 \
+                    and extent.y1 <= box.y1 + 1, f"{where}: the note {text.get_text()!r} leaves the axes"
         for axis in (ax.xaxis, ax.yaxis):
             assert axis.get_offset_text().get_text() == "", f"{where}: offset {axis.get_offset_text()}"
+            if axis.label.get_text() in COUNTS:
+                ticks = [t for t in axis.get_majorticklocs() if _in_view(axis, t)]
+                assert all(float(t).is_integer() for t in ticks), f"{where}: counts at {ticks}"
             shown = any(t.get_visible() and t.get_text() for t in axis.get_ticklabels())
             label = axis.label.get_text()
             if shown and not _categorical(axis):
@@ -122,6 +140,11 @@ def check_figure(figure: Figure, name: str = "") -> None:
         if _is_colourbar(ax) and plots_2d:
             tallest = max(a.get_window_extent(renderer).height for a in plots_2d)
             assert ax.get_window_extent(renderer).height <= tallest + 1, f"{name}: colour bar too tall"
+
+
+def _in_view(axis, value: float) -> bool:
+    low, high = sorted(axis.get_view_interval())
+    return low <= value <= high
 
 
 def _categorical(axis) -> bool:
@@ -360,3 +383,61 @@ def test_a_figure_that_fails_in_another_process_fails_the_run(tmp_path):
     writers = [_figure_writer(tmp_path / "a.png"), broken, _figure_writer(tmp_path / "c.png"), broken]
     with pytest.raises((RuntimeError, ValueError), match="no data for panel 3"):
         plots.write_all(writers)
+
+
+@pytest.mark.parametrize("robot", ["default", "suspended8"])
+def test_the_excitation_figure_is_fit_for_a_paper(robot, saved, tmp_path, monkeypatch):
+    from cablesim.identification import excitation
+
+    monkeypatch.setattr(excitation, "MAX_ITERATIONS", 3)  # the figure, not the optimum
+    assert main(["excite", "--robot", robot, "--duration", "10", "--out", str(tmp_path / "exc")]) == 0
+    (figure,) = saved
+    check_figure(figure, f"{robot} excitation")
+
+
+def _identify(tmp_path, rotate: bool) -> None:
+    from test_identification import multisine
+
+    from cablesim.io import datafile
+
+    robot = robot_file.load().robot
+    t, q, qd, qdd = multisine(np.random.default_rng(1), rotate=rotate)
+    run = datafile.record(t, q, robot.inverse_dynamics(q, qd, qdd), noise={"tensions": 0.5}, seed=1)
+    data = datafile.write_run(tmp_path / "run.csv", run)
+    assert main(["identify", "--data", str(data), "--out", str(tmp_path / "ident")]) == 0
+
+
+@pytest.mark.parametrize("rotate", [True, False], ids=["identified", "inertia not identifiable"])
+def test_the_identification_figures_are_fit_for_a_paper(rotate, saved, tmp_path):
+    _identify(tmp_path, rotate)
+    wrench, parameters = saved
+    check_figure(wrench, "identify wrench")
+    check_figure(parameters, "identify parameters")
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory):
+    """tests/test_sweep.py's study (runs that finish, fail, stop and are refused), its rows
+    computed here one at a time."""
+    from test_sweep import STUDY, write_spec
+
+    from cablesim.experiments import sweep
+    from cablesim.experiments.spec import load_spec
+
+    spec = load_spec(write_spec(tmp_path_factory.mktemp("sweep"), STUDY))
+    return SimpleNamespace(spec=spec, rows=[sweep.run_row(spec, k) for k in range(spec.total_runs)])
+
+
+@pytest.mark.parametrize("name", ["distributions", "failures"])
+def test_the_sweep_figures_are_fit_for_a_paper(name, small_sweep, saved, tmp_path):
+    from cablesim.report import sweep as sweep_report
+
+    assert {row["status"] for row in small_sweep.rows} > {"ok", "stopped"}  # failures of some kinds
+    getattr(sweep_report, name)(small_sweep, tmp_path / f"{name}.png")
+    check_figure(saved[-1], name)
+    if name == "failures":  # each cause whole, or cut at a word (it was cut inside "mode")
+        kinds = {sweep_report.failure_kind(row) for row in small_sweep.rows if row["status"] != "ok"}
+        (legend,) = saved[-1].legends
+        for label in (text.get_text() for text in legend.get_texts()):
+            assert label in kinds or (label.endswith(" …") and any(
+                kind.startswith(label[:-2] + " ") for kind in kinds)), label

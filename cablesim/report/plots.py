@@ -452,6 +452,7 @@ def identified_parameters(names: Sequence[str], params: np.ndarray, std: np.ndar
         ax.annotate("not identifiable", (x[k], 0.0), textcoords="offset points", xytext=(0, 8),
                     ha="center", fontsize=8, color="tab:red", rotation=90)
     ax.set_xticks(x, names)
+    ax.set_xlim(-0.5, len(names) - 0.5)  # the ticks alone end the axis at the last note's centre
     ax.set(xlabel="parameter", ylabel="identified − robot file (% of scale)",
            title=f"{title}\nscales: the mass, mass × platform radius, largest principal moment")
     ax.legend(loc="best")

@@ -3,6 +3,7 @@ against each varied field (the figure style of :mod:`cablesim.report.plots`)."""
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -73,6 +74,8 @@ def _title(result: Any) -> str:
 def distributions(result: Any, path: Path) -> Path:
     """Histograms per controller of the final and rms position error, the convergence
     time of m̂ and the minimum tension, over the runs that finished."""
+    from matplotlib.ticker import MaxNLocator
+
     fig, axes = subplots(2, 2, figsize=(11.0, 7.5))
     groups = _by_controller(result)
     for ax, (column, label, log) in zip(axes.flat, METRICS, strict=True):
@@ -109,6 +112,7 @@ def distributions(result: Any, path: Path) -> Path:
                     label=f"{name}: median {np.median(values):.3g} {unit}{note}")
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts: no tick at half a run
         ax.legend(loc="best")
     fig.suptitle(_title(result), fontsize=10)
     return save(fig, path)
@@ -144,8 +148,11 @@ def failures(result: Any, path: Path) -> Path:
     return save(fig, path)
 
 
+CAUSE_CHARACTERS = 70  # of a failure's kind in the legend, cut at a word
+
+
 def _cause(row: dict) -> str:
-    return failure_kind(row)[:70]
+    return textwrap.shorten(failure_kind(row), CAUSE_CHARACTERS, placeholder=" …")
 
 
 @styled
