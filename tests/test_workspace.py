@@ -357,6 +357,33 @@ def test_report_without_trajectory(configs, tmp_path):
     assert (tmp_path / "workspace_xz.png").read_bytes()[:8] == PNG_SIGNATURE
 
 
+@pytest.mark.parametrize("trajectory", [True, False], ids=["through the path", "through the frame"])
+def test_slices_are_cut_at_the_centre_not_at_a_grid_value(trajectory, tmp_path):
+    """Issue 18: CoGiRo's slices go through the middle of its path's extent (with the
+    trajectory) or its base anchors' centroid at mid-height (without), which no value of
+    its 4³ grid holds; each slice's margins are the workspace computed at that level."""
+    config = cablesim.load("cogiro")
+    robot = config.robot
+    workspace.write_workspace_report(config, tmp_path, resolution=4, trajectory=trajectory, figures=False)
+    data = np.load(tmp_path / "workspace.npz")
+    if trajectory:
+        path = data["trajectory_q"][:, :3]
+        centre = 0.5 * (path.min(axis=0) + path.max(axis=0))
+    else:
+        (_, _), (_, _), (floor, top) = geometry.default_bounds(robot)
+        centre = np.array([*robot.base_anchors[:, :2].mean(axis=0), 0.5 * (floor + top)])
+    fine = ws.grid_axes(geometry.default_bounds(robot), workspace.SLICE_RESOLUTION)
+    for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):
+        level = float(data[f"slice_{plane}_level"])
+        assert level == pytest.approx(centre[normal], abs=1e-12), plane
+        assert np.abs(data["xyz"[normal]] - level).min() > 0.01, plane  # a plane the grid has not
+        axes = list(fine)
+        axes[normal] = np.array([level])
+        expected = ws.wrench_feasible_workspace(robot, *axes, wrench_min=config.wrench_min,
+                                                wrench_max=config.wrench_max).margin
+        np.testing.assert_array_equal(data[f"slice_{plane}_margin"], np.squeeze(expected, axis=normal))
+
+
 def test_grid_in_chunks_reports_progress_and_matches_one_batch(configs, monkeypatch):
     robot = configs["default"].robot
     whole = ws.wrench_feasible_workspace(robot, resolution=7)
