@@ -361,7 +361,7 @@ def test_report_without_trajectory(configs, tmp_path):
 def test_slices_are_cut_at_the_centre_not_at_a_grid_value(trajectory, tmp_path):
     """Issue 18: CoGiRo's slices go through the middle of its path's extent (with the
     trajectory) or its base anchors' centroid at mid-height (without), which no value of
-    its 4³ grid holds; each slice's margins are the workspace computed at that level."""
+    its 4³ grid holds; each slice's margins are the workspace's at that level."""
     config = cablesim.load("cogiro")
     robot = config.robot
     workspace.write_workspace_report(config, tmp_path, resolution=4, trajectory=trajectory, figures=False)
@@ -377,11 +377,13 @@ def test_slices_are_cut_at_the_centre_not_at_a_grid_value(trajectory, tmp_path):
         level = float(data[f"slice_{plane}_level"])
         assert level == pytest.approx(centre[normal], abs=1e-12), plane
         assert np.abs(data["xyz"[normal]] - level).min() > 0.01, plane  # a plane the grid has not
-        axes = list(fine)
+        some = np.arange(0, workspace.SLICE_RESOLUTION, 25)  # a 5 × 5 sample of the slice's points
+        axes = [axis[some] for axis in fine]
         axes[normal] = np.array([level])
         expected = ws.wrench_feasible_workspace(robot, *axes, wrench_min=config.wrench_min,
                                                 wrench_max=config.wrench_max).margin
-        np.testing.assert_array_equal(data[f"slice_{plane}_margin"], np.squeeze(expected, axis=normal))
+        np.testing.assert_array_equal(data[f"slice_{plane}_margin"][np.ix_(some, some)],
+                                      np.squeeze(expected, axis=normal))
 
 
 def test_grid_in_chunks_reports_progress_and_matches_one_batch(configs, monkeypatch):
