@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -87,7 +88,6 @@ def test_simulate_refuses_bad_recording_options_before_running(tmp_path, capsys,
 
 def perturbed_robot_file(tmp_path, name="suspended8", seed=3):
     """A copy of a built-in robot file with every anchor coordinate moved by N(0, 5 mm)."""
-    import re
 
     from cablesim.io import robot_file
 
@@ -236,3 +236,54 @@ def test_calibration_poses_writes_poses_that_calibrate_cleanly(tmp_path, capsys)
                          (["--count", "20", "--tilt", "95"], "--tilt must be an angle in degrees")):
         assert main(["calibration-poses", "--robot", "suspended8", *bad, "--out", str(tmp_path / "x")]) == 2
         assert message in capsys.readouterr().err
+
+
+def small_box_data(tmp_path, count: int, seed: int = 4):
+    """Lengths (and poses) of the perturbed suspended8 with 1e-4 m of encoder noise at
+    ``count`` poses within a few cm and half a degree of its home: poses that cannot
+    resolve 5 mm anchor errors (issue 18)."""
+    from cablesim.io.datafile import Run, write_run
+
+    rng = np.random.default_rng(seed)
+    true = load_robot(perturbed_robot_file(tmp_path))
+    home = np.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0])
+    poses = home + rng.uniform(-1, 1, (count, 6)) * [0.03, 0.03, 0.03, 0.01, 0.01, 0.01]
+    lengths = true.cable_lengths(poses) + np.linspace(-0.01, 0.01, 8) + rng.normal(0, 1e-4, (count, 8))
+    return write_run(tmp_path / "small-box.csv", Run(t=np.arange(float(count)), poses=poses, lengths=lengths))
+
+
+def test_calibrate_names_the_weak_combinations_and_their_sigma(tmp_path, capsys):
+    """Issue 18: rank 56 of 56 was printed for poses that cannot resolve the anchors; the
+    command prints each weak combination of parameters with its σ, and warns."""
+    from cablesim.identification.calibration import calibrate
+
+    data = small_box_data(tmp_path, 40)
+    out = tmp_path / "c"
+    assert main(["calibrate", "--robot", "suspended8", "--data", str(data), "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    measured = read_run(data)
+    weak = calibrate(load_robot("suspended8"), measured.poses, measured.lengths).weak
+    printed = [re.fullmatch(r"weakly determined: (.+) \(σ ([0-9.e+]+) (m|mm)\)", line.strip())
+               for line in captured.out.splitlines() if "weakly determined" in line]
+    assert len(weak) == 6 and len(printed) == 6 and all(printed)
+    for w, line in zip(weak, printed, strict=True):  # the weakest first, each in m or mm
+        assert line[1] == w["combination"] and ("·b" in line[1] or "·a" in line[1])  # parameters named
+        assert float(line[2]) * {"m": 1.0, "mm": 1e-3}[line[3]] == pytest.approx(w["std"], rel=5e-3)
+    assert "corrections are smaller than their own σ" in captured.err
+    summary = json.loads((out / "summary.json").read_text())
+    assert [w["combination"] for w in summary["weak_combinations"]] == [w["combination"] for w in weak]
+
+
+def test_self_calibration_warns_when_its_sigma_exceeds_the_corrections(tmp_path, capsys):
+    """The same warning from --self-calibrate: 12 poses of a small box, the encoder offsets
+    estimated with the poses (8 + 72 unknowns, to stay quick); the warning counts the 8
+    offsets, not the estimated poses."""
+    data = small_box_data(tmp_path, 12)
+    assert main(["calibrate", "--robot", "suspended8", "--data", str(data), "--self-calibrate",
+                 "--estimate", "length_offsets", "--out", str(tmp_path / "c")]) == 0
+    captured = capsys.readouterr()
+    assert "8 of 8 corrections are smaller than their own σ" in captured.err
+    assert "self-calibration of suspended8 from 12 poses" in captured.out
+    assert "weakly determined: " in captured.out
+    summary = json.loads((tmp_path / "c" / "summary.json").read_text())
+    assert summary["self_calibration"] and len(summary["warnings"]) == 1
