@@ -3,6 +3,7 @@ law and tension distribution, the paper's results, and what a run refuses or rep
 
 import dataclasses
 import os
+import re
 import subprocess
 import sys
 
@@ -191,9 +192,12 @@ def test_a_frame_of_the_callers_and_the_cable_length_range_stop_a_run(cfg):
 
 def broken_cogiro(simulation: str = "") -> str:
     """CoGiRo whose cable 0 breaks at t = 2 s (issue 18: it ran on, 98° off), its frame not
-    checked so that the orientation is what stops the run; ``simulation``: more of [simulation]."""
-    return (robot_file.builtin_text("cogiro") + '\n[[events]]\nkind = "cable-break"\ntime = 2.0\n'
-            f"cable = 0\n\n[simulation]\ncheck_frame = false\n{simulation}")
+    checked so that the orientation alone stops the run; ``simulation``: more of [simulation]."""
+    settings = f"\ncheck_frame = false\n{simulation}"
+    text, found = re.subn(r"^\[simulation\].*$", lambda header: header[0] + settings,
+                          robot_file.builtin_text("cogiro"), count=1, flags=re.M)
+    assert found == 1
+    return text + '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'
 
 
 def test_a_run_that_turns_the_platform_over_stops_there_as_diverged():

@@ -360,8 +360,9 @@ def test_report_without_trajectory(configs, tmp_path):
 @pytest.mark.parametrize("trajectory", [True, False], ids=["through the path", "through the frame"])
 def test_slices_are_cut_at_the_centre_not_at_a_grid_value(trajectory, tmp_path):
     """Issue 18: CoGiRo's slices go through the middle of its path's extent (with the
-    trajectory) or its base anchors' centroid at mid-height (without), which no value of
-    its 4³ grid holds; each slice's margins are the workspace's at that level."""
+    trajectory) or its base anchors' centroid at the middle height of its [workspace] box
+    (without), which no value of its 4³ grid holds; each slice's margins are the
+    workspace's at that level."""
     config = cablesim.load("cogiro")
     robot = config.robot
     workspace.write_workspace_report(config, tmp_path, resolution=4, trajectory=trajectory, figures=False)
@@ -370,9 +371,9 @@ def test_slices_are_cut_at_the_centre_not_at_a_grid_value(trajectory, tmp_path):
         path = data["trajectory_q"][:, :3]
         centre = 0.5 * (path.min(axis=0) + path.max(axis=0))
     else:
-        (_, _), (_, _), (floor, top) = geometry.default_bounds(robot)
-        centre = np.array([*robot.base_anchors[:, :2].mean(axis=0), 0.5 * (floor + top)])
-    fine = ws.grid_axes(geometry.default_bounds(robot), workspace.SLICE_RESOLUTION)
+        (_, _), (_, _), (low, high) = config.workspace_bounds
+        centre = np.array([*robot.base_anchors[:, :2].mean(axis=0), 0.5 * (low + high)])
+    fine = ws.grid_axes(config.workspace_bounds, workspace.SLICE_RESOLUTION)
     for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):
         level = float(data[f"slice_{plane}_level"])
         assert level == pytest.approx(centre[normal], abs=1e-12), plane
