@@ -1,8 +1,9 @@
 """The figures every command writes, inspected as matplotlib Figure objects after they are
 drawn: every line named by a legend, no legend over a label, units on every axis, no tick
-offsets or multipliers, colour bars no taller than their plot, geometry at one scale; and
-what makes them fast (no figure work with --no-figures, a start-up that imports only its
-command, an animation that never redraws its figure)."""
+offsets or multipliers, counts on whole numbers, notes inside their axes, colour bars no
+taller than their plot, geometry at one scale; and what makes them fast (no figure work
+with --no-figures, a start-up that imports only its command, an animation that never
+redraws its figure)."""
 
 from __future__ import annotations
 
