@@ -396,7 +396,10 @@ def test_the_excitation_figure_is_fit_for_a_paper(robot, saved, tmp_path, monkey
     check_figure(figure, f"{robot} excitation")
 
 
-def _identify(tmp_path, rotate: bool) -> None:
+@pytest.mark.parametrize("rotate", [True, False], ids=["identified", "inertia not identifiable"])
+def test_the_identification_figures_are_fit_for_a_paper(rotate, saved, tmp_path):
+    """wrench.png and parameters.png of the default robot's multisine run; without rotation
+    six parameters are marked "not identifiable" (the last one was cut by the axis' edge)."""
     from test_identification import multisine
 
     from cablesim.io import datafile
@@ -406,11 +409,6 @@ def _identify(tmp_path, rotate: bool) -> None:
     run = datafile.record(t, q, robot.inverse_dynamics(q, qd, qdd), noise={"tensions": 0.5}, seed=1)
     data = datafile.write_run(tmp_path / "run.csv", run)
     assert main(["identify", "--data", str(data), "--out", str(tmp_path / "ident")]) == 0
-
-
-@pytest.mark.parametrize("rotate", [True, False], ids=["identified", "inertia not identifiable"])
-def test_the_identification_figures_are_fit_for_a_paper(rotate, saved, tmp_path):
-    _identify(tmp_path, rotate)
     wrench, parameters = saved
     check_figure(wrench, "identify wrench")
     check_figure(parameters, "identify parameters")
