@@ -19,10 +19,19 @@ from numpy.typing import ArrayLike
 _FLOAT = np.dtype(np.float64)
 
 # ------------------------------------------------------ numerical thresholds, once
+# The C loop holds its copies of those it uses to these when it loads
+# (cablesim.native.structs.check_contract).
 BOUND_RTOL: Final = 1e-10
 """Bound violation accepted, relative to the largest bound magnitude."""
-# |cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock).
-EULER_SINGULARITY_COS = 1e-6
+WRENCH_RTOL: Final = 1e-9
+"""Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
+EULER_SINGULARITY_COS: Final = 1e-6
+"""|cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock)."""
+DIVERGED_POSITION_ERROR_M: Final = 10.0
+"""A tracking error this large is no longer tracking: the run stops and says so."""
+DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0
+"""An orientation error |Θ − Θ_d| this large has turned the platform over: the run diverged
+(the default of the run's limits)."""
 
 # The largest finite float: the default limit of the checks, which then refuse only NaN
 # and inf. Computations (poses, velocities, wrenches) take any finite numbers and overflow

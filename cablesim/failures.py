@@ -3,14 +3,10 @@
 
 from __future__ import annotations
 
-# A tracking error this large is no longer tracking: stop and say so.
-DIVERGED_POSITION_ERROR_M = 10.0
-
-# An orientation error this large (|Θ − Θ_d|) has turned the platform over: the run diverged.
-DIVERGED_ORIENTATION_ERROR_DEG = 90.0
+from cablesim.checks import DIVERGED_ORIENTATION_ERROR_DEG, DIVERGED_POSITION_ERROR_M
 
 OK, NOT_FINITE, TOO_FAR, GIMBAL_LOCK, STRUCTURE_SINGULAR, ESTIMATE_SINGULAR, MEASUREMENT_FAILED = range(7)
-# Where a run must stay (cablesim.loop.RunLimits): the first sample outside stops it, with
+# Where a run must stay (cablesim.sim.plant.RunLimits): the first sample outside stops it, with
 # its results up to there, unless it keeps going (then the first is reported).
 LEFT_FRAME, CABLE_LENGTH, ORIENTATION_DIVERGED = 7, 8, 9
 LIMITS = {

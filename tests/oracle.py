@@ -17,9 +17,8 @@ import math
 import numpy as np
 import scipy.linalg
 
-from cablesim.checks import BOUND_RTOL
+from cablesim.checks import BOUND_RTOL, DIVERGED_POSITION_ERROR_M
 from cablesim.failures import (
-    DIVERGED_POSITION_ERROR_M,
     ESTIMATE_SINGULAR,
     GIMBAL_LOCK,
     NOT_FINITE,

@@ -45,7 +45,7 @@ def test_projection_keeps_the_estimated_mass_matrix_invertible_from_the_edge(cfg
     g = cfg.gains
     # At the edge of the admissible set, then pushed out of it by an update.
     edge = np.array([g.min_mass, g.min_inertia_eigenvalue, 1.0, 1.0, 0.0, 0.0, 0.0])
-    controller = AdaptiveController(cfg.robot, cfg.trajectory, edge, g)
+    controller = AdaptiveController(cfg.robot, edge, g)
     controller.estimate = edge.copy()
     outward = np.array([-5.0, -3.0, 0.0, 0.0, 2.0, 0.0, 0.0])
     projected = controller.project(edge + outward)
@@ -61,16 +61,17 @@ def test_projection_keeps_the_estimated_mass_matrix_invertible_from_the_edge(cfg
 def test_table2_read_with_the_textbook_sign_is_singular_and_gets_projected(cfg):
     textbook = np.array([1.0, 2.0, 2.0, 2.0, -1.0, -1.0, -1.0])  # −Ixy convention: eigenvalues 0, 3, 3
     assert np.linalg.eigvalsh(inertia_matrix(textbook)).min() < 1e-12
-    controller = AdaptiveController(cfg.robot, cfg.trajectory, textbook, cfg.gains)
+    controller = AdaptiveController(cfg.robot, textbook, cfg.gains)
     assert np.linalg.eigvalsh(inertia_matrix(controller.estimate)).min() >= 1e-3 * (1 - 1e-9)
 
 
 def test_controllers_in_a_hand_written_loop_give_the_simulators_tensions(cfg):
     for name in ("inverse-dynamics", "adaptive", "slotine-li"):
-        law = make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-        result = simulate(cfg.robot, law, duration=0.3)
+        law = make_controller(name, cfg.robot, cfg.estimate, cfg.gains)
+        result = simulate(cfg.robot, law, cfg.trajectory, duration=0.3)
         for k in (0, 57, 300):
-            command = law.command(result.times[k], result.q[k], result.qd[k], estimate=result.estimate[k])
+            desired = cfg.trajectory.evaluate(result.times[k])
+            command = law.command(result.q[k], result.qd[k], desired, estimate=result.estimate[k])
             np.testing.assert_allclose(command.tensions, result.tensions[k], rtol=1e-9, atol=1e-9)
 
 
@@ -80,16 +81,17 @@ def test_update_in_a_users_loop_is_the_simulators_sampled_law(cfg, name):
     plant written here) follows the simulator's controller with rate_hz = 1000: ρ̂ has one
     sampled evolution, ρ̂ ← Π(ρ̂ + dt ρ̂̇)."""
     robot, dt = cfg.robot, 1e-3
-    simulated = simulate(robot, make_controller(name, robot, cfg.trajectory, cfg.estimate, cfg.gains,
-                                                rate_hz=1 / dt), duration=0.3)
-    law = make_controller(name, robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    simulated = simulate(robot, make_controller(name, robot, cfg.estimate, cfg.gains, rate_hz=1 / dt),
+                         cfg.trajectory, duration=0.3)
+    law = make_controller(name, robot, cfg.estimate, cfg.gains)
     q, qd, _ = cfg.trajectory.evaluate(0.0)
     for k in range(300):
         t = k * dt
         np.testing.assert_allclose(law.estimate, simulated.estimate[k], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(q, simulated.q[k], atol=1e-12)
-        applied = np.clip(law.command(t, q, qd).tensions, robot.tension_min, robot.tension_max)
-        law.update(t, q, qd, robot.forward_dynamics(q, qd, applied), dt)
+        desired = cfg.trajectory.evaluate(t)
+        applied = np.clip(law.command(q, qd, desired).tensions, robot.tension_min, robot.tension_max)
+        law.update(q, qd, robot.forward_dynamics(q, qd, applied), desired, dt)
         k1 = qd, robot.forward_dynamics(q, qd, applied)
         k2 = qd + dt / 2 * k1[1], robot.forward_dynamics(q + dt / 2 * k1[0], qd + dt / 2 * k1[1], applied)
         k3 = qd + dt / 2 * k2[1], robot.forward_dynamics(q + dt / 2 * k2[0], qd + dt / 2 * k2[1], applied)
@@ -190,14 +192,15 @@ def test_ten_parameter_laws_reduce_to_the_seven_parameter_ones_at_the_centre_of_
         for _ in range(5):
             rho7 = sample.params()  # given to each call: no projection in between
             rho10 = about_reference_point(rho7, np.zeros(3))
-            law7 = make_controller(name, base, cfg.trajectory, rho7, cfg.gains)
-            law10 = make_controller(name, ten, cfg.trajectory, rho10, gains10)
-            t = rng.uniform(0.0, 10.0)
+            law7 = make_controller(name, base, rho7, cfg.gains)
+            law10 = make_controller(name, ten, rho10, gains10)
+            desired = cfg.trajectory.evaluate(rng.uniform(0.0, 10.0))
             q = np.r_[rng.uniform(-0.2, 0.2, 3) + [0.0, 0.0, 1.0], rng.uniform(-0.2, 0.2, 3)]
             qd, qdd = rng.normal(size=6), rng.normal(size=6)
-            np.testing.assert_allclose(law10.wrench(t, q, qd, rho10), law7.wrench(t, q, qd, rho7), rtol=1e-12,
-                                       atol=1e-10)
-            rate7, rate10 = law7.estimate_rate(t, q, qd, qdd, rho7), law10.estimate_rate(t, q, qd, qdd, rho10)
+            np.testing.assert_allclose(law10.wrench(q, qd, desired, rho10), law7.wrench(q, qd, desired, rho7),
+                                       rtol=1e-12, atol=1e-10)
+            rate7 = law7.estimate_rate(q, qd, qdd, desired, rho7)
+            rate10 = law10.estimate_rate(q, qd, qdd, desired, rho10)
             np.testing.assert_allclose(rate10[seven], rate7[shared], rtol=1e-10,
                                        atol=1e-10 * np.abs(rate7).max())
             assert np.abs(rate10[1:4]).min() > 0
@@ -208,20 +211,21 @@ def test_adaptive_rates_must_match_the_parameter_model(cfg):
     ten = CableRobot(base.platform_anchors, base.base_anchors,
                      about_reference_point(base.params, [0, 0, 0.05]))
     with pytest.raises(ValueError, match=r"gains.gamma_inv has 7 adaptation rates.*10 parameters"):
-        make_controller("slotine-li", ten, cfg.trajectory, ten.params, cfg.gains)
+        make_controller("slotine-li", ten, ten.params, cfg.gains)
 
 
 def test_adaptive_controller_learns_in_a_users_own_loop(cfg):
     """Explicit-Euler loop written by a user, measuring q̈ from the plant."""
     robot = cfg.robot
-    law = AdaptiveController(robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = AdaptiveController(robot, cfg.estimate, cfg.gains)
     dt = 1e-3
     q, qd, _ = cfg.trajectory.evaluate(0.0)
     for k in range(3000):
         t = k * dt
-        command = law.command(t, q, qd)
+        desired = cfg.trajectory.evaluate(t)
+        command = law.command(q, qd, desired)
         qdd = robot.forward_dynamics(q, qd, np.maximum(command.tensions, 0))
-        law.update(t, q, qd, qdd, dt)
+        law.update(q, qd, qdd, desired, dt)
         q, qd = q + dt * qd, qd + dt * qdd
     assert abs(law.estimate[0] - 15.0) < 0.5  # from 1 kg
     q_d, _, _ = cfg.trajectory.evaluate(3000 * dt)
@@ -231,10 +235,10 @@ def test_adaptive_controller_learns_in_a_users_own_loop(cfg):
 def test_negative_tension_is_reported_not_dropped(cfg):
     # Asking the suspended robot to fall faster than gravity needs cables that push.
     falling = PaperTrajectory(center=(0.0, 0.0, 1.0), radius=0.0)
-    law = InverseDynamicsController(cfg.robot, falling, cfg.robot.params, cfg.gains)
+    law = InverseDynamicsController(cfg.robot, cfg.robot.params, cfg.gains)
     q, qd, _ = falling.evaluate(0.0)
     q = q + np.array([0.0, 0.0, 1.0, 0, 0, 0])  # 1 m above the path: v asks for -100 m/s² - ...
-    command = law.command(0.0, q, qd)
+    command = law.command(q, qd, falling.evaluate(0.0))
     assert command.negative_cables.size > 0
     assert not command.feasible
     assert command.tensions.min() < 0
@@ -242,14 +246,14 @@ def test_negative_tension_is_reported_not_dropped(cfg):
 
 def test_slotine_li_estimate_rate_is_zero_on_the_reference():
     cfg = robot_file.load()
-    law = SlotineLiController(cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    q, qd, qdd = cfg.trajectory.evaluate(2.0)
-    assert np.allclose(law.estimate_rate(2.0, q, qd, qdd, law.estimate), 0.0)
+    law = SlotineLiController(cfg.robot, cfg.estimate, cfg.gains)
+    q, qd, qdd = desired = cfg.trajectory.evaluate(2.0)
+    assert np.allclose(law.estimate_rate(q, qd, qdd, desired, law.estimate), 0.0)
 
 
 def test_unknown_controller_is_refused(cfg):
     with pytest.raises(ValueError, match="unknown controller 'pid'.*adaptive"):
-        make_controller("pid", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+        make_controller("pid", cfg.robot, cfg.estimate, cfg.gains)
 
 
 @pytest.mark.parametrize("name, field, value", [
@@ -259,7 +263,7 @@ def test_unknown_controller_is_refused(cfg):
 def test_every_controller_refuses_unstable_gains(cfg, name, field, value):
     gains = cfg.gains.__class__(**{**cfg.gains.__dict__, field: np.full(6, value)})
     with pytest.raises(ValueError, match="stable"):
-        make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, gains)
+        make_controller(name, cfg.robot, cfg.estimate, gains)
 
 
 def _trapezoid(values, times):
@@ -269,8 +273,8 @@ def _trapezoid(values, times):
 def test_paper_law_decreases_its_lyapunov_function_as_the_proof_says(cfg):
     """V = ξᵀ P_L ξ + ρ̃ᵀ Γ ρ̃ with V̇ = −ξᵀ Q ξ (eq. 30 corrected): along the simulated
     loop V never rises and falls by the integral of ξᵀ Q ξ."""
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    result = simulate(cfg.robot, law, duration=1.5)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
+    result = simulate(cfg.robot, law, cfg.trajectory, duration=1.5)
     xi = np.hstack([result.q - result.q_desired, result.qd - result.qd_desired])
     rho_error = result.estimate - cfg.robot.params
     gamma = 1.0 / cfg.gains.gamma_inv
@@ -282,8 +286,8 @@ def test_paper_law_decreases_its_lyapunov_function_as_the_proof_says(cfg):
 
 def test_slotine_li_decreases_its_lyapunov_function(cfg):
     """V = ½ sᵀ M s + ½ ρ̃ᵀ Γ ρ̃ with V̇ = −sᵀ K_D s; needs Ṁ − 2C skew."""
-    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    result = simulate(cfg.robot, law, duration=1.5)
+    law = make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains)
+    result = simulate(cfg.robot, law, cfg.trajectory, duration=1.5)
     s = (result.qd - result.qd_desired) + cfg.gains.slotine_lambda * (result.q - result.q_desired)
     mass = cfg.robot.mass_matrix(result.q)
     rho_error = result.estimate - cfg.robot.params
@@ -296,11 +300,11 @@ def test_slotine_li_decreases_its_lyapunov_function(cfg):
 
 
 def test_an_update_that_fails_leaves_the_estimate_as_it_was(cfg):
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
     before = law.estimate.copy()
-    q, qd, _ = cfg.trajectory.evaluate(0.5)
+    q, qd, _ = desired = cfg.trajectory.evaluate(0.5)
     with pytest.raises(ValueError, match="estimate is unchanged"):
-        law.update(0.5, q + 0.1, qd, np.full(6, 1e200), 1e200)
+        law.update(q + 0.1, qd, np.full(6, 1e200), desired, 1e200)
     np.testing.assert_array_equal(law.estimate, before)
-    law.update(0.5, q + 0.1, qd, np.zeros(6), 1e-3)
+    law.update(q + 0.1, qd, np.zeros(6), desired, 1e-3)
     assert not np.array_equal(law.estimate, before)

@@ -18,7 +18,7 @@ from cablesim.io import robot_file
 from cablesim.model.parameters import RHO7, RHO10, about_center_of_mass, about_reference_point
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import MinimumJerkMove
-from cablesim.native import closed_loop
+from cablesim.native import calls, structs
 from cablesim.sim.plant import Actuators, CableBreak, ExternalWrench, ModelError, Payload, Plant, Sensors
 from cablesim.sim.simulator import simulate
 
@@ -36,10 +36,9 @@ def hold(cfg, duration=10.0):
     return MinimumJerkMove(start=home, goal=home, duration=duration)
 
 
-def law(cfg, name, trajectory=None, estimate=None, robot=None, **kwargs):
+def law(cfg, name, estimate=None, robot=None, **kwargs):
     robot = cfg.robot if robot is None else robot
-    return make_controller(name, robot, cfg.trajectory if trajectory is None else trajectory,
-                           robot.params if estimate is None else estimate, cfg.gains, **kwargs)
+    return make_controller(name, robot, robot.params if estimate is None else estimate, cfg.gains, **kwargs)
 
 
 # ---------------------------------------------------------------------- the winches
@@ -48,10 +47,11 @@ def test_a_lagging_winch_follows_the_first_order_step_response(cfg):
     u̇ = clip((c − u)/τ, −r, r): a ramp at the rate limit r while |c − u| > r τ, then
     u = c + (u_1 − c) e^(−(t − t_1)/τ). Every sample of every cable against that."""
     tau, limit, period = 0.02, 100.0, 20
-    controller = law(cfg, "inverse-dynamics", hold(cfg), rate_hz=50.0)
+    controller = law(cfg, "inverse-dynamics", rate_hz=50.0)
     q0, qd0, _ = hold(cfg).evaluate(0.0)
     plant = Plant(cfg.robot, actuators=Actuators(time_constant_s=tau, rate_limit=limit))
-    result = simulate(plant, controller, duration=1.0, initial_state=(q0 + [0.02, 0, 0.01, 0, 0, 0], qd0))
+    result = simulate(plant, controller, hold(cfg), duration=1.0,
+                      initial_state=(q0 + [0.02, 0, 0.01, 0, 0, 0], qd0))
     dt, ramps = 1e-3, 0
     for tick in range(0, len(result.times) - period, period):
         command = result.tensions[tick]
@@ -75,7 +75,7 @@ def test_a_lagging_winch_follows_the_first_order_step_response(cfg):
 def test_winches_saturate_into_their_own_range(cfg):
     """[actuators] min and max clip the commands, whatever the distribution's limits."""
     plant = Plant(cfg.robot, actuators=Actuators(min=25.0, max=40.0))
-    result = simulate(plant, law(cfg, "inverse-dynamics"), duration=2.0)
+    result = simulate(plant, law(cfg, "inverse-dynamics"), cfg.trajectory, duration=2.0)
     np.testing.assert_array_equal(result.applied, np.clip(result.tensions, 25.0, 40.0))
     outside = np.any((result.tensions < 25.0) | (result.tensions > 40.0), axis=1)
     assert outside.any() and result.clamped[outside].all()
@@ -84,7 +84,7 @@ def test_winches_saturate_into_their_own_range(cfg):
 def test_a_time_constant_rk4_cannot_integrate_is_refused(cfg):
     with pytest.raises(ValueError, match="time_constant_s = 0.0005 s is shorter than the step"):
         simulate(Plant(cfg.robot, actuators=Actuators(time_constant_s=5e-4)), law(cfg, "adaptive"),
-                 duration=0.1)
+                 cfg.trajectory, duration=0.1)
 
 
 # ------------------------------------------------------------------------- events
@@ -92,7 +92,7 @@ def test_inverse_dynamics_sags_under_a_payload_by_the_static_formula(cfg):
     """5 kg picked up at t = 5 s by a hovering platform whose controller knows m̂ = 15 kg:
     m̂ (g − K_P z̃) = (m + Δm) g gives z̃ = −Δm g / (m̂ K_P); nothing else moves."""
     plant = Plant(cfg.robot, events=(Payload(time=5.0, mass=5.0, inertia=(0.1, 0.1, 0.2, 0, 0, 0)),))
-    result = simulate(plant, law(cfg, "inverse-dynamics", hold(cfg)))
+    result = simulate(plant, law(cfg, "inverse-dynamics"), hold(cfg))
     error = result.q - result.q_desired
     assert error[-1, 2] == pytest.approx(-5.0 * G / (15.0 * 100.0), rel=1e-6)
     assert np.abs(error[result.times < 5.0]).max() < 1e-12  # exact until the pick-up
@@ -102,7 +102,7 @@ def test_inverse_dynamics_sags_under_a_payload_by_the_static_formula(cfg):
 @pytest.mark.parametrize("name", ["adaptive", "slotine-li"])
 def test_the_adaptive_laws_learn_the_payload(cfg, name):
     plant = Plant(cfg.robot, events=(Payload(time=5.0, mass=5.0),))
-    result = simulate(plant, law(cfg, name, hold(cfg)))
+    result = simulate(plant, law(cfg, name), hold(cfg))
     assert result.estimate[-1, 0] == pytest.approx(20.0, abs=0.05)
     assert result.position_error[-1] < 1e-4 < result.position_error.max()
 
@@ -114,7 +114,7 @@ def test_a_released_payload_is_taken_from_the_platform(cfg):
     loaded = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params + [5, 0, 0, 0, 0, 0, 0],
                         tension_min=robot.tension_min, tension_max=robot.tension_max)
     plant = Plant(loaded, events=(Payload(time=2.0, mass=5.0, released=True),))
-    result = simulate(plant, law(cfg, "inverse-dynamics", hold(cfg), robot=loaded))
+    result = simulate(plant, law(cfg, "inverse-dynamics", robot=loaded), hold(cfg))
     assert result.q[-1, 2] - result.q_desired[-1, 2] == pytest.approx(5.0 * G / (20.0 * 100.0), rel=1e-6)
 
 
@@ -126,7 +126,7 @@ def test_an_off_centre_payload_tilts_inverse_dynamics_by_the_static_formula(cfg)
     payload = Payload(time=1.0, mass=5.0, inertia=(0.01, 0.02, 0.02, 0, 0, 0), center_of_mass=(0.1, 0, 0))
     plant = Plant(cfg.robot, events=(payload,))
     assert plant.parameter_count == 10
-    result = simulate(plant, law(cfg, "inverse-dynamics", hold(cfg, 8.0)))
+    result = simulate(plant, law(cfg, "inverse-dynamics"), hold(cfg, 8.0))
     error = result.q[-1] - result.q_desired[-1]
     tilt = 0.0
     for _ in range(50):  # the fixed point
@@ -146,7 +146,7 @@ def test_an_external_wrench_offsets_inverse_dynamics_by_the_static_formula(cfg):
     """A world force f_z = −20 N and moment m_z = 2 N·m at Θ = 0 (P = R = I): K_P z̃ m = f_z
     and K_P θ̃3 Izz = m_z; they stop after 3 s and the error decays again."""
     wrench = ExternalWrench(time=1.0, wrench=(0.0, 0.0, -20.0, 0.0, 0.0, 2.0), duration=3.0)
-    result = simulate(Plant(cfg.robot, events=(wrench,)), law(cfg, "inverse-dynamics", hold(cfg)))
+    result = simulate(Plant(cfg.robot, events=(wrench,)), law(cfg, "inverse-dynamics"), hold(cfg))
     error = result.q - result.q_desired
     k = np.searchsorted(result.times, 3.999)
     assert error[k, 2] == pytest.approx(-20.0 / (15.0 * 100.0), rel=1e-5)
@@ -159,7 +159,7 @@ def test_a_sinusoidal_wrench_drives_the_error_dynamics_at_its_frequency(cfg):
     (A/m) / |K_P − ω² + i K_D ω|."""
     amplitude, frequency = 30.0, 2.0
     wrench = ExternalWrench(time=0.0, wrench=(0, 0, amplitude, 0, 0, 0), shape="sine", frequency_hz=frequency)
-    result = simulate(Plant(cfg.robot, events=(wrench,)), law(cfg, "inverse-dynamics", hold(cfg)))
+    result = simulate(Plant(cfg.robot, events=(wrench,)), law(cfg, "inverse-dynamics"), hold(cfg))
     late = result.times > 6.0
     swing = result.q[late, 2] - result.q_desired[late, 2]
     omega = 2 * math.pi * frequency
@@ -171,11 +171,10 @@ def test_a_redundant_robot_survives_a_cable_break(cfg):
     """suspended8 loses cable 2 at t = 4 s: the plant gets nothing from it, the controller
     learns of it 20 ms later and distributes over the other seven."""
     eight = robot_file.load("suspended8")
-    controller = make_controller("inverse-dynamics", eight.robot, eight.trajectory, eight.robot.params,
-                                 eight.gains)
-    intact = simulate(eight.robot, controller)
+    controller = make_controller("inverse-dynamics", eight.robot, eight.robot.params, eight.gains)
+    intact = simulate(eight.robot, controller, eight.trajectory)
     broken = simulate(Plant(eight.robot, events=(CableBreak(time=4.0, cable=2, detection_delay_s=0.02),)),
-                      controller)
+                      controller, eight.trajectory)
     after, known = broken.times >= 4.0, broken.times >= 4.02
     assert np.all(broken.applied[after, 2] == 0.0) and np.all(broken.tensions[known, 2] == 0.0)
     assert np.all(broken.tensions[after & ~known, 2] > 0)  # asked of a cable that is gone
@@ -185,10 +184,9 @@ def test_a_redundant_robot_survives_a_cable_break(cfg):
 
 def test_a_break_the_controller_never_learns_of_leaves_an_error(cfg):
     eight = robot_file.load("suspended8")
-    controller = make_controller("inverse-dynamics", eight.robot, eight.trajectory, eight.robot.params,
-                                 eight.gains)
+    controller = make_controller("inverse-dynamics", eight.robot, eight.robot.params, eight.gains)
     never = CableBreak(time=4.0, cable=2, detected=False)
-    unknown = simulate(Plant(eight.robot, events=(never,)), controller)
+    unknown = simulate(Plant(eight.robot, events=(never,)), controller, eight.trajectory)
     assert np.all(unknown.tensions[unknown.times >= 4.0, 2] > 0)
     assert unknown.position_error[-1] > 1e-4
 
@@ -204,9 +202,8 @@ def test_clamped_counts_the_commands_at_a_tension_limit(cogiro_break):
     """The closed form clips inside the limits, so the winches never clip: a step counts as
     clamped when a cable's command sits at a limit, as the tensions figure shows it."""
     cogiro, plant = cogiro_break
-    controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.trajectory, cogiro.estimate,
-                                 cogiro.gains)
-    result = simulate(plant, controller, duration=4.0)
+    controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.estimate, cogiro.gains)
+    result = simulate(plant, controller, cogiro.trajectory, duration=4.0)
     alive = result.tensions[:, 1:]  # cable 0 is gone from t = 2 s (and commanded 0 N then)
     at_limit = np.any((alive <= 100.0 + 1e-6) | (alive >= 5000.0 - 1e-6), axis=1)
     assert at_limit[result.times >= 2.0].mean() > 0.9  # after the break: pinned at 100 N or 5000 N
@@ -219,9 +216,8 @@ def test_the_tensions_figure_says_how_many_steps_it_shows_at_a_limit(cogiro_brea
     from cablesim.report import plots
 
     cogiro, plant = cogiro_break
-    controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.trajectory, cogiro.estimate,
-                                 cogiro.gains)
-    result = simulate(plant, controller, duration=3.0)
+    controller = make_controller("inverse-dynamics", cogiro.robot, cogiro.estimate, cogiro.gains)
+    result = simulate(plant, controller, cogiro.trajectory, duration=3.0)
     titles = []
     real = plots.save
     monkeypatch.setattr(plots, "save", lambda fig, path, results=(): titles.append(fig.axes[0].get_title())
@@ -240,9 +236,8 @@ def test_an_adaptive_law_does_not_learn_from_commands_the_cables_cannot_realise(
     20,000 kg for the 91 kg platform when it learned from those steps)."""
     cogiro, plant = cogiro_break
     for rate_hz in (None, 1000.0):  # ρ̂ in the ODE's stages, and sampled every step
-        controller = make_controller("adaptive", cogiro.robot, cogiro.trajectory, cogiro.estimate,
-                                     cogiro.gains, rate_hz=rate_hz)
-        result = simulate(plant, controller, duration=4.0, keep_going=True)
+        controller = make_controller("adaptive", cogiro.robot, cogiro.estimate, cogiro.gains, rate_hz=rate_hz)
+        result = simulate(plant, controller, cogiro.trajectory, duration=4.0, keep_going=True)
         mass = result.estimate[:, 0]
         assert abs(mass[-1] - 91.058) < 0.05 * 91.058, rate_hz
         assert result.summary()["adaptation_paused_steps"] > 0
@@ -262,7 +257,7 @@ def test_a_lighter_model_sags_by_the_static_formula(cfg):
     """[model_error] mass = 14 kg: inverse dynamics from the model's parameters sags by
     (m − m̂) g / (m̂ K_P)."""
     model = ModelError(mass=14.0).apply(cfg.robot)
-    result = simulate(cfg.robot, law(cfg, "inverse-dynamics", hold(cfg), robot=model))
+    result = simulate(cfg.robot, law(cfg, "inverse-dynamics", robot=model), hold(cfg))
     assert result.q_desired[-1, 2] - result.q[-1, 2] == pytest.approx(1.0 * G / (14.0 * 100.0), rel=1e-6)
 
 
@@ -299,10 +294,10 @@ def test_a_robot_file_whose_model_puts_the_centre_of_mass_at_the_reference_point
     assert cfg.robot.model is RHO10 and cfg.model_robot.model is RHO7
     law = controller_for(cfg, "slotine-li", "table2")
     assert law.estimate.shape == (7,) and law.gains.gamma_inv.shape == (7,)
-    by_hand = make_controller("slotine-li", cfg.model_robot, cfg.trajectory,
-                              about_center_of_mass(cfg.estimate)[0], dataclasses.replace(
-                                  cfg.gains, gamma_inv=cfg.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]]))
-    first, second = simulate(cfg.robot, law, duration=1.0), simulate(cfg.robot, by_hand, duration=1.0)
+    by_hand = make_controller("slotine-li", cfg.model_robot, about_center_of_mass(cfg.estimate)[0],
+                              dataclasses.replace(cfg.gains, gamma_inv=cfg.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]]))
+    first = simulate(cfg.robot, law, cfg.trajectory, duration=1.0)
+    second = simulate(cfg.robot, by_hand, cfg.trajectory, duration=1.0)
     np.testing.assert_array_equal(first.q, second.q)
     assert np.degrees(first.orientation_error[-1]) > 0.1  # the weight's moment it cannot model
     again = robot_file.loads(robot_file.dump(cfg))
@@ -314,8 +309,8 @@ def test_anchors_measured_5_mm_off_leave_a_static_error(cfg):
     error = ModelError(base_anchor_errors=0.005 * rng.normal(size=(6, 3)) / math.sqrt(3))
     model = error.apply(cfg.robot)
     assert np.abs(model.base_anchors - cfg.robot.base_anchors).max() > 0.002
-    exact = simulate(cfg.robot, law(cfg, "inverse-dynamics", hold(cfg)))
-    off = simulate(cfg.robot, law(cfg, "inverse-dynamics", hold(cfg), robot=model))
+    exact = simulate(cfg.robot, law(cfg, "inverse-dynamics"), hold(cfg))
+    off = simulate(cfg.robot, law(cfg, "inverse-dynamics", robot=model), hold(cfg))
     assert exact.position_error[-1] < 1e-12 and 1e-6 < off.position_error[-1] < 0.05
 
 
@@ -330,8 +325,8 @@ def sampled(cfg, name="adaptive", **kwargs):
 def test_a_noise_free_sensor_reproduces_the_ideal_loop(cfg, sensors, name):
     """Pose (or cable lengths and forward kinematics) without noise, latency or offset,
     with the true rates: the loop of the ideal sensor to 1e-12."""
-    ideal = simulate(cfg.robot, sampled(cfg, name), duration=2.0)
-    measured = simulate(Plant(cfg.robot, sensors=sensors), sampled(cfg, name), duration=2.0)
+    ideal = simulate(cfg.robot, sampled(cfg, name), cfg.trajectory, duration=2.0)
+    measured = simulate(Plant(cfg.robot, sensors=sensors), sampled(cfg, name), cfg.trajectory, duration=2.0)
     for field in ("q", "qd", "tensions", "estimate", "q_measured"):
         scale = max(1.0, np.abs(getattr(ideal, field)).max())
         assert np.abs(getattr(measured, field) - getattr(ideal, field)).max() <= 1e-12 * scale, field
@@ -346,8 +341,8 @@ def test_encoder_quantisation_bounds_the_pose_error(robot):
     resolution = 1e-4
     encoders = Sensors(kind="encoders", encoder_resolution=resolution, estimator="plant")
     plant = Plant(cfg.robot, sensors=encoders)
-    result = simulate(plant, make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains,
-                                             rate_hz=1000.0), duration=2.0)
+    result = simulate(plant, make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains, rate_hz=1000.0),
+                      cfg.trajectory, duration=2.0)
     structure = cfg.robot.structure_matrix(result.q)
     gain = np.linalg.solve(structure @ structure.transpose(0, 2, 1), structure)  # (N, 6, n)
     bound = np.abs(gain).sum(axis=2) * resolution / 2
@@ -362,7 +357,7 @@ def test_encoder_quantisation_bounds_the_pose_error(robot):
 def test_pose_noise_has_the_standard_deviation_given(cfg):
     sigma = np.array([1e-3, 2e-3, 5e-4, math.radians(0.1), math.radians(0.2), math.radians(0.05)])
     plant = Plant(cfg.robot, sensors=Sensors(kind="pose", pose_noise_std=tuple(sigma), estimator="plant"))
-    result = simulate(plant, sampled(cfg, "slotine-li"), duration=10.0)
+    result = simulate(plant, sampled(cfg, "slotine-li"), cfg.trajectory, duration=10.0)
     noise = result.q_measured[1:] - result.q[1:]
     np.testing.assert_allclose(noise.std(axis=0), sigma, rtol=0.03)
     assert np.all(np.abs(noise.mean(axis=0)) < 4 * sigma / np.sqrt(len(noise)))
@@ -372,8 +367,8 @@ def test_pose_noise_has_the_standard_deviation_given(cfg):
 
 def test_a_seeded_run_is_the_same_every_time_and_another_seed_is_not(cfg):
     plant = Plant(cfg.robot, sensors=Sensors(kind="pose", pose_noise_std=(1e-3,) * 3 + (1e-3,) * 3))
-    first, again = (simulate(plant, sampled(cfg), duration=1.0, seed=7) for _ in range(2))
-    other = simulate(plant, sampled(cfg), duration=1.0, seed=8)
+    first, again = (simulate(plant, sampled(cfg), cfg.trajectory, duration=1.0, seed=7) for _ in range(2))
+    other = simulate(plant, sampled(cfg), cfg.trajectory, duration=1.0, seed=8)
     for field in ("q", "q_measured", "tensions", "estimate"):
         assert np.array_equal(getattr(first, field), getattr(again, field))
     assert not np.array_equal(first.q_measured, other.q_measured)
@@ -414,8 +409,7 @@ def test_the_noise_generator_is_xoshiro256_starstar_seeded_by_splitmix64():
     u1 = ((draw() >> 11) + 1) * 2.0**-53
     u2 = (draw() >> 11) * 2.0**-53
     radius = math.sqrt(-2 * math.log(u1))
-    out = np.zeros(100_000)
-    closed_loop.lib().cs_normal_numbers(0, len(out), out.ctypes.data)
+    out = calls.normal_numbers(0, 100_000)
     assert out[0] == pytest.approx(radius * math.cos(2 * math.pi * u2), rel=1e-15)
     assert out[1] == pytest.approx(radius * math.sin(2 * math.pi * u2), rel=1e-15)
     assert abs(out.mean()) < 0.01 and out.std() == pytest.approx(1.0, abs=0.01)
@@ -425,20 +419,21 @@ def test_the_noise_generator_is_xoshiro256_starstar_seeded_by_splitmix64():
 def test_latency_delays_each_sample_by_whole_steps(cfg):
     latency = 0.005
     plant = Plant(cfg.robot, sensors=Sensors(kind="pose", latency_s=latency, estimator="plant"))
-    result = simulate(plant, sampled(cfg), duration=1.0)
+    result = simulate(plant, sampled(cfg), cfg.trajectory, duration=1.0)
     np.testing.assert_array_equal(result.q_measured[5:], result.q[:-5])
     np.testing.assert_array_equal(result.q_measured[:5], np.tile(result.q[0], (5, 1)))  # the start, known
 
 
 def test_a_slow_sensor_is_held_between_its_samples(cfg):
     plant = Plant(cfg.robot, sensors=Sensors(kind="pose", rate_hz=100.0, estimator="plant"))
-    result = simulate(plant, sampled(cfg), duration=0.5)
+    result = simulate(plant, sampled(cfg), cfg.trajectory, duration=0.5)
     for k in range(0, 500, 10):
         np.testing.assert_array_equal(result.q_measured[k:k + 10], np.tile(result.q[k], (10, 1)))
 
 
 def observer_update(state, y, elapsed, period, gains):
-    library = closed_loop.lib()
+    """cs_observer_update, internal to the loop: bound here for its test only."""
+    library = structs.lib()
     function = library.cs_observer_update
     function.restype, function.argtypes = None, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double,
                                                  ctypes.c_double, ctypes.c_void_p]
@@ -446,15 +441,9 @@ def observer_update(state, y, elapsed, period, gains):
     function(state.ctypes.data, y.ctypes.data, elapsed, period, gains.ctypes.data)
 
 
-def observer_gains(period, bandwidth):
-    gains = np.zeros(3)
-    closed_loop.lib().cs_observer_gains(period, bandwidth, gains.ctypes.data)
-    return gains
-
-
 def test_the_observer_has_its_triple_pole_where_documented():
     period, bandwidth = 1e-3, 20.0
-    g, h, k = observer_gains(period, bandwidth)
+    g, h, k = calls.observer_gains(period, bandwidth)
     transition = np.array([[1, period, period**2 / 2], [0, 1, period], [0, 0, 1]])
     correction = np.array([g, h / period, 2 * k / period**2])
     error = (np.eye(3) - np.outer(correction, [1, 0, 0])) @ transition
@@ -467,7 +456,7 @@ def test_the_observer_tracks_a_constant_acceleration_exactly_and_filters_noise_a
     is gone; under white noise of σ its steady covariance solves the discrete Lyapunov
     equation of its error dynamics."""
     period, bandwidth = 1e-3, 20.0
-    gains = observer_gains(period, bandwidth)
+    gains = calls.observer_gains(period, bandwidth)
     state = np.zeros(18)
     for k in range(1, 3001):
         t = k * period
@@ -494,7 +483,7 @@ def test_the_observer_tracks_a_constant_acceleration_exactly_and_filters_noise_a
 def test_with_the_observer_a_noise_free_pose_sensor_tracks(cfg):
     plant = Plant(cfg.robot, sensors=Sensors(kind="pose", estimator_bandwidth_hz=30.0))
     for name in ("adaptive", "slotine-li"):
-        result = simulate(plant, sampled(cfg, name))
+        result = simulate(plant, sampled(cfg, name), cfg.trajectory)
         assert result.position_error[-1] < 1e-3 and abs(result.estimate[-1, 0] - 15.0) < 0.5
 
 
@@ -520,7 +509,7 @@ def test_bad_sensors_are_refused_with_their_field(kwargs, match):
 ])
 def test_loop_settings_that_do_not_fit_the_robot_or_the_step_are_refused(cfg, kwargs, match):
     with pytest.raises(ValueError, match=match):
-        simulate(Plant(cfg.robot, **kwargs), sampled(cfg), duration=0.1)
+        simulate(Plant(cfg.robot, **kwargs), sampled(cfg), cfg.trajectory, duration=0.1)
 
 
 def test_an_actuator_rate_limit_needs_a_lag():
@@ -546,14 +535,11 @@ def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics
     cfg = robot_file.load(robot)
     model = with_pulleys(cfg.robot) if pulleys else cfg.robot
     home = cfg.trajectory.evaluate(0.0)[0]
-    c_robot = closed_loop.robot(model)
     rng = np.random.default_rng(21)
     for _ in range(10):
         pose = home + rng.normal(size=6) * 0.05
-        lengths = np.ascontiguousarray(model.cable_lengths(pose))
-        found = np.ascontiguousarray(home.copy())
-        status = closed_loop.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
-                                                    found.ctypes.data)
+        lengths = model.cable_lengths(pose)
+        status, found = calls.forward_kinematics(model, lengths, home)
         assert status == 0
         np.testing.assert_allclose(found, pose, atol=1e-10)
         np.testing.assert_allclose(model.cable_lengths(found), lengths, atol=1e-12)
@@ -563,9 +549,6 @@ def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics
 
 
 def test_lengths_no_pose_has_are_a_failed_measurement(cfg):
-    c_robot = closed_loop.robot(cfg.robot)
     home = cfg.trajectory.evaluate(0.0)[0]
-    lengths = np.ascontiguousarray(cfg.robot.cable_lengths(home) * [1, 1, 1, 1, 1, 3])  # one far too long
-    found = np.ascontiguousarray(home.copy())
-    assert closed_loop.lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), lengths.ctypes.data,
-                                              found.ctypes.data) == MEASUREMENT_FAILED
+    lengths = cfg.robot.cable_lengths(home) * [1, 1, 1, 1, 1, 3]  # one far too long
+    assert calls.forward_kinematics(cfg.robot, lengths, home)[0] == MEASUREMENT_FAILED

@@ -190,7 +190,7 @@ def results_table(results: dict[str, SimulationResult]) -> str:
 
 
 def limit_report(key: str, result: SimulationResult) -> str | None:
-    """One line on a run that left its limits (cablesim.loop.RunLimits), None if it did not."""
+    """One line on a run that left its limits (cablesim.sim.plant.RunLimits), None if it did not."""
     v = result.limit_violation
     if v is None:
         return None

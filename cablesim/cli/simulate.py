@@ -155,7 +155,7 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
     for note in late_events(cfg.plant, duration):
         print(f"note: {note}", file=sys.stderr)
-    result = simulate(cfg.plant, law, duration=duration, dt=args.dt, seed=args.seed,
+    result = simulate(cfg.plant, law, cfg.trajectory, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label), keep_going=keep_going or None)
     result.initial_estimate = estimate
     return result

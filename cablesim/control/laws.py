@@ -1,12 +1,15 @@
 """Trajectory-tracking controllers, written from docs/model.md (not the equations as printed).
 
-Each controller is usable in any control loop: tell it the time and the measured state
-and it returns cable tensions; adaptive ones keep their own parameter estimate ρ̂ and
-update it from the measured acceleration::
+Each controller is usable in any control loop: give it the measured state and the desired
+motion ``desired = (q_d, q̇_d, q̈_d)``, three arrays of 6 (what ``trajectory.evaluate(t)``
+returns), and it returns cable tensions; adaptive ones keep their own parameter estimate ρ̂
+and update it from the measured acceleration. A controller holds no trajectory: the loop
+that runs it decides what it tracks::
 
-    command = controller.command(t, q, qd)        # tensions for the cables
+    desired = trajectory.evaluate(t)
+    command = controller.command(q, qd, desired)        # tensions for the cables
     ...apply command.tensions, measure qdd...
-    controller.update(t, q, qd, qdd, dt)          # ρ̂ ← Π(ρ̂ + dt · ρ̂̇): one controller period
+    controller.update(q, qd, qdd, desired, dt)          # ρ̂ ← Π(ρ̂ + dt · ρ̂̇): one controller period
 
 The laws (q̃ = q − q_d, all gain matrices diagonal):
 
@@ -26,18 +29,19 @@ one unit, with eigenvalues ≥ λ_min, which implies m̂ ≥ m_min. Tensions com
 robot's tension distribution (the exact solve for 6 cables); a negative tension is
 reported in the command, never dropped.
 
-The laws, the distribution and the projection are the C code of ``cablesim/native/csrc`` (built
-on first use, see :mod:`cablesim.native.compiled`): the same functions the simulator runs, so a
-controller gives the same tensions in a user's loop as in :func:`cablesim.sim.simulator.simulate`.
-ρ̂ has one evolution, ρ̂̇ above: a controller that runs every dt (``rate_hz`` = 1/dt, or a
-user's loop calling :meth:`Controller.update`) advances it by ρ̂ ← Π(ρ̂ + dt ρ̂̇), the
-sampled law; the simulator's default controller, evaluated at every RK stage, integrates it
-with the state by RK4, the limit dt → 0 of the same law.
+The laws, the distribution and the projection are the C code of ``cablesim/native/csrc``
+(built on first use, called through :mod:`cablesim.native.calls`): the same functions the
+simulator runs, so a controller gives the same tensions in a user's loop as in
+:func:`cablesim.sim.simulator.simulate`. ρ̂ has one evolution, ρ̂̇ above: a controller that
+runs every dt (``rate_hz`` = 1/dt, or a user's loop calling :meth:`Controller.update`)
+advances it by ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law; the simulator's default controller,
+evaluated at every RK stage, integrates it with the state by RK4, the limit dt → 0 of the
+same law.
 """
 
 from __future__ import annotations
 
-import ctypes
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,10 +53,11 @@ from cablesim.control.stability import check_error_dynamics, lyapunov_matrix
 from cablesim.failures import FAILURES, NOT_FINITE, OK
 from cablesim.model import parameters
 from cablesim.model.robot import CableRobot
-from cablesim.model.trajectories import Trajectory
-from cablesim.native import closed_loop
+from cablesim.native import calls, structs
 
-CONTROLLERS = tuple(closed_loop.LAWS)
+CONTROLLERS = tuple(structs.LAWS)
+DESIRED = (("q_d", "the desired pose"), ("qd_d", "the desired velocity"),
+           ("qdd_d", "the desired acceleration"))
 
 
 @dataclass(frozen=True)
@@ -85,16 +90,21 @@ def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalu
               ("min_inertia_eigenvalue", min_inertia_eigenvalue, checks.MAX_INERTIA_KG_M2, "kg·m²"))
     for name, value, high, unit in bounds:
         checks.in_range(name, checks.finite_scalar(name, value), 0.0, high, open_low=True, unit=unit)
-    projected = parameters.check_params("estimate", estimate).copy()  # ρ₇ or ρ₁₀, for C to overwrite
-    law = closed_loop.Law()
-    law.n_params = projected.size
-    law.min_mass, law.min_inertia_eigenvalue = float(min_mass), float(min_inertia_eigenvalue)
-    closed_loop.lib().cs_project(ctypes.byref(law), projected.ctypes.data)
-    return projected
+    return calls.project(parameters.check_params("estimate", estimate), min_mass, min_inertia_eigenvalue)
+
+
+def desired_motion(desired: Sequence[ArrayLike]) -> np.ndarray:
+    """[q_d, q̇_d, q̈_d] (18,) of ``desired`` = (q_d, q̇_d, q̈_d), three arrays of 6."""
+    if (isinstance(desired, str | bytes) or not isinstance(desired, Sequence | np.ndarray)
+            or len(desired) != 3):
+        raise ValueError("desired must be (q_d, qd_d, qdd_d), three arrays of 6 as trajectory.evaluate(t) "
+                         f"returns them, got {checks.short(desired)}")
+    return np.concatenate([checks.vector(f"desired[{i}] ({name})", part, 6, what)
+                           for i, (part, (name, what)) in enumerate(zip(desired, DESIRED, strict=True))])
 
 
 def _acceleration(qdd: ArrayLike) -> np.ndarray:
-    return np.ascontiguousarray(checks.vector("qdd", qdd, 6, "the measured acceleration"))
+    return checks.vector("qdd", qdd, 6, "the measured acceleration")
 
 
 class ControllerError(ValueError):
@@ -102,12 +112,11 @@ class ControllerError(ValueError):
 
 
 class Controller:
-    """Common machinery: desired motion, estimate, the law's C struct.
+    """Common machinery: estimate, gains, the law in C.
 
     Args:
         robot: the controller's own model of the robot (geometry, tension limits and
-            distribution); the plant it drives may differ (:class:`cablesim.loop.ModelError`).
-        trajectory: the desired motion.
+            distribution); the plant it drives may differ (:class:`cablesim.sim.plant.ModelError`).
         estimate: ρ̂ at the start.
         gains: the gains of the laws.
         rate_hz: the rate the controller runs at in a simulation (zero-order hold between
@@ -117,12 +126,10 @@ class Controller:
     name = "controller"
     adaptive = False
 
-    def __init__(self, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
+    def __init__(self, robot: CableRobot, estimate: ArrayLike, gains: ControlGains,
                  rate_hz: float | None = None) -> None:
         if not isinstance(robot, CableRobot):
             raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
-        if not isinstance(trajectory, Trajectory):
-            raise TypeError(f"trajectory must be a Trajectory, got {checks.short(trajectory)}")
         check_gains("gains", gains)
         if self.adaptive and len(gains.gamma_inv) != robot.model.size:
             raise ValueError(
@@ -136,11 +143,13 @@ class Controller:
             raise ValueError(f"rate_hz must be a positive number of samples per second, or None; "
                              f"got {rate_hz!r}")
         self.robot = robot
-        self.trajectory = trajectory
         self.gains = gains
         self.rate_hz = None if rate_hz is None else float(rate_hz)
-        self._law = closed_loop.law(self.name, gains, self._prepare(), robot.model.size)
-        self._model = closed_loop.robot(robot)
+        self.law = calls.Law(self.name, robot, n_params=robot.model.size, kp=gains.kp, kd=gains.kd,
+                             bt_p=self._prepare(), gamma_inv=gains.gamma_inv,
+                             slotine_lambda=gains.slotine_lambda, slotine_kd=gains.slotine_kd,
+                             min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue)
+        """The law in C on the controller's robot, which the simulator runs."""
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
@@ -155,87 +164,74 @@ class Controller:
         """Check the gains for this law; Bᵀ P_L for the paper's law."""
         return None
 
-    # ------------------------------------------------------------- the C calls
-    def _inputs(self, t: float, q: ArrayLike, qd: ArrayLike) -> tuple[np.ndarray, tuple]:
-        """[q, q̇, q_d, q̇_d, q̈_d] in one array, and the C arguments (law, model, then
-        pointers to q, q̇ and the desired motion) that refer to it."""
-        desired = np.concatenate(self.trajectory.evaluate(checks.finite_scalar("t", t)))
-        q = checks.vector("q", q, 6, "the measured pose")
-        qd = checks.vector("qd", qd, 6, "the measured velocity")
-        state = np.ascontiguousarray(np.concatenate([q, qd, desired]))
-        address = state.ctypes.data
-        return state, (ctypes.byref(self._law), ctypes.byref(self._model.struct), address, address + 48,
-                       address + 96)
+    def _inputs(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike], estimate: ArrayLike | None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """q, q̇, [q_d, q̇_d, q̈_d] and ρ̂ (the own estimate, or the one given), checked."""
+        rho = self.estimate if estimate is None else estimate
+        return (checks.vector("q", q, 6, "the measured pose"),
+                checks.vector("qd", qd, 6, "the measured velocity"), desired_motion(desired),
+                parameters.check_params("estimate", rho, self.robot.model.size))
 
-    def _estimate(self, estimate: ArrayLike | None) -> np.ndarray:
-        """A copy for C to read (and cs_update to overwrite): the own estimate or the one given."""
-        return parameters.check_params("estimate", self.estimate if estimate is None else estimate,
-                             self.robot.model.size).copy()
-
-    def _status(self, status: int, t: float, state: np.ndarray, rho: np.ndarray,
+    def _status(self, status: int, q: np.ndarray, qd: np.ndarray, desired: np.ndarray, rho: np.ndarray,
                 qdd: np.ndarray | None = None) -> None:
         """ControllerError naming the inputs unless the C call returned OK."""
         if status != OK:
-            measured = f"q = {checks.short(state[:6].tolist())}, qd = {checks.short(state[6:12].tolist())}"
+            measured = f"q = {checks.short(q.tolist())}, qd = {checks.short(qd.tolist())}"
             if qdd is not None:
                 measured += f", qdd = {checks.short(qdd.tolist())}"
-            raise ControllerError(f"the {self.name} law cannot be evaluated at t = {t:g} s with {measured} "
-                                  f"and estimate = {checks.short(rho.tolist())}: {FAILURES[status]}")
+            raise ControllerError(f"the {self.name} law cannot be evaluated with {measured}, desired q_d = "
+                                  f"{checks.short(desired[:6].tolist())} and estimate = "
+                                  f"{checks.short(rho.tolist())}: {FAILURES[status]}")
 
-    def wrench(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> np.ndarray:
-        """The generalised wrench K u the law asks for (6,)."""
-        state, args = self._inputs(t, q, qd)
-        rho, wrench = self._estimate(estimate), np.zeros(6)
-        self._status(closed_loop.lib().cs_wrench(*args, rho.ctypes.data, wrench.ctypes.data), t, state, rho)
+    def wrench(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike],
+               estimate: ArrayLike | None = None) -> np.ndarray:
+        """The generalised wrench K u (6,) the law asks for at the measured state (q, q̇) to
+        follow ``desired`` = (q_d, q̇_d, q̈_d), with ρ̂ = ``estimate`` (default: the own)."""
+        q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
+        status, wrench = self.law.wrench(q, qd, motion, rho)
+        self._status(status, q, qd, motion, rho)
         return wrench
 
-    def command(self, t: float, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike | None = None) -> Command:
-        """Tensions for the measured state (q, q̇) at time t, with ρ̂ = ``estimate``
-        (default: the controller's own)."""
-        state, args = self._inputs(t, q, qd)
-        rho = self._estimate(estimate)
-        tensions, wrench, feasible = np.zeros(self.robot.n_cables), np.zeros(6), ctypes.c_int64()
-        self._status(closed_loop.lib().cs_command(*args, rho.ctypes.data, None, tensions.ctypes.data,
-                                             wrench.ctypes.data, ctypes.addressof(feasible)), t, state, rho)
-        return Command(tensions, wrench, bool(feasible.value))
+    def command(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike],
+                estimate: ArrayLike | None = None) -> Command:
+        """Tensions for the measured state (q, q̇) to follow ``desired`` = (q_d, q̇_d, q̈_d),
+        with ρ̂ = ``estimate`` (default: the controller's own)."""
+        q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
+        status, tensions, wrench, feasible = self.law.command(q, qd, motion, rho)
+        self._status(status, q, qd, motion, rho)
+        return Command(tensions, wrench, feasible)
 
-    def estimate_rate(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+    def estimate_rate(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: Sequence[ArrayLike],
                       estimate: ArrayLike | None = None) -> np.ndarray:
-        """ρ̂̇ at this state and measured acceleration; zero for a controller that does not adapt."""
-        state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        """ρ̂̇ at this state, measured acceleration and desired motion; zero for a controller
+        that does not adapt."""
+        q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
         acceleration = _acceleration(qdd)
-        rho = self._estimate(estimate)
-        rate = np.zeros_like(rho)
-        self._status(closed_loop.lib().cs_estimate_rate(law, model, q_p, qd_p, acceleration.ctypes.data,
-                                                        desired_p, rho.ctypes.data, rate.ctypes.data),
-                     t, state, rho,
-                     acceleration)
+        status, rate = self.law.estimate_rate(q, qd, acceleration, motion, rho)
+        self._status(status, q, qd, motion, rho, acceleration)
         return rate
 
-    def update(self, t: float, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, dt: float) -> None:
+    def update(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: Sequence[ArrayLike],
+               dt: float) -> None:
         """Advance the own estimate over one controller period dt with the measured
         acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too."""
-        state, (law, model, q_p, qd_p, desired_p) = self._inputs(t, q, qd)
+        q, qd, motion, rho = self._inputs(q, qd, desired, None)
         acceleration = _acceleration(qdd)
         dt = checks.finite_scalar("dt", dt)
         if dt <= 0:
             raise ValueError(f"dt must be a positive time step (s), got {dt}")
         if not self.adaptive:
             return
-        rho, before = self._estimate(None), self.estimate
-        status = closed_loop.lib().cs_update(law, model, q_p, qd_p, acceleration.ctypes.data, desired_p,
-                                        rho.ctypes.data, dt)
+        status, updated = self.law.update(q, qd, acceleration, motion, rho, dt)
         if status == NOT_FINITE:
-            raise ValueError(f"t, q, qd, qdd and dt drive the estimate out of the finite range: "
-                             f"{checks.short(rho.tolist())}; the estimate is unchanged")
-        self._status(status, t, state, before, acceleration)
-        self.estimate = rho
+            raise ValueError(f"q, qd, qdd, desired and dt drive the estimate out of the finite range: "
+                             f"{checks.short(updated.tolist())}; the estimate is unchanged")
+        self._status(status, q, qd, motion, rho, acceleration)
+        self.estimate = updated
 
     def project(self, estimate: ArrayLike) -> np.ndarray:
         """The nearest admissible ρ̂ (see :func:`project_estimate`)."""
-        projected = parameters.check_params("estimate", estimate, self.robot.model.size).copy()
-        closed_loop.lib().cs_project(ctypes.byref(self._law), projected.ctypes.data)
-        return projected
+        return self.law.project(parameters.check_params("estimate", estimate, self.robot.model.size))
 
 
 class InverseDynamicsController(Controller):
@@ -282,13 +278,12 @@ LAW_CLASSES: dict[str, type[Controller]] = {
 
 
 def make_controller(
-    name: str, robot: CableRobot, trajectory: Trajectory, estimate: ArrayLike, gains: ControlGains,
-    rate_hz: float | None = None,
+    name: str, robot: CableRobot, estimate: ArrayLike, gains: ControlGains, rate_hz: float | None = None,
 ) -> Controller:
     """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
     if not isinstance(name, str) or name not in LAW_CLASSES:
         raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
                          f"{', '.join(CONTROLLERS)}")
-    return LAW_CLASSES[name](robot, trajectory, estimate, gains, rate_hz)
+    return LAW_CLASSES[name](robot, estimate, gains, rate_hz)
 
 

@@ -18,6 +18,7 @@ from cablesim import checks
 
 if TYPE_CHECKING:
     from cablesim.control.laws import Controller
+    from cablesim.model.trajectories import Trajectory
 
 
 # ------------------------------------------------------------------------ step size
@@ -50,16 +51,15 @@ class Mode:
 NAMES = ("x", "y", "z", "θ1", "θ2", "θ3")
 
 
-def closed_loop_modes(controller: Controller) -> list[Mode]:
-    """Eigenvalues of the controller's closed loop on the true platform, linearised at the
-    start of its trajectory: each degree of freedom's error loop (for inverse dynamics and
+def closed_loop_modes(controller: Controller, trajectory: Trajectory) -> list[Mode]:
+    """Eigenvalues of the controller's closed loop on the true platform tracking
+    ``trajectory``, linearised at its start: each degree of freedom's error loop (for inverse dynamics and
     the paper's law with its gains scaled by M̂/M of the controller's estimate),
     Slotine-Li's sliding surface and sliding variable, and, for the adaptive laws, each
     loop with its parameter estimate adapting (frozen coefficients: the mass excited by
     gravity plus the path's largest vertical acceleration, Ixx, Iyy, Izz by its largest
     angular acceleration about x, y, z, about the true parameters)."""
     robot, gains = controller.robot, controller.gains
-    trajectory = controller.trajectory
     q0, _, _ = trajectory.evaluate(0.0)
     _, _, qdd = trajectory.evaluate(np.linspace(0.0, trajectory.duration, 201))
     excitation = np.max(np.abs(qdd), axis=0)
@@ -106,9 +106,10 @@ def closed_loop_modes(controller: Controller) -> list[Mode]:
     return modes
 
 
-def check_step_size(controller: Controller, dt: float) -> None:
-    """ValueError if RK4 with step ``dt`` is unstable on a mode of the closed loop."""
-    modes = closed_loop_modes(controller)
+def check_step_size(controller: Controller, trajectory: Trajectory, dt: float) -> None:
+    """ValueError if RK4 with step ``dt`` is unstable on a mode of the loop the controller
+    closes tracking ``trajectory``."""
+    modes = closed_loop_modes(controller, trajectory)
     if not modes:
         return
     worst = min(modes, key=Mode.longest_step)

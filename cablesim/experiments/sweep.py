@@ -72,7 +72,8 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
             cache[draw] = spec.config(draw)
         cfg = cache[draw]
         law = controller_for(cfg, controller, spec.estimate)
-        result = simulate(cfg.plant, law, duration=spec.duration, dt=spec.dt, seed=spec.noise_seed(draw))
+        result = simulate(cfg.plant, law, cfg.trajectory, duration=spec.duration, dt=spec.dt,
+                          seed=spec.noise_seed(draw))
     except SimulationDiverged as error:
         return row | {"status": "diverged", "cause": FAILURES[error.cause], "failure_time_s": error.time}
     except ValueError as error:  # refused, in cablesim's words (a draw's gains too fast for dt)

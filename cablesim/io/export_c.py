@@ -25,11 +25,11 @@ from numpy.typing import ArrayLike
 from cablesim.control.laws import make_controller
 from cablesim.io import output, robot_file
 from cablesim.model.trajectories import PaperTrajectory
+from cablesim.native.structs import c_name
 from cablesim.sim.plant import LoopSettings
 
 # The first line of every header this command writes: only such a file may be overwritten.
 MARKER = "/* Written by `cablesim export c`"
-METHOD_NAMES = {0: "CS_EXACT", 1: "CS_CLOSED_FORM", 2: "CS_QP"}
 RATE_HZ = 1000.0  # the example's controller rate (closed_loop.c's DT)
 # Significant digits of each constant: the gains come from a Lyapunov solve whose last bits
 # depend on the machine's LAPACK, and the committed header must not (12 digits keep the
@@ -74,8 +74,7 @@ def header_text(robot: str | Path | None) -> str:
                                                                    ideal.events) or not same_model:
         raise ValueError(f"{where}: it has [sensors], [actuators], [[events]] or [model_error] beyond the "
                          "ideal loop, which examples/c does not model; export a file without them")
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=RATE_HZ)
-    struct, model = law._law, law._model.struct
+    law_fields = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ).law.fields()
     robot_ = cfg.robot
     n, n_params = robot_.n_cables, robot_.model.size
     trajectory = cfg.trajectory
@@ -97,7 +96,7 @@ def header_text(robot: str | Path | None) -> str:
         "",
         f"#define N_CABLES {n}",
         f"#define N_PARAMS {n_params}",
-        f"#define TENSION_METHOD {METHOD_NAMES[int(model.method)]}",
+        f"#define TENSION_METHOD {c_name('', robot_.tension_method)}",
         f"#define HAS_PULLEYS {1 if robot_.has_pulleys else 0}",
         f"#define ESTIMATE_COLUMNS \"{','.join(robot_.model.names)}\"",
         "",
@@ -113,19 +112,19 @@ def header_text(robot: str | Path | None) -> str:
         "/* tension limits (N): the distribution aims within them, the winches saturate at them */",
         *_array("TENSION_MIN", "N_CABLES", robot_.tension_min, 6),
         *_array("TENSION_MAX", "N_CABLES", robot_.tension_max, 6),
-        f"static const double BOUND_TOL = {_c_number(model.bound_tol)}; /* N */",
+        f"static const double BOUND_TOL = {_c_number(law_fields['bound_tol'])}; /* N */",
         f"static const double GRAVITY = {_c_number(robot_.gravity)}; /* m/s², along -z */",
         f"/* [{', '.join(robot_.model.names)}]: the true platform and the estimate adaptive control",
         " * starts from */",
         *_array("TRUE_PARAMS", "N_PARAMS", robot_.params, 7),
         *_array("INITIAL_ESTIMATE", "N_PARAMS", cfg.estimate, 7),
         "/* the adaptive law: diagonals of K_P and K_D, Bᵀ P_L (6 × 12, row-major), Γ⁻¹, the projection */",
-        *_array("KP", "6", list(struct.kp), 6),
-        *_array("KD", "6", list(struct.kd), 6),
-        *_array("BT_P", "6 * 12", list(struct.bt_p), 12),
-        *_array("GAMMA_INV", "N_PARAMS", list(struct.gamma_inv)[:n_params], 7),
-        f"static const double MIN_MASS = {_c_number(struct.min_mass)}, "
-        f"MIN_INERTIA_EIGENVALUE = {_c_number(struct.min_inertia_eigenvalue)};",
+        *_array("KP", "6", law_fields["kp"], 6),
+        *_array("KD", "6", law_fields["kd"], 6),
+        *_array("BT_P", "6 * 12", law_fields["bt_p"], 12),
+        *_array("GAMMA_INV", "N_PARAMS", law_fields["gamma_inv"], 7),
+        f"static const double MIN_MASS = {_c_number(law_fields['min_mass'])}, "
+        f"MIN_INERTIA_EIGENVALUE = {_c_number(law_fields['min_inertia_eigenvalue'])};",
         "",
         "/* The paper's trajectory: a minimum-jerk revolution of a horizontal circle, and",
         " * θ_k = A sin(2π f_k t) h(t) with a minimum-jerk fade-in h */",

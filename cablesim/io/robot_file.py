@@ -41,7 +41,6 @@ import numpy as np
 from cablesim import checks
 from cablesim.control import gains as defaults
 from cablesim.control.gains import GAIN_SIZES, MAX_GAIN, MIN_GAIN, ControlGains, check_gain
-from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.io import inputs
 from cablesim.io.datafile import read_trajectory
 from cablesim.io.toml import toml_key, toml_text
@@ -514,7 +513,7 @@ def _simulation(read: _Reader, table: dict, n: int | None) -> RunLimits | None:
         fields[name] = _per_cable(read, table, name, f"simulation.{name}", n, least, 0.0, high, "m")
     fields["max_orientation_error"] = read.number(
         table, "max_orientation_error_deg", "simulation.max_orientation_error_deg",
-        DIVERGED_ORIENTATION_ERROR_DEG, 0.0, math.inf, open_low=True, unit="degrees")
+        checks.DIVERGED_ORIENTATION_ERROR_DEG, 0.0, math.inf, open_low=True, unit="degrees")
     if any(v is None for v in fields.values()):
         return None
     fields["max_orientation_error"] = math.radians(fields["max_orientation_error"])

@@ -2,7 +2,7 @@
 
 The library also holds the closed loop of ``cablesim/native/csrc`` (control laws, tension
 distribution, plant, sensors, actuators, events, RK4), which the controllers and the
-simulator call (:mod:`cablesim.loop.engine`).
+simulator call through :mod:`cablesim.native.calls`.
 
 The NumPy functions of :mod:`cablesim.generated` are the pure path and the reference;
 this module is the fast path for batches (one C call runs a whole batch, with no

@@ -18,7 +18,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.failures import DIVERGED_ORIENTATION_ERROR_DEG
 from cablesim.model.geometry import robot_size
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, inertia_matrix
 from cablesim.model.robot import CableRobot
@@ -269,7 +268,7 @@ class RunLimits:
     frame: tuple[tuple[float, float], ...] | None = None
     cable_length_min: float | tuple[float, ...] = 0.0
     cable_length_max: float | tuple[float, ...] = math.inf
-    max_orientation_error: float = math.radians(DIVERGED_ORIENTATION_ERROR_DEG)
+    max_orientation_error: float = math.radians(checks.DIVERGED_ORIENTATION_ERROR_DEG)
 
     def __post_init__(self) -> None:
         for key in ("keep_going", "check_frame"):

@@ -68,7 +68,8 @@ class RobotConfig:
 def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
     """The controller ``name`` of a robot file: on the controller's model of the robot
     ([model_error]) at its rate, from the model's parameters ("table1") or the file's
-    [estimate] ("table2")."""
+    [estimate] ("table2"). It tracks what a run gives it: ``simulate(cfg.plant, law,
+    cfg.trajectory)``."""
     from cablesim.control.laws import make_controller  # the laws load C: not for reading a file
 
     model = cfg.model_robot
@@ -82,4 +83,4 @@ def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
         initial = about_reference_point(initial, np.zeros(3))
     gains = dataclasses.replace(cfg.gains, gamma_inv=rates_for_model(cfg.gains.gamma_inv, model.params,
                                                                       model.gravity))
-    return make_controller(name, model, cfg.trajectory, initial, gains, rate_hz=cfg.loop.control_rate_hz)
+    return make_controller(name, model, initial, gains, rate_hz=cfg.loop.control_rate_hz)

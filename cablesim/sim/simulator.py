@@ -1,10 +1,11 @@
 """Closed-loop simulation: a controller tracking a trajectory on a plant.
 
-    result = simulate(plant, controller)              # plant: a Plant, or a CableRobot alone
+    result = simulate(plant, controller, trajectory)   # plant: a Plant, or a CableRobot alone
 
 The plant is the true robot with its sensors, actuators and events
-(:class:`cablesim.loop.Plant`); the controller has its own robot model, which may differ
-(:class:`cablesim.loop.ModelError`). The trajectory is the controller's unless given.
+(:class:`cablesim.sim.plant.Plant`); the controller has its own robot model, which may differ
+(:class:`cablesim.sim.plant.ModelError`). The controller holds no trajectory: ``simulate``
+gives it the desired motion of ``trajectory`` at every evaluation.
 
 Integration is fixed-step RK4 (1 kHz by default). By default the controller is evaluated
 at every RK stage with the true state (the paper's loop) and ρ̂ is integrated with the
@@ -21,7 +22,6 @@ statistics of :meth:`RunSummary.summary`, for sweeps.
 
 from __future__ import annotations
 
-import ctypes
 import math
 import time
 from collections.abc import Callable
@@ -37,7 +37,8 @@ from cablesim.control.stability import check_step_size
 from cablesim.failures import LEFT_FRAME, LIMITS, OK, SimulationDiverged, limit_message
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
-from cablesim.native import closed_loop
+from cablesim.native import calls
+from cablesim.native.structs import MAX_PENDING
 from cablesim.sim.plant import CableBreak, ExternalWrench, Payload, Plant
 
 # The desired path is checked every 10 ms; a structure matrix whose singular values span
@@ -63,7 +64,7 @@ class RunSummary:
     wall_time_s: float = 0.0
     engine: str = ENGINE
     initial_estimate: str = "custom"  # "table1", "table2" or "custom": where ρ̂ started
-    # The first sample outside the run's limits (cablesim.loop.RunLimits), None if none:
+    # The first sample outside the run's limits (cablesim.sim.plant.RunLimits), None if none:
     # {"time_s", "cause" (left-frame, cable-length, diverged), "code" (cablesim.failures),
     # "message", "stopped" (the run ended there; False when it kept going), "samples_outside"}.
     limit_violation: dict | None = None
@@ -166,13 +167,13 @@ def _first_step(seconds: float, dt: float) -> int:
 
 
 @overload
-def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
+def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory, *,
              duration: float | None = ..., dt: float = ..., seed: int = ...,
              record: Literal["full"] = ..., progress: Progress | None = ...,
              initial_state: tuple[ArrayLike, ArrayLike] | None = ...,
              keep_going: bool | None = ...) -> SimulationResult: ...
 @overload
-def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory | None = ..., *,
+def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Trajectory, *,
              duration: float | None = ..., dt: float = ..., seed: int = ...,
              record: Literal["summary"], progress: Progress | None = ...,
              initial_state: tuple[ArrayLike, ArrayLike] | None = ...,
@@ -182,7 +183,7 @@ def simulate(plant: Plant | CableRobot, controller: Controller, trajectory: Traj
 def simulate(
     plant: Plant | CableRobot,
     controller: Controller,
-    trajectory: Trajectory | None = None,
+    trajectory: Trajectory,
     *,
     duration: float | None = None,
     dt: float = 1e-3,
@@ -192,10 +193,10 @@ def simulate(
     initial_state: tuple[ArrayLike, ArrayLike] | None = None,
     keep_going: bool | None = None,
 ) -> SimulationResult | RunSummary:
-    """Track ``trajectory`` (default: the controller's) on ``plant`` for ``duration`` s
-    (default: the trajectory's) with RK4 steps of ``dt``, from ``initial_state`` = (q, q̇)
-    (default: on the trajectory at t = 0). ``seed`` seeds the sensor noise; ``record`` is
-    "full" (every sample, a :class:`SimulationResult`) or "summary" (a :class:`RunSummary`).
+    """Track ``trajectory`` on ``plant`` with ``controller`` for ``duration`` s (default:
+    the trajectory's) with RK4 steps of ``dt``, from ``initial_state`` = (q, q̇) (default: on
+    the trajectory at t = 0). ``seed`` seeds the sensor noise; ``record`` is "full" (every
+    sample, a :class:`SimulationResult`) or "summary" (a :class:`RunSummary`).
 
     A run that leaves the plant's limits (``plant.limits``: the robot's frame and floor,
     the cables' length range, an orientation error beyond 90°) stops at that sample: the
@@ -213,7 +214,6 @@ def simulate(
             f"simulate runs the built-in laws ({', '.join(LAW_CLASSES)}) in C; a "
             f"{type(controller).__name__} may change them: run it in your own loop with its "
             "command() and update()")
-    trajectory = controller.trajectory if trajectory is None else trajectory
     if not isinstance(trajectory, Trajectory):
         raise TypeError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
     if record not in RECORDS:
@@ -249,66 +249,51 @@ def simulate(
         per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
-    setup, keep = _setup(plant, controller, q0, qd0, steps, dt, int(seed))
+    c_plant = _plant(plant, dt)
+    control_period_steps = 0 if controller.rate_hz is None else _steps_of(
+        "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)
+    sensors, events = _sensors(plant, control_period_steps, dt), _events(plant, dt)
     limits = plant.limits
     go_on = limits.keep_going if keep_going is None else bool(keep_going)
     frame, lengths = limits.box(robot), limits.lengths(n)
-    setup.limits.keep_going = int(go_on)
-    setup.limits.max_orientation_error = limits.max_orientation_error
-    if frame is not None:
-        box = np.ascontiguousarray(np.array(frame, dtype=float).T.ravel())  # x0, y0, z0, x1, y1, z1
-        setup.limits.frame = box.ctypes.data
-        keep.append(box)
-    if lengths is not None:
-        ranges = np.ascontiguousarray(np.stack(lengths), dtype=float)
-        setup.limits.length_min, setup.limits.length_max = ranges.ctypes.data, ranges.ctypes.data + 8 * n
-        keep.append(ranges)
+    box = None if frame is None else np.array(frame, dtype=float).T.ravel()  # x0, y0, z0, x1, y1, z1
+    c_limits = calls.LimitsStruct(n, box, lengths, limits.max_orientation_error, go_on)
     check_trajectory(model, trajectory, duration)
 
     if controller.rate_hz is None:  # RK4 integrates the closed loop itself: it must be stable on it
-        check_step_size(controller, dt)
+        check_step_size(controller, trajectory, dt)
 
-    library = closed_loop.lib()
     times = np.arange(steps + 1) * dt
     arrays = _allocate(steps, n, controller.robot.model.size) if record == "full" else {}
-    c_record = closed_loop.Record(**{name: closed_loop.pointer(arrays.get(name))
-                                     for name in closed_loop.RECORDED})
-    summary = closed_loop.Summary()
     desired_record: dict[str, Any] = {} if record == "summary" else {
         "q_desired": np.zeros((steps + 1, 6)), "qd_desired": np.zeros((steps + 1, 6))}
-    failed = ctypes.c_int64()
     last = steps  # the last sample recorded
-    run = library.cs_run_new(ctypes.byref(setup))
-    if not run:
-        raise MemoryError("the C loop could not allocate its state")
-    try:
+    with calls.Run(c_plant, controller.law, sensors, events, c_limits,
+                   control_period_steps=control_period_steps, steps=steps, dt=dt, seed=int(seed), q0=q0,
+                   qd0=qd0, estimate0=controller.estimate, record=arrays) as run:
         for k_start in range(0, steps + 1, CHUNK_STEPS):
             k_stop = min(k_start + CHUNK_STEPS, steps + 1)
             q_d, qd_d, qdd_d = trajectory.evaluate(np.arange(2 * k_start, 2 * k_stop + 1) * (0.5 * dt))
-            desired = np.ascontiguousarray(np.hstack([q_d, qd_d, qdd_d]))
             if desired_record:
                 desired_record["q_desired"][k_start:k_stop] = q_d[:-1:2]
                 desired_record["qd_desired"][k_start:k_stop] = qd_d[:-1:2]
-            status = library.cs_run_steps(run, k_stop, desired.ctypes.data, ctypes.byref(c_record),
-                                          ctypes.byref(summary), ctypes.addressof(failed))
+            status, failed_step = run.advance(k_stop, np.hstack([q_d, qd_d, qdd_d]))
             if status in LIMITS:  # outside the run's limits: the results end at that sample
-                last = int(failed.value)
+                last = failed_step
                 break
             if status != OK:
-                raise SimulationDiverged(float(times[failed.value]), status)
+                raise SimulationDiverged(float(times[failed_step]), status)
             if progress is not None:
                 progress(k_stop / (steps + 1))
-    finally:
-        library.cs_run_free(run)
-        del keep
+        summary = run.summary()
     violation: dict[str, Any] | None = None
-    if summary.stop_code != OK:
-        code = int(summary.stop_code)
+    if summary["stop_code"] != OK:
+        code = int(summary["stop_code"])
         violation = {
-            "time_s": float(times[summary.stop_step]), "cause": LIMITS[code], "code": code,
-            "message": limit_message(code, int(summary.stop_index), float(summary.stop_value), frame,
+            "time_s": float(times[summary["stop_step"]]), "cause": LIMITS[code], "code": code,
+            "message": limit_message(code, int(summary["stop_index"]), float(summary["stop_value"]), frame,
                                      lengths, limits.max_orientation_error),
-            "stopped": not go_on, "samples_outside": int(summary.violations)}
+            "stopped": not go_on, "samples_outside": int(summary["violations"])}
     common: dict[str, Any] = {
         "robot": robot.name, "controller": controller.name, "duration_s": float(times[last]), "dt": dt,
         "seed": int(seed), "stats": _statistics(summary, controller.robot.model.size),
@@ -318,9 +303,9 @@ def simulate(
     recorded: dict[str, Any] = {k: (v.astype(bool) if v.dtype == np.uint8 else v)[:last + 1]
                                 for k, v in arrays.items()}
     if violation is not None and go_on and violation["code"] == LEFT_FRAME and frame is not None:
-        axis = int(summary.stop_index) % 3  # how far out the run went, along the wall it crossed
+        axis = int(summary["stop_index"]) % 3  # how far out the run went, along the wall it crossed
         column = recorded["q"][:, axis]
-        worst = int(np.argmax(column) if summary.stop_index >= 3 else np.argmin(column))
+        worst = int(np.argmax(column) if summary["stop_index"] >= 3 else np.argmin(column))
         violation["message"] += (f"; at worst {'xyz'[axis]} = {column[worst]:.4g} m at "
                                  f"t = {times[worst]:.3f} s, at the end {column[-1]:.4g} m")
     desired_record = {k: v[:last + 1] for k, v in desired_record.items()}
@@ -337,88 +322,68 @@ def _allocate(steps: int, n: int, n_params: int) -> dict[str, np.ndarray]:
     }
 
 
-def _statistics(s: closed_loop.Summary, n_params: int) -> dict:
-    samples = max(1, s.samples)
+def _statistics(s: dict[str, Any], n_params: int) -> dict:
+    samples = max(1, s["samples"])
     return {
-        "rms_position_error_m": math.sqrt(s.sum_position_sq / samples),
-        "max_position_error_m": s.max_position,
-        "final_position_error_m": s.final_position,
-        "rms_orientation_error_rad": math.sqrt(s.sum_orientation_sq / samples),
-        "final_orientation_error_rad": s.final_orientation,
-        "min_tension_N": s.min_tension,
-        "max_tension_N": s.max_tension,
-        "clamped_steps": int(s.clamped_steps),
-        "infeasible_steps": int(s.infeasible_steps),
-        "adaptation_paused_steps": int(s.frozen_steps),
-        "final_params": list(s.final_estimate)[:n_params],
+        "rms_position_error_m": math.sqrt(s["sum_position_sq"] / samples),
+        "max_position_error_m": s["max_position"],
+        "final_position_error_m": s["final_position"],
+        "rms_orientation_error_rad": math.sqrt(s["sum_orientation_sq"] / samples),
+        "final_orientation_error_rad": s["final_orientation"],
+        "min_tension_N": s["min_tension"],
+        "max_tension_N": s["max_tension"],
+        "clamped_steps": int(s["clamped_steps"]),
+        "infeasible_steps": int(s["infeasible_steps"]),
+        "adaptation_paused_steps": int(s["frozen_steps"]),
+        "final_params": s["final_estimate"][:n_params],
     }
 
 
-def _setup(plant: Plant, controller: Controller, q0: np.ndarray, qd0: np.ndarray, steps: int, dt: float,
-           seed: int) -> tuple[closed_loop.Setup, list]:
-    """The C setup of a run, and everything its pointers refer to."""
-    robot, sensors, actuators = plant.robot, plant.sensors, plant.actuators
-    n = robot.n_cables
-    true = closed_loop.robot(robot)
-    keep: list = [true]
-    s = closed_loop.Setup()
-    s.plant.robot = true.struct
-    s.plant.n_params = plant.parameter_count  # 10 with a centre of mass off the reference point
-    s.plant.params = true.hold(np.ascontiguousarray(plant.initial_params(), dtype=float))
-    lower, upper = actuators.limits(robot)
-    s.plant.saturation_min, s.plant.saturation_max = true.hold(lower), true.hold(upper)
-    s.plant.robot.bound_tol = closed_loop.bound_tolerance(lower, upper)  # "at a winch's limit" within this
+def _plant(plant: Plant, dt: float) -> calls.PlantStruct:
+    """The true robot with its platform at t = 0 and its winches."""
+    actuators = plant.actuators
     if actuators.time_constant_s and actuators.time_constant_s < dt:
         raise ValueError(f"actuators.time_constant_s = {actuators.time_constant_s:g} s is shorter than "
                          f"the step dt = {dt:g} s, which RK4 cannot integrate; use a smaller dt, or 0 for "
                          "no lag")
-    s.plant.time_constant, s.plant.rate_limit = actuators.time_constant_s, actuators.rate_limit
-    s.model = controller._model.struct
-    keep.append(controller._model)
-    s.law = controller._law
-    s.control_period_steps = 0 if controller.rate_hz is None else _steps_of(
-        "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)
+    lower, upper = actuators.limits(plant.robot)
+    # 10 parameters with a centre of mass off the reference point
+    return calls.PlantStruct(plant.robot, plant.initial_params(), lower, upper, actuators.time_constant_s,
+                             actuators.rate_limit)
 
-    c = s.sensors
-    c.kind = closed_loop.SENSORS[sensors.kind]
+
+def _sensors(plant: Plant, control_period_steps: int, dt: float) -> calls.SensorsStruct:
+    """What the controller measures, its periods and latency in steps."""
+    sensors, n = plant.sensors, plant.robot.n_cables
+    period = latency = 0
     if sensors.kind != "ideal":
-        period = s.control_period_steps or 1
+        period = control_period_steps or 1
         if sensors.rate_hz is not None:
             period = _steps_of("the sensors' period 1/rate_hz", 1.0 / sensors.rate_hz, dt, at_least_one=True)
-        c.period_steps = period
-        c.latency_steps = _steps_of("sensors.latency_s", sensors.latency_s, dt)
-        if c.latency_steps // period + 2 > closed_loop.MAX_PENDING:
+        latency = _steps_of("sensors.latency_s", sensors.latency_s, dt)
+        if latency // period + 2 > MAX_PENDING:
             raise ValueError(f"sensors.latency_s = {sensors.latency_s:g} s holds more than "
-                             f"{closed_loop.MAX_PENDING} samples on their way; shorten it or lower the rate")
-    c.estimator = closed_loop.ESTIMATORS[sensors.estimator]
-    c.pose_noise_std[:] = sensors.pose_noise_std
-    c.resolution, c.length_noise_std = sensors.encoder_resolution, sensors.encoder_noise_std
-    c.length_offsets = true.hold(np.ascontiguousarray(sensors.offsets(n)))
-    c.bandwidth = sensors.estimator_bandwidth_hz
+                             f"{MAX_PENDING} samples on their way; shorten it or lower the rate")
+    return calls.SensorsStruct(
+        sensors.kind, n_cables=n, period_steps=period, latency_steps=latency, estimator=sensors.estimator,
+        pose_noise_std=sensors.pose_noise_std, resolution=sensors.encoder_resolution,
+        length_noise_std=sensors.encoder_noise_std, length_offsets=sensors.offsets(n),
+        bandwidth=sensors.estimator_bandwidth_hz)
 
-    events = (closed_loop.Event * max(1, len(plant.events)))()
-    for i, event in enumerate(plant.events):
-        e = events[i]
-        e.step, e.time = _first_step(event.time, dt), event.time
-        e.end_step = e.detected_step = closed_loop.NEVER
+
+def _events(plant: Plant, dt: float) -> list[Any]:
+    """The plant's events, each at the first step boundary at or after its time."""
+    events = []
+    for event in plant.events:
+        step = _first_step(event.time, dt)
         if isinstance(event, Payload):
-            e.kind = closed_loop.PAYLOAD
-            e.params[:plant.parameter_count] = event.delta(plant.parameter_count)
+            events.append(calls.payload(step, event.time, event.delta(plant.parameter_count)))
         elif isinstance(event, ExternalWrench):
-            e.kind = closed_loop.WRENCH
-            e.wrench[:] = event.wrench
-            if math.isfinite(event.duration):
-                e.end_step = _first_step(event.time + event.duration, dt)
-            e.frequency = 2 * math.pi * event.frequency_hz if event.shape == "sine" else 0.0
-            e.phase = math.radians(event.phase_deg)
+            end = _first_step(event.time + event.duration, dt) if math.isfinite(event.duration) else None
+            frequency = 2 * math.pi * event.frequency_hz if event.shape == "sine" else 0.0
+            events.append(calls.external_wrench(step, event.time, event.wrench, end, frequency,
+                                                math.radians(event.phase_deg)))
         elif isinstance(event, CableBreak):
-            e.kind, e.cable = closed_loop.CABLE_BREAK, event.cable
-            if event.detected:
-                e.detected_step = _first_step(event.time + event.detection_delay_s, dt)
-    s.events, s.n_events = ctypes.addressof(events), len(plant.events)
-    keep.append(events)
-    s.steps, s.dt, s.seed = steps, dt, seed
-    state = np.ascontiguousarray(np.concatenate([q0, qd0, controller.estimate]), dtype=float)
-    s.q0, s.qd0, s.estimate0 = state.ctypes.data, state.ctypes.data + 48, state.ctypes.data + 96
-    keep.append(state)
-    return s, keep
+            detected = _first_step(event.time + event.detection_delay_s, dt) if event.detected else None
+            events.append(calls.cable_break(step, event.time, event.cable, detected))
+    return events

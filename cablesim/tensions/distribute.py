@@ -74,12 +74,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablesim import checks
-from cablesim.checks import BOUND_RTOL
+from cablesim.checks import BOUND_RTOL, WRENCH_RTOL
 
 __all__ = [
     "EXACT_CONDITION_LIMIT",
     "METHODS",
-    "WRENCH_RTOL",
     "TensionBatchResult",
     "TensionResult",
     "distribute_tensions",
@@ -90,8 +89,6 @@ METHODS: Final = ("exact", "closed-form", "qp")
 """The valid values of ``method``."""
 _METHOD_SET: Final = frozenset(METHODS)
 
-WRENCH_RTOL: Final = 1e-9
-"""Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
 EXACT_CONDITION_LIMIT: Final = 1e10
 """Condition number of ``K`` above which method ``"exact"`` treats ``K`` as singular."""
 

@@ -36,7 +36,6 @@
 #include ROBOT_HEADER
 
 #define DT 1e-3
-#define DIVERGED_POSITION_ERROR_M 10.0
 #define PI 3.14159265358979323846
 
 /* ------------------------------------------------------------------ trajectory */
@@ -182,7 +181,7 @@ int main(int argc, char **argv)
         double q_d[6], unused[6], distance = 0.0;
         desired(t + DT, q_d, unused, unused);
         for (int i = 0; i < 3; ++i) distance += (q[i] - q_d[i]) * (q[i] - q_d[i]);
-        if (sqrt(distance) > DIVERGED_POSITION_ERROR_M) {
+        if (sqrt(distance) > CS_DIVERGED_POSITION_ERROR_M) {
             status = 1;
             break;
         }

@@ -8,8 +8,9 @@
  * ρ₁₀ = [m, m·cx, m·cy, m·cz, Ixx, …, Iyz] about a reference point O (10, the *_rho10
  * kernels), K(q) u = M q̈ + c + g, row-major arrays, cable
  * arrays (n, 3). A desired motion is 18 numbers [q_d, q̇_d, q̈_d]. Every struct holds only
- * 8-byte fields (doubles, int64_t, pointers), so its layout has no padding and the
- * Python mirror (cablesim/loop/engine.py) checks its size against cs_struct_size().
+ * 8-byte fields (doubles, int64_t, pointers), so its layout has no padding; the Python
+ * mirror (cablesim/native/structs.py) checks every field's offset against cs_layout() and
+ * its own constants against cs_constants() when it loads the library.
  * Nothing here allocates except cs_run_new; nothing keeps global state.
  */
 #ifndef CABLESIM_LOOP_H
@@ -23,7 +24,13 @@ extern "C" {
 #endif
 
 #define CS_MAX_CABLES 64
-#define CS_MAX_PARAMS 10 /* ρ has 7 or 10 entries */
+#define CS_MAX_PARAMS 10   /* ρ has 7 or 10 entries */
+#define CS_MAX_PENDING 4096 /* samples on their way from sensor to controller */
+
+/* Thresholds of the loop, each defined once on the Python side too (cablesim.checks). */
+#define CS_EULER_SINGULARITY_COS 1e-6    /* |cos θ2| below this: P(Θ) is singular (gimbal lock) */
+#define CS_DIVERGED_POSITION_ERROR_M 10.0 /* a position error this large is no longer tracking */
+#define CS_WRENCH_RTOL 1e-9              /* a wrench is met within this normwise backward error */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
@@ -162,8 +169,13 @@ typedef struct {
 
 typedef struct cs_run cs_run;
 
-/* sizeof of the structs above, by name ("cs_robot", ...), for the Python mirror; 0 if unknown. */
-size_t cs_struct_size(const char *name);
+/* The library's contract with a mirror of this header, as tables by name: cs_constants the
+ * codes, limits and thresholds above ("CS_MAX_CABLES", ...), cs_layout the size of each
+ * struct ("cs_robot") and the byte offset of each of its fields ("cs_robot.gravity").
+ * Each writes its first `capacity` entries (names and values may be NULL when capacity is
+ * 0) and returns how many it has. */
+size_t cs_constants(const char **names, double *values, size_t capacity);
+size_t cs_layout(const char **names, size_t *values, size_t capacity);
 
 /* ------------------------------------------------------------------ control laws */
 /* The generalised wrench the law asks for at the measured state, with ρ̂ of law->n_params

@@ -6,13 +6,6 @@
 
 #include "cablesim_loop.h"
 
-/* |cos θ2| below this: P(Θ) is singular (cablesim.checks.EULER_SINGULARITY_COS). */
-#define CS_EULER_SINGULARITY_COS 1e-6
-/* A position error this large is no longer tracking (cablesim.failures). */
-#define CS_DIVERGED_POSITION_ERROR_M 10.0
-/* cablesim.tensions.distribute.WRENCH_RTOL: the wrench counts as met within this backward error. */
-#define CS_WRENCH_RTOL 1e-9
-
 /* Solve A X = B (A dim×dim, B dim×m, row-major, both overwritten: B becomes X) by Gaussian
  * elimination with partial pivoting, as LAPACK's getrf/getrs. Returns 0 if a pivot is zero. */
 int cs_solve(int dim, double *a, double *b, int m);

@@ -24,8 +24,6 @@
 
 #include "internal.h"
 
-#define MAX_PENDING 4096 /* samples on their way from sensor to controller */
-
 typedef struct {
     double q[6], qd[6], qdd[6]; /* pose as measured; true rates for the plant estimator */
     int64_t taken, ready;       /* steps */
@@ -48,7 +46,7 @@ struct cs_run {
     int tick;           /* a sampled controller computed its command at this step */
     /* sensing */
     cs_rng rng;
-    sample queue[MAX_PENDING];
+    sample queue[CS_MAX_PENDING];
     int64_t head, count;
     int64_t fresh;      /* queue slot of this step's sample, until stage 0 gives its q̈ */
     double measured[18];/* q, q̇, q̈ the controller uses */
@@ -58,21 +56,6 @@ struct cs_run {
     double gains[3];
     double fk[6];       /* warm start of the forward kinematics */
 };
-
-size_t cs_struct_size(const char *name)
-{
-    static const struct {
-        const char *name;
-        size_t size;
-    } sizes[] = {
-        {"cs_robot", sizeof(cs_robot)},   {"cs_law", sizeof(cs_law)},         {"cs_plant", sizeof(cs_plant)},
-        {"cs_sensors", sizeof(cs_sensors)}, {"cs_event", sizeof(cs_event)},   {"cs_setup", sizeof(cs_setup)},
-        {"cs_record", sizeof(cs_record)}, {"cs_summary", sizeof(cs_summary)}, {"cs_limits", sizeof(cs_limits)},
-    };
-    for (size_t i = 0; i < sizeof sizes / sizeof *sizes; ++i)
-        if (strcmp(sizes[i].name, name) == 0) return sizes[i].size;
-    return 0;
-}
 
 cs_run *cs_run_new(const cs_setup *s)
 {
@@ -231,8 +214,8 @@ static int take_sample(cs_run *run, int64_t k)
     const cs_setup *s = &run->s;
     const cs_sensors *sensors = &s->sensors;
     const int n = (int)s->plant.robot.n;
-    if (run->count == MAX_PENDING) return CS_MEASUREMENT_FAILED; /* refused by the Python side */
-    const int64_t slot = (run->head + run->count) % MAX_PENDING;
+    if (run->count == CS_MAX_PENDING) return CS_MEASUREMENT_FAILED; /* refused by the Python side */
+    const int64_t slot = (run->head + run->count) % CS_MAX_PENDING;
     sample *taken = run->queue + slot;
     if (sensors->kind == CS_SENSOR_POSE) {
         for (int j = 0; j < 6; ++j) taken->q[j] = run->x[j] + sensors->pose_noise_std[j] * cs_rng_normal(&run->rng);
@@ -275,7 +258,7 @@ static void deliver(cs_run *run, int64_t k)
             if (arrived->taken == k) run->qdd_pending = 1; /* its q̈ comes from this step's stage 0 */
         }
         if (run->head == run->fresh) run->fresh = -1;
-        run->head = (run->head + 1) % MAX_PENDING;
+        run->head = (run->head + 1) % CS_MAX_PENDING;
         --run->count;
     }
 }

@@ -1,0 +1,430 @@
+"""The closed loop's C functions (``cablesim/native/csrc/cablesim_loop.h``) as typed Python
+calls on NumPy arrays and plain values: the laws (:class:`Law`), the projection of an
+estimate, tension distribution, the sensors' forward kinematics, observer gains and noise,
+and whole runs (:class:`Run`).
+
+The structs C reads hold raw pointers into NumPy arrays: each handle here keeps the arrays
+its struct points to alive as long as it lives. Every call checks the shapes of the arrays
+it passes (a wrong shape would make C read or write past one); what the numbers mean is
+for the callers to check, in their users' terms. A call returns C's status code
+(:mod:`cablesim.failures`) beside its results, for the caller to explain.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Mapping, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablesim.checks import BOUND_RTOL
+from cablesim.native import structs
+from cablesim.native.structs import lib
+
+
+class RobotFields(Protocol):
+    """What the loop reads of a robot (a :class:`cablesim.model.robot.CableRobot`)."""
+
+    @property
+    def n_cables(self) -> int: ...
+    @property
+    def platform_anchors(self) -> np.ndarray: ...
+    @property
+    def base_anchors(self) -> np.ndarray: ...
+    @property
+    def has_pulleys(self) -> bool: ...
+    @property
+    def pulley_axes(self) -> np.ndarray: ...
+    @property
+    def pulley_radii(self) -> np.ndarray: ...
+    @property
+    def tension_min(self) -> np.ndarray: ...
+    @property
+    def tension_max(self) -> np.ndarray: ...
+    @property
+    def gravity(self) -> float: ...
+    @property
+    def tension_method(self) -> str: ...
+
+
+def _array(name: str, value: ArrayLike, shape: tuple[int, ...], dtype: Any = float) -> np.ndarray:
+    """``value`` as a C-contiguous array of ``shape`` for C to read or write."""
+    array = np.ascontiguousarray(value, dtype=dtype)
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got shape {array.shape}")
+    return array
+
+
+def _pointer(array: np.ndarray | None) -> int | None:
+    """The address of a C-contiguous array's data (None for NULL)."""
+    return None if array is None else array.ctypes.data
+
+
+class _Held:
+    """A struct and the arrays its pointers refer to."""
+
+    def __init__(self, struct: Any) -> None:
+        self.struct = struct
+        self._keep: list[Any] = []
+
+    def hold(self, array: np.ndarray) -> int:
+        self._keep.append(array)
+        return array.ctypes.data
+
+
+def bound_tolerance(lower: np.ndarray, upper: np.ndarray) -> float:
+    """cablesim.tensions.distribute's tolerance on the tension limits (inf without upper
+    limits, which only method "exact" allows)."""
+    return BOUND_RTOL * max(float(np.max(upper)), -float(np.min(lower)))
+
+
+class RobotStruct(_Held):
+    """cs_robot of a robot: its geometry, tension limits and distribution method; the
+    tension limits count as met within ``bound_tol`` (default: :func:`bound_tolerance`)."""
+
+    def __init__(self, robot: RobotFields, bound_tol: float | None = None) -> None:
+        super().__init__(structs.Robot())
+        n = robot.n_cables
+        if n > structs.MAX_CABLES:
+            raise ValueError(f"the C loop runs robots of up to {structs.MAX_CABLES} cables, this one has {n}")
+        s = self.struct
+        lower = _array("tension_min", robot.tension_min, (n,))
+        upper = _array("tension_max", robot.tension_max, (n,))
+        s.n = n
+        s.platform_anchors = self.hold(_array("platform_anchors", robot.platform_anchors, (n, 3)))
+        s.base_anchors = self.hold(_array("base_anchors", robot.base_anchors, (n, 3)))
+        if robot.has_pulleys:  # [axis, radius] per cable, radius 0 for a point anchor, as CableRobot has them
+            s.pulleys = self.hold(_array("pulleys", np.column_stack([robot.pulley_axes, robot.pulley_radii]),
+                                         (n, 4)))
+        s.tension_min, s.tension_max = self.hold(lower), self.hold(upper)
+        s.gravity = robot.gravity
+        s.method = structs.METHODS[robot.tension_method]
+        s.bound_tol = bound_tolerance(lower, upper) if bound_tol is None else bound_tol
+        self.n_cables = n
+
+
+def _law_struct(n_params: int, min_mass: float, min_inertia_eigenvalue: float) -> Any:
+    if n_params not in (7, 10):
+        raise ValueError(f"an estimate has 7 or 10 parameters, got {n_params}")
+    law = structs.Law()
+    law.n_params = n_params
+    law.min_mass, law.min_inertia_eigenvalue = float(min_mass), float(min_inertia_eigenvalue)
+    return law
+
+
+def project(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalue: float) -> np.ndarray:
+    """cs_project: the nearest admissible ρ̂ (7 or 10 parameters) of the adaptive laws."""
+    projected = np.array(estimate, dtype=float)  # a copy, for C to overwrite
+    if projected.ndim != 1:
+        raise ValueError(f"estimate must be one vector of 7 or 10 parameters, got shape {projected.shape}")
+    lib().cs_project(ctypes.byref(_law_struct(projected.size, min_mass, min_inertia_eigenvalue)),
+                     projected.ctypes.data)
+    return projected
+
+
+class Law:
+    """cs_law of a control law with its gains, and the controller's robot (cs_robot) it
+    runs on: what the law's C calls take.
+
+    Args:
+        kind: "inverse-dynamics", "adaptive" or "slotine-li".
+        robot: the controller's model of the robot.
+        n_params: the size of the estimate, 7 or 10 (the robot's parameter model).
+        kp, kd: (6,) v = q̈_d − K_D q̃̇ − K_P q̃.
+        bt_p: (6, 12) Bᵀ P_L of the paper's law, None for the others.
+        gamma_inv: the adaptation rates, one per parameter for an adaptive law.
+        slotine_lambda, slotine_kd: (6,) Slotine-Li's Λ and K_D.
+        min_mass, min_inertia_eigenvalue: the projection's admissible set.
+    """
+
+    def __init__(self, kind: str, robot: RobotFields, *, n_params: int, kp: ArrayLike, kd: ArrayLike,
+                 bt_p: ArrayLike | None, gamma_inv: ArrayLike, slotine_lambda: ArrayLike,
+                 slotine_kd: ArrayLike, min_mass: float, min_inertia_eigenvalue: float) -> None:
+        s = _law_struct(n_params, min_mass, min_inertia_eigenvalue)
+        s.kind = structs.LAWS[kind]
+        s.kp[:], s.kd[:] = _array("kp", kp, (6,)), _array("kd", kd, (6,))
+        s.bt_p[:] = np.zeros(72) if bt_p is None else _array("bt_p", bt_p, (6, 12)).ravel()
+        rates = np.ascontiguousarray(gamma_inv, dtype=float)
+        if rates.ndim != 1 or rates.size > structs.MAX_PARAMS:
+            raise ValueError(f"gamma_inv must be a vector of at most {structs.MAX_PARAMS} rates, got shape "
+                             f"{rates.shape}")
+        s.gamma_inv[:rates.size] = rates
+        s.lambda_[:] = _array("slotine_lambda", slotine_lambda, (6,))
+        s.slotine_kd[:] = _array("slotine_kd", slotine_kd, (6,))
+        self.struct = s
+        self.robot = RobotStruct(robot)
+        self.n_params, self.n_cables = n_params, robot.n_cables
+
+    def _state(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, estimate: ArrayLike
+               ) -> tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return (ctypes.byref(self.struct), ctypes.byref(self.robot.struct), _array("q", q, (6,)),
+                _array("qd", qd, (6,)), _array("desired", desired, (18,)),
+                _array("estimate", estimate, (self.n_params,)))
+
+    def wrench(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, estimate: ArrayLike
+               ) -> tuple[int, np.ndarray]:
+        """cs_wrench: (status, the generalised wrench K u (6,) the law asks for) at the
+        measured state, for the desired motion [q_d, q̇_d, q̈_d] (18,) and ρ̂ = estimate."""
+        law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
+        wrench = np.zeros(6)
+        status = lib().cs_wrench(law, robot, q.ctypes.data, qd.ctypes.data, desired.ctypes.data,
+                                 estimate.ctypes.data, wrench.ctypes.data)
+        return status, wrench
+
+    def command(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, estimate: ArrayLike
+                ) -> tuple[int, np.ndarray, np.ndarray, bool]:
+        """cs_command: (status, tensions (n,), wrench (6,), feasible) as :meth:`wrench`
+        takes them, the tensions distributed by the robot's method over every cable."""
+        law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
+        tensions, wrench, feasible = np.zeros(self.n_cables), np.zeros(6), ctypes.c_int64()
+        status = lib().cs_command(law, robot, q.ctypes.data, qd.ctypes.data, desired.ctypes.data,
+                                  estimate.ctypes.data, None, tensions.ctypes.data, wrench.ctypes.data,
+                                  ctypes.addressof(feasible))
+        return status, tensions, wrench, bool(feasible.value)
+
+    def estimate_rate(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike,
+                      estimate: ArrayLike) -> tuple[int, np.ndarray]:
+        """cs_estimate_rate: (status, ρ̂̇) at the measured state and acceleration qdd (6,)."""
+        law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
+        qdd, rate = _array("qdd", qdd, (6,)), np.zeros(self.n_params)
+        status = lib().cs_estimate_rate(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
+                                        desired.ctypes.data, estimate.ctypes.data, rate.ctypes.data)
+        return status, rate
+
+    def update(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike, estimate: ArrayLike,
+               dt: float) -> tuple[int, np.ndarray]:
+        """cs_update: (status, Π(ρ̂ + dt ρ̂̇)), the sampled law over one period dt (s)."""
+        law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
+        qdd, updated = _array("qdd", qdd, (6,)), estimate.copy()  # for C to overwrite
+        status = lib().cs_update(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
+                                 desired.ctypes.data, updated.ctypes.data, float(dt))
+        return status, updated
+
+    def fields(self) -> dict[str, Any]:
+        """The numbers C reads of this law and its robot, as C holds them (for a header that
+        starts a C program from the same bits): kp, kd (6,), bt_p (6, 12), gamma_inv
+        (n_params,), min_mass, min_inertia_eigenvalue, and the robot's bound_tol."""
+        s = self.struct
+        return {"kp": np.array(s.kp), "kd": np.array(s.kd), "bt_p": np.array(s.bt_p).reshape(6, 12),
+                "gamma_inv": np.array(s.gamma_inv)[:self.n_params], "min_mass": s.min_mass,
+                "min_inertia_eigenvalue": s.min_inertia_eigenvalue, "bound_tol": self.robot.struct.bound_tol}
+
+    def project(self, estimate: ArrayLike) -> np.ndarray:
+        """cs_project with this law's admissible set."""
+        projected = _array("estimate", estimate, (self.n_params,)).copy()
+        lib().cs_project(ctypes.byref(self.struct), projected.ctypes.data)
+        return projected
+
+
+def distribute(method: str, structure: ArrayLike, wrench: ArrayLike, lower: ArrayLike, upper: ArrayLike,
+               fixed: ArrayLike | None = None) -> tuple[int, np.ndarray, bool, int]:
+    """cs_distribute: (status, tensions (n,), feasible, iterations) for K (6, n) and w (6,)
+    within [lower, upper] (n,) by ``method``, the cables marked in ``fixed`` (n,) left out."""
+    K = np.ascontiguousarray(structure, dtype=float)
+    if K.ndim != 2 or K.shape[0] != 6:
+        raise ValueError(f"structure must have shape (6, n), got shape {K.shape}")
+    n = K.shape[1]
+    w = _array("wrench", wrench, (6,))
+    lo, up = _array("lower", lower, (n,)), _array("upper", upper, (n,))
+    mask = None if fixed is None else _array("fixed", fixed, (n,), np.uint8)
+    u, feasible, iterations = np.zeros(n), ctypes.c_int64(), ctypes.c_int64()
+    status = lib().cs_distribute(structs.METHODS[method], n, K.ctypes.data, w.ctypes.data, lo.ctypes.data,
+                                 up.ctypes.data, bound_tolerance(lo, up), _pointer(mask), u.ctypes.data,
+                                 ctypes.addressof(feasible), ctypes.addressof(iterations))
+    return status, u, bool(feasible.value), int(iterations.value)
+
+
+def forward_kinematics(robot: RobotFields, lengths: ArrayLike, start: ArrayLike) -> tuple[int, np.ndarray]:
+    """cs_forward_kinematics: (status, the pose whose cable lengths are nearest to
+    ``lengths`` (n,)), by Gauss-Newton from ``start`` (6,), as the encoder sensor finds it."""
+    c_robot = RobotStruct(robot)
+    measured = _array("lengths", lengths, (c_robot.n_cables,))
+    q = _array("start", start, (6,)).copy()  # for C to overwrite
+    status = lib().cs_forward_kinematics(ctypes.byref(c_robot.struct), measured.ctypes.data, q.ctypes.data)
+    return status, q
+
+
+def observer_gains(period: float, bandwidth: float) -> np.ndarray:
+    """cs_observer_gains: the observer's (g, h, k) for a sample period (s) and bandwidth (Hz)."""
+    gains = np.zeros(3)
+    lib().cs_observer_gains(float(period), float(bandwidth), gains.ctypes.data)
+    return gains
+
+
+def normal_numbers(seed: int, count: int) -> np.ndarray:
+    """cs_normal_numbers: ``count`` standard normals from the generator the runs use."""
+    out = np.zeros(count)
+    lib().cs_normal_numbers(seed, count, out.ctypes.data)
+    return out
+
+
+# ------------------------------------------------------------------------ a whole run
+class PlantStruct(_Held):
+    """cs_plant: the true robot with its platform at t = 0 (``params``, 7 or 10) and its
+    winches (tension range, first-order lag in s, rate limit in N/s)."""
+
+    def __init__(self, robot: RobotFields, params: ArrayLike, saturation_min: ArrayLike,
+                 saturation_max: ArrayLike, time_constant: float, rate_limit: float) -> None:
+        super().__init__(structs.Plant())
+        n = robot.n_cables
+        lower = _array("saturation_min", saturation_min, (n,))
+        upper = _array("saturation_max", saturation_max, (n,))
+        # "at a winch's limit" within the tolerance of the winches' range
+        self.robot = RobotStruct(robot, bound_tol=bound_tolerance(lower, upper))
+        rho = np.ascontiguousarray(params, dtype=float)
+        if rho.shape not in ((7,), (10,)):
+            raise ValueError(f"params must have shape (7,) or (10,), got shape {rho.shape}")
+        s = self.struct
+        s.robot, s.n_params, s.params = self.robot.struct, rho.size, self.hold(rho)
+        s.saturation_min, s.saturation_max = self.hold(lower), self.hold(upper)
+        s.time_constant, s.rate_limit = float(time_constant), float(rate_limit)
+        self.n_cables, self.n_params = n, rho.size
+
+
+class SensorsStruct(_Held):
+    """cs_sensors: what the controller measures, a sample every ``period_steps`` arriving
+    ``latency_steps`` later (see cablesim_loop.h for each field)."""
+
+    def __init__(self, kind: str, *, n_cables: int, period_steps: int = 0, latency_steps: int = 0,
+                 estimator: str, pose_noise_std: ArrayLike, resolution: float, length_noise_std: float,
+                 length_offsets: ArrayLike, bandwidth: float) -> None:
+        super().__init__(structs.Sensors())
+        s = self.struct
+        s.kind, s.estimator = structs.SENSORS[kind], structs.ESTIMATORS[estimator]
+        s.period_steps, s.latency_steps = period_steps, latency_steps
+        s.pose_noise_std[:] = _array("pose_noise_std", pose_noise_std, (6,))
+        s.resolution, s.length_noise_std, s.bandwidth = resolution, length_noise_std, bandwidth
+        s.length_offsets = self.hold(_array("length_offsets", length_offsets, (n_cables,)))
+
+
+def payload(step: int, time: float, delta: ArrayLike) -> Any:
+    """cs_event: Δρ (the plant's model) added to the platform at the start of ``step``."""
+    added = np.asarray(delta, dtype=float)
+    if added.shape not in ((7,), (10,)):
+        raise ValueError(f"a payload's Δρ must have shape (7,) or (10,), got shape {added.shape}")
+    event = _event("payload", step, time)
+    event.params[:added.size] = added
+    return event
+
+
+def external_wrench(step: int, time: float, wrench: ArrayLike, end_step: int | None, frequency: float,
+                    phase: float) -> Any:
+    """cs_event: a world-frame wrench at C from ``step`` until ``end_step`` (None: the run's
+    end), wrench · sin(frequency (t − time) + phase) for a frequency (rad/s), else a step."""
+    event = _event("wrench", step, time)
+    event.wrench[:] = _array("wrench", wrench, (6,))
+    event.end_step = structs.NEVER if end_step is None else end_step
+    event.frequency, event.phase = frequency, phase
+    return event
+
+
+def cable_break(step: int, time: float, cable: int, detected_step: int | None) -> Any:
+    """cs_event: ``cable`` breaks at ``step``; the controller knows from ``detected_step``
+    on (None: never)."""
+    event = _event("cable-break", step, time)
+    event.cable = cable
+    event.detected_step = structs.NEVER if detected_step is None else detected_step
+    return event
+
+
+def _event(kind: str, step: int, time: float) -> Any:
+    event = structs.Event()
+    event.kind, event.step, event.time = structs.EVENTS[kind], step, time
+    event.end_step = event.detected_step = structs.NEVER
+    return event
+
+
+class LimitsStruct(_Held):
+    """cs_limits: the box [x0, y0, z0, x1, y1, z1] the platform's reference point stays in
+    (None: not checked), each cable's length range (None: not checked), the largest
+    orientation error (rad), and whether a run goes on past the first violation."""
+
+    def __init__(self, n_cables: int, frame: ArrayLike | None, lengths: tuple[ArrayLike, ArrayLike] | None,
+                 max_orientation_error: float, keep_going: bool) -> None:
+        super().__init__(structs.Limits())
+        s = self.struct
+        if frame is not None:
+            s.frame = self.hold(_array("frame", frame, (6,)))
+        if lengths is not None:
+            s.length_min = self.hold(_array("length_min", lengths[0], (n_cables,)))
+            s.length_max = self.hold(_array("length_max", lengths[1], (n_cables,)))
+        s.max_orientation_error, s.keep_going = max_orientation_error, int(keep_going)
+
+
+class Run:
+    """A run of the closed loop in C (cs_run_new, cs_run_steps, cs_run_free): the plant,
+    the controller's law, its sensors, the events (sorted by step) and the limits, from
+    (q0, qd0) with ρ̂ = estimate0, ``steps`` RK4 steps of ``dt`` s, the controller sampled
+    every ``control_period_steps`` (0: at every RK stage). ``record`` maps some of
+    :data:`cablesim.native.structs.RECORDED` to the arrays each sample is written into
+    ((steps + 1, 6) for q, qd, q_measured; (steps + 1, n) for tensions and applied;
+    (steps + 1, n_params) for estimate; (steps + 1,) uint8 for clamped and feasible).
+    Use it in a ``with`` block: the C state is freed on leaving it."""
+
+    def __init__(self, plant: PlantStruct, law: Law, sensors: SensorsStruct, events: Sequence[Any],
+                 limits: LimitsStruct, *, control_period_steps: int, steps: int, dt: float, seed: int,
+                 q0: ArrayLike, qd0: ArrayLike, estimate0: ArrayLike,
+                 record: Mapping[str, np.ndarray]) -> None:
+        if law.n_cables != plant.n_cables:
+            raise ValueError(f"the controller's robot has {law.n_cables} cables, the plant {plant.n_cables}")
+        n, samples = plant.n_cables, steps + 1
+        shapes = {"q": (samples, 6), "qd": (samples, 6), "q_measured": (samples, 6), "tensions": (samples, n),
+                  "applied": (samples, n), "estimate": (samples, law.n_params), "clamped": (samples,),
+                  "feasible": (samples,)}
+        for name, array in record.items():
+            dtype = np.uint8 if name in ("clamped", "feasible") else np.float64
+            if (name not in shapes or array.shape != shapes[name] or array.dtype != dtype
+                    or not array.flags.c_contiguous):
+                raise ValueError(f"record[{name!r}] must be a C-contiguous {np.dtype(dtype).name} array of "
+                                 f"shape {shapes.get(name)}, got {array.dtype} {array.shape}")
+        s = structs.Setup()
+        s.plant, s.model, s.law = plant.struct, law.robot.struct, law.struct
+        s.sensors, s.limits = sensors.struct, limits.struct
+        table = (structs.Event * max(1, len(events)))(*events)
+        s.events, s.n_events = ctypes.addressof(table), len(events)
+        s.control_period_steps, s.steps, s.dt, s.seed = control_period_steps, steps, dt, seed
+        initial = [_array("q0", q0, (6,)), _array("qd0", qd0, (6,)),
+                   _array("estimate0", estimate0, (law.n_params,))]
+        s.q0, s.qd0, s.estimate0 = (array.ctypes.data for array in initial)
+        self._keep = (plant, law, sensors, limits, table, initial, record)  # what the pointers refer to
+        self._record = structs.Record(**{name: _pointer(record.get(name)) for name in structs.RECORDED})
+        self._summary = structs.Summary()
+        self._k, self._steps = 0, steps
+        self._run = lib().cs_run_new(ctypes.byref(s))
+        if not self._run:
+            raise MemoryError("the C loop could not allocate its state")
+
+    def __enter__(self) -> Run:
+        return self
+
+    def __exit__(self, *exception: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._run:
+            lib().cs_run_free(self._run)
+            self._run = None
+
+    def advance(self, k_stop: int, desired: ArrayLike) -> tuple[int, int]:
+        """Steps from the current step to ``k_stop`` − 1 (each start sample recorded; k =
+        steps is the last sample, with no step after it), given [q_d, q̇_d, q̈_d] at the
+        stage times t_k, t_k + dt/2, t_{k+1}, …: (2 (k_stop − k) + 1, 18). Returns (status,
+        the step whose start time a failure or a limit is reported at)."""
+        if not self._run:
+            raise RuntimeError("the run is closed")
+        if not self._k < k_stop <= self._steps + 1:
+            raise ValueError(f"k_stop must be in ({self._k}, {self._steps + 1}], got {k_stop}")
+        rows = _array("desired", desired, (2 * (k_stop - self._k) + 1, 18))
+        failed = ctypes.c_int64()
+        status = lib().cs_run_steps(self._run, k_stop, rows.ctypes.data, ctypes.byref(self._record),
+                                    ctypes.byref(self._summary), ctypes.addressof(failed))
+        self._k = k_stop
+        return status, int(failed.value)
+
+    def summary(self) -> dict[str, Any]:
+        """cs_summary so far: every field by its name, numbers and (final_estimate) a list."""
+        values = {name: getattr(self._summary, name) for name, *_ in structs.Summary._fields_}
+        return {name: list(value) if isinstance(value, ctypes.Array) else value
+                for name, value in values.items()}
