@@ -76,9 +76,9 @@ def _closed_loop() -> list[list[str]]:
                                  text=True)
             c_times.append(float(re.search(r"in ([\d.]+) ms", run.stderr).group(1)) / 1e3)  # type: ignore[union-attr]
     cfg = load()
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=1000.0)
-    simulate(cfg.robot, law, duration=0.01)  # build (or load) the library first
-    fast = sorted(simulate(cfg.robot, law).wall_time_s for _ in range(3))[1]
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=1000.0)
+    simulate(cfg.robot, law, cfg.trajectory, duration=0.01)  # build (or load) the library first
+    fast = sorted(simulate(cfg.robot, law, cfg.trajectory).wall_time_s for _ in range(3))[1]
     c = sorted(c_times)[len(c_times) // 2]
     steps = round(cfg.trajectory.duration / 1e-3)
     return [["C (examples/c)", f"{c * 1e3:.0f}", f"{c / steps * 1e6:.1f}", f"{c / fast:.2f}"],

@@ -27,15 +27,15 @@ from cablesim.control.laws import make_controller
 from cablesim.sim.simulator import simulate
 imported = time.perf_counter()
 cfg = cablesim.load()
-law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-result = simulate(cfg.robot, law)
+law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
+result = simulate(cfg.robot, law, cfg.trajectory)
 print(imported - start, time.perf_counter() - imported)
 """
 
 
 def _adaptive(robot: str = "default"):
     cfg = robot_file.load(robot)
-    return cfg, make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    return cfg, make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
 
 
 def _oracle_seconds() -> float:
@@ -62,11 +62,11 @@ def run() -> str:
     # shared machine's load falls on all of them alike; medians.
     runs = {name: _adaptive(name) for name in robot_file.robot_names()}
     for robot_cfg, law in runs.values():
-        simulate(robot_cfg.robot, law, duration=0.01)  # build or load the library
+        simulate(robot_cfg.robot, law, robot_cfg.trajectory, duration=0.01)  # build or load the library
     seconds: dict[str, list[float]] = {name: [] for name in runs}
     for _ in range(7):
         for name, (robot_cfg, law) in runs.items():
-            seconds[name].append(simulate(robot_cfg.robot, law).wall_time_s)
+            seconds[name].append(simulate(robot_cfg.robot, law, robot_cfg.trajectory).wall_time_s)
     default = float(np.median(seconds["default"]))
     rows = [["10 s adaptive run, 1 kHz RK4, default robot", f"{default:.3f}", "1.00", "< 0.5 s",
              "yes" if default < 0.5 else "NO"]]

@@ -31,7 +31,7 @@ def uncontrolled() -> list[str]:
 
 def check(name: str, law: str) -> None:
     cfg = robot_file.load(name)
-    result = simulate(cfg.robot, make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains))
+    result = simulate(cfg.robot, make_controller(law, cfg.robot, cfg.estimate, cfg.gains), cfg.trajectory)
     assert result.times[-1] == pytest.approx(cfg.trajectory.duration)
     assert result.position_error[-1] < FINAL_POSITION_M, f"{name}, {law}: {result.position_error[-1]:.3g} m"
     orientation = np.degrees(result.orientation_error[-1])
@@ -65,6 +65,6 @@ def test_every_robot_without_control_tracks_out_of_the_box(name, law):
 @pytest.mark.parametrize("name", uncontrolled())
 def test_inverse_dynamics_from_the_true_platform_tracks_exactly(name):
     cfg = robot_file.load(name)
-    result = simulate(cfg.robot, make_controller("inverse-dynamics", cfg.robot, cfg.trajectory,
-                                                 cfg.robot.params, cfg.gains))
+    law = make_controller("inverse-dynamics", cfg.robot, cfg.robot.params, cfg.gains)
+    result = simulate(cfg.robot, law, cfg.trajectory)
     assert result.position_error.max() < 1e-9 and result.orientation_error.max() < 1e-9

@@ -91,8 +91,8 @@ ROBOTS = {"pulleys": pulley_robot, "rho10": rho10_robot}
 def _compare(csv: Path, robot: str | Path | None, duration: float | None = None) -> None:
     data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     cfg = cablesim.load(robot)
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=1000.0)
-    result = simulate(cfg.robot, law, duration=duration)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=1000.0)
+    result = simulate(cfg.robot, law, cfg.trajectory, duration=duration)
     n, p = cfg.robot.n_cables, cfg.robot.model.size
     assert data.shape == (len(result.times), 13 + n + p)
     columns = {"t": (0, result.times[:, None]), "q": (1, result.q), "qd": (7, result.qd),
@@ -189,10 +189,10 @@ def test_whole_c_loop_under_address_and_undefined_sanitizers(tmp_path):
     root = EXAMPLE.parent.parent
     program = tmp_path / "driver"
     sources = [root / "tests" / "c" / "loop_driver.c", root / "generated" / "c" / "cablesim.c",
-               *sorted((root / "cablesim" / "csrc").glob("*.c"))]
+               *sorted((root / "cablesim" / "native" / "csrc").glob("*.c"))]
     build = subprocess.run([find_compiler() or "cc", "-O1", "-g", "-std=c99", "-Wall", "-Wextra",
                             "-Wpedantic", "-Werror", *SANITIZERS.split(), f'-DROBOT_HEADER="{header}"',
-                            f"-I{root / 'generated' / 'c'}", f"-I{root / 'cablesim' / 'csrc'}",
+                            f"-I{root / 'generated' / 'c'}", f"-I{root / 'cablesim' / 'native' / 'csrc'}",
                             *map(str, sources), "-o", str(program), "-lm"],
                            capture_output=True, text=True, timeout=300)
     assert build.returncode == 0, build.stderr

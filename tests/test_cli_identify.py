@@ -90,8 +90,8 @@ def test_identified_robot_file_loads_as_the_identified_platform(identified):
     # the robot file's gains, and adaptive control of all ten parameters from the file
     source = config.load(offset_robot_file(out.parent))
     assert cfg.gains == source.gains
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    assert simulate(cfg.robot, law, duration=0.5).estimate.shape == (501, 10)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
+    assert simulate(cfg.robot, law, cfg.trajectory, duration=0.5).estimate.shape == (501, 10)
 
 
 def test_a_seven_parameter_robot_identified_in_ten_keeps_its_gains(tmp_path):

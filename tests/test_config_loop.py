@@ -346,9 +346,9 @@ def test_the_plant_and_the_run_refuse_them_too():
     with pytest.raises(ValueError, match="center_of_mass: the payload sits 50 m from the platform's"):
         Plant(cfg.robot, events=(Payload(time=1.0, mass=1.0, center_of_mass=(0.0, 50.0, 0.0)),))
     late = Plant(cfg.robot, sensors=Sensors(kind="pose", latency_s=0.5))
-    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains)
     with pytest.raises(ValueError, match=r"sensors.latency_s = 0.5 s is not shorter than the run \(0.5 s\)"):
-        simulate(late, law, duration=0.5)
+        simulate(late, law, cfg.trajectory, duration=0.5)
 
 
 def test_an_event_after_the_end_of_the_run_is_said(tmp_path, capsys):

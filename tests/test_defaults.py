@@ -90,8 +90,8 @@ def scaled_run(name: str, law: str, factor: float, duration: float):
                         tension_min=factor * robot.tension_min, tension_max=factor * robot.tension_max,
                         tension_method=robot.tension_method, name=f"{name} ×{factor:g}")
     gains = ControlGains(**defaults.derive_gains(rho, robot.gravity))
-    controller = make_controller(law, scaled, cfg.trajectory, defaults.default_estimate(rho), gains)
-    return simulate(scaled, controller, duration=duration)
+    controller = make_controller(law, scaled, defaults.default_estimate(rho), gains)
+    return simulate(scaled, controller, cfg.trajectory, duration=duration)
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -113,7 +113,7 @@ def test_mass_estimate_settles_with_the_designed_time_constant(law):
     cfg = robot_file.load("cogiro")
     home = tuple(float(v) for v in cfg.trajectory.evaluate(0.0)[0])
     hold = MinimumJerkMove(start=home, goal=home, duration=3.0)
-    result = simulate(cfg.robot, make_controller(law, cfg.robot, hold, cfg.estimate, cfg.gains))
+    result = simulate(cfg.robot, make_controller(law, cfg.robot, cfg.estimate, cfg.gains), hold)
     error = np.abs(result.estimate[:, 0] / cfg.robot.params[0] - 1)
     k1, k2 = np.searchsorted(result.times, [1.0, 3.0])
     tau = (result.times[k2] - result.times[k1]) / np.log(error[k1] / error[k2])
@@ -124,13 +124,13 @@ def test_mass_estimate_settles_with_the_designed_time_constant(law):
 def test_paper_gains_on_the_125_g_platform_are_refused_before_the_run():
     segesta, paper = robot_file.load("segesta"), robot_file.load("default").gains
     for gains, refused in ((paper, True), (segesta.gains, False)):
-        controller = make_controller("slotine-li", segesta.robot, segesta.trajectory, segesta.estimate, gains)
+        controller = make_controller("slotine-li", segesta.robot, segesta.estimate, gains)
         if refused:
             with pytest.raises(ValueError, match=r"dt = 0.001 s is too long for RK4.*slotine_kd.*"
                                                  r"use dt ≤ 4.18e-05 s"):
-                simulate(segesta.robot, controller)
+                simulate(segesta.robot, controller, segesta.trajectory)
         else:
-            stability.check_step_size(controller, 1e-3)
+            stability.check_step_size(controller, segesta.trajectory, 1e-3)
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -143,17 +143,18 @@ def test_step_limit_is_where_rk4_goes_unstable(law, monkeypatch):
     stiff = dataclasses.replace(cfg.gains, kp=cfg.gains.kp * 1e4, kd=cfg.gains.kd * 1e2,
                                 slotine_lambda=cfg.gains.slotine_lambda * 1e2,
                                 slotine_kd=cfg.gains.slotine_kd * 1e2)
-    controller = make_controller(law, cfg.robot, hold, cfg.robot.params, stiff)
-    limit = min(mode.longest_step() for mode in stability.closed_loop_modes(controller))
+    controller = make_controller(law, cfg.robot, cfg.robot.params, stiff)
+    limit = min(mode.longest_step() for mode in stability.closed_loop_modes(controller, hold))
     with pytest.raises(ValueError, match="too long for RK4"):
-        stability.check_step_size(controller, 1.05 * limit)
-    stability.check_step_size(controller, 0.95 * limit)
-    monkeypatch.setattr("cablesim.sim.simulator.check_step_size", lambda controller, dt: None)
+        stability.check_step_size(controller, hold, 1.05 * limit)
+    stability.check_step_size(controller, hold, 0.95 * limit)
+    monkeypatch.setattr("cablesim.sim.simulator.check_step_size", lambda controller, trajectory, dt: None)
     start = (home + 1e-9, np.zeros(6))  # small: the stiff feedback stays within the tensions
-    below = simulate(cfg.robot, controller, duration=300 * 0.95 * limit, dt=0.95 * limit, initial_state=start)
+    below = simulate(cfg.robot, controller, hold, duration=300 * 0.95 * limit, dt=0.95 * limit,
+                     initial_state=start)
     assert below.position_error[-1] < 1e-10
     try:
-        above = simulate(cfg.robot, controller, duration=300 * 1.05 * limit, dt=1.05 * limit,
+        above = simulate(cfg.robot, controller, hold, duration=300 * 1.05 * limit, dt=1.05 * limit,
                          initial_state=start)
         assert above.position_error[-1] > 1e-3
     except SimulationDiverged:
@@ -180,8 +181,8 @@ def test_ten_parameter_modes_are_the_seven_parameter_ones_at_the_centre_of_mass(
     base, ten = robot(thick), robot(about_reference_point(thick, np.zeros(3)))
     rates = cfg.gains.gamma_inv
     gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], [1e-3] * 3, rates[1:]])
-    modes7 = stability.closed_loop_modes(make_controller(law, base, cfg.trajectory, base.params, cfg.gains))
-    modes10 = stability.closed_loop_modes(make_controller(law, ten, cfg.trajectory, ten.params, gains10))
+    modes7 = stability.closed_loop_modes(make_controller(law, base, base.params, cfg.gains), cfg.trajectory)
+    modes10 = stability.closed_loop_modes(make_controller(law, ten, ten.params, gains10), cfg.trajectory)
     assert len(modes7) == len(modes10)
     for seven, ten_mode in zip(modes7, modes10, strict=True):
         assert ten_mode.eigenvalue == pytest.approx(seven.eigenvalue, rel=1e-9, abs=1e-9)

@@ -23,8 +23,8 @@ import cablesim
 from cablesim.control.laws import make_controller
 from cablesim.sim.simulator import simulate
 cfg = cablesim.load()
-law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
-print(repr(float(simulate(cfg.robot, law, duration=1.0).q[-1, 2])))
+law = make_controller("inverse-dynamics", cfg.robot, cfg.robot.params, cfg.gains)
+print(repr(float(simulate(cfg.robot, law, cfg.trajectory, duration=1.0).q[-1, 2])))
 print(len([f for f in os.listdir(os.environ["CABLESIM_CACHE_DIR"]) if f.endswith(".so")]))
 """
 
@@ -66,7 +66,7 @@ def test_editing_the_c_sources_reaches_the_simulator(tmp_path):
     assert abs((height - sagged) - 0.01 * 9.81 / 100.0) < 2e-4
 
     # The plant's winches clip at half the commanded tension: an edit of the loop's C.
-    edit(package / "csrc" / "loop.c", "            applied[i] = target;\n",
+    edit(package / "native" / "csrc" / "loop.c", "            applied[i] = target;\n",
          "            applied[i] = 0.5 * target;\n")
     fallen, libraries = run_copy(tmp_path)
     assert libraries == 3 and fallen < sagged - 0.01

@@ -97,7 +97,7 @@ DISTRIBUTIONS = {
                                                                   wrench=np.stack([W8, W8]), lower=2.0,
                                                                   upper=500.0, method="closed-form")),
 }
-LAWS = {name: make_controller(name, SIX.robot, SIX.trajectory, SIX.estimate, SIX.gains)
+LAWS = {name: make_controller(name, SIX.robot, SIX.estimate, SIX.gains)
         for name in ("inverse-dynamics", "adaptive", "slotine-li")}
 # The default robot with its centre of mass off the reference point: 10 parameters adapt.
 TEN = CableRobot(SIX.robot.platform_anchors, SIX.robot.base_anchors,
@@ -105,13 +105,13 @@ TEN = CableRobot(SIX.robot.platform_anchors, SIX.robot.base_anchors,
 TEN_ESTIMATE = about_reference_point(SIX.estimate, np.zeros(3))
 TEN_GAINS = dataclasses.replace(SIX.gains, gamma_inv=np.r_[SIX.gains.gamma_inv[0], [1.0] * 3,
                                                            SIX.gains.gamma_inv[1:]])
-LAWS10 = {name: make_controller(name, TEN, SIX.trajectory, TEN_ESTIMATE, TEN_GAINS)
+LAWS10 = {name: make_controller(name, TEN, TEN_ESTIMATE, TEN_GAINS)
           for name in ("adaptive", "slotine-li")}
 
 
 def _with_gains(name: str) -> Callable[..., Any]:
     def make(**field: Any) -> Any:
-        return make_controller(name, SIX.robot, SIX.trajectory, SIX.estimate,
+        return make_controller(name, SIX.robot, SIX.estimate,
                                dataclasses.replace(SIX.gains, **field))
     return make
 
@@ -129,26 +129,31 @@ def _fresh10(name: str, method: str) -> Callable[..., Any]:
 
 
 CONTROLLERS = {
-    **{f"make_controller({name})": (make_controller, dict(name=name, robot=SIX.robot,
-                                                          trajectory=SIX.trajectory, estimate=SIX.estimate,
+    **{f"make_controller({name})": (make_controller, dict(name=name, robot=SIX.robot, estimate=SIX.estimate,
                                                           gains=SIX.gains))
        for name in LAWS},
     **{f"gains.{field.name}({name})": (_with_gains(name), {field.name: getattr(SIX.gains, field.name)})
        for name in LAWS for field in dataclasses.fields(SIX.gains)},
     **{f"make_controller({name}, 10 parameters)": (make_controller, dict(
-        name=name, robot=TEN, trajectory=SIX.trajectory, estimate=TEN_ESTIMATE, gains=TEN_GAINS))
+        name=name, robot=TEN, estimate=TEN_ESTIMATE, gains=TEN_GAINS))
        for name in LAWS10},
     **{f"project_estimate({size})": (project_estimate, dict(estimate=estimate, min_mass=SIX.gains.min_mass,
                                                            min_inertia_eigenvalue=SIX.gains.min_inertia_eigenvalue))
        for size, estimate in ((7, SIX.estimate), (10, TEN_ESTIMATE))},
 }
+# [q_d, q̇_d, q̈_d] as one (3, 6) array, so that its entries and shape are mutated too
+DESIRED = np.array(SIX.trajectory.evaluate(0.5))
 LOOP = {
-    **{f"command({name})": (_fresh(name, "command"), dict(t=0.5, q=HOME, qd=QDD, estimate=SIX.estimate))
+    **{f"{method}({name})": (_fresh(name, method), dict(q=HOME, qd=QDD, desired=DESIRED,
+                                                        estimate=SIX.estimate))
+       for name in LAWS for method in ("command", "wrench")},
+    **{f"estimate_rate({name})": (_fresh(name, "estimate_rate"), dict(q=HOME, qd=QDD, qdd=QDD,
+                                                                      desired=DESIRED, estimate=SIX.estimate))
        for name in LAWS},
-    **{f"update({name})": (_fresh(name, "update"), dict(t=0.5, q=HOME, qd=QDD, qdd=QDD, dt=1e-3))
+    **{f"update({name})": (_fresh(name, "update"), dict(q=HOME, qd=QDD, qdd=QDD, desired=DESIRED, dt=1e-3))
        for name in LAWS},
-    **{f"update({name}, 10 parameters)": (_fresh10(name, "update"), dict(t=0.5, q=HOME, qd=QDD, qdd=QDD,
-                                                                         dt=1e-3))
+    **{f"update({name}, 10 parameters)": (_fresh10(name, "update"), dict(q=HOME, qd=QDD, qdd=QDD,
+                                                                         desired=DESIRED, dt=1e-3))
        for name in LAWS10},
 }
 TEXT_CHOICES = {"tension_method": ("exact", "closed-form", "qp"), "method": ("exact", "closed-form", "qp"),

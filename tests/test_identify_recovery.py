@@ -53,8 +53,8 @@ def random_excitation(robot, seed: int = 2) -> FourierTrajectory:
 
 def recorded_run(cfg, trajectory):
     """(t, q, applied tensions) of the closed loop tracking ``trajectory``."""
-    law = make_controller("inverse-dynamics", cfg.robot, trajectory, cfg.robot.params, cfg.gains)
-    result = simulate(cfg.robot, law, duration=trajectory.duration)
+    law = make_controller("inverse-dynamics", cfg.robot, cfg.robot.params, cfg.gains)
+    result = simulate(cfg.robot, law, trajectory, duration=trajectory.duration)
     return result.times, result.q, result.applied
 
 

@@ -294,8 +294,9 @@ def test_a_robot_file_whose_model_puts_the_centre_of_mass_at_the_reference_point
     assert cfg.robot.model is RHO10 and cfg.model_robot.model is RHO7
     law = controller_for(cfg, "slotine-li", "table2")
     assert law.estimate.shape == (7,) and law.gains.gamma_inv.shape == (7,)
+    rates = cfg.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]]
     by_hand = make_controller("slotine-li", cfg.model_robot, about_center_of_mass(cfg.estimate)[0],
-                              dataclasses.replace(cfg.gains, gamma_inv=cfg.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]]))
+                              dataclasses.replace(cfg.gains, gamma_inv=rates))
     first = simulate(cfg.robot, law, cfg.trajectory, duration=1.0)
     second = simulate(cfg.robot, by_hand, cfg.trajectory, duration=1.0)
     np.testing.assert_array_equal(first.q, second.q)
@@ -341,8 +342,8 @@ def test_encoder_quantisation_bounds_the_pose_error(robot):
     resolution = 1e-4
     encoders = Sensors(kind="encoders", encoder_resolution=resolution, estimator="plant")
     plant = Plant(cfg.robot, sensors=encoders)
-    result = simulate(plant, make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains, rate_hz=1000.0),
-                      cfg.trajectory, duration=2.0)
+    law = make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains, rate_hz=1000.0)
+    result = simulate(plant, law, cfg.trajectory, duration=2.0)
     structure = cfg.robot.structure_matrix(result.q)
     gain = np.linalg.solve(structure @ structure.transpose(0, 2, 1), structure)  # (N, 6, n)
     bound = np.abs(gain).sum(axis=2) * resolution / 2

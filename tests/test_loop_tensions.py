@@ -6,31 +6,19 @@ with bounds active, inactive and out of reach."""
 
 from __future__ import annotations
 
-import ctypes
-
 import numpy as np
 import pytest
 
-from cablesim.native import closed_loop
+from cablesim.native import calls
 from cablesim.tensions.distribute import distribute_tensions
 
 TOLERANCE = 1e-9
 
 
 def c_distribute(method: str, K, w, lower, upper, fixed=None):
-    lib = closed_loop.lib()
-    n = K.shape[1]
-    K, w = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(w, dtype=float)
-    lower, upper = np.ascontiguousarray(lower, dtype=float), np.ascontiguousarray(upper, dtype=float)
-    u, feasible, iterations = np.zeros(n), ctypes.c_int64(), ctypes.c_int64()
-    mask = None if fixed is None else np.ascontiguousarray(fixed, dtype=np.uint8)
-    tolerance = closed_loop.bound_tolerance(lower, upper)
-    status = lib.cs_distribute(closed_loop.METHODS[method], n, K.ctypes.data, w.ctypes.data,
-                               lower.ctypes.data, upper.ctypes.data, tolerance,
-                               closed_loop.pointer(mask), u.ctypes.data, ctypes.addressof(feasible),
-                               ctypes.addressof(iterations))
+    status, u, feasible, iterations = calls.distribute(method, K, w, lower, upper, fixed)
     assert status == 0
-    return u, bool(feasible.value), iterations.value
+    return u, feasible, iterations
 
 
 def problems(count: int, seed: int):

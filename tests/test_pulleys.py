@@ -232,14 +232,14 @@ def test_a_pulley_robot_simulates_in_c_as_the_numpy_oracle_does():
     robot = CableRobot(nominal.platform_anchors, nominal.base_anchors, nominal.params,
                        tension_min=2.0, tension_max=500.0, tension_method="closed-form",
                        pulley_radii=radii, pulley_axes=np.tile([0.0, 0.0, 1.0], (8, 1)))
-    law = make_controller("slotine-li", robot, cfg.trajectory, robot.params, cfg.gains)
-    result = simulate(robot, law, duration=0.2)
+    law = make_controller("slotine-li", robot, robot.params, cfg.gains)
+    result = simulate(robot, law, cfg.trajectory, duration=0.2)
     assert result.engine == "c" and result.summary()["max_position_error_m"] < 1e-6
     numpy_law = oracle.NumpyLaw("slotine-li", robot, cfg.gains)
     expected = oracle.run(numpy_law, robot, cfg.trajectory, result.q[0], result.qd[0], result.estimate[0],
                           200, 1e-3)
     np.testing.assert_allclose(result.tensions, expected["tensions"], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(result.q, expected["q"], atol=1e-12)
-    point = simulate(nominal, make_controller("slotine-li", nominal, cfg.trajectory, robot.params, cfg.gains),
+    point = simulate(nominal, make_controller("slotine-li", nominal, robot.params, cfg.gains), cfg.trajectory,
                      duration=0.2)
     assert np.abs(point.tensions - result.tensions).max() > 1e-3  # the pulleys changed the geometry

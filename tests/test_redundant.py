@@ -24,10 +24,11 @@ TRUE_MASS = 15.0
 
 
 def run(robot_name: str, law: str, duration: float | None) -> tuple:
+    """(the controller, the trajectory it tracked, the run)."""
     config = cablesim.load(robot_name)
-    controller = make_controller(law, config.robot, config.trajectory, config.estimate,
-                                 config.gains)
-    return controller, simulate(config.robot, controller, duration=duration)
+    controller = make_controller(law, config.robot, config.estimate, config.gains)
+    result = simulate(config.robot, controller, config.trajectory, duration=duration)
+    return controller, config.trajectory, result
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,7 @@ def short_runs() -> dict[tuple[str, str], tuple]:
     return {case: run(*case, SHORT_S) for case in [*CASES, *(("default", law) for law in laws)]}
 
 
-def assert_commands_realised(controller, result: SimulationResult, every: int = 10) -> None:
+def assert_commands_realised(controller, trajectory, result: SimulationResult, every: int = 10) -> None:
     """At every `every`-th sample, the recorded tensions are within the robot's limits and
     produce the wrench the law asked for (K u = w): the distribution never failed."""
     robot = controller.robot
@@ -44,7 +45,8 @@ def assert_commands_realised(controller, result: SimulationResult, every: int = 
     assert np.all(result.tensions >= robot.tension_min - slack)
     assert np.all(result.tensions <= robot.tension_max + slack)
     for k in range(0, len(result.times), every):
-        wrench = controller.wrench(result.times[k], result.q[k], result.qd[k], result.estimate[k])
+        wrench = controller.wrench(result.q[k], result.qd[k], trajectory.evaluate(result.times[k]),
+                                   result.estimate[k])
         produced = robot.structure_matrix(result.q[k]) @ result.tensions[k]
         assert np.linalg.norm(produced - wrench) <= 1e-8 * np.linalg.norm(wrench), (
             f"t = {result.times[k]:.3f} s: the tensions do not produce the commanded wrench")
@@ -92,8 +94,8 @@ def test_suspended_anchors_are_above_and_constrained_ones_on_both_sides():
 # ----------------------------------------------------------------- tracking
 @pytest.mark.parametrize("case", CASES, ids=["-".join(c) for c in CASES])
 def test_tracks_the_start_within_the_tension_limits(short_runs, case):
-    controller, result = short_runs[case]
-    assert_commands_realised(controller, result)
+    controller, trajectory, result = short_runs[case]
+    assert_commands_realised(controller, trajectory, result)
     assert result.clamped.sum() == 0
     assert result.position_error.max() < 0.03
     assert result.estimate[-1, 0] > 0.8 * TRUE_MASS  # the mass estimate climbs from 1 kg
@@ -103,8 +105,8 @@ def test_tracks_the_start_within_the_tension_limits(short_runs, case):
 def test_closed_loop_is_that_of_the_platform_alone(short_runs, case):
     """Same platform, law and gains as the 6-cable default robot, the scenario only moved
     up: with every command realised exactly the errors and estimates are the same."""
-    _, result = short_runs[case]
-    _, reference = short_runs[("default", case[1])]
+    *_, result = short_runs[case]
+    *_, reference = short_runs[("default", case[1])]
     np.testing.assert_allclose(result.q - result.q_desired, reference.q - reference.q_desired,
                                atol=1e-9)
     np.testing.assert_allclose(result.estimate, reference.estimate, rtol=1e-7, atol=1e-8)
@@ -117,9 +119,9 @@ FULL_CASES = [pytest.param(case, id="-".join(case),
 
 @pytest.mark.parametrize("case", FULL_CASES)
 def test_full_scenario(case):
-    controller, result = run(*case, None)
-    assert result.times[-1] == pytest.approx(controller.trajectory.duration)
-    assert_commands_realised(controller, result, every=50)
+    controller, trajectory, result = run(*case, None)
+    assert result.times[-1] == pytest.approx(trajectory.duration)
+    assert_commands_realised(controller, trajectory, result, every=50)
     assert result.clamped.sum() == 0
     summary = result.summary()
     assert summary["max_position_error_m"] < 0.03

@@ -248,8 +248,8 @@ def test_robot_file_centre_of_mass_problems_are_named(tmp_path):
 
 def test_ten_parameter_robot_runs_inverse_dynamics(tmp_path):
     cfg = robot_file.load(_offset_file(tmp_path))
-    law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
-    result = simulate(cfg.robot, law, duration=0.2, dt=1e-3)
+    law = make_controller("inverse-dynamics", cfg.robot, cfg.robot.params, cfg.gains)
+    result = simulate(cfg.robot, law, cfg.trajectory, duration=0.2, dt=1e-3)
     assert result.engine == "c" and result.estimate.shape == (201, 10)
     assert result.position_error.max() < 1e-9  # exact parameters: the law cancels the dynamics
 
@@ -273,10 +273,10 @@ def test_adapting_ten_parameters_learns_a_centre_of_mass_seven_cannot_represent(
     plant = robot(about_reference_point(base.params, center))
     rates = cfg.gains.gamma_inv
     gains10 = dataclasses.replace(cfg.gains, gamma_inv=np.r_[rates[0], [1.0] * 3, rates[1:]])
-    law7 = make_controller(name, robot(base.params), cfg.trajectory, cfg.estimate, cfg.gains)
-    law10 = make_controller(name, plant, cfg.trajectory, about_reference_point(cfg.estimate, np.zeros(3)),
+    law7 = make_controller(name, robot(base.params), cfg.estimate, cfg.gains)
+    law10 = make_controller(name, plant, about_reference_point(cfg.estimate, np.zeros(3)),
                             gains10)
-    seven, ten = simulate(plant, law7), simulate(plant, law10)
+    seven, ten = simulate(plant, law7, cfg.trajectory), simulate(plant, law10, cfg.trajectory)
     assert ten.feasible.all() and ten.position_error[-1] < 1e-3
     assert ten.orientation_error[-1] < np.radians(0.05)
     assert abs(ten.estimate[-1, 0] - base.params[0]) < 0.05 * base.params[0]

@@ -34,8 +34,8 @@ def run(cfg, name, estimate, robot=None, rate_hz=None, **kwargs):
     trajectory = kwargs.pop("trajectory", cfg.trajectory)
     gains = kwargs.pop("gains", cfg.gains)
     robot = cfg.robot if robot is None else robot
-    law = make_controller(name, robot, trajectory, estimate, gains, rate_hz=rate_hz)
-    return simulate(robot, law, **kwargs)
+    law = make_controller(name, robot, estimate, gains, rate_hz=rate_hz)
+    return simulate(robot, law, trajectory, **kwargs)
 
 
 LOWER, UPPER = np.array([10.0] * 4 + [200.0] * 4), np.array([400.0] * 4 + [1000.0] * 4)
@@ -102,9 +102,9 @@ def test_a_ten_parameter_platform_agrees_with_the_oracle(cfg, robot, name):
     estimate = about_reference_point(cfg.estimate, [0.0, 0.0, 0.0])
     for period in (0, 2):
         dt = 1e-3
-        law = make_controller(name, ten, cfg.trajectory, estimate, gains,
+        law = make_controller(name, ten, estimate, gains,
                               rate_hz=None if not period else 1 / (period * dt))
-        result = simulate(ten, law, duration=0.2)
+        result = simulate(ten, law, cfg.trajectory, duration=0.2)
         expected = oracle.run(oracle.NumpyLaw(name, ten, gains), ten, cfg.trajectory,
                               result.q[0], result.qd[0], result.estimate[0], 200, dt, period)
         np.testing.assert_allclose(result.q, expected["q"], atol=1e-12)
@@ -171,15 +171,16 @@ def test_a_run_that_leaves_the_frame_stops_there_with_its_cause(cfg):
 
 def test_a_frame_of_the_callers_and_the_cable_length_range_stop_a_run(cfg):
     robot = cfg.robot
-    law = make_controller("inverse-dynamics", robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = make_controller("inverse-dynamics", robot, cfg.estimate, cfg.gains)
     box = RunLimits(frame=((-3.0, 3.0), (-3.0, 3.0), (0.5, 3.0)))
-    result = simulate(Plant(robot, limits=box), law)
+    result = simulate(Plant(robot, limits=box), law, cfg.trajectory)
     assert result.stopped and result.q[-1, 2] < 0.5 <= result.q[-2, 2]
     assert "below the frame's bottom at z = 0.5 m" in result.limit_violation["message"]
     # the lengths along the path, and a range that the sag leaves
     lengths = robot.cable_lengths(cfg.trajectory.evaluate(np.linspace(0, 10, 101))[0])
     limit = float(lengths.max()) + 0.05
-    result = simulate(Plant(robot, limits=RunLimits(check_frame=False, cable_length_max=limit)), law)
+    plant = Plant(robot, limits=RunLimits(check_frame=False, cable_length_max=limit))
+    result = simulate(plant, law, cfg.trajectory)
     measured = robot.cable_lengths(result.q)
     assert result.stopped and result.limit_violation["cause"] == "cable-length"
     assert measured[-1].max() > limit and measured[:-1].max() <= limit
@@ -206,9 +207,9 @@ def test_adaptive_error_shrinks_over_a_short_horizon(cfg):
 
 
 def test_a_summary_only_run_keeps_the_same_statistics(cfg):
-    law = make_controller("slotine-li", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    full = simulate(cfg.robot, law, duration=1.0)
-    brief = simulate(cfg.robot, law, duration=1.0, record="summary")
+    law = make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains)
+    full = simulate(cfg.robot, law, cfg.trajectory, duration=1.0)
+    brief = simulate(cfg.robot, law, cfg.trajectory, duration=1.0, record="summary")
     assert isinstance(brief, RunSummary) and not isinstance(brief, SimulationResult)
     a, b = full.summary(), brief.summary()
     for key in a:
@@ -227,9 +228,9 @@ def test_the_plant_is_its_own_input(cfg):
     from the one where model and plant agree (inverse dynamics with the model's mass)."""
     robot = cfg.robot
     light = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params * [0.9, 1, 1, 1, 1, 1, 1])
-    law = make_controller("inverse-dynamics", light, cfg.trajectory, light.params, cfg.gains)
-    on_true = simulate(robot, law, duration=2.0)
-    on_model = simulate(light, law, duration=2.0)
+    law = make_controller("inverse-dynamics", light, light.params, cfg.gains)
+    on_true = simulate(robot, law, cfg.trajectory, duration=2.0)
+    on_model = simulate(light, law, cfg.trajectory, duration=2.0)
     assert on_model.position_error.max() < 1e-6  # the model is exact for its own plant
     sag = on_true.q_desired[-1, 2] - on_true.q[-1, 2]
     assert sag == pytest.approx(1.5 * 9.81 / (13.5 * 100.0), rel=0.02)  # (m − m̂) g / (m̂ K_P)
@@ -253,7 +254,7 @@ def _stiff(cfg):
 def past_the_step_check(monkeypatch):
     """These runs go beyond RK4's stability on purpose, which simulate() refuses before the
     run (test_stiff_gains_are_refused_before_the_run): let them reach the run itself."""
-    monkeypatch.setattr("cablesim.sim.simulator.check_step_size", lambda controller, dt: None)
+    monkeypatch.setattr("cablesim.sim.simulator.check_step_size", lambda controller, trajectory, dt: None)
 
 
 def test_stiff_gains_are_refused_before_the_run(cfg):
@@ -281,13 +282,13 @@ def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains, past_the_step_check
     robot = cfg.robot
     unlimited = CableRobot(robot.platform_anchors, robot.base_anchors, robot.params)
     settings = cfg.gains.__class__(**{**cfg.gains.__dict__, **{k: np.array(v) for k, v in gains.items()}})
-    controller = make_controller(law, unlimited, cfg.trajectory, cfg.estimate, settings)
+    controller = make_controller(law, unlimited, cfg.estimate, settings)
     dt = 0.01
     expected = oracle.run(oracle.NumpyLaw(law, unlimited, settings), unlimited, cfg.trajectory,
                           *cfg.trajectory.evaluate(0.0)[:2], controller.estimate, 50, dt)
     anywhere = Plant(unlimited, limits=RunLimits(check_frame=False, max_orientation_error=np.inf))
     try:  # the hard failures, without the run's limits (the frame) that would stop it first
-        result = simulate(anywhere, controller, duration=0.5, dt=dt)
+        result = simulate(anywhere, controller, cfg.trajectory, duration=0.5, dt=dt)
     except SimulationDiverged as error:
         step, cause = expected["failure"]
         assert (error.time, error.cause) == (pytest.approx(step * dt), cause)
@@ -295,6 +296,26 @@ def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains, past_the_step_check
     else:
         assert "failure" not in expected
         np.testing.assert_allclose(result.q, expected["q"], atol=1e-9)
+
+
+def test_the_step_size_is_checked_on_the_trajectory_that_runs(cfg):
+    """One controller, two desired motions: the adaptation loops are excited by the
+    accelerations of the trajectory simulate is given, so a fast lift refuses a step that
+    hovering takes."""
+    home = np.asarray(cfg.trajectory.evaluate(0.0)[0])
+    hover = MinimumJerkMove(start=tuple(home), goal=tuple(home), duration=1.0)
+    lift = MinimumJerkMove(start=tuple(home), goal=tuple(home + [0, 0, 0.5, 0, 0, 0]), duration=0.2)
+    law = make_controller("slotine-li", cfg.robot, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match=r"dt = 0.02 s is too long for RK4 .* sliding variable of z with "
+                                         r"estimate 0 adapting"):
+        simulate(cfg.robot, law, lift, dt=0.02)
+    assert simulate(cfg.robot, law, hover, dt=0.02, record="summary").duration_s == 1.0  # checked, and run
+
+
+def test_simulate_takes_a_trajectory_only(cfg):
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
+    with pytest.raises(TypeError, match="trajectory must be a Trajectory, got tuple"):
+        simulate(cfg.robot, law, cfg.trajectory.evaluate(0.0))
 
 
 def test_trajectory_through_a_singular_structure_matrix_is_refused(cfg):
@@ -354,33 +375,34 @@ def test_initial_state_is_checked(cfg):
 
 def test_simulate_refuses_a_subclass_that_may_change_the_law(cfg):
     class Tweaked(AdaptiveController):
-        def wrench(self, t, q, qd, estimate=None):
-            return 1.1 * super().wrench(t, q, qd, estimate)
+        def wrench(self, q, qd, desired, estimate=None):
+            return 1.1 * super().wrench(q, qd, desired, estimate)
 
-    law = Tweaked(cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = Tweaked(cfg.robot, cfg.estimate, cfg.gains)
     with pytest.raises(TypeError, match="Tweaked.*your own loop"):
-        simulate(cfg.robot, law, duration=0.1)
+        simulate(cfg.robot, law, cfg.trajectory, duration=0.1)
 
 
 def test_a_controller_for_another_robot_is_refused(cfg):
     other = robot_file.load("suspended8").robot
-    law = make_controller("adaptive", other, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = make_controller("adaptive", other, cfg.estimate, cfg.gains)
     with pytest.raises(ValueError, match="8 cables, the plant 6"):
-        simulate(cfg.robot, law, duration=0.1)
+        simulate(cfg.robot, law, cfg.trajectory, duration=0.1)
 
 
 def test_progress_is_reported_and_an_interrupt_stops_the_run(cfg):
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
     reports = []
-    simulate(cfg.robot, law, duration=2.0, progress=reports.append)
+    simulate(cfg.robot, law, cfg.trajectory, duration=2.0, progress=reports.append)
     assert reports == sorted(reports) and reports[-1] == 1.0 and len(reports) > 3
 
     def interrupt(fraction):
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        simulate(cfg.robot, law, duration=2.0, progress=interrupt)
-    assert simulate(cfg.robot, law, duration=0.1).summary()["final_position_error_m"] >= 0  # still works
+        simulate(cfg.robot, law, cfg.trajectory, duration=2.0, progress=interrupt)
+    again = simulate(cfg.robot, law, cfg.trajectory, duration=0.1)  # still works
+    assert again.summary()["final_position_error_m"] >= 0
 
 
 @pytest.mark.parametrize("kwargs, match", [

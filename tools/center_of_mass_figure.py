@@ -45,11 +45,11 @@ def runs() -> dict[tuple[str, int], SimulationResult]:
     model7 = ModelError(center_of_mass=(0.0, 0.0, 0.0)).apply(plant)  # balanced at O: 7 parameters
     out = {}
     for name in LAWS:
-        law7 = make_controller(name, model7, cfg.trajectory, cfg.estimate, cfg.gains)
-        law10 = make_controller(name, plant, cfg.trajectory, about_reference_point(cfg.estimate, np.zeros(3)),
+        law7 = make_controller(name, model7, cfg.estimate, cfg.gains)
+        law10 = make_controller(name, plant, about_reference_point(cfg.estimate, np.zeros(3)),
                                 gains10)
-        out[name, 7] = simulate(plant, law7)
-        out[name, 10] = simulate(plant, law10)
+        out[name, 7] = simulate(plant, law7, cfg.trajectory)
+        out[name, 10] = simulate(plant, law10, cfg.trajectory)
     return out
 
 

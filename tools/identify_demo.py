@@ -79,7 +79,7 @@ def adaptive_figure(out: Path, identified: np.ndarray) -> Path:
     rows = []
     for law, colour in (("adaptive", "tab:blue"), ("slotine-li", "tab:orange")):
         for label, estimate, style in (("Table 2", cfg.estimate, "--"), ("identified", identified, "-")):
-            result = simulate(cfg.robot, make_controller(law, cfg.robot, cfg.trajectory, estimate, cfg.gains))
+            result = simulate(cfg.robot, make_controller(law, cfg.robot, estimate, cfg.gains), cfg.trajectory)
             error = result.position_error
             ax.semilogy(result.times, np.maximum(error, 1e-12), style, color=colour,
                         label=f"{law}, from {label}")

@@ -32,8 +32,8 @@ def main() -> int:
         fraction = workspace.wrench_feasible_workspace(cfg.robot).summary()["feasible_fraction"]
         cells = []
         for law in CONTROLLERS:
-            controller = make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-            result = simulate(cfg.robot, controller, record="summary")
+            controller = make_controller(law, cfg.robot, cfg.estimate, cfg.gains)
+            result = simulate(cfg.robot, controller, cfg.trajectory, record="summary")
             summary = result.summary()
             cells.append(f"{1e3 * summary['rms_position_error_m']:.3f} mm, "
                          f"{np.degrees(summary['rms_orientation_error_rad']):.4f}°")

@@ -52,9 +52,9 @@ def noise_figure(path: Path) -> list[str]:
             ax = axes[row, column]
             for (label, std), colour in zip(levels, colours, strict=True):
                 sensors = Sensors(kind="pose", pose_noise_std=std)
-                law = make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains,
+                law = make_controller(name, cfg.robot, cfg.estimate, cfg.gains,
                                       rate_hz=1000.0)
-                result = simulate(Plant(cfg.robot, sensors=sensors), law)
+                result = simulate(Plant(cfg.robot, sensors=sensors), law, cfg.trajectory)
                 shown = "no noise" if not any(std) else f"σ = {label}"
                 ax.semilogy(result.times, np.maximum(result.position_error, 1e-9), color=colour, lw=1,
                             label=shown)
@@ -77,15 +77,15 @@ def noise_figure(path: Path) -> list[str]:
 def payload_figure(path: Path) -> list[str]:
     cfg = robot_file.load()
     plant = Plant(cfg.robot, events=(Payload(time=PICK_UP_S, mass=PAYLOAD_KG),))
-    runs = {"inverse dynamics (m̂ = 15 kg)": make_controller("inverse-dynamics", cfg.robot, cfg.trajectory,
-                                                             cfg.robot.params, cfg.gains)}
+    runs = {"inverse dynamics (m̂ = 15 kg)": make_controller("inverse-dynamics", cfg.robot, cfg.robot.params,
+                                                            cfg.gains)}
     for name, title in LAWS.items():
-        runs[title.split(" (")[0]] = make_controller(name, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
+        runs[title.split(" (")[0]] = make_controller(name, cfg.robot, cfg.estimate, cfg.gains)
     sag = PAYLOAD_KG * cfg.robot.gravity / (cfg.robot.params[0] * cfg.gains.kp[2])
     fig, axes = plots.subplots(3, 1, figsize=(9.0, 9.0), sharex=True)
     lines = []
     for (label, law), colour in zip(runs.items(), ("tab:red", "tab:blue", "tab:green"), strict=True):
-        result = simulate(plant, law)
+        result = simulate(plant, law, cfg.trajectory)
         axes[0].plot(result.times, 1e3 * (result.q[:, 2] - result.q_desired[:, 2]), color=colour, label=label)
         axes[1].semilogy(result.times, np.maximum(result.position_error, 1e-12), color=colour, label=label)
         axes[2].plot(result.times, result.estimate[:, 0], color=colour, label=label)

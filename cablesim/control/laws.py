@@ -94,7 +94,8 @@ def project_estimate(estimate: ArrayLike, min_mass: float, min_inertia_eigenvalu
 
 
 def desired_motion(desired: Sequence[ArrayLike]) -> np.ndarray:
-    """[q_d, q̇_d, q̈_d] (18,) of ``desired`` = (q_d, q̇_d, q̈_d), three arrays of 6."""
+    """[q_d, q̇_d, q̈_d] (18,) of ``desired`` = (q_d, q̇_d, q̈_d): three arrays of 6, as a
+    tuple (``trajectory.evaluate(t)``), a list or one (3, 6) array."""
     if (isinstance(desired, str | bytes) or not isinstance(desired, Sequence | np.ndarray)
             or len(desired) != 3):
         raise ValueError("desired must be (q_d, qd_d, qdd_d), three arrays of 6 as trajectory.evaluate(t) "

@@ -53,12 +53,12 @@ NAMES = ("x", "y", "z", "θ1", "θ2", "θ3")
 
 def closed_loop_modes(controller: Controller, trajectory: Trajectory) -> list[Mode]:
     """Eigenvalues of the controller's closed loop on the true platform tracking
-    ``trajectory``, linearised at its start: each degree of freedom's error loop (for inverse dynamics and
-    the paper's law with its gains scaled by M̂/M of the controller's estimate),
-    Slotine-Li's sliding surface and sliding variable, and, for the adaptive laws, each
-    loop with its parameter estimate adapting (frozen coefficients: the mass excited by
-    gravity plus the path's largest vertical acceleration, Ixx, Iyy, Izz by its largest
-    angular acceleration about x, y, z, about the true parameters)."""
+    ``trajectory``, linearised at its start: each degree of freedom's error loop (for
+    inverse dynamics and the paper's law with its gains scaled by M̂/M of the controller's
+    estimate), Slotine-Li's sliding surface and sliding variable, and, for the adaptive
+    laws, each loop with its parameter estimate adapting (frozen coefficients: the mass
+    excited by gravity plus the path's largest vertical acceleration, Ixx, Iyy, Izz by its
+    largest angular acceleration about x, y, z, about the true parameters)."""
     robot, gains = controller.robot, controller.gains
     q0, _, _ = trajectory.evaluate(0.0)
     _, _, qdd = trajectory.evaluate(np.linspace(0.0, trajectory.duration, 201))
