@@ -319,11 +319,12 @@ def test_a_controller_follows_the_desired_motion_it_is_given(cfg):
     here, later = cfg.trajectory.evaluate(1.0), cfg.trajectory.evaluate(2.0)
     on_path = law.command(q, qd, here)
     np.testing.assert_array_equal(law.command(q, qd, np.array(here)).tensions, on_path.tensions)
-    np.testing.assert_array_equal(law.command(q, qd, [list(part) for part in here]).tensions, on_path.tensions)
+    as_lists = [list(part) for part in here]
+    np.testing.assert_array_equal(law.command(q, qd, as_lists).tensions, on_path.tensions)
     assert not np.allclose(law.command(q, qd, later).tensions, on_path.tensions)
     # on the path with the true parameters the law asks for the plant's own inverse dynamics
-    np.testing.assert_allclose(on_path.wrench, cfg.robot.structure_matrix(q) @ cfg.robot.inverse_dynamics(*here),
-                               rtol=1e-12)
+    held = cfg.robot.structure_matrix(q) @ cfg.robot.inverse_dynamics(*here)
+    np.testing.assert_allclose(on_path.wrench, held, rtol=1e-12)
 
 
 @pytest.mark.parametrize("desired, match", [
@@ -331,14 +332,15 @@ def test_a_controller_follows_the_desired_motion_it_is_given(cfg):
     ("path", r"desired must be \(q_d, qd_d, qdd_d\)"),
     ((np.zeros(6), np.zeros(6)), r"desired must be \(q_d, qd_d, qdd_d\)"),
     (np.zeros(18), r"desired must be \(q_d, qd_d, qdd_d\)"),
-    ((np.zeros(6), np.zeros(5), np.zeros(6)), r"desired\[1\] \(qd_d\) must have shape \(6,\) \(the desired velocity\)"),
+    ((np.zeros(6), np.zeros(5), np.zeros(6)),
+     r"desired\[1\] \(qd_d\) must have shape \(6,\) \(the desired velocity\)"),
     ((np.zeros(6), np.zeros(6), np.full(6, np.nan)), r"desired\[2\] \(qdd_d\) must be finite"),
 ])
 @pytest.mark.parametrize("method", ["command", "wrench", "estimate_rate", "update"])
 def test_a_desired_motion_of_the_wrong_shape_is_refused_by_name(cfg, desired, match, method):
     law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
     q, qd, qdd = cfg.trajectory.evaluate(0.0)
-    arguments = {"command": (q, qd, desired), "wrench": (q, qd, desired), "estimate_rate": (q, qd, qdd, desired),
-                 "update": (q, qd, qdd, desired, 1e-3)}[method]
+    arguments = {"command": (q, qd, desired), "wrench": (q, qd, desired),
+                 "estimate_rate": (q, qd, qdd, desired), "update": (q, qd, qdd, desired, 1e-3)}[method]
     with pytest.raises(ValueError, match=match):
         getattr(law, method)(*arguments)

@@ -62,7 +62,8 @@ def test_a_code_table_out_of_step_with_c_is_refused(library, monkeypatch, table,
 
 def test_a_constant_only_c_has_is_refused(library, monkeypatch):
     python = structs.python_constants()
-    monkeypatch.setattr(structs, "python_constants", lambda: {k: v for k, v in python.items() if k != "CS_QP"})
+    without_qp = {name: value for name, value in python.items() if name != "CS_QP"}
+    monkeypatch.setattr(structs, "python_constants", lambda: without_qp)
     with pytest.raises(structs.ContractMismatch, match="CS_QP is 2 in C but has no counterpart in Python"):
         structs.check_contract(library)
 
@@ -124,8 +125,8 @@ def test_a_run_refuses_a_record_of_the_wrong_shape(law):
                                   bandwidth=20.0)
     limits = calls.LimitsStruct(6, None, None, np.inf, False)
     q0, qd0, _ = cfg.trajectory.evaluate(0.0)
-    with pytest.raises(ValueError, match=r"record\['tensions'\] must be a C-contiguous float64 array of shape "
-                                         r"\(11, 6\)"):
+    with pytest.raises(ValueError, match=r"record\['tensions'\] must be a C-contiguous float64 array "
+                                         r"of shape \(11, 6\)"):
         calls.Run(plant, c_law, sensors, [], limits, control_period_steps=0, steps=10, dt=1e-3, seed=0, q0=q0,
                   qd0=qd0, estimate0=cfg.estimate, record={"tensions": np.zeros((10, 6))})
 

@@ -18,7 +18,7 @@ from cablesim.model.parameters import about_reference_point
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import MinimumJerkMove, PaperTrajectory
 from cablesim.sim.plant import Plant, RunLimits
-from cablesim.sim.simulator import RunSummary, SimulationResult, simulate
+from cablesim.sim.simulator import RunSummary, SimulationResult, check_trajectory, simulate
 from tests import oracle
 
 LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
@@ -329,6 +329,20 @@ def test_trajectory_through_gimbal_lock_is_refused(cfg):
     tilt = MinimumJerkMove(start=(0, 0, 1.0, 0, 0, 0), goal=(0, 0, 1.0, 0, np.pi / 2, 0), duration=2.0)
     with pytest.raises(ValueError, match="θ2 = ±π/2"):
         run(cfg, "inverse-dynamics", cfg.estimate, trajectory=tilt)
+
+
+def test_gimbal_lock_crossed_between_two_samples_of_the_path_is_refused(cfg):
+    """θ2 from 0 to 2 rad in 1 s passes π/2 at 3.6 rad/s, 36 mrad between the 10 ms samples
+    of the check: no sample is near it, but cos θ2 changes sign."""
+    through = MinimumJerkMove(start=(0, 0, 1.0, 0, 0, 0), goal=(0, 0, 1.0, 0, 2.0, 0), duration=1.0)
+    q_d = through.evaluate(np.linspace(0.0, 1.0, 101))[0]
+    assert np.abs(np.cos(q_d[:, 4])).min() > 1e-3
+    with pytest.raises(ValueError, match=r"reaches θ2 = ±π/2 by t = 0.670 s"):
+        check_trajectory(cfg.robot, through, 1.0)
+    # a path that stops short of gimbal lock (|cos θ2| = 5e-4, P(Θ) still regular) is one to follow
+    short = MinimumJerkMove(start=(0, 0, 1.0, 0, 0, 0), goal=(0, 0, 1.0, 0, np.pi / 2 - 5e-4, 0),
+                            duration=2.0)
+    check_trajectory(cfg.robot, short, 2.0)
 
 
 @pytest.mark.parametrize("kwargs, match", [({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration"),

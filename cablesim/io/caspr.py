@@ -69,6 +69,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim import checks
 from cablesim.analysis import workspace
 from cablesim.io import datafile, inputs, output, robot_file
 from cablesim.model import geometry
@@ -106,8 +107,6 @@ UNBOUNDED_WEIGHTS = 10.0
 MAX_PLATFORM_RADIUS_M = 20.0
 MAX_BASE_EXTENT_M = 2000.0
 MAX_LISTED = 12  # trajectories or operational spaces named in the header, at most
-# |cos θ2| below this: θ1 and θ3 turn about one axis and are not separable (gimbal lock).
-GIMBAL_LOCK_COS = 1e-9
 
 
 class CasprImportError(ValueError):
@@ -138,7 +137,7 @@ def euler_angles(rotation: ArrayLike) -> np.ndarray:
     """
     r = np.asarray(rotation, dtype=float)
     cos2 = math.hypot(r[0, 0], r[1, 0])
-    if cos2 < GIMBAL_LOCK_COS:
+    if cos2 < checks.EULER_SINGULARITY_COS:  # θ1 and θ3 turn about one axis: not separable
         raise ValueError(
             "the orientation has θ2 = ±90° in cablesim's angles R = Rz(θ3)·Ry(θ2)·Rx(θ1), where "
             "they are singular; turn the platform's body frame or the pose"

@@ -122,10 +122,13 @@ def check_trajectory(robot: CableRobot, trajectory: Trajectory, duration: float)
     structure matrix of ``robot`` loses rank: no controller can follow it there."""
     times = np.linspace(0.0, duration, max(2, int(duration / TRAJECTORY_CHECK_STEP_S) + 1))
     q_d, _, _ = trajectory.evaluate(times)
-    near_gimbal_lock = np.abs(np.cos(q_d[:, 4])) < 1e-3
-    if np.any(near_gimbal_lock):
-        t = times[np.argmax(near_gimbal_lock)]
-        raise ValueError(f"the trajectory reaches θ2 = ±π/2 at t = {t:.3f} s, where P(Θ) is singular")
+    cos_theta2 = np.cos(q_d[:, 4])
+    # at gimbal lock on a sample, or through it between two (cos θ2 changes sign only there)
+    gimbal_lock = ((np.abs(cos_theta2) < checks.EULER_SINGULARITY_COS)
+                   | np.r_[False, cos_theta2[1:] * cos_theta2[:-1] < 0])
+    if np.any(gimbal_lock):
+        t = times[np.argmax(gimbal_lock)]
+        raise ValueError(f"the trajectory reaches θ2 = ±π/2 by t = {t:.3f} s, where P(Θ) is singular")
     singular = np.linalg.svd(robot.structure_matrix(q_d), compute_uv=False)
     ratio = singular[:, -1] / singular[:, 0]
     if np.any(ratio < TRAJECTORY_SINGULAR_RATIO):
