@@ -27,6 +27,11 @@ WRENCH_RTOL: Final = 1e-9
 """Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
 EULER_SINGULARITY_COS: Final = 1e-6
 """|cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock)."""
+PATH_SINGULAR_RATIO: Final = 1e-6
+"""A desired path along which the structure matrix's singular values span less than this
+ratio is refused before a run (cablesim.sim.simulator.check_trajectory): a margin, well
+before the exact tension solve calls K singular (cablesim.tensions.distribute), where the
+tensions a controller would ask for are already out of any winch's reach."""
 DIVERGED_POSITION_ERROR_M: Final = 10.0
 """A tracking error this large is no longer tracking: the run stops and says so."""
 DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0

@@ -41,10 +41,7 @@ from cablesim.native import calls
 from cablesim.native.structs import MAX_PENDING
 from cablesim.sim.plant import CableBreak, ExternalWrench, Payload, Plant
 
-# The desired path is checked every 10 ms; a structure matrix whose singular values span
-# less than this ratio is refused well before the solve itself breaks down.
-TRAJECTORY_CHECK_STEP_S = 0.01
-TRAJECTORY_SINGULAR_RATIO = 1e-6
+TRAJECTORY_CHECK_STEP_S = 0.01  # the desired path is checked every 10 ms
 ENGINE = "c"
 CHUNK_STEPS = 500  # steps per call into C: progress and Ctrl-C between chunks
 RECORDS = ("full", "summary")
@@ -131,7 +128,7 @@ def check_trajectory(robot: CableRobot, trajectory: Trajectory, duration: float)
         raise ValueError(f"the trajectory reaches θ2 = ±π/2 by t = {t:.3f} s, where P(Θ) is singular")
     singular = np.linalg.svd(robot.structure_matrix(q_d), compute_uv=False)
     ratio = singular[:, -1] / singular[:, 0]
-    if np.any(ratio < TRAJECTORY_SINGULAR_RATIO):
+    if np.any(ratio < checks.PATH_SINGULAR_RATIO):
         k = int(np.argmin(ratio))
         raise ValueError(
             f"the trajectory leaves the region where the structure matrix is invertible: at "
