@@ -146,11 +146,11 @@ class Controller:
         self.robot = robot
         self.gains = gains
         self.rate_hz = None if rate_hz is None else float(rate_hz)
+        # the law in C on the controller's robot: what the calls below and the simulator run
         self.law = calls.Law(self.name, robot, n_params=robot.model.size, kp=gains.kp, kd=gains.kd,
                              bt_p=self._prepare(), gamma_inv=gains.gamma_inv,
                              slotine_lambda=gains.slotine_lambda, slotine_kd=gains.slotine_kd,
                              min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue)
-        """The law in C on the controller's robot, which the simulator runs."""
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
