@@ -3,11 +3,7 @@
 
 from __future__ import annotations
 
-# A tracking error this large is no longer tracking: stop and say so.
-DIVERGED_POSITION_ERROR_M = 10.0
-
-# An orientation error this large (|Θ − Θ_d|) has turned the platform over: the run diverged.
-DIVERGED_ORIENTATION_ERROR_DEG = 90.0
+from cablesim.checks import DIVERGED_ORIENTATION_ERROR_DEG, DIVERGED_POSITION_ERROR_M
 
 OK, NOT_FINITE, TOO_FAR, GIMBAL_LOCK, STRUCTURE_SINGULAR, ESTIMATE_SINGULAR, MEASUREMENT_FAILED = range(7)
 # Where a run must stay (cablesim.sim.plant.RunLimits): the first sample outside stops it, with

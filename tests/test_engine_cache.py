@@ -23,8 +23,8 @@ import cablesim
 from cablesim.control.laws import make_controller
 from cablesim.sim.simulator import simulate
 cfg = cablesim.load()
-law = make_controller("inverse-dynamics", cfg.robot, cfg.trajectory, cfg.robot.params, cfg.gains)
-print(repr(float(simulate(cfg.robot, law, duration=1.0).q[-1, 2])))
+law = make_controller("inverse-dynamics", cfg.robot, cfg.robot.params, cfg.gains)
+print(repr(float(simulate(cfg.robot, law, cfg.trajectory, duration=1.0).q[-1, 2])))
 print(len([f for f in os.listdir(os.environ["CABLESIM_CACHE_DIR"]) if f.endswith(".so")]))
 """
 

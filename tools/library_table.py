@@ -42,8 +42,8 @@ def row(name: str) -> tuple[str, float, float]:
     cells = []
     worst_position, worst_orientation = 0.0, 0.0
     for law in CONTROLLERS:
-        controller = make_controller(law, cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-        summary = simulate(cfg.robot, controller, record="summary").summary()
+        controller = make_controller(law, cfg.robot, cfg.estimate, cfg.gains)
+        summary = simulate(cfg.robot, controller, cfg.trajectory, record="summary").summary()
         cells.append(f"{1e3 * summary['rms_position_error_m']:.3f} mm, "
                      f"{np.degrees(summary['rms_orientation_error_rad']):.4f}°")
         worst_position = max(worst_position, summary["final_position_error_m"])

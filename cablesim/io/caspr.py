@@ -117,8 +117,6 @@ MAX_BASE_EXTENT_M = 2000.0
 MAX_LISTED = 12  # trajectories or operational spaces named in the header, at most
 # An angle range at least this wide is a full turn (CASPR's files write ±3.1416 or ±3.14159).
 FULL_TURN_RAD = 2 * math.pi - 1e-3
-# |cos θ2| below this: θ1 and θ3 turn about one axis and are not separable (gimbal lock).
-GIMBAL_LOCK_COS = 1e-9
 
 
 class CasprImportError(ValueError):
@@ -149,7 +147,7 @@ def euler_angles(rotation: ArrayLike) -> np.ndarray:
     """
     r = np.asarray(rotation, dtype=float)
     cos2 = math.hypot(r[0, 0], r[1, 0])
-    if cos2 < GIMBAL_LOCK_COS:
+    if cos2 < checks.EULER_SINGULARITY_COS:  # θ1 and θ3 turn about one axis: not separable
         raise ValueError(
             "the orientation has θ2 = ±90° in cablesim's angles R = Rz(θ3)·Ry(θ2)·Rx(θ1), where "
             "they are singular; turn the platform's body frame or the pose"
