@@ -205,8 +205,8 @@ def test_a_run_that_turns_the_platform_over_stops_there_as_diverged():
     """The adaptive law on CoGiRo after a cable break: the orientation error passes the
     default 90° at t = 5.374 s, where the run stops; going on, the platform spins (786°)."""
     cfg = robot_file.loads(broken_cogiro())
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains)
-    result = simulate(cfg.plant, law)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
+    result = simulate(cfg.plant, law, cfg.trajectory)
     degrees = np.degrees(result.orientation_error)
     assert result.stopped and degrees[-1] > 90.0 >= degrees[:-1].max()  # the first sample beyond
     assert result.times[-1] == pytest.approx(5.374)
@@ -214,13 +214,13 @@ def test_a_run_that_turns_the_platform_over_stops_there_as_diverged():
     assert violation["cause"] == "diverged" and violation["stopped"] and violation["samples_outside"] == 1
     assert violation["message"] == (f"the run diverged: the orientation error reached {degrees[-1]:.4g}°, "
                                     "beyond 90°")
-    going = simulate(cfg.plant, law, keep_going=True)
+    going = simulate(cfg.plant, law, cfg.trajectory, keep_going=True)
     turned = np.degrees(going.orientation_error) > 90.0
     assert going.times[-1] == 20.0 and not going.stopped and turned.sum() > 10_000
     assert going.limit_violation == {**violation, "stopped": False, "samples_outside": int(turned.sum())}
     # the robot file's bound: 45° stops it half a second after the break
     strict = robot_file.loads(broken_cogiro("max_orientation_error_deg = 45.0\n"))
-    early = simulate(strict.plant, law)
+    early = simulate(strict.plant, law, strict.trajectory)
     degrees = np.degrees(early.orientation_error)
     assert early.limit_violation["cause"] == "diverged" and degrees[-1] > 45.0 >= degrees[:-1].max()
     assert 2.0 < early.times[-1] < 3.0 and early.limit_violation["message"].endswith("beyond 45°")
