@@ -17,8 +17,8 @@ import math
 import numpy as np
 import scipy.linalg
 
+from cablesim.checks import DIVERGED_POSITION_ERROR_M, bound_tolerance
 from cablesim.failures import (
-    DIVERGED_POSITION_ERROR_M,
     ESTIMATE_SINGULAR,
     GIMBAL_LOCK,
     NOT_FINITE,
@@ -27,7 +27,7 @@ from cablesim.failures import (
 )
 from cablesim.model.parameters import RHO10, inertia_matrix
 from cablesim.model.robot import CableRobot
-from cablesim.tensions.distribute import bound_tolerance, distribute_tensions
+from cablesim.tensions.distribute import distribute_tensions
 
 
 class Stop(Exception):

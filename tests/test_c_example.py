@@ -91,8 +91,8 @@ ROBOTS = {"pulleys": pulley_robot, "rho10": rho10_robot}
 def _compare(csv: Path, robot: str | Path | None, duration: float | None = None) -> None:
     data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     cfg = cablesim.load(robot)
-    law = make_controller("adaptive", cfg.robot, cfg.trajectory, cfg.estimate, cfg.gains, rate_hz=1000.0)
-    result = simulate(cfg.robot, law, duration=duration)
+    law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=1000.0)
+    result = simulate(cfg.robot, law, cfg.trajectory, duration=duration)
     n, p = cfg.robot.n_cables, cfg.robot.model.size
     assert data.shape == (len(result.times), 13 + n + p)
     columns = {"t": (0, result.times[:, None]), "q": (1, result.q), "qd": (7, result.qd),

@@ -9,45 +9,22 @@ same requests."""
 
 from __future__ import annotations
 
-import ctypes
-
 import numpy as np
 import pytest
 
 from cablesim import load_robot
+from cablesim.checks import EXACT_CONDITION_LIMIT, bound_tolerance
 from cablesim.failures import STRUCTURE_SINGULAR
-from cablesim.native import closed_loop
-from cablesim.tensions.distribute import (
-    EXACT_CONDITION_LIMIT,
-    bound_tolerance,
-    distribute_tensions,
-    distribute_tensions_batch,
-)
+from cablesim.native import calls
+from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
 
 TOLERANCE = 1e-9
 
 
 def c_distribute(method: str, K, w, lower, upper, fixed=None):
-    status, u, feasible, iterations = c_distribute_status(method, K, w, lower, upper, fixed)
+    status, u, feasible, iterations = calls.distribute(method, K, w, lower, upper, fixed)
     assert status == 0
     return u, feasible, iterations
-
-
-def c_distribute_status(method: str, K, w, lower, upper, fixed=None):
-    """(status, tensions, feasible, iterations) of cs_distribute, given the tolerance the
-    loop gives it."""
-    lib = closed_loop.lib()
-    n = K.shape[1]
-    K, w = np.ascontiguousarray(K, dtype=float), np.ascontiguousarray(w, dtype=float)
-    lower, upper = np.ascontiguousarray(lower, dtype=float), np.ascontiguousarray(upper, dtype=float)
-    u, feasible, iterations = np.zeros(n), ctypes.c_int64(), ctypes.c_int64()
-    mask = None if fixed is None else np.ascontiguousarray(fixed, dtype=np.uint8)
-    tolerance = closed_loop.bound_tolerance(lower, upper)
-    status = lib.cs_distribute(closed_loop.METHODS[method], n, K.ctypes.data, w.ctypes.data,
-                               lower.ctypes.data, upper.ctypes.data, tolerance,
-                               closed_loop.pointer(mask), u.ctypes.data, ctypes.addressof(feasible),
-                               ctypes.addressof(iterations))
-    return status, u, bool(feasible.value), iterations.value
 
 
 def problems(count: int, seed: int):
@@ -137,7 +114,7 @@ def every_path(robot, q, qdd):
     lower, upper, method = robot.tension_min, robot.tension_max, robot.tension_method
     single = distribute_tensions(K, w, lower, upper, method)
     batch = distribute_tensions_batch(K[None], w[None], lower, upper, method)
-    status, u, feasible, _ = c_distribute_status(method, K, w, lower, upper)
+    status, u, feasible, _ = calls.distribute(method, K, w, lower, upper)
     assert status in (0, STRUCTURE_SINGULAR)
     try:
         robots: np.ndarray | ValueError = robot.inverse_dynamics(q, AT_REST, qdd)
@@ -233,7 +210,7 @@ def test_only_exact_asks_whether_k_is_singular(method):
     w = K @ np.full(8, 50.0) + [0, 0, 0, 0, 0, 1.0]
     single = distribute_tensions(K, w, lower, upper, method)
     batch = distribute_tensions_batch(K[None], w[None], lower, upper, method)
-    status, _, feasible, _ = c_distribute_status(method, K, w, lower, upper)
+    status, _, feasible, _ = calls.distribute(method, K, w, lower, upper)
     assert (single.feasible, single.singular) == (False, False)
     assert (batch.feasible[0], batch.singular[0]) == (False, False)
     assert (status, feasible) == (0, False)

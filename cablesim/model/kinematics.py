@@ -50,7 +50,8 @@ does not:
 * Inputs: the robot's geometry, the lengths L (n,) and a start pose. C is always given
   its start; here it is optional (cold start) and a batch may start each pose from the
   previous solution.
-* *Stationary*: an iteration's step is below :data:`STEP_TOL` (1 + max |q|).
+* *Stationary*: an iteration's step is below :data:`cablesim.checks.STATIONARY_STEP_RTOL`
+  (1 + max |q|).
 * *Converged*: stationary within the iteration limit, at a finite pose away from the Euler
   singularity (|cos θ2| ≥ :data:`cablesim.checks.EULER_SINGULARITY_COS`, where K loses rank
   and the angles are not unique), with the RMS of l(q) − L at most ``max_residual`` (m).
@@ -77,7 +78,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.checks import EULER_SINGULARITY_COS
+from cablesim.checks import EULER_SINGULARITY_COS, STATIONARY_STEP_RTOL
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
 from cablesim.jitcache import cache_folder
@@ -88,8 +89,6 @@ __all__ = ["DEFAULT_MAX_RESIDUAL", "KinematicsResult", "forward_kinematics"]
 
 DEFAULT_MAX_RESIDUAL = 1e-6
 """RMS length residual (m) up to which lengths count as consistent with the pose found."""
-STEP_TOL = 1e-12
-"""A solve is stationary when its step is below this times (1 + max |q|); C's CS_FK_STEP_TOL."""
 INITIAL_DAMPING = 1e-6
 """Levenberg-Marquardt damping of the first step, relative to diag(KKᵀ): nearly Gauss-Newton,
 so that a good start converges quadratically; failed steps raise it."""
@@ -513,7 +512,7 @@ def forward_kinematics(
     poses, costs, iterations, converged = _solve_batch(
         np.ascontiguousarray(batch), np.ascontiguousarray(guesses), mode, bool(warm_start),
         _cables(robot), box, float(robot.params[0] * robot.gravity),
-        robot.tension_min, STEP_TOL, MAX_ITERATIONS, float(max_residual))
+        robot.tension_min, STATIONARY_STEP_RTOL, MAX_ITERATIONS, float(max_residual))
     poses = canonical_angles(poses)
     residual = np.sqrt(costs / n)
     if measured.ndim == 1:

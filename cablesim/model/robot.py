@@ -24,13 +24,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.checks import EXACT_CONDITION_LIMIT
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
 from cablesim.generated import newton_euler as _ne
 from cablesim.model import parameters
 from cablesim.model.parameters import ParameterModel, model_of
 from cablesim.model.parameters import model as parameter_model
-from cablesim.tensions.distribute import EXACT_CONDITION_LIMIT, METHODS, distribute_tensions_batch
+from cablesim.tensions.distribute import METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
 # The swivel axis of a point anchor (pulley radius 0), which has no wheel to turn: unused.

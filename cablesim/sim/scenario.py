@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cablesim.control.gains import ControlGains, rates_for_model
+from cablesim.model.geometry import Bounds, default_bounds
 from cablesim.model.parameters import about_center_of_mass, about_reference_point
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
@@ -36,6 +37,13 @@ class RobotConfig:
     description: str = ""
     provenance: str = ""  # the file's `source`: where the robot's numbers come from
     loop: LoopSettings = dataclasses.field(default_factory=LoopSettings)  # sensors, actuators, ...
+    workspace_grid: Bounds | None = None  # [workspace] grid_min … grid_max; None: the robot's frame
+
+    @property
+    def workspace_bounds(self) -> Bounds:
+        """The box the workspace is computed on: [workspace] grid_min … grid_max, or the
+        robot's frame, the base anchors' box down to the floor (geometry.default_bounds)."""
+        return self.workspace_grid or default_bounds(self.robot)
 
     @cached_property
     def plant(self) -> Plant:
@@ -62,13 +70,15 @@ class RobotConfig:
             and self.trajectory == other.trajectory
             and (self.description, self.provenance) == (other.description, other.provenance)
             and self.loop == other.loop
+            and self.workspace_grid == other.workspace_grid
         )
 
 
 def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
     """The controller ``name`` of a robot file: on the controller's model of the robot
     ([model_error]) at its rate, from the model's parameters ("table1") or the file's
-    [estimate] ("table2")."""
+    [estimate] ("table2"). It tracks what a run gives it: ``simulate(cfg.plant, law,
+    cfg.trajectory)``."""
     from cablesim.control.laws import make_controller  # the laws load C: not for reading a file
 
     model = cfg.model_robot
@@ -82,4 +92,4 @@ def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
         initial = about_reference_point(initial, np.zeros(3))
     gains = dataclasses.replace(cfg.gains, gamma_inv=rates_for_model(cfg.gains.gamma_inv, model.params,
                                                                       model.gravity))
-    return make_controller(name, model, cfg.trajectory, initial, gains, rate_hz=cfg.loop.control_rate_hz)
+    return make_controller(name, model, initial, gains, rate_hz=cfg.loop.control_rate_hz)

@@ -47,7 +47,7 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
 *singular*
     ``K`` counts as singular when a pivot of its LU factors vanishes or its 1-norm
     condition number ``||K||_1 ||K^-1||_1`` (computed exactly from the factors) exceeds
-    :data:`EXACT_CONDITION_LIMIT`. Only exact asks, since only its answer needs ``K^-1``: a
+    ``EXACT_CONDITION_LIMIT``. Only exact asks, since only its answer needs ``K^-1``: a
     singular ``K`` has no exact tensions. Here the result then says ``singular=True`` and
     ``feasible=False``, with the minimum-norm least-squares tensions (singular values below
     ``s_max / EXACT_CONDITION_LIMIT`` dropped) as they are; the C loop stops with
@@ -58,13 +58,17 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     The returned tensions meet the wrench, ``||K u - w|| <= WRENCH_RTOL (||w|| +
     ||K||_F ||u||)`` (2-norms: a normwise relative backward error, so that a wrench near zero,
     pretension only, is judged by the size of the cable forces rather than by its own size),
-    and lie within the bounds up to :func:`bound_tolerance`, ``BOUND_RTOL * max(|lower|,
+    and lie within the bounds up to ``bound_tolerance``, ``BOUND_RTOL * max(|lower|,
     |upper|)`` over all cables (0 if a bound is infinite: no tolerance is relative to it);
     for exact, ``K`` is also regular. ``"closed-form"`` and ``"qp"`` return tensions clipped
     exactly into the bounds, on success and on failure; exact returns its solve unclipped.
     ``CableRobot.inverse_dynamics`` returns tensions that meet the wrench or raises: exact's
     solve whatever the bounds (raising for a singular ``K``), the other methods' tensions
     only when feasible.
+
+The thresholds (``EXACT_CONDITION_LIMIT``, ``WRENCH_RTOL``, ``BOUND_RTOL``) and
+``bound_tolerance`` are in :mod:`cablesim.checks`, which the C loop's copies are held to
+when it loads.
 
 Failures never raise. On failure the tensions are, for ``"closed-form"``, its own answer
 clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, but not the
@@ -99,15 +103,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablesim import checks
-from cablesim.checks import BOUND_RTOL
+from cablesim.checks import EXACT_CONDITION_LIMIT, WRENCH_RTOL, bound_tolerance
 
 __all__ = [
-    "EXACT_CONDITION_LIMIT",
     "METHODS",
-    "WRENCH_RTOL",
     "TensionBatchResult",
     "TensionResult",
-    "bound_tolerance",
     "distribute_tensions",
     "distribute_tensions_batch",
 ]
@@ -116,10 +117,6 @@ METHODS: Final = ("exact", "closed-form", "qp")
 """The valid values of ``method``."""
 _METHOD_SET: Final = frozenset(METHODS)
 
-WRENCH_RTOL: Final = 1e-9
-"""Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
-EXACT_CONDITION_LIMIT: Final = 1e10
-"""1-norm condition number of ``K`` above which it counts as singular (see the module)."""
 
 VANISHING_STRUCTURE: Final = 1e-50
 """A ``K`` with no entry this large is refused: its solves would overflow."""
@@ -330,18 +327,6 @@ def _structure(K: ArrayLike) -> tuple[NDArray[np.float64], float]:
     return K_arr, float(np.linalg.norm(K_arr))
 
 
-def bound_tolerance(lower: ArrayLike, upper: ArrayLike) -> float:
-    """How far (N) tensions may lie outside the bounds ``lower <= upper`` and count as
-    within them: ``BOUND_RTOL * max(|lower|, |upper|)`` over all cables, 0 if a bound is
-    infinite (see the module)."""
-    # With lower <= upper, max(|lower|, |upper|) over all cables is max(upper, -lower).
-    return _tolerance(max(float(np.max(upper)), -float(np.min(lower))))
-
-
-def _tolerance(largest_bound: float) -> float:
-    return BOUND_RTOL * largest_bound if largest_bound < math.inf else 0.0
-
-
 def _validated_bounds(
     lower: ArrayLike, upper: ArrayLike, n: int, infinite_upper: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
@@ -354,7 +339,7 @@ def _validated_bounds(
         lo_list, up_list = lower.tolist(), upper.tolist()
         # A sum is finite only if every term is (an overflow goes the long way, which is exact).
         if math.isfinite(sum(lo_list) + sum(up_list)) and all(map(float.__le__, lo_list, up_list)):
-            return lower, upper, _tolerance(max(max(up_list), -min(lo_list)))
+            return lower, upper, bound_tolerance(lo_list, up_list)
     lo = _bound_array(lower, "lower", n)
     up = _bound_array(upper, "upper", n, math.inf if infinite_upper else checks.FINITE)
     lo_list, up_list = lo.tolist(), up.tolist()
@@ -363,7 +348,7 @@ def _validated_bounds(
         raise ValueError(
             f"lower must not exceed upper: cable {cable} has lower={lo[cable]} > upper={up[cable]}"
         )
-    return lo, up, _tolerance(max(max(up_list), -min(lo_list)))
+    return lo, up, bound_tolerance(lo_list, up_list)
 
 
 @functools.lru_cache(maxsize=64)
@@ -372,7 +357,7 @@ def _uniform_bounds(lower: float, upper: float, n: int
     """The same bounds for every cable, made once (read-only: callers share them)."""
     lo, up = np.full(n, lower), np.full(n, upper)
     lo.flags.writeable = up.flags.writeable = False
-    return lo, up, _tolerance(max(upper, -lower))
+    return lo, up, bound_tolerance((lower,), (upper,))
 
 
 def _bound_array(value: ArrayLike, name: str, n: int, limit: float = checks.FINITE) -> NDArray[np.float64]:

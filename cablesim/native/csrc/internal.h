@@ -6,17 +6,6 @@
 
 #include "cablesim_loop.h"
 
-/* |cos θ2| below this: P(Θ) is singular (cablesim.checks.EULER_SINGULARITY_COS). */
-#define CS_EULER_SINGULARITY_COS 1e-6
-/* A position error this large is no longer tracking (cablesim.failures). */
-#define CS_DIVERGED_POSITION_ERROR_M 10.0
-/* cablesim.tensions.distribute.WRENCH_RTOL: the wrench counts as met within this backward error. */
-#define CS_WRENCH_RTOL 1e-9
-/* cablesim.model.kinematics.STEP_TOL: forward kinematics is stationary below this step × (1 + |q|). */
-#define CS_FK_STEP_TOL 1e-12
-/* cablesim.tensions.distribute.EXACT_CONDITION_LIMIT: K is singular above this 1-norm condition number. */
-#define CS_EXACT_CONDITION_LIMIT 1e10
-
 /* Solve A X = B (A dim×dim, B dim×m, row-major, both overwritten: B becomes X) by Gaussian
  * elimination with partial pivoting, as LAPACK's getrf/getrs. Returns 0 if a pivot is zero. */
 int cs_solve(int dim, double *a, double *b, int m);

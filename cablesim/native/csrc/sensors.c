@@ -127,7 +127,7 @@ int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q
             largest = fmax(largest, fabs(step[j]));
             size = fmax(size, fabs(q[j]));
         }
-        if (largest <= CS_FK_STEP_TOL * (1.0 + size) && cs_all_finite(q, 6)
+        if (largest <= CS_STATIONARY_STEP_RTOL * (1.0 + size) && cs_all_finite(q, 6)
             && fabs(cos(q[4])) >= CS_EULER_SINGULARITY_COS)
             return CS_OK;
     }

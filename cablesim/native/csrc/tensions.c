@@ -1,6 +1,6 @@
 /* Tension distribution in the loop: the methods of cablesim/tensions/distribute.py, for one pose,
  * with no heap. What exact, feasible and singular mean is that module's docstring: this file
- * keeps each meaning, with the same thresholds (internal.h).
+ * keeps each meaning, with the same thresholds (cablesim_loop.h, held to cablesim.checks at load).
  *
  * "qp" is min ½|u − u_m|² s.t. K u = w, lower ≤ u ≤ upper, u_m the middle of the limits,
  * solved by the dual active-set method of Goldfarb and Idnani, as DAQP does. With the
@@ -333,19 +333,17 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
                   int64_t *feasible, int64_t *iterations)
 {
     const int n = (int)n64;
-    /* A tolerance relative to an infinite bound is none (cablesim.tensions.distribute.bound_tolerance). */
-    const double tol = isfinite(bound_tol) ? bound_tol : 0.0;
     int in_bounds = 1;
     if (method == CS_EXACT) {
         /* The solve as it is: a negative tension is a cable asked to push, for the plant
          * (or the user) to see, not something to clip away here. */
         *iterations = 1;
         if (!exact(K, w, u)) return CS_STRUCTURE_SINGULAR;
-        for (int i = 0; i < 6; ++i) in_bounds &= u[i] >= lower[i] - tol && u[i] <= upper[i] + tol;
+        for (int i = 0; i < 6; ++i) in_bounds &= u[i] >= lower[i] - bound_tol && u[i] <= upper[i] + bound_tol;
     } else {
         in_bounds = method == CS_CLOSED_FORM
-            ? closed_form(n, K, w, lower, upper, tol, fixed, u, iterations)
-            : qp(n, K, w, lower, upper, fmax(tol, 1e-12), fixed, u, iterations);
+            ? closed_form(n, K, w, lower, upper, bound_tol, fixed, u, iterations)
+            : qp(n, K, w, lower, upper, fmax(bound_tol, 1e-12), fixed, u, iterations);
         for (int i = 0; i < n; ++i) {
             u[i] = fixed && fixed[i] ? 0.0 : fmin(fmax(u[i], lower[i]), upper[i]);
             if (!isfinite(u[i])) u[i] = 0.5 * (lower[i] + upper[i]);
