@@ -21,8 +21,8 @@ from cablesim.tensions.distribute import distribute_tensions, distribute_tension
 TOLERANCE = 1e-9
 
 
-def c_distribute(method: str, K, w, lower, upper, fixed=None):
-    status, u, feasible, iterations = calls.distribute(method, K, w, lower, upper, fixed)
+def c_distribute(method: str, K, w, lower, upper, fixed=None, weights=None):
+    status, u, feasible, iterations = calls.distribute(method, K, w, lower, upper, fixed, weights)
     assert status == 0
     return u, feasible, iterations
 
@@ -214,3 +214,25 @@ def test_only_exact_asks_whether_k_is_singular(method):
     assert (single.feasible, single.singular) == (False, False)
     assert (batch.feasible[0], batch.singular[0]) == (False, False)
     assert (status, feasible) == (0, False)
+
+
+def test_the_min_2_norm_is_daqps_weighted_optimum_above_the_floor():
+    rng = np.random.default_rng(12)
+    feasible = active = infeasible = 0
+    for K, w, lower, upper in problems(2000, seed=12):
+        n = K.shape[1]
+        weights = rng.uniform(0.2, 5.0, n)
+        floor = rng.uniform(0.0, 4.0)  # below every upper limit (lower + 5 or more)
+        expected = distribute_tensions(K, w, lower, upper, method="min-2-norm", floor=floor, weights=weights)
+        u, ok, _ = c_distribute("min-2-norm", K, w, np.maximum(lower, floor), upper, weights=weights)
+        assert ok == expected.feasible
+        assert np.all(u >= np.maximum(lower, floor)) and np.all(u <= upper)
+        if ok:
+            feasible += 1
+            active += bool(np.isclose(u, np.maximum(lower, floor), rtol=0, atol=1e-9).any())
+            assert np.abs(u - expected.tensions).max() <= 1e-12 * np.abs(expected.tensions).max() * n
+        else:
+            infeasible += 1
+            scale = np.linalg.norm(w)
+            assert np.linalg.norm(K @ u - K @ expected.tensions) <= TOLERANCE * scale
+    assert feasible > 1000 and active > 900 and infeasible > 200  # every branch was exercised

@@ -14,6 +14,7 @@ from cablesim.tensions.distribute import (
 )
 
 CABLE_COUNTS = (6, 7, 8, 12)
+MIDDLE_METHODS = ("exact", "closed-form", "qp")  # the methods whose answer aims at the middle of the limits
 # An LP margin closer than this (in N) to zero is a border case where both answers are right.
 BORDER_MARGIN = 1e-7
 
@@ -106,7 +107,7 @@ def test_feasible_problems_are_solved_by_complete_methods(n):
     rng = np.random.default_rng(100 + n)
     for _ in range(40):
         K, wrench, lower, upper, u_true = feasible_problem(rng, n)
-        for method in ("exact", "qp") if n == 6 else ("qp",):
+        for method in ("exact", "qp", "min-2-norm") if n == 6 else ("qp", "min-2-norm"):
             result = distribute_tensions(K, wrench, lower, upper, method=method)
             assert result.method == method
             assert_meets_wrench(result, K, wrench, lower, upper)
@@ -126,7 +127,7 @@ def test_every_method_returns_the_middle_solution_when_it_is_inside(n):
         room = np.min((upper - lower) / 2 / np.maximum(np.abs(offset), 1e-12))
         u_true = middle + rng.uniform(0.1, 0.95) * room * offset
         wrench = K @ u_true
-        for method in methods_for(n):
+        for method in set(methods_for(n)) & set(MIDDLE_METHODS):
             result = distribute_tensions(K, wrench, lower, upper, method=method)
             assert_meets_wrench(result, K, wrench, lower, upper)
             np.testing.assert_allclose(result.tensions, u_true, rtol=1e-9, atol=1e-9)
@@ -162,7 +163,7 @@ def test_feasibility_agrees_with_linear_program(n):
             continue
         lp_feasible = margin > 0
         verdicts[lp_feasible] += 1
-        for method in ("exact", "qp") if n == 6 else ("qp",):
+        for method in ("exact", "qp", "min-2-norm") if n == 6 else ("qp", "min-2-norm"):
             result = distribute_tensions(K, wrench, lower, upper, method=method)
             assert result.feasible == lp_feasible, (method, margin)
             assert_admissible(result, K, wrench, lower, upper)
@@ -300,6 +301,73 @@ def test_qp_answer_satisfies_kkt_conditions(n):
     assert problems_with_active_bounds >= 20
 
 
+@pytest.mark.parametrize("n", (7, 8, 12))
+def test_min_2_norm_answer_satisfies_kkt_conditions_above_the_floor(n):
+    """W u = K^T lam + mu, mu >= 0 on active lower (the floor), <= 0 on active upper, 0 elsewhere."""
+    rng = np.random.default_rng(750 + n)
+    floor_active = 0
+    for _ in range(40):
+        K, wrench, lower, upper, _ = feasible_problem(rng, n, near_bounds=False)
+        floor = rng.uniform(10.0, 30.0)  # above every lower limit
+        weights = rng.uniform(0.2, 5.0, n)
+        result = distribute_tensions(K, wrench, lower, upper, method="min-2-norm", floor=floor,
+                                     weights=weights)
+        floored = np.maximum(lower, floor)
+        if not result.feasible:  # the floor may leave no admissible tensions
+            assert lp_margin(K, wrench, floored, upper) < BORDER_MARGIN
+            continue
+        u = result.tensions
+        assert np.all(u >= floored)
+        at_lower = u - floored <= 1e-7
+        at_upper = upper - u <= 1e-7
+        floor_active += bool(np.any(at_lower & (floored > lower)))
+        active = np.flatnonzero(at_lower | at_upper)
+        basis = np.hstack([K.T, np.eye(n)[:, active]])
+        multipliers = np.linalg.lstsq(basis, weights * u, rcond=None)[0]
+        assert np.linalg.norm(basis @ multipliers - weights * u) <= 1e-8 * np.linalg.norm(weights * u)
+        mu = multipliers[6:]
+        assert np.all(mu[at_lower[active]] >= -1e-8)
+        assert np.all(mu[at_upper[active]] <= 1e-8)
+    assert floor_active >= 10
+
+
+def test_min_2_norm_gives_smaller_tensions_than_the_middle_when_limits_are_far_above_the_load():
+    rng = np.random.default_rng(760)
+    K = rng.normal(size=(6, 8))
+    wrench = K @ rng.uniform(20.0, 30.0, 8)  # a load of tens of N on limits of 5 kN
+    smallest = distribute_tensions(K, wrench, 0.0, 5000.0, method="min-2-norm", floor=10.0)
+    middle = distribute_tensions(K, wrench, 0.0, 5000.0, method="qp")
+    assert smallest.feasible and middle.feasible
+    assert np.all(smallest.tensions >= 10.0)
+    assert np.linalg.norm(smallest.tensions) < 0.1 * np.linalg.norm(middle.tensions)
+
+
+def test_the_floor_raises_every_methods_lower_limit():
+    rng = np.random.default_rng(770)
+    K, wrench, lower, upper, _ = feasible_problem(rng, 8)
+    for method in ("closed-form", "qp", "min-2-norm"):
+        plain = distribute_tensions(K, wrench, lower, upper, method=method)
+        floor = plain.tensions.min() + 1.0
+        floored = distribute_tensions(K, wrench, lower, upper, method=method, floor=floor)
+        same = distribute_tensions(K, wrench, np.maximum(lower, floor), upper, method=method)
+        np.testing.assert_array_equal(floored.tensions, same.tensions)
+        assert floored.tensions.min() >= floor
+
+
+def test_weights_shift_the_min_2_norm_away_from_costly_cables():
+    rng = np.random.default_rng(780)
+    K, wrench, lower, upper, _ = feasible_problem(rng, 8, near_bounds=False)
+    plain = distribute_tensions(K, wrench, 0.0, 500.0, method="min-2-norm")
+    costly = int(np.argmax(plain.tensions))
+    weights = np.ones(8)
+    weights[costly] = 10.0
+    weighted = distribute_tensions(K, wrench, 0.0, 500.0, method="min-2-norm", weights=weights)
+    assert weighted.feasible and weighted.tensions[costly] < 0.9 * plain.tensions[costly]
+    batch = distribute_tensions_batch(np.stack([K, K]), wrench, 0.0, 500.0, method="min-2-norm",
+                                      weights=weights)
+    np.testing.assert_array_equal(batch.tensions[1], weighted.tensions)
+
+
 def test_closed_form_and_qp_coincide_without_fixing_and_qp_is_never_worse():
     rng = np.random.default_rng(800)
     coincide = qp_better_or_equal = 0
@@ -360,7 +428,7 @@ def wrench_on_path(s: float) -> np.ndarray:
     return np.array([60 * s_, 30 * c, 98.1 + 60 * c, 0.5 * s_, 0.5, 0.3 * c])
 
 
-@pytest.mark.parametrize("method", ["closed-form", "qp"])
+@pytest.mark.parametrize("method", ["closed-form", "qp", "min-2-norm"])
 def test_tensions_are_continuous_along_a_smooth_path(method):
     lower, upper = 10.0, 250.0
     max_jump = []
@@ -412,6 +480,13 @@ BAD_REQUESTS = {
     "lower above upper": ({"lower": lambda r: _with_nan(r["lower"], 400.0, 3)}, r"cable 3"),
     "unknown method": ({"method": "pinv"}, r"method must be one of 'exact', 'closed-form', 'qp'"),
     "exact with 8 cables": ({"method": "exact"}, r"method 'exact' needs .*n = 6"),
+    "floor above upper": ({"floor": 400.0}, r"floor must not exceed upper: cable 0"),
+    "floor with NaN": ({"floor": np.nan}, r"floor must be finite"),
+    "weights for qp": ({"method": "qp", "weights": np.ones(8)}, r"weights apply to method 'min-2-norm' only"),
+    "weights not positive": ({"method": "min-2-norm", "weights": lambda r: _with_nan(np.ones(8), 0.0, 4)},
+                             r"weights must be positive: cable 4"),
+    "weights wrong shape": ({"method": "min-2-norm", "weights": np.ones(7)},
+                            r"weights must be a scalar or have"),
 }
 
 

@@ -213,9 +213,11 @@ class Law:
 
 
 def distribute(method: str, structure: ArrayLike, wrench: ArrayLike, lower: ArrayLike, upper: ArrayLike,
-               fixed: ArrayLike | None = None) -> tuple[int, np.ndarray, bool, int]:
+               fixed: ArrayLike | None = None, weights: ArrayLike | None = None
+               ) -> tuple[int, np.ndarray, bool, int]:
     """cs_distribute: (status, tensions (n,), feasible, iterations) for K (6, n) and w (6,)
-    within [lower, upper] (n,) by ``method``, the cables marked in ``fixed`` (n,) left out."""
+    within [lower, upper] (n,) by ``method``, the cables marked in ``fixed`` (n,) left out;
+    ``weights`` (n,) are min-2-norm's (None: all 1)."""
     K = np.ascontiguousarray(structure, dtype=float)
     if K.ndim != 2 or K.shape[0] != 6:
         raise ValueError(f"structure must have shape (6, n), got shape {K.shape}")
@@ -223,10 +225,11 @@ def distribute(method: str, structure: ArrayLike, wrench: ArrayLike, lower: Arra
     w = _array("wrench", wrench, (6,))
     lo, up = _array("lower", lower, (n,)), _array("upper", upper, (n,))
     mask = None if fixed is None else _array("fixed", fixed, (n,), np.uint8)
+    weight = None if weights is None else _array("weights", weights, (n,))
     u, feasible, iterations = np.zeros(n), ctypes.c_int64(), ctypes.c_int64()
     status = lib().cs_distribute(structs.METHODS[method], n, K.ctypes.data, w.ctypes.data, lo.ctypes.data,
-                                 up.ctypes.data, bound_tolerance(lo, up), _pointer(mask), u.ctypes.data,
-                                 ctypes.addressof(feasible), ctypes.addressof(iterations))
+                                 up.ctypes.data, _pointer(weight), bound_tolerance(lo, up), _pointer(mask),
+                                 u.ctypes.data, ctypes.addressof(feasible), ctypes.addressof(iterations))
     return status, u, bool(feasible.value), int(iterations.value)
 
 

@@ -26,7 +26,7 @@ MAX_CABLES = 64  # CS_MAX_CABLES
 MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to controller
 LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
-METHODS = {"exact": 0, "closed-form": 1, "qp": 2}
+METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3}
 SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
 EVENTS = {"payload": 0, "wrench": 1, "cable-break": 2}
@@ -109,7 +109,7 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_estimate_rate": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P]),
     "cs_project": (None, [POINTER(Law), _P]),
     "cs_update": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, c_double]),
-    "cs_distribute": (c_int, [c_int64, c_int64, _P, _P, _P, _P, c_double, _P, _P, _P, _P]),
+    "cs_distribute": (c_int, [c_int64, c_int64, _P, _P, _P, _P, _P, c_double, _P, _P, _P, _P]),
     "cs_observer_gains": (None, [c_double, c_double, _P]),
     "cs_forward_kinematics": (c_int, [POINTER(Robot), _P, _P]),
     "cs_normal_numbers": (None, [c_uint64, c_int64, _P]),

@@ -4,8 +4,13 @@ A robot with ``n >= 6`` cables has a structure (wrench) matrix ``K`` of shape ``
 column ``i`` is the wrench that a unit tension in cable ``i`` exerts on the platform.
 Tensions ``u`` of shape ``(n,)`` must satisfy ``K @ u = w`` for the requested wrench ``w``
 and stay within ``lower <= u <= upper`` (cables cannot push, and break or slip when pulled
-too hard). For ``n > 6`` there are infinitely many solutions; every method here aims at
-the *middle of the bounds* ``u_m = (lower + upper) / 2``, the choice with the most margin.
+too hard). For ``n > 6`` there are infinitely many solutions; ``"closed-form"`` and
+``"qp"`` aim at the *middle of the bounds* ``u_m = (lower + upper) / 2``, the choice with the
+most margin, ``"min-2-norm"`` at the smallest (weighted) tensions, the choice that spares the
+winches when the limits are far above the load.
+
+A pretension ``floor`` (N, one number or one per cable; none by default) raises every method's
+lower bound to ``max(lower, floor)``: slack cables lose stiffness long before they reach 0 N.
 
 Methods
 -------
@@ -30,6 +35,13 @@ Methods
     the dual active-set solver DAQP [2]_. The problem is strictly convex, so the answer is
     unique and continuous (piecewise affine) in ``w``; it is complete: it reports feasible
     exactly when admissible tensions exist (up to the tolerances below).
+``"min-2-norm"``
+    The exact optimum of ``min u^T W u  s.t.  K u = w,  lower <= u <= upper`` with ``W`` the
+    diagonal of the positive ``weights`` (all 1 if not given), by DAQP: the smallest
+    tensions, so those set by the load and the floor rather than by the winches' rating.
+    Guarantees, completeness and continuity as ``"qp"`` (the same solver with another
+    target and Hessian); the C loop runs it with ``W = I``, and ``cs_distribute`` with the
+    caller's weights.
 
 Exact, feasible, singular
 -------------------------
@@ -72,15 +84,16 @@ when it loads.
 
 Failures never raise. On failure the tensions are, for ``"closed-form"``, its own answer
 clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, but not the
-nearest wrench), for ``"qp"`` the tensions within the bounds whose wrench is nearest to
+nearest wrench), for ``"qp"`` and ``"min-2-norm"`` the tensions within the bounds whose wrench is nearest to
 ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear`` with BVLS: slower,
 run only on failure), and for ``"exact"`` its solve (above). Malformed requests (wrong
 shapes, NaN, inf other than an upper bound of exact, ``lower > upper``, unknown method)
-raise :class:`ValueError` naming the offending argument.
+``floor`` above ``upper``, weights not positive or given to another method than
+``"min-2-norm"``) raise :class:`ValueError` naming the offending argument.
 
 :func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
 for ``"exact"`` and ``"closed-form"`` (suitable for workspace grids of 10^4..10^5 poses);
-``"qp"`` loops over the poses.
+``"qp"`` and ``"min-2-norm"`` loop over the poses.
 
 References
 ----------
@@ -113,9 +126,10 @@ __all__ = [
     "distribute_tensions_batch",
 ]
 
-METHODS: Final = ("exact", "closed-form", "qp")
+METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm")
 """The valid values of ``method``."""
 _METHOD_SET: Final = frozenset(METHODS)
+_QP_METHODS: Final = frozenset(("qp", "min-2-norm"))
 
 
 VANISHING_STRUCTURE: Final = 1e-50
@@ -150,7 +164,7 @@ class TensionResult:
         ``||K @ tensions - wrench||`` (2-norm).
     iterations : int
         ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
-        bound); ``"qp"``: DAQP active-set iterations.
+        bound); ``"qp"``, ``"min-2-norm"``: DAQP active-set iterations.
     singular : bool
         ``"exact"`` found ``K`` singular (see the module) and has no tensions; always False
         for the other methods.
@@ -192,6 +206,8 @@ def distribute_tensions(
     lower: ArrayLike,
     upper: ArrayLike,
     method: str = "closed-form",
+    floor: ArrayLike | None = None,
+    weights: ArrayLike | None = None,
 ) -> TensionResult:
     """Cable tensions that produce ``wrench`` within the tension bounds.
 
@@ -204,8 +220,12 @@ def distribute_tensions(
     lower, upper : float or array_like, shape (n,)
         Tension bounds in N; scalars apply to every cable. ``upper`` may be inf for
         ``"exact"``.
-    method : {"closed-form", "exact", "qp"}
+    method : {"closed-form", "exact", "qp", "min-2-norm"}
         See the module docstring. ``"exact"`` needs ``n = 6``.
+    floor : float or array_like, shape (n,), optional
+        Pretension in N: the lower bounds become ``max(lower, floor)`` (None: no floor).
+    weights : array_like, shape (n,), optional
+        ``"min-2-norm"`` only: the positive diagonal of ``W`` (default all 1).
 
     Returns
     -------
@@ -224,18 +244,25 @@ def distribute_tensions(
     if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
         _check_method(method, n)
     lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method == "exact")
+    if floor is not None:
+        lo, bound_tol = _floored(lo, up, floor, n)
+    if weights is not None:
+        _validated_weights(weights, method, n)  # before any solve, whatever the method
 
     if method == "exact":
         return _exact(K_arr, w, lo, up, bound_tol)
     if method == "closed-form":
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
+    elif method == "qp":
+        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), np.ones(n))
     else:
-        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol)
+        weight = _validated_weights(weights, method, n)
+        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, np.zeros(n), weight)
     tensions = np.minimum(np.maximum(u, lo), up)
     residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
     wrench_scale = math.hypot(*w.tolist()) + K_norm * math.hypot(*tensions.tolist())
     feasible = in_bounds and residual_norm <= WRENCH_RTOL * wrench_scale
-    if method == "qp" and not feasible:
+    if method in _QP_METHODS and not feasible:
         tensions = _nearest_admissible(K_arr, w, lo, up)
         residual = K_arr @ tensions - w
         residual_norm = math.sqrt(residual @ residual)
@@ -248,6 +275,8 @@ def distribute_tensions_batch(
     lower: ArrayLike,
     upper: ArrayLike,
     method: str = "closed-form",
+    floor: ArrayLike | None = None,
+    weights: ArrayLike | None = None,
 ) -> TensionBatchResult:
     """Tension distribution for ``N`` poses at once; same answers as :func:`distribute_tensions`.
 
@@ -259,8 +288,11 @@ def distribute_tensions_batch(
         Requested wrenches; a single wrench applies to every pose.
     lower, upper : float or array_like, shape (n,)
         Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"``.
-    method : {"closed-form", "exact", "qp"}
-        ``"exact"`` and ``"closed-form"`` are vectorised; ``"qp"`` loops over the poses.
+    method : {"closed-form", "exact", "qp", "min-2-norm"}
+        ``"exact"`` and ``"closed-form"`` are vectorised; ``"qp"`` and ``"min-2-norm"`` loop
+        over the poses.
+    floor, weights
+        As in :func:`distribute_tensions`, the same for every pose.
 
     Returns
     -------
@@ -284,11 +316,16 @@ def distribute_tensions_batch(
                          f"or one for all), got shape {w.shape}")
     _check_method(method, n)
     lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method == "exact")
+    if floor is not None:
+        lo, bound_tol = _floored(lo, up, floor, n)
+    if weights is not None:
+        _validated_weights(weights, method, n)
 
     if method == "exact":
         return _exact_batch(np.ascontiguousarray(K_arr), np.ascontiguousarray(w), lo, up, bound_tol)
-    if method == "qp":
-        results = [distribute_tensions(K_arr[k], w[k], lo, up, method="qp") for k in range(N)]
+    if method in _QP_METHODS:
+        results = [distribute_tensions(K_arr[k], w[k], lo, up, method=method, weights=weights)
+                   for k in range(N)]
         return TensionBatchResult(
             tensions=np.array([r.tensions for r in results]).reshape(N, n),
             feasible=np.array([r.feasible for r in results], dtype=bool),
@@ -373,6 +410,31 @@ def _bound_array(value: ArrayLike, name: str, n: int, limit: float = checks.FINI
             f"got shape {array.shape}"
         )
     return array
+
+
+def _floored(lower: NDArray[np.float64], upper: NDArray[np.float64], floor: ArrayLike, n: int
+             ) -> tuple[NDArray[np.float64], float]:
+    """The lower bounds raised to the pretension floor, and the tolerance on the new bounds."""
+    pretension = _bound_array(floor, "floor", n)
+    if np.any(pretension > upper):
+        cable = int(np.argmax(pretension > upper))
+        raise ValueError(f"floor must not exceed upper: cable {cable} has floor={pretension[cable]} "
+                         f"> upper={upper[cable]}")
+    lo = np.maximum(lower, pretension)
+    return lo, bound_tolerance(lo.tolist(), upper.tolist())
+
+
+def _validated_weights(weights: ArrayLike | None, method: str, n: int) -> NDArray[np.float64]:
+    """min-2-norm's weights as an (n,) array of positive numbers (all 1 if None)."""
+    if method != "min-2-norm":
+        raise ValueError(f"weights apply to method 'min-2-norm' only, got method {method!r}")
+    if weights is None:
+        return np.ones(n)
+    weight = _bound_array(weights, "weights", n)
+    if not np.all(weight > 0.0):
+        cable = int(np.argmax(~(weight > 0.0)))
+        raise ValueError(f"weights must be positive: cable {cable} has weight {weight[cable]}")
+    return weight
 
 
 def _not_vanishing(K: NDArray[np.float64]) -> None:
@@ -479,8 +541,10 @@ def _qp(
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
     bound_tol: float,
+    target: NDArray[np.float64],
+    weight: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], bool, int]:
-    """Tensions nearest to the middle of the bounds, by DAQP.
+    """Tensions minimising ``(u - target)^T diag(weight) (u - target)``, by DAQP.
 
     Returns (tensions, whether DAQP solved it, DAQP iterations).
     """
@@ -492,8 +556,8 @@ def _qp(
     sense = np.zeros(n + 6, dtype=np.intc)
     sense[n:] = _DAQP_EQUALITY
     u, _, exitflag, info = daqp.solve(
-        np.eye(n),
-        -0.5 * (lower + upper),
+        np.diag(weight),
+        -weight * target,
         np.ascontiguousarray(K),
         np.concatenate((upper, w)),
         np.concatenate((lower, w)),

@@ -36,7 +36,7 @@ extern "C" {
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
-enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2 };
+enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3 };
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
 enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
@@ -58,7 +58,7 @@ typedef struct {
     const double *tension_min;       /* (n,) the limits the distribution aims within */
     const double *tension_max;       /* (n,) */
     double gravity;                  /* m/s² along −z */
-    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP */
+    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM */
     double bound_tol;                /* tensions within the limits up to this (N) */
 } cs_robot;
 
@@ -215,16 +215,17 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
- * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped) or CS_QP (min |u − u_mid|² by a
- * dual active-set method; when infeasible, the tensions within the limits whose wrench is
- * nearest to w). bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
+ * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped), CS_QP (min |u − u_mid|² by a
+ * dual active-set method) or CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
+ * the identity when weights is NULL; the other methods ignore weights); when a QP is
+ * infeasible, the tensions within the limits whose wrench is nearest to w. bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
  * Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
  * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
  * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves or
  * active-set steps. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
-                  const double *upper, double bound_tol, const uint8_t *fixed, double *u,
-                  int64_t *feasible, int64_t *iterations);
+                  const double *upper, const double *weights, double bound_tol, const uint8_t *fixed,
+                  double *u, int64_t *feasible, int64_t *iterations);
 
 /* ------------------------------------------------------------------------- plant */
 /* q̈ of the plant with platform ρ = params (plant->n_params) under the given tensions and an external

@@ -110,7 +110,7 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
     if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE; /* a cable of zero length */
     int64_t iterations;
     return cs_distribute(model->method, model->n, structure, wrench, model->tension_min,
-                         model->tension_max, model->bound_tol, known_broken, tensions, feasible,
+                         model->tension_max, NULL, model->bound_tol, known_broken, tensions, feasible,
                          &iterations);
 }
 

@@ -2,12 +2,14 @@
  * with no heap. What exact, feasible and singular mean is that module's docstring: this file
  * keeps each meaning, with the same thresholds (cablesim_loop.h, held to cablesim.checks at load).
  *
- * "qp" is min ½|u − u_m|² s.t. K u = w, lower ≤ u ≤ upper, u_m the middle of the limits,
- * solved by the dual active-set method of Goldfarb and Idnani, as DAQP does. With the
- * identity as Hessian every quantity of a working set A (cables held at a bound) is
- * explicit: the free cables F get u_F = t_F + K_Fᵀ λ with (K_F K_Fᵀ) λ = w − K_A b_A − K_F t_F
- * for a target t (u_m, or u_m shifted along the constraint being added, which is how the
- * method's partial steps look here), and each bound's multiplier follows from λ. The
+ * "qp" and "min-2-norm" are min ½ (u − t)ᵀ W (u − t) s.t. K u = w, lower ≤ u ≤ upper with W
+ * diagonal: "qp" aims at the middle of the limits t = u_m with W = I, "min-2-norm" at t = 0
+ * with the caller's weights. Both are solved by the dual active-set method of Goldfarb and
+ * Idnani, as DAQP does. With a diagonal Hessian every quantity of a working set A (cables
+ * held at a bound) is explicit: the free cables F get u_F = t_F + W_F⁻¹ K_Fᵀ λ with
+ * (K_F W_F⁻¹ K_Fᵀ) λ = w − K_A b_A − K_F t_F for a target t (the objective's, or shifted
+ * along the constraint being added, which is how the method's partial steps look here), and
+ * each bound's multiplier follows from λ. The
  * working set always keeps K_F of full row rank (its normals independent); a bound that
  * can be added neither by a primal step nor by dropping another proves the request
  * infeasible. When it is, the fallback is the tensions within the limits whose wrench is
@@ -116,12 +118,13 @@ static int closed_form(int n, const double *K, const double w[6], const double *
 }
 
 /* --------------------------------------------------------------------------- qp */
-/* The solution u of a working set for the target t, the multipliers mu of its bounds
- * (≥ 0 when dual feasible), and, for cable j added from side s, the derivatives du_j and
- * dmu along the shift t_j → t_j − s·τ. Returns 0 if K_F K_Fᵀ is singular. */
+/* The solution u of a working set for the target t and the weights W, the multipliers mu of
+ * its bounds (≥ 0 when dual feasible), and, for cable j added from side s, the derivatives
+ * du_j and dmu along the shift t_j → t_j − s·τ (the new bound's multiplier is then W_j τ).
+ * Returns 0 if K_F W_F⁻¹ K_Fᵀ is singular. */
 static int qp_point(int n, const double *K, const double w[6], const double *lower, const double *upper,
-                    const int8_t *side, const double *target, int j, int s, double *u, double *mu,
-                    double *du_j, double *dmu)
+                    const int8_t *side, const double *target, const double *weight, int j, int s,
+                    double *u, double *mu, double *du_j, double *dmu)
 {
     double normal[36] = {0}, b[12]; /* two right-hand sides: the point and its derivative */
     for (int r = 0; r < 6; ++r) {
@@ -139,7 +142,7 @@ static int qp_point(int n, const double *K, const double w[6], const double *low
         for (int r = 0; r < 6; ++r) b[2 * r] -= k[r] * value;
         if (side[i] == FREE)
             for (int r = 0; r < 6; ++r)
-                for (int c = 0; c < 6; ++c) normal[6 * r + c] += k[r] * k[c];
+                for (int c = 0; c < 6; ++c) normal[6 * r + c] += k[r] * k[c] / weight[i];
     }
     if (!cs_solve(6, normal, b, 2)) return 0;
     for (int i = 0; i < n; ++i) {
@@ -150,30 +153,29 @@ static int qp_point(int n, const double *K, const double w[6], const double *low
             k_dlambda += K[n * r + i] * b[2 * r + 1];
         }
         if (side[i] == FREE) {
-            u[i] = target[i] + k_lambda;
-            if (i == j) *du_j = -s + k_dlambda;
+            u[i] = target[i] + k_lambda / weight[i];
+            if (i == j) *du_j = -s + k_dlambda / weight[i];
         } else {
             u[i] = side[i] == AT_LOWER ? lower[i] : upper[i];
-            mu[i] = -side[i] * (u[i] - target[i] - k_lambda);
+            mu[i] = -side[i] * (weight[i] * (u[i] - target[i]) - k_lambda);
             dmu[i] = side[i] * k_dlambda;
         }
     }
     return 1;
 }
 
-/* Returns 1 with u the optimum if the request is feasible (within tol), 0 if not. */
+/* The optimum for the objective's target and weights (on entry; target is restored).
+ * Returns 1 with u the optimum if the request is feasible (within tol), 0 if not. */
 static int qp(int n, const double *K, const double w[6], const double *lower, const double *upper,
-              double tol, const uint8_t *fixed, double *u, int64_t *iterations)
+              double tol, const uint8_t *fixed, double *target, const double *weight, double *u,
+              int64_t *iterations)
 {
     int8_t side[CS_MAX_CABLES];
-    double target[CS_MAX_CABLES], mu[CS_MAX_CABLES], dmu[CS_MAX_CABLES], du_j = 0.0;
-    for (int i = 0; i < n; ++i) {
-        side[i] = fixed && fixed[i] ? FIXED : FREE;
-        target[i] = 0.5 * (lower[i] + upper[i]);
-    }
+    double mu[CS_MAX_CABLES], dmu[CS_MAX_CABLES], du_j = 0.0;
+    for (int i = 0; i < n; ++i) side[i] = fixed && fixed[i] ? FIXED : FREE;
     const int max_iterations = 10 * n + 20;
     for (*iterations = 0; *iterations < max_iterations;) {
-        if (!qp_point(n, K, w, lower, upper, side, target, -1, 0, u, mu, &du_j, dmu)) return 0;
+        if (!qp_point(n, K, w, lower, upper, side, target, weight, -1, 0, u, mu, &du_j, dmu)) return 0;
         int j = -1;
         double worst = tol;
         for (int i = 0; i < n; ++i) {
@@ -187,12 +189,12 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
         if (j < 0) return 1;
         const int s = u[j] < lower[j] ? AT_LOWER : AT_UPPER;
         const double bound = s == AT_LOWER ? lower[j] : upper[j];
-        const double middle = target[j];
+        const double aim = target[j];
         double shift = 0.0; /* the new bound's multiplier so far */
         for (;;) {
             ++*iterations;
-            target[j] = middle - s * shift;
-            if (!qp_point(n, K, w, lower, upper, side, target, j, s, u, mu, &du_j, dmu)) return 0;
+            target[j] = aim - s * shift;
+            if (!qp_point(n, K, w, lower, upper, side, target, weight, j, s, u, mu, &du_j, dmu)) return 0;
             const double slack = -s * (u[j] - bound); /* < 0 while the bound is violated */
             const double rise = -s * du_j;            /* in [0, 1]: 0 when cable j is essential */
             const double full = rise > 1e-12 ? -slack / rise : INFINITY;
@@ -207,12 +209,12 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
                     }
                 }
             if (full == INFINITY && drop < 0) { /* no admissible tensions */
-                target[j] = middle;
+                target[j] = aim;
                 return 0;
             }
             if (full <= partial) {
                 side[j] = (int8_t)s;
-                target[j] = middle;
+                target[j] = aim;
                 break;
             }
             shift += partial;
@@ -329,10 +331,11 @@ static void nearest_admissible(int n, const double *K, const double w[6], const 
 
 /* ----------------------------------------------------------------------- the API */
 int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6], const double *lower,
-                  const double *upper, double bound_tol, const uint8_t *fixed, double *u,
-                  int64_t *feasible, int64_t *iterations)
+                  const double *upper, const double *weights, double bound_tol, const uint8_t *fixed,
+                  double *u, int64_t *feasible, int64_t *iterations)
 {
     const int n = (int)n64;
+    const int is_qp = method == CS_QP || method == CS_MIN_2_NORM;
     int in_bounds = 1;
     if (method == CS_EXACT) {
         /* The solve as it is: a negative tension is a cable asked to push, for the plant
@@ -340,10 +343,17 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
         *iterations = 1;
         if (!exact(K, w, u)) return CS_STRUCTURE_SINGULAR;
         for (int i = 0; i < 6; ++i) in_bounds &= u[i] >= lower[i] - bound_tol && u[i] <= upper[i] + bound_tol;
-    } else {
-        in_bounds = method == CS_CLOSED_FORM
-            ? closed_form(n, K, w, lower, upper, bound_tol, fixed, u, iterations)
-            : qp(n, K, w, lower, upper, fmax(bound_tol, 1e-12), fixed, u, iterations);
+    } else if (method == CS_CLOSED_FORM) {
+        in_bounds = closed_form(n, K, w, lower, upper, bound_tol, fixed, u, iterations);
+    } else { /* CS_QP or CS_MIN_2_NORM */
+        double target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
+        for (int i = 0; i < n; ++i) {
+            target[i] = method == CS_QP ? 0.5 * (lower[i] + upper[i]) : 0.0;
+            weight[i] = method == CS_MIN_2_NORM && weights ? weights[i] : 1.0;
+        }
+        in_bounds = qp(n, K, w, lower, upper, fmax(bound_tol, 1e-12), fixed, target, weight, u, iterations);
+    }
+    if (method != CS_EXACT) {
         for (int i = 0; i < n; ++i) {
             u[i] = fixed && fixed[i] ? 0.0 : fmin(fmax(u[i], lower[i]), upper[i]);
             if (!isfinite(u[i])) u[i] = 0.5 * (lower[i] + upper[i]);
@@ -359,6 +369,6 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
     for (int i = 0; i < 6 * n; ++i) k_norm += K[i] * K[i];
     for (int i = 0; i < n; ++i) u_norm += u[i] * u[i];
     *feasible = in_bounds && sqrt(residual) <= CS_WRENCH_RTOL * (sqrt(w_norm) + sqrt(k_norm) * sqrt(u_norm));
-    if (method == CS_QP && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
+    if (is_qp && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
     return CS_OK;
 }
