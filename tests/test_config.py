@@ -126,7 +126,8 @@ def test_sources_of_robot_numbers_are_a_known_key():
      "control.kp: expected a list of 6 numbers, got a list [100.0, 100.0, True, 100.0, 100.0, 100.0]"),
     ("mass = 15.0", 'mass = "15"', "platform.mass: expected a number, got a string '15'"),
     ('method = "exact"', 'method = "exactly"',
-     "tensions.method: expected one of exact, closed-form, qp, got 'exactly' (did you mean 'exact'?)"),
+     "tensions.method: expected one of exact, closed-form, qp, min-2-norm, got 'exactly' "
+     "(did you mean 'exact'?)"),
     ('name = "default"', "name = 6", "name: expected a string, got an integer 6"),
     ("[platform]", "[[platform]]", "platform: expected a table, got a list [{'inertia': {'xx': 1.25, "
      "'xy': 0.0, 'xz': 0.0, 'yy': 0.75, ...}, 'mass': 15.0}]"),
@@ -448,3 +449,15 @@ def test_a_gain_may_be_one_number_for_every_axis():
     cfg = robot_file.loads(replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]", "kp = 100"))
     np.testing.assert_array_equal(cfg.gains.kp, np.full(6, 100.0))
     assert cfg == robot_file.load()
+
+
+def test_the_pretension_floor_is_read_checked_and_written_back():
+    cfg = robot_file.loads(replaced("floor = 0.0", "floor = 25.0"))
+    np.testing.assert_array_equal(cfg.robot.tension_floor, np.full(6, 25.0))
+    assert robot_file.loads(robot_file.dump(cfg)).robot.tension_floor.tolist() == [25.0] * 6
+    assert only_problem(replaced("floor = 0.0", "floor = 2000.0")) == (
+        "tensions.floor[0] = 2000 N exceeds tensions.max[0] = 1000 N; the pretension must not exceed "
+        "the upper limit")
+    assert "tensions.floor must be a number or have shape (6,)" in only_problem(
+        replaced("floor = 0.0", "floor = [1.0, 2.0]"))
+    assert not robot_file.load().robot.tension_floor.any()  # none unless given

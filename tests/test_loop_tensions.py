@@ -15,6 +15,7 @@ import pytest
 from cablesim import load_robot
 from cablesim.checks import EXACT_CONDITION_LIMIT, bound_tolerance
 from cablesim.failures import STRUCTURE_SINGULAR
+from cablesim.io import robot_file
 from cablesim.native import calls
 from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
 
@@ -236,3 +237,25 @@ def test_the_min_2_norm_is_daqps_weighted_optimum_above_the_floor():
             scale = np.linalg.norm(w)
             assert np.linalg.norm(K @ u - K @ expected.tensions) <= TOLERANCE * scale
     assert feasible > 1000 and active > 900 and infeasible > 200  # every branch was exercised
+
+
+def test_the_robots_pretension_floor_holds_in_python_and_in_the_c_loop():
+    """A floor above the tensions the load needs: CableRobot and the C law's command keep
+    every cable at or above it, with the same min-2-norm answer as distribute_tensions."""
+    cfg = robot_file.load("constrained8")  # fully constrained: a floor raises the internal forces
+    robot = cfg.robot.replace(tension_method="min-2-norm", tension_floor=60.0)
+    K, w = robot.structure_matrix(HOME), robot.gravity_vector(HOME)
+    unfloored = distribute_tensions(K, w, robot.tension_min, robot.tension_max, "min-2-norm")
+    assert unfloored.tensions.min() < 60.0  # the floor bites
+    expected = distribute_tensions(K, w, robot.tension_min, robot.tension_max, "min-2-norm", floor=60.0)
+    assert expected.feasible and expected.tensions.min() >= 60.0
+    np.testing.assert_allclose(robot.inverse_dynamics(HOME, AT_REST, AT_REST), expected.tensions, rtol=1e-12)
+    gains = cfg.gains
+    law = calls.Law("inverse-dynamics", robot, n_params=7, kp=gains.kp, kd=gains.kd, bt_p=None,
+                    gamma_inv=gains.gamma_inv, slotine_lambda=gains.slotine_lambda,
+                    slotine_kd=gains.slotine_kd, min_mass=gains.min_mass,
+                    min_inertia_eigenvalue=gains.min_inertia_eigenvalue)
+    status, tensions, _, feasible = law.command(HOME, AT_REST, np.concatenate([HOME, AT_REST, AT_REST]),
+                                                robot.params)
+    assert status == 0 and feasible
+    np.testing.assert_allclose(tensions, expected.tensions, rtol=1e-9)

@@ -85,7 +85,7 @@ TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estim
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
-TENSION_KEYS = ("min", "max", "method")
+TENSION_KEYS = ("min", "max", "floor", "method")
 WRENCH_BOX_KEYS = ("min", "max")
 WORKSPACE_KEYS = ("grid_min", "grid_max")
 TRAJECTORY_KEYS = {
@@ -370,11 +370,12 @@ def _read(data: dict, source: str, default_name: str, folder: Path | None = None
     method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
     lower = read.tension_limit(tensions, "min", n, 0.0)
     upper = read.tension_limit(tensions, "max", n, math.inf)
+    floor = read.tension_limit(tensions, "floor", n, 0.0)
     if n is not None:
         method = method or (None if "method" in tensions else default_tension_method(n))
-        if lower is not None and upper is not None and method is not None:
-            problem = tension_limits_problem(lower, upper, method, n,
-                                             names=("tensions.min", "tensions.max", "tensions.method"))
+        if lower is not None and upper is not None and method is not None and floor is not None:
+            problem = tension_limits_problem(lower, upper, method, n, floor, names=(
+                "tensions.min", "tensions.max", "tensions.method", "tensions.floor"))
             if problem:
                 read.problems.append(problem)
 
@@ -408,6 +409,7 @@ def _read(data: dict, source: str, default_name: str, folder: Path | None = None
     try:  # everything it checks was checked above, in the file's names
         robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
+                           tension_floor=floor,  # type: ignore[arg-type]
                            tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
                            name=name)  # type: ignore[arg-type]
     except ValueError as error:
@@ -860,7 +862,8 @@ def dump(cfg: RobotConfig) -> str:
         "platform": _platform_table(robot.params),
         "estimate": _platform_table(cfg.estimate),
         "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
-                     "method": robot.tension_method},
+                     "method": robot.tension_method}
+        | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
         "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)}
         | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz}),
         "trajectory": _trajectory_table(cfg.trajectory),

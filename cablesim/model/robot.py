@@ -68,8 +68,11 @@ class CableRobot:
             that of O (see :mod:`cablesim.model.parameters`).
         gravity: gravitational acceleration along −z (m/s²).
         tension_min, tension_max: cable tension limits (N), scalars or (n,).
+        tension_floor: the pretension (N), a scalar or (n,), that the distribution keeps
+            every cable above (its ``floor``); at most tension_max. Unlike tension_min it
+            is the controller's choice, not the hardware's limit.
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
-            "closed-form" or "qp" (see :func:`cablesim.distribute_tensions`);
+            "closed-form", "qp" or "min-2-norm" (see :func:`cablesim.distribute_tensions`);
             None picks "exact" for n = 6 and "closed-form" otherwise.
         pulley_radii: (n,) or a scalar, the radius (m) of a swivel pulley at each base
             anchor; 0 (the default) is a point anchor. Over a pulley, b_i is where the cable
@@ -90,6 +93,7 @@ class CableRobot:
         *,
         tension_min: ArrayLike = 0.0,
         tension_max: ArrayLike = np.inf,
+        tension_floor: ArrayLike = 0.0,
         tension_method: str | None = None,
         pulley_radii: ArrayLike | None = None,
         pulley_axes: ArrayLike | None = None,
@@ -135,12 +139,13 @@ class CableRobot:
         n = a.shape[0]
         self.tension_min = tension_bound("tension_min", tension_min, n, allow_infinite=False)
         self.tension_max = tension_bound("tension_max", tension_max, n, allow_infinite=True)
+        self.tension_floor = tension_bound("tension_floor", tension_floor, n, allow_infinite=False)
         if tension_method is not None and (not isinstance(tension_method, str)
                                            or tension_method not in METHODS):
             raise ValueError(f"tension_method must be one of {', '.join(METHODS)} or None, "
                              f"got {checks.short(tension_method)}")
         method = tension_method or default_tension_method(n)
-        problem = tension_limits_problem(self.tension_min, self.tension_max, method, n)
+        problem = tension_limits_problem(self.tension_min, self.tension_max, method, n, self.tension_floor)
         if problem:
             raise ValueError(problem)
         self.tension_method = method
@@ -157,7 +162,8 @@ class CableRobot:
                                   "base_anchors": self.base_anchors,
                                   "params": self.params, "gravity": self.gravity,
                                   "tension_min": self.tension_min, "tension_max": self.tension_max,
-                                  "tension_method": self.tension_method, "pulley_radii": self.pulley_radii,
+                                  "tension_floor": self.tension_floor, "tension_method": self.tension_method,
+                                  "pulley_radii": self.pulley_radii,
                                   "pulley_axes": self.pulley_axes, "name": self.name}
         unknown = sorted(set(changes) - set(fields))
         if unknown:
@@ -444,7 +450,8 @@ class CableRobot:
         )
         structures = self.structure_matrix(q).reshape(-1, 6, self.n_cables)
         result = distribute_tensions_batch(structures, wrench.reshape(-1, 6), self.tension_min,
-                                           self.tension_max, method=self.tension_method)
+                                           self.tension_max, method=self.tension_method,
+                                           floor=self.tension_floor if self.tension_floor.any() else None)
         if np.any(result.singular):
             index = int(np.argmax(result.singular))
             raise ValueError(
@@ -522,17 +529,22 @@ def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[n
 
 
 def tension_limits_problem(
-    lower: np.ndarray, upper: np.ndarray, method: str, n: int,
-    names: tuple[str, str, str] = ("tension_min", "tension_max", "tension_method"),
+    lower: np.ndarray, upper: np.ndarray, method: str, n: int, floor: np.ndarray,
+    names: tuple[str, str, str, str] = ("tension_min", "tension_max", "tension_method", "tension_floor"),
 ) -> str | None:
-    """What is wrong with tension limits and a distribution method taken together, in the
-    ``names`` of (lower, upper, method); None if nothing."""
-    low, up, how = names
+    """What is wrong with tension limits, a distribution method and a pretension floor taken
+    together, in the ``names`` of (lower, upper, method, floor); None if nothing."""
+    low, up, how, pretension = names
     bad = np.flatnonzero(lower > upper)
     if bad.size:
         i = int(bad[0])
         return (f"{low}[{i}] = {lower[i]:g} N exceeds {up}[{i}] = {upper[i]:g} N; the lower limit "
                 "must not exceed the upper")
+    bad = np.flatnonzero(floor > upper)
+    if bad.size:
+        i = int(bad[0])
+        return (f"{pretension}[{i}] = {floor[i]:g} N exceeds {up}[{i}] = {upper[i]:g} N; the pretension "
+                "must not exceed the upper limit")
     if method == "exact" and n != 6:
         return f'{how} "exact" needs exactly 6 cables, this robot has {n}'
     if method != "exact" and not np.all(np.isfinite(upper)):

@@ -44,6 +44,8 @@ class RobotFields(Protocol):
     @property
     def tension_max(self) -> np.ndarray: ...
     @property
+    def tension_floor(self) -> np.ndarray: ...
+    @property
     def gravity(self) -> float: ...
     @property
     def tension_method(self) -> str: ...
@@ -84,7 +86,8 @@ class RobotStruct(_Held):
         if n > structs.MAX_CABLES:
             raise ValueError(f"the C loop runs robots of up to {structs.MAX_CABLES} cables, this one has {n}")
         s = self.struct
-        lower = _array("tension_min", robot.tension_min, (n,))
+        # The loop's distribution keeps the pretension floor: it is the lower limit it aims above.
+        lower = _array("tension_min", np.maximum(robot.tension_min, robot.tension_floor), (n,))
         upper = _array("tension_max", robot.tension_max, (n,))
         s.n = n
         s.platform_anchors = self.hold(_array("platform_anchors", robot.platform_anchors, (n, 3)))
