@@ -159,7 +159,11 @@ def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
     eight = (resources.files("cablesim") / "robots" / "suspended8.toml").read_text()
     assert only_problem(replaced("max = 500.0", "max = inf", eight)) == (
         'tensions.max must be finite for tensions.method "closed-form": the distribution aims at the '
-        "middle of the tension limits")
+        'middle of the tension limits (or use "min-2-norm", which aims at the smallest tensions)')
+    unbounded = replaced('method = "closed-form"', 'method = "min-2-norm"',
+                         replaced("max = 500.0", "max = inf", eight))
+    robot = robot_file.loads(unbounded).robot  # the smallest tensions need no upper limit
+    assert math.isinf(robot.tension_max[0]) and robot.tension_method == "min-2-norm"
 
 
 @pytest.mark.parametrize(("old", "new", "expected"), [

@@ -259,3 +259,16 @@ def test_the_robots_pretension_floor_holds_in_python_and_in_the_c_loop():
                                                 robot.params)
     assert status == 0 and feasible
     np.testing.assert_allclose(tensions, expected.tensions, rtol=1e-9)
+
+
+def test_an_unbounded_upper_limit_takes_no_part_in_the_min_2_norm_on_every_path():
+    """inf is a limit min-2-norm never reaches: its answer is that of a finite limit far
+    above the load, in Python, in the C loop and for a robot of unbounded cables."""
+    robot = load_robot("constrained8").replace(tension_max=np.inf, tension_method="min-2-norm")
+    K, w = robot.structure_matrix(HOME), robot.gravity_vector(HOME)
+    bounded = distribute_tensions(K, w, robot.tension_min, 1e6, "min-2-norm")
+    paths, robots, _ = every_path(robot, HOME, AT_REST)
+    assert_every_path(paths, feasible=True, tensions=bounded.tensions)
+    np.testing.assert_allclose(robots, bounded.tensions, rtol=1e-12)
+    with pytest.raises(ValueError, match='or use "min-2-norm"'):
+        robot.replace(tension_method="qp")

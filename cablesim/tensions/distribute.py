@@ -55,7 +55,8 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     wrench takes. Six cables have no other tensions to offer; a negative tension is a cable
     asked to push, for the plant (which saturates it) or the user to see, not something to
     clip away. The bounds are judged (*feasible*), not enforced. Upper bounds may be
-    infinite for exact only (the others aim at the middle of the bounds).
+    infinite for exact and ``"min-2-norm"`` only: ``"closed-form"`` and ``"qp"`` aim at the
+    middle of the bounds, which an unbounded limit has not.
 *singular*
     ``K`` counts as singular when a pivot of its LU factors vanishes or its 1-norm
     condition number ``||K||_1 ||K^-1||_1`` (computed exactly from the factors) exceeds
@@ -84,12 +85,13 @@ when it loads.
 
 Failures never raise. On failure the tensions are, for ``"closed-form"``, its own answer
 clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, but not the
-nearest wrench), for ``"qp"`` and ``"min-2-norm"`` the tensions within the bounds whose wrench is nearest to
-``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear`` with BVLS: slower,
-run only on failure), and for ``"exact"`` its solve (above). Malformed requests (wrong
-shapes, NaN, inf other than an upper bound of exact, ``lower > upper``, unknown method)
-``floor`` above ``upper``, weights not positive or given to another method than
-``"min-2-norm"``) raise :class:`ValueError` naming the offending argument.
+nearest wrench), for ``"qp"`` and ``"min-2-norm"`` the tensions within the bounds whose
+wrench is nearest to ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear``
+with BVLS: slower, run only on failure), and for ``"exact"`` its solve (above). Malformed
+requests (wrong shapes, NaN, inf other than an upper bound of exact or min-2-norm,
+``lower > upper``, unknown method, ``floor`` above ``upper``, weights not positive or given
+to another method than ``"min-2-norm"``) raise :class:`ValueError` naming the offending
+argument.
 
 :func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
 for ``"exact"`` and ``"closed-form"`` (suitable for workspace grids of 10^4..10^5 poses);
@@ -130,6 +132,7 @@ METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm")
 """The valid values of ``method``."""
 _METHOD_SET: Final = frozenset(METHODS)
 _QP_METHODS: Final = frozenset(("qp", "min-2-norm"))
+_UNBOUNDED_METHODS: Final = frozenset(("exact", "min-2-norm"))  # their targets ignore the upper limit
 
 
 VANISHING_STRUCTURE: Final = 1e-50
@@ -219,7 +222,7 @@ def distribute_tensions(
         Requested wrench (force, moment).
     lower, upper : float or array_like, shape (n,)
         Tension bounds in N; scalars apply to every cable. ``upper`` may be inf for
-        ``"exact"``.
+        ``"exact"`` and ``"min-2-norm"``.
     method : {"closed-form", "exact", "qp", "min-2-norm"}
         See the module docstring. ``"exact"`` needs ``n = 6``.
     floor : float or array_like, shape (n,), optional
@@ -243,7 +246,7 @@ def distribute_tensions(
     w = checks.vector("wrench", wrench, 6, "force and moment")
     if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
         _check_method(method, n)
-    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method == "exact")
+    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method in _UNBOUNDED_METHODS)
     if floor is not None:
         lo, bound_tol = _floored(lo, up, floor, n)
     if weights is not None:
@@ -287,7 +290,8 @@ def distribute_tensions_batch(
     wrench : array_like, shape (N, 6) or (6,)
         Requested wrenches; a single wrench applies to every pose.
     lower, upper : float or array_like, shape (n,)
-        Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"``.
+        Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"`` and
+        ``"min-2-norm"``.
     method : {"closed-form", "exact", "qp", "min-2-norm"}
         ``"exact"`` and ``"closed-form"`` are vectorised; ``"qp"`` and ``"min-2-norm"`` loop
         over the poses.
@@ -315,7 +319,7 @@ def distribute_tensions_batch(
         raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
                          f"or one for all), got shape {w.shape}")
     _check_method(method, n)
-    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method == "exact")
+    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method in _UNBOUNDED_METHODS)
     if floor is not None:
         lo, bound_tol = _floored(lo, up, floor, n)
     if weights is not None:
