@@ -465,3 +465,15 @@ def test_the_pretension_floor_is_read_checked_and_written_back():
     assert "tensions.floor must be a number or have shape (6,)" in only_problem(
         replaced("floor = 0.0", "floor = [1.0, 2.0]"))
     assert not robot_file.load().robot.tension_floor.any()  # none unless given
+
+
+def test_check_warns_when_the_home_tensions_dwarf_the_weight():
+    """SEGESTA's 125 g platform hangs on kilonewtons when the distribution aims at the middle
+    of its 0..5,000 N limits; min-2-norm brings it down to the load and the warning goes."""
+    segesta = robot_file.load("segesta")
+    (warning,) = check.check(segesta)["warnings"]
+    assert warning.startswith("segesta: the home tensions") and 'method = "min-2-norm"' in warning
+    assert f"({segesta.robot.params[0] * segesta.robot.gravity:.3g} N)" in warning
+    smallest = dataclasses.replace(segesta, robot=segesta.robot.replace(tension_method="min-2-norm"))
+    assert check.check(smallest)["warnings"] == []
+    assert check.check(robot_file.load("suspended8"))["warnings"] == []

@@ -45,4 +45,6 @@ def run(args: argparse.Namespace) -> int:
         held = "held" if phase["path_feasible"] else "NOT held"
         print(f"    from t = {phase['time_s']:g} s  {phase['event']}: the rest of the path {held} "
               f"(smallest margin {phase['min_margin_N']:.3g} N, at t = {phase['worst_time_s']:g} s)")
+    for warning in facts["warnings"]:
+        print(f"  warning           {warning}")
     return 0

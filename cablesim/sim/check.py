@@ -14,6 +14,9 @@ from cablesim.sim.plant import CableBreak, Payload
 from cablesim.sim.scenario import RobotConfig
 
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
+# Hover tensions above this many platform weights are set by the limits, not the load
+# (issue 20: SEGESTA's 125 g platform on kilonewtons): check warns.
+TENSIONS_ABOVE_WEIGHT = 100.0
 
 
 # ---------------------------------------------------------------------------- checking
@@ -63,7 +66,22 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "path_worst_time_s": worst["worst_time_s"],
         "path_feasible_without_events": path.inside,
         "events": phases,
+        "warnings": _tension_warnings(model, hover),
     }
+
+
+def _tension_warnings(model: CableRobot, hover: list[float] | None) -> list[str]:
+    """A warning if the home tensions sit far above the platform's weight."""
+    weight = float(model.params[0]) * model.gravity
+    if hover is None or weight <= 0.0 or max(hover) <= TENSIONS_ABOVE_WEIGHT * weight:
+        return []
+    advice = ('; method = "min-2-norm" in [tensions] gives the smallest tensions (with floor = '
+              "a pretension in N)" if model.tension_method != "min-2-norm" else
+              "; they are set by tensions.min")
+    return [f"{model.name}: the home tensions {min(hover):.3g}..{max(hover):.3g} N are up to "
+            f"{max(hover) / weight:.3g} times the platform's weight ({weight:.3g} N): the "
+            f"{model.tension_method} distribution follows the limits "
+            f"{model.tension_min.min():g}..{model.tension_max.max():g} N, not the load{advice}"]
 
 
 def _phases(cfg: RobotConfig) -> list[tuple[float, CableRobot, str]]:
