@@ -547,3 +547,12 @@ def test_batch_broadcasts_one_wrench_and_scalar_bounds():
         single = distribute_tensions(K[k], wrench, 5.0, 200.0)
         np.testing.assert_allclose(batch.tensions[k], single.tensions, rtol=1e-10, atol=1e-9)
         assert batch.feasible[k] == single.feasible
+
+
+@pytest.mark.parametrize("method", ["qp", "min-2-norm"])
+def test_batch_takes_a_read_only_broadcast_structure_matrix(method):
+    rng = np.random.default_rng(1200)
+    K, wrench, lower, upper, _ = feasible_problem(rng, 8)
+    batch = distribute_tensions_batch(np.broadcast_to(K, (3, 6, 8)), wrench, lower, upper, method=method)
+    single = distribute_tensions(K, wrench, lower, upper, method=method)
+    np.testing.assert_array_equal(batch.tensions, np.tile(single.tensions, (3, 1)))

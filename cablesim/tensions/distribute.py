@@ -562,7 +562,7 @@ def _qp(
     u, _, exitflag, info = daqp.solve(
         np.diag(weight),
         -weight * target,
-        np.ascontiguousarray(K),
+        np.array(K, order="C"),  # a copy: K may be a read-only view (a broadcast batch)
         np.concatenate((upper, w)),
         np.concatenate((lower, w)),
         sense,
