@@ -126,7 +126,8 @@ def test_sources_of_robot_numbers_are_a_known_key():
      "control.kp: expected a list of 6 numbers, got a list [100.0, 100.0, True, 100.0, 100.0, 100.0]"),
     ("mass = 15.0", 'mass = "15"', "platform.mass: expected a number, got a string '15'"),
     ('method = "exact"', 'method = "exactly"',
-     "tensions.method: expected one of exact, closed-form, qp, min-2-norm, got 'exactly' "
+     "tensions.method: expected one of exact, closed-form, qp, min-2-norm, min-1-norm, "
+     "min-inf-norm, got 'exactly' "
      "(did you mean 'exact'?)"),
     ('name = "default"', "name = 6", "name: expected a string, got an integer 6"),
     ("[platform]", "[[platform]]", "platform: expected a table, got a list [{'inertia': {'xx': 1.25, "

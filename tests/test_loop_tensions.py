@@ -272,3 +272,14 @@ def test_an_unbounded_upper_limit_takes_no_part_in_the_min_2_norm_on_every_path(
     np.testing.assert_allclose(robots, bounded.tensions, rtol=1e-12)
     with pytest.raises(ValueError, match='or use "min-2-norm"'):
         robot.replace(tension_method="qp")
+
+
+@pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
+def test_the_c_loop_refuses_the_linear_programs_by_name(method):
+    robot = load_robot("constrained8").replace(tension_method=method)
+    K, w = robot.structure_matrix(HOME), robot.gravity_vector(HOME)
+    assert distribute_tensions(K, w, robot.tension_min, robot.tension_max, method).feasible  # Python runs it
+    with pytest.raises(ValueError, match=f"the C loop cannot distribute tensions by method '{method}'"):
+        calls.distribute(method, K, w, robot.tension_min, robot.tension_max)
+    with pytest.raises(ValueError, match=f"by method '{method}'"):
+        calls.RobotStruct(robot)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -163,7 +165,8 @@ def test_feasibility_agrees_with_linear_program(n):
             continue
         lp_feasible = margin > 0
         verdicts[lp_feasible] += 1
-        for method in ("exact", "qp", "min-2-norm") if n == 6 else ("qp", "min-2-norm"):
+        complete = ("qp", "min-2-norm", "min-1-norm", "min-inf-norm")
+        for method in ("exact", *complete) if n == 6 else complete:
             result = distribute_tensions(K, wrench, lower, upper, method=method)
             assert result.feasible == lp_feasible, (method, margin)
             assert_admissible(result, K, wrench, lower, upper)
@@ -366,6 +369,49 @@ def test_weights_shift_the_min_2_norm_away_from_costly_cables():
     batch = distribute_tensions_batch(np.stack([K, K]), wrench, 0.0, 500.0, method="min-2-norm",
                                       weights=weights)
     np.testing.assert_array_equal(batch.tensions[1], weighted.tensions)
+
+
+def vertices(K, wrench, lower, upper):
+    """Every vertex of {K u = w, lower <= u <= upper}: n - 6 cables at a bound, the other six solved."""
+    n = K.shape[1]
+    for held in itertools.combinations(range(n), n - 6):
+        free = [i for i in range(n) if i not in held]
+        for sides in itertools.product((lower, upper), repeat=n - 6):
+            u = np.zeros(n)
+            u[list(held)] = [side[i] for side, i in zip(sides, held, strict=True)]
+            u[free] = np.linalg.solve(K[:, free], wrench - K[:, list(held)] @ u[list(held)])
+            if np.all(u >= lower - 1e-9) and np.all(u <= upper + 1e-9):
+                yield u
+
+
+@pytest.mark.parametrize("n", (7, 8))
+def test_min_1_norm_is_the_least_total_tension_of_every_vertex(n):
+    rng = np.random.default_rng(790 + n)
+    for _ in range(20):
+        K, wrench, lower, upper, _ = feasible_problem(rng, n)
+        result = distribute_tensions(K, wrench, lower, upper, method="min-1-norm")
+        assert_meets_wrench(result, K, wrench, lower, upper)
+        least = min(u.sum() for u in vertices(K, wrench, lower, upper))
+        assert result.tensions.sum() == pytest.approx(least, rel=1e-9)
+
+
+@pytest.mark.parametrize("n", (7, 8, 12))
+def test_min_inf_norm_is_the_lowest_ceiling_the_qp_finds_feasible(n):
+    """The least largest tension, by bisection on a ceiling s with the QP deciding whether
+    tensions within [lower, min(upper, s)] exist."""
+    rng = np.random.default_rng(800 + n)
+    for _ in range(10):
+        K, wrench, lower, upper, _ = feasible_problem(rng, n)
+        result = distribute_tensions(K, wrench, lower, upper, method="min-inf-norm")
+        assert_meets_wrench(result, K, wrench, lower, upper)
+        low, high = lower.max(), upper.max()
+        while high - low > 1e-7 * high:
+            ceiling = 0.5 * (low + high)
+            if distribute_tensions(K, wrench, lower, np.minimum(upper, ceiling), method="qp").feasible:
+                high = ceiling
+            else:
+                low = ceiling
+        assert result.tensions.max() == pytest.approx(high, rel=1e-6)
 
 
 def test_closed_form_and_qp_coincide_without_fixing_and_qp_is_never_worse():

@@ -72,7 +72,8 @@ class CableRobot:
             every cable above (its ``floor``); at most tension_max. Unlike tension_min it
             is the controller's choice, not the hardware's limit.
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
-            "closed-form", "qp" or "min-2-norm" (see :func:`cablesim.distribute_tensions`);
+            "closed-form", "qp", "min-2-norm", "min-1-norm" or "min-inf-norm" (see
+            :func:`cablesim.distribute_tensions`; the last two are Python's only);
             None picks "exact" for n = 6 and "closed-form" otherwise.
         pulley_radii: (n,) or a scalar, the radius (m) of a swivel pulley at each base
             anchor; 0 (the default) is a point anchor. Over a pulley, b_i is where the cable

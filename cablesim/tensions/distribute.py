@@ -42,6 +42,17 @@ Methods
     Guarantees, completeness and continuity as ``"qp"`` (the same solver with another
     target and Hessian); the C loop runs it with ``W = I``, and ``cs_distribute`` with the
     caller's weights.
+``"min-1-norm"``
+    An optimum of the linear program ``min sum(u)  s.t.  K u = w,  lower <= u <= upper`` (the
+    1-norm, cables pulling: ``lower >= 0``), by HiGHS (``scipy.optimize.linprog``): the least
+    total tension. Complete, as ``"qp"``. Not unique in general (HiGHS returns a vertex of
+    the feasible set, typically with ``n - 6`` cables at a bound), and so *not continuous*:
+    the answer can jump from one vertex to another along a path. Python only: the C loop
+    refuses it (and ``"min-inf-norm"``) naming the method.
+``"min-inf-norm"``
+    An optimum of ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s`` (the largest
+    tension, cables pulling), by HiGHS: the most even tensions at the top. Complete; the
+    largest tension is unique, the others need not be, so it is not continuous either.
 
 Exact, feasible, singular
 -------------------------
@@ -85,17 +96,17 @@ when it loads.
 
 Failures never raise. On failure the tensions are, for ``"closed-form"``, its own answer
 clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, but not the
-nearest wrench), for ``"qp"`` and ``"min-2-norm"`` the tensions within the bounds whose
+nearest wrench), for ``"qp"`` and the min-norm methods the tensions within the bounds whose
 wrench is nearest to ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear``
 with BVLS: slower, run only on failure), and for ``"exact"`` its solve (above). Malformed
-requests (wrong shapes, NaN, inf other than an upper bound of exact or min-2-norm,
+requests (wrong shapes, NaN, inf other than an upper bound of exact or a min-norm method,
 ``lower > upper``, unknown method, ``floor`` above ``upper``, weights not positive or given
 to another method than ``"min-2-norm"``) raise :class:`ValueError` naming the offending
 argument.
 
 :func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
 for ``"exact"`` and ``"closed-form"`` (suitable for workspace grids of 10^4..10^5 poses);
-``"qp"`` and ``"min-2-norm"`` loop over the poses.
+the optimising methods loop over the poses.
 
 References
 ----------
@@ -128,11 +139,13 @@ __all__ = [
     "distribute_tensions_batch",
 ]
 
-METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm")
+METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm", "min-1-norm", "min-inf-norm")
 """The valid values of ``method``."""
 _METHOD_SET: Final = frozenset(METHODS)
-_QP_METHODS: Final = frozenset(("qp", "min-2-norm"))
-_UNBOUNDED_METHODS: Final = frozenset(("exact", "min-2-norm"))  # their targets ignore the upper limit
+_LP_METHODS: Final = frozenset(("min-1-norm", "min-inf-norm"))
+_OPTIMISING_METHODS: Final = frozenset(("qp", "min-2-norm")) | _LP_METHODS  # complete, with a fallback
+# Their targets ignore the upper limit, so it may be inf.
+_UNBOUNDED_METHODS: Final = frozenset(("exact", "min-2-norm")) | _LP_METHODS
 
 
 VANISHING_STRUCTURE: Final = 1e-50
@@ -167,7 +180,8 @@ class TensionResult:
         ``||K @ tensions - wrench||`` (2-norm).
     iterations : int
         ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
-        bound); ``"qp"``, ``"min-2-norm"``: DAQP active-set iterations.
+        bound); ``"qp"``, ``"min-2-norm"``: DAQP active-set iterations; ``"min-1-norm"``,
+        ``"min-inf-norm"``: HiGHS iterations.
     singular : bool
         ``"exact"`` found ``K`` singular (see the module) and has no tensions; always False
         for the other methods.
@@ -222,8 +236,8 @@ def distribute_tensions(
         Requested wrench (force, moment).
     lower, upper : float or array_like, shape (n,)
         Tension bounds in N; scalars apply to every cable. ``upper`` may be inf for
-        ``"exact"`` and ``"min-2-norm"``.
-    method : {"closed-form", "exact", "qp", "min-2-norm"}
+        ``"exact"`` and the min-norm methods.
+    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm"}
         See the module docstring. ``"exact"`` needs ``n = 6``.
     floor : float or array_like, shape (n,), optional
         Pretension in N: the lower bounds become ``max(lower, floor)`` (None: no floor).
@@ -258,6 +272,8 @@ def distribute_tensions(
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
     elif method == "qp":
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), np.ones(n))
+    elif method in _LP_METHODS:
+        u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
     else:
         weight = _validated_weights(weights, method, n)
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, np.zeros(n), weight)
@@ -265,7 +281,7 @@ def distribute_tensions(
     residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
     wrench_scale = math.hypot(*w.tolist()) + K_norm * math.hypot(*tensions.tolist())
     feasible = in_bounds and residual_norm <= WRENCH_RTOL * wrench_scale
-    if method in _QP_METHODS and not feasible:
+    if method in _OPTIMISING_METHODS and not feasible:
         tensions = _nearest_admissible(K_arr, w, lo, up)
         residual = K_arr @ tensions - w
         residual_norm = math.sqrt(residual @ residual)
@@ -291,10 +307,10 @@ def distribute_tensions_batch(
         Requested wrenches; a single wrench applies to every pose.
     lower, upper : float or array_like, shape (n,)
         Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"`` and
-        ``"min-2-norm"``.
-    method : {"closed-form", "exact", "qp", "min-2-norm"}
-        ``"exact"`` and ``"closed-form"`` are vectorised; ``"qp"`` and ``"min-2-norm"`` loop
-        over the poses.
+        the min-norm methods.
+    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm"}
+        ``"exact"`` and ``"closed-form"`` are vectorised; the optimising methods loop over
+        the poses.
     floor, weights
         As in :func:`distribute_tensions`, the same for every pose.
 
@@ -327,7 +343,7 @@ def distribute_tensions_batch(
 
     if method == "exact":
         return _exact_batch(np.ascontiguousarray(K_arr), np.ascontiguousarray(w), lo, up, bound_tol)
-    if method in _QP_METHODS:
+    if method in _OPTIMISING_METHODS:
         results = [distribute_tensions(K_arr[k], w[k], lo, up, method=method, weights=weights)
                    for k in range(N)]
         return TensionBatchResult(
@@ -569,6 +585,32 @@ def _qp(
         primal_tol=max(bound_tol, 1e-12),  # DAQP needs a positive tolerance
     )
     return u, exitflag > 0, int(info["iterations"])
+
+
+def _lp(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    largest: bool,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """The least total tension, or with ``largest`` the least largest tension, by HiGHS.
+
+    Returns (tensions, whether HiGHS solved it, its iterations).
+    """
+    from scipy.optimize import linprog  # slow to import, only these methods need it
+
+    n = K.shape[1]
+    if not largest:
+        fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs")
+        return (fit.x if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
+    # Variables (u, s): minimise s with u - s <= 0.
+    cost = np.zeros(n + 1)
+    cost[n] = 1.0
+    fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
+                  A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=w,
+                  bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs")
+    return (fit.x[:n] if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
 
 
 def _nearest_admissible(
