@@ -430,3 +430,9 @@ def test_replace_keeps_every_field_it_is_not_given():
         robot.replace(mass=3.0)
     with pytest.raises(ValueError, match="gravity"):
         robot.replace(gravity=-1.0)
+
+
+def test_inverse_dynamics_names_the_floor_as_the_lower_limit_it_could_not_meet():
+    robot = load_robot("suspended8").replace(tension_method="min-2-norm", tension_floor=300.0)
+    with pytest.raises(ValueError, match=r"no tensions within \[300, 500\] N"):
+        robot.inverse_dynamics([0.0, 0.0, 1.5, 0.0, 0.0, 0.0], np.zeros(6), np.zeros(6))

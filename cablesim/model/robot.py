@@ -438,8 +438,8 @@ class CableRobot:
         Tensions that meet the wrench, or ValueError (what exact, feasible and singular mean:
         :mod:`cablesim.tensions.distribute`). "exact" (6 cables) returns the solve whatever
         its signs and the limits (check them: a negative tension is a cable that would have
-        to push), and raises where K is singular. "closed-form" and "qp" return tensions
-        within the limits, and raise where they find none that are feasible.
+        to push), and raises where K is singular. The other methods return tensions within
+        the limits and above ``tension_floor``, and raise where they find none that are feasible.
         """
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
         checks.away_from_euler_singularity(q)
@@ -463,7 +463,8 @@ class CableRobot:
         if self.tension_method != "exact" and not np.all(result.feasible):
             bad = int(np.flatnonzero(~result.feasible)[0])
             raise ValueError(
-                f"no tensions within [{self.tension_min.min():g}, {self.tension_max.max():g}] N produce "
+                f"no tensions within [{np.maximum(self.tension_min, self.tension_floor).min():g}, "
+                f"{self.tension_max.max():g}] N produce "
                 f"the wrench {np.round(wrench.reshape(-1, 6)[bad], 6).tolist()} that q, qd, qdd and "
                 f"params ask for at state {bad} (q = {q.reshape(-1, 6)[bad].tolist()}); the motion "
                 "leaves the wrench-feasible workspace"
