@@ -227,6 +227,10 @@ def test_export_c_refuses_what_the_example_does_not_model(tmp_path, capsys):
     noisy.write_text(robot_file.builtin_text("default").replace('kind = "ideal"', 'kind = "pose"', 1))
     assert main(["export", "c", "--robot", str(noisy), "--out", str(tmp_path / "r.h")]) == 2
     assert "beyond the ideal loop" in capsys.readouterr().err
+    floored = tmp_path / "floored.toml"
+    floored.write_text(robot_file.builtin_text("default").replace("floor = 0.0", "floor = 5.0", 1))
+    assert main(["export", "c", "--robot", str(floored), "--out", str(tmp_path / "r.h")]) == 2
+    assert "a [tensions] floor, which examples/c does not model" in capsys.readouterr().err
     theirs = tmp_path / "theirs.h"
     theirs.write_text("/* mine */\n")
     assert main(["export", "c", "--out", str(theirs)]) == 2

@@ -74,6 +74,9 @@ def header_text(robot: str | Path | None) -> str:
                                                                    ideal.events) or not same_model:
         raise ValueError(f"{where}: it has [sensors], [actuators], [[events]] or [model_error] beyond the "
                          "ideal loop, which examples/c does not model; export a file without them")
+    if cfg.robot.tension_floor.any():  # examples/c distributes and saturates within one TENSION_MIN
+        raise ValueError(f"{where}: it has a [tensions] floor, which examples/c does not model; export a "
+                         "file without it")
     law_fields = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ).law.fields()
     robot_ = cfg.robot
     n, n_params = robot_.n_cables, robot_.model.size
