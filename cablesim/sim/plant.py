@@ -417,13 +417,12 @@ class Plant:
     def mass_history(self, times: np.ndarray) -> np.ndarray:
         """The plant's mass at each sample t_k = k dt: the platform's, with the payloads
         attached or released by then, at the step the simulator applies them."""
-        from cablesim.sim.simulator import _first_step  # the one rule of when an event happens
 
         mass = np.full(len(times), self.robot.params[0])
         dt = times[1] - times[0] if len(times) > 1 else 1.0
         for event in self.events:
             if isinstance(event, Payload):
-                mass[_first_step(event.time, dt):] += event.delta()[0]
+                mass[first_step(event.time, dt):] += event.delta()[0]
         return mass
 
     def initial_params(self) -> np.ndarray:
@@ -488,3 +487,9 @@ class LoopSettings:
     model_error: ModelError = field(default_factory=ModelError)
     control_rate_hz: float | None = None
     limits: RunLimits = field(default_factory=RunLimits)
+
+
+def first_step(seconds: float, dt: float) -> int:
+    """The first step boundary at or after a time (a time within 1e-9 of one is on it): the
+    one rule of when an event happens, for the simulator and the plant's mass history."""
+    return max(0, math.ceil(seconds / dt - 1e-9))

@@ -39,7 +39,7 @@ from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
 from cablesim.native import calls
 from cablesim.native.structs import MAX_PENDING
-from cablesim.sim.plant import CableBreak, ExternalWrench, Payload, Plant
+from cablesim.sim.plant import CableBreak, ExternalWrench, Payload, Plant, first_step
 
 TRAJECTORY_CHECK_STEP_S = 0.01  # the desired path is checked every 10 ms
 ENGINE = "c"
@@ -159,11 +159,6 @@ def _steps_of(name: str, seconds: float, dt: float, *, at_least_one: bool = Fals
         raise ValueError(f"{name} = {seconds:g} s is not a whole number of steps of dt = {dt:g} s; "
                          "choose a rate, latency or dt that fits")
     return steps
-
-
-def _first_step(seconds: float, dt: float) -> int:
-    """The first step boundary at or after a time (a time within 1e-9 of one is on it)."""
-    return max(0, math.ceil(seconds / dt - 1e-9))
 
 
 @overload
@@ -375,15 +370,15 @@ def _events(plant: Plant, dt: float) -> list[Any]:
     """The plant's events, each at the first step boundary at or after its time."""
     events = []
     for event in plant.events:
-        step = _first_step(event.time, dt)
+        step = first_step(event.time, dt)
         if isinstance(event, Payload):
             events.append(calls.payload(step, event.time, event.delta(plant.parameter_count)))
         elif isinstance(event, ExternalWrench):
-            end = _first_step(event.time + event.duration, dt) if math.isfinite(event.duration) else None
+            end = first_step(event.time + event.duration, dt) if math.isfinite(event.duration) else None
             frequency = 2 * math.pi * event.frequency_hz if event.shape == "sine" else 0.0
             events.append(calls.external_wrench(step, event.time, event.wrench, end, frequency,
                                                 math.radians(event.phase_deg)))
         elif isinstance(event, CableBreak):
-            detected = _first_step(event.time + event.detection_delay_s, dt) if event.detected else None
+            detected = first_step(event.time + event.detection_delay_s, dt) if event.detected else None
             events.append(calls.cable_break(step, event.time, event.cable, detected))
     return events
