@@ -458,6 +458,14 @@ def test_foreign_strings_cannot_add_lines_to_the_robot_file(files, tmp_path, whe
     assert cfg.robot.n_cables == 8 and cfg.gains.kp[0] != 0.01
 
 
+def test_a_foreign_string_beyond_the_basic_plane_reads_back(files, tmp_path):
+    # a format character beyond U+FFFF: escaped as \U000e0001, not as \ue0001 (U+E000 and "1")
+    bodies = bodies_xml(q_initial="0 0 2.2 0 0 0").replace('name="Test platform"', 'name="tag&#917505;"')
+    text = caspr.import_caspr(*files(bodies=bodies))
+    assert "\\U000e0001" in text
+    assert load_text(tmp_path, text).description.startswith("tag\U000e0001: 8 cables")
+
+
 def test_the_written_file_is_read_back_and_compared(files, monkeypatch):
     bodies, cables = files(bodies=bodies_xml(q_initial="0 0 2.2 0 0 0"))
     original = caspr.robot_toml

@@ -51,12 +51,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def calibrated_robot_file(cfg: scenario.RobotConfig, result: CalibrationResult, data: str) -> str:
     """The robot file of the calibrated robot (the rest of ``cfg`` unchanged), the encoder
     offsets as a comment: they belong to the encoders, not to the robot."""
-    header = [f"# Calibrated by `cablesim calibrate` from {data}; estimated: "
-              f"{', '.join(k for k in result.estimates if k != 'poses')} (see summary.json)."]
+    notes = [f"Calibrated by `cablesim calibrate` from {data}; estimated: "
+             f"{', '.join(k for k in result.estimates if k != 'poses')} (see summary.json)."]
     if "length_offsets" in result.estimates:
         offsets = ", ".join(repr(float(v)) for v in result.estimates["length_offsets"])
-        header.append(f"# Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
-    return "\n".join(header) + "\n" + config.dump(dataclasses.replace(cfg, robot=result.robot))
+        notes.append(f"Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
+    return config.dump(dataclasses.replace(cfg, robot=result.robot), notes)
 
 
 def estimates_table(result: CalibrationResult, robot) -> str:

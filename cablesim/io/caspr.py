@@ -58,14 +58,11 @@ fetched).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import re
 import stat
-import textwrap
 import tomllib
-import unicodedata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -77,7 +74,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.analysis import workspace
 from cablesim.identification.excitation import ANGLE_LIMIT_DEG
-from cablesim.io import datafile, inputs, output, robot_file
+from cablesim.io import datafile, inputs, output, robot_file, toml
 from cablesim.model import geometry, parameters
 from cablesim.model.robot import STANDARD_GRAVITY, CableRobot
 from cablesim.model.trajectories import PaperTrajectory
@@ -347,7 +344,7 @@ class _Reader:
                 found[tag] = child
                 reason = known[tag]
                 if reason is not None:
-                    given = _quote(_text(child)) if _text(child) else "empty"
+                    given = toml.string(_text(child)) if _text(child) else "empty"
                     self.not_imported.append(f"{where}/{tag}: {reason} ({given})")
         return found
 
@@ -356,7 +353,7 @@ class _Reader:
             if key not in known:
                 self.problem(where, f"unsupported attribute {key}={value!r}")
             elif known[key] is not None:
-                self.not_imported.append(f"{where}@{key}: {known[key]} ({_quote(value)})")
+                self.not_imported.append(f"{where}@{key}: {known[key]} ({toml.string(value)})")
 
     def required(self, found: dict[str, ET.Element], tag: str, where: str) -> ET.Element | None:
         if tag not in found:
@@ -714,10 +711,10 @@ def _sibling_notes(bodies_path: Path) -> list[str]:
             root = _parse(path)
         except (OSError, CasprImportError):
             continue
-        items = [f"<{e.tag}> {_quote(e.get('id', ''))}" + (f" ({len(e.findall('.//point'))} points)"
+        items = [f"<{e.tag}> {toml.string(e.get('id', ''))}" + (f" ({len(e.findall('.//point'))} points)"
                                                             if e.find(".//point") is not None else "")
                  for e in root.iter() if e.get("id") is not None]
-        notes.append(f"{_quote(path.name)}: CASPR's {what}, "
+        notes.append(f"{toml.string(path.name)}: CASPR's {what}, "
                      + (", ".join(items[:MAX_LISTED])
                         + (f" and {len(items) - MAX_LISTED} more" if len(items) > MAX_LISTED else "")
                         if items else "none defined")
@@ -740,51 +737,19 @@ def _unit_problem(model: CasprModel) -> str | None:
 
 
 # ------------------------------------------------------------------------ writing
-def _number(value: float) -> str:
-    """A TOML float of ``value`` to 15 significant digits: the float noise of a shift
-    (0.46919999999999995) is dropped, a change below 1e-15 of the value."""
-    value = float(value)
-    if math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    value = float(f"{value:.15g}") + 0.0  # + 0.0: no −0
-    return f"{value:.1f}" if value.is_integer() and abs(value) < 1e16 else repr(value)
+def _rounded(value: float) -> float:
+    """``value`` to 15 significant digits: the float noise of a shift (0.46919999999999995)
+    is dropped, a change below 1e-15 of the value; no −0."""
+    return float(f"{float(value):.15g}") + 0.0
 
 
-def _vector(values: ArrayLike) -> str:
-    return "[" + ", ".join(_number(v) for v in np.asarray(values, dtype=float)) + "]"
-
-
-def _string(text: str) -> str:
-    """A TOML basic string of any text: JSON's escapes, and every other control, format or
-    line-separating character as \\uXXXX (TOML forbids DEL in strings and comments)."""
-    quoted = json.dumps(text, ensure_ascii=False)  # a JSON string is a valid TOML basic string
-    return "".join(f"\\u{ord(c):04x}" if _unsafe(c) else c for c in quoted)
-
-
-def _quote(text: str) -> str:
-    """A string from a foreign file as it appears in a comment: quoted and escaped, so that
-    no newline or control character of it can end the comment or start a TOML line."""
-    return _string(text)
-
-
-def _unsafe(character: str) -> bool:
-    return unicodedata.category(character)[0] == "C" or unicodedata.category(character) in ("Zl", "Zp")
+def _rounded_list(values: ArrayLike) -> list[float]:
+    return [_rounded(v) for v in np.asarray(values, dtype=float)]
 
 
 def _xml_numbers(values: ArrayLike) -> str:
     """Numbers as the XML writes them (space-separated)."""
     return " ".join(f"{float(v):.15g}" for v in np.asarray(values, dtype=float))
-
-
-def _comment(text: str, indent: str = "") -> list[str]:
-    """``text`` as comment lines of at most 90 characters."""
-    return [f"# {line}" for line in textwrap.wrap(text, 88, initial_indent=indent,
-                                                   subsequent_indent=indent + "  ")]
-
-
-def _line(code: str, comment: str) -> str:
-    """A line of TOML with its comment from column 37 (or two spaces after the code)."""
-    return f"{code:<35}  # {comment}"
 
 
 # ------------------------------------------------------------------------ trajectory
@@ -795,23 +760,22 @@ class ProposedTrajectory:
     centre_margin_N: float  # static margin at the centre
     centre_reason: str
 
-    def toml_lines(self) -> list[str]:
+    def table(self) -> toml.Commented:
+        """[trajectory] as the robot file writes it, with comments."""
         t = self.trajectory
-        return [
-            _line("[trajectory]", "cablesim's proposal, not CASPR's: the paper's scenario"),
-            *_comment(f"{self.centre_reason}. Checked with cablesim.analysis.workspace: along the path "
-                      "the cables "
-                      f"produce M q̈ + c + g of the true platform with a capacity margin ≥ "
-                      f"{self.margin_min_N:.4g} N (static margin at the centre "
-                      f"{self.centre_margin_N:.4g} N)."),
-            f"kind = {_string('paper')}",
-            _line(f"duration = {_number(t.duration)}", "s"),
-            _line(f"center = {_vector(t.center)}", "m; starts at center + (radius, 0, 0)"),
-            _line(f"radius = {_number(t.radius)}", "m"),
-            f"amplitude_deg = {_number(t.amplitude_deg)}",
-            f"frequencies_hz = {_vector(t.frequencies_hz)}",
-            _line(f"fade_in = {_number(t.fade_in)}", "s"),
-        ]
+        checked = toml.comment_lines(
+            f"{self.centre_reason}. Checked with cablesim.analysis.workspace: along the path the cables "
+            f"produce M q̈ + c + g of the true platform with a capacity margin ≥ {self.margin_min_N:.4g} N "
+            f"(static margin at the centre {self.centre_margin_N:.4g} N).")
+        return toml.Commented({
+            "kind": toml.Commented("paper", above=tuple(checked)),
+            "duration": toml.Commented(_rounded(t.duration), "s"),
+            "center": toml.Commented(_rounded_list(t.center), "m; starts at center + (radius, 0, 0)"),
+            "radius": toml.Commented(_rounded(t.radius), "m"),
+            "amplitude_deg": _rounded(t.amplitude_deg),
+            "frequencies_hz": _rounded_list(t.frequencies_hz),
+            "fade_in": toml.Commented(_rounded(t.fade_in), "s"),
+        }, "cablesim's proposal, not CASPR's: the paper's scenario")
 
 
 def proposed_duration(radius: float) -> float:
@@ -906,116 +870,115 @@ def _joint_range_note(model: CasprModel) -> str:
             f"{turned} {angles} The proposed trajectory's centre was searched within the range.")
 
 
-def _frame_lines(model: CasprModel) -> list[str]:
+def _frame_tables(model: CasprModel) -> dict[str, toml.Commented]:
     """[workspace] and [simulation]: the joint's range of x, y, z as the box of each (the header says how)."""
     low, high = ([corner[i] for corner in model.frame] for i in (0, 1))
-    return [
-        "",
-        _line("[workspace]", "CASPR's joint range of x, y, z at the centre of mass"),
-        _line(f"grid_min = {_vector(low)}", "m, parent location + q_min[0:3] + com_location"),
-        _line(f"grid_max = {_vector(high)}", "m, parent location + q_max[0:3] + com_location"),
-        "",
-        _line("[simulation]", "a run stops where the centre of mass leaves the same box"),
-        _line(f"frame_min = {_vector(low)}", "m"),
-        _line(f"frame_max = {_vector(high)}", "m"),
-    ]
+    return {
+        "workspace": toml.Commented({
+            "grid_min": toml.Commented(_rounded_list(low), "m, parent location + q_min[0:3] + com_location"),
+            "grid_max": toml.Commented(_rounded_list(high), "m, parent location + q_max[0:3] + com_location"),
+        }, "CASPR's joint range of x, y, z at the centre of mass"),
+        "simulation": toml.Commented({
+            "frame_min": toml.Commented(_rounded_list(low), "m"),
+            "frame_max": toml.Commented(_rounded_list(high), "m"),
+        }, "a run stops where the centre of mass leaves the same box"),
+    }
 
 
 def robot_toml(model: CasprModel, name: str, description: str, source: str,
-               trajectory_lines: list[str], notes: list[str]) -> str:
-    """The cablesim robot file of ``model``, with comments saying where each value came from."""
+               trajectory: toml.Commented | toml.Comment, notes: list[str]) -> str:
+    """The cablesim robot file of ``model``, with comments saying where each value came from;
+    ``trajectory`` is its [trajectory], or the comment that stands for it."""
     bodies, cables = Path(model.bodies_path).name, Path(model.cables_path).name
-    lines = [
-        f"{MARKER} from CASPR model files; re-import rather than edit",
-        "# (cablesim overwrites a file that starts with the line above, and no other).",
-        f"#   bodies: {_quote(bodies)}, link {_quote(model.link_name)}",
-        f"#   cables: {_quote(cables)}, cable set {_quote(model.cable_set)} ({model.cable_set_reason})",
+    header = [
+        f"{MARKER.removeprefix('# ')} from CASPR model files; re-import rather than edit",
+        "(cablesim overwrites a file that starts with the line above, and no other).",
+        f"  bodies: {toml.string(bodies)}, link {toml.string(model.link_name)}",
+        f"  cables: {toml.string(cables)}, cable set {toml.string(model.cable_set)} "
+        f"({model.cable_set_reason})",
     ]
     if model.other_cable_sets:
-        lines += _comment("other cable sets in the file (`--cable-set ID` imports one instead): "
-                          + ", ".join(f"{_quote(other)} ({summary})"
-                                      for other, summary in model.other_cable_sets), "  ")
-    lines += [line for note in notes for line in _comment(note)]
-    lines += [line for note in model_notes(model) for line in _comment(note)]
-    lines += [
-        "#",
-        "# CASPR's SPATIAL_EULER_XYZ pose [x, y, z, α, β, γ] places the joint frame at",
-        "# parent location + (x, y, z) with R = Rx(α)·Ry(β)·Rz(γ); cablesim's pose is that of the",
-        "# centre of mass C with R = Rz(θ3)·Ry(θ2)·Rx(θ1) (the same R, other angles), so",
-        "# c = parent location + (x, y, z) + R·com_location, with",
-        f"#   com_location = [{_xml_numbers(model.com_location)}] (joint frame),",
-        f"#   parent location = [{_xml_numbers(model.parent_location)}].",
-        f"# Home: CASPR q_initial = [{_xml_numbers(model.q_initial)}]",
-        f"#   is cablesim q = {_vector(model.pose(model.q_initial))} (m, rad).",
+        others = ", ".join(f"{toml.string(other)} ({summary})" for other, summary in model.other_cable_sets)
+        header += toml.comment_lines(f"other cable sets in the file (`--cable-set ID` imports one instead): "
+                                     f"{others}", "  ")
+    header += [line for note in (*notes, *model_notes(model)) for line in toml.comment_lines(note)]
+    header += [
+        "",
+        "CASPR's SPATIAL_EULER_XYZ pose [x, y, z, α, β, γ] places the joint frame at",
+        "parent location + (x, y, z) with R = Rx(α)·Ry(β)·Rz(γ); cablesim's pose is that of the",
+        "centre of mass C with R = Rz(θ3)·Ry(θ2)·Rx(θ1) (the same R, other angles), so",
+        "c = parent location + (x, y, z) + R·com_location, with",
+        f"  com_location = [{_xml_numbers(model.com_location)}] (joint frame),",
+        f"  parent location = [{_xml_numbers(model.parent_location)}].",
+        f"Home: CASPR q_initial = [{_xml_numbers(model.q_initial)}]",
+        f"  is cablesim q = {toml.value_text(_rounded_list(model.pose(model.q_initial)))} (m, rad).",
     ]
     if model.not_imported:
-        lines.append("# In the files but not part of the model:")
-        lines += [line for note in model.not_imported for line in _comment(note, "  ")]
-    params = model.params
-    inertia = ", ".join(f"{key} = {_number(v)}" for key, v in zip(("xx", "yy", "zz", "xy", "xz", "yz"),
-                                                                   params[1:], strict=True))
-    lines += [
-        "",
-        f"name = {_string(name)}",
-        f"description = {_string(description)}",
-        f"source = {_string(source)}",
-        _line(f"gravity = {_number(STANDARD_GRAVITY)}", "m/s², along −z (CASPR's GRAVITY_CONSTANT)"),
-        "",
-        _line("[platform]", f"{_quote(bodies)}, <physical> of link {_quote(model.link_name)}"),
-        _line(f"mass = {_number(model.mass)}", "kg, <mass>"),
-    ]
+        header.append("In the files but not part of the model:")
+        header += [line for note in model.not_imported for line in toml.comment_lines(note, "  ")]
+    inertia_note: tuple[str, ...]
     if model.inertia_reference == "com":
-        lines += ['# <inertia ref="com"> Ixx Iyy Izz Ixy Ixz Iyz as given: CASPR builds the tensor',
-                  "# [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]], products as tensor entries."]
+        inertia_note = ('<inertia ref="com"> Ixx Iyy Izz Ixy Ixz Iyz as given: CASPR builds the tensor',
+                        "[[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]], products as tensor entries.")
     else:
         given = " ".join(f"{model.inertia_given[t]:.15g}" for t in INERTIA_TAGS)
-        lines += [f'# <inertia ref="joint"> Ixx Iyy Izz Ixy Ixz Iyz = {given} about the joint',
-                  "# origin, moved to C as CASPR does: I_C = I_O − m (|r_G|² 1 − r_G r_Gᵀ),",
-                  "# r_G = com_location; products as tensor entries",
-                  "# ([[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]])."]
-    lines.append(f"inertia = {{ {inertia} }}")
-    lows = [c.force_min for c in model.cables]
-    highs = model.tension_max.tolist()
-    lines += ["", _line("[tensions]", "<force_min>, <force_max> of each cable")]
+        inertia_note = (f'<inertia ref="joint"> Ixx Iyy Izz Ixy Ixz Iyz = {given} about the joint',
+                        "origin, moved to C as CASPR does: I_C = I_O − m (|r_G|² 1 − r_G r_Gᵀ),",
+                        "r_G = com_location; products as tensor entries",
+                        "([[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]]).")
+    unbounded: tuple[str, ...] = ()
     if model.unbounded_cables:
         sentinels = sorted({model.cables[k].force_max for k in model.unbounded_cables})
-        lines += _comment(
+        unbounded = tuple(toml.comment_lines(
             f"CASPR's force_max {', '.join(f'{v:.10g}' for v in sentinels)} N of cables "
             f"{', '.join(str(k + 1) for k in model.unbounded_cables)} is its way of saying "
             f"\"unbounded\" (any limit from {UNBOUNDED_FORCE_N:g} N up is taken so), not a cable's "
             f"strength. cablesim's distributions of more than 6 cables aim at the middle of finite "
             f"limits, so these cables get a stated limit instead: {UNBOUNDED_WEIGHTS:g} times the "
-            f"platform's weight, {model.unbounded_limit:g} N. Put the real winches' limit here.")
-    lines += [
-        _line(f"min = {_number(lows[0]) if len(set(lows)) == 1 else _vector(lows)}", "N"),
-        _line(f"max = {_number(highs[0]) if len(set(highs)) == 1 else _vector(highs)}", "N"),
-        _line(f"method = {_string('exact' if len(model.cables) == 6 else 'closed-form')}",
-              "cablesim's choice (exact for 6 cables)"),
-        "",
-        *trajectory_lines,
-        *_frame_lines(model),
-    ]
+            f"platform's weight, {model.unbounded_limit:g} N. Put the real winches' limit here."))
+    lows = [c.force_min for c in model.cables]
+    highs = model.tension_max.tolist()
+    cables_tables = []
     for k, (cable, a, b) in enumerate(zip(model.cables, model.platform_anchors, model.base_anchors,
                                           strict=True)):
         shift = " − com_location" if cable.reference == "joint" else ""
-        lines += [
-            "",
-            _line("[[cables]]", f"{k + 1}: {_quote(cable.name)}, attachment_reference=\"{cable.reference}\""),
-            _line(f"platform_anchor = {_vector(a)}",
-                  f"link 1 [{_xml_numbers(cable.platform_location)}]{shift}"),
-        ]
+        table = {"platform_anchor": toml.Commented(
+            _rounded_list(a), f"link 1 [{_xml_numbers(cable.platform_location)}]{shift}")}
         if cable.pulley_radius > 0:
             entry = cable.cable_entry if cable.cable_entry is not None else -cable.pulley_axis
-            lines += [
-                _line(f"base_anchor = {_vector(b)}", "<base_rotating_pulley> fixed_location"),
-                _line(f"pulley_radius = {_number(cable.pulley_radius)}", "m, <pulley_radius>"),
-                _line(f"pulley_axis = {_vector(cable.pulley_axis)}",
-                      f"towards the winch: −<cable_entry_vector> [{_xml_numbers(entry)}]"),
-            ]
+            table |= {
+                "base_anchor": toml.Commented(_rounded_list(b), "<base_rotating_pulley> fixed_location"),
+                "pulley_radius": toml.Commented(_rounded(cable.pulley_radius), "m, <pulley_radius>"),
+                "pulley_axis": toml.Commented(
+                    _rounded_list(cable.pulley_axis),
+                    f"towards the winch: −<cable_entry_vector> [{_xml_numbers(entry)}]"),
+            }
         else:
-            lines.append(_line(f"base_anchor = {_vector(b)}",
-                               f"link 0 [{_xml_numbers(cable.base_location)}]"))
-    return "\n".join(lines) + "\n"
+            table["base_anchor"] = toml.Commented(_rounded_list(b),
+                                                  f"link 0 [{_xml_numbers(cable.base_location)}]")
+        cables_tables.append(toml.Commented(
+            table, f"{k + 1}: {toml.string(cable.name)}, attachment_reference=\"{cable.reference}\""))
+    return toml.toml_text({
+        "name": name,
+        "description": description,
+        "source": source,
+        "gravity": toml.Commented(_rounded(STANDARD_GRAVITY), "m/s², along −z (CASPR's GRAVITY_CONSTANT)"),
+        "platform": toml.Commented({
+            "mass": toml.Commented(_rounded(model.mass), "kg, <mass>"),
+            "inertia": toml.Commented(dict(zip(robot_file.INERTIA_KEYS, _rounded_list(model.params[1:]),
+                                               strict=True)), above=inertia_note),
+        }, f"{toml.string(bodies)}, <physical> of link {toml.string(model.link_name)}"),
+        "tensions": toml.Commented({
+            "min": toml.Commented(_rounded(lows[0]) if len(set(lows)) == 1 else _rounded_list(lows), "N",
+                                  above=unbounded),
+            "max": toml.Commented(_rounded(highs[0]) if len(set(highs)) == 1 else _rounded_list(highs), "N"),
+            "method": toml.Commented("exact" if len(model.cables) == 6 else "closed-form",
+                                     "cablesim's choice (exact for 6 cables)"),
+        }, "<force_min>, <force_max> of each cable"),
+        "trajectory": trajectory,
+        **_frame_tables(model),
+        "cables": cables_tables,
+    }, header)
 
 
 # ------------------------------------------------------------------------ CASPR's trajectories
@@ -1074,7 +1037,7 @@ def read_trajectory(model: CasprModel, trajectory_id: str) -> CasprTrajectory:
         raise CasprImportError(str(path), [f"{where}: no trajectories file beside {bodies.name}"])
     root = _parse(path)
     found = [e for e in root.iter() if e.get("id") == trajectory_id]
-    ids = [_quote(e.get("id", "")) for e in root.iter() if e.get("id") is not None]
+    ids = [toml.string(e.get("id", "")) for e in root.iter() if e.get("id") is not None]
     if not found:
         raise CasprImportError(str(path), [f"{where}: no such trajectory; the file has "
                                            f"{', '.join(ids) or 'none'}"])
@@ -1145,7 +1108,8 @@ def trajectory_file_name(out: str | Path, trajectory_id: str) -> str:
     return f"{Path(out).stem}_{safe}.csv"
 
 
-def _trajectory_lines(robot: CableRobot, trajectory: CasprTrajectory, file_name: str) -> list[str]:
+def _trajectory_table(robot: CableRobot, trajectory: CasprTrajectory, file_name: str) -> toml.Commented:
+    """[trajectory] of CASPR's trajectory as a file trajectory of ``file_name``, with comments."""
     from cablesim.model.trajectories import SampledTrajectory
 
     margins = workspace.trajectory_margins(robot, SampledTrajectory(trajectory.times, trajectory.poses),
@@ -1154,18 +1118,15 @@ def _trajectory_lines(robot: CableRobot, trajectory: CasprTrajectory, file_name:
                f"{margins.margin_min_N:.4g} N" if margins.inside else
                f"it LEAVES the dynamic wrench-feasible workspace (margin {margins.margin_min_N:.4g} N at "
                f"t = {margins.worst_time:.3g} s): the cables cannot produce its wrench there")
-    return [
-        _line("[trajectory]", f"CASPR's <{trajectory.kind}> {_quote(trajectory.trajectory_id)}"),
-        *_comment(f"From {_quote(Path(trajectory.path).name)}: {trajectory.points} points over "
-                  f"{trajectory.times[-1]:g} s (time_definition {_quote(trajectory.time_definition)}), "
-                  f"interpolated in CASPR's joint coordinates as its spline does, sampled every "
-                  f"{trajectory.step:g} s and at every point, converted to cablesim poses and written to "
-                  f"{_quote(file_name)} (a C² spline through the samples). Checked with "
-                  "cablesim.analysis.workspace: "
-                  f"{verdict}."),
-        f"kind = {_string('file')}",
-        f"file = {_string(file_name)}",
-    ]
+    origin = toml.comment_lines(
+        f"From {toml.string(Path(trajectory.path).name)}: {trajectory.points} points over "
+        f"{trajectory.times[-1]:g} s (time_definition {toml.string(trajectory.time_definition)}), "
+        f"interpolated in CASPR's joint coordinates as its spline does, sampled every "
+        f"{trajectory.step:g} s and at every point, converted to cablesim poses and written to "
+        f"{toml.string(file_name)} (a C² spline through the samples). Checked with "
+        f"cablesim.analysis.workspace: {verdict}.")
+    return toml.Commented({"kind": toml.Commented("file", above=tuple(origin)), "file": file_name},
+                          f"CASPR's <{trajectory.kind}> {toml.string(trajectory.trajectory_id)}")
 
 
 def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: str | None = None, *,
@@ -1183,15 +1144,16 @@ def import_caspr(bodies_path: str | Path, cables_path: str | Path, cable_set: st
                                    f"{model.mass:g} kg (imported from CASPR)")
     source = source or f"CASPR model files {Path(bodies_path).name}, {Path(cables_path).name}"
     robot = model.robot(name)
+    table: toml.Commented | toml.Comment
     if trajectory is not None:
-        trajectory_lines = _trajectory_lines(robot, trajectory, trajectory_file or "trajectory.csv")
+        table = _trajectory_table(robot, trajectory, trajectory_file or "trajectory.csv")
     else:
         try:
             proposed = propose_trajectory(robot, model.pose(model.q_initial), _centre_bounds(model, robot))
-            trajectory_lines = proposed.toml_lines()
+            table = proposed.table()
         except ValueError as error:
-            trajectory_lines = _comment(f"No [trajectory]: {error}.")
-    text = robot_toml(model, name, description, source, trajectory_lines, notes or [])
+            table = toml.Comment(tuple(toml.comment_lines(f"No [trajectory]: {error}.")))
+    text = robot_toml(model, name, description, source, table, notes or [])
     verify_robot_file(text, model, name, description, source)
     return text
 

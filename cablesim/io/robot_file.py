@@ -32,6 +32,7 @@ import dataclasses
 import difflib
 import math
 import tomllib
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -843,15 +844,15 @@ def load_robot(robot: str | Path | None = None) -> CableRobot:
 
 
 # ---------------------------------------------------------------------------- writing
-def dump(cfg: RobotConfig) -> str:
+def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
     """The robot as a TOML robot file with every field resolved (defaults written out,
-    angles in degrees); ``loads(dump(cfg)) == cfg``."""
+    angles in degrees), ``notes`` its first comment lines; ``loads(dump(cfg)) == cfg``."""
     if not isinstance(cfg, RobotConfig):
         raise TypeError(f"cfg must be a RobotConfig (what load gives), got {checks.short(cfg)}")
     robot = cfg.robot
-    header = ("# A robot file written by cablesim: every field resolved, angles in degrees.\n"
-              "# cablesim/robots/default.toml documents the fields.\n")
-    return header + toml_text({
+    header = [*notes, "A robot file written by cablesim: every field resolved, angles in degrees.",
+              "cablesim/robots/default.toml documents the fields."]
+    return toml_text({
         "name": robot.name,
         "description": cfg.description,
         "source": cfg.provenance,
@@ -871,7 +872,7 @@ def dump(cfg: RobotConfig) -> str:
                     **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}
                    for a, b, r, u in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
                                          robot.pulley_axes, strict=True)],
-    })
+    }, header)
 
 
 def _given(table: dict) -> dict:
