@@ -18,6 +18,7 @@ import pytest
 
 import cablesim
 from cablesim import CableRobot, load_robot
+from cablesim.identification import platform
 from cablesim.identification.dynamics import DEFAULT_CUTOFF_HZ, SAMPLES_PER_CUTOFF, prepare
 from cablesim.model.parameters import RHO7, RHO10, about_reference_point, is_physical
 
@@ -239,3 +240,55 @@ def test_lengths_in_millimetres_are_named_when_no_pose_fits_them(run):
     robot, t, q, u = run
     with pytest.raises(ValueError, match=r"match no pose .*: the lengths l1 … l6 look like millimetres"):
         cablesim.identify(robot, t[:800], None, u[:800], lengths=1000 * robot.cable_lengths(q[:800]))
+
+
+# ------------------------------------------------------------- the identified platform
+def test_the_identified_robot_carries_the_identified_platform_and_keeps_the_rest(run):
+    robot, t, q, u = run
+    robot = robot.replace(tension_min=5.0, tension_method="qp", name="offset")
+    result = cablesim.identify(robot, t, q, u, model="rho10")
+    identified = platform.identified_robot(robot, result)
+    np.testing.assert_array_equal(identified.params, result.params)  # its centre of mass is off O
+    assert identified.name == "offset-identified"
+    for field in ("platform_anchors", "base_anchors", "tension_min", "tension_max", "pulley_radii"):
+        np.testing.assert_array_equal(getattr(identified, field), getattr(robot, field))
+    assert (identified.gravity, identified.tension_method) == (robot.gravity, "qp")
+    # the 7-parameter view of the same run: the robot file's 7 parameters, not 10
+    seven = cablesim.identify(robot, t, q, u, model="rho7")
+    assert platform.identified_platform(robot, seven).size == 7
+
+
+def test_a_parameter_the_run_cannot_identify_keeps_the_robots_value(run):
+    robot = run[0]
+    t, q, qd, qdd = multisine(np.random.default_rng(5), rotate=False)
+    result = cablesim.identify(robot, t, q, robot.inverse_dynamics(q, qd, qdd), model="rho10")
+    params = platform.identified_platform(robot, result)
+    np.testing.assert_array_equal(params[4:], robot.params[4:])
+    np.testing.assert_array_equal(params[:4], result.params[:4])
+    assert platform.rigid_body_problem(robot, result) is None
+
+
+def test_a_fit_that_is_no_rigid_body_is_replaced_by_the_physical_fit_and_says_why():
+    robot = load_robot()  # the flat platform with tension noise: WLS breaks I1 + I2 ≥ I3
+    rng = np.random.default_rng(24)
+    t, q, qd, qdd = multisine(rng)
+    noisy = robot.inverse_dynamics(q, qd, qdd) + rng.normal(0, 2.0, (t.size, 6))
+    data = {"times": t, "q": q, "tensions": noisy}
+    wls = cablesim.identify(robot, **data, model="rho7", method="wls")
+    assert "triangle inequality" in platform.rigid_body_problem(robot, wls)
+    fit, note = platform.rigid_body_fit(robot, wls, **data)
+    assert (fit.method, fit.model, fit.cutoff_hz) == ("physical", "rho7", wls.cutoff_hz)
+    assert platform.rigid_body_problem(robot, fit) is None
+    assert note.startswith("The wls estimate's platform is no rigid body's") and "(method physical)" in note
+    assert platform.rigid_body_fit(robot, fit, **data) == (fit, "")
+
+
+def test_a_scenario_on_a_robot_of_another_parameter_model_lays_its_rates_out_for_it():
+    cfg = cablesim.load()  # 7 parameters, the paper's rates
+    robot = cfg.robot.replace(params=about_reference_point(cfg.robot.params, CENTER))
+    moved = cfg.with_robot(robot, robot.params)
+    assert moved.robot is robot and moved.estimate is robot.params
+    assert moved.gains.gamma_inv.size == 10
+    np.testing.assert_array_equal(moved.gains.gamma_inv[[0, 4, 5, 6, 7, 8, 9]], cfg.gains.gamma_inv)
+    assert moved.gains.kp is cfg.gains.kp
+    assert cfg.with_robot(cfg.robot, cfg.estimate) == cfg

@@ -12,8 +12,7 @@ from typing import Any
 import numpy as np
 
 from cablesim.cli import common
-from cablesim.control import gains as defaults
-from cablesim.identification import plausibility
+from cablesim.identification import platform, plausibility
 from cablesim.identification.dynamics import (
     DEFAULT_CUTOFF_HZ,
     METHODS,
@@ -25,8 +24,7 @@ from cablesim.identification.dynamics import (
 from cablesim.io import datafile
 from cablesim.io import robot_file as config
 from cablesim.io.output import check_target
-from cablesim.model import parameters
-from cablesim.model.parameters import MODELS, about_center_of_mass
+from cablesim.model.parameters import MODELS
 from cablesim.model.robot import CableRobot
 from cablesim.report import plots
 from cablesim.sim import scenario
@@ -84,52 +82,26 @@ def _check_cutoff(cutoff: float, times: np.ndarray, source: str) -> None:
                          f"frequency of the samples of {source}), got {cutoff:g} Hz")
 
 
-def identified_platform(cfg: scenario.RobotConfig, result: IdentificationResult) -> np.ndarray:
-    """ρ as the robot file will hold it: the identified parameters (the robot file's where the
-    data could not identify one), in the 7-parameter model when the centre of mass is at the
-    reference point (as a robot file without center_of_mass reads back)."""
-    params = result.identified_params(nominal_params(cfg.robot, result.parameter_model))
-    central, center = about_center_of_mass(params)
-    return central if not np.any(center) else params
-
-
-def rigid_body_problem(cfg: scenario.RobotConfig, result: IdentificationResult) -> str | None:
-    """Why the identified platform is no rigid body a robot file can hold; None if it is one."""
-    params = result.identified_params(nominal_params(cfg.robot, result.parameter_model))
-    if not params[0] > 0:
-        return f"has mass {params[0]:g} kg"
-    try:
-        central, _ = about_center_of_mass(params)
-    except ValueError:  # the inertia less the parallel-axis term of its centre of mass
-        return "has no positive definite inertia about its centre of mass"
-    return parameters.inertia_problem(central, body=True)
-
-
 def robot_file(cfg: scenario.RobotConfig, result: IdentificationResult, source: str, note: str = "") -> str:
     """The identified robot as a robot file: the identified platform (the robot file's value
     where the data could not identify one) as its [platform] and as its [estimate], so that
     every estimate a controller starts from is the identified one (`simulate --robot FILE`),
     and `simulate --robot ORIGINAL --estimate FILE` runs a controller on it against the
-    original plant; the rest of the robot as it was, its gains with the adaptation rates
-    laid out for the identified parameter model."""
+    original plant; the rest of the robot as it was."""
     robot = cfg.robot
-    params = identified_platform(cfg, result)
-    identified = robot.replace(params=params, name=f"{robot.name}-identified")
-    rates = defaults.rates_for_model(cfg.gains.gamma_inv, params, robot.gravity)
-    gains = dataclasses.replace(cfg.gains, gamma_inv=rates)
-    mass, before = float(params[0]), float(robot.params[0])
-    notes = [f"# The robot {robot.name!r} with the platform identified from {source}",
-             f"# (cablesim identify, model {result.model}, method {result.method}): [platform] and",
-             "# [estimate] both hold the identified platform. To run a controller on it against the",
-             f"# original robot: cablesim simulate --robot ORIGINAL --estimate {robot.name}-identified.toml",
-             *[f"# {n} was not identifiable from the run: the robot file's value is kept."
+    identified = platform.identified_robot(robot, result)
+    notes = [f"The robot {robot.name!r} with the platform identified from {source}",
+             f"(cablesim identify, model {result.model}, method {result.method}): [platform] and",
+             "[estimate] both hold the identified platform. To run a controller on it against the",
+             f"original robot: cablesim simulate --robot ORIGINAL --estimate {identified.name}.toml",
+             *[f"{n} was not identifiable from the run: the robot file's value is kept."
                for n, ok in zip(result.names, result.identifiable, strict=True) if not ok],
-             *([f"# {note}"] if note else [])]
-    description = (f"{robot.name} with its platform identified from {source}: {mass:.6g} kg "
-                   f"(the robot file had {before:.6g} kg)")
-    return "\n".join(notes) + "\n" + config.dump(dataclasses.replace(
-        cfg, robot=identified, estimate=params, gains=gains, description=description,
-        provenance=f"identified from {source}; {cfg.provenance}".rstrip("; ")))
+             *([note] if note else [])]
+    description = (f"{robot.name} with its platform identified from {source}: {identified.params[0]:.6g} kg "
+                   f"(the robot file had {robot.params[0]:.6g} kg)")
+    return config.dump(dataclasses.replace(
+        cfg.with_robot(identified, identified.params), description=description,
+        provenance=f"identified from {source}; {cfg.provenance}".rstrip("; ")), notes)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -141,14 +113,7 @@ def run(args: argparse.Namespace) -> int:
     other = _read(args.validate, robot) if args.validate else None  # read up front, as --data
     _check_cutoff(args.cutoff, data["times"], args.data)
     result = identify(robot, **data, model=args.model, method=args.method, cutoff_hz=args.cutoff)
-    # A robot file holds a rigid body: an unconstrained fit that is none (noise on a flat
-    # platform breaks I1 + I2 ≥ I3 half the time) is written as the physically consistent fit.
-    file_result, note = result, ""
-    problem = rigid_body_problem(cfg, result)
-    if problem is not None and args.method != "physical":
-        file_result = identify(robot, **data, model=args.model, method="physical", cutoff_hz=args.cutoff)
-        note = (f"The {args.method} estimate's platform {problem}: this file holds the physically "
-                "consistent fit (method physical).")
+    file_result, note = platform.rigid_body_fit(robot, result, **data)
     validation = None
     if other is not None:
         validation = result.validate(**other)

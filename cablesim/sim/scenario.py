@@ -55,6 +55,14 @@ class RobotConfig:
         """The controller's robot: the robot with the errors of [model_error]."""
         return self.loop.model_error.apply(self.robot)
 
+    def with_robot(self, robot: CableRobot, estimate: np.ndarray) -> RobotConfig:
+        """This scenario on ``robot`` (another platform, geometry or name) with the controllers
+        starting from ``estimate``; the adaptation rates laid out for the robot's parameter
+        model, as a robot file must give them."""
+        rates = rates_for_model(self.gains.gamma_inv, robot.params, robot.gravity)
+        return dataclasses.replace(self, robot=robot, estimate=estimate,
+                                   gains=dataclasses.replace(self.gains, gamma_inv=rates))
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RobotConfig):
             return NotImplemented
