@@ -75,7 +75,7 @@ N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
 
 
 @pytest.mark.parametrize("text, expected", [
-    ("contrllers = ['adaptive']", "contrllers: unknown key; did you mean 'controllers'?"),
+    ("contrllers = ['adaptive']", "contrllers: unknown key at the top level; did you mean 'controllers'?"),
     ("controllers = ['adaptiv']", "unknown controller 'adaptiv'; did you mean 'adaptive'?"),
     ("controllers = ['adaptive', 'adaptive']", "each controller once"),
     ("estimate = 'table3'", "estimate: expected one of table1, table2"),

@@ -17,11 +17,12 @@ A spec is a TOML file (``docs/sweeps.md`` documents every key)::
     [fail_if_above]                   # a finished run beyond one of these counts as failed
     final_position_error_m = 0.01
 
-Reading is strict and every problem is reported at once (:class:`SpecError`): unknown
-keys with the nearest known one, a field path that the robot file cannot hold, a
-distribution that makes no sense (negative standard deviation, uniform low > high), and
-any draw that makes an invalid robot file (a mass drawn below zero), each in the robot
-file reader's own words.
+Reading is strict, in the robot file reader's vocabulary (:mod:`cablesim.io.strict`), and
+every problem is reported at once (:class:`SpecError`): unknown keys with the nearest known
+one, values of the wrong type or outside their range, a field path that the robot file
+cannot hold, a distribution that makes no sense (negative standard deviation, uniform
+low > high), and any draw that makes an invalid robot file (a mass drawn below zero), each
+in the robot file reader's own words.
 
 Draw ``d`` is a robot file: the robot's TOML data with the fields of ``[set]`` replaced and
 every varied field set to a value drawn by a generator seeded with
@@ -36,7 +37,6 @@ with the same sensor noise: its seed is drawn from ``SeedSequence(seed, spawn_ke
 from __future__ import annotations
 
 import copy
-import difflib
 import hashlib
 import json
 import math
@@ -52,7 +52,7 @@ import numpy as np
 
 from cablesim import __version__, checks
 from cablesim.control.laws import CONTROLLERS
-from cablesim.io import inputs, toml
+from cablesim.io import inputs, strict, toml
 from cablesim.io import robot_file as config
 from cablesim.sim import scenario
 
@@ -82,13 +82,10 @@ CHECKED_DRAWS = 1_000
 PROGRESS_DRAWS = 200  # from this many draws up front, the check shows its progress
 
 
-class SpecError(ValueError):
+class SpecError(strict.FileProblems):
     """A sweep specification with one or more problems; ``problems`` lists them."""
 
-    def __init__(self, source: str, problems: list[str]) -> None:
-        self.source, self.problems = source, problems
-        listing = "\n".join(f"  - {p}" for p in problems)
-        super().__init__(f"{source}: {len(problems)} problem(s) in the sweep spec:\n{listing}")
+    document = "sweep spec"
 
 
 @dataclass(frozen=True)
@@ -219,65 +216,67 @@ def load_spec(path: str | Path, progress: Callable[[float], None] | None = None)
 def parse_spec(data: dict[str, Any], source: str, folder: Path,
                progress: Callable[[float], None] | None = None) -> SweepSpec:
     """A spec from its TOML data; ``folder`` is where a relative robot path starts."""
-    problems: list[str] = []
-    _unknown(problems, data, "", TOP_LEVEL_KEYS)
-    robot, robot_data = _robot(problems, data.get("robot", "default"), folder)
-    if robot_data is not None:
-        robot_data = _fixed(problems, data.get("set", {}), robot_data)
-    controllers = _controllers(problems, data.get("controllers", ["adaptive"]))
-    estimate = data.get("estimate", "table2")
-    if estimate not in ESTIMATES:
-        problems.append(f"estimate: expected one of {', '.join(ESTIMATES)}, got {estimate!r}")
-    runs = _integer(problems, data, "runs", 100, 1, MAX_RUNS)
-    seed = _integer(problems, data, "seed", 0, 0, MAX_SEED)
+    read = strict.Reader()
+    read.unknown(data, "", TOP_LEVEL_KEYS)
+    robot, robot_data = _robot(read, data.get("robot", "default"), folder)
+    fixed = read.table(data, "set", "set", None)  # None: no [set], or one whose problem is said
+    if robot_data is not None and "set" in data:
+        robot_data = None if fixed is None else _fixed(read, fixed, robot_data)
+    fixed = fixed or {}
+    controllers = _controllers(read, data.get("controllers", ["adaptive"]))
+    estimate = read.text(data, "estimate", "estimate", "table2", choices=ESTIMATES)
+    runs = read.integer(data, "runs", "runs", 100, 1, MAX_RUNS)
+    seed = read.integer(data, "seed", "seed", 0, 0, MAX_SEED)
     base = None
     if robot_data is not None:
         try:
             base = robot_config(robot_data, f"robot {robot}")
         except config.RobotFileError as error:
-            label = "robot with [set]" if data.get("set") else "robot"
-            problems += [f"{label}: {p}" for p in error.problems]
-    duration = _positive(problems, data, "duration", None if base is None else base.trajectory.duration)
-    dt = _positive(problems, data, "dt", 1e-3)
+            label = "robot with [set]" if fixed else "robot"
+            read.problems += [f"{label}: {p}" for p in error.problems]
+    duration = None  # without a robot, its problems are reported
+    if base is not None or "duration" in data:
+        default = None if base is None else base.trajectory.duration
+        duration = read.number(data, "duration", "duration", default, 0.0, config.MAX_DURATION_S,
+                               open_low=True, unit="s")
+    dt = read.number(data, "dt", "dt", 1e-3, 0.0, config.MAX_DURATION_S, open_low=True, unit="s")
     if duration is not None and dt is not None:
         steps = round(duration / dt)
         if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
-            problems.append(f"dt: {dt:g} s must divide the duration {duration:g} s into whole steps")
-    vary = _variations(problems, data.get("vary", {}), robot_data)
+            read.problem("dt", f"{dt:g} s must divide the duration {duration:g} s into whole steps")
+    vary = _variations(read, read.table(data, "vary", "vary", None) or {}, robot_data)
     if base is not None and duration is not None:  # every run of the sweep is this long
         from cablesim.sim.simulator import late_events
 
-        problems += [f"duration: {duration:g} s, but {note.split(' comes after')[0]} comes after it: every "
-                     "run would end before it happens; lengthen the duration or move the event"
-                     for note in late_events(base.plant, duration)]
+        for note in late_events(base.plant, duration):
+            read.problem("duration", f"{duration:g} s, but {note.split(' comes after')[0]} comes after it: "
+                         "every run would end before it happens; lengthen the duration or move the event")
         sensors = base.loop.sensors
         if sensors.kind != "ideal" and sensors.latency_s >= duration:
-            problems.append(f"duration: {duration:g} s is not longer than sensors.latency_s = "
-                            f"{sensors.latency_s:g} s: no sample would reach the controller")
-    fixed = data.get("set", {})
-    if isinstance(fixed, dict):  # a field is set for every draw or varied, not both
-        for raw_path in fixed:
-            path = _canonical_path(raw_path)
-            for variation in vary:
-                both = [p for p in variation.paths if p == path]  # (a list set, one entry varied: fine)
-                if both:
-                    value = checks.short(fixed[raw_path])
-                    problems.append(f"vary.{json.dumps(variation.path, ensure_ascii=False)}: {both[0]} is "
-                                    f"also in [set] ({raw_path} = {value}): a field is either set for every "
-                                    "draw or varied, not both")
+            read.problem("duration", f"{duration:g} s is not longer than sensors.latency_s = "
+                         f"{sensors.latency_s:g} s: no sample would reach the controller")
+    for raw_path in fixed:  # a field is set for every draw or varied, not both
+        path = _canonical_path(raw_path)
+        for variation in vary:
+            both = [p for p in variation.paths if p == path]  # (a list set, one entry varied: fine)
+            if both:
+                read.problem(_vary_path(variation.path), f"{both[0]} is also in [set] ({raw_path} = "
+                             f"{checks.short(fixed[raw_path])}): a field is either set for every draw or "
+                             "varied, not both")
     # (a [vary] whose entries were refused above already has its problem: no follow-on one)
     if not data.get("vary") and runs is not None and runs > 1 and base is not None and not _noisy(base):
-        problems.append(f"vary: nothing is varied and the robot's sensors have no noise, so the {runs} "
-                        f"draws (× {len(controllers) or 1} controllers) would all be the same run; vary "
-                        "a field in [vary], give [sensors] noise (each draw has its own noise seed), "
-                        "or set runs = 1")
-    thresholds = _thresholds(problems, data.get("fail_if_above", {}))
-    if problems:
-        raise SpecError(source, problems)
-    assert robot_data is not None and runs is not None and seed is not None
+        read.problem("vary", f"nothing is varied and the robot's sensors have no noise, so the {runs} "
+                     f"draws (× {len(controllers) or 1} controllers) would all be the same run; vary a "
+                     "field in [vary], give [sensors] noise (each draw has its own noise seed), or set "
+                     "runs = 1")
+    thresholds = _thresholds(read, read.table(data, "fail_if_above", "fail_if_above", THRESHOLD_METRICS)
+                             or {})
+    if read.problems:
+        raise SpecError(source, read.problems)
+    assert robot_data is not None and runs is not None and seed is not None and estimate is not None
     assert duration is not None and dt is not None
     spec = SweepSpec(source, robot, robot_data, controllers, estimate, runs, seed, duration, dt,
-                     vary, thresholds, data.get("set", {}))
+                     vary, thresholds, fixed)
     _check_draws(spec, progress)
     return spec
 
@@ -288,18 +287,10 @@ def _noisy(cfg: scenario.RobotConfig) -> bool:
     return sensors.kind != "ideal" and bool(any(sensors.pose_noise_std) or sensors.encoder_noise_std)
 
 
-def _unknown(problems: list[str], table: dict, where: str, known: tuple[str, ...]) -> None:
-    for key in table:
-        if key not in known:
-            close = difflib.get_close_matches(str(key), known, n=1)
-            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(known)}"
-            problems.append(f"{where}{key}: unknown key; {hint}")
-
-
-def _robot(problems: list[str], robot: object, folder: Path) -> tuple[str, dict | None]:
+def _robot(read: strict.Reader, robot: object, folder: Path) -> tuple[str, dict | None]:
     """(the robot as named, its TOML data) of a built-in name or a robot file."""
     if not isinstance(robot, str) or not robot:
-        problems.append(f"robot: expected a built-in robot's name or a robot file, got {robot!r}")
+        read.problem("robot", f"expected a built-in robot's name or a robot file, got {checks.short(robot)}")
         return "", None
     if robot in config.robot_names():
         text = config.builtin_text(robot)
@@ -308,52 +299,32 @@ def _robot(problems: list[str], robot: object, folder: Path) -> tuple[str, dict 
         try:
             text = inputs.read_text(path, "robot file", config.MAX_FILE_BYTES)
         except inputs.InputRefused as error:
-            problems.append(f"robot: {str(path)!r}: {error.reason}; not a readable robot file, nor a "
-                            f"built-in robot ({', '.join(config.robot_names())})")
+            read.problem("robot", f"{str(path)!r}: {error.reason}; not a readable robot file, nor a "
+                         f"built-in robot ({', '.join(config.robot_names())})")
             return robot, None
         robot = str(path.resolve())
     try:
         return robot, tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
-        problems.append(f"robot: {robot}: not valid TOML: {error}")
+        read.problem("robot", f"{robot}: not valid TOML: {error}")
         return robot, None
 
 
-def _controllers(problems: list[str], value: object) -> tuple[str, ...]:
+def _controllers(read: strict.Reader, value: object) -> tuple[str, ...]:
     if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
-        problems.append(f"controllers: expected a list of controller names ({', '.join(CONTROLLERS)}), "
-                        f"got {value!r}")
+        read.problem("controllers", f"expected a list of controller names ({', '.join(CONTROLLERS)}), "
+                     f"got {checks.short(value)}")
         return ()
     for name in value:
         if name not in CONTROLLERS:
-            close = difflib.get_close_matches(name, CONTROLLERS, n=1)
-            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(CONTROLLERS)}"
-            problems.append(f"controllers: unknown controller {name!r}; {hint}")
+            read.problem("controllers", f"unknown controller {name!r}; {strict.hint(name, CONTROLLERS)}")
     if len(set(value)) < len(value):
-        problems.append(f"controllers: each controller once, got {value!r}")
+        read.problem("controllers", f"each controller once, got {checks.short(value)}")
     return tuple(value)
 
 
-def _integer(problems: list[str], data: dict, key: str, default: int, low: int, high: int) -> int | None:
-    value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        problems.append(f"{key}: expected a whole number in [{low}, {high}], got {value!r}")
-        return None
-    return value
-
-
-def _number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _positive(problems: list[str], data: dict, key: str, default: float | None) -> float | None:
-    value = data.get(key, default)
-    if value is None:
-        return None  # the robot's problems are reported
-    if not _number(value) or value <= 0:
-        problems.append(f"{key}: expected a positive number of seconds, got {value!r}")
-        return None
-    return float(value)
+def _finite(value: object) -> bool:
+    return strict.is_number(value) and math.isfinite(value)
 
 
 def _canonical_path(text: str) -> str:
@@ -361,41 +332,44 @@ def _canonical_path(text: str) -> str:
     return re.sub(r"\[(\d+)\]", r".\1", text)
 
 
-def _variations(problems: list[str], table: object, robot_data: dict | None) -> tuple[Variation, ...]:
-    if not isinstance(table, dict):
-        problems.append(f"vary: expected a table of field = {{ distribution = [...] }}, got {table!r}")
-        return ()
+def _vary_path(path: str) -> str:
+    """The spec's own path of a [vary] entry: vary."platform.mass"."""
+    return f"vary.{json.dumps(path, ensure_ascii=False)}"
+
+
+def _variations(read: strict.Reader, table: dict, robot_data: dict | None) -> tuple[Variation, ...]:
     variations: list[Variation] = []
     taken: set[str] = set()
     for raw_path, entry in table.items():
-        where = f"vary.{json.dumps(raw_path, ensure_ascii=False)}"
+        where = _vary_path(raw_path)
         also: object = []
         if isinstance(entry, dict) and "also" in entry:
             entry = dict(entry)
             also = entry.pop("also")
         if not (isinstance(also, list) and all(isinstance(a, str) for a in also)):
-            problems.append(f"{where}.also: expected a list of field paths that take the same value, "
-                            f"got {also!r}")
+            read.problem(f"{where}.also", "expected a list of field paths that take the same value, got "
+                         f"{checks.short(also)}")
             continue
         paths = [_canonical_path(p) for p in (raw_path, *also)]
         malformed = [p for p in paths if not all(p.split("."))]
         if malformed:
-            problems.append(f"{where}: {malformed[0]!r} is no field path; a path is names and list "
-                            "numbers joined by dots, e.g. platform.mass or cables.0.base_anchor.2")
+            read.problem(where, f"{malformed[0]!r} is no field path; a path is names and list numbers "
+                         "joined by dots, e.g. platform.mass or cables.0.base_anchor.2")
             continue
         twice = [p for p in paths if p in taken or paths.count(p) > 1]
         if twice:
-            problems.append(f"{where}: {twice[0]} is varied twice")
+            read.problem(where, f"{twice[0]} is varied twice")
             continue
         taken.update(paths)
-        variation = _distribution(problems, where, paths, entry)
+        variation = _distribution(read, where, paths, entry)
         if variation is None:
             continue
         if robot_data is not None:
             found = [problem for path in paths
                      if (problem := _set(copy.deepcopy(robot_data), _keys(path), variation.parameters[0]))]
             if found:
-                problems += [f"{where}: {problem}" for problem in found]
+                for problem in found:
+                    read.problem(where, problem)
                 continue
         variations.append(variation)
     return tuple(variations)
@@ -405,51 +379,48 @@ def _keys(path: str) -> tuple[str | int, ...]:
     return tuple(int(k) if k.isdigit() else k for k in path.split("."))
 
 
-def _distribution(problems: list[str], where: str, paths: list[str], entry: object) -> Variation | None:
+def _distribution(read: strict.Reader, where: str, paths: list[str], entry: object) -> Variation | None:
     if not (isinstance(entry, dict) and len(entry) == 1):
-        problems.append(f"{where}: expected one distribution, e.g. {{ normal = [mean, std] }} or "
-                        f"{{ uniform = [low, high] }}; got {entry!r}")
+        read.problem(where, "expected one distribution, e.g. { normal = [mean, std] } or "
+                     f"{{ uniform = [low, high] }}; got {checks.short(entry)}")
         return None
     ((kind, parameters),) = entry.items()
     if kind not in DISTRIBUTIONS:
-        close = difflib.get_close_matches(kind, DISTRIBUTIONS, n=1)
-        hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(DISTRIBUTIONS)}"
-        problems.append(f"{where}: unknown distribution {kind!r}; {hint}")
+        read.problem(where, f"unknown distribution {kind!r}; {strict.hint(kind, DISTRIBUTIONS)}")
         return None
     expected = DISTRIBUTIONS[kind]
     count_ok = isinstance(parameters, list) and (len(parameters) >= 1 if kind == "choice"
                                                  else len(parameters) == 2)
-    if not (count_ok and all(map(_number, parameters))):
-        problems.append(f"{where}: {kind} takes {expected} (finite numbers), got {parameters!r}")
+    if not (count_ok and all(map(_finite, parameters))):
+        read.problem(where, f"{kind} takes {expected} (finite numbers), got {checks.short(parameters)}")
         return None
     if kind in ("normal", "lognormal") and parameters[1] < 0:
         what = "standard deviation" if kind == "normal" else "σ"
-        problems.append(f"{where}: the {what} of a {kind} distribution must be ≥ 0, got {parameters[1]}")
+        read.problem(where, f"the {what} of a {kind} distribution must be ≥ 0, got {parameters[1]}")
         return None
     if kind == "uniform" and parameters[0] > parameters[1]:
-        problems.append(f"{where}: uniform [low, high] needs low ≤ high, got low = {parameters[0]} > "
-                        f"high = {parameters[1]}")
+        read.problem(where, f"uniform [low, high] needs low ≤ high, got low = {parameters[0]} > "
+                     f"high = {parameters[1]}")
         return None
     values = tuple(parameters if kind == "choice" else (float(p) for p in parameters))
     return Variation(paths[0], kind, values, tuple(paths[1:]))
 
 
-def _fixed(problems: list[str], table: object, robot_data: dict[str, Any]) -> dict[str, Any] | None:
+def _fixed(read: strict.Reader, table: dict, robot_data: dict[str, Any]) -> dict[str, Any] | None:
     """The robot file's data with the fields of [set] replaced (any TOML value: the
     scenario every draw shares), or None with the problems."""
-    if not isinstance(table, dict):
-        problems.append(f"set: expected a table of field = value, got {table!r}")
-        return None
     data = copy.deepcopy(robot_data)
-    found = []
+    ok = True
     for raw_path, value in table.items():
         path = _canonical_path(raw_path)
+        where = f"set.{json.dumps(raw_path, ensure_ascii=False)}"
         if not all(path.split(".")):
-            found.append(f"set.{json.dumps(raw_path, ensure_ascii=False)}: {raw_path!r} is no field path")
+            read.problem(where, f"{raw_path!r} is no field path")
+            ok = False
         elif problem := _set(data, _keys(path), value, numeric=False):
-            found.append(f"set.{json.dumps(raw_path, ensure_ascii=False)}: {problem}")
-    problems += found
-    return None if found else data
+            read.problem(where, problem)
+            ok = False
+    return data if ok else None
 
 
 def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: Any, numeric: bool = True) -> str | None:
@@ -464,7 +435,7 @@ def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: Any, numeric:
             if isinstance(key, int):
                 return f"{here} is a table, not a list: it has no entry {key}"
             if last:
-                if numeric and key in node and not _number(node[key]):
+                if numeric and key in node and not _finite(node[key]):
                     return _not_a_number(".".join(map(str, keys)), node[key])
                 node[key] = value
                 return None
@@ -475,13 +446,13 @@ def _set(data: dict[str, Any], keys: tuple[str | int, ...], value: Any, numeric:
             if key >= len(node):
                 return f"{here} has {len(node)} entries (0 to {len(node) - 1}), not {key}"
             if last:
-                if numeric and not _number(node[key]):
+                if numeric and not _finite(node[key]):
                     return _not_a_number(".".join(map(str, keys)), node[key])
                 node[key] = value
                 return None
             node = node[key]
         else:
-            return f"{here} is {_kind(node)}, it has no field {key}"
+            return f"{here} is {strict.kind(node)}, it has no field {key}"
     return None
 
 
@@ -491,26 +462,13 @@ def _not_a_number(path: str, value: object) -> str:
         return f"{path} is a table; vary one of its numbers, e.g. {path}.{first}"
     if isinstance(value, list):
         return f"{path} is a list of {len(value)}; vary one entry, e.g. {path}.0"
-    return f"{path} is {_kind(value)} ({value!r}), not a number"
+    return f"{path} is {strict.kind(value)} ({value!r}), not a number"
 
 
-def _kind(value: object) -> str:
-    return {bool: "a boolean", str: "a string", dict: "a table", list: "a list"}.get(type(value), "a number")
-
-
-def _thresholds(problems: list[str], table: object) -> tuple[tuple[str, float], ...]:
-    if not isinstance(table, dict):
-        problems.append(f"fail_if_above: expected a table of metric = limit, got {table!r}")
-        return ()
-    _unknown(problems, table, "fail_if_above.", THRESHOLD_METRICS)
-    limits = []
-    for key, limit in table.items():
-        if key in THRESHOLD_METRICS:
-            if not _number(limit):
-                problems.append(f"fail_if_above.{key}: expected a finite number, got {limit!r}")
-            else:
-                limits.append((key, float(limit)))
-    return tuple(limits)
+def _thresholds(read: strict.Reader, table: dict) -> tuple[tuple[str, float], ...]:
+    limits = [(key, read.number(table, key, f"fail_if_above.{key}", strict.REQUIRED, -math.inf, math.inf,
+                                open_low=True, open_high=True)) for key in table if key in THRESHOLD_METRICS]
+    return tuple((key, limit) for key, limit in limits if limit is not None)
 
 
 def _check_draws(spec: SweepSpec, progress: Callable[[float], None] | None = None) -> None:

@@ -4,8 +4,9 @@ A file names its fields as in ``cablesim/robots/default.toml``, which documents 
 Robots shipped with cablesim are addressable by name (``default``, ...), any other robot
 by the path of its file.
 
-Reading is strict, and every problem in a file is reported at once, each with its TOML
-path (``platform.inertia``, ``cables[2].base_anchor``; cables count from 0) and what was
+Reading is strict (:mod:`cablesim.io.strict`, whose vocabulary sweep specs share), and
+every problem in a file is reported at once, each with its TOML path
+(``platform.inertia``, ``cables[2].base_anchor``; cables count from 0) and what was
 expected, as one :class:`RobotFileError` (a ValueError):
 
 * a key or table the format does not know is an error, with the nearest known key;
@@ -29,7 +30,6 @@ expected, as one :class:`RobotFileError` (a ValueError):
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import tomllib
 from collections.abc import Sequence
@@ -42,9 +42,10 @@ import numpy as np
 from cablesim import checks
 from cablesim.control import gains as defaults
 from cablesim.control.gains import GAIN_SIZES, MAX_GAIN, MIN_GAIN, ControlGains, check_gain
-from cablesim.io import inputs
+from cablesim.io import inputs, strict
 from cablesim.io.datafile import read_trajectory
-from cablesim.io.toml import toml_key, toml_text
+from cablesim.io.strict import REQUIRED
+from cablesim.io.toml import toml_text
 from cablesim.model import parameters
 from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
@@ -117,145 +118,28 @@ SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable
 MAX_RATE_HZ = 1e6
 
 
-class RobotFileError(ValueError):
+class RobotFileError(strict.FileProblems):
     """A robot file with one or more problems; ``problems`` lists them."""
 
-    def __init__(self, source: str, problems: list[str]) -> None:
-        self.source = source
-        self.problems = problems
-        listing = "\n".join(f"  - {p}" for p in problems)
-        super().__init__(f"{source}: {len(problems)} problem(s) in the robot file:\n{listing}")
+    document = "robot file"
 
 
 # ---------------------------------------------------------------------------- reading
-_REQUIRED = object()  # the default of a field that has none
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{toml_key(key)}" if path else toml_key(key)
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _kind(value: object) -> str:
-    names = {bool: "a boolean", str: "a string", dict: "a table", list: "a list", int: "an integer",
-             float: "a number"}
-    return next((text for kind, text in names.items() if isinstance(value, kind)),
-                type(value).__name__)
-
-
-class _Reader:
-    """Reads fields and collects every problem instead of stopping at the first. A field
-    with a problem reads as None, and what depends on it is not checked."""
-
-    def __init__(self) -> None:
-        self.problems: list[str] = []
-
-    def problem(self, path: str, message: str) -> None:
-        self.problems.append(f"{path}: {message}")
-
-    def guard(self, check: Any, *args: Any, **kwargs: Any) -> Any:
-        """``check(*args)``, its ValueError or TypeError (which names the field) recorded."""
-        try:
-            return check(*args, **kwargs)
-        except (ValueError, TypeError) as error:
-            self.problems.append(str(error))
-            return None
-
-    def unknown(self, table: dict, path: str, known: tuple[str, ...], other_kinds: dict | None = None
-                ) -> None:
-        for key, value in table.items():
-            if key in known:
-                continue
-            what = ("table" if isinstance(value, dict)
-                    else "array of tables" if isinstance(value, list) and value
-                    and all(isinstance(v, dict) for v in value) else "key")
-            where = f" in [{path}]" if path else " at the top level"
-            owners = [kind for kind, keys in (other_kinds or {}).items() if key in keys]
-            if owners:
-                message = f"unknown {what}{where} of kind {table.get('kind')!r}: it belongs to {owners[0]!r}"
-            else:
-                message = f"unknown {what}{where}"
-            close = difflib.get_close_matches(str(key), known, n=1)
-            hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(known)}"
-            self.problem(_join(path, key), f"{message}; {hint}")
-
-    def table(self, data: dict, key: str, path: str, known: tuple[str, ...] | None,
-              required: bool = False) -> dict | None:
-        value = data.get(key)
-        if value is None:
-            if required:
-                self.problem(path, "missing table")
-            return None
-        if not isinstance(value, dict):
-            self.problem(path, f"expected a table, got {_kind(value)} {checks.short(value)}")
-            return None
-        if known is not None:
-            self.unknown(value, path, known)
-        return value
-
-    def text(self, data: dict, key: str, path: str, default: Any,
-             choices: tuple[str, ...] | None = None) -> str | None:
-        value = data.get(key, default)
-        if value is _REQUIRED:
-            self.problem(path, "missing text")
-            return None
-        if value is None:
-            return None
-        if not isinstance(value, str):
-            self.problem(path, f"expected a string, got {_kind(value)} {checks.short(value)}")
-            return None
-        if choices is not None and value not in choices:
-            close = difflib.get_close_matches(value, choices, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            self.problem(path, f"expected one of {', '.join(choices)}, got {value!r}{hint}")
-            return None
-        return value
-
-    def number(self, data: dict, key: str, path: str, default: Any, low: float, high: float, *,
-               open_low: bool = False, open_high: bool = False, unit: str = "") -> float | None:
-        value = data.get(key, default)
-        if value is _REQUIRED:
-            self.problem(path, f"missing number ({unit})" if unit else "missing number")
-            return None
-        if not _is_number(value):
-            self.problem(path, f"expected a number, got {_kind(value)} {checks.short(value)}")
-            return None
-        number = self.guard(checks.finite_scalar, path, value, math.inf)
-        if number is None or self.guard(checks.in_range, path, number, low, high, open_low=open_low,
-                                        open_high=open_high, unit=unit) is None:
-            return None
-        return float(number)
-
-    def numbers(self, data: dict, key: str, path: str, size: int, default: Any, low: float,
-                high: float, *, open_low: bool = False, unit: str = "") -> np.ndarray | None:
-        """A list of exactly ``size`` numbers, each in [low, high]."""
-        value = data.get(key, default)
-        if value is _REQUIRED:
-            self.problem(path, f"missing list of {size} numbers")
-            return None
-        if not (isinstance(value, list) and len(value) == size and all(map(_is_number, value))):
-            self.problem(path, f"expected a list of {size} numbers, got {_kind(value)} {checks.short(value)}")
-            return None
-        array = self.guard(checks.finite_array, path, value, math.inf)
-        if array is None or self.guard(checks.in_range, path, array, low, high, open_low=open_low,
-                                       unit=unit) is None:
-            return None
-        return array
+class _Reader(strict.Reader):
+    """The strict reader with the robot file's own fields: platforms, cables, tension
+    limits, poses and angles."""
 
     def platform(self, data: dict, key: str, *, body: bool, required: bool) -> np.ndarray | None:
         table = self.table(data, key, key, PLATFORM_KEYS, required)
         if table is None:
             return None
-        mass = self.number(table, "mass", f"{key}.mass", _REQUIRED, 0.0, checks.MAX_MASS_KG,
+        mass = self.number(table, "mass", f"{key}.mass", REQUIRED, 0.0, checks.MAX_MASS_KG,
                            open_low=True, unit="kg")
         inertia = self.table(table, "inertia", f"{key}.inertia", INERTIA_KEYS, required=True)
         if inertia is None:
             return None
         limit = checks.MAX_INERTIA_KG_M2
-        values = [self.number(inertia, k, f"{key}.inertia.{k}", _REQUIRED, -limit, limit, unit="kg·m²")
+        values = [self.number(inertia, k, f"{key}.inertia.{k}", REQUIRED, -limit, limit, unit="kg·m²")
                   for k in INERTIA_KEYS]
         if mass is None or None in values:
             return None
@@ -276,7 +160,7 @@ class _Reader:
         """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
-            got = "nothing" if cables is None else f"{_kind(cables)} {checks.short(cables)}"
+            got = "nothing" if cables is None else f"{strict.kind(cables)} {checks.short(cables)}"
             self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
                                    f"and base_anchor; got {got}")
             return None
@@ -285,12 +169,12 @@ class _Reader:
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
             self.unknown(cable, path, CABLE_KEYS)
-            rows.append([self.numbers(cable, key, f"{path}.{key}", 3, _REQUIRED, -limit, limit, unit="m")
+            rows.append([self.numbers(cable, key, f"{path}.{key}", 3, REQUIRED, -limit, limit, unit="m")
                          for key in ANCHOR_KEYS])
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
             radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0, limit, unit="m")
             axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
-                                _REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
+                                REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
             if radius and axis is not None and not np.any(axis):
                 self.problem(f"{path}.pulley_axis", "expected a direction (the swivel axis, towards "
                                                     "the winch), got [0, 0, 0]")
@@ -314,8 +198,8 @@ class _Reader:
     def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
         path = f"tensions.{key}"
         value = table.get(key, default)
-        if not (_is_number(value) or isinstance(value, list) and all(map(_is_number, value))):
-            self.problem(path, f"expected a number or a list of one per cable, got {_kind(value)} "
+        if not (strict.is_number(value) or isinstance(value, list) and all(map(strict.is_number, value))):
+            self.problem(path, f"expected a number or a list of one per cable, got {strict.kind(value)} "
                                f"{checks.short(value)}")
             return None
         if n is None:  # the cables have problems: check the values alone
@@ -443,10 +327,10 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
                                    f"{checks.short(value)}")
                 given[key] = None
                 continue
-            raw = read.numbers({key: [value] * size if _is_number(value) else value}, key, path, size,
-                               _REQUIRED, -math.inf, math.inf)
+            raw = read.numbers({key: [value] * size if strict.is_number(value) else value}, key, path, size,
+                               REQUIRED, -math.inf, math.inf)
         else:
-            raw = read.number(table, key, path, _REQUIRED, -math.inf, math.inf)
+            raw = read.number(table, key, path, REQUIRED, -math.inf, math.inf)
         given[key] = None if raw is None else read.guard(
             check_gain, path, raw, bounded=True, params_size=None if params is None else params.size)
     if params is None or gravity is None or any(v is None for v in given.values()):
@@ -478,7 +362,7 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
 def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
           ) -> LoopSettings | None:
     """[control] rate_hz, [sensors], [actuators], [[events]] and [model_error]."""
-    rate = (read.number(control, CONTROL_RATE_KEY, f"control.{CONTROL_RATE_KEY}", _REQUIRED, 0.0,
+    rate = (read.number(control, CONTROL_RATE_KEY, f"control.{CONTROL_RATE_KEY}", REQUIRED, 0.0,
                         MAX_RATE_HZ, open_low=True, unit="Hz") if CONTROL_RATE_KEY in control else None)
     sensors = _sensors(read, read.table(data, "sensors", "sensors", SENSOR_KEYS) or {}, n)
     actuators = _actuators(read, read.table(data, "actuators", "actuators", ACTUATOR_KEYS) or {}, n)
@@ -526,7 +410,7 @@ def _box(read: _Reader, table: dict, section: str, keys: tuple[str, str]) -> Bou
     """The box [x0, y0, z0] … [x1, y1, z1] (m) that ``keys`` (low corner, high corner, both
     required) of ``table`` give; None when they have a problem (recorded)."""
     length = checks.MAX_LENGTH_M
-    corners = [read.numbers(table, key, f"{section}.{key}", 3, _REQUIRED, -length, length, unit="m")
+    corners = [read.numbers(table, key, f"{section}.{key}", 3, REQUIRED, -length, length, unit="m")
                for key in keys]
     if corners[0] is None or corners[1] is None:
         return None
@@ -544,7 +428,7 @@ def _per_cable(read: _Reader, table: dict, key: str, path: str, n: int | None, d
     value = table.get(key, default)
     if isinstance(value, list):
         size = n if n is not None else len(value)
-        array = read.numbers(table, key, path, size, _REQUIRED, low, high, unit=unit)
+        array = read.numbers(table, key, path, size, REQUIRED, low, high, unit=unit)
         return None if array is None else tuple(array.tolist())
     return read.number(table, key, path, default, low, high, unit=unit)
 
@@ -565,7 +449,7 @@ def _sensors(read: _Reader, table: dict, n: int | None) -> Sensors | None:
                                               "sensors.estimator_bandwidth_hz", DEFAULT_BANDWIDTH_HZ, 0.0,
                                               MAX_RATE_HZ, open_low=True, unit="Hz"),
     }
-    rate = (read.number(table, "rate_hz", "sensors.rate_hz", _REQUIRED, 0.0, MAX_RATE_HZ, open_low=True,
+    rate = (read.number(table, "rate_hz", "sensors.rate_hz", REQUIRED, 0.0, MAX_RATE_HZ, open_low=True,
                         unit="Hz") if "rate_hz" in table else None)
     noise = read.numbers(table, "pose_noise_std", "sensors.pose_noise_std", 6, [0.0] * 6, 0.0, length,
                          unit="m, m, m, degrees, degrees, degrees")
@@ -585,11 +469,11 @@ def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
                                        MAX_DURATION_S, unit="s"),
     }
     if "rate_limit" in table:  # absent: none (inf is no value of a file but an upper tension limit)
-        fields["rate_limit"] = read.number(table, "rate_limit", "actuators.rate_limit", _REQUIRED, 0.0,
+        fields["rate_limit"] = read.number(table, "rate_limit", "actuators.rate_limit", REQUIRED, 0.0,
                                            force, open_low=True, unit="N/s")
     for key in ("min", "max"):  # default: the robot's tension limits
         if key in table:
-            fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, _REQUIRED, 0.0,
+            fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, REQUIRED, 0.0,
                                      force if key == "min" else math.inf, "N")
     if any(v is None for v in fields.values()):
         return None
@@ -600,22 +484,22 @@ def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None)
     """[[events]]; a payload released must leave the plant a rigid body."""
     events = data.get("events", [])
     if not (isinstance(events, list) and all(isinstance(e, dict) for e in events)):
-        read.problem("events", f"expected an array of tables [[events]], got {_kind(events)} "
+        read.problem("events", f"expected an array of tables [[events]], got {strict.kind(events)} "
                                f"{checks.short(events)}")
         return None
     duration, length, force = MAX_DURATION_S, checks.MAX_LENGTH_M, checks.MAX_FORCE_N
     made: list[Event | None] = []
     for i, table in enumerate(events):
         path = f"events[{i}]"
-        kind = read.text(table, "kind", f"{path}.kind", _REQUIRED, choices=tuple(EVENT_KEYS))
+        kind = read.text(table, "kind", f"{path}.kind", REQUIRED, choices=tuple(EVENT_KEYS))
         if kind is None:
             made.append(None)
             continue
         read.unknown(table, path, EVENT_KEYS[kind], EVENT_KEYS)
-        time = read.number(table, "time", f"{path}.time", _REQUIRED, 0.0, duration, unit="s")
+        time = read.number(table, "time", f"{path}.time", REQUIRED, 0.0, duration, unit="s")
         event: Event | None = None
         if kind.startswith("payload"):
-            mass = read.number(table, "mass", f"{path}.mass", _REQUIRED, 0.0, checks.MAX_MASS_KG,
+            mass = read.number(table, "mass", f"{path}.mass", REQUIRED, 0.0, checks.MAX_MASS_KG,
                                open_low=True, unit="kg")
             inertia_table = read.table(table, "inertia", f"{path}.inertia", INERTIA_KEYS) or {}
             limit = checks.MAX_INERTIA_KG_M2
@@ -630,12 +514,12 @@ def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None)
         elif kind == "wrench":
             shape = read.text(table, "shape", f"{path}.shape", "step", choices=WRENCH_SHAPES)
             values = {
-                "wrench": read.numbers(table, "wrench", f"{path}.wrench", 6, _REQUIRED, -force, force,
+                "wrench": read.numbers(table, "wrench", f"{path}.wrench", 6, REQUIRED, -force, force,
                                        unit="N, N·m"),
-                "duration": read.number(table, "duration", f"{path}.duration", _REQUIRED, 0.0, duration,
+                "duration": read.number(table, "duration", f"{path}.duration", REQUIRED, 0.0, duration,
                                         open_low=True, unit="s") if "duration" in table else math.inf,
                 "frequency_hz": read.number(table, "frequency_hz", f"{path}.frequency_hz",
-                                            _REQUIRED if shape == "sine" else 0.0, 0.0, MAX_FREQUENCY_HZ,
+                                            REQUIRED if shape == "sine" else 0.0, 0.0, MAX_FREQUENCY_HZ,
                                             unit="Hz"),
                 "phase_deg": read.number(table, "phase_deg", f"{path}.phase_deg", 0.0, -MAX_ANGLE_DEG,
                                          MAX_ANGLE_DEG, unit="degrees"),
@@ -644,10 +528,10 @@ def _events(read: _Reader, data: dict, n: int | None, params: np.ndarray | None)
                 event = _guarded(read, path, ExternalWrench, time=time, shape=shape,
                                  **values | {"wrench": tuple(values["wrench"].tolist())})  # type: ignore[union-attr]
         else:
-            cable = table.get("cable", _REQUIRED)
+            cable = table.get("cable", REQUIRED)
             if isinstance(cable, bool) or not isinstance(cable, int) or not 0 <= cable < (n or 2**31):
                 cables = f"0 … {n - 1}" if n else "counted from 0"
-                read.problem(f"{path}.cable", "missing cable index" if cable is _REQUIRED else
+                read.problem(f"{path}.cable", "missing cable index" if cable is REQUIRED else
                              f"expected the index of a cable ({cables}), got {checks.short(cable)}")
                 cable = None
             delay = read.number(table, "detection_delay_s", f"{path}.detection_delay_s", 0.0, 0.0, duration,
@@ -693,12 +577,12 @@ def _model_error(read: _Reader, table: dict, n: int | None, params: np.ndarray |
             continue
         rows, path = table[key], f"model_error.{key}"
         if not (isinstance(rows, list) and (n is None or len(rows) == n)):
-            read.problem(path, f"expected a list of one [dx, dy, dz] per cable ({n} rows), got {_kind(rows)} "
-                               f"{checks.short(rows)}")
+            read.problem(path, f"expected a list of one [dx, dy, dz] per cable ({n} rows), got "
+                               f"{strict.kind(rows)} {checks.short(rows)}")
             ok = False
             continue
         limit = checks.MAX_LENGTH_M
-        read_rows = [read.numbers({key: row}, key, f"{path}[{j}]", 3, _REQUIRED, -limit, limit, unit="m")
+        read_rows = [read.numbers({key: row}, key, f"{path}[{j}]", 3, REQUIRED, -limit, limit, unit="m")
                      for j, row in enumerate(rows)]
         if any(r is None for r in read_rows):
             ok = False
@@ -724,7 +608,7 @@ def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory | None:
         return None
     read.unknown(table, "trajectory", TRAJECTORY_KEYS[kind], TRAJECTORY_KEYS)
     if kind == "file":  # poses at times in the data-file layout, relative to the robot file
-        name = read.text(table, "file", "trajectory.file", _REQUIRED)
+        name = read.text(table, "file", "trajectory.file", REQUIRED)
         if not name:
             if name == "":
                 read.problem("trajectory.file", "expected the path of a trajectory file (t, x … theta3)")
@@ -758,18 +642,18 @@ def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory | None:
         }
     elif kind == "min-jerk":
         fields = {
-            "start": read.pose(table, "start", "trajectory.start", _REQUIRED),
-            "goal": read.pose(table, "goal", "trajectory.goal", _REQUIRED),
-            "duration": number("duration", _REQUIRED, MIN_DURATION_S, duration, "s"),
+            "start": read.pose(table, "start", "trajectory.start", REQUIRED),
+            "goal": read.pose(table, "goal", "trajectory.goal", REQUIRED),
+            "duration": number("duration", REQUIRED, MIN_DURATION_S, duration, "s"),
         }
     else:
         orientation = read.numbers(table, "orientation", "trajectory.orientation", 3, [0.0] * 3,
                                    -math.inf, math.inf)
         fields = {
-            "center": position("center", _REQUIRED),
-            "radius": number("radius", _REQUIRED, 0.0, length, "m"),
-            "period": number("period", _REQUIRED, MIN_DURATION_S, duration, "s"),
-            "duration": number("duration", _REQUIRED, MIN_DURATION_S, duration, "s"),
+            "center": position("center", REQUIRED),
+            "radius": number("radius", REQUIRED, 0.0, length, "m"),
+            "period": number("period", REQUIRED, MIN_DURATION_S, duration, "s"),
+            "duration": number("duration", REQUIRED, MIN_DURATION_S, duration, "s"),
             "orientation": None if orientation is None
             else read.angles(orientation, "trajectory.orientation", first=0),
         }
