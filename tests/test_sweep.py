@@ -157,6 +157,35 @@ def test_set_fixes_fields_of_every_draw(tmp_path):
                                     tmp_path).digest()
 
 
+def test_a_draw_is_its_data_read_as_the_robot_file_of_it_would_be(tmp_path):
+    """Draws are read from the spec's data, not written out as TOML and read again: the
+    same robot as the text of that data gives, and the data every draw starts from stays."""
+    import copy
+
+    from cablesim.io import robot_file, toml
+
+    spec = spec_of("runs = 4\n[set]\n'sensors.kind' = 'pose'\n[vary]\n"
+                   "'platform.mass' = { lognormal = [2.7, 0.1] }\n'gravity' = { choice = [9, 9.81] }\n"
+                   "'sensors.pose_noise_std.0' = { uniform = [0, 1e-3] }", tmp_path)
+    before = copy.deepcopy(spec.robot_data)
+    for draw in range(4):
+        data = spec.robot_file(draw)
+        assert spec.config(draw) == robot_file.loads(toml.toml_text(data))
+        assert spec.robot_file(draw) == data
+    assert spec.robot_data == before
+    assert spec.base_config() == robot_file.loads(toml.toml_text(spec.robot_data))
+
+
+def test_a_set_value_no_robot_file_field_can_hold_is_named(tmp_path):
+    # a TOML date: no robot-file field is one (the text round trip raised TypeError here)
+    with pytest.raises(SpecError) as caught:
+        spec_of("runs = 1\n[set]\nname = 1979-05-27\n'platform.mass' = 1979-05-27T07:32:00", tmp_path)
+    assert caught.value.problems == [
+        "robot with [set]: name: expected a string, got date datetime.date(1979, 5, 27)",
+        "robot with [set]: platform.mass: expected a number, got datetime "
+        "datetime.datetime(1979, 5, 27, 7, 32)"]
+
+
 def test_also_sets_more_fields_to_the_same_value(tmp_path):
     spec = spec_of("runs = 3\n[vary]\n'control.kp.0' = { uniform = [50.0, 150.0], "
                    "also = ['control.kp.1', 'control.kp[5]'] }", tmp_path)

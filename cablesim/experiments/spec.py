@@ -52,7 +52,7 @@ import numpy as np
 
 from cablesim import __version__, checks
 from cablesim.control.laws import CONTROLLERS
-from cablesim.io import inputs, strict, toml
+from cablesim.io import inputs, strict
 from cablesim.io import robot_file as config
 from cablesim.sim import scenario
 
@@ -194,8 +194,8 @@ class SweepSpec:
 
 
 def robot_config(data: dict[str, Any], source: str) -> scenario.RobotConfig:
-    """A robot file's TOML data, read and validated as the robot file reader does."""
-    return config.loads(toml.toml_text(data), source, str(data.get("name", "custom")))
+    """A robot file's TOML data, read and validated by the robot file reader."""
+    return config.from_data(data, source)
 
 
 def load_spec(path: str | Path, progress: Callable[[float], None] | None = None) -> SweepSpec:

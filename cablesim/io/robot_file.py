@@ -227,10 +227,15 @@ class _Reader(strict.Reader):
         return np.array([math.radians(d) for d in degrees]) if ok else None
 
 
-def _read(data: dict, source: str, default_name: str, folder: Path | None = None) -> RobotConfig:
+def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
+              folder: str | Path | None = None) -> RobotConfig:
+    """Read and validate a robot from the TOML data of a robot file (what
+    :func:`tomllib.loads` gives; it is not changed), as :func:`loads` reads its text."""
+    if not isinstance(data, dict):
+        raise TypeError(f"data must be a robot file's TOML data (a dict), got {checks.short(data)}")
     read = _Reader()
     read.unknown(data, "", TOP_LEVEL_KEYS)
-    name = read.text(data, "name", "name", default_name)
+    robot_name = read.text(data, "name", "name", name)
     description = read.text(data, "description", "description", "")
     provenance = read.text(data, "source", "source", "")
     gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY,
@@ -267,7 +272,7 @@ def _read(data: dict, source: str, default_name: str, folder: Path | None = None
     loop = _loop(read, data, control, n, params)
     if folder is None:  # where a trajectory file's relative name resolves
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
-    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, folder)
+    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, Path(folder))
     box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
     wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
                            checks.MAX_FORCE_N, unit="N, N·m") for key in WRENCH_BOX_KEYS]
@@ -293,7 +298,7 @@ def _read(data: dict, source: str, default_name: str, folder: Path | None = None
         robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
                            tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
-                           name=name)  # type: ignore[arg-type]
+                           name=robot_name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
@@ -713,7 +718,7 @@ def loads(text: str, source: str = "<robot text>", name: str = "custom",
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise RobotFileError(source, [f"not valid TOML: {error}"]) from error
-    return _read(data, source, name, None if folder is None else Path(folder))
+    return from_data(data, source, name, folder)
 
 
 def load(robot: str | Path | None = None) -> RobotConfig:
