@@ -223,3 +223,56 @@ def test_every_whole_file_is_on_disk_before_its_name(tmp_path, monkeypatch):
     replaced = [e for e in events if e.startswith("replace")]
     assert [e.split()[1] for e in replaced][:2] == ["run.csv", "note.txt"] and len(replaced) == 3
     assert events == [step for name in replaced for step in ("fsync", name)]
+
+
+@pytest.mark.parametrize("command", [[*SIMULATE, "--record", "run.csv"],
+                                     ["workspace", "--resolution", "5", "--trajectory"]])
+def test_every_file_a_command_keeps_is_renamed_into_place_whole(work, monkeypatch, command):
+    """The data, the figures (drawn in forked processes), the robot file, summary.json and
+    the marker of a results folder each go through the one atomic writer: on disk under a
+    temporary name, then renamed (logged to a file, so that the forked figure writers'
+    renames count too)."""
+    import cablesim.io.output as output
+
+    log = work.parent / "renamed.log"
+    real_replace = os.replace
+
+    def logged(source, target):
+        with open(log, "a", encoding="utf-8") as file:
+            file.write(f"{Path(target).name}\n")
+        real_replace(source, target)
+
+    monkeypatch.setattr(output.os, "replace", logged)
+    assert main([*command, "--out", "results"]) == 0
+    kept = set(os.listdir(work / "results"))
+    assert {"summary.json", MARKER, "robot.toml"} <= kept and any(name.endswith(".png") for name in kept)
+    assert any(name.endswith(".npz") for name in kept) or "run.csv" in kept
+    assert kept <= set(log.read_text(encoding="utf-8").split())
+
+
+def test_a_writer_that_fails_midway_leaves_the_file_as_it_was(tmp_path):
+    import cablesim.io.output as output
+
+    target = tmp_path / "rows.parquet"
+    target.write_bytes(b"the previous rows")
+    with pytest.raises(RuntimeError), output.atomic_file(target) as staging:
+        assert staging.parent == tmp_path and staging.suffix == ".parquet"  # a writer going by suffix
+        staging.write_bytes(b"half of the ro")
+        raise RuntimeError("the writer failed")
+    assert target.read_bytes() == b"the previous rows" and os.listdir(tmp_path) == ["rows.parquet"]
+
+
+def test_a_figure_that_fails_to_render_leaves_no_png(tmp_path):
+    from cablesim.report import plots
+
+    figure = plots.new_figure((2.0, 2.0))
+    figure.add_subplot().plot([0, 1], [0, 1])
+
+    def fails(path, **options):
+        Path(path).write_bytes(b"\x89PNG half")
+        raise MemoryError("the renderer gave up")
+
+    figure.savefig = fails  # type: ignore[method-assign]
+    with pytest.raises(MemoryError):
+        plots.save(figure, tmp_path / "figure.png")
+    assert os.listdir(tmp_path) == []

@@ -12,6 +12,7 @@ import numpy as np
 
 from cablesim.cli import common
 from cablesim.identification.calibration import ESTIMABLE, CalibrationResult
+from cablesim.io import output
 from cablesim.io import robot_file as config
 from cablesim.io.output import check_target
 from cablesim.sim import scenario
@@ -137,11 +138,11 @@ def run(args: argparse.Namespace) -> int:
     provenance = common.provenance(args, cfg, data=str(args.data), seed=None)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         robot_file = out / CALIBRATED_FILE
-        robot_file.write_text(calibrated_robot_file(cfg, result, str(args.data)), encoding="utf-8")
+        output.write_atomically(robot_file, calibrated_robot_file(cfg, result, str(args.data)))
         title = (f"{cfg.robot.name}: {'self-' if result.self_calibration else ''}calibration from "
                  f"{used.size} poses")
         figures = [plot_residuals(result, out / "residuals.png", title).name] if args.figures else []
-        common.write_json(out / "summary.json", {
+        output.write_json(out / "summary.json", {
             "provenance": provenance, **result.summary(), "samples_used": used.tolist()
             if used.size < run_data.n_samples else "all", "figures": figures,
             "calibrated_robot_file": robot_file.name})

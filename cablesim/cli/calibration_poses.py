@@ -10,7 +10,7 @@ import numpy as np
 
 from cablesim.cli import common
 from cablesim.identification.calibration import ESTIMABLE
-from cablesim.io import datafile
+from cablesim.io import datafile, output
 
 POSES_FILE = "poses.csv"
 
@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
                                      f"poses to measure for calibrating {', '.join(estimate)}: add the "
                                      "measured lengths as columns l1 … ln (and the measured poses in "
                                      "place of these), then cablesim calibrate --data FILE"])
-        common.write_json(out / "summary.json", {"provenance": provenance, **summary,
+        output.write_json(out / "summary.json", {"provenance": provenance, **summary,
                                                  "estimate": estimate, "poses_file": POSES_FILE})
     print(f"{args.count} of {args.candidates} feasible poses of {cfg.robot.name}: condition number of the "
           f"scaled calibration Jacobian {design.condition_number:.4g} (random poses "

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import json
 import math
 import shlex
 import sys
@@ -17,7 +16,7 @@ from typing import Any
 from cablesim import __version__
 from cablesim.io import robot_file
 from cablesim.io.datafile import read_trajectory
-from cablesim.io.output import atomic_directory, check_target
+from cablesim.io.output import atomic_directory, check_target, write_atomically, write_json
 from cablesim.model.trajectories import SampledTrajectory
 from cablesim.sim import scenario
 from cablesim.sim.simulator import SimulationResult
@@ -153,12 +152,8 @@ def results_folder(args: argparse.Namespace, cfg: scenario.RobotConfig, inputs: 
     start the provenance marker and the robot as resolved (every default filled in), so
     that ``--robot OUT/robot.toml`` redoes the run."""
     with atomic_directory(args.out, provenance, inputs) as out:
-        (out / ROBOT_FILE).write_text(robot_file.dump(cfg), encoding="utf-8")
+        write_atomically(out / ROBOT_FILE, robot_file.dump(cfg))
         yield out
-
-
-def write_json(path: Path, data: dict) -> None:
-    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
 
 
 def angles_deg(option: str, text: str, count: int = 3) -> tuple[float, ...]:

@@ -11,7 +11,7 @@ import numpy as np
 from cablesim import memory
 from cablesim.cli import common
 from cablesim.identification.excitation import BAND_HZ, design_excitation
-from cablesim.io import datafile
+from cablesim.io import datafile, output
 from cablesim.model.parameters import MODELS
 from cablesim.report import plots
 
@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
                 f"excitation of {robot.name} for {args.model}: condition number "
                 f"{excitation.condition_number:.3g} (robot file's trajectory "
                 f"{excitation.robot_condition_number:.3g})").name)
-        common.write_json(out / "summary.json", {
+        output.write_json(out / "summary.json", {
             "provenance": provenance, "robot": robot.describe(), "home": home.tolist(), **summary,
             "trajectory_file": TRAJECTORY_FILE, "figures": figures})
     print(f"condition number of the scaled regressor ({args.model}): robot file's trajectory "

@@ -21,7 +21,7 @@ from cablesim.identification.dynamics import (
     nominal_params,
     parameter_scales,
 )
-from cablesim.io import datafile
+from cablesim.io import datafile, output
 from cablesim.io import robot_file as config
 from cablesim.io.output import check_target
 from cablesim.model.parameters import MODELS
@@ -126,8 +126,8 @@ def run(args: argparse.Namespace) -> int:
     with common.results_folder(args, cfg, inputs + files, provenance) as out:
         figures = write_figures(out, args, robot, result, data, other) if args.figures else []
         identified = out / f"{robot.name}-identified.toml"
-        identified.write_text(robot_file(cfg, file_result, Path(args.data).name, note), encoding="utf-8")
-        common.write_json(out / "summary.json", {"provenance": provenance} | summary
+        output.write_atomically(identified, robot_file(cfg, file_result, Path(args.data).name, note))
+        output.write_json(out / "summary.json", {"provenance": provenance} | summary
                           | {"robot_file": identified.name, "robot_file_method": file_result.method,
                              "figures": [f.name for f in figures]})
     print(_table(result))

@@ -7,10 +7,9 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from cablesim.cli import common
 from cablesim.cli.simulate import run_one
+from cablesim.io import output
 from cablesim.sim.simulator import ENGINE
 
 # The paper's section IV (DEFAULT_ROBOT.md): key -> (controller, initial estimate).
@@ -49,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     provenance = common.provenance(args, cfg, engine=ENGINE, dt_s=args.dt, seed=args.seed)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         for key, result in results.items():
-            np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
+            output.write_arrays(out / f"{key}.npz", result.arrays())
         figures = paper_figures(out, cfg, results) if args.figures else []
         common.write_run_summary(out, provenance, cfg, args.dt,
                                  {key: r.summary() for key, r in results.items()}, figures,

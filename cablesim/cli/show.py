@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from cablesim.cli import common
+from cablesim.io import output
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -41,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     provenance = common.provenance(args, cfg, seed=None)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         figures = [draw_robot(robot, q, out / "robot.png").name] if args.figures else []
-        common.write_json(out / "summary.json", {
+        output.write_json(out / "summary.json", {
             "provenance": provenance,
             "robot": robot.describe() | {"source": cfg.source},
             "pose": {"position_m": q[:3].tolist(), "angles_deg": np.degrees(q[3:]).tolist()},

@@ -13,7 +13,7 @@ import numpy as np
 from cablesim.cli import common
 from cablesim.control import gains
 from cablesim.control.laws import CONTROLLERS
-from cablesim.io import datafile, robot_file
+from cablesim.io import datafile, output, robot_file
 from cablesim.io.output import check_target
 from cablesim.model.parameters import about_center_of_mass
 from cablesim.sim import scenario
@@ -202,7 +202,7 @@ def write_run(out: Path, cfg, result: SimulationResult, estimate: str, dt: float
               provenance: dict, extra: dict | None = None, figures: bool = True) -> list[str]:
     """The folder of one run: its data, figures (unless ``figures`` is False) and
     summary.json (with ``extra`` added); the names of the files written."""
-    np.savez_compressed(out / f"{key}.npz", **result.arrays())  # type: ignore[arg-type]
+    output.write_arrays(out / f"{key}.npz", result.arrays())
     written = write_figures(out, cfg, result, estimate) if figures else []
     common.write_run_summary(out, provenance, cfg, dt, {key: result.summary()}, written, extra)
     return [f.name for f in written] + [f"{key}.npz", "summary.json"]

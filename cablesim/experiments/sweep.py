@@ -477,7 +477,8 @@ def write_results(out: Path, result: SweepResult, summary: dict[str, Any], prove
     """rows.parquet and summary.json of a sweep into ``out``; the names written."""
     import pyarrow.parquet as pq
 
-    pq.write_table(rows_table(result), out / ROWS_FILE)
+    with output.atomic_file(out / ROWS_FILE) as staging:
+        pq.write_table(rows_table(result), staging)
     document = {
         "provenance": provenance,
         "spec": result.spec.describe(),
@@ -487,7 +488,7 @@ def write_results(out: Path, result: SweepResult, summary: dict[str, Any], prove
         "timing": result.timing.describe(),
         "figures": figures,
     }
-    (out / "summary.json").write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    output.write_json(out / "summary.json", document)
     return [ROWS_FILE, "summary.json"]
 
 

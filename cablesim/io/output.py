@@ -29,9 +29,11 @@ import shutil
 import signal
 import stat
 import tempfile
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 MARKER = "cablesim-run.json"
 FORMAT_VERSION = 2  # 2: the marker lists the files written, with sizes and hashes
@@ -170,7 +172,7 @@ def seal(folder: str | os.PathLike[str], provenance: dict[str, Any]) -> None:
     files = {name: {"bytes": path.stat().st_size, "sha256": _sha256(path)}
              for name, path in sorted(_entries(folder)) if name != MARKER and path.is_file()}
     document = {"format_version": FORMAT_VERSION, **provenance, "files": files}
-    (folder / MARKER).write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    write_json(folder / MARKER, document)
 
 
 def _creatable(given: Path, target: Path) -> None:
@@ -296,23 +298,28 @@ def check_marked_target(out: str | os.PathLike[str], marker: str, writer: str, w
     return target
 
 
-def write_atomically(target: str | os.PathLike[str], text: str, check: Callable[[str], Any] | None = None
-                     ) -> Path:
-    """Write ``text`` to ``target`` so that no reader, crash or failure ever sees half of it:
-    into a temporary file beside it (``.STEM.partial-*.SUFFIX``, so that a reader that goes by
-    the suffix can check it), flushed to disk, checked by
-    ``check(staging path)`` if given, made readable by all (mkstemp makes it private), then
-    renamed into place. On any exception the temporary file is removed and ``target`` is as
-    it was. Every file cablesim writes whole goes through here."""
+@contextlib.contextmanager
+def atomic_file(target: str | os.PathLike[str], check: Callable[[str], Any] | None = None
+                ) -> Iterator[Path]:
+    """A temporary path beside ``target`` (``.STEM.partial-*.SUFFIX``, so that a writer or a
+    reader that goes by the suffix, as NumPy, matplotlib and ffmpeg do, treats it as the
+    target) for the block to write the whole file to, by any writer. When the block
+    succeeds, the file is flushed to disk, checked by ``check(path)`` if given, made
+    readable by all (mkstemp makes it private) and renamed into place, so that no reader,
+    crash or failure ever sees half of it; on any exception it is removed and ``target`` is
+    as it was. Every file cablesim writes whole goes through here."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     descriptor, staging = tempfile.mkstemp(prefix=f".{target.stem}.partial-", suffix=target.suffix,
                                            dir=target.parent)
+    os.close(descriptor)
     try:
-        with os.fdopen(descriptor, "w", encoding="utf-8", newline="") as file:
-            file.write(text)
-            file.flush()
-            os.fsync(file.fileno())  # on disk before its name says it is whole
+        yield Path(staging)
+        descriptor = os.open(staging, os.O_RDONLY)
+        try:
+            os.fsync(descriptor)  # on disk before its name says it is whole
+        finally:
+            os.close(descriptor)
         if check is not None:
             check(staging)
         os.chmod(staging, 0o644)
@@ -320,7 +327,26 @@ def write_atomically(target: str | os.PathLike[str], text: str, check: Callable[
     except BaseException:
         Path(staging).unlink(missing_ok=True)
         raise
-    return target
+
+
+def write_atomically(target: str | os.PathLike[str], text: str, check: Callable[[str], Any] | None = None
+                     ) -> Path:
+    """Write ``text`` (UTF-8) to ``target`` through :func:`atomic_file`."""
+    with atomic_file(target, check) as staging, open(staging, "w", encoding="utf-8", newline="") as file:
+        file.write(text)
+    return Path(target)
+
+
+def write_arrays(target: str | os.PathLike[str], arrays: Mapping[str, Any]) -> Path:
+    """``arrays`` by name as a compressed NumPy .npz file (no pickled objects), atomically."""
+    with atomic_file(target) as staging:
+        np.savez_compressed(staging, allow_pickle=False, **arrays)
+    return Path(target)
+
+
+def write_json(target: str | os.PathLike[str], data: Any) -> Path:
+    """``data`` as indented JSON (summary.json, the marker), atomically."""
+    return write_atomically(target, json.dumps(data, indent=2) + "\n")
 
 
 def write_marked_file(text: str, out: str | os.PathLike[str], marker: str, writer: str, what: str,

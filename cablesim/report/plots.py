@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
+from cablesim.io import output
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -128,7 +130,8 @@ def save(figure: Figure, path: str | Path, results: Sequence[SimulationResult] =
     decades; a log axis of two decades or more labelled by :func:`decade`), long lines
     thinned to what the pixels show (:func:`thin`), the layout computed once and then fixed
     (savefig would otherwise draw the whole figure without rendering, only to lay it out,
-    before the draw it renders). Returns the path."""
+    before the draw it renders), written whole or not at all
+    (:func:`cablesim.io.output.atomic_file`). Returns the path."""
     from matplotlib.layout_engine import ConstrainedLayoutEngine
     from matplotlib.ticker import AutoLocator, FuncFormatter, MaxNLocator, NullLocator
 
@@ -162,7 +165,8 @@ def save(figure: Figure, path: str | Path, results: Sequence[SimulationResult] =
         bottom = max([box.y1 for box in legends if box.y0 < 0.5], default=0.0)
         figure.text(0.5, bottom + 0.005, "\n".join(lines), ha="center", va="bottom", color="tab:red",
                     fontsize=9)
-    figure.savefig(path, dpi=DPI, pil_kwargs=PNG_OPTIONS)
+    with output.atomic_file(path) as staging:  # no half-drawn PNG under the figure's name
+        figure.savefig(staging, dpi=DPI, pil_kwargs=PNG_OPTIONS)
     return path
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.io import output
 from cablesim.model.robot import CableRobot
 from cablesim.report import plots
 
@@ -335,7 +336,8 @@ ANIMATION_DPI = 80
 def _write_gif(path: Path, frames: Iterator[np.ndarray], count: int,
                progress: Callable[[float], None] | None) -> None:
     """RGBA frames as a looping GIF at :data:`ANIMATION_FPS`, each reduced to its own
-    palette by the fast octree quantiser (no dithering: flat colours stay flat)."""
+    palette by the fast octree quantiser (no dithering: flat colours stay flat); written
+    whole or not at all (:func:`cablesim.io.output.atomic_file`)."""
     from PIL import Image
 
     images = []
@@ -344,31 +346,34 @@ def _write_gif(path: Path, frames: Iterator[np.ndarray], count: int,
         images.append(image.quantize(colors=255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE))
         if progress is not None:
             progress((k + 1) / count)
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(round(1000 / ANIMATION_FPS)),
-                   loop=0, optimize=False)
+    with output.atomic_file(path) as staging:
+        images[0].save(staging, save_all=True, append_images=images[1:],
+                       duration=int(round(1000 / ANIMATION_FPS)), loop=0, optimize=False)
 
 
 def _write_mp4(path: Path, frames: Iterator[np.ndarray], count: int,
                progress: Callable[[float], None] | None, ffmpeg: str) -> None:
-    """RGBA frames piped to ffmpeg as raw video, encoded as H.264 at :data:`ANIMATION_FPS`."""
+    """RGBA frames piped to ffmpeg as raw video, encoded as H.264 at :data:`ANIMATION_FPS`;
+    written whole or not at all (:func:`cablesim.io.output.atomic_file`)."""
     import subprocess
 
     process = None
-    try:
-        for k, rgba in enumerate(frames):
-            if process is None:
-                height, width = rgba.shape[:2]
-                process = subprocess.Popen(
-                    [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba",
-                     "-s", f"{width}x{height}", "-r", str(ANIMATION_FPS), "-i", "-",
-                     "-vcodec", "libx264", "-pix_fmt", "yuv420p", str(path)], stdin=subprocess.PIPE)
-            assert process.stdin is not None
-            process.stdin.write(rgba.tobytes())
-            if progress is not None:
-                progress((k + 1) / count)
-    finally:
-        if process is not None:
-            assert process.stdin is not None
-            process.stdin.close()
-            if process.wait() != 0:
-                raise ValueError(f"{path.name}: ffmpeg failed (exit status {process.returncode})")
+    with output.atomic_file(path) as staging:
+        try:
+            for k, rgba in enumerate(frames):
+                if process is None:
+                    height, width = rgba.shape[:2]
+                    process = subprocess.Popen(
+                        [ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgba",
+                         "-s", f"{width}x{height}", "-r", str(ANIMATION_FPS), "-i", "-",
+                         "-vcodec", "libx264", "-pix_fmt", "yuv420p", str(staging)], stdin=subprocess.PIPE)
+                assert process.stdin is not None
+                process.stdin.write(rgba.tobytes())
+                if progress is not None:
+                    progress((k + 1) / count)
+        finally:
+            if process is not None:
+                assert process.stdin is not None
+                process.stdin.close()
+                if process.wait() != 0:
+                    raise ValueError(f"{path.name}: ffmpeg failed (exit status {process.returncode})")

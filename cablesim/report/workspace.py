@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -20,6 +19,7 @@ from cablesim.analysis.workspace import (
     trajectory_margins,
     wrench_feasible_workspace,
 )
+from cablesim.io import output
 from cablesim.report import plots
 from cablesim.sim.scenario import RobotConfig
 
@@ -168,8 +168,8 @@ def write_workspace_report(
         data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
         data[f"slice_{plane}_level"] = np.array(centre[normal])
     summary["figures"] = files
-    np.savez_compressed(out / "workspace.npz", allow_pickle=False, **data)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    output.write_arrays(out / "workspace.npz", data)
+    output.write_json(out / "summary.json", summary)
     return summary
 
 
