@@ -24,7 +24,8 @@ expected, as one :class:`RobotFileError` (a ValueError):
   ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
 
 :func:`dump` writes a loaded robot back as TOML with every field resolved, such that
-``loads(dump(cfg)) == cfg``; :func:`cablesim.sim.check.check` gives the facts a person checks a file for.
+``loads(dump(cfg)) == cfg``; :func:`cablesim.sim.check.check` gives the facts a person
+checks a file for.
 """
 
 from __future__ import annotations
