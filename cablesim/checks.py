@@ -46,7 +46,6 @@ DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0
 (the default of the run's limits)."""
 
 
-
 def bound_tolerance(lower: Iterable[float], upper: Iterable[float]) -> float:
     """How far (N) tensions may lie outside the bounds ``lower <= upper`` (one per cable)
     and count as within them: BOUND_RTOL × max(|lower|, |upper|) over all cables, 0 if a
