@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import reprlib
 import sys
+from collections.abc import Iterable
 from typing import Final
 
 import numpy as np
@@ -22,9 +23,15 @@ _FLOAT = np.dtype(np.float64)
 # The C loop holds its copies of those it uses to these when it loads
 # (cablesim.native.structs.check_contract).
 BOUND_RTOL: Final = 1e-10
-"""Bound violation accepted, relative to the largest bound magnitude."""
+"""Bound violation accepted, relative to the largest bound magnitude (:func:`bound_tolerance`)."""
 WRENCH_RTOL: Final = 1e-9
 """Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
+EXACT_CONDITION_LIMIT: Final = 1e10
+"""1-norm condition number of a structure matrix above which it counts as singular
+(cablesim.tensions.distribute)."""
+STATIONARY_STEP_RTOL: Final = 1e-12
+"""Forward kinematics is stationary when its step is below this times (1 + max |q|)
+(cablesim.model.kinematics)."""
 EULER_SINGULARITY_COS: Final = 1e-6
 """|cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock)."""
 PATH_SINGULAR_RATIO: Final = 1e-6
@@ -37,6 +44,15 @@ DIVERGED_POSITION_ERROR_M: Final = 10.0
 DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0
 """An orientation error |Θ − Θ_d| this large has turned the platform over: the run diverged
 (the default of the run's limits)."""
+
+
+def bound_tolerance(lower: Iterable[float], upper: Iterable[float]) -> float:
+    """How far (N) tensions may lie outside the bounds ``lower <= upper`` (one per cable)
+    and count as within them: BOUND_RTOL × max(|lower|, |upper|) over all cables, 0 if a
+    bound is infinite (no tolerance is relative to it). Lists are the fast case."""
+    largest = max(max(upper), -min(lower))  # max(|lower|, |upper|), as lower <= upper
+    return BOUND_RTOL * float(largest) if largest < math.inf else 0.0
+
 
 # The largest finite float: the default limit of the checks, which then refuse only NaN
 # and inf. Computations (poses, velocities, wrenches) take any finite numbers and overflow

@@ -51,6 +51,7 @@ from cablesim.model import parameters
 from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
 from cablesim.model.robot import (
+    POINT_ANCHOR_AXIS,
     STANDARD_GRAVITY,
     CableRobot,
     default_tension_method,
@@ -175,7 +176,7 @@ class _Reader(strict.Reader):
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
             radius = self.number(cable, "pulley_radius", f"{path}.pulley_radius", 0.0, 0.0, limit, unit="m")
             axis = self.numbers(cable, "pulley_axis", f"{path}.pulley_axis", 3,
-                                REQUIRED if radius else [0.0, 0.0, 1.0], -limit, limit)
+                                REQUIRED if radius else list(POINT_ANCHOR_AXIS), -limit, limit)
             if radius and axis is not None and not np.any(axis):
                 self.problem(f"{path}.pulley_axis", "expected a direction (the swivel axis, towards "
                                                     "the winch), got [0, 0, 0]")
@@ -758,10 +759,7 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],
                                                             "grid_max": [hi for _, hi in cfg.workspace_grid]},
         **_loop_tables(cfg.loop),
-        "cables": [{"platform_anchor": _plain(a), "base_anchor": _plain(b),
-                    **({"pulley_radius": float(r), "pulley_axis": _plain(u)} if r > 0 else {})}
-                   for a, b, r, u in zip(robot.platform_anchors, robot.base_anchors, robot.pulley_radii,
-                                         robot.pulley_axes, strict=True)],
+        "cables": robot.cable_table(),
     }, header)
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.checks import EXACT_CONDITION_LIMIT
 from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
 from cablesim.generated import newton_euler as _ne
@@ -33,9 +34,8 @@ from cablesim.model.parameters import model as parameter_model
 from cablesim.tensions.distribute import METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
-# Smallest singular value of K, relative to the largest, below which the robot
-# has lost control of some direction (a 6-cable robot can no longer solve for u).
-STRUCTURE_SINGULAR_RATIO = 1e-9
+# The swivel axis of a point anchor (pulley radius 0), which has no wheel to turn: unused.
+POINT_ANCHOR_AXIS = (0.0, 0.0, 1.0)
 
 
 def _pick(single: Callable[..., np.ndarray], batch: Callable[..., np.ndarray], q: np.ndarray):
@@ -125,10 +125,12 @@ class CableRobot:
         if not isinstance(name, str):
             raise TypeError(f"name must be a string, got {checks.short(name)}")
         self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
-        self._on_pulley = self.pulley_radii > 0
-        self._any_pulley = bool(np.any(self._on_pulley))  # asked on every kernel call
-        self._pulley_table = np.ascontiguousarray(np.column_stack(
-            [self.pulley_axes, self.pulley_radii])[self._on_pulley])
+        # Which cables run over a pulley, and their [axis, radius] rows in cable order: the
+        # pulley kernels' table. The point-anchor kernels take the other cables.
+        self.on_pulley = self.pulley_radii > 0
+        self.pulley_table = np.ascontiguousarray(np.column_stack(
+            [self.pulley_axes, self.pulley_radii])[self.on_pulley])
+        self._any_pulley = bool(np.any(self.on_pulley))  # asked on every kernel call
         self.name = name
         n = a.shape[0]
         self.tension_min = tension_bound("tension_min", tension_min, n, allow_infinite=False)
@@ -170,6 +172,15 @@ class CableRobot:
     def has_pulleys(self) -> bool:
         """Whether some cable runs over a swivel pulley (radius > 0) at its base anchor."""
         return self._any_pulley
+
+    def cable_table(self) -> list[dict[str, Any]]:
+        """Each cable as a robot file describes it: its ``platform_anchor`` and
+        ``base_anchor``, and over a swivel pulley its ``pulley_radius`` and ``pulley_axis``
+        (a point anchor has neither), as plain numbers."""
+        return [{"platform_anchor": a.tolist(), "base_anchor": b.tolist(),
+                 **({"pulley_radius": float(r), "pulley_axis": u.tolist()} if r > 0 else {})}
+                for a, b, r, u in zip(self.platform_anchors, self.base_anchors, self.pulley_radii,
+                                      self.pulley_axes, strict=True)]
 
     @property
     def center_of_mass(self) -> np.ndarray:
@@ -233,11 +244,11 @@ class CableRobot:
         (q,) = self._states(q=q)
         angles = np.zeros(q.shape[:-1] + (self.n_cables,))
         if self.has_pulleys:
-            on = self._on_pulley
+            on = self.on_pulley
             fn = _pick(_kin.pulley_wrap_angles, _kin.pulley_wrap_angles_batch, q)
             with np.errstate(invalid="ignore"):
                 angles[..., on] = fn(q, self.platform_anchors[on], self.base_anchors[on],
-                                     self._pulley_table)[..., 0]
+                                     self.pulley_table)[..., 0]
         return angles
 
     # --------------------------------------------------------------- dynamics
@@ -275,9 +286,9 @@ class CableRobot:
                 if not self.has_pulleys:
                     out = point_kernel(*states, a, b)
                 else:
-                    on = self._on_pulley
+                    on = self.on_pulley
                     point_part = point_kernel(*states, a[~on], b[~on])
-                    pulley_part = pulley_kernel(*states, a[on], b[on], self._pulley_table)
+                    pulley_part = pulley_kernel(*states, a[on], b[on], self.pulley_table)
                     axis = (0 if rows else 1) + batched
                     shape = list(point_part.shape)
                     shape[axis] = self.n_cables
@@ -316,7 +327,7 @@ class CableRobot:
             radial = np.linalg.norm(reach - axial[..., None] * self.pulley_axes, axis=-1)
             distance = np.hypot(radial - self.pulley_radii, axial)
             length = np.linalg.norm(reach, axis=-1)
-        on = self._on_pulley
+        on = self.on_pulley
         return [
             (~on & (length < 1e-12),
              "has zero length at this pose: its platform anchor sits on its base anchor and its "
@@ -415,12 +426,13 @@ class CableRobot:
     def inverse_dynamics(
         self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, params: ArrayLike | None = None
     ) -> np.ndarray:
-        """Tensions u with K u = M q̈ + c + g: (n,) or (N, n).
+        """Tensions u with K u = M q̈ + c + g by the robot's ``tension_method``: (n,) or (N, n).
 
-        With 6 cables this is the exact solve, whatever the signs (check them: a
-        negative tension is a cable that would have to push). With more, the wrench is
-        distributed within the robot's tension limits by its ``tension_method``; a
-        wrench that no admissible tensions produce raises ValueError.
+        Tensions that meet the wrench, or ValueError (what exact, feasible and singular mean:
+        :mod:`cablesim.tensions.distribute`). "exact" (6 cables) returns the solve whatever
+        its signs and the limits (check them: a negative tension is a cable that would have
+        to push), and raises where K is singular. "closed-form" and "qp" return tensions
+        within the limits, and raise where they find none that are feasible.
         """
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
         checks.away_from_euler_singularity(q)
@@ -430,15 +442,17 @@ class CableRobot:
             + self.coriolis_vector(q, qd, rho)
             + self.gravity_vector(q, rho)
         )
-        structure = self.structure_matrix(q)
-        if self.n_cables == 6:
-            self._controllable(q, structure)
-            return np.linalg.solve(structure, wrench[..., None])[..., 0]
-        result = distribute_tensions_batch(
-            structure.reshape(-1, 6, self.n_cables), wrench.reshape(-1, 6),
-            self.tension_min, self.tension_max, method=self.tension_method,
-        )
-        if not np.all(result.feasible):
+        structures = self.structure_matrix(q).reshape(-1, 6, self.n_cables)
+        result = distribute_tensions_batch(structures, wrench.reshape(-1, 6), self.tension_min,
+                                           self.tension_max, method=self.tension_method)
+        if np.any(result.singular):
+            index = int(np.argmax(result.singular))
+            raise ValueError(
+                f"the structure matrix is singular at q = {q.reshape(-1, 6)[index].tolist()} (1-norm "
+                f"condition number {np.linalg.cond(structures[index], 1):.3g}, above "
+                f"{EXACT_CONDITION_LIMIT:g}): the cables cannot produce every wrench there"
+            )
+        if self.tension_method != "exact" and not np.all(result.feasible):
             bad = int(np.flatnonzero(~result.feasible)[0])
             raise ValueError(
                 f"no tensions within [{self.tension_min.min():g}, {self.tension_max.max():g}] N produce "
@@ -447,17 +461,6 @@ class CableRobot:
                 "leaves the wrench-feasible workspace"
             )
         return result.tensions.reshape(wrench.shape[:-1] + (self.n_cables,))
-
-    def _controllable(self, q: np.ndarray, structure: np.ndarray) -> None:
-        singular = np.linalg.svd(structure, compute_uv=False)
-        ratio = singular[..., -1] / singular[..., 0]
-        if np.any(ratio < STRUCTURE_SINGULAR_RATIO):
-            index = int(np.argmin(ratio))
-            pose = q.reshape(-1, 6)[index].tolist()
-            raise ValueError(
-                f"the structure matrix is singular at q = {pose} (smallest/largest singular value "
-                f"{float(np.ravel(ratio)[index]):.3g}): the cables cannot produce every wrench there"
-            )
 
     def describe(self) -> dict[str, Any]:
         pulleys = {"pulley_radii": self.pulley_radii.tolist()} if self.has_pulleys else {}
@@ -495,14 +498,14 @@ def tension_bound(name: str, value: ArrayLike, n: int, *, allow_infinite: bool) 
 
 
 def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(radii (n,), unit swivel axes (n, 3)); a point anchor (radius 0) gets the axis +z."""
+    """(radii (n,), unit swivel axes (n, 3)); a point anchor (radius 0) gets POINT_ANCHOR_AXIS."""
     r = np.zeros(n) if radii is None else checks.finite_array("pulley_radii", radii)
     if r.ndim == 0:
         r = np.full(n, float(r))
     if r.shape != (n,) or np.any(r < 0):
         raise ValueError(f"pulley_radii must be {n} radii ≥ 0 (m), one per cable (0: a point "
                          f"anchor), got {np.asarray(radii).tolist()}")
-    u = np.tile([0.0, 0.0, 1.0], (n, 1)) if axes is None else checks.anchors("pulley_axes", axes)
+    u = np.tile(POINT_ANCHOR_AXIS, (n, 1)) if axes is None else checks.anchors("pulley_axes", axes)
     if u.shape != (n, 3):
         raise ValueError(f"pulley_axes must have shape ({n}, 3), one swivel axis per cable, got {u.shape}")
     norms = np.linalg.norm(u, axis=1)
@@ -515,7 +518,7 @@ def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[n
     # idempotent and a robot written to a file reads back the same.
     scale = np.where((norms > 1e-9) & (np.abs(norms - 1.0) > 1e-12), norms, 1.0)
     unit = u / scale[:, None]
-    return r, np.where(r[:, None] > 0, unit, [0.0, 0.0, 1.0])  # a point anchor's axis is unused
+    return r, np.where(r[:, None] > 0, unit, POINT_ANCHOR_AXIS)
 
 
 def tension_limits_problem(

@@ -19,7 +19,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablesim.checks import BOUND_RTOL
+from cablesim.checks import bound_tolerance
 from cablesim.native import structs
 from cablesim.native.structs import lib
 
@@ -74,15 +74,9 @@ class _Held:
         return array.ctypes.data
 
 
-def bound_tolerance(lower: np.ndarray, upper: np.ndarray) -> float:
-    """cablesim.tensions.distribute's tolerance on the tension limits (inf without upper
-    limits, which only method "exact" allows)."""
-    return BOUND_RTOL * max(float(np.max(upper)), -float(np.min(lower)))
-
-
 class RobotStruct(_Held):
     """cs_robot of a robot: its geometry, tension limits and distribution method; the
-    tension limits count as met within ``bound_tol`` (default: :func:`bound_tolerance`)."""
+    tension limits count as met within ``bound_tol`` (default: cablesim.checks.bound_tolerance)."""
 
     def __init__(self, robot: RobotFields, bound_tol: float | None = None) -> None:
         super().__init__(structs.Robot())

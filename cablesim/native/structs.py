@@ -169,6 +169,8 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_DIVERGED_POSITION_ERROR_M": (checks.DIVERGED_POSITION_ERROR_M,
                                          "cablesim.checks.DIVERGED_POSITION_ERROR_M"),
         "CS_WRENCH_RTOL": (checks.WRENCH_RTOL, "cablesim.checks.WRENCH_RTOL"),
+        "CS_EXACT_CONDITION_LIMIT": (checks.EXACT_CONDITION_LIMIT, "cablesim.checks.EXACT_CONDITION_LIMIT"),
+        "CS_STATIONARY_STEP_RTOL": (checks.STATIONARY_STEP_RTOL, "cablesim.checks.STATIONARY_STEP_RTOL"),
         **_c_enum("", LAWS, f"{here}.LAWS"),
         **_c_enum("", METHODS, f"{here}.METHODS"),
         **_c_enum("SENSOR_", SENSORS, f"{here}.SENSORS"),

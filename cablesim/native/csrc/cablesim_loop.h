@@ -31,6 +31,8 @@ extern "C" {
 #define CS_EULER_SINGULARITY_COS 1e-6    /* |cos θ2| below this: P(Θ) is singular (gimbal lock) */
 #define CS_DIVERGED_POSITION_ERROR_M 10.0 /* a position error this large is no longer tracking */
 #define CS_WRENCH_RTOL 1e-9              /* a wrench is met within this normwise backward error */
+#define CS_EXACT_CONDITION_LIMIT 1e10    /* K is singular above this 1-norm condition number */
+#define CS_STATIONARY_STEP_RTOL 1e-12    /* forward kinematics is stationary below this step × (1 + |q|) */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
@@ -211,13 +213,15 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
               const double qdd[6], const double desired[18], double *estimate, double dt);
 
 /* ------------------------------------------------------------ tension distribution */
-/* Tensions u (n) with K u = w within [lower, upper] (cablesim/tensions/distribute.py): method
- * CS_EXACT (n = 6, the solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped) or CS_QP
- * (min |u − u_mid|² by a dual active-set method; when infeasible, the tensions within the
- * limits whose wrench is nearest to w). Cables with fixed[i] != 0 carry no tension and are
- * left out (fixed may be NULL). Returns CS_OK, or CS_STRUCTURE_SINGULAR for a singular
- * exact solve; *feasible as cablesim.tensions.distribute.TensionResult.feasible, *iterations the
- * method's solves or active-set steps. */
+/* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
+ * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
+ * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped) or CS_QP (min |u − u_mid|² by a
+ * dual active-set method; when infeasible, the tensions within the limits whose wrench is
+ * nearest to w). bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
+ * Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
+ * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
+ * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves or
+ * active-set steps. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
                   const double *upper, double bound_tol, const uint8_t *fixed, double *u,
                   int64_t *feasible, int64_t *iterations);
@@ -238,7 +242,9 @@ int cs_plant_step(const cs_plant *plant, double q[6], double qd[6], const double
 void cs_observer_gains(double period, double bandwidth, double gains[3]);
 
 /* The pose whose cable lengths (model's geometry) are nearest to `lengths`, by Gauss-Newton
- * from q (overwritten). Returns CS_OK or CS_MEASUREMENT_FAILED. */
+ * from q, with the contract of cablesim/model/kinematics.py (its docstring) and any residual
+ * accepted: CS_OK with q the stationary pose, or CS_MEASUREMENT_FAILED with q the iterate of
+ * the smallest residual reached. */
 int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q[6]);
 
 /* count standard normal numbers from the generator the runs use, seeded with seed. */
