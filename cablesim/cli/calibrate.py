@@ -12,6 +12,7 @@ import numpy as np
 
 from cablesim.cli import common
 from cablesim.identification.calibration import ESTIMABLE, CalibrationResult
+from cablesim.io import output
 from cablesim.io import robot_file as config
 from cablesim.io.output import check_target
 from cablesim.sim import scenario
@@ -51,12 +52,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def calibrated_robot_file(cfg: scenario.RobotConfig, result: CalibrationResult, data: str) -> str:
     """The robot file of the calibrated robot (the rest of ``cfg`` unchanged), the encoder
     offsets as a comment: they belong to the encoders, not to the robot."""
-    header = [f"# Calibrated by `cablesim calibrate` from {data}; estimated: "
-              f"{', '.join(k for k in result.estimates if k != 'poses')} (see summary.json)."]
+    notes = [f"Calibrated by `cablesim calibrate` from {data}; estimated: "
+             f"{', '.join(k for k in result.estimates if k != 'poses')} (see summary.json)."]
     if "length_offsets" in result.estimates:
         offsets = ", ".join(repr(float(v)) for v in result.estimates["length_offsets"])
-        header.append(f"# Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
-    return "\n".join(header) + "\n" + config.dump(dataclasses.replace(cfg, robot=result.robot))
+        notes.append(f"Encoder zero offsets (m; a reading is the length plus its offset): [{offsets}]")
+    return config.dump(dataclasses.replace(cfg, robot=result.robot), notes)
 
 
 def estimates_table(result: CalibrationResult, robot) -> str:
@@ -137,11 +138,11 @@ def run(args: argparse.Namespace) -> int:
     provenance = common.provenance(args, cfg, data=str(args.data), seed=None)
     with common.results_folder(args, cfg, inputs, provenance) as out:
         robot_file = out / CALIBRATED_FILE
-        robot_file.write_text(calibrated_robot_file(cfg, result, str(args.data)), encoding="utf-8")
+        output.write_atomically(robot_file, calibrated_robot_file(cfg, result, str(args.data)))
         title = (f"{cfg.robot.name}: {'self-' if result.self_calibration else ''}calibration from "
                  f"{used.size} poses")
         figures = [plot_residuals(result, out / "residuals.png", title).name] if args.figures else []
-        common.write_json(out / "summary.json", {
+        output.write_json(out / "summary.json", {
             "provenance": provenance, **result.summary(), "samples_used": used.tolist()
             if used.size < run_data.n_samples else "all", "figures": figures,
             "calibrated_robot_file": robot_file.name})
