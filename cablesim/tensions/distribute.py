@@ -66,8 +66,8 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     wrench takes. Six cables have no other tensions to offer; a negative tension is a cable
     asked to push, for the plant (which saturates it) or the user to see, not something to
     clip away. The bounds are judged (*feasible*), not enforced. Upper bounds may be
-    infinite for exact and ``"min-2-norm"`` only: ``"closed-form"`` and ``"qp"`` aim at the
-    middle of the bounds, which an unbounded limit has not.
+    infinite for exact and the min-norm methods only: ``"closed-form"`` and ``"qp"`` aim at
+    the middle of the bounds, which an unbounded limit has not.
 *singular*
     ``K`` counts as singular when a pivot of its LU factors vanishes or its 1-norm
     condition number ``||K||_1 ||K^-1||_1`` (computed exactly from the factors) exceeds

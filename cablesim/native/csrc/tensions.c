@@ -9,12 +9,11 @@
  * held at a bound) is explicit: the free cables F get u_F = t_F + W_F⁻¹ K_Fᵀ λ with
  * (K_F W_F⁻¹ K_Fᵀ) λ = w − K_A b_A − K_F t_F for a target t (the objective's, or shifted
  * along the constraint being added, which is how the method's partial steps look here), and
- * each bound's multiplier follows from λ. The
- * working set always keeps K_F of full row rank (its normals independent); a bound that
- * can be added neither by a primal step nor by dropping another proves the request
- * infeasible. When it is, the fallback is the tensions within the limits whose wrench is
- * nearest to w: bounded least squares by the active-set method of Stark and Parker (BVLS),
- * as cablesim.tensions.distribute computes it with scipy.
+ * each bound's multiplier follows from λ. The working set always keeps K_F of full row rank
+ * (its normals independent); a bound that can be added neither by a primal step nor by
+ * dropping another proves the request infeasible. When it is, the fallback is the tensions
+ * within the limits whose wrench is nearest to w: bounded least squares by the active-set
+ * method of Stark and Parker (BVLS), as cablesim.tensions.distribute computes it with scipy.
  */
 #include <math.h>
 #include <string.h>
