@@ -18,8 +18,8 @@ seed paper), not the paper's equations as printed:
   blkdiag(I3, Pᵀ).
 
 The expressions are built in compact closed form (no ``simplify``: it does not finish
-on the structure matrix); ``tests/test_symbolic.py`` proves them equal to the
-Lagrangian, Christoffel and virtual-work forms, and ``tests/test_independent.py`` to
+on the structure matrix); ``tests/derive/test_symbolic.py`` proves them equal to the
+Lagrangian, Christoffel and virtual-work forms, and ``tests/derive/test_independent.py`` to
 ``sympy.physics.mechanics.KanesMethod``.
 """
 
@@ -89,7 +89,7 @@ inertia = inertia_tensor(rho)
 cable_vector = anchor_base - position - rotation * anchor_platform
 cable_length = sp.sqrt(cable_vector.dot(cable_vector))
 cable_unit = cable_vector / cable_length
-# l̇ by the chain rule along q̇; tests/test_kinematics.py checks it against −Kᵀ q̇ (virtual
+# l̇ by the chain rule along q̇; tests/model/test_kinematics.py checks it against −Kᵀ q̇ (virtual
 # work), which is derived independently through P(Θ).
 cable_length_rate = time_derivative(sp.Matrix([cable_length]))
 
@@ -198,7 +198,7 @@ class RigidBody:
 def _linear_coefficients(expression: sp.Matrix, symbols: sp.Matrix) -> sp.Matrix:
     """The Jacobian of ``expression``, which is linear in ``symbols``: column k is the
     expression at the k-th unit vector. The same expressions as ``jacobian`` gives, term for
-    term, at a tenth of its cost (tests/test_symbolic.py holds Y ρ = M q̈ + c + g)."""
+    term, at a tenth of its cost (tests/derive/test_symbolic.py holds Y ρ = M q̈ + c + g)."""
     return sp.Matrix.hstack(*(expression.xreplace({s: int(s == k) for s in symbols}) for k in symbols))
 
 

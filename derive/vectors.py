@@ -25,7 +25,7 @@ from derive.codegen.templating import SCRIPT
 FILE_NAME = "test_vectors.json"
 DIGITS = 30
 # Working precision: 30 digits survive the cancellation in these expressions with a wide
-# margin (tests/test_vectors.py re-evaluates at twice it and compares every string).
+# margin (tests/derive/test_vectors.py re-evaluates at twice it and compares every string).
 WORKING_DIGITS = 60
 INPUT_DIGITS = 12
 SEED = 20240613

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import inspect
 import math
 import re
@@ -28,10 +29,11 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from cablesim.control.laws import make_controller, project_estimate
+from cablesim.control.laws import LAW_CLASSES, make_controller, project_estimate
 from cablesim.io import robot_file
 from cablesim.model.parameters import about_reference_point
 from cablesim.model.robot import CableRobot
@@ -97,16 +99,23 @@ DISTRIBUTIONS = {
                                                                   wrench=np.stack([W8, W8]), lower=2.0,
                                                                   upper=500.0, method="closed-form")),
 }
-LAWS = {name: make_controller(name, SIX.robot, SIX.estimate, SIX.gains)
-        for name in ("inverse-dynamics", "adaptive", "slotine-li")}
+LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+LAWS10 = ("adaptive", "slotine-li")
 # The default robot with its centre of mass off the reference point: 10 parameters adapt.
 TEN = CableRobot(SIX.robot.platform_anchors, SIX.robot.base_anchors,
                  about_reference_point(SIX.robot.params, [0.02, -0.01, 0.05]))
 TEN_ESTIMATE = about_reference_point(SIX.estimate, np.zeros(3))
 TEN_GAINS = dataclasses.replace(SIX.gains, gamma_inv=np.r_[SIX.gains.gamma_inv[0], [1.0] * 3,
                                                            SIX.gains.gamma_inv[1:]])
-LAWS10 = {name: make_controller(name, TEN, TEN_ESTIMATE, TEN_GAINS)
-          for name in ("adaptive", "slotine-li")}
+
+
+@functools.cache
+def _law(name: str, ten: bool = False) -> Any:
+    """The controller, built on first use: controllers run C, and collecting this module
+    must not need a compiler (the tests that call them are marked `compiler`)."""
+    if ten:
+        return make_controller(name, TEN, TEN_ESTIMATE, TEN_GAINS)
+    return make_controller(name, SIX.robot, SIX.estimate, SIX.gains)
 
 
 def _with_gains(name: str) -> Callable[..., Any]:
@@ -116,16 +125,18 @@ def _with_gains(name: str) -> Callable[..., Any]:
     return make
 
 
-def _fresh(name: str, method: str, laws: dict[str, Any] = LAWS) -> Callable[..., Any]:
+def _fresh(name: str, method: str, ten: bool = False) -> Callable[..., Any]:
     """The law's method on a copy, so that ``update`` leaves the shared law alone."""
     def call(**kwargs: Any) -> Any:
-        return getattr(copy.copy(laws[name]), method)(**kwargs)
-    call.__signature__ = inspect.signature(getattr(laws[name], method))  # type: ignore[attr-defined]
+        return getattr(copy.copy(_law(name, ten)), method)(**kwargs)
+    unbound = inspect.signature(getattr(LAW_CLASSES[name], method))
+    call.__signature__ = unbound.replace(  # type: ignore[attr-defined]
+        parameters=list(unbound.parameters.values())[1:])  # without self
     return call
 
 
 def _fresh10(name: str, method: str) -> Callable[..., Any]:
-    return _fresh(name, method, LAWS10)
+    return _fresh(name, method, ten=True)
 
 
 CONTROLLERS = {
@@ -276,16 +287,19 @@ def test_tension_distribution_arguments(data):
     _fuzz(data, DISTRIBUTIONS)
 
 
+@pytest.mark.compiler
 @given(st.data())
 def test_controller_and_gain_arguments(data):
     _fuzz(data, CONTROLLERS)
 
 
+@pytest.mark.compiler
 @given(st.data())
 def test_command_and_update_arguments(data):
     _fuzz(data, LOOP)
 
 
+@pytest.mark.compiler
 def test_valid_calls_are_valid():
     """The unmutated calls succeed, so every refusal above is the mutation's."""
     for targets in (CONSTRUCTORS, METHODS, DISTRIBUTIONS, CONTROLLERS, LOOP):

@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 
 from cablesim.io.datafile import read_run
-from tests.test_caspr import bodies_xml, cables_xml
+from tests.io.test_caspr import bodies_xml, cables_xml
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE_FOLDERS = {"cablesim": "cablesim", "generated": "cablesim/generated"}  # source -> installed

@@ -11,6 +11,7 @@ from tools import library_table
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 
+@pytest.mark.compiler
 def test_readme_python_example_runs():
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
     assert blocks, "the README has no Python example"

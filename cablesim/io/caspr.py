@@ -20,7 +20,7 @@ compared with what was meant (:func:`verify_robot_file`).
   the winch first touches the wheel, ``cable_entry_vector`` the direction it runs in; the
   wheel swivels about that line. cablesim's pulley has b = fixed_location and the swivel
   axis pointing back towards the winch, s = −entry/|entry| (the same wrap and leave point
-  as CASPR's ``ComputePulleyLeavingLocation``, checked by tests/test_caspr.py).
+  as CASPR's ``ComputePulleyLeavingLocation``, checked by tests/io/test_caspr.py).
 * The joint's range ``q_min`` … ``q_max``: its x, y, z, placed as the home pose is (parent
   location + (x, y, z) + R r_G at R = 1, :attr:`CasprModel.frame`), is the robot file's
   ``[simulation]`` frame (where a run stops, and what ``cablesim excite`` keeps to) and its

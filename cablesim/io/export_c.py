@@ -33,7 +33,7 @@ MARKER = "/* Written by `cablesim export c`"
 RATE_HZ = 1000.0  # the example's controller rate (closed_loop.c's DT)
 # Significant digits of each constant: the gains come from a Lyapunov solve whose last bits
 # depend on the machine's LAPACK, and the committed header must not (12 digits keep the
-# example within 1e-9 of the simulator, tests/test_c_example.py).
+# example within 1e-9 of the simulator, tests/native/test_c_example.py).
 DIGITS = 12
 
 
@@ -86,7 +86,7 @@ def header_text(robot: str | Path | None) -> str:
         f"{robot_.tension_method}, parameter model {robot_.model.name} ({n_params} parameters).",
         " * The constants of examples/c/closed_loop.c: the robot, the true platform, the initial",
         " * estimate, the adaptive law's gains as cablesim's controller passes them to the C loop",
-        " * (cs_law), and the paper's trajectory. tests/test_c_example.py holds the example to",
+        " * (cs_law), and the paper's trajectory. tests/native/test_c_example.py holds the example to",
         " * cablesim.sim.simulator.simulate with rate_hz = 1000 on the same robot file. */",
         "#ifndef CABLESIM_EXAMPLE_ROBOT_H",
         "#define CABLESIM_EXAMPLE_ROBOT_H",

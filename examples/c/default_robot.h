@@ -3,7 +3,7 @@
  * Robot default: 6 cables, 15 kg, tension method exact, parameter model rho7 (7 parameters).
  * The constants of examples/c/closed_loop.c: the robot, the true platform, the initial
  * estimate, the adaptive law's gains as cablesim's controller passes them to the C loop
- * (cs_law), and the paper's trajectory. tests/test_c_example.py holds the example to
+ * (cs_law), and the paper's trajectory. tests/native/test_c_example.py holds the example to
  * cablesim.sim.simulator.simulate with rate_hz = 1000 on the same robot file. */
 #ifndef CABLESIM_EXAMPLE_ROBOT_H
 #define CABLESIM_EXAMPLE_ROBOT_H

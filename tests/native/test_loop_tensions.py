@@ -1,0 +1,220 @@
+"""The loop's tension distribution in C (cablesim/native/csrc/tensions.c) against
+cablesim.tensions.distribute:
+the QP's dual active-set method against DAQP, its infeasible fallback against scipy's
+bounded least squares, Pott's closed form against the NumPy one, on seeded random problems
+with bounds active, inactive and out of reach; and what exact, feasible and singular mean
+(the docstring of cablesim/tensions/distribute.py) on every path that distributes tensions:
+Python's single and batch calls, the C loop's and ``CableRobot.inverse_dynamics``, on the
+same requests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cablesim import load_robot
+from cablesim.checks import EXACT_CONDITION_LIMIT, bound_tolerance
+from cablesim.failures import STRUCTURE_SINGULAR
+from cablesim.native import calls
+from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
+
+TOLERANCE = 1e-9
+
+
+def c_distribute(method: str, K, w, lower, upper, fixed=None):
+    status, u, feasible, iterations = calls.distribute(method, K, w, lower, upper, fixed)
+    assert status == 0
+    return u, feasible, iterations
+
+
+def problems(count: int, seed: int):
+    """(K, w, lower, upper): random structure matrices of 7 … 12 cables, wrenches made by
+    tensions inside the limits (feasible) or reaching a third beyond them."""
+    rng = np.random.default_rng(seed)
+    for trial in range(count):
+        n = int(rng.integers(7, 13))
+        K = rng.normal(size=(6, n))
+        lower = np.full(n, 1.0) if trial % 2 else rng.uniform(0.0, 5.0, n)
+        upper = lower + rng.uniform(5.0, 50.0, n)
+        reach = 0.3 * (upper - lower) * (trial % 3 == 0)
+        yield K, K @ rng.uniform(lower - reach, upper + reach), lower, upper
+
+
+@pytest.mark.compiler
+def test_the_qp_is_daqps_optimum_and_its_fallback_the_nearest_wrench():
+    feasible = active = infeasible = 0
+    for K, w, lower, upper in problems(1500, seed=11):
+        expected = distribute_tensions(K, w, lower, upper, method="qp")
+        u, ok, _ = c_distribute("qp", K, w, lower, upper)
+        assert ok == expected.feasible
+        assert np.all(u >= lower) and np.all(u <= upper)
+        if ok:
+            feasible += 1
+            at_bound = np.isclose(u, lower, rtol=0, atol=1e-9) | np.isclose(u, upper, rtol=0, atol=1e-9)
+            active += bool(at_bound.any())
+            assert np.abs(u - expected.tensions).max() <= TOLERANCE * np.abs(expected.tensions).max()
+        else:
+            # The nearest wrench within reach is unique (a projection onto a convex set), the
+            # tensions producing it generically too.
+            infeasible += 1
+            scale = np.linalg.norm(w)
+            assert np.linalg.norm(K @ u - K @ expected.tensions) <= TOLERANCE * scale
+            assert np.linalg.norm(K @ u - w) <= np.linalg.norm(K @ expected.tensions - w) + TOLERANCE * scale
+    assert feasible > 1000 and active > 400 and infeasible > 200  # every branch was exercised
+
+
+@pytest.mark.compiler
+def test_the_closed_form_is_potts_as_numpy_computes_it():
+    for K, w, lower, upper in problems(1500, seed=12):
+        expected = distribute_tensions(K, w, lower, upper, method="closed-form")
+        u, ok, solves = c_distribute("closed-form", K, w, lower, upper)
+        assert ok == expected.feasible and solves == expected.iterations
+        # Each cable fixed at a bound removes a column: the later solves are as well
+        # conditioned as the cables left, so the tolerance follows their conditioning.
+        free = ~(np.isclose(u, lower, rtol=0, atol=1e-12) | np.isclose(u, upper, rtol=0, atol=1e-12))
+        condition = np.linalg.cond(K[:, free]) if free.sum() >= 6 else np.linalg.cond(K)
+        scale = condition**2 * np.abs(expected.tensions).max()
+        assert np.abs(u - expected.tensions).max() <= TOLERANCE * scale
+
+
+@pytest.mark.compiler
+def test_the_exact_solve_is_the_solve_as_it_is():
+    rng = np.random.default_rng(13)
+    for _ in range(200):
+        K, w = rng.normal(size=(6, 6)), rng.normal(size=6) * 50
+        u, ok, _ = c_distribute("exact", K, w, np.zeros(6), np.full(6, 30.0))
+        expected = np.linalg.solve(K, w)
+        np.testing.assert_allclose(u, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+        assert ok == bool(np.all(expected >= 0) and np.all(expected <= 30.0))
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", ["closed-form", "qp"])
+def test_a_cable_known_broken_carries_nothing_and_the_others_take_its_share(method):
+    """With cable 3 left out, the distribution is that of the robot without it."""
+    for K, w, lower, upper in problems(200, seed=14):
+        fixed = np.zeros(K.shape[1], dtype=bool)
+        fixed[3] = True
+        u, ok, _ = c_distribute(method, K, w, lower, upper, fixed)
+        rest = ~fixed
+        expected = distribute_tensions(K[:, rest], w, lower[rest], upper[rest], method=method)
+        assert u[3] == 0.0 and ok == expected.feasible
+        if ok:
+            np.testing.assert_allclose(u[rest], expected.tensions, rtol=1e-7, atol=1e-7)
+
+
+# --- exact, feasible, singular: one meaning on every path ----------------------------------
+
+HOME = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+AT_REST = np.zeros(6)
+
+
+def every_path(robot, q, qdd):
+    """(tensions, feasible, singular) by each path for the request of robot at q, q̇ = 0
+    and q̈: Python's single call, its batch, the C loop's; and CableRobot's tensions (or
+    the ValueError it raised); and the request (K, w)."""
+    K = robot.structure_matrix(q)
+    w = robot.mass_matrix(q) @ qdd + robot.gravity_vector(q)
+    lower, upper, method = robot.tension_min, robot.tension_max, robot.tension_method
+    single = distribute_tensions(K, w, lower, upper, method)
+    batch = distribute_tensions_batch(K[None], w[None], lower, upper, method)
+    status, u, feasible, _ = calls.distribute(method, K, w, lower, upper)
+    assert status in (0, STRUCTURE_SINGULAR)
+    try:
+        robots: np.ndarray | ValueError = robot.inverse_dynamics(q, AT_REST, qdd)
+    except ValueError as error:
+        robots = error
+    paths = {"single": (single.tensions, single.feasible, single.singular),
+             "batch": (batch.tensions[0], bool(batch.feasible[0]), bool(batch.singular[0])),
+             "C": (u, feasible, status == STRUCTURE_SINGULAR)}
+    return paths, robots, (K, w)
+
+
+def assert_every_path(paths, feasible: bool, singular: bool = False, tensions=None):
+    for path, (u, path_feasible, path_singular) in paths.items():
+        assert (path_feasible, path_singular) == (feasible, singular), path
+        if tensions is not None:
+            np.testing.assert_allclose(u, tensions, rtol=1e-12, err_msg=path)
+
+
+@pytest.mark.parametrize("qdd, feasible", [(AT_REST, True), ([0.0, 0.0, -20.0, 0.0, 0.0, 0.0], False)],
+                         ids=["hovering", "pushing"])
+def test_exact_is_the_solve_as_it_is_on_every_path(qdd, feasible):
+    """Falling faster than gravity asks every cable to push: exact returns those negative
+    tensions, infeasible, on every path, and CableRobot returns them too."""
+    paths, robots, (K, w) = every_path(load_robot(), HOME, np.asarray(qdd))
+    solve = np.linalg.solve(K, w)
+    assert np.all(solve > 0) == feasible
+    assert_every_path(paths, feasible, tensions=solve)
+    np.testing.assert_array_equal(robots, paths["batch"][0])
+
+
+@pytest.mark.parametrize("method", ["exact", "closed-form", "qp"])
+@pytest.mark.parametrize("beyond, feasible", [(0.5, True), (2.0, False)])
+def test_feasible_allows_the_bound_tolerance_on_every_path(method, beyond, feasible):
+    """The lowest hovering tension put ``beyond`` bound tolerances below its lower limit:
+    within the tolerance it counts as within the limits everywhere, past it nowhere (and
+    CableRobot raises past it for closed-form and qp, not for exact)."""
+    robot = load_robot()
+    hover = robot.inverse_dynamics(HOME, AT_REST, AT_REST)
+    lowest = int(np.argmin(hover))
+    tension_min = np.zeros(6)
+    tension_min[lowest] = hover[lowest] + beyond * bound_tolerance(robot.tension_min, robot.tension_max)
+    moved = robot.replace(tension_min=tension_min, tension_method=method)
+    paths, robots, _ = every_path(moved, HOME, AT_REST)
+    assert_every_path(paths, feasible)
+    if method == "exact" or feasible:
+        np.testing.assert_array_equal(robots, paths["batch"][0])
+    else:
+        assert isinstance(robots, ValueError) and "no tensions within" in str(robots)
+
+
+def test_an_infinite_upper_limit_leaves_no_tolerance_on_every_path():
+    """Without an upper limit (exact only) no tolerance is relative to the limits: a tension
+    a hair below its lower limit is infeasible everywhere."""
+    robot = load_robot()
+    hover = robot.inverse_dynamics(HOME, AT_REST, AT_REST)
+    unlimited = robot.replace(tension_min=np.full(6, hover.min() + 1e-12), tension_max=np.inf)
+    assert bound_tolerance(unlimited.tension_min, unlimited.tension_max) == 0.0
+    paths, robots, (K, w) = every_path(unlimited, HOME, AT_REST)
+    assert_every_path(paths, False, tensions=np.linalg.solve(K, w))
+    np.testing.assert_array_equal(robots, paths["batch"][0])
+
+
+@pytest.mark.parametrize("condition, singular", [(0.5 * EXACT_CONDITION_LIMIT, False),
+                                                 (2.0 * EXACT_CONDITION_LIMIT, True), (np.inf, True)])
+def test_singular_is_the_1_norm_condition_limit_on_every_path(condition, singular):
+    """The default robot with its platform anchors shrunk towards C until K's 1-norm
+    condition number is about ``condition`` (inf: all at C, K of rank 3): singular on each
+    path or on none; CableRobot raises exactly where it is."""
+    robot = load_robot()
+    scale, shrunk = 1.0, robot
+    for _ in range(3 if np.isfinite(condition) else 1):  # the condition number tends to c / scale
+        scale *= np.linalg.cond(shrunk.structure_matrix(HOME), 1) / condition
+        shrunk = robot.replace(platform_anchors=scale * robot.platform_anchors)
+    found = np.linalg.cond(shrunk.structure_matrix(HOME), 1)
+    assert (found > EXACT_CONDITION_LIMIT) == singular
+    assert np.isinf(condition) or 0.99 < found / condition < 1.01
+    paths, robots, _ = every_path(shrunk, HOME, AT_REST)
+    assert_every_path(paths, feasible=not singular, singular=singular)
+    if singular:
+        assert isinstance(robots, ValueError) and "singular" in str(robots)
+    else:
+        np.testing.assert_array_equal(robots, paths["batch"][0])
+
+
+@pytest.mark.parametrize("method", ["closed-form", "qp"])
+def test_only_exact_asks_whether_k_is_singular(method):
+    """Eight cables whose K has no last row: closed form and QP report the wrench out of
+    reach (infeasible), not a singular K, on every path."""
+    rng = np.random.default_rng(15)
+    K = rng.normal(size=(6, 8))
+    K[5] = 0.0
+    lower, upper = np.full(8, 1.0), np.full(8, 100.0)
+    w = K @ np.full(8, 50.0) + [0, 0, 0, 0, 0, 1.0]
+    single = distribute_tensions(K, w, lower, upper, method)
+    batch = distribute_tensions_batch(K[None], w[None], lower, upper, method)
+    status, _, feasible, _ = calls.distribute(method, K, w, lower, upper)
+    assert (single.feasible, single.singular) == (False, False)
+    assert (batch.feasible[0], batch.singular[0]) == (False, False)
+    assert (status, feasible) == (0, False)
