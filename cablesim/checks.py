@@ -93,7 +93,8 @@ def finite_array(name: str, value: ArrayLike, limit: float = FINITE) -> np.ndarr
     array = array.astype(float, copy=False)
     if limit == FINITE and array.size > 64:  # a batch: a sum of finite numbers is finite unless
         with np.errstate(over="ignore", invalid="ignore"):  # it overflows (then the full test);
-            total = float(array.sum())  # no temporary array, half the time of max(abs)
+            # no temporary array, half the time of max(abs); one flat reduction, not a 2-D sum
+            total = float(np.add.reduce(array.reshape(-1)))
         if math.isfinite(total):
             return array
     if array.size and not np.max(np.abs(array)) <= limit:  # one pass; NaN fails the test too
