@@ -7,7 +7,6 @@ the mode and the gains behind it)."""
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -151,21 +150,26 @@ def check_error_dynamics(kp: ArrayLike, kd: ArrayLike) -> np.ndarray:
 
 def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.ndarray:
     """P_L with Aᵀ P_L + P_L A = −Q, positive definite; ValueError if the gains do not
-    make the error dynamics stable (then no such P_L exists)."""
-    import scipy.linalg  # here: a third of a second to import, and only the paper's law needs it
+    make the error dynamics stable (then no such P_L exists).
 
+    With diagonal K_P, K_D and Q the equation falls apart into one 2 × 2 equation per degree
+    of freedom, [[0, 1], [−k, −d]]ᵀ P + P [[0, 1], [−k, −d]] = −diag(q₁, q₂), whose solution
+    is p₁₂ = q₁/(2k), p₂₂ = (p₁₂ + q₂/2)/d, p₁₁ = d p₁₂ + k p₂₂ (a closed form: no general
+    solver, and no SciPy to import for it)."""
     a = check_error_dynamics(kp, kd)
+    n = len(a) // 2
     q_diag = checks.finite_array("lyapunov_q", q_diagonal)
     if q_diag.shape != (len(a),) or np.any(q_diag <= 0):
         raise ValueError(f"lyapunov_q must be {len(a)} positive numbers (Q = diag), "
                          f"got {checks.short(q_diagonal)}")
-    with warnings.catch_warnings():  # scipy warns, then perturbs, when A is nearly marginal
-        warnings.simplefilter("error", RuntimeWarning)
-        try:
-            with np.errstate(over="raise", invalid="raise"):
-                p = scipy.linalg.solve_continuous_lyapunov(a.T, -np.diag(q_diag))
-        except (RuntimeWarning, FloatingPointError, np.linalg.LinAlgError) as error:
-            raise ValueError(f"gains kp, kd and lyapunov_q give no usable solution P_L of "
-                             f"Aᵀ P_L + P_L A = −Q ({error}); keep kd and kp within a few decades of "
-                             "each other") from None
-    return 0.5 * (p + p.T)
+    k, d = -np.diag(a[n:, :n]), -np.diag(a[n:, n:])
+    q1, q2 = q_diag[:n], q_diag[n:]
+    with np.errstate(over="ignore", invalid="ignore"):
+        p12 = q1 / (2 * k)
+        p22 = (p12 + q2 / 2) / d
+        p11 = d * p12 + k * p22
+    if not (np.all(np.isfinite([p11, p12, p22])) and np.all(p11 > 0) and np.all(p11 * p22 > p12**2)):
+        raise ValueError("gains kp, kd and lyapunov_q give no usable solution P_L of Aᵀ P_L + P_L A = −Q "
+                         "(it overflows or is not positive definite); keep kd and kp within a few decades "
+                         "of each other")
+    return np.block([[np.diag(p11), np.diag(p12)], [np.diag(p12), np.diag(p22)]])

@@ -338,9 +338,11 @@ def write_atomically(target: str | os.PathLike[str], text: str, check: Callable[
 
 
 def write_arrays(target: str | os.PathLike[str], arrays: Mapping[str, Any]) -> Path:
-    """``arrays`` by name as a compressed NumPy .npz file (no pickled objects), atomically."""
+    """``arrays`` by name as a NumPy .npz file (no pickled objects), atomically. Not
+    compressed: a run's doubles shrink by a sixth under deflate, which takes 30 times as
+    long to write (0.18 s of a 10 s run's 0.8 s)."""
     with atomic_file(target) as staging:
-        np.savez_compressed(staging, allow_pickle=False, **arrays)
+        np.savez(staging, allow_pickle=False, **arrays)
     return Path(target)
 
 

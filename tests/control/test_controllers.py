@@ -35,6 +35,20 @@ def test_lyapunov_solution_satisfies_its_equation(cfg):
     assert np.linalg.eigvalsh(p).min() > 0
 
 
+def test_lyapunov_closed_form_is_scipys_solution():
+    """The per-degree-of-freedom closed form against SciPy's Bartels-Stewart solver of the
+    whole 12 x 12 equation, on gains over six decades."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        kp, kd = 10.0 ** rng.uniform(-1, 5, 6), 10.0 ** rng.uniform(-1, 3, 6)
+        q = 10.0 ** rng.uniform(-2, 4, 12)
+        p = lyapunov_matrix(kp, kd, q)
+        reference = solve_continuous_lyapunov(error_dynamics_matrix(kp, kd).T, -np.diag(q))
+        np.testing.assert_allclose(p, reference, rtol=1e-9, atol=1e-12 * np.abs(reference).max())
+
+
 @pytest.mark.parametrize("kp, kd", [(-100.0, 20.0), (100.0, 0.0), (100.0, -5.0)])
 def test_gains_without_a_lyapunov_solution_are_refused(cfg, kp, kd):
     with pytest.raises(ValueError, match="stable"):
