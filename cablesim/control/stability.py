@@ -164,11 +164,12 @@ def lyapunov_matrix(kp: ArrayLike, kd: ArrayLike, q_diagonal: ArrayLike) -> np.n
                          f"got {checks.short(q_diagonal)}")
     k, d = -np.diag(a[n:, :n]), -np.diag(a[n:, n:])
     q1, q2 = q_diag[:n], q_diag[n:]
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
         p12 = q1 / (2 * k)
         p22 = (p12 + q2 / 2) / d
         p11 = d * p12 + k * p22
-    if not (np.all(np.isfinite([p11, p12, p22])) and np.all(p11 > 0) and np.all(p11 * p22 > p12**2)):
+        usable = np.all(np.isfinite([p11, p12, p22])) and np.all(p11 > 0) and np.all(p11 * p22 > p12**2)
+    if not usable:
         raise ValueError("gains kp, kd and lyapunov_q give no usable solution P_L of Aᵀ P_L + P_L A = −Q "
                          "(it overflows or is not positive definite); keep kd and kp within a few decades "
                          "of each other")

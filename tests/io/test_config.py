@@ -443,11 +443,20 @@ def test_check_raises_the_files_problems():
         robot_file.load("nope")
 
 
-def test_gains_whose_lyapunov_equation_has_no_usable_solution_are_refused_when_read():
-    stiff = replaced("kd = [20.0, 20.0, 20.0, 20.0, 20.0, 20.0]", "kd = [1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6]",
-                     replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]",
-                              "kp = [1e9, 1e9, 1e9, 1e9, 1e9, 1e9]"))
-    assert only_problem(stiff).startswith("control: gains kp, kd and lyapunov_q give no usable solution P_L")
+def test_nearly_undamped_gains_have_their_exact_lyapunov_matrix():
+    """K_P 1e9 with K_D 1e-6 (damping ratio 2e-11), which the general solver used before could
+    not solve and the file was refused for: the closed form's P_L satisfies its equation. Every
+    stable diagonal gain within the file's limits (1e-100 to 1e100) has one; the run's
+    step-size check judges whether the gains can be integrated."""
+    from cablesim.control.stability import error_dynamics_matrix, lyapunov_matrix
+
+    stiff = robot_file.loads(replaced("kd = [20.0, 20.0, 20.0, 20.0, 20.0, 20.0]", "kd = " + str([1e-6] * 6),
+                                      replaced("kp = [100.0, 100.0, 100.0, 100.0, 100.0, 100.0]",
+                                               "kp = " + str([1e9] * 6))))
+    g = stiff.gains
+    p, a = lyapunov_matrix(g.kp, g.kd, g.lyapunov_q), error_dynamics_matrix(g.kp, g.kd)
+    residual = a.T @ p + p @ a + np.diag(g.lyapunov_q)
+    assert np.abs(residual).max() <= 1e-12 * np.abs(p).max() and np.linalg.eigvalsh(p).min() > 0
 
 
 def test_a_gain_may_be_one_number_for_every_axis():
