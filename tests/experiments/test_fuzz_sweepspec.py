@@ -200,6 +200,7 @@ def test_any_bytes_as_a_spec_are_refused_or_accepted_plainly(raw):
         event(outcome if outcome == "accepted" else "refused")
 
 
+@pytest.mark.slow  # 7 s of whole sweep specs read; the other fuzz profiles stay quick
 @given(plausible_specs())
 def test_plausible_specs_are_accepted_or_refused_plainly(data):
     with tempfile.TemporaryDirectory() as name:

@@ -23,6 +23,7 @@ from importlib import resources
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import assume, event, given
 from hypothesis import strategies as st
 
@@ -249,6 +250,7 @@ def _scaled(value: Any, factor: float) -> Any:
     return {k: _scaled(v, factor) for k, v in value.items()}
 
 
+@pytest.mark.slow  # 11 s of whole robots checked; the other fuzz profiles stay quick
 @given(st.data())
 def test_scaled_numbers_load_and_check_or_are_a_problem_naming_them(data):
     base = data.draw(bases, label="robot")
