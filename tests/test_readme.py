@@ -49,6 +49,7 @@ def test_the_readme_library_table_has_the_tools_heading_and_robots():
 QUICK_ROWS = ("cogiro",)
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("name", [name if name in QUICK_ROWS else pytest.param(name, marks=pytest.mark.slow)
                                   for name in library_table.robots()])
 def test_each_row_of_the_readme_library_table_is_what_the_tool_computes(name):

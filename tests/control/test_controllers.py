@@ -338,6 +338,7 @@ def test_an_update_that_fails_leaves_the_estimate_as_it_was(cfg):
     assert not np.array_equal(law.estimate, before)
 
 
+@pytest.mark.compiler
 def test_a_controller_follows_the_desired_motion_it_is_given(cfg):
     """No trajectory of its own: the tensions are those of the desired motion passed in, as
     a tuple from trajectory.evaluate or as one (3, 6) array."""
@@ -355,6 +356,7 @@ def test_a_controller_follows_the_desired_motion_it_is_given(cfg):
     np.testing.assert_allclose(on_path.wrench, held, rtol=1e-12)
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("desired, match", [
     (None, r"desired must be \(q_d, qd_d, qdd_d\), three arrays of 6"),
     ("path", r"desired must be \(q_d, qd_d, qdd_d\)"),

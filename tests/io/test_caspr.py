@@ -664,6 +664,7 @@ def test_joint_range_is_the_frame_and_the_workspace_grid(files, tmp_path):
     assert cfg.trajectory.radius == 0.025
 
 
+@pytest.mark.compiler
 def test_a_run_that_leaves_the_joint_range_stops(files, tmp_path, capsys):
     from cablesim.cli import main
     from cablesim.io import datafile
@@ -822,6 +823,7 @@ def caroca_cables_xml() -> str:
 </cables>"""
 
 
+@pytest.mark.compiler
 def test_caroca_with_rotating_pulleys_imports_checks_and_runs(tmp_path, rng, capsys):
     from cablesim.cli import main
     from cablesim.sim.check import check

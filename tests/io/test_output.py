@@ -228,6 +228,7 @@ def test_every_whole_file_is_on_disk_before_its_name(tmp_path, monkeypatch):
     assert events == [step for name in replaced for step in ("fsync", name)]
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("command", [[*SIMULATE, "--record", "run.csv"],
                                      ["workspace", "--resolution", "5", "--trajectory"]])
 def test_every_file_a_command_keeps_is_renamed_into_place_whole(work, monkeypatch, command):

@@ -138,6 +138,7 @@ def assert_every_path(paths, feasible: bool, singular: bool = False, tensions=No
             np.testing.assert_allclose(u, tensions, rtol=1e-12, err_msg=path)
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("qdd, feasible", [(AT_REST, True), ([0.0, 0.0, -20.0, 0.0, 0.0, 0.0], False)],
                          ids=["hovering", "pushing"])
 def test_exact_is_the_solve_as_it_is_on_every_path(qdd, feasible):
@@ -150,6 +151,7 @@ def test_exact_is_the_solve_as_it_is_on_every_path(qdd, feasible):
     np.testing.assert_array_equal(robots, paths["batch"][0])
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("method", ["exact", "closed-form", "qp"])
 @pytest.mark.parametrize("beyond, feasible", [(0.5, True), (2.0, False)])
 def test_feasible_allows_the_bound_tolerance_on_every_path(method, beyond, feasible):
@@ -170,6 +172,7 @@ def test_feasible_allows_the_bound_tolerance_on_every_path(method, beyond, feasi
         assert isinstance(robots, ValueError) and "no tensions within" in str(robots)
 
 
+@pytest.mark.compiler
 def test_an_infinite_upper_limit_leaves_no_tolerance_on_every_path():
     """Without an upper limit (exact only) no tolerance is relative to the limits: a tension
     a hair below its lower limit is infeasible everywhere."""
@@ -182,6 +185,7 @@ def test_an_infinite_upper_limit_leaves_no_tolerance_on_every_path():
     np.testing.assert_array_equal(robots, paths["batch"][0])
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("condition, singular", [(0.5 * EXACT_CONDITION_LIMIT, False),
                                                  (2.0 * EXACT_CONDITION_LIMIT, True), (np.inf, True)])
 def test_singular_is_the_1_norm_condition_limit_on_every_path(condition, singular):
@@ -204,6 +208,7 @@ def test_singular_is_the_1_norm_condition_limit_on_every_path(condition, singula
         np.testing.assert_array_equal(robots, paths["batch"][0])
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("method", ["closed-form", "qp"])
 def test_only_exact_asks_whether_k_is_singular(method):
     """Eight cables whose K has no last row: closed form and QP report the wrench out of
@@ -221,6 +226,7 @@ def test_only_exact_asks_whether_k_is_singular(method):
     assert (status, feasible) == (0, False)
 
 
+@pytest.mark.compiler
 def test_the_min_2_norm_is_daqps_weighted_optimum_above_the_floor():
     rng = np.random.default_rng(12)
     feasible = active = infeasible = 0
@@ -243,6 +249,7 @@ def test_the_min_2_norm_is_daqps_weighted_optimum_above_the_floor():
     assert feasible > 1000 and active > 900 and infeasible > 200  # every branch was exercised
 
 
+@pytest.mark.compiler
 def test_the_robots_pretension_floor_holds_in_python_and_in_the_c_loop():
     """A floor above the tensions the load needs: CableRobot and the C law's command keep
     every cable at or above it, with the same min-2-norm answer as distribute_tensions."""
@@ -265,6 +272,7 @@ def test_the_robots_pretension_floor_holds_in_python_and_in_the_c_loop():
     np.testing.assert_allclose(tensions, expected.tensions, rtol=1e-9)
 
 
+@pytest.mark.compiler
 def test_an_unbounded_upper_limit_takes_no_part_in_the_min_2_norm_on_every_path():
     """inf is a limit min-2-norm never reaches: its answer is that of a finite limit far
     above the load, in Python, in the C loop and for a robot of unbounded cables."""
@@ -278,6 +286,7 @@ def test_an_unbounded_upper_limit_takes_no_part_in_the_min_2_norm_on_every_path(
         robot.replace(tension_method="qp")
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
 def test_the_c_loop_refuses_the_linear_programs_by_name(method):
     robot = load_robot("constrained8").replace(tension_method=method)

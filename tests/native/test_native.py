@@ -19,6 +19,7 @@ def library():
     return structs.lib()
 
 
+@pytest.mark.compiler
 def test_the_library_agrees_with_its_mirror(library):
     """Every constant Python holds is in C's table with the same value, and every field of
     every mirrored struct is at C's offset (check_contract raises otherwise)."""
@@ -29,6 +30,7 @@ def test_the_library_agrees_with_its_mirror(library):
     assert structs.python_constants()["CS_EULER_SINGULARITY_COS"][0] == checks.EULER_SINGULARITY_COS
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("module, name, value, expected", [
     (checks, "EULER_SINGULARITY_COS", 1e-3,
      "CS_EULER_SINGULARITY_COS is 1e-06 in C but 0.001 in Python (cablesim.checks.EULER_SINGULARITY_COS)"),
@@ -49,6 +51,7 @@ def test_a_constant_changed_on_the_python_side_is_refused_by_name(library, monke
     assert expected in str(refused.value)
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("table, change, expected", [
     ("LAWS", {"adaptive": 2, "slotine-li": 1},
      "CS_ADAPTIVE is 1 in C but 2 in Python (cablesim.native.structs.LAWS['adaptive'])"),
@@ -63,6 +66,7 @@ def test_a_code_table_out_of_step_with_c_is_refused(library, monkeypatch, table,
     assert expected in str(refused.value)
 
 
+@pytest.mark.compiler
 def test_a_constant_only_c_has_is_refused(library, monkeypatch):
     python = structs.python_constants()
     without_qp = {name: value for name, value in python.items() if name != "CS_QP"}
@@ -71,6 +75,7 @@ def test_a_constant_only_c_has_is_refused(library, monkeypatch):
         structs.check_contract(library)
 
 
+@pytest.mark.compiler
 def test_a_struct_mirror_that_drifted_is_refused_by_field(library):
     """cs_robot with gravity and method swapped: same size, so only the offsets tell."""
     fields = dict(structs.Robot._fields_)
@@ -88,6 +93,7 @@ def test_a_struct_mirror_that_drifted_is_refused_by_field(library):
     assert "cs_robot.method is 56 in C but 48 in Python" in message
 
 
+@pytest.mark.compiler
 def test_a_field_the_mirror_lacks_is_refused(library):
     class Short(ctypes.Structure):
         _fields_ = structs.Limits._fields_[:-1]
@@ -134,6 +140,7 @@ def test_a_run_refuses_a_record_of_the_wrong_shape(law):
                   qd0=qd0, estimate0=cfg.estimate, record={"tensions": np.zeros((10, 6))})
 
 
+@pytest.mark.compiler
 def test_the_library_is_not_handed_out_on_a_mismatch(monkeypatch):
     """lib() runs the check: the loop's functions are never bound to a library that disagrees."""
     monkeypatch.setattr(checks, "WRENCH_RTOL", 1e-8)

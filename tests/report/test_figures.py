@@ -404,7 +404,7 @@ def test_the_excitation_figure_is_fit_for_a_paper(robot, saved, tmp_path, monkey
 def test_the_identification_figures_are_fit_for_a_paper(rotate, saved, tmp_path):
     """wrench.png and parameters.png of the default robot's multisine run; without rotation
     six parameters are marked "not identifiable" (the last one was cut by the axis' edge)."""
-    from test_identification import multisine
+    from samples import multisine
 
     from cablesim.io import datafile
 
@@ -422,15 +422,15 @@ def test_the_identification_figures_are_fit_for_a_paper(rotate, saved, tmp_path)
 def small_sweep(tmp_path_factory):
     """tests/experiments/test_sweep.py's study (runs that finish, fail, stop and are refused), its rows
     computed here one at a time."""
-    from test_sweep import STUDY, write_spec
-
     from cablesim.experiments import sweep
     from cablesim.experiments.spec import load_spec
+    from tests.experiments.test_sweep import STUDY, write_spec
 
     spec = load_spec(write_spec(tmp_path_factory.mktemp("sweep"), STUDY))
     return SimpleNamespace(spec=spec, rows=[sweep.run_row(spec, k) for k in range(spec.total_runs)])
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("name", ["distributions", "failures"])
 def test_the_sweep_figures_are_fit_for_a_paper(name, small_sweep, saved, tmp_path):
     from cablesim.report import sweep as sweep_report

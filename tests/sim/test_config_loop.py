@@ -266,6 +266,7 @@ def test_simulate_stops_where_the_platform_leaves_its_frame_and_says_so(tmp_path
         assert deepest < end < -0.3  # overshoots to 0.97 m below, settles 0.37 m below
 
 
+@pytest.mark.compiler
 def test_simulate_stops_where_the_platform_turns_over_and_says_so(tmp_path, capsys):
     """CoGiRo after a cable break turns past 90° at t = 5.374 s: the run stops there as
     diverged (exit 1); --keep-going or the file's keep_going runs on and warns."""

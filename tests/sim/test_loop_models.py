@@ -584,6 +584,7 @@ def test_forward_kinematics_finds_the_pose_of_its_lengths_as_cablesim_kinematics
 
 # Forward kinematics has one contract in C and Python (cablesim/model/kinematics.py): what
 # converged means, what a failure returns.
+@pytest.mark.compiler
 def test_lengths_no_pose_has_fail_with_the_smallest_residual_reached(cfg):
     """A failed measurement in C, not converged in Python, and both return a pose whose
     lengths are nearer than the start's (C used to leave its last iterate, at 1e42 m)."""
@@ -598,6 +599,7 @@ def test_lengths_no_pose_has_fail_with_the_smallest_residual_reached(cfg):
         assert length_rms(model, pose, lengths) <= length_rms(model, home, lengths)
 
 
+@pytest.mark.compiler
 def test_a_least_squares_pose_is_converged_for_any_residual_in_c_and_python():
     """Eight lengths that no pose has (one encoder 1 cm off): C, which accepts any residual,
     measures their least-squares pose; Python finds the same pose, converged with
@@ -618,6 +620,7 @@ def test_a_least_squares_pose_is_converged_for_any_residual_in_c_and_python():
         assert python.residual == pytest.approx(length_rms(model, found, lengths), rel=1e-9)
 
 
+@pytest.mark.compiler
 def test_a_pose_in_gimbal_lock_is_not_converged_in_c_or_python(cfg):
     """The lengths of a pose at θ2 = 90°, where the angles are not unique: neither side
     reports a pose for them (Python used to, converged)."""

@@ -209,6 +209,7 @@ def broken_cogiro(simulation: str = "") -> str:
     return text + '\n[[events]]\nkind = "cable-break"\ntime = 2.0\ncable = 0\n'
 
 
+@pytest.mark.compiler
 def test_a_run_that_turns_the_platform_over_stops_there_as_diverged():
     """The adaptive law on CoGiRo after a cable break: the orientation error passes the
     default 90° at t = 5.374 s, where the run stops; going on, the platform spins (786°)."""
@@ -349,6 +350,7 @@ def test_a_blow_up_gets_the_oracles_verdict(cfg, law, gains, past_the_step_check
         np.testing.assert_allclose(result.q, expected["q"], atol=1e-9)
 
 
+@pytest.mark.compiler
 def test_the_step_size_is_checked_on_the_trajectory_that_runs(cfg):
     """One controller, two desired motions: the adaptation loops are excited by the
     accelerations of the trajectory simulate is given, so a fast lift refuses a step that
@@ -363,6 +365,7 @@ def test_the_step_size_is_checked_on_the_trajectory_that_runs(cfg):
     assert simulate(cfg.robot, law, hover, dt=0.02, record="summary").duration_s == 1.0  # checked, and run
 
 
+@pytest.mark.compiler
 def test_simulate_takes_a_trajectory_only(cfg):
     law = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains)
     with pytest.raises(TypeError, match="trajectory must be a Trajectory, got tuple"):
