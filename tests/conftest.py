@@ -197,8 +197,8 @@ _SKIPPED_FOR_SYMPY: list[str] = []
 
 def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
     """Without SymPy, modules marked `sympy` are not even imported (they import it at the top)."""
-    if collection_path.suffix == ".py" and not _has_sympy() and \
-            "pytestmark = pytest.mark.sympy" in collection_path.read_text():
+    if collection_path.name.startswith("test_") and collection_path.suffix == ".py" and not _has_sympy() \
+            and "pytestmark = pytest.mark.sympy" in collection_path.read_text():
         _SKIPPED_FOR_SYMPY.append(collection_path.name)
         return True
     return None
