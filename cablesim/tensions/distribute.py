@@ -271,7 +271,7 @@ def distribute_tensions(
     if method == "closed-form":
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
     elif method == "qp":
-        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), np.ones(n))
+        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), None)
     elif method in _LP_METHODS:
         u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
     else:
@@ -562,9 +562,10 @@ def _qp(
     upper: NDArray[np.float64],
     bound_tol: float,
     target: NDArray[np.float64],
-    weight: NDArray[np.float64],
+    weight: NDArray[np.float64] | None,
 ) -> tuple[NDArray[np.float64], bool, int]:
-    """Tensions minimising ``(u - target)^T diag(weight) (u - target)``, by DAQP.
+    """Tensions minimising ``(u - target)^T diag(weight) (u - target)``, by DAQP (``weight``
+    None: all 1, the common case, set up without the diagonal's products).
 
     Returns (tensions, whether DAQP solved it, DAQP iterations).
     """
@@ -576,9 +577,9 @@ def _qp(
     sense = np.zeros(n + 6, dtype=np.intc)
     sense[n:] = _DAQP_EQUALITY
     u, _, exitflag, info = daqp.solve(
-        np.diag(weight),
-        -weight * target,
-        np.array(K, order="C"),  # a copy: K may be a read-only view (a broadcast batch)
+        np.eye(n) if weight is None else np.diag(weight),
+        -target if weight is None else -weight * target,
+        K if K.flags.c_contiguous and K.flags.writeable else np.array(K, order="C"),  # DAQP writes
         np.concatenate((upper, w)),
         np.concatenate((lower, w)),
         sense,
