@@ -260,11 +260,7 @@ def distribute_tensions(
     w = checks.vector("wrench", wrench, 6, "force and moment")
     if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
         _check_method(method, n)
-    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method in _UNBOUNDED_METHODS)
-    if floor is not None:
-        lo, bound_tol = _floored(lo, up, floor, n)
-    if weights is not None:
-        _validated_weights(weights, method, n)  # before any solve, whatever the method
+    lo, up, bound_tol, weight = _validated_request(lower, upper, floor, weights, method, n)
 
     if method == "exact":
         return _exact(K_arr, w, lo, up, bound_tol)
@@ -275,7 +271,6 @@ def distribute_tensions(
     elif method in _LP_METHODS:
         u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
     else:
-        weight = _validated_weights(weights, method, n)
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, np.zeros(n), weight)
     tensions = np.minimum(np.maximum(u, lo), up)
     residual_norm = math.hypot(*(K_arr @ tensions - w).tolist())
@@ -335,11 +330,7 @@ def distribute_tensions_batch(
         raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
                          f"or one for all), got shape {w.shape}")
     _check_method(method, n)
-    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method in _UNBOUNDED_METHODS)
-    if floor is not None:
-        lo, bound_tol = _floored(lo, up, floor, n)
-    if weights is not None:
-        _validated_weights(weights, method, n)
+    lo, up, bound_tol, _ = _validated_request(lower, upper, floor, weights, method, n)
 
     if method == "exact":
         return _exact_batch(np.ascontiguousarray(K_arr), np.ascontiguousarray(w), lo, up, bound_tol)
@@ -444,12 +435,23 @@ def _floored(lower: NDArray[np.float64], upper: NDArray[np.float64], floor: Arra
     return lo, bound_tolerance(lo.tolist(), upper.tolist())
 
 
-def _validated_weights(weights: ArrayLike | None, method: str, n: int) -> NDArray[np.float64]:
-    """min-2-norm's weights as an (n,) array of positive numbers (all 1 if None)."""
+def _validated_request(
+    lower: ArrayLike, upper: ArrayLike, floor: ArrayLike | None, weights: ArrayLike | None,
+    method: str, n: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, NDArray[np.float64] | None]:
+    """The bounds (raised to the floor), their tolerance and min-2-norm's weights (None: all
+    1) of one request, checked before any solve, whatever the method."""
+    lo, up, bound_tol = _validated_bounds(lower, upper, n, infinite_upper=method in _UNBOUNDED_METHODS)
+    if floor is not None:
+        lo, bound_tol = _floored(lo, up, floor, n)
+    weight = None if weights is None else _validated_weights(weights, method, n)
+    return lo, up, bound_tol, weight
+
+
+def _validated_weights(weights: ArrayLike, method: str, n: int) -> NDArray[np.float64]:
+    """min-2-norm's weights as an (n,) array of positive numbers."""
     if method != "min-2-norm":
         raise ValueError(f"weights apply to method 'min-2-norm' only, got method {method!r}")
-    if weights is None:
-        return np.ones(n)
     weight = _bound_array(weights, "weights", n)
     if not np.all(weight > 0.0):
         cable = int(np.argmax(~(weight > 0.0)))
