@@ -26,6 +26,9 @@ BOUND_RTOL: Final = 1e-10
 """Bound violation accepted, relative to the largest bound magnitude (:func:`bound_tolerance`)."""
 WRENCH_RTOL: Final = 1e-9
 """Relative backward error ``||K u - w|| / (||w|| + ||K||_F ||u||)`` accepted as meeting ``w``."""
+PATH_STEP_RTOL: Final = 1e-12
+"""Consecutive samples of a path closer than this times its length are one pose (a hold):
+the retimer drops them from the spline it lays over the path (cablesim.planning.retime)."""
 EXACT_CONDITION_LIMIT: Final = 1e10
 """1-norm condition number of a structure matrix above which it counts as singular
 (cablesim.tensions.distribute)."""

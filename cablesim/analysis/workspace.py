@@ -93,6 +93,7 @@ __all__ = [
     "grid_axes",
     "trajectory_margins",
     "wrench_feasible_workspace",
+    "wrench_polytope_facets",
     "zonotope_margin",
 ]
 
@@ -285,10 +286,7 @@ def zonotope_margin(
     for start in range(0, N, step):
         block = slice(start, start + step)
         columns = np.ascontiguousarray(K_arr[block].transpose(2, 1, 0))  # (n, 6, b)
-        normals, valid = _normals(columns)  # (C, 6, b), (C, b)
-        projection = np.einsum("cib,jib->cjb", normals, columns)
-        projection[members] = 0.0  # exactly in the facet: their segments lie along it
-        high, low = _support(projection, lo, up)
+        normals, valid, high, low = _facets(columns, lo, up, members)
         centre = np.einsum("cib,bi->cb", normals, w[block])
         box_high = np.einsum("cib,i->cb", np.maximum(normals, 0.0), bmax) - np.einsum(
             "cib,i->cb", np.maximum(-normals, 0.0), bmin)
@@ -300,6 +298,56 @@ def zonotope_margin(
         block_margin[~valid.any(axis=0)] = -np.inf
         margin[block] = block_margin
     return margin[0] if single else margin
+
+
+def _facets(columns: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64],
+            members: NDArray[np.bool_]) -> tuple[NDArray[np.float64], NDArray[np.bool_],
+                                                 NDArray[np.float64], NDArray[np.float64]]:
+    """The facets of the zonotope of ``columns`` (n, 6, b), batch last: normals (C, 6, b),
+    valid (C, b), and the offsets h⁺, h⁻ (C, b) of the two supporting hyperplanes per normal."""
+    normals, valid = _normals(columns)
+    projection = np.einsum("cib,jib->cjb", normals, columns)
+    projection[members] = 0.0  # exactly in the facet: their segments lie along it
+    high, low = _support(projection, lower, upper)
+    return normals, valid, high, low
+
+
+def wrench_polytope_facets(K: ArrayLike, lower: ArrayLike, upper: ArrayLike
+                           ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                      NDArray[np.bool_], NDArray[np.intp]]:
+    """The available wrench set {K u : lower ≤ u ≤ upper} as linear inequalities, by
+    hyperplane shifting (module docstring): a wrench w is in it iff
+
+        low[c] ≤ normals[c] · w ≤ high[c]   for every valid combination c.
+
+    Args:
+        K: (N, 6, n) structure matrices, n ≥ 6.
+        lower, upper: (n,) or scalar tension bounds (N); upper may be inf (high is then inf).
+
+    Returns:
+        normals (N, C, 6), unit; low, high (N, C); valid (N, C), False where the 5 columns
+        of the combination are linearly dependent (no facet: ignore the row); combinations
+        (C, 5), the cables each normal is orthogonal to. C = C(n, 5). For n = 6 each normal
+        is the row of K⁻¹ of the one cable its combination leaves out, scaled to unit length:
+        the inequalities are that cable's tension bounds.
+    """
+    K_arr = checks.finite_array("K", K)
+    if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
+        raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got {np.shape(K)}")
+    N, _, n = K_arr.shape
+    lo, up = _bounds(lower, upper, n)
+    require_memory(n)
+    _, _, combos, members = _column_plan(n)
+    count = combination_count(n)
+    normals, high, low = np.empty((N, count, 6)), np.empty((N, count)), np.empty((N, count))
+    valid = np.empty((N, count), dtype=bool)
+    step = _block_poses(n)
+    for start in range(0, N, step):
+        block = slice(start, start + step)
+        columns = np.ascontiguousarray(K_arr[block].transpose(2, 1, 0))
+        c, v, h, g = _facets(columns, lo, up, members)
+        normals[block], valid[block], high[block], low[block] = c.transpose(2, 0, 1), v.T, h.T, g.T
+    return normals, low, high, valid, combos
 
 
 def _bounds(lower: ArrayLike, upper: ArrayLike, n: int) -> tuple[np.ndarray, np.ndarray]:
