@@ -48,9 +48,12 @@ DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0
 
 def bound_tolerance(lower: Iterable[float], upper: Iterable[float]) -> float:
     """How far (N) tensions may lie outside the bounds ``lower <= upper`` (one per cable)
-    and count as within them: BOUND_RTOL × max(|lower|, |upper|) over all cables, 0 if a
-    bound is infinite (no tolerance is relative to it). Lists are the fast case."""
+    and count as within them: BOUND_RTOL × max(|lower|, |upper|) over all cables' finite
+    bounds (an unbounded limit, inf, has no size a tolerance could be relative to). Lists are
+    the fast case."""
     largest = max(max(upper), -min(lower))  # max(|lower|, |upper|), as lower <= upper
+    if largest == math.inf:
+        largest = max([-min(lower), max(lower), *(b for b in upper if b < math.inf)])
     return BOUND_RTOL * float(largest) if largest < math.inf else 0.0
 
 

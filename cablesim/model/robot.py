@@ -549,7 +549,4 @@ def tension_limits_problem(
                 "must not exceed the upper limit")
     if method == "exact" and n != 6:
         return f'{how} "exact" needs exactly 6 cables, this robot has {n}'
-    if method in ("closed-form", "qp") and not np.all(np.isfinite(upper)):
-        return (f'{up} must be finite for {how} "{method}": the distribution aims at the middle '
-                'of the tension limits (or use "min-2-norm", which aims at the smallest tensions)')
     return None

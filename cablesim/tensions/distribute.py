@@ -6,8 +6,10 @@ Tensions ``u`` of shape ``(n,)`` must satisfy ``K @ u = w`` for the requested wr
 and stay within ``lower <= u <= upper`` (cables cannot push, and break or slip when pulled
 too hard). For ``n > 6`` there are infinitely many solutions; ``"closed-form"`` and
 ``"qp"`` aim at the *middle of the bounds* ``u_m = (lower + upper) / 2``, the choice with the
-most margin, ``"min-2-norm"`` at the smallest (weighted) tensions, the choice that spares the
-winches when the limits are far above the load.
+most margin (a cable whose upper limit is unbounded, inf, has no middle: it aims at its lower
+bound, so that an "unbounded" rating never sets the tensions), ``"min-2-norm"`` at the
+smallest (weighted) tensions, the choice that spares the winches when the limits are far
+above the load.
 
 A pretension ``floor`` (N, one number or one per cable; none by default) raises every method's
 lower bound to ``max(lower, floor)``: slack cables lose stiffness long before they reach 0 N.
@@ -66,8 +68,8 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     wrench takes. Six cables have no other tensions to offer; a negative tension is a cable
     asked to push, for the plant (which saturates it) or the user to see, not something to
     clip away. The bounds are judged (*feasible*), not enforced. Upper bounds may be
-    infinite for exact and the min-norm methods only: ``"closed-form"`` and ``"qp"`` aim at
-    the middle of the bounds, which an unbounded limit has not.
+    infinite (unbounded) for every method; ``"closed-form"`` and ``"qp"`` then aim such a
+    cable at its lower bound (:func:`limits_middle`).
 *singular*
     ``K`` counts as singular when a pivot of its LU factors vanishes or its 1-norm
     condition number ``||K||_1 ||K^-1||_1`` (computed exactly from the factors) exceeds
@@ -83,7 +85,7 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     ||K||_F ||u||)`` (2-norms: a normwise relative backward error, so that a wrench near zero,
     pretension only, is judged by the size of the cable forces rather than by its own size),
     and lie within the bounds up to ``bound_tolerance``, ``BOUND_RTOL * max(|lower|,
-    |upper|)`` over all cables (0 if a bound is infinite: no tolerance is relative to it);
+    |upper|)`` over all cables' finite bounds (an infinite one has no size to be relative to);
     for exact, ``K`` is also regular. ``"closed-form"`` and ``"qp"`` return tensions clipped
     exactly into the bounds, on success and on failure; exact returns its solve unclipped.
     ``CableRobot.inverse_dynamics`` returns tensions that meet the wrench or raises: exact's
@@ -99,7 +101,7 @@ clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, 
 nearest wrench), for ``"qp"`` and the min-norm methods the tensions within the bounds whose
 wrench is nearest to ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear``
 with BVLS: slower, run only on failure), and for ``"exact"`` its solve (above). Malformed
-requests (wrong shapes, NaN, inf other than an upper bound of exact or a min-norm method,
+requests (wrong shapes, NaN, inf other than an upper bound,
 ``lower > upper``, unknown method, ``floor`` above ``upper``, weights not positive or given
 to another method than ``"min-2-norm"``) raise :class:`ValueError` naming the offending
 argument.
@@ -133,6 +135,7 @@ from cablesim.checks import EXACT_CONDITION_LIMIT, WRENCH_RTOL, bound_tolerance
 
 __all__ = [
     "METHODS",
+    "limits_middle",
     "TensionBatchResult",
     "TensionResult",
     "distribute_tensions",
@@ -144,8 +147,8 @@ METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm", "min-1-norm", "min
 _METHOD_SET: Final = frozenset(METHODS)
 _LP_METHODS: Final = frozenset(("min-1-norm", "min-inf-norm"))
 _OPTIMISING_METHODS: Final = frozenset(("qp", "min-2-norm")) | _LP_METHODS  # complete, with a fallback
-# Their targets ignore the upper limit, so it may be inf.
-_UNBOUNDED_METHODS: Final = frozenset(("exact", "min-2-norm")) | _LP_METHODS
+# Those whose answer an infinite upper limit leaves defined (all, so far).
+_UNBOUNDED_METHODS: Final = _METHOD_SET
 
 
 VANISHING_STRUCTURE: Final = 1e-50
@@ -161,6 +164,13 @@ def _lapack():
     from scipy.linalg import lapack
 
     return lapack
+
+
+def limits_middle(lower: NDArray[np.float64], upper: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The middle-of-limits target ``(lower + upper) / 2`` of ``"closed-form"`` and ``"qp"``,
+    with a cable whose upper limit is unbounded (inf) aimed at its lower bound instead: an
+    unbounded limit has no middle, and must not pull the tensions up to it."""
+    return np.where(upper < math.inf, 0.5 * (lower + upper), lower)
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,8 +245,8 @@ def distribute_tensions(
     wrench : array_like, shape (6,)
         Requested wrench (force, moment).
     lower, upper : float or array_like, shape (n,)
-        Tension bounds in N; scalars apply to every cable. ``upper`` may be inf for
-        ``"exact"`` and the min-norm methods.
+        Tension bounds in N; scalars apply to every cable. ``upper`` may be inf
+        (unbounded).
     method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm"}
         See the module docstring. ``"exact"`` needs ``n = 6``.
     floor : float or array_like, shape (n,), optional
@@ -267,7 +277,7 @@ def distribute_tensions(
     if method == "closed-form":
         u, in_bounds, iterations = _closed_form(K_arr, w, lo, up, bound_tol)
     elif method == "qp":
-        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), None)
+        u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, limits_middle(lo, up), None)
     elif method in _LP_METHODS:
         u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
     else:
@@ -301,8 +311,7 @@ def distribute_tensions_batch(
     wrench : array_like, shape (N, 6) or (6,)
         Requested wrenches; a single wrench applies to every pose.
     lower, upper : float or array_like, shape (n,)
-        Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"`` and
-        the min-norm methods.
+        Tension bounds, the same for every pose; ``upper`` may be inf (unbounded).
     method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm"}
         ``"exact"`` and ``"closed-form"`` are vectorised; the optimising methods loop over
         the poses.
@@ -525,7 +534,7 @@ def _closed_form(
     Returns (tensions before clipping, whether they are within bounds, number of solves).
     """
     n = K.shape[1]
-    middle = 0.5 * (lower + upper)
+    middle = limits_middle(lower, upper)
     # Fixed cables sit at their bound in `base` and have weight 0 in `free`; the normal
     # matrix K_r K_r^T of the free cables is downdated by one outer product per fixed cable.
     base = middle.copy()
@@ -664,7 +673,7 @@ def _closed_form_batch(
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.int_]]:
     """:func:`_closed_form` on every pose; each round works on the poses still violating."""
     N, _, n = K.shape
-    middle = 0.5 * (lower + upper)
+    middle = limits_middle(lower, upper)
     base = np.tile(middle, (N, 1))
     free = np.ones((N, n))
     KT = K.transpose(0, 2, 1)

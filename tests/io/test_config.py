@@ -158,9 +158,9 @@ def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
     assert "tensions.min[0] must be at most 1e+15 N" in only_problem(replaced("min = 0.0  ", "min = inf  "))
     assert math.isinf(robot_file.loads(replaced("max = 1000.0", "max = inf")).robot.tension_max[0])
     eight = (resources.files("cablesim") / "robots" / "suspended8.toml").read_text()
-    assert only_problem(replaced("max = 500.0", "max = inf", eight)) == (
-        'tensions.max must be finite for tensions.method "closed-form": the distribution aims at the '
-        'middle of the tension limits (or use "min-2-norm", which aims at the smallest tensions)')
+    unbounded_middle = robot_file.loads(replaced("max = 500.0", "max = inf", eight)).robot
+    home = unbounded_middle.inverse_dynamics(np.array([0, 0, 1.0, 0, 0, 0]), np.zeros(6), np.zeros(6))
+    assert np.all(home < 200.0)  # the middle of [2, inf] is no target: the load sets the tensions
     unbounded = replaced('method = "closed-form"', 'method = "min-2-norm"',
                          replaced("max = 500.0", "max = inf", eight))
     robot = robot_file.loads(unbounded).robot  # the smallest tensions need no upper limit

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from cablesim import load_robot
-from cablesim.checks import EXACT_CONDITION_LIMIT, bound_tolerance
+from cablesim.checks import BOUND_RTOL, EXACT_CONDITION_LIMIT, bound_tolerance
 from cablesim.failures import STRUCTURE_SINGULAR
 from cablesim.io import robot_file
 from cablesim.native import calls
@@ -173,15 +173,21 @@ def test_feasible_allows_the_bound_tolerance_on_every_path(method, beyond, feasi
 
 
 @pytest.mark.compiler
-def test_an_infinite_upper_limit_leaves_no_tolerance_on_every_path():
-    """Without an upper limit (exact only) no tolerance is relative to the limits: a tension
-    a hair below its lower limit is infeasible everywhere."""
+@pytest.mark.parametrize("beyond, feasible", [(0.5, True), (2.0, False)])
+def test_an_infinite_upper_limit_takes_no_part_in_the_tolerance_on_every_path(beyond, feasible):
+    """Without an upper limit the tolerance is relative to the finite limits alone: the
+    lowest hovering tension ``beyond`` tolerances below its lower limit is feasible within
+    it and infeasible past it, on every path."""
     robot = load_robot()
     hover = robot.inverse_dynamics(HOME, AT_REST, AT_REST)
-    unlimited = robot.replace(tension_min=np.full(6, hover.min() + 1e-12), tension_max=np.inf)
-    assert bound_tolerance(unlimited.tension_min, unlimited.tension_max) == 0.0
+    lowest = int(np.argmin(hover))
+    tension_min = np.full(6, 0.5 * hover[lowest])
+    tolerance = BOUND_RTOL * hover[lowest]  # of the largest finite limit, this one
+    tension_min[lowest] = hover[lowest] + beyond * tolerance
+    unlimited = robot.replace(tension_min=tension_min, tension_max=np.inf)
+    assert bound_tolerance(unlimited.tension_min, unlimited.tension_max) == pytest.approx(tolerance, rel=1e-9)
     paths, robots, (K, w) = every_path(unlimited, HOME, AT_REST)
-    assert_every_path(paths, False, tensions=np.linalg.solve(K, w))
+    assert_every_path(paths, feasible, tensions=np.linalg.solve(K, w))
     np.testing.assert_array_equal(robots, paths["batch"][0])
 
 
@@ -282,8 +288,28 @@ def test_an_unbounded_upper_limit_takes_no_part_in_the_min_2_norm_on_every_path(
     paths, robots, _ = every_path(robot, HOME, AT_REST)
     assert_every_path(paths, feasible=True, tensions=bounded.tensions)
     np.testing.assert_allclose(robots, bounded.tensions, rtol=1e-12)
-    with pytest.raises(ValueError, match='or use "min-2-norm"'):
-        robot.replace(tension_method="qp")
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("name, method", [("suspended8", "closed-form"), ("constrained8", "qp")])
+def test_an_unbounded_cable_aims_at_its_lower_limit_on_every_path(name, method):
+    """An unbounded limit has no middle: with every upper limit inf, "qp" aims at the lower
+    limits c, so its answer is c + the min-2-norm tensions of the wrench w - K c (the same
+    problem in u - c), and "closed-form" is c + K⁺ (w - K c) while that is within the limits;
+    in Python, in the C loop and for the robot."""
+    robot = load_robot(name).replace(tension_max=np.inf, tension_method=method)
+    K, w = robot.structure_matrix(HOME), robot.gravity_vector(HOME)
+    c = robot.tension_min
+    if method == "qp":
+        shifted = distribute_tensions(K, w - K @ c, 0.0, np.inf, "min-2-norm")
+        expected = c + shifted.tensions
+    else:
+        expected = c + np.linalg.pinv(K) @ (w - K @ c)
+        assert np.all(expected >= c)  # within the limits: the closed form's first solve
+    assert expected.max() < 10 * w[2]  # set by the load, not by an "unbounded" rating
+    paths, robots, _ = every_path(robot, HOME, AT_REST)
+    assert_every_path(paths, feasible=True, tensions=expected)
+    np.testing.assert_allclose(robots, expected, rtol=1e-12)
 
 
 @pytest.mark.compiler

@@ -520,8 +520,6 @@ BAD_REQUESTS = {
     "K with NaN": ({"K": lambda r: _with_nan(r["K"], np.nan, (2, 3))}, r"K must be finite"),
     "wrench with inf": ({"wrench": lambda r: _with_nan(r["wrench"], np.inf, 1)}, r"wrench must"),
     "lower with NaN": ({"lower": lambda r: _with_nan(r["lower"], np.nan, 0)}, r"lower must be fi"),
-    "upper infinite": ({"upper": np.inf}, r"upper must be finite"),
-    "one upper infinite": ({"upper": lambda r: _with_nan(r["upper"], np.inf, 2)}, r"upper must be finite"),
     "one lower -inf": ({"lower": lambda r: _with_nan(r["lower"], -np.inf, 5)}, r"lower must be finite"),
     "lower above upper": ({"lower": lambda r: _with_nan(r["lower"], 400.0, 3)}, r"cable 3"),
     "unknown method": ({"method": "pinv"}, r"method must be one of 'exact', 'closed-form', 'qp'"),

@@ -22,6 +22,13 @@
 
 enum { FREE = 0, AT_LOWER = -1, AT_UPPER = 1, FIXED = 2 };
 
+/* The middle-of-limits target of closed-form and qp; an unbounded cable (upper = inf) has
+ * no middle and aims at its lower limit (cablesim.tensions.distribute.limits_middle). */
+static double limits_middle(double lower, double upper)
+{
+    return upper < INFINITY ? 0.5 * (lower + upper) : lower;
+}
+
 /* column i of K (6, n) */
 static void column(const double *K, int n, int i, double k[6])
 {
@@ -66,7 +73,7 @@ static int closed_form(int n, const double *K, const double w[6], const double *
     int n_free = 0;
     for (int i = 0; i < n; ++i) {
         const int out = fixed && fixed[i];
-        middle[i] = out ? 0.0 : 0.5 * (lower[i] + upper[i]);
+        middle[i] = out ? 0.0 : limits_middle(lower[i], upper[i]);
         base[i] = middle[i];
         free_[i] = out ? 0.0 : 1.0;
         n_free += !out;
@@ -347,7 +354,7 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
     } else { /* CS_QP or CS_MIN_2_NORM */
         double target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
         for (int i = 0; i < n; ++i) {
-            target[i] = method == CS_QP ? 0.5 * (lower[i] + upper[i]) : 0.0;
+            target[i] = method == CS_QP ? limits_middle(lower[i], upper[i]) : 0.0;
             weight[i] = method == CS_MIN_2_NORM && weights ? weights[i] : 1.0;
         }
         in_bounds = qp(n, K, w, lower, upper, fmax(bound_tol, 1e-12), fixed, target, weight, u, iterations);
@@ -355,7 +362,7 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
     if (method != CS_EXACT) {
         for (int i = 0; i < n; ++i) {
             u[i] = fixed && fixed[i] ? 0.0 : fmin(fmax(u[i], lower[i]), upper[i]);
-            if (!isfinite(u[i])) u[i] = 0.5 * (lower[i] + upper[i]);
+            if (!isfinite(u[i])) u[i] = limits_middle(lower[i], upper[i]);
         }
     }
     /* The wrench is met within a normwise backward error, as cablesim.tensions.distribute judges it. */
