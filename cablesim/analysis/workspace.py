@@ -6,9 +6,11 @@ A pose q is *wrench-feasible* when every wrench of the required set
 
 lies in the available wrench set of the cables
 
-    Z(q) = { K(q) u : tension_min ≤ u ≤ tension_max },
+    Z(q) = { K(q) u : tension_lower ≤ u ≤ tension_max },
 
-a zonotope (Minkowski sum of the segments [lower_j, upper_j]·k_j of the columns of K).
+a zonotope (Minkowski sum of the segments [lower_j, upper_j]·k_j of the columns of K), with
+``tension_lower`` the higher of each cable's limit and the robot's pretension floor: the
+tensions the distribution may give.
 g = [0, 0, m·g, 0, 0, 0] is the static wrench the cables must produce (K u = g in
 ``M q̈ + c + g = K u``, :mod:`cablesim.model.robot`), and the box [wrench_min, wrench_max] of the
 robot file holds the extra wrenches the cables must *also* produce (an external wrench
@@ -58,6 +60,17 @@ base anchor. The grid points are the centres of R × R × R equal cells of that 
 feasible volume (number of feasible points × cell volume) is the midpoint rule and
 converges as R grows. Arrays are indexed [ix, iy, iz].
 
+The method's tensions
+---------------------
+Whether a wrench *can* be held does not depend on how the tensions are chosen; how high they
+are, and whether an incomplete method (Pott's closed form, the puncture method) finds them,
+does. With ``method`` (one of :data:`cablesim.tensions.distribute.METHODS`),
+:func:`wrench_feasible_workspace` also distributes the static wrench at every grid point by
+that method (the robot's limits and floor; the wrench box takes no part) and keeps the
+largest tension (``tension_peak``, NaN where the method finds none) and where it finds them
+(``method_feasible``, a subset of ``feasible`` up to the tolerances for every method, equal
+to it for the complete ones).
+
 This module computes; :mod:`cablesim.report.workspace` draws the slices and writes the
 report folder.
 """
@@ -78,6 +91,7 @@ from cablesim import checks, memory
 from cablesim.model.geometry import Bounds, default_bounds
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
+from cablesim.tensions.distribute import METHODS, distribute_tensions_batch
 
 if TYPE_CHECKING:
     pass
@@ -91,6 +105,7 @@ __all__ = [
     "feasible_poses",
     "facet_normals",
     "grid_axes",
+    "tension_peaks",
     "trajectory_margins",
     "wrench_feasible_workspace",
     "zonotope_margin",
@@ -345,9 +360,26 @@ def capacity_margin_batch(
     usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
     if usable.any():
         K = robot.newton_euler_structure_matrix(poses[usable])
-        margin[usable] = zonotope_margin(K, required[usable], robot.tension_min, robot.tension_max,
+        margin[usable] = zonotope_margin(K, required[usable], robot.tension_lower, robot.tension_max,
                                          wrench_min, wrench_max)
     return margin
+
+
+def tension_peaks(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.float64]:
+    """The largest tension (N) that ``method`` gives for the static wrench at the poses q
+    (N, 6), within the robot's limits and above its floor: (N,), NaN where it finds no
+    feasible tensions (or a cable has zero length)."""
+    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    peak = np.full(len(poses), np.nan)
+    usable = robot.geometry_defined(poses)
+    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    if usable.any():
+        result = distribute_tensions_batch(
+            robot.structure_matrix(poses[usable]), robot.gravity_vector(poses[usable]),
+            robot.tension_min, robot.tension_max, method=method,
+            floor=robot.tension_floor if robot.tension_floor.any() else None)
+        peak[np.flatnonzero(usable)[result.feasible]] = result.tensions[result.feasible].max(axis=1)
+    return peak
 
 
 def capacity_margin(
@@ -438,6 +470,13 @@ class WorkspaceResult:
     margin: np.ndarray  # (Nx, Ny, Nz) N; see the module docstring for its units
     wrench_min: np.ndarray  # (6,)
     wrench_max: np.ndarray  # (6,)
+    method: str | None = None  # the distribution method of tension_peak, if asked for
+    tension_peak: np.ndarray | None = None  # (Nx, Ny, Nz) N: its largest tension, NaN where it fails
+
+    @property
+    def method_feasible(self) -> np.ndarray | None:
+        """(Nx, Ny, Nz) bool: the method found tensions for the static wrench (None: no method)."""
+        return None if self.tension_peak is None else np.isfinite(self.tension_peak)
 
     @property
     def feasible(self) -> np.ndarray:
@@ -466,12 +505,20 @@ class WorkspaceResult:
             for key, value in zip(stats, (inside.min(), np.median(inside), inside.max()),
                                   strict=True):
                 stats[key] = float(value) if math.isfinite(value) else None
-        return {
+        summary: dict[str, Any] = {
             "grid_points": int(self.margin.size),
             "feasible_fraction": float(feasible.mean()),
             "feasible_volume_m3": float(self.cell_volumes[feasible].sum()),
             **stats,
         }
+        if self.tension_peak is not None:
+            found = self.tension_peak[np.isfinite(self.tension_peak)]
+            summary.update(method=self.method,
+                           method_feasible_fraction=float(np.isfinite(self.tension_peak).mean()),
+                           tension_peak_min_N=float(found.min()) if found.size else None,
+                           tension_peak_median_N=float(np.median(found)) if found.size else None,
+                           tension_peak_max_N=float(found.max()) if found.size else None)
+        return summary
 
 
 def wrench_feasible_workspace(
@@ -485,13 +532,16 @@ def wrench_feasible_workspace(
     resolution: int = DEFAULT_RESOLUTION,
     bounds: Bounds | None = None,
     progress: Callable[[float], None] | None = None,
+    method: str | None = None,
 ) -> WorkspaceResult:
     """Capacity margin on the grid x × y × z (m) at a fixed orientation [θ1, θ2, θ3] (rad).
 
     An axis left None is ``resolution`` cell centres of ``bounds`` (default:
     :func:`default_bounds`). The wrench box defaults to none (static gravity only); pass
-    ``config.wrench_min, config.wrench_max`` for the robot file's. The grid is evaluated
-    in chunks of :data:`CHUNK_POSES` poses, each reported to ``progress`` (fraction done).
+    ``config.wrench_min, config.wrench_max`` for the robot file's. With ``method``, also the
+    largest tension that distribution method gives for the static wrench at each point
+    (:func:`tension_peaks`; module docstring). The grid is evaluated in chunks of
+    :data:`CHUNK_POSES` poses, each reported to ``progress`` (fraction done).
     """
     theta = checks.finite_array("orientation", orientation)
     if theta.shape != (3,):
@@ -506,15 +556,27 @@ def wrench_feasible_workspace(
                    "use a coarser resolution")
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+    if method is not None:
+        _check_method(method, robot.n_cables)
     margin = np.empty(len(poses))
+    peak = None if method is None else np.empty(len(poses))
     for start in range(0, len(poses), CHUNK_POSES):
         stop = min(start + CHUNK_POSES, len(poses))
         margin[start:stop] = capacity_margin_batch(robot, poses[start:stop], bmin, bmax)
+        if peak is not None and method is not None:
+            peak[start:stop] = tension_peaks(robot, poses[start:stop], method)
         if progress is not None:
             progress(stop / len(poses))
     shape = tuple(a.size for a in axes)
     return WorkspaceResult(robot.name, axes[0], axes[1], axes[2], theta, margin.reshape(shape),
-                           bmin, bmax)
+                           bmin, bmax, method, None if peak is None else peak.reshape(shape))
+
+
+def _check_method(method: str, n: int) -> None:
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {checks.short(method)}")
+    if method == "exact" and n != 6:
+        raise ValueError(f'method "exact" needs exactly 6 cables, this robot has {n}')
 
 
 # --------------------------------------------------------------------- trajectories

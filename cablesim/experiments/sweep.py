@@ -82,7 +82,7 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
         return row | {"status": "error", "cause": f"{type(error).__name__}: {error}"}
     result.initial_estimate = spec.estimate
     mass = plant_mass(cfg.plant, result.times)
-    metrics = result.summary() | run_metrics(result.times, result.estimate[:, 0], mass)
+    metrics: dict = result.summary() | run_metrics(result.times, result.estimate[:, 0], mass)
     violation = metrics["limit_violation"]
     row |= {key: value for key, value in metrics.items() if key != "controller"}
     if violation is not None:  # left the frame, a cable's length range or the orientation bound

@@ -154,6 +154,12 @@ class CableRobot:
     def __repr__(self) -> str:
         return f"CableRobot(name={self.name!r}, n_cables={self.n_cables}, params={self.params.tolist()})"
 
+    @property
+    def tension_lower(self) -> np.ndarray:
+        """(n,) the least tension the distribution may give each cable: its limit
+        ``tension_min`` or its pretension ``tension_floor``, whichever is higher."""
+        return np.maximum(self.tension_min, self.tension_floor)
+
     def replace(self, **changes: Any) -> CableRobot:
         """A copy with some constructor arguments changed and every other one kept (anchors,
         platform, gravity, tension limits and method, pulleys, name), checked again as a new
@@ -463,7 +469,7 @@ class CableRobot:
         if self.tension_method != "exact" and not np.all(result.feasible):
             bad = int(np.flatnonzero(~result.feasible)[0])
             raise ValueError(
-                f"no tensions within [{np.maximum(self.tension_min, self.tension_floor).min():g}, "
+                f"no tensions within [{self.tension_lower.min():g}, "
                 f"{self.tension_max.max():g}] N produce "
                 f"the wrench {np.round(wrench.reshape(-1, 6)[bad], 6).tolist()} that q, qd, qdd and "
                 f"params ask for at state {bad} (q = {q.reshape(-1, 6)[bad].tolist()}); the motion "

@@ -44,7 +44,7 @@ class RobotFields(Protocol):
     @property
     def tension_max(self) -> np.ndarray: ...
     @property
-    def tension_floor(self) -> np.ndarray: ...
+    def tension_lower(self) -> np.ndarray: ...
     @property
     def gravity(self) -> float: ...
     @property
@@ -87,7 +87,7 @@ class RobotStruct(_Held):
             raise ValueError(f"the C loop runs robots of up to {structs.MAX_CABLES} cables, this one has {n}")
         s = self.struct
         # The loop's distribution keeps the pretension floor: it is the lower limit it aims above.
-        lower = _array("tension_min", np.maximum(robot.tension_min, robot.tension_floor), (n,))
+        lower = _array("tension_min", robot.tension_lower, (n,))
         upper = _array("tension_max", robot.tension_max, (n,))
         s.n = n
         s.platform_anchors = self.hold(_array("platform_anchors", robot.platform_anchors, (n, 3)))

@@ -41,8 +41,24 @@ def plot_slice(
         return _slice_figure(result, path, base_anchors, trajectory_positions, title)
 
 
+def plot_tension_slice(
+    result: WorkspaceResult,
+    path: str | Path,
+    base_anchors: np.ndarray | None = None,
+    trajectory_positions: np.ndarray | None = None,
+) -> Path:
+    """As :func:`plot_slice`, the largest tension of ``result.method`` (a result computed
+    with a method) as the colour map, blank where the method finds no tensions, with the
+    border of the wrench-feasible set for comparison. Returns the file's path."""
+    if result.tension_peak is None:
+        raise ValueError("plot_tension_slice needs a result computed with a method")
+    with plots.style():
+        return _slice_figure(result, path, base_anchors, trajectory_positions, None, peak=True)
+
+
 def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.ndarray | None,
-                  trajectory_positions: np.ndarray | None, title: str | None) -> Path:
+                  trajectory_positions: np.ndarray | None, title: str | None, peak: bool = False
+                  ) -> Path:
     from matplotlib.colors import TwoSlopeNorm
 
     axes = (result.x, result.y, result.z)
@@ -54,6 +70,7 @@ def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.nd
     names = "xyz"
     margin = np.squeeze(result.margin, axis=normal)  # (len first, len second)
     finite = margin[np.isfinite(margin)]
+    tension = None if result.tension_peak is None else np.squeeze(result.tension_peak, axis=normal)
     # Leave room for anchors on the edge of the grid (the default bounds end at them).
     limits = []
     for axis in (first, second):
@@ -66,7 +83,16 @@ def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.nd
     shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
     figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
     ax = figure.add_subplot()
-    if finite.size:
+    if peak and tension is not None:
+        found = np.isfinite(tension)
+        if found.any():
+            mesh = ax.pcolormesh(axes[first], axes[second], np.ma.masked_invalid(tension).T,
+                                 cmap="viridis", shading="nearest")
+            bar = figure.colorbar(mesh, cax=ax.inset_axes((1.04, 0.0, 0.045, 1.0)))
+            bar.set_label(f"largest tension, {result.method} (N)")
+        if finite.size and finite.min() < 0.0 < finite.max():
+            ax.contour(axes[first], axes[second], margin.T, levels=[0.0], colors="k", linewidths=1.5)
+    elif finite.size:
         low, high = float(finite.min()), float(finite.max())
         crosses = low < 0.0 < high
         if crosses:  # red for infeasible, green for feasible, white at the border
@@ -94,6 +120,10 @@ def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.nd
     ax.set_aspect("equal")
     level = float(axes[normal][0])
     degrees = np.degrees(result.orientation).round(1).tolist()
+    if peak:
+        title = title or (f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; the weight "
+                          f"held by {result.method}\n(blank: it finds no tensions; black: the "
+                          "wrench-feasible border)")
     ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; "
                  "black: feasible border\n(capacity margin: torque margins in N·m count as N)", fontsize=9)
     ax.grid(False)
@@ -110,12 +140,15 @@ def write_workspace_report(
     trajectory: bool = True,
     progress: Callable[[float], None] | None = None,
     figures: bool = True,
+    method: str | None = None,
 ) -> dict[str, Any]:
     """Workspace of a robot file into ``out_dir``: workspace_xy.png, workspace_xz.png,
     workspace_yz.png (slices through the middle of the trajectory's extent, or the base anchors'
-    centroid and the middle height; not with ``figures`` False), workspace.npz (the grid, its
-    margin and the slices) and summary.json, on the grid of the file's [workspace] box (by
-    default the robot's frame). The file's wrench box applies. Returns the summary.
+    centroid and the middle height; not with ``figures`` False), tensions_xy.png (the largest
+    tension of ``method``, by default the robot's own distribution method, on the xy slice),
+    workspace.npz (the grid, its margin, the method's largest tensions and the slices) and
+    summary.json, on the grid of the file's [workspace] box (by default the robot's frame).
+    The file's wrench box applies to the margin. Returns the summary.
 
     summary.json holds :meth:`WorkspaceResult.summary` plus robot, orientation_rad,
     resolution, bounds_m and, with ``trajectory``, trajectory_inside,
@@ -128,14 +161,16 @@ def write_workspace_report(
     theta = checks.finite_array("orientation", orientation)
     bounds = config.workspace_bounds
     box_min, box_max = config.wrench_min, config.wrench_max
+    method = method or robot.tension_method
     result = wrench_feasible_workspace(robot, orientation=theta, wrench_min=box_min,
                                        wrench_max=box_max, resolution=resolution, bounds=bounds,
-                                       progress=progress)
+                                       progress=progress, method=method)
     summary: dict[str, Any] = {"robot": robot.name, "orientation_rad": theta.tolist(),
                                "resolution": int(resolution), "bounds_m": [list(b) for b in bounds],
                                **result.summary()}
     data: dict[str, np.ndarray] = {
         "x": result.x, "y": result.y, "z": result.z, "margin": result.margin,
+        "tension_peak": result.tension_peak if result.tension_peak is not None else np.empty(0),
         "feasible": result.feasible, "orientation": theta, "base_anchors": robot.base_anchors,
         "wrench_min": box_min, "wrench_max": box_max,
     }
@@ -160,11 +195,17 @@ def write_workspace_report(
         axes = list(fine)
         axes[normal] = np.array([centre[normal]])
         cut = wrench_feasible_workspace(robot, axes[0], axes[1], axes[2], orientation=theta,
-                                        wrench_min=box_min, wrench_max=box_max)
+                                        wrench_min=box_min, wrench_max=box_max,
+                                        method=method if plane == "xy" else None)
         if figures:
             name = f"workspace_{plane}.png"
             plot_slice(cut, out / name, robot.base_anchors, path_positions)
             files.append(name)
+            if cut.tension_peak is not None:
+                plot_tension_slice(cut, out / "tensions_xy.png", robot.base_anchors, path_positions)
+                files.append("tensions_xy.png")
+        if cut.tension_peak is not None:
+            data["slice_xy_tension_peak"] = np.squeeze(cut.tension_peak, axis=normal)
         data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
         data[f"slice_{plane}_level"] = np.array(centre[normal])
     summary["figures"] = files

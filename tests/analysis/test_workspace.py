@@ -407,3 +407,67 @@ def test_default_bounds_are_never_empty():
     (x0, x1), (y0, y1), (z0, z1) = geometry.default_bounds(robot)
     assert x0 < 0 < x1 and y0 < y1 and z0 < z1
     assert all(axis.size == 3 for axis in ws.grid_axes(geometry.default_bounds(robot), 3))
+
+
+# ------------------------------------------------------------ floor and methods
+def test_the_floor_is_a_lower_limit_of_the_workspace(configs):
+    """A pretension floor f is what the distribution may not go below: the workspace with it is
+    the workspace of a robot whose lower limits are f, and smaller than without it."""
+    robot = configs["suspended8"].robot
+    floored = robot.replace(tension_floor=60.0)
+    as_limit = robot.replace(tension_min=np.maximum(robot.tension_min, 60.0))
+    with_floor = ws.wrench_feasible_workspace(floored, resolution=8)
+    as_limit_margin = ws.wrench_feasible_workspace(as_limit, resolution=8).margin
+    np.testing.assert_array_equal(with_floor.margin, as_limit_margin)
+    assert 0 < with_floor.feasible.sum() < ws.wrench_feasible_workspace(robot, resolution=8).feasible.sum()
+
+
+@pytest.mark.parametrize("name", ["suspended8", "constrained8"])
+def test_a_complete_method_holds_the_weight_exactly_where_the_cables_can(configs, name):
+    """qp and min-2-norm decide feasibility (module docstring of cablesim.tensions.distribute):
+    they find tensions wherever the margin is positive and nowhere it is negative; Pott's
+    closed form, not complete, finds them nowhere else."""
+    robot = configs[name].robot
+    for method in ("qp", "min-2-norm", "closed-form"):
+        result = ws.wrench_feasible_workspace(robot, resolution=7, method=method)
+        found = result.method_feasible
+        assert found is not None and result.method == method
+        clear = np.abs(result.margin) > BORDER_N
+        assert not np.any(found & (result.margin < -BORDER_N)), method
+        if method != "closed-form":
+            np.testing.assert_array_equal(found[clear], result.feasible[clear], err_msg=method)
+        summary = result.summary()
+        assert summary["method"] == method and summary["method_feasible_fraction"] == found.mean()
+
+
+def test_min_inf_norm_needs_the_lowest_peak_tension_of_every_method(configs):
+    """min-inf-norm minimises the largest tension: at every point no other method's largest
+    tension is lower (HiGHS's optimum, to its tolerance)."""
+    robot = configs["constrained8"].robot
+    peaks = {method: ws.wrench_feasible_workspace(robot, resolution=4, method=method).tension_peak
+             for method in ("min-inf-norm", "closed-form", "qp", "min-2-norm", "min-1-norm")}
+    lowest = peaks.pop("min-inf-norm")
+    assert lowest is not None and np.isfinite(lowest).sum() > 10
+    for method, peak in peaks.items():
+        both = np.isfinite(lowest) & np.isfinite(peak)
+        assert np.all(lowest[both] <= peak[both] * (1 + 1e-7) + 1e-7), method
+
+
+def test_the_report_maps_the_methods_tensions(configs, tmp_path):
+    summary = workspace.write_workspace_report(configs["suspended8"], tmp_path, resolution=5,
+                                               trajectory=False, method="min-2-norm")
+    assert summary["method"] == "min-2-norm" and "tensions_xy.png" in summary["figures"]
+    assert (tmp_path / "tensions_xy.png").read_bytes()[:8] == PNG_SIGNATURE
+    with np.load(tmp_path / "workspace.npz") as data:
+        assert np.nanmax(data["tension_peak"]) == pytest.approx(summary["tension_peak_max_N"])
+        assert data["slice_xy_tension_peak"].shape == (workspace.SLICE_RESOLUTION,) * 2
+    default = workspace.write_workspace_report(configs["suspended8"], tmp_path / "own", resolution=4,
+                                               trajectory=False, figures=False)
+    assert default["method"] == configs["suspended8"].robot.tension_method
+
+
+def test_an_unknown_method_is_refused_by_name(configs):
+    with pytest.raises(ValueError, match="method must be one of exact, closed-form"):
+        ws.wrench_feasible_workspace(configs["suspended8"].robot, resolution=2, method="lp")
+    with pytest.raises(ValueError, match='"exact" needs exactly 6 cables'):
+        ws.wrench_feasible_workspace(configs["suspended8"].robot, resolution=2, method="exact")

@@ -168,6 +168,25 @@ def test_workspace_command_marks_the_papers_path_inside(tmp_path):
         assert_png(out / name)
 
 
+@pytest.mark.parametrize("method, message", [
+    ("min-2-nrom", "--method 'min-2-nrom' is no tension distribution method: did you mean 'min-2-norm'?"),
+    ("exact", "--method \"exact\" needs exactly 6 cables, robot 'suspended8' has 8")])
+def test_workspace_command_refuses_a_bad_method(tmp_path, capsys, method, message):
+    out = tmp_path / "ws"
+    assert main(["workspace", "--robot", "suspended8", "--method", method, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "ws").exists()
+
+
+def test_workspace_command_maps_the_tensions_of_a_method(tmp_path):
+    out = tmp_path / "ws"
+    assert main(["workspace", "--robot", "suspended8", "--method", "min-2-norm", "--resolution", "4",
+                 "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["method"] == "min-2-norm" and summary["tension_peak_max_N"] <= 500.0
+    assert_png(out / "tensions_xy.png")
+
+
 def test_workspace_command_refuses_a_bad_orientation(tmp_path, capsys):
     assert main(["workspace", "--orientation", "0,1", "--out", str(tmp_path / "ws")]) == 2
     assert "--orientation must be 3 comma-separated" in capsys.readouterr().err

@@ -219,13 +219,17 @@ def test_show_draws_cogiro_to_its_own_extent_at_one_scale(saved, tmp_path):
 @pytest.mark.parametrize("robot", ["cogiro", "fast"])
 def test_workspace_slices_are_fit_for_a_paper(robot, saved, tmp_path):
     """Colour bar as tall as the plot, legend clear of the x label, equal scales, and the
-    slice's level as it is (FAST's z = 241.667 m, not 242)."""
+    slice's level as it is (FAST's z = 241.667 m, not 242), for the margin's slices and the
+    map of the robot's method's tensions."""
     cfg = robot_file.load(robot)
     summary = write_workspace_report(cfg, tmp_path, resolution=4, trajectory=True)
-    assert len(saved) == 3 == len(summary["figures"])
+    assert summary["figures"] == ["workspace_xy.png", "tensions_xy.png", "workspace_xz.png",
+                                  "workspace_yz.png"]
+    assert len(saved) == 4
     levels = np.load(tmp_path / "workspace.npz")
-    for figure, plane in zip(saved, ("xy", "xz", "yz"), strict=True):
-        check_figure(figure, f"{robot} workspace_{plane}")
+    for figure, name in zip(saved, summary["figures"], strict=True):
+        plane = name.removesuffix(".png").split("_")[1]
+        check_figure(figure, f"{robot} {name}")
         plot = next(ax for ax in figure.axes if not _is_colourbar(ax))
         assert plot.get_aspect() == 1.0
         level = float(levels[f"slice_{plane}_level"])
