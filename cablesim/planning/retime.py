@@ -28,32 +28,39 @@ What :func:`retime` guarantees, and when it fails
 * The path is the trajectory's poses without their timing (:func:`geometric_path`: a
   spline over their chord length, so that q' is about unit length everywhere and the
   ends are no singular points of the timing).
-* At every grid point the tensions the planned motion needs exist within
-  [max(tension_min, tension_floor), tension_max] (and hold the wrench box), and every
-  winch runs within the speed limit. Between grid points the constraint is not checked
-  (collocation): the plan may leave the limits there by an amount that falls as the
-  grid step (on the default robot's path, at most 6.9 N of its 1,000 N at 1,000 points,
-  2.2 N at 3,000).
+* TOPP-RA keeps the constraints at every grid point on both states an interval touches
+  there (its interpolation scheme), with s̈ constant between grid points. Its profile
+  rides the limits and switches s̈ abruptly; the written trajectory averages s(t) over a
+  few sample steps (:func:`_sample`), so that the C² spline ``simulate`` lays through
+  its samples follows it without ringing, at the cost of those few steps of time.
+* The written trajectory (:attr:`Retimed.trajectory`) is checked as ``simulate`` will
+  follow it: the tensions M q̈ + c + g needs, accelerations included, against
+  [max(tension_min, tension_floor), tension_max] (and the wrench box) every
+  :data:`CHECK_STEP_S` and at the times ``simulate --force``-less runs check. Where it
+  leaves them (between grid points, through the averaging), the next plan keeps a
+  capacity margin (reserve) at the grid points that motion came from, as much as it
+  missed there, up to :data:`RESERVE_ROUNDS` plans. :attr:`Retimed.margin_min_N` says how
+  it ended (≥ 0: within the limits at every check time).
+* Every winch runs within the speed limit at the grid points.
 * The motion starts and ends at rest (ṡ = 0).
 * The best uniform time scaling of the trajectory (:func:`uniform_scaling`) is one of the
   profiles TOPP-RA chooses from, so the timing is not slower than it, up to the grid's
-  discretisation.
+  discretisation and the reserve.
 * ValueError, naming where, if the path is infeasible at rest (a pose where the cables
   cannot hold the weight: outside the static workspace), if a pose has no structure
-  matrix (a cable of zero length, θ2 at ±90°), or if TOPP-RA finds no timing.
+  matrix (a cable of zero length, θ2 at ±90°), if the path never moves, or if TOPP-RA
+  finds no timing.
 
 The timing is written as a trajectory sampled at equal times
 (:class:`~cablesim.model.trajectories.SampledTrajectory`, what ``cablesim simulate``
-follows through a C² spline). The time-optimal profile rides the limits and switches s̈
-abruptly, from grid point to grid point; the spline smooths the switches, so the
-tensions ``simulate`` asks for may leave the limits by a little, again falling as the
-grid step (22 N on the default robot at 1,000 points, 6.6 N at 3,000):
-:attr:`Retimed.spline_margin_min_N` says by how much, checked every millisecond.
+follows through a C² spline).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -62,11 +69,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablesim import checks, memory
-from cablesim.analysis.workspace import trajectory_margins, wrench_polytope_facets
+from cablesim.analysis.workspace import (
+    PATH_STEP_S,
+    TrajectoryMargins,
+    trajectory_margins,
+    wrench_polytope_facets,
+)
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import SampledTrajectory, Trajectory
 
-__all__ = ["DEFAULT_GRID", "Retimed", "as_path", "path_constraints", "retime", "uniform_scaling"]
+__all__ = ["DEFAULT_GRID", "PathConstraints", "Retimed", "as_timed", "chord_lengths", "geometric_path",
+           "path_constraints", "retime", "uniform_scaling"]
 
 DEFAULT_GRID = 1000
 """Grid points along the path unless told otherwise."""
@@ -78,7 +91,19 @@ MAX_X = 1e4
 # Constraint rows, facets, poses and TOPP-RA's arrays per grid point and combination.
 BYTES_PER_POINT_AND_FACET = 12 * 8
 CHECK_STEP_S = 1e-3
-"""Step (s) at which the written trajectory's spline is checked against the limits."""
+"""Step (s) at which the written trajectory's spline is checked against the limits (and at
+the steps of :func:`~cablesim.analysis.workspace.require_feasible_path`, what ``simulate``
+checks)."""
+CHORD_OVERSAMPLING = 8
+"""Equal times per knot of the geometric path on which its chord length is measured."""
+SMOOTHING_STEPS = 8
+"""The written timing's s(t) is averaged over this many sample steps (:func:`_sample`)."""
+RESERVE_ROUNDS = 6
+"""Plans at most: the first without a reserve, each next one with a larger one."""
+RESERVE_GROWTH = 1.1
+"""Each round adds this times the deficit the round before left to the reserve."""
+RESERVE_SHARE = 0.5
+"""The reserve takes at most this share of a point's static margin."""
 
 
 # ------------------------------------------------------------------ the path
@@ -113,17 +138,20 @@ def chord_lengths(robot: CableRobot, poses: np.ndarray) -> np.ndarray:
 
 
 def geometric_path(robot: CableRobot, timed: Trajectory, samples: int) -> Any:
-    """The path of ``timed`` without its timing: ``samples`` poses at equal times, joined by
-    a cubic spline (toppra's SplineInterpolator, not-a-knot) over their chord length
-    (:func:`chord_lengths`), so that q'(s) is about unit length everywhere, ends included.
-    Where the trajectory holds still, its repeated poses are dropped (a hold is no path).
-    ValueError if it never moves."""
-    q = timed.evaluate(np.linspace(0.0, timed.duration, samples))[0]
-    length = chord_lengths(robot, q)
-    keep = np.concatenate([[True], np.diff(length) > checks.PATH_STEP_RTOL * max(length[-1], 1e-300)])
-    if length[-1] <= 0 or keep.sum() < 2:
+    """The path of ``timed`` without its timing: ``samples`` of its poses at equal steps of
+    chord length (:func:`chord_lengths`, found on :data:`CHORD_OVERSAMPLING` times as many
+    equal times), joined by a cubic spline (toppra's SplineInterpolator, not-a-knot) over
+    their chord length, so that q'(s) is about unit length everywhere, ends included, and
+    the knots are evenly spread (equal times would crowd them where the trajectory starts
+    and stops, and the spline's q'' would be noise there). Where the trajectory holds still
+    no chord length passes (a hold is no path). ValueError if it never moves."""
+    t = np.linspace(0.0, timed.duration, CHORD_OVERSAMPLING * samples)
+    length = chord_lengths(robot, timed.evaluate(t)[0])
+    moving = np.concatenate([[True], np.diff(length) > checks.PATH_STEP_RTOL * max(length[-1], 1e-300)])
+    if length[-1] <= 0 or moving.sum() < 2:
         raise ValueError("the path never moves: its poses are all the same, nothing to retime")
-    return _spline_class()(length[keep], q[keep])
+    q = timed.evaluate(np.interp(np.linspace(0.0, length[-1], samples), length[moving], t[moving]))[0]
+    return _spline_class()(chord_lengths(robot, q), q)
 
 
 @cache
@@ -151,12 +179,20 @@ class PathConstraints:
     c: NDArray[np.float64]
     x_max_winch: NDArray[np.float64]
     combinations: NDArray[np.intp]  # (C, 5): row r < C is facet r's upper side, row C + r its lower
+    usable: NDArray[np.bool_]  # (N, R): the row is a facet (the others are 0 s̈ + 0 ṡ² − 1 ≤ 0)
 
     @property
     def static_margin(self) -> NDArray[np.float64]:
         """(N,) the smallest slack −c of the rows at rest (N, as the facets' unit normals
         measure the wrench): < 0 where the cables cannot hold the platform still."""
         return -self.c.max(axis=1)
+
+    def reserved(self, reserve_N: NDArray[np.float64]) -> PathConstraints:
+        """The rows with every facet at point i moved inwards by ``reserve_N[i]`` (N of
+        wrench), but at most :data:`RESERVE_SHARE` of the static margin there, so that a
+        point held at rest stays held: the plan then keeps that capacity margin there."""
+        shift = np.minimum(reserve_N, RESERVE_SHARE * np.maximum(self.static_margin, 0.0))
+        return dataclasses.replace(self, c=np.where(self.usable, self.c + shift[:, None], self.c))
 
 
 def _speed_limit(cable_speed: float | None) -> float:
@@ -226,7 +262,7 @@ def path_constraints(robot: CableRobot, path: Any, s: ArrayLike, *, cable_speed:
     with np.errstate(divide="ignore"):
         rates = np.abs(robot.cable_velocities(q, qs)).max(axis=1)  # |l'| (m per unit of s)
         x_max = np.where(rates > 0, (speed / rates) ** 2, math.inf)
-    return PathConstraints(points, q, a, b, c, x_max, combinations)
+    return PathConstraints(points, q, a, b, c, x_max, combinations, usable)
 
 
 def _refuse_static(robot: CableRobot, path: Trajectory, rows: PathConstraints) -> None:
@@ -275,14 +311,16 @@ def uniform_scaling(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_sp
 class Retimed:
     """A path's time-optimal timing.
 
-    ``s`` (N,) the grid, ``sd`` (N,) ṡ, ``sdd`` (N − 1,) s̈ on each interval, ``times``
-    (N,) the time each grid point is reached (s); ``sd_max`` (N,) the maximum-velocity
-    curve (the largest ṡ each point allows at some s̈; inf where nothing bounds it) and
-    ``sd_max_winch`` the winches' part of it; ``trajectory`` the motion sampled at equal
-    times, what the file holds and ``simulate`` follows; ``uniform_factor`` the best
-    uniform scaling's k (:func:`uniform_scaling`); ``spline_margin_min_N`` the smallest
-    dynamic capacity margin of ``trajectory`` as its spline moves, every
-    :data:`CHECK_STEP_S` (< 0: it leaves the limits there, module docstring)."""
+    ``s`` (N,) the grid (m of chord length, :func:`chord_lengths`), ``sd`` (N,) ṡ, ``sdd``
+    (N − 1,) s̈ on each interval, ``times`` (N,) the time each grid point is reached (s);
+    ``sd_max`` (N,) the maximum-velocity curve of the tensions (the largest ṡ each point
+    allows at some s̈, with the reserve; inf where nothing bounds it) and ``sd_max_winch``
+    the winches' (inf without a speed limit); ``sd_uniform`` (N,) ṡ of the best uniform
+    time scaling; ``trajectory`` the motion sampled at equal times, what the file holds and
+    ``simulate`` follows; ``uniform_factor`` the best uniform scaling's k
+    (:func:`uniform_scaling`); ``reserve_N`` the capacity margin the plan kept at the grid
+    (module docstring); ``check_times`` and ``check_margin`` (N) the dynamic capacity margin
+    of ``trajectory`` as its spline moves (< 0: it leaves the limits there)."""
 
     robot: str
     s: NDArray[np.float64]
@@ -291,12 +329,16 @@ class Retimed:
     times: NDArray[np.float64]
     sd_max: NDArray[np.float64]
     sd_max_winch: NDArray[np.float64]
+    sd_uniform: NDArray[np.float64]
     trajectory: SampledTrajectory
     path_duration: float
     uniform_factor: float
     cable_speed: float | None
-    spline_margin_min_N: float
-    max_cable_speed: float  # the largest |l̇| of ``trajectory`` at its samples (m/s)
+    reserve_N: NDArray[np.float64]
+    rounds: int
+    check_times: NDArray[np.float64]
+    check_margin: NDArray[np.float64]
+    max_cable_speed: float  # the largest |l̇| of ``trajectory`` at its check times (m/s)
 
     @property
     def duration(self) -> float:
@@ -307,6 +349,12 @@ class Retimed:
         """The best uniform time scaling's duration (s): :func:`uniform_scaling` × S."""
         return self.uniform_factor * self.path_duration
 
+    @property
+    def margin_min_N(self) -> float:
+        """The smallest dynamic capacity margin of ``trajectory`` (N): ≥ 0 when every
+        tension it needs is within the limits at every check time."""
+        return float(self.check_margin.min())
+
     def summary(self) -> dict[str, Any]:
         return {
             "duration_s": self.duration,
@@ -315,47 +363,108 @@ class Retimed:
             "uniform_scaling_duration_s": self.uniform_duration,
             "speed_up_over_uniform_scaling": self.uniform_duration / self.duration,
             "grid_points": int(self.s.size),
+            "path_length_m": float(self.s[-1]),
             "trajectory_samples": int(self.trajectory.times.size),
             "cable_speed_limit_m_s": self.cable_speed,
             "max_cable_speed_m_s": self.max_cable_speed,
-            "spline_margin_min_N": self.spline_margin_min_N,
+            "reserve_max_N": float(self.reserve_N.max()),
+            "planning_rounds": self.rounds,
+            "margin_min_N": self.margin_min_N,
+            "within_limits": self.margin_min_N >= 0,
         }
 
 
 def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: float | None = None,
            grid: int = DEFAULT_GRID, samples: int | None = None, wrench_min: ArrayLike | None = None,
-           wrench_max: ArrayLike | None = None) -> Retimed:
+           wrench_max: ArrayLike | None = None,
+           progress: Callable[[float], None] | None = None) -> Retimed:
     """The fastest timing of ``path`` (a trajectory, or waypoints (K, 6): :func:`as_timed`)
     that keeps every tension of ``robot`` within its limits and every winch within
     ``cable_speed`` (m/s, None: no limit) at ``grid`` points along it, from rest to rest;
     sampled at ``samples`` equal times (default: ``grid``) as a trajectory. The path is
-    :func:`geometric_path` of the trajectory. What it guarantees and when it raises: the
-    module docstring."""
+    :func:`geometric_path` of the trajectory. ``progress(fraction)`` hears of each step.
+    What it guarantees and when it raises: the module docstring."""
     import toppra  # loads where it is used: the other commands pay nothing for it
 
+    report = progress or (lambda fraction: None)
     timed = as_timed(path, robot)
     count = _grid(grid)
     rows_out = count if samples is None else _grid(samples)
     speed = _speed_limit(cable_speed)
     limits = {"cable_speed": cable_speed, "wrench_min": wrench_min, "wrench_max": wrench_max}
-    uniform = uniform_scaling(robot, timed, grid=count, **limits)  # refuses a pose outside the static workspace
+    uniform = uniform_scaling(robot, timed, grid=count, **limits)  # refuses a pose the cables cannot hold
+    report(0.1)
     geometry = geometric_path(robot, timed, 2 * count)
     s = np.linspace(*geometry.path_interval, count)
     rows = path_constraints(robot, geometry, s, **limits)
-    sd, sdd, times, feasible = _topp_ra(toppra, rows, geometry, s)
-    sampled = _sample(geometry, s, sd, sdd, times, rows_out)
-    check = trajectory_margins(robot, sampled, times=np.linspace(
-        0.0, sampled.duration, max(2, int(round(sampled.duration / CHECK_STEP_S)) + 1)),
-        wrench_min=wrench_min, wrench_max=wrench_max, dynamic=True)
-    q_out, qd_out, _ = sampled.evaluate(sampled.times)
+    report(0.25)
+    reserve = np.zeros(count)
+    for rounds in range(1, RESERVE_ROUNDS + 1):
+        sd, sdd, times, feasible = _topp_ra(toppra, rows.reserved(reserve), geometry, s)
+        sampled, window = _sample(geometry, s, sd, sdd, times, rows_out)
+        check_times = _check_times(sampled.duration)
+        check = trajectory_margins(robot, sampled, times=check_times, wrench_min=wrench_min,
+                                   wrench_max=wrench_max, dynamic=True)
+        if check.inside:
+            break
+        reserve += RESERVE_GROWTH * _deficit(check, times, window)
+        report(0.25 + 0.75 * rounds / RESERVE_ROUNDS)
+    report(1.0)
+    q_out, qd_out, _ = sampled.evaluate(check_times)
     with np.errstate(invalid="ignore"):
         top = np.where(feasible[:, 1] >= MAX_X * (1 - 1e-9), math.inf, feasible[:, 1])
     return Retimed(
         robot=robot.name, s=s, sd=sd, sdd=sdd, times=times, sd_max=np.sqrt(top),
-        sd_max_winch=np.sqrt(rows.x_max_winch), trajectory=sampled, path_duration=timed.duration,
-        uniform_factor=uniform, cable_speed=None if math.isinf(speed) else speed,
-        spline_margin_min_N=check.margin_min_N,
+        sd_max_winch=np.sqrt(rows.x_max_winch), sd_uniform=_uniform_speed(robot, timed, uniform, s),
+        trajectory=sampled, path_duration=timed.duration, uniform_factor=uniform,
+        cable_speed=None if math.isinf(speed) else speed, reserve_N=reserve, rounds=rounds,
+        check_times=check_times, check_margin=check.margin,
         max_cable_speed=float(np.abs(robot.cable_velocities(q_out, qd_out)).max()))
+
+
+def _deficit(check: TrajectoryMargins, times: np.ndarray, window: float) -> NDArray[np.float64]:
+    """(N,) at each grid point, the largest amount by which the written motion leaves the
+    limits at a check time that averages the plan there (:func:`_sample`: the time t
+    averages the plan over [t − window, t]), so that the next round reserves it there."""
+    deficit = np.zeros(times.size)
+    failing = np.flatnonzero(~check.feasible)
+    first = np.searchsorted(times, check.times[failing] - window, side="right") - 1
+    last = np.searchsorted(times, check.times[failing], side="left")
+    for lo, hi, amount in zip(np.maximum(first, 0), np.minimum(last, times.size - 1), -check.margin[failing],
+                              strict=True):
+        deficit[lo:hi + 1] = np.maximum(deficit[lo:hi + 1], amount)
+    return deficit
+
+
+def _check_times(duration: float) -> NDArray[np.float64]:
+    """Every :data:`CHECK_STEP_S`, and the times ``simulate`` checks a path at
+    (:func:`~cablesim.analysis.workspace.require_feasible_path`)."""
+    fine = np.linspace(0.0, duration, max(2, int(round(duration / CHECK_STEP_S)) + 1))
+    coarse = np.linspace(0.0, duration, max(2, int(round(duration / PATH_STEP_S)) + 1))
+    return np.union1d(fine, coarse)
+
+
+def _uniform_speed(robot: CableRobot, timed: Trajectory, factor: float, s: np.ndarray) -> NDArray[np.float64]:
+    """ṡ (m/s of chord length) at the grid points s when the trajectory runs slowed ``factor``
+    times: its own chord speed divided by the factor."""
+    t = np.linspace(0.0, timed.duration, 4 * s.size)
+    length = chord_lengths(robot, timed.evaluate(t)[0])
+    rate = np.gradient(length, t) / factor if factor > 0 else np.full(t.size, math.inf)
+    order = np.concatenate([[True], np.diff(length) > 0])  # where it holds still, s stands
+    return np.interp(s, length[order], rate[order])
+
+
+def _interpolated(rows: PathConstraints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """TOPP-RA's interpolation scheme: the rows of point i on (s̈_i, ṡ_i²), and those of
+    point i + 1 on the state the interval reaches there, (s̈_i, ṡ_i² + 2 Δs s̈_i). The
+    collocation scheme (point i alone) lets the tensions at i + 1 leave the limits by a
+    share of the jump of s̈ there, hundreds of N on CoGiRo's path; the last point repeats."""
+    delta = np.diff(rows.s)[:, None]
+    a_next = np.concatenate([rows.a[1:] + 2 * delta * rows.b[1:], rows.a[-1:]])
+    b_next = np.concatenate([rows.b[1:], rows.b[-1:]])
+    c_next = np.concatenate([rows.c[1:], rows.c[-1:]])
+    return (np.concatenate([rows.a, a_next], axis=1), np.concatenate([rows.b, b_next], axis=1),
+            np.concatenate([rows.c, c_next], axis=1))
 
 
 def _topp_ra(toppra: Any, rows: PathConstraints, geometry: Any, s: np.ndarray
@@ -375,9 +484,9 @@ def _topp_ra(toppra: Any, rows: PathConstraints, geometry: Any, s: np.ndarray
         def compute_constraint_params(self, _path: Any, gridpoints: np.ndarray, *args: Any) -> tuple:
             if not np.array_equal(gridpoints, s):
                 raise RuntimeError("toppra asked for the constraints on another grid")
-            width = rows.a.shape[1]
+            a, b, c = _interpolated(rows)
             xbound = np.column_stack([np.zeros(count), np.minimum(rows.x_max_winch, TOPPRA_BOUND)])
-            return rows.a, rows.b, rows.c, np.eye(width), np.zeros(width), None, xbound
+            return a, b, c, np.eye(a.shape[1]), np.zeros(a.shape[1]), None, xbound
 
     instance = toppra.algorithm.TOPPRA([Polytope()], geometry, gridpoints=s, solver_wrapper="seidel")
     _, sd, _, K = instance.compute_parameterization(0.0, 0.0, return_data=True)
@@ -400,11 +509,27 @@ def _topp_ra(toppra: Any, rows: PathConstraints, geometry: Any, s: np.ndarray
 
 
 def _sample(path: Any, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray, times: np.ndarray,
-            count: int) -> SampledTrajectory:
-    """The timed path at ``count`` equal times: s(t) = s_i + ṡ_i τ + s̈_i τ²/2 on interval i."""
-    t = np.linspace(0.0, times[-1], count)
-    i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, s.size - 2)
-    tau = t - times[i]
-    position = np.clip(s[i] + sd[i] * tau + 0.5 * sdd[i] * tau**2, s[i], s[i + 1])
-    position[-1] = s[-1]
-    return SampledTrajectory(t, path(position))
+            count: int) -> tuple[SampledTrajectory, float]:
+    """The timed path at ``count`` equal times, its s(t) averaged over the last τ =
+    :data:`SMOOTHING_STEPS` sample steps: where TOPP-RA's s̈ jumps (s(t) = s_i + ṡ_i t' +
+    s̈_i t'²/2 on interval i), the average's ramps across τ, which the C² spline ``simulate``
+    lays through the samples follows without ringing. The motion takes τ longer, from rest
+    to rest (the average of a motion at rest before 0 and after its end). Returns the
+    trajectory and τ (s)."""
+    steps = count - 1
+    window = SMOOTHING_STEPS * times[-1] / (steps - SMOOTHING_STEPS)  # τ = SMOOTHING_STEPS (T + τ) / steps
+    t = np.linspace(0.0, times[-1] + window, count)
+    delta = np.diff(times)
+    pieces = s[:-1] * delta + sd[:-1] * delta**2 / 2 + sdd * delta**3 / 6  # ∫ s dt over each interval
+    before = np.concatenate([[0.0], np.cumsum(pieces)])
+
+    def integral(at: np.ndarray) -> np.ndarray:  # ∫_0^at s dt, s held at its ends outside [0, T]
+        inside = np.clip(at, 0.0, times[-1])
+        i = np.clip(np.searchsorted(times, inside, side="right") - 1, 0, s.size - 2)
+        u = inside - times[i]
+        return (before[i] + s[i] * u + sd[i] * u**2 / 2 + sdd[i] * u**3 / 6
+                + s[0] * np.minimum(at, 0.0) + s[-1] * np.maximum(at - times[-1], 0.0))
+
+    position = np.clip((integral(t) - integral(t - window)) / window, s[0], s[-1])
+    position[0], position[-1] = s[0], s[-1]
+    return SampledTrajectory(t, path(position)), window
