@@ -14,6 +14,7 @@ if TYPE_CHECKING:
     from cablesim.model.kinematics import KinematicsResult, forward_kinematics
     from cablesim.model.parameters import inertia_matrix
     from cablesim.model.robot import CableRobot
+    from cablesim.planning.retime import Retimed, retime
     from cablesim.tensions.distribute import TensionResult, distribute_tensions, distribute_tensions_batch
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "CalibrationResult",
     "IdentificationResult",
     "KinematicsResult",
+    "Retimed",
     "RobotFileError",
     "TensionResult",
     "calibrate",
@@ -31,6 +33,7 @@ __all__ = [
     "inertia_matrix",
     "load",
     "load_robot",
+    "retime",
     "robot_names",
 ]
 __version__ = "0.1.0"
@@ -45,6 +48,7 @@ _HOMES = {
     "cablesim.model.kinematics": ("KinematicsResult", "forward_kinematics"),
     "cablesim.model.parameters": ("inertia_matrix",),
     "cablesim.model.robot": ("CableRobot",),
+    "cablesim.planning.retime": ("Retimed", "retime"),
     "cablesim.tensions.distribute": ("TensionResult", "distribute_tensions", "distribute_tensions_batch"),
 }
 _LAZY = {name: module for module, names in _HOMES.items() for name in names}

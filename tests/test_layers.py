@@ -20,6 +20,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("cablesim.tensions",),
     ("cablesim.model",),
     ("cablesim.analysis",),
+    ("cablesim.planning",),
     ("cablesim.identification",),
     ("cablesim.control",),
     ("cablesim.sim",),
@@ -37,6 +38,7 @@ ONLY_IN = {
     "dask": "cablesim.experiments",
     "distributed": "cablesim.experiments",
     "pyarrow": "cablesim.experiments",
+    "toppra": "cablesim.planning",
 }
 NEVER = ("sympy", "symengine")  # build time only: the runtime never imports a CAS
 
@@ -132,6 +134,7 @@ def test_every_import_runs_down_the_layers():
     ("import ctypes\n", "only cablesim.native may import"),
     ("import matplotlib.pyplot\n", "only cablesim.report may import"),
     ("import pyarrow.parquet\n", "only cablesim.experiments may import"),
+    ("import toppra\n", "only cablesim.planning may import"),
     ("import sympy\n", "a build-time package"),
 ])
 def test_the_layer_check_finds_what_it_must(source, expected):

@@ -21,7 +21,8 @@ from cablesim import __version__
 # Each command's name on the command line and its module in cablesim.cli, in the order of
 # `cablesim --help`. A run imports only its own command's module (and what that needs):
 # `cablesim --version` and `cablesim robots` pay for no figures, controllers or SciPy.
-COMMANDS = {"reproduce": "reproduce", "simulate": "simulate", "workspace": "workspace", "show": "show",
+COMMANDS = {"reproduce": "reproduce", "simulate": "simulate", "workspace": "workspace", "retime": "retime",
+            "show": "show",
             "excite": "excite", "identify": "identify", "calibration-poses": "calibration_poses",
             "calibrate": "calibrate", "sweep": "sweep", "check": "check", "robots": "robots",
             "import": "import_caspr", "export": "export"}
@@ -48,6 +49,7 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
         "  cablesim simulate --controller adaptive --estimate table2 --out run1\n"
         "  cablesim simulate --robot suspended8 --controller slotine-li --out run2\n"
         "  cablesim workspace --trajectory --resolution 41 --out ws\n"
+        "  cablesim retime --robot suspended8 --cable-speed 1.5 --out fast\n"
         "  cablesim show --robot suspended8 --pose 0.2,0,1.5,0,0,10 --out view\n"
         "  cablesim excite --duration 20 --out exc\n"
         "  cablesim simulate --controller inverse-dynamics --trajectory exc/excitation.csv \\\n"

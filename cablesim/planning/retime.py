@@ -205,11 +205,12 @@ def _speed_limit(cable_speed: float | None) -> float:
     return value
 
 
-def _grid(grid: int) -> int:
-    if isinstance(grid, bool) or not isinstance(grid, int | np.integer) or not MIN_GRID <= grid <= MAX_GRID:
-        raise ValueError(f"grid must be a whole number of points along the path from {MIN_GRID} to "
-                         f"{MAX_GRID:,}, got {grid!r}")
-    return int(grid)
+def _points(name: str, value: int) -> int:
+    whole = isinstance(value, int | np.integer) and not isinstance(value, bool)
+    if not (whole and MIN_GRID <= value <= MAX_GRID):
+        raise ValueError(f"{name} must be a whole number of points from {MIN_GRID} to {MAX_GRID:,}, "
+                         f"got {value!r}")
+    return int(value)
 
 
 def path_constraints(robot: CableRobot, path: Any, s: ArrayLike, *, cable_speed: float | None = None,
@@ -297,7 +298,7 @@ def uniform_scaling(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_sp
     1/k² from above and the best k is the tightest of them, exact (no search). ValueError
     as :func:`retime` for a path infeasible at rest."""
     trajectory = as_timed(path, robot)
-    rows = path_constraints(robot, trajectory, np.linspace(0.0, trajectory.duration, _grid(grid)),
+    rows = path_constraints(robot, trajectory, np.linspace(0.0, trajectory.duration, _points("grid", grid)),
                             cable_speed=cable_speed, wrench_min=wrench_min, wrench_max=wrench_max)
     _refuse_static(robot, trajectory, rows)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -388,14 +389,15 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
 
     report = progress or (lambda fraction: None)
     timed = as_timed(path, robot)
-    count = _grid(grid)
-    rows_out = count if samples is None else _grid(samples)
+    count = _points("grid", grid)
+    rows_out = count if samples is None else _points("samples", samples)
     speed = _speed_limit(cable_speed)
-    limits = {"cable_speed": cable_speed, "wrench_min": wrench_min, "wrench_max": wrench_max}
+    limits: dict[str, Any] = {"cable_speed": cable_speed, "wrench_min": wrench_min, "wrench_max": wrench_max}
     uniform = uniform_scaling(robot, timed, grid=count, **limits)  # refuses a pose the cables cannot hold
     report(0.1)
     geometry = geometric_path(robot, timed, 2 * count)
-    s = np.linspace(*geometry.path_interval, count)
+    start, end = (float(v) for v in geometry.path_interval)
+    s = np.linspace(start, end, count)
     rows = path_constraints(robot, geometry, s, **limits)
     report(0.25)
     reserve = np.zeros(count)

@@ -1,0 +1,92 @@
+"""`cablesim retime`: the fastest timing of a path within the tension and winch speed limits."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+from pathlib import Path
+
+from cablesim.cli import common
+from cablesim.io import datafile, output
+from cablesim.planning.retime import DEFAULT_GRID, MAX_GRID, MIN_GRID
+
+TRAJECTORY_FILE = "retimed.csv"
+FIGURE_FILE = "velocity.png"
+
+
+def _speed(text: str) -> float:
+    """An argparse type: a positive, finite winch speed (m/s)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive winch speed in m/s, got {text!r}")
+    return value
+
+
+def add_parser(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "retime", help="time-optimal timing of a path within the tension and winch speed limits",
+        description="Find the fastest timing of the robot's path (the poses of its trajectory, or of "
+        "--trajectory FILE, without their timing), from rest to rest, that keeps every tension within "
+        "its limits (and the robot file's wrench box held) and every winch within --cable-speed: "
+        "TOPP-RA with the facets of the available-wrench polytope as its constraints. Writes "
+        f"{TRAJECTORY_FILE} (for `simulate --trajectory` and robot files), {FIGURE_FILE} (the speed "
+        "along the path against its limits) and summary.json, with the speed-up over the best uniform "
+        "time scaling of the trajectory.")
+    common.add_robot_option(p)
+    common.add_trajectory_option(p)
+    p.add_argument("--cable-speed", type=_speed, default=None, metavar="M/S",
+                   help="largest winch speed |dl/dt| of every cable (m/s; default: none, robot files "
+                   "have no winch speed limit)")
+    p.add_argument("--grid", type=int, default=DEFAULT_GRID, metavar="N",
+                   help=f"points along the path where the limits are kept, {MIN_GRID} to {MAX_GRID:,} "
+                   "(default: %(default)s)")
+    p.add_argument("--samples", type=int, default=None, metavar="N",
+                   help="rows of the written trajectory, at equal times (default: --grid)")
+    common.add_out_option(p)
+    common.add_figures_option(p)
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from cablesim.planning.retime import retime
+
+    cfg, inputs = common.load_robot(args)
+    robot = cfg.robot
+    retimed = retime(robot, cfg.trajectory, cable_speed=args.cable_speed, grid=args.grid,
+                     samples=args.samples, wrench_min=cfg.wrench_min, wrench_max=cfg.wrench_max,
+                     progress=common.ProgressBar(f"retime, {args.grid:,} points"))
+    provenance = common.provenance(args, cfg, seed=None)
+    summary = retimed.summary()
+    table = retimed.trajectory
+    with common.results_folder(args, cfg, inputs, provenance) as out:
+        datafile.write_run(out / TRAJECTORY_FILE, datafile.Run(t=table.times, poses=table.poses), comments=[
+            provenance["command"], f"robot: {cfg.source}",
+            f"time-optimal timing of the path: {retimed.duration:.6g} s (best uniform time scaling "
+            f"{retimed.uniform_duration:.6g} s), smallest dynamic capacity margin "
+            f"{retimed.margin_min_N:.4g} N",
+            "a trajectory file: simulate --trajectory FILE, or [trajectory] kind = \"file\" in a robot file"])
+        figures = []
+        if args.figures:
+            from cablesim.report.retime import velocity_profile  # matplotlib: only with figures
+
+            figures.append(velocity_profile(retimed, out / FIGURE_FILE).name)
+        output.write_json(out / "summary.json", {
+            "provenance": provenance, "robot": robot.describe() | {"source": cfg.source},
+            "trajectory": cfg.trajectory.describe(), **summary,
+            "trajectory_file": TRAJECTORY_FILE, "figures": figures})
+    print(f"time-optimal: {retimed.duration:.4g} s for {summary['path_length_m']:.4g} m of path "
+          f"({retimed.rounds} plan(s), reserve up to {summary['reserve_max_N']:.3g} N); best uniform time "
+          f"scaling {retimed.uniform_duration:.4g} s: {summary['speed_up_over_uniform_scaling']:.3g}× faster")
+    if retimed.margin_min_N < 0:
+        print(f"warning: the written motion leaves the tension limits by up to {-retimed.margin_min_N:.3g} N "
+              "(dynamic capacity margin); `simulate` refuses it without --force; a finer --grid helps")
+    robot_option = [] if args.robot is None else ["--robot", args.robot]
+    follow = shlex.join(["cablesim", "simulate", *robot_option, "--trajectory",
+                         str(Path(args.out) / TRAJECTORY_FILE), "--out", "DIR"])
+    print(f"Wrote {Path(args.out)}/: {', '.join([TRAJECTORY_FILE, *figures, 'summary.json'])}; follow it "
+          f"with `{follow}`")
+    return 0
