@@ -84,6 +84,10 @@ def run(args: argparse.Namespace) -> int:
     if retimed.margin_min_N < 0:
         print(f"warning: the written motion leaves the tension limits by up to {-retimed.margin_min_N:.3g} N "
               "(dynamic capacity margin); `simulate` refuses it without --force; a finer --grid helps")
+    if robot.tension_method == "closed-form":
+        print("note: the timing rides the limits of the tensions that exist; the robot's closed-form "
+              "distribution is not complete and may find none near them: follow it with [tensions] "
+              'method = "qp" (or an LP method) in the robot file')
     robot_option = [] if args.robot is None else ["--robot", args.robot]
     follow = shlex.join(["cablesim", "simulate", *robot_option, "--trajectory",
                          str(Path(args.out) / TRAJECTORY_FILE), "--out", "DIR"])

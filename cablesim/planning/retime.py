@@ -71,7 +71,6 @@ from numpy.typing import ArrayLike, NDArray
 from cablesim import checks, memory
 from cablesim.analysis.workspace import (
     PATH_STEP_S,
-    TrajectoryMargins,
     trajectory_margins,
     wrench_polytope_facets,
 )
@@ -79,7 +78,7 @@ from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import SampledTrajectory, Trajectory
 
 __all__ = ["DEFAULT_GRID", "PathConstraints", "Retimed", "as_timed", "chord_lengths", "geometric_path",
-           "path_constraints", "retime", "uniform_scaling"]
+           "path_constraints", "retime", "topp_ra", "uniform_scaling"]
 
 DEFAULT_GRID = 1000
 """Grid points along the path unless told otherwise."""
@@ -94,6 +93,9 @@ CHECK_STEP_S = 1e-3
 """Step (s) at which the written trajectory's spline is checked against the limits (and at
 the steps of :func:`~cablesim.analysis.workspace.require_feasible_path`, what ``simulate``
 checks)."""
+DURATION_STEP_S = 1e-3
+"""The written motion lasts a whole number of these: the default step of ``simulate``
+(:func:`cablesim.sim.simulator.simulate`, which needs its step to divide the duration)."""
 CHORD_OVERSAMPLING = 8
 """Equal times per knot of the geometric path on which its chord length is measured."""
 SMOOTHING_STEPS = 8
@@ -187,12 +189,14 @@ class PathConstraints:
         measure the wrench): < 0 where the cables cannot hold the platform still."""
         return -self.c.max(axis=1)
 
-    def reserved(self, reserve_N: NDArray[np.float64]) -> PathConstraints:
+    def reserved(self, reserve_N: NDArray[np.float64], winch_share: NDArray[np.float64]) -> PathConstraints:
         """The rows with every facet at point i moved inwards by ``reserve_N[i]`` (N of
         wrench), but at most :data:`RESERVE_SHARE` of the static margin there, so that a
-        point held at rest stays held: the plan then keeps that capacity margin there."""
+        point held at rest stays held (the plan then keeps that capacity margin there), and
+        the winches' bound on ṡ² at ``winch_share[i]`` (≤ 1) of its own."""
         shift = np.minimum(reserve_N, RESERVE_SHARE * np.maximum(self.static_margin, 0.0))
-        return dataclasses.replace(self, c=np.where(self.usable, self.c + shift[:, None], self.c))
+        return dataclasses.replace(self, c=np.where(self.usable, self.c + shift[:, None], self.c),
+                                   x_max_winch=self.x_max_winch * winch_share)
 
 
 def _speed_limit(cable_speed: float | None) -> float:
@@ -343,6 +347,13 @@ class Retimed:
 
     @property
     def duration(self) -> float:
+        """How long the written motion takes (s): what ``simulate`` runs."""
+        return self.trajectory.duration
+
+    @property
+    def planned_duration(self) -> float:
+        """How long TOPP-RA's timing takes at the grid (s), before the written motion's
+        averaging (:func:`_sample`) adds its few sample steps."""
         return float(self.times[-1])
 
     @property
@@ -359,6 +370,7 @@ class Retimed:
     def summary(self) -> dict[str, Any]:
         return {
             "duration_s": self.duration,
+            "planned_duration_s": self.planned_duration,
             "original_duration_s": self.path_duration,
             "speed_up": self.path_duration / self.duration,
             "uniform_scaling_duration_s": self.uniform_duration,
@@ -385,8 +397,6 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
     sampled at ``samples`` equal times (default: ``grid``) as a trajectory. The path is
     :func:`geometric_path` of the trajectory. ``progress(fraction)`` hears of each step.
     What it guarantees and when it raises: the module docstring."""
-    import toppra  # loads where it is used: the other commands pay nothing for it
-
     report = progress or (lambda fraction: None)
     timed = as_timed(path, robot)
     count = _points("grid", grid)
@@ -400,19 +410,24 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
     s = np.linspace(start, end, count)
     rows = path_constraints(robot, geometry, s, **limits)
     report(0.25)
-    reserve = np.zeros(count)
+    reserve, winch_share = np.zeros(count), np.ones(count)
     for rounds in range(1, RESERVE_ROUNDS + 1):
-        sd, sdd, times, feasible = _topp_ra(toppra, rows.reserved(reserve), geometry, s)
+        sd, sdd, times, feasible = topp_ra(rows.reserved(reserve, winch_share), geometry)
         sampled, window = _sample(geometry, s, sd, sdd, times, rows_out)
         check_times = _check_times(sampled.duration)
         check = trajectory_margins(robot, sampled, times=check_times, wrench_min=wrench_min,
                                    wrench_max=wrench_max, dynamic=True)
-        if check.inside:
+        q_out, qd_out, _ = sampled.evaluate(check_times)
+        winch = np.abs(robot.cable_velocities(q_out, qd_out)).max(axis=1)  # (m/s) at each check time
+        fast = winch > speed
+        if check.inside and not fast.any():
             break
-        reserve += RESERVE_GROWTH * _deficit(check, times, window)
+        reserve += RESERVE_GROWTH * _worst(check_times, ~check.feasible, -check.margin, times, window)
+        # ṡ² scales the winch speeds squared: ask for the share they went over, and a little more
+        over = _worst(check_times, fast, (winch / speed) ** 2, times, window)
+        winch_share /= np.maximum(over, 1.0) ** RESERVE_GROWTH
         report(0.25 + 0.75 * rounds / RESERVE_ROUNDS)
     report(1.0)
-    q_out, qd_out, _ = sampled.evaluate(check_times)
     with np.errstate(invalid="ignore"):
         top = np.where(feasible[:, 1] >= MAX_X * (1 - 1e-9), math.inf, feasible[:, 1])
     return Retimed(
@@ -421,21 +436,21 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
         trajectory=sampled, path_duration=timed.duration, uniform_factor=uniform,
         cable_speed=None if math.isinf(speed) else speed, reserve_N=reserve, rounds=rounds,
         check_times=check_times, check_margin=check.margin,
-        max_cable_speed=float(np.abs(robot.cable_velocities(q_out, qd_out)).max()))
+        max_cable_speed=float(winch.max()))
 
 
-def _deficit(check: TrajectoryMargins, times: np.ndarray, window: float) -> NDArray[np.float64]:
-    """(N,) at each grid point, the largest amount by which the written motion leaves the
-    limits at a check time that averages the plan there (:func:`_sample`: the time t
-    averages the plan over [t − window, t]), so that the next round reserves it there."""
-    deficit = np.zeros(times.size)
-    failing = np.flatnonzero(~check.feasible)
-    first = np.searchsorted(times, check.times[failing] - window, side="right") - 1
-    last = np.searchsorted(times, check.times[failing], side="left")
-    for lo, hi, amount in zip(np.maximum(first, 0), np.minimum(last, times.size - 1), -check.margin[failing],
-                              strict=True):
-        deficit[lo:hi + 1] = np.maximum(deficit[lo:hi + 1], amount)
-    return deficit
+def _worst(check_times: np.ndarray, failing: np.ndarray, amount: np.ndarray, times: np.ndarray,
+           window: float) -> NDArray[np.float64]:
+    """(N,) at each grid point, the largest ``amount`` of the ``failing`` check times that
+    average the plan there (:func:`_sample`: the time t averages the plan over
+    [t − window, t]), 0 where none does, so that the next round reserves it there."""
+    worst = np.zeros(times.size)
+    where = np.flatnonzero(failing)
+    first = np.maximum(np.searchsorted(times, check_times[where] - window, side="right") - 1, 0)
+    last = np.minimum(np.searchsorted(times, check_times[where], side="left"), times.size - 1)
+    for lo, hi, value in zip(first, last, amount[where], strict=True):
+        worst[lo:hi + 1] = np.maximum(worst[lo:hi + 1], value)
+    return worst
 
 
 def _check_times(duration: float) -> NDArray[np.float64]:
@@ -469,11 +484,16 @@ def _interpolated(rows: PathConstraints) -> tuple[np.ndarray, np.ndarray, np.nda
             np.concatenate([rows.c, c_next], axis=1))
 
 
-def _topp_ra(toppra: Any, rows: PathConstraints, geometry: Any, s: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """TOPP-RA on the rows: ṡ (N,), s̈ (N − 1,), the times (N,) and the feasible sets (N, 2)."""
+def topp_ra(rows: PathConstraints, path: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """TOPP-RA (toppra's Seidel solver, interpolation scheme: :func:`_interpolated`) on the
+    rows of a toppra ``path`` at their grid ``rows.s``, from rest to rest: ṡ (N,), s̈ (N − 1,
+    constant on each interval), the time (s) each grid point is reached (N,) and the
+    feasible sets of ṡ² (N, 2), whose top is the maximum-velocity curve. ValueError naming
+    the grid point past which no timing exists."""
+    import toppra  # loads where it is used: the other commands pay nothing for it
     from toppra.constraint import LinearConstraint
 
+    s = rows.s
     count = s.size
 
     class Polytope(LinearConstraint):  # type: ignore[misc]
@@ -490,7 +510,7 @@ def _topp_ra(toppra: Any, rows: PathConstraints, geometry: Any, s: np.ndarray
             xbound = np.column_stack([np.zeros(count), np.minimum(rows.x_max_winch, TOPPRA_BOUND)])
             return a, b, c, np.eye(a.shape[1]), np.zeros(a.shape[1]), None, xbound
 
-    instance = toppra.algorithm.TOPPRA([Polytope()], geometry, gridpoints=s, solver_wrapper="seidel")
+    instance = toppra.algorithm.TOPPRA([Polytope()], path, gridpoints=s, solver_wrapper="seidel")
     _, sd, _, K = instance.compute_parameterization(0.0, 0.0, return_data=True)
     if sd is None or np.isnan(sd).any():
         failed = np.isnan(K).any(axis=1) if K is not None else np.ones(count, dtype=bool)
@@ -516,11 +536,14 @@ def _sample(path: Any, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray, times: np
     :data:`SMOOTHING_STEPS` sample steps: where TOPP-RA's s̈ jumps (s(t) = s_i + ṡ_i t' +
     s̈_i t'²/2 on interval i), the average's ramps across τ, which the C² spline ``simulate``
     lays through the samples follows without ringing. The motion takes τ longer, from rest
-    to rest (the average of a motion at rest before 0 and after its end). Returns the
+    to rest (the average of a motion at rest before 0 and after its end), τ a little more
+    than those steps so that the duration is a whole number of :data:`DURATION_STEP_S`. Returns the
     trajectory and τ (s)."""
     steps = count - 1
-    window = SMOOTHING_STEPS * times[-1] / (steps - SMOOTHING_STEPS)  # τ = SMOOTHING_STEPS (T + τ) / steps
-    t = np.linspace(0.0, times[-1] + window, count)
+    shortest = times[-1] * steps / (steps - SMOOTHING_STEPS)  # T + τ with τ = SMOOTHING_STEPS (T + τ) / steps
+    duration = math.ceil(shortest / DURATION_STEP_S * (1 - 1e-12)) * DURATION_STEP_S
+    window = duration - times[-1]
+    t = np.linspace(0.0, duration, count)
     delta = np.diff(times)
     pieces = s[:-1] * delta + sd[:-1] * delta**2 / 2 + sdd * delta**3 / 6  # ∫ s dt over each interval
     before = np.concatenate([[0.0], np.cumsum(pieces)])
