@@ -116,6 +116,39 @@ def test_a_vertical_line_of_the_suspended_robot_is_the_closed_form_profile(defau
     assert dt.sum() * (1 - 2e-3) < planned.planned_duration < planned.duration < 1.05 * dt.sum()
 
 
+# ------------------------------------------------------------------ the constraint rows
+def held_by_lp(robot, K, wrench) -> bool:
+    """Tensions within the limits exist for the wrench: HiGHS on K u = w, lower ≤ u ≤ upper."""
+    bounds = list(zip(robot.tension_lower, robot.tension_max, strict=True))
+    return linprog(np.zeros(robot.n_cables), A_eq=K, b_eq=wrench, bounds=bounds, method="highs").status == 0
+
+
+@pytest.mark.parametrize("name", ["default", "suspended8"])
+def test_the_rows_hold_exactly_the_motions_the_cables_can(name):
+    """At points along the robot's path and random (s̈, ṡ²), the rows' verdict (every
+    a s̈ + b ṡ² + c ≤ 0) is the LP's on the wrench the model asks for that motion,
+    M (q' s̈ + q'' ṡ²) + c(q, q' ṡ) + g, away from the boundary (1e-6 of the limits)."""
+    cfg = robot_file.load(name)
+    robot = cfg.robot
+    path = geometric_path(robot, cfg.trajectory, 400)
+    s = np.linspace(*path.path_interval, 9)[1:-1]
+    rows = path_constraints(robot, path, s)
+    rng = np.random.default_rng(7)
+    q, qs, qss = path(s), path(s, 1), path(s, 2)
+    K = robot.newton_euler_structure_matrix(q)
+    checked = held = 0
+    for k in range(s.size):
+        for sdd, x in zip(rng.uniform(-10.0, 10.0, 30), rng.uniform(0.0, 5.0, 30), strict=True):
+            slack = float(np.max(rows.a[k] * sdd + rows.b[k] * x + rows.c[k]))
+            if abs(slack) < 1e-6 * robot.tension_max.max():
+                continue
+            wrench = robot.newton_euler_wrench(q[k], qs[k] * math.sqrt(x), qs[k] * sdd + qss[k] * x)
+            verdict = held_by_lp(robot, K[k], wrench)
+            assert verdict == (slack <= 0), f"s = {s[k]:.4g}, s̈ = {sdd:.4g}, ṡ² = {x:.4g}: slack {slack:.4g}"
+            checked, held = checked + 1, held + verdict
+    assert checked > 180 and 10 < held < checked - 10, (checked, held)  # both verdicts are tried
+
+
 # ------------------------------------------------------------------ the uniform baseline
 class Slowed(Trajectory):
     """q(t / k): the trajectory at its own timing, k times slower."""

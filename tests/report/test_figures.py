@@ -269,7 +269,8 @@ def test_field_labels():
     assert field_label("no.such.field") == "no.such.field"
 
 
-FIGURE_COMMANDS = ("reproduce", "simulate", "workspace", "show", "excite", "identify", "calibrate", "sweep")
+FIGURE_COMMANDS = ("reproduce", "simulate", "workspace", "retime", "show", "excite", "identify", "calibrate",
+                   "sweep")
 
 
 @pytest.mark.parametrize("command", FIGURE_COMMANDS)
@@ -282,7 +283,8 @@ def test_every_command_that_writes_figures_takes_no_figures(command):
 
 @pytest.mark.compiler
 @pytest.mark.parametrize("args", [["simulate", "--controller", "adaptive", "--duration", "0.2"], ["show"],
-                                  ["workspace", "--resolution", "3"], ["reproduce", "--duration", "0.1"]])
+                                  ["workspace", "--resolution", "3"], ["reproduce", "--duration", "0.1"],
+                                  ["retime", "--grid", "50"]])
 def test_no_figures_writes_no_figure(args, saved, tmp_path):
     import json
 
@@ -402,6 +404,13 @@ def test_the_excitation_figure_is_fit_for_a_paper(robot, saved, tmp_path, monkey
     assert main(["excite", "--robot", robot, "--duration", "10", "--out", str(tmp_path / "exc")]) == 0
     (figure,) = saved
     check_figure(figure, f"{robot} excitation")
+
+
+@pytest.mark.parametrize("options", [["--robot", "default"], ["--robot", "suspended8", "--cable-speed", "1.5"]])
+def test_the_retime_figure_is_fit_for_a_paper(options, saved, tmp_path):
+    assert main(["retime", *options, "--grid", "200", "--out", str(tmp_path / "fast")]) == 0
+    (figure,) = saved
+    check_figure(figure, f"{options[1]} retime")
 
 
 @pytest.mark.parametrize("rotate", [True, False], ids=["identified", "inertia not identifiable"])
