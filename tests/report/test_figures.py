@@ -406,7 +406,8 @@ def test_the_excitation_figure_is_fit_for_a_paper(robot, saved, tmp_path, monkey
     check_figure(figure, f"{robot} excitation")
 
 
-@pytest.mark.parametrize("options", [["--robot", "default"], ["--robot", "suspended8", "--cable-speed", "1.5"]])
+@pytest.mark.parametrize("options", [["--robot", "default"],
+                                     ["--robot", "suspended8", "--cable-speed", "1.5"]])
 def test_the_retime_figure_is_fit_for_a_paper(options, saved, tmp_path):
     assert main(["retime", *options, "--grid", "200", "--out", str(tmp_path / "fast")]) == 0
     (figure,) = saved
