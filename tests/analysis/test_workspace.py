@@ -471,3 +471,40 @@ def test_an_unknown_method_is_refused_by_name(configs):
         ws.wrench_feasible_workspace(configs["suspended8"].robot, resolution=2, method="lp")
     with pytest.raises(ValueError, match='"exact" needs exactly 6 cables'):
         ws.wrench_feasible_workspace(configs["suspended8"].robot, resolution=2, method="exact")
+
+
+def test_the_polytope_facets_of_six_cables_are_each_cables_bounds(rng):
+    """n = 6: u = K⁻¹ w, so {K u : lower ≤ u ≤ upper} is lower_i ≤ (K⁻¹)_i · w ≤ upper_i for
+    each cable i; each facet normal is the row of K⁻¹ of the cable its combination leaves out,
+    scaled to unit length, with the bounds scaled alike (signs as the normal's)."""
+    K = rng.normal(size=(3, 6, 6))
+    lower, upper = np.array([1.0, 2.0, 0.0, 3.0, 0.5, 1.5]), np.full(6, 100.0)
+    normals, low, high, valid, combos = ws.wrench_polytope_facets(K, lower, upper)
+    assert valid.all() and normals.shape == (3, 6, 6)
+    for p in range(3):
+        rows = np.linalg.inv(K[p])
+        for c, combo in enumerate(combos):
+            (cable,) = np.setdiff1d(np.arange(6), combo)
+            scale = np.linalg.norm(rows[cable])
+            sign = np.sign(normals[p, c] @ rows[cable])
+            assert np.allclose(normals[p, c], sign * rows[cable] / scale, atol=1e-12)
+            bounds = sorted(sign * np.array([lower[cable], upper[cable]]) / scale)
+            assert np.allclose([low[p, c], high[p, c]], bounds, rtol=1e-10)
+
+
+def test_the_polytope_facets_decide_as_the_lp_does(rng):
+    """n = 8: a wrench is in the polytope by the facets exactly when HiGHS finds tensions."""
+    K = rng.normal(size=(1, 6, 8))
+    lower, upper = np.zeros(8), np.full(8, 10.0)
+    normals, low, high, valid, _ = ws.wrench_polytope_facets(K, lower, upper)
+    n, lo, hi = normals[0][valid[0]], low[0][valid[0]], high[0][valid[0]]
+    agreed = inside = 0
+    for w in rng.uniform(-4.0, 14.0, size=(200, 8)) @ K[0].T:  # K u with u partly out of bounds
+        slack = min(np.min(n @ w - lo), np.min(hi - n @ w))
+        if abs(slack) < 1e-6:
+            continue
+        solved = linprog(np.zeros(8), A_eq=K[0], b_eq=w, bounds=list(zip(lower, upper, strict=True)),
+                         method="highs")
+        assert (solved.status == 0) == (slack > 0), f"w = {w}, slack {slack:.3g}"
+        agreed, inside = agreed + 1, inside + (slack > 0)
+    assert agreed > 190 and 10 < inside < agreed - 10, (agreed, inside)
