@@ -17,17 +17,19 @@ if TYPE_CHECKING:
 @plots.styled
 def velocity_profile(retimed: Retimed, path: Path) -> Path:
     """Top: ṡ along the path (m/s of chord length against m of it) of the time-optimal
-    timing, the maximum-velocity curve the tensions allow (and the winches', with a speed
-    limit), and the best uniform time scaling. Bottom: the dynamic capacity margin of the
+    timing, the maximum-velocity curve of its constraints (the tensions with the reserve,
+    and the winches with a speed limit, whose own limit is drawn too), and the best uniform
+    time scaling. Bottom: the dynamic capacity margin of the
     written trajectory over time (≥ 0: every tension it needs within the limits)."""
     figure, (top, bottom) = plots.subplots(2, 1, figsize=(9.0, 7.0), height_ratios=(3, 2))
     limit = np.where(np.isfinite(retimed.sd_max), retimed.sd_max, np.nan)
     shown = [retimed.sd, retimed.sd_uniform]
-    if np.isfinite(limit).any():
+    winches = bool(np.isfinite(retimed.sd_max_winch).any())
+    if np.isfinite(limit).any():  # TOPP-RA's feasible sets: every constraint, the reserve included
         top.plot(retimed.s, limit, color="tab:red", lw=1.0,
-                 label="limit of the tensions (maximum-velocity curve)")
+                 label=f"maximum-velocity curve (tensions{' and winches' if winches else ''})")
         shown.append(limit)
-    if np.isfinite(retimed.sd_max_winch).any():
+    if winches:
         winch = np.where(np.isfinite(retimed.sd_max_winch), retimed.sd_max_winch, np.nan)
         top.plot(retimed.s, winch, color="tab:orange", ls="--", lw=1.0,
                  label=f"limit of the winches ({retimed.cable_speed:g} m/s)")
