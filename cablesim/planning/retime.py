@@ -20,8 +20,8 @@ v bounds ṡ² ≤ (v / |l_i'|)². Wrenches are in the coordinates of K_NE (worl
 body-frame moment), as for the capacity margin.
 
 TOPP-RA (Pham & Pham 2018, the ``toppra`` package: reachability analysis with Seidel's
-2-D LP per grid point) finds the fastest profile ṡ(s) on a grid of s that meets these
-constraints at every grid point, with s̈ constant between grid points.
+2-D LP per grid point, :func:`topp_ra`) finds the fastest profile ṡ(s) on a grid of s that
+meets these constraints at the grid points, with s̈ constant between them.
 
 What :func:`retime` guarantees, and when it fails
 -------------------------------------------------
@@ -36,16 +36,17 @@ What :func:`retime` guarantees, and when it fails
 * The written trajectory (:attr:`Retimed.trajectory`) is checked as ``simulate`` will
   follow it: the tensions M q̈ + c + g needs, accelerations included, against
   [max(tension_min, tension_floor), tension_max] (and the wrench box) every
-  :data:`CHECK_STEP_S` and at the times ``simulate --force``-less runs check. Where it
-  leaves them (between grid points, through the averaging), the next plan keeps a
-  capacity margin (reserve) at the grid points that motion came from, as much as it
-  missed there, up to :data:`RESERVE_ROUNDS` plans. :attr:`Retimed.margin_min_N` says how
-  it ended (≥ 0: within the limits at every check time).
-* Every winch runs within the speed limit at the grid points.
+  :data:`CHECK_STEP_S` and at the times ``simulate`` checks a path at before it runs it
+  (:func:`~cablesim.analysis.workspace.require_feasible_path`), and its winch speeds
+  against the limit at the same times. Where it leaves them (between grid points,
+  through the averaging), the next plan keeps a capacity margin (reserve) at the grid
+  points that motion came from, as much as it missed there, and lowers the winches'
+  bound on ṡ² there alike, up to :data:`RESERVE_ROUNDS` plans. :attr:`Retimed.margin_min_N`
+  and :attr:`Retimed.max_cable_speed` say how it ended (``summary()["within_limits"]``).
 * The motion starts and ends at rest (ṡ = 0).
-* The best uniform time scaling of the trajectory (:func:`uniform_scaling`) is one of the
-  profiles TOPP-RA chooses from, so the timing is not slower than it, up to the grid's
-  discretisation and the reserve.
+* The best uniform time scaling of the trajectory (:func:`uniform_scaling`) is, up to the
+  respline of the path, one of the profiles TOPP-RA chooses from, so the timing is not
+  slower than it but for the grid's discretisation, the averaging and the reserve.
 * ValueError, naming where, if the path is infeasible at rest (a pose where the cables
   cannot hold the weight: outside the static workspace), if a pose has no structure
   matrix (a cable of zero length, θ2 at ±90°), if the path never moves, or if TOPP-RA
@@ -87,7 +88,8 @@ MIN_GRID, MAX_GRID = 10, 1_000_000
 # by ṡ² ≤ 1e4 (MAXX): a maximum-velocity curve that reaches MAX_X is unbounded there.
 TOPPRA_BOUND = 1e8
 MAX_X = 1e4
-# Constraint rows, facets, poses and TOPP-RA's arrays per grid point and combination.
+# Constraint rows (both sides of each facet, and again interpolated), facets, poses and
+# TOPP-RA's arrays per grid point and combination of 5 cables.
 BYTES_PER_POINT_AND_FACET = 12 * 8
 CHECK_STEP_S = 1e-3
 """Step (s) at which the written trajectory's spline is checked against the limits (and at
@@ -104,6 +106,9 @@ RESERVE_ROUNDS = 6
 """Plans at most: the first without a reserve, each next one with a larger one."""
 RESERVE_GROWTH = 1.1
 """Each round adds this times the deficit the round before left to the reserve."""
+RESERVE_PAD_RTOL = 1e-4
+"""And this share of the largest finite tension limit: the deficits fall about tenfold a
+round, and the pad ends the rounds once they are that small."""
 RESERVE_SHARE = 0.5
 """The reserve takes at most this share of a point's static margin."""
 
@@ -227,7 +232,7 @@ def path_constraints(robot: CableRobot, path: Any, s: ArrayLike, *, cable_speed:
     speed = _speed_limit(cable_speed)
     points = np.asarray(s, dtype=float)
     count = math.comb(robot.n_cables, 5)
-    memory.require(BYTES_PER_POINT_AND_FACET * points.size * 2 * count,
+    memory.require(BYTES_PER_POINT_AND_FACET * points.size * 4 * count,
                    f"retiming {points.size:,} grid points of {robot.n_cables} cables",
                    "use a coarser grid")
     if isinstance(path, Trajectory):
@@ -411,6 +416,8 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
     rows = path_constraints(robot, geometry, s, **limits)
     report(0.25)
     reserve, winch_share = np.zeros(count), np.ones(count)
+    limits_N = np.concatenate([robot.tension_lower, robot.tension_max])
+    scale = float(np.abs(limits_N[np.isfinite(limits_N)]).max(initial=1.0))  # N: the pad's unit
     for rounds in range(1, RESERVE_ROUNDS + 1):
         sd, sdd, times, feasible = topp_ra(rows.reserved(reserve, winch_share), geometry)
         sampled, window = _sample(geometry, s, sd, sdd, times, rows_out)
@@ -422,7 +429,8 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
         fast = winch > speed
         if check.inside and not fast.any():
             break
-        reserve += RESERVE_GROWTH * _worst(check_times, ~check.feasible, -check.margin, times, window)
+        missed = _worst(check_times, ~check.feasible, -check.margin, times, window)
+        reserve += RESERVE_GROWTH * missed + np.where(missed > 0, RESERVE_PAD_RTOL * scale, 0.0)
         # ṡ² scales the winch speeds squared: ask for the share they went over, and a little more
         over = _worst(check_times, fast, (winch / speed) ** 2, times, window)
         winch_share /= np.maximum(over, 1.0) ** RESERVE_GROWTH

@@ -200,14 +200,14 @@ TENSION_TOLERANCE_N = 1e-6
 
 
 @pytest.mark.compiler
-@pytest.mark.parametrize("name", ["default", "suspended8"])
+@pytest.mark.parametrize("name", ["default", "suspended8", "cogiro"])
 def test_inverse_dynamics_follows_the_retimed_path_within_the_tension_limits(name, tmp_path):
     """The file `cablesim retime` writes, read back as simulate reads it, passes simulate's own
     check, and the C loop under inverse dynamics from the true platform tracks it (1e-5 m,
     1e-4 rad) with tensions at every step (none infeasible) within the limits. The timing
     rides the limits, so the distribution must be complete there: the default robot's six
-    cables have the one solution (exact); suspended8 runs the qp (its closed form is not
-    complete, module docstring of cablesim.tensions.distribute)."""
+    cables have the one solution (exact); suspended8 and CoGiRo run the qp (the closed form
+    is not complete, module docstring of cablesim.tensions.distribute)."""
     cfg = robot_file.load(name)
     robot = cfg.robot if cfg.robot.n_cables == 6 else cfg.robot.replace(tension_method="qp")
     out = tmp_path / "out"
