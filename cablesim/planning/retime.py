@@ -109,7 +109,7 @@ RESERVE_GROWTH = 1.1
 RESERVE_PAD_RTOL = 1e-4
 """And this share of the largest finite tension limit: the deficits fall about tenfold a
 round, and the pad ends the rounds once they are that small."""
-RESERVE_SHARE = 0.5
+RESERVE_SHARE = 0.9
 """The reserve takes at most this share of a point's static margin."""
 
 

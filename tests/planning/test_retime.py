@@ -149,6 +149,24 @@ def test_the_rows_hold_exactly_the_motions_the_cables_can(name):
     assert checked > 180 and 10 < held < checked - 10, (checked, held)  # both verdicts are tried
 
 
+def test_the_wrench_box_is_held_at_each_of_its_corners(default):
+    """With a box of side forces the cables must also hold, the retimed motion is slower, and
+    at its samples the LP finds tensions for the motion's wrench plus each corner of the box."""
+    robot = default.robot
+    box = np.array([4.0, 4.0, 0.0, 0.0, 0.0, 0.0])
+    free = retime(robot, default.trajectory, grid=300)
+    boxed = retime(robot, default.trajectory, grid=300, wrench_min=-box, wrench_max=box)
+    assert boxed.duration > free.duration and boxed.margin_min_N >= 0
+    times = np.linspace(0.0, boxed.duration, 61)
+    q, qd, qdd = boxed.trajectory.evaluate(times)
+    K = robot.newton_euler_structure_matrix(q)
+    wrench = robot.newton_euler_wrench(q, qd, qdd)
+    corners = [np.array([fx, fy, 0.0, 0.0, 0.0, 0.0]) for fx in (-4.0, 4.0) for fy in (-4.0, 4.0)]
+    missed = [(k, corner.tolist()) for k in range(times.size) for corner in corners
+              if not held_by_lp(robot, K[k], wrench[k] + corner)]
+    assert not missed
+
+
 # ------------------------------------------------------------------ the uniform baseline
 class Slowed(Trajectory):
     """q(t / k): the trajectory at its own timing, k times slower."""
