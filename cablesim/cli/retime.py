@@ -84,6 +84,9 @@ def run(args: argparse.Namespace) -> int:
     if retimed.margin_min_N < 0:
         print(f"warning: the written motion leaves the tension limits by up to {-retimed.margin_min_N:.3g} N "
               "(dynamic capacity margin); `simulate` refuses it without --force; a finer --grid helps")
+    if not retimed.within_limits and retimed.margin_min_N >= 0:
+        print(f"warning: the written motion runs a winch at {retimed.max_cable_speed:.4g} m/s, past "
+              f"--cable-speed {args.cable_speed:g}; a finer --grid helps")
     if robot.tension_method == "closed-form":
         print("note: the timing rides the limits of the tensions that exist; the robot's closed-form "
               "distribution is not complete and may find none near them: follow it with [tensions] "

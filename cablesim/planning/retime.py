@@ -248,8 +248,8 @@ def path_constraints(robot: CableRobot, path: Any, s: ArrayLike, *, cable_speed:
                          f"{np.round(q[k], 6).tolist()}): a cable of zero length or a pose its pulley "
                          "cannot wrap")
     K = robot.newton_euler_structure_matrix(q)
-    lower = np.maximum(robot.tension_min, robot.tension_floor)
-    normals, low, high, valid, combinations = wrench_polytope_facets(K, lower, robot.tension_max)
+    normals, low, high, valid, combinations = wrench_polytope_facets(
+        K, robot.tension_lower, robot.tension_max)
     weight = robot.newton_euler_wrench(q)
     accel = robot.newton_euler_wrench(q, np.zeros_like(qs), qs) - weight
     square = robot.newton_euler_wrench(q, qs, qss) - weight
@@ -323,14 +323,15 @@ class Retimed:
 
     ``s`` (N,) the grid (m of chord length, :func:`chord_lengths`), ``sd`` (N,) ṡ, ``sdd``
     (N − 1,) s̈ on each interval, ``times`` (N,) the time each grid point is reached (s);
-    ``sd_max`` (N,) the maximum-velocity curve of the tensions (the largest ṡ each point
-    allows at some s̈, with the reserve; inf where nothing bounds it) and ``sd_max_winch``
-    the winches' (inf without a speed limit); ``sd_uniform`` (N,) ṡ of the best uniform
-    time scaling; ``trajectory`` the motion sampled at equal times, what the file holds and
-    ``simulate`` follows; ``uniform_factor`` the best uniform scaling's k
-    (:func:`uniform_scaling`); ``reserve_N`` the capacity margin the plan kept at the grid
-    (module docstring); ``check_times`` and ``check_margin`` (N) the dynamic capacity margin
-    of ``trajectory`` as its spline moves (< 0: it leaves the limits there)."""
+    ``sd_max`` (N,) the maximum-velocity curve of the last plan's constraints (the largest
+    ṡ each point allows at some s̈: tensions with the reserve, and winches; inf where
+    nothing bounds it) and ``sd_max_winch`` the winches' own (inf without a speed limit);
+    ``sd_uniform`` (N,) ṡ of the best uniform time scaling; ``trajectory`` the motion
+    sampled at equal times, what the file holds and ``simulate`` follows;
+    ``uniform_factor`` the best uniform scaling's k (:func:`uniform_scaling`);
+    ``reserve_N`` (N,) the capacity margin the last of ``rounds`` plans kept at each grid
+    point (module docstring); ``check_times`` and ``check_margin`` (N) the dynamic capacity
+    margin of ``trajectory`` as its spline moves (< 0: it leaves the limits there)."""
 
     robot: str
     s: NDArray[np.float64]
@@ -372,6 +373,12 @@ class Retimed:
         tension it needs is within the limits at every check time."""
         return float(self.check_margin.min())
 
+    @property
+    def within_limits(self) -> bool:
+        """Every tension and winch speed of ``trajectory`` within its limits at every check time."""
+        winches = self.cable_speed is None or self.max_cable_speed <= self.cable_speed
+        return self.margin_min_N >= 0 and winches
+
     def summary(self) -> dict[str, Any]:
         return {
             "duration_s": self.duration,
@@ -388,7 +395,7 @@ class Retimed:
             "reserve_max_N": float(self.reserve_N.max()),
             "planning_rounds": self.rounds,
             "margin_min_N": self.margin_min_N,
-            "within_limits": self.margin_min_N >= 0,
+            "within_limits": self.within_limits,
         }
 
 
@@ -427,7 +434,7 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
         q_out, qd_out, _ = sampled.evaluate(check_times)
         winch = np.abs(robot.cable_velocities(q_out, qd_out)).max(axis=1)  # (m/s) at each check time
         fast = winch > speed
-        if check.inside and not fast.any():
+        if (check.inside and not fast.any()) or rounds == RESERVE_ROUNDS:
             break
         missed = _worst(check_times, ~check.feasible, -check.margin, times, window)
         reserve += RESERVE_GROWTH * missed + np.where(missed > 0, RESERVE_PAD_RTOL * scale, 0.0)
