@@ -115,7 +115,7 @@ def _every_command(bin_dir: Path, work: Path) -> None:
     _run(bin_dir, work, cablesim, "export", "c", "--robot", "suspended8", "--out", "suspended8.h")
     _run(bin_dir, work, cablesim, "show", "--out", "drawing")
     _run(bin_dir, work, cablesim, "workspace", "--resolution", "5", "--out", "workspace")
-    _run(bin_dir, work, cablesim, "retime", "--grid", "100", "--out", "retimed")
+    _run(bin_dir, work, cablesim, "retime", "--grid", "300", "--out", "retimed")
     _run(bin_dir, work, cablesim, "simulate", "--controller", "inverse-dynamics", "--estimate", "table1",
          "--trajectory", "retimed/retimed.csv", "--out", "fast")
     (work / "sweep.toml").write_text('robot = "default"\ncontrollers = ["adaptive", "slotine-li"]\nruns = 2\n'

@@ -45,7 +45,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help=f"points along the path where the limits are kept, {MIN_GRID} to {MAX_GRID:,} "
                    "(default: %(default)s)")
     p.add_argument("--samples", type=int, default=None, metavar="N",
-                   help="rows of the written trajectory, at equal times (default: --grid)")
+                   help="rows of the written trajectory, at equal times (default: --grid, or more to "
+                   "sample every 2 ms)")
     common.add_out_option(p)
     common.add_figures_option(p)
     p.set_defaults(run=run)

@@ -42,7 +42,10 @@ What :func:`retime` guarantees, and when it fails
   through the averaging), the next plan keeps a capacity margin (reserve) at the grid
   points that motion came from, as much as it missed there, and lowers the winches'
   bound on ṡ² there alike, up to :data:`RESERVE_ROUNDS` plans. :attr:`Retimed.margin_min_N`
-  and :attr:`Retimed.max_cable_speed` say how it ended (``summary()["within_limits"]``).
+  and :attr:`Retimed.max_cable_speed` say how it ended (:attr:`Retimed.within_limits`): on
+  the built-in robots' paths within after 2 to 4 plans at the default grid; on a coarse
+  grid the limits bend between grid points more than reserves mend (the default robot's
+  path: within at 300 points, 16 N outside at 100).
 * The motion starts and ends at rest (ṡ = 0).
 * The best uniform time scaling of the trajectory (:func:`uniform_scaling`) is, up to the
   respline of the path, one of the profiles TOPP-RA chooses from, so the timing is not
@@ -100,6 +103,10 @@ DURATION_STEP_S = 1e-3
 (:func:`cablesim.sim.simulator.simulate`, which needs its step to divide the duration)."""
 CHORD_OVERSAMPLING = 8
 """Equal times per knot of the geometric path on which its chord length is measured."""
+SAMPLE_STEP_S = 2e-3
+"""The written motion is sampled at least this often unless told how many samples: the
+averaging's window is a few samples (:data:`SMOOTHING_STEPS`), and on a coarse grid a
+sample per grid point would make it long against the motion."""
 SMOOTHING_STEPS = 8
 """The written timing's s(t) is averaged over this many sample steps (:func:`_sample`)."""
 RESERVE_ROUNDS = 6
@@ -406,13 +413,14 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
     """The fastest timing of ``path`` (a trajectory, or waypoints (K, 6): :func:`as_timed`)
     that keeps every tension of ``robot`` within its limits and every winch within
     ``cable_speed`` (m/s, None: no limit) at ``grid`` points along it, from rest to rest;
-    sampled at ``samples`` equal times (default: ``grid``) as a trajectory. The path is
+    sampled at ``samples`` equal times (default: ``grid``, or more to sample at least every
+    :data:`SAMPLE_STEP_S`) as a trajectory. The path is
     :func:`geometric_path` of the trajectory. ``progress(fraction)`` hears of each step.
     What it guarantees and when it raises: the module docstring."""
     report = progress or (lambda fraction: None)
     timed = as_timed(path, robot)
     count = _points("grid", grid)
-    rows_out = count if samples is None else _points("samples", samples)
+    chosen = None if samples is None else _points("samples", samples)
     speed = _speed_limit(cable_speed)
     limits: dict[str, Any] = {"cable_speed": cable_speed, "wrench_min": wrench_min, "wrench_max": wrench_max}
     uniform = uniform_scaling(robot, timed, grid=count, **limits)  # refuses a pose the cables cannot hold
@@ -427,6 +435,7 @@ def retime(robot: CableRobot, path: Trajectory | ArrayLike, *, cable_speed: floa
     scale = float(np.abs(limits_N[np.isfinite(limits_N)]).max(initial=1.0))  # N: the pad's unit
     for rounds in range(1, RESERVE_ROUNDS + 1):
         sd, sdd, times, feasible = topp_ra(rows.reserved(reserve, winch_share), geometry)
+        rows_out = chosen or max(count, math.ceil(times[-1] / SAMPLE_STEP_S) + 1)
         sampled, window = _sample(geometry, s, sd, sdd, times, rows_out)
         check_times = _check_times(sampled.duration)
         check = trajectory_margins(robot, sampled, times=check_times, wrench_min=wrench_min,
