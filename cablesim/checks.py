@@ -32,6 +32,10 @@ EXACT_CONDITION_LIMIT: Final = 1e10
 STATIONARY_STEP_RTOL: Final = 1e-12
 """Forward kinematics is stationary when its step is below this times (1 + max |q|)
 (cablesim.model.kinematics)."""
+TENSIONS_ABOVE_WEIGHT: Final = 100.0
+"""Home tensions above this many platform weights are set by the tension limits, not the
+load (issue 20: SEGESTA's 125 g platform on kilonewtons under closed-form): ``check`` warns,
+and the CASPR importer chooses ``"min-2-norm"`` above a floor instead."""
 EULER_SINGULARITY_COS: Final = 1e-6
 """|cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock)."""
 PATH_SINGULAR_RATIO: Final = 1e-6

@@ -4,7 +4,8 @@ default estimate on its default trajectory (RK4, 1 kHz), and its workspace.
     python tools/library_table.py
 
 The workspace fraction is the share of a 20³ grid of the frame (cablesim.analysis.workspace's
-default bounds) where the platform's weight can be held at Θ = 0. tests/test_readme.py holds
+default bounds) where the platform's weight can be held at Θ = 0; the tensions are the least
+and the largest the robot's distribution method gave in the three runs. tests/test_readme.py holds
 the README's table to what this prints.
 """
 
@@ -30,8 +31,8 @@ def robots() -> list[str]:
 def header() -> list[str]:
     """The table's heading and its alignment row."""
     laws = " | ".join(f"{law} rms" for law in CONTROLLERS)
-    return [f"| robot | cables | mass (kg) | workspace | {laws} |",
-            "| --- | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS)]
+    return [f"| robot | cables | mass (kg) | workspace | tensions | {laws} |",
+            "| --- | ---: | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS)]
 
 
 def row(name: str) -> tuple[str, float, float]:
@@ -41,6 +42,7 @@ def row(name: str) -> tuple[str, float, float]:
     fraction = workspace.wrench_feasible_workspace(cfg.robot).summary()["feasible_fraction"]
     cells = []
     worst_position, worst_orientation = 0.0, 0.0
+    least, most = np.inf, 0.0
     for law in CONTROLLERS:
         controller = make_controller(law, cfg.robot, cfg.estimate, cfg.gains)
         summary = simulate(cfg.robot, controller, cfg.trajectory, record="summary").summary()
@@ -48,8 +50,10 @@ def row(name: str) -> tuple[str, float, float]:
                      f"{np.degrees(summary['rms_orientation_error_rad']):.4f}°")
         worst_position = max(worst_position, summary["final_position_error_m"])
         worst_orientation = max(worst_orientation, float(np.degrees(summary["final_orientation_error_rad"])))
+        least, most = min(least, summary["min_tension_N"]), max(most, summary["max_tension_N"])
+    tensions = f"{least:.3g}..{most:.3g} N, {cfg.robot.tension_method}"
     line = (f"| {name} | {cfg.robot.n_cables} | {cfg.robot.params[0]:g} | {100 * fraction:.1f} % | "
-            + " | ".join(cells) + " |")
+            f"{tensions} | " + " | ".join(cells) + " |")
     return line, worst_position, worst_orientation
 
 

@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"{facts['source']}: ok")
     print(f"  name              {facts['name']}")
     print(f"  cables            {facts['cables']}")
-    print(f"  tension method    {facts['tension_method']}, limits {low:g}..{high:g} N")
+    floor = f" above a floor of {facts['tension_floor_N']:g} N" if facts["tension_floor_N"] > 0 else ""
+    print(f"  tension method    {facts['tension_method']}{floor}, limits {low:g}..{high:g} N")
     print(f"  platform mass     {facts['mass_kg']:g} kg")
     print(f"  trajectory        {facts['trajectory']}, {facts['duration_s']:g} s")
     tensions = facts["home_tensions_N"]

@@ -58,6 +58,7 @@ fetched).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import re
@@ -66,6 +67,7 @@ import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 from xml.parsers import expat
 
 import numpy as np
@@ -114,6 +116,14 @@ MAX_BASE_EXTENT_M = 2000.0
 MAX_LISTED = 12  # trajectories or operational spaces named in the header, at most
 # An angle range at least this wide is a full turn (CASPR's files write ±3.1416 or ±3.14159).
 FULL_TURN_RAD = 2 * math.pi - 1e-3
+
+
+class TensionChoice(NamedTuple):
+    """How the imported robot distributes its tensions, and why (the file's comment)."""
+
+    method: str
+    floor: float  # N, the pretension kept in every cable
+    reason: str
 
 
 class CasprImportError(ValueError):
@@ -268,13 +278,49 @@ class CasprModel:
     def unbounded_cables(self) -> list[int]:
         return [k for k, c in enumerate(self.cables) if c.force_max >= UNBOUNDED_FORCE_N]
 
-    def robot(self, name: str) -> CableRobot:
+    def robot(self, name: str, distribution: TensionChoice | None = None) -> CableRobot:
+        """The robot, its tensions distributed as :attr:`distribution` chooses (or as given)."""
+        choice = distribution or self.distribution
         return CableRobot(
             self.platform_anchors, self.base_anchors, self.params, STANDARD_GRAVITY,
             tension_min=[c.force_min for c in self.cables], tension_max=self.tension_max,
+            tension_floor=choice.floor, tension_method=choice.method,
             pulley_radii=[c.pulley_radius for c in self.cables],
             pulley_axes=[c.pulley_axis for c in self.cables], name=name,
         )
+
+    @functools.cached_property
+    def distribution(self) -> TensionChoice:
+        """The robot file's ``[tensions] method`` (and ``floor``): ``exact`` for 6 cables,
+        otherwise ``closed-form``, unless its tensions at home exceed
+        :data:`cablesim.checks.TENSIONS_ABOVE_WEIGHT` platform weights. Then CASPR's limits
+        are ratings far above the load, which closed-form (the middle of the limits) would
+        follow, so the choice is the least tensions (``min-2-norm``) above a floor of the
+        weight shared over the cables (where it is above a cable's own lower limit), which
+        keeps every cable taut at home."""
+        n = len(self.cables)
+        if n == 6:
+            return TensionChoice("exact", 0.0, "cablesim's choice (exact for 6 cables)")
+        closed_form = TensionChoice("closed-form", 0.0, "cablesim's choice (exact for 6 cables)")
+        weight = self.mass * STANDARD_GRAVITY
+        home, still = self.pose(self.q_initial), np.zeros(6)
+        try:
+            peak = float(self.robot("home", closed_form).inverse_dynamics(home, still, still).max())
+        except ValueError:  # no tensions at home: nothing to compare with the weight
+            return closed_form
+        if not peak > checks.TENSIONS_ABOVE_WEIGHT * weight:
+            return closed_form
+        floor = float(f"{weight / n:.3g}")
+        if floor <= min(c.force_min for c in self.cables):  # every cable's limit holds it already
+            floor = 0.0
+        least = TensionChoice("min-2-norm", floor, (
+            f"cablesim's choice: closed-form's tensions at home reach {peak:.3g} N, "
+            f"{peak / weight:.3g} weights"))
+        try:
+            self.robot("home", least).inverse_dynamics(home, still, still)
+        except ValueError:  # the floor cannot be held at home: the least tensions without one
+            return least._replace(floor=0.0)
+        return least
 
 
 # ------------------------------------------------------------------------ XML
@@ -938,6 +984,7 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
             f"platform's weight, {model.unbounded_limit:g} N. Put the real winches' limit here."))
     lows = [c.force_min for c in model.cables]
     highs = model.tension_max.tolist()
+    choice = model.distribution
     cables_tables = []
     for k, (cable, a, b) in enumerate(zip(model.cables, model.platform_anchors, model.base_anchors,
                                           strict=True)):
@@ -972,8 +1019,10 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
             "min": toml.Commented(_rounded(lows[0]) if len(set(lows)) == 1 else _rounded_list(lows), "N",
                                   above=unbounded),
             "max": toml.Commented(_rounded(highs[0]) if len(set(highs)) == 1 else _rounded_list(highs), "N"),
-            "method": toml.Commented("exact" if len(model.cables) == 6 else "closed-form",
-                                     "cablesim's choice (exact for 6 cables)"),
+            **({"floor": toml.Commented(choice.floor, "N, the weight shared over the cables: put the "
+                                                      "lab's pretension here")}
+               if choice.floor > 0 else {}),
+            "method": toml.Commented(choice.method, choice.reason),
         }, "<force_min>, <force_max> of each cable"),
         "trajectory": trajectory,
         **_frame_tables(model),
@@ -1183,7 +1232,9 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
          set(robot_file.TRAJECTORY_KEYS[data["trajectory"].get("kind")
                                         if data.get("trajectory", {}).get("kind") in ("paper", "file")
                                         else "paper"]) if "trajectory" in tables else set()),
-        ("tensions keys", set(data.get("tensions", {})), {"min", "max", "method"}),
+        ("tensions keys", set(data.get("tensions", {})),
+         {"min", "max", "method"} | ({"floor"} if robot.tension_floor.any() else set())),
+        ("tensions.method", data.get("tensions", {}).get("method"), robot.tension_method),
         ("workspace keys", set(data.get("workspace", {})), set(robot_file.WORKSPACE_KEYS)),
         ("simulation keys", set(data.get("simulation", {})), {"frame_min", "frame_max"}),
         ("the number of cables", len(data.get("cables", [])), len(model.cables)),
@@ -1195,7 +1246,8 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
     numbers: list[tuple[str, object, np.ndarray | float]] = [
                ("platform.mass", data["platform"]["mass"], model.mass),
                ("tensions.min", data["tensions"]["min"], robot.tension_min),
-               ("tensions.max", data["tensions"]["max"], robot.tension_max)]
+               ("tensions.max", data["tensions"]["max"], robot.tension_max),
+               ("tensions.floor", data["tensions"].get("floor", 0.0), robot.tension_floor)]
     frame = np.array(model.frame)
     for table, low, high in (("workspace", "grid_min", "grid_max"), ("simulation", "frame_min", "frame_max")):
         numbers += [(f"{table}.{low}", data[table][low], frame[:, 0]),

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from cablesim import checks
 from cablesim.analysis import workspace
 from cablesim.model.geometry import readable_degrees
 from cablesim.model.robot import CableRobot
@@ -14,9 +15,6 @@ from cablesim.sim.plant import CableBreak, Payload
 from cablesim.sim.scenario import RobotConfig
 
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
-# Hover tensions above this many platform weights are set by the limits, not the load
-# (issue 20: SEGESTA's 125 g platform on kilonewtons): check warns.
-TENSIONS_ABOVE_WEIGHT = 100.0
 
 
 # ---------------------------------------------------------------------------- checking
@@ -54,6 +52,7 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "tension_method": model.tension_method,
         "mass_kg": float(model.params[0]),
         "tension_limits_N": [float(model.tension_min.min()), float(model.tension_max.max())],
+        "tension_floor_N": float(model.tension_floor.max()),
         "trajectory": cfg.trajectory.describe()["kind"],
         "duration_s": float(cfg.trajectory.duration),
         "home_pose": [*home[:3].tolist(), *(readable_degrees(float(r)) for r in home[3:])],
@@ -73,7 +72,7 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
 def _tension_warnings(model: CableRobot, hover: list[float] | None) -> list[str]:
     """A warning if the home tensions sit far above the platform's weight."""
     weight = float(model.params[0]) * model.gravity
-    if hover is None or weight <= 0.0 or max(hover) <= TENSIONS_ABOVE_WEIGHT * weight:
+    if hover is None or weight <= 0.0 or max(hover) <= checks.TENSIONS_ABOVE_WEIGHT * weight:
         return []
     advice = ('; method = "min-2-norm" in [tensions] gives the smallest tensions (with floor = '
               "a pretension in N)" if model.tension_method != "min-2-norm" else

@@ -15,11 +15,12 @@ import tomllib
 import numpy as np
 import pytest
 
+from cablesim import checks
 from cablesim.analysis import workspace as ws
 from cablesim.io import caspr, robot_file
 from cablesim.model.parameters import inertia_matrix
 from cablesim.model.trajectories import PaperTrajectory
-from cablesim.sim import scenario
+from cablesim.sim import check, scenario
 from tests.conftest import rot_x, rot_y, rot_z, rotation
 
 MASS = 20.0
@@ -424,6 +425,31 @@ def test_unbounded_force_max_is_imported_as_a_stated_limit(files, tmp_path):
     joined = " ".join(line.lstrip("# ") for line in written.splitlines())
     assert "9999999999 N of cables 5, 6, 7, 8" in joined and '"unbounded"' in joined
     assert "1960 N. Put the real winches' limit here" in joined
+
+
+def test_a_light_platform_on_rated_limits_gets_the_least_tensions_above_a_floor(files, tmp_path):
+    # SEGESTA's case: 50 g on cables rated 0..500 N. Closed-form aims at the middle of the
+    # limits, hundreds of platform weights; the importer chooses min-2-norm above weight / n.
+    mass = 0.05
+    bodies = bodies_xml(q_initial="0 0 1.5 0 0 0", inertia=INERTIA_C * 1e-3, reference="com").replace(
+        f"<mass>{MASS!r}</mass>", f"<mass>{mass!r}</mass>")
+    cables = cables_xml().replace("<force_min>5.0</force_min>", "<force_min>0.0</force_min>")
+    for k in range(1, 8, 2):  # every second cable from the floor: a fully constrained robot
+        anchor = f"<location>{xyz(BASE[k])}</location>"
+        cables = cables.replace(anchor, f"<location>{xyz(BASE[k] * [1, 1, 0])}</location>")
+    written = caspr.import_caspr(*files(bodies, cables))
+    cfg = load_text(tmp_path, written)
+    weight, n = mass * 9.81, 8
+    assert cfg.robot.tension_method == "min-2-norm"
+    assert cfg.robot.tension_floor.tolist() == [float(f"{weight / n:.3g}")] * n
+    pose, still = np.concatenate([PARENT + [0, 0, 1.5] + COM, np.zeros(3)]), np.zeros(6)
+    home = cfg.robot.inverse_dynamics(pose, still, still)
+    closed_form = cfg.robot.replace(tension_method="closed-form", tension_floor=0.0)
+    middle = closed_form.inverse_dynamics(pose, still, still)
+    assert middle.max() > checks.TENSIONS_ABOVE_WEIGHT * weight  # why the importer chose otherwise
+    assert home.min() >= weight / n * (1 - 1e-3) and home.max() < 10 * weight
+    assert check.check(cfg)["warnings"] == []
+    assert "closed-form's tensions at home reach" in written
 
 
 def test_multi_link_root_cause_is_reported_once(files):

@@ -479,11 +479,11 @@ def test_the_pretension_floor_is_read_checked_and_written_back():
 
 def test_check_warns_when_the_home_tensions_dwarf_the_weight():
     """SEGESTA's 125 g platform hangs on kilonewtons when the distribution aims at the middle
-    of its 0..5,000 N limits; min-2-norm brings it down to the load and the warning goes."""
+    of its 0..5,000 N limits; min-2-norm (its file's method) brings it down to the load."""
     segesta = robot_file.load("segesta")
-    (warning,) = check.check(segesta)["warnings"]
+    assert segesta.robot.tension_method == "min-2-norm" and check.check(segesta)["warnings"] == []
+    middle = dataclasses.replace(segesta, robot=segesta.robot.replace(tension_method="closed-form"))
+    (warning,) = check.check(middle)["warnings"]
     assert warning.startswith("segesta: the home tensions") and 'method = "min-2-norm"' in warning
     assert f"({segesta.robot.params[0] * segesta.robot.gravity:.3g} N)" in warning
-    smallest = dataclasses.replace(segesta, robot=segesta.robot.replace(tension_method="min-2-norm"))
-    assert check.check(smallest)["warnings"] == []
     assert check.check(robot_file.load("suspended8"))["warnings"] == []

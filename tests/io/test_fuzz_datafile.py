@@ -80,10 +80,10 @@ def corrupted(draw: st.DrawFn, base: str) -> str:
     header, rows = _table(text)
     names = header[0].split(",")
     kind = draw(st.sampled_from(["cell", "near-number", "scale", "drop column", "rename", "drop row",
-                                 "duplicate row", "swap rows", "cut", "random line"]), label="kind")
+                                 "duplicate row", "swap rows", "cut", "random line"]))
     event(kind)
-    row = draw(st.integers(0, len(rows) - 1), label="row")
-    column = draw(st.integers(0, len(names) - 1), label="column")
+    row = draw(st.integers(0, len(rows) - 1))
+    column = draw(st.integers(0, len(names) - 1))
     detail = ""
     if kind == "cell":
         rows[row][column] = draw(st.text(max_size=12).map(lambda s: s.replace(",", "").replace("\n", "")))
@@ -91,7 +91,7 @@ def corrupted(draw: st.DrawFn, base: str) -> str:
     elif kind == "near-number":
         rows[row][column] = detail = draw(st.sampled_from(NEAR_NUMBERS))
     elif kind == "scale":
-        factor = draw(st.sampled_from(FACTORS), label="factor")
+        factor = draw(st.sampled_from(FACTORS))
         detail = f"× {factor:g}"
         for cells in rows:
             cells[column] = repr(float(cells[column]) * factor)
@@ -106,14 +106,14 @@ def corrupted(draw: st.DrawFn, base: str) -> str:
     elif kind == "duplicate row":
         rows.insert(row, list(rows[row]))
     elif kind == "swap rows":
-        other = draw(st.integers(0, len(rows) - 1), label="other row")
+        other = draw(st.integers(0, len(rows) - 1))
         rows[row], rows[other] = rows[other], rows[row]
     out = "\n".join([",".join(names)] + [",".join(cells) for cells in rows]) + "\n"
     if kind == "cut":
-        out = out[:draw(st.integers(0, len(out)), label="cut")]
+        out = out[:draw(st.integers(0, len(out)))]
     elif kind == "random line":
         lines = out.splitlines()
-        lines.insert(draw(st.integers(0, len(lines)), label="at"), draw(st.text(max_size=40), label="line"))
+        lines.insert(draw(st.integers(0, len(lines))), draw(st.text(max_size=40)))
         out = "\n".join(lines) + "\n"
     result = Corrupted(out)
     label = names[column] if column < len(names) else column

@@ -196,7 +196,7 @@ factors = st.sampled_from(FACTORS) | st.floats(-1e3, 1e3)
 
 
 def _drawn_path(draw: st.DrawFn, base: str) -> Path:
-    return draw(st.sampled_from(PATHS[base]), label="path")
+    return draw(st.sampled_from(PATHS[base]))
 
 
 def _without(data: dict, path: Path) -> dict:
