@@ -72,9 +72,11 @@ class CableRobot:
             every cable above (its ``floor``); at most tension_max. Unlike tension_min it
             is the controller's choice, not the hardware's limit.
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
-            "closed-form", "qp", "min-2-norm", "min-1-norm" or "min-inf-norm" (see
-            :func:`cablesim.distribute_tensions`; the last two are Python's only);
-            None picks "exact" for n = 6 and "closed-form" otherwise.
+            "closed-form" (Pott's improved closed form), "qp", "min-2-norm", "min-1-norm",
+            "min-inf-norm", "puncture" or "barycentre" (see
+            :func:`cablesim.distribute_tensions`; min-1-norm and min-inf-norm are Python's
+            only, and the C loop runs barycentre for up to 8 cables); None picks "exact" for
+            n = 6 and "closed-form" otherwise.
         pulley_radii: (n,) or a scalar, the radius (m) of a swivel pulley at each base
             anchor; 0 (the default) is a point anchor. Over a pulley, b_i is where the cable
             coming from the winch first touches the wheel, and the wheel turns about the
@@ -549,7 +551,11 @@ def tension_limits_problem(
                 "must not exceed the upper limit")
     if method == "exact" and n != 6:
         return f'{how} "exact" needs exactly 6 cables, this robot has {n}'
-    if method in ("closed-form", "qp") and not np.all(np.isfinite(upper)):
+    if method in ("closed-form", "qp", "puncture") and not np.all(np.isfinite(upper)):
         return (f'{up} must be finite for {how} "{method}": the distribution aims at the middle '
                 'of the tension limits (or use "min-2-norm", which aims at the smallest tensions)')
+    if method == "barycentre" and not np.all(np.isfinite(upper)):
+        return (f'{up} must be finite for {how} "barycentre": the distribution takes the centroid '
+                'of the tensions within the limits (or use "min-2-norm", which aims at the smallest '
+                'tensions)')
     return None

@@ -97,18 +97,24 @@ class RobotStruct(_Held):
                                          (n, 4)))
         s.tension_min, s.tension_max = self.hold(lower), self.hold(upper)
         s.gravity = robot.gravity
-        s.method = c_method(robot.tension_method)
+        s.method = c_method(robot.tension_method, n)
         s.bound_tol = bound_tolerance(lower, upper) if bound_tol is None else bound_tol
         self.n_cables = n
 
 
-def c_method(method: str) -> int:
-    """The C loop's code for a distribution method; the linear programs (min-1-norm,
-    min-inf-norm) are Python's only, and are refused by name."""
+def c_method(method: str, n: int) -> int:
+    """The C loop's code for a distribution method over n cables; the linear programs
+    (min-1-norm, min-inf-norm) are Python's only, and the barycentre of more than
+    BARYCENTRE_MAX_CABLES cables, both refused by name."""
     if method not in structs.METHODS:
         raise ValueError(f"the C loop cannot distribute tensions by method {method!r} (a linear program, "
                          f"in Python only: cablesim.distribute_tensions); it runs "
                          f"{', '.join(structs.METHODS)}")
+    if method == "barycentre" and n > structs.BARYCENTRE_MAX_CABLES:
+        raise ValueError(f"the C loop distributes tensions by method 'barycentre' for up to "
+                         f"{structs.BARYCENTRE_MAX_CABLES} cables (a polygon of feasible tensions at most), "
+                         f"this robot has {n}: use it in Python (cablesim.distribute_tensions), or another "
+                         "method in the loop")
     return structs.METHODS[method]
 
 
@@ -240,7 +246,7 @@ def distribute(method: str, structure: ArrayLike, wrench: ArrayLike, lower: Arra
     mask = None if fixed is None else _array("fixed", fixed, (n,), np.uint8)
     weight = None if weights is None else _array("weights", weights, (n,))
     u, feasible, iterations = np.zeros(n), ctypes.c_int64(), ctypes.c_int64()
-    status = lib().cs_distribute(c_method(method), n, K.ctypes.data, w.ctypes.data, lo.ctypes.data,
+    status = lib().cs_distribute(c_method(method, n), n, K.ctypes.data, w.ctypes.data, lo.ctypes.data,
                                  up.ctypes.data, _pointer(weight), bound_tolerance(lo, up), _pointer(mask),
                                  u.ctypes.data, ctypes.addressof(feasible), ctypes.addressof(iterations))
     return status, u, bool(feasible.value), int(iterations.value)

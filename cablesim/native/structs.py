@@ -26,7 +26,8 @@ MAX_CABLES = 64  # CS_MAX_CABLES
 MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to controller
 LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
-METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3}
+METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3, "puncture": 6, "barycentre": 7}
+BARYCENTRE_MAX_CABLES = 8  # CS_BARYCENTRE_MAX_CABLES: C's barycentre has a null space of at most 2 dimensions
 SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
 EVENTS = {"payload": 0, "wrench": 1, "cable-break": 2}
@@ -165,6 +166,7 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_MAX_CABLES": (MAX_CABLES, f"{here}.MAX_CABLES"),
         "CS_MAX_PARAMS": (MAX_PARAMS, f"{here}.MAX_PARAMS"),
         "CS_MAX_PENDING": (MAX_PENDING, f"{here}.MAX_PENDING"),
+        "CS_BARYCENTRE_MAX_CABLES": (BARYCENTRE_MAX_CABLES, f"{here}.BARYCENTRE_MAX_CABLES"),
         "CS_EULER_SINGULARITY_COS": (checks.EULER_SINGULARITY_COS, "cablesim.checks.EULER_SINGULARITY_COS"),
         "CS_DIVERGED_POSITION_ERROR_M": (checks.DIVERGED_POSITION_ERROR_M,
                                          "cablesim.checks.DIVERGED_POSITION_ERROR_M"),

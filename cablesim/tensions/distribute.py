@@ -7,7 +7,8 @@ and stay within ``lower <= u <= upper`` (cables cannot push, and break or slip w
 too hard). For ``n > 6`` there are infinitely many solutions; ``"closed-form"`` and
 ``"qp"`` aim at the *middle of the bounds* ``u_m = (lower + upper) / 2``, the choice with the
 most margin, ``"min-2-norm"`` at the smallest (weighted) tensions, the choice that spares the
-winches when the limits are far above the load.
+winches when the limits are far above the load, ``"puncture"`` between the two, and
+``"barycentre"`` at the centre of all admissible tensions.
 
 A pretension ``floor`` (N, one number or one per cable; none by default) raises every method's
 lower bound to ``max(lower, floor)``: slack cables lose stiffness long before they reach 0 N.
@@ -18,7 +19,8 @@ Methods
     ``u = K^-1 w``, the unique solution, by LU with partial pivoting compiled with numba
     (:mod:`cablesim.tensions.exact`).
 ``"closed-form"``
-    The improved closed-form method of Pott [1]_: ``u = u_m + K_r^+ (w - K u_m)``; while a
+    The *improved* closed-form method of Pott [1]_ (not his first, plain closed form, which
+    stops at the first violation): ``u = u_m + K_r^+ (w - K u_m)``; while a
     tension is out of bounds and more than 6 cables are free, the cable with the largest
     violation is fixed at the bound it violates, its force moves to the wrench side, its
     column is removed and the solve is repeated. At most ``n - 5`` solves of a 6 x 6 system
@@ -53,6 +55,48 @@ Methods
     An optimum of ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s`` (the largest
     tension, cables pulling), by HiGHS: the most even tensions at the top. Complete; the
     largest tension is unique, the others need not be, so it is not continuous either.
+``"puncture"``
+    The puncture method of Müller, Reichert and Bruckmann [3]_ (CASPR's ``id_cf_pm``) on the
+    improved closed form: the minimum-norm tensions ``u_p = K^+ w`` (one 6 x 6 solve) if they
+    are within the bounds; otherwise the closed form's ``u_cf``, and if that is infeasible
+    the request is reported infeasible (with the closed form's answer clipped, as
+    ``"closed-form"``); else the point where the segment from ``u_p`` to ``u_cf`` first
+    enters the bounds, ``u_p + s (u_cf - u_p)`` with the smallest ``s`` in [0, 1] that puts
+    every cable within its lower *and* upper bound (every point of the segment meets the
+    wrench, both ends do). CASPR looks at the lower bounds only, and can return tensions
+    above an upper one.
+
+    Guarantees: feasible exactly when ``"closed-form"`` is (so not complete either); never a
+    larger 2-norm than the closed form (``u_cf - u_p`` lies in the null space of ``K``,
+    orthogonal to ``u_p``, so the norm grows with ``s``), the least tensions where ``u_p``
+    is admissible; the cost of the closed form plus one 6 x 6 solve. The tensions vary
+    continuously wherever the closed form's do: ``s`` is the largest of the cables'
+    continuous entry points (a tie between two cables entering at once is no jump), and it
+    falls to 0 as ``u_p`` enters the bounds.
+``"barycentre"``
+    The volume centroid of the polytope of admissible tensions ``{u : K u = w, lower <= u
+    <= upper}`` (Mikelsons et al. [4]_; for ``n = 8`` the polygon of Gouttefarde et al.
+    [5]_), computed in the coordinates ``λ`` of an orthonormal basis ``N`` of the null space
+    of ``K`` (``u = u_p + N λ``, ``u_p`` and ``N`` from a QR factorisation of ``K^T``), in
+    ``r = n - 6`` dimensions: for ``r = 0`` ``u_p``, for ``r = 1`` the middle of an interval,
+    for ``r = 2`` the area centroid of a polygon (a box around it clipped by the ``2 n``
+    half-planes of the bounds, then a fan of triangles), and for ``r >= 3`` (Python only) by
+    qhull: the vertices by ``scipy.spatial.HalfspaceIntersection`` about the Chebyshev
+    centre (a linear program), and a Delaunay triangulation of them, its simplices'
+    centroids weighted by their volumes. The polytope is taken with its bounds widened by
+    ``bound_tolerance`` (the tensions are then clipped into the bounds, as every method's),
+    so that a request admissible within the tolerance has a polytope of nonzero volume. The
+    centroid is affine-invariant: the answer does not depend on the basis ``N``.
+
+    Guarantees: complete, as ``"qp"``: feasible exactly when admissible tensions exist (up to
+    the tolerances), with the nearest admissible wrench as fallback otherwise; unique; the
+    most margin to the bounds on average over the admissible tensions; continuous in ``K``
+    and ``w`` as long as the polytope keeps a nonzero volume, which the widened one always
+    has (where it is too thin for the arithmetic, the answer is the mean of its vertices,
+    still admissible; for ``r >= 3`` the Chebyshev centre where qhull cannot resolve it).
+    ``upper`` must be finite (the polytope must be bounded). The C loop runs it for ``n <=
+    8`` (``r <= 2``, every built-in robot of 8 cables) and refuses more cables by name; in
+    Python ``r >= 3`` costs a linear program and two qhull calls (milliseconds).
 
 Exact, feasible, singular
 -------------------------
@@ -66,8 +110,9 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     wrench takes. Six cables have no other tensions to offer; a negative tension is a cable
     asked to push, for the plant (which saturates it) or the user to see, not something to
     clip away. The bounds are judged (*feasible*), not enforced. Upper bounds may be
-    infinite for exact and the min-norm methods only: ``"closed-form"`` and ``"qp"`` aim at
-    the middle of the bounds, which an unbounded limit has not.
+    infinite for exact and the min-norm methods only: ``"closed-form"``, ``"qp"`` and
+    ``"puncture"`` aim at the middle of the bounds, which an unbounded limit has not, and
+    ``"barycentre"`` needs a bounded polytope.
 *singular*
     ``K`` counts as singular when a pivot of its LU factors vanishes or its 1-norm
     condition number ``||K||_1 ||K^-1||_1`` (computed exactly from the factors) exceeds
@@ -76,15 +121,15 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     ``feasible=False``, with the minimum-norm least-squares tensions (singular values below
     ``s_max / EXACT_CONDITION_LIMIT`` dropped) as they are; the C loop stops with
     ``STRUCTURE_SINGULAR``; ``CableRobot.inverse_dynamics`` raises :class:`ValueError`.
-    ``"closed-form"`` and ``"qp"`` judge each answer by *feasible* alone: a ``K`` of lower
-    rank leaves some wrenches out of reach, which they report infeasible.
+    The other methods judge each answer by *feasible* alone: a ``K`` of lower rank leaves
+    some wrenches out of reach, which they report infeasible.
 *feasible*
     The returned tensions meet the wrench, ``||K u - w|| <= WRENCH_RTOL (||w|| +
     ||K||_F ||u||)`` (2-norms: a normwise relative backward error, so that a wrench near zero,
     pretension only, is judged by the size of the cable forces rather than by its own size),
     and lie within the bounds up to ``bound_tolerance``, ``BOUND_RTOL * max(|lower|,
     |upper|)`` over all cables (0 if a bound is infinite: no tolerance is relative to it);
-    for exact, ``K`` is also regular. ``"closed-form"`` and ``"qp"`` return tensions clipped
+    for exact, ``K`` is also regular. Every method but exact returns tensions clipped
     exactly into the bounds, on success and on failure; exact returns its solve unclipped.
     ``CableRobot.inverse_dynamics`` returns tensions that meet the wrench or raises: exact's
     solve whatever the bounds (raising for a singular ``K``), the other methods' tensions
@@ -94,10 +139,10 @@ The thresholds (``EXACT_CONDITION_LIMIT``, ``WRENCH_RTOL``, ``BOUND_RTOL``) and
 ``bound_tolerance`` are in :mod:`cablesim.checks`, which the C loop's copies are held to
 when it loads.
 
-Failures never raise. On failure the tensions are, for ``"closed-form"``, its own answer
-clipped to the bounds (cheap, so a control loop or a workspace grid stays fast, but not the
-nearest wrench), for ``"qp"`` and the min-norm methods the tensions within the bounds whose
-wrench is nearest to ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear``
+Failures never raise. On failure the tensions are, for ``"closed-form"`` and ``"puncture"``,
+the closed form's answer clipped to the bounds (cheap, so a control loop or a workspace grid
+stays fast, but not the nearest wrench), for ``"qp"``, the min-norm methods and
+``"barycentre"`` the tensions within the bounds whose wrench is nearest to ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear``
 with BVLS: slower, run only on failure), and for ``"exact"`` its solve (above). Malformed
 requests (wrong shapes, NaN, inf other than an upper bound of exact or a min-norm method,
 ``lower > upper``, unknown method, ``floor`` above ``upper``, weights not positive or given
@@ -105,8 +150,8 @@ to another method than ``"min-2-norm"``) raise :class:`ValueError` naming the of
 argument.
 
 :func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
-for ``"exact"`` and ``"closed-form"`` (suitable for workspace grids of 10^4..10^5 poses);
-the optimising methods loop over the poses.
+for ``"exact"``, ``"closed-form"`` and ``"puncture"`` (suitable for workspace grids of
+10^4..10^5 poses); the optimising methods and ``"barycentre"`` loop over the poses.
 
 References
 ----------
@@ -116,6 +161,15 @@ References
 .. [2] D. Arnström, A. Bemporad, D. Axehill, "A dual active-set solver for embedded
    quadratic programming using recursive LDL^T updates", IEEE Transactions on Automatic
    Control 67(8), 2022.
+.. [3] K. Müller, C. Reichert, T. Bruckmann, "Analysis of a real-time capable cable force
+   computation method", in Cable-Driven Parallel Robots (CableCon 2014), Mechanisms and
+   Machine Science 32, Springer, 2015.
+.. [4] L. Mikelsons, T. Bruckmann, M. Hiller, D. Schramm, "A real-time capable force
+   calculation algorithm for redundant tendon-based parallel manipulators", IEEE
+   International Conference on Robotics and Automation (ICRA), 2008.
+.. [5] M. Gouttefarde, J. Lamaury, C. Reichert, T. Bruckmann, "A versatile tension
+   distribution algorithm for n-DOF parallel robots driven by n + 2 cables", IEEE
+   Transactions on Robotics 31(6), 2015.
 """
 
 from __future__ import annotations
@@ -139,11 +193,13 @@ __all__ = [
     "distribute_tensions_batch",
 ]
 
-METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm", "min-1-norm", "min-inf-norm")
+METHODS: Final = ("exact", "closed-form", "qp", "min-2-norm", "min-1-norm", "min-inf-norm", "puncture",
+                  "barycentre")
 """The valid values of ``method``."""
 _METHOD_SET: Final = frozenset(METHODS)
 _LP_METHODS: Final = frozenset(("min-1-norm", "min-inf-norm"))
-_OPTIMISING_METHODS: Final = frozenset(("qp", "min-2-norm")) | _LP_METHODS  # complete, with a fallback
+# Complete, with the nearest admissible wrench as fallback.
+_OPTIMISING_METHODS: Final = frozenset(("qp", "min-2-norm", "barycentre")) | _LP_METHODS
 # Their targets ignore the upper limit, so it may be inf.
 _UNBOUNDED_METHODS: Final = frozenset(("exact", "min-2-norm")) | _LP_METHODS
 
@@ -170,8 +226,8 @@ class TensionResult:
     Attributes
     ----------
     tensions : ndarray, shape (n,)
-        Cable tensions: within the bounds for ``"closed-form"`` and ``"qp"``, the solve as it
-        is for ``"exact"`` (see the module).
+        Cable tensions: within the bounds for every method but ``"exact"``, the solve as it
+        is for that one (see the module).
     feasible : bool
         True if ``tensions`` meet the wrench and the bounds (see the module).
     method : str
@@ -181,7 +237,9 @@ class TensionResult:
     iterations : int
         ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
         bound); ``"qp"``, ``"min-2-norm"``: DAQP active-set iterations; ``"min-1-norm"``,
-        ``"min-inf-norm"``: HiGHS iterations.
+        ``"min-inf-norm"``: HiGHS iterations; ``"puncture"``: 1 + the closed form's solves
+        (1 alone where the minimum-norm tensions are admissible); ``"barycentre"``: the
+        number of vertices of the polytope (0 if it is empty).
     singular : bool
         ``"exact"`` found ``K`` singular (see the module) and has no tensions; always False
         for the other methods.
@@ -237,7 +295,7 @@ def distribute_tensions(
     lower, upper : float or array_like, shape (n,)
         Tension bounds in N; scalars apply to every cable. ``upper`` may be inf for
         ``"exact"`` and the min-norm methods.
-    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm"}
+    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm", "puncture", "barycentre"}
         See the module docstring. ``"exact"`` needs ``n = 6``.
     floor : float or array_like, shape (n,), optional
         Pretension in N: the lower bounds become ``max(lower, floor)`` (None: no floor).
@@ -270,6 +328,10 @@ def distribute_tensions(
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), None)
     elif method in _LP_METHODS:
         u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
+    elif method == "puncture":
+        u, in_bounds, iterations = _puncture(K_arr, w, lo, up, bound_tol)
+    elif method == "barycentre":
+        u, in_bounds, iterations = _barycentre(K_arr, w, lo, up, bound_tol)
     else:
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, np.zeros(n), weight)
     tensions = np.minimum(np.maximum(u, lo), up)
@@ -303,9 +365,9 @@ def distribute_tensions_batch(
     lower, upper : float or array_like, shape (n,)
         Tension bounds, the same for every pose; ``upper`` may be inf for ``"exact"`` and
         the min-norm methods.
-    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm"}
-        ``"exact"`` and ``"closed-form"`` are vectorised; the optimising methods loop over
-        the poses.
+    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm", "puncture", "barycentre"}
+        ``"exact"``, ``"closed-form"`` and ``"puncture"`` are vectorised; the optimising
+        methods and ``"barycentre"`` loop over the poses.
     floor, weights
         As in :func:`distribute_tensions`, the same for every pose.
 
@@ -345,7 +407,10 @@ def distribute_tensions_batch(
             iterations=np.array([r.iterations for r in results], dtype=int),
             singular=np.zeros(N, dtype=bool),
         )
-    u, in_bounds, iterations = _closed_form_batch(K_arr, w, lo, up, bound_tol)
+    if method == "puncture":
+        u, in_bounds, iterations = _puncture_batch(K_arr, w, lo, up, bound_tol)
+    else:
+        u, in_bounds, iterations = _closed_form_batch(K_arr, w, lo, up, bound_tol)
     tensions = np.minimum(np.maximum(u, lo), up)
     residual = np.einsum("kij,kj->ki", K_arr, tensions) - w
     residual_norm = np.sqrt(np.einsum("ki,ki->k", residual, residual))
@@ -616,6 +681,178 @@ def _lp(
     return (fit.x[:n] if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
 
 
+def _puncture(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """The puncture method of Müller, Reichert and Bruckmann on Pott's improved closed form.
+
+    Returns (tensions before clipping, whether they are within bounds, number of 6 x 6 solves).
+    """
+    _, _, x, info = _lapack().dgesv(K @ K.T, w)
+    if info == 0:  # else K is singular: the closed form finds it so too
+        least = K.T @ x
+        if float(np.max(np.maximum(lower - least, least - upper))) <= bound_tol:
+            return least, True, 1
+    u, in_bounds, solves = _closed_form(K, w, lower, upper, bound_tol)
+    if not in_bounds or info != 0:
+        return u, False, 1 + solves
+    return least + float(_puncture_step(least, u, lower, upper)) * (u - least), True, 1 + solves
+
+
+def _puncture_step(least: NDArray[np.float64], closed: NDArray[np.float64], lower: NDArray[np.float64],
+                   upper: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest s in [0, 1] with ``least + s (closed - least)`` within the bounds, for
+    ``closed`` within them (up to the tolerance) and the last axis the cables' (any batch
+    axes before it): each cable outside its bounds at ``least`` enters them at the ratio of
+    its distances to the bound (1 where ``closed`` is at the bound or just beyond it)."""
+    below, above = least < lower, least > upper
+    entering = np.where(below, closed > lower, closed < upper)
+    bound = np.where(below, lower, upper)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.where(entering, (bound - least) / (closed - least), 1.0)
+    return np.minimum(np.max(np.where(below | above, step, 0.0), axis=-1), 1.0)
+
+
+def _barycentre(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """The centroid of the tension polytope (see the module).
+
+    Returns (tensions, whether the polytope is not empty, its number of vertices).
+    """
+    n = K.shape[1]
+    Q, R = np.linalg.qr(K.T, mode="complete")
+    # K = Rᵀ Q₁ᵀ: the minimum-norm tensions are Q₁ y with Rᵀ y = w, the null space Q₂.
+    y, info = _lapack().dtrtrs(R[:6], w, lower=0, trans=1)
+    if info != 0 or not np.all(np.isfinite(y)):  # K of rank below 6
+        return 0.5 * (lower + upper), False, 0
+    least = Q[:, :6] @ y
+    offset, vertices = _polytope_centroid(least, Q[:, 6:], lower - bound_tol, upper + bound_tol)
+    if offset is None:
+        return np.minimum(np.maximum(least, lower), upper), False, 0
+    return least + Q[:, 6:] @ offset, True, vertices
+
+
+def _polytope_centroid(
+    least: NDArray[np.float64], basis: NDArray[np.float64], lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+) -> tuple[NDArray[np.float64] | None, int]:
+    """The centroid λ of {λ : lower <= least + basis λ <= upper} for an orthonormal ``basis``
+    (n, r), and the polytope's number of vertices; (None, 0) if it is empty."""
+    r = basis.shape[1]
+    above, below = upper - least, least - lower  # basis λ <= above, -basis λ <= below
+    if r == 0:
+        return (np.zeros(0), 1) if np.all(above >= 0.0) and np.all(below >= 0.0) else (None, 0)
+    if r == 1:
+        return _interval_middle(basis[:, 0].tolist(), above.tolist(), below.tolist())
+    if r == 2:
+        # ‖λ‖ = ‖basis λ‖ <= radius on the polytope: the box [-radius, radius]² holds it.
+        radius = 2.0 * math.sqrt(float(np.sum(np.maximum(np.abs(above), np.abs(below)) ** 2)))
+        return _polygon_centroid(basis.tolist(), above.tolist(), below.tolist(), radius)
+    return _polytope_centroid_qhull(np.vstack((basis, -basis)), np.concatenate((above, below)))
+
+
+def _interval_middle(normal: list[float], above: list[float], below: list[float]
+                     ) -> tuple[NDArray[np.float64] | None, int]:
+    """The middle of {t : normal_i t <= above_i, -normal_i t <= below_i}."""
+    low, high = -math.inf, math.inf
+    for a, up, down in zip(normal, above, below, strict=True):
+        if a > 0.0:
+            high, low = min(high, up / a), max(low, -down / a)
+        elif a < 0.0:
+            high, low = min(high, -down / a), max(low, up / a)
+        elif up < 0.0 or down < 0.0:  # this cable's tension does not move: out of its bounds
+            return None, 0
+    if not low <= high:
+        return None, 0
+    return np.array([0.5 * (low + high)]), 2
+
+
+def _polygon_centroid(normals: list[list[float]], above: list[float], below: list[float], radius: float
+                      ) -> tuple[NDArray[np.float64] | None, int]:
+    """The area centroid of the polygon {λ : normal_i λ <= above_i, -normal_i λ <= below_i}
+    within the box [-radius, radius]²: the box clipped by each half-plane in turn
+    (Sutherland-Hodgman, counter-clockwise), then the centroids of a fan of triangles from
+    the first vertex weighted by their areas (negative areas, rounding's, count as zero: the
+    answer stays a convex combination of points of the polygon); the mean of the vertices
+    where every area vanishes."""
+    polygon = [(-radius, -radius), (radius, -radius), (radius, radius), (-radius, radius)]
+    for (a0, a1), up, down in zip(normals, above, below, strict=True):
+        for c0, c1, bound in ((a0, a1, up), (-a0, -a1, down)):
+            distance = [c0 * x + c1 * y - bound for x, y in polygon]
+            clipped = []
+            for k, (x, y) in enumerate(polygon):
+                j = k + 1 if k + 1 < len(polygon) else 0
+                here, there = distance[k], distance[j]
+                if here <= 0.0:
+                    clipped.append((x, y))
+                if (here < 0.0 < there) or (there < 0.0 < here):
+                    t = here / (here - there)
+                    clipped.append((x + t * (polygon[j][0] - x), y + t * (polygon[j][1] - y)))
+            polygon = clipped
+            if not polygon:
+                return None, 0
+    x0, y0 = polygon[0]
+    area = sum_x = sum_y = 0.0
+    for (x1, y1), (x2, y2) in zip(polygon[1:-1], polygon[2:], strict=True):
+        dx1, dy1, dx2, dy2 = x1 - x0, y1 - y0, x2 - x0, y2 - y0
+        twice = dx1 * dy2 - dx2 * dy1
+        if twice > 0.0:
+            area += twice
+            sum_x += twice * (dx1 + dx2)
+            sum_y += twice * (dy1 + dy2)
+    if area > 0.0:
+        return np.array([x0 + sum_x / (3.0 * area), y0 + sum_y / (3.0 * area)]), len(polygon)
+    return np.mean(np.array(polygon), axis=0), len(polygon)
+
+
+def _polytope_centroid_qhull(normals: NDArray[np.float64], bounds: NDArray[np.float64]
+                             ) -> tuple[NDArray[np.float64] | None, int]:
+    """The volume centroid of {λ : normals λ <= bounds} (r >= 3 dimensions, bounded): its
+    vertices by qhull's halfspace intersection about the Chebyshev centre (a linear
+    program), a Delaunay triangulation of them, the simplices' centroids weighted by their
+    volumes; the mean of the vertices where qhull finds no volume, the Chebyshev centre
+    where it cannot resolve the polytope (thinner than its precision)."""
+    from scipy.optimize import linprog  # slow to import, only this method needs them
+    from scipy.spatial import Delaunay, HalfspaceIntersection, QhullError
+
+    r = normals.shape[1]
+    lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    moving = lengths > 0.0
+    if np.any(bounds[~moving] < 0.0):  # a cable whose tension does not move, out of its bounds
+        return None, 0
+    normals, bounds, lengths = normals[moving], bounds[moving], lengths[moving]
+    # The Chebyshev centre: the largest ball, radius t, inside every half-space.
+    cost = np.zeros(r + 1)
+    cost[r] = -1.0
+    fit = linprog(cost, A_ub=np.column_stack((normals, lengths)), b_ub=bounds,
+                  bounds=[(None, None)] * r + [(None, float(np.max(np.abs(bounds))))], method="highs")
+    if fit.status != 0 or not fit.x[r] > 0.0:
+        return None, 0
+    centre = fit.x[:r]
+    try:
+        points = HalfspaceIntersection(np.column_stack((normals, -bounds)), centre).intersections
+    except QhullError:
+        return centre, 0
+    try:
+        simplices = points[Delaunay(points).simplices]
+    except QhullError:
+        return points.mean(axis=0), len(points)
+    volumes = np.abs(np.linalg.det(simplices[:, 1:] - simplices[:, :1]))
+    total = float(volumes.sum())
+    if not total > 0.0:
+        return points.mean(axis=0), len(points)
+    return volumes @ simplices.mean(axis=1) / total, len(points)
+
+
 def _nearest_admissible(
     K: NDArray[np.float64],
     w: NDArray[np.float64],
@@ -693,6 +930,32 @@ def _closed_form_batch(
         column = K[pending, :, worst]
         normal[pending] -= column[:, :, None] * column[:, None, :]
         rhs[pending] -= column * (bound - middle[worst])[:, None]
+    return tensions, in_bounds, solves
+
+
+def _puncture_batch(
+    K: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    bound_tol: float,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.int_]]:
+    """:func:`_puncture` on every pose: the closed form only on the poses whose minimum-norm
+    tensions leave the bounds."""
+    KT = K.transpose(0, 2, 1)
+    x, singular = _solve_each(K @ KT, w)
+    least = (KT @ x[:, :, None])[:, :, 0]
+    inside = ~singular & (np.max(np.maximum(lower - least, least - upper), axis=1) <= bound_tol)
+    tensions, in_bounds, solves = least, inside.copy(), np.ones(len(K), dtype=int)
+    pending = np.flatnonzero(~inside)
+    if pending.size:
+        closed, closed_in_bounds, closed_solves = _closed_form_batch(K[pending], w[pending], lower, upper,
+                                                                      bound_tol)
+        in_bounds[pending] = closed_in_bounds & ~singular[pending]
+        solves[pending] += closed_solves
+        step = _puncture_step(least[pending], closed, lower, upper)
+        tensions[pending] = np.where(in_bounds[pending, None],
+                                     least[pending] + step[:, None] * (closed - least[pending]), closed)
     return tensions, in_bounds, solves
 
 

@@ -26,6 +26,7 @@ extern "C" {
 #define CS_MAX_CABLES 64
 #define CS_MAX_PARAMS 10   /* ρ has 7 or 10 entries */
 #define CS_MAX_PENDING 4096 /* samples on their way from sensor to controller */
+#define CS_BARYCENTRE_MAX_CABLES 8 /* CS_BARYCENTRE: a null space of at most 2 dimensions */
 
 /* Thresholds of the loop, each defined once on the Python side too (cablesim.checks). */
 #define CS_EULER_SINGULARITY_COS 1e-6    /* |cos θ2| below this: P(Θ) is singular (gimbal lock) */
@@ -36,7 +37,7 @@ extern "C" {
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
-enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3 };
+enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_PUNCTURE = 6, CS_BARYCENTRE = 7 };
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
 enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
@@ -58,7 +59,8 @@ typedef struct {
     const double *tension_min;       /* (n,) the limits the distribution aims within */
     const double *tension_max;       /* (n,) */
     double gravity;                  /* m/s² along −z */
-    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM */
+    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM,
+                                      * CS_PUNCTURE, CS_BARYCENTRE (n ≤ CS_BARYCENTRE_MAX_CABLES) */
     double bound_tol;                /* tensions within the limits up to this (N) */
 } cs_robot;
 
@@ -217,8 +219,12 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
  * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped), CS_QP (min |u − u_mid|² by a
  * dual active-set method) or CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
- * the identity when weights is NULL; the other methods ignore weights); when a QP is
- * infeasible, the tensions within the limits whose wrench is nearest to w. bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
+ * the identity when weights is NULL; the other methods ignore weights), CS_PUNCTURE (the
+ * minimum-norm tensions, or the point where the segment from them to the closed form's enters
+ * the limits) or CS_BARYCENTRE (the centroid of the feasible tensions, at most
+ * CS_BARYCENTRE_MAX_CABLES cables not fixed: more are reported infeasible); when a QP or the
+ * barycentre is infeasible, the tensions within the limits whose wrench is nearest to w.
+ * bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
  * Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
  * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
  * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves or

@@ -116,6 +116,234 @@ static int closed_form(int n, const double *K, const double w[6], const double *
     }
 }
 
+/* ------------------------------------------------------------------------ puncture */
+/* The puncture method of Müller, Reichert and Bruckmann on the closed form above: the
+ * minimum-norm tensions K⁺w if they are within the limits, else the point where the segment
+ * from them to the closed form's (feasible) tensions enters the limits, lower and upper.
+ * Returns whether the tensions are within the limits; *solves counts the 6 × 6 solves. */
+static int puncture(int n, const double *K, const double w[6], const double *lower, const double *upper,
+                    double tol, const uint8_t *fixed, double *u, int64_t *solves)
+{
+    double normal[36] = {0}, x[6], least[CS_MAX_CABLES];
+    memcpy(x, w, sizeof x);
+    for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 6; ++c)
+            for (int i = 0; i < n; ++i)
+                if (!(fixed && fixed[i])) normal[6 * r + c] += K[n * r + i] * K[n * c + i];
+    const int regular = cs_solve(6, normal, x, 1); /* else K is singular: so the closed form finds it */
+    if (regular) {
+        double worst = -INFINITY;
+        for (int i = 0; i < n; ++i) {
+            double dot = 0.0;
+            for (int r = 0; r < 6; ++r) dot += K[n * r + i] * x[r];
+            least[i] = fixed && fixed[i] ? 0.0 : dot;
+            if (!(fixed && fixed[i])) worst = fmax(worst, fmax(lower[i] - least[i], least[i] - upper[i]));
+        }
+        if (worst <= tol) {
+            memcpy(u, least, (size_t)n * sizeof *u);
+            *solves = 1;
+            return 1;
+        }
+    }
+    int64_t closed_solves;
+    const int in_bounds = closed_form(n, K, w, lower, upper, tol, fixed, u, &closed_solves);
+    *solves = 1 + closed_solves;
+    if (!in_bounds || !regular) return 0;
+    double step = 0.0; /* the smallest s in [0, 1] with least + s (u − least) within the limits */
+    for (int i = 0; i < n; ++i) {
+        if (fixed && fixed[i]) continue;
+        if (least[i] < lower[i])
+            step = fmax(step, u[i] > lower[i] ? (lower[i] - least[i]) / (u[i] - least[i]) : 1.0);
+        else if (least[i] > upper[i])
+            step = fmax(step, u[i] < upper[i] ? (upper[i] - least[i]) / (u[i] - least[i]) : 1.0);
+    }
+    step = fmin(step, 1.0);
+    for (int i = 0; i < n; ++i) u[i] = least[i] + step * (u[i] - least[i]);
+    return 1;
+}
+
+/* ---------------------------------------------------------------------- barycentre */
+/* The centroid of the tension polytope {u : K u = w, lower − tol ≤ u ≤ upper + tol} of the
+ * free cables, in the coordinates λ of an orthonormal basis N of K's null space
+ * (u = K⁺w + N λ, both from a Householder QR factorisation of Kᵀ), as
+ * cablesim.tensions.distribute computes it for r = n − 6 ≤ 2: the middle of an interval, or
+ * the area centroid of a polygon clipped from a box. */
+enum { POLYGON_CAPACITY = 4 * CS_BARYCENTRE_MAX_CABLES + 16 };
+
+/* The middle of {t : normal_i t ≤ above_i, −normal_i t ≤ below_i}; 0 if it is empty. */
+static int interval_middle(int m, const double *normal, const double *above, const double *below,
+                           double *middle)
+{
+    double low = -INFINITY, high = INFINITY;
+    for (int i = 0; i < m; ++i) {
+        if (normal[i] > 0.0) {
+            high = fmin(high, above[i] / normal[i]);
+            low = fmax(low, -below[i] / normal[i]);
+        } else if (normal[i] < 0.0) {
+            high = fmin(high, -below[i] / normal[i]);
+            low = fmax(low, above[i] / normal[i]);
+        } else if (above[i] < 0.0 || below[i] < 0.0) { /* a tension that does not move, out of bounds */
+            return 0;
+        }
+    }
+    if (!(low <= high)) return 0;
+    *middle = 0.5 * (low + high);
+    return 1;
+}
+
+/* The area centroid of {λ : normal_i λ ≤ above_i, −normal_i λ ≤ below_i} (normal (m, 2))
+ * within the box [−radius, radius]²: Sutherland-Hodgman clipping, counter-clockwise, then a
+ * fan of triangles from the first vertex weighted by their areas, negative ones (rounding's)
+ * counted as zero; the vertices' mean where every area vanishes. Returns the number of
+ * vertices, 0 if the polygon is empty. */
+static int polygon_centroid(int m, const double *normal, const double *above, const double *below,
+                            double radius, double centroid[2])
+{
+    double polygon[2 * POLYGON_CAPACITY], clipped[2 * POLYGON_CAPACITY], distance[POLYGON_CAPACITY];
+    const double box[8] = {-radius, -radius, radius, -radius, radius, radius, -radius, radius};
+    int count = 4;
+    memcpy(polygon, box, sizeof box);
+    for (int h = 0; h < 2 * m; ++h) {
+        const int i = h / 2, side = h % 2 ? -1 : 1;
+        const double c0 = side * normal[2 * i], c1 = side * normal[2 * i + 1];
+        const double bound = side > 0 ? above[i] : below[i];
+        int kept = 0;
+        for (int k = 0; k < count; ++k) distance[k] = c0 * polygon[2 * k] + c1 * polygon[2 * k + 1] - bound;
+        for (int k = 0; k < count && kept < POLYGON_CAPACITY - 1; ++k) {
+            const int j = k + 1 < count ? k + 1 : 0;
+            const double here = distance[k], there = distance[j];
+            if (here <= 0.0) {
+                clipped[2 * kept] = polygon[2 * k];
+                clipped[2 * kept + 1] = polygon[2 * k + 1];
+                ++kept;
+            }
+            if ((here < 0.0 && 0.0 < there) || (there < 0.0 && 0.0 < here)) {
+                const double t = here / (here - there);
+                clipped[2 * kept] = polygon[2 * k] + t * (polygon[2 * j] - polygon[2 * k]);
+                clipped[2 * kept + 1] = polygon[2 * k + 1] + t * (polygon[2 * j + 1] - polygon[2 * k + 1]);
+                ++kept;
+            }
+        }
+        count = kept;
+        if (count == 0) return 0;
+        memcpy(polygon, clipped, (size_t)(2 * count) * sizeof *polygon);
+    }
+    const double x0 = polygon[0], y0 = polygon[1];
+    double area = 0.0, sum_x = 0.0, sum_y = 0.0;
+    for (int k = 1; k + 1 < count; ++k) {
+        const double dx1 = polygon[2 * k] - x0, dy1 = polygon[2 * k + 1] - y0;
+        const double dx2 = polygon[2 * k + 2] - x0, dy2 = polygon[2 * k + 3] - y0;
+        const double twice = dx1 * dy2 - dx2 * dy1;
+        if (twice > 0.0) {
+            area += twice;
+            sum_x += twice * (dx1 + dx2);
+            sum_y += twice * (dy1 + dy2);
+        }
+    }
+    if (area > 0.0) {
+        centroid[0] = x0 + sum_x / (3.0 * area);
+        centroid[1] = y0 + sum_y / (3.0 * area);
+    } else {
+        centroid[0] = centroid[1] = 0.0;
+        for (int k = 0; k < count; ++k) {
+            centroid[0] += polygon[2 * k] / count;
+            centroid[1] += polygon[2 * k + 1] / count;
+        }
+    }
+    return count;
+}
+
+/* Returns whether the polytope is not empty (u its centroid), with *vertices its vertices;
+ * more than CS_BARYCENTRE_MAX_CABLES free cables (a null space of more than two dimensions)
+ * or fewer than 6 count as empty. */
+static int barycentre(int n, const double *K, const double w[6], const double *lower, const double *upper,
+                      double tol, const uint8_t *fixed, double *u, int64_t *vertices)
+{
+    enum { M = CS_BARYCENTRE_MAX_CABLES };
+    int index[M], m = 0;
+    *vertices = 0;
+    for (int i = 0; i < n; ++i) {
+        u[i] = fixed && fixed[i] ? 0.0 : 0.5 * (lower[i] + upper[i]);
+        if (fixed && fixed[i]) continue;
+        if (m == M) return 0;
+        index[m++] = i;
+    }
+    if (m < 6) return 0;
+    /* Householder QR of A = K_Fᵀ (m × 6): H_5 ⋯ H_0 A = [R; 0], Q = H_0 ⋯ H_5. */
+    double a[M * 6], v[6][M], vv[6];
+    for (int k = 0; k < m; ++k)
+        for (int c = 0; c < 6; ++c) a[6 * k + c] = K[n * c + index[k]];
+    for (int j = 0; j < 6; ++j) {
+        double norm = 0.0;
+        for (int k = j; k < m; ++k) norm += a[6 * k + j] * a[6 * k + j];
+        norm = sqrt(norm);
+        if (norm == 0.0) return 0; /* K of rank below 6 */
+        const double beta = -copysign(norm, a[6 * j + j]);
+        vv[j] = 0.0;
+        for (int k = j; k < m; ++k) {
+            v[j][k] = k == j ? a[6 * j + j] - beta : a[6 * k + j];
+            vv[j] += v[j][k] * v[j][k];
+        }
+        for (int c = j; c < 6; ++c) {
+            double dot = 0.0;
+            for (int k = j; k < m; ++k) dot += v[j][k] * a[6 * k + c];
+            const double f = 2.0 * dot / vv[j];
+            for (int k = j; k < m; ++k) a[6 * k + c] -= f * v[j][k];
+        }
+    }
+    /* Rᵀ y = w: the minimum-norm tensions are Q [y; 0], the null space Q's last m − 6 columns. */
+    double least[M] = {0}, basis[M * 2] = {0}; /* basis (m, r) row-major, r ≤ 2 */
+    const int r = m - 6;
+    for (int j = 0; j < 6; ++j) {
+        double sum = w[j];
+        for (int k = 0; k < j; ++k) sum -= a[6 * k + j] * least[k];
+        least[j] = sum / a[6 * j + j];
+    }
+    if (!cs_all_finite(least, 6)) return 0;
+    for (int col = -1; col < r; ++col) { /* col −1: the tensions, then each basis vector */
+        double z[M] = {0};
+        if (col < 0)
+            memcpy(z, least, 6 * sizeof *z);
+        else
+            z[6 + col] = 1.0;
+        for (int j = 5; j >= 0; --j) {
+            double dot = 0.0;
+            for (int k = j; k < m; ++k) dot += v[j][k] * z[k];
+            const double f = 2.0 * dot / vv[j];
+            for (int k = j; k < m; ++k) z[k] -= f * v[j][k];
+        }
+        for (int k = 0; k < m; ++k) {
+            if (col < 0)
+                least[k] = z[k];
+            else
+                basis[r * k + col] = z[k];
+        }
+    }
+    double above[M], below[M], lambda[2] = {0.0, 0.0}, radius = 0.0;
+    for (int k = 0; k < m; ++k) {
+        above[k] = (upper[index[k]] + tol) - least[k];
+        below[k] = least[k] - (lower[index[k]] - tol);
+        radius += fmax(fabs(above[k]), fabs(below[k])) * fmax(fabs(above[k]), fabs(below[k]));
+    }
+    if (r == 0) {
+        for (int k = 0; k < m; ++k)
+            if (above[k] < 0.0 || below[k] < 0.0) return 0;
+        *vertices = 1;
+    } else if (r == 1) {
+        if (!interval_middle(m, basis, above, below, lambda)) return 0;
+        *vertices = 2;
+    } else {
+        *vertices = polygon_centroid(m, basis, above, below, 2.0 * sqrt(radius), lambda);
+        if (*vertices == 0) return 0;
+    }
+    for (int k = 0; k < m; ++k) {
+        double offset = 0.0;
+        for (int c = 0; c < r; ++c) offset += basis[r * k + c] * lambda[c];
+        u[index[k]] = least[k] + offset;
+    }
+    return 1;
+}
+
 /* --------------------------------------------------------------------------- qp */
 /* The solution u of a working set for the target t and the weights W, the multipliers mu of
  * its bounds (≥ 0 when dual feasible), and, for cable j added from side s, the derivatives
@@ -334,7 +562,8 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
                   double *u, int64_t *feasible, int64_t *iterations)
 {
     const int n = (int)n64;
-    const int is_qp = method == CS_QP || method == CS_MIN_2_NORM;
+    /* The complete methods fall back to the nearest admissible wrench. */
+    const int complete = method == CS_QP || method == CS_MIN_2_NORM || method == CS_BARYCENTRE;
     int in_bounds = 1;
     if (method == CS_EXACT) {
         /* The solve as it is: a negative tension is a cable asked to push, for the plant
@@ -344,6 +573,10 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
         for (int i = 0; i < 6; ++i) in_bounds &= u[i] >= lower[i] - bound_tol && u[i] <= upper[i] + bound_tol;
     } else if (method == CS_CLOSED_FORM) {
         in_bounds = closed_form(n, K, w, lower, upper, bound_tol, fixed, u, iterations);
+    } else if (method == CS_PUNCTURE) {
+        in_bounds = puncture(n, K, w, lower, upper, bound_tol, fixed, u, iterations);
+    } else if (method == CS_BARYCENTRE) {
+        in_bounds = barycentre(n, K, w, lower, upper, bound_tol, fixed, u, iterations);
     } else { /* CS_QP or CS_MIN_2_NORM */
         double target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
         for (int i = 0; i < n; ++i) {
@@ -368,6 +601,6 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
     for (int i = 0; i < 6 * n; ++i) k_norm += K[i] * K[i];
     for (int i = 0; i < n; ++i) u_norm += u[i] * u[i];
     *feasible = in_bounds && sqrt(residual) <= CS_WRENCH_RTOL * (sqrt(w_norm) + sqrt(k_norm) * sqrt(u_norm));
-    if (is_qp && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
+    if (complete && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
     return CS_OK;
 }
