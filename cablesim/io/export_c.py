@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 from cablesim.control.laws import make_controller
 from cablesim.io import output, robot_file
 from cablesim.model.trajectories import PaperTrajectory
+from cablesim.native.calls import c_method
 from cablesim.native.structs import c_name
 from cablesim.sim.plant import LoopSettings
 
@@ -80,6 +81,7 @@ def header_text(robot: str | Path | None) -> str:
     law_fields = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ).law.fields()
     robot_ = cfg.robot
     n, n_params = robot_.n_cables, robot_.model.size
+    c_method(robot_.tension_method, n)  # the methods the C loop refuses, by name
     trajectory = cfg.trajectory
     lines = [
         f"{MARKER} from {_comment_text(cfg.source)}; regenerate rather than edit:",

@@ -113,8 +113,8 @@ def c_method(method: str, n: int) -> int:
     if method == "barycentre" and n > structs.BARYCENTRE_MAX_CABLES:
         raise ValueError(f"the C loop distributes tensions by method 'barycentre' for up to "
                          f"{structs.BARYCENTRE_MAX_CABLES} cables (a polygon of feasible tensions at most), "
-                         f"this robot has {n}: use it in Python (cablesim.distribute_tensions), or another "
-                         "method in the loop")
+                         f"this robot has {n}: use it in Python (cablesim.distribute_tensions), or in the "
+                         'loop "qp", as continuous and complete, aiming at the middle of the limits')
     return structs.METHODS[method]
 
 

@@ -58,23 +58,29 @@ Methods
     tension, cables pulling), by HiGHS: the most even tensions at the top. Complete; the
     largest tension is unique, the others need not be, so it is not continuous either.
 ``"puncture"``
-    The puncture method of Müller, Reichert and Bruckmann [3]_ (CASPR's ``id_cf_pm``) on the
-    improved closed form: the minimum-norm tensions ``u_p = K^+ w`` (one 6 x 6 solve) if they
-    are within the bounds; otherwise the closed form's ``u_cf``, and if that is infeasible
-    the request is reported infeasible (with the closed form's answer clipped, as
-    ``"closed-form"``); else the point where the segment from ``u_p`` to ``u_cf`` first
-    enters the bounds, ``u_p + s (u_cf - u_p)`` with the smallest ``s`` in [0, 1] that puts
-    every cable within its lower *and* upper bound (every point of the segment meets the
-    wrench, both ends do). CASPR looks at the lower bounds only, and can return tensions
-    above an upper one.
+    The puncture method of Müller, Reichert and Bruckmann [3]_ (CASPR's ``id_cf_pm``, there on
+    Pott's plain closed form), here on the improved closed form: the minimum-norm tensions
+    ``u_p = K^+ w`` (one 6 x 6 solve) if they are within the bounds; otherwise the closed
+    form's ``u_cf``, and if that is infeasible the request is reported infeasible (with the
+    closed form's answer clipped, as ``"closed-form"``); else the point where the segment
+    from ``u_p`` to ``u_cf`` first enters the bounds, ``u_p + s (u_cf - u_p)`` with the
+    smallest ``s`` in [0, 1] that puts every cable within its lower *and* upper bound (every
+    point of the segment meets the wrench, both ends do). CASPR looks at the lower bounds
+    only, and can return tensions above an upper one.
 
-    Guarantees: feasible exactly when ``"closed-form"`` is (so not complete either); never a
-    larger 2-norm than the closed form (``u_cf - u_p`` lies in the null space of ``K``,
-    orthogonal to ``u_p``, so the norm grows with ``s``), the least tensions where ``u_p``
-    is admissible; the cost of the closed form plus one 6 x 6 solve. The tensions vary
-    continuously wherever the closed form's do: ``s`` is the largest of the cables'
-    continuous entry points (a tie between two cables entering at once is no jump), and it
-    falls to 0 as ``u_p`` enters the bounds.
+    Guarantees: when it reports feasible the tensions meet the wrench and lie within both
+    bounds of every cable (a point of a segment whose ends meet the wrench). It reports
+    feasible where ``u_p`` is admissible or the closed form succeeds, so it is not complete
+    either: where ``u_p`` is not admissible and the closed form fails it reports infeasible
+    though admissible tensions may exist (use ``"qp"`` to decide). It is not optimal in any
+    norm: its 2-norm lies between that of ``u_p`` (the least) and the closed form's
+    (``u_cf - u_p`` lies in the null space of ``K``, orthogonal to ``u_p``, so the norm grows
+    with ``s``). Cost: the closed form's plus one 6 x 6 solve. Continuity: ``s`` is the
+    largest of the cables' entry points, each continuous, and falls to 0 as ``u_p`` enters
+    the bounds, so the tensions vary continuously where the closed form's do, *except* where
+    ``u_p`` crosses a bound at which the closed form holds that same cable: that cable then
+    enters the bounds only at ``s = 1``, and the answer jumps from a point inside the segment
+    (``u_p`` itself if it was admissible) to ``u_cf``.
 ``"barycentre"``
     The volume centroid of the polytope of admissible tensions ``{u : K u = w, lower <= u
     <= upper}`` (Mikelsons et al. [4]_; for ``n = 8`` the polygon of Gouttefarde et al.
@@ -84,21 +90,25 @@ Methods
     for ``r = 2`` the area centroid of a polygon (a box around it clipped by the ``2 n``
     half-planes of the bounds, then a fan of triangles), and for ``r >= 3`` (Python only) by
     qhull: the vertices by ``scipy.spatial.HalfspaceIntersection`` about the Chebyshev
-    centre (a linear program), and a Delaunay triangulation of them, its simplices'
-    centroids weighted by their volumes. The polytope is taken with its bounds widened by
+    centre (a linear program), their convex hull (``scipy.spatial.ConvexHull``, facets
+    triangulated), and the cones from the centre over its facets, their centroids weighted
+    by their volumes. The polytope is taken with its bounds widened by
     ``bound_tolerance`` (the tensions are then clipped into the bounds, as every method's),
     so that a request admissible within the tolerance has a polytope of nonzero volume. The
     centroid is affine-invariant: the answer does not depend on the basis ``N``.
 
     Guarantees: complete, as ``"qp"``: feasible exactly when admissible tensions exist (up to
     the tolerances), with the nearest admissible wrench as fallback otherwise; unique; the
-    most margin to the bounds on average over the admissible tensions; continuous in ``K``
+    centre of mass of the admissible tensions, so away from every bound the polytope has
+    room to leave, but the optimum of no cost (not the most margin: that is the Chebyshev
+    centre's, and not ``"qp"``'s middle of the bounds); continuous in ``K``
     and ``w`` as long as the polytope keeps a nonzero volume, which the widened one always
     has (where it is too thin for the arithmetic, the answer is the mean of its vertices,
     still admissible; for ``r >= 3`` the Chebyshev centre where qhull cannot resolve it).
     ``upper`` must be finite (the polytope must be bounded). The C loop runs it for ``n <=
-    8`` (``r <= 2``, every built-in robot of 8 cables) and refuses more cables by name; in
-    Python ``r >= 3`` costs a linear program and two qhull calls (milliseconds).
+    8`` (``r <= 2``, every built-in robot of 8 cables) and refuses more cables by name,
+    pointing at ``"qp"``; in Python ``r >= 3`` costs a linear program and two qhull calls,
+    which grow quickly with ``r`` (the polytope's vertices and facets multiply).
 
 Exact, feasible, singular
 -------------------------
@@ -144,12 +154,12 @@ when it loads.
 Failures never raise. On failure the tensions are, for ``"closed-form"`` and ``"puncture"``,
 the closed form's answer clipped to the bounds (cheap, so a control loop or a workspace grid
 stays fast, but not the nearest wrench), for ``"qp"``, the min-norm methods and
-``"barycentre"`` the tensions within the bounds whose wrench is nearest to ``w`` in the 2-norm (bounded least squares, ``scipy.optimize.lsq_linear``
-with BVLS: slower, run only on failure), and for ``"exact"`` its solve (above). Malformed
-requests (wrong shapes, NaN, inf other than an upper bound,
-``lower > upper``, unknown method, ``floor`` above ``upper``, weights not positive or given
-to another method than ``"min-2-norm"``) raise :class:`ValueError` naming the offending
-argument.
+``"barycentre"`` the tensions within the bounds whose wrench is nearest to ``w`` in the
+2-norm (bounded least squares, ``scipy.optimize.lsq_linear`` with BVLS: slower, run only on
+failure), and for ``"exact"`` its solve (above). Malformed requests (wrong shapes, NaN, inf
+other than an upper bound or one of ``"barycentre"``, ``lower > upper``, unknown method,
+``floor`` above ``upper``, weights not positive or given to another method than
+``"min-2-norm"``) raise :class:`ValueError` naming the offending argument.
 
 :func:`distribute_tensions_batch` solves many poses at once (batch axis first), vectorised
 for ``"exact"``, ``"closed-form"`` and ``"puncture"`` (suitable for workspace grids of
@@ -165,7 +175,7 @@ References
    Control 67(8), 2022.
 .. [3] K. Müller, C. Reichert, T. Bruckmann, "Analysis of a real-time capable cable force
    computation method", in Cable-Driven Parallel Robots (CableCon 2014), Mechanisms and
-   Machine Science 32, Springer, 2015.
+   Machine Science 32, pp. 227-238, Springer, 2015.
 .. [4] L. Mikelsons, T. Bruckmann, M. Hiller, D. Schramm, "A real-time capable force
    calculation algorithm for redundant tendon-based parallel manipulators", IEEE
    International Conference on Robotics and Automation (ICRA), 2008.
@@ -305,8 +315,8 @@ def distribute_tensions(
     lower, upper : float or array_like, shape (n,)
         Tension bounds in N; scalars apply to every cable. ``upper`` may be inf
         (unbounded), except for ``"barycentre"``.
-    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm", "puncture", "barycentre"}
-        See the module docstring. ``"exact"`` needs ``n = 6``.
+    method : str
+        One of :data:`METHODS` (see the module docstring). ``"exact"`` needs ``n = 6``.
     floor : float or array_like, shape (n,), optional
         Pretension in N: the lower bounds become ``max(lower, floor)`` (None: no floor).
     weights : array_like, shape (n,), optional
@@ -375,9 +385,9 @@ def distribute_tensions_batch(
     lower, upper : float or array_like, shape (n,)
         Tension bounds, the same for every pose; ``upper`` may be inf (unbounded), except
         for ``"barycentre"``.
-    method : {"closed-form", "exact", "qp", "min-2-norm", "min-1-norm", "min-inf-norm", "puncture", "barycentre"}
-        ``"exact"``, ``"closed-form"`` and ``"puncture"`` are vectorised; the optimising
-        methods and ``"barycentre"`` loop over the poses.
+    method : str
+        One of :data:`METHODS`; ``"exact"``, ``"closed-form"`` and ``"puncture"`` are
+        vectorised, the optimising methods and ``"barycentre"`` loop over the poses.
     floor, weights
         As in :func:`distribute_tensions`, the same for every pose.
 
@@ -738,7 +748,6 @@ def _barycentre(
 
     Returns (tensions, whether the polytope is not empty, its number of vertices).
     """
-    n = K.shape[1]
     Q, R = np.linalg.qr(K.T, mode="complete")
     # K = Rᵀ Q₁ᵀ: the minimum-norm tensions are Q₁ y with Rᵀ y = w, the null space Q₂.
     y, info = _lapack().dtrtrs(R[:6], w, lower=0, trans=1)
@@ -828,11 +837,13 @@ def _polytope_centroid_qhull(normals: NDArray[np.float64], bounds: NDArray[np.fl
                              ) -> tuple[NDArray[np.float64] | None, int]:
     """The volume centroid of {λ : normals λ <= bounds} (r >= 3 dimensions, bounded): its
     vertices by qhull's halfspace intersection about the Chebyshev centre (a linear
-    program), a Delaunay triangulation of them, the simplices' centroids weighted by their
-    volumes; the mean of the vertices where qhull finds no volume, the Chebyshev centre
-    where it cannot resolve the polytope (thinner than its precision)."""
+    program), their convex hull with its facets triangulated, and the cones from the centre
+    over those facets, their centroids weighted by their volumes (a Delaunay triangulation
+    of the vertices would be a hull in r + 1 dimensions, far costlier); the mean of the
+    vertices where qhull finds no volume, the Chebyshev centre where it cannot resolve the
+    polytope (thinner than its precision)."""
     from scipy.optimize import linprog  # slow to import, only this method needs them
-    from scipy.spatial import Delaunay, HalfspaceIntersection, QhullError
+    from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
     r = normals.shape[1]
     lengths = np.sqrt(np.einsum("ij,ij->i", normals, normals))
@@ -853,14 +864,15 @@ def _polytope_centroid_qhull(normals: NDArray[np.float64], bounds: NDArray[np.fl
     except QhullError:
         return centre, 0
     try:
-        simplices = points[Delaunay(points).simplices]
+        facets = points[ConvexHull(points).simplices]  # (F, r, r): r vertices each
     except QhullError:
         return points.mean(axis=0), len(points)
-    volumes = np.abs(np.linalg.det(simplices[:, 1:] - simplices[:, :1]))
+    volumes = np.abs(np.linalg.det(facets - centre))  # r! times each cone's volume
     total = float(volumes.sum())
     if not total > 0.0:
         return points.mean(axis=0), len(points)
-    return volumes @ simplices.mean(axis=1) / total, len(points)
+    # A cone's centroid is the mean of its r + 1 corners, the centre one of them.
+    return volumes @ ((facets.sum(axis=1) + centre) / (r + 1)) / total, len(points)
 
 
 def _nearest_admissible(

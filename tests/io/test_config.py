@@ -127,7 +127,7 @@ def test_sources_of_robot_numbers_are_a_known_key():
     ("mass = 15.0", 'mass = "15"', "platform.mass: expected a number, got a string '15'"),
     ('method = "exact"', 'method = "exactly"',
      "tensions.method: expected one of exact, closed-form, qp, min-2-norm, min-1-norm, "
-     "min-inf-norm, got 'exactly' "
+     "min-inf-norm, puncture, barycentre, got 'exactly' "
      "(did you mean 'exact'?)"),
     ('name = "default"', "name = 6", "name: expected a string, got an integer 6"),
     ("[platform]", "[[platform]]", "platform: expected a table, got a list [{'inertia': {'xx': 1.25, "
@@ -165,6 +165,9 @@ def test_nan_is_never_a_value_and_inf_only_an_upper_tension_limit():
                          replaced("max = 500.0", "max = inf", eight))
     robot = robot_file.loads(unbounded).robot  # the smallest tensions need no upper limit
     assert math.isinf(robot.tension_max[0]) and robot.tension_method == "min-2-norm"
+    centroid = replaced('method = "closed-form"', 'method = "barycentre"',
+                        replaced("max = 500.0", "max = inf", eight))
+    assert 'tensions.max must be finite for tensions.method "barycentre"' in only_problem(centroid)
 
 
 @pytest.mark.parametrize(("old", "new", "expected"), [

@@ -89,11 +89,61 @@ def test_the_exact_solve_is_the_solve_as_it_is():
         assert ok == bool(np.all(expected >= 0) and np.all(expected <= 30.0))
 
 
+def redundant_problems(count: int, seed: int):
+    """(K, w, lower, upper) of 7 or 8 cables (the barycentre's polytope a segment or a
+    polygon), the wrench made by tensions inside the limits or reaching a third beyond them."""
+    rng = np.random.default_rng(seed)
+    for trial in range(count):
+        n = 7 + trial % 2
+        K = rng.normal(size=(6, n))
+        lower = rng.uniform(0.0, 5.0, n)
+        upper = lower + rng.uniform(5.0, 50.0, n)
+        reach = 0.3 * (upper - lower) * (trial % 3 == 0)
+        yield K, K @ rng.uniform(lower - reach, upper + reach), lower, upper
+
+
 @pytest.mark.compiler
-@pytest.mark.parametrize("method", ["closed-form", "qp"])
+@pytest.mark.parametrize("method", ["puncture", "barycentre"])
+def test_the_puncture_and_the_barycentre_are_pythons(method):
+    """To 1e-12 of the largest tension, with the same count of solves (puncture) or of the
+    polytope's vertices (barycentre); an infeasible barycentre's fallback the nearest
+    admissible wrench, an infeasible puncture's the closed form's clipped answer. The
+    puncture's end, the closed form's answer, is as well conditioned as the cables its last
+    solve kept free (see the closed form's test): its tolerance grows with their condition²."""
+    feasible = punctured = infeasible = 0
+    for K, w, lower, upper in redundant_problems(3000, seed=15):
+        expected = distribute_tensions(K, w, lower, upper, method=method)
+        u, ok, iterations = c_distribute(method, K, w, lower, upper)
+        assert ok == expected.feasible and iterations == expected.iterations
+        assert np.all(u >= lower) and np.all(u <= upper)
+        least = np.linalg.pinv(K) @ w
+        if ok:
+            feasible += 1
+            punctured += bool(np.any((least < lower) | (least > upper)))
+            condition = 1.0
+            if method == "puncture" and iterations > 2:  # the closed form fixed cables
+                closed = distribute_tensions(K, w, lower, upper, method="closed-form").tensions
+                free = ~(np.isclose(closed, lower, rtol=0, atol=1e-12) | np.isclose(closed, upper, rtol=0,
+                                                                                   atol=1e-12))
+                condition = np.linalg.cond(K[:, free]) if free.sum() >= 6 else np.linalg.cond(K)
+            error = np.abs(u - expected.tensions).max()
+            assert error <= 1e-12 * condition**2 * np.abs(expected.tensions).max()
+        elif method == "barycentre":
+            infeasible += 1
+            scale = np.linalg.norm(w)
+            assert np.linalg.norm(K @ u - K @ expected.tensions) <= TOLERANCE * scale
+        else:
+            infeasible += 1
+            assert np.abs(u - expected.tensions).max() <= TOLERANCE * np.abs(expected.tensions).max()
+    assert feasible > 1800 and punctured > 1000 and infeasible > 500, (feasible, punctured, infeasible)
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", ["closed-form", "qp", "puncture", "barycentre"])
 def test_a_cable_known_broken_carries_nothing_and_the_others_take_its_share(method):
     """With cable 3 left out, the distribution is that of the robot without it."""
-    for K, w, lower, upper in problems(200, seed=14):
+    cases = redundant_problems(200, seed=14) if method == "barycentre" else problems(200, seed=14)
+    for K, w, lower, upper in cases:
         fixed = np.zeros(K.shape[1], dtype=bool)
         fixed[3] = True
         u, ok, _ = c_distribute(method, K, w, lower, upper, fixed)
@@ -310,6 +360,20 @@ def test_an_unbounded_cable_aims_at_its_lower_limit_on_every_path(name, method):
     paths, robots, _ = every_path(robot, HOME, AT_REST)
     assert_every_path(paths, feasible=True, tensions=expected)
     np.testing.assert_allclose(robots, expected, rtol=1e-12)
+
+
+@pytest.mark.compiler
+def test_the_c_loop_refuses_a_barycentre_beyond_a_polygon_naming_what_to_use():
+    robot = load_robot("constrained8")
+    K, w = robot.structure_matrix(HOME), robot.gravity_vector(HOME)
+    K9, lower, upper = np.hstack((K, K[:, :1])), np.full(9, 10.0), np.full(9, 3000.0)
+    assert distribute_tensions(K9, w, lower, upper, "barycentre").feasible  # Python runs it
+    with pytest.raises(ValueError, match="'barycentre' for up to 8 cables.*this robot has 9.*\"qp\""):
+        calls.distribute("barycentre", K9, w, lower, upper)
+    unbounded = np.full(8, 3000.0)
+    unbounded[2] = np.inf  # refused by the robot (tension_limits_problem); cs_distribute finds no centroid
+    _, ok, _ = c_distribute("barycentre", K, w, np.full(8, 10.0), unbounded)
+    assert not ok
 
 
 @pytest.mark.compiler

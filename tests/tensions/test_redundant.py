@@ -114,6 +114,22 @@ def test_closed_loop_is_that_of_the_platform_alone(short_runs, case):
     np.testing.assert_allclose(result.estimate, reference.estimate, rtol=1e-7, atol=1e-8)
 
 
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", ["puncture", "barycentre"])
+def test_suspended8_tracks_within_the_limits_with_each_variant(method):
+    """The C loop distributing by the puncture method or the barycentre: every command
+    realised within the limits, so the closed loop is that of the platform alone."""
+    config = cablesim.load("suspended8")
+    robot = config.robot.replace(tension_method=method)
+    controller = make_controller("adaptive", robot, config.estimate, config.gains)
+    result = simulate(robot, controller, config.trajectory, duration=SHORT_S)
+    assert_commands_realised(controller, config.trajectory, result)
+    assert result.clamped.sum() == 0
+    assert result.position_error.max() < 0.03
+    *_, reference = run("default", "adaptive", SHORT_S)
+    np.testing.assert_allclose(result.q - result.q_desired, reference.q - reference.q_desired, atol=1e-9)
+
+
 FULL_CASES = [pytest.param(case, id="-".join(case),
                            marks=[pytest.mark.slow] if case[0] == "constrained8" else [])
               for case in CASES]

@@ -474,7 +474,7 @@ def wrench_on_path(s: float) -> np.ndarray:
     return np.array([60 * s_, 30 * c, 98.1 + 60 * c, 0.5 * s_, 0.5, 0.3 * c])
 
 
-@pytest.mark.parametrize("method", ["closed-form", "qp", "min-2-norm"])
+@pytest.mark.parametrize("method", ["closed-form", "qp", "min-2-norm", "barycentre"])
 def test_tensions_are_continuous_along_a_smooth_path(method):
     lower, upper = 10.0, 250.0
     max_jump = []

@@ -126,8 +126,10 @@ static int closed_form(int n, const double *K, const double w[6], const double *
 /* ------------------------------------------------------------------------ puncture */
 /* The puncture method of Müller, Reichert and Bruckmann on the closed form above: the
  * minimum-norm tensions K⁺w if they are within the limits, else the point where the segment
- * from them to the closed form's (feasible) tensions enters the limits, lower and upper.
- * Returns whether the tensions are within the limits; *solves counts the 6 × 6 solves. */
+ * from them to the closed form's (feasible) tensions enters the limits, lower and upper
+ * (guarantees, and the jump where K⁺w crosses a limit the closed form holds a cable at: the
+ * docstring of cablesim/tensions/distribute.py). Returns whether the tensions are within the
+ * limits; *solves counts the 6 × 6 solves. */
 static int puncture(int n, const double *K, const double w[6], const double *lower, const double *upper,
                     double tol, const uint8_t *fixed, double *u, int64_t *solves)
 {
@@ -261,8 +263,8 @@ static int polygon_centroid(int m, const double *normal, const double *above, co
 }
 
 /* Returns whether the polytope is not empty (u its centroid), with *vertices its vertices;
- * more than CS_BARYCENTRE_MAX_CABLES free cables (a null space of more than two dimensions)
- * or fewer than 6 count as empty. */
+ * more than CS_BARYCENTRE_MAX_CABLES free cables (a null space of more than two dimensions),
+ * fewer than 6, or an unbounded upper limit count as empty. */
 static int barycentre(int n, const double *K, const double w[6], const double *lower, const double *upper,
                       double tol, const uint8_t *fixed, double *u, int64_t *vertices)
 {
@@ -272,7 +274,7 @@ static int barycentre(int n, const double *K, const double w[6], const double *l
     for (int i = 0; i < n; ++i) {
         u[i] = fixed && fixed[i] ? 0.0 : 0.5 * (lower[i] + upper[i]);
         if (fixed && fixed[i]) continue;
-        if (m == M) return 0;
+        if (m == M || !isfinite(upper[i])) return 0; /* an unbounded polytope has no centroid */
         index[m++] = i;
     }
     if (m < 6) return 0;
