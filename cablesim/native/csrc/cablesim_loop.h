@@ -222,13 +222,14 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
  * the identity when weights is NULL; the other methods ignore weights), CS_PUNCTURE (the
  * minimum-norm tensions, or the point where the segment from them to the closed form's enters
  * the limits) or CS_BARYCENTRE (the centroid of the feasible tensions, at most
- * CS_BARYCENTRE_MAX_CABLES cables not fixed: more are reported infeasible); when a QP or the
+ * CS_BARYCENTRE_MAX_CABLES cables not fixed, all bounded: more cables, or an upper limit of
+ * INFINITY, are reported infeasible; cablesim refuses a robot with either by name); when a QP or the
  * barycentre is infeasible, the tensions within the limits whose wrench is nearest to w.
  * bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
  * Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
  * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
- * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves or
- * active-set steps. */
+ * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves,
+ * active-set steps or (CS_BARYCENTRE) the polytope's vertices. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
                   const double *upper, const double *weights, double bound_tol, const uint8_t *fixed,
                   double *u, int64_t *feasible, int64_t *iterations);
