@@ -182,12 +182,13 @@ def test_both_name_an_unreachable_wrench_infeasible(n):
     rng = np.random.default_rng(75 + n)
     for _ in range(20):
         K, w, lower, upper = infeasible_problem(rng, n)
-        qp = distribute_tensions(K, w, lower, upper, method="qp")
-        for method in ("puncture", "barycentre"):
-            result = distribute_tensions(K, w, lower, upper, method=method)
+        results = {method: distribute_tensions(K, w, lower, upper, method=method)
+                   for method in ("puncture", "barycentre", "qp")}
+        for result in results.values():
             assert not result.feasible
             assert np.all(result.tensions >= lower) and np.all(result.tensions <= upper)
-        np.testing.assert_allclose(K @ result.tensions, K @ qp.tensions, rtol=0,
+        # The nearest admissible wrench is unique (a projection onto a convex set).
+        np.testing.assert_allclose(K @ results["barycentre"].tensions, K @ results["qp"].tensions, rtol=0,
                                    atol=1e-9 * np.linalg.norm(w))
 
 
