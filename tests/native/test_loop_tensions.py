@@ -139,6 +139,21 @@ def test_the_puncture_and_the_barycentre_are_pythons(method):
 
 
 @pytest.mark.compiler
+def test_the_barycentre_of_a_point_is_that_point():
+    """Every cable but six held (lower = upper): a polygon (or segment) of no area, only the
+    bound tolerance's, whose centroid is the six others' solve."""
+    for K, w, lower, upper in redundant_problems(200, seed=16):
+        n = K.shape[1]
+        held, free = slice(0, n - 6), slice(n - 6, n)
+        upper[held] = lower[held]
+        w = K[:, free] @ (0.5 * (lower[free] + upper[free])) + K[:, held] @ lower[held]
+        u, ok, _ = c_distribute("barycentre", K, w, lower, upper)
+        assert ok
+        point = np.r_[lower[held], np.linalg.solve(K[:, free], w - K[:, held] @ lower[held])]
+        np.testing.assert_allclose(u, point, rtol=0, atol=1e-9 * upper.max())
+
+
+@pytest.mark.compiler
 @pytest.mark.parametrize("method", ["closed-form", "qp", "puncture", "barycentre"])
 def test_a_cable_known_broken_carries_nothing_and_the_others_take_its_share(method):
     """With cable 3 left out, the distribution is that of the robot without it."""

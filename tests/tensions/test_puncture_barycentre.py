@@ -262,3 +262,19 @@ def test_the_puncture_jumps_to_the_closed_form_where_the_least_tensions_cross_a_
     np.testing.assert_allclose(distribute_tensions(K, w, lower, upper, "puncture").tensions, closed,
                                rtol=0, atol=1e-4)
     assert np.abs(closed - np.linalg.pinv(K) @ w).max() > 0.01  # a jump, not a kink
+
+
+@pytest.mark.parametrize("n", (7, 8, 9))
+def test_the_barycentre_of_a_point_is_that_point(n):
+    """Every cable but six held (lower = upper): the polytope is one point (up to the bound
+    tolerance), the six others' solve."""
+    rng = np.random.default_rng(78 + n)
+    for _ in range(20):
+        K, w, lower, upper = feasible_problem(rng, n)
+        held, free = slice(0, n - 6), slice(n - 6, n)
+        upper[held] = lower[held]
+        w = K[:, free] @ rng.uniform(lower[free], upper[free]) + K[:, held] @ lower[held]
+        result = distribute_tensions(K, w, lower, upper, method="barycentre")
+        assert result.feasible
+        point = np.r_[lower[held], np.linalg.solve(K[:, free], w - K[:, held] @ lower[held])]
+        np.testing.assert_allclose(result.tensions, point, rtol=0, atol=1e-9 * upper.max())
