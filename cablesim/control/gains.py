@@ -38,6 +38,12 @@ dynamics from this estimate sags by (m − m̂) g/(m̂ ω²) = 0.5 mm, and the a
 remove the error.
 
 The step size these gains allow is :mod:`cablesim.control.stability`'s.
+
+Robust modifications of both adaptive laws (:class:`Adaptation`, a robot file's
+``[control.adaptation]``, docs/control.md): a leakage towards the initial estimate ρ₀
+(σ- or e-modification), a dead zone on the law's error (:func:`dead_zone_for_noise` sizes
+it from the pose sensor's noise), and adaptation from commands the cables did not realise
+with the wrench deficit's error removed. None is on by default.
 """
 
 from __future__ import annotations
@@ -51,6 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.control.stability import lyapunov_matrix
 from cablesim.model.parameters import (
     MODELS,
     about_center_of_mass,
@@ -218,7 +225,136 @@ def check_gains(name: str, gains: object) -> None:
     if not isinstance(gains, ControlGains):
         raise TypeError(f"{name} must be a ControlGains, got {checks.short(gains)}")
     for field in dataclasses.fields(gains):
+        if field.name == "adaptation":
+            if not isinstance(gains.adaptation, Adaptation):
+                raise TypeError(f"{name}.adaptation must be an Adaptation, got "
+                                f"{checks.short(gains.adaptation)}")
+            continue
         check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)
+
+
+MODIFICATIONS = ("none", "sigma", "e")  # the leakage: none, σ (ρ̂ − ρ₀), ν |ε| (ρ̂ − ρ₀)
+SATURATIONS = ("freeze", "deficit")  # a command not realised: ρ̂ not adapted, or on ε − ε_Δ
+SENSOR_NOISE = "sensor-noise"  # dead_zone sized by dead_zone_for_noise from the run's pose sensor
+DEAD_ZONE_FACTOR = 3.0  # the zone, in root-mean-squares of |ε| that the sensor noise alone makes
+MAX_DEAD_ZONE_FACTOR = 100.0
+
+
+@dataclass(frozen=True)
+class Adaptation:
+    """The robust modifications of both adaptive laws (docs/control.md), with W and ε the
+    law's regressor and error (the paper's law: Φ = M̂⁻¹ Y and Bᵀ P_L ξ; Slotine-Li: Y and s):
+
+        ρ̂̇ = −Γ⁻¹ (Wᵀ ε + ℓ (ρ̂ − ρ₀)),   ℓ = σ ("sigma"), ν |ε| ("e"), 0 ("none"),
+
+    ρ₀ the estimate the controller starts from; ρ̂̇ = 0 while |ε| ≤ ``dead_zone`` (a number
+    in ε's units, or :data:`SENSOR_NOISE`: ``dead_zone_factor`` times the root-mean-square
+    |ε| of the sensor noise, :func:`dead_zone_for_noise`, resolved when the scenario makes
+    its controller); ``saturation`` "freeze" does not adapt from a command the cables did
+    not realise (today's rule, docs/loop.md), "deficit" adapts from it on ε with the error
+    of the wrench deficit removed. The default is today's laws, bit for bit. Raises
+    ValueError naming the field, its value and its limit."""
+
+    modification: str = "none"
+    sigma: float = 0.0  # σ of modification "sigma", in the units of Wᵀ ε per unit of ρ
+    nu: float = 0.0  # ν of modification "e": ℓ = ν |ε|
+    dead_zone: float | str = 0.0  # |ε| at or below it: no adaptation; 0: none
+    dead_zone_factor: float = DEAD_ZONE_FACTOR  # with dead_zone = SENSOR_NOISE
+    saturation: str = "freeze"
+
+    def __post_init__(self) -> None:
+        for field, choices in (("modification", MODIFICATIONS), ("saturation", SATURATIONS)):
+            value = getattr(self, field)
+            if not isinstance(value, str) or value not in choices:
+                raise ValueError(f"adaptation.{field} must be one of {', '.join(map(repr, choices))}, got "
+                                 f"{checks.short(value)}")
+        for field in ("sigma", "nu"):
+            value = checks.in_range(f"adaptation.{field}", checks.finite_scalar(f"adaptation.{field}",
+                                                                                getattr(self, field)),
+                                    0.0, MAX_GAIN)
+            object.__setattr__(self, field, float(value))
+        needs = {"sigma": "sigma", "e": "nu"}.get(self.modification)
+        for field in ("sigma", "nu"):
+            if field == needs and getattr(self, field) <= 0:
+                raise ValueError(f"adaptation.{field} must be a positive leakage (above 0, at most "
+                                 f"{MAX_GAIN:g}) with modification = {self.modification!r}, got "
+                                 f"{getattr(self, field):g}")
+            if field != needs and getattr(self, field) != 0:
+                owner = "sigma" if field == "sigma" else "e"
+                raise ValueError(f"adaptation.{field} = {getattr(self, field):g} is the leakage of "
+                                 f"modification = {owner!r}, but modification is {self.modification!r}")
+        if isinstance(self.dead_zone, str):
+            if self.dead_zone != SENSOR_NOISE:
+                raise ValueError(f"adaptation.dead_zone must be a number (≥ 0, in the units of the law's "
+                                 f"error) or {SENSOR_NOISE!r}, got {self.dead_zone!r}")
+        else:
+            zone = checks.finite_scalar("adaptation.dead_zone", self.dead_zone)
+            object.__setattr__(self, "dead_zone", float(checks.in_range("adaptation.dead_zone", zone, 0.0,
+                                                                        MAX_GAIN)))
+        factor = checks.finite_scalar("adaptation.dead_zone_factor", self.dead_zone_factor)
+        object.__setattr__(self, "dead_zone_factor", float(checks.in_range(
+            "adaptation.dead_zone_factor", factor, 0.0, MAX_DEAD_ZONE_FACTOR, open_low=True)))
+
+    @property
+    def leakage(self) -> float:
+        """σ or ν, whichever the modification uses (0 for none)."""
+        return {"sigma": self.sigma, "e": self.nu}.get(self.modification, 0.0)
+
+    @property
+    def is_default(self) -> bool:
+        return self == Adaptation()
+
+
+def observer_noise_covariance(period: float, gains: ArrayLike) -> np.ndarray:
+    """The steady-state covariance (3, 3) of the kinematic observer's error in [p, v, a] per
+    unit variance of white noise on its pose samples: the fading-memory filter of
+    docs/loop.md with sample period ``period`` (s) and gains (g, h, k). Its error obeys
+    e ← (I − L H) F e + L n, so the covariance P solves P = A P Aᵀ + L Lᵀ with A = (I − L H) F
+    (a discrete Lyapunov equation, solved by SciPy)."""
+    from scipy.linalg import solve_discrete_lyapunov
+
+    g, h, k = (float(x) for x in np.asarray(gains, dtype=float))
+    t = float(period)
+    f = np.array([[1.0, t, t * t / 2], [0.0, 1.0, t], [0.0, 0.0, 1.0]])
+    gain = np.array([[g], [h / t], [2 * k / t**2]])
+    a = (np.eye(3) - gain @ np.array([[1.0, 0.0, 0.0]])) @ f
+    covariance = solve_discrete_lyapunov(a, gain @ gain.T)
+    return 0.5 * (covariance + covariance.T)
+
+
+def error_weights(law: str, gains: ControlGains) -> np.ndarray:
+    """E (6, 12) with the law's error ε = E ξ, ξ = [q̃; q̃̇]: Bᵀ P_L for the paper's law,
+    [Λ, I] for Slotine-Li (docs/control.md)."""
+    if law == "adaptive":
+        return lyapunov_matrix(gains.kp, gains.kd, gains.lyapunov_q)[6:, :]
+    if law == "slotine-li":
+        return np.hstack([np.diag(gains.slotine_lambda), np.eye(6)])
+    raise ValueError(f"law must be 'adaptive' or 'slotine-li' (the adaptive laws), got {checks.short(law)}")
+
+
+def dead_zone_for_noise(law: str, gains: ControlGains, pose_noise_std: ArrayLike, *,
+                        observer: np.ndarray | None, factor: float = DEAD_ZONE_FACTOR) -> float:
+    """The dead zone on |ε| that white pose noise alone crosses rarely: ``factor`` times the
+    root-mean-square of |ε| the noise makes, √(tr(E Σ Eᵀ)) with E = :func:`error_weights`
+    and Σ the covariance of ξ's measurement error. ``pose_noise_std`` (6,) is the noise per
+    coordinate (m, rad); ``observer`` the per-unit covariance of the estimator
+    (:func:`observer_noise_covariance`), or None for the plant's true rates (the pose's
+    noise only). Only the measurement is counted, not the motion the noise then causes;
+    ``factor`` = 3 keeps |ε| of Gaussian noise inside the zone but for a fraction of order
+    1e-4 of the samples or less (a χ distribution with up to 12 degrees of freedom)."""
+    noise = checks.finite_array("pose_noise_std", pose_noise_std)
+    if noise.shape != (6,) or np.any(noise < 0):
+        raise ValueError(f"pose_noise_std must be 6 standard deviations ≥ 0, got "
+                         f"{checks.short(noise.tolist())}")
+    checks.in_range("factor", checks.finite_scalar("factor", factor), 0.0, MAX_DEAD_ZONE_FACTOR,
+                    open_low=True)
+    unit = np.array([[1.0, 0.0], [0.0, 0.0]]) if observer is None else np.asarray(observer)[:2, :2]
+    sigma = np.zeros((12, 12))
+    variance = noise**2
+    sigma[:6, :6], sigma[:6, 6:] = np.diag(variance * unit[0, 0]), np.diag(variance * unit[0, 1])
+    sigma[6:, :6], sigma[6:, 6:] = np.diag(variance * unit[1, 0]), np.diag(variance * unit[1, 1])
+    weights = error_weights(law, gains)
+    return float(factor * math.sqrt(max(0.0, float(np.trace(weights @ sigma @ weights.T)))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,9 +370,11 @@ class ControlGains:
     slotine_kd: np.ndarray  # (6,) N·s/m, N·m·s/rad
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
     min_inertia_eigenvalue: float  # projection: eig(Î) ≥ this (kg·m²)
+    adaptation: Adaptation = Adaptation()  # robust modifications of the adaptive laws; none by default
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ControlGains):
             return NotImplemented
-        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name))
-                   for f in dataclasses.fields(self))
+        return self.adaptation == other.adaptation and all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name))
+            for f in dataclasses.fields(self) if f.name != "adaptation")

@@ -147,10 +147,17 @@ class Controller:
         self.gains = gains
         self.rate_hz = None if rate_hz is None else float(rate_hz)
         # the law in C on the controller's robot: what the calls below and the simulator run
+        adaptation = gains.adaptation
+        if isinstance(adaptation.dead_zone, str):
+            raise ValueError(f"gains.adaptation.dead_zone = {adaptation.dead_zone!r} is sized from a run's "
+                             "sensors: cablesim.sim.scenario.controller_for does it for a robot file, or "
+                             "give the zone as a number (cablesim.control.gains.dead_zone_for_noise)")
         self.law = calls.Law(self.name, robot, n_params=robot.model.size, kp=gains.kp, kd=gains.kd,
                              bt_p=self._prepare(), gamma_inv=gains.gamma_inv,
                              slotine_lambda=gains.slotine_lambda, slotine_kd=gains.slotine_kd,
-                             min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue)
+                             min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue,
+                             modification=adaptation.modification, leakage=adaptation.leakage,
+                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
@@ -160,6 +167,7 @@ class Controller:
                         unit="kg")
         self.estimate = (self.project(rho) if self.adaptive
                          else parameters.check_platform("estimate", rho, body=False))
+        self.law.set_reference(self.estimate)  # ρ₀ of a leakage: the estimate the controller starts from
 
     def _prepare(self) -> np.ndarray | None:
         """Check the gains for this law; Bᵀ P_L for the paper's law."""
@@ -212,18 +220,38 @@ class Controller:
         self._status(status, q, qd, motion, rho, acceleration)
         return rate
 
+    def estimate_rate_unrealised(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+                                 desired: Sequence[ArrayLike], tensions: ArrayLike,
+                                 estimate: ArrayLike | None = None) -> np.ndarray:
+        """ρ̂̇ after a command ``tensions`` (n,) that the cables did not realise: zero unless
+        gains.adaptation.saturation is "deficit", which removes the error of the wrench
+        deficit w − K clip(tensions) from the law's error (docs/control.md)."""
+        q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
+        acceleration = _acceleration(qdd)
+        u = checks.vector("tensions", tensions, self.robot.n_cables, "the command's tensions")
+        status, rate = self.law.estimate_rate_unrealised(q, qd, acceleration, motion, rho, u)
+        self._status(status, q, qd, motion, rho, acceleration)
+        return rate
+
     def update(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: Sequence[ArrayLike],
-               dt: float) -> None:
+               dt: float, unrealised: ArrayLike | None = None) -> None:
         """Advance the own estimate over one controller period dt with the measured
-        acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too."""
+        acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too. After a
+        command the cables did not realise (not ``feasible``, or clipped by a winch) pass
+        its tensions as ``unrealised``: the estimate is then left alone, or with
+        gains.adaptation.saturation = "deficit" adapted with the deficit's error removed,
+        as the simulator does."""
         q, qd, motion, rho = self._inputs(q, qd, desired, None)
         acceleration = _acceleration(qdd)
         dt = checks.finite_scalar("dt", dt)
         if dt <= 0:
             raise ValueError(f"dt must be a positive time step (s), got {dt}")
+        if unrealised is not None:
+            unrealised = checks.vector("unrealised", unrealised, self.robot.n_cables,
+                                       "the command's tensions")
         if not self.adaptive:
             return
-        status, updated = self.law.update(q, qd, acceleration, motion, rho, dt)
+        status, updated = self.law.update(q, qd, acceleration, motion, rho, dt, unrealised)
         if status == NOT_FINITE:
             raise ValueError(f"q, qd, qdd, desired and dt drive the estimate out of the finite range: "
                              f"{checks.short(updated.tolist())}; the estimate is unchanged")

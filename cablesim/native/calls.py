@@ -144,12 +144,20 @@ class Law:
         gamma_inv: the adaptation rates, one per parameter for an adaptive law.
         slotine_lambda, slotine_kd: (6,) Slotine-Li's Λ and K_D.
         min_mass, min_inertia_eigenvalue: the projection's admissible set.
+        modification, leakage, dead_zone, saturation: the robust modifications of the
+            adaptive laws (cablesim_loop.h, docs/control.md): "none", "sigma" or "e" with its
+            σ or ν, the dead zone on |ε| (0: none), "freeze" or "deficit"; ρ₀ is set by
+            :meth:`set_reference`.
     """
 
     def __init__(self, kind: str, robot: RobotFields, *, n_params: int, kp: ArrayLike, kd: ArrayLike,
                  bt_p: ArrayLike | None, gamma_inv: ArrayLike, slotine_lambda: ArrayLike,
-                 slotine_kd: ArrayLike, min_mass: float, min_inertia_eigenvalue: float) -> None:
+                 slotine_kd: ArrayLike, min_mass: float, min_inertia_eigenvalue: float,
+                 modification: str = "none", leakage: float = 0.0, dead_zone: float = 0.0,
+                 saturation: str = "freeze") -> None:
         s = _law_struct(n_params, min_mass, min_inertia_eigenvalue)
+        s.modification, s.saturation = structs.MODIFICATIONS[modification], structs.SATURATIONS[saturation]
+        s.leakage, s.dead_zone = float(leakage), float(dead_zone)
         s.kind = structs.LAWS[kind]
         s.kp[:], s.kd[:] = _array("kp", kp, (6,)), _array("kd", kd, (6,))
         s.bt_p[:] = np.zeros(72) if bt_p is None else _array("bt_p", bt_p, (6, 12)).ravel()
@@ -163,6 +171,10 @@ class Law:
         self.struct = s
         self.robot = RobotStruct(robot)
         self.n_params, self.n_cables = n_params, robot.n_cables
+
+    def set_reference(self, estimate: ArrayLike) -> None:
+        """ρ₀, where a leakage pulls ρ̂ (n_params,)."""
+        self.struct.reference[:self.n_params] = _array("reference", estimate, (self.n_params,))
 
     def _state(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, estimate: ArrayLike
                ) -> tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -200,13 +212,33 @@ class Law:
                                         desired.ctypes.data, estimate.ctypes.data, rate.ctypes.data)
         return status, rate
 
+    def estimate_rate_unrealised(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike,
+                                 estimate: ArrayLike, tensions: ArrayLike) -> tuple[int, np.ndarray]:
+        """cs_estimate_rate_unrealised: (status, ρ̂̇) after a command ``tensions`` (n,) the
+        cables did not realise."""
+        law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
+        qdd, rate = _array("qdd", qdd, (6,)), np.zeros(self.n_params)
+        u = _array("tensions", tensions, (self.n_cables,))
+        status = lib().cs_estimate_rate_unrealised(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
+                                                   desired.ctypes.data, estimate.ctypes.data, u.ctypes.data,
+                                                   rate.ctypes.data)
+        return status, rate
+
     def update(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike, estimate: ArrayLike,
-               dt: float) -> tuple[int, np.ndarray]:
-        """cs_update: (status, Π(ρ̂ + dt ρ̂̇)), the sampled law over one period dt (s)."""
+               dt: float, unrealised: ArrayLike | None = None) -> tuple[int, np.ndarray]:
+        """cs_update: (status, Π(ρ̂ + dt ρ̂̇)), the sampled law over one period dt (s); with
+        ``unrealised``, the tensions (n,) of a command the cables did not realise,
+        cs_update_unrealised."""
         law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
         qdd, updated = _array("qdd", qdd, (6,)), estimate.copy()  # for C to overwrite
-        status = lib().cs_update(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
-                                 desired.ctypes.data, updated.ctypes.data, float(dt))
+        if unrealised is None:
+            status = lib().cs_update(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
+                                     desired.ctypes.data, updated.ctypes.data, float(dt))
+        else:
+            u = _array("tensions", unrealised, (self.n_cables,))
+            status = lib().cs_update_unrealised(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
+                                                desired.ctypes.data, u.ctypes.data, updated.ctypes.data,
+                                                float(dt))
         return status, updated
 
     def fields(self) -> dict[str, Any]:

@@ -26,6 +26,8 @@ MAX_CABLES = 64  # CS_MAX_CABLES
 MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to controller
 LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
+MODIFICATIONS = {"none": 0, "sigma": 1, "e": 2}  # the adaptive laws' leakage (docs/control.md)
+SATURATIONS = {"freeze": 0, "deficit": 1}  # what a command the cables did not realise does to ρ̂
 METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3}
 SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
@@ -48,7 +50,9 @@ class Law(ctypes.Structure):
     _fields_ = [("kind", c_int64), ("n_params", c_int64), ("kp", _array(6)), ("kd", _array(6)),
                 ("bt_p", _array(72)), ("gamma_inv", _array(MAX_PARAMS)), ("lambda_", _array(6)),
                 ("slotine_kd", _array(6)),
-                ("min_mass", c_double), ("min_inertia_eigenvalue", c_double)]
+                ("min_mass", c_double), ("min_inertia_eigenvalue", c_double),
+                ("modification", c_int64), ("leakage", c_double), ("dead_zone", c_double),
+                ("saturation", c_int64), ("reference", _array(MAX_PARAMS))]
 
 
 class Plant(ctypes.Structure):
@@ -109,6 +113,8 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_estimate_rate": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P]),
     "cs_project": (None, [POINTER(Law), _P]),
     "cs_update": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, c_double]),
+    "cs_estimate_rate_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P]),
+    "cs_update_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, c_double]),
     "cs_distribute": (c_int, [c_int64, c_int64, _P, _P, _P, _P, _P, c_double, _P, _P, _P, _P]),
     "cs_observer_gains": (None, [c_double, c_double, _P]),
     "cs_forward_kinematics": (c_int, [POINTER(Robot), _P, _P]),
@@ -172,6 +178,8 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_EXACT_CONDITION_LIMIT": (checks.EXACT_CONDITION_LIMIT, "cablesim.checks.EXACT_CONDITION_LIMIT"),
         "CS_STATIONARY_STEP_RTOL": (checks.STATIONARY_STEP_RTOL, "cablesim.checks.STATIONARY_STEP_RTOL"),
         **_c_enum("", LAWS, f"{here}.LAWS"),
+        **_c_enum("MODIFICATION_", MODIFICATIONS, f"{here}.MODIFICATIONS"),
+        **_c_enum("SATURATION_", SATURATIONS, f"{here}.SATURATIONS"),
         **_c_enum("", METHODS, f"{here}.METHODS"),
         **_c_enum("SENSOR_", SENSORS, f"{here}.SENSORS"),
         **_c_enum("ESTIMATOR_", ESTIMATORS, f"{here}.ESTIMATORS"),

@@ -36,6 +36,10 @@ extern "C" {
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
+/* The adaptive laws' robust modifications (docs/control.md): the leakage, and what a command
+ * the cables did not realise does to the adaptation. Zero is today's law. */
+enum { CS_MODIFICATION_NONE = 0, CS_MODIFICATION_SIGMA = 1, CS_MODIFICATION_E = 2 };
+enum { CS_SATURATION_FREEZE = 0, CS_SATURATION_DEFICIT = 1 };
 enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3 };
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
@@ -71,6 +75,16 @@ typedef struct {
     double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹, n_params of them */
     double lambda[6], slotine_kd[6]; /* Slotine-Li: s = q̃̇ + Λ q̃, K u = Y ρ̂ − K_D s */
     double min_mass, min_inertia_eigenvalue;  /* the projection's admissible set */
+    /* Robust modifications of both adaptive laws, all off when zero (docs/control.md). With
+     * W, ε the law's regressor and error (the paper's law: Φ, Bᵀ P_L ξ; Slotine-Li: Y, s):
+     *   ρ̂̇ = −Γ⁻¹ (Wᵀ ε + ℓ (ρ̂ − ρ₀)),  ℓ = σ (CS_MODIFICATION_SIGMA), ν |ε| (CS_MODIFICATION_E), 0;
+     * ρ̂̇ = 0 while |ε| ≤ dead_zone; CS_SATURATION_DEFICIT adapts from a command the cables
+     * did not realise with the error its wrench deficit holds removed from ε. */
+    int64_t modification;            /* CS_MODIFICATION_NONE, _SIGMA, _E */
+    double leakage;                  /* σ or ν */
+    double dead_zone;                /* |ε| at or below this: no adaptation; 0: none */
+    int64_t saturation;              /* CS_SATURATION_FREEZE (not adapted) or CS_SATURATION_DEFICIT */
+    double reference[CS_MAX_PARAMS]; /* ρ₀, where the leakage pulls: the estimate the controller started from */
 } cs_law;
 
 /* The true robot with its actuators. */
@@ -199,6 +213,14 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
                      const double qdd[6], const double desired[18], const double *estimate,
                      double *rate);
 
+/* ρ̂̇ as cs_estimate_rate, for a command `tensions` (the model's cables) that the cables did
+ * not realise: CS_SATURATION_DEFICIT removes from ε the error that the wrench deficit
+ * Δw = w − K clip(tensions) holds at steady state (docs/control.md); CS_SATURATION_FREEZE
+ * gives zero. Returns as cs_estimate_rate, or CS_NOT_FINITE for a cable of zero length. */
+int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                                const double qdd[6], const double desired[18], const double *estimate,
+                                const double *tensions, double *rate);
+
 /* The nearest admissible ρ̂ (law->n_params entries), overwritten. 7 parameters: m̂ ≥ min_mass and
  * eig(Î) ≥ min_inertia_eigenvalue (nearest in the Frobenius norm of Î). 10 parameters: the
  * pseudo-inertia matrix J = [[Σ, h], [hᵀ, m]], its last row and column scaled by
@@ -211,6 +233,12 @@ void cs_project(const cs_law *law, double *estimate);
  * simulator and in a user's loop. Returns as cs_estimate_rate. */
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
               const double qdd[6], const double desired[18], double *estimate, double dt);
+
+/* The sampled update after a command `tensions` the cables did not realise: with
+ * cs_estimate_rate_unrealised's ρ̂̇ (ρ̂ unchanged under CS_SATURATION_FREEZE). */
+int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                         const double qdd[6], const double desired[18], const double *tensions,
+                         double *estimate, double dt);
 
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning

@@ -17,6 +17,8 @@ static const struct {
     CONSTANT(CS_EULER_SINGULARITY_COS), CONSTANT(CS_DIVERGED_POSITION_ERROR_M), CONSTANT(CS_WRENCH_RTOL),
     CONSTANT(CS_EXACT_CONDITION_LIMIT), CONSTANT(CS_STATIONARY_STEP_RTOL),
     CONSTANT(CS_INVERSE_DYNAMICS), CONSTANT(CS_ADAPTIVE), CONSTANT(CS_SLOTINE_LI),
+    CONSTANT(CS_MODIFICATION_NONE), CONSTANT(CS_MODIFICATION_SIGMA), CONSTANT(CS_MODIFICATION_E),
+    CONSTANT(CS_SATURATION_FREEZE), CONSTANT(CS_SATURATION_DEFICIT),
     CONSTANT(CS_EXACT), CONSTANT(CS_CLOSED_FORM), CONSTANT(CS_QP), CONSTANT(CS_MIN_2_NORM),
     CONSTANT(CS_SENSOR_IDEAL), CONSTANT(CS_SENSOR_POSE), CONSTANT(CS_SENSOR_ENCODERS),
     CONSTANT(CS_ESTIMATOR_OBSERVER), CONSTANT(CS_ESTIMATOR_PLANT),
@@ -39,7 +41,8 @@ static const struct {
 
     SIZE(cs_law), FIELD(cs_law, kind), FIELD(cs_law, n_params), FIELD(cs_law, kp), FIELD(cs_law, kd),
     FIELD(cs_law, bt_p), FIELD(cs_law, gamma_inv), FIELD(cs_law, lambda), FIELD(cs_law, slotine_kd),
-    FIELD(cs_law, min_mass), FIELD(cs_law, min_inertia_eigenvalue),
+    FIELD(cs_law, min_mass), FIELD(cs_law, min_inertia_eigenvalue), FIELD(cs_law, modification),
+    FIELD(cs_law, leakage), FIELD(cs_law, dead_zone), FIELD(cs_law, saturation), FIELD(cs_law, reference),
 
     SIZE(cs_plant), FIELD(cs_plant, robot), FIELD(cs_plant, n_params), FIELD(cs_plant, params),
     FIELD(cs_plant, saturation_min), FIELD(cs_plant, saturation_max), FIELD(cs_plant, time_constant),

@@ -18,6 +18,13 @@
 #include "cablesim.h"
 #include "internal.h"
 
+static double norm6(const double x[6])
+{
+    double sum = 0.0;
+    for (int i = 0; i < 6; ++i) sum += x[i] * x[i];
+    return sqrt(sum);
+}
+
 /* What wrench and rate share at one measured state. */
 typedef struct {
     double error[12];   /* ξ = [q̃; q̃̇] */
@@ -65,13 +72,19 @@ static int terms_wrench(const cs_law *law, const cs_robot *model, const double q
     return cs_all_finite(wrench, 6) ? CS_OK : CS_NOT_FINITE;
 }
 
+/* ρ̂̇ at the measured state. `deficit` (NULL: none) is the wrench Δw = w − K u the cables did
+ * not give; with it ε becomes the error the parameters alone hold, ε − ε_Δ, ε_Δ being the
+ * steady-state error of Δw in the law's error equation (docs/control.md):
+ *   the paper's law  q̃̈ + K_D q̃̇ + K_P q̃ = Φ ρ̃ − M̂⁻¹ Δw:  ξ_Δ = [−K_P⁻¹ M̂⁻¹ Δw; 0], ε_Δ = Bᵀ P_L ξ_Δ;
+ *   Slotine-Li       M ṡ + (C + K_D) s = Y ρ̃ − Δw:        ε_Δ = s_Δ = −K_D⁻¹ Δw. */
 static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-                      const double qdd[6], const double *estimate, const terms *t, double *rate)
+                      const double qdd[6], const double *estimate, const terms *t, const double *deficit,
+                      double *rate)
 {
     const int p = (int)law->n_params;
-    double weighted[CS_MAX_PARAMS];
+    double weighted[CS_MAX_PARAMS], error[6];
     if (law->kind == CS_ADAPTIVE) {
-        double mass[36], phi[6 * CS_MAX_PARAMS], bt_p_xi[6];
+        double mass[36], phi[6 * CS_MAX_PARAMS], shifted[6];
         if (p == 10) {
             cablesim_dynamics_rho10_mass_matrix(q, estimate, mass);
             cablesim_dynamics_rho10_regressor(q, qd, qdd, model->gravity, phi);
@@ -79,16 +92,49 @@ static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6
             cablesim_dynamics_mass_matrix(q, estimate, mass);
             cablesim_dynamics_regressor(q, qd, qdd, model->gravity, phi);
         }
-        if (!cs_solve(6, mass, phi, p)) return CS_ESTIMATE_SINGULAR; /* Φ = M(q, ρ̂)⁻¹ Y */
-        cs_matvec(law->bt_p, t->error, 6, 12, bt_p_xi);
-        cs_matvec_t(phi, bt_p_xi, 6, p, weighted);
+        if (deficit) { /* solve for [Φ | M̂⁻¹ Δw] at once */
+            double both[6 * (CS_MAX_PARAMS + 1)];
+            for (int i = 0; i < 6; ++i) {
+                memcpy(both + (p + 1) * i, phi + p * i, (size_t)p * sizeof *phi);
+                both[(p + 1) * i + p] = deficit[i];
+            }
+            if (!cs_solve(6, mass, both, p + 1)) return CS_ESTIMATE_SINGULAR;
+            for (int i = 0; i < 6; ++i) {
+                memcpy(phi + p * i, both + (p + 1) * i, (size_t)p * sizeof *phi);
+                shifted[i] = t->error[i] + both[(p + 1) * i + p] / law->kp[i]; /* q̃ − q̃_Δ */
+            }
+        } else if (!cs_solve(6, mass, phi, p)) {
+            return CS_ESTIMATE_SINGULAR; /* Φ = M(q, ρ̂)⁻¹ Y */
+        }
+        if (deficit) {
+            double xi[12];
+            memcpy(xi, shifted, sizeof shifted);
+            memcpy(xi + 6, t->error + 6, 6 * sizeof *xi);
+            cs_matvec(law->bt_p, xi, 6, 12, error);
+        } else {
+            cs_matvec(law->bt_p, t->error, 6, 12, error);
+        }
+        if (law->dead_zone > 0.0 && norm6(error) <= law->dead_zone) goto still;
+        cs_matvec_t(phi, error, 6, p, weighted);
     } else if (law->kind == CS_SLOTINE_LI) {
-        cs_matvec_t(t->y_ref, t->sliding, 6, p, weighted);
+        memcpy(error, t->sliding, sizeof error);
+        if (deficit)
+            for (int i = 0; i < 6; ++i) error[i] += deficit[i] / law->slotine_kd[i];
+        if (law->dead_zone > 0.0 && norm6(error) <= law->dead_zone) goto still;
+        cs_matvec_t(t->y_ref, error, 6, p, weighted);
     } else {
-        memset(rate, 0, (size_t)p * sizeof *rate);
-        return CS_OK;
+        goto still;
     }
-    for (int j = 0; j < p; ++j) rate[j] = -(law->gamma_inv[j] * weighted[j]);
+    if (law->modification == CS_MODIFICATION_NONE) {
+        for (int j = 0; j < p; ++j) rate[j] = -(law->gamma_inv[j] * weighted[j]);
+    } else {
+        const double leakage = law->modification == CS_MODIFICATION_SIGMA ? law->leakage : law->leakage * norm6(error);
+        for (int j = 0; j < p; ++j)
+            rate[j] = -(law->gamma_inv[j] * (weighted[j] + leakage * (estimate[j] - law->reference[j])));
+    }
+    return CS_OK;
+still:
+    memset(rate, 0, (size_t)p * sizeof *rate);
     return CS_OK;
 }
 
@@ -120,7 +166,29 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
 {
     terms t;
     law_terms(law, model, q, qd, desired, &t);
-    return terms_rate(law, model, q, qd, qdd, estimate, &t, rate);
+    return terms_rate(law, model, q, qd, qdd, estimate, &t, NULL, rate);
+}
+
+int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                                const double qdd[6], const double desired[18], const double *estimate,
+                                const double *tensions, double *rate)
+{
+    const int p = (int)law->n_params;
+    if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) {
+        memset(rate, 0, (size_t)p * sizeof *rate);
+        return CS_OK;
+    }
+    terms t;
+    law_terms(law, model, q, qd, desired, &t);
+    double wrench[6], structure[6 * CS_MAX_CABLES], given[CS_MAX_CABLES], realised[6];
+    int status = terms_wrench(law, model, q, qd, desired, estimate, &t, wrench);
+    if (status != CS_OK) return status;
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
+    const int n = (int)model->n;
+    for (int i = 0; i < n; ++i) given[i] = fmin(fmax(tensions[i], model->tension_min[i]), model->tension_max[i]);
+    cs_matvec(structure, given, 6, n, realised);
+    for (int i = 0; i < 6; ++i) wrench[i] -= realised[i]; /* Δw = w − K clip(u) */
+    return terms_rate(law, model, q, qd, qdd, estimate, &t, wrench, rate);
 }
 
 /* M = V diag(max(w, bound)) Vᵀ of a symmetric n×n matrix: the nearest one (Frobenius
@@ -203,6 +271,21 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
     const int p = (int)law->n_params;
     double rate[CS_MAX_PARAMS];
     const int status = cs_estimate_rate(law, model, q, qd, qdd, desired, estimate, rate);
+    if (status != CS_OK) return status;
+    for (int j = 0; j < p; ++j) estimate[j] += dt * rate[j];
+    if (!cs_all_finite(estimate, p)) return CS_NOT_FINITE;
+    cs_project(law, estimate);
+    return CS_OK;
+}
+
+int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                         const double qdd[6], const double desired[18], const double *tensions,
+                         double *estimate, double dt)
+{
+    if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) return CS_OK;
+    const int p = (int)law->n_params;
+    double rate[CS_MAX_PARAMS];
+    const int status = cs_estimate_rate_unrealised(law, model, q, qd, qdd, desired, estimate, tensions, rate);
     if (status != CS_OK) return status;
     for (int j = 0; j < p; ++j) estimate[j] += dt * rate[j];
     if (!cs_all_finite(estimate, p)) return CS_NOT_FINITE;

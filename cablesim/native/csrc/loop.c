@@ -15,7 +15,8 @@
  *      orientation error), else the run stops there unless it keeps going.
  * An adaptive law learns only from what the cables realised: in a stage (or, sampled, a
  * period) whose command missed its wrench (infeasible) or was clipped by a winch, ρ̂ is not
- * adapted (docs/loop.md).
+ * adapted (docs/loop.md), or, with CS_SATURATION_DEFICIT, adapted on the error with the
+ * wrench deficit's share removed (docs/control.md).
  * docs/loop.md says what each model does and when the controller learns what.
  */
 #include <math.h>
@@ -123,6 +124,12 @@ static int external_force(const cs_run *run, int64_t k, double t, const double q
     return any;
 }
 
+/* A law that adapts from a command the cables did not realise (CS_SATURATION_DEFICIT). */
+static int adapts_unrealised(const cs_law *law)
+{
+    return law->kind != CS_INVERSE_DYNAMICS && law->saturation == CS_SATURATION_DEFICIT;
+}
+
 static int stage(void *context, int index, const double *x, double *xdot)
 {
     stage_context *c = context;
@@ -199,6 +206,11 @@ static int stage(void *context, int index, const double *x, double *xdot)
         if (feasible && !clipped) {
             const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
             status = cs_estimate_rate(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, xdot + 12);
+            if (status != CS_OK) return status;
+        } else if (adapts_unrealised(&s->law)) { /* the wrench deficit's error removed */
+            const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
+            status = cs_estimate_rate_unrealised(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, tensions,
+                                                 xdot + 12);
             if (status != CS_OK) return status;
         } else { /* not realised: the error equation the law adapts on does not hold */
             memset(xdot + 12, 0, (size_t)run->n_estimate * sizeof *xdot);
@@ -423,15 +435,21 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
                 status = cs_rk4(stage, &c, run->x, run->dim, s->dt);
             }
         }
-        if (status == CS_OK && run->tick && k < s->steps && run->command_feasible && !c.clipped)
-            status = cs_update( /* ρ̂ over the controller's period, from a command the cables realised */&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
-                               run->estimate, (double)s->control_period_steps * s->dt);
+        const int realised = run->command_feasible && !c.clipped;
+        const double period = (double)s->control_period_steps * s->dt;
+        if (status == CS_OK && run->tick && k < s->steps && realised) /* ρ̂ over the controller's period */
+            status = cs_update(&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
+                               run->estimate, period);
+        else if (status == CS_OK && run->tick && k < s->steps && adapts_unrealised(&s->law))
+            status = cs_update_unrealised(&s->law, &s->model, run->measured, run->measured + 6,
+                                          run->measured + 12, rows, run->command, run->estimate, period);
         if (status != CS_OK) {
             run->failed = status;
             *failed_step = k;
             return status;
         }
-        if (run->tick && k < s->steps && s->law.kind != CS_INVERSE_DYNAMICS && !(run->command_feasible && !c.clipped))
+        if (run->tick && k < s->steps && s->law.kind != CS_INVERSE_DYNAMICS && !realised
+            && !adapts_unrealised(&s->law))
             c.frozen = 1;
         record_sample(run, k, x0, estimate0, &c, rows, record, summary);
         run->k = k + 1;
