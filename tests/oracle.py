@@ -5,7 +5,9 @@ kernels) and cablesim.tensions.distribute (NumPy, numba for "exact", DAQP for "q
 cablesim/native/csrc: the three laws, the projection, and RK4 at every stage (the paper's loop)
 or a controller sampled every ``control_period`` steps with its command held and ρ̂
 advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command that missed its wrench or
-was clipped, and a step counts as clamped when a command is at or beyond a limit. Ideal
+was clipped (or, with gains.adaptation.saturation = "deficit", adapted with the error of the
+wrench deficit removed), the robust modifications of gains.adaptation (leakage towards ρ₀,
+the dead zone), and a step counts as clamped when a command is at or beyond a limit. Ideal
 sensors and winches, no events. Slow (a Python call
 per stage): runs of a fraction of a second.
 """
@@ -38,8 +40,10 @@ class Stop(Exception):
 class NumpyLaw:
     """inverse-dynamics, adaptive or slotine-li, from the gains (docs/model.md)."""
 
-    def __init__(self, name: str, robot: CableRobot, gains) -> None:
+    def __init__(self, name: str, robot: CableRobot, gains, reference=None) -> None:
         self.name, self.robot, self.gains = name, robot, gains
+        self.reference = reference  # ρ₀ of a leakage; run() sets the initial estimate if None
+        self.adapts_unrealised = gains.adaptation.saturation == "deficit"
         if name == "adaptive":
             n = 6
             a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(gains.kp), -np.diag(gains.kd)]])
@@ -57,18 +61,38 @@ class NumpyLaw:
         v = qdd_d - g.kd * error_rate - g.kp * error
         return robot.regressor(q, qd, v) @ estimate
 
-    def rate(self, q, qd, qdd, desired, estimate):
+    def rate(self, q, qd, qdd, desired, estimate, deficit=None):
+        """ρ̂̇; ``deficit`` the wrench Δw = w − K clip(u) a command did not realise, whose
+        steady-state error is taken out of the law's error (docs/model.md)."""
         g, robot = self.gains, self.robot
         q_d, qd_d, qdd_d = desired
         error, error_rate = q - q_d, qd - qd_d
         if self.name == "adaptive":
-            phi = np.linalg.solve(robot.mass_matrix(q, estimate), robot.regressor(q, qd, qdd))
-            return -(g.gamma_inv * (phi.T @ (self.bt_p @ np.concatenate([error, error_rate]))))
-        if self.name == "slotine-li":
+            mass = robot.mass_matrix(q, estimate)
+            regressor = np.linalg.solve(mass, robot.regressor(q, qd, qdd))
+            if deficit is not None:  # q̃_Δ = −K_P⁻¹ M̂⁻¹ Δw, from q̃̈ + K_D q̃̇ + K_P q̃ = Φ ρ̃ − M̂⁻¹ Δw
+                error = error - (-np.linalg.solve(mass, deficit) / g.kp)
+            law_error = self.bt_p @ np.concatenate([error, error_rate])
+        elif self.name == "slotine-li":
             lam = g.slotine_lambda
-            y = robot.slotine_li_regressor(q, qd, qd_d - lam * error, qdd_d - lam * error_rate)
-            return -(g.gamma_inv * (y.T @ (error_rate + lam * error)))
-        return np.zeros_like(estimate)
+            regressor = robot.slotine_li_regressor(q, qd, qd_d - lam * error, qdd_d - lam * error_rate)
+            law_error = error_rate + lam * error
+            if deficit is not None:  # s_Δ = −K_D⁻¹ Δw, from M ṡ + (C + K_D) s = Y ρ̃ − Δw
+                law_error = law_error - (-deficit / g.slotine_kd)
+        else:
+            return np.zeros_like(estimate)
+        a = g.adaptation
+        size = float(np.linalg.norm(law_error))
+        if a.dead_zone and size <= a.dead_zone:
+            return np.zeros_like(estimate)
+        leakage = {"none": 0.0, "sigma": a.sigma, "e": a.nu * size}[a.modification]
+        return -(g.gamma_inv * (regressor.T @ law_error + leakage * (estimate - self.reference)))
+
+    def deficit(self, q, qd, desired, estimate, tensions):
+        """Δw = w − K clip(u): what the cables, at the law's robot's limits, did not give."""
+        robot = self.robot
+        given = np.clip(tensions, robot.tension_min, robot.tension_max)
+        return self.wrench(q, qd, desired, estimate) - robot.structure_matrix(q) @ given
 
     def project(self, estimate):
         if estimate.size == 10:
@@ -120,6 +144,8 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible")}
     q, qd, estimate = np.array(q0, float), np.array(qd0, float), np.array(estimate0, float)
     held: tuple | None = None
+    if law.reference is None:
+        law.reference = estimate.copy()
 
     def desired(t):
         return trajectory.evaluate(t)
@@ -142,10 +168,13 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
         rate = np.zeros_like(est)
         clipped = bool(np.any(applied != tensions))
         at_limit = bool(np.any((tensions <= lower + tol) | (tensions >= upper - tol)))
-        # A command the cables did not realise (missed its wrench, or clipped) teaches nothing.
-        if adaptive and not control_period and feasible and not clipped:
+        # A command the cables did not realise (missed its wrench, or clipped) teaches nothing,
+        # or with "deficit" saturation teaches with the deficit's error removed.
+        realised = feasible and not clipped
+        if adaptive and not control_period and (realised or law.adapts_unrealised):
             try:
-                rate = law.rate(q, qd, qdd, desired(t), est)
+                deficit = None if realised else law.deficit(q, qd, desired(t), est, tensions)
+                rate = law.rate(q, qd, qdd, desired(t), est, deficit)
             except np.linalg.LinAlgError:
                 raise Stop(ESTIMATE_SINGULAR) from None
             except OverflowError:  # an infinite rate: the next check of the estimate stops the run
@@ -170,8 +199,10 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
                 qdd3, r3, _, _, c3, _ = stage(t + h, q3, qd3, estimate + h * r2)
                 q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
                 qdd4, r4, _, _, c4, _ = stage(t + dt, q4, qd4, estimate + dt * r3)
-                if adaptive and control_period and k % control_period == 0 and held[1] and not clipped:
-                    rate = law.rate(q, qd, qdd1, desired(t), estimate)
+                if adaptive and control_period and k % control_period == 0 and (
+                        (realised := held[1] and not clipped) or law.adapts_unrealised):
+                    deficit = None if realised else law.deficit(q, qd, desired(t), estimate, held[0])
+                    rate = law.rate(q, qd, qdd1, desired(t), estimate, deficit)
                     estimate = law.project(estimate + control_period * dt * rate)
             except Stop as stop:
                 return {"failure": (k, stop.cause)}

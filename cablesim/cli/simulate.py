@@ -147,7 +147,7 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
     events), by a controller on its model of the robot ([model_error]) at its rate, from the
     model's parameters (table1) or its [estimate] (table2). It stops where it leaves its
     limits unless ``keep_going``, --keep-going or the robot file's [simulation] keep_going."""
-    law = controller_for(cfg, controller, estimate)
+    law = controller_for(cfg, controller, estimate, args.dt)
     keep_going = keep_going or getattr(args, "keep_going", False)
     duration = cfg.trajectory.duration if args.duration is None else args.duration
     if duration > cfg.trajectory.duration:

@@ -40,7 +40,7 @@ remove the error.
 The step size these gains allow is :mod:`cablesim.control.stability`'s.
 
 Robust modifications of both adaptive laws (:class:`Adaptation`, a robot file's
-``[control.adaptation]``, docs/control.md): a leakage towards the initial estimate ρ₀
+``[control.adaptation]``, docs/model.md): a leakage towards the initial estimate ρ₀
 (σ- or e-modification), a dead zone on the law's error (:func:`dead_zone_for_noise` sizes
 it from the pose sensor's noise), and adaptation from commands the cables did not realise
 with the wrench deficit's error removed. None is on by default.
@@ -242,7 +242,7 @@ MAX_DEAD_ZONE_FACTOR = 100.0
 
 @dataclass(frozen=True)
 class Adaptation:
-    """The robust modifications of both adaptive laws (docs/control.md), with W and ε the
+    """The robust modifications of both adaptive laws (docs/model.md), with W and ε the
     law's regressor and error (the paper's law: Φ = M̂⁻¹ Y and Bᵀ P_L ξ; Slotine-Li: Y and s):
 
         ρ̂̇ = −Γ⁻¹ (Wᵀ ε + ℓ (ρ̂ − ρ₀)),   ℓ = σ ("sigma"), ν |ε| ("e"), 0 ("none"),
@@ -324,7 +324,7 @@ def observer_noise_covariance(period: float, gains: ArrayLike) -> np.ndarray:
 
 def error_weights(law: str, gains: ControlGains) -> np.ndarray:
     """E (6, 12) with the law's error ε = E ξ, ξ = [q̃; q̃̇]: Bᵀ P_L for the paper's law,
-    [Λ, I] for Slotine-Li (docs/control.md)."""
+    [Λ, I] for Slotine-Li (docs/model.md)."""
     if law == "adaptive":
         return lyapunov_matrix(gains.kp, gains.kd, gains.lyapunov_q)[6:, :]
     if law == "slotine-li":

@@ -225,7 +225,7 @@ class Controller:
                                  estimate: ArrayLike | None = None) -> np.ndarray:
         """ρ̂̇ after a command ``tensions`` (n,) that the cables did not realise: zero unless
         gains.adaptation.saturation is "deficit", which removes the error of the wrench
-        deficit w − K clip(tensions) from the law's error (docs/control.md)."""
+        deficit w − K clip(tensions) from the law's error (docs/model.md)."""
         q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
         acceleration = _acceleration(qdd)
         u = checks.vector("tensions", tensions, self.robot.n_cables, "the command's tensions")

@@ -71,7 +71,7 @@ def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dic
             cache.clear()
             cache[draw] = spec.config(draw)
         cfg = cache[draw]
-        law = controller_for(cfg, controller, spec.estimate)
+        law = controller_for(cfg, controller, spec.estimate, spec.dt)
         result = simulate(cfg.plant, law, cfg.trajectory, duration=spec.duration, dt=spec.dt,
                           seed=spec.noise_seed(draw))
     except SimulationDiverged as error:

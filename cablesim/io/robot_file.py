@@ -42,7 +42,19 @@ import numpy as np
 
 from cablesim import checks
 from cablesim.control import gains as defaults
-from cablesim.control.gains import GAIN_SIZES, MAX_GAIN, MIN_GAIN, ControlGains, check_gain
+from cablesim.control.gains import (
+    DEAD_ZONE_FACTOR,
+    GAIN_SIZES,
+    MAX_DEAD_ZONE_FACTOR,
+    MAX_GAIN,
+    MIN_GAIN,
+    MODIFICATIONS,
+    SATURATIONS,
+    SENSOR_NOISE,
+    Adaptation,
+    ControlGains,
+    check_gain,
+)
 from cablesim.io import inputs, strict
 from cablesim.io.datafile import read_trajectory
 from cablesim.io.strict import REQUIRED
@@ -107,6 +119,8 @@ MAX_FREQUENCY_HZ = 1e3
 MAX_FILE_BYTES = 10_000_000
 # The loop's sections (cablesim.sim.plant, docs/loop.md).
 CONTROL_RATE_KEY = "rate_hz"  # in [control], beside the gains
+ADAPTATION_KEY = "adaptation"  # [control.adaptation]: the adaptive laws' robust modifications
+ADAPTATION_KEYS = tuple(field.name for field in dataclasses.fields(Adaptation))
 SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
                "encoder_offset", "estimator", "estimator_bandwidth_hz")
 ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max")
@@ -270,8 +284,13 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
             if problem:
                 read.problems.append(problem)
 
-    control = read.table(data, "control", "control", (*defaults.GAIN_KEYS, CONTROL_RATE_KEY)) or {}
+    control = read.table(data, "control", "control",
+                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY)) or {}
     gains = _gains(read, control, params, gravity)
+    adaptation = _adaptation(read, read.table(control, ADAPTATION_KEY, f"control.{ADAPTATION_KEY}",
+                                              ADAPTATION_KEYS) or {})
+    if gains is not None:
+        gains = None if adaptation is None else dataclasses.replace(gains, adaptation=adaptation)
     loop = _loop(read, data, control, n, params)
     if folder is None:  # where a trajectory file's relative name resolves
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
@@ -366,6 +385,33 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
         read.problems[-1] = f"control: {read.problems[-1]}"
         return None
     return ControlGains(**values)
+
+
+def _adaptation(read: _Reader, table: dict) -> Adaptation | None:
+    """[control.adaptation]: the robust modifications of the adaptive laws (Adaptation,
+    docs/model.md); without the table, none (today's laws)."""
+    path = f"control.{ADAPTATION_KEY}"
+    fields: dict[str, Any] = {
+        "modification": read.text(table, "modification", f"{path}.modification", "none",
+                                  choices=MODIFICATIONS),
+        "saturation": read.text(table, "saturation", f"{path}.saturation", "freeze", choices=SATURATIONS),
+        "dead_zone_factor": read.number(table, "dead_zone_factor", f"{path}.dead_zone_factor",
+                                        DEAD_ZONE_FACTOR, 0.0, MAX_DEAD_ZONE_FACTOR, open_low=True),
+    }
+    for key in ("sigma", "nu"):
+        fields[key] = read.number(table, key, f"{path}.{key}", 0.0, 0.0, MAX_GAIN)
+    if isinstance(table.get("dead_zone"), str):  # sized from the run's sensors
+        fields["dead_zone"] = read.text(table, "dead_zone", f"{path}.dead_zone", None,
+                                        choices=(SENSOR_NOISE,))
+    else:
+        fields["dead_zone"] = read.number(table, "dead_zone", f"{path}.dead_zone", 0.0, 0.0, MAX_GAIN)
+    if any(value is None for value in fields.values()):
+        return None
+    try:  # what needs two fields: a leakage with its modification
+        return Adaptation(**fields)
+    except ValueError as error:
+        read.problems.append(f"control.{error}")
+        return None
 
 
 def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
@@ -755,8 +801,11 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
                      "method": robot.tension_method}
         | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
-        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)}
-        | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz}),
+        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)
+                    if f.name != ADAPTATION_KEY}
+        | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz})
+        | ({} if cfg.gains.adaptation.is_default
+           else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],

@@ -145,7 +145,7 @@ class Law:
         slotine_lambda, slotine_kd: (6,) Slotine-Li's Λ and K_D.
         min_mass, min_inertia_eigenvalue: the projection's admissible set.
         modification, leakage, dead_zone, saturation: the robust modifications of the
-            adaptive laws (cablesim_loop.h, docs/control.md): "none", "sigma" or "e" with its
+            adaptive laws (cablesim_loop.h, docs/model.md): "none", "sigma" or "e" with its
             σ or ν, the dead zone on |ε| (0: none), "freeze" or "deficit"; ρ₀ is set by
             :meth:`set_reference`.
     """

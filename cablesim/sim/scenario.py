@@ -11,7 +11,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cablesim.control.gains import ControlGains, rates_for_model
+from cablesim.control.gains import (
+    SENSOR_NOISE,
+    ControlGains,
+    dead_zone_for_noise,
+    observer_noise_covariance,
+    rates_for_model,
+)
 from cablesim.model.geometry import Bounds, default_bounds
 from cablesim.model.parameters import about_center_of_mass, about_reference_point
 from cablesim.model.robot import CableRobot
@@ -82,11 +88,12 @@ class RobotConfig:
         )
 
 
-def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
+def controller_for(cfg: RobotConfig, name: str, estimate: str, dt: float = 1e-3) -> Controller:
     """The controller ``name`` of a robot file: on the controller's model of the robot
     ([model_error]) at its rate, from the model's parameters ("table1") or the file's
     [estimate] ("table2"). It tracks what a run gives it: ``simulate(cfg.plant, law,
-    cfg.trajectory)``."""
+    cfg.trajectory, dt=dt)``; ``dt`` (s) matters only to a dead zone sized from the
+    sensors (:func:`sensor_dead_zone`)."""
     from cablesim.control.laws import make_controller  # the laws load C: not for reading a file
 
     model = cfg.model_robot
@@ -100,4 +107,32 @@ def controller_for(cfg: RobotConfig, name: str, estimate: str) -> Controller:
         initial = about_reference_point(initial, np.zeros(3))
     gains = dataclasses.replace(cfg.gains, gamma_inv=rates_for_model(cfg.gains.gamma_inv, model.params,
                                                                       model.gravity))
+    if isinstance(gains.adaptation.dead_zone, str):
+        zone = sensor_dead_zone(cfg, name, gains, dt)
+        gains = dataclasses.replace(gains, adaptation=dataclasses.replace(gains.adaptation, dead_zone=zone))
     return make_controller(name, model, initial, gains, rate_hz=cfg.loop.control_rate_hz)
+
+
+def sensor_dead_zone(cfg: RobotConfig, name: str, gains: ControlGains, dt: float) -> float:
+    """The dead zone ``control.adaptation.dead_zone = "sensor-noise"`` stands for: for law
+    ``name`` with ``gains``, :func:`cablesim.control.gains.dead_zone_for_noise` of the pose
+    sensor's noise, through the kinematic observer sampling every 1/``sensors.rate_hz`` s
+    (else the controller's period, else every step ``dt``), or without it for the "plant"
+    estimator. 0 for inverse dynamics, which does not adapt. Raises ValueError for other
+    sensors (encoders' noise reaches the pose through the kinematics: give a number)."""
+    from cablesim.native.calls import observer_gains
+
+    if name not in ("adaptive", "slotine-li"):
+        return 0.0
+    sensors = cfg.loop.sensors
+    if sensors.kind != "pose":
+        raise ValueError(f"control.adaptation.dead_zone = {SENSOR_NOISE!r} is sized from a pose sensor's "
+                         f"noise (sensors.kind = 'pose'), but sensors.kind is {sensors.kind!r}; give the "
+                         "zone as a number (in the units of the law's error, docs/model.md)")
+    observer = None
+    if sensors.estimator == "observer":
+        rate = sensors.rate_hz or cfg.loop.control_rate_hz
+        period = dt if rate is None else 1.0 / rate
+        observer = observer_noise_covariance(period, observer_gains(period, sensors.estimator_bandwidth_hz))
+    return dead_zone_for_noise(name, gains, sensors.pose_noise_std, observer=observer,
+                               factor=gains.adaptation.dead_zone_factor)

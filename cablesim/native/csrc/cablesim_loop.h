@@ -36,7 +36,7 @@ extern "C" {
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
-/* The adaptive laws' robust modifications (docs/control.md): the leakage, and what a command
+/* The adaptive laws' robust modifications (docs/model.md): the leakage, and what a command
  * the cables did not realise does to the adaptation. Zero is today's law. */
 enum { CS_MODIFICATION_NONE = 0, CS_MODIFICATION_SIGMA = 1, CS_MODIFICATION_E = 2 };
 enum { CS_SATURATION_FREEZE = 0, CS_SATURATION_DEFICIT = 1 };
@@ -75,7 +75,7 @@ typedef struct {
     double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹, n_params of them */
     double lambda[6], slotine_kd[6]; /* Slotine-Li: s = q̃̇ + Λ q̃, K u = Y ρ̂ − K_D s */
     double min_mass, min_inertia_eigenvalue;  /* the projection's admissible set */
-    /* Robust modifications of both adaptive laws, all off when zero (docs/control.md). With
+    /* Robust modifications of both adaptive laws, all off when zero (docs/model.md). With
      * W, ε the law's regressor and error (the paper's law: Φ, Bᵀ P_L ξ; Slotine-Li: Y, s):
      *   ρ̂̇ = −Γ⁻¹ (Wᵀ ε + ℓ (ρ̂ − ρ₀)),  ℓ = σ (CS_MODIFICATION_SIGMA), ν |ε| (CS_MODIFICATION_E), 0;
      * ρ̂̇ = 0 while |ε| ≤ dead_zone; CS_SATURATION_DEFICIT adapts from a command the cables
@@ -215,7 +215,7 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
 
 /* ρ̂̇ as cs_estimate_rate, for a command `tensions` (the model's cables) that the cables did
  * not realise: CS_SATURATION_DEFICIT removes from ε the error that the wrench deficit
- * Δw = w − K clip(tensions) holds at steady state (docs/control.md); CS_SATURATION_FREEZE
+ * Δw = w − K clip(tensions) holds at steady state (docs/model.md); CS_SATURATION_FREEZE
  * gives zero. Returns as cs_estimate_rate, or CS_NOT_FINITE for a cable of zero length. */
 int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                                 const double qdd[6], const double desired[18], const double *estimate,

@@ -74,7 +74,7 @@ static int terms_wrench(const cs_law *law, const cs_robot *model, const double q
 
 /* ρ̂̇ at the measured state. `deficit` (NULL: none) is the wrench Δw = w − K u the cables did
  * not give; with it ε becomes the error the parameters alone hold, ε − ε_Δ, ε_Δ being the
- * steady-state error of Δw in the law's error equation (docs/control.md):
+ * steady-state error of Δw in the law's error equation (docs/model.md):
  *   the paper's law  q̃̈ + K_D q̃̇ + K_P q̃ = Φ ρ̃ − M̂⁻¹ Δw:  ξ_Δ = [−K_P⁻¹ M̂⁻¹ Δw; 0], ε_Δ = Bᵀ P_L ξ_Δ;
  *   Slotine-Li       M ṡ + (C + K_D) s = Y ρ̃ − Δw:        ε_Δ = s_Δ = −K_D⁻¹ Δw. */
 static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],

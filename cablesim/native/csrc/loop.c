@@ -16,7 +16,7 @@
  * An adaptive law learns only from what the cables realised: in a stage (or, sampled, a
  * period) whose command missed its wrench (infeasible) or was clipped by a winch, ρ̂ is not
  * adapted (docs/loop.md), or, with CS_SATURATION_DEFICIT, adapted on the error with the
- * wrench deficit's share removed (docs/control.md).
+ * wrench deficit's share removed (docs/model.md).
  * docs/loop.md says what each model does and when the controller learns what.
  */
 #include <math.h>
