@@ -343,3 +343,26 @@ def test_the_tracking_leakages_cost_the_hover_what_their_comment_says(cfg, name)
     nu, m0, gravity = LEAKAGES[name]["nu"], cfg.estimate[0], cfg.robot.gravity
     bias_root = (m0 + math.sqrt(m0**2 + 4 * gravity / nu)) / 2 if name == "adaptive" else m0 + gravity / nu
     assert bias_root > m  # e-modification's biased root lies beyond m: m̂ reaches m first
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("saturation", ["freeze", "deficit"])
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_a_users_loop_updates_after_an_unrealised_command_as_the_oracle(cfg, rng, name, saturation):
+    """Controller.update(..., unrealised=u): ρ̂ unchanged ("freeze"), or Π(ρ̂ + dt ρ̂̇) with
+    the oracle's ρ̂̇ on the error with the wrench deficit's removed ("deficit")."""
+    gains = with_adaptation(cfg, Adaptation(saturation=saturation))
+    law = make_controller(name, cfg.robot, cfg.estimate, gains)
+    numpy_law = oracle.NumpyLaw(name, cfg.robot, gains, law.estimate)
+    q = np.array([0.1, -0.05, 1.05, 0.02, -0.03, 0.01])
+    qd, qdd = rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)
+    desired = [q + rng.normal(0, 0.01, 6), rng.normal(0, 0.1, 6), rng.normal(0, 0.5, 6)]
+    tensions = np.array([-20.0, 50.0, 80.0, 10.0, 3000.0, 40.0])  # pushes and beyond the winch
+    before = law.estimate.copy()
+    law.update(q, qd, qdd, desired, 2e-3, unrealised=tensions)
+    if saturation == "freeze":
+        assert np.array_equal(law.estimate, before)
+        return
+    rate = numpy_law.rate(q, qd, qdd, desired, before, numpy_law.deficit(q, qd, desired, before, tensions))
+    assert np.abs(rate).max() > 0
+    np.testing.assert_allclose(law.estimate, numpy_law.project(before + 2e-3 * rate), rtol=1e-9, atol=1e-12)

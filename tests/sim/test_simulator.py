@@ -1,7 +1,6 @@
 """Closed-loop simulation: the C loop against the NumPy oracle (tests/oracle.py) for every
 law and tension distribution, the paper's results, and what a run refuses or reports."""
 
-import dataclasses
 import os
 import re
 import subprocess
@@ -84,8 +83,7 @@ def test_the_c_loop_agrees_with_the_oracle_where_the_qp_bounds_are_active(cfg, n
 
 def ten_parameter_gains(cfg, params):
     """The paper's gains, with the adaptation rates of a 10-parameter platform derived for it."""
-    given = {f.name: getattr(cfg.gains, f.name) for f in dataclasses.fields(cfg.gains)
-             if f.name != "gamma_inv"}
+    given = {key: getattr(cfg.gains, key) for key in defaults.GAIN_KEYS if key != "gamma_inv"}
     return ControlGains(**defaults.derive_gains(params, cfg.robot.gravity, given))
 
 
