@@ -105,6 +105,7 @@ def test_the_modifications_off_give_the_run_without_them_bit_for_bit(name):
         assert np.array_equal(getattr(runs[0], field), getattr(runs[1], field)), field
 
 
+@pytest.mark.compiler
 def test_a_sensor_noise_dead_zone_is_sized_from_the_pose_sensor(cfg):
     """"sensor-noise" with the plant's rates: 3 √(Σ_ij E_ij² σ_j²) over the position
     columns of E = Bᵀ P_L (the paper's law) or Λ (Slotine-Li)."""
