@@ -39,6 +39,12 @@ PATH_SINGULAR_RATIO: Final = 1e-6
 ratio is refused before a run (cablesim.sim.simulator.check_trajectory): a margin, well
 before the exact tension solve calls K singular (cablesim.tensions.distribute), where the
 tensions a controller would ask for are already out of any winch's reach."""
+CATENARY_SPAN_RTOL: Final = 1e-13
+"""An elastic catenary's end forces (H, V) are solved when its span (x, z) is met to this
+times (chord + unstretched length) (cablesim.model.cables)."""
+EQUILIBRIUM_WRENCH_RTOL: Final = 1e-10
+"""A static equilibrium is found when the net generalised force is below this times the
+platform's weight plus the largest cable force, in N and N·m (cablesim.model.statics)."""
 DIVERGED_POSITION_ERROR_M: Final = 10.0
 """A tracking error this large is no longer tracking: the run stops and says so."""
 DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0

@@ -48,6 +48,7 @@ from cablesim.io.datafile import read_trajectory
 from cablesim.io.strict import REQUIRED
 from cablesim.io.toml import toml_text
 from cablesim.model import parameters
+from cablesim.model.cables import FIELD_UNITS, KIND_FIELDS, MODELS, CableModel, make_model
 from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
 from cablesim.model.robot import (
@@ -82,12 +83,15 @@ from cablesim.tensions.distribute import METHODS
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 # The known keys of every table of the format.
-TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
+TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "all_cables", "cables",
                   "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors", "actuators",
                   "events", "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
-CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
+# A cable's model (cablesim.model.cables): per cable in [[cables]], or for every cable that
+# does not set its own in [all_cables].
+MODEL_KEYS = ("model", *FIELD_UNITS)
+CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis", *MODEL_KEYS)
 TENSION_KEYS = ("min", "max", "floor", "method")
 WRENCH_BOX_KEYS = ("min", "max")
 WORKSPACE_KEYS = ("grid_min", "grid_max")
@@ -158,19 +162,59 @@ class _Reader(strict.Reader):
             return None
         return about_reference_point(rho, center) if np.any(center != 0) else rho
 
-    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-        """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
+    def cable_model(self, cable: dict, path: str, defaults: dict) -> CableModel | None:
+        """A cable's model: its own ``model`` and fields, those of [all_cables] its kind takes
+        where it sets none, rigid without either."""
+        if "model" in cable:
+            kind = self.text(cable, "model", f"{path}.model", "rigid", choices=MODELS)
+        else:
+            kind = defaults.get("model", "rigid")  # checked once, by cables()
+        if kind is None:
+            return None
+        fields: dict[str, float | None] = {}
+        for key, unit in FIELD_UNITS.items():
+            if key in cable:
+                source, where = cable, f"{path}.{key}"
+            elif key in defaults and key in KIND_FIELDS[kind]:
+                source, where = defaults, f"all_cables.{key}"
+            else:
+                continue
+            if key not in KIND_FIELDS[kind]:
+                owners = " and ".join(k for k, keys in KIND_FIELDS.items() if key in keys)
+                self.problem(where, f"the {kind} model has no {key} (it belongs to {owners}); set "
+                                    f"{path}.model")
+                return None
+            fields[key] = self.number(source, key, where, REQUIRED, 0.0, checks.MAX_FORCE_N,
+                                      open_low=key == "axial_stiffness", unit=unit)
+            if fields[key] is None:
+                return None
+        return self.guard(make_model, kind, path, **fields)
+
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          list[CableModel]] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes, models), a row per cable."""
+        defaults = self.table(data, "all_cables", "all_cables", MODEL_KEYS) or {}
+        default_kind = self.text(defaults, "model", "all_cables.model", "rigid", choices=MODELS)
+        if default_kind is None:
+            defaults = {}  # its problem said once, not once per cable
+        else:
+            for key in defaults:
+                if key != "model" and key not in KIND_FIELDS[default_kind]:
+                    owners = " and ".join(k for k, keys in KIND_FIELDS.items() if key in keys)
+                    self.problem(f"all_cables.{key}", f"the {default_kind} model has no {key} (it "
+                                                      f"belongs to {owners})")
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
             got = "nothing" if cables is None else f"{strict.kind(cables)} {checks.short(cables)}"
             self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
                                    f"and base_anchor; got {got}")
             return None
-        rows, radii, axes = [], [], []
+        rows, radii, axes, models = [], [], [], []
         limit = checks.MAX_LENGTH_M
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
             self.unknown(cable, path, CABLE_KEYS)
+            models.append(self.cable_model(cable, path, defaults))
             rows.append([self.numbers(cable, key, f"{path}.{key}", 3, REQUIRED, -limit, limit, unit="m")
                          for key in ANCHOR_KEYS])
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
@@ -186,7 +230,8 @@ class _Reader(strict.Reader):
         if len(cables) < 6:
             self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
             return None
-        if any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes):
+        if (any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes)
+                or None in models):
             return None
         a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
         twice = checks.coincident_cables(a, b)
@@ -195,7 +240,7 @@ class _Reader(strict.Reader):
             self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
                                                          "one cable twice, and K loses rank")
             return None
-        return a, b, np.array(radii), np.array(axes)
+        return a, b, np.array(radii), np.array(axes), models  # type: ignore[return-value]
 
     def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
         path = f"tensions.{key}"
@@ -302,7 +347,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
                            tension_floor=floor,  # type: ignore[arg-type]
                            tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
-                           name=robot_name)  # type: ignore[arg-type]
+                           cable_models=anchors[4], name=robot_name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
@@ -762,6 +807,7 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],
                                                             "grid_max": [hi for _, hi in cfg.workspace_grid]},
         **_loop_tables(cfg.loop),
+        "all_cables": {},  # each cable's model is written with it
         "cables": robot.cable_table(),
     }, header)
 

@@ -17,7 +17,7 @@ returns arrays with the batch axis first. The arithmetic is the generated code o
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -29,6 +29,7 @@ from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
 from cablesim.generated import newton_euler as _ne
 from cablesim.model import parameters
+from cablesim.model.cables import CableModel, models_for
 from cablesim.model.parameters import ParameterModel, model_of
 from cablesim.model.parameters import model as parameter_model
 from cablesim.tensions.distribute import METHODS, distribute_tensions_batch
@@ -82,6 +83,11 @@ class CableRobot:
             the wrapped arc plus the segment, the tension pulls along the segment.
         pulley_axes: (n, 3) the swivel axis through each b_i, pointing back towards the
             winch (normalised here); needed for every radius > 0.
+        cable_models: each cable's model (:mod:`cablesim.model.cables`): None (every cable
+            rigid, today's results bit for bit), one :class:`CableModel` for every cable, or
+            one per cable. Elastic and catenary cables need point anchors (no pulley); the
+            dynamics and tension distribution treat every cable as rigid, the statics of
+            :mod:`cablesim.model.statics` use the models.
         name: a label for reports and figures.
     """
 
@@ -98,6 +104,7 @@ class CableRobot:
         tension_method: str | None = None,
         pulley_radii: ArrayLike | None = None,
         pulley_axes: ArrayLike | None = None,
+        cable_models: CableModel | Sequence[CableModel] | None = None,
         name: str = "custom",
     ) -> None:
         a = checks.anchors("platform_anchors", platform_anchors)
@@ -136,6 +143,12 @@ class CableRobot:
         self.pulley_table = np.ascontiguousarray(np.column_stack(
             [self.pulley_axes, self.pulley_radii])[self.on_pulley])
         self._any_pulley = bool(np.any(self.on_pulley))  # asked on every kernel call
+        self.cable_models = models_for(cable_models, a.shape[0])
+        for i, model in enumerate(self.cable_models):
+            if not model.rigid and self.on_pulley[i]:
+                raise ValueError(f"cable {i} is {model.kind} and runs over a swivel pulley (radius "
+                                 f"{self.pulley_radii[i]:g} m): the elastic and catenary models are "
+                                 "for point anchors; give it pulley radius 0 or the rigid model")
         self.name = name
         n = a.shape[0]
         self.tension_min = tension_bound("tension_min", tension_min, n, allow_infinite=False)
@@ -165,7 +178,8 @@ class CableRobot:
                                   "tension_min": self.tension_min, "tension_max": self.tension_max,
                                   "tension_floor": self.tension_floor, "tension_method": self.tension_method,
                                   "pulley_radii": self.pulley_radii,
-                                  "pulley_axes": self.pulley_axes, "name": self.name}
+                                  "pulley_axes": self.pulley_axes, "cable_models": self.cable_models,
+                                  "name": self.name}
         unknown = sorted(set(changes) - set(fields))
         if unknown:
             raise TypeError(f"CableRobot.replace got {', '.join(unknown)}; it takes {', '.join(fields)}")
@@ -180,14 +194,21 @@ class CableRobot:
         """Whether some cable runs over a swivel pulley (radius > 0) at its base anchor."""
         return self._any_pulley
 
+    @property
+    def has_cable_models(self) -> bool:
+        """Whether some cable is elastic or a catenary (not rigid)."""
+        return any(not m.rigid for m in self.cable_models)
+
     def cable_table(self) -> list[dict[str, Any]]:
         """Each cable as a robot file describes it: its ``platform_anchor`` and
-        ``base_anchor``, and over a swivel pulley its ``pulley_radius`` and ``pulley_axis``
-        (a point anchor has neither), as plain numbers."""
+        ``base_anchor``, over a swivel pulley its ``pulley_radius`` and ``pulley_axis``
+        (a point anchor has neither), and an elastic or catenary cable's ``model`` and its
+        fields, as plain numbers."""
         return [{"platform_anchor": a.tolist(), "base_anchor": b.tolist(),
-                 **({"pulley_radius": float(r), "pulley_axis": u.tolist()} if r > 0 else {})}
-                for a, b, r, u in zip(self.platform_anchors, self.base_anchors, self.pulley_radii,
-                                      self.pulley_axes, strict=True)]
+                 **({"pulley_radius": float(r), "pulley_axis": u.tolist()} if r > 0 else {}),
+                 **m.fields()}
+                for a, b, r, u, m in zip(self.platform_anchors, self.base_anchors, self.pulley_radii,
+                                         self.pulley_axes, self.cable_models, strict=True)]
 
     @property
     def center_of_mass(self) -> np.ndarray:
@@ -473,10 +494,13 @@ class CableRobot:
 
     def describe(self) -> dict[str, Any]:
         pulleys = {"pulley_radii": self.pulley_radii.tolist()} if self.has_pulleys else {}
+        models = {"cable_models": [m.fields() or {"model": "rigid"} for m in self.cable_models]
+                  } if self.has_cable_models else {}
         return {
             "name": self.name,
             "n_cables": self.n_cables,
             **pulleys,
+            **models,
             "params": dict(zip(self.model.names, self.params.tolist(), strict=True)),
             "gravity": self.gravity,
             "tension_method": self.tension_method,

@@ -69,6 +69,7 @@ class RobotConfig:
         a, b = self.robot, other.robot
         return (
             (a.name, a.gravity, a.tension_method) == (b.name, b.gravity, b.tension_method)
+            and a.cable_models == b.cable_models
             and all(np.array_equal(getattr(a, f), getattr(b, f)) for f in
                     ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max",
                      "pulley_radii", "pulley_axes"))

@@ -1,0 +1,334 @@
+"""Statics of a platform on elastic or sagging cables: the wrench of the cables for given
+unstretched lengths, the static equilibrium pose, the 6×6 stiffness matrix and the
+vibration modes about an equilibrium.
+
+Coordinates
+-----------
+Everything here is in the generalised coordinates of the dynamics (``docs/model.md``):
+the pose q = [x, y, z, θ1, θ2, θ3] and the generalised forces conjugate to it, Q = Σ Jᵢᵀ fᵢ
+with Jᵢ = ∂Aᵢ/∂q = [I₃ | −R [aᵢ]× P] the Jacobian of anchor i's world position Aᵢ = p + R aᵢ
+(P the Euler-rate matrix, ω = P Θ̇, body frame). The first three rows of Q are the
+world-frame force, the last three Pᵀ times the body-frame moment about the reference point:
+exactly ``robot.structure_matrix(q) @ u`` for tensions u along the chords. The weight is a
+force −m g ẑ at the centre of mass, so that Q_weight = −g(q) of :meth:`CableRobot.gravity_vector`.
+
+The stiffness matrix is K_s = −∂(Q_cables + Q_weight)/∂q at fixed unstretched lengths, in
+the same coordinates (N/m, N/rad, N·m/rad):
+
+    K_s = Σᵢ Jᵢᵀ Sᵢ Jᵢ − Σᵢ ∂Jᵢᵀ/∂q · fᵢ − ∂J_cᵀ/∂q · f_weight
+
+with Sᵢ = −∂fᵢ/∂Aᵢ each cable's 3×3 end stiffness (:func:`cablesim.model.cables.cable_end`).
+The forces derive from a potential (the cables' strain energy and the weights), so K_s is
+symmetric at any pose. It splits into an *elastic* part Σ kᵢ (Jᵢᵀdᵢ)(Jᵢᵀdᵢ)ᵀ, kᵢ = dᵢᵀ Sᵢ dᵢ
+the axial stiffness along the cable's direction dᵢ at the platform (EA/L0 for a stretched
+elastic cable), and the *geometric* rest, which for elastic cables is proportional to the
+tensions (tᵢ/lᵢ (I − eᵢeᵢᵀ) per cable and the turning of the forces with the platform).
+
+The linearised motion about an equilibrium q* is M(q*) δq̈ + K_s δq = 0 with the mass
+matrix M of :meth:`CableRobot.mass_matrix` — both in q-coordinates with Euler rates, a
+consistent pair (the Coriolis terms are quadratic in q̇ and drop out) — so the vibration
+modes solve the generalised symmetric eigenproblem K_s φ = ω² M φ.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike
+
+from cablesim import checks
+from cablesim.checks import EQUILIBRIUM_WRENCH_RTOL, STATIONARY_STEP_RTOL
+from cablesim.generated import kinematics as _kin
+from cablesim.model.cables import CableEnd, cable_end, unstretched_length
+from cablesim.model.robot import CableRobot
+
+__all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "equilibrium",
+           "generalized_wrench", "static_analysis", "stiffness_matrix", "unstretched_lengths",
+           "vibration_modes"]
+
+MAX_ITERATIONS = 50
+"""Newton steps of an equilibrium solve."""
+
+
+@dataclass(frozen=True, eq=False)
+class Stiffness:
+    """The stiffness of the platform at a pose (q-coordinates, see the module): ``total`` =
+    ``elastic`` + ``geometric`` (6, 6); ``wrench`` (6,) the net generalised force of the
+    cables and the weight there (zero at an equilibrium); ``ends`` each cable's state."""
+
+    total: np.ndarray
+    elastic: np.ndarray
+    geometric: np.ndarray
+    wrench: np.ndarray
+    ends: tuple[CableEnd, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Equilibrium:
+    """A static equilibrium: the pose ``q`` (6,), each cable's state ``ends`` there, the
+    Newton steps taken and the net generalised force left (``residual``, its 2-norm)."""
+
+    q: np.ndarray
+    ends: tuple[CableEnd, ...]
+    iterations: int
+    residual: float
+
+    @property
+    def tensions_platform(self) -> np.ndarray:
+        return np.array([e.tension_platform for e in self.ends])
+
+    @property
+    def tensions_base(self) -> np.ndarray:
+        return np.array([e.tension_base for e in self.ends])
+
+
+@dataclass(frozen=True, eq=False)
+class Modes:
+    """Vibration modes of K_s φ = ω² M φ: ``eigenvalues`` ω² (1/s², ascending, (6,)),
+    ``frequencies_hz`` √(ω²)/2π (NaN for a negative ω², an unstable direction) and
+    ``shapes`` (6, 6), column k the mode of eigenvalue k, M-orthonormal (φᵀ M φ = I)."""
+
+    eigenvalues: np.ndarray
+    frequencies_hz: np.ndarray
+    shapes: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class StaticAnalysis:
+    """:func:`static_analysis`: the pose asked for and its rigid tensions, the unstretched
+    lengths that give those tensions there, the equilibrium the platform finds on them, and
+    its stiffness and modes at that equilibrium."""
+
+    pose: np.ndarray
+    rigid_tensions: np.ndarray
+    lengths: np.ndarray
+    equilibrium: Equilibrium
+    stiffness: Stiffness
+    modes: Modes
+
+
+# ------------------------------------------------------------------ the pieces
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+class _Pose:
+    """R, P and ∂P/∂θk at one pose, and the Jacobian and turning terms of a body point."""
+
+    def __init__(self, q: np.ndarray) -> None:
+        self.q = q
+        self.R = _kin.rotation_matrix(q)
+        self.P = _kin.euler_rate_matrix(q)
+        self.dP = [_kin.euler_rate_matrix_dot(q, np.eye(6)[3 + k]) for k in range(3)]
+
+    def point(self, a: np.ndarray) -> np.ndarray:
+        return self.q[:3] + self.R @ a
+
+    def jacobian(self, a: np.ndarray) -> np.ndarray:
+        """∂(p + R a)/∂q (3, 6) = [I₃ | −R [a]× P]."""
+        return np.hstack([np.eye(3), -self.R @ _skew(a) @ self.P])
+
+    def turning(self, a: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """∂(Jᵀ f)/∂q at fixed f (6, 6): only its angle block, from the lever a turning with the
+        platform. With Jθᵀ f = Pᵀ (a × Rᵀ f) and ∂R/∂θk = R [P eₖ]×."""
+        fb = self.R.T @ f
+        moment = np.cross(a, fb)
+        out = np.zeros((6, 6))
+        for k in range(3):
+            out[3:, 3 + k] = self.dP[k].T @ moment - self.P.T @ np.cross(a, np.cross(self.P[:, k], fb))
+        return out
+
+
+def _require_models(robot: CableRobot) -> None:
+    rigid = [i for i, m in enumerate(robot.cable_models) if m.rigid]
+    if rigid:
+        raise ValueError(f"cables {rigid} are rigid: the statics of a platform on its cables need every "
+                         "cable elastic or catenary (a rigid cable's tension is not a function of the "
+                         "pose; set [[cables]] model, or [cable_model] for all)")
+
+
+def _pose(robot: CableRobot, q: ArrayLike) -> np.ndarray:
+    pose = checks.vector("q", q, 6, "a pose [x, y, z, θ1, θ2, θ3] (m, rad)")
+    checks.away_from_euler_singularity(pose)
+    return pose
+
+
+def _lengths(robot: CableRobot, lengths: ArrayLike) -> np.ndarray:
+    values = checks.vector("lengths", lengths, robot.n_cables, "one unstretched length per cable (m)")
+    bad = np.flatnonzero(~(values > 0))
+    if bad.size:
+        raise ValueError(f"lengths[{int(bad[0])}] = {values[bad[0]]:g} m: an unstretched length must be "
+                         "positive")
+    return values
+
+
+def _ends(robot: CableRobot, pose: _Pose, lengths: np.ndarray,
+          starts: tuple[CableEnd, ...] | None = None) -> tuple[CableEnd, ...]:
+    ends = []
+    for i, (model, a, b) in enumerate(zip(robot.cable_models, robot.platform_anchors,
+                                          robot.base_anchors, strict=True)):
+        start = None
+        if starts is not None and math.isfinite(starts[i].horizontal):
+            start = (starts[i].horizontal, starts[i].vertical)
+        try:
+            ends.append(cable_end(model, pose.point(a), b, float(lengths[i]), start))
+        except ValueError as error:
+            raise ValueError(f"cable {i}: {error}") from None
+    return tuple(ends)
+
+
+def _weight(robot: CableRobot) -> np.ndarray:
+    return np.array([0.0, 0.0, -robot.params[0] * robot.gravity])
+
+
+def _evaluate(robot: CableRobot, q: np.ndarray, lengths: np.ndarray,
+              starts: tuple[CableEnd, ...] | None = None) -> Stiffness:
+    pose = _Pose(q)
+    ends = _ends(robot, pose, lengths, starts)
+    wrench = np.zeros(6)
+    total = np.zeros((6, 6))
+    elastic = np.zeros((6, 6))
+    for a, end in zip(robot.platform_anchors, ends, strict=True):
+        J = pose.jacobian(a)
+        wrench += J.T @ end.force
+        total += J.T @ end.stiffness @ J - pose.turning(a, end.force)
+        column = J.T @ end.direction
+        elastic += end.axial * np.outer(column, column)
+    c = robot.center_of_mass
+    weight = _weight(robot)
+    wrench += pose.jacobian(c).T @ weight
+    total -= pose.turning(c, weight)
+    return Stiffness(total, elastic, total - elastic, wrench, ends)
+
+
+# ------------------------------------------------------------------ the public calls
+def cable_ends(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> tuple[CableEnd, ...]:
+    """Each cable's state at pose q with unstretched ``lengths`` (n,) (m): its force on the
+    platform, tensions at both ends, direction at the platform and end stiffness. Every cable
+    must be elastic or catenary; ValueError names a cable whose catenary has no solution."""
+    _require_models(robot)
+    return _ends(robot, _Pose(_pose(robot, q)), _lengths(robot, lengths))
+
+
+def generalized_wrench(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> np.ndarray:
+    """Q (6,): the cables' generalised force at q for unstretched ``lengths`` (the weight not
+    included): Σ Jᵢᵀ fᵢ, which is ``robot.structure_matrix(q) @ u`` for forces along the chords."""
+    _require_models(robot)
+    pose = _Pose(_pose(robot, q))
+    ends = _ends(robot, pose, _lengths(robot, lengths))
+    return sum((pose.jacobian(a).T @ e.force for a, e in zip(robot.platform_anchors, ends, strict=True)),
+               np.zeros(6))
+
+
+def stiffness_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> Stiffness:
+    """The platform's stiffness at pose q with unstretched ``lengths`` fixed (see the module
+    for its coordinates and parts). Not only at an equilibrium: ``wrench`` says how far q is
+    from one."""
+    _require_models(robot)
+    return _evaluate(robot, _pose(robot, q), _lengths(robot, lengths))
+
+
+def unstretched_lengths(robot: CableRobot, q: ArrayLike, tensions: ArrayLike) -> np.ndarray:
+    """L0 (n,): the length each cable must be wound to (unstretched) so that at pose q its
+    tension at the platform is ``tensions`` (n,) (N): the chord for a rigid cable, |l| EA/(EA + t)
+    for an elastic one, Irvine's catenary for a sagging one (:func:`cables.unstretched_length`).
+    ValueError names a cable that cannot span its anchors with its tension."""
+    pose = _Pose(_pose(robot, q))
+    u = checks.vector("tensions", tensions, robot.n_cables, "one tension per cable (N)")
+    out = np.empty(robot.n_cables)
+    for i, (model, a, b) in enumerate(zip(robot.cable_models, robot.platform_anchors,
+                                          robot.base_anchors, strict=True)):
+        try:
+            out[i] = unstretched_length(model, pose.point(a), b, float(u[i]))
+        except ValueError as error:
+            raise ValueError(f"cable {i}: {error}") from None
+    return out
+
+
+def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equilibrium:
+    """The static equilibrium pose of the platform on its cables of unstretched ``lengths``
+    (n,) under its weight: Newton on the six equations Q_cables(q) + Q_weight(q) = 0 with the
+    stiffness matrix as Jacobian (q ← q + K_s⁻¹ Q), each step halved until |Q| falls, from
+    ``start`` (the rigid pose is a good one).
+
+    Converged when |Q| ≤ EQUILIBRIUM_WRENCH_RTOL (m g + the largest cable tension); the
+    equilibrium found is the one the start leads to (a platform can have several). Raises
+    ValueError when Newton stalls or runs out of steps, with the residual reached."""
+    _require_models(robot)
+    q = _pose(robot, start).copy()
+    L0 = _lengths(robot, lengths)
+    state = _evaluate(robot, q, L0)
+    weight = robot.params[0] * robot.gravity
+    for iteration in range(MAX_ITERATIONS + 1):
+        norm = float(np.linalg.norm(state.wrench))
+        scale = weight + max(e.tension_platform for e in state.ends)
+        if norm <= EQUILIBRIUM_WRENCH_RTOL * scale:
+            return Equilibrium(q, state.ends, iteration, norm)
+        if iteration == MAX_ITERATIONS:
+            break
+        try:
+            step = np.linalg.solve(state.total, state.wrench)
+        except np.linalg.LinAlgError:
+            step = np.linalg.lstsq(state.total, state.wrench, rcond=None)[0]
+        if not np.all(np.isfinite(step)):
+            break
+        factor = 1.0
+        while factor > 1e-10:
+            trial = q + factor * step
+            try:
+                if abs(math.cos(trial[4])) < checks.EULER_SINGULARITY_COS:
+                    raise ValueError("gimbal lock")
+                candidate = _evaluate(robot, trial, L0, state.ends)
+            except ValueError:
+                factor *= 0.5
+                continue
+            if np.linalg.norm(candidate.wrench) < norm:
+                q, state = trial, candidate
+                break
+            factor *= 0.5
+        else:
+            break
+        if float(np.max(np.abs(factor * step))) <= STATIONARY_STEP_RTOL * (1 + float(np.max(np.abs(q)))):
+            norm = float(np.linalg.norm(state.wrench))
+            if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale:  # stationary at rounding level
+                return Equilibrium(q, state.ends, iteration + 1, norm)
+            break
+    raise ValueError(f"no static equilibrium found from q = {np.round(start, 6).tolist()}: Newton stopped "
+                     f"at q = {np.round(q, 6).tolist()} with a net force of {np.linalg.norm(state.wrench):.3g} "
+                     "(N, N·m); the cables may be too long to hold the platform, or the start too far")
+
+
+def vibration_modes(robot: CableRobot, q: ArrayLike, stiffness: ArrayLike) -> Modes:
+    """The modes of K_s φ = ω² M(q) φ at pose q for a stiffness matrix (6, 6) in q-coordinates
+    (:func:`stiffness_matrix`), M the robot's mass matrix in the same coordinates."""
+    pose = _pose(robot, q)
+    K = checks.finite_array("stiffness", stiffness)
+    if K.shape != (6, 6):
+        raise ValueError(f"stiffness must have shape (6, 6), got {K.shape}")
+    eigenvalues, shapes = scipy.linalg.eigh(0.5 * (K + K.T), robot.mass_matrix(pose))
+    with np.errstate(invalid="ignore"):
+        frequencies = np.where(eigenvalues >= 0, np.sqrt(np.abs(eigenvalues)) / (2 * math.pi), np.nan)
+    return Modes(eigenvalues, frequencies, shapes)
+
+
+def static_analysis(robot: CableRobot, q: ArrayLike) -> StaticAnalysis:
+    """The platform at rest near pose q: the tensions the robot's distribution gives for its
+    weight there (as rigid cables), the unstretched lengths that give those tensions at q,
+    the equilibrium the platform finds on those lengths (q itself for elastic cables, a
+    little off it where catenaries leave along their tangents), and the stiffness and
+    vibration modes there. ValueError if q is outside the wrench-feasible workspace, a
+    catenary cannot hold its tension, or no equilibrium is found."""
+    _require_models(robot)
+    pose = _pose(robot, q)
+    tensions = robot.inverse_dynamics(pose, np.zeros(6), np.zeros(6))
+    if np.any(tensions < 0):
+        raise ValueError(f"at q = {np.round(pose, 6).tolist()} the weight needs a negative tension "
+                         f"({np.round(tensions, 6).tolist()} N): outside the wrench-feasible workspace")
+    lengths = unstretched_lengths(robot, pose, tensions)
+    found = equilibrium(robot, lengths, pose)
+    stiffness = stiffness_matrix(robot, found.q, lengths)
+    return StaticAnalysis(pose, tensions, lengths, found, stiffness,
+                          vibration_modes(robot, found.q, stiffness.total))
