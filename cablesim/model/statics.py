@@ -296,8 +296,9 @@ def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equi
             if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale:  # stationary at rounding level
                 return Equilibrium(q, state.ends, iteration + 1, norm)
             break
-    raise ValueError(f"no static equilibrium found from q = {np.round(start, 6).tolist()}: Newton stopped "
-                     f"at q = {np.round(q, 6).tolist()} with a net force of {np.linalg.norm(state.wrench):.3g} "
+    first = np.round(_pose(robot, start), 6).tolist()
+    raise ValueError(f"no static equilibrium found from q = {first}: Newton stopped at q = "
+                     f"{np.round(q, 6).tolist()} with a net force of {np.linalg.norm(state.wrench):.3g} "
                      "(N, N·m); the cables may be too long to hold the platform, or the start too far")
 
 

@@ -1,0 +1,161 @@
+"""Statics on elastic and sagging cables against independent constructions: the wrench
+against the generated structure matrix and gravity vector, the stiffness against finite
+differences of the wrench, a platform on vertical cables against its closed-form
+frequencies (a mass on springs, a pendulum, a trifilar pendulum), the equilibrium against
+a Newton-Euler force and moment balance and its rigid limit."""
+
+import math
+
+import numpy as np
+import pytest
+
+import cablesim
+from cablesim.model import statics
+from cablesim.model.cables import RIGID, make_model
+from cablesim.model.parameters import about_reference_point
+from cablesim.model.robot import CableRobot
+
+ELASTIC = make_model("elastic", axial_stiffness=1e5)
+CATENARY = make_model("catenary", axial_stiffness=1e5, weight_per_metre=2.0)
+POSE = np.array([0.1, -0.05, 1.2, 0.05, -0.03, 0.1])
+
+
+def default(model, offset=False):
+    robot = cablesim.load_robot()
+    params = about_reference_point(robot.params, np.array([0.02, -0.01, 0.05])) if offset else robot.params
+    return robot.replace(cable_models=model, params=params)
+
+
+@pytest.mark.parametrize("offset", [False, True])
+def test_the_wrench_of_elastic_cables_is_the_structure_matrix_times_their_tensions(offset):
+    robot = default(ELASTIC, offset)
+    lengths = robot.cable_lengths(POSE) * 0.995
+    ends = statics.cable_ends(robot, POSE, lengths)
+    tensions = np.array([e.tension_platform for e in ends])
+    assert np.all(tensions > 0)
+    wrench = statics.generalized_wrench(robot, POSE, lengths)
+    assert wrench == pytest.approx(robot.structure_matrix(POSE) @ tensions, rel=1e-12, abs=1e-9)
+    net = statics.stiffness_matrix(robot, POSE, lengths).wrench
+    assert net - wrench == pytest.approx(-robot.gravity_vector(POSE), abs=1e-10)
+
+
+@pytest.mark.parametrize("model", [ELASTIC, CATENARY], ids=["elastic", "catenary"])
+@pytest.mark.parametrize("offset", [False, True])
+def test_the_stiffness_is_minus_the_derivative_of_the_wrench(model, offset):
+    robot = default(model, offset)
+    lengths = robot.cable_lengths(POSE) * 0.997  # not an equilibrium: the matrix holds anywhere
+    K = statics.stiffness_matrix(robot, POSE, lengths)
+    step = 1e-6
+    fd = np.column_stack([-(statics.stiffness_matrix(robot, POSE + step * e, lengths).wrench
+                            - statics.stiffness_matrix(robot, POSE - step * e, lengths).wrench) / (2 * step)
+                          for e in np.eye(6)])
+    assert K.total == pytest.approx(fd, rel=1e-6, abs=1e-7 * np.abs(K.total).max())
+    assert np.abs(K.total - K.total.T).max() <= 1e-12 * np.abs(K.total).max()  # a potential's Hessian
+    assert K.total == pytest.approx(K.elastic + K.geometric)
+
+
+def vertical_robot(ea, radius=0.4, length=2.0, mass=12.0, inertia=(0.7, 0.9, 1.3)):
+    """A platform hanging from 6 vertical cables, anchors on a circle of ``radius`` in the
+    plane of the centre of mass, 60° apart."""
+    angles = np.radians(np.arange(6) * 60.0 + 15.0)
+    a = np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.zeros(6)])
+    b = a + [0.0, 0.0, length]
+    rho = [mass, *inertia, 0.0, 0.0, 0.0]
+    return CableRobot(a, b, rho, tension_method="min-2-norm",
+                      cable_models=make_model("elastic", axial_stiffness=ea))
+
+
+def test_a_platform_on_vertical_cables_vibrates_at_its_closed_form_frequencies():
+    ea, r, length, m, (ixx, iyy, izz) = 2e5, 0.4, 2.0, 12.0, (0.7, 0.9, 1.3)
+    robot = vertical_robot(ea, r, length, m, (ixx, iyy, izz))
+    q = np.zeros(6)
+    t = m * robot.gravity / 6
+    L0 = length * ea / (ea + t)  # each cable carries a sixth of the weight
+    lengths = np.full(6, L0)
+    stiffness = statics.stiffness_matrix(robot, q, lengths)
+    assert np.abs(stiffness.wrench).max() < 1e-9  # an equilibrium
+    modes = statics.vibration_modes(robot, q, stiffness.total)
+    k = ea / L0
+    g = robot.gravity
+    expected = {  # ω² of each mode
+        "swing x": g / length, "swing y": g / length,  # a pendulum (parallel cables)
+        "twist": m * g * r * r / (length * izz),  # the trifilar pendulum
+        "bounce": 6 * k / m,  # a mass on 6 springs: √(k/m)/2π with k = Σ EA/L0
+        "tilt x": 3 * k * r * r / ixx, "tilt y": 3 * k * r * r / iyy,  # Σ yᵢ² = 3 r²
+    }
+    assert np.sort(modes.eigenvalues) == pytest.approx(np.sort(list(expected.values())), rel=1e-12)
+    bounce = np.argmin(np.abs(modes.eigenvalues - expected["bounce"]))
+    assert modes.frequencies_hz[bounce] == pytest.approx(math.sqrt(6 * k / m) / (2 * math.pi), rel=1e-12)
+    shape = modes.shapes[:, bounce]
+    assert np.abs(shape[[0, 1, 3, 4, 5]]).max() < 1e-9 * abs(shape[2])  # straight up and down
+    # The geometric part is the tensions' alone: the swings and the twist, in closed form.
+    assert stiffness.geometric[0, 0] == pytest.approx(m * g / length, rel=1e-12)
+    assert stiffness.geometric[5, 5] == pytest.approx(m * g * r * r / length, rel=1e-12)
+    assert stiffness.elastic[2, 2] == pytest.approx(6 * k, rel=1e-12)
+
+
+def newton_euler_balance(robot, q, ends):
+    """Σ forces and Σ moments about the centre of mass, world frame, from the anchors' world
+    positions: the platform's balance without the generalised coordinates."""
+    R = robot.rotation_matrix(q)
+    c = q[:3] + R @ robot.center_of_mass
+    forces = np.array([e.force for e in ends])
+    anchors = q[:3] + robot.platform_anchors @ R.T
+    weight = np.array([0.0, 0.0, -robot.params[0] * robot.gravity])
+    return forces.sum(axis=0) + weight, np.cross(anchors - c, forces).sum(axis=0)
+
+
+@pytest.mark.parametrize("offset", [False, True])
+def test_the_equilibrium_balances_every_force_and_moment(offset):
+    robot = default(CATENARY, offset)
+    analysis = statics.static_analysis(robot, POSE)
+    found = analysis.equilibrium
+    force, moment = newton_euler_balance(robot, found.q, found.ends)
+    weight = robot.params[0] * robot.gravity
+    assert np.abs(force).max() < 1e-8 * weight
+    assert np.abs(moment).max() < 1e-8 * weight
+    # Sagging cables leave along their tangents: the rigid tensions do not quite hold the
+    # platform at the pose asked, it settles nearby, each tension near the rigid one.
+    assert 1e-7 < np.abs(found.q - POSE).max() < 1e-2
+    assert found.tensions_platform == pytest.approx(analysis.rigid_tensions, rel=0.15)
+    assert np.all(found.tensions_base > found.tensions_platform)  # the cables' weight
+
+
+def test_elastic_cables_wound_to_their_tensions_hold_the_pose_exactly():
+    robot = default(ELASTIC)
+    analysis = statics.static_analysis(robot, POSE)
+    assert analysis.equilibrium.q == pytest.approx(POSE, abs=1e-12)
+    assert analysis.equilibrium.tensions_platform == pytest.approx(analysis.rigid_tensions, rel=1e-9)
+
+
+def test_stiff_cables_wound_to_the_rigid_lengths_approach_the_rigid_pose():
+    # Winding the rigid lengths exactly, the platform sinks until the cables stretch enough
+    # to hold it: by O(1/EA), to the rigid pose as EA → ∞.
+    base = cablesim.load_robot()
+    lengths = base.cable_lengths(POSE)
+    errors = []
+    for ea in (1e6, 1e8):
+        robot = base.replace(cable_models=make_model("elastic", axial_stiffness=ea))
+        found = statics.equilibrium(robot, lengths, POSE - [0.0, 0.0, 1e-3, 0.0, 0.0, 0.0])
+        tensions = robot.inverse_dynamics(found.q, np.zeros(6), np.zeros(6))
+        assert found.tensions_platform == pytest.approx(tensions, rel=1e-3)
+        errors.append(np.abs(found.q - POSE).max())
+    assert errors[1] < 2e-6
+    assert errors[0] / errors[1] == pytest.approx(100.0, rel=0.02)
+
+
+def test_statics_refuses_rigid_cables_and_bad_lengths_by_name():
+    robot = default(ELASTIC).replace(cable_models=[ELASTIC] * 5 + [RIGID])
+    with pytest.raises(ValueError, match=r"cables \[5\] are rigid"):
+        statics.stiffness_matrix(robot, POSE, np.ones(6))
+    with pytest.raises(ValueError, match=r"lengths\[2\] = -1 m: an unstretched length must be positive"):
+        statics.stiffness_matrix(default(ELASTIC), POSE, [1, 1, -1, 1, 1, 1])
+    with pytest.raises(ValueError, match="runs over a swivel pulley"):
+        default(RIGID).replace(pulley_radii=0.05, pulley_axes=[[0, 0, 1]] * 6, cable_models=ELASTIC)
+
+
+def test_rigid_robots_are_unchanged():
+    robot = cablesim.load_robot()
+    assert robot.cable_models == (RIGID,) * 6 and not robot.has_cable_models
+    assert all(set(row) == {"platform_anchor", "base_anchor"} for row in robot.cable_table())
+    assert "cable_models" not in robot.describe()
