@@ -162,47 +162,55 @@ class _Reader(strict.Reader):
             return None
         return about_reference_point(rho, center) if np.any(center != 0) else rho
 
-    def cable_model(self, cable: dict, path: str, defaults: dict) -> CableModel | None:
-        """A cable's model: its own ``model`` and fields, those of [all_cables] its kind takes
-        where it sets none, rigid without either."""
-        if "model" in cable:
-            kind = self.text(cable, "model", f"{path}.model", "rigid", choices=MODELS)
-        else:
-            kind = defaults.get("model", "rigid")  # checked once, by cables()
-        if kind is None:
-            return None
-        fields: dict[str, float | None] = {}
+    def model_fields(self, table: dict, path: str, kind: str) -> dict[str, float] | None:
+        """The model fields ``table`` (at ``path``) sets, each a number within its limits and
+        one that ``kind`` takes; None after a problem (every one said)."""
+        fields: dict[str, float] = {}
+        ok = True
         for key, unit in FIELD_UNITS.items():
-            if key in cable:
-                source, where = cable, f"{path}.{key}"
-            elif key in defaults and key in KIND_FIELDS[kind]:
-                source, where = defaults, f"all_cables.{key}"
-            else:
+            if key not in table:
                 continue
             if key not in KIND_FIELDS[kind]:
                 owners = " and ".join(k for k, keys in KIND_FIELDS.items() if key in keys)
-                self.problem(where, f"the {kind} model has no {key} (it belongs to {owners}); set "
-                                    f"{path}.model")
-                return None
-            fields[key] = self.number(source, key, where, REQUIRED, 0.0, checks.MAX_FORCE_N,
-                                      open_low=key == "axial_stiffness", unit=unit)
-            if fields[key] is None:
-                return None
-        return self.guard(make_model, kind, path, **fields)
+                self.problem(f"{path}.{key}", f"the {kind} model has no {key} (it belongs to {owners})")
+                ok = False
+                continue
+            value = self.number(table, key, f"{path}.{key}", REQUIRED, 0.0, checks.MAX_FORCE_N,
+                                open_low=key == "axial_stiffness", unit=unit)
+            if value is None:
+                ok = False
+            else:
+                fields[key] = value
+        return fields if ok else None
+
+    def default_model(self, data: dict) -> tuple[str, dict[str, float]] | None:
+        """[all_cables]: the kind and fields of every cable that sets no ``model`` of its own
+        (rigid without the table), checked once here rather than once per cable."""
+        table = self.table(data, "all_cables", "all_cables", MODEL_KEYS) or {}
+        kind = self.text(table, "model", "all_cables.model", "rigid", choices=MODELS)
+        if kind is None:
+            return None
+        fields = self.model_fields(table, "all_cables", kind)
+        if fields is None or self.guard(make_model, kind, "all_cables", **fields) is None:
+            return None
+        return kind, fields
+
+    def cable_model(self, cable: dict, path: str, default: tuple[str, dict[str, float]]) -> CableModel | None:
+        """A cable's model: its own kind (``model``) or that of [all_cables], with its own
+        fields and, where it sets none, those of [all_cables] that its kind takes."""
+        kind = self.text(cable, "model", f"{path}.model", default[0], choices=MODELS)
+        if kind is None:
+            return None
+        own = self.model_fields(cable, path, kind)
+        if own is None:
+            return None
+        inherited = {key: value for key, value in default[1].items() if key in KIND_FIELDS[kind]}
+        return self.guard(make_model, kind, path, **{**inherited, **own})
 
     def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           list[CableModel]] | None:
         """(platform anchors, base anchors, pulley radii, pulley axes, models), a row per cable."""
-        defaults = self.table(data, "all_cables", "all_cables", MODEL_KEYS) or {}
-        default_kind = self.text(defaults, "model", "all_cables.model", "rigid", choices=MODELS)
-        if default_kind is None:
-            defaults = {}  # its problem said once, not once per cable
-        else:
-            for key in defaults:
-                if key != "model" and key not in KIND_FIELDS[default_kind]:
-                    owners = " and ".join(k for k, keys in KIND_FIELDS.items() if key in keys)
-                    self.problem(f"all_cables.{key}", f"the {default_kind} model has no {key} (it "
-                                                      f"belongs to {owners})")
+        default = self.default_model(data)
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
             got = "nothing" if cables is None else f"{strict.kind(cables)} {checks.short(cables)}"
@@ -214,7 +222,7 @@ class _Reader(strict.Reader):
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
             self.unknown(cable, path, CABLE_KEYS)
-            models.append(self.cable_model(cable, path, defaults))
+            models.append(None if default is None else self.cable_model(cable, path, default))
             rows.append([self.numbers(cable, key, f"{path}.{key}", 3, REQUIRED, -limit, limit, unit="m")
                          for key in ANCHOR_KEYS])
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.

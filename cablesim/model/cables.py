@@ -91,10 +91,10 @@ FIELD_UNITS = {"axial_stiffness": "N", "damping": "N·s", "weight_per_metre": "N
 
 def make_model(kind: object = "rigid", name: str = "cable", **fields: object) -> CableModel:
     """A checked :class:`CableModel`: ``kind`` one of :data:`MODELS`; EA required and in
-    (0, MAX_FORCE_N] N for elastic and catenary; damping in [0, MAX_FORCE_N] N·s (elastic);
-    weight_per_metre in [0, MAX_FORCE_N] N/m (catenary). A field given as None is absent.
-    ValueError names ``name``'s field, its value and the limit; a field the kind does not
-    take is refused by name."""
+    (0, MAX_FORCE_N] N for elastic and catenary; damping in [0, MAX_FORCE_N] N·s (elastic,
+    optional); weight_per_metre required and in [0, MAX_FORCE_N] N/m (catenary). A field
+    given as None is absent. ValueError names ``name``'s field, its value and the limit; a
+    field the kind does not take is refused by name."""
     if not isinstance(kind, str) or kind not in MODELS:
         raise ValueError(f"{name}.model must be one of {', '.join(MODELS)}, got {checks.short(kind)}")
     given = {k: v for k, v in fields.items() if v is not None}
@@ -115,6 +115,9 @@ def make_model(kind: object = "rigid", name: str = "cable", **fields: object) ->
     if kind != "rigid" and "axial_stiffness" not in values:
         raise ValueError(f"{name}.axial_stiffness: missing; the {kind} model needs its axial "
                          "stiffness EA (N), e.g. about 7.3e5 N for a 4 mm steel wire rope")
+    if kind == "catenary" and "weight_per_metre" not in values:
+        raise ValueError(f"{name}.weight_per_metre: missing; the catenary model needs the cable's "
+                         "weight per metre (N/m), e.g. about 0.6 N/m for a 4 mm steel wire rope")
     return CableModel(kind, **values)
 
 

@@ -11,6 +11,7 @@ import pytest
 
 import cablesim
 from cablesim.io import robot_file, toml
+from cablesim.model.cables import RIGID, make_model
 from cablesim.model.geometry import default_bounds
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Circle, MinimumJerkMove, PaperTrajectory
@@ -294,7 +295,7 @@ def assert_same_robot_file(a: scenario.RobotConfig, b: scenario.RobotConfig) -> 
     """Field by field, independently of RobotConfig.__eq__."""
     for field in ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max"):
         np.testing.assert_array_equal(getattr(a.robot, field), getattr(b.robot, field), err_msg=field)
-    for field in ("name", "gravity", "tension_method"):
+    for field in ("name", "gravity", "tension_method", "cable_models"):
         assert getattr(a.robot, field) == getattr(b.robot, field), field
     for field in dataclasses.fields(a.gains):
         np.testing.assert_array_equal(getattr(a.gains, field.name), getattr(b.gains, field.name))
@@ -317,6 +318,10 @@ VARIANTS = {
                          'description = "quotes \\" and \\\\ and a tab\\t, a newline\\n, θ and \\u007f"'),
     "no-optional-tables": default_text().split("[estimate]")[0] + "[[cables]]"
     + default_text().split("[[cables]]", 1)[1],
+    "elastic-cables": replaced("[all_cables]\n", '[all_cables]\nmodel = "elastic"\naxial_stiffness = 2.5e5\n'
+                               "damping = 40.0\n"),
+    "catenary-cable": replaced("[[cables]]                          # 3\n", '[[cables]]\nmodel = "catenary"\n'
+                               "axial_stiffness = 7.3e5\nweight_per_metre = 0.61\n"),
 }
 
 
@@ -360,7 +365,7 @@ def test_robot_configs_differ_when_any_field_does():
         rebuilt(base_anchors=moved), rebuilt(platform_anchors=robot.platform_anchors * 1.01),
         rebuilt(params=robot.params * [2, 1, 1, 1, 1, 1, 1]), rebuilt(gravity=9.8),
         rebuilt(tension_min=1.0), rebuilt(tension_max=999.0), rebuilt(tension_method="qp"),
-        rebuilt(name="other"),
+        rebuilt(name="other"), rebuilt(cable_models=make_model("elastic", axial_stiffness=1e5)),
         dataclasses.replace(cfg, estimate=cfg.estimate * 2),
         dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, min_mass=0.2)),
         dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, kd=cfg.gains.kd + 1)),
@@ -487,3 +492,68 @@ def test_check_warns_when_the_home_tensions_dwarf_the_weight():
     smallest = dataclasses.replace(segesta, robot=segesta.robot.replace(tension_method="min-2-norm"))
     assert check.check(smallest)["warnings"] == []
     assert check.check(robot_file.load("suspended8"))["warnings"] == []
+
+
+# ------------------------------------------------------------------------------ cable models
+def with_models(all_cables: str = "", first: str = "") -> str:
+    """The default robot with [all_cables] set to ``all_cables`` and ``first`` added to its
+    first cable."""
+    text = replaced("[all_cables]\n", "[all_cables]\n" + all_cables)
+    return replaced("[[cables]]                          # 1\n", "[[cables]]\n" + first, text)
+
+
+def test_all_cables_sets_every_cable_that_sets_no_model_of_its_own():
+    cfg = robot_file.loads(with_models('model = "elastic"\naxial_stiffness = 2e5\ndamping = 3.0\n',
+                                       'model = "catenary"\nweight_per_metre = 0.5\n'))
+    first, *others = cfg.robot.cable_models
+    # The catenary keeps the EA of [all_cables] (its kind takes it), not the damping (it has none).
+    assert first == make_model("catenary", axial_stiffness=2e5, weight_per_metre=0.5)
+    assert others == [make_model("elastic", axial_stiffness=2e5, damping=3.0)] * 5
+    rows = cfg.robot.cable_table()
+    assert rows[0]["model"] == "catenary" and rows[1]["damping"] == 3.0
+    # One cable may stay rigid in an elastic robot.
+    mixed = robot_file.loads(with_models('model = "elastic"\naxial_stiffness = 2e5\n', 'model = "rigid"\n'))
+    assert mixed.robot.cable_models[0] == RIGID and mixed.robot.cable_models[1].kind == "elastic"
+
+
+def test_rigid_stays_the_default_and_the_same_robot():
+    default = robot_file.load()
+    assert default.robot.cable_models == (RIGID,) * 6 and not default.robot.has_cable_models
+    explicit = robot_file.loads(with_models('model = "rigid"\n', 'model = "rigid"\n'))
+    assert explicit == default
+    assert robot_file.dump(explicit) == robot_file.dump(default)  # no model written for a rigid cable
+    q = np.array([0.1, -0.2, 1.1, 0.1, 0.05, -0.2])
+    np.testing.assert_array_equal(explicit.robot.structure_matrix(q), default.robot.structure_matrix(q))
+    np.testing.assert_array_equal(explicit.robot.inverse_dynamics(q, np.ones(6), np.ones(6)),
+                                  default.robot.inverse_dynamics(q, np.ones(6), np.ones(6)))
+
+
+@pytest.mark.parametrize(("all_cables", "first", "expected"), [
+    ('model = "elastic"\naxial_stiffness = 0.0\n', "",
+     "all_cables.axial_stiffness must be in (0, 1e+15] N, got 0 N"),
+    ('model = "elastic"\naxial_stiffness = -5e4\n', "",
+     "all_cables.axial_stiffness must be in (0, 1e+15] N, got -50000 N"),
+    ('model = "elastic"\naxial_stiffness = 1e5\ndamping = -1.0\n', "",
+     "all_cables.damping must be in [0, 1e+15] N·s, got -1 N·s"),
+    ('model = "catenary"\naxial_stiffness = 1e5\nweight_per_metre = 2e15\n', "",
+     "all_cables.weight_per_metre must be in [0, 1e+15] N/m, got 2e+15 N/m"),
+    ('model = "elastic"\naxial_stiffness = inf\n', "",
+     "all_cables.axial_stiffness must be in (0, 1e+15] N, got inf N"),
+    ('model = "elastic"\n', "", "all_cables.axial_stiffness: missing; the elastic model needs its axial"),
+    ('model = "catenary"\naxial_stiffness = 1e5\n', "", "all_cables.weight_per_metre: missing"),
+    ('model = "spring"\n', "", "all_cables.model: expected one of rigid, elastic, catenary, got 'spring'"),
+    ('axial_stiffness = 1e5\n', "",
+     "all_cables.axial_stiffness: the rigid model has no axial_stiffness (it belongs to elastic and "
+     "catenary)"),
+    ('axial_stiffnes = 1e5\n', "", "did you mean 'axial_stiffness'?"),
+    ("", 'model = "elastic"\naxial_stiffness = 1e5\nweight_per_metre = 1.0\n',
+     "cables[0].weight_per_metre: the elastic model has no weight_per_metre (it belongs to catenary)"),
+    ("", 'model = "catenary"\nweight_per_metre = 1.0\n', "cables[0].axial_stiffness: missing"),
+    ("", 'model = "elastic"\naxial_stiffness = "stiff"\n',
+     "cables[0].axial_stiffness: expected a number, got a string 'stiff'"),
+    ("", 'model = "elastic"\naxial_stiffness = 1e5\npulley_radius = 0.05\npulley_axis = [0, 0, 1]\n',
+     "cable 0 is elastic and runs over a swivel pulley (radius 0.05 m)"),
+])
+def test_cable_model_fields_are_checked_once_with_field_value_and_limit(all_cables, first, expected):
+    # A problem of [all_cables] is said once, not once for every cable that takes it.
+    assert expected in only_problem(with_models(all_cables, first))
