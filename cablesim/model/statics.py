@@ -27,7 +27,9 @@ tensions (tᵢ/lᵢ (I − eᵢeᵢᵀ) per cable and the turning of the forces 
 The linearised motion about an equilibrium q* is M(q*) δq̈ + K_s δq = 0 with the mass
 matrix M of :meth:`CableRobot.mass_matrix` — both in q-coordinates with Euler rates, a
 consistent pair (the Coriolis terms are quadratic in q̇ and drop out) — so the vibration
-modes solve the generalised symmetric eigenproblem K_s φ = ω² M φ.
+modes solve the generalised symmetric eigenproblem K_s φ = ω² M φ. An elastic cable's
+strain-rate damping adds C δq̇ (:func:`damping_matrix`), reported as each mode's damping
+ratio φᵀ C φ / 2ω (light damping; the modes stay those of the undamped problem).
 """
 
 from __future__ import annotations
@@ -45,8 +47,8 @@ from cablesim.generated import kinematics as _kin
 from cablesim.model.cables import CableEnd, cable_end, unstretched_length
 from cablesim.model.robot import CableRobot
 
-__all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "equilibrium",
-           "generalized_wrench", "static_analysis", "stiffness_matrix", "unstretched_lengths",
+__all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "damping_matrix",
+           "equilibrium", "generalized_wrench", "static_analysis", "stiffness_matrix", "unstretched_lengths",
            "vibration_modes"]
 
 MAX_ITERATIONS = 50
@@ -88,25 +90,30 @@ class Equilibrium:
 @dataclass(frozen=True, eq=False)
 class Modes:
     """Vibration modes of K_s φ = ω² M φ: ``eigenvalues`` ω² (1/s², ascending, (6,)),
-    ``frequencies_hz`` √(ω²)/2π (NaN for a negative ω², an unstable direction) and
-    ``shapes`` (6, 6), column k the mode of eigenvalue k, M-orthonormal (φᵀ M φ = I)."""
+    ``frequencies_hz`` √(ω²)/2π (NaN for a negative ω², an unstable direction), ``shapes``
+    (6, 6), column k the mode of eigenvalue k, M-orthonormal (φᵀ M φ = I), and
+    ``damping_ratios`` ζₖ = φₖᵀ C φₖ / (2 ωₖ) (6,) of a damping matrix C (zero without one,
+    NaN where ω² ≤ 0): the modal damping of light damping, exact where C is diagonal in the
+    modes (Φᵀ C Φ diagonal), as for a platform bouncing on equal cables."""
 
     eigenvalues: np.ndarray
     frequencies_hz: np.ndarray
     shapes: np.ndarray
+    damping_ratios: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
 class StaticAnalysis:
     """:func:`static_analysis`: the pose asked for and its rigid tensions, the unstretched
     lengths that give those tensions there, the equilibrium the platform finds on them, and
-    its stiffness and modes at that equilibrium."""
+    its stiffness, damping matrix (:func:`damping_matrix`) and modes at that equilibrium."""
 
     pose: np.ndarray
     rigid_tensions: np.ndarray
     lengths: np.ndarray
     equilibrium: Equilibrium
     stiffness: Stiffness
+    damping: np.ndarray
     modes: Modes
 
 
@@ -302,17 +309,47 @@ def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equi
                      "(N, N·m); the cables may be too long to hold the platform, or the start too far")
 
 
-def vibration_modes(robot: CableRobot, q: ArrayLike, stiffness: ArrayLike) -> Modes:
+def damping_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> np.ndarray:
+    """C (6, 6): the cables' viscous damping in q-coordinates at pose q with unstretched
+    ``lengths``, Σ (cᵢ/L0ᵢ) (Jᵢᵀeᵢ)(Jᵢᵀeᵢ)ᵀ over the stretched elastic cables, whose force
+    c·l̇/L0 (:class:`cables.CableModel` ``damping``) pulls along the chord eᵢ with
+    l̇ = eᵢᵀ Jᵢ q̇. A slack cable and a catenary (no damping field) add nothing."""
+    _require_models(robot)
+    pose = _Pose(_pose(robot, q))
+    L0 = _lengths(robot, lengths)
+    ends = _ends(robot, pose, L0)
+    C = np.zeros((6, 6))
+    for model, a, length, end in zip(robot.cable_models, robot.platform_anchors, L0, ends, strict=True):
+        if model.damping and end.tension_platform > 0:
+            column = pose.jacobian(a).T @ end.direction
+            C += model.damping / length * np.outer(column, column)
+    return C
+
+
+def vibration_modes(robot: CableRobot, q: ArrayLike, stiffness: ArrayLike,
+                    damping: ArrayLike | None = None) -> Modes:
     """The modes of K_s φ = ω² M(q) φ at pose q for a stiffness matrix (6, 6) in q-coordinates
-    (:func:`stiffness_matrix`), M the robot's mass matrix in the same coordinates."""
+    (:func:`stiffness_matrix`), M the robot's mass matrix in the same coordinates, and their
+    damping ratios for a damping matrix (6, 6) (:func:`damping_matrix`) if given."""
     pose = _pose(robot, q)
-    K = checks.finite_array("stiffness", stiffness)
-    if K.shape != (6, 6):
-        raise ValueError(f"stiffness must have shape (6, 6), got {K.shape}")
+    K = _square("stiffness", stiffness)
     eigenvalues, shapes = scipy.linalg.eigh(0.5 * (K + K.T), robot.mass_matrix(pose))
     with np.errstate(invalid="ignore"):
-        frequencies = np.where(eigenvalues >= 0, np.sqrt(np.abs(eigenvalues)) / (2 * math.pi), np.nan)
-    return Modes(eigenvalues, frequencies, shapes)
+        omega = np.where(eigenvalues > 0, np.sqrt(np.abs(eigenvalues)), np.nan)
+    frequencies = np.where(eigenvalues == 0, 0.0, omega / (2 * math.pi))
+    if damping is None:
+        ratios = np.where(eigenvalues > 0, 0.0, np.nan)
+    else:
+        C = _square("damping", damping)
+        ratios = np.einsum("ik,ij,jk->k", shapes, C, shapes) / (2 * omega)
+    return Modes(eigenvalues, frequencies, shapes, ratios)
+
+
+def _square(name: str, value: ArrayLike) -> np.ndarray:
+    matrix = checks.finite_array(name, value)
+    if matrix.shape != (6, 6):
+        raise ValueError(f"{name} must have shape (6, 6), got {matrix.shape}")
+    return matrix
 
 
 def static_analysis(robot: CableRobot, q: ArrayLike) -> StaticAnalysis:
@@ -331,5 +368,6 @@ def static_analysis(robot: CableRobot, q: ArrayLike) -> StaticAnalysis:
     lengths = unstretched_lengths(robot, pose, tensions)
     found = equilibrium(robot, lengths, pose)
     stiffness = stiffness_matrix(robot, found.q, lengths)
-    return StaticAnalysis(pose, tensions, lengths, found, stiffness,
-                          vibration_modes(robot, found.q, stiffness.total))
+    damping = damping_matrix(robot, found.q, lengths)
+    return StaticAnalysis(pose, tensions, lengths, found, stiffness, damping,
+                          vibration_modes(robot, found.q, stiffness.total, damping))

@@ -171,6 +171,23 @@ def test_an_elastic_cable_pulls_only_while_stretched():
     assert stretched.axial == pytest.approx(1e3 / 1.6)
 
 
+@pytest.mark.parametrize("B", [[0.0, 0.0, 3.0], [1.2, -0.8, 2.5]])
+def test_a_mass_on_one_elastic_cable_bounces_and_swings_at_its_closed_form_frequencies(B):
+    # A point mass m hanging from one cable (its weight a constant force): m δẍ = −S δx, so
+    # the eigenvalues of S/m are the spring's ω² = EA/(L0 m) along the cable and the
+    # pendulum's ω² = g/l across it, l the stretched length.
+    ea, m, g = 5e4, 3.0, 9.81
+    B = np.array(B)
+    model = make_model("elastic", axial_stiffness=ea)
+    A = B - [0.0, 0.0, np.linalg.norm(B)]  # right below B: the cable holds m g straight up
+    L0 = unstretched_length(model, A, B, m * g)
+    end = cable_end(model, A, B, L0)
+    assert end.force == pytest.approx([0.0, 0.0, m * g], rel=1e-12)
+    omega2 = np.linalg.eigvalsh(end.stiffness / m)
+    length = np.linalg.norm(B - A)
+    assert omega2 == pytest.approx(sorted([g / length, g / length, ea / (L0 * m)]), rel=1e-12)
+
+
 def test_model_fields_are_checked_by_name():
     with pytest.raises(ValueError, match=r"cables\[2\]\.axial_stiffness must be in \(0, 1e\+15\] N, got 0"):
         make_model("elastic", "cables[2]", axial_stiffness=0.0)

@@ -94,6 +94,32 @@ def test_a_platform_on_vertical_cables_vibrates_at_its_closed_form_frequencies()
     assert stiffness.elastic[2, 2] == pytest.approx(6 * k, rel=1e-12)
 
 
+def test_damping_ratios_are_those_of_the_damped_equations_of_motion():
+    # M q̈ + C q̇ + K q = 0 as a first-order system: its eigenvalues s = −ζω ± iω√(1 − ζ²)
+    # give each mode's damping ratio without the modal approximation (exact here: equal
+    # cables on a symmetric circle make C diagonal in the modes).
+    ea, c, r, length, m, inertia = 2e5, 150.0, 0.4, 2.0, 12.0, (0.7, 0.9, 1.3)
+    robot = vertical_robot(ea, r, length, m, inertia)
+    robot = robot.replace(cable_models=make_model("elastic", axial_stiffness=ea, damping=c))
+    q = np.zeros(6)
+    lengths = np.full(6, length * ea / (ea + m * robot.gravity / 6))
+    K = statics.stiffness_matrix(robot, q, lengths).total
+    C = statics.damping_matrix(robot, q, lengths)
+    modes = statics.vibration_modes(robot, q, K, C)
+    M = robot.mass_matrix(q)
+    first_order = np.block([[np.zeros((6, 6)), np.eye(6)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    s = np.linalg.eigvals(first_order)
+    s = s[s.imag > 0]  # one of each pair (every mode here is underdamped)
+    assert sorted(-s.real / np.abs(s)) == pytest.approx(sorted(modes.damping_ratios), abs=1e-12)
+    bounce = np.argmax(np.abs(modes.shapes[2]))
+    k = ea / lengths[0]
+    assert modes.damping_ratios[bounce] == pytest.approx(6 * c / lengths[0] / (2 * math.sqrt(6 * k * m)),
+                                                         rel=1e-12)  # ζ = c' / (2√(k m)) of 6 springs
+    assert np.all(statics.vibration_modes(robot, q, K).damping_ratios == 0.0)
+    slack = statics.damping_matrix(robot, q, np.full(6, 1.01 * length))
+    assert np.all(slack == 0.0)  # a slack cable neither pulls nor damps
+
+
 def newton_euler_balance(robot, q, ends):
     """Σ forces and Σ moments about the centre of mass, world frame, from the anchors' world
     positions: the platform's balance without the generalised coordinates."""
