@@ -44,12 +44,12 @@ from numpy.typing import ArrayLike
 from cablesim import checks
 from cablesim.checks import EQUILIBRIUM_WRENCH_RTOL, STATIONARY_STEP_RTOL
 from cablesim.generated import kinematics as _kin
-from cablesim.model.cables import CableEnd, cable_end, unstretched_length
+from cablesim.model.cables import CableEnd, cable_end, cable_shape, unstretched_length
 from cablesim.model.robot import CableRobot
 
-__all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "damping_matrix",
-           "equilibrium", "generalized_wrench", "static_analysis", "stiffness_matrix", "unstretched_lengths",
-           "vibration_modes"]
+__all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "cable_shapes",
+           "damping_matrix", "equilibrium", "generalized_wrench", "static_analysis", "stiffness_matrix",
+           "unstretched_lengths", "vibration_modes"]
 
 MAX_ITERATIONS = 50
 """Newton steps of an equilibrium solve."""
@@ -154,7 +154,7 @@ def _require_models(robot: CableRobot) -> None:
     if rigid:
         raise ValueError(f"cables {rigid} are rigid: the statics of a platform on its cables need every "
                          "cable elastic or catenary (a rigid cable's tension is not a function of the "
-                         "pose; set [[cables]] model, or [cable_model] for all)")
+                         "pose; set [[cables]] model, or [all_cables] model for every cable)")
 
 
 def _pose(robot: CableRobot, q: ArrayLike) -> np.ndarray:
@@ -236,6 +236,26 @@ def stiffness_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> Sti
     from one."""
     _require_models(robot)
     return _evaluate(robot, _pose(robot, q), _lengths(robot, lengths))
+
+
+def cable_shapes(robot: CableRobot, q: ArrayLike, lengths: ArrayLike, points: int = 50) -> np.ndarray:
+    """(n, points, 3): each cable from its platform anchor to its base point at pose q with
+    unstretched ``lengths`` (m), at equal steps of unstretched length, for drawing: a
+    catenary's curve, the chord of an elastic cable (also when slack, which it does not
+    draw as sagging). ValueError names a cable whose catenary has no solution."""
+    pose = _Pose(_pose(robot, q))
+    L0 = _lengths(robot, lengths)
+    if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 2:
+        raise ValueError(f"points must be a whole number ≥ 2 (the two ends), got {checks.short(points)}")
+    count = int(points)
+    shapes = np.empty((robot.n_cables, count, 3))
+    for i, (model, a, b) in enumerate(zip(robot.cable_models, robot.platform_anchors,
+                                          robot.base_anchors, strict=True)):
+        try:
+            shapes[i] = cable_shape(model, pose.point(a), b, float(L0[i]), count)
+        except ValueError as error:
+            raise ValueError(f"cable {i}: {error}") from None
+    return shapes
 
 
 def unstretched_lengths(robot: CableRobot, q: ArrayLike, tensions: ArrayLike) -> np.ndarray:

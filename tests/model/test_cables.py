@@ -71,6 +71,28 @@ def test_the_flexibility_is_the_derivative_of_the_span():
         assert F[0, 1] == F[1, 0]
 
 
+def test_the_shape_is_the_integrated_curve():
+    model = make_model("catenary", axial_stiffness=1e4, weight_per_metre=W)  # stretches visibly
+    A, B = np.array([0.5, -0.3, 1.0]), np.array([9.0, 4.0, 6.0])
+    L0 = 1.02 * np.linalg.norm(B - A)
+    end = cable_end(model, A, B, L0)
+    h, v = np.linalg.norm((B - A)[:2]), (B - A)[2]
+    H, V, _ = solve_catenary(h, v, L0, 1e4, W)
+    s = np.linspace(0.0, L0, 41)
+
+    def rhs(_, y):
+        tau = math.hypot(y[2], y[3])
+        return [(1 + tau / 1e4) * y[2] / tau, (1 + tau / 1e4) * y[3] / tau, 0.0, W]
+
+    path = solve_ivp(rhs, (0.0, L0), [0.0, 0.0, H, V - W * L0], t_eval=s, rtol=1e-12, atol=1e-12,
+                     method="DOP853").y
+    across = (B - A)[:2] / h
+    expected = A + np.column_stack([path[0] * across[0], path[0] * across[1], path[1]])
+    shape = cable_shape(model, A, B, L0, points=41)
+    assert np.abs(shape - expected).max() < 1e-8
+    assert end.force == pytest.approx([H * across[0], H * across[1], V - W * L0], rel=1e-12)
+
+
 def test_small_sag_is_the_parabola():
     # Level span h, sag d ≪ h: H = w h²/(8 d) and L = h + 8 d²/(3 h) (Irvine 1981, §1.2).
     h, d, w = 10.0, 0.05, 1.0

@@ -170,6 +170,21 @@ def test_stiff_cables_wound_to_the_rigid_lengths_approach_the_rigid_pose():
     assert errors[0] / errors[1] == pytest.approx(100.0, rel=0.02)
 
 
+def test_the_shapes_run_from_the_platform_anchors_to_the_base_points():
+    robot = default(CATENARY)
+    lengths = statics.unstretched_lengths(robot, POSE, np.full(6, 80.0))
+    shapes = statics.cable_shapes(robot, POSE, lengths, points=7)
+    assert shapes.shape == (6, 7, 3)
+    R = robot.rotation_matrix(POSE)
+    assert shapes[:, 0] == pytest.approx(POSE[:3] + robot.platform_anchors @ R.T, abs=1e-12)
+    assert shapes[:, -1] == pytest.approx(robot.base_anchors, abs=1e-12)
+    chords = robot.base_anchors - shapes[:, 0]
+    middle = shapes[:, 3] - (shapes[:, 0] + 0.5 * chords)
+    assert np.all(middle[:, 2] < -1e-3)  # every one sags below its chord
+    with pytest.raises(ValueError, match="points must be a whole number ≥ 2"):
+        statics.cable_shapes(robot, POSE, lengths, points=1)
+
+
 def test_statics_refuses_rigid_cables_and_bad_lengths_by_name():
     robot = default(ELASTIC).replace(cable_models=[ELASTIC] * 5 + [RIGID])
     with pytest.raises(ValueError, match=r"cables \[5\] are rigid"):
