@@ -23,8 +23,8 @@ from cablesim import __version__
 # `cablesim --version` and `cablesim robots` pay for no figures, controllers or SciPy.
 COMMANDS = {"reproduce": "reproduce", "simulate": "simulate", "workspace": "workspace", "show": "show",
             "excite": "excite", "identify": "identify", "calibration-poses": "calibration_poses",
-            "calibrate": "calibrate", "sweep": "sweep", "check": "check", "robots": "robots",
-            "import": "import_caspr", "export": "export"}
+            "calibrate": "calibrate", "sweep": "sweep", "check": "check", "stiffness": "stiffness",
+            "robots": "robots", "import": "import_caspr", "export": "export"}
 
 
 def __getattr__(name: str) -> Any:
@@ -57,6 +57,7 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
         "  cablesim calibrate --robot suspended8 --data run1/run.csv --out cal1\n"
         "  cablesim sweep study.toml --out study\n"
         "  cablesim check my_robot.toml\n"
+        "  cablesim stiffness my_elastic_robot.toml --pose 0.1,0,1.2,0,0,5\n"
         "  cablesim robots --show default > my_robot.toml\n"
         "  cablesim import caspr CoGiRo_bodies.xml CoGiRo_cables.xml --out cogiro.toml\n"
         "  cablesim export c --robot suspended8 --out suspended8.h\n"
