@@ -20,6 +20,9 @@ expected, as one :class:`RobotFileError` (a ValueError):
   product overflows in a run;
 * gains that [control] does not set, and the estimate if there is no [estimate], are
   derived from the platform (:mod:`cablesim.control.gains`);
+* each cable is rigid unless ``[all_cables]`` or its own ``[[cables]]`` table sets its
+  ``model`` (elastic, catenary) and that model's fields (:mod:`cablesim.model.cables`,
+  ``docs/cables.md``); a problem of ``[all_cables]`` is said once;
 * angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
   ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
 

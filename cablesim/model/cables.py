@@ -310,9 +310,11 @@ def cable_end(model: CableModel, A: np.ndarray, B: np.ndarray, L0: float,
     if not L0 > 0:
         raise ValueError(f"the unstretched length must be positive, got {L0:g} m")
     ea, w = model.axial_stiffness, model.weight_per_metre
+    d = B - A
+    length = float(np.linalg.norm(d))
+    if not length > 0:
+        raise ValueError(f"the cable's ends coincide at {np.round(A, 6).tolist()}: no direction")
     if model.kind == "elastic" or w == 0:
-        d = B - A
-        length = float(np.linalg.norm(d))
         e = d / length
         stretched = length > L0
         t = ea * (length - L0) / L0 if stretched else 0.0

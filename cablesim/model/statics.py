@@ -260,14 +260,17 @@ def cable_shapes(robot: CableRobot, q: ArrayLike, lengths: ArrayLike, points: in
 
 def unstretched_lengths(robot: CableRobot, q: ArrayLike, tensions: ArrayLike) -> np.ndarray:
     """L0 (n,): the length each cable must be wound to (unstretched) so that at pose q its
-    tension at the platform is ``tensions`` (n,) (N): the chord for a rigid cable, |l| EA/(EA + t)
-    for an elastic one, Irvine's catenary for a sagging one (:func:`cables.unstretched_length`).
+    tension at the platform is ``tensions`` (n,) (N): a rigid cable's length
+    (:meth:`CableRobot.cable_lengths`, with a pulley's arc), |l| EA/(EA + t) for an elastic
+    one, Irvine's catenary for a sagging one (:func:`cables.unstretched_length`).
     ValueError names a cable that cannot span its anchors with its tension."""
     pose = _Pose(_pose(robot, q))
     u = checks.vector("tensions", tensions, robot.n_cables, "one tension per cable (N)")
-    out = np.empty(robot.n_cables)
+    out = robot.cable_lengths(pose.q)
     for i, (model, a, b) in enumerate(zip(robot.cable_models, robot.platform_anchors,
                                           robot.base_anchors, strict=True)):
+        if model.rigid:
+            continue
         try:
             out[i] = unstretched_length(model, pose.point(a), b, float(u[i]))
         except ValueError as error:

@@ -235,3 +235,5 @@ def test_a_span_the_cable_cannot_hold_is_refused_clearly():
         solve_catenary(0.0, 5.0, 8.0, EA, W)
     with pytest.raises(ValueError, match="rigid cable's tension is not a function"):
         cable_end(RIGID, np.zeros(3), np.ones(3), 1.0)
+    with pytest.raises(ValueError, match="the cable's ends coincide"):
+        cable_end(make_model("elastic", axial_stiffness=EA), np.ones(3), np.ones(3), 1.0)

@@ -195,6 +195,16 @@ def test_statics_refuses_rigid_cables_and_bad_lengths_by_name():
         default(RIGID).replace(pulley_radii=0.05, pulley_axes=[[0, 0, 1]] * 6, cable_models=ELASTIC)
 
 
+def test_a_rigid_cable_is_wound_to_its_length_over_its_pulley():
+    robot = default(RIGID).replace(pulley_radii=[0.05, 0, 0, 0, 0, 0], pulley_axes=[[0, 0, 1]] * 6)
+    robot = robot.replace(cable_models=[RIGID, *[ELASTIC] * 5])
+    lengths = statics.unstretched_lengths(robot, POSE, np.full(6, 100.0))
+    chords = np.linalg.norm(robot.base_anchors - (POSE[:3] + robot.platform_anchors
+                                                  @ robot.rotation_matrix(POSE).T), axis=1)
+    assert lengths[0] == robot.cable_lengths(POSE)[0] and lengths[0] > chords[0]  # the arc wrapped
+    assert lengths[1:] == pytest.approx(chords[1:] * 1e5 / (1e5 + 100.0), rel=1e-14)
+
+
 def test_rigid_robots_are_unchanged():
     robot = cablesim.load_robot()
     assert robot.cable_models == (RIGID,) * 6 and not robot.has_cable_models
