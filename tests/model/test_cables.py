@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from scipy.integrate import solve_bvp, solve_ivp
 from scipy.optimize import fsolve
 
 from cablesim.model.cables import (
@@ -57,6 +57,27 @@ def test_a_shooting_solver_on_the_ode_finds_the_same_end_forces(h, v, L0):
     start = np.array([H, V]) * 1.05
     shot = fsolve(lambda p: integrate(p[0], p[1], L0, EA, W)[0] - [h, v], start, xtol=1e-13)
     assert shot == pytest.approx([H, V], rel=1e-7)
+
+
+@pytest.mark.parametrize(("h", "v", "L0"), CASES)
+def test_a_boundary_value_solve_of_the_ode_finds_the_same_end_forces(h, v, L0):
+    # The shape X(s) with both ends fixed and the end force (H, V) as unknown parameters,
+    # from a straight line and the weight shared equally: nothing from the closed form.
+    def rhs(s, y, p):
+        tx, tz = p[0] + 0.0 * s, p[1] - W * L0 + W * s
+        tau = np.hypot(tx, tz)
+        return np.vstack([(1 + tau / EA) * tx / tau, (1 + tau / EA) * tz / tau])
+
+    def ends(ya, yb, p):
+        return np.array([ya[0], ya[1], yb[0] - h, yb[1] - v])
+
+    s = np.linspace(0.0, L0, 200)
+    line = np.vstack([s / L0 * h, s / L0 * v])
+    guess = [W * L0, 0.5 * W * L0 + W * L0 * v / max(h, 1.0)]
+    solved = solve_bvp(rhs, ends, s, line, p=guess, tol=1e-10, max_nodes=100000)
+    assert solved.success
+    H, V, _ = solve_catenary(h, v, L0, EA, W)
+    assert solved.p == pytest.approx([H, V], rel=1e-9)
 
 
 def test_the_flexibility_is_the_derivative_of_the_span():
