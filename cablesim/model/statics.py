@@ -157,7 +157,7 @@ def _require_models(robot: CableRobot) -> None:
                          "pose; set [[cables]] model, or [all_cables] model for every cable)")
 
 
-def _pose(robot: CableRobot, q: ArrayLike) -> np.ndarray:
+def _pose(q: ArrayLike) -> np.ndarray:
     pose = checks.vector("q", q, 6, "a pose [x, y, z, θ1, θ2, θ3] (m, rad)")
     checks.away_from_euler_singularity(pose)
     return pose
@@ -217,14 +217,14 @@ def cable_ends(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> tuple[Cab
     platform, tensions at both ends, direction at the platform and end stiffness. Every cable
     must be elastic or catenary; ValueError names a cable whose catenary has no solution."""
     _require_models(robot)
-    return _ends(robot, _Pose(_pose(robot, q)), _lengths(robot, lengths))
+    return _ends(robot, _Pose(_pose(q)), _lengths(robot, lengths))
 
 
 def generalized_wrench(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> np.ndarray:
     """Q (6,): the cables' generalised force at q for unstretched ``lengths`` (the weight not
     included): Σ Jᵢᵀ fᵢ, which is ``robot.structure_matrix(q) @ u`` for forces along the chords."""
     _require_models(robot)
-    pose = _Pose(_pose(robot, q))
+    pose = _Pose(_pose(q))
     ends = _ends(robot, pose, _lengths(robot, lengths))
     return sum((pose.jacobian(a).T @ e.force for a, e in zip(robot.platform_anchors, ends, strict=True)),
                np.zeros(6))
@@ -235,7 +235,7 @@ def stiffness_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> Sti
     for its coordinates and parts). Not only at an equilibrium: ``wrench`` says how far q is
     from one."""
     _require_models(robot)
-    return _evaluate(robot, _pose(robot, q), _lengths(robot, lengths))
+    return _evaluate(robot, _pose(q), _lengths(robot, lengths))
 
 
 def cable_shapes(robot: CableRobot, q: ArrayLike, lengths: ArrayLike, points: int = 50) -> np.ndarray:
@@ -243,7 +243,7 @@ def cable_shapes(robot: CableRobot, q: ArrayLike, lengths: ArrayLike, points: in
     unstretched ``lengths`` (m), at equal steps of unstretched length, for drawing: a
     catenary's curve, the chord of an elastic cable (also when slack, which it does not
     draw as sagging). ValueError names a cable whose catenary has no solution."""
-    pose = _Pose(_pose(robot, q))
+    pose = _Pose(_pose(q))
     L0 = _lengths(robot, lengths)
     if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 2:
         raise ValueError(f"points must be a whole number ≥ 2 (the two ends), got {checks.short(points)}")
@@ -264,7 +264,7 @@ def unstretched_lengths(robot: CableRobot, q: ArrayLike, tensions: ArrayLike) ->
     (:meth:`CableRobot.cable_lengths`, with a pulley's arc), |l| EA/(EA + t) for an elastic
     one, Irvine's catenary for a sagging one (:func:`cables.unstretched_length`).
     ValueError names a cable that cannot span its anchors with its tension."""
-    pose = _Pose(_pose(robot, q))
+    pose = _Pose(_pose(q))
     u = checks.vector("tensions", tensions, robot.n_cables, "one tension per cable (N)")
     out = robot.cable_lengths(pose.q)
     for i, (model, a, b) in enumerate(zip(robot.cable_models, robot.platform_anchors,
@@ -288,7 +288,7 @@ def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equi
     equilibrium found is the one the start leads to (a platform can have several). Raises
     ValueError when Newton stalls or runs out of steps, with the residual reached."""
     _require_models(robot)
-    q = _pose(robot, start).copy()
+    q = _pose(start).copy()
     L0 = _lengths(robot, lengths)
     state = _evaluate(robot, q, L0)
     weight = robot.params[0] * robot.gravity
@@ -326,7 +326,7 @@ def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equi
             if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale:  # stationary at rounding level
                 return Equilibrium(q, state.ends, iteration + 1, norm)
             break
-    first = np.round(_pose(robot, start), 6).tolist()
+    first = np.round(_pose(start), 6).tolist()
     raise ValueError(f"no static equilibrium found from q = {first}: Newton stopped at q = "
                      f"{np.round(q, 6).tolist()} with a net force of {np.linalg.norm(state.wrench):.3g} "
                      "(N, N·m); the cables may be too long to hold the platform, or the start too far")
@@ -338,7 +338,7 @@ def damping_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> np.nd
     c·l̇/L0 (:class:`cables.CableModel` ``damping``) pulls along the chord eᵢ with
     l̇ = eᵢᵀ Jᵢ q̇. A slack cable and a catenary (no damping field) add nothing."""
     _require_models(robot)
-    pose = _Pose(_pose(robot, q))
+    pose = _Pose(_pose(q))
     L0 = _lengths(robot, lengths)
     ends = _ends(robot, pose, L0)
     C = np.zeros((6, 6))
@@ -354,7 +354,7 @@ def vibration_modes(robot: CableRobot, q: ArrayLike, stiffness: ArrayLike,
     """The modes of K_s φ = ω² M(q) φ at pose q for a stiffness matrix (6, 6) in q-coordinates
     (:func:`stiffness_matrix`), M the robot's mass matrix in the same coordinates, and their
     damping ratios for a damping matrix (6, 6) (:func:`damping_matrix`) if given."""
-    pose = _pose(robot, q)
+    pose = _pose(q)
     K = _square("stiffness", stiffness)
     eigenvalues, shapes = scipy.linalg.eigh(0.5 * (K + K.T), robot.mass_matrix(pose))
     with np.errstate(invalid="ignore"):
@@ -383,7 +383,7 @@ def static_analysis(robot: CableRobot, q: ArrayLike) -> StaticAnalysis:
     vibration modes there. ValueError if q is outside the wrench-feasible workspace, a
     catenary cannot hold its tension, or no equilibrium is found."""
     _require_models(robot)
-    pose = _pose(robot, q)
+    pose = _pose(q)
     tensions = robot.inverse_dynamics(pose, np.zeros(6), np.zeros(6))
     if np.any(tensions < 0):
         raise ValueError(f"at q = {np.round(pose, 6).tolist()} the weight needs a negative tension "

@@ -54,6 +54,17 @@ def test_the_stiffness_is_minus_the_derivative_of_the_wrench(model, offset):
     assert K.total == pytest.approx(K.elastic + K.geometric)
 
 
+def test_weightless_catenaries_are_the_elastic_statics():
+    elastic = default(ELASTIC)
+    light = default(make_model("catenary", axial_stiffness=1e5, weight_per_metre=1e-9))
+    lengths = elastic.cable_lengths(POSE) * 0.997
+    K = statics.stiffness_matrix(elastic, POSE, lengths)
+    K_light = statics.stiffness_matrix(light, POSE, lengths)
+    scale = np.abs(K.total).max()
+    assert np.abs(K_light.total - K.total).max() < 1e-6 * scale
+    assert np.abs(K_light.wrench - K.wrench).max() < 1e-6 * np.abs(K.wrench).max()
+
+
 def vertical_robot(ea, radius=0.4, length=2.0, mass=12.0, inertia=(0.7, 0.9, 1.3)):
     """A platform hanging from 6 vertical cables, anchors on a circle of ``radius`` in the
     plane of the centre of mass, 60° apart."""
