@@ -20,6 +20,9 @@ expected, as one :class:`RobotFileError` (a ValueError):
   product overflows in a run;
 * gains that [control] does not set, and the estimate if there is no [estimate], are
   derived from the platform (:mod:`cablesim.control.gains`);
+* each cable is rigid unless ``[all_cables]`` or its own ``[[cables]]`` table sets its
+  ``model`` (elastic, catenary) and that model's fields (:mod:`cablesim.model.cables`,
+  ``docs/cables.md``); a problem of ``[all_cables]`` is said once;
 * angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
   ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
 
@@ -60,6 +63,7 @@ from cablesim.io.datafile import read_trajectory
 from cablesim.io.strict import REQUIRED
 from cablesim.io.toml import toml_text
 from cablesim.model import parameters
+from cablesim.model.cables import FIELD_UNITS, KIND_FIELDS, MODELS, CableModel, make_model
 from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
 from cablesim.model.robot import (
@@ -94,12 +98,15 @@ from cablesim.tensions.distribute import METHODS
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 # The known keys of every table of the format.
-TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
+TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "all_cables", "cables",
                   "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors", "actuators",
                   "events", "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
-CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
+# A cable's model (cablesim.model.cables): per cable in [[cables]], or for every cable that
+# does not set its own in [all_cables].
+MODEL_KEYS = ("model", *FIELD_UNITS)
+CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis", *MODEL_KEYS)
 TENSION_KEYS = ("min", "max", "floor", "method")
 WRENCH_BOX_KEYS = ("min", "max")
 WORKSPACE_KEYS = ("grid_min", "grid_max")
@@ -172,19 +179,67 @@ class _Reader(strict.Reader):
             return None
         return about_reference_point(rho, center) if np.any(center != 0) else rho
 
-    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-        """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
+    def model_fields(self, table: dict, path: str, kind: str) -> dict[str, float] | None:
+        """The model fields ``table`` (at ``path``) sets, each a number within its limits and
+        one that ``kind`` takes; None after a problem (every one said)."""
+        fields: dict[str, float] = {}
+        ok = True
+        for key, unit in FIELD_UNITS.items():
+            if key not in table:
+                continue
+            if key not in KIND_FIELDS[kind]:
+                owners = " and ".join(k for k, keys in KIND_FIELDS.items() if key in keys)
+                self.problem(f"{path}.{key}", f"the {kind} model has no {key} (it belongs to {owners})")
+                ok = False
+                continue
+            value = self.number(table, key, f"{path}.{key}", REQUIRED, 0.0, checks.MAX_FORCE_N,
+                                open_low=key == "axial_stiffness", unit=unit)
+            if value is None:
+                ok = False
+            else:
+                fields[key] = value
+        return fields if ok else None
+
+    def default_model(self, data: dict) -> tuple[str, dict[str, float]] | None:
+        """[all_cables]: the kind and fields of every cable that sets no ``model`` of its own
+        (rigid without the table), checked once here rather than once per cable."""
+        table = self.table(data, "all_cables", "all_cables", MODEL_KEYS) or {}
+        kind = self.text(table, "model", "all_cables.model", "rigid", choices=MODELS)
+        if kind is None:
+            return None
+        fields = self.model_fields(table, "all_cables", kind)
+        if fields is None or self.guard(make_model, kind, "all_cables", **fields) is None:
+            return None
+        return kind, fields
+
+    def cable_model(self, cable: dict, path: str, default: tuple[str, dict[str, float]]) -> CableModel | None:
+        """A cable's model: its own kind (``model``) or that of [all_cables], with its own
+        fields and, where it sets none, those of [all_cables] that its kind takes."""
+        kind = self.text(cable, "model", f"{path}.model", default[0], choices=MODELS)
+        if kind is None:
+            return None
+        own = self.model_fields(cable, path, kind)
+        if own is None:
+            return None
+        inherited = {key: value for key, value in default[1].items() if key in KIND_FIELDS[kind]}
+        return self.guard(make_model, kind, path, **{**inherited, **own})
+
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          list[CableModel]] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes, models), a row per cable."""
+        default = self.default_model(data)
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
             got = "nothing" if cables is None else f"{strict.kind(cables)} {checks.short(cables)}"
             self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
                                    f"and base_anchor; got {got}")
             return None
-        rows, radii, axes = [], [], []
+        rows, radii, axes, models = [], [], [], []
         limit = checks.MAX_LENGTH_M
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
             self.unknown(cable, path, CABLE_KEYS)
+            models.append(None if default is None else self.cable_model(cable, path, default))
             rows.append([self.numbers(cable, key, f"{path}.{key}", 3, REQUIRED, -limit, limit, unit="m")
                          for key in ANCHOR_KEYS])
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
@@ -200,7 +255,8 @@ class _Reader(strict.Reader):
         if len(cables) < 6:
             self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
             return None
-        if any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes):
+        if (any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes)
+                or None in models):
             return None
         a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
         twice = checks.coincident_cables(a, b)
@@ -209,7 +265,7 @@ class _Reader(strict.Reader):
             self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
                                                          "one cable twice, and K loses rank")
             return None
-        return a, b, np.array(radii), np.array(axes)
+        return a, b, np.array(radii), np.array(axes), models  # type: ignore[return-value]
 
     def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
         path = f"tensions.{key}"
@@ -321,7 +377,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
                            tension_floor=floor,  # type: ignore[arg-type]
                            tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
-                           name=robot_name)  # type: ignore[arg-type]
+                           cable_models=anchors[4], name=robot_name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
@@ -811,6 +867,7 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],
                                                             "grid_max": [hi for _, hi in cfg.workspace_grid]},
         **_loop_tables(cfg.loop),
+        "all_cables": {},  # each cable's model is written with it
         "cables": robot.cable_table(),
     }, header)
 
