@@ -3,7 +3,11 @@
 Random feasible problems with n = 8 cables (n = 6 for "exact"): the closed form against one
 ``scipy.optimize.linprog`` call that finds admissible tensions, the QP against
 ``scipy.optimize.minimize(method="SLSQP")`` on the same QP, the exact solve against
-``numpy.linalg.solve``. Each time is the median of 7 repeats (``bench.timing``), each
+``numpy.linalg.solve``. Then every method for n > 6, in Python and in C (``cs_distribute``
+through ctypes, whose call overhead the C times include), against one direct call of the
+solver its problem is made for: DAQP for the QPs, HiGHS (``linprog``) for the linear
+programs; and a 10 s closed loop of suspended8 with each method the C loop runs, against
+its own closed-form run. Each time is the median of 7 repeats (``bench.timing``), each
 repeat sized to take at least 0.1 s.
 """
 
@@ -15,7 +19,11 @@ import numpy as np
 from scipy.optimize import linprog, minimize
 
 from bench.timing import median_seconds, table
-from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
+from cablesim.control.laws import make_controller
+from cablesim.io import robot_file
+from cablesim.native import calls, structs
+from cablesim.sim.simulator import simulate
+from cablesim.tensions.distribute import METHODS, distribute_tensions, distribute_tensions_batch
 
 N_CABLES = 8
 N_PROBLEMS = 64
@@ -23,6 +31,9 @@ REPEATS = 7
 REPEAT_SECONDS = 0.1
 BATCH_POSES = 10_000
 TARGET_US = {"closed-form": 50.0, "qp": 200.0}
+C_TARGET_US = {"min-2-norm": 20.0, "min-inf-norm": 20.0}  # issue 20
+LOOP_ROBOT = "suspended8"
+LOOP_TARGET_RATIO = 2.0  # a 10 s closed loop with any method, against closed-form's
 
 Problem = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
@@ -82,6 +93,90 @@ def slsqp_tensions(problem: Problem) -> np.ndarray:
         constraints={"type": "eq", "fun": lambda u: K @ u - wrench, "jac": lambda u: K},
     )
     return np.asarray(result.x)
+
+
+def daqp_tensions(problem: Problem, target: np.ndarray | None = None) -> np.ndarray:
+    """One direct DAQP call: the tensions nearest ``target`` (default 0, the minimum 2-norm)."""
+    import daqp
+
+    K, wrench, lower, upper = problem
+    n = K.shape[1]
+    sense = np.zeros(n + 6, dtype=np.intc)
+    sense[n:] = 5  # DAQP's equality flag
+    u, *_ = daqp.solve(np.eye(n), -(np.zeros(n) if target is None else target), np.array(K),
+                       np.concatenate((upper, wrench)), np.concatenate((lower, wrench)), sense)
+    return np.asarray(u)
+
+
+def linprog_norm(problem: Problem, largest: bool) -> np.ndarray:
+    """One HiGHS call of the 1-norm (least total) or the ∞-norm (least largest) program."""
+    K, wrench, lower, upper = problem
+    n = K.shape[1]
+    if not largest:
+        return np.asarray(linprog(np.ones(n), A_eq=K, b_eq=wrench, bounds=np.column_stack([lower, upper]),
+                                  method="highs").x)
+    cost = np.zeros(n + 1)
+    cost[n] = 1.0
+    fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
+                  A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=wrench,
+                  bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs")
+    return np.asarray(fit.x[:n])
+
+
+BASELINES: dict[str, tuple[str, Callable[[Problem], object]]] = {
+    "closed-form": ("linprog (HiGHS), feasibility", linprog_tensions),
+    "qp": ("DAQP, direct", lambda p: daqp_tensions(p, 0.5 * (p[2] + p[3]))),
+    "min-2-norm": ("DAQP, direct", daqp_tensions),
+    "min-1-norm": ("linprog (HiGHS)", lambda p: linprog_norm(p, largest=False)),
+    "min-inf-norm": ("linprog (HiGHS)", lambda p: linprog_norm(p, largest=True)),
+    "puncture": ("linprog (HiGHS), feasibility", linprog_tensions),
+    "barycentre": ("linprog (HiGHS), feasibility", linprog_tensions),
+}
+
+
+def every_method(problems: list[Problem]) -> str:
+    """Each method for n > 6 in Python and in C, against its solver called directly."""
+    rows = []
+    for name in METHODS:
+        if name == "exact":
+            continue
+        python = microseconds_per_call(lambda p, name=name: distribute_tensions(*p, method=name), problems)
+        in_c = (microseconds_per_call(lambda p, name=name: calls.distribute(name, *p), problems)
+                if name in structs.METHODS else None)
+        baseline_name, baseline = BASELINES[name]
+        base = microseconds_per_call(baseline, problems)
+        target = C_TARGET_US.get(name)
+        c_cells = ["refused", ""] if in_c is None else [f"{in_c:.1f}", f"{base / in_c:.0f}×"]
+        rows.append([name, f"{python:.1f}", f"{base / python:.1f}×", *c_cells,
+                     f"{target:.0f}" if target else "",
+                     "" if target is None else "yes" if in_c is not None and in_c <= target else "NO",
+                     baseline_name, f"{base:.1f}"])
+    return table(["method", "Python µs", "vs baseline", "C µs", "vs baseline", "C target µs", "met",
+                  "baseline", "baseline µs"], rows)
+
+
+def loop_per_method() -> str:
+    """A 10 s adaptive run of LOOP_ROBOT with each method the C loop runs, interleaved."""
+    cfg = robot_file.load(LOOP_ROBOT)
+    names = [m for m in structs.METHODS if m != "exact"]
+    runs = {m: cfg.robot.replace(tension_method=m) for m in names}
+    law = {m: make_controller("adaptive", r, cfg.estimate, cfg.gains) for m, r in runs.items()}
+    for m, robot in runs.items():
+        simulate(robot, law[m], cfg.trajectory, duration=0.01)  # build or load the library
+    seconds: dict[str, list[float]] = {m: [] for m in names}
+    steps = round(cfg.trajectory.duration / 1e-3)
+    for _ in range(REPEATS):
+        for m, robot in runs.items():
+            seconds[m].append(simulate(robot, law[m], cfg.trajectory, record="summary").wall_time_s)
+    base = float(np.median(seconds["closed-form"]))
+    rows = []
+    for m in names:
+        median = float(np.median(seconds[m]))
+        rows.append([m, f"{median:.3f}", f"{1e6 * median / steps:.1f}", f"{median / base:.2f}",
+                     "yes" if median <= LOOP_TARGET_RATIO * base else "NO"])
+    return (f"10 s adaptive run of {LOOP_ROBOT} ({cfg.robot.n_cables} cables, 1 kHz RK4), each method:\n\n"
+            + table(["method", "median (s)", "µs per step", f"vs closed-form (≤ {LOOP_TARGET_RATIO:g})",
+                     "met"], rows))
 
 
 def run() -> str:
@@ -159,6 +254,8 @@ def run() -> str:
         f"feasible {sum(r.feasible for r in closed_form)}/{len(problems)}, "
         f"qp feasible {sum(r.feasible for r in qp)}/{len(problems)}; "
         f"max |u_SLSQP - u_qp| = {slsqp_gap:.1e} N.",
+        "", f"### Every method, n = {N_CABLES}", "", every_method(problems),
+        "", "### Every method in the closed loop", "", loop_per_method(),
     ]
     return "\n".join(lines)
 
