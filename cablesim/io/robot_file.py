@@ -20,6 +20,9 @@ expected, as one :class:`RobotFileError` (a ValueError):
   product overflows in a run;
 * gains that [control] does not set, and the estimate if there is no [estimate], are
   derived from the platform (:mod:`cablesim.control.gains`);
+* each cable is rigid unless ``[all_cables]`` or its own ``[[cables]]`` table sets its
+  ``model`` (elastic, catenary) and that model's fields (:mod:`cablesim.model.cables`,
+  ``docs/cables.md``); a problem of ``[all_cables]`` is said once;
 * angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
   ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
 
@@ -42,12 +45,25 @@ import numpy as np
 
 from cablesim import checks
 from cablesim.control import gains as defaults
-from cablesim.control.gains import GAIN_SIZES, MAX_GAIN, MIN_GAIN, ControlGains, check_gain
+from cablesim.control.gains import (
+    DEAD_ZONE_FACTOR,
+    GAIN_SIZES,
+    MAX_DEAD_ZONE_FACTOR,
+    MAX_GAIN,
+    MIN_GAIN,
+    MODIFICATIONS,
+    SATURATIONS,
+    SENSOR_NOISE,
+    Adaptation,
+    ControlGains,
+    check_gain,
+)
 from cablesim.io import inputs, strict
 from cablesim.io.datafile import read_trajectory
 from cablesim.io.strict import REQUIRED
 from cablesim.io.toml import toml_text
 from cablesim.model import parameters
+from cablesim.model.cables import FIELD_UNITS, KIND_FIELDS, MODELS, CableModel, make_model
 from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
 from cablesim.model.robot import (
@@ -82,12 +98,15 @@ from cablesim.tensions.distribute import METHODS
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 # The known keys of every table of the format.
-TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "cables",
+TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "all_cables", "cables",
                   "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors", "actuators",
                   "events", "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
-CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis")
+# A cable's model (cablesim.model.cables): per cable in [[cables]], or for every cable that
+# does not set its own in [all_cables].
+MODEL_KEYS = ("model", *FIELD_UNITS)
+CABLE_KEYS = (*ANCHOR_KEYS, "pulley_radius", "pulley_axis", *MODEL_KEYS)
 TENSION_KEYS = ("min", "max", "floor", "method")
 WRENCH_BOX_KEYS = ("min", "max")
 WORKSPACE_KEYS = ("grid_min", "grid_max")
@@ -107,6 +126,8 @@ MAX_FREQUENCY_HZ = 1e3
 MAX_FILE_BYTES = 10_000_000
 # The loop's sections (cablesim.sim.plant, docs/loop.md).
 CONTROL_RATE_KEY = "rate_hz"  # in [control], beside the gains
+ADAPTATION_KEY = "adaptation"  # [control.adaptation]: the adaptive laws' robust modifications
+ADAPTATION_KEYS = tuple(field.name for field in dataclasses.fields(Adaptation))
 SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
                "encoder_offset", "estimator", "estimator_bandwidth_hz")
 ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max")
@@ -158,19 +179,67 @@ class _Reader(strict.Reader):
             return None
         return about_reference_point(rho, center) if np.any(center != 0) else rho
 
-    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-        """(platform anchors, base anchors, pulley radii, pulley axes), each a row per cable."""
+    def model_fields(self, table: dict, path: str, kind: str) -> dict[str, float] | None:
+        """The model fields ``table`` (at ``path``) sets, each a number within its limits and
+        one that ``kind`` takes; None after a problem (every one said)."""
+        fields: dict[str, float] = {}
+        ok = True
+        for key, unit in FIELD_UNITS.items():
+            if key not in table:
+                continue
+            if key not in KIND_FIELDS[kind]:
+                owners = " and ".join(k for k, keys in KIND_FIELDS.items() if key in keys)
+                self.problem(f"{path}.{key}", f"the {kind} model has no {key} (it belongs to {owners})")
+                ok = False
+                continue
+            value = self.number(table, key, f"{path}.{key}", REQUIRED, 0.0, checks.MAX_FORCE_N,
+                                open_low=key == "axial_stiffness", unit=unit)
+            if value is None:
+                ok = False
+            else:
+                fields[key] = value
+        return fields if ok else None
+
+    def default_model(self, data: dict) -> tuple[str, dict[str, float]] | None:
+        """[all_cables]: the kind and fields of every cable that sets no ``model`` of its own
+        (rigid without the table), checked once here rather than once per cable."""
+        table = self.table(data, "all_cables", "all_cables", MODEL_KEYS) or {}
+        kind = self.text(table, "model", "all_cables.model", "rigid", choices=MODELS)
+        if kind is None:
+            return None
+        fields = self.model_fields(table, "all_cables", kind)
+        if fields is None or self.guard(make_model, kind, "all_cables", **fields) is None:
+            return None
+        return kind, fields
+
+    def cable_model(self, cable: dict, path: str, default: tuple[str, dict[str, float]]) -> CableModel | None:
+        """A cable's model: its own kind (``model``) or that of [all_cables], with its own
+        fields and, where it sets none, those of [all_cables] that its kind takes."""
+        kind = self.text(cable, "model", f"{path}.model", default[0], choices=MODELS)
+        if kind is None:
+            return None
+        own = self.model_fields(cable, path, kind)
+        if own is None:
+            return None
+        inherited = {key: value for key, value in default[1].items() if key in KIND_FIELDS[kind]}
+        return self.guard(make_model, kind, path, **{**inherited, **own})
+
+    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          list[CableModel]] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes, models), a row per cable."""
+        default = self.default_model(data)
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
             got = "nothing" if cables is None else f"{strict.kind(cables)} {checks.short(cables)}"
             self.problem("cables", "expected an array of tables [[cables]], each with platform_anchor "
                                    f"and base_anchor; got {got}")
             return None
-        rows, radii, axes = [], [], []
+        rows, radii, axes, models = [], [], [], []
         limit = checks.MAX_LENGTH_M
         for i, cable in enumerate(cables):
             path = f"cables[{i}]"
             self.unknown(cable, path, CABLE_KEYS)
+            models.append(None if default is None else self.cable_model(cable, path, default))
             rows.append([self.numbers(cable, key, f"{path}.{key}", 3, REQUIRED, -limit, limit, unit="m")
                          for key in ANCHOR_KEYS])
             # A swivel pulley at the base anchor (optional): radius 0 is a point anchor.
@@ -186,7 +255,8 @@ class _Reader(strict.Reader):
         if len(cables) < 6:
             self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
             return None
-        if any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes):
+        if (any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes)
+                or None in models):
             return None
         a, b = (np.array([row[k] for row in rows]) for k in (0, 1))
         twice = checks.coincident_cables(a, b)
@@ -195,7 +265,7 @@ class _Reader(strict.Reader):
             self.problem(f"cables[{i}] and cables[{j}]", "the same platform_anchor and base_anchor: "
                                                          "one cable twice, and K loses rank")
             return None
-        return a, b, np.array(radii), np.array(axes)
+        return a, b, np.array(radii), np.array(axes), models  # type: ignore[return-value]
 
     def tension_limit(self, table: dict, key: str, n: int | None, default: float) -> np.ndarray | None:
         path = f"tensions.{key}"
@@ -270,8 +340,13 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
             if problem:
                 read.problems.append(problem)
 
-    control = read.table(data, "control", "control", (*defaults.GAIN_KEYS, CONTROL_RATE_KEY)) or {}
+    control = read.table(data, "control", "control",
+                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY)) or {}
     gains = _gains(read, control, params, gravity)
+    adaptation = _adaptation(read, read.table(control, ADAPTATION_KEY, f"control.{ADAPTATION_KEY}",
+                                              ADAPTATION_KEYS) or {})
+    if gains is not None:
+        gains = None if adaptation is None else dataclasses.replace(gains, adaptation=adaptation)
     loop = _loop(read, data, control, n, params)
     if folder is None:  # where a trajectory file's relative name resolves
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
@@ -302,7 +377,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                            tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
                            tension_floor=floor,  # type: ignore[arg-type]
                            tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
-                           name=robot_name)  # type: ignore[arg-type]
+                           cable_models=anchors[4], name=robot_name)  # type: ignore[arg-type]
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
@@ -366,6 +441,33 @@ def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float
         read.problems[-1] = f"control: {read.problems[-1]}"
         return None
     return ControlGains(**values)
+
+
+def _adaptation(read: _Reader, table: dict) -> Adaptation | None:
+    """[control.adaptation]: the robust modifications of the adaptive laws (Adaptation,
+    docs/model.md); without the table, none (today's laws)."""
+    path = f"control.{ADAPTATION_KEY}"
+    fields: dict[str, Any] = {
+        "modification": read.text(table, "modification", f"{path}.modification", "none",
+                                  choices=MODIFICATIONS),
+        "saturation": read.text(table, "saturation", f"{path}.saturation", "freeze", choices=SATURATIONS),
+        "dead_zone_factor": read.number(table, "dead_zone_factor", f"{path}.dead_zone_factor",
+                                        DEAD_ZONE_FACTOR, 0.0, MAX_DEAD_ZONE_FACTOR, open_low=True),
+    }
+    for key in ("sigma", "nu"):
+        fields[key] = read.number(table, key, f"{path}.{key}", 0.0, 0.0, MAX_GAIN)
+    if isinstance(table.get("dead_zone"), str):  # sized from the run's sensors
+        fields["dead_zone"] = read.text(table, "dead_zone", f"{path}.dead_zone", None,
+                                        choices=(SENSOR_NOISE,))
+    else:
+        fields["dead_zone"] = read.number(table, "dead_zone", f"{path}.dead_zone", 0.0, 0.0, MAX_GAIN)
+    if any(value is None for value in fields.values()):
+        return None
+    try:  # what needs two fields: a leakage with its modification
+        return Adaptation(**fields)
+    except ValueError as error:
+        read.problems.append(f"control.{error}")
+        return None
 
 
 def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
@@ -755,13 +857,17 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
                      "method": robot.tension_method}
         | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
-        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)}
-        | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz}),
+        "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)
+                    if f.name != ADAPTATION_KEY}
+        | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz})
+        | ({} if cfg.gains.adaptation.is_default
+           else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],
                                                             "grid_max": [hi for _, hi in cfg.workspace_grid]},
         **_loop_tables(cfg.loop),
+        "all_cables": {},  # each cable's model is written with it
         "cables": robot.cable_table(),
     }, header)
 
