@@ -13,6 +13,8 @@ from cablesim.planning.retime import DEFAULT_GRID, MAX_GRID, MIN_GRID
 
 TRAJECTORY_FILE = "retimed.csv"
 FIGURE_FILE = "velocity.png"
+# Distributions that may find no tensions where some exist (cablesim.tensions.distribute).
+INCOMPLETE_METHODS = ("closed-form", "puncture")
 
 
 def _speed(text: str) -> float:
@@ -88,10 +90,10 @@ def run(args: argparse.Namespace) -> int:
     if not retimed.within_limits and retimed.margin_min_N >= 0:
         print(f"warning: the written motion runs a winch at {retimed.max_cable_speed:.4g} m/s, past "
               f"--cable-speed {args.cable_speed:g}; a finer --grid helps")
-    if robot.tension_method == "closed-form":
-        print("note: the timing rides the limits of the tensions that exist; the robot's closed-form "
-              "distribution is not complete and may find none near them: follow it with [tensions] "
-              'method = "qp" (or an LP method) in the robot file')
+    if robot.tension_method in INCOMPLETE_METHODS:
+        print("note: the timing rides the limits of the tensions that exist; the robot's "
+              f"{robot.tension_method} distribution is not complete and may find none near them: follow "
+              'it with [tensions] method = "qp" (or an LP method) in the robot file')
     robot_option = [] if args.robot is None else ["--robot", args.robot]
     follow = shlex.join(["cablesim", "simulate", *robot_option, "--trajectory",
                          str(Path(args.out) / TRAJECTORY_FILE), "--out", "DIR"])
