@@ -19,6 +19,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim import checks
 from cablesim.checks import bound_tolerance
 from cablesim.native import structs
 from cablesim.native.structs import lib
@@ -103,11 +104,9 @@ class RobotStruct(_Held):
 
 
 def c_method(method: str) -> int:
-    """The C loop's code for a distribution method; the linear programs (min-1-norm,
-    min-inf-norm) are Python's only, and are refused by name."""
+    """The C loop's code for a distribution method (every one of cablesim.tensions.distribute)."""
     if method not in structs.METHODS:
-        raise ValueError(f"the C loop cannot distribute tensions by method {method!r} (a linear program, "
-                         f"in Python only: cablesim.distribute_tensions); it runs "
+        raise ValueError(f"the C loop cannot distribute tensions by method {checks.short(method)}; it runs "
                          f"{', '.join(structs.METHODS)}")
     return structs.METHODS[method]
 
@@ -230,7 +229,8 @@ def distribute(method: str, structure: ArrayLike, wrench: ArrayLike, lower: Arra
                ) -> tuple[int, np.ndarray, bool, int]:
     """cs_distribute: (status, tensions (n,), feasible, iterations) for K (6, n) and w (6,)
     within [lower, upper] (n,) by ``method``, the cables marked in ``fixed`` (n,) left out;
-    ``weights`` (n,) are min-2-norm's (None: all 1)."""
+    ``weights`` (n,) are min-2-norm's (None: all 1); ``iterations`` are the method's solves,
+    active-set or simplex steps (the linear programs: their pivots and their second stage's)."""
     K = np.ascontiguousarray(structure, dtype=float)
     if K.ndim != 2 or K.shape[0] != 6:
         raise ValueError(f"structure must have shape (6, n), got shape {K.shape}")

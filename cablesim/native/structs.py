@@ -26,7 +26,7 @@ MAX_CABLES = 64  # CS_MAX_CABLES
 MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to controller
 LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
-METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3}
+METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3, "min-1-norm": 4, "min-inf-norm": 5}
 SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
 EVENTS = {"payload": 0, "wrench": 1, "cable-break": 2}
@@ -171,6 +171,8 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_WRENCH_RTOL": (checks.WRENCH_RTOL, "cablesim.checks.WRENCH_RTOL"),
         "CS_EXACT_CONDITION_LIMIT": (checks.EXACT_CONDITION_LIMIT, "cablesim.checks.EXACT_CONDITION_LIMIT"),
         "CS_STATIONARY_STEP_RTOL": (checks.STATIONARY_STEP_RTOL, "cablesim.checks.STATIONARY_STEP_RTOL"),
+        "CS_CEILING_RTOL": (checks.CEILING_RTOL, "cablesim.checks.CEILING_RTOL"),
+        "CS_REDUCED_COST_RTOL": (checks.REDUCED_COST_RTOL, "cablesim.checks.REDUCED_COST_RTOL"),
         **_c_enum("", LAWS, f"{here}.LAWS"),
         **_c_enum("", METHODS, f"{here}.METHODS"),
         **_c_enum("SENSOR_", SENSORS, f"{here}.SENSORS"),

@@ -269,7 +269,7 @@ def distribute_tensions(
     elif method == "qp":
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, 0.5 * (lo + up), None)
     elif method in _LP_METHODS:
-        u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
+        u, in_bounds, iterations = _lp(K_arr, w, lo, up, bound_tol, largest=method == "min-inf-norm")
     else:
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, np.zeros(n), weight)
     tensions = np.minimum(np.maximum(u, lo), up)
@@ -595,25 +595,57 @@ def _lp(
     w: NDArray[np.float64],
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
+    bound_tol: float,
     largest: bool,
 ) -> tuple[NDArray[np.float64], bool, int]:
-    """The least total tension, or with ``largest`` the least largest tension, by HiGHS.
+    """The least total tension, or with ``largest`` the least largest tension: the linear
+    program by HiGHS, then the minimum 2-norm tensions on its optimal face by DAQP (the
+    module's definition, which the C loop's simplex method keeps).
 
-    Returns (tensions, whether HiGHS solved it, its iterations).
+    Returns (tensions, whether both stages solved it, their iterations).
     """
     from scipy.optimize import linprog  # slow to import, only these methods need it
 
     n = K.shape[1]
-    if not largest:
-        fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs")
-        return (fit.x if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
-    # Variables (u, s): minimise s with u - s <= 0.
-    cost = np.zeros(n + 1)
-    cost[n] = 1.0
-    fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
-                  A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=w,
-                  bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs")
-    return (fit.x[:n] if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
+    # HiGHS's default feasibility tolerances (1e-7) are far looser than the answers'.
+    options = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+    if largest:  # variables (u, s): minimise s with u - s <= 0
+        cost = np.zeros(n + 1)
+        cost[n] = 1.0
+        fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
+                      A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=w,
+                      bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs", options=options)
+    else:
+        fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs",
+                      options=options)
+    if fit.status != 0:
+        return lower.copy(), False, int(fit.nit)
+    face_lower, face_upper, stage_tol = lower, upper, bound_tol
+    if largest:
+        least = float(fit.x[n])
+        slack = checks.CEILING_RTOL * abs(least)
+        face_upper = np.maximum(np.minimum(upper, least + slack), lower)
+        # Within a slab this thin the QP's tolerance would decide which ceilings hold: a
+        # hundredth of it (1e-12 at least, as _qp has it), as the C loop has it.
+        stage_tol = min(max(bound_tol, 1e-12), 0.01 * slack)
+    else:
+        face_lower, face_upper = _optimal_face(K, np.asarray(fit.eqlin.marginals, dtype=float), lower, upper)
+    u, solved, iterations = _qp(K, w, face_lower, face_upper, stage_tol, np.zeros(n), None)
+    return u, solved, int(fit.nit) + iterations
+
+
+def _optimal_face(
+    K: NDArray[np.float64], y: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The bounds of min-1-norm's optimal face for the optimal multipliers ``y`` of ``K u = w``:
+    a cable whose reduced cost ``1 - k_i^T y`` is not zero (beyond ``REDUCED_COST_RTOL``) is
+    held at the bound its sign names; by complementary slackness the tensions within these
+    bounds that meet the wrench are exactly the optimal ones, whichever optimal ``y``."""
+    products = K * y[:, None]
+    reduced = 1.0 - products.sum(axis=0)
+    zero = checks.REDUCED_COST_RTOL * (1.0 + np.abs(products).sum(axis=0))
+    at_upper = (reduced < -zero) & np.isfinite(upper)
+    return np.where(at_upper, upper, lower), np.where(reduced > zero, lower, upper)
 
 
 def _nearest_admissible(

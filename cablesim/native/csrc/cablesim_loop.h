@@ -33,10 +33,12 @@ extern "C" {
 #define CS_WRENCH_RTOL 1e-9              /* a wrench is met within this normwise backward error */
 #define CS_EXACT_CONDITION_LIMIT 1e10    /* K is singular above this 1-norm condition number */
 #define CS_STATIONARY_STEP_RTOL 1e-12    /* forward kinematics is stationary below this step × (1 + |q|) */
+#define CS_CEILING_RTOL 1e-10            /* min-inf-norm: the second stage's ceiling t* (1 + this) */
+#define CS_REDUCED_COST_RTOL 1e-9        /* min-1-norm: a reduced cost this small (relative) is zero */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
-enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3 };
+enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_MIN_1_NORM = 4, CS_MIN_INF_NORM = 5 };
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
 enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
@@ -58,7 +60,8 @@ typedef struct {
     const double *tension_min;       /* (n,) the limits the distribution aims within */
     const double *tension_max;       /* (n,) */
     double gravity;                  /* m/s² along −z */
-    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM */
+    int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM,
+                                      * CS_MIN_1_NORM, CS_MIN_INF_NORM */
     double bound_tol;                /* tensions within the limits up to this (N) */
 } cs_robot;
 

@@ -224,6 +224,257 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
     return 0;
 }
 
+/* ------------------------------------------------------------- linear programs */
+/* "min-1-norm" and "min-inf-norm" are linear programs, min cᵀx s.t. A x = b, lo ≤ x ≤ hi
+ * (lo finite, hi possibly inf), solved by the bounded-variable primal simplex method in
+ * tableau form, with a phase 1 on six artificial variables for the wrench rows. Why this
+ * method: the programs are small and dense (6 rows for the 1-norm; 6 + n for the ∞-norm,
+ * whose n rows u_i − s + σ_i = 0 need no artificial variable), the simplex method is exact
+ * (it ends at a vertex, with the optimal basis' multipliers that the 1-norm's second stage
+ * needs) and finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 75 kB for
+ * CS_MAX_CABLES; no heap). An interior-point method would give neither a vertex nor an end in
+ * a known number of steps. Pricing is Dantzig's (the largest reduced cost) while steps make
+ * progress; from the first degenerate step (of length 0) of a phase on, both the entering and
+ * the leaving variable follow Bland's smallest-index rule, which cannot cycle: the method
+ * ends on degenerate programs too (a floor every cable sits on, equal limits, symmetric
+ * robots). The phase 1 optimum says whether the program is feasible, with the wrench test
+ * of cs_distribute (CS_WRENCH_RTOL on the residual the artificials carry). */
+#define LP_ROWS (6 + CS_MAX_CABLES)
+#define LP_COLS (2 * CS_MAX_CABLES + 7) /* u, s, the n slacks σ, the 6 artificials */
+#define LP_PRICE_TOL 1e-11               /* a reduced cost counts as improving beyond this */
+#define LP_PIVOT_TOL 1e-11               /* of a column's largest entry: smaller ones are no pivots */
+enum { LP_BASIC = 3 };                   /* a variable's status, besides AT_LOWER and AT_UPPER */
+
+typedef struct {
+    int m, cols, n;                   /* rows, columns (the artificials last), cables */
+    double t[LP_ROWS * LP_COLS];      /* the tableau B⁻¹ A, row stride LP_COLS */
+    double x[LP_COLS], lo[LP_COLS], hi[LP_COLS], c[LP_COLS];
+    double sign[6];                   /* artificial r's column in A is sign[r] e_r */
+    double w_norm, k_norm;            /* |w|, |K|_F: the scale of the wrench test */
+    int basis[LP_ROWS];
+    int8_t status[LP_COLS];
+} lp_program;
+
+/* The program of "min-1-norm" (largest = 0: min Σ u) or "min-inf-norm" (largest = 1:
+ * variables (u, s, σ), min s s.t. K u = w, u_i − s + σ_i = 0, σ ≥ 0, s ≥ max lower), with
+ * every cable at its lower limit (fixed cables at 0), the σ basic, the artificials basic
+ * at the wrench residual. */
+static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], const double *lower,
+                     const double *upper, const uint8_t *fixed, int largest)
+{
+    const int structural = largest ? 2 * n + 1 : n;
+    lp->n = n;
+    lp->m = largest ? 6 + n : 6;
+    lp->cols = structural + 6;
+    memset(lp->t, 0, (size_t)lp->m * LP_COLS * sizeof *lp->t);
+    double s_lo = -INFINITY;
+    for (int i = 0; i < n; ++i) {
+        const int out = fixed && fixed[i];
+        lp->lo[i] = out ? 0.0 : lower[i];
+        lp->hi[i] = out ? 0.0 : upper[i];
+        lp->c[i] = largest ? 0.0 : 1.0;
+        lp->x[i] = lp->lo[i];
+        lp->status[i] = AT_LOWER;
+        s_lo = fmax(s_lo, lp->lo[i]);
+    }
+    if (largest) {
+        lp->lo[n] = lp->x[n] = s_lo;
+        lp->hi[n] = INFINITY;
+        lp->c[n] = 1.0;
+        lp->status[n] = AT_LOWER;
+        for (int i = 0; i < n; ++i) {
+            const int slack = n + 1 + i, row = 6 + i;
+            lp->lo[slack] = 0.0;
+            lp->hi[slack] = INFINITY;
+            lp->c[slack] = 0.0;
+            lp->x[slack] = s_lo - lp->x[i];
+            lp->status[slack] = LP_BASIC;
+            lp->basis[row] = slack;
+            lp->t[LP_COLS * row + i] = 1.0;
+            lp->t[LP_COLS * row + n] = -1.0;
+            lp->t[LP_COLS * row + slack] = 1.0;
+        }
+    }
+    lp->w_norm = lp->k_norm = 0.0;
+    for (int r = 0; r < 6; ++r) {
+        double residual = w[r];
+        for (int i = 0; i < n; ++i) {
+            residual -= K[n * r + i] * lp->x[i];
+            lp->k_norm += K[n * r + i] * K[n * r + i];
+        }
+        lp->w_norm += w[r] * w[r];
+        lp->sign[r] = residual < 0.0 ? -1.0 : 1.0;
+        for (int i = 0; i < n; ++i) lp->t[LP_COLS * r + i] = lp->sign[r] * K[n * r + i];
+        const int artificial = structural + r;
+        lp->t[LP_COLS * r + artificial] = 1.0;
+        lp->lo[artificial] = 0.0;
+        lp->hi[artificial] = INFINITY;
+        lp->x[artificial] = fabs(residual);
+        lp->status[artificial] = LP_BASIC;
+        lp->basis[r] = artificial;
+    }
+    lp->w_norm = sqrt(lp->w_norm);
+    lp->k_norm = sqrt(lp->k_norm);
+}
+
+/* Gauss-Jordan step on the tableau: column col becomes the unit vector of row. */
+static void lp_pivot(lp_program *lp, int row, int col)
+{
+    double *p = lp->t + LP_COLS * row;
+    const double inverse = 1.0 / p[col];
+    for (int j = 0; j < lp->cols; ++j) p[j] *= inverse;
+    p[col] = 1.0;
+    for (int r = 0; r < lp->m; ++r) {
+        double *q = lp->t + LP_COLS * r;
+        const double factor = q[col];
+        if (r == row || factor == 0.0) continue;
+        for (int j = 0; j < lp->cols; ++j) q[j] -= factor * p[j];
+        q[col] = 0.0;
+    }
+}
+
+/* Simplex steps for the costs lp->c until no reduced cost improves: returns 1 at an
+ * optimum, 0 if the program is unbounded or the steps run out (neither happens to the
+ * programs here, whose costs are bounded below). */
+static int lp_phase(lp_program *lp, int64_t *pivots)
+{
+    const int64_t max_pivots = *pivots + 50 * (lp->m + lp->cols);
+    int bland = 0, costed[LP_ROWS];
+    while (*pivots < max_pivots) {
+        int n_costed = 0;
+        for (int r = 0; r < lp->m; ++r)
+            if (lp->c[lp->basis[r]] != 0.0) costed[n_costed++] = r;
+        int enter = -1;
+        double best_gain = LP_PRICE_TOL;
+        for (int j = 0; j < lp->cols; ++j) {
+            if (lp->status[j] == LP_BASIC || !(lp->lo[j] < lp->hi[j])) continue;
+            double d = lp->c[j];
+            for (int k = 0; k < n_costed; ++k) d -= lp->c[lp->basis[costed[k]]] * lp->t[LP_COLS * costed[k] + j];
+            const double gain = lp->status[j] == AT_LOWER ? -d : d; /* > 0: leaving the bound lowers the cost */
+            if (gain > best_gain) {
+                best_gain = gain;
+                enter = j;
+                if (bland) break;
+            }
+        }
+        if (enter < 0) return 1;
+        const double direction = lp->status[enter] == AT_LOWER ? 1.0 : -1.0;
+        /* The ratio test: the entering variable's own range (a bound flip), or the first
+         * basic variable to reach a bound. */
+        double column_max = 0.0;
+        for (int r = 0; r < lp->m; ++r) column_max = fmax(column_max, fabs(lp->t[LP_COLS * r + enter]));
+        double step = lp->hi[enter] - lp->lo[enter];
+        int leave = -1, leave_index = enter;
+        double leave_pivot = 0.0;
+        for (int r = 0; r < lp->m; ++r) {
+            const double a = lp->t[LP_COLS * r + enter];
+            if (fabs(a) <= LP_PIVOT_TOL * column_max) continue;
+            const double rate = -direction * a; /* of the basic variable, per unit step */
+            const int k = lp->basis[r];
+            double limit = rate < 0.0 ? (lp->x[k] - lp->lo[k]) / -rate : (lp->hi[k] - lp->x[k]) / rate;
+            if (!(limit > 0.0)) limit = 0.0; /* at (or rounded past) its bound already */
+            const int better = limit < step
+                               || (limit == step && (bland ? k < leave_index : fabs(a) > leave_pivot));
+            if (better) {
+                step = limit;
+                leave = r;
+                leave_index = k;
+                leave_pivot = fabs(a);
+            }
+        }
+        if (step == INFINITY) return 0;
+        ++*pivots;
+        if (!(step > 0.0)) bland = 1;
+        lp->x[enter] += direction * step;
+        for (int r = 0; r < lp->m; ++r) lp->x[lp->basis[r]] -= direction * lp->t[LP_COLS * r + enter] * step;
+        if (leave < 0) { /* a bound flip: no pivot */
+            lp->status[enter] = lp->status[enter] == AT_LOWER ? AT_UPPER : AT_LOWER;
+            lp->x[enter] = lp->status[enter] == AT_LOWER ? lp->lo[enter] : lp->hi[enter];
+            continue;
+        }
+        const int k = lp->basis[leave];
+        const int to_lower = -direction * lp->t[LP_COLS * leave + enter] < 0.0;
+        lp->status[k] = to_lower ? AT_LOWER : AT_UPPER;
+        lp->x[k] = to_lower ? lp->lo[k] : lp->hi[k];
+        lp->basis[leave] = enter;
+        lp->status[enter] = LP_BASIC;
+        lp_pivot(lp, leave, enter);
+    }
+    return 0;
+}
+
+/* Phase 1 (the artificials' sum), then phase 2 (the program's costs, the artificials held
+ * at 0). Returns 1 at an optimum, 0 if no tensions within the limits meet the wrench. */
+static int lp_solve(lp_program *lp, int64_t *pivots)
+{
+    double costs[LP_COLS];
+    const int first_artificial = lp->cols - 6;
+    memcpy(costs, lp->c, (size_t)lp->cols * sizeof *costs);
+    for (int j = 0; j < lp->cols; ++j) lp->c[j] = j >= first_artificial ? 1.0 : 0.0;
+    const int ended = lp_phase(lp, pivots);
+    memcpy(lp->c, costs, (size_t)lp->cols * sizeof *costs);
+    double residual = 0.0, u_norm = 0.0;
+    for (int r = 0; r < 6; ++r) residual += lp->x[first_artificial + r] * lp->x[first_artificial + r];
+    for (int i = 0; i < lp->n; ++i) u_norm += lp->x[i] * lp->x[i];
+    if (!ended || !(sqrt(residual) <= CS_WRENCH_RTOL * (lp->w_norm + lp->k_norm * sqrt(u_norm)))) return 0;
+    for (int r = 0; r < 6; ++r) {
+        const int a = first_artificial + r;
+        lp->hi[a] = lp->x[a] = 0.0; /* basic ones carry a residual within the test: dropped */
+        if (lp->status[a] != LP_BASIC) lp->status[a] = AT_LOWER;
+    }
+    return lp_phase(lp, pivots);
+}
+
+/* "min-1-norm" (largest = 0) and "min-inf-norm" (largest = 1), made unique by a second
+ * stage, as cablesim.tensions.distribute defines them: the minimum 2-norm tensions (qp()
+ * with target 0) on the program's optimal face. For the ∞-norm that face is the tensions
+ * below the least largest tension t*, relaxed to t* + CS_CEILING_RTOL |t*|; for the 1-norm
+ * it is the tensions with every cable whose reduced cost 1 − k_iᵀ y (y the optimal basis'
+ * multipliers) is not zero, beyond CS_REDUCED_COST_RTOL (1 + Σ_r |K_ri y_r|), at the bound
+ * the sign of that cost names: by complementary slackness exactly the optimal tensions.
+ * Returns 1 with u those tensions, 0 if the request is infeasible. */
+static int min_norm_program(int n, const double *K, const double w[6], const double *lower,
+                            const double *upper, double tol, const uint8_t *fixed, int largest, double *u,
+                            int64_t *iterations)
+{
+    lp_program lp;
+    lp_setup(&lp, n, K, w, lower, upper, fixed, largest);
+    *iterations = 0;
+    if (!lp_solve(&lp, iterations)) return 0;
+    double face_lower[CS_MAX_CABLES], face_upper[CS_MAX_CABLES], target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
+    for (int i = 0; i < n; ++i) {
+        face_lower[i] = lower[i];
+        face_upper[i] = upper[i];
+        target[i] = 0.0;
+        weight[i] = 1.0;
+    }
+    double stage_tol = fmax(tol, 1e-12);
+    if (largest) {
+        const double slack = CS_CEILING_RTOL * fabs(lp.x[n]);
+        for (int i = 0; i < n; ++i) face_upper[i] = fmax(fmin(upper[i], lp.x[n] + slack), lower[i]);
+        /* Within a slab this thin the QP's tolerance would decide which ceilings hold: a
+         * hundredth of it (and 1e-12, as qp() needs, at least), as distribute.py has it. */
+        stage_tol = fmax(fmin(stage_tol, 0.01 * slack), 1e-12);
+    } else {
+        double y[6] = {0}; /* y_r = (c_Bᵀ B⁻¹)_r, B⁻¹'s columns those of the artificials */
+        for (int r = 0; r < 6; ++r)
+            for (int k = 0; k < lp.m; ++k) y[r] += lp.c[lp.basis[k]] * lp.sign[r] * lp.t[LP_COLS * k + lp.cols - 6 + r];
+        for (int i = 0; i < n; ++i) {
+            double reduced = 1.0, scale = 1.0;
+            for (int r = 0; r < 6; ++r) {
+                reduced -= K[n * r + i] * y[r];
+                scale += fabs(K[n * r + i] * y[r]);
+            }
+            if (reduced > CS_REDUCED_COST_RTOL * scale) face_upper[i] = lower[i];
+            else if (reduced < -CS_REDUCED_COST_RTOL * scale && isfinite(upper[i])) face_lower[i] = upper[i];
+        }
+    }
+    int64_t qp_iterations = 0;
+    const int solved = qp(n, K, w, face_lower, face_upper, stage_tol, fixed, target, weight, u, &qp_iterations);
+    *iterations += qp_iterations;
+    return solved;
+}
+
 /* ----------------------------------------------------- nearest admissible wrench */
 /* Tensions within the limits minimising |K u − w| (BVLS). Cables with equal limits or
  * fixed stay at their lower limit (0 when fixed). */
@@ -335,6 +586,7 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
 {
     const int n = (int)n64;
     const int is_qp = method == CS_QP || method == CS_MIN_2_NORM;
+    const int is_lp = method == CS_MIN_1_NORM || method == CS_MIN_INF_NORM;
     int in_bounds = 1;
     if (method == CS_EXACT) {
         /* The solve as it is: a negative tension is a cable asked to push, for the plant
@@ -344,6 +596,9 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
         for (int i = 0; i < 6; ++i) in_bounds &= u[i] >= lower[i] - bound_tol && u[i] <= upper[i] + bound_tol;
     } else if (method == CS_CLOSED_FORM) {
         in_bounds = closed_form(n, K, w, lower, upper, bound_tol, fixed, u, iterations);
+    } else if (is_lp) {
+        in_bounds = min_norm_program(n, K, w, lower, upper, bound_tol, fixed, method == CS_MIN_INF_NORM, u,
+                                     iterations);
     } else { /* CS_QP or CS_MIN_2_NORM */
         double target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
         for (int i = 0; i < n; ++i) {
@@ -368,6 +623,6 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
     for (int i = 0; i < 6 * n; ++i) k_norm += K[i] * K[i];
     for (int i = 0; i < n; ++i) u_norm += u[i] * u[i];
     *feasible = in_bounds && sqrt(residual) <= CS_WRENCH_RTOL * (sqrt(w_norm) + sqrt(k_norm) * sqrt(u_norm));
-    if (is_qp && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
+    if ((is_qp || is_lp) && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
     return CS_OK;
 }
