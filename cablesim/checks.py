@@ -32,12 +32,11 @@ EXACT_CONDITION_LIMIT: Final = 1e10
 STATIONARY_STEP_RTOL: Final = 1e-12
 """Forward kinematics is stationary when its step is below this times (1 + max |q|)
 (cablesim.model.kinematics)."""
-CEILING_RTOL: Final = 1e-10
-"""``"min-inf-norm"``'s second stage keeps every tension below ``t* + CEILING_RTOL |t*|``, the
-least largest tension ``t*`` of its linear program relaxed by this (cablesim.tensions.distribute)."""
 REDUCED_COST_RTOL: Final = 1e-9
-"""A reduced cost ``d_i = 1 - k_i^T y`` of ``"min-1-norm"``'s linear program counts as zero
-within this times ``1 + sum_r |K_ri y_r|`` (cablesim.tensions.distribute)."""
+"""A reduced cost (or a ceiling's multiplier) of ``"min-1-norm"``'s and ``"min-inf-norm"``'s
+linear programs counts as zero within this times the size of its terms, ``1 + sum |terms|``
+(the costs are 1): it decides the optimal face of their second stage
+(cablesim.tensions.distribute)."""
 EULER_SINGULARITY_COS: Final = 1e-6
 """|cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock)."""
 PATH_SINGULAR_RATIO: Final = 1e-6

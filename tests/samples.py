@@ -26,3 +26,30 @@ def multisine(rng, amplitude=(0.05, 0.05, 0.05, 0.06, 0.06, 0.06), rotate=True):
     qd = np.sum(gains * w * np.cos(arg), axis=2)
     qdd = -np.sum(gains * w**2 * np.sin(arg), axis=2)
     return t, q, qd, qdd
+
+
+def wide_optimal_face(rng, n: int, largest: bool):
+    """(K, w, lower, upper, face_upper): a linear program of tensions of ``n`` cables whose
+    optimal face is a whole region, known by construction, for ``"min-1-norm"`` or (with
+    ``largest``) ``"min-inf-norm"``: its optimal tensions are the admissible ones within
+    [lower, face_upper], so that the least 2-norm of them is min-2-norm's on those bounds.
+
+    1-norm: a set S of 7 … n cables all with 1 in K's row 2, the others with less (at most
+    0.5): y = e_2 prices the cables of S at zero, the others above, so every admissible u
+    with the others at their lower limit has the least total. ∞-norm: cable 0 alone has a
+    row-0 force, so the wrench sets it to t* = w_0, which the others stay below."""
+    K = rng.normal(size=(6, n))
+    lower = rng.uniform(0.0, 5.0, n)
+    upper = lower + rng.uniform(20.0, 60.0, n)
+    if largest:
+        K[0] = 0.0
+        K[0, 0] = 1.0
+        least = lower[0] + 0.8 * (upper[0] - lower[0])
+        face_upper = np.minimum(upper, least)
+        u = np.r_[least, rng.uniform(lower[1:], lower[1:] + 0.9 * (face_upper[1:] - lower[1:]))]
+    else:
+        S = rng.permutation(n) < rng.integers(7, n + 1)
+        K[2] = np.where(S, 1.0, rng.uniform(0.0, 0.5, n))
+        face_upper = np.where(S, upper, lower)
+        u = rng.uniform(lower, face_upper)
+    return K, K @ u, lower, upper, face_upper

@@ -73,7 +73,7 @@ class CableRobot:
             is the controller's choice, not the hardware's limit.
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
             "closed-form", "qp", "min-2-norm", "min-1-norm" or "min-inf-norm" (see
-            :func:`cablesim.distribute_tensions`; the last two are Python's only);
+            :func:`cablesim.distribute_tensions`; each runs in Python and in the C loop);
             None picks "exact" for n = 6 and "closed-form" otherwise.
         pulley_radii: (n,) or a scalar, the radius (m) of a swivel pulley at each base
             anchor; 0 (the default) is a point anchor. Over a pulley, b_i is where the cable

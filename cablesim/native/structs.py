@@ -171,7 +171,6 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_WRENCH_RTOL": (checks.WRENCH_RTOL, "cablesim.checks.WRENCH_RTOL"),
         "CS_EXACT_CONDITION_LIMIT": (checks.EXACT_CONDITION_LIMIT, "cablesim.checks.EXACT_CONDITION_LIMIT"),
         "CS_STATIONARY_STEP_RTOL": (checks.STATIONARY_STEP_RTOL, "cablesim.checks.STATIONARY_STEP_RTOL"),
-        "CS_CEILING_RTOL": (checks.CEILING_RTOL, "cablesim.checks.CEILING_RTOL"),
         "CS_REDUCED_COST_RTOL": (checks.REDUCED_COST_RTOL, "cablesim.checks.REDUCED_COST_RTOL"),
         **_c_enum("", LAWS, f"{here}.LAWS"),
         **_c_enum("", METHODS, f"{here}.METHODS"),

@@ -45,16 +45,31 @@ Methods
     target and Hessian); the C loop runs it with ``W = I``, and ``cs_distribute`` with the
     caller's weights.
 ``"min-1-norm"``
-    An optimum of the linear program ``min sum(u)  s.t.  K u = w,  lower <= u <= upper`` (the
-    1-norm, cables pulling: ``lower >= 0``), by HiGHS (``scipy.optimize.linprog``): the least
-    total tension. Complete, as ``"qp"``. Not unique in general (HiGHS returns a vertex of
-    the feasible set, typically with ``n - 6`` cables at a bound), and so *not continuous*:
-    the answer can jump from one vertex to another along a path. Python only: the C loop
-    refuses it (and ``"min-inf-norm"``) naming the method.
+    The least total tension: the linear program ``min sum(u)  s.t.  K u = w,  lower <= u <=
+    upper`` (the 1-norm, cables pulling: ``lower >= 0``), by HiGHS (``scipy.optimize.linprog``)
+    here and by a bounded-variable simplex method in the C loop. A linear program's optimum
+    need not be unique: a whole face of the feasible set is optimal where the total is set by
+    the wrench (cables that all pull up alike, a symmetric robot). A *second stage* makes it
+    unique: of the optimal tensions, those of least 2-norm, by DAQP on the *optimal face*
+    that complementary slackness names from the program's multipliers (a cable whose reduced
+    cost is not zero, beyond ``REDUCED_COST_RTOL``, held at the bound its sign names).
+
+    Guarantees: complete, as ``"qp"`` (feasible exactly when admissible tensions exist); the
+    total is the least (to HiGHS's tolerances, 1e-10); the answer is unique, the same from
+    HiGHS and from the C loop's simplex method whichever optimal vertex each finds. It is
+    *not continuous*: typically ``n - 6`` cables sit at a bound, and along a path the optimum
+    jumps from one vertex (or face) to another where the optimal face changes; the second
+    stage picks one point of each face and does not smooth the jumps. Where the second stage
+    fails (rounding in a degenerate program, not seen in tests) the tensions are the
+    program's optimum as its solver found it: least still, no longer unique.
 ``"min-inf-norm"``
-    An optimum of ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s`` (the largest
-    tension, cables pulling), by HiGHS: the most even tensions at the top. Complete; the
-    largest tension is unique, the others need not be, so it is not continuous either.
+    The least largest tension ``t*``: ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s``
+    (cables pulling), by HiGHS here and the same simplex method in the C loop, made unique by
+    the same second stage: of the tensions whose largest is ``t*``, those of least 2-norm
+    (the cables whose ceiling's multiplier is not zero held at one common tension ``t*``, the
+    others at most ``t*``: exact equalities, no slab of tolerance). The most even tensions at
+    the top. Guarantees and failures as ``"min-1-norm"``: complete, ``t*`` the least, the
+    answer unique; not continuous either, as the set of cables at the top changes.
 
 Exact, feasible, singular
 -------------------------
@@ -86,8 +101,8 @@ One meaning each, on every path that distributes tensions: :func:`distribute_ten
     pretension only, is judged by the size of the cable forces rather than by its own size),
     and lie within the bounds up to ``bound_tolerance``, ``BOUND_RTOL * max(|lower|,
     |upper|)`` over all cables' finite bounds (an infinite one has no size to be relative to);
-    for exact, ``K`` is also regular. ``"closed-form"`` and ``"qp"`` return tensions clipped
-    exactly into the bounds, on success and on failure; exact returns its solve unclipped.
+    for exact, ``K`` is also regular. Every method but exact returns tensions clipped exactly
+    into the bounds, on success and on failure; exact returns its solve unclipped.
     ``CableRobot.inverse_dynamics`` returns tensions that meet the wrench or raises: exact's
     solve whatever the bounds (raising for a singular ``K``), the other methods' tensions
     only when feasible.
@@ -180,8 +195,8 @@ class TensionResult:
     Attributes
     ----------
     tensions : ndarray, shape (n,)
-        Cable tensions: within the bounds for ``"closed-form"`` and ``"qp"``, the solve as it
-        is for ``"exact"`` (see the module).
+        Cable tensions: within the bounds for every method but ``"exact"``, whose solve is
+        returned as it is (see the module).
     feasible : bool
         True if ``tensions`` meet the wrench and the bounds (see the module).
     method : str
@@ -191,7 +206,8 @@ class TensionResult:
     iterations : int
         ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
         bound); ``"qp"``, ``"min-2-norm"``: DAQP active-set iterations; ``"min-1-norm"``,
-        ``"min-inf-norm"``: HiGHS iterations.
+        ``"min-inf-norm"``: HiGHS iterations and the second stage's DAQP iterations (the C
+        loop's: simplex pivots and its active-set steps).
     singular : bool
         ``"exact"`` found ``K`` singular (see the module) and has no tensions; always False
         for the other methods.
@@ -608,15 +624,16 @@ def _lp(
     largest: bool,
 ) -> tuple[NDArray[np.float64], bool, int]:
     """The least total tension, or with ``largest`` the least largest tension: the linear
-    program by HiGHS, then the minimum 2-norm tensions on its optimal face by DAQP (the
-    module's definition, which the C loop's simplex method keeps).
+    program by HiGHS, then the minimum 2-norm tensions on its optimal face (:func:`_face_qp`).
 
-    Returns (tensions, whether both stages solved it, their iterations).
+    Returns (tensions, whether they were found, HiGHS's iterations and DAQP's). Where the
+    second stage fails (rounding in a degenerate program) the tensions are HiGHS's optimum as
+    it is: optimal still, if not the face's minimum 2-norm point.
     """
     from scipy.optimize import linprog  # slow to import, only these methods need it
 
     n = K.shape[1]
-    # HiGHS's default feasibility tolerances (1e-7) are far looser than the answers'.
+    # HiGHS's default tolerances (1e-7) are far looser than the answers' and the face's.
     options = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
     if largest:  # variables (u, s): minimise s with u - s <= 0
         cost = np.zeros(n + 1)
@@ -628,33 +645,81 @@ def _lp(
         fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs",
                       options=options)
     if fit.status != 0:
-        return lower.copy(), False, int(fit.nit)
-    face_lower, face_upper, stage_tol = lower, upper, bound_tol
+        # No tensions on the limits as they are; within the bound tolerance there may be, as
+        # DAQP decides for "qp" (feasible means the same for every method): their least
+        # 2-norm stands for the optimum of an admissible set thinner than the tolerance.
+        u, solved, iterations = _qp(K, w, lower, upper, bound_tol, np.zeros(n), None)
+        return u, solved, int(fit.nit) + iterations
+    y = np.asarray(fit.eqlin.marginals, dtype=float)
     if largest:
-        least = float(fit.x[n])
-        slack = checks.CEILING_RTOL * abs(least)
-        face_upper = np.maximum(np.minimum(upper, least + slack), lower)
-        # Within a slab this thin the QP's tolerance would decide which ceilings hold: a
-        # hundredth of it (1e-12 at least, as _qp has it), as the C loop has it.
-        stage_tol = min(max(bound_tol, 1e-12), 0.01 * slack)
+        face_lower, face_upper, tight = _optimal_face(
+            K, y, np.asarray(fit.ineqlin.marginals, dtype=float), 0.0, lower, upper, float(fit.x[n]))
     else:
-        face_lower, face_upper = _optimal_face(K, np.asarray(fit.eqlin.marginals, dtype=float), lower, upper)
-    u, solved, iterations = _qp(K, w, face_lower, face_upper, stage_tol, np.zeros(n), None)
-    return u, solved, int(fit.nit) + iterations
+        face_lower, face_upper, tight = _optimal_face(K, y, np.zeros(n), 1.0, lower, upper, math.inf)
+    u, solved, iterations = _face_qp(K, w, face_lower, face_upper, tight, bound_tol)
+    return (u if solved else np.asarray(fit.x[:n], dtype=float)), True, int(fit.nit) + iterations
 
 
 def _optimal_face(
-    K: NDArray[np.float64], y: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The bounds of min-1-norm's optimal face for the optimal multipliers ``y`` of ``K u = w``:
-    a cable whose reduced cost ``1 - k_i^T y`` is not zero (beyond ``REDUCED_COST_RTOL``) is
-    held at the bound its sign names; by complementary slackness the tensions within these
-    bounds that meet the wrench are exactly the optimal ones, whichever optimal ``y``."""
+    K: NDArray[np.float64], y: NDArray[np.float64], z: NDArray[np.float64], cost: float,
+    lower: NDArray[np.float64], upper: NDArray[np.float64], least: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The optimal face of a linear program of tensions, by complementary slackness from its
+    optimal multipliers: ``y`` of ``K u = w`` and, for min-inf-norm, ``z`` of the ceilings
+    ``u_i <= s`` (0 for min-1-norm); ``cost`` is a tension's own (1 in the 1-norm, 0 in the
+    ∞-norm) and ``least`` the least largest tension ``t*`` (inf for the 1-norm).
+
+    A cable whose reduced cost ``cost - k_i^T y - z_i`` is not zero is held at the bound its
+    sign names; one whose ceiling's multiplier is not zero (``-z_i > 0``) is *tight*, at the
+    common largest tension; every other cable stays below ``t*``. "Not zero" is beyond
+    ``REDUCED_COST_RTOL`` times the size of the terms (costs are 1). The tensions on these
+    bounds that meet the wrench, the tight ones all equal, are the optimal ones, whichever
+    optimal multipliers: what the C loop's simplex method and HiGHS find alike.
+
+    Returns (lower, upper, tight) of the face.
+    """
     products = K * y[:, None]
-    reduced = 1.0 - products.sum(axis=0)
-    zero = checks.REDUCED_COST_RTOL * (1.0 + np.abs(products).sum(axis=0))
+    reduced = cost - products.sum(axis=0) - z
+    zero = checks.REDUCED_COST_RTOL * (1.0 + np.abs(products).sum(axis=0) + np.abs(z))
     at_upper = (reduced < -zero) & np.isfinite(upper)
-    return np.where(at_upper, upper, lower), np.where(reduced > zero, lower, upper)
+    face_lower = np.where(at_upper, upper, lower)
+    face_upper = np.where(reduced > zero, lower, upper)
+    tight = -z > checks.REDUCED_COST_RTOL * (1.0 + np.abs(z))
+    below = np.maximum(np.minimum(face_upper, least), face_lower)
+    return face_lower, np.where(tight, face_upper, below), tight
+
+
+def _face_qp(
+    K: NDArray[np.float64], w: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64],
+    tight: NDArray[np.bool_], bound_tol: float,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """The minimum 2-norm tensions on a linear program's optimal face (:func:`_optimal_face`),
+    by DAQP: cables whose bounds are equal move to the wrench side, the tight ones become one
+    tension (their columns summed, weight their count), so that the face's equalities are
+    exact rather than relaxed to a slab only tolerances could resolve.
+
+    Returns (tensions, whether DAQP solved it, DAQP iterations).
+    """
+    pinned = (lower == upper) & ~tight
+    free = ~pinned & ~tight
+    columns, low, high = [K[:, free]], [lower[free]], [upper[free]]
+    weight = None
+    if tight.any():
+        common = float(lower[tight].max())
+        columns.append(K[:, tight].sum(axis=1, keepdims=True))
+        low.append(np.array([common]))
+        high.append(np.array([max(float(upper[tight].min()), common)]))
+        weight = np.append(np.ones(int(free.sum())), float(tight.sum()))
+    face = np.hstack(columns)
+    u = lower.copy()
+    if face.shape[1] == 0:
+        return u, False, 0
+    v, solved, iterations = _qp(face, w - K[:, pinned] @ lower[pinned], np.concatenate(low),
+                                np.concatenate(high), bound_tol, np.zeros(face.shape[1]), weight)
+    u[free] = v[: int(free.sum())]
+    if tight.any():
+        u[tight] = v[-1]
+    return u, solved, iterations
 
 
 def _nearest_admissible(

@@ -18,6 +18,7 @@ from cablesim.failures import STRUCTURE_SINGULAR
 from cablesim.io import robot_file
 from cablesim.native import calls
 from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
+from tests import samples
 
 TOLERANCE = 1e-9
 
@@ -90,7 +91,7 @@ def test_the_exact_solve_is_the_solve_as_it_is():
 
 
 @pytest.mark.compiler
-@pytest.mark.parametrize("method", ["closed-form", "qp"])
+@pytest.mark.parametrize("method", ["closed-form", "qp", "min-1-norm", "min-inf-norm"])
 def test_a_cable_known_broken_carries_nothing_and_the_others_take_its_share(method):
     """With cable 3 left out, the distribution is that of the robot without it."""
     for K, w, lower, upper in problems(200, seed=14):
@@ -152,7 +153,7 @@ def test_exact_is_the_solve_as_it_is_on_every_path(qdd, feasible):
 
 
 @pytest.mark.compiler
-@pytest.mark.parametrize("method", ["exact", "closed-form", "qp"])
+@pytest.mark.parametrize("method", ["exact", "closed-form", "qp", "min-1-norm", "min-inf-norm"])
 @pytest.mark.parametrize("beyond, feasible", [(0.5, True), (2.0, False)])
 def test_feasible_allows_the_bound_tolerance_on_every_path(method, beyond, feasible):
     """The lowest hovering tension put ``beyond`` bound tolerances below its lower limit:
@@ -215,7 +216,7 @@ def test_singular_is_the_1_norm_condition_limit_on_every_path(condition, singula
 
 
 @pytest.mark.compiler
-@pytest.mark.parametrize("method", ["closed-form", "qp"])
+@pytest.mark.parametrize("method", ["closed-form", "qp", "min-1-norm", "min-inf-norm"])
 def test_only_exact_asks_whether_k_is_singular(method):
     """Eight cables whose K has no last row: closed form and QP report the wrench out of
     reach (infeasible), not a singular K, on every path."""
@@ -312,13 +313,90 @@ def test_an_unbounded_cable_aims_at_its_lower_limit_on_every_path(name, method):
     np.testing.assert_allclose(robots, expected, rtol=1e-12)
 
 
+# --- the linear programs: the simplex method and its second stage against HiGHS and DAQP ----
+
+LP_METHODS = ("min-1-norm", "min-inf-norm")
+ROBOTS = ("suspended8", "constrained8", "cogiro", "ipanema2", "segesta", "caroca")  # 8 … 10 cables
+
+
+def lp_problems(count: int, seed: int):
+    """(K, w, lower, upper, floor): K random (7 … 12 cables, columns of unequal size) or a
+    built-in robot's at a random pose; limits random per cable or common, every fifth
+    problem with unbounded cables, every fourth with a pretension floor (None: none); the
+    wrench of tensions inside the limits or reaching a third beyond them; every seventh a
+    program whose optimal face is a whole region (tests/samples.py), where the second stage
+    decides."""
+    rng = np.random.default_rng(seed)
+    robots = [load_robot(name) for name in ROBOTS]
+    for trial in range(count):
+        if trial % 7 == 0:
+            n = int(rng.integers(7, 13))
+            K, w, lower, upper, _ = samples.wide_optimal_face(rng, n, largest=trial % 2 == 1)
+            yield K, w, lower, upper, None
+            continue
+        if trial % 2:
+            n = int(rng.integers(7, 13))
+            K = rng.normal(size=(6, n)) * rng.uniform(0.2, 3.0, n)
+        else:
+            robot = robots[trial % len(robots)]
+            middle = robot.base_anchors.mean(axis=0) * [1.0, 1.0, 0.7]
+            span = np.ptp(robot.base_anchors, axis=0)
+            q = np.r_[middle + rng.uniform(-0.15, 0.15, 3) * span, np.radians(rng.uniform(-10.0, 10.0, 3))]
+            K = robot.structure_matrix(q)
+            n = K.shape[1]
+        lower = np.full(n, rng.uniform(0.0, 5.0)) if trial % 3 else rng.uniform(0.0, 5.0, n)
+        upper = lower + (rng.uniform(5.0, 50.0, n) if trial % 2 else rng.uniform(5.0, 50.0))
+        floor = rng.uniform(0.0, 4.0) if trial % 4 == 1 else None  # below every upper limit
+        floored = lower if floor is None else np.maximum(lower, floor)
+        aim = upper.copy()
+        if trial % 5 == 0:
+            upper[rng.random(n) < 0.3] = np.inf
+        reach = 0.3 * (aim - floored) * (trial % 3 == 0)
+        yield K, K @ rng.uniform(floored - reach, aim + reach), lower, upper, floor
+
+
 @pytest.mark.compiler
-@pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
-def test_the_c_loop_refuses_the_linear_programs_by_name(method):
-    robot = load_robot("constrained8").replace(tension_method=method)
-    K, w = robot.structure_matrix(HOME), robot.gravity_vector(HOME)
-    assert distribute_tensions(K, w, robot.tension_min, robot.tension_max, method).feasible  # Python runs it
-    with pytest.raises(ValueError, match=f"the C loop cannot distribute tensions by method '{method}'"):
-        calls.distribute(method, K, w, robot.tension_min, robot.tension_max)
-    with pytest.raises(ValueError, match=f"by method '{method}'"):
-        calls.RobotStruct(robot)
+@pytest.mark.parametrize("count", [400, pytest.param(4000, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("method", LP_METHODS)
+def test_the_linear_programs_in_c_are_highs_and_daqps_answer(method, count):
+    """The C loop's simplex method and second stage against distribute_tensions (HiGHS,
+    then DAQP on the optimal face) on ``count`` problems: the same verdict, the same tensions
+    to 1e-12 of the largest, and where infeasible the same nearest wrench."""
+    feasible = active = infeasible = 0
+    for K, w, lower, upper, floor in lp_problems(count, seed=count + (method == "min-inf-norm")):
+        expected = distribute_tensions(K, w, lower, upper, method=method, floor=floor)
+        floored = lower if floor is None else np.maximum(lower, floor)
+        u, ok, iterations = c_distribute(method, K, w, floored, upper)
+        assert ok == expected.feasible
+        assert np.all(u >= floored) and np.all(u <= upper) and iterations > 0
+        if ok:
+            feasible += 1
+            at_bound = np.isclose(u, floored, rtol=0, atol=1e-9) | np.isclose(u, upper, rtol=0, atol=1e-9)
+            active += bool(at_bound.any())
+            assert np.abs(u - expected.tensions).max() <= 1e-12 * np.abs(expected.tensions).max()
+        else:
+            infeasible += 1
+            scale = np.linalg.norm(w)
+            assert np.linalg.norm(K @ u - K @ expected.tensions) <= TOLERANCE * scale
+            assert np.linalg.norm(K @ u - w) <= np.linalg.norm(K @ expected.tensions - w) + TOLERANCE * scale
+    assert feasible > 0.7 * count and active > 0.6 * count and infeasible > 0.1 * count  # every branch
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", LP_METHODS)
+def test_the_c_loops_second_stage_is_the_least_2_norm_on_the_optimal_face(method):
+    """Where a whole region of tensions is optimal (tests/samples.py), the C loop returns
+    min-2-norm's tensions (DAQP) on it, whichever vertex its simplex method meets first:
+    the cables in another order give the same tensions reordered."""
+    rng = np.random.default_rng(23 + (method == "min-inf-norm"))
+    for _ in range(300):
+        n = int(rng.integers(7, 13))
+        K, w, lower, upper, face_upper = samples.wide_optimal_face(rng, n, method == "min-inf-norm")
+        least = distribute_tensions(K, w, lower, face_upper, method="min-2-norm")
+        u, ok, _ = c_distribute(method, K, w, lower, upper)
+        assert ok and least.feasible
+        scale = np.abs(least.tensions).max()
+        np.testing.assert_allclose(u, least.tensions, rtol=0, atol=1e-12 * scale)
+        order = rng.permutation(n)
+        reordered, _, _ = c_distribute(method, K[:, order], w, lower[order], upper[order])
+        np.testing.assert_allclose(reordered, u[order], rtol=0, atol=1e-12 * scale)

@@ -14,6 +14,7 @@ from cablesim.tensions.distribute import (
     distribute_tensions,
     distribute_tensions_batch,
 )
+from tests import samples
 
 CABLE_COUNTS = (6, 7, 8, 12)
 MIDDLE_METHODS = ("exact", "closed-form", "qp")  # the methods whose answer aims at the middle of the limits
@@ -412,6 +413,72 @@ def test_min_inf_norm_is_the_lowest_ceiling_the_qp_finds_feasible(n):
             else:
                 low = ceiling
         assert result.tensions.max() == pytest.approx(high, rel=1e-6)
+
+
+def dual_optimum(K, wrench, lower, upper, largest: bool) -> float:
+    """The optimum of the linear program's dual, by HiGHS: max w^T y + lower^T a - upper^T b
+    s.t. K^T y + a - b = 1 (the 1-norm), or K^T y + a - b - mu = 0 with sum(mu) = 1 (the
+    ∞-norm, mu the ceilings' multipliers); a, b, mu >= 0. By strong duality the least total
+    (largest) tension."""
+    n = K.shape[1]
+    identity = np.eye(n)
+    objective = -np.r_[wrench, lower, -upper]
+    A_eq, b_eq = np.hstack([K.T, identity, -identity]), np.ones(n)
+    if largest:
+        objective = np.r_[objective, np.zeros(n)]
+        A_eq = np.vstack([np.hstack([A_eq, -identity]), np.r_[np.zeros(6 + 2 * n), np.ones(n)]])
+        b_eq = np.r_[np.zeros(n), 1.0]
+    bounds = [(None, None)] * 6 + [(0, None)] * (len(objective) - 6)
+    result = linprog(objective, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    assert result.status == 0, result.message
+    return float(-result.fun)
+
+
+@pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
+def test_the_linear_programs_optimum_is_that_of_their_dual(method):
+    """On problems of 7 … 12 cables with bounds active, the least total (largest) tension
+    is the optimum of the dual program, to 1e-9: optimal, whatever the second stage does."""
+    rng = np.random.default_rng(830 + (method == "min-inf-norm"))
+    for k in range(150):
+        n = int(rng.integers(7, 13))
+        K, wrench, lower, upper, _ = feasible_problem(rng, n, near_bounds=k % 2 == 0)
+        result = distribute_tensions(K, wrench, lower, upper, method=method)
+        assert_meets_wrench(result, K, wrench, lower, upper)
+        largest = method == "min-inf-norm"
+        value = result.tensions.max() if largest else result.tensions.sum()
+        assert value == pytest.approx(dual_optimum(K, wrench, lower, upper, largest), rel=1e-9)
+
+
+@pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
+def test_the_second_stage_is_the_least_2_norm_on_the_optimal_face(method):
+    """Where a whole region of tensions is optimal (tests/samples.py builds its bounds), the
+    answer is min-2-norm's (DAQP) on that region, and the same whichever vertex HiGHS meets
+    first: with the cables in another order, the answer is the same tensions reordered."""
+    rng = np.random.default_rng(840 + (method == "min-inf-norm"))
+    moved = 0
+    for _ in range(100):
+        n = int(rng.integers(7, 13))
+        K, wrench, lower, upper, face_upper = samples.wide_optimal_face(rng, n, method == "min-inf-norm")
+        result = distribute_tensions(K, wrench, lower, upper, method=method)
+        least = distribute_tensions(K, wrench, lower, face_upper, method="min-2-norm")
+        assert result.feasible and least.feasible
+        scale = np.abs(least.tensions).max()
+        np.testing.assert_allclose(result.tensions, least.tensions, rtol=0, atol=1e-9 * scale)
+        order = rng.permutation(n)
+        reordered = distribute_tensions(K[:, order], wrench, lower[order], upper[order], method=method)
+        np.testing.assert_allclose(reordered.tensions, result.tensions[order], rtol=0, atol=1e-9 * scale)
+        vertex = linprog(*lp_of(K, wrench, lower, upper, method), method="highs-ds").x[:n]
+        moved += np.abs(vertex - least.tensions).max() > 1e-3 * scale  # the second stage did work
+    assert moved > 50
+
+
+def lp_of(K, wrench, lower, upper, method):
+    """linprog's (c, A_ub, b_ub, A_eq, b_eq, bounds) for the primal program of ``method``."""
+    n = K.shape[1]
+    if method == "min-1-norm":
+        return np.ones(n), None, None, K, wrench, np.column_stack([lower, upper])
+    return (np.r_[np.zeros(n), 1.0], np.hstack([np.eye(n), -np.ones((n, 1))]), np.zeros(n),
+            np.hstack([K, np.zeros((6, 1))]), wrench, [*zip(lower, upper, strict=True), (None, None)])
 
 
 def test_closed_form_and_qp_coincide_without_fixing_and_qp_is_never_worse():

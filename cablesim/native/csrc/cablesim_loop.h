@@ -33,8 +33,7 @@ extern "C" {
 #define CS_WRENCH_RTOL 1e-9              /* a wrench is met within this normwise backward error */
 #define CS_EXACT_CONDITION_LIMIT 1e10    /* K is singular above this 1-norm condition number */
 #define CS_STATIONARY_STEP_RTOL 1e-12    /* forward kinematics is stationary below this step × (1 + |q|) */
-#define CS_CEILING_RTOL 1e-10            /* min-inf-norm: the second stage's ceiling t* (1 + this) */
-#define CS_REDUCED_COST_RTOL 1e-9        /* min-1-norm: a reduced cost this small (relative) is zero */
+#define CS_REDUCED_COST_RTOL 1e-9        /* min-1/inf-norm: a reduced cost this small (relative) is zero */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
@@ -219,13 +218,17 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
  * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped), CS_QP (min |u − u_mid|² by a
- * dual active-set method) or CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
- * the identity when weights is NULL; the other methods ignore weights); when a QP is
- * infeasible, the tensions within the limits whose wrench is nearest to w. bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
- * Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
- * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
- * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves or
- * active-set steps. */
+ * dual active-set method), CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
+ * the identity when weights is NULL; the other methods ignore weights), CS_MIN_1_NORM (the
+ * least Σ u) or CS_MIN_INF_NORM (the least max u), linear programs by a bounded-variable
+ * simplex method made unique by the minimum 2-norm tensions on their optimal face; when an
+ * optimising method (all but the first two) is infeasible, the tensions within the limits
+ * whose wrench is nearest to w. bound_tol is the tolerance on the limits
+ * (cablesim.checks.bound_tolerance). Cables with fixed[i] != 0 carry no tension and are left
+ * out (fixed may be NULL). Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for
+ * the exact solve; *feasible as cablesim.tensions.distribute.TensionResult.feasible,
+ * *iterations the method's solves, active-set steps, or simplex pivots and the second
+ * stage's active-set steps. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
                   const double *upper, const double *weights, double bound_tol, const uint8_t *fixed,
                   double *u, int64_t *feasible, int64_t *iterations);

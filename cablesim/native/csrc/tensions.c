@@ -14,6 +14,11 @@
  * dropping another proves the request infeasible. When it is, the fallback is the tensions
  * within the limits whose wrench is nearest to w: bounded least squares by the active-set
  * method of Stark and Parker (BVLS), as cablesim.tensions.distribute computes it with scipy.
+ *
+ * "min-1-norm" and "min-inf-norm" are linear programs (the least Σ u, the least max u), solved
+ * by the simplex method below where Python calls HiGHS; both are made unique by the same second
+ * stage, the minimum 2-norm tensions on the program's optimal face (qp() with t = 0, W = I on
+ * the face's bounds), so that the two solvers' answers agree although their vertices need not.
  */
 #include <math.h>
 #include <string.h>
@@ -170,6 +175,31 @@ static int qp_point(int n, const double *K, const double w[6], const double *low
     return 1;
 }
 
+/* One step of iterative refinement of a working set's solution u: the wrench residual
+ * w − K u, computed from K rather than through K_F W_F⁻¹ K_Fᵀ (whose forming squares K_F's
+ * condition number), taken back through the same normal equations. It makes u about as
+ * accurate as K_F's own conditioning allows, as DAQP's factorisation does; a square K_F
+ * (six free cables, a linear program's vertex) would otherwise lose digits to the square. */
+static void qp_refine(int n, const double *K, const double w[6], const int8_t *side, const double *weight,
+                      double *u)
+{
+    double normal[36] = {0}, r[6];
+    cs_matvec(K, u, 6, n, r);
+    for (int c = 0; c < 6; ++c) r[c] = w[c] - r[c];
+    for (int i = 0; i < n; ++i) {
+        if (side[i] != FREE) continue;
+        for (int a = 0; a < 6; ++a)
+            for (int b = 0; b < 6; ++b) normal[6 * a + b] += K[n * a + i] * K[n * b + i] / weight[i];
+    }
+    if (!cs_solve(6, normal, r, 1)) return;
+    for (int i = 0; i < n; ++i) {
+        if (side[i] != FREE) continue;
+        double k_r = 0.0;
+        for (int c = 0; c < 6; ++c) k_r += K[n * c + i] * r[c];
+        u[i] += k_r / weight[i];
+    }
+}
+
 /* The optimum for the objective's target and weights (on entry; target is restored).
  * Returns 1 with u the optimum if the request is feasible (within tol), 0 if not. */
 static int qp(int n, const double *K, const double w[6], const double *lower, const double *upper,
@@ -192,7 +222,10 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
                 j = i;
             }
         }
-        if (j < 0) return 1;
+        if (j < 0) {
+            qp_refine(n, K, w, side, weight, u);
+            return 1;
+        }
         const int s = u[j] < lower[j] ? AT_LOWER : AT_UPPER;
         const double bound = s == AT_LOWER ? lower[j] : upper[j];
         const double aim = target[j];
@@ -237,19 +270,20 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
  * tableau form, with a phase 1 on six artificial variables for the wrench rows. Why this
  * method: the programs are small and dense (6 rows for the 1-norm; 6 + n for the ∞-norm,
  * whose n rows u_i − s + σ_i = 0 need no artificial variable), the simplex method is exact
- * (it ends at a vertex, with the optimal basis' multipliers that the 1-norm's second stage
- * needs) and finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 75 kB for
+ * (it ends at a vertex, with the optimal basis' multipliers that the second stage needs) and
+ * finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 75 kB for
  * CS_MAX_CABLES; no heap). An interior-point method would give neither a vertex nor an end in
  * a known number of steps. Pricing is Dantzig's (the largest reduced cost) while steps make
  * progress; from the first degenerate step (of length 0) of a phase on, both the entering and
  * the leaving variable follow Bland's smallest-index rule, which cannot cycle: the method
  * ends on degenerate programs too (a floor every cable sits on, equal limits, symmetric
- * robots). The phase 1 optimum says whether the program is feasible, with the wrench test
- * of cs_distribute (CS_WRENCH_RTOL on the residual the artificials carry). */
+ * robots). The phase 1 optimum says whether the program is feasible on the limits as they
+ * are: the artificials it leaves carry a residual of rounding alone (LP_FEASIBLE_RTOL). */
 #define LP_ROWS (6 + CS_MAX_CABLES)
 #define LP_COLS (2 * CS_MAX_CABLES + 7) /* u, s, the n slacks σ, the 6 artificials */
 #define LP_PRICE_TOL 1e-11               /* a reduced cost counts as improving beyond this */
 #define LP_PIVOT_TOL 1e-11               /* of a column's largest entry: smaller ones are no pivots */
+#define LP_FEASIBLE_RTOL 1e-12           /* phase 1's residual × (|w| + |K|_F |u|) that is rounding */
 enum { LP_BASIC = 3 };                   /* a variable's status, besides AT_LOWER and AT_UPPER */
 
 typedef struct {
@@ -314,6 +348,7 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
         for (int i = 0; i < n; ++i) lp->t[LP_COLS * r + i] = lp->sign[r] * K[n * r + i];
         const int artificial = structural + r;
         lp->t[LP_COLS * r + artificial] = 1.0;
+        lp->c[artificial] = 0.0; /* phase 2's cost; lp_solve sets phase 1's */
         lp->lo[artificial] = 0.0;
         lp->hi[artificial] = INFINITY;
         lp->x[artificial] = fabs(residual);
@@ -411,7 +446,8 @@ static int lp_phase(lp_program *lp, int64_t *pivots)
 }
 
 /* Phase 1 (the artificials' sum), then phase 2 (the program's costs, the artificials held
- * at 0). Returns 1 at an optimum, 0 if no tensions within the limits meet the wrench. */
+ * at 0). Returns 1 at an optimum, 0 if no tensions within the limits as they are (with no
+ * tolerance) meet the wrench, or the steps ran out. */
 static int lp_solve(lp_program *lp, int64_t *pivots)
 {
     double costs[LP_COLS];
@@ -423,23 +459,78 @@ static int lp_solve(lp_program *lp, int64_t *pivots)
     double residual = 0.0, u_norm = 0.0;
     for (int r = 0; r < 6; ++r) residual += lp->x[first_artificial + r] * lp->x[first_artificial + r];
     for (int i = 0; i < lp->n; ++i) u_norm += lp->x[i] * lp->x[i];
-    if (!ended || !(sqrt(residual) <= CS_WRENCH_RTOL * (lp->w_norm + lp->k_norm * sqrt(u_norm)))) return 0;
+    if (!ended || !(sqrt(residual) <= LP_FEASIBLE_RTOL * (lp->w_norm + lp->k_norm * sqrt(u_norm)))) return 0;
     for (int r = 0; r < 6; ++r) {
         const int a = first_artificial + r;
-        lp->hi[a] = lp->x[a] = 0.0; /* basic ones carry a residual within the test: dropped */
+        lp->hi[a] = lp->x[a] = 0.0; /* basic ones carry rounding alone: dropped */
         if (lp->status[a] != LP_BASIC) lp->status[a] = AT_LOWER;
     }
     return lp_phase(lp, pivots);
 }
 
-/* "min-1-norm" (largest = 0) and "min-inf-norm" (largest = 1), made unique by a second
- * stage, as cablesim.tensions.distribute defines them: the minimum 2-norm tensions (qp()
- * with target 0) on the program's optimal face. For the ∞-norm that face is the tensions
- * below the least largest tension t*, relaxed to t* + CS_CEILING_RTOL |t*|; for the 1-norm
- * it is the tensions with every cable whose reduced cost 1 − k_iᵀ y (y the optimal basis'
- * multipliers) is not zero, beyond CS_REDUCED_COST_RTOL (1 + Σ_r |K_ri y_r|), at the bound
- * the sign of that cost names: by complementary slackness exactly the optimal tensions.
- * Returns 1 with u those tensions, 0 if the request is infeasible. */
+/* The minimum 2-norm tensions on a linear program's optimal face, as _face_qp in
+ * cablesim.tensions.distribute: within [lower, upper] (the face's bounds), meeting w, the
+ * cables marked tight all at one common tension. Cables left out (fixed) or with equal
+ * bounds move to the wrench side; the tight ones become one column, their sum, of weight
+ * their count: the face's equalities stay exact, with no slab for a tolerance to resolve.
+ * Returns 1 with u those tensions, 0 if qp() finds none (rounding in a degenerate program). */
+static int face_qp(int n, const double *K, const double w[6], const double *lower, const double *upper,
+                   const uint8_t *fixed, const uint8_t *tight, double tol, double *u, int64_t *iterations)
+{
+    double face[6 * CS_MAX_CABLES], rhs[6], low[CS_MAX_CABLES], high[CS_MAX_CABLES];
+    double target[CS_MAX_CABLES], weight[CS_MAX_CABLES], v[CS_MAX_CABLES];
+    int index[CS_MAX_CABLES], m = 0, n_tight = 0;
+    double common_low = -INFINITY, common_high = INFINITY, tight_column[6] = {0};
+    memcpy(rhs, w, sizeof rhs);
+    for (int i = 0; i < n; ++i) {
+        const int out = fixed && fixed[i];
+        if (!out && tight[i]) {
+            ++n_tight;
+            common_low = fmax(common_low, lower[i]);
+            common_high = fmin(common_high, upper[i]);
+            for (int r = 0; r < 6; ++r) tight_column[r] += K[n * r + i];
+        } else if (out || !(lower[i] < upper[i])) {
+            u[i] = out ? 0.0 : lower[i];
+            for (int r = 0; r < 6; ++r) rhs[r] -= K[n * r + i] * u[i];
+        } else {
+            index[m] = i;
+            low[m] = lower[i];
+            high[m] = upper[i];
+            weight[m++] = 1.0;
+        }
+    }
+    const int n_free = m;
+    if (n_tight) {
+        low[m] = common_low;
+        high[m] = fmax(common_high, common_low);
+        weight[m++] = n_tight;
+    }
+    if (m == 0) return 0;
+    for (int c = 0; c < m; ++c) {
+        target[c] = 0.0;
+        for (int r = 0; r < 6; ++r) face[m * r + c] = c < n_free ? K[n * r + index[c]] : tight_column[r];
+    }
+    if (!qp(m, face, rhs, low, high, tol, NULL, target, weight, v, iterations)) return 0;
+    for (int c = 0; c < n_free; ++c) u[index[c]] = v[c];
+    for (int i = 0; i < n; ++i)
+        if (tight[i] && !(fixed && fixed[i])) u[i] = v[n_free];
+    return 1;
+}
+
+/* "min-1-norm" (largest = 0) and "min-inf-norm" (largest = 1) as cablesim.tensions.distribute
+ * defines them: the program's optimum (the least total tension; the least largest tension
+ * t*), made unique by a second stage, the minimum 2-norm tensions on the program's optimal
+ * face (face_qp). The face follows from the optimal basis' multipliers by complementary
+ * slackness, as _optimal_face has it: y of K u = w, z of the ceilings u_i − s + σ_i = 0
+ * (none in the 1-norm); a cable whose reduced cost c_i − k_iᵀ y − z_i is not zero is held at
+ * the bound its sign names, one whose ceiling's multiplier is not zero (−z_i > 0) is tight,
+ * at t*, and the others stay below t*; "not zero" is beyond CS_REDUCED_COST_RTOL times the
+ * size of the terms. If the second stage fails (to rounding in a degenerate program), u is the
+ * simplex method's optimal vertex as it is. The program's limits have no tolerance: where it
+ * is infeasible, tensions within the bound tolerance may still exist, as qp() decides for
+ * "qp" (so that feasible means the same for every method); u is then qp()'s least 2-norm
+ * tensions, which stand for the optimum of an admissible set thinner than the tolerance.
+ * Returns 1 with u the tensions, 0 if none within the limits (and the tolerance) meet w. */
 static int min_norm_program(int n, const double *K, const double w[6], const double *lower,
                             const double *upper, double tol, const uint8_t *fixed, int largest, double *u,
                             int64_t *iterations)
@@ -447,39 +538,46 @@ static int min_norm_program(int n, const double *K, const double w[6], const dou
     lp_program lp;
     lp_setup(&lp, n, K, w, lower, upper, fixed, largest);
     *iterations = 0;
-    if (!lp_solve(&lp, iterations)) return 0;
-    double face_lower[CS_MAX_CABLES], face_upper[CS_MAX_CABLES], target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
-    for (int i = 0; i < n; ++i) {
-        face_lower[i] = lower[i];
-        face_upper[i] = upper[i];
-        target[i] = 0.0;
-        weight[i] = 1.0;
-    }
-    double stage_tol = fmax(tol, 1e-12);
-    if (largest) {
-        const double slack = CS_CEILING_RTOL * fabs(lp.x[n]);
-        for (int i = 0; i < n; ++i) face_upper[i] = fmax(fmin(upper[i], lp.x[n] + slack), lower[i]);
-        /* Within a slab this thin the QP's tolerance would decide which ceilings hold: a
-         * hundredth of it (and 1e-12, as qp() needs, at least), as distribute.py has it. */
-        stage_tol = fmax(fmin(stage_tol, 0.01 * slack), 1e-12);
-    } else {
-        double y[6] = {0}; /* y_r = (c_Bᵀ B⁻¹)_r, B⁻¹'s columns those of the artificials */
-        for (int r = 0; r < 6; ++r)
-            for (int k = 0; k < lp.m; ++k) y[r] += lp.c[lp.basis[k]] * lp.sign[r] * lp.t[LP_COLS * k + lp.cols - 6 + r];
-        for (int i = 0; i < n; ++i) {
-            double reduced = 1.0, scale = 1.0;
-            for (int r = 0; r < 6; ++r) {
-                reduced -= K[n * r + i] * y[r];
-                scale += fabs(K[n * r + i] * y[r]);
-            }
-            if (reduced > CS_REDUCED_COST_RTOL * scale) face_upper[i] = lower[i];
-            else if (reduced < -CS_REDUCED_COST_RTOL * scale && isfinite(upper[i])) face_lower[i] = upper[i];
-        }
-    }
     int64_t qp_iterations = 0;
-    const int solved = qp(n, K, w, face_lower, face_upper, stage_tol, fixed, target, weight, u, &qp_iterations);
+    if (!lp_solve(&lp, iterations)) {
+        double target[CS_MAX_CABLES], weight[CS_MAX_CABLES];
+        for (int i = 0; i < n; ++i) {
+            target[i] = 0.0;
+            weight[i] = 1.0;
+        }
+        const int solved = qp(n, K, w, lower, upper, fmax(tol, 1e-12), fixed, target, weight, u, &qp_iterations);
+        *iterations += qp_iterations;
+        return solved;
+    }
+    /* The multipliers c_Bᵀ B⁻¹: B⁻¹'s columns are the tableau's columns of the identity in A,
+     * the artificials' (times their sign) for the wrench rows, the σ's for the ceilings. */
+    const int first_artificial = lp.cols - 6;
+    double y[6] = {0}, z[CS_MAX_CABLES] = {0};
+    for (int k = 0; k < lp.m; ++k) {
+        const double c_k = lp.c[lp.basis[k]];
+        if (c_k == 0.0) continue;
+        for (int r = 0; r < 6; ++r) y[r] += c_k * lp.sign[r] * lp.t[LP_COLS * k + first_artificial + r];
+        if (largest)
+            for (int i = 0; i < n; ++i) z[i] += c_k * lp.t[LP_COLS * k + n + 1 + i];
+    }
+    const double least = largest ? lp.x[n] : INFINITY;
+    double face_lower[CS_MAX_CABLES], face_upper[CS_MAX_CABLES];
+    uint8_t tight[CS_MAX_CABLES];
+    for (int i = 0; i < n; ++i) {
+        double reduced = (largest ? 0.0 : 1.0) - z[i], scale = 1.0 + fabs(z[i]);
+        for (int r = 0; r < 6; ++r) {
+            reduced -= K[n * r + i] * y[r];
+            scale += fabs(K[n * r + i] * y[r]);
+        }
+        face_lower[i] = reduced < -CS_REDUCED_COST_RTOL * scale && isfinite(upper[i]) ? upper[i] : lower[i];
+        face_upper[i] = reduced > CS_REDUCED_COST_RTOL * scale ? lower[i] : upper[i];
+        tight[i] = -z[i] > CS_REDUCED_COST_RTOL * (1.0 + fabs(z[i]));
+        if (!tight[i]) face_upper[i] = fmax(fmin(face_upper[i], least), face_lower[i]);
+    }
+    if (!face_qp(n, K, w, face_lower, face_upper, fixed, tight, fmax(tol, 1e-12), u, &qp_iterations))
+        for (int i = 0; i < n; ++i) u[i] = lp.x[i];
     *iterations += qp_iterations;
-    return solved;
+    return 1;
 }
 
 /* ----------------------------------------------------- nearest admissible wrench */
