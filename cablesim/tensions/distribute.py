@@ -61,7 +61,11 @@ Methods
     jumps from one vertex (or face) to another where the optimal face changes; the second
     stage picks one point of each face and does not smooth the jumps. Where the second stage
     fails (rounding in a degenerate program, not seen in tests) the tensions are the
-    program's optimum as its solver found it: least still, no longer unique.
+    program's optimum as its solver found it: least still, no longer unique. The program's
+    limits have no tolerance; where it is infeasible but tensions within ``bound_tolerance``
+    of the limits exist (as DAQP decides for ``"qp"``), the answer is the least 2-norm of
+    those, feasible: a set thinner than the tolerance has no optimum worth telling apart.
+    Infeasible requests get the nearest admissible tensions, ``feasible=False`` (below).
 ``"min-inf-norm"``
     The least largest tension ``t*``: ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s``
     (cables pulling), by HiGHS here and the same simplex method in the C loop, made unique by

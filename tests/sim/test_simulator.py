@@ -6,6 +6,7 @@ import os
 import re
 import subprocess
 import sys
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -501,3 +502,40 @@ def test_without_a_compiler_the_command_says_what_to_install(tmp_path):
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "is no program" in done.stderr and "apt install gcc" in done.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
+@pytest.mark.parametrize("name", LAWS)
+def test_the_linear_programs_in_the_c_loop_agree_with_the_oracle(cfg, method, name):
+    """suspended8 distributing by a linear program: the C loop's simplex method in every
+    law, continuous and sampled, against the oracle's HiGHS (then DAQP on the optimal face)."""
+    robot = robot_file.load("suspended8").robot.replace(tension_method=method)
+    assert_matches_oracle(cfg, robot, name, 0.2)
+    assert_matches_oracle(cfg, robot, name, 0.2, control_period=2)
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
+def test_the_linear_programs_track_the_scenario_within_the_limits(tmp_path, method):
+    """suspended8's robot file with ``[tensions] method`` a linear program, its 10 s scenario:
+    every command met its wrench within the limits, so the motion is that of Pott's closed
+    form (a distribution that realises the wrench does not change it): exact with the true
+    platform, converging with Slotine-Li from Table 2. The tensions differ (the closed
+    form's stay inside the limits, min-1-norm's rest on the lower one)."""
+    eight = robot_file.load("suspended8")
+    text = (resources.files("cablesim") / "robots" / "suspended8.toml").read_text()
+    assert text.count('method = "closed-form"') == 1
+    (tmp_path / "lp.toml").write_text(text.replace('method = "closed-form"', f'method = "{method}"'))
+    robot = robot_file.load(tmp_path / "lp.toml").robot
+    assert robot.tension_method == method
+    for law, estimate in (("inverse-dynamics", robot.params), ("slotine-li", eight.estimate)):
+        result = simulate(robot, make_controller(law, robot, estimate, eight.gains), eight.trajectory)
+        closed_form = simulate(eight.robot, make_controller(law, eight.robot, estimate, eight.gains),
+                               eight.trajectory)
+        assert result.feasible.all() and result.stats["adaptation_paused_steps"] == 0
+        assert np.all(result.tensions >= robot.tension_min) and np.all(result.tensions <= robot.tension_max)
+        np.testing.assert_array_equal(result.applied, result.tensions)  # nothing for the winches to clip
+        np.testing.assert_allclose(result.q, closed_form.q, rtol=0, atol=1e-9)
+        assert result.position_error[result.times >= 5.0].max() < 1e-9
+        assert np.abs(result.tensions - closed_form.tensions).max() > 1.0  # another distribution
