@@ -37,6 +37,10 @@ REDUCED_COST_RTOL: Final = 1e-9
 linear programs counts as zero within this times the size of its terms, ``1 + sum |terms|``
 (the costs are 1): it decides the optimal face of their second stage
 (cablesim.tensions.distribute)."""
+TENSIONS_ABOVE_WEIGHT: Final = 100.0
+"""Home tensions above this many platform weights are set by the tension limits, not the
+load (issue 20: SEGESTA's 125 g platform on kilonewtons under closed-form): ``check`` warns,
+and the CASPR importer chooses ``"min-2-norm"`` above a floor instead."""
 EULER_SINGULARITY_COS: Final = 1e-6
 """|cos θ2| below this: P(Θ) (eq. 5) is singular to working precision (gimbal lock)."""
 PATH_SINGULAR_RATIO: Final = 1e-6
@@ -44,6 +48,12 @@ PATH_SINGULAR_RATIO: Final = 1e-6
 ratio is refused before a run (cablesim.sim.simulator.check_trajectory): a margin, well
 before the exact tension solve calls K singular (cablesim.tensions.distribute), where the
 tensions a controller would ask for are already out of any winch's reach."""
+CATENARY_SPAN_RTOL: Final = 1e-13
+"""An elastic catenary's end forces (H, V) are solved when its span (x, z) is met to this
+times (chord + unstretched length) (cablesim.model.cables)."""
+EQUILIBRIUM_WRENCH_RTOL: Final = 1e-10
+"""A static equilibrium is found when the net generalised force is below this times the
+platform's weight plus the largest cable force, in N and N·m (cablesim.model.statics)."""
 DIVERGED_POSITION_ERROR_M: Final = 10.0
 """A tracking error this large is no longer tracking: the run stops and says so."""
 DIVERGED_ORIENTATION_ERROR_DEG: Final = 90.0

@@ -85,7 +85,19 @@ def rho10_robot(tmp_path: Path) -> Path:
     return path
 
 
-ROBOTS = {"pulleys": pulley_robot, "rho10": rho10_robot}
+def linear_program_robot(method: str):
+    """suspended8 distributing its tensions by the linear program ``method``."""
+    def write(tmp_path: Path) -> Path:
+        text = robot_file.builtin_text("suspended8")
+        assert text.count('method = "closed-form"') == 1
+        path = tmp_path / f"{method}.toml"
+        path.write_text(text.replace('method = "closed-form"', f'method = "{method}"'))
+        return path
+    return write
+
+
+ROBOTS = {"pulleys": pulley_robot, "rho10": rho10_robot, "min-1-norm": linear_program_robot("min-1-norm"),
+          "min-inf-norm": linear_program_robot("min-inf-norm")}
 
 
 def _compare(csv: Path, robot: str | Path | None, duration: float | None = None) -> None:
@@ -140,7 +152,8 @@ def test_c_closed_loop_matches_the_simulator(tmp_path):
 
 
 @pytest.mark.slow  # one build per robot (about 5-20 s each)
-@pytest.mark.parametrize("robot", ["suspended8", "constrained8", "pulleys", "rho10"])
+@pytest.mark.parametrize("robot", ["suspended8", "constrained8", "pulleys", "rho10", "min-1-norm",
+                                   "min-inf-norm"])
 def test_c_closed_loop_matches_the_simulator_on_other_robots(tmp_path, robot):
     path = ROBOTS[robot](tmp_path) if robot in ROBOTS else robot
     header = export_c.write_header(path, tmp_path / "robot.h")
@@ -160,7 +173,7 @@ def _sanitizers_work(tmp_path: Path) -> bool:
 
 
 @pytest.mark.slow  # builds with sanitizers (about 20 s per robot)
-@pytest.mark.parametrize("robot", ["constrained8", "pulleys"])
+@pytest.mark.parametrize("robot", ["constrained8", "pulleys", "min-inf-norm"])
 def test_c_loop_generated_c_and_example_under_address_and_undefined_sanitizers(tmp_path, robot):
     if not _sanitizers_work(tmp_path):
         pytest.skip(f"{find_compiler()} cannot build and run with {SANITIZERS}")
@@ -231,6 +244,12 @@ def test_export_c_refuses_what_the_example_does_not_model(tmp_path, capsys):
     floored.write_text(robot_file.builtin_text("default").replace("floor = 0.0", "floor = 5.0", 1))
     assert main(["export", "c", "--robot", str(floored), "--out", str(tmp_path / "r.h")]) == 2
     assert "a [tensions] floor, which examples/c does not model" in capsys.readouterr().err
+    linear = tmp_path / "linear.toml"
+    linear.write_text(robot_file.builtin_text("default").replace('method = "exact"', 'method = "min-1-norm"',
+                                                                  1))
+    assert main(["export", "c", "--robot", str(linear), "--out", str(tmp_path / "linear.h")]) == 0
+    assert "#define TENSION_METHOD CS_MIN_1_NORM\n" in (tmp_path / "linear.h").read_text()
+    capsys.readouterr()
     theirs = tmp_path / "theirs.h"
     theirs.write_text("/* mine */\n")
     assert main(["export", "c", "--out", str(theirs)]) == 2

@@ -26,6 +26,7 @@ extern "C" {
 #define CS_MAX_CABLES 64
 #define CS_MAX_PARAMS 10   /* ρ has 7 or 10 entries */
 #define CS_MAX_PENDING 4096 /* samples on their way from sensor to controller */
+#define CS_BARYCENTRE_MAX_CABLES 8 /* CS_BARYCENTRE: a null space of at most 2 dimensions */
 
 /* Thresholds of the loop, each defined once on the Python side too (cablesim.checks). */
 #define CS_EULER_SINGULARITY_COS 1e-6    /* |cos θ2| below this: P(Θ) is singular (gimbal lock) */
@@ -37,7 +38,12 @@ extern "C" {
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
-enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_MIN_1_NORM = 4, CS_MIN_INF_NORM = 5 };
+/* The adaptive laws' robust modifications (docs/model.md): the leakage, and what a command
+ * the cables did not realise does to the adaptation. Zero is today's law. */
+enum { CS_MODIFICATION_NONE = 0, CS_MODIFICATION_SIGMA = 1, CS_MODIFICATION_E = 2 };
+enum { CS_SATURATION_FREEZE = 0, CS_SATURATION_DEFICIT = 1 };
+enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_MIN_1_NORM = 4,
+       CS_MIN_INF_NORM = 5, CS_PUNCTURE = 6, CS_BARYCENTRE = 7 };
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
 enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
@@ -60,7 +66,8 @@ typedef struct {
     const double *tension_max;       /* (n,) */
     double gravity;                  /* m/s² along −z */
     int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM,
-                                      * CS_MIN_1_NORM, CS_MIN_INF_NORM */
+                                      * CS_MIN_1_NORM, CS_MIN_INF_NORM, CS_PUNCTURE, CS_BARYCENTRE
+                                      * (n ≤ CS_BARYCENTRE_MAX_CABLES) */
     double bound_tol;                /* tensions within the limits up to this (N) */
 } cs_robot;
 
@@ -73,6 +80,16 @@ typedef struct {
     double gamma_inv[CS_MAX_PARAMS]; /* adaptation rates Γ⁻¹, n_params of them */
     double lambda[6], slotine_kd[6]; /* Slotine-Li: s = q̃̇ + Λ q̃, K u = Y ρ̂ − K_D s */
     double min_mass, min_inertia_eigenvalue;  /* the projection's admissible set */
+    /* Robust modifications of both adaptive laws, all off when zero (docs/model.md). With
+     * W, ε the law's regressor and error (the paper's law: Φ, Bᵀ P_L ξ; Slotine-Li: Y, s):
+     *   ρ̂̇ = −Γ⁻¹ (Wᵀ ε + ℓ (ρ̂ − ρ₀)),  ℓ = σ (CS_MODIFICATION_SIGMA), ν |ε| (CS_MODIFICATION_E), 0;
+     * ρ̂̇ = 0 while |ε| ≤ dead_zone; CS_SATURATION_DEFICIT adapts from a command the cables
+     * did not realise with the error its wrench deficit holds removed from ε. */
+    int64_t modification;            /* CS_MODIFICATION_NONE, _SIGMA, _E */
+    double leakage;                  /* σ or ν */
+    double dead_zone;                /* |ε| at or below this: no adaptation; 0: none */
+    int64_t saturation;              /* CS_SATURATION_FREEZE (not adapted) or CS_SATURATION_DEFICIT */
+    double reference[CS_MAX_PARAMS]; /* ρ₀, where the leakage pulls: the estimate the controller started from */
 } cs_law;
 
 /* The true robot with its actuators. */
@@ -201,6 +218,14 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
                      const double qdd[6], const double desired[18], const double *estimate,
                      double *rate);
 
+/* ρ̂̇ as cs_estimate_rate, for a command `tensions` (the model's cables) that the cables did
+ * not realise: CS_SATURATION_DEFICIT removes from ε the error that the wrench deficit
+ * Δw = w − K clip(tensions) holds at steady state (docs/model.md); CS_SATURATION_FREEZE
+ * gives zero. Returns as cs_estimate_rate, or CS_NOT_FINITE for a cable of zero length. */
+int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                                const double qdd[6], const double desired[18], const double *estimate,
+                                const double *tensions, double *rate);
+
 /* The nearest admissible ρ̂ (law->n_params entries), overwritten. 7 parameters: m̂ ≥ min_mass and
  * eig(Î) ≥ min_inertia_eigenvalue (nearest in the Frobenius norm of Î). 10 parameters: the
  * pseudo-inertia matrix J = [[Σ, h], [hᵀ, m]], its last row and column scaled by
@@ -214,6 +239,12 @@ void cs_project(const cs_law *law, double *estimate);
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
               const double qdd[6], const double desired[18], double *estimate, double dt);
 
+/* The sampled update after a command `tensions` the cables did not realise: with
+ * cs_estimate_rate_unrealised's ρ̂̇ (ρ̂ unchanged under CS_SATURATION_FREEZE). */
+int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                         const double qdd[6], const double desired[18], const double *tensions,
+                         double *estimate, double dt);
+
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
@@ -221,14 +252,18 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
  * dual active-set method), CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
  * the identity when weights is NULL; the other methods ignore weights), CS_MIN_1_NORM (the
  * least Σ u) or CS_MIN_INF_NORM (the least max u), linear programs by a bounded-variable
- * simplex method made unique by the minimum 2-norm tensions on their optimal face; when an
- * optimising method (all but the first two) is infeasible, the tensions within the limits
- * whose wrench is nearest to w. bound_tol is the tolerance on the limits
+ * simplex method made unique by the minimum 2-norm tensions on their optimal face,
+ * CS_PUNCTURE (the minimum-norm tensions, or the point where the segment from them to the
+ * closed form's enters the limits) or CS_BARYCENTRE (the centroid of the feasible tensions,
+ * at most CS_BARYCENTRE_MAX_CABLES cables not fixed, all bounded: more cables, or an upper
+ * limit of INFINITY, are reported infeasible; cablesim refuses a robot with either by name);
+ * when a QP, a linear program or the barycentre is infeasible, the tensions within the
+ * limits whose wrench is nearest to w. bound_tol is the tolerance on the limits
  * (cablesim.checks.bound_tolerance). Cables with fixed[i] != 0 carry no tension and are left
  * out (fixed may be NULL). Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for
  * the exact solve; *feasible as cablesim.tensions.distribute.TensionResult.feasible,
- * *iterations the method's solves, active-set steps, or simplex pivots and the second
- * stage's active-set steps. */
+ * *iterations the method's solves, active-set steps, simplex pivots and the second stage's
+ * active-set steps (the linear programs) or (CS_BARYCENTRE) the polytope's vertices. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
                   const double *upper, const double *weights, double bound_tol, const uint8_t *fixed,
                   double *u, int64_t *feasible, int64_t *iterations);
