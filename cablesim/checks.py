@@ -35,6 +35,11 @@ EXACT_CONDITION_LIMIT: Final = 1e10
 STATIONARY_STEP_RTOL: Final = 1e-12
 """Forward kinematics is stationary when its step is below this times (1 + max |q|)
 (cablesim.model.kinematics)."""
+REDUCED_COST_RTOL: Final = 1e-9
+"""A reduced cost (or a ceiling's multiplier) of ``"min-1-norm"``'s and ``"min-inf-norm"``'s
+linear programs counts as zero within this times the size of its terms, ``1 + sum |terms|``
+(the costs are 1): it decides the optimal face of their second stage
+(cablesim.tensions.distribute)."""
 TENSIONS_ABOVE_WEIGHT: Final = 100.0
 """Home tensions above this many platform weights are set by the tension limits, not the
 load (issue 20: SEGESTA's 125 g platform on kilonewtons under closed-form): ``check`` warns,

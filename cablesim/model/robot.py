@@ -75,9 +75,9 @@ class CableRobot:
         tension_method: how a wrench becomes tensions: "exact" (n = 6 only),
             "closed-form" (Pott's improved closed form), "qp", "min-2-norm", "min-1-norm",
             "min-inf-norm", "puncture" or "barycentre" (see
-            :func:`cablesim.distribute_tensions`; min-1-norm and min-inf-norm are Python's
-            only, and the C loop runs barycentre for up to 8 cables); None picks "exact" for
-            n = 6 and "closed-form" otherwise.
+            :func:`cablesim.distribute_tensions`; each runs in Python and in the C loop, which
+            runs barycentre for up to 8 cables); None picks "exact" for n = 6 and
+            "closed-form" otherwise.
         pulley_radii: (n,) or a scalar, the radius (m) of a swivel pulley at each base
             anchor; 0 (the default) is a point anchor. Over a pulley, b_i is where the cable
             coming from the winch first touches the wheel, and the wheel turns about the

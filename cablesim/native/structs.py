@@ -28,7 +28,8 @@ MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to contro
 LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
 MODIFICATIONS = {"none": 0, "sigma": 1, "e": 2}  # the adaptive laws' leakage (docs/model.md)
 SATURATIONS = {"freeze": 0, "deficit": 1}  # what a command the cables did not realise does to ρ̂
-METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3, "puncture": 6, "barycentre": 7}
+METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3, "min-1-norm": 4, "min-inf-norm": 5,
+           "puncture": 6, "barycentre": 7}
 BARYCENTRE_MAX_CABLES = 8  # CS_BARYCENTRE_MAX_CABLES: C's barycentre has a null space of at most 2 dimensions
 SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
@@ -179,6 +180,7 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_WRENCH_RTOL": (checks.WRENCH_RTOL, "cablesim.checks.WRENCH_RTOL"),
         "CS_EXACT_CONDITION_LIMIT": (checks.EXACT_CONDITION_LIMIT, "cablesim.checks.EXACT_CONDITION_LIMIT"),
         "CS_STATIONARY_STEP_RTOL": (checks.STATIONARY_STEP_RTOL, "cablesim.checks.STATIONARY_STEP_RTOL"),
+        "CS_REDUCED_COST_RTOL": (checks.REDUCED_COST_RTOL, "cablesim.checks.REDUCED_COST_RTOL"),
         **_c_enum("", LAWS, f"{here}.LAWS"),
         **_c_enum("MODIFICATION_", MODIFICATIONS, f"{here}.MODIFICATIONS"),
         **_c_enum("SATURATION_", SATURATIONS, f"{here}.SATURATIONS"),

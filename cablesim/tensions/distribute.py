@@ -47,16 +47,35 @@ Methods
     target and Hessian); the C loop runs it with ``W = I``, and ``cs_distribute`` with the
     caller's weights.
 ``"min-1-norm"``
-    An optimum of the linear program ``min sum(u)  s.t.  K u = w,  lower <= u <= upper`` (the
-    1-norm, cables pulling: ``lower >= 0``), by HiGHS (``scipy.optimize.linprog``): the least
-    total tension. Complete, as ``"qp"``. Not unique in general (HiGHS returns a vertex of
-    the feasible set, typically with ``n - 6`` cables at a bound), and so *not continuous*:
-    the answer can jump from one vertex to another along a path. Python only: the C loop
-    refuses it (and ``"min-inf-norm"``) naming the method.
+    The least total tension: the linear program ``min sum(u)  s.t.  K u = w,  lower <= u <=
+    upper`` (the 1-norm, cables pulling: ``lower >= 0``), by HiGHS (``scipy.optimize.linprog``)
+    here and by a bounded-variable simplex method in the C loop. A linear program's optimum
+    need not be unique: a whole face of the feasible set is optimal where the total is set by
+    the wrench (cables that all pull up alike, a symmetric robot). A *second stage* makes it
+    unique: of the optimal tensions, those of least 2-norm, by DAQP on the *optimal face*
+    that complementary slackness names from the program's multipliers (a cable whose reduced
+    cost is not zero, beyond ``REDUCED_COST_RTOL``, held at the bound its sign names).
+
+    Guarantees: complete, as ``"qp"`` (feasible exactly when admissible tensions exist); the
+    total is the least (to HiGHS's tolerances, 1e-10); the answer is unique, the same from
+    HiGHS and from the C loop's simplex method whichever optimal vertex each finds. It is
+    *not continuous*: typically ``n - 6`` cables sit at a bound, and along a path the optimum
+    jumps from one vertex (or face) to another where the optimal face changes; the second
+    stage picks one point of each face and does not smooth the jumps. Where the second stage
+    fails (rounding in a degenerate program, not seen in tests) the tensions are the
+    program's optimum as its solver found it: least still, no longer unique. The program's
+    limits have no tolerance; where it is infeasible but tensions within ``bound_tolerance``
+    of the limits exist (as DAQP decides for ``"qp"``), the answer is the least 2-norm of
+    those, feasible: a set thinner than the tolerance has no optimum worth telling apart.
+    Infeasible requests get the nearest admissible tensions, ``feasible=False`` (below).
 ``"min-inf-norm"``
-    An optimum of ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s`` (the largest
-    tension, cables pulling), by HiGHS: the most even tensions at the top. Complete; the
-    largest tension is unique, the others need not be, so it is not continuous either.
+    The least largest tension ``t*``: ``min s  s.t.  K u = w,  lower <= u <= upper,  u <= s``
+    (cables pulling), by HiGHS here and the same simplex method in the C loop, made unique by
+    the same second stage: of the tensions whose largest is ``t*``, those of least 2-norm
+    (the cables whose ceiling's multiplier is not zero held at one common tension ``t*``, the
+    others at most ``t*``: exact equalities, no slab of tolerance). The most even tensions at
+    the top. Guarantees and failures as ``"min-1-norm"``: complete, ``t*`` the least, the
+    answer unique; not continuous either, as the set of cables at the top changes.
 ``"puncture"``
     The puncture method of Müller, Reichert and Bruckmann [3]_ (CASPR's ``id_cf_pm``, there on
     Pott's plain closed form), here on the improved closed form: the minimum-norm tensions
@@ -257,9 +276,10 @@ class TensionResult:
     iterations : int
         ``"exact"``: 1; ``"closed-form"``: number of 6 x 6 solves (1 + cables fixed at a
         bound); ``"qp"``, ``"min-2-norm"``: DAQP active-set iterations; ``"min-1-norm"``,
-        ``"min-inf-norm"``: HiGHS iterations; ``"puncture"``: 1 + the closed form's solves
-        (1 alone where the minimum-norm tensions are admissible); ``"barycentre"``: the
-        number of vertices of the polytope (0 if it is empty).
+        ``"min-inf-norm"``: HiGHS iterations and the second stage's DAQP iterations (the C
+        loop's: simplex pivots and its active-set steps); ``"puncture"``: 1 + the closed
+        form's solves (1 alone where the minimum-norm tensions are admissible);
+        ``"barycentre"``: the number of vertices of the polytope (0 if it is empty).
     singular : bool
         ``"exact"`` found ``K`` singular (see the module) and has no tensions; always False
         for the other methods.
@@ -347,7 +367,7 @@ def distribute_tensions(
     elif method == "qp":
         u, in_bounds, iterations = _qp(K_arr, w, lo, up, bound_tol, limits_middle(lo, up), None)
     elif method in _LP_METHODS:
-        u, in_bounds, iterations = _lp(K_arr, w, lo, up, largest=method == "min-inf-norm")
+        u, in_bounds, iterations = _lp(K_arr, w, lo, up, bound_tol, largest=method == "min-inf-norm")
     elif method == "puncture":
         u, in_bounds, iterations = _puncture(K_arr, w, lo, up, bound_tol)
     elif method == "barycentre":
@@ -680,25 +700,106 @@ def _lp(
     w: NDArray[np.float64],
     lower: NDArray[np.float64],
     upper: NDArray[np.float64],
+    bound_tol: float,
     largest: bool,
 ) -> tuple[NDArray[np.float64], bool, int]:
-    """The least total tension, or with ``largest`` the least largest tension, by HiGHS.
+    """The least total tension, or with ``largest`` the least largest tension: the linear
+    program by HiGHS, then the minimum 2-norm tensions on its optimal face (:func:`_face_qp`).
 
-    Returns (tensions, whether HiGHS solved it, its iterations).
+    Returns (tensions, whether they were found, HiGHS's iterations and DAQP's). Where the
+    second stage fails (rounding in a degenerate program) the tensions are HiGHS's optimum as
+    it is: optimal still, if not the face's minimum 2-norm point.
     """
     from scipy.optimize import linprog  # slow to import, only these methods need it
 
     n = K.shape[1]
-    if not largest:
-        fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs")
-        return (fit.x if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
-    # Variables (u, s): minimise s with u - s <= 0.
-    cost = np.zeros(n + 1)
-    cost[n] = 1.0
-    fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
-                  A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=w,
-                  bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs")
-    return (fit.x[:n] if fit.status == 0 else lower.copy()), fit.status == 0, int(fit.nit)
+    # HiGHS's default tolerances (1e-7) are far looser than the answers' and the face's.
+    options = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+    if largest:  # variables (u, s): minimise s with u - s <= 0
+        cost = np.zeros(n + 1)
+        cost[n] = 1.0
+        fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
+                      A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=w,
+                      bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs", options=options)
+    else:
+        fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs",
+                      options=options)
+    if fit.status != 0:
+        # No tensions on the limits as they are; within the bound tolerance there may be, as
+        # DAQP decides for "qp" (feasible means the same for every method): their least
+        # 2-norm stands for the optimum of an admissible set thinner than the tolerance.
+        u, solved, iterations = _qp(K, w, lower, upper, bound_tol, np.zeros(n), None)
+        return u, solved, int(fit.nit) + iterations
+    y = np.asarray(fit.eqlin.marginals, dtype=float)
+    if largest:
+        face_lower, face_upper, tight = _optimal_face(
+            K, y, np.asarray(fit.ineqlin.marginals, dtype=float), 0.0, lower, upper, float(fit.x[n]))
+    else:
+        face_lower, face_upper, tight = _optimal_face(K, y, np.zeros(n), 1.0, lower, upper, math.inf)
+    u, solved, iterations = _face_qp(K, w, face_lower, face_upper, tight, bound_tol)
+    return (u if solved else np.asarray(fit.x[:n], dtype=float)), True, int(fit.nit) + iterations
+
+
+def _optimal_face(
+    K: NDArray[np.float64], y: NDArray[np.float64], z: NDArray[np.float64], cost: float,
+    lower: NDArray[np.float64], upper: NDArray[np.float64], least: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The optimal face of a linear program of tensions, by complementary slackness from its
+    optimal multipliers: ``y`` of ``K u = w`` and, for min-inf-norm, ``z`` of the ceilings
+    ``u_i <= s`` (0 for min-1-norm); ``cost`` is a tension's own (1 in the 1-norm, 0 in the
+    ∞-norm) and ``least`` the least largest tension ``t*`` (inf for the 1-norm).
+
+    A cable whose reduced cost ``cost - k_i^T y - z_i`` is not zero is held at the bound its
+    sign names; one whose ceiling's multiplier is not zero (``-z_i > 0``) is *tight*, at the
+    common largest tension; every other cable stays below ``t*``. "Not zero" is beyond
+    ``REDUCED_COST_RTOL`` times the size of the terms (costs are 1). The tensions on these
+    bounds that meet the wrench, the tight ones all equal, are the optimal ones, whichever
+    optimal multipliers: what the C loop's simplex method and HiGHS find alike.
+
+    Returns (lower, upper, tight) of the face.
+    """
+    products = K * y[:, None]
+    reduced = cost - products.sum(axis=0) - z
+    zero = checks.REDUCED_COST_RTOL * (1.0 + np.abs(products).sum(axis=0) + np.abs(z))
+    at_upper = (reduced < -zero) & np.isfinite(upper)
+    face_lower = np.where(at_upper, upper, lower)
+    face_upper = np.where(reduced > zero, lower, upper)
+    tight = -z > checks.REDUCED_COST_RTOL * (1.0 + np.abs(z))
+    below = np.maximum(np.minimum(face_upper, least), face_lower)
+    return face_lower, np.where(tight, face_upper, below), tight
+
+
+def _face_qp(
+    K: NDArray[np.float64], w: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64],
+    tight: NDArray[np.bool_], bound_tol: float,
+) -> tuple[NDArray[np.float64], bool, int]:
+    """The minimum 2-norm tensions on a linear program's optimal face (:func:`_optimal_face`),
+    by DAQP: cables whose bounds are equal move to the wrench side, the tight ones become one
+    tension (their columns summed, weight their count), so that the face's equalities are
+    exact rather than relaxed to a slab only tolerances could resolve.
+
+    Returns (tensions, whether DAQP solved it, DAQP iterations).
+    """
+    pinned = (lower == upper) & ~tight
+    free = ~pinned & ~tight
+    columns, low, high = [K[:, free]], [lower[free]], [upper[free]]
+    weight = None
+    if tight.any():
+        common = float(lower[tight].max())
+        columns.append(K[:, tight].sum(axis=1, keepdims=True))
+        low.append(np.array([common]))
+        high.append(np.array([max(float(upper[tight].min()), common)]))
+        weight = np.append(np.ones(int(free.sum())), float(tight.sum()))
+    face = np.hstack(columns)
+    u = lower.copy()
+    if face.shape[1] == 0:
+        return u, False, 0
+    v, solved, iterations = _qp(face, w - K[:, pinned] @ lower[pinned], np.concatenate(low),
+                                np.concatenate(high), bound_tol, np.zeros(face.shape[1]), weight)
+    u[free] = v[: int(free.sum())]
+    if tight.any():
+        u[tight] = v[-1]
+    return u, solved, iterations
 
 
 def _puncture(

@@ -34,6 +34,7 @@ extern "C" {
 #define CS_WRENCH_RTOL 1e-9              /* a wrench is met within this normwise backward error */
 #define CS_EXACT_CONDITION_LIMIT 1e10    /* K is singular above this 1-norm condition number */
 #define CS_STATIONARY_STEP_RTOL 1e-12    /* forward kinematics is stationary below this step × (1 + |q|) */
+#define CS_REDUCED_COST_RTOL 1e-9        /* min-1/inf-norm: a reduced cost this small (relative) is zero */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
 enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
@@ -41,7 +42,8 @@ enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
  * the cables did not realise does to the adaptation. Zero is today's law. */
 enum { CS_MODIFICATION_NONE = 0, CS_MODIFICATION_SIGMA = 1, CS_MODIFICATION_E = 2 };
 enum { CS_SATURATION_FREEZE = 0, CS_SATURATION_DEFICIT = 1 };
-enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_PUNCTURE = 6, CS_BARYCENTRE = 7 };
+enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_MIN_1_NORM = 4,
+       CS_MIN_INF_NORM = 5, CS_PUNCTURE = 6, CS_BARYCENTRE = 7 };
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
 enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
@@ -64,7 +66,8 @@ typedef struct {
     const double *tension_max;       /* (n,) */
     double gravity;                  /* m/s² along −z */
     int64_t method;                  /* CS_EXACT (n = 6), CS_CLOSED_FORM, CS_QP, CS_MIN_2_NORM,
-                                      * CS_PUNCTURE, CS_BARYCENTRE (n ≤ CS_BARYCENTRE_MAX_CABLES) */
+                                      * CS_MIN_1_NORM, CS_MIN_INF_NORM, CS_PUNCTURE, CS_BARYCENTRE
+                                      * (n ≤ CS_BARYCENTRE_MAX_CABLES) */
     double bound_tol;                /* tensions within the limits up to this (N) */
 } cs_robot;
 
@@ -246,18 +249,21 @@ int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double 
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
  * solve as it is, any sign), CS_CLOSED_FORM (Pott, clipped), CS_QP (min |u − u_mid|² by a
- * dual active-set method) or CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
- * the identity when weights is NULL; the other methods ignore weights), CS_PUNCTURE (the
- * minimum-norm tensions, or the point where the segment from them to the closed form's enters
- * the limits) or CS_BARYCENTRE (the centroid of the feasible tensions, at most
- * CS_BARYCENTRE_MAX_CABLES cables not fixed, all bounded: more cables, or an upper limit of
- * INFINITY, are reported infeasible; cablesim refuses a robot with either by name); when a QP or the
- * barycentre is infeasible, the tensions within the limits whose wrench is nearest to w.
- * bound_tol is the tolerance on the limits (cablesim.checks.bound_tolerance).
- * Cables with fixed[i] != 0 carry no tension and are left out (fixed may be NULL).
- * Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for the exact solve; *feasible
- * as cablesim.tensions.distribute.TensionResult.feasible, *iterations the method's solves,
- * active-set steps or (CS_BARYCENTRE) the polytope's vertices. */
+ * dual active-set method), CS_MIN_2_NORM (min uᵀ W u by the same method, W = diag(weights),
+ * the identity when weights is NULL; the other methods ignore weights), CS_MIN_1_NORM (the
+ * least Σ u) or CS_MIN_INF_NORM (the least max u), linear programs by a bounded-variable
+ * simplex method made unique by the minimum 2-norm tensions on their optimal face,
+ * CS_PUNCTURE (the minimum-norm tensions, or the point where the segment from them to the
+ * closed form's enters the limits) or CS_BARYCENTRE (the centroid of the feasible tensions,
+ * at most CS_BARYCENTRE_MAX_CABLES cables not fixed, all bounded: more cables, or an upper
+ * limit of INFINITY, are reported infeasible; cablesim refuses a robot with either by name);
+ * when a QP, a linear program or the barycentre is infeasible, the tensions within the
+ * limits whose wrench is nearest to w. bound_tol is the tolerance on the limits
+ * (cablesim.checks.bound_tolerance). Cables with fixed[i] != 0 carry no tension and are left
+ * out (fixed may be NULL). Returns CS_OK, or CS_STRUCTURE_SINGULAR where K is singular for
+ * the exact solve; *feasible as cablesim.tensions.distribute.TensionResult.feasible,
+ * *iterations the method's solves, active-set steps, simplex pivots and the second stage's
+ * active-set steps (the linear programs) or (CS_BARYCENTRE) the polytope's vertices. */
 int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6], const double *lower,
                   const double *upper, const double *weights, double bound_tol, const uint8_t *fixed,
                   double *u, int64_t *feasible, int64_t *iterations);
