@@ -502,24 +502,36 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
  * method: the programs are small and dense (6 rows for the 1-norm; 6 + n for the ∞-norm,
  * whose n rows u_i − s + σ_i = 0 need no artificial variable), the simplex method is exact
  * (it ends at a vertex, with the optimal basis' multipliers that the second stage needs) and
- * finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 75 kB for
- * CS_MAX_CABLES; no heap). An interior-point method would give neither a vertex nor an end in
- * a known number of steps. Pricing is Dantzig's (the largest reduced cost) while steps make
- * progress; from the first degenerate step (of length 0) of a phase on, both the entering and
- * the leaving variable follow Bland's smallest-index rule, which cannot cycle: the method
- * ends on degenerate programs too (a floor every cable sits on, equal limits, symmetric
- * robots). The phase 1 optimum says whether the program is feasible on the limits as they
- * are: the artificials it leaves carry a residual of rounding alone (LP_FEASIBLE_RTOL). */
+ * finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 70 kB for
+ * CS_MAX_CABLES; no heap; packed to the program's own width). An interior-point method would
+ * give neither a vertex nor an end in a known number of steps. The reduced costs are kept,
+ * updated by each pivot as one more row, rather than priced afresh at each step.
+ *
+ * Phase 1 works on the wrench rows alone: the ∞-norm's ceilings, which every cable starts
+ * on (at the common floor, s at its lower bound max lower), would otherwise block each
+ * cable entering with a degenerate step, as many pivots again on a tableau twice as tall.
+ * With the wrench met, the ceiling rows are written from the wrench rows (lp_ceilings) and
+ * one pivot lifts s to the largest tension: a basis of the whole program, feasible.
+ *
+ * Pricing is Dantzig's (the largest reduced cost); after LP_DEGENERATE_RUN degenerate steps
+ * (of length 0) in a row, both the entering and the leaving variable follow Bland's
+ * smallest-index rule to the phase's end, which cannot cycle: the method ends on degenerate
+ * programs too (a floor every cable sits on, equal limits, symmetric robots). A shorter run
+ * cannot cycle either: between runs the cost falls strictly, so no basis comes back. The
+ * phase 1 optimum says whether the program is feasible on the limits as they are: the
+ * artificials it leaves carry a residual of rounding alone (LP_FEASIBLE_RTOL). */
 #define LP_ROWS (6 + CS_MAX_CABLES)
 #define LP_COLS (2 * CS_MAX_CABLES + 7) /* u, s, the n slacks σ, the 6 artificials */
 #define LP_PRICE_TOL 1e-11               /* a reduced cost counts as improving beyond this */
 #define LP_PIVOT_TOL 1e-11               /* of a column's largest entry: smaller ones are no pivots */
 #define LP_FEASIBLE_RTOL 1e-12           /* phase 1's residual × (|w| + |K|_F |u|) that is rounding */
+#define LP_DEGENERATE_RUN 8              /* degenerate steps in a row before Bland's rule */
 enum { LP_BASIC = 3 };                   /* a variable's status, besides AT_LOWER and AT_UPPER */
 
 typedef struct {
     int m, cols, n;                   /* rows, columns (the artificials last), cables */
-    double t[LP_ROWS * LP_COLS];      /* the tableau B⁻¹ A, row stride LP_COLS */
+    double t[LP_ROWS * LP_COLS];      /* the tableau B⁻¹ A, row stride cols */
+    double d[LP_COLS];                /* the reduced costs c − Aᵀ B⁻ᵀ c_B, 0 on the basis */
     double x[LP_COLS], lo[LP_COLS], hi[LP_COLS], c[LP_COLS];
     double sign[6];                   /* artificial r's column in A is sign[r] e_r */
     double w_norm, k_norm;            /* |w|, |K|_F: the scale of the wrench test */
@@ -529,16 +541,16 @@ typedef struct {
 
 /* The program of "min-1-norm" (largest = 0: min Σ u) or "min-inf-norm" (largest = 1:
  * variables (u, s, σ), min s s.t. K u = w, u_i − s + σ_i = 0, σ ≥ 0, s ≥ max lower), with
- * every cable at its lower limit (fixed cables at 0), the σ basic, the artificials basic
- * at the wrench residual. */
+ * every cable at its lower limit (fixed cables at 0), s at its lower bound, the artificials
+ * basic at the wrench residual. The ceiling rows are lp_ceilings' to write, after phase 1. */
 static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], const double *lower,
                      const double *upper, const uint8_t *fixed, int largest)
 {
-    const int structural = largest ? 2 * n + 1 : n;
+    const int structural = largest ? 2 * n + 1 : n, cols = structural + 6;
     lp->n = n;
     lp->m = largest ? 6 + n : 6;
-    lp->cols = structural + 6;
-    memset(lp->t, 0, (size_t)lp->m * LP_COLS * sizeof *lp->t);
+    lp->cols = cols;
+    memset(lp->t, 0, (size_t)6 * (size_t)cols * sizeof *lp->t);
     double s_lo = -INFINITY;
     for (int i = 0; i < n; ++i) {
         const int out = fixed && fixed[i];
@@ -555,16 +567,12 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
         lp->c[n] = 1.0;
         lp->status[n] = AT_LOWER;
         for (int i = 0; i < n; ++i) {
-            const int slack = n + 1 + i, row = 6 + i;
+            const int slack = n + 1 + i;
             lp->lo[slack] = 0.0;
             lp->hi[slack] = INFINITY;
             lp->c[slack] = 0.0;
-            lp->x[slack] = s_lo - lp->x[i];
-            lp->status[slack] = LP_BASIC;
-            lp->basis[row] = slack;
-            lp->t[LP_COLS * row + i] = 1.0;
-            lp->t[LP_COLS * row + n] = -1.0;
-            lp->t[LP_COLS * row + slack] = 1.0;
+            lp->status[slack] = LP_BASIC; /* in its ceiling row, once lp_ceilings writes it */
+            lp->basis[6 + i] = slack;
         }
     }
     lp->w_norm = lp->k_norm = 0.0;
@@ -576,9 +584,9 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
         }
         lp->w_norm += w[r] * w[r];
         lp->sign[r] = residual < 0.0 ? -1.0 : 1.0;
-        for (int i = 0; i < n; ++i) lp->t[LP_COLS * r + i] = lp->sign[r] * K[n * r + i];
+        for (int i = 0; i < n; ++i) lp->t[cols * r + i] = lp->sign[r] * K[n * r + i];
         const int artificial = structural + r;
-        lp->t[LP_COLS * r + artificial] = 1.0;
+        lp->t[cols * r + artificial] = 1.0;
         lp->c[artificial] = 0.0; /* phase 2's cost; lp_solve sets phase 1's */
         lp->lo[artificial] = 0.0;
         lp->hi[artificial] = INFINITY;
@@ -590,40 +598,52 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
     lp->k_norm = sqrt(lp->k_norm);
 }
 
-/* Gauss-Jordan step on the tableau: column col becomes the unit vector of row. */
-static void lp_pivot(lp_program *lp, int row, int col)
+/* The reduced costs for the costs lp->c on the tableau's first `rows` rows. */
+static void lp_price(lp_program *lp, int rows)
 {
-    double *p = lp->t + LP_COLS * row;
+    for (int j = 0; j < lp->cols; ++j) lp->d[j] = lp->status[j] == LP_BASIC ? 0.0 : lp->c[j];
+    for (int r = 0; r < rows; ++r) {
+        const double c_r = lp->c[lp->basis[r]];
+        if (c_r == 0.0) continue;
+        const double *q = lp->t + lp->cols * r;
+        for (int j = 0; j < lp->cols; ++j)
+            if (lp->status[j] != LP_BASIC) lp->d[j] -= c_r * q[j];
+    }
+}
+
+/* Gauss-Jordan step on the tableau's first `rows` rows and the reduced costs: column col
+ * becomes the unit vector of row. */
+static void lp_pivot(lp_program *lp, int rows, int row, int col)
+{
+    const int cols = lp->cols;
+    double *p = lp->t + cols * row;
     const double inverse = 1.0 / p[col];
-    for (int j = 0; j < lp->cols; ++j) p[j] *= inverse;
+    for (int j = 0; j < cols; ++j) p[j] *= inverse;
     p[col] = 1.0;
-    for (int r = 0; r < lp->m; ++r) {
-        double *q = lp->t + LP_COLS * r;
+    for (int r = 0; r <= rows; ++r) {
+        double *q = r < rows ? lp->t + cols * r : lp->d;
         const double factor = q[col];
         if (r == row || factor == 0.0) continue;
-        for (int j = 0; j < lp->cols; ++j) q[j] -= factor * p[j];
+        for (int j = 0; j < cols; ++j) q[j] -= factor * p[j];
         q[col] = 0.0;
     }
 }
 
-/* Simplex steps for the costs lp->c until no reduced cost improves: returns 1 at an
- * optimum, 0 if the program is unbounded or the steps run out (neither happens to the
- * programs here, whose costs are bounded below). */
-static int lp_phase(lp_program *lp, int64_t *pivots)
+/* Simplex steps on the tableau's first `rows` rows for the costs lp->c until no reduced
+ * cost improves: returns 1 at an optimum, 0 if the program is unbounded or the steps run out
+ * (neither happens to the programs here, whose costs are bounded below). */
+static int lp_phase(lp_program *lp, int rows, int64_t *pivots)
 {
-    const int64_t max_pivots = *pivots + 50 * (lp->m + lp->cols);
-    int bland = 0, costed[LP_ROWS];
+    const int64_t max_pivots = *pivots + 50 * (rows + lp->cols);
+    const int cols = lp->cols;
+    int bland = 0, degenerate = 0;
+    lp_price(lp, rows);
     while (*pivots < max_pivots) {
-        int n_costed = 0;
-        for (int r = 0; r < lp->m; ++r)
-            if (lp->c[lp->basis[r]] != 0.0) costed[n_costed++] = r;
         int enter = -1;
         double best_gain = LP_PRICE_TOL;
-        for (int j = 0; j < lp->cols; ++j) {
+        for (int j = 0; j < cols; ++j) {
             if (lp->status[j] == LP_BASIC || !(lp->lo[j] < lp->hi[j])) continue;
-            double d = lp->c[j];
-            for (int k = 0; k < n_costed; ++k) d -= lp->c[lp->basis[costed[k]]] * lp->t[LP_COLS * costed[k] + j];
-            const double gain = lp->status[j] == AT_LOWER ? -d : d; /* > 0: leaving the bound lowers the cost */
+            const double gain = lp->status[j] == AT_LOWER ? -lp->d[j] : lp->d[j]; /* > 0: leaving the bound lowers the cost */
             if (gain > best_gain) {
                 best_gain = gain;
                 enter = j;
@@ -635,12 +655,15 @@ static int lp_phase(lp_program *lp, int64_t *pivots)
         /* The ratio test: the entering variable's own range (a bound flip), or the first
          * basic variable to reach a bound. */
         double column_max = 0.0;
-        for (int r = 0; r < lp->m; ++r) column_max = fmax(column_max, fabs(lp->t[LP_COLS * r + enter]));
+        for (int r = 0; r < rows; ++r) {
+            const double a = fabs(lp->t[cols * r + enter]);
+            if (a > column_max) column_max = a;
+        }
         double step = lp->hi[enter] - lp->lo[enter];
         int leave = -1, leave_index = enter;
         double leave_pivot = 0.0;
-        for (int r = 0; r < lp->m; ++r) {
-            const double a = lp->t[LP_COLS * r + enter];
+        for (int r = 0; r < rows; ++r) {
+            const double a = lp->t[cols * r + enter];
             if (fabs(a) <= LP_PIVOT_TOL * column_max) continue;
             const double rate = -direction * a; /* of the basic variable, per unit step */
             const int k = lp->basis[r];
@@ -657,35 +680,77 @@ static int lp_phase(lp_program *lp, int64_t *pivots)
         }
         if (step == INFINITY) return 0;
         ++*pivots;
-        if (!(step > 0.0)) bland = 1;
+        degenerate = step > 0.0 ? 0 : degenerate + 1;
+        if (degenerate >= LP_DEGENERATE_RUN) bland = 1;
         lp->x[enter] += direction * step;
-        for (int r = 0; r < lp->m; ++r) lp->x[lp->basis[r]] -= direction * lp->t[LP_COLS * r + enter] * step;
+        for (int r = 0; r < rows; ++r) lp->x[lp->basis[r]] -= direction * lp->t[cols * r + enter] * step;
         if (leave < 0) { /* a bound flip: no pivot */
             lp->status[enter] = lp->status[enter] == AT_LOWER ? AT_UPPER : AT_LOWER;
             lp->x[enter] = lp->status[enter] == AT_LOWER ? lp->lo[enter] : lp->hi[enter];
             continue;
         }
         const int k = lp->basis[leave];
-        const int to_lower = -direction * lp->t[LP_COLS * leave + enter] < 0.0;
+        const int to_lower = -direction * lp->t[cols * leave + enter] < 0.0;
         lp->status[k] = to_lower ? AT_LOWER : AT_UPPER;
         lp->x[k] = to_lower ? lp->lo[k] : lp->hi[k];
         lp->basis[leave] = enter;
         lp->status[enter] = LP_BASIC;
-        lp_pivot(lp, leave, enter);
+        lp_pivot(lp, rows, leave, enter);
     }
     return 0;
 }
 
-/* Phase 1 (the artificials' sum), then phase 2 (the program's costs, the artificials held
- * at 0). Returns 1 at an optimum, 0 if no tensions within the limits as they are (with no
- * tolerance) meet the wrench, or the steps ran out. */
+/* The ∞-norm's ceiling rows u_i − s + σ_i = 0 in the basis phase 1 left on the wrench rows
+ * (σ_i basic in row 6 + i, s at its lower bound), then s lifted to the largest tension. Row
+ * 6 + i is the ceiling less the wrench row where u_i is basic, if it is (which zeroes u_i's
+ * column); σ_i = s − u_i may be negative. Lifting s by the most negative σ's deficit (s's
+ * column is −1 on every ceiling row, 0 on the wrench rows) makes every σ ≥ 0, that σ
+ * leaving the basis at 0 for s: one pivot. */
+static void lp_ceilings(lp_program *lp, int64_t *pivots)
+{
+    const int n = lp->n, cols = lp->cols, s = n;
+    int row_of[CS_MAX_CABLES];
+    for (int i = 0; i < n; ++i) row_of[i] = -1;
+    for (int r = 0; r < 6; ++r)
+        if (lp->basis[r] < n) row_of[lp->basis[r]] = r;
+    int lowest = -1;
+    for (int i = 0; i < n; ++i) {
+        const int row = 6 + i, slack = n + 1 + i;
+        double *q = lp->t + cols * row;
+        if (row_of[i] < 0)
+            memset(q, 0, (size_t)cols * sizeof *q);
+        else
+            for (int j = 0; j < cols; ++j) q[j] = -lp->t[cols * row_of[i] + j];
+        q[i] += 1.0;
+        q[s] = -1.0;
+        q[slack] = 1.0;
+        lp->x[slack] = lp->x[s] - lp->x[i];
+        if (lp->x[slack] < 0.0 && (lowest < 0 || lp->x[slack] < lp->x[n + 1 + lowest])) lowest = i;
+    }
+    if (lowest < 0) return;
+    const int row = 6 + lowest, slack = n + 1 + lowest;
+    const double lift = -lp->x[slack];
+    lp->x[s] += lift;
+    for (int i = 0; i < n; ++i) lp->x[n + 1 + i] += lift;
+    lp->x[slack] = 0.0;
+    lp->status[slack] = AT_LOWER;
+    lp->basis[row] = s;
+    lp->status[s] = LP_BASIC;
+    lp_pivot(lp, lp->m, row, s);
+    ++*pivots;
+}
+
+/* Phase 1 (the artificials' sum, on the wrench rows), then for the ∞-norm its ceiling rows
+ * (lp_ceilings), then phase 2 (the program's costs, the artificials held at 0). Returns 1 at
+ * an optimum, 0 if no tensions within the limits as they are (with no tolerance) meet the
+ * wrench, or the steps ran out. */
 static int lp_solve(lp_program *lp, int64_t *pivots)
 {
     double costs[LP_COLS];
     const int first_artificial = lp->cols - 6;
     memcpy(costs, lp->c, (size_t)lp->cols * sizeof *costs);
     for (int j = 0; j < lp->cols; ++j) lp->c[j] = j >= first_artificial ? 1.0 : 0.0;
-    const int ended = lp_phase(lp, pivots);
+    const int ended = lp_phase(lp, 6, pivots);
     memcpy(lp->c, costs, (size_t)lp->cols * sizeof *costs);
     double residual = 0.0, u_norm = 0.0;
     for (int r = 0; r < 6; ++r) residual += lp->x[first_artificial + r] * lp->x[first_artificial + r];
@@ -696,7 +761,8 @@ static int lp_solve(lp_program *lp, int64_t *pivots)
         lp->hi[a] = lp->x[a] = 0.0; /* basic ones carry rounding alone: dropped */
         if (lp->status[a] != LP_BASIC) lp->status[a] = AT_LOWER;
     }
-    return lp_phase(lp, pivots);
+    if (lp->m > 6) lp_ceilings(lp, pivots);
+    return lp_phase(lp, lp->m, pivots);
 }
 
 /* The minimum 2-norm tensions on a linear program's optimal face, as _face_qp in
@@ -741,7 +807,17 @@ static int face_qp(int n, const double *K, const double w[6], const double *lowe
         target[c] = 0.0;
         for (int r = 0; r < 6; ++r) face[m * r + c] = c < n_free ? K[n * r + index[c]] : tight_column[r];
     }
-    if (!qp(m, face, rhs, low, high, tol, NULL, target, weight, v, iterations)) return 0;
+    /* Six columns (a vertex that is not degenerate, nearly always): the face is the one point
+     * that meets the wrench, as qp() would find it, for one solve rather than its two. */
+    double square[36];
+    int point = m == 6;
+    if (point) {
+        memcpy(square, face, sizeof square);
+        memcpy(v, rhs, sizeof rhs);
+        point = cs_solve(6, square, v, 1);
+        for (int c = 0; point && c < m; ++c) point = v[c] >= low[c] - tol && v[c] <= high[c] + tol;
+    }
+    if (!point && !qp(m, face, rhs, low, high, tol, NULL, target, weight, v, iterations)) return 0;
     for (int c = 0; c < n_free; ++c) u[index[c]] = v[c];
     for (int i = 0; i < n; ++i)
         if (tight[i] && !(fixed && fixed[i])) u[i] = v[n_free];
@@ -787,9 +863,9 @@ static int min_norm_program(int n, const double *K, const double w[6], const dou
     for (int k = 0; k < lp.m; ++k) {
         const double c_k = lp.c[lp.basis[k]];
         if (c_k == 0.0) continue;
-        for (int r = 0; r < 6; ++r) y[r] += c_k * lp.sign[r] * lp.t[LP_COLS * k + first_artificial + r];
+        for (int r = 0; r < 6; ++r) y[r] += c_k * lp.sign[r] * lp.t[lp.cols * k + first_artificial + r];
         if (largest)
-            for (int i = 0; i < n; ++i) z[i] += c_k * lp.t[LP_COLS * k + n + 1 + i];
+            for (int i = 0; i < n; ++i) z[i] += c_k * lp.t[lp.cols * k + n + 1 + i];
     }
     const double least = largest ? lp.x[n] : INFINITY;
     double face_lower[CS_MAX_CABLES], face_upper[CS_MAX_CABLES];
