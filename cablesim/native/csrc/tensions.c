@@ -521,7 +521,7 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
  * phase 1 optimum says whether the program is feasible on the limits as they are: the
  * artificials it leaves carry a residual of rounding alone (LP_FEASIBLE_RTOL). */
 #define LP_ROWS (6 + CS_MAX_CABLES)
-#define LP_COLS (2 * CS_MAX_CABLES + 7) /* u, s, the n slacks σ, the 6 artificials */
+#define LP_COLS (2 * CS_MAX_CABLES + 7) /* the columns: u, the 6 artificials, then s and the σ */
 #define LP_PRICE_TOL 1e-11               /* a reduced cost counts as improving beyond this */
 #define LP_PIVOT_TOL 1e-11               /* of a column's largest entry: smaller ones are no pivots */
 #define LP_FEASIBLE_RTOL 1e-12           /* phase 1's residual × (|w| + |K|_F |u|) that is rounding */
@@ -529,7 +529,7 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
 enum { LP_BASIC = 3 };                   /* a variable's status, besides AT_LOWER and AT_UPPER */
 
 typedef struct {
-    int m, cols, n;                   /* rows, columns (the artificials last), cables */
+    int m, cols, n;                   /* rows, columns, cables */
     double t[LP_ROWS * LP_COLS];      /* the tableau B⁻¹ A, row stride cols */
     double d[LP_COLS];                /* the reduced costs c − Aᵀ B⁻ᵀ c_B, 0 on the basis */
     double x[LP_COLS], lo[LP_COLS], hi[LP_COLS], c[LP_COLS];
@@ -539,6 +539,12 @@ typedef struct {
     int8_t status[LP_COLS];
 } lp_program;
 
+/* The columns: u_i at i, artificial r at n + r, then the ∞-norm's s at n + 6 and σ_i at
+ * n + 7 + i, so that phase 1 (which has no use for s and the σ) works on the first n + 6. */
+static int lp_artificial(int n, int r) { return n + r; }
+static int lp_largest(int n) { return n + 6; }
+static int lp_slack(int n, int i) { return n + 7 + i; }
+
 /* The program of "min-1-norm" (largest = 0: min Σ u) or "min-inf-norm" (largest = 1:
  * variables (u, s, σ), min s s.t. K u = w, u_i − s + σ_i = 0, σ ≥ 0, s ≥ max lower), with
  * every cable at its lower limit (fixed cables at 0), s at its lower bound, the artificials
@@ -546,7 +552,7 @@ typedef struct {
 static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], const double *lower,
                      const double *upper, const uint8_t *fixed, int largest)
 {
-    const int structural = largest ? 2 * n + 1 : n, cols = structural + 6;
+    const int cols = largest ? 2 * n + 7 : n + 6, s = lp_largest(n);
     lp->n = n;
     lp->m = largest ? 6 + n : 6;
     lp->cols = cols;
@@ -562,12 +568,12 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
         s_lo = fmax(s_lo, lp->lo[i]);
     }
     if (largest) {
-        lp->lo[n] = lp->x[n] = s_lo;
-        lp->hi[n] = INFINITY;
-        lp->c[n] = 1.0;
-        lp->status[n] = AT_LOWER;
+        lp->lo[s] = lp->x[s] = s_lo;
+        lp->hi[s] = INFINITY;
+        lp->c[s] = 1.0;
+        lp->status[s] = AT_LOWER;
         for (int i = 0; i < n; ++i) {
-            const int slack = n + 1 + i;
+            const int slack = lp_slack(n, i);
             lp->lo[slack] = 0.0;
             lp->hi[slack] = INFINITY;
             lp->c[slack] = 0.0;
@@ -585,7 +591,7 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
         lp->w_norm += w[r] * w[r];
         lp->sign[r] = residual < 0.0 ? -1.0 : 1.0;
         for (int i = 0; i < n; ++i) lp->t[cols * r + i] = lp->sign[r] * K[n * r + i];
-        const int artificial = structural + r;
+        const int artificial = lp_artificial(n, r);
         lp->t[cols * r + artificial] = 1.0;
         lp->c[artificial] = 0.0; /* phase 2's cost; lp_solve sets phase 1's */
         lp->lo[artificial] = 0.0;
@@ -598,50 +604,52 @@ static void lp_setup(lp_program *lp, int n, const double *K, const double w[6], 
     lp->k_norm = sqrt(lp->k_norm);
 }
 
-/* The reduced costs for the costs lp->c on the tableau's first `rows` rows. */
-static void lp_price(lp_program *lp, int rows)
+/* The reduced costs for the costs lp->c, the tableau's first `rows` rows zero beyond its
+ * first `width` columns. */
+static void lp_price(lp_program *lp, int rows, int width)
 {
     for (int j = 0; j < lp->cols; ++j) lp->d[j] = lp->status[j] == LP_BASIC ? 0.0 : lp->c[j];
     for (int r = 0; r < rows; ++r) {
         const double c_r = lp->c[lp->basis[r]];
         if (c_r == 0.0) continue;
         const double *q = lp->t + lp->cols * r;
-        for (int j = 0; j < lp->cols; ++j)
+        for (int j = 0; j < width; ++j)
             if (lp->status[j] != LP_BASIC) lp->d[j] -= c_r * q[j];
     }
 }
 
-/* Gauss-Jordan step on the tableau's first `rows` rows and the reduced costs: column col
- * becomes the unit vector of row. */
-static void lp_pivot(lp_program *lp, int rows, int row, int col)
+/* Gauss-Jordan step on the tableau's first `rows` rows and `width` columns and the reduced
+ * costs: column col becomes the unit vector of row. */
+static void lp_pivot(lp_program *lp, int rows, int width, int row, int col)
 {
     const int cols = lp->cols;
     double *p = lp->t + cols * row;
     const double inverse = 1.0 / p[col];
-    for (int j = 0; j < cols; ++j) p[j] *= inverse;
+    for (int j = 0; j < width; ++j) p[j] *= inverse;
     p[col] = 1.0;
     for (int r = 0; r <= rows; ++r) {
         double *q = r < rows ? lp->t + cols * r : lp->d;
         const double factor = q[col];
         if (r == row || factor == 0.0) continue;
-        for (int j = 0; j < cols; ++j) q[j] -= factor * p[j];
+        for (int j = 0; j < width; ++j) q[j] -= factor * p[j];
         q[col] = 0.0;
     }
 }
 
-/* Simplex steps on the tableau's first `rows` rows for the costs lp->c until no reduced
- * cost improves: returns 1 at an optimum, 0 if the program is unbounded or the steps run out
- * (neither happens to the programs here, whose costs are bounded below). */
-static int lp_phase(lp_program *lp, int rows, int64_t *pivots)
+/* Simplex steps on the tableau's first `rows` rows and `width` columns (the others zero
+ * there, or not yet written) for the costs lp->c until no reduced cost improves: returns 1
+ * at an optimum, 0 if the program is unbounded or the steps run out (neither happens to the
+ * programs here, whose costs are bounded below). */
+static int lp_phase(lp_program *lp, int rows, int width, int64_t *pivots)
 {
-    const int64_t max_pivots = *pivots + 50 * (rows + lp->cols);
+    const int64_t max_pivots = *pivots + 50 * (rows + width);
     const int cols = lp->cols;
     int bland = 0, degenerate = 0;
-    lp_price(lp, rows);
+    lp_price(lp, rows, width);
     while (*pivots < max_pivots) {
         int enter = -1;
         double best_gain = LP_PRICE_TOL;
-        for (int j = 0; j < cols; ++j) {
+        for (int j = 0; j < width; ++j) {
             if (lp->status[j] == LP_BASIC || !(lp->lo[j] < lp->hi[j])) continue;
             const double gain = lp->status[j] == AT_LOWER ? -lp->d[j] : lp->d[j]; /* > 0: leaving the bound lowers the cost */
             if (gain > best_gain) {
@@ -695,7 +703,7 @@ static int lp_phase(lp_program *lp, int rows, int64_t *pivots)
         lp->x[k] = to_lower ? lp->lo[k] : lp->hi[k];
         lp->basis[leave] = enter;
         lp->status[enter] = LP_BASIC;
-        lp_pivot(lp, rows, leave, enter);
+        lp_pivot(lp, rows, width, leave, enter);
     }
     return 0;
 }
@@ -708,14 +716,14 @@ static int lp_phase(lp_program *lp, int rows, int64_t *pivots)
  * leaving the basis at 0 for s: one pivot. */
 static void lp_ceilings(lp_program *lp, int64_t *pivots)
 {
-    const int n = lp->n, cols = lp->cols, s = n;
+    const int n = lp->n, cols = lp->cols, s = lp_largest(n);
     int row_of[CS_MAX_CABLES];
     for (int i = 0; i < n; ++i) row_of[i] = -1;
     for (int r = 0; r < 6; ++r)
         if (lp->basis[r] < n) row_of[lp->basis[r]] = r;
     int lowest = -1;
     for (int i = 0; i < n; ++i) {
-        const int row = 6 + i, slack = n + 1 + i;
+        const int row = 6 + i, slack = lp_slack(n, i);
         double *q = lp->t + cols * row;
         if (row_of[i] < 0)
             memset(q, 0, (size_t)cols * sizeof *q);
@@ -725,18 +733,18 @@ static void lp_ceilings(lp_program *lp, int64_t *pivots)
         q[s] = -1.0;
         q[slack] = 1.0;
         lp->x[slack] = lp->x[s] - lp->x[i];
-        if (lp->x[slack] < 0.0 && (lowest < 0 || lp->x[slack] < lp->x[n + 1 + lowest])) lowest = i;
+        if (lp->x[slack] < 0.0 && (lowest < 0 || lp->x[slack] < lp->x[lp_slack(n, lowest)])) lowest = i;
     }
     if (lowest < 0) return;
-    const int row = 6 + lowest, slack = n + 1 + lowest;
+    const int row = 6 + lowest, slack = lp_slack(n, lowest);
     const double lift = -lp->x[slack];
     lp->x[s] += lift;
-    for (int i = 0; i < n; ++i) lp->x[n + 1 + i] += lift;
+    for (int i = 0; i < n; ++i) lp->x[lp_slack(n, i)] += lift;
     lp->x[slack] = 0.0;
     lp->status[slack] = AT_LOWER;
     lp->basis[row] = s;
     lp->status[s] = LP_BASIC;
-    lp_pivot(lp, lp->m, row, s);
+    lp_pivot(lp, lp->m, cols, row, s);
     ++*pivots;
 }
 
@@ -747,10 +755,10 @@ static void lp_ceilings(lp_program *lp, int64_t *pivots)
 static int lp_solve(lp_program *lp, int64_t *pivots)
 {
     double costs[LP_COLS];
-    const int first_artificial = lp->cols - 6;
+    const int first_artificial = lp_artificial(lp->n, 0), width = first_artificial + 6;
     memcpy(costs, lp->c, (size_t)lp->cols * sizeof *costs);
-    for (int j = 0; j < lp->cols; ++j) lp->c[j] = j >= first_artificial ? 1.0 : 0.0;
-    const int ended = lp_phase(lp, 6, pivots);
+    for (int j = 0; j < lp->cols; ++j) lp->c[j] = j >= first_artificial && j < width ? 1.0 : 0.0;
+    const int ended = lp_phase(lp, 6, width, pivots);
     memcpy(lp->c, costs, (size_t)lp->cols * sizeof *costs);
     double residual = 0.0, u_norm = 0.0;
     for (int r = 0; r < 6; ++r) residual += lp->x[first_artificial + r] * lp->x[first_artificial + r];
@@ -762,7 +770,7 @@ static int lp_solve(lp_program *lp, int64_t *pivots)
         if (lp->status[a] != LP_BASIC) lp->status[a] = AT_LOWER;
     }
     if (lp->m > 6) lp_ceilings(lp, pivots);
-    return lp_phase(lp, lp->m, pivots);
+    return lp_phase(lp, lp->m, lp->cols, pivots);
 }
 
 /* The minimum 2-norm tensions on a linear program's optimal face, as _face_qp in
@@ -858,16 +866,16 @@ static int min_norm_program(int n, const double *K, const double w[6], const dou
     }
     /* The multipliers c_Bᵀ B⁻¹: B⁻¹'s columns are the tableau's columns of the identity in A,
      * the artificials' (times their sign) for the wrench rows, the σ's for the ceilings. */
-    const int first_artificial = lp.cols - 6;
+    const int first_artificial = lp_artificial(n, 0);
     double y[6] = {0}, z[CS_MAX_CABLES] = {0};
     for (int k = 0; k < lp.m; ++k) {
         const double c_k = lp.c[lp.basis[k]];
         if (c_k == 0.0) continue;
         for (int r = 0; r < 6; ++r) y[r] += c_k * lp.sign[r] * lp.t[lp.cols * k + first_artificial + r];
         if (largest)
-            for (int i = 0; i < n; ++i) z[i] += c_k * lp.t[lp.cols * k + n + 1 + i];
+            for (int i = 0; i < n; ++i) z[i] += c_k * lp.t[lp.cols * k + lp_slack(n, i)];
     }
-    const double least = largest ? lp.x[n] : INFINITY;
+    const double least = largest ? lp.x[lp_largest(n)] : INFINITY;
     double face_lower[CS_MAX_CABLES], face_upper[CS_MAX_CABLES];
     uint8_t tight[CS_MAX_CABLES];
     for (int i = 0; i < n; ++i) {
