@@ -450,6 +450,33 @@ def test_the_linear_programs_in_c_are_highs_and_daqps_answer(method, count):
 
 @pytest.mark.compiler
 @pytest.mark.parametrize("method", LP_METHODS)
+def test_the_linear_programs_in_c_end_on_degenerate_programs(method):
+    """Programs whose vertices are all degenerate: the wrench of every cable at a common
+    floor (the one optimum, in both norms, is that floor, known without a solver), and
+    cables whose limits are equal mixed with free ones (against HiGHS and DAQP): the simplex
+    method ends, at the optimum, in a few pivots."""
+    rng = np.random.default_rng(41 + (method == "min-inf-norm"))
+    for trial in range(200):
+        n = int(rng.integers(7, 13))
+        K = rng.normal(size=(6, n)) * rng.uniform(0.2, 3.0, n)
+        lower = np.full(n, rng.uniform(0.0, 5.0))
+        upper = lower + rng.uniform(5.0, 50.0, n)
+        if trial % 2:
+            u, ok, iterations = c_distribute(method, K, K @ lower, lower, upper)
+            assert ok and iterations <= 4 * n
+            np.testing.assert_allclose(u, lower, rtol=0, atol=1e-12 * lower.max())
+            continue
+        pinned = rng.random(n) < 0.3
+        upper[pinned] = lower[pinned]
+        w = K @ rng.uniform(lower, upper)
+        expected = distribute_tensions(K, w, lower, upper, method=method)
+        u, ok, iterations = c_distribute(method, K, w, lower, upper)
+        assert ok and expected.feasible and iterations <= 4 * n
+        assert np.abs(u - expected.tensions).max() <= 1e-12 * np.abs(expected.tensions).max()
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("method", LP_METHODS)
 def test_the_c_loops_second_stage_is_the_least_2_norm_on_the_optimal_face(method):
     """Where a whole region of tensions is optimal (tests/samples.py), the C loop returns
     min-2-norm's tensions (DAQP) on it, whichever vertex its simplex method meets first:

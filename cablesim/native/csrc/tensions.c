@@ -502,7 +502,7 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
  * method: the programs are small and dense (6 rows for the 1-norm; 6 + n for the ∞-norm,
  * whose n rows u_i − s + σ_i = 0 need no artificial variable), the simplex method is exact
  * (it ends at a vertex, with the optimal basis' multipliers that the second stage needs) and
- * finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 70 kB for
+ * finite, and its tableau fits on the stack (LP_ROWS × LP_COLS doubles, 75 kB for
  * CS_MAX_CABLES; no heap; packed to the program's own width). An interior-point method would
  * give neither a vertex nor an end in a known number of steps. The reduced costs are kept,
  * updated by each pivot as one more row, rather than priced afresh at each step.
@@ -516,8 +516,9 @@ static int qp(int n, const double *K, const double w[6], const double *lower, co
  * Pricing is Dantzig's (the largest reduced cost); after LP_DEGENERATE_RUN degenerate steps
  * (of length 0) in a row, both the entering and the leaving variable follow Bland's
  * smallest-index rule to the phase's end, which cannot cycle: the method ends on degenerate
- * programs too (a floor every cable sits on, equal limits, symmetric robots). A shorter run
- * cannot cycle either: between runs the cost falls strictly, so no basis comes back. The
+ * programs too (a floor every cable sits on, equal limits, symmetric robots). Cycling is an
+ * endless run of degenerate steps, and between runs the cost falls strictly, so no basis
+ * comes back: Dantzig's rule through the short runs (common here) is finite too. The
  * phase 1 optimum says whether the program is feasible on the limits as they are: the
  * artificials it leaves carry a residual of rounding alone (LP_FEASIBLE_RTOL). */
 #define LP_ROWS (6 + CS_MAX_CABLES)
@@ -651,7 +652,8 @@ static int lp_phase(lp_program *lp, int rows, int width, int64_t *pivots)
         double best_gain = LP_PRICE_TOL;
         for (int j = 0; j < width; ++j) {
             if (lp->status[j] == LP_BASIC || !(lp->lo[j] < lp->hi[j])) continue;
-            const double gain = lp->status[j] == AT_LOWER ? -lp->d[j] : lp->d[j]; /* > 0: leaving the bound lowers the cost */
+            /* > 0: leaving the bound lowers the cost */
+            const double gain = lp->status[j] == AT_LOWER ? -lp->d[j] : lp->d[j];
             if (gain > best_gain) {
                 best_gain = gain;
                 enter = j;
@@ -778,7 +780,9 @@ static int lp_solve(lp_program *lp, int64_t *pivots)
  * cables marked tight all at one common tension. Cables left out (fixed) or with equal
  * bounds move to the wrench side; the tight ones become one column, their sum, of weight
  * their count: the face's equalities stay exact, with no slab for a tolerance to resolve.
- * Returns 1 with u those tensions, 0 if qp() finds none (rounding in a degenerate program). */
+ * A face of six columns (a vertex that is not degenerate) is one point, the square solve,
+ * taken if it is within the bounds and tol; any other face is qp()'s. Returns 1 with u those
+ * tensions, 0 if qp() finds none (rounding in a degenerate program). */
 static int face_qp(int n, const double *K, const double w[6], const double *lower, const double *upper,
                    const uint8_t *fixed, const uint8_t *tight, double tol, double *u, int64_t *iterations)
 {
@@ -815,8 +819,8 @@ static int face_qp(int n, const double *K, const double w[6], const double *lowe
         target[c] = 0.0;
         for (int r = 0; r < 6; ++r) face[m * r + c] = c < n_free ? K[n * r + index[c]] : tight_column[r];
     }
-    /* Six columns (a vertex that is not degenerate, nearly always): the face is the one point
-     * that meets the wrench, as qp() would find it, for one solve rather than its two. */
+    /* Six columns, nearly always: the one point meeting the wrench is the face's least 2-norm
+     * point, by one LU solve rather than qp()'s normal equations and refinement. */
     double square[36];
     int point = m == 6;
     if (point) {
