@@ -240,6 +240,9 @@ VANISHING_STRUCTURE: Final = 1e-50
 """A ``K`` with no entry this large is refused: its solves would overflow."""
 
 _DAQP_EQUALITY: Final = 5  # DAQP sense flag for an equality constraint
+# The cones over qhull's triangulated facets partition the polytope when their volumes add up
+# to qhull's own volume within this (rounding gives about 1e-15).
+HULL_VOLUME_RTOL: Final = 1e-9
 
 
 @functools.cache
@@ -965,13 +968,25 @@ def _polytope_centroid_qhull(normals: NDArray[np.float64], bounds: NDArray[np.fl
     except QhullError:
         return centre, 0
     try:
-        facets = points[ConvexHull(points).simplices]  # (F, r, r): r vertices each
+        hull = ConvexHull(points)
     except QhullError:
         return points.mean(axis=0), len(points)
+    facets = points[hull.simplices]  # (F, r, r): r vertices each
     volumes = np.abs(np.linalg.det(facets - centre))  # r! times each cone's volume
     total = float(volumes.sum())
     if not total > 0.0:
         return points.mean(axis=0), len(points)
+    if abs(total - math.factorial(r) * hull.volume) > HULL_VOLUME_RTOL * total:
+        # qhull triangulates the facets it merged (a vertex where more than r facets meet,
+        # as symmetric robots have) into simplices that can overlap: SEGESTA's centroid moved
+        # 2.6 N between neighbouring poses. Its volume (facet areas times distances) stays
+        # right, so the mismatch is the test; the Delaunay triangulation of the vertices, a
+        # hull in r + 1 dimensions and costlier, is a true partition.
+        from scipy.spatial import Delaunay
+
+        simplices = points[Delaunay(points).simplices]  # (S, r + 1, r)
+        volumes = np.abs(np.linalg.det(simplices[:, 1:] - simplices[:, :1]))
+        return volumes @ simplices.mean(axis=1) / float(volumes.sum()), len(points)
     # A cone's centroid is the mean of its r + 1 corners, the centre one of them.
     return volumes @ ((facets.sum(axis=1) + centre) / (r + 1)) / total, len(points)
 

@@ -278,3 +278,33 @@ def test_the_barycentre_of_a_point_is_that_point(n):
         assert result.feasible
         point = np.r_[lower[held], np.linalg.solve(K[:, free], w - K[:, held] @ lower[held])]
         np.testing.assert_allclose(result.tensions, point, rtol=0, atol=1e-9 * upper.max())
+
+
+def delaunay_centroid(points: np.ndarray) -> np.ndarray:
+    """The volume centroid of the convex hull of points (m, r): its Delaunay simplices'
+    centroids weighted by their volumes."""
+    from scipy.spatial import Delaunay
+
+    simplices = points[Delaunay(points).simplices]
+    volumes = np.abs(np.linalg.det(simplices[:, 1:] - simplices[:, :1]))
+    return volumes @ simplices.mean(axis=1) / volumes.sum()
+
+
+def test_the_barycentre_of_segesta_is_the_centroid_of_its_vertices_where_qhull_merges_facets():
+    # SEGESTA's symmetric 10 cables (a 4-D polytope) along its path at 10 kHz: at t = 5.6973 s
+    # qhull's triangulated hull overlapped and the centroid was 2.6 N off, between neighbours
+    # 0.02 N apart. Against brute-force vertices and their Delaunay centroid.
+    cfg = cablesim.load("segesta")
+    robot = cfg.robot.replace(tension_method="barycentre")
+    times = np.arange(56970, 56977) * 1e-4
+    q, qd, qdd = cfg.trajectory.evaluate(times)
+    tensions = robot.inverse_dynamics(q, qd, qdd)
+    K = robot.structure_matrix(q)
+    for k in range(len(times)):
+        w = K[k] @ tensions[k]
+        lower, upper = widened(robot.tension_lower, robot.tension_max)
+        corners = vertices(K[k], w, lower, upper)
+        basis = scipy.linalg.null_space(K[k])
+        centre = corners.mean(axis=0)
+        expected = centre + basis @ delaunay_centroid((corners - centre) @ basis)
+        np.testing.assert_allclose(tensions[k], expected, rtol=0, atol=1e-9 * upper.max())
