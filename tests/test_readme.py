@@ -55,3 +55,15 @@ QUICK_ROWS = ("cogiro",)
 def test_each_row_of_the_readme_library_table_is_what_the_tool_computes(name):
     line, _, _ = library_table.row(name)
     assert line in readme_library_table()
+
+
+@pytest.mark.slow
+@pytest.mark.compiler
+def test_the_tension_table_of_docs_is_what_the_tool_computes_for_suspended8():
+    """docs/tensions.md's rows of suspended8 (the C loop's distributions; 10 s), as
+    tools/tension_table.py prints them."""
+    from tools import tension_table
+
+    page = (README.parent / "docs" / "tensions.md").read_text(encoding="utf-8").splitlines()
+    assert tension_table.header()[0] in page
+    assert [line for line in page if line.startswith("| suspended8 |")] == tension_table.rows("suspended8")
