@@ -504,7 +504,9 @@ def test_without_a_compiler_the_command_says_what_to_install(tmp_path):
 
 @pytest.mark.compiler
 @pytest.mark.parametrize("method", ["min-1-norm", "min-inf-norm"])
-@pytest.mark.parametrize("name", LAWS)
+# The adaptive law in the quick set; the others (3 s each) in the slow one.
+@pytest.mark.parametrize("name", [law if law == "adaptive" else pytest.param(law, marks=pytest.mark.slow)
+                                  for law in LAWS])
 def test_the_linear_programs_in_the_c_loop_agree_with_the_oracle(cfg, method, name):
     """suspended8 distributing by a linear program: the C loop's simplex method in every
     law, continuous and sampled, against the oracle's HiGHS (then DAQP on the optimal face)."""

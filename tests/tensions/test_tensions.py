@@ -628,7 +628,8 @@ def test_malformed_batch_requests_raise_value_error_naming_the_argument():
 # --- batches ----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("n", (6, 8, 12))
+# n = 12: the barycentre's 6-D polytope takes about 10 s, so the slow set has it.
+@pytest.mark.parametrize("n", (6, 8, pytest.param(12, marks=pytest.mark.slow)))
 def test_batch_answers_equal_single_call_answers(n):
     rng = np.random.default_rng(1000 + n)
     problems = [straddling_problem(rng, n) for _ in range(60)]
