@@ -12,7 +12,8 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep")
+SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep",
+            "planning")
 
 
 def main(argv: list[str] | None = None) -> int:
