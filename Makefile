@@ -19,10 +19,10 @@ derive: $(STAMP)
 
 # Lint first, so that pytest's summary is the run's closing line.
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" -n auto
 
 test-all: $(STAMP)
-	HYPOTHESIS_PROFILE=thorough $(BIN)/python -m pytest -q
+	HYPOTHESIS_PROFILE=thorough $(BIN)/python -m pytest -q -n auto
 
 demo: $(STAMP)
 	$(BIN)/cablesim reproduce --out results/paper
