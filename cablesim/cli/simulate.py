@@ -18,7 +18,7 @@ from cablesim.io.output import check_target
 from cablesim.model.parameters import about_center_of_mass
 from cablesim.sim import scenario
 from cablesim.sim.scenario import controller_for
-from cablesim.sim.simulator import SimulationResult, late_events, simulate
+from cablesim.sim.simulator import SimulationResult, late_events, rigid_cable_notes, simulate
 
 ESTIMATES = ("table1", "table2")
 
@@ -153,7 +153,7 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
-    for note in late_events(cfg.plant, duration):
+    for note in [*rigid_cable_notes(cfg.robot), *late_events(cfg.plant, duration)]:
         print(f"note: {note}", file=sys.stderr)
     result = simulate(cfg.plant, law, cfg.trajectory, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label), keep_going=keep_going or None)

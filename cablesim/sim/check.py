@@ -13,6 +13,7 @@ from cablesim.model.geometry import readable_degrees
 from cablesim.model.robot import CableRobot
 from cablesim.sim.plant import CableBreak, Payload
 from cablesim.sim.scenario import RobotConfig
+from cablesim.sim.simulator import rigid_cable_notes
 
 CHECK_POSES = 10_001  # poses of the path that check() evaluates at most
 
@@ -65,7 +66,7 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "path_worst_time_s": worst["worst_time_s"],
         "path_feasible_without_events": path.inside,
         "events": phases,
-        "warnings": _tension_warnings(model, hover),
+        "warnings": _tension_warnings(model, hover) + rigid_cable_notes(model),
     }
 
 

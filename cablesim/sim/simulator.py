@@ -144,6 +144,19 @@ def late_events(plant: Plant, duration: float) -> list[str]:
             "and does not happen in it" for e in plant.events if e.time > duration + 1e-9]
 
 
+def rigid_cable_notes(robot: CableRobot) -> list[str]:
+    """A note if the robot file gives some cable an elastic or catenary model, which only
+    the statics use (cablesim.model.statics): the plant and the laws take every cable as
+    rigid, a run must not pass for one on stretching cables."""
+    models = [(i, m.kind) for i, m in enumerate(robot.cable_models) if not m.rigid]
+    if not models:
+        return []
+    listed = ", ".join(f"{i} ({kind})" for i, kind in models)
+    which = f"cables {listed} have" if len(models) > 1 else f"cable {listed} has"
+    return [f"{which} a cable model that the simulator does not use yet: the plant and the "
+            "controllers take every cable as rigid (docs/cables.md); `cablesim stiffness` uses it"]
+
+
 def _event_name(event: object) -> str:
     if isinstance(event, CableBreak):
         return f"break of cable {event.cable}"

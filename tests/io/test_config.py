@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import cablesim
+from cablesim.cli import main
 from cablesim.io import robot_file, toml
 from cablesim.model.cables import RIGID, make_model
 from cablesim.model.geometry import default_bounds
@@ -560,3 +561,21 @@ def test_rigid_stays_the_default_and_the_same_robot():
 def test_cable_model_fields_are_checked_once_with_field_value_and_limit(all_cables, first, expected):
     # A problem of [all_cables] is said once, not once for every cable that takes it.
     assert expected in only_problem(with_models(all_cables, first))
+
+
+def test_check_and_simulate_say_the_simulator_takes_elastic_cables_as_rigid(tmp_path, capsys):
+    """Cable models feed the statics only: a run on a file with elastic cables must not pass
+    for a run on stretching cables."""
+    text = robot_file.builtin_text("default").replace('# model = "elastic"', 'model = "elastic"', 1).replace(
+        "# axial_stiffness = 1.0e5", "axial_stiffness = 1.0e5", 1)
+    elastic = robot_file.loads(text)
+    assert [m.kind for m in elastic.robot.cable_models] == ["elastic"] * 6
+    (note,) = [w for w in check.check(elastic)["warnings"] if "cable model" in w]
+    assert note.startswith("cables 0 (elastic), 1 (elastic)") and "take every cable as rigid" in note
+    assert not [w for w in check.check(robot_file.load("default"))["warnings"] if "cable model" in w]
+    path = tmp_path / "elastic.toml"
+    path.write_text(text)
+    assert main(["simulate", "--robot", str(path), "--controller", "adaptive", "--duration", "0.01",
+                 "--no-figures",
+                 "--out", str(tmp_path / "run")]) == 0
+    assert "take every cable as rigid" in capsys.readouterr().err
