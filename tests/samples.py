@@ -3,6 +3,8 @@ the command line, data files): seeded, written once."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 RATE_HZ = 500.0
@@ -53,3 +55,19 @@ def wide_optimal_face(rng, n: int, largest: bool):
         face_upper = np.where(S, upper, lower)
         u = rng.uniform(lower, face_upper)
     return K, K @ u, lower, upper, face_upper
+
+
+def tension_vertices(K, wrench, lower, upper) -> np.ndarray:
+    """Every vertex of {K u = w, lower <= u <= upper} by brute force (rows): n - 6 cables at a
+    bound, the other six solved, kept where within the bounds."""
+    n = K.shape[1]
+    found = []
+    for held in itertools.combinations(range(n), n - 6):
+        free = [i for i in range(n) if i not in held]
+        for sides in itertools.product((lower, upper), repeat=n - 6):
+            u = np.zeros(n)
+            u[list(held)] = [side[i] for side, i in zip(sides, held, strict=True)]
+            u[free] = np.linalg.solve(K[:, free], wrench - K[:, list(held)] @ u[list(held)])
+            if np.all(u >= lower - 1e-9) and np.all(u <= upper + 1e-9):
+                found.append(u)
+    return np.array(found)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import shlex
 from pathlib import Path
 
@@ -15,17 +14,6 @@ TRAJECTORY_FILE = "retimed.csv"
 FIGURE_FILE = "velocity.png"
 # Distributions that may find no tensions where some exist (cablesim.tensions.distribute).
 INCOMPLETE_METHODS = ("closed-form", "puncture")
-
-
-def _speed(text: str) -> float:
-    """An argparse type: a positive, finite winch speed (m/s)."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive winch speed in m/s, got {text!r}")
-    return value
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -40,7 +28,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "time scaling of the trajectory.")
     common.add_robot_option(p)
     common.add_trajectory_option(p)
-    p.add_argument("--cable-speed", type=_speed, default=None, metavar="M/S",
+    p.add_argument("--cable-speed", type=common.positive("a positive winch speed in m/s"), default=None,
+                   metavar="M/S",
                    help="largest winch speed |dl/dt| of every cable (m/s; default: none, robot files "
                    "have no winch speed limit)")
     p.add_argument("--grid", type=int, default=DEFAULT_GRID, metavar="N",

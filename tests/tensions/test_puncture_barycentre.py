@@ -8,8 +8,6 @@ bounds, found by bisection)."""
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 import scipy.linalg
@@ -20,6 +18,7 @@ import cablesim
 from cablesim.analysis.continuity import tension_steps
 from cablesim.checks import bound_tolerance
 from cablesim.tensions.distribute import distribute_tensions
+from tests import samples
 
 
 def feasible_problem(rng: np.random.Generator, n: int):
@@ -52,21 +51,6 @@ def lp_margin(K, w, lower, upper) -> float:
     return float(fit.x[n])
 
 
-def vertices(K, w, lower, upper) -> np.ndarray:
-    """Every vertex of {K u = w, lower <= u <= upper}: n - 6 cables at a bound, the other six solved."""
-    n = K.shape[1]
-    found = []
-    for held in itertools.combinations(range(n), n - 6):
-        free = [i for i in range(n) if i not in held]
-        for sides in itertools.product((lower, upper), repeat=n - 6):
-            u = np.zeros(n)
-            u[list(held)] = [side[i] for side, i in zip(sides, held, strict=True)]
-            u[free] = np.linalg.solve(K[:, free], w - K[:, list(held)] @ u[list(held)])
-            if np.all(u >= lower - 1e-9) and np.all(u <= upper + 1e-9):
-                found.append(u)
-    return np.array(found)
-
-
 def widened(lower, upper):
     """The bounds the barycentre's polytope has (the docstring): widened by the bound tolerance."""
     tol = bound_tolerance(lower, upper)
@@ -86,7 +70,7 @@ def test_the_barycentre_of_one_redundant_cable_is_the_middle_of_the_tension_segm
     rng = np.random.default_rng(71)
     for _ in range(100):
         K, w, lower, upper = feasible_problem(rng, 7)
-        ends = vertices(K, w, *widened(lower, upper))
+        ends = samples.tension_vertices(K, w, *widened(lower, upper))
         assert len(ends) == 2  # a segment in a 1-D null space
         result = distribute_tensions(K, w, lower, upper, method="barycentre")
         assert result.feasible and result.iterations == 2
@@ -98,7 +82,7 @@ def test_the_barycentre_of_two_redundant_cables_is_the_area_centroid_of_the_tens
     clipped = 0
     for _ in range(100):
         K, w, lower, upper = feasible_problem(rng, 8)
-        corners = vertices(K, w, *widened(lower, upper))
+        corners = samples.tension_vertices(K, w, *widened(lower, upper))
         # Another basis than the method's: the centroid is affine-invariant.
         basis = scipy.linalg.null_space(K)
         origin = corners.mean(axis=0)
@@ -118,7 +102,7 @@ def test_the_barycentre_in_three_dimensions_is_the_mean_of_the_tension_polytope(
     K, w, lower, upper = feasible_problem(rng, 9)
     result = distribute_tensions(K, w, lower, upper, method="barycentre")
     assert result.feasible
-    corners = vertices(K, w, lower, upper)
+    corners = samples.tension_vertices(K, w, lower, upper)
     basis = scipy.linalg.null_space(K)
     origin = corners.mean(axis=0)
     box = (corners - origin) @ basis
@@ -303,7 +287,7 @@ def test_the_barycentre_of_segesta_is_the_centroid_of_its_vertices_where_qhull_m
     for k in range(len(times)):
         w = K[k] @ tensions[k]
         lower, upper = widened(robot.tension_lower, robot.tension_max)
-        corners = vertices(K[k], w, lower, upper)
+        corners = samples.tension_vertices(K[k], w, lower, upper)
         basis = scipy.linalg.null_space(K[k])
         centre = corners.mean(axis=0)
         expected = centre + basis @ delaunay_centroid((corners - centre) @ basis)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -372,19 +370,6 @@ def test_weights_shift_the_min_2_norm_away_from_costly_cables():
     np.testing.assert_array_equal(batch.tensions[1], weighted.tensions)
 
 
-def vertices(K, wrench, lower, upper):
-    """Every vertex of {K u = w, lower <= u <= upper}: n - 6 cables at a bound, the other six solved."""
-    n = K.shape[1]
-    for held in itertools.combinations(range(n), n - 6):
-        free = [i for i in range(n) if i not in held]
-        for sides in itertools.product((lower, upper), repeat=n - 6):
-            u = np.zeros(n)
-            u[list(held)] = [side[i] for side, i in zip(sides, held, strict=True)]
-            u[free] = np.linalg.solve(K[:, free], wrench - K[:, list(held)] @ u[list(held)])
-            if np.all(u >= lower - 1e-9) and np.all(u <= upper + 1e-9):
-                yield u
-
-
 @pytest.mark.parametrize("n", (7, 8))
 def test_min_1_norm_is_the_least_total_tension_of_every_vertex(n):
     rng = np.random.default_rng(790 + n)
@@ -392,7 +377,7 @@ def test_min_1_norm_is_the_least_total_tension_of_every_vertex(n):
         K, wrench, lower, upper, _ = feasible_problem(rng, n)
         result = distribute_tensions(K, wrench, lower, upper, method="min-1-norm")
         assert_meets_wrench(result, K, wrench, lower, upper)
-        least = min(u.sum() for u in vertices(K, wrench, lower, upper))
+        least = min(u.sum() for u in samples.tension_vertices(K, wrench, lower, upper))
         assert result.tensions.sum() == pytest.approx(least, rel=1e-9)
 
 
