@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import shlex
 from pathlib import Path
 
@@ -79,6 +80,12 @@ def run(args: argparse.Namespace) -> int:
     if not retimed.within_limits and retimed.margin_min_N >= 0:
         print(f"warning: the written motion runs a winch at {retimed.max_cable_speed:.4g} m/s, past "
               f"--cable-speed {args.cable_speed:g}; a finer --grid helps")
+    period = 2 * math.pi / math.sqrt(float(cfg.gains.kp.min()))  # the tracking loop's slowest mode
+    if retimed.duration < period:
+        print(f"warning: the motion lasts {retimed.duration:.3g} s, less than the period {period:.3g} s of "
+              "the slowest mode of the robot's tracking gains (2π/√kp): a law with these gains will not "
+              "follow it where its model is off; the limits allow it (a light platform on high ratings), "
+              "--cable-speed or lower [tensions] max slow it down")
     if robot.tension_method in INCOMPLETE_METHODS:
         print("note: the timing rides the limits of the tensions that exist; the robot's "
               f"{robot.tension_method} distribution is not complete and may find none near them: follow "

@@ -242,6 +242,18 @@ def test_inverse_dynamics_follows_the_retimed_path_within_the_tension_limits(nam
 
 
 # ------------------------------------------------------------------ the command
+def test_the_command_warns_of_a_motion_faster_than_the_tracking_gains(tmp_path, capsys):
+    """SEGESTA's 0.125 kg on 5 kN ratings may cross its path in 9 ms, far inside the 0.31 s
+    period of its gains (kp = 400/s²): inverse dynamics from the 2 % mass error diverges on it.
+    CoGiRo's timing is slower than its gains' period and gets no warning."""
+    assert main(["retime", "--robot", "segesta", "--out", str(tmp_path / "s"), "--no-figures"]) == 0
+    assert "less than the period 0.314 s" in capsys.readouterr().out
+    retimed = read_trajectory(tmp_path / "s" / "retimed.csv")
+    assert retimed.duration < 2 * math.pi / math.sqrt(400.0)
+    assert main(["retime", "--robot", "cogiro", "--out", str(tmp_path / "c"), "--no-figures"]) == 0
+    assert "period" not in capsys.readouterr().out
+
+
 def test_the_command_writes_the_trajectory_the_figure_and_the_summary(tmp_path, capsys):
     out = tmp_path / "fast"
     options = ["--robot", "suspended8", "--cable-speed", "1.5", "--grid", "300", "--out", str(out)]
