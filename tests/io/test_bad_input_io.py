@@ -381,7 +381,12 @@ class Server:
         self.socket = socket.create_server(("127.0.0.1", 0))
         self.port = self.socket.getsockname()[1]
         self.held: list[socket.socket] = []
-        threading.Thread(target=self._serve, daemon=True).start()
+        # close() may run while the thread is between accept and holding a connection:
+        # the lock makes the thread close what it accepted after close(), or a connection
+        # left unclosed surfaces as a ResourceWarning in some later test
+        self.lock, self.closed = threading.Lock(), False
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
 
     def _serve(self) -> None:
         while True:
@@ -394,15 +399,23 @@ class Server:
                     connection.sendall(self.greeting)
             except OSError:
                 pass
-            if self.hang_up:
-                connection.close()
-            else:
-                self.held.append(connection)
+            with self.lock:
+                if self.hang_up or self.closed:
+                    connection.close()
+                else:
+                    self.held.append(connection)
 
     def close(self) -> None:
-        self.socket.close()
-        for connection in self.held:
-            connection.close()
+        with self.lock:
+            self.closed = True
+            try:  # wakes the thread's accept, which close alone does not on Linux
+                self.socket.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            self.socket.close()
+            for connection in self.held:
+                connection.close()
+        self.thread.join(timeout=5)
 
 
 @pytest.mark.parametrize("greeting, hang_up, why", [
