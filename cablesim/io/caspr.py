@@ -5,9 +5,10 @@ CASPR (github.com/darwinlau/CASPR) describes a cable robot in two XML files: the
 with its force limits and attachments). cablesim models one rigid platform on a 6-DOF
 joint with straight cables between a base point and a platform point, so this module
 reads exactly that: a single ``link_rigid`` on a ``SPATIAL_EULER_XYZ`` joint, with
-``cable_ideal`` cables from a base point or a ``base_rotating_pulley`` (a swivel pulley,
-as robot files hold them) to a platform point. Anything in the files that would change
-the model (more links, another joint, screw-drive pulleys, elastic cables, a cable over
+``cable_ideal`` and ``cable_linear_spring`` (elastic: its ``K`` is the axial stiffness EA)
+cables from a base point or a ``base_rotating_pulley`` (a swivel pulley, as robot files
+hold them) to a platform point. Anything in the files that would change the model (more
+links, another joint, screw-drive pulleys, passive or variable-stiffness cables, a cable over
 several segments, an element this reader does not know, lengths in millimetres) is
 refused by name with :class:`CasprImportError`, every problem at once and one root cause
 once; elements that do not change the model (display settings, the end-effector point,
@@ -78,6 +79,7 @@ from cablesim.analysis import workspace
 from cablesim.identification.excitation import ANGLE_LIMIT_DEG
 from cablesim.io import datafile, inputs, output, robot_file, toml
 from cablesim.model import geometry, parameters
+from cablesim.model.cables import CableModel, make_model
 from cablesim.model.robot import POINT_ANCHOR_AXIS, STANDARD_GRAVITY, CableRobot
 from cablesim.model.trajectories import PaperTrajectory
 
@@ -166,7 +168,7 @@ def euler_angles(rotation: ArrayLike) -> np.ndarray:
 # ------------------------------------------------------------------------ the model
 @dataclass(frozen=True)
 class CasprCable:
-    """One ``cable_ideal`` as the file gives it."""
+    """One ``cable_ideal`` or ``cable_linear_spring`` as the file gives it."""
 
     name: str
     reference: str  # attachment_reference: "joint" or "com"
@@ -176,6 +178,14 @@ class CasprCable:
     force_max: float
     pulley_radius: float = 0.0  # <base_rotating_pulley>: the wheel's radius (m); 0: a point
     cable_entry: np.ndarray | None = None  # its <cable_entry_vector> (the cable's way in)
+    # <cable_linear_spring>'s <K> (N): CASPR's spring constant is K/length, so K is EA
+    axial_stiffness: float | None = None
+
+    @property
+    def model(self) -> CableModel:
+        if self.axial_stiffness is None:
+            return make_model("rigid", self.name)
+        return make_model("elastic", self.name, axial_stiffness=self.axial_stiffness)
 
     @property
     def pulley_axis(self) -> np.ndarray:
@@ -286,7 +296,8 @@ class CasprModel:
             tension_min=[c.force_min for c in self.cables], tension_max=self.tension_max,
             tension_floor=choice.floor, tension_method=choice.method,
             pulley_radii=[c.pulley_radius for c in self.cables],
-            pulley_axes=[c.pulley_axis for c in self.cables], name=name,
+            pulley_axes=[c.pulley_axis for c in self.cables],
+            cable_models=[c.model for c in self.cables], name=name,
         )
 
     @functools.cached_property
@@ -543,8 +554,9 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
 
 
 # CASPR's other cable models and attachments (SystemModelCables, CableModelBase): known,
-# but not what cablesim simulates.
-OTHER_CABLE_MODELS = ("cable_linear_spring", "cable_passive_linear_spring", "cable_vsd_torsion_spring",
+# but not what cablesim models (a passive spring has no winch; the others a variable stiffness).
+ELASTIC_CABLE = "cable_linear_spring"
+OTHER_CABLE_MODELS = ("cable_passive_linear_spring", "cable_vsd_torsion_spring",
                       "cable_vsd_flexure_linear", "cable_vsd_polynomial", "muscle_hill_type",
                       "pneumatic_artificial_muscle")
 PULLEY_ATTACHMENTS = ("screw_base_rotating_pulley",)  # refused; base_rotating_pulley is read
@@ -592,11 +604,12 @@ def _read_cable_set(element: ET.Element, set_id: str, read: _Reader) -> list[Cas
         name = item.get("name", f"#{k + 1}")
         where = f"cable_set {set_id!r}/{item.tag} {name!r}"
         if item.tag in OTHER_CABLE_MODELS:
-            read.problem(where, f"cable model <{item.tag}> is not supported: cablesim models ideal "
-                         "(inextensible, massless) cables, <cable_ideal>")
+            read.problem(where, f"cable model <{item.tag}> is not supported: cablesim models winched "
+                         f"cables, ideal (<cable_ideal>) or elastic (<{ELASTIC_CABLE}>)")
             continue
-        if item.tag != "cable_ideal":
-            read.problem(where, f"unsupported element <{item.tag}> (cablesim reads cable_ideal)")
+        if item.tag not in ("cable_ideal", ELASTIC_CABLE):
+            read.problem(where, f"unsupported element <{item.tag}> (cablesim reads cable_ideal and "
+                         f"{ELASTIC_CABLE})")
             continue
         cable = _read_cable(item, where, name, read)
         if cable is not None:
@@ -626,16 +639,23 @@ def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> Caspr
         read.problem(where, f"attachment_reference must be \"joint\" or \"com\", got {reference!r}")
     parts = read.children(item, where, {"properties": None, "attachments": None})
     force_min = force_max = math.nan
+    stiffness = None
     properties = read.required(parts, "properties", where)
     if properties is not None:
-        items = read.children(properties, f"{where}/properties", {
-            "force_min": None, "force_max": None,
-            "diameter": "cable diameter, not used (cablesim's cables are lines)",
-        })
-        force_min = read.number(read.required(items, "force_min", f"{where}/properties"),
-                                f"{where}/properties/force_min")
-        force_max = read.number(read.required(items, "force_max", f"{where}/properties"),
-                                f"{where}/properties/force_max")
+        pw = f"{where}/properties"
+        known: dict[str, str | None] = {"force_min": None, "force_max": None,
+                                        "diameter": "cable diameter, not used (cablesim's cables are lines)"}
+        elastic = item.tag == ELASTIC_CABLE
+        if elastic:
+            known["K"] = None
+        items = read.children(properties, pw, known)
+        force_min = read.number(read.required(items, "force_min", pw), f"{pw}/force_min")
+        force_max = read.number(read.required(items, "force_max", pw), f"{pw}/force_max")
+        if elastic:
+            stiffness = read.number(read.required(items, "K", pw), f"{pw}/K")
+            if math.isfinite(stiffness) and not 0 < stiffness <= checks.MAX_FORCE_N:
+                read.problem(f"{pw}/K", f"expected an axial stiffness EA in (0, {checks.MAX_FORCE_N:g}] N "
+                             f"(CASPR's spring constant is K/length), got {stiffness:g}")
     attachments = read.required(parts, "attachments", where)
     if attachments is None:
         return None
@@ -689,9 +709,15 @@ def _read_cable(item: ET.Element, where: str, name: str, read: _Reader) -> Caspr
         read.problem(f"{where}/attachments", "expected one attachment on link 0 (base) and one on "
                      f"link 1 (platform), got {'links ' + str(sorted(points)) if points else 'none'}")
         return None
+    if radius > 0 and stiffness is not None:
+        read.problem(f"{where}/attachments", f"a <{ELASTIC_CABLE}> over a <base_rotating_pulley> is not "
+                     "supported: cablesim's elastic cables run between point anchors")
+        return None
     if radius > 0 and entry is not None and np.all(np.isfinite(entry)) and np.any(entry):
-        return CasprCable(name, reference, points[0], points[1], force_min, force_max, radius, entry)
-    return CasprCable(name, reference, points[0], points[1], force_min, force_max)
+        return CasprCable(name, reference, points[0], points[1], force_min, force_max, radius, entry,
+                          axial_stiffness=stiffness)
+    return CasprCable(name, reference, points[0], points[1], force_min, force_max,
+                      axial_stiffness=stiffness)
 
 
 def read_model(bodies_path: str | Path, cables_path: str | Path, cable_set: str | None = None) -> CasprModel:
@@ -1003,6 +1029,9 @@ def robot_toml(model: CasprModel, name: str, description: str, source: str,
         else:
             table["base_anchor"] = toml.Commented(_rounded_list(b),
                                                   f"link 0 [{_xml_numbers(cable.base_location)}]")
+        if cable.axial_stiffness is not None:
+            table |= {"model": toml.Commented("elastic", f"<{ELASTIC_CABLE}>"),
+                      "axial_stiffness": toml.Commented(cable.axial_stiffness, f"N, <{ELASTIC_CABLE}> <K>")}
         cables_tables.append(toml.Commented(
             table, f"{k + 1}: {toml.string(cable.name)}, attachment_reference=\"{cable.reference}\""))
     return toml.toml_text({
@@ -1256,7 +1285,14 @@ def verify_robot_file(text: str, model: CasprModel, name: str, description: str,
         if set(cable) != set(meant):
             raise ValueError(f"the robot file written for {name!r} reads back with cables[{k}] keys "
                              f"{sorted(cable)}, not {sorted(meant)}; please report this with the CASPR files")
-        numbers += [(f"cables[{k}].{key}", cable[key], value) for key, value in meant.items()]
+        for key, value in meant.items():
+            if isinstance(value, str):  # the cable's model
+                if cable[key] != value:
+                    raise ValueError(f"the robot file written for {name!r} reads back with "
+                                     f"cables[{k}].{key} {cable[key]!r}, not {value!r}; please report "
+                                     "this with the CASPR files")
+            else:
+                numbers.append((f"cables[{k}].{key}", cable[key], value))
     for what, got, meant in numbers:
         meant_values = np.asarray(meant, dtype=float)
         got_values = np.asarray(got, dtype=float)  # type: ignore[arg-type]  # TOML numbers or lists

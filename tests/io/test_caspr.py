@@ -18,6 +18,7 @@ import pytest
 from cablesim import checks
 from cablesim.analysis import workspace as ws
 from cablesim.io import caspr, robot_file
+from cablesim.model.cables import cable_end
 from cablesim.model.parameters import inertia_matrix
 from cablesim.model.trajectories import PaperTrajectory
 from cablesim.sim import check, scenario
@@ -272,17 +273,63 @@ def test_multi_link_body_is_refused_naming_the_links(files):
 
 
 def test_other_cable_models_and_unknown_elements_are_refused_by_name(files):
-    cables = cables_xml().replace(cable_xml(2), cable_xml(2, model="cable_linear_spring"), 1)
+    cables = cables_xml().replace(cable_xml(2), cable_xml(2, model="cable_passive_linear_spring"), 1)
     cables = cables.replace("<force_max>500.0</force_max>",
                             "<force_max>500.0</force_max><stiffness>1</stiffness>", 1)
     bodies = bodies_xml(joint="S_EULER_XYZ", extra="\n          <damping>0.1</damping>")
     found = problems(*files(bodies=bodies, cables=cables))
     text = "\n".join(found)
-    for fact in ("cable model <cable_linear_spring> is not supported", "cable 3",
+    for fact in ("cable model <cable_passive_linear_spring> is not supported", "cable 3",
                  "unsupported element <stiffness>", "cable 1",
                  "type 'S_EULER_XYZ' is not supported", "unsupported element <damping>"):
         assert fact in text, fact
     assert len(found) == 4  # all at once, each once
+
+
+def spring_cable_xml(k: int, stiffness: str | None) -> str:
+    """cable_xml(k) as CASPR's <cable_linear_spring>, with <K> (None: without it)."""
+    spring = cable_xml(k, model="cable_linear_spring")
+    if stiffness is None:
+        return spring
+    return spring.replace("<properties>", f"<properties><K>{stiffness}</K>", 1)
+
+
+def test_linear_spring_cables_are_imported_as_elastic_with_caspr_stiffness(files, tmp_path):
+    cables = cables_xml().replace(cable_xml(2), spring_cable_xml(2, "13000"), 1)
+    bodies, cables_path = files(cables=cables)
+    cfg = load_text(tmp_path, caspr.import_caspr(bodies, cables_path))
+    models = cfg.robot.cable_models
+    assert [m.kind for m in models] == ["rigid"] * 2 + ["elastic"] + ["rigid"] * 5
+    # CASPR's CableModelLinearSpring: the spring constant is K / length. cablesim's elastic
+    # cable, stretched by a hair, has the axial stiffness EA / L0 at its anchor.
+    q = cfg.trajectory.evaluate(0.0)[0]
+    a_world = cfg.robot.rotation_matrix(q) @ cfg.robot.platform_anchors[2] + q[:3]
+    b = cfg.robot.base_anchors[2]
+    length = float(np.linalg.norm(b - a_world))
+    end = cable_end(models[2], a_world, b, length * (1 - 1e-12))
+    assert end.axial == pytest.approx(13000 / length, rel=1e-9)
+
+
+@pytest.mark.parametrize(("stiffness", "message"), [
+    (None, "cable 3'/properties: missing element <K>"),
+    ("-5", "cable 3'/properties/K: expected an axial stiffness EA in (0, 1e+15] N"),
+    ("stiff", "cable 3'/properties/K: expected 1 finite number(s), got 'stiff'"),
+])
+def test_a_linear_spring_without_a_good_stiffness_is_refused_by_name(files, stiffness, message):
+    cables = cables_xml().replace(cable_xml(2), spring_cable_xml(2, stiffness), 1)
+    text = "\n".join(problems(*files(cables=cables)))
+    assert message in text
+
+
+def test_a_linear_spring_over_a_pulley_is_refused_by_name(files):
+    pulley = """<base_rotating_pulley><fixed_location>1 1 3</fixed_location>
+          <pulley_radius>0.05</pulley_radius><cable_entry_vector>0 0 1</cable_entry_vector>
+          </base_rotating_pulley>"""
+    spring = cable_xml(2, base=pulley, model="cable_linear_spring").replace("<properties>",
+                                                                             "<properties><K>1e4</K>")
+    text = "\n".join(problems(*files(cables=cables_xml().replace(cable_xml(2), spring, 1))))
+    assert ("cable 3'/attachments: a <cable_linear_spring> over a <base_rotating_pulley> is not "
+            "supported") in text
 
 
 def test_bad_numbers_and_missing_fields_are_named(files):
