@@ -1,15 +1,17 @@
 """`cablesim stiffness FILE --pose ...`: the platform at rest on elastic or sagging cables at
-a pose, its stiffness and its lowest vibration modes (cablesim.model.statics)."""
+a pose, its stiffness and its lowest vibration modes (cablesim.model.statics); with --out,
+the lowest frequency over the horizontal slice through that pose (cablesim.analysis.stiffness)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 
 from cablesim.cli import common
-from cablesim.io import robot_file
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -26,6 +28,13 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "the robot file's trajectory)")
     p.add_argument("--modes", type=int, default=6, choices=range(1, 7), metavar="1..6",
                    help="how many of the lowest modes to print (default: %(default)s)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="also map the lowest eigenfrequency over the x, y of the robot file's "
+                   "[workspace] box at the pose's height and orientation into DIR "
+                   "(stiffness_xy.png, stiffness.npz, summary.json)")
+    p.add_argument("--resolution", type=int, default=21, metavar="R",
+                   help="grid points per axis of the map (default: %(default)s)")
+    common.add_figures_option(p)
     p.set_defaults(run=run)
 
 
@@ -41,7 +50,9 @@ def _row(values: np.ndarray, digits: int = 4) -> str:
 def run(args: argparse.Namespace) -> int:
     from cablesim.model import statics
 
-    cfg = robot_file.load(args.robot)
+    cfg, inputs = common.load_robot(args)
+    if args.resolution < 2:
+        raise ValueError(f"--resolution must be at least 2 grid points per axis, got {args.resolution}")
     if args.pose is None:
         q = cfg.trajectory.evaluate(0.0)[0]
     else:
@@ -63,4 +74,14 @@ def run(args: argparse.Namespace) -> int:
         frequency = modes.frequencies_hz[k]
         text = "unstable" if math.isnan(frequency) else f"{frequency:.6g}"
         print(f"  {k + 1:>4}  {text:>14}  {modes.damping_ratios[k]:>13.4f}")
+    if args.out is not None:
+        from cablesim.report.stiffness import write_stiffness_report
+
+        provenance = common.provenance(args, cfg, seed=None)
+        with common.results_folder(args, cfg, inputs, provenance) as out:
+            summary = write_stiffness_report(
+                cfg, out, float(q[2]), q[3:], args.resolution, figures=args.figures,
+                progress=common.ProgressBar(f"stiffness, {args.resolution}² grid"))
+        print(json.dumps(summary, indent=2))
+        print(f"Wrote {Path(args.out)}/")
     return 0

@@ -48,8 +48,8 @@ from cablesim.model.cables import CableEnd, cable_end, cable_shape, unstretched_
 from cablesim.model.robot import CableRobot
 
 __all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "cable_shapes",
-           "damping_matrix", "equilibrium", "generalized_wrench", "static_analysis", "stiffness_matrix",
-           "unstretched_lengths", "vibration_modes"]
+           "damping_matrix", "equilibrium", "generalized_wrench", "require_models", "static_analysis",
+           "stiffness_matrix", "unstretched_lengths", "vibration_modes"]
 
 MAX_ITERATIONS = 50
 """Newton steps of an equilibrium solve."""
@@ -149,7 +149,8 @@ class _Pose:
         return out
 
 
-def _require_models(robot: CableRobot) -> None:
+def require_models(robot: CableRobot) -> None:
+    """ValueError, naming the cables, unless every cable of ``robot`` is elastic or catenary."""
     rigid = [i for i, m in enumerate(robot.cable_models) if m.rigid]
     if rigid:
         raise ValueError(f"cables {rigid} are rigid: the statics of a platform on its cables need every "
@@ -216,14 +217,14 @@ def cable_ends(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> tuple[Cab
     """Each cable's state at pose q with unstretched ``lengths`` (n,) (m): its force on the
     platform, tensions at both ends, direction at the platform and end stiffness. Every cable
     must be elastic or catenary; ValueError names a cable whose catenary has no solution."""
-    _require_models(robot)
+    require_models(robot)
     return _ends(robot, _Pose(_pose(q)), _lengths(robot, lengths))
 
 
 def generalized_wrench(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> np.ndarray:
     """Q (6,): the cables' generalised force at q for unstretched ``lengths`` (the weight not
     included): Σ Jᵢᵀ fᵢ, which is ``robot.structure_matrix(q) @ u`` for forces along the chords."""
-    _require_models(robot)
+    require_models(robot)
     pose = _Pose(_pose(q))
     ends = _ends(robot, pose, _lengths(robot, lengths))
     return sum((pose.jacobian(a).T @ e.force for a, e in zip(robot.platform_anchors, ends, strict=True)),
@@ -234,7 +235,7 @@ def stiffness_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> Sti
     """The platform's stiffness at pose q with unstretched ``lengths`` fixed (see the module
     for its coordinates and parts). Not only at an equilibrium: ``wrench`` says how far q is
     from one."""
-    _require_models(robot)
+    require_models(robot)
     return _evaluate(robot, _pose(q), _lengths(robot, lengths))
 
 
@@ -287,11 +288,14 @@ def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equi
     Converged when |Q| ≤ EQUILIBRIUM_WRENCH_RTOL (m g + the largest cable tension); the
     equilibrium found is the one the start leads to (a platform can have several). Raises
     ValueError when Newton stalls or runs out of steps, with the residual reached."""
-    _require_models(robot)
+    require_models(robot)
     q = _pose(start).copy()
     L0 = _lengths(robot, lengths)
     state = _evaluate(robot, q, L0)
     weight = robot.params[0] * robot.gravity
+    # A length is known to a relative ε, so a cable's force only to ~ EA·ε: very stiff cables
+    # (EA ≫ tension/ε·RTOL) cannot reach the relative tolerance on the net force
+    rounding = 64 * np.finfo(float).eps * sum(m.axial_stiffness for m in robot.cable_models)
     for iteration in range(MAX_ITERATIONS + 1):
         norm = float(np.linalg.norm(state.wrench))
         scale = weight + max(e.tension_platform for e in state.ends)
@@ -319,11 +323,13 @@ def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equi
                 q, state = trial, candidate
                 break
             factor *= 0.5
-        else:
+        else:  # no step lowers the net force: done if it is at rounding level
+            if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale + rounding:
+                return Equilibrium(q, state.ends, iteration, norm)
             break
         if float(np.max(np.abs(factor * step))) <= STATIONARY_STEP_RTOL * (1 + float(np.max(np.abs(q)))):
             norm = float(np.linalg.norm(state.wrench))
-            if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale:  # stationary at rounding level
+            if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale + rounding:  # stationary at rounding level
                 return Equilibrium(q, state.ends, iteration + 1, norm)
             break
     first = np.round(_pose(start), 6).tolist()
@@ -337,7 +343,7 @@ def damping_matrix(robot: CableRobot, q: ArrayLike, lengths: ArrayLike) -> np.nd
     ``lengths``, Σ (cᵢ/L0ᵢ) (Jᵢᵀeᵢ)(Jᵢᵀeᵢ)ᵀ over the stretched elastic cables, whose force
     c·l̇/L0 (:class:`cables.CableModel` ``damping``) pulls along the chord eᵢ with
     l̇ = eᵢᵀ Jᵢ q̇. A slack cable and a catenary (no damping field) add nothing."""
-    _require_models(robot)
+    require_models(robot)
     pose = _Pose(_pose(q))
     L0 = _lengths(robot, lengths)
     ends = _ends(robot, pose, L0)
@@ -382,7 +388,7 @@ def static_analysis(robot: CableRobot, q: ArrayLike) -> StaticAnalysis:
     little off it where catenaries leave along their tangents), and the stiffness and
     vibration modes there. ValueError if q is outside the wrench-feasible workspace, a
     catenary cannot hold its tension, or no equilibrium is found."""
-    _require_models(robot)
+    require_models(robot)
     pose = _pose(q)
     tensions = robot.inverse_dynamics(pose, np.zeros(6), np.zeros(6))
     if np.any(tensions < 0):
