@@ -341,8 +341,8 @@ def unstretched_length(model: CableModel, A: np.ndarray, B: np.ndarray, tension:
     """L0 (m): the unstretched length the cable of ``model`` from A to B has when its
     tension at the platform end A is ``tension`` (N), the length a winch must wind. Rigid:
     the chord |B − A|; elastic: |B − A| EA/(EA + t); catenary: Newton on Irvine's two span
-    equations and τ_A = t, from the elastic line, on its taut branch (the shorter of the
-    lengths that give the tension).
+    equations and τ_A = t, from the line stretched by its mean tension, on its taut branch
+    (the shorter of the lengths that give the tension).
 
     Raises ValueError for a negative tension, and for a catenary whose span it cannot hold
     with that tension (too low a tension for its weight across the span)."""
@@ -359,7 +359,10 @@ def unstretched_length(model: CableModel, A: np.ndarray, B: np.ndarray, tension:
         f"a catenary of weight {w:g} N/m cannot span h = {h:.6g} m, v = {v:.6g} m with a tension of "
         f"{tension:g} N at the platform: its own weight over the span is {w * chord:.6g} N, the "
         "tension must be larger (or the cable shorter)")
-    L0 = chord * ea / (ea + tension)
+    # Start from the straight line stretched by the mean tension, t + w v/2 (the cable's
+    # weight over the rise adds to the tension towards B): from t alone, a hanging cable
+    # heavier than its load starts folded, with no catenary to solve.
+    L0 = chord * ea / (ea + max(tension + 0.5 * w * v, 0.0))
     try:
         H, V, _ = solve_catenary(h, v, L0, ea, w)
     except ValueError:

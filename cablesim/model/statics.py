@@ -46,10 +46,11 @@ from cablesim.checks import EQUILIBRIUM_WRENCH_RTOL, STATIONARY_STEP_RTOL
 from cablesim.generated import kinematics as _kin
 from cablesim.model.cables import CableEnd, cable_end, cable_shape, unstretched_length
 from cablesim.model.robot import CableRobot
+from cablesim.tensions.distribute import distribute_tensions
 
-__all__ = ["Equilibrium", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "cable_shapes",
-           "damping_matrix", "equilibrium", "generalized_wrench", "require_models", "static_analysis",
-           "stiffness_matrix", "unstretched_lengths", "vibration_modes"]
+__all__ = ["Equilibrium", "Holding", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "cable_shapes",
+           "damping_matrix", "equilibrium", "generalized_wrench", "holding_lengths", "require_models",
+           "static_analysis", "stiffness_matrix", "unstretched_lengths", "vibration_modes"]
 
 MAX_ITERATIONS = 50
 """Newton steps of an equilibrium solve."""
@@ -277,6 +278,85 @@ def unstretched_lengths(robot: CableRobot, q: ArrayLike, tensions: ArrayLike) ->
         except ValueError as error:
             raise ValueError(f"cable {i}: {error}") from None
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class Holding:
+    """:func:`holding_lengths`: the unstretched ``lengths`` (n,) that hold the platform at rest
+    at ``q``, each cable's state there (``ends``), the fixed-point steps taken and whether
+    the robot's distribution found tensions within its limits at every step (``feasible``)."""
+
+    q: np.ndarray
+    lengths: np.ndarray
+    ends: tuple[CableEnd, ...]
+    iterations: int
+    feasible: bool
+
+    @property
+    def tensions_platform(self) -> np.ndarray:
+        return np.array([e.tension_platform for e in self.ends])
+
+    @property
+    def tensions_base(self) -> np.ndarray:
+        return np.array([e.tension_base for e in self.ends])
+
+
+HOLDING_TENSION_RTOL = 1e-10
+"""The fixed point of :func:`holding_lengths` is reached when no tension changes by more than
+this times the largest."""
+
+
+def holding_lengths(robot: CableRobot, q: ArrayLike) -> Holding:
+    """The unstretched lengths that hold the platform at rest exactly at pose q: the tensions
+    are those the robot's distribution gives for its weight with each cable pulling along
+    its own direction at the platform (a catenary's tangent, not the chord), and the lengths
+    those that give the tensions. The direction depends on the tension, so the tensions are
+    a fixed point t = T(t), T(t) = distribute(K(q, t), g(q)) with K's columns Jᵢᵀdᵢ, found by
+    Newton on T(t) − t (its Jacobian by differences, n + 1 maps a step) from the rigid
+    tensions: a plain iteration contracts only by ~0.7 a step on FAST's long cables. An
+    elastic cable pulls along its chord, so elastic cables settle at once (the rigid
+    tensions and |l| EA/(EA + t)). ``feasible`` is False where the distribution finds no
+    tensions within the limits (the tensions are then its best effort). ValueError when a
+    catenary cannot span its anchors with its tension or Newton does not settle."""
+    require_models(robot)
+    pose = _Pose(_pose(q))
+    weight = robot.gravity_vector(pose.q)
+    floor = robot.tension_floor if robot.tension_floor.any() else None
+
+    def mapped(t: np.ndarray) -> tuple[np.ndarray, bool]:
+        ends = _ends(robot, pose, unstretched_lengths(robot, pose.q, np.maximum(t, 0.0)))
+        K = np.column_stack([pose.jacobian(a).T @ e.direction
+                             for a, e in zip(robot.platform_anchors, ends, strict=True)])
+        result = distribute_tensions(K, weight, robot.tension_min, robot.tension_max,
+                                     method=robot.tension_method, floor=floor)
+        return result.tensions, bool(result.feasible)
+
+    tensions = robot.inverse_dynamics(pose.q, np.zeros(6), np.zeros(6))
+    n = robot.n_cables
+    for iteration in range(1, MAX_ITERATIONS + 1):
+        image, feasible = mapped(tensions)
+        residual = image - tensions
+        scale = float(np.max(np.abs(image)))
+        if float(np.max(np.abs(residual))) <= HOLDING_TENSION_RTOL * scale:
+            lengths = unstretched_lengths(robot, pose.q, np.maximum(image, 0.0))
+            return Holding(pose.q, lengths, _ends(robot, pose, lengths), iteration, feasible)
+        h = 1e-7 * scale
+        jacobian = np.column_stack([(mapped(tensions + h * e)[0] - image) / h for e in np.eye(n)])
+        try:
+            step = np.linalg.solve(jacobian - np.eye(n), -residual)
+        except np.linalg.LinAlgError:
+            step = residual  # the plain fixed-point step
+        # Newton where it lowers the residual, else the plain step
+        trial = tensions + step
+        worse = not np.all(np.isfinite(trial)) or (
+            np.max(np.abs(mapped(trial)[0] - trial)) >= np.max(np.abs(residual)))
+        if worse:
+            trial = image
+        tensions = trial
+    raise ValueError(f"the tensions that hold the platform at q = {np.round(pose.q, 6).tolist()} did not "
+                     f"settle in {MAX_ITERATIONS} steps (the last residual "
+                     f"{np.max(np.abs(residual)):.3g} N): "
+                     "the cables sag too much for the tensions their directions need")
 
 
 def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equilibrium:

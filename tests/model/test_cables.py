@@ -258,3 +258,11 @@ def test_a_span_the_cable_cannot_hold_is_refused_clearly():
         cable_end(RIGID, np.zeros(3), np.ones(3), 1.0)
     with pytest.raises(ValueError, match="the cable's ends coincide"):
         cable_end(make_model("elastic", axial_stiffness=EA), np.ones(3), np.ones(3), 1.0)
+
+
+def test_a_hanging_cable_heavier_than_its_load_is_wound_to_its_closed_form_length():
+    """Vertical, B 2 m above A, 40 N/m against 19.6 N at A: l = L0 + (t L0 + w L0²/2)/EA."""
+    ea, w, t, span = 2e5, 40.0, 19.62, 2.0
+    model = make_model("catenary", axial_stiffness=ea, weight_per_metre=w)
+    L0 = unstretched_length(model, np.zeros(3), np.array([0.0, 0.0, span]), t)
+    assert L0 == pytest.approx((-(ea + t) + math.sqrt((ea + t) ** 2 + 2 * w * ea * span)) / w, rel=1e-12)

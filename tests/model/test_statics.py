@@ -221,3 +221,42 @@ def test_rigid_robots_are_unchanged():
     assert robot.cable_models == (RIGID,) * 6 and not robot.has_cable_models
     assert all(set(row) == {"platform_anchor", "base_anchor"} for row in robot.cable_table())
     assert "cable_models" not in robot.describe()
+
+
+# ------------------------------------------------------------------ holding lengths
+@pytest.mark.parametrize("offset", [False, True])
+def test_holding_lengths_hold_the_platform_exactly_at_the_pose_on_sagging_cables(offset):
+    robot = default(CATENARY, offset)
+    holding = statics.holding_lengths(robot, POSE)
+    assert holding.feasible
+    force, moment = newton_euler_balance(robot, POSE, holding.ends)  # without q-coordinates
+    weight = robot.params[0] * robot.gravity
+    assert np.abs(force).max() < 1e-9 * weight and np.abs(moment).max() < 1e-9 * weight
+    assert statics.equilibrium(robot, holding.lengths, POSE).q == pytest.approx(POSE, abs=1e-12)
+    # the tangent at the platform is steeper than the chord for these upward spans, so the
+    # cables pull less upwards each: they carry more than along the chords
+    rigid = robot.inverse_dynamics(POSE, np.zeros(6), np.zeros(6))
+    assert holding.tensions_platform.sum() > rigid.sum()
+
+
+def test_on_vertical_catenaries_the_holding_lengths_are_in_closed_form():
+    """Vertical cables hang straight: each carries m g/6 at the platform and m g/6 + w L0 at
+    the base, and a vertical elastic catenary of span l stretches to l = L0 + (t L0 + w L0²/2)/EA."""
+    ea, w, length, mass = 2e5, 40.0, 2.0, 12.0
+    robot = vertical_robot(ea, length=length, mass=mass).replace(
+        cable_models=make_model("catenary", axial_stiffness=ea, weight_per_metre=w))
+    q = np.zeros(6)
+    holding = statics.holding_lengths(robot, q)
+    t = mass * 9.81 / 6
+    L0 = (-(ea + t) + math.sqrt((ea + t) ** 2 + 2 * w * ea * length)) / w  # the quadratic's root
+    assert holding.lengths == pytest.approx(np.full(6, L0), rel=1e-12)
+    assert holding.tensions_platform == pytest.approx(np.full(6, t), rel=1e-9)
+    assert holding.tensions_base == pytest.approx(np.full(6, t + w * L0), rel=1e-9)
+
+
+def test_weightless_catenaries_hold_with_the_elastic_lengths_of_the_rigid_tensions():
+    robot = default(make_model("catenary", axial_stiffness=1e5, weight_per_metre=1e-9))
+    holding = statics.holding_lengths(robot, POSE)
+    rigid = robot.inverse_dynamics(POSE, np.zeros(6), np.zeros(6))
+    chords = robot.cable_lengths(POSE)
+    np.testing.assert_allclose(holding.lengths, chords * 1e5 / (1e5 + rigid), rtol=1e-9)
