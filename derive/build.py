@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import difflib
+from dataclasses import dataclass
 from pathlib import Path
 
 import sympy as sp
 
-from derive import model, vectors
+from derive import model, patterns, vectors
 from derive.codegen import c, python
 from derive.codegen.kernel import CABLES, PARAMS, SCALAR, STATE, Argument, Function, lower
 
@@ -213,6 +214,8 @@ def render_all() -> dict[str, str]:
     for name, text in c.render_library(kernels, docstring=C_LIBRARY_DOC, parameters=parameters).items():
         files[f"{C_DIR}/{name}"] = text
     files[vectors.FILE_NAME] = vectors.render({m: fs for m, (_, fs) in MODULES.items()})
+    for pattern in patterns.PATTERNS.values():
+        files.update(render_pattern(pattern))
     return files
 
 
@@ -248,3 +251,185 @@ def stale_files(out_dir: Path = GENERATED_DIR) -> dict[str, str]:
                 )
             )
     return diffs
+
+
+# ------------------------------------------------------------------ motion patterns
+# Each pattern of derive.patterns gets generated/<package>/: its kinematics and dynamics
+# modules, pattern.py (coordinates, embedding, parameter models), a C library with its own
+# prefix and its test vectors. The 3R3T files above are not touched by any of it.
+PATTERN_DOC = "Generated dynamics of the {name} motion pattern ({summary}); see derive/patterns.py."
+PATTERN_FILE_DOC = ("The {name} motion pattern as data: its coordinates, their embedding into the 6-DOF "
+                    "pose, its anchors, and its parameter models with their embedding into the 6-DOF ρ.")
+
+
+@dataclass(frozen=True)
+class PatternArguments:
+    """The generated functions' arguments of one pattern, and the 6-DOF ones they restrict."""
+
+    pose: Argument
+    velocity: Argument
+    acceleration: Argument
+    reference_velocity: Argument
+    reference_acceleration: Argument
+    geometry: tuple[Argument, ...]  # (pose, [platform anchors,] base anchors)
+    parameters: dict[str, Argument]  # parameter model name -> its argument
+    restrictions: dict[Argument, tuple[Argument, tuple[int, ...]]]
+
+
+def _axes(axes: tuple[int, ...]) -> str:
+    return ", ".join("xyz"[k] for k in axes)
+
+
+def pattern_arguments(pattern: patterns.Pattern) -> PatternArguments:
+    coordinates = ", ".join(pattern.coordinates)
+    units = "m, rad" if pattern.oriented else "m"
+    rates = "m/s, rad/s" if pattern.oriented else "m/s"
+    states = [
+        (POSE, Argument("q", tuple(pattern.reduced(model.q)), STATE,
+                        f"pose [{coordinates}] of the platform's reference point ({units})")),
+        (VELOCITY, Argument("qd", tuple(pattern.reduced(model.qd)), STATE, f"velocity q̇ ({rates})")),
+        (ACCELERATION, Argument("qdd", tuple(pattern.reduced(model.qdd)), STATE,
+                                f"acceleration q̈ ({rates.replace('/s', '/s²')})")),
+        (REFERENCE_VELOCITY, Argument("qd_ref", tuple(pattern.reduced(model.qd_ref)), STATE,
+                                      "reference velocity q̇_r")),
+        (REFERENCE_ACCELERATION, Argument("qdd_ref", tuple(pattern.reduced(model.qdd_ref)), STATE,
+                                          "reference acceleration q̈_r")),
+    ]
+    restrictions = {reduced: (full, pattern.pose_axes) for full, reduced in states}
+    base = Argument("base_anchors", tuple(pattern.base_anchor), CABLES,
+                    f"b_i [{_axes(pattern.base_anchor_axes)}], world frame (m)")
+    restrictions[base] = (BASE_ANCHORS, pattern.base_anchor_axes)
+    geometry: tuple[Argument, ...] = (states[0][1], base)
+    if pattern.platform_anchor_axes:
+        platform = Argument("platform_anchors", tuple(pattern.platform_anchor), CABLES,
+                            f"a_i [{_axes(pattern.platform_anchor_axes)}], body frame, relative to the "
+                            "platform's reference point (m)")
+        restrictions[platform] = (PLATFORM_ANCHORS, pattern.platform_anchor_axes)
+        geometry = (states[0][1], platform, base)
+    parameters = {}
+    for p in pattern.parameter_models:
+        values = ", ".join(p.names)
+        argument = Argument("params", tuple(p.symbols), PARAMS,
+                            f"ρ = [{values}] ({', '.join(dict.fromkeys(p.units))}), about {p.reference}")
+        parameters[p.name] = argument
+        restrictions[argument] = (PLATFORM_PARAMS if p.base == "rho7" else PLATFORM_PARAMS_10, p.sources)
+    pose, velocity, acceleration, velocity_ref, acceleration_ref = (reduced for _, reduced in states)
+    return PatternArguments(pose, velocity, acceleration, velocity_ref, acceleration_ref, geometry,
+                            parameters, restrictions)
+
+
+def _pattern_kinematics(pattern: patterns.Pattern, args: PatternArguments) -> list[Function]:
+    k = patterns.kinematics(pattern)
+    rows = _axes(pattern.base_anchor_axes)
+    cable_arguments = (args.pose, args.velocity, *args.geometry[1:])
+    oriented = [
+        Function("rotation_matrix", "R, body to world: R = Rz(θ3)·Ry(θ2)·Rx(θ1) at the pattern's pose.",
+                 (args.pose,), k.rotation),
+        Function("angular_velocity", "ω, the angular velocity in the body frame.", (args.pose, args.velocity),
+                 k.angular_velocity),
+    ] if k.rotation is not None and k.angular_velocity is not None else []
+    return [
+        *oriented,
+        Function("cable_vectors", f"l_i = b_i − c − R a_i, from platform anchor to base anchor: [{rows}] "
+                 "(m).",
+                 args.geometry, k.cable_vector, per_cable=True, cable_layout="rows"),
+        Function("cable_lengths", "|l_i|, the straight length of each cable (m).",
+                 args.geometry, sp.Matrix([k.cable_length]), per_cable=True, cable_layout="rows"),
+        Function("cable_length_rates", "l̇_i = d|l_i|/dt along q̇, the rate each cable pays out (m/s).",
+                 cable_arguments, sp.Matrix([k.cable_length_rate]), per_cable=True, cable_layout="rows"),
+        Function("cable_unit_vectors", f"e_i = l_i / |l_i|, the direction a tension pulls: [{rows}].",
+                 args.geometry, k.cable_unit, per_cable=True, cable_layout="rows"),
+    ]
+
+
+def _pattern_dynamics(pattern: patterns.Pattern, args: PatternArguments, parameters: patterns.ParameterModel,
+                      structure: bool) -> list[Function]:
+    body = patterns.restrict(pattern, parameters)
+    params = args.parameters[parameters.name]
+    state = (args.pose, args.velocity)
+    rows = "forces" if not pattern.oriented else "generalised (virtual-work) forces"
+    return [
+        *([Function("structure_matrix", f"Structure matrix K = Eᵀ K₆: column i is the {rows} of a unit "
+                    "tension in cable i.", args.geometry, body.structure_column, per_cable=True)]
+          if structure else []),
+        Function("mass_matrix", "Mass matrix M(q, ρ) = Eᵀ M₆ E.", (args.pose, params), body.mass_matrix),
+        Function("coriolis_vector", "Coriolis and centrifugal vector c(q, q̇, ρ) = Eᵀ c₆.", (*state, params),
+                 body.coriolis_vector),
+        Function("coriolis_matrix", "Coriolis matrix C(q, q̇, ρ) = Eᵀ C₆ E: C q̇ = c and Ṁ − 2C "
+                 "skew-symmetric.",
+                 (*state, params), body.coriolis_matrix),
+        Function("gravity_vector", "Gravity vector g(q, ρ) = Eᵀ g₆ on the left: M q̈ + c + g = K u.",
+                 (args.pose, params, GRAVITY), body.gravity_vector),
+        Function("regressor", "Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.",
+                 (*state, args.acceleration, GRAVITY), body.regressor),
+        Function("slotine_li_regressor", "Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.",
+                 (*state, args.reference_velocity, args.reference_acceleration, GRAVITY),
+                 body.slotine_li_regressor),
+        Function("mechanical_energy", "[kinetic, potential] energy (J); potential zero at z = 0.",
+                 (*state, params, GRAVITY), sp.Matrix([body.kinetic_energy, body.potential_energy])),
+    ]
+
+
+def pattern_modules(pattern: patterns.Pattern) -> dict[str, tuple[str, list[Function]]]:
+    """Module name -> (docstring, functions) of one pattern: `kinematics`, `dynamics` (the
+    parameter model about the centre of mass, with K) and, for a body, `dynamics_<model>`
+    about a reference point O (its K is that of `dynamics`: anchors are relative to the pose's
+    reference point in both)."""
+    args = pattern_arguments(pattern)
+    modules = {"kinematics": (f"Platform and cable kinematics of the {pattern.name} motion pattern.",
+                              _pattern_kinematics(pattern, args))}
+    for module, p in zip(pattern_module_names(pattern).values(), pattern.parameter_models, strict=True):
+        centre = module == "dynamics"
+        where = "in the generalised form" if centre else "about a platform reference point O,"
+        structure = "K u" if centre else "K u with K of `dynamics`"
+        modules[module] = (f"Dynamics of the {pattern.name} motion pattern {where} "
+                           f"M q̈ + c + g = {structure}, ρ = [{', '.join(p.names)}], and its regressors.",
+                           _pattern_dynamics(pattern, args, p, structure=centre))
+    return modules
+
+
+def pattern_module_names(pattern: patterns.Pattern) -> dict[str, str]:
+    """Parameter model -> the module of its kernels: `dynamics` for the first (about the
+    centre of mass), `dynamics_<model>` for one about a reference point."""
+    return {p.name: "dynamics" if k == 0 else f"dynamics_{p.name}"
+            for k, p in enumerate(pattern.parameter_models)}
+
+
+def pattern_description(pattern: patterns.Pattern,
+                        modules: dict[str, tuple[str, list[Function]]]) -> dict:
+    """What generated/<package>/pattern.py says of the pattern."""
+    module_of = pattern_module_names(pattern)
+    assert set(module_of.values()) <= set(modules)
+    return {
+        "name": pattern.name, "summary": pattern.summary, "coordinates": pattern.coordinates,
+        "pose_axes": pattern.pose_axes, "platform_anchor_axes": pattern.platform_anchor_axes,
+        "base_anchor_axes": pattern.base_anchor_axes,
+        "models": [{"name": p.name, "module": module_of[p.name], "base": p.base, "names": p.names,
+                    "units": p.units, "reference": p.reference,
+                    "embedding": [[int(x) for x in p.matrix.row(r)] for r in range(p.matrix.rows)]}
+                   for p in pattern.parameter_models],
+    }
+
+
+def render_pattern(pattern: patterns.Pattern) -> dict[str, str]:
+    """Path relative to generated/ -> text of every file of one pattern."""
+    modules = pattern_modules(pattern)
+    kernels = {module: (doc, [lower(f) for f in functions]) for module, (doc, functions) in modules.items()}
+    folder = pattern.package
+    files = {f"{folder}/{module}.py": python.render_module(ks, docstring=doc)
+             for module, (doc, ks) in kernels.items()}
+    summary = {"name": pattern.name, "summary": pattern.summary}
+    files[f"{folder}/__init__.py"] = python.render_package(docstring=PATTERN_DOC.format(**summary))
+    files[f"{folder}/pattern.py"] = python.render_pattern(pattern_description(pattern, modules),
+                                                          docstring=PATTERN_FILE_DOC.format(**summary))
+    prefix = f"{c.PREFIX}_{pattern.package.removeprefix('motion_')}"
+    parameters = {module: {"names": p.names, "mass": p.names.index("m")}
+                  for p, module in zip(pattern.parameter_models, pattern_module_names(pattern).values(),
+                                       strict=True)}
+    library = c.render_library(kernels, docstring=PATTERN_DOC.format(**summary), parameters=parameters,
+                               prefix=prefix)
+    files.update({f"{folder}/{C_DIR}/{name}": text for name, text in library.items()})
+    restrictions = pattern_arguments(pattern).restrictions
+    files[f"{folder}/{vectors.FILE_NAME}"] = vectors.render({m: fs for m, (_, fs) in modules.items()},
+                                                            restrictions)
+    return files

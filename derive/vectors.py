@@ -13,7 +13,7 @@ row-major order of ``shape``. Cable functions get one case with 6 cables and one
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import mpmath
 import numpy as np
@@ -60,10 +60,22 @@ def _decimal(value: mpmath.mpf) -> float:
     return float(mpmath.nstr(value, INPUT_DIGITS, min_fixed=-np.inf, max_fixed=np.inf))
 
 
-def _draw(a: Argument, draws: _Draws, n: int) -> np.ndarray | float:
-    """A plausible value: poses near the workspace, a physical platform, spread anchors."""
+# A reduced argument (of a motion pattern) -> the 6-DOF argument it restricts and the
+# entries of one of its rows that it keeps.
+Restrictions = Mapping[Argument, tuple[Argument, tuple[int, ...]]]
+
+
+def _draw(a: Argument, draws: _Draws, n: int, restrictions: Restrictions) -> np.ndarray | float:
+    """A plausible value: poses near the workspace, a physical platform, spread anchors; for
+    a reduced argument, the entries it keeps of a plausible value of the 6-DOF one."""
     with mpmath.workdps(WORKING_DIGITS):
-        value = _draw_exact(a, draws, n)
+        if a in restrictions:
+            full, kept = restrictions[a]
+            drawn = _draw_exact(full, draws, n)
+            value = ([[row[k] for k in kept] for row in drawn] if a.kind == CABLES
+                     else [drawn[k] for k in kept])
+        else:
+            value = _draw_exact(a, draws, n)
         if a.kind == SCALAR:
             return _decimal(value)
         return np.array([[_decimal(v) for v in row] for row in value] if a.kind == CABLES
@@ -187,16 +199,20 @@ def _as_json(value: np.ndarray | float) -> object:
     return value.tolist() if isinstance(value, np.ndarray) else value
 
 
-def draw_inputs(modules: dict[str, Sequence[Function]]) -> list[tuple[str, Function, list[dict]]]:
+def draw_inputs(modules: dict[str, Sequence[Function]], restrictions: Restrictions | None = None
+                ) -> list[tuple[str, Function, list[dict]]]:
     """(module, function, the inputs of each case), drawn in file order from one seed."""
-    draws = _Draws(SEED)
-    return [(module, f, [{a.name: _draw(a, draws, n) for a in f.arguments} for n in CABLE_COUNTS[:CASES]])
+    draws, restricted = _Draws(SEED), restrictions or {}
+    return [(module, f, [{a.name: _draw(a, draws, n, restricted) for a in f.arguments}
+                         for n in CABLE_COUNTS[:CASES]])
             for module, fs in modules.items() for f in fs]
 
 
-def render(modules: dict[str, Sequence[Function]]) -> str:
+def render(modules: dict[str, Sequence[Function]], restrictions: Restrictions | None = None) -> str:
+    """The test vectors of ``modules``; ``restrictions`` says how to draw the reduced
+    arguments of a motion pattern."""
     functions = []
-    for module, f, case_inputs in draw_inputs(modules):
+    for module, f, case_inputs in draw_inputs(modules, restrictions):
         cases = []
         for inputs in case_inputs:
             shape, output = _evaluate(f, inputs)

@@ -27,11 +27,19 @@ import mpmath
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from derive.codegen.kernel import CABLE, CABLE_COUNT, CABLES, SCALAR, STATE, Argument, Kernel, sections
+from derive.codegen.kernel import (
+    CABLE,
+    CABLE_COUNT,
+    CABLES,
+    PARAMS,
+    SCALAR,
+    STATE,
+    Argument,
+    Kernel,
+    sections,
+)
 from derive.codegen.templating import SCRIPT, render
 
-HEADER = "cablesim.h"
-SOURCE = "cablesim.c"
 DESCRIPTION = "kernels.json"
 HEADER_TEMPLATE = "c/header.h.jinja"
 SOURCE_TEMPLATE = "c/source.c.jinja"
@@ -74,8 +82,8 @@ def _sincos_constants() -> dict:
         }
 
 
-def symbol(module: str, name: str) -> str:
-    return f"{PREFIX}_{module}_{name}"
+def symbol(module: str, name: str, prefix: str = PREFIX) -> str:
+    return f"{prefix}_{module}_{name}"
 
 
 def _extent(dim: int | str) -> str:
@@ -184,7 +192,9 @@ def _body(k: Kernel, batched: bool) -> dict:
             for o, e in zip(k.outputs, expressions[len(k.temporaries):], strict=True)]
     binds = [(i.argument.kind == CABLES, f"const double {i.symbol} = {bind(i.argument, i.index)};")
              for i in k.inputs if i.argument.kind != SCALAR and i.symbol in referenced]
-    binds += [(False, f"const double {f}_{s} = {f}_{s}_block[_j];") for s in trig for f in ("sin", "cos")]
+    # (a kernel may take only the cosine of an angle, e.g. cos² θ1 of the 2R3T mass matrix)
+    binds += [(False, f"const double {f}_{s} = {f}_{s}_block[_j];") for s in trig for f in ("sin", "cos")
+              if sp.Symbol(f"{f}_{s}") in referenced]
     # The template's and the bodies' own locals (_start, _size, _j, _k, _i) begin with an
     # underscore, as the CSE temporaries do: an input named so, or like an argument, would
     # shadow one (-Wshadow), so the derivation refuses it.
@@ -202,57 +212,67 @@ def _body(k: Kernel, batched: bool) -> dict:
             "loop": []}
 
 
-def _unused(k: Kernel) -> list[str]:
-    """(void) casts for the arguments a kernel does not read (e.g. q of the gravity vector)."""
+def _unused(k: Kernel, batched: bool) -> list[str]:
+    """(void) casts for the arguments a kernel does not read (e.g. q of the gravity vector,
+    and with ρ the batch's stride of it: a point mass's c reads no ρ)."""
     used = {i.argument.name for i in k.inputs}
-    return [f"(void){a.name};" for a in k.arguments if a.name not in used]
+    return [f"(void){name};" for a in k.arguments if a.name not in used
+            for name in (a.name, *([f"{a.name}_stride"] if batched and a.kind == PARAMS else []))]
 
 
-def _blocks(k: Kernel) -> dict:
+def _block(prefix: str) -> str:
+    """The macro of the states per block of sines and cosines."""
+    return f"{prefix.upper()}_BLOCK"
+
+
+def _blocks(k: Kernel, prefix: str) -> dict:
     """The batch's sine and cosine blocks: their declarations and the calls that fill them."""
-    trig = _trig_inputs(k)
+    trig, block = _trig_inputs(k), _block(prefix)
     inputs = {i.symbol: i for i in k.inputs}
     return {
-        "declare": [f"double sin_{s}_block[CABLESIM_BLOCK], cos_{s}_block[CABLESIM_BLOCK];" for s in trig],
-        "fill": [f"cablesim_sincos(_size, {inputs[s].argument.name} + {inputs[s].argument.size}*_start + "
+        "declare": [f"double sin_{s}_block[{block}], cos_{s}_block[{block}];" for s in trig],
+        "fill": [f"{prefix}_sincos(_size, {inputs[s].argument.name} + {inputs[s].argument.size}*_start + "
                  f"{inputs[s].index}, {inputs[s].argument.size}, sin_{s}_block, cos_{s}_block);"
                  for s in trig],
     }
 
 
-def _context(module: str, k: Kernel) -> dict:
-    name = symbol(module, k.name)
+def _context(module: str, k: Kernel, prefix: str) -> dict:
+    name = symbol(module, k.name, prefix)
     return {
         "name": name,
         "summary": k.summary,
         "ops": k.ops,
         "single": _parameters(k, batched=False),
         "batch": _parameters(k, batched=True),
-        "unused": _unused(k),
+        "unused": _unused(k, batched=False),
+        "batch_unused": _unused(k, batched=True),
         "body": _body(k, batched=False),
         "batch_body": _body(k, batched=True),
-        "blocks": _blocks(k),
+        "blocks": _blocks(k, prefix),
+        "block": _block(prefix),
     }
 
 
-def _layout_macros(module: str, layout: Mapping) -> dict:
+def _layout_macros(module: str, layout: Mapping, prefix: str) -> dict:
     """The names and values of the macros that give a module's ρ layout to C code."""
-    prefix = f"{PREFIX}_{module}".upper()
-    first = layout["first_moment"]
+    prefix = f"{prefix}_{module}".upper()
+    first, inertia = layout.get("first_moment"), layout.get("inertia")
     return {"macro": f"{prefix}_PARAMS", "names": list(layout["names"]),
             "mass": (f"{prefix}_MASS", layout["mass"]),
             "first_moment": None if first is None else (f"{prefix}_FIRST_MOMENT", list(first)),
-            "inertia": (f"{prefix}_INERTIA", [k for row in layout["inertia"] for k in row])}
+            "inertia": None if inertia is None else (f"{prefix}_INERTIA", [k for row in inertia
+                                                                             for k in row])}
 
 
-def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
+def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]], prefix: str = PREFIX) -> str:
     """kernels.json: each C function's argument kinds and sizes and output shape, for a
     foreign-function caller (cablesim.native.compiled) that cannot read the header."""
     kernels = [
         {
             "module": module,
             "name": k.name,
-            "symbol": symbol(module, k.name),
+            "symbol": symbol(module, k.name, prefix),
             "arguments": [{"name": a.name, "kind": a.kind, "size": a.size} for a in k.arguments],
             "shape": list(k.shape),
             "ops": k.ops,
@@ -266,16 +286,20 @@ def describe(modules: Mapping[str, tuple[str, Sequence[Kernel]]]) -> str:
 
 
 def render_library(modules: Mapping[str, tuple[str, Sequence[Kernel]]], *, docstring: str,
-                   parameters: Mapping[str, Mapping]) -> dict[str, str]:
+                   parameters: Mapping[str, Mapping], prefix: str = PREFIX) -> dict[str, str]:
     """File name -> text of the header, the source and the kernel description;
     ``parameters`` is the layout of the ρ that the kernels of a module take (its names and
-    the indices of m, m·c and Ī, as derive.build.parameter_layouts gives them)."""
-    sections = [{"module": m, "doc": doc, "functions": [_context(m, k) for k in kernels],
-                 "params": _layout_macros(m, parameters[m]) if m in parameters else None}
+    the indices of m and, where the model has them all, of m·c and Ī, as
+    derive.build.parameter_layouts gives them). Every C name begins with ``prefix`` (the
+    header and source are ``<prefix>.h`` and ``<prefix>.c``), so libraries of several
+    motion patterns link into one program."""
+    sections = [{"module": m, "doc": doc, "functions": [_context(m, k, prefix) for k in kernels],
+                 "params": _layout_macros(m, parameters[m], prefix) if m in parameters else None}
                 for m, (doc, kernels) in modules.items()]
+    header = f"{prefix}.h"
     return {
-        HEADER: render(HEADER_TEMPLATE, docstring=docstring, header=HEADER, sections=sections),
-        SOURCE: render(SOURCE_TEMPLATE, docstring=docstring, header=HEADER, sections=sections,
-                       sincos=_sincos_constants()),
-        DESCRIPTION: describe(modules),
+        header: render(HEADER_TEMPLATE, docstring=docstring, header=header, sections=sections, prefix=prefix),
+        f"{prefix}.c": render(SOURCE_TEMPLATE, docstring=docstring, header=header, sections=sections,
+                              sincos=_sincos_constants(), prefix=prefix),
+        DESCRIPTION: describe(modules, prefix),
     }

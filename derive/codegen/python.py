@@ -20,6 +20,7 @@ from derive.codegen.templating import render
 MODULE_TEMPLATE = "python/module.py.jinja"
 PACKAGE_TEMPLATE = "python/package.py.jinja"
 PARAMETERS_TEMPLATE = "python/parameters.py.jinja"
+PATTERN_TEMPLATE = "python/pattern.py.jinja"
 COMMENT = "# {}"
 
 
@@ -146,3 +147,10 @@ def render_parameters(models: Sequence[dict], *, docstring: str) -> str:
     """The parameter layouts: each model's ``name``, ``module``, ``names``, ``units``,
     ``reference``, and the indices ``mass``, ``first_moment`` (or None), ``inertia``."""
     return render(PARAMETERS_TEMPLATE, docstring=docstring, models=models)
+
+
+def render_pattern(pattern: dict, *, docstring: str) -> str:
+    """A motion pattern as data: ``name``, ``summary``, ``coordinates``, the axes its pose and
+    anchors keep, and its parameter ``models`` (each ``name``, ``module``, ``base``, ``names``,
+    ``units``, ``reference`` and the ``embedding`` matrix into the base model's ρ)."""
+    return render(PATTERN_TEMPLATE, docstring=docstring, pattern=pattern)
