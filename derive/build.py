@@ -361,10 +361,10 @@ def _pattern_dynamics(pattern: patterns.Pattern, args: PatternArguments, paramet
         Function("gravity_vector", "Gravity vector g(q, ρ) = Eᵀ g₆ on the left: M q̈ + c + g = K u.",
                  (args.pose, params, GRAVITY), body.gravity_vector),
         Function("regressor", "Regressor Y(q, q̇, q̈) with Y ρ = M q̈ + c + g.",
-                 (*state, args.acceleration, GRAVITY), body.regressor),
+                 (*state, args.acceleration, GRAVITY), body.regressor, matrix=True),
         Function("slotine_li_regressor", "Regressor Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g.",
                  (*state, args.reference_velocity, args.reference_acceleration, GRAVITY),
-                 body.slotine_li_regressor),
+                 body.slotine_li_regressor, matrix=True),
         Function("mechanical_energy", "[kinetic, potential] energy (J); potential zero at z = 0.",
                  (*state, params, GRAVITY), sp.Matrix([body.kinetic_energy, body.potential_energy])),
     ]

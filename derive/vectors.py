@@ -186,7 +186,7 @@ def _evaluate(f: Function, inputs: dict[str, np.ndarray | float],
     with mpmath.workdps(working_digits):
         if not f.per_cable:
             rows, cols = f.expression.shape
-            shape = [rows] if cols == 1 else [rows, cols]
+            shape = [rows] if cols == 1 and not f.matrix else [rows, cols]
             return shape, printed(np.array(cells(None), dtype=object))
         n = len(np.asarray(next(inputs[a.name] for a in f.arguments if a.kind == CABLES)))
         grid = np.array([cells(i) for i in range(n)], dtype=object)  # (n, rows)

@@ -1,5 +1,6 @@
-"""The derivation's test vectors (generated/test_vectors.json) as the tests read them: the
-NumPy kernels and the C kernels are both held to them, without SymPy."""
+"""The derivation's test vectors (generated/test_vectors.json, and generated/<pattern>/ of
+each motion pattern) as the tests read them: the NumPy kernels and the C kernels are both
+held to them, without SymPy."""
 
 from __future__ import annotations
 
@@ -9,20 +10,26 @@ from pathlib import Path
 
 import numpy as np
 
-VECTORS = Path(__file__).resolve().parents[1] / "generated" / "test_vectors.json"
+GENERATED = Path(__file__).resolve().parents[1] / "generated"
+VECTORS = GENERATED / "test_vectors.json"
 
 
 RTOL = 1e-12
 
 
+def pattern_vectors(package: str) -> Path:
+    """The test vectors of the motion pattern in generated/<package>/."""
+    return GENERATED / package / "test_vectors.json"
+
+
 @cache
-def document() -> dict:
-    return json.loads(VECTORS.read_text(encoding="utf-8"))
+def document(path: Path = VECTORS) -> dict:
+    return json.loads(path.read_text(encoding="utf-8"))
 
 
-def cases() -> list[tuple[str, str, int, dict]]:
+def cases(path: Path = VECTORS) -> list[tuple[str, str, int, dict]]:
     """(module, function, case number, case) of every vector."""
-    return [(f["module"], f["name"], k, case) for f in document()["functions"]
+    return [(f["module"], f["name"], k, case) for f in document(path)["functions"]
             for k, case in enumerate(f["cases"])]
 
 

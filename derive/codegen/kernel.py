@@ -43,7 +43,9 @@ class Function:
 
     ``expression`` is the whole output, or for ``per_cable`` functions the output of a
     single cable, repeated over the rows of the CABLES arguments and laid out as
-    columns (``(rows, n)``, like the structure matrix) or rows (``(n, cols)``).
+    columns (``(rows, n)``, like the structure matrix) or rows (``(n, cols)``). A
+    one-column expression is a vector ``(rows,)`` unless ``matrix`` is set (a regressor of
+    one parameter is ``(rows, 1)``).
     """
 
     name: str
@@ -52,6 +54,7 @@ class Function:
     expression: sp.Matrix
     per_cable: bool = False
     cable_layout: str = "columns"
+    matrix: bool = False
 
     def __post_init__(self) -> None:
         declared = {s for a in self.arguments for s in a.symbols}
@@ -142,7 +145,7 @@ def lower(f: Function) -> Kernel:
             CABLE_COUNT, rows)
         cells = [(r, CABLE) if f.cable_layout == "columns" else (CABLE, r) for r in range(rows)]
         entries = [f.expression[r, 0] for r in range(rows)]
-    elif cols == 1:
+    elif cols == 1 and not f.matrix:
         shape, cells, entries = (rows,), [(r,) for r in range(rows)], list(f.expression)
     else:
         shape = (rows, cols)

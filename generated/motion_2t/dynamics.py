@@ -299,17 +299,17 @@ def regressor(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (2,) array.
+        (2, 1) array.
 
     Total ops: 1
     """
-    out = numpy.zeros((2,))
+    out = numpy.zeros((2, 1))
     # Inputs
     qdd0 = float(qdd[0])
     qdd2 = float(qdd[1])
     # Outputs
-    out[0] = qdd0
-    out[1] = gravity + qdd2
+    out[0, 0] = qdd0
+    out[1, 0] = gravity + qdd2
     return out
 
 
@@ -328,7 +328,7 @@ def regressor_batch(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (N, 2) array.
+        (N, 2, 1) array.
 
     Total ops: 1
     """
@@ -338,9 +338,9 @@ def regressor_batch(
     qdd2 = qdd[:, 1]
     # Outputs
     _out1 = gravity + qdd2
-    out = numpy.zeros((N, 2))
-    out[:, 0] = qdd0
-    out[:, 1] = _out1
+    out = numpy.zeros((N, 2, 1))
+    out[:, 0, 0] = qdd0
+    out[:, 1, 0] = _out1
     return out
 
 
@@ -361,17 +361,17 @@ def slotine_li_regressor(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (2,) array.
+        (2, 1) array.
 
     Total ops: 1
     """
-    out = numpy.zeros((2,))
+    out = numpy.zeros((2, 1))
     # Inputs
     qddr0 = float(qdd_ref[0])
     qddr2 = float(qdd_ref[1])
     # Outputs
-    out[0] = qddr0
-    out[1] = gravity + qddr2
+    out[0, 0] = qddr0
+    out[1, 0] = gravity + qddr2
     return out
 
 
@@ -392,7 +392,7 @@ def slotine_li_regressor_batch(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (N, 2) array.
+        (N, 2, 1) array.
 
     Total ops: 1
     """
@@ -402,9 +402,9 @@ def slotine_li_regressor_batch(
     qddr2 = qdd_ref[:, 1]
     # Outputs
     _out1 = gravity + qddr2
-    out = numpy.zeros((N, 2))
-    out[:, 0] = qddr0
-    out[:, 1] = _out1
+    out = numpy.zeros((N, 2, 1))
+    out[:, 0, 0] = qddr0
+    out[:, 1, 0] = _out1
     return out
 
 

@@ -310,19 +310,19 @@ def regressor(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (3,) array.
+        (3, 1) array.
 
     Total ops: 1
     """
-    out = numpy.zeros((3,))
+    out = numpy.zeros((3, 1))
     # Inputs
     qdd0 = float(qdd[0])
     qdd1 = float(qdd[1])
     qdd2 = float(qdd[2])
     # Outputs
-    out[0] = qdd0
-    out[1] = qdd1
-    out[2] = gravity + qdd2
+    out[0, 0] = qdd0
+    out[1, 0] = qdd1
+    out[2, 0] = gravity + qdd2
     return out
 
 
@@ -341,7 +341,7 @@ def regressor_batch(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (N, 3) array.
+        (N, 3, 1) array.
 
     Total ops: 1
     """
@@ -352,10 +352,10 @@ def regressor_batch(
     qdd2 = qdd[:, 2]
     # Outputs
     _out2 = gravity + qdd2
-    out = numpy.zeros((N, 3))
-    out[:, 0] = qdd0
-    out[:, 1] = qdd1
-    out[:, 2] = _out2
+    out = numpy.zeros((N, 3, 1))
+    out[:, 0, 0] = qdd0
+    out[:, 1, 0] = qdd1
+    out[:, 2, 0] = _out2
     return out
 
 
@@ -376,19 +376,19 @@ def slotine_li_regressor(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (3,) array.
+        (3, 1) array.
 
     Total ops: 1
     """
-    out = numpy.zeros((3,))
+    out = numpy.zeros((3, 1))
     # Inputs
     qddr0 = float(qdd_ref[0])
     qddr1 = float(qdd_ref[1])
     qddr2 = float(qdd_ref[2])
     # Outputs
-    out[0] = qddr0
-    out[1] = qddr1
-    out[2] = gravity + qddr2
+    out[0, 0] = qddr0
+    out[1, 0] = qddr1
+    out[2, 0] = gravity + qddr2
     return out
 
 
@@ -409,7 +409,7 @@ def slotine_li_regressor_batch(
         gravity: float gravitational acceleration along −z (m/s²)
 
     Returns:
-        (N, 3) array.
+        (N, 3, 1) array.
 
     Total ops: 1
     """
@@ -420,10 +420,10 @@ def slotine_li_regressor_batch(
     qddr2 = qdd_ref[:, 2]
     # Outputs
     _out2 = gravity + qddr2
-    out = numpy.zeros((N, 3))
-    out[:, 0] = qddr0
-    out[:, 1] = qddr1
-    out[:, 2] = _out2
+    out = numpy.zeros((N, 3, 1))
+    out[:, 0, 0] = qddr0
+    out[:, 1, 0] = qddr1
+    out[:, 2, 0] = _out2
     return out
 
 

@@ -37,7 +37,8 @@ def _tree(folder: Path) -> dict[str, bytes]:
 
 
 def _generated_modules() -> list[Path]:
-    return sorted(GENERATED.glob("*.py"))
+    """Every generated Python module: the 3R3T ones and those of each motion pattern."""
+    return sorted(p for p in GENERATED.rglob("*.py") if "__pycache__" not in p.parts)
 
 
 def _vectors_difference(committed: bytes, fresh: bytes) -> str:
@@ -130,7 +131,22 @@ def test_derive_writes_where_it_is_told(tmp_path):
     assert _tree(GENERATED) == before
 
 
-@pytest.mark.parametrize("path", _generated_modules(), ids=lambda p: p.name)
+def _name(path: Path) -> str:
+    return str(path.relative_to(GENERATED))
+
+
+def test_pattern_files_leave_the_spatial_ones_alone():
+    """The motion patterns live in generated/motion_*/ only: the 3R3T modules, C library and
+    vectors are those a derivation without patterns writes (the runtime reads them)."""
+    spatial = {name for name in build.render_all() if not name.startswith("motion_")}
+    assert spatial == {"kinematics.py", "dynamics.py", "newton_euler.py", "dynamics_rho10.py",
+                       "newton_euler_rho10.py", "__init__.py", "parameters.py", "c/cablesim.h",
+                       "c/cablesim.c", "c/kernels.json", build.vectors.FILE_NAME}
+    assert {name.split("/")[0] for name in build.render_all() if name.startswith("motion_")} == {
+        p.package for p in build.patterns.PATTERNS.values()}
+
+
+@pytest.mark.parametrize("path", _generated_modules(), ids=_name)
 def test_header(path):
     text = path.read_text(encoding="utf-8")
     docstring = ast.get_docstring(ast.parse(text)) or ""
@@ -144,7 +160,7 @@ def test_header(path):
     assert "make derive" in docstring
 
 
-@pytest.mark.parametrize("path", _generated_modules(), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", _generated_modules(), ids=_name)
 def test_imports_only_math_and_numpy(path):
     tree = ast.parse(path.read_text(encoding="utf-8"))
     imported = set()
@@ -156,11 +172,11 @@ def test_imports_only_math_and_numpy(path):
     assert imported <= {"math", "numpy"}, imported
 
 
-@pytest.mark.parametrize("path", _generated_modules(), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", _generated_modules(), ids=_name)
 def test_functions_document_their_cost(path):
     tree = ast.parse(path.read_text(encoding="utf-8"))
     functions = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)]
-    if path.name in ("__init__.py", "parameters.py"):  # the package marker, and data
+    if path.name in ("__init__.py", "parameters.py", "pattern.py"):  # package markers, and data
         assert not functions
         return
     assert functions

@@ -251,7 +251,7 @@ void cablesim_2t_dynamics_gravity_vector_batch(size_t count, const double *q, co
  *   qd: (2,) velocity q̇ (m/s)
  *   qdd: (2,) acceleration q̈ (m/s²)
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (2,), entry r at out[r]
+ *   out: (2, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1
  */
@@ -264,7 +264,7 @@ void cablesim_2t_dynamics_regressor(const double q[2], const double qd[2], const
  *   qd: (count, 2) velocity q̇ (m/s)
  *   qdd: (count, 2) acceleration q̈ (m/s²)
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (count, 2): state k's output at out + 2*k, (2,), entry r at out[r]
+ *   out: (count, 2): state k's output at out + 2*k, (2, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1 per state
  */
@@ -277,7 +277,7 @@ void cablesim_2t_dynamics_regressor_batch(size_t count, const double *q, const d
  *   qd_ref: (2,) reference velocity q̇_r
  *   qdd_ref: (2,) reference acceleration q̈_r
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (2,), entry r at out[r]
+ *   out: (2, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1
  */
@@ -291,7 +291,7 @@ void cablesim_2t_dynamics_slotine_li_regressor(const double q[2], const double q
  *   qd_ref: (count, 2) reference velocity q̇_r
  *   qdd_ref: (count, 2) reference acceleration q̈_r
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (count, 2): state k's output at out + 2*k, (2,), entry r at out[r]
+ *   out: (count, 2): state k's output at out + 2*k, (2, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1 per state
  */

@@ -251,7 +251,7 @@ void cablesim_3t_dynamics_gravity_vector_batch(size_t count, const double *q, co
  *   qd: (3,) velocity q̇ (m/s)
  *   qdd: (3,) acceleration q̈ (m/s²)
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (3,), entry r at out[r]
+ *   out: (3, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1
  */
@@ -264,7 +264,7 @@ void cablesim_3t_dynamics_regressor(const double q[3], const double qd[3], const
  *   qd: (count, 3) velocity q̇ (m/s)
  *   qdd: (count, 3) acceleration q̈ (m/s²)
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (count, 3): state k's output at out + 3*k, (3,), entry r at out[r]
+ *   out: (count, 3): state k's output at out + 3*k, (3, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1 per state
  */
@@ -277,7 +277,7 @@ void cablesim_3t_dynamics_regressor_batch(size_t count, const double *q, const d
  *   qd_ref: (3,) reference velocity q̇_r
  *   qdd_ref: (3,) reference acceleration q̈_r
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (3,), entry r at out[r]
+ *   out: (3, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1
  */
@@ -291,7 +291,7 @@ void cablesim_3t_dynamics_slotine_li_regressor(const double q[3], const double q
  *   qd_ref: (count, 3) reference velocity q̇_r
  *   qdd_ref: (count, 3) reference acceleration q̈_r
  *   gravity: gravitational acceleration along −z (m/s²)
- *   out: (count, 3): state k's output at out + 3*k, (3,), entry r at out[r]
+ *   out: (count, 3): state k's output at out + 3*k, (3, 1) row-major, entry (r, c) at out[1*r + c]
  *
  * Total ops: 1 per state
  */
