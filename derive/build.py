@@ -385,7 +385,39 @@ def pattern_modules(pattern: patterns.Pattern) -> dict[str, tuple[str, list[Func
         modules[module] = (f"Dynamics of the {pattern.name} motion pattern {where} "
                            f"M q̈ + c + g = {structure}, ρ = [{', '.join(p.names)}], and its regressors.",
                            _pattern_dynamics(pattern, args, p, structure=centre))
+        if has_newton_euler(pattern):
+            moments = ", ".join("xyz"[k] for k in pattern.moment_axes)
+            modules[module.replace("dynamics", "newton_euler")] = (
+                f"The Newton-Euler form of `{module}` (world-frame force, body-frame moments about "
+                f"{moments}; the axial moment is identically zero): blkdiag(I, P[{moments}, rotations]ᵀ) "
+                f"times it gives `{module}`." + ("" if centre else " K_NE is that of `newton_euler`."),
+                _pattern_newton_euler(pattern, args, p, structure=centre))
     return modules
+
+
+def has_newton_euler(pattern: patterns.Pattern) -> bool:
+    """Whether the pattern's Newton-Euler form differs from its generalised form (it does
+    with two rotations; with at most one, B = I and no module is emitted)."""
+    relation = patterns.newton_euler(pattern, pattern.parameter_models[0]).relation
+    return relation != sp.eye(relation.rows)
+
+
+def _pattern_newton_euler(pattern: patterns.Pattern, args: PatternArguments,
+                          parameters: patterns.ParameterModel, structure: bool) -> list[Function]:
+    form = patterns.newton_euler(pattern, parameters)
+    params = args.parameters[parameters.name]
+    return [
+        *([Function("structure_matrix", "Structure matrix K_NE: column i is the world-frame force and "
+                    "body-frame moment of a unit tension in cable i.", args.geometry, form.structure_column,
+                    per_cable=True)] if structure else []),
+        Function("mass_matrix", "Mass matrix M_NE(q, ρ) of the Newton-Euler form (not symmetric).",
+                 (args.pose, params), form.mass_matrix),
+        Function("coriolis_vector", "Coriolis and centrifugal vector c_NE(q, q̇, ρ) of the Newton-Euler form.",
+                 (args.pose, args.velocity, params), form.coriolis_vector),
+        Function("gravity_vector", "Gravity vector of the Newton-Euler form: the weight as world-frame force "
+                 "and its body-frame moment about the reference point, on the left.",
+                 (args.pose, params, GRAVITY), form.gravity_vector),
+    ]
 
 
 def pattern_module_names(pattern: patterns.Pattern) -> dict[str, str]:
@@ -405,6 +437,8 @@ def pattern_description(pattern: patterns.Pattern,
         "pose_axes": pattern.pose_axes, "platform_anchor_axes": pattern.platform_anchor_axes,
         "base_anchor_axes": pattern.base_anchor_axes,
         "models": [{"name": p.name, "module": module_of[p.name], "base": p.base, "names": p.names,
+                    "newton_euler_module": (module_of[p.name].replace("dynamics", "newton_euler")
+                                            if has_newton_euler(pattern) else None),
                     "units": p.units, "reference": p.reference,
                     "embedding": [[int(x) for x in p.matrix.row(r)] for r in range(p.matrix.rows)]}
                    for p in pattern.parameter_models],

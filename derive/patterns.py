@@ -109,6 +109,7 @@ class Pattern:
     pose_axes: tuple[int, ...]  # indices into q = [x, y, z, θ1, θ2, θ3]
     platform_anchor_axes: tuple[int, ...]  # body-frame components of a_i (none: a point)
     base_anchor_axes: tuple[int, ...]  # world components of b_i
+    moment_axes: tuple[int, ...]  # body axes of the moments of its Newton-Euler form
     parameter_models: tuple[ParameterModel, ...]  # centre of mass first, then about O
 
     @property
@@ -126,6 +127,11 @@ class Pattern:
 
     def _select(self, full: sp.Matrix, axes: tuple[int, ...]) -> sp.Matrix:
         return sp.Matrix([full[k] for k in axes]) if axes else sp.zeros(0, 1)
+
+    @property
+    def force_axes(self) -> tuple[int, ...]:
+        """The world axes of its translation (the force rows of its Newton-Euler form)."""
+        return tuple(k for k in self.pose_axes if k < 3)
 
     def reduced(self, full: sp.Matrix) -> sp.Matrix:
         """The entries of a 6-vector of state symbols (q, q̇, ...) that remain."""
@@ -230,6 +236,52 @@ def restrict(pattern: Pattern, parameters: ParameterModel) -> RestrictedBody:
     )
 
 
+@dataclass(frozen=True)
+class NewtonEuler:
+    """M_NE q̈_r + c_NE + g_NE = K_NE u: the world-frame force on the pattern's axes and the
+    body-frame moments about ``moment_axes``, with ``relation`` B, B · (each of them) = the
+    generalised form. The other rows of the 6-DOF form are identically 0 = 0 in the pattern.
+    With at most one rotation B = I (the moment about y of a planar body is its generalised
+    force), and the form is the generalised one."""
+
+    structure_column: sp.Matrix
+    mass_matrix: sp.Matrix
+    coriolis_vector: sp.Matrix
+    gravity_vector: sp.Matrix
+    relation: sp.Matrix
+    dropped: sp.Matrix  # the rows left out, every one of each side (tests: identically zero)
+
+
+def newton_euler(pattern: Pattern, parameters: ParameterModel) -> NewtonEuler:
+    """The Newton-Euler form of the 6-DOF model of ``parameters.base``, restricted: its rows
+    of force along the pattern's axes and of moment about ``moment_axes``, its columns
+    along E. B = blkdiag(I, P[moment_axes, rotations]ᵀ), since the generalised rotational
+    rows are Pᵀ times the body moment and the moments left out vanish."""
+    body = model.RIGID_BODIES[parameters.base]
+    values = pattern.substitution(parameters)
+    e = pattern.embedding
+    rows = [*pattern.force_axes, *(3 + k for k in pattern.moment_axes)]
+    left_out = [k for k in range(6) if k not in rows]
+    column = _at(model.structure_column(model.cable_unit, "newton_euler"), values)
+    mass = _at(body.newton_euler_mass_matrix, values) * e
+    coriolis = _at(body.newton_euler_coriolis_vector, values)
+    gravity = _at(body.newton_euler_gravity_vector, values)
+    rotations = [k - 3 for k in pattern.pose_axes if k >= 3]
+    euler_rate = _at(model.euler_rate, values)
+    relation = sp.diag(sp.eye(len(pattern.force_axes)),
+                       sp.Matrix(len(rotations), len(pattern.moment_axes),
+                                 lambda r, c: euler_rate[pattern.moment_axes[c], rotations[r]]))
+    return NewtonEuler(
+        structure_column=column.extract(rows, [0]),
+        mass_matrix=mass.extract(rows, list(range(mass.cols))),
+        coriolis_vector=coriolis.extract(rows, [0]),
+        gravity_vector=gravity.extract(rows, [0]),
+        relation=relation,
+        dropped=sp.Matrix.hstack(*(m.extract(left_out, list(range(m.cols)))
+                                   for m in (column, mass, coriolis, gravity))),
+    )
+
+
 _MASS = "the point where the cables meet (the centre of mass)"
 _CENTRE = "the centre of mass C"
 _AXIS = "the platform reference point O, on the tool axis"
@@ -237,18 +289,18 @@ _TOOL = {"Iyy": transverse_inertia, "Ixx": transverse_inertia}
 
 PATTERNS = {
     "3T": Pattern("3T", "motion_3t", "a point mass in space: q = [x, y, z], cables meeting at one point",
-                  (0, 1, 2), (), (0, 1, 2), (_parameter_model("rho7", ("m",), reference=_MASS),)),
+                  (0, 1, 2), (), (0, 1, 2), (), (_parameter_model("rho7", ("m",), reference=_MASS),)),
     "2T": Pattern("2T", "motion_2t", "a point mass in the vertical x-z plane: q = [x, z]",
-                  (0, 2), (), (0, 2), (_parameter_model("rho7", ("m",), reference=_MASS),)),
+                  (0, 2), (), (0, 2), (), (_parameter_model("rho7", ("m",), reference=_MASS),)),
     "1R2T": Pattern(
         "1R2T", "motion_1r2t", "a planar body in the vertical x-z plane: q = [x, z, θ2], θ2 about y",
-        (0, 2, 4), (0, 2), (0, 2),
+        (0, 2, 4), (0, 2), (0, 2), (1,),
         (_parameter_model("rho7", ("m", "Iyy"), reference=_CENTRE),
          _parameter_model("rho10", ("m", "mcx", "mcz", "Iyy"))),
     ),
     "2R3T": Pattern(
         "2R3T", "motion_2r3t", "a symmetric tool axis (body z): q = [x, y, z, θ1, θ2], θ3 = 0, no spin",
-        (0, 1, 2, 3, 4), (2,), (0, 1, 2),
+        (0, 1, 2, 3, 4), (2,), (0, 1, 2), (0, 1),
         (_parameter_model("rho7", ("m", "It"), renamed=_TOOL, reference="the centre of mass C, on the axis"),
          _parameter_model("rho10", ("m", "mcz", "It"), renamed=_TOOL, reference=_AXIS)),
     ),

@@ -22,6 +22,12 @@ MODULES = {
     "rho2": "dynamics",
     "rho4": "dynamics_rho4",
 }
+# ... and the module of its Newton-Euler form (world-frame force, body-frame moments), None
+# where that form is the generalised one (at most one rotation).
+NEWTON_EULER_MODULES = {
+    "rho2": None,
+    "rho4": None,
+}
 NAMES = {
     "rho2": ("m", "Iyy"),
     "rho4": ("m", "mcx", "mcz", "Iyy"),

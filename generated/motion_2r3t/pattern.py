@@ -22,6 +22,12 @@ MODULES = {
     "rho2": "dynamics",
     "rho3": "dynamics_rho3",
 }
+# ... and the module of its Newton-Euler form (world-frame force, body-frame moments), None
+# where that form is the generalised one (at most one rotation).
+NEWTON_EULER_MODULES = {
+    "rho2": "newton_euler",
+    "rho3": "newton_euler_rho3",
+}
 NAMES = {
     "rho2": ("m", "It"),
     "rho3": ("m", "mcz", "It"),

@@ -21,6 +21,11 @@ MODELS = ("rho1",)
 MODULES = {
     "rho1": "dynamics",
 }
+# ... and the module of its Newton-Euler form (world-frame force, body-frame moments), None
+# where that form is the generalised one (at most one rotation).
+NEWTON_EULER_MODULES = {
+    "rho1": None,
+}
 NAMES = {
     "rho1": ("m",),
 }

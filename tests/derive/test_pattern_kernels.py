@@ -19,6 +19,8 @@ from scipy.integrate import solve_ivp
 from cablesim.generated import dynamics as dynamics7
 from cablesim.generated import dynamics_rho10 as dynamics10
 from cablesim.generated import kinematics as kinematics6
+from cablesim.generated import newton_euler as newton_euler7
+from cablesim.generated import newton_euler_rho10 as newton_euler10
 from derive import build, patterns, vectors
 
 pytestmark = pytest.mark.sympy
@@ -39,6 +41,9 @@ SIX_DOF = {
     ("2R3T", "dynamics_rho3"): (dynamics10, lambda r: np.array([r[0], 0, 0, r[1], r[2], r[2], 0, 0, 0, 0])),
 }
 CASES = list(SIX_DOF)
+# The rows of the 6-DOF Newton-Euler form that 2R3T keeps: force, moment about body x and y
+# (the axial moment is zero); its other patterns' Newton-Euler form is the generalised one.
+NEWTON_EULER_ROWS = {"2R3T": [0, 1, 2, 3, 4]}
 IDS = [f"{p}.{m}" for p, m in CASES]
 
 
@@ -171,6 +176,16 @@ def test_pattern_is_the_restricted_six_dof_model(pattern, module, rng):
             if module == "dynamics":
                 pairs.append((reduced.structure_matrix(q, *_geometry(a, b)),
                               e.T @ dynamics7.structure_matrix(q6, a6, b6)))
+            if pattern in NEWTON_EULER_ROWS:
+                rows, form = NEWTON_EULER_ROWS[pattern], _module(pattern, module.replace("dynamics",
+                                                                                          "newton_euler"))
+                six = newton_euler7 if full is dynamics7 else newton_euler10
+                pairs += [(form.mass_matrix(q, rho), (six.mass_matrix(q6, rho6) @ e)[rows]),
+                          (form.coriolis_vector(q, qd, rho), six.coriolis_vector(q6, qd6, rho6)[rows]),
+                          (form.gravity_vector(q, rho, gravity), six.gravity_vector(q6, rho6, gravity)[rows])]
+                if module == "dynamics":
+                    pairs.append((form.structure_matrix(q, *_geometry(a, b)),
+                                  newton_euler7.structure_matrix(q6, a6, b6)[rows]))
             if len(POSE[pattern]) > 3 or pattern == "1R2T":
                 pairs += [(kinematics.rotation_matrix(q), kinematics6.rotation_matrix(q6)),
                           (kinematics.angular_velocity(q, qd), kinematics6.angular_velocity(q6, qd6))]

@@ -227,3 +227,20 @@ def test_tool_axis_of_the_chart_is_the_body_z_axis():
     tool = pattern.parameter_models[0].embedding
     rho = model.rho
     assert [tool[s] for s in rho] == [m, patterns.transverse_inertia, patterns.transverse_inertia, 0, 0, 0, 0]
+
+
+# ------------------------------------------------------------ Newton-Euler form
+@each
+def test_newton_euler_form_gives_the_generalised_one(pattern, params):
+    """B · (M_NE, c_NE, g_NE, K_NE) = (M, c, g, K) with B = blkdiag(I, P[moment axes,
+    rotations]ᵀ), and every row of the 6-DOF form that the pattern leaves out is 0 = 0 in it
+    (for 2R3T: the axial moment, of inertia, weight and cables alike)."""
+    body, form = _body(pattern, params), patterns.newton_euler(pattern, params)
+    b = form.relation
+    assert_zero(b * form.mass_matrix - body.mass_matrix)
+    assert_zero(b * form.coriolis_vector - body.coriolis_vector)
+    assert_zero(b * form.gravity_vector - body.gravity_vector)
+    assert_zero(b * form.structure_column - body.structure_column)
+    assert_zero(form.dropped)
+    rotations = sum(k >= 3 for k in pattern.pose_axes)
+    assert (b == sp.eye(b.rows)) == (rotations <= 1)

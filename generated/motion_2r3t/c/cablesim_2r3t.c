@@ -899,6 +899,245 @@ void cablesim_2r3t_dynamics_mechanical_energy_batch(size_t count, const double *
     }
 }
 
+/* ---- newton_euler: The Newton-Euler form of `dynamics` (world-frame force, body-frame moments about x, y; the axial moment is identically zero): blkdiag(I, P[x, y, rotations]ᵀ) times it gives `dynamics`. */
+
+void cablesim_2r3t_newton_euler_structure_matrix(const double q[5], size_t n, const double *platform_anchors, const double *base_anchors, double *out)
+{
+    /* Inputs */
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    const double q3 = q[3];
+    const double q4 = q[4];
+    /* Intermediate terms */
+    const double _t0 = sin(q4);
+    const double _t1 = cos(q3);
+    const double _t4 = sin(q3);
+    const double _t6 = cos(q4);
+    for (size_t _i = 0; _i < n; ++_i) {
+        /* Inputs */
+        const double a2 = platform_anchors[1*_i + 0];
+        const double b0 = base_anchors[3*_i + 0];
+        const double b1 = base_anchors[3*_i + 1];
+        const double b2 = base_anchors[3*_i + 2];
+        /* Intermediate terms */
+        const double _t2 = _t1*a2;
+        const double _t3 = -_t0*_t2 + b0 - q0;
+        const double _t5 = _t4*a2 + b1 - q1;
+        const double _t7 = -_t2*_t6 + b2 - q2;
+        const double _t8 = 1.0/sqrt(_t3*_t3 + _t5*_t5 + _t7*_t7);
+        const double _t9 = _t3*_t8;
+        const double _t10 = _t5*_t8;
+        const double _t11 = _t7*_t8;
+        /* Outputs */
+        out[_i] = _t9;
+        out[n + _i] = _t10;
+        out[2*n + _i] = _t11;
+        out[3*n + _i] = -a2*(_t0*_t4*_t9 + _t1*_t10 + _t11*_t4*_t6);
+        out[4*n + _i] = a2*(-_t0*_t11 + _t6*_t9);
+    }
+}
+
+void cablesim_2r3t_newton_euler_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out)
+{
+    double sin_q3_block[CABLESIM_2R3T_BLOCK], cos_q3_block[CABLESIM_2R3T_BLOCK];
+    double sin_q4_block[CABLESIM_2R3T_BLOCK], cos_q4_block[CABLESIM_2R3T_BLOCK];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        cablesim_2r3t_sincos(_size, q + 5*_start + 3, 5, sin_q3_block, cos_q3_block);
+        cablesim_2r3t_sincos(_size, q + 5*_start + 4, 5, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double q0 = q[5*_k + 0];
+            const double q1 = q[5*_k + 1];
+            const double q2 = q[5*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
+            const double _t0 = sin_q4;
+            const double _t1 = cos_q3;
+            const double _t4 = sin_q3;
+            const double _t6 = cos_q4;
+            for (size_t _i = 0; _i < n; ++_i) {
+                /* Inputs */
+                const double a2 = platform_anchors[1*_i + 0];
+                const double b0 = base_anchors[3*_i + 0];
+                const double b1 = base_anchors[3*_i + 1];
+                const double b2 = base_anchors[3*_i + 2];
+                /* Intermediate terms */
+                const double _t2 = _t1*a2;
+                const double _t3 = -_t0*_t2 + b0 - q0;
+                const double _t5 = _t4*a2 + b1 - q1;
+                const double _t7 = -_t2*_t6 + b2 - q2;
+                const double _t8 = 1.0/sqrt(_t3*_t3 + _t5*_t5 + _t7*_t7);
+                const double _t9 = _t3*_t8;
+                const double _t10 = _t5*_t8;
+                const double _t11 = _t7*_t8;
+                /* Outputs */
+                out[5*n*_k + _i] = _t9;
+                out[5*n*_k + n + _i] = _t10;
+                out[5*n*_k + 2*n + _i] = _t11;
+                out[5*n*_k + 3*n + _i] = -a2*(_t0*_t4*_t9 + _t1*_t10 + _t11*_t4*_t6);
+                out[5*n*_k + 4*n + _i] = a2*(-_t0*_t11 + _t6*_t9);
+            }
+}
+    }
+}
+
+void cablesim_2r3t_newton_euler_mass_matrix(const double q[5], const double params[2], double out[25])
+{
+    /* Inputs */
+    const double q3 = q[3];
+    const double m = params[0];
+    const double It = params[1];
+    /* Outputs */
+    out[0] = m;
+    out[1] = 0;
+    out[2] = 0;
+    out[3] = 0;
+    out[4] = 0;
+    out[5] = 0;
+    out[6] = m;
+    out[7] = 0;
+    out[8] = 0;
+    out[9] = 0;
+    out[10] = 0;
+    out[11] = 0;
+    out[12] = m;
+    out[13] = 0;
+    out[14] = 0;
+    out[15] = 0;
+    out[16] = 0;
+    out[17] = 0;
+    out[18] = It;
+    out[19] = 0;
+    out[20] = 0;
+    out[21] = 0;
+    out[22] = 0;
+    out[23] = 0;
+    out[24] = It*cos(q3);
+}
+
+void cablesim_2r3t_newton_euler_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out)
+{
+    double sin_q3_block[CABLESIM_2R3T_BLOCK], cos_q3_block[CABLESIM_2R3T_BLOCK];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        cablesim_2r3t_sincos(_size, q + 5*_start + 3, 5, sin_q3_block, cos_q3_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double It = params[params_stride*_k + 1];
+            const double cos_q3 = cos_q3_block[_j];
+            /* Outputs */
+            out[25*_k + 0] = m;
+            out[25*_k + 1] = 0;
+            out[25*_k + 2] = 0;
+            out[25*_k + 3] = 0;
+            out[25*_k + 4] = 0;
+            out[25*_k + 5] = 0;
+            out[25*_k + 6] = m;
+            out[25*_k + 7] = 0;
+            out[25*_k + 8] = 0;
+            out[25*_k + 9] = 0;
+            out[25*_k + 10] = 0;
+            out[25*_k + 11] = 0;
+            out[25*_k + 12] = m;
+            out[25*_k + 13] = 0;
+            out[25*_k + 14] = 0;
+            out[25*_k + 15] = 0;
+            out[25*_k + 16] = 0;
+            out[25*_k + 17] = 0;
+            out[25*_k + 18] = It;
+            out[25*_k + 19] = 0;
+            out[25*_k + 20] = 0;
+            out[25*_k + 21] = 0;
+            out[25*_k + 22] = 0;
+            out[25*_k + 23] = 0;
+            out[25*_k + 24] = It*cos_q3;
+}
+    }
+}
+
+void cablesim_2r3t_newton_euler_coriolis_vector(const double q[5], const double qd[5], const double params[2], double out[5])
+{
+    /* Inputs */
+    const double q3 = q[3];
+    const double qd3 = qd[3];
+    const double qd4 = qd[4];
+    const double It = params[1];
+    /* Intermediate terms */
+    const double _t0 = It*sin(q3);
+    /* Outputs */
+    out[0] = 0;
+    out[1] = 0;
+    out[2] = 0;
+    out[3] = _t0*qd4*qd4*cos(q3);
+    out[4] = -2*_t0*qd3*qd4;
+}
+
+void cablesim_2r3t_newton_euler_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out)
+{
+    double sin_q3_block[CABLESIM_2R3T_BLOCK], cos_q3_block[CABLESIM_2R3T_BLOCK];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        cablesim_2r3t_sincos(_size, q + 5*_start + 3, 5, sin_q3_block, cos_q3_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[5*_k + 3];
+            const double qd4 = qd[5*_k + 4];
+            const double It = params[params_stride*_k + 1];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            /* Intermediate terms */
+            const double _t0 = It*sin_q3;
+            /* Outputs */
+            out[5*_k + 0] = 0;
+            out[5*_k + 1] = 0;
+            out[5*_k + 2] = 0;
+            out[5*_k + 3] = _t0*cos_q3*qd4*qd4;
+            out[5*_k + 4] = -2*_t0*qd3*qd4;
+}
+    }
+}
+
+void cablesim_2r3t_newton_euler_gravity_vector(const double q[5], const double params[2], double gravity, double out[5])
+{
+    (void)q;
+    /* Inputs */
+    const double m = params[0];
+    /* Outputs */
+    out[0] = 0;
+    out[1] = 0;
+    out[2] = gravity*m;
+    out[3] = 0;
+    out[4] = 0;
+}
+
+void cablesim_2r3t_newton_euler_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
+{
+    (void)q;
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            /* Outputs */
+            out[5*_k + 0] = 0;
+            out[5*_k + 1] = 0;
+            out[5*_k + 2] = gravity*m;
+            out[5*_k + 3] = 0;
+            out[5*_k + 4] = 0;
+}
+    }
+}
+
 /* ---- dynamics_rho3: Dynamics of the 2R3T motion pattern about a platform reference point O, M q̈ + c + g = K u with K of `dynamics`, ρ = [m, mcz, It], and its regressors. */
 
 void cablesim_2r3t_dynamics_rho3_mass_matrix(const double q[5], const double params[3], double out[25])
@@ -1509,6 +1748,231 @@ void cablesim_2r3t_dynamics_rho3_mechanical_energy_batch(size_t count, const dou
             /* Outputs */
             out[2*_k + 0] = _t0*_t1*_t1*qd4*qd4 + _t0*qd3*qd3 - _t1*mcz*qd1*qd3 + (1.0/2.0)*m*(qd0*qd0 + qd1*qd1 + qd2*qd2) + qd0*(_t1*_t4*mcz*qd4 - _t2*_t3) + qd2*(-_t1*_t3*qd4 - _t2*_t5);
             out[2*_k + 1] = gravity*(_t1*_t5 + m*q2);
+}
+    }
+}
+
+/* ---- newton_euler_rho3: The Newton-Euler form of `dynamics_rho3` (world-frame force, body-frame moments about x, y; the axial moment is identically zero): blkdiag(I, P[x, y, rotations]ᵀ) times it gives `dynamics_rho3`. K_NE is that of `newton_euler`. */
+
+void cablesim_2r3t_newton_euler_rho3_mass_matrix(const double q[5], const double params[3], double out[25])
+{
+    /* Inputs */
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double m = params[0];
+    const double mcz = params[1];
+    const double It = params[2];
+    /* Intermediate terms */
+    const double _t0 = sin(q3);
+    const double _t1 = sin(q4);
+    const double _t2 = _t1*mcz;
+    const double _t3 = -_t0*_t2;
+    const double _t4 = cos(q4);
+    const double _t5 = cos(q3);
+    const double _t6 = _t5*mcz;
+    const double _t7 = -_t6;
+    const double _t8 = _t4*mcz;
+    const double _t9 = -_t0*_t8;
+    /* Outputs */
+    out[0] = m;
+    out[1] = 0;
+    out[2] = 0;
+    out[3] = _t3;
+    out[4] = _t4*_t6;
+    out[5] = 0;
+    out[6] = m;
+    out[7] = 0;
+    out[8] = _t7;
+    out[9] = 0;
+    out[10] = 0;
+    out[11] = 0;
+    out[12] = m;
+    out[13] = _t9;
+    out[14] = -_t1*_t6;
+    out[15] = _t3;
+    out[16] = _t7;
+    out[17] = _t9;
+    out[18] = It;
+    out[19] = 0;
+    out[20] = _t8;
+    out[21] = 0;
+    out[22] = -_t2;
+    out[23] = 0;
+    out[24] = It*_t5;
+}
+
+void cablesim_2r3t_newton_euler_rho3_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out)
+{
+    double sin_q3_block[CABLESIM_2R3T_BLOCK], cos_q3_block[CABLESIM_2R3T_BLOCK];
+    double sin_q4_block[CABLESIM_2R3T_BLOCK], cos_q4_block[CABLESIM_2R3T_BLOCK];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        cablesim_2r3t_sincos(_size, q + 5*_start + 3, 5, sin_q3_block, cos_q3_block);
+        cablesim_2r3t_sincos(_size, q + 5*_start + 4, 5, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double mcz = params[params_stride*_k + 1];
+            const double It = params[params_stride*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
+            const double _t0 = sin_q3;
+            const double _t1 = sin_q4;
+            const double _t2 = _t1*mcz;
+            const double _t3 = -_t0*_t2;
+            const double _t4 = cos_q4;
+            const double _t5 = cos_q3;
+            const double _t6 = _t5*mcz;
+            const double _t7 = -_t6;
+            const double _t8 = _t4*mcz;
+            const double _t9 = -_t0*_t8;
+            /* Outputs */
+            out[25*_k + 0] = m;
+            out[25*_k + 1] = 0;
+            out[25*_k + 2] = 0;
+            out[25*_k + 3] = _t3;
+            out[25*_k + 4] = _t4*_t6;
+            out[25*_k + 5] = 0;
+            out[25*_k + 6] = m;
+            out[25*_k + 7] = 0;
+            out[25*_k + 8] = _t7;
+            out[25*_k + 9] = 0;
+            out[25*_k + 10] = 0;
+            out[25*_k + 11] = 0;
+            out[25*_k + 12] = m;
+            out[25*_k + 13] = _t9;
+            out[25*_k + 14] = -_t1*_t6;
+            out[25*_k + 15] = _t3;
+            out[25*_k + 16] = _t7;
+            out[25*_k + 17] = _t9;
+            out[25*_k + 18] = It;
+            out[25*_k + 19] = 0;
+            out[25*_k + 20] = _t8;
+            out[25*_k + 21] = 0;
+            out[25*_k + 22] = -_t2;
+            out[25*_k + 23] = 0;
+            out[25*_k + 24] = It*_t5;
+}
+    }
+}
+
+void cablesim_2r3t_newton_euler_rho3_coriolis_vector(const double q[5], const double qd[5], const double params[3], double out[5])
+{
+    /* Inputs */
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double qd3 = qd[3];
+    const double qd4 = qd[4];
+    const double mcz = params[1];
+    const double It = params[2];
+    /* Intermediate terms */
+    const double _t0 = cos(q4);
+    const double _t1 = sin(q3);
+    const double _t2 = 2*qd3*qd4;
+    const double _t3 = _t1*_t2*mcz;
+    const double _t4 = sin(q4);
+    const double _t5 = cos(q3);
+    const double _t6 = qd4*qd4;
+    const double _t7 = _t6*mcz;
+    const double _t8 = _t1*_t1*_t5*_t7;
+    const double _t9 = _t5*_t5*_t7;
+    const double _t10 = -_t9 - mcz*qd3*qd3;
+    const double _t11 = It*_t1;
+    /* Outputs */
+    out[0] = -_t0*_t3 + _t10*_t4*_t5 - _t4*_t8;
+    out[1] = -_t1*_t10 - _t1*_t9;
+    out[2] = _t0*_t10*_t5 - _t0*_t8 + _t3*_t4;
+    out[3] = _t11*_t5*_t6;
+    out[4] = -_t11*_t2;
+}
+
+void cablesim_2r3t_newton_euler_rho3_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out)
+{
+    double sin_q3_block[CABLESIM_2R3T_BLOCK], cos_q3_block[CABLESIM_2R3T_BLOCK];
+    double sin_q4_block[CABLESIM_2R3T_BLOCK], cos_q4_block[CABLESIM_2R3T_BLOCK];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        cablesim_2r3t_sincos(_size, q + 5*_start + 3, 5, sin_q3_block, cos_q3_block);
+        cablesim_2r3t_sincos(_size, q + 5*_start + 4, 5, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double qd3 = qd[5*_k + 3];
+            const double qd4 = qd[5*_k + 4];
+            const double mcz = params[params_stride*_k + 1];
+            const double It = params[params_stride*_k + 2];
+            const double sin_q3 = sin_q3_block[_j];
+            const double cos_q3 = cos_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
+            const double _t0 = cos_q4;
+            const double _t1 = sin_q3;
+            const double _t2 = 2*qd3*qd4;
+            const double _t3 = _t1*_t2*mcz;
+            const double _t4 = sin_q4;
+            const double _t5 = cos_q3;
+            const double _t6 = qd4*qd4;
+            const double _t7 = _t6*mcz;
+            const double _t8 = _t1*_t1*_t5*_t7;
+            const double _t9 = _t5*_t5*_t7;
+            const double _t10 = -_t9 - mcz*qd3*qd3;
+            const double _t11 = It*_t1;
+            /* Outputs */
+            out[5*_k + 0] = -_t0*_t3 + _t10*_t4*_t5 - _t4*_t8;
+            out[5*_k + 1] = -_t1*_t10 - _t1*_t9;
+            out[5*_k + 2] = _t0*_t10*_t5 - _t0*_t8 + _t3*_t4;
+            out[5*_k + 3] = _t11*_t5*_t6;
+            out[5*_k + 4] = -_t11*_t2;
+}
+    }
+}
+
+void cablesim_2r3t_newton_euler_rho3_gravity_vector(const double q[5], const double params[3], double gravity, double out[5])
+{
+    /* Inputs */
+    const double q3 = q[3];
+    const double q4 = q[4];
+    const double m = params[0];
+    const double mcz = params[1];
+    /* Intermediate terms */
+    const double _t0 = gravity*mcz;
+    /* Outputs */
+    out[0] = 0;
+    out[1] = 0;
+    out[2] = gravity*m;
+    out[3] = -_t0*sin(q3)*cos(q4);
+    out[4] = -_t0*sin(q4);
+}
+
+void cablesim_2r3t_newton_euler_rho3_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out)
+{
+    double sin_q3_block[CABLESIM_2R3T_BLOCK], cos_q3_block[CABLESIM_2R3T_BLOCK];
+    double sin_q4_block[CABLESIM_2R3T_BLOCK], cos_q4_block[CABLESIM_2R3T_BLOCK];
+    for (size_t _start = 0; _start < count; _start += CABLESIM_2R3T_BLOCK) {
+        const size_t _size = count - _start < CABLESIM_2R3T_BLOCK ? count - _start : CABLESIM_2R3T_BLOCK;
+        cablesim_2r3t_sincos(_size, q + 5*_start + 3, 5, sin_q3_block, cos_q3_block);
+        cablesim_2r3t_sincos(_size, q + 5*_start + 4, 5, sin_q4_block, cos_q4_block);
+        for (size_t _j = 0; _j < _size; ++_j) {
+            const size_t _k = _start + _j;
+            /* Inputs */
+            const double m = params[params_stride*_k + 0];
+            const double mcz = params[params_stride*_k + 1];
+            const double sin_q3 = sin_q3_block[_j];
+            const double sin_q4 = sin_q4_block[_j];
+            const double cos_q4 = cos_q4_block[_j];
+            /* Intermediate terms */
+            const double _t0 = gravity*mcz;
+            /* Outputs */
+            out[5*_k + 0] = 0;
+            out[5*_k + 1] = 0;
+            out[5*_k + 2] = gravity*m;
+            out[5*_k + 3] = -_t0*cos_q4*sin_q3;
+            out[5*_k + 4] = -_t0*sin_q4;
 }
     }
 }

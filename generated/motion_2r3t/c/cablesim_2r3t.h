@@ -373,6 +373,103 @@ void cablesim_2r3t_dynamics_mechanical_energy(const double q[5], const double qd
  */
 void cablesim_2r3t_dynamics_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out);
 
+/* ---- newton_euler: The Newton-Euler form of `dynamics` (world-frame force, body-frame moments about x, y; the axial moment is identically zero): blkdiag(I, P[x, y, rotations]ᵀ) times it gives `dynamics`. */
+
+/* Structure matrix K_NE: column i is the world-frame force and body-frame moment of a unit tension in cable i.
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 1) a_i [z], body frame, relative to the platform's reference point (m)
+ *   base_anchors: (n, 3) b_i [x, y, z], world frame (m)
+ *   out: (5, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
+ *
+ * Total ops: 38
+ */
+void cablesim_2r3t_newton_euler_structure_matrix(const double q[5], size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* Structure matrix K_NE: column i is the world-frame force and body-frame moment of a unit tension in cable i. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   n: number of cables
+ *   platform_anchors: (n, 1) a_i [z], body frame, relative to the platform's reference point (m)
+ *   base_anchors: (n, 3) b_i [x, y, z], world frame (m)
+ *   out: (count, 5*n): state k's output at out + 5*n*k, (5, n) row-major, entry (r, i) at out[n*r + i]: column i is cable i's
+ *
+ * Total ops: 38 per state
+ */
+void cablesim_2r3t_newton_euler_structure_matrix_batch(size_t count, const double *q, size_t n, const double *platform_anchors, const double *base_anchors, double *out);
+
+/* Mass matrix M_NE(q, ρ) of the Newton-Euler form (not symmetric).
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (2,) ρ = [m, It] (kg, kg·m²), about the centre of mass C, on the axis
+ *   out: (5, 5) row-major, entry (r, c) at out[5*r + c]
+ *
+ * Total ops: 2
+ */
+void cablesim_2r3t_newton_euler_mass_matrix(const double q[5], const double params[2], double out[25]);
+
+/* Mass matrix M_NE(q, ρ) of the Newton-Euler form (not symmetric). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (2,) or (count, 2) ρ = [m, It] (kg, kg·m²), about the centre of mass C, on the axis
+ *   params_stride: 0: one params shared by every state; 2: row k at params + 2*k
+ *   out: (count, 25): state k's output at out + 25*k, (5, 5) row-major, entry (r, c) at out[5*r + c]
+ *
+ * Total ops: 2 per state
+ */
+void cablesim_2r3t_newton_euler_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out);
+
+/* Coriolis and centrifugal vector c_NE(q, q̇, ρ) of the Newton-Euler form.
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   qd: (5,) velocity q̇ (m/s, rad/s)
+ *   params: (2,) ρ = [m, It] (kg, kg·m²), about the centre of mass C, on the axis
+ *   out: (5,), entry r at out[r]
+ *
+ * Total ops: 10
+ */
+void cablesim_2r3t_newton_euler_coriolis_vector(const double q[5], const double qd[5], const double params[2], double out[5]);
+
+/* Coriolis and centrifugal vector c_NE(q, q̇, ρ) of the Newton-Euler form. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   qd: (count, 5) velocity q̇ (m/s, rad/s)
+ *   params: (2,) or (count, 2) ρ = [m, It] (kg, kg·m²), about the centre of mass C, on the axis
+ *   params_stride: 0: one params shared by every state; 2: row k at params + 2*k
+ *   out: (count, 5): state k's output at out + 5*k, (5,), entry r at out[r]
+ *
+ * Total ops: 10 per state
+ */
+void cablesim_2r3t_newton_euler_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (2,) ρ = [m, It] (kg, kg·m²), about the centre of mass C, on the axis
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (5,), entry r at out[r]
+ *
+ * Total ops: 1
+ */
+void cablesim_2r3t_newton_euler_gravity_vector(const double q[5], const double params[2], double gravity, double out[5]);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (2,) or (count, 2) ρ = [m, It] (kg, kg·m²), about the centre of mass C, on the axis
+ *   params_stride: 0: one params shared by every state; 2: row k at params + 2*k
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 5): state k's output at out + 5*k, (5,), entry r at out[r]
+ *
+ * Total ops: 1 per state
+ */
+void cablesim_2r3t_newton_euler_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out);
+
 /* ---- dynamics_rho3: Dynamics of the 2R3T motion pattern about a platform reference point O, M q̈ + c + g = K u with K of `dynamics`, ρ = [m, mcz, It], and its regressors. */
 
 /* ρ = [m, mcz, It]
@@ -551,6 +648,78 @@ void cablesim_2r3t_dynamics_rho3_mechanical_energy(const double q[5], const doub
  * Total ops: 45 per state
  */
 void cablesim_2r3t_dynamics_rho3_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out);
+
+/* ---- newton_euler_rho3: The Newton-Euler form of `dynamics_rho3` (world-frame force, body-frame moments about x, y; the axial moment is identically zero): blkdiag(I, P[x, y, rotations]ᵀ) times it gives `dynamics_rho3`. K_NE is that of `newton_euler`. */
+
+/* Mass matrix M_NE(q, ρ) of the Newton-Euler form (not symmetric).
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (3,) ρ = [m, mcz, It] (kg, kg·m, kg·m²), about the platform reference point O, on the tool axis
+ *   out: (5, 5) row-major, entry (r, c) at out[5*r + c]
+ *
+ * Total ops: 17
+ */
+void cablesim_2r3t_newton_euler_rho3_mass_matrix(const double q[5], const double params[3], double out[25]);
+
+/* Mass matrix M_NE(q, ρ) of the Newton-Euler form (not symmetric). Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (3,) or (count, 3) ρ = [m, mcz, It] (kg, kg·m, kg·m²), about the platform reference point O, on the tool axis
+ *   params_stride: 0: one params shared by every state; 3: row k at params + 3*k
+ *   out: (count, 25): state k's output at out + 25*k, (5, 5) row-major, entry (r, c) at out[5*r + c]
+ *
+ * Total ops: 17 per state
+ */
+void cablesim_2r3t_newton_euler_rho3_mass_matrix_batch(size_t count, const double *q, const double *params, size_t params_stride, double *out);
+
+/* Coriolis and centrifugal vector c_NE(q, q̇, ρ) of the Newton-Euler form.
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   qd: (5,) velocity q̇ (m/s, rad/s)
+ *   params: (3,) ρ = [m, mcz, It] (kg, kg·m, kg·m²), about the platform reference point O, on the tool axis
+ *   out: (5,), entry r at out[r]
+ *
+ * Total ops: 40
+ */
+void cablesim_2r3t_newton_euler_rho3_coriolis_vector(const double q[5], const double qd[5], const double params[3], double out[5]);
+
+/* Coriolis and centrifugal vector c_NE(q, q̇, ρ) of the Newton-Euler form. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   qd: (count, 5) velocity q̇ (m/s, rad/s)
+ *   params: (3,) or (count, 3) ρ = [m, mcz, It] (kg, kg·m, kg·m²), about the platform reference point O, on the tool axis
+ *   params_stride: 0: one params shared by every state; 3: row k at params + 3*k
+ *   out: (count, 5): state k's output at out + 5*k, (5,), entry r at out[r]
+ *
+ * Total ops: 40 per state
+ */
+void cablesim_2r3t_newton_euler_rho3_coriolis_vector_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double *out);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left.
+ *
+ *   q: (5,) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (3,) ρ = [m, mcz, It] (kg, kg·m, kg·m²), about the platform reference point O, on the tool axis
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (5,), entry r at out[r]
+ *
+ * Total ops: 10
+ */
+void cablesim_2r3t_newton_euler_rho3_gravity_vector(const double q[5], const double params[3], double gravity, double out[5]);
+
+/* Gravity vector of the Newton-Euler form: the weight as world-frame force and its body-frame moment about the reference point, on the left. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 5) pose [x, y, z, θ1, θ2] of the platform's reference point (m, rad)
+ *   params: (3,) or (count, 3) ρ = [m, mcz, It] (kg, kg·m, kg·m²), about the platform reference point O, on the tool axis
+ *   params_stride: 0: one params shared by every state; 3: row k at params + 3*k
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 5): state k's output at out + 5*k, (5,), entry r at out[r]
+ *
+ * Total ops: 10 per state
+ */
+void cablesim_2r3t_newton_euler_rho3_gravity_vector_batch(size_t count, const double *q, const double *params, size_t params_stride, double gravity, double *out);
 
 #ifdef __cplusplus
 }
