@@ -30,9 +30,10 @@ The patterns, each with its coordinates, anchors and parameters:
   about it. q = [x, y, z, θ1, θ2] with θ3 = 0: R = Ry(θ2)·Rx(θ1), the value of
   R = Rz(θ3)·Ry(θ2)·Rx(θ1) at θ3 = 0, and the tool axis n = R e_z =
   [cos θ1 sin θ2, −sin θ1, cos θ1 cos θ2] points straight up at θ1 = θ2 = 0: the two
-  angles are tilts about x and then about y, a chart without singularity for every
-  axis in the upper half-space (|θ1| < 90°), where a tool hanging or standing on a cable
-  robot points. The spin about the axis is dropped: with no axial moment and an
+  angles are tilts about x and then about y, a chart whose only singularity is
+  cos θ1 = 0 (the axis horizontal along ±y): regular for every axis of the upper and lower
+  half-space, where a tool hanging or standing on a cable robot points (about body x, where
+  θ1 would be the spin itself, the vertical axis would be the singularity θ2 = ±90°). The spin about the axis is dropped: with no axial moment and an
   axisymmetric body, the axial angular velocity is conserved (Euler's equation) and is
   taken as zero, so the rotational energy is ½ I_t |ṅ|² with I_t the transverse
   inertia. The embedded body [Ixx, Iyy, Izz] = [I_t, I_t, 0] gives exactly that: the
