@@ -33,14 +33,15 @@ The patterns, each with its coordinates, anchors and parameters:
   angles are tilts about x and then about y, a chart whose only singularity is
   cos θ1 = 0 (the axis horizontal along ±y): regular for every axis of the upper and lower
   half-space, where a tool hanging or standing on a cable robot points (about body x, where
-  θ1 would be the spin itself, the vertical axis would be the singularity θ2 = ±90°). The spin about the axis is dropped: with no axial moment and an
-  axisymmetric body, the axial angular velocity is conserved (Euler's equation) and is
-  taken as zero, so the rotational energy is ½ I_t |ṅ|² with I_t the transverse
-  inertia. The embedded body [Ixx, Iyy, Izz] = [I_t, I_t, 0] gives exactly that: the
-  θ3 = 0 chart gives the body a spin rate ω_z = −sin θ1 θ̇2 which a zero axial inertia
-  makes carry no energy (tests/derive/test_patterns.py derives the tool from n by hand).
-  ρ = [m, It] about the centre of mass on the axis, [m, mcz, It] about a reference point
-  O on the axis (c = [0, 0, cz]).
+  θ1 would be the spin itself, the vertical axis would be the singularity θ2 = ±90°).
+  The spin about the axis is dropped: with no axial moment and an axisymmetric body, the
+  axial angular velocity is conserved (Euler's equation) and is taken as zero, so the
+  rotational energy is ½ I_t |ṅ|² with I_t the transverse inertia. The embedded body
+  [Ixx, Iyy, Izz] = [I_t, I_t, 0] gives exactly that: the θ3 = 0 chart gives the body a
+  spin rate ω_z = −sin θ1 θ̇2, which a zero axial inertia makes carry no energy
+  (tests/derive/test_patterns.py derives the tool from n by hand). ρ = [m, It] about the
+  centre of mass on the axis, [m, mcz, It] about a reference point O on the axis
+  (c = [0, 0, cz]).
 * **3R3T** is the spatial model itself (generated/ at the top level).
 """
 
