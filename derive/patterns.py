@@ -201,7 +201,9 @@ def kinematics(pattern: Pattern) -> Kinematics:
     # In a plane the world vectors' y component is an exact zero: keep the plane's rows.
     rows = pattern.base_anchor_axes
     vector = _at(model.cable_vector, values)
-    assert all(vector[k] == 0 for k in range(3) if k not in rows), "a cable leaves the pattern's plane"
+    if any(vector[k] != 0 for k in range(3) if k not in rows):
+        raise ValueError(f"{pattern.name}: a cable vector has a component off the base anchors' axes "
+                         f"{rows}; the pattern's anchors and pose do not keep the cables in its plane")
     return Kinematics(
         rotation=_at(model.rotation, values) if pattern.oriented else None,
         angular_velocity=_at(model.omega, values) if pattern.oriented else None,
