@@ -8,6 +8,7 @@ cablesim.native.compiled loads the 3R3T library only, for now).
 from __future__ import annotations
 
 import ctypes
+import importlib
 import json
 import subprocess
 from pathlib import Path
@@ -53,10 +54,14 @@ def _describe(package: str) -> dict[tuple[str, str], dict]:
 
 
 def _call(library: ctypes.CDLL, spec: dict, values: dict, batched: bool) -> np.ndarray:
-    """The C function of ``spec`` at one state (``batched``: as a batch of one)."""
+    """The C function of ``spec`` at one state, or (``batched``) at the rows of the state
+    arrays (count, k), ρ shared."""
     keep, args = [], []
+    count = None
     if batched:
-        args.append(ctypes.c_size_t(1))
+        first = next(values[a["name"]] for a in spec["arguments"] if a["kind"] == "state")
+        count = 1 if np.ndim(first) == 1 else len(first)
+        args.append(ctypes.c_size_t(count))
     cables = None
     for a in spec["arguments"]:
         value = values[a["name"]]
@@ -72,7 +77,7 @@ def _call(library: ctypes.CDLL, spec: dict, values: dict, batched: bool) -> np.n
         if batched and a["kind"] == "params":
             args.append(ctypes.c_size_t(0))
     shape = tuple(int(cables or 0) if d == "n" else int(d) for d in spec["shape"])
-    out = np.full(shape, np.nan)
+    out = np.full(shape if count is None or count == 1 else (count, *shape), np.nan)
     function = getattr(library, spec["symbol"] + ("_batch" if batched else ""))
     function.restype = None
     function(*args, ctypes.c_void_p(out.ctypes.data))
@@ -96,3 +101,30 @@ def test_c_matches_vectors(library, package, module, name, k, case):
     values = inputs(case)
     assert_close(_call(library, spec, values, batched=False), expected(case))
     assert_close(_call(library, spec, values, batched=True), expected(case))
+
+
+BATCH_CASES = [(package, m, n) for package in PACKAGES for m, n in _describe(package)]
+
+
+@pytest.mark.parametrize(("package", "module", "name"), BATCH_CASES,
+                         ids=[f"{p}.{m}.{n}" for p, m, n in BATCH_CASES])
+def test_c_batch_matches_numpy_batch(library, package, module, name):
+    """150 states around a vector's (more than two blocks of the batches' sine and cosine),
+    a third of them with the angles beyond 2^19·π/2, where cablesim_<pattern>_sincos hands
+    over to libm."""
+    spec = _describe(package)[module, name]
+    values = next(inputs(case) for m, n, _, case in cases(pattern_vectors(package))
+                  if (m, n) == (module, name))
+    pattern = importlib.import_module(f"cablesim.generated.{package}.pattern")
+    angles = [k for k, axis in enumerate(pattern.POSE_AXES) if axis >= 3]
+    rng = np.random.default_rng(7)
+    batch = {}
+    for a in spec["arguments"]:
+        value = values[a["name"]]
+        if a["kind"] == "state":
+            value = value + rng.normal(scale=0.3, size=(150, a["size"]))
+            if a["name"] == "q":
+                value[50:100, angles] += 1e6
+        batch[a["name"]] = value
+    numpy_batch = getattr(importlib.import_module(f"cablesim.generated.{package}.{module}"), name + "_batch")
+    assert_close(_call(library, spec, batch, batched=True), numpy_batch(**batch))
