@@ -347,7 +347,7 @@ def _pattern_dynamics(pattern: patterns.Pattern, args: PatternArguments, paramet
     body = patterns.restrict(pattern, parameters)
     params = args.parameters[parameters.name]
     state = (args.pose, args.velocity)
-    rows = "forces" if not pattern.oriented else "generalised (virtual-work) forces"
+    rows = "force" if not pattern.oriented else "generalised (virtual-work) force"
     return [
         *([Function("structure_matrix", f"Structure matrix K = Eᵀ K₆: column i is the {rows} of a unit "
                     "tension in cable i.", args.geometry, body.structure_column, per_cable=True)]

@@ -33,7 +33,7 @@ def structure_matrix(
     platform_anchors: numpy.ndarray,
     base_anchors: numpy.ndarray,
 ) -> numpy.ndarray:
-    """Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) forces of a unit tension in cable i.
+    """Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) force of a unit tension in cable i.
 
     Args:
         q: (3,) pose [x, z, θ2] of the platform's reference point (m, rad)
@@ -78,7 +78,7 @@ def structure_matrix_batch(
     platform_anchors: numpy.ndarray,
     base_anchors: numpy.ndarray,
 ) -> numpy.ndarray:
-    """Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) forces of a unit tension in cable i.
+    """Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) force of a unit tension in cable i.
 
     Args:
         q: (N, 3) pose [x, z, θ2] of the platform's reference point (m, rad)

@@ -32,7 +32,7 @@ def structure_matrix(
     q: numpy.ndarray,
     base_anchors: numpy.ndarray,
 ) -> numpy.ndarray:
-    """Structure matrix K = Eᵀ K₆: column i is the forces of a unit tension in cable i.
+    """Structure matrix K = Eᵀ K₆: column i is the force of a unit tension in cable i.
 
     Args:
         q: (3,) pose [x, y, z] of the platform's reference point (m)
@@ -70,7 +70,7 @@ def structure_matrix_batch(
     q: numpy.ndarray,
     base_anchors: numpy.ndarray,
 ) -> numpy.ndarray:
-    """Structure matrix K = Eᵀ K₆: column i is the forces of a unit tension in cable i.
+    """Structure matrix K = Eᵀ K₆: column i is the force of a unit tension in cable i.
 
     Args:
         q: (N, 3) pose [x, y, z] of the platform's reference point (m)

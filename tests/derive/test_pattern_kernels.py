@@ -235,3 +235,24 @@ def test_parameters_are_identifiable(pattern, module, rng):
     singular = np.linalg.svd(stacked, compute_uv=False)
     assert stacked.shape[1] == len(_pattern_params(rng, pattern, module))
     assert singular[-1] > 1e-6 * singular[0], singular
+
+
+@pytest.mark.parametrize(("pattern", "module"), CASES, ids=IDS)
+def test_pattern_data_says_what_the_kernels_take(pattern, module):
+    """generated/<pattern>/pattern.py, which the runtime is to read: the axes of the tables
+    above, each model's module, and Π of the 6-DOF embedding used here."""
+    data = _module(pattern, "pattern")
+    assert data.NAME == pattern
+    assert (data.POSE_AXES, data.PLATFORM_ANCHOR_AXES, data.BASE_ANCHOR_AXES) == (
+        POSE[pattern], PLATFORM[pattern], BASE[pattern])
+    model = next(name for name, m in data.MODULES.items() if m == module)
+    size = len(data.NAMES[model])
+    assert len(data.UNITS[model]) == size and data.NAMES[model][0] == "m"
+    _, embed = SIX_DOF[pattern, module]
+    np.testing.assert_array_equal(np.array(data.EMBEDDINGS[model]),
+                                  np.column_stack([embed(np.eye(size)[j]) for j in range(size)]))
+    assert data.BASE_MODELS[model] == ("rho7" if SIX_DOF[pattern, module][0] is dynamics7 else "rho10")
+    rho = np.arange(2.0, size + 2.0)  # m = 2 where NAMES says: the translational mass
+    assert _module(pattern, module).mass_matrix(np.zeros(len(POSE[pattern])), rho)[0, 0] == 2.0
+    expected_newton_euler = module.replace("dynamics", "newton_euler") if pattern == "2R3T" else None
+    assert data.NEWTON_EULER_MODULES[model] == expected_newton_euler

@@ -176,7 +176,7 @@ void cablesim_1r2t_kinematics_cable_unit_vectors_batch(size_t count, const doubl
 #define CABLESIM_1R2T_DYNAMICS_PARAMS 2
 #define CABLESIM_1R2T_DYNAMICS_MASS 0
 
-/* Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) forces of a unit tension in cable i.
+/* Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) force of a unit tension in cable i.
  *
  *   q: (3,) pose [x, z, θ2] of the platform's reference point (m, rad)
  *   n: number of cables
@@ -188,7 +188,7 @@ void cablesim_1r2t_kinematics_cable_unit_vectors_batch(size_t count, const doubl
  */
 void cablesim_1r2t_dynamics_structure_matrix(const double q[3], size_t n, const double *platform_anchors, const double *base_anchors, double *out);
 
-/* Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) forces of a unit tension in cable i. Batch of `count` states.
+/* Structure matrix K = Eᵀ K₆: column i is the generalised (virtual-work) force of a unit tension in cable i. Batch of `count` states.
  *
  *   count: number of states in the batch
  *   q: (count, 3) pose [x, z, θ2] of the platform's reference point (m, rad)

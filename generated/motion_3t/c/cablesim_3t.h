@@ -128,7 +128,7 @@ void cablesim_3t_kinematics_cable_unit_vectors_batch(size_t count, const double 
 #define CABLESIM_3T_DYNAMICS_PARAMS 1
 #define CABLESIM_3T_DYNAMICS_MASS 0
 
-/* Structure matrix K = Eᵀ K₆: column i is the forces of a unit tension in cable i.
+/* Structure matrix K = Eᵀ K₆: column i is the force of a unit tension in cable i.
  *
  *   q: (3,) pose [x, y, z] of the platform's reference point (m)
  *   n: number of cables
@@ -139,7 +139,7 @@ void cablesim_3t_kinematics_cable_unit_vectors_batch(size_t count, const double 
  */
 void cablesim_3t_dynamics_structure_matrix(const double q[3], size_t n, const double *base_anchors, double *out);
 
-/* Structure matrix K = Eᵀ K₆: column i is the forces of a unit tension in cable i. Batch of `count` states.
+/* Structure matrix K = Eᵀ K₆: column i is the force of a unit tension in cable i. Batch of `count` states.
  *
  *   count: number of states in the batch
  *   q: (count, 3) pose [x, y, z] of the platform's reference point (m)
