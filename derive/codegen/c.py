@@ -13,8 +13,10 @@ Conventions of the emitted code (the header repeats them for its readers):
   libm), which makes it 1.5-2x faster than calling libm per state; the one-state
   functions call libm.
 
-The C symbols are ``cablesim_<module>_<name>``, so the structure matrix of both forms
-can live in one library.
+The C symbols are ``<prefix>_<module>_<name>``, so the structure matrix of both forms
+can live in one library; the prefix is ``cablesim`` for the spatial library and
+``cablesim_<pattern>`` for a motion pattern's (``cablesim_1r2t_sincos`` its sine-cosine),
+so all of them link into one program.
 """
 
 from __future__ import annotations
