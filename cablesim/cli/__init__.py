@@ -24,8 +24,8 @@ from cablesim import __version__
 COMMANDS = {"reproduce": "reproduce", "simulate": "simulate", "workspace": "workspace", "retime": "retime",
             "show": "show",
             "excite": "excite", "identify": "identify", "calibration-poses": "calibration_poses",
-            "calibrate": "calibrate", "sweep": "sweep", "check": "check", "stiffness": "stiffness",
-            "robots": "robots", "import": "import_caspr", "export": "export"}
+            "calibrate": "calibrate", "sweep": "sweep", "design": "design", "check": "check",
+            "stiffness": "stiffness", "robots": "robots", "import": "import_caspr", "export": "export"}
 
 
 def __getattr__(name: str) -> Any:
@@ -58,6 +58,7 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
         "  cablesim calibration-poses --robot suspended8 --count 40 --out poses\n"
         "  cablesim calibrate --robot suspended8 --data run1/run.csv --out cal1\n"
         "  cablesim sweep study.toml --out study\n"
+        "  cablesim design anchors.toml --out anchors\n"
         "  cablesim check my_robot.toml\n"
         "  cablesim stiffness my_elastic_robot.toml --pose 0.1,0,1.2,0,0,5\n"
         "  cablesim robots --show default > my_robot.toml\n"

@@ -218,7 +218,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     """A spec from its TOML data; ``folder`` is where a relative robot path starts."""
     read = strict.Reader()
     read.unknown(data, "", TOP_LEVEL_KEYS)
-    robot, robot_data = _robot(read, data.get("robot", "default"), folder)
+    robot, robot_data = read_robot(read, data.get("robot", "default"), folder)
     fixed = read.table(data, "set", "set", None)  # None: no [set], or one whose problem is said
     if robot_data is not None and "set" in data:
         robot_data = None if fixed is None else _fixed(read, fixed, robot_data)
@@ -287,8 +287,9 @@ def _noisy(cfg: scenario.RobotConfig) -> bool:
     return sensors.kind != "ideal" and bool(any(sensors.pose_noise_std) or sensors.encoder_noise_std)
 
 
-def _robot(read: strict.Reader, robot: object, folder: Path) -> tuple[str, dict | None]:
-    """(the robot as named, its TOML data) of a built-in name or a robot file."""
+def read_robot(read: strict.Reader, robot: object, folder: Path) -> tuple[str, dict | None]:
+    """(the robot as named, its TOML data) of a spec's ``robot``: a built-in name or a robot
+    file relative to ``folder`` (the spec's; then its absolute path), its problem said."""
     if not isinstance(robot, str) or not robot:
         read.problem("robot", f"expected a built-in robot's name or a robot file, got {checks.short(robot)}")
         return "", None

@@ -175,23 +175,30 @@ class CableRobot:
         ``tension_min`` or its pretension ``tension_floor``, whichever is higher."""
         return np.maximum(self.tension_min, self.tension_floor)
 
+    def _arguments(self) -> dict[str, Any]:
+        """The constructor arguments that make this robot again."""
+        return {"platform_anchors": self.platform_anchors, "base_anchors": self.base_anchors,
+                "params": self.params, "gravity": self.gravity,
+                "tension_min": self.tension_min, "tension_max": self.tension_max,
+                "tension_floor": self.tension_floor, "tension_method": self.tension_method,
+                "pulley_radii": self.pulley_radii, "pulley_axes": self.pulley_axes,
+                "cable_models": self.cable_models, "name": self.name}
+
     def replace(self, **changes: Any) -> CableRobot:
         """A copy with some constructor arguments changed and every other one kept (anchors,
         platform, gravity, tension limits and method, pulleys, name), checked again as a new
         robot is: ``robot.replace(params=identified)``. A copy rebuilt field by field loses
         the fields it forgets (tension limits, pulleys)."""
-        fields: dict[str, Any] = {"platform_anchors": self.platform_anchors,
-                                  "base_anchors": self.base_anchors,
-                                  "params": self.params, "gravity": self.gravity,
-                                  "tension_min": self.tension_min, "tension_max": self.tension_max,
-                                  "tension_floor": self.tension_floor, "tension_method": self.tension_method,
-                                  "pulley_radii": self.pulley_radii,
-                                  "pulley_axes": self.pulley_axes, "cable_models": self.cable_models,
-                                  "name": self.name}
+        fields = self._arguments()
         unknown = sorted(set(changes) - set(fields))
         if unknown:
             raise TypeError(f"CableRobot.replace got {', '.join(unknown)}; it takes {', '.join(fields)}")
         return CableRobot(**(fields | changes))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickled as its constructor arguments (its kernels are modules, which do not
+        pickle), so that a robot can go to another process: a Dask worker."""
+        return (_rebuild, (self._arguments(),))
 
     @property
     def n_cables(self) -> int:
@@ -513,6 +520,11 @@ class CableRobot:
             "gravity": self.gravity,
             "tension_method": self.tension_method,
         }
+
+
+def _rebuild(arguments: dict[str, Any]) -> CableRobot:
+    """A pickled robot (:meth:`CableRobot.__reduce__`), checked again as a new robot is."""
+    return CableRobot(**arguments)
 
 
 def default_tension_method(n: int) -> str:

@@ -270,7 +270,7 @@ def test_field_labels():
 
 
 FIGURE_COMMANDS = ("reproduce", "simulate", "workspace", "retime", "show", "excite", "identify", "calibrate",
-                   "sweep")
+                   "sweep", "design")
 
 
 @pytest.mark.parametrize("command", FIGURE_COMMANDS)
