@@ -30,9 +30,10 @@ field names are the spec's.
 
 The history
 -----------
-After every generation the output folder holds ``history.json``: the spec's digest, the
-search's state (population, objective values, the generator's state) and the best design of
-every generation. The folder is written whole each time (``history.json`` and the marker of
+After every generation the output folder holds ``history.json``: the spec's digest and the
+search's state (:class:`cablesim.planning.design.DesignState`: every generation's
+evaluations and best design, the last population), from which a search is replayed without
+evaluating a design twice. The folder is written whole each time (``history.json`` and the marker of
 :mod:`cablesim.io.output`, swapped in atomically), so a run killed at any instant leaves
 the last generation's. Run again with the same spec (the digest covers everything but
 ``generations`` and ``tolerance``, so raising either goes on), it resumes from there; a

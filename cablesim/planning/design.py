@@ -42,9 +42,12 @@ the loss (the objective, negated where it is maximised). Guarantees:
   evaluation per candidate (a Dask cluster, :mod:`cablesim.experiments.design`), and the
   result is the same as the serial one's.
 * Given the seed, the run is deterministic. After each generation ``on_generation`` gets a
-  :class:`DesignState` (population, losses, the generator's state, the history) from which
-  ``optimise(..., resume=state)`` goes on as if never stopped (up to the rounding of
-  SciPy's scaling of the population to the unit cube, about 1e-16 relative).
+  :class:`DesignState`: the history and every generation's losses. ``optimise(...,
+  resume=state)`` replays the search from the seed taking the saved losses instead of
+  evaluating the candidates again (a digest of each generation's candidates checks that
+  they are the ones saved; SciPy keeps state between generations that it does not expose,
+  so a replay is how to meet it), then goes on: the result is that of a search never
+  stopped, bit for bit.
 * It ends after ``generations`` generations, or earlier once the losses of the population
   agree to ``tolerance`` (SciPy's test: std ≤ tolerance · |mean|).
 * A design the robot cannot have (two cables with the same anchors) or whose measure is
@@ -59,6 +62,7 @@ tension limit.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -72,7 +76,7 @@ from cablesim.analysis.workspace import capacity_margin_batch, tension_peaks
 from cablesim.model.robot import CableRobot
 
 __all__ = ["OBJECTIVES", "DesignError", "DesignProblem", "DesignResult", "DesignState", "Generation",
-           "Measures", "Region", "Task", "optimise"]
+           "Batch", "Measures", "Region", "Task", "optimise"]
 
 # name: (sense, unit, what it is)
 OBJECTIVES = {
@@ -86,13 +90,10 @@ MAX_RESOLUTION = 100
 MAX_TASK_POSES = 200_000  # poses per evaluation: a few MB of structure matrices
 DEFAULT_GENERATIONS = 50
 DEFAULT_POPULATION = 10  # members per design variable (SciPy's popsize)
-DEFAULT_TOLERANCE = 0.01
+DEFAULT_TOLERANCE = 1e-3  # SciPy's 0.01 stops a search of margins of ~20 N at a spread of 0.2 N
 MIN_MEMBERS = 5  # SciPy's smallest population
 MUTATION = (0.5, 1.0)
 RECOMBINATION = 0.7
-# A member of a resumed population is the saved one when every coordinate agrees to this
-# share of its range: SciPy's scaling to the unit cube and back moves it by an ulp or so.
-SAME_MEMBER_RTOL = 1e-9
 Mapper = Callable[[Callable[[np.ndarray], float], Iterable[np.ndarray]], Iterable[float]]
 
 
@@ -397,22 +398,38 @@ class Generation:
     best_x: tuple[float, ...]
 
 
+@dataclass(frozen=True)
+class Batch:
+    """The losses of one generation's candidates, in SciPy's order, and a digest of the
+    candidates themselves (what a replay must meet to take the losses)."""
+
+    candidates_sha256: str
+    losses: tuple[float, ...]
+
+
+def _digest(candidates: Sequence[np.ndarray]) -> str:
+    return hashlib.sha256(np.ascontiguousarray(candidates, dtype=float).tobytes()).hexdigest()
+
+
 @dataclass(frozen=True, eq=False)
 class DesignState:
     """Where a search stands after a generation: enough to go on from there
-    (``optimise(..., resume=state)``) and its history."""
+    (``optimise(..., resume=state)``), and its history."""
 
     start_x: np.ndarray
     start_loss: float
     history: tuple[Generation, ...]  # generation 0 (the initial population) first
+    batches: tuple[Batch, ...]  # every generation's evaluations, generation 0 first
     population: np.ndarray  # (S, N) after the last generation, its best first
     losses: np.ndarray  # (S,)
-    rng_state: dict[str, Any]  # of the numpy Generator, as bit_generator.state gives it
-    evaluations: int
 
     @property
     def generation(self) -> int:
         return self.history[-1].generation
+
+    @property
+    def evaluations(self) -> int:
+        return self.history[-1].evaluations
 
     def converged(self, tolerance: float) -> bool:
         """SciPy's test of the population: its losses all finite and std ≤ tolerance · |mean|."""
@@ -427,7 +444,8 @@ class DesignState:
                              "best_loss": _number(g.best_loss), "median_loss": _number(g.median_loss),
                              "best_x": list(g.best_x)} for g in self.history],
                 "population": self.population.tolist(), "losses": [_number(v) for v in self.losses],
-                "rng_state": self.rng_state, "evaluations": self.evaluations}
+                "batches": [{"candidates_sha256": b.candidates_sha256,
+                             "losses": [_number(v) for v in b.losses]} for b in self.batches]}
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> DesignState:
@@ -435,12 +453,15 @@ class DesignState:
         history = tuple(Generation(int(g["generation"]), int(g["evaluations"]), _loss(g["best_loss"]),
                                    _loss(g["median_loss"]), tuple(float(v) for v in g["best_x"]))
                         for g in data["history"])
+        batches = tuple(Batch(str(b["candidates_sha256"]), tuple(_loss(v) for v in b["losses"]))
+                        for b in data["batches"])
         population = np.array(data["population"], dtype=float)
         losses = np.array([_loss(v) for v in data["losses"]])
-        if population.ndim != 2 or len(population) != len(losses) or not history:
-            raise ValueError("the population, its losses and the history do not fit together")
-        return cls(np.array(data["start_x"], dtype=float), _loss(data["start_loss"]), history, population,
-                   losses, dict(data["rng_state"]), int(data["evaluations"]))
+        if population.ndim != 2 or len(population) != len(losses) or not history \
+                or len(batches) != len(history):
+            raise ValueError("the population, its losses, the batches and the history do not fit together")
+        return cls(np.array(data["start_x"], dtype=float), _loss(data["start_loss"]), history, batches,
+                   population, losses)
 
 
 def _number(value: float) -> float | None:
@@ -485,36 +506,38 @@ class DesignResult:
 
 
 class _Evaluations:
-    """The map SciPy evaluates a generation with: counts evaluations, takes the losses of a
-    resumed population from its state instead of evaluating them again, and records the
-    initial population of a new search as generation 0."""
+    """The map SciPy evaluates a generation with: it keeps every generation's losses (a
+    :class:`Batch`) and, while a resumed search replays the generations done, gives their
+    saved losses back instead of evaluating the candidates again: the replay draws exactly
+    the candidates of the first run (same seed), which the digest checks; one that differs
+    (another SciPy) is evaluated, and the search goes on from there."""
 
-    def __init__(self, problem: DesignProblem, mapper: Mapper | None, known: DesignState | None) -> None:
-        self.problem, self.mapper, self.known = problem, mapper, known
-        self.count = 0 if known is None else known.evaluations
-        self.initial: Generation | None = None
-        low, high = problem.bounds
-        self.tolerance = SAME_MEMBER_RTOL * (high - low)
+    def __init__(self, mapper: Mapper | None, replay: Sequence[Batch]) -> None:
+        self.mapper = mapper
+        self.replay = list(replay)
+        self.batches: list[Batch] = []
+        self.initial: list[np.ndarray] = []  # generation 0's candidates
+        self.count = 0
+
+    @property
+    def replaying(self) -> bool:
+        """Whether the generation just evaluated was one of the replay's."""
+        return len(self.batches) <= len(self.replay)
 
     def __call__(self, func: Callable[[np.ndarray], float], candidates: Iterable[np.ndarray]) -> list[float]:
         xs = [np.asarray(x, dtype=float) for x in candidates]
-        losses: list[float | None] = [None] * len(xs)
-        if self.known is not None:  # the first call of a resumed search: its own population
-            for i, x in enumerate(xs):
-                same = np.all(np.abs(self.known.population - x) <= self.tolerance, axis=1)
-                if same.any():
-                    losses[i] = float(self.known.losses[int(np.argmax(same))])
-        todo = [i for i, v in enumerate(losses) if v is None]
-        evaluate = map if self.mapper is None else self.mapper
-        for i, value in zip(todo, evaluate(func, [xs[i] for i in todo]), strict=True):
-            losses[i] = float(value)
-        self.count += len(todo)
-        done = [math.inf if v is None else v for v in losses]
-        if self.known is None and self.initial is None and self.count == len(xs):
-            best = int(np.argmin(done))
-            self.initial = Generation(0, self.count, done[best], _median(np.array(done)), tuple(xs[best]))
-        self.known = None
-        return done
+        digest = _digest(xs)
+        k = len(self.batches)
+        if k < len(self.replay) and self.replay[k].candidates_sha256 == digest:
+            losses = list(self.replay[k].losses)
+        else:
+            del self.replay[k:]  # from here on, the search is new
+            evaluate = map if self.mapper is None else self.mapper
+            losses = [float(v) for v in evaluate(func, xs)]
+        self.batches.append(Batch(digest, tuple(losses)))
+        self.initial = self.initial or xs
+        self.count += len(xs)
+        return losses
 
 
 def _median(losses: np.ndarray) -> float:
@@ -542,10 +565,11 @@ def optimise(
         tolerance: stop once the population's losses agree to it (SciPy's ``tol``).
         mapper: ``mapper(func, candidates) -> losses`` in order, as the builtin ``map``
             (the default: serial, here) or a Dask client's map and gather.
-        resume: a state ``on_generation`` was given by a search of the same problem,
-            population and seed: go on from there.
-        on_generation: called with the state after every generation (to save it, to show
-            progress).
+        resume: a state that ``on_generation`` was given by a search of the same problem,
+            population and seed: the search is replayed to it from the saved losses (no
+            design evaluated twice) and goes on.
+        on_generation: called with the state after every generation past ``resume`` (to
+            save it, to show progress).
     """
     from scipy.optimize import differential_evolution
 
@@ -557,45 +581,40 @@ def optimise(
     tolerance = float(checks.in_range("tolerance", checks.finite_scalar("tolerance", tolerance), 0.0,
                                       math.inf))
     low, high = problem.bounds
-    if resume is None:
-        start_x = problem.start
-        start_loss = problem.loss(start_x)
-        history: list[Generation] = []
-        rng = np.random.default_rng(seed)
-        done = 0
-    else:
+    if resume is not None:
         if resume.population.shape[1] != len(low):
             raise ValueError(f"resume holds designs of {resume.population.shape[1]} variables, the problem "
                              f"has {len(low)}: it is another problem's state")
-        start_x, start_loss, history = resume.start_x, resume.start_loss, list(resume.history)
-        rng = np.random.default_rng()
-        rng.bit_generator.state = resume.rng_state
-        done = resume.generation
-    if resume is not None and (done >= generations or resume.converged(tolerance)):
-        return _result(problem, resume, resume.population[0], float(resume.losses[0]),
-                       resume.converged(tolerance))
-    evaluations = _Evaluations(problem, mapper, resume)
+        if resume.generation >= generations or resume.converged(tolerance):
+            return _result(problem, resume, resume.population[0], float(resume.losses[0]),
+                           resume.converged(tolerance))
+    start_x = problem.start
+    start_loss = problem.loss(start_x) if resume is None else resume.start_loss
+    evaluations = _Evaluations(mapper, () if resume is None else resume.batches)
+    history: list[Generation] = []
     states: list[DesignState] = []
 
     def callback(intermediate_result: Any) -> None:
-        if evaluations.initial is not None:
-            history.append(evaluations.initial)
-            evaluations.initial = None
-        energies = np.asarray(intermediate_result.population_energies, dtype=float)
+        if not history:  # generation 0: the initial population, as evaluated
+            first = np.array(evaluations.batches[0].losses)
+            best = int(np.argmin(first))
+            history.append(Generation(0, len(first), float(first[best]), _median(first),
+                                      tuple(evaluations.initial[best])))
+        losses = np.asarray(intermediate_result.population_energies, dtype=float)
         members = np.asarray(intermediate_result.population, dtype=float)
-        history.append(Generation(history[-1].generation + 1, evaluations.count, float(energies[0]),
-                                  _median(energies), tuple(members[0])))
-        states.append(DesignState(start_x, start_loss, tuple(history), members.copy(), energies.copy(),
-                                  dict(rng.bit_generator.state), evaluations.count))
-        if on_generation is not None:
+        history.append(Generation(len(history), evaluations.count, float(losses[0]), _median(losses),
+                                  tuple(members[0])))
+        states.append(DesignState(start_x, start_loss, tuple(history), tuple(evaluations.batches),
+                                  members.copy(), losses.copy()))
+        if on_generation is not None and not evaluations.replaying:
             on_generation(states[-1])
 
     # maxiter ≥ 1: SciPy calls back after every generation, so at least once
     result = differential_evolution(
-        problem.loss, list(zip(low, high, strict=True)), strategy="best1bin", maxiter=generations - done,
-        popsize=population, tol=tolerance, mutation=MUTATION, recombination=RECOMBINATION, rng=rng,
-        callback=callback, polish=False, init="latinhypercube" if resume is None else resume.population,
-        updating="deferred", workers=evaluations, x0=start_x if resume is None else None)
+        problem.loss, list(zip(low, high, strict=True)), strategy="best1bin", maxiter=generations,
+        popsize=population, tol=tolerance, mutation=MUTATION, recombination=RECOMBINATION, rng=seed,
+        callback=callback, polish=False, init="latinhypercube", updating="deferred", workers=evaluations,
+        x0=start_x)
     state = states[-1]
     return _result(problem, state, np.asarray(result.x, dtype=float), float(result.fun),
                    state.converged(tolerance))
