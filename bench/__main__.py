@@ -13,7 +13,7 @@ import time
 import traceback
 
 SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep",
-            "planning")
+            "planning", "design")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,6 +13,7 @@ from cablesim.cli import common
 from cablesim.experiments import design as experiment
 from cablesim.experiments.sweep import available_cores, check_address_form
 from cablesim.io.output import check_target
+from cablesim.planning.design import MIN_MEMBERS
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -63,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     experiment.read_history(target, spec)  # another spec's history: refused before any work
     provenance = common.provenance(args, spec.config, seed=spec.seed, spec_digest=spec.digest())
     problem = spec.problem
-    members = max(experiment.MIN_MEMBERS, spec.population * len(problem.variables))
+    members = max(MIN_MEMBERS, spec.population * len(problem.variables))
     progress = common.ProgressBar(f"design, {spec.generations} × {members}")
     try:
         result = experiment.run_design(spec, target, provenance, inputs, scheduler=args.scheduler,

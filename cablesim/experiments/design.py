@@ -43,6 +43,7 @@ folder holding another spec's history is refused, as is any folder that
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -63,7 +64,6 @@ from cablesim.planning.design import (
     DEFAULT_TOLERANCE,
     FRAMES,
     MAX_RESOLUTION,
-    MIN_MEMBERS,
     OBJECTIVES,
     DesignError,
     DesignProblem,
@@ -192,12 +192,6 @@ def parse_design_spec(data: dict[str, Any], source: str, folder: Path) -> Design
                                     regions["platform"] or (), payload, cfg.wrench_min, cfg.wrench_max)
         except DesignError as error:
             read.problems += error.problems
-    if problem is not None and population is not None:
-        count = len(problem.variables)
-        if population * count < MIN_MEMBERS:
-            read.problem("optimiser.population", f"{population} member(s) per design variable × {count} "
-                         f"variable(s) = {population * count}, fewer than the {MIN_MEMBERS} differential "
-                         f"evolution needs; give at least {math.ceil(MIN_MEMBERS / count)}")
     if read.problems:
         raise DesignSpecError(source, read.problems)
     assert cfg is not None and problem is not None and generations is not None and population is not None
@@ -358,8 +352,6 @@ def summarise(spec: DesignSpec, result: DesignResult) -> dict[str, Any]:
 
 def design_config(spec: DesignSpec, result: DesignResult) -> RobotConfig:
     """The starting robot file with the best design's anchors."""
-    import dataclasses
-
     return dataclasses.replace(spec.config, robot=result.best_robot)
 
 

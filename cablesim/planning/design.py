@@ -87,7 +87,7 @@ OBJECTIVES = {
 FRAMES = ("base", "platform")
 AXES = "xyz"
 MAX_RESOLUTION = 100
-MAX_TASK_POSES = 200_000  # poses per evaluation: a few MB of structure matrices
+MAX_TASK_POSES = 50_000  # poses per evaluation: K of 24 cables at them is 58 MB
 DEFAULT_GENERATIONS = 50
 DEFAULT_POPULATION = 10  # members per design variable (SciPy's popsize)
 DEFAULT_TOLERANCE = 1e-3  # SciPy's 0.01 stops a search of margins of ~20 N at a spread of 0.2 N
@@ -152,9 +152,9 @@ class Task:
                          f"axis), got {checks.short(self.resolution)}")
             return found
         for k, theta in enumerate(self.orientations):
-            if abs(math.cos(theta[1])) < checks.EULER_SINGULARITY_COS:
-                found.append(f"task.orientations[{k}]: θ2 = {math.degrees(theta[1]):g}° is at the "
-                             "Euler-angle singularity (±90°); keep |θ2| < 90°")
+            if math.cos(theta[1]) < checks.EULER_SINGULARITY_COS:
+                found.append(f"task.orientations[{k}]: θ2 = {math.degrees(theta[1]):g}° is at or beyond "
+                             "the Euler-angle singularity (±90°); keep |θ2| < 90°")
         if not found and self.pose_count > MAX_TASK_POSES:
             found.append(f"task: {self.pose_count:,} poses ({self.resolution} points per axis × "
                          f"{len(self.orientations)} orientations) exceed {MAX_TASK_POSES:,} per evaluation; "

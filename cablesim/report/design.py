@@ -73,8 +73,9 @@ def workspace_comparison(result: DesignResult, path: Path) -> Path:
     centre = 0.5 * (task.min + task.max)
     anchors = np.vstack([start.base_anchors, best.base_anchors])
     frame = np.array(anchor_bounds(anchors))
-    low = np.minimum(frame[:, 0], task.min)
-    high = np.maximum(frame[:, 1], task.max)
+    regions = problem.base_regions
+    low = np.min([frame[:, 0], task.min, *(r.min for r in regions)], axis=0)
+    high = np.max([frame[:, 1], task.max, *(r.max for r in regions)], axis=0)
     figure, axes = plots.subplots(1, 2, figsize=(11.0, 5.0))
     handles: dict[str, object] = {}
     for ax, (plane, normal) in zip(axes, (("xy", 2), ("xz", 1)), strict=True):
@@ -100,7 +101,7 @@ def workspace_comparison(result: DesignResult, path: Path) -> Path:
         box = [task.min[first], task.max[first], task.min[second], task.max[second]]
         handles["task box"] = ax.plot([box[0], box[1], box[1], box[0], box[0]],
                                       [box[2], box[2], box[3], box[3], box[2]], color="k", lw=1.4)[0]
-        for region in problem.base_regions:
+        for region in regions:
             r = [region.min[first], region.max[first], region.min[second], region.max[second]]
             handles["mounting regions (projected)"] = ax.plot(
                 [r[0], r[1], r[1], r[0], r[0]], [r[2], r[2], r[3], r[3], r[2]], color="tab:blue", ls=":",

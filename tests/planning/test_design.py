@@ -185,7 +185,7 @@ def test_every_problem_is_named_with_its_value_and_limit(default):
         DesignProblem(default.replace(tension_max=np.inf), task, "max_tension", regions, payload=-1.0)
     text = str(caught.value)
     for expected in ("task.min[1]: 0 m exceeds task.max[1] = -1 m",
-                     "task.orientations[0]: θ2 = 90° is at the Euler-angle singularity",
+                     "task.orientations[0]: θ2 = 90° is at or beyond the Euler-angle singularity",
                      "objective: max_tension", "tensions.max is inf N",
                      "payload: expected a mass in [0, 1e+09] kg, got -1.0",
                      "base_regions[0].cables: cable 9 does not exist; the robot has cables 0 to 5",
