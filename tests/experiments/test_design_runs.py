@@ -199,3 +199,20 @@ def test_dask_evaluates_as_the_serial_run_does(designed, tmp_path):
     workers = str(min(2, experiment_cores()))
     assert main(["design", str(spec), "--out", str(clustered), "--workers", workers, "--no-figures"]) == 0
     assert history(clustered)["state"] == history(out)["state"]
+
+
+def test_a_robot_file_beside_the_spec(tmp_path, capsys):
+    """A robot file named relative to the spec is read from there and is an input: a --out
+    holding it is refused."""
+    (tmp_path / "r8.toml").write_text(robot_file.builtin_text("suspended8"))
+    text = (SPEC.replace('robot = "default"', 'robot = "r8.toml"')
+            .replace("min = [-1.0, 2.0, 2.5]", "min = [2.0, 2.0, 2.5]").replace("max = [1.0, 2.6, 3.2]",
+                                                                                  "max = [2.6, 2.6, 3.2]")
+            .replace("generations = 4", "generations = 1"))
+    spec = write_spec(tmp_path, text)
+    loaded = load_design_spec(spec)
+    assert loaded.robot == str((tmp_path / "r8.toml").resolve()) and loaded.config.robot.n_cables == 8
+    assert main(["design", str(spec), "--out", str(tmp_path), "--serial"]) == 2
+    assert "an input of this run" in capsys.readouterr().err
+    assert main(["design", str(spec), "--out", str(tmp_path / "out"), "--serial", "--no-figures"]) == 0
+    assert robot_file.load(tmp_path / "out" / "design.toml").robot.n_cables == 8
