@@ -80,7 +80,7 @@ TASK_KEYS = ("min", "max", "resolution", "orientations")
 REGION_KEYS = ("cables", "min", "max")
 OPTIMISER_KEYS = ("generations", "population", "seed", "tolerance")
 MAX_SPEC_BYTES = 1_000_000
-MAX_GENERATIONS = 100_000
+MAX_GENERATIONS = 10_000  # the history holds every evaluation, ~30 bytes each, rewritten per generation
 MAX_POPULATION = 1_000
 MAX_SEED = 2**63 - 1
 MAX_ORIENTATIONS = 1_000
@@ -280,10 +280,12 @@ def read_history(target: Path, spec: DesignSpec) -> DesignState | None:
                                    "folder yourself to start again") from error
 
 
-def history_document(spec: DesignSpec, state: DesignState) -> dict[str, Any]:
-    return {"format": HISTORY_FORMAT, "spec_digest": spec.digest(), "spec": spec.describe(),
-            "variables": spec.problem.variables, "objective": spec.problem.objective,
-            "state": state.to_json()}
+def write_history(folder: Path, spec: DesignSpec, state: DesignState) -> None:
+    """``folder``/history.json, compact (it holds every evaluation of the search)."""
+    document = {"format": HISTORY_FORMAT, "spec_digest": spec.digest(), "spec": spec.describe(),
+                "variables": spec.problem.variables, "objective": spec.problem.objective,
+                "state": state.to_json()}
+    output.write_atomically(folder / HISTORY_FILE, json.dumps(document, separators=(",", ":")) + "\n")
 
 
 class DaskMapper:
@@ -310,7 +312,7 @@ def run_design(spec: DesignSpec, target: Path, provenance: dict[str, Any], input
 
     def save(state: DesignState) -> None:
         with output.atomic_directory(target, provenance, inputs) as staging:
-            output.write_json(staging / HISTORY_FILE, history_document(spec, state))
+            write_history(staging, spec, state)
         if progress is not None:
             progress(min(1.0, state.generation / spec.generations))
 
@@ -359,7 +361,7 @@ def write_results(out: Path, spec: DesignSpec, result: DesignResult, summary: di
                   provenance: dict[str, Any], figures: list[str]) -> list[str]:
     """history.json, design.toml (the best design as a robot file, checked by reading it
     back) and summary.json into ``out``; the names written."""
-    output.write_json(out / HISTORY_FILE, history_document(spec, result.state))
+    write_history(out, spec, result.state)
     improved = "improved on" if result.improved else "no design beat"
     command = provenance.get("command", f"cablesim design {spec.source}")
     notes = [f"The best design of `{command}`: the anchors of {spec.robot}",

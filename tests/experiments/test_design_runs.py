@@ -62,7 +62,7 @@ def history(out: Path) -> dict:
      "the region (y = 2.49049 m, the region 2.5 to 2.6 m)"),
     (("min = [-1.0, 2.0, 2.5]", "min = [-1.0, 2.0]"), "base_regions[0].min: expected a list of 3 numbers"),
     (("generations = 4", "generations = 0"),
-     "optimiser.generations: expected a whole number in [1, 100000], got 0"),
+     "optimiser.generations: expected a whole number in [1, 10000], got 0"),
     (("population = 2", "population = 0"),
      "optimiser.population: expected a whole number in [1, 1000], got 0"),
     (("seed = 1", "seed = -1"),
