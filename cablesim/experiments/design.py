@@ -316,16 +316,20 @@ def run_design(spec: DesignSpec, target: Path, provenance: dict[str, Any], input
         if progress is not None:
             progress(min(1.0, state.generation / spec.generations))
 
-    options = {"generations": spec.generations, "population": spec.population, "seed": spec.seed,
-               "tolerance": spec.tolerance, "resume": resume, "on_generation": save}
+    def search(mapper: DaskMapper | None) -> DesignResult:
+        return optimise(spec.problem, generations=spec.generations, population=spec.population,
+                        seed=spec.seed, tolerance=spec.tolerance, mapper=mapper, resume=resume,
+                        on_generation=save)
+
     if progress is not None:
         progress(0.0 if resume is None else min(1.0, resume.generation / spec.generations))
-    if serial or (resume is not None and (resume.generation >= spec.generations
-                                          or resume.converged(spec.tolerance))):
-        result = optimise(spec.problem, **options)  # type: ignore[arg-type]
+    finished = resume is not None and (resume.generation >= spec.generations
+                                       or resume.converged(spec.tolerance))
+    if serial or finished:  # no cluster to start for a search that is done
+        result = search(None)
     else:
         with cluster(scheduler, workers) as client:
-            result = optimise(spec.problem, mapper=DaskMapper(client), **options)  # type: ignore[arg-type]
+            result = search(DaskMapper(client))
     if progress is not None:
         progress(1.0)
     return result
