@@ -432,6 +432,28 @@ def test_replace_keeps_every_field_it_is_not_given():
         robot.replace(gravity=-1.0)
 
 
+def test_a_robot_pickles_as_the_robot_it_is():
+    """What a Dask worker gets (its kernels are modules, which do not pickle): every field,
+    and the same structure matrix and dynamics."""
+    import pickle
+
+    from cablesim.model.cables import CableModel
+
+    robot = load_robot("suspended8").replace(
+        pulley_radii=np.r_[0.05, np.zeros(7)], pulley_axes=np.tile([0.0, 0.0, 1.0], (8, 1)),
+        tension_min=np.linspace(1.0, 8.0, 8), tension_floor=10.0, tension_method="qp",
+        cable_models=[CableModel(), *[CableModel("elastic", axial_stiffness=1e5)] * 7], name="copied")
+    copy = pickle.loads(pickle.dumps(robot))
+    for field in ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max", "tension_floor",
+                  "pulley_radii", "pulley_axes"):
+        np.testing.assert_array_equal(getattr(copy, field), getattr(robot, field), err_msg=field)
+    assert (copy.gravity, copy.tension_method, copy.name, copy.cable_models) == (
+        robot.gravity, robot.tension_method, robot.name, robot.cable_models)
+    q = np.array([0.1, -0.2, 1.4, 0.05, -0.03, 0.2])
+    np.testing.assert_array_equal(copy.structure_matrix(q), robot.structure_matrix(q))
+    np.testing.assert_array_equal(copy.mass_matrix(q), robot.mass_matrix(q))
+
+
 def test_inverse_dynamics_names_the_floor_as_the_lower_limit_it_could_not_meet():
     robot = load_robot("suspended8").replace(tension_method="min-2-norm", tension_floor=300.0)
     with pytest.raises(ValueError, match=r"no tensions within \[300, 500\] N"):
