@@ -52,6 +52,9 @@ the loss (the objective, negated where it is maximised). Guarantees:
   agree to ``tolerance`` (SciPy's test: std ≤ tolerance · |mean|).
 * A design the robot cannot have (two cables with the same anchors) or whose measure is
   not finite (a cable of zero length at a task pose) has an infinite loss.
+* Not checked: interference. A design may have cables that cross or touch each other or
+  the platform somewhere in the task (the search often crosses a pair of cables, which
+  holds moments better).
 
 ValueError (:class:`DesignError`, listing every problem with its field) for a region that
 names no cable or a cable twice, a min above its max, a starting anchor outside its
