@@ -163,11 +163,11 @@ class SweepSpec:
 
     def base_config(self) -> scenario.RobotConfig:
         """The robot every draw starts from: the robot file with [set] applied."""
-        return robot_config(self.robot_data, f"{self.source}, robot with [set]")
+        return robot_config(self.robot_data, f"{self.source}, robot with [set]", self.robot)
 
     def config(self, draw: int) -> scenario.RobotConfig:
         """The validated robot of a draw; RobotFileError if the draw makes it invalid."""
-        return robot_config(self.robot_file(draw), f"{self.source}, draw {draw}")
+        return robot_config(self.robot_file(draw), f"{self.source}, draw {draw}", self.robot)
 
     def digest(self) -> str:
         """What the rows of this sweep depend on, hashed: everything but the number of
@@ -193,9 +193,12 @@ class SweepSpec:
         }
 
 
-def robot_config(data: dict[str, Any], source: str) -> scenario.RobotConfig:
-    """A robot file's TOML data, read and validated by the robot file reader."""
-    return config.from_data(data, source)
+def robot_config(data: dict[str, Any], source: str, robot: str) -> scenario.RobotConfig:
+    """A robot file's TOML data, read and validated by the robot file reader; ``robot`` as
+    :func:`read_robot` gives it (a built-in name or the file's absolute path), so that a
+    trajectory file it names resolves beside the robot file, as ``simulate`` resolves it."""
+    folder = Path(robot).parent if Path(robot).is_absolute() else None
+    return config.from_data(data, source, folder=folder)
 
 
 def load_spec(path: str | Path, progress: Callable[[float], None] | None = None) -> SweepSpec:
@@ -230,7 +233,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     base = None
     if robot_data is not None:
         try:
-            base = robot_config(robot_data, f"robot {robot}")
+            base = robot_config(robot_data, f"robot {robot}", robot)
         except config.RobotFileError as error:
             label = "robot with [set]" if fixed else "robot"
             read.problems += [f"{label}: {p}" for p in error.problems]

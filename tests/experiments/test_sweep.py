@@ -585,3 +585,20 @@ def test_a_sweep_whose_runs_end_before_an_event_or_a_sample_is_refused(tmp_path)
     with pytest.raises(SpecError, match="duration: 1 s is not longer than sensors.latency_s = 1 s"):
         spec_of("runs = 1\nduration = 1.0\n[set]\n'sensors.kind' = 'pose'\n'sensors.latency_s' = 1.0",
                 tmp_path)
+
+
+def test_a_trajectory_file_resolves_beside_the_robot_file_that_names_it(tmp_path, monkeypatch):
+    """As simulate reads it: the spec's robot file names its trajectory file relative to
+    itself, whatever folder the sweep is run from."""
+    from tests.io.test_bad_input_io import robot_with_trajectory_file, trajectory_csv
+
+    (tmp_path / "robots" / "exc").mkdir(parents=True)
+    trajectory_csv(tmp_path / "robots" / "exc" / "excitation.csv")
+    robot_with_trajectory_file(tmp_path / "robots")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    spec = spec_of('robot = "robots/my.toml"\nruns = 2\n[vary]\n"platform.mass" = { uniform = [14, 16] }',
+                   tmp_path)
+    assert spec.base_config().trajectory.source == str(tmp_path / "robots" / "exc" / "excitation.csv")
+    assert spec.config(1).trajectory.duration == pytest.approx(1.0)
