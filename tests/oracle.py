@@ -218,3 +218,96 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
             if np.linalg.norm(q[:3] - desired((k + 1) * dt)[0][:3]) > DIVERGED_POSITION_ERROR_M:
                 return {"failure": (k + 1, TOO_FAR)}
     return {key: np.array(value) for key, value in out.items()}
+
+
+class Winches:
+    """Winches that wind length on elastic cables (docs/cables.md), for :func:`run_winches`:
+    the plant's EA and damping c per cable, the controller's EA of the compensation (None:
+    the rigid length), the drum's radius r, inertia J, friction b, the position loop's
+    bandwidth (Hz) and the torque limit."""
+
+    def __init__(self, ea, damping, compensation, radius, inertia, friction, bandwidth, torque_max):
+        self.ea, self.damping = np.asarray(ea, float), np.asarray(damping, float)
+        self.compensation = None if compensation is None else np.asarray(compensation, float)
+        self.radius, self.inertia, self.friction = radius, inertia, friction
+        self.bandwidth, self.torque_max = bandwidth, torque_max
+
+    def cable_tensions(self, plant: CableRobot, q, qd, wound, wound_rate):
+        """t = EA (l − L0)/L0 + c (l̇ − L̇0)/L0 while stretched, clipped at 0; 0 while slack."""
+        lengths = plant.cable_lengths(q)
+        rates = -plant.structure_matrix(q).T @ qd  # l̇: a cable's pull shortens it
+        stretched = lengths > wound
+        t = (self.ea * (lengths - wound) + self.damping * (rates - wound_rate)) / wound
+        return np.where(stretched, np.maximum(t, 0.0), 0.0)
+
+    def targets(self, model: CableRobot, q, qd, tensions):
+        """The commanded wound lengths and rates for the law's (saturated) tensions."""
+        ratio = 1.0 if self.compensation is None else self.compensation / (self.compensation + tensions)
+        return ratio * model.cable_lengths(q), ratio * (-model.structure_matrix(q).T @ qd)
+
+    def drum_acceleration(self, tensions, target, target_rate, feedforward, wound, wound_rate):
+        mass = self.inertia / self.radius**2
+        omega = 2 * math.pi * self.bandwidth
+        force = feedforward - mass * (omega**2 * (target - wound) + 2 * omega * (target_rate - wound_rate))
+        torque = np.clip(self.radius * force, -self.torque_max, self.torque_max)
+        return (tensions - torque / self.radius - self.friction / self.radius**2 * wound_rate) / mass
+
+
+def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, q0, qd0, estimate0,
+                steps: int, dt: float) -> dict:
+    """The paper's loop (control at every RK stage, ideal sensors) on winches that wind
+    length: the state [q, q̇, ρ̂, L0, L̇0], the drums starting at rest at the lengths that give
+    the first command's tensions at q0. Returns the recorded samples (q, qd, estimate, wound,
+    tensions commanded, applied) or {"failure": (step, cause)}."""
+    lower, upper = plant.tension_min, plant.tension_max
+    n = plant.n_cables
+    adaptive = law.name != "inverse-dynamics"
+    q0, qd0 = np.array(q0, float), np.array(qd0, float)
+    if law.reference is None:
+        law.reference = np.array(estimate0, float)
+    first, _ = law.command(q0, qd0, trajectory.evaluate(0.0), np.asarray(estimate0, float))
+    ratio = winches.ea / (winches.ea + np.clip(first, lower, upper))
+    x = np.concatenate([q0, qd0, estimate0, ratio * plant.cable_lengths(q0), np.zeros(n)])
+    p = len(estimate0)
+
+    def split(x):
+        return x[:6], x[6:12], x[12:12 + p], x[12 + p:12 + p + n], x[12 + p + n:]
+
+    def derivative(t, x):
+        q, qd, est, wound, wound_rate = split(x)
+        if not np.all(np.isfinite(x)):
+            raise Stop(NOT_FINITE)
+        desired = trajectory.evaluate(t)
+        commanded, feasible = law.command(q, qd, desired, est)
+        limited = np.clip(commanded, lower, upper)
+        applied = winches.cable_tensions(plant, q, qd, wound, wound_rate)
+        target, target_rate = winches.targets(law.robot, q, qd, limited)
+        drums = winches.drum_acceleration(applied, target, target_rate, limited, wound, wound_rate)
+        qdd = plant.forward_dynamics(q, qd, applied)
+        rate = np.zeros(p)
+        if adaptive and feasible and np.all(limited == commanded):
+            rate = law.rate(q, qd, qdd, desired, est)
+        return np.concatenate([qd, qdd, rate, wound_rate, drums]), commanded, applied
+
+    out = {key: [] for key in ("q", "qd", "estimate", "wound", "tensions", "applied")}
+    h = 0.5 * dt
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(steps + 1):
+            t = k * dt
+            try:
+                k1, commanded, applied = derivative(t, x)
+                q, qd, est, wound, _ = split(x)
+                for key, value in (("q", q), ("qd", qd), ("estimate", est), ("wound", wound),
+                                   ("tensions", commanded), ("applied", applied)):
+                    out[key].append(np.copy(value))
+                if k == steps:
+                    break
+                k2 = derivative(t + h, x + h * k1)[0]
+                k3 = derivative(t + h, x + h * k2)[0]
+                k4 = derivative(t + dt, x + dt * k3)[0]
+            except Stop as stop:
+                return {"failure": (k, stop.cause)}
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if adaptive:
+                x[12:12 + p] = law.project(x[12:12 + p])
+    return {key: np.array(value) for key, value in out.items()}

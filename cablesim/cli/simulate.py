@@ -153,7 +153,8 @@ def run_one(cfg, controller: str, estimate: str, args: argparse.Namespace, label
     if duration > cfg.trajectory.duration:
         print(f"note: the trajectory ends at t = {cfg.trajectory.duration:g} s; the desired pose "
               f"holds its final value until --duration {duration:g} s", file=sys.stderr)
-    for note in [*rigid_cable_notes(cfg.robot), *late_events(cfg.plant, duration)]:
+    notes = [*rigid_cable_notes(cfg.robot, cfg.plant.actuators.control), *late_events(cfg.plant, duration)]
+    for note in notes:
         print(f"note: {note}", file=sys.stderr)
     result = simulate(cfg.plant, law, cfg.trajectory, duration=duration, dt=args.dt, seed=args.seed,
                       progress=common.ProgressBar(label), keep_going=keep_going or None)

@@ -37,8 +37,9 @@ class Mode:
         """The largest dt with |R(λ dt)| ≤ 1 (bisection; RK4's region meets a ray into the
         left half-plane in one segment from the origin)."""
         lam = self.eigenvalue
-        if lam.real >= 0:  # not damped by the loop: no step makes it decay
+        if lam.real > 0 or lam == 0:  # not damped by the loop: no step makes it decay
             return math.inf
+        # an undamped oscillation (real part 0): RK4 keeps it bounded up to |λ dt| = 2√2
         low, high = 0.0, 3.0 / abs(lam)  # the region ends within |z| < 2.97
         for _ in range(60):
             middle = 0.5 * (low + high)

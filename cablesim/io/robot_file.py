@@ -76,8 +76,12 @@ from cablesim.model.robot import (
 )
 from cablesim.model.trajectories import KINDS, PaperTrajectory, Trajectory
 from cablesim.sim.plant import (
+    COMPENSATIONS,
+    CONTROLS,
     DEFAULT_BANDWIDTH_HZ,
     ESTIMATORS,
+    LENGTH_WINCH_DEFAULTS,
+    LENGTH_WINCH_UNITS,
     SENSOR_KINDS,
     WRENCH_SHAPES,
     Actuators,
@@ -130,7 +134,8 @@ ADAPTATION_KEY = "adaptation"  # [control.adaptation]: the adaptive laws' robust
 ADAPTATION_KEYS = tuple(field.name for field in dataclasses.fields(Adaptation))
 SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
                "encoder_offset", "estimator", "estimator_bandwidth_hz")
-ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max")
+ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max", "control", "compensation",
+                 *LENGTH_WINCH_DEFAULTS)
 PAYLOAD_KEYS = ("kind", "time", "mass", "inertia", "center_of_mass")
 EVENT_KEYS = {"payload-attach": PAYLOAD_KEYS, "payload-release": PAYLOAD_KEYS,
               "wrench": ("kind", "time", "wrench", "duration", "shape", "frequency_hz", "phase_deg"),
@@ -383,6 +388,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
                       provenance or "", loop, grid)
     for section, check in (("actuators", lambda: loop.actuators.limits(robot)),
+                           ("actuators", lambda: loop.actuators.check_cables(robot)),
                            ("model_error", lambda: cfg.model_robot)):
         try:  # what needs the robot: saturation against its limits, the model's geometry
             check()
@@ -586,6 +592,14 @@ def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
         if key in table:
             fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, REQUIRED, 0.0,
                                      force if key == "min" else math.inf, "N")
+    fields["control"] = read.text(table, "control", "actuators.control", "tension", choices=CONTROLS)
+    if "compensation" in table:
+        fields["compensation"] = read.text(table, "compensation", "actuators.compensation", REQUIRED,
+                                           choices=COMPENSATIONS)
+    for key, unit in LENGTH_WINCH_UNITS.items():  # absent: the defaults of a length winch
+        if key in table:
+            fields[key] = read.number(table, key, f"actuators.{key}", REQUIRED, 0.0, force,
+                                      open_low=key != "drum_friction", unit=unit)
     if any(v is None for v in fields.values()):
         return None
     return read.guard(Actuators, **fields)
@@ -890,7 +904,10 @@ def _loop_tables(loop: LoopSettings) -> dict:
         "actuators": _given({"time_constant_s": actuators.time_constant_s,
                              "rate_limit": None if math.isinf(actuators.rate_limit) else actuators.rate_limit,
                              "min": None if actuators.min is None else _plain(actuators.min),
-                             "max": None if actuators.max is None else _plain(actuators.max)}),
+                             "max": None if actuators.max is None else _plain(actuators.max),
+                             **({} if actuators.control == "tension" else {
+                                 "control": actuators.control, "compensation": actuators.compensation,
+                                 **{key: getattr(actuators, key) for key in LENGTH_WINCH_DEFAULTS}})}),
     }
     errors = _given({"platform_anchor_errors": error.platform_anchor_errors,
                      "base_anchor_errors": error.base_anchor_errors, "mass": error.mass,

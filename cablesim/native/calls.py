@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import ctypes
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -309,12 +309,30 @@ def normal_numbers(seed: int, count: int) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------ a whole run
+class LengthWinches(NamedTuple):
+    """cs_winches of winches that wind length on elastic cables (cablesim_loop.h gives the
+    law): the plant's EA (n,) N and damping (n,) N·s, the controller's EA_c (n,) N of the
+    elastic compensation (None: the rigid length), and each drum's radius (m), inertia
+    (kg·m²), viscous friction (N·m·s/rad), position-loop bandwidth (Hz) and torque limit (N·m)."""
+
+    axial_stiffness: ArrayLike
+    damping: ArrayLike
+    compensation: ArrayLike | None
+    radius: float
+    inertia: float
+    friction: float
+    bandwidth: float
+    torque_max: float
+
+
 class PlantStruct(_Held):
     """cs_plant: the true robot with its platform at t = 0 (``params``, 7 or 10) and its
-    winches (tension range, first-order lag in s, rate limit in N/s)."""
+    winches (tension range, first-order lag in s, rate limit in N/s; ``winches``: drums that
+    wind length, None: tension sources)."""
 
     def __init__(self, robot: RobotFields, params: ArrayLike, saturation_min: ArrayLike,
-                 saturation_max: ArrayLike, time_constant: float, rate_limit: float) -> None:
+                 saturation_max: ArrayLike, time_constant: float, rate_limit: float,
+                 winches: LengthWinches | None = None) -> None:
         super().__init__(structs.Plant())
         n = robot.n_cables
         lower = _array("saturation_min", saturation_min, (n,))
@@ -328,7 +346,29 @@ class PlantStruct(_Held):
         s.robot, s.n_params, s.params = self.robot.struct, rho.size, self.hold(rho)
         s.saturation_min, s.saturation_max = self.hold(lower), self.hold(upper)
         s.time_constant, s.rate_limit = float(time_constant), float(rate_limit)
+        if winches is not None:
+            w = s.winches
+            w.control = structs.CONTROLS["length"]
+            w.axial_stiffness = self.hold(_array("axial_stiffness", winches.axial_stiffness, (n,)))
+            w.damping = self.hold(_array("damping", winches.damping, (n,)))
+            w.compensation = (None if winches.compensation is None
+                              else self.hold(_array("compensation", winches.compensation, (n,))))
+            w.radius, w.inertia = float(winches.radius), float(winches.inertia)
+            w.friction = float(winches.friction)
+            w.bandwidth, w.torque_max = float(winches.bandwidth), float(winches.torque_max)
         self.n_cables, self.n_params = n, rho.size
+
+    def elastic_tensions(self, q: ArrayLike, qd: ArrayLike, wound: ArrayLike, wound_rate: ArrayLike
+                         ) -> tuple[int, np.ndarray]:
+        """cs_elastic_tensions: (status, the elastic cables' tensions (n,)) at q, q̇ (6,)
+        with wound lengths L0 and rates L̇0 (n,)."""
+        n = self.n_cables
+        arrays = [_array("q", q, (6,)), _array("qd", qd, (6,)), _array("wound", wound, (n,)),
+                  _array("wound_rate", wound_rate, (n,))]
+        tensions = np.zeros(n)
+        status = lib().cs_elastic_tensions(ctypes.byref(self.struct), *(a.ctypes.data for a in arrays), None,
+                                           tensions.ctypes.data)
+        return status, tensions
 
 
 class SensorsStruct(_Held):

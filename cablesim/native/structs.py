@@ -34,6 +34,7 @@ BARYCENTRE_MAX_CABLES = 8  # CS_BARYCENTRE_MAX_CABLES: C's barycentre has a null
 SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
 EVENTS = {"payload": 0, "wrench": 1, "cable-break": 2}
+CONTROLS = {"tension": 0, "length": 1}  # what a winch controls (cs_winches)
 NEVER = 2**62  # a step no run reaches
 
 
@@ -57,9 +58,16 @@ class Law(ctypes.Structure):
                 ("saturation", c_int64), ("reference", _array(MAX_PARAMS))]
 
 
+class Winches(ctypes.Structure):
+    _fields_ = [("control", c_int64), ("axial_stiffness", c_void_p), ("damping", c_void_p),
+                ("compensation", c_void_p), ("radius", c_double), ("inertia", c_double),
+                ("friction", c_double), ("bandwidth", c_double), ("torque_max", c_double)]
+
+
 class Plant(ctypes.Structure):
     _fields_ = [("robot", Robot), ("n_params", c_int64), ("params", c_void_p), ("saturation_min", c_void_p),
-                ("saturation_max", c_void_p), ("time_constant", c_double), ("rate_limit", c_double)]
+                ("saturation_max", c_void_p), ("time_constant", c_double), ("rate_limit", c_double),
+                ("winches", Winches)]
 
 
 class Sensors(ctypes.Structure):
@@ -103,7 +111,8 @@ class Summary(ctypes.Structure):
 
 
 STRUCTS: dict[str, type[ctypes.Structure]] = {
-    "cs_robot": Robot, "cs_law": Law, "cs_plant": Plant, "cs_sensors": Sensors, "cs_event": Event,
+    "cs_robot": Robot, "cs_law": Law, "cs_winches": Winches, "cs_plant": Plant, "cs_sensors": Sensors,
+    "cs_event": Event,
     "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary, "cs_limits": Limits}
 
 _P = c_void_p  # an array's data
@@ -121,6 +130,7 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_observer_gains": (None, [c_double, c_double, _P]),
     "cs_forward_kinematics": (c_int, [POINTER(Robot), _P, _P]),
     "cs_normal_numbers": (None, [c_uint64, c_int64, _P]),
+    "cs_elastic_tensions": (c_int, [POINTER(Plant), _P, _P, _P, _P, _P, _P]),
     "cs_run_new": (c_void_p, [POINTER(Setup)]),
     "cs_run_free": (None, [c_void_p]),
     "cs_run_steps": (c_int, [c_void_p, c_int64, _P, POINTER(Record), POINTER(Summary), _P]),
@@ -188,6 +198,7 @@ def python_constants() -> dict[str, tuple[float, str]]:
         **_c_enum("SENSOR_", SENSORS, f"{here}.SENSORS"),
         **_c_enum("ESTIMATOR_", ESTIMATORS, f"{here}.ESTIMATORS"),
         **_c_enum("EVENT_", EVENTS, f"{here}.EVENTS"),
+        **_c_enum("CONTROL_", CONTROLS, f"{here}.CONTROLS"),
         **{f"CS_{name}": (getattr(failures, name), f"cablesim.failures.{name}") for name in FAILURE_CODES},
     }
 

@@ -26,6 +26,14 @@ SENSOR_KINDS = ("ideal", "pose", "encoders")
 ESTIMATORS = ("observer", "plant")
 WRENCH_SHAPES = ("step", "sine")
 DEFAULT_BANDWIDTH_HZ = 20.0
+CONTROLS = ("tension", "length")
+COMPENSATIONS = ("elastic", "none")
+# A winch that winds length, when [actuators] gives none of its fields: a 5 cm drum whose
+# motor and drum weigh 4 kg along the cable (J/r²), a 20 Hz position loop, 2 kN at the drum.
+LENGTH_WINCH_DEFAULTS = {"drum_radius": 0.05, "drum_inertia": 0.01, "drum_friction": 0.01,
+                         "position_bandwidth_hz": 20.0, "torque_max": 100.0}
+LENGTH_WINCH_UNITS = {"drum_radius": "m", "drum_inertia": "kg·m²", "drum_friction": "N·m·s/rad",
+                      "position_bandwidth_hz": "Hz", "torque_max": "N·m"}
 
 
 def _number(name: str, value: float, low: float = 0.0, *, open_low: bool = False,
@@ -115,17 +123,54 @@ class Sensors:
 
 @dataclass(frozen=True)
 class Actuators:
-    """The winches: each tracks its commanded tension through a first-order lag of
-    ``time_constant_s`` (0: none) with |u̇| ≤ ``rate_limit`` N/s (inf: none; needs a lag),
-    saturated into [``min``, ``max``] N (scalars or one per cable; None: the robot's
-    tension limits)."""
+    """The winches. ``control`` "tension" (the default): each is a tension source tracking
+    its commanded tension through a first-order lag of ``time_constant_s`` (0: none) with
+    |u̇| ≤ ``rate_limit`` N/s (inf: none; needs a lag). "length": each is a drum that winds
+    the cable's unstretched length L0 (docs/cables.md), of radius ``drum_radius`` m,
+    inertia ``drum_inertia`` kg·m² (motor and drum, at the drum) and viscous friction
+    ``drum_friction`` N·m·s/rad, with a critically damped position loop of
+    ``position_bandwidth_hz`` on the reflected mass J/r², the law's tension as feed-forward
+    and the motor's torque within ±``torque_max`` N·m; the law's tensions become commanded
+    lengths at the measured pose, L0 = l EA/(EA + t) with the controller's EA
+    (``compensation`` "elastic", the default) or the rigid length l ("none"). Either way
+    the law's tensions are saturated into [``min``, ``max``] N (scalars or one per cable;
+    None: the robot's tension limits). The drum's fields belong to length control: given
+    with "tension" they are refused by name; absent with "length" they take
+    :data:`LENGTH_WINCH_DEFAULTS`."""
 
     time_constant_s: float = 0.0
     rate_limit: float = math.inf
     min: float | tuple[float, ...] | None = None
     max: float | tuple[float, ...] | None = None
+    control: str = "tension"
+    compensation: str | None = None
+    drum_radius: float | None = None
+    drum_inertia: float | None = None
+    drum_friction: float | None = None
+    position_bandwidth_hz: float | None = None
+    torque_max: float | None = None
 
     def __post_init__(self) -> None:
+        if self.control not in CONTROLS:
+            raise ValueError(f"actuators.control must be one of {', '.join(CONTROLS)}, got {self.control!r}")
+        length = self.control == "length"
+        for key in ("compensation", *LENGTH_WINCH_DEFAULTS):
+            if not length and getattr(self, key) is not None:
+                raise ValueError(f'actuators.{key} belongs to control = "length" (a winch that winds '
+                                 "length); a tension source has none")
+        if length:
+            if self.compensation is None:
+                object.__setattr__(self, "compensation", "elastic")
+            if self.compensation not in COMPENSATIONS:
+                raise ValueError(f"actuators.compensation must be one of {', '.join(COMPENSATIONS)}, "
+                                 f"got {self.compensation!r}")
+            for key, default in LENGTH_WINCH_DEFAULTS.items():
+                value = default if getattr(self, key) is None else getattr(self, key)
+                checked = _number(f"actuators.{key}", value, open_low=key != "drum_friction")
+                object.__setattr__(self, key, checked)
+            if self.time_constant_s or math.isfinite(self.rate_limit):
+                raise ValueError('actuators.time_constant_s and rate_limit belong to control = "tension": a '
+                                 "drum that winds length has its inertia and position loop instead")
         _number("actuators.time_constant_s", self.time_constant_s)
         _number("actuators.rate_limit", self.rate_limit, open_low=True, allow_infinite=True)
         if math.isfinite(self.rate_limit) and self.time_constant_s == 0:
@@ -166,6 +211,25 @@ class Actuators:
             i = int(np.argmax(lower > upper))
             raise ValueError(f"actuators.min[{i}] = {lower[i]:g} exceeds actuators.max[{i}] = {upper[i]:g}")
         return lower, upper
+
+    @property
+    def reflected_mass(self) -> float:
+        """J/r² (kg): a drum that winds length as a mass along its cable."""
+        if self.control != "length":
+            raise ValueError('a tension source has no drum: actuators.control is not "length"')
+        return self.drum_inertia / self.drum_radius**2  # type: ignore[operator]
+
+    def check_cables(self, robot: CableRobot) -> None:
+        """ValueError naming the first cable whose model a winch that winds length cannot
+        drive: it stretches an elastic cable (rigid ones would need an infinitely stiff
+        loop, catenaries are not in the plant)."""
+        if self.control != "length":
+            return
+        for i, model in enumerate(robot.cable_models):
+            if model.kind != "elastic":
+                raise ValueError(f'actuators.control = "length" winds elastic cables, but cable {i} is '
+                                 f'{model.kind}: give it model = "elastic" with its axial_stiffness '
+                                 "([all_cables] or [[cables]], docs/cables.md), or control = \"tension\"")
 
 
 # -------------------------------------------------------------------------- events
@@ -398,6 +462,7 @@ class Plant:
         n = self.robot.n_cables
         self.sensors.offsets(n)
         self.actuators.limits(self.robot)
+        self.actuators.check_cables(self.robot)
         self.limits.lengths(n)
         for event in events:
             if isinstance(event, CableBreak) and event.cable >= n:

@@ -33,8 +33,9 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks, memory
 from cablesim.control.laws import LAW_CLASSES, Controller
-from cablesim.control.stability import check_step_size
+from cablesim.control.stability import Mode, check_step_size
 from cablesim.failures import LEFT_FRAME, LIMITS, OK, SimulationDiverged, limit_message
+from cablesim.model import statics
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
 from cablesim.native import calls
@@ -144,17 +145,19 @@ def late_events(plant: Plant, duration: float) -> list[str]:
             "and does not happen in it" for e in plant.events if e.time > duration + 1e-9]
 
 
-def rigid_cable_notes(robot: CableRobot) -> list[str]:
-    """A note if the robot file gives some cable an elastic or catenary model, which only
-    the statics use (cablesim.model.statics): the plant and the laws take every cable as
-    rigid, a run must not pass for one on stretching cables."""
+def rigid_cable_notes(robot: CableRobot, control: str = "tension") -> list[str]:
+    """A note if the robot file gives some cable an elastic or catenary model that a run
+    with winches of ``control`` does not use: tension sources pull the commanded tensions
+    whatever the cable, a run must not pass for one on stretching cables. Winches that wind
+    length ("length") drive elastic cables in the plant: no note."""
     models = [(i, m.kind) for i, m in enumerate(robot.cable_models) if not m.rigid]
-    if not models:
+    if not models or control == "length":
         return []
     listed = ", ".join(f"{i} ({kind})" for i, kind in models)
     which = f"cables {listed} have" if len(models) > 1 else f"cable {listed} has"
-    return [f"{which} a cable model that the simulator does not use yet: the plant and the "
-            "controllers take every cable as rigid (docs/cables.md); `cablesim stiffness` uses it"]
+    return [f"{which} a cable model that tension-source winches do not use: the plant and the "
+            "controllers take every cable as rigid (docs/cables.md); `cablesim stiffness` and winches "
+            'that wind length ([actuators] control = "length") use it']
 
 
 def _event_name(event: object) -> str:
@@ -257,7 +260,9 @@ def simulate(
         per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
-    c_plant = _plant(plant, dt)
+    c_plant = _plant(plant, dt, model)
+    if plant.actuators.control == "length":
+        check_winch_step_size(plant, q0, dt)
     control_period_steps = 0 if controller.rate_hz is None else _steps_of(
         "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)
     sensors, events = _sensors(plant, control_period_steps, dt), _events(plant, dt)
@@ -347,17 +352,77 @@ def _statistics(s: dict[str, Any], n_params: int) -> dict:
     }
 
 
-def _plant(plant: Plant, dt: float) -> calls.PlantStruct:
-    """The true robot with its platform at t = 0 and its winches."""
+def winch_modes(plant: Plant, q: ArrayLike) -> list[Mode]:
+    """The fastest modes a plant of winches that wind length adds to the loop, linearised
+    at pose q, for RK4's step: each drum on its cable (platform held: the reflected mass m
+    = J/r² on the cable's stiffness EA/L0 plus its loop's m ω², damped by c/L0, the
+    friction b/r² and the loop's 2 m ω) and the platform on its cables (the modes of
+    :func:`cablesim.model.statics.static_analysis`, the winches held: stiffer, so faster,
+    than on the drums' loops). L0 are the lengths that hold the platform at q with the
+    distribution's tensions. ValueError where q is outside the wrench-feasible workspace."""
+    robot, actuators = plant.robot, plant.actuators
+    analysis = statics.static_analysis(robot, q)
+    mass = actuators.reflected_mass
+    omega = 2 * math.pi * actuators.position_bandwidth_hz  # type: ignore[operator]
+    friction = actuators.drum_friction / actuators.drum_radius**2  # type: ignore[operator]
+    modes = []
+    for i, (model, L0) in enumerate(zip(robot.cable_models, analysis.lengths, strict=True)):
+        stiffness, damping = model.axial_stiffness / L0 + mass * omega**2, model.damping / L0 + friction
+        for root in np.roots([mass, damping + 2 * mass * omega, stiffness]):
+            modes.append(Mode(complex(root), f"the drum of cable {i} on its cable (EA/L0 = "
+                                             f"{model.axial_stiffness / L0:.4g} N/m, J/r² = {mass:.4g} kg, "
+                                             f"{actuators.position_bandwidth_hz:g} Hz loop)"))
+    for k, (value, zeta) in enumerate(zip(analysis.modes.eigenvalues, analysis.modes.damping_ratios,
+                                          strict=True)):
+        if value <= 0:  # not a vibration (an unstable or free direction): not a step-size limit
+            continue
+        w = math.sqrt(value)
+        root = w * (-zeta + np.emath.sqrt(zeta**2 - 1))
+        modes.append(Mode(complex(root), f"platform mode {k} on its cables ({w / (2 * math.pi):.4g} Hz, "
+                                         f"damping ratio {zeta:.3g})"))
+    return modes
+
+
+def check_winch_step_size(plant: Plant, q: ArrayLike, dt: float) -> None:
+    """ValueError if RK4 with step ``dt`` is unstable on one of :func:`winch_modes` at q,
+    naming the mode and the largest dt it allows."""
+    modes = winch_modes(plant, q)
+    worst = min(modes, key=Mode.longest_step)
+    longest = worst.longest_step()
+    if dt > longest:
+        raise ValueError(f"dt = {dt:g} s is too long for RK4 on {worst.origin}: eigenvalue "
+                         f"{worst.eigenvalue:.4g} 1/s needs dt ≤ {longest:.4g} s; use a smaller dt, or a "
+                         "softer cable or a slower winch loop")
+
+
+def _plant(plant: Plant, dt: float, model: CableRobot) -> calls.PlantStruct:
+    """The true robot with its platform at t = 0 and its winches; winches that wind length
+    take their compensation's EA from the controller's robot ``model``."""
     actuators = plant.actuators
     if actuators.time_constant_s and actuators.time_constant_s < dt:
         raise ValueError(f"actuators.time_constant_s = {actuators.time_constant_s:g} s is shorter than "
                          f"the step dt = {dt:g} s, which RK4 cannot integrate; use a smaller dt, or 0 for "
                          "no lag")
     lower, upper = actuators.limits(plant.robot)
+    winches = None
+    if actuators.control == "length":
+        compensation = None
+        if actuators.compensation == "elastic":
+            rigid = [i for i, m in enumerate(model.cable_models) if m.kind != "elastic"]
+            if rigid:
+                raise ValueError(f'actuators.compensation = "elastic" needs the controller\'s EA, but its '
+                                 f"robot's cable {rigid[0]} is {model.cable_models[rigid[0]].kind}: give "
+                                 'compensation = "none" or the controller elastic cables')
+            compensation = np.array([m.axial_stiffness for m in model.cable_models])
+        cables = plant.robot.cable_models
+        winches = calls.LengthWinches(
+            np.array([m.axial_stiffness for m in cables]), np.array([m.damping for m in cables]),
+            compensation,
+            actuators.drum_radius, actuators.drum_inertia, actuators.drum_friction,  # type: ignore[arg-type]
+            actuators.position_bandwidth_hz, actuators.torque_max)  # type: ignore[arg-type]
     # 10 parameters with a centre of mass off the reference point
     return calls.PlantStruct(plant.robot, plant.initial_params(), lower, upper, actuators.time_constant_s,
-                             actuators.rate_limit)
+                             actuators.rate_limit, winches)
 
 
 def _sensors(plant: Plant, control_period_steps: int, dt: float) -> calls.SensorsStruct:

@@ -144,7 +144,8 @@ int main(int argc, char **argv)
 #endif
     const cs_robot robot = {N_CABLES, PLATFORM_ANCHORS, BASE_ANCHORS, pulleys, TENSION_MIN, TENSION_MAX,
                             GRAVITY, TENSION_METHOD, BOUND_TOL};
-    const cs_plant plant = {robot, N_PARAMS, TRUE_PARAMS, TENSION_MIN, TENSION_MAX, 0.0, INFINITY};
+    const cs_plant plant = {robot, N_PARAMS, TRUE_PARAMS, TENSION_MIN, TENSION_MAX, 0.0, INFINITY,
+                            {.control = CS_CONTROL_TENSION}};
     const long steps = lround(duration / DT);
     double q[6], qd[6], desired_now[18], est[N_PARAMS];
     desired(0.0, q, qd, desired_now + 12); /* start on the trajectory */

@@ -47,6 +47,8 @@ enum { CS_EXACT = 0, CS_CLOSED_FORM = 1, CS_QP = 2, CS_MIN_2_NORM = 3, CS_MIN_1_
 enum { CS_SENSOR_IDEAL = 0, CS_SENSOR_POSE = 1, CS_SENSOR_ENCODERS = 2 };
 enum { CS_ESTIMATOR_OBSERVER = 0, CS_ESTIMATOR_PLANT = 1 };
 enum { CS_EVENT_PAYLOAD = 0, CS_EVENT_WRENCH = 1, CS_EVENT_CABLE_BREAK = 2 };
+/* What a winch controls (docs/cables.md): the tension it pulls with, or the length it winds. */
+enum { CS_CONTROL_TENSION = 0, CS_CONTROL_LENGTH = 1 };
 /* Why a run stops: the codes of cablesim/failures.py. */
 enum {
     CS_OK = 0, CS_NOT_FINITE = 1, CS_TOO_FAR = 2, CS_GIMBAL_LOCK = 3, CS_STRUCTURE_SINGULAR = 4,
@@ -92,6 +94,29 @@ typedef struct {
     double reference[CS_MAX_PARAMS]; /* ρ₀, where the leakage pulls: the estimate the controller started from */
 } cs_law;
 
+/* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
+ * unused under CS_CONTROL_TENSION. Each winch is a drum of radius r, inertia J (motor and
+ * drum, at the drum) and viscous friction b, so that along the cable it is a mass
+ * m = J/r² with friction b/r² on the wound (unstretched) length L0:
+ *   m L̈0 = t − F − (b/r²) L̇0,   F = τ/r,  τ = clip(r (u − m (ω² (L0_c − L0) + 2ω (L̇0_c − L̇0))), ±torque_max)
+ * with the cable's tension t = EA (l − L0)/L0 + c (l̇ − L̇0)/L0 while stretched (l > L0;
+ * clipped at 0: a cable cannot push), 0 while slack; u the law's tension (saturated into
+ * the winch's range) as the motor's feed-forward, ω = 2π·bandwidth (a critically damped
+ * loop on m), and the commanded length L0_c = l̂ EA_c/(EA_c + u), L̇0_c = l̂̇ EA_c/(EA_c + u)
+ * from the cable lengths l̂ of the controller's robot at the measured pose, EA_c the
+ * controller's model of the cable (compensation), or L0_c = l̂ (compensation NULL). */
+typedef struct {
+    int64_t control;                 /* CS_CONTROL_TENSION (the other fields unused) or CS_CONTROL_LENGTH */
+    const double *axial_stiffness;   /* (n,) EA of the plant's cables, N */
+    const double *damping;           /* (n,) c of the plant's cables, N·s */
+    const double *compensation;      /* (n,) EA_c of the controller's model, N; NULL: none */
+    double radius;                   /* m */
+    double inertia;                  /* kg·m² */
+    double friction;                 /* N·m·s/rad */
+    double bandwidth;                /* Hz, of the position loop */
+    double torque_max;               /* N·m */
+} cs_winches;
+
 /* The true robot with its actuators. */
 typedef struct {
     cs_robot robot;                  /* geometry and gravity (its method is unused) */
@@ -101,6 +126,7 @@ typedef struct {
     const double *saturation_max;    /* (n,) */
     double time_constant;            /* s, first-order lag of each winch; 0: none */
     double rate_limit;               /* N/s, |u̇| of each winch; inf: none (needs a lag) */
+    cs_winches winches;              /* length control (no lag then); zero: tension sources */
 } cs_plant;
 
 /* What the controller measures. */
@@ -274,6 +300,18 @@ int cs_distribute(int64_t method, int64_t n, const double *K, const double w[6],
 int cs_plant_acceleration(const cs_plant *plant, const double *params, const double q[6],
                           const double qd[6], const double *applied, const double *external,
                           double qdd[6]);
+
+/* The tensions (n) of the plant's elastic cables at state q, q̇ with wound lengths L0 and
+ * their rates L̇0 (cs_winches' law; broken may be NULL). Returns CS_OK or CS_NOT_FINITE
+ * (a wound length not positive). */
+int cs_elastic_tensions(const cs_plant *plant, const double q[6], const double qd[6], const double *wound,
+                        const double *wound_rate, const uint8_t *broken, double *tensions);
+
+/* The drums' L̈0 (n) of cs_winches' law for the cables' tensions, the commands (L0_c, L̇0_c,
+ * feed-forward u) and the drums' state. */
+void cs_winch_acceleration(const cs_plant *plant, const double *tensions, const double *target,
+                           const double *target_rate, const double *feedforward, const double *wound,
+                           const double *wound_rate, double *acceleration);
 
 /* One RK4 step of dt of the platform alone under tensions held constant (no actuator lag,
  * no events): the integrator of the simulator, for a loop written around it. */

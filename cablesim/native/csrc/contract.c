@@ -25,6 +25,7 @@ static const struct {
     CONSTANT(CS_SENSOR_IDEAL), CONSTANT(CS_SENSOR_POSE), CONSTANT(CS_SENSOR_ENCODERS),
     CONSTANT(CS_ESTIMATOR_OBSERVER), CONSTANT(CS_ESTIMATOR_PLANT),
     CONSTANT(CS_EVENT_PAYLOAD), CONSTANT(CS_EVENT_WRENCH), CONSTANT(CS_EVENT_CABLE_BREAK),
+    CONSTANT(CS_CONTROL_TENSION), CONSTANT(CS_CONTROL_LENGTH),
     CONSTANT(CS_OK), CONSTANT(CS_NOT_FINITE), CONSTANT(CS_TOO_FAR), CONSTANT(CS_GIMBAL_LOCK),
     CONSTANT(CS_STRUCTURE_SINGULAR), CONSTANT(CS_ESTIMATE_SINGULAR), CONSTANT(CS_MEASUREMENT_FAILED),
     CONSTANT(CS_LEFT_FRAME), CONSTANT(CS_CABLE_LENGTH), CONSTANT(CS_ORIENTATION_DIVERGED),
@@ -48,7 +49,12 @@ static const struct {
 
     SIZE(cs_plant), FIELD(cs_plant, robot), FIELD(cs_plant, n_params), FIELD(cs_plant, params),
     FIELD(cs_plant, saturation_min), FIELD(cs_plant, saturation_max), FIELD(cs_plant, time_constant),
-    FIELD(cs_plant, rate_limit),
+    FIELD(cs_plant, rate_limit), FIELD(cs_plant, winches),
+
+    SIZE(cs_winches), FIELD(cs_winches, control), FIELD(cs_winches, axial_stiffness),
+    FIELD(cs_winches, damping), FIELD(cs_winches, compensation), FIELD(cs_winches, radius),
+    FIELD(cs_winches, inertia), FIELD(cs_winches, friction), FIELD(cs_winches, bandwidth),
+    FIELD(cs_winches, torque_max),
 
     SIZE(cs_sensors), FIELD(cs_sensors, kind), FIELD(cs_sensors, period_steps),
     FIELD(cs_sensors, latency_steps), FIELD(cs_sensors, estimator), FIELD(cs_sensors, pose_noise_std),

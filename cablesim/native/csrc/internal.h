@@ -26,7 +26,7 @@ void cs_generalised_wrench(const double q[6], const double world[6], double out[
 
 /* ẋ = f(x) at RK stage 0..3 (times t, t + dt/2, t + dt/2, t + dt); CS_OK or a failure. */
 typedef int (*cs_derivative)(void *context, int stage, const double *x, double *xdot);
-#define CS_STATE_MAX (12 + CS_MAX_PARAMS + CS_MAX_CABLES)
+#define CS_STATE_MAX (12 + CS_MAX_PARAMS + 2 * CS_MAX_CABLES) /* a lag's tensions or the drums' L0, L̇0 */
 /* One classical RK4 step of x (dim ≤ CS_STATE_MAX); stops at the first failing stage. */
 int cs_rk4(cs_derivative f, void *context, double *x, int dim, double dt);
 

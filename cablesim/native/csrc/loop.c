@@ -9,7 +9,8 @@
  *      holds it (zero-order hold);
  *   4. RK4 integrates q, q̇, the winches' tensions and, for a controller evaluated at every
  *      stage (control_period_steps = 0, the paper's loop), ρ̂; a sampled controller then
- *      advances ρ̂ by cs_update over its period;
+ *      advances ρ̂ by cs_update over its period; winches that wind length (cs_winches)
+ *      integrate their drums' L0, L̇0, the law's tensions turned into commanded lengths;
  *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M;
  *      each recorded sample inside the run's limits (cs_limits: frame, cable lengths,
  *      orientation error), else the run stops there unless it keeps going.
@@ -56,6 +57,8 @@ struct cs_run {
     int64_t last_sample_step;
     double gains[3];
     double fk[6];       /* warm start of the forward kinematics */
+    int length;         /* winches that wind length: the drums' L0 (n), L̇0 (n) at wound0 */
+    int wound0;
 };
 
 cs_run *cs_run_new(const cs_setup *s)
@@ -72,6 +75,13 @@ cs_run *cs_run_new(const cs_setup *s)
     run->n_estimate = (int)s->law.n_params;
     run->act0 = run->continuous ? 12 + run->n_estimate : 12;
     run->dim = run->act0 + (run->lag ? n : 0);
+    run->length = s->plant.winches.control == CS_CONTROL_LENGTH;
+    run->wound0 = run->dim;
+    if (run->length) run->dim += 2 * n;
+    if (run->length && run->lag) { /* a drum that winds length has no tension lag */
+        free(run);
+        return NULL;
+    }
     memcpy(run->x, s->q0, 6 * sizeof(double));
     memcpy(run->x + 6, s->qd0, 6 * sizeof(double));
     if (run->continuous) memcpy(run->x + 12, s->estimate0, (size_t)run->n_estimate * sizeof(double));
@@ -130,6 +140,50 @@ static int adapts_unrealised(const cs_law *law)
     return law->kind != CS_INVERSE_DYNAMICS && law->saturation == CS_SATURATION_DEFICIT;
 }
 
+/* Winches that wind length: the law's tensions `limited` (saturated) become commanded
+ * lengths at the measured pose mq, q̇ mqd (cs_winches); the drums' derivatives go to
+ * xdot, the elastic cables' tensions to applied. */
+static int wind(const cs_run *run, const double *mq, const double *mqd, const double *x, double *xdot,
+                double *applied)
+{
+    const cs_setup *s = &run->s;
+    const cs_winches *w = &s->plant.winches;
+    const int n = (int)s->plant.robot.n;
+    const double *wound = x + run->wound0, *wound_rate = wound + n;
+    double lengths[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], rates[CS_MAX_CABLES];
+    double target[CS_MAX_CABLES], target_rate[CS_MAX_CABLES], tensions[CS_MAX_CABLES];
+    cs_cable_lengths(&s->model, mq, lengths);
+    if (!cs_structure_matrix(&s->model, mq, structure)) return CS_NOT_FINITE;
+    cs_matvec_t(structure, mqd, 6, n, rates); /* −l̂̇ */
+    for (int i = 0; i < n; ++i) {
+        const double ratio = w->compensation ? w->compensation[i] / (w->compensation[i] + applied[i]) : 1.0;
+        target[i] = ratio * lengths[i];
+        target_rate[i] = -ratio * rates[i];
+    }
+    const int status = cs_elastic_tensions(&s->plant, x, x + 6, wound, wound_rate, run->broken, tensions);
+    if (status != CS_OK) return status;
+    cs_winch_acceleration(&s->plant, tensions, target, target_rate, applied, wound, wound_rate, xdot + run->wound0 + n);
+    memcpy(xdot + run->wound0, wound_rate, (size_t)n * sizeof *xdot);
+    memcpy(applied, tensions, (size_t)n * sizeof *applied);
+    return CS_OK;
+}
+
+/* The drums at rest at t = 0, at the lengths that give the plant's cables the first
+ * command's tensions (saturated) at the initial pose. */
+static void start_winding(cs_run *run, const double *command)
+{
+    const cs_plant *plant = &run->s.plant;
+    const int n = (int)plant->robot.n;
+    double lengths[CS_MAX_CABLES];
+    cs_cable_lengths(&plant->robot, run->x, lengths);
+    for (int i = 0; i < n; ++i) {
+        const double u = fmin(fmax(command[i], plant->saturation_min[i]), plant->saturation_max[i]);
+        const double ea = plant->winches.axial_stiffness[i];
+        run->x[run->wound0 + i] = ea / (ea + u) * lengths[i];
+        run->x[run->wound0 + n + i] = 0.0;
+    }
+}
+
 static int stage(void *context, int index, const double *x, double *xdot)
 {
     stage_context *c = context;
@@ -177,6 +231,10 @@ static int stage(void *context, int index, const double *x, double *xdot)
             applied[i] = target;
         }
         if (run->broken[i]) applied[i] = 0.0;
+    }
+    if (run->length) {
+        const int status = wind(run, mq, mqd, x, xdot, applied);
+        if (status != CS_OK) return status;
     }
 
     double external[6];
@@ -310,7 +368,7 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
                                       run->known, run->command, wrench, &run->command_feasible);
         if (status != CS_OK) return status;
     }
-    if (k == 0 && run->lag) { /* the winches start at what the controller first asks for */
+    if (k == 0 && (run->lag || run->length)) { /* the winches start at what the controller first asks for */
         double first[CS_MAX_CABLES], wrench[6];
         const double *command = run->command;
         if (run->continuous) {
@@ -321,8 +379,10 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
             if (status != CS_OK) return status;
             command = first;
         }
-        for (int i = 0; i < n; ++i)
-            run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
+        if (run->lag)
+            for (int i = 0; i < n; ++i)
+                run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
+        if (run->length) start_winding(run, command);
     }
     return CS_OK;
 }

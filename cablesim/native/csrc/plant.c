@@ -1,6 +1,6 @@
 /* The plant: the platform's dynamics M(q, ρ) q̈ + c + g = K(q) u + Q_ext on the true
- * geometry, an external wrench as a generalised force, and the RK4 step the loop and
- * cs_plant_step share. */
+ * geometry, an external wrench as a generalised force, the elastic cables and the drums of
+ * winches that wind length (cs_winches), and the RK4 step the loop and cs_plant_step share. */
 #include <math.h>
 #include <string.h>
 
@@ -27,6 +27,40 @@ int cs_plant_acceleration(const cs_plant *plant, const double *params, const dou
     for (int i = 0; i < 6; ++i) qdd[i] += (external ? external[i] : 0.0) - c[i] - g[i];
     if (!cs_solve(6, mass, qdd, 1)) return CS_NOT_FINITE;
     return cs_all_finite(qdd, 6) ? CS_OK : CS_NOT_FINITE;
+}
+
+int cs_elastic_tensions(const cs_plant *plant, const double q[6], const double qd[6], const double *wound,
+                        const double *wound_rate, const uint8_t *broken, double *tensions)
+{
+    const cs_robot *robot = &plant->robot;
+    const cs_winches *w = &plant->winches;
+    const int n = (int)robot->n;
+    double lengths[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], rates[CS_MAX_CABLES];
+    cs_cable_lengths(robot, q, lengths);
+    if (!cs_structure_matrix(robot, q, structure)) return CS_NOT_FINITE;
+    cs_matvec_t(structure, qd, 6, n, rates); /* K's columns pull the platform: l̇ = −Kᵀ q̇ */
+    for (int i = 0; i < n; ++i) {
+        if (!(wound[i] > 0.0)) return CS_NOT_FINITE;
+        const double stretch = lengths[i] - wound[i];
+        double t = 0.0;
+        if (stretch > 0.0 && !(broken && broken[i]))
+            t = fmax(0.0, (w->axial_stiffness[i] * stretch + w->damping[i] * (-rates[i] - wound_rate[i])) / wound[i]);
+        tensions[i] = t;
+    }
+    return CS_OK;
+}
+
+void cs_winch_acceleration(const cs_plant *plant, const double *tensions, const double *target,
+                           const double *target_rate, const double *feedforward, const double *wound,
+                           const double *wound_rate, double *acceleration)
+{
+    const cs_winches *w = &plant->winches;
+    const double r = w->radius, mass = w->inertia / (r * r), omega = 2.0 * acos(-1.0) * w->bandwidth;
+    for (int i = 0; i < (int)plant->robot.n; ++i) {
+        const double loop = omega * omega * (target[i] - wound[i]) + 2.0 * omega * (target_rate[i] - wound_rate[i]);
+        const double torque = fmin(fmax(r * (feedforward[i] - mass * loop), -w->torque_max), w->torque_max);
+        acceleration[i] = (tensions[i] - torque / r - w->friction / (r * r) * wound_rate[i]) / mass;
+    }
 }
 
 void cs_generalised_wrench(const double q[6], const double world[6], double out[6])

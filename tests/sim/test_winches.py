@@ -1,0 +1,198 @@
+"""Winches that wind length on elastic cables (docs/cables.md): the C loop against the NumPy
+oracle (tests/oracle.py), energy on undamped cables with frozen drums, a mass on one
+vertical cable against its analytic frequency, very stiff cables against today's rigid
+run, and what the robot file and the simulator refuse."""
+
+import dataclasses
+import math
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from cablesim.control.laws import make_controller
+from cablesim.io import robot_file
+from cablesim.model.cables import make_model
+from cablesim.model.trajectories import MinimumJerkMove
+from cablesim.sim.plant import Actuators, Plant
+from cablesim.sim.simulator import check_winch_step_size, simulate
+from tests import oracle
+
+LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+TOLERANCE = 1e-9
+FROZEN = {"drum_inertia": 1e12, "drum_friction": 0.0, "torque_max": 1e-300}  # the drums cannot turn
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return robot_file.load()
+
+
+def elastic(robot, ea=1e5, damping=0.0):
+    return robot.replace(cable_models=make_model("elastic", axial_stiffness=ea, damping=damping or None))
+
+
+def length_plant(robot, **fields):
+    return Plant(robot, actuators=Actuators(control="length", **fields))
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("compensation", ["elastic", "none"])
+@pytest.mark.parametrize("name", LAWS)
+def test_the_c_loop_on_length_winches_agrees_with_the_numpy_oracle(cfg, name, compensation):
+    robot = elastic(cfg.robot, 1e5, 30.0)
+    plant = length_plant(robot, compensation=compensation)
+    law = make_controller(name, robot, cfg.estimate, cfg.gains)
+    result = simulate(plant, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    a = plant.actuators
+    winches = oracle.Winches([1e5] * 6, [30.0] * 6, [1e5] * 6 if compensation == "elastic" else None,
+                             a.drum_radius, a.drum_inertia, a.drum_friction, a.position_bandwidth_hz,
+                             a.torque_max)
+    expected = oracle.run_winches(oracle.NumpyLaw(name, robot, cfg.gains), robot, winches, cfg.trajectory,
+                                  result.q[0], result.qd[0], result.estimate[0], len(result.times) - 1, 1e-3)
+    assert "failure" not in expected
+    for field in ("q", "qd", "tensions", "applied", "estimate"):
+        actual, wanted = getattr(result, field), expected[field]
+        scale = max(1.0, float(np.abs(wanted).max()))
+        assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field
+    # the cables stretch: what they pull with is not what the law asked for
+    assert np.abs(result.applied - result.tensions).max() > 1e-3
+
+
+def test_the_oracle_starts_the_drums_at_the_first_commands_tensions(cfg):
+    robot = elastic(cfg.robot, 2e5)
+    law = oracle.NumpyLaw("inverse-dynamics", robot, cfg.gains)
+    winches = oracle.Winches([2e5] * 6, [0.0] * 6, [2e5] * 6, 0.05, 0.01, 0.0, 20.0, 100.0)
+    q0, qd0, _ = cfg.trajectory.evaluate(0.0)
+    out = oracle.run_winches(law, robot, winches, cfg.trajectory, q0, qd0, cfg.robot.params, 0, 1e-3)
+    # independent of the wound-length formula: the elastic law at the wound lengths gives the tensions
+    lengths = robot.cable_lengths(q0)
+    assert np.allclose(2e5 * (lengths - out["wound"][0]) / out["wound"][0], out["tensions"][0], rtol=1e-12)
+
+
+def energy(robot, ea, q, qd, wound):
+    """Platform (kinetic + gravity) and spring energy, the drums frozen."""
+    mass = robot.params[0]
+    stretch = np.maximum(robot.cable_lengths(q) - wound, 0.0)
+    return (0.5 * qd @ robot.mass_matrix(q) @ qd + mass * robot.gravity * q[2]
+            + np.sum(0.5 * ea * stretch**2 / wound))
+
+
+@pytest.mark.compiler
+def test_energy_is_conserved_on_undamped_cables_with_frozen_winches(cfg):
+    robot = elastic(cfg.robot, 1e5)
+    plant = length_plant(robot, **FROZEN)
+    law = make_controller("inverse-dynamics", robot, cfg.robot.params, cfg.gains)
+    q0, _, _ = cfg.trajectory.evaluate(0.0)
+    qd0 = np.array([0.01, -0.006, 0.008, 0.02, -0.01, 0.016])  # set it vibrating
+    errors = []
+    for dt in (1e-3, 5e-4):
+        result = simulate(plant, law, cfg.trajectory, duration=1.0, dt=dt, initial_state=(q0, qd0))
+        # the drums' lengths: those the first command's tensions give at q0 (frozen since)
+        wound = robot.cable_lengths(q0) * 1e5 / (1e5 + np.clip(result.tensions[0], robot.tension_min,
+                                                               robot.tension_max))
+        values = np.array([energy(robot, 1e5, q, qd, wound)
+                           for q, qd in zip(result.q, result.qd, strict=True)])
+        assert np.all(result.applied > 0)  # stretched throughout: the potential is smooth
+        kinetic = 0.5 * qd0 @ robot.mass_matrix(q0) @ qd0
+        errors.append(np.abs(values - values[0]).max() / kinetic)
+    assert errors[0] < 2e-5  # of the initial kinetic energy, over 1 s of vibration at 10-20 Hz
+    assert errors[0] / errors[1] > 16 * 0.7  # fourth order: halving dt divides the drift by about 2⁴
+
+
+def vertical_robot(cfg, ea):
+    """The default robot with cable 0 straight up from the centre of mass at the path's start
+    and the other five so soft (EA = 1e-6 N) that they pull nothing."""
+    q0, _, _ = cfg.trajectory.evaluate(0.0)
+    a, b = cfg.robot.platform_anchors.copy(), cfg.robot.base_anchors.copy()
+    a[0], b[0] = 0.0, [q0[0], q0[1], 3.0]
+    models = [make_model("elastic", axial_stiffness=ea)] + [make_model("elastic", axial_stiffness=1e-6)] * 5
+    return cfg.robot.replace(platform_anchors=a, base_anchors=b, cable_models=models), q0
+
+
+@pytest.mark.compiler
+def test_a_mass_on_one_vertical_cable_rings_at_its_analytic_frequency(cfg):
+    ea, pull = 1e5, 200.0  # the cable starts pulling 200 N on a 15 kg mass: it oscillates about m g
+    robot, q0 = vertical_robot(cfg, ea)
+    lower, upper = np.zeros(6), np.zeros(6)
+    lower[0] = upper[0] = pull  # the first command clipped to 200 N on cable 0, 0 on the others
+    plant = Plant(robot, actuators=Actuators(control="length", min=tuple(lower), max=tuple(upper), **FROZEN))
+    hold = MinimumJerkMove(tuple(q0), tuple(q0), 2.0)
+    law = make_controller("inverse-dynamics", robot, robot.params, cfg.gains)
+    result = simulate(plant, law, hold, dt=2e-4)
+    wound = (3.0 - q0[2]) * ea / (ea + pull)
+    expected = math.sqrt(ea / (wound * robot.params[0])) / (2 * math.pi)
+    z = result.q[:, 2] - 0.5 * (result.q[:, 2].max() + result.q[:, 2].min())
+    up = np.flatnonzero((z[:-1] < 0) & (z[1:] >= 0))
+    crossings = result.times[up] - z[up] * (result.times[up + 1] - result.times[up]) / (z[up + 1] - z[up])
+    measured = (len(crossings) - 1) / (crossings[-1] - crossings[0])
+    assert len(crossings) > 10
+    assert abs(measured / expected - 1) < 1e-4
+    assert np.abs(result.q[:, [0, 1, 3, 4, 5]] - q0[[0, 1, 3, 4, 5]]).max() < 1e-9  # purely vertical
+
+
+@pytest.mark.compiler
+@pytest.mark.slow
+@pytest.mark.parametrize("name", LAWS)
+def test_very_stiff_cables_on_a_stiff_winch_loop_approach_the_rigid_tension_source(cfg, name):
+    robot = elastic(cfg.robot, 1e9)
+    estimate = cfg.robot.params if name == "inverse-dynamics" else cfg.estimate  # one that tracks
+    law = make_controller(name, cfg.robot, estimate, cfg.gains)
+    rigid = simulate(cfg.robot, law, cfg.trajectory, duration=1.0, dt=1e-4)
+    law = make_controller(name, robot, estimate, cfg.gains)
+    stiff = simulate(length_plant(robot, position_bandwidth_hz=200.0, torque_max=1e4), law, cfg.trajectory,
+                     duration=1.0, dt=1e-4)
+    print(name, np.abs(stiff.q - rigid.q).max(axis=0))
+    assert np.abs(stiff.q - rigid.q).max() < 1e-4
+
+
+def test_a_length_winch_needs_elastic_cables(cfg):
+    with pytest.raises(ValueError, match=r'cable 0 is rigid: give it model = "elastic"'):
+        length_plant(cfg.robot)
+    models = [make_model("elastic", axial_stiffness=1e5)] * 5 + [
+        make_model("catenary", axial_stiffness=1e5, weight_per_metre=0.6)]
+    with pytest.raises(ValueError, match="cable 5 is catenary"):
+        length_plant(cfg.robot.replace(cable_models=models))
+
+
+def test_drum_fields_belong_to_length_control():
+    with pytest.raises(ValueError, match=r"actuators.drum_radius belongs to control = \"length\""):
+        Actuators(drum_radius=0.05)
+    with pytest.raises(ValueError, match="actuators.time_constant_s and rate_limit belong"):
+        Actuators(control="length", time_constant_s=0.01)
+    with pytest.raises(ValueError, match="actuators.position_bandwidth_hz must be > 0"):
+        Actuators(control="length", position_bandwidth_hz=0.0)
+    with pytest.raises(ValueError, match="actuators.control must be one of tension, length"):
+        Actuators(control="position")
+
+
+@pytest.mark.compiler
+def test_a_step_too_long_for_the_cable_modes_is_refused_with_the_largest_dt(cfg):
+    robot = elastic(cfg.robot, 1e8)  # the drum on its cable near 600 Hz
+    plant = length_plant(robot)
+    q0, _, _ = cfg.trajectory.evaluate(0.0)
+    with pytest.raises(ValueError, match=r"dt = 0.001 s is too long for RK4 on .* needs dt ≤ ([0-9.e-]+) s"
+                       ) as error:
+        check_winch_step_size(plant, q0, 1e-3)
+    largest = float(error.value.args[0].split("needs dt ≤ ")[1].split(" s")[0])
+    check_winch_step_size(plant, q0, 0.99 * largest)
+    law = make_controller("slotine-li", robot, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match="too long for RK4"):
+        simulate(plant, law, cfg.trajectory, duration=0.1, dt=1e-3)
+
+
+def test_the_robot_file_reads_length_winches(cfg):
+    base = resources.files("cablesim.robots").joinpath("default.toml").read_text()
+    text = base.replace("[all_cables]\n", '[all_cables]\nmodel = "elastic"\naxial_stiffness = 1e5\n').replace(
+        "[actuators]", '[actuators]\ncontrol = "length"\ncompensation = "none"\ndrum_radius = 0.1\n'
+                       "position_bandwidth_hz = 15.0\n#", 1)
+    loaded = robot_file.loads(text)
+    a = loaded.plant.actuators
+    assert (a.control, a.compensation, a.drum_radius) == ("length", "none", 0.1)
+    assert a.position_bandwidth_hz == 15.0
+    assert a.drum_inertia == 0.01 and a.torque_max == 100.0  # the defaults of a length winch
+    with pytest.raises(robot_file.RobotFileError, match="cable 0 is rigid"):
+        robot_file.loads(base.replace("[actuators]", '[actuators]\ncontrol = "length"\n#', 1))
+    with pytest.raises(robot_file.RobotFileError, match="actuators.compensation"):
+        robot_file.loads(text.replace('compensation = "none"', 'compensation = "sag"'))
+    assert dataclasses.replace(a) == a
