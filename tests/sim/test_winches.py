@@ -134,16 +134,27 @@ def test_a_mass_on_one_vertical_cable_rings_at_its_analytic_frequency(cfg):
 @pytest.mark.compiler
 @pytest.mark.slow
 @pytest.mark.parametrize("name", LAWS)
-def test_very_stiff_cables_on_a_stiff_winch_loop_approach_the_rigid_tension_source(cfg, name):
-    robot = elastic(cfg.robot, 1e9)
+def test_very_stiff_cables_on_a_stiff_light_winch_approach_the_rigid_tension_source(cfg, name):
+    """A length winch differs from a tension source by the cable's stretch (∝ 1/EA) and by the
+    drum: its loop has no acceleration feed-forward, so the cable also pulls the drum's
+    inertia J/r² L̈0. Both vanish together: EA ten times stiffer and J ten times lighter
+    bring the run about ten times nearer today's rigid one (measured: ×8.6 … ×8.9), within
+    0.2 mm and 0.1 mrad of it at EA = 1e8 N, J = 1e-4 kg·m² on a 200 Hz loop."""
     estimate = cfg.robot.params if name == "inverse-dynamics" else cfg.estimate  # one that tracks
-    law = make_controller(name, cfg.robot, estimate, cfg.gains)
-    rigid = simulate(cfg.robot, law, cfg.trajectory, duration=1.0, dt=1e-4)
-    law = make_controller(name, robot, estimate, cfg.gains)
-    stiff = simulate(length_plant(robot, position_bandwidth_hz=200.0, torque_max=1e4), law, cfg.trajectory,
-                     duration=1.0, dt=1e-4)
-    print(name, np.abs(stiff.q - rigid.q).max(axis=0))
-    assert np.abs(stiff.q - rigid.q).max() < 1e-4
+    rigid = simulate(cfg.robot, make_controller(name, cfg.robot, estimate, cfg.gains), cfg.trajectory,
+                     duration=0.5, dt=5e-5)
+    deviations = []
+    for ea, inertia in ((1e7, 1e-3), (1e8, 1e-4)):
+        robot = elastic(cfg.robot, ea)
+        plant = length_plant(robot, drum_inertia=inertia, drum_friction=0.0, position_bandwidth_hz=200.0,
+                             torque_max=1e3)
+        run = simulate(plant, make_controller(name, robot, estimate, cfg.gains), cfg.trajectory,
+                       duration=0.5, dt=5e-5)
+        deviation = np.abs(run.q - rigid.q).max(axis=0)
+        deviations.append((deviation[:3].max(), deviation[3:].max()))
+    (position_soft, angle_soft), (position, angle) = deviations
+    assert position < 2e-4 and angle < 1e-4
+    assert position_soft / position > 5 and angle_soft / angle > 5
 
 
 def test_a_length_winch_needs_elastic_cables(cfg):

@@ -1,0 +1,89 @@
+"""docs/cables.md's comparison: tracking on winches that wind length, with and without
+elastic compensation.
+
+    python tools/winch_study.py [--figure PATH]
+
+Each robot's trajectory is tracked by each law on length-controlled winches (the defaults
+of cablesim.sim.plant.LENGTH_WINCH_DEFAULTS: a 5 cm drum of 4 kg reflected mass, a 20 Hz
+position loop) over elastic cables of two stiffnesses, the law's tensions turned into
+wound lengths with the controller's EA ("elastic") or as the rigid lengths ("none"),
+beside today's rigid cables on tension sources. Inverse dynamics runs on the true
+platform (on the paper's wrong estimate it does not track even on rigid cables), the
+adaptive laws from the paper's Table 2. Prints the Markdown table and draws the errors of
+one law on the first robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cablesim.control.laws import make_controller
+from cablesim.failures import SimulationDiverged
+from cablesim.io import robot_file
+from cablesim.model.cables import make_model
+from cablesim.report import plots
+from cablesim.sim.plant import Actuators, Plant
+from cablesim.sim.simulator import SimulationResult, simulate
+
+ROBOTS = ("default", "suspended8", "cogiro")
+CABLES = (("Dyneema-like", 1e5), ("steel-like", 1e6))  # EA (N)
+DAMPING = 50.0  # N·s of the strain rate, a light damping of the cables
+LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+FIGURE_ROBOT, FIGURE_LAW = "default", "slotine-li"
+
+
+def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str | None
+        ) -> SimulationResult | str:
+    """One run, or why it could not be made."""
+    cfg = robot_file.load(name)
+    robot, plant = cfg.robot, Plant(cfg.robot)
+    if cables is not None:
+        robot = robot.replace(cable_models=make_model("elastic", axial_stiffness=cables[1], damping=DAMPING))
+        plant = Plant(robot, actuators=Actuators(control="length", compensation=compensation))
+    estimate = robot.params if law == "inverse-dynamics" else cfg.estimate
+    try:
+        return simulate(plant, make_controller(law, robot, estimate, cfg.gains), cfg.trajectory, dt=1e-3)
+    except (ValueError, SimulationDiverged) as error:
+        return str(error).split(";")[0]
+
+
+def cell(result: SimulationResult | str) -> str:
+    if isinstance(result, str):
+        return f"refused: {result}"
+    s = result.stats
+    stopped = f" (stopped at {result.duration_s:.3g} s)" if result.stopped else ""
+    return f"{1e3 * s['rms_position_error_m']:.3g} / {1e3 * s['final_position_error_m']:.3g}{stopped}"
+
+
+def study() -> tuple[list[str], dict[str, SimulationResult]]:
+    lines = ["| robot | law | rigid, tension source | " + " | ".join(
+        f"{label} EA = {ea:.0e} N, {comp}" for label, ea in CABLES for comp in ("elastic", "none")) + " |",
+        "| --- | --- |" + " ---: |" * (1 + 2 * len(CABLES))]
+    shown: dict[str, SimulationResult] = {}
+    for name in ROBOTS:
+        for law in LAWS:
+            results = {"rigid": run(name, law, None, None)}
+            for label, ea in CABLES:
+                for comp in ("elastic", "none"):
+                    results[f"{label}, {comp}"] = run(name, law, (label, ea), comp)
+            lines.append(f"| {name} | {law} | " + " | ".join(cell(r) for r in results.values()) + " |")
+            if (name, law) == (FIGURE_ROBOT, FIGURE_LAW):
+                shown = {k: v for k, v in results.items() if isinstance(v, SimulationResult)}
+            print(lines[-1], flush=True)
+    return lines, shown
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--figure", type=Path, default=Path("docs/winches.png"))
+    args = parser.parse_args()
+    lines, shown = study()
+    print("\nrms / final position error (mm)\n" + "\n".join(lines))
+    path = plots.errors(list(shown.values()), list(shown), args.figure,
+                        f"{FIGURE_LAW} on {FIGURE_ROBOT}: length winches on elastic cables")
+    print(f"Wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
