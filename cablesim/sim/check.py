@@ -66,7 +66,7 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "path_worst_time_s": worst["worst_time_s"],
         "path_feasible_without_events": path.inside,
         "events": phases,
-        "warnings": _tension_warnings(model, hover) + rigid_cable_notes(model),
+        "warnings": _tension_warnings(model, hover) + rigid_cable_notes(model, cfg.plant.actuators.control),
     }
 
 

@@ -207,3 +207,67 @@ def test_the_robot_file_reads_length_winches(cfg):
     with pytest.raises(robot_file.RobotFileError, match="actuators.compensation"):
         robot_file.loads(text.replace('compensation = "none"', 'compensation = "sag"'))
     assert dataclasses.replace(a) == a
+
+
+def length_file():
+    base = resources.files("cablesim.robots").joinpath("default.toml").read_text()
+    return base.replace("[all_cables]\n", '[all_cables]\nmodel = "elastic"\naxial_stiffness = 1e5\n').replace(
+        "[actuators]", '[actuators]\ncontrol = "length"\ntorque_max = 80.0\n#', 1)
+
+
+def test_length_winches_survive_the_robot_files_round_trip():
+    loaded = robot_file.loads(length_file())
+    again = robot_file.loads(robot_file.dump(loaded))
+    assert again.plant.actuators == loaded.plant.actuators
+    assert again.plant.actuators.torque_max == 80.0 and again.plant.actuators.compensation == "elastic"
+    tension = robot_file.loads(robot_file.dump(robot_file.load()))
+    assert tension.plant.actuators.control == "tension" and tension.plant.actuators.drum_radius is None
+
+
+def test_the_rigid_cable_note_is_left_out_where_length_winches_use_the_cables():
+    from cablesim.sim.simulator import rigid_cable_notes
+
+    robot = robot_file.loads(length_file()).robot
+    assert rigid_cable_notes(robot) and not rigid_cable_notes(robot, "length")
+
+
+@pytest.mark.compiler
+def test_a_broken_cable_on_a_length_winch_pulls_nothing_and_a_sampled_law_tracks(cfg):
+    from cablesim.sim.plant import CableBreak
+
+    eight = robot_file.load("suspended8")
+    robot = eight.robot.replace(cable_models=make_model("elastic", axial_stiffness=1e5, damping=50.0))
+    plant = Plant(robot, actuators=Actuators(control="length"), events=(CableBreak(0.5, 3),))
+    law = make_controller("slotine-li", robot, eight.estimate, eight.gains, rate_hz=500.0)
+    result = simulate(plant, law, eight.trajectory, duration=1.5, dt=1e-3)
+    assert np.all(result.applied[result.times >= 0.5, 3] == 0.0) and np.all(result.applied[:500, 3] > 0)
+    assert result.stats["max_position_error_m"] < 0.02  # seven cables hold it, the law on its period
+
+
+def rk4_largest_step(a):
+    """The largest dt with RK4's amplification matrix of ẋ = A x of spectral radius ≤ 1, by
+    bisection on the matrix polynomial (not on the eigenvalues)."""
+    low, high = 0.0, 10.0 / np.abs(np.linalg.eigvals(a)).max()
+    for _ in range(60):
+        dt = 0.5 * (low + high)
+        z = a * dt
+        amplification = np.eye(len(a)) + z + z @ z / 2 + z @ z @ z / 6 + z @ z @ z @ z / 24
+        stable = np.abs(np.linalg.eigvals(amplification)).max() <= 1
+        low, high = (dt, high) if stable else (low, dt)
+    return low
+
+
+@pytest.mark.compiler
+def test_the_largest_step_of_a_light_drum_is_that_of_its_cable_and_loop(cfg):
+    # a 40 g drum on 1e5 N cables: its mode on the shortest cable is the fastest by far
+    robot = elastic(cfg.robot, 1e5)
+    plant = length_plant(robot, drum_inertia=1e-4, drum_friction=0.0)
+    q0, _, _ = cfg.trajectory.evaluate(0.0)
+    mass, omega = 1e-4 / 0.05**2, 2 * np.pi * 20.0
+    stiffness = 1e5 / robot.cable_lengths(q0).min()  # L0 ≈ l to t/EA ≈ 1e-3
+    a = np.array([[0.0, 1.0], [-(stiffness + mass * omega**2) / mass, -2 * omega]])
+    expected = rk4_largest_step(a)
+    with pytest.raises(ValueError, match=r"the drum of cable \d on its cable") as error:
+        check_winch_step_size(plant, q0, 1.01 * expected)
+    largest = float(error.value.args[0].split("needs dt ≤ ")[1].split(" s")[0])
+    assert abs(largest / expected - 1) < 2e-3
