@@ -331,7 +331,8 @@ int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q
 void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
 
 /* ---------------------------------------------------------------------- the loop */
-/* A run from the setup's initial state; NULL if memory is short. */
+/* A run from the setup's initial state; NULL if memory is short or the setup is inconsistent
+ * (cable or parameter counts, winches that wind length with a lag or without their drum). */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K

@@ -78,7 +78,9 @@ cs_run *cs_run_new(const cs_setup *s)
     run->length = s->plant.winches.control == CS_CONTROL_LENGTH;
     run->wound0 = run->dim;
     if (run->length) run->dim += 2 * n;
-    if (run->length && run->lag) { /* a drum that winds length has no tension lag */
+    const cs_winches *w = &s->plant.winches;
+    if (run->length && (run->lag || !w->axial_stiffness || !w->damping || !(w->radius > 0.0)
+                        || !(w->inertia > 0.0))) { /* no tension lag on a drum; a drum needs its cables */
         free(run);
         return NULL;
     }
@@ -140,9 +142,10 @@ static int adapts_unrealised(const cs_law *law)
     return law->kind != CS_INVERSE_DYNAMICS && law->saturation == CS_SATURATION_DEFICIT;
 }
 
-/* Winches that wind length: the law's tensions `limited` (saturated) become commanded
- * lengths at the measured pose mq, q̇ mqd (cs_winches); the drums' derivatives go to
- * xdot, the elastic cables' tensions to applied. */
+/* Winches that wind length: the law's tensions, saturated, in `applied` on entry, become
+ * commanded lengths at the measured pose mq, q̇ mqd (cs_winches) and the motors'
+ * feed-forward; the drums' derivatives go to xdot, and `applied` leaves with the elastic
+ * cables' tensions. */
 static int wind(const cs_run *run, const double *mq, const double *mqd, const double *x, double *xdot,
                 double *applied)
 {
