@@ -127,7 +127,7 @@ def test_a_mass_on_one_vertical_cable_rings_at_its_analytic_frequency(cfg):
     crossings = result.times[up] - z[up] * (result.times[up + 1] - result.times[up]) / (z[up + 1] - z[up])
     measured = (len(crossings) - 1) / (crossings[-1] - crossings[0])
     assert len(crossings) > 10
-    assert abs(measured / expected - 1) < 1e-4
+    assert abs(measured / expected - 1) < 1e-8  # measured: 1.7e-10
     assert np.abs(result.q[:, [0, 1, 3, 4, 5]] - q0[[0, 1, 3, 4, 5]]).max() < 1e-9  # purely vertical
 
 
