@@ -77,7 +77,8 @@ static int run_law(int64_t kind, int64_t steps)
 
     cs_setup setup;
     memset(&setup, 0, sizeof setup);
-    setup.plant = (cs_plant){robot, N_PARAMS, TRUE_PARAMS, TENSION_MIN, TENSION_MAX, 0.005, 1e6};
+    setup.plant = (cs_plant){robot, N_PARAMS, TRUE_PARAMS, TENSION_MIN, TENSION_MAX, 0.005, 1e6,
+                             {.control = CS_CONTROL_TENSION}};
     setup.model = robot;
     setup.law = law;
     setup.sensors = sensors;
