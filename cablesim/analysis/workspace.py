@@ -103,6 +103,7 @@ __all__ = [
     "capacity_margin",
     "capacity_margin_batch",
     "feasible_poses",
+    "static_tensions",
     "facet_normals",
     "grid_axes",
     "tension_peaks",
@@ -417,8 +418,19 @@ def tension_peaks(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.fl
     """The largest tension (N) that ``method`` gives for the static wrench at the poses q
     (N, 6), within the robot's limits and above its floor: (N,), NaN where it finds no
     feasible tensions (or a cable has zero length)."""
+    tensions = static_tensions(robot, q, method)
+    peak = np.full(len(tensions), np.nan)
+    found = ~np.isnan(tensions[:, 0])
+    peak[found] = tensions[found].max(axis=1)
+    return peak
+
+
+def static_tensions(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.float64]:
+    """The tensions (N) that ``method`` gives for the static wrench (the weight) at the poses
+    q (N, 6), within the robot's limits and above its floor: (N, n), rows of NaN where it
+    finds no feasible tensions (or a cable has zero length, or its geometry is undefined)."""
     poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
-    peak = np.full(len(poses), np.nan)
+    tensions = np.full((len(poses), robot.n_cables), np.nan)
     usable = robot.geometry_defined(poses)
     usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
     if usable.any():
@@ -426,8 +438,8 @@ def tension_peaks(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.fl
             robot.structure_matrix(poses[usable]), robot.gravity_vector(poses[usable]),
             robot.tension_min, robot.tension_max, method=method,
             floor=robot.tension_floor if robot.tension_floor.any() else None)
-        peak[np.flatnonzero(usable)[result.feasible]] = result.tensions[result.feasible].max(axis=1)
-    return peak
+        tensions[np.flatnonzero(usable)[result.feasible]] = result.tensions[result.feasible]
+    return tensions
 
 
 def capacity_margin(

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from cablesim import checks
+from cablesim.analysis.kinds import DEFAULT_CABLE_DIAMETER_M, ConvexShape
 from cablesim.control import gains as defaults
 from cablesim.control.gains import (
     DEAD_ZONE_FACTOR,
@@ -102,6 +103,8 @@ TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estim
                   "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors", "actuators",
                   "events", "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
+SHAPE_KEY = "shape"  # [platform] only: the platform's convex shape, for the interference check
+DIAMETER_KEY = "diameter"  # [all_cables] only: every cable's diameter, for the interference check
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 # A cable's model (cablesim.model.cables): per cable in [[cables]], or for every cable that
 # does not set its own in [all_cables].
@@ -139,6 +142,7 @@ MODEL_ERROR_KEYS = ("platform_anchor_errors", "base_anchor_errors", "mass", "cen
 SIMULATION_KEYS = ("keep_going", "check_frame", "frame_min", "frame_max", "cable_length_min",
                    "cable_length_max", "max_orientation_error_deg")
 MAX_RATE_HZ = 1e6
+MAX_CABLE_DIAMETER_M = 1.0  # far above any cable of a cable robot; the anchors' spacing bounds it closer
 
 
 class RobotFileError(strict.FileProblems):
@@ -152,8 +156,9 @@ class _Reader(strict.Reader):
     """The strict reader with the robot file's own fields: platforms, cables, tension
     limits, poses and angles."""
 
-    def platform(self, data: dict, key: str, *, body: bool, required: bool) -> np.ndarray | None:
-        table = self.table(data, key, key, PLATFORM_KEYS, required)
+    def platform(self, data: dict, key: str, *, body: bool, required: bool,
+                 keys: tuple[str, ...] = PLATFORM_KEYS) -> np.ndarray | None:
+        table = self.table(data, key, key, keys, required)
         if table is None:
             return None
         mass = self.number(table, "mass", f"{key}.mass", REQUIRED, 0.0, checks.MAX_MASS_KG,
@@ -203,7 +208,7 @@ class _Reader(strict.Reader):
     def default_model(self, data: dict) -> tuple[str, dict[str, float]] | None:
         """[all_cables]: the kind and fields of every cable that sets no ``model`` of its own
         (rigid without the table), checked once here rather than once per cable."""
-        table = self.table(data, "all_cables", "all_cables", MODEL_KEYS) or {}
+        table = self.table(data, "all_cables", "all_cables", (*MODEL_KEYS, DIAMETER_KEY)) or {}
         kind = self.text(table, "model", "all_cables.model", "rigid", choices=MODELS)
         if kind is None:
             return None
@@ -312,7 +317,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     provenance = read.text(data, "source", "source", "")
     gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY,
                           unit="m/s²")
-    params = read.platform(data, "platform", body=True, required=True)
+    params = read.platform(data, "platform", body=True, required=True, keys=(*PLATFORM_KEYS, SHAPE_KEY))
     # Without [estimate] the estimate is relative to the platform (cablesim.control.gains), as are
     # the gains [control] does not set.
     estimate = (read.platform(data, "estimate", body=False, required=False) if "estimate" in data
@@ -358,6 +363,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
         i = int(np.argmax(wrench[0] > wrench[1]))
         read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
                                              f"{wrench[1][i]:g}")
+    diameter, shape = _interference(read, data, anchors)
     grid_table = read.table(data, "workspace", "workspace", WORKSPACE_KEYS) or {}
     grid = _box(read, grid_table, "workspace", WORKSPACE_KEYS) if grid_table else None
     if loop is not None and anchors is not None:  # the events against the robot: breaks, payloads
@@ -381,7 +387,8 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     except ValueError as error:
         raise RobotFileError(source, [str(error)]) from error
     cfg = RobotConfig(robot, estimate, gains, trajectory, wrench[0], wrench[1], source, description or "",
-                      provenance or "", loop, grid)
+                      provenance or "", loop, grid,
+                      DEFAULT_CABLE_DIAMETER_M if diameter is None else diameter, shape)
     for section, check in (("actuators", lambda: loop.actuators.limits(robot)),
                            ("model_error", lambda: cfg.model_robot)):
         try:  # what needs the robot: saturation against its limits, the model's geometry
@@ -389,6 +396,49 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
         except ValueError as error:
             raise RobotFileError(source, [f"{section}: {error}"]) from error
     return cfg
+
+
+def _interference(read: _Reader, data: dict, anchors: tuple | None
+                  ) -> tuple[float | None, ConvexShape | None]:
+    """[all_cables] diameter (m) and [platform] shape (vertices, m, body frame), checked against
+    the anchors: two cables whose anchors are closer than their diameter touch at every pose,
+    and an anchor inside the shape has its cable run through the platform at every pose."""
+    cables = data.get("all_cables")
+    cables = cables if isinstance(cables, dict) else {}
+    diameter = read.number(cables, DIAMETER_KEY, f"all_cables.{DIAMETER_KEY}", DEFAULT_CABLE_DIAMETER_M, 0.0,
+                           MAX_CABLE_DIAMETER_M, unit="m")
+    if diameter is not None and anchors is not None:
+        for side, points in (("platform_anchor", anchors[0]), ("base_anchor", anchors[1])):
+            gaps = np.linalg.norm(points[:, None] - points[None], axis=-1)
+            gaps[gaps == 0] = np.inf  # a shared anchor is meant: those cables meet there
+            i, j = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
+            if gaps[i, j] < diameter:
+                read.problem(f"all_cables.{DIAMETER_KEY}",
+                             f"{diameter:g} m is more than the {gaps[i, j]:.4g} m between "
+                             f"cables[{min(i, j)}].{side} and cables[{max(i, j)}].{side}: cables this thick "
+                             "would touch at every pose")
+                break
+    platform = data.get("platform")
+    vertices = platform.get(SHAPE_KEY) if isinstance(platform, dict) else None
+    if vertices is None:
+        return diameter, None
+    path = f"platform.{SHAPE_KEY}"
+    if not (isinstance(vertices, list)
+            and all(isinstance(v, list) and len(v) == 3 and all(map(strict.is_number, v)) for v in vertices)):
+        read.problem(path, "expected a list of vertices [x, y, z] (m, body frame, from the platform's "
+                           f"reference point), got {strict.kind(vertices)} {checks.short(vertices)}")
+        return diameter, None
+    if read.guard(checks.in_range, path, np.array(vertices, dtype=float), -checks.MAX_LENGTH_M,
+                  checks.MAX_LENGTH_M, unit="m") is None:
+        return diameter, None
+    shape = read.guard(ConvexShape, vertices, path)
+    if shape is not None and anchors is not None:
+        names = [f"cables[{i}].platform_anchor" for i in range(len(anchors[0]))]
+        problem = shape.anchors_problem(anchors[0], names)
+        if problem:
+            read.problem(path, problem)
+            return diameter, None
+    return diameter, shape
 
 
 def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float | None
@@ -852,7 +902,8 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "description": cfg.description,
         "source": cfg.provenance,
         "gravity": robot.gravity,
-        "platform": _platform_table(robot.params),
+        "platform": _platform_table(robot.params) | ({} if cfg.platform_shape is None else
+                                                     {SHAPE_KEY: cfg.platform_shape.vertices.tolist()}),
         "estimate": _platform_table(cfg.estimate),
         "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
                      "method": robot.tension_method}
@@ -867,7 +918,7 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],
                                                             "grid_max": [hi for _, hi in cfg.workspace_grid]},
         **_loop_tables(cfg.loop),
-        "all_cables": {},  # each cable's model is written with it
+        "all_cables": {DIAMETER_KEY: cfg.cable_diameter},  # each cable's model is written with it
         "cables": robot.cable_table(),
     }, header)
 

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from cablesim.analysis.kinds import DEFAULT_CABLE_DIAMETER_M, ConvexShape, KindSettings
 from cablesim.control.gains import (
     SENSOR_NOISE,
     ControlGains,
@@ -44,6 +45,14 @@ class RobotConfig:
     provenance: str = ""  # the file's `source`: where the robot's numbers come from
     loop: LoopSettings = dataclasses.field(default_factory=LoopSettings)  # sensors, actuators, ...
     workspace_grid: Bounds | None = None  # [workspace] grid_min … grid_max; None: the robot's frame
+    cable_diameter: float = DEFAULT_CABLE_DIAMETER_M  # [all_cables] diameter (m): cable-cable interference
+    platform_shape: ConvexShape | None = None  # [platform] shape: cable-platform interference
+
+    def kind_settings(self, method: str | None = None) -> KindSettings:
+        """What the workspace kinds take from this file (:mod:`cablesim.analysis.kinds`): the
+        wrench box, the cable diameter and the platform's shape, and ``method`` (None: the robot's)."""
+        return KindSettings(self.wrench_min, self.wrench_max, method, self.cable_diameter,
+                            self.platform_shape)
 
     @property
     def workspace_bounds(self) -> Bounds:
@@ -86,6 +95,10 @@ class RobotConfig:
             and (self.description, self.provenance) == (other.description, other.provenance)
             and self.loop == other.loop
             and self.workspace_grid == other.workspace_grid
+            and self.cable_diameter == other.cable_diameter
+            and (self.platform_shape is None) == (other.platform_shape is None)
+            and (self.platform_shape is None or other.platform_shape is None
+                 or np.array_equal(self.platform_shape.vertices, other.platform_shape.vertices))
         )
 
 
