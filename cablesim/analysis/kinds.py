@@ -79,7 +79,7 @@ VALUE_NAMES = {"wrench-feasible": "capacity margin", "closure": "closure degree"
 DEFAULT_CABLE_DIAMETER_M = 0.004
 """The cable diameter a robot file that gives none has (m): a 4 mm steel wire rope, as the
 laboratory robots cablesim ships carry (``docs/cables.md``)."""
-CLOSURE_RTOL = 1e-9
+CLOSURE_RTOL = 1e-12
 """A closure degree at most this times the largest column norm of K counts as zero: the
 rounding of a rank-deficient K."""
 PENETRATION_RTOL = 1e-9

@@ -35,11 +35,11 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--method", default=None, metavar="NAME",
                    help="tension distribution whose largest tensions are mapped (tensions_xy.png, "
                    "summary.json): one of " + ", ".join(METHODS) + " (default: the robot file's)")
-    p.add_argument("--kind", default="wrench-feasible", choices=(*KINDS, ORIENTATION),
-                   help="which workspace (default: %(default)s)")
-    p.add_argument("--condition", default="wrench-feasible", choices=KINDS,
-                   help="--kind orientation: the condition the orientations must satisfy (default: "
-                   "%(default)s)")
+    p.add_argument("--kind", default="wrench-feasible", metavar="KIND",
+                   help=f"which workspace: one of {', '.join((*KINDS, ORIENTATION))} (default: %(default)s)")
+    p.add_argument("--condition", default="wrench-feasible", metavar="KIND",
+                   help=f"--kind orientation: the condition the orientations must satisfy, one of "
+                   f"{', '.join(KINDS)} (default: %(default)s)")
     p.add_argument("--position", default=None, metavar="x,y,z",
                    help="--kind orientation: the platform's position in m (default: the middle of the "
                    "trajectory's extent)")
@@ -72,6 +72,12 @@ def run(args: argparse.Namespace) -> int:
                          f"{cfg.robot.n_cables}")
     if args.resolution < 2:
         raise ValueError(f"--resolution must be at least 2 grid points per axis, got {args.resolution}")
+    if args.kind not in (*KINDS, ORIENTATION):
+        raise ValueError(f"--kind {args.kind!r} is no workspace kind: "
+                         f"{strict.hint(args.kind, (*KINDS, ORIENTATION))}")
+    if args.condition not in KINDS:
+        raise ValueError(f"--condition {args.condition!r} is no condition: "
+                         f"{strict.hint(args.condition, KINDS)}")
     if args.kind == ORIENTATION:
         if not 0 < args.tilt <= MAX_TILT_DEG:
             raise ValueError(f"--tilt must be in (0, {MAX_TILT_DEG:g}] degrees (θ2 = ±90° is the Euler "
