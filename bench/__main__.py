@@ -12,8 +12,8 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep",
-            "planning")
+SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinds", "kinematics",
+            "sweep", "planning")
 
 
 def main(argv: list[str] | None = None) -> int:
