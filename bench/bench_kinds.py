@@ -6,7 +6,8 @@ each with its own structure matrix:
 
 * wrench-feasible: is there tension_lower ≤ u ≤ tension_max with K u = g (the weight)?
 * static: the same program (the method must find tensions where it has a solution);
-* closure: max t subject to K u = 0, t ≤ u ≤ 1, with the rank of K by SVD;
+* closure: max t subject to K u = 0, Σu = 1, u ≥ t (positive where a strictly positive null
+  vector exists), with the rank of K by SVD;
 * interference: for each pair of cables, the ∞-norm distance between their segments,
   min τ subject to |p0 + s d1 − q0 − t d2|_k ≤ τ, s, t ∈ [0, 1] (one program per pair); the
   Euclidean distance lies within [1, √3] times it, so the answer is decided where the
@@ -44,15 +45,20 @@ def lp_feasible(robot: CableRobot, q: np.ndarray) -> bool:
     return result.status == 0
 
 
-def lp_closure(robot: CableRobot, q: np.ndarray) -> bool:
+def lp_closure(robot: CableRobot, q: np.ndarray) -> bool | None:
+    """Rank 6 (SVD) and a strictly positive null vector: the largest t with K u = 0, Σu = 1,
+    u ≥ t is positive; None within 1e-6 of zero (the border)."""
     K = robot.newton_euler_structure_matrix(q)
     if np.linalg.svd(K, compute_uv=False)[-1] < 1e-9:
         return False
     n = K.shape[1]
+    A_eq = np.vstack([np.hstack([K, np.zeros((6, 1))]), np.r_[np.ones(n), 0.0]])
     result = linprog(np.r_[np.zeros(n), -1.0], A_ub=np.hstack([-np.eye(n), np.ones((n, 1))]),
-                     b_ub=np.zeros(n), A_eq=np.hstack([K, np.zeros((6, 1))]), b_eq=np.zeros(6),
-                     bounds=[(0, 1)] * n + [(None, None)], method="highs")
-    return result.status == 0 and -result.fun > 1e-9
+                     b_ub=np.zeros(n), A_eq=A_eq, b_eq=np.r_[np.zeros(6), 1.0],
+                     bounds=[(None, None)] * (n + 1), method="highs")
+    if result.status != 0:
+        return False
+    return None if abs(result.fun) < 1e-6 else -result.fun > 0
 
 
 def lp_infinity_distances(robot: CableRobot, q: np.ndarray) -> np.ndarray:
@@ -98,7 +104,9 @@ def measure(name: str, kind: str, resolution: int, baseline_points: int, repeats
                                 repeat=max(1, repeats // 2), min_time=0.0)
     answers = [lp_check(robot, kind, q, cfg.cable_diameter) for q in poses]
     held = result.held.reshape(-1)[chosen]
-    clear = np.abs(result.value.reshape(-1)[chosen]) > 1e-6
+    # Away from the border, where either answer is right (closure: the check says where that is).
+    clear = (np.abs(result.value.reshape(-1)[chosen]) > 1e-6 if kind != "closure"
+             else np.ones(len(chosen), dtype=bool))
     decided = [k for k, answer in enumerate(answers) if answer is not None and clear[k]]
     if kind == "static" and robot.tension_method in ("closed-form", "puncture"):
         agree = sum(1 for k in decided if not held[k] or answers[k])  # incomplete: held ⊂ feasible

@@ -17,8 +17,9 @@ says by how much it holds (positive or zero inside; the unit in :data:`UNITS`):
     forces, metres for moments). Why it decides closure: the zero wrench is an interior
     point of Z₁ = {K u : 0 ≤ u ≤ 1} exactly when every direction c has a column with
     c·k_j < 0, which is Gordan's condition for the columns to span R⁶ positively. Held where
-    the degree exceeds :data:`CLOSURE_RTOL` times the largest column norm (a rank-deficient K
-    has degree 0 up to rounding, or −inf below rank 5).
+    the degree exceeds :data:`CLOSURE_RTOL` times the largest column norm. Where the cables
+    do not span positively, zero lies on the border of Z₁ and the degree is 0 up to rounding
+    (−inf for K of rank < 5): unlike the capacity margin it does not grow negative outside.
 ``static``
     The weight alone held by the robot's own tension method (or the one asked for), within
     its limits and above its floor (:func:`.workspace.static_tensions`). The value is the

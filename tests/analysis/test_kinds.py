@@ -113,16 +113,25 @@ def test_the_closure_degree_changes_sign_on_the_boundary_derived_by_hand(line, b
     assert abs(inner - boundary) < 1e-9
 
 
-def lp_closure(K: np.ndarray) -> bool:
-    """Rank 6 (SVD) and a strictly positive null vector: max t s.t. K u = 0, t ≤ u ≤ 1 (linprog)."""
+def lp_closure_level(K: np.ndarray) -> float:
+    """How clearly K positively spans R⁶, by linprog and SVD, apart from hyperplane shifting:
+    the largest t with K u = 0, Σu = 1, u ≥ t (u of any sign; > 0: a strictly positive null
+    vector), −1 where no null vector sums to 1 or K has rank < 6 (SVD). Closure iff > 0."""
     if np.linalg.svd(K, compute_uv=False)[-1] < 1e-9:
-        return False
+        return -1.0
     n = K.shape[1]
     cost = np.r_[np.zeros(n), -1.0]
     A_ub = np.hstack([-np.eye(n), np.ones((n, 1))])  # t − u ≤ 0
-    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(n), A_eq=np.hstack([K, np.zeros((6, 1))]),
-                     b_eq=np.zeros(6), bounds=[(0, 1)] * n + [(None, None)], method="highs")
-    return result.status == 0 and -result.fun > 1e-9
+    A_eq = np.vstack([np.hstack([K, np.zeros((6, 1))]), np.r_[np.ones(n), 0.0]])
+    result = linprog(cost, A_ub=A_ub, b_ub=np.zeros(n), A_eq=A_eq, b_eq=np.r_[np.zeros(6), 1.0],
+                     bounds=[(None, None)] * (n + 1), method="highs")
+    return float(-result.fun) if result.status == 0 else -1.0
+
+
+def lp_closure(K: np.ndarray) -> bool | None:
+    """Closure by :func:`lp_closure_level`; None within 1e-6 of the border (either is right)."""
+    level = lp_closure_level(K)
+    return None if abs(level) < 1e-6 else level > 0
 
 
 @pytest.mark.parametrize("name", ["ipanema2", "constrained8", "segesta", "suspended8"])
@@ -133,13 +142,13 @@ def test_closure_agrees_with_linprog_at_random_poses(name):
     poses = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (150, 3)), rng.uniform(-0.3, 0.3, (150, 3))])
     degree, held = kinds.closure_degree(robot, poses)
     K = robot.newton_euler_structure_matrix(poses)
-    clear = np.abs(degree) > 1e-6  # away from the border, where either answer is right
-    expected = np.array([lp_closure(k) for k in K])
-    assert np.array_equal(held[clear], expected[clear])
-    if name != "suspended8":
-        assert 10 < expected.sum() < 150  # both answers occur
-    else:
-        assert not expected.any()  # a suspended robot cannot pull down
+    expected = [lp_closure(k) for k in K]
+    decided = np.array([e is not None for e in expected])
+    assert decided.sum() > 140  # nearly every pose is clear of the border
+    assert np.array_equal(held[decided], np.array(expected, dtype=bool)[decided])
+    assert np.all(degree[held] > 0) and np.all(np.abs(degree[decided & ~held]) < 1e-12)  # 0 on Z₁'s border
+    count = sum(bool(e) for e in expected)
+    assert (10 < count < 140) if name != "suspended8" else count == 0  # nothing pulls a suspended one down
 
 
 # ----------------------------------------------------------------- static
@@ -346,8 +355,9 @@ def test_the_orientation_workspace_matches_a_brute_force_loop():
                 if abs(margin) > 1e-6:
                     expected = lp_holds(robot, q)
                     assert results["wrench-feasible"].held[i, j, k] == expected
-                if abs(results["closure"].value[i, j, k]) > 1e-6:
-                    assert results["closure"].held[i, j, k] == lp_closure(K)
+                closure = lp_closure(K)
+                if closure is not None:
+                    assert results["closure"].held[i, j, k] == closure
                 ends = q[:3] + robot.platform_anchors @ robot.rotation_matrix(q).T
                 pairs = zip(*kinds.cable_pairs(robot), strict=True)
                 nearest = min(segment_distance_oracle(ends[m], robot.base_anchors[m], ends[n],
