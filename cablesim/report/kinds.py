@@ -95,10 +95,10 @@ def plot_orientation(result: OrientationResult, path: str | Path) -> Path:
     value where the kind holds as a colour map, pale red where it does not. Returns the path."""
     with plots.style():
         count = result.theta3.size
-        columns = min(count, 3)
+        columns = min(count, 5)
         rows = math.ceil(count / columns)
-        figure = plots.new_figure((3.4 * columns + 1.4, 3.2 * rows + 0.7))
-        grid = figure.add_gridspec(rows, columns, wspace=0.4, hspace=0.35)
+        figure = plots.new_figure((2.9 * columns + 1.4, 3.0 * rows + 0.6))
+        grid = figure.add_gridspec(rows, columns)
         first, second = np.degrees(result.theta1), np.degrees(result.theta2)
         finite = result.value[result.held & np.isfinite(result.value)]
         low, high = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)

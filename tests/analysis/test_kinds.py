@@ -489,3 +489,24 @@ def test_the_default_workspace_command_adds_the_first_failures_with_a_trajectory
     assert "feasible_fraction" in json.loads((out / "summary.json").read_text())  # today's summary
     table = (out / "first_failure.csv").read_text()
     assert "interference" in table and "condition,time_s" in capsys.readouterr().out
+
+
+def test_the_workspace_command_follows_a_trajectory_file(tmp_path):
+    """A straight run along x at z = 3.5 m out of IPAnema 2's closure (about x = 3.2 m there):
+    the first failure read back from first_failure.csv holds just before and not at its time."""
+    from cablesim.io import datafile
+
+    times = np.linspace(0.0, 4.0, 5)
+    poses = np.zeros((5, 6))
+    poses[:, 0], poses[:, 2] = np.linspace(0.0, 3.9, 5), 3.5
+    path = datafile.write_run(tmp_path / "line.csv", datafile.Run(t=times, poses=poses))
+    out = tmp_path / "ws"
+    assert main(["workspace", "--robot", "ipanema2", "--kind", "closure", "--resolution", "3", "--no-figures",
+                 "--trajectory", str(path), "--out", str(out)]) == 0
+    rows = {row["condition"]: row for row in json.loads((out / "summary.json").read_text())["first_failure"]}
+    when = rows["closure"]["time_s"]
+    assert 0 < when < 4 and 3.0 < rows["closure"]["x_m"] < 3.5
+    trajectory = datafile.read_trajectory(path)
+    robot = cablesim.load_robot("ipanema2")
+    before, at = (trajectory.evaluate(np.array([t]))[0] for t in (when - 1e-6, when))
+    assert kinds.closure_degree(robot, before)[1][0] and not kinds.closure_degree(robot, at)[1][0]
