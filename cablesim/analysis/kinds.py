@@ -60,9 +60,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cablesim import checks, memory
+from cablesim import checks
 from cablesim.analysis import workspace as ws
-from cablesim.model.geometry import Bounds, default_bounds
+from cablesim.model.geometry import Bounds
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
 from cablesim.tensions.distribute import METHODS
@@ -366,8 +366,7 @@ class KindResult:
     @property
     def cell_volumes(self) -> np.ndarray:
         """(Nx, Ny, Nz) m³: the volume each grid point stands for."""
-        wx, wy, wz = (ws._cell_widths(a) for a in (self.x, self.y, self.z))
-        return wx[:, None, None] * wy[None, :, None] * wz[None, None, :]
+        return ws.cell_volumes(self.x, self.y, self.z)
 
     def positions(self) -> np.ndarray:
         """(Nx, Ny, Nz, 3) the grid positions."""
@@ -404,20 +403,9 @@ def kind_workspace(
     :func:`.workspace.wrench_feasible_workspace` lays its grid."""
     kind = _kind(kind)
     settings = settings or KindSettings()
-    theta = checks.finite_array("orientation", orientation)
-    if theta.shape != (3,):
-        raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
     if kind == "static":
         _method(robot, settings)
-    default = ws.grid_axes(bounds or default_bounds(robot), resolution)
-    axes = [default[i] if value is None else ws._axis(name, value)
-            for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
-    points = math.prod(a.size for a in axes)
-    memory.require(ws.GRID_BYTES_PER_POINT * points + ws.CHUNK_POSES * ws.CHUNK_BYTES_PER_POSE,
-                   f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
-                   "use a coarser resolution")
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+    axes, theta, poses = ws.grid_poses(robot, x, y, z, orientation, resolution, bounds)
     value, held = _evaluate_chunked(robot, kind, poses, settings, progress)
     shape = tuple(a.size for a in axes)
     return KindResult(robot.name, kind, axes[0], axes[1], axes[2], theta, value.reshape(shape),

@@ -102,10 +102,12 @@ __all__ = [
     "WorkspaceResult",
     "capacity_margin",
     "capacity_margin_batch",
+    "cell_volumes",
     "feasible_poses",
-    "static_tensions",
     "facet_normals",
     "grid_axes",
+    "grid_poses",
+    "static_tensions",
     "tension_peaks",
     "trajectory_margins",
     "wrench_feasible_workspace",
@@ -518,6 +520,33 @@ def _axis(name: str, value: ArrayLike) -> np.ndarray:
     return axis
 
 
+def cell_volumes(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """(Nx, Ny, Nz) m³: the volume each point of the grid x × y × z stands for."""
+    wx, wy, wz = (_cell_widths(a) for a in (x, y, z))
+    return wx[:, None, None] * wy[None, :, None] * wz[None, None, :]
+
+
+def grid_poses(robot: CableRobot, x: ArrayLike | None, y: ArrayLike | None, z: ArrayLike | None,
+               orientation: ArrayLike, resolution: int, bounds: Bounds | None
+               ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """The grid of a workspace: its axes (an axis left None is ``resolution`` cell centres of
+    ``bounds``, default :func:`default_bounds`), the orientation θ (3,) checked (rad), and the
+    poses (Nx·Ny·Nz, 6) in [ix, iy, iz] order. ValueError, with the estimate, if the grid
+    would not fit in memory."""
+    theta = checks.finite_array("orientation", orientation)
+    if theta.shape != (3,):
+        raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
+    default = grid_axes(bounds or default_bounds(robot), resolution)
+    axes = [default[i] if value is None else _axis(name, value)
+            for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
+    points = math.prod(a.size for a in axes)
+    memory.require(GRID_BYTES_PER_POINT * points + CHUNK_POSES * CHUNK_BYTES_PER_POSE,
+                   f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
+                   "use a coarser resolution")
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return axes, theta, np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+
+
 @dataclass(frozen=True, eq=False)
 class WorkspaceResult:
     """The capacity margin on a grid of positions at one orientation; arrays [ix, iy, iz]."""
@@ -546,8 +575,7 @@ class WorkspaceResult:
     @property
     def cell_volumes(self) -> np.ndarray:
         """(Nx, Ny, Nz) m³: the volume each grid point stands for."""
-        wx, wy, wz = (_cell_widths(a) for a in (self.x, self.y, self.z))
-        return wx[:, None, None] * wy[None, :, None] * wz[None, None, :]
+        return cell_volumes(self.x, self.y, self.z)
 
     def positions(self) -> np.ndarray:
         """(Nx, Ny, Nz, 3) the grid positions."""
@@ -603,19 +631,8 @@ def wrench_feasible_workspace(
     (:func:`tension_peaks`; module docstring). The grid is evaluated in chunks of
     :data:`CHUNK_POSES` poses, each reported to ``progress`` (fraction done).
     """
-    theta = checks.finite_array("orientation", orientation)
-    if theta.shape != (3,):
-        raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
-    default = grid_axes(bounds or default_bounds(robot), resolution)
-    axes = [default[i] if value is None else _axis(name, value)
-            for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
+    axes, theta, poses = grid_poses(robot, x, y, z, orientation, resolution, bounds)
     bmin, bmax = _box(wrench_min, wrench_max)
-    points = math.prod(a.size for a in axes)
-    memory.require(GRID_BYTES_PER_POINT * points + CHUNK_POSES * CHUNK_BYTES_PER_POSE,
-                   f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
-                   "use a coarser resolution")
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
     if method is not None:
         _check_method(method, robot.n_cables)
     margin = np.empty(len(poses))
