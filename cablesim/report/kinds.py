@@ -121,8 +121,8 @@ def plot_orientation(result: OrientationResult, path: str | Path) -> Path:
             ax.set_ylabel("θ2 (degrees)")
             ax.set_title(f"θ3 = {math.degrees(result.theta3[k]):.4g}°: {held.mean():.0%} held", fontsize=9)
             ax.grid(False)
-        if mesh is not None:
-            bar = figure.colorbar(mesh, ax=figure.axes, shrink=0.8, pad=0.04)
+        if mesh is not None:  # on an inset of the last panel: exactly as tall as the panels
+            bar = figure.colorbar(mesh, cax=ax.inset_axes((1.06, 0.0, 0.06, 1.0)))
             bar.set_label(f"{result.value_name} ({result.unit})")
         position = ", ".join(f"{v:.4f}".rstrip("0").rstrip(".") for v in result.position)
         figure.suptitle(f"{result.robot}, orientation workspace ({result.kind}) at [{position}] m; "

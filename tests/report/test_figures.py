@@ -458,3 +458,34 @@ def test_the_sweep_figures_are_fit_for_a_paper(name, small_sweep, saved, tmp_pat
         for label in (text.get_text() for text in legend.get_texts()):
             assert label in kinds or (label.endswith(" …") and any(
                 kind.startswith(label[:-2] + " ") for kind in kinds)), label
+
+
+@pytest.mark.parametrize("robot, kind", [("ipanema2", "closure"), ("cogiro", "static"),
+                                         ("segesta", "interference"), ("fast", "closure")])
+def test_the_workspace_kind_slices_are_fit_for_a_paper(robot, kind, saved, tmp_path):
+    """The slices of every kind: units, colour bar as tall as the plot, one scale, the level
+    in the title (the value shown where the kind holds, pale red where it does not)."""
+    from cablesim.report.kinds import write_kind_report
+
+    summary = write_kind_report(robot_file.load(robot), tmp_path, kind, resolution=4, trajectory=True)
+    assert summary["figures"] == [f"{kind}_xy.png", f"{kind}_xz.png", f"{kind}_yz.png"]
+    assert len(saved) == 3
+    levels = np.load(tmp_path / f"{kind}.npz")
+    for figure, name in zip(saved, summary["figures"], strict=True):
+        check_figure(figure, f"{robot} {name}")
+        plot = next(ax for ax in figure.axes if not _is_colourbar(ax))
+        assert plot.get_aspect() == 1.0
+        assert f"= {float(levels[f'slice_{name[-6:-4]}_level']):.6g} m" in plot.get_title()
+
+
+@pytest.mark.parametrize("spins", [5, 1])
+def test_the_orientation_workspace_is_fit_for_a_paper(spins, saved, tmp_path):
+    from cablesim.report.kinds import write_orientation_report
+
+    summary = write_orientation_report(robot_file.load("ipanema2"), tmp_path, "wrench-feasible", resolution=9,
+                                       spins=spins)
+    assert summary["figures"] == ["orientation.png"]
+    (figure,) = saved
+    check_figure(figure, "ipanema2 orientation")
+    panels = [ax for ax in figure.axes if not _is_colourbar(ax)]
+    assert len(panels) == spins and all(ax.get_aspect() == 1.0 for ax in panels)
