@@ -510,3 +510,17 @@ def test_the_workspace_command_follows_a_trajectory_file(tmp_path):
     robot = cablesim.load_robot("ipanema2")
     before, at = (trajectory.evaluate(np.array([t]))[0] for t in (when - 1e-6, when))
     assert kinds.closure_degree(robot, before)[1][0] and not kinds.closure_degree(robot, at)[1][0]
+
+
+def test_the_first_failure_names_the_cable_through_the_platform():
+    """The re-anchored cable 0 of the hand-made case above runs through the box from the start;
+    with lines of no diameter the crossed pairs of constrained8 only touch, which is allowed."""
+    base = cablesim.load_robot("constrained8")
+    b = base.base_anchors.copy()
+    b[0] = [-2.0, -2.0, 3.0]
+    robot = base.replace(base_anchors=b)
+    circle = Circle((0.0, 0.0, 1.5), 0.1, 4.0, 4.0)
+    settings = KindSettings(cable_diameter=0.0, platform_shape=ConvexShape(CUBE))
+    (row,) = kinds.first_failures(robot, circle, settings, conditions=["interference"])
+    assert row.time == 0.0 and row.detail.startswith("cable 0 runs") and "through the platform" in row.detail
+    assert row.value is not None and row.value < -0.3  # about 0.2222·|d| of cable inside
