@@ -476,6 +476,8 @@ def test_the_workspace_command_draws_the_orientation_workspace(tmp_path):
     (["--kind", "orientation", "--tilt", "95"], "--tilt must be in (0, 89] degrees"),
     (["--kind", "orientation", "--spin", "-1"], "--spin must be in [0, 180] degrees, got -1"),
     (["--kind", "orientation", "--position", "0,1"], "--position must be 3 comma-separated"),
+    (["--kind", "orientation", "--spins", "0"], "--spins must be 1 to 12 panels, got 0"),
+    (["--kind", "interference", "--resolution", "1"], "--resolution must be at least 2 grid points"),
 ])
 def test_the_workspace_command_refuses_bad_kind_options(tmp_path, capsys, arguments, message):
     assert main(["workspace", *arguments, "--out", str(tmp_path / "ws")]) == 2
