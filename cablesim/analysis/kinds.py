@@ -174,13 +174,6 @@ def _method(robot: CableRobot, settings: KindSettings) -> str:
     return method
 
 
-def _usable(robot: CableRobot, poses: np.ndarray) -> np.ndarray:
-    """(N,) where every cable's geometry is defined and no cable has zero length."""
-    usable = robot.geometry_defined(poses)
-    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
-    return usable
-
-
 # ------------------------------------------------------------------------ closure
 def closure_degree(robot: CableRobot, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """(degree (N,), closure (N,) bool) at the poses q (N, 6): the closure degree of the
@@ -189,7 +182,7 @@ def closure_degree(robot: CableRobot, q: ArrayLike) -> tuple[NDArray[np.float64]
     poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
     degree = np.full(len(poses), -np.inf)
     held = np.zeros(len(poses), dtype=bool)
-    usable = _usable(robot, poses)
+    usable = ws.usable_poses(robot, poses)
     if usable.any():
         K = robot.newton_euler_structure_matrix(poses[usable])
         value = ws.zonotope_margin(K, np.zeros(6), 0.0, 1.0)
@@ -305,7 +298,7 @@ def interference_clearance(robot: CableRobot, q: ArrayLike, cable_diameter: floa
     settings = KindSettings(cable_diameter=cable_diameter, platform_shape=platform_shape)
     poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
     clearance = np.full(len(poses), -np.inf)
-    usable = _usable(robot, poses)
+    usable = ws.usable_poses(robot, poses)
     if usable.any():
         distances, _, _ = cable_distances(robot, poses[usable])
         value = np.min(distances - settings.cable_diameter, axis=1, initial=np.inf)
@@ -597,7 +590,7 @@ def first_failures(robot: CableRobot, trajectory: Trajectory, settings: KindSett
 
 def _detail(robot: CableRobot, kind: str, q: np.ndarray, settings: KindSettings) -> str:
     """What breaks ``kind`` at the pose q (1, 6), in words."""
-    if not _usable(robot, q)[0]:
+    if not ws.usable_poses(robot, q)[0]:
         return "a cable's geometry is undefined (zero length, or its anchor on a pulley)"
     if kind == "interference":
         distances, i, j = cable_distances(robot, q)

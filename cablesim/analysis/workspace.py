@@ -110,6 +110,7 @@ __all__ = [
     "static_tensions",
     "tension_peaks",
     "trajectory_margins",
+    "usable_poses",
     "wrench_feasible_workspace",
     "wrench_polytope_facets",
     "zonotope_margin",
@@ -407,13 +408,20 @@ def capacity_margin_batch(
     required = robot.newton_euler_wrench(poses) if wrench is None else np.broadcast_to(
         checks.finite_array("wrench", wrench), poses.shape)
     margin = np.full(len(poses), -np.inf)
-    usable = robot.geometry_defined(poses)  # a pose where a cable is undefined: −inf, not an error
-    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    usable = usable_poses(robot, poses)  # a pose where a cable is undefined: −inf, not an error
     if usable.any():
         K = robot.newton_euler_structure_matrix(poses[usable])
         margin[usable] = zonotope_margin(K, required[usable], robot.tension_lower, robot.tension_max,
                                          wrench_min, wrench_max)
     return margin
+
+
+def usable_poses(robot: CableRobot, poses: np.ndarray) -> NDArray[np.bool_]:
+    """(N,) at which poses (N, 6) every cable's geometry is defined and no cable has zero
+    length: where a workspace condition can be evaluated (elsewhere it does not hold)."""
+    usable = robot.geometry_defined(poses)
+    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    return usable
 
 
 def tension_peaks(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.float64]:
@@ -433,8 +441,7 @@ def static_tensions(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.
     finds no feasible tensions (or a cable has zero length, or its geometry is undefined)."""
     poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
     tensions = np.full((len(poses), robot.n_cables), np.nan)
-    usable = robot.geometry_defined(poses)
-    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    usable = usable_poses(robot, poses)
     if usable.any():
         result = distribute_tensions_batch(
             robot.structure_matrix(poses[usable]), robot.gravity_vector(poses[usable]),
