@@ -12,8 +12,8 @@ import sys
 import time
 import traceback
 
-SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinematics", "sweep",
-            "planning", "design")
+SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinds", "kinematics",
+            "sweep", "planning", "design")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -102,11 +102,15 @@ __all__ = [
     "WorkspaceResult",
     "capacity_margin",
     "capacity_margin_batch",
+    "cell_volumes",
     "feasible_poses",
     "facet_normals",
     "grid_axes",
+    "grid_poses",
+    "static_tensions",
     "tension_peaks",
     "trajectory_margins",
+    "usable_poses",
     "wrench_feasible_workspace",
     "wrench_polytope_facets",
     "zonotope_margin",
@@ -404,8 +408,7 @@ def capacity_margin_batch(
     required = robot.newton_euler_wrench(poses) if wrench is None else np.broadcast_to(
         checks.finite_array("wrench", wrench), poses.shape)
     margin = np.full(len(poses), -np.inf)
-    usable = robot.geometry_defined(poses)  # a pose where a cable is undefined: −inf, not an error
-    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    usable = usable_poses(robot, poses)  # a pose where a cable is undefined: −inf, not an error
     if usable.any():
         K = robot.newton_euler_structure_matrix(poses[usable])
         margin[usable] = zonotope_margin(K, required[usable], robot.tension_lower, robot.tension_max,
@@ -413,21 +416,39 @@ def capacity_margin_batch(
     return margin
 
 
+def usable_poses(robot: CableRobot, poses: np.ndarray) -> NDArray[np.bool_]:
+    """(N,) at which poses (N, 6) every cable's geometry is defined and no cable has zero
+    length: where a workspace condition can be evaluated (elsewhere it does not hold)."""
+    usable = robot.geometry_defined(poses)
+    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    return usable
+
+
 def tension_peaks(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.float64]:
     """The largest tension (N) that ``method`` gives for the static wrench at the poses q
     (N, 6), within the robot's limits and above its floor: (N,), NaN where it finds no
     feasible tensions (or a cable has zero length)."""
+    tensions = static_tensions(robot, q, method)
+    peak = np.full(len(tensions), np.nan)
+    found = ~np.isnan(tensions[:, 0])
+    peak[found] = tensions[found].max(axis=1)
+    return peak
+
+
+def static_tensions(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.float64]:
+    """The tensions (N) that ``method`` gives for the static wrench (the weight) at the poses
+    q (N, 6), within the robot's limits and above its floor: (N, n), rows of NaN where it
+    finds no feasible tensions (or a cable has zero length, or its geometry is undefined)."""
     poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
-    peak = np.full(len(poses), np.nan)
-    usable = robot.geometry_defined(poses)
-    usable[usable] = np.all(robot.cable_lengths(poses[usable]) > 1e-9, axis=-1)
+    tensions = np.full((len(poses), robot.n_cables), np.nan)
+    usable = usable_poses(robot, poses)
     if usable.any():
         result = distribute_tensions_batch(
             robot.structure_matrix(poses[usable]), robot.gravity_vector(poses[usable]),
             robot.tension_min, robot.tension_max, method=method,
             floor=robot.tension_floor if robot.tension_floor.any() else None)
-        peak[np.flatnonzero(usable)[result.feasible]] = result.tensions[result.feasible].max(axis=1)
-    return peak
+        tensions[np.flatnonzero(usable)[result.feasible]] = result.tensions[result.feasible]
+    return tensions
 
 
 def capacity_margin(
@@ -506,6 +527,33 @@ def _axis(name: str, value: ArrayLike) -> np.ndarray:
     return axis
 
 
+def cell_volumes(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """(Nx, Ny, Nz) m³: the volume each point of the grid x × y × z stands for."""
+    wx, wy, wz = (_cell_widths(a) for a in (x, y, z))
+    return wx[:, None, None] * wy[None, :, None] * wz[None, None, :]
+
+
+def grid_poses(robot: CableRobot, x: ArrayLike | None, y: ArrayLike | None, z: ArrayLike | None,
+               orientation: ArrayLike, resolution: int, bounds: Bounds | None
+               ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """The grid of a workspace: its axes (an axis left None is ``resolution`` cell centres of
+    ``bounds``, default :func:`default_bounds`), the orientation θ (3,) checked (rad), and the
+    poses (Nx·Ny·Nz, 6) in [ix, iy, iz] order. ValueError, with the estimate, if the grid
+    would not fit in memory."""
+    theta = checks.finite_array("orientation", orientation)
+    if theta.shape != (3,):
+        raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
+    default = grid_axes(bounds or default_bounds(robot), resolution)
+    axes = [default[i] if value is None else _axis(name, value)
+            for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
+    points = math.prod(a.size for a in axes)
+    memory.require(GRID_BYTES_PER_POINT * points + CHUNK_POSES * CHUNK_BYTES_PER_POSE,
+                   f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
+                   "use a coarser resolution")
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return axes, theta, np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+
+
 @dataclass(frozen=True, eq=False)
 class WorkspaceResult:
     """The capacity margin on a grid of positions at one orientation; arrays [ix, iy, iz]."""
@@ -534,8 +582,7 @@ class WorkspaceResult:
     @property
     def cell_volumes(self) -> np.ndarray:
         """(Nx, Ny, Nz) m³: the volume each grid point stands for."""
-        wx, wy, wz = (_cell_widths(a) for a in (self.x, self.y, self.z))
-        return wx[:, None, None] * wy[None, :, None] * wz[None, None, :]
+        return cell_volumes(self.x, self.y, self.z)
 
     def positions(self) -> np.ndarray:
         """(Nx, Ny, Nz, 3) the grid positions."""
@@ -591,19 +638,8 @@ def wrench_feasible_workspace(
     (:func:`tension_peaks`; module docstring). The grid is evaluated in chunks of
     :data:`CHUNK_POSES` poses, each reported to ``progress`` (fraction done).
     """
-    theta = checks.finite_array("orientation", orientation)
-    if theta.shape != (3,):
-        raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
-    default = grid_axes(bounds or default_bounds(robot), resolution)
-    axes = [default[i] if value is None else _axis(name, value)
-            for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
+    axes, theta, poses = grid_poses(robot, x, y, z, orientation, resolution, bounds)
     bmin, bmax = _box(wrench_min, wrench_max)
-    points = math.prod(a.size for a in axes)
-    memory.require(GRID_BYTES_PER_POINT * points + CHUNK_POSES * CHUNK_BYTES_PER_POSE,
-                   f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
-                   "use a coarser resolution")
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
     if method is not None:
         _check_method(method, robot.n_cables)
     margin = np.empty(len(poses))
