@@ -120,6 +120,17 @@ def _rigid_body_functions(body: model.RigidBody, params: Argument) -> list[Funct
     ]
 
 
+def _momentum_functions(body: model.RigidBody) -> list[Function]:
+    """The regressors of composite adaptation's filtered model (no q̈), of one parameter model."""
+    regressors = model.momentum_regressors(body)
+    return [
+        Function("momentum_regressor", "Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.",
+                 (POSE, VELOCITY), regressors.momentum),
+        Function("momentum_remainder_regressor", "Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that "
+                 "d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.", (POSE, VELOCITY, GRAVITY), regressors.remainder),
+    ]
+
+
 GRAVITY_SUMMARY = {
     "rho7": "Gravity vector g(ρ) = [0, 0, m·g, 0, 0, 0] on the left: M q̈ + c + g = K u.",
     "rho10": "Gravity vector g(q, ρ) = [0, 0, m·g, g·Pᵀ (h × Rᵀ e_z)] on the left: M q̈ + c + g = K u.",
@@ -128,9 +139,11 @@ GENERALISED = [
     _structure("structure_matrix", model.generalised, "generalised (virtual-work)"),
     _pulley_structure("generalised", "generalised (virtual-work)"),
     *_rigid_body_functions(model.RIGID_BODIES["rho7"], PLATFORM_PARAMS),
+    *_momentum_functions(model.RIGID_BODIES["rho7"]),
 ]
 # The 10-parameter model: K is the structure matrix of `dynamics` (anchors relative to O).
-RIGID_BODY_10 = _rigid_body_functions(model.RIGID_BODIES["rho10"], PLATFORM_PARAMS_10)
+RIGID_BODY_10 = [*_rigid_body_functions(model.RIGID_BODIES["rho10"], PLATFORM_PARAMS_10),
+                 *_momentum_functions(model.RIGID_BODIES["rho10"])]
 
 def _newton_euler_gravity(body: model.RigidBody, params: Argument) -> Function:
     return Function("gravity_vector", "Gravity vector of the Newton-Euler form: the weight as world-frame "

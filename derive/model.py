@@ -289,3 +289,23 @@ slotine_li_regressor = _rho7.slotine_li_regressor
 kinetic_energy = _rho7.kinetic_energy
 potential_energy = _rho7.potential_energy
 
+
+
+@dataclass(frozen=True)
+class MomentumRegressors:
+    """The regressors of composite adaptation's filtered model, which needs no q̈: with
+    p = M q̇ the generalised momentum and Ṁ = C + Cᵀ (C skew-consistent), the dynamics are
+    M q̈ + c + g = ṗ − Cᵀ q̇ + g, so Y(q, q̇, q̈) = d/dt Y_p(q, q̇) + Y_r(q, q̇)."""
+
+    momentum: sp.Matrix  # Y_p(q, q̇): Y_p ρ = M q̇
+    remainder: sp.Matrix  # Y_r(q, q̇): Y_r ρ = g − Cᵀ q̇
+
+
+def momentum_regressors(body: RigidBody) -> MomentumRegressors:
+    """Y_p and Y_r of one parameter model (tests/derive/test_symbolic.py holds
+    d/dt Y_p + Y_r = Y)."""
+    symbols = body.parameters.symbols
+    return MomentumRegressors(
+        momentum=_linear_coefficients(body.mass_matrix * qd, symbols),
+        remainder=_linear_coefficients(body.gravity_vector - body.coriolis_matrix.T * qd, symbols),
+    )

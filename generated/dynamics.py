@@ -27,6 +27,10 @@ __all__ = [
     "slotine_li_regressor_batch",
     "mechanical_energy",
     "mechanical_energy_batch",
+    "momentum_regressor",
+    "momentum_regressor_batch",
+    "momentum_remainder_regressor",
+    "momentum_remainder_regressor_batch",
 ]
 
 
@@ -1453,4 +1457,375 @@ def mechanical_energy_batch(
     out = numpy.zeros((N, 2))
     out[:, 0] = _out0
     out[:, 1] = _out1
+    return out
+
+
+def momentum_regressor(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+) -> numpy.ndarray:
+    """Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+
+    Returns:
+        (6, 7) array.
+
+    Total ops: 65
+    """
+    out = numpy.zeros((6, 7))
+    # Inputs
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    # Intermediate terms
+    _t0 = math.sin(q4)
+    _t1 = _t0*qd5
+    _t2 = math.cos(q3)
+    _t3 = _t2*qd4
+    _t4 = math.sin(q3)
+    _t5 = math.cos(q4)
+    _t6 = _t4*_t5*qd5
+    _t7 = _t4*qd4
+    _t8 = _t2**2
+    _t9 = _t2*_t6
+    _t10 = _t4**2
+    _t11 = _t2*qd3
+    _t12 = _t1*_t2
+    _t13 = _t3*_t4
+    _t14 = -_t10*_t5 + _t5*_t8
+    _t15 = _t13*_t5
+    _t16 = _t5**2
+    _t17 = _t16*qd5
+    _t18 = 2*_t5
+    # Outputs
+    out[0, 0] = qd0
+    out[1, 0] = qd1
+    out[2, 0] = qd2
+    out[3, 1] = -_t1 + qd3
+    out[3, 4] = _t3 + _t6
+    out[3, 5] = _t2*_t5*qd5 - _t7
+    out[4, 2] = _t8*qd4 + _t9
+    out[4, 3] = _t10*qd4 - _t9
+    out[4, 4] = _t11 - _t12
+    out[4, 5] = _t0*_t4*qd5 - _t4*qd3
+    out[4, 6] = -2*_t13 + _t14*qd5
+    out[5, 1] = _t0**2*qd5 - _t0*qd3
+    out[5, 2] = _t10*_t17 + _t15
+    out[5, 3] = -_t15 + _t16*_t8*qd5
+    out[5, 4] = -_t0*_t3 - _t1*_t18*_t4 + _t4*_t5*qd3
+    out[5, 5] = _t0*_t7 + _t11*_t5 - _t12*_t18
+    out[5, 6] = _t14*qd4 + 2*_t17*_t2*_t4
+    return out
+
+
+def momentum_regressor_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+) -> numpy.ndarray:
+    """Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+
+    Returns:
+        (N, 6, 7) array.
+
+    Total ops: 65
+    """
+    N = q.shape[0]
+    # Inputs
+    q3 = q[:, 3]
+    q4 = q[:, 4]
+    qd0 = qd[:, 0]
+    qd1 = qd[:, 1]
+    qd2 = qd[:, 2]
+    qd3 = qd[:, 3]
+    qd4 = qd[:, 4]
+    qd5 = qd[:, 5]
+    # Intermediate terms
+    _t0 = numpy.sin(q4)
+    _t1 = _t0*qd5
+    _t2 = numpy.cos(q3)
+    _t3 = _t2*qd4
+    _t4 = numpy.sin(q3)
+    _t5 = numpy.cos(q4)
+    _t6 = _t4*_t5*qd5
+    _t7 = _t4*qd4
+    _t8 = _t2**2
+    _t9 = _t2*_t6
+    _t10 = _t4**2
+    _t11 = _t2*qd3
+    _t12 = _t1*_t2
+    _t13 = _t3*_t4
+    _t14 = -_t10*_t5 + _t5*_t8
+    _t15 = _t13*_t5
+    _t16 = _t5**2
+    _t17 = _t16*qd5
+    _t18 = 2*_t5
+    # Outputs
+    _out3 = -_t1 + qd3
+    _out4 = _t3 + _t6
+    _out5 = _t2*_t5*qd5 - _t7
+    _out6 = _t8*qd4 + _t9
+    _out7 = _t10*qd4 - _t9
+    _out8 = _t11 - _t12
+    _out9 = _t0*_t4*qd5 - _t4*qd3
+    _out10 = -2*_t13 + _t14*qd5
+    _out11 = _t0**2*qd5 - _t0*qd3
+    _out12 = _t10*_t17 + _t15
+    _out13 = -_t15 + _t16*_t8*qd5
+    _out14 = -_t0*_t3 - _t1*_t18*_t4 + _t4*_t5*qd3
+    _out15 = _t0*_t7 + _t11*_t5 - _t12*_t18
+    _out16 = _t14*qd4 + 2*_t17*_t2*_t4
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18
+    out = numpy.zeros((N, 6, 7))
+    out[:, 0, 0] = qd0
+    out[:, 1, 0] = qd1
+    out[:, 2, 0] = qd2
+    out[:, 3, 1] = _out3
+    out[:, 3, 4] = _out4
+    out[:, 3, 5] = _out5
+    out[:, 4, 2] = _out6
+    out[:, 4, 3] = _out7
+    out[:, 4, 4] = _out8
+    out[:, 4, 5] = _out9
+    out[:, 4, 6] = _out10
+    out[:, 5, 1] = _out11
+    out[:, 5, 2] = _out12
+    out[:, 5, 3] = _out13
+    out[:, 5, 4] = _out14
+    out[:, 5, 5] = _out15
+    out[:, 5, 6] = _out16
+    return out
+
+
+def momentum_remainder_regressor(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (6, 7) array.
+
+    Total ops: 278
+    """
+    out = numpy.zeros((6, 7))
+    # Inputs
+    q3 = float(q[3])
+    q4 = float(q[4])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    # Intermediate terms
+    _t0 = math.cos(q3)
+    _t1 = _t0*qd4
+    _t2 = math.sin(q3)
+    _t3 = math.cos(q4)
+    _t4 = _t3*qd5
+    _t5 = _t1 + _t2*_t4
+    _t6 = -_t5
+    _t7 = _t2*qd4
+    _t8 = -_t0*_t3*qd5 + _t7
+    _t9 = -_t8
+    _t10 = _t2*_t9
+    _t11 = math.sin(q4)
+    _t12 = -_t11*qd5 + qd3
+    _t13 = -_t12
+    _t14 = _t12*_t2
+    _t15 = _t2*_t8
+    _t16 = _t0*_t5
+    _t17 = _t15 - _t16
+    _t18 = _t2*_t5
+    _t19 = _t0*_t3*_t8 + _t18*_t3
+    _t20 = _t0*_t14
+    _t21 = _t0*_t13
+    _t22 = _t2*_t21
+    _t23 = _t2**2
+    _t24 = _t23*_t3
+    _t25 = _t0**2
+    _t26 = _t25*_t3
+    _t27 = _t2*qd3
+    _t28 = _t1*_t27
+    _t29 = _t23*qd3
+    _t30 = _t25*qd3
+    _t31 = _t16*_t2
+    _t32 = _t0*_t6
+    _t33 = _t11*_t12
+    _t34 = _t2*_t6
+    _t35 = _t3*_t34
+    _t36 = -_t33 + _t35
+    _t37 = _t0*qd3
+    _t38 = _t0*_t15
+    _t39 = _t11*_t13
+    _t40 = _t0*_t9
+    _t41 = _t3*_t40
+    _t42 = -_t39 + _t41
+    _t43 = _t27*_t3
+    _t44 = _t10*_t11
+    _t45 = _t3**2
+    _t46 = _t11*_t7
+    _t47 = _t3*_t37 - _t46
+    _t48 = _t2*_t47
+    _t49 = _t1*_t11 + _t43
+    _t50 = -_t49
+    _t51 = _t2*_t50
+    _t52 = _t0*_t50
+    _t53 = _t0*_t3
+    _t54 = _t2*_t3
+    # Outputs
+    out[2, 0] = gravity
+    out[3, 2] = _t0*_t3*_t6*qd5 - _t6*_t7
+    out[3, 3] = _t1*_t9 + _t10*_t4
+    out[3, 4] = _t0*_t13*_t3*qd5 - _t13*_t7
+    out[3, 5] = _t1*_t12 + _t14*_t4
+    out[3, 6] = -_t17*qd4 + _t19*qd5
+    out[4, 1] = -qd4*(_t20 + _t22) - qd5*(-_t12*_t26 + _t13*_t24)
+    out[4, 2] = -_t27*_t5 + _t28 - qd5*(-_t11*_t18 - _t29*_t3)
+    out[4, 3] = _t0*_t8*qd3 - _t28 - qd5*(_t0*_t11*_t8 - _t3*_t30)
+    out[4, 4] = -qd3*(_t12*_t2 - _t27) - qd4*(_t2*_t32 + _t31) - qd5*(_t11*_t27 + _t2*_t36 - _t26*_t5)
+    out[4, 5] = -qd3*(-_t21 - _t37) - qd4*(_t0*_t10 + _t38) - qd5*(-_t0*_t42 + _t11*_t37 + _t24*_t8)
+    out[4, 6] = -qd3*(_t10 - _t32) - qd4*(_t29 - _t30) - qd5*(_t0*_t11*_t6 - 2*_t0*_t43 - _t44)
+    out[5, 1] = _t3*qd3*qd4 - qd4*(_t12*_t23*_t3 - _t13*_t26) - qd5*(_t11*_t3*qd4 - _t20*_t45 - _t22*_t45)
+    out[5, 2] = _t0*_t3*_t5*qd3 - qd4*(_t0*_t47 - _t11*_t34) - qd5*(_t11*_t16*_t3 + _t11*_t3*_t32 + _t3*_t48)
+    out[5, 3] = _t2*_t3*_t8*qd3 - qd4*(_t11*_t40 - _t51) - qd5*(_t11*_t15*_t3 + _t3*_t44 + _t3*_t52)
+    out[5, 4] = -qd3*(_t0*_t3*qd3 - _t12*_t53 - _t46) - qd4*(-_t1*_t3 - _t2*_t39 + _t23*_t3*_t5 - _t26*_t6) - qd5*(_t0*_t11*_t13*_t3 - _t11*_t47 - _t31*_t45 - _t36*_t53 - _t45*_t7)
+    out[5, 5] = -qd3*(-_t13*_t54 - _t49) - qd4*(_t0*_t33 + _t24*_t9 - _t26*_t8 + _t3*_t7) - qd5*(-_t1*_t45 + _t11*_t12*_t2*_t3 - _t11*_t50 - _t38*_t45 - _t42*_t54)
+    out[5, 6] = -qd3*(-_t35 - _t41) - qd4*(-_t11*_t17 - _t48 + _t52) - qd5*(_t0*_t3*_t47 + _t11*_t19 + _t11*_t35 + _t11*_t41 + _t3*_t51)
+    return out
+
+
+def momentum_remainder_regressor_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (N, 6, 7) array.
+
+    Total ops: 278
+    """
+    N = q.shape[0]
+    # Inputs
+    q3 = q[:, 3]
+    q4 = q[:, 4]
+    qd3 = qd[:, 3]
+    qd4 = qd[:, 4]
+    qd5 = qd[:, 5]
+    # Intermediate terms
+    _t0 = numpy.cos(q3)
+    _t1 = _t0*qd4
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.cos(q4)
+    _t4 = _t3*qd5
+    _t5 = _t1 + _t2*_t4
+    _t6 = -_t5
+    _t7 = _t2*qd4
+    _t8 = -_t0*_t3*qd5 + _t7
+    _t9 = -_t8
+    _t10 = _t2*_t9
+    _t11 = numpy.sin(q4)
+    _t12 = -_t11*qd5 + qd3
+    _t13 = -_t12
+    _t14 = _t12*_t2
+    _t15 = _t2*_t8
+    _t16 = _t0*_t5
+    _t17 = _t15 - _t16
+    _t18 = _t2*_t5
+    _t19 = _t0*_t3*_t8 + _t18*_t3
+    _t20 = _t0*_t14
+    _t21 = _t0*_t13
+    _t22 = _t2*_t21
+    _t23 = _t2**2
+    _t24 = _t23*_t3
+    _t25 = _t0**2
+    _t26 = _t25*_t3
+    _t27 = _t2*qd3
+    _t28 = _t1*_t27
+    _t29 = _t23*qd3
+    _t30 = _t25*qd3
+    _t31 = _t16*_t2
+    _t32 = _t0*_t6
+    _t33 = _t11*_t12
+    _t34 = _t2*_t6
+    _t35 = _t3*_t34
+    _t36 = -_t33 + _t35
+    _t37 = _t0*qd3
+    _t38 = _t0*_t15
+    _t39 = _t11*_t13
+    _t40 = _t0*_t9
+    _t41 = _t3*_t40
+    _t42 = -_t39 + _t41
+    _t43 = _t27*_t3
+    _t44 = _t10*_t11
+    _t45 = _t3**2
+    _t46 = _t11*_t7
+    _t47 = _t3*_t37 - _t46
+    _t48 = _t2*_t47
+    _t49 = _t1*_t11 + _t43
+    _t50 = -_t49
+    _t51 = _t2*_t50
+    _t52 = _t0*_t50
+    _t53 = _t0*_t3
+    _t54 = _t2*_t3
+    # Outputs
+    _out1 = _t0*_t3*_t6*qd5 - _t6*_t7
+    _out2 = _t1*_t9 + _t10*_t4
+    _out3 = _t0*_t13*_t3*qd5 - _t13*_t7
+    _out4 = _t1*_t12 + _t14*_t4
+    _out5 = -_t17*qd4 + _t19*qd5
+    _out6 = -qd4*(_t20 + _t22) - qd5*(-_t12*_t26 + _t13*_t24)
+    _out7 = -_t27*_t5 + _t28 - qd5*(-_t11*_t18 - _t29*_t3)
+    _out8 = _t0*_t8*qd3 - _t28 - qd5*(_t0*_t11*_t8 - _t3*_t30)
+    _out9 = -qd3*(_t12*_t2 - _t27) - qd4*(_t2*_t32 + _t31) - qd5*(_t11*_t27 + _t2*_t36 - _t26*_t5)
+    _out10 = -qd3*(-_t21 - _t37) - qd4*(_t0*_t10 + _t38) - qd5*(-_t0*_t42 + _t11*_t37 + _t24*_t8)
+    _out11 = -qd3*(_t10 - _t32) - qd4*(_t29 - _t30) - qd5*(_t0*_t11*_t6 - 2*_t0*_t43 - _t44)
+    _out12 = _t3*qd3*qd4 - qd4*(_t12*_t23*_t3 - _t13*_t26) - qd5*(_t11*_t3*qd4 - _t20*_t45 - _t22*_t45)
+    _out13 = _t0*_t3*_t5*qd3 - qd4*(_t0*_t47 - _t11*_t34) - qd5*(_t11*_t16*_t3 + _t11*_t3*_t32 + _t3*_t48)
+    _out14 = _t2*_t3*_t8*qd3 - qd4*(_t11*_t40 - _t51) - qd5*(_t11*_t15*_t3 + _t3*_t44 + _t3*_t52)
+    _out15 = -qd3*(_t0*_t3*qd3 - _t12*_t53 - _t46) - qd4*(-_t1*_t3 - _t2*_t39 + _t23*_t3*_t5 - _t26*_t6) - qd5*(_t0*_t11*_t13*_t3 - _t11*_t47 - _t31*_t45 - _t36*_t53 - _t45*_t7)
+    _out16 = -qd3*(-_t13*_t54 - _t49) - qd4*(_t0*_t33 + _t24*_t9 - _t26*_t8 + _t3*_t7) - qd5*(-_t1*_t45 + _t11*_t12*_t2*_t3 - _t11*_t50 - _t38*_t45 - _t42*_t54)
+    _out17 = -qd3*(-_t35 - _t41) - qd4*(-_t11*_t17 - _t48 + _t52) - qd5*(_t0*_t3*_t47 + _t11*_t19 + _t11*_t35 + _t11*_t41 + _t3*_t51)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54
+    out = numpy.zeros((N, 6, 7))
+    out[:, 2, 0] = gravity
+    out[:, 3, 2] = _out1
+    out[:, 3, 3] = _out2
+    out[:, 3, 4] = _out3
+    out[:, 3, 5] = _out4
+    out[:, 3, 6] = _out5
+    out[:, 4, 1] = _out6
+    out[:, 4, 2] = _out7
+    out[:, 4, 3] = _out8
+    out[:, 4, 4] = _out9
+    out[:, 4, 5] = _out10
+    out[:, 4, 6] = _out11
+    out[:, 5, 1] = _out12
+    out[:, 5, 2] = _out13
+    out[:, 5, 3] = _out14
+    out[:, 5, 4] = _out15
+    out[:, 5, 5] = _out16
+    out[:, 5, 6] = _out17
     return out

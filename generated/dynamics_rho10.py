@@ -23,6 +23,10 @@ __all__ = [
     "slotine_li_regressor_batch",
     "mechanical_energy",
     "mechanical_energy_batch",
+    "momentum_regressor",
+    "momentum_regressor_batch",
+    "momentum_remainder_regressor",
+    "momentum_remainder_regressor_batch",
 ]
 
 
@@ -1740,4 +1744,608 @@ def mechanical_energy_batch(
     out = numpy.zeros((N, 2))
     out[:, 0] = _out0
     out[:, 1] = _out1
+    return out
+
+
+def momentum_regressor(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+) -> numpy.ndarray:
+    """Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+
+    Returns:
+        (6, 10) array.
+
+    Total ops: 180
+    """
+    out = numpy.zeros((6, 10))
+    # Inputs
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    # Intermediate terms
+    _t0 = math.cos(q3)
+    _t1 = math.sin(q3)
+    _t2 = math.sin(q5)
+    _t3 = _t1*_t2
+    _t4 = math.sin(q4)
+    _t5 = math.cos(q5)
+    _t6 = _t0*_t5
+    _t7 = _t3 + _t4*_t6
+    _t8 = -_t7
+    _t9 = _t0*_t2
+    _t10 = _t1*_t5
+    _t11 = _t10*_t4 - _t9
+    _t12 = _t0*_t8 - _t1*_t11
+    _t13 = math.cos(q4)
+    _t14 = _t0*_t13
+    _t15 = _t1*_t13
+    _t16 = _t11*_t14 + _t15*_t8
+    _t17 = _t13*qd4
+    _t18 = _t13**2
+    _t19 = -_t18*_t6 - _t4*_t7
+    _t20 = -_t11
+    _t21 = _t1*_t18*_t5 - _t20*_t4
+    _t22 = _t10 - _t4*_t9
+    _t23 = _t3*_t4 + _t6
+    _t24 = _t0*_t22 - _t1*_t23
+    _t25 = _t14*_t23 + _t15*_t22
+    _t26 = -_t22
+    _t27 = -_t18*_t9 - _t26*_t4
+    _t28 = -_t23
+    _t29 = _t1*_t18*_t2 - _t28*_t4
+    _t30 = _t1**2
+    _t31 = _t13*_t30
+    _t32 = _t0**2
+    _t33 = _t13*_t32
+    _t34 = -_t31 - _t33
+    _t35 = _t0*qd3
+    _t36 = _t13*_t35
+    _t37 = _t1*qd4
+    _t38 = _t37*_t4
+    _t39 = _t1*qd3
+    _t40 = _t13*_t39
+    _t41 = _t0*qd4
+    _t42 = _t4*_t41
+    _t43 = _t4*qd5
+    _t44 = _t4*qd2
+    _t45 = _t13*qd0
+    _t46 = _t13*qd1
+    _t47 = _t1*_t14*qd5
+    _t48 = 2*_t1
+    _t49 = -_t31 + _t33
+    _t50 = _t15*_t41
+    _t51 = _t18*qd5
+    _t52 = 2*_t43
+    # Outputs
+    out[0, 0] = qd0
+    out[0, 1] = _t12*qd4 + _t16*qd5
+    out[0, 2] = _t10*_t17 + _t19*qd5 + _t7*qd3
+    out[0, 3] = _t17*_t6 + _t20*qd3 + _t21*qd5
+    out[1, 0] = qd1
+    out[1, 1] = _t24*qd4 + _t25*qd5
+    out[1, 2] = _t17*_t3 + _t26*qd3 + _t27*qd5
+    out[1, 3] = _t17*_t9 + _t28*qd3 + _t29*qd5
+    out[2, 0] = qd2
+    out[2, 1] = _t34*qd4
+    out[2, 2] = _t36 - _t38
+    out[2, 3] = -_t40 - _t42
+    out[3, 2] = _t14*qd2 + _t26*qd1 + _t7*qd0
+    out[3, 3] = -_t15*qd2 + _t20*qd0 + _t28*qd1
+    out[3, 4] = -_t43 + qd3
+    out[3, 7] = _t15*qd5 + _t41
+    out[3, 8] = _t0*_t13*qd5 - _t37
+    out[4, 1] = _t12*qd0 + _t24*qd1 + _t34*qd2
+    out[4, 2] = -_t1*_t44 + _t10*_t45 + _t3*_t46
+    out[4, 3] = -_t0*_t44 + _t45*_t6 + _t46*_t9
+    out[4, 5] = _t32*qd4 + _t47
+    out[4, 6] = _t30*qd4 - _t47
+    out[4, 7] = -_t0*_t43 + _t35
+    out[4, 8] = _t1*_t4*qd5 - _t39
+    out[4, 9] = -_t41*_t48 + _t49*qd5
+    out[5, 1] = _t16*qd0 + _t25*qd1
+    out[5, 2] = _t19*qd0 + _t27*qd1
+    out[5, 3] = _t21*qd0 + _t29*qd1
+    out[5, 4] = _t4**2*qd5 - _t4*qd3
+    out[5, 5] = _t30*_t51 + _t50
+    out[5, 6] = _t18*_t32*qd5 - _t50
+    out[5, 7] = -_t15*_t52 + _t40 - _t42
+    out[5, 8] = -_t14*_t52 + _t36 + _t38
+    out[5, 9] = _t0*_t48*_t51 + _t49*qd4
+    return out
+
+
+def momentum_regressor_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+) -> numpy.ndarray:
+    """Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+
+    Returns:
+        (N, 6, 10) array.
+
+    Total ops: 180
+    """
+    N = q.shape[0]
+    # Inputs
+    q3 = q[:, 3]
+    q4 = q[:, 4]
+    q5 = q[:, 5]
+    qd0 = qd[:, 0]
+    qd1 = qd[:, 1]
+    qd2 = qd[:, 2]
+    qd3 = qd[:, 3]
+    qd4 = qd[:, 4]
+    qd5 = qd[:, 5]
+    # Intermediate terms
+    _t0 = numpy.cos(q3)
+    _t1 = numpy.sin(q3)
+    _t2 = numpy.sin(q5)
+    _t3 = _t1*_t2
+    _t4 = numpy.sin(q4)
+    _t5 = numpy.cos(q5)
+    _t6 = _t0*_t5
+    _t7 = _t3 + _t4*_t6
+    _t8 = -_t7
+    _t9 = _t0*_t2
+    _t10 = _t1*_t5
+    _t11 = _t10*_t4 - _t9
+    _t12 = _t0*_t8 - _t1*_t11
+    _t13 = numpy.cos(q4)
+    _t14 = _t0*_t13
+    _t15 = _t1*_t13
+    _t16 = _t11*_t14 + _t15*_t8
+    _t17 = _t13*qd4
+    _t18 = _t13**2
+    _t19 = -_t18*_t6 - _t4*_t7
+    _t20 = -_t11
+    _t21 = _t1*_t18*_t5 - _t20*_t4
+    _t22 = _t10 - _t4*_t9
+    _t23 = _t3*_t4 + _t6
+    _t24 = _t0*_t22 - _t1*_t23
+    _t25 = _t14*_t23 + _t15*_t22
+    _t26 = -_t22
+    _t27 = -_t18*_t9 - _t26*_t4
+    _t28 = -_t23
+    _t29 = _t1*_t18*_t2 - _t28*_t4
+    _t30 = _t1**2
+    _t31 = _t13*_t30
+    _t32 = _t0**2
+    _t33 = _t13*_t32
+    _t34 = -_t31 - _t33
+    _t35 = _t0*qd3
+    _t36 = _t13*_t35
+    _t37 = _t1*qd4
+    _t38 = _t37*_t4
+    _t39 = _t1*qd3
+    _t40 = _t13*_t39
+    _t41 = _t0*qd4
+    _t42 = _t4*_t41
+    _t43 = _t4*qd5
+    _t44 = _t4*qd2
+    _t45 = _t13*qd0
+    _t46 = _t13*qd1
+    _t47 = _t1*_t14*qd5
+    _t48 = 2*_t1
+    _t49 = -_t31 + _t33
+    _t50 = _t15*_t41
+    _t51 = _t18*qd5
+    _t52 = 2*_t43
+    # Outputs
+    _out1 = _t12*qd4 + _t16*qd5
+    _out2 = _t10*_t17 + _t19*qd5 + _t7*qd3
+    _out3 = _t17*_t6 + _t20*qd3 + _t21*qd5
+    _out5 = _t24*qd4 + _t25*qd5
+    _out6 = _t17*_t3 + _t26*qd3 + _t27*qd5
+    _out7 = _t17*_t9 + _t28*qd3 + _t29*qd5
+    _out9 = _t34*qd4
+    _out10 = _t36 - _t38
+    _out11 = -_t40 - _t42
+    _out12 = _t14*qd2 + _t26*qd1 + _t7*qd0
+    _out13 = -_t15*qd2 + _t20*qd0 + _t28*qd1
+    _out14 = -_t43 + qd3
+    _out15 = _t15*qd5 + _t41
+    _out16 = _t0*_t13*qd5 - _t37
+    _out17 = _t12*qd0 + _t24*qd1 + _t34*qd2
+    _out18 = -_t1*_t44 + _t10*_t45 + _t3*_t46
+    _out19 = -_t0*_t44 + _t45*_t6 + _t46*_t9
+    _out20 = _t32*qd4 + _t47
+    _out21 = _t30*qd4 - _t47
+    _out22 = -_t0*_t43 + _t35
+    _out23 = _t1*_t4*qd5 - _t39
+    _out24 = -_t41*_t48 + _t49*qd5
+    _out25 = _t16*qd0 + _t25*qd1
+    _out26 = _t19*qd0 + _t27*qd1
+    _out27 = _t21*qd0 + _t29*qd1
+    _out28 = _t4**2*qd5 - _t4*qd3
+    _out29 = _t30*_t51 + _t50
+    _out30 = _t18*_t32*qd5 - _t50
+    _out31 = -_t15*_t52 + _t40 - _t42
+    _out32 = -_t14*_t52 + _t36 + _t38
+    _out33 = _t0*_t48*_t51 + _t49*qd4
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52
+    out = numpy.zeros((N, 6, 10))
+    out[:, 0, 0] = qd0
+    out[:, 0, 1] = _out1
+    out[:, 0, 2] = _out2
+    out[:, 0, 3] = _out3
+    out[:, 1, 0] = qd1
+    out[:, 1, 1] = _out5
+    out[:, 1, 2] = _out6
+    out[:, 1, 3] = _out7
+    out[:, 2, 0] = qd2
+    out[:, 2, 1] = _out9
+    out[:, 2, 2] = _out10
+    out[:, 2, 3] = _out11
+    out[:, 3, 2] = _out12
+    out[:, 3, 3] = _out13
+    out[:, 3, 4] = _out14
+    out[:, 3, 7] = _out15
+    out[:, 3, 8] = _out16
+    out[:, 4, 1] = _out17
+    out[:, 4, 2] = _out18
+    out[:, 4, 3] = _out19
+    out[:, 4, 5] = _out20
+    out[:, 4, 6] = _out21
+    out[:, 4, 7] = _out22
+    out[:, 4, 8] = _out23
+    out[:, 4, 9] = _out24
+    out[:, 5, 1] = _out25
+    out[:, 5, 2] = _out26
+    out[:, 5, 3] = _out27
+    out[:, 5, 4] = _out28
+    out[:, 5, 5] = _out29
+    out[:, 5, 6] = _out30
+    out[:, 5, 7] = _out31
+    out[:, 5, 8] = _out32
+    out[:, 5, 9] = _out33
+    return out
+
+
+def momentum_remainder_regressor(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.
+
+    Args:
+        q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (6,) velocity q̇ (m/s, rad/s)
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (6, 10) array.
+
+    Total ops: 484
+    """
+    out = numpy.zeros((6, 10))
+    # Inputs
+    q3 = float(q[3])
+    q4 = float(q[4])
+    q5 = float(q[5])
+    qd0 = float(qd[0])
+    qd1 = float(qd[1])
+    qd2 = float(qd[2])
+    qd3 = float(qd[3])
+    qd4 = float(qd[4])
+    qd5 = float(qd[5])
+    # Intermediate terms
+    _t0 = math.cos(q3)
+    _t1 = math.cos(q4)
+    _t2 = math.sin(q3)
+    _t3 = math.sin(q4)
+    _t4 = -_t3*qd5 + qd3
+    _t5 = -_t4
+    _t6 = _t2*_t5
+    _t7 = _t1*_t6
+    _t8 = _t0*qd4
+    _t9 = _t1*qd5
+    _t10 = _t2*_t9 + _t8
+    _t11 = -_t10
+    _t12 = _t11*_t3
+    _t13 = math.cos(q5)
+    _t14 = _t1*_t11
+    _t15 = math.sin(q5)
+    _t16 = _t13*_t2
+    _t17 = _t0*_t15 - _t16*_t3
+    _t18 = _t0*_t13
+    _t19 = _t15*_t2
+    _t20 = -_t18 - _t19*_t3
+    _t21 = _t1*_t2
+    _t22 = _t0*_t1
+    _t23 = _t22*_t4
+    _t24 = _t2*qd4
+    _t25 = -_t0*_t9 + _t24
+    _t26 = _t25*_t3
+    _t27 = _t1*_t25
+    _t28 = -_t0*_t15*_t3 + _t16
+    _t29 = -_t18*_t3 - _t19
+    _t30 = -_t25
+    _t31 = _t2*_t30
+    _t32 = _t2*_t4
+    _t33 = _t2*_t25
+    _t34 = _t0*_t10
+    _t35 = _t33 - _t34
+    _t36 = _t10*_t21
+    _t37 = _t22*_t25
+    _t38 = _t36 + _t37
+    _t39 = _t2**2
+    _t40 = _t1*gravity
+    _t41 = _t0**2
+    _t42 = _t0*qd3
+    _t43 = _t0*_t5
+    _t44 = _t42 + _t43
+    _t45 = _t2*qd3
+    _t46 = -_t45 - _t6
+    _t47 = _t33 + _t34
+    _t48 = _t1*_t47
+    _t49 = _t3*gravity
+    _t50 = _t3*_t42
+    _t51 = _t1*_t39
+    _t52 = _t30*_t51
+    _t53 = _t0*_t11
+    _t54 = _t11*_t2
+    _t55 = _t3*_t45
+    _t56 = _t14*_t41
+    _t57 = _t1*qd3
+    _t58 = _t0*_t32
+    _t59 = _t2*_t43
+    _t60 = _t1*_t41
+    _t61 = _t45*_t8
+    _t62 = _t39*qd3
+    _t63 = _t41*qd3
+    _t64 = _t2*_t34
+    _t65 = _t3*_t4
+    _t66 = _t14*_t2
+    _t67 = -_t65 + _t66
+    _t68 = _t0*_t33
+    _t69 = _t3*_t5
+    _t70 = _t22*_t30
+    _t71 = -_t69 + _t70
+    _t72 = _t3*_t31
+    _t73 = _t1*_t45 + _t3*_t8
+    _t74 = _t7 + _t73
+    _t75 = _t1*_t42
+    _t76 = _t24*_t3
+    _t77 = _t75 - _t76
+    _t78 = _t1*_t43 + _t77
+    _t79 = _t36 - _t37
+    _t80 = _t1*_t79
+    _t81 = _t1*qd4
+    _t82 = _t1*_t53 + _t81
+    _t83 = _t69 + _t70
+    _t84 = -_t12 - _t73
+    _t85 = _t1*_t84
+    _t86 = _t1*_t2*_t25 - _t81
+    _t87 = -_t26 - _t77
+    _t88 = -_t65 - _t66
+    _t89 = _t1*_t87
+    _t90 = _t1**2
+    _t91 = _t2*_t77
+    _t92 = -_t73
+    _t93 = _t2*_t92
+    _t94 = _t0*_t92
+    # Outputs
+    out[2, 0] = gravity
+    out[3, 2] = _t0*_t1*gravity - qd0*(-_t13*_t14 - _t17*_t5) - qd1*(-_t14*_t15 - _t20*_t5) - qd2*(_t12 + _t7)
+    out[3, 3] = -_t21*gravity - qd0*(-_t13*_t27 + _t29*_t4) - qd1*(-_t15*_t27 + _t28*_t4) - qd2*(-_t23 + _t26)
+    out[3, 5] = _t0*_t1*_t11*qd5 - _t11*_t24
+    out[3, 6] = _t30*_t8 + _t31*_t9
+    out[3, 7] = _t0*_t1*_t5*qd5 - _t24*_t5
+    out[3, 8] = _t32*_t9 + _t4*_t8
+    out[3, 9] = -_t35*qd4 + _t38*qd5
+    out[4, 1] = -_t39*_t40 - _t40*_t41 - qd0*(-_t13*_t48 + _t17*_t44 + _t29*_t46) - qd1*(-_t15*_t48 + _t20*_t44 + _t28*_t46) - qd2*(-_t21*_t44 - _t22*_t46 + _t3*_t47)
+    out[4, 2] = -_t2*_t49 - qd0*(_t0*_t1*_t13*qd3 - _t17*_t31 - _t29*_t54) - qd1*(_t0*_t1*_t15*qd3 - _t20*_t31 - _t28*_t54) - qd2*(_t21*_t53 - _t50 + _t52)
+    out[4, 3] = -_t0*_t49 - qd0*(_t0*_t17*_t25 - _t16*_t57 - _t29*_t53) - qd1*(_t0*_t20*_t25 - _t19*_t57 - _t28*_t53) - qd2*(-_t22*_t33 + _t55 + _t56)
+    out[4, 4] = -qd4*(_t58 + _t59) - qd5*(-_t4*_t60 + _t5*_t51)
+    out[4, 5] = -_t10*_t45 + _t61 - qd5*(-_t1*_t62 - _t10*_t2*_t3)
+    out[4, 6] = _t0*_t25*qd3 - _t61 - qd5*(_t0*_t25*_t3 - _t1*_t63)
+    out[4, 7] = -qd3*(_t2*_t4 - _t45) - qd4*(_t2*_t53 + _t64) - qd5*(-_t10*_t60 + _t2*_t67 + _t55)
+    out[4, 8] = _t44*qd3 - qd4*(_t0*_t31 + _t68) - qd5*(-_t0*_t71 + _t27*_t39 + _t50)
+    out[4, 9] = -qd3*(_t31 - _t53) - qd4*(_t62 - _t63) - qd5*(_t0*_t11*_t3 - 2*_t21*_t42 - _t72)
+    out[5, 1] = -qd0*(-_t13*_t80 + _t17*_t74 + _t29*_t78) - qd1*(-_t15*_t80 + _t20*_t74 + _t28*_t78) - qd2*(-_t21*_t74 - _t22*_t78 + _t3*_t79)
+    out[5, 2] = -qd0*(-_t13*_t85 + _t17*_t83 + _t29*_t82) - qd1*(-_t15*_t85 + _t20*_t83 + _t28*_t82) - qd2*(-_t21*_t83 - _t22*_t82 + _t3*_t84)
+    out[5, 3] = -qd0*(-_t13*_t89 + _t17*_t86 + _t29*_t88) - qd1*(-_t15*_t89 + _t20*_t86 + _t28*_t88) - qd2*(-_t21*_t86 - _t22*_t88 + _t3*_t87)
+    out[5, 4] = _t1*qd3*qd4 - qd4*(_t1*_t39*_t4 - _t5*_t60) - qd5*(_t1*_t3*qd4 - _t58*_t90 - _t59*_t90)
+    out[5, 5] = _t0*_t1*_t10*qd3 - qd4*(_t0*_t77 - _t12*_t2) - qd5*(_t1*_t3*_t34 + _t1*_t91 + _t12*_t22)
+    out[5, 6] = _t1*_t2*_t25*qd3 - qd4*(_t0*_t3*_t30 - _t93) - qd5*(_t1*_t72 + _t1*_t94 + _t21*_t26)
+    out[5, 7] = -qd3*(-_t23 + _t75 - _t76) - qd4*(_t1*_t10*_t39 - _t1*_t8 - _t3*_t6 - _t56) - qd5*(_t0*_t1*_t3*_t5 - _t22*_t67 - _t24*_t90 - _t3*_t77 - _t64*_t90)
+    out[5, 8] = _t74*qd3 - qd4*(_t0*_t65 + _t1*_t24 - _t27*_t41 + _t52) - qd5*(_t1*_t2*_t3*_t4 - _t21*_t71 - _t3*_t92 - _t68*_t90 - _t8*_t90)
+    out[5, 9] = -qd3*(-_t66 - _t70) - qd4*(-_t3*_t35 - _t91 + _t94) - qd5*(_t0*_t1*_t77 + _t1*_t93 + _t12*_t21 + _t3*_t38 + _t3*_t70)
+    return out
+
+
+def momentum_remainder_regressor_batch(
+    q: numpy.ndarray,
+    qd: numpy.ndarray,
+    gravity: float,
+) -> numpy.ndarray:
+    """Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.
+
+    Args:
+        q: (N, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+        qd: (N, 6) velocity q̇ (m/s, rad/s)
+        gravity: float gravitational acceleration along −z (m/s²)
+
+    Returns:
+        (N, 6, 10) array.
+
+    Total ops: 484
+    """
+    N = q.shape[0]
+    # Inputs
+    q3 = q[:, 3]
+    q4 = q[:, 4]
+    q5 = q[:, 5]
+    qd0 = qd[:, 0]
+    qd1 = qd[:, 1]
+    qd2 = qd[:, 2]
+    qd3 = qd[:, 3]
+    qd4 = qd[:, 4]
+    qd5 = qd[:, 5]
+    # Intermediate terms
+    _t0 = numpy.cos(q3)
+    _t1 = numpy.cos(q4)
+    _t2 = numpy.sin(q3)
+    _t3 = numpy.sin(q4)
+    _t4 = -_t3*qd5 + qd3
+    _t5 = -_t4
+    _t6 = _t2*_t5
+    _t7 = _t1*_t6
+    _t8 = _t0*qd4
+    _t9 = _t1*qd5
+    _t10 = _t2*_t9 + _t8
+    _t11 = -_t10
+    _t12 = _t11*_t3
+    _t13 = numpy.cos(q5)
+    _t14 = _t1*_t11
+    _t15 = numpy.sin(q5)
+    _t16 = _t13*_t2
+    _t17 = _t0*_t15 - _t16*_t3
+    _t18 = _t0*_t13
+    _t19 = _t15*_t2
+    _t20 = -_t18 - _t19*_t3
+    _t21 = _t1*_t2
+    _t22 = _t0*_t1
+    _t23 = _t22*_t4
+    _t24 = _t2*qd4
+    _t25 = -_t0*_t9 + _t24
+    _t26 = _t25*_t3
+    _t27 = _t1*_t25
+    _t28 = -_t0*_t15*_t3 + _t16
+    _t29 = -_t18*_t3 - _t19
+    _t30 = -_t25
+    _t31 = _t2*_t30
+    _t32 = _t2*_t4
+    _t33 = _t2*_t25
+    _t34 = _t0*_t10
+    _t35 = _t33 - _t34
+    _t36 = _t10*_t21
+    _t37 = _t22*_t25
+    _t38 = _t36 + _t37
+    _t39 = _t2**2
+    _t40 = _t1*gravity
+    _t41 = _t0**2
+    _t42 = _t0*qd3
+    _t43 = _t0*_t5
+    _t44 = _t42 + _t43
+    _t45 = _t2*qd3
+    _t46 = -_t45 - _t6
+    _t47 = _t33 + _t34
+    _t48 = _t1*_t47
+    _t49 = _t3*gravity
+    _t50 = _t3*_t42
+    _t51 = _t1*_t39
+    _t52 = _t30*_t51
+    _t53 = _t0*_t11
+    _t54 = _t11*_t2
+    _t55 = _t3*_t45
+    _t56 = _t14*_t41
+    _t57 = _t1*qd3
+    _t58 = _t0*_t32
+    _t59 = _t2*_t43
+    _t60 = _t1*_t41
+    _t61 = _t45*_t8
+    _t62 = _t39*qd3
+    _t63 = _t41*qd3
+    _t64 = _t2*_t34
+    _t65 = _t3*_t4
+    _t66 = _t14*_t2
+    _t67 = -_t65 + _t66
+    _t68 = _t0*_t33
+    _t69 = _t3*_t5
+    _t70 = _t22*_t30
+    _t71 = -_t69 + _t70
+    _t72 = _t3*_t31
+    _t73 = _t1*_t45 + _t3*_t8
+    _t74 = _t7 + _t73
+    _t75 = _t1*_t42
+    _t76 = _t24*_t3
+    _t77 = _t75 - _t76
+    _t78 = _t1*_t43 + _t77
+    _t79 = _t36 - _t37
+    _t80 = _t1*_t79
+    _t81 = _t1*qd4
+    _t82 = _t1*_t53 + _t81
+    _t83 = _t69 + _t70
+    _t84 = -_t12 - _t73
+    _t85 = _t1*_t84
+    _t86 = _t1*_t2*_t25 - _t81
+    _t87 = -_t26 - _t77
+    _t88 = -_t65 - _t66
+    _t89 = _t1*_t87
+    _t90 = _t1**2
+    _t91 = _t2*_t77
+    _t92 = -_t73
+    _t93 = _t2*_t92
+    _t94 = _t0*_t92
+    # Outputs
+    _out1 = _t0*_t1*gravity - qd0*(-_t13*_t14 - _t17*_t5) - qd1*(-_t14*_t15 - _t20*_t5) - qd2*(_t12 + _t7)
+    _out2 = -_t21*gravity - qd0*(-_t13*_t27 + _t29*_t4) - qd1*(-_t15*_t27 + _t28*_t4) - qd2*(-_t23 + _t26)
+    _out3 = _t0*_t1*_t11*qd5 - _t11*_t24
+    _out4 = _t30*_t8 + _t31*_t9
+    _out5 = _t0*_t1*_t5*qd5 - _t24*_t5
+    _out6 = _t32*_t9 + _t4*_t8
+    _out7 = -_t35*qd4 + _t38*qd5
+    _out8 = -_t39*_t40 - _t40*_t41 - qd0*(-_t13*_t48 + _t17*_t44 + _t29*_t46) - qd1*(-_t15*_t48 + _t20*_t44 + _t28*_t46) - qd2*(-_t21*_t44 - _t22*_t46 + _t3*_t47)
+    _out9 = -_t2*_t49 - qd0*(_t0*_t1*_t13*qd3 - _t17*_t31 - _t29*_t54) - qd1*(_t0*_t1*_t15*qd3 - _t20*_t31 - _t28*_t54) - qd2*(_t21*_t53 - _t50 + _t52)
+    _out10 = -_t0*_t49 - qd0*(_t0*_t17*_t25 - _t16*_t57 - _t29*_t53) - qd1*(_t0*_t20*_t25 - _t19*_t57 - _t28*_t53) - qd2*(-_t22*_t33 + _t55 + _t56)
+    _out11 = -qd4*(_t58 + _t59) - qd5*(-_t4*_t60 + _t5*_t51)
+    _out12 = -_t10*_t45 + _t61 - qd5*(-_t1*_t62 - _t10*_t2*_t3)
+    _out13 = _t0*_t25*qd3 - _t61 - qd5*(_t0*_t25*_t3 - _t1*_t63)
+    _out14 = -qd3*(_t2*_t4 - _t45) - qd4*(_t2*_t53 + _t64) - qd5*(-_t10*_t60 + _t2*_t67 + _t55)
+    _out15 = _t44*qd3 - qd4*(_t0*_t31 + _t68) - qd5*(-_t0*_t71 + _t27*_t39 + _t50)
+    _out16 = -qd3*(_t31 - _t53) - qd4*(_t62 - _t63) - qd5*(_t0*_t11*_t3 - 2*_t21*_t42 - _t72)
+    _out17 = -qd0*(-_t13*_t80 + _t17*_t74 + _t29*_t78) - qd1*(-_t15*_t80 + _t20*_t74 + _t28*_t78) - qd2*(-_t21*_t74 - _t22*_t78 + _t3*_t79)
+    _out18 = -qd0*(-_t13*_t85 + _t17*_t83 + _t29*_t82) - qd1*(-_t15*_t85 + _t20*_t83 + _t28*_t82) - qd2*(-_t21*_t83 - _t22*_t82 + _t3*_t84)
+    _out19 = -qd0*(-_t13*_t89 + _t17*_t86 + _t29*_t88) - qd1*(-_t15*_t89 + _t20*_t86 + _t28*_t88) - qd2*(-_t21*_t86 - _t22*_t88 + _t3*_t87)
+    _out20 = _t1*qd3*qd4 - qd4*(_t1*_t39*_t4 - _t5*_t60) - qd5*(_t1*_t3*qd4 - _t58*_t90 - _t59*_t90)
+    _out21 = _t0*_t1*_t10*qd3 - qd4*(_t0*_t77 - _t12*_t2) - qd5*(_t1*_t3*_t34 + _t1*_t91 + _t12*_t22)
+    _out22 = _t1*_t2*_t25*qd3 - qd4*(_t0*_t3*_t30 - _t93) - qd5*(_t1*_t72 + _t1*_t94 + _t21*_t26)
+    _out23 = -qd3*(-_t23 + _t75 - _t76) - qd4*(_t1*_t10*_t39 - _t1*_t8 - _t3*_t6 - _t56) - qd5*(_t0*_t1*_t3*_t5 - _t22*_t67 - _t24*_t90 - _t3*_t77 - _t64*_t90)
+    _out24 = _t74*qd3 - qd4*(_t0*_t65 + _t1*_t24 - _t27*_t41 + _t52) - qd5*(_t1*_t2*_t3*_t4 - _t21*_t71 - _t3*_t92 - _t68*_t90 - _t8*_t90)
+    _out25 = -qd3*(-_t66 - _t70) - qd4*(-_t3*_t35 - _t91 + _t94) - qd5*(_t0*_t1*_t77 + _t1*_t93 + _t12*_t21 + _t3*_t38 + _t3*_t70)
+    del _t0, _t1, _t2, _t3, _t4, _t5, _t6, _t7, _t8, _t9, _t10, _t11, _t12, _t13, _t14, _t15, _t16, _t17, _t18, _t19, _t20, _t21, _t22, _t23, _t24, _t25, _t26, _t27, _t28, _t29, _t30, _t31, _t32, _t33, _t34, _t35, _t36, _t37, _t38, _t39, _t40, _t41, _t42, _t43, _t44, _t45, _t46, _t47, _t48, _t49, _t50, _t51, _t52, _t53, _t54, _t55, _t56, _t57, _t58, _t59, _t60, _t61, _t62, _t63, _t64, _t65, _t66, _t67, _t68, _t69, _t70, _t71, _t72, _t73, _t74, _t75, _t76, _t77, _t78, _t79, _t80, _t81, _t82, _t83, _t84, _t85, _t86, _t87, _t88, _t89, _t90, _t91, _t92, _t93, _t94
+    out = numpy.zeros((N, 6, 10))
+    out[:, 2, 0] = gravity
+    out[:, 3, 2] = _out1
+    out[:, 3, 3] = _out2
+    out[:, 3, 5] = _out3
+    out[:, 3, 6] = _out4
+    out[:, 3, 7] = _out5
+    out[:, 3, 8] = _out6
+    out[:, 3, 9] = _out7
+    out[:, 4, 1] = _out8
+    out[:, 4, 2] = _out9
+    out[:, 4, 3] = _out10
+    out[:, 4, 4] = _out11
+    out[:, 4, 5] = _out12
+    out[:, 4, 6] = _out13
+    out[:, 4, 7] = _out14
+    out[:, 4, 8] = _out15
+    out[:, 4, 9] = _out16
+    out[:, 5, 1] = _out17
+    out[:, 5, 2] = _out18
+    out[:, 5, 3] = _out19
+    out[:, 5, 4] = _out20
+    out[:, 5, 5] = _out21
+    out[:, 5, 6] = _out22
+    out[:, 5, 7] = _out23
+    out[:, 5, 8] = _out24
+    out[:, 5, 9] = _out25
     return out

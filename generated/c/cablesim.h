@@ -552,6 +552,50 @@ void cablesim_dynamics_mechanical_energy(const double q[6], const double qd[6], 
  */
 void cablesim_dynamics_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out);
 
+/* Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   out: (6, 7) row-major, entry (r, c) at out[7*r + c]
+ *
+ * Total ops: 65
+ */
+void cablesim_dynamics_momentum_regressor(const double q[6], const double qd[6], double out[42]);
+
+/* Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   out: (count, 42): state k's output at out + 42*k, (6, 7) row-major, entry (r, c) at out[7*r + c]
+ *
+ * Total ops: 65 per state
+ */
+void cablesim_dynamics_momentum_regressor_batch(size_t count, const double *q, const double *qd, double *out);
+
+/* Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6, 7) row-major, entry (r, c) at out[7*r + c]
+ *
+ * Total ops: 278
+ */
+void cablesim_dynamics_momentum_remainder_regressor(const double q[6], const double qd[6], double gravity, double out[42]);
+
+/* Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 42): state k's output at out + 42*k, (6, 7) row-major, entry (r, c) at out[7*r + c]
+ *
+ * Total ops: 278 per state
+ */
+void cablesim_dynamics_momentum_remainder_regressor_batch(size_t count, const double *q, const double *qd, double gravity, double *out);
+
 /* ---- newton_euler: The paper's Newton-Euler form (eqs. 9-15, body-frame moments): blkdiag(I3, Pᵀ) times it gives the generalised form. */
 
 /* ρ = [m, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]
@@ -864,6 +908,50 @@ void cablesim_dynamics_rho10_mechanical_energy(const double q[6], const double q
  * Total ops: 101 per state
  */
 void cablesim_dynamics_rho10_mechanical_energy_batch(size_t count, const double *q, const double *qd, const double *params, size_t params_stride, double gravity, double *out);
+
+/* Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   out: (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 180
+ */
+void cablesim_dynamics_rho10_momentum_regressor(const double q[6], const double qd[6], double out[60]);
+
+/* Regressor Y_p(q, q̇) of the generalised momentum: Y_p ρ = M q̇. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   out: (count, 60): state k's output at out + 60*k, (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 180 per state
+ */
+void cablesim_dynamics_rho10_momentum_regressor_batch(size_t count, const double *q, const double *qd, double *out);
+
+/* Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g.
+ *
+ *   q: (6,) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (6,) velocity q̇ (m/s, rad/s)
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 484
+ */
+void cablesim_dynamics_rho10_momentum_remainder_regressor(const double q[6], const double qd[6], double gravity, double out[60]);
+
+/* Regressor Y_r(q, q̇) with Y_r ρ = g − Cᵀ q̇, so that d/dt(Y_p ρ) + Y_r ρ = M q̈ + c + g. Batch of `count` states.
+ *
+ *   count: number of states in the batch
+ *   q: (count, 6) pose [x, y, z, θ1, θ2, θ3] of the platform's reference point (m, rad)
+ *   qd: (count, 6) velocity q̇ (m/s, rad/s)
+ *   gravity: gravitational acceleration along −z (m/s²)
+ *   out: (count, 60): state k's output at out + 60*k, (6, 10) row-major, entry (r, c) at out[10*r + c]
+ *
+ * Total ops: 484 per state
+ */
+void cablesim_dynamics_rho10_momentum_remainder_regressor_batch(size_t count, const double *q, const double *qd, double gravity, double *out);
 
 /* ---- newton_euler_rho10: The Newton-Euler form of the 10-parameter model (world-frame force, body-frame moment about O); blkdiag(I3, Pᵀ) times it gives `dynamics_rho10`. K_NE is that of `newton_euler`. */
 

@@ -125,6 +125,14 @@ SPEC = [
         ("mechanical_energy", sp.Matrix([TEN.kinetic_energy, TEN.potential_energy]),
          ("q", "qd", "params", "gravity")),
     )],
+    # composite adaptation's regressors: of the momentum M q̇, and of g − Cᵀ q̇
+    *[Spec(module, name, expression, arguments, parameters=body.parameters.name)
+      for module, body in ((dynamics, model.RIGID_BODIES["rho7"]), (dynamics_rho10, TEN))
+      for name, expression, arguments in (
+        ("momentum_regressor", (body.mass_matrix * model.qd).jacobian(body.parameters.symbols), ("q", "qd")),
+        ("momentum_remainder_regressor", (body.gravity_vector - body.coriolis_matrix.T * model.qd).jacobian(
+            body.parameters.symbols), ("q", "qd", "gravity")),
+    )],
 ]
 IDS = [f"{s.module.__name__.rsplit('.', 1)[-1]}.{s.name}" for s in SPEC]
 

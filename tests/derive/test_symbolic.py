@@ -326,6 +326,19 @@ def test_slotine_li_regressor_times_params(body):
     assert_zero(body.slotine_li_regressor * body.parameters.symbols - forces)
 
 
+@each_model
+def test_momentum_regressors_rebuild_the_regressor_without_acceleration(body):
+    """Composite adaptation's filtered model: d/dt Y_p(q, q̇) + Y_r(q, q̇) = Y(q, q̇, q̈), the
+    time derivative along q̇ and q̈ (Y_p ρ = M q̇ is the momentum, Y_r ρ = g − Cᵀ q̇)."""
+    regressors = model.momentum_regressors(body)
+    rho = body.parameters.symbols
+    assert_zero(regressors.momentum * rho - body.mass_matrix * model.qd)
+    momentum_rate = model.time_derivative(regressors.momentum) + sum(
+        (regressors.momentum.diff(v) * a for v, a in zip(model.qd, model.qdd, strict=True)),
+        sp.zeros(*regressors.momentum.shape))
+    assert_zero(momentum_rate + regressors.remainder - body.regressor)
+
+
 # ------------------------------------------- the 10-parameter model and the 7-parameter one
 _RHO7, _RHO10 = model.RIGID_BODIES["rho7"], model.RIGID_BODIES["rho10"]
 _AT_CENTRE = {h: 0 for h in _RHO10.parameters.first_moment}  # c = 0: O is the centre of mass
