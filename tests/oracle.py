@@ -7,7 +7,9 @@ or a controller sampled every ``control_period`` steps with its command held and
 advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command that missed its wrench or
 was clipped (or, with gains.adaptation.saturation = "deficit", adapted with the error of the
 wrench deficit removed), the robust modifications of gains.adaptation (leakage towards ρ₀,
-the dead zone), and a step counts as clamped when a command is at or beyond a limit. Ideal
+the dead zone), composite adaptation of Slotine-Li (its filters built from M, C and g at unit
+parameters, not from the momentum kernels), and a step counts as clamped when a command is
+at or beyond a limit. Ideal
 sensors and winches, no events. Slow (a Python call
 per stage): runs of a fraction of a second.
 """
@@ -37,11 +39,48 @@ class Stop(Exception):
         self.cause = cause
 
 
+class CompositeFilter:
+    """Composite adaptation's filters (docs/model.md): τ_f = F[K clip(u)] and
+    W = F[d/dt Y_p] + F[Y_r], F = λ_f/(s + λ_f) advanced over each period for its input's
+    mean there (the momentum's difference quotient, the trapezoid of Y_r and of K clip(u)),
+    Y_p ρ = M q̇ and Y_r ρ = g − Cᵀ q̇ assembled column by column from M, C, g at the unit
+    parameter vectors."""
+
+    def __init__(self, robot: CableRobot, bandwidth: float) -> None:
+        self.robot, self.bandwidth = robot, bandwidth
+        size = robot.model.size
+        self.regressor, self.wrench = np.zeros((6, size)), np.zeros(6)
+        self.last: tuple | None = None  # (Y_p, Y_r, clip(u), K clip(u)) at the last sample
+
+    def columns(self, q, qd):
+        robot, units = self.robot, np.eye(self.robot.model.size)
+        momentum = np.column_stack([robot.mass_matrix(q, e) @ qd for e in units])
+        remainder = np.column_stack([robot.gravity_vector(q, e) - robot.coriolis_matrix(q, qd, e).T @ qd
+                                     for e in units])
+        return momentum, remainder
+
+    def sample(self, q, qd, tensions, period):
+        robot = self.robot
+        momentum, remainder = self.columns(q, qd)
+        structure = robot.structure_matrix(q)
+        given = np.clip(tensions, robot.tension_min, robot.tension_max)
+        if self.last is not None:
+            last_momentum, last_remainder, last_given, last_applied = self.last
+            gain = -math.expm1(-self.bandwidth * period)
+            self.regressor = (1 - gain) * self.regressor + gain * (
+                (momentum - last_momentum) / period + 0.5 * (remainder + last_remainder))
+            self.wrench = (1 - gain) * self.wrench + gain * 0.5 * (last_applied + structure @ last_given)
+        self.last = momentum, remainder, given, structure @ given
+
+
 class NumpyLaw:
     """inverse-dynamics, adaptive or slotine-li, from the gains (docs/model.md)."""
 
     def __init__(self, name: str, robot: CableRobot, gains, reference=None) -> None:
         self.name, self.robot, self.gains = name, robot, gains
+        a = gains.adaptation
+        self.composite = a.composite and name == "slotine-li"
+        self.filter = CompositeFilter(robot, a.filter_bandwidth) if self.composite else None
         self.reference = reference  # ρ₀ of a leakage; run() sets the initial estimate if None
         self.adapts_unrealised = gains.adaptation.saturation == "deficit"
         if name == "adaptive":
@@ -83,10 +122,16 @@ class NumpyLaw:
             return np.zeros_like(estimate)
         a = g.adaptation
         size = float(np.linalg.norm(law_error))
-        if a.dead_zone and size <= a.dead_zone:
+        inside = bool(a.dead_zone and size <= a.dead_zone)
+        if inside and not self.composite:
             return np.zeros_like(estimate)
-        leakage = {"none": 0.0, "sigma": a.sigma, "e": a.nu * size}[a.modification]
-        return -(g.gamma_inv * (regressor.T @ law_error + leakage * (estimate - self.reference)))
+        gradient = np.zeros_like(estimate) if inside else regressor.T @ law_error
+        if self.composite:  # Wᵀ R (W ρ̂ − τ_f), R = r K_D⁻¹; the dead zone stops the tracking term only
+            w = self.filter.regressor
+            prediction = a.prediction_gain * (w @ estimate - self.filter.wrench) / g.slotine_kd
+            gradient = gradient + w.T @ prediction
+        leakage = 0.0 if inside else {"none": 0.0, "sigma": a.sigma, "e": a.nu * size}[a.modification]
+        return -(g.gamma_inv * (gradient + leakage * (estimate - self.reference)))
 
     def deficit(self, q, qd, desired, estimate, tensions):
         """Δw = w − K clip(u): what the cables, at the law's robot's limits, did not give."""
@@ -199,6 +244,8 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
                 qdd3, r3, _, _, c3, _ = stage(t + h, q3, qd3, estimate + h * r2)
                 q4, qd4 = q + dt * (qd + h * qdd2), qd + dt * qdd3
                 qdd4, r4, _, _, c4, _ = stage(t + dt, q4, qd4, estimate + dt * r3)
+                if law.composite and control_period and k % control_period == 0:
+                    law.filter.sample(q, qd, held[0], control_period * dt)
                 if adaptive and control_period and k % control_period == 0 and (
                         (realised := held[1] and not clipped) or law.adapts_unrealised):
                     deficit = None if realised else law.deficit(q, qd, desired(t), estimate, held[0])

@@ -43,7 +43,9 @@ Robust modifications of both adaptive laws (:class:`Adaptation`, a robot file's
 ``[control.adaptation]``, docs/model.md): a leakage towards the initial estimate ρ₀
 (σ- or e-modification), a dead zone on the law's error (:func:`dead_zone_for_noise` sizes
 it from the pose sensor's noise), and adaptation from commands the cables did not realise
-with the wrench deficit's error removed. None is on by default.
+with the wrench deficit's error removed; and composite adaptation of Slotine-Li (Slotine
+and Li 1989): the tracking term plus the prediction error of a filtered model that needs no
+measured acceleration. None is on by default.
 """
 
 from __future__ import annotations
@@ -238,6 +240,7 @@ SATURATIONS = ("freeze", "deficit")  # a command not realised: ρ̂ not adapted,
 SENSOR_NOISE = "sensor-noise"  # dead_zone sized by dead_zone_for_noise from the run's pose sensor
 DEAD_ZONE_FACTOR = 3.0  # the zone, in root-mean-squares of |ε| that the sensor noise alone makes
 MAX_DEAD_ZONE_FACTOR = 100.0
+MAX_FILTER_HZ = 1e6  # composite adaptation's filter; the control rate bounds it below rate_hz / 2
 
 
 @dataclass(frozen=True)
@@ -252,8 +255,15 @@ class Adaptation:
     |ε| of the sensor noise, :func:`dead_zone_for_noise`, resolved when the scenario makes
     its controller); ``saturation`` "freeze" does not adapt from a command the cables did
     not realise (today's rule, docs/loop.md), "deficit" adapts from it on ε with the error
-    of the wrench deficit removed. The default is today's laws, bit for bit. Raises
-    ValueError naming the field, its value and its limit."""
+    of the wrench deficit removed. ``composite`` (Slotine-Li only, a sampled controller)
+    adds the prediction error of the model filtered at ``filter_hz``,
+
+        ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f) + ℓ (ρ̂ − ρ₀)),   R = ``prediction_gain`` · K_D⁻¹,
+
+    W and τ_f the regressor and the cables' wrench K clip(u) through λ_f / (s + λ_f),
+    λ_f = 2π ``filter_hz`` (W from the momentum, without q̈; cablesim_loop.h's cs_filter);
+    the dead zone then stops the tracking term only. The default is today's laws, bit for
+    bit. Raises ValueError naming the field, its value and its limit."""
 
     modification: str = "none"
     sigma: float = 0.0  # σ of modification "sigma", in the units of Wᵀ ε per unit of ρ
@@ -261,6 +271,9 @@ class Adaptation:
     dead_zone: float | str = 0.0  # |ε| at or below it: no adaptation; 0: none
     dead_zone_factor: float = DEAD_ZONE_FACTOR  # with dead_zone = SENSOR_NOISE
     saturation: str = "freeze"
+    composite: bool = False  # Slotine-Li's prediction error term
+    filter_hz: float = 0.0  # Hz, the filters' bandwidth λ_f / 2π, with composite
+    prediction_gain: float = 0.0  # r of R = r K_D⁻¹ (dimensionless), with composite
 
     def __post_init__(self) -> None:
         for field, choices in (("modification", MODIFICATIONS), ("saturation", SATURATIONS)):
@@ -294,11 +307,42 @@ class Adaptation:
         factor = checks.finite_scalar("adaptation.dead_zone_factor", self.dead_zone_factor)
         object.__setattr__(self, "dead_zone_factor", float(checks.in_range(
             "adaptation.dead_zone_factor", factor, 0.0, MAX_DEAD_ZONE_FACTOR, open_low=True)))
+        if not isinstance(self.composite, bool):
+            raise ValueError(f"adaptation.composite must be true or false, got "
+                             f"{checks.short(self.composite)}")
+        for field, high, unit in (("filter_hz", MAX_FILTER_HZ, "Hz"), ("prediction_gain", MAX_GAIN, "")):
+            value = float(checks.in_range(f"adaptation.{field}", checks.finite_scalar(
+                f"adaptation.{field}", getattr(self, field)), 0.0, high, unit=unit))
+            object.__setattr__(self, field, value)
+            if self.composite and value <= 0:
+                raise ValueError(f"adaptation.{field} must be positive (above 0, at most {high:g}"
+                                 f"{' ' + unit if unit else ''}) with composite = true, got {value:g}")
+            if not self.composite and value != 0:
+                raise ValueError(f"adaptation.{field} = {value:g} sets composite adaptation, but composite "
+                                 "is false: set composite = true or leave it out")
 
     @property
     def leakage(self) -> float:
         """σ or ν, whichever the modification uses (0 for none)."""
         return {"sigma": self.sigma, "e": self.nu}.get(self.modification, 0.0)
+
+    @property
+    def filter_bandwidth(self) -> float:
+        """λ_f = 2π filter_hz (rad/s) of composite adaptation's filters."""
+        return 2 * math.pi * self.filter_hz
+
+    def check_rate(self, rate_hz: float | None) -> None:
+        """ValueError unless composite adaptation's filters can run at a controller's rate:
+        one sample per control period (rate_hz, not None) and filter_hz below rate_hz / 2."""
+        if not self.composite:
+            return
+        if rate_hz is None:
+            raise ValueError("adaptation.composite = true needs a sampled controller (control.rate_hz, or "
+                             "rate_hz of the controller): its filters advance once per control period, "
+                             "got a controller at every RK stage")
+        if self.filter_hz >= rate_hz / 2:
+            raise ValueError(f"adaptation.filter_hz must be below half the control rate ({rate_hz / 2:g} Hz "
+                             f"at rate_hz = {rate_hz:g}), got {self.filter_hz:g} Hz")
 
     @property
     def is_default(self) -> bool:

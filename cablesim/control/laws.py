@@ -152,12 +152,21 @@ class Controller:
             raise ValueError(f"gains.adaptation.dead_zone = {adaptation.dead_zone!r} is sized from a run's "
                              "sensors: cablesim.sim.scenario.controller_for does it for a robot file, or "
                              "give the zone as a number (cablesim.control.gains.dead_zone_for_noise)")
+        self.composite = adaptation.composite and self.adaptive  # inverse dynamics does not adapt
+        if self.composite:
+            if self.name != "slotine-li":
+                raise ValueError(f"gains.adaptation.composite = true is composite adaptation of Slotine-Li; "
+                                 f"the {self.name} law has none: use slotine-li or composite = false")
+            if self.rate_hz is not None:
+                adaptation.check_rate(self.rate_hz)
+        composite = ({"filter_bandwidth": adaptation.filter_bandwidth,
+                      "prediction_gain": adaptation.prediction_gain} if self.composite else {})
         self.law = calls.Law(self.name, robot, n_params=robot.model.size, kp=gains.kp, kd=gains.kd,
                              bt_p=self._prepare(), gamma_inv=gains.gamma_inv,
                              slotine_lambda=gains.slotine_lambda, slotine_kd=gains.slotine_kd,
                              min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue,
                              modification=adaptation.modification, leakage=adaptation.leakage,
-                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation)
+                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation, **composite)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
@@ -234,13 +243,16 @@ class Controller:
         return rate
 
     def update(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: Sequence[ArrayLike],
-               dt: float, unrealised: ArrayLike | None = None) -> None:
+               dt: float, unrealised: ArrayLike | None = None, tensions: ArrayLike | None = None) -> None:
         """Advance the own estimate over one controller period dt with the measured
         acceleration, ρ̂ ← Π(ρ̂ + dt ρ̂̇), the sampled law the simulator runs too. After a
         command the cables did not realise (not ``feasible``, or clipped by a winch) pass
         its tensions as ``unrealised``: the estimate is then left alone, or with
         gains.adaptation.saturation = "deficit" adapted with the deficit's error removed,
-        as the simulator does."""
+        as the simulator does. Composite adaptation (gains.adaptation.composite) first
+        advances its filters to this sample, so it needs the command's ``tensions`` (or
+        ``unrealised``) at every sample, realised or not, and the same dt each time (the
+        filters' period); ValueError without them."""
         q, qd, motion, rho = self._inputs(q, qd, desired, None)
         acceleration = _acceleration(qdd)
         dt = checks.finite_scalar("dt", dt)
@@ -251,6 +263,14 @@ class Controller:
                                        "the command's tensions")
         if not self.adaptive:
             return
+        if self.composite:
+            held = unrealised if tensions is None else checks.vector(
+                "tensions", tensions, self.robot.n_cables, "the command's tensions")
+            if held is None:
+                raise ValueError("composite adaptation filters the wrench of the command held from this "
+                                 "sample: pass its tensions (tensions=command.tensions, or unrealised=)")
+            status = self.law.sample_filter(q, qd, held, dt)
+            self._status(status, q, qd, motion, rho, acceleration)
         status, updated = self.law.update(q, qd, acceleration, motion, rho, dt, unrealised)
         if status == NOT_FINITE:
             raise ValueError(f"q, qd, qdd, desired and dt drive the estimate out of the finite range: "

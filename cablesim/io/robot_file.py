@@ -49,6 +49,7 @@ from cablesim.control.gains import (
     DEAD_ZONE_FACTOR,
     GAIN_SIZES,
     MAX_DEAD_ZONE_FACTOR,
+    MAX_FILTER_HZ,
     MAX_GAIN,
     MIN_GAIN,
     MODIFICATIONS,
@@ -348,6 +349,11 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     if gains is not None:
         gains = None if adaptation is None else dataclasses.replace(gains, adaptation=adaptation)
     loop = _loop(read, data, control, n, params)
+    if adaptation is not None and loop is not None:
+        try:
+            adaptation.check_rate(loop.control_rate_hz)
+        except ValueError as error:
+            read.problems.append(f"control.{error}")
     if folder is None:  # where a trajectory file's relative name resolves
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
     trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, Path(folder))
@@ -456,6 +462,14 @@ def _adaptation(read: _Reader, table: dict) -> Adaptation | None:
     }
     for key in ("sigma", "nu"):
         fields[key] = read.number(table, key, f"{path}.{key}", 0.0, 0.0, MAX_GAIN)
+    fields["composite"] = table.get("composite", False)
+    if not isinstance(fields["composite"], bool):
+        read.problem(f"{path}.composite", f"expected true or false, got {checks.short(fields['composite'])}")
+        fields["composite"] = None
+    fields["filter_hz"] = read.number(table, "filter_hz", f"{path}.filter_hz", 0.0, 0.0, MAX_FILTER_HZ,
+                                      unit="Hz")
+    fields["prediction_gain"] = read.number(table, "prediction_gain", f"{path}.prediction_gain", 0.0, 0.0,
+                                            MAX_GAIN)
     if isinstance(table.get("dead_zone"), str):  # sized from the run's sensors
         fields["dead_zone"] = read.text(table, "dead_zone", f"{path}.dead_zone", None,
                                         choices=(SENSOR_NOISE,))
@@ -463,7 +477,7 @@ def _adaptation(read: _Reader, table: dict) -> Adaptation | None:
         fields["dead_zone"] = read.number(table, "dead_zone", f"{path}.dead_zone", 0.0, 0.0, MAX_GAIN)
     if any(value is None for value in fields.values()):
         return None
-    try:  # what needs two fields: a leakage with its modification
+    try:  # what needs two fields: a leakage with its modification, a filter with composite
         return Adaptation(**fields)
     except ValueError as error:
         read.problems.append(f"control.{error}")

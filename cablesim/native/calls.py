@@ -153,14 +153,25 @@ class Law:
             adaptive laws (cablesim_loop.h, docs/model.md): "none", "sigma" or "e" with its
             σ or ν, the dead zone on |ε| (0: none), "freeze" or "deficit"; ρ₀ is set by
             :meth:`set_reference`.
+        filter_bandwidth, prediction_gain: composite adaptation of Slotine-Li (cs_filter):
+            λ_f (rad/s) and the weight r of R = r K_D⁻¹; None: off. The law then holds its
+            filters (:attr:`filter`, from zero), advanced by :meth:`sample_filter`, which
+            every rate and update reads.
     """
 
     def __init__(self, kind: str, robot: RobotFields, *, n_params: int, kp: ArrayLike, kd: ArrayLike,
                  bt_p: ArrayLike | None, gamma_inv: ArrayLike, slotine_lambda: ArrayLike,
                  slotine_kd: ArrayLike, min_mass: float, min_inertia_eigenvalue: float,
                  modification: str = "none", leakage: float = 0.0, dead_zone: float = 0.0,
-                 saturation: str = "freeze") -> None:
+                 saturation: str = "freeze", filter_bandwidth: float | None = None,
+                 prediction_gain: float | None = None) -> None:
         s = _law_struct(n_params, min_mass, min_inertia_eigenvalue)
+        if (filter_bandwidth is None) != (prediction_gain is None):
+            raise ValueError("composite adaptation needs both filter_bandwidth and prediction_gain, got "
+                             f"{filter_bandwidth!r} and {prediction_gain!r}")
+        if filter_bandwidth is not None and prediction_gain is not None:
+            s.composite = 1
+            s.filter_bandwidth, s.prediction_gain = float(filter_bandwidth), float(prediction_gain)
         s.modification, s.saturation = structs.MODIFICATIONS[modification], structs.SATURATIONS[saturation]
         s.leakage, s.dead_zone = float(leakage), float(dead_zone)
         s.kind = structs.LAWS[kind]
@@ -174,6 +185,7 @@ class Law:
         s.lambda_[:] = _array("slotine_lambda", slotine_lambda, (6,))
         s.slotine_kd[:] = _array("slotine_kd", slotine_kd, (6,))
         self.struct = s
+        self.filter = structs.Filter()
         self.robot = RobotStruct(robot)
         self.n_params, self.n_cables = n_params, robot.n_cables
 
@@ -214,7 +226,8 @@ class Law:
         law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
         qdd, rate = _array("qdd", qdd, (6,)), np.zeros(self.n_params)
         status = lib().cs_estimate_rate(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
-                                        desired.ctypes.data, estimate.ctypes.data, rate.ctypes.data)
+                                        desired.ctypes.data, estimate.ctypes.data, ctypes.byref(self.filter),
+                                        rate.ctypes.data)
         return status, rate
 
     def estimate_rate_unrealised(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike,
@@ -226,7 +239,7 @@ class Law:
         u = _array("tensions", tensions, (self.n_cables,))
         status = lib().cs_estimate_rate_unrealised(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
                                                    desired.ctypes.data, estimate.ctypes.data, u.ctypes.data,
-                                                   rate.ctypes.data)
+                                                   ctypes.byref(self.filter), rate.ctypes.data)
         return status, rate
 
     def update(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike, estimate: ArrayLike,
@@ -238,13 +251,29 @@ class Law:
         qdd, updated = _array("qdd", qdd, (6,)), estimate.copy()  # for C to overwrite
         if unrealised is None:
             status = lib().cs_update(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
-                                     desired.ctypes.data, updated.ctypes.data, float(dt))
+                                     desired.ctypes.data, ctypes.byref(self.filter), updated.ctypes.data,
+                                     float(dt))
         else:
             u = _array("tensions", unrealised, (self.n_cables,))
             status = lib().cs_update_unrealised(law, robot, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data,
-                                                desired.ctypes.data, u.ctypes.data, updated.ctypes.data,
-                                                float(dt))
+                                                desired.ctypes.data, u.ctypes.data, ctypes.byref(self.filter),
+                                                updated.ctypes.data, float(dt))
         return status, updated
+
+    def sample_filter(self, q: ArrayLike, qd: ArrayLike, tensions: ArrayLike, period: float) -> int:
+        """cs_filter_sample: advance a composite law's filters to the sample (q, q̇), the
+        command ``tensions`` (n,) held from it, ``period`` (s) the sample period; status."""
+        q, qd = _array("q", q, (6,)), _array("qd", qd, (6,))
+        u = _array("tensions", tensions, (self.n_cables,))
+        return lib().cs_filter_sample(ctypes.byref(self.struct), ctypes.byref(self.robot.struct),
+                                      ctypes.byref(self.filter), q.ctypes.data, qd.ctypes.data, u.ctypes.data,
+                                      float(period))
+
+    def filtered(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """A composite law's filters now: (W (6, n_params), τ_f (6,), samples taken)."""
+        f = self.filter
+        return (np.array(f.regressor)[:6 * self.n_params].reshape(6, self.n_params), np.array(f.wrench),
+                int(f.samples))
 
     def fields(self) -> dict[str, Any]:
         """The numbers C reads of this law and its robot, as C holds them (for a header that

@@ -54,7 +54,14 @@ class Law(ctypes.Structure):
                 ("slotine_kd", _array(6)),
                 ("min_mass", c_double), ("min_inertia_eigenvalue", c_double),
                 ("modification", c_int64), ("leakage", c_double), ("dead_zone", c_double),
-                ("saturation", c_int64), ("reference", _array(MAX_PARAMS))]
+                ("saturation", c_int64), ("reference", _array(MAX_PARAMS)),
+                ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double)]
+
+
+class Filter(ctypes.Structure):
+    _fields_ = [("regressor", _array(6 * MAX_PARAMS)), ("wrench", _array(6)),
+                ("momentum", _array(6 * MAX_PARAMS)), ("remainder", _array(6 * MAX_PARAMS)),
+                ("tensions", _array(MAX_CABLES)), ("applied", _array(6)), ("samples", c_int64)]
 
 
 class Plant(ctypes.Structure):
@@ -103,8 +110,8 @@ class Summary(ctypes.Structure):
 
 
 STRUCTS: dict[str, type[ctypes.Structure]] = {
-    "cs_robot": Robot, "cs_law": Law, "cs_plant": Plant, "cs_sensors": Sensors, "cs_event": Event,
-    "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary, "cs_limits": Limits}
+    "cs_robot": Robot, "cs_law": Law, "cs_filter": Filter, "cs_plant": Plant, "cs_sensors": Sensors,
+    "cs_event": Event, "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary, "cs_limits": Limits}
 
 _P = c_void_p  # an array's data
 _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
@@ -112,11 +119,14 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_layout": (c_size_t, [POINTER(c_char_p), POINTER(c_size_t), c_size_t]),
     "cs_wrench": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P]),
     "cs_command": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P, _P]),
-    "cs_estimate_rate": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P]),
+    "cs_estimate_rate": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, POINTER(Filter), _P]),
     "cs_project": (None, [POINTER(Law), _P]),
-    "cs_update": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, c_double]),
-    "cs_estimate_rate_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P]),
-    "cs_update_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, c_double]),
+    "cs_update": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, POINTER(Filter), _P, c_double]),
+    "cs_estimate_rate_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P,
+                                            POINTER(Filter), _P]),
+    "cs_update_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, POINTER(Filter), _P,
+                                     c_double]),
+    "cs_filter_sample": (c_int, [POINTER(Law), POINTER(Robot), POINTER(Filter), _P, _P, _P, c_double]),
     "cs_distribute": (c_int, [c_int64, c_int64, _P, _P, _P, _P, _P, c_double, _P, _P, _P, _P]),
     "cs_observer_gains": (None, [c_double, c_double, _P]),
     "cs_forward_kinematics": (c_int, [POINTER(Robot), _P, _P]),

@@ -257,6 +257,8 @@ def simulate(
         per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
+    if controller.composite:  # its filters: one sample a control period
+        controller.gains.adaptation.check_rate(controller.rate_hz)
     c_plant = _plant(plant, dt)
     control_period_steps = 0 if controller.rate_hz is None else _steps_of(
         "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)

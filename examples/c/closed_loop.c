@@ -173,7 +173,7 @@ int main(int argc, char **argv)
         clock_gettime(CLOCK_MONOTONIC, &start);
         /* the q̈ the adaptation measures: the plant's at the sample, under the new command */
         if (cs_plant_acceleration(&plant, TRUE_PARAMS, q, qd, applied, NULL, qdd) != CS_OK
-            || cs_update(&law, &robot, q, qd, qdd, desired_now, est, DT) != CS_OK
+            || cs_update(&law, &robot, q, qd, qdd, desired_now, NULL, est, DT) != CS_OK
             || cs_plant_step(&plant, q, qd, applied, DT) != CS_OK) {
             status = 1;
             break;

@@ -90,7 +90,28 @@ typedef struct {
     double dead_zone;                /* |ε| at or below this: no adaptation; 0: none */
     int64_t saturation;              /* CS_SATURATION_FREEZE (not adapted) or CS_SATURATION_DEFICIT */
     double reference[CS_MAX_PARAMS]; /* ρ₀, where the leakage pulls: the estimate the controller started from */
+    /* Composite adaptation of Slotine-Li (Slotine and Li 1989), off when zero: the tracking
+     * term plus the prediction error of the filtered model (cs_filter, docs/model.md),
+     *   ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f)),  R = prediction_gain · K_D⁻¹,
+     * the dead zone acting on the tracking term only, the leakage as above. */
+    int64_t composite;               /* 1: on (CS_SLOTINE_LI only) */
+    double filter_bandwidth;         /* rad/s, λ_f of the first-order filter λ_f / (s + λ_f) */
+    double prediction_gain;          /* dimensionless weight of the prediction error, > 0 when on */
 } cs_law;
+
+/* The filters of composite adaptation, advanced once per control period by cs_filter_sample
+ * (both start at zero, so that W ρ = τ_f holds from the first sample for the true ρ):
+ *   τ_f = F[K u],  W = F[d/dt Y_p] + F[Y_r],  F = λ_f / (s + λ_f),
+ * Y_p ρ = M q̇ the momentum and Y_r ρ = g − Cᵀ q̇ (generated kernels): Y(q, q̇, q̈) without q̈. */
+typedef struct {
+    double regressor[6 * CS_MAX_PARAMS]; /* W, 6 × n_params */
+    double wrench[6];                    /* τ_f, N and N·m */
+    double momentum[6 * CS_MAX_PARAMS];  /* Y_p at the last sample */
+    double remainder[6 * CS_MAX_PARAMS]; /* Y_r at the last sample */
+    double tensions[CS_MAX_CABLES];      /* clip(u) of the command held from the last sample */
+    double applied[6];                   /* K(q) clip(u) of it at the last sample */
+    int64_t samples;                     /* taken so far */
+} cs_filter;
 
 /* The true robot with its actuators. */
 typedef struct {
@@ -150,7 +171,8 @@ typedef struct {
     cs_sensors sensors;
     const cs_event *events;          /* sorted by step */
     int64_t n_events;
-    int64_t control_period_steps;    /* 0: control at every RK stage, ρ̂ integrated by RK4 */
+    int64_t control_period_steps;    /* 0: control at every RK stage, ρ̂ integrated by RK4
+                                      * (not for a composite law) */
     int64_t steps;                   /* RK4 steps of the run */
     double dt;                       /* s */
     uint64_t seed;                   /* of the sensor noise */
@@ -213,10 +235,11 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
                double *tensions, double wrench[6], int64_t *feasible);
 
 /* ρ̂̇ (law->n_params entries) at the measured state and acceleration (zero for inverse
- * dynamics). Returns CS_OK or CS_ESTIMATE_SINGULAR. */
+ * dynamics); a composite law adds the prediction error of `filter` (NULL: none yet).
+ * Returns CS_OK or CS_ESTIMATE_SINGULAR. */
 int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                      const double qdd[6], const double desired[18], const double *estimate,
-                     double *rate);
+                     const cs_filter *filter, double *rate);
 
 /* ρ̂̇ as cs_estimate_rate, for a command `tensions` (the model's cables) that the cables did
  * not realise: CS_SATURATION_DEFICIT removes from ε the error that the wrench deficit
@@ -224,7 +247,7 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
  * gives zero. Returns as cs_estimate_rate, or CS_NOT_FINITE for a cable of zero length. */
 int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                                 const double qdd[6], const double desired[18], const double *estimate,
-                                const double *tensions, double *rate);
+                                const double *tensions, const cs_filter *filter, double *rate);
 
 /* The nearest admissible ρ̂ (law->n_params entries), overwritten. 7 parameters: m̂ ≥ min_mass and
  * eig(Î) ≥ min_inertia_eigenvalue (nearest in the Frobenius norm of Î). 10 parameters: the
@@ -237,13 +260,24 @@ void cs_project(const cs_law *law, double *estimate);
 /* The sampled update ρ̂ ← Π(ρ̂ + dt ρ̂̇): what a controller running every dt does, in the
  * simulator and in a user's loop. Returns as cs_estimate_rate. */
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-              const double qdd[6], const double desired[18], double *estimate, double dt);
+              const double qdd[6], const double desired[18], const cs_filter *filter, double *estimate,
+              double dt);
 
 /* The sampled update after a command `tensions` the cables did not realise: with
  * cs_estimate_rate_unrealised's ρ̂̇ (ρ̂ unchanged under CS_SATURATION_FREEZE). */
 int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                          const double qdd[6], const double desired[18], const double *tensions,
-                         double *estimate, double dt);
+                         const cs_filter *filter, double *estimate, double dt);
+
+/* Composite adaptation's filters (law->composite) at a control sample (q, q̇), `tensions`
+ * (the model's cables) the command held from it for `period` s, the sample period: over
+ * the period since the last sample, F advanced exactly for an input held there (factor
+ * a = exp(−λ_f period)), that input the period's mean: the momentum's difference quotient
+ * (the exact mean of d/dt Y_p), Y_r and K(q) clip(u) of the last command by the trapezoid;
+ * that makes W ρ − τ_f second order in the period on a smooth motion. A law that is not composite leaves
+ * the filter alone. Returns CS_OK, or CS_NOT_FINITE for a cable of zero length. */
+int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                     const double qd[6], const double *tensions, double period);
 
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
@@ -293,7 +327,9 @@ int cs_forward_kinematics(const cs_robot *model, const double *lengths, double q
 void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
 
 /* ---------------------------------------------------------------------- the loop */
-/* A run from the setup's initial state; NULL if memory is short. */
+/* A run from the setup's initial state; NULL if memory is short, or for a setup the loop
+ * cannot run (cable or parameter counts; a composite law with control at every RK stage:
+ * its filters advance once per control period). */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K

@@ -45,6 +45,11 @@ static const struct {
     FIELD(cs_law, bt_p), FIELD(cs_law, gamma_inv), FIELD(cs_law, lambda), FIELD(cs_law, slotine_kd),
     FIELD(cs_law, min_mass), FIELD(cs_law, min_inertia_eigenvalue), FIELD(cs_law, modification),
     FIELD(cs_law, leakage), FIELD(cs_law, dead_zone), FIELD(cs_law, saturation), FIELD(cs_law, reference),
+    FIELD(cs_law, composite), FIELD(cs_law, filter_bandwidth), FIELD(cs_law, prediction_gain),
+
+    SIZE(cs_filter), FIELD(cs_filter, regressor), FIELD(cs_filter, wrench), FIELD(cs_filter, momentum),
+    FIELD(cs_filter, remainder), FIELD(cs_filter, tensions), FIELD(cs_filter, applied),
+    FIELD(cs_filter, samples),
 
     SIZE(cs_plant), FIELD(cs_plant, robot), FIELD(cs_plant, n_params), FIELD(cs_plant, params),
     FIELD(cs_plant, saturation_min), FIELD(cs_plant, saturation_max), FIELD(cs_plant, time_constant),

@@ -4,7 +4,8 @@
  *   the paper's law    the same control, ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P_L ξ, Φ = M(q, ρ̂)⁻¹ Y(q, q̇, q̈)
  *                      with the measured q̈, ξ = [q̃; q̃̇];
  *   Slotine-Li         q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s,
- *                      ρ̂̇ = −Γ⁻¹ Yᵀ s (the skew-consistent Coriolis matrix);
+ *                      ρ̂̇ = −Γ⁻¹ Yᵀ s (the skew-consistent Coriolis matrix), or composite
+ *                      ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f)) with the filters of cs_filter_sample;
  *
  * each with the 7-parameter ρ̂ of a platform posed at its centre of mass or the 10-parameter
  * ρ̂ of one posed at a reference point O (law->n_params picks the generated kernels), and
@@ -72,15 +73,36 @@ static int terms_wrench(const cs_law *law, const cs_robot *model, const double q
     return cs_all_finite(wrench, 6) ? CS_OK : CS_NOT_FINITE;
 }
 
+/* clip(u) within the law's robot's limits: the tensions the cables can give. */
+static void given_tensions(const cs_robot *model, const double *tensions, double *given)
+{
+    for (int i = 0; i < (int)model->n; ++i)
+        given[i] = fmin(fmax(tensions[i], model->tension_min[i]), model->tension_max[i]);
+}
+
+/* weighted += Wᵀ R (W ρ̂ − τ_f), R = prediction_gain · K_D⁻¹: the prediction error's gradient. */
+static void add_prediction(const cs_law *law, const cs_filter *filter, const double *estimate, double *weighted)
+{
+    const int p = (int)law->n_params;
+    double error[6], term[CS_MAX_PARAMS];
+    cs_matvec(filter->regressor, estimate, 6, p, error);
+    for (int i = 0; i < 6; ++i) error[i] = law->prediction_gain * (error[i] - filter->wrench[i]) / law->slotine_kd[i];
+    cs_matvec_t(filter->regressor, error, 6, p, term);
+    for (int j = 0; j < p; ++j) weighted[j] += term[j];
+}
+
 /* ρ̂̇ at the measured state. `deficit` (NULL: none) is the wrench Δw = w − K u the cables did
  * not give; with it ε becomes the error the parameters alone hold, ε − ε_Δ, ε_Δ being the
  * steady-state error of Δw in the law's error equation (docs/model.md):
  *   the paper's law  q̃̈ + K_D q̃̇ + K_P q̃ = Φ ρ̃ − M̂⁻¹ Δw:  ξ_Δ = [−K_P⁻¹ M̂⁻¹ Δw; 0], ε_Δ = Bᵀ P_L ξ_Δ;
- *   Slotine-Li       M ṡ + (C + K_D) s = Y ρ̃ − Δw:        ε_Δ = s_Δ = −K_D⁻¹ Δw. */
+ *   Slotine-Li       M ṡ + (C + K_D) s = Y ρ̃ − Δw:        ε_Δ = s_Δ = −K_D⁻¹ Δw.
+ * A composite Slotine-Li law with a filter adds the prediction error's gradient, inside the
+ * dead zone too (the zone is sized for the tracking error s), without the leakage there. */
 static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                       const double qdd[6], const double *estimate, const terms *t, const double *deficit,
-                      double *rate)
+                      const cs_filter *filter, double *rate)
 {
+    int inside = 0; /* the tracking error is inside the dead zone */
     const int p = (int)law->n_params;
     double weighted[CS_MAX_PARAMS], error[6];
     if (law->kind == CS_ADAPTIVE) {
@@ -120,12 +142,19 @@ static int terms_rate(const cs_law *law, const cs_robot *model, const double q[6
         memcpy(error, t->sliding, sizeof error);
         if (deficit)
             for (int i = 0; i < 6; ++i) error[i] += deficit[i] / law->slotine_kd[i];
-        if (law->dead_zone > 0.0 && norm6(error) <= law->dead_zone) goto still;
-        cs_matvec_t(t->y_ref, error, 6, p, weighted);
+        const int composite = law->composite && filter;
+        if (law->dead_zone > 0.0 && norm6(error) <= law->dead_zone) {
+            if (!composite) goto still;
+            inside = 1;
+            memset(weighted, 0, sizeof weighted);
+        } else {
+            cs_matvec_t(t->y_ref, error, 6, p, weighted);
+        }
+        if (composite) add_prediction(law, filter, estimate, weighted);
     } else {
         goto still;
     }
-    if (law->modification == CS_MODIFICATION_NONE) {
+    if (law->modification == CS_MODIFICATION_NONE || inside) {
         for (int j = 0; j < p; ++j) rate[j] = -(law->gamma_inv[j] * weighted[j]);
     } else {
         const double leakage = law->modification == CS_MODIFICATION_SIGMA ? law->leakage : law->leakage * norm6(error);
@@ -162,16 +191,16 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
 
 int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                      const double qdd[6], const double desired[18], const double *estimate,
-                     double *rate)
+                     const cs_filter *filter, double *rate)
 {
     terms t;
     law_terms(law, model, q, qd, desired, &t);
-    return terms_rate(law, model, q, qd, qdd, estimate, &t, NULL, rate);
+    return terms_rate(law, model, q, qd, qdd, estimate, &t, NULL, filter, rate);
 }
 
 int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                                 const double qdd[6], const double desired[18], const double *estimate,
-                                const double *tensions, double *rate)
+                                const double *tensions, const cs_filter *filter, double *rate)
 {
     const int p = (int)law->n_params;
     if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) {
@@ -184,11 +213,42 @@ int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const 
     int status = terms_wrench(law, model, q, qd, desired, estimate, &t, wrench);
     if (status != CS_OK) return status;
     if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
-    const int n = (int)model->n;
-    for (int i = 0; i < n; ++i) given[i] = fmin(fmax(tensions[i], model->tension_min[i]), model->tension_max[i]);
-    cs_matvec(structure, given, 6, n, realised);
+    given_tensions(model, tensions, given);
+    cs_matvec(structure, given, 6, (int)model->n, realised);
     for (int i = 0; i < 6; ++i) wrench[i] -= realised[i]; /* Δw = w − K clip(u) */
-    return terms_rate(law, model, q, qd, qdd, estimate, &t, wrench, rate);
+    return terms_rate(law, model, q, qd, qdd, estimate, &t, wrench, filter, rate);
+}
+
+int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                     const double qd[6], const double *tensions, double period)
+{
+    if (!law->composite) return CS_OK;
+    const int size = 6 * (int)law->n_params, n = (int)model->n;
+    double momentum[6 * CS_MAX_PARAMS], remainder[6 * CS_MAX_PARAMS], structure[6 * CS_MAX_CABLES];
+    if (law->n_params == 10) {
+        cablesim_dynamics_rho10_momentum_regressor(q, qd, momentum);
+        cablesim_dynamics_rho10_momentum_remainder_regressor(q, qd, model->gravity, remainder);
+    } else {
+        cablesim_dynamics_momentum_regressor(q, qd, momentum);
+        cablesim_dynamics_momentum_remainder_regressor(q, qd, model->gravity, remainder);
+    }
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
+    if (filter->samples > 0) { /* F over the period, its input the period's mean */
+        const double gain = -expm1(-law->filter_bandwidth * period), keep = 1.0 - gain;
+        double arrived[6]; /* K(q) clip(u) of the command held over the period, at its end */
+        cs_matvec(structure, filter->tensions, 6, n, arrived);
+        for (int k = 0; k < size; ++k)
+            filter->regressor[k] = keep * filter->regressor[k]
+                + gain * ((momentum[k] - filter->momentum[k]) / period + 0.5 * (remainder[k] + filter->remainder[k]));
+        for (int i = 0; i < 6; ++i)
+            filter->wrench[i] = keep * filter->wrench[i] + gain * 0.5 * (filter->applied[i] + arrived[i]);
+    }
+    given_tensions(model, tensions, filter->tensions);
+    cs_matvec(structure, filter->tensions, 6, n, filter->applied);
+    memcpy(filter->momentum, momentum, (size_t)size * sizeof *momentum);
+    memcpy(filter->remainder, remainder, (size_t)size * sizeof *remainder);
+    ++filter->samples;
+    return CS_OK;
 }
 
 /* M = V diag(max(w, bound)) Vᵀ of a symmetric n×n matrix: the nearest one (Frobenius
@@ -265,12 +325,13 @@ void cs_project(const cs_law *law, double *estimate)
 }
 
 int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
-              const double qdd[6], const double desired[18], double *estimate, double dt)
+              const double qdd[6], const double desired[18], const cs_filter *filter, double *estimate,
+              double dt)
 {
     if (law->kind == CS_INVERSE_DYNAMICS) return CS_OK;
     const int p = (int)law->n_params;
     double rate[CS_MAX_PARAMS];
-    const int status = cs_estimate_rate(law, model, q, qd, qdd, desired, estimate, rate);
+    const int status = cs_estimate_rate(law, model, q, qd, qdd, desired, estimate, filter, rate);
     if (status != CS_OK) return status;
     for (int j = 0; j < p; ++j) estimate[j] += dt * rate[j];
     if (!cs_all_finite(estimate, p)) return CS_NOT_FINITE;
@@ -280,12 +341,13 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
 
 int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                          const double qdd[6], const double desired[18], const double *tensions,
-                         double *estimate, double dt)
+                         const cs_filter *filter, double *estimate, double dt)
 {
     if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) return CS_OK;
     const int p = (int)law->n_params;
     double rate[CS_MAX_PARAMS];
-    const int status = cs_estimate_rate_unrealised(law, model, q, qd, qdd, desired, estimate, tensions, rate);
+    const int status = cs_estimate_rate_unrealised(law, model, q, qd, qdd, desired, estimate, tensions, filter,
+                                                   rate);
     if (status != CS_OK) return status;
     for (int j = 0; j < p; ++j) estimate[j] += dt * rate[j];
     if (!cs_all_finite(estimate, p)) return CS_NOT_FINITE;

@@ -9,7 +9,8 @@
  *      holds it (zero-order hold);
  *   4. RK4 integrates q, q̇, the winches' tensions and, for a controller evaluated at every
  *      stage (control_period_steps = 0, the paper's loop), ρ̂; a sampled controller then
- *      advances ρ̂ by cs_update over its period;
+ *      advances a composite law's filters to its sample (cs_filter_sample) and ρ̂ by
+ *      cs_update over its period;
  *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M;
  *      each recorded sample inside the run's limits (cs_limits: frame, cable lengths,
  *      orientation error), else the run stops there unless it keeps going.
@@ -43,6 +44,7 @@ struct cs_run {
     double params[CS_MAX_PARAMS];   /* the plant's platform now */
     uint8_t broken[CS_MAX_CABLES], known[CS_MAX_CABLES];
     double command[CS_MAX_CABLES]; /* held by a sampled controller */
+    cs_filter filter;   /* a composite law's filters, sampled with the controller */
     int64_t command_feasible;
     int tick;           /* a sampled controller computed its command at this step */
     /* sensing */
@@ -61,7 +63,8 @@ struct cs_run {
 cs_run *cs_run_new(const cs_setup *s)
 {
     if (s->plant.robot.n < 6 || s->plant.robot.n > CS_MAX_CABLES || s->model.n != s->plant.robot.n
-        || (s->law.n_params != 7 && s->law.n_params != 10) || (s->plant.n_params != 7 && s->plant.n_params != 10))
+        || (s->law.n_params != 7 && s->law.n_params != 10) || (s->plant.n_params != 7 && s->plant.n_params != 10)
+        || (s->law.composite && s->control_period_steps == 0))
         return NULL;
     cs_run *run = calloc(1, sizeof *run);
     if (!run) return NULL;
@@ -205,11 +208,11 @@ static int stage(void *context, int index, const double *x, double *xdot)
     if (run->continuous) {
         if (feasible && !clipped) {
             const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
-            status = cs_estimate_rate(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, xdot + 12);
+            status = cs_estimate_rate(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, NULL, xdot + 12);
             if (status != CS_OK) return status;
         } else if (adapts_unrealised(&s->law)) { /* the wrench deficit's error removed */
             const double *mqdd = ideal ? xdot + 6 : run->measured + 12;
-            status = cs_estimate_rate_unrealised(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, tensions,
+            status = cs_estimate_rate_unrealised(&s->law, &s->model, mq, mqd, mqdd, row, x + 12, tensions, NULL,
                                                  xdot + 12);
             if (status != CS_OK) return status;
         } else { /* not realised: the error equation the law adapts on does not hold */
@@ -437,12 +440,16 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
         }
         const int realised = run->command_feasible && !c.clipped;
         const double period = (double)s->control_period_steps * s->dt;
+        if (status == CS_OK && run->tick && k < s->steps) /* a composite law's filters, realised or not */
+            status = cs_filter_sample(&s->law, &s->model, &run->filter, run->measured, run->measured + 6,
+                                      run->command, period);
         if (status == CS_OK && run->tick && k < s->steps && realised) /* ρ̂ over the controller's period */
             status = cs_update(&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
-                               run->estimate, period);
+                               &run->filter, run->estimate, period);
         else if (status == CS_OK && run->tick && k < s->steps && adapts_unrealised(&s->law))
             status = cs_update_unrealised(&s->law, &s->model, run->measured, run->measured + 6,
-                                          run->measured + 12, rows, run->command, run->estimate, period);
+                                          run->measured + 12, rows, run->command, &run->filter, run->estimate,
+                                          period);
         if (status != CS_OK) {
             run->failed = status;
             *failed_step = k;
