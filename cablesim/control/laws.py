@@ -19,7 +19,9 @@ The laws (q̃ = q − q_d, all gain matrices diagonal):
   ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P_L ξ with Φ = M̂⁻¹ Y(q, q̇, q̈) (measured q̈), ξ = [q̃; q̃̇] and
   P_L the solution of Aᵀ P_L + P_L A = −Q;
 * Slotine-Li: q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s and
-  ρ̂̇ = −Γ⁻¹ Yᵀ s, which needs the skew-consistent Coriolis matrix.
+  ρ̂̇ = −Γ⁻¹ Yᵀ s, which needs the skew-consistent Coriolis matrix; with composite
+  adaptation (gains.adaptation.composite) ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f)), the
+  prediction error of the model filtered without q̈ (docs/model.md).
 
 Adaptive estimates are kept in a set of physically consistent platforms (parameter
 projection, :func:`project_estimate`), so M̂ stays invertible: m̂ ≥ m_min and eig(Î) ≥ λ_min
@@ -222,7 +224,8 @@ class Controller:
     def estimate_rate(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: Sequence[ArrayLike],
                       estimate: ArrayLike | None = None) -> np.ndarray:
         """ρ̂̇ at this state, measured acceleration and desired motion; zero for a controller
-        that does not adapt."""
+        that does not adapt. Composite adaptation adds the prediction error of its filters
+        as they stand (advanced by :meth:`update`; zero before two samples)."""
         q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
         acceleration = _acceleration(qdd)
         status, rate = self.law.estimate_rate(q, qd, acceleration, motion, rho)
