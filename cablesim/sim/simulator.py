@@ -260,6 +260,8 @@ def simulate(
         per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
+    if controller.composite:  # its filters: one sample a control period
+        controller.gains.adaptation.check_rate(controller.rate_hz)
     c_plant = _plant(plant, dt, model)
     if plant.actuators.control == "length":
         check_winch_step_size(plant, q0, dt)
