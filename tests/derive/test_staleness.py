@@ -76,8 +76,14 @@ def _difference(name: str, committed: bytes, fresh: bytes) -> str:
 
 
 def test_generated_is_up_to_date(tmp_path):
-    build.write_all(tmp_path)
-    fresh, committed = _tree(tmp_path), _tree(GENERATED)
+    """`python -m derive --out DIR` writes the committed bytes there, and only there (the
+    bench and CI rely on that): one derivation for both, the slowest test of the suite."""
+    before = _tree(GENERATED)
+    result = subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path)], cwd=ROOT,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert _tree(GENERATED) == before
+    fresh, committed = _tree(tmp_path), before
     problems = []
     for name in sorted(set(fresh) - set(committed)):
         problems.append(f"missing from generated/: {name}")
@@ -121,28 +127,20 @@ def test_rendering_is_deterministic(tmp_path):
     assert build.render_all() == build.render_all()
 
 
-def test_derive_writes_where_it_is_told(tmp_path):
-    """`python -m derive --out DIR` writes only there (the bench and CI rely on it)."""
-    before = _tree(GENERATED)
-    result = subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path)], cwd=ROOT,
-                            capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
-    assert set(_tree(tmp_path)) == set(before)
-    assert _tree(GENERATED) == before
-
-
 def _name(path: Path) -> str:
     return str(path.relative_to(GENERATED))
 
 
 def test_pattern_files_leave_the_spatial_ones_alone():
     """The motion patterns live in generated/motion_*/ only: the 3R3T modules, C library and
-    vectors are those a derivation without patterns writes (the runtime reads them)."""
-    spatial = {name for name in build.render_all() if not name.startswith("motion_")}
+    vectors are those a derivation without patterns writes (the runtime reads them). On the
+    committed tree: test_generated_is_up_to_date holds it equal to a fresh derivation."""
+    names = set(_tree(GENERATED))
+    spatial = {name for name in names if not name.startswith("motion_")}
     assert spatial == {"kinematics.py", "dynamics.py", "newton_euler.py", "dynamics_rho10.py",
                        "newton_euler_rho10.py", "__init__.py", "parameters.py", "c/cablesim.h",
                        "c/cablesim.c", "c/kernels.json", build.vectors.FILE_NAME}
-    assert {name.split("/")[0] for name in build.render_all() if name.startswith("motion_")} == {
+    assert {name.split("/")[0] for name in names if name.startswith("motion_")} == {
         p.package for p in build.patterns.PATTERNS.values()}
 
 
