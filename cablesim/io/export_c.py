@@ -10,7 +10,8 @@ back to the same double.
 
 Only what the example models is exported: a robot file whose loop is not the ideal one
 ([sensors], [actuators], [[events]], [model_error]) or whose trajectory is not the
-paper's scenario is refused by name, rather than exported as a different experiment.
+paper's scenario, or whose adaptive law has robust modifications or composite adaptation
+([control.adaptation]), is refused by name, rather than exported as a different experiment.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablesim.control.gains import Adaptation
 from cablesim.control.laws import make_controller
 from cablesim.io import output, robot_file
 from cablesim.model.trajectories import PaperTrajectory
@@ -78,6 +80,10 @@ def header_text(robot: str | Path | None) -> str:
     if cfg.robot.tension_floor.any():  # examples/c distributes and saturates within one TENSION_MIN
         raise ValueError(f"{where}: it has a [tensions] floor, which examples/c does not model; export a "
                          "file without it")
+    if cfg.gains.adaptation != Adaptation():  # cs_law has their fields, the header does not
+        raise ValueError(f"{where}: it sets [control.adaptation] (robust modifications or composite "
+                         "adaptation), which examples/c does not model: it runs the paper's law as "
+                         "published; export a file without them")
     law_fields = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ).law.fields()
     robot_ = cfg.robot
     n, n_params = robot_.n_cables, robot_.model.size

@@ -244,6 +244,11 @@ def test_export_c_refuses_what_the_example_does_not_model(tmp_path, capsys):
     floored.write_text(robot_file.builtin_text("default").replace("floor = 0.0", "floor = 5.0", 1))
     assert main(["export", "c", "--robot", str(floored), "--out", str(tmp_path / "r.h")]) == 2
     assert "a [tensions] floor, which examples/c does not model" in capsys.readouterr().err
+    robust = tmp_path / "robust.toml"
+    robust.write_text(robot_file.builtin_text("default") + '\n[control.adaptation]\nmodification = "sigma"\n'
+                      'sigma = 0.1\n')
+    assert main(["export", "c", "--robot", str(robust), "--out", str(tmp_path / "r.h")]) == 2
+    assert "it sets [control.adaptation]" in capsys.readouterr().err
     linear = tmp_path / "linear.toml"
     linear.write_text(robot_file.builtin_text("default").replace('method = "exact"', 'method = "min-1-norm"',
                                                                   1))
