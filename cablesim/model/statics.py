@@ -69,6 +69,16 @@ class Stiffness:
     ends: tuple[CableEnd, ...]
 
 
+def _tensions_platform(self: Equilibrium | Holding) -> np.ndarray:
+    """(n,) each cable's tension at the platform (N)."""
+    return np.array([e.tension_platform for e in self.ends])
+
+
+def _tensions_base(self: Equilibrium | Holding) -> np.ndarray:
+    """(n,) each cable's tension at its base point (N)."""
+    return np.array([e.tension_base for e in self.ends])
+
+
 @dataclass(frozen=True, eq=False)
 class Equilibrium:
     """A static equilibrium: the pose ``q`` (6,), each cable's state ``ends`` there, the
@@ -79,13 +89,8 @@ class Equilibrium:
     iterations: int
     residual: float
 
-    @property
-    def tensions_platform(self) -> np.ndarray:
-        return np.array([e.tension_platform for e in self.ends])
-
-    @property
-    def tensions_base(self) -> np.ndarray:
-        return np.array([e.tension_base for e in self.ends])
+    tensions_platform = property(_tensions_platform)
+    tensions_base = property(_tensions_base)
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,13 +297,8 @@ class Holding:
     iterations: int
     feasible: bool
 
-    @property
-    def tensions_platform(self) -> np.ndarray:
-        return np.array([e.tension_platform for e in self.ends])
-
-    @property
-    def tensions_base(self) -> np.ndarray:
-        return np.array([e.tension_base for e in self.ends])
+    tensions_platform = property(_tensions_platform)
+    tensions_base = property(_tensions_base)
 
 
 HOLDING_TENSION_RTOL = 1e-10

@@ -20,6 +20,7 @@ from cablesim.analysis.kinds import FirstFailure, KindResult, KindSettings, Orie
 from cablesim.analysis.workspace import DEFAULT_RESOLUTION, grid_axes
 from cablesim.io import output
 from cablesim.report import plots
+from cablesim.report.workspace import slice_frame
 from cablesim.sim.scenario import RobotConfig
 
 FIRST_FAILURE_FILE = "first_failure.csv"
@@ -58,15 +59,7 @@ def plot_kind_slice(result: KindResult, path: str | Path, base_anchors: np.ndarr
             raise ValueError("plot_kind_slice needs a result with exactly one axis of a single point")
         normal = flat[0]
         first, second = (i for i in range(3) if i != normal)
-        limits = []
-        for axis in (first, second):
-            values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
-            low, high = min(v.min() for v in values), max(v.max() for v in values)
-            pad = 0.04 * (high - low or 1.0)
-            limits.append((low - pad, high + pad))
-        shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
-        figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
-        ax = figure.add_subplot()
+        figure, ax, limits = slice_frame(axes, first, second, base_anchors)
         _value_map(ax, figure, axes[first], axes[second], np.squeeze(result.value, axis=normal),
                    np.squeeze(result.held, axis=normal), f"{result.value_name} ({result.unit})")
         if base_anchors is not None:

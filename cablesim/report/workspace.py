@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,6 +22,10 @@ from cablesim.analysis.workspace import (
 from cablesim.io import output
 from cablesim.report import plots
 from cablesim.sim.scenario import RobotConfig
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 
 # -------------------------------------------------------------------------- figures
@@ -56,6 +60,23 @@ def plot_tension_slice(
         return _slice_figure(result, path, base_anchors, trajectory_positions, None, peak=True)
 
 
+def slice_frame(axes: tuple[np.ndarray, ...], first: int, second: int, base_anchors: np.ndarray | None
+                ) -> tuple[Figure, Axes, list[tuple[float, float]]]:
+    """(figure, its axes, the (low, high) limits of axes ``first`` and ``second``) for a slice
+    of the grid ``axes`` (x, y, z): room left for anchors on the edge of the grid (the default
+    bounds end at them), and the figure in the slice's shape (within 3:10 and 2:1), so that
+    the plot at one scale fills it instead of floating in blank space."""
+    limits = []
+    for axis in (first, second):
+        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
+        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
+        pad = 0.04 * (high_end - low_end or 1.0)
+        limits.append((low_end - pad, high_end + pad))
+    shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
+    figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
+    return figure, figure.add_subplot(), limits
+
+
 def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.ndarray | None,
                   trajectory_positions: np.ndarray | None, title: str | None, peak: bool = False
                   ) -> Path:
@@ -71,18 +92,7 @@ def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.nd
     margin = np.squeeze(result.margin, axis=normal)  # (len first, len second)
     finite = margin[np.isfinite(margin)]
     tension = None if result.tension_peak is None else np.squeeze(result.tension_peak, axis=normal)
-    # Leave room for anchors on the edge of the grid (the default bounds end at them).
-    limits = []
-    for axis in (first, second):
-        values = [axes[axis]] + ([base_anchors[:, axis]] if base_anchors is not None else [])
-        low_end, high_end = min(v.min() for v in values), max(v.max() for v in values)
-        pad = 0.04 * (high_end - low_end or 1.0)
-        limits.append((low_end - pad, high_end + pad))
-    # The figure takes the slice's shape (within 3:10 and 2:1), so that the plot at one scale
-    # fills it instead of floating in blank space.
-    shape = float(np.clip((limits[1][1] - limits[1][0]) / (limits[0][1] - limits[0][0]), 0.3, 2.0))
-    figure = plots.new_figure((6.4, float(np.clip(1.7 + 4.6 * shape, 3.2, 8.0))))
-    ax = figure.add_subplot()
+    figure, ax, limits = slice_frame(axes, first, second, base_anchors)
     if peak and tension is not None:
         found = np.isfinite(tension)
         if found.any():
