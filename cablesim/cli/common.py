@@ -57,6 +57,14 @@ def add_out_option(p: argparse.ArgumentParser) -> None:
                    help="output folder: created, or replaced atomically if cablesim wrote it")
 
 
+def add_cluster_options(p: argparse.ArgumentParser) -> None:
+    """--scheduler and --workers: where a command's Dask tasks run."""
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+
+
 def add_figures_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figures", dest="figures", action="store_false",
                    help="write no figures, only the data and summary.json (its \"figures\" list is "

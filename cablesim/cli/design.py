@@ -34,10 +34,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "  cablesim design anchors.toml --out anchors --scheduler tcp://10.0.0.5:8786")
     p.add_argument("spec", metavar="SPEC", help="the design's TOML file")
     common.add_out_option(p)
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="worker processes of the local cluster (default: one per core)")
+    common.add_cluster_options(p)
     p.add_argument("--serial", action="store_true",
                    help="evaluate the candidates in this process, one after another (no Dask)")
     common.add_figures_option(p)

@@ -30,10 +30,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "  cablesim sweep study.toml --replay 17 --out replay-17   (run 17 as `cablesim simulate` would)")
     p.add_argument("spec", metavar="SPEC", help="the sweep's TOML file")
     common.add_out_option(p)
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="worker processes of the local cluster (default: one per core)")
+    common.add_cluster_options(p)
     p.add_argument("--replay", type=int, default=None, metavar="K",
                    help="rerun run K alone, here, into a `cablesim simulate` folder")
     common.add_figures_option(p)
