@@ -104,10 +104,25 @@ def table(summary: dict[str, Any]) -> str:
                        ("max_tension_N", "largest tension (N)"),
                        ("poses_without_tensions", "poses without tensions")):
         rows.append(f"{label:<34} {_cell(summary['start'][key]):>12} {_cell(summary['best'][key]):>12}")
+    start, best = (summary[name]["interference"] for name in ("start", "best"))
+    for key, label in (("interfering_poses", "interfering task poses"),
+                       ("clearance_m", "smallest clearance (m)")):
+        rows.append(f"{label:<34} {_cell(start[key]):>12} {_cell(best[key]):>12}")
     for variable in summary["variables"]:
         if variable["best_m"] != variable["start_m"]:
             rows.append(f"{variable['variable'] + ' (m)':<34} {variable['start_m']:>12.4f} "
                         f"{variable['best_m']:>12.4f}")
+    for name, found in (("start", start), ("best", best)):
+        if found["pose"] is not None:
+            pose = found["pose"]
+            state = "free" if found["free"] else "interferes"
+            rows.append(f"{name}: {state}, closest {found['where']} at "
+                        f"[{', '.join(f'{v:.4g}' for v in pose[:3])}] m, "
+                        f"[{', '.join(f'{v:.4g}' for v in pose[3:])}]°")
+    if not summary["interference_free"]:
+        rows.append("interference_free = false: the search did not keep the cables apart")
+    elif not best["free"]:
+        rows.append("no interference-free design was found: the best is the one that interferes least")
     if not summary["improved"]:
         rows.append("no design beat the starting robot: design.toml is the start")
     return "\n".join(rows)

@@ -6,6 +6,7 @@ A spec is a TOML file (``docs/design.md`` documents every key)::
     robot = "default"              # a built-in robot, or a robot file (relative to the spec)
     objective = "min_margin"       # feasible_fraction | min_margin | max_tension
     payload = 0.0                  # kg, carried at the platform's reference point
+    interference_free = true       # no cable touching another or the platform at any task pose
     [task]
     min = [-0.3, -0.3, 0.8]        # m, world frame: the box the robot must hold
     max = [0.3, 0.3, 1.2]
@@ -26,7 +27,8 @@ Reading is strict, in the vocabulary of the robot file reader (:mod:`cablesim.io
 every problem at once (:class:`DesignSpecError`): types and ranges here, the relations
 between the values (a min above its max, an anchor of the starting robot outside its
 region, a cable in two regions) by :class:`cablesim.planning.design.DesignProblem`, whose
-field names are the spec's.
+field names are the spec's. The interference check takes the cable diameter and the
+platform's shape from the robot file (``[all_cables] diameter``, ``[platform] shape``).
 
 The history
 -----------
@@ -75,7 +77,8 @@ from cablesim.planning.design import (
 )
 from cablesim.sim.scenario import RobotConfig
 
-TOP_LEVEL_KEYS = ("robot", "objective", "payload", "task", "base_regions", "platform_regions", "optimiser")
+TOP_LEVEL_KEYS = ("robot", "objective", "payload", "interference_free", "task", "base_regions",
+                  "platform_regions", "optimiser")
 TASK_KEYS = ("min", "max", "resolution", "orientations")
 REGION_KEYS = ("cables", "min", "max")
 OPTIMISER_KEYS = ("generations", "population", "seed", "tolerance")
@@ -119,6 +122,7 @@ class DesignSpec:
                                          "max": r.max.tolist()} for r in getattr(p, f"{frame}_regions")]
                    for frame in FRAMES}
         return {"robot": self.robot, "objective": p.objective, "payload_kg": p.payload,
+                "interference_free": p.interference_free,
                 "task": {"min": p.task.min.tolist(), "max": p.task.max.tolist(),
                          "resolution": p.task.resolution, "orientations_deg": self.orientations_deg},
                 **regions, "optimiser": {"generations": self.generations, "population": self.population,
@@ -136,7 +140,7 @@ class DesignSpec:
     def _problem(self) -> dict[str, Any]:
         """The problem as plain data, angles in radians as the search takes them."""
         p = self.problem
-        return {"objective": p.objective, "payload_kg": p.payload,
+        return {"objective": p.objective, "payload_kg": p.payload, "interference_free": p.interference_free,
                 "task": {"min": p.task.min.tolist(), "max": p.task.max.tolist(),
                          "resolution": p.task.resolution, "orientations": p.task.orientations.tolist()},
                 **{f"{frame}_regions": [[list(r.cables), r.min.tolist(), r.max.tolist()]
@@ -173,6 +177,10 @@ def parse_design_spec(data: dict[str, Any], source: str, folder: Path) -> Design
             read.problems += [f"robot: {problem}" for problem in error.problems]
     objective = read.text(data, "objective", "objective", "min_margin", choices=tuple(OBJECTIVES))
     payload = read.number(data, "payload", "payload", 0.0, 0.0, checks.MAX_MASS_KG, unit="kg")
+    interference_free = data.get("interference_free", True)
+    if not isinstance(interference_free, bool):
+        read.problem("interference_free", f"expected true or false, got {strict.kind(interference_free)} "
+                     f"{checks.short(interference_free)}")
     task_table = read.table(data, "task", "task", TASK_KEYS, required=True)
     task, orientations = _task(read, task_table) if task_table is not None else (None, [])
     regions = {frame: _regions(read, data, f"{frame}_regions") for frame in FRAMES}
@@ -189,7 +197,8 @@ def parse_design_spec(data: dict[str, Any], source: str, folder: Path) -> Design
             and all(r is not None for r in regions.values()):
         try:
             problem = DesignProblem(cfg.robot, task, objective, regions["base"] or (),
-                                    regions["platform"] or (), payload, cfg.wrench_min, cfg.wrench_max)
+                                    regions["platform"] or (), payload, cfg.wrench_min, cfg.wrench_max,
+                                    interference_free is True, cfg.cable_diameter, cfg.platform_shape)
         except DesignError as error:
             read.problems += error.problems
     if read.problems:
@@ -337,7 +346,8 @@ def run_design(spec: DesignSpec, target: Path, provenance: dict[str, Any], input
 
 # ------------------------------------------------------------------------ results
 def summarise(spec: DesignSpec, result: DesignResult) -> dict[str, Any]:
-    """The start and the best design: every measure, the objective, the anchors that moved."""
+    """The start and the best design: every measure, the objective, whether and where each
+    interferes, the anchors that moved."""
     problem = result.problem
     sense, unit, what = OBJECTIVES[problem.objective]
     start, best = result.start_robot, result.best_robot
@@ -346,8 +356,11 @@ def summarise(spec: DesignSpec, result: DesignResult) -> dict[str, Any]:
     last = result.state.history[-1]
     return {
         "objective": {"name": problem.objective, "sense": sense, "unit": unit, "meaning": what},
-        "start": {"objective": result.start_objective, **problem.measure(start).as_dict()},
-        "best": {"objective": result.best_objective, **problem.measure(best).as_dict()},
+        "interference_free": problem.interference_free,
+        "start": {"objective": result.start_objective, **problem.measure(start).as_dict(),
+                  "interference": problem.interference(start).as_dict()},
+        "best": {"objective": result.best_objective, **problem.measure(best).as_dict(),
+                 "interference": problem.interference(best).as_dict()},
         "improved": result.improved,
         "variables": moved,
         "generations": last.generation,

@@ -27,6 +27,26 @@ task's poses (:meth:`DesignProblem.measure`):
 
 The capacity margin and the tensions are those of :mod:`cablesim.analysis.workspace`.
 
+Interference
+------------
+With ``interference_free`` (the default) a design must also be interference-free at every
+task pose: no two cables closer than ``cable_diameter`` and no cable through the
+``platform_shape``, by :func:`cablesim.analysis.kinds.interference_clearance` (the robot
+file's ``[all_cables] diameter`` and ``[platform] shape``). It is on by default because a
+design whose cables rub or cut through the platform cannot be built, and the search, left
+alone, likes to cross cables (crossed pairs resist moments better). The constraint is
+Deb's feasibility rule folded into the one loss the optimiser sees: an interfering design's
+loss is :data:`INTERFERENCE_LOSS` · (1 + overlap / 1 m), where the *overlap* (m, > 0) is the
+task-weighted mean over the poses of how deeply they interfere (max(0, −clearance), the
+weights of ``feasible_fraction``). That is above the loss of every interference-free design
+(the measures of inputs within cablesim's checks, forces ≤ 1e15 N and lengths ≤ 1e6 m, are
+far below 1e30), so any interference-free design beats any interfering one, and among
+interfering designs the one that interferes less wins, which leads a population that
+starts tangled out of it. (SciPy's own ``constraints`` would evaluate the constraint in
+this process, one candidate after another, outside ``mapper`` and outside the history that
+a resumed search replays; one loss keeps every evaluation on the cluster and in the
+history.) :meth:`DesignProblem.interference` says whether and where a design interferes.
+
 The optimiser
 -------------
 :func:`optimise` runs :func:`scipy.optimize.differential_evolution` (strategy best1bin,
@@ -52,15 +72,17 @@ the loss (the objective, negated where it is maximised). Guarantees:
   agree to ``tolerance`` (SciPy's test: std ≤ tolerance · |mean|).
 * A design the robot cannot have (two cables with the same anchors) or whose measure is
   not finite (a cable of zero length at a task pose) has an infinite loss.
-* Not checked: interference. A design may have cables that cross or touch each other or
-  the platform somewhere in the task (the search often crosses a pair of cables, which
-  holds moments better).
+* With ``interference_free``, the result is interference-free whenever an
+  interference-free design was evaluated (it beats every interfering one), and a start
+  that interferes is still the start: the result is the start only if no design
+  interferes less (or, among interference-free ones, is better). Interference is checked at
+  the task's poses, not between them.
 
 ValueError (:class:`DesignError`, listing every problem with its field) for a region that
 names no cable or a cable twice, a min above its max, a starting anchor outside its
 region (the start must be a member of the population), no free coordinate, a task too
-large, an unknown objective, a negative payload, or ``max_tension`` with an infinite
-tension limit.
+large, an unknown objective, a negative payload, ``max_tension`` with an infinite
+tension limit, ``interference_free`` not a bool, or a cable diameter not in [0, 1e6] m.
 """
 
 from __future__ import annotations
@@ -75,11 +97,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.analysis import kinds
 from cablesim.analysis.workspace import capacity_margin_batch, tension_peaks
 from cablesim.model.robot import CableRobot
 
-__all__ = ["OBJECTIVES", "DesignError", "DesignProblem", "DesignResult", "DesignState", "Generation",
-           "Batch", "Measures", "Region", "Task", "optimise"]
+__all__ = ["INTERFERENCE_LOSS", "OBJECTIVES", "DesignError", "DesignProblem", "DesignResult", "DesignState",
+           "Generation", "Batch", "Interference", "Measures", "Region", "Task", "optimise"]
 
 # name: (sense, unit, what it is)
 OBJECTIVES = {
@@ -97,6 +120,9 @@ DEFAULT_TOLERANCE = 1e-3  # SciPy's 0.01 stops a search of margins of ~20 N at a
 MIN_MEMBERS = 5  # SciPy's smallest population
 MUTATION = (0.5, 1.0)
 RECOMBINATION = 0.7
+INTERFERENCE_LOSS = 1e100
+"""The loss of an interfering design is this times (1 + its overlap in m): above every
+interference-free design's (module docstring)."""
 Mapper = Callable[[Callable[[np.ndarray], float], Iterable[np.ndarray]], Iterable[float]]
 
 
@@ -205,12 +231,33 @@ class Measures:
                 for key, value in self.__dict__.items()}
 
 
+@dataclass(frozen=True)
+class Interference:
+    """Whether a design interferes over the task, and where it comes closest: the smallest
+    clearance (m; negative where it interferes, :func:`cablesim.analysis.kinds.interference_clearance`),
+    the pose with it (x, y, z in m, θ1, θ2, θ3 in degrees), what it is there (``cables 0 and
+    1``, ``cable 3 through the platform``), and how many task poses interfere."""
+
+    free: bool
+    clearance_m: float | None  # None: nothing to compare (one cable, no shape)
+    interfering_poses: int
+    where: str | None
+    pose: tuple[float, ...] | None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"free": self.free, "clearance_m": self.clearance_m,
+                "interfering_poses": self.interfering_poses, "where": self.where,
+                "pose": None if self.pose is None else list(self.pose)}
+
+
 @dataclass(frozen=True, eq=False)
 class DesignProblem:
     """Where the anchors may go, what the robot must hold, and what is optimised (module
     docstring). ``robot`` is the starting design, without the payload; ``wrench_min`` and
     ``wrench_max`` the box of extra wrenches (N, N·m) the cables must also hold (default
-    none). Raises :class:`DesignError` listing every problem."""
+    none); ``interference_free``: whether designs must be interference-free over the task
+    with cables of ``cable_diameter`` (m) and the platform of ``platform_shape`` (None: the
+    cables only). Raises :class:`DesignError` listing every problem."""
 
     robot: CableRobot
     task: Task
@@ -220,6 +267,9 @@ class DesignProblem:
     payload: float = 0.0  # kg
     wrench_min: np.ndarray = field(default_factory=lambda: np.zeros(6))
     wrench_max: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    interference_free: bool = True
+    cable_diameter: float = kinds.DEFAULT_CABLE_DIAMETER_M
+    platform_shape: kinds.ConvexShape | None = None
     # Made from the above: the free coordinates (frame, cable, axis), their bounds, the task's poses.
     _free: tuple[tuple[int, int, int], ...] = field(init=False, repr=False)
     _bounds: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
@@ -242,6 +292,13 @@ class DesignProblem:
                 and 0.0 <= self.payload <= checks.MAX_MASS_KG):
             problems.append(f"payload: expected a mass in [0, {checks.MAX_MASS_KG:g}] kg, got "
                             f"{checks.short(self.payload)}")
+        if not isinstance(self.interference_free, bool):
+            problems.append(f"interference_free: expected true or false, got "
+                            f"{checks.short(self.interference_free)}")
+        try:
+            kinds.KindSettings(cable_diameter=self.cable_diameter, platform_shape=self.platform_shape)
+        except (TypeError, ValueError) as error:
+            problems.append(str(error))
         if np.any(self.wrench_min > self.wrench_max):
             i = int(np.argmax(self.wrench_min > self.wrench_max))
             problems.append(f"wrench_min[{i}]: {self.wrench_min[i]:g} exceeds wrench_max[{i}] = "
@@ -356,13 +413,57 @@ class DesignProblem:
                           poses_without_tensions=int((~held).sum()))
         return Measures(**values)
 
+    def clearances(self, robot: CableRobot) -> np.ndarray:
+        """(N,) m: the interference clearance of ``robot`` at each task pose (negative where
+        it interferes; −inf where a cable's geometry is undefined)."""
+        return kinds.interference_clearance(robot, self._task_poses[0], self.cable_diameter,
+                                            self.platform_shape)[0]
+
+    def overlap(self, robot: CableRobot) -> float:
+        """How much ``robot`` interferes over the task (m): the task-weighted mean of
+        max(0, −clearance) over the poses; 0 for an interference-free design, inf where a
+        cable's geometry is undefined."""
+        return float(self._task_poses[1] @ np.maximum(0.0, -self.clearances(robot)))
+
+    def interference(self, robot: CableRobot) -> Interference:
+        """Whether and where ``robot`` interferes over the task (:class:`Interference`)."""
+        poses = self._task_poses[0]
+        clearance = self.clearances(robot)
+        count = int(np.sum(clearance < 0.0))
+        if np.all(clearance == np.inf):
+            return Interference(True, None, 0, None, None)
+        k = int(np.argmin(clearance))
+        pose = (*poses[k, :3].tolist(), *np.degrees(poses[k, 3:]).tolist())
+        if not math.isfinite(clearance[k]):
+            return Interference(False, None, count, "a cable's geometry is undefined", pose)
+        # What sets the clearance at that pose: the closest pair, or the cable deepest in the platform.
+        closest: list[tuple[float, str]] = []
+        distances, i, j = kinds.cable_distances(robot, poses[k:k + 1])
+        if distances.size:
+            pair = int(np.argmin(distances[0]))
+            closest.append((distances[0, pair] - self.cable_diameter, f"cables {i[pair]} and {j[pair]}"))
+        shape = self.platform_shape
+        if shape is not None:
+            length = kinds.platform_penetration(robot, poses[k:k + 1], shape)[0]
+            cable = int(np.argmax(length))
+            if length[cable] > kinds.PENETRATION_RTOL * shape.size:
+                closest.append((-length[cable], f"cable {cable} through the platform"))
+        where = min(closest)[1]
+        return Interference(count == 0, float(clearance[k]), count, where, pose)
+
     def loss(self, x: ArrayLike) -> float:
         """What the optimiser minimises at design ``x``: the objective, negated where it is
-        maximised (module docstring); inf for a design that cannot be or is not measured."""
+        maximised, or with ``interference_free`` for a design that interferes
+        :data:`INTERFERENCE_LOSS` · (1 + overlap / 1 m) (module docstring); inf for a design
+        that cannot be or is not measured."""
         try:
             robot = self.design(x)
         except ValueError:
             return math.inf
+        if self.interference_free:
+            overlap = self.overlap(robot)
+            if overlap > 0.0:
+                return INTERFERENCE_LOSS * (1.0 + overlap) if math.isfinite(overlap) else math.inf
         return self.loss_of(self.measure(robot, (self.objective,)))
 
     def loss_of(self, measures: Measures) -> float:
@@ -379,10 +480,16 @@ class DesignProblem:
         return value if math.isfinite(value) else math.inf
 
     def objective_value(self, loss: float) -> float | None:
-        """The objective in its own sense and unit from a loss (None for an infinite one)."""
-        if not math.isfinite(loss):
+        """The objective in its own sense and unit from a loss (None for an infinite one or
+        one of an interfering design)."""
+        if not math.isfinite(loss) or interfering(loss):
             return None
         return -loss if OBJECTIVES[self.objective][0] == "maximise" else loss
+
+
+def interfering(loss: float) -> bool:
+    """Whether ``loss`` is that of a design that interferes (:data:`INTERFERENCE_LOSS`)."""
+    return math.isfinite(loss) and loss >= INTERFERENCE_LOSS
 
 
 def _limits(values: np.ndarray) -> str:
@@ -477,7 +584,8 @@ def _loss(value: float | None) -> float:
 
 @dataclass(frozen=True, eq=False)
 class DesignResult:
-    """The outcome of :func:`optimise`: the best design found, never worse than the start."""
+    """The outcome of :func:`optimise`: the best design found, never worse than the start
+    (and interference-free if any design evaluated was, with ``interference_free``)."""
 
     problem: DesignProblem
     state: DesignState

@@ -15,7 +15,7 @@ from cablesim.planning.design import OBJECTIVES
 from cablesim.report import plots
 
 if TYPE_CHECKING:
-    from cablesim.planning.design import DesignResult
+    from cablesim.planning.design import DesignResult, Interference
 
 HISTORY_FIGURE = "objective.png"
 WORKSPACE_FIGURE = "workspace.png"
@@ -121,10 +121,20 @@ def workspace_comparison(result: DesignResult, path: Path) -> Path:
     plots.legend_outside(figure, list(handles.values()), list(handles), ncols=3)
     degrees = np.degrees(task.orientations[0]).round(2).tolist()
     start_value, best_value = result.start_objective, result.best_objective
+    cables = "; ".join(f"{name} {_interference(problem.interference(robot), problem.task.pose_count)}"
+                       for name, robot in (("start", result.start_robot), ("best", result.best_robot)))
     figure.suptitle(f"{problem.robot.name}: wrench-feasible workspace at Θ = {degrees}° with a "
                     f"{problem.payload:g} kg payload; {problem.objective} {_text(start_value)} → "
-                    f"{_text(best_value)}")
+                    f"{_text(best_value)}\n{cables}")
     return plots.save(figure, path)
+
+
+def _interference(found: Interference, poses: int) -> str:
+    """``free (cables 1 and 2 closest, 83.2 mm clear)`` or ``18/192 poses interfere (...)``."""
+    if found.clearance_m is None:
+        return "nothing to compare"
+    state = "free" if found.free else f"{found.interfering_poses}/{poses} poses interfere"
+    return f"{state} ({found.where} closest, {1000 * found.clearance_m:.3g} mm clear)"
 
 
 def _text(value: float | None) -> str:

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from cablesim.cli import main
+from cablesim.cli.design import table
 from cablesim.experiments import design as experiment
 from cablesim.experiments.design import DesignSpecError, load_design_spec
 from cablesim.experiments.sweep import available_cores as experiment_cores
@@ -74,6 +75,8 @@ def history(out: Path) -> dict:
      "task.orientations[0]: θ2 = 90° is at or beyond the Euler-angle singularity"),
     (("resolution = 3", "resolution = 3\norientations = [[0, 0]]"),
      "task.orientations[0]: expected a list of 3 numbers"),
+    (("payload = 2.0", "payload = 2.0\ninterference_free = \"yes\""),
+     "interference_free: expected true or false, got a string 'yes'"),
 ])
 def test_every_bad_value_is_named(tmp_path, capsys, change, expected):
     text = SPEC
@@ -116,6 +119,29 @@ def test_the_design_folder(designed, capsys):
     assert summary["best"]["objective"] >= summary["start"]["objective"]  # never worse
     assert summary["generations"] == 4 and summary["evaluations"] == 5 * 12  # 2 per variable × 6
     assert [g["generation"] for g in history(out)["state"]["history"]] == [0, 1, 2, 3, 4]
+    assert summary["interference_free"] is True and summary["spec"]["interference_free"] is True
+    for name in ("start", "best"):  # the default robot's cables stay apart, its closest pair named
+        found = summary[name]["interference"]
+        assert found["free"] and found["interfering_poses"] == 0 and found["clearance_m"] > 0
+        assert found["where"].startswith("cables ") and len(found["pose"]) == 6
+    text = table(summary)
+    assert "interfering task poses" in text and "start: free, closest cables" in text
+
+
+def test_the_robot_files_diameter_and_shape_and_the_switch(tmp_path):
+    """The constraint takes the robot file's [all_cables] diameter and [platform] shape;
+    interference_free = false turns it off and is another spec (another digest)."""
+    text = robot_file.builtin_text("default").replace("diameter = 0.004", "diameter = 0.01")
+    text = text.replace("#   shape = [[0.5, 0.0, 0.1]", "shape = [[0.5, 0.0, 0.1]", 1)
+    (tmp_path / "r.toml").write_text(text)
+    on = load_design_spec(write_spec(tmp_path, SPEC.replace('robot = "default"', 'robot = "r.toml"')))
+    assert on.problem.interference_free and on.problem.cable_diameter == 0.01
+    assert on.problem.platform_shape is not None and on.problem.platform_shape.vertices.shape == (4, 3)
+    off = load_design_spec(write_spec(tmp_path, SPEC.replace('robot = "default"', 'robot = "r.toml"')
+                                      .replace("payload = 2.0", "payload = 2.0\ninterference_free = false"),
+                                      "off.toml"))
+    assert not off.problem.interference_free and off.digest() != on.digest()
+    assert off.describe()["interference_free"] is False
 
 
 def test_the_written_design_reads_back_and_check_accepts_it(designed, capsys):

@@ -15,7 +15,15 @@ import pytest
 from scipy.optimize import linprog, minimize_scalar
 
 from cablesim.io import robot_file
-from cablesim.planning.design import DesignError, DesignProblem, DesignState, Region, Task, optimise
+from cablesim.planning.design import (
+    INTERFERENCE_LOSS,
+    DesignError,
+    DesignProblem,
+    DesignState,
+    Region,
+    Task,
+    optimise,
+)
 
 TASK = Task(min=[-0.3, -0.3, 0.8], max=[0.3, 0.3, 1.2], resolution=3)
 MIRROR = np.diag([-1.0, 1.0, 1.0])  # x -> -x
@@ -219,3 +227,143 @@ def test_a_design_outside_its_regions_or_impossible(default):
         twice.design(b + b + a + a)
     assert twice.loss(b + b + a + a) == math.inf
     assert math.isfinite(twice.loss(b + [0.1, 2.5, 3.0] + a + a))
+
+
+# --------------------------------------------------------------------------- interference
+SPUN = Task(min=[-0.3, -0.3, 0.9], max=[0.3, 0.3, 1.1], resolution=3,
+            orientations=np.radians([[0, 0, 0], [0, 0, 10], [0, 0, -10]]))
+
+
+def along_x(robot, low=-0.8, high=0.8):
+    """The base anchors of cables 0 and 1 free along x, y and z kept: crossing them (x0 < x1,
+    where their platform anchors have a0x > a1x) resists the spins better."""
+    b = robot.base_anchors
+    return tuple(Region((c,), [low, b[c, 1], b[c, 2]], [high, b[c, 1], b[c, 2]]) for c in (0, 1))
+
+
+def segment_distance(p0, p1, q0, q1) -> float:
+    """The shortest distance between segments p0p1 and q0q1 by SciPy's bounded quasi-Newton
+    search over (s, t) in [0, 1]² of the squared distance (a convex quadratic: its local
+    minimum is the global one), from four starts, not the closed form under test."""
+    from scipy.optimize import minimize
+
+    p0, p1, q0, q1 = (np.asarray(v, dtype=float) for v in (p0, p1, q0, q1))
+
+    def squared(st):
+        gap = p0 + st[0] * (p1 - p0) - q0 - st[1] * (q1 - q0)
+        return gap @ gap
+
+    best = min(minimize(squared, start, bounds=[(0, 1), (0, 1)], method="L-BFGS-B",
+                        options={"ftol": 1e-15, "gtol": 1e-12}).fun
+               for start in ([0.5, 0.5], [0, 0], [1, 1], [0, 1]))
+    return math.sqrt(max(best, 0.0))
+
+
+def pair_distances(robot, poses, i, j) -> np.ndarray:
+    """The distance between cables i and j at each pose: the platform anchor R a + p to the
+    base anchor (no pulleys on the default robot), by :func:`segment_distance`."""
+    out = []
+    for q in poses:
+        R = robot.rotation_matrix(q[None])[0]
+        a = q[:3, None] + R @ robot.platform_anchors[[i, j]].T
+        b = robot.base_anchors[[i, j]]
+        out.append(segment_distance(a[:, 0], b[0], a[:, 1], b[1]))
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def crossing(default):
+    """The search of :func:`along_x` with and without the interference constraint."""
+    options = {"generations": 30, "population": 10, "seed": 4, "tolerance": 0.0}
+    free = DesignProblem(default, SPUN, "min_margin", along_x(default), payload=2.0)
+    loose = DesignProblem(default, SPUN, "min_margin", along_x(default), payload=2.0, interference_free=False)
+    return free, optimise(free, **options), loose, optimise(loose, **options)
+
+
+def test_the_unconstrained_optimum_crosses_two_cables(default, crossing):
+    """Without the constraint the search crosses cables 0 and 1 (x0 < x1): at the level task
+    poses the two cables lie in one plane and cut through each other. The kinds module and
+    an independent segment distance agree that they touch."""
+    free, _, loose, result = crossing
+    x0, x1 = result.best_x
+    assert x0 < x1 - 0.5  # measured: -0.8 and 0.8, the ends of the lines
+    robot = result.best_robot
+    poses = SPUN.poses()[0]
+    mine = pair_distances(robot, poses, 0, 1)
+    clearance = free.clearances(robot)
+    assert not np.any(robot.pulley_radii)  # the segments run anchor to anchor
+    assert mine.min() < 1e-6  # the cables meet
+    assert np.sum(clearance < 0) == np.sum(mine < default_diameter())  # the same poses interfere
+    assert not free.interference(robot).free
+    report = free.interference(robot)
+    assert report.where == "cables 0 and 1" and report.interfering_poses > 0
+    assert report.clearance_m == pytest.approx(mine.min() - default_diameter(), abs=1e-9)
+    assert loose.interference(robot).as_dict() == report.as_dict()  # the report does not depend on the flag
+
+
+def default_diameter() -> float:
+    return robot_file.load("default").cable_diameter  # the robot file's 4 mm
+
+
+def test_the_constraint_keeps_the_cables_apart(default, crossing):
+    """With the constraint the best design interferes nowhere in the task (kinds, and the
+    independent distance of every pair of cables at every task pose at least the diameter),
+    beats the start, which is itself interference-free, and costs margin against the crossing
+    optimum; interfering losses rank above every free one."""
+    free, result, loose, crossed = crossing
+    robot = result.best_robot
+    poses = SPUN.poses()[0]
+    assert free.interference(default).free and free.interference(robot).free
+    for i, j in zip(*np.triu_indices(6, k=1), strict=True):
+        assert pair_distances(robot, poses, i, j).min() >= default_diameter() - 1e-9
+    x0, x1 = result.best_x
+    assert x0 > x1  # uncrossed
+    assert result.improved and result.best_loss < result.state.start_loss
+    assert result.best_loss == loose.loss(result.best_x)  # a free design's loss is its objective's
+    assert crossed.best_loss < result.best_loss  # the constraint costs margin
+    assert free.loss(crossed.best_x) > INTERFERENCE_LOSS > max(g.best_loss for g in result.state.history)
+    assert free.objective_value(free.loss(crossed.best_x)) is None
+
+
+def test_an_interfering_start_is_kept_as_the_start_and_left(default):
+    """A crossed start (x0 = -0.2 < x1 = 0.2) is the start; the search leaves it for a design
+    that does not interfere, and is never worse than it."""
+    b = default.base_anchors.copy()
+    b[0, 0], b[1, 0] = -0.2, 0.2
+    tangled = default.replace(base_anchors=b)
+    problem = DesignProblem(tangled, SPUN, "min_margin", along_x(tangled), payload=2.0)
+    assert not problem.interference(tangled).free
+    result = optimise(problem, generations=10, population=10, seed=1, tolerance=0.0)
+    np.testing.assert_array_equal(result.state.start_x, [-0.2, 0.2])
+    assert result.state.start_loss > INTERFERENCE_LOSS and result.start_objective is None
+    assert result.improved and problem.interference(result.best_robot).free
+    # only the crossed corner to choose from: the best is the start or a design crossing less
+    cornered = DesignProblem(tangled, SPUN, "min_margin", along_x(tangled, -0.2, -0.1)[:1]
+                             + along_x(tangled, 0.1, 0.2)[1:], payload=2.0)
+    stuck = optimise(cornered, generations=3, population=5, seed=0, tolerance=0.0)
+    assert stuck.best_loss <= stuck.state.start_loss and not cornered.interference(stuck.best_robot).free
+
+
+def test_resume_is_bit_for_bit_with_interfering_candidates(default):
+    """The resumed search of a problem where most candidates interfere (their losses the
+    penalty's) equals the straight one."""
+    problem = DesignProblem(default, SPUN, "min_margin", along_x(default), payload=2.0)
+    options = {"population": 5, "seed": 7, "tolerance": 0.0}
+    straight = optimise(problem, generations=6, **options)
+    assert any(v > INTERFERENCE_LOSS for batch in straight.state.batches for v in batch.losses)
+    states: list[DesignState] = []
+    optimise(problem, generations=3, on_generation=states.append, **options)
+    saved = DesignState.from_json(json.loads(json.dumps(states[-1].to_json())))
+    resumed = optimise(problem, generations=6, resume=saved, **options)
+    assert resumed.state.history == straight.state.history
+    assert resumed.state.batches == straight.state.batches
+    np.testing.assert_array_equal(resumed.best_x, straight.best_x)
+
+
+def test_bad_interference_settings_are_named(default):
+    with pytest.raises(DesignError) as caught:
+        DesignProblem(default, SPUN, "min_margin", along_x(default), interference_free="yes",  # type: ignore[arg-type]
+                      cable_diameter=-0.01)
+    text = str(caught.value)
+    assert "interference_free: expected true or false, got 'yes'" in text, text
+    assert "cable_diameter" in text and "-0.01" in text, text
