@@ -69,7 +69,8 @@ the loss (the objective, negated where it is maximised). Guarantees:
   so a replay is how to meet it), then goes on: the result is that of a search never
   stopped, bit for bit.
 * It ends after ``generations`` generations, or earlier once the losses of the population
-  agree to ``tolerance`` (SciPy's test: std ≤ tolerance · |mean|).
+  agree to ``tolerance`` (SciPy's test: std ≤ tolerance · |mean|) and none of its members
+  interferes (:meth:`DesignState.converged`).
 * A design the robot cannot have (two cables with the same anchors) or whose measure is
   not finite (a cable of zero length at a task pose) has an infinite loss.
 * With ``interference_free``, the result is interference-free whenever an
@@ -542,9 +543,11 @@ class DesignState:
         return self.history[-1].evaluations
 
     def converged(self, tolerance: float) -> bool:
-        """SciPy's test of the population: its losses all finite and std ≤ tolerance · |mean|."""
+        """SciPy's test of the population: its losses all finite and std ≤ tolerance · |mean|;
+        and no member interferes (losses of :data:`INTERFERENCE_LOSS` · (1 + overlap) agree
+        to 1e-3 while the overlaps differ by a millimetre: a tangled population is searching)."""
         losses = self.losses
-        return bool(np.all(np.isfinite(losses))
+        return bool(np.all(np.isfinite(losses)) and not any(interfering(v) for v in losses)
                     and np.std(losses) <= tolerance * abs(float(np.mean(losses))))
 
     def to_json(self) -> dict[str, Any]:
@@ -719,11 +722,15 @@ def optimise(
                                   members.copy(), losses.copy()))
         if on_generation is not None and not evaluations.replaying:
             on_generation(states[-1])
+        if states[-1].converged(tolerance):  # SciPy's own test, less the tangled populations
+            raise StopIteration
 
-    # maxiter ≥ 1: SciPy calls back after every generation, so at least once
+    # maxiter ≥ 1: SciPy calls back after every generation, so at least once. SciPy's own
+    # test (tol = 0 leaves only a population of equal losses) gives way to the callback, which
+    # stops the search by DesignState.converged.
     result = differential_evolution(
         problem.loss, list(zip(low, high, strict=True)), strategy="best1bin", maxiter=generations,
-        popsize=population, tol=tolerance, mutation=MUTATION, recombination=RECOMBINATION, rng=seed,
+        popsize=population, tol=0.0, mutation=MUTATION, recombination=RECOMBINATION, rng=seed,
         callback=callback, polish=False, init="latinhypercube", updating="deferred", workers=evaluations,
         x0=start_x)
     state = states[-1]

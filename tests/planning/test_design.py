@@ -340,8 +340,11 @@ def test_an_interfering_start_is_kept_as_the_start_and_left(default):
     # only the crossed corner to choose from: the best is the start or a design crossing less
     cornered = DesignProblem(tangled, SPUN, "min_margin", along_x(tangled, -0.2, -0.1)[:1]
                              + along_x(tangled, 0.1, 0.2)[1:], payload=2.0)
-    stuck = optimise(cornered, generations=3, population=5, seed=0, tolerance=0.0)
+    stuck = optimise(cornered, generations=4, population=5, seed=0, tolerance=1e-3)
     assert stuck.best_loss <= stuck.state.start_loss and not cornered.interference(stuck.best_robot).free
+    # its losses agree to 1e-3 (all 1e100 · (1 + a few mm)), but a tangled population has not converged
+    assert np.std(stuck.state.losses) <= 1e-3 * np.mean(stuck.state.losses)
+    assert not stuck.converged and stuck.state.generation == 4
 
 
 def test_resume_is_bit_for_bit_with_interfering_candidates(default):
