@@ -26,7 +26,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "candidates of each generation run on a local Dask cluster (one worker process per core), on the "
         "cluster at --scheduler, or here with --serial. Writes history.json after every generation (the "
         "same command resumes from it), then design.toml (the best design as a robot file), "
-        "summary.json and figures. The result is never worse than the starting robot. "
+        "summary.json and figures. The result is never worse than the starting robot, and by default no "
+        "cable touches another or runs through the platform at any task pose (interference_free). "
         "docs/design.md describes SPEC.",
         epilog="examples:\n"
         "  cablesim design anchors.toml --out anchors\n"

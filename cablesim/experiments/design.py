@@ -380,11 +380,14 @@ def write_results(out: Path, spec: DesignSpec, result: DesignResult, summary: di
     back) and summary.json into ``out``; the names written."""
     write_history(out, spec, result.state)
     improved = "improved on" if result.improved else "no design beat"
+    found = result.problem.interference(result.best_robot)
+    cables = ("its cables interfere nowhere in the task" if found.free
+              else f"its cables interfere at {found.interfering_poses} task poses")
     command = provenance.get("command", f"cablesim design {spec.source}")
     notes = [f"The best design of `{command}`: the anchors of {spec.robot}",
              f"placed for {result.problem.objective} ({improved} the start: "
              f"{_value(result.start_objective)} -> {_value(result.best_objective)}); the platform's mass is",
-             "the robot's own, without the spec's payload."]
+             f"the robot's own, without the spec's payload; {cables}."]
     text = robot_file.dump(design_config(spec, result), notes)
     output.write_atomically(out / DESIGN_FILE, text, check=lambda path: robot_file.load(path))
     output.write_json(out / SUMMARY_FILE, {"provenance": provenance, "spec": spec.describe(), **summary,

@@ -103,7 +103,7 @@ from cablesim.analysis.workspace import capacity_margin_batch, tension_peaks
 from cablesim.model.robot import CableRobot
 
 __all__ = ["INTERFERENCE_LOSS", "OBJECTIVES", "DesignError", "DesignProblem", "DesignResult", "DesignState",
-           "Generation", "Batch", "Interference", "Measures", "Region", "Task", "optimise"]
+           "Generation", "Batch", "Interference", "Measures", "Region", "Task", "interfering", "optimise"]
 
 # name: (sense, unit, what it is)
 OBJECTIVES = {

@@ -33,7 +33,8 @@ def _label(result: DesignResult) -> str:
 @plots.styled
 def objective_history(result: DesignResult, path: Path) -> Path:
     """The objective of the best member and the population's median, generation by
-    generation (0: the initial population), against the starting design's."""
+    generation (0: the initial population), against the starting design's; a design that
+    interferes has no objective to draw (a gap, and no line for an interfering start)."""
     problem = result.problem
     history = result.state.history
     generations = np.array([g.generation for g in history])
