@@ -26,7 +26,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
         "candidates of each generation run on a local Dask cluster (one worker process per core), on the "
         "cluster at --scheduler, or here with --serial. Writes history.json after every generation (the "
         "same command resumes from it), then design.toml (the best design as a robot file), "
-        "summary.json and figures. The result is never worse than the starting robot. "
+        "summary.json and figures. The result is never worse than the starting robot, and by default no "
+        "cable touches another or runs through the platform at any task pose (interference_free). "
         "docs/design.md describes SPEC.",
         epilog="examples:\n"
         "  cablesim design anchors.toml --out anchors\n"
@@ -101,10 +102,25 @@ def table(summary: dict[str, Any]) -> str:
                        ("max_tension_N", "largest tension (N)"),
                        ("poses_without_tensions", "poses without tensions")):
         rows.append(f"{label:<34} {_cell(summary['start'][key]):>12} {_cell(summary['best'][key]):>12}")
+    start, best = (summary[name]["interference"] for name in ("start", "best"))
+    for key, label in (("interfering_poses", "interfering task poses"),
+                       ("clearance_m", "smallest clearance (m)")):
+        rows.append(f"{label:<34} {_cell(start[key]):>12} {_cell(best[key]):>12}")
     for variable in summary["variables"]:
         if variable["best_m"] != variable["start_m"]:
             rows.append(f"{variable['variable'] + ' (m)':<34} {variable['start_m']:>12.4f} "
                         f"{variable['best_m']:>12.4f}")
+    for name, found in (("start", start), ("best", best)):
+        if found["pose"] is not None:
+            pose = found["pose"]
+            state = "free" if found["free"] else "interferes"
+            rows.append(f"{name}: {state}, closest {found['where']} at "
+                        f"[{', '.join(f'{v:.4g}' for v in pose[:3])}] m, "
+                        f"[{', '.join(f'{v:.4g}' for v in pose[3:])}]°")
+    if not summary["interference_free"]:
+        rows.append("interference_free = false: the search did not keep the cables apart")
+    elif not best["free"]:
+        rows.append("no interference-free design was found: the best is the one that interferes least")
     if not summary["improved"]:
         rows.append("no design beat the starting robot: design.toml is the start")
     return "\n".join(rows)
