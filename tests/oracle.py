@@ -8,8 +8,9 @@ advanced by ρ̂ ← Π(ρ̂ + T ρ̂̇); ρ̂ is not adapted from a command tha
 was clipped (or, with gains.adaptation.saturation = "deficit", adapted with the error of the
 wrench deficit removed), the robust modifications of gains.adaptation (leakage towards ρ₀,
 the dead zone), composite adaptation of Slotine-Li (its filters built from M, C and g at unit
-parameters, not from the momentum kernels), and a step counts as clamped when a command is
-at or beyond a limit. Ideal
+parameters, not from the momentum kernels), the disturbance observer (d̂ = W ρ̂ − τ_f of the
+same filters at its bandwidth, subtracted from the law's wrench at each control sample), and a
+step counts as clamped when a command is at or beyond a limit. Ideal
 sensors and winches, no events. Slow (a Python call
 per stage): runs of a fraction of a second.
 """
@@ -60,17 +61,26 @@ class CompositeFilter:
         return momentum, remainder
 
     def sample(self, q, qd, tensions, period):
-        robot = self.robot
+        self.advance(q, qd, period)
+        self.hold(q, tensions)
+
+    def advance(self, q, qd, period):
+        """To the sample (q, q̇), for the command held since the last."""
         momentum, remainder = self.columns(q, qd)
-        structure = robot.structure_matrix(q)
-        given = np.clip(tensions, robot.tension_min, robot.tension_max)
         if self.last is not None:
             last_momentum, last_remainder, last_given, last_applied = self.last
             gain = -math.expm1(-self.bandwidth * period)
             self.regressor = (1 - gain) * self.regressor + gain * (
                 (momentum - last_momentum) / period + 0.5 * (remainder + last_remainder))
-            self.wrench = (1 - gain) * self.wrench + gain * 0.5 * (last_applied + structure @ last_given)
-        self.last = momentum, remainder, given, structure @ given
+            arrived = self.robot.structure_matrix(q) @ last_given
+            self.wrench = (1 - gain) * self.wrench + gain * 0.5 * (last_applied + arrived)
+        self.pending = momentum, remainder
+
+    def hold(self, q, tensions):
+        """The command held from the sample just advanced to."""
+        robot = self.robot
+        given = np.clip(tensions, robot.tension_min, robot.tension_max)
+        self.last = *self.pending, given, robot.structure_matrix(q) @ given
 
 
 class NumpyLaw:
@@ -81,6 +91,7 @@ class NumpyLaw:
         a = gains.adaptation
         self.composite = a.composite and name == "slotine-li"
         self.filter = CompositeFilter(robot, a.filter_bandwidth) if self.composite else None
+        self.observer = CompositeFilter(robot, gains.observer.bandwidth) if gains.observer.on else None
         self.reference = reference  # ρ₀ of a leakage; run() sets the initial estimate if None
         self.adapts_unrealised = gains.adaptation.saturation == "deficit"
         if name == "adaptive":
@@ -164,10 +175,19 @@ class NumpyLaw:
         clipped = (vectors * np.maximum(values, bound)) @ vectors.T
         return RHO10.from_pseudo_inertia(unscale @ clipped @ unscale)
 
-    def command(self, q, qd, desired, estimate):
-        """(tensions, feasible) by the robot's distribution."""
+    def observe(self, q, qd, estimate, period):
+        """The disturbance observer advanced to the sample (q, q̇): d̂ = W ρ̂ − τ_f (zero without)."""
+        if self.observer is None:
+            return np.zeros(6)
+        self.observer.advance(q, qd, period)
+        return self.observer.regressor @ estimate - self.observer.wrench
+
+    def command(self, q, qd, desired, estimate, disturbance=None):
+        """(tensions, feasible) by the robot's distribution, for the wrench less ``disturbance``."""
         robot = self.robot
         wrench = self.wrench(q, qd, desired, estimate)
+        if disturbance is not None:
+            wrench = wrench - disturbance
         if not np.all(np.isfinite(wrench)):
             raise Stop(NOT_FINITE)
         result = distribute_tensions(robot.structure_matrix(q), wrench, robot.tension_min,
@@ -186,7 +206,8 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     tol = bound_tolerance(lower, upper)
     adaptive = law.name != "inverse-dynamics"
     h = 0.5 * dt
-    out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible")}
+    out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible", "disturbance")}
+    disturbance = np.zeros(6)
     q, qd, estimate = np.array(q0, float), np.array(qd0, float), np.array(estimate0, float)
     held: tuple | None = None
     if law.reference is None:
@@ -231,10 +252,13 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
             t = k * dt
             try:
                 if control_period and k % control_period == 0:
-                    held = law.command(q, qd, desired(t), estimate)
+                    disturbance = law.observe(q, qd, estimate, control_period * dt)
+                    held = law.command(q, qd, desired(t), estimate, disturbance)
+                    if law.observer is not None:
+                        law.observer.hold(q, held[0])
                 qdd1, r1, tensions, feasible, c1, clipped = stage(t, q, qd, estimate)
                 for key, value in (("q", q), ("qd", qd), ("tensions", tensions), ("estimate", estimate),
-                                   ("feasible", feasible)):
+                                   ("feasible", feasible), ("disturbance", disturbance)):
                     out[key].append(np.copy(value))
                 if k == steps:
                     out["clamped"].append(c1)
@@ -248,7 +272,9 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
                     law.filter.sample(q, qd, held[0], control_period * dt)
                 if adaptive and control_period and k % control_period == 0 and (
                         (realised := held[1] and not clipped) or law.adapts_unrealised):
-                    deficit = None if realised else law.deficit(q, qd, desired(t), estimate, held[0])
+                    # with an observer its compensation d̂ is a deficit of every command
+                    deficit = (None if realised and law.observer is None
+                               else law.deficit(q, qd, desired(t), estimate, held[0]))
                     rate = law.rate(q, qd, qdd1, desired(t), estimate, deficit)
                     estimate = law.project(estimate + control_period * dt * rate)
             except Stop as stop:

@@ -46,6 +46,11 @@ it from the pose sensor's noise), and adaptation from commands the cables did no
 with the wrench deficit's error removed; and composite adaptation of Slotine-Li (Slotine
 and Li 1989): the tracking term plus the prediction error of a filtered model that needs no
 measured acceleration. None is on by default.
+
+A disturbance observer that any law can add (:class:`Observer`, a robot file's
+``[control.observer]``, docs/model.md): the estimate d̂ of the external generalised wrench
+plus the model's error, from the tensions and the measured motion without q̈, subtracted from
+the law's wrench. Off by default.
 """
 
 from __future__ import annotations
@@ -227,10 +232,11 @@ def check_gains(name: str, gains: object) -> None:
     if not isinstance(gains, ControlGains):
         raise TypeError(f"{name} must be a ControlGains, got {checks.short(gains)}")
     for field in dataclasses.fields(gains):
-        if field.name == "adaptation":
-            if not isinstance(gains.adaptation, Adaptation):
-                raise TypeError(f"{name}.adaptation must be an Adaptation, got "
-                                f"{checks.short(gains.adaptation)}")
+        if field.name in ("adaptation", "observer"):
+            kind = Adaptation if field.name == "adaptation" else Observer
+            if not isinstance(getattr(gains, field.name), kind):
+                raise TypeError(f"{name}.{field.name} must be an {kind.__name__}, got "
+                                f"{checks.short(getattr(gains, field.name))}")
             continue
         check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)
 
@@ -349,6 +355,50 @@ class Adaptation:
         return self == Adaptation()
 
 
+MAX_OBSERVER_HZ = 1e6  # the disturbance observer; the control rate bounds it below rate_hz / 2
+
+
+@dataclass(frozen=True)
+class Observer:
+    """The momentum-based disturbance observer (docs/model.md), off at ``bandwidth_hz`` = 0:
+    at each control sample d̂ = W ρ̂ − τ_f, the filters of composite adaptation at
+    λ_O = 2π ``bandwidth_hz`` (cablesim_loop.h's cs_disturbance_sample), the model's ρ̂
+    the controller's estimate; a step of external wrench τ is estimated as
+    τ (1 − exp(−λ_O t)). Every law then asks the cables for its wrench less d̂, and an
+    adaptive law adapts with d̂ taken out of its error as a wrench deficit (so that ρ̂ still
+    learns what d̂ absorbs). Raises ValueError naming the field, its value and its limit."""
+
+    bandwidth_hz: float = 0.0  # Hz, λ_O / 2π; 0: no observer
+
+    def __post_init__(self) -> None:
+        value = checks.finite_scalar("observer.bandwidth_hz", self.bandwidth_hz)
+        object.__setattr__(self, "bandwidth_hz", float(checks.in_range(
+            "observer.bandwidth_hz", value, 0.0, MAX_OBSERVER_HZ, unit="Hz")))
+
+    @property
+    def on(self) -> bool:
+        return self.bandwidth_hz > 0
+
+    @property
+    def bandwidth(self) -> float:
+        """λ_O = 2π bandwidth_hz (rad/s)."""
+        return 2 * math.pi * self.bandwidth_hz
+
+    def check_rate(self, rate_hz: float | None) -> None:
+        """ValueError unless the observer can run with a controller: sampled (rate_hz not
+        None; its filters advance once per control period) and bandwidth_hz below
+        rate_hz / 2."""
+        if not self.on:
+            return
+        if rate_hz is None:
+            raise ValueError("observer.bandwidth_hz > 0 needs a sampled controller (control.rate_hz, or "
+                             "rate_hz of the controller): its filters advance once per control period, "
+                             "got a controller at every RK stage")
+        if self.bandwidth_hz >= rate_hz / 2:
+            raise ValueError(f"observer.bandwidth_hz must be below half the control rate ({rate_hz / 2:g} Hz "
+                             f"at rate_hz = {rate_hz:g}), got {self.bandwidth_hz:g} Hz")
+
+
 def observer_noise_covariance(period: float, gains: ArrayLike) -> np.ndarray:
     """The steady-state covariance (3, 3) of the kinematic observer's error in [p, v, a] per
     unit variance of white noise on its pose samples: the fading-memory filter of
@@ -415,10 +465,11 @@ class ControlGains:
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
     min_inertia_eigenvalue: float  # projection: eig(Î) ≥ this (kg·m²)
     adaptation: Adaptation = Adaptation()  # robust modifications of the adaptive laws; none by default
+    observer: Observer = Observer()  # the disturbance observer; none by default
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ControlGains):
             return NotImplemented
-        return self.adaptation == other.adaptation and all(
+        return self.adaptation == other.adaptation and self.observer == other.observer and all(
             np.array_equal(getattr(self, f.name), getattr(other, f.name))
-            for f in dataclasses.fields(self) if f.name != "adaptation")
+            for f in dataclasses.fields(self) if f.name not in ("adaptation", "observer"))

@@ -163,12 +163,17 @@ class Controller:
                 adaptation.check_rate(self.rate_hz)
         composite = ({"filter_bandwidth": adaptation.filter_bandwidth,
                       "prediction_gain": adaptation.prediction_gain} if self.composite else {})
+        # the disturbance observer runs in the simulator's loop (and calls.Law's calls)
+        self.observer = gains.observer
+        if self.rate_hz is not None:
+            self.observer.check_rate(self.rate_hz)
         self.law = calls.Law(self.name, robot, n_params=robot.model.size, kp=gains.kp, kd=gains.kd,
                              bt_p=self._prepare(), gamma_inv=gains.gamma_inv,
                              slotine_lambda=gains.slotine_lambda, slotine_kd=gains.slotine_kd,
                              min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue,
                              modification=adaptation.modification, leakage=adaptation.leakage,
-                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation, **composite)
+                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation, **composite,
+                             observer_bandwidth=self.observer.bandwidth)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).

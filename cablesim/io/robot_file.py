@@ -52,12 +52,14 @@ from cablesim.control.gains import (
     MAX_DEAD_ZONE_FACTOR,
     MAX_FILTER_HZ,
     MAX_GAIN,
+    MAX_OBSERVER_HZ,
     MIN_GAIN,
     MODIFICATIONS,
     SATURATIONS,
     SENSOR_NOISE,
     Adaptation,
     ControlGains,
+    Observer,
     check_gain,
 )
 from cablesim.io import inputs, strict
@@ -136,6 +138,8 @@ MAX_FILE_BYTES = 10_000_000
 CONTROL_RATE_KEY = "rate_hz"  # in [control], beside the gains
 ADAPTATION_KEY = "adaptation"  # [control.adaptation]: the adaptive laws' robust modifications
 ADAPTATION_KEYS = tuple(field.name for field in dataclasses.fields(Adaptation))
+OBSERVER_KEY = "observer"  # [control.observer]: the disturbance observer
+OBSERVER_KEYS = tuple(field.name for field in dataclasses.fields(Observer))
 SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
                "encoder_offset", "estimator", "estimator_bandwidth_hz")
 ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max", "control", "compensation",
@@ -352,18 +356,23 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                 read.problems.append(problem)
 
     control = read.table(data, "control", "control",
-                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY)) or {}
+                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY, OBSERVER_KEY)) or {}
     gains = _gains(read, control, params, gravity)
     adaptation = _adaptation(read, read.table(control, ADAPTATION_KEY, f"control.{ADAPTATION_KEY}",
                                               ADAPTATION_KEYS) or {})
+    observer_table = read.table(control, OBSERVER_KEY, f"control.{OBSERVER_KEY}", OBSERVER_KEYS) or {}
+    observer = Observer(read.number(observer_table, "bandwidth_hz", f"control.{OBSERVER_KEY}.bandwidth_hz",
+                                    0.0, 0.0, MAX_OBSERVER_HZ, unit="Hz") or 0.0)
     if gains is not None:
-        gains = None if adaptation is None else dataclasses.replace(gains, adaptation=adaptation)
+        gains = None if adaptation is None else dataclasses.replace(gains, adaptation=adaptation,
+                                                                    observer=observer)
     loop = _loop(read, data, control, n, params)
     if adaptation is not None and loop is not None:
-        try:
-            adaptation.check_rate(loop.control_rate_hz)
-        except ValueError as error:
-            read.problems.append(f"control.{error}")
+        for sampled in (adaptation, observer):  # what needs a sampled controller, and its rate
+            try:
+                sampled.check_rate(loop.control_rate_hz)
+            except ValueError as error:
+                read.problems.append(f"control.{error}")
     if folder is None:  # where a trajectory file's relative name resolves
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
     trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, Path(folder))
@@ -937,10 +946,11 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
                      "method": robot.tension_method}
         | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
         "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)
-                    if f.name != ADAPTATION_KEY}
+                    if f.name not in (ADAPTATION_KEY, OBSERVER_KEY)}
         | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz})
         | ({} if cfg.gains.adaptation.is_default
-           else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)}),
+           else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)})
+        | ({OBSERVER_KEY: dataclasses.asdict(cfg.gains.observer)} if cfg.gains.observer.on else {}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],

@@ -157,6 +157,9 @@ class Law:
             λ_f (rad/s) and the weight r of R = r K_D⁻¹; None: off. The law then holds its
             filters (:attr:`filter`, from zero), advanced by :meth:`sample_filter`, which
             every rate and update reads.
+        observer_bandwidth: λ_O (rad/s) of the disturbance observer (cs_disturbance_sample),
+            0: none. Its filters (:attr:`observed`, from zero) are advanced by
+            :meth:`sample_disturbance` and :meth:`hold_disturbance`.
     """
 
     def __init__(self, kind: str, robot: RobotFields, *, n_params: int, kp: ArrayLike, kd: ArrayLike,
@@ -164,8 +167,9 @@ class Law:
                  slotine_kd: ArrayLike, min_mass: float, min_inertia_eigenvalue: float,
                  modification: str = "none", leakage: float = 0.0, dead_zone: float = 0.0,
                  saturation: str = "freeze", filter_bandwidth: float | None = None,
-                 prediction_gain: float | None = None) -> None:
+                 prediction_gain: float | None = None, observer_bandwidth: float = 0.0) -> None:
         s = _law_struct(n_params, min_mass, min_inertia_eigenvalue)
+        s.observer_bandwidth = float(observer_bandwidth)
         if (filter_bandwidth is None) != (prediction_gain is None):
             raise ValueError("composite adaptation needs both filter_bandwidth and prediction_gain, got "
                              f"{filter_bandwidth!r} and {prediction_gain!r}")
@@ -186,6 +190,7 @@ class Law:
         s.slotine_kd[:] = _array("slotine_kd", slotine_kd, (6,))
         self.struct = s
         self.filter = structs.Filter()
+        self.observed = structs.Filter()
         self.robot = RobotStruct(robot)
         self.n_params, self.n_cables = n_params, robot.n_cables
 
@@ -209,16 +214,35 @@ class Law:
                                  estimate.ctypes.data, wrench.ctypes.data)
         return status, wrench
 
-    def command(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, estimate: ArrayLike
-                ) -> tuple[int, np.ndarray, np.ndarray, bool]:
+    def command(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, estimate: ArrayLike,
+                disturbance: ArrayLike | None = None) -> tuple[int, np.ndarray, np.ndarray, bool]:
         """cs_command: (status, tensions (n,), wrench (6,), feasible) as :meth:`wrench`
-        takes them, the tensions distributed by the robot's method over every cable."""
+        takes them, the tensions distributed by the robot's method over every cable; with a
+        ``disturbance`` d̂ (6,), cs_command_compensated: for the law's wrench less d̂."""
         law, robot, q, qd, desired, estimate = self._state(q, qd, desired, estimate)
         tensions, wrench, feasible = np.zeros(self.n_cables), np.zeros(6), ctypes.c_int64()
-        status = lib().cs_command(law, robot, q.ctypes.data, qd.ctypes.data, desired.ctypes.data,
-                                  estimate.ctypes.data, None, tensions.ctypes.data, wrench.ctypes.data,
-                                  ctypes.addressof(feasible))
+        d = None if disturbance is None else _array("disturbance", disturbance, (6,))
+        status = lib().cs_command_compensated(law, robot, q.ctypes.data, qd.ctypes.data, desired.ctypes.data,
+                                              estimate.ctypes.data, _pointer(d), None, tensions.ctypes.data,
+                                              wrench.ctypes.data, ctypes.addressof(feasible))
         return status, tensions, wrench, bool(feasible.value)
+
+    def sample_disturbance(self, q: ArrayLike, qd: ArrayLike, estimate: ArrayLike, period: float
+                           ) -> tuple[int, np.ndarray]:
+        """cs_disturbance_sample: the observer's filters advanced to the sample (q, q̇) over
+        ``period`` s; (status, d̂ (6,) for the model ρ̂ = estimate)."""
+        q, qd = _array("q", q, (6,)), _array("qd", qd, (6,))
+        rho, disturbance = _array("estimate", estimate, (self.n_params,)), np.zeros(6)
+        status = lib().cs_disturbance_sample(ctypes.byref(self.struct), ctypes.byref(self.robot.struct),
+                                             ctypes.byref(self.observed), q.ctypes.data, qd.ctypes.data,
+                                             rho.ctypes.data, float(period), disturbance.ctypes.data)
+        return status, disturbance
+
+    def hold_disturbance(self, q: ArrayLike, tensions: ArrayLike) -> int:
+        """cs_disturbance_hold: the command ``tensions`` (n,) held from the last sample (q)."""
+        q, u = _array("q", q, (6,)), _array("tensions", tensions, (self.n_cables,))
+        return lib().cs_disturbance_hold(ctypes.byref(self.struct), ctypes.byref(self.robot.struct),
+                                         ctypes.byref(self.observed), q.ctypes.data, u.ctypes.data)
 
     def estimate_rate(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: ArrayLike,
                       estimate: ArrayLike) -> tuple[int, np.ndarray]:
@@ -477,7 +501,8 @@ class Run:
     every ``control_period_steps`` (0: at every RK stage). ``record`` maps some of
     :data:`cablesim.native.structs.RECORDED` to the arrays each sample is written into
     ((steps + 1, 6) for q, qd, q_measured; (steps + 1, n) for tensions and applied;
-    (steps + 1, n_params) for estimate; (steps + 1,) uint8 for clamped and feasible).
+    (steps + 1, n_params) for estimate; (steps + 1,) uint8 for clamped and feasible;
+    (steps + 1, 6) for disturbance, the observer's d̂).
     Use it in a ``with`` block: the C state is freed on leaving it."""
 
     def __init__(self, plant: PlantStruct, law: Law, sensors: SensorsStruct, events: Sequence[Any],
@@ -489,7 +514,7 @@ class Run:
         n, samples = plant.n_cables, steps + 1
         shapes = {"q": (samples, 6), "qd": (samples, 6), "q_measured": (samples, 6), "tensions": (samples, n),
                   "applied": (samples, n), "estimate": (samples, law.n_params), "clamped": (samples,),
-                  "feasible": (samples,)}
+                  "feasible": (samples,), "disturbance": (samples, 6)}
         for name, array in record.items():
             dtype = np.uint8 if name in ("clamped", "feasible") else np.float64
             if (name not in shapes or array.shape != shapes[name] or array.dtype != dtype

@@ -56,7 +56,8 @@ class Law(ctypes.Structure):
                 ("min_mass", c_double), ("min_inertia_eigenvalue", c_double),
                 ("modification", c_int64), ("leakage", c_double), ("dead_zone", c_double),
                 ("saturation", c_int64), ("reference", _array(MAX_PARAMS)),
-                ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double)]
+                ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double),
+                ("observer_bandwidth", c_double)]
 
 
 class Filter(ctypes.Structure):
@@ -101,7 +102,7 @@ class Setup(ctypes.Structure):
                 ("qd0", c_void_p), ("estimate0", c_void_p), ("limits", Limits)]
 
 
-RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible")
+RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible", "disturbance")
 
 
 class Record(ctypes.Structure):
@@ -136,6 +137,10 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_update_unrealised": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, POINTER(Filter), _P,
                                      c_double]),
     "cs_filter_sample": (c_int, [POINTER(Law), POINTER(Robot), POINTER(Filter), _P, _P, _P, c_double]),
+    "cs_disturbance_sample": (c_int, [POINTER(Law), POINTER(Robot), POINTER(Filter), _P, _P, _P, c_double,
+                                      _P]),
+    "cs_disturbance_hold": (c_int, [POINTER(Law), POINTER(Robot), POINTER(Filter), _P, _P]),
+    "cs_command_compensated": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P, _P, _P]),
     "cs_distribute": (c_int, [c_int64, c_int64, _P, _P, _P, _P, _P, c_double, _P, _P, _P, _P]),
     "cs_observer_gains": (None, [c_double, c_double, _P]),
     "cs_forward_kinematics": (c_int, [POINTER(Robot), _P, _P]),

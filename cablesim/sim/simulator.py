@@ -93,6 +93,7 @@ class SimulationResult(RunSummary):
     clamped: np.ndarray  # (K+1,) bool: the step from t_k saturated a command at either limit in some RK stage
     feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
     estimate: np.ndarray  # (K+1, k) ρ̂ at t_k, k the size of the controller's ρ (7 or 10)
+    disturbance: np.ndarray  # (K+1, 6) the disturbance observer's d̂ the command at t_k subtracted (0: none)
 
     @property
     def position_error(self) -> np.ndarray:
@@ -110,7 +111,7 @@ class SimulationResult(RunSummary):
             "times": self.times, "q": self.q, "qd": self.qd, "q_desired": self.q_desired,
             "qd_desired": self.qd_desired, "q_measured": self.q_measured, "tensions": self.tensions,
             "applied": self.applied, "clamped": self.clamped, "feasible": self.feasible,
-            "estimate": self.estimate, "position_error": self.position_error,
+            "estimate": self.estimate, "disturbance": self.disturbance, "position_error": self.position_error,
             "orientation_error": self.orientation_error,
         }
 
@@ -257,11 +258,12 @@ def simulate(
                          f"({duration:g} s): no sample would reach the controller; shorten the latency")
     n = robot.n_cables
     if record == "full":
-        per_step = 8 * (6 * 5 + 10 + 2 * n) + 2  # poses, rates, ρ̂ (at most 10), tensions, flags
+        per_step = 8 * (6 * 6 + 10 + 2 * n) + 2  # poses, rates, d̂, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
     if controller.composite:  # its filters: one sample a control period
         controller.gains.adaptation.check_rate(controller.rate_hz)
+    controller.observer.check_rate(controller.rate_hz)  # so are the observer's
     c_plant = _plant(plant, dt, model)
     if plant.actuators.control == "length":
         check_winch_step_size(plant, q0, dt)
@@ -332,7 +334,7 @@ def _allocate(steps: int, n: int, n_params: int) -> dict[str, np.ndarray]:
     return {
         "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)), "q_measured": np.zeros((steps + 1, 6)),
         "tensions": np.zeros((steps + 1, n)), "applied": np.zeros((steps + 1, n)),
-        "estimate": np.zeros((steps + 1, n_params)),
+        "estimate": np.zeros((steps + 1, n_params)), "disturbance": np.zeros((steps + 1, 6)),
         "clamped": np.zeros(steps + 1, dtype=np.uint8), "feasible": np.zeros(steps + 1, dtype=np.uint8),
     }
 

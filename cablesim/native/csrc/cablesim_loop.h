@@ -99,6 +99,9 @@ typedef struct {
     int64_t composite;               /* 1: on (CS_SLOTINE_LI only) */
     double filter_bandwidth;         /* rad/s, λ_f of the first-order filter λ_f / (s + λ_f) */
     double prediction_gain;          /* dimensionless weight of the prediction error, > 0 when on */
+    /* The disturbance observer (cs_disturbance_sample, docs/model.md), off when zero: any law
+     * asks the cables for its wrench less the estimate d̂ of what acts beyond them and ρ̂. */
+    double observer_bandwidth;       /* rad/s, λ_O of d̂'s first-order response; 0: off */
 } cs_law;
 
 /* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
@@ -216,6 +219,7 @@ typedef struct {
     double *estimate;                /* (K+1, law.n_params) ρ̂ */
     uint8_t *clamped;                /* (K+1,) in the step from t_k a command reached a winch's limit */
     uint8_t *feasible;               /* (K+1,) the command at t_k met its wrench within the limits */
+    double *disturbance;             /* (K+1, 6) the observer's d̂ that the command at t_k subtracted */
 } cs_record;
 
 /* Running statistics over the samples k = 0..K, kept whatever is recorded. */
@@ -270,7 +274,9 @@ int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6]
 /* ρ̂̇ as cs_estimate_rate, for a command `tensions` (the model's cables) that the cables did
  * not realise: CS_SATURATION_DEFICIT removes from ε the error that the wrench deficit
  * Δw = w − K clip(tensions) holds at steady state (docs/model.md); CS_SATURATION_FREEZE
- * gives zero. Returns as cs_estimate_rate, or CS_NOT_FINITE for a cable of zero length. */
+ * gives zero. A law with a disturbance observer adapts on every command so (the loop calls
+ * this for realised ones too, where Δw = d̂, its compensation). Returns as
+ * cs_estimate_rate, or CS_NOT_FINITE for a cable of zero length. */
 int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                                 const double qdd[6], const double desired[18], const double *estimate,
                                 const double *tensions, const cs_filter *filter, double *rate);
@@ -290,7 +296,8 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
               double dt);
 
 /* The sampled update after a command `tensions` the cables did not realise: with
- * cs_estimate_rate_unrealised's ρ̂̇ (ρ̂ unchanged under CS_SATURATION_FREEZE). */
+ * cs_estimate_rate_unrealised's ρ̂̇ (ρ̂ unchanged under CS_SATURATION_FREEZE without an
+ * observer). */
 int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                          const double qdd[6], const double desired[18], const double *tensions,
                          const cs_filter *filter, double *estimate, double dt);
@@ -304,6 +311,27 @@ int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double 
  * the filter alone. Returns CS_OK, or CS_NOT_FINITE for a cable of zero length. */
 int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
                      const double qd[6], const double *tensions, double period);
+
+/* ------------------------------------------------------------ disturbance observer */
+/* The momentum-based disturbance observer (law->observer_bandwidth = λ_O > 0; 0: these do
+ * nothing and d̂ = 0). Its state is a cs_filter at λ_O (from zero), sampled with the
+ * controller: cs_disturbance_sample advances it to the sample (q, q̇) over the `period` s
+ * since the last for the command held there, as cs_filter_sample does, and gives
+ *   d̂ = W ρ̂ − τ_f = F[ṗ + g − Cᵀ q̇ − K clip(u)],  F = λ_O / (s + λ_O),  p = M(q, ρ̂) q̇,
+ * with the model's ρ̂ (estimate) applied to the filtered regressor: the external generalised
+ * wrench plus the model's error, through a first-order lag of time constant 1/λ_O, without
+ * q̈ (zero before two samples). cs_disturbance_hold then records the command `tensions` held
+ * from (q). Both return CS_OK or CS_NOT_FINITE (a cable of zero length; d̂ not finite). */
+int cs_disturbance_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                          const double qd[6], const double *estimate, double period, double disturbance[6]);
+int cs_disturbance_hold(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                        const double *tensions);
+
+/* cs_command for the wrench w − d̂, the observer's compensation; `wrench` returns w − d̂, the
+ * wrench distributed. disturbance NULL: cs_command. */
+int cs_command_compensated(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                           const double desired[18], const double *estimate, const double *disturbance,
+                           const uint8_t *known_broken, double *tensions, double wrench[6], int64_t *feasible);
 
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
@@ -367,8 +395,8 @@ void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
 /* ---------------------------------------------------------------------- the loop */
 /* A run from the setup's initial state; NULL if memory is short, or for a setup the loop
  * cannot run (cable or parameter counts; winches that wind length with a lag or without
- * their drum; a composite law with control at every RK stage: its filters advance once per
- * control period). */
+ * their drum; a composite law or a disturbance observer with control at every RK stage:
+ * their filters advance once per control period). */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K

@@ -47,6 +47,7 @@ static const struct {
     FIELD(cs_law, min_mass), FIELD(cs_law, min_inertia_eigenvalue), FIELD(cs_law, modification),
     FIELD(cs_law, leakage), FIELD(cs_law, dead_zone), FIELD(cs_law, saturation), FIELD(cs_law, reference),
     FIELD(cs_law, composite), FIELD(cs_law, filter_bandwidth), FIELD(cs_law, prediction_gain),
+    FIELD(cs_law, observer_bandwidth),
 
     SIZE(cs_filter), FIELD(cs_filter, regressor), FIELD(cs_filter, wrench), FIELD(cs_filter, momentum),
     FIELD(cs_filter, remainder), FIELD(cs_filter, tensions), FIELD(cs_filter, applied),
@@ -80,7 +81,7 @@ static const struct {
 
     SIZE(cs_record), FIELD(cs_record, q), FIELD(cs_record, qd), FIELD(cs_record, q_measured),
     FIELD(cs_record, tensions), FIELD(cs_record, applied), FIELD(cs_record, estimate),
-    FIELD(cs_record, clamped), FIELD(cs_record, feasible),
+    FIELD(cs_record, clamped), FIELD(cs_record, feasible), FIELD(cs_record, disturbance),
 
     SIZE(cs_summary), FIELD(cs_summary, samples), FIELD(cs_summary, sum_position_sq),
     FIELD(cs_summary, max_position), FIELD(cs_summary, final_position), FIELD(cs_summary, sum_orientation_sq),

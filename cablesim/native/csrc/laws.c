@@ -11,7 +11,8 @@
  * ρ̂ of one posed at a reference point O (law->n_params picks the generated kernels), and
  * the projection of ρ̂ onto a set of physically consistent platforms, which keeps M̂
  * invertible (cs_project). The tensions come from the distribution of tensions.c over the
- * model's cables.
+ * model's cables, for the law's wrench less a disturbance observer's estimate d̂ = W ρ̂ − τ_f
+ * (cs_disturbance_sample: the filters of cs_filter_sample at the observer's bandwidth).
  */
 #include <math.h>
 #include <string.h>
@@ -71,6 +72,13 @@ static int terms_wrench(const cs_law *law, const cs_robot *model, const double q
         cs_matvec(y, estimate, 6, (int)law->n_params, wrench);
     }
     return cs_all_finite(wrench, 6) ? CS_OK : CS_NOT_FINITE;
+}
+
+/* The law adapts with a wrench deficit's error removed: CS_SATURATION_DEFICIT, or a
+ * disturbance observer, whose compensation d̂ is a deficit of every command (docs/model.md). */
+static int takes_deficit(const cs_law *law)
+{
+    return law->saturation == CS_SATURATION_DEFICIT || law->observer_bandwidth > 0.0;
 }
 
 /* clip(u) within the law's robot's limits: the tensions the cables can give. */
@@ -179,9 +187,19 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
                const double desired[18], const double *estimate, const uint8_t *known_broken,
                double *tensions, double wrench[6], int64_t *feasible)
 {
+    return cs_command_compensated(law, model, q, qd, desired, estimate, NULL, known_broken, tensions, wrench,
+                                  feasible);
+}
+
+int cs_command_compensated(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                           const double desired[18], const double *estimate, const double *disturbance,
+                           const uint8_t *known_broken, double *tensions, double wrench[6], int64_t *feasible)
+{
     double structure[6 * CS_MAX_CABLES];
     const int status = cs_wrench(law, model, q, qd, desired, estimate, wrench);
     if (status != CS_OK) return status;
+    if (disturbance)
+        for (int i = 0; i < 6; ++i) wrench[i] -= disturbance[i]; /* what the observer says acts already */
     if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE; /* a cable of zero length */
     int64_t iterations;
     return cs_distribute(model->method, model->n, structure, wrench, model->tension_min,
@@ -203,7 +221,7 @@ int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const 
                                 const double *tensions, const cs_filter *filter, double *rate)
 {
     const int p = (int)law->n_params;
-    if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) {
+    if (law->kind == CS_INVERSE_DYNAMICS || !takes_deficit(law)) {
         memset(rate, 0, (size_t)p * sizeof *rate);
         return CS_OK;
     }
@@ -219,22 +237,22 @@ int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const 
     return terms_rate(law, model, q, qd, qdd, estimate, &t, wrench, filter, rate);
 }
 
-int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
-                     const double qd[6], const double *tensions, double period)
+/* F at `bandwidth` advanced to the sample (q, q̇) over the period since the last, its input
+ * the period's mean for the command held there (cs_filter_sample); `structure` K(q) in. */
+static void advance_filter(int64_t n_params, const cs_robot *model, cs_filter *filter, const double q[6],
+                           const double qd[6], const double *structure, double bandwidth, double period)
 {
-    if (!law->composite) return CS_OK;
-    const int size = 6 * (int)law->n_params, n = (int)model->n;
-    double momentum[6 * CS_MAX_PARAMS], remainder[6 * CS_MAX_PARAMS], structure[6 * CS_MAX_CABLES];
-    if (law->n_params == 10) {
+    const int size = 6 * (int)n_params, n = (int)model->n;
+    double momentum[6 * CS_MAX_PARAMS], remainder[6 * CS_MAX_PARAMS];
+    if (n_params == 10) {
         cablesim_dynamics_rho10_momentum_regressor(q, qd, momentum);
         cablesim_dynamics_rho10_momentum_remainder_regressor(q, qd, model->gravity, remainder);
     } else {
         cablesim_dynamics_momentum_regressor(q, qd, momentum);
         cablesim_dynamics_momentum_remainder_regressor(q, qd, model->gravity, remainder);
     }
-    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
     if (filter->samples > 0) { /* F over the period, its input the period's mean */
-        const double gain = -expm1(-law->filter_bandwidth * period), keep = 1.0 - gain;
+        const double gain = -expm1(-bandwidth * period), keep = 1.0 - gain;
         double arrived[6]; /* K(q) clip(u) of the command held over the period, at its end */
         cs_matvec(structure, filter->tensions, 6, n, arrived);
         for (int k = 0; k < size; ++k)
@@ -243,11 +261,50 @@ int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter
         for (int i = 0; i < 6; ++i)
             filter->wrench[i] = keep * filter->wrench[i] + gain * 0.5 * (filter->applied[i] + arrived[i]);
     }
-    given_tensions(model, tensions, filter->tensions);
-    cs_matvec(structure, filter->tensions, 6, n, filter->applied);
     memcpy(filter->momentum, momentum, (size_t)size * sizeof *momentum);
     memcpy(filter->remainder, remainder, (size_t)size * sizeof *remainder);
+}
+
+/* The command held from the sample just advanced to, K(q) = structure. */
+static void hold_command(const cs_robot *model, cs_filter *filter, const double *structure, const double *tensions)
+{
+    given_tensions(model, tensions, filter->tensions);
+    cs_matvec(structure, filter->tensions, 6, (int)model->n, filter->applied);
     ++filter->samples;
+}
+
+int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                     const double qd[6], const double *tensions, double period)
+{
+    if (!law->composite) return CS_OK;
+    double structure[6 * CS_MAX_CABLES];
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
+    advance_filter(law->n_params, model, filter, q, qd, structure, law->filter_bandwidth, period);
+    hold_command(model, filter, structure, tensions);
+    return CS_OK;
+}
+
+/* ------------------------------------------------------------ disturbance observer */
+int cs_disturbance_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                          const double qd[6], const double *estimate, double period, double disturbance[6])
+{
+    memset(disturbance, 0, 6 * sizeof *disturbance);
+    if (!(law->observer_bandwidth > 0.0)) return CS_OK;
+    double structure[6 * CS_MAX_CABLES];
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
+    advance_filter(law->n_params, model, filter, q, qd, structure, law->observer_bandwidth, period);
+    cs_matvec(filter->regressor, estimate, 6, (int)law->n_params, disturbance);
+    for (int i = 0; i < 6; ++i) disturbance[i] -= filter->wrench[i]; /* d̂ = W ρ̂ − τ_f */
+    return cs_all_finite(disturbance, 6) ? CS_OK : CS_NOT_FINITE;
+}
+
+int cs_disturbance_hold(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
+                        const double *tensions)
+{
+    if (!(law->observer_bandwidth > 0.0)) return CS_OK;
+    double structure[6 * CS_MAX_CABLES];
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
+    hold_command(model, filter, structure, tensions);
     return CS_OK;
 }
 
@@ -343,7 +400,7 @@ int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double 
                          const double qdd[6], const double desired[18], const double *tensions,
                          const cs_filter *filter, double *estimate, double dt)
 {
-    if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) return CS_OK;
+    if (law->kind == CS_INVERSE_DYNAMICS || !takes_deficit(law)) return CS_OK;
     const int p = (int)law->n_params;
     double rate[CS_MAX_PARAMS];
     const int status = cs_estimate_rate_unrealised(law, model, q, qd, qdd, desired, estimate, tensions, filter,

@@ -6,7 +6,8 @@
  *   2. a sensor due at step k samples the true state; samples that have come through
  *      their latency reach the estimator;
  *   3. a sampled controller due at step k computes its command from what it measures and
- *      holds it (zero-order hold);
+ *      holds it (zero-order hold), a disturbance observer's d̂ (cs_disturbance_sample)
+ *      subtracted from its wrench;
  *   4. RK4 integrates q, q̇, the winches' tensions and, for a controller evaluated at every
  *      stage (control_period_steps = 0, the paper's loop), ρ̂; a sampled controller then
  *      advances a composite law's filters to its sample (cs_filter_sample) and ρ̂ by
@@ -18,7 +19,8 @@
  * An adaptive law learns only from what the cables realised: in a stage (or, sampled, a
  * period) whose command missed its wrench (infeasible) or was clipped by a winch, ρ̂ is not
  * adapted (docs/loop.md), or, with CS_SATURATION_DEFICIT, adapted on the error with the
- * wrench deficit's share removed (docs/model.md).
+ * wrench deficit's share removed (docs/model.md). With a disturbance observer every
+ * realised period adapts so too, its compensation d̂ the deficit: ρ̂ learns what d̂ absorbs.
  * docs/loop.md says what each model does and when the controller learns what.
  */
 #include <math.h>
@@ -46,6 +48,8 @@ struct cs_run {
     uint8_t broken[CS_MAX_CABLES], known[CS_MAX_CABLES];
     double command[CS_MAX_CABLES]; /* held by a sampled controller */
     cs_filter filter;   /* a composite law's filters, sampled with the controller */
+    cs_filter observed; /* the disturbance observer's filters, sampled with the controller */
+    double disturbance[6]; /* its d̂, subtracted from the held command's wrench */
     int64_t command_feasible;
     int tick;           /* a sampled controller computed its command at this step */
     /* sensing */
@@ -67,7 +71,8 @@ cs_run *cs_run_new(const cs_setup *s)
 {
     if (s->plant.robot.n < 6 || s->plant.robot.n > CS_MAX_CABLES || s->model.n != s->plant.robot.n
         || (s->law.n_params != 7 && s->law.n_params != 10) || (s->plant.n_params != 7 && s->plant.n_params != 10)
-        || (s->law.composite && s->control_period_steps == 0))
+        || (s->law.composite && s->control_period_steps == 0)
+        || (s->law.observer_bandwidth > 0.0 && s->control_period_steps == 0))
         return NULL;
     cs_run *run = calloc(1, sizeof *run);
     if (!run) return NULL;
@@ -369,9 +374,16 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
             memcpy(run->measured, run->x, 12 * sizeof(double));
             run->qdd_pending = 1;
         }
-        double wrench[6];
-        const int status = cs_command(&s->law, &s->model, run->measured, run->measured + 6, row, run->estimate,
-                                      run->known, run->command, wrench, &run->command_feasible);
+        double wrench[6]; /* the observer (if any) at this sample, the command less its d̂, held */
+        int status = cs_disturbance_sample(&s->law, &s->model, &run->observed, run->measured, run->measured + 6,
+                                           run->estimate, (double)s->control_period_steps * s->dt,
+                                           run->disturbance);
+        if (status == CS_OK)
+            status = cs_command_compensated(&s->law, &s->model, run->measured, run->measured + 6, row,
+                                            run->estimate, run->disturbance, run->known, run->command, wrench,
+                                            &run->command_feasible);
+        if (status == CS_OK)
+            status = cs_disturbance_hold(&s->law, &s->model, &run->observed, run->measured, run->command);
         if (status != CS_OK) return status;
     }
     if (k == 0 && (run->lag || run->length)) { /* the winches start at what the controller first asks for */
@@ -407,6 +419,7 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     if (rec->estimate) memcpy(rec->estimate + p * k, estimate, (size_t)p * sizeof(double));
     if (rec->clamped) rec->clamped[k] = (uint8_t)c->clamped;
     if (rec->feasible) rec->feasible[k] = (uint8_t)(c->feasible != 0);
+    if (rec->disturbance) memcpy(rec->disturbance + 6 * k, run->disturbance, sizeof run->disturbance);
 
     double position = 0.0, orientation = 0.0;
     for (int i = 0; i < 3; ++i) {
@@ -506,9 +519,14 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
         if (status == CS_OK && run->tick && k < s->steps) /* a composite law's filters, realised or not */
             status = cs_filter_sample(&s->law, &s->model, &run->filter, run->measured, run->measured + 6,
                                       run->command, period);
-        if (status == CS_OK && run->tick && k < s->steps && realised) /* ρ̂ over the controller's period */
+        const int observing = s->law.observer_bandwidth > 0.0; /* d̂ is a deficit of every command */
+        if (status == CS_OK && run->tick && k < s->steps && realised && !observing) /* ρ̂ over the period */
             status = cs_update(&s->law, &s->model, run->measured, run->measured + 6, run->measured + 12, rows,
                                &run->filter, run->estimate, period);
+        else if (status == CS_OK && run->tick && k < s->steps && realised)
+            status = cs_update_unrealised(&s->law, &s->model, run->measured, run->measured + 6,
+                                          run->measured + 12, rows, run->command, &run->filter, run->estimate,
+                                          period);
         else if (status == CS_OK && run->tick && k < s->steps && adapts_unrealised(&s->law))
             status = cs_update_unrealised(&s->law, &s->model, run->measured, run->measured + 6,
                                           run->measured + 12, rows, run->command, &run->filter, run->estimate,
