@@ -4,7 +4,8 @@ runs when it is off, the estimate of a step external wrench against the closed f
 first-order lag (open loop on a SciPy integration of the plant, and in the C loop), zero
 estimate on the true model without disturbance, C against the NumPy oracle
 (tests/oracle.py), the steady error of inverse dynamics under a wrench step that the
-observer removes, and the payload event (a model error) with and without it."""
+observer removes, a sine wrench through the lag, and the payload event (a model error)
+with and without it."""
 
 import dataclasses
 import math
@@ -243,8 +244,8 @@ def test_the_observer_improves_tracking_after_a_payload(cfg):
     """5 kg picked up at 2 s on the paper's 10 s path at 1 kHz, from the true platform: the
     RMS position error after the pickup, inverse dynamics 32.2 mm alone, 1.34 mm with the
     observer at 2 Hz (held below 5 %) and 0.58 mm at 5 Hz; the paper's adaptive law 2.39 mm
-    alone, 0.56 mm at 5 Hz (held below 30 %), and it still learns the payload's mass (to
-    0.01 kg: ρ̂ adapts with d̂ taken out as a deficit)."""
+    alone, 0.56 mm at 5 Hz (held below 30 %); it and Slotine-Li still learn the payload's
+    mass (to 0.01 kg: ρ̂ adapts with d̂ taken out as a deficit)."""
     plant = Plant(cfg.robot, events=(Payload(time=2.0, mass=5.0, inertia=(0.05, 0.05, 0.1, 0, 0, 0)),))
 
     def after(name, hz):
@@ -259,3 +260,31 @@ def test_the_observer_improves_tracking_after_a_payload(cfg):
     with_observer, mass = after("adaptive", 5.0)
     assert with_observer < 0.3 * alone
     assert abs(mass - (cfg.robot.params[0] + 5.0)) < 0.01
+    _, mass = after("slotine-li", 5.0)  # whose tracking the observer does not improve (docs/model.md)
+    assert abs(mass - (cfg.robot.params[0] + 5.0)) < 0.01
+
+
+@pytest.mark.compiler
+def test_a_sine_wrench_is_estimated_through_the_lag_and_its_error_shrinks_by_one_minus_it(cfg):
+    """F sin(ω (t − t0)) from t0 = 0.5 s, 1 Hz, against a 2 Hz observer under inverse dynamics
+    on the true model (hovering, 1 kHz): d̂ is the first-order lag's response
+    F (sin ωt − r cos ωt + r e^(−λ_O t)) / (1 + r²), r = ω/λ_O, within 2e-5 |F| (measured
+    4.2e-6); the loop q̃̈ + K_D q̃̇ + K_P q̃ = M⁻¹ (τ − d̂) is linear, so over the last second the
+    error's amplitude is |1 − H(jω)| = r/√(1 + r²) = 0.447 of that without the observer (to 2 %,
+    measured 0.63 %)."""
+    frequency, hz, onset = 1.0, 2.0, 0.5
+    plant = Plant(cfg.robot, events=(ExternalWrench(time=onset, wrench=tuple(FORCE), shape="sine",
+                                                    frequency_hz=frequency),))
+    amplitude = {}
+    for chosen in (0.0, hz):
+        law = make_controller("inverse-dynamics", cfg.robot, cfg.robot.params, observed(cfg, chosen),
+                              rate_hz=1000.0)
+        run = simulate(plant, law, hold(cfg, 3.0))
+        amplitude[chosen] = np.abs(run.q - run.q_desired)[run.times >= 2.0, :3].max(axis=0)
+    omega, bandwidth, ratio = 2 * math.pi * frequency, 2 * math.pi * hz, frequency / hz
+    t = np.clip(run.times - onset, 0.0, None)
+    response = ((np.sin(omega * t) - ratio * np.cos(omega * t) + ratio * np.exp(-bandwidth * t))
+                / (1 + ratio**2))
+    np.testing.assert_allclose(run.disturbance, np.outer(response, FORCE), rtol=0,
+                               atol=2e-5 * np.linalg.norm(FORCE))
+    np.testing.assert_allclose(amplitude[hz] / amplitude[0.0], ratio / math.sqrt(1 + ratio**2), rtol=0.02)
