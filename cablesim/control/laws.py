@@ -220,7 +220,12 @@ class Controller:
     def command(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike],
                 estimate: ArrayLike | None = None) -> Command:
         """Tensions for the measured state (q, q̇) to follow ``desired`` = (q_d, q̇_d, q̈_d),
-        with ρ̂ = ``estimate`` (default: the controller's own)."""
+        with ρ̂ = ``estimate`` (default: the controller's own). ValueError for a controller
+        with a disturbance observer (gains.observer), whose state lives in simulate's loop."""
+        if self.observer.on:
+            raise ValueError("gains.observer runs in cablesim.sim.simulator.simulate's loop; a user's loop "
+                             "calls controller.law.sample_disturbance, hold_disturbance and "
+                             "command(..., disturbance=) at each sample (docs/model.md)")
         q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
         status, tensions, wrench, feasible = self.law.command(q, qd, motion, rho)
         self._status(status, q, qd, motion, rho)

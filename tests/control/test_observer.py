@@ -88,12 +88,14 @@ def test_bad_observer_fields_are_refused_naming_field_value_and_limit(table, rat
 
 
 @pytest.mark.compiler
-def test_the_observer_needs_a_sampled_loop(cfg):
+def test_the_observer_needs_a_sampled_loop_and_is_not_silently_dropped(cfg):
     law = make_controller("inverse-dynamics", cfg.robot, cfg.estimate, observed(cfg, 2.0))
     with pytest.raises(ValueError, match="needs a sampled controller"):
         simulate(cfg.robot, law, cfg.trajectory, duration=0.01)
     with pytest.raises(ValueError, match="below half the control rate"):
         make_controller("inverse-dynamics", cfg.robot, cfg.estimate, observed(cfg, 2.0), rate_hz=3.0)
+    with pytest.raises(ValueError, match="runs in cablesim.sim.simulator.simulate's loop"):
+        law.command(cfg.trajectory.evaluate(0.0)[0], np.zeros(6), cfg.trajectory.evaluate(0.0))
 
 
 @pytest.mark.compiler
