@@ -74,10 +74,11 @@ class CompositeFilter:
 
 
 class NumpyLaw:
-    """inverse-dynamics, adaptive or slotine-li, from the gains (docs/model.md)."""
+    """inverse-dynamics, adaptive, slotine-li or pid (its tensions, the desired motion's
+    feed-forward; its lengths are Winches.pid_targets), from the gains (docs/model.md)."""
 
     def __init__(self, name: str, robot: CableRobot, gains, reference=None) -> None:
-        self.name, self.robot, self.gains = name, robot, gains
+        self.name, self.robot, self.gains = name, robot, gains  # "pid": the gains' pid, on length winches
         a = gains.adaptation
         self.composite = a.composite and name == "slotine-li"
         self.filter = CompositeFilter(robot, a.filter_bandwidth) if self.composite else None
@@ -92,6 +93,8 @@ class NumpyLaw:
     def wrench(self, q, qd, desired, estimate):
         g, robot = self.gains, self.robot
         q_d, qd_d, qdd_d = desired
+        if self.name == "pid":  # the desired motion's inverse dynamics, no feedback
+            return robot.regressor(q_d, qd_d, qdd_d) @ estimate
         error, error_rate = q - q_d, qd - qd_d
         if self.name == "slotine-li":
             lam = g.slotine_lambda
@@ -170,7 +173,8 @@ class NumpyLaw:
         wrench = self.wrench(q, qd, desired, estimate)
         if not np.all(np.isfinite(wrench)):
             raise Stop(NOT_FINITE)
-        result = distribute_tensions(robot.structure_matrix(q), wrench, robot.tension_min,
+        at = desired[0] if self.name == "pid" else q  # the PID's feed-forward holds the desired pose
+        result = distribute_tensions(robot.structure_matrix(at), wrench, robot.tension_min,
                                      robot.tension_max, method=robot.tension_method)
         if result.singular:
             raise Stop(STRUCTURE_SINGULAR)
@@ -292,6 +296,24 @@ class Winches:
         ratio = 1.0 if self.compensation is None else self.compensation / (self.compensation + tensions)
         return ratio * model.cable_lengths(q), ratio * (-model.structure_matrix(q).T @ qd)
 
+    def pid_targets(self, law: NumpyLaw, q, qd, desired, integral, tensions):
+        """The cable-space PID's commanded lengths, rates and d/dt ∫e (docs/cables.md): on
+        e = l̂(q_d) − l̂(q), L0_c = ratio l̂(q_d) + k_P e + k_I clip(∫e, ±I_max) + k_D ė and
+        L̇0_c = ratio l̂̇(q_d) + k_P ė + k_I d/dt ∫e, ∫e held where it is at ±I_max and e pushes
+        it further."""
+        model = law.robot
+        kp, ki, kd, limit = law.gains.pid.per_cable(model.n_cables)
+        q_d, qd_d, _ = desired
+        ratio = 1.0 if self.compensation is None else self.compensation / (self.compensation + tensions)
+        wanted = model.cable_lengths(q_d)
+        wanted_rate = -model.structure_matrix(q_d).T @ qd_d
+        error = wanted - model.cable_lengths(q)
+        error_rate = wanted_rate - (-model.structure_matrix(q).T @ qd)
+        held = ((integral >= limit) & (error > 0)) | ((integral <= -limit) & (error < 0))
+        integral_rate = np.where(held, 0.0, error)
+        target = ratio * wanted + kp * error + ki * np.clip(integral, -limit, limit) + kd * error_rate
+        return target, ratio * wanted_rate + kp * error_rate + ki * integral_rate, integral_rate
+
     def drum_acceleration(self, tensions, target, target_rate, feedforward, wound, wound_rate):
         mass = self.inertia / self.radius**2
         omega = 2 * math.pi * self.bandwidth
@@ -303,49 +325,57 @@ class Winches:
 def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, q0, qd0, estimate0,
                 steps: int, dt: float) -> dict:
     """The paper's loop (control at every RK stage, ideal sensors) on winches that wind
-    length: the state [q, q̇, ρ̂, L0, L̇0], the drums starting at rest at the lengths that give
-    the first command's tensions at q0. Returns the recorded samples (q, qd, estimate, wound,
-    tensions commanded, applied) or {"failure": (step, cause)}."""
+    length: the state [q, q̇, ρ̂, L0, L̇0] (and the integrals ∫e of the "pid" law, from 0),
+    the drums starting at rest at the lengths that give the first command's tensions at q0.
+    Returns the recorded samples (q, qd, estimate, wound, tensions commanded, applied, and
+    the pid's integral) or {"failure": (step, cause)}."""
     lower, upper = plant.tension_min, plant.tension_max
     n = plant.n_cables
-    adaptive = law.name != "inverse-dynamics"
+    adaptive = law.name in ("adaptive", "slotine-li")
     q0, qd0 = np.array(q0, float), np.array(qd0, float)
     if law.reference is None:
         law.reference = np.array(estimate0, float)
     first, _ = law.command(q0, qd0, trajectory.evaluate(0.0), np.asarray(estimate0, float))
     ratio = winches.ea / (winches.ea + np.clip(first, lower, upper))
-    x = np.concatenate([q0, qd0, estimate0, ratio * plant.cable_lengths(q0), np.zeros(n)])
+    pid = law.name == "pid"
+    x = np.concatenate([q0, qd0, estimate0, ratio * plant.cable_lengths(q0), np.zeros(n),
+                        np.zeros(n if pid else 0)])
     p = len(estimate0)
 
     def split(x):
-        return x[:6], x[6:12], x[12:12 + p], x[12 + p:12 + p + n], x[12 + p + n:]
+        return (x[:6], x[6:12], x[12:12 + p], x[12 + p:12 + p + n], x[12 + p + n:12 + p + 2 * n],
+                x[12 + p + 2 * n:])
 
     def derivative(t, x):
-        q, qd, est, wound, wound_rate = split(x)
+        q, qd, est, wound, wound_rate, integral = split(x)
         if not np.all(np.isfinite(x)):
             raise Stop(NOT_FINITE)
         desired = trajectory.evaluate(t)
         commanded, feasible = law.command(q, qd, desired, est)
         limited = np.clip(commanded, lower, upper)
         applied = winches.cable_tensions(plant, q, qd, wound, wound_rate)
-        target, target_rate = winches.targets(law.robot, q, qd, limited)
+        integral_rate = np.zeros(0)
+        if pid:
+            target, target_rate, integral_rate = winches.pid_targets(law, q, qd, desired, integral, limited)
+        else:
+            target, target_rate = winches.targets(law.robot, q, qd, limited)
         drums = winches.drum_acceleration(applied, target, target_rate, limited, wound, wound_rate)
         qdd = plant.forward_dynamics(q, qd, applied)
         rate = np.zeros(p)
         if adaptive and feasible and np.all(limited == commanded):
             rate = law.rate(q, qd, qdd, desired, est)
-        return np.concatenate([qd, qdd, rate, wound_rate, drums]), commanded, applied
+        return np.concatenate([qd, qdd, rate, wound_rate, drums, integral_rate]), commanded, applied
 
-    out = {key: [] for key in ("q", "qd", "estimate", "wound", "tensions", "applied")}
+    out = {key: [] for key in ("q", "qd", "estimate", "wound", "tensions", "applied", "integral")}
     h = 0.5 * dt
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(steps + 1):
             t = k * dt
             try:
                 k1, commanded, applied = derivative(t, x)
-                q, qd, est, wound, _ = split(x)
+                q, qd, est, wound, _, integral = split(x)
                 for key, value in (("q", q), ("qd", qd), ("estimate", est), ("wound", wound),
-                                   ("tensions", commanded), ("applied", applied)):
+                                   ("tensions", commanded), ("applied", applied), ("integral", integral)):
                     out[key].append(np.copy(value))
                 if k == steps:
                     break

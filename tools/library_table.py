@@ -17,7 +17,7 @@ import tomllib
 import numpy as np
 
 from cablesim.analysis import workspace
-from cablesim.control.laws import CONTROLLERS, make_controller
+from cablesim.control.laws import TENSION_LAWS, make_controller
 from cablesim.io import robot_file
 from cablesim.sim.simulator import simulate
 
@@ -30,9 +30,9 @@ def robots() -> list[str]:
 
 def header() -> list[str]:
     """The table's heading and its alignment row."""
-    laws = " | ".join(f"{law} rms" for law in CONTROLLERS)
+    laws = " | ".join(f"{law} rms" for law in TENSION_LAWS)
     return [f"| robot | cables | mass (kg) | workspace | tensions | {laws} |",
-            "| --- | ---: | ---: | ---: | ---: |" + " ---: |" * len(CONTROLLERS)]
+            "| --- | ---: | ---: | ---: | ---: |" + " ---: |" * len(TENSION_LAWS)]
 
 
 def row(name: str) -> tuple[str, float, float]:
@@ -43,7 +43,7 @@ def row(name: str) -> tuple[str, float, float]:
     cells = []
     worst_position, worst_orientation = 0.0, 0.0
     least, most = np.inf, 0.0
-    for law in CONTROLLERS:
+    for law in TENSION_LAWS:
         controller = make_controller(law, cfg.robot, cfg.estimate, cfg.gains)
         summary = simulate(cfg.robot, controller, cfg.trajectory, record="summary").summary()
         cells.append(f"{1e3 * summary['rms_position_error_m']:.3f} mm, "

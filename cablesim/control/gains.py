@@ -232,6 +232,10 @@ def check_gains(name: str, gains: object) -> None:
                 raise TypeError(f"{name}.adaptation must be an Adaptation, got "
                                 f"{checks.short(gains.adaptation)}")
             continue
+        if field.name == "pid":
+            if not isinstance(gains.pid, PidGains):
+                raise TypeError(f"{name}.pid must be a PidGains, got {checks.short(gains.pid)}")
+            continue
         check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)
 
 
@@ -401,6 +405,57 @@ def dead_zone_for_noise(law: str, gains: ControlGains, pose_noise_std: ArrayLike
     return float(factor * math.sqrt(max(0.0, float(np.trace(weights @ sigma @ weights.T)))))
 
 
+# The cable-space PID's gains (PidGains): field, upper limit, unit. Beyond the limits a
+# gain is a typing error: k_P = 100 winds a hundred times the error.
+PID_GAINS = (("kp", 100.0, ""), ("ki", 1e4, "1/s"), ("kd", 10.0, "s"), ("integral_limit", 1e3, "m·s"))
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """The cable-space PID's gains (a robot file's ``[control.pid]``; docs/cables.md), each one
+    number for every cable or one per cable, on the cable's length error e = l̂(q_d) − l̂(q):
+
+        L0_c = l̂(q_d) EA_c/(EA_c + u) + k_P e + k_I clip(∫e, ±I_max) + k_D ė.
+
+    They are **commanded-length corrections**, not tensions: a winch that winds length takes
+    a length set-point, and a length error turned into a length needs no model of the
+    cable, where tension gains (N/m) would have to be divided by the model's EA/L to become
+    the length the winch is given (wrong with the EA, and impossible without compensation).
+    On a cable of stiffness EA/L a length correction k_P e changes its tension by
+    (EA/L) k_P e: the platform holds a load as on cables (1 + k_P) times as stiff. ``kp``
+    (m/m, dimensionless) ≥ 0, ``ki`` (1/s) ≥ 0, ``kd`` (s) ≥ 0; ``integral_limit`` I_max
+    (m·s) > 0 stops ∫e growing beyond ±I_max (anti-windup). Raises ValueError naming the
+    field, its value and its limit."""
+
+    kp: float | tuple[float, ...] = 0.5
+    ki: float | tuple[float, ...] = 5.0
+    kd: float | tuple[float, ...] = 0.0
+    integral_limit: float | tuple[float, ...] = 0.01
+
+    def __post_init__(self) -> None:
+        for field, high, unit in PID_GAINS:
+            value = checks.finite_array(f"pid.{field}", getattr(self, field))
+            if value.ndim > 1 or value.size == 0:
+                raise ValueError(f"pid.{field} must be one number or one per cable, got shape {value.shape}")
+            checks.in_range(f"pid.{field}", value, 0.0, high, open_low=field == "integral_limit", unit=unit)
+            object.__setattr__(self, field, float(value) if value.ndim == 0 else tuple(map(float, value)))
+
+    def per_cable(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(k_P, k_I, k_D, I_max), each (n,); ValueError for a list of another length."""
+        out = []
+        for field, *_ in PID_GAINS:
+            value = np.asarray(getattr(self, field), dtype=float)
+            if value.ndim == 1 and value.size != n:
+                raise ValueError(f"pid.{field} has {value.size} values, but the robot has {n} cables: give one "
+                                 "number or one per cable")
+            out.append(np.broadcast_to(value, (n,)).copy())
+        return out[0], out[1], out[2], out[3]
+
+    @property
+    def is_default(self) -> bool:
+        return self == PidGains()
+
+
 @dataclass(frozen=True, eq=False)
 class ControlGains:
     """Gains of the three controllers (diagonal matrices as their diagonals); a controller
@@ -415,10 +470,11 @@ class ControlGains:
     min_mass: float  # projection: m̂ ≥ min_mass (kg)
     min_inertia_eigenvalue: float  # projection: eig(Î) ≥ this (kg·m²)
     adaptation: Adaptation = Adaptation()  # robust modifications of the adaptive laws; none by default
+    pid: PidGains = PidGains()  # the cable-space PID's, on winches that wind length
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ControlGains):
             return NotImplemented
-        return self.adaptation == other.adaptation and all(
+        return self.adaptation == other.adaptation and self.pid == other.pid and all(
             np.array_equal(getattr(self, f.name), getattr(other, f.name))
-            for f in dataclasses.fields(self) if f.name != "adaptation")
+            for f in dataclasses.fields(self) if f.name not in ("adaptation", "pid"))

@@ -18,6 +18,10 @@ The laws (q̃ = q − q_d, all gain matrices diagonal):
 * the paper's adaptive law (eqs. 23-30 corrected): the same control, and
   ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P_L ξ with Φ = M̂⁻¹ Y(q, q̇, q̈) (measured q̈), ξ = [q̃; q̃̇] and
   P_L the solution of Aᵀ P_L + P_L A = −Q;
+* the cable-space PID (docs/cables.md), for winches that wind length only: the model's
+  tensions of the desired motion (Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d) as feed-forward,
+  and a PID on each cable's length error e = l̂(q_d) − l̂(q) in the commanded wound lengths
+  (:class:`PidController`, gains :class:`cablesim.control.gains.PidGains`);
 * Slotine-Li: q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s and
   ρ̂̇ = −Γ⁻¹ Yᵀ s, which needs the skew-consistent Coriolis matrix; with composite
   adaptation (gains.adaptation.composite) ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f)), the
@@ -168,7 +172,8 @@ class Controller:
                              slotine_lambda=gains.slotine_lambda, slotine_kd=gains.slotine_kd,
                              min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue,
                              modification=adaptation.modification, leakage=adaptation.leakage,
-                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation, **composite)
+                             dead_zone=adaptation.dead_zone, saturation=adaptation.saturation,
+                             pid=self._pid(), **composite)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
@@ -182,6 +187,10 @@ class Controller:
 
     def _prepare(self) -> np.ndarray | None:
         """Check the gains for this law; Bᵀ P_L for the paper's law."""
+        return None
+
+    def _pid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The PID law's gains per cable; None for the others."""
         return None
 
     def _inputs(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike], estimate: ArrayLike | None
@@ -324,15 +333,59 @@ class SlotineLiController(Controller):
         return None
 
 
+class PidController(Controller):
+    """The controller most labs run on winches that wind length: a PID on each cable's length
+    error e = l̂(q_d) − l̂(q) (the controller's robot at the desired and the measured pose)
+    in the commanded wound length, with the model's tensions of the desired motion as
+    feed-forward (:meth:`command`: Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d, the same tensions
+    whatever the measured state) and elastic compensation of the wound length
+    (:meth:`wound_lengths`, cs_pid_lengths; gains :class:`cablesim.control.gains.PidGains`).
+    Its integrals ∫e are states of the loop, so the simulator runs it at every RK stage
+    (``rate_hz`` None) and only on winches that wind length; a tension source has no length
+    to command, and :func:`cablesim.sim.simulator.simulate` refuses the pair by name."""
+
+    name = "pid"
+
+    def _prepare(self) -> np.ndarray | None:
+        if self.rate_hz is not None:
+            raise ValueError(f"the pid law runs at every RK stage of the simulator (rate_hz = None): its "
+                             f"integrals are states of the loop; got rate_hz = {self.rate_hz:g}")
+        return None
+
+    def _pid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        return self.gains.pid.per_cable(self.robot.n_cables)
+
+    def wound_lengths(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike], integral: ArrayLike,
+                      tensions: ArrayLike, compensation: ArrayLike | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(L0_c, L̇0_c, d/dt ∫e), each (n,): the wound lengths and rates to command at the
+        measured state (q, q̇) for ``desired`` = (q_d, q̇_d, q̈_d), with the integrals ∫e
+        (n,) of the loop, the feed-forward ``tensions`` (n, as saturated by the winches) and
+        the cables' EA_c (n, N) of the compensation (None: none); d/dt ∫e is e, or 0 where
+        anti-windup holds ∫e (PidGains)."""
+        q, qd, motion, _ = self._inputs(q, qd, desired, None)
+        n = self.robot.n_cables
+        held = checks.vector("integral", integral, n, "the integrals of the length errors")
+        u = checks.vector("tensions", tensions, n, "the feed-forward tensions")
+        ea = None if compensation is None else checks.in_range(
+            "compensation", checks.vector("compensation", compensation, n, "the cables' EA"), 0.0, np.inf,
+            open_low=True, unit="N")
+        status, target, rate, integral_rate = self.law.pid_lengths(q, qd, motion, held, ea, u)
+        self._status(status, q, qd, motion, self.estimate)
+        return target, rate, integral_rate
+
+
 LAW_CLASSES: dict[str, type[Controller]] = {
-    c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController)
+    c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController, PidController)
 }
+# The laws that give tensions for any winch: the PID commands wound lengths (length winches only).
+TENSION_LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
 
 
 def make_controller(
     name: str, robot: CableRobot, estimate: ArrayLike, gains: ControlGains, rate_hz: float | None = None,
 ) -> Controller:
-    """A controller by its command-line name: inverse-dynamics, adaptive or slotine-li."""
+    """A controller by its command-line name: inverse-dynamics, adaptive, slotine-li or pid."""
     if not isinstance(name, str) or name not in LAW_CLASSES:
         raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
                          f"{', '.join(CONTROLLERS)}")

@@ -58,6 +58,7 @@ from cablesim.control.gains import (
     SENSOR_NOISE,
     Adaptation,
     ControlGains,
+    PidGains,
     check_gain,
 )
 from cablesim.io import inputs, strict
@@ -136,6 +137,8 @@ MAX_FILE_BYTES = 10_000_000
 CONTROL_RATE_KEY = "rate_hz"  # in [control], beside the gains
 ADAPTATION_KEY = "adaptation"  # [control.adaptation]: the adaptive laws' robust modifications
 ADAPTATION_KEYS = tuple(field.name for field in dataclasses.fields(Adaptation))
+PID_KEY = "pid"  # [control.pid]: the cable-space PID's gains (PidGains)
+PID_KEYS = tuple(field.name for field in dataclasses.fields(PidGains))
 SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
                "encoder_offset", "estimator", "estimator_bandwidth_hz")
 ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max", "control", "compensation",
@@ -352,12 +355,14 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                 read.problems.append(problem)
 
     control = read.table(data, "control", "control",
-                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY)) or {}
+                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY, PID_KEY)) or {}
     gains = _gains(read, control, params, gravity)
     adaptation = _adaptation(read, read.table(control, ADAPTATION_KEY, f"control.{ADAPTATION_KEY}",
                                               ADAPTATION_KEYS) or {})
+    pid = _pid(read, read.table(control, PID_KEY, f"control.{PID_KEY}", PID_KEYS) or {}, n)
     if gains is not None:
-        gains = None if adaptation is None else dataclasses.replace(gains, adaptation=adaptation)
+        gains = (None if adaptation is None or pid is None
+                 else dataclasses.replace(gains, adaptation=adaptation, pid=pid))
     loop = _loop(read, data, control, n, params)
     if adaptation is not None and loop is not None:
         try:
@@ -538,6 +543,20 @@ def _adaptation(read: _Reader, table: dict) -> Adaptation | None:
     except ValueError as error:
         read.problems.append(f"control.{error}")
         return None
+
+
+def _pid(read: _Reader, table: dict, n: int | None) -> PidGains | None:
+    """[control.pid]: the cable-space PID's gains, each one number or one per cable
+    (PidGains); without the table, the defaults."""
+    fields = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
+    try:
+        pid = PidGains(**fields)
+        if n is not None:
+            pid.per_cable(n)
+    except (ValueError, TypeError) as error:
+        read.problems.append(f"control.{error}")
+        return None
+    return pid
 
 
 def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
@@ -937,10 +956,12 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
                      "method": robot.tension_method}
         | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
         "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)
-                    if f.name != ADAPTATION_KEY}
+                    if f.name not in (ADAPTATION_KEY, PID_KEY)}
         | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz})
         | ({} if cfg.gains.adaptation.is_default
-           else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)}),
+           else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)})
+        | ({} if cfg.gains.pid.is_default else {PID_KEY: {k: list(v) if isinstance(v, tuple) else v
+                                                           for k, v in dataclasses.asdict(cfg.gains.pid).items()}}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],

@@ -157,6 +157,8 @@ class Law:
             λ_f (rad/s) and the weight r of R = r K_D⁻¹; None: off. The law then holds its
             filters (:attr:`filter`, from zero), advanced by :meth:`sample_filter`, which
             every rate and update reads.
+        pid: the cable-space PID's (k_P, k_I, k_D, I_max), each (n,): dimensionless, 1/s,
+            s and m·s (cs_law's pid_*); for kind "pid" only.
     """
 
     def __init__(self, kind: str, robot: RobotFields, *, n_params: int, kp: ArrayLike, kd: ArrayLike,
@@ -164,7 +166,8 @@ class Law:
                  slotine_kd: ArrayLike, min_mass: float, min_inertia_eigenvalue: float,
                  modification: str = "none", leakage: float = 0.0, dead_zone: float = 0.0,
                  saturation: str = "freeze", filter_bandwidth: float | None = None,
-                 prediction_gain: float | None = None) -> None:
+                 prediction_gain: float | None = None,
+                 pid: tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike] | None = None) -> None:
         s = _law_struct(n_params, min_mass, min_inertia_eigenvalue)
         if (filter_bandwidth is None) != (prediction_gain is None):
             raise ValueError("composite adaptation needs both filter_bandwidth and prediction_gain, got "
@@ -184,6 +187,12 @@ class Law:
         s.gamma_inv[:rates.size] = rates
         s.lambda_[:] = _array("slotine_lambda", slotine_lambda, (6,))
         s.slotine_kd[:] = _array("slotine_kd", slotine_kd, (6,))
+        n = robot.n_cables
+        if (kind == "pid") != (pid is not None):
+            raise ValueError(f"the pid gains belong to kind 'pid', got kind {kind!r} with pid = {pid!r}")
+        if pid is not None:
+            for field, value in zip(("pid_kp", "pid_ki", "pid_kd", "pid_integral_limit"), pid, strict=True):
+                getattr(s, field)[:n] = _array(field, value, (n,))
         self.struct = s
         self.filter = structs.Filter()
         self.robot = RobotStruct(robot)
@@ -274,6 +283,24 @@ class Law:
         f = self.filter
         return (np.array(f.regressor)[:6 * self.n_params].reshape(6, self.n_params), np.array(f.wrench),
                 int(f.samples))
+
+    def pid_lengths(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, integral: ArrayLike,
+                    compensation: ArrayLike | None, tensions: ArrayLike
+                    ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+        """cs_pid_lengths: (status, L0_c, L̇0_c, d/dt ∫e), each (n,), of the PID law at the
+        measured state for the desired motion (18,), its integrals ∫e (n,), the controller's
+        EA_c (n,) or None (no compensation) and the saturated feed-forward tensions (n,)."""
+        q, qd = _array("q", q, (6,)), _array("qd", qd, (6,))
+        desired = _array("desired", desired, (18,))
+        n = self.n_cables
+        held, u = _array("integral", integral, (n,)), _array("tensions", tensions, (n,))
+        ea = None if compensation is None else _array("compensation", compensation, (n,))
+        target, rate, integral_rate = np.zeros(n), np.zeros(n), np.zeros(n)
+        status = lib().cs_pid_lengths(ctypes.byref(self.struct), ctypes.byref(self.robot.struct), q.ctypes.data,
+                                      qd.ctypes.data, desired.ctypes.data, held.ctypes.data, _pointer(ea),
+                                      u.ctypes.data, target.ctypes.data, rate.ctypes.data,
+                                      integral_rate.ctypes.data)
+        return status, target, rate, integral_rate
 
     def fields(self) -> dict[str, Any]:
         """The numbers C reads of this law and its robot, as C holds them (for a header that

@@ -25,7 +25,7 @@ from cablesim.native import compiled
 MAX_CABLES = 64  # CS_MAX_CABLES
 MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to controller
-LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2}
+LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2, "pid": 3}
 MODIFICATIONS = {"none": 0, "sigma": 1, "e": 2}  # the adaptive laws' leakage (docs/model.md)
 SATURATIONS = {"freeze": 0, "deficit": 1}  # what a command the cables did not realise does to ρ̂
 METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3, "min-1-norm": 4, "min-inf-norm": 5,
@@ -56,7 +56,9 @@ class Law(ctypes.Structure):
                 ("min_mass", c_double), ("min_inertia_eigenvalue", c_double),
                 ("modification", c_int64), ("leakage", c_double), ("dead_zone", c_double),
                 ("saturation", c_int64), ("reference", _array(MAX_PARAMS)),
-                ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double)]
+                ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double),
+                ("pid_kp", _array(MAX_CABLES)), ("pid_ki", _array(MAX_CABLES)), ("pid_kd", _array(MAX_CABLES)),
+                ("pid_integral_limit", _array(MAX_CABLES))]
 
 
 class Filter(ctypes.Structure):
@@ -141,6 +143,7 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_forward_kinematics": (c_int, [POINTER(Robot), _P, _P]),
     "cs_normal_numbers": (None, [c_uint64, c_int64, _P]),
     "cs_elastic_tensions": (c_int, [POINTER(Plant), _P, _P, _P, _P, _P, _P]),
+    "cs_pid_lengths": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P, _P, _P]),
     "cs_run_new": (c_void_p, [POINTER(Setup)]),
     "cs_run_free": (None, [c_void_p]),
     "cs_run_steps": (c_int, [c_void_p, c_int64, _P, POINTER(Record), POINTER(Summary), _P]),

@@ -262,6 +262,9 @@ def simulate(
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
     if controller.composite:  # its filters: one sample a control period
         controller.gains.adaptation.check_rate(controller.rate_hz)
+    if controller.name == "pid" and plant.actuators.control != "length":
+        raise ValueError(f"the pid law commands wound lengths: it needs winches that wind length "
+                         f'([actuators] control = "length"), got control = "{plant.actuators.control}"')
     c_plant = _plant(plant, dt, model)
     if plant.actuators.control == "length":
         check_winch_step_size(plant, q0, dt)

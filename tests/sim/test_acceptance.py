@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cablesim.control.laws import CONTROLLERS, make_controller
+from cablesim.control.laws import TENSION_LAWS, make_controller
 from cablesim.io import robot_file
 from cablesim.sim.simulator import simulate
 from tools import library_table
@@ -43,13 +43,13 @@ def test_the_library_is_what_the_acceptance_covers():
     # SEGESTA under inverse dynamics takes half a minute: it runs in the slow set.
     pytest.param(name, law, marks=pytest.mark.slow) if (name, law) == ("segesta", "inverse-dynamics")
     else (name, law)
-    for name in ("segesta", "cogiro", "fast") for law in CONTROLLERS])
+    for name in ("segesta", "cogiro", "fast") for law in TENSION_LAWS])
 def test_robots_across_the_scales_track_out_of_the_box(name, law):
     check(name, law)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("law", CONTROLLERS)
+@pytest.mark.parametrize("law", TENSION_LAWS)
 @pytest.mark.parametrize("name", library_table.robots())
 def test_every_robot_without_control_tracks_out_of_the_box(name, law):
     check(name, law)

@@ -37,7 +37,7 @@ extern "C" {
 #define CS_REDUCED_COST_RTOL 1e-9        /* min-1/inf-norm: a reduced cost this small (relative) is zero */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
-enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2 };
+enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2, CS_PID = 3 };
 /* The adaptive laws' robust modifications (docs/model.md): the leakage, and what a command
  * the cables did not realise does to the adaptation. Zero is today's law. */
 enum { CS_MODIFICATION_NONE = 0, CS_MODIFICATION_SIGMA = 1, CS_MODIFICATION_E = 2 };
@@ -99,6 +99,17 @@ typedef struct {
     int64_t composite;               /* 1: on (CS_SLOTINE_LI only) */
     double filter_bandwidth;         /* rad/s, λ_f of the first-order filter λ_f / (s + λ_f) */
     double prediction_gain;          /* dimensionless weight of the prediction error, > 0 when on */
+    /* The cable-space PID (CS_PID, on winches that wind length only, docs/cables.md): on each
+     * cable's length error e = l̂(q_d) − l̂(q) (the controller's robot at the desired and the
+     * measured pose) it commands the wound length
+     *   L0_c = l̂(q_d) EA_c/(EA_c + u) + k_P e + k_I clip(∫e, ±I_max) + k_D ė,
+     *   L̇0_c = l̂̇(q_d) EA_c/(EA_c + u) + k_P ė + k_I d/dt ∫e      (no k_D ë: it needs q̈),
+     * u the model's tensions of the desired motion (Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d),
+     * also the motors' feed-forward; ∫e stops growing beyond ±I_max (anti-windup). */
+    double pid_kp[CS_MAX_CABLES];    /* m of wound length per m of error (dimensionless) */
+    double pid_ki[CS_MAX_CABLES];    /* 1/s */
+    double pid_kd[CS_MAX_CABLES];    /* s */
+    double pid_integral_limit[CS_MAX_CABLES]; /* I_max, m·s, > 0 */
 } cs_law;
 
 /* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
@@ -305,6 +316,15 @@ int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double 
 int cs_filter_sample(const cs_law *law, const cs_robot *model, cs_filter *filter, const double q[6],
                      const double qd[6], const double *tensions, double period);
 
+/* The cable-space PID's commanded wound lengths L0_c and rates L̇0_c (n, cs_law's CS_PID) at
+ * the measured state for the desired motion, the integrals ∫e (n) and the feed-forward
+ * tensions (n, saturated); compensation (n) is EA_c, NULL: none (ratio 1). integral_rate
+ * (n) receives d/dt ∫e: e, or 0 where ∫e is at ±I_max and e would take it further.
+ * Returns CS_OK or CS_NOT_FINITE (a cable of zero length). */
+int cs_pid_lengths(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                   const double desired[18], const double *integral, const double *compensation,
+                   const double *tensions, double *target, double *target_rate, double *integral_rate);
+
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
@@ -368,7 +388,7 @@ void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
 /* A run from the setup's initial state; NULL if memory is short, or for a setup the loop
  * cannot run (cable or parameter counts; winches that wind length with a lag or without
  * their drum; a composite law with control at every RK stage: its filters advance once per
- * control period). */
+ * control period; the PID law without winches that wind length, or sampled). */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K

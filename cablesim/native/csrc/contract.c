@@ -17,7 +17,7 @@ static const struct {
     CONSTANT(CS_EULER_SINGULARITY_COS), CONSTANT(CS_DIVERGED_POSITION_ERROR_M), CONSTANT(CS_WRENCH_RTOL),
     CONSTANT(CS_EXACT_CONDITION_LIMIT), CONSTANT(CS_STATIONARY_STEP_RTOL),
     CONSTANT(CS_REDUCED_COST_RTOL),
-    CONSTANT(CS_INVERSE_DYNAMICS), CONSTANT(CS_ADAPTIVE), CONSTANT(CS_SLOTINE_LI),
+    CONSTANT(CS_INVERSE_DYNAMICS), CONSTANT(CS_ADAPTIVE), CONSTANT(CS_SLOTINE_LI), CONSTANT(CS_PID),
     CONSTANT(CS_MODIFICATION_NONE), CONSTANT(CS_MODIFICATION_SIGMA), CONSTANT(CS_MODIFICATION_E),
     CONSTANT(CS_SATURATION_FREEZE), CONSTANT(CS_SATURATION_DEFICIT),
     CONSTANT(CS_EXACT), CONSTANT(CS_CLOSED_FORM), CONSTANT(CS_QP), CONSTANT(CS_MIN_2_NORM),
@@ -47,6 +47,7 @@ static const struct {
     FIELD(cs_law, min_mass), FIELD(cs_law, min_inertia_eigenvalue), FIELD(cs_law, modification),
     FIELD(cs_law, leakage), FIELD(cs_law, dead_zone), FIELD(cs_law, saturation), FIELD(cs_law, reference),
     FIELD(cs_law, composite), FIELD(cs_law, filter_bandwidth), FIELD(cs_law, prediction_gain),
+    FIELD(cs_law, pid_kp), FIELD(cs_law, pid_ki), FIELD(cs_law, pid_kd), FIELD(cs_law, pid_integral_limit),
 
     SIZE(cs_filter), FIELD(cs_filter, regressor), FIELD(cs_filter, wrench), FIELD(cs_filter, momentum),
     FIELD(cs_filter, remainder), FIELD(cs_filter, tensions), FIELD(cs_filter, applied),

@@ -21,12 +21,16 @@ void cs_eigh(int n, const double *a, double *w, double *v);
 
 int cs_all_finite(const double *x, int count);
 
+/* 1 for a law that adapts ρ̂ (CS_ADAPTIVE, CS_SLOTINE_LI). */
+int cs_adapts(const cs_law *law);
+
 /* The generalised force [f; Pᵀ Rᵀ m] of a world-frame wrench [f; m] acting at C. */
 void cs_generalised_wrench(const double q[6], const double world[6], double out[6]);
 
 /* ẋ = f(x) at RK stage 0..3 (times t, t + dt/2, t + dt/2, t + dt); CS_OK or a failure. */
 typedef int (*cs_derivative)(void *context, int stage, const double *x, double *xdot);
-#define CS_STATE_MAX (12 + CS_MAX_PARAMS + 2 * CS_MAX_CABLES) /* a lag's tensions or the drums' L0, L̇0 */
+/* a lag's tensions or the drums' L0, L̇0, and the PID's integrals */
+#define CS_STATE_MAX (12 + CS_MAX_PARAMS + 3 * CS_MAX_CABLES)
 /* One classical RK4 step of x (dim ≤ CS_STATE_MAX); stops at the first failing stage. */
 int cs_rk4(cs_derivative f, void *context, double *x, int dim, double dt);
 

@@ -6,6 +6,9 @@
  *   Slotine-Li         q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s,
  *                      ρ̂̇ = −Γ⁻¹ Yᵀ s (the skew-consistent Coriolis matrix), or composite
  *                      ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f)) with the filters of cs_filter_sample;
+ *   cable-space PID    u = the tensions of Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d (the model's
+ *                      tensions of the desired motion) as feed-forward, and a PID on each
+ *                      cable's length error in the commanded wound lengths (cs_pid_lengths);
  *
  * each with the 7-parameter ρ̂ of a platform posed at its centre of mass or the 10-parameter
  * ρ̂ of one posed at a reference point O (law->n_params picks the generated kernels), and
@@ -54,10 +57,19 @@ static void law_terms(const cs_law *law, const cs_robot *model, const double q[6
     }
 }
 
+int cs_adapts(const cs_law *law) { return law->kind == CS_ADAPTIVE || law->kind == CS_SLOTINE_LI; }
+
 static int terms_wrench(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                         const double desired[18], const double *estimate, const terms *t, double wrench[6])
 {
-    if (law->kind == CS_SLOTINE_LI) {
+    if (law->kind == CS_PID) { /* the desired motion's wrench: no feedback in it */
+        double y[6 * CS_MAX_PARAMS];
+        if (law->n_params == 10)
+            cablesim_dynamics_rho10_regressor(desired, desired + 6, desired + 12, model->gravity, y);
+        else
+            cablesim_dynamics_regressor(desired, desired + 6, desired + 12, model->gravity, y);
+        cs_matvec(y, estimate, 6, (int)law->n_params, wrench);
+    } else if (law->kind == CS_SLOTINE_LI) {
         cs_matvec(t->y_ref, estimate, 6, (int)law->n_params, wrench);
         for (int i = 0; i < 6; ++i) wrench[i] -= law->slotine_kd[i] * t->sliding[i];
     } else {
@@ -182,11 +194,39 @@ int cs_command(const cs_law *law, const cs_robot *model, const double q[6], cons
     double structure[6 * CS_MAX_CABLES];
     const int status = cs_wrench(law, model, q, qd, desired, estimate, wrench);
     if (status != CS_OK) return status;
-    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE; /* a cable of zero length */
+    /* the PID's feed-forward: the tensions that hold the desired pose */
+    if (!cs_structure_matrix(model, law->kind == CS_PID ? desired : q, structure))
+        return CS_NOT_FINITE; /* a cable of zero length */
     int64_t iterations;
     return cs_distribute(model->method, model->n, structure, wrench, model->tension_min,
                          model->tension_max, NULL, model->bound_tol, known_broken, tensions, feasible,
                          &iterations);
+}
+
+int cs_pid_lengths(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                   const double desired[18], const double *integral, const double *compensation,
+                   const double *tensions, double *target, double *target_rate, double *integral_rate)
+{
+    const int n = (int)model->n;
+    double lengths[CS_MAX_CABLES], wanted[CS_MAX_CABLES], rates[CS_MAX_CABLES], wanted_rates[CS_MAX_CABLES];
+    double structure[6 * CS_MAX_CABLES];
+    cs_cable_lengths(model, q, lengths);
+    cs_cable_lengths(model, desired, wanted);
+    if (!cs_structure_matrix(model, q, structure)) return CS_NOT_FINITE;
+    cs_matvec_t(structure, qd, 6, n, rates); /* −l̇ */
+    if (!cs_structure_matrix(model, desired, structure)) return CS_NOT_FINITE;
+    cs_matvec_t(structure, desired + 6, 6, n, wanted_rates); /* −l̇_d */
+    for (int i = 0; i < n; ++i) {
+        const double ratio = compensation ? compensation[i] / (compensation[i] + tensions[i]) : 1.0;
+        const double error = wanted[i] - lengths[i], error_rate = rates[i] - wanted_rates[i];
+        const double limit = law->pid_integral_limit[i];
+        const int wound_up = (integral[i] >= limit && error > 0.0) || (integral[i] <= -limit && error < 0.0);
+        integral_rate[i] = wound_up ? 0.0 : error;
+        const double held = fmin(fmax(integral[i], -limit), limit);
+        target[i] = ratio * wanted[i] + law->pid_kp[i] * error + law->pid_ki[i] * held + law->pid_kd[i] * error_rate;
+        target_rate[i] = -ratio * wanted_rates[i] + law->pid_kp[i] * error_rate + law->pid_ki[i] * integral_rate[i];
+    }
+    return cs_all_finite(target, n) && cs_all_finite(target_rate, n) ? CS_OK : CS_NOT_FINITE;
 }
 
 int cs_estimate_rate(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
@@ -203,7 +243,7 @@ int cs_estimate_rate_unrealised(const cs_law *law, const cs_robot *model, const 
                                 const double *tensions, const cs_filter *filter, double *rate)
 {
     const int p = (int)law->n_params;
-    if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) {
+    if (!cs_adapts(law) || law->saturation != CS_SATURATION_DEFICIT) {
         memset(rate, 0, (size_t)p * sizeof *rate);
         return CS_OK;
     }
@@ -328,7 +368,7 @@ int cs_update(const cs_law *law, const cs_robot *model, const double q[6], const
               const double qdd[6], const double desired[18], const cs_filter *filter, double *estimate,
               double dt)
 {
-    if (law->kind == CS_INVERSE_DYNAMICS) return CS_OK;
+    if (!cs_adapts(law)) return CS_OK;
     const int p = (int)law->n_params;
     double rate[CS_MAX_PARAMS];
     const int status = cs_estimate_rate(law, model, q, qd, qdd, desired, estimate, filter, rate);
@@ -343,7 +383,7 @@ int cs_update_unrealised(const cs_law *law, const cs_robot *model, const double 
                          const double qdd[6], const double desired[18], const double *tensions,
                          const cs_filter *filter, double *estimate, double dt)
 {
-    if (law->kind == CS_INVERSE_DYNAMICS || law->saturation != CS_SATURATION_DEFICIT) return CS_OK;
+    if (!cs_adapts(law) || law->saturation != CS_SATURATION_DEFICIT) return CS_OK;
     const int p = (int)law->n_params;
     double rate[CS_MAX_PARAMS];
     const int status = cs_estimate_rate_unrealised(law, model, q, qd, qdd, desired, estimate, tensions, filter,

@@ -11,7 +11,8 @@
  *      stage (control_period_steps = 0, the paper's loop), ρ̂; a sampled controller then
  *      advances a composite law's filters to its sample (cs_filter_sample) and ρ̂ by
  *      cs_update over its period; winches that wind length (cs_winches) integrate their
- *      drums' L0, L̇0, the law's tensions turned into commanded lengths;
+ *      drums' L0, L̇0, the law's tensions turned into commanded lengths (the PID law's
+ *      lengths from its length errors, its integrals ∫e integrated with the state);
  *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M;
  *      each recorded sample inside the run's limits (cs_limits: frame, cable lengths,
  *      orientation error), else the run stops there unless it keeps going.
@@ -61,6 +62,8 @@ struct cs_run {
     double fk[6];       /* warm start of the forward kinematics */
     int length;         /* winches that wind length: the drums' L0 (n), L̇0 (n) at wound0 */
     int wound0;
+    int pid;            /* the cable-space PID: its integrals ∫e (n) at integral0 */
+    int integral0;
 };
 
 cs_run *cs_run_new(const cs_setup *s)
@@ -81,9 +84,13 @@ cs_run *cs_run_new(const cs_setup *s)
     run->length = s->plant.winches.control == CS_CONTROL_LENGTH;
     run->wound0 = run->dim;
     if (run->length) run->dim += 2 * n;
+    run->pid = s->law.kind == CS_PID;
+    run->integral0 = run->dim;
+    if (run->pid) run->dim += n;
     const cs_winches *w = &s->plant.winches;
-    if (run->length && (run->lag || !w->axial_stiffness || !w->damping || !(w->radius > 0.0)
-                        || !(w->inertia > 0.0))) { /* no tension lag on a drum; a drum needs its cables */
+    if ((run->length && (run->lag || !w->axial_stiffness || !w->damping || !(w->radius > 0.0)
+                         || !(w->inertia > 0.0))) /* no tension lag on a drum; a drum needs its cables */
+        || (run->pid && (!run->length || !run->continuous))) { /* the PID commands lengths at every stage */
         free(run);
         return NULL;
     }
@@ -142,15 +149,16 @@ static int external_force(const cs_run *run, int64_t k, double t, const double q
 /* A law that adapts from a command the cables did not realise (CS_SATURATION_DEFICIT). */
 static int adapts_unrealised(const cs_law *law)
 {
-    return law->kind != CS_INVERSE_DYNAMICS && law->saturation == CS_SATURATION_DEFICIT;
+    return cs_adapts(law) && law->saturation == CS_SATURATION_DEFICIT;
 }
 
 /* Winches that wind length: the law's tensions, saturated, in `applied` on entry, become
- * commanded lengths at the measured pose mq, q̇ mqd (cs_winches) and the motors'
- * feed-forward; the drums' derivatives go to xdot, and `applied` leaves with the elastic
- * cables' tensions. */
-static int wind(const cs_run *run, const double *mq, const double *mqd, const double *x, double *xdot,
-                double *applied)
+ * commanded lengths at the measured pose mq, q̇ mqd (cs_winches), or the PID's for the
+ * desired motion `row` (cs_pid_lengths), and the motors' feed-forward; the drums' and the
+ * PID's integrals' derivatives go to xdot, and `applied` leaves with the elastic cables'
+ * tensions. */
+static int wind(const cs_run *run, const double *mq, const double *mqd, const double *row, const double *x,
+                double *xdot, double *applied)
 {
     const cs_setup *s = &run->s;
     const cs_winches *w = &s->plant.winches;
@@ -158,13 +166,19 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     const double *wound = x + run->wound0, *wound_rate = wound + n;
     double lengths[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], rates[CS_MAX_CABLES];
     double target[CS_MAX_CABLES], target_rate[CS_MAX_CABLES], tensions[CS_MAX_CABLES];
-    cs_cable_lengths(&s->model, mq, lengths);
-    if (!cs_structure_matrix(&s->model, mq, structure)) return CS_NOT_FINITE;
-    cs_matvec_t(structure, mqd, 6, n, rates); /* −l̂̇ */
-    for (int i = 0; i < n; ++i) {
-        const double ratio = w->compensation ? w->compensation[i] / (w->compensation[i] + applied[i]) : 1.0;
-        target[i] = ratio * lengths[i];
-        target_rate[i] = -ratio * rates[i];
+    if (run->pid) {
+        const int status = cs_pid_lengths(&s->law, &s->model, mq, mqd, row, x + run->integral0, w->compensation,
+                                          applied, target, target_rate, xdot + run->integral0);
+        if (status != CS_OK) return status;
+    } else {
+        cs_cable_lengths(&s->model, mq, lengths);
+        if (!cs_structure_matrix(&s->model, mq, structure)) return CS_NOT_FINITE;
+        cs_matvec_t(structure, mqd, 6, n, rates); /* −l̂̇ */
+        for (int i = 0; i < n; ++i) {
+            const double ratio = w->compensation ? w->compensation[i] / (w->compensation[i] + applied[i]) : 1.0;
+            target[i] = ratio * lengths[i];
+            target_rate[i] = -ratio * rates[i];
+        }
     }
     const int status = cs_elastic_tensions(&s->plant, x, x + 6, wound, wound_rate, run->broken, tensions);
     if (status != CS_OK) return status;
@@ -239,7 +253,7 @@ static int stage(void *context, int index, const double *x, double *xdot)
         if (run->broken[i]) applied[i] = 0.0;
     }
     if (run->length) {
-        const int status = wind(run, mq, mqd, x, xdot, applied);
+        const int status = wind(run, mq, mqd, row, x, xdot, applied);
         if (status != CS_OK) return status;
     }
 
@@ -278,7 +292,7 @@ static int stage(void *context, int index, const double *x, double *xdot)
             if (status != CS_OK) return status;
         } else { /* not realised: the error equation the law adapts on does not hold */
             memset(xdot + 12, 0, (size_t)run->n_estimate * sizeof *xdot);
-            c->frozen = s->law.kind != CS_INVERSE_DYNAMICS;
+            c->frozen = cs_adapts(&s->law);
         }
     }
     return CS_OK;
@@ -518,7 +532,7 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
             *failed_step = k;
             return status;
         }
-        if (run->tick && k < s->steps && s->law.kind != CS_INVERSE_DYNAMICS && !realised
+        if (run->tick && k < s->steps && cs_adapts(&s->law) && !realised
             && !adapts_unrealised(&s->law))
             c.frozen = 1;
         record_sample(run, k, x0, estimate0, &c, rows, record, summary);
@@ -544,7 +558,7 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
         if (!cs_all_finite(run->x, run->dim)) { /* before the projection, which needs a finite ρ̂ */
             run->failed = CS_NOT_FINITE;
         } else {
-            if (run->continuous && s->law.kind != CS_INVERSE_DYNAMICS) cs_project(&s->law, run->x + 12);
+            if (run->continuous && cs_adapts(&s->law)) cs_project(&s->law, run->x + 12);
             double distance = 0.0;
             for (int i = 0; i < 3; ++i) distance += (run->x[i] - rows[36 + i]) * (run->x[i] - rows[36 + i]);
             if (sqrt(distance) > CS_DIVERGED_POSITION_ERROR_M) run->failed = CS_TOO_FAR;
