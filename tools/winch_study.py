@@ -1,15 +1,16 @@
 """docs/cables.md's comparison: tracking on winches that wind length, with and without
 elastic compensation.
 
-    python tools/winch_study.py [--figure PATH]
+    python tools/winch_study.py [--figure PATH] [--laws LAW ...]
 
 Each robot's trajectory is tracked by each law on length-controlled winches (the defaults
 of cablesim.sim.plant.LENGTH_WINCH_DEFAULTS: a 5 cm drum of 4 kg reflected mass, a 20 Hz
 position loop) over elastic cables of two stiffnesses, the law's tensions turned into
 wound lengths with the controller's EA ("elastic") or as the rigid lengths ("none"),
-beside today's rigid cables on tension sources. Inverse dynamics runs on the true
-platform (on the paper's wrong estimate it does not track even on rigid cables), the
-adaptive laws from the paper's Table 2. Prints the Markdown table and draws the errors of
+beside today's rigid cables on tension sources. Inverse dynamics and the cable-space PID
+(its default gains, cablesim.control.gains.PidGains) run on the true platform (on the
+paper's wrong estimate inverse dynamics does not track even on rigid cables), the adaptive
+laws from the paper's Table 2; the PID commands lengths, so it has no tension-source run. Prints the Markdown table and draws the errors of
 one law on the first robot.
 """
 
@@ -29,7 +30,8 @@ from cablesim.sim.simulator import SimulationResult, simulate
 ROBOTS = ("default", "suspended8", "cogiro")
 CABLES = (("Dyneema-like", 1e5), ("steel-like", 1e6))  # EA (N)
 DAMPING = 50.0  # N·s of the strain rate, a light damping of the cables
-LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+LAWS = ("inverse-dynamics", "adaptive", "slotine-li", "pid")
+FIXED = ("inverse-dynamics", "pid")  # the laws that do not adapt run on the true platform
 FIGURE_ROBOT, FIGURE_LAW = "default", "slotine-li"
 
 
@@ -38,10 +40,12 @@ def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str
     """One run, or why it could not be made."""
     cfg = robot_file.load(name)
     robot, plant = cfg.robot, Plant(cfg.robot)
+    if cables is None and law == "pid":
+        return "n/a"
     if cables is not None:
         robot = robot.replace(cable_models=make_model("elastic", axial_stiffness=cables[1], damping=DAMPING))
         plant = Plant(robot, actuators=Actuators(control="length", compensation=compensation))
-    estimate = robot.params if law == "inverse-dynamics" else cfg.estimate
+    estimate = robot.params if law in FIXED else cfg.estimate
     try:
         return simulate(plant, make_controller(law, robot, estimate, cfg.gains), cfg.trajectory, dt=1e-3)
     except (ValueError, SimulationDiverged) as error:
@@ -50,19 +54,19 @@ def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str
 
 def cell(result: SimulationResult | str) -> str:
     if isinstance(result, str):
-        return f"refused: {result}"
+        return result if result == "n/a" else f"refused: {result}"
     s = result.stats
     stopped = f" (stopped at {result.duration_s:.3g} s)" if result.stopped else ""
     return f"{1e3 * s['rms_position_error_m']:.3g} / {1e3 * s['final_position_error_m']:.3g}{stopped}"
 
 
-def study() -> tuple[list[str], dict[str, SimulationResult]]:
+def study(laws: tuple[str, ...] = LAWS) -> tuple[list[str], dict[str, SimulationResult]]:
     lines = ["| robot | law | rigid, tension source | " + " | ".join(
         f"{label} EA = {ea:.0e} N, {comp}" for label, ea in CABLES for comp in ("elastic", "none")) + " |",
         "| --- | --- |" + " ---: |" * (1 + 2 * len(CABLES))]
     shown: dict[str, SimulationResult] = {}
     for name in ROBOTS:
-        for law in LAWS:
+        for law in laws:
             results = {"rigid": run(name, law, None, None)}
             for label, ea in CABLES:
                 for comp in ("elastic", "none"):
@@ -77,9 +81,12 @@ def study() -> tuple[list[str], dict[str, SimulationResult]]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--figure", type=Path, default=Path("docs/winches.png"))
+    parser.add_argument("--laws", nargs="+", choices=LAWS, default=LAWS, help="the rows to run (default: all)")
     args = parser.parse_args()
-    lines, shown = study()
+    lines, shown = study(tuple(args.laws))
     print("\nrms / final position error (mm)\n" + "\n".join(lines))
+    if not shown:
+        return
     path = plots.errors(list(shown.values()), list(shown), args.figure,
                         f"{FIGURE_LAW} on {FIGURE_ROBOT}: length winches on elastic cables")
     print(f"Wrote {path}")

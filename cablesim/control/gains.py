@@ -446,8 +446,8 @@ class PidGains:
         for field, *_ in PID_GAINS:
             value = np.asarray(getattr(self, field), dtype=float)
             if value.ndim == 1 and value.size != n:
-                raise ValueError(f"pid.{field} has {value.size} values, but the robot has {n} cables: give one "
-                                 "number or one per cable")
+                raise ValueError(f"pid.{field} has {value.size} values, but the robot has {n} cables: give "
+                                 "one number or one per cable")
             out.append(np.broadcast_to(value, (n,)).copy())
         return out[0], out[1], out[2], out[3]
 

@@ -960,8 +960,9 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
         | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz})
         | ({} if cfg.gains.adaptation.is_default
            else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)})
-        | ({} if cfg.gains.pid.is_default else {PID_KEY: {k: list(v) if isinstance(v, tuple) else v
-                                                           for k, v in dataclasses.asdict(cfg.gains.pid).items()}}),
+        | ({} if cfg.gains.pid.is_default else {PID_KEY: {
+            key: list(value) if isinstance(value, tuple) else value
+            for key, value in dataclasses.asdict(cfg.gains.pid).items()}}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],

@@ -296,9 +296,9 @@ class Law:
         held, u = _array("integral", integral, (n,)), _array("tensions", tensions, (n,))
         ea = None if compensation is None else _array("compensation", compensation, (n,))
         target, rate, integral_rate = np.zeros(n), np.zeros(n), np.zeros(n)
-        status = lib().cs_pid_lengths(ctypes.byref(self.struct), ctypes.byref(self.robot.struct), q.ctypes.data,
-                                      qd.ctypes.data, desired.ctypes.data, held.ctypes.data, _pointer(ea),
-                                      u.ctypes.data, target.ctypes.data, rate.ctypes.data,
+        status = lib().cs_pid_lengths(ctypes.byref(self.struct), ctypes.byref(self.robot.struct),
+                                      q.ctypes.data, qd.ctypes.data, desired.ctypes.data, held.ctypes.data,
+                                      _pointer(ea), u.ctypes.data, target.ctypes.data, rate.ctypes.data,
                                       integral_rate.ctypes.data)
         return status, target, rate, integral_rate
 

@@ -57,8 +57,8 @@ class Law(ctypes.Structure):
                 ("modification", c_int64), ("leakage", c_double), ("dead_zone", c_double),
                 ("saturation", c_int64), ("reference", _array(MAX_PARAMS)),
                 ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double),
-                ("pid_kp", _array(MAX_CABLES)), ("pid_ki", _array(MAX_CABLES)), ("pid_kd", _array(MAX_CABLES)),
-                ("pid_integral_limit", _array(MAX_CABLES))]
+                ("pid_kp", _array(MAX_CABLES)), ("pid_ki", _array(MAX_CABLES)),
+                ("pid_kd", _array(MAX_CABLES)), ("pid_integral_limit", _array(MAX_CABLES))]
 
 
 class Filter(ctypes.Structure):

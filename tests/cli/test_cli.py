@@ -144,9 +144,9 @@ def test_failed_run_leaves_earlier_results_untouched(tmp_path, capsys):
 
 
 def test_unknown_controller_and_help():
-    bad = subprocess.run([sys.executable, "-m", "cablesim", "simulate", "--controller", "pid", "--out", "x"],
+    bad = subprocess.run([sys.executable, "-m", "cablesim", "simulate", "--controller", "lqr", "--out", "x"],
                          capture_output=True, text=True)
-    assert bad.returncode == 2 and "invalid choice: 'pid'" in bad.stderr
+    assert bad.returncode == 2 and "invalid choice: 'lqr'" in bad.stderr
     helped = subprocess.run([sys.executable, "-m", "cablesim", "--help"], capture_output=True, text=True)
     assert helped.returncode == 0
     for command in ("reproduce", "simulate", "workspace", "robots"):

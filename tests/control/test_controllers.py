@@ -277,8 +277,8 @@ def test_slotine_li_estimate_rate_is_zero_on_the_reference():
 
 
 def test_unknown_controller_is_refused(cfg):
-    with pytest.raises(ValueError, match="unknown controller 'pid'.*adaptive"):
-        make_controller("pid", cfg.robot, cfg.estimate, cfg.gains)
+    with pytest.raises(ValueError, match="unknown controller 'lqr'.*adaptive"):
+        make_controller("lqr", cfg.robot, cfg.estimate, cfg.gains)
 
 
 @pytest.mark.parametrize("name, field, value", [

@@ -78,8 +78,8 @@ def single_cable_loop(mass, ea, damping, wound, tension, drum_mass, omega, frict
     a = np.zeros((5, 5))
     a[0, 1] = a[2, 3] = a[4, 0] = 1.0
     a[1] = tension_row / mass
-    a[3] = (tension_row + drum_mass * omega**2 * (target - unit[2]) + 2 * drum_mass * omega * (target_rate - unit[3])
-            - friction * unit[3]) / drum_mass
+    a[3] = (tension_row + drum_mass * omega**2 * (target - unit[2])
+            + 2 * drum_mass * omega * (target_rate - unit[3]) - friction * unit[3]) / drum_mass
     return a
 
 
@@ -120,8 +120,8 @@ def test_a_mass_on_one_cable_follows_the_closed_form_of_its_linearised_loop(cfg)
     wound = wanted * ea / (ea + tension)
     target = wound - (tension - u) / (drum_mass * omega**2)
     integral = (target - wanted * ea / (ea + u)) / ki
-    loop = single_cable_loop(mass, ea, 30.0, wound, tension, drum_mass, omega, a.drum_friction / a.drum_radius**2,
-                             kp, ki, kd)
+    loop = single_cable_loop(mass, ea, 30.0, wound, tension, drum_mass, omega,
+                             a.drum_friction / a.drum_radius**2, kp, ki, kd)
     assert np.linalg.eigvals(loop).real.max() < -1.0  # stable: every pole left of −1/s
     start = np.array([0.0, 0.0, wanted * ea / (ea + u) - wound, 0.0, -integral])  # drums at rest, ∫e = 0
     expected = np.array([(scipy.linalg.expm(loop * t) @ start)[0] for t in result.times])
