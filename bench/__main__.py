@@ -13,7 +13,7 @@ import time
 import traceback
 
 SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinds", "kinematics",
-            "sweep", "planning", "design")
+            "sweep", "planning", "design", "winches")
 
 
 def main(argv: list[str] | None = None) -> int:
