@@ -48,8 +48,8 @@ def run(duration: float = 10.0, repeat: int = 7) -> str:
     rows = []
     for name in ROBOTS:
         rigid = float(np.median(seconds[name, "rigid"]))
-        rows.append([f"{duration:g} s slotine-li, rigid cables, tension sources, {name}", f"{rigid:.3f}", "1.00",
-                     "", ""])
+        rows.append([f"{duration:g} s slotine-li, rigid cables, tension sources, {name}", f"{rigid:.3f}",
+                     "1.00", "", ""])
         for what, label in (("elastic", "slotine-li"), ("pid", "cable-space PID")):
             median = float(np.median(seconds[name, what]))
             ratio = median / rigid

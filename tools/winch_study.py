@@ -10,8 +10,8 @@ wound lengths with the controller's EA ("elastic") or as the rigid lengths ("non
 beside today's rigid cables on tension sources. Inverse dynamics and the cable-space PID
 (its default gains, cablesim.control.gains.PidGains) run on the true platform (on the
 paper's wrong estimate inverse dynamics does not track even on rigid cables), the adaptive
-laws from the paper's Table 2; the PID commands lengths, so it has no tension-source run. Prints the Markdown table and draws the errors of
-one law on the first robot.
+laws from the paper's Table 2; the PID commands lengths, so it has no tension-source run.
+Prints the Markdown table and draws the errors of one law on the first robot.
 """
 
 from __future__ import annotations
@@ -81,7 +81,8 @@ def study(laws: tuple[str, ...] = LAWS) -> tuple[list[str], dict[str, Simulation
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--figure", type=Path, default=Path("docs/winches.png"))
-    parser.add_argument("--laws", nargs="+", choices=LAWS, default=LAWS, help="the rows to run (default: all)")
+    parser.add_argument("--laws", nargs="+", choices=LAWS, default=LAWS,
+                        help="the rows to run (default: all)")
     args = parser.parse_args()
     lines, shown = study(tuple(args.laws))
     print("\nrms / final position error (mm)\n" + "\n".join(lines))
