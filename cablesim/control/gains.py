@@ -458,7 +458,7 @@ class PidGains:
 
 @dataclass(frozen=True, eq=False)
 class ControlGains:
-    """Gains of the three controllers (diagonal matrices as their diagonals); a controller
+    """Gains of the four controllers (diagonal matrices as their diagonals); a controller
     checks them (:func:`check_gains`) when it is made."""
 
     kp: np.ndarray  # (6,) 1/s²
