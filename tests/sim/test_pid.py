@@ -157,7 +157,7 @@ def test_the_integral_removes_a_constant_loads_offset_that_p_alone_leaves(cfg):
 @pytest.mark.parametrize("name", ["default", "suspended8", "cogiro"])
 def test_the_pid_tracks_each_robots_trajectory_on_elastic_cables(name, ea):
     if (name, ea) == ("cogiro", 1e5):
-        pytest.skip("the default gains do not hold CoGiRo on Dyneema-like cables (docs/cables.md)")
+        pytest.skip("the default k_I does not hold CoGiRo on Dyneema-like cables (docs/cables.md)")
     cfg = robot_file.load(name)
     robot = cfg.robot.replace(cable_models=make_model("elastic", axial_stiffness=ea, damping=50.0))
     plant = Plant(robot, actuators=Actuators(control="length"))
