@@ -264,6 +264,9 @@ def simulate(
     if controller.composite:  # its filters: one sample a control period
         controller.gains.adaptation.check_rate(controller.rate_hz)
     controller.observer.check_rate(controller.rate_hz)  # so are the observer's
+    if controller.name == "pid" and plant.actuators.control != "length":
+        raise ValueError(f"the pid law commands wound lengths: it needs winches that wind length "
+                         f'([actuators] control = "length"), got control = "{plant.actuators.control}"')
     c_plant = _plant(plant, dt, model)
     if plant.actuators.control == "length":
         check_winch_step_size(plant, q0, dt)
