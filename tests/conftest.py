@@ -29,7 +29,7 @@ SEED = 20240611
 # Property-based tests (tests/test_fuzz_*.py): derandomized, so a run is reproducible and a
 # failure shows again; no example database, no deadline (the machine is shared and noisy).
 # `make test` runs the default count, `make test-all` sets HYPOTHESIS_PROFILE=thorough.
-settings.register_profile("default", max_examples=300, derandomize=True, database=None, deadline=None)
+settings.register_profile("default", max_examples=200, derandomize=True, database=None, deadline=None)
 settings.register_profile("thorough", max_examples=3000, derandomize=True, database=None, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 

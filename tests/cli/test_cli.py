@@ -52,6 +52,7 @@ def test_reproduce_writes_the_papers_figures_data_and_summary(tmp_path):
 
 
 @pytest.mark.compiler
+@pytest.mark.slow  # about 5 s or more; held by make test-all
 def test_reproduce_runs_fig_5_through_the_floor_to_its_end_and_says_so(tmp_path, capsys, monkeypatch):
     """Inverse dynamics from Table 2 (figs 5 and 6) sags 1.37 m below the path at z = 1 m:
     through the floor of the default robot's 3 m frame. It is the paper's own scenario, so

@@ -340,6 +340,7 @@ def two_workers(study):
 
 
 @pytest.mark.compiler
+@pytest.mark.slow  # about 5 s or more; held by make test-all
 def test_a_local_cluster_of_two_workers_gives_the_same_rows(study, two_workers):
     _, spec, rows = study
     table = pq.read_table(two_workers / "rows.parquet").to_pylist()

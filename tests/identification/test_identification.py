@@ -215,6 +215,7 @@ def test_a_run_drowned_in_tension_noise_is_said_to_be_so_not_another_robots(run)
     assert abs(result.params[0] - 15.0) < 5 * result.std[0]
 
 
+@pytest.mark.slow  # about 5 s or more; held by make test-all
 def test_lengths_in_millimetres_are_named_when_no_pose_fits_them(run):
     robot, t, q, u = run
     with pytest.raises(ValueError, match=r"match no pose .*: the lengths l1 … l6 look like millimetres"):

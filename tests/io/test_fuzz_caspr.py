@@ -18,6 +18,7 @@ import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import pytest
 from hypothesis import event, given
 from hypothesis import strategies as st
 
@@ -101,6 +102,7 @@ def models(draw: st.DrawFn) -> tuple[bytes, bytes, str | None]:
     return b, c, cable_set
 
 
+@pytest.mark.slow  # about 5 s or more; held by make test-all
 @given(models())
 def test_corrupted_caspr_models_import_or_are_refused_cleanly(model):
     bodies, cables, cable_set = model

@@ -217,6 +217,7 @@ def test_whole_c_loop_under_address_and_undefined_sanitizers(tmp_path):
     assert "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
 
 
+@pytest.mark.slow  # about 5 s or more; held by make test-all
 def test_c_closed_loop_refuses_bad_arguments_and_leaves_no_csv(tmp_path):
     program = _build(tmp_path)
     bad = subprocess.run([str(program), str(tmp_path / "x.csv"), "-1"], capture_output=True, text=True)

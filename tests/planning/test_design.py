@@ -305,6 +305,7 @@ def default_diameter() -> float:
     return robot_file.load("default").cable_diameter  # the robot file's 4 mm
 
 
+@pytest.mark.slow  # about 5 s or more; held by make test-all
 def test_the_constraint_keeps_the_cables_apart(default, crossing):
     """With the constraint the best design interferes nowhere in the task (kinds, and the
     independent distance of every pair of cables at every task pose at least the diameter),
