@@ -39,6 +39,7 @@ from cablesim.model.parameters import about_reference_point
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import PaperTrajectory
 from cablesim.sim import scenario
+from cablesim.tensions import distribute
 from cablesim.tensions.distribute import distribute_tensions, distribute_tensions_batch
 
 SIX = robot_file.load("default")
@@ -167,8 +168,9 @@ LOOP = {
                                                                          desired=DESIRED, dt=1e-3))
        for name in LAWS10},
 }
-TEXT_CHOICES = {"tension_method": ("exact", "closed-form", "qp"), "method": ("exact", "closed-form", "qp"),
-                "name": None}  # None: any text (a robot's name)
+# The valid words of each text argument (None: any text, a robot's name): any other word must
+# be refused, a valid one may be (the exact solve with 8 cables).
+TEXT_CHOICES = {"tension_method": distribute.METHODS, "method": distribute.METHODS, "name": None}
 
 FACTORS = [-1.0, 0.0, 1e-300, 1e-9, 0.5, 2.0, 1e6, 1e12, 1e49, 1e60, 1e300]
 ABSURD = 1e100
