@@ -32,6 +32,10 @@ def run(args: argparse.Namespace) -> int:
     floor = f" above a floor of {facts['tension_floor_N']:g} N" if facts["tension_floor_N"] > 0 else ""
     print(f"  tension method    {facts['tension_method']}{floor}, limits {low:g}..{high:g} N")
     print(f"  platform mass     {facts['mass_kg']:g} kg")
+    print(f"  cable models      {facts['cable_models']}")
+    print(f"  winches           {facts['winches']}")
+    print(f"  control           {facts['control']}")
+    print(f"  interference      {facts['interference']}")
     print(f"  trajectory        {facts['trajectory']}, {facts['duration_s']:g} s")
     tensions = facts["home_tensions_N"]
     spread = f"; tensions {min(tensions):.3g}..{max(tensions):.3g} N" if tensions else ""

@@ -67,7 +67,71 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "path_feasible_without_events": path.inside,
         "events": phases,
         "warnings": _tension_warnings(model, hover) + rigid_cable_notes(model, cfg.plant.actuators.control),
+        "cable_models": _cable_models(model),
+        "winches": _winches(cfg),
+        "control": _control(cfg),
+        "interference": _interference(cfg),
     }
+
+
+def _span(values: list[float], unit: str) -> str:
+    """One value, or the least and the largest: "1e+05 N", "1e+05..2e+05 N"."""
+    low, high = min(values), max(values)
+    return f"{low:.3g} {unit}" if low == high else f"{low:.3g}..{high:.3g} {unit}"
+
+
+def _cable_models(model: CableRobot) -> str:
+    """Each kind of cable the file gives, with its EA and weight per metre."""
+    parts = []
+    for kind in ("rigid", "elastic", "catenary"):
+        chosen = [m for m in model.cable_models if m.kind == kind]
+        if not chosen:
+            continue
+        text = f"{len(chosen)} {kind}"
+        if kind != "rigid":
+            text += f", EA {_span([m.axial_stiffness for m in chosen], 'N')}"
+        if kind == "catenary":
+            text += f", {_span([m.weight_per_metre for m in chosen], 'N/m')}"
+        parts.append(text)
+    return "; ".join(parts)
+
+
+def _winches(cfg: RobotConfig) -> str:
+    """The winches as the plant has them: tension sources (with their lag) or drums."""
+    a = cfg.plant.actuators
+    if a.control == "tension":
+        lag = f" behind a {a.time_constant_s:g} s lag" if a.time_constant_s else ""
+        return f"tension sources{lag}"
+    return (f"drums that wind length (radius {a.drum_radius:g} m, {a.drum_inertia:g} kg·m², position loop "
+            f"{a.position_bandwidth_hz:g} Hz, torque up to {a.torque_max:g} N·m), compensation "
+            f"{a.compensation}")
+
+
+def _control(cfg: RobotConfig) -> str:
+    """The controller's rate and what the file adds to the laws."""
+    gains = cfg.gains
+    rate = cfg.loop.control_rate_hz
+    parts = [f"sampled at {rate:g} Hz" if rate is not None else "at every RK stage"]
+    adaptation = gains.adaptation
+    if adaptation.modification != "none":
+        parts.append(f"{adaptation.modification}-modification")
+    if adaptation.dead_zone:
+        parts.append(f"dead zone {adaptation.dead_zone}")
+    if adaptation.saturation != "freeze":
+        parts.append(f"saturation {adaptation.saturation}")
+    if adaptation.composite:
+        parts.append(f"composite adaptation at {adaptation.filter_hz:g} Hz")
+    if gains.observer.on:
+        parts.append(f"disturbance observer at {gains.observer.bandwidth_hz:g} Hz")
+    if not gains.pid.is_default:
+        parts.append("cable-space PID gains set")
+    return ", ".join(parts)
+
+
+def _interference(cfg: RobotConfig) -> str:
+    shape = cfg.platform_shape
+    platform = f"a platform of {len(shape.vertices)} vertices" if shape is not None else "no platform shape"
+    return f"cables {1e3 * cfg.cable_diameter:.3g} mm thick, {platform}"
 
 
 def _tension_warnings(model: CableRobot, hover: list[float] | None) -> list[str]:

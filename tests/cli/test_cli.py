@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cablesim.cli import SCENARIOS, main
+from cablesim.io import robot_file
 from cablesim.io.output import seal
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -218,6 +219,27 @@ def test_version_check_and_show(tmp_path, capsys):
     assert main(["check", str(tmp_path / "bad.toml")]) == 2
     assert "platform.mass" in capsys.readouterr().err
     assert main(["robots", "--show", "nonesuch"]) == 2
+
+
+def test_check_says_what_the_file_adds_to_the_ideal_robot(tmp_path, capsys):
+    text = robot_file.builtin_text("default")
+    text = text.replace("[all_cables]\ndiameter = 0.004", '[all_cables]\nmodel = "catenary"\n'
+                        'axial_stiffness = 7.3e5\nweight_per_metre = 0.61\ndiameter = 0.006', 1)
+    text = text.replace('[actuators]', '[actuators]\ncontrol = "length"\nposition_bandwidth_hz = 25.0', 1)
+    (tmp_path / "sagging.toml").write_text(text)
+    assert main(["check", str(tmp_path / "sagging.toml")]) == 2  # catenaries on length winches
+    assert 'catenary' in capsys.readouterr().err
+    (tmp_path / "elastic.toml").write_text(text.replace('"catenary"', '"elastic"').replace(
+        "weight_per_metre = 0.61\n", "", 1))
+    assert main(["check", str(tmp_path / "elastic.toml")]) == 0
+    facts = capsys.readouterr().out
+    assert "cable models      6 elastic, EA 7.3e+05 N" in facts
+    assert "winches           drums that wind length (radius 0.05 m" in facts and "loop 25 Hz" in facts
+    assert "interference      cables 6 mm thick, no platform shape" in facts
+    assert main(["check", "default"]) == 0
+    facts = capsys.readouterr().out
+    assert "cable models      6 rigid" in facts and "winches           tension sources" in facts
+    assert "control           at every RK stage" in facts
 
 
 def test_orientation_is_in_degrees_and_may_be_negative(tmp_path):
