@@ -45,10 +45,10 @@ class SagEffect:
 
 
 def _within(robot: CableRobot, tensions: np.ndarray) -> bool:
-    low = np.maximum(robot.tension_min, robot.tension_floor)
-    scale = float(np.max(np.abs(tensions))) if tensions.size else 1.0
-    slack = checks.BOUND_RTOL * scale
-    return bool(np.all(tensions >= low - slack) and np.all(tensions <= robot.tension_max + slack))
+    """Within the limits above the floor, by the tolerance the distribution allows them."""
+    low, high = robot.tension_lower, robot.tension_max
+    slack = checks.bound_tolerance(low.tolist(), high.tolist())
+    return bool(np.all(tensions >= low - slack) and np.all(tensions <= high + slack))
 
 
 def without_weight(robot: CableRobot) -> CableRobot:

@@ -20,7 +20,7 @@ from cablesim.analysis.kinds import FirstFailure, KindResult, KindSettings, Orie
 from cablesim.analysis.workspace import DEFAULT_RESOLUTION, grid_axes
 from cablesim.io import output
 from cablesim.report import plots
-from cablesim.report.workspace import slice_frame
+from cablesim.report.workspace import anchors_centre, slice_frame
 from cablesim.sim.scenario import RobotConfig
 
 FIRST_FAILURE_FILE = "first_failure.csv"
@@ -173,8 +173,7 @@ def write_kind_report(
         path_positions = config.trajectory.evaluate(times)[0][:, :3]
         centre = 0.5 * (path_positions.min(axis=0) + path_positions.max(axis=0))
     else:
-        centre = np.array([robot.base_anchors[:, 0].mean(), robot.base_anchors[:, 1].mean(),
-                           0.5 * (bounds[2][0] + bounds[2][1])])
+        centre = anchors_centre(robot, bounds)
     fine = grid_axes(bounds, SLICE_RESOLUTION)
     files = []
     for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):

@@ -20,6 +20,8 @@ from cablesim.analysis.workspace import (
     wrench_feasible_workspace,
 )
 from cablesim.io import output
+from cablesim.model.geometry import Bounds
+from cablesim.model.robot import CableRobot
 from cablesim.report import plots
 from cablesim.sim.scenario import RobotConfig
 
@@ -197,8 +199,7 @@ def write_workspace_report(
         data.update(trajectory_times=check.times, trajectory_q=check.q,
                     trajectory_margin=check.margin)
     else:
-        centre = np.array([robot.base_anchors[:, 0].mean(), robot.base_anchors[:, 1].mean(),
-                           0.5 * (bounds[2][0] + bounds[2][1])])
+        centre = anchors_centre(robot, bounds)
     fine = grid_axes(bounds, SLICE_RESOLUTION)
     files = []
     for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):
@@ -222,6 +223,13 @@ def write_workspace_report(
     output.write_arrays(out / "workspace.npz", data)
     output.write_json(out / "summary.json", summary)
     return summary
+
+
+def anchors_centre(robot: CableRobot, bounds: Bounds) -> np.ndarray:
+    """Where the slices cross without a trajectory: under the base anchors' centroid, at the
+    middle height of the grid."""
+    return np.array([robot.base_anchors[:, 0].mean(), robot.base_anchors[:, 1].mean(),
+                     0.5 * (bounds[2][0] + bounds[2][1])])
 
 
 SLICE_RESOLUTION = 101
