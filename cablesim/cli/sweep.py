@@ -4,6 +4,7 @@ with --replay K one of its runs as a `cablesim simulate` folder."""
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -102,7 +103,8 @@ def is_sweep_folder(target: Path) -> bool:
 
 
 def table(summary: dict) -> str:
-    header = (f"{'controller':<18} {'runs':>6} {'failed':>7} {'median final (m)':>17} "
+    width = max(18, *map(len, summary["controllers"]))  # a variant's name may be longer
+    header = (f"{'controller':<{width}} {'runs':>6} {'failed':>7} {'median final (m)':>17} "
               f"{'p95 final (m)':>14} {'median rms (m)':>15} {'m̂ conv.* (s)':>13} {'converged':>11} "
               f"{'min u (N)':>10}")
     rows = [header, "-" * len(header)]
@@ -110,10 +112,10 @@ def table(summary: dict) -> str:
         q = c["quantiles"]
 
         def cell(metric: str, quantile: str, fmt: str, q=q) -> str:
-            return format(q[metric][quantile], fmt) if metric in q else "-"
+            return format(q[metric][quantile], fmt) if metric in q else "-".rjust(int(fmt.split(".")[0]))
 
         converged = f"{c['mass_converged']}/{c['mass_finished']}"
-        rows.append(f"{name:<18} {c['runs']:>6} {100 * c['failure_rate']:>6.1f}% "
+        rows.append(f"{name:<{width}} {c['runs']:>6} {100 * c['failure_rate']:>6.1f}% "
                     f"{cell('final_position_error_m', 'median', '17.3e')} "
                     f"{cell('final_position_error_m', 'p95', '14.3e')} "
                     f"{cell('rms_position_error_m', 'median', '15.3e')} "
@@ -132,10 +134,10 @@ def replay(args: argparse.Namespace, spec: SweepSpec, inputs: list[str]) -> int:
     if not 0 <= k < spec.total_runs:
         raise ValueError(f"--replay: the sweep has runs 0 to {spec.total_runs - 1}, not {k}")
     draw, controller = spec.run(k)
-    cfg = spec.config(draw)
-    key = f"run{k}_{controller.replace('-', '_')}"
+    cfg = spec.config(draw, controller)  # a variant's: its fields set, and robot.toml has them
+    key = f"run{k}_{re.sub(r'[^0-9A-Za-z]', '_', controller)}"
     options = argparse.Namespace(duration=spec.duration, dt=spec.dt, seed=spec.noise_seed(draw))
-    result = simulate.run_one(cfg, controller, spec.estimate, options, key)
+    result = simulate.run_one(cfg, spec.law(controller), spec.estimate, options, key)
     provenance = common.provenance(args, cfg, engine=result.engine, dt_s=spec.dt, seed=options.seed,
                                    spec_seed=spec.seed, spec_digest=spec.digest())
     added = experiment.run_metrics(result.times, result.estimate[:, 0],

@@ -17,6 +17,10 @@ A spec is a TOML file (``docs/sweeps.md`` documents every key)::
     [fail_if_above]                   # a finished run beyond one of these counts as failed
     final_position_error_m = 0.01
 
+A controller may be a *variant*, a law with fields of its own set on top of ``[set]``
+(``{ name = "slotine-li+composite", law = "slotine-li", set = { "control.adaptation.composite"
+= true } }``), so that a modification is compared with its law on the same draws.
+
 Reading is strict, in the robot file reader's vocabulary (:mod:`cablesim.io.strict`), and
 every problem is reported at once (:class:`SpecError`): unknown keys with the nearest known
 one, values of the wrong type or outside their range, a field path that the robot file
@@ -37,6 +41,7 @@ with the same sensor noise: its seed is drawn from ``SeedSequence(seed, spawn_ke
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import math
@@ -117,6 +122,16 @@ class Variation:
 
 
 @dataclass(frozen=True, eq=False)
+class Variant:
+    """A controller of a spec that is a law with fields of its own: the robot file's data
+    with ``[set]`` and then its ``set`` applied."""
+
+    law: str  # a name of CONTROLLERS
+    fixed: dict[str, Any]  # its set, as the spec gives it
+    robot_data: dict[str, Any]
+
+
+@dataclass(frozen=True, eq=False)
 class SweepSpec:
     """A validated sweep. Picklable: workers get everything they need from it, with no
     file to read."""
@@ -124,7 +139,7 @@ class SweepSpec:
     source: str  # the spec file, for messages
     robot: str  # as the spec names it: a built-in name or the robot file's absolute path
     robot_data: dict[str, Any]  # the robot file's TOML data, with [set] applied
-    controllers: tuple[str, ...]
+    controllers: tuple[str, ...]  # the names the rows carry: a law's, or a variant's
     estimate: str
     runs: int  # draws
     seed: int
@@ -133,6 +148,11 @@ class SweepSpec:
     vary: tuple[Variation, ...]
     fail_if_above: tuple[tuple[str, float], ...]
     fixed: dict[str, Any]  # [set] as the spec gives it
+    variants: dict[str, Variant] = dataclasses.field(default_factory=dict)  # by name
+
+    def law(self, controller: str) -> str:
+        """The law a controller of the spec runs: its own name, or its variant's law."""
+        return self.variants[controller].law if controller in self.variants else controller
 
     @property
     def total_runs(self) -> int:
@@ -151,9 +171,10 @@ class SweepSpec:
         """The varied fields of a draw, by path."""
         return {v.path: v.draw(self.seed, draw) for v in self.vary}
 
-    def robot_file(self, draw: int) -> dict[str, Any]:
-        """The robot file's TOML data of a draw."""
-        data = copy.deepcopy(self.robot_data)
+    def robot_file(self, draw: int, controller: str | None = None) -> dict[str, Any]:
+        """The robot file's TOML data of a draw, for ``controller`` (a variant's fields set)."""
+        variant = self.variants.get(controller or "")
+        data = copy.deepcopy(self.robot_data if variant is None else variant.robot_data)
         values = self.values(draw)
         for variation in self.vary:
             for path in variation.paths:
@@ -165,9 +186,11 @@ class SweepSpec:
         """The robot every draw starts from: the robot file with [set] applied."""
         return robot_config(self.robot_data, f"{self.source}, robot with [set]", self.robot)
 
-    def config(self, draw: int) -> scenario.RobotConfig:
-        """The validated robot of a draw; RobotFileError if the draw makes it invalid."""
-        return robot_config(self.robot_file(draw), f"{self.source}, draw {draw}", self.robot)
+    def config(self, draw: int, controller: str | None = None) -> scenario.RobotConfig:
+        """The validated robot of a draw (for ``controller``: a variant's fields set);
+        RobotFileError if the draw makes it invalid."""
+        label = f"{self.source}, draw {draw}" + (f", {controller}" if controller in self.variants else "")
+        return robot_config(self.robot_file(draw, controller), label, self.robot)
 
     def digest(self) -> str:
         """What the rows of this sweep depend on, hashed: everything but the number of
@@ -178,14 +201,19 @@ class SweepSpec:
             "duration": self.duration, "dt": self.dt, "fail_if_above": self.fail_if_above,
             "vary": [(v.paths, v.distribution, v.parameters) for v in self.vary],
         }
+        if self.variants:  # (absent otherwise: the rows of a sweep without variants are kept)
+            identity["variants"] = {name: (v.law, v.fixed) for name, v in self.variants.items()}
         text = json.dumps(identity, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def describe(self) -> dict[str, Any]:
         """The spec as summary.json records it."""
         return {
-            "robot": self.robot, "controllers": list(self.controllers), "estimate": self.estimate,
-            "runs": self.runs, "seed": self.seed, "duration_s": self.duration, "dt_s": self.dt,
+            "robot": self.robot,
+            "controllers": [{"name": name, "law": self.variants[name].law, "set": self.variants[name].fixed}
+                            if name in self.variants else name for name in self.controllers],
+            "estimate": self.estimate, "runs": self.runs, "seed": self.seed, "duration_s": self.duration,
+            "dt_s": self.dt,
             "set": self.fixed,
             "vary": {v.path: {v.distribution: list(v.parameters)} | ({"also": list(v.also)} if v.also else {})
                      for v in self.vary},
@@ -226,7 +254,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     if robot_data is not None and "set" in data:
         robot_data = None if fixed is None else _fixed(read, fixed, robot_data)
     fixed = fixed or {}
-    controllers = _controllers(read, data.get("controllers", ["adaptive"]))
+    controllers, variants = _controllers(read, data.get("controllers", ["adaptive"]), robot, robot_data)
     estimate = read.text(data, "estimate", "estimate", "table2", choices=ESTIMATES)
     runs = read.integer(data, "runs", "runs", 100, 1, MAX_RUNS)
     seed = read.integer(data, "seed", "seed", 0, 0, MAX_SEED)
@@ -258,14 +286,17 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
         if sensors.kind != "ideal" and sensors.latency_s >= duration:
             read.problem("duration", f"{duration:g} s is not longer than sensors.latency_s = "
                          f"{sensors.latency_s:g} s: no sample would reach the controller")
-    for raw_path in fixed:  # a field is set for every draw or varied, not both
-        path = _canonical_path(raw_path)
-        for variation in vary:
-            both = [p for p in variation.paths if p == path]  # (a list set, one entry varied: fine)
-            if both:
-                read.problem(_vary_path(variation.path), f"{both[0]} is also in [set] ({raw_path} = "
-                             f"{checks.short(fixed[raw_path])}): a field is either set for every draw or "
-                             "varied, not both")
+    setters = [("[set]", fixed)] + [(f"the set of controller {name!r}", v.fixed)
+                                    for name, v in variants.items()]
+    for where, table in setters:  # a field is set for every draw or varied, not both
+        for raw_path in table:
+            path = _canonical_path(raw_path)
+            for variation in vary:
+                both = [p for p in variation.paths if p == path]  # (a list set, one entry varied: fine)
+                if both:
+                    read.problem(_vary_path(variation.path), f"{both[0]} is also in {where} ({raw_path} = "
+                                 f"{checks.short(table[raw_path])}): a field is either set for every draw "
+                                 "or varied, not both")
     # (a [vary] whose entries were refused above already has its problem: no follow-on one)
     if not data.get("vary") and runs is not None and runs > 1 and base is not None and not _noisy(base):
         read.problem("vary", f"nothing is varied and the robot's sensors have no noise, so the {runs} "
@@ -279,7 +310,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     assert robot_data is not None and runs is not None and seed is not None and estimate is not None
     assert duration is not None and dt is not None
     spec = SweepSpec(source, robot, robot_data, controllers, estimate, runs, seed, duration, dt,
-                     vary, thresholds, fixed)
+                     vary, thresholds, fixed, variants)
     _check_draws(spec, progress)
     return spec
 
@@ -314,17 +345,56 @@ def read_robot(read: strict.Reader, robot: object, folder: Path) -> tuple[str, d
         return robot, None
 
 
-def _controllers(read: strict.Reader, value: object) -> tuple[str, ...]:
-    if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
-        read.problem("controllers", f"expected a list of controller names ({', '.join(CONTROLLERS)}), "
-                     f"got {checks.short(value)}")
-        return ()
-    for name in value:
-        if name not in CONTROLLERS:
-            read.problem("controllers", f"unknown controller {name!r}; {strict.hint(name, CONTROLLERS)}")
-    if len(set(value)) < len(value):
-        read.problem("controllers", f"each controller once, got {checks.short(value)}")
-    return tuple(value)
+VARIANT_KEYS = ("name", "law", "set")
+MAX_VARIANT_NAME = 60  # a column value and a legend entry
+
+
+def _controllers(read: strict.Reader, value: object, robot: str, robot_data: dict[str, Any] | None
+                 ) -> tuple[tuple[str, ...], dict[str, Variant]]:
+    """The controllers' names and the variants among them, each variant's robot file
+    validated (its problems said under its entry)."""
+    if not (isinstance(value, list) and value and all(isinstance(v, str | dict) for v in value)):
+        read.problem("controllers", f"expected a list of controller names ({', '.join(CONTROLLERS)}) or "
+                     "variants ({ name, law, set }), got " + checks.short(value))
+        return (), {}
+    names: list[str] = []
+    variants: dict[str, Variant] = {}
+    for i, entry in enumerate(value):
+        if isinstance(entry, str):
+            if entry not in CONTROLLERS:
+                read.problem("controllers",
+                             f"unknown controller {entry!r}; {strict.hint(entry, CONTROLLERS)}")
+            names.append(entry)
+            continue
+        where = f"controllers[{i}]"
+        read.unknown(entry, where, VARIANT_KEYS)
+        name = entry.get("name")
+        if not (isinstance(name, str) and 0 < len(name) <= MAX_VARIANT_NAME and name.strip() == name):
+            read.problem(f"{where}.name", f"expected a name of 1 to {MAX_VARIANT_NAME} characters without "
+                         f"surrounding spaces, got {checks.short(name)}")
+            continue
+        if name in CONTROLLERS:
+            read.problem(f"{where}.name", f"{name!r} is a law's name; a variant needs its own "
+                         "(e.g. \"slotine-li+composite\")")
+        law = read.text(entry, "law", f"{where}.law", strict.REQUIRED, choices=CONTROLLERS)
+        table = read.table(entry, "set", f"{where}.set", None)
+        if "set" not in entry:
+            read.problem(f"{where}.set", "a variant sets at least one field (else it is its law)")
+        names.append(name)
+        if law is None or table is None or robot_data is None:
+            continue
+        data = _fixed(read, table, robot_data, where=f"{where}.set")
+        if data is None:
+            continue
+        try:
+            robot_config(data, f"controller {name!r}", robot)
+        except config.RobotFileError as error:
+            read.problems += [f"{where} ({name}): {p}" for p in error.problems]
+            continue
+        variants[name] = Variant(law, table, data)
+    if len(set(names)) < len(names):
+        read.problem("controllers", f"each controller once, got {checks.short(names)}")
+    return tuple(names), variants
 
 
 def _finite(value: object) -> bool:
@@ -410,14 +480,17 @@ def _distribution(read: strict.Reader, where: str, paths: list[str], entry: obje
     return Variation(paths[0], kind, values, tuple(paths[1:]))
 
 
-def _fixed(read: strict.Reader, table: dict, robot_data: dict[str, Any]) -> dict[str, Any] | None:
-    """The robot file's data with the fields of [set] replaced (any TOML value: the
-    scenario every draw shares), or None with the problems."""
+def _fixed(read: strict.Reader, table: dict, robot_data: dict[str, Any], where: str = "set"
+           ) -> dict[str, Any] | None:
+    """The robot file's data with the fields of ``table`` ([set], or a variant's set at
+    ``where``) replaced (any TOML value: the scenario every draw shares), or None with the
+    problems."""
     data = copy.deepcopy(robot_data)
     ok = True
+    label = where
     for raw_path, value in table.items():
         path = _canonical_path(raw_path)
-        where = f"set.{json.dumps(raw_path, ensure_ascii=False)}"
+        where = f"{label}.{json.dumps(raw_path, ensure_ascii=False)}"
         if not all(path.split(".")):
             read.problem(where, f"{raw_path!r} is no field path")
             ok = False
@@ -484,7 +557,8 @@ def _check_draws(spec: SweepSpec, progress: Callable[[float], None] | None = Non
         progress = None
     for draw in range(checked):
         try:
-            spec.config(draw)
+            for controller in (None, *spec.variants):
+                spec.config(draw, controller)
         except config.RobotFileError as error:
             invalid.append((draw, error.problems))
         if progress is not None and (draw + 1) % max(1, checked // 100) == 0:

@@ -59,19 +59,22 @@ Progress = Callable[[float], None]
 
 
 # ------------------------------------------------------------------------------ a run
-def run_row(spec: SweepSpec, k: int, cache: dict[int, Any] | None = None) -> dict[str, Any]:
-    """The row of run ``k``. ``cache`` keeps the validated robot of the last draw, which
-    the next controller of the same draw reuses."""
+def run_row(spec: SweepSpec, k: int, cache: dict[tuple[int, str | None], Any] | None = None
+            ) -> dict[str, Any]:
+    """The row of run ``k``. ``cache`` keeps the validated robots of the last draw, which
+    the next controller of the same draw reuses (a variant its own)."""
     draw, controller = spec.run(k)
     row: dict[str, Any] = {"run": k, "draw": draw, "controller": controller, **spec.values(draw),
                            "status": "ok", "cause": "", "failure_time_s": None}
     try:
         cache = {} if cache is None else cache
-        if draw not in cache:
-            cache.clear()
-            cache[draw] = spec.config(draw)
-        cfg = cache[draw]
-        law = controller_for(cfg, controller, spec.estimate, spec.dt)
+        key = (draw, controller if controller in spec.variants else None)
+        if key not in cache:
+            if draw not in {cached for cached, _ in cache}:
+                cache.clear()
+            cache[key] = spec.config(draw, controller)
+        cfg = cache[key]
+        law = controller_for(cfg, spec.law(controller), spec.estimate, spec.dt)
         result = simulate(cfg.plant, law, cfg.trajectory, duration=spec.duration, dt=spec.dt,
                           seed=spec.noise_seed(draw))
     except SimulationDiverged as error:
@@ -122,7 +125,7 @@ def run_metrics(times: np.ndarray, mass_estimate: np.ndarray, mass: np.ndarray) 
 def run_batch(spec: SweepSpec, runs: Sequence[int]) -> tuple[list[dict[str, Any]], dict[str, float]]:
     """The rows of ``runs`` and how long they took: one Dask task."""
     start = time.perf_counter()
-    cache: dict[int, Any] = {}
+    cache: dict[tuple[int, str | None], Any] = {}
     rows = [run_row(spec, k, cache) for k in runs]
     simulated = sum(row.get("wall_time_s") or 0.0 for row in rows)
     return rows, {"batch_s": time.perf_counter() - start, "simulate_s": simulated}

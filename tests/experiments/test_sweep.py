@@ -72,6 +72,8 @@ def study(tmp_path_factory):
 # ------------------------------------------------------------------------- the spec
 V = "[vary]\n"  # the table of varied fields
 N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
+V_SIGMA = ("{ name = 'sl+sigma', law = 'slotine-li', set = { 'control.adaptation.modification' = 'sigma', "
+           "'control.adaptation.sigma' = 0.1 } }")  # a variant
 
 
 @pytest.mark.parametrize("text, expected", [
@@ -105,6 +107,22 @@ N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
     ("[set]\n'platform.mass' = -1.0", "robot with [set]: platform.mass"),
     ("[set]\n'cables.9.base_anchor' = [0.0, 0.0, 3.0]", "set.\"cables.9.base_anchor\": cables has 6 entries"),
     ("[set]\n'platform.mass' = 20.0\n[vary]\n'platform.mass.x' " + N, "platform.mass is a number"),
+    ("controllers = [{ name = 'x', law = 'slotine-lee', set = { 'control.lambda.0' = 1.0 } }]",
+     "controllers[0].law: expected one of"),
+    ("controllers = [{ name = 'slotine-li', law = 'slotine-li', set = { 'control.lambda.0' = 1.0 } }]",
+     "'slotine-li' is a law's name; a variant needs its own"),
+    ("controllers = [{ law = 'slotine-li', set = { 'control.lambda.0' = 1.0 } }]",
+     "controllers[0].name: expected a name"),
+    ("controllers = [{ name = 'x', law = 'slotine-li' }]",
+     "controllers[0].set: a variant sets at least one field"),
+    ("controllers = [{ name = 'x', law = 'slotine-li', sett = {} }]", "did you mean 'set'?"),
+    ("controllers = [{ name = 'x', law = 'slotine-li', set = { 'control.adaptation.sigma' = -1.0 } }]",
+     "controllers[0] (x): control.adaptation.sigma"),
+    ("controllers = [{ name = 'x', law = 'slotine-li', set = { 'control.kpp.0' = 1.0 } }]",
+     "controllers[0].set.\"control.kpp.0\": "),
+    ("controllers = ['slotine-li', " + V_SIGMA + ", " + V_SIGMA + "]", "each controller once"),
+    ("controllers = [" + V_SIGMA + "]\n[vary]\n'control.adaptation.sigma' " + N,
+     "is also in the set of controller 'sl+sigma'"),
 ])
 def test_every_spec_error_names_its_field(tmp_path, text, expected):
     header = "".join(line for key, line in [("runs", "runs = 5\n"), ("dt", "duration = 0.1\n")]
@@ -557,7 +575,7 @@ def test_a_spec_that_varies_nothing_is_refused_unless_its_noise_differs(tmp_path
 def test_a_large_sweep_checks_its_first_draws_up_front_with_progress_and_the_rest_as_they_run(
         tmp_path, monkeypatch):
     checked = []
-    monkeypatch.setattr(specs.SweepSpec, "config", lambda self, draw: checked.append(draw))
+    monkeypatch.setattr(specs.SweepSpec, "config", lambda self, draw, controller=None: checked.append(draw))
     told: list[float] = []
     text = "runs = 10000000\n[vary]\n'platform.mass' " + N.replace("1.0", "15.0")
     spec = load_spec(write_spec(tmp_path, text), progress=told.append)
@@ -603,3 +621,56 @@ def test_a_trajectory_file_resolves_beside_the_robot_file_that_names_it(tmp_path
                    tmp_path)
     assert spec.base_config().trajectory.source == str(tmp_path / "robots" / "exc" / "excitation.csv")
     assert spec.config(1).trajectory.duration == pytest.approx(1.0)
+
+
+def test_a_variant_runs_its_law_with_its_fields_on_the_same_draws(tmp_path):
+    """A variant is its law with its own fields set over [set]: its runs are those of the
+    law on a robot file that has those fields, draw for draw, with the same noise."""
+    spec = spec_of(f"""
+robot = "default"
+controllers = ["slotine-li", {V_SIGMA}]
+runs = 2
+seed = 5
+duration = 0.2
+[set]
+"sensors.kind" = "pose"
+"sensors.pose_noise_std" = [0.0005, 0.0005, 0.0005, 0.0, 0.0, 0.0]
+[vary]
+"platform.mass" = {{ uniform = [14.0, 16.0] }}
+""", tmp_path)
+    assert spec.controllers == ("slotine-li", "sl+sigma") and spec.law("sl+sigma") == "slotine-li"
+    plain = spec.robot_file(1)
+    with_sigma = spec.robot_file(1, "sl+sigma")
+    assert with_sigma["platform"]["mass"] == plain["platform"]["mass"]  # the same draw
+    assert with_sigma["control"]["adaptation"] == {"modification": "sigma", "sigma": 0.1}
+    assert "adaptation" not in plain.get("control", {})
+    # The variant's row is the law's run on a robot file with the fields written into it.
+    written = dict(spec.robot_data, control=dict(spec.robot_data.get("control", {}),
+                                                 adaptation={"modification": "sigma", "sigma": 0.1}))
+    by_hand = spec_of("""
+robot = "by_hand.toml"
+controllers = ["slotine-li"]
+runs = 2
+seed = 5
+duration = 0.2
+[vary]
+"platform.mass" = { uniform = [14.0, 16.0] }
+""", _robot_file(tmp_path, written))
+    row = deterministic([sweep.run_row(spec, 3)])[0]
+    expected = deterministic([sweep.run_row(by_hand, 1)])[0]
+    assert row["controller"] == "sl+sigma" and row["status"] == "ok"
+    assert {k: v for k, v in row.items() if k not in ("run", "controller")} == \
+        {k: v for k, v in expected.items() if k not in ("run", "controller")}
+    law_alone = deterministic([sweep.run_row(spec, 2)])[0]
+    assert row["final_position_error_m"] != law_alone["final_position_error_m"]
+    assert spec.describe()["controllers"][1] == {"name": "sl+sigma", "law": "slotine-li",
+                                                 "set": {"control.adaptation.modification": "sigma",
+                                                         "control.adaptation.sigma": 0.1}}
+
+
+def _robot_file(folder: Path, data: dict) -> Path:
+    """A robot file of ``data`` in ``folder``, which is returned for the spec beside it."""
+    from cablesim.io import toml
+
+    (folder / "by_hand.toml").write_text(toml.toml_text(data))
+    return folder
