@@ -17,9 +17,13 @@ A spec is a TOML file (``docs/sweeps.md`` documents every key)::
     [fail_if_above]                   # a finished run beyond one of these counts as failed
     final_position_error_m = 0.01
 
-A controller may be a *variant*, a law with fields of its own set on top of ``[set]``
-(``{ name = "slotine-li+composite", law = "slotine-li", set = { "control.adaptation.composite"
-= true } }``), so that a modification is compared with its law on the same draws.
+A controller may be a *variant*, a law with fields of its own set on top of ``[set]``, so
+that a modification is compared with its law on the same draws::
+
+    controllers = ["slotine-li", "slotine-li+composite"]
+    [variants."slotine-li+composite"]
+    law = "slotine-li"
+    set = { "control.rate_hz" = 1000.0, "control.adaptation.composite" = true }
 
 Reading is strict, in the robot file reader's vocabulary (:mod:`cablesim.io.strict`), and
 every problem is reported at once (:class:`SpecError`): unknown keys with the nearest known
@@ -63,8 +67,8 @@ from cablesim.sim import scenario
 
 # The choices of `cablesim simulate --estimate`: the true parameters, or the robot file's [estimate].
 ESTIMATES = ("table1", "table2")
-TOP_LEVEL_KEYS = ("robot", "controllers", "estimate", "runs", "seed", "duration", "dt", "set", "vary",
-                  "fail_if_above")
+TOP_LEVEL_KEYS = ("robot", "controllers", "variants", "estimate", "runs", "seed", "duration", "dt", "set",
+                  "vary", "fail_if_above")
 # Each distribution: its parameters, as a person writes them.
 DISTRIBUTIONS = {
     "normal": "[mean, standard deviation]",
@@ -254,7 +258,8 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
     if robot_data is not None and "set" in data:
         robot_data = None if fixed is None else _fixed(read, fixed, robot_data)
     fixed = fixed or {}
-    controllers, variants = _controllers(read, data.get("controllers", ["adaptive"]), robot, robot_data)
+    controllers, variants = _controllers(read, data.get("controllers", ["adaptive"]),
+                                         data.get("variants", {}), robot, robot_data)
     estimate = read.text(data, "estimate", "estimate", "table2", choices=ESTIMATES)
     runs = read.integer(data, "runs", "runs", 100, 1, MAX_RUNS)
     seed = read.integer(data, "seed", "seed", 0, 0, MAX_SEED)
@@ -286,7 +291,7 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
         if sensors.kind != "ideal" and sensors.latency_s >= duration:
             read.problem("duration", f"{duration:g} s is not longer than sensors.latency_s = "
                          f"{sensors.latency_s:g} s: no sample would reach the controller")
-    setters = [("[set]", fixed)] + [(f"the set of controller {name!r}", v.fixed)
+    setters = [("[set]", fixed)] + [(f"the set of variant {name!r}", v.fixed)
                                     for name, v in variants.items()]
     for where, table in setters:  # a field is set for every draw or varied, not both
         for raw_path in table:
@@ -345,56 +350,60 @@ def read_robot(read: strict.Reader, robot: object, folder: Path) -> tuple[str, d
         return robot, None
 
 
-VARIANT_KEYS = ("name", "law", "set")
+VARIANT_KEYS = ("law", "set")
 MAX_VARIANT_NAME = 60  # a column value and a legend entry
 
 
-def _controllers(read: strict.Reader, value: object, robot: str, robot_data: dict[str, Any] | None
-                 ) -> tuple[tuple[str, ...], dict[str, Variant]]:
-    """The controllers' names and the variants among them, each variant's robot file
-    validated (its problems said under its entry)."""
-    if not (isinstance(value, list) and value and all(isinstance(v, str | dict) for v in value)):
-        read.problem("controllers", f"expected a list of controller names ({', '.join(CONTROLLERS)}) or "
-                     "variants ({ name, law, set }), got " + checks.short(value))
+def _controllers(read: strict.Reader, value: object, table: object, robot: str,
+                 robot_data: dict[str, Any] | None) -> tuple[tuple[str, ...], dict[str, Variant]]:
+    """The controllers' names (``value``) and the variants among them (``table``, the
+    spec's [variants]), each variant's robot file validated (its problems said under its
+    table)."""
+    if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
+        read.problem("controllers", f"expected a list of controller names ({', '.join(CONTROLLERS)}, or "
+                     f"of [variants]), got {checks.short(value)}")
         return (), {}
-    names: list[str] = []
+    if not isinstance(table, dict):
+        read.problem("variants", f"expected a table of variants, got {checks.short(table)}")
+        return (), {}
     variants: dict[str, Variant] = {}
-    for i, entry in enumerate(value):
-        if isinstance(entry, str):
-            if entry not in CONTROLLERS:
-                read.problem("controllers",
-                             f"unknown controller {entry!r}; {strict.hint(entry, CONTROLLERS)}")
-            names.append(entry)
-            continue
-        where = f"controllers[{i}]"
-        read.unknown(entry, where, VARIANT_KEYS)
-        name = entry.get("name")
-        if not (isinstance(name, str) and 0 < len(name) <= MAX_VARIANT_NAME and name.strip() == name):
-            read.problem(f"{where}.name", f"expected a name of 1 to {MAX_VARIANT_NAME} characters without "
-                         f"surrounding spaces, got {checks.short(name)}")
+    for name, entry in table.items():
+        where = f"variants.{json.dumps(name, ensure_ascii=False)}"
+        if not (0 < len(name) <= MAX_VARIANT_NAME and name.strip() == name):
+            read.problem(where, f"a variant's name has 1 to {MAX_VARIANT_NAME} characters without "
+                         "surrounding spaces")
             continue
         if name in CONTROLLERS:
-            read.problem(f"{where}.name", f"{name!r} is a law's name; a variant needs its own "
-                         "(e.g. \"slotine-li+composite\")")
-        law = read.text(entry, "law", f"{where}.law", strict.REQUIRED, choices=CONTROLLERS)
-        table = read.table(entry, "set", f"{where}.set", None)
-        if "set" not in entry:
-            read.problem(f"{where}.set", "a variant sets at least one field (else it is its law)")
-        names.append(name)
-        if law is None or table is None or robot_data is None:
+            read.problem(where, f"{name!r} is a law's name; a variant needs its own (e.g. "
+                         "\"slotine-li+composite\")")
             continue
-        data = _fixed(read, table, robot_data, where=f"{where}.set")
+        if not isinstance(entry, dict):
+            read.problem(where, f"expected a table with law and set, got {checks.short(entry)}")
+            continue
+        read.unknown(entry, where, VARIANT_KEYS)
+        law = read.text(entry, "law", f"{where}.law", strict.REQUIRED, choices=CONTROLLERS)
+        fields = read.table(entry, "set", f"{where}.set", None)
+        if not entry.get("set"):
+            read.problem(f"{where}.set", "a variant sets at least one field (else it is its law)")
+            continue
+        if law is None or fields is None or robot_data is None:
+            continue
+        data = _fixed(read, fields, robot_data, where=f"{where}.set")
         if data is None:
             continue
         try:
-            robot_config(data, f"controller {name!r}", robot)
+            robot_config(data, f"variant {name!r}", robot)
         except config.RobotFileError as error:
-            read.problems += [f"{where} ({name}): {p}" for p in error.problems]
+            read.problems += [f"{where}: {p}" for p in error.problems]
             continue
-        variants[name] = Variant(law, table, data)
-    if len(set(names)) < len(names):
-        read.problem("controllers", f"each controller once, got {checks.short(names)}")
-    return tuple(names), variants
+        variants[name] = Variant(law, fields, data)
+    for name in value:
+        if name not in CONTROLLERS and name not in table:
+            read.problem("controllers", f"unknown controller {name!r}; "
+                         f"{strict.hint(name, (*CONTROLLERS, *table))}, or a table [variants.\"{name}\"]")
+    if len(set(value)) < len(value):
+        read.problem("controllers", f"each controller once, got {checks.short(value)}")
+    return tuple(value), variants
 
 
 def _finite(value: object) -> bool:

@@ -72,8 +72,9 @@ def study(tmp_path_factory):
 # ------------------------------------------------------------------------- the spec
 V = "[vary]\n"  # the table of varied fields
 N = "= { normal = [1.0, 0.1] }"  # a distribution that is fine
-V_SIGMA = ("{ name = 'sl+sigma', law = 'slotine-li', set = { 'control.adaptation.modification' = 'sigma', "
-           "'control.adaptation.sigma' = 0.1 } }")  # a variant
+VX = "controllers = ['x']\n[variants.x]\n"  # a variant x, its fields to follow
+V_SIGMA = ("controllers = ['slotine-li', 'sl+sigma']\n[variants.'sl+sigma']\nlaw = 'slotine-li'\n"
+           "set = { 'control.adaptation.modification' = 'sigma', 'control.adaptation.sigma' = 0.1 }\n")
 
 
 @pytest.mark.parametrize("text, expected", [
@@ -107,22 +108,17 @@ V_SIGMA = ("{ name = 'sl+sigma', law = 'slotine-li', set = { 'control.adaptation
     ("[set]\n'platform.mass' = -1.0", "robot with [set]: platform.mass"),
     ("[set]\n'cables.9.base_anchor' = [0.0, 0.0, 3.0]", "set.\"cables.9.base_anchor\": cables has 6 entries"),
     ("[set]\n'platform.mass' = 20.0\n[vary]\n'platform.mass.x' " + N, "platform.mass is a number"),
-    ("controllers = [{ name = 'x', law = 'slotine-lee', set = { 'control.lambda.0' = 1.0 } }]",
-     "controllers[0].law: expected one of"),
-    ("controllers = [{ name = 'slotine-li', law = 'slotine-li', set = { 'control.lambda.0' = 1.0 } }]",
+    (VX + "law = 'slotine-lee'\nset = { 'control.kp.0' = 1.0 }", "variants.\"x\".law: expected one of"),
+    ("controllers = ['slotine-li']\n[variants.slotine-li]\nlaw = 'slotine-li'\nset = { 'control.kp.0' = 1 }",
      "'slotine-li' is a law's name; a variant needs its own"),
-    ("controllers = [{ law = 'slotine-li', set = { 'control.lambda.0' = 1.0 } }]",
-     "controllers[0].name: expected a name"),
-    ("controllers = [{ name = 'x', law = 'slotine-li' }]",
-     "controllers[0].set: a variant sets at least one field"),
-    ("controllers = [{ name = 'x', law = 'slotine-li', sett = {} }]", "did you mean 'set'?"),
-    ("controllers = [{ name = 'x', law = 'slotine-li', set = { 'control.adaptation.sigma' = -1.0 } }]",
-     "controllers[0] (x): control.adaptation.sigma"),
-    ("controllers = [{ name = 'x', law = 'slotine-li', set = { 'control.kpp.0' = 1.0 } }]",
-     "controllers[0].set.\"control.kpp.0\": "),
-    ("controllers = ['slotine-li', " + V_SIGMA + ", " + V_SIGMA + "]", "each controller once"),
-    ("controllers = [" + V_SIGMA + "]\n[vary]\n'control.adaptation.sigma' " + N,
-     "is also in the set of controller 'sl+sigma'"),
+    (VX + "set = { 'control.kp.0' = 1.0 }", "variants.\"x\".law: missing"),
+    (VX + "law = 'slotine-li'", "variants.\"x\".set: a variant sets at least one field"),
+    (VX + "law = 'slotine-li'\nsett = { 'control.kp.0' = 1.0 }", "did you mean 'set'?"),
+    (VX + "law = 'slotine-li'\nset = { 'control.adaptation.sigma' = -1.0 }",
+     "variants.\"x\": control.adaptation.sigma"),
+    (VX + "law = 'slotine-li'\nset = { 'control.kpp.0' = 1.0 }", "variants.\"x\".set.\"control.kpp.0\": "),
+    ("controllers = ['slotine-li', 'z']", "unknown controller 'z'"),
+    (V_SIGMA + "[vary]\n'control.adaptation.sigma' " + N, "is also in the set of variant 'sl+sigma'"),
 ])
 def test_every_spec_error_names_its_field(tmp_path, text, expected):
     header = "".join(line for key, line in [("runs", "runs = 5\n"), ("dt", "duration = 0.1\n")]
@@ -626,17 +622,17 @@ def test_a_trajectory_file_resolves_beside_the_robot_file_that_names_it(tmp_path
 def test_a_variant_runs_its_law_with_its_fields_on_the_same_draws(tmp_path):
     """A variant is its law with its own fields set over [set]: its runs are those of the
     law on a robot file that has those fields, draw for draw, with the same noise."""
-    spec = spec_of(f"""
+    spec = spec_of("""
 robot = "default"
-controllers = ["slotine-li", {V_SIGMA}]
 runs = 2
 seed = 5
 duration = 0.2
+""" + V_SIGMA + """
 [set]
 "sensors.kind" = "pose"
 "sensors.pose_noise_std" = [0.0005, 0.0005, 0.0005, 0.0, 0.0, 0.0]
 [vary]
-"platform.mass" = {{ uniform = [14.0, 16.0] }}
+"platform.mass" = { uniform = [14.0, 16.0] }
 """, tmp_path)
     assert spec.controllers == ("slotine-li", "sl+sigma") and spec.law("sl+sigma") == "slotine-li"
     plain = spec.robot_file(1)
