@@ -73,6 +73,7 @@ class Command:
     tensions: np.ndarray  # (n,) N; for 6 cables the exact solve, negative if a cable would push
     wrench: np.ndarray  # (6,) the generalised wrench K u the law asked for
     feasible: bool  # every tension within the robot's limits and K u = wrench
+    disturbance: np.ndarray | None = None  # (6,) d̂ of a disturbance observer, taken out of wrench
 
     @property
     def negative_cables(self) -> np.ndarray:
@@ -226,18 +227,30 @@ class Controller:
         return wrench
 
     def command(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike],
-                estimate: ArrayLike | None = None) -> Command:
+                estimate: ArrayLike | None = None, *, dt: float | None = None) -> Command:
         """Tensions for the measured state (q, q̇) to follow ``desired`` = (q_d, q̇_d, q̈_d),
-        with ρ̂ = ``estimate`` (default: the controller's own). ValueError for a controller
-        with a disturbance observer (gains.observer), whose state lives in simulate's loop."""
-        if self.observer.on:
-            raise ValueError("gains.observer runs in cablesim.sim.simulator.simulate's loop; a user's loop "
-                             "calls controller.law.sample_disturbance, hold_disturbance and "
-                             "command(..., disturbance=) at each sample (docs/model.md)")
+        with ρ̂ = ``estimate`` (default: the controller's own). A controller with a
+        disturbance observer (gains.observer) is sampled: call it once per sample with the
+        sample period ``dt`` (s), the same at every call, and hold the command until the
+        next; the observer is advanced to this sample, its d̂ taken out of the law's wrench
+        (``Command.disturbance``), and the command's tensions held in it, as the simulator
+        does (ValueError without ``dt``)."""
         q, qd, motion, rho = self._inputs(q, qd, desired, estimate)
-        status, tensions, wrench, feasible = self.law.command(q, qd, motion, rho)
+        disturbance = None
+        if self.observer.on:
+            if dt is None:
+                raise ValueError("a controller with a disturbance observer (gains.observer) is sampled: "
+                                 "pass the sample period, command(q, qd, desired, dt=...)")
+            dt = checks.finite_scalar("dt", dt)
+            if dt <= 0:
+                raise ValueError(f"dt must be a positive sample period (s), got {dt}")
+            status, disturbance = self.law.sample_disturbance(q, qd, rho, dt)
+            self._status(status, q, qd, motion, rho)
+        status, tensions, wrench, feasible = self.law.command(q, qd, motion, rho, disturbance)
         self._status(status, q, qd, motion, rho)
-        return Command(tensions, wrench, feasible)
+        if disturbance is not None:
+            self._status(self.law.hold_disturbance(q, tensions), q, qd, motion, rho)
+        return Command(tensions, wrench, feasible, disturbance)
 
     def estimate_rate(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, desired: Sequence[ArrayLike],
                       estimate: ArrayLike | None = None) -> np.ndarray:
@@ -273,7 +286,9 @@ class Controller:
         as the simulator does. Composite adaptation (gains.adaptation.composite) first
         advances its filters to this sample, so it needs the command's ``tensions`` (or
         ``unrealised``) at every sample, realised or not, and the same dt each time (the
-        filters' period); ValueError without them."""
+        filters' period); ValueError without them. With a disturbance observer
+        (gains.observer) a realised command adapts with its d̂ taken out as a wrench deficit
+        (docs/model.md), so its ``tensions`` are needed too."""
         q, qd, motion, rho = self._inputs(q, qd, desired, None)
         acceleration = _acceleration(qdd)
         dt = checks.finite_scalar("dt", dt)
@@ -284,15 +299,20 @@ class Controller:
                                        "the command's tensions")
         if not self.adaptive:
             return
-        if self.composite:
-            held = unrealised if tensions is None else checks.vector(
-                "tensions", tensions, self.robot.n_cables, "the command's tensions")
-            if held is None:
-                raise ValueError("composite adaptation filters the wrench of the command held from this "
-                                 "sample: pass its tensions (tensions=command.tensions, or unrealised=)")
+        held = unrealised if tensions is None else checks.vector(
+            "tensions", tensions, self.robot.n_cables, "the command's tensions")
+        if (self.composite or self.observer.on) and held is None:
+            what = "composite adaptation filters" if self.composite else "the observer's d̂ is a deficit of"
+            raise ValueError(f"{what} the wrench of the command held from this sample: pass its "
+                             "tensions (tensions=command.tensions, or unrealised=)")
+        if self.composite and held is not None:
             status = self.law.sample_filter(q, qd, held, dt)
             self._status(status, q, qd, motion, rho, acceleration)
-        status, updated = self.law.update(q, qd, acceleration, motion, rho, dt, unrealised)
+        if self.observer.on and unrealised is not None and self.gains.adaptation.saturation != "deficit":
+            return  # frozen, as in the simulator: the C update would take the deficit form
+        # With an observer a realised command adapts with d̂, its compensation, as its deficit.
+        deficit = held if self.observer.on and unrealised is None else unrealised
+        status, updated = self.law.update(q, qd, acceleration, motion, rho, dt, deficit)
         if status == NOT_FINITE:
             raise ValueError(f"q, qd, qdd, desired and dt drive the estimate out of the finite range: "
                              f"{checks.short(updated.tolist())}; the estimate is unchanged")

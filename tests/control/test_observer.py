@@ -94,8 +94,10 @@ def test_the_observer_needs_a_sampled_loop_and_is_not_silently_dropped(cfg):
         simulate(cfg.robot, law, cfg.trajectory, duration=0.01)
     with pytest.raises(ValueError, match="below half the control rate"):
         make_controller("inverse-dynamics", cfg.robot, cfg.estimate, observed(cfg, 2.0), rate_hz=3.0)
-    with pytest.raises(ValueError, match="runs in cablesim.sim.simulator.simulate's loop"):
+    with pytest.raises(ValueError, match=r"is sampled: pass the sample period, command\(q, qd, desired, dt"):
         law.command(cfg.trajectory.evaluate(0.0)[0], np.zeros(6), cfg.trajectory.evaluate(0.0))
+    with pytest.raises(ValueError, match="dt must be a positive sample period"):
+        law.command(cfg.trajectory.evaluate(0.0)[0], np.zeros(6), cfg.trajectory.evaluate(0.0), dt=0.0)
 
 
 @pytest.mark.compiler
@@ -238,6 +240,43 @@ def test_the_c_loop_with_the_observer_agrees_with_the_oracle(cfg, name):
         actual, wanted = getattr(result, field), expected[field]
         assert np.abs(actual - wanted).max() <= 1e-9 * max(1.0, float(np.abs(wanted).max())), field
     assert np.abs(result.disturbance).max() > 10.0  # Table 2's m̂ = 1 kg: d̂ holds the weight it misses
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("name, saturation, tension_max", [
+    ("inverse-dynamics", "freeze", None), ("slotine-li", "freeze", None),
+    ("slotine-li", "freeze", 60.0), ("slotine-li", "deficit", 60.0)])
+def test_a_users_loop_with_the_observer_gives_the_simulators_commands(cfg, name, saturation, tension_max):
+    """The Python controller's own loop, fed the states the simulator's 1 kHz sampled loop
+    measured (ideal sensors), gives its commands, d̂ and ρ̂ at every sample of 0.3 s of the
+    paper's path from Table 2 (d̂ then holds the weight the model misses), to 1e-12; with a
+    60 N limit some commands are not realised, and the estimate freezes or adapts from their
+    deficit as the loop's does."""
+    data = default_data()
+    if tension_max is not None:
+        data["tensions"]["max"] = tension_max
+    robot = robot_file.from_data(data).robot
+    gains, dt = observed(cfg, 5.0, Adaptation(saturation=saturation)), 1e-3
+    ours = make_controller(name, robot, cfg.estimate, gains, rate_hz=1 / dt)
+    result = simulate(robot, make_controller(name, robot, cfg.estimate, gains, rate_hz=1 / dt),
+                      cfg.trajectory, duration=0.3, dt=dt)
+    within = (result.tensions >= robot.tension_min) & (result.tensions <= robot.tension_max)
+    realised = result.feasible & within.all(axis=1)
+    assert realised.all() if tension_max is None else 0 < realised.sum() < len(realised)
+    for k, t in enumerate(result.times[:-1]):
+        desired = cfg.trajectory.evaluate(t)
+        np.testing.assert_allclose(ours.estimate, result.estimate[k], rtol=1e-12, atol=1e-12)
+        command = ours.command(result.q[k], result.qd[k], desired, dt=dt)
+        np.testing.assert_allclose(command.disturbance, result.disturbance[k], rtol=0, atol=1e-12 * 150)
+        np.testing.assert_allclose(command.tensions, result.tensions[k], rtol=1e-12, atol=1e-9)
+        unrealised = None if realised[k] else command.tensions
+        ours.update(result.q[k], result.qd[k], np.zeros(6), desired, dt, unrealised,
+                    tensions=command.tensions)
+    assert np.abs(result.disturbance).max() > 10.0
+    if name == "slotine-li":
+        assert np.abs(result.estimate[-1] - result.estimate[0]).max() > 0.1  # it adapted
+        with pytest.raises(ValueError, match="the observer's d̂ is a deficit of the wrench"):
+            ours.update(result.q[0], result.qd[0], np.zeros(6), cfg.trajectory.evaluate(0.0), dt)
 
 
 # ------------------------------------------------------------------ the payload event
