@@ -113,10 +113,10 @@ class ConvexShape:
         except QhullError as error:
             raise ValueError(f"{name}: the vertices span no volume (all in one plane or line), so they "
                              f"are no convex body: {str(error).splitlines()[0]}") from error
-        self.vertices = points
+        self.vertices = points[np.sort(hull.vertices)]  # the hull's, in the order given: a mesh has many more
         self.normals = hull.equations[:, :3]  # unit outward normals
         self.offsets = -hull.equations[:, 3]  # inside: normals · x ≤ offsets
-        self.size = float(np.max(np.linalg.norm(points[:, None] - points[None], axis=-1)))
+        self.size = _diameter(self.vertices)
         self.volume = float(hull.volume)
 
     def depth(self, points: ArrayLike) -> np.ndarray:
@@ -135,6 +135,14 @@ class ConvexShape:
             return (f"{names[i]} lies {depth[i]:.4g} m inside the platform's shape: its cable would run "
                     "through the platform at every pose; put the anchor on the hull's surface or outside it")
         return None
+
+
+def _diameter(points: np.ndarray, rows: int = 256) -> float:
+    """The largest distance between two of ``points`` (k, 3), a block of rows at a time so
+    that a mesh's thousands of hull vertices need no k × k array."""
+    from scipy.spatial.distance import cdist
+
+    return max(float(cdist(points[i:i + rows], points).max()) for i in range(0, len(points), rows))
 
 
 # ------------------------------------------------------------------------ settings

@@ -65,6 +65,7 @@ from cablesim.control.gains import (
 )
 from cablesim.io import inputs, strict
 from cablesim.io.datafile import read_trajectory
+from cablesim.io.mesh import MeshError, read_mesh_vertices
 from cablesim.io.strict import REQUIRED
 from cablesim.io.toml import toml_text
 from cablesim.model import parameters
@@ -112,6 +113,8 @@ TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estim
                   "events", "model_error", "simulation")
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 SHAPE_KEY = "shape"  # [platform] only: the platform's convex shape, for the interference check
+MESH_KEY, MESH_SCALE_KEY = "mesh", "mesh_scale"  # ... or the convex hull of a mesh file, m per its unit
+MAX_MESH_SCALE = 1e3
 DIAMETER_KEY = "diameter"  # [all_cables] only: every cable's diameter, for the interference check
 ANCHOR_KEYS = ("platform_anchor", "base_anchor")
 # A cable's model (cablesim.model.cables): per cable in [[cables]], or for every cable that
@@ -330,7 +333,8 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     provenance = read.text(data, "source", "source", "")
     gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY,
                           unit="m/s²")
-    params = read.platform(data, "platform", body=True, required=True, keys=(*PLATFORM_KEYS, SHAPE_KEY))
+    params = read.platform(data, "platform", body=True, required=True,
+                           keys=(*PLATFORM_KEYS, SHAPE_KEY, MESH_KEY, MESH_SCALE_KEY))
     # Without [estimate] the estimate is relative to the platform (cablesim.control.gains), as are
     # the gains [control] does not set.
     estimate = (read.platform(data, "estimate", body=False, required=False) if "estimate" in data
@@ -377,9 +381,10 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                 sampled.check_rate(loop.control_rate_hz)
             except ValueError as error:
                 read.problems.append(f"control.{error}")
-    if folder is None:  # where a trajectory file's relative name resolves
+    if folder is None:  # where a trajectory or mesh file's relative name resolves
         folder = Path(source).parent if Path(source).is_file() else Path.cwd()
-    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, Path(folder))
+    folder = Path(folder)
+    trajectory = _trajectory(read, read.table(data, "trajectory", "trajectory", None) or {}, folder)
     box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
     wrench = [read.numbers(box, key, f"wrench_box.{key}", 6, [0.0] * 6, -checks.MAX_FORCE_N,
                            checks.MAX_FORCE_N, unit="N, N·m") for key in WRENCH_BOX_KEYS]
@@ -387,7 +392,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
         i = int(np.argmax(wrench[0] > wrench[1]))
         read.problem(f"wrench_box.min[{i}]", f"{wrench[0][i]:g} exceeds wrench_box.max[{i}] = "
                                              f"{wrench[1][i]:g}")
-    diameter, shape = _interference(read, data, anchors)
+    diameter, shape = _interference(read, data, anchors, folder)
     grid_table = read.table(data, "workspace", "workspace", WORKSPACE_KEYS) or {}
     grid = _box(read, grid_table, "workspace", WORKSPACE_KEYS) if grid_table else None
     if loop is not None and anchors is not None:  # the events against the robot: breaks, payloads
@@ -423,11 +428,12 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     return cfg
 
 
-def _interference(read: _Reader, data: dict, anchors: tuple | None
+def _interference(read: _Reader, data: dict, anchors: tuple | None, folder: Path
                   ) -> tuple[float | None, ConvexShape | None]:
-    """[all_cables] diameter (m) and [platform] shape (vertices, m, body frame), checked against
-    the anchors: two cables whose anchors are closer than their diameter touch at every pose,
-    and an anchor inside the shape has its cable run through the platform at every pose."""
+    """[all_cables] diameter (m) and [platform] shape (vertices, m, body frame) or mesh (a
+    file relative to ``folder``, its convex hull), checked against the anchors: two cables
+    whose anchors are closer than their diameter touch at every pose, and an anchor inside
+    the shape has its cable run through the platform at every pose."""
     cables = data.get("all_cables")
     cables = cables if isinstance(cables, dict) else {}
     diameter = read.number(cables, DIAMETER_KEY, f"all_cables.{DIAMETER_KEY}", DEFAULT_CABLE_DIAMETER_M, 0.0,
@@ -444,10 +450,24 @@ def _interference(read: _Reader, data: dict, anchors: tuple | None
                              "would touch at every pose")
                 break
     platform = data.get("platform")
-    vertices = platform.get(SHAPE_KEY) if isinstance(platform, dict) else None
+    platform = platform if isinstance(platform, dict) else {}
+    vertices = platform.get(SHAPE_KEY)
+    if MESH_KEY in platform:
+        path = f"platform.{MESH_KEY}"
+        if vertices is not None:
+            read.problem(path, f"give the platform's shape once: platform.{SHAPE_KEY} (vertices) or "
+                         f"platform.{MESH_KEY} (a file), not both")
+            return diameter, None
+        vertices = _mesh(read, platform, folder)
+        if vertices is None:
+            return diameter, None
+    elif MESH_SCALE_KEY in platform:
+        read.problem(f"platform.{MESH_SCALE_KEY}", f"belongs to platform.{MESH_KEY}, which is not given")
+        return diameter, None
+    else:
+        path = f"platform.{SHAPE_KEY}"
     if vertices is None:
         return diameter, None
-    path = f"platform.{SHAPE_KEY}"
     if not (isinstance(vertices, list)
             and all(isinstance(v, list) and len(v) == 3 and all(map(strict.is_number, v)) for v in vertices)):
         read.problem(path, "expected a list of vertices [x, y, z] (m, body frame, from the platform's "
@@ -464,6 +484,21 @@ def _interference(read: _Reader, data: dict, anchors: tuple | None
             read.problem(path, problem)
             return diameter, None
     return diameter, shape
+
+
+def _mesh(read: _Reader, platform: dict, folder: Path) -> list[list[float]] | None:
+    """[platform] mesh's vertices (m: the file's times mesh_scale), its problem said."""
+    name = read.text(platform, MESH_KEY, f"platform.{MESH_KEY}", None)
+    scale = read.number(platform, MESH_SCALE_KEY, f"platform.{MESH_SCALE_KEY}", 1.0, 0.0, MAX_MESH_SCALE,
+                        open_low=True, unit="m per unit of the file")
+    if name is None or scale is None:
+        return None
+    try:
+        points = read_mesh_vertices(folder / name)
+    except MeshError as error:
+        read.problem(f"platform.{MESH_KEY}", str(error))
+        return None
+    return (scale * points).tolist()
 
 
 def _gains(read: _Reader, table: dict, params: np.ndarray | None, gravity: float | None
