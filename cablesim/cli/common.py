@@ -23,27 +23,37 @@ from cablesim.sim.simulator import SimulationResult
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr; plain lines when stderr is not a terminal."""
+    """A one-line progress bar on stderr; plain lines when stderr is not a terminal (a log):
+    one per tenth done once the work has taken :data:`QUIET_S`, so that a long run's log
+    shows it is moving and a short one's holds only its "done" line."""
+
+    QUIET_S = 10.0
 
     def __init__(self, label: str, width: int = 30) -> None:
         self.label, self.width = label, width
         self.interactive = sys.stderr.isatty()
         self.start = time.perf_counter()
         self.finished = False
+        self.reported = 0  # tenths already in the log
 
     def __call__(self, fraction: float) -> None:
         if self.finished:
             return
         self.finished = fraction >= 1.0
+        elapsed = time.perf_counter() - self.start
         if self.interactive:
             filled = int(self.width * fraction)
             bar = "#" * filled + "-" * (self.width - filled)
             sys.stderr.write(f"\r  {self.label:<28} [{bar}] {100 * fraction:5.1f}%")
             if fraction >= 1.0:
-                sys.stderr.write(f"  {time.perf_counter() - self.start:.1f} s\n")
+                sys.stderr.write(f"  {elapsed:.1f} s\n")
             sys.stderr.flush()
         elif fraction >= 1.0:
-            print(f"  {self.label:<28} done in {time.perf_counter() - self.start:.1f} s", file=sys.stderr)
+            print(f"  {self.label:<28} done in {elapsed:.1f} s", file=sys.stderr)
+        elif int(10 * fraction) > self.reported and elapsed >= self.QUIET_S:
+            self.reported = int(10 * fraction)
+            print(f"  {self.label:<28} {100 * fraction:3.0f} % after {elapsed:.0f} s", file=sys.stderr,
+                  flush=True)
 
 
 def add_robot_option(p: argparse.ArgumentParser) -> None:

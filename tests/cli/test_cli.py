@@ -310,3 +310,19 @@ def test_every_output_folder_holds_what_redoes_the_run(tmp_path):
     for key in first:
         for metric in ("rms_position_error_m", "final_position_error_m", "min_tension_N", "final_params"):
             assert first[key][metric] == again[key][metric]
+
+
+def test_progress_in_a_log_is_a_line_per_tenth_once_the_work_is_long(monkeypatch, capsys):
+    """Not a terminal: nothing before QUIET_S has passed, then one line per tenth done
+    (never two for one tenth), and the "done" line."""
+    from cablesim.cli import common
+
+    clock = iter([0.0, 1.0, 2.0, 11.0, 12.0, 13.0, 50.0, 60.0])
+    monkeypatch.setattr(common.time, "perf_counter", lambda: next(clock))
+    monkeypatch.setattr(common.sys.stderr, "isatty", lambda: False)
+    bar = common.ProgressBar("work")
+    for fraction in (0.05, 0.15, 0.25, 0.27, 0.29, 0.95, 1.0):
+        bar(fraction)
+    lines = capsys.readouterr().err.splitlines()
+    assert [line.split()[1:] for line in lines] == [
+        ["25", "%", "after", "11", "s"], ["95", "%", "after", "50", "s"], ["done", "in", "60.0", "s"]]
