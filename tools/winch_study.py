@@ -8,17 +8,22 @@ of cablesim.sim.plant.LENGTH_WINCH_DEFAULTS: a 5 cm drum of 4 kg reflected mass,
 position loop) over elastic cables of two stiffnesses, the law's tensions turned into
 wound lengths with the controller's EA ("elastic") or as the rigid lengths ("none"),
 beside today's rigid cables on tension sources. Inverse dynamics and the cable-space PID
-(its default gains, cablesim.control.gains.PidGains) run on the true platform (on the
+run on the true platform (on the
 paper's wrong estimate inverse dynamics does not track even on rigid cables), the adaptive
 laws from the paper's Table 2; the PID commands lengths, so it has no tension-source run.
+The PID's gains are designed for each robot, cable and drum as a robot file on length
+winches that leaves them out gets them (cablesim.control.gains.design_pid_gains at the
+trajectory's start).
 Prints the Markdown table and draws the errors of one law on the first robot.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
+from cablesim.control.gains import design_pid_gains
 from cablesim.control.laws import make_controller
 from cablesim.failures import SimulationDiverged
 from cablesim.io import robot_file
@@ -46,8 +51,12 @@ def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str
         robot = robot.replace(cable_models=make_model("elastic", axial_stiffness=cables[1], damping=DAMPING))
         plant = Plant(robot, actuators=Actuators(control="length", compensation=compensation))
     estimate = robot.params if law in FIXED else cfg.estimate
+    gains = cfg.gains
     try:
-        return simulate(plant, make_controller(law, robot, estimate, cfg.gains), cfg.trajectory, dt=1e-3)
+        if law == "pid":
+            pid = design_pid_gains(robot, cfg.trajectory.evaluate(0.0)[0], plant.actuators.drums)
+            gains = dataclasses.replace(gains, pid=pid)
+        return simulate(plant, make_controller(law, robot, estimate, gains), cfg.trajectory, dt=1e-3)
     except (ValueError, SimulationDiverged) as error:
         return str(error).split(";")[0]
 

@@ -56,6 +56,7 @@ the law's wrench. Off by default.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -65,6 +66,7 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.control.stability import lyapunov_matrix
+from cablesim.model import statics
 from cablesim.model.parameters import (
     MODELS,
     about_center_of_mass,
@@ -72,6 +74,7 @@ from cablesim.model.parameters import (
     inertia_matrix,
     model_of,
 )
+from cablesim.model.robot import CableRobot
 
 NATURAL_FREQUENCY = 20.0  # ω, rad/s
 DAMPING = 1.0  # ζ, critical
@@ -530,3 +533,137 @@ class ControlGains:
         return all(getattr(self, name) == getattr(other, name) for name in tables) and all(
             np.array_equal(getattr(self, f.name), getattr(other, f.name))
             for f in dataclasses.fields(self) if f.name not in tables)
+
+
+# The cable-space PID's gain design (design_pid_gains): the search's start grid and the
+# optimiser's tolerances on the gains' logarithms and on the decay rate (1/s).
+PID_DESIGN_GRID = {"kp": (0.0, 0.5, 1.0, 2.0), "ki": (1.0, 3.0, 10.0, 30.0),
+                   "kd": (1e-3, 3e-3, 1e-2, 3e-2, 0.1)}
+PID_DESIGN_XATOL, PID_DESIGN_FATOL, PID_DESIGN_ITERATIONS = 1e-3, 1e-4, 600
+
+
+@dataclass(frozen=True)
+class Drums:
+    """The winches that wind length as the PID's design sees them (cablesim.sim.plant.Actuators'
+    drum fields): radius r (m), inertia J (kg·m²), viscous friction b (N·m·s/rad) and the
+    position loop's bandwidth (Hz); along its cable each drum is a mass J/r² with friction b/r²."""
+
+    radius: float
+    inertia: float
+    friction: float
+    bandwidth_hz: float
+
+    def __post_init__(self) -> None:
+        for field in ("radius", "inertia", "friction", "bandwidth_hz"):
+            value = checks.finite_scalar(f"drums.{field}", getattr(self, field))
+            checks.in_range(f"drums.{field}", value, 0.0, math.inf, open_low=field != "friction")
+            object.__setattr__(self, field, float(value))
+
+
+def pid_linearised_loop(robot: CableRobot, q: ArrayLike, drums: Drums, gains: PidGains) -> np.ndarray:
+    """The cable-space PID's closed loop on winches that wind length, linearised about the
+    platform held at rest at pose q (:func:`cablesim.model.statics.static_analysis`: the
+    distribution's tensions t for its weight, the wound lengths L0 that give them), with the
+    true platform as the model (the feed-forward u = t), ideal sensors and the torque limit
+    not reached. State [δq, δq̇, δL0, δL̇0, ξ] (12 + 2n + 6), the matrix A of d/dt x = A x:
+
+        M δq̈ = −K_s δq − C δq̇ + K δt_L,           δt_L = −D_L δL0 − D_c δL̇0,
+        δt = −D_E Kᵀ δq − D_c Kᵀ δq̇ + δt_L,
+        m δL̈0 = δt + m ω² (δL0_c − δL0) + 2 m ω (δL̇0_c − δL̇0) − (b/r²) δL̇0,
+        δL0_c = k_P Kᵀ δq + k_D Kᵀ δq̇ + k_I Kᵀ ξ,  δL̇0_c = k_P Kᵀ δq̇ + k_I Kᵀ δq,  ξ̇ = δq,
+
+    K_s and C the platform's stiffness (total: elastic and geometric, lengths held) and
+    damping matrices, D_E = EA/L0, D_L = (EA + t)/L0 and D_c = c/L0 per cable (diagonal), m =
+    J/r², ω = 2π·bandwidth, gains diagonal (one or one per cable). The length error is
+    e = Kᵀ δq to first order (l̇ = −Kᵀ q̇), so the integrals ∫e stay in the range of Kᵀ: ∫e =
+    Kᵀ ξ. Their other n − 6 components, the integrals of internal tensions, are constants of
+    the linearised loop (zero eigenvalues that nothing drives: N e = 0 for N the projector
+    onto K's null space) and are left out, as ξ is where k_I = 0 on every cable (A is then
+    12 + 2n square). ValueError where static_analysis refuses q
+    (cables not all elastic, q outside the wrench-feasible workspace)."""
+    analysis = statics.static_analysis(robot, q)
+    pose, lengths, tensions = analysis.equilibrium.q, analysis.lengths, analysis.rigid_tensions
+    n = robot.n_cables
+    ea = np.array([m.axial_stiffness for m in robot.cable_models])
+    damping = np.array([m.damping or 0.0 for m in robot.cable_models])
+    kp, ki, kd, _ = gains.per_cable(n)
+    K = robot.structure_matrix(pose)
+    inverse_mass = np.linalg.inv(robot.mass_matrix(pose))
+    d_e, d_l, d_c = ea / lengths, (ea + tensions) / lengths, damping / lengths
+    mass = drums.inertia / drums.radius**2
+    omega = 2 * math.pi * drums.bandwidth_hz
+    dim = 12 + 2 * n + 6
+    q_, v_, l_, r_, i_ = (slice(0, 6), slice(6, 12), slice(12, 12 + n), slice(12 + n, 12 + 2 * n),
+                          slice(12 + 2 * n, dim))
+    a = np.zeros((dim, dim))
+    a[q_, v_] = np.eye(6)
+    a[v_, q_] = -inverse_mass @ analysis.stiffness.total
+    a[v_, v_] = -inverse_mass @ analysis.damping
+    a[v_, l_] = -inverse_mass @ K * d_l
+    a[v_, r_] = -inverse_mass @ K * d_c
+    a[l_, r_] = np.eye(n)
+    lengths_t = K.T
+    loop = mass * omega**2
+    a[r_, q_] = (-d_e[:, None] + loop * kp[:, None] + 2 * mass * omega * ki[:, None]) * lengths_t / mass
+    a[r_, v_] = (-d_c[:, None] + loop * kd[:, None] + 2 * mass * omega * kp[:, None]) * lengths_t / mass
+    a[r_, l_] = -np.diag(d_l + loop) / mass
+    a[r_, r_] = -np.diag(d_c + 2 * mass * omega + drums.friction / drums.radius**2) / mass
+    a[r_, i_] = loop * ki[:, None] * lengths_t / mass
+    a[i_, q_] = np.eye(6)
+    return a if np.any(ki) else a[:12 + 2 * n, :12 + 2 * n]  # without an integral ξ does nothing
+
+
+def pid_decay_rate(robot: CableRobot, q: ArrayLike, drums: Drums, gains: PidGains) -> float:
+    """−max Re λ of :func:`pid_linearised_loop` (1/s): how fast its slowest mode decays;
+    negative where the loop is unstable."""
+    return float(-np.linalg.eigvals(pid_linearised_loop(robot, q, drums, gains)).real.max())
+
+
+def design_pid_gains(robot: CableRobot, q: ArrayLike, drums: Drums,
+                     given: dict[str, Any] | None = None) -> PidGains:
+    """The cable-space PID's gains for a robot on elastic cables and its drums: those of
+    ``given`` (PidGains fields) as they are, the other gains of k_P, k_I, k_D one number
+    each, chosen to maximise the decay rate of the slowest mode of the loop linearised at
+    the pose q (:func:`pid_decay_rate`: the platform's mass and inertia, the cables' EA/L0
+    and damping, the drums' J/r², friction and position-loop bandwidth all enter it): the
+    best point of :data:`PID_DESIGN_GRID`, then Nelder-Mead on (k_P, ln k_I, ln k_D) within
+    the limits of :class:`PidGains`. The integral limit is taken as given or PidGains'.
+    The loop's poles are placed as far left as its slowest one can go: a lightly damped
+    platform mode on soft cables gets the k_D that damps it and the k_I it then allows
+    (an integral without damping destabilises it: docs/cables.md). Deterministic; the
+    result is not checked for robustness beyond q (check it along a trajectory with
+    :func:`pid_decay_rate`). ValueError as pid_linearised_loop, or for an unknown field."""
+    import scipy.optimize
+
+    given = dict(given or {})
+    fields = {field for field, *_ in PID_GAINS}
+    if set(given) - fields:
+        raise ValueError(f"unknown pid gains {sorted(set(given) - fields)}; expected some of "
+                         f"{sorted(fields)}")
+    free = [key for key in ("kp", "ki", "kd") if key not in given]
+    limits = {field: high for field, high, _ in PID_GAINS}
+
+    def gains_of(values: dict[str, float]) -> PidGains:
+        return PidGains(**{**given, **values})
+
+    def rate(values: dict[str, float]) -> float:
+        return pid_decay_rate(robot, q, drums, gains_of(values))
+
+    if not free:
+        return gains_of({})
+    grid = [dict(zip(free, point, strict=True))
+            for point in itertools.product(*(PID_DESIGN_GRID[key] for key in free))]
+    start = max(grid, key=rate)
+
+    def values_of(x: np.ndarray) -> dict[str, float]:
+        out = {}
+        for key, value in zip(free, x, strict=True):  # k_P as it is (it may be 0), k_I and k_D by logarithm
+            out[key] = float(np.clip(value if key == "kp" else math.exp(min(value, 50.0)), 0.0, limits[key]))
+        return out
+
+    x0 = np.array([start[key] if key == "kp" else math.log(start[key]) for key in free])
+    found = scipy.optimize.minimize(lambda x: -rate(values_of(x)), x0, method="Nelder-Mead",
+                                    options={"xatol": PID_DESIGN_XATOL, "fatol": PID_DESIGN_FATOL,
+                                             "maxiter": PID_DESIGN_ITERATIONS})
+    best = values_of(found.x) if -found.fun >= rate(start) else start
+    return gains_of(best)

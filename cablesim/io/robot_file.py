@@ -62,6 +62,7 @@ from cablesim.control.gains import (
     Observer,
     PidGains,
     check_gain,
+    design_pid_gains,
 )
 from cablesim.io import inputs, strict
 from cablesim.io.datafile import read_trajectory
@@ -366,7 +367,8 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     observer_table = read.table(control, OBSERVER_KEY, f"control.{OBSERVER_KEY}", OBSERVER_KEYS) or {}
     observer = Observer(read.number(observer_table, "bandwidth_hz", f"control.{OBSERVER_KEY}.bandwidth_hz",
                                     0.0, 0.0, MAX_OBSERVER_HZ, unit="Hz") or 0.0)
-    pid = _pid(read, read.table(control, PID_KEY, f"control.{PID_KEY}", PID_KEYS) or {}, n)
+    pid_table = read.table(control, PID_KEY, f"control.{PID_KEY}", PID_KEYS) or {}
+    pid = _pid(read, pid_table, n)
     if gains is not None:
         gains = (None if adaptation is None or pid is None
                  else dataclasses.replace(gains, adaptation=adaptation, observer=observer, pid=pid))
@@ -420,7 +422,23 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
             check()
         except ValueError as error:
             raise RobotFileError(source, [f"{section}: {error}"]) from error
+    if loop.actuators.control == "length" and not {"kp", "ki", "kd"} <= set(pid_table):
+        cfg = _designed_pid(cfg, pid_table, source)
     return cfg
+
+
+def _designed_pid(cfg: RobotConfig, table: dict, source: str) -> RobotConfig:
+    """The file's robot with the PID gains its [control.pid] leaves out designed for its
+    cables and drums at the trajectory's start (cablesim.control.gains.design_pid_gains),
+    those it gives held."""
+    given = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
+    q0 = cfg.trajectory.evaluate(0.0)[0]
+    try:
+        pid = design_pid_gains(cfg.robot, q0, cfg.loop.actuators.drums, given)
+    except ValueError as error:
+        raise RobotFileError(source, [f"control.{PID_KEY}: the gains the file leaves out are designed at the "
+                                      f"trajectory's start, where {error}"]) from error
+    return dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, pid=pid))
 
 
 def _interference(read: _Reader, data: dict, anchors: tuple | None

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.control.gains import Drums
 from cablesim.model.geometry import robot_size
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, inertia_matrix
 from cablesim.model.robot import CableRobot
@@ -218,6 +219,14 @@ class Actuators:
         if self.control != "length":
             raise ValueError('a tension source has no drum: actuators.control is not "length"')
         return self.drum_inertia / self.drum_radius**2  # type: ignore[operator]
+
+    @property
+    def drums(self) -> Drums:
+        """The drums as the PID's gain design sees them (:func:`cablesim.control.gains.design_pid_gains`)."""
+        if self.control != "length":
+            raise ValueError('a tension source has no drum: actuators.control is not "length"')
+        return Drums(self.drum_radius, self.drum_inertia, self.drum_friction,  # type: ignore[arg-type]
+                     self.position_bandwidth_hz)  # type: ignore[arg-type]
 
     def check_cables(self, robot: CableRobot) -> None:
         """ValueError naming the first cable whose model a winch that winds length cannot
