@@ -349,15 +349,20 @@ class Winches:
 
 
 def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, q0, qd0, estimate0,
-                steps: int, dt: float) -> dict:
+                steps: int, dt: float, control_period: int = 0) -> dict:
     """The paper's loop (control at every RK stage, ideal sensors) on winches that wind
     length: the state [q, q̇, ρ̂, L0, L̇0] (and the integrals ∫e of the "pid" law, from 0),
     the drums starting at rest at the lengths that give the first command's tensions at q0.
+    ``control_period`` > 0 (laws that do not adapt): a controller sampled every that many
+    steps, its tensions and commanded lengths and rates (the pid's from its ∫e, then
+    ∫e ← ∫e + T d/dt ∫e after the step, not a state) held over the period T.
     Returns the recorded samples (q, qd, estimate, wound, tensions commanded, applied, and
     the pid's integral) or {"failure": (step, cause)}."""
     lower, upper = plant.tension_min, plant.tension_max
     n = plant.n_cables
     adaptive = law.name in ("adaptive", "slotine-li")
+    if adaptive and control_period:
+        raise ValueError("the oracle samples only laws that do not adapt on length winches")
     q0, qd0 = np.array(q0, float), np.array(qd0, float)
     if law.reference is None:
         law.reference = np.array(estimate0, float)
@@ -365,7 +370,9 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
     ratio = winches.ea / (winches.ea + np.clip(first, lower, upper))
     pid = law.name == "pid"
     x = np.concatenate([q0, qd0, estimate0, ratio * plant.cable_lengths(q0), np.zeros(n),
-                        np.zeros(n if pid else 0)])
+                        np.zeros(n if pid and not control_period else 0)])
+    held: tuple = ()  # a sampled controller's (commanded, feasible, target, target rate, d/dt ∫e)
+    sampled_integral = np.zeros(n)
     p = len(estimate0)
 
     def split(x):
@@ -377,11 +384,16 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
         if not np.all(np.isfinite(x)):
             raise Stop(NOT_FINITE)
         desired = trajectory.evaluate(t)
-        commanded, feasible = law.command(q, qd, desired, est)
-        limited = np.clip(commanded, lower, upper)
         applied = winches.cable_tensions(plant, q, qd, wound, wound_rate)
         integral_rate = np.zeros(0)
-        if pid:
+        if control_period:  # the sample's command and lengths, held
+            commanded, feasible, target, target_rate, _ = held
+        else:
+            commanded, feasible = law.command(q, qd, desired, est)
+        limited = np.clip(commanded, lower, upper)
+        if control_period:
+            pass
+        elif pid:
             target, target_rate, integral_rate = winches.pid_targets(law, q, qd, desired, integral, limited)
         else:
             target, target_rate = winches.targets(law.robot, q, qd, limited)
@@ -398,8 +410,20 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
         for k in range(steps + 1):
             t = k * dt
             try:
+                if control_period and k % control_period == 0:
+                    q, qd, est, *_ = split(x)
+                    desired = trajectory.evaluate(t)
+                    commanded, feasible = law.command(q, qd, desired, est)
+                    limited = np.clip(commanded, lower, upper)
+                    if pid:
+                        targets = winches.pid_targets(law, q, qd, desired, sampled_integral, limited)
+                        held = (commanded, feasible, *targets)
+                    else:
+                        held = (commanded, feasible, *winches.targets(law.robot, q, qd, limited), np.zeros(n))
                 k1, commanded, applied = derivative(t, x)
                 q, qd, est, wound, _, integral = split(x)
+                if control_period:
+                    integral = sampled_integral
                 for key, value in (("q", q), ("qd", qd), ("estimate", est), ("wound", wound),
                                    ("tensions", commanded), ("applied", applied), ("integral", integral)):
                     out[key].append(np.copy(value))
@@ -411,6 +435,8 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
             except Stop as stop:
                 return {"failure": (k, stop.cause)}
             x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if control_period and k % control_period == 0:
+                sampled_integral = sampled_integral + control_period * dt * held[4]
             if adaptive:
                 x[12:12 + p] = law.project(x[12:12 + p])
     return {key: np.array(value) for key, value in out.items()}

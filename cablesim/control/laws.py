@@ -349,17 +349,13 @@ class PidController(Controller):
     feed-forward (:meth:`command`: Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d, the same tensions
     whatever the measured state) and elastic compensation of the wound length
     (:meth:`wound_lengths`, cs_pid_lengths; gains :class:`cablesim.control.gains.PidGains`).
-    Its integrals ∫e are states of the loop, so the simulator runs it at every RK stage
-    (``rate_hz`` None) and only on winches that wind length; a tension source has no length
-    to command, and :func:`cablesim.sim.simulator.simulate` refuses the pair by name."""
+    At every RK stage (``rate_hz`` None) its integrals ∫e are states of the loop; sampled at
+    ``rate_hz`` it holds the lengths of each sample over its period T (zero-order hold, like
+    the other sampled laws) and advances ∫e ← ∫e + T d/dt ∫e after it. It runs only on
+    winches that wind length; a tension source has no length to command, and
+    :func:`cablesim.sim.simulator.simulate` refuses the pair by name."""
 
     name = "pid"
-
-    def _prepare(self) -> np.ndarray | None:
-        if self.rate_hz is not None:
-            raise ValueError(f"the pid law runs at every RK stage of the simulator (rate_hz = None): its "
-                             f"integrals are states of the loop; got rate_hz = {self.rate_hz:g}")
-        return None
 
     def _pid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         return self.gains.pid.per_cable(self.robot.n_cables)

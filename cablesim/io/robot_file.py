@@ -428,13 +428,13 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
 
 
 def _designed_pid(cfg: RobotConfig, table: dict, source: str) -> RobotConfig:
-    """The file's robot with the PID gains its [control.pid] leaves out designed for its
-    cables and drums at the trajectory's start (cablesim.control.gains.design_pid_gains),
-    those it gives held."""
+    """The file's robot with the PID gains its [control.pid] leaves out designed for the
+    controller's robot (its cables, with [model_error]) and the drums at the trajectory's
+    start (cablesim.control.gains.design_pid_gains), those it gives held."""
     given = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
     q0 = cfg.trajectory.evaluate(0.0)[0]
     try:
-        pid = design_pid_gains(cfg.robot, q0, cfg.loop.actuators.drums, given)
+        pid = design_pid_gains(cfg.model_robot, q0, cfg.loop.actuators.drums, given)
     except ValueError as error:
         raise RobotFileError(source, [f"control.{PID_KEY}: the gains the file leaves out are designed at the "
                                       f"trajectory's start, where {error}"]) from error

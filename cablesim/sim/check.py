@@ -123,8 +123,13 @@ def _control(cfg: RobotConfig) -> str:
         parts.append(f"composite adaptation at {adaptation.filter_hz:g} Hz")
     if gains.observer.on:
         parts.append(f"disturbance observer at {gains.observer.bandwidth_hz:g} Hz")
-    if not gains.pid.is_default:
-        parts.append("cable-space PID gains set")
+    if cfg.loop.actuators.control == "length" or not gains.pid.is_default:  # designed or set: the numbers
+        def shown(value: float | tuple[float, ...]) -> str:
+            return f"{value:.3g}" if isinstance(value, float) else f"[{', '.join(f'{v:.3g}' for v in value)}]"
+
+        pid = gains.pid
+        parts.append("cable-space PID " + ", ".join(f"{key} = {shown(getattr(pid, key))}"
+                                                    for key in ("kp", "ki", "kd", "integral_limit")))
     return ", ".join(parts)
 
 

@@ -236,6 +236,7 @@ def test_check_says_what_the_file_adds_to_the_ideal_robot(tmp_path, capsys):
     assert "cable models      6 elastic, EA 7.3e+05 N" in facts
     assert "winches           drums that wind length (radius 0.05 m" in facts and "loop 25 Hz" in facts
     assert "interference      cables 6 mm thick, no platform shape" in facts
+    assert "cable-space PID kp = " in facts  # designed for the drums, as the file gives none
     assert main(["check", "default"]) == 0
     facts = capsys.readouterr().out
     assert "cable models      6 rigid" in facts and "winches           tension sources" in facts

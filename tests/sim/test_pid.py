@@ -64,6 +64,49 @@ def test_the_c_pid_agrees_with_the_numpy_oracle(cfg, compensation, limit):
     assert held.any() == (limit < 1e-3)  # the small limit does hold some integral (anti-windup at work)
 
 
+@pytest.mark.compiler
+@pytest.mark.parametrize("limit", [0.01, 2e-6])
+def test_the_sampled_c_pid_agrees_with_the_numpy_oracle(cfg, limit):
+    robot = cfg.robot.replace(cable_models=make_model("elastic", axial_stiffness=1e5, damping=30.0))
+    plant = Plant(robot, actuators=Actuators(control="length"))
+    gains = with_pid(cfg.gains, kp=0.5, ki=5.0, kd=0.002, integral_limit=limit)
+    law = make_controller("pid", robot, cfg.estimate, gains, rate_hz=200.0)  # every 5 steps
+    result = simulate(plant, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    a = plant.actuators
+    winches = oracle.Winches([1e5] * 6, [30.0] * 6, [1e5] * 6, a.drum_radius, a.drum_inertia, a.drum_friction,
+                             a.position_bandwidth_hz, a.torque_max)
+    expected = oracle.run_winches(oracle.NumpyLaw("pid", robot, gains), robot, winches, cfg.trajectory,
+                                  result.q[0], result.qd[0], result.estimate[0], len(result.times) - 1, 1e-3,
+                                  control_period=5)
+    assert "failure" not in expected
+    for field in ("q", "qd", "tensions", "applied"):
+        actual, wanted = getattr(result, field), expected[field]
+        scale = max(1.0, float(np.abs(wanted).max()))
+        assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field  # measured: 3e-13 at most
+    sample = 5 * (np.arange(len(result.times)) // 5)
+    assert np.array_equal(result.tensions, result.tensions[sample])  # held over each period
+    held = np.abs(expected["integral"]) >= limit
+    assert held.any() == (limit < 1e-3)  # anti-windup holds some integral at the small limit
+
+
+@pytest.mark.compiler
+def test_the_sampled_pid_approaches_the_pid_at_every_stage_as_its_period_shrinks(cfg):
+    """A zero-order hold is first order in its period T: halving T halves the difference."""
+    robot = cfg.robot.replace(cable_models=make_model("elastic", axial_stiffness=1e5, damping=30.0))
+    plant = Plant(robot, actuators=Actuators(control="length"))
+    gains = with_pid(cfg.gains, kp=0.5, ki=5.0, kd=0.002)
+
+    def run(rate_hz):
+        law = make_controller("pid", robot, cfg.estimate, gains, rate_hz=rate_hz)
+        return simulate(plant, law, cfg.trajectory, duration=0.5, dt=2.5e-4).q
+
+    every_stage = run(None)
+    differences = [np.abs(run(rate) - every_stage).max() for rate in (500.0, 1000.0, 2000.0)]
+    assert differences[0] > 1e-7  # the hold is seen
+    for coarse, fine in zip(differences, differences[1:], strict=False):
+        assert 1.6 < coarse / fine < 3.0  # measured: 2.4, 2.2 (0.15, 0.063, 0.029 mm)
+
+
 def single_cable_loop(mass, ea, damping, wound, tension, drum_mass, omega, friction, kp, ki, kd):
     """A (5, 5) of the mass on one vertical cable under the PID, linearised about an
     equilibrium of tension t and wound length L0, state [δz, δż, δL0, δL̇0, δ∫e] (z up, the
@@ -183,12 +226,10 @@ def test_pid_gains_are_refused_by_name_value_and_limit():
 
 
 @pytest.mark.compiler
-def test_the_pid_needs_winches_that_wind_length_and_control_at_every_stage(cfg):
+def test_the_pid_needs_winches_that_wind_length(cfg):
     law = make_controller("pid", cfg.robot, cfg.robot.params, cfg.gains)
     with pytest.raises(ValueError, match='the pid law commands wound lengths: .* got control = "tension"'):
         simulate(cfg.robot, law, cfg.trajectory, duration=0.01)
-    with pytest.raises(ValueError, match="the pid law runs at every RK stage .* got rate_hz = 500"):
-        make_controller("pid", cfg.robot, cfg.robot.params, cfg.gains, rate_hz=500.0)
 
 
 @pytest.mark.compiler

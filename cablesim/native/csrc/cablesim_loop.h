@@ -108,7 +108,8 @@ typedef struct {
      *   L0_c = l̂(q_d) EA_c/(EA_c + u) + k_P e + k_I clip(∫e, ±I_max) + k_D ė,
      *   L̇0_c = l̂̇(q_d) EA_c/(EA_c + u) + k_P ė + k_I d/dt ∫e      (no k_D ë: it needs q̈),
      * u the model's tensions of the desired motion (Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d),
-     * also the motors' feed-forward; ∫e stops growing beyond ±I_max (anti-windup). */
+     * also the motors' feed-forward; ∫e stops growing beyond ±I_max (anti-windup). Sampled
+     * (control_period_steps > 0) the lengths of a sample are held over its period. */
     double pid_kp[CS_MAX_CABLES];    /* m of wound length per m of error (dimensionless) */
     double pid_ki[CS_MAX_CABLES];    /* 1/s */
     double pid_kd[CS_MAX_CABLES];    /* s */
@@ -417,7 +418,8 @@ void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
  * cannot run (cable or parameter counts; winches that wind length with a lag or without
  * their drum; a composite law or a disturbance observer with control at every RK stage:
  * their filters advance once per control period; the PID law without winches that wind
- * length, or sampled). */
+ * length). A sampled PID holds the lengths of its sample and advances its ∫e once per
+ * period, ∫e ← ∫e + T d/dt ∫e; at every stage they are states of the RK loop. */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K

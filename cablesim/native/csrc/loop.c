@@ -13,7 +13,8 @@
  *      advances a composite law's filters to its sample (cs_filter_sample) and ρ̂ by
  *      cs_update over its period; winches that wind length (cs_winches) integrate their
  *      drums' L0, L̇0, the law's tensions turned into commanded lengths (the PID law's
- *      lengths from its length errors, its integrals ∫e integrated with the state);
+ *      lengths from its length errors, its integrals ∫e integrated with the state, or,
+ *      sampled, the lengths of its sample held and ∫e ← ∫e + T d/dt ∫e after the step);
  *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M;
  *      each recorded sample inside the run's limits (cs_limits: frame, cable lengths,
  *      orientation error), else the run stops there unless it keeps going.
@@ -66,8 +67,12 @@ struct cs_run {
     double fk[6];       /* warm start of the forward kinematics */
     int length;         /* winches that wind length: the drums' L0 (n), L̇0 (n) at wound0 */
     int wound0;
-    int pid;            /* the cable-space PID: its integrals ∫e (n) at integral0 */
+    int pid;            /* the cable-space PID: its integrals ∫e (n) at integral0 at every stage */
     int integral0;
+    /* A sampled PID: ∫e advanced once per period by ∫e ← ∫e + T d/dt ∫e, and the commanded
+     * lengths, rates and d/dt ∫e of its last sample, held (zero-order hold). */
+    double integral[CS_MAX_CABLES], held_target[CS_MAX_CABLES], held_target_rate[CS_MAX_CABLES];
+    double held_integral_rate[CS_MAX_CABLES];
 };
 
 cs_run *cs_run_new(const cs_setup *s)
@@ -91,11 +96,11 @@ cs_run *cs_run_new(const cs_setup *s)
     if (run->length) run->dim += 2 * n;
     run->pid = s->law.kind == CS_PID;
     run->integral0 = run->dim;
-    if (run->pid) run->dim += n;
+    if (run->pid && run->continuous) run->dim += n;
     const cs_winches *w = &s->plant.winches;
     if ((run->length && (run->lag || !w->axial_stiffness || !w->damping || !(w->radius > 0.0)
                          || !(w->inertia > 0.0))) /* no tension lag on a drum; a drum needs its cables */
-        || (run->pid && (!run->length || !run->continuous))) { /* the PID commands lengths at every stage */
+        || (run->pid && !run->length)) { /* the PID commands lengths */
         free(run);
         return NULL;
     }
@@ -171,10 +176,13 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     const double *wound = x + run->wound0, *wound_rate = wound + n;
     double lengths[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], rates[CS_MAX_CABLES];
     double target[CS_MAX_CABLES], target_rate[CS_MAX_CABLES], tensions[CS_MAX_CABLES];
-    if (run->pid) {
+    if (run->pid && run->continuous) {
         const int status = cs_pid_lengths(&s->law, &s->model, mq, mqd, row, x + run->integral0, w->compensation,
                                           applied, target, target_rate, xdot + run->integral0);
         if (status != CS_OK) return status;
+    } else if (run->pid) { /* sampled: the lengths of the last sample, held */
+        memcpy(target, run->held_target, (size_t)n * sizeof *target);
+        memcpy(target_rate, run->held_target_rate, (size_t)n * sizeof *target_rate);
     } else {
         cs_cable_lengths(&s->model, mq, lengths);
         if (!cs_structure_matrix(&s->model, mq, structure)) return CS_NOT_FINITE;
@@ -191,6 +199,22 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     memcpy(xdot + run->wound0, wound_rate, (size_t)n * sizeof *xdot);
     memcpy(applied, tensions, (size_t)n * sizeof *applied);
     return CS_OK;
+}
+
+/* A sampled PID at its sample: the commanded lengths for the held command (its tensions
+ * saturated by the winches, zero on a broken cable, as the stages give them to wind) at the
+ * measured state, held until the next sample. */
+static int sample_pid(cs_run *run, const double *row)
+{
+    const cs_setup *s = &run->s;
+    const int n = (int)s->plant.robot.n;
+    double feedforward[CS_MAX_CABLES];
+    for (int i = 0; i < n; ++i)
+        feedforward[i] = run->broken[i] ? 0.0
+                                        : fmin(fmax(run->command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
+    return cs_pid_lengths(&s->law, &s->model, run->measured, run->measured + 6, row, run->integral,
+                          s->plant.winches.compensation, feedforward, run->held_target, run->held_target_rate,
+                          run->held_integral_rate);
 }
 
 /* The drums at rest at t = 0, at the lengths that give the plant's cables the first
@@ -398,6 +422,7 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
                                             &run->command_feasible);
         if (status == CS_OK)
             status = cs_disturbance_hold(&s->law, &s->model, &run->observed, run->measured, run->command);
+        if (status == CS_OK && run->pid) status = sample_pid(run, row);
         if (status != CS_OK) return status;
     }
     if (k == 0 && (run->lag || run->length)) { /* the winches start at what the controller first asks for */
@@ -545,6 +570,8 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
             status = cs_update_unrealised(&s->law, &s->model, run->measured, run->measured + 6,
                                           run->measured + 12, rows, run->command, &run->filter, run->estimate,
                                           period);
+        if (status == CS_OK && run->tick && k < s->steps && run->pid) /* a sampled PID's ∫e over the period */
+            for (int i = 0; i < (int)s->plant.robot.n; ++i) run->integral[i] += period * run->held_integral_rate[i];
         if (status != CS_OK) {
             run->failed = status;
             *failed_step = k;
