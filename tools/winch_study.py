@@ -54,7 +54,8 @@ def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str
     gains = cfg.gains
     try:
         if law == "pid":
-            pid = design_pid_gains(robot, cfg.trajectory.evaluate(0.0)[0], plant.actuators.drums)
+            drums = plant.actuators.drums(robot.n_cables)
+            pid = design_pid_gains(robot, cfg.trajectory.evaluate(0.0)[0], drums)
             gains = dataclasses.replace(gains, pid=pid)
         return simulate(plant, make_controller(law, robot, estimate, gains), cfg.trajectory, dt=1e-3)
     except (ValueError, SimulationDiverged) as error:

@@ -542,22 +542,39 @@ PID_DESIGN_GRID = {"kp": (0.0, 0.5, 1.0, 2.0), "ki": (1.0, 3.0, 10.0, 30.0),
 PID_DESIGN_XATOL, PID_DESIGN_FATOL, PID_DESIGN_ITERATIONS = 1e-3, 1e-4, 600
 
 
+DRUM_FIELDS = ("radius", "inertia", "friction", "bandwidth_hz")
+
+
 @dataclass(frozen=True)
 class Drums:
     """The winches that wind length as the PID's design sees them (cablesim.sim.plant.Actuators'
-    drum fields): radius r (m), inertia J (kg·m²), viscous friction b (N·m·s/rad) and the
-    position loop's bandwidth (Hz); along its cable each drum is a mass J/r² with friction b/r²."""
+    drum fields), each one number for every drum or one per cable: radius r (m), inertia J
+    (kg·m²), viscous friction b (N·m·s/rad) and the position loop's bandwidth (Hz); along its
+    cable each drum is a mass J/r² with friction b/r²."""
 
-    radius: float
-    inertia: float
-    friction: float
-    bandwidth_hz: float
+    radius: float | tuple[float, ...]
+    inertia: float | tuple[float, ...]
+    friction: float | tuple[float, ...]
+    bandwidth_hz: float | tuple[float, ...]
 
     def __post_init__(self) -> None:
-        for field in ("radius", "inertia", "friction", "bandwidth_hz"):
-            value = checks.finite_scalar(f"drums.{field}", getattr(self, field))
+        for field in DRUM_FIELDS:
+            value = checks.finite_array(f"drums.{field}", getattr(self, field))
+            if value.ndim > 1 or value.size == 0:
+                raise ValueError(f"drums.{field} must be one number or one per cable, got shape "
+                                 f"{value.shape}")
             checks.in_range(f"drums.{field}", value, 0.0, math.inf, open_low=field != "friction")
-            object.__setattr__(self, field, float(value))
+            object.__setattr__(self, field, float(value) if value.ndim == 0 else tuple(map(float, value)))
+
+    def per_cable(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(r, J, b, bandwidth), each (n,); ValueError for a list of another length."""
+        out = []
+        for field in DRUM_FIELDS:
+            value = np.asarray(getattr(self, field), dtype=float)
+            if value.ndim == 1 and value.size != n:
+                raise ValueError(f"drums.{field} has {value.size} values, but the robot has {n} cables")
+            out.append(np.broadcast_to(value, (n,)).copy())
+        return out[0], out[1], out[2], out[3]
 
 
 def pid_linearised_loop(robot: CableRobot, q: ArrayLike, drums: Drums, gains: PidGains) -> np.ndarray:
@@ -590,8 +607,9 @@ def pid_linearised_loop(robot: CableRobot, q: ArrayLike, drums: Drums, gains: Pi
     K = robot.structure_matrix(pose)
     inverse_mass = np.linalg.inv(robot.mass_matrix(pose))
     d_e, d_l, d_c = ea / lengths, (ea + tensions) / lengths, damping / lengths
-    mass = drums.inertia / drums.radius**2
-    omega = 2 * math.pi * drums.bandwidth_hz
+    radius, inertia, friction, bandwidth = drums.per_cable(n)
+    mass = inertia / radius**2  # (n,): each drum its own
+    omega = 2 * math.pi * bandwidth
     dim = 12 + 2 * n + 6
     q_, v_, l_, r_, i_ = (slice(0, 6), slice(6, 12), slice(12, 12 + n), slice(12 + n, 12 + 2 * n),
                           slice(12 + 2 * n, dim))
@@ -602,13 +620,13 @@ def pid_linearised_loop(robot: CableRobot, q: ArrayLike, drums: Drums, gains: Pi
     a[v_, l_] = -inverse_mass @ K * d_l
     a[v_, r_] = -inverse_mass @ K * d_c
     a[l_, r_] = np.eye(n)
-    lengths_t = K.T
-    loop = mass * omega**2
-    a[r_, q_] = (-d_e[:, None] + loop * kp[:, None] + 2 * mass * omega * ki[:, None]) * lengths_t / mass
-    a[r_, v_] = (-d_c[:, None] + loop * kd[:, None] + 2 * mass * omega * kp[:, None]) * lengths_t / mass
-    a[r_, l_] = -np.diag(d_l + loop) / mass
-    a[r_, r_] = -np.diag(d_c + 2 * mass * omega + drums.friction / drums.radius**2) / mass
-    a[r_, i_] = loop * ki[:, None] * lengths_t / mass
+    loop, rate_loop = (mass * omega**2)[:, None], (2 * mass * omega)[:, None]  # the drums' PD, per row
+    per_mass = K.T / mass[:, None]
+    a[r_, q_] = (-d_e[:, None] + loop * kp[:, None] + rate_loop * ki[:, None]) * per_mass
+    a[r_, v_] = (-d_c[:, None] + loop * kd[:, None] + rate_loop * kp[:, None]) * per_mass
+    a[r_, l_] = -np.diag((d_l + mass * omega**2) / mass)
+    a[r_, r_] = -np.diag((d_c + 2 * mass * omega + friction / radius**2) / mass)
+    a[r_, i_] = loop * ki[:, None] * per_mass
     a[i_, q_] = np.eye(6)
     return a if np.any(ki) else a[:12 + 2 * n, :12 + 2 * n]  # without an integral ξ does nothing
 

@@ -434,7 +434,7 @@ def _designed_pid(cfg: RobotConfig, table: dict, source: str) -> RobotConfig:
     given = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
     q0 = cfg.trajectory.evaluate(0.0)[0]
     try:
-        pid = design_pid_gains(cfg.model_robot, q0, cfg.loop.actuators.drums, given)
+        pid = design_pid_gains(cfg.model_robot, q0, cfg.loop.actuators.drums(cfg.robot.n_cables), given)
     except ValueError as error:
         raise RobotFileError(source, [f"control.{PID_KEY}: the gains the file leaves out are designed at the "
                                       f"trajectory's start, where {error}"]) from error
@@ -706,9 +706,11 @@ def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
         fields["compensation"] = read.text(table, "compensation", "actuators.compensation", REQUIRED,
                                            choices=COMPENSATIONS)
     for key, unit in LENGTH_WINCH_UNITS.items():  # absent: the defaults of a length winch
-        if key in table:
-            fields[key] = read.number(table, key, f"actuators.{key}", REQUIRED, 0.0, force,
-                                      open_low=key != "drum_friction", unit=unit)
+        if key in table:  # one for every drum or one per cable
+            fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, REQUIRED, 0.0, force, unit)
+            if fields[key] is not None and key != "drum_friction" and np.any(np.asarray(fields[key]) == 0):
+                read.problem(f"actuators.{key}", "must be positive, got 0")
+                fields[key] = None
     if any(v is None for v in fields.values()):
         return None
     return read.guard(Actuators, **fields)
@@ -1021,7 +1023,8 @@ def _loop_tables(loop: LoopSettings) -> dict:
                              "max": None if actuators.max is None else _plain(actuators.max),
                              **({} if actuators.control == "tension" else {
                                  "control": actuators.control, "compensation": actuators.compensation,
-                                 **{key: getattr(actuators, key) for key in LENGTH_WINCH_DEFAULTS}})}),
+                                 **{key: _plain(getattr(actuators, key))
+                                    for key in LENGTH_WINCH_DEFAULTS}})}),
     }
     errors = _given({"platform_anchor_errors": error.platform_anchor_errors,
                      "base_anchor_errors": error.base_anchor_errors, "mass": error.mass,

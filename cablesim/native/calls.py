@@ -392,17 +392,18 @@ def normal_numbers(seed: int, count: int) -> np.ndarray:
 class LengthWinches(NamedTuple):
     """cs_winches of winches that wind length on elastic cables (cablesim_loop.h gives the
     law): the plant's EA (n,) N and damping (n,) N·s, the controller's EA_c (n,) N of the
-    elastic compensation (None: the rigid length), and each drum's radius (m), inertia
-    (kg·m²), viscous friction (N·m·s/rad), position-loop bandwidth (Hz) and torque limit (N·m)."""
+    elastic compensation (None: the rigid length), and the drums' radius (m), inertia
+    (kg·m²), viscous friction (N·m·s/rad), position-loop bandwidth (Hz) and torque limit
+    (N·m), each one number for every drum or one per cable (n,)."""
 
     axial_stiffness: ArrayLike
     damping: ArrayLike
     compensation: ArrayLike | None
-    radius: float
-    inertia: float
-    friction: float
-    bandwidth: float
-    torque_max: float
+    radius: ArrayLike
+    inertia: ArrayLike
+    friction: ArrayLike
+    bandwidth: ArrayLike
+    torque_max: ArrayLike
 
 
 class PlantStruct(_Held):
@@ -433,9 +434,10 @@ class PlantStruct(_Held):
             w.damping = self.hold(_array("damping", winches.damping, (n,)))
             w.compensation = (None if winches.compensation is None
                               else self.hold(_array("compensation", winches.compensation, (n,))))
-            w.radius, w.inertia = float(winches.radius), float(winches.inertia)
-            w.friction = float(winches.friction)
-            w.bandwidth, w.torque_max = float(winches.bandwidth), float(winches.torque_max)
+            for field in ("radius", "inertia", "friction", "bandwidth", "torque_max"):  # one or one per cable
+                value = np.asarray(getattr(winches, field), dtype=float)
+                value = np.full(n, value) if value.ndim == 0 else value
+                setattr(w, field, self.hold(_array(field, value, (n,))))
         self.n_cables, self.n_params = n, rho.size
 
     def elastic_tensions(self, q: ArrayLike, qd: ArrayLike, wound: ArrayLike, wound_rate: ArrayLike

@@ -70,8 +70,8 @@ class Filter(ctypes.Structure):
 
 class Winches(ctypes.Structure):
     _fields_ = [("control", c_int64), ("axial_stiffness", c_void_p), ("damping", c_void_p),
-                ("compensation", c_void_p), ("radius", c_double), ("inertia", c_double),
-                ("friction", c_double), ("bandwidth", c_double), ("torque_max", c_double)]
+                ("compensation", c_void_p), ("radius", c_void_p), ("inertia", c_void_p),
+                ("friction", c_void_p), ("bandwidth", c_void_p), ("torque_max", c_void_p)]
 
 
 class Plant(ctypes.Structure):

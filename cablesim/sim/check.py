@@ -102,9 +102,16 @@ def _winches(cfg: RobotConfig) -> str:
     if a.control == "tension":
         lag = f" behind a {a.time_constant_s:g} s lag" if a.time_constant_s else ""
         return f"tension sources{lag}"
-    return (f"drums that wind length (radius {a.drum_radius:g} m, {a.drum_inertia:g} kg·m², position loop "
-            f"{a.position_bandwidth_hz:g} Hz, torque up to {a.torque_max:g} N·m), compensation "
-            f"{a.compensation}")
+    return (f"drums that wind length (radius {_shown(a.drum_radius)} m, {_shown(a.drum_inertia)} kg·m², "
+            f"position loop {_shown(a.position_bandwidth_hz)} Hz, torque up to {_shown(a.torque_max)} N·m), "
+            f"compensation {a.compensation}")
+
+
+def _shown(value: float | tuple[float, ...] | None) -> str:
+    """One number, or one per cable as a list, to 3 digits."""
+    if isinstance(value, tuple):
+        return f"[{', '.join(f'{v:.3g}' for v in value)}]"
+    return f"{value:.3g}"
 
 
 def _control(cfg: RobotConfig) -> str:
@@ -124,11 +131,8 @@ def _control(cfg: RobotConfig) -> str:
     if gains.observer.on:
         parts.append(f"disturbance observer at {gains.observer.bandwidth_hz:g} Hz")
     if cfg.loop.actuators.control == "length" or not gains.pid.is_default:  # designed or set: the numbers
-        def shown(value: float | tuple[float, ...]) -> str:
-            return f"{value:.3g}" if isinstance(value, float) else f"[{', '.join(f'{v:.3g}' for v in value)}]"
-
         pid = gains.pid
-        parts.append("cable-space PID " + ", ".join(f"{key} = {shown(getattr(pid, key))}"
+        parts.append("cable-space PID " + ", ".join(f"{key} = {_shown(getattr(pid, key))}"
                                                     for key in ("kp", "ki", "kd", "integral_limit")))
     return ", ".join(parts)
 

@@ -135,9 +135,9 @@ class Actuators:
     lengths at the measured pose, L0 = l EA/(EA + t) with the controller's EA
     (``compensation`` "elastic", the default) or the rigid length l ("none"). Either way
     the law's tensions are saturated into [``min``, ``max``] N (scalars or one per cable;
-    None: the robot's tension limits). The drum's fields belong to length control: given
-    with "tension" they are refused by name; absent with "length" they take
-    :data:`LENGTH_WINCH_DEFAULTS`."""
+    None: the robot's tension limits). The drum's fields are each one number for every drum
+    or one per cable (:meth:`drum`); they belong to length control: given with "tension"
+    they are refused by name; absent with "length" they take :data:`LENGTH_WINCH_DEFAULTS`."""
 
     time_constant_s: float = 0.0
     rate_limit: float = math.inf
@@ -145,11 +145,11 @@ class Actuators:
     max: float | tuple[float, ...] | None = None
     control: str = "tension"
     compensation: str | None = None
-    drum_radius: float | None = None
-    drum_inertia: float | None = None
-    drum_friction: float | None = None
-    position_bandwidth_hz: float | None = None
-    torque_max: float | None = None
+    drum_radius: float | tuple[float, ...] | None = None
+    drum_inertia: float | tuple[float, ...] | None = None
+    drum_friction: float | tuple[float, ...] | None = None
+    position_bandwidth_hz: float | tuple[float, ...] | None = None
+    torque_max: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.control not in CONTROLS:
@@ -167,7 +167,15 @@ class Actuators:
                                  f"got {self.compensation!r}")
             for key, default in LENGTH_WINCH_DEFAULTS.items():
                 value = default if getattr(self, key) is None else getattr(self, key)
-                checked = _number(f"actuators.{key}", value, open_low=key != "drum_friction")
+                if np.ndim(value) == 0:
+                    checked: float | tuple[float, ...] = _number(f"actuators.{key}", value,
+                                                                 open_low=key != "drum_friction")
+                elif np.ndim(value) == 1 and np.size(value) > 0:
+                    checked = tuple(_number(f"actuators.{key}[{i}]", v, open_low=key != "drum_friction")
+                                    for i, v in enumerate(value))  # type: ignore[arg-type]
+                else:
+                    raise ValueError(f"actuators.{key} must be one number or one per cable, got "
+                                     f"{checks.short(value)}")
                 object.__setattr__(self, key, checked)
             if self.time_constant_s or math.isfinite(self.rate_limit):
                 raise ValueError('actuators.time_constant_s and rate_limit belong to control = "tension": a '
@@ -213,27 +221,34 @@ class Actuators:
             raise ValueError(f"actuators.min[{i}] = {lower[i]:g} exceeds actuators.max[{i}] = {upper[i]:g}")
         return lower, upper
 
-    @property
-    def reflected_mass(self) -> float:
-        """J/r² (kg): a drum that winds length as a mass along its cable."""
+    def drum(self, key: str, n: int) -> np.ndarray:
+        """A drum field (a key of :data:`LENGTH_WINCH_DEFAULTS`) for each of n cables;
+        ValueError for a tension source or a list of another length."""
         if self.control != "length":
             raise ValueError('a tension source has no drum: actuators.control is not "length"')
-        return self.drum_inertia / self.drum_radius**2  # type: ignore[operator]
+        value = np.asarray(getattr(self, key), dtype=float)
+        if value.ndim == 1 and value.size != n:
+            raise ValueError(f"actuators.{key} has {value.size} entries for a robot of {n} cables")
+        return np.broadcast_to(value, (n,)).copy()
 
-    @property
-    def drums(self) -> Drums:
-        """The drums as the PID's gain design sees them (:func:`cablesim.control.gains.design_pid_gains`)."""
-        if self.control != "length":
-            raise ValueError('a tension source has no drum: actuators.control is not "length"')
-        return Drums(self.drum_radius, self.drum_inertia, self.drum_friction,  # type: ignore[arg-type]
-                     self.position_bandwidth_hz)  # type: ignore[arg-type]
+    def reflected_masses(self, n: int) -> np.ndarray:
+        """J/r² (kg) of each of n drums: a drum that winds length as a mass along its cable."""
+        return self.drum("drum_inertia", n) / self.drum("drum_radius", n) ** 2
+
+    def drums(self, n: int) -> Drums:
+        """The n drums as the PID's gain design sees them (cablesim.control.gains.design_pid_gains)."""
+        return Drums(*(tuple(self.drum(key, n)) for key in ("drum_radius", "drum_inertia", "drum_friction",
+                                                             "position_bandwidth_hz")))
 
     def check_cables(self, robot: CableRobot) -> None:
-        """ValueError naming the first cable whose model a winch that winds length cannot
-        drive: it stretches an elastic cable (rigid ones would need an infinitely stiff
-        loop, catenaries are not in the plant)."""
+        """ValueError naming a list of drums of another length than the robot's cables, or
+        the first cable whose model a winch that winds length cannot drive: it stretches an
+        elastic cable (rigid ones would need an infinitely stiff loop, catenaries are not in
+        the plant)."""
         if self.control != "length":
             return
+        for key in LENGTH_WINCH_DEFAULTS:  # a list of drums, one per cable
+            self.drum(key, robot.n_cables)
         for i, model in enumerate(robot.cable_models):
             if model.kind != "elastic":
                 raise ValueError(f'actuators.control = "length" winds elastic cables, but cable {i} is '

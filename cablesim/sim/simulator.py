@@ -369,16 +369,18 @@ def winch_modes(plant: Plant, q: ArrayLike) -> list[Mode]:
     distribution's tensions. ValueError where q is outside the wrench-feasible workspace."""
     robot, actuators = plant.robot, plant.actuators
     analysis = statics.static_analysis(robot, q)
-    mass = actuators.reflected_mass
-    omega = 2 * math.pi * actuators.position_bandwidth_hz  # type: ignore[operator]
-    friction = actuators.drum_friction / actuators.drum_radius**2  # type: ignore[operator]
+    n = robot.n_cables
+    masses = actuators.reflected_masses(n)
+    bandwidths = actuators.drum("position_bandwidth_hz", n)
+    frictions = actuators.drum("drum_friction", n) / actuators.drum("drum_radius", n) ** 2
     modes = []
     for i, (model, L0) in enumerate(zip(robot.cable_models, analysis.lengths, strict=True)):
-        stiffness, damping = model.axial_stiffness / L0 + mass * omega**2, model.damping / L0 + friction
+        mass, omega = masses[i], 2 * math.pi * bandwidths[i]
+        stiffness, damping = model.axial_stiffness / L0 + mass * omega**2, model.damping / L0 + frictions[i]
         for root in np.roots([mass, damping + 2 * mass * omega, stiffness]):
             modes.append(Mode(complex(root), f"the drum of cable {i} on its cable (EA/L0 = "
                                              f"{model.axial_stiffness / L0:.4g} N/m, J/r² = {mass:.4g} kg, "
-                                             f"{actuators.position_bandwidth_hz:g} Hz loop)"))
+                                             f"{bandwidths[i]:g} Hz loop)"))
     for k, (value, zeta) in enumerate(zip(analysis.modes.eigenvalues, analysis.modes.damping_ratios,
                                           strict=True)):
         if value <= 0:  # not a vibration (an unstable or free direction): not a step-size limit
@@ -425,8 +427,8 @@ def _plant(plant: Plant, dt: float, model: CableRobot) -> calls.PlantStruct:
         winches = calls.LengthWinches(
             np.array([m.axial_stiffness for m in cables]), np.array([m.damping for m in cables]),
             compensation,
-            actuators.drum_radius, actuators.drum_inertia, actuators.drum_friction,  # type: ignore[arg-type]
-            actuators.position_bandwidth_hz, actuators.torque_max)  # type: ignore[arg-type]
+            *(actuators.drum(key, plant.robot.n_cables) for key in  # one per cable
+              ("drum_radius", "drum_inertia", "drum_friction", "position_bandwidth_hz", "torque_max")))
     # 10 parameters with a centre of mass off the reference point
     return calls.PlantStruct(plant.robot, plant.initial_params(), lower, upper, actuators.time_constant_s,
                              actuators.rate_limit, winches)

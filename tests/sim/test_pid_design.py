@@ -171,9 +171,9 @@ def test_a_robot_file_on_length_winches_designs_the_pid_gains_it_leaves_out():
     text = resources.files("cablesim.robots").joinpath("cogiro.toml").read_text() + LENGTH_WINCHES
     cfg = robot_file.loads(text)
     q_star = cfg.trajectory.evaluate(0.0)[0]
-    assert cfg.gains.pid == design_pid_gains(cfg.robot, q_star, cfg.loop.actuators.drums)
+    assert cfg.gains.pid == design_pid_gains(cfg.robot, q_star, cfg.loop.actuators.drums(8))
     partial = robot_file.loads(text.replace("[actuators]", "[control.pid]\nkp = 0.5\n\n[actuators]"))
-    assert partial.gains.pid == design_pid_gains(cfg.robot, q_star, cfg.loop.actuators.drums, {"kp": 0.5})
+    assert partial.gains.pid == design_pid_gains(cfg.robot, q_star, cfg.loop.actuators.drums(8), {"kp": 0.5})
     assert robot_file.loads(robot_file.dump(cfg)).gains.pid == cfg.gains.pid
     stiffer = robot_file.loads(text.replace("axial_stiffness = 1.0e5", "axial_stiffness = 1.0e6"))
     assert stiffer.gains.pid != cfg.gains.pid  # the gains follow the cables

@@ -224,6 +224,53 @@ def test_length_winches_survive_the_robot_files_round_trip():
     assert tension.plant.actuators.control == "tension" and tension.plant.actuators.drum_radius is None
 
 
+DRUMS = {"drum_radius": (0.04, 0.05, 0.06, 0.05, 0.045, 0.055),
+         "drum_inertia": (0.008, 0.01, 0.012, 0.01, 0.009, 0.011),
+         "drum_friction": (0.0, 0.01, 0.02, 0.01, 0.005, 0.015),
+         "position_bandwidth_hz": (15.0, 20.0, 25.0, 18.0, 22.0, 20.0),
+         "torque_max": (80.0, 100.0, 120.0, 100.0, 90.0, 110.0)}
+
+
+@pytest.mark.compiler
+def test_each_drum_its_own_agrees_with_the_numpy_oracle(cfg):
+    robot = elastic(cfg.robot, 1e5, 30.0)
+    plant = length_plant(robot, **DRUMS)
+    law = make_controller("inverse-dynamics", robot, cfg.estimate, cfg.gains)
+    result = simulate(plant, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    winches = oracle.Winches([1e5] * 6, [30.0] * 6, [1e5] * 6, *(np.array(DRUMS[key]) for key in DRUMS))
+    expected = oracle.run_winches(oracle.NumpyLaw("inverse-dynamics", robot, cfg.gains), robot, winches,
+                                  cfg.trajectory, result.q[0], result.qd[0], result.estimate[0],
+                                  len(result.times) - 1, 1e-3)
+    assert "failure" not in expected
+    for field in ("q", "qd", "tensions", "applied"):
+        actual, wanted = getattr(result, field), expected[field]
+        scale = max(1.0, float(np.abs(wanted).max()))
+        assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field  # measured: 2e-12
+    # not one drum repeated: the same run with every drum the first differs
+    first = length_plant(robot, **{key: value[0] for key, value in DRUMS.items()})
+    alike = simulate(first, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    assert np.abs(alike.applied - result.applied).max() > 1e-3
+
+
+def test_the_robot_file_reads_one_drum_per_cable():
+    lists = "".join(f"{key} = {list(value)}\n" for key, value in DRUMS.items())
+    text = length_file().replace("torque_max = 80.0\n", lists, 1)
+    loaded = robot_file.loads(text)
+    a = loaded.plant.actuators
+    assert all(getattr(a, key) == value for key, value in DRUMS.items())
+    assert robot_file.loads(robot_file.dump(loaded)).plant.actuators == a
+    masses = np.array(DRUMS["drum_inertia"]) / np.array(DRUMS["drum_radius"]) ** 2
+    assert np.allclose(a.reflected_masses(6), masses, rtol=1e-15)
+    with pytest.raises(robot_file.RobotFileError, match="actuators.drum_radius"):
+        robot_file.loads(text.replace("drum_radius = [0.04, ", "drum_radius = [", 1))
+    with pytest.raises(robot_file.RobotFileError, match="actuators.drum_inertia"):
+        robot_file.loads(text.replace("drum_inertia = [0.008", "drum_inertia = [0.0", 1))
+    with pytest.raises(ValueError, match=r"actuators.position_bandwidth_hz\[1\] must be > 0, got 0"):
+        Actuators(control="length", position_bandwidth_hz=(20.0, 0.0))
+    with pytest.raises(ValueError, match="actuators.drum_radius has 2 entries for a robot of 6 cables"):
+        Actuators(control="length", drum_radius=(0.05, 0.05)).check_cables(robot_file.loads(text).robot)
+
+
 def test_the_rigid_cable_note_is_left_out_where_length_winches_use_the_cables():
     from cablesim.sim.simulator import rigid_cable_notes
 

@@ -117,8 +117,9 @@ typedef struct {
 } cs_law;
 
 /* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
- * unused under CS_CONTROL_TENSION. Each winch is a drum of radius r, inertia J (motor and
- * drum, at the drum) and viscous friction b, so that along the cable it is a mass
+ * unused under CS_CONTROL_TENSION. Each winch i is a drum of radius r, inertia J (motor and
+ * drum, at the drum) and viscous friction b (its own: every drum field is one per cable),
+ * so that along the cable it is a mass
  * m = J/r² with friction b/r² on the wound (unstretched) length L0:
  *   m L̈0 = t − F − (b/r²) L̇0,   F = τ/r,  τ = clip(r (u − m (ω² (L0_c − L0) + 2ω (L̇0_c − L̇0))), ±torque_max)
  * with the cable's tension t = EA (l − L0)/L0 + c (l̇ − L̇0)/L0 while stretched (l > L0;
@@ -132,11 +133,11 @@ typedef struct {
     const double *axial_stiffness;   /* (n,) EA of the plant's cables, N */
     const double *damping;           /* (n,) c of the plant's cables, N·s */
     const double *compensation;      /* (n,) EA_c of the controller's model, N; NULL: none */
-    double radius;                   /* m */
-    double inertia;                  /* kg·m² */
-    double friction;                 /* N·m·s/rad */
-    double bandwidth;                /* Hz, of the position loop */
-    double torque_max;               /* N·m */
+    const double *radius;            /* (n,) m, > 0 */
+    const double *inertia;           /* (n,) kg·m², > 0 */
+    const double *friction;          /* (n,) N·m·s/rad */
+    const double *bandwidth;         /* (n,) Hz, of the position loop */
+    const double *torque_max;        /* (n,) N·m */
 } cs_winches;
 
 /* The filters of composite adaptation, advanced once per control period by cs_filter_sample

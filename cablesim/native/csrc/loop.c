@@ -98,8 +98,10 @@ cs_run *cs_run_new(const cs_setup *s)
     run->integral0 = run->dim;
     if (run->pid && run->continuous) run->dim += n;
     const cs_winches *w = &s->plant.winches;
-    if ((run->length && (run->lag || !w->axial_stiffness || !w->damping || !(w->radius > 0.0)
-                         || !(w->inertia > 0.0))) /* no tension lag on a drum; a drum needs its cables */
+    int drums = w->radius && w->inertia && w->friction && w->bandwidth && w->torque_max;
+    for (int i = 0; drums && i < n; ++i) drums = w->radius[i] > 0.0 && w->inertia[i] > 0.0;
+    if ((run->length && (run->lag || !w->axial_stiffness || !w->damping || !drums))
+        /* no tension lag on a drum; a drum needs its cables */
         || (run->pid && !run->length)) { /* the PID commands lengths */
         free(run);
         return NULL;

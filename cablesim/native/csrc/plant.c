@@ -55,11 +55,11 @@ void cs_winch_acceleration(const cs_plant *plant, const double *tensions, const 
                            const double *wound_rate, double *acceleration)
 {
     const cs_winches *w = &plant->winches;
-    const double r = w->radius, mass = w->inertia / (r * r), omega = 2.0 * acos(-1.0) * w->bandwidth;
-    for (int i = 0; i < (int)plant->robot.n; ++i) {
+    for (int i = 0; i < (int)plant->robot.n; ++i) { /* each drum its own */
+        const double r = w->radius[i], mass = w->inertia[i] / (r * r), omega = 2.0 * acos(-1.0) * w->bandwidth[i];
         const double loop = omega * omega * (target[i] - wound[i]) + 2.0 * omega * (target_rate[i] - wound_rate[i]);
-        const double torque = fmin(fmax(r * (feedforward[i] - mass * loop), -w->torque_max), w->torque_max);
-        acceleration[i] = (tensions[i] - torque / r - w->friction / (r * r) * wound_rate[i]) / mass;
+        const double torque = fmin(fmax(r * (feedforward[i] - mass * loop), -w->torque_max[i]), w->torque_max[i]);
+        acceleration[i] = (tensions[i] - torque / r - w->friction[i] / (r * r) * wound_rate[i]) / mass;
     }
 }
 
