@@ -356,8 +356,8 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
     ``control_period`` > 0 (laws that do not adapt): a controller sampled every that many
     steps, its tensions and commanded lengths and rates (the pid's from its ∫e, then
     ∫e ← ∫e + T d/dt ∫e after the step, not a state) held over the period T.
-    Returns the recorded samples (q, qd, estimate, wound, tensions commanded, applied, and
-    the pid's integral) or {"failure": (step, cause)}."""
+    Returns the recorded samples (q, qd, estimate, wound and wound_rate, tensions commanded,
+    applied, and the pid's integral) or {"failure": (step, cause)}."""
     lower, upper = plant.tension_min, plant.tension_max
     n = plant.n_cables
     adaptive = law.name in ("adaptive", "slotine-li")
@@ -404,7 +404,8 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
             rate = law.rate(q, qd, qdd, desired, est)
         return np.concatenate([qd, qdd, rate, wound_rate, drums, integral_rate]), commanded, applied
 
-    out = {key: [] for key in ("q", "qd", "estimate", "wound", "tensions", "applied", "integral")}
+    out = {key: [] for key in ("q", "qd", "estimate", "wound", "wound_rate", "tensions", "applied",
+                               "integral")}
     h = 0.5 * dt
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(steps + 1):
@@ -421,11 +422,12 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
                     else:
                         held = (commanded, feasible, *winches.targets(law.robot, q, qd, limited), np.zeros(n))
                 k1, commanded, applied = derivative(t, x)
-                q, qd, est, wound, _, integral = split(x)
+                q, qd, est, wound, wound_rate, integral = split(x)
                 if control_period:
                     integral = sampled_integral
                 for key, value in (("q", q), ("qd", qd), ("estimate", est), ("wound", wound),
-                                   ("tensions", commanded), ("applied", applied), ("integral", integral)):
+                                   ("wound_rate", wound_rate), ("tensions", commanded), ("applied", applied),
+                                   ("integral", integral)):
                     out[key].append(np.copy(value))
                 if k == steps:
                     break

@@ -531,7 +531,8 @@ class Run:
     :data:`cablesim.native.structs.RECORDED` to the arrays each sample is written into
     ((steps + 1, 6) for q, qd, q_measured; (steps + 1, n) for tensions and applied;
     (steps + 1, n_params) for estimate; (steps + 1,) uint8 for clamped and feasible;
-    (steps + 1, 6) for disturbance, the observer's d̂).
+    (steps + 1, 6) for disturbance, the observer's d̂; (steps + 1, n) for wound and
+    wound_rate, the drums' L0 and L̇0 of winches that wind length).
     Use it in a ``with`` block: the C state is freed on leaving it."""
 
     def __init__(self, plant: PlantStruct, law: Law, sensors: SensorsStruct, events: Sequence[Any],
@@ -543,7 +544,8 @@ class Run:
         n, samples = plant.n_cables, steps + 1
         shapes = {"q": (samples, 6), "qd": (samples, 6), "q_measured": (samples, 6), "tensions": (samples, n),
                   "applied": (samples, n), "estimate": (samples, law.n_params), "clamped": (samples,),
-                  "feasible": (samples,), "disturbance": (samples, 6)}
+                  "feasible": (samples,), "disturbance": (samples, 6), "wound": (samples, n),
+                  "wound_rate": (samples, n)}
         for name, array in record.items():
             dtype = np.uint8 if name in ("clamped", "feasible") else np.float64
             if (name not in shapes or array.shape != shapes[name] or array.dtype != dtype

@@ -104,7 +104,8 @@ class Setup(ctypes.Structure):
                 ("qd0", c_void_p), ("estimate0", c_void_p), ("limits", Limits)]
 
 
-RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible", "disturbance")
+RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible", "disturbance",
+            "wound", "wound_rate")
 
 
 class Record(ctypes.Structure):

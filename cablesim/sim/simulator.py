@@ -94,6 +94,8 @@ class SimulationResult(RunSummary):
     feasible: np.ndarray  # (K+1,) bool: the command at t_k met its wrench within the tension limits
     estimate: np.ndarray  # (K+1, k) ρ̂ at t_k, k the size of the controller's ρ (7 or 10)
     disturbance: np.ndarray  # (K+1, 6) the disturbance observer's d̂ the command at t_k subtracted (0: none)
+    wound: np.ndarray | None = None  # (K+1, n) winches that wind length: the drums' L0 (m) at t_k; else None
+    wound_rate: np.ndarray | None = None  # (K+1, n) their L̇0 (m/s)
 
     @property
     def position_error(self) -> np.ndarray:
@@ -113,6 +115,8 @@ class SimulationResult(RunSummary):
             "applied": self.applied, "clamped": self.clamped, "feasible": self.feasible,
             "estimate": self.estimate, "disturbance": self.disturbance, "position_error": self.position_error,
             "orientation_error": self.orientation_error,
+            **{name: value for name, value in (("wound", self.wound), ("wound_rate", self.wound_rate))
+               if value is not None},
         }
 
 
@@ -258,7 +262,8 @@ def simulate(
                          f"({duration:g} s): no sample would reach the controller; shorten the latency")
     n = robot.n_cables
     if record == "full":
-        per_step = 8 * (6 * 6 + 10 + 2 * n) + 2  # poses, rates, d̂, ρ̂ (at most 10), tensions, flags
+        drums = 2 * n if plant.actuators.control == "length" else 0  # L0, L̇0
+        per_step = 8 * (6 * 6 + 10 + 2 * n + drums) + 2  # poses, rates, d̂, ρ̂ (at most 10), tensions, flags
         memory.require((steps + 1) * per_step, f"recording {steps + 1:,} steps (duration {duration:g} s at "
                        f"dt = {dt:g} s)", "shorten the duration, raise dt or record a summary only")
     if controller.composite:  # its filters: one sample a control period
@@ -284,7 +289,8 @@ def simulate(
         check_step_size(controller, trajectory, dt)
 
     times = np.arange(steps + 1) * dt
-    arrays = _allocate(steps, n, controller.robot.model.size) if record == "full" else {}
+    arrays = (_allocate(steps, n, controller.robot.model.size, plant.actuators.control == "length")
+              if record == "full" else {})
     desired_record: dict[str, Any] = {} if record == "summary" else {
         "q_desired": np.zeros((steps + 1, 6)), "qd_desired": np.zeros((steps + 1, 6))}
     last = steps  # the last sample recorded
@@ -332,13 +338,16 @@ def simulate(
     return SimulationResult(**common, times=times[:last + 1], **desired_record, **recorded)
 
 
-def _allocate(steps: int, n: int, n_params: int) -> dict[str, np.ndarray]:
-    """The recorded arrays of a run, filled in place by the C loop."""
+def _allocate(steps: int, n: int, n_params: int, drums: bool) -> dict[str, np.ndarray]:
+    """The recorded arrays of a run, filled in place by the C loop; ``drums``: the drums'
+    L0 and L̇0 of winches that wind length too."""
+    wound = {"wound": np.zeros((steps + 1, n)), "wound_rate": np.zeros((steps + 1, n))} if drums else {}
     return {
         "q": np.zeros((steps + 1, 6)), "qd": np.zeros((steps + 1, 6)), "q_measured": np.zeros((steps + 1, 6)),
         "tensions": np.zeros((steps + 1, n)), "applied": np.zeros((steps + 1, n)),
         "estimate": np.zeros((steps + 1, n_params)), "disturbance": np.zeros((steps + 1, 6)),
         "clamped": np.zeros(steps + 1, dtype=np.uint8), "feasible": np.zeros(steps + 1, dtype=np.uint8),
+        **wound,
     }
 
 

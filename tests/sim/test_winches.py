@@ -51,12 +51,17 @@ def test_the_c_loop_on_length_winches_agrees_with_the_numpy_oracle(cfg, name, co
     expected = oracle.run_winches(oracle.NumpyLaw(name, robot, cfg.gains), robot, winches, cfg.trajectory,
                                   result.q[0], result.qd[0], result.estimate[0], len(result.times) - 1, 1e-3)
     assert "failure" not in expected
-    for field in ("q", "qd", "tensions", "applied", "estimate"):
+    for field in ("q", "qd", "tensions", "applied", "estimate", "wound", "wound_rate"):
         actual, wanted = getattr(result, field), expected[field]
         scale = max(1.0, float(np.abs(wanted).max()))
         assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field
     # the cables stretch: what they pull with is not what the law asked for
     assert np.abs(result.applied - result.tensions).max() > 1e-3
+    # the drums' recorded rate is that of their recorded length (central differences, O(dt²))
+    difference = (result.wound[2:] - result.wound[:-2]) / 2e-3
+    scale = np.abs(result.wound_rate).max()
+    assert np.abs(difference - result.wound_rate[1:-1]).max() < 1e-2 * scale  # measured: 1e-3 at most
+    assert set(result.arrays()) >= {"wound", "wound_rate"}
 
 
 def test_the_oracle_starts_the_drums_at_the_first_commands_tensions(cfg):
@@ -143,6 +148,7 @@ def test_very_stiff_cables_on_a_stiff_light_winch_approach_the_rigid_tension_sou
     estimate = cfg.robot.params if name == "inverse-dynamics" else cfg.estimate  # one that tracks
     rigid = simulate(cfg.robot, make_controller(name, cfg.robot, estimate, cfg.gains), cfg.trajectory,
                      duration=0.5, dt=5e-5)
+    assert rigid.wound is None and "wound" not in rigid.arrays()  # a tension source has no drum
     deviations = []
     for ea, inertia in ((1e7, 1e-3), (1e8, 1e-4)):
         robot = elastic(cfg.robot, ea)

@@ -233,6 +233,8 @@ typedef struct {
     uint8_t *clamped;                /* (K+1,) in the step from t_k a command reached a winch's limit */
     uint8_t *feasible;               /* (K+1,) the command at t_k met its wrench within the limits */
     double *disturbance;             /* (K+1, 6) the observer's d̂ that the command at t_k subtracted */
+    double *wound, *wound_rate;      /* (K+1, n) winches that wind length: the drums' L0 (m) and L̇0
+                                      * (m/s) at t_k; not written under tension sources */
 } cs_record;
 
 /* Running statistics over the samples k = 0..K, kept whatever is recorded. */

@@ -83,6 +83,7 @@ static const struct {
     SIZE(cs_record), FIELD(cs_record, q), FIELD(cs_record, qd), FIELD(cs_record, q_measured),
     FIELD(cs_record, tensions), FIELD(cs_record, applied), FIELD(cs_record, estimate),
     FIELD(cs_record, clamped), FIELD(cs_record, feasible), FIELD(cs_record, disturbance),
+    FIELD(cs_record, wound), FIELD(cs_record, wound_rate),
 
     SIZE(cs_summary), FIELD(cs_summary, samples), FIELD(cs_summary, sum_position_sq),
     FIELD(cs_summary, max_position), FIELD(cs_summary, final_position), FIELD(cs_summary, sum_orientation_sq),

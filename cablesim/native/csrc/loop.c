@@ -461,6 +461,10 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     if (rec->clamped) rec->clamped[k] = (uint8_t)c->clamped;
     if (rec->feasible) rec->feasible[k] = (uint8_t)(c->feasible != 0);
     if (rec->disturbance) memcpy(rec->disturbance + 6 * k, run->disturbance, sizeof run->disturbance);
+    if (run->length) { /* the drums' state: L0 and L̇0 of the RK state's drum block */
+        if (rec->wound) memcpy(rec->wound + n * k, x0 + run->wound0, (size_t)n * sizeof(double));
+        if (rec->wound_rate) memcpy(rec->wound_rate + n * k, x0 + run->wound0 + n, (size_t)n * sizeof(double));
+    }
 
     double position = 0.0, orientation = 0.0;
     for (int i = 0; i < 3; ++i) {

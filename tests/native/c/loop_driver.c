@@ -107,7 +107,7 @@ static int run_law(int64_t kind, int64_t steps)
             memset(desired + 18 * r, 0, 18 * sizeof(double));
             memcpy(desired + 18 * r, q0, sizeof q0);
         }
-        const cs_record record = {q, qd, qm, tensions, applied, estimate, clamped, feasible, NULL};
+        const cs_record record = {q, qd, qm, tensions, applied, estimate, clamped, feasible, NULL, NULL, NULL};
         cs_summary summary;
         memset(&summary, 0, sizeof summary);
         int64_t failed = -1;
