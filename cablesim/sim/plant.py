@@ -66,7 +66,11 @@ class Sensors:
     measurement with Gaussian noise ``pose_noise_std`` per coordinate, m and rad) or
     "encoders" (cable lengths with ``encoder_resolution`` m per count, Gaussian
     ``encoder_noise_std`` m and a zero error ``encoder_offset`` m per cable, turned into a
-    pose by forward kinematics on the controller's robot). Pose and encoders sample every
+    pose by forward kinematics on the controller's robot; on winches that wind length the
+    drums' encoders, which read the wound lengths L0 with that resolution, noise and
+    offset, each turned into a cable length by the controller's elastic model with the
+    tension u it last commanded, l̂ = L0 (EA_c + u)/EA_c, or L0 itself without
+    compensation). Pose and encoders sample every
     1/``rate_hz`` s (None: at the controller's rate, or every step for a controller
     evaluated at every RK stage), each sample reaching the controller ``latency_s`` later.
     ``estimator``: "observer" estimates q, q̇ and q̈ from the sampled poses (a third-order

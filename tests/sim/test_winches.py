@@ -13,8 +13,9 @@ import pytest
 from cablesim.control.laws import make_controller
 from cablesim.io import robot_file
 from cablesim.model.cables import make_model
+from cablesim.model.kinematics import forward_kinematics
 from cablesim.model.trajectories import MinimumJerkMove
-from cablesim.sim.plant import Actuators, Plant
+from cablesim.sim.plant import Actuators, Plant, Sensors
 from cablesim.sim.simulator import check_winch_step_size, simulate
 from tests import oracle
 
@@ -256,6 +257,31 @@ def test_each_drum_its_own_agrees_with_the_numpy_oracle(cfg):
     first = length_plant(robot, **{key: value[0] for key, value in DRUMS.items()})
     alike = simulate(first, law, cfg.trajectory, duration=0.2, dt=1e-3)
     assert np.abs(alike.applied - result.applied).max() > 1e-3
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("compensation", ["elastic", "none"])
+def test_the_drums_encoders_measure_the_wound_length(cfg, compensation):
+    """On winches that wind length the encoders are the drums': each reads its L0, turned
+    into a cable length by the controller's elastic model with the tension it last commanded,
+    l̂ = L0 (EA_c + u)/EA_c (L0 itself without compensation), then forward kinematics."""
+    ea = 1e5
+    robot = elastic(cfg.robot, ea, 30.0)
+    plant = Plant(robot, sensors=Sensors(kind="encoders", estimator="plant"),
+                  actuators=Actuators(control="length", compensation=compensation))
+    law = make_controller("pid", robot, robot.params, cfg.gains)  # a command the measurement does not move
+    result = simulate(plant, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    lower, upper = plant.actuators.limits(robot)
+    command = np.clip(result.tensions, lower, upper)
+    last = np.vstack([command[:1], command[:-1]])  # the feed-forward before sample k: step k − 1's
+    lengths = result.wound * ((ea + last) / ea if compensation == "elastic" else 1.0)
+    expected = np.array([forward_kinematics(robot, read, q).q
+                         for read, q in zip(lengths, result.q, strict=True)])
+    assert np.abs(result.q_measured - expected).max() < 1e-9  # measured: 2e-15
+    # what the drums do not know: the cable's stretch beyond the commanded tension's (none: all of it)
+    error = np.abs(result.q_measured - result.q)[:, :3].max()
+    assert (3e-8 < error < 1e-5) if compensation == "elastic" else error > 1e-3  # measured: 0.32 µm, 2.5 mm
+    assert not result.stopped
 
 
 def test_the_robot_file_reads_one_drum_per_cable():

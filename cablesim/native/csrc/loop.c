@@ -73,6 +73,9 @@ struct cs_run {
      * lengths, rates and d/dt ∫e of its last sample, held (zero-order hold). */
     double integral[CS_MAX_CABLES], held_target[CS_MAX_CABLES], held_target_rate[CS_MAX_CABLES];
     double held_integral_rate[CS_MAX_CABLES];
+    /* Winches that wind length: the feed-forward tensions (saturated, zero on a broken cable)
+     * of the controller's last command at a sample, for its drums' encoders (take_sample). */
+    double feedforward[CS_MAX_CABLES];
 };
 
 cs_run *cs_run_new(const cs_setup *s)
@@ -220,7 +223,9 @@ static int sample_pid(cs_run *run, const double *row)
 }
 
 /* The drums at rest at t = 0, at the lengths that give the plant's cables the first
- * command's tensions (saturated) at the initial pose. */
+ * command's tensions (saturated) at the initial pose: the command for the initial state
+ * the controller knows, before its first sample; its tensions are the feed-forward the
+ * drums' encoders read the first sample with. */
 static void start_winding(cs_run *run, const double *command)
 {
     const cs_plant *plant = &run->s.plant;
@@ -232,6 +237,7 @@ static void start_winding(cs_run *run, const double *command)
         const double ea = plant->winches.axial_stiffness[i];
         run->x[run->wound0 + i] = ea / (ea + u) * lengths[i];
         run->x[run->wound0 + n + i] = 0.0;
+        run->feedforward[i] = run->broken[i] ? 0.0 : u;
     }
 }
 
@@ -284,6 +290,7 @@ static int stage(void *context, int index, const double *x, double *xdot)
         if (run->broken[i]) applied[i] = 0.0;
     }
     if (run->length) {
+        if (index == 0) memcpy(run->feedforward, applied, (size_t)n * sizeof *applied);
         const int status = wind(run, mq, mqd, row, x, xdot, applied);
         if (status != CS_OK) return status;
     }
@@ -340,13 +347,20 @@ static int take_sample(cs_run *run, int64_t k)
     sample *taken = run->queue + slot;
     if (sensors->kind == CS_SENSOR_POSE) {
         for (int j = 0; j < 6; ++j) taken->q[j] = run->x[j] + sensors->pose_noise_std[j] * cs_rng_normal(&run->rng);
-    } else {
+    } else { /* encoders: of the cables' lengths, or on the drums of winches that wind length */
         double lengths[CS_MAX_CABLES];
-        cs_cable_lengths(&s->plant.robot, run->x, lengths);
+        const double *compensation = s->plant.winches.compensation;
+        if (run->length)
+            memcpy(lengths, run->x + run->wound0, (size_t)n * sizeof *lengths); /* the drums' L0 */
+        else
+            cs_cable_lengths(&s->plant.robot, run->x, lengths);
         for (int i = 0; i < n; ++i) {
             double l = lengths[i] + sensors->length_offsets[i];
             if (sensors->length_noise_std > 0.0) l += sensors->length_noise_std * cs_rng_normal(&run->rng);
             if (sensors->resolution > 0.0) l = sensors->resolution * round(l / sensors->resolution);
+            /* a drum's reading through the controller's elastic model: the cable stretched by the
+             * tension the controller last commanded, l̂ = L0 (EA_c + u)/EA_c (L0 itself without) */
+            if (run->length && compensation) l *= (compensation[i] + run->feedforward[i]) / compensation[i];
             lengths[i] = l;
         }
         if (cs_forward_kinematics(&s->model, lengths, run->fk) != CS_OK) return CS_MEASUREMENT_FAILED;
@@ -401,6 +415,15 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
         }
     }
     const int ideal = s->sensors.kind == CS_SENSOR_IDEAL;
+    if (k == 0 && run->length) { /* the drums start before the first sample: their encoders read them */
+        double first[CS_MAX_CABLES], wrench[6];
+        int64_t feasible;
+        const int status = cs_command(&s->law, &s->model, run->measured, run->measured + 6, row,
+                                      run->continuous ? run->x + 12 : run->estimate, run->known, first, wrench,
+                                      &feasible);
+        if (status != CS_OK) return status;
+        start_winding(run, first);
+    }
     if (!ideal) {
         if (k % s->sensors.period_steps == 0) {
             const int status = take_sample(run, k);
@@ -427,7 +450,7 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
         if (status == CS_OK && run->pid) status = sample_pid(run, row);
         if (status != CS_OK) return status;
     }
-    if (k == 0 && (run->lag || run->length)) { /* the winches start at what the controller first asks for */
+    if (k == 0 && run->lag) { /* the winches start at what the controller first asks for */
         double first[CS_MAX_CABLES], wrench[6];
         const double *command = run->command;
         if (run->continuous) {
@@ -438,10 +461,8 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
             if (status != CS_OK) return status;
             command = first;
         }
-        if (run->lag)
-            for (int i = 0; i < n; ++i)
-                run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
-        if (run->length) start_winding(run, command);
+        for (int i = 0; i < n; ++i)
+            run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
     }
     return CS_OK;
 }
