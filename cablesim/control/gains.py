@@ -58,6 +58,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -477,8 +478,10 @@ class PidGains:
     On a cable of stiffness EA/L a length correction k_P e changes its tension by
     (EA/L) k_P e: the platform holds a load as on cables (1 + k_P) times as stiff. ``kp``
     (m/m, dimensionless) ≥ 0, ``ki`` (1/s) ≥ 0, ``kd`` (s) ≥ 0; ``integral_limit`` I_max
-    (m·s) > 0 stops ∫e growing beyond ±I_max (anti-windup). Raises ValueError naming the
-    field, its value and its limit."""
+    (m·s) > 0 stops ∫e growing beyond ±I_max (anti-windup). The defaults are fixed numbers
+    that suit the default robot; :func:`design_pid_gains` derives k_P, k_I, k_D from a
+    robot and its drums, as a robot file on length winches does for the gains it leaves
+    out. Raises ValueError naming the field, its value and its limit."""
 
     kp: float | tuple[float, ...] = 0.5
     ki: float | tuple[float, ...] = 5.0
@@ -598,12 +601,17 @@ def pid_linearised_loop(robot: CableRobot, q: ArrayLike, drums: Drums, gains: Pi
     onto K's null space) and are left out, as ξ is where k_I = 0 on every cable (A is then
     12 + 2n square). ValueError where static_analysis refuses q
     (cables not all elastic, q outside the wrench-feasible workspace)."""
+    return _pid_loop(robot, q, drums)(gains)
+
+
+def _pid_loop(robot: CableRobot, q: ArrayLike, drums: Drums) -> Callable[[PidGains], np.ndarray]:
+    """:func:`pid_linearised_loop` at q for any gains: what does not depend on them (the
+    static analysis, the platform's and the drums' blocks) computed once."""
     analysis = statics.static_analysis(robot, q)
     pose, lengths, tensions = analysis.equilibrium.q, analysis.lengths, analysis.rigid_tensions
     n = robot.n_cables
     ea = np.array([m.axial_stiffness for m in robot.cable_models])
     damping = np.array([m.damping or 0.0 for m in robot.cable_models])
-    kp, ki, kd, _ = gains.per_cable(n)
     K = robot.structure_matrix(pose)
     inverse_mass = np.linalg.inv(robot.mass_matrix(pose))
     d_e, d_l, d_c = ea / lengths, (ea + tensions) / lengths, damping / lengths
@@ -613,22 +621,30 @@ def pid_linearised_loop(robot: CableRobot, q: ArrayLike, drums: Drums, gains: Pi
     dim = 12 + 2 * n + 6
     q_, v_, l_, r_, i_ = (slice(0, 6), slice(6, 12), slice(12, 12 + n), slice(12 + n, 12 + 2 * n),
                           slice(12 + 2 * n, dim))
-    a = np.zeros((dim, dim))
-    a[q_, v_] = np.eye(6)
-    a[v_, q_] = -inverse_mass @ analysis.stiffness.total
-    a[v_, v_] = -inverse_mass @ analysis.damping
-    a[v_, l_] = -inverse_mass @ K * d_l
-    a[v_, r_] = -inverse_mass @ K * d_c
-    a[l_, r_] = np.eye(n)
-    loop, rate_loop = (mass * omega**2)[:, None], (2 * mass * omega)[:, None]  # the drums' PD, per row
+    base = np.zeros((dim, dim))
+    base[q_, v_] = np.eye(6)
+    base[v_, q_] = -inverse_mass @ analysis.stiffness.total
+    base[v_, v_] = -inverse_mass @ analysis.damping
+    base[v_, l_] = -inverse_mass @ K * d_l
+    base[v_, r_] = -inverse_mass @ K * d_c
+    base[l_, r_] = np.eye(n)
     per_mass = K.T / mass[:, None]
-    a[r_, q_] = (-d_e[:, None] + loop * kp[:, None] + rate_loop * ki[:, None]) * per_mass
-    a[r_, v_] = (-d_c[:, None] + loop * kd[:, None] + rate_loop * kp[:, None]) * per_mass
-    a[r_, l_] = -np.diag((d_l + mass * omega**2) / mass)
-    a[r_, r_] = -np.diag((d_c + 2 * mass * omega + friction / radius**2) / mass)
-    a[r_, i_] = loop * ki[:, None] * per_mass
-    a[i_, q_] = np.eye(6)
-    return a if np.any(ki) else a[:12 + 2 * n, :12 + 2 * n]  # without an integral ξ does nothing
+    base[r_, q_] = -d_e[:, None] * per_mass
+    base[r_, v_] = -d_c[:, None] * per_mass
+    base[r_, l_] = -np.diag((d_l + mass * omega**2) / mass)
+    base[r_, r_] = -np.diag((d_c + 2 * mass * omega + friction / radius**2) / mass)
+    base[i_, q_] = np.eye(6)
+    loop, rate_loop = (mass * omega**2)[:, None], (2 * mass * omega)[:, None]  # the drums' PD, per row
+
+    def matrix(gains: PidGains) -> np.ndarray:
+        kp, ki, kd, _ = (g[:, None] for g in gains.per_cable(n))
+        a = base.copy()
+        a[r_, q_] += (loop * kp + rate_loop * ki) * per_mass
+        a[r_, v_] += (loop * kd + rate_loop * kp) * per_mass
+        a[r_, i_] = loop * ki * per_mass
+        return a if np.any(ki) else a[:12 + 2 * n, :12 + 2 * n]  # without an integral ξ does nothing
+
+    return matrix
 
 
 def pid_decay_rate(robot: CableRobot, q: ArrayLike, drums: Drums, gains: PidGains) -> float:
@@ -664,8 +680,10 @@ def design_pid_gains(robot: CableRobot, q: ArrayLike, drums: Drums,
     def gains_of(values: dict[str, float]) -> PidGains:
         return PidGains(**{**given, **values})
 
+    loop = _pid_loop(robot, q, drums)
+
     def rate(values: dict[str, float]) -> float:
-        return pid_decay_rate(robot, q, drums, gains_of(values))
+        return float(-np.linalg.eigvals(loop(gains_of(values))).real.max())
 
     if not free:
         return gains_of({})
