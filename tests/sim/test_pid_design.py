@@ -94,7 +94,7 @@ def test_the_linearised_loop_is_the_oracles_loop_less_its_internal_tension_integ
     expected = sort(values[~zero])
     actual = spectrum(pid_linearised_loop(robot, q_star, DRUMS, pid))
     assert actual.size == expected.size == 12 + 2 * n + 6
-    assert np.abs(actual - expected).max() < 1e-6 * np.abs(expected).max()  # measured: 2e-9
+    assert np.abs(actual - expected).max() < 1e-6 * np.abs(expected).max()  # measured: 5e-8
 
 
 def test_cogiro_on_soft_cables_diverges_by_its_platform_modes_not_by_internal_tensions():
