@@ -62,6 +62,7 @@ from cablesim.control.gains import (
     Observer,
     PidGains,
     check_gain,
+    design_pid_gains,
 )
 from cablesim.io import inputs, strict
 from cablesim.io.datafile import read_trajectory
@@ -370,7 +371,8 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     observer_table = read.table(control, OBSERVER_KEY, f"control.{OBSERVER_KEY}", OBSERVER_KEYS) or {}
     observer = Observer(read.number(observer_table, "bandwidth_hz", f"control.{OBSERVER_KEY}.bandwidth_hz",
                                     0.0, 0.0, MAX_OBSERVER_HZ, unit="Hz") or 0.0)
-    pid = _pid(read, read.table(control, PID_KEY, f"control.{PID_KEY}", PID_KEYS) or {}, n)
+    pid_table = read.table(control, PID_KEY, f"control.{PID_KEY}", PID_KEYS) or {}
+    pid = _pid(read, pid_table, n)
     if gains is not None:
         gains = (None if adaptation is None or pid is None
                  else dataclasses.replace(gains, adaptation=adaptation, observer=observer, pid=pid))
@@ -425,7 +427,23 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
             check()
         except ValueError as error:
             raise RobotFileError(source, [f"{section}: {error}"]) from error
+    if loop.actuators.control == "length" and not {"kp", "ki", "kd"} <= set(pid_table):
+        cfg = _designed_pid(cfg, pid_table, source)
     return cfg
+
+
+def _designed_pid(cfg: RobotConfig, table: dict, source: str) -> RobotConfig:
+    """The file's robot with the PID gains its [control.pid] leaves out designed for the
+    controller's robot (its cables, with [model_error]) and the drums at the trajectory's
+    start (cablesim.control.gains.design_pid_gains), those it gives held."""
+    given = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
+    q0 = cfg.trajectory.evaluate(0.0)[0]
+    try:
+        pid = design_pid_gains(cfg.model_robot, q0, cfg.loop.actuators.drums(cfg.robot.n_cables), given)
+    except ValueError as error:
+        raise RobotFileError(source, [f"control.{PID_KEY}: the gains the file leaves out are designed at the "
+                                      f"trajectory's start, where {error}"]) from error
+    return dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, pid=pid))
 
 
 def _interference(read: _Reader, data: dict, anchors: tuple | None, folder: Path
@@ -723,9 +741,11 @@ def _actuators(read: _Reader, table: dict, n: int | None) -> Actuators | None:
         fields["compensation"] = read.text(table, "compensation", "actuators.compensation", REQUIRED,
                                            choices=COMPENSATIONS)
     for key, unit in LENGTH_WINCH_UNITS.items():  # absent: the defaults of a length winch
-        if key in table:
-            fields[key] = read.number(table, key, f"actuators.{key}", REQUIRED, 0.0, force,
-                                      open_low=key != "drum_friction", unit=unit)
+        if key in table:  # one for every drum or one per cable
+            fields[key] = _per_cable(read, table, key, f"actuators.{key}", n, REQUIRED, 0.0, force, unit)
+            if fields[key] is not None and key != "drum_friction" and np.any(np.asarray(fields[key]) == 0):
+                read.problem(f"actuators.{key}", "must be positive, got 0")
+                fields[key] = None
     if any(v is None for v in fields.values()):
         return None
     return read.guard(Actuators, **fields)
@@ -1038,7 +1058,8 @@ def _loop_tables(loop: LoopSettings) -> dict:
                              "max": None if actuators.max is None else _plain(actuators.max),
                              **({} if actuators.control == "tension" else {
                                  "control": actuators.control, "compensation": actuators.compensation,
-                                 **{key: getattr(actuators, key) for key in LENGTH_WINCH_DEFAULTS}})}),
+                                 **{key: _plain(getattr(actuators, key))
+                                    for key in LENGTH_WINCH_DEFAULTS}})}),
     }
     errors = _given({"platform_anchor_errors": error.platform_anchor_errors,
                      "base_anchor_errors": error.base_anchor_errors, "mass": error.mass,

@@ -70,8 +70,8 @@ class Filter(ctypes.Structure):
 
 class Winches(ctypes.Structure):
     _fields_ = [("control", c_int64), ("axial_stiffness", c_void_p), ("damping", c_void_p),
-                ("compensation", c_void_p), ("radius", c_double), ("inertia", c_double),
-                ("friction", c_double), ("bandwidth", c_double), ("torque_max", c_double)]
+                ("compensation", c_void_p), ("radius", c_void_p), ("inertia", c_void_p),
+                ("friction", c_void_p), ("bandwidth", c_void_p), ("torque_max", c_void_p)]
 
 
 class Plant(ctypes.Structure):
@@ -104,7 +104,8 @@ class Setup(ctypes.Structure):
                 ("qd0", c_void_p), ("estimate0", c_void_p), ("limits", Limits)]
 
 
-RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible", "disturbance")
+RECORDED = ("q", "qd", "q_measured", "tensions", "applied", "estimate", "clamped", "feasible", "disturbance",
+            "wound", "wound_rate")
 
 
 class Record(ctypes.Structure):

@@ -13,8 +13,9 @@ import pytest
 from cablesim.control.laws import make_controller
 from cablesim.io import robot_file
 from cablesim.model.cables import make_model
+from cablesim.model.kinematics import forward_kinematics
 from cablesim.model.trajectories import MinimumJerkMove
-from cablesim.sim.plant import Actuators, Plant
+from cablesim.sim.plant import Actuators, Plant, Sensors
 from cablesim.sim.simulator import check_winch_step_size, simulate
 from tests import oracle
 
@@ -51,12 +52,17 @@ def test_the_c_loop_on_length_winches_agrees_with_the_numpy_oracle(cfg, name, co
     expected = oracle.run_winches(oracle.NumpyLaw(name, robot, cfg.gains), robot, winches, cfg.trajectory,
                                   result.q[0], result.qd[0], result.estimate[0], len(result.times) - 1, 1e-3)
     assert "failure" not in expected
-    for field in ("q", "qd", "tensions", "applied", "estimate"):
+    for field in ("q", "qd", "tensions", "applied", "estimate", "wound", "wound_rate"):
         actual, wanted = getattr(result, field), expected[field]
         scale = max(1.0, float(np.abs(wanted).max()))
         assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field
     # the cables stretch: what they pull with is not what the law asked for
     assert np.abs(result.applied - result.tensions).max() > 1e-3
+    # the drums' recorded rate is that of their recorded length (central differences, O(dt²))
+    difference = (result.wound[2:] - result.wound[:-2]) / 2e-3
+    scale = np.abs(result.wound_rate).max()
+    assert np.abs(difference - result.wound_rate[1:-1]).max() < 1e-2 * scale  # measured: 1e-3 at most
+    assert set(result.arrays()) >= {"wound", "wound_rate"}
 
 
 def test_the_oracle_starts_the_drums_at_the_first_commands_tensions(cfg):
@@ -143,6 +149,7 @@ def test_very_stiff_cables_on_a_stiff_light_winch_approach_the_rigid_tension_sou
     estimate = cfg.robot.params if name == "inverse-dynamics" else cfg.estimate  # one that tracks
     rigid = simulate(cfg.robot, make_controller(name, cfg.robot, estimate, cfg.gains), cfg.trajectory,
                      duration=0.5, dt=5e-5)
+    assert rigid.wound is None and "wound" not in rigid.arrays()  # a tension source has no drum
     deviations = []
     for ea, inertia in ((1e7, 1e-3), (1e8, 1e-4)):
         robot = elastic(cfg.robot, ea)
@@ -222,6 +229,78 @@ def test_length_winches_survive_the_robot_files_round_trip():
     assert again.plant.actuators.torque_max == 80.0 and again.plant.actuators.compensation == "elastic"
     tension = robot_file.loads(robot_file.dump(robot_file.load()))
     assert tension.plant.actuators.control == "tension" and tension.plant.actuators.drum_radius is None
+
+
+DRUMS = {"drum_radius": (0.04, 0.05, 0.06, 0.05, 0.045, 0.055),
+         "drum_inertia": (0.008, 0.01, 0.012, 0.01, 0.009, 0.011),
+         "drum_friction": (0.0, 0.01, 0.02, 0.01, 0.005, 0.015),
+         "position_bandwidth_hz": (15.0, 20.0, 25.0, 18.0, 22.0, 20.0),
+         "torque_max": (80.0, 100.0, 120.0, 100.0, 90.0, 110.0)}
+
+
+@pytest.mark.compiler
+def test_each_drum_its_own_agrees_with_the_numpy_oracle(cfg):
+    robot = elastic(cfg.robot, 1e5, 30.0)
+    plant = length_plant(robot, **DRUMS)
+    law = make_controller("inverse-dynamics", robot, cfg.estimate, cfg.gains)
+    result = simulate(plant, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    winches = oracle.Winches([1e5] * 6, [30.0] * 6, [1e5] * 6, *(np.array(DRUMS[key]) for key in DRUMS))
+    expected = oracle.run_winches(oracle.NumpyLaw("inverse-dynamics", robot, cfg.gains), robot, winches,
+                                  cfg.trajectory, result.q[0], result.qd[0], result.estimate[0],
+                                  len(result.times) - 1, 1e-3)
+    assert "failure" not in expected
+    for field in ("q", "qd", "tensions", "applied"):
+        actual, wanted = getattr(result, field), expected[field]
+        scale = max(1.0, float(np.abs(wanted).max()))
+        assert np.abs(actual - wanted).max() <= TOLERANCE * scale, field  # measured: 2e-12
+    # not one drum repeated: the same run with every drum the first differs
+    first = length_plant(robot, **{key: value[0] for key, value in DRUMS.items()})
+    alike = simulate(first, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    assert np.abs(alike.applied - result.applied).max() > 1e-3
+
+
+@pytest.mark.compiler
+@pytest.mark.parametrize("compensation", ["elastic", "none"])
+def test_the_drums_encoders_measure_the_wound_length(cfg, compensation):
+    """On winches that wind length the encoders are the drums': each reads its L0, turned
+    into a cable length by the controller's elastic model with the tension it last commanded,
+    l̂ = L0 (EA_c + u)/EA_c (L0 itself without compensation), then forward kinematics."""
+    ea = 1e5
+    robot = elastic(cfg.robot, ea, 30.0)
+    plant = Plant(robot, sensors=Sensors(kind="encoders", estimator="plant"),
+                  actuators=Actuators(control="length", compensation=compensation))
+    law = make_controller("pid", robot, robot.params, cfg.gains)  # a command the measurement does not move
+    result = simulate(plant, law, cfg.trajectory, duration=0.2, dt=1e-3)
+    lower, upper = plant.actuators.limits(robot)
+    command = np.clip(result.tensions, lower, upper)
+    last = np.vstack([command[:1], command[:-1]])  # the feed-forward before sample k: step k − 1's
+    lengths = result.wound * ((ea + last) / ea if compensation == "elastic" else 1.0)
+    expected = np.array([forward_kinematics(robot, read, q).q
+                         for read, q in zip(lengths, result.q, strict=True)])
+    assert np.abs(result.q_measured - expected).max() < 1e-9  # measured: 2e-15
+    # what the drums do not know: the cable's stretch beyond the commanded tension's (none: all of it)
+    error = np.abs(result.q_measured - result.q)[:, :3].max()
+    assert (3e-8 < error < 1e-5) if compensation == "elastic" else error > 1e-3  # measured: 0.32 µm, 2.5 mm
+    assert not result.stopped
+
+
+def test_the_robot_file_reads_one_drum_per_cable():
+    lists = "".join(f"{key} = {list(value)}\n" for key, value in DRUMS.items())
+    text = length_file().replace("torque_max = 80.0\n", lists, 1)
+    loaded = robot_file.loads(text)
+    a = loaded.plant.actuators
+    assert all(getattr(a, key) == value for key, value in DRUMS.items())
+    assert robot_file.loads(robot_file.dump(loaded)).plant.actuators == a
+    masses = np.array(DRUMS["drum_inertia"]) / np.array(DRUMS["drum_radius"]) ** 2
+    assert np.allclose(a.reflected_masses(6), masses, rtol=1e-15)
+    with pytest.raises(robot_file.RobotFileError, match="actuators.drum_radius"):
+        robot_file.loads(text.replace("drum_radius = [0.04, ", "drum_radius = [", 1))
+    with pytest.raises(robot_file.RobotFileError, match="actuators.drum_inertia"):
+        robot_file.loads(text.replace("drum_inertia = [0.008", "drum_inertia = [0.0", 1))
+    with pytest.raises(ValueError, match=r"actuators.position_bandwidth_hz\[1\] must be > 0, got 0"):
+        Actuators(control="length", position_bandwidth_hz=(20.0, 0.0))
+    with pytest.raises(ValueError, match="actuators.drum_radius has 2 entries for a robot of 6 cables"):
+        Actuators(control="length", drum_radius=(0.05, 0.05)).check_cables(robot_file.loads(text).robot)
 
 
 def test_the_rigid_cable_note_is_left_out_where_length_winches_use_the_cables():

@@ -108,7 +108,8 @@ typedef struct {
      *   L0_c = l̂(q_d) EA_c/(EA_c + u) + k_P e + k_I clip(∫e, ±I_max) + k_D ė,
      *   L̇0_c = l̂̇(q_d) EA_c/(EA_c + u) + k_P ė + k_I d/dt ∫e      (no k_D ë: it needs q̈),
      * u the model's tensions of the desired motion (Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d),
-     * also the motors' feed-forward; ∫e stops growing beyond ±I_max (anti-windup). */
+     * also the motors' feed-forward; ∫e stops growing beyond ±I_max (anti-windup). Sampled
+     * (control_period_steps > 0) the lengths of a sample are held over its period. */
     double pid_kp[CS_MAX_CABLES];    /* m of wound length per m of error (dimensionless) */
     double pid_ki[CS_MAX_CABLES];    /* 1/s */
     double pid_kd[CS_MAX_CABLES];    /* s */
@@ -116,8 +117,9 @@ typedef struct {
 } cs_law;
 
 /* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
- * unused under CS_CONTROL_TENSION. Each winch is a drum of radius r, inertia J (motor and
- * drum, at the drum) and viscous friction b, so that along the cable it is a mass
+ * unused under CS_CONTROL_TENSION. Each winch i is a drum of radius r, inertia J (motor and
+ * drum, at the drum) and viscous friction b (its own: every drum field is one per cable),
+ * so that along the cable it is a mass
  * m = J/r² with friction b/r² on the wound (unstretched) length L0:
  *   m L̈0 = t − F − (b/r²) L̇0,   F = τ/r,  τ = clip(r (u − m (ω² (L0_c − L0) + 2ω (L̇0_c − L̇0))), ±torque_max)
  * with the cable's tension t = EA (l − L0)/L0 + c (l̇ − L̇0)/L0 while stretched (l > L0;
@@ -131,11 +133,11 @@ typedef struct {
     const double *axial_stiffness;   /* (n,) EA of the plant's cables, N */
     const double *damping;           /* (n,) c of the plant's cables, N·s */
     const double *compensation;      /* (n,) EA_c of the controller's model, N; NULL: none */
-    double radius;                   /* m */
-    double inertia;                  /* kg·m² */
-    double friction;                 /* N·m·s/rad */
-    double bandwidth;                /* Hz, of the position loop */
-    double torque_max;               /* N·m */
+    const double *radius;            /* (n,) m, > 0 */
+    const double *inertia;           /* (n,) kg·m², > 0 */
+    const double *friction;          /* (n,) N·m·s/rad */
+    const double *bandwidth;         /* (n,) Hz, of the position loop */
+    const double *torque_max;        /* (n,) N·m */
 } cs_winches;
 
 /* The filters of composite adaptation, advanced once per control period by cs_filter_sample
@@ -231,6 +233,8 @@ typedef struct {
     uint8_t *clamped;                /* (K+1,) in the step from t_k a command reached a winch's limit */
     uint8_t *feasible;               /* (K+1,) the command at t_k met its wrench within the limits */
     double *disturbance;             /* (K+1, 6) the observer's d̂ that the command at t_k subtracted */
+    double *wound, *wound_rate;      /* (K+1, n) winches that wind length: the drums' L0 (m) and L̇0
+                                      * (m/s) at t_k; not written under tension sources */
 } cs_record;
 
 /* Running statistics over the samples k = 0..K, kept whatever is recorded. */
@@ -417,7 +421,8 @@ void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
  * cannot run (cable or parameter counts; winches that wind length with a lag or without
  * their drum; a composite law or a disturbance observer with control at every RK stage:
  * their filters advance once per control period; the PID law without winches that wind
- * length, or sampled). */
+ * length). A sampled PID holds the lengths of its sample and advances its ∫e once per
+ * period, ∫e ← ∫e + T d/dt ∫e; at every stage they are states of the RK loop. */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K

@@ -13,7 +13,8 @@
  *      advances a composite law's filters to its sample (cs_filter_sample) and ρ̂ by
  *      cs_update over its period; winches that wind length (cs_winches) integrate their
  *      drums' L0, L̇0, the law's tensions turned into commanded lengths (the PID law's
- *      lengths from its length errors, its integrals ∫e integrated with the state);
+ *      lengths from its length errors, its integrals ∫e integrated with the state, or,
+ *      sampled, the lengths of its sample held and ∫e ← ∫e + T d/dt ∫e after the step);
  *   5. checks: finite state, ρ̂ projected, tracking error below CS_DIVERGED_POSITION_ERROR_M;
  *      each recorded sample inside the run's limits (cs_limits: frame, cable lengths,
  *      orientation error), else the run stops there unless it keeps going.
@@ -66,8 +67,15 @@ struct cs_run {
     double fk[6];       /* warm start of the forward kinematics */
     int length;         /* winches that wind length: the drums' L0 (n), L̇0 (n) at wound0 */
     int wound0;
-    int pid;            /* the cable-space PID: its integrals ∫e (n) at integral0 */
+    int pid;            /* the cable-space PID: its integrals ∫e (n) at integral0 at every stage */
     int integral0;
+    /* A sampled PID: ∫e advanced once per period by ∫e ← ∫e + T d/dt ∫e, and the commanded
+     * lengths, rates and d/dt ∫e of its last sample, held (zero-order hold). */
+    double integral[CS_MAX_CABLES], held_target[CS_MAX_CABLES], held_target_rate[CS_MAX_CABLES];
+    double held_integral_rate[CS_MAX_CABLES];
+    /* Winches that wind length: the feed-forward tensions (saturated, zero on a broken cable)
+     * of the controller's last command at a sample, for its drums' encoders (take_sample). */
+    double feedforward[CS_MAX_CABLES];
 };
 
 cs_run *cs_run_new(const cs_setup *s)
@@ -91,11 +99,13 @@ cs_run *cs_run_new(const cs_setup *s)
     if (run->length) run->dim += 2 * n;
     run->pid = s->law.kind == CS_PID;
     run->integral0 = run->dim;
-    if (run->pid) run->dim += n;
+    if (run->pid && run->continuous) run->dim += n;
     const cs_winches *w = &s->plant.winches;
-    if ((run->length && (run->lag || !w->axial_stiffness || !w->damping || !(w->radius > 0.0)
-                         || !(w->inertia > 0.0))) /* no tension lag on a drum; a drum needs its cables */
-        || (run->pid && (!run->length || !run->continuous))) { /* the PID commands lengths at every stage */
+    int drums = w->radius && w->inertia && w->friction && w->bandwidth && w->torque_max;
+    for (int i = 0; drums && i < n; ++i) drums = w->radius[i] > 0.0 && w->inertia[i] > 0.0;
+    if ((run->length && (run->lag || !w->axial_stiffness || !w->damping || !drums))
+        /* no tension lag on a drum; a drum needs its cables */
+        || (run->pid && !run->length)) { /* the PID commands lengths */
         free(run);
         return NULL;
     }
@@ -171,10 +181,13 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     const double *wound = x + run->wound0, *wound_rate = wound + n;
     double lengths[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], rates[CS_MAX_CABLES];
     double target[CS_MAX_CABLES], target_rate[CS_MAX_CABLES], tensions[CS_MAX_CABLES];
-    if (run->pid) {
+    if (run->pid && run->continuous) {
         const int status = cs_pid_lengths(&s->law, &s->model, mq, mqd, row, x + run->integral0, w->compensation,
                                           applied, target, target_rate, xdot + run->integral0);
         if (status != CS_OK) return status;
+    } else if (run->pid) { /* sampled: the lengths of the last sample, held */
+        memcpy(target, run->held_target, (size_t)n * sizeof *target);
+        memcpy(target_rate, run->held_target_rate, (size_t)n * sizeof *target_rate);
     } else {
         cs_cable_lengths(&s->model, mq, lengths);
         if (!cs_structure_matrix(&s->model, mq, structure)) return CS_NOT_FINITE;
@@ -193,8 +206,26 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     return CS_OK;
 }
 
+/* A sampled PID at its sample: the commanded lengths for the held command (its tensions
+ * saturated by the winches, zero on a broken cable, as the stages give them to wind) at the
+ * measured state, held until the next sample. */
+static int sample_pid(cs_run *run, const double *row)
+{
+    const cs_setup *s = &run->s;
+    const int n = (int)s->plant.robot.n;
+    double feedforward[CS_MAX_CABLES];
+    for (int i = 0; i < n; ++i)
+        feedforward[i] = run->broken[i] ? 0.0
+                                        : fmin(fmax(run->command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
+    return cs_pid_lengths(&s->law, &s->model, run->measured, run->measured + 6, row, run->integral,
+                          s->plant.winches.compensation, feedforward, run->held_target, run->held_target_rate,
+                          run->held_integral_rate);
+}
+
 /* The drums at rest at t = 0, at the lengths that give the plant's cables the first
- * command's tensions (saturated) at the initial pose. */
+ * command's tensions (saturated) at the initial pose: the command for the initial state
+ * the controller knows, before its first sample; its tensions are the feed-forward the
+ * drums' encoders read the first sample with. */
 static void start_winding(cs_run *run, const double *command)
 {
     const cs_plant *plant = &run->s.plant;
@@ -206,6 +237,7 @@ static void start_winding(cs_run *run, const double *command)
         const double ea = plant->winches.axial_stiffness[i];
         run->x[run->wound0 + i] = ea / (ea + u) * lengths[i];
         run->x[run->wound0 + n + i] = 0.0;
+        run->feedforward[i] = run->broken[i] ? 0.0 : u;
     }
 }
 
@@ -258,6 +290,7 @@ static int stage(void *context, int index, const double *x, double *xdot)
         if (run->broken[i]) applied[i] = 0.0;
     }
     if (run->length) {
+        if (index == 0) memcpy(run->feedforward, applied, (size_t)n * sizeof *applied);
         const int status = wind(run, mq, mqd, row, x, xdot, applied);
         if (status != CS_OK) return status;
     }
@@ -314,13 +347,20 @@ static int take_sample(cs_run *run, int64_t k)
     sample *taken = run->queue + slot;
     if (sensors->kind == CS_SENSOR_POSE) {
         for (int j = 0; j < 6; ++j) taken->q[j] = run->x[j] + sensors->pose_noise_std[j] * cs_rng_normal(&run->rng);
-    } else {
+    } else { /* encoders: of the cables' lengths, or on the drums of winches that wind length */
         double lengths[CS_MAX_CABLES];
-        cs_cable_lengths(&s->plant.robot, run->x, lengths);
+        const double *compensation = s->plant.winches.compensation;
+        if (run->length)
+            memcpy(lengths, run->x + run->wound0, (size_t)n * sizeof *lengths); /* the drums' L0 */
+        else
+            cs_cable_lengths(&s->plant.robot, run->x, lengths);
         for (int i = 0; i < n; ++i) {
             double l = lengths[i] + sensors->length_offsets[i];
             if (sensors->length_noise_std > 0.0) l += sensors->length_noise_std * cs_rng_normal(&run->rng);
             if (sensors->resolution > 0.0) l = sensors->resolution * round(l / sensors->resolution);
+            /* a drum's reading through the controller's elastic model: the cable stretched by the
+             * tension the controller last commanded, l̂ = L0 (EA_c + u)/EA_c (L0 itself without) */
+            if (run->length && compensation) l *= (compensation[i] + run->feedforward[i]) / compensation[i];
             lengths[i] = l;
         }
         if (cs_forward_kinematics(&s->model, lengths, run->fk) != CS_OK) return CS_MEASUREMENT_FAILED;
@@ -375,6 +415,15 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
         }
     }
     const int ideal = s->sensors.kind == CS_SENSOR_IDEAL;
+    if (k == 0 && run->length) { /* the drums start before the first sample: their encoders read them */
+        double first[CS_MAX_CABLES], wrench[6];
+        int64_t feasible;
+        const int status = cs_command(&s->law, &s->model, run->measured, run->measured + 6, row,
+                                      run->continuous ? run->x + 12 : run->estimate, run->known, first, wrench,
+                                      &feasible);
+        if (status != CS_OK) return status;
+        start_winding(run, first);
+    }
     if (!ideal) {
         if (k % s->sensors.period_steps == 0) {
             const int status = take_sample(run, k);
@@ -398,9 +447,10 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
                                             &run->command_feasible);
         if (status == CS_OK)
             status = cs_disturbance_hold(&s->law, &s->model, &run->observed, run->measured, run->command);
+        if (status == CS_OK && run->pid) status = sample_pid(run, row);
         if (status != CS_OK) return status;
     }
-    if (k == 0 && (run->lag || run->length)) { /* the winches start at what the controller first asks for */
+    if (k == 0 && run->lag) { /* the winches start at what the controller first asks for */
         double first[CS_MAX_CABLES], wrench[6];
         const double *command = run->command;
         if (run->continuous) {
@@ -411,10 +461,8 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
             if (status != CS_OK) return status;
             command = first;
         }
-        if (run->lag)
-            for (int i = 0; i < n; ++i)
-                run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
-        if (run->length) start_winding(run, command);
+        for (int i = 0; i < n; ++i)
+            run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
     }
     return CS_OK;
 }
@@ -434,6 +482,10 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     if (rec->clamped) rec->clamped[k] = (uint8_t)c->clamped;
     if (rec->feasible) rec->feasible[k] = (uint8_t)(c->feasible != 0);
     if (rec->disturbance) memcpy(rec->disturbance + 6 * k, run->disturbance, sizeof run->disturbance);
+    if (run->length) { /* the drums' state: L0 and L̇0 of the RK state's drum block */
+        if (rec->wound) memcpy(rec->wound + n * k, x0 + run->wound0, (size_t)n * sizeof(double));
+        if (rec->wound_rate) memcpy(rec->wound_rate + n * k, x0 + run->wound0 + n, (size_t)n * sizeof(double));
+    }
 
     double position = 0.0, orientation = 0.0;
     for (int i = 0; i < 3; ++i) {
@@ -545,6 +597,8 @@ int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_re
             status = cs_update_unrealised(&s->law, &s->model, run->measured, run->measured + 6,
                                           run->measured + 12, rows, run->command, &run->filter, run->estimate,
                                           period);
+        if (status == CS_OK && run->tick && k < s->steps && run->pid) /* a sampled PID's ∫e over the period */
+            for (int i = 0; i < (int)s->plant.robot.n; ++i) run->integral[i] += period * run->held_integral_rate[i];
         if (status != CS_OK) {
             run->failed = status;
             *failed_step = k;
