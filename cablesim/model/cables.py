@@ -31,25 +31,31 @@ and at the base τ_B = |(H, V)|. This module evaluates both without the cancella
 the differences as w → 0 (the identities asinh a − asinh b = asinh(a√(1+b²) − b√(1+a²))
 and √p − √r = (p − r)/(√p + √r)), so that w = 0 is the elastic line exactly and a
 vertical span (h = 0, H = 0) is the limit of the same expressions.
+
+The law is written once, in C (``cablesim/native/csrc/catenary.c``: the span, the
+flexibility, the Newton solve and the cable end), and called from here; the tests hold it
+to an independent Python reference (``tests/model/catenary_reference.py``) and to closed
+forms.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from cablesim import checks
 from cablesim.checks import CATENARY_SPAN_RTOL
+from cablesim.native import calls, structs
 
 __all__ = ["MODELS", "RIGID", "CableEnd", "CableModel", "cable_end", "cable_shape",
            "catenary_flexibility", "catenary_span", "solve_catenary", "unstretched_length"]
 
 MODELS = ("rigid", "elastic", "catenary")
 MAX_ITERATIONS = 60
-"""Newton steps per start of a catenary solve; a solve that needs more is not converging."""
+"""Newton steps of :func:`unstretched_length`'s solve; a solve that needs more is not converging."""
 
 
 @dataclass(frozen=True)
@@ -136,75 +142,33 @@ def models_for(value: object, n: int) -> tuple[CableModel, ...]:
 
 
 # ---------------------------------------------------------------- the catenary, in its plane
-def _asinhc(s: float) -> float:
-    """asinh(s)/s, 1 at s = 0."""
-    return 1.0 - s * s / 6.0 + 0.075 * s**4 if abs(s) < 1e-4 else math.asinh(s) / s
-
-
-def _asinh_term(H: float, V: float, L0: float, w: float) -> float:
-    """(asinh(V/H) − asinh((V − W)/H))/w, W = w L0, without cancellation; L0/√(H² + V²) at
-    w = 0. Infinite for a vertical cable folded over (H = 0 with V and V − W of opposite
-    signs)."""
-    W = w * L0
-    VA = V - W
-    if V * VA > 0 or W == 0:
-        tA, tB = math.hypot(H, VA), math.hypot(H, V)
-        if W == 0:
-            return L0 / tB if tB > 0 else math.inf
-        D = V * tA + VA * tB
-        return L0 * (2 * V - W) / D * _asinhc(W * (2 * V - W) / D)
-    if H <= 0:
-        return math.inf
-    return (math.asinh(V / H) - math.asinh(VA / H)) / w
-
-
+# The law is C's (cablesim/native/csrc/catenary.c): these are its Python faces, with the
+# failures said in the cable's terms.
 def catenary_span(H: float, V: float, L0: float, ea: float, w: float) -> tuple[float, float]:
     """(h, v), where the cable of unstretched length L0 puts its far end B relative to A
     when B's support pulls it with (H, V) (Irvine's closed form, above)."""
-    W = w * L0
-    tA, tB = math.hypot(H, V - W), math.hypot(H, V)
-    h = H * (L0 / ea + _asinh_term(H, V, L0, w))
-    v = (V * L0 - 0.5 * W * L0) / ea + (L0 * (2 * V - W) / (tA + tB) if tA + tB > 0 else 0.0)
-    return h, v
+    return calls.catenary_span(float(H), float(V), float(L0), float(ea), float(w))
 
 
 def catenary_flexibility(H: float, V: float, L0: float, ea: float, w: float) -> np.ndarray:
-    """∂(h, v)/∂(H, V) (2, 2), symmetric: the cable's compliance at B for fixed A and L0."""
-    W = w * L0
-    VA = V - W
-    tA, tB = math.hypot(H, VA), math.hypot(H, V)
-    if tA <= 0 or tB <= 0:
+    """∂(h, v)/∂(H, V) (2, 2), symmetric: the cable's compliance at B for fixed A and L0.
+    ValueError where an end carries no tension (it is undefined there)."""
+    status, flexibility = calls.catenary_flexibility(float(H), float(V), float(L0), float(ea), float(w))
+    if status != structs.STATICS["ok"]:
         raise ValueError("the cable carries no tension at one end: its flexibility is undefined")
-    g = L0 * (tB - V * (2 * V - W) / (tA + tB)) / (tA * tB)  # (V/τ_B − (V − W)/τ_A)/w
-    off = -H * L0 * (2 * V - W) / ((tA + tB) * tA * tB)
-    return np.array([[L0 / ea + _asinh_term(H, V, L0, w) - g, off], [off, L0 / ea + g]])
+    return flexibility
 
 
-def _vertical(v: float, L0: float, ea: float, w: float) -> tuple[float, float] | None:
-    """(0, V) of a vertical span (h = 0) in closed form, or None where the cable is folded
-    (an unstretched length longer than the cable can hang straight)."""
-    W = w * L0
-    if v > 0:  # B above A: the cable hangs from B, taut to A where V − W > 0
-        V = ea * (v - L0) / L0 + 0.5 * W
-        return (0.0, V) if V - W > 0 else None
-    V = ea * (v + L0) / L0 + 0.5 * W  # B below A: hangs from A, V < 0
-    return (0.0, V) if V < 0 else None
-
-
-def _starts(h: float, v: float, L0: float, ea: float, w: float) -> list[tuple[float, float]]:
-    """Starting (H, V) for Newton: the straight elastic line if it is stretched (with half
-    the weight at each end), then Peyrot and Goulois' catenary estimate (J. Struct. Div.
-    ASCE 105, 1979)."""
-    chord = math.hypot(h, v)
-    W = w * L0
-    starts = []
-    if chord > L0:
-        t = ea * (chord - L0) / L0
-        starts.append((t * h / chord, t * v / chord + 0.5 * W))
-    lam = 0.2 if L0 * L0 <= chord * chord else math.sqrt(3.0 * ((L0 * L0 - v * v) / (h * h) - 1.0))
-    lam = max(lam, 1e-6)
-    starts.append((abs(w * h / (2 * lam)), 0.5 * w * (v * math.cosh(lam) / math.sinh(lam) + L0)))
-    return starts
+def _refusal(status: int, h: float, v: float, L0: float, ea: float, w: float) -> ValueError:
+    """The error of a catenary solve that failed with C's ``status``."""
+    if status == structs.STATICS["folded"]:
+        return ValueError(f"a vertical span of {v:g} m and unstretched length {L0:g} m: the cable "
+                          "folds over (slack), its end forces are undefined")
+    if status == structs.STATICS["bad-input"]:
+        return ValueError(f"solve_catenary needs h ≥ 0, L0 > 0, EA > 0 and w > 0, all finite; got "
+                          f"h = {h:g} m, L0 = {L0:g} m, EA = {ea:g} N, w = {w:g} N/m")
+    return ValueError(f"no catenary found for a span of h = {h:g} m, v = {v:g} m with L0 = {L0:g} m, "
+                      f"EA = {ea:g} N, w = {w:g} N/m (Newton did not converge from any start)")
 
 
 def solve_catenary(h: float, v: float, L0: float, ea: float, w: float,
@@ -215,59 +179,14 @@ def solve_catenary(h: float, v: float, L0: float, ea: float, w: float,
 
     Newton on the two span equations with the symmetric flexibility as Jacobian, H kept
     positive, each step halved until the span error falls; from ``start`` (a neighbouring
-    solution), then from :func:`_starts`. A vertical span is solved in closed form. Raises
-    ValueError when no start converges, or for a vertical span the cable folds over."""
-    if not (h >= 0 and L0 > 0 and ea > 0 and w > 0):
-        raise ValueError(f"solve_catenary needs h ≥ 0, L0 > 0, EA > 0 and w > 0; got h = {h:g} m, "
-                         f"L0 = {L0:g} m, EA = {ea:g} N, w = {w:g} N/m")
-    if h == 0:
-        vertical = _vertical(v, L0, ea, w)
-        if vertical is None:
-            raise ValueError(f"a vertical span of {v:g} m and unstretched length {L0:g} m: the cable "
-                             "folds over (slack), its end forces are undefined")
-        return vertical[0], vertical[1], 0
-    tolerance = CATENARY_SPAN_RTOL * (math.hypot(h, v) + L0)
-    total = 0
-    for H, V in ([start] if start is not None else []) + _starts(h, v, L0, ea, w):
-        H, V = max(H, 1e-12 * (abs(V) + w * L0)), V
-        found, used = _newton(h, v, L0, ea, w, H, V, tolerance)
-        total += used
-        if found is not None:
-            return found[0], found[1], total
-    raise ValueError(f"no catenary found for a span of h = {h:g} m, v = {v:g} m with L0 = {L0:g} m, "
-                     f"EA = {ea:g} N, w = {w:g} N/m (Newton did not converge from any start)")
-
-
-def _newton(h: float, v: float, L0: float, ea: float, w: float, H: float, V: float,
-            tolerance: float) -> tuple[tuple[float, float] | None, int]:
-    def error(H: float, V: float) -> tuple[float, float, float]:
-        x, z = catenary_span(H, V, L0, ea, w)
-        return x - h, z - v, math.hypot(x - h, z - v)
-
-    rx, rz, norm = error(H, V)
-    for iteration in range(1, MAX_ITERATIONS + 1):
-        if norm <= tolerance:
-            return (H, V), iteration - 1
-        if not math.isfinite(norm):
-            return None, iteration
-        try:
-            (fhh, fhv), (_, fvv) = catenary_flexibility(H, V, L0, ea, w)
-        except ValueError:
-            return None, iteration
-        det = fhh * fvv - fhv * fhv
-        if not (math.isfinite(det) and det > 0):
-            return None, iteration
-        dH, dV = -(fvv * rx - fhv * rz) / det, -(fhh * rz - fhv * rx) / det
-        step = 1.0 if H + dH > 0 else 0.5 * H / -dH  # at most halve H: it stays positive
-        while step > 1e-12:
-            nx, nz, new = error(H + step * dH, V + step * dV)
-            if new < norm:
-                H, V, rx, rz, norm = H + step * dH, V + step * dV, nx, nz, new
-                break
-            step *= 0.5
-        else:
-            return ((H, V), iteration) if norm <= 1e3 * tolerance else (None, iteration)
-    return ((H, V), MAX_ITERATIONS) if norm <= tolerance else (None, MAX_ITERATIONS)
+    solution), then from the stretched elastic line and Peyrot and Goulois' estimate
+    (cs_catenary_solve). A vertical span is solved in closed form. Raises ValueError when
+    no start converges, or for a vertical span the cable folds over."""
+    args = (float(h), float(v), float(L0), float(ea), float(w))
+    status, H, V, iterations = calls.catenary_solve(*args, start)
+    if status != structs.STATICS["ok"]:
+        raise _refusal(status, *args)
+    return H, V, iterations
 
 
 # ------------------------------------------------------------------ one cable in space
@@ -278,7 +197,9 @@ class CableEnd(NamedTuple):
     cable's tangent at A; the chord for an elastic cable), ``tension_platform`` and
     ``tension_base`` the tension at A and at B (N), ``stiffness`` (3, 3) S = −∂force/∂A
     with B and L0 fixed (N/m, symmetric), ``axial`` = dᵀ S d along ``direction`` (N/m),
-    ``horizontal``, ``vertical`` the catenary's (H, V) at B (NaN for an elastic cable)."""
+    ``horizontal``, ``vertical`` the catenary's (H, V) at B (NaN for an elastic cable),
+    ``direction_base`` the unit tangent at B from B towards the cable, ``flexibility``
+    ∂(h, v)/∂(H, V) (2, 2) in the cable's plane (NaN for an elastic cable)."""
 
     force: np.ndarray
     direction: np.ndarray
@@ -288,6 +209,8 @@ class CableEnd(NamedTuple):
     axial: float
     horizontal: float
     vertical: float
+    direction_base: np.ndarray
+    flexibility: np.ndarray
 
 
 def _frame(A: np.ndarray, B: np.ndarray) -> tuple[float, float, np.ndarray]:
@@ -301,40 +224,37 @@ def _frame(A: np.ndarray, B: np.ndarray) -> tuple[float, float, np.ndarray]:
 def cable_end(model: CableModel, A: np.ndarray, B: np.ndarray, L0: float,
               start: tuple[float, float] | None = None) -> CableEnd:
     """The cable of ``model`` and unstretched length L0 (m) from A to B (world, m) at rest:
-    its force on the platform, tensions and end stiffness (:class:`CableEnd`). A catenary
-    starts its solve from ``start`` (H, V) if given. Raises ValueError for a rigid cable
-    (its tension is not a function of its length), L0 ≤ 0, or a catenary with no solution."""
+    its force on the platform, tensions and end stiffness (:class:`CableEnd`, C's
+    cs_solve_cable_end). A catenary starts its solve from ``start`` (H, V) if given. Raises
+    ValueError for a rigid cable (its tension is not a function of its length), L0 ≤ 0, or
+    a catenary with no solution."""
     if model.rigid:
         raise ValueError("a rigid cable's tension is not a function of its length: give the cable "
                          "an elastic or catenary model")
     if not L0 > 0:
         raise ValueError(f"the unstretched length must be positive, got {L0:g} m")
-    ea, w = model.axial_stiffness, model.weight_per_metre
-    d = B - A
-    length = float(np.linalg.norm(d))
-    if not length > 0:
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    if not float(np.linalg.norm(B - A)) > 0:
         raise ValueError(f"the cable's ends coincide at {np.round(A, 6).tolist()}: no direction")
-    if model.kind == "elastic" or w == 0:
-        e = d / length
-        stretched = length > L0
-        t = ea * (length - L0) / L0 if stretched else 0.0
-        k = ea / L0 if stretched else 0.0
-        S = k * np.outer(e, e) + (t / length) * (np.eye(3) - np.outer(e, e))
-        return CableEnd(t * e, e, t, t, S, k, math.nan, math.nan)
-    h, v, hh = _frame(A, B)
-    H, V, _ = solve_catenary(h, v, L0, ea, w, start)
-    VA = V - w * L0
-    tA = math.hypot(H, VA)
-    flex = catenary_flexibility(H, V, L0, ea, w)
-    G = np.linalg.inv(flex)
-    plane = np.column_stack([hh, [0.0, 0.0, 1.0]])
-    lateral = H / h if h > 0 else 1.0 / flex[0, 0]
-    horizontal = np.diag([1.0, 1.0, 0.0]) - np.outer(hh, hh)
-    S = plane @ G @ plane.T + lateral * horizontal
-    S = 0.5 * (S + S.T)
-    force = H * hh + np.array([0.0, 0.0, VA])
-    direction = force / tA
-    return CableEnd(force, direction, tA, math.hypot(H, V), S, float(direction @ S @ direction), H, V)
+    ea, w = model.axial_stiffness, _weight(model)
+    status, end = calls.cable_end(ea, w, A, B, float(L0), start)
+    if status != structs.STATICS["ok"]:
+        h, v, _ = _frame(A, B)
+        raise _refusal(status, h, v, float(L0), ea, w)
+    return end_of(end)
+
+
+def _weight(model: CableModel) -> float:
+    """w as C takes it: 0 for the elastic line."""
+    return model.weight_per_metre if model.kind == "catenary" else 0.0
+
+
+def end_of(end: object) -> CableEnd:
+    """A :class:`CableEnd` from C's cs_cable_end."""
+    e: Any = end
+    return CableEnd(np.array(e.force), np.array(e.direction), e.tension_platform, e.tension_base,
+                    np.array(e.stiffness).reshape(3, 3), e.axial, e.horizontal, e.vertical,
+                    np.array(e.direction_base), np.array(e.flexibility).reshape(2, 2))
 
 
 def unstretched_length(model: CableModel, A: np.ndarray, B: np.ndarray, tension: float) -> float:

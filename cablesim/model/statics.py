@@ -42,10 +42,10 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
-from cablesim.checks import EQUILIBRIUM_WRENCH_RTOL, STATIONARY_STEP_RTOL
 from cablesim.generated import kinematics as _kin
-from cablesim.model.cables import CableEnd, cable_end, cable_shape, unstretched_length
+from cablesim.model.cables import CableEnd, cable_end, cable_shape, end_of, unstretched_length
 from cablesim.model.robot import CableRobot
+from cablesim.native import calls, structs
 from cablesim.tensions.distribute import distribute_tensions
 
 __all__ = ["Equilibrium", "Holding", "Modes", "StaticAnalysis", "Stiffness", "cable_ends", "cable_shapes",
@@ -53,7 +53,8 @@ __all__ = ["Equilibrium", "Holding", "Modes", "StaticAnalysis", "Stiffness", "ca
            "static_analysis", "stiffness_matrix", "unstretched_lengths", "vibration_modes"]
 
 MAX_ITERATIONS = 50
-"""Newton steps of an equilibrium solve."""
+"""Newton steps of :func:`holding_lengths`' fixed point (the equilibrium's are C's,
+CS_EQUILIBRIUM_MAX_ITERATIONS)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,13 +130,12 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 class _Pose:
-    """R, P and ∂P/∂θk at one pose, and the Jacobian and turning terms of a body point."""
+    """R and P at one pose, and a body point's world position and Jacobian."""
 
     def __init__(self, q: np.ndarray) -> None:
         self.q = q
         self.R = _kin.rotation_matrix(q)
         self.P = _kin.euler_rate_matrix(q)
-        self.dP = [_kin.euler_rate_matrix_dot(q, np.eye(6)[3 + k]) for k in range(3)]
 
     def point(self, a: np.ndarray) -> np.ndarray:
         return self.q[:3] + self.R @ a
@@ -143,16 +143,6 @@ class _Pose:
     def jacobian(self, a: np.ndarray) -> np.ndarray:
         """∂(p + R a)/∂q (3, 6) = [I₃ | −R [a]× P]."""
         return np.hstack([np.eye(3), -self.R @ _skew(a) @ self.P])
-
-    def turning(self, a: np.ndarray, f: np.ndarray) -> np.ndarray:
-        """∂(Jᵀ f)/∂q at fixed f (6, 6): only its angle block, from the lever a turning with the
-        platform. With Jθᵀ f = Pᵀ (a × Rᵀ f) and ∂R/∂θk = R [P eₖ]×."""
-        fb = self.R.T @ f
-        moment = np.cross(a, fb)
-        out = np.zeros((6, 6))
-        for k in range(3):
-            out[3:, 3 + k] = self.dP[k].T @ moment - self.P.T @ np.cross(a, np.cross(self.P[:, k], fb))
-        return out
 
 
 def require_models(robot: CableRobot) -> None:
@@ -179,43 +169,50 @@ def _lengths(robot: CableRobot, lengths: ArrayLike) -> np.ndarray:
     return values
 
 
-def _ends(robot: CableRobot, pose: _Pose, lengths: np.ndarray,
-          starts: tuple[CableEnd, ...] | None = None) -> tuple[CableEnd, ...]:
+def _ends(robot: CableRobot, pose: _Pose, lengths: np.ndarray) -> tuple[CableEnd, ...]:
     ends = []
     for i, (model, a, b) in enumerate(zip(robot.cable_models, robot.platform_anchors,
                                           robot.base_anchors, strict=True)):
-        start = None
-        if starts is not None and math.isfinite(starts[i].horizontal):
-            start = (starts[i].horizontal, starts[i].vertical)
         try:
-            ends.append(cable_end(model, pose.point(a), b, float(lengths[i]), start))
+            ends.append(cable_end(model, pose.point(a), b, float(lengths[i])))
         except ValueError as error:
             raise ValueError(f"cable {i}: {error}") from None
     return tuple(ends)
 
 
-def _weight(robot: CableRobot) -> np.ndarray:
-    return np.array([0.0, 0.0, -robot.params[0] * robot.gravity])
+def _statics(robot: CableRobot) -> calls.StaticsStruct:
+    """C's cs_statics of the robot: its cables' EA and w (0 for an elastic line), its mass and
+    centre of mass."""
+    models = robot.cable_models
+    return calls.StaticsStruct(robot, [m.axial_stiffness for m in models],
+                               [m.weight_per_metre if m.kind == "catenary" else 0.0 for m in models],
+                               float(robot.params[0]), robot.center_of_mass)
 
 
-def _evaluate(robot: CableRobot, q: np.ndarray, lengths: np.ndarray,
-              starts: tuple[CableEnd, ...] | None = None) -> Stiffness:
-    pose = _Pose(q)
-    ends = _ends(robot, pose, lengths, starts)
-    wrench = np.zeros(6)
-    total = np.zeros((6, 6))
-    elastic = np.zeros((6, 6))
-    for a, end in zip(robot.platform_anchors, ends, strict=True):
-        J = pose.jacobian(a)
-        wrench += J.T @ end.force
-        total += J.T @ end.stiffness @ J - pose.turning(a, end.force)
-        column = J.T @ end.direction
-        elastic += end.axial * np.outer(column, column)
-    c = robot.center_of_mass
-    weight = _weight(robot)
-    wrench += pose.jacobian(c).T @ weight
-    total -= pose.turning(c, weight)
-    return Stiffness(total, elastic, total - elastic, wrench, ends)
+def _starts(ends: tuple[CableEnd, ...] | None) -> np.ndarray | None:
+    """(n, 2) the catenaries' (H, V) of ``ends`` to start from (NaN: none)."""
+    return None if ends is None else np.array([[e.horizontal, e.vertical] for e in ends])
+
+
+def _cable_failure(robot: CableRobot, q: np.ndarray, lengths: np.ndarray, cable: int) -> ValueError:
+    """The error of C's statics failing at ``cable``: the cable's own, in its terms."""
+    if cable < 0:
+        return ValueError(f"q = {np.round(q, 6).tolist()} is at gimbal lock or not finite")
+    try:
+        cable_end(robot.cable_models[cable], _Pose(q).point(robot.platform_anchors[cable]),
+                  robot.base_anchors[cable], float(lengths[cable]))
+    except ValueError as error:
+        return ValueError(f"cable {cable}: {error}")
+    return ValueError(f"cable {cable}: no catenary found from its neighbouring solution at q = "
+                      f"{np.round(q, 6).tolist()}")
+
+
+def _evaluate(robot: CableRobot, q: np.ndarray, lengths: np.ndarray) -> Stiffness:
+    """The stiffness, wrench and cable ends at q (C's cs_platform_statics)."""
+    status, cable, ends, wrench, total, elastic = _statics(robot).platform(q, lengths)
+    if status != structs.STATICS["ok"]:
+        raise _cable_failure(robot, q, lengths, cable)
+    return Stiffness(total, elastic, total - elastic, wrench, tuple(end_of(e) for e in ends))
 
 
 # ------------------------------------------------------------------ the public calls
@@ -359,62 +356,32 @@ def holding_lengths(robot: CableRobot, q: ArrayLike) -> Holding:
                      "the cables sag too much for the tensions their directions need")
 
 
-def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike) -> Equilibrium:
-    """The static equilibrium pose of the platform on its cables of unstretched ``lengths``
-    (n,) under its weight: Newton on the six equations Q_cables(q) + Q_weight(q) = 0 with the
-    stiffness matrix as Jacobian (q ← q + K_s⁻¹ Q), each step halved until |Q| falls, from
-    ``start`` (the rigid pose is a good one).
+def equilibrium(robot: CableRobot, lengths: ArrayLike, start: ArrayLike,
+                previous: Equilibrium | None = None) -> Equilibrium:
+    """Forward kinematics with sag: the static equilibrium pose of the platform on its cables
+    of unstretched ``lengths`` (n,) under its weight, by Newton on the six equations
+    Q_cables(q) + Q_weight(q) = 0 with the stiffness matrix as Jacobian (q ← q + K_s⁻¹ Q),
+    each step halved until |Q| falls, from ``start`` (the rigid pose is a good one, a
+    previous pose a better one); the catenaries' first solves start from ``previous``'s (a
+    neighbouring equilibrium) if given. In C (cs_equilibrium).
 
-    Converged when |Q| ≤ EQUILIBRIUM_WRENCH_RTOL (m g + the largest cable tension); the
-    equilibrium found is the one the start leads to (a platform can have several). Raises
-    ValueError when Newton stalls or runs out of steps, with the residual reached."""
+    Converged when |Q| ≤ EQUILIBRIUM_WRENCH_RTOL (m g + the largest cable tension), or at 10³
+    times that plus the rounding of the lengths (64 ε Σ EA: a very stiff cable's force is
+    known only to EA ε) where Newton can lower |Q| no further; the equilibrium found is the
+    one the start leads to (a platform can have several). Raises ValueError when Newton
+    stalls or runs out of steps, with the residual reached, or names a cable with no
+    solution at the start."""
     require_models(robot)
-    q = _pose(start).copy()
+    q0 = _pose(start)
     L0 = _lengths(robot, lengths)
-    state = _evaluate(robot, q, L0)
-    weight = robot.params[0] * robot.gravity
-    # A length is known to a relative ε, so a cable's force only to ~ EA·ε: very stiff cables
-    # (EA ≫ tension/ε·RTOL) cannot reach the relative tolerance on the net force
-    rounding = 64 * np.finfo(float).eps * sum(m.axial_stiffness for m in robot.cable_models)
-    for iteration in range(MAX_ITERATIONS + 1):
-        norm = float(np.linalg.norm(state.wrench))
-        scale = weight + max(e.tension_platform for e in state.ends)
-        if norm <= EQUILIBRIUM_WRENCH_RTOL * scale:
-            return Equilibrium(q, state.ends, iteration, norm)
-        if iteration == MAX_ITERATIONS:
-            break
-        try:
-            step = np.linalg.solve(state.total, state.wrench)
-        except np.linalg.LinAlgError:
-            step = np.linalg.lstsq(state.total, state.wrench, rcond=None)[0]
-        if not np.all(np.isfinite(step)):
-            break
-        factor = 1.0
-        while factor > 1e-10:
-            trial = q + factor * step
-            try:
-                if abs(math.cos(trial[4])) < checks.EULER_SINGULARITY_COS:
-                    raise ValueError("gimbal lock")
-                candidate = _evaluate(robot, trial, L0, state.ends)
-            except ValueError:
-                factor *= 0.5
-                continue
-            if np.linalg.norm(candidate.wrench) < norm:
-                q, state = trial, candidate
-                break
-            factor *= 0.5
-        else:  # no step lowers the net force: done if it is at rounding level
-            if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale + rounding:
-                return Equilibrium(q, state.ends, iteration, norm)
-            break
-        if float(np.max(np.abs(factor * step))) <= STATIONARY_STEP_RTOL * (1 + float(np.max(np.abs(q)))):
-            norm = float(np.linalg.norm(state.wrench))
-            if norm <= 1e3 * EQUILIBRIUM_WRENCH_RTOL * scale + rounding:  # stationary at rounding level
-                return Equilibrium(q, state.ends, iteration + 1, norm)
-            break
-    first = np.round(_pose(start), 6).tolist()
-    raise ValueError(f"no static equilibrium found from q = {first}: Newton stopped at q = "
-                     f"{np.round(q, 6).tolist()} with a net force of {np.linalg.norm(state.wrench):.3g} "
+    status, q, ends, iterations, residual, cable = _statics(robot).equilibrium(
+        L0, q0, None if previous is None else _starts(previous.ends))
+    if status == structs.STATICS["ok"]:
+        return Equilibrium(q, tuple(end_of(e) for e in ends), iterations, residual)
+    if status != structs.STATICS["no-equilibrium"]:
+        raise _cable_failure(robot, q0, L0, cable)
+    raise ValueError(f"no static equilibrium found from q = {np.round(q0, 6).tolist()}: Newton stopped at "
+                     f"q = {np.round(q, 6).tolist()} with a net force of {residual:.3g} "
                      "(N, N·m); the cables may be too long to hold the platform, or the start too far")
 
 

@@ -597,3 +597,93 @@ class Run:
         values = {name: getattr(self._summary, name) for name, *_ in structs.Summary._fields_}
         return {name: list(value) if isinstance(value, ctypes.Array) else value
                 for name, value in values.items()}
+
+
+# ------------------------------------------------------------ cables as they are: statics
+def catenary_span(H: float, V: float, L0: float, ea: float, w: float) -> tuple[float, float]:
+    """cs_catenary_span: Irvine's span (h, v) (m) of a cable whose far end's support pulls
+    it with (H, V) (N)."""
+    span = (ctypes.c_double * 2)()
+    lib().cs_catenary_span(H, V, L0, ea, w, ctypes.addressof(span))
+    return span[0], span[1]
+
+
+def catenary_flexibility(H: float, V: float, L0: float, ea: float, w: float) -> tuple[int, np.ndarray]:
+    """cs_catenary_flexibility: (status, ∂(h, v)/∂(H, V) (2, 2))."""
+    flexibility = np.zeros((2, 2))
+    status = lib().cs_catenary_flexibility(H, V, L0, ea, w, flexibility.ctypes.data)
+    return status, flexibility
+
+
+def catenary_solve(h: float, v: float, L0: float, ea: float, w: float,
+                   start: tuple[float, float] | None = None) -> tuple[int, float, float, int]:
+    """cs_catenary_solve: (status, H, V, Newton steps) of a catenary spanning (h, v) (m),
+    from ``start`` (H, V) if given."""
+    force = (ctypes.c_double * 2)()
+    first = None if start is None else ctypes.addressof((ctypes.c_double * 2)(*start))
+    iterations = ctypes.c_int64()
+    status = lib().cs_catenary_solve(h, v, L0, ea, w, first, ctypes.addressof(force),
+                                     ctypes.byref(iterations))
+    return status, force[0], force[1], int(iterations.value)
+
+
+def cable_end(ea: float, w: float, a: ArrayLike, b: ArrayLike, L0: float,
+              start: tuple[float, float] | None = None) -> tuple[int, structs.CableEnd]:
+    """cs_solve_cable_end: (status, the cs_cable_end) of a cable of EA (N) and weight w (N/m,
+    0: the elastic line) and unstretched length L0 (m) from a to b (3,) (world, m)."""
+    A, B = _array("a", a, (3,)), _array("b", b, (3,))
+    first = None if start is None else ctypes.addressof((ctypes.c_double * 2)(*start))
+    end = structs.CableEnd()
+    status = lib().cs_solve_cable_end(ea, w, A.ctypes.data, B.ctypes.data, L0, first, ctypes.byref(end))
+    return status, end
+
+
+class StaticsStruct(_Held):
+    """cs_statics: a robot's platform of ``mass`` (kg) with its centre of mass ``centre``
+    (3,) (body frame, m) hanging on cables of EA ``axial_stiffness`` (n,) (N) and weight
+    ``weight_per_metre`` (n,) (N/m, 0 for an elastic line)."""
+
+    def __init__(self, robot: RobotFields, axial_stiffness: ArrayLike, weight_per_metre: ArrayLike,
+                 mass: float, centre: ArrayLike) -> None:
+        super().__init__(structs.Statics())
+        self.robot = RobotStruct(robot)
+        n = self.n_cables = self.robot.n_cables
+        s = self.struct
+        s.robot = self.robot.struct
+        s.axial_stiffness = self.hold(_array("axial_stiffness", axial_stiffness, (n,)))
+        s.weight_per_metre = self.hold(_array("weight_per_metre", weight_per_metre, (n,)))
+        s.mass = float(mass)
+        s.centre[:] = _array("centre", centre, (3,))
+
+    def _starts(self, starts: ArrayLike | None) -> np.ndarray | None:
+        return None if starts is None else _array("starts", starts, (self.n_cables, 2))
+
+    def platform(self, q: ArrayLike, lengths: ArrayLike, starts: ArrayLike | None = None
+                 ) -> tuple[int, int, Any, np.ndarray, np.ndarray, np.ndarray]:
+        """cs_platform_statics: (status, the failing cable or −1, the n cs_cable_end, the net
+        generalised force (6,), the stiffness K_s (6, 6) and its elastic part (6, 6)) at pose q
+        (6,) on unstretched ``lengths`` (n,), catenaries started from ``starts`` (n, 2) (H, V)."""
+        n = self.n_cables
+        pose, L0, first = _array("q", q, (6,)), _array("lengths", lengths, (n,)), self._starts(starts)
+        ends = (structs.CableEnd * n)()
+        wrench, total, elastic = np.zeros(6), np.zeros((6, 6)), np.zeros((6, 6))
+        cable = ctypes.c_int64()
+        status = lib().cs_platform_statics(ctypes.byref(self.struct), pose.ctypes.data, L0.ctypes.data,
+                                           _pointer(first), ctypes.addressof(ends), wrench.ctypes.data,
+                                           total.ctypes.data, elastic.ctypes.data, ctypes.byref(cable))
+        return status, int(cable.value), ends, wrench, total, elastic
+
+    def equilibrium(self, lengths: ArrayLike, start: ArrayLike, starts: ArrayLike | None = None
+                    ) -> tuple[int, np.ndarray, Any, int, float, int]:
+        """cs_equilibrium: (status, the pose reached (6,), its n cs_cable_end, Newton steps,
+        the net force left, the failing cable or −1) for unstretched ``lengths`` (n,) from the
+        pose ``start`` (6,), catenaries first started from ``starts`` (n, 2) (H, V)."""
+        n = self.n_cables
+        L0, first = _array("lengths", lengths, (n,)), self._starts(starts)
+        q = _array("start", start, (6,)).copy()  # for C to overwrite
+        ends = (structs.CableEnd * n)()
+        iterations, residual, cable = ctypes.c_int64(), ctypes.c_double(), ctypes.c_int64()
+        status = lib().cs_equilibrium(ctypes.byref(self.struct), L0.ctypes.data, _pointer(first),
+                                      q.ctypes.data, ctypes.addressof(ends), ctypes.byref(iterations),
+                                      ctypes.byref(residual), ctypes.byref(cable))
+        return status, q, ends, int(iterations.value), float(residual.value), int(cable.value)

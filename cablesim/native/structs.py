@@ -35,6 +35,10 @@ SENSORS = {"ideal": 0, "pose": 1, "encoders": 2}
 ESTIMATORS = {"observer": 0, "plant": 1}
 EVENTS = {"payload": 0, "wrench": 1, "cable-break": 2}
 CONTROLS = {"tension": 0, "length": 1}  # what a winch controls (cs_winches)
+# What the statics of cables return (cs_solve_cable_end, cs_equilibrium)
+STATICS = {"ok": 0, "bad-input": 1, "folded": 2, "unsolved": 3, "no-equilibrium": 4}
+CATENARY_MAX_ITERATIONS = 60  # CS_CATENARY_MAX_ITERATIONS: Newton steps per start of a catenary solve
+EQUILIBRIUM_MAX_ITERATIONS = 50  # CS_EQUILIBRIUM_MAX_ITERATIONS: Newton steps of an equilibrium solve
 NEVER = 2**62  # a step no run reaches
 
 
@@ -120,10 +124,22 @@ class Summary(ctypes.Structure):
                 ("stop_index", c_int64), ("stop_value", c_double), ("violations", c_int64)]
 
 
+class CableEnd(ctypes.Structure):
+    _fields_ = [("force", _array(3)), ("direction", _array(3)), ("direction_base", _array(3)),
+                ("tension_platform", c_double), ("tension_base", c_double), ("stiffness", _array(9)),
+                ("axial", c_double), ("horizontal", c_double), ("vertical", c_double),
+                ("flexibility", _array(4)), ("iterations", c_int64)]
+
+
+class Statics(ctypes.Structure):
+    _fields_ = [("robot", Robot), ("axial_stiffness", c_void_p), ("weight_per_metre", c_void_p),
+                ("mass", c_double), ("centre", _array(3))]
+
+
 STRUCTS: dict[str, type[ctypes.Structure]] = {
     "cs_robot": Robot, "cs_law": Law, "cs_filter": Filter, "cs_winches": Winches, "cs_plant": Plant,
     "cs_sensors": Sensors, "cs_event": Event, "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary,
-    "cs_limits": Limits}
+    "cs_limits": Limits, "cs_cable_end": CableEnd, "cs_statics": Statics}
 
 _P = c_void_p  # an array's data
 _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
@@ -149,6 +165,14 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_normal_numbers": (None, [c_uint64, c_int64, _P]),
     "cs_elastic_tensions": (c_int, [POINTER(Plant), _P, _P, _P, _P, _P, _P]),
     "cs_pid_lengths": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P, _P, _P]),
+    "cs_catenary_span": (None, [c_double, c_double, c_double, c_double, c_double, _P]),
+    "cs_catenary_flexibility": (c_int, [c_double, c_double, c_double, c_double, c_double, _P]),
+    "cs_catenary_solve": (c_int, [c_double, c_double, c_double, c_double, c_double, _P, _P,
+                                  POINTER(c_int64)]),
+    "cs_solve_cable_end": (c_int, [c_double, c_double, _P, _P, c_double, _P, POINTER(CableEnd)]),
+    "cs_platform_statics": (c_int, [POINTER(Statics), _P, _P, _P, _P, _P, _P, _P, POINTER(c_int64)]),
+    "cs_equilibrium": (c_int, [POINTER(Statics), _P, _P, _P, _P, POINTER(c_int64), POINTER(c_double),
+                               POINTER(c_int64)]),
     "cs_run_new": (c_void_p, [POINTER(Setup)]),
     "cs_run_free": (None, [c_void_p]),
     "cs_run_steps": (c_int, [c_void_p, c_int64, _P, POINTER(Record), POINTER(Summary), _P]),
@@ -209,6 +233,12 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_EXACT_CONDITION_LIMIT": (checks.EXACT_CONDITION_LIMIT, "cablesim.checks.EXACT_CONDITION_LIMIT"),
         "CS_STATIONARY_STEP_RTOL": (checks.STATIONARY_STEP_RTOL, "cablesim.checks.STATIONARY_STEP_RTOL"),
         "CS_REDUCED_COST_RTOL": (checks.REDUCED_COST_RTOL, "cablesim.checks.REDUCED_COST_RTOL"),
+        "CS_CATENARY_SPAN_RTOL": (checks.CATENARY_SPAN_RTOL, "cablesim.checks.CATENARY_SPAN_RTOL"),
+        "CS_EQUILIBRIUM_WRENCH_RTOL": (checks.EQUILIBRIUM_WRENCH_RTOL,
+                                       "cablesim.checks.EQUILIBRIUM_WRENCH_RTOL"),
+        "CS_CATENARY_MAX_ITERATIONS": (CATENARY_MAX_ITERATIONS, f"{here}.CATENARY_MAX_ITERATIONS"),
+        "CS_EQUILIBRIUM_MAX_ITERATIONS": (EQUILIBRIUM_MAX_ITERATIONS, f"{here}.EQUILIBRIUM_MAX_ITERATIONS"),
+        **_c_enum("STATICS_", STATICS, f"{here}.STATICS"),
         **_c_enum("", LAWS, f"{here}.LAWS"),
         **_c_enum("MODIFICATION_", MODIFICATIONS, f"{here}.MODIFICATIONS"),
         **_c_enum("SATURATION_", SATURATIONS, f"{here}.SATURATIONS"),

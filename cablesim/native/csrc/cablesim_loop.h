@@ -428,6 +428,87 @@ void cs_run_free(cs_run *run);
 int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_record *record,
                  cs_summary *summary, int64_t *failed_step);
 
+/* ------------------------------------------------ cables as they are: statics (docs/cables.md) */
+#define CS_CATENARY_SPAN_RTOL 1e-13      /* a catenary meets its span within this × (chord + L0) */
+#define CS_CATENARY_MAX_ITERATIONS 60    /* Newton steps per start of a catenary solve */
+#define CS_EQUILIBRIUM_WRENCH_RTOL 1e-10 /* an equilibrium's net force within this × (m g + max τ_A) */
+#define CS_EQUILIBRIUM_MAX_ITERATIONS 50 /* Newton steps of an equilibrium solve */
+
+/* What the statics return: a cable's end found, bad input (L0, EA or the chord not positive,
+ * w < 0, a non-finite value, a start at gimbal lock), a vertical span the cable folds over
+ * (slack: its end forces are undefined), a span Newton reaches from no start, and no
+ * equilibrium found for the platform. */
+enum { CS_STATICS_OK = 0, CS_STATICS_BAD_INPUT = 1, CS_STATICS_FOLDED = 2, CS_STATICS_UNSOLVED = 3,
+       CS_STATICS_NO_EQUILIBRIUM = 4 };
+
+/* One cable of unstretched length L0 from A to B at rest (cs_cable_end). */
+typedef struct {
+    double force[3];                 /* on the platform at A, world frame, N */
+    double direction[3];             /* its unit vector: the cable's tangent at A, towards the cable */
+    double direction_base[3];        /* the unit tangent at B, from B towards the cable */
+    double tension_platform;         /* τ_A, N */
+    double tension_base;             /* τ_B, N: τ_A plus the hanging weight's share */
+    double stiffness[9];             /* S = −∂force/∂A at fixed B and L0, N/m, symmetric */
+    double axial;                    /* dᵀ S d along direction, N/m */
+    double horizontal, vertical;     /* (H, V), the force of B's support on the cable; NaN: elastic line */
+    double flexibility[4];           /* ∂(h, v)/∂(H, V) (2 × 2, symmetric), m/N; NaN: elastic line */
+    int64_t iterations;              /* Newton steps of the catenary solve */
+} cs_cable_end;
+
+/* The platform hanging on elastic or catenary cables (every cable one of them). */
+typedef struct {
+    cs_robot robot;                  /* geometry and gravity (its tensions and method unused) */
+    const double *axial_stiffness;   /* (n,) EA, N */
+    const double *weight_per_metre;  /* (n,) w, N/m; 0: the elastic line */
+    double mass;                     /* m, kg: the weight m g acts at the centre of mass */
+    double centre[3];                /* the centre of mass, body frame, from the pose's reference point */
+} cs_statics;
+
+/* Irvine's span (h, v) of a cable of unstretched length L0 (m), axial stiffness EA (N) and
+ * weight w (N/m, ≥ 0) whose far end B's support pulls it with (H, V) (N). */
+void cs_catenary_span(double H, double V, double L0, double ea, double w, double span[2]);
+
+/* ∂(h, v)/∂(H, V) (2 × 2 row-major, symmetric): CS_STATICS_OK, or CS_STATICS_BAD_INPUT where an
+ * end carries no tension (undefined there). */
+int cs_catenary_flexibility(double H, double V, double L0, double ea, double w, double flexibility[4]);
+
+/* The end force (H, V) at B of a catenary (w > 0) whose ends are (h ≥ 0, v) apart: Newton on
+ * the two span equations with the flexibility as Jacobian, H kept positive, each step halved
+ * until the span error falls, from `start` (2, a neighbouring solution; NULL or NaN: none),
+ * then the stretched elastic line (where the chord exceeds L0) and Peyrot and Goulois'
+ * estimate, until one meets the span within CS_CATENARY_SPAN_RTOL (chord + L0); a vertical
+ * span in closed form. Returns CS_STATICS_OK, _BAD_INPUT, _FOLDED (vertical and slack) or
+ * _UNSOLVED (no start converged); *iterations the Newton steps taken over all starts. */
+int cs_catenary_solve(double h, double v, double L0, double ea, double w, const double *start, double force[2],
+                      int64_t *iterations);
+
+/* The cable of EA and w (0: the elastic line along the chord, pulling only while stretched)
+ * and unstretched length L0 from a to b (world, m) at rest: *end (cs_cable_end), a
+ * catenary solved from `start` (H, V) if given (NULL: none). Returns as cs_catenary_solve. */
+int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3], double L0, const double *start,
+                 cs_cable_end *end);
+
+/* The platform at pose q on cables of unstretched lengths L0 (n): each cable's end (n;
+ * starts (n, 2) each catenary's (H, V) to start from, NULL: none), the net generalised force
+ * Q = Σ Jᵢᵀ fᵢ + J_cᵀ (−m g ẑ) (6, q-coordinates: Jᵢ = [I₃ | −R [aᵢ]× P]) and the stiffness
+ * K_s = −∂Q/∂q at fixed L0 (6 × 6) with its elastic part Σ kᵢ (Jᵢᵀdᵢ)(Jᵢᵀdᵢ)ᵀ (may be NULL).
+ * Returns CS_STATICS_OK or the first failing cable's code, its index in *cable. */
+int cs_platform_statics(const cs_statics *statics, const double q[6], const double *lengths,
+                        const double *starts, cs_cable_end *ends, double wrench[6], double stiffness[36],
+                        double elastic[36], int64_t *cable);
+
+/* Forward kinematics with sag: the static equilibrium pose q for wound lengths L0 (n), by
+ * Newton on Q(q) = 0 with K_s as Jacobian, each step halved until |Q| falls, from q (a
+ * previous pose: warm) and starts (n, 2, or NULL) for the catenaries' first solve; each
+ * trial pose solves its catenaries from the last accepted ones. Converged at |Q| ≤
+ * CS_EQUILIBRIUM_WRENCH_RTOL (m g + max τ_A), or at 10³ times that plus the rounding of
+ * the lengths (64 ε Σ EA) where no step lowers |Q| or the step is stationary
+ * (CS_STATIONARY_STEP_RTOL). Returns CS_STATICS_OK with q, ends (n) there, or a cable's
+ * code (*cable its index, −1 for a start at gimbal lock) or CS_STATICS_NO_EQUILIBRIUM with
+ * q the last iterate; *iterations Newton steps, *residual |Q| (N, N·m) there. */
+int cs_equilibrium(const cs_statics *statics, const double *lengths, const double *starts, double q[6],
+                   cs_cable_end *ends, int64_t *iterations, double *residual, int64_t *cable);
+
 #ifdef __cplusplus
 }
 #endif

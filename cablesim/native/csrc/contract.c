@@ -29,6 +29,10 @@ static const struct {
     CONSTANT(CS_OK), CONSTANT(CS_NOT_FINITE), CONSTANT(CS_TOO_FAR), CONSTANT(CS_GIMBAL_LOCK),
     CONSTANT(CS_STRUCTURE_SINGULAR), CONSTANT(CS_ESTIMATE_SINGULAR), CONSTANT(CS_MEASUREMENT_FAILED),
     CONSTANT(CS_LEFT_FRAME), CONSTANT(CS_CABLE_LENGTH), CONSTANT(CS_ORIENTATION_DIVERGED),
+    CONSTANT(CS_CATENARY_SPAN_RTOL), CONSTANT(CS_CATENARY_MAX_ITERATIONS), CONSTANT(CS_EQUILIBRIUM_WRENCH_RTOL),
+    CONSTANT(CS_EQUILIBRIUM_MAX_ITERATIONS),
+    CONSTANT(CS_STATICS_OK), CONSTANT(CS_STATICS_BAD_INPUT), CONSTANT(CS_STATICS_FOLDED),
+    CONSTANT(CS_STATICS_UNSOLVED), CONSTANT(CS_STATICS_NO_EQUILIBRIUM),
 };
 
 #define SIZE(type) {#type, sizeof(type)}
@@ -90,6 +94,15 @@ static const struct {
     FIELD(cs_summary, clamped_steps), FIELD(cs_summary, infeasible_steps), FIELD(cs_summary, frozen_steps),
     FIELD(cs_summary, final_estimate), FIELD(cs_summary, stop_code), FIELD(cs_summary, stop_step),
     FIELD(cs_summary, stop_index), FIELD(cs_summary, stop_value), FIELD(cs_summary, violations),
+
+    SIZE(cs_cable_end), FIELD(cs_cable_end, force), FIELD(cs_cable_end, direction),
+    FIELD(cs_cable_end, direction_base), FIELD(cs_cable_end, tension_platform),
+    FIELD(cs_cable_end, tension_base), FIELD(cs_cable_end, stiffness), FIELD(cs_cable_end, axial),
+    FIELD(cs_cable_end, horizontal), FIELD(cs_cable_end, vertical), FIELD(cs_cable_end, flexibility),
+    FIELD(cs_cable_end, iterations),
+
+    SIZE(cs_statics), FIELD(cs_statics, robot), FIELD(cs_statics, axial_stiffness),
+    FIELD(cs_statics, weight_per_metre), FIELD(cs_statics, mass), FIELD(cs_statics, centre),
 };
 
 size_t cs_constants(const char **names, double *values, size_t capacity)
