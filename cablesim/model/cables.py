@@ -34,7 +34,7 @@ vertical span (h = 0, H = 0) is the limit of the same expressions.
 
 The law is written once, in C (``cablesim/native/csrc/catenary.c``: the span, the
 flexibility, the Newton solve and the cable end), and called from here; the tests hold it
-to an independent Python reference (``tests/model/catenary_reference.py``) and to closed
+to an independent Python reference (``tests/catenary_reference.py``) and to closed
 forms.
 """
 

@@ -1,7 +1,7 @@
 /* One cable between its platform anchor A and its base point B at rest: Irvine's elastic
  * catenary (H. M. Irvine, Cable Structures, MIT Press 1981, §2.2) and, for w = 0, the
  * elastic line (docs/cables.md, "The equations"). This file is the law; cablesim's Python
- * calls it (cablesim/model/cables.py) and tests/model/catenary_reference.py is the
+ * calls it (cablesim/model/cables.py) and tests/catenary_reference.py is the
  * independent Python reference the tests hold it to.
  *
  * In the cable's vertical plane A is the origin, x horizontal towards B, z up, B at (h, v).
@@ -146,7 +146,7 @@ int cs_catenary_solve(double h, double v, double L0, double ea, double w, const 
     double lambda = L0 * L0 <= chord * chord ? 0.2 : sqrt(3.0 * ((L0 * L0 - v * v) / (h * h) - 1.0));
     lambda = fmax(lambda, 1e-6);
     starts[count][0] = fabs(w * h / (2 * lambda));
-    starts[count++][1] = 0.5 * w * (v * cosh(lambda) / sinh(lambda) + L0);
+    starts[count++][1] = 0.5 * w * (v / tanh(lambda) + L0);  /* coth: finite where cosh overflows */
     for (int k = 0; k < count; ++k) {
         const double H = fmax(starts[k][0], 1e-12 * (fabs(starts[k][1]) + W));
         if (newton(h, v, L0, ea, w, H, starts[k][1], tolerance, force, iterations)) return CS_STATICS_OK;
