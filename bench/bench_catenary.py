@@ -77,7 +77,8 @@ def cable_rows(rng: np.random.Generator) -> list[list[str]]:
         ["the same in C, one ctypes call per cable", f"{c_us:.2f}", f"{python_us / c_us:.0f}",
          f"≤ {TARGET_CABLE_US:g}", "yes" if c_us <= TARGET_CABLE_US else "NO"],
         [f"the same in C, {BATCH} cables per cs_platform_statics call", f"{batch_us:.2f}",
-         f"{python_us / batch_us:.0f}", f"≤ {TARGET_CABLE_US:g}", "yes" if batch_us <= TARGET_CABLE_US else "NO"],
+         f"{python_us / batch_us:.0f}", f"≤ {TARGET_CABLE_US:g}",
+         "yes" if batch_us <= TARGET_CABLE_US else "NO"],
     ]
 
 
@@ -85,7 +86,8 @@ def fk_rows() -> list[list[str]]:
     cfg = robot_file.load(ROBOT)
     robot = cfg.robot.replace(cable_models=make_model("catenary", axial_stiffness=EA, weight_per_metre=W))
     path = cfg.trajectory.evaluate(np.arange(POSES) / RATE_HZ)[0]
-    wound = np.array([statics.unstretched_lengths(robot, q, robot.inverse_dynamics(q, np.zeros(6), np.zeros(6)))
+    rest = np.zeros(6)
+    wound = np.array([statics.unstretched_lengths(robot, q, robot.inverse_dynamics(q, rest, rest))
                       for q in path])
     first = statics.equilibrium(robot, wound[0], path[0])
     models = robot.cable_models

@@ -94,7 +94,8 @@ def test_c_cable_ends_in_space_match_the_python_reference():
     assert worst <= 1e-10
 
 
-@pytest.mark.parametrize(("A", "B"), [([0.0, 0.0, 0.0], [12.0, 3.0, 4.0]), ([1.0, 2.0, 8.0], [6.0, -2.0, 0.5]),
+@pytest.mark.parametrize(("A", "B"), [([0.0, 0.0, 0.0], [12.0, 3.0, 4.0]),
+                                      ([1.0, 2.0, 8.0], [6.0, -2.0, 0.5]),
                                       ([0.0, 0.0, 0.0], [1e-4, 0.0, 10.0])],
                          ids=["rising", "base-below", "near-vertical"])
 def test_the_tangents_at_both_ends_are_the_shapes(A, B):

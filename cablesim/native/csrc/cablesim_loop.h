@@ -479,14 +479,14 @@ int cs_catenary_flexibility(double H, double V, double L0, double ea, double w, 
  * estimate, until one meets the span within CS_CATENARY_SPAN_RTOL (chord + L0); a vertical
  * span in closed form. Returns CS_STATICS_OK, _BAD_INPUT, _FOLDED (vertical and slack) or
  * _UNSOLVED (no start converged); *iterations the Newton steps taken over all starts. */
-int cs_catenary_solve(double h, double v, double L0, double ea, double w, const double *start, double force[2],
-                      int64_t *iterations);
+int cs_catenary_solve(double h, double v, double L0, double ea, double w, const double *start,
+                      double force[2], int64_t *iterations);
 
 /* The cable of EA and w (0: the elastic line along the chord, pulling only while stretched)
  * and unstretched length L0 from a to b (world, m) at rest: *end (cs_cable_end), a
  * catenary solved from `start` (H, V) if given (NULL: none). Returns as cs_catenary_solve. */
-int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3], double L0, const double *start,
-                 cs_cable_end *end);
+int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3], double L0,
+                       const double *start, cs_cable_end *end);
 
 /* The platform at pose q on cables of unstretched lengths L0 (n): each cable's end (n;
  * starts (n, 2) each catenary's (H, V) to start from, NULL: none), the net generalised force

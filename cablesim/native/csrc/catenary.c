@@ -113,12 +113,12 @@ static int newton(double h, double v, double L0, double ea, double w, double H, 
     return norm <= tolerance;
 }
 
-int cs_catenary_solve(double h, double v, double L0, double ea, double w, const double *start, double force[2],
-                      int64_t *iterations)
+int cs_catenary_solve(double h, double v, double L0, double ea, double w, const double *start,
+                      double force[2], int64_t *iterations)
 {
     *iterations = 0;
-    if (!(h >= 0 && L0 > 0 && ea > 0 && w > 0) || !isfinite(h) || !isfinite(v) || !isfinite(L0) || !isfinite(ea)
-        || !isfinite(w))
+    if (!(h >= 0 && L0 > 0 && ea > 0 && w > 0) || !isfinite(h) || !isfinite(v) || !isfinite(L0)
+        || !isfinite(ea) || !isfinite(w))
         return CS_STATICS_BAD_INPUT;
     const double W = w * L0;
     if (h == 0) {  /* vertical: in closed form, the cable hanging from the upper end */
@@ -154,8 +154,8 @@ int cs_catenary_solve(double h, double v, double L0, double ea, double w, const 
     return CS_STATICS_UNSOLVED;
 }
 
-int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3], double L0, const double *start,
-                 cs_cable_end *end)
+int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3], double L0,
+                       const double *start, cs_cable_end *end)
 {
     const double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
     const double length = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
@@ -214,7 +214,8 @@ int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3]
     }
     double axial = 0.0;
     for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) axial += end->direction[i] * end->stiffness[3 * i + j] * end->direction[j];
+        for (int j = 0; j < 3; ++j)
+            axial += end->direction[i] * end->stiffness[3 * i + j] * end->direction[j];
     end->tension_platform = tA;
     end->tension_base = tB;
     end->axial = axial;

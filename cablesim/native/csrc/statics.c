@@ -47,7 +47,8 @@ static void point_jacobian(const pose_terms *pose, const double a[3], double poi
         cross(a, column, ap);
         for (int i = 0; i < 3; ++i) {
             J[6 * i + k] = i == k;
-            J[6 * i + 3 + k] = -(pose->R[3 * i] * ap[0] + pose->R[3 * i + 1] * ap[1] + pose->R[3 * i + 2] * ap[2]);
+            const double *row = pose->R + 3 * i;
+            J[6 * i + 3 + k] = -(row[0] * ap[0] + row[1] * ap[1] + row[2] * ap[2]);
         }
     }
 }
@@ -68,8 +69,9 @@ static void add_force(const pose_terms *pose, const double a[3], const double J[
         cross(a, turned, lever);
         for (int r = 0; r < 3; ++r) {
             const double *dP = pose->dP[k];
+            const double *P = pose->P;
             const double term = dP[r] * moment[0] + dP[3 + r] * moment[1] + dP[6 + r] * moment[2]
-                                - (pose->P[r] * lever[0] + pose->P[3 + r] * lever[1] + pose->P[6 + r] * lever[2]);
+                                - (P[r] * lever[0] + P[3 + r] * lever[1] + P[6 + r] * lever[2]);
             stiffness[6 * (3 + r) + 3 + k] -= term;
         }
     }
@@ -92,9 +94,9 @@ int cs_platform_statics(const cs_statics *statics, const double q[6], const doub
         const double *a = robot->platform_anchors + 3 * c;
         double point[3], J[18];
         point_jacobian(&pose, a, point, J);
-        const int status = cs_solve_cable_end(statics->axial_stiffness[c], statics->weight_per_metre[c], point,
-                                        robot->base_anchors + 3 * c, lengths[c], starts ? starts + 2 * c : NULL,
-                                        ends + c);
+        const int status = cs_solve_cable_end(statics->axial_stiffness[c], statics->weight_per_metre[c],
+                                              point, robot->base_anchors + 3 * c, lengths[c],
+                                              starts ? starts + 2 * c : NULL, ends + c);
         if (status != CS_STATICS_OK) {
             *cable = c;
             return status;
@@ -106,8 +108,10 @@ int cs_platform_statics(const cs_statics *statics, const double q[6], const doub
                 SJ[6 * i + k] = end->stiffness[3 * i] * J[k] + end->stiffness[3 * i + 1] * J[6 + k]
                                 + end->stiffness[3 * i + 2] * J[12 + k];
         for (int r = 0; r < 6; ++r) {
-            for (int k = 0; k < 6; ++k) stiffness[6 * r + k] += J[r] * SJ[k] + J[6 + r] * SJ[6 + k] + J[12 + r] * SJ[12 + k];
-            column[r] = J[r] * end->direction[0] + J[6 + r] * end->direction[1] + J[12 + r] * end->direction[2];
+            for (int k = 0; k < 6; ++k)
+                stiffness[6 * r + k] += J[r] * SJ[k] + J[6 + r] * SJ[6 + k] + J[12 + r] * SJ[12 + k];
+            const double *d = end->direction;
+            column[r] = J[r] * d[0] + J[6 + r] * d[1] + J[12 + r] * d[2];
         }
         if (elastic)
             for (int r = 0; r < 6; ++r)
@@ -180,8 +184,8 @@ int cs_equilibrium(const cs_statics *statics, const double *lengths, const doubl
             int64_t failed;
             for (int i = 0; i < 6; ++i) trial[i] = q[i] + factor * step[i];
             if (fabs(cos(trial[4])) < CS_EULER_SINGULARITY_COS) continue;
-            if (cs_platform_statics(statics, trial, lengths, previous, trial_ends, trial_wrench, trial_stiffness,
-                                    NULL, &failed) != CS_STATICS_OK)
+            if (cs_platform_statics(statics, trial, lengths, previous, trial_ends, trial_wrench,
+                                    trial_stiffness, NULL, &failed) != CS_STATICS_OK)
                 continue;
             if (norm6(trial_wrench) < norm) {
                 for (int i = 0; i < 6; ++i) {
