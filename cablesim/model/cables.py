@@ -47,15 +47,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cablesim import checks
-from cablesim.checks import CATENARY_SPAN_RTOL
 from cablesim.native import calls, structs
 
 __all__ = ["MODELS", "RIGID", "CableEnd", "CableModel", "cable_end", "cable_shape",
            "catenary_flexibility", "catenary_span", "solve_catenary", "unstretched_length"]
 
 MODELS = ("rigid", "elastic", "catenary")
-MAX_ITERATIONS = 60
-"""Newton steps of :func:`unstretched_length`'s solve; a solve that needs more is not converging."""
 
 
 @dataclass(frozen=True)
@@ -262,58 +259,25 @@ def unstretched_length(model: CableModel, A: np.ndarray, B: np.ndarray, tension:
     tension at the platform end A is ``tension`` (N), the length a winch must wind. Rigid:
     the chord |B − A|; elastic: |B − A| EA/(EA + t); catenary: Newton on Irvine's two span
     equations and τ_A = t, from the line stretched by its mean tension, on its taut branch
-    (the shorter of the lengths that give the tension).
+    (the shorter of the lengths that give the tension; C's cs_unstretched_length).
 
     Raises ValueError for a negative tension, and for a catenary whose span it cannot hold
     with that tension (too low a tension for its weight across the span)."""
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     chord = float(np.linalg.norm(B - A))
     if not (math.isfinite(tension) and tension >= 0):
         raise ValueError(f"the cable's tension must be finite and ≥ 0, got {tension:g} N")
     if model.rigid:
         return chord
-    ea, w = model.axial_stiffness, model.weight_per_metre
-    if model.kind == "elastic" or w == 0:
-        return chord * ea / (ea + tension)
-    h, v, _ = _frame(A, B)
-    refuse = ValueError(
-        f"a catenary of weight {w:g} N/m cannot span h = {h:.6g} m, v = {v:.6g} m with a tension of "
-        f"{tension:g} N at the platform: its own weight over the span is {w * chord:.6g} N, the "
-        "tension must be larger (or the cable shorter)")
-    # Start from the straight line stretched by the mean tension, t + w v/2 (the cable's
-    # weight over the rise adds to the tension towards B): from t alone, a hanging cable
-    # heavier than its load starts folded, with no catenary to solve.
-    L0 = chord * ea / (ea + max(tension + 0.5 * w * v, 0.0))
-    try:
-        H, V, _ = solve_catenary(h, v, L0, ea, w)
-    except ValueError:
-        raise refuse from None
-    tolerance = CATENARY_SPAN_RTOL * (chord + L0)
-    for _ in range(MAX_ITERATIONS):
-        W = w * L0
-        VA = V - W
-        tA = math.hypot(H, VA)
-        x, z = catenary_span(H, V, L0, ea, w)
-        residual = np.array([x - h, z - v, tA - tension])
-        if abs(residual[0]) + abs(residual[1]) <= tolerance and abs(residual[2]) <= CATENARY_SPAN_RTOL * (
-                tension + W):
-            return L0
-        flex = catenary_flexibility(H, V, L0, ea, w)
-        jac = np.array([
-            [flex[0, 0], flex[0, 1], H / ea + H / tA],
-            [flex[1, 0], flex[1, 1], VA / ea + VA / tA],
-            [H / tA, VA / tA, -w * VA / tA],
-        ])
-        try:
-            dH, dV, dL = np.linalg.solve(jac, -residual)
-        except np.linalg.LinAlgError:
-            raise refuse from None
-        step = 1.0
-        while (H + step * dH < 0 or L0 + step * dL <= 0) and step > 1e-12:
-            step *= 0.5
-        H, V, L0 = H + step * dH, V + step * dV, L0 + step * dL
-        if h == 0:
-            H = 0.0
-    raise refuse
+    ea, w = model.axial_stiffness, _weight(model)
+    status, length = calls.unstretched_length(ea, w, A, B, float(tension))
+    if status != structs.STATICS["ok"]:
+        h, v, _ = _frame(A, B)
+        raise ValueError(
+            f"a catenary of weight {w:g} N/m cannot span h = {h:.6g} m, v = {v:.6g} m with a tension of "
+            f"{tension:g} N at the platform: its own weight over the span is {w * chord:.6g} N, the "
+            "tension must be larger (or the cable shorter)")
+    return length
 
 
 def cable_shape(model: CableModel, A: np.ndarray, B: np.ndarray, L0: float, points: int = 50

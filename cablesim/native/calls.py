@@ -638,6 +638,15 @@ def cable_end(ea: float, w: float, a: ArrayLike, b: ArrayLike, L0: float,
     return status, end
 
 
+def unstretched_length(ea: float, w: float, a: ArrayLike, b: ArrayLike, tension: float) -> tuple[int, float]:
+    """cs_unstretched_length: (status, the unstretched length (m) that gives the cable of EA
+    (N) and weight w (N/m, 0: the elastic line) from a to b (3,) the tension (N) at a)."""
+    A, B = _array("a", a, (3,)), _array("b", b, (3,))
+    length = ctypes.c_double()
+    status = lib().cs_unstretched_length(ea, w, A.ctypes.data, B.ctypes.data, tension, ctypes.byref(length))
+    return status, float(length.value)
+
+
 class StaticsStruct(_Held):
     """cs_statics: a robot's platform of ``mass`` (kg) with its centre of mass ``centre``
     (3,) (body frame, m) hanging on cables of EA ``axial_stiffness`` (n,) (N) and weight

@@ -170,6 +170,7 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_catenary_solve": (c_int, [c_double, c_double, c_double, c_double, c_double, _P, _P,
                                   POINTER(c_int64)]),
     "cs_solve_cable_end": (c_int, [c_double, c_double, _P, _P, c_double, _P, POINTER(CableEnd)]),
+    "cs_unstretched_length": (c_int, [c_double, c_double, _P, _P, c_double, POINTER(c_double)]),
     "cs_platform_statics": (c_int, [POINTER(Statics), _P, _P, _P, _P, _P, _P, _P, POINTER(c_int64)]),
     "cs_equilibrium": (c_int, [POINTER(Statics), _P, _P, _P, _P, POINTER(c_int64), POINTER(c_double),
                                POINTER(c_int64)]),

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import cablesim
+from cablesim.checks import CATENARY_SPAN_RTOL
 from cablesim.io import robot_file
 from cablesim.model import statics
-from cablesim.model.cables import cable_end, catenary_span, make_model, solve_catenary
+from cablesim.model.cables import cable_end, catenary_span, make_model, solve_catenary, unstretched_length
 from cablesim.native import calls, structs
 from tests import catenary_reference as reference
 from tests import statics_reference
@@ -92,6 +93,34 @@ def test_c_cable_ends_in_space_match_the_python_reference():
             flexibility = np.abs(expected.flexibility).max()
             worst = max(worst, float(np.abs(found.flexibility - expected.flexibility).max()) / flexibility)
     assert worst <= 1e-10
+
+
+def test_c_winds_the_same_lengths_for_a_tension_as_the_python_reference():
+    rng = np.random.default_rng(11)
+    worst, wound, refused = 0.0, 0, 0
+    for _ in range(2000):
+        A = rng.uniform(-5, 5, 3)
+        B = A + rng.normal(size=3) * 10 ** rng.uniform(-0.5, 1.5)
+        if rng.uniform() < 0.1:
+            B[:2] = A[:2]  # vertical
+        model = make_model("catenary", axial_stiffness=10 ** rng.uniform(3, 8),
+                           weight_per_metre=10 ** rng.uniform(-2, 1.5))
+        tension = 10 ** rng.uniform(-1, 4)
+        try:
+            expected = reference.unstretched_length(model, A, B, tension)
+        except ValueError:  # too light a tension for the cable's weight: C refuses it too
+            with pytest.raises(ValueError, match="cannot span"):
+                unstretched_length(model, A, B, tension)
+            refused += 1
+            continue
+        L0 = unstretched_length(model, A, B, tension)
+        worst = max(worst, abs(L0 - expected) / expected)
+        wound += 1
+        # the round trip, to the force of the span's tolerance as a strain: EA · 2·10⁻¹³
+        assert cable_end(model, A, B, L0).tension_platform == pytest.approx(
+            tension, rel=1e-9, abs=2 * CATENARY_SPAN_RTOL * model.axial_stiffness)
+    assert worst <= 1e-10
+    assert wound > 1000 and refused > 0
 
 
 @pytest.mark.parametrize(("A", "B"), [([0.0, 0.0, 0.0], [12.0, 3.0, 4.0]),

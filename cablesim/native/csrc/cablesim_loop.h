@@ -488,6 +488,17 @@ int cs_catenary_solve(double h, double v, double L0, double ea, double w, const 
 int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3], double L0,
                        const double *start, cs_cable_end *end);
 
+/* *L0, the unstretched length the cable of EA and w (0: the elastic line, L0 = |b − a| EA/(EA + t))
+ * from a to b has when its tension at a is `tension` (N): the length a winch winds. A
+ * catenary: Newton on Irvine's two span equations and τ_A = t for (H, V, L0), from the line
+ * stretched by its mean tension t + w v/2, on its taut branch (the shorter of the lengths
+ * with that tension), converged as cs_catenary_solve and to CS_CATENARY_SPAN_RTOL (t + w L0)
+ * in tension. Returns CS_STATICS_OK, _BAD_INPUT (a tension negative or not finite, EA or
+ * the chord not positive, w < 0) or _UNSOLVED (too low a tension to hold the cable's weight
+ * across its span). */
+int cs_unstretched_length(double ea, double w, const double a[3], const double b[3], double tension,
+                          double *L0);
+
 /* The platform at pose q on cables of unstretched lengths L0 (n): each cable's end (n;
  * starts (n, 2) each catenary's (H, V) to start from, NULL: none), the net generalised force
  * Q = Σ Jᵢᵀ fᵢ + J_cᵀ (−m g ẑ) (6, q-coordinates: Jᵢ = [I₃ | −R [aᵢ]× P]) and the stiffness

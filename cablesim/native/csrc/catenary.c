@@ -223,3 +223,49 @@ int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3]
     end->vertical = V;
     return CS_STATICS_OK;
 }
+
+int cs_unstretched_length(double ea, double w, const double a[3], const double b[3], double tension,
+                          double *L0)
+{
+    const double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    const double chord = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(isfinite(tension) && tension >= 0 && ea > 0 && w >= 0 && chord > 0) || !isfinite(chord))
+        return CS_STATICS_BAD_INPUT;
+    if (w == 0) {
+        *L0 = chord * ea / (ea + tension);
+        return CS_STATICS_OK;
+    }
+    const double h = hypot(d[0], d[1]), v = d[2];
+    /* From the straight line stretched by the mean tension, t + w v/2 (the cable's weight
+     * over the rise adds to the tension towards B): from t alone, a hanging cable heavier
+     * than its load starts folded, with no catenary to solve. */
+    double length = chord * ea / (ea + fmax(tension + 0.5 * w * v, 0.0)), force[2];
+    int64_t iterations;
+    if (cs_catenary_solve(h, v, length, ea, w, NULL, force, &iterations) != CS_STATICS_OK)
+        return CS_STATICS_UNSOLVED;
+    double H = force[0], V = force[1];
+    const double tolerance = CS_CATENARY_SPAN_RTOL * (chord + length);
+    /* Newton on the span and τ_A = t for (H, V, L0): the first solve's branch is the taut one. */
+    for (int iteration = 0; iteration < CS_CATENARY_MAX_ITERATIONS; ++iteration) {
+        const double W = w * length, VA = V - W, tA = hypot(H, VA);
+        double span[2], f[4];
+        cs_catenary_span(H, V, length, ea, w, span);
+        double r[3] = {span[0] - h, span[1] - v, tA - tension};
+        if (fabs(r[0]) + fabs(r[1]) <= tolerance && fabs(r[2]) <= CS_CATENARY_SPAN_RTOL * (tension + W)) {
+            *L0 = length;
+            return CS_STATICS_OK;
+        }
+        if (cs_catenary_flexibility(H, V, length, ea, w, f) != CS_STATICS_OK) return CS_STATICS_UNSOLVED;
+        double jacobian[9] = {f[0], f[1], H / ea + H / tA,
+                              f[2], f[3], VA / ea + VA / tA,
+                              H / tA, VA / tA, -w * VA / tA};
+        for (int i = 0; i < 3; ++i) r[i] = -r[i];
+        if (!cs_solve(3, jacobian, r, 1)) return CS_STATICS_UNSOLVED;
+        double step = 1.0;
+        while ((H + step * r[0] < 0 || length + step * r[2] <= 0) && step > 1e-12) step *= 0.5;
+        H = h == 0 ? 0.0 : H + step * r[0];
+        V += step * r[1];
+        length += step * r[2];
+    }
+    return CS_STATICS_UNSOLVED;
+}
