@@ -33,7 +33,8 @@ and √p − √r = (p − r)/(√p + √r)), so that w = 0 is the elastic line 
 vertical span (h = 0, H = 0) is the limit of the same expressions.
 
 The law is written once, in C (``cablesim/native/csrc/catenary.c``: the span, the
-flexibility, the Newton solve and the cable end), and called from here; the tests hold it
+flexibility, the Newton solve, the cable end and the length wound for a tension), and
+called from here; the tests hold it
 to an independent Python reference (``tests/catenary_reference.py``) and to closed
 forms.
 """
@@ -42,7 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -246,12 +247,11 @@ def _weight(model: CableModel) -> float:
     return model.weight_per_metre if model.kind == "catenary" else 0.0
 
 
-def end_of(end: object) -> CableEnd:
+def end_of(end: structs.CableEnd) -> CableEnd:
     """A :class:`CableEnd` from C's cs_cable_end."""
-    e: Any = end
-    return CableEnd(np.array(e.force), np.array(e.direction), e.tension_platform, e.tension_base,
-                    np.array(e.stiffness).reshape(3, 3), e.axial, e.horizontal, e.vertical,
-                    np.array(e.direction_base), np.array(e.flexibility).reshape(2, 2))
+    return CableEnd(np.array(end.force), np.array(end.direction), end.tension_platform, end.tension_base,
+                    np.array(end.stiffness).reshape(3, 3), end.axial, end.horizontal, end.vertical,
+                    np.array(end.direction_base), np.array(end.flexibility).reshape(2, 2))
 
 
 def unstretched_length(model: CableModel, A: np.ndarray, B: np.ndarray, tension: float) -> float:

@@ -189,15 +189,16 @@ def _statics(robot: CableRobot) -> calls.StaticsStruct:
                                float(robot.params[0]), robot.center_of_mass)
 
 
-def _starts(ends: tuple[CableEnd, ...] | None) -> np.ndarray | None:
+def _starts(ends: tuple[CableEnd, ...]) -> np.ndarray:
     """(n, 2) the catenaries' (H, V) of ``ends`` to start from (NaN: none)."""
-    return None if ends is None else np.array([[e.horizontal, e.vertical] for e in ends])
+    return np.array([[e.horizontal, e.vertical] for e in ends])
 
 
 def _cable_failure(robot: CableRobot, q: np.ndarray, lengths: np.ndarray, cable: int) -> ValueError:
     """The error of C's statics failing at ``cable``: the cable's own, in its terms."""
     if cable < 0:
-        return ValueError(f"q = {np.round(q, 6).tolist()} is at gimbal lock or not finite")
+        return ValueError(f"the statics at q = {np.round(q, 6).tolist()} are not finite (gimbal lock, or a "
+                          "length or stiffness out of range)")
     try:
         cable_end(robot.cable_models[cable], _Pose(q).point(robot.platform_anchors[cable]),
                   robot.base_anchors[cable], float(lengths[cable]))
