@@ -25,7 +25,8 @@ def test_the_statics_of_cables_under_address_and_undefined_sanitizers(tmp_path):
         pytest.skip(f"{find_compiler()} cannot build and run with {SANITIZERS}")
     program = tmp_path / "statics_driver"
     sources = [ROOT / "tests" / "native" / "c" / "statics_driver.c",
-               ROOT / "generated" / "c" / "cablesim.c", *sorted((ROOT / "cablesim" / "native" / "csrc").glob("*.c"))]
+               ROOT / "generated" / "c" / "cablesim.c",
+               *sorted((ROOT / "cablesim" / "native" / "csrc").glob("*.c"))]
     flags = ["-O1", "-g", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", *SANITIZERS.split()]
     include = [f"-I{ROOT / 'generated' / 'c'}", f"-I{ROOT / 'cablesim' / 'native' / 'csrc'}"]
     build = subprocess.run([find_compiler() or "cc", *flags, *include, *map(str, sources), "-o", str(program),
