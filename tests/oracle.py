@@ -30,9 +30,11 @@ from cablesim.failures import (
     STRUCTURE_SINGULAR,
     TOO_FAR,
 )
+from cablesim.model.cables import CableModel
 from cablesim.model.parameters import RHO10, inertia_matrix
 from cablesim.model.robot import CableRobot
 from cablesim.tensions.distribute import distribute_tensions
+from tests import catenary_reference
 
 
 class Stop(Exception):
@@ -297,17 +299,86 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     return {key: np.array(value) for key, value in out.items()}
 
 
-class Winches:
-    """Winches that wind length on elastic cables (docs/cables.md), for :func:`run_winches`:
-    the plant's EA and damping c per cable, the controller's EA of the compensation (None:
-    the rigid length), the drum's radius r, inertia J, friction b, the position loop's
-    bandwidth (Hz) and the torque limit."""
+def catenary(ea, w):
+    return CableModel("catenary", axial_stiffness=ea, weight_per_metre=w)
 
-    def __init__(self, ea, damping, compensation, radius, inertia, friction, bandwidth, torque_max):
+
+def anchor_jacobian(robot: CableRobot, q, a):
+    """The world position p + R a of body point a and its Jacobian [I₃ | −R [a]× P] (3, 6)."""
+    from cablesim.generated import kinematics
+
+    R, P = robot.rotation_matrix(q), kinematics.euler_rate_matrix(q)
+    skew = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return q[:3] + R @ a, np.hstack([np.eye(3), -R @ skew @ P])
+
+
+class Winches:
+    """Winches that wind length on elastic or catenary cables (docs/cables.md), for
+    :func:`run_winches`: the plant's EA and damping c per cable, the controller's EA of the
+    compensation (None: the rigid length), the drum's radius r, inertia J, friction b, the
+    position loop's bandwidth (Hz) and the torque limit; the plant's cables' weight w per
+    metre (None: none sags) and the controller's w_c of sag compensation (None: none)."""
+
+    def __init__(self, ea, damping, compensation, radius, inertia, friction, bandwidth, torque_max,
+                 weight=None, compensation_weight=None):
         self.ea, self.damping = np.asarray(ea, float), np.asarray(damping, float)
         self.compensation = None if compensation is None else np.asarray(compensation, float)
         self.radius, self.inertia, self.friction = radius, inertia, friction
         self.bandwidth, self.torque_max = bandwidth, torque_max
+        self.weight = np.zeros_like(self.ea) if weight is None else np.asarray(weight, float)
+        self.compensation_weight = (None if compensation_weight is None
+                                    else np.asarray(compensation_weight, float))
+
+    def cable_forces(self, plant: CableRobot, q, qd, wound, wound_rate):
+        """(tensions at the platform, at the drums, the cables' generalised force): the elastic
+        cables' along their chords, each catenary's end force along its tangent there, its
+        drum holding its base tension."""
+        platform = self.cable_tensions(plant, q, qd, wound, wound_rate)
+        generalised = plant.structure_matrix(q) @ np.where(self.weight > 0, 0.0, platform)
+        base = platform.copy()
+        for i in np.flatnonzero(self.weight > 0):
+            A, J = anchor_jacobian(plant, q, plant.platform_anchors[i])
+            end = catenary_reference.cable_end(catenary(self.ea[i], self.weight[i]), A,
+                                               plant.base_anchors[i], wound[i])
+            platform[i], base[i] = end.tension_platform, end.tension_base
+            generalised += J.T @ end.force
+        return platform, base, generalised
+
+    def start(self, plant: CableRobot, q, tensions):
+        """The drums' lengths at t = 0 for the (saturated) first command's tensions at q0."""
+        wound = self.ea / (self.ea + tensions) * plant.cable_lengths(q)
+        for i in np.flatnonzero(self.weight > 0):
+            A, _ = anchor_jacobian(plant, q, plant.platform_anchors[i])
+            wound[i] = catenary_reference.unstretched_length(catenary(self.ea[i], self.weight[i]), A,
+                                                             plant.base_anchors[i], tensions[i])
+        return wound
+
+    def sag_targets(self, model: CableRobot, q, qd, tensions, target, target_rate):
+        """Sag compensation: each cable whose model sags wound for the law's tension at the
+        platform end on the model's catenary, its rate by the implicit function theorem on
+        (span, τ_A) = (h, v, t), and its base tension as the motor's feed-forward."""
+        feedforward = tensions.copy()
+        if self.compensation is None or self.compensation_weight is None:
+            return target, target_rate, feedforward
+        target, target_rate = target.copy(), target_rate.copy()
+        for i in np.flatnonzero(self.compensation_weight > 0):
+            ea, w = self.compensation[i], self.compensation_weight[i]
+            A, J = anchor_jacobian(model, q, model.platform_anchors[i])
+            d = model.base_anchors[i] - A
+            L0 = catenary_reference.unstretched_length(catenary(ea, w), A, model.base_anchors[i],
+                                                       tensions[i])
+            h, v = math.hypot(d[0], d[1]), d[2]
+            H, V, _ = catenary_reference.solve_catenary(h, v, L0, ea, w)
+            VA, flex = V - w * L0, catenary_reference.catenary_flexibility(H, V, L0, ea, w)
+            tA = math.hypot(H, VA)
+            jacobian = np.array([[flex[0, 0], flex[0, 1], H / ea + H / tA],
+                                 [flex[1, 0], flex[1, 1], VA / ea + VA / tA],
+                                 [H / tA, VA / tA, -w * VA / tA]])
+            moving = J @ qd
+            span_rate = [-(d[:2] @ moving[:2]) / h if h > 0 else 0.0, -moving[2], 0.0]
+            target[i], target_rate[i] = L0, np.linalg.solve(jacobian, span_rate)[2]
+            feedforward[i] = math.hypot(H, V)
+        return target, target_rate, feedforward
 
     def cable_tensions(self, plant: CableRobot, q, qd, wound, wound_rate):
         """t = EA (l − L0)/L0 + c (l̇ − L̇0)/L0 while stretched, clipped at 0; 0 while slack."""
@@ -362,10 +433,9 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
     if law.reference is None:
         law.reference = np.array(estimate0, float)
     first, _ = law.command(q0, qd0, trajectory.evaluate(0.0), np.asarray(estimate0, float))
-    ratio = winches.ea / (winches.ea + np.clip(first, lower, upper))
     pid = law.name == "pid"
-    x = np.concatenate([q0, qd0, estimate0, ratio * plant.cable_lengths(q0), np.zeros(n),
-                        np.zeros(n if pid else 0)])
+    wound = winches.start(plant, q0, np.clip(first, lower, upper))
+    x = np.concatenate([q0, qd0, estimate0, wound, np.zeros(n), np.zeros(n if pid else 0)])
     p = len(estimate0)
 
     def split(x):
@@ -379,14 +449,18 @@ def run_winches(law: NumpyLaw, plant: CableRobot, winches: Winches, trajectory, 
         desired = trajectory.evaluate(t)
         commanded, feasible = law.command(q, qd, desired, est)
         limited = np.clip(commanded, lower, upper)
-        applied = winches.cable_tensions(plant, q, qd, wound, wound_rate)
+        applied, base, generalised = winches.cable_forces(plant, q, qd, wound, wound_rate)
         integral_rate = np.zeros(0)
+        feedforward = limited
         if pid:
             target, target_rate, integral_rate = winches.pid_targets(law, q, qd, desired, integral, limited)
         else:
             target, target_rate = winches.targets(law.robot, q, qd, limited)
-        drums = winches.drum_acceleration(applied, target, target_rate, limited, wound, wound_rate)
-        qdd = plant.forward_dynamics(q, qd, applied)
+            target, target_rate, feedforward = winches.sag_targets(law.robot, q, qd, limited, target,
+                                                                   target_rate)
+        drums = winches.drum_acceleration(base, target, target_rate, feedforward, wound, wound_rate)
+        qdd = np.linalg.solve(plant.mass_matrix(q), generalised - plant.coriolis_vector(q, qd)
+                              - plant.gravity_vector(q))
         rate = np.zeros(p)
         if adaptive and feasible and np.all(limited == commanded):
             rate = law.rate(q, qd, qdd, desired, est)

@@ -270,7 +270,7 @@ def unstretched_length(model: CableModel, A: np.ndarray, B: np.ndarray, tension:
     if model.rigid:
         return chord
     ea, w = model.axial_stiffness, _weight(model)
-    status, length = calls.unstretched_length(ea, w, A, B, float(tension))
+    status, length, _, _ = calls.wound_length(ea, w, A, B, float(tension))
     if status != structs.STATICS["ok"]:
         h, v, _ = _frame(A, B)
         raise ValueError(

@@ -13,6 +13,7 @@ for the callers to check, in their users' terms. A call returns C's status code
 from __future__ import annotations
 
 import ctypes
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple, Protocol
 
@@ -390,10 +391,12 @@ def normal_numbers(seed: int, count: int) -> np.ndarray:
 
 # ------------------------------------------------------------------------ a whole run
 class LengthWinches(NamedTuple):
-    """cs_winches of winches that wind length on elastic cables (cablesim_loop.h gives the
-    law): the plant's EA (n,) N and damping (n,) N·s, the controller's EA_c (n,) N of the
-    elastic compensation (None: the rigid length), and each drum's radius (m), inertia
-    (kg·m²), viscous friction (N·m·s/rad), position-loop bandwidth (Hz) and torque limit (N·m)."""
+    """cs_winches of winches that wind length on elastic or catenary cables (cablesim_loop.h
+    gives the law): the plant's EA (n,) N and damping (n,) N·s, the controller's EA_c (n,) N
+    of the elastic compensation (None: the rigid length), each drum's radius (m), inertia
+    (kg·m²), viscous friction (N·m·s/rad), position-loop bandwidth (Hz) and torque limit (N·m),
+    the plant's cables' weight w (n,) N/m (None: all elastic) and the controller's w_c (n,)
+    N/m of sag compensation (None: none)."""
 
     axial_stiffness: ArrayLike
     damping: ArrayLike
@@ -403,6 +406,8 @@ class LengthWinches(NamedTuple):
     friction: float
     bandwidth: float
     torque_max: float
+    weight_per_metre: ArrayLike | None = None
+    compensation_weight: ArrayLike | None = None
 
 
 class PlantStruct(_Held):
@@ -436,6 +441,9 @@ class PlantStruct(_Held):
             w.radius, w.inertia = float(winches.radius), float(winches.inertia)
             w.friction = float(winches.friction)
             w.bandwidth, w.torque_max = float(winches.bandwidth), float(winches.torque_max)
+            for field in ("weight_per_metre", "compensation_weight"):
+                value = getattr(winches, field)
+                setattr(w, field, None if value is None else self.hold(_array(field, value, (n,))))
         self.n_cables, self.n_params = n, rho.size
 
     def elastic_tensions(self, q: ArrayLike, qd: ArrayLike, wound: ArrayLike, wound_rate: ArrayLike
@@ -638,13 +646,18 @@ def cable_end(ea: float, w: float, a: ArrayLike, b: ArrayLike, L0: float,
     return status, end
 
 
-def unstretched_length(ea: float, w: float, a: ArrayLike, b: ArrayLike, tension: float) -> tuple[int, float]:
-    """cs_unstretched_length: (status, the unstretched length (m) that gives the cable of EA
-    (N) and weight w (N/m, 0: the elastic line) from a to b (3,) the tension (N) at a)."""
+def wound_length(ea: float, w: float, a: ArrayLike, b: ArrayLike, tension: float,
+                 a_rate: ArrayLike | None = None) -> tuple[int, float, float, float]:
+    """cs_wound_length: (status, the unstretched length L0 (m) that gives the cable of EA (N)
+    and weight w (N/m, 0: the elastic line) from a to b (3,) the tension (N) at a, its rate
+    (m/s) as a moves at ``a_rate`` (3,) (NaN without), the tension at b (N))."""
     A, B = _array("a", a, (3,)), _array("b", b, (3,))
-    length = ctypes.c_double()
-    status = lib().cs_unstretched_length(ea, w, A.ctypes.data, B.ctypes.data, tension, ctypes.byref(length))
-    return status, float(length.value)
+    rate = None if a_rate is None else _array("a_rate", a_rate, (3,))
+    length, length_rate, base = ctypes.c_double(), ctypes.c_double(math.nan), ctypes.c_double()
+    status = lib().cs_wound_length(ea, w, A.ctypes.data, _pointer(rate), B.ctypes.data, tension,
+                                   ctypes.byref(length), None if rate is None else ctypes.byref(length_rate),
+                                   ctypes.byref(base))
+    return status, float(length.value), float(length_rate.value), float(base.value)
 
 
 class StaticsStruct(_Held):

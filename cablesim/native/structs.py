@@ -75,7 +75,8 @@ class Filter(ctypes.Structure):
 class Winches(ctypes.Structure):
     _fields_ = [("control", c_int64), ("axial_stiffness", c_void_p), ("damping", c_void_p),
                 ("compensation", c_void_p), ("radius", c_double), ("inertia", c_double),
-                ("friction", c_double), ("bandwidth", c_double), ("torque_max", c_double)]
+                ("friction", c_double), ("bandwidth", c_double), ("torque_max", c_double),
+                ("weight_per_metre", c_void_p), ("compensation_weight", c_void_p)]
 
 
 class Plant(ctypes.Structure):
@@ -170,7 +171,8 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_catenary_solve": (c_int, [c_double, c_double, c_double, c_double, c_double, _P, _P,
                                   POINTER(c_int64)]),
     "cs_solve_cable_end": (c_int, [c_double, c_double, _P, _P, c_double, _P, POINTER(CableEnd)]),
-    "cs_unstretched_length": (c_int, [c_double, c_double, _P, _P, c_double, POINTER(c_double)]),
+    "cs_wound_length": (c_int, [c_double, c_double, _P, _P, _P, c_double, POINTER(c_double), POINTER(c_double),
+                                POINTER(c_double)]),
     "cs_platform_statics": (c_int, [POINTER(Statics), _P, _P, _P, _P, _P, _P, _P, POINTER(c_int64)]),
     "cs_equilibrium": (c_int, [POINTER(Statics), _P, _P, _P, _P, POINTER(c_int64), POINTER(c_double),
                                POINTER(c_int64)]),

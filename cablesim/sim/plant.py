@@ -27,7 +27,7 @@ ESTIMATORS = ("observer", "plant")
 WRENCH_SHAPES = ("step", "sine")
 DEFAULT_BANDWIDTH_HZ = 20.0
 CONTROLS = ("tension", "length")
-COMPENSATIONS = ("elastic", "none")
+COMPENSATIONS = ("elastic", "sag", "none")
 # A winch that winds length, when [actuators] gives none of its fields: a 5 cm drum whose
 # motor and drum weigh 4 kg along the cable (J/r²), a 20 Hz position loop, 2 kN at the drum.
 LENGTH_WINCH_DEFAULTS = {"drum_radius": 0.05, "drum_inertia": 0.01, "drum_friction": 0.01,
@@ -132,7 +132,9 @@ class Actuators:
     ``position_bandwidth_hz`` on the reflected mass J/r², the law's tension as feed-forward
     and the motor's torque within ±``torque_max`` N·m; the law's tensions become commanded
     lengths at the measured pose, L0 = l EA/(EA + t) with the controller's EA
-    (``compensation`` "elastic", the default) or the rigid length l ("none"). Either way
+    (``compensation`` "elastic", the default), the length of the controller's catenary with
+    tension t at the platform end ("sag": its EA and weight; its motor's feed-forward is then
+    the catenary's base tension) or the rigid length l ("none"). Either way
     the law's tensions are saturated into [``min``, ``max``] N (scalars or one per cable;
     None: the robot's tension limits). The drum's fields belong to length control: given
     with "tension" they are refused by name; absent with "length" they take
@@ -221,14 +223,14 @@ class Actuators:
 
     def check_cables(self, robot: CableRobot) -> None:
         """ValueError naming the first cable whose model a winch that winds length cannot
-        drive: it stretches an elastic cable (rigid ones would need an infinitely stiff
-        loop, catenaries are not in the plant)."""
+        drive: it stretches an elastic or catenary cable (rigid ones would need an infinitely
+        stiff loop)."""
         if self.control != "length":
             return
         for i, model in enumerate(robot.cable_models):
-            if model.kind != "elastic":
-                raise ValueError(f'actuators.control = "length" winds elastic cables, but cable {i} is '
-                                 f'{model.kind}: give it model = "elastic" with its axial_stiffness '
+            if model.rigid:
+                raise ValueError(f'actuators.control = "length" winds elastic or catenary cables, but cable '
+                                 f'{i} is rigid: give it model = "elastic" with its axial_stiffness '
                                  "([all_cables] or [[cables]], docs/cables.md), or control = \"tension\"")
 
 

@@ -36,6 +36,7 @@ from cablesim.control.laws import LAW_CLASSES, Controller
 from cablesim.control.stability import Mode, check_step_size
 from cablesim.failures import LEFT_FRAME, LIMITS, OK, SimulationDiverged, limit_message
 from cablesim.model import statics
+from cablesim.model.cables import CableModel
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
 from cablesim.native import calls
@@ -150,7 +151,7 @@ def rigid_cable_notes(robot: CableRobot, control: str = "tension") -> list[str]:
     """A note if the robot file gives some cable an elastic or catenary model that a run
     with winches of ``control`` does not use: tension sources pull the commanded tensions
     whatever the cable, a run must not pass for one on stretching cables. Winches that wind
-    length ("length") drive elastic cables in the plant: no note."""
+    length ("length") drive elastic and catenary cables in the plant: no note."""
     models = [(i, m.kind) for i, m in enumerate(robot.cable_models) if not m.rigid]
     if not models or control == "length":
         return []
@@ -267,9 +268,13 @@ def simulate(
     if controller.name == "pid" and plant.actuators.control != "length":
         raise ValueError(f"the pid law commands wound lengths: it needs winches that wind length "
                          f'([actuators] control = "length"), got control = "{plant.actuators.control}"')
+    if controller.name == "pid" and plant.actuators.compensation == "sag":
+        raise ValueError('the pid law compensates its cables\' stretch only: give [actuators] compensation = '
+                         '"elastic" or "none", not "sag"')
     c_plant = _plant(plant, dt, model)
     if plant.actuators.control == "length":
         check_winch_step_size(plant, q0, dt)
+        _check_catenaries_start(plant, controller, trajectory, q0, qd0)
     control_period_steps = 0 if controller.rate_hz is None else _steps_of(
         "the controller's period 1/rate_hz", 1.0 / controller.rate_hz, dt, at_least_one=True)
     sensors, events = _sensors(plant, control_period_steps, dt), _events(plant, dt)
@@ -402,6 +407,29 @@ def check_winch_step_size(plant: Plant, q: ArrayLike, dt: float) -> None:
                          "softer cable or a slower winch loop")
 
 
+def _check_catenaries_start(plant: Plant, controller: Controller, trajectory: Trajectory, q0: np.ndarray,
+                            qd0: np.ndarray) -> None:
+    """ValueError naming a catenary of the plant that its drum cannot wind at t = 0 for the
+    controller's first command (saturated) at q0: too low a tension for its weight."""
+    if not any(m.kind == "catenary" for m in plant.robot.cable_models):
+        return
+    status, tensions, _, _ = controller.law.command(q0, qd0, np.hstack(trajectory.evaluate(0.0)),
+                                                    controller.estimate)
+    if status != OK:
+        return  # the run reports it
+    lower, upper = plant.actuators.limits(plant.robot)
+    try:
+        statics.unstretched_lengths(plant.robot, q0, np.clip(tensions, lower, upper))
+    except ValueError as error:
+        raise ValueError(f"the drums start at the lengths that give the first command's tensions at the "
+                         f"initial pose, but {error}") from None
+
+
+def _weight(model: CableModel) -> float:
+    """w (N/m) of a catenary, 0 for an elastic line."""
+    return model.weight_per_metre if model.kind == "catenary" else 0.0
+
+
 def _plant(plant: Plant, dt: float, model: CableRobot) -> calls.PlantStruct:
     """The true robot with its platform at t = 0 and its winches; winches that wind length
     take their compensation's EA from the controller's robot ``model``."""
@@ -413,20 +441,24 @@ def _plant(plant: Plant, dt: float, model: CableRobot) -> calls.PlantStruct:
     lower, upper = actuators.limits(plant.robot)
     winches = None
     if actuators.control == "length":
-        compensation = None
-        if actuators.compensation == "elastic":
-            rigid = [i for i, m in enumerate(model.cable_models) if m.kind != "elastic"]
+        compensation, compensation_weight = None, None
+        if actuators.compensation in ("elastic", "sag"):
+            rigid = [i for i, m in enumerate(model.cable_models) if m.rigid]
             if rigid:
-                raise ValueError(f'actuators.compensation = "elastic" needs the controller\'s EA, but its '
-                                 f"robot's cable {rigid[0]} is {model.cable_models[rigid[0]].kind}: give "
-                                 'compensation = "none" or the controller elastic cables')
+                raise ValueError(f"actuators.compensation = {actuators.compensation!r} needs the "
+                                 f"controller's EA, but its robot's cable {rigid[0]} is rigid: give "
+                                 'compensation = "none" or the controller elastic or catenary cables')
             compensation = np.array([m.axial_stiffness for m in model.cable_models])
+        if actuators.compensation == "sag":
+            compensation_weight = np.array([_weight(m) for m in model.cable_models])
         cables = plant.robot.cable_models
+        weights = np.array([_weight(m) for m in cables])
         winches = calls.LengthWinches(
             np.array([m.axial_stiffness for m in cables]), np.array([m.damping for m in cables]),
             compensation,
             actuators.drum_radius, actuators.drum_inertia, actuators.drum_friction,  # type: ignore[arg-type]
-            actuators.position_bandwidth_hz, actuators.torque_max)  # type: ignore[arg-type]
+            actuators.position_bandwidth_hz, actuators.torque_max,  # type: ignore[arg-type]
+            weights if weights.any() else None, compensation_weight)
     # 10 parameters with a centre of mass off the reference point
     return calls.PlantStruct(plant.robot, plant.initial_params(), lower, upper, actuators.time_constant_s,
                              actuators.rate_limit, winches)

@@ -123,6 +123,27 @@ def test_c_winds_the_same_lengths_for_a_tension_as_the_python_reference():
     assert wound > 1000 and refused > 0
 
 
+def test_the_wound_lengths_rate_is_its_derivative_as_the_anchor_moves():
+    # C's implicit derivative against central differences of C's length along the motion,
+    # and the base tension against the cable end wound so.
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        A, velocity = rng.uniform(-1, 1, 3), rng.normal(size=3)
+        B = A + np.append(rng.uniform(-8, 8, 2), rng.uniform(1, 8))
+        if rng.uniform() < 0.1:
+            B[:2], velocity[:2] = A[:2], 0.0  # vertical, moving along it
+        ea, w, tension = 10 ** rng.uniform(4, 7), 10 ** rng.uniform(-1, 1), 10 ** rng.uniform(1.5, 3)
+        status, L0, rate, base = calls.wound_length(ea, w, A, B, tension, velocity)
+        assert status == structs.STATICS["ok"]
+        step = 1e-4
+        ahead, behind = (calls.wound_length(ea, w, A + s * step * velocity, B, tension)[1] for s in (1, -1))
+        assert rate == pytest.approx((ahead - behind) / (2 * step), rel=1e-6, abs=1e-9)
+        end = cable_end(make_model("catenary", axial_stiffness=ea, weight_per_metre=w), A, B, L0)
+        assert base == pytest.approx(end.tension_base, rel=1e-9, abs=2 * CATENARY_SPAN_RTOL * ea)
+    status, L0, rate, base = calls.wound_length(1e5, 0.0, np.zeros(3), [3.0, 0.0, 4.0], 100.0, [0.6, 0.0, 0.8])
+    assert (L0, rate, base) == pytest.approx((5.0 * 1e5 / (1e5 + 100.0), -1e5 / (1e5 + 100.0), 100.0), rel=1e-15)
+
+
 @pytest.mark.parametrize(("A", "B"), [([0.0, 0.0, 0.0], [12.0, 3.0, 4.0]),
                                       ([1.0, 2.0, 8.0], [6.0, -2.0, 0.5]),
                                       ([0.0, 0.0, 0.0], [1e-4, 0.0, 10.0])],

@@ -157,13 +157,12 @@ def test_very_stiff_cables_on_a_stiff_light_winch_approach_the_rigid_tension_sou
     assert position_soft / position > 5 and angle_soft / angle > 5
 
 
-def test_a_length_winch_needs_elastic_cables(cfg):
+def test_a_length_winch_needs_elastic_or_catenary_cables(cfg):
     with pytest.raises(ValueError, match=r'cable 0 is rigid: give it model = "elastic"'):
         length_plant(cfg.robot)
     models = [make_model("elastic", axial_stiffness=1e5)] * 5 + [
         make_model("catenary", axial_stiffness=1e5, weight_per_metre=0.6)]
-    with pytest.raises(ValueError, match="cable 5 is catenary"):
-        length_plant(cfg.robot.replace(cable_models=models))
+    length_plant(cfg.robot.replace(cable_models=models))  # catenaries: tests/sim/test_catenary_winches.py
 
 
 def test_drum_fields_belong_to_length_control():
@@ -205,7 +204,7 @@ def test_the_robot_file_reads_length_winches(cfg):
     with pytest.raises(robot_file.RobotFileError, match="cable 0 is rigid"):
         robot_file.loads(base.replace("[actuators]", '[actuators]\ncontrol = "length"\n#', 1))
     with pytest.raises(robot_file.RobotFileError, match="actuators.compensation"):
-        robot_file.loads(text.replace('compensation = "none"', 'compensation = "sag"'))
+        robot_file.loads(text.replace('compensation = "none"', 'compensation = "stretch"'))
     assert dataclasses.replace(a) == a
 
 

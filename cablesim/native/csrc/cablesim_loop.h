@@ -136,6 +136,13 @@ typedef struct {
     double friction;                 /* N·m·s/rad */
     double bandwidth;                /* Hz, of the position loop */
     double torque_max;               /* N·m */
+    /* Catenaries (docs/cables.md), NULL: every cable elastic. A plant's cable of w > 0 pulls
+     * the platform with its platform-end force along its tangent and the drum with its base-end
+     * tension (cs_sagging_cables); with compensation, a cable whose model has w_c > 0 is wound
+     * for the law's tension at the platform end on the model's catenary (cs_wound_length: L0_c,
+     * L̇0_c at the measured pose), and its motor's feed-forward is that catenary's base tension. */
+    const double *weight_per_metre;  /* (n,) w of the plant's cables, N/m; NULL: none sag */
+    const double *compensation_weight; /* (n,) w_c of the controller's model, N/m; NULL: none */
 } cs_winches;
 
 /* The filters of composite adaptation, advanced once per control period by cs_filter_sample
@@ -389,6 +396,14 @@ int cs_plant_acceleration(const cs_plant *plant, const double *params, const dou
 int cs_elastic_tensions(const cs_plant *plant, const double q[6], const double qd[6], const double *wound,
                         const double *wound_rate, const uint8_t *broken, double *tensions);
 
+/* The plant's catenaries (cs_winches' weight_per_metre; nothing without) at pose q on wound
+ * lengths L0 (n): for each cable of w > 0, not broken, its tension at the platform τ_A
+ * (tension_platform) and at the drum τ_B (tension_base), the others left as they are, and
+ * `sag` (6) the generalised force of their tangents' departure from the chords, Σ Jᵢᵀ fᵢ − Kᵢ τ_Aᵢ,
+ * to add to K(q) τ_A. Returns CS_OK or CS_NOT_FINITE (a catenary with no solution). */
+int cs_sagging_cables(const cs_plant *plant, const double q[6], const double *wound, const uint8_t *broken,
+                      double *tension_platform, double *tension_base, double sag[6]);
+
 /* The drums' L̈0 (n) of cs_winches' law for the cables' tensions, the commands (L0_c, L̇0_c,
  * feed-forward u) and the drums' state. */
 void cs_winch_acceleration(const cs_plant *plant, const double *tensions, const double *target,
@@ -498,6 +513,14 @@ int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3]
  * across its span). */
 int cs_unstretched_length(double ea, double w, const double a[3], const double b[3], double tension,
                           double *L0);
+
+/* cs_unstretched_length, and how fast it changes as A moves at a_rate (3, world, m/s; NULL:
+ * L0_rate unused) with B and the tension held (the span's equations kept, by their Jacobian;
+ * the elastic line's l̇ EA/(EA + t)), and the tension at B there (N); L0_rate and
+ * tension_base may be NULL. What winding a catenary for a tension at the platform end needs
+ * (sag compensation, cs_winches). Returns as cs_unstretched_length. */
+int cs_wound_length(double ea, double w, const double a[3], const double a_rate[3], const double b[3],
+                    double tension, double *L0, double *L0_rate, double *tension_base);
 
 /* The platform at pose q on cables of unstretched lengths L0 (n): each cable's end (n;
  * starts (n, 2) each catenary's (H, V) to start from, NULL: none), the net generalised force

@@ -224,41 +224,44 @@ int cs_solve_cable_end(double ea, double w, const double a[3], const double b[3]
     return CS_STATICS_OK;
 }
 
-int cs_unstretched_length(double ea, double w, const double a[3], const double b[3], double tension,
-                          double *L0)
+/* The Jacobian (3 × 3, row-major) of F(H, V, L0) = (Irvine's span − (h, v), τ_A − t). */
+static int wound_jacobian(double H, double V, double L0, double ea, double w, double jacobian[9])
 {
-    const double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-    const double chord = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    if (!(isfinite(tension) && tension >= 0 && ea > 0 && w >= 0 && chord > 0) || !isfinite(chord))
-        return CS_STATICS_BAD_INPUT;
-    if (w == 0) {
-        *L0 = chord * ea / (ea + tension);
-        return CS_STATICS_OK;
-    }
-    const double h = hypot(d[0], d[1]), v = d[2];
-    /* From the straight line stretched by the mean tension, t + w v/2 (the cable's weight
-     * over the rise adds to the tension towards B): from t alone, a hanging cable heavier
-     * than its load starts folded, with no catenary to solve. */
+    const double VA = V - w * L0, tA = hypot(H, VA);
+    double f[4];
+    if (cs_catenary_flexibility(H, V, L0, ea, w, f) != CS_STATICS_OK) return 0;
+    const double rows[9] = {f[0], f[1], H / ea + H / tA,
+                            f[2], f[3], VA / ea + VA / tA,
+                            H / tA, VA / tA, -w * VA / tA};
+    for (int i = 0; i < 9; ++i) jacobian[i] = rows[i];
+    return 1;
+}
+
+/* (H, V, L0) of the catenary (w > 0) spanning (h, v) with tension t at A: Newton on F = 0 from
+ * the line stretched by its mean tension t + w v/2 (the cable's weight over the rise adds to
+ * the tension towards B: from t alone, a hanging cable heavier than its load starts folded,
+ * with no catenary to solve); the first solve's branch is the taut one. */
+static int wound_catenary(double ea, double w, double h, double v, double tension, double x[3])
+{
+    const double chord = hypot(h, v);
     double length = chord * ea / (ea + fmax(tension + 0.5 * w * v, 0.0)), force[2];
     int64_t iterations;
     if (cs_catenary_solve(h, v, length, ea, w, NULL, force, &iterations) != CS_STATICS_OK)
         return CS_STATICS_UNSOLVED;
     double H = force[0], V = force[1];
     const double tolerance = CS_CATENARY_SPAN_RTOL * (chord + length);
-    /* Newton on the span and τ_A = t for (H, V, L0): the first solve's branch is the taut one. */
     for (int iteration = 0; iteration < CS_CATENARY_MAX_ITERATIONS; ++iteration) {
-        const double W = w * length, VA = V - W, tA = hypot(H, VA);
-        double span[2], f[4];
+        const double W = w * length, tA = hypot(H, V - W);
+        double span[2], jacobian[9];
         cs_catenary_span(H, V, length, ea, w, span);
         double r[3] = {span[0] - h, span[1] - v, tA - tension};
         if (fabs(r[0]) + fabs(r[1]) <= tolerance && fabs(r[2]) <= CS_CATENARY_SPAN_RTOL * (tension + W)) {
-            *L0 = length;
+            x[0] = H;
+            x[1] = V;
+            x[2] = length;
             return CS_STATICS_OK;
         }
-        if (cs_catenary_flexibility(H, V, length, ea, w, f) != CS_STATICS_OK) return CS_STATICS_UNSOLVED;
-        double jacobian[9] = {f[0], f[1], H / ea + H / tA,
-                              f[2], f[3], VA / ea + VA / tA,
-                              H / tA, VA / tA, -w * VA / tA};
+        if (!wound_jacobian(H, V, length, ea, w, jacobian)) return CS_STATICS_UNSOLVED;
         for (int i = 0; i < 3; ++i) r[i] = -r[i];
         if (!cs_solve(3, jacobian, r, 1)) return CS_STATICS_UNSOLVED;
         double step = 1.0;
@@ -268,4 +271,42 @@ int cs_unstretched_length(double ea, double w, const double a[3], const double b
         length += step * r[2];
     }
     return CS_STATICS_UNSOLVED;
+}
+
+int cs_unstretched_length(double ea, double w, const double a[3], const double b[3], double tension,
+                          double *L0)
+{
+    return cs_wound_length(ea, w, a, NULL, b, tension, L0, NULL, NULL);
+}
+
+int cs_wound_length(double ea, double w, const double a[3], const double a_rate[3], const double b[3],
+                    double tension, double *L0, double *L0_rate, double *tension_base)
+{
+    const double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    const double chord = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(isfinite(tension) && tension >= 0 && ea > 0 && w >= 0 && chord > 0) || !isfinite(chord))
+        return CS_STATICS_BAD_INPUT;
+    const double h = hypot(d[0], d[1]), v = d[2];
+    /* how fast the span closes as A moves (B fixed): l̇, ḣ, v̇ */
+    const double rate[3] = {a_rate ? -(d[0] * a_rate[0] + d[1] * a_rate[1] + d[2] * a_rate[2]) / chord : 0.0,
+                            a_rate && h > 0 ? -(d[0] * a_rate[0] + d[1] * a_rate[1]) / h : 0.0,
+                            a_rate ? -a_rate[2] : 0.0};
+    if (w == 0) {
+        *L0 = chord * ea / (ea + tension);
+        if (L0_rate) *L0_rate = rate[0] * ea / (ea + tension);
+        if (tension_base) *tension_base = tension;
+        return CS_STATICS_OK;
+    }
+    double x[3], jacobian[9];
+    const int status = wound_catenary(ea, w, h, v, tension, x);
+    if (status != CS_STATICS_OK) return status;
+    *L0 = x[2];
+    if (tension_base) *tension_base = hypot(x[0], x[1]);
+    if (L0_rate) {  /* F(H, V, L0) = (h, v, t) held as the span moves: J d(H, V, L0) = d(h, v, 0) */
+        double change[3] = {rate[1], rate[2], 0.0};
+        if (!wound_jacobian(x[0], x[1], x[2], ea, w, jacobian) || !cs_solve(3, jacobian, change, 1))
+            return CS_STATICS_UNSOLVED;
+        *L0_rate = change[2];
+    }
+    return CS_STATICS_OK;
 }

@@ -65,7 +65,7 @@ static const struct {
     SIZE(cs_winches), FIELD(cs_winches, control), FIELD(cs_winches, axial_stiffness),
     FIELD(cs_winches, damping), FIELD(cs_winches, compensation), FIELD(cs_winches, radius),
     FIELD(cs_winches, inertia), FIELD(cs_winches, friction), FIELD(cs_winches, bandwidth),
-    FIELD(cs_winches, torque_max),
+    FIELD(cs_winches, torque_max), FIELD(cs_winches, weight_per_metre), FIELD(cs_winches, compensation_weight),
 
     SIZE(cs_sensors), FIELD(cs_sensors, kind), FIELD(cs_sensors, period_steps),
     FIELD(cs_sensors, latency_steps), FIELD(cs_sensors, estimator), FIELD(cs_sensors, pose_noise_std),

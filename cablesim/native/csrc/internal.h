@@ -54,4 +54,24 @@ void cs_observer_update(double state[18], const double y[6], double elapsed, dou
 int cs_structure_matrix(const cs_robot *robot, const double q[6], double *structure);
 void cs_cable_lengths(const cs_robot *robot, const double q[6], double *lengths);
 
+/* R, P and ∂P/∂θk at one pose (statics.c), and a body point a's world position p + R a and
+ * Jacobian J = ∂(p + R a)/∂q = [I₃ | −R [a]× P] (3 × 6, row-major). */
+typedef struct {
+    const double *q;
+    double R[9], P[9], dP[3][9];
+} cs_pose_terms;
+void cs_pose_at(const double q[6], cs_pose_terms *pose);
+void cs_point_jacobian(const cs_pose_terms *pose, const double a[3], double point[3], double J[18]);
+
+/* Sag compensation of winches that wind length (cs_winches' compensation_weight; nothing
+ * without): for each cable whose model has w_c > 0, the commanded length and rate of the
+ * law's tension at the platform end on the model's catenary at the measured state, and its
+ * base tension as the motor's feed-forward, over the elastic ones (kept for a tension too
+ * low for the model's catenary to hold its weight across its span). CS_OK or CS_NOT_FINITE. */
+int cs_sag_targets(const cs_robot *model, const cs_winches *winches, const double q[6], const double qd[6],
+                   const double *tensions, double *target, double *target_rate, double *feedforward);
+/* The plant's catenaries wound at t = 0 for the tensions (at the platform end) at pose q,
+ * over the elastic lengths in wound. CS_OK or CS_NOT_FINITE. */
+int cs_sag_start(const cs_plant *plant, const double q[6], const double *tensions, double *wound);
+
 #endif

@@ -160,10 +160,10 @@ static int adapts_unrealised(const cs_law *law)
 /* Winches that wind length: the law's tensions, saturated, in `applied` on entry, become
  * commanded lengths at the measured pose mq, q̇ mqd (cs_winches), or the PID's for the
  * desired motion `row` (cs_pid_lengths), and the motors' feed-forward; the drums' and the
- * PID's integrals' derivatives go to xdot, and `applied` leaves with the elastic cables'
- * tensions. */
+ * PID's integrals' derivatives go to xdot, and `applied` leaves with the cables' tensions at
+ * the platform; `sag` gets the generalised force of the catenaries' tangents beyond K τ. */
 static int wind(const cs_run *run, const double *mq, const double *mqd, const double *row, const double *x,
-                double *xdot, double *applied)
+                double *xdot, double *applied, double sag[6])
 {
     const cs_setup *s = &run->s;
     const cs_winches *w = &s->plant.winches;
@@ -171,6 +171,8 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     const double *wound = x + run->wound0, *wound_rate = wound + n;
     double lengths[CS_MAX_CABLES], structure[6 * CS_MAX_CABLES], rates[CS_MAX_CABLES];
     double target[CS_MAX_CABLES], target_rate[CS_MAX_CABLES], tensions[CS_MAX_CABLES];
+    double feedforward[CS_MAX_CABLES], base[CS_MAX_CABLES];
+    memcpy(feedforward, applied, (size_t)n * sizeof *feedforward);
     if (run->pid) {
         const int status = cs_pid_lengths(&s->law, &s->model, mq, mqd, row, x + run->integral0, w->compensation,
                                           applied, target, target_rate, xdot + run->integral0);
@@ -184,10 +186,15 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
             target[i] = ratio * lengths[i];
             target_rate[i] = -ratio * rates[i];
         }
+        const int status = cs_sag_targets(&s->model, w, mq, mqd, applied, target, target_rate, feedforward);
+        if (status != CS_OK) return status;
     }
-    const int status = cs_elastic_tensions(&s->plant, x, x + 6, wound, wound_rate, run->broken, tensions);
+    int status = cs_elastic_tensions(&s->plant, x, x + 6, wound, wound_rate, run->broken, tensions);
     if (status != CS_OK) return status;
-    cs_winch_acceleration(&s->plant, tensions, target, target_rate, applied, wound, wound_rate, xdot + run->wound0 + n);
+    memcpy(base, tensions, (size_t)n * sizeof *base);
+    if ((status = cs_sagging_cables(&s->plant, x, wound, run->broken, tensions, base, sag)) != CS_OK) return status;
+    cs_winch_acceleration(&s->plant, base, target, target_rate, feedforward, wound, wound_rate,
+                          xdot + run->wound0 + n);
     memcpy(xdot + run->wound0, wound_rate, (size_t)n * sizeof *xdot);
     memcpy(applied, tensions, (size_t)n * sizeof *applied);
     return CS_OK;
@@ -195,18 +202,20 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
 
 /* The drums at rest at t = 0, at the lengths that give the plant's cables the first
  * command's tensions (saturated) at the initial pose. */
-static void start_winding(cs_run *run, const double *command)
+static int start_winding(cs_run *run, const double *command)
 {
     const cs_plant *plant = &run->s.plant;
     const int n = (int)plant->robot.n;
-    double lengths[CS_MAX_CABLES];
+    double lengths[CS_MAX_CABLES], limited[CS_MAX_CABLES];
     cs_cable_lengths(&plant->robot, run->x, lengths);
     for (int i = 0; i < n; ++i) {
         const double u = fmin(fmax(command[i], plant->saturation_min[i]), plant->saturation_max[i]);
         const double ea = plant->winches.axial_stiffness[i];
         run->x[run->wound0 + i] = ea / (ea + u) * lengths[i];
         run->x[run->wound0 + n + i] = 0.0;
+        limited[i] = u;
     }
+    return cs_sag_start(plant, run->x, limited, run->x + run->wound0);
 }
 
 static int stage(void *context, int index, const double *x, double *xdot)
@@ -257,13 +266,18 @@ static int stage(void *context, int index, const double *x, double *xdot)
         }
         if (run->broken[i]) applied[i] = 0.0;
     }
+    double sag[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     if (run->length) {
-        const int status = wind(run, mq, mqd, row, x, xdot, applied);
+        const int status = wind(run, mq, mqd, row, x, xdot, applied, sag);
         if (status != CS_OK) return status;
     }
 
     double external[6];
-    const int pushed = external_force(run, c->k, c->t + FRACTION[index] * s->dt, q, external);
+    int pushed = external_force(run, c->k, c->t + FRACTION[index] * s->dt, q, external);
+    if (s->plant.winches.weight_per_metre) {  /* the catenaries' tangents: a generalised force beyond K τ */
+        for (int j = 0; j < 6; ++j) external[j] = (pushed ? external[j] : 0.0) + sag[j];
+        pushed = 1;
+    }
     memcpy(xdot, qd, 6 * sizeof *xdot);
     int status = cs_plant_acceleration(&s->plant, run->params, q, qd, applied, pushed ? external : NULL,
                                        xdot + 6);
@@ -414,7 +428,10 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
         if (run->lag)
             for (int i = 0; i < n; ++i)
                 run->x[run->act0 + i] = fmin(fmax(command[i], s->plant.saturation_min[i]), s->plant.saturation_max[i]);
-        if (run->length) start_winding(run, command);
+        if (run->length) {
+            const int status = start_winding(run, command);
+            if (status != CS_OK) return status;
+        }
     }
     return CS_OK;
 }

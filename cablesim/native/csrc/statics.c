@@ -9,13 +9,7 @@
 #include "cablesim.h"
 #include "internal.h"
 
-/* R, P and ∂P/∂θk at one pose. */
-typedef struct {
-    const double *q;
-    double R[9], P[9], dP[3][9];
-} pose_terms;
-
-static void pose_at(const double q[6], pose_terms *pose)
+void cs_pose_at(const double q[6], cs_pose_terms *pose)
 {
     pose->q = q;
     cablesim_kinematics_rotation_matrix(q, pose->R);
@@ -34,8 +28,7 @@ static void cross(const double a[3], const double b[3], double out[3])
     out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-/* The body point a in the world, p + R a, and its Jacobian J (3 × 6, row-major). */
-static void point_jacobian(const pose_terms *pose, const double a[3], double point[3], double J[18])
+void cs_point_jacobian(const cs_pose_terms *pose, const double a[3], double point[3], double J[18])
 {
     for (int i = 0; i < 3; ++i) {
         point[i] = pose->q[i];
@@ -55,7 +48,7 @@ static void point_jacobian(const pose_terms *pose, const double a[3], double poi
 
 /* Q += Jᵀ f and K_s −= ∂(Jᵀ f)/∂q at fixed f: only the angle block, from the lever a turning
  * with the platform (Jθᵀ f = Pᵀ (a × Rᵀ f), ∂R/∂θk = R [P eₖ]×). */
-static void add_force(const pose_terms *pose, const double a[3], const double J[18], const double f[3],
+static void add_force(const cs_pose_terms *pose, const double a[3], const double J[18], const double f[3],
                       double wrench[6], double stiffness[36])
 {
     for (int r = 0; r < 6; ++r) wrench[r] += J[r] * f[0] + J[6 + r] * f[1] + J[12 + r] * f[2];
@@ -82,8 +75,8 @@ int cs_platform_statics(const cs_statics *statics, const double q[6], const doub
                         double elastic[36], int64_t *cable)
 {
     const cs_robot *robot = &statics->robot;
-    pose_terms pose;
-    pose_at(q, &pose);
+    cs_pose_terms pose;
+    cs_pose_at(q, &pose);
     for (int i = 0; i < 6; ++i) wrench[i] = 0.0;
     for (int i = 0; i < 36; ++i) {
         stiffness[i] = 0.0;
@@ -93,7 +86,7 @@ int cs_platform_statics(const cs_statics *statics, const double q[6], const doub
     for (int64_t c = 0; c < robot->n; ++c) {
         const double *a = robot->platform_anchors + 3 * c;
         double point[3], J[18];
-        point_jacobian(&pose, a, point, J);
+        cs_point_jacobian(&pose, a, point, J);
         const int status = cs_solve_cable_end(statics->axial_stiffness[c], statics->weight_per_metre[c],
                                               point, robot->base_anchors + 3 * c, lengths[c],
                                               starts ? starts + 2 * c : NULL, ends + c);
@@ -120,7 +113,7 @@ int cs_platform_statics(const cs_statics *statics, const double q[6], const doub
     }
     double point[3], J[18];
     const double weight[3] = {0.0, 0.0, -statics->mass * robot->gravity};
-    point_jacobian(&pose, statics->centre, point, J);
+    cs_point_jacobian(&pose, statics->centre, point, J);
     add_force(&pose, statics->centre, J, weight, wrench, stiffness);
     return cs_all_finite(wrench, 6) && cs_all_finite(stiffness, 36) ? CS_STATICS_OK : CS_STATICS_BAD_INPUT;
 }
