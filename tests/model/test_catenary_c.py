@@ -140,8 +140,10 @@ def test_the_wound_lengths_rate_is_its_derivative_as_the_anchor_moves():
         assert rate == pytest.approx((ahead - behind) / (2 * step), rel=1e-6, abs=1e-9)
         end = cable_end(make_model("catenary", axial_stiffness=ea, weight_per_metre=w), A, B, L0)
         assert base == pytest.approx(end.tension_base, rel=1e-9, abs=2 * CATENARY_SPAN_RTOL * ea)
+    # the elastic line: l EA/(EA + t), l̇ EA/(EA + t) with l̇ = −e·ȧ
     status, L0, rate, base = calls.wound_length(1e5, 0.0, np.zeros(3), [3.0, 0.0, 4.0], 100.0, [0.6, 0.0, 0.8])
-    assert (L0, rate, base) == pytest.approx((5.0 * 1e5 / (1e5 + 100.0), -1e5 / (1e5 + 100.0), 100.0), rel=1e-15)
+    ratio = 1e5 / (1e5 + 100.0)
+    assert (L0, rate, base) == pytest.approx((5.0 * ratio, -ratio, 100.0), rel=1e-15)
 
 
 @pytest.mark.parametrize(("A", "B"), [([0.0, 0.0, 0.0], [12.0, 3.0, 4.0]),

@@ -118,8 +118,8 @@ def test_a_first_command_too_light_for_a_catenary_is_refused_by_name(cfg):
     robot = sagging(cfg.robot)
     plant = Plant(robot, actuators=Actuators(control="length", compensation="sag"))
     law = make_controller("inverse-dynamics", robot, cfg.estimate, cfg.gains)
-    with pytest.raises(ValueError, match="first command's tensions .* cable 0: a catenary of weight 2 N/m cannot "
-                                         "span .* with a tension of 2.08"):
+    with pytest.raises(ValueError, match="first command's tensions .* cable 0: a catenary of weight 2 N/m "
+                                         "cannot span .* with a tension of 2.08"):
         simulate(plant, law, cfg.trajectory, duration=0.01)
 
 
