@@ -141,7 +141,7 @@ def test_the_wound_lengths_rate_is_its_derivative_as_the_anchor_moves():
         end = cable_end(make_model("catenary", axial_stiffness=ea, weight_per_metre=w), A, B, L0)
         assert base == pytest.approx(end.tension_base, rel=1e-9, abs=2 * CATENARY_SPAN_RTOL * ea)
     # the elastic line: l EA/(EA + t), l̇ EA/(EA + t) with l̇ = −e·ȧ
-    status, L0, rate, base = calls.wound_length(1e5, 0.0, np.zeros(3), [3.0, 0.0, 4.0], 100.0, [0.6, 0.0, 0.8])
+    _, L0, rate, base = calls.wound_length(1e5, 0.0, np.zeros(3), [3.0, 0.0, 4.0], 100.0, [0.6, 0.0, 0.8])
     ratio = 1e5 / (1e5 + 100.0)
     assert (L0, rate, base) == pytest.approx((5.0 * ratio, -ratio, 100.0), rel=1e-15)
 
