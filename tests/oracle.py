@@ -365,8 +365,11 @@ class Winches:
             ea, w = self.compensation[i], self.compensation_weight[i]
             A, J = anchor_jacobian(model, q, model.platform_anchors[i])
             d = model.base_anchors[i] - A
-            L0 = catenary_reference.unstretched_length(catenary(ea, w), A, model.base_anchors[i],
-                                                       tensions[i])
+            try:
+                L0 = catenary_reference.unstretched_length(catenary(ea, w), A, model.base_anchors[i],
+                                                           tensions[i])
+            except ValueError:  # too light a tension for the model's catenary: wound as an elastic line
+                continue
             h, v = math.hypot(d[0], d[1]), d[2]
             H, V, _ = catenary_reference.solve_catenary(h, v, L0, ea, w)
             VA, flex = V - w * L0, catenary_reference.catenary_flexibility(H, V, L0, ea, w)

@@ -115,8 +115,8 @@ typedef struct {
     double pid_integral_limit[CS_MAX_CABLES]; /* I_max, m·s, > 0 */
 } cs_law;
 
-/* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
- * unused under CS_CONTROL_TENSION. Each winch is a drum of radius r, inertia J (motor and
+/* Winches that wind length (control CS_CONTROL_LENGTH) on elastic or catenary cables; every
+ * field is unused under CS_CONTROL_TENSION. Each winch is a drum of radius r, inertia J (motor and
  * drum, at the drum) and viscous friction b, so that along the cable it is a mass
  * m = J/r² with friction b/r² on the wound (unstretched) length L0:
  *   m L̈0 = t − F − (b/r²) L̇0,   F = τ/r,  τ = clip(r (u − m (ω² (L0_c − L0) + 2ω (L̇0_c − L̇0))), ±torque_max)

@@ -192,7 +192,8 @@ static int wind(const cs_run *run, const double *mq, const double *mqd, const do
     int status = cs_elastic_tensions(&s->plant, x, x + 6, wound, wound_rate, run->broken, tensions);
     if (status != CS_OK) return status;
     memcpy(base, tensions, (size_t)n * sizeof *base);
-    if ((status = cs_sagging_cables(&s->plant, x, wound, run->broken, tensions, base, sag)) != CS_OK) return status;
+    status = cs_sagging_cables(&s->plant, x, wound, run->broken, tensions, base, sag);
+    if (status != CS_OK) return status;
     cs_winch_acceleration(&s->plant, base, target, target_rate, feedforward, wound, wound_rate,
                           xdot + run->wound0 + n);
     memcpy(xdot + run->wound0, wound_rate, (size_t)n * sizeof *xdot);

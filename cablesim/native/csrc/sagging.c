@@ -24,8 +24,8 @@ int cs_sagging_cables(const cs_plant *plant, const double q[6], const double *wo
         double point[3], J[18];
         cs_point_jacobian(&pose, robot->platform_anchors + 3 * i, point, J);
         cs_cable_end end;
-        if (cs_solve_cable_end(w->axial_stiffness[i], w->weight_per_metre[i], point, robot->base_anchors + 3 * i,
-                               wound[i], NULL, &end) != CS_STATICS_OK)
+        if (cs_solve_cable_end(w->axial_stiffness[i], w->weight_per_metre[i], point,
+                               robot->base_anchors + 3 * i, wound[i], NULL, &end) != CS_STATICS_OK)
             return CS_NOT_FINITE;
         tension_platform[i] = end.tension_platform;
         tension_base[i] = end.tension_base;
@@ -48,9 +48,10 @@ int cs_sag_targets(const cs_robot *model, const cs_winches *winches, const doubl
         cs_point_jacobian(&pose, model->platform_anchors + 3 * i, point, J);
         cs_matvec(J, qd, 3, 6, rate);
         double L0, L0_rate, base;
-        const int status = cs_wound_length(winches->compensation[i], winches->compensation_weight[i], point, rate,
-                                           model->base_anchors + 3 * i, tensions[i], &L0, &L0_rate, &base);
-        if (status == CS_STATICS_UNSOLVED) continue;  /* too low a tension for its weight: as an elastic line */
+        const double *b = model->base_anchors + 3 * i;
+        const int status = cs_wound_length(winches->compensation[i], winches->compensation_weight[i], point,
+                                           rate, b, tensions[i], &L0, &L0_rate, &base);
+        if (status == CS_STATICS_UNSOLVED) continue; /* too light for its weight: wound as an elastic line */
         if (status != CS_STATICS_OK) return CS_NOT_FINITE;
         target[i] = L0;
         target_rate[i] = L0_rate;
