@@ -1,7 +1,8 @@
-"""The statics of cables in C (catenary.c, statics.c) under the address and undefined-
-behaviour sanitizers (tests/native/c/statics_driver.c): forward kinematics with sag, cold
-and warm, the platform's statics and the wound lengths, on suspended8 with catenaries and
-elastic cables mixed, against the library's results through Python."""
+"""The statics of cables in C (catenary.c, statics.c, sagging.c) under the address and
+undefined-behaviour sanitizers (tests/native/c/statics_driver.c): forward kinematics with
+sag, cold and warm, the platform's statics, the wound lengths and the plant's catenaries, on
+suspended8 with catenaries and elastic cables mixed, against the library's results through
+Python and the platform's balance."""
 
 import os
 import subprocess
@@ -54,10 +55,20 @@ def test_the_statics_of_cables_under_address_and_undefined_sanitizers(tmp_path):
     assert run.returncode == 0, run.stderr
     assert "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
 
-    cold, warm, wound = (np.array(line.split(), dtype=float) for line in run.stdout.splitlines())
+    cold, warm, wound, sagging = (np.array(line.split(), dtype=float) for line in run.stdout.splitlines())
     expected = statics.equilibrium(robot, lengths, q0)
     for found in (cold, warm):
         assert found[0] == 0  # CS_STATICS_OK
         assert found[3:] == pytest.approx(expected.q, abs=1e-9)
     assert warm[1] <= 1  # from its own equilibrium: at most a step
     assert wound == pytest.approx(lengths, rel=1e-9)  # each cable's tension there winds its length back
+    # The plant's view of the catenaries (cs_sagging_cables): their tensions at both ends, and
+    # with the tangents' generalised force beyond K τ_A the platform's balance with its weight.
+    n, sags = robot.n_cables, np.array([m.kind == "catenary" for m in robot.cable_models])
+    platform, base, tangents = sagging[:n], sagging[n:2 * n], sagging[2 * n:]
+    assert platform[sags] == pytest.approx(expected.tensions_platform[sags], rel=1e-9)
+    assert base[sags] == pytest.approx(expected.tensions_base[sags], rel=1e-9)
+    assert np.all(platform[~sags] == 0.0)  # the elastic ones left as they were
+    tensions = np.where(sags, platform, expected.tensions_platform)
+    pulled = robot.structure_matrix(cold[3:]) @ tensions + tangents
+    assert np.abs(pulled - robot.gravity_vector(cold[3:])).max() <= 1e-9 * robot.params[0] * robot.gravity

@@ -6,9 +6,11 @@
  *   q (6, the start)
  * finds its equilibrium cold and again warm from there (cs_equilibrium), evaluates the
  * statics there with the elastic part (cs_platform_statics) and winds each cable for its
- * tension at the platform (cs_unstretched_length), and prints
+ * tension at the platform (cs_unstretched_length), and the catenaries there as the plant on
+ * winches that wind length sees them (cs_sagging_cables), and prints
  *   status iterations residual q (6)     (cold, then warm)
  *   L0 of each cable                     (the wound lengths back)
+ *   τ_A of each cable, τ_B of each cable, the tangents' generalised force (6)
  * Exit status 0, or 1 on bad input. */
 #include <stdio.h>
 
@@ -64,5 +66,12 @@ int main(void)
         if (cs_unstretched_length(ea[i], w[i], anchor, b + 3 * i, t, &length) != CS_STATICS_OK) length = -1.0;
         printf("%.17g%s", length, i + 1 < n ? " " : "\n");
     }
+    const cs_plant plant = {.robot = statics.robot, .winches = {.control = CS_CONTROL_LENGTH,
+                                                                .axial_stiffness = ea, .weight_per_metre = w}};
+    double platform[CS_MAX_CABLES] = {0.0}, base[CS_MAX_CABLES] = {0.0}, sag[6];
+    if (cs_sagging_cables(&plant, q, L0, NULL, platform, base, sag) != CS_OK) return 1;
+    for (int i = 0; i < n; ++i) printf("%.17g ", platform[i]);
+    for (int i = 0; i < n; ++i) printf("%.17g ", base[i]);
+    for (int j = 0; j < 6; ++j) printf("%.17g%s", sag[j], j < 5 ? " " : "\n");
     return 0;
 }
