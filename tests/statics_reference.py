@@ -1,4 +1,4 @@
-"""The Python reference of the platform's statics on catenary cables, for the tests only:
+"""The Python reference of the platform's statics on catenary cables, for the tests and the bench:
 the stiffness assembly and the equilibrium's Newton as cablesim had them in Python before
 the C port (cablesim/native/csrc/statics.c), on the Python reference cable end
 (catenary_reference.py). The tests hold C's forward kinematics with sag to it."""
