@@ -464,12 +464,13 @@ def _plant(plant: Plant, dt: float, model: CableRobot) -> calls.PlantStruct:
             compensation_weight = np.array([_weight(m) for m in model.cable_models])
         cables = plant.robot.cable_models
         weights = np.array([_weight(m) for m in cables])
+        drums = {field: actuators.drum(key, plant.robot.n_cables) for field, key in (  # one per cable
+            ("radius", "drum_radius"), ("inertia", "drum_inertia"), ("friction", "drum_friction"),
+            ("bandwidth", "position_bandwidth_hz"), ("torque_max", "torque_max"))}
         winches = calls.LengthWinches(
             np.array([m.axial_stiffness for m in cables]), np.array([m.damping for m in cables]),
-            compensation,
-            *(actuators.drum(key, plant.robot.n_cables) for key in  # one per cable
-              ("drum_radius", "drum_inertia", "drum_friction", "position_bandwidth_hz", "torque_max")),
-            weights if weights.any() else None, compensation_weight)
+            compensation, **drums, weight_per_metre=weights if weights.any() else None,
+            compensation_weight=compensation_weight)
     # 10 parameters with a centre of mass off the reference point
     return calls.PlantStruct(plant.robot, plant.initial_params(), lower, upper, actuators.time_constant_s,
                              actuators.rate_limit, winches)
