@@ -162,6 +162,9 @@ class Law:
             :meth:`sample_disturbance` and :meth:`hold_disturbance`.
         pid: the cable-space PID's (k_P, k_I, k_D, I_max), each (n,): dimensionless, 1/s,
             s and m·s (cs_law's pid_*); for kind "pid" only.
+        mpc: model predictive control's (horizon N, weights W (6,), null-space weight ν)
+            (cs_law's mpc_*); for kind "mpc" only. The law then holds its plan
+            (:attr:`mpc`, cs_mpc), the warm start of :meth:`mpc_command`'s next QP.
     """
 
     def __init__(self, kind: str, robot: RobotFields, *, n_params: int, kp: ArrayLike, kd: ArrayLike,
@@ -170,7 +173,8 @@ class Law:
                  modification: str = "none", leakage: float = 0.0, dead_zone: float = 0.0,
                  saturation: str = "freeze", filter_bandwidth: float | None = None,
                  prediction_gain: float | None = None, observer_bandwidth: float = 0.0,
-                 pid: tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike] | None = None) -> None:
+                 pid: tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike] | None = None,
+                 mpc: tuple[int, ArrayLike, float] | None = None) -> None:
         s = _law_struct(n_params, min_mass, min_inertia_eigenvalue)
         s.observer_bandwidth = float(observer_bandwidth)
         if (filter_bandwidth is None) != (prediction_gain is None):
@@ -197,6 +201,13 @@ class Law:
         if pid is not None:
             for field, value in zip(("pid_kp", "pid_ki", "pid_kd", "pid_integral_limit"), pid, strict=True):
                 getattr(s, field)[:n] = _array(field, value, (n,))
+        if (kind == "mpc") != (mpc is not None):
+            raise ValueError(f"the mpc settings belong to kind 'mpc', got kind {kind!r} with mpc = {mpc!r}")
+        self.mpc = None
+        if mpc is not None:
+            s.mpc_horizon, s.mpc_null_space_weight = int(mpc[0]), float(mpc[2])
+            s.mpc_weights[:] = _array("mpc_weights", mpc[1], (6,))
+            self.mpc = structs.Mpc()
         self.struct = s
         self.filter = structs.Filter()
         self.observed = structs.Filter()
@@ -326,6 +337,25 @@ class Law:
                                       integral_rate.ctypes.data)
         return status, target, rate, integral_rate
 
+    def mpc_command(self, q: ArrayLike, qd: ArrayLike, desired: ArrayLike, period: float, estimate: ArrayLike,
+                    known_broken: ArrayLike | None = None) -> tuple[int, np.ndarray, np.ndarray, bool]:
+        """cs_mpc_command: (status, tensions (n,), the inverse-dynamics wrench (6,), feasible)
+        of model predictive control at the measured state, ``desired`` (N, 18) the desired
+        motion at t + j·period, j = 0..N−1; the law's plan (:attr:`mpc`) warm-starts the
+        next call."""
+        if self.mpc is None:
+            raise ValueError("mpc_command is the mpc law's; this law is not")
+        q, qd = _array("q", q, (6,)), _array("qd", qd, (6,))
+        rows = _array("desired", desired, (int(self.struct.mpc_horizon), 18))
+        rho = _array("estimate", estimate, (self.n_params,))
+        broken = None if known_broken is None else _array("known_broken", known_broken, (self.n_cables,), np.uint8)
+        u, wrench, feasible = np.zeros(self.n_cables), np.zeros(6), ctypes.c_int64()
+        status = lib().cs_mpc_command(ctypes.byref(self.struct), ctypes.byref(self.robot.struct), q.ctypes.data,
+                                      qd.ctypes.data, rows.ctypes.data, 18, float(period), rho.ctypes.data,
+                                      _pointer(broken), ctypes.byref(self.mpc), u.ctypes.data,
+                                      wrench.ctypes.data, ctypes.addressof(feasible))
+        return status, u, wrench, bool(feasible.value)
+
     def fields(self) -> dict[str, Any]:
         """The numbers C reads of this law and its robot, as C holds them (for a header that
         starts a C program from the same bits): kp, kd (6,), bt_p (6, 12), gamma_inv
@@ -362,6 +392,37 @@ def distribute(method: str, structure: ArrayLike, wrench: ArrayLike, lower: Arra
                                  up.ctypes.data, _pointer(weight), bound_tolerance(lo, up), _pointer(mask),
                                  u.ctypes.data, ctypes.addressof(feasible), ctypes.addressof(iterations))
     return status, u, bool(feasible.value), int(iterations.value)
+
+
+class BoxQpResult(NamedTuple):
+    """What cs_boxqp returns: the optimum, its bounds' multipliers μ = H x + g (0 on the free
+    variables), the working set (−1 at lo, +1 at hi, 0 free), the working sets solved, and
+    whether it solved (False: H_FF not positive definite, or the iteration cap)."""
+
+    x: np.ndarray
+    multipliers: np.ndarray
+    active: np.ndarray
+    iterations: int
+    solved: bool
+
+
+def boxqp(hessian: ArrayLike, gradient: ArrayLike, lower: ArrayLike, upper: ArrayLike,
+          active: ArrayLike | None = None, start: ArrayLike | None = None) -> BoxQpResult:
+    """cs_boxqp: min ½ xᵀ H x + gᵀ x s.t. lower ≤ x ≤ upper (H (d, d) positive definite,
+    d ≤ MPC_MAX_VARIABLES), warm-started from the working set ``active`` (d,) and the point
+    ``start`` (d,) (None: all free, from 0 clipped)."""
+    H = np.ascontiguousarray(hessian, dtype=float)
+    if H.ndim != 2 or H.shape[0] != H.shape[1] or not 1 <= H.shape[0] <= structs.MPC_MAX_VARIABLES:
+        raise ValueError(f"hessian must be square of size 1 to {structs.MPC_MAX_VARIABLES}, got shape {H.shape}")
+    d = H.shape[0]
+    g, lo, hi = (_array(name, value, (d,)) for name, value in (("gradient", gradient), ("lower", lower),
+                                                                ("upper", upper)))
+    working = np.zeros(d, np.int64) if active is None else _array("active", active, (d,), np.int64).copy()
+    x = np.zeros(d) if start is None else _array("start", start, (d,)).copy()
+    multipliers, work, iterations = np.zeros(d), np.zeros(d * d + 2 * d), ctypes.c_int64()
+    status = lib().cs_boxqp(d, H.ctypes.data, g.ctypes.data, lo.ctypes.data, hi.ctypes.data, working.ctypes.data,
+                            x.ctypes.data, multipliers.ctypes.data, work.ctypes.data, ctypes.addressof(iterations))
+    return BoxQpResult(x, multipliers, working, int(iterations.value), status == 0)
 
 
 def forward_kinematics(robot: RobotFields, lengths: ArrayLike, start: ArrayLike) -> tuple[int, np.ndarray]:

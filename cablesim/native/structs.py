@@ -25,7 +25,9 @@ from cablesim.native import compiled
 MAX_CABLES = 64  # CS_MAX_CABLES
 MAX_PARAMS = 10  # CS_MAX_PARAMS
 MAX_PENDING = 4096  # CS_MAX_PENDING: samples on their way from sensor to controller
-LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2, "pid": 3}
+LAWS = {"inverse-dynamics": 0, "adaptive": 1, "slotine-li": 2, "pid": 3, "mpc": 4}
+MPC_MAX_HORIZON = 50  # CS_MPC_MAX_HORIZON: control periods in model predictive control's horizon
+MPC_MAX_VARIABLES = 160  # CS_MPC_MAX_VARIABLES: its QP's tensions, n · horizon
 MODIFICATIONS = {"none": 0, "sigma": 1, "e": 2}  # the adaptive laws' leakage (docs/model.md)
 SATURATIONS = {"freeze": 0, "deficit": 1}  # what a command the cables did not realise does to ρ̂
 METHODS = {"exact": 0, "closed-form": 1, "qp": 2, "min-2-norm": 3, "min-1-norm": 4, "min-inf-norm": 5,
@@ -59,7 +61,8 @@ class Law(ctypes.Structure):
                 ("composite", c_int64), ("filter_bandwidth", c_double), ("prediction_gain", c_double),
                 ("observer_bandwidth", c_double),
                 ("pid_kp", _array(MAX_CABLES)), ("pid_ki", _array(MAX_CABLES)),
-                ("pid_kd", _array(MAX_CABLES)), ("pid_integral_limit", _array(MAX_CABLES))]
+                ("pid_kd", _array(MAX_CABLES)), ("pid_integral_limit", _array(MAX_CABLES)),
+                ("mpc_horizon", c_int64), ("mpc_weights", _array(6)), ("mpc_null_space_weight", c_double)]
 
 
 class Filter(ctypes.Structure):
@@ -117,13 +120,24 @@ class Summary(ctypes.Structure):
                 ("final_orientation", c_double), ("min_tension", c_double), ("max_tension", c_double),
                 ("clamped_steps", c_int64), ("infeasible_steps", c_int64), ("frozen_steps", c_int64),
                 ("final_estimate", _array(MAX_PARAMS)), ("stop_code", c_int64), ("stop_step", c_int64),
-                ("stop_index", c_int64), ("stop_value", c_double), ("violations", c_int64)]
+                ("stop_index", c_int64), ("stop_value", c_double), ("violations", c_int64),
+                ("qp_fallbacks", c_int64)]
+
+
+class Mpc(ctypes.Structure):
+    """cs_mpc: model predictive control's last plan (the next QP's warm start) and workspace."""
+
+    _fields_ = [("hessian", _array(MPC_MAX_VARIABLES**2)), ("work", _array(MPC_MAX_VARIABLES * (MPC_MAX_VARIABLES + 2))),
+                ("gradient", _array(MPC_MAX_VARIABLES)), ("lower", _array(MPC_MAX_VARIABLES)),
+                ("upper", _array(MPC_MAX_VARIABLES)), ("plan", _array(MPC_MAX_VARIABLES)),
+                ("multipliers", _array(MPC_MAX_VARIABLES)), ("active", c_int64 * MPC_MAX_VARIABLES),
+                ("planned", c_int64), ("iterations", c_int64), ("fallbacks", c_int64)]
 
 
 STRUCTS: dict[str, type[ctypes.Structure]] = {
     "cs_robot": Robot, "cs_law": Law, "cs_filter": Filter, "cs_winches": Winches, "cs_plant": Plant,
     "cs_sensors": Sensors, "cs_event": Event, "cs_setup": Setup, "cs_record": Record, "cs_summary": Summary,
-    "cs_limits": Limits}
+    "cs_limits": Limits, "cs_mpc": Mpc}
 
 _P = c_void_p  # an array's data
 _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
@@ -149,6 +163,9 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_normal_numbers": (None, [c_uint64, c_int64, _P]),
     "cs_elastic_tensions": (c_int, [POINTER(Plant), _P, _P, _P, _P, _P, _P]),
     "cs_pid_lengths": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P, _P, _P]),
+    "cs_boxqp": (c_int, [c_int64, _P, _P, _P, _P, _P, _P, _P, _P, _P]),
+    "cs_mpc_command": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, c_int64, c_double, _P, _P, POINTER(Mpc),
+                               _P, _P, _P]),
     "cs_run_new": (c_void_p, [POINTER(Setup)]),
     "cs_run_free": (None, [c_void_p]),
     "cs_run_steps": (c_int, [c_void_p, c_int64, _P, POINTER(Record), POINTER(Summary), _P]),
@@ -202,6 +219,8 @@ def python_constants() -> dict[str, tuple[float, str]]:
         "CS_MAX_PARAMS": (MAX_PARAMS, f"{here}.MAX_PARAMS"),
         "CS_MAX_PENDING": (MAX_PENDING, f"{here}.MAX_PENDING"),
         "CS_BARYCENTRE_MAX_CABLES": (BARYCENTRE_MAX_CABLES, f"{here}.BARYCENTRE_MAX_CABLES"),
+        "CS_MPC_MAX_HORIZON": (MPC_MAX_HORIZON, f"{here}.MPC_MAX_HORIZON"),
+        "CS_MPC_MAX_VARIABLES": (MPC_MAX_VARIABLES, f"{here}.MPC_MAX_VARIABLES"),
         "CS_EULER_SINGULARITY_COS": (checks.EULER_SINGULARITY_COS, "cablesim.checks.EULER_SINGULARITY_COS"),
         "CS_DIVERGED_POSITION_ERROR_M": (checks.DIVERGED_POSITION_ERROR_M,
                                          "cablesim.checks.DIVERGED_POSITION_ERROR_M"),

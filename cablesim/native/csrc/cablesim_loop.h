@@ -27,6 +27,8 @@ extern "C" {
 #define CS_MAX_PARAMS 10   /* ρ has 7 or 10 entries */
 #define CS_MAX_PENDING 4096 /* samples on their way from sensor to controller */
 #define CS_BARYCENTRE_MAX_CABLES 8 /* CS_BARYCENTRE: a null space of at most 2 dimensions */
+#define CS_MPC_MAX_HORIZON 50      /* CS_MPC: control periods in its horizon */
+#define CS_MPC_MAX_VARIABLES 160   /* CS_MPC: its QP's tensions n · horizon (cs_boxqp's largest) */
 
 /* Thresholds of the loop, each defined once on the Python side too (cablesim.checks). */
 #define CS_EULER_SINGULARITY_COS 1e-6    /* |cos θ2| below this: P(Θ) is singular (gimbal lock) */
@@ -37,7 +39,7 @@ extern "C" {
 #define CS_REDUCED_COST_RTOL 1e-9        /* min-1/inf-norm: a reduced cost this small (relative) is zero */
 
 /* Laws, tension methods, sensors, estimators, events: the codes cablesim uses. */
-enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2, CS_PID = 3 };
+enum { CS_INVERSE_DYNAMICS = 0, CS_ADAPTIVE = 1, CS_SLOTINE_LI = 2, CS_PID = 3, CS_MPC = 4 };
 /* The adaptive laws' robust modifications (docs/model.md): the leakage, and what a command
  * the cables did not realise does to the adaptation. Zero is today's law. */
 enum { CS_MODIFICATION_NONE = 0, CS_MODIFICATION_SIGMA = 1, CS_MODIFICATION_E = 2 };
@@ -113,6 +115,15 @@ typedef struct {
     double pid_ki[CS_MAX_CABLES];    /* 1/s */
     double pid_kd[CS_MAX_CABLES];    /* s */
     double pid_integral_limit[CS_MAX_CABLES]; /* I_max, m·s, > 0 */
+    /* Model predictive control (CS_MPC, sampled only; cs_mpc_command, docs/model.md): a QP
+     * over mpc_horizon control periods in the tensions u_0..u_{N−1} within the limits,
+     *   min Σ_k ‖r_k‖²_W + ν Σ_k ‖N_k (u_k − t_k)‖²,  r_k = z_k + K_D ė_k + K_P e_k,
+     * z_k = M̂_k⁻¹ (K_k u_k − ĥ_k) − q̈_d,k the predicted error acceleration, e_k, ė_k its
+     * integral over the horizon, N_k the null space projector of K_k, t_k the distribution's
+     * target: the inverse-dynamics command whenever no bound is active. */
+    int64_t mpc_horizon;             /* N, 1 ≤ N ≤ CS_MPC_MAX_HORIZON, n · N ≤ CS_MPC_MAX_VARIABLES */
+    double mpc_weights[6];           /* W's diagonal, on the residual's (m/s²)² and (rad/s²)² */
+    double mpc_null_space_weight;    /* ν, (m/s²)² per N², > 0 */
 } cs_law;
 
 /* Winches that wind length (control CS_CONTROL_LENGTH) on elastic cables; every field is
@@ -249,6 +260,7 @@ typedef struct {
     int64_t stop_code, stop_step, stop_index;
     double stop_value;
     int64_t violations;
+    int64_t qp_fallbacks;                                   /* CS_MPC: periods whose QP failed */
 } cs_summary;
 
 typedef struct cs_run cs_run;
@@ -353,6 +365,57 @@ int cs_pid_lengths(const cs_law *law, const cs_robot *model, const double q[6], 
                    const double desired[18], const double *integral, const double *compensation,
                    const double *tensions, double *target, double *target_rate, double *integral_rate);
 
+/* ------------------------------------------------------------ model predictive control */
+/* cs_boxqp: min ½ xᵀ H x + gᵀ x s.t. lo ≤ x ≤ hi (H dim × dim row-major, symmetric positive
+ * definite, dim ≤ CS_MPC_MAX_VARIABLES; a bound may be infinite) by a primal active-set
+ * method (boxqp.c). active (dim) is the working set, CS_FREE, CS_AT_LOWER or CS_AT_UPPER
+ * (any other value: free): on entry a warm start, with x (dim) the start point (clipped
+ * into the bounds); on exit the optimum's, x the optimum and multipliers (dim) μ = H x + g
+ * on the bounds held (≥ 0 at lo, ≤ 0 at hi), 0 on the free variables. work holds
+ * dim² + 2 dim doubles. Returns CS_BOXQP_SOLVED, or CS_BOXQP_FAILED: H_FF not positive
+ * definite, lo > hi, dim out of range, or CS_BOXQP_MAX_ITERATIONS(dim) iterations spent
+ * (x then feasible, not optimal). *iterations counts the working sets solved. */
+enum { CS_FREE = 0, CS_AT_LOWER = -1, CS_AT_UPPER = 1 };
+enum { CS_BOXQP_SOLVED = 0, CS_BOXQP_FAILED = 1 };
+#define CS_BOXQP_MAX_DIM CS_MPC_MAX_VARIABLES
+#define CS_BOXQP_MAX_ITERATIONS(dim) (10 * (dim) + 50)
+#define CS_BOXQP_MULTIPLIER_RTOL 1e-12 /* of |g_i| + Σ_j |H_ij x_j|: a multiplier this small is zero */
+int cs_boxqp(int64_t dim, const double *H, const double *g, const double *lo, const double *hi,
+             int64_t *active, double *x, double *multipliers, double *work, int64_t *iterations);
+
+/* What model predictive control keeps from one period to the next (the last plan, the warm
+ * start of the next QP) and its workspace: a caller allocates it zeroed (calloc), one per
+ * controller. */
+typedef struct {
+    double hessian[CS_MPC_MAX_VARIABLES * CS_MPC_MAX_VARIABLES];
+    double work[CS_MPC_MAX_VARIABLES * (CS_MPC_MAX_VARIABLES + 2)];
+    double gradient[CS_MPC_MAX_VARIABLES];
+    double lower[CS_MPC_MAX_VARIABLES], upper[CS_MPC_MAX_VARIABLES];
+    double plan[CS_MPC_MAX_VARIABLES];        /* u_0..u_{N−1} of the last solve */
+    double multipliers[CS_MPC_MAX_VARIABLES]; /* its bounds' */
+    int64_t active[CS_MPC_MAX_VARIABLES];     /* its working set */
+    int64_t planned;                          /* 1: plan and active hold the last period's solve */
+    int64_t iterations;                       /* of the last solve */
+    int64_t fallbacks;                        /* periods whose QP failed */
+} cs_mpc;
+
+/* The tensions of model predictive control (law->kind CS_MPC, cs_law's mpc_*) at the
+ * measured state: desired holds the desired motion [q_d, q̇_d, q̈_d] at t + j·period for
+ * j = 0..N−1, row j at desired + j·stride. M̂, ĥ = c + g (ρ̂ = estimate) and K are taken at
+ * the measured state for k = 0 and at the desired (q_d, q̇_d) for k ≥ 1, so that the QP is
+ * one convex QP; bounds are the model's limits, [0, 0] for a cable known to be broken
+ * (known_broken may be NULL), whose column of K is zero. t_k: the middle of the limits
+ * (their lower one if unbounded), 0 under CS_MIN_2_NORM. `wrench` returns the
+ * inverse-dynamics wrench w of the same gains, *feasible whether K u_0 meets it
+ * (CS_WRENCH_RTOL): exactly when no bound is active at k = 0. If the QP fails (cs_boxqp)
+ * the command is inverse dynamics' (cs_command) clipped into the limits, mpc->fallbacks
+ * counts it and the next QP starts cold. Returns CS_OK, CS_NOT_FINITE (a horizon or size
+ * out of range, a cable of zero length, a non-finite input), CS_ESTIMATE_SINGULAR (M̂
+ * singular) or CS_STRUCTURE_SINGULAR (K K_ᵀ singular). */
+int cs_mpc_command(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
+                   const double *desired, int64_t stride, double period, const double *estimate,
+                   const uint8_t *known_broken, cs_mpc *mpc, double *tensions, double wrench[6], int64_t *feasible);
+
 /* ------------------------------------------------------------ tension distribution */
 /* Tensions u (n) with K u = w within [lower, upper], exact, feasible and singular meaning
  * what the docstring of cablesim/tensions/distribute.py says: method CS_EXACT (n = 6, the
@@ -417,12 +480,15 @@ void cs_normal_numbers(uint64_t seed, int64_t count, double *out);
  * cannot run (cable or parameter counts; winches that wind length with a lag or without
  * their drum; a composite law or a disturbance observer with control at every RK stage:
  * their filters advance once per control period; the PID law without winches that wind
- * length, or sampled). */
+ * length, or sampled; model predictive control at every RK stage, with an observer, or
+ * with a horizon out of range). */
 cs_run *cs_run_new(const cs_setup *setup);
 void cs_run_free(cs_run *run);
 /* Steps from the run's current step k to k_stop − 1, recording each start sample (k = K
  * is the last sample, with no step after it). desired holds [q_d, q̇_d, q̈_d] at the
- * stage times t_k, t_k + dt/2, t_{k+1}, ... from the current step: 2 (k_stop − k) + 1 rows.
+ * stage times t_k, t_k + dt/2, t_{k+1}, ... from the current step: 2 (k_stop − k) + 1 rows,
+ * and under CS_MPC its horizon's beyond: 2 (k_stop − k + (N − 1) P) + 1 rows, P the
+ * control period in steps.
  * Returns CS_OK, or a failure code with *failed_step the step whose start time is
  * reported (the run cannot go on after a failure). */
 int cs_run_steps(cs_run *run, int64_t k_stop, const double *desired, const cs_record *record,

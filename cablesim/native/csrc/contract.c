@@ -13,11 +13,13 @@ static const struct {
     const char *name;
     double value;
 } CONSTANTS[] = {
-    CONSTANT(CS_MAX_CABLES), CONSTANT(CS_MAX_PARAMS), CONSTANT(CS_MAX_PENDING), CONSTANT(CS_BARYCENTRE_MAX_CABLES),
+    CONSTANT(CS_MAX_CABLES), CONSTANT(CS_MAX_PARAMS), CONSTANT(CS_MAX_PENDING), CONSTANT(CS_BARYCENTRE_MAX_CABLES), CONSTANT(CS_MPC_MAX_HORIZON),
+    CONSTANT(CS_MPC_MAX_VARIABLES),
     CONSTANT(CS_EULER_SINGULARITY_COS), CONSTANT(CS_DIVERGED_POSITION_ERROR_M), CONSTANT(CS_WRENCH_RTOL),
     CONSTANT(CS_EXACT_CONDITION_LIMIT), CONSTANT(CS_STATIONARY_STEP_RTOL),
     CONSTANT(CS_REDUCED_COST_RTOL),
     CONSTANT(CS_INVERSE_DYNAMICS), CONSTANT(CS_ADAPTIVE), CONSTANT(CS_SLOTINE_LI), CONSTANT(CS_PID),
+    CONSTANT(CS_MPC),
     CONSTANT(CS_MODIFICATION_NONE), CONSTANT(CS_MODIFICATION_SIGMA), CONSTANT(CS_MODIFICATION_E),
     CONSTANT(CS_SATURATION_FREEZE), CONSTANT(CS_SATURATION_DEFICIT),
     CONSTANT(CS_EXACT), CONSTANT(CS_CLOSED_FORM), CONSTANT(CS_QP), CONSTANT(CS_MIN_2_NORM),
@@ -49,6 +51,7 @@ static const struct {
     FIELD(cs_law, composite), FIELD(cs_law, filter_bandwidth), FIELD(cs_law, prediction_gain),
     FIELD(cs_law, observer_bandwidth),
     FIELD(cs_law, pid_kp), FIELD(cs_law, pid_ki), FIELD(cs_law, pid_kd), FIELD(cs_law, pid_integral_limit),
+    FIELD(cs_law, mpc_horizon), FIELD(cs_law, mpc_weights), FIELD(cs_law, mpc_null_space_weight),
 
     SIZE(cs_filter), FIELD(cs_filter, regressor), FIELD(cs_filter, wrench), FIELD(cs_filter, momentum),
     FIELD(cs_filter, remainder), FIELD(cs_filter, tensions), FIELD(cs_filter, applied),
@@ -90,6 +93,11 @@ static const struct {
     FIELD(cs_summary, clamped_steps), FIELD(cs_summary, infeasible_steps), FIELD(cs_summary, frozen_steps),
     FIELD(cs_summary, final_estimate), FIELD(cs_summary, stop_code), FIELD(cs_summary, stop_step),
     FIELD(cs_summary, stop_index), FIELD(cs_summary, stop_value), FIELD(cs_summary, violations),
+    FIELD(cs_summary, qp_fallbacks),
+
+    SIZE(cs_mpc), FIELD(cs_mpc, hessian), FIELD(cs_mpc, work), FIELD(cs_mpc, gradient), FIELD(cs_mpc, lower),
+    FIELD(cs_mpc, upper), FIELD(cs_mpc, plan), FIELD(cs_mpc, multipliers), FIELD(cs_mpc, active),
+    FIELD(cs_mpc, planned), FIELD(cs_mpc, iterations), FIELD(cs_mpc, fallbacks),
 };
 
 size_t cs_constants(const char **names, double *values, size_t capacity)

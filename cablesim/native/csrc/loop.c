@@ -68,6 +68,7 @@ struct cs_run {
     int wound0;
     int pid;            /* the cable-space PID: its integrals ∫e (n) at integral0 */
     int integral0;
+    cs_mpc *mpc;        /* model predictive control's plan and workspace (CS_MPC) */
 };
 
 cs_run *cs_run_new(const cs_setup *s)
@@ -75,7 +76,11 @@ cs_run *cs_run_new(const cs_setup *s)
     if (s->plant.robot.n < 6 || s->plant.robot.n > CS_MAX_CABLES || s->model.n != s->plant.robot.n
         || (s->law.n_params != 7 && s->law.n_params != 10) || (s->plant.n_params != 7 && s->plant.n_params != 10)
         || (s->law.composite && s->control_period_steps == 0)
-        || (s->law.observer_bandwidth > 0.0 && s->control_period_steps == 0))
+        || (s->law.observer_bandwidth > 0.0 && s->control_period_steps == 0)
+        || (s->law.kind == CS_MPC /* sampled, without an observer, a horizon that fits */
+            && (s->control_period_steps == 0 || s->law.observer_bandwidth > 0.0 || s->law.mpc_horizon < 1
+                || s->law.mpc_horizon > CS_MPC_MAX_HORIZON
+                || s->plant.robot.n * s->law.mpc_horizon > CS_MPC_MAX_VARIABLES)))
         return NULL;
     cs_run *run = calloc(1, sizeof *run);
     if (!run) return NULL;
@@ -99,6 +104,10 @@ cs_run *cs_run_new(const cs_setup *s)
         free(run);
         return NULL;
     }
+    if (s->law.kind == CS_MPC && !(run->mpc = calloc(1, sizeof *run->mpc))) {
+        free(run);
+        return NULL;
+    }
     memcpy(run->x, s->q0, 6 * sizeof(double));
     memcpy(run->x + 6, s->qd0, 6 * sizeof(double));
     if (run->continuous) memcpy(run->x + 12, s->estimate0, (size_t)run->n_estimate * sizeof(double));
@@ -116,7 +125,11 @@ cs_run *cs_run_new(const cs_setup *s)
     return run;
 }
 
-void cs_run_free(cs_run *run) { free(run); }
+void cs_run_free(cs_run *run)
+{
+    if (run) free(run->mpc);
+    free(run);
+}
 
 /* ------------------------------------------------------------------- one stage */
 typedef struct {
@@ -392,7 +405,12 @@ static int begin_step(cs_run *run, int64_t k, const double *row)
         int status = cs_disturbance_sample(&s->law, &s->model, &run->observed, run->measured, run->measured + 6,
                                            run->estimate, (double)s->control_period_steps * s->dt,
                                            run->disturbance);
-        if (status == CS_OK)
+        if (status == CS_OK && run->mpc) /* its horizon's rows, one control period apart */
+            status = cs_mpc_command(&s->law, &s->model, run->measured, run->measured + 6, row,
+                                    36 * s->control_period_steps, (double)s->control_period_steps * s->dt,
+                                    run->estimate, run->known, run->mpc, run->command, wrench,
+                                    &run->command_feasible);
+        else if (status == CS_OK)
             status = cs_command_compensated(&s->law, &s->model, run->measured, run->measured + 6, row,
                                             run->estimate, run->disturbance, run->known, run->command, wrench,
                                             &run->command_feasible);
@@ -459,6 +477,7 @@ static void record_sample(const cs_run *run, int64_t k, const double *x0, const 
     sum->clamped_steps += c->clamped;
     sum->infeasible_steps += !c->feasible;
     sum->frozen_steps += c->frozen;
+    sum->qp_fallbacks = run->mpc ? run->mpc->fallbacks : 0;
     memcpy(sum->final_estimate, estimate, (size_t)p * sizeof(double));
 }
 
