@@ -9,8 +9,10 @@ was clipped (or, with gains.adaptation.saturation = "deficit", adapted with the 
 wrench deficit removed), the robust modifications of gains.adaptation (leakage towards ρ₀,
 the dead zone), composite adaptation of Slotine-Li (its filters built from M, C and g at unit
 parameters, not from the momentum kernels), the disturbance observer (d̂ = W ρ̂ − τ_f of the
-same filters at its bandwidth, subtracted from the law's wrench at each control sample), and a
-step counts as clamped when a command is at or beyond a limit. Ideal
+same filters at its bandwidth, subtracted from the law's wrench at each control sample), model
+predictive control (its QP assembled by propagating the predicted error step by step as affine
+maps of the tensions, the null-space projector from NumPy's pseudo-inverse, solved by DAQP),
+and a step counts as clamped when a command is at or beyond a limit. Ideal
 sensors and winches, no events. Slow (a Python call
 per stage): runs of a fraction of a second.
 """
@@ -19,10 +21,11 @@ from __future__ import annotations
 
 import math
 
+import daqp
 import numpy as np
 import scipy.linalg
 
-from cablesim.checks import DIVERGED_POSITION_ERROR_M, bound_tolerance
+from cablesim.checks import DIVERGED_POSITION_ERROR_M, WRENCH_RTOL, bound_tolerance
 from cablesim.failures import (
     ESTIMATE_SINGULAR,
     GIMBAL_LOCK,
@@ -185,6 +188,57 @@ class NumpyLaw:
         self.observer.advance(q, qd, period)
         return self.observer.regressor @ estimate - self.observer.wrench
 
+    def mpc_command(self, q, qd, horizon, estimate, period):
+        """(tensions, feasible) of model predictive control (docs/model.md): ``horizon`` the
+        desired motions (q_d, q̇_d, q̈_d) at t + j·period. The residuals r_k of inverse
+        dynamics' error dynamics as an affine map A u + b of the tensions u (n N), built by
+        stepping e, ė forward as affine maps, z_k held over each period; the QP
+        ½ uᵀ H u + fᵀ u within the limits by DAQP."""
+        robot, g = self.robot, self.gains
+        mpc = g.mpc
+        n, steps = robot.n_cables, mpc.horizon
+        size = n * steps
+        lower, upper = robot.tension_lower, robot.tension_max
+        target = (np.zeros(n) if robot.tension_method == "min-2-norm"
+                  else np.where(np.isfinite(upper), 0.5 * (lower + upper), lower))
+        q_d, qd_d, _ = horizon[0]
+        error, error_rate = np.zeros((6, size + 1)), np.zeros((6, size + 1))  # [map | constant]
+        error[:, -1], error_rate[:, -1] = q - q_d, qd - qd_d
+        rows, hessian, linear = [], np.zeros((size, size)), np.zeros(size)
+        structure0 = None
+        for k, (q_k, qd_k, qdd_k) in enumerate(horizon):
+            at, at_rate = (q, qd) if k == 0 else (q_k, qd_k)
+            K = robot.structure_matrix(at)
+            if k == 0:
+                structure0 = K
+            mass = robot.mass_matrix(at, estimate)
+            h = robot.regressor(at, at_rate, np.zeros(6)) @ estimate
+            z = np.zeros((6, size + 1))  # z_k = M̂⁻¹ (K u_k − ĥ) − q̈_d
+            z[:, n * k:n * (k + 1)] = np.linalg.solve(mass, K)
+            z[:, -1] = -np.linalg.solve(mass, h) - qdd_k
+            rows.append(z + g.kd[:, None] * error_rate + g.kp[:, None] * error)
+            error = error + period * error_rate + 0.5 * period**2 * z
+            error_rate = error_rate + period * z
+            projector = np.eye(n) - np.linalg.pinv(K) @ K
+            block = slice(n * k, n * (k + 1))
+            hessian[block, block] += mpc.null_space_weight * projector.T @ projector
+            linear[block] -= mpc.null_space_weight * projector.T @ projector @ target
+        weights = np.tile(mpc.weights, steps)
+        residual = np.vstack(rows)
+        a, b = residual[:, :-1], residual[:, -1]
+        hessian += a.T @ (weights[:, None] * a)
+        linear += a.T @ (weights * b)
+        u, _, exitflag, _ = daqp.solve(0.5 * (hessian + hessian.T), linear, np.zeros((0, size)),
+                                       np.tile(upper, steps), np.tile(lower, steps),
+                                       np.zeros(size, dtype=np.intc), primal_tol=1e-12)
+        assert exitflag > 0, exitflag
+        tensions = np.asarray(u)[:n]
+        wrench = self.wrench(q, qd, horizon[0], estimate)
+        residual = np.linalg.norm(structure0 @ tensions - wrench)
+        feasible = residual <= WRENCH_RTOL * (np.linalg.norm(wrench)
+                                              + np.linalg.norm(structure0) * np.linalg.norm(tensions))
+        return tensions, bool(feasible)
+
     def command(self, q, qd, desired, estimate, disturbance=None):
         """(tensions, feasible) by the robot's distribution, for the wrench less ``disturbance``."""
         robot = self.robot
@@ -208,7 +262,7 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
     lower, upper = plant.tension_min, plant.tension_max
     # "at a limit" within the tolerance cablesim.tensions.distribute allows its bounds (docs/loop.md)
     tol = bound_tolerance(lower, upper)
-    adaptive = law.name != "inverse-dynamics"
+    adaptive = law.name not in ("inverse-dynamics", "mpc")
     h = 0.5 * dt
     out = {key: [] for key in ("q", "qd", "tensions", "estimate", "clamped", "feasible", "disturbance")}
     disturbance = np.zeros(6)
@@ -257,7 +311,12 @@ def run(law: NumpyLaw, plant: CableRobot, trajectory, q0, qd0, estimate0, steps:
             try:
                 if control_period and k % control_period == 0:
                     disturbance = law.observe(q, qd, estimate, control_period * dt)
-                    held = law.command(q, qd, desired(t), estimate, disturbance)
+                    if law.name == "mpc":  # the horizon: the desired motion a control period apart
+                        period = control_period * dt
+                        horizon = [desired(t + j * period) for j in range(law.gains.mpc.horizon)]
+                        held = law.mpc_command(q, qd, horizon, estimate, period)
+                    else:
+                        held = law.command(q, qd, desired(t), estimate, disturbance)
                     if law.observer is not None:
                         law.observer.hold(q, held[0])
                 qdd1, r1, tensions, feasible, c1, clipped = stage(t, q, qd, estimate)

@@ -51,6 +51,9 @@ A disturbance observer that any law can add (:class:`Observer`, a robot file's
 ``[control.observer]``, docs/model.md): the estimate d̂ of the external generalised wrench
 plus the model's error, from the tensions and the measured motion without q̈, subtracted from
 the law's wrench. Off by default.
+
+Model predictive control's horizon and weights (:class:`MpcGains`, a robot file's
+``[control.mpc]``, docs/model.md); its feedback gains are inverse dynamics' kp and kd.
 """
 
 from __future__ import annotations
@@ -72,6 +75,7 @@ from cablesim.model.parameters import (
     inertia_matrix,
     model_of,
 )
+from cablesim.native.structs import MPC_MAX_HORIZON, MPC_MAX_VARIABLES
 
 NATURAL_FREQUENCY = 20.0  # ω, rad/s
 DAMPING = 1.0  # ζ, critical
@@ -238,9 +242,11 @@ def check_gains(name: str, gains: object) -> None:
                 raise TypeError(f"{name}.{field.name} must be an {kind.__name__}, got "
                                 f"{checks.short(getattr(gains, field.name))}")
             continue
-        if field.name == "pid":
-            if not isinstance(gains.pid, PidGains):
-                raise TypeError(f"{name}.pid must be a PidGains, got {checks.short(gains.pid)}")
+        if field.name in ("pid", "mpc"):
+            kind = PidGains if field.name == "pid" else MpcGains
+            if not isinstance(getattr(gains, field.name), kind):
+                raise TypeError(f"{name}.{field.name} must be a {kind.__name__}, got "
+                                f"{checks.short(getattr(gains, field.name))}")
             continue
         check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)
 
@@ -506,9 +512,59 @@ class PidGains:
         return self == PidGains()
 
 
+MAX_MPC_WEIGHT = 1e6  # a residual weight beyond this is a typing error (they are relative)
+MAX_MPC_NULL_SPACE_WEIGHT = 1e3  # (m/s²)² per N²: beyond it the null space outweighs tracking
+
+
+@dataclass(frozen=True)
+class MpcGains:
+    """Model predictive control's QP (a robot file's ``[control.mpc]``; docs/model.md): over
+    ``horizon`` N control periods, the cost Σ_k ‖r_k‖²_W + ν Σ_k ‖N_k (u_k − t_k)‖² with r_k
+    the residual of inverse dynamics' error dynamics (m/s², rad/s²). ``weights`` (6, ≥ 0,
+    not all 0) weigh its coordinates x, y, z, θ1, θ2, θ3; ``null_space_weight`` ν > 0
+    ((m/s²)² per N²) the tensions' part that moves no wrench, kept small beside the residual
+    (M̂⁻¹ K is about 1/m per N). Neither changes the command while no bound is active (it
+    is inverse dynamics' then); they decide what gives when the limits bind. Raises
+    ValueError naming the field, its value and its limit."""
+
+    horizon: int = 10
+    weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    null_space_weight: float = 1e-5
+
+    def __post_init__(self) -> None:
+        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int | np.integer):
+            raise ValueError(f"mpc.horizon must be a whole number of control periods, got "
+                             f"{checks.short(self.horizon)}")
+        checks.in_range("mpc.horizon", float(self.horizon), 1.0, float(MPC_MAX_HORIZON), unit="periods")
+        weights = checks.finite_array("mpc.weights", self.weights)
+        if weights.shape != (6,):
+            raise ValueError(f"mpc.weights must be 6 numbers (x, y, z, θ1, θ2, θ3), got shape "
+                             f"{weights.shape}")
+        checks.in_range("mpc.weights", weights, 0.0, MAX_MPC_WEIGHT)
+        if not weights.any():
+            raise ValueError("mpc.weights are all 0: give at least one coordinate a positive weight")
+        nu = checks.finite_scalar("mpc.null_space_weight", self.null_space_weight)
+        checks.in_range("mpc.null_space_weight", nu, 0.0, MAX_MPC_NULL_SPACE_WEIGHT, open_low=True,
+                        unit="(m/s²)²/N²")
+        object.__setattr__(self, "horizon", int(self.horizon))
+        object.__setattr__(self, "weights", tuple(map(float, weights)))
+        object.__setattr__(self, "null_space_weight", float(nu))
+
+    def check_size(self, n_cables: int) -> None:
+        """ValueError unless the QP's n · N tensions fit the C solver (MPC_MAX_VARIABLES)."""
+        if n_cables * self.horizon > MPC_MAX_VARIABLES:
+            raise ValueError(f"mpc.horizon = {self.horizon} with {n_cables} cables makes a QP of "
+                             f"{n_cables * self.horizon} tensions, above the C solver's {MPC_MAX_VARIABLES}: "
+                             f"use a horizon of at most {MPC_MAX_VARIABLES // n_cables}")
+
+    @property
+    def is_default(self) -> bool:
+        return self == MpcGains()
+
+
 @dataclass(frozen=True, eq=False)
 class ControlGains:
-    """Gains of the four controllers (diagonal matrices as their diagonals); a controller
+    """Gains of the controllers (diagonal matrices as their diagonals); a controller
     checks them (:func:`check_gains`) when it is made."""
 
     kp: np.ndarray  # (6,) 1/s²
@@ -522,11 +578,12 @@ class ControlGains:
     adaptation: Adaptation = Adaptation()  # robust modifications of the adaptive laws; none by default
     observer: Observer = Observer()  # the disturbance observer; none by default
     pid: PidGains = PidGains()  # the cable-space PID's, on winches that wind length
+    mpc: MpcGains = MpcGains()  # model predictive control's horizon and weights
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, ControlGains):
             return NotImplemented
-        tables = ("adaptation", "observer", "pid")  # dataclasses of their own; the rest are arrays
+        tables = ("adaptation", "observer", "pid", "mpc")  # dataclasses of their own; the rest are arrays
         return all(getattr(self, name) == getattr(other, name) for name in tables) and all(
             np.array_equal(getattr(self, f.name), getattr(other, f.name))
             for f in dataclasses.fields(self) if f.name not in tables)

@@ -22,6 +22,11 @@ The laws (q̃ = q − q_d, all gain matrices diagonal):
   tensions of the desired motion (Y(q_d, q̇_d, q̈_d) ρ̂ distributed at q_d) as feed-forward,
   and a PID on each cable's length error e = l̂(q_d) − l̂(q) in the commanded wound lengths
   (:class:`PidController`, gains :class:`cablesim.control.gains.PidGains`);
+* model predictive control (:class:`MpcController`, docs/model.md): each control period a
+  QP over a horizon of N periods in the tensions u_0..u_{N−1}, bounded by the robot's
+  limits, on the residual of inverse dynamics' error dynamics predicted along the desired
+  path, with the tensions' null-space part aimed where the distribution aims: inverse
+  dynamics' command whenever no bound is active (gains :class:`cablesim.control.gains.MpcGains`);
 * Slotine-Li: q̇_r = q̇_d − Λ q̃, s = q̃̇ + Λ q̃, K u = Y(q, q̇, q̇_r, q̈_r) ρ̂ − K_D s and
   ρ̂̇ = −Γ⁻¹ Yᵀ s, which needs the skew-consistent Coriolis matrix; with composite
   adaptation (gains.adaptation.composite) ρ̂̇ = −Γ⁻¹ (Yᵀ s + Wᵀ R (W ρ̂ − τ_f)), the
@@ -177,7 +182,8 @@ class Controller:
                              min_mass=gains.min_mass, min_inertia_eigenvalue=gains.min_inertia_eigenvalue,
                              modification=adaptation.modification, leakage=adaptation.leakage,
                              dead_zone=adaptation.dead_zone, saturation=adaptation.saturation,
-                             pid=self._pid(), **composite, observer_bandwidth=self.observer.bandwidth)
+                             pid=self._pid(), mpc=self._mpc(), **composite,
+                             observer_bandwidth=self.observer.bandwidth)
         # A positive mass always; an adaptive law projects Î into eig(Î) ≥ λ_min, any other
         # law needs Î positive definite for M̂ to be invertible. Neither needs a rigid body
         # (Table 2 is none).
@@ -195,6 +201,10 @@ class Controller:
 
     def _pid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
         """The PID law's gains per cable; None for the others."""
+        return None
+
+    def _mpc(self) -> tuple[int, tuple[float, ...], float] | None:
+        """Model predictive control's (horizon, weights, null-space weight); None for the others."""
         return None
 
     def _inputs(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike], estimate: ArrayLike | None
@@ -384,17 +394,85 @@ class PidController(Controller):
         return target, rate, integral_rate
 
 
+class MpcController(Controller):
+    """Model predictive control with the tension limits as constraints (docs/model.md): each
+    control period of T = 1/``rate_hz`` a QP over the next N periods (``gains.mpc``) in the
+    tensions u_0..u_{N−1} within the robot's limits (the floor included), the model linearised
+    about the desired path (M̂, ĥ = c + g and K at the measured state for the first period, at
+    the desired poses after), the cost the residual of inverse dynamics' error dynamics
+    q̃̈ + K_D q̃̇ + K_P q̃ integrated over the horizon plus a small weight on the tensions'
+    null-space part. With no bound active its command is inverse dynamics' (the same kp, kd
+    and distribution target: the middle of the limits, 0 under "min-2-norm"), exactly; with
+    bounds active it gives what the cables can, weighing what each period's shortfall does
+    to the error after it. It is sampled only (a QP per control period, the horizon's step):
+    ``rate_hz`` is required; no disturbance observer. The QP (cs_boxqp) is warm-started from
+    the last period's plan; if it fails, the command is inverse dynamics' clipped into the
+    limits (counted by the simulator as ``qp_fallbacks``)."""
+
+    name = "mpc"
+
+    def _prepare(self) -> np.ndarray | None:
+        check_error_dynamics(self.gains.kp, self.gains.kd)
+        if self.rate_hz is None:
+            raise ValueError("the mpc law solves a QP each control period over a horizon of such periods: it "
+                             "needs a sampled controller (rate_hz, a robot file's [control] rate_hz)")
+        if self.gains.observer.on:
+            raise ValueError("the mpc law takes no disturbance observer: set observer.bandwidth_hz = 0")
+        self.gains.mpc.check_size(self.robot.n_cables)
+        return None
+
+    def _mpc(self) -> tuple[int, tuple[float, ...], float] | None:
+        mpc = self.gains.mpc
+        return mpc.horizon, mpc.weights, mpc.null_space_weight
+
+    @property
+    def period(self) -> float:
+        """T, the control period and the horizon's step (s)."""
+        assert self.rate_hz is not None  # _prepare refuses a law without
+        return 1.0 / self.rate_hz
+
+    def horizon_times(self, t: float) -> np.ndarray:
+        """The times t + j T, j = 0..N−1, at which :meth:`command` takes the desired motion."""
+        return float(t) + self.period * np.arange(self.gains.mpc.horizon)
+
+    def command(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike],
+                estimate: ArrayLike | None = None) -> Command:
+        """Tensions for the measured state (q, q̇) to follow ``desired`` = (q_d, q̇_d, q̈_d) over
+        the horizon: three arrays (N, 6) at :meth:`horizon_times` (``trajectory.evaluate(
+        controller.horizon_times(t))``). ``wrench`` is inverse dynamics' at (q, q̇),
+        ``feasible`` whether the tensions give it. The plan warm-starts the next call."""
+        horizon = self.gains.mpc.horizon
+        if (isinstance(desired, str | bytes) or not isinstance(desired, Sequence | np.ndarray)
+                or len(desired) != 3):
+            raise ValueError("desired must be (q_d, qd_d, qdd_d) over the horizon, as "
+                             "trajectory.evaluate(controller.horizon_times(t)) returns them")
+        parts = []
+        for part, (name, what) in zip(desired, DESIRED, strict=True):
+            values = checks.finite_array(name, part)
+            if values.shape != (horizon, 6):
+                raise ValueError(f"{name} ({what}) must have shape ({horizon}, 6), one row per period of the "
+                                 f"horizon (trajectory.evaluate(controller.horizon_times(t))), got shape "
+                                 f"{values.shape}")
+            parts.append(values)
+        rows = np.hstack(parts)
+        q, qd, _, rho = self._inputs(q, qd, (rows[0, :6], rows[0, 6:12], rows[0, 12:]), estimate)
+        status, tensions, wrench, feasible = self.law.mpc_command(q, qd, rows, self.period, rho)
+        self._status(status, q, qd, rows[0], rho)
+        return Command(tensions, wrench, feasible)
+
+
 LAW_CLASSES: dict[str, type[Controller]] = {
-    c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController, PidController)
+    c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController, PidController,
+                        MpcController)
 }
 # The laws that give tensions for any winch: the PID commands wound lengths (length winches only).
-TENSION_LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
+TENSION_LAWS = ("inverse-dynamics", "adaptive", "slotine-li", "mpc")
 
 
 def make_controller(
     name: str, robot: CableRobot, estimate: ArrayLike, gains: ControlGains, rate_hz: float | None = None,
 ) -> Controller:
-    """A controller by its command-line name: inverse-dynamics, adaptive, slotine-li or pid."""
+    """A controller by its command-line name: inverse-dynamics, adaptive, slotine-li, pid or mpc."""
     if not isinstance(name, str) or name not in LAW_CLASSES:
         raise ValueError(f"unknown controller {checks.short(name)}; name must be one of "
                          f"{', '.join(CONTROLLERS)}")

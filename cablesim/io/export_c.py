@@ -11,7 +11,8 @@ back to the same double.
 Only what the example models is exported: a robot file whose loop is not the ideal one
 ([sensors], [actuators], [[events]], [model_error]) or whose trajectory is not the
 paper's scenario, or whose adaptive law has robust modifications or composite adaptation
-([control.adaptation]), is refused by name, rather than exported as a different experiment.
+([control.adaptation]), or that sets model predictive control's [control.mpc], is refused by
+name, rather than exported as a different experiment.
 """
 
 from __future__ import annotations
@@ -84,6 +85,9 @@ def header_text(robot: str | Path | None) -> str:
         raise ValueError(f"{where}: it sets [control.adaptation] (robust modifications or composite "
                          "adaptation), which examples/c does not model: it runs the paper's law as "
                          "published; export a file without them")
+    if not cfg.gains.mpc.is_default:  # examples/c runs the adaptive law; cs_law's mpc fields stay unset
+        raise ValueError(f"{where}: it sets [control.mpc], model predictive control, which examples/c does "
+                         "not run: it runs the paper's adaptive law; export a file without it")
     law_fields = make_controller("adaptive", cfg.robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ).law.fields()
     robot_ = cfg.robot
     n, n_params = robot_.n_cables, robot_.model.size

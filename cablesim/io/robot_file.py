@@ -59,6 +59,7 @@ from cablesim.control.gains import (
     SENSOR_NOISE,
     Adaptation,
     ControlGains,
+    MpcGains,
     Observer,
     PidGains,
     check_gain,
@@ -143,6 +144,8 @@ OBSERVER_KEY = "observer"  # [control.observer]: the disturbance observer
 OBSERVER_KEYS = tuple(field.name for field in dataclasses.fields(Observer))
 PID_KEY = "pid"  # [control.pid]: the cable-space PID's gains (PidGains)
 PID_KEYS = tuple(field.name for field in dataclasses.fields(PidGains))
+MPC_KEY = "mpc"  # [control.mpc]: model predictive control's horizon and weights (MpcGains)
+MPC_KEYS = tuple(field.name for field in dataclasses.fields(MpcGains))
 SENSOR_KEYS = ("kind", "rate_hz", "latency_s", "pose_noise_std", "encoder_resolution", "encoder_noise_std",
                "encoder_offset", "estimator", "estimator_bandwidth_hz")
 ACTUATOR_KEYS = ("time_constant_s", "rate_limit", "min", "max", "control", "compensation",
@@ -359,7 +362,8 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
                 read.problems.append(problem)
 
     control = read.table(data, "control", "control",
-                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY, OBSERVER_KEY, PID_KEY)) or {}
+                         (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY, OBSERVER_KEY, PID_KEY,
+                          MPC_KEY)) or {}
     gains = _gains(read, control, params, gravity)
     adaptation = _adaptation(read, read.table(control, ADAPTATION_KEY, f"control.{ADAPTATION_KEY}",
                                               ADAPTATION_KEYS) or {})
@@ -367,9 +371,10 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     observer = Observer(read.number(observer_table, "bandwidth_hz", f"control.{OBSERVER_KEY}.bandwidth_hz",
                                     0.0, 0.0, MAX_OBSERVER_HZ, unit="Hz") or 0.0)
     pid = _pid(read, read.table(control, PID_KEY, f"control.{PID_KEY}", PID_KEYS) or {}, n)
+    mpc = _mpc(read, read.table(control, MPC_KEY, f"control.{MPC_KEY}", MPC_KEYS) or {}, n)
     if gains is not None:
-        gains = (None if adaptation is None or pid is None
-                 else dataclasses.replace(gains, adaptation=adaptation, observer=observer, pid=pid))
+        gains = (None if adaptation is None or pid is None or mpc is None
+                 else dataclasses.replace(gains, adaptation=adaptation, observer=observer, pid=pid, mpc=mpc))
     loop = _loop(read, data, control, n, params)
     if adaptation is not None and loop is not None:
         for sampled in (adaptation, observer):  # what needs a sampled controller, and its rate
@@ -565,6 +570,20 @@ def _pid(read: _Reader, table: dict, n: int | None) -> PidGains | None:
         read.problems.append(f"control.{error}")
         return None
     return pid
+
+
+def _mpc(read: _Reader, table: dict, n: int | None) -> MpcGains | None:
+    """[control.mpc]: model predictive control's horizon and weights (MpcGains); without the
+    table, the defaults."""
+    fields = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
+    try:
+        mpc = MpcGains(**fields)
+        if n is not None:
+            mpc.check_size(n)
+    except (ValueError, TypeError) as error:
+        read.problems.append(f"control.{error}")
+        return None
+    return mpc
 
 
 def _loop(read: _Reader, data: dict, control: dict, n: int | None, params: np.ndarray | None
@@ -964,14 +983,17 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
                      "method": robot.tension_method}
         | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
         "control": {f.name: _plain(getattr(cfg.gains, f.name)) for f in dataclasses.fields(cfg.gains)
-                    if f.name not in (ADAPTATION_KEY, OBSERVER_KEY, PID_KEY)}
+                    if f.name not in (ADAPTATION_KEY, OBSERVER_KEY, PID_KEY, MPC_KEY)}
         | _given({CONTROL_RATE_KEY: cfg.loop.control_rate_hz})
         | ({} if cfg.gains.adaptation.is_default
            else {ADAPTATION_KEY: dataclasses.asdict(cfg.gains.adaptation)})
         | ({OBSERVER_KEY: dataclasses.asdict(cfg.gains.observer)} if cfg.gains.observer.on else {})
         | ({} if cfg.gains.pid.is_default else {PID_KEY: {
             key: list(value) if isinstance(value, tuple) else value
-            for key, value in dataclasses.asdict(cfg.gains.pid).items()}}),
+            for key, value in dataclasses.asdict(cfg.gains.pid).items()}})
+        | ({} if cfg.gains.mpc.is_default else {MPC_KEY: {
+            key: list(value) if isinstance(value, tuple) else value
+            for key, value in dataclasses.asdict(cfg.gains.mpc).items()}}),
         "trajectory": _trajectory_table(cfg.trajectory),
         "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
         "workspace": {} if cfg.workspace_grid is None else {"grid_min": [lo for lo, _ in cfg.workspace_grid],

@@ -348,12 +348,13 @@ class Law:
         q, qd = _array("q", q, (6,)), _array("qd", qd, (6,))
         rows = _array("desired", desired, (int(self.struct.mpc_horizon), 18))
         rho = _array("estimate", estimate, (self.n_params,))
-        broken = None if known_broken is None else _array("known_broken", known_broken, (self.n_cables,), np.uint8)
+        broken = (None if known_broken is None
+                  else _array("known_broken", known_broken, (self.n_cables,), np.uint8))
         u, wrench, feasible = np.zeros(self.n_cables), np.zeros(6), ctypes.c_int64()
-        status = lib().cs_mpc_command(ctypes.byref(self.struct), ctypes.byref(self.robot.struct), q.ctypes.data,
-                                      qd.ctypes.data, rows.ctypes.data, 18, float(period), rho.ctypes.data,
-                                      _pointer(broken), ctypes.byref(self.mpc), u.ctypes.data,
-                                      wrench.ctypes.data, ctypes.addressof(feasible))
+        status = lib().cs_mpc_command(ctypes.byref(self.struct), ctypes.byref(self.robot.struct),
+                                      q.ctypes.data, qd.ctypes.data, rows.ctypes.data, 18, float(period),
+                                      rho.ctypes.data, _pointer(broken), ctypes.byref(self.mpc),
+                                      u.ctypes.data, wrench.ctypes.data, ctypes.addressof(feasible))
         return status, u, wrench, bool(feasible.value)
 
     def fields(self) -> dict[str, Any]:
@@ -413,15 +414,17 @@ def boxqp(hessian: ArrayLike, gradient: ArrayLike, lower: ArrayLike, upper: Arra
     ``start`` (d,) (None: all free, from 0 clipped)."""
     H = np.ascontiguousarray(hessian, dtype=float)
     if H.ndim != 2 or H.shape[0] != H.shape[1] or not 1 <= H.shape[0] <= structs.MPC_MAX_VARIABLES:
-        raise ValueError(f"hessian must be square of size 1 to {structs.MPC_MAX_VARIABLES}, got shape {H.shape}")
+        raise ValueError(f"hessian must be square of size 1 to {structs.MPC_MAX_VARIABLES}, got shape "
+                         f"{H.shape}")
     d = H.shape[0]
     g, lo, hi = (_array(name, value, (d,)) for name, value in (("gradient", gradient), ("lower", lower),
                                                                 ("upper", upper)))
     working = np.zeros(d, np.int64) if active is None else _array("active", active, (d,), np.int64).copy()
     x = np.zeros(d) if start is None else _array("start", start, (d,)).copy()
     multipliers, work, iterations = np.zeros(d), np.zeros(d * d + 2 * d), ctypes.c_int64()
-    status = lib().cs_boxqp(d, H.ctypes.data, g.ctypes.data, lo.ctypes.data, hi.ctypes.data, working.ctypes.data,
-                            x.ctypes.data, multipliers.ctypes.data, work.ctypes.data, ctypes.addressof(iterations))
+    status = lib().cs_boxqp(d, H.ctypes.data, g.ctypes.data, lo.ctypes.data, hi.ctypes.data,
+                            working.ctypes.data, x.ctypes.data, multipliers.ctypes.data, work.ctypes.data,
+                            ctypes.addressof(iterations))
     return BoxQpResult(x, multipliers, working, int(iterations.value), status == 0)
 
 
@@ -622,6 +625,9 @@ class Run:
         self._record = structs.Record(**{name: _pointer(record.get(name)) for name in structs.RECORDED})
         self._summary = structs.Summary()
         self._k, self._steps = 0, steps
+        # the steps beyond each chunk whose desired motion model predictive control's horizon reads
+        self.lookahead = ((int(law.struct.mpc_horizon) - 1) * control_period_steps
+                          if law.struct.kind == structs.LAWS["mpc"] else 0)
         self._run = lib().cs_run_new(ctypes.byref(s))
         if not self._run:
             raise MemoryError("the C loop could not allocate its state")
@@ -640,13 +646,14 @@ class Run:
     def advance(self, k_stop: int, desired: ArrayLike) -> tuple[int, int]:
         """Steps from the current step to ``k_stop`` − 1 (each start sample recorded; k =
         steps is the last sample, with no step after it), given [q_d, q̇_d, q̈_d] at the
-        stage times t_k, t_k + dt/2, t_{k+1}, …: (2 (k_stop − k) + 1, 18). Returns (status,
-        the step whose start time a failure or a limit is reported at)."""
+        stage times t_k, t_k + dt/2, t_{k+1}, …: (2 (k_stop − k + lookahead) + 1, 18), the
+        :attr:`lookahead` steps beyond for model predictive control's horizon. Returns
+        (status, the step whose start time a failure or a limit is reported at)."""
         if not self._run:
             raise RuntimeError("the run is closed")
         if not self._k < k_stop <= self._steps + 1:
             raise ValueError(f"k_stop must be in ({self._k}, {self._steps + 1}], got {k_stop}")
-        rows = _array("desired", desired, (2 * (k_stop - self._k) + 1, 18))
+        rows = _array("desired", desired, (2 * (k_stop - self._k + self.lookahead) + 1, 18))
         failed = ctypes.c_int64()
         status = lib().cs_run_steps(self._run, k_stop, rows.ctypes.data, ctypes.byref(self._record),
                                     ctypes.byref(self._summary), ctypes.addressof(failed))

@@ -127,7 +127,8 @@ class Summary(ctypes.Structure):
 class Mpc(ctypes.Structure):
     """cs_mpc: model predictive control's last plan (the next QP's warm start) and workspace."""
 
-    _fields_ = [("hessian", _array(MPC_MAX_VARIABLES**2)), ("work", _array(MPC_MAX_VARIABLES * (MPC_MAX_VARIABLES + 2))),
+    _fields_ = [("hessian", _array(MPC_MAX_VARIABLES**2)),
+                ("work", _array(MPC_MAX_VARIABLES * (MPC_MAX_VARIABLES + 2))),
                 ("gradient", _array(MPC_MAX_VARIABLES)), ("lower", _array(MPC_MAX_VARIABLES)),
                 ("upper", _array(MPC_MAX_VARIABLES)), ("plan", _array(MPC_MAX_VARIABLES)),
                 ("multipliers", _array(MPC_MAX_VARIABLES)), ("active", c_int64 * MPC_MAX_VARIABLES),
@@ -164,8 +165,8 @@ _PROTOTYPES: dict[str, tuple[Any, list[Any]]] = {
     "cs_elastic_tensions": (c_int, [POINTER(Plant), _P, _P, _P, _P, _P, _P]),
     "cs_pid_lengths": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, _P, _P, _P, _P, _P, _P]),
     "cs_boxqp": (c_int, [c_int64, _P, _P, _P, _P, _P, _P, _P, _P, _P]),
-    "cs_mpc_command": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, c_int64, c_double, _P, _P, POINTER(Mpc),
-                               _P, _P, _P]),
+    "cs_mpc_command": (c_int, [POINTER(Law), POINTER(Robot), _P, _P, _P, c_int64, c_double, _P, _P,
+                               POINTER(Mpc), _P, _P, _P]),
     "cs_run_new": (c_void_p, [POINTER(Setup)]),
     "cs_run_free": (None, [c_void_p]),
     "cs_run_steps": (c_int, [c_void_p, c_int64, _P, POINTER(Record), POINTER(Summary), _P]),

@@ -125,6 +125,10 @@ def _control(cfg: RobotConfig) -> str:
         parts.append(f"disturbance observer at {gains.observer.bandwidth_hz:g} Hz")
     if not gains.pid.is_default:
         parts.append("cable-space PID gains set")
+    mpc = gains.mpc
+    if not mpc.is_default:  # what --controller mpc runs (sampled only)
+        parts.append(f"mpc horizon {mpc.horizon} periods"
+                     + ("" if rate is not None else " (mpc needs [control] rate_hz)"))
     return ", ".join(parts)
 
 

@@ -293,10 +293,11 @@ def simulate(
                    qd0=qd0, estimate0=controller.estimate, record=arrays) as run:
         for k_start in range(0, steps + 1, CHUNK_STEPS):
             k_stop = min(k_start + CHUNK_STEPS, steps + 1)
-            q_d, qd_d, qdd_d = trajectory.evaluate(np.arange(2 * k_start, 2 * k_stop + 1) * (0.5 * dt))
+            q_d, qd_d, qdd_d = trajectory.evaluate(np.arange(2 * k_start, 2 * (k_stop + run.lookahead) + 1)
+                                                   * (0.5 * dt))  # and the mpc horizon's beyond
             if desired_record:
-                desired_record["q_desired"][k_start:k_stop] = q_d[:-1:2]
-                desired_record["qd_desired"][k_start:k_stop] = qd_d[:-1:2]
+                desired_record["q_desired"][k_start:k_stop] = q_d[:2 * (k_stop - k_start):2]
+                desired_record["qd_desired"][k_start:k_stop] = qd_d[:2 * (k_stop - k_start):2]
             status, failed_step = run.advance(k_stop, np.hstack([q_d, qd_d, qdd_d]))
             if status in LIMITS:  # outside the run's limits: the results end at that sample
                 last = failed_step
@@ -355,6 +356,7 @@ def _statistics(s: dict[str, Any], n_params: int) -> dict:
         "clamped_steps": int(s["clamped_steps"]),
         "infeasible_steps": int(s["infeasible_steps"]),
         "adaptation_paused_steps": int(s["frozen_steps"]),
+        "qp_fallbacks": int(s["qp_fallbacks"]),  # mpc: periods whose QP failed (inverse dynamics clipped)
         "final_params": s["final_estimate"][:n_params],
     }
 

@@ -36,8 +36,9 @@ def random_problem(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np
 
 def by_daqp(hessian, gradient, lower, upper) -> np.ndarray:
     d = gradient.size
-    x, _, exitflag, _ = daqp.solve(hessian.copy(), gradient.copy(), np.zeros((0, d)), np.ascontiguousarray(upper),
-                                   np.ascontiguousarray(lower), np.zeros(d, dtype=np.intc), primal_tol=1e-12)
+    x, _, exitflag, _ = daqp.solve(hessian.copy(), gradient.copy(), np.zeros((0, d)),
+                                   np.ascontiguousarray(upper), np.ascontiguousarray(lower),
+                                   np.zeros(d, dtype=np.intc), primal_tol=1e-12)
     assert exitflag > 0
     return np.asarray(x)
 
