@@ -13,7 +13,7 @@ import time
 import traceback
 
 SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinds", "kinematics",
-            "sweep", "planning", "design", "winches")
+            "sweep", "planning", "design", "winches", "mpc")
 
 
 def main(argv: list[str] | None = None) -> int:

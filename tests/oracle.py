@@ -188,12 +188,12 @@ class NumpyLaw:
         self.observer.advance(q, qd, period)
         return self.observer.regressor @ estimate - self.observer.wrench
 
-    def mpc_command(self, q, qd, horizon, estimate, period):
-        """(tensions, feasible) of model predictive control (docs/model.md): ``horizon`` the
-        desired motions (q_d, q̇_d, q̈_d) at t + j·period. The residuals r_k of inverse
-        dynamics' error dynamics as an affine map A u + b of the tensions u (n N), built by
-        stepping e, ė forward as affine maps, z_k held over each period; the QP
-        ½ uᵀ H u + fᵀ u within the limits by DAQP."""
+    def mpc_qp(self, q, qd, horizon, estimate, period):
+        """Model predictive control's QP (docs/model.md), ½ uᵀ H u + fᵀ u within the limits in
+        the tensions u (n N): (H, f, lower, upper) with ``horizon`` the desired motions
+        (q_d, q̇_d, q̈_d) at t + j·period. The residuals r_k of inverse dynamics' error
+        dynamics as an affine map A u + b of u, built by stepping e, ė forward as affine
+        maps, z_k held over each period."""
         robot, g = self.robot, self.gains
         mpc = g.mpc
         n, steps = robot.n_cables, mpc.horizon
@@ -205,12 +205,9 @@ class NumpyLaw:
         error, error_rate = np.zeros((6, size + 1)), np.zeros((6, size + 1))  # [map | constant]
         error[:, -1], error_rate[:, -1] = q - q_d, qd - qd_d
         rows, hessian, linear = [], np.zeros((size, size)), np.zeros(size)
-        structure0 = None
         for k, (q_k, qd_k, qdd_k) in enumerate(horizon):
             at, at_rate = (q, qd) if k == 0 else (q_k, qd_k)
             K = robot.structure_matrix(at)
-            if k == 0:
-                structure0 = K
             mass = robot.mass_matrix(at, estimate)
             h = robot.regressor(at, at_rate, np.zeros(6)) @ estimate
             z = np.zeros((6, size + 1))  # z_k = M̂⁻¹ (K u_k − ĥ) − q̈_d
@@ -228,11 +225,18 @@ class NumpyLaw:
         a, b = residual[:, :-1], residual[:, -1]
         hessian += a.T @ (weights[:, None] * a)
         linear += a.T @ (weights * b)
-        u, _, exitflag, _ = daqp.solve(0.5 * (hessian + hessian.T), linear, np.zeros((0, size)),
-                                       np.tile(upper, steps), np.tile(lower, steps),
+        return 0.5 * (hessian + hessian.T), linear, np.tile(lower, steps), np.tile(upper, steps)
+
+    def mpc_command(self, q, qd, horizon, estimate, period):
+        """(tensions, feasible) of model predictive control: its QP (:meth:`mpc_qp`) by DAQP,
+        feasible if K u_0 meets inverse dynamics' wrench (WRENCH_RTOL)."""
+        hessian, linear, lower, upper = self.mpc_qp(q, qd, horizon, estimate, period)
+        size = linear.size
+        u, _, exitflag, _ = daqp.solve(hessian, linear, np.zeros((0, size)), upper, lower,
                                        np.zeros(size, dtype=np.intc), primal_tol=1e-12)
         assert exitflag > 0, exitflag
-        tensions = np.asarray(u)[:n]
+        tensions = np.asarray(u)[:self.robot.n_cables]
+        structure0 = self.robot.structure_matrix(q)
         wrench = self.wrench(q, qd, horizon[0], estimate)
         residual = np.linalg.norm(structure0 @ tensions - wrench)
         feasible = residual <= WRENCH_RTOL * (np.linalg.norm(wrench)

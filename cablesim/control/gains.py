@@ -243,9 +243,9 @@ def check_gains(name: str, gains: object) -> None:
                                 f"{checks.short(getattr(gains, field.name))}")
             continue
         if field.name in ("pid", "mpc"):
-            kind = PidGains if field.name == "pid" else MpcGains
-            if not isinstance(getattr(gains, field.name), kind):
-                raise TypeError(f"{name}.{field.name} must be a {kind.__name__}, got "
+            table = PidGains if field.name == "pid" else MpcGains
+            if not isinstance(getattr(gains, field.name), table):
+                raise TypeError(f"{name}.{field.name} must be a {table.__name__}, got "
                                 f"{checks.short(getattr(gains, field.name))}")
             continue
         check_gain(f"{name}.{field.name}", getattr(gains, field.name), bounded=False)

@@ -575,7 +575,8 @@ def _pid(read: _Reader, table: dict, n: int | None) -> PidGains | None:
 def _mpc(read: _Reader, table: dict, n: int | None) -> MpcGains | None:
     """[control.mpc]: model predictive control's horizon and weights (MpcGains); without the
     table, the defaults."""
-    fields = {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
+    fields: dict[str, Any] = {key: tuple(value) if isinstance(value, list) else value
+                              for key, value in table.items()}
     try:
         mpc = MpcGains(**fields)
         if n is not None:

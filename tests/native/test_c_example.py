@@ -250,6 +250,10 @@ def test_export_c_refuses_what_the_example_does_not_model(tmp_path, capsys):
                       'sigma = 0.1\n')
     assert main(["export", "c", "--robot", str(robust), "--out", str(tmp_path / "r.h")]) == 2
     assert "it sets [control.adaptation]" in capsys.readouterr().err
+    predictive = tmp_path / "predictive.toml"
+    predictive.write_text(robot_file.builtin_text("default") + "\n[control.mpc]\nhorizon = 5\n")
+    assert main(["export", "c", "--robot", str(predictive), "--out", str(tmp_path / "r.h")]) == 2
+    assert "it sets [control.mpc]" in capsys.readouterr().err
     linear = tmp_path / "linear.toml"
     linear.write_text(robot_file.builtin_text("default").replace('method = "exact"', 'method = "min-1-norm"',
                                                                   1))

@@ -31,6 +31,11 @@ static int run_law(int64_t kind, int64_t steps)
     }
     law.min_mass = MIN_MASS;
     law.min_inertia_eigenvalue = MIN_INERTIA_EIGENVALUE;
+    if (kind == CS_MPC) { /* a short horizon: its QP over the broken cable's bounds too */
+        law.mpc_horizon = 5;
+        for (int i = 0; i < 6; ++i) law.mpc_weights[i] = 1.0;
+        law.mpc_null_space_weight = 1e-5;
+    }
 #if HAS_PULLEYS
     const double *pulleys = PULLEYS;
 #else
@@ -93,7 +98,10 @@ static int run_law(int64_t kind, int64_t steps)
     setup.estimate0 = estimate0;
 
     const size_t samples = (size_t)steps + 1;
-    double *desired = malloc(sizeof(double) * 18 * (2 * samples + 1));
+    /* the rows of the run, and the mpc horizon's beyond the last (cs_run_steps) */
+    const size_t lookahead = kind == CS_MPC ? (size_t)((law.mpc_horizon - 1) * setup.control_period_steps) : 0;
+    const size_t rows = 2 * (samples + lookahead) + 1;
+    double *desired = malloc(sizeof(double) * 18 * rows);
     double *q = malloc(sizeof(double) * 6 * samples), *qd = malloc(sizeof(double) * 6 * samples);
     double *qm = malloc(sizeof(double) * 6 * samples);
     double *tensions = malloc(sizeof(double) * N_CABLES * samples);
@@ -103,7 +111,7 @@ static int run_law(int64_t kind, int64_t steps)
     cs_run *run = cs_run_new(&setup);
     int status = 1;
     if (desired && q && qd && qm && tensions && applied && estimate && clamped && feasible && run) {
-        for (size_t r = 0; r < 2 * samples + 1; ++r) {
+        for (size_t r = 0; r < rows; ++r) {
             memset(desired + 18 * r, 0, 18 * sizeof(double));
             memcpy(desired + 18 * r, q0, sizeof q0);
         }
@@ -134,7 +142,7 @@ int main(int argc, char **argv)
         return 1;
     }
     int status = 0;
-    const int64_t laws[3] = {CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI};
-    for (int i = 0; i < 3; ++i) status |= run_law(laws[i], steps);
+    const int64_t laws[4] = {CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI, CS_MPC};
+    for (int i = 0; i < 4; ++i) status |= run_law(laws[i], steps);
     return status;
 }
