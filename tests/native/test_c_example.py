@@ -213,7 +213,7 @@ def test_whole_c_loop_under_address_and_undefined_sanitizers(tmp_path):
            "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
     run = subprocess.run([str(program), "1500"], capture_output=True, text=True, timeout=300, env=env)
     assert run.returncode == 0, run.stderr
-    assert run.stderr.count("samples") == 3
+    assert run.stderr.count("samples") == 4  # inverse dynamics, both adaptive laws, mpc
     assert "runtime error" not in run.stderr and "Sanitizer" not in run.stderr, run.stderr
 
 
