@@ -33,7 +33,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     common.add_robot_option(p)
     p.add_argument("--controller", choices=CONTROLLERS, required=True,
                    help="inverse-dynamics (computed torque, fixed estimate), adaptive (the paper's "
-                   "law, corrected) or slotine-li")
+                   "law, corrected), slotine-li, pid (winches that wind length) or mpc (model "
+                   "predictive control with the tension limits; needs [control] rate_hz)")
     mass = 100 * (1 - gains.ESTIMATE_MASS_SHARE)
     inertia = 100 * (gains.ESTIMATE_INERTIA_SHARE - 1)
     p.add_argument("--estimate", default="table2", metavar="table1|table2|FILE.toml",

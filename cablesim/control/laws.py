@@ -465,8 +465,9 @@ LAW_CLASSES: dict[str, type[Controller]] = {
     c.name: c for c in (InverseDynamicsController, AdaptiveController, SlotineLiController, PidController,
                         MpcController)
 }
-# The laws that give tensions for any winch: the PID commands wound lengths (length winches only).
-TENSION_LAWS = ("inverse-dynamics", "adaptive", "slotine-li", "mpc")
+# The laws that give tensions for any winch at every RK stage: the PID commands wound lengths
+# (length winches only), mpc needs a control rate (a QP per period).
+TENSION_LAWS = ("inverse-dynamics", "adaptive", "slotine-li")
 
 
 def make_controller(

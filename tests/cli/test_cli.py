@@ -204,6 +204,26 @@ def test_simulate_a_redundant_robot_by_name(tmp_path):
     assert scenario["min_tension_N"] >= 2.0 - 1e-9 and scenario["infeasible_steps"] == 0
 
 
+@pytest.mark.compiler
+def test_simulate_mpc_needs_a_control_rate_and_runs_with_one(tmp_path, capsys):
+    from importlib import resources
+
+    default = (resources.files("cablesim") / "robots" / "default.toml").read_text()
+    assert main(["simulate", "--controller", "mpc", "--duration", "0.1", "--out", str(tmp_path / "no")]) == 2
+    assert "needs a sampled controller" in capsys.readouterr().err
+    robot = tmp_path / "sampled.toml"
+    robot.write_text(default.replace("# rate_hz = 1000.0 ", "rate_hz = 1000.0   ", 1)
+                     + "\n[control.mpc]\nhorizon = 5\n")
+    assert main(["check", str(robot)]) == 0
+    assert "sampled at 1000 Hz, mpc horizon 5 periods" in capsys.readouterr().out
+    out = tmp_path / "mpc"
+    assert main(["simulate", "--robot", str(robot), "--controller", "mpc", "--estimate", "table1",
+                 "--duration", "0.5", "--out", str(out), "--no-figures"]) == 0
+    (scenario,) = json.loads((out / "summary.json").read_text())["scenarios"].values()
+    assert scenario["controller"] == "mpc" and scenario["qp_fallbacks"] == 0
+    assert scenario["rms_position_error_m"] < 1e-3
+
+
 def test_version_check_and_show(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         main(["--version"])

@@ -215,3 +215,50 @@ def test_the_example_study_shows_what_mpc_buys():
     tracked = rows[("suspended8", "mpc (θ weight 1)")]
     assert clipped["rms_mm"] > 100.0 and tracked["rms_mm"] < 2.0 and tracked["beyond"] == 0
     assert all(r["qp_fallbacks"] == 0 for r in rows.values())
+
+
+@pytest.mark.compiler
+def test_a_cable_known_broken_carries_nothing_and_the_rest_are_the_distributions():
+    """suspended8 with cable 7 known broken: its tension is 0 (bounds [0, 0], its column of K
+    zero), and with no bound active the other seven are the closed form's over them (the
+    distribution with the cable left out), to 1e-9."""
+    from cablesim.native import calls
+
+    cfg = robot_file.load("suspended8")
+    robot = cfg.robot
+    law = make_controller("mpc", robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ)
+    broken = np.zeros(robot.n_cables, dtype=np.uint8)
+    broken[7] = 1
+    rng = np.random.default_rng(8)
+    compared = 0
+    for q, qd, desired in random_states(cfg, law, rng, 600):
+        rows = np.hstack(desired)
+        status, tensions, wrench, feasible = law.law.mpc_command(q, qd, rows, law.period, cfg.estimate,
+                                                                 broken)
+        assert status == 0 and tensions[7] == 0.0
+        active = np.array(law.law.mpc.active)[:robot.n_cables * law.gains.mpc.horizon]
+        if (np.delete(active.reshape(-1, robot.n_cables), 7, axis=1) != 0).any():
+            continue
+        _, expected, met, _ = calls.distribute(robot.tension_method, robot.structure_matrix(q), wrench,
+                                               robot.tension_lower, robot.tension_max, fixed=broken)
+        assert feasible and met
+        np.testing.assert_allclose(tensions, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+        compared += 1
+    assert compared >= 10, compared  # the other states have bounds active: seven cables, no margin
+
+
+@pytest.mark.compiler
+def test_a_qp_that_fails_falls_back_to_inverse_dynamics_clipped_and_is_counted(cfg):
+    """Weights made negative behind the Python checks make the Hessian indefinite, so every QP
+    fails: each period then holds inverse dynamics' command clipped into the limits, the run
+    is inverse dynamics' on winches that clip the same (the same states, bit for bit), and
+    every period is counted in qp_fallbacks."""
+    robot = cfg.robot
+    law = make_controller("mpc", robot, robot.params, cfg.gains, rate_hz=500.0)
+    law.law.struct.mpc_weights[:] = [-1.0] * 6
+    failed = simulate(robot, law, cfg.trajectory, duration=0.2)
+    inverse = make_controller("inverse-dynamics", robot, robot.params, cfg.gains, rate_hz=500.0)
+    reference = simulate(robot, inverse, cfg.trajectory, duration=0.2)
+    assert failed.stats["qp_fallbacks"] == 101  # the samples of steps 0, 2, …, 200 (the last one too)
+    np.testing.assert_array_equal(failed.q, reference.q)
+    np.testing.assert_array_equal(failed.tensions, np.clip(reference.tensions, 0.0, robot.tension_max))
