@@ -141,7 +141,7 @@ class Law:
     runs on: what the law's C calls take.
 
     Args:
-        kind: "inverse-dynamics", "adaptive" or "slotine-li".
+        kind: "inverse-dynamics", "adaptive", "slotine-li", "pid" or "mpc".
         robot: the controller's model of the robot.
         n_params: the size of the estimate, 7 or 10 (the robot's parameter model).
         kp, kd: (6,) v = q̈_d − K_D q̃̇ − K_P q̃.

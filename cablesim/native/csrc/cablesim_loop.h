@@ -411,7 +411,7 @@ typedef struct {
  * the command is inverse dynamics' (cs_command) clipped into the limits, mpc->fallbacks
  * counts it and the next QP starts cold. Returns CS_OK, CS_NOT_FINITE (a horizon or size
  * out of range, a cable of zero length, a non-finite input), CS_ESTIMATE_SINGULAR (M̂
- * singular) or CS_STRUCTURE_SINGULAR (K K_ᵀ singular). */
+ * singular) or CS_STRUCTURE_SINGULAR (K Kᵀ singular). */
 int cs_mpc_command(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                    const double *desired, int64_t stride, double period, const double *estimate,
                    const uint8_t *known_broken, cs_mpc *mpc, double *tensions, double wrench[6], int64_t *feasible);
