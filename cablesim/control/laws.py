@@ -456,11 +456,15 @@ class MpcController(Controller):
         return float(t) + self.period * np.arange(self.gains.mpc.horizon)
 
     def command(self, q: ArrayLike, qd: ArrayLike, desired: Sequence[ArrayLike],
-                estimate: ArrayLike | None = None) -> Command:
+                estimate: ArrayLike | None = None, *, dt: float | None = None) -> Command:
         """Tensions for the measured state (q, q̇) to follow ``desired`` = (q_d, q̇_d, q̈_d) over
         the horizon: three arrays (N, 6) at :meth:`horizon_times` (``trajectory.evaluate(
-        controller.horizon_times(t))``). ``wrench`` is inverse dynamics' at (q, q̇),
-        ``feasible`` whether the tensions give it. The plan warm-starts the next call."""
+        controller.horizon_times(t))``), once per control period (``dt``, if given, must be
+        it: the horizon's step). ``wrench`` is inverse dynamics' at (q, q̇), ``feasible``
+        whether the tensions give it. The plan warm-starts the next call."""
+        if dt is not None and checks.finite_scalar("dt", dt) != self.period:
+            raise ValueError(f"dt = {dt:g} s is not the mpc law's control period 1/rate_hz = "
+                             f"{self.period:g} s, the step of its horizon")
         horizon = self.gains.mpc.horizon
         if (isinstance(desired, str | bytes) or not isinstance(desired, Sequence | np.ndarray)
                 or len(desired) != 3):
