@@ -262,3 +262,36 @@ def test_a_qp_that_fails_falls_back_to_inverse_dynamics_clipped_and_is_counted(c
     assert failed.stats["qp_fallbacks"] == 101  # the samples of steps 0, 2, …, 200 (the last one too)
     np.testing.assert_array_equal(failed.q, reference.q)
     np.testing.assert_array_equal(failed.tensions, np.clip(reference.tensions, 0.0, robot.tension_max))
+
+
+SWEEP = """
+robot = "default"
+controllers = ["inverse-dynamics", "mpc", "mpc-short"]
+estimate = "table1"
+runs = 1
+seed = 3
+duration = 0.2
+[set]
+"control.rate_hz" = 1000.0
+[variants.mpc-short]
+law = "mpc"
+set = { "control.mpc.horizon" = 3 }
+"""
+
+
+@pytest.mark.compiler
+def test_a_sweep_runs_mpc_and_its_variants_on_the_same_draw(tmp_path):
+    """controllers = [..., "mpc"] and a variant of it that sets [control.mpc]: each run's row
+    ok, the law unconstrained on the paper's path, so all three track alike."""
+    from cablesim.experiments import sweep
+    from cablesim.experiments.spec import load_spec
+
+    path = tmp_path / "mpc.toml"
+    path.write_text(SWEEP)
+    spec = load_spec(path)
+    rows = [sweep.run_row(spec, k) for k in range(3)]
+    assert [row["controller"] for row in rows] == ["inverse-dynamics", "mpc", "mpc-short"]
+    assert all(row["status"] == "ok" for row in rows), [row["cause"] for row in rows]
+    assert rows[1]["qp_fallbacks"] == 0 and rows[2]["qp_fallbacks"] == 0
+    errors = [row["rms_position_error_m"] for row in rows]
+    np.testing.assert_allclose(errors[1:], errors[0], rtol=1e-9)
