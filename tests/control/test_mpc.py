@@ -15,6 +15,7 @@ from cablesim.control.gains import MpcGains, Observer
 from cablesim.control.laws import MpcController, make_controller
 from cablesim.io import robot_file
 from cablesim.io.toml import toml_text
+from cablesim.model.parameters import about_reference_point
 from cablesim.model.robot import CableRobot
 from cablesim.sim.simulator import simulate
 from tests import oracle
@@ -52,7 +53,7 @@ def random_states(cfg, law: MpcController, rng, count: int):
 
 
 ROBOTS = [("default", None), ("suspended8", None), ("cogiro", None), ("suspended8", "qp"),
-          ("suspended8", "min-2-norm")]  # exact, closed-form (both robots), qp, min-2-norm
+          ("suspended8", "min-2-norm"), ("default", "rho10")]  # the methods; the 10-parameter model
 
 
 @pytest.mark.compiler
@@ -64,9 +65,17 @@ def test_with_no_bound_active_it_is_inverse_dynamics(name, method):
     wrench; the exact, closed-form, qp and min-2-norm methods aim where the QP's null-space
     term does."""
     cfg = robot_file.load(name)
-    robot = cfg.robot if method is None else with_method(cfg.robot, method)
-    inverse = make_controller("inverse-dynamics", robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ)
-    mpc = make_controller("mpc", robot, cfg.estimate, cfg.gains, rate_hz=RATE_HZ)
+    robot, estimate = cfg.robot, cfg.estimate
+    if method == "rho10":  # a centre of mass 5 cm off the reference point: the 10-parameter kernels
+        robot = CableRobot(robot.platform_anchors, robot.base_anchors,
+                           about_reference_point(robot.params, [0.02, -0.01, 0.05]),
+                           tension_min=robot.tension_min, tension_max=robot.tension_max,
+                           tension_method=robot.tension_method)
+        estimate = about_reference_point(robot_file.load(name).robot.params, [0.0, 0.0, 0.03])
+    elif method is not None:
+        robot = with_method(robot, method)
+    inverse = make_controller("inverse-dynamics", robot, estimate, cfg.gains, rate_hz=RATE_HZ)
+    mpc = make_controller("mpc", robot, estimate, cfg.gains, rate_hz=RATE_HZ)
     rng = np.random.default_rng(24)
     compared, worst = 0, 0.0
     for q, qd, horizon in random_states(cfg, mpc, rng, 300):
