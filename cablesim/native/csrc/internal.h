@@ -21,6 +21,10 @@ void cs_eigh(int n, const double *a, double *w, double *v);
 
 int cs_all_finite(const double *x, int count);
 
+/* K u meets w within the normwise backward error CS_WRENCH_RTOL, as
+ * cablesim.tensions.distribute judges it (tensions.c): |K u − w| ≤ rtol (|w| + |K|_F |u|). */
+int cs_wrench_met(int n, const double *K, const double *u, const double w[6]);
+
 /* 1 for a law that adapts ρ̂ (CS_ADAPTIVE, CS_SLOTINE_LI). */
 int cs_adapts(const cs_law *law);
 

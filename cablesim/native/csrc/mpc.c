@@ -93,20 +93,6 @@ static int add_null_space(int n, const double *structure, const double *target, 
     return 1;
 }
 
-/* K u meets w within CS_WRENCH_RTOL (the normwise backward error of cs_distribute). */
-static int64_t meets(int n, const double *structure, const double *u, const double w[6])
-{
-    double produced[6], residual = 0.0, w_norm = 0.0, k_norm = 0.0, u_norm = 0.0;
-    cs_matvec(structure, u, 6, n, produced);
-    for (int r = 0; r < 6; ++r) {
-        residual += (produced[r] - w[r]) * (produced[r] - w[r]);
-        w_norm += w[r] * w[r];
-    }
-    for (int i = 0; i < 6 * n; ++i) k_norm += structure[i] * structure[i];
-    for (int i = 0; i < n; ++i) u_norm += u[i] * u[i];
-    return sqrt(residual) <= CS_WRENCH_RTOL * (sqrt(w_norm) + sqrt(k_norm) * sqrt(u_norm));
-}
-
 int cs_mpc_command(const cs_law *law, const cs_robot *model, const double q[6], const double qd[6],
                    const double *desired, int64_t stride, double period, const double *estimate,
                    const uint8_t *known_broken, cs_mpc *mpc, double *tensions, double wrench[6], int64_t *feasible)
@@ -204,6 +190,6 @@ int cs_mpc_command(const cs_law *law, const cs_robot *model, const double q[6], 
         ++mpc->fallbacks;
         mpc->planned = 0;
     }
-    *feasible = meets(n, structure0, tensions, wrench);
+    *feasible = cs_wrench_met(n, structure0, tensions, wrench);
     return CS_OK;
 }

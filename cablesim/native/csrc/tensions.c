@@ -1042,7 +1042,13 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
             if (!isfinite(u[i])) u[i] = limits_middle(lower[i], upper[i]);
         }
     }
-    /* The wrench is met within a normwise backward error, as cablesim.tensions.distribute judges it. */
+    *feasible = in_bounds && cs_wrench_met(n, K, u, w);
+    if (complete && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
+    return CS_OK;
+}
+
+int cs_wrench_met(int n, const double *K, const double *u, const double w[6])
+{
     double residual = 0.0, w_norm = 0.0, k_norm = 0.0, u_norm = 0.0, produced[6];
     cs_matvec(K, u, 6, n, produced);
     for (int r = 0; r < 6; ++r) {
@@ -1051,7 +1057,5 @@ int cs_distribute(int64_t method, int64_t n64, const double *K, const double w[6
     }
     for (int i = 0; i < 6 * n; ++i) k_norm += K[i] * K[i];
     for (int i = 0; i < n; ++i) u_norm += u[i] * u[i];
-    *feasible = in_bounds && sqrt(residual) <= CS_WRENCH_RTOL * (sqrt(w_norm) + sqrt(k_norm) * sqrt(u_norm));
-    if (complete && !*feasible) nearest_admissible(n, K, w, lower, upper, fixed, u);
-    return CS_OK;
+    return sqrt(residual) <= CS_WRENCH_RTOL * (sqrt(w_norm) + sqrt(k_norm) * sqrt(u_norm));
 }
