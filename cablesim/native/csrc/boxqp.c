@@ -140,7 +140,10 @@ int cs_boxqp(int64_t dim64, const double *H, const double *g, const double *lo, 
             if (m > 0) { /* one step of iterative refinement on the free set */
                 for (int r = 0; r < m; ++r) rhs[r] = -gradient(dim, H, g, x, free_set[r]);
                 solve_factor(dim, L, m, rhs);
-                for (int r = 0; r < m; ++r) x[free_set[r]] = fmin(fmax(x[free_set[r]] + rhs[r], lo[free_set[r]]), hi[free_set[r]]);
+                for (int r = 0; r < m; ++r) {
+                    const int i = free_set[r];
+                    x[i] = fmin(fmax(x[i] + rhs[r], lo[i]), hi[i]);
+                }
                 for (int i = 0; i < dim; ++i)
                     if (active[i] != CS_FREE) multipliers[i] = gradient(dim, H, g, x, i);
             }

@@ -77,7 +77,7 @@ typedef struct {
 
 /* A control law and its gains (diagonals). */
 typedef struct {
-    int64_t kind;                    /* CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI */
+    int64_t kind;                    /* CS_INVERSE_DYNAMICS, CS_ADAPTIVE, CS_SLOTINE_LI, CS_PID, CS_MPC */
     int64_t n_params;                /* of ρ̂: 7 (about the centre of mass) or 10 (about O) */
     double kp[6], kd[6];             /* v = q̈_d − K_D q̃̇ − K_P q̃ */
     double bt_p[6 * 12];             /* Bᵀ P_L of the paper's law, B = [0; I] */

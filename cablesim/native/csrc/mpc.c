@@ -153,13 +153,15 @@ int cs_mpc_command(const cs_law *law, const cs_robot *model, const double q[6], 
             double s[6]; /* S_jl, l ≤ j */
             for (int i = 0; i < 6; ++i) {
                 double sum = 0.0;
-                for (int k = j; k < horizon; ++k) sum += influence(law, i, k, j, period) * influence(law, i, k, l, period);
+                for (int k = j; k < horizon; ++k)
+                    sum += influence(law, i, k, j, period) * influence(law, i, k, l, period);
                 s[i] = law->mpc_weights[i] * sum;
             }
             for (int a = 0; a < n; ++a)
                 for (int c = 0; c < n; ++c) {
                     double sum = 0.0;
-                    for (int i = 0; i < 6; ++i) sum += g_all[6 * n * j + n * i + a] * s[i] * g_all[6 * n * l + n * i + c];
+                    for (int i = 0; i < 6; ++i)
+                        sum += g_all[6 * n * j + n * i + a] * s[i] * g_all[6 * n * l + n * i + c];
                     hessian[dim * (n * j + a) + n * l + c] += sum;
                     if (l != j) hessian[dim * (n * l + c) + n * j + a] += sum;
                 }
