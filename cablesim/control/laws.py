@@ -421,11 +421,12 @@ class MpcController(Controller):
     about the desired path (M̂, ĥ = c + g and K at the measured state for the first period, at
     the desired poses after), the cost the residual of inverse dynamics' error dynamics
     q̃̈ + K_D q̃̇ + K_P q̃ integrated over the horizon plus a small weight on the tensions'
-    null-space part. With no bound active its command is inverse dynamics' (the same kp, kd
-    and distribution target: the middle of the limits, 0 under "min-2-norm"), exactly; with
-    bounds active it gives what the cables can, weighing what each period's shortfall does
-    to the error after it. It is sampled only (a QP per control period, the horizon's step):
-    ``rate_hz`` is required; no disturbance observer. The QP (cs_boxqp) is warm-started from
+    null-space part. With no bound active over the horizon its command is inverse dynamics'
+    (the same kp, kd and distribution target: the middle of the limits, 0 under
+    "min-2-norm"), by construction and to rounding; with bounds active it gives what the
+    cables can, weighing what each period's shortfall does to the error after it. It is
+    sampled only (a QP per control period, the horizon's step): ``rate_hz`` is required; no
+    disturbance observer. The QP (cs_boxqp) is warm-started from
     the last period's plan; if it fails, the command is inverse dynamics' clipped into the
     limits (counted by the simulator as ``qp_fallbacks``)."""
 
