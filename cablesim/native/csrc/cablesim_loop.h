@@ -407,7 +407,8 @@ typedef struct {
  * (known_broken may be NULL), whose column of K is zero. t_k: the middle of the limits
  * (their lower one if unbounded), 0 under CS_MIN_2_NORM. `wrench` returns the
  * inverse-dynamics wrench w of the same gains, *feasible whether K u_0 meets it
- * (CS_WRENCH_RTOL): exactly when no bound is active at k = 0. If the QP fails (cs_boxqp)
+ * (CS_WRENCH_RTOL): always when no bound is active in the plan; a bound ahead may trade
+ * some of w for the periods after. If the QP fails (cs_boxqp)
  * the command is inverse dynamics' (cs_command) clipped into the limits, mpc->fallbacks
  * counts it and the next QP starts cold. Returns CS_OK, CS_NOT_FINITE (a horizon or size
  * out of range, a cable of zero length, a non-finite input), CS_ESTIMATE_SINGULAR (M̂
