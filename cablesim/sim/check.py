@@ -134,6 +134,10 @@ def _control(cfg: RobotConfig) -> str:
         pid = gains.pid
         parts.append("cable-space PID " + ", ".join(f"{key} = {_shown(getattr(pid, key))}"
                                                     for key in ("kp", "ki", "kd", "integral_limit")))
+    mpc = gains.mpc
+    if not mpc.is_default:  # what --controller mpc runs (sampled only)
+        parts.append(f"mpc horizon {mpc.horizon} periods"
+                     + ("" if rate is not None else " (mpc needs [control] rate_hz)"))
     return ", ".join(parts)
 
 

@@ -39,7 +39,8 @@ def main(folders: list[Path], out: Path) -> None:
         failed.append(100 * np.mean(~ok))
         pushed.append(100 * np.mean(column(mine, "min_tension_N") < 0))
         errors.append(1e3 * column(mine, "final_position_error_m")[ok])
-        final = np.array([row["final_params"] for row, good in zip(mine, ok, strict=True) if good]).reshape(-1, 10)
+        final = np.array([row["final_params"] for row, good in zip(mine, ok, strict=True) if good])
+        final = final.reshape(-1, 10)
         true = np.column_stack([column(mine, key)[ok] for key in CENTRE])
         offsets.append(1e3 * np.abs(final[:, 1:4] / final[:, :1] - true))
     for ax, values, colour in ((failed_ax, failed, "tab:red"), (push_ax, pushed, "tab:gray")):
@@ -50,7 +51,8 @@ def main(folders: list[Path], out: Path) -> None:
         ax.invert_yaxis()
     failed_ax.set_xlabel(f"failed runs (%): final error > {100 * limit:g} cm or out of the frame")
     push_ax.set_xlabel("runs that asked a cable to push (%)")
-    error_ax.boxplot([e if e.size else [np.nan] for e in errors], orientation="horizontal", positions=y, widths=0.6,
+    error_ax.boxplot([e if e.size else [np.nan] for e in errors], orientation="horizontal", positions=y,
+                     widths=0.6,
                      whis=(5, 95), showfliers=False)
     error_ax.set(yticks=y, yticklabels=[""] * len(names), xscale="log",
                  xlabel="final position error (mm), runs that finished: quartiles, 5-95 %")
@@ -67,8 +69,8 @@ def main(folders: list[Path], out: Path) -> None:
                   xlabel="|ĉ − c| (mm), runs that finished: median bars, 95th percentile ticks")
     centre_ax.invert_yaxis()
     centre_ax.legend(fontsize=8, ncol=3, loc="lower center", bbox_to_anchor=(0.5, 1.0))
-    fig.suptitle(f"10 parameters adapted from {spec['estimate']}, the centre of mass up to 5 cm off the reference "
-                 f"point: {spec['runs']} draws, {spec['duration_s']:g} s each", fontsize=10)
+    fig.suptitle(f"10 parameters adapted from {spec['estimate']}, the centre of mass up to 5 cm off the "
+                 f"reference point: {spec['runs']} draws, {spec['duration_s']:g} s each", fontsize=10)
     plots.save(fig, out)
 
 

@@ -44,7 +44,8 @@ def same_draws(folders: list[Path]) -> tuple[list[dict], dict, list[str]]:
     rows, names, specs = [], [], []
     for folder in folders:
         spec = json.loads((folder / "summary.json").read_text())["spec"]
-        shared = {key: spec[key] for key in ("robot", "estimate", "runs", "seed", "duration_s", "set", "vary")}
+        shared = {key: spec[key] for key in ("robot", "estimate", "runs", "seed", "duration_s", "set",
+                                             "vary")}
         if specs and shared != specs[0]:
             raise SystemExit(f"{folder}: not the draws of {folders[0]} ({shared} against {specs[0]})")
         specs.append(shared)
@@ -95,7 +96,8 @@ def main(folders: list[Path], out: Path) -> None:
     handles, labels = error_ax.get_legend_handles_labels()
     mass_ax.legend(handles, labels, fontsize=8, loc="upper left")
     fig.suptitle(f"Robust, composite and observer variants from {spec['estimate']}: {spec['runs']} draws of "
-                 f"pose noise and a 0-10 kg payload at 5 s, {spec['duration_s']:g} s each (dashed: observer; dotted: sampled)",
+                 f"pose noise and a 0-10 kg payload at 5 s, {spec['duration_s']:g} s each "
+                 "(dashed: observer; dotted: sampled)",
                  fontsize=10)
     plots.save(fig, out)
 
