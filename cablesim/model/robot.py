@@ -12,6 +12,11 @@ centre of mass) or 10 (they refer to a reference point O off the centre of mass)
 Every method takes one state (q of shape (6,)) or a batch (q of shape (N, 6)), and
 returns arrays with the batch axis first. The arithmetic is the generated code of
 ``generated/`` (installed as ``cablesim.generated``); this module validates inputs.
+
+A robot of another motion pattern (``motion="3T"``, "2T", "1R2T", "2R3T":
+:mod:`cablesim.model.patterns`) has the same methods on its own coordinates: q of its DOF
+k entries, K of k rows, ρ of its parameter models (a point mass: [m]), the kernels of
+``generated/motion_*``. Its anchors stay (n, 3); the components it does not use must be 0.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from cablesim.model import parameters
 from cablesim.model.cables import CableModel, models_for
 from cablesim.model.parameters import ParameterModel, model_of
 from cablesim.model.parameters import model as parameter_model
+from cablesim.model.patterns import SPATIAL, Pattern, PatternModel, pattern
 from cablesim.tensions.distribute import METHODS, distribute_tensions_batch
 
 STANDARD_GRAVITY = 9.81
@@ -57,7 +63,8 @@ def _fastest_batch(batch: Callable[..., np.ndarray]) -> Callable[..., np.ndarray
 
 
 class CableRobot:
-    """A rigid platform hung from (or held by) n ≥ 6 cables.
+    """A rigid platform hung from (or held by) n ≥ k cables, k the DOF of its motion pattern
+    (6 for 3R3T).
 
     Args:
         platform_anchors: (n, 3) a_i in the body frame, relative to the platform's reference
@@ -91,6 +98,16 @@ class CableRobot:
             dynamics and tension distribution treat every cable as rigid, the statics of
             :mod:`cablesim.model.statics` use the models.
         name: a label for reports and figures.
+        motion: the motion pattern (:mod:`cablesim.model.patterns`): "3R3T" (the default),
+            "2R3T", "1R2T", "3T" or "2T". Its DOF k sets the length of q and the rows of K, its
+            parameter models the size of ρ; the anchor components it does not use must be 0.
+            It needs n ≥ k cables: with n ≥ k + 1 the cables can hold the platform fully
+            constrained, with n = k only gravity can close the wrench set (a suspended robot,
+            :attr:`suspended_only`). Swivel pulleys and elastic or catenary cables are 3R3T's.
+
+    Raises:
+        ValueError: naming the field, the value and the limit (the pattern, and what it
+            needs, for a robot of another pattern).
     """
 
     def __init__(
@@ -108,7 +125,10 @@ class CableRobot:
         pulley_axes: ArrayLike | None = None,
         cable_models: CableModel | Sequence[CableModel] | None = None,
         name: str = "custom",
+        motion: str = SPATIAL,
     ) -> None:
+        self.pattern: Pattern = pattern(motion)
+        k = self.pattern.dof
         a = checks.anchors("platform_anchors", platform_anchors)
         b = checks.anchors("base_anchors", base_anchors)
         if a.shape != b.shape:
@@ -116,11 +136,18 @@ class CableRobot:
                 f"platform_anchors {a.shape} and base_anchors {b.shape} must have one row per "
                 "cable each, the same number of rows"
             )
-        if a.shape[0] < 6:
+        if a.shape[0] < k:
+            what = "a spatial cable robot" if self.pattern.spatial else f"a {self.pattern.name} robot"
             raise ValueError(
-                f"platform_anchors and base_anchors have {a.shape[0]} rows, but a spatial cable "
-                "robot needs at least 6 cables to control 6 degrees of freedom"
+                f"platform_anchors and base_anchors have {a.shape[0]} rows, but {what} needs at "
+                f"least {k} cables to control {k} degrees of freedom ({k + 1} to be fully "
+                "constrained, or suspended with gravity closing the wrench set)"
             )
+        if not self.pattern.spatial:
+            problem = (self.pattern.anchor_problem("platform_anchors", a, self.pattern.platform_anchor_axes)
+                       or self.pattern.anchor_problem("base_anchors", b, self.pattern.base_anchor_axes))
+            if problem:
+                raise ValueError(problem)
         twice = checks.coincident_cables(a, b)
         if twice:
             i, j = twice
@@ -130,15 +157,20 @@ class CableRobot:
             )
         # Any positive definite inertia: the dynamics need no more (a test platform may be
         # no rigid body); robot files also demand the triangle inequalities of a body.
-        self.params = parameters.check_platform("params", params, body=False)
+        self.params, self.model = self._platform(params)
         self.platform_anchors = a
         self.base_anchors = b
-        self.model: ParameterModel = model_of(self.params)
+        # Each kernel's anchor arguments: the components the pattern uses, made once.
+        self._anchor_arguments = self.pattern.anchor_arguments(a, b)
         self.gravity = float(checks.in_range(
             "gravity", checks.finite_scalar("gravity", gravity), 0.0, checks.MAX_GRAVITY, unit="m/s²"))
         if not isinstance(name, str):
             raise TypeError(f"name must be a string, got {checks.short(name)}")
         self.pulley_radii, self.pulley_axes = _pulleys(pulley_radii, pulley_axes, a.shape[0])
+        if not self.pattern.spatial and np.any(self.pulley_radii > 0):
+            i = int(np.argmax(self.pulley_radii > 0))
+            raise ValueError(f"cable {i} runs over a swivel pulley (radius {self.pulley_radii[i]:g} m), but "
+                             f"the {self.pattern.name} kernels take point anchors only (pulley radius 0)")
         # Which cables run over a pulley, and their [axis, radius] rows in cable order: the
         # pulley kernels' table. The point-anchor kernels take the other cables.
         self.on_pulley = self.pulley_radii > 0
@@ -146,6 +178,10 @@ class CableRobot:
             [self.pulley_axes, self.pulley_radii])[self.on_pulley])
         self._any_pulley = bool(np.any(self.on_pulley))  # asked on every kernel call
         self.cable_models = models_for(cable_models, a.shape[0])
+        if not self.pattern.spatial and any(not m.rigid for m in self.cable_models):
+            i = next(i for i, m in enumerate(self.cable_models) if not m.rigid)
+            raise ValueError(f"cable {i} is {self.cable_models[i].kind}, but the elastic and catenary "
+                             f"statics are 3R3T's so far: a {self.pattern.name} robot's cables are rigid")
         for i, model in enumerate(self.cable_models):
             if not model.rigid and self.on_pulley[i]:
                 raise ValueError(f"cable {i} is {model.kind} and runs over a swivel pulley (radius "
@@ -160,14 +196,54 @@ class CableRobot:
                                            or tension_method not in METHODS):
             raise ValueError(f"tension_method must be one of {', '.join(METHODS)} or None, "
                              f"got {checks.short(tension_method)}")
-        method = tension_method or default_tension_method(n)
-        problem = tension_limits_problem(self.tension_min, self.tension_max, method, n, self.tension_floor)
+        method = tension_method or default_tension_method(n, k)
+        problem = tension_limits_problem(self.tension_min, self.tension_max, method, n, self.tension_floor,
+                                         dof=k)
         if problem:
             raise ValueError(problem)
         self.tension_method = method
 
+    def _platform(self, params: ArrayLike) -> tuple[np.ndarray, ParameterModel | PatternModel]:
+        """(ρ, its model) of the robot's platform, checked for the robot's pattern."""
+        if self.pattern.spatial:
+            # Any positive definite inertia: the dynamics need no more (a test platform may be
+            # no rigid body); robot files also demand the triangle inequalities of a body.
+            rho = parameters.check_platform("params", params, body=False)
+            return rho, model_of(rho)
+        rho = checks.finite_array("params", params)
+        models = self.pattern.models.values()
+        model = next((m for m in models if rho.shape == (m.size,)), None)
+        if model is None:
+            listing = " or ".join(f"({m.size},): [{', '.join(m.names)}] ({m.reference_point})" for m in models)
+            raise ValueError(f"params of a {self.pattern.name} robot must have shape {listing}; got "
+                             f"shape {rho.shape}")
+        problem = self.pattern.params_problem(model, rho)
+        if problem:
+            raise ValueError(problem)
+        return rho, model
+
     def __repr__(self) -> str:
-        return f"CableRobot(name={self.name!r}, n_cables={self.n_cables}, params={self.params.tolist()})"
+        motion = "" if self.pattern.spatial else f", motion={self.pattern.name!r}"
+        return (f"CableRobot(name={self.name!r}, n_cables={self.n_cables}, params={self.params.tolist()}"
+                f"{motion})")
+
+    @property
+    def dof(self) -> int:
+        """k, the degrees of freedom of the robot's motion pattern: the length of q."""
+        return self.pattern.dof
+
+    @property
+    def suspended_only(self) -> bool:
+        """Whether the robot has as many cables as degrees of freedom (n = k): then only
+        gravity, acting as one more cable, can make a pose wrench-feasible."""
+        return self.n_cables == self.dof
+
+    def constraint(self) -> str:
+        """How the cable count fits the pattern, as a phrase for reports."""
+        n, k = self.n_cables, self.dof
+        if self.suspended_only:
+            return f"{n} cables for {k} degrees of freedom: suspended (gravity closes the wrench set)"
+        return f"{n} cables for {k} degrees of freedom: n ≥ k + 1, enough to be fully constrained"
 
     @property
     def tension_lower(self) -> np.ndarray:
@@ -182,7 +258,7 @@ class CableRobot:
                 "tension_min": self.tension_min, "tension_max": self.tension_max,
                 "tension_floor": self.tension_floor, "tension_method": self.tension_method,
                 "pulley_radii": self.pulley_radii, "pulley_axes": self.pulley_axes,
-                "cable_models": self.cable_models, "name": self.name}
+                "cable_models": self.cable_models, "name": self.name, "motion": self.pattern.name}
 
     def replace(self, **changes: Any) -> CableRobot:
         """A copy with some constructor arguments changed and every other one kept (anchors,
@@ -238,39 +314,50 @@ class CableRobot:
         if params is None:
             return self.params
         k = self.model.size
-        rho = checks.vector_or_batch("params", params, k, f"[{', '.join(self.model.names)}]")
+        what = f"[{', '.join(self.model.names)}]" + ("" if self.pattern.spatial else f" of the {self.pattern.name} robot")
+        rho = checks.vector_or_batch("params", params, k, what)
         if rho.ndim == 2 and (q.ndim != 2 or rho.shape[0] != q.shape[0]):
             expected = f"({k},) or ({q.shape[0]}, {k})" if q.ndim == 2 else f"({k},) for a single pose"
             raise ValueError(f"params must have shape {expected}, one set per pose; got {rho.shape}")
         return rho
 
-    @staticmethod
-    def _states(**named: ArrayLike) -> list[np.ndarray]:
-        arrays = [checks.vector_or_batch(name, v, 6, "one value per degree of freedom")
-                  for name, v in named.items()]
+    def _states(self, **named: ArrayLike) -> list[np.ndarray]:
+        k = self.pattern.dof
+        what = ("one value per degree of freedom" if self.pattern.spatial else
+                f"one value per degree of freedom of the {self.pattern.name} pattern, "
+                f"{self.pattern.describe_pose()}")
+        arrays = [checks.vector_or_batch(name, v, k, what) for name, v in named.items()]
         if len(arrays) > 1 and any(a.ndim == 2 for a in arrays):
             checks.same_batch(tuple(named), tuple(arrays))
         return arrays
 
     # ------------------------------------------------------------- kinematics
     def rotation_matrix(self, q: ArrayLike) -> np.ndarray:
-        """R(Θ), body to world: (3, 3) or (N, 3, 3)."""
+        """R(Θ), body to world: (3, 3) or (N, 3, 3); the identity for a point mass."""
         (q,) = self._states(q=q)
-        return _pick(_kin.rotation_matrix, _kin.rotation_matrix_batch, q)(q)
+        if not self.pattern.has_orientation:
+            return np.broadcast_to(np.eye(3), q.shape[:-1] + (3, 3)).copy()
+        kinematics = self.pattern.kinematics
+        if self.pattern.spatial:
+            return _pick(kinematics.rotation_matrix, kinematics.rotation_matrix_batch, q)(q)
+        return (kinematics.rotation_matrix_batch if q.ndim == 2 else kinematics.rotation_matrix)(q)
 
     def cable_vectors(self, q: ArrayLike) -> np.ndarray:
         """l_i from the platform anchor to where the cable leaves the base: b_i − c − R a_i
-        for a point anchor, the segment to the leave point over a pulley: (n, 3) or (N, n, 3)."""
+        for a point anchor, the segment to the leave point over a pulley: (n, 3) or (N, n, 3),
+        the components a pattern does not use 0."""
         (q,) = self._states(q=q)
-        return self._per_cable((q,), (_kin.cable_vectors, _kin.cable_vectors_batch),
-                               (_kin.pulley_cable_vectors, _kin.pulley_cable_vectors_batch), rows=True)
+        vectors = self._per_cable((q,), "kinematics", "cable_vectors", rows=True)
+        if vectors.shape[-1] == 3:
+            return vectors
+        out = np.zeros(vectors.shape[:-1] + (3,))
+        out[..., list(self.pattern.base_anchor_axes)] = vectors
+        return out
 
     def cable_lengths(self, q: ArrayLike) -> np.ndarray:
         """Cable lengths (m): |l_i|, plus the wrapped arc over a pulley: (n,) or (N, n)."""
         (q,) = self._states(q=q)
-        return self._per_cable((q,), (_kin.cable_lengths, _kin.cable_lengths_batch),
-                               (_kin.pulley_cable_lengths, _kin.pulley_cable_lengths_batch),
-                               rows=True)[..., 0]
+        return self._per_cable((q,), "kinematics", "cable_lengths", rows=True)[..., 0]
 
     def cable_velocities(self, q: ArrayLike, qd: ArrayLike) -> np.ndarray:
         """l̇_i (m/s), the rate at which each cable pays out: (n,) or (N, n).
@@ -278,9 +365,7 @@ class CableRobot:
         Virtual work makes this −Kᵀ q̇ with the generalised structure matrix K.
         """
         q, qd = self._states(q=q, qd=qd)
-        return self._per_cable((q, qd), (_kin.cable_length_rates, _kin.cable_length_rates_batch),
-                               (_kin.pulley_cable_length_rates, _kin.pulley_cable_length_rates_batch),
-                               rows=True)[..., 0]
+        return self._per_cable((q, qd), "kinematics", "cable_length_rates", rows=True)[..., 0]
 
     def pulley_wrap_angles(self, q: ArrayLike) -> np.ndarray:
         """β_i, the angle each cable wraps its pulley (rad; 0 for point anchors): (n,) or (N, n)."""
@@ -296,24 +381,36 @@ class CableRobot:
 
     # --------------------------------------------------------------- dynamics
     def structure_matrix(self, q: ArrayLike) -> np.ndarray:
-        """K(q) of the generalised form: (6, n) or (N, 6, n); column i per unit tension."""
+        """K(q) of the generalised form: (k, n) or (N, k, n), k the DOF; column i per unit tension."""
         (q,) = self._states(q=q)
-        return self._per_cable((q,), (_dyn.structure_matrix, _dyn.structure_matrix_batch),
-                               (_dyn.pulley_structure_matrix, _dyn.pulley_structure_matrix_batch))
+        return self._per_cable((q,), "dynamics", "structure_matrix")
 
     def newton_euler_structure_matrix(self, q: ArrayLike) -> np.ndarray:
         """K_NE(q) = [e_i; a_i × Rᵀ e_i]: the wrench of a unit tension as world-frame force
-        and body-frame moment about C (the generalised K is blkdiag(I3, Pᵀ) K_NE)."""
+        and body-frame moment about C (the generalised K is blkdiag(I3, Pᵀ) K_NE); a pattern's
+        rows are its force components and moments (the generalised K where the forms coincide)."""
         (q,) = self._states(q=q)
-        return self._per_cable((q,), (_ne.structure_matrix, _ne.structure_matrix_batch),
-                               (_ne.pulley_structure_matrix, _ne.pulley_structure_matrix_batch))
+        return self._per_cable((q,), "newton_euler", "structure_matrix")
 
-    def _per_cable(self, states: tuple[np.ndarray, ...], point: tuple[Callable, Callable],
-                   pulley: tuple[Callable, Callable], rows: bool = False) -> np.ndarray:
-        """A per-cable kernel at the states: the point kernel for point anchors, the pulley
-        kernel for cables over pulleys (radius 0 is a point anchor, bit for bit), merged in
-        cable order. ``rows``: the kernel's cables are rows (n, k), else columns (k, n)."""
+    def _per_cable(self, states: tuple[np.ndarray, ...], module: str, name: str, rows: bool = False
+                   ) -> np.ndarray:
+        """The per-cable kernel ``name`` of the pattern's generated ``module`` at the states:
+        for 3R3T the point kernel for point anchors and the pulley kernel (``pulley_<name>``)
+        for cables over pulleys (radius 0 is a point anchor, bit for bit), merged in cable
+        order. ``rows``: the kernel's cables are rows (n, k), else columns (k, n)."""
+        kernels = getattr(self.pattern, module)
+        point = (getattr(kernels, name), getattr(kernels, f"{name}_batch"))
         batched = states[0].ndim == 2
+        if not self.pattern.spatial:  # no pulleys, NumPy kernels (the compiled ones are 3R3T's)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                try:
+                    out = point[batched](*states, *self._anchor_arguments)
+                except (ZeroDivisionError, ValueError, OverflowError):  # x/0, sqrt of < 0, x**2 > max
+                    self._undefined_cable(states[0])
+            if not np.all(np.isfinite(out)):
+                self._undefined_cable(states[0])
+            return out
+        pulley = (getattr(kernels, f"pulley_{name}"), getattr(kernels, f"pulley_{name}_batch"))
         a, b = self.platform_anchors, self.base_anchors
         if not (batched or self.has_pulleys):  # the control loop's case: no NumPy warnings to mute
             try:
@@ -323,6 +420,7 @@ class CableRobot:
             if not math.isfinite(out.sum()):
                 self._undefined_cable(states[0])
             return out
+
         try:
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 point_kernel, pulley_kernel = (_pick(*point, states[0]), _pick(*pulley, states[0]))
@@ -345,14 +443,15 @@ class CableRobot:
         return out
 
     def geometry_defined(self, q: ArrayLike) -> np.ndarray:
-        """(N,) bool: at which poses of q (N, 6) every cable's length and direction are
+        """(N,) bool: at which poses of q (N, k) every cable's length and direction are
         defined (no anchor on its base point, none on a pulley's axis or inside its wheel)."""
-        poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+        k = self.dof
+        poses = checks.vector_or_batch("q", q, k, "one pose per row").reshape(-1, k)
         return ~np.any([where for where, _ in self._undefined_cables(poses)], axis=(0, 2))
 
     def _undefined_cable(self, q: np.ndarray) -> None:
         """Raise the reason a cable's geometry is undefined at some pose of q."""
-        for where, reason in self._undefined_cables(q.reshape(-1, 6)):
+        for where, reason in self._undefined_cables(q.reshape(-1, self.dof)):
             if np.any(where):
                 cable = int(np.argwhere(where)[0, 1])
                 raise ValueError(f"cable {cable} {reason}")
@@ -362,8 +461,10 @@ class CableRobot:
 
     def _undefined_cables(self, poses: np.ndarray) -> list[tuple[np.ndarray, str]]:
         """[(where (N, n) bool, why)] for each way a cable's geometry can be undefined."""
+        poses = self.pattern.embed_pose(poses)  # the 6-DOF pose: anchors are (n, 3) in every pattern
         with np.errstate(over="ignore", invalid="ignore"):  # the overflow being diagnosed
-            anchors = poses[:, None, :3] + np.einsum("kij,nj->kni", self.rotation_matrix(poses),
+            rotation = _pick(_kin.rotation_matrix, _kin.rotation_matrix_batch, poses)(poses)
+            anchors = poses[:, None, :3] + np.einsum("kij,nj->kni", rotation,
                                                       self.platform_anchors)  # A_i (N, n, 3)
             reach = anchors - self.base_anchors
             axial = np.einsum("kni,ni->kn", reach, self.pulley_axes)
@@ -383,32 +484,43 @@ class CableRobot:
 
     def _kernel(self, name: str, q: np.ndarray, model: str | None = None) -> Callable[..., np.ndarray]:
         """The generated kernel ``name`` of the robot's parameter model (or of ``model``)."""
-        kernels = (self.model if model is None else parameter_model(model)).kernels
+        kernels = (self.model if model is None else self._model_named(model)).kernels
+        if not self.pattern.spatial:  # NumPy kernels: the compiled ones are 3R3T's
+            return getattr(kernels, f"{name}_batch" if q.ndim == 2 else name)
         return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), q)
 
+    def _model_named(self, name: str) -> ParameterModel | PatternModel:
+        """The parameter model ``name`` of the robot's pattern ("rho7", "rho10" for 3R3T)."""
+        if self.pattern.spatial:
+            return parameter_model(name)
+        if name not in self.pattern.models:
+            raise ValueError(f"model of a {self.pattern.name} robot must be one of "
+                             f"{', '.join(self.pattern.models)}, got {checks.short(name)}")
+        return self.pattern.models[name]
+
     def mass_matrix(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
-        """M(q, ρ), symmetric: (6, 6) or (N, 6, 6)."""
+        """M(q, ρ), symmetric: (k, k) or (N, k, k), k the DOF."""
         (q,) = self._states(q=q)
         return self._kernel("mass_matrix", q)(q, self._params(params, q))
 
     def coriolis_vector(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
-        """c(q, q̇, ρ) = C(q, q̇) q̇: (6,) or (N, 6)."""
+        """c(q, q̇, ρ) = C(q, q̇) q̇: (k,) or (N, k)."""
         q, qd = self._states(q=q, qd=qd)
         return self._kernel("coriolis_vector", q)(q, qd, self._params(params, q))
 
     def coriolis_matrix(self, q: ArrayLike, qd: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
-        """C(q, q̇, ρ) with Ṁ − 2C skew-symmetric: (6, 6) or (N, 6, 6)."""
+        """C(q, q̇, ρ) with Ṁ − 2C skew-symmetric: (k, k) or (N, k, k), k the DOF."""
         q, qd = self._states(q=q, qd=qd)
         return self._kernel("coriolis_matrix", q)(q, qd, self._params(params, q))
 
     def gravity_vector(self, q: ArrayLike, params: ArrayLike | None = None) -> np.ndarray:
         """g(q, ρ): [0, 0, m·g, 0, 0, 0] about the centre of mass, plus the moment of the
-        weight about O in the 10-parameter model: (6,) or (N, 6)."""
+        weight about O in the 10-parameter model: (k,) or (N, k)."""
         (q,) = self._states(q=q)
         return self._kernel("gravity_vector", q)(q, self._params(params, q), self.gravity)
 
     def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, model: str | None = None) -> np.ndarray:
-        """Y(q, q̇, q̈) with Y ρ = M q̈ + c + g: (6, k) or (N, 6, k), k the size of ρ in the
+        """Y(q, q̇, q̈) with Y ρ = M q̈ + c + g: (k, p) or (N, k, p), p the size of ρ in the
         robot's parameter model, or in ``model`` ("rho7", "rho10") if given."""
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
         return self._kernel("regressor", q, model)(q, qd, qdd, self.gravity)
@@ -416,7 +528,7 @@ class CableRobot:
     def slotine_li_regressor(
         self, q: ArrayLike, qd: ArrayLike, qd_ref: ArrayLike, qdd_ref: ArrayLike, model: str | None = None
     ) -> np.ndarray:
-        """Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g: (6, k) or (N, 6, k), as
+        """Y(q, q̇, q̇_r, q̈_r) with Y ρ = M q̈_r + C q̇_r + g: (k, p) or (N, k, p), as
         :meth:`regressor`."""
         q, qd, qd_ref, qdd_ref = self._states(q=q, qd=qd, qd_ref=qd_ref, qdd_ref=qdd_ref)
         return self._kernel("slotine_li_regressor", q, model)(q, qd, qd_ref, qdd_ref, self.gravity)
@@ -430,7 +542,7 @@ class CableRobot:
                             ) -> np.ndarray:
         """The wrench the cables must apply, in the coordinates of K_NE (world-frame force,
         body-frame moment about the reference point): M_NE q̈ + c_NE + g_NE for a motion,
-        the weight g_NE alone without q̇ and q̈ (defined at every orientation): (6,) or (N, 6)."""
+        the weight g_NE alone without q̇ and q̈ (defined at every orientation): (k,) or (N, k)."""
         (pose,) = self._states(q=q)
         kernels = self.model.newton_euler_kernels
 
@@ -450,13 +562,13 @@ class CableRobot:
     def forward_dynamics(
         self, q: ArrayLike, qd: ArrayLike, tensions: ArrayLike, params: ArrayLike | None = None
     ) -> np.ndarray:
-        """q̈ = M⁻¹ (K u − c − g): (6,) or (N, 6). Tensions are taken as given (any sign)."""
+        """q̈ = M⁻¹ (K u − c − g): (k,) or (N, k). Tensions are taken as given (any sign)."""
         q, qd = self._states(q=q, qd=qd)
         u = checks.finite_array("tensions", tensions)
         expected = (q.shape[0], self.n_cables) if q.ndim == 2 else (self.n_cables,)
         if u.shape != expected:
             raise ValueError(f"tensions must have shape {expected} (one per cable), got {u.shape}")
-        checks.away_from_euler_singularity(q)
+        self._away_from_chart_singularity(q)
         rho = self._params(params, q)
         wrench = np.einsum("...ij,...j->...i", self.structure_matrix(q), u)
         rhs = wrench - self.coriolis_vector(q, qd, rho) - self.gravity_vector(q, rho)
@@ -478,21 +590,22 @@ class CableRobot:
         the limits and above ``tension_floor``, and raise where they find none that are feasible.
         """
         q, qd, qdd = self._states(q=q, qd=qd, qdd=qdd)
-        checks.away_from_euler_singularity(q)
+        self._away_from_chart_singularity(q)
         rho = self._params(params, q)
         wrench = (
             np.einsum("...ij,...j->...i", self.mass_matrix(q, rho), qdd)
             + self.coriolis_vector(q, qd, rho)
             + self.gravity_vector(q, rho)
         )
-        structures = self.structure_matrix(q).reshape(-1, 6, self.n_cables)
-        result = distribute_tensions_batch(structures, wrench.reshape(-1, 6), self.tension_min,
+        k = self.dof
+        structures = self.structure_matrix(q).reshape(-1, k, self.n_cables)
+        result = distribute_tensions_batch(structures, wrench.reshape(-1, k), self.tension_min,
                                            self.tension_max, method=self.tension_method,
                                            floor=self.tension_floor if self.tension_floor.any() else None)
         if np.any(result.singular):
             index = int(np.argmax(result.singular))
             raise ValueError(
-                f"the structure matrix is singular at q = {q.reshape(-1, 6)[index].tolist()} (1-norm "
+                f"the structure matrix is singular at q = {q.reshape(-1, k)[index].tolist()} (1-norm "
                 f"condition number {np.linalg.cond(structures[index], 1):.3g}, above "
                 f"{EXACT_CONDITION_LIMIT:g}): the cables cannot produce every wrench there"
             )
@@ -501,18 +614,40 @@ class CableRobot:
             raise ValueError(
                 f"no tensions within [{self.tension_lower.min():g}, "
                 f"{self.tension_max.max():g}] N produce "
-                f"the wrench {np.round(wrench.reshape(-1, 6)[bad], 6).tolist()} that q, qd, qdd and "
-                f"params ask for at state {bad} (q = {q.reshape(-1, 6)[bad].tolist()}); the motion "
+                f"the wrench {np.round(wrench.reshape(-1, k)[bad], 6).tolist()} that q, qd, qdd and "
+                f"params ask for at state {bad} (q = {q.reshape(-1, k)[bad].tolist()}); the motion "
                 "leaves the wrench-feasible workspace"
             )
         return result.tensions.reshape(wrench.shape[:-1] + (self.n_cables,))
+
+    def _away_from_chart_singularity(self, q: np.ndarray) -> None:
+        """Raise where the pattern's angles are at their chart's singularity (3R3T: cos θ2 = 0,
+        2R3T: cos θ1 = 0, the tool axis horizontal along ±y), where M and K lose rank."""
+        if self.pattern.spatial:
+            checks.away_from_euler_singularity(q)
+            return
+        axis = self.pattern.singular_axis
+        if axis is None:
+            return
+        index = self.pattern.pose_axes.index(axis)
+        cosine = np.abs(np.cos(q[..., index]))
+        if np.any(cosine < checks.EULER_SINGULARITY_COS):
+            worst = int(np.argmin(cosine))
+            angle = float(np.ravel(q[..., index])[worst])
+            where = f" (state {worst} of the batch)" if q.ndim == 2 else ""
+            name = self.pattern.coordinates[index]
+            raise ValueError(f"q[{index}] = {name} = {angle:.6g} rad{where} of the {self.pattern.name} robot is "
+                             f"at its chart's singularity cos {name} = 0 (±{math.pi / 2:.6g}), where M and K "
+                             f"lose rank; keep |{name}| < π/2")
 
     def describe(self) -> dict[str, Any]:
         pulleys = {"pulley_radii": self.pulley_radii.tolist()} if self.has_pulleys else {}
         models = {"cable_models": [m.fields() or {"model": "rigid"} for m in self.cable_models]
                   } if self.has_cable_models else {}
+        motion = {} if self.pattern.spatial else {"motion": self.pattern.name}
         return {
             "name": self.name,
+            **motion,
             "n_cables": self.n_cables,
             **pulleys,
             **models,
@@ -527,9 +662,10 @@ def _rebuild(arguments: dict[str, Any]) -> CableRobot:
     return CableRobot(**arguments)
 
 
-def default_tension_method(n: int) -> str:
-    """What a robot of n cables distributes with unless told: the exact solve for 6."""
-    return "exact" if n == 6 else "closed-form"
+def default_tension_method(n: int, dof: int = 6) -> str:
+    """What a robot of n cables for dof degrees of freedom distributes with unless told: the
+    exact solve for n = dof."""
+    return "exact" if n == dof else "closed-form"
 
 
 def tension_bound(name: str, value: ArrayLike, n: int, *, allow_infinite: bool) -> np.ndarray:
@@ -577,6 +713,7 @@ def _pulleys(radii: ArrayLike | None, axes: ArrayLike | None, n: int) -> tuple[n
 def tension_limits_problem(
     lower: np.ndarray, upper: np.ndarray, method: str, n: int, floor: np.ndarray,
     names: tuple[str, str, str, str] = ("tension_min", "tension_max", "tension_method", "tension_floor"),
+    dof: int = 6,
 ) -> str | None:
     """What is wrong with tension limits, a distribution method and a pretension floor taken
     together, in the ``names`` of (lower, upper, method, floor); None if nothing."""
@@ -591,8 +728,8 @@ def tension_limits_problem(
         i = int(bad[0])
         return (f"{pretension}[{i}] = {floor[i]:g} N exceeds {up}[{i}] = {upper[i]:g} N; the pretension "
                 "must not exceed the upper limit")
-    if method == "exact" and n != 6:
-        return f'{how} "exact" needs exactly 6 cables, this robot has {n}'
+    if method == "exact" and n != dof:
+        return f'{how} "exact" needs exactly {dof} cables (one per degree of freedom), this robot has {n}'
     if method == "barycentre" and not np.all(np.isfinite(upper)):
         return (f'{up} must be finite for {how} "barycentre": the distribution takes the centroid '
                 'of the tensions within the limits, which an unbounded limit leaves undefined (or use '

@@ -1,7 +1,11 @@
 """Tension distribution: cable tensions that produce a requested platform wrench.
 
 A robot with ``n >= 6`` cables has a structure (wrench) matrix ``K`` of shape ``(6, n)``:
-column ``i`` is the wrench that a unit tension in cable ``i`` exerts on the platform.
+column ``i`` is the wrench that a unit tension in cable ``i`` exerts on the platform. A robot
+of another motion pattern (:mod:`cablesim.model.patterns`) has k < 6 degrees of freedom and
+K of shape ``(k, n)``, n ≥ k: everything below holds with k in place of 6 (``"exact"`` needs
+n = k, the closed form solves k x k systems, the barycentre's polytope has r = n − k
+dimensions).
 Tensions ``u`` of shape ``(n,)`` must satisfy ``K @ u = w`` for the requested wrench ``w``
 and stay within ``lower <= u <= upper`` (cables cannot push, and break or slip when pulled
 too hard). For ``n > 6`` there are infinitely many solutions; ``"closed-form"`` and
@@ -237,6 +241,9 @@ _UNBOUNDED_METHODS: Final = _METHOD_SET - {"barycentre"}
 
 
 VANISHING_STRUCTURE: Final = 1e-50
+# The most rows a structure matrix has: one per degree of freedom of a spatial robot (a
+# motion pattern of fewer, cablesim.model.patterns, has fewer rows).
+MAX_DOF: Final = 6
 """A ``K`` with no entry this large is refused: its solves would overflow."""
 
 _DAQP_EQUALITY: Final = 5  # DAQP sense flag for an equality constraint
@@ -357,10 +364,10 @@ def distribute_tensions(
         On malformed input; the message names the argument.
     """
     K_arr, K_norm = _structure(K)
-    n = K_arr.shape[1]
-    w = checks.vector("wrench", wrench, 6, "force and moment")
-    if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != 6):
-        _check_method(method, n)
+    k, n = K_arr.shape
+    w = checks.vector("wrench", wrench, k, "one entry per row of K (force and moment)")
+    if type(method) is not str or method not in _METHOD_SET or (method == "exact" and n != k):
+        _check_method(method, n, k)
     lo, up, bound_tol, weight = _validated_request(lower, upper, floor, weights, method, n)
 
     if method == "exact":
@@ -424,17 +431,18 @@ def distribute_tensions_batch(
         On malformed input; the message names the argument.
     """
     K_arr = checks.finite_array("K", K)
-    if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
-        raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got shape {K_arr.shape}")
-    N, _, n = K_arr.shape
+    if K_arr.ndim != 3 or not 1 <= K_arr.shape[1] <= MAX_DOF or K_arr.shape[2] < K_arr.shape[1]:
+        raise ValueError(f"K must have shape (N, k, n) with k ≤ {MAX_DOF} degrees of freedom and n >= k "
+                         f"cables, got shape {K_arr.shape}")
+    N, k, n = K_arr.shape
     _not_vanishing(K_arr)
     w = checks.finite_array("wrench", wrench)
-    if w.shape == (6,):
-        w = np.broadcast_to(w, (N, 6))
-    elif w.shape != (N, 6):
-        raise ValueError(f"wrench must have shape ({N}, 6) or (6,) (one per structure matrix of K, "
+    if w.shape == (k,):
+        w = np.broadcast_to(w, (N, k))
+    elif w.shape != (N, k):
+        raise ValueError(f"wrench must have shape ({N}, {k}) or ({k},) (one per structure matrix of K, "
                          f"or one for all), got shape {w.shape}")
-    _check_method(method, n)
+    _check_method(method, n, k)
     lo, up, bound_tol, _ = _validated_request(lower, upper, floor, weights, method, n)
 
     if method == "exact":
@@ -467,9 +475,10 @@ def distribute_tensions_batch(
 
 
 def _structure(K: ArrayLike) -> tuple[NDArray[np.float64], float]:
-    """K as a finite (6, n) float array, n ≥ 6, with some entry not vanishing, and ‖K‖_F."""
-    if (type(K) is np.ndarray and K.dtype == np.float64 and K.ndim == 2 and K.shape[0] == 6
-            and K.shape[1] >= 6):
+    """K as a finite (k, n) float array, 1 ≤ k ≤ MAX_DOF rows and n ≥ k cables, with some
+    entry not vanishing, and ‖K‖_F."""
+    if (type(K) is np.ndarray and K.dtype == np.float64 and K.ndim == 2 and 1 <= K.shape[0] <= MAX_DOF
+            and K.shape[1] >= K.shape[0]):
         flat = K.ravel()
         # ‖K‖_F ≥ max|K_ij| ≥ ‖K‖_F / √(6n): a large enough norm clears the vanishing test,
         # and a finite one the finiteness test, in one product.
@@ -477,8 +486,9 @@ def _structure(K: ArrayLike) -> tuple[NDArray[np.float64], float]:
         if math.isfinite(squared) and squared >= VANISHING_STRUCTURE**2 * flat.size:
             return K, math.sqrt(squared)
     K_arr = checks.finite_array("K", K)
-    if K_arr.ndim != 2 or K_arr.shape[0] != 6 or K_arr.shape[1] < 6:
-        raise ValueError(f"K must have shape (6, n) with n >= 6 cables, got shape {K_arr.shape}")
+    if K_arr.ndim != 2 or not 1 <= K_arr.shape[0] <= MAX_DOF or K_arr.shape[1] < K_arr.shape[0]:
+        raise ValueError(f"K must have shape (k, n) with k ≤ {MAX_DOF} degrees of freedom and n >= k "
+                         f"cables, got shape {K_arr.shape}")
     _not_vanishing(K_arr[None])
     return K_arr, float(np.linalg.norm(K_arr))
 
@@ -578,13 +588,13 @@ def _not_vanishing(K: NDArray[np.float64]) -> None:
                          "it is no structure matrix (its force rows hold the cables' unit directions)")
 
 
-def _check_method(method: str, n: int) -> None:
+def _check_method(method: str, n: int, k: int) -> None:
     if not isinstance(method, str) or method not in METHODS:
         valid = ", ".join(repr(m) for m in METHODS)
         raise ValueError(f"method must be one of {valid}, got {checks.short(method)}")
-    if method == "exact" and n != 6:
+    if method == "exact" and n != k:
         raise ValueError(
-            f"method 'exact' needs K with n = 6 cables, got n = {n}; use 'closed-form' or 'qp'"
+            f"method 'exact' needs K with n = {k} cables (one per row), got n = {n}; use 'closed-form' or 'qp'"
         )
 
 
@@ -632,7 +642,7 @@ def _closed_form(
 
     Returns (tensions before clipping, whether they are within bounds, number of solves).
     """
-    n = K.shape[1]
+    k, n = K.shape
     middle = limits_middle(lower, upper)
     # Fixed cables sit at their bound in `base` and have weight 0 in `free`; the normal
     # matrix K_r K_r^T of the free cables is downdated by one outer product per fixed cable.
@@ -655,7 +665,7 @@ def _closed_form(
         worst = int(violation.argmax())
         if violation[worst] <= bound_tol:
             return u, True, solves
-        if solves == n - 5:  # only 6 cables were free: their tensions were unique
+        if solves == n - k + 1:  # only k cables were free: their tensions were unique
             return u, False, solves
         bound = lower[worst] if u[worst] < lower[worst] else upper[worst]
         base[worst] = bound
@@ -684,7 +694,7 @@ def _qp(
     n = K.shape[1]
     # DAQP takes the n simple bounds first, then the rows of A; equal bounds with the
     # equality flag make K u = w. It needs C int flags and writable float64 buffers.
-    sense = np.zeros(n + 6, dtype=np.intc)
+    sense = np.zeros(n + K.shape[0], dtype=np.intc)
     sense[n:] = _DAQP_EQUALITY
     u, _, exitflag, info = daqp.solve(
         np.eye(n) if weight is None else np.diag(weight),
@@ -722,7 +732,7 @@ def _lp(
         cost = np.zeros(n + 1)
         cost[n] = 1.0
         fit = linprog(cost, A_ub=np.hstack((np.eye(n), -np.ones((n, 1)))), b_ub=np.zeros(n),
-                      A_eq=np.hstack((K, np.zeros((6, 1)))), b_eq=w,
+                      A_eq=np.hstack((K, np.zeros((K.shape[0], 1)))), b_eq=w,
                       bounds=[*zip(lower, upper, strict=True), (None, None)], method="highs", options=options)
     else:
         fit = linprog(np.ones(n), A_eq=K, b_eq=w, bounds=np.column_stack((lower, upper)), method="highs",
@@ -852,16 +862,17 @@ def _barycentre(
 
     Returns (tensions, whether the polytope is not empty, its number of vertices).
     """
+    k = K.shape[0]
     Q, R = np.linalg.qr(K.T, mode="complete")
     # K = Rᵀ Q₁ᵀ: the minimum-norm tensions are Q₁ y with Rᵀ y = w, the null space Q₂.
-    y, info = _lapack().dtrtrs(R[:6], w, lower=0, trans=1)
-    if info != 0 or not np.all(np.isfinite(y)):  # K of rank below 6
+    y, info = _lapack().dtrtrs(R[:k], w, lower=0, trans=1)
+    if info != 0 or not np.all(np.isfinite(y)):  # K of rank below k
         return 0.5 * (lower + upper), False, 0
-    least = Q[:, :6] @ y
-    offset, vertices = _polytope_centroid(least, Q[:, 6:], lower - bound_tol, upper + bound_tol)
+    least = Q[:, :k] @ y
+    offset, vertices = _polytope_centroid(least, Q[:, k:], lower - bound_tol, upper + bound_tol)
     if offset is None:
         return np.minimum(np.maximum(least, lower), upper), False, 0
-    return least + Q[:, 6:] @ offset, True, vertices
+    return least + Q[:, k:] @ offset, True, vertices
 
 
 def _polytope_centroid(
@@ -1038,7 +1049,7 @@ def _closed_form_batch(
     bound_tol: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.int_]]:
     """:func:`_closed_form` on every pose; each round works on the poses still violating."""
-    N, _, n = K.shape
+    N, k, n = K.shape
     middle = limits_middle(lower, upper)
     base = np.tile(middle, (N, 1))
     free = np.ones((N, n))
@@ -1049,7 +1060,7 @@ def _closed_form_batch(
     in_bounds = np.zeros(N, dtype=bool)
     solves = np.zeros(N, dtype=int)
     pending = np.arange(N)
-    for round_number in range(1, n - 4):
+    for round_number in range(1, n - k + 2):
         x, singular = _solve_each(normal[pending], rhs[pending])
         u = base[pending] + free[pending] * (KT[pending] @ x[:, :, None])[:, :, 0]
         tensions[pending] = u
@@ -1059,7 +1070,7 @@ def _closed_form_batch(
         worst_violation = violation[np.arange(pending.size), worst]
         in_bounds[pending] = ~singular & (worst_violation <= bound_tol)
         go_on = ~singular & (worst_violation > bound_tol)
-        if round_number == n - 5 or not go_on.any():
+        if round_number == n - k + 1 or not go_on.any():
             break
         pending, worst, u_worst = pending[go_on], worst[go_on], u[go_on, worst[go_on]]
         bound = np.where(u_worst < lower[worst], lower[worst], upper[worst])

@@ -563,8 +563,9 @@ def _with_nan(array: np.ndarray, value: float, index) -> np.ndarray:
 
 
 BAD_REQUESTS = {
-    "K wrong rows": ({"K": np.ones((5, 8))}, r"K must have shape \(6, n\)"),
-    "K too few cables": ({"K": np.ones((6, 5))}, r"K must have shape \(6, n\) with n >= 6"),
+    "K too many rows": ({"K": np.ones((7, 8))}, r"K must have shape \(k, n\) with k ≤ 6 degrees of freedom"),
+    "K too few cables": ({"K": np.ones((6, 5))}, r"K must have shape \(k, n\) .* n >= k cables"),
+    "wrench not of K's rows": ({"K": np.ones((3, 8))}, r"wrench must have shape \(3,\)"),
     "K one-dimensional": ({"K": np.ones(48)}, r"K must have shape"),
     "wrench wrong shape": ({"wrench": np.ones(5)}, r"wrench must have shape \(6,\)"),
     "lower wrong shape": ({"lower": np.ones(7)}, r"lower must be a scalar or have shape \(8,\)"),
@@ -600,7 +601,7 @@ def test_malformed_batch_requests_raise_value_error_naming_the_argument():
     request = _valid_request()
     K, wrench, lower, upper = request["K"], request["wrench"], request["lower"], request["upper"]
     stack = np.stack([K, K, K])
-    with pytest.raises(ValueError, match=r"K must have shape \(N, 6, n\)"):
+    with pytest.raises(ValueError, match=r"K must have shape \(N, k, n\)"):
         distribute_tensions_batch(K, wrench, lower, upper)
     with pytest.raises(ValueError, match=r"wrench must have shape \(3, 6\) or \(6,\)"):
         distribute_tensions_batch(stack, np.ones((2, 6)), lower, upper)
