@@ -289,23 +289,28 @@ def zonotope_margin(
     single = K_arr.ndim == 2
     if single:
         K_arr = K_arr[None]
-    if K_arr.ndim != 3 or K_arr.shape[1] != 6 or K_arr.shape[2] < 6:
-        raise ValueError(f"K must have shape (N, 6, n) with n >= 6 cables, got {np.shape(K)}")
-    N, _, n = K_arr.shape
+    if K_arr.ndim != 3 or not 2 <= K_arr.shape[1] <= 6 or K_arr.shape[2] < K_arr.shape[1]:
+        raise ValueError(f"K must have shape (N, k, n) with 2 ≤ k ≤ 6 rows and n >= k cables, got "
+                         f"{np.shape(K)}")
+    N, k, n = K_arr.shape
     w = checks.finite_array("wrench", wrench)
-    w = np.broadcast_to(w, (N, 6)) if w.shape == (6,) else w
-    if w.shape != (N, 6):
-        raise ValueError(f"wrench must have shape ({N}, 6) or (6,), got {np.shape(wrench)}")
+    w = np.broadcast_to(w, (N, k)) if w.shape == (k,) else w
+    if w.shape != (N, k):
+        raise ValueError(f"wrench must have shape ({N}, {k}) or ({k},), got {np.shape(wrench)}")
     lo, up = _bounds(lower, upper, n)
-    bmin, bmax = _box(box_min, box_max)
-    require_memory(n)
-    _, _, _, members = _column_plan(n)
+    bmin, bmax = _box(box_min, box_max, k)
+    if k == 6:
+        require_memory(n)
+        _, _, _, members = _column_plan(n)
+        step = _block_poses(n)
+    else:  # a motion pattern of fewer DOF (cablesim.model.patterns): C(n, k − 1) small facets
+        step = max(N, 1)
     margin = np.empty(N)
-    step = _block_poses(n)
     for start in range(0, N, step):
         block = slice(start, start + step)
-        columns = np.ascontiguousarray(K_arr[block].transpose(2, 1, 0))  # (n, 6, b)
-        normals, valid, high, low = _facets(columns, lo, up, members)
+        columns = np.ascontiguousarray(K_arr[block].transpose(2, 1, 0))  # (n, k, b)
+        normals, valid, high, low = (_facets(columns, lo, up, members) if k == 6
+                                     else _pattern_facets(columns, lo, up))
         centre = np.einsum("cib,bi->cb", normals, w[block])
         box_high = np.einsum("cib,i->cb", np.maximum(normals, 0.0), bmax) - np.einsum(
             "cib,i->cb", np.maximum(-normals, 0.0), bmin)
@@ -325,6 +330,30 @@ def _facets(columns: NDArray[np.float64], lower: NDArray[np.float64], upper: NDA
     """The facets of the zonotope of ``columns`` (n, 6, b), batch last: normals (C, 6, b),
     valid (C, b), and the offsets h⁺, h⁻ (C, b) of the two supporting hyperplanes per normal."""
     normals, valid = _normals(columns)
+    projection = np.einsum("cib,jib->cjb", normals, columns)
+    projection[members] = 0.0  # exactly in the facet: their segments lie along it
+    high, low = _support(projection, lower, upper)
+    return normals, valid, high, low
+
+
+def _pattern_facets(columns: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64],
+                               NDArray[np.float64]]:
+    """:func:`_facets` for k < 6 rows (a motion pattern's wrenches): each combination of
+    k − 1 columns gives the normal of cofactors c_j = (−1)^j det(A without row j), A the
+    (k, k − 1) matrix of its columns, so that c·x = det([A | x]). Few columns, few
+    combinations: the determinants directly, not the shared wedge products of 6 rows."""
+    n, k, b = columns.shape
+    combos = np.array(list(combinations(range(n), k - 1)), dtype=np.intp).reshape(-1, k - 1)
+    chosen = columns[combos].transpose(0, 3, 2, 1)  # (C, b, k, k − 1): rows of wrench, columns of cable
+    normals = np.stack([(-1.0) ** j * np.linalg.det(np.delete(chosen, j, axis=2)) for j in range(k)],
+                       axis=1)  # (C, k, b)
+    length = np.sqrt(np.einsum("cib,cib->cb", normals, normals))
+    column_norms = np.sqrt(np.einsum("jib,jib->jb", columns, columns))
+    valid = length > DEGENERATE_RTOL * np.prod(column_norms[combos], axis=1)
+    normals /= np.where(valid, length, np.inf)[:, None, :]
+    members = np.zeros((len(combos), n), dtype=bool)
+    members[np.arange(len(combos))[:, None], combos] = True
     projection = np.einsum("cib,jib->cjb", normals, columns)
     projection[members] = 0.0  # exactly in the facet: their segments lie along it
     high, low = _support(projection, lower, upper)
@@ -380,11 +409,12 @@ def _bounds(lower: ArrayLike, upper: ArrayLike, n: int) -> tuple[np.ndarray, np.
     return lo, up
 
 
-def _box(box_min: ArrayLike | None, box_max: ArrayLike | None) -> tuple[np.ndarray, np.ndarray]:
-    bmin = np.zeros(6) if box_min is None else checks.finite_array("wrench_min", box_min)
-    bmax = np.zeros(6) if box_max is None else checks.finite_array("wrench_max", box_max)
-    if bmin.shape != (6,) or bmax.shape != (6,):
-        raise ValueError(f"wrench_min and wrench_max must have shape (6,), got {bmin.shape}, {bmax.shape}")
+def _box(box_min: ArrayLike | None, box_max: ArrayLike | None, k: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    bmin = np.zeros(k) if box_min is None else checks.finite_array("wrench_min", box_min)
+    bmax = np.zeros(k) if box_max is None else checks.finite_array("wrench_max", box_max)
+    if bmin.shape != (k,) or bmax.shape != (k,):
+        raise ValueError(f"wrench_min and wrench_max must have shape ({k},), one per wrench component, got "
+                         f"{bmin.shape}, {bmax.shape}")
     if np.any(bmin > bmax):
         raise ValueError(f"wrench_min {bmin.tolist()} must not exceed wrench_max {bmax.tolist()}")
     return bmin, bmax
@@ -397,14 +427,15 @@ def capacity_margin_batch(
     wrench_max: ArrayLike | None = None,
     wrench: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """Capacity margins (N) at the poses q (N, 6): (N,).
+    """Capacity margins (N) at the poses q (N, k): (N,), k the robot's DOF (6 for 3R3T).
 
-    ``wrench`` (N, 6) or (6,) is the wrench the cables must produce in Newton-Euler
+    ``wrench`` (N, k) or (k,) is the wrench the cables must produce in Newton-Euler
     coordinates, by default the static one, g(q) (the platform's weight). Poses where a
     cable has zero length get −inf.
     """
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row")
-    poses = poses.reshape(-1, 6)
+    k = robot.dof
+    poses = checks.vector_or_batch("q", q, k, f"one {robot.pattern.describe_pose()} pose per row")
+    poses = poses.reshape(-1, k)
     required = robot.newton_euler_wrench(poses) if wrench is None else np.broadcast_to(
         checks.finite_array("wrench", wrench), poses.shape)
     margin = np.full(len(poses), -np.inf)
@@ -439,7 +470,7 @@ def static_tensions(robot: CableRobot, q: ArrayLike, method: str) -> NDArray[np.
     """The tensions (N) that ``method`` gives for the static wrench (the weight) at the poses
     q (N, 6), within the robot's limits and above its floor: (N, n), rows of NaN where it
     finds no feasible tensions (or a cable has zero length, or its geometry is undefined)."""
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    poses = checks.vector_or_batch("q", q, robot.dof, "one pose per row").reshape(-1, robot.dof)
     tensions = np.full((len(poses), robot.n_cables), np.nan)
     usable = usable_poses(robot, poses)
     if usable.any():
@@ -457,10 +488,10 @@ def capacity_margin(
     wrench_min: ArrayLike | None = None,
     wrench_max: ArrayLike | None = None,
 ) -> float:
-    """Capacity margin (N) of one pose q (6,) for the static wrench plus the box."""
-    pose = checks.vector_or_batch("q", q, 6, "one pose")
+    """Capacity margin (N) of one pose q (k,) for the static wrench plus the box."""
+    pose = checks.vector_or_batch("q", q, robot.dof, "one pose")
     if pose.ndim != 1:
-        raise ValueError(f"q must be one pose of shape (6,), got {pose.shape}; "
+        raise ValueError(f"q must be one pose of shape ({robot.dof},), got {pose.shape}; "
                          "use capacity_margin_batch for many")
     return float(capacity_margin_batch(robot, pose[None], wrench_min, wrench_max)[0])
 
@@ -538,20 +569,32 @@ def grid_poses(robot: CableRobot, x: ArrayLike | None, y: ArrayLike | None, z: A
                ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """The grid of a workspace: its axes (an axis left None is ``resolution`` cell centres of
     ``bounds``, default :func:`default_bounds`), the orientation θ (3,) checked (rad), and the
-    poses (Nx·Ny·Nz, 6) in [ix, iy, iz] order. ValueError, with the estimate, if the grid
-    would not fit in memory."""
+    poses (Nx·Ny·Nz, k) in [ix, iy, iz] order, in the robot's coordinates (k = 6 for 3R3T).
+    A planar robot (2T, 1R2T) takes the slice y = 0, its plane, unless y is given (it must
+    then be [0]); the angles a pattern does not have must be 0. ValueError, with the
+    estimate, if the grid would not fit in memory."""
     theta = checks.finite_array("orientation", orientation)
     if theta.shape != (3,):
         raise ValueError(f"orientation must be [θ1, θ2, θ3] (rad), shape (3,), got {theta.shape}")
-    default = grid_axes(bounds or default_bounds(robot), resolution)
+    default = list(grid_axes(bounds or default_bounds(robot), resolution))
+    shape = robot.pattern
+    if 1 not in shape.pose_axes:  # planar: the x-z plane
+        default[1] = np.zeros(1)
     axes = [default[i] if value is None else _axis(name, value)
             for i, (name, value) in enumerate((("x", x), ("y", y), ("z", z)))]
+    for axis in range(6):
+        values = axes[axis] if axis < 3 else theta[axis - 3:axis - 2]
+        if axis not in shape.pose_axes and np.any(values != 0):
+            name = ("x", "y", "z", "orientation[0] (θ1)", "orientation[1] (θ2)", "orientation[2] (θ3)")[axis]
+            raise ValueError(f"{name} must be 0 for a {shape.name} robot ({shape.summary}), got "
+                             f"{checks.short(values.tolist())}")
     points = math.prod(a.size for a in axes)
     memory.require(GRID_BYTES_PER_POINT * points + CHUNK_POSES * CHUNK_BYTES_PER_POSE,
                    f"a workspace grid of {' × '.join(str(a.size) for a in axes)} = {points:,} points",
                    "use a coarser resolution")
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    return axes, theta, np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+    poses = np.concatenate([grid, np.broadcast_to(theta, (len(grid), 3))], axis=1)
+    return axes, theta, shape.restrict_pose(poses) if not shape.spatial else poses
 
 
 @dataclass(frozen=True, eq=False)
@@ -639,9 +682,9 @@ def wrench_feasible_workspace(
     :data:`CHUNK_POSES` poses, each reported to ``progress`` (fraction done).
     """
     axes, theta, poses = grid_poses(robot, x, y, z, orientation, resolution, bounds)
-    bmin, bmax = _box(wrench_min, wrench_max)
+    bmin, bmax = _box(wrench_min, wrench_max, robot.dof)
     if method is not None:
-        _check_method(method, robot.n_cables)
+        _check_method(method, robot.n_cables, robot.dof)
     margin = np.empty(len(poses))
     peak = None if method is None else np.empty(len(poses))
     for start in range(0, len(poses), CHUNK_POSES):
@@ -656,11 +699,11 @@ def wrench_feasible_workspace(
                            bmin, bmax, method, None if peak is None else peak.reshape(shape))
 
 
-def _check_method(method: str, n: int) -> None:
+def _check_method(method: str, n: int, dof: int = 6) -> None:
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {checks.short(method)}")
-    if method == "exact" and n != 6:
-        raise ValueError(f'method "exact" needs exactly 6 cables, this robot has {n}')
+    if method == "exact" and n != dof:
+        raise ValueError(f'method "exact" needs exactly {dof} cables, this robot has {n}')
 
 
 # --------------------------------------------------------------------- trajectories

@@ -58,6 +58,7 @@ from cablesim.control.gains import ControlGains, check_gains
 from cablesim.control.stability import check_error_dynamics, lyapunov_matrix
 from cablesim.failures import FAILURES, NOT_FINITE, OK
 from cablesim.model import parameters
+from cablesim.model.patterns import require_spatial
 from cablesim.model.robot import CableRobot
 from cablesim.native import calls, structs
 
@@ -137,6 +138,8 @@ class Controller:
                  rate_hz: float | None = None) -> None:
         if not isinstance(robot, CableRobot):
             raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
+        # Every closed loop (simulate, sweeps, the stability check) has a controller.
+        require_spatial(robot.pattern, "be controlled (simulate, sweeps, export c)")
         check_gains("gains", gains)
         if self.adaptive and len(gains.gamma_inv) != robot.model.size:
             raise ValueError(

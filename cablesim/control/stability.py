@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablesim import checks
+from cablesim.model.parameters import ParameterModel
 
 if TYPE_CHECKING:
     from cablesim.control.laws import Controller
@@ -74,6 +75,7 @@ def closed_loop_modes(controller: Controller, trajectory: Trajectory) -> list[Mo
     # The estimated parameter each degree of freedom excites most: m for z, Ixx, Iyy, Izz
     # (where the robot's parameter model keeps them).
     layout = robot.model
+    assert isinstance(layout, ParameterModel)  # a controller's robot is 3R3T (Controller refuses others)
     adapting = {2: layout.mass_index, **{3 + k: layout.inertia_index[k][k] for k in range(3)}}
     if controller.name in ("inverse-dynamics", "adaptive"):
         ratio = np.diag(robot.mass_matrix(q0, controller.estimate)) / m_d

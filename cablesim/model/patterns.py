@@ -139,7 +139,8 @@ class Pattern:
             return None
         cable, column = (int(v) for v in bad[0])
         axis = unused[column]
-        keeps = f"only [{', '.join(AXIS_NAMES[a] for a in used)}]" if used else "none (the cables meet at one point)"
+        keeps = (f"only [{', '.join(AXIS_NAMES[a] for a in used)}]" if used
+                 else "none (the cables meet at one point)")
         return (f"{name}[{cable}] = {anchors[cable].tolist()} has {AXIS_NAMES[axis]} = "
                 f"{anchors[cable, axis]:g} m, but a {self.name} robot ({self.summary}) uses "
                 f"{keeps} of its {name.replace('_', ' ')}: the {AXIS_NAMES[axis]} component must be 0")
@@ -230,6 +231,14 @@ def _generated(name: str) -> Pattern:
         kinematics=module("kinematics"), dynamics=module(table.MODULES[first]),
         newton_euler=models[first].newton_euler_kernels,
         singular_axis=angles[0] if len(angles) > 1 else None)
+
+
+def require_spatial(shape: Pattern, what: str) -> None:
+    """Raise, naming the pattern, where a robot of a pattern other than 3R3T reaches what is
+    3R3T's alone so far (``what``: "be controlled", ...): the C closed loop and its laws."""
+    if not shape.spatial:
+        raise ValueError(f"the closed loop runs 3R3T robots only so far; a {shape.name} robot "
+                         f"({shape.summary}) cannot {what} yet")
 
 
 @cache

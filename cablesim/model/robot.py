@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -30,9 +31,7 @@ from numpy.typing import ArrayLike
 
 from cablesim import checks
 from cablesim.checks import EXACT_CONDITION_LIMIT
-from cablesim.generated import dynamics as _dyn
 from cablesim.generated import kinematics as _kin
-from cablesim.generated import newton_euler as _ne
 from cablesim.model import parameters
 from cablesim.model.cables import CableModel, models_for
 from cablesim.model.parameters import ParameterModel, model_of
@@ -214,7 +213,8 @@ class CableRobot:
         models = self.pattern.models.values()
         model = next((m for m in models if rho.shape == (m.size,)), None)
         if model is None:
-            listing = " or ".join(f"({m.size},): [{', '.join(m.names)}] ({m.reference_point})" for m in models)
+            listing = " or ".join(f"({m.size},): [{', '.join(m.names)}] ({m.reference_point})"
+                                  for m in models)
             raise ValueError(f"params of a {self.pattern.name} robot must have shape {listing}; got "
                              f"shape {rho.shape}")
         problem = self.pattern.params_problem(model, rho)
@@ -314,7 +314,9 @@ class CableRobot:
         if params is None:
             return self.params
         k = self.model.size
-        what = f"[{', '.join(self.model.names)}]" + ("" if self.pattern.spatial else f" of the {self.pattern.name} robot")
+        what = f"[{', '.join(self.model.names)}]"
+        if not self.pattern.spatial:
+            what += f" of the {self.pattern.name} robot"
         rho = checks.vector_or_batch("params", params, k, what)
         if rho.ndim == 2 and (q.ndim != 2 or rho.shape[0] != q.shape[0]):
             expected = f"({k},) or ({q.shape[0]}, {k})" if q.ndim == 2 else f"({k},) for a single pose"
@@ -484,8 +486,13 @@ class CableRobot:
 
     def _kernel(self, name: str, q: np.ndarray, model: str | None = None) -> Callable[..., np.ndarray]:
         """The generated kernel ``name`` of the robot's parameter model (or of ``model``)."""
-        kernels = (self.model if model is None else self._model_named(model)).kernels
-        if not self.pattern.spatial:  # NumPy kernels: the compiled ones are 3R3T's
+        return self._kernel_of((self.model if model is None else self._model_named(model)).kernels, name, q)
+
+    def _kernel_of(self, kernels: ModuleType, name: str, q: np.ndarray) -> Callable[..., np.ndarray]:
+        """The kernel ``name`` of the generated module ``kernels`` for q: one state's or the
+        batch's (compiled for 3R3T where the C library is available; the compiled kernels
+        are 3R3T's, a pattern's run in NumPy)."""
+        if not self.pattern.spatial:
             return getattr(kernels, f"{name}_batch" if q.ndim == 2 else name)
         return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), q)
 
@@ -547,7 +554,7 @@ class CableRobot:
         kernels = self.model.newton_euler_kernels
 
         def kernel(name: str) -> Callable[..., np.ndarray]:
-            return _pick(getattr(kernels, name), getattr(kernels, f"{name}_batch"), pose)
+            return self._kernel_of(kernels, name, pose)
 
         gravity = kernel("gravity_vector")(pose, self.params, self.gravity)
         if qd is None or qdd is None:
@@ -636,7 +643,8 @@ class CableRobot:
             angle = float(np.ravel(q[..., index])[worst])
             where = f" (state {worst} of the batch)" if q.ndim == 2 else ""
             name = self.pattern.coordinates[index]
-            raise ValueError(f"q[{index}] = {name} = {angle:.6g} rad{where} of the {self.pattern.name} robot is "
+            raise ValueError(f"q[{index}] = {name} = {angle:.6g} rad{where} of the {self.pattern.name} robot "
+                             "is "
                              f"at its chart's singularity cos {name} = 0 (±{math.pi / 2:.6g}), where M and K "
                              f"lose rank; keep |{name}| < π/2")
 

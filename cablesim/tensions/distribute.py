@@ -594,7 +594,8 @@ def _check_method(method: str, n: int, k: int) -> None:
         raise ValueError(f"method must be one of {valid}, got {checks.short(method)}")
     if method == "exact" and n != k:
         raise ValueError(
-            f"method 'exact' needs K with n = {k} cables (one per row), got n = {n}; use 'closed-form' or 'qp'"
+            f"method 'exact' needs K with n = {k} cables (one per row), got n = {n}; use 'closed-form' "
+            "or 'qp'"
         )
 
 

@@ -1,5 +1,6 @@
-"""The exact tension solve of as many cables as degrees of freedom (six for 3R3T), compiled: ``u = K⁻¹ w`` with its condition test,
-the bound check and the wrench residual in one call, for one pose or a batch.
+"""The exact tension solve of as many cables as degrees of freedom (six for 3R3T), compiled:
+``u = K⁻¹ w`` with its condition test, the bound check and the wrench residual in one call,
+for one pose or a batch.
 
 :func:`cablesim.tensions.distribute_tensions` runs :func:`solve` for ``method="exact"``,
 :func:`cablesim.tensions.distribute_tensions_batch` runs :func:`solve_batch` (the same

@@ -100,7 +100,7 @@ def _feasible_robot(name: str, n: int, method: str) -> CableRobot:
     a = np.zeros((n, 3))
     if shape.platform_anchor_axes == (2,):  # a tool axis: the top pulled up, the bottom down
         a[:, 2] = np.where(np.arange(n) % 2, -0.2, 0.2)
-    elif shape.platform_anchor_axes:  # turned from their cables' directions, either way: moments of both signs
+    elif shape.platform_anchor_axes:  # turned off their cables' directions both ways: moments of both signs
         turn = np.where(np.arange(n) % 2, 0.7, -0.7)
         a[:, 0], a[:, 2] = 0.3 * np.cos(angles + turn), 0.3 * np.sin(angles + turn)
     model = next(iter(shape.models))
@@ -154,7 +154,8 @@ def test_a_robot_of_a_pattern_round_trips_through_replace_and_pickle():
     robot = _feasible_robot("1R2T", 4, "closed-form")
     again = pickle.loads(pickle.dumps(robot))
     assert again.pattern.name == "1R2T" and robot.replace(name="x").pattern.name == "1R2T"
-    np.testing.assert_array_equal(again.structure_matrix([0.1, 1.0, 0.2]), robot.structure_matrix([0.1, 1.0, 0.2]))
+    pose = [0.1, 1.0, 0.2]
+    np.testing.assert_array_equal(again.structure_matrix(pose), robot.structure_matrix(pose))
 
 
 @pytest.mark.parametrize("change, message", [
@@ -178,14 +179,16 @@ def test_a_point_mass_robot_refuses_what_does_not_fit_its_pattern(change, messag
 
 
 def test_planar_and_tool_axis_robots_name_the_component_they_do_not_use():
-    with pytest.raises(ValueError, match=r"base_anchors\[1\] = \[1.0, 2.0, 3.0\] has y = 2 m, but a 1R2T robot "
-                                         r".* uses only \[x, z\] of its base anchors"):
-        CableRobot(np.zeros((4, 3)), [[1, 0, 3], [1, 2, 3], [-1, 0, 3], [0, 0, -1]], [4.0, 0.3], motion="1R2T")
-    with pytest.raises(ValueError, match=r"platform_anchors\[0\] = \[0.1, 0.0, 0.2\] has x = 0.1 m, but a 2R3T "
-                                         r"robot .* uses only \[z\]"):
-        CableRobot([[0.1, 0, 0.2]] + [[0, 0, 0.2]] * 4, np.eye(5, 3) * 3 + [0, 0, 1], [6.0, 0.4], motion="2R3T")
-    with pytest.raises(ValueError, match=r"params\[3\] \(Iyy\) of the 1R2T robot, less the parallel-axis term of "
-                                         r"its centre of mass, must be a moment of inertia"):
+    base = [[1, 0, 3], [1, 2, 3], [-1, 0, 3], [0, 0, -1]]
+    with pytest.raises(ValueError, match=r"base_anchors\[1\] = \[1.0, 2.0, 3.0\] has y = 2 m, but a "
+                                         r"1R2T robot .* uses only \[x, z\] of its base anchors"):
+        CableRobot(np.zeros((4, 3)), base, [4.0, 0.3], motion="1R2T")
+    tool = [[0.1, 0, 0.2]] + [[0, 0, 0.2]] * 4
+    with pytest.raises(ValueError, match=r"platform_anchors\[0\] = \[0.1, 0.0, 0.2\] has x = 0.1 m, "
+                                         r"but a 2R3T robot .* uses only \[z\]"):
+        CableRobot(tool, np.eye(5, 3) * 3 + [0, 0, 1], [6.0, 0.4], motion="2R3T")
+    with pytest.raises(ValueError, match=r"params\[3\] \(Iyy\) of the 1R2T robot, less the parallel-axis "
+                                         r"term of its centre of mass, must be a moment of inertia"):
         CableRobot(np.zeros((4, 3)), [[1, 0, 3], [-1, 0, 3], [-1, 0, -1], [1, 0, -1]], [4.0, 1.0, 1.0, 0.1],
                    motion="1R2T")
 
@@ -201,3 +204,50 @@ def test_poses_and_params_of_the_wrong_size_name_the_pattern():
     with pytest.raises(ValueError, match=r"q\[3\] = θ1 = 1.5708 rad of the 2R3T robot is at its chart's "
                                          r"singularity cos θ1 = 0"):
         robot.forward_dynamics([0, 0, 1, np.pi / 2, 0], np.zeros(5), np.full(6, 10.0))
+
+
+# ----------------------------------------------------------- wrench-feasible workspace
+@pytest.mark.parametrize("name", PATTERNS)
+def test_the_workspace_is_where_linprog_finds_tensions(name):
+    from scipy.optimize import linprog
+
+    from cablesim.analysis.workspace import wrench_feasible_workspace
+
+    robot = _feasible_robot(name, pattern(name).dof + 1, "closed-form")
+    result = wrench_feasible_workspace(robot, x=np.linspace(-4.5, 4.5, 7), z=np.linspace(-1.5, 4.5, 7),
+                                       y=None if 1 not in robot.pattern.pose_axes else np.linspace(-3, 3, 5))
+    assert result.y.size == (1 if 1 not in robot.pattern.pose_axes else 5)
+    poses = robot.pattern.restrict_pose(np.concatenate(
+        [result.positions().reshape(-1, 3), np.zeros((result.margin.size, 3))], axis=1))
+    agree = clear = 0
+    for pose, margin in zip(poses, result.margin.ravel(), strict=True):
+        if not np.all(robot.cable_lengths(pose) > 1e-9):
+            continue
+        K = robot.newton_euler_structure_matrix(pose)
+        fit = linprog(np.zeros(robot.n_cables), A_eq=K, b_eq=robot.newton_euler_wrench(pose),
+                      bounds=list(zip(robot.tension_lower, robot.tension_max, strict=True)), method="highs")
+        if abs(margin) > 1e-6:  # away from the border, where rounding decides
+            clear += 1
+            agree += (fit.status == 0) == (margin > 0)
+    assert clear > 20 and agree == clear
+    assert 0 < result.feasible.mean() < 1  # the grid crosses the border
+
+
+def test_a_planar_workspace_refuses_a_slice_off_its_plane():
+    from cablesim.analysis.workspace import wrench_feasible_workspace
+
+    robot = _feasible_robot("1R2T", 4, "closed-form")
+    with pytest.raises(ValueError, match=r"y must be 0 for a 1R2T robot \(a planar body in the vertical"):
+        wrench_feasible_workspace(robot, y=[0.5], resolution=3)
+    with pytest.raises(ValueError, match=r"orientation\[0\] \(θ1\) must be 0 for a 1R2T robot"):
+        wrench_feasible_workspace(robot, orientation=[0.1, 0.0, 0.0], resolution=3)
+
+
+def test_the_closed_loop_refuses_a_pattern_robot_by_name():
+    from cablesim.control.gains import ControlGains
+    from cablesim.control.laws import Controller
+
+    robot = _feasible_robot("3T", 4, "closed-form")
+    with pytest.raises(ValueError, match=r"the closed loop runs 3R3T robots only so far; a 3T robot "
+                                         r"\(a point mass in space.*\) cannot be controlled"):
+        Controller(robot, [30.0], ControlGains.__new__(ControlGains))
