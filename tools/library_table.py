@@ -23,9 +23,10 @@ from cablesim.sim.simulator import simulate
 
 
 def robots() -> list[str]:
-    """The built-in robots the table lists: those whose file sets no gains."""
+    """The built-in robots the table lists: those whose file sets no gains, of the 3R3T motion
+    pattern (no closed loop runs the others yet; the README lists them in a table of their own)."""
     return [name for name in robot_file.robot_names()
-            if "control" not in tomllib.loads(robot_file.builtin_text(name))]
+            if not {"control", "motion"} & set(tomllib.loads(robot_file.builtin_text(name)))]
 
 
 def header() -> list[str]:

@@ -176,16 +176,17 @@ def _method(robot: CableRobot, settings: KindSettings) -> str:
 
 # ------------------------------------------------------------------------ closure
 def closure_degree(robot: CableRobot, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """(degree (N,), closure (N,) bool) at the poses q (N, 6): the closure degree of the
-    module docstring and whether the cables' wrenches positively span R⁶. −inf (and no
-    closure) where a cable's geometry is undefined."""
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    """(degree (N,), closure (N,) bool) at the poses q (N, k): the closure degree of the
+    module docstring and whether the cables' wrenches positively span Rᵏ (k = 6 for 3R3T, the
+    DOF of a motion pattern). −inf (and no closure) where a cable's geometry is undefined."""
+    k = robot.dof
+    poses = checks.vector_or_batch("q", q, k, "one pose per row").reshape(-1, k)
     degree = np.full(len(poses), -np.inf)
     held = np.zeros(len(poses), dtype=bool)
     usable = ws.usable_poses(robot, poses)
     if usable.any():
         K = robot.newton_euler_structure_matrix(poses[usable])
-        value = ws.zonotope_margin(K, np.zeros(6), 0.0, 1.0)
+        value = ws.zonotope_margin(K, np.zeros(k), 0.0, 1.0)
         scale = np.linalg.norm(K, axis=1).max(axis=1)
         degree[usable] = value
         held[usable] = value > CLOSURE_RTOL * scale

@@ -25,9 +25,11 @@ def _held(feasible: bool) -> str:
 def run(args: argparse.Namespace) -> int:
     facts = check.check(robot_file.load(args.robot))
     low, high = facts["tension_limits_N"]
-    x, y, z, *angles = facts["home_pose"]
     print(f"{facts['source']}: ok")
     print(f"  name              {facts['name']}")
+    if "motion" in facts:  # a motion pattern other than 3R3T
+        print(f"  motion            {facts['motion']}")
+        print(f"  constraint        {facts['constraint']}")
     print(f"  cables            {facts['cables']}")
     floor = f" above a floor of {facts['tension_floor_N']:g} N" if facts["tension_floor_N"] > 0 else ""
     print(f"  tension method    {facts['tension_method']}{floor}, limits {low:g}..{high:g} N")
@@ -39,7 +41,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"  trajectory        {facts['trajectory']}, {facts['duration_s']:g} s")
     tensions = facts["home_tensions_N"]
     spread = f"; tensions {min(tensions):.3g}..{max(tensions):.3g} N" if tensions else ""
-    print(f"  first pose        [{x:.4g}, {y:.4g}, {z:.4g}] m, [{', '.join(f'{a:.4g}' for a in angles)}]°: "
+    if "coordinates" in facts:
+        values = ", ".join(f"{v:.4g}" for v in facts["home_pose"])
+        pose = f"[{', '.join(facts['coordinates'])}] = [{values}] (m, degrees)"
+    else:
+        x, y, z, *angles = facts["home_pose"]
+        pose = f"[{x:.4g}, {y:.4g}, {z:.4g}] m, [{', '.join(f'{a:.4g}' for a in angles)}]°"
+    print(f"  first pose        {pose}: "
           f"static load {_held(facts['home_feasible'])} (margin {facts['home_margin_N']:.3g} N{spread})")
     path = ("held within the limits at every pose" if facts["path_feasible"]
             else "NOT held within the limits at some poses")

@@ -17,9 +17,14 @@ from cablesim import __version__
 from cablesim.io import robot_file
 from cablesim.io.datafile import read_trajectory
 from cablesim.io.output import atomic_directory, check_target, write_atomically, write_json
+from cablesim.model.patterns import require_spatial
 from cablesim.model.trajectories import SampledTrajectory
 from cablesim.sim import scenario
 from cablesim.sim.simulator import SimulationResult
+
+# The commands that take a robot of any motion pattern (the others run the 3R3T closed loop or its
+# identification and planning).
+PATTERN_COMMANDS = ("check", "workspace", "show")
 
 
 class ProgressBar:
@@ -121,6 +126,8 @@ def load_robot(args: argparse.Namespace) -> tuple[scenario.RobotConfig, list[str
     --force) a desired motion the cables cannot hold, are refused here, before any work is
     done."""
     cfg = robot_file.load(args.robot)
+    if getattr(args, "command", None) not in PATTERN_COMMANDS:
+        require_spatial(cfg.robot.pattern, f"run `cablesim {getattr(args, 'command', '')}`")
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
     inputs += named_inputs(cfg)  # the trajectory file a robot file names is an input too
     trajectory_file = getattr(args, "trajectory_file", None)

@@ -48,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from cablesim.planning.retime import retime
 
     cfg, inputs = common.load_robot(args)
+    assert cfg.gains is not None  # common.load_robot refuses the robots of other motion patterns here
     robot = cfg.robot
     retimed = retime(robot, cfg.trajectory, cable_speed=args.cable_speed, grid=args.grid,
                      samples=args.samples, wrench_min=cfg.wrench_min, wrench_max=cfg.wrench_max,

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 from cablesim.control.gains import Adaptation
 from cablesim.control.laws import make_controller
 from cablesim.io import output, robot_file
+from cablesim.model.patterns import require_spatial
 from cablesim.model.trajectories import PaperTrajectory
 from cablesim.native.calls import c_method
 from cablesim.native.structs import c_name
@@ -64,6 +65,8 @@ def _comment_text(text: str) -> str:
 def header_text(robot: str | Path | None) -> str:
     """The C header of a robot (a built-in name, a robot file, or None for the default)."""
     cfg = robot_file.load(robot)
+    require_spatial(cfg.robot.pattern, "be exported to C (export c)")
+    assert cfg.gains is not None  # a 3R3T robot file always has them
     name = cfg.robot.name
     where = f"robot {name!r} ({cfg.source})"
     if not isinstance(cfg.trajectory, PaperTrajectory):

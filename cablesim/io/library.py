@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from cablesim.io import robot_file
 from cablesim.model import geometry
+from cablesim.model.patterns import SPATIAL, pattern
 
 # The robots written for cablesim itself carry no `source` field.
 OWN_SOURCE = "cablesim"
@@ -20,11 +21,13 @@ class RobotRow:
     size_m: tuple[float, float, float]  # x × y × z of the frame (geometry.default_bounds)
     description: str
     source: str
+    motion: str = SPATIAL  # the motion pattern (cablesim.model.patterns)
 
     def line(self) -> str:
         size = " × ".join(f"{s:.3g}" for s in self.size_m)
+        motion = "" if self.motion == SPATIAL else f" ({self.motion})"
         return (f"{self.name:<21} {self.cables:>2} cables  {self.mass_kg:>8g} kg  {size + ' m':<20} "
-                f"{self.description}\n{'':<23}source: {self.source}")
+                f"{self.description}{motion}\n{'':<23}source: {self.source}")
 
 
 def rows() -> list[RobotRow]:
@@ -35,13 +38,16 @@ def rows() -> list[RobotRow]:
     for name in robot_file.robot_names():
         data = tomllib.loads(robot_file.builtin_text(name))
         read = robot_file._Reader()
-        params = read.platform(data, "platform", body=True, required=True)
-        anchors = read.cables(data)
+        motion = str(data.get("motion", SPATIAL))
+        shape = pattern(motion)
+        params = (read.platform(data, "platform", body=True, required=True) if shape.spatial
+                  else robot_file._pattern_platform(read, data, shape))
+        anchors = read.cables(data, shape.dof, motion)
         if read.problems or params is None or anchors is None:
             raise robot_file.RobotFileError(name, read.problems)
         size = tuple(high - low for low, high in geometry.anchor_bounds(anchors[1]))
         found.append(RobotRow(name, len(anchors[1]), float(params[0]), size,  # type: ignore[arg-type]
-                              str(data.get("description", "")), str(data.get("source", OWN_SOURCE))))
+                              str(data.get("description", "")), str(data.get("source", OWN_SOURCE)), motion))
     return found
 
 

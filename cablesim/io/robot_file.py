@@ -24,7 +24,12 @@ expected, as one :class:`RobotFileError` (a ValueError):
   ``model`` (elastic, catenary) and that model's fields (:mod:`cablesim.model.cables`,
   ``docs/cables.md``); a problem of ``[all_cables]`` is said once;
 * angles are in degrees (``amplitude_deg``, the angles of a min-jerk ``start`` and
-  ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°.
+  ``goal``, a circle's ``orientation``), radians inside; θ2 stays within ±90°;
+* ``motion`` names the robot's motion pattern (:mod:`cablesim.model.patterns`; 3R3T by
+  default): a file of another pattern (3T, 2T, 1R2T, 2R3T) gives the platform's mass and
+  the moments of inertia its pattern has, anchors whose unused components are 0, a min-jerk
+  trajectory in the pattern's coordinates and a wrench box of its DOF, and none of the
+  closed loop's tables ([control], [estimate], [sensors], ...: the loop is 3R3T's so far).
 
 :func:`dump` writes a loaded robot back as TOML with every field resolved, such that
 ``loads(dump(cfg)) == cfg``; :func:`cablesim.sim.check.check` gives the facts a person
@@ -71,6 +76,8 @@ from cablesim.model import parameters
 from cablesim.model.cables import FIELD_UNITS, KIND_FIELDS, MODELS, CableModel, make_model
 from cablesim.model.geometry import Bounds, readable_degrees
 from cablesim.model.parameters import about_center_of_mass, about_reference_point, model_of
+from cablesim.model.patterns import NAMES as PATTERNS
+from cablesim.model.patterns import SPATIAL, Pattern, PatternModel, pattern
 from cablesim.model.robot import (
     POINT_ANCHOR_AXIS,
     STANDARD_GRAVITY,
@@ -79,7 +86,7 @@ from cablesim.model.robot import (
     tension_bound,
     tension_limits_problem,
 )
-from cablesim.model.trajectories import KINDS, PaperTrajectory, Trajectory
+from cablesim.model.trajectories import KINDS, MinimumJerkMove, PaperTrajectory, Trajectory
 from cablesim.sim.plant import (
     COMPENSATIONS,
     CONTROLS,
@@ -107,9 +114,14 @@ from cablesim.tensions.distribute import METHODS
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 # The known keys of every table of the format.
-TOP_LEVEL_KEYS = ("name", "description", "source", "gravity", "platform", "estimate", "all_cables", "cables",
-                  "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors", "actuators",
-                  "events", "model_error", "simulation")
+TOP_LEVEL_KEYS = ("name", "description", "source", "motion", "gravity", "platform", "estimate", "all_cables",
+                  "cables", "tensions", "control", "trajectory", "wrench_box", "workspace", "sensors",
+                  "actuators", "events", "model_error", "simulation")
+# What a file of a motion pattern other than 3R3T may hold: the closed loop's tables are 3R3T's.
+PATTERN_KEYS = ("name", "description", "source", "motion", "gravity", "platform", "cables", "tensions",
+                "trajectory", "wrench_box", "workspace")
+# A pattern's moment of inertia (a name of its parameter model) as [platform.inertia] names it.
+PATTERN_INERTIA_KEYS = {"Iyy": "yy", "It": "transverse"}
 PLATFORM_KEYS = ("mass", "inertia", "center_of_mass")
 SHAPE_KEY = "shape"  # [platform] only: the platform's convex shape, for the interference check
 DIAMETER_KEY = "diameter"  # [all_cables] only: every cable's diameter, for the interference check
@@ -242,9 +254,10 @@ class _Reader(strict.Reader):
         inherited = {key: value for key, value in default[1].items() if key in KIND_FIELDS[kind]}
         return self.guard(make_model, kind, path, **{**inherited, **own})
 
-    def cables(self, data: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                          list[CableModel]] | None:
-        """(platform anchors, base anchors, pulley radii, pulley axes, models), a row per cable."""
+    def cables(self, data: dict, least: int = 6, motion: str = SPATIAL
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[CableModel]] | None:
+        """(platform anchors, base anchors, pulley radii, pulley axes, models), a row per cable;
+        at least ``least`` cables (the DOF of the ``motion`` pattern)."""
         default = self.default_model(data)
         cables = data.get("cables")
         if not (isinstance(cables, list) and cables and all(isinstance(c, dict) for c in cables)):
@@ -270,8 +283,10 @@ class _Reader(strict.Reader):
                 axis = None
             radii.append(radius)
             axes.append(axis)
-        if len(cables) < 6:
-            self.problem("cables", f"a spatial robot needs at least 6 cables, the file has {len(cables)}")
+        if len(cables) < least:
+            what = "a spatial robot" if least == 6 else f"a {motion} robot"
+            self.problem("cables", f"{what} needs at least {least} cables, one per degree of freedom "
+                                   f"({least + 1} to be fully constrained), the file has {len(cables)}")
             return None
         if (any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes)
                 or None in models):
@@ -306,6 +321,25 @@ class _Reader(strict.Reader):
         angles = self.angles(values[3:], path, first=3)
         return None if position is None or angles is None else np.concatenate([position, angles])
 
+    def pattern_pose(self, table: dict, key: str, path: str, shape: Pattern) -> np.ndarray | None:
+        """A pose in a pattern's coordinates: positions (m) and angles (degrees; radians returned),
+        the tilt θ1 of a tool axis within ±90° (its chart's singularity)."""
+        values = self.numbers(table, key, path, shape.dof, REQUIRED, -math.inf, math.inf)
+        if values is None:
+            return None
+        ok = True
+        for i, (name, axis) in enumerate(zip(shape.coordinates, shape.pose_axes, strict=True)):
+            if axis < 3:
+                ok &= self.guard(checks.in_range, f"{path}[{i}] ({name})", values[i], -checks.MAX_LENGTH_M,
+                                 checks.MAX_LENGTH_M, unit="m") is not None
+                continue
+            limit = 90.0 if axis == shape.singular_axis else MAX_ANGLE_DEG
+            singular = axis == shape.singular_axis
+            ok &= self.guard(checks.in_range, f"{path}[{i}] ({name})", values[i], -limit, limit,
+                             open_low=singular, open_high=singular, unit="degrees") is not None
+            values[i] = math.radians(values[i])
+        return values if ok else None
+
     def angles(self, degrees: np.ndarray, path: str, first: int) -> np.ndarray | None:
         """Three Euler angles in degrees (entries first..first+2 of ``path``), in radians."""
         ok = True
@@ -325,6 +359,9 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
         raise TypeError(f"data must be a robot file's TOML data (a dict), got {checks.short(data)}")
     read = _Reader()
     read.unknown(data, "", TOP_LEVEL_KEYS)
+    motion = read.text(data, "motion", "motion", SPATIAL, choices=PATTERNS)
+    if motion is not None and motion != SPATIAL:
+        return _pattern_robot(read, data, pattern(motion), source, name)
     robot_name = read.text(data, "name", "name", name)
     description = read.text(data, "description", "description", "")
     provenance = read.text(data, "source", "source", "")
@@ -421,6 +458,116 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
         except ValueError as error:
             raise RobotFileError(source, [f"{section}: {error}"]) from error
     return cfg
+
+
+def _pattern_robot(read: _Reader, data: dict, shape: Pattern, source: str, name: str) -> RobotConfig:
+    """A robot file of a motion pattern other than 3R3T (the module docstring): its robot, its
+    trajectory and wrench box in the pattern's coordinates; no closed loop (``gains`` None)."""
+    for key in data:
+        if key in TOP_LEVEL_KEYS and key not in PATTERN_KEYS:
+            read.problem(key, f"the closed loop runs 3R3T robots only so far; a {shape.name} robot file has "
+                              f"only {', '.join(PATTERN_KEYS)}")
+    robot_name = read.text(data, "name", "name", name)
+    description = read.text(data, "description", "description", "")
+    provenance = read.text(data, "source", "source", "")
+    gravity = read.number(data, "gravity", "gravity", STANDARD_GRAVITY, 0.0, checks.MAX_GRAVITY, unit="m/s²")
+    params = _pattern_platform(read, data, shape)
+    anchors = read.cables(data, shape.dof, shape.name)
+    n = None if anchors is None else len(anchors[0])
+    tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
+    method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
+    lower = read.tension_limit(tensions, "min", n, 0.0)
+    upper = read.tension_limit(tensions, "max", n, math.inf)
+    floor = read.tension_limit(tensions, "floor", n, 0.0)
+    table = read.table(data, "trajectory", "trajectory", None) or {}
+    trajectory = None
+    kind = read.text(table, "kind", "trajectory.kind", "min-jerk", choices=("min-jerk",))
+    if kind is not None:
+        read.unknown(table, "trajectory", TRAJECTORY_KEYS[kind], TRAJECTORY_KEYS)
+        ends = [read.pattern_pose(table, key, f"trajectory.{key}", shape) for key in ("start", "goal")]
+        duration = read.number(table, "duration", "trajectory.duration", REQUIRED, MIN_DURATION_S,
+                               MAX_DURATION_S, unit="s")
+        if ends[0] is not None and ends[1] is not None and duration is not None:
+            trajectory = MinimumJerkMove(tuple(ends[0]), tuple(ends[1]), duration)
+    box = read.table(data, "wrench_box", "wrench_box", WRENCH_BOX_KEYS) or {}
+    wrench = [read.numbers(box, key, f"wrench_box.{key}", shape.dof, [0.0] * shape.dof, -checks.MAX_FORCE_N,
+                           checks.MAX_FORCE_N, unit="N, N·m") for key in WRENCH_BOX_KEYS]
+    grid_table = read.table(data, "workspace", "workspace", WORKSPACE_KEYS) or {}
+    grid = _box(read, grid_table, "workspace", WORKSPACE_KEYS) if grid_table else None
+    if read.problems:
+        raise RobotFileError(source, read.problems)
+    assert params is not None and anchors is not None and trajectory is not None
+    assert wrench[0] is not None and wrench[1] is not None
+    try:  # the anchors' components and the tension limits against the pattern, in its words
+        robot = CableRobot(anchors[0], anchors[1], params, gravity,  # type: ignore[arg-type]
+                           tension_min=lower, tension_max=upper,  # type: ignore[arg-type]
+                           tension_floor=floor,  # type: ignore[arg-type]
+                           tension_method=method, pulley_radii=anchors[2], pulley_axes=anchors[3],
+                           cable_models=anchors[4], name=robot_name, motion=shape.name)  # type: ignore[arg-type]
+    except ValueError as error:
+        raise RobotFileError(source, [str(error)]) from error
+    return RobotConfig(robot, robot.params, None, trajectory, wrench[0], wrench[1], source, description or "",
+                       provenance or "", LoopSettings(), grid)
+
+
+def _pattern_inertia_keys(model: PatternModel) -> list[str]:
+    """[platform.inertia]'s keys for a pattern's model about the centre of mass."""
+    return [PATTERN_INERTIA_KEYS[name] for name in model.names if name != "m"]
+
+
+def _pattern_platform(read: _Reader, data: dict, shape: Pattern) -> np.ndarray | None:
+    """ρ of a pattern's platform from [platform]: mass, the moments of inertia the pattern has
+    about the centre of mass (none for a point mass), and the centre of mass off the reference
+    point on the components the platform anchors use (then ρ is in the model about O)."""
+    central = next(iter(shape.models.values()))
+    assert isinstance(central, PatternModel)
+    keys = _pattern_inertia_keys(central)
+    table = read.table(data, "platform", "platform", ("mass", "center_of_mass", *(("inertia",) if keys else ())),
+                       required=True)
+    if table is None:
+        return None
+    mass = read.number(table, "mass", "platform.mass", REQUIRED, 0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+    moments: list[float | None] = []
+    if keys:
+        inertia = read.table(table, "inertia", "platform.inertia", tuple(keys), required=True)
+        if inertia is None:
+            return None
+        moments = [read.number(inertia, k, f"platform.inertia.{k}", REQUIRED, 0.0, checks.MAX_INERTIA_KG_M2,
+                               open_low=True, unit="kg·m²") for k in keys]
+    center = read.numbers(table, "center_of_mass", "platform.center_of_mass", 3, [0.0] * 3,
+                          -checks.MAX_LENGTH_M, checks.MAX_LENGTH_M, unit="m")
+    if mass is None or None in moments or center is None:
+        return None
+    rho = np.array([mass, *moments], dtype=float)
+    if not np.any(center):
+        return rho
+    off = [axis for axis in range(3) if center[axis] and axis not in shape.platform_anchor_axes]
+    if off or len(shape.models) == 1:
+        read.problem("platform.center_of_mass", f"{center.tolist()} leaves the {shape.name} platform "
+                     f"({shape.summary}): only its platform anchors' components may be off 0")
+        return None
+    about_o = list(shape.models.values())[1]
+    assert isinstance(about_o, PatternModel)
+    full = about_reference_point(central.embed(rho), center)  # ρ₁₀ by the parallel-axis theorem
+    used = np.any(about_o.embedding != 0, axis=1)  # the ρ₁₀ entries the pattern's model holds
+    return np.linalg.lstsq(about_o.embedding[used], full[used], rcond=None)[0]
+
+
+def _pattern_platform_table(robot: CableRobot) -> dict:
+    """[platform] of a pattern robot: mass and moments about the centre of mass, the centre of
+    mass off the reference point if any (the inverse of :func:`_pattern_platform`)."""
+    model = robot.model
+    central = next(iter(robot.pattern.models.values()))
+    assert isinstance(model, PatternModel) and isinstance(central, PatternModel)
+    rho7, center = about_center_of_mass(model.embed(robot.params))
+    used = np.any(central.embedding != 0, axis=1)  # the ρ₇ entries the pattern's model holds
+    rho = np.linalg.lstsq(central.embedding[used], rho7[used], rcond=None)[0]
+    table: dict[str, Any] = {"mass": float(rho[central.mass_index])}
+    if central.size > 1:
+        table["inertia"] = dict(zip(_pattern_inertia_keys(central), _plain(rho[1:]), strict=True))
+    if np.any(center):
+        table["center_of_mass"] = _plain(center)
+    return table
 
 
 def _interference(read: _Reader, data: dict, anchors: tuple | None
@@ -952,6 +1099,19 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
     robot = cfg.robot
     header = [*notes, "A robot file written by cablesim: every field resolved, angles in degrees.",
               "cablesim/robots/default.toml documents the fields."]
+    if cfg.gains is None:  # a motion pattern's robot: no closed loop
+        return toml_text({
+            "name": robot.name, "description": cfg.description, "source": cfg.provenance,
+            "motion": robot.pattern.name, "gravity": robot.gravity, "platform": _pattern_platform_table(robot),
+            "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
+                         "method": robot.tension_method}
+            | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
+            "trajectory": _pattern_trajectory_table(cfg.trajectory, robot.pattern),
+            "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
+            "workspace": {} if cfg.workspace_grid is None else {
+                "grid_min": [lo for lo, _ in cfg.workspace_grid], "grid_max": [hi for _, hi in cfg.workspace_grid]},
+            "cables": [{key: row[key] for key in ANCHOR_KEYS} for row in robot.cable_table()],
+        }, header)
     return toml_text({
         "name": robot.name,
         "description": cfg.description,
@@ -1054,6 +1214,14 @@ def _platform_table(rho: np.ndarray) -> dict:
 def _limit(values: np.ndarray) -> float | list[float]:
     """One number when every cable has the same limit, as a person writes it."""
     return float(values[0]) if np.all(values == values[0]) else _plain(values)
+
+
+def _pattern_trajectory_table(trajectory: Trajectory, shape: Pattern) -> dict:
+    """A pattern robot's min-jerk move, its angles in degrees."""
+    table = trajectory.describe()
+    for key in ("start", "goal"):
+        table[key] = [readable_degrees(v) if i in shape.angle_indices else v for i, v in enumerate(table[key])]
+    return table
 
 
 def _trajectory_table(trajectory: Trajectory) -> dict:

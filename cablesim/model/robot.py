@@ -238,12 +238,6 @@ class CableRobot:
         gravity, acting as one more cable, can make a pose wrench-feasible."""
         return self.n_cables == self.dof
 
-    def constraint(self) -> str:
-        """How the cable count fits the pattern, as a phrase for reports."""
-        n, k = self.n_cables, self.dof
-        if self.suspended_only:
-            return f"{n} cables for {k} degrees of freedom: suspended (gravity closes the wrench set)"
-        return f"{n} cables for {k} degrees of freedom: n ≥ k + 1, enough to be fully constrained"
 
     @property
     def tension_lower(self) -> np.ndarray:

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from cablesim import checks
-from cablesim.analysis import workspace
+from cablesim.analysis import kinds, workspace
 from cablesim.model.geometry import readable_degrees
 from cablesim.model.robot import CableRobot
 from cablesim.sim.plant import CableBreak, Payload
@@ -25,6 +25,7 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
     wrench-feasible, statically (gravity plus the wrench box, tensions within their
     limits; :mod:`cablesim.analysis.workspace`)."""
     model = cfg.robot
+    shape = model.pattern
     home = cfg.trajectory.evaluate(0.0)[0]
     margin = workspace.capacity_margin(model, home, cfg.wrench_min, cfg.wrench_max)
     duration = cfg.trajectory.duration  # sampled as the workspace does, but never more than a limit
@@ -32,11 +33,12 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
     path = workspace.trajectory_margins(model, cfg.trajectory, np.linspace(0.0, duration, max(count, 2)),
                                         cfg.wrench_min, cfg.wrench_max)
     try:
-        hover = model.inverse_dynamics(home, np.zeros(6), np.zeros(6)).tolist() if margin >= 0 else None
+        rest = np.zeros(model.dof)
+        hover = model.inverse_dynamics(home, rest, rest).tolist() if margin >= 0 else None
     except ValueError:  # a distribution that is not complete can miss a feasible pose
         hover = None
     phases: list[dict[str, Any]] = []  # the path after each payload and cable break, on the robot they leave
-    for start, after_robot, what in _phases(cfg):
+    for start, after_robot, what in _phases(cfg) if shape.spatial else ():  # a pattern's file has no events
         later = path.times >= start - 1e-9
         if not np.any(later):
             continue
@@ -46,9 +48,15 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
                        "min_margin_N": after.margin_min_N, "worst_time_s": after.worst_time})
     worst: dict[str, Any] = min([{"min_margin_N": path.margin_min_N, "worst_time_s": path.worst_time},
                                  *phases], key=lambda p: p["min_margin_N"])
+    pattern_facts = {} if shape.spatial else {
+        "motion": f"{shape.name}: {shape.summary}",
+        "coordinates": list(shape.coordinates),  # of home_pose: m, angles in degrees
+        "constraint": _constraint(model, home),
+    }
     return {
         "name": model.name,
         "source": cfg.source,
+        **pattern_facts,
         "cables": model.n_cables,
         "tension_method": model.tension_method,
         "mass_kg": float(model.params[0]),
@@ -56,7 +64,8 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "tension_floor_N": float(model.tension_floor.max()),
         "trajectory": cfg.trajectory.describe()["kind"],
         "duration_s": float(cfg.trajectory.duration),
-        "home_pose": [*home[:3].tolist(), *(readable_degrees(float(r)) for r in home[3:])],
+        "home_pose": [readable_degrees(float(v)) if i in shape.angle_indices else float(v)
+                      for i, v in enumerate(home)],
         "home_feasible": bool(margin >= 0),
         "home_margin_N": float(margin),
         "home_tensions_N": hover,
@@ -66,12 +75,26 @@ def check(cfg: RobotConfig) -> dict[str, Any]:
         "path_worst_time_s": worst["worst_time_s"],
         "path_feasible_without_events": path.inside,
         "events": phases,
-        "warnings": _tension_warnings(model, hover) + rigid_cable_notes(model, cfg.plant.actuators.control),
+        "warnings": _tension_warnings(model, hover) + (
+            rigid_cable_notes(model, cfg.plant.actuators.control) if shape.spatial else []),
         "cable_models": _cable_models(model),
-        "winches": _winches(cfg),
+        "winches": _winches(cfg) if shape.spatial else "none: the closed loop runs 3R3T robots only so far",
         "control": _control(cfg),
         "interference": _interference(cfg),
     }
+
+
+def _constraint(robot: CableRobot, home: np.ndarray) -> str:
+    """Whether the robot is fully constrained at its home pose (its cables' wrenches span every
+    direction positively: wrench closure) or suspended (gravity closes the wrench set)."""
+    n, k = robot.n_cables, robot.dof
+    count = f"{n} cables for {k} degrees of freedom"
+    if robot.suspended_only:
+        return f"suspended: {count}, fewer than the k + 1 = {k + 1} of a fully constrained robot"
+    if kinds.closure_degree(robot, home[None])[1][0]:
+        return f"fully constrained at the home pose: {count}, whose wrenches span every direction"
+    return (f"suspended: {count}, but at the home pose their wrenches do not span every direction "
+            "(gravity closes the wrench set)")
 
 
 def _span(values: list[float], unit: str) -> str:
@@ -110,6 +133,8 @@ def _winches(cfg: RobotConfig) -> str:
 def _control(cfg: RobotConfig) -> str:
     """The controller's rate and what the file adds to the laws."""
     gains = cfg.gains
+    if gains is None:
+        return "none: the closed loop runs 3R3T robots only so far"
     rate = cfg.loop.control_rate_hz
     parts = [f"sampled at {rate:g} Hz" if rate is not None else "at every RK stage"]
     adaptation = gains.adaptation

@@ -21,6 +21,7 @@ from cablesim.control.gains import (
 )
 from cablesim.model.geometry import Bounds, default_bounds
 from cablesim.model.parameters import about_center_of_mass, about_reference_point
+from cablesim.model.patterns import require_spatial
 from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
 from cablesim.sim.plant import LoopSettings, Plant
@@ -36,7 +37,7 @@ class RobotConfig:
 
     robot: CableRobot
     estimate: np.ndarray  # (7,) or (10,) initial parameter estimate ("table2"), the robot's model
-    gains: ControlGains
+    gains: ControlGains | None  # None: a motion pattern's robot, which no closed loop runs yet
     trajectory: Trajectory
     wrench_min: np.ndarray  # (6,) box of extra wrenches the workspace must also hold
     wrench_max: np.ndarray
@@ -74,6 +75,8 @@ class RobotConfig:
         """This scenario on ``robot`` (another platform, geometry or name) with the controllers
         starting from ``estimate``; the adaptation rates laid out for the robot's parameter
         model, as a robot file must give them."""
+        if self.gains is None:  # a motion pattern's robot: no controller to lay out
+            return dataclasses.replace(self, robot=robot, estimate=estimate)
         rates = rates_for_model(self.gains.gamma_inv, robot.params, robot.gravity)
         return dataclasses.replace(self, robot=robot, estimate=estimate,
                                    gains=dataclasses.replace(self.gains, gamma_inv=rates))
@@ -110,6 +113,8 @@ def controller_for(cfg: RobotConfig, name: str, estimate: str, dt: float = 1e-3)
     sensors (:func:`sensor_dead_zone`)."""
     from cablesim.control.laws import make_controller  # the laws load C: not for reading a file
 
+    require_spatial(cfg.robot.pattern, "be controlled (simulate, sweeps, export c)")
+    assert cfg.gains is not None  # a 3R3T robot file always has them
     model = cfg.model_robot
     initial = model.params if estimate == "table1" else cfg.estimate
     # A model whose centre of mass is elsewhere than the platform's ([model_error]
