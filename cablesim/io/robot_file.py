@@ -284,9 +284,12 @@ class _Reader(strict.Reader):
             radii.append(radius)
             axes.append(axis)
         if len(cables) < least:
-            what = "a spatial robot" if least == 6 else f"a {motion} robot"
-            self.problem("cables", f"{what} needs at least {least} cables, one per degree of freedom "
-                                   f"({least + 1} to be fully constrained), the file has {len(cables)}")
+            what = ("a spatial robot needs at least 6 cables (a robot of fewer degrees of freedom names its "
+                    f"motion pattern: motion = {' or '.join(repr(p) for p in PATTERNS[1:])})"
+                    if motion == SPATIAL else
+                    f"a {motion} robot needs at least {least} cables, one per degree of freedom ({least + 1} "
+                    "to be fully constrained)")
+            self.problem("cables", f"{what}, the file has {len(cables)}")
             return None
         if (any(v is None for row in rows for v in row) or None in radii or any(x is None for x in axes)
                 or None in models):
@@ -360,7 +363,9 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     read = _Reader()
     read.unknown(data, "", TOP_LEVEL_KEYS)
     motion = read.text(data, "motion", "motion", SPATIAL, choices=PATTERNS)
-    if motion is not None and motion != SPATIAL:
+    if motion is None:  # the file's kind is unknown: its other fields cannot be read
+        raise RobotFileError(source, read.problems)
+    if motion != SPATIAL:
         return _pattern_robot(read, data, pattern(motion), source, name)
     robot_name = read.text(data, "name", "name", name)
     description = read.text(data, "description", "description", "")
@@ -522,11 +527,12 @@ def _pattern_platform(read: _Reader, data: dict, shape: Pattern) -> np.ndarray |
     central = next(iter(shape.models.values()))
     assert isinstance(central, PatternModel)
     keys = _pattern_inertia_keys(central)
-    table = read.table(data, "platform", "platform", ("mass", "center_of_mass", *(("inertia",) if keys else ())),
-                       required=True)
+    known = ("mass", "center_of_mass", *(("inertia",) if keys else ()))
+    table = read.table(data, "platform", "platform", known, required=True)
     if table is None:
         return None
-    mass = read.number(table, "mass", "platform.mass", REQUIRED, 0.0, checks.MAX_MASS_KG, open_low=True, unit="kg")
+    mass = read.number(table, "mass", "platform.mass", REQUIRED, 0.0, checks.MAX_MASS_KG, open_low=True,
+                       unit="kg")
     moments: list[float | None] = []
     if keys:
         inertia = read.table(table, "inertia", "platform.inertia", tuple(keys), required=True)
@@ -549,8 +555,13 @@ def _pattern_platform(read: _Reader, data: dict, shape: Pattern) -> np.ndarray |
     about_o = list(shape.models.values())[1]
     assert isinstance(about_o, PatternModel)
     full = about_reference_point(central.embed(rho), center)  # ρ₁₀ by the parallel-axis theorem
-    used = np.any(about_o.embedding != 0, axis=1)  # the ρ₁₀ entries the pattern's model holds
-    return np.linalg.lstsq(about_o.embedding[used], full[used], rcond=None)[0]
+    return full[_entries(about_o)]
+
+
+def _entries(model: PatternModel) -> list[int]:
+    """Where each parameter of a pattern's model sits in its 6-DOF ρ (the first row of Π that
+    takes it), so that ρ = ρ₆[_entries(model)] for a ρ₆ = Π ρ."""
+    return [int(np.flatnonzero(column)[0]) for column in model.embedding.T]
 
 
 def _pattern_platform_table(robot: CableRobot) -> dict:
@@ -559,9 +570,11 @@ def _pattern_platform_table(robot: CableRobot) -> dict:
     model = robot.model
     central = next(iter(robot.pattern.models.values()))
     assert isinstance(model, PatternModel) and isinstance(central, PatternModel)
-    rho7, center = about_center_of_mass(model.embed(robot.params))
-    used = np.any(central.embedding != 0, axis=1)  # the ρ₇ entries the pattern's model holds
-    rho = np.linalg.lstsq(central.embedding[used], rho7[used], rcond=None)[0]
+    if model is central:  # as given, so that the file reads back bit for bit
+        rho, center = robot.params, np.zeros(3)
+    else:
+        rho7, center = about_center_of_mass(model.embed(robot.params))
+        rho = rho7[_entries(central)]
     table: dict[str, Any] = {"mass": float(rho[central.mass_index])}
     if central.size > 1:
         table["inertia"] = dict(zip(_pattern_inertia_keys(central), _plain(rho[1:]), strict=True))
@@ -1102,20 +1115,23 @@ def dump(cfg: RobotConfig, notes: Sequence[str] = ()) -> str:
     if cfg.gains is None:  # a motion pattern's robot: no closed loop
         return toml_text({
             "name": robot.name, "description": cfg.description, "source": cfg.provenance,
-            "motion": robot.pattern.name, "gravity": robot.gravity, "platform": _pattern_platform_table(robot),
+            "motion": robot.pattern.name, "gravity": robot.gravity,
+            "platform": _pattern_platform_table(robot),
             "tensions": {"min": _limit(robot.tension_min), "max": _limit(robot.tension_max),
                          "method": robot.tension_method}
             | _given({"floor": _limit(robot.tension_floor) if robot.tension_floor.any() else None}),
             "trajectory": _pattern_trajectory_table(cfg.trajectory, robot.pattern),
             "wrench_box": {"min": _plain(cfg.wrench_min), "max": _plain(cfg.wrench_max)},
             "workspace": {} if cfg.workspace_grid is None else {
-                "grid_min": [lo for lo, _ in cfg.workspace_grid], "grid_max": [hi for _, hi in cfg.workspace_grid]},
+                "grid_min": [lo for lo, _ in cfg.workspace_grid],
+                "grid_max": [hi for _, hi in cfg.workspace_grid]},
             "cables": [{key: row[key] for key in ANCHOR_KEYS} for row in robot.cable_table()],
         }, header)
     return toml_text({
         "name": robot.name,
         "description": cfg.description,
         "source": cfg.provenance,
+        "motion": robot.pattern.name,
         "gravity": robot.gravity,
         "platform": _platform_table(robot.params) | ({} if cfg.platform_shape is None else
                                                      {SHAPE_KEY: cfg.platform_shape.vertices.tolist()}),
@@ -1220,7 +1236,8 @@ def _pattern_trajectory_table(trajectory: Trajectory, shape: Pattern) -> dict:
     """A pattern robot's min-jerk move, its angles in degrees."""
     table = trajectory.describe()
     for key in ("start", "goal"):
-        table[key] = [readable_degrees(v) if i in shape.angle_indices else v for i, v in enumerate(table[key])]
+        table[key] = [readable_degrees(v) if i in shape.angle_indices else v
+                      for i, v in enumerate(table[key])]
     return table
 
 

@@ -86,7 +86,8 @@ class RobotConfig:
             return NotImplemented
         a, b = self.robot, other.robot
         return (
-            (a.name, a.gravity, a.tension_method) == (b.name, b.gravity, b.tension_method)
+            (a.name, a.gravity, a.tension_method, a.pattern.name) == (b.name, b.gravity, b.tension_method,
+                                                                   b.pattern.name)
             and a.cable_models == b.cable_models
             and all(np.array_equal(getattr(a, f), getattr(b, f)) for f in
                     ("platform_anchors", "base_anchors", "params", "tension_min", "tension_max",

@@ -214,7 +214,9 @@ def test_fewer_than_six_or_coincident_cables_are_named():
     text = default_text()
     first_cable = text.index("[[cables]]")
     five = text[:first_cable] + "[[cables]]" + text[first_cable:].split("[[cables]]", 2)[2]
-    assert problems_of(five) == ["cables: a spatial robot needs at least 6 cables, the file has 5"]
+    assert problems_of(five) == ["cables: a spatial robot needs at least 6 cables (a robot of fewer degrees of "
+                                 "freedom names its motion pattern: motion = '2R3T' or '1R2T' or '3T' or "
+                                 "'2T'), the file has 5"]
     last = text.rindex("[[cables]]")
     twice = text[:last] + text[first_cable:text.index("[[cables]]", first_cable + 1)]
     assert only_problem(twice).startswith("cables[0] and cables[5]: the same platform_anchor and base_anchor")
@@ -301,7 +303,9 @@ def assert_same_robot_file(a: scenario.RobotConfig, b: scenario.RobotConfig) -> 
         np.testing.assert_array_equal(getattr(a.robot, field), getattr(b.robot, field), err_msg=field)
     for field in ("name", "gravity", "tension_method", "cable_models"):
         assert getattr(a.robot, field) == getattr(b.robot, field), field
-    for field in dataclasses.fields(a.gains):
+    assert a.robot.pattern is b.robot.pattern
+    assert (a.gains is None) == (b.gains is None)  # None: a motion pattern's file, no closed loop
+    for field in dataclasses.fields(a.gains) if a.gains is not None else ():
         np.testing.assert_array_equal(getattr(a.gains, field.name), getattr(b.gains, field.name))
     np.testing.assert_array_equal(a.estimate, b.estimate)
     np.testing.assert_array_equal(a.wrench_min, b.wrench_min)
@@ -340,7 +344,8 @@ def test_dump_reads_back_as_the_same_robot(text):
     assert again == cfg
     assert robot_file.dump(again) == dumped
     data = tomllib.loads(dumped)
-    assert set(data) == set(robot_file.TOP_LEVEL_KEYS)  # every field written out
+    written = robot_file.TOP_LEVEL_KEYS if data["motion"] == "3R3T" else robot_file.PATTERN_KEYS
+    assert set(data) == set(written)  # every field written out
     assert set(data["trajectory"]) == set(robot_file.TRAJECTORY_KEYS[data["trajectory"]["kind"]])
 
 

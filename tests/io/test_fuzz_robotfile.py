@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 
 from cablesim.control import gains
 from cablesim.io import robot_file, toml
+from cablesim.model.patterns import NAMES as PATTERNS
 from cablesim.sim import check, scenario
 
 Path = tuple[str | int, ...]
@@ -211,10 +212,18 @@ def _with(data: dict, path: Path, value: Any) -> dict:
     return data
 
 
+def _kind_of_file(base: str, path: Path) -> bool:
+    """Whether ``path`` is the ``motion`` of a file of another motion pattern than 3R3T: its
+    kind. Without it (or under another name) the file reads as a 3R3T one, whose problems are
+    those of every other field (a platform without its inertia, too few cables), not of motion."""
+    return path == ("motion",) and BASES[base].get("motion", "3R3T") != "3R3T"
+
+
 @given(st.data())
 def test_a_deleted_field_is_a_default_or_a_problem_naming_it(data):
     base = data.draw(bases, label="robot")
     path = _drawn_path(data.draw, base)
+    assume(not _kind_of_file(base, path))
     _outcome(_without(BASES[base], path), base, _names(path))
 
 
@@ -223,7 +232,7 @@ def test_a_renamed_key_is_a_problem_naming_it(data):
     base = data.draw(bases, label="robot")
     path = data.draw(st.sampled_from([p for p in PATHS[base] if isinstance(p[-1], str)]), label="path")
     new = data.draw(typos(path[-1]), label="new key")
-    assume(new != path[-1])
+    assume(new != path[-1] and not _kind_of_file(base, path))
     parent = _get(BASES[base], path[:-1])
     renamed = copy.deepcopy(BASES[base])
     table = _get(renamed, path[:-1])
@@ -237,6 +246,7 @@ def test_a_retyped_value_loads_as_given_or_is_a_problem_naming_it(data):
     base = data.draw(bases, label="robot")
     path = _drawn_path(data.draw, base)
     value = data.draw(values, label="value")
+    assume(not (_kind_of_file(base, path) and value in PATTERNS))  # another kind of file, as above
     _outcome(_with(BASES[base], path, value), base, _names(path), path, value)
 
 
