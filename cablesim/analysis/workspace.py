@@ -498,13 +498,19 @@ def capacity_margin(
 
 def feasible_poses(robot: CableRobot, count: int, rng: np.random.Generator, tilt: float = 0.35,
                    max_candidates: int = 2_000_000) -> np.ndarray:
-    """``count`` random poses (count, 6) of the wrench-feasible workspace (capacity margin
+    """``count`` random poses (count, k) of the wrench-feasible workspace (capacity margin
     ≥ 0 for the static wrench): positions uniform in the bounding box of the feasible
     positions at Θ = 0 (found on ``default_bounds``), each angle uniform in ±tilt (rad),
-    kept where feasible. ValueError if ``max_candidates`` draws do not yield ``count``."""
+    kept where feasible; a motion pattern's robot draws its own coordinates (the others
+    are 0). ValueError if ``max_candidates`` draws do not yield ``count``."""
     box = np.array(default_bounds(robot))
+    shape = robot.pattern
+
+    def margins(poses: np.ndarray) -> np.ndarray:  # of 6-DOF poses, at the pattern's coordinates
+        return capacity_margin_batch(robot, shape.restrict_pose(poses) if not shape.spatial else poses)
+
     level = np.column_stack([rng.uniform(box[:, 0], box[:, 1], (5_000, 3)), np.zeros((5_000, 3))])
-    inside = level[capacity_margin_batch(robot, level) >= 0, :3]
+    inside = level[margins(level) >= 0, :3]
     if inside.size == 0:
         raise ValueError(f"robot {robot.name!r} holds its platform at no position of its workspace box "
                          "at Θ = 0")
@@ -520,10 +526,11 @@ def feasible_poses(robot: CableRobot, count: int, rng: np.random.Generator, tilt
         batch = int(min(max(1.5 * (count - have) / expected, 200), max_candidates - drawn))
         candidates = np.column_stack([rng.uniform(low, high, (batch, 3)),
                                       rng.uniform(-tilt, tilt, (batch, 3))])
-        keep = candidates[capacity_margin_batch(robot, candidates) >= 0]
+        keep = candidates[margins(candidates) >= 0]
         found.append(keep)
         drawn, have = drawn + batch, have + len(keep)
-    return np.concatenate(found)[:count]
+    poses = np.concatenate(found)[:count]
+    return poses if shape.spatial else shape.restrict_pose(poses)
 
 
 def grid_axes(bounds: Bounds, resolution: int | Sequence[int] = DEFAULT_RESOLUTION

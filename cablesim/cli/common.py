@@ -127,7 +127,7 @@ def load_robot(args: argparse.Namespace) -> tuple[scenario.RobotConfig, list[str
     done."""
     cfg = robot_file.load(args.robot)
     if getattr(args, "command", None) not in PATTERN_COMMANDS:
-        require_spatial(cfg.robot.pattern, f"run `cablesim {getattr(args, 'command', '')}`")
+        require_spatial(cfg.robot.pattern, f"`cablesim {getattr(args, 'command', '')}`")
     inputs = [args.robot] if args.robot is not None and Path(args.robot).is_file() else []
     inputs += named_inputs(cfg)  # the trajectory file a robot file names is an input too
     trajectory_file = getattr(args, "trajectory_file", None)

@@ -139,7 +139,7 @@ class Controller:
         if not isinstance(robot, CableRobot):
             raise TypeError(f"robot must be a CableRobot, got {checks.short(robot)}")
         # Every closed loop (simulate, sweeps, the stability check) has a controller.
-        require_spatial(robot.pattern, "be controlled (simulate, sweeps, export c)")
+        require_spatial(robot.pattern, "the closed loop (simulate, sweeps, export c)")
         check_gains("gains", gains)
         if self.adaptive and len(gains.gamma_inv) != robot.model.size:
             raise ValueError(

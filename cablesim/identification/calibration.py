@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike
 from cablesim import checks, memory
 from cablesim.identification import plausibility
 from cablesim.model.geometry import robot_size
+from cablesim.model.patterns import require_spatial
 from cablesim.model.robot import CableRobot
 
 __all__ = ["ESTIMABLE", "CalibrationResult", "PoseDesign", "calibrate", "design_poses", "with_geometry"]
@@ -374,6 +375,7 @@ def calibrate(
     Returns:
         :class:`CalibrationResult`.
     """
+    require_spatial(robot.pattern, "calibration")
     n = robot.n_cables
     wanted = tuple(estimate) if not isinstance(estimate, str) else (estimate,)
     unknown = [e for e in wanted if e not in ESTIMABLE]

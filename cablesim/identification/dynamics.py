@@ -92,6 +92,7 @@ from cablesim.model.parameters import (
     inertia_matrix,
 )
 from cablesim.model.parameters import model as parameter_model
+from cablesim.model.patterns import require_spatial
 from cablesim.model.robot import CableRobot
 
 __all__ = ["DEFAULT_CUTOFF_HZ", "METHODS", "IdentificationResult", "identify", "prepare"]
@@ -484,6 +485,7 @@ def identify(
     Returns:
         :class:`IdentificationResult`.
     """
+    require_spatial(robot.pattern, "identification")
     parameter_model(model)  # an unknown model is refused before any work
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")

@@ -65,7 +65,7 @@ def _comment_text(text: str) -> str:
 def header_text(robot: str | Path | None) -> str:
     """The C header of a robot (a built-in name, a robot file, or None for the default)."""
     cfg = robot_file.load(robot)
-    require_spatial(cfg.robot.pattern, "be exported to C (export c)")
+    require_spatial(cfg.robot.pattern, "the closed loop in C (export c)")
     assert cfg.gains is not None  # a 3R3T robot file always has them
     name = cfg.robot.name
     where = f"robot {name!r} ({cfg.source})"

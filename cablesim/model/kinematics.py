@@ -66,6 +66,18 @@ does not:
 * The angles: here in the canonical range θ1, θ3 ∈ (−π, π], θ2 ∈ [−π/2, π/2] (the triples
   (θ1 + π, π − θ2, θ3 + π) and (θ1, θ2, θ3) are the same rotation); C keeps the branch of
   its start, which the loop compares with the trajectory's.
+
+Motion patterns
+---------------
+A robot of another motion pattern (:mod:`cablesim.model.patterns`) is solved by the same
+method in its own coordinates, with SciPy's Levenberg-Marquardt (MINPACK, Marquardt's
+scaling) over the robot's generated kernels and the same Jacobian −Kᵀ, the same contract
+(stationary, converged, plausible, warm starts) and the same starts: trilateration (the
+cables of a point mass meet at one point, so it is exact there; a planar robot takes the
+positions' x and z), then the box's centre, each with the pattern's angles at 0 and at ±0.4
+rad. Its angles are canonical as its chart has them: a planar θ2 in (−π, π], a tool axis's
+θ1 ∈ [−π/2, π/2] with θ2 ∈ (−π, π] ((π − θ1, θ2 + π) points the axis the same way).
+There is no C twin yet: the closed loop runs 3R3T robots only so far.
 """
 
 from __future__ import annotations
@@ -490,7 +502,7 @@ def forward_kinematics(
     Returns:
         :class:`KinematicsResult`; for one set of lengths its fields are scalars.
     """
-    n = robot.n_cables
+    n, k = robot.n_cables, robot.dof
     measured = checks.finite_array("lengths", lengths)
     if measured.ndim not in (1, 2) or measured.shape[-1] != n:
         raise ValueError(f"lengths must have shape ({n},) or (N, {n}), one length per cable of "
@@ -501,23 +513,160 @@ def forward_kinematics(
     if not (isinstance(max_residual, int | float) and max_residual > 0):  # NaN fails too
         raise ValueError(f"max_residual must be a positive number of metres (inf: any), got {max_residual!r}")
     batch = measured.reshape(-1, n)
-    guesses, mode = np.zeros((1, 6)), 0
+    guesses, mode = np.zeros((1, k)), 0
     if initial_guess is not None:
-        guess = checks.vector_or_batch("initial_guess", initial_guess, 6, "a pose [x, y, z, θ1, θ2, θ3]")
+        guess = checks.vector_or_batch("initial_guess", initial_guess, k,
+                                       f"a pose {robot.pattern.describe_pose()}")
         if guess.ndim == 2 and (measured.ndim != 2 or guess.shape[0] != batch.shape[0]):
-            raise ValueError(f"initial_guess must have shape (6,) or ({batch.shape[0]}, 6), one pose "
+            raise ValueError(f"initial_guess must have shape ({k},) or ({batch.shape[0]}, {k}), one pose "
                              f"per set of lengths, got {guess.shape}")
-        guesses, mode = guess.reshape(-1, 6), 2 if guess.ndim == 2 else 1
+        guesses, mode = guess.reshape(-1, k), 2 if guess.ndim == 2 else 1
     box = np.array(default_bounds(robot), dtype=float)
-    poses, costs, iterations, converged = _solve_batch(
-        np.ascontiguousarray(batch), np.ascontiguousarray(guesses), mode, bool(warm_start),
-        _cables(robot), box, float(robot.params[0] * robot.gravity),
-        robot.tension_min, STATIONARY_STEP_RTOL, MAX_ITERATIONS, float(max_residual))
-    poses = canonical_angles(poses)
+    if robot.pattern.spatial:
+        poses, costs, iterations, converged = _solve_batch(
+            np.ascontiguousarray(batch), np.ascontiguousarray(guesses), mode, bool(warm_start),
+            _cables(robot), box, float(robot.params[0] * robot.gravity),
+            robot.tension_min, STATIONARY_STEP_RTOL, MAX_ITERATIONS, float(max_residual))
+        poses = canonical_angles(poses)
+    else:
+        poses, costs, iterations, converged = _PatternSolver(robot, box, float(max_residual)).batch(
+            batch, guesses, mode, bool(warm_start))
     residual = np.sqrt(costs / n)
     if measured.ndim == 1:
         return KinematicsResult(poses[0], float(residual[0]), int(iterations[0]), bool(converged[0]))
     return KinematicsResult(poses, residual, iterations, converged)
+
+
+class _PatternSolver:
+    """Forward kinematics of a motion pattern's robot ("Motion patterns" in the module
+    docstring): the compiled solver's steps, in its coordinates, over SciPy's MINPACK."""
+
+    def __init__(self, robot: CableRobot, box: np.ndarray, max_residual: float) -> None:
+        self.robot, self.box, self.max_residual = robot, box, max_residual
+        shape = robot.pattern
+        self.positions = [i for i, axis in enumerate(shape.pose_axes) if axis < 3]
+        self.axes = [shape.pose_axes[i] for i in self.positions]  # their x, y, z
+        self.angles = list(shape.angle_indices)
+
+    def residual(self, q: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        try:
+            return self.robot.cable_lengths(q) - measured
+        except ValueError:  # a cable of zero length or a pose beyond the floating-point range
+            return np.full(measured.shape, 1e150)
+
+    def jacobian(self, q: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        try:
+            return -self.robot.structure_matrix(q).T  # ∂l/∂q by virtual work
+        except ValueError:
+            return np.zeros((measured.size, q.size))
+
+    def solve(self, start: np.ndarray, measured: np.ndarray) -> tuple[np.ndarray, float, int, bool]:
+        """(q, squared residual norm, Jacobian evaluations, converged) from ``start``."""
+        from scipy.optimize import least_squares  # slow to import, only patterns need it here
+
+        fit = least_squares(self.residual, start, jac=self.jacobian, args=(measured,), method="lm",
+                            x_scale="jac", xtol=STATIONARY_STEP_RTOL, ftol=1e-15, gtol=1e-15,
+                            max_nfev=100 * MAX_ITERATIONS)
+        q = self.canonical(fit.x)
+        cost = float(np.sum(self.residual(q, measured) ** 2))
+        singular = self.robot.pattern.singular_axis  # the chart's: cos of that angle must not vanish
+        regular = (singular is None
+                   or abs(math.cos(q[self.robot.pattern.pose_axes.index(singular)])) >= EULER_SINGULARITY_COS)
+        rms = math.sqrt(cost / measured.size) if math.isfinite(cost) else math.inf
+        good = fit.status > 0 and rms <= self.max_residual and regular
+        return q, cost, int(fit.njev or 0), good
+
+    def canonical(self, q: np.ndarray) -> np.ndarray:
+        """The pattern's angles in their canonical ranges (module docstring)."""
+        out = q.copy()
+        angles = self.angles
+        if len(angles) == 2:  # a tool axis: (π − θ1, θ2 + π) is the same axis
+            first, second = angles
+            tilt = math.remainder(out[first], 2 * math.pi)
+            if abs(tilt) > 0.5 * math.pi:
+                tilt, out[second] = math.copysign(math.pi, tilt) - tilt, out[second] + math.pi
+            out[first] = tilt
+        for index in angles[-1:]:  # into (−π, π]
+            turn = math.remainder(out[index], 2 * math.pi)
+            out[index] = math.pi if turn == -math.pi else turn
+        return out
+
+    def inside(self, q: np.ndarray) -> bool:
+        return all(self.box[axis, 0] <= q[i] <= self.box[axis, 1]
+                   for i, axis in zip(self.positions, self.axes, strict=True))
+
+    def plausible(self, q: np.ndarray) -> bool:
+        """In the box and, with as many cables as DOF, holding its weight with tensions K⁻¹ g
+        at or above the lower limit (the compiled solver's test)."""
+        robot = self.robot
+        if not self.inside(q):
+            return False
+        if not robot.suspended_only:
+            return True
+        try:
+            tensions = np.linalg.solve(robot.structure_matrix(q), robot.gravity_vector(q))
+        except (np.linalg.LinAlgError, ValueError):
+            return False
+        return bool(np.all(tensions >= robot.tension_min))
+
+    def starts(self, measured: np.ndarray) -> list[np.ndarray]:
+        """The cold starts: trilateration's positions inside the box first, then the others,
+        then the box's centre, each with the angles at 0, then at ±0.4 rad one at a time."""
+        robot = self.robot
+        points = list(_trilateration(measured, robot.platform_anchors, robot.base_anchors))
+        points.sort(key=lambda p: not all(self.box[j, 0] <= p[j] <= self.box[j, 1] for j in self.axes))
+        points.append(self.box.mean(axis=1))
+        axes = np.eye(len(self.angles))
+        turns = [np.zeros(len(self.angles))] + [s * 0.4 * row for row in axes for s in (1, -1)]
+        out = []
+        for turn in turns:
+            for point in points:
+                q = np.zeros(robot.dof)
+                q[self.positions] = point[self.axes]
+                q[self.angles] = turn
+                out.append(q)
+        return out
+
+    def cold(self, measured: np.ndarray) -> tuple[np.ndarray, float, int, bool]:
+        """The first plausible converged solution of the cold starts; else the first converged
+        one inside the box, then anywhere, then the smallest residual (not converged)."""
+        best, best_rank, total = None, 4, 0
+        for start in self.starts(measured):
+            q, cost, used, good = self.solve(start, measured)
+            total += used
+            rank = 3
+            if good:
+                rank = 2
+                if self.inside(q):
+                    rank = 1
+                    if self.plausible(q):
+                        return q, cost, total, True
+            if best is None or rank < best_rank or (rank == best_rank and cost < best[1]):
+                best, best_rank = (q, cost), rank
+        assert best is not None
+        return best[0], best[1], total, best_rank < 3
+
+    def batch(self, measured: np.ndarray, guesses: np.ndarray, mode: int, warm: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every pose of ``measured`` (N, n), started as :func:`_solve_batch` starts them."""
+        count = len(measured)
+        poses = np.zeros((count, self.robot.dof))
+        costs, iterations = np.zeros(count), np.zeros(count, dtype=np.int64)
+        converged = np.zeros(count, dtype=bool)
+        for k in range(count):
+            total, good, q, cost = 0, False, poses[k], math.inf
+            if mode == 2 or (k == 0 and mode == 1) or (k > 0 and warm and converged[k - 1]):
+                start = guesses[k] if mode == 2 else (guesses[0] if k == 0 else poses[k - 1])
+                q, cost, total, good = self.solve(start, measured[k])
+                near = bool(np.all(np.abs(q - start) <= WARM_STEP))
+                good = good and self.inside(q) and (near or self.plausible(q))
+            if not good:
+                cold_q, cold_cost, used, good = self.cold(measured[k])
+                total += used
+                if good or cold_cost <= cost:
+                    q, cost = cold_q, cold_cost
+            poses[k], costs[k], iterations[k], converged[k] = q, cost, total, good
+        return poses, costs, iterations, converged
 
 
 numba.config.CACHE_DIR = _previous_cache_dir  # type: ignore[attr-defined]

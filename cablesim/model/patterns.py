@@ -235,10 +235,10 @@ def _generated(name: str) -> Pattern:
 
 def require_spatial(shape: Pattern, what: str) -> None:
     """Raise, naming the pattern, where a robot of a pattern other than 3R3T reaches what is
-    3R3T's alone so far (``what``: "be controlled", ...): the C closed loop and its laws."""
+    3R3T's alone so far (``what``: "the closed loop (simulate, sweeps, export c)", ...)."""
     if not shape.spatial:
-        raise ValueError(f"the closed loop runs 3R3T robots only so far; a {shape.name} robot "
-                         f"({shape.summary}) cannot {what} yet")
+        raise ValueError(f"{what} runs 3R3T robots only so far; a {shape.name} robot ({shape.summary}) "
+                         "is not one")
 
 
 @cache

@@ -114,7 +114,7 @@ def controller_for(cfg: RobotConfig, name: str, estimate: str, dt: float = 1e-3)
     sensors (:func:`sensor_dead_zone`)."""
     from cablesim.control.laws import make_controller  # the laws load C: not for reading a file
 
-    require_spatial(cfg.robot.pattern, "be controlled (simulate, sweeps, export c)")
+    require_spatial(cfg.robot.pattern, "the closed loop (simulate, sweeps, export c)")
     assert cfg.gains is not None  # a 3R3T robot file always has them
     model = cfg.model_robot
     initial = model.params if estimate == "table1" else cfg.estimate

@@ -40,7 +40,7 @@ FAST_TIER = ("default", "suspended8", "segesta")
 
 
 @pytest.mark.parametrize("name", [n if n in FAST_TIER else pytest.param(n, marks=pytest.mark.slow)
-                                  for n in robot_names()])
+                                  for n in robot_names() if load_robot(n).pattern.spatial])
 def test_noiseless_data_recover_the_anchors_and_offsets(name, rng, ref):
     nominal = load_robot(name)
     true, offsets = perturbed(nominal, rng)

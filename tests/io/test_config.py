@@ -214,8 +214,8 @@ def test_fewer_than_six_or_coincident_cables_are_named():
     text = default_text()
     first_cable = text.index("[[cables]]")
     five = text[:first_cable] + "[[cables]]" + text[first_cable:].split("[[cables]]", 2)[2]
-    assert problems_of(five) == ["cables: a spatial robot needs at least 6 cables (a robot of fewer degrees of "
-                                 "freedom names its motion pattern: motion = '2R3T' or '1R2T' or '3T' or "
+    assert problems_of(five) == ["cables: a spatial robot needs at least 6 cables (a robot of fewer degrees "
+                                 "of freedom names its motion pattern: motion = '2R3T' or '1R2T' or '3T' or "
                                  "'2T'), the file has 5"]
     last = text.rindex("[[cables]]")
     twice = text[:last] + text[first_cable:text.index("[[cables]]", first_cable + 1)]

@@ -10,6 +10,9 @@ from cablesim.analysis.workspace import capacity_margin_batch, feasible_poses
 from cablesim.model.geometry import default_bounds
 from cablesim.model.kinematics import canonical_angles
 
+# The built-in 3R3T robots; the other motion patterns' are tests/model/test_patterns.py's.
+SPATIAL = [name for name in robot_names() if load_robot(name).pattern.spatial]
+
 
 @pytest.fixture(params=[6, 8], ids=["n6", "n8"])
 def robot(request, sample) -> CableRobot:
@@ -55,7 +58,7 @@ def rms(robot: CableRobot, q: np.ndarray, lengths: np.ndarray, ref) -> float:
                                   - lengths) ** 2)))
 
 
-@pytest.mark.parametrize("name", robot_names())
+@pytest.mark.parametrize("name", SPATIAL)
 def test_exact_lengths_give_the_pose_over_the_wrench_feasible_workspace(name, rng, ref):
     robot = load_robot(name)
     poses = feasible_poses(robot, 200, rng)
@@ -70,7 +73,7 @@ def test_exact_lengths_give_the_pose_over_the_wrench_feasible_workspace(name, rn
     np.testing.assert_allclose(single.q, poses[0], rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", robot_names())
+@pytest.mark.parametrize("name", SPATIAL)
 def test_a_trajectory_is_warm_started_from_the_previous_pose(name):
     """The robot file's own trajectory at 100 Hz."""
     cfg = load(name)
@@ -131,7 +134,7 @@ def test_inconsistent_lengths_of_a_redundant_robot_are_flagged_with_their_residu
     assert np.max(np.abs(tolerant.q[:, :3] - poses[:, :3])) < 0.05
 
 
-@pytest.mark.parametrize("name", robot_names())
+@pytest.mark.parametrize("name", SPATIAL)
 @pytest.mark.parametrize("case", ["too short", "one too long"])
 def test_lengths_no_pose_produces_are_not_converged(name, case, ref):
     robot = load_robot(name)

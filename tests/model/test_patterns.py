@@ -248,6 +248,96 @@ def test_the_closed_loop_refuses_a_pattern_robot_by_name():
     from cablesim.control.laws import Controller
 
     robot = _feasible_robot("3T", 4, "closed-form")
-    with pytest.raises(ValueError, match=r"the closed loop runs 3R3T robots only so far; a 3T robot "
-                                         r"\(a point mass in space.*\) cannot be controlled"):
+    with pytest.raises(ValueError, match=r"the closed loop \(simulate, sweeps, export c\) runs 3R3T robots "
+                                         r"only so far; a 3T robot \(a point mass in space.*\) is not one"):
         Controller(robot, [30.0], ControlGains.__new__(ControlGains))
+
+
+# ------------------------------------------------------------ built-in robots, FK
+BUILT_IN = {"stadium-camera": "3T", "kntu-planar": "1R2T", "tool-axis5": "2R3T"}
+
+
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
+def test_a_built_in_pattern_robot_checks_and_its_workspace_holds_its_trajectory(name):
+    from cablesim.analysis.workspace import trajectory_margins
+    from cablesim.io import robot_file
+    from cablesim.sim.check import check
+
+    cfg = robot_file.load(name)
+    assert cfg.robot.pattern.name == BUILT_IN[name] and cfg.gains is None
+    facts = check(cfg)
+    assert facts["motion"].startswith(BUILT_IN[name]) and facts["home_feasible"] and facts["path_feasible"]
+    # The dynamic wrench M q̈ + c + g along the whole path, and tensions that meet it.
+    path = trajectory_margins(cfg.robot, cfg.trajectory, dynamic=True)
+    assert path.inside and path.margin_min_N > 0
+    t = np.linspace(0.0, cfg.trajectory.duration, 101)
+    q, qd, qdd = cfg.trajectory.evaluate(t)
+    u = cfg.robot.inverse_dynamics(q, qd, qdd)
+    assert np.all(u >= cfg.robot.tension_lower - 1e-9) and np.all(u <= cfg.robot.tension_max + 1e-9)
+
+
+def _poses_near_the_trajectory(cfg, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Random wrench-feasible poses around the robot file's path: ±10 % of the box in
+    position, ±0.1 rad in angle (a tool axis's workspace is tilted: no level search)."""
+    from cablesim.analysis.workspace import capacity_margin_batch
+    from cablesim.model.geometry import default_bounds
+
+    robot = cfg.robot
+    path = cfg.trajectory.evaluate(np.linspace(0.0, cfg.trajectory.duration, count))[0]
+    box = np.array(default_bounds(robot))
+    spread = np.array([0.1 * (box[axis, 1] - box[axis, 0]) if axis < 3 else 0.1
+                       for axis in robot.pattern.pose_axes])
+    poses = path + rng.uniform(-1, 1, path.shape) * spread
+    return poses[capacity_margin_batch(robot, poses) >= 0]
+
+
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
+def test_forward_kinematics_inverts_the_lengths_cold_and_warm(name):
+    from cablesim.io import robot_file
+    from cablesim.model.kinematics import forward_kinematics
+
+    cfg = robot_file.load(name)
+    robot = cfg.robot
+    poses = _poses_near_the_trajectory(cfg, 60, np.random.default_rng(11))
+    assert len(poses) > 20
+    # The lengths of the 6-DOF kernels at the embedded pose, not the code under test's.
+    lengths = np.array([spatial_kinematics.cable_lengths(robot.pattern.embed_pose(q), robot.platform_anchors,
+                                                         robot.base_anchors)[:, 0] for q in poses])
+    cold = forward_kinematics(robot, lengths, warm_start=False)
+    assert np.all(cold.converged) and np.max(np.abs(cold.q - poses)) < 1e-9
+    path = cfg.trajectory.evaluate(np.arange(0.0, cfg.trajectory.duration, 0.05))[0]
+    warm = forward_kinematics(robot, robot.cable_lengths(path))
+    assert np.all(warm.converged) and np.max(np.abs(warm.q - path)) < 1e-9
+    single = forward_kinematics(robot, lengths[0], initial_guess=poses[0] + 0.01)
+    assert single.converged is True and np.max(np.abs(single.q - poses[0])) < 1e-9
+
+
+@pytest.mark.parametrize("name", sorted(BUILT_IN))
+def test_lengths_no_pose_produces_are_flagged_with_their_residual(name):
+    from cablesim.io import robot_file
+    from cablesim.model.kinematics import forward_kinematics
+
+    cfg = robot_file.load(name)
+    robot = cfg.robot
+    home = cfg.trajectory.evaluate(0.0)[0]
+    exact = robot.cable_lengths(home)
+    cases = [0.05 * exact]  # too short for the anchors' spread (triangle inequality)
+    if not robot.suspended_only:  # n = k: nearby lengths are another pose's, consistent
+        cases.append(exact + 0.05 * exact.max() * (np.arange(robot.n_cables) == 0))  # one cable too long
+    for lengths in cases:
+        result = forward_kinematics(robot, lengths)
+        assert result.converged is False
+        residual = np.sqrt(np.mean((robot.cable_lengths(result.q) - lengths) ** 2))
+        assert result.residual == pytest.approx(residual, rel=1e-9) and result.residual > 1e-4 * lengths.max()
+
+
+def test_a_tool_axis_turned_over_is_the_same_axis_in_canonical_angles():
+    from cablesim.io import robot_file
+    from cablesim.model.kinematics import forward_kinematics
+
+    robot = robot_file.load("tool-axis5").robot
+    q = np.array([0.0, 0.0, 1.5, np.radians(-30), np.radians(25)])
+    flipped = np.array([0.0, 0.0, 1.5, np.pi - q[3], q[4] + np.pi])  # the same axis, the other chart point
+    np.testing.assert_allclose(robot.cable_lengths(flipped), robot.cable_lengths(q), atol=1e-12)
+    result = forward_kinematics(robot, robot.cable_lengths(q), initial_guess=flipped)
+    assert result.converged and np.max(np.abs(result.q - q)) < 1e-9
