@@ -169,8 +169,9 @@ def _kind(kind: object) -> str:
 
 def _method(robot: CableRobot, settings: KindSettings) -> str:
     method = settings.method or robot.tension_method
-    if method == "exact" and robot.n_cables != 6:
-        raise ValueError(f'method "exact" needs exactly 6 cables, robot {robot.name!r} has {robot.n_cables}')
+    if method == "exact" and robot.n_cables != robot.dof:
+        raise ValueError(f'method "exact" needs exactly {robot.dof} cables, robot {robot.name!r} has '
+                         f"{robot.n_cables}")
     return method
 
 
@@ -250,16 +251,16 @@ def cable_pairs(robot: CableRobot) -> tuple[np.ndarray, np.ndarray]:
 
 def cable_segments(robot: CableRobot, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(A, B), each (N, n, 3): each cable's platform anchor and the point where it leaves the
-    base (world frame, m), at the poses (N, 6)."""
+    base (world frame, m), at the poses (N, k) (in the robot's pattern's coordinates)."""
     rotated = np.einsum("kij,nj->kni", robot.rotation_matrix(poses), robot.platform_anchors)
-    anchors = poses[:, None, :3] + rotated
+    anchors = robot.pattern.embed_pose(poses)[:, None, :3] + rotated
     return anchors, anchors + robot.cable_vectors(poses)
 
 
 def cable_distances(robot: CableRobot, q: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(distances (N, P) m, i (P,), j (P,)): the shortest distance between the segments of
     each pair of :func:`cable_pairs` at the poses q (N, 6)."""
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    poses = checks.vector_or_batch("q", q, robot.dof, "one pose per row").reshape(-1, robot.dof)
     i, j = cable_pairs(robot)
     distances = np.empty((len(poses), len(i)))
     for start in range(0, len(poses), _CHUNK):
@@ -272,7 +273,7 @@ def cable_distances(robot: CableRobot, q: ArrayLike) -> tuple[np.ndarray, np.nda
 def platform_penetration(robot: CableRobot, q: ArrayLike, shape: ConvexShape) -> np.ndarray:
     """(N, n) m: the length of each cable inside the platform's hull at the poses q (N, 6)
     (0 where it only touches), by clipping its segment with the hull's half-spaces."""
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    poses = checks.vector_or_batch("q", q, robot.dof, "one pose per row").reshape(-1, robot.dof)
     inside = np.empty((len(poses), robot.n_cables))
     a = robot.platform_anchors
     room = shape.offsets - a @ shape.normals.T  # (n, F): ≥ 0 where a is on the inner side
@@ -297,7 +298,7 @@ def interference_clearance(robot: CableRobot, q: ArrayLike, cable_diameter: floa
     """(clearance (N,) in m, free (N,) bool) at the poses q (N, 6): the value of the module
     docstring, and whether no cable touches another or runs through the platform."""
     settings = KindSettings(cable_diameter=cable_diameter, platform_shape=platform_shape)
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    poses = checks.vector_or_batch("q", q, robot.dof, "one pose per row").reshape(-1, robot.dof)
     clearance = np.full(len(poses), -np.inf)
     usable = ws.usable_poses(robot, poses)
     if usable.any():
@@ -319,7 +320,7 @@ def evaluate(robot: CableRobot, kind: str, q: ArrayLike, settings: KindSettings 
     weight (Newton-Euler coordinates, :func:`.workspace.capacity_margin_batch`)."""
     kind = _kind(kind)
     settings = settings or KindSettings()
-    poses = checks.vector_or_batch("q", q, 6, "one pose per row").reshape(-1, 6)
+    poses = checks.vector_or_batch("q", q, robot.dof, "one pose per row").reshape(-1, robot.dof)
     if kind == "wrench-feasible":
         margin = ws.capacity_margin_batch(robot, poses, settings.wrench_min, settings.wrench_max,
                                           wrench=wrench)
@@ -557,9 +558,10 @@ def first_failures(robot: CableRobot, trajectory: Trajectory, settings: KindSett
 
     def check(condition: str, at: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, qd, qdd = trajectory.evaluate(at)
-        q = q.reshape(-1, 6)
+        k = robot.dof
+        q = q.reshape(-1, k)
         if condition == "wrench-feasible (dynamic)":
-            wrench = robot.newton_euler_wrench(q, qd.reshape(-1, 6), qdd.reshape(-1, 6))
+            wrench = robot.newton_euler_wrench(q, qd.reshape(-1, k), qdd.reshape(-1, k))
             value, held = evaluate(robot, "wrench-feasible", q, settings, wrench=wrench)
         else:
             value, held = evaluate(robot, condition, q, settings)
@@ -584,7 +586,8 @@ def first_failures(robot: CableRobot, trajectory: Trajectory, settings: KindSett
                     bad = middle
             when = bad
         at_value, _, q = check(condition, np.array([when]))
-        found.append(FirstFailure(condition, when, q[0], _summary_number(float(at_value[0])), UNITS[kind],
+        found.append(FirstFailure(condition, when, robot.pattern.embed_pose(q[0]),  # its 6-DOF pose
+                                  _summary_number(float(at_value[0])), UNITS[kind],
                                   _detail(robot, kind, q, settings)))
     return found
 

@@ -618,6 +618,7 @@ class WorkspaceResult:
     wrench_max: np.ndarray  # (6,)
     method: str | None = None  # the distribution method of tension_peak, if asked for
     tension_peak: np.ndarray | None = None  # (Nx, Ny, Nz) N: its largest tension, NaN where it fails
+    motion: str = "3R3T"  # the robot's motion pattern (cablesim.model.patterns)
 
     @property
     def method_feasible(self) -> np.ndarray | None:
@@ -633,6 +634,17 @@ class WorkspaceResult:
     def cell_volumes(self) -> np.ndarray:
         """(Nx, Ny, Nz) m³: the volume each grid point stands for."""
         return cell_volumes(self.x, self.y, self.z)
+
+    def feasible_area(self) -> float:
+        """m²: the feasible area of a slice (one axis of a single point, as a planar robot's
+        x-z plane), each point standing for its cell in the other two axes."""
+        axes = (self.x, self.y, self.z)
+        flat = [i for i, a in enumerate(axes) if a.size == 1]
+        if len(flat) != 1:
+            raise ValueError(f"feasible_area needs a slice (one axis of a single point), got a grid of "
+                             f"{' × '.join(str(a.size) for a in axes)}")
+        first, second = (_cell_widths(axes[i]) for i in range(3) if i != flat[0])
+        return float((first[:, None] * second[None, :])[np.squeeze(self.feasible, axis=flat[0])].sum())
 
     def positions(self) -> np.ndarray:
         """(Nx, Ny, Nz, 3) the grid positions."""
@@ -703,7 +715,8 @@ def wrench_feasible_workspace(
             progress(stop / len(poses))
     shape = tuple(a.size for a in axes)
     return WorkspaceResult(robot.name, axes[0], axes[1], axes[2], theta, margin.reshape(shape),
-                           bmin, bmax, method, None if peak is None else peak.reshape(shape))
+                           bmin, bmax, method, None if peak is None else peak.reshape(shape),
+                           robot.pattern.name)
 
 
 def _check_method(method: str, n: int, dof: int = 6) -> None:

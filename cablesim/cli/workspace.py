@@ -28,8 +28,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                             "no cable touches another or runs through the platform (interference), or "
                             "which orientations at a position satisfy one of these (orientation).")
     common.add_robot_option(p)
-    p.add_argument("--orientation", default="0,0,0", metavar="θ1,θ2,θ3",
-                   help="platform orientation in degrees (default: %(default)s)")
+    p.add_argument("--orientation", default=None, metavar="θ1,θ2,θ3",
+                   help="platform orientation in degrees (default: 0,0,0; for a robot of another motion "
+                   "pattern with angles, the trajectory's first orientation)")
     p.add_argument("--resolution", type=int, default=41, metavar="R",
                    help="grid points per axis (default: %(default)s)")
     p.add_argument("--method", default=None, metavar="NAME",
@@ -63,13 +64,17 @@ def run(args: argparse.Namespace) -> int:
 
     args.trajectory_file = args.trajectory or None  # --trajectory alone: the robot file's
     cfg, inputs = common.load_robot(args)
-    orientation_deg = common.angles_deg("--orientation", args.orientation)
+    if args.orientation is not None:
+        orientation_deg = common.angles_deg("--orientation", args.orientation)
+    else:  # a pattern's own angles at its trajectory's start (a tool axis's workspace is tilted)
+        orientation_deg = [math.degrees(v) for v in
+                           cfg.robot.pattern.embed_pose(cfg.trajectory.evaluate(0.0)[0])[3:]]
     if args.method is not None and args.method not in METHODS:
         raise ValueError(f"--method {args.method!r} is no tension distribution method: "
                          f"{strict.hint(args.method, METHODS)}")
-    if args.method == "exact" and cfg.robot.n_cables != 6:
-        raise ValueError(f'--method "exact" needs exactly 6 cables, robot {cfg.robot.name!r} has '
-                         f"{cfg.robot.n_cables}")
+    if args.method == "exact" and cfg.robot.n_cables != cfg.robot.dof:
+        raise ValueError(f'--method "exact" needs exactly {cfg.robot.dof} cables, robot {cfg.robot.name!r} '
+                         f"has {cfg.robot.n_cables}")
     if args.resolution < 2:
         raise ValueError(f"--resolution must be at least 2 grid points per axis, got {args.resolution}")
     if args.kind not in (*KINDS, ORIENTATION):

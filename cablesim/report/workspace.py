@@ -21,6 +21,7 @@ from cablesim.analysis.workspace import (
 )
 from cablesim.io import output
 from cablesim.model.geometry import Bounds
+from cablesim.model.patterns import pattern
 from cablesim.model.robot import CableRobot
 from cablesim.report import plots
 from cablesim.sim.scenario import RobotConfig
@@ -131,13 +132,18 @@ def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.nd
     ax.set_ylabel(f"{names[second]} (m)")
     ax.set_aspect("equal")
     level = float(axes[normal][0])
+    shape = pattern(result.motion)
     degrees = np.degrees(result.orientation).round(1).tolist()
+    angles = [f"θ{axis - 2}" for axis in shape.pose_axes if axis >= 3]  # the pattern's own angles
+    at = (f", Θ = {degrees}°" if shape.spatial else
+          f", {', '.join(angles)} = {[degrees[int(a[1]) - 1] for a in angles]}°" if angles else "")
+    where = f"{result.robot}: {names[normal]} = {level:.6g} m{at}"
     if peak:
-        title = title or (f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; the weight "
-                          f"held by {result.method}\n(blank: it finds no tensions; black: the "
-                          "wrench-feasible border)")
-    ax.set_title(title or f"{result.robot}: {names[normal]} = {level:.6g} m, Θ = {degrees}°; "
-                 "black: feasible border\n(capacity margin: torque margins in N·m count as N)", fontsize=9)
+        title = title or (f"{where}; the weight held by {result.method}\n(blank: it finds no tensions; "
+                          "black: the wrench-feasible border)")
+    moments = ("\n(capacity margin: torque margins in N·m count as N)" if shape.has_orientation
+               else "\n(capacity margin of the force, N)")
+    ax.set_title(title or f"{where}; black: feasible border{moments}", fontsize=9)
     ax.grid(False)
     if base_anchors is not None or trajectory_positions is not None:
         plots.legend_outside(figure, *ax.get_legend_handles_labels(), ncols=2)
@@ -177,9 +183,15 @@ def write_workspace_report(
     result = wrench_feasible_workspace(robot, orientation=theta, wrench_min=box_min,
                                        wrench_max=box_max, resolution=resolution, bounds=bounds,
                                        progress=progress, method=method)
+    shape = robot.pattern
+    planar = 1 not in shape.pose_axes  # a slice of the vertical x-z plane, the robot's own
     summary: dict[str, Any] = {"robot": robot.name, "orientation_rad": theta.tolist(),
                                "resolution": int(resolution), "bounds_m": [list(b) for b in bounds],
                                **result.summary()}
+    if not shape.spatial:
+        summary["motion"] = shape.name
+    if planar:  # its volume is 0: the area of its plane instead
+        summary["feasible_area_m2"] = result.feasible_area()
     data: dict[str, np.ndarray] = {
         "x": result.x, "y": result.y, "z": result.z, "margin": result.margin,
         "tension_peak": result.tension_peak if result.tension_peak is not None else np.empty(0),
@@ -190,7 +202,7 @@ def write_workspace_report(
     if trajectory:
         check = trajectory_margins(robot, config.trajectory, wrench_min=box_min, wrench_max=box_max,
                                    dynamic=True)
-        path_positions = check.q[:, :3]
+        path_positions = shape.embed_pose(check.q)[:, :3]
         centre = 0.5 * (path_positions.min(axis=0) + path_positions.max(axis=0))
         summary.update(trajectory_inside=check.inside,
                        trajectory_check="dynamic wrench M q̈ + c + g of the desired motion",
@@ -202,21 +214,25 @@ def write_workspace_report(
         centre = anchors_centre(robot, bounds)
     fine = grid_axes(bounds, SLICE_RESOLUTION)
     files = []
-    for plane, normal in (("xy", 2), ("xz", 1), ("yz", 0)):
+    planes = (("xz", 1),) if planar else (("xy", 2), ("xz", 1), ("yz", 0))
+    if planar:
+        centre[1] = 0.0
+    tension_plane = planes[0][0]  # where the method's largest tensions are drawn
+    for plane, normal in planes:
         axes = list(fine)
         axes[normal] = np.array([centre[normal]])
         cut = wrench_feasible_workspace(robot, axes[0], axes[1], axes[2], orientation=theta,
                                         wrench_min=box_min, wrench_max=box_max,
-                                        method=method if plane == "xy" else None)
+                                        method=method if plane == tension_plane else None)
         if figures:
             name = f"workspace_{plane}.png"
             plot_slice(cut, out / name, robot.base_anchors, path_positions)
             files.append(name)
             if cut.tension_peak is not None:
-                plot_tension_slice(cut, out / "tensions_xy.png", robot.base_anchors, path_positions)
-                files.append("tensions_xy.png")
+                plot_tension_slice(cut, out / f"tensions_{plane}.png", robot.base_anchors, path_positions)
+                files.append(f"tensions_{plane}.png")
         if cut.tension_peak is not None:
-            data["slice_xy_tension_peak"] = np.squeeze(cut.tension_peak, axis=normal)
+            data[f"slice_{plane}_tension_peak"] = np.squeeze(cut.tension_peak, axis=normal)
         data[f"slice_{plane}_margin"] = np.squeeze(cut.margin, axis=normal)
         data[f"slice_{plane}_level"] = np.array(centre[normal])
     summary["figures"] = files
