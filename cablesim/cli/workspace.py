@@ -66,9 +66,11 @@ def run(args: argparse.Namespace) -> int:
     cfg, inputs = common.load_robot(args)
     if args.orientation is not None:
         orientation_deg = common.angles_deg("--orientation", args.orientation)
+    elif cfg.robot.pattern.spatial:
+        orientation_deg = (0.0, 0.0, 0.0)
     else:  # a pattern's own angles at its trajectory's start (a tool axis's workspace is tilted)
-        orientation_deg = [math.degrees(v) for v in
-                           cfg.robot.pattern.embed_pose(cfg.trajectory.evaluate(0.0)[0])[3:]]
+        orientation_deg = tuple(math.degrees(v) for v in
+                                cfg.robot.pattern.embed_pose(cfg.trajectory.evaluate(0.0)[0])[3:])
     if args.method is not None and args.method not in METHODS:
         raise ValueError(f"--method {args.method!r} is no tension distribution method: "
                          f"{strict.hint(args.method, METHODS)}")

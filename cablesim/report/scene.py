@@ -29,9 +29,12 @@ PLATFORM_COLOUR = "tab:green"
 
 
 def _platform_faces(points: np.ndarray) -> list[np.ndarray]:
-    """Polygons of the convex hull of the platform anchors (one polygon when they are coplanar)."""
+    """Polygons of the convex hull of the platform anchors (one polygon when they are coplanar,
+    none when they are one point: a point mass)."""
     centre = points.mean(axis=0)
     _, singular, basis = np.linalg.svd(points - centre)
+    if singular[0] <= 1e-12 * (1.0 + float(np.abs(points).max())):
+        return []
     if singular.size < 3 or singular[2] < 1e-9 * singular[0]:
         flat = (points - centre) @ basis[:2].T
         order = np.argsort(np.arctan2(flat[:, 1], flat[:, 0]))
@@ -74,7 +77,7 @@ def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = T
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     rotation = robot.rotation_matrix(q)
-    platform = q[:3] + robot.platform_anchors @ rotation.T  # world positions of the a_i
+    platform = _centre(robot, q) + robot.platform_anchors @ rotation.T  # world positions of the a_i
     base = robot.base_anchors
     for k, edge in enumerate(_frame_edges(robot)):
         ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
@@ -110,8 +113,10 @@ def view_limits(robot: CableRobot, platform: np.ndarray) -> tuple[np.ndarray, np
 def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
                  numbered: bool, Poly3DCollection) -> None:
     base = robot.base_anchors
-    ax.add_collection3d(Poly3DCollection(_platform_faces(platform), facecolor=PLATFORM_COLOUR,
-                                         edgecolor="darkgreen", alpha=0.35, lw=0.8))
+    faces = _platform_faces(platform)
+    if faces:
+        ax.add_collection3d(Poly3DCollection(faces, facecolor=PLATFORM_COLOUR, edgecolor="darkgreen",
+                                             alpha=0.35, lw=0.8))
     leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
     wraps = robot.pulley_wrap_angles(q)
     first_pulley = int(np.argmax(robot.pulley_radii > 0))
@@ -137,10 +142,11 @@ def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rot
         point = base[numbers[0] - 1]
         ax.text(*point, " " + ", ".join(map(str, numbers)), fontsize=7, color=BASE_COLOUR)
     ax.scatter(*platform.T, marker="o", s=14, color="darkgreen", depthshade=False,
-               label="platform anchors a_i")
-    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
-    for axis, colour in zip(rotation.T, ("red", "green", "blue"), strict=True):  # body frame at C
-        ax.quiver(*q[:3], *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
+               label="platform anchors a_i" if robot.pattern.has_orientation else "the point mass")
+    if robot.pattern.has_orientation:  # a point mass has no body frame to draw
+        size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+        for axis, colour in zip(rotation.T, ("red", "green", "blue"), strict=True):  # body frame at C
+            ax.quiver(*_centre(robot, q), *(size * axis), color=colour, lw=1.2, arrow_length_ratio=0.25)
 
 
 def _hull_2d(points: np.ndarray) -> np.ndarray:
@@ -161,42 +167,56 @@ def _hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(half(ordered)[:-1] + half(ordered[::-1])[:-1])
 
 
-def _draw_plan(ax, robot: CableRobot, q: np.ndarray) -> None:
-    """The robot at q seen from straight above on a 2-D axes, x and y to one scale."""
+def _centre(robot: CableRobot, q: np.ndarray) -> np.ndarray:
+    """The position (3,) of the platform's reference point at the robot's pose q."""
+    return robot.pattern.embed_pose(q)[:3]
+
+
+def _draw_plan(ax, robot: CableRobot, q: np.ndarray, plane: tuple[int, int] = (0, 1)) -> None:
+    """The robot at q seen along the normal of ``plane`` (its two world axes) on a 2-D axes, to
+    one scale: from straight above (x, y), or a planar robot in its own plane (x, z)."""
     from matplotlib.patches import Polygon
 
+    dims = list(plane)
     rotation = robot.rotation_matrix(q)
-    platform = q[:3] + robot.platform_anchors @ rotation.T
+    centre = _centre(robot, q)
+    platform = centre + robot.platform_anchors @ rotation.T
     base = robot.base_anchors
     for k, edge in enumerate(_frame_edges(robot)):
-        ax.plot(*edge[:, :2].T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
+        ax.plot(*edge[:, dims].T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
     leave = platform + robot.cable_vectors(q)
     wraps = robot.pulley_wrap_angles(q)
     for i in range(robot.n_cables):
-        ax.plot(*np.stack([platform[i], leave[i]])[:, :2].T, color=CABLE_COLOUR, lw=1.4,
+        ax.plot(*np.stack([platform[i], leave[i]])[:, dims].T, color=CABLE_COLOUR, lw=1.4,
                 label="cables" if i == 0 else None)
         if robot.pulley_radii[i] > 0:
             wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
                                         platform[i], wraps[i])
-            ax.plot(*wheel[:, :2].T, color="0.35", lw=0.8)
-            ax.plot(*arc[:, :2].T, color=CABLE_COLOUR, lw=1.8)
-    ax.add_patch(Polygon(_hull_2d(platform[:, :2]), closed=True, facecolor=PLATFORM_COLOUR,
+            ax.plot(*wheel[:, dims].T, color="0.35", lw=0.8)
+            ax.plot(*arc[:, dims].T, color=CABLE_COLOUR, lw=1.8)
+    ax.add_patch(Polygon(_hull_2d(platform[:, dims]), closed=True, facecolor=PLATFORM_COLOUR,
                          edgecolor="darkgreen", alpha=0.35, lw=0.8))
-    ax.scatter(*base[:, :2].T, marker="s", s=22, color=BASE_COLOUR, zorder=3)
-    ax.scatter(*platform[:, :2].T, marker="o", s=14, color="darkgreen", zorder=3)
+    ax.scatter(*base[:, dims].T, marker="s", s=22, color=BASE_COLOUR, zorder=3,
+               label="base anchors b_i")
+    ax.scatter(*platform[:, dims].T, marker="o", s=14, color="darkgreen", zorder=3,
+               label="platform anchors a_i" if robot.pattern.has_orientation else "the point mass")
     places: dict[tuple[float, float], list[int]] = {}
-    for i, point in enumerate(base):  # anchors stacked above each other share one label
-        places.setdefault(tuple(np.round(point[:2], 6)), []).append(i + 1)
+    for i, point in enumerate(base):  # anchors stacked along the line of sight share one label
+        places.setdefault(tuple(np.round(point[dims], 6)), []).append(i + 1)
     for numbers in places.values():
-        ax.annotate(", ".join(map(str, numbers)), base[numbers[0] - 1, :2], textcoords="offset points",
+        ax.annotate(", ".join(map(str, numbers)), base[numbers[0] - 1, dims], textcoords="offset points",
                     xytext=(4, 3), fontsize=7, color=BASE_COLOUR)
-    size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
-    for axis, colour in zip(rotation.T[:2], ("red", "green"), strict=True):
-        ax.annotate("", q[:2] + size * axis[:2], q[:2], arrowprops={"arrowstyle": "->", "color": colour,
-                                                                      "lw": 1.2})
+    if robot.pattern.has_orientation:
+        size = 0.25 * float(np.max(np.ptp(platform, axis=0)) or 0.2) + 0.1
+        colours = ("red", "green", "blue")
+        for k in dims:  # the body axes along the plane's world axes' directions
+            axis = rotation[:, k]
+            ax.annotate("", centre[dims] + size * axis[dims], centre[dims],
+                        arrowprops={"arrowstyle": "->", "color": colours[k], "lw": 1.2})
     low, high = view_limits(robot, platform)
-    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), xlabel="x (m)", ylabel="y (m)",
-           aspect="equal")
+    names = "xyz"
+    ax.set(xlim=(low[dims[0]], high[dims[0]]), ylim=(low[dims[1]], high[dims[1]]),
+           xlabel=f"{names[dims[0]]} (m)", ylabel=f"{names[dims[1]]} (m)", aspect="equal")
 
 
 @plots.styled
@@ -205,13 +225,19 @@ def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | N
     straight above (a plan), each to one scale on every axis, of the frame (the box of the
     base anchors down to the floor), base anchors, cables (numbered in the side view; their
     lengths in a table beside), the platform (the hull of its anchors) and its body axes at C
-    (x red, y green, z blue). Returns the file's path."""
+    (x red, y green, z blue). A robot of another motion pattern takes its own q (k,): a planar
+    one is drawn in its x-z plane alone, a point mass as its point (no body axes). Returns the
+    file's path."""
     from matplotlib.layout_engine import ConstrainedLayoutEngine
     from matplotlib.lines import Line2D
 
+    shape = robot.pattern
     pose = checks.finite_array("q", q)
-    if pose.shape != (6,):
-        raise ValueError(f"q must be one pose [x, y, z, θ1, θ2, θ3] of shape (6,), got {pose.shape}")
+    if pose.shape != (shape.dof,):
+        raise ValueError(f"q must be one pose {shape.describe_pose()} of shape ({shape.dof},), got "
+                         f"{pose.shape}")
+    if 1 not in shape.pose_axes:  # planar: its own plane, to one scale
+        return _draw_planar(robot, pose, path, title)
     figure = plots.new_figure((13.0, 6.0))
     engine = figure.get_layout_engine()
     assert isinstance(engine, ConstrainedLayoutEngine)
@@ -233,11 +259,38 @@ def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | N
                ha="left", va="center", fontsize=8.5, family="monospace", color="saddlebrown",
                transform=table.transAxes)
     handles, labels = side.get_legend_handles_labels()
-    axes = [Line2D([], [], color=c, lw=1.2) for c in ("red", "green", "blue")]
-    plots.legend_outside(figure, [*handles, *axes], [*labels, "body x", "body y", "body z"],
-                         ncols=len(labels) + 3)
-    degrees = np.degrees(pose[3:]).round(2).tolist()
-    figure.suptitle(title or f"{robot.name} at c = {pose[:3].round(3).tolist()} m, Θ = {degrees}°")
+    names = ["body x", "body y", "body z"] if shape.has_orientation else []  # a point mass has no body axes
+    axes = [Line2D([], [], color=c, lw=1.2) for c in ("red", "green", "blue")[:len(names)]]
+    plots.legend_outside(figure, [*handles, *axes], [*labels, *names], ncols=len(labels) + len(axes))
+    figure.suptitle(title or f"{robot.name} at {_pose_text(robot, pose)}")
+    return plots.save(figure, path)
+
+
+def _pose_text(robot: CableRobot, pose: np.ndarray) -> str:
+    """The pose as a title names it: c and Θ for 3R3T, the pattern's coordinates otherwise."""
+    shape = robot.pattern
+    if shape.spatial:
+        return f"c = {pose[:3].round(3).tolist()} m, Θ = {np.degrees(pose[3:]).round(2).tolist()}°"
+    values = [round(float(np.degrees(v)), 2) if i in shape.angle_indices else round(float(v), 3)
+              for i, v in enumerate(pose)]
+    units = "m, degrees" if shape.angle_indices else "m"
+    return f"{shape.describe_pose()} = {values} ({units})"
+
+
+def _draw_planar(robot: CableRobot, pose: np.ndarray, path: str | Path, title: str | None) -> Path:
+    """A planar robot (2T, 1R2T) at its pose in its vertical x-z plane, with the lengths."""
+    figure = plots.new_figure((9.5, 6.0))
+    grid = figure.add_gridspec(1, 2, width_ratios=(1.0, 0.3))
+    view = figure.add_subplot(grid[0, 0])
+    _draw_plan(view, robot, pose, plane=(0, 2))
+    view.set_title(f"in its plane ({robot.pattern.name}: {robot.pattern.summary})", fontsize=9)
+    table = figure.add_subplot(grid[0, 1])
+    table.axis("off")
+    rows = "\n".join(f"l{i + 1} = {v:.4f} m" for i, v in enumerate(robot.cable_lengths(pose)))
+    table.text(0.0, 0.5, "cable lengths\n" + rows, ha="left", va="center", fontsize=8.5, family="monospace",
+               color="saddlebrown", transform=table.transAxes)
+    plots.legend_outside(figure, *view.get_legend_handles_labels(), ncols=4)
+    figure.suptitle(title or f"{robot.name} at {_pose_text(robot, pose)}")
     return plots.save(figure, path)
 
 
