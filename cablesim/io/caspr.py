@@ -86,6 +86,23 @@ from cablesim.model.trajectories import PaperTrajectory
 # The first line of every file the importer writes: only such a file may be overwritten.
 MARKER = "# Written by `cablesim import caspr`"
 JOINT_TYPE = "SPATIAL_EULER_XYZ"
+# CASPR's joints of planar and point-mass models, by what cablesim makes of them: the motion
+# pattern a robot file takes (motion = "..."), which this importer does not write yet, or why
+# none fits as the model stands.
+_BY_HAND = ("; write its robot file by hand (cablesim/robots/kntu-planar.toml is one, of CASPR's "
+            "KNTU_planar)")
+PATTERN_JOINTS = {
+    "PLANAR_XZ": "a planar body in the vertical x-z plane: cablesim's 1R2T motion pattern "
+                 '(motion = "1R2T"), which robot files take but this importer does not write yet' + _BY_HAND,
+    "P_XZ": 'a point mass in the vertical x-z plane: cablesim\'s 2T motion pattern (motion = "2T"), which '
+            "robot files take but this importer does not write yet" + _BY_HAND,
+    "PLANAR_XY": "a planar body in the horizontal x-y plane, which gravity (−z) does not act in: cablesim's "
+                 "planar patterns are vertical (x-z); turn the model into the x-z plane" + _BY_HAND,
+    "P_XY": "a point mass in the horizontal x-y plane, which gravity (−z) does not act in: cablesim's planar "
+            "patterns are vertical (x-z); turn the model into the x-z plane" + _BY_HAND,
+    "PLANAR_YZ": "a planar body in the vertical y-z plane: cablesim's planar patterns are in the x-z plane; "
+                 "turn the model by 90° about z" + _BY_HAND,
+}
 INERTIA_TAGS = ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 # The proposed trajectory: the paper's scenario (10 s, a circle at rest at both ends, 5°
 # oscillations at 0.5/0.4/0.3 Hz, whole periods), moved to the robot's home and sized to it.
@@ -497,8 +514,12 @@ def _read_bodies(path: Path, read: _Reader) -> _Body | None:
     if joint is not None:
         read.attributes(joint, f"{where}/joint", {"type": None, "q_initial": None, "q_min": None,
                                                   "q_max": None})
-        if joint.get("type") != JOINT_TYPE:
-            read.problem(f"{where}/joint", f"type {joint.get('type')!r} is not supported: cablesim "
+        kind = str(joint.get("type"))
+        if kind in PATTERN_JOINTS:  # its coordinates are not the six read below: the one problem
+            read.problem(f"{where}/joint", f"type {kind!r} is not supported: {PATTERN_JOINTS[kind]}")
+            return None
+        if kind != JOINT_TYPE:
+            read.problem(f"{where}/joint", f"type {kind!r} is not supported: cablesim "
                          f"models a free platform, CASPR's {JOINT_TYPE} joint")
         for key in ("q_initial", "q_min", "q_max"):
             if key not in joint.attrib:

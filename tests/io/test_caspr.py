@@ -929,3 +929,15 @@ def test_caroca_with_rotating_pulleys_imports_checks_and_runs(tmp_path, rng, cap
     text = " ".join(line.lstrip("# ") for line in caspr.import_caspr(bodies, cables).splitlines())
     assert ('other cable sets in the file (`--cable-set ID` imports one instead): "with_rotating_pulleys" '
             '(8 cables, 8 over swivel pulleys), "gazebo_sim" (8 cables)') in text
+
+
+@pytest.mark.parametrize("joint, pattern", [("PLANAR_XZ", "1R2T"), ("P_XZ", "2T"), ("PLANAR_XY", "x-z "),
+                                            ("P_XY", "x-z plane"), ("PLANAR_YZ", "90° about z")])
+def test_planar_and_point_mass_joints_are_refused_naming_the_pattern(files, joint, pattern):
+    """CASPR's planar and point-mass joints have 2 or 3 coordinates: the one problem says which
+    motion pattern they are (or why none fits) and how to write the robot file instead."""
+    bodies = bodies_xml(joint=joint).replace('q_initial="0.1 -0.2 1.2 0.3 -0.2 0.5"',
+                                             'q_initial="0.1 1.2 0.3"')
+    found = problems(*files(bodies=bodies))
+    assert len(found) == 1 and f"type {joint!r} is not supported" in found[0] and pattern in found[0]
+    assert "kntu-planar.toml" in found[0]
