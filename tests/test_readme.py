@@ -45,6 +45,15 @@ def test_the_readme_library_table_has_the_tools_heading_and_robots():
     assert [line.split(" | ")[0].removeprefix("| ") for line in table[2:]] == library_table.robots()
 
 
+def test_the_readme_pattern_table_is_what_the_tool_computes():
+    """The second table, of the built-in robots of other motion patterns: every row (seconds)."""
+    lines = README.read_text(encoding="utf-8").splitlines()
+    start = lines.index(library_table.PATTERN_HEADER[0])
+    end = next(i for i in range(start, len(lines)) if not lines[i].startswith("|"))
+    assert lines[start:end] == library_table.PATTERN_HEADER + [library_table.pattern_row(name)
+                                                               for name in library_table.pattern_robots()]
+
+
 # The quick set recomputes CoGiRo's row (a few seconds), the slow set every row.
 QUICK_ROWS = ("cogiro",)
 

@@ -58,7 +58,45 @@ def row(name: str) -> tuple[str, float, float]:
     return line, worst_position, worst_orientation
 
 
+def pattern_robots() -> list[str]:
+    """The built-in robots of other motion patterns than 3R3T: the README's second table."""
+    return [name for name in robot_file.robot_names()
+            if "motion" in tomllib.loads(robot_file.builtin_text(name))]
+
+
+PATTERN_HEADER = ["| robot | motion | cables | mass (kg) | kind | workspace | path margin | tensions |",
+                  "| --- | --- | ---: | ---: | --- | ---: | ---: | ---: |"]
+# How the second table names each pattern: its name and a few words.
+PATTERN_WORDS = {"3T": "a point mass", "2T": "a point mass in x-z", "1R2T": "a planar body in x-z",
+                 "2R3T": "a tool axis"}
+
+
+def pattern_row(name: str) -> str:
+    """The second table's row of robot ``name``: its pattern, cables, mass, whether it is
+    fully constrained at its home pose or suspended (cablesim check), the workspace share of
+    a 20³ grid of its [workspace] box (20² of a planar robot's x-z plane) at its trajectory's
+    first orientation, the least capacity margin of its trajectory's dynamic wrench, and the
+    least and largest tensions of its distribution along it (201 samples)."""
+    from cablesim.sim.check import check
+
+    cfg = robot_file.load(name)
+    robot = cfg.robot
+    start = cfg.trajectory.evaluate(0.0)[0]
+    theta = robot.pattern.embed_pose(start)[3:]
+    fraction = workspace.wrench_feasible_workspace(robot, orientation=theta, resolution=20,
+                                                   bounds=cfg.workspace_bounds).summary()["feasible_fraction"]
+    kind = check(cfg)["constraint"].split(":")[0].removesuffix(" at the home pose")
+    path = workspace.trajectory_margins(robot, cfg.trajectory, dynamic=True)
+    q, qd, qdd = cfg.trajectory.evaluate(np.linspace(0.0, cfg.trajectory.duration, 201))
+    u = robot.inverse_dynamics(q, qd, qdd)
+    motion = robot.pattern.name
+    return (f"| {name} | {motion}: {PATTERN_WORDS[motion]} | {robot.n_cables} | {robot.params[0]:g} | "
+            f"{kind} | {100 * fraction:.1f} % | {path.margin_min_N:.3g} N | {u.min():.3g}..{u.max():.3g} N, "
+            f"{robot.tension_method} |")
+
+
 def main() -> int:
+    print("\n".join(PATTERN_HEADER + [pattern_row(name) for name in pattern_robots()]) + "\n")
     print("\n".join(header()))
     worst_position, worst_orientation = 0.0, 0.0
     for name in robots():

@@ -12,6 +12,7 @@ from pathlib import Path
 from cablesim.analysis.kinds import KINDS, MAX_TILT_DEG
 from cablesim.cli import common
 from cablesim.io import strict
+from cablesim.model.patterns import require_spatial
 from cablesim.tensions.distribute import METHODS
 
 ORIENTATION = "orientation"
@@ -82,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
     if args.kind not in (*KINDS, ORIENTATION):
         raise ValueError(f"--kind {args.kind!r} is no workspace kind: "
                          f"{strict.hint(args.kind, (*KINDS, ORIENTATION))}")
+    if args.kind != "wrench-feasible":
+        require_spatial(cfg.robot.pattern, f"--kind {args.kind}")  # its slices and grids are 6-DOF's
     if args.condition not in KINDS:
         raise ValueError(f"--condition {args.condition!r} is no condition: "
                          f"{strict.hint(args.condition, KINDS)}")
