@@ -476,7 +476,7 @@ def test_negative_pose_and_vector_values_are_values(work, capsys, monkeypatch, a
     argparse's "expected one argument"."""
     from cablesim.cli import show
 
-    def stop(text: str):
+    def stop(text: str, *_robot):
         raise ValueError(f"parsed {text}")
 
     monkeypatch.setattr(show, "pose_option", stop)
