@@ -527,9 +527,12 @@ def _pattern_platform(read: _Reader, data: dict, shape: Pattern) -> np.ndarray |
     central = next(iter(shape.models.values()))
     assert isinstance(central, PatternModel)
     keys = _pattern_inertia_keys(central)
-    known = ("mass", "center_of_mass", *(("inertia",) if keys else ()))
-    table = read.table(data, "platform", "platform", known, required=True)
+    table = read.table(data, "platform", "platform", ("mass", "center_of_mass", "inertia"), required=True)
     if table is None:
+        return None
+    if not keys and "inertia" in table:
+        read.problem("platform.inertia", f"a {shape.name} robot's platform is a point mass "
+                                         f"({shape.summary}): it has no inertia to give")
         return None
     mass = read.number(table, "mass", "platform.mass", REQUIRED, 0.0, checks.MAX_MASS_KG, open_low=True,
                        unit="kg")
