@@ -484,6 +484,12 @@ def _pattern_robot(read: _Reader, data: dict, shape: Pattern, source: str, name:
     lower = read.tension_limit(tensions, "min", n, 0.0)
     upper = read.tension_limit(tensions, "max", n, math.inf)
     floor = read.tension_limit(tensions, "floor", n, 0.0)
+    if n is not None and lower is not None and upper is not None and floor is not None:
+        method = method or (None if "method" in tensions else default_tension_method(n, shape.dof))
+        problem = method and tension_limits_problem(lower, upper, method, n, floor, names=(
+            "tensions.min", "tensions.max", "tensions.method", "tensions.floor"), dof=shape.dof)
+        if problem:
+            read.problems.append(problem)
     table = read.table(data, "trajectory", "trajectory", None) or {}
     trajectory = None
     kind = read.text(table, "kind", "trajectory.kind", "min-jerk", choices=("min-jerk",))

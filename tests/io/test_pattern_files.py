@@ -64,7 +64,10 @@ def test_a_centre_of_mass_on_the_axis_is_the_model_about_o_by_the_parallel_axis_
             "[[cables]]                           # the foot"),
      r"wrench_box.min: expected a list of 5 numbers"),
     (TOOL, ('method = "exact"', 'method = "qp"\nfloor = 2000.0'),
-     r"tension_floor\[0\] = 2000 N exceeds tension_max\[0\] = 1000 N"),
+     r"tensions.floor\[0\] = 2000 N exceeds tensions.max\[0\] = 1000 N"),
+    (TOOL, ("min = 5.0 ", "min = 1001.0 "), r"tensions.min\[0\] = 1001 N exceeds tensions.max\[0\] = 1000 N"),
+    (CAMERA, ('method = "closed-form"', 'method = "exact"'),
+     r'tensions.method "exact" needs exactly 3 cables \(one per degree of freedom\), this robot has 4'),
     (CAMERA, ('motion = "3T"', 'motion = "4T"'), r"motion: .*'4T'"),
 ])
 def test_a_problem_of_a_pattern_file_names_its_field_and_what_the_pattern_needs(text, change, message):
