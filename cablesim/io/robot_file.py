@@ -802,7 +802,7 @@ def _mpc(read: _Reader, table: dict, n: int | None) -> MpcGains | None:
                               for key, value in table.items()}
     try:
         mpc = MpcGains(**fields)
-        if n is not None:
+        if n is not None and table:  # (the defaults are checked when an mpc controller is made)
             mpc.check_size(n)
     except (ValueError, TypeError) as error:
         read.problems.append(f"control.{error}")

@@ -38,7 +38,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from cablesim import checks
@@ -410,6 +409,8 @@ def vibration_modes(robot: CableRobot, q: ArrayLike, stiffness: ArrayLike,
     damping ratios for a damping matrix (6, 6) (:func:`damping_matrix`) if given."""
     pose = _pose(q)
     K = _square("stiffness", stiffness)
+    import scipy.linalg  # here: reading a robot file (the PID's design imports this module) needs no SciPy
+
     eigenvalues, shapes = scipy.linalg.eigh(0.5 * (K + K.T), robot.mass_matrix(pose))
     with np.errstate(invalid="ignore"):
         omega = np.where(eigenvalues > 0, np.sqrt(np.abs(eigenvalues)), np.nan)

@@ -247,8 +247,8 @@ def test_check_says_what_the_file_adds_to_the_ideal_robot(tmp_path, capsys):
                         'axial_stiffness = 7.3e5\nweight_per_metre = 0.61\ndiameter = 0.006', 1)
     text = text.replace('[actuators]', '[actuators]\ncontrol = "length"\nposition_bandwidth_hz = 25.0', 1)
     (tmp_path / "sagging.toml").write_text(text)
-    assert main(["check", str(tmp_path / "sagging.toml")]) == 2  # catenaries on length winches
-    assert 'catenary' in capsys.readouterr().err
+    assert main(["check", str(tmp_path / "sagging.toml")]) == 0  # catenaries on length winches
+    assert "catenary" in capsys.readouterr().out
     (tmp_path / "elastic.toml").write_text(text.replace('"catenary"', '"elastic"').replace(
         "weight_per_metre = 0.61\n", "", 1))
     assert main(["check", str(tmp_path / "elastic.toml")]) == 0
