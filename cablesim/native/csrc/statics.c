@@ -170,9 +170,14 @@ int cs_equilibrium(const cs_statics *statics, const double *lengths, const doubl
         for (int i = 0; i < 6; ++i) step[i] = wrench[i];
         if (!cs_solve(6, stiffness, step, 1) || !cs_all_finite(step, 6)) break;
         forces_of(ends, n, previous);
+        /* Within 10³ of the tolerance the net force is at the catenaries' own rounding (their
+         * spans are met to CS_CATENARY_SPAN_RTOL): the full step alone is tried there, not a
+         * line search through that noise. */
+        const double accept = 1e3 * CS_EQUILIBRIUM_WRENCH_RTOL * scale + rounding;
+        const double smallest = norm <= accept ? 1.0 : 1e-10;
         double factor = 1.0;
         int accepted = 0;
-        for (; factor > 1e-10; factor *= 0.5) {
+        for (; factor >= smallest; factor *= 0.5) {
             double trial[6], trial_wrench[6], trial_stiffness[36];
             int64_t failed;
             for (int i = 0; i < 6; ++i) trial[i] = q[i] + factor * step[i];
@@ -191,7 +196,6 @@ int cs_equilibrium(const cs_statics *statics, const double *lengths, const doubl
                 break;
             }
         }
-        const double accept = 1e3 * CS_EQUILIBRIUM_WRENCH_RTOL * scale + rounding;
         if (!accepted)  /* no step lowers the net force: done if it is at rounding level */
             return norm <= accept ? CS_STATICS_OK : CS_STATICS_NO_EQUILIBRIUM;
         double largest_step = 0.0, largest_q = 0.0;
