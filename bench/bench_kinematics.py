@@ -96,7 +96,7 @@ def robot_row(name: str, rng: np.random.Generator) -> tuple[list[str], str]:
 
 def run() -> str:
     rng = np.random.default_rng(0)
-    rows, notes = zip(*(robot_row(name, rng) for name in robot_names()), strict=True)
+    rows, notes = zip(*(robot_row(name, rng) for name in robot_names("3R3T")), strict=True)
     headers = ["robot", "max position error (m)", "max angle error (rad)", "converged",
                f"warm µs/pose (≤ {TARGET_WARM_US:.0f})", "least_squares warm µs/pose", "speed-up",
                f"cold µs (≤ {TARGET_COLD_US:.0f})", "least_squares cold µs", "speed-up",

@@ -58,9 +58,10 @@ def _cold(cache: str | None) -> tuple[float, float]:
 
 
 def run() -> str:
-    # Every built-in robot, interleaved (one run of each in turn, seven times) so that the
+    # Every built-in 3R3T robot (those the closed loop runs), interleaved (one run of each in turn,
+    # seven times) so that the
     # shared machine's load falls on all of them alike; medians.
-    runs = {name: _adaptive(name) for name in robot_file.robot_names()}
+    runs = {name: _adaptive(name) for name in robot_file.robot_names("3R3T")}
     for robot_cfg, law in runs.values():
         simulate(robot_cfg.robot, law, robot_cfg.trajectory, duration=0.01)  # build or load the library
     seconds: dict[str, list[float]] = {name: [] for name in runs}

@@ -1123,10 +1123,14 @@ def _trajectory(read: _Reader, table: dict, folder: Path) -> Trajectory | None:
     return KINDS[kind](**{k: tuple(v) if isinstance(v, np.ndarray) else v for k, v in fields.items()})
 
 
-def robot_names() -> list[str]:
-    """Names of the robots shipped with cablesim."""
+def robot_names(motion: str | None = None) -> list[str]:
+    """Names of the robots shipped with cablesim; with ``motion``, those of that motion
+    pattern only (e.g. "3R3T", the ones the closed loop runs)."""
     folder = resources.files("cablesim") / "robots"
-    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+    names = sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+    if motion is None:
+        return names
+    return [name for name in names if tomllib.loads(builtin_text(name)).get("motion", "3R3T") == motion]
 
 
 def builtin_text(name: str) -> str:
