@@ -1,7 +1,8 @@
 """docs/cables.md's comparison: tracking on winches that wind length, with and without
-elastic compensation.
+elastic compensation, and on sagging cables with and without sag compensation.
 
     python tools/winch_study.py [--figure PATH] [--laws LAW ...]
+    python tools/winch_study.py --sag
 
 Each robot's trajectory is tracked by each law on length-controlled winches (the defaults
 of cablesim.sim.plant.LENGTH_WINCH_DEFAULTS: a 5 cm drum of 4 kg reflected mass, a 20 Hz
@@ -15,6 +16,11 @@ The PID's gains are designed for each robot, cable and drum as a robot file on l
 winches that leaves them out gets them (cablesim.control.gains.design_pid_gains at the
 trajectory's start).
 Prints the Markdown table and draws the errors of one law on the first robot.
+
+With --sag: the same drums on catenary cables (a 4 mm steel rope, SAG_CABLE), the law's
+tensions wound as the rigid lengths ("none"), for an elastic line ("elastic") or on the
+controller's catenary ("sag"), inverse dynamics on the true platform and Slotine-Li from
+Table 2, beside rigid cables on tension sources.
 """
 
 from __future__ import annotations
@@ -38,6 +44,8 @@ DAMPING = 50.0  # N·s of the strain rate, a light damping of the cables
 LAWS = ("inverse-dynamics", "adaptive", "slotine-li", "pid")
 FIXED = ("inverse-dynamics", "pid")  # the laws that do not adapt run on the true platform
 FIGURE_ROBOT, FIGURE_LAW = "default", "slotine-li"
+SAG_ROBOTS, SAG_LAWS = ("default", "cogiro"), ("inverse-dynamics", "slotine-li")
+SAG_CABLE = {"axial_stiffness": 7.3e5, "weight_per_metre": 0.61}  # 4 mm 7x19 steel wire rope, N and N/m
 
 
 def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str | None
@@ -60,6 +68,33 @@ def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str
         return simulate(plant, make_controller(law, robot, estimate, gains), cfg.trajectory, dt=1e-3)
     except (ValueError, SimulationDiverged) as error:
         return str(error).split(";")[0]
+
+
+def run_sagging(name: str, law: str, compensation: str | None) -> SimulationResult | str:
+    """One run on catenary cables (None: rigid cables on tension sources), or why not."""
+    cfg = robot_file.load(name)
+    robot, plant = cfg.robot, Plant(cfg.robot)
+    if compensation is not None:
+        robot = robot.replace(cable_models=make_model("catenary", **SAG_CABLE))
+        plant = Plant(robot, actuators=Actuators(control="length", compensation=compensation))
+    estimate = robot.params if law in FIXED else cfg.estimate
+    try:
+        return simulate(plant, make_controller(law, robot, estimate, cfg.gains), cfg.trajectory, dt=1e-3)
+    except (ValueError, SimulationDiverged) as error:
+        return str(error).split(";")[0]
+
+
+def sag_study() -> list[str]:
+    """The --sag table: rms / final position error per robot, law and compensation."""
+    kinds = ("sag", "elastic", "none")
+    lines = ["| robot | law | rigid, tension source | " + " | ".join(f"catenary, {k}" for k in kinds) + " |",
+             "| --- | --- |" + " ---: |" * (1 + len(kinds))]
+    for name in SAG_ROBOTS:
+        for law in SAG_LAWS:
+            results = [run_sagging(name, law, None)] + [run_sagging(name, law, k) for k in kinds]
+            lines.append(f"| {name} | {law} | " + " | ".join(cell(r) for r in results) + " |")
+            print(lines[-1], flush=True)
+    return lines
 
 
 def cell(result: SimulationResult | str) -> str:
@@ -93,7 +128,11 @@ def main() -> None:
     parser.add_argument("--figure", type=Path, default=Path("docs/winches.png"))
     parser.add_argument("--laws", nargs="+", choices=LAWS, default=LAWS,
                         help="the rows to run (default: all)")
+    parser.add_argument("--sag", action="store_true", help="the catenary cables' table instead")
     args = parser.parse_args()
+    if args.sag:
+        print("\nrms / final position error (mm)\n" + "\n".join(sag_study()))
+        return
     lines, shown = study(tuple(args.laws))
     print("\nrms / final position error (mm)\n" + "\n".join(lines))
     if not shown:
