@@ -563,6 +563,21 @@ class MpcGains:
                              f"{n_cables * self.horizon} tensions, above the C solver's {MPC_MAX_VARIABLES}: "
                              f"use a horizon of at most {MPC_MAX_VARIABLES // n_cables}")
 
+    def run_problem(self, n_cables: int, rate_hz: float | None, observer: Observer) -> str | None:
+        """Why an mpc controller cannot run with these gains on n cables at ``rate_hz``
+        (None: at every RK stage) with ``observer``, or None: the law, and a sweep before
+        its runs, ask this one question."""
+        if rate_hz is None:
+            return ("the mpc law solves a QP each control period over a horizon of such periods: it needs a "
+                    "sampled controller (rate_hz, a robot file's [control] rate_hz)")
+        if observer.on:
+            return "the mpc law takes no disturbance observer: set observer.bandwidth_hz = 0"
+        try:
+            self.check_size(n_cables)
+        except ValueError as error:
+            return str(error)
+        return None
+
     @property
     def is_default(self) -> bool:
         return self == MpcGains()

@@ -433,12 +433,9 @@ class MpcController(Controller):
 
     def _prepare(self) -> np.ndarray | None:
         check_error_dynamics(self.gains.kp, self.gains.kd)
-        if self.rate_hz is None:
-            raise ValueError("the mpc law solves a QP each control period over a horizon of such periods: it "
-                             "needs a sampled controller (rate_hz, a robot file's [control] rate_hz)")
-        if self.gains.observer.on:
-            raise ValueError("the mpc law takes no disturbance observer: set observer.bandwidth_hz = 0")
-        self.gains.mpc.check_size(self.robot.n_cables)
+        problem = self.gains.mpc.run_problem(self.robot.n_cables, self.rate_hz, self.gains.observer)
+        if problem:
+            raise ValueError(problem)
         return None
 
     def _mpc(self) -> tuple[int, tuple[float, ...], float] | None:

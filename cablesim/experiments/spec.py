@@ -291,6 +291,12 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
         if sensors.kind != "ideal" and sensors.latency_s >= duration:
             read.problem("duration", f"{duration:g} s is not longer than sensors.latency_s = "
                          f"{sensors.latency_s:g} s: no sample would reach the controller")
+    for name in controllers:  # a law the robot file cannot run, said before any run
+        variant = variants.get(name)
+        cfg = base if variant is None else robot_config(variant.robot_data, f"variant {name!r}", robot)
+        problem = None if cfg is None else _law_problem(cfg, name if variant is None else variant.law)
+        if problem:
+            read.problem("controllers", f"{name}: {problem}")
     setters = [("[set]", fixed)] + [(f"the set of variant {name!r}", v.fixed)
                                     for name, v in variants.items()]
     for where, table in setters:  # a field is set for every draw or varied, not both
@@ -318,6 +324,20 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
                      vary, thresholds, fixed, variants)
     _check_draws(spec, progress)
     return spec
+
+
+def _law_problem(cfg: scenario.RobotConfig, law: str) -> str | None:
+    """Why ``law`` cannot run on the robot file ``cfg`` whatever the draw, or None: what
+    make_controller and simulate would refuse at every run (they ask the same questions)."""
+    from cablesim.sim.simulator import pid_plant_problem
+
+    if cfg.gains is None:
+        return None  # a motion pattern's robot: its problem is said where the robot is read
+    if law == "mpc":
+        return cfg.gains.mpc.run_problem(cfg.robot.n_cables, cfg.loop.control_rate_hz, cfg.gains.observer)
+    if law == "pid":
+        return pid_plant_problem(cfg.loop.actuators)
+    return None
 
 
 def _noisy(cfg: scenario.RobotConfig) -> bool:

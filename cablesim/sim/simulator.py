@@ -41,7 +41,7 @@ from cablesim.model.robot import CableRobot
 from cablesim.model.trajectories import Trajectory
 from cablesim.native import calls
 from cablesim.native.structs import MAX_PENDING
-from cablesim.sim.plant import CableBreak, ExternalWrench, Payload, Plant, first_step
+from cablesim.sim.plant import Actuators, CableBreak, ExternalWrench, Payload, Plant, first_step
 
 TRAJECTORY_CHECK_STEP_S = 0.01  # the desired path is checked every 10 ms
 ENGINE = "c"
@@ -119,6 +119,18 @@ class SimulationResult(RunSummary):
             **{name: value for name, value in (("wound", self.wound), ("wound_rate", self.wound_rate))
                if value is not None},
         }
+
+
+def pid_plant_problem(actuators: Actuators) -> str | None:
+    """Why the cable-space PID cannot drive winches of ``actuators``, or None (simulate, and a
+    sweep before its runs, ask this)."""
+    if actuators.control != "length":
+        return (f"the pid law commands wound lengths: it needs winches that wind length "
+                f'([actuators] control = "length"), got control = "{actuators.control}"')
+    if actuators.compensation == "sag":
+        return ("the pid law compensates its cables' stretch only: give [actuators] compensation = "
+                '"elastic" or "none", not "sag"')
+    return None
 
 
 def check_trajectory(robot: CableRobot, trajectory: Trajectory, duration: float) -> None:
@@ -270,12 +282,8 @@ def simulate(
     if controller.composite:  # its filters: one sample a control period
         controller.gains.adaptation.check_rate(controller.rate_hz)
     controller.observer.check_rate(controller.rate_hz)  # so are the observer's
-    if controller.name == "pid" and plant.actuators.control != "length":
-        raise ValueError(f"the pid law commands wound lengths: it needs winches that wind length "
-                         f'([actuators] control = "length"), got control = "{plant.actuators.control}"')
-    if controller.name == "pid" and plant.actuators.compensation == "sag":
-        raise ValueError('the pid law compensates its cables\' stretch only: give [actuators] compensation = '
-                         '"elastic" or "none", not "sag"')
+    if controller.name == "pid" and (problem := pid_plant_problem(plant.actuators)):
+        raise ValueError(problem)
     c_plant = _plant(plant, dt, model)
     if plant.actuators.control == "length":
         check_winch_step_size(plant, q0, dt)

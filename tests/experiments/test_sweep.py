@@ -119,6 +119,10 @@ V_SIGMA = ("controllers = ['slotine-li', 'sl+sigma']\n[variants.'sl+sigma']\nlaw
     (VX + "law = 'slotine-li'\nset = { 'control.kpp.0' = 1.0 }", "variants.\"x\".set.\"control.kpp.0\": "),
     ("controllers = ['slotine-li', 'z']", "unknown controller 'z'"),
     (V_SIGMA + "[vary]\n'control.adaptation.sigma' " + N, "is also in the set of variant 'sl+sigma'"),
+    ("controllers = ['mpc']", "controllers: mpc: the mpc law solves a QP each control period"),
+    ("controllers = ['x']\n[variants.x]\nlaw = 'mpc'\nset = { 'control.rate_hz' = 1000.0, "
+     "'control.observer.bandwidth_hz' = 2.0 }", "controllers: x: the mpc law takes no disturbance observer"),
+    ("controllers = ['pid']", "controllers: pid: the pid law commands wound lengths"),
 ])
 def test_every_spec_error_names_its_field(tmp_path, text, expected):
     header = "".join(line for key, line in [("runs", "runs = 5\n"), ("dt", "duration = 0.1\n")]
