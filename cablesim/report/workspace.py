@@ -135,8 +135,8 @@ def _slice_figure(result: WorkspaceResult, path: str | Path, base_anchors: np.nd
     shape = pattern(result.motion)
     degrees = np.degrees(result.orientation).round(1).tolist()
     angles = [f"θ{axis - 2}" for axis in shape.pose_axes if axis >= 3]  # the pattern's own angles
-    at = (f", Θ = {degrees}°" if shape.spatial else
-          f", {', '.join(angles)} = {[degrees[int(a[1]) - 1] for a in angles]}°" if angles else "")
+    held = ", ".join(f"{angle} = {degrees[int(angle[1]) - 1]:g}°" for angle in angles)  # a pattern's own
+    at = f", Θ = {degrees}°" if shape.spatial else f", {held}" if angles else ""
     where = f"{result.robot}: {names[normal]} = {level:.6g} m{at}"
     if peak:
         title = title or (f"{where}; the weight held by {result.method}\n(blank: it finds no tensions; "
