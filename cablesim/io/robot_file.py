@@ -395,18 +395,7 @@ def from_data(data: dict, source: str = "<robot data>", name: str = "custom",
     anchors = read.cables(data)
     n = None if anchors is None else len(anchors[0])
 
-    tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
-    method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
-    lower = read.tension_limit(tensions, "min", n, 0.0)
-    upper = read.tension_limit(tensions, "max", n, math.inf)
-    floor = read.tension_limit(tensions, "floor", n, 0.0)
-    if n is not None:
-        method = method or (None if "method" in tensions else default_tension_method(n))
-        if lower is not None and upper is not None and method is not None and floor is not None:
-            problem = tension_limits_problem(lower, upper, method, n, floor, names=(
-                "tensions.min", "tensions.max", "tensions.method", "tensions.floor"))
-            if problem:
-                read.problems.append(problem)
+    method, lower, upper, floor = _tensions(read, data, n)
 
     control = read.table(data, "control", "control",
                          (*defaults.GAIN_KEYS, CONTROL_RATE_KEY, ADAPTATION_KEY, OBSERVER_KEY, PID_KEY,
@@ -494,6 +483,25 @@ def _designed_pid(cfg: RobotConfig, table: dict, source: str) -> RobotConfig:
     return dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, pid=pid))
 
 
+def _tensions(read: _Reader, data: dict, n: int | None, dof: int = 6
+              ) -> tuple[str | None, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+    """[tensions]: the method (the default for n cables of ``dof`` degrees of freedom if it
+    names none) and the min, max and floor limits, checked together, their problems said."""
+    tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
+    method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
+    lower = read.tension_limit(tensions, "min", n, 0.0)
+    upper = read.tension_limit(tensions, "max", n, math.inf)
+    floor = read.tension_limit(tensions, "floor", n, 0.0)
+    if n is not None:
+        method = method or (None if "method" in tensions else default_tension_method(n, dof))
+        if lower is not None and upper is not None and method is not None and floor is not None:
+            problem = tension_limits_problem(lower, upper, method, n, floor, names=(
+                "tensions.min", "tensions.max", "tensions.method", "tensions.floor"), dof=dof)
+            if problem:
+                read.problems.append(problem)
+    return method, lower, upper, floor
+
+
 def _pattern_robot(read: _Reader, data: dict, shape: Pattern, source: str, name: str) -> RobotConfig:
     """A robot file of a motion pattern other than 3R3T (the module docstring): its robot, its
     trajectory and wrench box in the pattern's coordinates; no closed loop (``gains`` None)."""
@@ -508,17 +516,7 @@ def _pattern_robot(read: _Reader, data: dict, shape: Pattern, source: str, name:
     params = _pattern_platform(read, data, shape)
     anchors = read.cables(data, shape.dof, shape.name)
     n = None if anchors is None else len(anchors[0])
-    tensions = read.table(data, "tensions", "tensions", TENSION_KEYS) or {}
-    method = read.text(tensions, "method", "tensions.method", None, choices=METHODS)
-    lower = read.tension_limit(tensions, "min", n, 0.0)
-    upper = read.tension_limit(tensions, "max", n, math.inf)
-    floor = read.tension_limit(tensions, "floor", n, 0.0)
-    if n is not None and lower is not None and upper is not None and floor is not None:
-        method = method or (None if "method" in tensions else default_tension_method(n, shape.dof))
-        problem = method and tension_limits_problem(lower, upper, method, n, floor, names=(
-            "tensions.min", "tensions.max", "tensions.method", "tensions.floor"), dof=shape.dof)
-        if problem:
-            read.problems.append(problem)
+    method, lower, upper, floor = _tensions(read, data, n, shape.dof)
     table = read.table(data, "trajectory", "trajectory", None) or {}
     trajectory = None
     kind = read.text(table, "kind", "trajectory.kind", "min-jerk", choices=("min-jerk",))
