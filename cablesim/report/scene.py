@@ -110,6 +110,24 @@ def view_limits(robot: CableRobot, platform: np.ndarray) -> tuple[np.ndarray, np
     return low - pad, high + pad
 
 
+def _cable_paths(robot: CableRobot, q: np.ndarray, platform: np.ndarray, leave: np.ndarray
+                 ) -> list[np.ndarray]:
+    """Each cable's points from its platform anchor to where it leaves its base: the chord, or
+    for a catenary its curve on the lengths that hold the platform at rest at q
+    (:func:`cablesim.model.statics.holding_lengths`; the chord where no such lengths exist)."""
+    chords = [np.stack([platform[i], leave[i]]) for i in range(robot.n_cables)]
+    if not any(m.kind == "catenary" for m in robot.cable_models):
+        return chords
+    from cablesim.model import statics
+
+    try:
+        shapes = statics.cable_shapes(robot, q, statics.holding_lengths(robot, q).lengths)
+    except ValueError:
+        return chords
+    return [shape if model.kind == "catenary" else chord
+            for shape, chord, model in zip(shapes, chords, robot.cable_models, strict=True)]
+
+
 def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
                  numbered: bool, Poly3DCollection) -> None:
     base = robot.base_anchors
@@ -120,9 +138,8 @@ def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rot
     leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
     wraps = robot.pulley_wrap_angles(q)
     first_pulley = int(np.argmax(robot.pulley_radii > 0))
-    for i in range(robot.n_cables):
-        ax.plot(*np.stack([platform[i], leave[i]]).T, color=CABLE_COLOUR, lw=1.4,
-                label="cables" if i == 0 else None)
+    for i, points in enumerate(_cable_paths(robot, q, platform, leave)):
+        ax.plot(*points.T, color=CABLE_COLOUR, lw=1.4, label="cables" if i == 0 else None)
         if robot.pulley_radii[i] > 0:
             wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
                                         platform[i], wraps[i])
@@ -186,9 +203,8 @@ def _draw_plan(ax, robot: CableRobot, q: np.ndarray, plane: tuple[int, int] = (0
         ax.plot(*edge[:, dims].T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
     leave = platform + robot.cable_vectors(q)
     wraps = robot.pulley_wrap_angles(q)
-    for i in range(robot.n_cables):
-        ax.plot(*np.stack([platform[i], leave[i]])[:, dims].T, color=CABLE_COLOUR, lw=1.4,
-                label="cables" if i == 0 else None)
+    for i, points in enumerate(_cable_paths(robot, q, platform, leave)):
+        ax.plot(*points[:, dims].T, color=CABLE_COLOUR, lw=1.4, label="cables" if i == 0 else None)
         if robot.pulley_radii[i] > 0:
             wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
                                         platform[i], wraps[i])
@@ -224,10 +240,10 @@ def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | N
     """A PNG of the robot at pose q (6,): a view from the side and above (3-D) and one from
     straight above (a plan), each to one scale on every axis, of the frame (the box of the
     base anchors down to the floor), base anchors, cables (numbered in the side view; their
-    lengths in a table beside), the platform (the hull of its anchors) and its body axes at C
-    (x red, y green, z blue). A robot of another motion pattern takes its own q (k,): a planar
-    one is drawn in its x-z plane alone, a point mass as its point (no body axes). Returns the
-    file's path."""
+    lengths in a table beside; a catenary as its curve on the lengths that hold the platform at
+    q), the platform (the hull of its anchors) and its body axes at C (x red, y green, z
+    blue). A robot of another motion pattern takes its own q (k,): a planar one is drawn in its
+    x-z plane alone, a point mass as its point (no body axes). Returns the file's path."""
     from matplotlib.layout_engine import ConstrainedLayoutEngine
     from matplotlib.lines import Line2D
 
