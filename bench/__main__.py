@@ -13,7 +13,7 @@ import time
 import traceback
 
 SECTIONS = ("derive", "dynamics", "codegen", "api", "tensions", "sim", "workspace", "kinds", "kinematics",
-            "sweep", "planning", "design", "winches", "catenary", "mpc")
+            "sweep", "planning", "design", "winches", "catenary", "mpc", "laws")
 
 
 def main(argv: list[str] | None = None) -> int:
