@@ -3,10 +3,10 @@
 The header holds the constants ``examples/c/closed_loop.c`` runs the paper's adaptive law
 with: the robot (anchors, pulleys, tension limits and distribution method, gravity), the
 true platform, the initial estimate, the gains exactly as cablesim's controller hands
-them to the C loop (K_P, K_D, Bᵀ P_L, Γ⁻¹, the projection's bounds: read back from the
-law's own C struct, so the example and the simulator start from the same bits), and the
-paper's trajectory. Every number is written with 17 significant digits, which C reads
-back to the same double.
+them to the C loop (K_P, K_D, Bᵀ P_L, Γ⁻¹, the projection's bounds, the disturbance
+observer's bandwidth: read back from the law's own C struct, so the example and the
+simulator start from the same bits), and the paper's trajectory. Every number is written
+with 17 significant digits, which C reads back to the same double.
 
 Only what the example models is exported: a robot file whose loop is not the ideal one
 ([sensors], [actuators], [[events]], [model_error]) or whose trajectory is not the
@@ -143,6 +143,8 @@ def header_text(robot: str | Path | None) -> str:
         *_array("GAMMA_INV", "N_PARAMS", law_fields["gamma_inv"], 7),
         f"static const double MIN_MASS = {_c_number(law_fields['min_mass'])}, "
         f"MIN_INERTIA_EIGENVALUE = {_c_number(law_fields['min_inertia_eigenvalue'])};",
+        "/* the disturbance observer's λ_O = 2π bandwidth_hz (rad/s) of [control.observer]; 0: none */",
+        f"static const double OBSERVER_BANDWIDTH = {_c_number(law_fields['observer_bandwidth'])};",
         "",
         "/* The paper's trajectory: a minimum-jerk revolution of a horizontal circle, and",
         " * θ_k = A sin(2π f_k t) h(t) with a minimum-jerk fade-in h */",

@@ -361,11 +361,13 @@ class Law:
     def fields(self) -> dict[str, Any]:
         """The numbers C reads of this law and its robot, as C holds them (for a header that
         starts a C program from the same bits): kp, kd (6,), bt_p (6, 12), gamma_inv
-        (n_params,), min_mass, min_inertia_eigenvalue, and the robot's bound_tol."""
+        (n_params,), min_mass, min_inertia_eigenvalue, observer_bandwidth (rad/s, 0: none) and
+        the robot's bound_tol."""
         s = self.struct
         return {"kp": np.array(s.kp), "kd": np.array(s.kd), "bt_p": np.array(s.bt_p).reshape(6, 12),
                 "gamma_inv": np.array(s.gamma_inv)[:self.n_params], "min_mass": s.min_mass,
-                "min_inertia_eigenvalue": s.min_inertia_eigenvalue, "bound_tol": self.robot.struct.bound_tol}
+                "min_inertia_eigenvalue": s.min_inertia_eigenvalue,
+                "observer_bandwidth": s.observer_bandwidth, "bound_tol": self.robot.struct.bound_tol}
 
     def project(self, estimate: ArrayLike) -> np.ndarray:
         """cs_project with this law's admissible set."""

@@ -4,12 +4,16 @@
  * The law, the tension distribution, the sampled update of the estimate and the plant
  * are cablesim's own C functions (cablesim/native/csrc, over the generated kernels of
  * generated/c), the ones its Python controllers and simulator call:
- *   control     cs_command: K u = Y(q, q̇, v) ρ̂, v = q̈_d − K_D q̃̇ − K_P q̃, u distributed over
- *               the cables by the robot's method (the exact 6 × 6 solve, closed form or QP);
+ *   control     cs_command_compensated: K u = Y(q, q̇, v) ρ̂ − d̂, v = q̈_d − K_D q̃̇ − K_P q̃, u
+ *               distributed over the cables by the robot's method (the exact 6 × 6 solve,
+ *               closed form or QP), d̂ the observer's (0 without one);
  *   winches     u clipped into [TENSION_MIN, TENSION_MAX] and held for the period;
  *   adaptation  cs_update: ρ̂ ← Π(ρ̂ + T ρ̂̇), ρ̂̇ = −Γ⁻¹ Φᵀ Bᵀ P_L ξ, Φ = M(q, ρ̂)⁻¹ Y(q, q̇, q̈)
- *               with the plant's q̈ at the sample, Π the projection onto m̂ ≥ m_min, eig(Î) ≥ λ_min;
+ *               with the plant's q̈ at the sample, Π the projection onto m̂ ≥ m_min, eig(Î) ≥ λ_min,
+ *               after a command the cables realised (the simulator's rule);
  *   plant       cs_plant_step: one RK4 step of the true platform under the held tensions.
+ *   observer    with OBSERVER_BANDWIDTH > 0, the disturbance observer (cs_disturbance_sample):
+ *               its d̂ taken out of the wrench, and adapted on as a realised command's deficit;
  * This is cablesim's simulator with `rate_hz = 1000` on the robot of ROBOT_HEADER, a header
  * written by `cablesim export c --robot NAME|FILE --out FILE.h` (default: default_robot.h,
  * the default robot's).
@@ -94,6 +98,7 @@ static void prepare(cs_law *law)
     memcpy(law->gamma_inv, GAMMA_INV, sizeof GAMMA_INV); /* N_PARAMS of its CS_MAX_PARAMS entries */
     law->min_mass = MIN_MASS;
     law->min_inertia_eigenvalue = MIN_INERTIA_EIGENVALUE;
+    law->observer_bandwidth = OBSERVER_BANDWIDTH;
 }
 
 /* --------------------------------------------------------------------- the loop */
@@ -152,6 +157,12 @@ int main(int argc, char **argv)
     memcpy(est, INITIAL_ESTIMATE, sizeof est);
     cs_project(&law, est);
 
+    /* The disturbance observer's filters (cs_disturbance_sample; with OBSERVER_BANDWIDTH 0 its
+     * calls do nothing and d̂ stays 0): sampled with the controller, d̂ taken out of the wrench. */
+    cs_filter observed;
+    memset(&observed, 0, sizeof observed);
+    double disturbance[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+
     double total_s = 0.0, slowest_s = 0.0;
     int status = 0;
     long k;
@@ -162,20 +173,30 @@ int main(int argc, char **argv)
         double tensions[N_CABLES], applied[N_CABLES], wrench[6], qdd[6];
         int64_t feasible;
         desired(t, desired_now, desired_now + 6, desired_now + 12);
-        if (cs_command(&law, &robot, q, qd, desired_now, est, NULL, tensions, wrench, &feasible) != CS_OK) {
+        if (cs_disturbance_sample(&law, &robot, &observed, q, qd, est, DT, disturbance) != CS_OK
+            || cs_command_compensated(&law, &robot, q, qd, desired_now, est, disturbance, NULL, tensions, wrench,
+                                      &feasible) != CS_OK
+            || cs_disturbance_hold(&law, &robot, &observed, q, tensions) != CS_OK) {
             status = 1;
             break;
         }
-        for (int i = 0; i < N_CABLES; ++i) applied[i] = fmin(fmax(tensions[i], TENSION_MIN[i]), TENSION_MAX[i]);
+        int realised = (int)feasible; /* adapted from only what the cables realise, as the simulator */
+        for (int i = 0; i < N_CABLES; ++i) {
+            applied[i] = fmin(fmax(tensions[i], TENSION_MIN[i]), TENSION_MAX[i]);
+            realised &= applied[i] == tensions[i];
+        }
         clock_gettime(CLOCK_MONOTONIC, &stop);
         double elapsed = seconds(start, stop);
         write_row(csv, t, q, qd, tensions, est); /* a step's start is recorded before it runs */
         if (k == steps) break;
         clock_gettime(CLOCK_MONOTONIC, &start);
         /* the q̈ the adaptation measures: the plant's at the sample, under the new command */
-        if (cs_plant_acceleration(&plant, TRUE_PARAMS, q, qd, applied, NULL, qdd) != CS_OK
-            || cs_update(&law, &robot, q, qd, qdd, desired_now, NULL, est, DT) != CS_OK
-            || cs_plant_step(&plant, q, qd, applied, DT) != CS_OK) {
+        int stepped = cs_plant_acceleration(&plant, TRUE_PARAMS, q, qd, applied, NULL, qdd);
+        if (stepped == CS_OK && realised) /* with an observer, d̂ (its compensation) is the deficit */
+            stepped = OBSERVER_BANDWIDTH > 0.0
+                          ? cs_update_unrealised(&law, &robot, q, qd, qdd, desired_now, tensions, NULL, est, DT)
+                          : cs_update(&law, &robot, q, qd, qdd, desired_now, NULL, est, DT);
+        if (stepped != CS_OK || cs_plant_step(&plant, q, qd, applied, DT) != CS_OK) {
             status = 1;
             break;
         }

@@ -70,6 +70,8 @@ static const double GAMMA_INV[N_PARAMS] = {
     200.0, 100.0, 100.0, 100.0, 100.0, 100.0, 100.0,
 };
 static const double MIN_MASS = 0.1, MIN_INERTIA_EIGENVALUE = 0.001;
+/* the disturbance observer's λ_O = 2π bandwidth_hz (rad/s) of [control.observer]; 0: none */
+static const double OBSERVER_BANDWIDTH = 0.0;
 
 /* The paper's trajectory: a minimum-jerk revolution of a horizontal circle, and
  * θ_k = A sin(2π f_k t) h(t) with a minimum-jerk fade-in h */

@@ -27,6 +27,7 @@ from machines import MACHINE_VARIANTS
 import cablesim
 from cablesim.control.laws import make_controller
 from cablesim.io import export_c, robot_file
+from cablesim.io.toml import toml_text
 from cablesim.native.compiled import find_compiler
 from cablesim.sim.simulator import simulate
 
@@ -96,7 +97,24 @@ def linear_program_robot(method: str):
     return write
 
 
-ROBOTS = {"pulleys": pulley_robot, "rho10": rho10_robot, "min-1-norm": linear_program_robot("min-1-norm"),
+def observer_robot(tmp_path: Path) -> Path:
+    """The default robot with a 2 Hz disturbance observer (from Table 2, d̂ holds the weight
+    the 1 kg estimate misses, then what its adaptation leaves), the inertia adapting at 10
+    rather than 100: at 100 the sampled update of the inertia estimate with the observer has
+    a mode that flips sign and grows about 2.7 times a step from 1.1 s (docs/model.md), which
+    amplifies the C and Python trajectories' 1e-12 difference in their desired motion."""
+    data = tomllib.loads(robot_file.builtin_text("default"))
+    data["control"]["rate_hz"] = 1000.0
+    data["control"]["observer"] = {"bandwidth_hz": 2.0}
+    data["control"]["gamma_inv"] = [200.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0]
+    path = tmp_path / "observer.toml"
+    path.write_text(toml_text(data))
+    assert robot_file.load(path).gains.observer.on
+    return path
+
+
+ROBOTS = {"observer": observer_robot, "pulleys": pulley_robot, "rho10": rho10_robot,
+          "min-1-norm": linear_program_robot("min-1-norm"),
           "min-inf-norm": linear_program_robot("min-inf-norm")}
 
 
@@ -153,7 +171,7 @@ def test_c_closed_loop_matches_the_simulator(tmp_path):
 
 @pytest.mark.slow  # one build per robot (about 5-20 s each)
 @pytest.mark.parametrize("robot", ["suspended8", "constrained8", "pulleys", "rho10", "min-1-norm",
-                                   "min-inf-norm"])
+                                   "min-inf-norm", "observer"])
 def test_c_closed_loop_matches_the_simulator_on_other_robots(tmp_path, robot):
     path = ROBOTS[robot](tmp_path) if robot in ROBOTS else robot
     header = export_c.write_header(path, tmp_path / "robot.h")
