@@ -33,7 +33,7 @@ from cablesim.control.gains import design_pid_gains
 from cablesim.control.laws import make_controller
 from cablesim.failures import SimulationDiverged
 from cablesim.io import robot_file
-from cablesim.model.cables import make_model
+from cablesim.model.cables import CableModel, make_model
 from cablesim.report import plots
 from cablesim.sim.plant import Actuators, Plant
 from cablesim.sim.simulator import SimulationResult, simulate
@@ -48,15 +48,16 @@ SAG_ROBOTS, SAG_LAWS = ("default", "cogiro"), ("inverse-dynamics", "slotine-li")
 SAG_CABLE = {"axial_stiffness": 7.3e5, "weight_per_metre": 0.61}  # 4 mm 7x19 steel wire rope, N and N/m
 
 
-def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str | None
+def run(name: str, law: str, cables: CableModel | None, compensation: str | None
         ) -> SimulationResult | str:
-    """One run, or why it could not be made."""
+    """One run with every cable ``cables`` on length winches (None: rigid cables on tension
+    sources), or why it could not be made."""
     cfg = robot_file.load(name)
     robot, plant = cfg.robot, Plant(cfg.robot)
     if cables is None and law == "pid":
         return "n/a"
     if cables is not None:
-        robot = robot.replace(cable_models=make_model("elastic", axial_stiffness=cables[1], damping=DAMPING))
+        robot = robot.replace(cable_models=cables)
         plant = Plant(robot, actuators=Actuators(control="length", compensation=compensation))
     estimate = robot.params if law in FIXED else cfg.estimate
     gains = cfg.gains
@@ -70,20 +71,6 @@ def run(name: str, law: str, cables: tuple[str, float] | None, compensation: str
         return str(error).split(";")[0]
 
 
-def run_sagging(name: str, law: str, compensation: str | None) -> SimulationResult | str:
-    """One run on catenary cables (None: rigid cables on tension sources), or why not."""
-    cfg = robot_file.load(name)
-    robot, plant = cfg.robot, Plant(cfg.robot)
-    if compensation is not None:
-        robot = robot.replace(cable_models=make_model("catenary", **SAG_CABLE))
-        plant = Plant(robot, actuators=Actuators(control="length", compensation=compensation))
-    estimate = robot.params if law in FIXED else cfg.estimate
-    try:
-        return simulate(plant, make_controller(law, robot, estimate, cfg.gains), cfg.trajectory, dt=1e-3)
-    except (ValueError, SimulationDiverged) as error:
-        return str(error).split(";")[0]
-
-
 def sag_study() -> list[str]:
     """The --sag table: rms / final position error per robot, law and compensation."""
     kinds = ("sag", "elastic", "none")
@@ -91,7 +78,8 @@ def sag_study() -> list[str]:
              "| --- | --- |" + " ---: |" * (1 + len(kinds))]
     for name in SAG_ROBOTS:
         for law in SAG_LAWS:
-            results = [run_sagging(name, law, None)] + [run_sagging(name, law, k) for k in kinds]
+            sagging = make_model("catenary", **SAG_CABLE)
+            results = [run(name, law, None, None)] + [run(name, law, sagging, k) for k in kinds]
             lines.append(f"| {name} | {law} | " + " | ".join(cell(r) for r in results) + " |")
             print(lines[-1], flush=True)
     return lines
@@ -115,7 +103,8 @@ def study(laws: tuple[str, ...] = LAWS) -> tuple[list[str], dict[str, Simulation
             results = {"rigid": run(name, law, None, None)}
             for label, ea in CABLES:
                 for comp in ("elastic", "none"):
-                    results[f"{label}, {comp}"] = run(name, law, (label, ea), comp)
+                    elastic = make_model("elastic", axial_stiffness=ea, damping=DAMPING)
+                    results[f"{label}, {comp}"] = run(name, law, elastic, comp)
             lines.append(f"| {name} | {law} | " + " | ".join(cell(r) for r in results.values()) + " |")
             if (name, law) == (FIGURE_ROBOT, FIGURE_LAW):
                 shown = {k: v for k, v in results.items() if isinstance(v, SimulationResult)}

@@ -291,11 +291,8 @@ def parse_spec(data: dict[str, Any], source: str, folder: Path,
         if sensors.kind != "ideal" and sensors.latency_s >= duration:
             read.problem("duration", f"{duration:g} s is not longer than sensors.latency_s = "
                          f"{sensors.latency_s:g} s: no sample would reach the controller")
-    for name in controllers:  # a law the robot file cannot run, said before any run
-        variant = variants.get(name)
-        cfg = base if variant is None else robot_config(variant.robot_data, f"variant {name!r}", robot)
-        problem = None if cfg is None else _law_problem(cfg, name if variant is None else variant.law)
-        if problem:
+    for name in controllers:  # a law it cannot run, said before any run (a variant's: in _controllers)
+        if base is not None and name not in variants and (problem := _law_problem(base, name)):
             read.problem("controllers", f"{name}: {problem}")
     setters = [("[set]", fixed)] + [(f"the set of variant {name!r}", v.fixed)
                                     for name, v in variants.items()]
@@ -412,10 +409,12 @@ def _controllers(read: strict.Reader, value: object, table: object, robot: str,
         if data is None:
             continue
         try:
-            robot_config(data, f"variant {name!r}", robot)
+            cfg = robot_config(data, f"variant {name!r}", robot)
         except config.RobotFileError as error:
             read.problems += [f"{where}: {p}" for p in error.problems]
             continue
+        if problem := _law_problem(cfg, law):  # a law its robot file cannot run, said before any run
+            read.problem("controllers", f"{name}: {problem}")
         variants[name] = Variant(law, fields, data)
     for name in value:
         if name not in CONTROLLERS and name not in table:

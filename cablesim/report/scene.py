@@ -71,9 +71,10 @@ def _frame_edges(robot: CableRobot) -> list[np.ndarray]:
 
 
 def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = True,
-          zoom: float = 1.0) -> None:
-    """The robot at q on a 3-D axes; with ``moving`` False only what stays put (the frame,
-    the base anchors, the view), for an animation to draw the rest frame by frame."""
+          zoom: float = 1.0, paths: list[np.ndarray] | None = None) -> None:
+    """The robot at q on a 3-D axes, its cables along ``paths`` (:func:`_cables_at`, made
+    here if not given); with ``moving`` False only what stays put (the frame, the base
+    anchors, the view), for an animation to draw the rest frame by frame."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     rotation = robot.rotation_matrix(q)
@@ -82,7 +83,8 @@ def _draw(ax, robot: CableRobot, q: np.ndarray, numbered: bool, moving: bool = T
     for k, edge in enumerate(_frame_edges(robot)):
         ax.plot(*edge.T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
     if moving:
-        _draw_moving(ax, robot, q, platform, rotation, numbered, Poly3DCollection)
+        _draw_moving(ax, robot, q, platform, rotation, numbered, Poly3DCollection,
+                     _cables_at(robot, q) if paths is None else paths)
     ax.scatter(*base.T, marker="s", s=22, color=BASE_COLOUR, depthshade=False, label="base anchors b_i")
     low, high = view_limits(robot, platform)
     ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), zlim=(low[2], high[2]),
@@ -128,8 +130,15 @@ def _cable_paths(robot: CableRobot, q: np.ndarray, platform: np.ndarray, leave: 
             for shape, chord, model in zip(shapes, chords, robot.cable_models, strict=True)]
 
 
+def _cables_at(robot: CableRobot, q: np.ndarray) -> list[np.ndarray]:
+    """:func:`_cable_paths` at q: once per figure, its views share it (a catenary's holding
+    lengths are a Newton solve)."""
+    platform = _centre(robot, q) + robot.platform_anchors @ robot.rotation_matrix(q).T
+    return _cable_paths(robot, q, platform, platform + robot.cable_vectors(q))
+
+
 def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rotation: np.ndarray,
-                 numbered: bool, Poly3DCollection) -> None:
+                 numbered: bool, Poly3DCollection, paths: list[np.ndarray]) -> None:
     base = robot.base_anchors
     faces = _platform_faces(platform)
     if faces:
@@ -138,7 +147,7 @@ def _draw_moving(ax, robot: CableRobot, q: np.ndarray, platform: np.ndarray, rot
     leave = platform + robot.cable_vectors(q)  # where each cable leaves its base anchor or pulley
     wraps = robot.pulley_wrap_angles(q)
     first_pulley = int(np.argmax(robot.pulley_radii > 0))
-    for i, points in enumerate(_cable_paths(robot, q, platform, leave)):
+    for i, points in enumerate(paths):
         ax.plot(*points.T, color=CABLE_COLOUR, lw=1.4, label="cables" if i == 0 else None)
         if robot.pulley_radii[i] > 0:
             wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
@@ -189,7 +198,8 @@ def _centre(robot: CableRobot, q: np.ndarray) -> np.ndarray:
     return robot.pattern.embed_pose(q)[:3]
 
 
-def _draw_plan(ax, robot: CableRobot, q: np.ndarray, plane: tuple[int, int] = (0, 1)) -> None:
+def _draw_plan(ax, robot: CableRobot, q: np.ndarray, plane: tuple[int, int] = (0, 1),
+               paths: list[np.ndarray] | None = None) -> None:
     """The robot at q seen along the normal of ``plane`` (its two world axes) on a 2-D axes, to
     one scale: from straight above (x, y), or a planar robot in its own plane (x, z)."""
     from matplotlib.patches import Polygon
@@ -201,9 +211,8 @@ def _draw_plan(ax, robot: CableRobot, q: np.ndarray, plane: tuple[int, int] = (0
     base = robot.base_anchors
     for k, edge in enumerate(_frame_edges(robot)):
         ax.plot(*edge[:, dims].T, color="0.55", lw=0.9, ls="--", label="frame" if k == 0 else None)
-    leave = platform + robot.cable_vectors(q)
     wraps = robot.pulley_wrap_angles(q)
-    for i, points in enumerate(_cable_paths(robot, q, platform, leave)):
+    for i, points in enumerate(_cables_at(robot, q) if paths is None else paths):
         ax.plot(*points[:, dims].T, color=CABLE_COLOUR, lw=1.4, label="cables" if i == 0 else None)
         if robot.pulley_radii[i] > 0:
             wheel, arc = _pulley_curves(base[i], robot.pulley_axes[i], robot.pulley_radii[i],
@@ -261,11 +270,12 @@ def draw_robot(robot: CableRobot, q: ArrayLike, path: str | Path, title: str | N
     grid = figure.add_gridspec(1, 3, width_ratios=(1.25, 1.0, 0.22))
     side = figure.add_subplot(grid[0, 0], projection="3d")
     side.set_proj_type("persp")
-    _draw(side, robot, pose, numbered=True)
+    paths = _cables_at(robot, pose)
+    _draw(side, robot, pose, numbered=True, paths=paths)
     side.view_init(elev=VIEWS[0][0], azim=VIEWS[0][1])
     side.set_title("from the side, cables numbered")
     plan = figure.add_subplot(grid[0, 1])
-    _draw_plan(plan, robot, pose)
+    _draw_plan(plan, robot, pose, paths=paths)
     plan.set_title("from above")
     table = figure.add_subplot(grid[0, 2])
     table.axis("off")
