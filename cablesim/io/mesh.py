@@ -54,14 +54,12 @@ def read_mesh_vertices(path: str | Path) -> np.ndarray:
 
 
 def _stl(path: Path, raw: bytes) -> np.ndarray:
-    if len(raw) >= _STL_HEADER + 4:
-        (count,) = struct.unpack_from("<I", raw, _STL_HEADER)
-        if len(raw) == _STL_HEADER + 4 + _STL_TRIANGLE * count:  # binary, whatever its header says
-            record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
-            triangles = np.frombuffer(raw, record, count, _STL_HEADER + 4)
-            return triangles["vertices"].reshape(-1, 3).astype(float)
+    count = struct.unpack_from("<I", raw, _STL_HEADER)[0] if len(raw) >= _STL_HEADER + 4 else 0
+    if count and len(raw) == _STL_HEADER + 4 + _STL_TRIANGLE * count:  # binary, whatever its header says
+        record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+        triangles = np.frombuffer(raw, record, count, _STL_HEADER + 4)
+        return triangles["vertices"].reshape(-1, 3).astype(float)
     if not raw.lstrip().startswith(b"solid"):
-        count = struct.unpack_from("<I", raw, _STL_HEADER)[0] if len(raw) >= _STL_HEADER + 4 else 0
         raise MeshError(f"{path}: neither ASCII STL (it does not start with 'solid') nor binary STL "
                         f"({len(raw)} bytes, where a header saying {count} triangles needs "
                         f"{_STL_HEADER + 4 + _STL_TRIANGLE * count})")
